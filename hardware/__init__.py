@@ -1,0 +1,1 @@
+"""FusionNav hardware package."""

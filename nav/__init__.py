@@ -1,0 +1,1 @@
+"""FusionNav nav package."""

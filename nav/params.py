@@ -1,0 +1,242 @@
+"""Frozen parameter sets of the navigator, with units in names and the paper's values as defaults.
+
+Every parameter that the paper leaves open (DESIGN.md section 2) is a named field here, so a
+scenario file can store it and the app's parameter panel can edit it. `validate()` on each set
+raises `ValueError` naming the bad field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+SENSOR_SECTOR_DEG = 22.5  # 8 sectors of 22.5 deg across the front half (paper 3.1)
+
+
+def _front_axes_rad() -> tuple[float, ...]:
+    """Axes of the 8 front sensors: -78.75, -56.25, ..., +78.75 deg (centres of 22.5-deg sectors)."""
+    return tuple(math.radians(-78.75 + SENSOR_SECTOR_DEG * i) for i in range(8))
+
+
+def _check(condition: bool, name: str, message: str) -> None:
+    if not condition:
+        raise ValueError(f"{name}: {message}")
+
+
+def _check_finite_positive(obj: Any, *names: str, allow_zero: bool = False) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        ok = isinstance(value, (int, float)) and math.isfinite(value)
+        ok = ok and (value >= 0 if allow_zero else value > 0)
+        _check(ok, name, f"must be a finite number {'>= 0' if allow_zero else '> 0'}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Geometry of the differential-drive robot and its sensor layout."""
+
+    radius_m: float = 0.20  # body radius used for collision checks and clearance
+    wheel_radius_m: float = 0.05  # r in (2.17): the paper writes R
+    wheelbase_m: float = 0.30  # W: distance between the drive wheels
+    encoder_pulses_per_rev: int = 500  # P (pulses/rev of the motor shaft)
+    gear_ratio: float = 19.0  # G (motor revolutions per wheel revolution)
+    encoder_counter_bits: int = 16  # the robot's tick counters wrap modulo 2**bits
+    max_speed_m_s: float = 0.6
+    max_accel_m_s2: float = 1.0
+    max_omega_rad_s: float = 2.5
+    sonar_angles_rad: tuple[float, ...] = field(default_factory=_front_axes_rad)
+    ir_angles_rad: tuple[float, ...] = field(default_factory=_front_axes_rad)
+    pir_angles_rad: tuple[float, ...] = (math.radians(-40.0), math.radians(40.0))
+    pir_fov_rad: float = math.radians(80.0)
+    sonar_min_range_m: float = 0.15
+    sonar_max_range_m: float = 3.0
+    sonar_cone_rad: float = math.radians(30.0)
+    ir_min_range_m: float = 0.10
+    ir_max_range_m: float = 0.80
+    pir_max_range_m: float = 3.0
+    sensor_mount_radius_m: float | None = None  # sensors sit on the body edge when None
+
+    @property
+    def sensor_offset_m(self) -> float:
+        return self.radius_m if self.sensor_mount_radius_m is None else self.sensor_mount_radius_m
+
+    @property
+    def metres_per_tick(self) -> float:
+        """2*pi*r / (P*G): distance one encoder tick moves a wheel (2.17, 2.18)."""
+        return 2.0 * math.pi * self.wheel_radius_m / (self.encoder_pulses_per_rev * self.gear_ratio)
+
+    def validate(self) -> None:
+        _check_finite_positive(self, "radius_m", "wheel_radius_m", "wheelbase_m", "gear_ratio",
+                               "max_speed_m_s", "max_accel_m_s2", "max_omega_rad_s",
+                               "pir_fov_rad", "sonar_max_range_m", "sonar_cone_rad",
+                               "ir_max_range_m", "pir_max_range_m")
+        _check_finite_positive(self, "sonar_min_range_m", "ir_min_range_m", allow_zero=True)
+        _check(isinstance(self.encoder_pulses_per_rev, int) and self.encoder_pulses_per_rev > 0,
+               "encoder_pulses_per_rev", "must be a positive integer")
+        _check(isinstance(self.encoder_counter_bits, int) and 8 <= self.encoder_counter_bits <= 64,
+               "encoder_counter_bits", "must be an integer in 8..64")
+        _check(len(self.sonar_angles_rad) == 8, "sonar_angles_rad", "must list 8 angles")
+        _check(len(self.ir_angles_rad) == 8, "ir_angles_rad", "must list 8 angles")
+        _check(len(self.pir_angles_rad) == 2, "pir_angles_rad", "must list 2 angles")
+        _check(self.sonar_min_range_m < self.sonar_max_range_m, "sonar_min_range_m",
+               "must be below sonar_max_range_m")
+        _check(self.ir_min_range_m < self.ir_max_range_m, "ir_min_range_m",
+               "must be below ir_max_range_m")
+
+
+@dataclass(frozen=True)
+class VfhParams:
+    """Histogram grid, active window and polar histogram (paper 2.19-2.24, Borenstein & Koren)."""
+
+    cell_m: float = 0.10  # histogram-grid cell size
+    window_cells: int = 33  # ws: active window is ws x ws cells around the VCP
+    grid_cells: int = 161  # the grid kept around the robot (scrolls with it), cells per side
+    sector_deg: float = 5.0  # alpha: angular width of one polar sector (72 sectors)
+    smoothing_l: int = 5  # l in (2.24)
+    smoothing_normalise: bool = True  # divide (2.24) by 2l+1 as the paper writes it
+    threshold: float = 500.0  # SPOD value above which a sector is occupied (binary histogram)
+    certainty_max: int = 15  # HIMM: certainty values clamp to 0..15
+    sonar_increment: int = 3  # HIMM: +3 on the cell at the measured range on the axis
+    sonar_decrement: int = 1  # HIMM: -1 on the cells before it
+    ir_increment: int = 3  # IR uses its own (narrow, short) model
+    ir_decrement: int = 1
+    collision_margin_m: float = 0.0  # grid cells nearer than radius+margin count as blocking
+    valley_wide_sectors: int = 18  # s_max of classic VFH: a valley this wide is "wide"
+
+    @property
+    def n_sectors(self) -> int:
+        return int(round(360.0 / self.sector_deg))
+
+    @property
+    def d_max_m(self) -> float:
+        """d_max = sqrt(2) (ws - 1) / 2 cells (2.23), in metres."""
+        return math.sqrt(2.0) * (self.window_cells - 1) / 2.0 * self.cell_m
+
+    def validate(self) -> None:
+        _check_finite_positive(self, "cell_m", "sector_deg", "threshold")
+        _check(isinstance(self.window_cells, int) and self.window_cells >= 3
+               and self.window_cells % 2 == 1, "window_cells", "must be an odd integer >= 3")
+        _check(isinstance(self.grid_cells, int) and self.grid_cells >= 2 * self.window_cells,
+               "grid_cells", "must be an integer >= 2 * window_cells")
+        _check(abs(360.0 / self.sector_deg - round(360.0 / self.sector_deg)) < 1e-9,
+               "sector_deg", "must divide 360")
+        _check(isinstance(self.smoothing_l, int) and self.smoothing_l >= 1, "smoothing_l",
+               "must be an integer >= 1")
+        for name in ("certainty_max", "sonar_increment", "sonar_decrement", "ir_increment",
+                     "ir_decrement", "valley_wide_sectors"):
+            value = getattr(self, name)
+            _check(isinstance(value, int) and value >= 0, name, "must be an integer >= 0")
+
+
+@dataclass(frozen=True)
+class NetworkParams:
+    """The 10-5-8 backpropagation network (paper 3.2, Table 1, 5.2)."""
+
+    weights_file: str = "default"  # "default" = resources/network_weights.npz
+    # Table 1: one-hot output k -> correction theta [deg]; +CCW. Row 3 read as -45 by symmetry.
+    output_corrections_deg: tuple[float, ...] = (-10.0, -20.0, -45.0, -90.0,
+                                                 10.0, 20.0, 45.0, 90.0)
+    learning_rate: float = 0.5
+    momentum: float = 0.9
+    epochs: int = 50_000
+    target_mse: float = 0.012
+
+    def validate(self) -> None:
+        _check(len(self.output_corrections_deg) == 8, "output_corrections_deg", "must list 8 values")
+        _check_finite_positive(self, "learning_rate", "target_mse")
+        _check_finite_positive(self, "momentum", allow_zero=True)
+        _check(isinstance(self.epochs, int) and self.epochs > 0, "epochs", "must be a positive integer")
+
+
+@dataclass(frozen=True)
+class SteeringParams:
+    """Path correction (paper 3.1, 3.3): collision radius, human weighting, speed law."""
+
+    collision_radius_m: float = 0.8  # obstacles inside this radius trigger a correction
+    human_radius_gain: float = 1.5  # a human (PIR) enlarges the collision radius by this factor
+    human_correction_gain: float = 1.5  # ... and the correction angle by this factor
+    heading_gain_per_s: float = 2.5  # omega = gain * heading error (proportional controller)
+    min_speed_m_s: float = 0.05  # floor of the speed law while moving
+    slow_heading_error_rad: float = math.radians(90.0)  # speed falls to the floor at this error
+    slow_density_threshold_factor: float = 2.0  # speed falls with SPOD ahead / threshold
+    goal_tolerance_m: float = 0.25  # the navigator stops when its estimate is this close
+
+    def validate(self) -> None:
+        _check_finite_positive(self, "collision_radius_m", "human_radius_gain",
+                               "human_correction_gain", "heading_gain_per_s",
+                               "slow_heading_error_rad", "slow_density_threshold_factor",
+                               "goal_tolerance_m")
+        _check_finite_positive(self, "min_speed_m_s", allow_zero=True)
+
+
+@dataclass(frozen=True)
+class AgpmParams:
+    """Adaptive Goal Perturbation Method (paper 3.4); every threshold is a parameter."""
+
+    enter_heading_gap_deg: float = 90.0  # Avoid-Trap-Mode while |target - heading| < this
+    trap_direction_error_deg: float = 150.0  # accumulated direction error that means "trapped"
+    trap_epsilon_m: float = 0.6  # ... while within this distance of the saved trap point
+    virtual_goal_distance_m: float = 1.5  # first virtual goal, along the nearest free direction
+    virtual_goal_growth_m: float = 1.0  # added per trap_count in Escape-Trap-Mode
+    escape_clear_distance_m: float = 2.0  # out of the trap: this far from the trap point
+    virtual_goal_reached_m: float = 0.3
+
+    def validate(self) -> None:
+        _check_finite_positive(self, *[f.name for f in fields(self)])
+
+
+@dataclass(frozen=True)
+class LocalizationParams:
+    """Dead reckoning, indoor GPS (paper 4.1) and compass (4.2) fusion."""
+
+    gps_receivers_m: tuple[tuple[float, float, float], ...] = ()  # (x, y, height above sensor)
+    gps_counter_clock_hz: float = 1_000_000.0  # CL in (4.1)
+    speed_of_sound_m_s: float = 340.0  # (4.1): 34000 cm/s
+    gps_max_residual_m: float = 0.15  # reject fixes whose RMS range residual exceeds this
+    gps_min_geometry: float = 0.05  # reject near-collinear receivers (see localization.py)
+    gps_sigma_m: float = 0.03  # EKF: std dev of a GPS fix per axis
+    compass_sigma_rad: float = math.radians(3.0)  # EKF: compass std dev ("low accuracy")
+    compass_reset_gain: float = 0.3  # `reset` mode: fraction of the compass error applied
+    odometry_sigma_per_m: float = 0.02  # EKF process noise: wheel distance std per metre
+    gate_chi2: float = 11.8  # EKF innovation gate (chi-square, 2 dof, ~0.27 %)
+
+    def validate(self) -> None:
+        _check_finite_positive(self, "gps_counter_clock_hz", "speed_of_sound_m_s",
+                               "gps_max_residual_m", "gps_min_geometry", "gps_sigma_m",
+                               "compass_sigma_rad", "odometry_sigma_per_m", "gate_chi2")
+        _check_finite_positive(self, "compass_reset_gain", allow_zero=True)
+        for i, receiver in enumerate(self.gps_receivers_m):
+            _check(len(receiver) == 3 and all(math.isfinite(v) for v in receiver),
+                   f"gps_receivers_m[{i}]", "must be three finite numbers (x, y, height)")
+
+
+@dataclass(frozen=True)
+class NavParams:
+    """All navigator parameters."""
+
+    robot: RobotParams = field(default_factory=RobotParams)
+    vfh: VfhParams = field(default_factory=VfhParams)
+    network: NetworkParams = field(default_factory=NetworkParams)
+    steering: SteeringParams = field(default_factory=SteeringParams)
+    agpm: AgpmParams = field(default_factory=AgpmParams)
+    localization: LocalizationParams = field(default_factory=LocalizationParams)
+
+    def validate(self) -> NavParams:
+        for part in (self.robot, self.vfh, self.network, self.steering, self.agpm,
+                     self.localization):
+            try:
+                part.validate()
+            except ValueError as exc:
+                raise ValueError(f"{_section_name(part)}.{exc}") from None
+        return self
+
+    def replace_in(self, section: str, **changes: Any) -> NavParams:
+        """A copy with fields of one section changed: params.replace_in("vfh", threshold=300)."""
+        return replace(self, **{section: replace(getattr(self, section), **changes)})
+
+
+def _section_name(part: Any) -> str:
+    return {RobotParams: "robot", VfhParams: "vfh", NetworkParams: "network",
+            SteeringParams: "steering", AgpmParams: "agpm",
+            LocalizationParams: "localization"}[type(part)]

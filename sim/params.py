@@ -1,0 +1,70 @@
+"""Simulator parameters: sensor noise models, rates and physics, with units in names.
+
+Frozen like the navigator's parameters; a scenario stores one `SimParams`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Everything the simulated world and robot need besides the geometry of the scenario."""
+
+    control_rate_hz: float = 10.0  # the robot's control loop (one SensorFrame per cycle)
+    physics_substeps: int = 4  # physics sub-steps per control cycle
+    # Sonar: a cone returning the nearest echo (DESIGN.md section 3)
+    sonar_rays_per_cone: int = 7  # rays cast across the cone to find the nearest echo
+    sonar_noise_sigma_m: float = 0.02
+    sonar_noise_rel: float = 0.01  # plus this fraction of the range
+    sonar_specular_max_incidence_deg: float = 70.0  # beyond this incidence an echo may be lost
+    sonar_specular_miss_prob: float = 0.0  # probability of losing such a grazing echo
+    # Infrared: a narrow beam
+    ir_noise_sigma_m: float = 0.01
+    # Compass
+    compass_bias_rad: float = math.radians(2.0)
+    compass_noise_sigma_rad: float = math.radians(3.0)
+    compass_rate_hz: float = 10.0
+    # Indoor GPS (time-of-flight counts)
+    gps_rate_hz: float = 2.0
+    gps_jitter_counts: float = 40.0  # std dev of the counter jitter [counts]
+    gps_outlier_prob: float = 0.02  # a receiver hears a reflection: a much longer count
+    gps_outlier_extra_m: float = 1.0  # mean extra path of such a reflection
+    gps_dropout_prob: float = 0.05  # a receiver hears nothing this cycle
+    # Encoders (true wheel geometry differs from the navigator's nominal one)
+    wheel_radius_error_left: float = 0.005  # relative: true radius = nominal * (1 + error)
+    wheel_radius_error_right: float = -0.005
+    wheelbase_error: float = 0.01  # relative error of the true wheelbase
+    wheel_slip_sigma: float = 0.01  # relative per-step slip noise on each wheel's travel
+    # Humans
+    human_radius_m: float = 0.25
+    # Outcome
+    stop_on_collision: bool = False  # end the run at the first collision (BARN rule)
+
+    def validate(self) -> SimParams:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool):
+                continue
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"{f.name}: must be a finite number, got {value!r}")
+            if value < 0 and not f.name.startswith(("wheel_radius_error", "wheelbase_error",
+                                                    "compass_bias")):
+                raise ValueError(f"{f.name}: must be >= 0, got {value!r}")
+        for name in ("control_rate_hz", "gps_rate_hz", "compass_rate_hz"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name}: must be > 0")
+        if not isinstance(self.physics_substeps, int) or self.physics_substeps < 1:
+            raise ValueError("physics_substeps: must be an integer >= 1")
+        if not isinstance(self.sonar_rays_per_cone, int) or self.sonar_rays_per_cone < 1:
+            raise ValueError("sonar_rays_per_cone: must be an integer >= 1")
+        for name in ("sonar_specular_miss_prob", "gps_outlier_prob", "gps_dropout_prob"):
+            if getattr(self, name) > 1:
+                raise ValueError(f"{name}: must be a probability in 0..1")
+        return self
+
+    @property
+    def control_dt_s(self) -> float:
+        return 1.0 / self.control_rate_hz
