@@ -103,6 +103,9 @@ class VfhParams:
     ir_decrement: int = 1
     collision_margin_m: float = 0.0  # grid cells nearer than radius+margin count as blocking
     valley_wide_sectors: int = 18  # s_max of classic VFH: a valley this wide is "wide"
+    # Sector bit (3.1): a robot-relative wedge is blocked when its density inside the collision
+    # radius exceeds that of one cell of this certainty at the radius (see nav/vfh.py).
+    wedge_min_certainty: int = 5
 
     @property
     def n_sectors(self) -> int:
@@ -124,7 +127,7 @@ class VfhParams:
         _check(isinstance(self.smoothing_l, int) and self.smoothing_l >= 1, "smoothing_l",
                "must be an integer >= 1")
         for name in ("certainty_max", "sonar_increment", "sonar_decrement", "ir_increment",
-                     "ir_decrement", "valley_wide_sectors"):
+                     "ir_decrement", "valley_wide_sectors", "wedge_min_certainty"):
             value = getattr(self, name)
             _check(isinstance(value, int) and value >= 0, name, "must be an integer >= 0")
 

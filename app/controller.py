@@ -1,0 +1,397 @@
+"""SessionController: owns the running session and re-emits each step as typed Qt signals.
+
+The session is a `sim.engine.Simulation` (a robot-link session later, through the same
+methods: `step()`, `.done`, `metrics()`). The controller advances it on a QTimer; at high
+speeds it runs several steps per timer tick within a time budget so the GUI stays responsive,
+keeps every step in a bounded `TimelineStore` and emits only the newest step per tick, so the
+views redraw once per frame however fast the simulation runs.
+
+Run states: "idle" (reset, nothing run yet: editing allowed), "running", "paused",
+"finished" (the session reported done).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from typing import Any
+
+from PySide6.QtCore import QObject, QTimer, Signal
+
+from app.timeline_store import TimelineStore
+
+STATE_IDLE = "idle"
+STATE_RUNNING = "running"
+STATE_PAUSED = "paused"
+STATE_FINISHED = "finished"
+
+SPEEDS: tuple[float | None, ...] = (0.25, 0.5, 1.0, 2.0, 5.0, 10.0, None)  # None = max
+TICK_INTERVAL_MS = 16  # ~60 ticks/s; each tick redraws the views once
+TICK_BUDGET_S = 0.012  # time a tick may spend stepping, so painting gets the rest
+MAX_BACKLOG_STEPS = 50  # a slow machine drops sim-time backlog rather than spiralling
+STATS_WINDOW_S = 1.0  # step rate / real-time factor measured over this window
+
+
+class ControllerError(ValueError):
+    """A bad request to the controller (bad value, missing scenario)."""
+
+
+def speed_label(speed: float | None) -> str:
+    return "max" if speed is None else f"{speed:g}x"
+
+
+class SessionController(QObject):
+    """Owns the session; signals: sigStep(record), sigReset(scenario), sigRunStateChanged(str),
+    sigMetrics(RunMetrics), sigError(str), sigScenarioEdited(), sigStats(dict)."""
+
+    sigStep = Signal(object)
+    sigReset = Signal(object)
+    sigRunStateChanged = Signal(str)
+    sigMetrics = Signal(object)
+    sigError = Signal(str)
+    sigScenarioEdited = Signal()
+    sigStats = Signal(object)  # {"sim_time_s", "real_time_factor", "step_rate_hz", "outcome"}
+    sigNetworkChanged = Signal(str)  # path of the weights now in use ("" = default)
+
+    def __init__(self, parent: QObject | None = None, timeline: TimelineStore | None = None,
+                 simulation_factory: Any = None) -> None:
+        super().__init__(parent)
+        self.timeline = timeline if timeline is not None else TimelineStore()
+        self._factory = simulation_factory  # callable(scenario, method, fusion, seed, network, nav_params)
+        self.scenario: Any = None
+        self.session: Any = None
+        self.network: Any = None
+        self.network_path = ""
+        self.method: str | None = None
+        self.fusion: str | None = None
+        self.seed = 0
+        self.speed: float | None = 1.0
+        self.state = STATE_IDLE
+        self.modified = False  # scenario edited since last load/save
+        self.viewing_index: int | None = None  # None = live; else the step scrubbed to
+        self.last_metrics: Any = None
+        self._timer = QTimer(self)
+        self._timer.setInterval(TICK_INTERVAL_MS)
+        self._timer.timeout.connect(self._on_tick)
+        self._last_tick_s: float | None = None
+        self._owed_steps = 0.0
+        self._rate_samples: deque[tuple[float, int, float]] = deque()  # (wall_s, steps, sim_s)
+        self._last_stats_s = 0.0
+
+    # -- session lifecycle -----------------------------------------------------------------
+    def load_scenario(self, scenario: Any) -> None:
+        """Make `scenario` the session's scenario (method/fusion from it) and reset."""
+        if scenario is None:
+            raise ControllerError("scenario: must not be None")
+        self.pause_timer()
+        self.scenario = scenario
+        self.method = getattr(scenario, "method", None)
+        self.fusion = getattr(scenario, "fusion", None)
+        self.modified = False
+        self.reset()
+
+    def _make_session(self) -> Any:
+        factory = self._factory
+        if factory is None:
+            from sim.engine import Simulation as factory  # noqa: N813 - a factory callable
+        # nav_params=None: the simulation takes scenario.nav_params() (scenario.nav with the
+        # scenario's GPS receivers filled in), so an edited receiver reaches the navigator.
+        return factory(self.scenario, method=self.method, fusion=self.fusion, seed=self.seed,
+                       network=self.network, nav_params=None)
+
+    def reset(self, seed: int | None = None) -> bool:
+        """Rebuild the session from the scenario; clears the timeline. False (and sigError) on error."""
+        self.pause_timer()
+        if seed is not None:
+            self.set_seed(seed)
+        if self.scenario is None:
+            self.sigError.emit("reset: no scenario loaded")
+            return False
+        try:
+            session = self._make_session()
+        except Exception as exc:  # the session validates the scenario: show why, keep running
+            self.sigError.emit(f"reset: {exc}")
+            return False
+        self.session = session
+        self.timeline.clear()
+        self.viewing_index = None
+        self.last_metrics = None
+        self._rate_samples.clear()
+        self.sigReset.emit(self.scenario)
+        self._set_state(STATE_IDLE)
+        self._emit_stats(force=True)
+        return True
+
+    # -- settings --------------------------------------------------------------------------
+    def set_speed(self, speed: float | None) -> None:
+        """Speed factor (sim seconds per real second); None = as fast as possible."""
+        if speed is not None and (not isinstance(speed, (int, float)) or not math.isfinite(speed)
+                                  or speed <= 0):
+            raise ControllerError(f"speed: must be a positive number or None (max), got {speed!r}")
+        self.speed = None if speed is None else float(speed)
+        self._owed_steps = 0.0
+
+    def set_seed(self, seed: int) -> None:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ControllerError(f"seed: must be an integer >= 0, got {seed!r}")
+        self.seed = seed
+
+    def set_method(self, method: str) -> None:
+        """Choose the navigation method (nav.methods.available_methods()); resets the run."""
+        self.method = method
+        if self.scenario is not None:
+            self.scenario.method = method
+        self.reset()
+
+    def set_fusion(self, fusion: str) -> None:
+        """Choose the localisation fusion mode ("odometry", "reset", "ekf"); resets the run."""
+        self.fusion = fusion
+        if self.scenario is not None:
+            self.scenario.fusion = fusion
+        self.reset()
+
+    def set_parameters(self, nav_params: Any, sim_params: Any) -> bool:
+        """New navigator/simulator parameter sets (saved with the scenario); resets the run."""
+        if self.scenario is None:
+            self.sigError.emit("parameters: no scenario loaded")
+            return False
+        try:
+            nav_params.validate()
+            sim_params.validate()
+        except ValueError as exc:
+            self.sigError.emit(f"parameters: {exc}")
+            return False
+        old = (self.scenario.nav, self.scenario.sim)
+        self.scenario.nav, self.scenario.sim = nav_params, sim_params
+        if not self.reset():
+            self.scenario.nav, self.scenario.sim = old
+            self.reset()
+            return False
+        self.modified = True
+        self.sigScenarioEdited.emit()
+        return True
+
+    def load_network(self, path: str) -> bool:
+        """Use the weights in `path` (.npz) from now on (TrainingPanel.sigWeightsReady)."""
+        try:
+            from nav.neural import SteeringNetwork
+
+            network = SteeringNetwork.load(path)
+        except Exception as exc:  # bad file: say why, keep the old network
+            self.sigError.emit(f"weights: {exc}")
+            return False
+        self.network = network
+        self.network_path = str(path)
+        self.sigNetworkChanged.emit(self.network_path)
+        self.reset()
+        return True
+
+    # -- editing ---------------------------------------------------------------------------
+    @property
+    def can_edit(self) -> bool:
+        """Edits are allowed unless the run is running; an edit resets the run."""
+        return self.scenario is not None and self.state != STATE_RUNNING
+
+    def notify_scenario_edited(self) -> None:
+        """The editor changed `self.scenario` in place: reset the run and tell the views."""
+        self.modified = True
+        self.reset()
+        self.sigScenarioEdited.emit()
+
+    def mark_saved(self) -> None:
+        self.modified = False
+
+    # -- run control -----------------------------------------------------------------------
+    def step(self) -> Any | None:
+        """Advance exactly one step (pauses a running session first). Returns the record."""
+        if self.state == STATE_RUNNING:
+            self.pause()
+        if not self._ready():
+            return None
+        self.viewing_index = None
+        record = self._advance_one()
+        if record is None:
+            return None
+        self.sigStep.emit(record)
+        if self.state != STATE_FINISHED:
+            self._set_state(STATE_PAUSED)
+            self._emit_metrics()
+        self._emit_stats(force=True)
+        return record
+
+    def run(self) -> None:
+        if not self._ready():
+            return
+        if self.state == STATE_RUNNING:
+            return
+        self.viewing_index = None
+        self._last_tick_s = None
+        self._owed_steps = 0.0
+        self._set_state(STATE_RUNNING)
+        self._timer.start()
+
+    def pause(self) -> None:
+        if self.state != STATE_RUNNING:
+            return
+        self.pause_timer()
+        self._set_state(STATE_PAUSED)
+        self._emit_metrics()
+
+    def toggle_run(self) -> None:
+        if self.state == STATE_RUNNING:
+            self.pause()
+        else:
+            self.run()
+
+    def stop(self) -> None:
+        """Esc: pause and halt. With a robot session this sends the emergency stop."""
+        halt = getattr(self.session, "emergency_stop", None)
+        if callable(halt):
+            try:
+                halt()
+            except Exception as exc:  # report, but the pause below must still happen
+                self.sigError.emit(f"stop: {exc}")
+        self.pause()
+
+    def pause_timer(self) -> None:
+        self._timer.stop()
+
+    @property
+    def running(self) -> bool:
+        return self.state == STATE_RUNNING
+
+    def scrub(self, index: int) -> Any | None:
+        """Show step `index` (nearest earlier kept step): emits sigStep with that record."""
+        if self.state == STATE_RUNNING:
+            self.pause()
+        try:
+            record = self.timeline.record_at(index)
+        except IndexError as exc:
+            self.sigError.emit(f"timeline: {exc}")
+            return None
+        last = self.timeline.last_index
+        self.viewing_index = None if record.index == last else int(record.index)
+        self.sigStep.emit(record)
+        return record
+
+    def go_live(self) -> None:
+        last = self.timeline.last
+        if last is not None:
+            self.viewing_index = None
+            self.sigStep.emit(last)
+
+    # -- internals -------------------------------------------------------------------------
+    def _ready(self) -> bool:
+        if self.session is None:
+            self.sigError.emit("run: no scenario loaded")
+            return False
+        if self.state == STATE_FINISHED or self.session.done:
+            self._set_state(STATE_FINISHED)
+            return False
+        return True
+
+    def _advance_one(self) -> Any | None:
+        try:
+            record = self.session.step()
+        except Exception as exc:  # a failing step must not take the GUI down
+            self.pause_timer()
+            self._set_state(STATE_PAUSED)
+            self.sigError.emit(f"step: {exc}")
+            return None
+        self.timeline.append(record)
+        self._rate_samples.append((time.perf_counter(), 1, self._dt_s()))
+        if record.done or self.session.done:
+            self.pause_timer()
+            self._set_state(STATE_FINISHED)
+            self._emit_metrics()
+        return record
+
+    def _dt_s(self) -> float:
+        try:
+            return float(self.scenario.sim.control_dt_s)
+        except AttributeError:
+            return 0.1
+
+    def _on_tick(self) -> None:
+        if self.state != STATE_RUNNING:
+            self._timer.stop()
+            return
+        now = time.perf_counter()
+        deadline = now + TICK_BUDGET_S
+        if self.speed is None:
+            due = math.inf
+        else:
+            elapsed = 0.0 if self._last_tick_s is None else now - self._last_tick_s
+            if self._last_tick_s is None:
+                self._owed_steps = 1.0  # start moving at once
+            self._owed_steps = min(self._owed_steps + elapsed * self.speed / self._dt_s(),
+                                   MAX_BACKLOG_STEPS)
+            due = math.floor(self._owed_steps)
+        self._last_tick_s = now
+        newest = None
+        done = 0
+        while done < due and self.state == STATE_RUNNING:
+            record = self._advance_one()
+            if record is None:
+                break
+            newest = record
+            done += 1
+            if time.perf_counter() >= deadline:
+                break
+        if self.speed is not None:
+            self._owed_steps = max(0.0, self._owed_steps - done)
+        if newest is not None:
+            self.sigStep.emit(newest)
+        self._emit_stats()
+
+    def _emit_metrics(self) -> None:
+        try:
+            metrics = self.session.metrics()
+        except Exception as exc:
+            self.sigError.emit(f"metrics: {exc}")
+            return
+        self.last_metrics = metrics
+        self.sigMetrics.emit(metrics)
+
+    def stats(self) -> dict[str, Any]:
+        """Sim time [s], real-time factor, step rate [Hz] over the last second, outcome."""
+        now = time.perf_counter()
+        while self._rate_samples and now - self._rate_samples[0][0] > STATS_WINDOW_S:
+            self._rate_samples.popleft()
+        last = self.timeline.last
+        n = len(self._rate_samples)
+        if n >= 2:
+            span = max(now - self._rate_samples[0][0], 1e-6)
+            rate = n / span
+            rtf = sum(s[2] for s in self._rate_samples) / span
+        else:
+            rate = 0.0
+            rtf = 0.0
+        if self.state != STATE_RUNNING:
+            rate, rtf = 0.0, 0.0
+        return {
+            "sim_time_s": float(last.time_s) if last is not None else 0.0,
+            "real_time_factor": rtf,
+            "step_rate_hz": rate,
+            "outcome": last.outcome if last is not None else "running",
+            "state": self.state,
+        }
+
+    def _emit_stats(self, force: bool = False) -> None:
+        now = time.perf_counter()
+        if force or now - self._last_stats_s >= 0.25:
+            self._last_stats_s = now
+            self.sigStats.emit(self.stats())
+
+    def _set_state(self, state: str) -> None:
+        if state != self.state:
+            self.state = state
+            self.sigRunStateChanged.emit(state)
+
+    def shutdown(self) -> None:
+        """Stop the timer and close a robot session (call before the window goes away)."""
+        self._timer.stop()
+        close = getattr(self.session, "close", None)
+        if callable(close):
+            close()

@@ -1,0 +1,300 @@
+"""File actions: new / open / save / save-as, unsaved-changes prompt, autosaved recovery copy,
+ROS map import, CSV and PNG export.
+
+Every question to the user goes through an injectable `Dialogs` object, so tests answer with a
+`ScriptedDialogs` instead of a modal box. Errors are reported through the controller's sigError
+(the main window shows them in the status bar and, in normal use, a message box) and change
+nothing: a malformed file keeps the old scenario.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+from PySide6.QtCore import QObject, QTimer, Signal
+
+from app.resources import recovery_path, scenarios_dir
+from app.timeline_store import TRACE_COLUMNS
+
+SCENARIO_FILTER = "FusionNav scenario (*.json)"
+ROS_MAP_FILTER = "ROS map (*.yaml *.yml)"
+CSV_FILTER = "CSV table (*.csv)"
+PNG_FILTER = "PNG image (*.png)"
+AUTOSAVE_INTERVAL_MS = 30_000  # the recovery copy is rewritten this often while modified
+ANSWER_SAVE, ANSWER_DISCARD, ANSWER_CANCEL = "save", "discard", "cancel"
+
+
+class Dialogs:
+    """The real dialogs (QFileDialog / QMessageBox). Replace with ScriptedDialogs in tests."""
+
+    def __init__(self, parent: Any = None) -> None:
+        self.parent = parent
+
+    def open_path(self, title: str, file_filter: str, directory: str = "") -> str | None:
+        from PySide6.QtWidgets import QFileDialog
+
+        path, _ = QFileDialog.getOpenFileName(self.parent, title, directory, file_filter)
+        return path or None
+
+    def save_path(self, title: str, file_filter: str, suggested: str = "") -> str | None:
+        from PySide6.QtWidgets import QFileDialog
+
+        path, _ = QFileDialog.getSaveFileName(self.parent, title, suggested, file_filter)
+        return path or None
+
+    def unsaved_changes(self, name: str) -> str:
+        """"save", "discard" or "cancel"."""
+        from PySide6.QtWidgets import QMessageBox
+
+        buttons = (QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
+                   | QMessageBox.StandardButton.Cancel)
+        answer = QMessageBox.question(self.parent, "Unsaved changes",
+                                      f"The scenario '{name}' has unsaved changes. Save them?",
+                                      buttons, QMessageBox.StandardButton.Save)
+        return {QMessageBox.StandardButton.Save: ANSWER_SAVE,
+                QMessageBox.StandardButton.Discard: ANSWER_DISCARD}.get(answer, ANSWER_CANCEL)
+
+    def error(self, title: str, message: str) -> None:
+        from PySide6.QtWidgets import QMessageBox
+
+        QMessageBox.warning(self.parent, title, message)
+
+
+class ScriptedDialogs(Dialogs):
+    """Non-blocking dialogs for tests: answers come from queues; errors are collected."""
+
+    def __init__(self) -> None:
+        super().__init__(None)
+        self.paths: list[str | None] = []
+        self.answers: list[str] = []
+        self.errors: list[str] = []
+        self.questions: list[str] = []
+
+    def open_path(self, title: str, file_filter: str, directory: str = "") -> str | None:
+        return self.paths.pop(0) if self.paths else None
+
+    def save_path(self, title: str, file_filter: str, suggested: str = "") -> str | None:
+        return self.paths.pop(0) if self.paths else None
+
+    def unsaved_changes(self, name: str) -> str:
+        self.questions.append(name)
+        return self.answers.pop(0) if self.answers else ANSWER_CANCEL
+
+    def error(self, title: str, message: str) -> None:
+        self.errors.append(message)
+
+
+class FileActions(QObject):
+    """File menu behaviour for one controller + editor (+ map view for PNG export)."""
+
+    sigPathChanged = Signal(str)  # "" = unsaved new scenario
+    sigMessage = Signal(str)
+
+    def __init__(self, controller: Any, editor: Any, map_view: Any = None,
+                 dialogs: Dialogs | None = None, recovery_file: str | Path | None = None,
+                 autosave_interval_ms: int = AUTOSAVE_INTERVAL_MS,
+                 parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self.controller = controller
+        self.editor = editor
+        self.map_view = map_view
+        self.dialogs = dialogs if dialogs is not None else Dialogs()
+        self.current_path: Path | None = None
+        self._recovery_file = Path(recovery_file) if recovery_file is not None else None
+        self._autosave_timer = QTimer(self)
+        self._autosave_timer.setInterval(int(autosave_interval_ms))
+        self._autosave_timer.timeout.connect(self.autosave_now)
+        if autosave_interval_ms > 0:
+            self._autosave_timer.start()
+
+    # -- helpers ---------------------------------------------------------------------------
+    @property
+    def recovery_file(self) -> Path:
+        return self._recovery_file if self._recovery_file is not None else recovery_path()
+
+    def _error(self, message: str) -> None:
+        self.controller.sigError.emit(message)
+
+    def set_current_path(self, path: Path | None) -> None:
+        self.current_path = path
+        self.sigPathChanged.emit(str(path) if path is not None else "")
+
+    @property
+    def display_name(self) -> str:
+        if self.current_path is not None:
+            return self.current_path.name
+        scenario = self.controller.scenario
+        return getattr(scenario, "name", "untitled") if scenario is not None else "untitled"
+
+    def maybe_discard(self) -> bool:
+        """Ask about unsaved changes. True when it is fine to drop the current scenario."""
+        if not self.controller.modified:
+            return True
+        answer = self.dialogs.unsaved_changes(self.display_name)
+        if answer == ANSWER_SAVE:
+            return self.save()
+        return answer == ANSWER_DISCARD
+
+    def _adopt(self, scenario: Any, path: Path | None) -> None:
+        self.controller.load_scenario(scenario)
+        self.editor.undo_stack.clear()
+        self.editor.selection = None
+        self.set_current_path(path)
+
+    # -- new / open / save -----------------------------------------------------------------
+    def new_scenario(self) -> bool:
+        if not self.maybe_discard():
+            return False
+        from sim.scenario import Scenario
+
+        self._adopt(Scenario(), None)
+        return True
+
+    def open_scenario(self, path: str | Path | None = None) -> bool:
+        """Open a scenario JSON; a bad file reports why and keeps the current scenario."""
+        if not self.maybe_discard():
+            return False
+        if path is None:
+            path = self.dialogs.open_path("Open scenario", SCENARIO_FILTER, str(scenarios_dir()))
+            if path is None:
+                return False
+        from sim.scenario import load_scenario
+
+        try:
+            scenario = load_scenario(path)
+        except ValueError as exc:  # ScenarioError names the file and field
+            self._error(f"open: {exc}")
+            return False
+        self._adopt(scenario, Path(path))
+        self.sigMessage.emit(f"opened {Path(path).name}")
+        return True
+
+    def save(self) -> bool:
+        if self.current_path is None:
+            return self.save_as()
+        return self._write(self.current_path)
+
+    def save_as(self, path: str | Path | None = None) -> bool:
+        if path is None:
+            suggested = str(scenarios_dir() / f"{self.display_name.removesuffix('.json')}.json")
+            path = self.dialogs.save_path("Save scenario as", SCENARIO_FILTER, suggested)
+            if path is None:
+                return False
+        path = Path(path)
+        if path.suffix == "":
+            path = path.with_suffix(".json")
+        if not self._write(path):
+            return False
+        self.set_current_path(path)
+        return True
+
+    def _write(self, path: Path) -> bool:
+        from sim.scenario import save_scenario
+
+        scenario = self.controller.scenario
+        if scenario is None:
+            self._error("save: no scenario loaded")
+            return False
+        try:
+            save_scenario(scenario, path)  # atomic: temp file + rename
+        except (ValueError, OSError) as exc:
+            self._error(f"save: {exc}")
+            return False
+        self.controller.mark_saved()
+        self.sigMessage.emit(f"saved {path.name}")
+        return True
+
+    # -- recovery copy ---------------------------------------------------------------------
+    def autosave_now(self) -> Path | None:
+        """Write the recovery copy if the scenario has unsaved changes; returns its path."""
+        scenario = self.controller.scenario
+        if scenario is None or not self.controller.modified:
+            return None
+        from sim.scenario import save_scenario
+
+        target = self.recovery_file
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            save_scenario(scenario, target)
+        except (ValueError, OSError) as exc:  # a half-edited scenario may not validate yet
+            self.sigMessage.emit(f"autosave skipped: {exc}")
+            return None
+        return target
+
+    def discard_recovery(self) -> None:
+        try:
+            self.recovery_file.unlink()
+        except FileNotFoundError:
+            pass
+        except OSError as exc:
+            self.sigMessage.emit(f"recovery copy: {exc}")
+
+    def stop_autosave(self) -> None:
+        self._autosave_timer.stop()
+
+    # -- import / export -------------------------------------------------------------------
+    def import_ros_map(self, path: str | Path | None = None) -> bool:
+        """Load a map_server YAML as the scenario's raster layer (one undoable edit)."""
+        if path is None:
+            path = self.dialogs.open_path("Import ROS map", ROS_MAP_FILTER)
+            if path is None:
+                return False
+        from sim.rosmap import load_ros_map
+
+        try:
+            raster = load_ros_map(path)
+            self.editor.set_raster(raster)
+        except ValueError as exc:
+            self._error(f"import ROS map: {exc}")
+            return False
+        self.sigMessage.emit(f"imported ROS map {Path(path).name}")
+        return True
+
+    def export_csv(self, path: str | Path | None = None) -> bool:
+        """The run so far, one row per kept step (columns: TRACE_COLUMNS)."""
+        if path is None:
+            path = self.dialogs.save_path("Export run as CSV", CSV_FILTER, "run.csv")
+            if path is None:
+                return False
+        trace = self.controller.timeline.trace
+        try:
+            with open(path, "w", newline="", encoding="utf-8") as fh:
+                writer = csv.writer(fh)
+                writer.writerow(TRACE_COLUMNS)
+                int_cols = {TRACE_COLUMNS.index(c) for c in ("index", "nn_choice", "trap_count",
+                                                             "collisions", "collided")}
+                for row in trace:
+                    writer.writerow([_cell(v, i in int_cols) for i, v in enumerate(row)])
+        except OSError as exc:
+            self._error(f"export CSV: {exc}")
+            return False
+        self.sigMessage.emit(f"exported {len(trace)} steps to {Path(path).name}")
+        return True
+
+    def export_png(self, path: str | Path | None = None, width_px: int = 1600) -> bool:
+        if self.map_view is None:
+            self._error("export PNG: no map view")
+            return False
+        if path is None:
+            path = self.dialogs.save_path("Export map as PNG", PNG_FILTER, "map.png")
+            if path is None:
+                return False
+        try:
+            self.map_view.export_png(str(path), width_px)
+        except (OSError, RuntimeError, ValueError) as exc:
+            self._error(f"export PNG: {exc}")
+            return False
+        if not Path(path).exists():
+            self._error(f"export PNG: nothing was written to {path}")
+            return False
+        self.sigMessage.emit(f"exported map to {Path(path).name}")
+        return True
+
+
+def _cell(value: float, as_int: bool) -> str:
+    if not math.isfinite(value):
+        return "" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return str(int(value)) if as_int else f"{value:.6g}"

@@ -1,0 +1,341 @@
+"""The FusionNav main window: map in the centre, live panels in docks, run and edit toolbars,
+timeline at the bottom, status bar with sim time / real-time factor / step rate / outcome.
+
+The window wires things together and owns no navigation logic: the SessionController runs the
+session, the MapEditor edits the scenario, FileActions does file I/O, each panel draws a step.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QAction, QActionGroup, QKeySequence
+from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QToolBar, QVBoxLayout, QWidget
+
+from app.controller import SessionController
+from app.file_actions import Dialogs, FileActions
+from app.map_editor import EditError, MapEditor
+from app.map_view import MapView
+from app.run_toolbar import RunToolbar
+from app.timeline_widget import TimelineWidget
+
+# (class name in app.panels, dock title, dock area)
+PANEL_SPECS: tuple[tuple[str, str, Qt.DockWidgetArea], ...] = (
+    ("HistogramPanel", "Polar histogram", Qt.DockWidgetArea.RightDockWidgetArea),
+    ("NetworkPanel", "Network", Qt.DockWidgetArea.RightDockWidgetArea),
+    ("SensorsPanel", "Sensors", Qt.DockWidgetArea.RightDockWidgetArea),
+    ("AgpmPanel", "AGPM", Qt.DockWidgetArea.LeftDockWidgetArea),
+    ("LocalizationPanel", "Localisation", Qt.DockWidgetArea.LeftDockWidgetArea),
+    ("MetricsPanel", "Metrics", Qt.DockWidgetArea.LeftDockWidgetArea),
+    ("TrainingPanel", "Training", Qt.DockWidgetArea.BottomDockWidgetArea),
+    ("ParametersPanel", "Parameters", Qt.DockWidgetArea.BottomDockWidgetArea),
+)
+TOOL_LABELS = (("select", "Select/Move"), ("wall", "Wall"), ("box", "Box"),
+               ("polygon", "Polygon"), ("circle", "Circle"), ("human", "Human"),
+               ("human_path", "Human path"), ("trap_U", "U trap"), ("trap_box", "Box canyon"),
+               ("trap_V", "V trap"), ("gps", "GPS receiver"), ("start", "Start"),
+               ("goal", "Goal"))
+
+
+def load_panel_classes() -> dict[str, type]:
+    """The panel classes app.panels offers (a panel that fails to import is left out)."""
+    found: dict[str, type] = {}
+    try:
+        panels = importlib.import_module("app.panels")
+    except ImportError:
+        return found
+    for name, _title, _area in PANEL_SPECS:
+        cls = getattr(panels, name, None)
+        if cls is not None:
+            found[name] = cls
+    return found
+
+
+class PanelBinding:
+    """Binds one panel to the controller: sigStep -> set_step, sigReset -> clear,
+    sigMetrics -> set_metrics. A panel that raises is reported through sigError, not fatal."""
+
+    def __init__(self, name: str, panel: Any, controller: SessionController) -> None:
+        self.name, self.panel, self.controller = name, panel, controller
+        self.last_index: int | None = None  # index of the last record the panel accepted
+        self._connections: list[tuple[Any, Any]] = []
+        if callable(getattr(panel, "set_step", None)):
+            self._connect(controller.sigStep, self.on_step)
+        if callable(getattr(panel, "clear", None)):
+            self._connect(controller.sigReset, self.on_reset)
+        if callable(getattr(panel, "set_metrics", None)):
+            self._connect(controller.sigMetrics, self.on_metrics)
+
+    def _connect(self, signal: Any, slot: Any) -> None:
+        signal.connect(slot)
+        self._connections.append((signal, slot))
+
+    def on_step(self, record: Any) -> None:
+        try:
+            self.panel.set_step(record)
+        except Exception as exc:  # a panel bug must not stop the run or the other panels
+            self.controller.sigError.emit(f"{self.name}: {exc}")
+            return
+        self.last_index = int(record.index)
+
+    def on_reset(self, _scenario: Any) -> None:
+        self.last_index = None
+        try:
+            self.panel.clear()
+        except Exception as exc:
+            self.controller.sigError.emit(f"{self.name}: {exc}")
+
+    def on_metrics(self, metrics: Any) -> None:
+        try:
+            self.panel.set_metrics(metrics)
+        except Exception as exc:
+            self.controller.sigError.emit(f"{self.name}: {exc}")
+
+    def cleanup(self) -> None:
+        for signal, slot in self._connections:
+            try:
+                signal.disconnect(slot)
+            except (RuntimeError, TypeError):
+                pass
+        self._connections.clear()
+        cleanup = getattr(self.panel, "cleanup", None)
+        if callable(cleanup):
+            cleanup()
+
+
+class MainWindow(QMainWindow):
+    """The application window. `dialogs` is injectable (tests pass ScriptedDialogs)."""
+
+    def __init__(self, controller: SessionController | None = None,
+                 dialogs: Dialogs | None = None, recovery_file: Any = None,
+                 autosave_interval_ms: int = 30_000, panel_classes: dict[str, type] | None = None
+                 ) -> None:
+        super().__init__()
+        self.setWindowTitle("FusionNav")
+        self.resize(1600, 1000)
+        self.controller = controller if controller is not None else SessionController(self)
+        self.dialogs = dialogs if dialogs is not None else Dialogs(self)
+        self.map_view = MapView()
+        self.map_view.set_timeline(self.controller.timeline)
+        self.editor = MapEditor(self.controller, self.map_view, self)
+        self.file_actions = FileActions(self.controller, self.editor, self.map_view, self.dialogs,
+                                        recovery_file, autosave_interval_ms, self)
+        self.run_toolbar = RunToolbar(self.controller, self)
+        self.addToolBar(self.run_toolbar)
+        self.timeline_widget = TimelineWidget(self.controller)
+        central = QWidget()
+        layout = QVBoxLayout(central)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.map_view, 1)
+        layout.addWidget(self.timeline_widget)
+        self.setCentralWidget(central)
+        self._build_status_bar()
+        self.panels: dict[str, Any] = {}
+        self.docks: dict[str, QDockWidget] = {}
+        self.bindings: dict[str, PanelBinding] = {}
+        self._build_menus_and_tools()
+        self._build_panels(panel_classes if panel_classes is not None else load_panel_classes())
+        self._shown_scenario: Any = None
+        c = self.controller
+        c.sigReset.connect(self._on_reset)
+        c.sigStep.connect(self.map_view.set_step)
+        c.sigError.connect(self._on_error)
+        c.sigStats.connect(self._on_stats)
+        c.sigRunStateChanged.connect(self._on_state)
+        c.sigScenarioEdited.connect(self._update_title)
+        self.editor.sigMessage.connect(self.show_message)
+        self.file_actions.sigMessage.connect(self.show_message)
+        self.file_actions.sigPathChanged.connect(lambda _p: self._update_title())
+        self._closing_done = False
+
+    # -- construction ----------------------------------------------------------------------
+    def _build_status_bar(self) -> None:
+        bar = self.statusBar()
+        self.status_time = QLabel("t = 0.0 s")
+        self.status_rtf = QLabel("RTF -")
+        self.status_rate = QLabel("- steps/s")
+        self.status_outcome = QLabel("idle")
+        self.status_message = QLabel("")
+        self.status_message.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        bar.addWidget(self.status_message, 1)
+        for label in (self.status_time, self.status_rtf, self.status_rate, self.status_outcome):
+            label.setMinimumWidth(110)
+            bar.addPermanentWidget(label)
+
+    def _action(self, menu: Any, text: str, slot: Any, shortcut: Any = None) -> QAction:
+        action = QAction(text, self)
+        if shortcut is not None:
+            action.setShortcut(QKeySequence(shortcut))
+        action.triggered.connect(lambda _checked=False: slot())
+        menu.addAction(action)
+        return action
+
+    def _build_menus_and_tools(self) -> None:
+        fa = self.file_actions
+        file_menu = self.menuBar().addMenu("&File")
+        self._action(file_menu, "&New", fa.new_scenario, QKeySequence.StandardKey.New)
+        self._action(file_menu, "&Open...", fa.open_scenario, QKeySequence.StandardKey.Open)
+        self._action(file_menu, "&Save", fa.save, QKeySequence.StandardKey.Save)
+        self._action(file_menu, "Save &as...", fa.save_as, QKeySequence.StandardKey.SaveAs)
+        file_menu.addSeparator()
+        self._action(file_menu, "Import ROS map...", fa.import_ros_map)
+        self._action(file_menu, "Export run as CSV...", fa.export_csv)
+        self._action(file_menu, "Export map as PNG...", fa.export_png)
+        file_menu.addSeparator()
+        self._action(file_menu, "&Quit", self.close, QKeySequence.StandardKey.Quit)
+
+        edit_menu = self.menuBar().addMenu("&Edit")
+        self.action_undo = self._action(edit_menu, "&Undo", self._guarded(self.editor.undo),
+                                        QKeySequence.StandardKey.Undo)
+        self.action_redo = self._action(edit_menu, "&Redo", self._guarded(self.editor.redo),
+                                        QKeySequence.StandardKey.Redo)
+        self.editor.undo_stack.canUndoChanged.connect(self.action_undo.setEnabled)
+        self.editor.undo_stack.canRedoChanged.connect(self.action_redo.setEnabled)
+        self.action_undo.setEnabled(False)
+        self.action_redo.setEnabled(False)
+        edit_menu.addSeparator()
+        self._action(edit_menu, "Delete selection", self._guarded(self.editor.delete),
+                     QKeySequence.StandardKey.Delete)
+        self._action(edit_menu, "Rotate selection +15°",
+                     self._guarded(lambda: self.editor.rotate(angle_deg=15.0)), "Ctrl+]")
+        self._action(edit_menu, "Rotate selection -15°",
+                     self._guarded(lambda: self.editor.rotate(angle_deg=-15.0)), "Ctrl+[")
+        self._action(edit_menu, "Finish polygon", self._guarded(self.editor.finish_polygon),
+                     "Return")
+
+        tools = QToolBar("Edit tools", self)
+        tools.setObjectName("EditToolbar")
+        self.tool_group = QActionGroup(self)
+        self.tool_actions: dict[str, QAction] = {}
+        for tool, label in TOOL_LABELS:
+            action = QAction(label, self)
+            action.setCheckable(True)
+            action.triggered.connect(lambda _c=False, t=tool: self.editor.set_tool(t))
+            self.tool_group.addAction(action)
+            tools.addAction(action)
+            self.tool_actions[tool] = action
+        self.tool_actions["select"].setChecked(True)
+        self.addToolBarBreak()
+        self.addToolBar(tools)
+        self.edit_toolbar = tools
+
+        run_menu = self.menuBar().addMenu("&Run")
+        for action in (self.run_toolbar.action_step, self.run_toolbar.action_run,
+                       self.run_toolbar.action_pause, self.run_toolbar.action_toggle,
+                       self.run_toolbar.action_reset, self.run_toolbar.action_stop):
+            run_menu.addAction(action)
+        self.view_menu = self.menuBar().addMenu("&View")
+        self._action(self.view_menu, "Fit map", self.map_view.fit_bounds, "F")
+        self.view_menu.addSeparator()
+
+    def _guarded(self, fn: Any) -> Any:
+        def run() -> None:
+            try:
+                fn()
+            except EditError as exc:
+                self.show_message(str(exc))
+        return run
+
+    def _build_panels(self, classes: dict[str, type]) -> None:
+        for name, title, area in PANEL_SPECS:
+            cls = classes.get(name)
+            if cls is None:
+                continue
+            try:
+                panel = cls()
+            except Exception as exc:  # report, and build the rest
+                self.show_message(f"{name}: could not be created: {exc}")
+                continue
+            dock = QDockWidget(title, self)
+            dock.setObjectName(f"dock_{name}")
+            dock.setWidget(panel)
+            self.addDockWidget(area, dock)
+            self.view_menu.addAction(dock.toggleViewAction())
+            self.panels[name] = panel
+            self.docks[name] = dock
+            self.bindings[name] = PanelBinding(name, panel, self.controller)
+        params = self.panels.get("ParametersPanel")
+        if params is not None and hasattr(params, "sigParametersChanged"):
+            params.sigParametersChanged.connect(self.controller.set_parameters)
+        training = self.panels.get("TrainingPanel")
+        if training is not None and hasattr(training, "sigWeightsReady"):
+            training.sigWeightsReady.connect(self.controller.load_network)
+        # Tabify the bottom docks so the map keeps its height.
+        bottom = [self.docks[n] for n in ("TrainingPanel", "ParametersPanel") if n in self.docks]
+        if len(bottom) == 2:
+            self.tabifyDockWidget(bottom[0], bottom[1])
+        for dock in bottom:
+            dock.hide()  # editing tools, opened from the View menu
+
+    # -- scenario ----------------------------------------------------------------------------
+    def load_scenario(self, scenario: Any) -> None:
+        """Show `scenario` (used at start-up; File > Open goes through FileActions)."""
+        self.controller.load_scenario(scenario)
+        self.editor.undo_stack.clear()
+
+    def _on_reset(self, scenario: Any) -> None:
+        fit = scenario is not self._shown_scenario
+        self.map_view.set_scenario(scenario, fit=fit)
+        self.map_view.clear_live()
+        if fit:
+            params = self.panels.get("ParametersPanel")
+            if params is not None and hasattr(params, "set_scenario"):
+                params.set_scenario(scenario)
+        self._shown_scenario = scenario
+        self._update_title()
+
+    def _update_title(self) -> None:
+        mark = "*" if self.controller.modified else ""
+        self.setWindowTitle(f"FusionNav - {self.file_actions.display_name}{mark}")
+
+    # -- status ------------------------------------------------------------------------------
+    def show_message(self, text: str) -> None:
+        self.status_message.setText(text)
+
+    def _on_error(self, text: str) -> None:
+        self.status_message.setText(f"error: {text}")
+        self.dialogs.error("FusionNav", text)
+
+    def _on_stats(self, stats: dict[str, Any]) -> None:
+        self.status_time.setText(f"t = {stats['sim_time_s']:.1f} s")
+        rtf = stats["real_time_factor"]
+        self.status_rtf.setText(f"RTF {rtf:.1f}x" if rtf > 0 else "RTF -")
+        rate = stats["step_rate_hz"]
+        self.status_rate.setText(f"{rate:.0f} steps/s" if rate > 0 else "- steps/s")
+        outcome = stats["outcome"]
+        self.status_outcome.setText(stats["state"] if outcome == "running" else outcome)
+
+    def _on_state(self, state: str) -> None:
+        last = self.controller.timeline.last
+        outcome = last.outcome if last is not None else "running"
+        self.status_outcome.setText(state if outcome == "running" else outcome)
+        self.edit_toolbar.setEnabled(state != "running")
+
+    # -- closing -----------------------------------------------------------------------------
+    def closeEvent(self, event: Any) -> None:  # noqa: N802 - Qt override
+        self.controller.pause()
+        if not self.file_actions.maybe_discard():
+            event.ignore()
+            return
+        self.cleanup()
+        event.accept()
+
+    def cleanup(self) -> None:
+        """Disconnect panels and stop timers (idempotent)."""
+        if self._closing_done:
+            return
+        self._closing_done = True
+        self.controller.shutdown()
+        self.file_actions.stop_autosave()
+        for binding in self.bindings.values():
+            binding.cleanup()
+        self.run_toolbar.cleanup()
+        self.timeline_widget.cleanup()
+        for signal, slot in ((self.controller.sigStep, self.map_view.set_step),
+                             (self.controller.sigReset, self._on_reset)):
+            try:
+                signal.disconnect(slot)
+            except (RuntimeError, TypeError):
+                pass

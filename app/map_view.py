@@ -1,0 +1,518 @@
+"""The map: pyqtgraph items for the scenario (static layer) and the live run (dynamic layer).
+
+Static obstacles are drawn as ONE filled QGraphicsPathItem built from all outlines at once
+(NaN breaks between shapes), so a world with thousands of obstacles is one item. While the
+editor drags an object, that object is left out of the batch (rebuilt once at drag start) and
+drawn by a small overlay item that alone is updated on every mouse move.
+
+Coordinates are world metres, x right, y up (the ViewBox keeps aspect 1:1).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen
+from PySide6.QtWidgets import QGraphicsPathItem
+
+CIRCLE_VERTICES = 32  # circles are drawn as regular 32-gons
+TRAIL_TRUE = "#1f77b4"
+TRAIL_DR = "#ff7f0e"
+TRAIL_FUSED = "#2ca02c"
+OBSTACLE_FILL = QColor(90, 90, 100, 200)
+OBSTACLE_EDGE = QColor(40, 40, 50)
+DRAG_FILL = QColor(230, 140, 30, 170)
+SELECT_PEN = "#d62728"
+
+
+# -- geometry for drawing -------------------------------------------------------------------
+def circle_points(x_m: float, y_m: float, radius_m: float, n: int = CIRCLE_VERTICES) -> np.ndarray:
+    """Shape (n + 1, 2): a closed regular n-gon approximating the circle."""
+    t = np.linspace(0.0, 2.0 * math.pi, n + 1)
+    return np.column_stack([x_m + radius_m * np.cos(t), y_m + radius_m * np.sin(t)])
+
+
+def wall_points(x0: float, y0: float, x1: float, y1: float, thickness_m: float) -> np.ndarray:
+    """Shape (5, 2): the closed rectangle of a thick wall centred on the segment p0-p1."""
+    dx, dy = x1 - x0, y1 - y0
+    length = math.hypot(dx, dy)
+    if length < 1e-12:
+        nx, ny = 0.0, 1.0
+    else:
+        nx, ny = -dy / length, dx / length
+    h = 0.5 * max(thickness_m, 0.0)
+    return np.array([[x0 + nx * h, y0 + ny * h], [x1 + nx * h, y1 + ny * h],
+                     [x1 - nx * h, y1 - ny * h], [x0 - nx * h, y0 - ny * h],
+                     [x0 + nx * h, y0 + ny * h]])
+
+
+def polygon_points(points: Iterable[Sequence[float]]) -> np.ndarray:
+    """Shape (N + 1, 2): the polygon's vertices, closed."""
+    arr = np.asarray(list(points), dtype=float).reshape(-1, 2)
+    if arr.shape[0] == 0:
+        return arr
+    return np.vstack([arr, arr[:1]])
+
+
+def trap_wall_list(trap: Any) -> list[tuple[float, float, float, float]]:
+    """The trap prefab's walls as (x0, y0, x1, y1) segments (sim.traps is the geometry's owner)."""
+    from sim.traps import trap_walls
+
+    return [(w.x0_m, w.y0_m, w.x1_m, w.y1_m) for w in trap_walls(trap)]
+
+
+def outlines_of(obj: Any) -> list[np.ndarray]:
+    """Closed outlines (each (N, 2)) of one scenario object: obstacle, trap prefab."""
+    if hasattr(obj, "radius_m") and hasattr(obj, "x_m") and not hasattr(obj, "kind"):
+        return [circle_points(obj.x_m, obj.y_m, obj.radius_m)]
+    if hasattr(obj, "points"):
+        return [polygon_points(obj.points)]
+    if hasattr(obj, "x0_m"):
+        return [wall_points(obj.x0_m, obj.y0_m, obj.x1_m, obj.y1_m, obj.thickness_m)]
+    if hasattr(obj, "kind") and hasattr(obj, "depth_m"):
+        return [wall_points(*w, obj.thickness_m) for w in trap_wall_list(obj)]
+    raise TypeError(f"obstacle: cannot draw a {type(obj).__name__}")
+
+
+def concat_with_breaks(shapes: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) arrays of all shapes joined with NaN breaks (for connect='finite')."""
+    if not shapes:
+        return np.zeros(0), np.zeros(0)
+    parts = []
+    nan_row = np.full((1, 2), np.nan)
+    for shape in shapes:
+        parts.append(shape)
+        parts.append(nan_row)
+    joined = np.vstack(parts)
+    return joined[:, 0], joined[:, 1]
+
+
+def shapes_path(shapes: Sequence[np.ndarray]) -> QPainterPath:
+    """One QPainterPath with a closed subpath per shape."""
+    x, y = concat_with_breaks(shapes)
+    if x.size == 0:
+        return QPainterPath()
+    path = pg.arrayToQPath(x, y, connect="finite")
+    path.setFillRule(Qt.FillRule.WindingFill)
+    return path
+
+
+def covariance_ellipse(x_m: float, y_m: float, cov_xy: np.ndarray, n_sigma: float = 2.0,
+                       n: int = 48) -> np.ndarray:
+    """Shape (n + 1, 2): the n_sigma ellipse of a (2, 2) position covariance."""
+    cov = np.asarray(cov_xy, dtype=float)[:2, :2]
+    if not np.all(np.isfinite(cov)):
+        return np.zeros((0, 2))
+    cov = 0.5 * (cov + cov.T)
+    eigval, eigvec = np.linalg.eigh(cov)
+    eigval = np.clip(eigval, 0.0, None)
+    t = np.linspace(0.0, 2.0 * math.pi, n + 1)
+    unit = np.vstack([np.cos(t), np.sin(t)])  # (2, n+1)
+    pts = eigvec @ (n_sigma * np.sqrt(eigval)[:, None] * unit)
+    return np.column_stack([x_m + pts[0], y_m + pts[1]])
+
+
+def sonar_cone_shapes(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
+                      ranges_m: Sequence[float], cone_rad: float, max_range_m: float,
+                      offset_m: float, n_arc: int = 8) -> list[np.ndarray]:
+    """One closed wedge (n_arc + 3, 2) per sonar, out to its reading (max range when no echo)."""
+    shapes = []
+    for angle, rng in zip(angles_rad, ranges_m, strict=False):
+        a = heading_rad + angle
+        ox, oy = x_m + offset_m * math.cos(a), y_m + offset_m * math.sin(a)
+        r = max_range_m if not math.isfinite(rng) else min(rng, max_range_m)
+        arc = a + np.linspace(-0.5 * cone_rad, 0.5 * cone_rad, n_arc)
+        pts = np.vstack([[ox, oy], np.column_stack([ox + r * np.cos(arc), oy + r * np.sin(arc)]),
+                         [ox, oy]])
+        shapes.append(pts)
+    return shapes
+
+
+def beam_segments(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
+                  ranges_m: Sequence[float], max_range_m: float,
+                  offset_m: float) -> tuple[list[np.ndarray], np.ndarray]:
+    """IR beams: one (2, 2) segment per sensor, and the (K, 2) hit points of finite readings."""
+    segments, hits = [], []
+    for angle, rng in zip(angles_rad, ranges_m, strict=False):
+        a = heading_rad + angle
+        ox, oy = x_m + offset_m * math.cos(a), y_m + offset_m * math.sin(a)
+        r = max_range_m if not math.isfinite(rng) else min(rng, max_range_m)
+        end = (ox + r * math.cos(a), oy + r * math.sin(a))
+        segments.append(np.array([[ox, oy], end]))
+        if math.isfinite(rng):
+            hits.append(end)
+    return segments, np.asarray(hits, dtype=float).reshape(-1, 2)
+
+
+def _heat_lut() -> np.ndarray:
+    """Shape (16, 4) uint8: certainty 0..15; 0 is transparent so the map shows through."""
+    lut = pg.colormap.get("inferno").getLookupTable(0.15, 1.0, nPts=16, alpha=True)
+    lut = np.asarray(lut, dtype=np.ubyte).copy()
+    lut[:, 3] = np.linspace(0, 200, 16).astype(np.ubyte)
+    lut[0, 3] = 0
+    return lut
+
+
+class MapViewBox(pg.ViewBox):
+    """A ViewBox that offers mouse clicks/drags to an editing handler before panning."""
+
+    def __init__(self) -> None:
+        super().__init__(lockAspect=True)
+        self.handler: Any = None  # object with mouse_click(ev, xy) / mouse_drag(ev, xy) -> bool
+
+    def mouseClickEvent(self, ev: Any) -> None:  # noqa: N802 - Qt override
+        if self.handler is not None:
+            xy = self.mapSceneToView(ev.scenePos())
+            if self.handler.mouse_click(ev, (xy.x(), xy.y())):
+                ev.accept()
+                return
+        super().mouseClickEvent(ev)
+
+    def mouseDragEvent(self, ev: Any, axis: Any = None) -> None:  # noqa: N802 - Qt override
+        if self.handler is not None and ev.button() == Qt.MouseButton.LeftButton:
+            xy = self.mapSceneToView(ev.scenePos())
+            if self.handler.mouse_drag(ev, (xy.x(), xy.y())):
+                ev.accept()
+                return
+        super().mouseDragEvent(ev, axis)
+
+
+class MapView(pg.PlotWidget):
+    """Map of the scenario and the live run. `set_scenario(s)`, `set_step(record)`, `clear_live()`."""
+
+    def __init__(self, parent: Any = None) -> None:
+        self.view_box = MapViewBox()
+        super().__init__(parent=parent, viewBox=self.view_box)
+        self.setBackground("w")
+        plot = self.getPlotItem()
+        plot.setLabel("bottom", "x", units="m")
+        plot.setLabel("left", "y", units="m")
+        plot.showGrid(x=True, y=True, alpha=0.15)
+        self.scenario: Any = None
+        self.timeline: Any = None
+        self.robot_params: Any = None
+        self.last_record: Any = None
+        self._excluded: tuple[str, int] | None = None  # object left out of the batch while dragged
+        self._static_shapes_count = 0
+
+        # Static layer.
+        self.raster_item = pg.ImageItem()
+        self.raster_item.setZValue(-20)
+        self.raster_item.setLookupTable(np.array([[255, 255, 255, 0], [60, 60, 70, 255]],
+                                                 dtype=np.ubyte))
+        self.bounds_item = pg.PlotDataItem(pen=pg.mkPen("#444", width=2))
+        self.obstacles_item = QGraphicsPathItem()
+        self.obstacles_item.setBrush(QBrush(OBSTACLE_FILL))
+        pen = QPen(OBSTACLE_EDGE)
+        pen.setCosmetic(True)
+        self.obstacles_item.setPen(pen)
+        self.obstacles_item.setZValue(-5)
+        self.drag_item = QGraphicsPathItem()
+        self.drag_item.setBrush(QBrush(DRAG_FILL))
+        drag_pen = QPen(QColor(160, 80, 0))
+        drag_pen.setCosmetic(True)
+        self.drag_item.setPen(drag_pen)
+        self.drag_item.setZValue(-4)
+        self.selection_item = pg.PlotDataItem(pen=pg.mkPen(SELECT_PEN, width=2, style=Qt.PenStyle.DashLine),
+                                              connect="finite")
+        self.human_paths_item = pg.PlotDataItem(pen=pg.mkPen("#9467bd", width=1,
+                                                             style=Qt.PenStyle.DotLine),
+                                                symbol="o", symbolSize=5, symbolBrush="#9467bd",
+                                                symbolPen=None, connect="finite")
+        self.gps_item = pg.ScatterPlotItem(symbol="s", size=11, brush=pg.mkBrush("#17becf"),
+                                           pen=pg.mkPen("#0b5f66"), name="GPS receivers")
+        self.start_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=2), symbol="t1",
+                                          symbolSize=1, connect="finite")
+        self.start_marker = pg.ScatterPlotItem(symbol="o", size=12, brush=pg.mkBrush("#2ca02c"),
+                                               pen=pg.mkPen("k"), name="start")
+        self.goal_item = pg.ScatterPlotItem(symbol="star", size=18, brush=pg.mkBrush("#ffd700"),
+                                            pen=pg.mkPen("k"), name="goal")
+        self.goal_tolerance_item = pg.PlotDataItem(pen=pg.mkPen("#b8a000", width=1,
+                                                                style=Qt.PenStyle.DashLine))
+        # Live layer.
+        self.heat_item = pg.ImageItem()
+        self.heat_item.setLookupTable(_heat_lut())
+        self.heat_item.setZValue(-10)
+        self.window_outline_item = pg.PlotDataItem(pen=pg.mkPen("#e377c2", width=1))
+        self.sonar_item = pg.PlotDataItem(pen=pg.mkPen(31, 119, 180, 110), connect="finite",
+                                          fillLevel=None)
+        self.ir_item = pg.PlotDataItem(pen=pg.mkPen(214, 39, 40, 170, width=2), connect="finite")
+        self.hits_item = pg.ScatterPlotItem(symbol="x", size=7, pen=pg.mkPen("#d62728"),
+                                            brush=None)
+        self.trail_true = pg.PlotDataItem(pen=pg.mkPen(TRAIL_TRUE, width=2), name="true trail")
+        self.trail_dr = pg.PlotDataItem(pen=pg.mkPen(TRAIL_DR, width=1.5,
+                                                     style=Qt.PenStyle.DashLine),
+                                        name="dead reckoning")
+        self.trail_fused = pg.PlotDataItem(pen=pg.mkPen(TRAIL_FUSED, width=1.5), name="fused estimate")
+        self.robot_true_item = pg.PlotDataItem(pen=pg.mkPen("#1f77b4", width=2), connect="finite")
+        self.robot_est_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=2,
+                                                           style=Qt.PenStyle.DashLine),
+                                              connect="finite")
+        self.cov_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=1))
+        self.humans_item = pg.ScatterPlotItem(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
+                                              pen=pg.mkPen("#5b3c88"), name="humans")
+        self.virtual_goal_item = pg.ScatterPlotItem(symbol="d", size=14, brush=pg.mkBrush("#ff7f0e"),
+                                                    pen=pg.mkPen("k"), name="virtual goal")
+        self.trap_point_item = pg.ScatterPlotItem(symbol="x", size=16, pen=pg.mkPen("#d62728", width=3),
+                                                  name="trap point")
+        self.steer_item = pg.PlotDataItem(pen=pg.mkPen("#8c564b", width=2))
+
+        for item in (self.raster_item, self.bounds_item, self.obstacles_item, self.drag_item,
+                     self.human_paths_item, self.heat_item, self.window_outline_item,
+                     self.sonar_item, self.ir_item, self.hits_item, self.trail_true,
+                     self.trail_dr, self.trail_fused, self.goal_tolerance_item, self.gps_item,
+                     self.start_item, self.start_marker, self.goal_item, self.humans_item,
+                     self.cov_item, self.robot_true_item, self.robot_est_item, self.steer_item,
+                     self.virtual_goal_item, self.trap_point_item, self.selection_item):
+            self.addItem(item)
+        self._build_legend()
+
+    def _build_legend(self) -> None:
+        legend = self.getPlotItem().addLegend(offset=(10, 10), labelTextSize="8pt")
+        legend.setBrush(pg.mkBrush(255, 255, 255, 200))
+        sample_obstacle = pg.PlotDataItem(pen=pg.mkPen(OBSTACLE_EDGE), fillLevel=0,
+                                          fillBrush=pg.mkBrush(OBSTACLE_FILL))
+        legend.addItem(sample_obstacle, "obstacles")
+        for item, name in ((self.robot_true_item, "true pose"),
+                           (self.robot_est_item, "estimate (2σ ellipse)"),
+                           (self.trail_true, "true trail"), (self.trail_dr, "dead reckoning"),
+                           (self.trail_fused, "fused estimate"),
+                           (self.sonar_item, "sonar cones"), (self.ir_item, "IR beams"),
+                           (self.goal_item, "goal"), (self.virtual_goal_item, "virtual goal"),
+                           (self.trap_point_item, "trap point"), (self.humans_item, "humans"),
+                           (self.gps_item, "GPS receivers"),
+                           (self.window_outline_item, "active window")):
+            legend.addItem(item, name)
+        self.legend = legend
+
+    # -- static layer ----------------------------------------------------------------------
+    def set_scenario(self, scenario: Any, fit: bool = False) -> None:
+        """Draw the scenario's static content; `fit` zooms to its bounds."""
+        self.scenario = scenario
+        self.robot_params = scenario.nav.robot if scenario is not None else None
+        self.redraw_static()
+        if fit and scenario is not None:
+            self.fit_bounds()
+
+    def fit_bounds(self) -> None:
+        xmin, ymin, xmax, ymax = self.scenario.bounds_m
+        self.view_box.setRange(xRange=(xmin, xmax), yRange=(ymin, ymax), padding=0.03)
+
+    def static_shapes(self, exclude: tuple[str, int] | None = None) -> list[np.ndarray]:
+        """All obstacle and trap outlines of the scenario, leaving out `exclude` = (list, index)."""
+        shapes: list[np.ndarray] = []
+        s = self.scenario
+        for i, obstacle in enumerate(s.obstacles):
+            if exclude != ("obstacles", i):
+                shapes.extend(outlines_of(obstacle))
+        for i, trap in enumerate(s.traps):
+            if exclude != ("traps", i):
+                shapes.extend(outlines_of(trap))
+        return shapes
+
+    def redraw_static(self) -> None:
+        s = self.scenario
+        if s is None:
+            for item in (self.bounds_item, self.human_paths_item, self.goal_tolerance_item,
+                         self.start_item):
+                item.setData([], [])
+            self.obstacles_item.setPath(QPainterPath())
+            self.gps_item.setData([], [])
+            self.goal_item.setData([], [])
+            self.start_marker.setData([], [])
+            self.raster_item.clear()
+            return
+        xmin, ymin, xmax, ymax = s.bounds_m
+        self.bounds_item.setData([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin])
+        shapes = self.static_shapes(self._excluded)
+        self._static_shapes_count = len(shapes)
+        self.obstacles_item.setPath(shapes_path(shapes))
+        self._draw_raster()
+        self._draw_humans_static()
+        self._draw_markers()
+
+    def _draw_raster(self) -> None:
+        raster = self.scenario.raster
+        if raster is None:
+            self.raster_item.clear()
+            self.raster_item.setVisible(False)
+            return
+        occupied = np.asarray(raster.occupied, dtype=np.ubyte)
+        rows, cols = occupied.shape
+        ox, oy = raster.origin_xy[0], raster.origin_xy[1]
+        # ImageItem's default axis order is image[x, y]; row 0 is the lowest y, as in the view.
+        self.raster_item.setImage(occupied.T, levels=(0, 1), autoLevels=False)
+        self.raster_item.setRect(ox, oy, cols * raster.resolution_m, rows * raster.resolution_m)
+        self.raster_item.setVisible(True)
+
+    def _draw_humans_static(self) -> None:
+        shapes = [np.asarray(h.path, dtype=float).reshape(-1, 2) for h in self.scenario.humans]
+        x, y = concat_with_breaks(shapes)
+        self.human_paths_item.setData(x, y, connect="finite")
+        self.set_humans(self._initial_human_positions(), [h.radius_m for h in self.scenario.humans])
+
+    def _initial_human_positions(self) -> np.ndarray:
+        pts = []
+        for human in self.scenario.humans:
+            try:
+                pts.append(tuple(human.position_at(0.0)))
+            except Exception:  # a half-edited human: show its first waypoint
+                pts.append(tuple(np.asarray(human.path, dtype=float).reshape(-1, 2)[0]))
+        return np.asarray(pts, dtype=float).reshape(-1, 2)
+
+    def set_humans(self, positions: np.ndarray, radii_m: Sequence[float]) -> None:
+        """positions (H, 2) [m]; drawn as discs of their true radius."""
+        pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+        radii = list(radii_m)[: pos.shape[0]]
+        radii += [0.25] * (pos.shape[0] - len(radii))
+        self.humans_item.setData(pos=pos, size=[2.0 * r for r in radii])
+
+    def _draw_markers(self) -> None:
+        s = self.scenario
+        gps = np.array([[g.x_m, g.y_m] for g in s.gps_receivers], dtype=float).reshape(-1, 2)
+        self.gps_item.setData(pos=gps)
+        start = s.start
+        arrow = 0.5
+        self.start_marker.setData(pos=[(start.x_m, start.y_m)])
+        self.start_item.setData([start.x_m, start.x_m + arrow * math.cos(start.heading_rad)],
+                                [start.y_m, start.y_m + arrow * math.sin(start.heading_rad)])
+        gx, gy = s.goal
+        self.goal_item.setData(pos=[(gx, gy)])
+        tol = circle_points(gx, gy, s.goal_tolerance_m)
+        self.goal_tolerance_item.setData(tol[:, 0], tol[:, 1])
+
+    # -- editor support --------------------------------------------------------------------
+    def begin_drag(self, ref: tuple[str, int]) -> None:
+        """Leave `ref` out of the static batch (rebuilt once) while it is dragged."""
+        self._excluded = ref
+        self.obstacles_item.setPath(shapes_path(self.static_shapes(ref)))
+
+    def update_drag(self, shapes: Sequence[np.ndarray]) -> None:
+        """Draw only the dragged object's outline(s) (cheap: called on every mouse move)."""
+        self.drag_item.setPath(shapes_path(list(shapes)))
+
+    def end_drag(self) -> None:
+        self._excluded = None
+        self.drag_item.setPath(QPainterPath())
+        if self.scenario is not None:
+            self.obstacles_item.setPath(shapes_path(self.static_shapes()))
+
+    def set_selection(self, shapes: Sequence[np.ndarray]) -> None:
+        x, y = concat_with_breaks(list(shapes))
+        self.selection_item.setData(x, y, connect="finite")
+
+    @property
+    def static_shape_count(self) -> int:
+        """Number of outlines in the obstacle batch (for tests and the benchmark)."""
+        return self._static_shapes_count if self._excluded is None else len(self.static_shapes(self._excluded))
+
+    def obstacle_path_bounds(self) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax) of the drawn obstacle batch."""
+        r = self.obstacles_item.path().boundingRect()
+        return (r.left(), r.top(), r.right(), r.bottom())
+
+    # -- live layer ------------------------------------------------------------------------
+    def set_timeline(self, timeline: Any) -> None:
+        self.timeline = timeline
+
+    def clear_live(self) -> None:
+        self.last_record = None
+        for item in (self.sonar_item, self.ir_item, self.trail_true, self.trail_dr,
+                     self.trail_fused, self.robot_true_item, self.robot_est_item, self.cov_item,
+                     self.window_outline_item, self.steer_item):
+            item.setData([], [])
+        self.hits_item.setData([], [])
+        self.virtual_goal_item.setData([], [])
+        self.trap_point_item.setData([], [])
+        self.heat_item.clear()
+        if self.scenario is not None:
+            self._draw_humans_static()
+
+    def set_step(self, record: Any) -> None:
+        """Show one StepRecord: robot, estimate, sensors, grid window, AGPM points, trails."""
+        self.last_record = record
+        tel = record.telemetry
+        robot = self.robot_params
+        pose = record.true_pose if record.true_pose is not None else (
+            tel.pose if tel is not None else None)
+        radius = robot.radius_m if robot is not None else 0.2
+        self._draw_robot(self.robot_true_item, record.true_pose, radius)
+        humans = np.asarray(record.human_positions, dtype=float).reshape(-1, 2)
+        radii = [h.radius_m for h in self.scenario.humans] if self.scenario is not None else []
+        self.set_humans(humans, radii)
+        self._draw_trails(record.index)
+        if tel is None or pose is None:
+            return
+        self._draw_robot(self.robot_est_item, tel.pose, radius)
+        ell = covariance_ellipse(tel.pose.x_m, tel.pose.y_m, tel.pose_covariance)
+        self.cov_item.setData(ell[:, 0], ell[:, 1])
+        if robot is not None:
+            frame = record.frame
+            cones = sonar_cone_shapes(pose.x_m, pose.y_m, pose.heading_rad, robot.sonar_angles_rad,
+                                      frame.sonar_range_m, robot.sonar_cone_rad,
+                                      robot.sonar_max_range_m, robot.sensor_offset_m)
+            x, y = concat_with_breaks(cones)
+            self.sonar_item.setData(x, y, connect="finite")
+            beams, hits = beam_segments(pose.x_m, pose.y_m, pose.heading_rad, robot.ir_angles_rad,
+                                        frame.ir_range_m, robot.ir_max_range_m,
+                                        robot.sensor_offset_m)
+            x, y = concat_with_breaks(beams)
+            self.ir_item.setData(x, y, connect="finite")
+            _, sonar_hits = beam_segments(pose.x_m, pose.y_m, pose.heading_rad,
+                                          robot.sonar_angles_rad, frame.sonar_range_m,
+                                          robot.sonar_max_range_m, robot.sensor_offset_m)
+            self.hits_item.setData(pos=np.vstack([hits, sonar_hits]))
+        self._draw_window(tel)
+        length = 0.6
+        self.steer_item.setData([tel.pose.x_m, tel.pose.x_m + length * math.cos(tel.theta_steer_rad)],
+                                [tel.pose.y_m, tel.pose.y_m + length * math.sin(tel.theta_steer_rad)])
+        self.virtual_goal_item.setData(pos=[tel.virtual_goal] if tel.virtual_goal is not None else [])
+        self.trap_point_item.setData(pos=[tel.trap_point] if tel.trap_point is not None else [])
+
+    def _draw_robot(self, item: pg.PlotDataItem, pose: Any, radius_m: float) -> None:
+        if pose is None:
+            item.setData([], [])
+            return
+        body = circle_points(pose.x_m, pose.y_m, radius_m, 24)
+        nose = np.array([[np.nan, np.nan], [pose.x_m, pose.y_m],
+                         [pose.x_m + radius_m * math.cos(pose.heading_rad),
+                          pose.y_m + radius_m * math.sin(pose.heading_rad)]])
+        pts = np.vstack([body, nose])
+        item.setData(pts[:, 0], pts[:, 1], connect="finite")
+
+    def _draw_window(self, tel: Any) -> None:
+        window = np.asarray(tel.grid_window)
+        if window.ndim != 2 or window.size == 0:
+            self.heat_item.clear()
+            self.window_outline_item.setData([], [])
+            return
+        rows, cols = window.shape
+        ox, oy = tel.grid_window_origin_m
+        cell = tel.grid_cell_m
+        self.heat_item.setImage(np.clip(window, 0, 15).T, levels=(0, 15), autoLevels=False)
+        self.heat_item.setRect(ox, oy, cols * cell, rows * cell)
+        w, h = cols * cell, rows * cell
+        self.window_outline_item.setData([ox, ox + w, ox + w, ox, ox], [oy, oy, oy + h, oy + h, oy])
+
+    def _draw_trails(self, index: int) -> None:
+        if self.timeline is None:
+            return
+        trace = self.timeline.trace_upto(index)
+        col = self.timeline.column
+        for item, prefix in ((self.trail_true, "true"), (self.trail_dr, "dr"),
+                             (self.trail_fused, "est")):
+            item.setData(trace[:, col(f"{prefix}_x_m")], trace[:, col(f"{prefix}_y_m")],
+                         connect="finite")
+
+    def export_png(self, path: str, width_px: int = 1600) -> None:
+        """Write the map (with trails) as a paper-style PNG figure (pyqtgraph ImageExporter)."""
+        from pyqtgraph.exporters import ImageExporter
+
+        exporter = ImageExporter(self.getPlotItem())
+        exporter.parameters()["width"] = int(width_px)
+        exporter.export(str(path))

@@ -1,0 +1,104 @@
+"""Small helpers shared by the live panels: colours, number formatting, a change cache.
+
+No navigation here: panels only show what a StepRecord / NavTelemetry carries.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+
+# One palette for all panels, readable on pyqtgraph's default dark background.
+COLOR_POD = (100, 160, 255)
+COLOR_SPOD = (255, 165, 40)
+COLOR_THRESHOLD = (230, 60, 60)
+COLOR_TARGET = (60, 210, 90)
+COLOR_STEER = (235, 90, 235)
+COLOR_HEADING = (200, 200, 200)
+COLOR_OCCUPIED = (230, 60, 60, 70)
+COLOR_BIT_ON = (230, 60, 60, 200)
+COLOR_INVALID = (230, 60, 60)
+COLOR_NO_ECHO = (140, 140, 140)
+COLOR_FUSED = (255, 165, 40)
+COLOR_DR = (100, 160, 255)
+COLOR_GPS = (60, 210, 90)
+
+AGPM_COLORS = {"goal": "#2ca02c", "avoid-trap": "#ff9f1a", "escape-trap": "#d62728"}
+
+
+def deg(angle_rad: float) -> float:
+    return math.degrees(angle_rad)
+
+
+def signed_deg_text(angle_deg: float) -> str:
+    """'+45 deg', '-10 deg', '0 deg': Table 1 style (sign = turn direction, + = CCW)."""
+    rounded = round(angle_deg, 1)
+    if rounded == 0:
+        return "0 deg"
+    text = f"{rounded:+.1f}".rstrip("0").rstrip(".")
+    return f"{text} deg"
+
+
+def fmt_float(value: float | None, digits: int = 2, unit: str = "") -> str:
+    """A number with a unit, '—' for None, 'inf'/'NaN' spelled out."""
+    if value is None:
+        return "—"
+    suffix = f" {unit}" if unit else ""
+    if math.isnan(value):
+        return "NaN"
+    if math.isinf(value):
+        return ("inf" if value > 0 else "-inf") + suffix
+    return f"{value:.{digits}f}{suffix}"
+
+
+def fmt_xy(point: tuple[float, float] | None, digits: int = 2) -> str:
+    if point is None:
+        return "—"
+    return f"({point[0]:.{digits}f}, {point[1]:.{digits}f}) m"
+
+
+def make_plot(title: str = "", x_label: str = "", y_label: str = "",
+              parent: Any = None) -> pg.PlotWidget:
+    """A PlotWidget with labelled axes, no mouse-menu clutter, grid on."""
+    plot = pg.PlotWidget(parent=parent, title=title)
+    plot.setMenuEnabled(False)
+    plot.showGrid(x=True, y=True, alpha=0.25)
+    for axis in ("left", "bottom"):
+        plot.getAxis(axis).enableAutoSIPrefix(False)  # "[m] (x0.001)" reads badly
+    if x_label:
+        plot.setLabel("bottom", x_label)
+    if y_label:
+        plot.setLabel("left", y_label)
+    return plot
+
+
+class ChangeCache:
+    """Remembers the last value drawn per key, so panels redraw only what changed."""
+
+    def __init__(self) -> None:
+        self._last: dict[str, Any] = {}
+
+    def changed(self, key: str, value: Any) -> bool:
+        """True (and remembers `value`) when it differs from the last one seen for `key`."""
+        missing = object()
+        old = self._last.get(key, missing)
+        if old is not missing and _same(old, value):
+            return False
+        self._last[key] = np.array(value, copy=True) if isinstance(value, np.ndarray) else value
+        return True
+
+    def clear(self) -> None:
+        self._last.clear()
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape
+                and bool(np.array_equal(a, b, equal_nan=a.dtype.kind == "f")))
+    try:
+        return bool(a == b) and type(a) is type(b)
+    except (TypeError, ValueError):
+        return False

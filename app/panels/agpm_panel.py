@@ -1,0 +1,163 @@
+"""AGPM panel: trap-recovery state of one step and a log of mode transitions (paper 3.4).
+
+Shows the mode (goal / avoid-trap / escape-trap) in its colour, the trap count, the accumulated
+direction error against the "trapped" threshold (AgpmParams.trap_direction_error_deg, 150 deg)
+as a gauge, the distance from the estimated pose to the virtual goal and the saved trap point.
+Transitions are detected from successive records: only a record with an index above the last
+one seen is compared with its predecessor (scrubbing back shows old steps without logging).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import pyqtgraph as pg
+from PySide6.QtWidgets import QFormLayout, QLabel, QPlainTextEdit, QVBoxLayout, QWidget
+
+from app.panels._common import AGPM_COLORS, COLOR_THRESHOLD, fmt_xy
+from nav.params import AgpmParams
+
+MAX_LOG_LINES = 500  # the log is a QPlainTextEdit with a block limit: memory stays bounded
+
+
+@dataclass(frozen=True)
+class Transition:
+    index: int
+    time_s: float
+    before: str
+    after: str
+    trap_count: int
+
+    def text(self) -> str:
+        return (f"t = {self.time_s:7.1f} s  step {self.index:6d}:  {self.before} → {self.after}"
+                f"  (traps {self.trap_count})")
+
+
+class AgpmPanel(QWidget):
+    """Entry points: set_step(record), set_params(agpm), clear()."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.threshold_deg = AgpmParams().trap_direction_error_deg
+        self.transitions: list[Transition] = []
+        self._last_index: int | None = None
+        self._last_mode: str | None = None
+        self._last_traps = 0
+
+        self.mode_label = QLabel("—")
+        self.mode_label.setStyleSheet(_mode_style(None))
+        self.trap_count_label = QLabel("—")
+        self.virtual_goal_label = QLabel("—")
+        self.trap_point_label = QLabel("—")
+        self.error_label = QLabel("—")
+
+        self.gauge = pg.PlotWidget()
+        self.gauge.setMenuEnabled(False)
+        self.gauge.setMouseEnabled(x=False, y=False)
+        self.gauge.hideAxis("left")
+        self.gauge.setLabel("bottom", "accumulated direction error [deg]")
+        self.gauge.getAxis("bottom").enableAutoSIPrefix(False)
+        self.gauge.setFixedHeight(80)
+        self.error_bar = pg.BarGraphItem(x0=[0.0], y=[0.0], width=[0.0], height=0.8,
+                                         brush=pg.mkBrush(255, 165, 40), pen=pg.mkPen(None))
+        self.gauge.addItem(self.error_bar)
+        self.threshold_line = pg.InfiniteLine(
+            pos=self.threshold_deg, angle=90, pen=pg.mkPen(COLOR_THRESHOLD, width=2),
+            label="trapped", labelOpts={"position": 0.75, "color": COLOR_THRESHOLD})
+        self.gauge.addItem(self.threshold_line)
+        self.gauge.setYRange(-0.5, 0.5, padding=0.0)
+
+        self.log = QPlainTextEdit()
+        self.log.setReadOnly(True)
+        self.log.setMaximumBlockCount(MAX_LOG_LINES)
+        self.log.setPlaceholderText("mode transitions appear here")
+
+        form = QFormLayout()
+        form.addRow("mode", self.mode_label)
+        form.addRow("trap count", self.trap_count_label)
+        form.addRow("direction error", self.error_label)
+        form.addRow("virtual goal", self.virtual_goal_label)
+        form.addRow("trap point", self.trap_point_label)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addLayout(form)
+        layout.addWidget(self.gauge)
+        layout.addWidget(QLabel("<b>transitions</b>"))
+        layout.addWidget(self.log, 1)
+        self.clear()
+
+    # ----- public API -------------------------------------------------------------------
+    def set_params(self, agpm: AgpmParams) -> None:
+        self.threshold_deg = float(agpm.trap_direction_error_deg)
+        self.threshold_line.setValue(self.threshold_deg)
+
+    def set_step(self, record: Any) -> None:
+        tel = record.telemetry
+        if tel is None:
+            return
+        mode = str(tel.agpm_mode)
+        index = int(record.index)
+        if self._last_index is None or index > self._last_index:
+            if self._last_mode is not None and mode != self._last_mode:
+                self._log(Transition(index, float(record.time_s), self._last_mode, mode,
+                                     int(tel.trap_count)))
+            elif self._last_mode is not None and tel.trap_count > self._last_traps:
+                self._log(Transition(index, float(record.time_s), mode, mode,
+                                     int(tel.trap_count)))
+            self._last_index, self._last_mode = index, mode
+            self._last_traps = int(tel.trap_count)
+        self.mode_label.setText(mode)
+        self.mode_label.setStyleSheet(_mode_style(mode))
+        self.trap_count_label.setText(str(int(tel.trap_count)))
+        error_deg = abs(math.degrees(float(tel.direction_error_accum_rad)))
+        self.error_deg = error_deg
+        self.error_label.setText(f"{error_deg:.1f}° of {self.threshold_deg:g}°")
+        color = (214, 39, 40) if error_deg >= self.threshold_deg else (255, 165, 40)
+        self.error_bar.setOpts(width=[error_deg], brush=pg.mkBrush(color))
+        self.gauge.setXRange(0.0, max(1.2 * self.threshold_deg, error_deg * 1.05), padding=0.0)
+        self.virtual_goal_distance_m = None
+        if tel.virtual_goal is None:
+            self.virtual_goal_label.setText("none (real goal active)")
+        else:
+            vx, vy = tel.virtual_goal
+            self.virtual_goal_distance_m = math.hypot(vx - tel.pose.x_m, vy - tel.pose.y_m)
+            self.virtual_goal_label.setText(
+                f"{self.virtual_goal_distance_m:.2f} m away at {fmt_xy(tel.virtual_goal)}")
+        self.trap_point_label.setText("none" if tel.trap_point is None else
+                                      fmt_xy(tel.trap_point))
+
+    def clear(self) -> None:
+        self.transitions.clear()
+        self._last_index = None
+        self._last_mode = None
+        self._last_traps = 0
+        self.error_deg = 0.0
+        self.virtual_goal_distance_m = None
+        self.log.clear()
+        self.mode_label.setText("—")
+        self.mode_label.setStyleSheet(_mode_style(None))
+        for label in (self.trap_count_label, self.error_label, self.virtual_goal_label,
+                      self.trap_point_label):
+            label.setText("—")
+        self.error_bar.setOpts(width=[0.0])
+        self.gauge.setXRange(0.0, 1.2 * self.threshold_deg, padding=0.0)
+
+    def cleanup(self) -> None:
+        """Nothing to disconnect: the panel only receives calls."""
+
+    def _log(self, transition: Transition) -> None:
+        self.transitions.append(transition)
+        del self.transitions[:-MAX_LOG_LINES]
+        text = transition.text()
+        if transition.before == transition.after:
+            text = (f"t = {transition.time_s:7.1f} s  step {transition.index:6d}:  trap "
+                    f"#{transition.trap_count} detected ({transition.after})")
+        self.log.appendPlainText(text)
+
+
+def _mode_style(mode: str | None) -> str:
+    color = AGPM_COLORS.get(mode or "", "#555555")
+    return (f"background: {color}; color: white; font-weight: bold; padding: 3px 8px; "
+            f"border-radius: 4px;")

@@ -1,0 +1,268 @@
+"""Polar histogram panel: POD, smoothed POD, threshold, occupied sectors, sector bits, headings.
+
+Two views of the same telemetry:
+- a polar view (world frame, 0 deg = +x = right, CCW up): POD and SPOD as closed curves with the
+  radius proportional to sqrt(density) (densities span orders of magnitude; the square root keeps
+  the threshold circle readable), the threshold circle, occupied sectors shaded, the 8
+  robot-relative sector bits as a ring of wedges around the robot's heading, rays for the
+  heading, theta_target and theta_steer;
+- a chart against world angle (0..360 deg) with the raw values: POD bars, SPOD line, the
+  threshold line, occupied sectors shaded, theta_target / theta_steer lines.
+
+Sector k covers world angles [k*alpha, (k+1)*alpha) with alpha = 360 / n_sectors (nav/types.py);
+it is drawn at its centre (k + 0.5) * alpha.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtGui import QColor, QPainterPath, QPen
+from PySide6.QtWidgets import QGraphicsPathItem, QLabel, QSplitter, QVBoxLayout, QWidget
+
+from app.panels._common import (
+    COLOR_BIT_ON,
+    COLOR_HEADING,
+    COLOR_OCCUPIED,
+    COLOR_POD,
+    COLOR_SPOD,
+    COLOR_STEER,
+    COLOR_TARGET,
+    COLOR_THRESHOLD,
+    ChangeCache,
+    deg,
+    make_plot,
+)
+
+N_SECTOR_BITS = 8
+SECTOR_BIT_DEG = 22.5  # the network's robot-relative wedges (paper 3.1)
+_BIT_RING = (1.04, 1.16)  # sector-bit ring, as fractions of the polar view's outer radius
+_RAY_EXTENT = 1.2  # heading rays reach past the bit ring
+
+
+def sector_centres_deg(n_sectors: int) -> np.ndarray:
+    """(n_sectors,) world angle [deg] of each sector's centre."""
+    alpha = 360.0 / n_sectors
+    return (np.arange(n_sectors) + 0.5) * alpha
+
+
+def polar_radius(values: np.ndarray) -> np.ndarray:
+    """The polar view's radius for densities (any shape): sqrt, negative values clamp to 0."""
+    return np.sqrt(np.clip(np.asarray(values, dtype=float), 0.0, None))
+
+
+def _closed_polar(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x, y (n+1,) of a closed polar curve through sector centres at radius polar_radius."""
+    angles = np.radians(sector_centres_deg(values.size))
+    r = polar_radius(values)
+    x, y = r * np.cos(angles), r * np.sin(angles)
+    return np.append(x, x[0]), np.append(y, y[0])
+
+
+def _wedge(path: QPainterPath, r0: float, r1: float, a0_rad: float, a1_rad: float,
+           n: int = 8) -> None:
+    """Append an annular wedge r0..r1 between angles a0..a1 (CCW) to `path`."""
+    angles = np.linspace(a0_rad, a1_rad, n)
+    outer = [(r1 * math.cos(a), r1 * math.sin(a)) for a in angles]
+    inner = [(r0 * math.cos(a), r0 * math.sin(a)) for a in angles[::-1]]
+    points = outer + inner
+    path.moveTo(*points[0])
+    for p in points[1:]:
+        path.lineTo(*p)
+    path.closeSubpath()
+
+
+def _colored(text: str, rgb: tuple[int, ...]) -> str:
+    return f"<span style='color: rgb({rgb[0]}, {rgb[1]}, {rgb[2]}); font-weight: bold'>{text}</span>"
+
+
+def _path_item(fill: tuple[int, ...] | None, outline: tuple[int, ...] | None) -> QGraphicsPathItem:
+    item = QGraphicsPathItem()
+    item.setBrush(pg.mkBrush(fill) if fill else pg.mkBrush(None))
+    pen = QPen(QColor(*outline)) if outline else QPen(QColor(0, 0, 0, 0))
+    pen.setCosmetic(True)
+    item.setPen(pen)
+    return item
+
+
+class HistogramPanel(QWidget):
+    """Shows one step's polar histogram. Entry points: set_step(record), clear()."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._cache = ChangeCache()
+        self.outer_radius = 1.0  # polar view radius [sqrt(density)], set per step
+
+        self.polar = make_plot("Polar POD (r ∝ √density)")
+        self.polar.setAspectLocked(True)
+        self.polar.hideAxis("left")
+        self.polar.hideAxis("bottom")
+        self.polar.showGrid(x=False, y=False)
+        self.polar.setMouseEnabled(x=False, y=False)
+        self._rings = [pg.PlotCurveItem(pen=pg.mkPen((90, 90, 90), width=1)) for _ in range(3)]
+        self._ring_labels = [pg.TextItem(color=(150, 150, 150), anchor=(0, 1)) for _ in range(3)]
+        for ring, label in zip(self._rings, self._ring_labels, strict=True):
+            self.polar.addItem(ring)
+            self.polar.addItem(label)
+        self.occupied_polar = _path_item(COLOR_OCCUPIED, None)
+        self.polar.addItem(self.occupied_polar)
+        self.bits_on_item = _path_item(COLOR_BIT_ON, (230, 230, 230))
+        self.bits_off_item = _path_item(None, (150, 150, 150))
+        self.polar.addItem(self.bits_on_item)
+        self.polar.addItem(self.bits_off_item)
+        self.pod_polar = self.polar.plot(pen=pg.mkPen(COLOR_POD, width=1.5), name="POD")
+        self.spod_polar = self.polar.plot(pen=pg.mkPen(COLOR_SPOD, width=2.5), name="SPOD")
+        self.threshold_circle = self.polar.plot(
+            pen=pg.mkPen(COLOR_THRESHOLD, width=1.5, style=pg.QtCore.Qt.PenStyle.DashLine),
+            name="threshold")
+        self.heading_ray = self.polar.plot(
+            pen=pg.mkPen(COLOR_HEADING, width=1, style=pg.QtCore.Qt.PenStyle.DotLine),
+            name="heading")
+        self.target_ray = self.polar.plot(pen=pg.mkPen(COLOR_TARGET, width=2), name="θ target")
+        self.steer_ray = self.polar.plot(pen=pg.mkPen(COLOR_STEER, width=2), name="θ steer")
+
+        self.chart = make_plot("POD / SPOD by sector", "world angle [deg]", "density")
+        self.chart.setXRange(0, 360, padding=0.01)
+        self.chart.getAxis("bottom").setTicks([[(a, str(a)) for a in range(0, 361, 45)]])
+        self.chart.addLegend(offset=(-5, 5))
+        self.occupied_bars = pg.BarGraphItem(x=[0.0], height=[0.0], width=5.0,
+                                             brush=pg.mkBrush(COLOR_OCCUPIED), pen=pg.mkPen(None))
+        self.chart.addItem(self.occupied_bars)
+        self.pod_bars = pg.BarGraphItem(x=[0.0], height=[0.0], width=4.0,
+                                        brush=pg.mkBrush(*COLOR_POD, 160), pen=pg.mkPen(None))
+        self.chart.addItem(self.pod_bars)
+        # A thin line over the bars carries the POD series too, so it shows in the legend.
+        self.pod_curve = self.chart.plot(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
+        self.spod_curve = self.chart.plot(pen=pg.mkPen(COLOR_SPOD, width=2.5), name="SPOD")
+        self.threshold_line = pg.InfiniteLine(
+            pos=0.0, angle=0, pen=pg.mkPen(COLOR_THRESHOLD, width=1.5,
+                                           style=pg.QtCore.Qt.PenStyle.DashLine),
+            label="threshold", labelOpts={"position": 0.8, "color": COLOR_THRESHOLD})
+        self.target_line = pg.InfiniteLine(pos=0.0, angle=90, pen=pg.mkPen(COLOR_TARGET, width=2),
+                                           label="target", labelOpts={"position": 0.9,
+                                                                      "color": COLOR_TARGET})
+        self.steer_line = pg.InfiniteLine(pos=0.0, angle=90, pen=pg.mkPen(COLOR_STEER, width=2),
+                                          label="steer", labelOpts={"position": 0.8,
+                                                                    "color": COLOR_STEER})
+        for line in (self.threshold_line, self.target_line, self.steer_line):
+            self.chart.addItem(line)
+
+        self.summary = QLabel("no step yet")
+        self.summary.setTextFormat(pg.QtCore.Qt.TextFormat.RichText)
+        self.summary.setWordWrap(True)
+        splitter = QSplitter()
+        splitter.addWidget(self.polar)
+        splitter.addWidget(self.chart)
+        splitter.setSizes([300, 400])
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addWidget(splitter, 1)
+        layout.addWidget(self.summary)
+        self.clear()
+
+    # ----- public API -------------------------------------------------------------------
+    def set_step(self, record: Any) -> None:
+        """Show `record.telemetry` (a NavTelemetry)."""
+        tel = record.telemetry
+        pod = np.asarray(tel.pod, dtype=float)
+        spod = np.asarray(tel.spod, dtype=float)
+        binary = np.asarray(tel.pod_binary, dtype=bool)
+        threshold = float(tel.pod_threshold)
+        if not (pod.shape == spod.shape == binary.shape and pod.ndim == 1 and pod.size > 0):
+            raise ValueError(f"telemetry.pod/spod/pod_binary: need equal 1-D shapes, got "
+                             f"{pod.shape}, {spod.shape}, {binary.shape}")
+        finite = np.concatenate([pod[np.isfinite(pod)], spod[np.isfinite(spod)], [threshold]])
+        top = max(float(finite.max()), 1e-9)
+        histogram_changed = self._cache.changed("hist", (pod.tobytes(), spod.tobytes(),
+                                                        binary.tobytes(), threshold))
+        if histogram_changed:
+            self._draw_histogram(pod, spod, binary, threshold, top)
+        heading = float(tel.pose.heading_rad)
+        bits = np.asarray(tel.sector_bits, dtype=float).ravel()
+        if self._cache.changed("bits", (bits.tobytes(), heading, self.outer_radius)):
+            self._draw_bits(bits, heading)
+        angles = (heading, float(tel.theta_target_rad), float(tel.theta_steer_rad))
+        if self._cache.changed("angles", (angles, self.outer_radius)):
+            self._draw_angles(*angles)
+        occupied = int(binary.sum())
+        self.summary.setText(
+            f"t = {tel.time_s:.1f} s &nbsp; {_colored('POD', COLOR_POD)} "
+            f"{_colored('SPOD', COLOR_SPOD)} &nbsp; {_colored('threshold', COLOR_THRESHOLD)} "
+            f"{threshold:g} &nbsp; occupied sectors {occupied}/{binary.size} &nbsp; "
+            f"sector bits {''.join(str(int(b)) for b in bits)} (right→left) &nbsp; "
+            f"{_colored('θ target', COLOR_TARGET)} {deg(tel.theta_target_rad):+.1f}° &nbsp; "
+            f"{_colored('θ steer', COLOR_STEER)} {deg(tel.theta_steer_rad):+.1f}°")
+
+    def clear(self) -> None:
+        self._cache.clear()
+        for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
+                     self.target_ray, self.steer_ray, self.pod_curve, self.spod_curve):
+            item.setData([], [])
+        for ring, label in zip(self._rings, self._ring_labels, strict=True):
+            ring.setData([], [])
+            label.setText("")
+        self.occupied_polar.setPath(QPainterPath())
+        self.bits_on_item.setPath(QPainterPath())
+        self.bits_off_item.setPath(QPainterPath())
+        self.pod_bars.setOpts(x=[0.0], height=[0.0])
+        self.occupied_bars.setOpts(x=[0.0], height=[0.0])
+        self.threshold_line.setValue(0.0)
+        self.summary.setText("no step yet")
+
+    def cleanup(self) -> None:
+        """Nothing to disconnect: the panel only receives calls."""
+
+    # ----- drawing ----------------------------------------------------------------------
+    def _draw_histogram(self, pod: np.ndarray, spod: np.ndarray, binary: np.ndarray,
+                        threshold: float, top: float) -> None:
+        n = pod.size
+        alpha = 360.0 / n
+        centres = sector_centres_deg(n)
+        # Chart: raw values.
+        self.pod_curve.setData(centres, pod)
+        self.spod_curve.setData(centres, spod)
+        self.pod_bars.setOpts(x=centres, height=np.nan_to_num(pod), width=alpha * 0.8)
+        self.occupied_bars.setOpts(x=centres, height=np.where(binary, top * 1.1, 0.0),
+                                   width=alpha)
+        self.threshold_line.setValue(threshold)
+        self.chart.setYRange(0.0, top * 1.1, padding=0.02)
+        # Polar view: radius = sqrt(density).
+        self.outer_radius = float(polar_radius(np.array(top)))
+        self.pod_polar.setData(*_closed_polar(pod))
+        self.spod_polar.setData(*_closed_polar(spod))
+        circle = np.linspace(0.0, 2.0 * math.pi, 121)
+        r_thr = float(polar_radius(np.array(threshold)))
+        self.threshold_circle.setData(r_thr * np.cos(circle), r_thr * np.sin(circle))
+        for ring, label, fraction in zip(self._rings, self._ring_labels, (1 / 3, 2 / 3, 1.0),
+                                         strict=True):
+            r = self.outer_radius * fraction
+            ring.setData(r * np.cos(circle), r * np.sin(circle))
+            label.setText(f"{r * r:.3g}")
+            label.setPos(r * math.cos(math.radians(100)), r * math.sin(math.radians(100)))
+        path = QPainterPath()
+        for k in np.flatnonzero(binary):
+            _wedge(path, 0.0, self.outer_radius, math.radians(k * alpha),
+                   math.radians((k + 1) * alpha), n=3)
+        self.occupied_polar.setPath(path)
+        extent = self.outer_radius * (_RAY_EXTENT + 0.05)
+        self.polar.setRange(xRange=(-extent, extent), yRange=(-extent, extent), padding=0.0)
+
+    def _draw_bits(self, bits: np.ndarray, heading_rad: float) -> None:
+        on, off = QPainterPath(), QPainterPath()
+        r0, r1 = (f * self.outer_radius for f in _BIT_RING)
+        for i, bit in enumerate(bits[:N_SECTOR_BITS]):
+            start = heading_rad + math.radians(-90.0 + SECTOR_BIT_DEG * i)
+            _wedge(on if bit else off, r0, r1, start, start + math.radians(SECTOR_BIT_DEG))
+        self.bits_on_item.setPath(on)
+        self.bits_off_item.setPath(off)
+
+    def _draw_angles(self, heading_rad: float, target_rad: float, steer_rad: float) -> None:
+        r = self.outer_radius * _RAY_EXTENT
+        for item, angle in ((self.heading_ray, heading_rad), (self.target_ray, target_rad),
+                            (self.steer_ray, steer_rad)):
+            item.setData([0.0, r * math.cos(angle)], [0.0, r * math.sin(angle)])
+        self.target_line.setValue(deg(target_rad) % 360.0)
+        self.steer_line.setValue(deg(steer_rad) % 360.0)

@@ -1,0 +1,219 @@
+"""Localisation panel: position and heading error over time.
+
+With ground truth (simulation): |fused estimate - truth|, |dead reckoning - truth| (the error of
+the `odometry` fusion mode) and |GPS fix - truth| at the steps that had a fix; heading errors
+wrap_to_pi(estimate - truth) for the fused and dead-reckoning headings, in degrees.
+Without ground truth (a real robot, true_pose None): |GPS fix - estimate| and
+wrap_to_pi(compass - estimate heading) instead, and the panel says so.
+
+A record appends only when its index is above the last one appended; an older record (the
+timeline being scrubbed back) moves a cursor to its time instead. Series are bounded: beyond
+MAX_POINTS points the older half is thinned by two, so memory stays flat on long runs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+
+from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, make_plot
+from nav.geometry import wrap_to_pi
+
+MAX_POINTS = 20_000  # per series; 33 min at 10 Hz before the first thinning
+
+
+class Series:
+    """Growable (t, value) arrays with an upper bound on their length."""
+
+    def __init__(self, max_points: int = MAX_POINTS) -> None:
+        self.max_points = max_points
+        self._t = np.empty(256)
+        self._v = np.empty(256)
+        self.n = 0
+
+    def append(self, t: float, v: float) -> None:
+        if self.n == self._t.size:
+            self._t = np.resize(self._t, 2 * self.n)
+            self._v = np.resize(self._v, 2 * self.n)
+        self._t[self.n] = t
+        self._v[self.n] = v
+        self.n += 1
+        if self.n > self.max_points:
+            # Thin the older half by two: recent history keeps full resolution.
+            half = self.n // 2
+            keep = np.concatenate([np.arange(0, half, 2), np.arange(half, self.n)])
+            m = keep.size
+            self._t[:m] = self._t[keep]
+            self._v[:m] = self._v[keep]
+            self.n = m
+
+    @property
+    def t(self) -> np.ndarray:
+        return self._t[:self.n]
+
+    @property
+    def v(self) -> np.ndarray:
+        return self._v[:self.n]
+
+    def clear(self) -> None:
+        self.n = 0
+
+
+class LocalizationPanel(QWidget):
+    """Entry points: set_step(record), clear()."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._last_index: int | None = None
+        self.has_truth: bool | None = None
+        self.fused_error = Series()  # [m]
+        self.dr_error = Series()  # [m]
+        self.gps_error = Series()  # [m]; without truth: |GPS fix - estimate|
+        self.fused_heading_error = Series()  # [deg]; without truth: compass - estimate
+        self.dr_heading_error = Series()  # [deg]
+
+        self.position_plot = make_plot("Position error", "time [s]", "error [m]")
+        self.position_plot.addLegend(offset=(-5, 5))
+        self.fused_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=2),
+                                                   name="fused − truth")
+        self.dr_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_DR, width=1.5),
+                                                name="dead reckoning − truth")
+        self.gps_curve = self.position_plot.plot(pen=None, symbol="o", symbolSize=4,
+                                                 symbolBrush=COLOR_GPS, symbolPen=None,
+                                                 name="GPS fix − truth")
+        self.heading_plot = make_plot("Heading error", "time [s]", "error [deg]")
+        self.heading_plot.setXLink(self.position_plot)
+        self.heading_plot.addLegend(offset=(-5, 5))
+        self.fused_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=2),
+                                                          name="fused − truth")
+        self.dr_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_DR, width=1.5),
+                                                       name="dead reckoning − truth")
+        self.cursors = [pg.InfiniteLine(angle=90, pen=pg.mkPen((230, 230, 230), width=1,
+                                                               style=pg.QtCore.Qt.PenStyle.DashLine))
+                        for _ in range(2)]
+        self.position_plot.addItem(self.cursors[0])
+        self.heading_plot.addItem(self.cursors[1])
+        self.notice = QLabel("")
+        self.notice.setWordWrap(True)
+        self.readout = QLabel("no step yet")
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addWidget(self.notice)
+        layout.addWidget(self.position_plot, 3)
+        layout.addWidget(self.heading_plot, 2)
+        layout.addWidget(self.readout)
+        self.clear()
+
+    # ----- public API -------------------------------------------------------------------
+    @property
+    def cursor_time_s(self) -> float | None:
+        """Time of the scrub cursor, None while showing the live (latest) step."""
+        return self.cursors[0].value() if self.cursors[0].isVisible() else None
+
+    def set_step(self, record: Any) -> None:
+        tel = record.telemetry
+        if tel is None:
+            return
+        index = int(record.index)
+        if self._last_index is not None and index <= self._last_index:
+            for cursor in self.cursors:
+                cursor.setValue(float(record.time_s))
+                cursor.setVisible(index < self._last_index)
+            self.readout.setText(self._readout(record) + (
+                "  (scrubbed back)" if index < self._last_index else ""))
+            return
+        truth = record.true_pose is not None
+        if self.has_truth is not None and truth != self.has_truth:
+            self._clear_series()  # a different session kind: do not mix the two meanings
+        self._set_mode(truth)
+        self._last_index = index
+        t = float(record.time_s)
+        est = tel.pose
+        if truth:
+            true = record.true_pose
+            self.fused_error.append(t, math.hypot(est.x_m - true.x_m, est.y_m - true.y_m))
+            dr = tel.dead_reckoning_pose
+            self.dr_error.append(t, math.hypot(dr.x_m - true.x_m, dr.y_m - true.y_m))
+            if tel.gps_fix is not None:
+                gx, gy = tel.gps_fix
+                self.gps_error.append(t, math.hypot(gx - true.x_m, gy - true.y_m))
+            self.fused_heading_error.append(
+                t, math.degrees(wrap_to_pi(est.heading_rad - true.heading_rad)))
+            self.dr_heading_error.append(
+                t, math.degrees(wrap_to_pi(dr.heading_rad - true.heading_rad)))
+        else:
+            if tel.gps_fix is not None:
+                gx, gy = tel.gps_fix
+                self.gps_error.append(t, math.hypot(gx - est.x_m, gy - est.y_m))
+            compass = record.frame.compass_heading_rad
+            if compass is not None:
+                self.fused_heading_error.append(
+                    t, math.degrees(wrap_to_pi(compass - est.heading_rad)))
+        self._redraw()
+        for cursor in self.cursors:
+            cursor.setVisible(False)
+        self.readout.setText(self._readout(record))
+
+    def clear(self) -> None:
+        self._clear_series()
+        self.has_truth = None
+        self._set_mode(True)
+        self.notice.setText("")
+        self.notice.setVisible(False)
+        for cursor in self.cursors:
+            cursor.setVisible(False)
+        self.readout.setText("no step yet")
+
+    def cleanup(self) -> None:
+        """Nothing to disconnect: the panel only receives calls."""
+
+    # ----- internals --------------------------------------------------------------------
+    def _clear_series(self) -> None:
+        self._last_index = None
+        for series in (self.fused_error, self.dr_error, self.gps_error,
+                       self.fused_heading_error, self.dr_heading_error):
+            series.clear()
+        self._redraw()
+
+    def _set_mode(self, truth: bool) -> None:
+        if truth == self.has_truth:
+            return
+        self.has_truth = truth
+        names = (("fused − truth", "dead reckoning − truth", "GPS fix − truth", "fused − truth",
+                  "dead reckoning − truth") if truth else
+                 ("", "", "GPS fix − estimate", "compass − estimate", ""))
+        items = (self.fused_curve, self.dr_curve, self.gps_curve, self.fused_heading_curve,
+                 self.dr_heading_curve)
+        legends = (self.position_plot.plotItem.legend,) * 3 + (self.heading_plot.plotItem.legend,) * 2
+        for item, name, legend in zip(items, names, legends, strict=True):
+            legend.removeItem(item)
+            item.setVisible(bool(name))
+            if name:
+                item.opts["name"] = name
+                legend.addItem(item, name)
+        self.notice.setText("" if truth else
+                            "<b>No ground truth (real robot)</b>: showing the residual between "
+                            "the GPS fix and the estimate, and compass − estimated heading.")
+        self.notice.setVisible(not truth)
+
+    def _redraw(self) -> None:
+        for curve, series in ((self.fused_curve, self.fused_error), (self.dr_curve, self.dr_error),
+                              (self.gps_curve, self.gps_error),
+                              (self.fused_heading_curve, self.fused_heading_error),
+                              (self.dr_heading_curve, self.dr_heading_error)):
+            curve.setData(series.t, series.v)
+
+    def _readout(self, record: Any) -> str:
+        tel = record.telemetry
+        if record.true_pose is None:
+            return f"t = {record.time_s:.1f} s  (no ground truth)"
+        true = record.true_pose
+        fused = math.hypot(tel.pose.x_m - true.x_m, tel.pose.y_m - true.y_m)
+        dr = math.hypot(tel.dead_reckoning_pose.x_m - true.x_m,
+                        tel.dead_reckoning_pose.y_m - true.y_m)
+        return (f"t = {record.time_s:.1f} s   fused error {fused:.3f} m   "
+                f"dead-reckoning error {dr:.3f} m")

@@ -1,0 +1,254 @@
+"""Parameter editor: every NavParams section and SimParams field, grouped, with units and ranges.
+
+Editors validate as the user types (a bad value turns the editor red and the message line names
+the field); nothing is applied until Apply, which rebuilds the frozen parameter sets, runs their
+own `validate()` (cross-field rules such as min < max range) and emits
+`sigParametersChanged(nav_params, sim_params)`. The main window stores them with the scenario.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from PySide6.QtCore import Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QFormLayout,
+    QHBoxLayout,
+    QLabel,
+    QLineEdit,
+    QPushButton,
+    QScrollArea,
+    QTabWidget,
+    QVBoxLayout,
+    QWidget,
+)
+
+from app.panels.param_specs import (
+    NAV_SECTIONS,
+    SECTION_TITLES,
+    SIM_SECTION,
+    ParamSpec,
+    ParamValueError,
+    all_specs,
+)
+from nav.params import NavParams
+from sim.params import SimParams
+
+_ERROR_STYLE = "QLineEdit { border: 2px solid #d62728; background: #fde8e8; }"
+_MESSAGE_STYLE = "color: #d62728; font-weight: bold;"
+
+
+class ParametersPanel(QWidget):
+    """Editable view of a (NavParams, SimParams) pair.
+
+    Signals: sigParametersChanged(object nav_params, object sim_params) on a successful apply().
+    """
+
+    sigParametersChanged = Signal(object, object)
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._nav = NavParams()
+        self._sim = SimParams()
+        self._specs: dict[str, ParamSpec] = {}
+        self._editors: dict[str, QLineEdit | QCheckBox] = {}
+        self._errors: dict[str, str] = {}
+
+        self.tabs = QTabWidget()
+        self.message = QLabel("")
+        self.message.setWordWrap(True)
+        self.message.setStyleSheet(_MESSAGE_STYLE)
+        self.apply_button = QPushButton("Apply")
+        self.apply_button.setToolTip("Validate all values and use them for the next run")
+        self.revert_button = QPushButton("Revert")
+        self.revert_button.setToolTip("Discard edits: show the scenario's values again")
+        self.apply_button.clicked.connect(self.apply)
+        self.revert_button.clicked.connect(self.revert)
+
+        buttons = QHBoxLayout()
+        buttons.addStretch(1)
+        buttons.addWidget(self.revert_button)
+        buttons.addWidget(self.apply_button)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addWidget(self.tabs, 1)
+        layout.addWidget(self.message)
+        layout.addLayout(buttons)
+        self._build()
+        self._load_values()
+
+    # ----- public API -------------------------------------------------------------------
+    def set_scenario(self, scenario: Any) -> None:
+        """Show `scenario.nav` and `scenario.sim` (discarding unapplied edits)."""
+        self.set_params(scenario.nav, scenario.sim)
+
+    def set_params(self, nav: NavParams, sim: SimParams) -> None:
+        if not isinstance(nav, NavParams):
+            raise TypeError(f"nav: expected NavParams, got {type(nav).__name__}")
+        if not isinstance(sim, SimParams):
+            raise TypeError(f"sim: expected SimParams, got {type(sim).__name__}")
+        rebuild = set(all_specs(nav, sim)) != set(all_specs(self._nav, self._sim))
+        self._nav, self._sim = nav, sim
+        if rebuild:
+            self._build()
+        self._load_values()
+
+    def params(self) -> tuple[NavParams, SimParams]:
+        """The last loaded or applied parameters (not the unapplied edits)."""
+        return self._nav, self._sim
+
+    def editor(self, key: str) -> QLineEdit | QCheckBox:
+        """The editor of "section.field", e.g. editor("vfh.threshold")."""
+        return self._editors[key]
+
+    def spec(self, key: str) -> ParamSpec:
+        return self._specs[key]
+
+    def errors(self) -> dict[str, str]:
+        """Current per-field errors of the typed text: key -> message."""
+        return dict(self._errors)
+
+    def apply(self) -> tuple[NavParams, SimParams] | None:
+        """Parse every editor, validate, store and emit; None (and a message) if anything is bad."""
+        values: dict[str, dict[str, Any]] = {}
+        self._errors.clear()
+        for key, spec in self._specs.items():
+            try:
+                value = self._read(spec)
+            except ParamValueError as exc:
+                self._errors[key] = str(exc)
+                continue
+            values.setdefault(spec.section, {})[spec.name] = value
+        for key in self._specs:
+            self._mark(key)
+        if self._errors:
+            self._show_errors()
+            return None
+        try:
+            nav = dataclasses.replace(self._nav, **{
+                section: dataclasses.replace(getattr(self._nav, section), **values.get(section, {}))
+                for section in NAV_SECTIONS})
+            nav.validate()
+        except ValueError as exc:
+            self._set_message(f"Not applied: {exc}")
+            return None
+        try:
+            sim = dataclasses.replace(self._sim, **values.get(SIM_SECTION, {}))
+            sim.validate()
+        except ValueError as exc:
+            self._set_message(f"Not applied: sim.{exc}")
+            return None
+        self._nav, self._sim = nav, sim
+        self._set_message("")
+        self.sigParametersChanged.emit(nav, sim)
+        return nav, sim
+
+    def revert(self) -> None:
+        self._load_values()
+
+    def cleanup(self) -> None:
+        """Disconnect this panel's outgoing signal (the main window calls it before closing)."""
+        try:
+            self.sigParametersChanged.disconnect()
+        except (RuntimeError, TypeError):
+            pass  # nothing was connected
+
+    # ----- building -----------------------------------------------------------------------
+    def _build(self) -> None:
+        self.tabs.clear()
+        self._specs.clear()
+        self._editors.clear()
+        self._errors.clear()
+        for section, specs in all_specs(self._nav, self._sim).items():
+            form_widget = QWidget()
+            form = QFormLayout(form_widget)
+            form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
+            for spec in specs:
+                editor = self._make_editor(spec)
+                unit = f" [{spec.unit}]" if spec.unit else ""
+                label = QLabel(f"{spec.label}{unit}")
+                label.setToolTip(spec.tooltip)
+                form.addRow(label, editor)
+                self._specs[spec.key] = spec
+                self._editors[spec.key] = editor
+            scroll = QScrollArea()
+            scroll.setWidgetResizable(True)
+            scroll.setWidget(form_widget)
+            self.tabs.addTab(scroll, SECTION_TITLES.get(section, section))
+
+    def _make_editor(self, spec: ParamSpec) -> QLineEdit | QCheckBox:
+        if spec.kind == "bool":
+            box = QCheckBox()
+            box.setToolTip(spec.tooltip)
+            return box
+        edit = QLineEdit()
+        edit.setToolTip(spec.tooltip)
+        placeholder = spec.describe_range() or ("empty = default" if spec.optional else "")
+        if spec.optional:
+            placeholder = f"{placeholder} (empty = none)".strip()
+        edit.setPlaceholderText(placeholder)
+        # Validate as typed: textEdited fires for user edits only, not for programmatic loads.
+        edit.textEdited.connect(lambda _text, key=spec.key: self._validate_one(key))
+        return edit
+
+    def _load_values(self) -> None:
+        self._errors.clear()
+        for key, spec in self._specs.items():
+            section = self._sim if spec.section == SIM_SECTION else getattr(self._nav, spec.section)
+            value = getattr(section, spec.name)
+            editor = self._editors[key]
+            editor.blockSignals(True)
+            if isinstance(editor, QCheckBox):
+                editor.setChecked(bool(value))
+            else:
+                editor.setText(spec.format_value(value))
+                editor.setCursorPosition(0)
+            editor.blockSignals(False)
+            self._mark(key)
+        self._set_message("")
+
+    # ----- validation ---------------------------------------------------------------------
+    def _read(self, spec: ParamSpec) -> Any:
+        editor = self._editors[spec.key]
+        if isinstance(editor, QCheckBox):
+            return editor.isChecked()
+        return spec.parse(editor.text())
+
+    def _validate_one(self, key: str) -> None:
+        try:
+            self._read(self._specs[key])
+        except ParamValueError as exc:
+            self._errors[key] = str(exc)
+        else:
+            self._errors.pop(key, None)
+        self._mark(key)
+        self._show_errors()
+
+    def _mark(self, key: str) -> None:
+        editor = self._editors[key]
+        if isinstance(editor, QLineEdit):
+            editor.setStyleSheet(_ERROR_STYLE if key in self._errors else "")
+
+    def _show_errors(self) -> None:
+        if not self._errors:
+            self._set_message("")
+            return
+        first = next(iter(self._errors.values()))
+        more = len(self._errors) - 1
+        self._set_message(first + (f"  (+{more} more)" if more else ""))
+        # Jump to the tab of the first bad field so the red editor is visible.
+        section = next(iter(self._errors)).split(".", 1)[0]
+        titles = [self.tabs.tabText(i) for i in range(self.tabs.count())]
+        title = SECTION_TITLES.get(section, section)
+        if title in titles:
+            self.tabs.setCurrentIndex(titles.index(title))
+
+    def _set_message(self, text: str) -> None:
+        self.message.setText(text)
+        self.message.setVisible(bool(text))
+        self.apply_button.setEnabled(not self._errors)
+
+
+__all__ = ["ParametersPanel"]

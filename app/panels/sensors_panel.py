@@ -1,0 +1,222 @@
+"""Sensors panel: the raw SensorFrame of one step, plus the GPS fix the navigator made of it.
+
+Sonar and IR ranges are bars over the 8 sensors (right to left, labelled by mounting angle).
+Missing readings are never drawn as 0: "no echo" (math.inf: free up to the maximum range) is a
+grey dashed bar to the maximum range, "invalid" (the robot flagged it, or NaN) a red hatched bar
+to the maximum range, each with its word above it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QGridLayout, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+
+from app.panels._common import (
+    COLOR_INVALID,
+    COLOR_NO_ECHO,
+    ChangeCache,
+    fmt_float,
+    fmt_xy,
+    make_plot,
+)
+from nav.params import RobotParams
+
+STATUS_OK = "ok"
+STATUS_NO_ECHO = "no echo"
+STATUS_INVALID = "invalid"
+_LAMP_ON = "background: #d62728; color: white; border-radius: 4px; padding: 2px 6px;"
+_LAMP_OFF = "background: #444; color: #bbb; border-radius: 4px; padding: 2px 6px;"
+
+
+def classify_ranges(ranges_m: Any, valid: Any) -> list[str]:
+    """Per-sensor status: "invalid" (flagged or NaN), "no echo" (inf), else "ok"."""
+    out = []
+    for r, ok in zip(ranges_m, valid, strict=True):
+        r = float(r)
+        if not ok or math.isnan(r):
+            out.append(STATUS_INVALID)
+        elif math.isinf(r):
+            out.append(STATUS_NO_ECHO)
+        else:
+            out.append(STATUS_OK)
+    return out
+
+
+class RangeBars(pg.PlotWidget):
+    """Bars for 8 ranges [m] with explicit no-echo / invalid markers."""
+
+    def __init__(self, title: str, angles_rad: tuple[float, ...], max_range_m: float,
+                 color: tuple[int, int, int], parent: Any = None) -> None:
+        super().__init__(parent=parent, title=title)
+        self.setMenuEnabled(False)
+        self.setMouseEnabled(x=False, y=False)
+        self.showGrid(y=True, alpha=0.25)
+        self.setLabel("left", "range [m]")
+        self.getAxis("left").enableAutoSIPrefix(False)
+        self.setLabel("bottom", "sensor (mounting angle, right → left)")
+        self.status: list[str] = []
+        self.ranges_m = np.full(len(angles_rad), np.nan)
+        self.x = np.arange(len(angles_rad), dtype=float)
+        self.bars = pg.BarGraphItem(x=self.x, height=np.zeros_like(self.x), width=0.7,
+                                    brush=pg.mkBrush(*color, 200), pen=pg.mkPen(None))
+        self.no_echo_bars = pg.BarGraphItem(
+            x=self.x, height=np.zeros_like(self.x), width=0.7, brush=pg.mkBrush(None),
+            pen=pg.mkPen(COLOR_NO_ECHO, width=1.5, style=Qt.PenStyle.DashLine))
+        invalid_brush = pg.mkBrush(COLOR_INVALID)
+        invalid_brush.setStyle(Qt.BrushStyle.BDiagPattern)
+        self.invalid_bars = pg.BarGraphItem(x=self.x, height=np.zeros_like(self.x), width=0.7,
+                                            brush=invalid_brush, pen=pg.mkPen(COLOR_INVALID))
+        for item in (self.bars, self.no_echo_bars, self.invalid_bars):
+            self.addItem(item)
+        self.texts = [pg.TextItem(anchor=(0.5, 1.0), color=(220, 220, 220)) for _ in self.x]
+        for text in self.texts:
+            self.addItem(text)
+        self.set_layout(angles_rad, max_range_m)
+
+    def set_layout(self, angles_rad: tuple[float, ...], max_range_m: float) -> None:
+        self.max_range_m = float(max_range_m)
+        self.getAxis("bottom").setTicks([[(i, f"{math.degrees(a):+.0f}°")
+                                          for i, a in enumerate(angles_rad)]])
+        self.setXRange(-0.6, len(angles_rad) - 0.4, padding=0.0)
+        self.setYRange(0.0, self.max_range_m * 1.3, padding=0.0)
+
+    def set_ranges(self, ranges_m: Any, valid: Any) -> None:
+        ranges = np.asarray(ranges_m, dtype=float)
+        if ranges.shape != self.x.shape or len(valid) != self.x.size:
+            raise ValueError(f"ranges: expected {self.x.size} ranges and validity flags, got "
+                             f"{ranges.shape} and {len(valid)}")
+        self.status = classify_ranges(ranges, valid)
+        self.ranges_m = ranges
+        status = np.array(self.status)
+        full = np.full(self.x.size, self.max_range_m)
+        self.bars.setOpts(height=np.where(status == STATUS_OK, ranges, 0.0))
+        self.no_echo_bars.setOpts(height=np.where(status == STATUS_NO_ECHO, full, 0.0))
+        self.invalid_bars.setOpts(height=np.where(status == STATUS_INVALID, full, 0.0))
+        for i, (text, kind) in enumerate(zip(self.texts, self.status, strict=True)):
+            if kind == STATUS_OK:
+                text.setText(f"{ranges[i]:.2f}")
+                text.setColor((220, 220, 220))
+                text.setPos(i, min(ranges[i], self.max_range_m * 1.15))
+            else:
+                text.setText("invalid" if kind == STATUS_INVALID else "no\necho")
+                text.setColor(COLOR_INVALID if kind == STATUS_INVALID else COLOR_NO_ECHO)
+                text.setPos(i, self.max_range_m)
+
+    def heights(self) -> np.ndarray:
+        """(8,) height of the solid (valid) bars; 0 where the reading is not a range."""
+        return np.asarray(self.bars.opts["height"], dtype=float)
+
+    def clear_ranges(self) -> None:
+        self.status = []
+        self.ranges_m = np.full(self.x.size, np.nan)
+        zeros = np.zeros_like(self.x)
+        for item in (self.bars, self.no_echo_bars, self.invalid_bars):
+            item.setOpts(height=zeros)
+        for text in self.texts:
+            text.setText("")
+
+
+class SensorsPanel(QWidget):
+    """Raw readings of one step. Entry points: set_step(record), set_robot(robot), clear()."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._cache = ChangeCache()
+        robot = RobotParams()
+        self.sonar = RangeBars("Sonar", robot.sonar_angles_rad, robot.sonar_max_range_m,
+                               (100, 160, 255))
+        self.ir = RangeBars("Infrared", robot.ir_angles_rad, robot.ir_max_range_m,
+                            (255, 165, 40))
+        self.pir_right = QLabel("PIR R")
+        self.pir_left = QLabel("PIR L")
+        for lamp in (self.pir_right, self.pir_left):
+            lamp.setStyleSheet(_LAMP_OFF)
+            lamp.setToolTip("Motion detector: lit when a human (warm moving body) is seen")
+        self.compass = QLabel("—")
+        self.gps_fix = QLabel("—")
+        self.gps_status = QLabel("—")
+        self.gps_residual = QLabel("—")
+        self.encoders = QLabel("—")
+        self.invalid = QLabel("")
+        self.invalid.setStyleSheet("color: #d62728;")
+        self.invalid.setWordWrap(True)
+
+        plots = QHBoxLayout()
+        plots.addWidget(self.sonar)
+        plots.addWidget(self.ir)
+        grid = QGridLayout()
+        rows = (("PIR", None), ("compass", self.compass), ("GPS fix", self.gps_fix),
+                ("GPS status", self.gps_status), ("GPS residual", self.gps_residual),
+                ("encoders", self.encoders))
+        for row, (name, widget) in enumerate(rows):
+            grid.addWidget(QLabel(f"<b>{name}</b>"), row // 3, 2 * (row % 3))
+            if widget is None:
+                lamps = QHBoxLayout()
+                lamps.addWidget(self.pir_right)
+                lamps.addWidget(self.pir_left)
+                lamps.addStretch(1)
+                grid.addLayout(lamps, row // 3, 1)
+            else:
+                grid.addWidget(widget, row // 3, 2 * (row % 3) + 1)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addLayout(plots, 1)
+        layout.addLayout(grid)
+        layout.addWidget(self.invalid)
+        self.clear()
+
+    # ----- public API -------------------------------------------------------------------
+    def set_robot(self, robot: RobotParams) -> None:
+        """Use this robot's sensor angles and maximum ranges for the bar layout."""
+        self.sonar.set_layout(robot.sonar_angles_rad, robot.sonar_max_range_m)
+        self.ir.set_layout(robot.ir_angles_rad, robot.ir_max_range_m)
+        self._cache.clear()
+
+    def set_step(self, record: Any) -> None:
+        frame = record.frame
+        if self._cache.changed("sonar", (tuple(frame.sonar_range_m), tuple(frame.sonar_valid))):
+            self.sonar.set_ranges(frame.sonar_range_m, frame.sonar_valid)
+        if self._cache.changed("ir", (tuple(frame.ir_range_m), tuple(frame.ir_valid))):
+            self.ir.set_ranges(frame.ir_range_m, frame.ir_valid)
+        pir = tuple(bool(p) for p in frame.pir_detected)
+        for lamp, on in zip((self.pir_right, self.pir_left), pir, strict=True):
+            lamp.setStyleSheet(_LAMP_ON if on else _LAMP_OFF)
+        self.pir_states = pir
+        heading = frame.compass_heading_rad
+        self.compass.setText("no reading" if heading is None else
+                             f"{math.degrees(heading):+.1f}°")
+        self.encoders.setText(f"L {frame.ticks_left}  R {frame.ticks_right} ticks")
+        tel = record.telemetry
+        if tel is None:
+            self.gps_fix.setText("—")
+            self.gps_status.setText("no telemetry")
+            self.gps_residual.setText("—")
+            self.invalid.setText("")
+            return
+        fired = frame.gps_counts is not None
+        self.gps_fix.setText(fmt_xy(tel.gps_fix))
+        self.gps_status.setText(tel.gps_status if (fired or tel.gps_status != "none")
+                                else "none (GPS did not fire)")
+        self.gps_residual.setText(fmt_float(tel.gps_residual_m, 3, "m"))
+        self.invalid.setText("invalid: " + ", ".join(tel.invalid_readings)
+                             if tel.invalid_readings else "")
+
+    def clear(self) -> None:
+        self._cache.clear()
+        self.sonar.clear_ranges()
+        self.ir.clear_ranges()
+        self.pir_states = (False, False)
+        for lamp in (self.pir_right, self.pir_left):
+            lamp.setStyleSheet(_LAMP_OFF)
+        for label in (self.compass, self.gps_fix, self.gps_status, self.gps_residual,
+                      self.encoders):
+            label.setText("—")
+        self.invalid.setText("")
+
+    def cleanup(self) -> None:
+        """Nothing to disconnect: the panel only receives calls."""

@@ -1,0 +1,148 @@
+"""Closed-loop speed (sim + nav) and sensor-simulation cost vs world size.
+
+    .venv/bin/python -m benchmarks.bench_closed_loop [--steps 1000] [--repeats 5] [--profile]
+
+Prints medians of:
+  1. closed-loop control steps per second in a 200-segment world, as a multiple of real time at
+     the 10 Hz control rate (DESIGN.md target >= 1000x, floor 500x), and the sim-side share
+     (sense + physics + clearance) in microseconds per step (budget ~100 us);
+  2. sensor simulation (`SimRobot.sense`) per step in a 100- and a 10,000-segment world and their
+     ratio (target <= 2x).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import statistics
+import time
+
+import numpy as np
+
+from nav.types import MotionCommand, Pose2D
+from sim.engine import Simulation
+from sim.robot import SimRobot
+from sim.scenario import PolygonObstacle, Scenario, WallObstacle
+from sim.sensors import SensorRngs
+from sim.world import World
+
+
+def boxes_scenario(n_boxes: int, size_m: float, rng: np.random.Generator,
+                   keep_clear: tuple[tuple[float, float], ...] = ((1.0, 1.0), (19.0, 19.0)),
+                   ) -> Scenario:
+    """A 20 m x 20 m floor with n_boxes square boxes (4 segments each) away from start/goal."""
+    obstacles = []
+    while len(obstacles) < n_boxes:
+        x, y = rng.uniform(1.0, 19.0, 2)
+        if any(np.hypot(x - cx, y - cy) < 1.5 for cx, cy in keep_clear):
+            continue
+        h = size_m / 2
+        obstacles.append(PolygonObstacle([(x - h, y - h), (x + h, y - h), (x + h, y + h),
+                                          (x - h, y + h)]))
+    return Scenario(name=f"boxes{n_boxes}", bounds_m=(0.0, 0.0, 20.0, 20.0),
+                    obstacles=obstacles, start=Pose2D(1.0, 1.0, 0.78), goal=(19.0, 19.0),
+                    goal_tolerance_m=0.3, time_limit_s=1e5)
+
+
+def walls_scenario(n_walls: int, rng: np.random.Generator) -> Scenario:
+    """Short thin walls scattered over a floor sized so density stays ~constant."""
+    side = max(20.0, float(np.sqrt(n_walls)) * 2.0)
+    obstacles = []
+    for _ in range(n_walls):
+        x, y = rng.uniform(0.0, side, 2)
+        a = rng.uniform(0, np.pi)
+        obstacles.append(WallObstacle(x, y, x + 0.5 * np.cos(a), y + 0.5 * np.sin(a), 0.05))
+    return Scenario(name=f"walls{n_walls}", bounds_m=(0.0, 0.0, side, side), obstacles=obstacles,
+                    start=Pose2D(side / 2, side / 2, 0.0), goal=(side / 2 + 1, side / 2),
+                    time_limit_s=1e5)
+
+
+def closed_loop(steps: int, repeats: int, profile: bool) -> None:
+    scenario = boxes_scenario(49, 0.6, np.random.default_rng(7))
+    world = World.from_scenario(scenario)
+    n_seg = len(world.segments)
+    sim = Simulation(scenario, seed=1)
+    rates, sim_us = [], []
+    for _ in range(repeats):
+        sim.reset(1)
+        t_sim = 0.0
+        t0 = time.perf_counter()
+        n = 0
+        while n < steps:
+            if sim.done:
+                sim.reset()
+            a = time.perf_counter()
+            robot = sim.robot
+            pose = robot.true_pose
+            frame = robot.sense(sim.time_s)
+            sim.world.clearance((pose.x_m, pose.y_m), sim.time_s)
+            b = time.perf_counter()
+            cmd, _ = sim.navigator.step(frame)
+            c = time.perf_counter()
+            robot.apply(cmd)
+            robot.advance(sim.dt_s)
+            sim.index += 1
+            t_sim += (b - a) + (time.perf_counter() - c)
+            n += 1
+        elapsed = time.perf_counter() - t0
+        rates.append(n / elapsed)
+        sim_us.append(1e6 * t_sim / n)
+    rate = statistics.median(rates)
+    print(f"closed loop, {n_seg}-segment world: {rate:,.0f} steps/s = "
+          f"{rate * sim.dt_s:,.0f}x real time at {1 / sim.dt_s:g} Hz "
+          f"(target >= 1000x, floor 500x)")
+    print(f"  sim side (sense + physics + clearance): {statistics.median(sim_us):.1f} us/step "
+          f"(budget ~100 us); nav side: {1e6 / rate - statistics.median(sim_us):.1f} us/step")
+    # the engine's own step() (adds the StepRecord + metrics bookkeeping)
+    sim.reset(1)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        if sim.done:
+            sim.reset()
+        sim.step()
+    eng = steps / (time.perf_counter() - t0)
+    print(f"  Simulation.step(): {eng:,.0f} steps/s = {eng * sim.dt_s:,.0f}x real time")
+    if profile:
+        sim.reset(1)
+        prof = cProfile.Profile()
+        prof.enable()
+        for _ in range(steps):
+            if sim.done:
+                sim.reset()
+            sim.step()
+        prof.disable()
+        pstats.Stats(prof).sort_stats("cumulative").print_stats(25)
+
+
+def sense_cost(n_segments: int, calls: int, repeats: int) -> tuple[float, int]:
+    """Median microseconds of one SimRobot.sense() in a world of ~n_segments segments."""
+    scenario = walls_scenario(n_segments // 4, np.random.default_rng(3))
+    world = World.from_scenario(scenario)
+    robot = SimRobot(scenario, world, SensorRngs.from_seed_sequence(np.random.SeedSequence(0)))
+    robot.apply(MotionCommand(0.3, 0.25, 0.275, -0.17))
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(calls):
+            robot.sense(0.1 * k)
+        samples.append(1e6 * (time.perf_counter() - t0) / calls)
+    return statistics.median(samples), len(world.segments)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--steps", type=int, default=1000)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--profile", action="store_true")
+    args = p.parse_args(argv)
+    closed_loop(args.steps, args.repeats, args.profile)
+    small, n_small = sense_cost(100, 500, args.repeats)
+    large, n_large = sense_cost(10_000, 500, args.repeats)
+    print(f"sensor simulation: {small:.1f} us/step at {n_small} segments, {large:.1f} us/step "
+          f"at {n_large} segments: ratio {large / small:.2f}x (target <= 2x)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

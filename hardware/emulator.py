@@ -1,0 +1,526 @@
+"""A simulated robot that speaks the wire protocol, on a pseudo-terminal or a loopback TCP port.
+
+The emulator runs the firmware's loop around a `sim.robot.SimRobot`:
+
+    every control period (1 / scenario.sim.control_rate_hz of robot time):
+        advance the physics one period with the current wheel command;
+        watchdog: no valid MOTION_COMMAND / HEARTBEAT for `watchdog_s` -> stop the motors, STATUS;
+        sense, encode, send a SENSOR_FRAME (through the fault injector and the line pacer);
+    between periods: decode what the PC sent and act on it at once.
+
+The line pacer delivers bytes no faster than baudrate / 10 bytes per wall second (8N1), like a
+real line. `time_scale` > 1 runs the robot clock faster than the wall clock (for tests); the
+line speed stays in wall time. All randomness (sensors and faults) comes from one seed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import ipaddress
+import os
+import select
+import socket
+import threading
+import time
+import tty
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from hardware.protocol import (
+    GPS_MAX_RECEIVERS,
+    STATUS_MOTORS_STOPPED,
+    STATUS_WATCHDOG_TRIPPED,
+    Decoder,
+    Encoder,
+    Heartbeat,
+    Message,
+    MotionCommandMessage,
+    Status,
+    Stop,
+    hello_from_robot_params,
+    message_to_motion_command,
+    sensor_frame_to_message,
+)
+from nav.types import MotionCommand
+
+WATCHDOG_S = 0.5  # the protocol's robot-side watchdog (docs/protocol.md)
+STATUS_INTERVAL_S = 1.0  # STATUS at least this often (robot time)
+BATTERY_MV = 12000  # the emulated battery never runs low
+
+
+class EmulatorError(ValueError):
+    """Bad emulator configuration (non-loopback address, bad rate, unsupported robot...)."""
+
+
+@dataclass(frozen=True)
+class FaultConfig:
+    """Fault injection on the robot -> PC stream.
+
+    drop_prob: probability that a whole outgoing frame is not sent.
+    flip_prob: per outgoing byte, probability that one random bit of it is flipped.
+    delay_ms: extra latency before every outgoing frame [ms, wall clock].
+    disconnect_after_s: unplug the transport after this much robot time (None: never).
+    reconnect_after_s: replug this much robot time after such an unplug (None: stay unplugged).
+    """
+
+    drop_prob: float = 0.0
+    flip_prob: float = 0.0
+    delay_ms: float = 0.0
+    disconnect_after_s: float | None = None
+    reconnect_after_s: float | None = None
+
+    def validate(self) -> FaultConfig:
+        for name in ("drop_prob", "flip_prob"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
+                raise EmulatorError(f"{name}: must be a probability in 0..1, got {value!r}")
+        if not isinstance(self.delay_ms, (int, float)) or not 0.0 <= self.delay_ms < 10_000:
+            raise EmulatorError(f"delay_ms: must be in 0..10000, got {self.delay_ms!r}")
+        for name in ("disconnect_after_s", "reconnect_after_s"):
+            value = getattr(self, name)
+            if value is not None and (not isinstance(value, (int, float)) or not value > 0):
+                raise EmulatorError(f"{name}: must be a number > 0 or None, got {value!r}")
+        return self
+
+
+# ---------------------------------------------------------------------------------------------
+# Transports
+
+
+class PtyTransport:
+    """A pseudo-terminal; the PC opens the slave side (or `link_path`, a symlink to it).
+
+    With `link_path` the device keeps one name across unplug/replug (the symlink is removed on
+    unplug and points at the new slave after replug), as socat's `link=` option does.
+    """
+
+    def __init__(self, link_path: str | os.PathLike | None = None) -> None:
+        self.link_path = None if link_path is None else os.fspath(link_path)
+        self._master: int | None = None
+        self._slave: int | None = None
+        self.slave_name: str | None = None
+
+    @property
+    def connected(self) -> bool:
+        return self._master is not None
+
+    def open(self) -> str:
+        master, slave = os.openpty()
+        tty.setraw(slave)  # no echo, no line discipline until the PC's pyserial configures it
+        os.set_blocking(master, False)
+        self._master, self._slave = master, slave
+        self.slave_name = os.ttyname(slave)
+        if self.link_path is not None:
+            tmp = f"{self.link_path}.tmp{os.getpid()}"
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+            os.symlink(self.slave_name, tmp)
+            os.replace(tmp, self.link_path)
+        return self.address
+
+    @property
+    def address(self) -> str:
+        return self.link_path if self.link_path is not None else (self.slave_name or "")
+
+    def read_fds(self) -> list[int]:
+        return [] if self._master is None else [self._master]
+
+    def on_readable(self, fd: int) -> bytes:
+        try:
+            return os.read(fd, 4096)
+        except BlockingIOError:
+            return b""
+        except OSError as exc:
+            if exc.errno == errno.EIO:  # no process has the slave open right now
+                return b""
+            raise
+
+    def write(self, data: bytes) -> bool:
+        if self._master is None:
+            return False
+        try:
+            return os.write(self._master, data) == len(data)
+        except (BlockingIOError, OSError):
+            return False  # nobody reads the slave and its buffer is full: bytes fall on the floor
+
+    def disconnect(self) -> None:
+        """Unplug: close both ends (the PC's reads fail with EIO) and remove the symlink."""
+        if self.link_path is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(self.link_path)
+        for fd in (self._master, self._slave):
+            if fd is not None:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        self._master = self._slave = None
+
+    def close(self) -> None:
+        self.disconnect()
+
+
+def check_loopback(host: str) -> str:
+    """The host if it is a loopback IP literal; EmulatorError otherwise (never listen wider)."""
+    try:
+        address = ipaddress.ip_address(host)
+    except ValueError:
+        raise EmulatorError(f"listen: {host!r} is not an IP address; use 127.0.0.1") from None
+    if not address.is_loopback or address.version != 4:
+        raise EmulatorError(f"listen: {host} is not a loopback address; only 127.0.0.1 is allowed")
+    return host
+
+
+class TcpTransport:
+    """A loopback TCP server for one PC client at a time (the PC uses socket://HOST:PORT)."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 0) -> None:
+        self.host = check_loopback(host)
+        if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+            raise EmulatorError(f"listen: port must be in 0..65535, got {port!r}")
+        self.port = port
+        self._server: socket.socket | None = None
+        self._client: socket.socket | None = None
+
+    @property
+    def connected(self) -> bool:
+        return self._server is not None
+
+    @property
+    def address(self) -> str:
+        return f"socket://{self.host}:{self.port}"
+
+    def open(self) -> str:
+        server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        server.bind((self.host, self.port))
+        server.listen(1)
+        server.setblocking(False)
+        self.port = server.getsockname()[1]  # port 0 = let the OS choose; keep it for replug
+        self._server = server
+        return self.address
+
+    def read_fds(self) -> list[int]:
+        fds = []
+        if self._server is not None:
+            fds.append(self._server.fileno())
+        if self._client is not None:
+            fds.append(self._client.fileno())
+        return fds
+
+    def on_readable(self, fd: int) -> bytes:
+        if self._server is not None and fd == self._server.fileno():
+            try:
+                client, _ = self._server.accept()
+            except BlockingIOError:
+                return b""
+            if self._client is not None:
+                self._client.close()  # a new PC connection replaces the old one
+            client.setblocking(False)
+            client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self._client = client
+            return b""
+        if self._client is None:
+            return b""
+        try:
+            data = self._client.recv(4096)
+        except BlockingIOError:
+            return b""
+        except OSError:
+            data = b""
+        if not data:  # the PC hung up
+            self._client.close()
+            self._client = None
+        return data
+
+    def write(self, data: bytes) -> bool:
+        if self._client is None:
+            return False
+        try:
+            self._client.sendall(data)
+            return True
+        except OSError:
+            self._client.close()
+            self._client = None
+            return False
+
+    def disconnect(self) -> None:
+        """Unplug: drop the client and stop listening until open() is called again."""
+        for sock in (self._client, self._server):
+            if sock is not None:
+                with contextlib.suppress(OSError):
+                    sock.close()
+        self._client = self._server = None
+
+    def close(self) -> None:
+        self.disconnect()
+
+
+# ---------------------------------------------------------------------------------------------
+# The emulated robot
+
+
+@dataclass
+class EmulatorStats:
+    cycles: int = 0
+    frames_sent: int = 0
+    frames_dropped: int = 0  # by fault injection
+    bytes_flipped: int = 0
+    bytes_sent: int = 0
+    commands_received: int = 0
+    heartbeats_received: int = 0
+    stops_received: int = 0
+    watchdog_trips: int = 0
+    disconnects: int = 0
+    reconnects: int = 0
+
+
+class RobotEmulator:
+    """A SimRobot behind the wire protocol.
+
+    scenario: a `sim.scenario.Scenario` (robot geometry, sensors, control rate, start pose).
+    transport: PtyTransport or TcpTransport.
+    baudrate: line speed the pacer imitates (bytes per second = baudrate / 10).
+    time_scale: robot seconds per wall second (1 = real time).
+    world: optional prebuilt world (default `sim.world.World.from_scenario(scenario)`).
+    """
+
+    def __init__(self, scenario, transport: PtyTransport | TcpTransport, *,
+                 baudrate: int = 9600, time_scale: float = 1.0,
+                 faults: FaultConfig | None = None, seed: int = 0,
+                 watchdog_s: float = WATCHDOG_S, world=None) -> None:
+        from sim.robot import SimRobot
+        from sim.sensors import SensorRngs
+
+        if isinstance(baudrate, bool) or not isinstance(baudrate, int) or baudrate < 300:
+            raise EmulatorError(f"baud: must be an integer >= 300, got {baudrate!r}")
+        if not isinstance(time_scale, (int, float)) or not 0 < time_scale <= 1000:
+            raise EmulatorError(f"time_scale: must be in (0, 1000], got {time_scale!r}")
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise EmulatorError(f"seed: must be an integer >= 0, got {seed!r}")
+        self.faults = (faults or FaultConfig()).validate()
+        nav_params = scenario.nav_params()
+        self.robot_params = nav_params.robot
+        if len(scenario.gps_receivers) > GPS_MAX_RECEIVERS:
+            raise EmulatorError(f"gps_receivers: the protocol carries at most "
+                                f"{GPS_MAX_RECEIVERS}, the scenario has {len(scenario.gps_receivers)}")
+        if self.robot_params.encoder_counter_bits > 16:
+            raise EmulatorError("nav.robot.encoder_counter_bits: the wire carries 16-bit counters")
+        if world is None:
+            from sim.world import World
+
+            world = World.from_scenario(scenario)
+        robot_seq, fault_seq = np.random.SeedSequence(seed).spawn(2)
+        self.robot = SimRobot(scenario, world, SensorRngs.from_seed_sequence(robot_seq),
+                              robot=nav_params.robot, sim=scenario.sim,
+                              localization=nav_params.localization)
+        self._fault_rng = np.random.default_rng(fault_seq)
+        self.transport = transport
+        self.baudrate = baudrate
+        self.time_scale = float(time_scale)
+        self.watchdog_s = float(watchdog_s)
+        self.dt_s = scenario.sim.control_dt_s
+        self.stats = EmulatorStats()
+        self.decoder = Decoder()
+        self._encoder = Encoder()
+        self.time_s = 0.0  # robot clock
+        self.watchdog_tripped = False
+        self.motors_stopped = False  # by a STOP message
+        self.last_command: MotionCommand = MotionCommand.halt()
+        self._last_feed_s = 0.0
+        self._line_free_at = 0.0  # wall time (perf_counter) when the line is idle again
+        self._unplugged_at_s: float | None = None
+        self._fault_disconnect_done = False
+        self._next_status_s = 0.0
+        self._sending = False
+        self._status_pending = False
+        self._stop = threading.Event()
+        self._cond = threading.Condition()
+        self._thread: threading.Thread | None = None
+        self._lock = threading.Lock()  # guards transport swaps (unplug/replug from tests)
+        self.on_cycle: Callable[[RobotEmulator], None] | None = None
+        self.address = ""
+
+    # ---------------------------------------------------------------- control
+
+    def start(self) -> str:
+        """Open the transport, start the robot thread; returns the address for the PC."""
+        self.address = self.transport.open()
+        self._thread = threading.Thread(target=self._run, name="RobotEmulator", daemon=True)
+        self._thread.start()
+        return self.address
+
+    def stop(self, timeout_s: float = 2.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+        with self._lock:
+            self.transport.close()
+
+    def unplug(self) -> None:
+        with self._lock:
+            self.transport.disconnect()
+            self.stats.disconnects += 1
+            self._unplugged_at_s = self.time_s
+
+    def replug(self) -> str:
+        with self._lock:
+            self.address = self.transport.open()
+            self.stats.reconnects += 1
+            self._unplugged_at_s = None
+            self.decoder.reset()
+        self._send(hello_from_robot_params(self.robot_params))
+        return self.address
+
+    def wait_for(self, predicate: Callable[[RobotEmulator], bool], timeout_s: float) -> bool:
+        """Block until predicate(self) holds (checked after every control cycle) or timeout."""
+        with self._cond:
+            return self._cond.wait_for(lambda: predicate(self), timeout_s)
+
+    def __enter__(self) -> RobotEmulator:
+        if self._thread is None:
+            self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # ---------------------------------------------------------------- the firmware loop
+
+    def _run(self) -> None:
+        self._send(hello_from_robot_params(self.robot_params))
+        wall_next = time.perf_counter()
+        first = True
+        while not self._stop.is_set():
+            if not first:
+                self.robot.advance(self.dt_s)
+                self.time_s += self.dt_s
+            first = False
+            self._check_faults()
+            self._check_watchdog()
+            if self.transport.connected:
+                frame = self.robot.sense(self.time_s)
+                self._send(sensor_frame_to_message(frame), faults=True)
+                self.stats.frames_sent += 1
+            if self.time_s >= self._next_status_s:
+                self._send_status()
+            self.stats.cycles += 1
+            with self._cond:
+                self._cond.notify_all()
+            callback = self.on_cycle
+            if callback is not None:
+                callback(self)
+            wall_next += self.dt_s / self.time_scale
+            self._service_until(wall_next)
+
+    def _check_faults(self) -> None:
+        f = self.faults
+        if (f.disconnect_after_s is not None and not self._fault_disconnect_done
+                and self.time_s >= f.disconnect_after_s):
+            self._fault_disconnect_done = True
+            self.unplug()
+        if (f.reconnect_after_s is not None and self._unplugged_at_s is not None
+                and self.time_s - self._unplugged_at_s >= f.reconnect_after_s):
+            self.replug()
+
+    def _check_watchdog(self) -> None:
+        if not self.watchdog_tripped and self.time_s - self._last_feed_s > self.watchdog_s:
+            self.watchdog_tripped = True
+            self.stats.watchdog_trips += 1
+            self.robot.apply(MotionCommand.halt())
+            self._send_status()
+
+    def _feed_watchdog(self) -> None:
+        self._last_feed_s = self.time_s
+        if self.watchdog_tripped:
+            self.watchdog_tripped = False
+            self._send_status()
+
+    def _send_status(self) -> None:
+        if self._sending:
+            # A command handled while a frame waits for the line: report after that frame,
+            # so frames leave in sequence order.
+            self._status_pending = True
+            return
+        flags = ((STATUS_WATCHDOG_TRIPPED if self.watchdog_tripped else 0)
+                 | (STATUS_MOTORS_STOPPED if self.motors_stopped else 0))
+        self._next_status_s = self.time_s + STATUS_INTERVAL_S
+        self._send(Status(flags=flags, battery_mv=BATTERY_MV,
+                          rx_crc_errors=self.decoder.stats.crc_errors % 0x10000))
+
+    def _handle(self, message: Message) -> None:
+        if isinstance(message, MotionCommandMessage):
+            self.stats.commands_received += 1
+            command = message_to_motion_command(message, self.robot_params.wheelbase_m)
+            self.motors_stopped = command.stop
+            self.last_command = command
+            self._feed_watchdog()
+            self.robot.apply(command)
+        elif isinstance(message, Heartbeat):
+            self.stats.heartbeats_received += 1
+            self._feed_watchdog()
+        elif isinstance(message, Stop):
+            self.stats.stops_received += 1
+            self.motors_stopped = True
+            self.last_command = MotionCommand.halt()
+            self.robot.apply(self.last_command)
+            self._send_status()
+
+    def _service_until(self, wall_deadline: float) -> None:
+        """Read and handle PC bytes until the wall deadline (select, never a busy loop)."""
+        while not self._stop.is_set():
+            remaining = wall_deadline - time.perf_counter()
+            if remaining <= 0:
+                return
+            with self._lock:
+                fds = self.transport.read_fds()
+            if not fds:
+                self._stop.wait(remaining)
+                return
+            try:
+                readable, _, _ = select.select(fds, [], [], remaining)
+            except (OSError, ValueError):  # an fd closed under us by unplug()
+                continue
+            for fd in readable:
+                with self._lock:
+                    try:
+                        data = self.transport.on_readable(fd)
+                    except OSError:
+                        data = b""
+                for message in self.decoder.feed(data) if data else ():
+                    self._handle(message)
+
+    def _send(self, message: Message, faults: bool = False) -> None:
+        """Encode, inject faults, pace to the baud rate, write."""
+        self._sending = True
+        try:
+            self._send_paced(message, faults)
+        finally:
+            self._sending = False
+        if self._status_pending:
+            self._status_pending = False
+            self._send_status()
+
+    def _send_paced(self, message: Message, faults: bool) -> None:
+        frame = bytearray(self._encoder.encode(message))
+        if faults:
+            rng = self._fault_rng
+            if self.faults.drop_prob and rng.random() < self.faults.drop_prob:
+                self.stats.frames_dropped += 1
+                return
+            if self.faults.flip_prob:
+                hits = np.flatnonzero(rng.random(len(frame)) < self.faults.flip_prob)
+                for i in hits:
+                    frame[i] ^= 1 << int(rng.integers(8))
+                self.stats.bytes_flipped += len(hits)
+        if faults and self.faults.delay_ms:
+            self._service_until(time.perf_counter() + self.faults.delay_ms / 1000.0)
+        # The line carries baud/10 bytes per second: the last byte arrives this long after the
+        # line became free; deliver the frame then (while still serving the PC's bytes).
+        start = max(time.perf_counter(), self._line_free_at)
+        self._line_free_at = start + len(frame) * 10.0 / self.baudrate
+        self._service_until(self._line_free_at)
+        with self._lock:
+            if self.transport.write(bytes(frame)):
+                self.stats.bytes_sent += len(frame)

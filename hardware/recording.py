@@ -1,0 +1,333 @@
+"""Record a robot session to JSON lines, and replay it through the navigator.
+
+File layout (one JSON object per line, UTF-8):
+
+    {"format": "fusionnav-robot-recording", "version": 1, "method": ..., "fusion": ...,
+     "params": {<NavParams as nested objects>}, "navigator_seed": int | null}
+    {"kind": "reset", "index": i, "pose": [x_m, y_m, heading_rad], "goal": [x_m, y_m]}
+    {"kind": "frame", "index": i, "frame": {...SensorFrame...}, "command": {...MotionCommand...}}
+    {"kind": "goal", "index": i, "goal": [x_m, y_m], "reset_pose": [x, y, h] | null}
+
+Ranges of math.inf are written as the string "inf" (strict JSON has no infinity). Events apply in
+file order; "goal" takes effect before frame `index`. The navigator is deterministic, so a
+replay feeds the recorded frames to a fresh navigator with the recorded configuration, rebuilds
+the telemetry and checks every command matches the recorded one.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, fields
+from typing import IO, Any
+
+import numpy as np
+
+from nav.params import (
+    AgpmParams,
+    LocalizationParams,
+    NavParams,
+    NetworkParams,
+    RobotParams,
+    SteeringParams,
+    VfhParams,
+)
+from nav.types import MotionCommand, Pose2D, SensorFrame
+from sim.engine import StepRecord
+
+FORMAT = "fusionnav-robot-recording"
+VERSION = 1
+_SECTIONS = {"robot": RobotParams, "vfh": VfhParams, "network": NetworkParams,
+             "steering": SteeringParams, "agpm": AgpmParams, "localization": LocalizationParams}
+
+
+class RecordingError(ValueError):
+    """A recording cannot be read: "line N: field: why"."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Value <-> JSON
+
+
+def _range_out(value: float) -> float | str:
+    return "inf" if value == math.inf else float(value)
+
+
+def _range_in(value: Any, where: str) -> float:
+    if value == "inf":
+        return math.inf
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise RecordingError(f"{where}: must be a number or \"inf\", got {value!r}")
+    return float(value)
+
+
+def frame_to_dict(frame: SensorFrame) -> dict[str, Any]:
+    return {
+        "time_s": frame.time_s, "ticks_left": frame.ticks_left, "ticks_right": frame.ticks_right,
+        "sonar_range_m": [_range_out(r) for r in frame.sonar_range_m],
+        "ir_range_m": [_range_out(r) for r in frame.ir_range_m],
+        "sonar_valid": list(frame.sonar_valid), "ir_valid": list(frame.ir_valid),
+        "pir_detected": list(frame.pir_detected),
+        "compass_heading_rad": frame.compass_heading_rad,
+        "gps_counts": None if frame.gps_counts is None else list(frame.gps_counts),
+    }
+
+
+def frame_from_dict(d: Any, where: str) -> SensorFrame:
+    if not isinstance(d, dict):
+        raise RecordingError(f"{where}: must be an object")
+    try:
+        gps = d["gps_counts"]
+        return SensorFrame(
+            time_s=_range_in(d["time_s"], f"{where}.time_s"),
+            ticks_left=int(d["ticks_left"]), ticks_right=int(d["ticks_right"]),
+            sonar_range_m=tuple(_range_in(r, f"{where}.sonar_range_m") for r in d["sonar_range_m"]),
+            ir_range_m=tuple(_range_in(r, f"{where}.ir_range_m") for r in d["ir_range_m"]),
+            sonar_valid=tuple(bool(v) for v in d["sonar_valid"]),
+            ir_valid=tuple(bool(v) for v in d["ir_valid"]),
+            pir_detected=tuple(bool(v) for v in d["pir_detected"]),
+            compass_heading_rad=(None if d["compass_heading_rad"] is None
+                                 else float(d["compass_heading_rad"])),
+            gps_counts=None if gps is None else tuple(None if c is None else int(c) for c in gps))
+    except KeyError as exc:
+        raise RecordingError(f"{where}.{exc.args[0]}: missing") from None
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, RecordingError):
+            raise
+        raise RecordingError(f"{where}: malformed ({exc})") from None
+
+
+def command_to_dict(command: MotionCommand) -> dict[str, Any]:
+    return asdict(command)
+
+
+def command_from_dict(d: Any, where: str) -> MotionCommand:
+    try:
+        return MotionCommand(float(d["left_m_s"]), float(d["right_m_s"]), float(d["v_m_s"]),
+                             float(d["omega_rad_s"]), bool(d.get("stop", False)))
+    except KeyError as exc:
+        raise RecordingError(f"{where}.{exc.args[0]}: missing") from None
+    except (TypeError, ValueError, AttributeError):
+        raise RecordingError(f"{where}: must be a motion command object") from None
+
+
+def _tuplify(value: Any) -> Any:
+    return tuple(_tuplify(v) for v in value) if isinstance(value, list) else value
+
+
+def nav_params_to_dict(params: NavParams) -> dict[str, Any]:
+    return asdict(params)
+
+
+def nav_params_from_dict(d: Any, where: str = "params") -> NavParams:
+    """NavParams from nested objects; unknown sections/fields and invalid values are errors."""
+    if not isinstance(d, dict):
+        raise RecordingError(f"{where}: must be an object")
+    sections = {}
+    for name, values in d.items():
+        cls = _SECTIONS.get(name)
+        if cls is None:
+            raise RecordingError(f"{where}.{name}: unknown section")
+        if not isinstance(values, dict):
+            raise RecordingError(f"{where}.{name}: must be an object")
+        known = {f.name for f in fields(cls)}
+        for key in values:
+            if key not in known:
+                raise RecordingError(f"{where}.{name}.{key}: unknown field")
+        sections[name] = cls(**{k: _tuplify(v) for k, v in values.items()})
+    params = NavParams(**sections)
+    try:
+        params.validate()
+    except ValueError as exc:
+        raise RecordingError(f"{where}.{exc}") from None
+    return params
+
+
+def _pair(value: Any, where: str) -> tuple[float, float]:
+    if (not isinstance(value, list) or len(value) != 2
+            or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value)):
+        raise RecordingError(f"{where}: must be [x_m, y_m], got {value!r}")
+    return (float(value[0]), float(value[1]))
+
+
+def _pose(value: Any, where: str) -> Pose2D:
+    if (not isinstance(value, list) or len(value) != 3
+            or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value)):
+        raise RecordingError(f"{where}: must be [x_m, y_m, heading_rad], got {value!r}")
+    return Pose2D(float(value[0]), float(value[1]), float(value[2]))
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing
+
+
+class SessionRecorder:
+    """Appends a session to a JSON-lines file; flushes every line (a crash loses at most one)."""
+
+    def __init__(self, path: str | os.PathLike, params: NavParams, method: str, fusion: str,
+                 navigator_seed: int | None = None) -> None:
+        self.path = os.fspath(path)
+        self._file: IO[str] | None = open(self.path, "w", encoding="utf-8")  # noqa: SIM115
+        self._write({"format": FORMAT, "version": VERSION, "method": method, "fusion": fusion,
+                     "params": nav_params_to_dict(params), "navigator_seed": navigator_seed})
+        self._index = 0
+
+    def _write(self, obj: dict[str, Any]) -> None:
+        if self._file is None:
+            return
+        self._file.write(json.dumps(obj, allow_nan=False) + "\n")
+        self._file.flush()
+
+    def write_reset(self, pose: Pose2D, goal_xy: tuple[float, float]) -> None:
+        self._write({"kind": "reset", "index": self._index,
+                     "pose": [pose.x_m, pose.y_m, pose.heading_rad], "goal": list(goal_xy)})
+
+    def write_frame(self, index: int, frame: SensorFrame, command: MotionCommand) -> None:
+        self._index = index + 1
+        self._write({"kind": "frame", "index": index, "frame": frame_to_dict(frame),
+                     "command": command_to_dict(command)})
+
+    def write_goal(self, goal_xy: tuple[float, float], index: int,
+                   reset_pose: Pose2D | None = None) -> None:
+        pose = None if reset_pose is None else [reset_pose.x_m, reset_pose.y_m,
+                                                reset_pose.heading_rad]
+        self._write({"kind": "goal", "index": index, "goal": list(goal_xy), "reset_pose": pose})
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading and replay
+
+
+@dataclass(frozen=True)
+class Recording:
+    method: str
+    fusion: str
+    params: NavParams
+    navigator_seed: int | None
+    events: tuple[dict[str, Any], ...]  # parsed: {"kind", "index", and typed values}
+
+    @property
+    def frames(self) -> list[tuple[SensorFrame, MotionCommand]]:
+        return [(e["frame"], e["command"]) for e in self.events if e["kind"] == "frame"]
+
+
+def load_recording(path: str | os.PathLike) -> Recording:
+    """Parse and validate a recording; RecordingError("line N: field: why") when malformed."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.read().splitlines()
+    except OSError as exc:
+        raise RecordingError(f"{os.fspath(path)}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise RecordingError(f"{os.fspath(path)}: not a UTF-8 text file") from None
+    if not lines:
+        raise RecordingError(f"{os.fspath(path)}: empty file, not a recording")
+    objects = []
+    for n, line in enumerate(lines, start=1):
+        try:
+            obj = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise RecordingError(f"line {n}: not valid JSON ({exc.msg}); "
+                                 "the file may be truncated") from None
+        if not isinstance(obj, dict):
+            raise RecordingError(f"line {n}: must be a JSON object")
+        objects.append(obj)
+    header = objects[0]
+    if header.get("format") != FORMAT:
+        raise RecordingError(f"line 1: format: must be {FORMAT!r}, got {header.get('format')!r}")
+    if header.get("version") != VERSION:
+        raise RecordingError(f"line 1: version: {header.get('version')!r} is not supported "
+                             f"(this build reads version {VERSION})")
+    for key in ("method", "fusion"):
+        if not isinstance(header.get(key), str):
+            raise RecordingError(f"line 1: {key}: must be a string")
+    params = nav_params_from_dict(header.get("params"), "line 1: params")
+    seed = header.get("navigator_seed")
+    if seed is not None and (not isinstance(seed, int) or seed < 0):
+        raise RecordingError("line 1: navigator_seed: must be an integer >= 0 or null")
+    events = []
+    for n, obj in enumerate(objects[1:], start=2):
+        kind = obj.get("kind")
+        where = f"line {n}"
+        index = obj.get("index")
+        if not isinstance(index, int) or index < 0:
+            raise RecordingError(f"{where}: index: must be an integer >= 0")
+        if kind == "frame":
+            events.append({"kind": kind, "index": index,
+                           "frame": frame_from_dict(obj.get("frame"), f"{where}: frame"),
+                           "command": command_from_dict(obj.get("command"), f"{where}: command")})
+        elif kind == "reset":
+            events.append({"kind": kind, "index": index,
+                           "pose": _pose(obj.get("pose"), f"{where}: pose"),
+                           "goal": _pair(obj.get("goal"), f"{where}: goal")})
+        elif kind == "goal":
+            pose = obj.get("reset_pose")
+            events.append({"kind": kind, "index": index,
+                           "goal": _pair(obj.get("goal"), f"{where}: goal"),
+                           "reset_pose": None if pose is None
+                           else _pose(pose, f"{where}: reset_pose")})
+        else:
+            raise RecordingError(f"{where}: kind: unknown event {kind!r}")
+    if not any(e["kind"] == "reset" for e in events):
+        raise RecordingError("recording: has no reset event (no start pose and goal)")
+    return Recording(header["method"], header["fusion"], params, seed, tuple(events))
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    records: list[StepRecord]  # one per recorded frame, telemetry rebuilt
+    mismatches: list[int]  # frame indices whose replayed command differs from the recorded one
+
+    @property
+    def ok(self) -> bool:
+        return not self.mismatches
+
+
+def replay(recording: Recording, navigator=None, tolerance: float = 1e-12) -> ReplayResult:
+    """Re-run the navigator on the recorded frames; compare commands (abs tolerance, m/s, rad/s).
+
+    navigator: default a fresh nav.navigator.Navigator built from the recorded configuration.
+    """
+    if navigator is None:
+        from nav.navigator import Navigator
+
+        rng = (None if recording.navigator_seed is None
+               else np.random.default_rng(recording.navigator_seed))
+        navigator = Navigator(recording.params, method=recording.method,
+                              fusion=recording.fusion, rng=rng)
+    records: list[StepRecord] = []
+    mismatches: list[int] = []
+    for event in recording.events:
+        kind = event["kind"]
+        if kind == "reset":
+            navigator.reset(event["pose"], event["goal"])
+        elif kind == "goal":
+            setter = getattr(navigator, "set_goal", None)
+            if event["reset_pose"] is None and callable(setter):
+                setter(event["goal"])
+            else:
+                navigator.reset(event["reset_pose"], event["goal"])
+        else:
+            frame, recorded = event["frame"], event["command"]
+            command, telemetry = navigator.step(frame)
+            if not _same_command(command, recorded, tolerance):
+                mismatches.append(event["index"])
+            reached = bool(getattr(telemetry, "goal_reached", False))
+            records.append(StepRecord(
+                index=event["index"], time_s=frame.time_s, true_pose=None, frame=frame,
+                command=command, telemetry=telemetry, human_positions=np.zeros((0, 2)),
+                collided=False, collisions=0, outcome="success" if reached else "running",
+                done=reached))
+    return ReplayResult(records, mismatches)
+
+
+def _same_command(a: MotionCommand, b: MotionCommand, tolerance: float) -> bool:
+    return a.stop == b.stop and all(
+        abs(getattr(a, name) - getattr(b, name)) <= tolerance
+        for name in ("left_m_s", "right_m_s", "v_m_s", "omega_rad_s"))

@@ -1,0 +1,275 @@
+"""A robot session: the navigator driven by a serial link, one step per received SENSOR_FRAME.
+
+Thread model (for the app's connection panel): every callback runs on the link's reader
+thread; the app marshals them to the GUI thread with queued signals. The public methods
+(start, pause, resume, emergency_stop, set_goal, close, stats) are safe to call from any thread
+and never block for more than one locked port write.
+
+    on_step(record: sim.engine.StepRecord)   one per navigated frame (true_pose is None)
+    on_state(state: str, reason: str)        link states ("open", "connected", "lost", ...)
+                                             and session states ("running", "paused", "estop",
+                                             "closed") in one stream
+    on_status(status: protocol.Status)       the robot's STATUS reports
+    on_hello(hello: protocol.Hello)          the robot's description
+
+Safety: STOP is sent on pause, emergency stop, close and link loss; while paused, a HEARTBEAT
+answers the robot's frames (at most every `heartbeat_interval_s`) so its watchdog stays quiet.
+A lost link pauses the session; `resume()` continues once frames arrive again.
+"""
+
+from __future__ import annotations
+
+import logging
+import statistics
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from hardware.link import STATE_LOST, SerialLink
+from hardware.protocol import (
+    Heartbeat,
+    Hello,
+    Message,
+    SensorFrameMessage,
+    Status,
+    Stop,
+    message_to_sensor_frame,
+    motion_command_to_message,
+)
+from nav.types import MotionCommand, Pose2D
+from sim.engine import StepRecord
+
+log = logging.getLogger(__name__)
+
+SESSION_IDLE = "idle"
+SESSION_RUNNING = "running"
+SESSION_PAUSED = "paused"
+SESSION_ESTOP = "estop"
+SESSION_CLOSED = "closed"
+
+
+@dataclass(frozen=True)
+class SessionStats:
+    frames_received: int
+    frames_navigated: int
+    commands_sent: int
+    command_write_failures: int
+    stops_sent: int
+    heartbeats_sent: int
+    step_errors: int
+    latency_median_ms: float | None  # frame bytes read -> command written, last 1000 frames
+    latency_max_ms: float | None
+    last_status: Status | None
+
+
+class RobotSession:
+    """Runs `navigator.step` on each SENSOR_FRAME from `link` and writes the command back.
+
+    link: a SerialLink (not yet started, or started: the session takes over its callbacks).
+    navigator: anything with reset(pose, goal_xy) and step(SensorFrame) -> (cmd, telemetry).
+    recorder: optional hardware.recording.SessionRecorder (frames + commands to JSON lines).
+    """
+
+    def __init__(self, link: SerialLink, navigator, goal_xy: tuple[float, float], *,
+                 start_pose: Pose2D | None = None,
+                 on_step: Callable[[StepRecord], None] | None = None,
+                 on_state: Callable[[str, str], None] | None = None,
+                 on_status: Callable[[Status], None] | None = None,
+                 on_hello: Callable[[Hello], None] | None = None,
+                 recorder=None, heartbeat_interval_s: float = 0.2) -> None:
+        self.link = link
+        self.navigator = navigator
+        self.goal_xy = _check_goal(goal_xy)
+        self.start_pose = start_pose if start_pose is not None else Pose2D(0.0, 0.0, 0.0)
+        self.on_step = on_step
+        self.on_state = on_state
+        self.on_status = on_status
+        self.on_hello = on_hello
+        self.recorder = recorder
+        self.heartbeat_interval_s = float(heartbeat_interval_s)
+        self.robot_description: Hello | None = None
+        self._state = SESSION_IDLE
+        self._lock = threading.Lock()
+        self._pending_goal: tuple[float, float] | None = None
+        self._index = 0
+        self._last_heartbeat_s = 0.0
+        self._last_pose: Pose2D = self.start_pose
+        self._latencies_s: deque[float] = deque(maxlen=1000)
+        self._counts = dict(frames_received=0, frames_navigated=0, commands_sent=0,
+                            command_write_failures=0, stops_sent=0, heartbeats_sent=0,
+                            step_errors=0)
+        self._last_status: Status | None = None
+        link.on_message = self._on_message
+        link.on_state = self._on_link_state
+
+    # ---------------------------------------------------------------- public API
+
+    @property
+    def state(self) -> str:
+        return self._state
+
+    def start(self, pose: Pose2D | None = None) -> None:
+        """Reset the navigator at `pose` (default start_pose) and navigate every frame."""
+        with self._lock:
+            if pose is not None:
+                self.start_pose = pose
+            self.navigator.reset(self.start_pose, self.goal_xy)
+            self._last_pose = self.start_pose
+            self._index = 0
+            self._pending_goal = None
+            if self.recorder is not None:
+                self.recorder.write_reset(self.start_pose, self.goal_xy)
+        self._set_state(SESSION_RUNNING, "started")
+        if self.link._thread is None:
+            self.link.start()
+
+    def pause(self) -> None:
+        """Stop navigating and stop the robot; heartbeats keep its watchdog fed."""
+        self._set_state(SESSION_PAUSED, "paused by the application")
+        self._send_stop()
+
+    def resume(self) -> None:
+        if self._state in (SESSION_PAUSED, SESSION_ESTOP):
+            self._set_state(SESSION_RUNNING, "resumed")
+
+    def emergency_stop(self) -> None:
+        """STOP now, from any thread; the session stays stopped until resume()."""
+        self._send_stop()
+        self._set_state(SESSION_ESTOP, "emergency stop")
+
+    def set_goal(self, x_m: float, y_m: float) -> None:
+        """New goal, applied before the next frame is navigated (on the reader thread)."""
+        goal = _check_goal((x_m, y_m))
+        with self._lock:
+            self._pending_goal = goal
+
+    def close(self) -> None:
+        """STOP the robot, close the link (joins its reader thread)."""
+        if self._state != SESSION_CLOSED:
+            self._send_stop()
+        self._set_state(SESSION_CLOSED, "closed")
+        self.link.close()
+        if self.recorder is not None:
+            self.recorder.close()
+
+    def stats(self) -> SessionStats:
+        with self._lock:
+            lat = list(self._latencies_s)
+            counts = dict(self._counts)
+        return SessionStats(
+            **counts,
+            latency_median_ms=statistics.median(lat) * 1000.0 if lat else None,
+            latency_max_ms=max(lat) * 1000.0 if lat else None,
+            last_status=self._last_status)
+
+    # ---------------------------------------------------------------- reader thread
+
+    def _on_message(self, message: Message) -> None:
+        if isinstance(message, SensorFrameMessage):
+            self._on_frame(message)
+        elif isinstance(message, Status):
+            self._last_status = message
+            self._emit(self.on_status, message)
+        elif isinstance(message, Hello):
+            self.robot_description = message
+            self._emit(self.on_hello, message)
+
+    def _on_frame(self, message: SensorFrameMessage) -> None:
+        rx_s = self.link.last_rx_perf_s
+        self._bump("frames_received")
+        if self._state != SESSION_RUNNING:
+            now = time.perf_counter()
+            if now - self._last_heartbeat_s >= self.heartbeat_interval_s:
+                self._last_heartbeat_s = now
+                if self.link.write(Heartbeat()):
+                    self._bump("heartbeats_sent")
+            return
+        frame = message_to_sensor_frame(message)
+        with self._lock:
+            goal, self._pending_goal = self._pending_goal, None
+        if goal is not None:
+            self._apply_goal(goal)
+        try:
+            command, telemetry = self.navigator.step(frame)
+        except Exception:  # a navigator bug must stop the robot, not the reader thread
+            log.exception("navigator.step failed")
+            self._bump("step_errors")
+            self._send_stop()
+            return
+        ok = self.link.write(motion_command_to_message(command))
+        written_s = time.perf_counter()
+        with self._lock:
+            self._counts["frames_navigated"] += 1
+            self._counts["commands_sent" if ok else "command_write_failures"] += 1
+            self._latencies_s.append(written_s - rx_s)
+            index = self._index
+            self._index += 1
+        if self.recorder is not None:
+            self.recorder.write_frame(index, frame, command)
+        if telemetry is not None:
+            self._last_pose = telemetry.pose
+        goal_reached = bool(getattr(telemetry, "goal_reached", False))
+        record = StepRecord(index=index, time_s=frame.time_s, true_pose=None, frame=frame,
+                            command=command, telemetry=telemetry,
+                            human_positions=np.zeros((0, 2)), collided=False, collisions=0,
+                            outcome="success" if goal_reached else "running", done=goal_reached)
+        self._emit(self.on_step, record)
+
+    def _apply_goal(self, goal: tuple[float, float]) -> None:
+        self.goal_xy = goal
+        setter = getattr(self.navigator, "set_goal", None)
+        if callable(setter):
+            setter(goal)
+        else:  # contract fallback: restart from the current estimate toward the new goal
+            self.navigator.reset(self._last_pose, goal)
+        if self.recorder is not None:
+            self.recorder.write_goal(goal, self._index, reset_pose=None if callable(setter)
+                                     else self._last_pose)
+
+    def _on_link_state(self, state: str, reason: str) -> None:
+        self._emit(self.on_state, state, reason)
+        if state == STATE_LOST:
+            self._send_stop()
+            if self._state == SESSION_RUNNING:
+                self._set_state(SESSION_PAUSED, f"link lost: {reason}")
+
+    # ---------------------------------------------------------------- helpers
+
+    def _send_stop(self) -> None:
+        if self.link.write(Stop()):
+            self._bump("stops_sent")
+        # Also send a zero command: a robot that missed STOP still halts on the next one.
+        self.link.write(motion_command_to_message(MotionCommand.halt()))
+
+    def _set_state(self, state: str, reason: str) -> None:
+        with self._lock:
+            if self._state == state or self._state == SESSION_CLOSED:
+                return
+            self._state = state
+        self._emit(self.on_state, state, reason)
+
+    def _bump(self, name: str) -> None:
+        with self._lock:
+            self._counts[name] += 1
+
+    def _emit(self, callback, *args) -> None:
+        if callback is None:
+            return
+        try:
+            callback(*args)
+        except Exception:
+            log.exception("session callback failed")
+
+
+def _check_goal(goal) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in goal)
+    except (TypeError, ValueError):
+        raise ValueError(f"goal: must be two numbers (x_m, y_m), got {goal!r}") from None
+    if not (np.isfinite(x) and np.isfinite(y)):
+        raise ValueError(f"goal: must be finite, got {goal!r}")
+    return (x, y)

@@ -1,0 +1,17 @@
+"""Steering methods, selectable by name: `vfh`, `vfh-nn`, `paper` (and whatever is added).
+
+Adding a method is one file: put a module in this package that defines a `Method` subclass with
+a unique `name` and lists it in a module-level tuple `METHODS`. `available_methods()` finds it.
+"""
+
+from nav.methods.base import (
+    Method,
+    MethodContext,
+    SteeringDecision,
+    UnknownMethodError,
+    available_methods,
+    create_method,
+)
+
+__all__ = ["Method", "MethodContext", "SteeringDecision", "UnknownMethodError",
+           "available_methods", "create_method"]

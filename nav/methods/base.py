@@ -1,0 +1,113 @@
+"""What a steering method sees each step, what it decides, and the registry of methods."""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import pkgutil
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+from nav.agpm import AgpmState
+from nav.neural import SteeringNetwork
+from nav.params import NavParams
+from nav.types import Pose2D
+from nav.vfh import PolarHistogram
+
+
+class UnknownMethodError(ValueError):
+    """A method name that no module in nav/methods/ defines."""
+
+
+@dataclass(frozen=True)
+class MethodContext:
+    """One step's inputs to a steering method (all in the world frame unless said).
+
+    window: (ws, ws) active window of certainty values; pod / spod: (n_sectors,) polar and
+    smoothed polar obstacle density; binary: (n_sectors,) bool occupied sectors; human_bits: (2,)
+    0/1 PIR right, left; polar: the PolarHistogram whose tables made pod (reuse them).
+    """
+
+    pose: Pose2D
+    goal_xy: tuple[float, float]
+    window: np.ndarray
+    pod: np.ndarray
+    spod: np.ndarray
+    binary: np.ndarray
+    human_bits: np.ndarray
+    polar: PolarHistogram
+    dt_s: float
+
+
+@dataclass(frozen=True)
+class SteeringDecision:
+    """A method's answer: where to steer, how fast, and the internals the panels show."""
+
+    theta_target_rad: float  # world heading toward the active goal
+    correction_rad: float  # theta of (3.1)
+    theta_steer_rad: float  # world heading to steer to
+    speed_m_s: float
+    collision_radius_m: float
+    active_goal: tuple[float, float]
+    sector_bits: np.ndarray  # (8,)
+    nn_inputs: np.ndarray  # (10,)
+    nn_hidden: np.ndarray  # (5,)
+    nn_outputs: np.ndarray  # (8,)
+    nn_choice: int  # -1 when the network was not consulted
+    agpm: AgpmState | None = None
+
+
+class Method:
+    """Base class: one steering decision per step. Subclasses set `name` and `description`."""
+
+    name = ""
+    description = ""
+    uses_network = False
+
+    def __init__(self, params: NavParams, network: SteeringNetwork | None) -> None:
+        self.params = params
+        self.network = network
+
+    def reset(self, goal_xy: tuple[float, float]) -> None:
+        """Forget all state of the previous run."""
+
+    def decide(self, ctx: MethodContext) -> SteeringDecision:
+        raise NotImplementedError
+
+
+@functools.cache
+def _registry() -> Mapping[str, type[Method]]:
+    found: dict[str, type[Method]] = {}
+    package = importlib.import_module("nav.methods")
+    for info in pkgutil.iter_modules(package.__path__):
+        if info.name == "base":
+            continue
+        module = importlib.import_module(f"nav.methods.{info.name}")
+        for cls in getattr(module, "METHODS", ()):
+            if cls.name in found:
+                raise RuntimeError(f"method name {cls.name!r} defined twice "
+                                   f"({found[cls.name].__module__}, {cls.__module__})")
+            found[cls.name] = cls
+    return MappingProxyType(found)
+
+
+def available_methods() -> tuple[str, ...]:
+    """Names of all steering methods, sorted."""
+    return tuple(sorted(_registry()))
+
+
+def method_class(name: str) -> type[Method]:
+    try:
+        return _registry()[name]
+    except KeyError:
+        raise UnknownMethodError(
+            f"method: unknown method {name!r} (choose from {', '.join(available_methods())})"
+        ) from None
+
+
+def create_method(name: str, params: NavParams, network: SteeringNetwork | None) -> Method:
+    """An instance of the method called `name`; UnknownMethodError lists the valid names."""
+    return method_class(name)(params, network)

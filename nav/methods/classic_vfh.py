@@ -1,0 +1,48 @@
+"""`vfh`: classic VFH steering (Borenstein & Koren 1991), the baseline without network or AGPM.
+
+The robot steers into the free valley of the binary polar histogram nearest the target
+direction (nav.vfh.select_valley); with every sector occupied it turns toward the least dense
+sector. No trap recovery: this is the method the paper's section 3.4 says can loop in a trap.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from nav.methods.base import Method, MethodContext, SteeringDecision
+from nav.steering import speed_law
+from nav.vfh import select_valley
+
+ZERO_BITS = np.zeros(8, dtype=np.int8)
+
+
+class ClassicVfh(Method):
+    name = "vfh"
+    description = "classic VFH: the free valley nearest the target direction"
+
+    def decide(self, ctx: MethodContext) -> SteeringDecision:
+        pose, goal = ctx.pose, ctx.goal_xy
+        theta_target = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
+        target_sector = ctx.polar.sector_of(theta_target)
+        chosen = select_valley(ctx.binary, target_sector, self.params.vfh)
+        if chosen is None:
+            chosen = int(np.argmin(ctx.spod))
+        if chosen == target_sector and not ctx.binary[target_sector]:
+            theta_steer = theta_target  # the target direction itself is free: go straight there
+        else:
+            theta_steer = ctx.polar.sector_centre_rad(chosen)
+        theta_steer = math.remainder(theta_steer, 2.0 * math.pi)
+        correction = math.remainder(theta_steer - theta_target, 2.0 * math.pi)
+        speed = speed_law(ctx.spod, pose.heading_rad, theta_steer, self.params.robot,
+                          self.params.vfh, self.params.steering)
+        return SteeringDecision(
+            theta_target_rad=theta_target, correction_rad=correction,
+            theta_steer_rad=theta_steer, speed_m_s=speed,
+            collision_radius_m=self.params.steering.collision_radius_m, active_goal=goal,
+            sector_bits=ZERO_BITS, nn_inputs=np.zeros(10), nn_hidden=np.zeros(5),
+            nn_outputs=np.zeros(8), nn_choice=-1)
+
+
+METHODS = (ClassicVfh,)

@@ -1,0 +1,108 @@
+"""`vfh-nn` and `paper`: VFH sector bits into the 10-5-8 network (paper 3), with and without AGPM.
+
+Each step (paper 3.1-3.3):
+- the collision radius (enlarged by a human seen by either PIR) selects the grid cells that
+  count; the 8 robot-relative 22.5-deg wedges become the sector bits, keeping only the nearest
+  obstacle's wedges ("avoid the nearest obstacle first");
+- with no bit set the correction is 0 and the robot drives the straight line to its goal;
+  otherwise the network maps the 8 bits + 2 human bits to one of Table 1's corrections, enlarged
+  for a human, and theta_steer = theta_target + theta (3.1);
+- `paper` adds AGPM (3.4): a wall ahead sets a virtual goal toward the nearest free direction,
+  circling near the saved trap point is detected as a trap, and the virtual goal moves farther
+  each time until the robot is out. theta_target then points at the active (virtual) goal.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from nav.agpm import Agpm, AgpmState
+from nav.methods.base import Method, MethodContext, SteeringDecision
+from nav.steering import (
+    human_weighting,
+    nearest_obstacle_bits,
+    path_correction,
+    speed_law,
+    steer_heading,
+)
+from nav.vfh import select_valley
+
+FRONT_WEDGES = (3, 4)  # the two wedges either side of straight ahead
+N_INPUTS, N_HIDDEN, N_OUTPUTS = 10, 5, 8
+
+
+class NeuralVfh(Method):
+    name = "vfh-nn"
+    description = "the paper's network steering without trap recovery"
+    uses_network = True
+
+    def __init__(self, params, network) -> None:
+        super().__init__(params, network)
+        self._corrections_rad = tuple(math.radians(d)
+                                      for d in params.network.output_corrections_deg)
+        self._inputs = np.zeros(N_INPUTS)
+
+    def _active_goal(self, ctx: MethodContext, bits: np.ndarray
+                     ) -> tuple[tuple[float, float], AgpmState | None]:
+        return ctx.goal_xy, None
+
+    def decide(self, ctx: MethodContext) -> SteeringDecision:
+        params = self.params
+        pose = ctx.pose
+        radius_m, gain = human_weighting(ctx.human_bits, params.steering)
+        occupancy = ctx.polar.sector_occupancy(ctx.window, pose.heading_rad, radius_m)
+        bits = nearest_obstacle_bits(occupancy.bits, occupancy.nearest_m)
+        active_goal, agpm_state = self._active_goal(ctx, occupancy.bits)
+        theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
+
+        inputs = np.empty(N_INPUTS)
+        inputs[:8] = bits
+        inputs[8:] = ctx.human_bits
+        if bits.any():
+            hidden, outputs = self.network.forward(inputs)
+            choice = int(np.argmax(outputs))
+            network_theta = self._corrections_rad[choice]
+        else:
+            hidden, outputs = np.zeros(N_HIDDEN), np.zeros(N_OUTPUTS)
+            choice, network_theta = -1, 0.0
+        correction = path_correction(network_theta, bool(bits.any()), gain)
+        theta_steer = steer_heading(theta_target, correction)
+        speed = speed_law(ctx.spod, pose.heading_rad, theta_steer, params.robot, params.vfh,
+                          params.steering)
+        return SteeringDecision(
+            theta_target_rad=theta_target, correction_rad=correction,
+            theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
+            active_goal=active_goal, sector_bits=bits.astype(float), nn_inputs=inputs,
+            nn_hidden=hidden, nn_outputs=outputs, nn_choice=choice, agpm=agpm_state)
+
+
+class PaperMethod(NeuralVfh):
+    name = "paper"
+    description = "the paper's full method: network steering + AGPM trap recovery"
+
+    def __init__(self, params, network) -> None:
+        super().__init__(params, network)
+        self._agpm = Agpm(params.agpm)
+
+    def reset(self, goal_xy: tuple[float, float]) -> None:
+        self._agpm.reset(goal_xy)
+
+    def _active_goal(self, ctx: MethodContext, bits: np.ndarray
+                     ) -> tuple[tuple[float, float], AgpmState]:
+        pose, goal = ctx.pose, ctx.goal_xy
+        wall_ahead = bool(bits[FRONT_WEDGES[0]] or bits[FRONT_WEDGES[1]])
+        free_direction = None
+        if wall_ahead:
+            goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
+            sector = select_valley(ctx.binary, ctx.polar.sector_of(goal_direction),
+                                   self.params.vfh)
+            if sector is not None:
+                free_direction = math.remainder(ctx.polar.sector_centre_rad(sector),
+                                                2.0 * math.pi)
+        state = self._agpm.update(pose, goal, wall_ahead, free_direction)
+        return state.active_goal, state
+
+
+METHODS = (NeuralVfh, PaperMethod)

@@ -1,0 +1,200 @@
+"""The navigator: one `step(SensorFrame) -> (MotionCommand, NavTelemetry)` per control cycle.
+
+Pipeline of one step (DESIGN.md section 2):
+1. check the frame: NaN, negative or out-of-type readings become explicit invalid readings
+   (listed in telemetry.invalid_readings), never a crash or a silently wrong pose;
+2. localisation: dead reckoning from the encoder ticks, corrected by GPS and compass according to
+   the fusion mode (`odometry`, `reset`, `ekf`);
+3. VFH: sonar and IR update the one histogram grid (the low-level fusion), the active window
+   gives the polar obstacle density, its smoothed form and the binary histogram;
+4. the steering method (`vfh`, `vfh-nn`, `paper`, ...) decides where to steer and how fast;
+5. the heading controller turns that into wheel speeds.
+
+`step` is pure with respect to the outside world: it never sleeps, starts threads, reads clocks
+or draws. Time comes from the frame.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from nav.localization import FUSION_MODES, Localizer
+from nav.methods import MethodContext, create_method
+from nav.neural import SteeringNetwork, load_network
+from nav.params import NavParams
+from nav.steering import motion_command
+from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame
+from nav.vfh import HistogramGrid, PolarHistogram
+
+DEFAULT_DT_S = 0.1  # assumed control period for the first frame after a reset
+
+
+class NavigatorError(ValueError):
+    """A configuration or input the navigator cannot work with; the message names it."""
+
+
+class Navigator:
+    """The navigation core behind the seam.
+
+    Navigator(params, method="paper", fusion="ekf", network=None, rng=None):
+    params: NavParams (validated here); method: a name from nav.methods.available_methods();
+    fusion: "odometry" | "reset" | "ekf"; network: the 10-5-8 SteeringNetwork (default: the one
+    params.network.weights_file names, loaded only if the method uses a network); rng: a
+    numpy Generator for methods that randomise (none of the shipped ones do).
+    """
+
+    def __init__(self, params: NavParams | None = None, method: str = "paper",
+                 fusion: str = "ekf", network: SteeringNetwork | None = None,
+                 rng: np.random.Generator | None = None) -> None:
+        params = params if params is not None else NavParams()
+        if not isinstance(params, NavParams):
+            raise NavigatorError(f"params: expected NavParams, got {type(params).__name__}")
+        params.validate()
+        if fusion not in FUSION_MODES:
+            raise NavigatorError(f"fusion: unknown fusion mode {fusion!r} "
+                                 f"(choose from {', '.join(FUSION_MODES)})")
+        self.params = params
+        self.fusion = fusion
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        method_obj = create_method(method, params, None)
+        if method_obj.uses_network:
+            method_obj.network = network if network is not None else load_network(params.network)
+        self.method_name = method
+        self._method = method_obj
+        self._localizer = Localizer(params.localization, params.robot, fusion)
+        self._grid = HistogramGrid(params.vfh, params.robot)
+        self._polar = PolarHistogram(params.vfh)
+        self._n_sonar = len(params.robot.sonar_angles_rad)
+        self._n_ir = len(params.robot.ir_angles_rad)
+        self._goal: tuple[float, float] = (0.0, 0.0)
+        self._last_time_s: float | None = None
+        self.reset(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0))
+
+    @property
+    def network(self) -> SteeringNetwork | None:
+        return self._method.network
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return self._goal
+
+    def reset(self, pose: Pose2D, goal_xy: tuple[float, float]) -> None:
+        """Start a new run from `pose` toward `goal_xy`: the map, filters and AGPM forget all."""
+        values = (pose.x_m, pose.y_m, pose.heading_rad, *goal_xy)
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+            raise NavigatorError(f"reset: pose and goal must be finite numbers, got {pose}, "
+                                 f"{goal_xy}")
+        self._goal = (float(goal_xy[0]), float(goal_xy[1]))
+        self._localizer.reset(pose)
+        self._grid.reset((pose.x_m, pose.y_m))
+        self._method.reset(self._goal)
+        self._last_time_s = None
+
+    def set_goal(self, goal_xy: tuple[float, float]) -> None:
+        """Change the goal mid-run (a click on the map, a robot session's new target)."""
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in goal_xy):
+            raise NavigatorError(f"goal: must be two finite numbers, got {goal_xy!r}")
+        self._goal = (float(goal_xy[0]), float(goal_xy[1]))
+        self._method.reset(self._goal)
+
+    def step(self, frame: SensorFrame) -> tuple[MotionCommand, NavTelemetry]:
+        """One control cycle. Returns the wheel command and everything the panels show."""
+        if not isinstance(frame, SensorFrame):
+            raise NavigatorError(f"frame: expected SensorFrame, got {type(frame).__name__}")
+        if not (isinstance(frame.time_s, (int, float)) and math.isfinite(frame.time_s)):
+            raise NavigatorError(f"frame.time_s: must be a finite number, got {frame.time_s!r}")
+        invalid: list[str] = []
+        sonar, sonar_ok = _clean_ranges(frame.sonar_range_m, frame.sonar_valid, self._n_sonar,
+                                        "sonar", invalid)
+        ir, ir_ok = _clean_ranges(frame.ir_range_m, frame.ir_valid, self._n_ir, "ir", invalid)
+        compass = frame.compass_heading_rad
+        if compass is not None and not (isinstance(compass, (int, float))
+                                        and math.isfinite(compass)):
+            invalid.append(f"compass: {compass!r}")
+
+        dt_s = DEFAULT_DT_S if self._last_time_s is None else frame.time_s - self._last_time_s
+        if not dt_s > 0:
+            invalid.append(f"time_s: {frame.time_s} not after {self._last_time_s}")
+            dt_s = DEFAULT_DT_S
+        self._last_time_s = frame.time_s
+
+        estimate = self._localizer.step(frame)
+        pose = estimate.pose
+        self._grid.update(pose, sonar, sonar_ok, ir, ir_ok)
+        window, window_origin = self._grid.window(pose.x_m, pose.y_m)
+        pod = self._polar.pod(window)
+        spod = self._polar.smooth(pod)
+        binary = self._polar.binary(spod)
+        human_bits = np.array([1.0 if flag else 0.0 for flag in frame.pir_detected[:2]])
+
+        goal_distance_m = math.hypot(self._goal[0] - pose.x_m, self._goal[1] - pose.y_m)
+        goal_reached = goal_distance_m <= self.params.steering.goal_tolerance_m
+        ctx = MethodContext(pose=pose, goal_xy=self._goal, window=window, pod=pod, spod=spod,
+                            binary=binary, human_bits=human_bits, polar=self._polar, dt_s=dt_s)
+        decision = self._method.decide(ctx)
+        if goal_reached:
+            command = MotionCommand.halt()
+        else:
+            command = motion_command(pose.heading_rad, decision.theta_steer_rad,
+                                     decision.speed_m_s, self.params.robot, self.params.steering)
+
+        agpm = decision.agpm
+        valid_ranges = [r for r, ok in zip(sonar, sonar_ok) if ok] + \
+                       [r for r, ok in zip(ir, ir_ok) if ok]
+        telemetry = NavTelemetry(
+            time_s=float(frame.time_s), method=self.method_name, fusion=self.fusion,
+            pose=pose, pose_covariance=estimate.covariance.copy(),
+            dead_reckoning_pose=estimate.dead_reckoning_pose, gps_fix=estimate.gps_fix,
+            gps_residual_m=estimate.gps_residual_m, gps_status=estimate.gps_status,
+            compass_used=estimate.compass_used,
+            grid_window=window, grid_window_origin_m=window_origin,
+            grid_cell_m=self.params.vfh.cell_m, pod=pod, spod=spod,
+            pod_threshold=self.params.vfh.threshold, pod_binary=binary,
+            sector_bits=decision.sector_bits, human_bits=human_bits,
+            nn_inputs=decision.nn_inputs, nn_hidden=decision.nn_hidden,
+            nn_outputs=decision.nn_outputs, nn_choice=decision.nn_choice,
+            correction_rad=decision.correction_rad, theta_target_rad=decision.theta_target_rad,
+            theta_steer_rad=decision.theta_steer_rad,
+            collision_radius_m=decision.collision_radius_m,
+            nearest_obstacle_m=min(valid_ranges, default=math.inf),
+            agpm_mode=agpm.mode if agpm is not None else "goal", goal=self._goal,
+            active_goal=decision.active_goal,
+            virtual_goal=agpm.virtual_goal if agpm is not None else None,
+            trap_point=agpm.trap_point if agpm is not None else None,
+            trap_count=agpm.trap_count if agpm is not None else 0,
+            direction_error_accum_rad=agpm.direction_error_accum_rad if agpm is not None else 0.0,
+            command=command, goal_reached=goal_reached, invalid_readings=tuple(invalid),
+        )
+        return command, telemetry
+
+
+def _clean_ranges(values: object, valid: object, count: int, name: str,
+                  invalid: list[str]) -> tuple[list[float], list[bool]]:
+    """Ranges and validity flags with every unusable reading marked invalid (and listed).
+
+    NaN, negative, non-numeric or missing entries are invalid; math.inf (no echo) is valid.
+    """
+    ranges: list[float] = [math.inf] * count
+    ok: list[bool] = [False] * count
+    seq = tuple(values) if isinstance(values, (tuple, list)) else ()
+    flags = tuple(valid) if isinstance(valid, (tuple, list)) else ()
+    if len(seq) != count:
+        invalid.append(f"{name}: expected {count} ranges, got {len(seq)}")
+    for i in range(count):
+        if i >= len(seq):
+            continue
+        value = seq[i]
+        if i < len(flags) and not flags[i]:
+            continue  # the robot marked it invalid; not an error of ours to report
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            invalid.append(f"{name}[{i}]: {value!r} is not a number")
+        elif math.isnan(value):
+            invalid.append(f"{name}[{i}]: NaN")
+        elif value < 0:
+            invalid.append(f"{name}[{i}]: negative range {value}")
+        else:
+            ranges[i] = float(value)
+            ok[i] = True
+    return ranges, ok

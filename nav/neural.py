@@ -1,0 +1,502 @@
+"""The 10-5-8 steering network of the paper (3.2, Table 1, 5.2): forward pass, weights files.
+
+Inputs x (10,): 8 sector bits (s0 = rightmost wedge at -78.75 deg ... s7 = leftmost at +78.75) and
+2 human bits (PIR right, PIR left); see nav/teacher.py. Hidden layer: 5 sigmoid units, output
+layer: 8 sigmoid units, ``h = sigma(W_h x + b_h)``, ``o = sigma(W_o h + b_o)``. The output's
+argmax k picks the correction theta of Table 1, ``NetworkParams.output_corrections_deg[k]``.
+
+The sigmoid is evaluated as ``sigma(z) = (1 + tanh(z / 2)) / 2``: the same function, one numpy
+call instead of four, and it never overflows (exp(-z) does for z < -88 in float32).
+
+Weights files are .npz without pickles: ``format`` = "fusionnav-steering-network", ``version`` = 1,
+``w_hidden`` (5, 10), ``b_hidden`` (5,), ``w_out`` (8, 5), ``b_out`` (8,) float arrays and an
+optional ``metadata`` JSON string.
+
+Training (`train`) is backpropagation with momentum, batch (default) or online. The error is
+``MSE = mean over patterns n and outputs k of (t_nk - o_nk)**2``, the figure the paper reports
+(0.012 after 50,000 epochs). Each update descends the loss ``0.5 * sum_k (t_k - o_k)**2`` of a
+pattern: online mode after every pattern, batch mode with that gradient averaged over the
+patterns, so one learning rate means the same step size in both modes.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import time
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nav.params import NetworkParams
+from nav.teacher import (  # noqa: F401  (re-exported: the architecture lists them here)
+    RESOURCES_DIR,
+    TrainingSet,
+    load_training_set,
+    make_training_set,
+    teacher_rule,
+)
+
+N_INPUTS = 10
+N_HIDDEN = 5
+N_OUTPUTS = 8
+WEIGHTS_FORMAT = "fusionnav-steering-network"
+WEIGHTS_VERSION = 1
+WEIGHT_SHAPES: dict[str, tuple[int, ...]] = {
+    "w_hidden": (N_HIDDEN, N_INPUTS),
+    "b_hidden": (N_HIDDEN,),
+    "w_out": (N_OUTPUTS, N_HIDDEN),
+    "b_out": (N_OUTPUTS,),
+}
+DEFAULT_WEIGHTS = RESOURCES_DIR / "network_weights.npz"
+INIT_SCALE = 0.5  # initial weights uniform in [-0.5, 0.5]: the usual backprop starting range
+
+
+class WeightsError(ValueError):
+    """A weights file or array set that cannot be used; the message names file and field."""
+
+
+def _checked(name: str, value: Any, source: str) -> np.ndarray:
+    array = np.asarray(value)
+    expected = WEIGHT_SHAPES[name]
+    if array.dtype.kind not in "fiu":
+        raise WeightsError(f"{source}: {name} has dtype {array.dtype}, expected float")
+    if array.shape != expected:
+        raise WeightsError(f"{source}: {name} has shape {array.shape}, expected {expected}")
+    array = array.astype(np.float64)
+    if not np.isfinite(array).all():
+        raise WeightsError(f"{source}: {name} contains NaN or infinite values")
+    return array
+
+
+class SteeringNetwork:
+    """A 10-5-8 sigmoid network.
+
+    w_hidden (5, 10), b_hidden (5,), w_out (8, 5), b_out (8,): float64 copies are kept, read-only.
+    """
+
+    def __init__(self, w_hidden: np.ndarray, b_hidden: np.ndarray, w_out: np.ndarray,
+                 b_out: np.ndarray, *, source: str = "weights") -> None:
+        arrays = {name: _checked(name, value, source) for name, value in
+                  zip(WEIGHT_SHAPES, (w_hidden, b_hidden, w_out, b_out), strict=True)}
+        for array in arrays.values():
+            array.flags.writeable = False
+        self.w_hidden = arrays["w_hidden"]
+        self.b_hidden = arrays["b_hidden"]
+        self.w_out = arrays["w_out"]
+        self.b_out = arrays["b_out"]
+        # Hot path: tanh(z/2) form with the halving folded into the weights once.
+        self._a_hidden = self.w_hidden * 0.5
+        self._c_hidden = self.b_hidden * 0.5
+        self._a_out = self.w_out * 0.5
+        self._c_out = self.b_out * 0.5
+
+    @classmethod
+    def initial(cls, rng: np.random.Generator, scale: float = INIT_SCALE) -> SteeringNetwork:
+        """Fresh weights, uniform in [-scale, scale], drawn from `rng` (deterministic per seed)."""
+        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+            raise ValueError(f"scale: must be a finite number > 0, got {scale!r}")
+        return cls(*(rng.uniform(-scale, scale, shape) for shape in WEIGHT_SHAPES.values()))
+
+    def weights(self) -> dict[str, np.ndarray]:
+        """The four arrays by name (read-only views)."""
+        return {"w_hidden": self.w_hidden, "b_hidden": self.b_hidden, "w_out": self.w_out,
+                "b_out": self.b_out}
+
+    def forward(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Activations for one pattern x (10,) -> (hidden (5,), out (8,)), or a batch
+        x (N, 10) -> (hidden (N, 5), out (N, 8)).
+
+        No validation here: the single-pattern call sits in Navigator.step's 0.1 ms budget.
+        """
+        if x.ndim == 1:
+            t = np.dot(self._a_hidden, x)
+            t += self._c_hidden
+            np.tanh(t, out=t)
+            hidden = t * 0.5
+            hidden += 0.5
+            u = np.dot(self._a_out, hidden)
+            u += self._c_out
+            np.tanh(u, out=u)
+            out = u * 0.5
+            out += 0.5
+            return hidden, out
+        t = x @ self._a_hidden.T
+        t += self._c_hidden
+        np.tanh(t, out=t)
+        hidden = t * 0.5
+        hidden += 0.5
+        u = hidden @ self._a_out.T
+        u += self._c_out
+        np.tanh(u, out=u)
+        out = u * 0.5
+        out += 0.5
+        return hidden, out
+
+    def predict(self, x: np.ndarray) -> np.ndarray | int:
+        """Winning output class: int for x (10,), (N,) int64 for x (N, 10)."""
+        out = self.forward(x)[1]
+        return int(np.argmax(out)) if out.ndim == 1 else np.argmax(out, axis=1)
+
+    def save(self, path: str | os.PathLike[str], metadata: dict[str, Any] | None = None) -> Path:
+        """Write the .npz atomically (temp file in the same directory, then os.replace)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp_name = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as handle:
+                np.savez(handle, format=np.array(WEIGHTS_FORMAT),
+                         version=np.array(WEIGHTS_VERSION, dtype=np.int64),
+                         metadata=np.array(json.dumps(metadata or {}, sort_keys=True)),
+                         **self.weights())
+            os.replace(tmp_name, path)
+        except BaseException:
+            Path(tmp_name).unlink(missing_ok=True)
+            raise
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> SteeringNetwork:
+        """Read a weights file; any problem raises WeightsError naming the file and field."""
+        return cls(**_read_weights(Path(path)), source=Path(path).name)
+
+    @classmethod
+    def load_default(cls) -> SteeringNetwork:
+        """The shipped weights, resources/network_weights.npz."""
+        return cls.load(DEFAULT_WEIGHTS)
+
+
+def load_default() -> SteeringNetwork:
+    """The shipped weights, resources/network_weights.npz."""
+    return SteeringNetwork.load_default()
+
+
+def load_network(params: NetworkParams) -> SteeringNetwork:
+    """The network named by `params.weights_file` ("default" = the shipped weights)."""
+    if params.weights_file == "default":
+        return load_default()
+    return SteeringNetwork.load(params.weights_file)
+
+
+def read_metadata(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The metadata dict stored with a weights file ({} when absent)."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if "metadata" not in data.files:
+                return {}
+            return dict(json.loads(str(data["metadata"])))
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise WeightsError(f"{path.name}: cannot read metadata ({exc})") from None
+
+
+def _read_weights(path: Path) -> dict[str, np.ndarray]:
+    name = path.name
+    try:
+        data = np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise WeightsError(f"{name}: file not found ({path})") from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise WeightsError(f"{name}: not a readable .npz weights file ({exc})") from None
+    if not isinstance(data, np.lib.npyio.NpzFile):
+        raise WeightsError(f"{name}: a single .npy array, expected an .npz weights archive")
+    with data:
+        missing = [key for key in ("format", "version", *WEIGHT_SHAPES) if key not in data.files]
+        if missing:
+            raise WeightsError(f"{name}: missing {', '.join(missing)}")
+        arrays: dict[str, np.ndarray] = {}
+        for key in ("format", "version", *WEIGHT_SHAPES):
+            try:
+                arrays[key] = data[key]
+            except ValueError as exc:  # object arrays need pickle, which is refused
+                raise WeightsError(f"{name}: {key} cannot be read without pickle ({exc})") \
+                    from None
+            except (OSError, EOFError, zipfile.BadZipFile) as exc:
+                raise WeightsError(f"{name}: {key} is corrupt ({exc})") from None
+    tag = arrays.pop("format")
+    if tag.shape != () or str(tag) != WEIGHTS_FORMAT:
+        raise WeightsError(f"{name}: format is {str(tag)!r}, expected {WEIGHTS_FORMAT!r}")
+    version = arrays.pop("version")
+    if version.shape != () or version.dtype.kind not in "iu" or int(version) != WEIGHTS_VERSION:
+        raise WeightsError(f"{name}: version is {version!r}, expected {WEIGHTS_VERSION}")
+    return arrays
+
+
+def correction_deg(output_index: int, params: NetworkParams) -> float:
+    """Table 1: output class k -> correction theta [deg], positive = CCW (turn left)."""
+    return float(params.output_corrections_deg[output_index])
+
+
+def correction_rad(out: np.ndarray, params: NetworkParams) -> float:
+    """Correction theta [rad] for output activations out (8,): Table 1 row of the argmax."""
+    return math.radians(correction_deg(int(np.argmax(out)), params))
+
+
+# ---------------------------------------------------------------------------------------------
+# Training
+
+
+@dataclass(frozen=True)
+class TrainingResult:
+    """Outcome of `train`.
+
+    mse_history (M,) float64: the MSE at epochs history_epochs (M,) int64 (every
+    `history_every` epochs, before that epoch's update). final_mse: the MSE of the returned
+    network on the training inputs, float64.
+    """
+
+    network: SteeringNetwork
+    epochs_run: int
+    final_mse: float
+    mse_history: np.ndarray
+    history_epochs: np.ndarray
+    seconds: float
+    stopped: bool  # True when the callback returned False (the app's Stop button)
+
+
+def mse(net: SteeringNetwork, inputs: np.ndarray, targets: np.ndarray) -> float:
+    """Mean over patterns and outputs of (target - output)**2; inputs (N, 10), targets (N, 8)."""
+    out = net.forward(np.asarray(inputs, dtype=np.float64))[1]
+    return float(np.mean((np.asarray(targets, dtype=np.float64) - out) ** 2))
+
+
+def _check_training_args(inputs: Any, targets: Any, epochs: Any, learning_rate: Any,
+                         momentum: Any, every: Any) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        x = np.asarray(inputs, dtype=np.float64)
+        t = np.asarray(targets, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"inputs/targets: must be numeric arrays ({exc})") from None
+    if x.ndim != 2 or x.shape[1] != N_INPUTS or x.shape[0] == 0:
+        raise ValueError(f"inputs: shape {x.shape}, expected (N, {N_INPUTS}) with N >= 1")
+    if t.shape != (x.shape[0], N_OUTPUTS):
+        raise ValueError(f"targets: shape {t.shape}, expected ({x.shape[0]}, {N_OUTPUTS})")
+    if not (np.isfinite(x).all() and np.isfinite(t).all()):
+        raise ValueError("inputs/targets: contain NaN or infinite values")
+    if not (isinstance(epochs, (int, np.integer)) and not isinstance(epochs, bool) and epochs > 0):
+        raise ValueError(f"epochs: must be a positive integer, got {epochs!r}")
+    for name, value, low_ok in (("learning_rate", learning_rate, False),
+                                ("momentum", momentum, True)):
+        ok = isinstance(value, (int, float)) and math.isfinite(value)
+        ok = ok and (value >= 0 if low_ok else value > 0)
+        if not ok:
+            raise ValueError(f"{name}: must be a finite number {'>= 0' if low_ok else '> 0'}, "
+                             f"got {value!r}")
+    if momentum >= 1:
+        raise ValueError(f"momentum: must be below 1, got {momentum!r}")
+    if not (isinstance(every, (int, np.integer)) and every > 0):
+        raise ValueError(f"callback_every: must be a positive integer, got {every!r}")
+    return x, t
+
+
+def train(net: SteeringNetwork, inputs: np.ndarray, targets: np.ndarray, epochs: int,
+          learning_rate: float, momentum: float, rng: np.random.Generator | None = None,
+          callback: Callable[[int, float], bool | None] | None = None,
+          callback_every: int = 500, mode: str = "batch",
+          target_mse: float | None = None) -> TrainingResult:
+    """Backpropagation with momentum from `net`'s weights; returns a new trained network.
+
+    inputs (N, 10), targets (N, 8). Every `callback_every` epochs the MSE is recorded and
+    `callback(epoch, mse)` is called; returning False stops training. `target_mse` stops it
+    once the recorded MSE is at or below it. mode "batch" (float32 internally, for speed) or
+    "online" (float64, one update per pattern, order shuffled each epoch by `rng`).
+    """
+    x, t = _check_training_args(inputs, targets, epochs, learning_rate, momentum, callback_every)
+    if mode not in ("batch", "online"):
+        raise ValueError(f"mode: must be 'batch' or 'online', got {mode!r}")
+    if mode == "online" and rng is None:
+        raise ValueError("rng: online mode needs a numpy.random.Generator to shuffle patterns")
+    started = time.perf_counter()
+    loop = _train_batch if mode == "batch" else _train_online
+    weights, epochs_run, history_epochs, history, stopped = loop(
+        net, x, t, int(epochs), float(learning_rate), float(momentum), rng, callback,
+        int(callback_every), target_mse)
+    trained = SteeringNetwork(*weights)
+    seconds = time.perf_counter() - started
+    return TrainingResult(trained, epochs_run, mse(trained, x, t),
+                          np.asarray(history, dtype=np.float64),
+                          np.asarray(history_epochs, dtype=np.int64), seconds, stopped)
+
+
+def _report(epoch: int, value: float, history_epochs: list[int], history: list[float],
+            callback: Callable[[int, float], bool | None] | None,
+            target_mse: float | None) -> bool:
+    """Record one MSE sample; False when training should stop."""
+    history_epochs.append(epoch)
+    history.append(value)
+    if callback is not None and callback(epoch, value) is False:
+        return False
+    return target_mse is None or value > target_mse
+
+
+def _train_batch(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int, lr: float,
+                 mom: float, rng: np.random.Generator | None,
+                 callback: Callable[[int, float], bool | None] | None, every: int,
+                 target_mse: float | None) -> tuple[tuple[np.ndarray, ...], int, list[int],
+                                                    list[float], bool]:
+    # Layout: features x patterns, so every row block is contiguous; biases ride along as an
+    # extra constant input row. Tanh form: P = W/2 (a uniform rescaling, so plain gradient
+    # descent on P with step lr/4 is exactly gradient descent on W with step lr), S = tanh(P a),
+    # o = (1 + S)/2, and o - t = (S - Y)/2 with Y = 2t - 1.
+    f32 = np.float32
+    n = x.shape[0]
+    x_aug = np.ascontiguousarray(np.vstack([x.T, np.ones((1, n))]), dtype=f32)  # (11, N)
+    y = np.ascontiguousarray((2.0 * t - 1.0).T, dtype=f32)  # (8, N)
+    params = np.empty(N_HIDDEN * (N_INPUTS + 1) + N_OUTPUTS * (N_HIDDEN + 1), dtype=f32)
+    split = N_HIDDEN * (N_INPUTS + 1)
+    p1 = params[:split].reshape(N_HIDDEN, N_INPUTS + 1)  # views into one flat buffer, so the
+    p2 = params[split:].reshape(N_OUTPUTS, N_HIDDEN + 1)  # momentum update is 4 calls, not 8
+    p1[:, :N_INPUTS] = net.w_hidden * 0.5
+    p1[:, N_INPUTS] = net.b_hidden * 0.5
+    p2[:, :N_HIDDEN] = net.w_out * 0.5
+    p2[:, N_HIDDEN] = net.b_out * 0.5
+    grads = np.empty_like(params)
+    g1 = grads[:split].reshape(p1.shape)
+    g2 = grads[split:].reshape(p2.shape)
+    velocity = np.zeros_like(params)
+    # Per-sample loss 0.5*sum (o - t)^2: dL/dz2 = (S - Y)(1 - S^2)/8 and
+    # dL/dz1 = P2^T D (1 - T^2)/16 with D = (S - Y)(1 - S^2). Step on P = (lr/2) dL/dW,
+    # averaged over the N patterns.
+    scale = np.empty_like(params)
+    scale[:split] = lr / 2.0 / 16.0 / n
+    scale[split:] = lr / 2.0 / 8.0 / n
+    hid_aug = np.ones((N_HIDDEN + 1, n), dtype=f32)  # [h; 1]
+    hid = hid_aug[:N_HIDDEN]
+    tanh_h = np.empty((N_HIDDEN, n), dtype=f32)
+    deriv_h = np.empty_like(tanh_h)
+    back = np.empty((N_HIDDEN + 1, n), dtype=f32)
+    back_h = back[:N_HIDDEN]
+    s = np.empty((N_OUTPUTS, n), dtype=f32)
+    d = np.empty_like(s)
+    err = np.empty_like(s)
+    mom32 = f32(mom)
+    dot, tanh, multiply, subtract, square = np.dot, np.tanh, np.multiply, np.subtract, np.square
+    p2_t = p2.T
+    x_aug_t = x_aug.T
+    hid_aug_t = hid_aug.T
+    history_epochs: list[int] = []
+    history: list[float] = []
+    stopped = False
+    epoch = 0
+    while epoch < epochs:
+        chunk_end = min(epochs, (epoch // every + 1) * every)
+        for _ in range(chunk_end - epoch):
+            # Positional out= arguments: keyword parsing costs ~0.1 us a call, 19 calls a epoch.
+            dot(p1, x_aug, tanh_h)
+            tanh(tanh_h, tanh_h)
+            multiply(tanh_h, 0.5, hid)
+            hid += 0.5
+            dot(p2, hid_aug, s)
+            tanh(s, s)
+            subtract(s, y, err)
+            square(s, d)  # np.square beats multiply(s, s) by ~0.5 us here
+            subtract(1.0, d, d)
+            d *= err
+            dot(d, hid_aug_t, g2)
+            dot(p2_t, d, back)
+            square(tanh_h, deriv_h)
+            subtract(1.0, deriv_h, deriv_h)
+            back_h *= deriv_h
+            dot(back_h, x_aug_t, g1)
+            grads *= scale
+            velocity *= mom32
+            velocity -= grads
+            params += velocity
+        # err holds S - Y of the last epoch, before its update: MSE = mean(err^2)/4.
+        last = chunk_end - 1
+        value = float(np.dot(err.ravel(), err.ravel())) / (4.0 * err.size)
+        epoch = chunk_end
+        if not _report(last, value, history_epochs, history, callback, target_mse):
+            stopped = target_mse is None or value > target_mse
+            break
+    p1_64 = p1.astype(np.float64) * 2.0
+    p2_64 = p2.astype(np.float64) * 2.0
+    weights = (p1_64[:, :N_INPUTS], p1_64[:, N_INPUTS], p2_64[:, :N_HIDDEN], p2_64[:, N_HIDDEN])
+    return weights, epoch, history_epochs, history, stopped
+
+
+def _train_online(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int, lr: float,
+                  mom: float, rng: np.random.Generator | None,
+                  callback: Callable[[int, float], bool | None] | None, every: int,
+                  target_mse: float | None) -> tuple[tuple[np.ndarray, ...], int, list[int],
+                                                     list[float], bool]:
+    assert rng is not None  # checked by train()
+    w1, b1 = net.w_hidden.copy(), net.b_hidden.copy()
+    w2, b2 = net.w_out.copy(), net.b_out.copy()
+    v_w1, v_b1, v_w2, v_b2 = (np.zeros_like(a) for a in (w1, b1, w2, b2))
+    history_epochs: list[int] = []
+    history: list[float] = []
+    stopped = False
+    epoch = 0
+    for epoch in range(epochs):
+        sq_error = 0.0
+        for i in rng.permutation(x.shape[0]):
+            h = 0.5 + 0.5 * np.tanh(0.5 * (w1 @ x[i] + b1))
+            o = 0.5 + 0.5 * np.tanh(0.5 * (w2 @ h + b2))
+            e = o - t[i]
+            sq_error += float(e @ e)
+            delta2 = e * o * (1.0 - o)  # dL/dz2 for L = 0.5 * sum (o - t)^2
+            delta1 = (w2.T @ delta2) * h * (1.0 - h)
+            v_w2 = mom * v_w2 - lr * np.outer(delta2, h)
+            v_b2 = mom * v_b2 - lr * delta2
+            v_w1 = mom * v_w1 - lr * np.outer(delta1, x[i])
+            v_b1 = mom * v_b1 - lr * delta1
+            w2 += v_w2
+            b2 += v_b2
+            w1 += v_w1
+            b1 += v_b1
+        if (epoch + 1) % every == 0 or epoch + 1 == epochs:
+            # Online MSE: errors seen during the epoch, as online backprop reports it.
+            value = sq_error / (x.shape[0] * N_OUTPUTS)
+            if not _report(epoch, value, history_epochs, history, callback, target_mse):
+                stopped = target_mse is None or value > target_mse
+                epoch += 1
+                break
+    else:
+        epoch = epochs
+    return (w1, b1, w2, b2), epoch, history_epochs, history, stopped
+
+
+def evaluate_labels(predicted: np.ndarray, expected: np.ndarray) -> tuple[float, float]:
+    """(exact accuracy, near accuracy) of predicted vs expected classes, both (N,) int.
+
+    "Near" = same turn side and magnitude within one level of Table 1 (10, 20, 45, 90 deg):
+    the paper's "closest output" for patterns the net has not studied.
+    """
+    predicted = np.asarray(predicted)
+    expected = np.asarray(expected)
+    if predicted.size == 0:
+        return math.nan, math.nan
+    same_side = (predicted < 4) == (expected < 4)
+    near = same_side & (np.abs(predicted % 4 - expected % 4) <= 1)
+    return float(np.mean(predicted == expected)), float(np.mean(near))
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """How a network answers a training set (accuracies are fractions 0..1)."""
+
+    train_mse: float
+    train_accuracy: float
+    heldout_accuracy: float
+    heldout_near_accuracy: float
+    heldout_count: int
+
+
+def evaluate(net: SteeringNetwork, training_set: TrainingSet) -> Evaluation:
+    """MSE and accuracy on the train split; exact and near accuracy on the held-back split."""
+    train_acc = evaluate_labels(net.predict(training_set.train_inputs),
+                                training_set.train_labels)[0]
+    held_x = training_set.heldout_inputs
+    if held_x.shape[0]:
+        held_acc, held_near = evaluate_labels(net.predict(held_x), training_set.heldout_labels)
+    else:
+        held_acc = held_near = math.nan
+    return Evaluation(mse(net, training_set.train_inputs, training_set.train_targets),
+                      train_acc, held_acc, held_near, int(held_x.shape[0]))

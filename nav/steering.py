@@ -1,0 +1,153 @@
+"""Path correction, speed law and heading controller (paper 3.1, 3.3; DESIGN.md section 2).
+
+Small pure functions, composed by the navigator as:
+
+    radius_m, gain = human_weighting(human_bits, steering)
+    occupancy = polar.sector_occupancy(window, heading_rad, radius_m)      # nav.vfh
+    bits = nearest_obstacle_bits(occupancy.bits, occupancy.nearest_m)      # avoid nearest first
+    theta = path_correction(network_theta_rad, bits.any(), gain)           # 0 outside radius
+    theta_steer = steer_heading(theta_target_rad, theta)                   # (3.1)
+    speed = speed_law(spod, heading_rad, theta_steer, robot, vfh, steering)
+    command = motion_command(heading_rad, theta_steer, speed, robot, steering)
+
+Angles are radians, positive counter-clockwise (a positive correction turns left).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from nav.geometry import TWO_PI, wrap_to_pi
+from nav.params import RobotParams, SteeringParams, VfhParams
+from nav.types import MotionCommand
+
+# Sectors of the world polar histogram whose centre lies within this angle of the heading are
+# "ahead" for the speed law: the two central 22.5-deg wedges of paper 3.1.
+AHEAD_HALF_WIDTH_RAD = math.radians(22.5)
+
+
+class SteeringInputError(ValueError):
+    """Bad input to the steering stage; the message starts with the offending field."""
+
+
+def _finite(name: str, value: float) -> float:
+    if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
+        raise SteeringInputError(f"{name}: must be a finite number, got {value!r}")
+    return float(value)
+
+
+def steer_heading(theta_target_rad: float, correction_rad: float) -> float:
+    """theta_steer = theta_target + theta (3.1), wrapped to [-pi, pi)."""
+    return wrap_to_pi(_finite("theta_target_rad", theta_target_rad)
+                      + _finite("correction_rad", correction_rad))
+
+
+def human_weighting(human_bits: Sequence[int], steering: SteeringParams) -> tuple[float, float]:
+    """(collision radius [m], correction gain) for this step.
+
+    A human seen by either motion detector (human_bits: (2,) 0/1, PIR right, left) enlarges the
+    radius by human_radius_gain and the correction by human_correction_gain: the paper's "more
+    weight ... avoids more broadly" (3, Fig. 12). Without a human: (collision_radius_m, 1.0).
+    """
+    bits = np.asarray(human_bits)
+    if bits.shape != (2,):
+        raise SteeringInputError(f"human_bits: must list 2 flags, got {human_bits!r}")
+    if bits.any():
+        return (steering.collision_radius_m * steering.human_radius_gain,
+                steering.human_correction_gain)
+    return steering.collision_radius_m, 1.0
+
+
+def nearest_obstacle_bits(bits: np.ndarray, nearest_m: np.ndarray,
+                          depth_m: float = 0.3) -> np.ndarray:
+    """Keep only the wedges of the nearest obstacle: "avoid the nearest obstacle first" (3).
+
+    bits: (8,) 0/1 wedge bits; nearest_m: (8,) nearest occupied distance per wedge [m]
+    (nav.vfh.SectorOccupancy). A set wedge stays set when its nearest cell is within depth_m of
+    the nearest set wedge (one obstacle spans several wedges at about the same distance); farther
+    obstacles are cleared and handled once the nearest is passed. Returns (8,) int8.
+    """
+    bits = np.asarray(bits)
+    nearest = np.asarray(nearest_m, dtype=float)
+    if bits.shape != (8,) or nearest.shape != (8,):
+        raise SteeringInputError("bits / nearest_m: must both have shape (8,)")
+    set_mask = bits != 0
+    if not set_mask.any():
+        return np.zeros(8, dtype=np.int8)
+    closest = nearest[set_mask].min()
+    if not math.isfinite(closest):
+        return set_mask.astype(np.int8)  # no distances known: keep every set wedge
+    return (set_mask & (nearest <= closest + depth_m)).astype(np.int8)
+
+
+def path_correction(network_theta_rad: float, obstacle_inside_radius: bool,
+                    gain: float = 1.0) -> float:
+    """theta of (3.1): the network's correction times the human gain inside the collision radius,
+    0 outside it (the robot then drives the straight line to its goal). Clipped to [-pi, pi]."""
+    theta = _finite("network_theta_rad", network_theta_rad)
+    if not obstacle_inside_radius:
+        return 0.0
+    return float(np.clip(theta * _finite("gain", gain), -math.pi, math.pi))
+
+
+def density_ahead(spod: np.ndarray, heading_rad: float,
+                  half_width_rad: float = AHEAD_HALF_WIDTH_RAD) -> float:
+    """Largest smoothed polar density among the world sectors whose centre is within
+    half_width_rad of the heading. spod: (n_sectors,), sector 0 at world angle 0."""
+    spod = np.asarray(spod, dtype=float)
+    if spod.ndim != 1 or spod.size == 0:
+        raise SteeringInputError(f"spod: must be a 1-D array of sector densities, got {spod.shape}")
+    n = spod.size
+    centres = (np.arange(n) + 0.5) * (TWO_PI / n)
+    offsets = np.abs((centres - heading_rad + math.pi) % TWO_PI - math.pi)
+    return float(spod[offsets <= half_width_rad].max(initial=0.0))
+
+
+def speed_law(spod: np.ndarray, heading_rad: float, theta_steer_rad: float, robot: RobotParams,
+              vfh: VfhParams, steering: SteeringParams) -> float:
+    """Forward speed [m/s] for this step, in [0, robot.max_speed_m_s].
+
+    v = v_min + (v_max - v_min) * f_density * f_heading, where
+    f_density = clip(1 - h_ahead / (slow_density_threshold_factor * threshold), 0, 1) with h_ahead
+        the largest SPOD within +/-22.5 deg of the heading (`density_ahead`): full speed in the
+        clear, the floor once the density ahead reaches factor x the VFH threshold;
+    f_heading = (1 + cos(pi e / e_slow)) / 2 with e = |theta_steer - heading|: 1 on course,
+        falling smoothly to 0 (the floor) at e_slow = slow_heading_error_rad;
+    and v = 0 (rotate in place) when e > e_slow. Non-increasing in both density and error.
+    """
+    error = abs(wrap_to_pi(_finite("theta_steer_rad", theta_steer_rad)
+                           - _finite("heading_rad", heading_rad)))
+    if error > steering.slow_heading_error_rad:
+        return 0.0
+    v_max = robot.max_speed_m_s
+    v_min = min(steering.min_speed_m_s, v_max)
+    h_ahead = density_ahead(spod, heading_rad)
+    f_density = min(max(1.0 - h_ahead / (steering.slow_density_threshold_factor
+                                         * vfh.threshold), 0.0), 1.0)
+    f_heading = 0.5 * (1.0 + math.cos(math.pi * error / steering.slow_heading_error_rad))
+    return v_min + (v_max - v_min) * f_density * f_heading
+
+
+def motion_command(heading_rad: float, theta_steer_rad: float, speed_m_s: float,
+                   robot: RobotParams, steering: SteeringParams) -> MotionCommand:
+    """Proportional heading controller and inverse kinematics (2.5, 2.6).
+
+    omega = heading_gain_per_s * wrap(theta_steer - heading), clipped to +/-max_omega_rad_s;
+    left = v - omega W / 2, right = v + omega W / 2. When a wheel would exceed max_speed_m_s both
+    wheels (and so v and omega) are scaled by the same factor, keeping the turn radius.
+    """
+    error = wrap_to_pi(_finite("theta_steer_rad", theta_steer_rad)
+                       - _finite("heading_rad", heading_rad))
+    v = min(max(_finite("speed_m_s", speed_m_s), -robot.max_speed_m_s), robot.max_speed_m_s)
+    omega = steering.heading_gain_per_s * error
+    omega = min(max(omega, -robot.max_omega_rad_s), robot.max_omega_rad_s)
+    half_track = robot.wheelbase_m / 2.0
+    left, right = v - omega * half_track, v + omega * half_track
+    peak = max(abs(left), abs(right))
+    if peak > robot.max_speed_m_s:
+        scale = robot.max_speed_m_s / peak
+        left, right, v, omega = left * scale, right * scale, v * scale, omega * scale
+    return MotionCommand(left_m_s=left, right_m_s=right, v_m_s=v, omega_rad_s=omega)

@@ -1,0 +1,465 @@
+"""Vector Field Histogram (paper 2.19-2.24; Borenstein & Koren 1991).
+
+Three stages, each a small object or function with precomputed tables:
+
+1. `HistogramGrid`: a scrolling grid of uint8 certainty values updated by HIMM from the 8 sonar
+   and 8 IR sensors. Both sensor types write into the ONE grid: that is the low-level fusion.
+2. `PolarHistogram`: the active window (ws x ws cells around the vehicle centre point, VCP)
+   reduced to the polar obstacle density h_k (POD), smoothed (SPOD, 2.24) and thresholded.
+3. `sector_occupancy` / `sector_bits`: the 8 robot-relative 22.5-deg wedges of paper 3.1 (the
+   network inputs), and `select_valley`: classic VFH steering over the binary polar histogram.
+
+Conventions: world frame x right, y up; grid and window arrays are indexed [row = y, col = x];
+world sector k covers world angles [k alpha, (k+1) alpha) from +x, CCW.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from nav.geometry import TWO_PI
+from nav.params import RobotParams, VfhParams
+from nav.types import Pose2D
+
+# Added before flooring world/cell ratios so that a coordinate on a cell border (0.3 m with
+# 0.1 m cells, which is 2.9999999999999996 in floating point) lands in the cell it starts.
+CELL_EPS = 1e-9
+
+# a in m_ij = c_ij^2 (a - b d_ij) (2.20); b = a / d_max so that a - b d_max = 0 (2.23).
+# With a = 10 one fully certain cell (c = 15) at distance d gives h_k = 2250 (1 - d/d_max); after
+# the centre weight l/(2l+1) = 5/11 of (2.24) that is 1023 (1 - d/d_max), so with the default
+# threshold 500 a single certain cell nearer than about half of d_max (1.16 m for the default
+# 33 x 33 window of 0.1 m) marks its sector occupied, while farther cells need a cluster.
+POD_WEIGHT_A = 10.0
+
+N_WEDGES = 8  # robot-relative sectors across the front (paper 3.1)
+WEDGE_RAD = math.radians(22.5)
+
+
+class VfhInputError(ValueError):
+    """Bad input to the VFH stage; the message starts with the offending field."""
+
+
+def _check_finite(name: str, *values: float) -> None:
+    for value in values:
+        if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
+            raise VfhInputError(f"{name}: must be finite numbers, got {value!r}")
+
+
+class HistogramGrid:
+    """Scrolling histogram grid of HIMM certainty values (paper 2.19; Borenstein & Koren).
+
+    The grid holds `vfh.grid_cells` x `vfh.grid_cells` cells of `vfh.cell_m`, uint8 values in
+    0..certainty_max, indexed [row, col] = [iy - origin_iy, ix - origin_ix] where
+    (ix, iy) = floor((x, y) / cell_m) are exact integer world cell indices. When the robot (or a
+    requested window) comes within `margin_cells` of an edge, the content is shifted so the robot
+    is central again and the uncovered part is cleared: obstacles keep their world coordinates and
+    the grid works in a world of any size.
+
+    HIMM per reading, for sensor i at `robot.sensor_offset_m` on its axis (heading + angle_i):
+    cells along the axis are sampled every cell_m/2 (each cell counted once per reading); a range r
+    adds the sensor type's increment to the cell at r and subtracts its decrement from the cells
+    before it; no echo (math.inf, or a finite range beyond the sensor's maximum) only decrements,
+    up to the maximum range; NaN, negative or robot-flagged-invalid readings are skipped. All 16
+    readings of one update are summed per cell and clamped to 0..certainty_max once, so sonar and
+    IR evidence on the same cell add up (a sonar miss and an IR hit on one cell net +2).
+    """
+
+    def __init__(self, vfh: VfhParams, robot: RobotParams) -> None:
+        vfh.validate()
+        robot.validate()
+        if vfh.certainty_max > 255:
+            raise VfhInputError("certainty_max: must be <= 255 for a uint8 grid")
+        self.vfh = vfh
+        self.robot = robot
+        self.n_cells = vfh.grid_cells
+        self.cell_m = vfh.cell_m
+        self._half_window = vfh.window_cells // 2
+        n = self.n_cells
+        self._grid = np.zeros((n, n), dtype=np.uint8)
+        self._flat = self._grid.reshape(-1)  # a view: writes go to the grid
+        self._delta = np.zeros(n * n, dtype=np.int32)  # per-update scratch, zero between calls
+        self._origin = np.zeros(2, dtype=np.int64)  # world cell index (ix, iy) of grid[0, 0]
+        reach_cells = math.ceil((robot.sensor_offset_m + max(robot.sonar_max_range_m,
+                                                             robot.ir_max_range_m)) / self.cell_m)
+        # Scroll a window's width before the edge (or the sensor reach if longer), but never so
+        # much that the robot cannot sit inside: rays beyond the grid are clipped, not wrapped.
+        self.margin_cells = min(max(vfh.window_cells, reach_cells + 1), n // 2 - 1)
+
+        # Per-sensor tables, sonar first then IR: axis angle, max range, HIMM weights.
+        axes_rad = np.array(tuple(robot.sonar_angles_rad) + tuple(robot.ir_angles_rad))
+        # cos(heading + axes2) gives (cos, sin) of every sensor axis in one call, (2, 16)
+        self._axes2_rad = np.stack([axes_rad, axes_rad - math.pi / 2.0])
+        self._max_range_m = np.array([robot.sonar_max_range_m] * 8 + [robot.ir_max_range_m] * 8)
+        self._increment = np.array([vfh.sonar_increment] * 8 + [vfh.ir_increment] * 8,
+                                   dtype=np.int32)
+        max_range = float(self._max_range_m.max())
+        steps_m = np.arange(0.0, max_range + 1e-12, self.cell_m / 2.0)
+        self._steps_m = steps_m  # (S,) sample distances along every axis
+        self._steps_cells = steps_m / self.cell_m
+        # No echo: decrement up to and including the maximum range of that sensor.
+        self._no_echo_limit_m = self._max_range_m + 1e-9
+        decrement = np.array([vfh.sonar_decrement] * 8 + [vfh.ir_decrement] * 8, dtype=np.int32)
+        self._neg_decrement_flat = np.repeat(-decrement, steps_m.size)  # (16 * S,)
+        # Scratch reused by every update: the first sample of a ray is always a new cell.
+        self._new_cell = np.ones((16, steps_m.size), dtype=bool)
+        # Positions are shifted by this many cells before truncating to int, so truncation is
+        # floor (valid while rays stay within _BIAS cells outside the grid, which they do).
+        self._bias_cells = float(reach_cells + n)
+        self._bias_flat = int(self._bias_cells) * (n + 1)
+        self._rays_inside = self.margin_cells >= reach_cells + 1
+        self.reset((0.0, 0.0))
+
+    # ----------------------------------------------------------------- geometry helpers
+    @property
+    def grid(self) -> np.ndarray:
+        """(grid_cells, grid_cells) uint8 certainty values, read-only view [row = y, col = x]."""
+        view = self._grid.view()
+        view.flags.writeable = False
+        return view
+
+    @property
+    def origin_cell(self) -> tuple[int, int]:
+        """World cell index (ix, iy) of grid[0, 0]."""
+        return int(self._origin[0]), int(self._origin[1])
+
+    @property
+    def origin_m(self) -> tuple[float, float]:
+        """World (x, y) [m] of the lower-left corner of the whole grid."""
+        return self._origin[0] * self.cell_m, self._origin[1] * self.cell_m
+
+    def world_cell(self, x_m: float, y_m: float) -> tuple[int, int]:
+        """Exact integer world cell index (ix, iy) of a point."""
+        return (math.floor(x_m / self.cell_m + CELL_EPS), math.floor(y_m / self.cell_m + CELL_EPS))
+
+    def certainty_at(self, x_m: float, y_m: float) -> int:
+        """Certainty value of the cell holding (x_m, y_m); 0 outside the grid."""
+        ix, iy = self.world_cell(x_m, y_m)
+        col, row = ix - int(self._origin[0]), iy - int(self._origin[1])
+        if 0 <= col < self.n_cells and 0 <= row < self.n_cells:
+            return int(self._grid[row, col])
+        return 0
+
+    # ----------------------------------------------------------------- state changes
+    def reset(self, center_xy: tuple[float, float]) -> None:
+        """Clear the grid and centre it on center_xy [m]."""
+        _check_finite("center_xy", *center_xy)
+        self._grid.fill(0)
+        ix, iy = self.world_cell(*center_xy)
+        self._origin[:] = (ix - self.n_cells // 2, iy - self.n_cells // 2)
+
+    def _ensure_inner(self, x_m: float, y_m: float) -> None:
+        """Scroll so that (x_m, y_m) is at least margin_cells from every edge."""
+        ix, iy = self.world_cell(x_m, y_m)
+        col, row = ix - int(self._origin[0]), iy - int(self._origin[1])
+        lo, hi = self.margin_cells, self.n_cells - self.margin_cells
+        if lo <= col < hi and lo <= row < hi:
+            return
+        new_origin = np.array([ix - self.n_cells // 2, iy - self.n_cells // 2], dtype=np.int64)
+        shift_x, shift_y = (int(v) for v in new_origin - self._origin)
+        n = self.n_cells
+        moved = np.zeros_like(self._grid)
+        if abs(shift_x) < n and abs(shift_y) < n:
+            # new[r, c] = old[r + shift_y, c + shift_x] where both exist
+            dst_r = slice(max(0, -shift_y), min(n, n - shift_y))
+            dst_c = slice(max(0, -shift_x), min(n, n - shift_x))
+            src_r = slice(max(0, shift_y), min(n, n + shift_y))
+            src_c = slice(max(0, shift_x), min(n, n + shift_x))
+            moved[dst_r, dst_c] = self._grid[src_r, src_c]
+        self._grid[...] = moved
+        self._origin[:] = new_origin
+
+    def update(self, pose: Pose2D, sonar_range_m: Sequence[float], sonar_valid: Sequence[bool],
+               ir_range_m: Sequence[float], ir_valid: Sequence[bool]) -> None:
+        """HIMM update from one cycle of 8 sonar + 8 IR ranges [m] taken at `pose`.
+
+        sonar_range_m / ir_range_m: 8 floats each, ordered as RobotParams.*_angles_rad (right to
+        left); math.inf = no echo. sonar_valid / ir_valid: 8 flags; False entries are skipped.
+        """
+        _check_finite("pose", pose.x_m, pose.y_m, pose.heading_rad)
+        for name, values in (("sonar_range_m", sonar_range_m), ("ir_range_m", ir_range_m),
+                             ("sonar_valid", sonar_valid), ("ir_valid", ir_valid)):
+            if not hasattr(values, "__len__") or len(values) != 8:
+                raise VfhInputError(f"{name}: must list 8 values, got {values!r}")
+        try:
+            ranges = np.array((*sonar_range_m, *ir_range_m), dtype=float)  # (16,)
+            valid = np.array((*sonar_valid, *ir_valid), dtype=bool)
+        except (TypeError, ValueError):
+            raise VfhInputError("sonar_range_m / ir_range_m: must be numbers, "
+                                "*_valid: must be flags") from None
+        usable = valid & (ranges >= 0.0)  # NaN compares False: skipped
+        hit = usable & (ranges <= self._max_range_m)  # inf and beyond-max ranges: no echo
+        # Decrement samples strictly before this distance; -1 disables an unusable sensor.
+        limit_m = np.where(hit, ranges, np.where(usable, self._no_echo_limit_m, -1.0))
+        self._ensure_inner(pose.x_m, pose.y_m)
+
+        n = self.n_cells
+        inv_cell = 1.0 / self.cell_m
+        dirs = np.cos(pose.heading_rad + self._axes2_rad)  # (2, 16): rows x, y of each axis
+        bias = self._bias_cells + CELL_EPS
+        start = np.array(((pose.x_m * inv_cell + bias - float(self._origin[0]),),
+                          (pose.y_m * inv_cell + bias - float(self._origin[1]),)))
+        # Sensor positions in biased fractional local-grid cells (x, y), (2, 16)
+        sensors = dirs * (self.robot.sensor_offset_m * inv_cell) + start
+        cells = (sensors[:, :, None] + dirs[:, :, None] * self._steps_cells).astype(np.intp)
+        flat = cells[1] * n + cells[0]  # (16, S), biased by _bias_flat
+        hit_cells = (sensors + dirs * (np.where(hit, ranges, 0.0) * inv_cell)).astype(np.intp)
+        hit_flat = np.where(hit, hit_cells[1] * n + hit_cells[0], -1)  # (16,) biased
+        # A ray's cells are monotone along it, so repeats of a cell are consecutive samples.
+        new_cell = self._new_cell
+        np.not_equal(flat[:, 1:], flat[:, :-1], out=new_cell[:, 1:])
+        dec_mask = (self._steps_m < limit_m[:, None]) & new_cell & (flat != hit_flat[:, None])
+        if not self._rays_inside:
+            b = int(self._bias_cells)
+            dec_mask &= ((cells >= b) & (cells < b + n)).all(axis=0)
+            hit &= ((hit_cells >= b) & (hit_cells < b + n)).all(axis=0)
+        chosen = np.flatnonzero(dec_mask)
+        dec_idx = flat.take(chosen) - self._bias_flat
+        hit_idx = hit_flat[hit] - self._bias_flat
+        delta = self._delta
+        np.add.at(delta, dec_idx, self._neg_decrement_flat.take(chosen))
+        np.add.at(delta, hit_idx, self._increment[hit])
+        idx = np.concatenate((dec_idx, hit_idx))
+        values = self._flat.take(idx) + delta.take(idx)
+        np.maximum(values, 0, out=values)  # (np.clip has a much higher call overhead)
+        np.minimum(values, self.vfh.certainty_max, out=values)
+        self._flat[idx] = values
+        delta[idx] = 0
+
+    def window(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
+        """Active window around the cell holding (x_m, y_m) (the VCP).
+
+        Returns (cells, origin_xy): cells is a (ws, ws) uint8 copy [row = y, col = x] whose centre
+        cell holds the point; origin_xy is the world (x, y) [m] of its lower-left corner. Scrolls
+        the grid first if the window would not fit.
+        """
+        _check_finite("window position", x_m, y_m)
+        self._ensure_inner(x_m, y_m)
+        ix, iy = self.world_cell(x_m, y_m)
+        h = self._half_window
+        col = ix - int(self._origin[0])
+        row = iy - int(self._origin[1])
+        cells = self._grid[row - h:row + h + 1, col - h:col + h + 1].copy()
+        return cells, ((ix - h) * self.cell_m, (iy - h) * self.cell_m)
+
+
+@dataclass(frozen=True)
+class SectorOccupancy:
+    """The 8 robot-relative wedges of paper 3.1 (wedge 0 = rightmost, -90..-67.5 deg).
+
+    bits: (8,) int8 0/1, 1 = density inside the radius exceeds `threshold`.
+    density: (8,) sum of m_ij = c_ij^2 (a - b d_ij) over the wedge's cells inside the radius.
+    nearest_m: (8,) distance [m] from the VCP to the nearest cell of nonzero certainty inside the
+        radius in each wedge; math.inf when there is none.
+    threshold: the density threshold used (see `sector_occupancy`).
+    radius_m: the radius used (collision radius + VfhParams.collision_margin_m).
+    """
+
+    bits: np.ndarray
+    density: np.ndarray
+    nearest_m: np.ndarray
+    threshold: float
+    radius_m: float
+
+
+class PolarHistogram:
+    """Polar obstacle density of the active window (2.20-2.24), all tables precomputed.
+
+    Tables for the ws x ws window (shape (ws, ws), [row = y, col = x]):
+    d_m: distance from the centre of cell (i, j) to the centre of the window cell (the VCP);
+    beta_rad: atan2(y_j - y_c, x_i - x_c) wrapped to [0, 2 pi);
+    sector: k = INT(beta / alpha), 0..n_sectors-1;
+    weight: a - b d with a = `a` (default POD_WEIGHT_A = 10) and b = a / d_max [1/m], so the
+        weight is a at the VCP and 0 at d_max = sqrt(2) (ws - 1)/2 cells (2.23). The VCP's own
+        cell has no direction and weight 0: it is where the robot stands.
+    """
+
+    def __init__(self, vfh: VfhParams, a: float = POD_WEIGHT_A) -> None:
+        vfh.validate()
+        if not (math.isfinite(a) and a > 0):
+            raise VfhInputError(f"a: must be a finite number > 0, got {a!r}")
+        self.vfh = vfh
+        self.ws = vfh.window_cells
+        self.n_sectors = vfh.n_sectors
+        self.alpha_rad = math.radians(vfh.sector_deg)
+        self.a = float(a)
+        self.b_per_m = self.a / vfh.d_max_m
+        self.threshold = float(vfh.threshold)
+        h = self.ws // 2
+        offsets_m = (np.arange(self.ws) - h) * vfh.cell_m
+        dx = np.broadcast_to(offsets_m[None, :], (self.ws, self.ws))
+        dy = np.broadcast_to(offsets_m[:, None], (self.ws, self.ws))
+        self.d_m = np.hypot(dx, dy)
+        self.beta_rad = np.mod(np.arctan2(dy, dx), TWO_PI)
+        self.sector = np.minimum((self.beta_rad / self.alpha_rad).astype(np.intp),
+                                 self.n_sectors - 1)
+        self.weight = np.clip(self.a - self.b_per_m * self.d_m, 0.0, None)
+        self.weight[h, h] = 0.0
+        for table in (self.d_m, self.beta_rad, self.sector, self.weight):
+            table.flags.writeable = False
+        self._sector_flat = self.sector.ravel()
+        self._weight_flat = self.weight.ravel()
+        self._smoother = self._smoothing_matrix(vfh)
+        self._squares = np.arange(256, dtype=float) ** 2  # c -> c^2 for uint8 certainties
+
+        # Wedge tables: cells sorted by distance, the VCP cell dropped, so "inside radius r" is
+        # a prefix found by one searchsorted.
+        order = np.argsort(self.d_m.ravel(), kind="stable")[1:]
+        self._by_d_index = order
+        self._by_d_m = self.d_m.ravel()[order]
+        self._by_d_beta = self.beta_rad.ravel()[order]
+        self._by_d_weight = self._weight_flat[order]
+
+    @staticmethod
+    def _smoothing_matrix(vfh: VfhParams) -> np.ndarray:
+        """(n, n) circulant matrix of (2.24): row k has weights 1, 2, .., l, .., 2, 1 centred on k."""
+        n, l_ = vfh.n_sectors, vfh.smoothing_l
+        denominator = (2 * l_ + 1) if vfh.smoothing_normalise else 1.0
+        matrix = np.zeros((n, n))
+        rows = np.arange(n)
+        for j in range(-(l_ - 1), l_):
+            np.add.at(matrix, (rows, (rows + j) % n), (l_ - abs(j)) / denominator)
+        return matrix
+
+    def _squared(self, c: np.ndarray) -> np.ndarray:
+        """c^2 as float; a table lookup for uint8 certainties (the grid's own dtype)."""
+        if c.dtype == np.uint8:
+            return self._squares.take(c)
+        c = c.astype(float)
+        return c * c
+
+    def _check_window(self, window: np.ndarray) -> np.ndarray:
+        array = np.asarray(window)
+        if array.shape != (self.ws, self.ws):
+            raise VfhInputError(f"window: must have shape ({self.ws}, {self.ws}), "
+                                f"got {array.shape}")
+        return array
+
+    def pod(self, window: np.ndarray) -> np.ndarray:
+        """Polar obstacle density h_k = sum over the window of c_ij^2 (a - b d_ij) in sector k.
+
+        window: (ws, ws) certainty values [row = y, col = x]. Returns (n_sectors,) float.
+        """
+        c_squared = self._squared(self._check_window(window).ravel())
+        return np.bincount(self._sector_flat, weights=c_squared * self._weight_flat,
+                           minlength=self.n_sectors)
+
+    def smooth(self, pod: np.ndarray) -> np.ndarray:
+        """Smoothed POD of (2.24), circular over the sectors.
+
+        The paper's garbled (2.24) is read as Borenstein & Koren's filter:
+        h'_k = (h_{k-l+1} + 2 h_{k-l+2} + ... + l h_k + ... + 2 h_{k+l-2} + h_{k+l-1}) / (2l+1),
+        weights 1..l..1 (they sum to l^2, not 2l+1: the paper's denominator is kept as printed,
+        and dropped when VfhParams.smoothing_normalise is False). pod: (n_sectors,).
+        """
+        array = np.asarray(pod, dtype=float)
+        if array.shape != (self.n_sectors,):
+            raise VfhInputError(f"pod: must have shape ({self.n_sectors},), got {array.shape}")
+        return self._smoother @ array
+
+    def binary(self, spod: np.ndarray) -> np.ndarray:
+        """(n_sectors,) bool: True = occupied (SPOD above VfhParams.threshold)."""
+        return np.asarray(spod) > self.threshold
+
+    def sector_of(self, angle_rad: float) -> int:
+        """World sector index k holding a world angle."""
+        return int((angle_rad % TWO_PI) / self.alpha_rad) % self.n_sectors
+
+    def sector_centre_rad(self, k: int) -> float:
+        """World angle of the centre of sector k, in [0, 2 pi)."""
+        return (k + 0.5) * self.alpha_rad
+
+    def wedge_threshold(self, radius_m: float) -> float:
+        """Density above which a wedge is blocked: one cell of certainty wedge_min_certainty at
+        the radius, c_min^2 (a - b r). Any cell of higher certainty nearer than r exceeds it, so
+        a single certain cell (c = certainty_max) inside the radius always counts."""
+        c_min = self.vfh.wedge_min_certainty
+        return c_min * c_min * max(self.a - self.b_per_m * radius_m, 0.0)
+
+    def sector_occupancy(self, window: np.ndarray, heading_rad: float,
+                         radius_m: float) -> SectorOccupancy:
+        """The 8 robot-relative wedges of paper 3.1 around `heading_rad`.
+
+        Wedge i spans [-90 + 22.5 i, -90 + 22.5 (i + 1)) deg relative to the heading (right to
+        left). Cells count when nearer than radius_m + VfhParams.collision_margin_m to the VCP.
+        """
+        array = self._check_window(window)
+        _check_finite("heading_rad / radius_m", heading_rad, radius_m)
+        radius = radius_m + self.vfh.collision_margin_m
+        count = int(np.searchsorted(self._by_d_m, radius, side="right"))
+        c = array.ravel().take(self._by_d_index[:count])
+        # u = beta - heading + pi lies in [0, 4 pi) for heading in [-pi, pi): 32 bins of 22.5
+        # deg, folded modulo 16; bins 4..11 are the front wedges 0..7 (relative -90..+90 deg).
+        # Truncation is floor since u >= 0; this avoids a float modulo per cell.
+        heading = (heading_rad + math.pi) % TWO_PI - math.pi
+        u = self._by_d_beta[:count] - (heading - math.pi)
+        bins = (u * (1.0 / WEDGE_RAD)).astype(np.intp)
+        m = self._squared(c) * self._by_d_weight[:count]
+        density32 = np.bincount(bins, weights=m, minlength=4 * N_WEDGES + 1)
+        density = density32[4:4 + N_WEDGES] + density32[20:20 + N_WEDGES]
+        occupied = np.flatnonzero(c)
+        nearest32 = np.full(4 * N_WEDGES + 1, math.inf)  # + 1: u may round up to 4 pi
+        np.minimum.at(nearest32, bins.take(occupied), self._by_d_m.take(occupied))
+        nearest = np.minimum(nearest32[4:4 + N_WEDGES], nearest32[20:20 + N_WEDGES])
+        threshold = self.wedge_threshold(radius)
+        bits = (density > threshold).astype(np.int8)
+        return SectorOccupancy(bits, density, nearest, threshold, radius)
+
+
+def sector_occupancy(window: np.ndarray, heading_rad: float, radius_m: float, vfh: VfhParams,
+                     polar: PolarHistogram | None = None) -> SectorOccupancy:
+    """Function form of PolarHistogram.sector_occupancy; pass `polar` to reuse its tables."""
+    polar = polar if polar is not None else PolarHistogram(vfh)
+    return polar.sector_occupancy(window, heading_rad, radius_m)
+
+
+def sector_bits(window: np.ndarray, heading_rad: float, radius_m: float, vfh: VfhParams,
+                polar: PolarHistogram | None = None) -> np.ndarray:
+    """(8,) int8 0/1 robot-relative wedge bits (paper 3.1), wedge 0 rightmost; see
+    PolarHistogram.sector_occupancy. Pass `polar` (built once) to avoid rebuilding tables."""
+    return sector_occupancy(window, heading_rad, radius_m, vfh, polar).bits
+
+
+def select_valley(binary: np.ndarray, target_sector: int, vfh: VfhParams) -> int | None:
+    """Classic VFH steering sector (Borenstein & Koren 1991) from the binary polar histogram.
+
+    binary: (n_sectors,) bool, True = occupied. Candidate valleys are circular runs of free
+    sectors. The target sector free -> the target. Otherwise the free sector nearest the target
+    (ties: the counter-clockwise side) is the near border k_n of the chosen valley: a wide valley
+    (more than s_max = valley_wide_sectors free sectors) steers to k_n + s_max/2 into the
+    valley, a narrow one to its centre. Returns None when every sector is occupied.
+    """
+    occupied = np.asarray(binary, dtype=bool)
+    n = vfh.n_sectors
+    if occupied.shape != (n,):
+        raise VfhInputError(f"binary: must have shape ({n},), got {occupied.shape}")
+    if not isinstance(target_sector, (int, np.integer)) or not 0 <= target_sector < n:
+        raise VfhInputError(f"target_sector: must be an integer in 0..{n - 1}, "
+                            f"got {target_sector!r}")
+    target = int(target_sector)
+    if occupied.all():
+        return None
+    if not occupied[target]:
+        return target
+    free = np.flatnonzero(~occupied)
+    ccw = (free - target) % n  # steps counter-clockwise from the target
+    cw = (target - free) % n
+    distance = np.minimum(ccw, cw)
+    best = distance.min()
+    ccw_candidates = free[(ccw == best)]
+    if ccw_candidates.size:
+        near, direction = int(ccw_candidates[0]), 1  # valley extends counter-clockwise
+    else:
+        near, direction = int(free[cw == best][0]), -1
+    # width of the valley: free sectors from the near border onward in `direction`
+    width = 0
+    while width < n and not occupied[(near + direction * width) % n]:
+        width += 1
+    s_max = vfh.valley_wide_sectors
+    if width > s_max:
+        return (near + direction * (s_max // 2)) % n
+    return (near + direction * ((width - 1) // 2)) % n

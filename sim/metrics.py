@@ -1,0 +1,124 @@
+"""Per-run metrics (DESIGN.md section 3): `RunMetrics` and the `MetricsAccumulator` that builds it.
+
+The accumulator is fed one record per control step (a `sim.engine.StepRecord`, or anything with
+the same attributes), so the app, the batch runner and the hardware session compute identical
+numbers. Records without ground truth (`true_pose is None`, a real robot) still give time, path
+length of the estimate, collisions and trap counts; localisation and clearance stay NaN/inf.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from nav.types import AGPM_ESCAPE, AGPM_GOAL
+
+METRIC_NAMES = ("success", "time_s", "path_length_m", "collisions", "min_clearance_m",
+                "min_human_clearance_m", "trap_detections", "trap_escapes",
+                "localization_rms_m", "final_position_error_m")
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """Outcome of one run.
+
+    min_clearance_m: smallest distance from the body surface (centre clearance minus robot
+        radius) to a static obstacle, sampled at the control rate; inf if none was ever seen.
+    min_human_clearance_m: the same to the nearest human's surface; inf without humans.
+    trap_detections: sum of the increments of telemetry.trap_count.
+    trap_escapes: transitions from Escape-Trap-Mode back to goal mode.
+    localization_rms_m: RMS over steps of |estimated position - true position|; NaN without truth.
+    final_position_error_m: that error at the last step.
+    """
+
+    success: bool
+    time_s: float
+    path_length_m: float
+    collisions: int
+    min_clearance_m: float
+    min_human_clearance_m: float
+    trap_detections: int
+    trap_escapes: int
+    localization_rms_m: float
+    final_position_error_m: float
+    outcome: str = "running"
+    steps: int = 0
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def to_json_dict(self) -> dict:
+        """to_dict() with non-finite floats as None, so strict JSON can carry it."""
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in self.to_dict().items()}
+
+
+class MetricsAccumulator:
+    """Feed it StepRecords in order with `add(record)`; `result()` gives the RunMetrics so far."""
+
+    def __init__(self, robot_radius_m: float) -> None:
+        self.robot_radius_m = float(robot_radius_m)
+        self.reset()
+
+    def reset(self) -> None:
+        self.steps = 0
+        self.time_s = 0.0
+        self.collisions = 0
+        self.outcome = "running"
+        self._path_m = 0.0
+        self._last_est_xy: tuple[float, float] | None = None
+        self._min_static_m = math.inf
+        self._min_human_m = math.inf
+        self._trap_detections = 0
+        self._trap_escapes = 0
+        self._prev_trap_count: int | None = None
+        self._prev_mode: str | None = None
+        self._sq_err_sum = 0.0
+        self._err_count = 0
+        self._final_err = math.nan
+
+    def add(self, record) -> None:
+        self.steps += 1
+        self.time_s = float(record.time_s)
+        self.collisions = int(record.collisions)
+        self.outcome = record.outcome
+        tel = record.telemetry
+        est = (tel.pose.x_m, tel.pose.y_m) if tel is not None else None
+        path = getattr(record, "path_length_m", None)
+        if path is not None:
+            self._path_m = float(path)
+        elif est is not None:
+            if self._last_est_xy is not None:
+                self._path_m += math.dist(est, self._last_est_xy)
+        self._last_est_xy = est
+        static_m = getattr(record, "clearance_m", None)
+        if static_m is not None:
+            self._min_static_m = min(self._min_static_m, static_m - self.robot_radius_m)
+        human_m = getattr(record, "human_clearance_m", None)
+        if human_m is not None:
+            self._min_human_m = min(self._min_human_m, human_m - self.robot_radius_m)
+        if tel is not None:
+            tc = int(tel.trap_count)
+            if self._prev_trap_count is not None and tc > self._prev_trap_count:
+                self._trap_detections += tc - self._prev_trap_count
+            elif self._prev_trap_count is None and tc > 0:
+                self._trap_detections += tc
+            self._prev_trap_count = tc
+            if self._prev_mode == AGPM_ESCAPE and tel.agpm_mode == AGPM_GOAL:
+                self._trap_escapes += 1
+            self._prev_mode = tel.agpm_mode
+            if record.true_pose is not None:
+                err = math.hypot(tel.pose.x_m - record.true_pose.x_m,
+                                 tel.pose.y_m - record.true_pose.y_m)
+                self._sq_err_sum += err * err
+                self._err_count += 1
+                self._final_err = err
+
+    def result(self) -> RunMetrics:
+        rms = math.sqrt(self._sq_err_sum / self._err_count) if self._err_count else math.nan
+        return RunMetrics(
+            success=self.outcome == "success", time_s=self.time_s, path_length_m=self._path_m,
+            collisions=self.collisions, min_clearance_m=self._min_static_m,
+            min_human_clearance_m=self._min_human_m, trap_detections=self._trap_detections,
+            trap_escapes=self._trap_escapes, localization_rms_m=rms,
+            final_position_error_m=self._final_err, outcome=self.outcome, steps=self.steps)

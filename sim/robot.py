@@ -1,0 +1,201 @@
+"""The simulated differential-drive robot behind the seam (DESIGN.md section 3).
+
+`SimRobot` takes `MotionCommand`s and produces `SensorFrame`s, like the real robot does over the
+serial link. Physics per control cycle: `physics_substeps` sub-steps (more when needed so one
+sub-step never moves farther than half the body radius), each one
+  1. ramps both wheel speeds toward the commanded ones at most `max_accel_m_s2 * dt`,
+  2. turns the wheels (encoders count this rotation, at the NOMINAL geometry),
+  3. moves the body by the TRUE ground travel: nominal travel * (1 + wheel_radius_error) *
+     (1 + slip), slip ~ N(0, wheel_slip_sigma) drawn once per control cycle and wheel, over the
+     TRUE wheelbase nominal * (1 + wheelbase_error), integrated as an exact arc,
+  4. refuses the move if the body circle at the new pose collides: the robot stops (wheel speeds
+     0, wheels stalled, no ticks) and one collision is counted per contact episode (the episode
+     ends once the body is `CONTACT_RELEASE_M` clear again).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol
+
+import numpy as np
+
+from nav.geometry import wrap_to_pi
+from nav.params import LocalizationParams, RobotParams
+from nav.types import MotionCommand, Pose2D, SensorFrame
+from sim.params import SimParams
+from sim.sensors import Compass, Encoders, IndoorGps, PirSensors, RangeSensors, SensorRngs
+
+CONTACT_RELEASE_M = 0.02  # a contact episode ends when the body is this far from obstacles
+MAX_SUBSTEP_TRAVEL_FRACTION = 0.5  # of the body radius: no sub-step can tunnel through a wall
+STRAIGHT_OMEGA_EPS = 1e-9  # [rad/s] below this the arc is integrated as a straight line
+
+
+class PhysicsWorld(Protocol):
+    def cast_rays(self, origins, angles_rad, max_range_m, time_s=0.0, include_humans=True,
+                  return_incidence=False): ...
+
+    def circle_collides(self, xy, radius_m: float, time_s: float) -> bool: ...
+
+    def human_positions(self, time_s: float) -> np.ndarray: ...
+
+
+def arc_step(x_m: float, y_m: float, heading_rad: float, v_m_s: float, omega_rad_s: float,
+             dt_s: float) -> tuple[float, float, float]:
+    """Exact constant-(v, w) arc over dt_s; returns the new (x_m, y_m, heading_rad)."""
+    dth = omega_rad_s * dt_s
+    if abs(omega_rad_s) < STRAIGHT_OMEGA_EPS:
+        return (x_m + v_m_s * dt_s * math.cos(heading_rad),
+                y_m + v_m_s * dt_s * math.sin(heading_rad), heading_rad)
+    r = v_m_s / omega_rad_s
+    h1 = heading_rad + dth
+    return (x_m + r * (math.sin(h1) - math.sin(heading_rad)),
+            y_m - r * (math.cos(h1) - math.cos(heading_rad)), wrap_to_pi(h1))
+
+
+class SimRobot:
+    """Simulated robot: `apply(cmd)`, `advance(dt_s)`, `sense(time_s) -> SensorFrame`.
+
+    scenario: provides `.start`, `.nav` (NavParams: robot geometry), `.sim` (SimParams) and
+    `.gps_receivers` (objects with x_m, y_m, height_m). rng: one Generator (split into one
+    stream per source) or a ready `SensorRngs`.
+    """
+
+    def __init__(self, scenario, world: PhysicsWorld,
+                 rng: np.random.Generator | SensorRngs | None = None,
+                 robot: RobotParams | None = None, sim: SimParams | None = None,
+                 localization: LocalizationParams | None = None) -> None:
+        self.world = world
+        self.robot = robot if robot is not None else scenario.nav.robot
+        self.sim = sim if sim is not None else scenario.sim
+        self.robot.validate()
+        self.sim.validate()
+        loc = localization if localization is not None else scenario.nav.localization
+        if rng is None:
+            rng = np.random.default_rng(0)
+        self.rngs = rng if isinstance(rng, SensorRngs) else SensorRngs.from_generator(rng)
+        receivers = np.array([[g.x_m, g.y_m, g.height_m] for g in scenario.gps_receivers],
+                             dtype=float).reshape(-1, 3)
+        self.ranges = RangeSensors(self.robot, self.sim, self.rngs.ranges)
+        self.pir = PirSensors(self.robot)
+        self.compass = Compass(self.sim, self.rngs.compass)
+        self.gps = IndoorGps(receivers, self.sim, loc, self.rngs.gps)
+        self.encoders = Encoders(self.robot)
+        self._true_radius_l = 1.0 + self.sim.wheel_radius_error_left
+        self._true_radius_r = 1.0 + self.sim.wheel_radius_error_right
+        self._true_wheelbase_m = self.robot.wheelbase_m * (1.0 + self.sim.wheelbase_error)
+        self.reset(scenario.start)
+
+    # -- state -------------------------------------------------------------------------------
+    def reset(self, pose: Pose2D) -> None:
+        for name, v in (("start.x_m", pose.x_m), ("start.y_m", pose.y_m),
+                        ("start.heading_rad", pose.heading_rad)):
+            if not math.isfinite(v):
+                raise ValueError(f"{name}: must be finite, got {v!r}")
+        self._x, self._y, self._h = float(pose.x_m), float(pose.y_m), wrap_to_pi(pose.heading_rad)
+        self._vl = self._vr = 0.0  # actual wheel surface speeds (nominal geometry) [m/s]
+        self._target_l = self._target_r = 0.0
+        self._in_contact = False
+        self.collisions = 0
+        self.path_length_m = 0.0
+        self.time_s = 0.0
+        self.encoders.reset()
+        self.compass.reset()
+        self.gps.reset()
+
+    @property
+    def true_pose(self) -> Pose2D:
+        return Pose2D(self._x, self._y, self._h)
+
+    @property
+    def wheel_speeds_m_s(self) -> tuple[float, float]:
+        return self._vl, self._vr
+
+    @property
+    def in_contact(self) -> bool:
+        return self._in_contact
+
+    # -- actuation ---------------------------------------------------------------------------
+    def apply(self, cmd: MotionCommand) -> None:
+        """Set the wheel-speed targets, limited to max_speed_m_s and max_omega_rad_s."""
+        if cmd.stop:
+            self._target_l = self._target_r = 0.0
+            return
+        left, right = float(cmd.left_m_s), float(cmd.right_m_s)
+        if not (math.isfinite(left) and math.isfinite(right)):
+            raise ValueError(f"command: wheel speeds must be finite, got ({left!r}, {right!r})")
+        vmax = self.robot.max_speed_m_s
+        left, right = min(max(left, -vmax), vmax), min(max(right, -vmax), vmax)
+        # limit the turn rate by shrinking the wheel-speed difference around the mean
+        half_diff_max = 0.5 * self.robot.max_omega_rad_s * self.robot.wheelbase_m
+        mean, half = 0.5 * (left + right), 0.5 * (right - left)
+        half = min(max(half, -half_diff_max), half_diff_max)
+        self._target_l, self._target_r = mean - half, mean + half
+
+    def advance(self, dt_s: float) -> bool:
+        """Simulate dt_s of physics; returns True if a new collision started during it."""
+        if not (math.isfinite(dt_s) and dt_s > 0):
+            raise ValueError(f"dt_s: must be a finite number > 0, got {dt_s!r}")
+        r = self.robot
+        max_ground = r.max_speed_m_s * (1.0 + max(abs(self.sim.wheel_radius_error_left),
+                                                  abs(self.sim.wheel_radius_error_right))
+                                        + 4.0 * self.sim.wheel_slip_sigma)
+        n = max(self.sim.physics_substeps,
+                math.ceil(max_ground * dt_s / (MAX_SUBSTEP_TRAVEL_FRACTION * r.radius_m)))
+        sub = dt_s / n
+        dv = r.max_accel_m_s2 * sub
+        if self.sim.wheel_slip_sigma > 0:
+            slip_l, slip_r = self.rngs.slip.standard_normal(2) * self.sim.wheel_slip_sigma
+        else:
+            slip_l = slip_r = 0.0
+        gain_l = self._true_radius_l * (1.0 + slip_l)
+        gain_r = self._true_radius_r * (1.0 + slip_r)
+        wb = self._true_wheelbase_m
+        new_collision = False
+        world, radius = self.world, r.radius_m
+        for _ in range(n):
+            t = self.time_s + sub
+            vl0, vr0 = self._vl, self._vr
+            vl = vl0 + min(max(self._target_l - vl0, -dv), dv)
+            vr = vr0 + min(max(self._target_r - vr0, -dv), dv)
+            # trapezoidal wheel travel over the ramp (nominal geometry, what the encoders see)
+            dl_nom, dr_nom = 0.5 * (vl0 + vl) * sub, 0.5 * (vr0 + vr) * sub
+            dl, dr = dl_nom * gain_l, dr_nom * gain_r
+            ds, dth = 0.5 * (dl + dr), (dr - dl) / wb
+            if ds == 0.0 and dth == 0.0:
+                self._vl, self._vr, self.time_s = vl, vr, t
+                continue
+            x, y, h = arc_step(self._x, self._y, self._h, ds / sub, dth / sub, sub)
+            if ds != 0.0 and world.circle_collides((x, y), radius, t):
+                # move refused: the robot stops against the obstacle, wheels stall
+                self._vl = self._vr = 0.0
+                self._target_l = self._target_r = 0.0
+                if not self._in_contact:
+                    self._in_contact = True
+                    self.collisions += 1
+                    new_collision = True
+                self.time_s = t
+                continue
+            self._x, self._y, self._h = x, y, h
+            self._vl, self._vr = vl, vr
+            self.encoders.add_rotation(dl_nom, dr_nom)
+            self.path_length_m += abs(ds)
+            self.time_s = t
+            if self._in_contact and not world.circle_collides(
+                    (x, y), radius + CONTACT_RELEASE_M, t):
+                self._in_contact = False
+        return new_collision
+
+    # -- sensing -----------------------------------------------------------------------------
+    def sense(self, time_s: float) -> SensorFrame:
+        """All readings at the current true pose, stamped time_s."""
+        x, y, h = self._x, self._y, self._h
+        sonar, ir = self.ranges.read(self.world, x, y, h, time_s)
+        pir = self.pir.read(self.world, x, y, h, time_s)
+        ticks_l, ticks_r = self.encoders.ticks()
+        return SensorFrame(
+            time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,
+            sonar_range_m=sonar, ir_range_m=ir,
+            sonar_valid=(True,) * len(sonar), ir_valid=(True,) * len(ir),
+            pir_detected=pir, compass_heading_rad=self.compass.read(h, time_s),
+            gps_counts=self.gps.read(x, y, time_s))

@@ -1,0 +1,757 @@
+"""Scenario model (editable dataclasses) and its JSON file format.
+
+The map editor edits these dataclasses in place and snapshots them with `copy.deepcopy` for undo;
+`World.from_scenario` compiles them into ray-castable geometry. The file format is documented in
+docs/scenario-format.md: SI units, angles in degrees in the file (radians in memory where a field
+name ends in `_rad`), validated on load with errors naming the file and the field, e.g.
+`fig11.json: obstacles[3].radius_m: must be > 0`.
+"""
+
+from __future__ import annotations
+
+import bisect
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Union
+
+import numpy as np
+
+from nav.params import NavParams
+from nav.types import Pose2D
+from sim.params import SimParams
+
+FORMAT_NAME = "fusionnav-scenario"
+FORMAT_VERSION = 1
+MAX_COORD_M = 10_000.0  # |coordinate| beyond this is absurd for an indoor floor
+MAX_SIZE_M = 1_000.0  # radius / width / thickness beyond this is absurd
+MAX_SPEED_M_S = 20.0  # a walking human; anything faster is a typo
+MAX_TIME_S = 1.0e6
+HUMAN_MODES = ("loop", "pingpong", "stand")
+TRAP_KINDS = ("U", "box", "V")
+FUSION_MODES = ("odometry", "reset", "ekf")
+
+
+class ScenarioError(ValueError):
+    """A scenario or map file (or object) is invalid. The message is "file: field: why"."""
+
+    def __init__(self, field_path: str, why: str, file: str | None = None):
+        self.field = field_path
+        self.why = why
+        self.file = file
+        text = f"{field_path}: {why}" if field_path else why
+        super().__init__(f"{file}: {text}" if file else text)
+
+    def in_file(self, file: str) -> ScenarioError:
+        """The same error, attributed to `file` (used when a dict came from a file)."""
+        return ScenarioError(self.field, self.why, file)
+
+
+# ----------------------------------------------------------------------------------------------
+# The model
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass
+class CircleObstacle:
+    """A solid disc: centre [m], radius [m]."""
+
+    x_m: float
+    y_m: float
+    radius_m: float
+
+
+@dataclass
+class PolygonObstacle:
+    """A solid simple polygon: >= 3 vertices (x_m, y_m), either orientation, not closed."""
+
+    points: list[tuple[float, float]]
+
+
+@dataclass
+class WallObstacle:
+    """A thick segment: the rectangle of width thickness_m centred on (x0, y0)-(x1, y1)."""
+
+    x0_m: float
+    y0_m: float
+    x1_m: float
+    y1_m: float
+    thickness_m: float = 0.1
+
+
+Obstacle = Union[CircleObstacle, PolygonObstacle, WallObstacle]
+
+
+@dataclass
+class Human:
+    """A walking person: a disc that walks its waypoints at constant speed.
+
+    mode "loop": p0 -> p1 -> ... -> p[n-1] -> p0 -> ...; "pingpong": p0 -> ... -> p[n-1] -> ...
+    -> p0 -> ...; "stand": stays at p0. At time 0 the human is at p0.
+    """
+
+    path: list[tuple[float, float]]
+    speed_m_s: float
+    mode: str = "loop"
+    radius_m: float = 0.25
+
+    def position_at(self, time_s: float) -> tuple[float, float]:
+        """World position (x_m, y_m) at simulation time time_s."""
+        pts = [(float(x), float(y)) for x, y in self.path]
+        if self.mode == "loop" and len(pts) > 1:
+            pts = pts + [pts[0]]  # closed walk back to the start
+        cum = [0.0]
+        for (xa, ya), (xb, yb) in zip(pts[:-1], pts[1:]):
+            cum.append(cum[-1] + math.hypot(xb - xa, yb - ya))
+        total = cum[-1]
+        if self.mode == "stand" or total <= 0.0 or self.speed_m_s <= 0.0:
+            return pts[0]
+        s = self.speed_m_s * max(time_s, 0.0)
+        if self.mode == "loop":
+            s = s % total
+        else:  # pingpong: out and back is one period of 2 * total
+            s = s % (2.0 * total)
+            if s > total:
+                s = 2.0 * total - s
+        i = min(max(bisect.bisect_right(cum, s) - 1, 0), len(pts) - 2)
+        seg = cum[i + 1] - cum[i]
+        f = 0.0 if seg <= 0.0 else (s - cum[i]) / seg
+        (xa, ya), (xb, yb) = pts[i], pts[i + 1]
+        return (xa + f * (xb - xa), ya + f * (yb - ya))
+
+
+@dataclass
+class TrapPrefab:
+    """A trap built from thick walls (geometry in sim/traps.py and docs/scenario-format.md).
+
+    (x_m, y_m) is the centre of the trap's width_m x depth_m footprint. heading_deg is the
+    direction INTO the trap: a robot travelling along heading_deg enters through the mouth and
+    drives toward the closed back, so the mouth faces heading_deg + 180.
+    """
+
+    kind: str
+    x_m: float
+    y_m: float
+    heading_deg: float
+    width_m: float
+    depth_m: float
+    thickness_m: float = 0.1
+
+
+@dataclass
+class GpsReceiver:
+    """A ceiling ultrasonic receiver: position [m] and height above the robot's emitter [m]."""
+
+    x_m: float
+    y_m: float
+    height_m: float = 2.5
+
+
+@dataclass(eq=False)
+class RasterLayer:
+    """A static occupancy raster (from a ROS map).
+
+    occupied: (rows, cols) bool, row 0 = the LOWEST y (flipped from the image's top row).
+    unknown: (rows, cols) bool or None: trinary/scale "unknown" cells (drawn, but free for sensing).
+    resolution_m: cell side [m]; origin_xy: world (x, y) of the lower-left corner of cell [0, 0].
+    source: the map YAML path as given (in the scenario file: relative to the scenario file).
+    path: the resolved absolute YAML path ("" when unknown); not part of equality.
+    """
+
+    occupied: np.ndarray
+    resolution_m: float
+    origin_xy: tuple[float, float] = (0.0, 0.0)
+    source: str = ""
+    unknown: np.ndarray | None = None
+    path: str = ""
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.occupied.shape  # (rows, cols)
+
+    @property
+    def extent_m(self) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax) covered by the raster."""
+        rows, cols = self.occupied.shape
+        x0, y0 = self.origin_xy
+        return (x0, y0, x0 + cols * self.resolution_m, y0 + rows * self.resolution_m)
+
+    def world_to_cell(self, x_m: Any, y_m: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(row, col) integer arrays of the cells containing the points (may be out of range)."""
+        col = np.floor((np.asarray(x_m, float) - self.origin_xy[0]) / self.resolution_m)
+        row = np.floor((np.asarray(y_m, float) - self.origin_xy[1]) / self.resolution_m)
+        return row.astype(np.int64), col.astype(np.int64)
+
+    def cell_to_world(self, row: Any, col: Any) -> tuple[np.ndarray, np.ndarray]:
+        """World (x, y) of the centres of cells [row, col]."""
+        x = self.origin_xy[0] + (np.asarray(col, float) + 0.5) * self.resolution_m
+        y = self.origin_xy[1] + (np.asarray(row, float) + 0.5) * self.resolution_m
+        return x, y
+
+    def occupied_at(self, x_m: Any, y_m: Any) -> np.ndarray:
+        """bool array: is the cell under each point occupied (False outside the raster)."""
+        row, col = self.world_to_cell(x_m, y_m)
+        rows, cols = self.occupied.shape
+        inside = (row >= 0) & (row < rows) & (col >= 0) & (col < cols)
+        out = np.zeros(np.shape(row), dtype=bool)
+        out[inside] = self.occupied[row[inside], col[inside]]
+        return out
+
+    def __eq__(self, other: object) -> bool:
+        # Same map content at the same place; where the file lives is not part of the identity.
+        if not isinstance(other, RasterLayer):
+            return NotImplemented
+        unknown_equal = (
+            (self.unknown is None and other.unknown is None)
+            or (self.unknown is not None and other.unknown is not None
+                and np.array_equal(self.unknown, other.unknown)))
+        return (self.resolution_m == other.resolution_m
+                and tuple(self.origin_xy) == tuple(other.origin_xy)
+                and np.array_equal(self.occupied, other.occupied) and unknown_equal)
+
+    __hash__ = None  # mutable
+
+
+def _default_receivers() -> list[GpsReceiver]:
+    return [GpsReceiver(0.5, 0.5, 2.5), GpsReceiver(9.5, 0.5, 2.5), GpsReceiver(5.0, 9.5, 2.5)]
+
+
+@dataclass
+class Scenario:
+    """One navigation task: the floor, its obstacles, humans, traps, receivers, start and goal."""
+
+    name: str = "untitled"
+    description: str = ""
+    bounds_m: tuple[float, float, float, float] = (0.0, 0.0, 10.0, 10.0)  # xmin, ymin, xmax, ymax
+    obstacles: list[Obstacle] = field(default_factory=list)
+    humans: list[Human] = field(default_factory=list)
+    traps: list[TrapPrefab] = field(default_factory=list)
+    gps_receivers: list[GpsReceiver] = field(default_factory=_default_receivers)
+    start: Pose2D = field(default_factory=lambda: Pose2D(1.0, 1.0, 0.0))
+    goal: tuple[float, float] = (9.0, 9.0)
+    goal_tolerance_m: float = 0.3
+    time_limit_s: float = 120.0
+    raster: RasterLayer | None = None
+    nav: NavParams = field(default_factory=NavParams)
+    sim: SimParams = field(default_factory=SimParams)
+    method: str = "paper"
+    fusion: str = "ekf"
+
+    def nav_params(self) -> NavParams:
+        """`nav` with localization.gps_receivers_m filled from gps_receivers (robot as in nav)."""
+        receivers = tuple((float(r.x_m), float(r.y_m), float(r.height_m))
+                          for r in self.gps_receivers)
+        return self.nav.replace_in("localization", gps_receivers_m=receivers)
+
+    def validate(self) -> Scenario:
+        """Raise ScenarioError naming the first bad field; return self."""
+        validate_scenario(self)
+        return self
+
+
+# ----------------------------------------------------------------------------------------------
+# Validation of the model (shared by loading and saving)
+# ----------------------------------------------------------------------------------------------
+
+
+def _finite(value: Any, path: str, lo: float | None = None, hi: float | None = None,
+            lo_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ScenarioError(path, f"must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ScenarioError(path, f"must be finite, got {value!r}")
+    if lo is not None and (v <= lo if lo_open else v < lo):
+        raise ScenarioError(path, f"must be {'>' if lo_open else '>='} {lo:g}, got {v:g}")
+    if hi is not None and v > hi:
+        raise ScenarioError(path, f"must be <= {hi:g}, got {v:g}")
+    return v
+
+
+def _coord(value: Any, path: str) -> float:
+    return _finite(value, path, -MAX_COORD_M, MAX_COORD_M)
+
+
+def _size(value: Any, path: str) -> float:
+    return _finite(value, path, 0.0, MAX_SIZE_M, lo_open=True)
+
+
+def _point(value: Any, path: str) -> tuple[float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ScenarioError(path, f"must be a point [x_m, y_m], got {value!r}")
+    return (_coord(value[0], f"{path}[0]"), _coord(value[1], f"{path}[1]"))
+
+
+def _segments_cross(p1, p2, p3, p4) -> bool:
+    """Do the closed segments p1p2 and p3p4 intersect (touching counts)?"""
+
+    def orient(a, b, c) -> float:
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    def on_seg(a, b, c) -> bool:
+        return (min(a[0], b[0]) <= c[0] <= max(a[0], b[0])
+                and min(a[1], b[1]) <= c[1] <= max(a[1], b[1]))
+
+    d1, d2 = orient(p3, p4, p1), orient(p3, p4, p2)
+    d3, d4 = orient(p1, p2, p3), orient(p1, p2, p4)
+    if ((d1 > 0) != (d2 > 0)) and d1 != 0 and d2 != 0 and ((d3 > 0) != (d4 > 0)) \
+            and d3 != 0 and d4 != 0:
+        return True
+    return ((d1 == 0 and on_seg(p3, p4, p1)) or (d2 == 0 and on_seg(p3, p4, p2))
+            or (d3 == 0 and on_seg(p1, p2, p3)) or (d4 == 0 and on_seg(p1, p2, p4)))
+
+
+def polygon_is_simple(points: list[tuple[float, float]]) -> bool:
+    """True when no two non-adjacent edges of the closed polygon touch and the area is > 0."""
+    n = len(points)
+    area2 = sum(points[i][0] * points[(i + 1) % n][1] - points[(i + 1) % n][0] * points[i][1]
+                for i in range(n))
+    if abs(area2) <= 1e-12:
+        return False
+    for i in range(n):
+        a, b = points[i], points[(i + 1) % n]
+        if a == b:
+            return False
+        for j in range(i + 1, n):
+            if j == i or (j + 1) % n == i or j == (i + 1) % n:
+                continue  # adjacent edges share a vertex by construction
+            if _segments_cross(a, b, points[j], points[(j + 1) % n]):
+                return False
+    return True
+
+
+def _validate_obstacle(ob: Any, path: str) -> None:
+    if isinstance(ob, CircleObstacle):
+        _coord(ob.x_m, f"{path}.x_m")
+        _coord(ob.y_m, f"{path}.y_m")
+        _size(ob.radius_m, f"{path}.radius_m")
+    elif isinstance(ob, PolygonObstacle):
+        if not isinstance(ob.points, (list, tuple)) or len(ob.points) < 3:
+            raise ScenarioError(f"{path}.points", "must list at least 3 points")
+        pts = [_point(p, f"{path}.points[{i}]") for i, p in enumerate(ob.points)]
+        if not polygon_is_simple(pts):
+            raise ScenarioError(f"{path}.points",
+                                "must form a simple polygon (no self-intersection, area > 0)")
+    elif isinstance(ob, WallObstacle):
+        for name in ("x0_m", "y0_m", "x1_m", "y1_m"):
+            _coord(getattr(ob, name), f"{path}.{name}")
+        _size(ob.thickness_m, f"{path}.thickness_m")
+        if ob.x0_m == ob.x1_m and ob.y0_m == ob.y1_m:
+            raise ScenarioError(path, "wall must have nonzero length")
+    else:
+        raise ScenarioError(path, f"unknown obstacle object {type(ob).__name__}")
+
+
+def validate_scenario(sc: Scenario) -> None:
+    """Check every field of `sc`; raise ScenarioError("field.path", "why") at the first problem."""
+    if not isinstance(sc.name, str) or not sc.name.strip():
+        raise ScenarioError("name", "must be a non-empty string")
+    if not isinstance(sc.description, str):
+        raise ScenarioError("description", "must be a string")
+    if not isinstance(sc.bounds_m, (list, tuple)) or len(sc.bounds_m) != 4:
+        raise ScenarioError("bounds_m", "must be [xmin, ymin, xmax, ymax]")
+    xmin, ymin, xmax, ymax = (_coord(v, f"bounds_m[{i}]") for i, v in enumerate(sc.bounds_m))
+    if not (xmin < xmax and ymin < ymax):
+        raise ScenarioError("bounds_m", "must satisfy xmin < xmax and ymin < ymax (inverted?)")
+    for i, ob in enumerate(sc.obstacles):
+        _validate_obstacle(ob, f"obstacles[{i}]")
+    for i, h in enumerate(sc.humans):
+        path = f"humans[{i}]"
+        if not isinstance(h, Human):
+            raise ScenarioError(path, "must be a Human")
+        if not isinstance(h.path, (list, tuple)) or len(h.path) < 1:
+            raise ScenarioError(f"{path}.path", "must list at least 1 point")
+        for j, p in enumerate(h.path):
+            _point(p, f"{path}.path[{j}]")
+        _finite(h.speed_m_s, f"{path}.speed_m_s", 0.0, MAX_SPEED_M_S)
+        if h.mode not in HUMAN_MODES:
+            raise ScenarioError(f"{path}.mode", f"must be one of {', '.join(HUMAN_MODES)}, "
+                                f"got {h.mode!r}")
+        _size(h.radius_m, f"{path}.radius_m")
+    for i, t in enumerate(sc.traps):
+        path = f"traps[{i}]"
+        if not isinstance(t, TrapPrefab):
+            raise ScenarioError(path, "must be a TrapPrefab")
+        if t.kind not in TRAP_KINDS:
+            raise ScenarioError(f"{path}.kind", f"must be one of {', '.join(TRAP_KINDS)}, "
+                                f"got {t.kind!r}")
+        _coord(t.x_m, f"{path}.x_m")
+        _coord(t.y_m, f"{path}.y_m")
+        _finite(t.heading_deg, f"{path}.heading_deg", -3600.0, 3600.0)
+        _size(t.width_m, f"{path}.width_m")
+        _size(t.depth_m, f"{path}.depth_m")
+        _size(t.thickness_m, f"{path}.thickness_m")
+        if t.thickness_m >= min(t.width_m, t.depth_m) / 2:
+            raise ScenarioError(f"{path}.thickness_m", "must be below half the width and depth")
+    for i, r in enumerate(sc.gps_receivers):
+        path = f"gps_receivers[{i}]"
+        if not isinstance(r, GpsReceiver):
+            raise ScenarioError(path, "must be a GpsReceiver")
+        _coord(r.x_m, f"{path}.x_m")
+        _coord(r.y_m, f"{path}.y_m")
+        _finite(r.height_m, f"{path}.height_m", 0.0, 100.0)
+    if not isinstance(sc.start, Pose2D):
+        raise ScenarioError("start", "must be a Pose2D")
+    sx, sy = _coord(sc.start.x_m, "start.x_m"), _coord(sc.start.y_m, "start.y_m")
+    _finite(sc.start.heading_rad, "start.heading_deg", -100.0, 100.0)
+    gx, gy = _point(sc.goal, "goal")
+    for label, (x, y) in (("start", (sx, sy)), ("goal", (gx, gy))):
+        if not (xmin <= x <= xmax and ymin <= y <= ymax):
+            raise ScenarioError(label, f"({x:g}, {y:g}) lies outside bounds_m")
+    _size(sc.goal_tolerance_m, "goal_tolerance_m")
+    _finite(sc.time_limit_s, "time_limit_s", 0.0, MAX_TIME_S, lo_open=True)
+    if sc.raster is not None:
+        r = sc.raster
+        if not isinstance(r, RasterLayer):
+            raise ScenarioError("raster", "must be a RasterLayer")
+        occ = np.asarray(r.occupied)
+        if occ.ndim != 2 or occ.dtype != bool or occ.size == 0:
+            raise ScenarioError("raster.occupied", "must be a non-empty 2-D bool array")
+        if r.unknown is not None and np.shape(r.unknown) != occ.shape:
+            raise ScenarioError("raster.unknown", "must have the shape of raster.occupied")
+        _size(r.resolution_m, "raster.resolution_m")
+        _point(r.origin_xy, "raster.origin_xy")
+    if not isinstance(sc.method, str) or not sc.method:
+        raise ScenarioError("method", "must be a non-empty string")
+    if sc.fusion not in FUSION_MODES:
+        raise ScenarioError("fusion", f"must be one of {', '.join(FUSION_MODES)}, "
+                            f"got {sc.fusion!r}")
+    if not isinstance(sc.nav, NavParams):
+        raise ScenarioError("nav", "must be a NavParams")
+    if not isinstance(sc.sim, SimParams):
+        raise ScenarioError("sim", "must be a SimParams")
+    for prefix, params in (("nav", sc.nav), ("sim", sc.sim)):
+        try:
+            params.validate()
+        except ValueError as exc:
+            field_path, _, why = str(exc).partition(": ")
+            raise ScenarioError(f"{prefix}.{field_path}", why or str(exc)) from None
+
+
+# ----------------------------------------------------------------------------------------------
+# Parameter sets <-> JSON objects (only fields that differ from the defaults; *_rad as *_deg)
+# ----------------------------------------------------------------------------------------------
+
+_NAV_SECTIONS = ("robot", "vfh", "network", "steering", "agpm", "localization")
+_DERIVED_NAV_FIELDS = {("localization", "gps_receivers_m")}  # filled from gps_receivers
+_DEG_DECIMALS = 9  # degrees written with this many decimals so deg -> rad -> deg is stable
+
+
+def _to_deg(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_to_deg(v) for v in value]
+    return round(math.degrees(value), _DEG_DECIMALS)
+
+
+def _params_to_dict(params: Any, skip: set[str] = frozenset()) -> dict[str, Any]:
+    default = type(params)()
+    out: dict[str, Any] = {}
+    for f in fields(params):
+        value = getattr(params, f.name)
+        if f.name in skip or value == getattr(default, f.name):
+            continue
+        if f.name.endswith("_rad"):
+            out[f.name[:-4] + "_deg"] = _to_deg(value)
+        else:
+            out[f.name] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
+def _parse_value(value: Any, type_text: str, path: str, degrees: bool) -> Any:
+    """Check a JSON value against a dataclass field annotation (as text) and convert it."""
+    if value is None and "None" in type_text:
+        return None
+    base = type_text.replace("| None", "").strip()
+    if base.startswith("tuple"):
+        if not isinstance(value, list):
+            raise ScenarioError(path, f"must be a list of numbers, got {value!r}")
+        return tuple(_parse_value(v, "float", f"{path}[{i}]", degrees)
+                     for i, v in enumerate(value))
+    if base == "bool":
+        if not isinstance(value, bool):
+            raise ScenarioError(path, f"must be true or false, got {value!r}")
+        return value
+    if base == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(path, f"must be an integer, got {value!r}")
+        return value
+    if base == "str":
+        if not isinstance(value, str):
+            raise ScenarioError(path, f"must be a string, got {value!r}")
+        return value
+    v = _finite(value, path)
+    return math.radians(v) if degrees else v
+
+
+def _params_from_dict(cls: type, data: Any, path: str, skip: set[str] = frozenset()) -> Any:
+    if not isinstance(data, dict):
+        raise ScenarioError(path, f"must be an object, got {type(data).__name__}")
+    by_name = {f.name: f for f in fields(cls)}
+    changes: dict[str, Any] = {}
+    for key, value in data.items():
+        name, degrees = key, False
+        if key.endswith("_deg") and key[:-4] + "_rad" in by_name:
+            name, degrees = key[:-4] + "_rad", True
+        f = by_name.get(name)
+        if f is None or name in skip or (name.endswith("_rad") and not degrees):
+            hint = f" (write {key[:-4]}_deg in degrees)" if key.endswith("_rad") else ""
+            raise ScenarioError(f"{path}.{key}", f"unknown field{hint}")
+        changes[name] = _parse_value(value, str(f.type), f"{path}.{key}", degrees)
+    return replace(cls(), **changes)
+
+
+def _nav_from_dict(data: Any) -> NavParams:
+    if not isinstance(data, dict):
+        raise ScenarioError("nav", f"must be an object, got {type(data).__name__}")
+    nav = NavParams()
+    for section, body in data.items():
+        if section not in _NAV_SECTIONS:
+            raise ScenarioError(f"nav.{section}", "unknown section "
+                                f"(expected one of {', '.join(_NAV_SECTIONS)})")
+        skip = {f for s, f in _DERIVED_NAV_FIELDS if s == section}
+        part = _params_from_dict(type(getattr(nav, section)), body, f"nav.{section}", skip)
+        nav = replace(nav, **{section: part})
+    return nav
+
+
+def _nav_to_dict(nav: NavParams) -> dict[str, Any]:
+    out = {}
+    for section in _NAV_SECTIONS:
+        skip = {f for s, f in _DERIVED_NAV_FIELDS if s == section}
+        body = _params_to_dict(getattr(nav, section), skip)
+        if body:
+            out[section] = body
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# dict <-> Scenario
+# ----------------------------------------------------------------------------------------------
+
+_TOP_KEYS = {"format", "version", "name", "description", "bounds_m", "obstacles", "humans",
+             "traps", "gps_receivers", "start", "goal", "goal_tolerance_m", "time_limit_s",
+             "raster", "nav", "sim", "method", "fusion"}
+_REQUIRED_TOP = ("format", "version", "name", "bounds_m", "start", "goal")
+_MISSING = object()
+
+
+def _obj(data: Any, path: str, required: tuple[str, ...], optional: tuple[str, ...] = ()
+         ) -> dict[str, Any]:
+    """Check `data` is an object with exactly the allowed keys and all required ones."""
+    if not isinstance(data, dict):
+        raise ScenarioError(path, f"must be an object, got {type(data).__name__}")
+    for key in data:
+        if key not in required and key not in optional:
+            raise ScenarioError(f"{path}.{key}" if path else key, "unknown field")
+    for key in required:
+        if key not in data:
+            raise ScenarioError(f"{path}.{key}" if path else key, "missing")
+    return data
+
+
+def _list(data: Any, path: str) -> list[Any]:
+    if not isinstance(data, list):
+        raise ScenarioError(path, f"must be a list, got {type(data).__name__}")
+    return data
+
+
+def _num(d: dict[str, Any], key: str, path: str, default: Any = _MISSING) -> float:
+    value = d.get(key, default)
+    if value is _MISSING:
+        raise ScenarioError(f"{path}.{key}", "missing")
+    return _finite(value, f"{path}.{key}")
+
+
+def _str(d: dict[str, Any], key: str, path: str, default: Any = _MISSING) -> str:
+    value = d.get(key, default)
+    if not isinstance(value, str):
+        raise ScenarioError(f"{path}.{key}" if path else key, f"must be a string, got {value!r}")
+    return value
+
+
+def _points(value: Any, path: str) -> list[tuple[float, float]]:
+    return [_point(p, f"{path}[{i}]") for i, p in enumerate(_list(value, path))]
+
+
+def _obstacle_from_dict(d: Any, path: str) -> Obstacle:
+    if not isinstance(d, dict):
+        raise ScenarioError(path, f"must be an object, got {type(d).__name__}")
+    kind = d.get("type")
+    if kind == "circle":
+        _obj(d, path, ("type", "x_m", "y_m", "radius_m"))
+        return CircleObstacle(_num(d, "x_m", path), _num(d, "y_m", path),
+                              _num(d, "radius_m", path))
+    if kind == "polygon":
+        _obj(d, path, ("type", "points"))
+        return PolygonObstacle(_points(d["points"], f"{path}.points"))
+    if kind == "wall":
+        _obj(d, path, ("type", "x0_m", "y0_m", "x1_m", "y1_m"), ("thickness_m",))
+        return WallObstacle(_num(d, "x0_m", path), _num(d, "y0_m", path), _num(d, "x1_m", path),
+                            _num(d, "y1_m", path), _num(d, "thickness_m", path, 0.1))
+    raise ScenarioError(f"{path}.type", f"must be circle, polygon or wall, got {kind!r}")
+
+
+def _obstacle_to_dict(ob: Obstacle) -> dict[str, Any]:
+    if isinstance(ob, CircleObstacle):
+        return {"type": "circle", "x_m": ob.x_m, "y_m": ob.y_m, "radius_m": ob.radius_m}
+    if isinstance(ob, PolygonObstacle):
+        return {"type": "polygon", "points": [[x, y] for x, y in ob.points]}
+    return {"type": "wall", "x0_m": ob.x0_m, "y0_m": ob.y0_m, "x1_m": ob.x1_m, "y1_m": ob.y1_m,
+            "thickness_m": ob.thickness_m}
+
+
+def scenario_from_dict(data: Any, *, base_dir: str | os.PathLike | None = None) -> Scenario:
+    """Build and validate a Scenario from a parsed JSON object.
+
+    base_dir: folder that a relative raster.ros_map path is resolved against (default: cwd).
+    Raises ScenarioError("field.path", "why") (without a file name; load_scenario adds it).
+    """
+    d = _obj(data, "", _REQUIRED_TOP, tuple(_TOP_KEYS))
+    if d["format"] != FORMAT_NAME:
+        raise ScenarioError("format", f"must be {FORMAT_NAME!r}, got {d['format']!r} "
+                            "(not a FusionNav scenario file?)")
+    version = d["version"]
+    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
+        raise ScenarioError("version", f"must be a positive integer, got {version!r}")
+    if version > FORMAT_VERSION:
+        raise ScenarioError("version", f"version {version} is newer than this FusionNav "
+                            f"supports ({FORMAT_VERSION})")
+    bounds = _list(d["bounds_m"], "bounds_m")
+    if len(bounds) != 4:
+        raise ScenarioError("bounds_m", "must be [xmin, ymin, xmax, ymax]")
+    obstacles = [_obstacle_from_dict(o, f"obstacles[{i}]")
+                 for i, o in enumerate(_list(d.get("obstacles", []), "obstacles"))]
+    humans = []
+    for i, h in enumerate(_list(d.get("humans", []), "humans")):
+        path = f"humans[{i}]"
+        _obj(h, path, ("path", "speed_m_s"), ("mode", "radius_m"))
+        humans.append(Human(_points(h["path"], f"{path}.path"), _num(h, "speed_m_s", path),
+                            _str(h, "mode", path, "loop"), _num(h, "radius_m", path, 0.25)))
+    traps = []
+    for i, t in enumerate(_list(d.get("traps", []), "traps")):
+        path = f"traps[{i}]"
+        _obj(t, path, ("kind", "x_m", "y_m", "heading_deg", "width_m", "depth_m"),
+             ("thickness_m",))
+        traps.append(TrapPrefab(_str(t, "kind", path), _num(t, "x_m", path), _num(t, "y_m", path),
+                                _num(t, "heading_deg", path), _num(t, "width_m", path),
+                                _num(t, "depth_m", path), _num(t, "thickness_m", path, 0.1)))
+    receivers = []
+    for i, r in enumerate(_list(d.get("gps_receivers", []), "gps_receivers")):
+        path = f"gps_receivers[{i}]"
+        _obj(r, path, ("x_m", "y_m", "height_m"))
+        receivers.append(GpsReceiver(_num(r, "x_m", path), _num(r, "y_m", path),
+                                     _num(r, "height_m", path)))
+    s = _obj(d["start"], "start", ("x_m", "y_m", "heading_deg"))
+    start = Pose2D(_num(s, "x_m", "start"), _num(s, "y_m", "start"),
+                   math.radians(_num(s, "heading_deg", "start")))
+    g = _obj(d["goal"], "goal", ("x_m", "y_m"))
+    raster = None
+    if d.get("raster") is not None:
+        rd = _obj(d["raster"], "raster", ("ros_map",))
+        source = _str(rd, "ros_map", "raster")
+        from sim.rosmap import load_ros_map  # here: rosmap imports this module
+
+        resolved = Path(base_dir or ".") / source
+        try:
+            raster = load_ros_map(resolved)
+        except ScenarioError as exc:
+            raise ScenarioError("raster.ros_map", str(exc)) from None
+        raster.source = source
+    sc = Scenario(
+        name=_str(d, "name", ""), description=_str(d, "description", "", ""),
+        bounds_m=tuple(_finite(v, f"bounds_m[{i}]") for i, v in enumerate(bounds)),
+        obstacles=obstacles, humans=humans, traps=traps, gps_receivers=receivers, start=start,
+        goal=(_num(g, "x_m", "goal"), _num(g, "y_m", "goal")),
+        goal_tolerance_m=_finite(d.get("goal_tolerance_m", 0.3), "goal_tolerance_m"),
+        time_limit_s=_finite(d.get("time_limit_s", 120.0), "time_limit_s"),
+        raster=raster, nav=_nav_from_dict(d.get("nav", {})),
+        sim=_params_from_dict(SimParams, d.get("sim", {}), "sim"),
+        method=_str(d, "method", "", "paper"), fusion=_str(d, "fusion", "", "ekf"))
+    validate_scenario(sc)
+    return sc
+
+
+def scenario_to_dict(sc: Scenario, *, base_dir: str | os.PathLike | None = None
+                     ) -> dict[str, Any]:
+    """The JSON object of a (validated) scenario; raster paths are made relative to base_dir."""
+    validate_scenario(sc)
+    out: dict[str, Any] = {
+        "format": FORMAT_NAME, "version": FORMAT_VERSION, "name": sc.name,
+        "description": sc.description, "bounds_m": [float(v) for v in sc.bounds_m],
+        "obstacles": [_obstacle_to_dict(o) for o in sc.obstacles],
+        "humans": [{"path": [[x, y] for x, y in h.path], "speed_m_s": h.speed_m_s,
+                    "mode": h.mode, "radius_m": h.radius_m} for h in sc.humans],
+        "traps": [{"kind": t.kind, "x_m": t.x_m, "y_m": t.y_m, "heading_deg": t.heading_deg,
+                   "width_m": t.width_m, "depth_m": t.depth_m, "thickness_m": t.thickness_m}
+                  for t in sc.traps],
+        "gps_receivers": [{"x_m": r.x_m, "y_m": r.y_m, "height_m": r.height_m}
+                          for r in sc.gps_receivers],
+        "start": {"x_m": sc.start.x_m, "y_m": sc.start.y_m,
+                  "heading_deg": _to_deg(sc.start.heading_rad)},
+        "goal": {"x_m": sc.goal[0], "y_m": sc.goal[1]},
+        "goal_tolerance_m": sc.goal_tolerance_m, "time_limit_s": sc.time_limit_s,
+        "method": sc.method, "fusion": sc.fusion,
+    }
+    if sc.raster is not None:
+        if sc.raster.path and base_dir is not None:
+            ref = os.path.relpath(sc.raster.path, base_dir)
+        elif sc.raster.source:
+            ref = sc.raster.source
+        else:
+            raise ScenarioError("raster", "has no map file to refer to (import it from a ROS "
+                                "map YAML first)")
+        out["raster"] = {"ros_map": Path(ref).as_posix()}
+    nav = _nav_to_dict(sc.nav)
+    if nav:
+        out["nav"] = nav
+    sim = _params_to_dict(sc.sim)
+    if sim:
+        out["sim"] = sim
+    return out
+
+
+def load_scenario(path: str | os.PathLike) -> Scenario:
+    """Read, parse and validate a scenario JSON file. Errors: ScenarioError "file: field: why"."""
+    path = Path(path)
+    name = path.name
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError("", "file not found", name) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError("", f"cannot read: {exc}", name) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ScenarioError("", f"invalid JSON at line {exc.lineno}, column {exc.colno}: "
+                            f"{exc.msg}", name) from None
+    try:
+        return scenario_from_dict(data, base_dir=path.parent)
+    except ScenarioError as exc:
+        raise exc.in_file(name) from None
+
+
+def save_scenario(sc: Scenario, path: str | os.PathLike) -> None:
+    """Validate and write atomically: a temp file in the same folder, then os.replace."""
+    path = Path(path)
+    try:
+        data = scenario_to_dict(sc, base_dir=path.parent.resolve())
+    except ScenarioError as exc:
+        raise exc.in_file(path.name) from None
+    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    if sc.raster is not None and sc.raster.path:
+        sc.raster.source = data["raster"]["ros_map"]

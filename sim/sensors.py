@@ -1,0 +1,294 @@
+"""Seeded sensor models of the simulated robot (DESIGN.md section 3).
+
+Every model takes its parameters from `RobotParams` (geometry, ranges, layout) and `SimParams`
+(noise, rates) and draws randomness only from an injected `numpy.random.Generator`, one per
+source (`SensorRngs`), so a run is reproducible for a seed and changing one model's draws does
+not shift the others' streams.
+
+Sensors sit on the body edge (`RobotParams.sensor_offset_m` from the centre) along their axes.
+All sonar and IR rays of one control cycle go through ONE `World.cast_rays` call: that is the
+simulator's hot path.
+
+Conventions follow nav/types.py: ranges in metres, `math.inf` = no echo within the maximum
+range, `None` = no reading this cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from nav.geometry import wrap_to_pi
+from nav.params import LocalizationParams, RobotParams
+from sim.params import SimParams
+
+RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
+
+
+class RayWorld(Protocol):
+    """The part of `sim.world.World` the sensors use."""
+
+    def cast_rays(self, origins: np.ndarray, angles_rad: np.ndarray, max_range_m: float,
+                  time_s: float = 0.0, include_humans: bool = True,
+                  return_incidence: bool = False): ...
+
+    def human_positions(self, time_s: float) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class SensorRngs:
+    """One generator per random source, so the streams are independent of each other."""
+
+    ranges: np.random.Generator  # sonar + IR noise, specular misses
+    compass: np.random.Generator
+    gps: np.random.Generator
+    slip: np.random.Generator  # wheel slip in the robot physics
+
+    @staticmethod
+    def from_seed_sequence(seq: np.random.SeedSequence) -> SensorRngs:
+        children = seq.spawn(4)
+        return SensorRngs(*(np.random.default_rng(c) for c in children))
+
+    @staticmethod
+    def from_generator(rng: np.random.Generator) -> SensorRngs:
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
+        return SensorRngs(*rng.spawn(4))
+
+
+class RateGate:
+    """Fires at multiples of 1/rate_hz: `due(t)` is True on the first frame at or after each."""
+
+    def __init__(self, rate_hz: float) -> None:
+        if not (isinstance(rate_hz, (int, float)) and math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate_hz: must be a finite number > 0, got {rate_hz!r}")
+        self.period_s = 1.0 / rate_hz
+        self._next_s = 0.0
+
+    def reset(self) -> None:
+        self._next_s = 0.0
+
+    def due(self, time_s: float) -> bool:
+        if time_s + RATE_EPS_S < self._next_s:
+            return False
+        # next multiple of the period strictly after this frame (skips missed slots)
+        self._next_s = (math.floor((time_s + RATE_EPS_S) / self.period_s) + 1) * self.period_s
+        return True
+
+
+class RangeSensors:
+    """8 sonar cones + 8 IR beams, cast in one batch.
+
+    Sonar: `sim.sonar_rays_per_cone` rays spread evenly over `robot.sonar_cone_rad`; the reading
+    is the nearest echo, with Gaussian noise of std `sonar_noise_sigma_m + sonar_noise_rel *
+    range`; nearer than `sonar_min_range_m` reads as the minimum (blind zone), farther than
+    `sonar_max_range_m` (after noise) is no echo. With `sonar_specular_miss_prob > 0`, each ray
+    hitting a surface at an incidence above `sonar_specular_max_incidence_deg` loses its echo
+    with that probability (grazing incidence reflects the sound away).
+    IR: one ray along the axis, range `ir_min_range_m..ir_max_range_m`, noise `ir_noise_sigma_m`.
+    """
+
+    def __init__(self, robot: RobotParams, sim: SimParams, rng: np.random.Generator) -> None:
+        self.robot = robot
+        self.sim = sim
+        self.rng = rng
+        n_cone = sim.sonar_rays_per_cone
+        if n_cone == 1:
+            cone_offsets = np.zeros(1)
+        else:
+            cone_offsets = np.linspace(-0.5, 0.5, n_cone) * robot.sonar_cone_rad
+        sonar_axes = np.asarray(robot.sonar_angles_rad, dtype=float)
+        ir_axes = np.asarray(robot.ir_angles_rad, dtype=float)
+        self.n_sonar = sonar_axes.size
+        self.n_ir = ir_axes.size
+        self.n_cone = n_cone
+        # per ray: mount axis (where its sensor sits) and ray direction, both body frame (N,)
+        mount = np.concatenate([np.repeat(sonar_axes, n_cone), ir_axes])
+        self._ray_rel_rad = np.concatenate([(sonar_axes[:, None] + cone_offsets[None, :]).ravel(),
+                                            ir_axes])
+        self._mount_xy = robot.sensor_offset_m * np.stack([np.cos(mount), np.sin(mount)], axis=1)
+        self._n_sonar_rays = self.n_sonar * n_cone
+        self.max_range_m = max(robot.sonar_max_range_m, robot.ir_max_range_m)
+        self._specular = sim.sonar_specular_miss_prob > 0.0
+        self._specular_rad = math.radians(sim.sonar_specular_max_incidence_deg)
+
+    def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
+        """World-frame ray origins (N, 2) and angles (N,), sonar rays first (cone by cone), then IR."""
+        c, s = math.cos(heading_rad), math.sin(heading_rad)
+        mx, my = self._mount_xy[:, 0], self._mount_xy[:, 1]
+        origins = np.empty_like(self._mount_xy)
+        origins[:, 0] = x_m + c * mx - s * my
+        origins[:, 1] = y_m + s * mx + c * my
+        return origins, self._ray_rel_rad + heading_rad
+
+    def read(self, world: RayWorld, x_m: float, y_m: float, heading_rad: float,
+             time_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(sonar ranges (8,), IR ranges (8,)) in metres, inf = no echo."""
+        origins, angles = self.rays(x_m, y_m, heading_rad)
+        if self._specular:
+            dist, incidence = world.cast_rays(origins, angles, self.max_range_m, time_s,
+                                              include_humans=True, return_incidence=True)
+        else:
+            dist = world.cast_rays(origins, angles, self.max_range_m, time_s)
+        dist = np.asarray(dist, dtype=float)
+        cone = dist[: self._n_sonar_rays].reshape(self.n_sonar, self.n_cone)
+        if self._specular:
+            inc = np.asarray(incidence, dtype=float)[: self._n_sonar_rays]
+            lost = (np.abs(inc) > self._specular_rad) & (
+                self.rng.random(inc.size) < self.sim.sonar_specular_miss_prob)
+            cone = np.where(lost.reshape(cone.shape), math.inf, cone)
+        noise = self.rng.standard_normal(self.n_sonar + self.n_ir)
+        r = self.robot
+        sonar = _noisy_range(cone.min(axis=1), noise[: self.n_sonar],
+                             self.sim.sonar_noise_sigma_m, self.sim.sonar_noise_rel,
+                             r.sonar_min_range_m, r.sonar_max_range_m)
+        ir = _noisy_range(dist[self._n_sonar_rays:], noise[self.n_sonar:],
+                          self.sim.ir_noise_sigma_m, 0.0, r.ir_min_range_m, r.ir_max_range_m)
+        return tuple(sonar.tolist()), tuple(ir.tolist())
+
+
+def _noisy_range(true_m: np.ndarray, normals: np.ndarray, sigma_m: float, rel: float,
+                 min_m: float, max_m: float) -> np.ndarray:
+    """Noisy reading (K,) from true ranges (K,) (inf allowed) and standard normals (K,)."""
+    finite = np.isfinite(true_m)
+    safe = np.where(finite, true_m, 0.0)  # keep inf out of the arithmetic (no inf - inf)
+    noisy = safe + normals * (sigma_m + rel * safe)
+    return np.where(finite & (noisy <= max_m), np.maximum(noisy, min_m), math.inf)
+
+
+class PirSensors:
+    """Two passive-infrared motion detectors: they see humans only, never walls.
+
+    A detector fires when a human centre is within `pir_max_range_m` of the detector, within
+    +-pir_fov_rad/2 of its axis, and no static obstacle blocks the line of sight (walls hide a
+    human; the wall itself never triggers the detector).
+    """
+
+    def __init__(self, robot: RobotParams) -> None:
+        self.robot = robot
+        self._axes = np.asarray(robot.pir_angles_rad, dtype=float)
+        self._half_fov = 0.5 * robot.pir_fov_rad
+
+    def read(self, world: RayWorld, x_m: float, y_m: float, heading_rad: float, time_s: float,
+             humans_xy: np.ndarray | None = None,
+             human_radii_m: np.ndarray | None = None) -> tuple[bool, ...]:
+        """Flags (2,), right then left. humans_xy (H, 2) may be passed to avoid a second lookup."""
+        if humans_xy is None:
+            humans_xy = world.human_positions(time_s)
+        humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
+        n_det = self._axes.size
+        if humans_xy.shape[0] == 0:
+            return (False,) * n_det
+        if human_radii_m is None:
+            human_radii_m = np.asarray(getattr(world, "human_radii", np.zeros(len(humans_xy))))
+        axes_world = heading_rad + self._axes  # (D,)
+        off = self.robot.sensor_offset_m
+        origins = np.stack([x_m + off * np.cos(axes_world), y_m + off * np.sin(axes_world)], 1)
+        vec = humans_xy[None, :, :] - origins[:, None, :]  # (D, H, 2)
+        dist = np.hypot(vec[..., 0], vec[..., 1])
+        bearing = np.arctan2(vec[..., 1], vec[..., 0])
+        rel = (bearing - axes_world[:, None] + math.pi) % (2 * math.pi) - math.pi
+        cand = (dist <= self.robot.pir_max_range_m) & (np.abs(rel) <= self._half_fov)
+        if not cand.any():
+            return (False,) * n_det
+        d_idx, h_idx = np.nonzero(cand)
+        hit = np.asarray(world.cast_rays(origins[d_idx], bearing[d_idx, h_idx],
+                                         self.robot.pir_max_range_m, time_s,
+                                         include_humans=False), dtype=float)
+        visible = hit > dist[d_idx, h_idx] - np.asarray(human_radii_m, dtype=float)[h_idx]
+        flags = [False] * n_det
+        for d in d_idx[visible].tolist():
+            flags[d] = True
+        return tuple(flags)
+
+
+class Compass:
+    """Magnetic compass: true heading + constant bias + Gaussian noise, at compass_rate_hz."""
+
+    def __init__(self, sim: SimParams, rng: np.random.Generator) -> None:
+        self.sim = sim
+        self.rng = rng
+        self.gate = RateGate(sim.compass_rate_hz)
+
+    def reset(self) -> None:
+        self.gate.reset()
+
+    def read(self, heading_rad: float, time_s: float) -> float | None:
+        if not self.gate.due(time_s):
+            return None
+        noise = float(self.rng.standard_normal()) * self.sim.compass_noise_sigma_rad
+        return wrap_to_pi(heading_rad + self.sim.compass_bias_rad + noise)
+
+
+class IndoorGps:
+    """Ultrasonic indoor GPS: time-of-flight counter values per ceiling receiver (paper 4.1).
+
+    count_i = round(slant_i * CL / c + jitter), slant_i = sqrt(dx^2 + dy^2 + h_i^2) from the
+    robot's transmitter (at its centre) to receiver i, h_i its height above the transmitter,
+    CL = `gps_counter_clock_hz`, c = `speed_of_sound_m_s` (the navigator inverts this with 4.1).
+    Per receiver and cycle: with `gps_dropout_prob` it hears nothing (None); with
+    `gps_outlier_prob` it hears a reflection, an extra path drawn from an exponential of mean
+    `gps_outlier_extra_m`. Fires at `gps_rate_hz`; otherwise the whole tuple is None.
+    """
+
+    def __init__(self, receivers_xyh_m: np.ndarray, sim: SimParams, loc: LocalizationParams,
+                 rng: np.random.Generator) -> None:
+        rec = np.asarray(receivers_xyh_m, dtype=float).reshape(-1, 3)
+        if not np.all(np.isfinite(rec)):
+            raise ValueError("gps_receivers: coordinates must be finite")
+        self.receivers = rec
+        self.sim = sim
+        self.counts_per_m = loc.gps_counter_clock_hz / loc.speed_of_sound_m_s
+        self.rng = rng
+        self.gate = RateGate(sim.gps_rate_hz)
+
+    def reset(self) -> None:
+        self.gate.reset()
+
+    def read(self, x_m: float, y_m: float, time_s: float) -> tuple[int | None, ...] | None:
+        n = self.receivers.shape[0]
+        if n == 0 or not self.gate.due(time_s):
+            return None
+        rec = self.receivers
+        slant = np.sqrt((rec[:, 0] - x_m) ** 2 + (rec[:, 1] - y_m) ** 2 + rec[:, 2] ** 2)
+        u_drop = self.rng.random(n)
+        u_out = self.rng.random(n)
+        extra = self.rng.exponential(1.0, n) * self.sim.gps_outlier_extra_m
+        jitter = self.rng.standard_normal(n) * self.sim.gps_jitter_counts
+        path = slant + np.where(u_out < self.sim.gps_outlier_prob, extra, 0.0)
+        counts = np.maximum(np.rint(path * self.counts_per_m + jitter), 0).astype(np.int64)
+        drop = u_drop < self.sim.gps_dropout_prob
+        return tuple(None if d else int(c) for c, d in zip(counts.tolist(), drop.tolist(),
+                                                          strict=True))
+
+
+class Encoders:
+    """Wheel encoders: cumulative ticks of each wheel's rotation, wrapped like the robot's counter.
+
+    The robot reports wheel ROTATION (motor shaft pulses); `add_rotation` takes that rotation
+    expressed as nominal travel [m] (rotation angle * nominal wheel radius). The ground travel
+    differs by the true wheel radius and slip (see `sim.robot`), which is exactly the error dead
+    reckoning accumulates. ticks = floor(cumulative_travel / metres_per_tick) mod 2**bits.
+    """
+
+    def __init__(self, robot: RobotParams) -> None:
+        self.metres_per_tick = robot.metres_per_tick
+        self.modulus = 2 ** robot.encoder_counter_bits
+        self.travel_left_m = 0.0
+        self.travel_right_m = 0.0
+
+    def reset(self) -> None:
+        self.travel_left_m = 0.0
+        self.travel_right_m = 0.0
+
+    def add_rotation(self, left_m: float, right_m: float) -> None:
+        self.travel_left_m += left_m
+        self.travel_right_m += right_m
+
+    def ticks(self) -> tuple[int, int]:
+        mpt = self.metres_per_tick
+        return (math.floor(self.travel_left_m / mpt) % self.modulus,
+                math.floor(self.travel_right_m / mpt) % self.modulus)

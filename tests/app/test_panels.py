@@ -1,0 +1,385 @@
+"""Live panels: each shows exactly the values of the StepRecord it is given.
+
+Records are built by hand (make_record) so every expected number is known in the test.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+import dataclasses  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from nav.types import (  # noqa: E402
+    AGPM_AVOID,
+    AGPM_ESCAPE,
+    AGPM_GOAL,
+    MotionCommand,
+    NavTelemetry,
+    Pose2D,
+    SensorFrame,
+)
+from sim.engine import StepRecord  # noqa: E402
+
+N_SECTORS = 72
+
+
+def make_telemetry(**changes) -> NavTelemetry:
+    """A NavTelemetry with simple, hand-checkable values; override any field by keyword."""
+    pod = np.zeros(N_SECTORS)
+    pod[10:14] = [200.0, 900.0, 1600.0, 400.0]
+    spod = np.zeros(N_SECTORS)
+    spod[9:15] = [100.0, 300.0, 700.0, 800.0, 450.0, 120.0]
+    values = dict(
+        time_s=1.5, method="paper", fusion="ekf",
+        pose=Pose2D(1.0, 2.0, math.radians(30.0)),
+        pose_covariance=np.diag([0.01, 0.01, 0.001]),
+        dead_reckoning_pose=Pose2D(1.3, 2.4, math.radians(35.0)),
+        gps_fix=(1.1, 1.9), gps_residual_m=0.04, gps_status="accepted", compass_used=True,
+        grid_window=np.zeros((33, 33)), grid_window_origin_m=(-0.6, 0.4), grid_cell_m=0.1,
+        pod=pod, spod=spod, pod_threshold=500.0, pod_binary=spod > 500.0,
+        sector_bits=np.array([0, 0, 0, 1, 1, 0, 0, 0], dtype=float),
+        human_bits=np.array([0.0, 1.0]),
+        nn_inputs=np.array([0, 0, 0, 1, 1, 0, 0, 0, 0, 1], dtype=float),
+        nn_hidden=np.array([0.1, 0.9, 0.5, 0.0, 1.0]),
+        nn_outputs=np.array([0.01, 0.02, 0.05, 0.1, 0.03, 0.1, 0.95, 0.2]),
+        nn_choice=6, correction_rad=math.radians(67.5),
+        theta_target_rad=math.radians(60.0), theta_steer_rad=math.radians(127.5),
+        collision_radius_m=1.2, nearest_obstacle_m=0.7,
+        agpm_mode=AGPM_GOAL, goal=(5.0, 5.0), active_goal=(5.0, 5.0), virtual_goal=None,
+        trap_point=None, trap_count=0, direction_error_accum_rad=0.0,
+        command=MotionCommand(0.2, 0.3, 0.25, 0.33), goal_reached=False,
+    )
+    values.update(changes)
+    return NavTelemetry(**values)
+
+
+def make_frame(**changes) -> SensorFrame:
+    values = dict(
+        time_s=1.5, ticks_left=1200, ticks_right=65530,
+        sonar_range_m=(0.5, 1.0, math.inf, 2.5, 0.3, 3.0, 1.7, 0.9),
+        ir_range_m=(0.2, math.inf, 0.75, math.inf, 0.15, 0.4, math.inf, 0.6),
+        sonar_valid=(True, True, True, False, True, True, True, True),
+        ir_valid=(True, True, True, True, True, False, True, True),
+        pir_detected=(False, True), compass_heading_rad=math.radians(-100.0),
+        gps_counts=None)
+    values.update(changes)
+    return SensorFrame(**values)
+
+
+_TRUTH = Pose2D(1.0, 1.6, math.radians(20.0))
+
+
+def make_record(index: int = 15, true_pose: Pose2D | None = _TRUTH,
+                frame: SensorFrame | None = None, outcome: str = "running",
+                collisions: int = 0, **telemetry_changes) -> StepRecord:
+    """A StepRecord around make_telemetry(**telemetry_changes); time_s is the telemetry's."""
+    tel = make_telemetry(**telemetry_changes)
+    return StepRecord(index=index, time_s=tel.time_s, true_pose=true_pose,
+                      frame=frame or make_frame(time_s=tel.time_s), command=tel.command,
+                      telemetry=tel, human_positions=np.zeros((0, 2)), collided=False,
+                      collisions=collisions, outcome=outcome, done=outcome != "running")
+
+
+def _n_points(curve) -> int:
+    x = curve.getData()[0]
+    return 0 if x is None else len(x)
+
+
+def save_png(widget, name: str) -> None:
+    """Render for a human look when FUSIONNAV_PANEL_PNG names a folder (not during CI)."""
+    folder = os.environ.get("FUSIONNAV_PANEL_PNG")
+    if folder:
+        widget.resize(760, 420)
+        widget.grab().save(os.path.join(folder, f"{name}.png"))
+
+
+# ---------------------------------------------------------------------- histogram panel
+def test_histogram_curves_equal_telemetry_arrays(qtbot):
+    from app.panels import HistogramPanel
+
+    panel = HistogramPanel()
+    qtbot.addWidget(panel)
+    record = make_record()
+    panel.set_step(record)
+    tel = record.telemetry
+    x, y = panel.pod_curve.getData()
+    np.testing.assert_array_equal(y, tel.pod)
+    # Sector k is drawn at its centre (k + 0.5) * 5 deg: sector 0 at 2.5, sector 71 at 357.5.
+    assert x[0] == pytest.approx(2.5) and x[-1] == pytest.approx(357.5)
+    np.testing.assert_array_equal(panel.spod_curve.getData()[1], tel.spod)
+    assert panel.threshold_line.value() == pytest.approx(500.0)
+    # Occupied sectors are those with spod > 500: sectors 11 and 12 only.
+    heights = np.asarray(panel.occupied_bars.opts["height"])
+    assert list(np.flatnonzero(heights > 0)) == [11, 12]
+    # Polar view: radius = sqrt(density); sector 12 (POD 1600, centre 62.5 deg) -> r = 40.
+    px, py = panel.pod_polar.getData()
+    assert math.hypot(px[12], py[12]) == pytest.approx(40.0)
+    assert math.degrees(math.atan2(py[12], px[12])) == pytest.approx(62.5)
+    tx, ty = panel.threshold_circle.getData()
+    assert np.hypot(tx, ty) == pytest.approx(np.full(tx.size, math.sqrt(500.0)))
+    # Heading lines: world degrees in 0..360; steer 127.5 deg, target 60 deg.
+    assert panel.target_line.value() == pytest.approx(60.0)
+    assert panel.steer_line.value() == pytest.approx(127.5)
+    sx, sy = panel.steer_ray.getData()
+    assert math.degrees(math.atan2(sy[1], sx[1])) == pytest.approx(127.5)
+    assert "00011000" in panel.summary.text() and "+127.5°" in panel.summary.text()
+    save_png(panel, "histogram")
+
+
+def test_histogram_sector_bits_follow_heading_and_clear(qtbot):
+    from app.panels import HistogramPanel
+
+    panel = HistogramPanel()
+    qtbot.addWidget(panel)
+    panel.set_step(make_record(sector_bits=np.array([1, 0, 0, 0, 0, 0, 0, 1.0])))
+    # Two bits set -> two filled wedges; six empty outlines.
+    assert panel.bits_on_item.path().toSubpathPolygons().__len__() == 2
+    assert panel.bits_off_item.path().toSubpathPolygons().__len__() == 6
+    # Bit 0 is the rightmost wedge: heading 30 deg - 90 .. -67.5 -> centre -48.75 deg world.
+    polygon = panel.bits_on_item.path().toSubpathPolygons()[0]
+    cx = np.mean([polygon.at(i).x() for i in range(polygon.size())])
+    cy = np.mean([polygon.at(i).y() for i in range(polygon.size())])
+    assert math.degrees(math.atan2(cy, cx)) == pytest.approx(30.0 - 78.75, abs=1.0)
+    panel.clear()
+    assert _n_points(panel.pod_curve) == 0
+    assert panel.summary.text() == "no step yet"
+
+
+def test_histogram_rejects_mismatched_arrays(qtbot):
+    from app.panels import HistogramPanel
+
+    panel = HistogramPanel()
+    qtbot.addWidget(panel)
+    with pytest.raises(ValueError, match="telemetry.pod"):
+        panel.set_step(make_record(spod=np.zeros(10)))
+
+
+# ---------------------------------------------------------------------- network panel
+def _known_network():
+    from nav.neural import SteeringNetwork
+
+    w_hidden = np.zeros((5, 10))
+    w_hidden[0, 3] = 4.0  # the strongest weight: full width, positive colour
+    w_hidden[1, 0] = -2.0  # half the strength, negative colour
+    w_out = np.full((8, 5), 0.4)
+    return SteeringNetwork(w_hidden, np.zeros(5), w_out, np.zeros(8))
+
+
+def test_network_nodes_coloured_by_activation_and_choice_text(qtbot):
+    from app.panels import NetworkPanel
+    from app.panels.network_panel import activation_color
+
+    panel = NetworkPanel()
+    qtbot.addWidget(panel)
+    panel.set_network(_known_network())
+    record = make_record()
+    panel.set_step(record)
+    hidden = record.telemetry.nn_hidden
+    colors = panel.node_colors(1)
+    for color, value in zip(colors, hidden, strict=True):
+        assert color.rgb() == activation_color(value).rgb()
+    # Activation 0 and 1 map to different ends of the colour map.
+    assert colors[3].rgb() != colors[4].rgb()
+    assert [t.toPlainText() for t in panel.activation_texts[2]][6] == "0.95"
+    # Output 6 is +45 deg in Table 1; the applied 67.5 deg is the human-weighted correction.
+    text = panel.choice_label.text()
+    assert "+45 deg" in text and "+67.5 deg" in text
+    ring_x, ring_y = panel.choice_ring.getData()
+    assert (ring_x[0], ring_y[0]) == (2.0, 3.5 - 6)  # output node 6 of 8, top to bottom
+    labels = [t.toPlainText() for t in panel.input_labels]
+    assert labels[0] == "S0 -78.8°" and labels[8:] == ["PIR R", "PIR L"]
+    save_png(panel, "network")
+
+
+def test_network_edges_follow_weight_sign_and_magnitude(qtbot):
+    from app.panels import NetworkPanel
+
+    panel = NetworkPanel()
+    qtbot.addWidget(panel)
+    panel.set_network(_known_network())
+    pens = panel.edge_pens()
+    assert len(pens) == 5 * 10 + 8 * 5
+    strongest, negative, zero = pens[0 * 10 + 3], pens[1 * 10 + 0], pens[0]
+    # Width = 0.5 + 3.5 |w| / max|w|: 4.0 -> 4.0, -2.0 -> 2.25, 0 -> 0.5.
+    assert strongest[1] == pytest.approx(4.0)
+    assert negative[1] == pytest.approx(2.25)
+    assert zero[1] == pytest.approx(0.5)
+    assert strongest[0].blue() > strongest[0].red() and negative[0].red() > negative[0].blue()
+
+
+def test_network_not_consulted_and_bad_shapes(qtbot):
+    from app.panels import NetworkPanel
+
+    panel = NetworkPanel()
+    qtbot.addWidget(panel)
+    panel.set_step(make_record(nn_choice=-1, correction_rad=0.0))
+    assert "not consulted" in panel.choice_label.text()
+    assert len(panel.choice_ring.getData()[0]) == 0
+    with pytest.raises(ValueError, match="nn_hidden"):
+        panel.set_step(make_record(nn_hidden=np.zeros(4)))
+
+
+# ---------------------------------------------------------------------- sensors panel
+def test_sensor_bars_equal_ranges_and_mark_missing(qtbot):
+    from app.panels import SensorsPanel
+
+    panel = SensorsPanel()
+    qtbot.addWidget(panel)
+    record = make_record()
+    panel.set_step(record)
+    # Sonar: 0.5, 1.0, inf (no echo), 2.5 flagged invalid, 0.3, 3.0, 1.7, 0.9.
+    np.testing.assert_array_equal(panel.sonar.heights(), [0.5, 1.0, 0, 0, 0.3, 3.0, 1.7, 0.9])
+    assert panel.sonar.status[2] == "no echo" and panel.sonar.status[3] == "invalid"
+    assert panel.sonar.texts[2].toPlainText() == "no\necho"
+    assert panel.sonar.texts[3].toPlainText() == "invalid"
+    assert panel.sonar.texts[0].toPlainText() == "0.50"
+    # Missing readings are drawn to the maximum range (3 m), never as a 0 m bar.
+    assert list(panel.sonar.no_echo_bars.opts["height"]) == [0, 0, 3.0, 0, 0, 0, 0, 0]
+    assert list(panel.sonar.invalid_bars.opts["height"]) == [0, 0, 0, 3.0, 0, 0, 0, 0]
+    # IR: sensor 5 (0.4 m) is flagged invalid; inf at 1, 3, 6.
+    np.testing.assert_array_equal(panel.ir.heights(), [0.2, 0, 0.75, 0, 0.15, 0, 0, 0.6])
+    assert [i for i, s in enumerate(panel.ir.status) if s == "no echo"] == [1, 3, 6]
+    assert panel.ir.status[5] == "invalid"
+    assert panel.pir_states == (False, True)
+    assert panel.compass.text() == "-100.0°"
+    assert panel.encoders.text() == "L 1200  R 65530 ticks"
+    assert panel.gps_fix.text() == "(1.10, 1.90) m"
+    assert panel.gps_residual.text() == "0.040 m"
+    save_png(panel, "sensors")
+
+
+def test_sensor_nan_is_invalid_and_no_compass(qtbot):
+    from app.panels import SensorsPanel
+
+    panel = SensorsPanel()
+    qtbot.addWidget(panel)
+    frame = make_frame(sonar_range_m=(math.nan,) + (1.0,) * 7, sonar_valid=(True,) * 8,
+                       compass_heading_rad=None)
+    panel.set_step(make_record(frame=frame, invalid_readings=("sonar[0]: NaN",)))
+    assert panel.sonar.status[0] == "invalid"
+    assert panel.sonar.heights()[0] == 0.0
+    assert panel.compass.text() == "no reading"
+    assert "sonar[0]: NaN" in panel.invalid.text()
+    panel.clear()
+    assert panel.sonar.status == [] and panel.compass.text() == "—"
+
+
+# ---------------------------------------------------------------------- AGPM panel
+def test_agpm_mode_gauge_and_transition_log(qtbot):
+    from app.panels import AgpmPanel
+
+    panel = AgpmPanel()
+    qtbot.addWidget(panel)
+    panel.set_step(make_record(index=1))
+    assert panel.mode_label.text() == "goal" and panel.transitions == []
+    # Pose (1, 2); virtual goal (4, 6): 5 m away (3-4-5 triangle).
+    panel.set_step(make_record(index=2, agpm_mode=AGPM_AVOID, virtual_goal=(4.0, 6.0),
+                               trap_point=(1.5, 2.5), direction_error_accum_rad=math.radians(90)))
+    assert panel.mode_label.text() == "avoid-trap"
+    assert panel.virtual_goal_distance_m == pytest.approx(5.0)
+    assert panel.error_deg == pytest.approx(90.0)
+    assert list(panel.error_bar.opts["width"]) == pytest.approx([90.0])
+    assert panel.threshold_line.value() == pytest.approx(150.0)
+    assert panel.trap_point_label.text() == "(1.50, 2.50) m"
+    panel.set_step(make_record(index=3, agpm_mode=AGPM_ESCAPE, trap_count=1,
+                               virtual_goal=(4.0, 6.0), direction_error_accum_rad=math.radians(160)))
+    assert panel.error_label.text() == "160.0° of 150°"
+    assert [(t.before, t.after, t.index) for t in panel.transitions] == [
+        ("goal", "avoid-trap", 2), ("avoid-trap", "escape-trap", 3)]
+    # Scrubbing back to step 1 shows goal mode but logs nothing new.
+    panel.set_step(make_record(index=1))
+    assert panel.mode_label.text() == "goal" and len(panel.transitions) == 2
+    assert "goal → avoid-trap" in panel.log.toPlainText()
+    save_png(panel, "agpm")
+    panel.clear()
+    assert panel.transitions == [] and panel.log.toPlainText() == ""
+
+
+# ---------------------------------------------------------------------- localisation panel
+def test_localization_errors_computed_from_poses(qtbot):
+    from app.panels import LocalizationPanel
+
+    panel = LocalizationPanel()
+    qtbot.addWidget(panel)
+    truth = Pose2D(1.0, 1.6, math.radians(20.0))
+    # Fused (1, 2) vs truth (1, 1.6): 0.4 m. DR (1.3, 2.4) vs truth: hypot(0.3, 0.8).
+    # GPS (1.1, 1.9): hypot(0.1, 0.3). Headings: fused 30 - 20 = +10 deg, DR 35 - 20 = +15 deg.
+    panel.set_step(make_record(index=1, true_pose=truth, time_s=0.1))
+    panel.set_step(make_record(index=2, true_pose=Pose2D(1.0, 2.0, math.radians(-175.0)),
+                               time_s=0.2, gps_fix=None,
+                               pose=Pose2D(1.0, 2.0, math.radians(175.0))))
+    np.testing.assert_allclose(panel.fused_error.v, [0.4, 0.0])
+    np.testing.assert_allclose(panel.dr_error.v[0], math.hypot(0.3, 0.8))
+    np.testing.assert_allclose(panel.gps_error.v, [math.hypot(0.1, 0.3)])
+    np.testing.assert_allclose(panel.gps_error.t, [0.1])
+    # 175 - (-175) wraps to -10 deg, not +350.
+    np.testing.assert_allclose(panel.fused_heading_error.v, [10.0, -10.0], atol=1e-9)
+    np.testing.assert_allclose(panel.dr_heading_error.v[0], 15.0)
+    np.testing.assert_allclose(panel.fused_curve.getData()[1], [0.4, 0.0])
+    np.testing.assert_allclose(panel.fused_curve.getData()[0], [0.1, 0.2])
+    assert panel.cursor_time_s is None
+    # Scrubbing back: no append, the cursor sits at the shown step's time.
+    panel.set_step(make_record(index=1, true_pose=truth, time_s=0.1))
+    assert panel.fused_error.n == 2 and panel.cursor_time_s == pytest.approx(0.1)
+    panel.set_step(make_record(index=3, true_pose=truth, time_s=0.3))
+    assert panel.fused_error.n == 3 and panel.cursor_time_s is None
+    save_png(panel, "localization")
+    panel.clear()
+    assert panel.fused_error.n == 0 and _n_points(panel.fused_curve) == 0
+
+
+def test_localization_without_truth_shows_gps_residual(qtbot):
+    from app.panels import LocalizationPanel
+
+    panel = LocalizationPanel()
+    qtbot.addWidget(panel)
+    # GPS (1.1, 1.9) vs estimate (1, 2): hypot(0.1, 0.1); compass -100 vs estimate 30 deg:
+    # wrap(-130 deg) = -130 deg.
+    panel.set_step(make_record(index=1, true_pose=None))
+    assert "No ground truth" in panel.notice.text() and not panel.notice.isHidden()
+    np.testing.assert_allclose(panel.gps_error.v, [math.hypot(0.1, 0.1)])
+    np.testing.assert_allclose(panel.fused_heading_error.v, [-130.0])
+    assert panel.fused_error.n == 0 and not panel.fused_curve.isVisible()
+
+
+def test_localization_series_is_bounded():
+    from app.panels.localization_panel import Series
+
+    series = Series(max_points=10)
+    for i in range(11):
+        series.append(float(i), float(i))
+    # 11 > 10: the older half (0..4) is thinned to 0, 2, 4; 5..10 are kept.
+    assert list(series.t) == [0, 2, 4, 5, 6, 7, 8, 9, 10]
+
+
+# ---------------------------------------------------------------------- metrics panel
+def test_metrics_table_and_live_values(qtbot):
+    from app.panels import MetricsPanel
+    from sim.metrics import RunMetrics
+
+    panel = MetricsPanel()
+    qtbot.addWidget(panel)
+    metrics = RunMetrics(success=True, time_s=12.345, path_length_m=7.5, collisions=2,
+                         min_clearance_m=0.125, min_human_clearance_m=math.inf,
+                         trap_detections=1, trap_escapes=1, localization_rms_m=math.nan,
+                         final_position_error_m=0.05, outcome="success", steps=124)
+    panel.set_metrics(metrics)
+    assert panel.metric_text("success") == "yes"
+    assert panel.metric_text("time_s") == "12.345 s"
+    assert panel.metric_text("path_length_m") == "7.500 m"
+    assert panel.metric_text("collisions") == "2"
+    assert panel.metric_text("min_human_clearance_m") == "∞ m"
+    assert panel.metric_text("localization_rms_m") == "n/a"
+    assert panel.table.rowCount() == len(dataclasses.fields(RunMetrics))
+    panel.set_step(make_record(index=42, collisions=3, outcome="collision"))
+    assert (panel.time_label.text(), panel.step_label.text(), panel.collisions_label.text(),
+            panel.outcome_label.text()) == ("1.5 s", "42", "3", "collision")
+    save_png(panel, "metrics")
+    with pytest.raises(TypeError, match="metrics"):
+        panel.set_metrics(3)
