@@ -55,8 +55,9 @@ class SessionController(QObject):
     sigNetworkChanged = Signal(str)  # path of the weights now in use ("" = default)
 
     def __init__(self, parent: QObject | None = None, timeline: TimelineStore | None = None,
-                 simulation_factory: Any = None) -> None:
+                 simulation_factory: Any = None, clock: Any = time.perf_counter) -> None:
         super().__init__(parent)
+        self._clock = clock  # seconds; injectable so pacing is testable without sleeping
         self.timeline = timeline if timeline is not None else TimelineStore()
         self._factory = simulation_factory  # callable(scenario, method, fusion, seed, network, nav_params)
         self.scenario: Any = None
@@ -300,7 +301,7 @@ class SessionController(QObject):
             self.sigError.emit(f"step: {exc}")
             return None
         self.timeline.append(record)
-        self._rate_samples.append((time.perf_counter(), 1, self._dt_s()))
+        self._rate_samples.append((self._clock(), 1, self._dt_s()))
         if record.done or self.session.done:
             self.pause_timer()
             self._set_state(STATE_FINISHED)
@@ -317,7 +318,7 @@ class SessionController(QObject):
         if self.state != STATE_RUNNING:
             self._timer.stop()
             return
-        now = time.perf_counter()
+        now = self._clock()
         deadline = now + TICK_BUDGET_S
         if self.speed is None:
             due = math.inf
@@ -337,7 +338,7 @@ class SessionController(QObject):
                 break
             newest = record
             done += 1
-            if time.perf_counter() >= deadline:
+            if self._clock() >= deadline:
                 break
         if self.speed is not None:
             self._owed_steps = max(0.0, self._owed_steps - done)
@@ -356,7 +357,7 @@ class SessionController(QObject):
 
     def stats(self) -> dict[str, Any]:
         """Sim time [s], real-time factor, step rate [Hz] over the last second, outcome."""
-        now = time.perf_counter()
+        now = self._clock()
         while self._rate_samples and now - self._rate_samples[0][0] > STATS_WINDOW_S:
             self._rate_samples.popleft()
         last = self.timeline.last
@@ -379,7 +380,7 @@ class SessionController(QObject):
         }
 
     def _emit_stats(self, force: bool = False) -> None:
-        now = time.perf_counter()
+        now = self._clock()
         if force or now - self._last_stats_s >= 0.25:
             self._last_stats_s = now
             self.sigStats.emit(self.stats())

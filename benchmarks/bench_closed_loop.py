@@ -58,11 +58,11 @@ def walls_scenario(n_walls: int, rng: np.random.Generator) -> Scenario:
                     time_limit_s=1e5)
 
 
-def closed_loop(steps: int, repeats: int, profile: bool) -> None:
+def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") -> None:
     scenario = boxes_scenario(49, 0.6, np.random.default_rng(7))
     world = World.from_scenario(scenario)
     n_seg = len(world.segments)
-    sim = Simulation(scenario, seed=1)
+    sim = Simulation(scenario, method=method, seed=1)
     rates, sim_us = [], []
     for _ in range(repeats):
         sim.reset(1)
@@ -89,7 +89,7 @@ def closed_loop(steps: int, repeats: int, profile: bool) -> None:
         rates.append(n / elapsed)
         sim_us.append(1e6 * t_sim / n)
     rate = statistics.median(rates)
-    print(f"closed loop, {n_seg}-segment world: {rate:,.0f} steps/s = "
+    print(f"closed loop ({method}), {n_seg}-segment world: {rate:,.0f} steps/s = "
           f"{rate * sim.dt_s:,.0f}x real time at {1 / sim.dt_s:g} Hz "
           f"(target >= 1000x, floor 500x)")
     print(f"  sim side (sense + physics + clearance): {statistics.median(sim_us):.1f} us/step "
@@ -135,8 +135,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=1000)
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--profile", action="store_true")
+    p.add_argument("--method", default="paper", help="navigation method (default paper)")
     args = p.parse_args(argv)
-    closed_loop(args.steps, args.repeats, args.profile)
+    closed_loop(args.steps, args.repeats, args.profile, args.method)
     small, n_small = sense_cost(100, 500, args.repeats)
     large, n_large = sense_cost(10_000, 500, args.repeats)
     print(f"sensor simulation: {small:.1f} us/step at {n_small} segments, {large:.1f} us/step "

@@ -182,6 +182,7 @@ class TcpTransport:
         self.port = port
         self._server: socket.socket | None = None
         self._client: socket.socket | None = None
+        self.new_connection = False  # set on accept; the emulator then says HELLO
 
     @property
     def connected(self) -> bool:
@@ -220,6 +221,7 @@ class TcpTransport:
             client.setblocking(False)
             client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             self._client = client
+            self.new_connection = True
             return b""
         if self._client is None:
             return b""
@@ -490,6 +492,11 @@ class RobotEmulator:
                         data = b""
                 for message in self.decoder.feed(data) if data else ():
                     self._handle(message)
+                if getattr(self.transport, "new_connection", False):
+                    # A PC just connected (TCP): introduce the robot, as on power-up.
+                    self.transport.new_connection = False
+                    self.decoder.reset()
+                    self._send(hello_from_robot_params(self.robot_params))
 
     def _send(self, message: Message, faults: bool = False) -> None:
         """Encode, inject faults, pace to the baud rate, write."""

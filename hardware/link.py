@@ -93,7 +93,7 @@ class SerialLink:
                  port: serial.SerialBase | None = None,
                  on_message: MessageCallback | None = None,
                  on_state: StateCallback | None = None,
-                 timeout_s: float = 0.01, write_timeout_s: float = 0.05,
+                 timeout_s: float = 0.01, write_timeout_s: float = 0.2,
                  lost_after_s: float = 1.0, reconnect: bool = True,
                  backoff_initial_s: float = 0.05, backoff_max_s: float = 1.0) -> None:
         if url is None and port is None:
@@ -152,7 +152,8 @@ class SerialLink:
     def write(self, message: Message) -> bool:
         """Encode and send one message; False when the port is down or the write failed.
 
-        Thread-safe; blocks at most the write timeout (50 ms default; a few ms in practice).
+        Thread-safe. The OS buffers the bytes, so this returns at once; only a stalled port
+        (a full OS buffer) makes it wait, at most write_timeout_s (0.2 s default).
         """
         with self._write_lock:
             # Number and send under one lock, so frames leave in sequence order.

@@ -13,8 +13,11 @@ and never block for more than one locked port write.
     on_hello(hello: protocol.Hello)          the robot's description
 
 Safety: STOP is sent on pause, emergency stop, close and link loss; while paused, a HEARTBEAT
-answers the robot's frames (at most every `heartbeat_interval_s`) so its watchdog stays quiet.
-A lost link pauses the session; `resume()` continues once frames arrive again.
+answers the robot's frames (at most every `heartbeat_interval_s` [s, wall clock]) so its
+watchdog stays quiet
+(default: every frame; 7 bytes against the 12 of a command, and it keeps working when the
+robot clock runs faster than the wall clock in the emulator). A lost link pauses the session;
+`resume()` continues once frames arrive again.
 """
 
 from __future__ import annotations
@@ -80,7 +83,7 @@ class RobotSession:
                  on_state: Callable[[str, str], None] | None = None,
                  on_status: Callable[[Status], None] | None = None,
                  on_hello: Callable[[Hello], None] | None = None,
-                 recorder=None, heartbeat_interval_s: float = 0.2) -> None:
+                 recorder=None, heartbeat_interval_s: float = 0.0) -> None:
         self.link = link
         self.navigator = navigator
         self.goal_xy = _check_goal(goal_xy)

@@ -326,13 +326,15 @@ def train(net: SteeringNetwork, inputs: np.ndarray, targets: np.ndarray, epochs:
 
 def _report(epoch: int, value: float, history_epochs: list[int], history: list[float],
             callback: Callable[[int, float], bool | None] | None,
-            target_mse: float | None) -> bool:
-    """Record one MSE sample; False when training should stop."""
+            target_mse: float | None) -> str | None:
+    """Record one MSE sample; "callback" or "target" when training should stop, else None."""
     history_epochs.append(epoch)
     history.append(value)
     if callback is not None and callback(epoch, value) is False:
-        return False
-    return target_mse is None or value > target_mse
+        return "callback"
+    if target_mse is not None and value <= target_mse:
+        return "target"
+    return None
 
 
 def _train_batch(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int, lr: float,
@@ -412,8 +414,9 @@ def _train_batch(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int
         last = chunk_end - 1
         value = float(np.dot(err.ravel(), err.ravel())) / (4.0 * err.size)
         epoch = chunk_end
-        if not _report(last, value, history_epochs, history, callback, target_mse):
-            stopped = target_mse is None or value > target_mse
+        reason = _report(last, value, history_epochs, history, callback, target_mse)
+        if reason is not None:
+            stopped = reason == "callback"
             break
     p1_64 = p1.astype(np.float64) * 2.0
     p2_64 = p2.astype(np.float64) * 2.0
@@ -454,8 +457,9 @@ def _train_online(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: in
         if (epoch + 1) % every == 0 or epoch + 1 == epochs:
             # Online MSE: errors seen during the epoch, as online backprop reports it.
             value = sq_error / (x.shape[0] * N_OUTPUTS)
-            if not _report(epoch, value, history_epochs, history, callback, target_mse):
-                stopped = target_mse is None or value > target_mse
+            reason = _report(epoch, value, history_epochs, history, callback, target_mse)
+            if reason is not None:
+                stopped = reason == "callback"
                 epoch += 1
                 break
     else:

@@ -140,7 +140,7 @@ class NetworkParams:
     # Table 1: one-hot output k -> correction theta [deg]; +CCW. Row 3 read as -45 by symmetry.
     output_corrections_deg: tuple[float, ...] = (-10.0, -20.0, -45.0, -90.0,
                                                  10.0, 20.0, 45.0, 90.0)
-    learning_rate: float = 0.5
+    learning_rate: float = 2.0  # batch mode: step on the pattern-averaged gradient (nav/neural.py)
     momentum: float = 0.9
     epochs: int = 50_000
     target_mse: float = 0.012

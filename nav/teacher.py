@@ -10,24 +10,27 @@ deg (1 = a human is seen on that side). Outputs (8 classes) follow Table 1: clas
 correction ``NetworkParams.output_corrections_deg[k]``: 0..3 turn right by 10, 20, 45, 90 deg,
 4..7 turn left by 10, 20, 45, 90 deg (positive = CCW = left).
 
-Rule. The right half of the front holds wedges 3, 2, 1, 0 and the left half wedges 4, 5, 6, 7,
-in order of distance from straight ahead; "level" i = 0..3 of a wedge is its place in that order
-and matches the magnitude level of Table 1 (wedge centre 11.25, 33.75, 56.25, 78.75 deg ->
-correction 10, 20, 45, 90 deg). For each side let ``free_level`` be the level of its free wedge
-nearest straight ahead (4 when the whole side is blocked) and ``blocked`` the number of blocked
-wedges on it. A human seen on a side makes that side count as more blocked: half a wedge in the
-comparisons below, so it breaks ties against that side but never overrides a real difference.
+Rule. The front wedges pair up by distance from straight ahead: pair 0 = (s3, s4) at +/-11.25
+deg, pair 1 = (s2, s5), pair 2 = (s1, s6), pair 3 = (s0, s7) at +/-78.75 deg; the level i of a
+pair matches the magnitude level of Table 1 (wedge centre 11.25, 33.75, 56.25, 78.75 deg ->
+correction 10, 20, 45, 90 deg).
 
-1. Front free (wedges 3 and 4 both free): veer away from the more blocked side (ties: go left) by
-   the small correction, level 0 (10 deg); level 1 (20 deg) when the wedge next to the front on
-   the side we veer away from (wedge 2 or 5) is blocked.
-2. Otherwise turn toward the free wedge nearest straight ahead, on the side needing the smaller
-   turn: the side with the lower ``free_level`` (+0.5 for a human); ties go to the side with fewer
-   ``blocked`` wedges (+0.5 for a human), then left. The level is that side's ``free_level``;
-   a side with no free wedge gives level 3 (90 deg), so everything blocked -> +/-90 toward the
-   less blocked side.
-3. A human on either side steps the magnitude up one level (10 -> 20 -> 45 -> 90, capped at 90):
-   the paper's "more weight ... avoids more broadly" (Fig. 12).
+1. Side: turn away from the side whose obstacles sit nearer straight ahead. Each side's
+   blockage is ``sum_i w_i * bit`` with pair weights w = 8, 4, 2, 1, so the first pair (from
+   the front) where the two sides differ decides: this is "turn toward the free wedge nearest
+   straight ahead", and with the front free it is "veer away from the blocked side". A human
+   seen on a side adds 0.5 to that side's blockage: it breaks ties against that side but never
+   overrides a real difference. Ties go left.
+2. Magnitude: the level is the number k of leading pairs blocked on both sides (0..4), so the
+   turn just reaches the nearest free wedge: wedge 4 alone blocked -> 10 deg right; wedges 3
+   and 4 blocked, 2 free -> 20 deg right. Everything blocked -> 90 deg (left unless a human
+   is seen on the left).
+3. Each human seen (PIR right, PIR left) steps the magnitude up one level (10 -> 20 -> 45 ->
+   90, capped at 90): the paper's "more weight ... avoids more broadly" (Fig. 12).
+
+Why this form: the side is a linear threshold of the inputs and each magnitude level an AND of
+wedge bits, which 5 sigmoid hidden units can represent; an earlier version (ties broken by
+counting blocked wedges, one step up for any number of humans) plateaued at MSE 0.02-0.03.
 
 The all-free pattern (no sector bit set) is defined too (+10 deg, or +20 with a human) although
 the navigator never consults the network for it (theta = 0 there).
@@ -53,9 +56,9 @@ import numpy as np
 N_INPUTS = 10
 N_OUTPUTS = 8
 N_PATTERNS = 2**N_INPUTS
-RIGHT_WEDGES = (3, 2, 1, 0)  # right half of the front, nearest straight ahead first
-LEFT_WEDGES = (4, 5, 6, 7)
-HUMAN_WEIGHT = 0.5  # a human counts as half a blocked wedge: breaks ties, overrides nothing
+PAIRS = ((3, 4), (2, 5), (1, 6), (0, 7))  # (right, left) wedge pairs, nearest the front first
+PAIR_WEIGHTS = (8, 4, 2, 1)  # each pair outweighs all pairs behind it: the nearest decides
+HUMAN_WEIGHT = 0.5  # below the smallest pair weight: a human breaks ties, overrides nothing
 HELDOUT_FRACTION = 0.2
 DEFAULT_SEED = 20_240_512
 CSV_COLUMNS = ("s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "h_right", "h_left",
@@ -114,32 +117,23 @@ def class_side_level(label: int) -> tuple[bool, int]:
 
 def teacher_rule(bits10: np.ndarray | tuple[int, ...] | list[int]) -> int:
     """The teacher's output class 0..7 for one input pattern (10,) of 0/1 (see module doc)."""
-    bits = [int(b) for b in bits10]
-    if len(bits) != N_INPUTS or any(b not in (0, 1) for b in bits):
-        raise TrainingSetError(f"bits10: must be 10 values of 0/1, got {list(bits10)!r}")
+    values = list(bits10)
+    if len(values) != N_INPUTS or any(not (v == 0 or v == 1) for v in values):
+        raise TrainingSetError(f"bits10: must be 10 values of 0/1, got {values!r}")
+    bits = [int(v) for v in values]
     sectors, human_right, human_left = bits[:8], bits[8], bits[9]
-    blocked_r = sum(sectors[w] for w in RIGHT_WEDGES) + HUMAN_WEIGHT * human_right
-    blocked_l = sum(sectors[w] for w in LEFT_WEDGES) + HUMAN_WEIGHT * human_left
-    step_up = 1 if (human_right or human_left) else 0
-
-    if not sectors[3] and not sectors[4]:
-        # Front free: veer away from the more blocked side by the small correction.
-        right = blocked_l > blocked_r
-        adjacent_blocked = sectors[5] if right else sectors[2]
-        return class_of(right, (1 if adjacent_blocked else 0) + step_up)
-
-    def free_level(wedges: tuple[int, ...]) -> int:
-        return next((i for i, w in enumerate(wedges) if not sectors[w]), 4)
-
-    level_r, level_l = free_level(RIGHT_WEDGES), free_level(LEFT_WEDGES)
-    cost_r = level_r + HUMAN_WEIGHT * human_right
-    cost_l = level_l + HUMAN_WEIGHT * human_left
-    if cost_r != cost_l:
-        right = cost_r < cost_l
-    else:
-        right = blocked_r < blocked_l  # ties: fewer blocked wedges, then left
-    level = min(level_r if right else level_l, 3)
-    return class_of(right, level + step_up)
+    blockage_left = sum(w * sectors[left] for w, (_, left) in zip(PAIR_WEIGHTS, PAIRS, strict=True))
+    blockage_right = sum(w * sectors[right] for w, (right, _) in zip(PAIR_WEIGHTS, PAIRS,
+                                                                      strict=True))
+    blockage_left += HUMAN_WEIGHT * human_left
+    blockage_right += HUMAN_WEIGHT * human_right
+    turn_right = blockage_left > blockage_right  # ties go left
+    blocked_pairs = 0
+    for right, left in PAIRS:
+        if not (sectors[right] and sectors[left]):
+            break
+        blocked_pairs += 1
+    return class_of(turn_right, blocked_pairs + human_right + human_left)
 
 
 def all_patterns() -> np.ndarray:

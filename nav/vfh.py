@@ -37,7 +37,7 @@ CELL_EPS = 1e-9
 POD_WEIGHT_A = 10.0
 
 N_WEDGES = 8  # robot-relative sectors across the front (paper 3.1)
-WEDGE_RAD = math.radians(22.5)
+WEDGE_RAD = math.pi / 8.0  # 22.5 deg; exact power-of-two scaling of pi (see sector_occupancy)
 
 
 class VfhInputError(ValueError):
@@ -397,7 +397,7 @@ class PolarHistogram:
         # Truncation is floor since u >= 0; this avoids a float modulo per cell.
         heading = (heading_rad + math.pi) % TWO_PI - math.pi
         u = self._by_d_beta[:count] - (heading - math.pi)
-        bins = (u * (1.0 / WEDGE_RAD)).astype(np.intp)
+        bins = (u / WEDGE_RAD).astype(np.intp)  # division: u = pi (dead ahead) gives 8 exactly
         m = self._squared(c) * self._by_d_weight[:count]
         density32 = np.bincount(bins, weights=m, minlength=4 * N_WEDGES + 1)
         density = density32[4:4 + N_WEDGES] + density32[20:20 + N_WEDGES]

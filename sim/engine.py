@@ -125,7 +125,7 @@ class Simulation:
         pose = robot.true_pose
         frame = robot.sense(t)
         humans = self.world.human_positions(t)
-        static_m, human_m = self.world.clearance((pose.x_m, pose.y_m), t)
+        static_m, human_m = robot.clearance(t)  # shared with the physics' first query
         command, telemetry = self.navigator.step(frame)
         collided = False
         if math.hypot(pose.x_m - self.goal_xy[0], pose.y_m - self.goal_xy[1]) \
@@ -134,7 +134,7 @@ class Simulation:
             robot.apply(MotionCommand.halt())
         else:
             robot.apply(command)
-            collided = robot.advance(self.dt_s)
+            collided = robot.advance(self.dt_s, time_s=t)
             self.index += 1
             if collided and self.sim_params.stop_on_collision:
                 outcome = "collision"

@@ -8,9 +8,10 @@ sub-step never moves farther than half the body radius), each one
   3. moves the body by the TRUE ground travel: nominal travel * (1 + wheel_radius_error) *
      (1 + slip), slip ~ N(0, wheel_slip_sigma) drawn once per control cycle and wheel, over the
      TRUE wheelbase nominal * (1 + wheelbase_error), integrated as an exact arc,
-  4. refuses the move if the body circle at the new pose collides: the robot stops (wheel speeds
-     0, wheels stalled, no ticks) and one collision is counted per contact episode (the episode
-     ends once the body is `CONTACT_RELEASE_M` clear again).
+  4. refuses the move if the body circle at the new pose collides (unless it moves out of an
+     overlap a walking human caused): the robot stops (wheel speeds 0, wheels stalled, no
+     ticks) and one collision is counted per contact episode (the episode ends once the body
+     is `CONTACT_RELEASE_M` clear again).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ class PhysicsWorld(Protocol):
     def cast_rays(self, origins, angles_rad, max_range_m, time_s=0.0, include_humans=True,
                   return_incidence=False): ...
 
-    def circle_collides(self, xy, radius_m: float, time_s: float) -> bool: ...
+    def clearance(self, xy, time_s: float) -> tuple[float, float]: ...
 
     def human_positions(self, time_s: float) -> np.ndarray: ...
 
@@ -84,6 +85,13 @@ class SimRobot:
         self._true_radius_l = 1.0 + self.sim.wheel_radius_error_left
         self._true_radius_r = 1.0 + self.sim.wheel_radius_error_right
         self._true_wheelbase_m = self.robot.wheelbase_m * (1.0 + self.sim.wheelbase_error)
+        # fastest possible ground speed, to size the physics sub-steps (4 sigma of slip)
+        self._max_ground_m_s = self.robot.max_speed_m_s * (
+            1.0 + max(abs(self.sim.wheel_radius_error_left),
+                      abs(self.sim.wheel_radius_error_right)) + 4.0 * self.sim.wheel_slip_sigma)
+        self._max_human_speed_m_s = max(
+            [float(h.speed_m_s) for h in getattr(world, "humans", []) if h.mode != "stand"],
+            default=0.0)
         self.reset(scenario.start)
 
     # -- state -------------------------------------------------------------------------------
@@ -96,6 +104,8 @@ class SimRobot:
         self._vl = self._vr = 0.0  # actual wheel surface speeds (nominal geometry) [m/s]
         self._target_l = self._target_r = 0.0
         self._in_contact = False
+        self._clearance_key: tuple[float, float, float] | None = None
+        self._clearance = (math.inf, math.inf)
         self.collisions = 0
         self.path_length_m = 0.0
         self.time_s = 0.0
@@ -132,16 +142,31 @@ class SimRobot:
         half = min(max(half, -half_diff_max), half_diff_max)
         self._target_l, self._target_r = mean - half, mean + half
 
-    def advance(self, dt_s: float) -> bool:
-        """Simulate dt_s of physics; returns True if a new collision started during it."""
+    def clearance(self, time_s: float) -> tuple[float, float]:
+        """(static_m, human_m) from the body CENTRE at time_s (see World.clearance); cached for
+        the current pose and time, so the engine's metrics and the physics share one query."""
+        key = (self._x, self._y, time_s)
+        if self._clearance_key != key:
+            self._clearance = self.world.clearance((self._x, self._y), time_s)
+            self._clearance_key = key
+        return self._clearance
+
+    def advance(self, dt_s: float, time_s: float | None = None) -> bool:
+        """Simulate dt_s of physics from time_s (default: the robot's own clock).
+
+        Returns True if a new collision started during it. Collision checks are skipped while
+        the distance moved since the last clearance query stays below that clearance minus the
+        body radius (and what the fastest human could have closed in): the common case far
+        from obstacles costs one clearance query per control cycle.
+        """
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise ValueError(f"dt_s: must be a finite number > 0, got {dt_s!r}")
+        if time_s is not None:
+            self.time_s = float(time_s)
         r = self.robot
-        max_ground = r.max_speed_m_s * (1.0 + max(abs(self.sim.wheel_radius_error_left),
-                                                  abs(self.sim.wheel_radius_error_right))
-                                        + 4.0 * self.sim.wheel_slip_sigma)
         n = max(self.sim.physics_substeps,
-                math.ceil(max_ground * dt_s / (MAX_SUBSTEP_TRAVEL_FRACTION * r.radius_m)))
+                math.ceil(self._max_ground_m_s * dt_s
+                          / (MAX_SUBSTEP_TRAVEL_FRACTION * r.radius_m)))
         sub = dt_s / n
         dv = r.max_accel_m_s2 * sub
         if self.sim.wheel_slip_sigma > 0:
@@ -151,10 +176,15 @@ class SimRobot:
         gain_l = self._true_radius_l * (1.0 + slip_l)
         gain_r = self._true_radius_r * (1.0 + slip_r)
         wb = self._true_wheelbase_m
+        radius = r.radius_m
+        human_speed = self._max_human_speed_m_s
+        t_start = self.time_s
         new_collision = False
-        world, radius = self.world, r.radius_m
-        for _ in range(n):
-            t = self.time_s + sub
+        # free-motion budget from the last clearance query: (static, human, time, moved)
+        static0, human0 = self.clearance(t_start)
+        t_ref, moved = t_start, 0.0
+        for k in range(n):
+            t = t_start + (k + 1) * sub
             vl0, vr0 = self._vl, self._vr
             vl = vl0 + min(max(self._target_l - vl0, -dv), dv)
             vr = vr0 + min(max(self._target_r - vr0, -dv), dv)
@@ -163,27 +193,36 @@ class SimRobot:
             dl, dr = dl_nom * gain_l, dr_nom * gain_r
             ds, dth = 0.5 * (dl + dr), (dr - dl) / wb
             if ds == 0.0 and dth == 0.0:
-                self._vl, self._vr, self.time_s = vl, vr, t
+                self._vl, self._vr = vl, vr
                 continue
             x, y, h = arc_step(self._x, self._y, self._h, ds / sub, dth / sub, sub)
-            if ds != 0.0 and world.circle_collides((x, y), radius, t):
-                # move refused: the robot stops against the obstacle, wheels stall
-                self._vl = self._vr = 0.0
-                self._target_l = self._target_r = 0.0
-                if not self._in_contact:
-                    self._in_contact = True
-                    self.collisions += 1
-                    new_collision = True
-                self.time_s = t
-                continue
+            step_m = abs(ds)
+            safe = (moved + step_m < static0 - radius
+                    and moved + step_m + human_speed * (t - t_ref) < human0 - radius)
+            if not safe and step_m > 0.0:
+                static1, human1 = self.world.clearance((x, y), t)
+                if static1 < radius or human1 < radius:
+                    before = min(self.clearance(t))
+                    if min(static1, human1) <= before:
+                        # move refused: the robot stops against the obstacle, wheels stall
+                        self._vl = self._vr = 0.0
+                        self._target_l = self._target_r = 0.0
+                        if not self._in_contact:
+                            self._in_contact = True
+                            self.collisions += 1
+                            new_collision = True
+                        continue
+                static0, human0, t_ref, moved = static1, human1, t, 0.0
+            else:
+                moved += step_m
+            if self._in_contact and min(static0 - moved, human0 - moved - human_speed
+                                        * (t - t_ref)) >= radius + CONTACT_RELEASE_M:
+                self._in_contact = False
             self._x, self._y, self._h = x, y, h
             self._vl, self._vr = vl, vr
             self.encoders.add_rotation(dl_nom, dr_nom)
-            self.path_length_m += abs(ds)
-            self.time_s = t
-            if self._in_contact and not world.circle_collides(
-                    (x, y), radius + CONTACT_RELEASE_M, t):
-                self._in_contact = False
+            self.path_length_m += step_m
+        self.time_s = t_start + dt_s
         return new_collision
 
     # -- sensing -----------------------------------------------------------------------------

@@ -32,7 +32,7 @@ MAX_PIXELS = 50_000_000  # refuse absurd images rather than exhausting memory
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-class _MapError(Exception):
+class _MapError(ValueError):
     """Internal: (field, why) raised by the parsers, turned into ScenarioError with the file."""
 
     def __init__(self, field: str, why: str):
@@ -68,7 +68,7 @@ def parse_simple_yaml(text: str) -> dict[str, Any]:
     """Parse `key: value` lines (scalars or one-line [a, b] lists). Raises _MapError on junk."""
     out: dict[str, Any] = {}
     for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].rstrip() if "#" in raw and not _quoted_hash(raw) else raw
+        line = _strip_comment(raw)
         if not line.strip() or line.strip() == "---":
             continue
         key, sep, value = line.partition(":")
@@ -86,10 +86,17 @@ def parse_simple_yaml(text: str) -> dict[str, Any]:
     return out
 
 
-def _quoted_hash(line: str) -> bool:
-    """A '#' inside quotes (e.g. an image name) is not a comment."""
-    before = line.split("#", 1)[0]
-    return before.count('"') % 2 == 1 or before.count("'") % 2 == 1
+def _strip_comment(line: str) -> str:
+    """Drop a '#' comment (one at the start or after whitespace, outside quotes)."""
+    quote = ""
+    for i, ch in enumerate(line):
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch == "#" and (i == 0 or line[i - 1].isspace()):
+            return line[:i].rstrip()
+    return line.rstrip()
 
 
 # ----------------------------------------------------------------------------------------------

@@ -16,7 +16,7 @@ import os
 import tempfile
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
@@ -82,7 +82,7 @@ class WallObstacle:
     thickness_m: float = 0.1
 
 
-Obstacle = Union[CircleObstacle, PolygonObstacle, WallObstacle]
+Obstacle = CircleObstacle | PolygonObstacle | WallObstacle
 
 
 @dataclass
@@ -104,7 +104,7 @@ class Human:
         if self.mode == "loop" and len(pts) > 1:
             pts = pts + [pts[0]]  # closed walk back to the start
         cum = [0.0]
-        for (xa, ya), (xb, yb) in zip(pts[:-1], pts[1:]):
+        for (xa, ya), (xb, yb) in zip(pts[:-1], pts[1:], strict=True):
             cum.append(cum[-1] + math.hypot(xb - xa, yb - ya))
         total = cum[-1]
         if self.mode == "stand" or total <= 0.0 or self.speed_m_s <= 0.0:

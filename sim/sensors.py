@@ -114,6 +114,11 @@ class RangeSensors:
         self.max_range_m = max(robot.sonar_max_range_m, robot.ir_max_range_m)
         self._specular = sim.sonar_specular_miss_prob > 0.0
         self._specular_rad = math.radians(sim.sonar_specular_max_incidence_deg)
+        ns, ni = self.n_sonar, self.n_ir
+        self._sigma_m = np.array([sim.sonar_noise_sigma_m] * ns + [sim.ir_noise_sigma_m] * ni)
+        self._rel = np.array([sim.sonar_noise_rel] * ns + [0.0] * ni)
+        self._min_m = np.array([robot.sonar_min_range_m] * ns + [robot.ir_min_range_m] * ni)
+        self._max_m = np.array([robot.sonar_max_range_m] * ns + [robot.ir_max_range_m] * ni)
 
     def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """World-frame ray origins (N, 2) and angles (N,), sonar rays first (cone by cone), then IR."""
@@ -140,23 +145,15 @@ class RangeSensors:
             lost = (np.abs(inc) > self._specular_rad) & (
                 self.rng.random(inc.size) < self.sim.sonar_specular_miss_prob)
             cone = np.where(lost.reshape(cone.shape), math.inf, cone)
-        noise = self.rng.standard_normal(self.n_sonar + self.n_ir)
-        r = self.robot
-        sonar = _noisy_range(cone.min(axis=1), noise[: self.n_sonar],
-                             self.sim.sonar_noise_sigma_m, self.sim.sonar_noise_rel,
-                             r.sonar_min_range_m, r.sonar_max_range_m)
-        ir = _noisy_range(dist[self._n_sonar_rays:], noise[self.n_sonar:],
-                          self.sim.ir_noise_sigma_m, 0.0, r.ir_min_range_m, r.ir_max_range_m)
-        return tuple(sonar.tolist()), tuple(ir.tolist())
-
-
-def _noisy_range(true_m: np.ndarray, normals: np.ndarray, sigma_m: float, rel: float,
-                 min_m: float, max_m: float) -> np.ndarray:
-    """Noisy reading (K,) from true ranges (K,) (inf allowed) and standard normals (K,)."""
-    finite = np.isfinite(true_m)
-    safe = np.where(finite, true_m, 0.0)  # keep inf out of the arithmetic (no inf - inf)
-    noisy = safe + normals * (sigma_m + rel * safe)
-    return np.where(finite & (noisy <= max_m), np.maximum(noisy, min_m), math.inf)
+        true_m = np.concatenate([cone.min(axis=1), dist[self._n_sonar_rays:]])
+        noise = self.rng.standard_normal(true_m.size)
+        # one vectorised pass over sonar and IR together (per-sensor sigma, rel, limits)
+        finite = np.isfinite(true_m)
+        safe = np.where(finite, true_m, 0.0)  # keep inf out of the arithmetic (no inf - inf)
+        noisy = safe + noise * (self._sigma_m + self._rel * safe)
+        out = np.where(finite & (noisy <= self._max_m), np.maximum(noisy, self._min_m),
+                       math.inf).tolist()
+        return tuple(out[: self.n_sonar]), tuple(out[self.n_sonar:])
 
 
 class PirSensors:

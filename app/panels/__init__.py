@@ -11,6 +11,7 @@ from app.panels.metrics_panel import MetricsPanel
 from app.panels.network_panel import NetworkPanel
 from app.panels.parameters_panel import ParametersPanel
 from app.panels.sensors_panel import SensorsPanel
+from app.panels.training_panel import TrainingPanel
 
 __all__ = ["AgpmPanel", "HistogramPanel", "LocalizationPanel", "MetricsPanel", "NetworkPanel",
-           "ParametersPanel", "SensorsPanel"]
+           "ParametersPanel", "SensorsPanel", "TrainingPanel"]

@@ -41,7 +41,8 @@ class AgpmPanel(QWidget):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.threshold_deg = AgpmParams().trap_direction_error_deg
-        self.transitions: list[Transition] = []
+        self.transitions: list[Transition] = []  # mode changes
+        self.trap_events: list[Transition] = []  # trap_count rises without a mode change
         self._last_index: int | None = None
         self._last_mode: str | None = None
         self._last_traps = 0
@@ -93,6 +94,10 @@ class AgpmPanel(QWidget):
         self.threshold_deg = float(agpm.trap_direction_error_deg)
         self.threshold_line.setValue(self.threshold_deg)
 
+    def set_scenario(self, scenario: Any) -> None:
+        """Use `scenario.nav.agpm`'s threshold (the main window may call it on reset)."""
+        self.set_params(scenario.nav.agpm)
+
     def set_step(self, record: Any) -> None:
         tel = record.telemetry
         if tel is None:
@@ -130,6 +135,7 @@ class AgpmPanel(QWidget):
 
     def clear(self) -> None:
         self.transitions.clear()
+        self.trap_events.clear()
         self._last_index = None
         self._last_mode = None
         self._last_traps = 0
@@ -148,8 +154,9 @@ class AgpmPanel(QWidget):
         """Nothing to disconnect: the panel only receives calls."""
 
     def _log(self, transition: Transition) -> None:
-        self.transitions.append(transition)
-        del self.transitions[:-MAX_LOG_LINES]
+        events = self.trap_events if transition.before == transition.after else self.transitions
+        events.append(transition)
+        del events[:-MAX_LOG_LINES]
         text = transition.text()
         if transition.before == transition.after:
             text = (f"t = {transition.time_s:7.1f} s  step {transition.index:6d}:  trap "

@@ -111,6 +111,24 @@ class NetworkPanel(QWidget):
             item.setText(signed_deg_text(value))
         self._cache.clear()
 
+    def set_scenario(self, scenario: Any) -> None:
+        """Use `scenario.nav.network`'s Table 1 corrections (and its weights file if not default)."""
+        network_params = scenario.nav.network
+        self.set_corrections(network_params.output_corrections_deg)
+        if network_params.weights_file != "default":
+            self.load_weights(network_params.weights_file)
+
+    def load_weights(self, path: str) -> None:
+        """Show the network stored in a weights file (e.g. from TrainingPanel.sigWeightsReady)."""
+        from nav.neural import SteeringNetwork
+
+        try:
+            network = SteeringNetwork.load(path)
+        except ValueError as exc:  # WeightsError names the file and the field
+            self.weights_label.setText(f"weights not loaded: {exc}")
+            return
+        self.set_network(network)
+
     def set_step(self, record: Any) -> None:
         tel = record.telemetry
         if tel is None:

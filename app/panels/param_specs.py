@@ -77,7 +77,13 @@ class ParamSpec:
 
     @property
     def label(self) -> str:
-        return self.name.replace("_", " ")
+        """The field name without its unit suffix, e.g. "max speed" for max_speed_m_s."""
+        name = self.name
+        for suffix, _unit, _scale in _SUFFIX_UNITS:
+            if name.endswith(suffix) and len(name) > len(suffix):
+                name = name[: -len(suffix)]
+                break
+        return name.replace("_", " ")
 
     def describe_range(self) -> str:
         lo = "" if math.isinf(self.minimum) else _fmt(self.minimum)

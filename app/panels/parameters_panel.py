@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from PySide6.QtCore import Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QFormLayout,
@@ -55,6 +55,9 @@ class ParametersPanel(QWidget):
         self._specs: dict[str, ParamSpec] = {}
         self._editors: dict[str, QLineEdit | QCheckBox] = {}
         self._errors: dict[str, str] = {}
+        # key -> (text shown at load, stored value): an editor still showing that text keeps the
+        # stored value exactly (6-digit degree text would otherwise round radians).
+        self._loaded: dict[str, tuple[str, Any]] = {}
 
         self.tabs = QTabWidget()
         self.message = QLabel("")
@@ -161,6 +164,7 @@ class ParametersPanel(QWidget):
         self._specs.clear()
         self._editors.clear()
         self._errors.clear()
+        self._loaded.clear()
         for section, specs in all_specs(self._nav, self._sim).items():
             form_widget = QWidget()
             form = QFormLayout(form_widget)
@@ -175,6 +179,7 @@ class ParametersPanel(QWidget):
                 self._editors[spec.key] = editor
             scroll = QScrollArea()
             scroll.setWidgetResizable(True)
+            scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
             scroll.setWidget(form_widget)
             self.tabs.addTab(scroll, SECTION_TITLES.get(section, section))
 
@@ -203,7 +208,9 @@ class ParametersPanel(QWidget):
             if isinstance(editor, QCheckBox):
                 editor.setChecked(bool(value))
             else:
-                editor.setText(spec.format_value(value))
+                text = spec.format_value(value)
+                self._loaded[key] = (text, value)
+                editor.setText(text)
                 editor.setCursorPosition(0)
             editor.blockSignals(False)
             self._mark(key)
@@ -214,6 +221,9 @@ class ParametersPanel(QWidget):
         editor = self._editors[spec.key]
         if isinstance(editor, QCheckBox):
             return editor.isChecked()
+        loaded = self._loaded.get(spec.key)
+        if loaded is not None and editor.text() == loaded[0]:
+            return loaded[1]
         return spec.parse(editor.text())
 
     def _validate_one(self, key: str) -> None:

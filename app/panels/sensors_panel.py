@@ -177,6 +177,10 @@ class SensorsPanel(QWidget):
         self.ir.set_layout(robot.ir_angles_rad, robot.ir_max_range_m)
         self._cache.clear()
 
+    def set_scenario(self, scenario: Any) -> None:
+        """Lay the bars out for `scenario.nav.robot` (the main window may call it on reset)."""
+        self.set_robot(scenario.nav.robot)
+
     def set_step(self, record: Any) -> None:
         frame = record.frame
         if self._cache.changed("sonar", (tuple(frame.sonar_range_m), tuple(frame.sonar_valid))):

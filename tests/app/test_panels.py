@@ -383,3 +383,54 @@ def test_metrics_table_and_live_values(qtbot):
     save_png(panel, "metrics")
     with pytest.raises(TypeError, match="metrics"):
         panel.set_metrics(3)
+
+
+# ---------------------------------------------------------------------- a real simulation
+@pytest.fixture(scope="module")
+def trap_run():
+    """fig7_trap records from the real engine (1200 steps: the U trap makes AGPM switch modes)."""
+    from app.resources import scenario_path
+    from sim.engine import Simulation
+    from sim.scenario import load_scenario
+
+    sim = Simulation(load_scenario(scenario_path("fig7_trap")), seed=1)
+    records = []
+    while not sim.done:
+        records.append(sim.step())
+    return records
+
+
+def test_panels_follow_a_real_simulation(qtbot, trap_run):
+    from app.panels import AgpmPanel, HistogramPanel, LocalizationPanel, NetworkPanel, SensorsPanel
+
+    agpm, loc = AgpmPanel(), LocalizationPanel()
+    hist, net, sensors = HistogramPanel(), NetworkPanel(), SensorsPanel()
+    for widget in (agpm, loc, hist, net, sensors):
+        qtbot.addWidget(widget)
+    for record in trap_run:
+        agpm.set_step(record)
+        loc.set_step(record)
+    modes = [r.telemetry.agpm_mode for r in trap_run]
+    changes = [(trap_run[i].index, modes[i - 1], modes[i]) for i in range(1, len(modes))
+               if modes[i] != modes[i - 1]]
+    assert changes, "the trap scenario should switch AGPM modes"
+    assert [(t.index, t.before, t.after) for t in agpm.transitions] == changes[-500:]
+    last = trap_run[-1]
+    true, est = last.true_pose, last.telemetry.pose
+    assert loc.fused_error.n == len(trap_run)
+    assert loc.fused_error.v[-1] == pytest.approx(math.hypot(est.x_m - true.x_m,
+                                                             est.y_m - true.y_m))
+    assert loc.gps_error.n == sum(r.telemetry.gps_fix is not None for r in trap_run)
+    for record in trap_run[::100]:
+        hist.set_step(record)
+        net.set_step(record)
+        sensors.set_step(record)
+        np.testing.assert_array_equal(hist.spod_curve.getData()[1], record.telemetry.spod)
+        assert hist.threshold_line.value() == pytest.approx(record.telemetry.pod_threshold)
+        finite = [r if v and math.isfinite(r) else 0.0
+                  for r, v in zip(record.frame.sonar_range_m, record.frame.sonar_valid,
+                                  strict=True)]
+        np.testing.assert_allclose(sensors.sonar.heights(), finite)
+    # The histogram and network PNGs from a real step, for a look.
+    save_png(hist, "histogram_real")
+    save_png(net, "network_real")

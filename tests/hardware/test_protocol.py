@@ -103,10 +103,9 @@ def test_sensor_frame_quantisation_is_as_documented():
 
 
 def test_quantisation_rounds_to_nearest_step():
-    base = WORKED_FRAME
     odd = SensorFrame(
         time_s=1.0004, ticks_left=70000, ticks_right=-1,
-        sonar_range_m=(0.1234, 0.1236, 4.093, 4.0935, 5.0, 0.0, 2.0, 2.0),
+        sonar_range_m=(0.1234, 0.1236, 4.093, 4.094, 5.0, 0.0, 2.0, 2.0),
         ir_range_m=(0.101, 0.103, 1.012, 1.014, 0.0, 0.5, 0.5, 0.5),
         compass_heading_rad=math.radians(359.996), gps_counts=None)
     m = p.sensor_frame_to_message(odd)
@@ -118,7 +117,6 @@ def test_quantisation_rounds_to_nearest_step():
     assert m.compass_cdeg == 0  # 359.996 deg -> 36000 -> wraps to 0
     assert not m.gps_fired and m.gps_counts == ()
     assert p.message_to_sensor_frame(m).gps_counts is None
-    assert base.gps_counts is not None
 
 
 @pytest.mark.parametrize("field_name, value, expect", [

@@ -42,7 +42,7 @@ def make(method: str = "paper", fusion: str = "odometry") -> Navigator:
 
 def test_registry_lists_the_three_methods_and_rejects_unknown_names():
     assert {"vfh", "vfh-nn", "paper"} <= set(available_methods())
-    with pytest.raises(UnknownMethodError, match="unknown method 'vfh+'.*paper"):
+    with pytest.raises(UnknownMethodError, match=r"unknown method 'vfh\+'.*paper"):
         Navigator(NavParams(), method="vfh+")
     with pytest.raises(NavigatorError, match="fusion: unknown fusion mode 'kalman'"):
         Navigator(NavParams(), fusion="kalman")
@@ -86,8 +86,10 @@ def test_a_human_at_the_same_place_gets_a_larger_correction():
 
 def test_classic_vfh_steers_out_of_an_occupied_target_direction():
     nav = make("vfh")
-    sonar = with_reading(3, 0.4)
-    sonar = sonar[:4] + (0.4,) + sonar[5:]
+    # A flat wall across the path at x = 0.8 m; sensors sit 0.2 m out on the body edge.
+    angles = NavParams().robot.sonar_angles_rad
+    sonar = tuple((0.8 - 0.2 * math.cos(a)) / math.cos(a) if abs(a) < 1.2 else math.inf
+                  for a in angles)
     _, tel = run_frames(nav, [frame(0.1 * i, sonar=sonar) for i in range(8)])
     target_sector = int((tel.theta_target_rad % (2 * math.pi)) / math.radians(5))
     assert tel.pod_binary[target_sector]

@@ -23,8 +23,8 @@ class WallWorld:
     def __init__(self, wall_x_m: float = math.inf, humans_xy=(), human_radius_m: float = 0.25,
                  thin_wall=None):
         self.wall_x_m = wall_x_m
-        self.humans = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
-        self.human_radii = np.full(len(self.humans), human_radius_m)
+        self.humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
+        self.human_radii = np.full(len(self.humans_xy), human_radius_m)
         self.thin_wall = thin_wall  # (x0, x1): a solid slab x0 <= x <= x1
         self.cast_calls = 0
 
@@ -40,7 +40,7 @@ class WallWorld:
                 t = (wx - origins[:, 0]) / c
                 dist = np.where((c > 0) & (t >= 0), np.minimum(dist, t), dist)
         if include_humans:
-            for (hx, hy), hr in zip(self.humans, self.human_radii, strict=True):
+            for (hx, hy), hr in zip(self.humans_xy, self.human_radii, strict=True):
                 ox, oy = hx - origins[:, 0], hy - origins[:, 1]
                 b = ox * c + oy * s
                 disc = b * b - (ox * ox + oy * oy - hr * hr)
@@ -51,19 +51,21 @@ class WallWorld:
             return dist, np.abs(np.asarray(angles_rad, dtype=float))  # wall normal is -x
         return dist
 
-    def circle_collides(self, xy, radius_m, time_s):
-        x = xy[0]
-        if x + radius_m >= self.wall_x_m:
-            return True
-        if self.thin_wall and self.thin_wall[0] - radius_m <= x <= self.thin_wall[1] + radius_m:
-            return True
-        return False
-
     def human_positions(self, time_s):
-        return self.humans.copy()
+        return self.humans_xy.copy()
 
     def clearance(self, xy, time_s):
-        return self.wall_x_m - xy[0], math.inf
+        """(static_m, human_m) from the point to the nearest surfaces (negative inside)."""
+        x, y = xy
+        static = self.wall_x_m - x
+        if self.thin_wall:
+            x0, x1 = self.thin_wall
+            static = min(static, x0 - x if x < x0 else x - x1 if x > x1 else -min(x - x0, x1 - x))
+        human = math.inf
+        if len(self.humans_xy):
+            human = float((np.hypot(self.humans_xy[:, 0] - x, self.humans_xy[:, 1] - y)
+                           - self.human_radii).min())
+        return static, human
 
 
 ROBOT = RobotParams()

@@ -1,0 +1,79 @@
+"""Median cost of World.cast_rays (64 rays of 3 m from one point, as one control step casts)
+against world size, plus the multi-origin (sonar-cone) path and clearance.
+
+Run: .venv/bin/python -m benchmarks.bench_world [--quick]
+Targets (DESIGN.md 6): <= 40 us per 64-ray call with 200 segments; 10,000 segments no more than
+2x the cost of 100 (same obstacle density, larger floor: what the bucket index is for).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from sim.world import World
+
+DENSITY_PER_M2 = 2.0  # short wall segments per square metre in every benchmark world
+TARGET_200_US = 40.0
+TARGET_RATIO = 2.0
+
+
+def make_world(n_segments: int, rng: np.random.Generator) -> tuple[World, float]:
+    """n random 0.1-0.5 m segments on a square floor sized for DENSITY_PER_M2."""
+    side_m = math.sqrt(n_segments / DENSITY_PER_M2)
+    p0 = rng.uniform(0.0, side_m, (n_segments, 2))
+    ang = rng.uniform(0.0, 2.0 * math.pi, n_segments)
+    length = rng.uniform(0.1, 0.5, n_segments)
+    p1 = p0 + length[:, None] * np.column_stack([np.cos(ang), np.sin(ang)])
+    return World(np.hstack([p0, p1]), np.zeros((0, 3)), [], (0.0, 0.0, side_m, side_m)), side_m
+
+
+def median_us(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times) * 1e6
+
+
+def main(argv: list[str] | None = None) -> int:
+    quick = "--quick" in (argv if argv is not None else sys.argv[1:])
+    repeats = 300 if quick else 3000
+    rng = np.random.default_rng(0)
+    angles = np.linspace(-math.pi, math.pi, 64, endpoint=False)
+    results = {}
+    for n in (100, 200, 1000, 10_000):
+        world, side = make_world(n, rng)
+        points = rng.uniform(0.2 * side, 0.8 * side, (16, 2))
+        it = iter(range(10**9))
+
+        def shared(world=world, points=points, it=it):
+            world.cast_rays(points[next(it) % 16], angles, 3.0)
+
+        def spread(world=world, points=points, it=it):
+            p = points[next(it) % 16]
+            origins = p + 0.2 * np.column_stack([np.cos(angles), np.sin(angles)])
+            world.cast_rays(origins, angles, 3.0)
+
+        def clear(world=world, points=points, it=it):
+            world.clearance(points[next(it) % 16])
+
+        results[n] = median_us(shared, repeats)
+        print(f"{n:>6} segments: cast_rays 64 rays/one origin {results[n]:7.1f} us | "
+              f"64 origins {median_us(spread, repeats // 3):7.1f} us | "
+              f"clearance {median_us(clear, repeats):6.1f} us")
+    ratio = results[10_000] / results[100]
+    ok = results[200] <= TARGET_200_US and ratio <= TARGET_RATIO
+    print(f"200 segments: {results[200]:.1f} us (target <= {TARGET_200_US:.0f} us); "
+          f"10k / 100 cost ratio: {ratio:.2f} (target <= {TARGET_RATIO:.1f})"
+          f" -> {'OK' if ok else 'MISSED'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

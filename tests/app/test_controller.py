@@ -1,0 +1,176 @@
+"""SessionController: run control, pacing, parameters, errors (real Simulation underneath)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from app.controller import ControllerError, SessionController
+from app.resources import scenario_path
+from sim.scenario import load_scenario
+
+
+class FakeClock:
+    """A clock the test advances by hand (no sleeping)."""
+
+    def __init__(self) -> None:
+        self.now_s = 100.0
+
+    def __call__(self) -> float:
+        return self.now_s
+
+
+@pytest.fixture
+def controller(qtbot):
+    clock = FakeClock()
+    c = SessionController(clock=clock)
+    c.clock = clock
+    c.load_scenario(load_scenario(scenario_path("fig11_obstacle")))
+    yield c
+    c.shutdown()
+
+
+def test_step_emits_the_record_and_moves_the_robot(controller, qtbot):
+    start = controller.scenario.start
+    with qtbot.waitSignal(controller.sigStep, timeout=1000) as blocker:
+        first = controller.step()
+    assert blocker.args[0] is first
+    assert first.index == 0
+    assert controller.state == "paused"
+    for _ in range(19):
+        record = controller.step()
+    assert record.index == 19
+    assert record.time_s == pytest.approx(19 * controller.scenario.sim.control_dt_s)
+    moved = math.hypot(record.true_pose.x_m - start.x_m, record.true_pose.y_m - start.y_m)
+    assert moved > 0.1  # 2 s of driving toward the goal
+    assert len(controller.timeline) == 20
+
+
+def test_reset_clears_the_timeline_and_returns_to_idle(controller, qtbot):
+    for _ in range(5):
+        controller.step()
+    with qtbot.waitSignal(controller.sigReset, timeout=1000) as blocker:
+        controller.reset()
+    assert blocker.args[0] is controller.scenario
+    assert controller.state == "idle"
+    assert len(controller.timeline) == 0
+    assert controller.step().index == 0
+
+
+def test_same_seed_same_run_other_seed_other_run(controller):
+    poses = []
+    for seed in (3, 3, 4):
+        controller.reset(seed=seed)
+        for _ in range(15):
+            record = controller.step()
+        poses.append((record.true_pose.x_m, record.true_pose.y_m))
+    assert poses[0] == poses[1]
+    assert poses[0] != poses[2]
+
+
+def test_pacing_runs_speed_times_real_time_in_one_tick(controller):
+    """At 2x and 0.1 s per step, one real second owes 20 steps; they run in one tick and only
+    the newest is emitted (the views redraw once per frame)."""
+    emitted = []
+    controller.sigStep.connect(emitted.append)
+    controller.set_speed(2.0)
+    controller.run()
+    controller._on_tick()  # first tick starts moving at once: one step
+    assert len(controller.timeline) == 1
+    controller.clock.now_s += 1.0
+    controller._on_tick()
+    assert len(controller.timeline) == 1 + 20
+    assert [r.index for r in emitted] == [0, 20]
+    controller.pause()
+    assert controller.state == "paused"
+
+
+def test_max_speed_stops_at_the_tick_budget(controller):
+    """speed None = as fast as possible: steps until the tick's time budget is used."""
+    calls = {"n": 0}
+
+    def clock() -> float:  # each reading advances 1 ms: the 12 ms budget allows ~12 steps
+        calls["n"] += 1
+        return 100.0 + 0.001 * calls["n"]
+
+    controller._clock = clock
+    controller.set_speed(None)
+    controller.run()
+    controller._on_tick()
+    n = len(controller.timeline)
+    assert 5 <= n <= 13
+    controller.pause()
+
+
+def test_bad_speed_and_seed_are_refused_with_the_field_named(controller):
+    with pytest.raises(ControllerError, match="speed"):
+        controller.set_speed(float("nan"))
+    with pytest.raises(ControllerError, match="speed"):
+        controller.set_speed(-1.0)
+    with pytest.raises(ControllerError, match="seed"):
+        controller.set_seed(-2)
+    assert controller.speed == 1.0 and controller.seed == 0
+
+
+def test_parameters_reach_the_navigator(controller):
+    nav = controller.scenario.nav.replace_in("vfh", threshold=321.0)
+    nav = nav.replace_in("steering", collision_radius_m=1.3)
+    assert controller.set_parameters(nav, controller.scenario.sim)
+    record = controller.step()
+    assert record.telemetry.pod_threshold == pytest.approx(321.0)
+    assert record.telemetry.collision_radius_m == pytest.approx(1.3)
+    assert controller.modified
+
+
+def test_invalid_parameters_are_reported_and_change_nothing(controller, qtbot):
+    bad = controller.scenario.nav.replace_in("vfh", threshold=float("nan"))
+    before = controller.scenario.nav
+    with qtbot.waitSignal(controller.sigError, timeout=1000) as blocker:
+        assert not controller.set_parameters(bad, controller.scenario.sim)
+    assert "threshold" in blocker.args[0]
+    assert controller.scenario.nav is before
+
+
+def test_a_failing_session_step_is_reported_and_pauses(qtbot):
+    class Broken:
+        done = False
+
+        def step(self):
+            raise RuntimeError("sensor model exploded")
+
+        def metrics(self):
+            return None
+
+    c = SessionController(simulation_factory=lambda *a, **k: Broken())
+    c.load_scenario(load_scenario(scenario_path("fig11_obstacle")))
+    with qtbot.waitSignal(c.sigError, timeout=1000) as blocker:
+        assert c.step() is None
+    assert "sensor model exploded" in blocker.args[0]
+    assert c.state == "paused"
+    c.shutdown()
+
+
+def test_bad_weights_file_keeps_the_old_network(controller, qtbot, tmp_path):
+    bad = tmp_path / "weights.npz"
+    bad.write_bytes(b"not a zip file")
+    old = controller.network
+    with qtbot.waitSignal(controller.sigError, timeout=1000) as blocker:
+        assert not controller.load_network(str(bad))
+    assert "weights" in blocker.args[0]
+    assert controller.network is old
+
+
+def test_finished_run_reports_metrics(controller, qtbot):
+    controller.scenario.time_limit_s = 0.5  # 5 steps, then timeout
+    controller.reset()
+    received = []
+    controller.sigMetrics.connect(received.append)
+    for _ in range(10):
+        controller.step()
+    assert controller.state == "finished"
+    assert controller.timeline.last.outcome == "timeout"
+    assert len(controller.timeline) == 5
+    assert received[-1] is controller.last_metrics
+    assert received[-1].success is False
+    assert controller.step() is None  # nothing more to run

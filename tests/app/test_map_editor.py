@@ -1,0 +1,187 @@
+"""Map editor: every tool edits the real scenario, every edit undoes and redoes, the world follows."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from app.map_editor import EditError, rotated, translated
+from sim.scenario import CircleObstacle, PolygonObstacle, WallObstacle
+from sim.world import World
+
+
+@pytest.fixture
+def window(main_window, load_bundled):
+    main_window.load_scenario(load_bundled("fig11_obstacle"))
+    return main_window
+
+
+def world_circles(scenario) -> np.ndarray:
+    return World.from_scenario(scenario).circles
+
+
+def test_add_move_undo_redo_a_circle_changes_the_world_and_back(window):
+    editor, scenario = window.editor, window.controller.scenario
+    n0 = len(scenario.obstacles)
+    circles0 = world_circles(scenario).copy()
+    shapes0 = window.map_view.static_shape_count
+    # Circle tool: press at the centre, release 0.5 m away -> radius 0.5 m.
+    editor.set_tool("circle")
+    assert editor.press(5.0, 7.0)
+    editor.drag(5.3, 7.4)
+    assert editor.release(5.3, 7.4)
+    assert len(scenario.obstacles) == n0 + 1
+    added = scenario.obstacles[-1]
+    assert (added.x_m, added.y_m, added.radius_m) == pytest.approx((5.0, 7.0, 0.5))
+    assert window.map_view.static_shape_count == shapes0 + 1
+    circles1 = world_circles(scenario)
+    assert circles1.shape[0] == circles0.shape[0] + 1
+    assert [5.0, 7.0, 0.5] in np.round(circles1, 9).tolist()
+    # Select tool: drag it by (+1.0, -0.5).
+    editor.set_tool("select")
+    assert editor.press(5.1, 7.1)
+    editor.drag(6.1, 6.6)
+    assert editor.release(6.1, 6.6)
+    moved = scenario.obstacles[-1]
+    assert (moved.x_m, moved.y_m) == pytest.approx((6.0, 6.5))
+    assert [6.0, 6.5, 0.5] in np.round(world_circles(scenario), 9).tolist()
+    # Undo the move, then the add: the world is what it was.
+    editor.undo()
+    assert (scenario.obstacles[-1].x_m, scenario.obstacles[-1].y_m) == pytest.approx((5.0, 7.0))
+    editor.undo()
+    assert len(scenario.obstacles) == n0
+    assert np.array_equal(world_circles(scenario), circles0)
+    assert window.map_view.static_shape_count == shapes0
+    # Redo both.
+    editor.redo()
+    editor.redo()
+    assert (scenario.obstacles[-1].x_m, scenario.obstacles[-1].y_m) == pytest.approx((6.0, 6.5))
+
+
+def test_wall_box_and_polygon_tools(window):
+    editor, scenario = window.editor, window.controller.scenario
+    n0 = len(scenario.obstacles)
+    editor.set_tool("wall")
+    editor.press(2.0, 1.0)
+    editor.release(2.0, 3.0)
+    wall = scenario.obstacles[-1]
+    assert isinstance(wall, WallObstacle)
+    assert (wall.x0_m, wall.y0_m, wall.x1_m, wall.y1_m) == (2.0, 1.0, 2.0, 3.0)
+    editor.set_tool("box")
+    editor.press(6.0, 1.0)
+    editor.release(7.0, 2.5)
+    box = scenario.obstacles[-1]
+    assert isinstance(box, PolygonObstacle)
+    assert box.points == [(6.0, 1.0), (7.0, 1.0), (7.0, 2.5), (6.0, 2.5)]
+    editor.set_tool("polygon")
+    for xy in ((3.0, 6.0), (4.0, 6.0), (3.5, 7.0)):
+        editor.click(*xy)
+    assert editor.click(3.5, 7.0, double=True)
+    tri = scenario.obstacles[-1]
+    assert tri.points == [(3.0, 6.0), (4.0, 6.0), (3.5, 7.0)]
+    assert len(scenario.obstacles) == n0 + 3
+    # A tiny drag creates nothing.
+    editor.set_tool("wall")
+    editor.press(1.0, 1.0)
+    assert not editor.release(1.01, 1.0)
+    assert len(scenario.obstacles) == n0 + 3
+
+
+def test_rotate_a_wall_about_its_midpoint_and_delete_with_undo(window):
+    editor, scenario = window.editor, window.controller.scenario
+    ref = editor.add("obstacles", WallObstacle(1.0, 1.0, 3.0, 1.0, 0.1))
+    editor.rotate(ref, 90.0)
+    wall = scenario.obstacles[ref[1]]
+    # Midpoint (2, 1); +90 deg CCW turns (1, 1)-(3, 1) into (2, 0)-(2, 2).
+    assert (wall.x0_m, wall.y0_m, wall.x1_m, wall.y1_m) == pytest.approx((2.0, 0.0, 2.0, 2.0))
+    editor.delete(ref)
+    assert wall not in scenario.obstacles
+    editor.undo()
+    assert scenario.obstacles[ref[1]] is wall
+
+
+def test_pure_edit_geometry():
+    poly = PolygonObstacle(points=[(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)])
+    assert translated(poly, 1.0, -1.0).points == [(1.0, -1.0), (3.0, -1.0), (3.0, 1.0), (1.0, 1.0)]
+    turned = rotated(poly, math.pi / 2)  # about the centre (1, 1): the square maps onto itself
+    assert np.allclose(turned.points, [(2.0, 0.0), (2.0, 2.0), (0.0, 2.0), (0.0, 0.0)])
+    circle = CircleObstacle(1.0, 2.0, 0.3)
+    assert translated(circle, 0.5, 0.5) == CircleObstacle(1.5, 2.5, 0.3)
+    assert poly.points[0] == (0.0, 0.0)  # edits copy, never mutate
+
+
+def test_traps_humans_paths_gps_start_goal(window):
+    editor, scenario = window.editor, window.controller.scenario
+    editor.set_tool("trap_V")
+    editor.click(5.0, 7.0)
+    assert scenario.traps[-1].kind == "V"
+    assert (scenario.traps[-1].x_m, scenario.traps[-1].y_m) == (5.0, 7.0)
+    segments_with_trap = World.from_scenario(scenario).segments.shape[0]
+    editor.undo()
+    assert World.from_scenario(scenario).segments.shape[0] < segments_with_trap
+    editor.set_tool("human")
+    editor.click(2.0, 7.0)
+    human_ref = ("humans", len(scenario.humans) - 1)
+    assert editor.selection == human_ref
+    editor.set_tool("human_path")
+    editor.click(4.0, 7.0)
+    human = scenario.humans[-1]
+    assert human.path == [(2.0, 7.0), (4.0, 7.0)]
+    assert human.mode == "pingpong"
+    # The human walks its path: after 2 s at 0.5 m/s it is 1 m along.
+    assert human.position_at(2.0) == pytest.approx((3.0, 7.0))
+    editor.set_tool("gps")
+    editor.click(5.0, 1.0)
+    assert (scenario.gps_receivers[-1].x_m, scenario.gps_receivers[-1].y_m) == (5.0, 1.0)
+    # The new receiver reaches the navigator's localisation parameters after the reset.
+    receivers = window.controller.session.nav_params.localization.gps_receivers_m
+    assert receivers[-1][:2] == (5.0, 1.0)
+    # Drag the start marker by (0.5, 0.5); set the goal with its tool.
+    start = scenario.start
+    editor.set_tool("select")
+    assert editor.press(start.x_m, start.y_m)
+    editor.release(start.x_m + 0.5, start.y_m + 0.5)
+    assert (scenario.start.x_m, scenario.start.y_m) == pytest.approx((start.x_m + 0.5, start.y_m + 0.5))
+    editor.set_tool("goal")
+    editor.click(8.0, 2.0)
+    assert scenario.goal == (8.0, 2.0)
+    assert window.controller.session.goal_xy == (8.0, 2.0)
+    editor.undo()
+    assert scenario.goal != (8.0, 2.0)
+
+
+def test_an_edit_resets_the_run_and_editing_is_refused_while_running(window):
+    editor, controller = window.editor, window.controller
+    for _ in range(5):
+        controller.step()
+    assert controller.state == "paused"
+    editor.add("obstacles", CircleObstacle(5.0, 8.0, 0.2))
+    assert controller.state == "idle"
+    assert len(controller.timeline) == 0
+    controller.run()
+    n = len(controller.scenario.obstacles)
+    with pytest.raises(EditError, match="pause or reset"):
+        editor.add("obstacles", CircleObstacle(5.0, 9.0, 0.2))
+    assert len(controller.scenario.obstacles) == n
+    controller.pause()
+
+
+def test_dragging_one_of_many_obstacles_redraws_only_the_dragged_one(window):
+    editor, scenario, view = window.editor, window.controller.scenario, window.map_view
+    for i in range(50):
+        scenario.obstacles.append(CircleObstacle(0.5 + 0.15 * i, 0.5, 0.05))
+    window.controller.notify_scenario_edited()
+    total = view.static_shape_count
+    editor.set_tool("select")
+    target = scenario.obstacles[-1]
+    assert editor.press(target.x_m, target.y_m)
+    assert view.static_shape_count == total - 1  # left out of the batch while dragged
+    editor.drag(target.x_m + 1.0, target.y_m + 1.0)
+    rect = view.drag_item.path().boundingRect()
+    assert rect.center().x() == pytest.approx(target.x_m + 1.0, abs=1e-6)
+    assert rect.center().y() == pytest.approx(target.y_m + 1.0, abs=1e-6)
+    editor.release(target.x_m + 1.0, target.y_m + 1.0)
+    assert view.static_shape_count == total
+    assert view.drag_item.path().isEmpty()

@@ -1,0 +1,136 @@
+"""Simulation engine with the real World and Navigator: determinism, outcomes, records."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nav.types import MotionCommand, Pose2D
+from sim.engine import Simulation, SimulationError, StepRecord
+from sim.params import SimParams
+from sim.scenario import CircleObstacle, Scenario, load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "resources" / "scenarios"
+
+
+def _open_field(**kw) -> Scenario:
+    base = dict(name="open", bounds_m=(0.0, 0.0, 10.0, 10.0),
+                obstacles=[CircleObstacle(6.0, 5.3, 0.4)], start=Pose2D(1.0, 5.0, 0.0),
+                goal=(9.0, 5.0), goal_tolerance_m=0.3, time_limit_s=3.0)
+    base.update(kw)
+    return Scenario(**base).validate()
+
+
+def _trace(sim: Simulation) -> list[tuple]:
+    out = []
+    while not sim.done:
+        r = sim.step()
+        out.append((r.true_pose, r.frame, r.command.left_m_s, r.command.right_m_s))
+    return out
+
+
+def test_same_seed_identical_different_seed_differs():
+    scenario = _open_field()
+    a = _trace(Simulation(scenario, method="vfh", fusion="ekf", seed=5))
+    b = _trace(Simulation(scenario, method="vfh", fusion="ekf", seed=5))
+    c = _trace(Simulation(scenario, method="vfh", fusion="ekf", seed=6))
+    assert len(a) == 30  # 3 s at 10 Hz
+    assert a == b
+    assert [f.sonar_range_m for _, f, _, _ in a] != [f.sonar_range_m for _, f, _, _ in c]
+
+
+def test_reset_with_same_seed_replays_the_run():
+    sim = Simulation(_open_field(), method="vfh", seed=2)
+    first = _trace(sim)
+    sim.reset()
+    assert _trace(sim) == first
+    sim.reset(3)
+    assert sim.seed == 3 and _trace(sim) != first
+
+
+def test_timeout_after_time_limit_steps():
+    sim = Simulation(_open_field(time_limit_s=1.0), method="vfh", seed=0)
+    records = []
+    metrics = sim.run(on_step=records.append)
+    assert len(records) == 10 and metrics.steps == 10
+    assert [r.index for r in records] == list(range(10))
+    assert records[-1].outcome == "timeout" and records[-1].done
+    assert all(r.outcome == "running" for r in records[:-1])
+    assert metrics.outcome == "timeout" and not metrics.success
+    assert records[-1].time_s == pytest.approx(0.9)
+    assert metrics.path_length_m == pytest.approx(sim.robot.path_length_m)
+    assert isinstance(records[0], StepRecord) and records[0].human_positions.shape == (0, 2)
+
+
+def test_success_is_judged_on_the_true_pose():
+    # start 0.2 m from the goal with a 0.3 m tolerance: success at the first observation
+    sim = Simulation(_open_field(start=Pose2D(8.8, 5.0, 0.0)), method="vfh", seed=0)
+    rec = sim.step()
+    assert rec.outcome == "success" and rec.done and rec.time_s == 0.0
+    m = sim.metrics()
+    assert m.success and m.steps == 1 and m.time_s == 0.0
+    assert sim.step() is rec  # done: no further motion
+
+
+class _Forward:
+    """A navigator double that always drives straight ahead (to exercise collisions)."""
+
+    def step(self, frame):
+        return MotionCommand(0.5, 0.5, 0.5, 0.0), None
+
+
+def test_collision_ends_run_only_with_stop_on_collision():
+    wall = _open_field(obstacles=[CircleObstacle(2.5, 5.0, 0.5)], time_limit_s=6.0)
+    sim = Simulation(wall, method="vfh", seed=0)
+    sim.navigator = _Forward()
+    m = sim.run()
+    assert m.outcome == "timeout" and m.collisions == 1
+    # the body never went inside the obstacle, and it did drive up to it
+    pose = sim.robot.true_pose
+    assert math.hypot(pose.x_m - 2.5, pose.y_m - 5.0) >= 0.5 + 0.2
+    assert pose.x_m > 1.7
+    strict = dataclasses.replace(wall, sim=SimParams(stop_on_collision=True))
+    sim = Simulation(strict, method="vfh", seed=0)
+    sim.navigator = _Forward()
+    records = []
+    m = sim.run(on_step=records.append)
+    assert m.outcome == "collision" and not m.success
+    assert records[-1].collided and records[-1].collisions == 1
+    assert m.min_clearance_m == pytest.approx(min(r.clearance_m for r in records) - 0.2)
+    assert m.min_clearance_m >= 0.0
+
+
+def test_bad_seed_and_method_are_clear_errors():
+    with pytest.raises(SimulationError, match="seed"):
+        Simulation(_open_field(), seed=-1)
+    with pytest.raises(SimulationError, match="seed"):
+        Simulation(_open_field(), seed=1.5)
+    with pytest.raises(SimulationError, match="nonsense"):
+        Simulation(_open_field(), method="nonsense")
+    with pytest.raises(SimulationError, match="time_limit_s"):
+        Simulation(_open_field(), method="vfh").run(time_limit_s=math.nan)
+
+
+def test_localization_error_matches_records():
+    sim = Simulation(_open_field(time_limit_s=2.0), method="vfh", fusion="odometry", seed=1)
+    records = []
+    m = sim.run(on_step=records.append)
+    errs = np.array([math.hypot(r.telemetry.pose.x_m - r.true_pose.x_m,
+                                r.telemetry.pose.y_m - r.true_pose.y_m) for r in records])
+    assert m.localization_rms_m == pytest.approx(math.sqrt(np.mean(errs ** 2)))
+    assert m.final_position_error_m == pytest.approx(errs[-1])
+
+
+@pytest.mark.slow
+def test_fig11_paper_reaches_goal_without_collision():
+    path = SCENARIOS / "fig11_obstacle.json"
+    if not path.exists():
+        pytest.skip("fig11_obstacle.json not written yet")
+    scenario = load_scenario(path)
+    m = Simulation(scenario, method="paper", seed=0).run()
+    assert m.outcome == "success", m
+    assert m.collisions == 0
