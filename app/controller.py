@@ -17,7 +17,7 @@ import time
 from collections import deque
 from typing import Any
 
-from PySide6.QtCore import QObject, QTimer, Signal
+from PySide6.QtCore import QObject, Qt, QTimer, Signal
 
 from app.timeline_store import TimelineStore
 
@@ -74,6 +74,7 @@ class SessionController(QObject):
         self.last_metrics: Any = None
         self._timer = QTimer(self)
         self._timer.setInterval(TICK_INTERVAL_MS)
+        self._timer.setTimerType(Qt.TimerType.PreciseTimer)
         self._timer.timeout.connect(self._on_tick)
         self._last_tick_s: float | None = None
         self._owed_steps = 0.0

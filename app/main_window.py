@@ -8,9 +8,11 @@ session, the MapEditor edits the scenario, FileActions does file I/O, each panel
 from __future__ import annotations
 
 import importlib
+import math
+import time
 from typing import Any
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QToolBar, QVBoxLayout, QWidget
 
@@ -53,16 +55,31 @@ def load_panel_classes() -> dict[str, type]:
     return found
 
 
+PANEL_MIN_INTERVAL_S = 0.1  # while running, a panel redraws at most this often
+
+
 class PanelBinding:
     """Binds one panel to the controller: sigStep -> set_step, sigReset -> clear,
-    sigMetrics -> set_metrics. A panel that raises is reported through sigError, not fatal."""
+    sigMetrics -> set_metrics. A panel that raises is reported through sigError, not fatal.
 
-    def __init__(self, name: str, panel: Any, controller: SessionController) -> None:
+    While the run is running, panel redraws are rate-limited to one per `min_interval_s`
+    (the newest record wins; a trailing update shows the last one), so the map keeps its frame
+    rate however many panels are docked. Single steps and scrubbing update at once."""
+
+    def __init__(self, name: str, panel: Any, controller: SessionController,
+                 min_interval_s: float = PANEL_MIN_INTERVAL_S) -> None:
         self.name, self.panel, self.controller = name, panel, controller
         self.last_index: int | None = None  # index of the last record the panel accepted
+        self.min_interval_s = float(min_interval_s)
+        self._last_update_s = -math.inf
+        self._pending: Any = None
+        self._timer = QTimer()
+        self._timer.setSingleShot(True)
+        self._timer.timeout.connect(self._flush)
         self._connections: list[tuple[Any, Any]] = []
         if callable(getattr(panel, "set_step", None)):
             self._connect(controller.sigStep, self.on_step)
+            self._connect(controller.sigRunStateChanged, self._on_state)
         if callable(getattr(panel, "clear", None)):
             self._connect(controller.sigReset, self.on_reset)
         if callable(getattr(panel, "set_metrics", None)):
@@ -73,6 +90,28 @@ class PanelBinding:
         self._connections.append((signal, slot))
 
     def on_step(self, record: Any) -> None:
+        now = time.perf_counter()
+        if self.controller.running and now - self._last_update_s < self.min_interval_s:
+            self._pending = record
+            if not self._timer.isActive():
+                wait_s = self.min_interval_s - (now - self._last_update_s)
+                self._timer.start(max(1, int(wait_s * 1000)))
+            return
+        self._apply(record)
+
+    def _on_state(self, _state: str) -> None:
+        if not self.controller.running:
+            self._flush()
+
+    def _flush(self) -> None:
+        self._timer.stop()
+        record, self._pending = self._pending, None
+        if record is not None:
+            self._apply(record)
+
+    def _apply(self, record: Any) -> None:
+        self._pending = None
+        self._last_update_s = time.perf_counter()
         try:
             self.panel.set_step(record)
         except Exception as exc:  # a panel bug must not stop the run or the other panels
@@ -81,6 +120,8 @@ class PanelBinding:
         self.last_index = int(record.index)
 
     def on_reset(self, _scenario: Any) -> None:
+        self._timer.stop()
+        self._pending = None
         self.last_index = None
         try:
             self.panel.clear()
@@ -94,6 +135,7 @@ class PanelBinding:
             self.controller.sigError.emit(f"{self.name}: {exc}")
 
     def cleanup(self) -> None:
+        self._timer.stop()
         for signal, slot in self._connections:
             try:
                 signal.disconnect(slot)
@@ -268,6 +310,15 @@ class MainWindow(QMainWindow):
             self.tabifyDockWidget(bottom[0], bottom[1])
         for dock in bottom:
             dock.hide()  # editing tools, opened from the View menu
+        # Give the map most of the width: narrow left column, wider right column.
+        left = [self.docks[n] for n in ("AgpmPanel", "LocalizationPanel", "MetricsPanel")
+                if n in self.docks]
+        right = [self.docks[n] for n in ("HistogramPanel", "NetworkPanel", "SensorsPanel")
+                 if n in self.docks]
+        if left:
+            self.resizeDocks(left, [300] * len(left), Qt.Orientation.Horizontal)
+        if right:
+            self.resizeDocks(right, [560] * len(right), Qt.Orientation.Horizontal)
 
     # -- scenario ----------------------------------------------------------------------------
     def load_scenario(self, scenario: Any) -> None:

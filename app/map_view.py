@@ -193,6 +193,8 @@ class MapView(pg.PlotWidget):
         plot.setLabel("bottom", "x", units="m")
         plot.setLabel("left", "y", units="m")
         plot.showGrid(x=True, y=True, alpha=0.15)
+        # The map never auto-ranges: live data changing every frame would re-layout the axes.
+        self.view_box.disableAutoRange()
         self.scenario: Any = None
         self.timeline: Any = None
         self.robot_params: Any = None
@@ -273,8 +275,10 @@ class MapView(pg.PlotWidget):
         self._build_legend()
 
     def _build_legend(self) -> None:
-        legend = self.getPlotItem().addLegend(offset=(10, 10), labelTextSize="8pt")
-        legend.setBrush(pg.mkBrush(255, 255, 255, 200))
+        legend = self.getPlotItem().addLegend(offset=(-5, -5), labelTextSize="7pt",
+                                              colCount=2, verSpacing=-6, labelTextColor="#222")
+        legend.setBrush(pg.mkBrush(255, 255, 255, 210))
+        legend.setPen(pg.mkPen("#999"))
         sample_obstacle = pg.PlotDataItem(pen=pg.mkPen(OBSTACLE_EDGE), fillLevel=0,
                                           fillBrush=pg.mkBrush(OBSTACLE_FILL))
         legend.addItem(sample_obstacle, "obstacles")

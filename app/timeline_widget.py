@@ -25,6 +25,7 @@ class TimelineWidget(QWidget):
         self.slider = QSlider(Qt.Orientation.Horizontal)
         self.slider.setRange(0, 0)
         self.slider.setEnabled(False)
+        self.slider.setMinimumWidth(200)
         self.slider.valueChanged.connect(self._on_value)
         layout.addWidget(self.slider, 1)
         self.label = QLabel("step - / -")
@@ -41,6 +42,7 @@ class TimelineWidget(QWidget):
     def on_reset(self, _scenario: Any = None) -> None:
         self._set_slider(0, 0, 0)
         self.slider.setEnabled(False)
+        self.slider.setMinimumWidth(200)
         self.label.setText("step - / -")
 
     def on_step(self, record: Any) -> None:

@@ -112,7 +112,7 @@ def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") 
                 sim.reset()
             sim.step()
         prof.disable()
-        pstats.Stats(prof).sort_stats("cumulative").print_stats(25)
+        pstats.Stats(prof).sort_stats("tottime").print_stats(25)
 
 
 def sense_cost(n_segments: int, calls: int, repeats: int) -> tuple[float, int]:

@@ -74,9 +74,16 @@ def frame_to_dict(frame: SensorFrame) -> dict[str, Any]:
     }
 
 
+_FRAME_KEYS = ("time_s", "ticks_left", "ticks_right", "sonar_range_m", "ir_range_m", "sonar_valid",
+               "ir_valid", "pir_detected", "compass_heading_rad", "gps_counts")
+
+
 def frame_from_dict(d: Any, where: str) -> SensorFrame:
     if not isinstance(d, dict):
         raise RecordingError(f"{where}: must be an object")
+    for key in _FRAME_KEYS:  # report the first missing field in the documented order
+        if key not in d:
+            raise RecordingError(f"{where}.{key}: missing")
     try:
         gps = d["gps_counts"]
         return SensorFrame(
@@ -90,11 +97,9 @@ def frame_from_dict(d: Any, where: str) -> SensorFrame:
             compass_heading_rad=(None if d["compass_heading_rad"] is None
                                  else float(d["compass_heading_rad"])),
             gps_counts=None if gps is None else tuple(None if c is None else int(c) for c in gps))
-    except KeyError as exc:
-        raise RecordingError(f"{where}.{exc.args[0]}: missing") from None
+    except RecordingError:
+        raise
     except (TypeError, ValueError) as exc:
-        if isinstance(exc, RecordingError):
-            raise
         raise RecordingError(f"{where}: malformed ({exc})") from None
 
 

@@ -76,51 +76,55 @@ class HistogramGrid:
             raise VfhInputError("certainty_max: must be <= 255 for a uint8 grid")
         self.vfh = vfh
         self.robot = robot
-        self.n_cells = vfh.grid_cells
+        self.n_cells = n = vfh.grid_cells
         self.cell_m = vfh.cell_m
         self._half_window = vfh.window_cells // 2
-        n = self.n_cells
-        self._grid = np.zeros((n, n), dtype=np.uint8)
+        # Stored as int16 so one update's increments and decrements can be summed in place
+        # before clamping; every value is in 0..certainty_max, handed out as uint8.
+        self._grid = np.zeros((n, n), dtype=np.int16)
         self._flat = self._grid.reshape(-1)  # a view: writes go to the grid
-        self._delta = np.zeros(n * n, dtype=np.int32)  # per-update scratch, zero between calls
         self._origin = np.zeros(2, dtype=np.int64)  # world cell index (ix, iy) of grid[0, 0]
         reach_cells = math.ceil((robot.sensor_offset_m + max(robot.sonar_max_range_m,
                                                              robot.ir_max_range_m)) / self.cell_m)
         # Scroll a window's width before the edge (or the sensor reach if longer), but never so
         # much that the robot cannot sit inside: rays beyond the grid are clipped, not wrapped.
         self.margin_cells = min(max(vfh.window_cells, reach_cells + 1), n // 2 - 1)
+        self._rays_inside = self.margin_cells >= reach_cells + 1
 
-        # Per-sensor tables, sonar first then IR: axis angle, max range, HIMM weights.
+        # Per-sensor tables, sonar first then IR.
         axes_rad = np.array(tuple(robot.sonar_angles_rad) + tuple(robot.ir_angles_rad))
         # cos(heading + axes2) gives (cos, sin) of every sensor axis in one call, (2, 16)
         self._axes2_rad = np.stack([axes_rad, axes_rad - math.pi / 2.0])
         self._max_range_m = np.array([robot.sonar_max_range_m] * 8 + [robot.ir_max_range_m] * 8)
-        self._increment = np.array([vfh.sonar_increment] * 8 + [vfh.ir_increment] * 8,
-                                   dtype=np.int32)
-        max_range = float(self._max_range_m.max())
-        steps_m = np.arange(0.0, max_range + 1e-12, self.cell_m / 2.0)
-        self._steps_m = steps_m  # (S,) sample distances along every axis
-        self._steps_cells = steps_m / self.cell_m
+        self._half_max_m = self._max_range_m / 2.0
         # No echo: decrement up to and including the maximum range of that sensor.
         self._no_echo_limit_m = self._max_range_m + 1e-9
-        decrement = np.array([vfh.sonar_decrement] * 8 + [vfh.ir_decrement] * 8, dtype=np.int32)
-        self._neg_decrement_flat = np.repeat(-decrement, steps_m.size)  # (16 * S,)
-        # Scratch reused by every update: the first sample of a ray is always a new cell.
-        self._new_cell = np.ones((16, steps_m.size), dtype=bool)
+        increment = np.array([vfh.sonar_increment] * 8 + [vfh.ir_increment] * 8, dtype=np.int16)
+        decrement = np.array([vfh.sonar_decrement] * 8 + [vfh.ir_decrement] * 8, dtype=np.int16)
+        steps_m = np.arange(0.0, float(self._max_range_m.max()) + 1e-12, self.cell_m / 2.0)
+        n_steps = steps_m.size
+        self._steps_m = steps_m  # (S,) sample distances along every axis
+        # Distances [cells] of the samples of each ray; column S is the echo (set per update).
+        self._samples_cells = np.tile(np.append(steps_m, 0.0) / self.cell_m, (16, 1))  # (16,S+1)
+        # HIMM weight of each (sensor, sample): -decrement along the ray, +increment at the echo.
+        weights = np.repeat(-decrement[:, None], n_steps + 1, axis=1)
+        weights[:, n_steps] = increment
+        self._weights_flat = weights.ravel()
+        # Per-update mask scratch, (16, S+1).
+        self._take = np.ones((16, n_steps + 1), dtype=bool)
+        self._scratch = np.empty((16, n_steps), dtype=bool)
+        self._behind_cells = -float(reach_cells + 2)  # see update: the no-echo echo column
         # Positions are shifted by this many cells before truncating to int, so truncation is
-        # floor (valid while rays stay within _BIAS cells outside the grid, which they do).
+        # floor (rays never reach this far outside the grid).
         self._bias_cells = float(reach_cells + n)
         self._bias_flat = int(self._bias_cells) * (n + 1)
-        self._rays_inside = self.margin_cells >= reach_cells + 1
         self.reset((0.0, 0.0))
 
     # ----------------------------------------------------------------- geometry helpers
     @property
     def grid(self) -> np.ndarray:
-        """(grid_cells, grid_cells) uint8 certainty values, read-only view [row = y, col = x]."""
-        view = self._grid.view()
-        view.flags.writeable = False
-        return view
+        """(grid_cells, grid_cells) uint8 copy of the certainty values [row = y, col = x]."""
+        return self._grid.astype(np.uint8)
 
     @property
     def origin_cell(self) -> tuple[int, int]:
@@ -180,21 +184,28 @@ class HistogramGrid:
         sonar_range_m / ir_range_m: 8 floats each, ordered as RobotParams.*_angles_rad (right to
         left); math.inf = no echo. sonar_valid / ir_valid: 8 flags; False entries are skipped.
         """
-        _check_finite("pose", pose.x_m, pose.y_m, pose.heading_rad)
+        try:
+            pose_ok = math.isfinite(pose.x_m + pose.y_m + pose.heading_rad)  # NaN/inf propagate
+        except TypeError:
+            pose_ok = False
+        if not pose_ok:
+            raise VfhInputError(f"pose: x_m, y_m and heading_rad must be finite, got {pose!r}")
         for name, values in (("sonar_range_m", sonar_range_m), ("ir_range_m", ir_range_m),
                              ("sonar_valid", sonar_valid), ("ir_valid", ir_valid)):
             if not hasattr(values, "__len__") or len(values) != 8:
                 raise VfhInputError(f"{name}: must list 8 values, got {values!r}")
         try:
             ranges = np.array((*sonar_range_m, *ir_range_m), dtype=float)  # (16,)
-            valid = np.array((*sonar_valid, *ir_valid), dtype=bool)
+            if not (all(sonar_valid) and all(ir_valid)):
+                ranges[~np.array((*sonar_valid, *ir_valid), dtype=bool)] = math.nan
         except (TypeError, ValueError):
             raise VfhInputError("sonar_range_m / ir_range_m: must be numbers, "
                                 "*_valid: must be flags") from None
-        usable = valid & (ranges >= 0.0)  # NaN compares False: skipped
-        hit = usable & (ranges <= self._max_range_m)  # inf and beyond-max ranges: no echo
-        # Decrement samples strictly before this distance; -1 disables an unusable sensor.
-        limit_m = np.where(hit, ranges, np.where(usable, self._no_echo_limit_m, -1.0))
+        # NaN, negative and flagged-invalid ranges become -1: no sample lies before them.
+        ranges = np.where(ranges >= 0.0, ranges, -1.0)
+        hit = np.abs(ranges - self._half_max_m) <= self._half_max_m  # 0 <= r <= max range
+        # Decrement samples strictly before this distance (inf and beyond max: no echo).
+        limit_m = np.where(ranges > self._max_range_m, self._no_echo_limit_m, ranges)
         self._ensure_inner(pose.x_m, pose.y_m)
 
         n = self.n_cells
@@ -205,30 +216,36 @@ class HistogramGrid:
                           (pose.y_m * inv_cell + bias - float(self._origin[1]),)))
         # Sensor positions in biased fractional local-grid cells (x, y), (2, 16)
         sensors = dirs * (self.robot.sensor_offset_m * inv_cell) + start
-        cells = (sensors[:, :, None] + dirs[:, :, None] * self._steps_cells).astype(np.intp)
-        flat = cells[1] * n + cells[0]  # (16, S), biased by _bias_flat
-        hit_cells = (sensors + dirs * (np.where(hit, ranges, 0.0) * inv_cell)).astype(np.intp)
-        hit_flat = np.where(hit, hit_cells[1] * n + hit_cells[0], -1)  # (16,) biased
-        # A ray's cells are monotone along it, so repeats of a cell are consecutive samples.
-        new_cell = self._new_cell
-        np.not_equal(flat[:, 1:], flat[:, :-1], out=new_cell[:, 1:])
-        dec_mask = (self._steps_m < limit_m[:, None]) & new_cell & (flat != hit_flat[:, None])
+        samples = self._samples_cells
+        n_steps = self._steps_m.size
+        # The echo column: the echo distance, or (no echo) a point behind the sensor in no
+        # cell of the ray, so the comparison below excludes nothing from a ray without echo.
+        samples[:, n_steps] = np.where(hit, ranges * inv_cell, self._behind_cells)
+        cells = (sensors[:, :, None] + dirs[:, :, None] * samples).astype(np.intp)
+        flat = cells[1] * n + cells[0]  # (16, S+1), biased by _bias_flat
+        # A ray's cells are monotone along it, so repeats of a cell are consecutive samples;
+        # the echo column is taken when it is a hit, the samples before it when they lie before
+        # the echo distance and outside the echo's cell. Strided in-place ops into scratch
+        # buffers are about twice as fast here as allocating temporaries.
+        take, scratch = self._take, self._scratch
+        along = take[:, :n_steps]
+        take[:, 0] = True  # the first sample of a ray is always a new cell
+        np.not_equal(flat[:, 1:n_steps], flat[:, :n_steps - 1], out=take[:, 1:n_steps])
+        take[:, n_steps] = hit
+        np.less(self._steps_m, limit_m[:, None], out=scratch)
+        along &= scratch
+        np.not_equal(flat[:, :n_steps], flat[:, n_steps:], out=scratch)
+        along &= scratch
         if not self._rays_inside:
             b = int(self._bias_cells)
-            dec_mask &= ((cells >= b) & (cells < b + n)).all(axis=0)
-            hit &= ((hit_cells >= b) & (hit_cells < b + n)).all(axis=0)
-        chosen = np.flatnonzero(dec_mask)
-        dec_idx = flat.take(chosen) - self._bias_flat
-        hit_idx = hit_flat[hit] - self._bias_flat
-        delta = self._delta
-        np.add.at(delta, dec_idx, self._neg_decrement_flat.take(chosen))
-        np.add.at(delta, hit_idx, self._increment[hit])
-        idx = np.concatenate((dec_idx, hit_idx))
-        values = self._flat.take(idx) + delta.take(idx)
+            take &= ((cells >= b) & (cells < b + n)).all(axis=0)
+        chosen = take.reshape(-1).nonzero()[0]  # (np.flatnonzero adds two wrapper calls)
+        idx = flat.take(chosen) - self._bias_flat
+        np.add.at(self._flat, idx, self._weights_flat.take(chosen))
+        values = self._flat.take(idx)
         np.maximum(values, 0, out=values)  # (np.clip has a much higher call overhead)
         np.minimum(values, self.vfh.certainty_max, out=values)
         self._flat[idx] = values
-        delta[idx] = 0
 
     def window(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
         """Active window around the cell holding (x_m, y_m) (the VCP).
@@ -243,7 +260,7 @@ class HistogramGrid:
         h = self._half_window
         col = ix - int(self._origin[0])
         row = iy - int(self._origin[1])
-        cells = self._grid[row - h:row + h + 1, col - h:col + h + 1].copy()
+        cells = self._grid[row - h:row + h + 1, col - h:col + h + 1].astype(np.uint8)
         return cells, ((ix - h) * self.cell_m, (iy - h) * self.cell_m)
 
 
@@ -313,6 +330,8 @@ class PolarHistogram:
         self._by_d_m = self.d_m.ravel()[order]
         self._by_d_beta = self.beta_rad.ravel()[order]
         self._by_d_weight = self._weight_flat[order]
+        self._inside_count: dict[float, int] = {}  # radius -> number of cells inside (a cache)
+        self._no_nearest = np.full(4 * N_WEDGES + 1, math.inf)  # + 1: u may round up to 4 pi
 
     @staticmethod
     def _smoothing_matrix(vfh: VfhParams) -> np.ndarray:
@@ -388,9 +407,16 @@ class PolarHistogram:
         left). Cells count when nearer than radius_m + VfhParams.collision_margin_m to the VCP.
         """
         array = self._check_window(window)
-        _check_finite("heading_rad / radius_m", heading_rad, radius_m)
+        if not math.isfinite(heading_rad + radius_m):
+            raise VfhInputError(f"heading_rad / radius_m: must be finite, got "
+                                f"{heading_rad!r} / {radius_m!r}")
         radius = radius_m + self.vfh.collision_margin_m
-        count = int(np.searchsorted(self._by_d_m, radius, side="right"))
+        count = self._inside_count.get(radius)
+        if count is None:
+            count = int(np.searchsorted(self._by_d_m, radius, side="right"))
+            if len(self._inside_count) > 64:  # radii vary continuously: keep the cache small
+                self._inside_count.clear()
+            self._inside_count[radius] = count
         c = array.ravel().take(self._by_d_index[:count])
         # u = beta - heading + pi lies in [0, 4 pi) for heading in [-pi, pi): 32 bins of 22.5
         # deg, folded modulo 16; bins 4..11 are the front wedges 0..7 (relative -90..+90 deg).
@@ -401,8 +427,8 @@ class PolarHistogram:
         m = self._squared(c) * self._by_d_weight[:count]
         density32 = np.bincount(bins, weights=m, minlength=4 * N_WEDGES + 1)
         density = density32[4:4 + N_WEDGES] + density32[20:20 + N_WEDGES]
-        occupied = np.flatnonzero(c)
-        nearest32 = np.full(4 * N_WEDGES + 1, math.inf)  # + 1: u may round up to 4 pi
+        occupied = c.nonzero()[0]
+        nearest32 = self._no_nearest.copy()
         np.minimum.at(nearest32, bins.take(occupied), self._by_d_m.take(occupied))
         nearest = np.minimum(nearest32[4:4 + N_WEDGES], nearest32[20:20 + N_WEDGES])
         threshold = self.wedge_threshold(radius)

@@ -281,6 +281,8 @@ def _batch_parser() -> _Parser:
     p.add_argument("--workers", help="worker processes (default: CPU count; 1 = serial)")
     p.add_argument("--scheduler", help="Dask scheduler address tcp://host:port "
                                        "(needs the 'cluster' extra)")
+    p.add_argument("--scheduler-timeout", default="10",
+                   help="seconds to wait for the Dask scheduler (default 10)")
     p.add_argument("--out", default="results.csv", help="CSV of all runs (default results.csv)")
     p.add_argument("--summary", action="store_true", help="print the per-method summary")
     p.add_argument("--time-limit", help="override every scenario's time limit [s]")
@@ -289,7 +291,7 @@ def _batch_parser() -> _Parser:
     return p
 
 
-def _dask_executor(address: str):
+def _dask_executor(address: str, timeout_s: float):
     """A concurrent.futures.Executor on a Dask cluster (imported lazily: optional extra)."""
     try:
         from dask.distributed import Client
@@ -297,7 +299,7 @@ def _dask_executor(address: str):
         raise CliError("--scheduler: dask.distributed is not installed; install the "
                        "'cluster' extra: pip install 'fusionnav[cluster]'") from None
     try:
-        client = Client(address, timeout=10)
+        client = Client(address, timeout=timeout_s)
     except (OSError, TimeoutError, ValueError) as exc:
         raise CliError(f"--scheduler: cannot connect to {address}: {_one_line(exc)}") from None
     return client, client.get_executor()
@@ -337,6 +339,7 @@ def batch_main(argv: Sequence[str] | None = None, executor=None) -> int:
                                f"got {args.workers!r}") from None
             if workers < 1:
                 raise CliError(f"--workers: expected an integer >= 1, got {args.workers!r}")
+        connect_s = parse_positive(args.scheduler_timeout, "--scheduler-timeout")
         tasks = expand_sources(args.sources)
         for task in dict.fromkeys(tasks):  # check every world once, here, not in the workers
             load_task(task, radius)
@@ -356,12 +359,14 @@ def batch_main(argv: Sequence[str] | None = None, executor=None) -> int:
     try:
         if executor is None and args.scheduler:
             try:
-                client, executor = _dask_executor(args.scheduler)
+                client, executor = _dask_executor(args.scheduler, connect_s)
             except CliError as exc:
                 print(f"fusionnav batch: error: {_one_line(exc)}", file=sys.stderr)
                 return EXIT_BAD_INPUT
         elif executor is None and workers > 1 and len(jobs) > 1:
             from concurrent.futures import ProcessPoolExecutor
+
+            import sim.engine  # noqa: F401  (forked workers inherit the imported navigator)
 
             owned = executor = ProcessPoolExecutor(max_workers=min(workers, len(jobs)))
         rows = run_batch(jobs, executor, progress)

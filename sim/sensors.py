@@ -123,10 +123,9 @@ class RangeSensors:
     def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """World-frame ray origins (N, 2) and angles (N,), sonar rays first (cone by cone), then IR."""
         c, s = math.cos(heading_rad), math.sin(heading_rad)
-        mx, my = self._mount_xy[:, 0], self._mount_xy[:, 1]
-        origins = np.empty_like(self._mount_xy)
-        origins[:, 0] = x_m + c * mx - s * my
-        origins[:, 1] = y_m + s * mx + c * my
+        # row [mx, my] @ [[c, s], [-s, c]] = body -> world rotation of each mount point
+        origins = self._mount_xy @ np.array(((c, s), (-s, c)))
+        origins += (x_m, y_m)
         return origins, self._ray_rel_rad + heading_rad
 
     def read(self, world: RayWorld, x_m: float, y_m: float, heading_rad: float,
@@ -145,7 +144,9 @@ class RangeSensors:
             lost = (np.abs(inc) > self._specular_rad) & (
                 self.rng.random(inc.size) < self.sim.sonar_specular_miss_prob)
             cone = np.where(lost.reshape(cone.shape), math.inf, cone)
-        true_m = np.concatenate([cone.min(axis=1), dist[self._n_sonar_rays:]])
+        true_m = np.empty(self.n_sonar + self.n_ir)
+        cone.min(axis=1, out=true_m[: self.n_sonar])
+        true_m[self.n_sonar:] = dist[self._n_sonar_rays:]
         noise = self.rng.standard_normal(true_m.size)
         # one vectorised pass over sonar and IR together (per-sensor sigma, rel, limits)
         finite = np.isfinite(true_m)

@@ -54,6 +54,16 @@ def polar_radius(values: np.ndarray) -> np.ndarray:
     return np.sqrt(np.clip(np.asarray(values, dtype=float), 0.0, None))
 
 
+def nice_ceiling(value: float) -> float:
+    """Smallest 1, 2 or 5 x 10^k that is >= value (value > 0)."""
+    exponent = math.floor(math.log10(value))
+    for mantissa in (1.0, 2.0, 5.0, 10.0):
+        candidate = mantissa * 10.0**exponent
+        if candidate >= value * (1 - 1e-12):
+            return candidate
+    return 10.0 ** (exponent + 1)
+
+
 def _closed_polar(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """x, y (n+1,) of a closed polar curve through sector centres at radius polar_radius."""
     angles = np.radians(sector_centres_deg(values.size))
@@ -221,32 +231,43 @@ class HistogramPanel(QWidget):
         n = pod.size
         alpha = 360.0 / n
         centres = sector_centres_deg(n)
+        # The scale moves in 1-2-5 steps, so axes and rings stay still from step to step and
+        # are redrawn only when the scale really changes.
+        scale = nice_ceiling(top)
+        if self._cache.changed("scale", (scale, threshold, n)):
+            self._draw_scale(scale, threshold)
         # Chart: raw values.
         self.pod_curve.setData(centres, pod)
         self.spod_curve.setData(centres, spod)
         self.pod_bars.setOpts(x=centres, height=np.nan_to_num(pod), width=alpha * 0.8)
-        self.occupied_bars.setOpts(x=centres, height=np.where(binary, top * 1.1, 0.0),
-                                   width=alpha)
-        self.threshold_line.setValue(threshold)
-        self.chart.setYRange(0.0, top * 1.1, padding=0.02)
+        if self._cache.changed("binary", binary):
+            self.occupied_bars.setOpts(x=centres, height=np.where(binary, scale * 1.1, 0.0),
+                                       width=alpha)
+            path = QPainterPath()
+            for k in np.flatnonzero(binary):
+                _wedge(path, 0.0, self.outer_radius, math.radians(k * alpha),
+                       math.radians((k + 1) * alpha), n=3)
+            self.occupied_polar.setPath(path)
         # Polar view: radius = sqrt(density).
-        self.outer_radius = float(polar_radius(np.array(top)))
         self.pod_polar.setData(*_closed_polar(pod))
         self.spod_polar.setData(*_closed_polar(spod))
+
+    def _draw_scale(self, scale: float, threshold: float) -> None:
+        """Rings, threshold marks and view ranges for a density scale (the chart's top)."""
+        self._cache.changed("binary", None)  # occupied wedges depend on the outer radius
+        self.outer_radius = float(polar_radius(np.array(scale)))
+        self.threshold_line.setValue(threshold)
+        self.chart.setYRange(0.0, scale * 1.1, padding=0.02)
         circle = np.linspace(0.0, 2.0 * math.pi, 121)
         r_thr = float(polar_radius(np.array(threshold)))
         self.threshold_circle.setData(r_thr * np.cos(circle), r_thr * np.sin(circle))
-        for ring, label, fraction in zip(self._rings, self._ring_labels, (1 / 3, 2 / 3, 1.0),
+        for ring, label, fraction in zip(self._rings, self._ring_labels, (0.25, 0.5, 1.0),
                                          strict=True):
-            r = self.outer_radius * fraction
+            value = scale * fraction  # ring at sqrt(value): labelled with the density it marks
+            r = float(polar_radius(np.array(value)))
             ring.setData(r * np.cos(circle), r * np.sin(circle))
-            label.setText(f"{r * r:.3g}")
+            label.setText(f"{value:g}")
             label.setPos(r * math.cos(math.radians(100)), r * math.sin(math.radians(100)))
-        path = QPainterPath()
-        for k in np.flatnonzero(binary):
-            _wedge(path, 0.0, self.outer_radius, math.radians(k * alpha),
-                   math.radians((k + 1) * alpha), n=3)
-        self.occupied_polar.setPath(path)
         extent = self.outer_radius * (_RAY_EXTENT + 0.05)
         self.polar.setRange(xRange=(-extent, extent), yRange=(-extent, extent), padding=0.0)
 

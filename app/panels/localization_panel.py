@@ -34,6 +34,7 @@ class Series:
         self._t = np.empty(256)
         self._v = np.empty(256)
         self.n = 0
+        self.version = 0  # bumped on every change, so views redraw only changed series
 
     def append(self, t: float, v: float) -> None:
         if self.n == self._t.size:
@@ -42,6 +43,7 @@ class Series:
         self._t[self.n] = t
         self._v[self.n] = v
         self.n += 1
+        self.version += 1
         if self.n > self.max_points:
             # Thin the older half by two: recent history keeps full resolution.
             half = self.n // 2
@@ -61,6 +63,7 @@ class Series:
 
     def clear(self) -> None:
         self.n = 0
+        self.version += 1
 
 
 class LocalizationPanel(QWidget):
@@ -69,6 +72,7 @@ class LocalizationPanel(QWidget):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self._last_index: int | None = None
+        self._drawn: dict[int, int] = {}  # id(curve) -> Series.version last drawn
         self.has_truth: bool | None = None
         self.fused_error = Series()  # [m]
         self.dr_error = Series()  # [m]
@@ -92,6 +96,11 @@ class LocalizationPanel(QWidget):
                                                           name="fused − truth")
         self.dr_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_DR, width=1.5),
                                                        name="dead reckoning − truth")
+        for curve in (self.fused_curve, self.dr_curve, self.fused_heading_curve,
+                      self.dr_heading_curve):
+            # Long runs: draw only the visible part, decimated to the pixel width.
+            curve.setClipToView(True)
+            curve.setDownsampling(auto=True, method="peak")
         self.cursors = [pg.InfiniteLine(angle=90, pen=pg.mkPen((230, 230, 230), width=1,
                                                                style=pg.QtCore.Qt.PenStyle.DashLine))
                         for _ in range(2)]
@@ -201,11 +210,14 @@ class LocalizationPanel(QWidget):
         self.notice.setVisible(not truth)
 
     def _redraw(self) -> None:
+        """setData only for the series that changed since the last redraw."""
         for curve, series in ((self.fused_curve, self.fused_error), (self.dr_curve, self.dr_error),
                               (self.gps_curve, self.gps_error),
                               (self.fused_heading_curve, self.fused_heading_error),
                               (self.dr_heading_curve, self.dr_heading_error)):
-            curve.setData(series.t, series.v)
+            if self._drawn.get(id(curve)) != series.version:
+                curve.setData(series.t, series.v)
+                self._drawn[id(curve)] = series.version
 
     def _readout(self, record: Any) -> str:
         tel = record.telemetry

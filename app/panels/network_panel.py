@@ -21,7 +21,7 @@ from nav.params import NetworkParams
 LAYER_SIZES = (10, 5, 8)
 LAYER_X = (0.0, 1.0, 2.0)
 INPUT_LABELS = (*(f"S{i} {-78.75 + 22.5 * i:+.1f}°" for i in range(8)), "PIR R", "PIR L")
-_NODE_SIZE = 22
+_NODE_SIZE = 28
 _COLORMAP = pg.colormap.get("viridis")
 _POSITIVE = (70, 140, 255)
 _NEGATIVE = (235, 70, 70)
@@ -71,8 +71,8 @@ class NetworkPanel(QWidget):
         self.output_labels = self._texts(2, [signed_deg_text(c) for c in self._corrections_deg],
                                          anchor=(0, 0.5), dx=0.12)
         self.activation_texts = [
-            self._texts(layer, [""] * LAYER_SIZES[layer], anchor=(0.5, 1.75), dx=0.0,
-                        color=(180, 180, 180), size=7) for layer in range(3)]
+            self._texts(layer, [""] * LAYER_SIZES[layer], anchor=(0.5, 0.5), dx=0.0,
+                        color=(255, 255, 255), size=6) for layer in range(3)]
 
         self.choice_label = QLabel("no step yet")
         self.choice_label.setWordWrap(True)
@@ -143,6 +143,8 @@ class NetworkPanel(QWidget):
             if self._cache.changed(f"layer{index}", values):
                 self.layers[index].setBrush([pg.mkBrush(activation_color(v)) for v in values])
                 for text, value in zip(self.activation_texts[index], values, strict=True):
+                    # Values sit inside the node: dark text on the bright end of the map.
+                    text.setColor((0, 0, 0) if value > 0.6 else (255, 255, 255))
                     text.setText(f"{value:.2f}")
         choice = int(tel.nn_choice)
         correction = float(tel.correction_rad)

@@ -22,7 +22,6 @@ from app.panels._common import (
     ChangeCache,
     fmt_float,
     fmt_xy,
-    make_plot,
 )
 from nav.params import RobotParams
 

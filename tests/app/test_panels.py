@@ -121,6 +121,9 @@ def test_histogram_curves_equal_telemetry_arrays(qtbot):
     px, py = panel.pod_polar.getData()
     assert math.hypot(px[12], py[12]) == pytest.approx(40.0)
     assert math.degrees(math.atan2(py[12], px[12])) == pytest.approx(62.5)
+    # Scale: max density 1600 -> 2000; outer ring at sqrt(2000), labelled "2000".
+    assert panel.outer_radius == pytest.approx(math.sqrt(2000.0))
+    assert panel._ring_labels[-1].toPlainText() == "2000"
     tx, ty = panel.threshold_circle.getData()
     assert np.hypot(tx, ty) == pytest.approx(np.full(tx.size, math.sqrt(500.0)))
     # Heading lines: world degrees in 0..360; steer 127.5 deg, target 60 deg.
@@ -149,6 +152,13 @@ def test_histogram_sector_bits_follow_heading_and_clear(qtbot):
     panel.clear()
     assert _n_points(panel.pod_curve) == 0
     assert panel.summary.text() == "no step yet"
+
+
+def test_histogram_scale_steps_1_2_5():
+    from app.panels.histogram_panel import nice_ceiling
+
+    assert [nice_ceiling(v) for v in (1600.0, 500.0, 501.0, 0.03, 7.0, 1.0)] == \
+        pytest.approx([2000.0, 500.0, 1000.0, 0.05, 10.0, 1.0])
 
 
 def test_histogram_rejects_mismatched_arrays(qtbot):
@@ -415,6 +425,11 @@ def test_panels_follow_a_real_simulation(qtbot, trap_run):
                if modes[i] != modes[i - 1]]
     assert changes, "the trap scenario should switch AGPM modes"
     assert [(t.index, t.before, t.after) for t in agpm.transitions] == changes[-500:]
+    traps = [r.telemetry.trap_count for r in trap_run]
+    rises = [trap_run[i].index for i in range(1, len(traps))
+             if traps[i] > traps[i - 1] and modes[i] == modes[i - 1]]
+    assert [t.index for t in agpm.trap_events] == rises
+    assert agpm.trap_count_label.text() == str(traps[-1])
     last = trap_run[-1]
     true, est = last.true_pose, last.telemetry.pose
     assert loc.fused_error.n == len(trap_run)

@@ -10,6 +10,7 @@ import math
 import os
 import queue
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -120,7 +121,7 @@ def test_watchdog_stops_the_motors_when_the_pc_goes_silent(pty_emulator):
         assert emu.stats.watchdog_trips == 0
         statuses: queue.Queue = queue.Queue()
         session.on_status = statuses.put
-        session.navigator = None  # the PC keeps the port but answers nothing (step fails)
+        # The PC keeps the port open but stops answering frames (only STATUS is watched).
         session.link.on_message = lambda m: statuses.put(m) if isinstance(m, p.Status) else None
         assert emu.wait_for(lambda e: e.stats.watchdog_trips == 1, 3.0)
         assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s == (0.0, 0.0), 3.0)
@@ -164,8 +165,6 @@ def test_unplug_detected_within_1s_and_replug_reconnects(pty_emulator):
     try:
         states.wait("connected")
         emu.unplug()
-        import time
-
         t0 = time.perf_counter()
         reason = states.wait("lost", timeout_s=1.0)
         lost.set()

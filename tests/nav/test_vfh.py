@@ -341,3 +341,62 @@ def test_select_valley_rejects_bad_input():
         select_valley(np.zeros(72, dtype=bool), 72, VfhParams())
     with pytest.raises(VfhInputError, match="binary"):
         select_valley(np.zeros(10, dtype=bool), 0, VfhParams())
+
+
+def reference_himm(grid: HistogramGrid, pose: Pose2D, ranges: list[float], valid: list[bool],
+                   vfh: VfhParams, robot: RobotParams) -> dict[tuple[int, int], int]:
+    """Per-reading HIMM written plainly: world cell -> summed change for one update."""
+    change: dict[tuple[int, int], int] = {}
+    axes = list(robot.sonar_angles_rad) + list(robot.ir_angles_rad)
+    for i, (r, ok) in enumerate(zip(ranges, valid, strict=True)):
+        if not ok or not r >= 0.0:
+            continue
+        sonar = i < 8
+        max_r = robot.sonar_max_range_m if sonar else robot.ir_max_range_m
+        inc = vfh.sonar_increment if sonar else vfh.ir_increment
+        dec = vfh.sonar_decrement if sonar else vfh.ir_decrement
+        angle = pose.heading_rad + axes[i]
+        sx = pose.x_m + robot.sensor_offset_m * math.cos(angle)
+        sy = pose.y_m + robot.sensor_offset_m * math.sin(angle)
+        hit = r <= max_r
+        echo = grid.world_cell(sx + r * math.cos(angle), sy + r * math.sin(angle)) if hit else None
+        seen = set()
+        t = 0.0
+        for k in range(10_000):
+            t = k * vfh.cell_m / 2
+            if t > max_r + 1e-9 or (hit and t >= r):
+                break
+            cell = grid.world_cell(sx + t * math.cos(angle), sy + t * math.sin(angle))
+            if cell != echo and cell not in seen:
+                seen.add(cell)
+                change[cell] = change.get(cell, 0) - dec
+        if hit:
+            change[echo] = change.get(echo, 0) + inc
+    return change
+
+
+@pytest.mark.parametrize("grid_cells, spread_m", [(161, 1.0), (66, 0.0)])
+def test_vectorised_update_matches_a_plain_per_reading_himm(grid_cells, spread_m):
+    # 161 cells: rays always inside the grid; 66 cells (+/-3.3 m, robot fixed): rays clipped.
+    vfh, robot = VfhParams(grid_cells=grid_cells), RobotParams()
+    grid = HistogramGrid(vfh, robot)
+    grid.reset((0.05, 0.05))
+    rng = np.random.default_rng(7)
+    expected: dict[tuple[int, int], int] = {}
+    for _ in range(60):
+        xy = 0.05 + rng.uniform(-spread_m, spread_m, 2)
+        pose = Pose2D(float(xy[0]), float(xy[1]), rng.uniform(-math.pi, math.pi))
+        ranges = list(rng.uniform(0.0, 3.5, 16))
+        for i in rng.choice(16, 3, replace=False):
+            ranges[i] = (math.inf, math.nan, -0.5)[int(rng.integers(3))]
+        valid = [bool(v) for v in rng.random(16) > 0.1]
+        for cell, delta in reference_himm(grid, pose, ranges, valid, vfh, robot).items():
+            expected[cell] = min(max(expected.get(cell, 0) + delta, 0), vfh.certainty_max)
+        grid.update(pose, ranges[:8], valid[:8], ranges[8:], valid[8:])
+    ox, oy = grid.origin_cell
+    inside = {c: v for c, v in expected.items()
+              if 0 <= c[0] - ox < grid_cells and 0 <= c[1] - oy < grid_cells}
+    for (ix, iy), value in inside.items():
+        assert grid.grid[iy - oy, ix - ox] == value, (ix, iy)
+    assert np.count_nonzero(grid.grid) == sum(1 for v in inside.values() if v)
+    assert np.count_nonzero(grid.grid) > 50  # the stream really built a map

@@ -1,4 +1,7 @@
-"""Hardware tests: `--robot-port URL` enables the tests marked `robot` (a real robot attached)."""
+"""Suite-wide options: `--robot-port URL` enables the tests marked `robot` (a real robot attached).
+
+It lives at the top of tests/ so the option is known whichever folder pytest starts in.
+"""
 
 from __future__ import annotations
 
@@ -11,8 +14,7 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    # default=None: the option is only registered when pytest starts in (or names) tests/hardware.
-    if config.getoption("--robot-port", default=None):
+    if config.getoption("--robot-port"):
         return
     skip = pytest.mark.skip(reason="needs a real robot: pass --robot-port URL")
     for item in items:
@@ -22,4 +24,4 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
 @pytest.fixture
 def robot_port(request: pytest.FixtureRequest) -> str:
-    return request.config.getoption("--robot-port", default=None)
+    return request.config.getoption("--robot-port")

@@ -1,0 +1,189 @@
+"""GUI benchmarks (offscreen): frames per second with all panels live at 10x, and the redraw
+time of a 1,000-obstacle map while one obstacle is dragged.
+
+    QT_QPA_PLATFORM=offscreen .venv/bin/python -m benchmarks.bench_gui [--quick]
+        [--screenshot docs/screenshot-main-window.png]
+
+Targets (DESIGN.md section 6): >= 30 frames/s at 10x; <= 16 ms per drag redraw. The drag figure
+is compared with the same-run reference of rebuilding the whole obstacle batch on every move.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import sys
+import time
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+import numpy as np  # noqa: E402
+
+
+def _app():
+    import pyqtgraph as pg
+    from PySide6.QtWidgets import QApplication
+
+    app = QApplication.instance() or QApplication([])
+    pg.setConfigOptions(antialias=True)
+    return app
+
+
+def _window():
+    from app.file_actions import ScriptedDialogs
+    from app.main_window import MainWindow
+    from app.resources import default_scenario_path
+    from sim.scenario import load_scenario
+
+    window = MainWindow(dialogs=ScriptedDialogs(), recovery_file=os.devnull + ".fusionnav",
+                        autosave_interval_ms=0)
+    window.resize(1600, 1000)
+    window.load_scenario(load_scenario(default_scenario_path()))
+    window.show()
+    return window
+
+
+def bench_fps(seconds: float) -> tuple[float, float, int]:
+    """Run the default scenario at 10x with every panel docked; count paints of the map.
+
+    Returns (frames per second, median frame interval [ms], steps run)."""
+    from PySide6.QtCore import QEvent, QEventLoop, QObject, QTimer
+
+    app = _app()
+    window = _window()
+    paints: list[float] = []
+
+    class PaintCounter(QObject):
+        def eventFilter(self, obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.Paint:
+                paints.append(time.perf_counter())
+            return False
+
+    counter = PaintCounter()
+    window.map_view.viewport().installEventFilter(counter)
+    app.processEvents()
+    window.controller.set_speed(10.0)
+    window.controller.run()
+    loop = QEventLoop()
+    QTimer.singleShot(int(seconds * 1000), loop.quit)
+    t0 = time.perf_counter()
+    loop.exec()
+    elapsed = time.perf_counter() - t0
+    window.controller.pause()
+    steps = len(window.controller.timeline)
+    paints_in = [t for t in paints if t >= t0]
+    intervals = np.diff(paints_in) * 1000.0
+    window.controller.modified = False
+    window.cleanup()
+    window.close()
+    median_ms = float(np.median(intervals)) if intervals.size else float("inf")
+    return len(paints_in) / elapsed, median_ms, steps
+
+
+def _many_obstacles(n: int, rng: np.random.Generator):
+    from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, WallObstacle
+
+    obstacles = []
+    for i in range(n):
+        x, y = rng.uniform(1.0, 49.0, size=2)
+        kind = i % 3
+        if kind == 0:
+            obstacles.append(CircleObstacle(float(x), float(y), float(rng.uniform(0.05, 0.3))))
+        elif kind == 1:
+            s = float(rng.uniform(0.1, 0.4))
+            obstacles.append(PolygonObstacle(points=[(x, y), (x + s, y), (x + s, y + s), (x, y + s)]))
+        else:
+            obstacles.append(WallObstacle(float(x), float(y), float(x + 0.8), float(y + 0.3), 0.1))
+    return Scenario(name="1000 obstacles", bounds_m=(0.0, 0.0, 50.0, 50.0), obstacles=obstacles,
+                    start=__import__("nav.types", fromlist=["Pose2D"]).Pose2D(0.5, 0.5, 0.0),
+                    goal=(49.5, 49.5))
+
+
+def bench_drag(n_obstacles: int, moves: int) -> tuple[float, float]:
+    """Median ms per drag move (update + synchronous repaint): overlay vs. full rebuild."""
+    from app.controller import SessionController
+    from app.map_editor import MapEditor, translated
+    from app.map_view import MapView, outlines_of, shapes_path
+
+    from PySide6.QtCore import QEvent, QObject
+
+    app = _app()
+    controller = SessionController()
+    controller.scenario = _many_obstacles(n_obstacles, np.random.default_rng(1))
+    view = MapView()
+    view.resize(1000, 800)
+    view.set_scenario(controller.scenario, fit=True)
+    view.show()
+    app.processEvents()
+    paints = []
+
+    class PaintCounter(QObject):
+        def eventFilter(self, obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.Paint:
+                paints.append(1)
+            return False
+
+    counter = PaintCounter()
+    view.viewport().installEventFilter(counter)
+    editor = MapEditor(controller, view)
+    editor.set_tool("select")
+    target = controller.scenario.obstacles[0]
+    viewport = view.viewport()
+    viewport.repaint()
+    assert editor.press(target.x_m, target.y_m)
+    overlay_ms = []
+    for k in range(moves):
+        t0 = time.perf_counter()
+        editor.drag(target.x_m + 0.01 * k, target.y_m + 0.02 * k)
+        viewport.repaint()
+        overlay_ms.append((time.perf_counter() - t0) * 1000.0)
+    if len(paints) < moves:
+        raise RuntimeError(f"drag benchmark: only {len(paints)} paints for {moves} moves")
+    view.end_drag()
+    editor._press_xy = None
+    editor._drag_ref = None
+    # Reference: rebuild the whole batch on every move (what the overlay avoids).
+    rebuild_ms = []
+    shapes = view.static_shapes()
+    for k in range(moves):
+        t0 = time.perf_counter()
+        moved = outlines_of(translated(target, 0.01 * k, 0.02 * k))
+        view.obstacles_item.setPath(shapes_path(shapes[1:] + moved))
+        viewport.repaint()
+        rebuild_ms.append((time.perf_counter() - t0) * 1000.0)
+    view.close()
+    return statistics.median(overlay_ms), statistics.median(rebuild_ms)
+
+
+def save_screenshot(path: str, steps: int = 150) -> None:
+    """The main window mid-run on the default scenario, 1600 x 1000."""
+    app = _app()
+    window = _window()
+    for _ in range(steps):
+        window.controller.step()
+    app.processEvents()
+    window.grab().save(path)
+    window.controller.modified = False
+    window.cleanup()
+    window.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = list(sys.argv[1:] if argv is None else argv)
+    quick = "--quick" in args
+    if "--screenshot" in args:
+        target = args[args.index("--screenshot") + 1]
+        save_screenshot(target)
+        print(f"screenshot written to {target}")
+        return 0
+    fps, frame_ms, steps = bench_fps(2.0 if quick else 5.0)
+    print(f"all panels live at 10x: {fps:.1f} frames/s (median frame {frame_ms:.1f} ms, "
+          f"{steps} steps), target >= 30")
+    overlay, rebuild = bench_drag(1000, 20 if quick else 60)
+    print(f"drag one of 1000 obstacles: median {overlay:.2f} ms per move "
+          f"(reference, rebuild the batch each move: {rebuild:.2f} ms), target <= 16 ms")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
