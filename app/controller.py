@@ -364,9 +364,10 @@ class SessionController(QObject):
         last = self.timeline.last
         n = len(self._rate_samples)
         if n >= 2:
+            # Steps after the first sample, over the time since it: n - 1 intervals.
             span = max(now - self._rate_samples[0][0], 1e-6)
-            rate = n / span
-            rtf = sum(s[2] for s in self._rate_samples) / span
+            rate = (n - 1) / span
+            rtf = sum(s[2] for s in list(self._rate_samples)[1:]) / span
         else:
             rate = 0.0
             rtf = 0.0

@@ -204,6 +204,8 @@ class FileActions(QObject):
             self._error(f"save: {exc}")
             return False
         self.controller.mark_saved()
+        if path.resolve() != self.recovery_file.resolve():
+            self.discard_recovery()  # the work is safe in a real file now
         self.sigMessage.emit(f"saved {path.name}")
         return True
 
@@ -223,6 +225,28 @@ class FileActions(QObject):
             self.sigMessage.emit(f"autosave skipped: {exc}")
             return None
         return target
+
+    def has_recovery(self) -> bool:
+        return self.recovery_file.exists()
+
+    def restore_recovery(self) -> bool:
+        """Open the autosaved recovery copy as an unsaved scenario (it keeps no file path)."""
+        if not self.has_recovery():
+            self._error("restore: there is no recovery copy")
+            return False
+        if not self.maybe_discard():
+            return False
+        from sim.scenario import load_scenario
+
+        try:
+            scenario = load_scenario(self.recovery_file)
+        except ValueError as exc:
+            self._error(f"restore: {exc}")
+            return False
+        self._adopt(scenario, None)
+        self.controller.modified = True  # not saved anywhere yet
+        self.sigMessage.emit("restored the recovery copy: save it to keep it")
+        return True
 
     def discard_recovery(self) -> None:
         try:

@@ -96,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
         window.file_actions.set_current_path(path)
     if error:
         window.show_message(f"error: {error}")
+    elif window.file_actions.has_recovery():
+        window.show_message("an autosaved recovery copy exists: File > Restore recovery copy")
     window.show()
     return int(app.exec())
 

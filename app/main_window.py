@@ -222,6 +222,7 @@ class MainWindow(QMainWindow):
         self._action(file_menu, "&Save", fa.save, QKeySequence.StandardKey.Save)
         self._action(file_menu, "Save &as...", fa.save_as, QKeySequence.StandardKey.SaveAs)
         file_menu.addSeparator()
+        self._action(file_menu, "Restore recovery copy", fa.restore_recovery)
         self._action(file_menu, "Import ROS map...", fa.import_ros_map)
         self._action(file_menu, "Export run as CSV...", fa.export_csv)
         self._action(file_menu, "Export map as PNG...", fa.export_png)
@@ -370,6 +371,7 @@ class MainWindow(QMainWindow):
         if not self.file_actions.maybe_discard():
             event.ignore()
             return
+        self.file_actions.discard_recovery()  # a clean close: nothing to recover
         self.cleanup()
         event.accept()
 

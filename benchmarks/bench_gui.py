@@ -101,11 +101,11 @@ def _many_obstacles(n: int, rng: np.random.Generator):
 
 def bench_drag(n_obstacles: int, moves: int) -> tuple[float, float]:
     """Median ms per drag move (update + synchronous repaint): overlay vs. full rebuild."""
+    from PySide6.QtCore import QEvent, QObject
+
     from app.controller import SessionController
     from app.map_editor import MapEditor, translated
     from app.map_view import MapView, outlines_of, shapes_path
-
-    from PySide6.QtCore import QEvent, QObject
 
     app = _app()
     controller = SessionController()

@@ -53,8 +53,8 @@ def _check_finite(name: str, *values: float) -> None:
 class HistogramGrid:
     """Scrolling histogram grid of HIMM certainty values (paper 2.19; Borenstein & Koren).
 
-    The grid holds `vfh.grid_cells` x `vfh.grid_cells` cells of `vfh.cell_m`, uint8 values in
-    0..certainty_max, indexed [row, col] = [iy - origin_iy, ix - origin_ix] where
+    The grid holds `vfh.grid_cells` x `vfh.grid_cells` cells of `vfh.cell_m`, certainty values in
+    0..certainty_max (handed out as uint8), indexed [row, col] = [iy - origin_iy, ix - origin_ix] where
     (ix, iy) = floor((x, y) / cell_m) are exact integer world cell indices. When the robot (or a
     requested window) comes within `margin_cells` of an edge, the content is shifted so the robot
     is central again and the uncovered part is cleared: obstacles keep their world coordinates and
@@ -96,24 +96,22 @@ class HistogramGrid:
         # cos(heading + axes2) gives (cos, sin) of every sensor axis in one call, (2, 16)
         self._axes2_rad = np.stack([axes_rad, axes_rad - math.pi / 2.0])
         self._max_range_m = np.array([robot.sonar_max_range_m] * 8 + [robot.ir_max_range_m] * 8)
-        self._half_max_m = self._max_range_m / 2.0
-        # No echo: decrement up to and including the maximum range of that sensor.
-        self._no_echo_limit_m = self._max_range_m + 1e-9
-        increment = np.array([vfh.sonar_increment] * 8 + [vfh.ir_increment] * 8, dtype=np.int16)
+        self._max_range_cells = self._max_range_m / self.cell_m
+        self._increment = np.array([vfh.sonar_increment] * 8 + [vfh.ir_increment] * 8,
+                                   dtype=np.int16)
         decrement = np.array([vfh.sonar_decrement] * 8 + [vfh.ir_decrement] * 8, dtype=np.int16)
-        steps_m = np.arange(0.0, float(self._max_range_m.max()) + 1e-12, self.cell_m / 2.0)
-        n_steps = steps_m.size
-        self._steps_m = steps_m  # (S,) sample distances along every axis
-        # Distances [cells] of the samples of each ray; column S is the echo (set per update).
-        self._samples_cells = np.tile(np.append(steps_m, 0.0) / self.cell_m, (16, 1))  # (16,S+1)
-        # HIMM weight of each (sensor, sample): -decrement along the ray, +increment at the echo.
-        weights = np.repeat(-decrement[:, None], n_steps + 1, axis=1)
-        weights[:, n_steps] = increment
-        self._weights_flat = weights.ravel()
-        # Per-update mask scratch, (16, S+1).
-        self._take = np.ones((16, n_steps + 1), dtype=bool)
+        self._neg_decrement = -decrement
+        # Rays are sampled BACKWARD from their far end (the echo, or the maximum range without
+        # echo) every cell_m/2 to the sensor: sample j lies (reach - j/2) cells from the sensor.
+        max_cells = float(self._max_range_cells.max())
+        self._back_cells = np.arange(0.0, max_cells + 1e-9, 0.5)  # (S,)
+        n_steps = self._back_cells.size
+        # HIMM weight of each (sensor, sample): column 0 (the far end) is set per update.
+        self._weights = np.repeat(decrement[:, None], n_steps, axis=1) * -1  # (16, S) int16
+        self._weights_flat = self._weights.reshape(-1)  # a view
+        # Per-update scratch, (16, S).
+        self._take = np.ones((16, n_steps), dtype=bool)
         self._scratch = np.empty((16, n_steps), dtype=bool)
-        self._behind_cells = -float(reach_cells + 2)  # see update: the no-echo echo column
         # Positions are shifted by this many cells before truncating to int, so truncation is
         # floor (rays never reach this far outside the grid).
         self._bias_cells = float(reach_cells + n)
@@ -201,41 +199,35 @@ class HistogramGrid:
         except (TypeError, ValueError):
             raise VfhInputError("sonar_range_m / ir_range_m: must be numbers, "
                                 "*_valid: must be flags") from None
-        # NaN, negative and flagged-invalid ranges become -1: no sample lies before them.
-        ranges = np.where(ranges >= 0.0, ranges, -1.0)
-        hit = np.abs(ranges - self._half_max_m) <= self._half_max_m  # 0 <= r <= max range
-        # Decrement samples strictly before this distance (inf and beyond max: no echo).
-        limit_m = np.where(ranges > self._max_range_m, self._no_echo_limit_m, ranges)
+        inv_cell = 1.0 / self.cell_m
+        ok = ranges >= 0.0  # NaN and flagged-invalid (set to NaN) compare False: skipped
+        ranges_cells = ranges * inv_cell
+        hit = ok & (ranges <= self._max_range_m)  # inf and beyond max: no echo
+        # Far end of each ray [cells]; -1 leaves an unusable sensor without any sample.
+        reach_cells = np.where(hit, ranges_cells, np.where(ok, self._max_range_cells, -1.0))
         self._ensure_inner(pose.x_m, pose.y_m)
 
         n = self.n_cells
-        inv_cell = 1.0 / self.cell_m
         dirs = np.cos(pose.heading_rad + self._axes2_rad)  # (2, 16): rows x, y of each axis
         bias = self._bias_cells + CELL_EPS
         start = np.array(((pose.x_m * inv_cell + bias - float(self._origin[0]),),
                           (pose.y_m * inv_cell + bias - float(self._origin[1]),)))
         # Sensor positions in biased fractional local-grid cells (x, y), (2, 16)
         sensors = dirs * (self.robot.sensor_offset_m * inv_cell) + start
-        samples = self._samples_cells
-        n_steps = self._steps_m.size
-        # The echo column: the echo distance, or (no echo) a point behind the sensor in no
-        # cell of the ray, so the comparison below excludes nothing from a ray without echo.
-        samples[:, n_steps] = np.where(hit, ranges * inv_cell, self._behind_cells)
-        cells = (sensors[:, :, None] + dirs[:, :, None] * samples).astype(np.intp)
-        flat = cells[1] * n + cells[0]  # (16, S+1), biased by _bias_flat
-        # A ray's cells are monotone along it, so repeats of a cell are consecutive samples;
-        # the echo column is taken when it is a hit, the samples before it when they lie before
-        # the echo distance and outside the echo's cell. Strided in-place ops into scratch
-        # buffers are about twice as fast here as allocating temporaries.
+        distance_cells = reach_cells[:, None] - self._back_cells  # (16, S), >= 0 on the ray
+        cells = (sensors[:, :, None] + dirs[:, :, None] * distance_cells).astype(np.intp)
+        flat = cells[1] * n + cells[0]  # (16, S), biased by _bias_flat
+        # Column 0 is the echo (+increment) or, without echo, the last cell in range
+        # (-decrement). Walking back, a sample is taken when its cell differs from the previous
+        # one: each cell once per reading (a ray's cells are monotone along it), and the echo's
+        # own cell never decremented. Samples behind the sensor are dropped. In-place ops into
+        # scratch buffers: about twice as fast here as allocating temporaries.
         take, scratch = self._take, self._scratch
-        along = take[:, :n_steps]
-        take[:, 0] = True  # the first sample of a ray is always a new cell
-        np.not_equal(flat[:, 1:n_steps], flat[:, :n_steps - 1], out=take[:, 1:n_steps])
-        take[:, n_steps] = hit
-        np.less(self._steps_m, limit_m[:, None], out=scratch)
-        along &= scratch
-        np.not_equal(flat[:, :n_steps], flat[:, n_steps:], out=scratch)
-        along &= scratch
+        take[:, 0] = True
+        np.not_equal(flat[:, 1:], flat[:, :-1], out=take[:, 1:])
+        np.greater_equal(distance_cells, -1e-9, out=scratch)
+        take &= scratch
+        self._weights[:, 0] = np.where(hit, self._increment, self._neg_decrement)
         if not self._rays_inside:
             b = int(self._bias_cells)
             take &= ((cells >= b) & (cells < b + n)).all(axis=0)
@@ -349,6 +341,8 @@ class PolarHistogram:
         if c.dtype == np.uint8:
             return self._squares.take(c)
         c = c.astype(float)
+        if not np.isfinite(c).all():
+            raise VfhInputError("window: certainty values must be finite")
         return c * c
 
     def _check_window(self, window: np.ndarray) -> np.ndarray:

@@ -110,6 +110,22 @@ def parse_fusions(text: str | None) -> list[str | None]:
     return names
 
 
+def join_negative_values(argv: Sequence[str], flags: Sequence[str]) -> list[str]:
+    """['--start', '-2.25,3,90'] -> ['--start=-2.25,3,90']: argparse would take a value that
+    starts with '-' (a negative coordinate list) for an option."""
+    out: list[str] = []
+    it = iter(range(len(argv)))
+    for i in it:
+        arg = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if arg in flags and nxt[:1] == "-" and (nxt[1:2].isdigit() or nxt[1:2] == "."):
+            out.append(f"{arg}={nxt}")
+            next(it, None)
+        else:
+            out.append(arg)
+    return out
+
+
 def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
@@ -216,7 +232,7 @@ def run_main(argv: Sequence[str] | None = None) -> int:
     """Entry point of `fusionnav run`; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = _run_parser().parse_args(argv)
+        args = _run_parser().parse_args(join_negative_values(argv, ("--start", "--goal")))
         task = _build_run_task(args)
         seed = _parse_seed(args.seed)
         methods = parse_methods(args.method)

@@ -36,6 +36,8 @@ class StepRecord:
     """One control step. Arrays: human_positions (H, 2) world metres at time_s.
 
     true_pose / clearance_m / human_clearance_m / path_length_m are None for a real robot.
+    time_s is the observation time t_k; end_time_s the clock after the move that followed
+    (t_k for a success, t_k + dt otherwise), which is what RunMetrics.time_s reports.
     clearance_m: distance from the robot CENTRE to the nearest static obstacle at time_s;
     human_clearance_m: the same to the nearest human surface (inf without humans).
     """
@@ -54,6 +56,7 @@ class StepRecord:
     clearance_m: float | None = None
     human_clearance_m: float | None = None
     path_length_m: float | None = None
+    end_time_s: float | None = None  # clock after this step's move (time_s when none followed)
 
 
 class SimulationError(ValueError):
@@ -148,7 +151,8 @@ class Simulation:
             true_pose=pose, frame=frame, command=command, telemetry=telemetry,
             human_positions=humans, collided=collided, collisions=robot.collisions,
             outcome=outcome, done=outcome != "running", clearance_m=float(static_m),
-            human_clearance_m=float(human_m), path_length_m=robot.path_length_m)
+            human_clearance_m=float(human_m), path_length_m=robot.path_length_m,
+            end_time_s=self.time_s)
         self.accumulator.add(record)
         self.last_record = record
         return record

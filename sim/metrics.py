@@ -22,6 +22,8 @@ METRIC_NAMES = ("success", "time_s", "path_length_m", "collisions", "min_clearan
 class RunMetrics:
     """Outcome of one run.
 
+    time_s: simulated time when the run ended (success: when the goal was first observed within
+        tolerance; timeout: the time limit).
     min_clearance_m: smallest distance from the body surface (centre clearance minus robot
         radius) to a static obstacle, sampled at the control rate; inf if none was ever seen.
     min_human_clearance_m: the same to the nearest human's surface; inf without humans.
@@ -79,7 +81,8 @@ class MetricsAccumulator:
 
     def add(self, record) -> None:
         self.steps += 1
-        self.time_s = float(record.time_s)
+        end = getattr(record, "end_time_s", None)
+        self.time_s = float(record.time_s if end is None else end)
         self.collisions = int(record.collisions)
         self.outcome = record.outcome
         tel = record.telemetry

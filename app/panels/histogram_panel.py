@@ -175,8 +175,10 @@ class HistogramPanel(QWidget):
 
     # ----- public API -------------------------------------------------------------------
     def set_step(self, record: Any) -> None:
-        """Show `record.telemetry` (a NavTelemetry)."""
+        """Show `record.telemetry` (a NavTelemetry); a record without telemetry changes nothing."""
         tel = record.telemetry
+        if tel is None:
+            return
         pod = np.asarray(tel.pod, dtype=float)
         spod = np.asarray(tel.spod, dtype=float)
         binary = np.asarray(tel.pod_binary, dtype=bool)

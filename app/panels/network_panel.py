@@ -164,6 +164,15 @@ class NetworkPanel(QWidget):
     def cleanup(self) -> None:
         """Nothing to disconnect: the panel only receives calls."""
 
+    def resizeEvent(self, event: Any) -> None:  # noqa: N802 (Qt override)
+        """Keep nodes from overlapping in a short dock: at most 80 % of the row pitch."""
+        super().resizeEvent(event)
+        pitch_px = self.view.getViewBox().height() / 10.4  # the y range spans 10.4 rows
+        size = float(np.clip(0.8 * pitch_px, 8.0, _NODE_SIZE))
+        for layer in self.layers:
+            layer.setSize(size)
+        self.choice_ring.setSize(size + 10)
+
     def node_colors(self, layer: int) -> list[QColor]:
         """Current fill colours of a layer's nodes (for tests and tooltips)."""
         return [QColor(point.brush().color()) for point in self.layers[layer].points()]

@@ -74,6 +74,9 @@ class RangeBars(pg.PlotWidget):
             self.addItem(item)
         self.texts = [pg.TextItem(anchor=(0.5, 1.0), color=(220, 220, 220)) for _ in self.x]
         for text in self.texts:
+            font = text.textItem.font()
+            font.setPointSize(7)  # 8 labels must fit above 8 bars in a narrow dock
+            text.setFont(font)
             self.addItem(text)
         self.set_layout(angles_rad, max_range_m)
 

@@ -21,8 +21,8 @@ COLUMNS = (*CSV_COLUMNS[:N_INPUTS], "target", "correction", "split")
 TARGET_COLUMN = N_INPUTS
 CORRECTION_COLUMN = N_INPUTS + 1
 SPLIT_COLUMN = N_INPUTS + 2
-_EDITED = QBrush(QColor(255, 236, 179))
-_HELDOUT = QBrush(QColor(225, 235, 250))
+_EDITED_RGB = (255, 236, 179)  # row whose target differs from the teacher rule
+_HELDOUT_RGB = (225, 235, 250)  # held-back row
 
 _Index = QModelIndex | QPersistentModelIndex
 
@@ -95,9 +95,9 @@ class TrainingSetModel(QAbstractTableModel):
             return "heldout" if self.heldout[row] else "train"
         if role == Qt.ItemDataRole.BackgroundRole:
             if self.labels[row] != self.teacher_labels[row]:
-                return _EDITED
+                return QBrush(QColor(*_EDITED_RGB))
             if self.heldout[row]:
-                return _HELDOUT
+                return QBrush(QColor(*_HELDOUT_RGB))
             return None
         if role == Qt.ItemDataRole.ToolTipRole and column == TARGET_COLUMN:
             teacher = int(self.teacher_labels[row])

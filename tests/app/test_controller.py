@@ -82,6 +82,10 @@ def test_pacing_runs_speed_times_real_time_in_one_tick(controller):
     controller._on_tick()
     assert len(controller.timeline) == 1 + 20
     assert [r.index for r in emitted] == [0, 20]
+    stats = controller.stats()  # 20 steps of 0.1 s in 1 real second
+    assert stats["step_rate_hz"] == pytest.approx(20.0)
+    assert stats["real_time_factor"] == pytest.approx(2.0)
+    assert stats["sim_time_s"] == pytest.approx(2.0)
     controller.pause()
     assert controller.state == "paused"
 

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
+from PySide6.QtGui import QKeySequence
 
 from app.resources import scenario_path
 from sim.scenario import CircleObstacle, load_scenario, scenario_to_dict
@@ -23,15 +24,12 @@ def test_all_panels_are_docked_with_a_view_menu_entry(main_window):
     assert "Polar histogram" in titles and "Parameters" in titles
 
 
-def test_step_moves_the_robot_and_every_panel_gets_the_step(main_window, load_bundled, qtbot):
+def test_step_moves_the_robot_and_every_panel_gets_the_step(main_window, load_bundled):
     window = main_window
     window.load_scenario(load_bundled("default"))
     start = window.controller.scenario.start
     for _ in range(25):
-        qtbot.keyClick(window, Qt.Key.Key_N)  # N = step
-    if len(window.controller.timeline) == 0:  # no keyboard focus offscreen: use the action
-        for _ in range(25):
-            window.run_toolbar.action_step.trigger()
+        window.run_toolbar.action_step.trigger()  # the N shortcut's action
     last = window.controller.timeline.last
     assert last.index == 24
     assert math.hypot(last.true_pose.x_m - start.x_m, last.true_pose.y_m - start.y_m) > 0.1
@@ -39,6 +37,26 @@ def test_step_moves_the_robot_and_every_panel_gets_the_step(main_window, load_bu
         assert window.bindings[name].last_index == 24, name
     assert window.map_view.last_record is last
     assert window.status_time.text() == f"t = {last.time_s:.1f} s"
+
+
+def test_run_control_shortcuts(main_window, load_bundled):
+    """Space run/pause, N step, R reset, Esc stop. (The offscreen platform never activates a
+    window, so key events cannot reach shortcuts: check the bindings, then trigger them.)"""
+    bar = main_window.run_toolbar
+    assert bar.action_toggle.shortcut() == QKeySequence(Qt.Key.Key_Space)
+    assert bar.action_step.shortcut() == QKeySequence("N")
+    assert bar.action_reset.shortcut() == QKeySequence("R")
+    assert bar.action_stop.shortcut() == QKeySequence("Esc")
+    main_window.load_scenario(load_bundled("fig11_obstacle"))
+    controller = main_window.controller
+    bar.action_toggle.trigger()
+    assert controller.state == "running"
+    bar.action_stop.trigger()
+    assert controller.state == "paused"
+    bar.action_step.trigger()
+    assert len(controller.timeline) >= 1
+    bar.action_reset.trigger()
+    assert controller.state == "idle" and len(controller.timeline) == 0
 
 
 def test_fig11_run_at_max_speed_reaches_the_goal(main_window, load_bundled, qtbot):
@@ -127,7 +145,7 @@ def test_unsaved_changes_prompt_on_close(main_window, load_bundled, dialogs):
     assert window.close()
 
 
-def test_autosave_writes_a_loadable_recovery_copy(main_window, load_bundled):
+def test_autosave_writes_a_loadable_recovery_copy(main_window, load_bundled, tmp_path):
     window = main_window
     window.load_scenario(load_bundled("fig11_obstacle"))
     assert window.file_actions.autosave_now() is None  # nothing changed: nothing written
@@ -136,6 +154,15 @@ def test_autosave_writes_a_loadable_recovery_copy(main_window, load_bundled):
     assert path == window.file_actions.recovery_file and path.exists()
     recovered = load_scenario(path)
     assert CircleObstacle(3.0, 7.0, 0.4) in recovered.obstacles
+    # After a crash the copy is restored as an unsaved scenario.
+    window.controller.modified = False
+    window.file_actions.new_scenario()
+    assert window.file_actions.restore_recovery()
+    assert CircleObstacle(3.0, 7.0, 0.4) in window.controller.scenario.obstacles
+    assert window.controller.modified and window.file_actions.current_path is None
+    # Saving to a real file removes the recovery copy.
+    assert window.file_actions.save_as(tmp_path / "kept.json")
+    assert not path.exists()
 
 
 def test_import_ros_map_as_raster_layer_and_undo(main_window, load_bundled):

@@ -185,3 +185,52 @@ def test_dragging_one_of_many_obstacles_redraws_only_the_dragged_one(window):
     editor.release(target.x_m + 1.0, target.y_m + 1.0)
     assert view.static_shape_count == total
     assert view.drag_item.path().isEmpty()
+
+
+def _viewport_pos(view, x_m: float, y_m: float):
+    from PySide6.QtCore import QPointF
+
+    scene = view.view_box.mapViewToScene(QPointF(x_m, y_m))
+    return view.mapFromScene(scene)
+
+
+def test_real_mouse_click_and_drag_on_the_map(window, qtbot):
+    """Mouse events on the viewport reach the editor through the ViewBox, in world metres."""
+    from PySide6.QtCore import Qt
+
+    view, scenario = window.map_view, window.controller.scenario
+    window.show()
+    qtbot.waitExposed(window)
+    view.fit_bounds()
+    window.tool_actions["gps"].trigger()
+    n = len(scenario.gps_receivers)
+    qtbot.mouseClick(view.viewport(), Qt.MouseButton.LeftButton, pos=_viewport_pos(view, 4.0, 6.0))
+    assert len(scenario.gps_receivers) == n + 1
+    added = scenario.gps_receivers[-1]
+    assert (added.x_m, added.y_m) == pytest.approx((4.0, 6.0), abs=0.1)  # within a pixel or two
+    # Drag the new receiver 2 m to the right with the select tool.
+    window.tool_actions["select"].trigger()
+    vp = view.viewport()
+    qtbot.mousePress(vp, Qt.MouseButton.LeftButton, pos=_viewport_pos(view, added.x_m, added.y_m))
+    for k in range(1, 6):
+        qtbot.mouseMove(vp, pos=_viewport_pos(view, added.x_m + 0.4 * k, added.y_m))
+    qtbot.mouseRelease(vp, Qt.MouseButton.LeftButton,
+                       pos=_viewport_pos(view, added.x_m + 2.0, added.y_m))
+    moved = scenario.gps_receivers[-1]
+    assert moved.x_m == pytest.approx(added.x_m + 2.0, abs=0.1)
+    assert moved.y_m == pytest.approx(added.y_m, abs=0.1)
+
+
+def test_drag_a_human_waypoint_and_undo(window):
+    editor, scenario = window.editor, window.controller.scenario
+    from sim.scenario import Human
+
+    ref = editor.add("humans", Human(path=[(2.0, 7.0), (4.0, 7.0)], speed_m_s=0.5,
+                                     mode="pingpong"))
+    editor.selection = ref
+    editor.set_tool("select")
+    assert editor.press(4.0, 7.0)  # the second waypoint of the selected human
+    editor.release(4.5, 8.0)
+    assert scenario.humans[ref[1]].path == [(2.0, 7.0), (4.5, 8.0)]
+    editor.undo()
+    assert scenario.humans[ref[1]].path == [(2.0, 7.0), (4.0, 7.0)]

@@ -449,3 +449,40 @@ def test_panels_follow_a_real_simulation(qtbot, trap_run):
     # The histogram and network PNGs from a real step, for a look.
     save_png(hist, "histogram_real")
     save_png(net, "network_real")
+
+
+def test_records_without_telemetry_leave_panels_unchanged(qtbot):
+    from app.panels import (
+        AgpmPanel,
+        HistogramPanel,
+        LocalizationPanel,
+        MetricsPanel,
+        NetworkPanel,
+        SensorsPanel,
+    )
+
+    record = dataclasses.replace(make_record(index=7), telemetry=None)
+    for cls in (HistogramPanel, NetworkPanel, SensorsPanel, AgpmPanel, LocalizationPanel,
+                MetricsPanel):
+        panel = cls()
+        qtbot.addWidget(panel)
+        panel.set_step(record)  # must not raise
+    # The sensors panel still shows the raw frame; the metrics panel the live values.
+    assert panel.step_label.text() == "7"
+
+
+def test_network_panel_set_scenario_uses_table_1_corrections(qtbot):
+    from types import SimpleNamespace
+
+    from app.panels import NetworkPanel
+    from nav.params import NavParams
+
+    nav = NavParams().replace_in("network", output_corrections_deg=(-5.0, -15.0, -30.0, -60.0,
+                                                                   5.0, 15.0, 30.0, 60.0))
+    panel = NetworkPanel()
+    qtbot.addWidget(panel)
+    panel.set_scenario(SimpleNamespace(nav=nav))
+    assert [t.toPlainText() for t in panel.output_labels][6] == "+30 deg"
+    panel.set_step(make_record(correction_rad=math.radians(30.0)))
+    assert "Output 6 → +30 deg" in panel.choice_label.text()
+    assert "applied" not in panel.choice_label.text()  # no human weighting: same angle

@@ -149,3 +149,18 @@ def test_set_scenario_loads_values_and_keeps_receivers(qtbot):
         _type(qtbot, panel, "vfh.threshold", "abc")
         panel.resize(480, 560)
         panel.grab().save(os.path.join(os.environ["FUSIONNAV_PANEL_PNG"], "parameters.png"))
+
+
+def test_bundled_scenario_round_trips_unchanged(qtbot):
+    from app.panels import ParametersPanel
+    from app.resources import scenario_path
+    from sim.scenario import load_scenario
+
+    scenario = load_scenario(scenario_path("fig12_human_obstacle"))
+    panel = ParametersPanel()
+    qtbot.addWidget(panel)
+    panel.set_scenario(scenario)
+    with qtbot.waitSignal(panel.sigParametersChanged) as blocker:
+        panel.apply()
+    # Nothing typed: every value, radians included, comes back bit for bit.
+    assert blocker.args[0] == scenario.nav and blocker.args[1] == scenario.sim

@@ -358,27 +358,28 @@ def reference_himm(grid: HistogramGrid, pose: Pose2D, ranges: list[float], valid
         angle = pose.heading_rad + axes[i]
         sx = pose.x_m + robot.sensor_offset_m * math.cos(angle)
         sy = pose.y_m + robot.sensor_offset_m * math.sin(angle)
+        # Walk back from the far end (the echo, or the maximum range) every half cell.
         hit = r <= max_r
-        echo = grid.world_cell(sx + r * math.cos(angle), sy + r * math.sin(angle)) if hit else None
-        seen = set()
-        t = 0.0
-        for k in range(10_000):
-            t = k * vfh.cell_m / 2
-            if t > max_r + 1e-9 or (hit and t >= r):
+        far = r if hit else max_r
+        far_cell = grid.world_cell(sx + far * math.cos(angle), sy + far * math.sin(angle))
+        change[far_cell] = change.get(far_cell, 0) + (inc if hit else -dec)
+        seen = {far_cell}
+        for k in range(1, 10_000):
+            t = far - k * vfh.cell_m / 2
+            if t < -1e-9:
                 break
             cell = grid.world_cell(sx + t * math.cos(angle), sy + t * math.sin(angle))
-            if cell != echo and cell not in seen:
+            if cell not in seen:  # each cell once; the echo cell never decremented
                 seen.add(cell)
                 change[cell] = change.get(cell, 0) - dec
-        if hit:
-            change[echo] = change.get(echo, 0) + inc
     return change
 
 
-@pytest.mark.parametrize("grid_cells, spread_m", [(161, 1.0), (66, 0.0)])
-def test_vectorised_update_matches_a_plain_per_reading_himm(grid_cells, spread_m):
-    # 161 cells: rays always inside the grid; 66 cells (+/-3.3 m, robot fixed): rays clipped.
-    vfh, robot = VfhParams(grid_cells=grid_cells), RobotParams()
+@pytest.mark.parametrize("grid_cells, spread_m, sonar_max_m", [(161, 1.0, 3.0), (66, 0.0, 4.0)])
+def test_vectorised_update_matches_a_plain_per_reading_himm(grid_cells, spread_m, sonar_max_m):
+    # 161 cells: rays always inside the grid; 66 cells (+/-3.3 m around the fixed robot) with a
+    # 4 m sonar: rays leave the grid and are clipped.
+    vfh, robot = VfhParams(grid_cells=grid_cells), RobotParams(sonar_max_range_m=sonar_max_m)
     grid = HistogramGrid(vfh, robot)
     grid.reset((0.05, 0.05))
     rng = np.random.default_rng(7)
@@ -396,7 +397,17 @@ def test_vectorised_update_matches_a_plain_per_reading_himm(grid_cells, spread_m
     ox, oy = grid.origin_cell
     inside = {c: v for c, v in expected.items()
               if 0 <= c[0] - ox < grid_cells and 0 <= c[1] - oy < grid_cells}
+    assert (len(inside) < len(expected)) == (grid_cells == 66)  # the small grid clipped rays
     for (ix, iy), value in inside.items():
         assert grid.grid[iy - oy, ix - ox] == value, (ix, iy)
     assert np.count_nonzero(grid.grid) == sum(1 for v in inside.values() if v)
     assert np.count_nonzero(grid.grid) > 50  # the stream really built a map
+
+
+def test_float_windows_work_and_nan_is_rejected():
+    polar = PolarHistogram(VfhParams())
+    window = wall_ahead_window(5).astype(float)
+    np.testing.assert_allclose(polar.pod(window), polar.pod(wall_ahead_window(5)))
+    window[0, 0] = math.nan
+    with pytest.raises(VfhInputError, match="window: certainty values must be finite"):
+        polar.pod(window)

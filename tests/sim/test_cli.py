@@ -18,8 +18,9 @@ from sim.scenario import CircleObstacle, Scenario, save_scenario
 FREE, OCCUPIED = 254, 0
 
 
-def write_tiny_map(folder: Path, name: str = "tiny") -> Path:
-    """A 4 m x 4 m map (40 x 40 px at 0.1 m): walls on the border, a 0.4 m block at (2.6, 3.2)."""
+def write_tiny_map(folder: Path, name: str = "tiny", origin=(0.0, 0.0)) -> Path:
+    """A 4 m x 4 m map (40 x 40 px at 0.1 m) with its lower-left corner at origin: walls on the
+    border, a 0.4 m block 2.6 m right and 3.2 m up from that corner."""
     rows = cols = 40
     img = [[FREE] * cols for _ in range(rows)]
     for i in range(rows):
@@ -31,7 +32,8 @@ def write_tiny_map(folder: Path, name: str = "tiny") -> Path:
     pgm = folder / f"{name}.pgm"
     pgm.write_bytes(f"P5\n{cols} {rows}\n255\n".encode() + bytes(v for row in img for v in row))
     yaml = folder / f"{name}.yaml"
-    yaml.write_text(f"image: {name}.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+    yaml.write_text(f"image: {name}.pgm\nresolution: 0.1\norigin: [{origin[0]}, {origin[1]}, 0.0]\n"
+                    "negate: 0\n"
                     "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n")
     return yaml
 
@@ -67,7 +69,7 @@ def test_run_human_summary(tmp_path, capsys):
     path = write_open_scenario(tmp_path / "open.json")
     assert run_main([str(path), "--time-limit", "0.5"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("open: timeout after 0.4 s (vfh, ekf, seed 0)")
+    assert out.startswith("open: timeout after 0.5 s (vfh, ekf, seed 0)")
     assert "path_length_m" in out
 
 
@@ -90,6 +92,23 @@ def test_run_map_with_log(tmp_path, capsys):
     first = dict(zip(LOG_COLUMNS, rows[1], strict=True))
     assert (float(first["true_x_m"]), float(first["true_y_m"])) == (0.8, 2.0)
     assert first["agpm_mode"] and len(first["sector_bits"]) == 8
+
+
+def test_fusionnav_dispatch_and_negative_coordinates(tmp_path, capsys):
+    import fusionnav_cli
+
+    yaml = write_tiny_map(tmp_path, origin=(-2.0, -2.0))
+    code = fusionnav_cli.main(["run", "--map", str(yaml), "--start", "-1.2,0,0", "--goal",
+                               "-0.5,-0.1", "--goal-tolerance", "0.3", "--method", "vfh",
+                               "--time-limit", "3", "--json"])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["scenario"] == "tiny" and data["collisions"] == 0
+    assert data["success"] is True
+    # it had to cover at least |goal - start| - tolerance = hypot(0.7, 0.1) - 0.3
+    assert data["path_length_m"] >= math.hypot(0.7, 0.1) - 0.3
+    # nearest wall at the start: the border cells end at x = -1.9: 0.7 m - 0.2 m body radius
+    assert data["min_clearance_m"] == pytest.approx(0.5)
 
 
 def test_map_scenario_bounds_receivers_and_radius(tmp_path):

@@ -61,7 +61,8 @@ def test_timeout_after_time_limit_steps():
     assert records[-1].outcome == "timeout" and records[-1].done
     assert all(r.outcome == "running" for r in records[:-1])
     assert metrics.outcome == "timeout" and not metrics.success
-    assert records[-1].time_s == pytest.approx(0.9)
+    assert records[-1].time_s == pytest.approx(0.9)  # observed at 0.9 s, then moved to 1.0 s
+    assert metrics.time_s == pytest.approx(1.0)
     assert metrics.path_length_m == pytest.approx(sim.robot.path_length_m)
     assert isinstance(records[0], StepRecord) and records[0].human_positions.shape == (0, 2)
 
@@ -134,3 +135,21 @@ def test_fig11_paper_reaches_goal_without_collision():
     m = Simulation(scenario, method="paper", seed=0).run()
     assert m.outcome == "success", m
     assert m.collisions == 0
+
+
+def test_step_record_without_truth_feeds_the_metrics():
+    """A real robot's session builds the same record with true_pose None."""
+    from sim.metrics import MetricsAccumulator
+
+    sim = Simulation(_open_field(time_limit_s=0.3), method="vfh", seed=0)
+    sim_records = []
+    sim.run(on_step=sim_records.append)
+    acc = MetricsAccumulator(robot_radius_m=0.2)
+    for r in sim_records:
+        acc.add(dataclasses.replace(r, true_pose=None, clearance_m=None, human_clearance_m=None,
+                                    path_length_m=None))
+    m = acc.result()
+    est = [(r.telemetry.pose.x_m, r.telemetry.pose.y_m) for r in sim_records]
+    chords = sum(math.dist(a, b) for a, b in zip(est[:-1], est[1:], strict=True))
+    assert chords > 0.01 and m.path_length_m == pytest.approx(chords)
+    assert math.isnan(m.localization_rms_m) and m.steps == 3 and m.outcome == "timeout"
