@@ -70,6 +70,7 @@ class PanelBinding:
                  min_interval_s: float = PANEL_MIN_INTERVAL_S) -> None:
         self.name, self.panel, self.controller = name, panel, controller
         self.last_index: int | None = None  # index of the last record the panel accepted
+        self.updates = 0  # set_step calls made (for the GUI benchmark)
         self.min_interval_s = float(min_interval_s)
         self._last_update_s = -math.inf
         self._pending: Any = None
@@ -112,6 +113,7 @@ class PanelBinding:
     def _apply(self, record: Any) -> None:
         self._pending = None
         self._last_update_s = time.perf_counter()
+        self.updates += 1
         try:
             self.panel.set_step(record)
         except Exception as exc:  # a panel bug must not stop the run or the other panels

@@ -43,10 +43,11 @@ def _window():
     return window
 
 
-def bench_fps(seconds: float) -> tuple[float, float, int]:
+def bench_fps(seconds: float) -> tuple[float, float, int, float]:
     """Run the default scenario at 10x with every panel docked; count paints of the map.
 
-    Returns (frames per second, median frame interval [ms], steps run)."""
+    Returns (map frames per second, median frame interval [ms], steps run, panel refreshes
+    per second (PanelBinding rate-limits panels to 10 Hz while running))."""
     from PySide6.QtCore import QEvent, QEventLoop, QObject, QTimer
 
     app = _app()
@@ -63,6 +64,7 @@ def bench_fps(seconds: float) -> tuple[float, float, int]:
     window.map_view.viewport().installEventFilter(counter)
     app.processEvents()
     window.controller.set_speed(10.0)
+    updates0 = {name: b.updates for name, b in window.bindings.items()}
     window.controller.run()
     loop = QEventLoop()
     QTimer.singleShot(int(seconds * 1000), loop.quit)
@@ -71,13 +73,15 @@ def bench_fps(seconds: float) -> tuple[float, float, int]:
     elapsed = time.perf_counter() - t0
     window.controller.pause()
     steps = len(window.controller.timeline)
+    panel_hz = min(b.updates - updates0[name] for name, b in window.bindings.items()
+                   if name in ("HistogramPanel", "NetworkPanel", "SensorsPanel")) / elapsed
     paints_in = [t for t in paints if t >= t0]
     intervals = np.diff(paints_in) * 1000.0
     window.controller.modified = False
     window.cleanup()
     window.close()
     median_ms = float(np.median(intervals)) if intervals.size else float("inf")
-    return len(paints_in) / elapsed, median_ms, steps
+    return len(paints_in) / elapsed, median_ms, steps, panel_hz
 
 
 def _many_obstacles(n: int, rng: np.random.Generator):
@@ -176,9 +180,9 @@ def main(argv: list[str] | None = None) -> int:
         save_screenshot(target)
         print(f"screenshot written to {target}")
         return 0
-    fps, frame_ms, steps = bench_fps(2.0 if quick else 5.0)
-    print(f"all panels live at 10x: {fps:.1f} frames/s (median frame {frame_ms:.1f} ms, "
-          f"{steps} steps), target >= 30")
+    fps, frame_ms, steps, panel_hz = bench_fps(2.0 if quick else 5.0)
+    print(f"all panels live at 10x: {fps:.1f} map frames/s (median frame {frame_ms:.1f} ms, "
+          f"{steps} steps; panels refreshed {panel_hz:.1f}/s), target >= 30")
     overlay, rebuild = bench_drag(1000, 20 if quick else 60)
     print(f"drag one of 1000 obstacles: median {overlay:.2f} ms per move "
           f"(reference, rebuild the batch each move: {rebuild:.2f} ms), target <= 16 ms")

@@ -36,6 +36,9 @@ CELL_EPS = 1e-9
 # 33 x 33 window of 0.1 m) marks its sector occupied, while farther cells need a cluster.
 POD_WEIGHT_A = 10.0
 
+# Positions farther out than this are rejected as absurd (cell indices stay far from overflow).
+MAX_WORLD_M = 1e7
+
 N_WEDGES = 8  # robot-relative sectors across the front (paper 3.1)
 WEDGE_RAD = math.pi / 8.0  # 22.5 deg; exact power-of-two scaling of pi (see sector_occupancy)
 
@@ -61,10 +64,11 @@ class HistogramGrid:
     the grid works in a world of any size.
 
     HIMM per reading, for sensor i at `robot.sensor_offset_m` on its axis (heading + angle_i):
-    cells along the axis are sampled every cell_m/2 (each cell counted once per reading); a range r
-    adds the sensor type's increment to the cell at r and subtracts its decrement from the cells
-    before it; no echo (math.inf, or a finite range beyond the sensor's maximum) only decrements,
-    up to the maximum range; NaN, negative or robot-flagged-invalid readings are skipped. All 16
+    a range r adds the sensor type's increment to the cell at r and subtracts its decrement from
+    the cells before it on the axis (sampled every cell_m/2 walking back from r to the sensor,
+    each cell once per reading, the echo's own cell excluded); no echo (math.inf, or a finite
+    range beyond the sensor's maximum) only decrements, every cell up to the maximum range; NaN,
+    negative or robot-flagged-invalid readings are skipped. All 16
     readings of one update are summed per cell and clamped to 0..certainty_max once, so sonar and
     IR evidence on the same cell add up (a sonar miss and an IR hit on one cell net +2).
     """
@@ -183,11 +187,14 @@ class HistogramGrid:
         left); math.inf = no echo. sonar_valid / ir_valid: 8 flags; False entries are skipped.
         """
         try:
-            pose_ok = math.isfinite(pose.x_m + pose.y_m + pose.heading_rad)  # NaN/inf propagate
+            # NaN/inf propagate through the sum; positions beyond MAX_WORLD_M are absurd
+            pose_ok = (math.isfinite(pose.x_m + pose.y_m + pose.heading_rad)
+                       and abs(pose.x_m) + abs(pose.y_m) < MAX_WORLD_M)
         except TypeError:
             pose_ok = False
         if not pose_ok:
-            raise VfhInputError(f"pose: x_m, y_m and heading_rad must be finite, got {pose!r}")
+            raise VfhInputError(f"pose: x_m, y_m and heading_rad must be finite (|x|, |y| < "
+                                f"{MAX_WORLD_M:.0e} m), got {pose!r}")
         for name, values in (("sonar_range_m", sonar_range_m), ("ir_range_m", ir_range_m),
                              ("sonar_valid", sonar_valid), ("ir_valid", ir_valid)):
             if not hasattr(values, "__len__") or len(values) != 8:
@@ -201,10 +208,11 @@ class HistogramGrid:
                                 "*_valid: must be flags") from None
         inv_cell = 1.0 / self.cell_m
         ok = ranges >= 0.0  # NaN and flagged-invalid (set to NaN) compare False: skipped
-        ranges_cells = ranges * inv_cell
         hit = ok & (ranges <= self._max_range_m)  # inf and beyond max: no echo
-        # Far end of each ray [cells]; -1 leaves an unusable sensor without any sample.
-        reach_cells = np.where(hit, ranges_cells, np.where(ok, self._max_range_cells, -1.0))
+        # Far end of each ray [cells]; one cell behind the sensor leaves an unusable sensor
+        # without any sample.
+        reach_cells = np.where(hit, ranges, np.where(ok, self._max_range_m, -self.cell_m))
+        reach_cells *= inv_cell
         self._ensure_inner(pose.x_m, pose.y_m)
 
         n = self.n_cells
@@ -247,6 +255,8 @@ class HistogramGrid:
         the grid first if the window would not fit.
         """
         _check_finite("window position", x_m, y_m)
+        if abs(x_m) + abs(y_m) >= MAX_WORLD_M:
+            raise VfhInputError(f"window position: must be within {MAX_WORLD_M:.0e} m")
         self._ensure_inner(x_m, y_m)
         ix, iy = self.world_cell(x_m, y_m)
         h = self._half_window
@@ -322,7 +332,8 @@ class PolarHistogram:
         self._by_d_m = self.d_m.ravel()[order]
         self._by_d_beta = self.beta_rad.ravel()[order]
         self._by_d_weight = self._weight_flat[order]
-        self._inside_count: dict[float, int] = {}  # radius -> number of cells inside (a cache)
+        # radius -> (number of cells inside, wedge threshold): a cache, radii rarely change
+        self._per_radius: dict[float, tuple[int, float]] = {}
         self._no_nearest = np.full(4 * N_WEDGES + 1, math.inf)  # + 1: u may round up to 4 pi
 
     @staticmethod
@@ -405,27 +416,29 @@ class PolarHistogram:
             raise VfhInputError(f"heading_rad / radius_m: must be finite, got "
                                 f"{heading_rad!r} / {radius_m!r}")
         radius = radius_m + self.vfh.collision_margin_m
-        count = self._inside_count.get(radius)
-        if count is None:
-            count = int(np.searchsorted(self._by_d_m, radius, side="right"))
-            if len(self._inside_count) > 64:  # radii vary continuously: keep the cache small
-                self._inside_count.clear()
-            self._inside_count[radius] = count
+        cached = self._per_radius.get(radius)
+        if cached is None:
+            cached = (int(np.searchsorted(self._by_d_m, radius, side="right")),
+                      self.wedge_threshold(radius))
+            if len(self._per_radius) > 64:  # radii vary continuously: keep the cache small
+                self._per_radius.clear()
+            self._per_radius[radius] = cached
+        count, threshold = cached
         c = array.ravel().take(self._by_d_index[:count])
+        occupied = c.nonzero()[0]  # only cells of nonzero certainty contribute
+        c = c.take(occupied)
         # u = beta - heading + pi lies in [0, 4 pi) for heading in [-pi, pi): 32 bins of 22.5
         # deg, folded modulo 16; bins 4..11 are the front wedges 0..7 (relative -90..+90 deg).
         # Truncation is floor since u >= 0; this avoids a float modulo per cell.
         heading = (heading_rad + math.pi) % TWO_PI - math.pi
-        u = self._by_d_beta[:count] - (heading - math.pi)
+        u = self._by_d_beta.take(occupied) - (heading - math.pi)
         bins = (u / WEDGE_RAD).astype(np.intp)  # division: u = pi (dead ahead) gives 8 exactly
-        m = self._squared(c) * self._by_d_weight[:count]
+        m = self._squared(c) * self._by_d_weight.take(occupied)
         density32 = np.bincount(bins, weights=m, minlength=4 * N_WEDGES + 1)
         density = density32[4:4 + N_WEDGES] + density32[20:20 + N_WEDGES]
-        occupied = c.nonzero()[0]
         nearest32 = self._no_nearest.copy()
-        np.minimum.at(nearest32, bins.take(occupied), self._by_d_m.take(occupied))
+        np.minimum.at(nearest32, bins, self._by_d_m.take(occupied))
         nearest = np.minimum(nearest32[4:4 + N_WEDGES], nearest32[20:20 + N_WEDGES])
-        threshold = self.wedge_threshold(radius)
         bits = (density > threshold).astype(np.int8)
         return SectorOccupancy(bits, density, nearest, threshold, radius)
 

@@ -204,6 +204,13 @@ def test_bad_update_input_names_the_field():
         grid.update(Pose2D(math.nan, 0.0, 0.0), NONE, ALL, NONE, ALL)
     with pytest.raises(VfhInputError, match="sonar_range_m"):
         grid.update(AT_ORIGIN, ("far",) * 8, ALL, NONE, ALL)
+    with pytest.raises(VfhInputError, match="pose"):
+        grid.update(Pose2D(1e300, 0.0, 0.0), NONE, ALL, NONE, ALL)
+    with pytest.raises(VfhInputError, match="window position"):
+        grid.window(0.0, 1e300)
+    # An absurdly long range is simply "no echo", without warnings.
+    grid.update(AT_ORIGIN, only(3, 1e300), ALL, NONE, ALL)
+    assert not grid.grid.any()
 
 
 def test_rotated_robot_puts_the_hit_on_the_rotated_axis():

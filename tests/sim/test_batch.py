@@ -155,3 +155,16 @@ def test_batch_bad_input_exit_2_one_line(tmp_path, capsys, args, needle):
     assert len(lines) == 1 and "Traceback" not in err, err
     assert lines[0].startswith("fusionnav batch: error: ") and needle in lines[0]
     assert not (tmp_path / "r.csv").exists()
+
+
+def test_scheduler_without_dask_is_a_clear_error(tmp_path, capsys, monkeypatch):
+    import sys
+
+    scenario = write_open_scenario(tmp_path / "open.json")
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # as if the extra is missing
+    capsys.readouterr()
+    code = batch_main([str(scenario), "--scheduler", "tcp://127.0.0.1:8786", "--quiet",
+                       "--out", str(tmp_path / "r.csv")])
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "cluster" in err and "dask.distributed" in err

@@ -125,3 +125,14 @@ def test_sense_frame_shape_and_stop_command():
     for _ in range(5):
         robot.advance(0.1)
     assert robot.wheel_speeds_m_s == (0.0, 0.0)
+
+
+def test_robot_overlapped_by_a_human_may_back_out_but_not_push_in():
+    # a human (r = 0.25 m) walked to 0.4 m from the centre: 0.05 m overlap with the 0.2 m body
+    world = WallWorld(humans_xy=[(0.4, 0.0)])
+    robot = _robot(world)
+    _drive(robot, 0.3, 0.3, 0.5)
+    assert robot.true_pose.x_m == 0.0 and robot.collisions == 1  # forward: refused
+    _drive(robot, -0.3, -0.3, 1.0)
+    assert robot.true_pose.x_m < -0.1  # backing away is allowed
+    assert robot.collisions == 1
