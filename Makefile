@@ -30,7 +30,7 @@ bench: setup
 	QT_QPA_PLATFORM=offscreen $(PY) -m benchmarks
 
 evaluate: setup
-	QT_QPA_PLATFORM=offscreen $(PY) -m sim.evaluation --out docs
+	QT_QPA_PLATFORM=offscreen $(PY) -m evaluation --out docs
 
 lint: setup
 	$(VENV)/bin/ruff check .

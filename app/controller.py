@@ -80,6 +80,7 @@ class SessionController(QObject):
         self._owed_steps = 0.0
         self._rate_samples: deque[tuple[float, int, float]] = deque()  # (wall_s, steps, sim_s)
         self._last_stats_s = 0.0
+        self.robot: Any = None  # a RobotBridge while in robot mode (see enter_robot_mode)
 
     # -- session lifecycle -----------------------------------------------------------------
     def load_scenario(self, scenario: Any) -> None:
@@ -223,6 +224,9 @@ class SessionController(QObject):
         return record
 
     def run(self) -> None:
+        if self.robot is not None:  # robot mode: drive the real robot
+            self.robot.go()
+            return
         if not self._ready():
             return
         if self.state == STATE_RUNNING:
@@ -234,6 +238,9 @@ class SessionController(QObject):
         self._timer.start()
 
     def pause(self) -> None:
+        if self.robot is not None:
+            self.robot.pause()
+            return
         if self.state != STATE_RUNNING:
             return
         self.pause_timer()
@@ -248,6 +255,9 @@ class SessionController(QObject):
 
     def stop(self) -> None:
         """Esc: pause and halt. With a robot session this sends the emergency stop."""
+        if self.robot is not None:
+            self.robot.emergency_stop()
+            return
         halt = getattr(self.session, "emergency_stop", None)
         if callable(halt):
             try:
@@ -265,7 +275,7 @@ class SessionController(QObject):
 
     def scrub(self, index: int) -> Any | None:
         """Show step `index` (nearest earlier kept step): emits sigStep with that record."""
-        if self.state == STATE_RUNNING:
+        if self.state == STATE_RUNNING and self.robot is None:  # a live robot keeps driving
             self.pause()
         try:
             record = self.timeline.record_at(index)
@@ -391,6 +401,71 @@ class SessionController(QObject):
         if state != self.state:
             self.state = state
             self.sigRunStateChanged.emit(state)
+
+    # -- robot mode --------------------------------------------------------------------------
+    def enter_robot_mode(self, bridge: Any) -> None:
+        """Show a robot session: the bridge's StepRecords feed the timeline and sigStep, and
+        run / pause / stop drive the robot (RobotBridge.go / pause / emergency_stop)."""
+        if self.robot is bridge:
+            return
+        self.leave_robot_mode(reset=False)
+        self.pause_timer()
+        self.robot = bridge
+        bridge.sigStep.connect(self.add_robot_record)
+        bridge.sigLinkState.connect(self._on_robot_state)
+        self._clear_for_records()
+        self._set_state(STATE_PAUSED)
+
+    def leave_robot_mode(self, reset: bool = True) -> None:
+        """Back to the simulation (rebuilt from the scenario when `reset`)."""
+        bridge, self.robot = self.robot, None
+        if bridge is None:
+            return
+        for signal, slot in ((bridge.sigStep, self.add_robot_record),
+                             (bridge.sigLinkState, self._on_robot_state)):
+            try:
+                signal.disconnect(slot)
+            except (RuntimeError, TypeError):
+                pass
+        if reset:
+            self.reset()
+
+    def add_robot_record(self, record: Any) -> None:
+        """One StepRecord from the robot (true_pose None): kept and shown like a sim step."""
+        last = self.timeline.last_index
+        if last is not None and record.index <= last:  # a new robot session restarts at 0
+            self._clear_for_records()
+        self.timeline.append(record)
+        self._rate_samples.append((self._clock(), 1, self._dt_s()))
+        if self.viewing_index is None:
+            self.sigStep.emit(record)
+        self._emit_stats()
+
+    def show_records(self, records: Any) -> None:
+        """Fill the timeline with recorded StepRecords (a replay) and show the last one."""
+        self.pause_timer()
+        self._clear_for_records()
+        for record in records:
+            self.timeline.append(record)
+        if self.state != STATE_PAUSED:
+            self._set_state(STATE_PAUSED)
+        last = self.timeline.last
+        if last is not None:
+            self.sigStep.emit(last)
+        self._emit_stats(force=True)
+
+    def _clear_for_records(self) -> None:
+        self.timeline.clear()
+        self.viewing_index = None
+        self._rate_samples.clear()
+        if self.scenario is not None:
+            self.sigReset.emit(self.scenario)  # views and panels forget the previous run
+
+    def _on_robot_state(self, state: str, _reason: str) -> None:
+        if state == "running":
+            self._set_state(STATE_RUNNING)
+        elif state in ("paused", "estop", "lost", "disconnected", "error"):
+            self._set_state(STATE_PAUSED)
 
     def shutdown(self) -> None:
         """Stop the timer and close a robot session (call before the window goes away)."""

@@ -118,13 +118,16 @@ def hex_frame(direction: str, frame: bytes) -> str:
 
 
 class _TapEncoder(proto.Encoder):
-    def __init__(self, tap: Callable[[bytes], None]) -> None:
+    """Remembers, per thread, the last frame it encoded (the link encodes under its write lock
+    and then writes, so the writing thread's own last frame is the one that went out)."""
+
+    def __init__(self) -> None:
         super().__init__()
-        self._tap = tap
+        self.last = threading.local()
 
     def encode(self, message: proto.Message) -> bytes:
         frame = super().encode(message)
-        self._tap(frame)
+        self.last.frame = frame
         return frame
 
 
@@ -132,8 +135,8 @@ class TappedSerialLink(SerialLink):
     """A SerialLink that also reports every whole frame received and every frame sent.
 
     on_raw(direction "rx"/"tx", frame bytes) runs on the calling thread (reader thread for rx,
-    the writer's thread for tx). It hooks the link's two byte paths (`_handle_bytes` and the
-    encoder) because SerialLink offers no public raw-byte callback.
+    the writer's thread for tx; a write that failed is not reported). It hooks the link's byte
+    paths (`_handle_bytes`, the encoder) because SerialLink offers no public raw-byte callback.
     """
 
     def __init__(self, *args: Any, on_raw: Callable[[str, bytes], None] | None = None,
@@ -141,7 +144,14 @@ class TappedSerialLink(SerialLink):
         super().__init__(*args, **kwargs)
         self.on_raw = on_raw
         self._splitter = FrameSplitter()
-        self._encoder = _TapEncoder(lambda frame: self._tap("tx", frame))
+        self._tap_encoder = _TapEncoder()
+        self._encoder = self._tap_encoder
+
+    def write(self, message: proto.Message) -> bool:
+        ok = super().write(message)
+        if ok:
+            self._tap("tx", self._tap_encoder.last.frame)
+        return ok
 
     def _tap(self, direction: str, frame: bytes) -> None:
         callback = self.on_raw

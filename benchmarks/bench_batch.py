@@ -1,6 +1,6 @@
 """Parallel efficiency of a batch on 2 worker processes vs serial (DESIGN.md target >= 85 %).
 
-    .venv/bin/python -m benchmarks.bench_batch [--jobs 12] [--time-limit 30] [--repeats 3]
+    .venv/bin/python -m benchmarks.bench_batch [--jobs 16] [--time-limit 60] [--repeats 3]
 
 efficiency = T_serial / (workers * T_parallel), medians over the repeats; T_parallel includes
 starting the ProcessPoolExecutor, as `fusionnav batch` does. The same run also checks that the
@@ -22,8 +22,8 @@ SCENARIO = Path(__file__).resolve().parents[1] / "resources" / "scenarios" / "cl
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--jobs", type=int, default=12)
-    p.add_argument("--time-limit", type=float, default=30.0)
+    p.add_argument("--jobs", type=int, default=16)
+    p.add_argument("--time-limit", type=float, default=60.0)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--scenario", default=str(SCENARIO))

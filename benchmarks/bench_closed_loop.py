@@ -58,59 +58,60 @@ def walls_scenario(n_walls: int, rng: np.random.Generator) -> Scenario:
                     time_limit_s=1e5)
 
 
-def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") -> None:
-    scenario = boxes_scenario(49, 0.6, np.random.default_rng(7))
-    world = World.from_scenario(scenario)
-    n_seg = len(world.segments)
-    sim = Simulation(scenario, method=method, seed=1)
-    rates, sim_us = [], []
-    for _ in range(repeats):
-        sim.reset(1)
-        t_sim = 0.0
+class _TimedNavigator:
+    """Wraps a navigator and adds up the time spent inside its step()."""
+
+    def __init__(self, navigator) -> None:
+        self.inner = navigator
+        self.seconds = 0.0
+
+    def step(self, frame):
         t0 = time.perf_counter()
-        n = 0
-        while n < steps:
-            if sim.done:
-                sim.reset()
-            a = time.perf_counter()
-            robot = sim.robot
-            pose = robot.true_pose
-            frame = robot.sense(sim.time_s)
-            sim.world.clearance((pose.x_m, pose.y_m), sim.time_s)
-            b = time.perf_counter()
-            cmd, _ = sim.navigator.step(frame)
-            c = time.perf_counter()
-            robot.apply(cmd)
-            robot.advance(sim.dt_s)
-            sim.index += 1
-            t_sim += (b - a) + (time.perf_counter() - c)
-            n += 1
-        elapsed = time.perf_counter() - t0
-        rates.append(n / elapsed)
-        sim_us.append(1e6 * t_sim / n)
-    rate = statistics.median(rates)
-    print(f"closed loop ({method}), {n_seg}-segment world: {rate:,.0f} steps/s = "
-          f"{rate * sim.dt_s:,.0f}x real time at {1 / sim.dt_s:g} Hz "
-          f"(target >= 1000x, floor 500x)")
-    print(f"  sim side (sense + physics + clearance): {statistics.median(sim_us):.1f} us/step "
-          f"(budget ~100 us); nav side: {1e6 / rate - statistics.median(sim_us):.1f} us/step")
-    # the engine's own step() (adds the StepRecord + metrics bookkeeping)
-    sim.reset(1)
+        out = self.inner.step(frame)
+        self.seconds += time.perf_counter() - t0
+        return out
+
+
+def _run_steps(sim: Simulation, steps: int) -> tuple[float, float]:
+    """(total seconds, navigator seconds) for `steps` Simulation.step() calls."""
+    timed = _TimedNavigator(sim.navigator)
+    sim.navigator = timed
+    nav_s = 0.0
     t0 = time.perf_counter()
     for _ in range(steps):
         if sim.done:
+            nav_s += timed.seconds
             sim.reset()
+            timed = _TimedNavigator(sim.navigator)
+            sim.navigator = timed
         sim.step()
-    eng = steps / (time.perf_counter() - t0)
-    print(f"  Simulation.step(): {eng:,.0f} steps/s = {eng * sim.dt_s:,.0f}x real time")
+    total = time.perf_counter() - t0
+    return total, nav_s + timed.seconds
+
+
+def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") -> None:
+    scenario = boxes_scenario(49, 0.6, np.random.default_rng(7))
+    n_seg = len(World.from_scenario(scenario).segments)
+    sim = Simulation(scenario, method=method, seed=1)
+    rates, sim_us, nav_us = [], [], []
+    for _ in range(repeats):
+        sim.reset(1)
+        total_s, nav_s = _run_steps(sim, steps)
+        rates.append(steps / total_s)
+        sim_us.append(1e6 * (total_s - nav_s) / steps)
+        nav_us.append(1e6 * nav_s / steps)
+    rate = statistics.median(rates)
+    print(f"closed loop ({method}), {n_seg}-segment world, Simulation.step(): {rate:,.0f} "
+          f"steps/s = {rate * sim.dt_s:,.0f}x real time at {1 / sim.dt_s:g} Hz "
+          f"(target >= 1000x, floor 500x)")
+    print(f"  sim side (sense + physics + clearance + record + metrics): "
+          f"{statistics.median(sim_us):.1f} us/step (budget ~100 us); "
+          f"navigator: {statistics.median(nav_us):.1f} us/step")
     if profile:
         sim.reset(1)
         prof = cProfile.Profile()
         prof.enable()
-        for _ in range(steps):
-            if sim.done:
-                sim.reset()
-            sim.step()
+        _run_steps(sim, steps)
         prof.disable()
         pstats.Stats(prof).sort_stats("tottime").print_stats(25)
 

@@ -124,21 +124,26 @@ class Navigator:
         pose = estimate.pose
         self._grid.update(pose, sonar, sonar_ok, ir, ir_ok)
         window, window_origin = self._grid.window(pose.x_m, pose.y_m)
-        pod = self._polar.pod(window)
+        goal_distance_m = math.hypot(self._goal[0] - pose.x_m, self._goal[1] - pose.y_m)
+        goal_reached = goal_distance_m <= self.params.steering.goal_tolerance_m
+        cutoff_m = (goal_distance_m + self.params.robot.radius_m
+                    if self.params.vfh.ignore_beyond_goal else None)
+        pod = self._polar.pod(window, cutoff_m)
         spod = self._polar.smooth(pod)
         binary = self._polar.binary(spod)
         human_bits = np.array([1.0 if flag else 0.0 for flag in frame.pir_detected[:2]])
-
-        goal_distance_m = math.hypot(self._goal[0] - pose.x_m, self._goal[1] - pose.y_m)
-        goal_reached = goal_distance_m <= self.params.steering.goal_tolerance_m
         ctx = MethodContext(pose=pose, goal_xy=self._goal, window=window, pod=pod, spod=spod,
                             binary=binary, human_bits=human_bits, polar=self._polar, dt_s=dt_s)
         decision = self._method.decide(ctx)
         if goal_reached:
             command = MotionCommand.halt()
         else:
-            command = motion_command(pose.heading_rad, decision.theta_steer_rad,
-                                     decision.speed_m_s, self.params.robot, self.params.steering)
+            # Slow down on the final approach so the robot stops on the goal, not past it.
+            speed = min(decision.speed_m_s,
+                        max(self.params.steering.goal_approach_gain_per_s * goal_distance_m,
+                            self.params.steering.min_speed_m_s))
+            command = motion_command(pose.heading_rad, decision.theta_steer_rad, speed,
+                                     self.params.robot, self.params.steering)
 
         agpm = decision.agpm
         valid_ranges = [r for r, ok in zip(sonar, sonar_ok) if ok] + \

@@ -106,6 +106,9 @@ class VfhParams:
     # Sector bit (3.1): a robot-relative wedge is blocked when its density inside the collision
     # radius exceeds that of one cell of this certainty at the radius (see nav/vfh.py).
     wedge_min_certainty: int = 5
+    # Cells farther from the VCP than the goal (+ robot radius) do not count in the polar
+    # histogram, so a wall behind the goal does not block the last metre (beyond the paper).
+    ignore_beyond_goal: bool = True
 
     @property
     def n_sectors(self) -> int:
@@ -162,14 +165,15 @@ class SteeringParams:
     heading_gain_per_s: float = 2.5  # omega = gain * heading error (proportional controller)
     min_speed_m_s: float = 0.05  # floor of the speed law while moving
     slow_heading_error_rad: float = math.radians(90.0)  # speed falls to the floor at this error
-    slow_density_threshold_factor: float = 2.0  # speed falls with SPOD ahead / threshold
+    slow_density_threshold_factor: float = 8.0  # speed reaches its floor at SPOD ahead = this x threshold
+    goal_approach_gain_per_s: float = 1.0  # speed <= gain * distance to the goal (no overshoot)
     goal_tolerance_m: float = 0.25  # the navigator stops when its estimate is this close
 
     def validate(self) -> None:
         _check_finite_positive(self, "collision_radius_m", "human_radius_gain",
                                "human_correction_gain", "heading_gain_per_s",
                                "slow_heading_error_rad", "slow_density_threshold_factor",
-                               "goal_tolerance_m")
+                               "goal_tolerance_m", "goal_approach_gain_per_s")
         _check_finite_positive(self, "min_speed_m_s", allow_zero=True)
 
 

@@ -321,6 +321,8 @@ class PolarHistogram:
         for table in (self.d_m, self.beta_rad, self.sector, self.weight):
             table.flags.writeable = False
         self._sector_flat = self.sector.ravel()
+        self._d_flat = self.d_m.ravel()
+        self._d_flat_max = float(self._d_flat.max())
         self._weight_flat = self.weight.ravel()
         self._smoother = self._smoothing_matrix(vfh)
         self._squares = np.arange(256, dtype=float) ** 2  # c -> c^2 for uint8 certainties
@@ -363,14 +365,17 @@ class PolarHistogram:
                                 f"got {array.shape}")
         return array
 
-    def pod(self, window: np.ndarray) -> np.ndarray:
+    def pod(self, window: np.ndarray, max_distance_m: float | None = None) -> np.ndarray:
         """Polar obstacle density h_k = sum over the window of c_ij^2 (a - b d_ij) in sector k.
 
         window: (ws, ws) certainty values [row = y, col = x]. Returns (n_sectors,) float.
+        max_distance_m: only cells whose centre is at most this far from the VCP count (the
+        navigator passes the goal distance, so an obstacle behind the goal does not block it).
         """
-        c_squared = self._squared(self._check_window(window).ravel())
-        return np.bincount(self._sector_flat, weights=c_squared * self._weight_flat,
-                           minlength=self.n_sectors)
+        weights = self._squared(self._check_window(window).ravel()) * self._weight_flat
+        if max_distance_m is not None and max_distance_m < self._d_flat_max:
+            weights *= self._d_flat <= max_distance_m
+        return np.bincount(self._sector_flat, weights=weights, minlength=self.n_sectors)
 
     def smooth(self, pod: np.ndarray) -> np.ndarray:
         """Smoothed POD of (2.24), circular over the sectors.

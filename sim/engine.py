@@ -39,7 +39,9 @@ class StepRecord:
     time_s is the observation time t_k; end_time_s the clock after the move that followed
     (t_k for a success, t_k + dt otherwise), which is what RunMetrics.time_s reports.
     clearance_m: distance from the robot CENTRE to the nearest static obstacle at time_s;
-    human_clearance_m: the same to the nearest human surface (inf without humans).
+    human_clearance_m: the same to the nearest human surface (inf without humans). Both are
+    None on steps where the engine proved (SimRobot.clearance_bound) that they cannot be below
+    the run's minimum so far, so no world query was spent on them.
     """
 
     index: int
@@ -128,7 +130,15 @@ class Simulation:
         pose = robot.true_pose
         frame = robot.sense(t)
         humans = self.world.human_positions(t)
-        static_m, human_m = robot.clearance(t)  # shared with the physics' first query
+        # exact clearance only when it could lower the run's minimum (a world query is the
+        # costliest part of a step); otherwise the cheap bound proves it cannot
+        lb_static, lb_human = robot.clearance_bound(t)
+        radius = self.nav_params.robot.radius_m
+        if (lb_static - radius < self.accumulator.min_clearance_m
+                or lb_human - radius < self.accumulator.min_human_clearance_m):
+            static_m, human_m = robot.clearance(t)
+        else:
+            static_m = human_m = None
         command, telemetry = self.navigator.step(frame)
         collided = False
         if math.hypot(pose.x_m - self.goal_xy[0], pose.y_m - self.goal_xy[1]) \
@@ -150,8 +160,8 @@ class Simulation:
             index=k, time_s=t,
             true_pose=pose, frame=frame, command=command, telemetry=telemetry,
             human_positions=humans, collided=collided, collisions=robot.collisions,
-            outcome=outcome, done=outcome != "running", clearance_m=float(static_m),
-            human_clearance_m=float(human_m), path_length_m=robot.path_length_m,
+            outcome=outcome, done=outcome != "running", clearance_m=static_m,
+            human_clearance_m=human_m, path_length_m=robot.path_length_m,
             end_time_s=self.time_s)
         self.accumulator.add(record)
         self.last_record = record

@@ -117,6 +117,15 @@ class MetricsAccumulator:
                 self._err_count += 1
                 self._final_err = err
 
+    @property
+    def min_clearance_m(self) -> float:
+        """Smallest body-surface clearance to static obstacles so far (inf before any)."""
+        return self._min_static_m
+
+    @property
+    def min_human_clearance_m(self) -> float:
+        return self._min_human_m
+
     def result(self) -> RunMetrics:
         rms = math.sqrt(self._sq_err_sum / self._err_count) if self._err_count else math.nan
         return RunMetrics(

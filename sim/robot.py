@@ -106,6 +106,8 @@ class SimRobot:
         self._in_contact = False
         self._clearance_key: tuple[float, float, float] | None = None
         self._clearance = (math.inf, math.inf)
+        self._ref: tuple[float, float, float] | None = None  # last exact (static, human, time)
+        self._moved_m = 0.0  # centre travel since that query
         self.collisions = 0
         self.path_length_m = 0.0
         self.time_s = 0.0
@@ -143,21 +145,35 @@ class SimRobot:
         self._target_l, self._target_r = mean - half, mean + half
 
     def clearance(self, time_s: float) -> tuple[float, float]:
-        """(static_m, human_m) from the body CENTRE at time_s (see World.clearance); cached for
-        the current pose and time, so the engine's metrics and the physics share one query."""
+        """(static_m, human_m) from the body CENTRE at time_s (see World.clearance), exact.
+
+        Cached for the current pose and time; every exact query also restarts the free-motion
+        bound of `clearance_bound`."""
         key = (self._x, self._y, time_s)
         if self._clearance_key != key:
             self._clearance = self.world.clearance((self._x, self._y), time_s)
             self._clearance_key = key
+            self._ref = (self._clearance[0], self._clearance[1], time_s)
+            self._moved_m = 0.0
         return self._clearance
+
+    def clearance_bound(self, time_s: float) -> tuple[float, float]:
+        """Cheap lower bounds (static_m, human_m) of `clearance(time_s)`, no world query: the last
+        exact clearance minus the distance moved since, and minus what the fastest human could
+        have closed in the time since. (-inf, -inf) before any exact query."""
+        if self._ref is None:
+            return -math.inf, -math.inf
+        static_m, human_m, t_ref = self._ref
+        return (static_m - self._moved_m,
+                human_m - self._moved_m - self._max_human_speed_m_s * max(time_s - t_ref, 0.0))
 
     def advance(self, dt_s: float, time_s: float | None = None) -> bool:
         """Simulate dt_s of physics from time_s (default: the robot's own clock).
 
         Returns True if a new collision started during it. Collision checks are skipped while
-        the distance moved since the last clearance query stays below that clearance minus the
-        body radius (and what the fastest human could have closed in): the common case far
-        from obstacles costs one clearance query per control cycle.
+        `clearance_bound` (last exact clearance minus the distance moved since, minus what the
+        fastest human could have closed in) stays above the body radius: far from obstacles a
+        query is needed only every (clearance - radius) metres of travel.
         """
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise ValueError(f"dt_s: must be a finite number > 0, got {dt_s!r}")
@@ -177,15 +193,14 @@ class SimRobot:
         gain_r = self._true_radius_r * (1.0 + slip_r)
         wb = self._true_wheelbase_m
         radius = r.radius_m
-        human_speed = self._max_human_speed_m_s
         t_start = self.time_s
         new_collision = False
-        # free-motion budget from the last clearance query: (static, human, time, moved)
-        static0, human0 = self.clearance(t_start)
-        t_ref, moved = t_start, 0.0
         for k in range(n):
             t = t_start + (k + 1) * sub
             vl0, vr0 = self._vl, self._vr
+            if vl0 == self._target_l and vr0 == self._target_r and k < n - 1 \
+                    and self._coast(t_start + k * sub, (n - k) * sub, gain_l, gain_r, wb):
+                break  # the rest of the cycle at constant wheel speeds: one exact arc
             vl = vl0 + min(max(self._target_l - vl0, -dv), dv)
             vr = vr0 + min(max(self._target_r - vr0, -dv), dv)
             # trapezoidal wheel travel over the ramp (nominal geometry, what the encoders see)
@@ -197,13 +212,12 @@ class SimRobot:
                 continue
             x, y, h = arc_step(self._x, self._y, self._h, ds / sub, dth / sub, sub)
             step_m = abs(ds)
-            safe = (moved + step_m < static0 - radius
-                    and moved + step_m + human_speed * (t - t_ref) < human0 - radius)
-            if not safe and step_m > 0.0:
+            # safe without a query while the bound after this move stays above the body radius
+            lb_static, lb_human = self.clearance_bound(t)
+            if step_m > 0.0 and min(lb_static, lb_human) - step_m < radius:
                 static1, human1 = self.world.clearance((x, y), t)
                 if static1 < radius or human1 < radius:
-                    before = min(self.clearance(t))
-                    if min(static1, human1) <= before:
+                    if min(static1, human1) <= min(self.clearance(t)):
                         # move refused: the robot stops against the obstacle, wheels stall
                         self._vl = self._vr = 0.0
                         self._target_l = self._target_r = 0.0
@@ -212,18 +226,40 @@ class SimRobot:
                             self.collisions += 1
                             new_collision = True
                         continue
-                static0, human0, t_ref, moved = static1, human1, t, 0.0
+                self._ref, self._moved_m = (static1, human1, t), 0.0
+                self._clearance_key = (x, y, t)
+                self._clearance = (static1, human1)
             else:
-                moved += step_m
-            if self._in_contact and min(static0 - moved, human0 - moved - human_speed
-                                        * (t - t_ref)) >= radius + CONTACT_RELEASE_M:
-                self._in_contact = False
+                self._moved_m += step_m
             self._x, self._y, self._h = x, y, h
             self._vl, self._vr = vl, vr
             self.encoders.add_rotation(dl_nom, dr_nom)
             self.path_length_m += step_m
+            if self._in_contact and min(self.clearance_bound(t)) >= radius + CONTACT_RELEASE_M:
+                self._in_contact = False
         self.time_s = t_start + dt_s
         return new_collision
+
+    def _coast(self, t0: float, span_s: float, gain_l: float, gain_r: float,
+               wb: float) -> bool:
+        """Move span_s at the current (constant) wheel speeds as ONE exact arc, if the clearance
+        bound proves the whole arc collision-free; returns False (nothing done) otherwise."""
+        dl_nom, dr_nom = self._vl * span_s, self._vr * span_s
+        dl, dr = dl_nom * gain_l, dr_nom * gain_r
+        ds = 0.5 * (dl + dr)
+        t1 = t0 + span_s
+        if min(self.clearance_bound(t1)) - abs(ds) < self.robot.radius_m + CONTACT_RELEASE_M:
+            return False
+        if ds != 0.0 or dr != dl:
+            self._x, self._y, self._h = arc_step(self._x, self._y, self._h, ds / span_s,
+                                                 (dr - dl) / wb / span_s, span_s)
+            self._moved_m += abs(ds)
+            self.encoders.add_rotation(dl_nom, dr_nom)
+            self.path_length_m += abs(ds)
+        if self._in_contact and min(self.clearance_bound(t1)) >= \
+                self.robot.radius_m + CONTACT_RELEASE_M:
+            self._in_contact = False
+        return True
 
     # -- sensing -----------------------------------------------------------------------------
     def sense(self, time_s: float) -> SensorFrame:

@@ -101,7 +101,10 @@ def test_collision_ends_run_only_with_stop_on_collision():
     m = sim.run(on_step=records.append)
     assert m.outcome == "collision" and not m.success
     assert records[-1].collided and records[-1].collisions == 1
-    assert m.min_clearance_m == pytest.approx(min(r.clearance_m for r in records) - 0.2)
+    sampled = [r.clearance_m for r in records if r.clearance_m is not None]
+    assert m.min_clearance_m == pytest.approx(min(sampled) - 0.2)
+    # the final stop against the obstacle is the minimum: body surface touching it (< 1 step)
+    assert 0.0 <= m.min_clearance_m < 0.5 * 0.1
     assert m.min_clearance_m >= 0.0
 
 
@@ -153,3 +156,18 @@ def test_step_record_without_truth_feeds_the_metrics():
     chords = sum(math.dist(a, b) for a, b in zip(est[:-1], est[1:], strict=True))
     assert chords > 0.01 and m.path_length_m == pytest.approx(chords)
     assert math.isnan(m.localization_rms_m) and m.steps == 3 and m.outcome == "timeout"
+
+
+def test_skipped_clearance_queries_do_not_change_the_minimum():
+    path = SCENARIOS / "walking_humans.json"
+    if not path.exists():
+        pytest.skip("walking_humans.json not written yet")
+    scenario = load_scenario(path)
+    sim = Simulation(scenario, method="paper", seed=0)
+    records = []
+    m = sim.run(time_limit_s=15.0, on_step=records.append)
+    exact = [sim.world.clearance((r.true_pose.x_m, r.true_pose.y_m), r.time_s) for r in records]
+    radius = sim.nav_params.robot.radius_m
+    assert any(r.clearance_m is None for r in records)  # the shortcut did skip some queries
+    assert m.min_clearance_m == pytest.approx(min(s for s, _ in exact) - radius)
+    assert m.min_human_clearance_m == pytest.approx(min(h for _, h in exact) - radius)

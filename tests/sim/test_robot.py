@@ -136,3 +136,16 @@ def test_robot_overlapped_by_a_human_may_back_out_but_not_push_in():
     _drive(robot, -0.3, -0.3, 1.0)
     assert robot.true_pose.x_m < -0.1  # backing away is allowed
     assert robot.collisions == 1
+
+
+def test_steady_arc_matches_the_exact_arc():
+    # wheel speeds 0.2 / 0.4 m/s on the 0.30 m wheelbase: v = 0.3 m/s, w = 2/3 rad/s
+    robot = _robot(WallWorld())
+    _drive(robot, 0.2, 0.4, 1.0)  # reach the steady speeds first
+    p = robot.true_pose
+    _drive(robot, 0.2, 0.4, 2.0)
+    x, y, h = arc_step(p.x_m, p.y_m, p.heading_rad, 0.3, 0.2 / 0.3, 2.0)
+    q = robot.true_pose
+    assert (q.x_m, q.y_m, q.heading_rad) == pytest.approx((x, y, h), abs=1e-9)
+    # radius v / w = 0.45 m: the chord of a 4/3-rad turn is 2 * 0.45 * sin(2/3)
+    assert math.dist((p.x_m, p.y_m), (q.x_m, q.y_m)) == pytest.approx(0.9 * math.sin(2 / 3))
