@@ -208,6 +208,8 @@ class SessionController(QObject):
     # -- run control -----------------------------------------------------------------------
     def step(self) -> Any | None:
         """Advance exactly one step (pauses a running session first). Returns the record."""
+        if self.robot is not None:  # the robot's clock sets the pace; nothing to step
+            return None
         if self.state == STATE_RUNNING:
             self.pause()
         if not self._ready():

@@ -16,6 +16,7 @@ from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QToolBar, QVBoxLayout, QWidget
 
+from app.connection_panel import MODE_ROBOT, ConnectionPanel, GoalClickHandler
 from app.controller import SessionController
 from app.file_actions import Dialogs, FileActions
 from app.map_editor import EditError, MapEditor
@@ -181,6 +182,7 @@ class MainWindow(QMainWindow):
         self.bindings: dict[str, PanelBinding] = {}
         self._build_menus_and_tools()
         self._build_panels(panel_classes if panel_classes is not None else load_panel_classes())
+        self._build_connection_dock()
         self._shown_scenario: Any = None
         c = self.controller
         c.sigReset.connect(self._on_reset)
@@ -323,6 +325,36 @@ class MainWindow(QMainWindow):
         if right:
             self.resizeDocks(right, [560] * len(right), Qt.Orientation.Horizontal)
 
+    def _build_connection_dock(self) -> None:
+        """The robot connection dock; Esc stays the window's Stop action (controller.stop())."""
+        panel = ConnectionPanel(esc_shortcut=False)
+        dock = QDockWidget("Robot connection", self)
+        dock.setObjectName("dock_ConnectionPanel")
+        dock.setWidget(panel)
+        self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, dock)
+        self.view_menu.addAction(dock.toggleViewAction())
+        metrics = self.docks.get("MetricsPanel")
+        if metrics is not None:
+            self.tabifyDockWidget(metrics, dock)
+            metrics.raise_()
+        self.connection_panel, self.connection_dock = panel, dock
+        panel.sigModeChanged.connect(self._on_mode)
+        panel.sigReplayLoaded.connect(lambda data: self.controller.show_records(data.records))
+        panel.sigGoalChanged.connect(lambda x, y: self.map_view.goal_item.setData(pos=[(x, y)]))
+        self.controller.sigNetworkChanged.connect(
+            lambda _path: panel.set_network(self.controller.network))
+
+    def _on_mode(self, mode: str) -> None:
+        """Robot mode: the controller shows the robot's steps and a map click sets its goal."""
+        if mode == MODE_ROBOT:
+            self.controller.enter_robot_mode(self.connection_panel.bridge)
+            self.map_view.view_box.handler = GoalClickHandler(self.connection_panel)
+            self.show_message("robot mode: click the map to set the goal, Esc stops the robot")
+        else:
+            self.map_view.view_box.handler = self.editor
+            self.controller.leave_robot_mode()
+            self.show_message("simulation mode")
+
     # -- scenario ----------------------------------------------------------------------------
     def load_scenario(self, scenario: Any) -> None:
         """Show `scenario` (used at start-up; File > Open goes through FileActions)."""
@@ -338,6 +370,8 @@ class MainWindow(QMainWindow):
             if params is not None and hasattr(params, "set_scenario"):
                 params.set_scenario(scenario)
         self._shown_scenario = scenario
+        if self.controller.robot is None:  # in robot mode the panel keeps the robot's goal
+            self.connection_panel.set_scenario(scenario)
         self._update_title()
 
     def _update_title(self) -> None:
@@ -387,6 +421,7 @@ class MainWindow(QMainWindow):
         for binding in self.bindings.values():
             binding.cleanup()
         self.run_toolbar.cleanup()
+        self.connection_panel.cleanup()
         self.timeline_widget.cleanup()
         for signal, slot in ((self.controller.sigStep, self.map_view.set_step),
                              (self.controller.sigReset, self._on_reset)):

@@ -14,11 +14,14 @@ Avoid-Trap-Mode ("a wall appears ... and the gap between current direction and t
     or when the virtual goal is reached (virtual_goal_reached_m); the real goal then returns.
 Check-Trap-Situation ("from this time, robot adds the direction error; more than 150 deg and
     the distance to the trap less than epsilon = trap"): from the moment a trap point is saved,
-    every step adds |wrap(e_t - e_{t-1})|, the absolute change of the direction error
-    e = wrap(theta_goal - heading) to the REAL goal. Summing the change (rather than e itself each
-    cycle) makes the test independent of the control rate, is 0 while the robot drives straight
-    at its goal, and grows both when the robot circles and when it swings back and forth between
-    the wall and the virtual goal: the signatures of a trap. Trapped = the sum exceeds
+    every step adds wrap(e_t - e_{t-1}), the change of the direction error e = wrap(theta_goal -
+    heading) to the REAL goal. With AgpmParams.direction_error_sum = "signed" (default) the sum
+    is the net turn away from the goal since the trap point was saved: 0 while the robot drives
+    straight at its goal, back near 0 after an avoidance swing that returns to the goal
+    direction, and past 150 deg when the robot turns round or circles: the signature of a trap.
+    Summing the change rather than e itself makes the test independent of the control rate. The
+    "absolute" variant sums |change|; it also counts heading noise and every swing, and was
+    measured to flag single obstacles as traps. Trapped = |sum| exceeds
     trap_direction_error_deg while the robot is within trap_epsilon_m of the trap point.
 Escape-Trap-Mode ("whenever it checks the trap, trap_count ... the virtual goal is set further
     gradually"): trap_count += 1, the sum restarts from 0, and a virtual goal is placed
@@ -98,6 +101,7 @@ class Agpm:
         self.params.validate()
         self._enter_gap_rad = math.radians(self.params.enter_heading_gap_deg)
         self._trap_error_rad = math.radians(self.params.trap_direction_error_deg)
+        self._signed_sum = self.params.direction_error_sum == "signed"
         self.reset((0.0, 0.0))
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
@@ -140,7 +144,8 @@ class Agpm:
 
         # Check-Trap-Situation: add the change of the direction error since the last step.
         if self._trap is not None and self._prev_error_rad is not None:
-            self._accum_rad += abs(wrap_to_pi(error - self._prev_error_rad))
+            change = wrap_to_pi(error - self._prev_error_rad)
+            self._accum_rad += change if self._signed_sum else abs(change)
         self._prev_error_rad = error
         trap_distance = (math.hypot(x - self._trap[0], y - self._trap[1])
                          if self._trap is not None else math.inf)
@@ -171,7 +176,7 @@ class Agpm:
                 if cleared:
                     self._trap = None
 
-        if (self._trap is not None and self._accum_rad > self._trap_error_rad
+        if (self._trap is not None and abs(self._accum_rad) > self._trap_error_rad
                 and trap_distance < p.trap_epsilon_m):
             self._trap_count += 1
             self._mode, self._accum_rad = AGPM_ESCAPE, 0.0

@@ -168,6 +168,11 @@ class SteeringParams:
     slow_density_threshold_factor: float = 8.0  # speed reaches its floor at SPOD ahead = this x threshold
     goal_approach_gain_per_s: float = 1.0  # speed <= gain * distance to the goal (no overshoot)
     goal_tolerance_m: float = 0.25  # the navigator stops when its estimate is this close
+    # What the network's correction theta of (3.1) is added to while an obstacle is inside the
+    # collision radius: "heading" (the sector bits are robot-relative, so the teacher's theta is
+    # a turn from the current heading; at first contact heading = theta_Tar) or "target" (the
+    # literal theta_steer = theta_Tar + theta). See nav/methods/neural_vfh.py.
+    correction_reference: str = "heading"
 
     def validate(self) -> None:
         _check_finite_positive(self, "collision_radius_m", "human_radius_gain",
@@ -175,6 +180,8 @@ class SteeringParams:
                                "slow_heading_error_rad", "slow_density_threshold_factor",
                                "goal_tolerance_m", "goal_approach_gain_per_s")
         _check_finite_positive(self, "min_speed_m_s", allow_zero=True)
+        _check(self.correction_reference in ("heading", "target"), "correction_reference",
+               f"must be 'heading' or 'target', got {self.correction_reference!r}")
 
 
 @dataclass(frozen=True)
@@ -188,9 +195,16 @@ class AgpmParams:
     virtual_goal_growth_m: float = 1.0  # added per trap_count in Escape-Trap-Mode
     escape_clear_distance_m: float = 2.0  # out of the trap: this far from the trap point
     virtual_goal_reached_m: float = 0.3
+    # Check-Trap-Situation adds the direction error's change each step: "signed" sums it with its
+    # sign (the net turn away from the goal: an avoidance swing that comes back cancels, a U-turn
+    # in a trap reaches 180 deg), "absolute" sums its magnitude (also counts noise and swings).
+    direction_error_sum: str = "signed"
 
     def validate(self) -> None:
-        _check_finite_positive(self, *[f.name for f in fields(self)])
+        _check_finite_positive(self, *[f.name for f in fields(self)
+                                       if f.name != "direction_error_sum"])
+        _check(self.direction_error_sum in ("signed", "absolute"), "direction_error_sum",
+               f"must be 'signed' or 'absolute', got {self.direction_error_sum!r}")
 
 
 @dataclass(frozen=True)

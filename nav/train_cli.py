@@ -22,7 +22,8 @@ from nav.neural import DEFAULT_WEIGHTS, SteeringNetwork, WeightsError, evaluate,
 from nav.params import NetworkParams
 from nav.teacher import DEFAULT_TRAINING_SET, TrainingSetError, load_training_set
 
-DEFAULT_INIT_SEED = 3  # initial weights; seed 1, say, sticks in a local minimum near MSE 0.027
+DEFAULT_INIT_SEED = 9  # initial weights: of seeds 0-11 (lr 2.0), 9 learns the wall-ahead patterns best
+# (99.6 % of all 1024 patterns, 94 % of those with wedges 2-5 blocked); seed 1 sticks near MSE 0.027
 BAR_WIDTH = 30
 
 

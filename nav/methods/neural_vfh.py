@@ -68,7 +68,12 @@ class NeuralVfh(Method):
             hidden, outputs = np.zeros(N_HIDDEN), np.zeros(N_OUTPUTS)
             choice, network_theta = -1, 0.0
         correction = path_correction(network_theta, bool(bits.any()), gain)
-        theta_steer = steer_heading(theta_target, correction)
+        # (3.1) theta_steer = theta_Tar + theta. The sector bits, and so theta, are robot-relative:
+        # with correction_reference "heading" theta is a turn from the current heading (which is
+        # theta_Tar at first contact); "target" applies it to theta_Tar throughout.
+        reference = (pose.heading_rad if correction != 0.0
+                     and params.steering.correction_reference == "heading" else theta_target)
+        theta_steer = steer_heading(reference, correction)
         speed = speed_law(ctx.spod, pose.heading_rad, theta_steer, params.robot, params.vfh,
                           params.steering)
         return SteeringDecision(
@@ -93,14 +98,12 @@ class PaperMethod(NeuralVfh):
                      ) -> tuple[tuple[float, float], AgpmState]:
         pose, goal = ctx.pose, ctx.goal_xy
         wall_ahead = bool(bits[FRONT_WEDGES[0]] or bits[FRONT_WEDGES[1]])
-        free_direction = None
-        if wall_ahead:
-            goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-            sector = select_valley(ctx.binary, ctx.polar.sector_of(goal_direction),
-                                   self.params.vfh)
-            if sector is not None:
-                free_direction = math.remainder(ctx.polar.sector_centre_rad(sector),
-                                                2.0 * math.pi)
+        # The nearest free direction to the goal (classic VFH valley selection), also when no
+        # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected.
+        goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
+        sector = select_valley(ctx.binary, ctx.polar.sector_of(goal_direction), self.params.vfh)
+        free_direction = (None if sector is None else
+                          math.remainder(ctx.polar.sector_centre_rad(sector), 2.0 * math.pi))
         state = self._agpm.update(pose, goal, wall_ahead, free_direction)
         return state.active_goal, state
 

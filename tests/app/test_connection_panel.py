@@ -263,3 +263,51 @@ def test_render_panel_to_png(qtbot, panel, emulator, tmp_path):
         out = Path(os.environ["FUSIONNAV_SHOT_DIR"]) / "connection_panel.png"
     assert panel.grab().save(str(out))
     assert out.stat().st_size > 10_000
+
+
+def test_main_window_robot_mode_feeds_timeline_map_and_goal(qtbot, main_window, emulator,
+                                                            monkeypatch, tmp_path, load_bundled):
+    emu, sc = emulator
+    window = main_window
+    sc_app = load_bundled("fig11_obstacle")
+    sc_app.method = METHOD
+    window.load_scenario(sc_app)
+    panel = window.connection_panel
+    assert window.connection_dock.widget() is panel
+    panel.recordings_dir = tmp_path / "recordings"
+    panel.port_combo.setCurrentText(emu.address)
+    panel.baud_combo.setCurrentText(str(BAUD))
+    with qtbot.waitSignal(panel.bridge.sigLinkState, timeout=5000,
+                          check_params_cb=lambda s, _r: s == "connected"):
+        assert panel.connect_robot()
+    controller = window.controller
+    assert controller.robot is panel.bridge
+    assert isinstance(window.map_view.view_box.handler, GoalClickHandler)
+    # A map click sets the goal; Run (Space) drives the robot through the controller.
+    window.map_view.view_box.handler.panel.set_goal(4.0, 2.5)
+    with qtbot.waitSignal(controller.sigStep, timeout=3000) as blocker:
+        controller.run()
+    record = blocker.args[0]
+    assert record.true_pose is None and record.telemetry.goal == (4.0, 2.5)
+    qtbot.waitUntil(lambda: len(controller.timeline) >= 5, timeout=3000)
+    qtbot.waitUntil(lambda: controller.state == "running", timeout=1000)
+    assert window.map_view.last_record.true_pose is None
+    xs, _ys = window.map_view.robot_est_item.getData()
+    assert xs is not None and len(xs) > 0  # the estimated pose is drawn
+    # Esc (the window's Stop action) is the emergency stop in robot mode.
+    stops = emu.stats.stops_received
+    window.run_toolbar.action_stop.trigger()
+    assert emu.wait_for(lambda e: e.stats.stops_received > stops and e.motors_stopped, 2.0)
+    qtbot.waitUntil(lambda: controller.state == "paused", timeout=1000)
+    n_live = len(controller.timeline)
+    # Replay the recording into the timeline, back in simulation mode.
+    panel.disconnect_robot()
+    panel.set_mode(MODE_SIMULATION)
+    assert controller.robot is None and window.map_view.view_box.handler is window.editor
+    path = next((tmp_path / "recordings").glob("robot-*.jsonl"))
+    with qtbot.waitSignal(panel.sigReplayLoaded, timeout=10000) as loaded:
+        panel.replay_recording(path)
+    data = loaded.args[0]
+    assert len(controller.timeline) == len(data.records) >= n_live
+    assert controller.timeline.last is data.records[-1]
+    assert controller.scrub(2).index == 2

@@ -77,12 +77,26 @@ def test_avoid_mode_ends_at_the_virtual_goal():
     assert state.events == (EVENT_VIRTUAL_REACHED,)
 
 
-def test_direction_error_adds_the_absolute_change_of_the_error_to_the_real_goal():
+def test_direction_error_adds_the_signed_change_of_the_error_to_the_real_goal():
     agpm = entered()
-    # rotate in place 10 deg left, then 30 deg right: the error changes by 10 and 30 deg
+    # rotate in place 10 deg left (error -10 deg), then 30 deg right (error +30 deg): net +20
+    agpm.update(pose(0, 0, 10), GOAL, False, LEFT)
+    state = agpm.update(pose(0, 0, -20), GOAL, False, LEFT)
+    assert state.direction_error_accum_rad == pytest.approx(math.radians(20))
+    # a swing away and back to the goal direction cancels
+    state = agpm.update(pose(0, 0, 0), GOAL, False, LEFT)
+    assert state.direction_error_accum_rad == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_absolute_variant_adds_the_magnitude_of_each_change():
+    agpm = Agpm(AgpmParams(direction_error_sum="absolute"))
+    agpm.reset(GOAL)
+    agpm.update(pose(0, 0, 0), GOAL, True, LEFT)
     agpm.update(pose(0, 0, 10), GOAL, False, LEFT)
     state = agpm.update(pose(0, 0, -20), GOAL, False, LEFT)
     assert state.direction_error_accum_rad == pytest.approx(math.radians(40))
+    with pytest.raises(ValueError, match="direction_error_sum: must be 'signed' or 'absolute'"):
+        Agpm(AgpmParams(direction_error_sum="both"))
 
 
 def test_the_sum_does_not_depend_on_the_control_rate():
@@ -91,8 +105,9 @@ def test_the_sum_does_not_depend_on_the_control_rate():
         coarse.update(pose(0, 0, 30 * k), GOAL, False, LEFT)
     for k in range(1, 41):
         fine.update(pose(0, 0, 3 * k), GOAL, False, LEFT)
-    assert coarse.state.direction_error_accum_rad == pytest.approx(math.radians(120))
-    assert fine.state.direction_error_accum_rad == pytest.approx(math.radians(120))
+    # turning left makes the error to the goal (bearing 0) negative: -120 deg either way
+    assert coarse.state.direction_error_accum_rad == pytest.approx(math.radians(-120))
+    assert fine.state.direction_error_accum_rad == pytest.approx(math.radians(-120))
 
 
 def test_turning_near_the_trap_point_trips_check_trap_then_the_count_grows_and_goal_moves_out():
@@ -104,7 +119,7 @@ def test_turning_near_the_trap_point_trips_check_trap_then_the_count_grows_and_g
         state = agpm.update(pose(0.1, 0.0, 30 * k), GOAL, False, LEFT)
         modes.append(state.mode)
         if k < 6:
-            assert state.direction_error_accum_rad == pytest.approx(math.radians(30 * k))
+            assert state.direction_error_accum_rad == pytest.approx(math.radians(-30 * k))
     # 120 deg > 90 deg left Avoid-Trap-Mode at k = 4; 180 deg > 150 deg tripped at k = 6
     assert modes == [AGPM_AVOID, AGPM_AVOID, AGPM_AVOID, AGPM_GOAL, AGPM_GOAL, AGPM_ESCAPE]
     assert state.events == (EVENT_TRAP,)
@@ -145,9 +160,9 @@ def test_circling_near_the_trap_point_is_detected_within_one_loop():
 
 def test_far_from_the_trap_point_there_is_no_trap_and_the_point_is_forgotten():
     agpm = entered()
-    agpm.update(pose(0, 0, 120), GOAL, False, LEFT)  # leaves avoid mode; error change 120 deg
-    state = agpm.update(pose(1.0, 0.0, -60), GOAL, False, LEFT)  # +180 deg but 1 m away
-    assert state.direction_error_accum_rad > math.radians(150)
+    agpm.update(pose(0, 0, 120), GOAL, False, LEFT)  # leaves avoid mode; error -120 deg
+    state = agpm.update(pose(1.0, 0.0, -60), GOAL, False, LEFT)  # -180 deg more, but 1 m away
+    assert state.direction_error_accum_rad == pytest.approx(math.radians(-300))
     assert state.mode == AGPM_GOAL and state.trap_count == 0
     state = agpm.update(pose(2.5, 0.0, 0), GOAL, False, LEFT)
     assert state.trap_point is None and state.direction_error_accum_rad == 0.0

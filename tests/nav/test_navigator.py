@@ -66,7 +66,8 @@ def test_obstacle_ahead_right_turns_left_and_ahead_left_turns_right(method):
     _, right = run_frames(nav, [frame(0.1 * i, sonar=with_reading(3, 0.5)) for i in range(6)])
     assert right.sector_bits[3] == 1
     assert right.correction_rad > 0, "obstacle front-right: turn left (CCW, positive)"
-    assert right.theta_steer_rad == pytest.approx(right.theta_target_rad + right.correction_rad)
+    # correction_reference "heading": the robot-relative correction turns from the heading (0)
+    assert right.theta_steer_rad == pytest.approx(0.0 + right.correction_rad)
 
     nav = make(method)
     _, left = run_frames(nav, [frame(0.1 * i, sonar=with_reading(4, 0.5)) for i in range(6)])
@@ -132,3 +133,19 @@ def test_same_frames_give_the_same_commands():
     first = [a.step(f)[0] for f in frames]
     second = [b.step(f)[0] for f in frames]
     assert first == second
+
+
+def test_literal_reading_of_3_1_adds_the_correction_to_the_target_direction():
+    params = NavParams().replace_in("steering", correction_reference="target")
+    nav = Navigator(params, method="vfh-nn", fusion="odometry")
+    nav.reset(Pose2D(0.0, 0.0, 0.0), (5.0, 5.0))  # target bearing 45 deg, heading 0
+    _, tel = run_frames(nav, [frame(0.1 * i, sonar=with_reading(3, 0.5)) for i in range(6)])
+    assert tel.theta_target_rad == pytest.approx(math.radians(45))
+    assert tel.correction_rad > 0
+    assert tel.theta_steer_rad == pytest.approx(tel.theta_target_rad + tel.correction_rad)
+
+    heading_ref = make("vfh-nn")
+    heading_ref.reset(Pose2D(0.0, 0.0, 0.0), (5.0, 5.0))
+    _, tel2 = run_frames(heading_ref, [frame(0.1 * i, sonar=with_reading(3, 0.5))
+                                       for i in range(6)])
+    assert tel2.theta_steer_rad == pytest.approx(0.0 + tel2.correction_rad)

@@ -68,10 +68,10 @@ def test_density_ahead_takes_the_sectors_within_22_5_deg_of_the_heading():
 def test_speed_law_by_hand():
     clear = np.zeros(72)
     assert speed_law(clear, 0.0, 0.0, ROBOT, VFH, STEER) == pytest.approx(0.6)
-    # density ahead = threshold with factor 2: f = 1 - 500 / 1000 = 0.5
+    # density ahead = threshold with factor 8: f = 1 - 500 / 4000 = 0.875
     dense = np.zeros(72)
     dense[0] = 500.0
-    assert speed_law(dense, 0.0, 0.0, ROBOT, VFH, STEER) == pytest.approx(0.05 + 0.55 * 0.5)
+    assert speed_law(dense, 0.0, 0.0, ROBOT, VFH, STEER) == pytest.approx(0.05 + 0.55 * 0.875)
     # heading error 45 deg of a 90 deg fall: f = (1 + cos(pi / 2)) / 2 = 0.5
     assert speed_law(clear, 0.0, math.radians(45), ROBOT, VFH, STEER) == pytest.approx(0.325)
     assert speed_law(clear, 0.0, math.radians(90), ROBOT, VFH, STEER) == pytest.approx(0.05)

@@ -1,0 +1,110 @@
+"""The configuration of one evaluation and the cached batch runner the claims share.
+
+`Runner.run(...)` turns (tasks x methods x fusions x seeds) into `sim.batch.Job`s and runs the
+ones it has not run yet through `sim.batch.run_batch` on the configured executor (a process
+pool with `workers` processes; serial when workers == 1), so a scenario used by two claims is
+simulated once.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from sim.batch import Job, Task, make_jobs, run_batch
+
+REPO = Path(__file__).resolve().parent.parent
+SCENARIOS_DIR = REPO / "resources" / "scenarios"
+BARN_INDEX = Path("/work/shared/maps/barn/index.json")
+BARN_ROBOT_RADIUS_M = 0.25  # BARN was made for a ~0.5 m wide robot
+METHODS = ("paper", "vfh-nn", "vfh")
+FUSIONS = ("odometry", "reset", "ekf")
+
+
+class EvaluationError(ValueError):
+    """The evaluation cannot run as configured (bad option, missing input)."""
+
+
+@dataclass
+class EvalConfig:
+    """Options of one evaluation (see `python -m evaluation --help`)."""
+
+    out_dir: Path = REPO / "docs"
+    seeds: tuple[int, ...] = tuple(range(20))
+    barn_seeds: tuple[int, ...] = (0, 1)
+    workers: int = 2
+    quick: bool = False
+    scenarios_dir: Path = SCENARIOS_DIR
+    comparison_scenarios: tuple[str, ...] | None = None  # None = every *.json in scenarios_dir
+    barn_index: Path = BARN_INDEX
+    barn_max_maps: int | None = None  # first N entries only (quick runs)
+    barn_robot_radius_m: float = BARN_ROBOT_RADIUS_M
+    training_epochs: int = 50_000
+    patrol_time_s: float = 300.0
+    time_limit_s: float | None = None  # overrides every scenario's limit (quick runs only)
+    before_dir: Path | None = None
+    progress: object = field(default=sys.stderr, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.workers < 1:
+            raise EvaluationError(f"workers: must be >= 1, got {self.workers}")
+        if not self.seeds:
+            raise EvaluationError("seeds: need at least one seed")
+        if any(s < 0 for s in self.seeds + self.barn_seeds):
+            raise EvaluationError("seeds: must be integers >= 0")
+
+    @property
+    def figures_dir(self) -> Path:
+        return self.out_dir / "figures"
+
+    @property
+    def data_dir(self) -> Path:
+        return self.out_dir / "eval-data"
+
+    def scenario(self, name: str) -> Path:
+        path = self.scenarios_dir / f"{name}.json"
+        if not path.is_file():
+            raise EvaluationError(f"scenarios_dir: {path} not found")
+        return path
+
+
+class Runner:
+    """Runs and caches batch jobs; results are run_traced/run_patrol dicts (row + trace)."""
+
+    def __init__(self, config: EvalConfig) -> None:
+        self.config = config
+        self._executor: Executor | None = None
+        self._cache: dict[tuple, dict] = {}
+
+    def __enter__(self) -> Runner:
+        if self.config.workers > 1:
+            self._executor = ProcessPoolExecutor(max_workers=self.config.workers)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._executor is not None:
+            self._executor.shutdown(cancel_futures=True)
+            self._executor = None
+
+    def run(self, tasks: Sequence[Task], job_fn: Callable[[Job], dict],
+            methods: Sequence[str | None] = (None,), fusions: Sequence[str | None] = (None,),
+            seeds: Sequence[int] | None = None, time_limit_s: float | None = None,
+            robot_radius_m: float | None = None) -> list[dict]:
+        """Results of task x method x fusion x seed in that order (cached by job content)."""
+        seeds = self.config.seeds if seeds is None else seeds
+        if time_limit_s is None:
+            time_limit_s = self.config.time_limit_s
+        jobs = make_jobs(tasks, seeds, methods, fusions, time_limit_s, robot_radius_m)
+        keys = [(job_fn.__name__, j.task, j.seed, j.method, j.fusion, j.time_limit_s,
+                 j.robot_radius_m) for j in jobs]
+        todo = [j for j, k in zip(jobs, keys) if k not in self._cache]
+        if todo:
+            results = run_batch(todo, self._executor, progress=self.config.progress,
+                                job_fn=job_fn)
+            for job, res in zip(todo, results):
+                self._cache[(job_fn.__name__, job.task, job.seed, job.method, job.fusion,
+                             job.time_limit_s, job.robot_radius_m)] = res
+        return [self._cache[k] for k in keys]

@@ -1,0 +1,66 @@
+"""Aggregation of batch rows: groups, finite means, spreads and percentiles."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+
+
+def group_by(rows: Iterable[dict], *keys: str) -> dict[tuple, list[dict]]:
+    """Rows grouped by the values of `keys`, groups in first-seen order."""
+    out: dict[tuple, list[dict]] = {}
+    for row in rows:
+        out.setdefault(tuple(row[k] for k in keys), []).append(row)
+    return out
+
+
+def finite(values: Iterable) -> list[float]:
+    return [float(v) for v in values if v is not None and math.isfinite(float(v))]
+
+
+def mean(values: Iterable) -> float:
+    """Mean of the finite values (NaN if none)."""
+    vals = finite(values)
+    return sum(vals) / len(vals) if vals else math.nan
+
+
+def std(values: Iterable) -> float:
+    """Sample standard deviation of the finite values (NaN for fewer than 2)."""
+    vals = finite(values)
+    if len(vals) < 2:
+        return math.nan
+    m = sum(vals) / len(vals)
+    return math.sqrt(sum((v - m) ** 2 for v in vals) / (len(vals) - 1))
+
+
+def minimum(values: Iterable) -> float:
+    vals = finite(values)
+    return min(vals) if vals else math.nan
+
+
+def rate(rows: Sequence[dict], predicate: Callable[[dict], bool]) -> float:
+    """Fraction of rows satisfying predicate (NaN for no rows)."""
+    return sum(1 for r in rows if predicate(r)) / len(rows) if rows else math.nan
+
+
+def truthy(value) -> bool:
+    """A CSV cell or a Python value as a bool ("True"/"False", 1/0, True/False)."""
+    if isinstance(value, str):
+        return value.strip().lower() in ("true", "1", "yes")
+    return bool(value)
+
+
+def method_summary(rows: Sequence[dict]) -> dict:
+    """Success rate, collisions, time/path (successful runs), clearance, BARN score of a group."""
+    ok = [r for r in rows if truthy(r["success"])]
+    return {
+        "runs": len(rows),
+        "success_rate": rate(rows, lambda r: truthy(r["success"])),
+        "collision_rate": rate(rows, lambda r: float(r["collisions"]) > 0),
+        "mean_collisions": mean(r["collisions"] for r in rows),
+        "mean_time_s": mean(r["time_s"] for r in ok),
+        "mean_path_length_m": mean(r["path_length_m"] for r in ok),
+        "mean_min_clearance_m": mean(r["min_clearance_m"] for r in rows),
+        "min_min_clearance_m": minimum(r["min_clearance_m"] for r in rows),
+        "mean_barn_score": mean(r.get("barn_score", math.nan) for r in rows),
+    }
