@@ -81,8 +81,8 @@ def run_barn(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
                             "path [m] (successes)", "clearance [m]", "BARN score"], body)
     per_map = group_by(rows, "scenario", "method")
     maps = list(dict.fromkeys(r["scenario"] for r in rows))
-    success_by_method = {m: [method_summary(per_map.get((mp, m), []) or [{}])["success_rate"]
-                             if per_map.get((mp, m)) else 0.0 for mp in maps] for m in METHODS}
+    success_by_method = {m: [method_summary(per_map[(mp, m)])["success_rate"]
+                             if (mp, m) in per_map else 0.0 for mp in maps] for m in METHODS}
     fig_causes = figures.bar_figure(
         cfg.figures_dir / "barn_causes.png",
         f"BARN: outcome of {len(rows) // max(len(METHODS), 1)} runs per method",

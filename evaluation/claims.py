@@ -53,6 +53,11 @@ def _map_of(task: Task, radius_m: float | None = None):
             (sc.start.x_m, sc.start.y_m), tuple(sc.goal), sc.goal_tolerance_m)
 
 
+def _human_radius(task: Task) -> float:
+    sc = load_task(task)
+    return float(sc.humans[0].radius_m) if sc.humans else 0.25
+
+
 def _paths(results: list[dict], method: str) -> list[np.ndarray]:
     return [np.asarray(r["trace"]["xy"], float) for r in results if r["row"]["method"] == method]
 
@@ -116,13 +121,13 @@ def claim_training(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
         [["epochs", result.epochs_run, 50_000],
          ["final MSE (training patterns)", fmt(result.final_mse, 5), fmt(PAPER_MSE, 3)],
          ["first epoch with MSE <= 0.012", first if first is not None else "never", "-"],
-         ["wall-clock seconds", fmt(result.seconds, 1), fmt(PAPER_TRAINING_S, 0)],
+         ["wall-clock seconds", fmt(result.seconds, 2), fmt(PAPER_TRAINING_S, 0)],
          ["training patterns", int(ts.train_inputs.shape[0]), "-"]])
     verdict = "reproduced" if result.final_mse <= PAPER_MSE else "NOT reproduced"
     md = (f"Batch backpropagation with momentum (learning rate {params.learning_rate}, momentum "
           f"{params.momentum}, initial weights from seed {init_seed}) on the shipped training "
           f"set `resources/training_set.csv`. Claim **{verdict}**: final MSE "
-          f"{result.final_mse:.5f} after {result.epochs_run} epochs in {result.seconds:.1f} s.\n\n"
+          f"{result.final_mse:.5f} after {result.epochs_run} epochs in {result.seconds:.2f} s.\n\n"
           f"{table}\n\n{_fig_link(cfg, fig, 'training error curve')}")
     rows = [{"epoch": int(e), "mse": float(m)} for e, m in zip(hist_e, hist_mse)]
     return Section("training", "1. Training (paper 5.2)", md, rows, [fig],
@@ -182,7 +187,9 @@ def claim_generalisation(cfg: EvalConfig, runner: Runner, cache: dict) -> Sectio
 
 
 def _scenario_runs(cfg: EvalConfig, runner: Runner, name: str, methods=METHODS):
-    task = Task(source=name, scenario_path=str(cfg.scenario(name)))
+    path = str(cfg.scenario(name))
+    # the same Task as sim.batch.expand_sources makes, so the scenario comparison reuses these runs
+    task = Task(source=path, scenario_path=path)
     return task, runner.run([task], run_traced, methods=methods)
 
 
@@ -230,7 +237,8 @@ def claim_fig12(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
     fig = figures.trajectories_figure(
         cfg.figures_dir / "fig12_human_obstacle.png",
         "Fig. 12: human and obstacle, method paper", seg, circ, bounds, start, goal,
-        {"paper": _paths(results, "paper")}, human_paths, goal_tolerance_m=tol)
+        {"paper": _paths(results, "paper")}, human_paths, goal_tolerance_m=tol,
+        human_radius_m=_human_radius(task))
     md = (f"`resources/scenarios/fig12_human_obstacle.json`, {len(cfg.seeds)} seeds per method. "
           "Clearances are body surface to surface, minimum over each run.\n\n"
           f"{table}\n\n{_method_table(rows)}\n\n{_fig_link(cfg, fig, 'Fig. 12 trajectories')}")

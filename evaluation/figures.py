@@ -95,9 +95,9 @@ def trajectories_figure(path: str | Path, title: str, segments: np.ndarray, circ
                         bounds_m: Sequence[float], start_xy: Sequence[float],
                         goal_xy: Sequence[float], paths: Mapping[str, Sequence[np.ndarray]],
                         human_paths: Sequence[np.ndarray] = (),
-                        goal_tolerance_m: float = 0.3) -> Path:
+                        goal_tolerance_m: float = 0.3, human_radius_m: float = 0.25) -> Path:
     """Trajectories over the map. paths: label -> list of (T, 2) arrays (one per seed);
-    human_paths: (T, 2) arrays drawn dashed."""
+    human_paths: (T, 2) arrays drawn dashed, the human's body (a disc) where it starts."""
     pg, widget, item = _plot(title, "x [m]", "y [m]")
     item.addLegend(offset=(10, 10))
     draw_map(item, segments, circles, bounds_m)
@@ -113,6 +113,11 @@ def trajectories_figure(path: str | Path, title: str, segments: np.ndarray, circ
         item.addItem(pg.PlotDataItem(hp[:, 0], hp[:, 1],
                                      pen=pg.mkPen((120, 60, 160), width=2, style=pg.QtCore.Qt.DashLine),
                                      name="human path" if k == 0 else None))
+        if len(hp):
+            hx, hy = _circle_xy(np.array([[hp[0, 0], hp[0, 1], human_radius_m]]))
+            item.addItem(pg.PlotDataItem(hx, hy, connect="finite",
+                                         pen=pg.mkPen((120, 60, 160), width=2),
+                                         fillLevel=None, name="human" if k == 0 else None))
     item.addItem(pg.ScatterPlotItem([start_xy[0]], [start_xy[1]], symbol="s", size=12,
                                     brush=pg.mkBrush(0, 0, 0), name="start"))
     gx, gy = _circle_xy(np.array([[goal_xy[0], goal_xy[1], goal_tolerance_m]]))

@@ -15,7 +15,16 @@ def group_by(rows: Iterable[dict], *keys: str) -> dict[tuple, list[dict]]:
 
 
 def finite(values: Iterable) -> list[float]:
-    return [float(v) for v in values if v is not None and math.isfinite(float(v))]
+    """The finite numbers among values (numbers or CSV strings; blanks and text skipped)."""
+    out = []
+    for v in values:
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            continue
+        if math.isfinite(x):
+            out.append(x)
+    return out
 
 
 def mean(values: Iterable) -> float:

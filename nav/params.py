@@ -167,6 +167,8 @@ class SteeringParams:
     slow_heading_error_rad: float = math.radians(90.0)  # speed falls to the floor at this error
     slow_density_threshold_factor: float = 8.0  # speed reaches its floor at SPOD ahead = this x threshold
     goal_approach_gain_per_s: float = 1.0  # speed <= gain * distance to the goal (no overshoot)
+    stop_margin_m: float = 0.05  # forward motion stops when an obstacle ahead is this near the body
+    side_speed_factor: float = 0.5  # speed cap with an obstacle beside the robot at the body
     goal_tolerance_m: float = 0.25  # the navigator stops when its estimate is this close
     # What the network's correction theta of (3.1) is added to while an obstacle is inside the
     # collision radius: "heading" (the sector bits are robot-relative, so the teacher's theta is
@@ -179,6 +181,8 @@ class SteeringParams:
                                "human_correction_gain", "heading_gain_per_s",
                                "slow_heading_error_rad", "slow_density_threshold_factor",
                                "goal_tolerance_m", "goal_approach_gain_per_s")
+        _check_finite_positive(self, "stop_margin_m", "side_speed_factor", allow_zero=True)
+        _check(self.side_speed_factor <= 1.0, "side_speed_factor", "must be in 0..1")
         _check_finite_positive(self, "min_speed_m_s", allow_zero=True)
         _check(self.correction_reference in ("heading", "target"), "correction_reference",
                f"must be 'heading' or 'target', got {self.correction_reference!r}")

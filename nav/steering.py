@@ -131,6 +131,33 @@ def speed_law(spod: np.ndarray, heading_rad: float, theta_steer_rad: float, robo
     return v_min + (v_max - v_min) * f_density * f_heading
 
 
+def proximity_factor(nearest_m: np.ndarray, robot: RobotParams, radius_m: float,
+                     steering: SteeringParams) -> float:
+    """Speed factor in [0, 1] from the nearest occupied cell in each front wedge.
+
+    nearest_m: (8,) distance [m] from the VCP to the nearest occupied cell inside the collision
+    radius per robot-relative wedge (nav.vfh.SectorOccupancy.nearest_m; inf = none). With
+    r0 = robot radius + stop_margin_m and span = radius_m - r0:
+    f_ahead = clip((d_ahead - r0) / span, 0, 1) over the four wedges within +/-45 deg, 0 = stop
+    and turn in place; an obstacle beside (the outer wedges) caps the factor at
+    side_speed_factor + (1 - side_speed_factor) * clip((d_side - r0) / span, 0, 1), so the robot
+    slows, but keeps moving, while it passes close by something. 1 with nothing in the radius.
+    """
+    nearest = np.asarray(nearest_m, dtype=float)
+    if nearest.shape != (8,):
+        raise SteeringInputError(f"nearest_m: must have shape (8,), got {nearest.shape}")
+    r0 = robot.radius_m + steering.stop_margin_m
+    span = max(radius_m - r0, 1e-6)
+    ahead = float(nearest[2:6].min())
+    factor = min(max((ahead - r0) / span, 0.0), 1.0)
+    side = min(float(nearest[:2].min()), float(nearest[6:].min()))
+    if side < radius_m:
+        side_cap = steering.side_speed_factor + (1.0 - steering.side_speed_factor) * min(
+            max((side - r0) / span, 0.0), 1.0)
+        factor = min(factor, side_cap)
+    return factor
+
+
 def motion_command(heading_rad: float, theta_steer_rad: float, speed_m_s: float,
                    robot: RobotParams, steering: SteeringParams) -> MotionCommand:
     """Proportional heading controller and inverse kinematics (2.5, 2.6).

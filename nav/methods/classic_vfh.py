@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from nav.methods.base import Method, MethodContext, SteeringDecision
-from nav.steering import speed_law
+from nav.steering import proximity_factor, speed_law
 from nav.vfh import select_valley
 
 ZERO_BITS = np.zeros(8, dtype=np.int8)
@@ -37,6 +37,10 @@ class ClassicVfh(Method):
         correction = math.remainder(theta_steer - theta_target, 2.0 * math.pi)
         speed = speed_law(ctx.spod, pose.heading_rad, theta_steer, self.params.robot,
                           self.params.vfh, self.params.steering)
+        radius_m = self.params.steering.collision_radius_m
+        occupancy = ctx.polar.sector_occupancy(ctx.window, pose.heading_rad, radius_m)
+        speed *= proximity_factor(occupancy.nearest_m, self.params.robot, radius_m,
+                                  self.params.steering)
         return SteeringDecision(
             theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed,

@@ -24,6 +24,7 @@ from nav.steering import (
     human_weighting,
     nearest_obstacle_bits,
     path_correction,
+    proximity_factor,
     speed_law,
     steer_heading,
 )
@@ -76,6 +77,7 @@ class NeuralVfh(Method):
         theta_steer = steer_heading(reference, correction)
         speed = speed_law(ctx.spod, pose.heading_rad, theta_steer, params.robot, params.vfh,
                           params.steering)
+        speed *= proximity_factor(occupancy.nearest_m, params.robot, radius_m, params.steering)
         return SteeringDecision(
             theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
