@@ -8,6 +8,7 @@ instead and rewrites the performance section. Exit status 0 = done, 2 = bad opti
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -16,8 +17,14 @@ from pathlib import Path
 from evaluation.barn import COMPARISONS
 from evaluation.claims import CLAIMS
 from evaluation.context import BARN_INDEX, REPO, SCENARIOS_DIR, EvalConfig, EvaluationError, Runner
-from evaluation.report import (BASELINE_DIR_NAME, ReportError, before_after, ensure_baseline,
-                               save_rows, update_results)
+from evaluation.report import (
+    BASELINE_DIR_NAME,
+    ReportError,
+    before_after,
+    ensure_baseline,
+    save_rows,
+    update_results,
+)
 
 ALL_PARTS = tuple(CLAIMS) + tuple(COMPARISONS)
 QUICK_TRAINING_EPOCHS = 2000
@@ -54,6 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--barn-index", type=Path, default=BARN_INDEX)
     p.add_argument("--scenarios-dir", type=Path, default=SCENARIOS_DIR)
     p.add_argument("--epochs", type=_positive, default=None, help="training epochs")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="override every run's time limit [s] (smoke tests only)")
     p.add_argument("--before", type=Path, default=None,
                    help="folder of an earlier run's CSVs (default docs/eval-data/baseline)")
     p.add_argument("--bench", action="store_true",
@@ -70,6 +79,11 @@ def _config(args: argparse.Namespace) -> EvalConfig:
                      quick=args.quick, scenarios_dir=args.scenarios_dir,
                      barn_index=args.barn_index, training_epochs=epochs,
                      before_dir=args.before)
+    if args.time_limit is not None:
+        if not (math.isfinite(args.time_limit) and args.time_limit > 0):
+            raise EvaluationError(f"--time-limit: must be a finite number > 0, got "
+                                  f"{args.time_limit}")
+        cfg.time_limit_s = float(args.time_limit)
     if args.quick:
         cfg.barn_max_maps = QUICK_BARN_MAPS
         cfg.patrol_time_s = QUICK_PATROL_S

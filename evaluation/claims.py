@@ -129,7 +129,7 @@ def claim_training(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
           f"set `resources/training_set.csv`. Claim **{verdict}**: final MSE "
           f"{result.final_mse:.5f} after {result.epochs_run} epochs in {result.seconds:.2f} s.\n\n"
           f"{table}\n\n{_fig_link(cfg, fig, 'training error curve')}")
-    rows = [{"epoch": int(e), "mse": float(m)} for e, m in zip(hist_e, hist_mse)]
+    rows = [{"epoch": int(e), "mse": float(m)} for e, m in zip(hist_e, hist_mse, strict=True)]
     return Section("training", "1. Training (paper 5.2)", md, rows, [fig],
                    {"final_mse": result.final_mse, "seconds": result.seconds})
 
@@ -311,7 +311,8 @@ def claim_localisation(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
                             "collisions / run"], body, digits=3)
     fig = figures.band_figure(cfg.figures_dir / "localisation_error.png",
                               f"Position error on a {limit:.0f} s patrol (method paper)",
-                              t_grid, series)
+                              t_grid, series, y_label="position error [m] (log)",
+                              log_y=True)
     route = " -> ".join(f"({x:g}, {y:g})" for x, y in PATROL_WAYPOINTS)
     md = (f"A {limit:.0f} s patrol built in code (`evaluation.runs.patrol_scenario`: open "
           f"12 m x 10 m hall, 4 ceiling receivers, two pillars; waypoints {route} repeated, the "

@@ -98,13 +98,17 @@ class Runner:
         if time_limit_s is None:
             time_limit_s = self.config.time_limit_s
         jobs = make_jobs(tasks, seeds, methods, fusions, time_limit_s, robot_radius_m)
-        keys = [(job_fn.__name__, j.task, j.seed, j.method, j.fusion, j.time_limit_s,
-                 j.robot_radius_m) for j in jobs]
-        todo = [j for j, k in zip(jobs, keys) if k not in self._cache]
+        keys = [_key(job_fn, j) for j in jobs]
+        todo = [j for j, k in zip(jobs, keys, strict=True) if k not in self._cache]
         if todo:
             results = run_batch(todo, self._executor, progress=self.config.progress,
                                 job_fn=job_fn)
-            for job, res in zip(todo, results):
-                self._cache[(job_fn.__name__, job.task, job.seed, job.method, job.fusion,
-                             job.time_limit_s, job.robot_radius_m)] = res
+            for job, res in zip(todo, results, strict=True):
+                self._cache[_key(job_fn, job)] = res
         return [self._cache[k] for k in keys]
+
+
+def _key(job_fn: Callable[[Job], dict], job: Job) -> tuple:
+    """What makes two jobs the same run (the index is only a position in one batch)."""
+    return (job_fn.__name__, job.task, job.seed, job.method, job.fusion, job.time_limit_s,
+            job.robot_radius_m)

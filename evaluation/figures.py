@@ -42,17 +42,19 @@ def _plot(title: str, x_label: str, y_label: str, size=(900, 650)):
     item.setLabel("bottom", x_label)
     item.setLabel("left", y_label)
     item.showGrid(x=True, y=True, alpha=0.25)
+    for side in ("left", "bottom"):
+        item.getAxis(side).enableAutoSIPrefix(False)  # "MSE (x0.001)" misreads on a log axis
     return pg, widget, item
 
 
-def _export(widget, item, path: str | Path) -> Path:
+def _export(widget, item, path: str | Path, width_px: int = FIG_WIDTH_PX) -> Path:
     pg = _pg()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     widget.show()  # lay out the scene so the exporter sees the final geometry
     pg.QtWidgets.QApplication.processEvents()
     exporter = pg.exporters.ImageExporter(item)
-    exporter.parameters()["width"] = FIG_WIDTH_PX
+    exporter.parameters()["width"] = int(width_px)
     exporter.export(str(path))
     widget.close()
     widget.deleteLater()
@@ -110,9 +112,11 @@ def trajectories_figure(path: str | Path, title: str, segments: np.ndarray, circ
                                          name=f"{label} ({len(runs)} seeds)" if k == 0 else None))
     for k, hp in enumerate(human_paths):
         hp = np.asarray(hp, float).reshape(-1, 2)
+        if len(hp) and np.ptp(hp, axis=0).max() < 0.01:
+            hp = hp[:1]  # a standing human: its disc only, no zero-length path
         item.addItem(pg.PlotDataItem(hp[:, 0], hp[:, 1],
                                      pen=pg.mkPen((120, 60, 160), width=2, style=pg.QtCore.Qt.DashLine),
-                                     name="human path" if k == 0 else None))
+                                     name="human path" if k == 0 and len(hp) > 1 else None))
         if len(hp):
             hx, hy = _circle_xy(np.array([[hp[0, 0], hp[0, 1], human_radius_m]]))
             item.addItem(pg.PlotDataItem(hx, hy, connect="finite",
@@ -152,16 +156,25 @@ def curve_figure(path: str | Path, title: str, x: np.ndarray, y: np.ndarray, x_l
 
 def band_figure(path: str | Path, title: str, t_s: np.ndarray,
                 series: Mapping[str, np.ndarray], x_label: str = "time [s]",
-                y_label: str = "position error [m]") -> Path:
-    """Median and 10-90 % band over runs. t_s (T,); series: label -> (R, T) (NaN = no sample)."""
+                y_label: str = "position error [m]", log_y: bool = False) -> Path:
+    """Median and 10-90 % band over runs. t_s (T,); series: label -> (R, T) (NaN = no sample).
+
+    log_y: logarithmic y axis (values <= 0 are not drawn), for series of very different size.
+    """
     pg, widget, item = _plot(title, x_label, y_label)
     item.addLegend(offset=(10, 10))
+    if log_y:
+        item.setLogMode(y=True)
     t = np.asarray(t_s, float)
     for i, (label, runs) in enumerate(series.items()):
         runs = np.asarray(runs, float).reshape(-1, len(t))
         keep = np.isfinite(runs).any(axis=0)
         tt = t[keep]
         lo, med, hi = np.nanpercentile(runs[:, keep], [10, 50, 90], axis=0)
+        if log_y:
+            # a band edge at 0 (the start) has no logarithm: start the drawing where all are > 0
+            pos = (lo > 0) & (med > 0) & (hi > 0)
+            tt, lo, med, hi = tt[pos], lo[pos], med[pos], hi[pos]
         r, g, b = color(label, i)
         low = pg.PlotDataItem(tt, lo, pen=pg.mkPen((r, g, b, 60)))
         high = pg.PlotDataItem(tt, hi, pen=pg.mkPen((r, g, b, 60)))
@@ -176,7 +189,8 @@ def band_figure(path: str | Path, title: str, t_s: np.ndarray,
 def bar_figure(path: str | Path, title: str, categories: Sequence[str],
                values: Mapping[str, Sequence[float]], y_label: str) -> Path:
     """Grouped bars: values label -> one value per category (C,)."""
-    pg, widget, item = _plot(title, "", y_label, size=(1000, 600))
+    width_px = max(1000, 22 * len(categories) * max(len(values), 1))
+    pg, widget, item = _plot(title, "", y_label, size=(width_px, 600))
     item.addLegend(offset=(-10, 10))
     n = max(len(values), 1)
     width = 0.8 / n
@@ -184,9 +198,10 @@ def bar_figure(path: str | Path, title: str, categories: Sequence[str],
         x = np.arange(len(categories)) - 0.4 + width * (i + 0.5)
         item.addItem(pg.BarGraphItem(x=x, height=np.asarray(vals, float), width=width,
                                      brush=pg.mkBrush(*color(label, i)), name=label))
-        # BarGraphItem has no legend entry of its own: a dummy curve carries it
-        item.addItem(pg.PlotDataItem([], [], pen=pg.mkPen(color(label, i), width=8), name=label))
     axis = item.getAxis("bottom")
     axis.setTicks([[(k, c) for k, c in enumerate(categories)]])
     item.setXRange(-0.6, len(categories) - 0.4, padding=0)
-    return _export(widget, item, path)
+    top = max((float(np.nanmax(np.asarray(v, float))) for v in values.values() if len(v)),
+              default=1.0)
+    item.setYRange(0.0, 1.25 * top if top > 0 else 1.0, padding=0)  # room for the legend
+    return _export(widget, item, path, width_px)

@@ -60,7 +60,10 @@ def truthy(value) -> bool:
 
 
 def method_summary(rows: Sequence[dict]) -> dict:
-    """Success rate, collisions, time/path (successful runs), clearance, BARN score of a group."""
+    """Success rate, collisions, time/path (successful runs), clearance, BARN score of a group.
+
+    Needs success, collisions and time_s per row; the other columns are optional (NaN if absent).
+    """
     ok = [r for r in rows if truthy(r["success"])]
     return {
         "runs": len(rows),
@@ -68,8 +71,8 @@ def method_summary(rows: Sequence[dict]) -> dict:
         "collision_rate": rate(rows, lambda r: float(r["collisions"]) > 0),
         "mean_collisions": mean(r["collisions"] for r in rows),
         "mean_time_s": mean(r["time_s"] for r in ok),
-        "mean_path_length_m": mean(r["path_length_m"] for r in ok),
-        "mean_min_clearance_m": mean(r["min_clearance_m"] for r in rows),
-        "min_min_clearance_m": minimum(r["min_clearance_m"] for r in rows),
-        "mean_barn_score": mean(r.get("barn_score", math.nan) for r in rows),
+        "mean_path_length_m": mean(r.get("path_length_m") for r in ok),
+        "mean_min_clearance_m": mean(r.get("min_clearance_m") for r in rows),
+        "min_min_clearance_m": minimum(r.get("min_clearance_m") for r in rows),
+        "mean_barn_score": mean(r.get("barn_score") for r in rows),
     }

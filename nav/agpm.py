@@ -113,6 +113,7 @@ class Agpm:
         self._trap_count = 0
         self._escape_count = 0
         self._accum_rad = 0.0
+        self._escape_distance_m = 0.0
         self._prev_error_rad: float | None = None
         self._state = AgpmState(AGPM_GOAL, self._goal, self._goal, None, None, 0, 0, 0.0, 0.0)
 
@@ -168,7 +169,7 @@ class Agpm:
                 self._mode, self._virtual = AGPM_GOAL, None
                 events.append(EVENT_VIRTUAL_REACHED)
         elif self._mode == AGPM_ESCAPE:
-            cleared = trap_distance >= p.escape_clear_distance_m
+            cleared = trap_distance >= max(p.escape_clear_distance_m, self._escape_distance_m)
             if cleared or self._distance_to_virtual(x, y) <= p.virtual_goal_reached_m:
                 self._mode, self._virtual, self._accum_rad = AGPM_GOAL, None, 0.0
                 self._escape_count += 1
@@ -180,10 +181,20 @@ class Agpm:
                 and trap_distance < p.trap_epsilon_m):
             self._trap_count += 1
             self._mode, self._accum_rad = AGPM_ESCAPE, 0.0
-            direction = (free_direction_rad if free_direction_rad is not None
-                         else theta_goal + math.pi)
             distance = p.virtual_goal_distance_m + self._trap_count * p.virtual_goal_growth_m
-            self._virtual = self._along(x, y, direction, distance)
+            self._escape_distance_m = distance
+            if p.escape_direction == "sideways":
+                # At right angles to the goal direction, on the side of the free direction
+                # (left without one), measured from the trap point.
+                side = 1.0
+                if free_direction_rad is not None:
+                    side = 1.0 if wrap_to_pi(free_direction_rad - theta_goal) >= 0.0 else -1.0
+                tx, ty = self._trap
+                self._virtual = self._along(tx, ty, theta_goal + side * math.pi / 2.0, distance)
+            else:
+                direction = (free_direction_rad if free_direction_rad is not None
+                             else theta_goal + math.pi)
+                self._virtual = self._along(x, y, direction, distance)
             events.append(EVENT_TRAP)
 
         active = self._virtual if self._mode != AGPM_GOAL and self._virtual is not None else goal

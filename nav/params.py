@@ -165,7 +165,7 @@ class SteeringParams:
     heading_gain_per_s: float = 2.5  # omega = gain * heading error (proportional controller)
     min_speed_m_s: float = 0.05  # floor of the speed law while moving
     slow_heading_error_rad: float = math.radians(90.0)  # speed falls to the floor at this error
-    slow_density_threshold_factor: float = 8.0  # speed reaches its floor at SPOD ahead = this x threshold
+    slow_density_threshold_factor: float = 16.0  # speed reaches its floor at SPOD ahead = this x threshold
     goal_approach_gain_per_s: float = 1.0  # speed <= gain * distance to the goal (no overshoot)
     stop_margin_m: float = 0.05  # forward motion stops when an obstacle ahead is this near the body
     side_speed_factor: float = 0.5  # speed cap with an obstacle beside the robot at the body
@@ -203,10 +203,17 @@ class AgpmParams:
     # sign (the net turn away from the goal: an avoidance swing that comes back cancels, a U-turn
     # in a trap reaches 180 deg), "absolute" sums its magnitude (also counts noise and swings).
     direction_error_sum: str = "signed"
+    # Where Escape-Trap-Mode puts its virtual goal: "sideways" = from the trap point, at right
+    # angles to the goal direction on the free side, so the robot goes round the trap instead of
+    # backing out and driving straight in again; "free" = along the nearest free direction.
+    escape_direction: str = "sideways"
 
     def validate(self) -> None:
         _check_finite_positive(self, *[f.name for f in fields(self)
-                                       if f.name != "direction_error_sum"])
+                                       if f.name not in ("direction_error_sum",
+                                                         "escape_direction")])
+        _check(self.escape_direction in ("sideways", "free"), "escape_direction",
+               f"must be 'sideways' or 'free', got {self.escape_direction!r}")
         _check(self.direction_error_sum in ("signed", "absolute"), "direction_error_sum",
                f"must be 'signed' or 'absolute', got {self.direction_error_sum!r}")
 

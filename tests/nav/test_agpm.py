@@ -125,23 +125,36 @@ def test_turning_near_the_trap_point_trips_check_trap_then_the_count_grows_and_g
     assert state.events == (EVENT_TRAP,)
     assert state.trap_count == 1
     assert state.direction_error_accum_rad == 0.0  # restarts for the next check
-    assert state.virtual_goal == pytest.approx((0.1, 2.5))  # 1.5 + 1 x 1.0 m to the free side
+    # sideways from the trap point (0, 0): goal bearing 0, free side left: 1.5 + 1 x 1.0 m up
+    assert state.virtual_goal == pytest.approx((0.0, 2.5))
     assert state.active_goal == state.virtual_goal
 
     # Still turning on the spot: trapped again, farther virtual goal.
     for k in range(7, 13):
         state = agpm.update(pose(0.1, 0.0, 30 * k), GOAL, False, LEFT)
     assert state.mode == AGPM_ESCAPE and state.trap_count == 2
-    assert state.virtual_goal == pytest.approx((0.1, 3.5))  # 1.5 + 2 x 1.0 m
+    assert state.virtual_goal == pytest.approx((0.0, 3.5))  # 1.5 + 2 x 1.0 m
 
-    # Out: 2.2 m from the trap point (>= escape_clear_distance_m 2.0): the real goal returns.
-    state = agpm.update(pose(0.1, 2.2, 90), GOAL, False, LEFT)
+    # 2.2 m out is not enough any more: the escape distance has grown to 3.5 m.
+    assert agpm.update(pose(0.1, 2.2, 90), GOAL, False, LEFT).mode == AGPM_ESCAPE
+    # Out: 3.6 m from the trap point (>= max(escape_clear_distance_m, 3.5)): the goal returns.
+    state = agpm.update(pose(0.1, 3.6, 90), GOAL, False, LEFT)
     assert state.events == (EVENT_ESCAPED,)
     assert state.mode == AGPM_GOAL and state.active_goal == GOAL
     assert state.virtual_goal is None and state.trap_point is None
     assert state.direction_error_accum_rad == 0.0
     assert state.escape_count == 1 and state.trap_count == 2  # count kept until reset
-    assert state.theta_target_rad == pytest.approx(math.atan2(-2.2, 4.9))
+    assert state.theta_target_rad == pytest.approx(math.atan2(-3.6, 4.9))
+
+
+def test_free_variant_puts_the_escape_goal_along_the_free_direction_from_the_robot():
+    agpm = Agpm(AgpmParams(escape_direction="free"))
+    agpm.reset(GOAL)
+    agpm.update(pose(0.0, 0.0, 0.0), GOAL, wall_ahead=True, free_direction_rad=LEFT)
+    for k in range(1, 7):
+        state = agpm.update(pose(0.1, 0.0, 30 * k), GOAL, False, LEFT)
+    assert state.mode == AGPM_ESCAPE
+    assert state.virtual_goal == pytest.approx((0.1, 2.5))  # from the robot, 2.5 m to the left
 
 
 def test_circling_near_the_trap_point_is_detected_within_one_loop():

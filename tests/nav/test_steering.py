@@ -15,6 +15,7 @@ from nav.steering import (
     motion_command,
     nearest_obstacle_bits,
     path_correction,
+    proximity_factor,
     speed_law,
     steer_heading,
 )
@@ -68,15 +69,15 @@ def test_density_ahead_takes_the_sectors_within_22_5_deg_of_the_heading():
 def test_speed_law_by_hand():
     clear = np.zeros(72)
     assert speed_law(clear, 0.0, 0.0, ROBOT, VFH, STEER) == pytest.approx(0.6)
-    # density ahead = threshold with factor 8: f = 1 - 500 / 4000 = 0.875
+    # density ahead = threshold with factor 16: f = 1 - 500 / 8000 = 0.9375
     dense = np.zeros(72)
     dense[0] = 500.0
-    assert speed_law(dense, 0.0, 0.0, ROBOT, VFH, STEER) == pytest.approx(0.05 + 0.55 * 0.875)
+    assert speed_law(dense, 0.0, 0.0, ROBOT, VFH, STEER) == pytest.approx(0.05 + 0.55 * 0.9375)
     # heading error 45 deg of a 90 deg fall: f = (1 + cos(pi / 2)) / 2 = 0.5
     assert speed_law(clear, 0.0, math.radians(45), ROBOT, VFH, STEER) == pytest.approx(0.325)
     assert speed_law(clear, 0.0, math.radians(90), ROBOT, VFH, STEER) == pytest.approx(0.05)
     assert speed_law(clear, 0.0, math.radians(91), ROBOT, VFH, STEER) == 0.0  # rotate in place
-    very_dense = np.full(72, 5000.0)
+    very_dense = np.full(72, 9000.0)
     assert speed_law(very_dense, 0.0, 0.0, ROBOT, VFH, STEER) == pytest.approx(0.05)
 
 
@@ -128,3 +129,21 @@ def test_motion_command_scales_both_wheels_when_one_exceeds_max_speed():
 def test_motion_command_rejects_nan():
     with pytest.raises(SteeringInputError, match="speed_m_s"):
         motion_command(0.0, 0.0, math.nan, ROBOT, STEER)
+
+
+def test_proximity_factor_by_hand():
+    # r0 = 0.2 + 0.05 = 0.25 m, span = 0.8 - 0.25 = 0.55 m
+    free = np.full(8, math.inf)
+    assert proximity_factor(free, ROBOT, 0.8, STEER) == 1.0
+    ahead = free.copy()
+    ahead[3] = 0.25 + 0.55 / 2  # half way between the stop distance and the radius
+    assert proximity_factor(ahead, ROBOT, 0.8, STEER) == pytest.approx(0.5)
+    ahead[4] = 0.2  # inside the stop distance: stop and turn in place
+    assert proximity_factor(ahead, ROBOT, 0.8, STEER) == 0.0
+    beside = free.copy()
+    beside[0] = 0.25  # at the stop distance, but beside: capped at side_speed_factor
+    assert proximity_factor(beside, ROBOT, 0.8, STEER) == pytest.approx(0.5)
+    beside[0] = 0.25 + 0.55  # at the radius: no cap
+    assert proximity_factor(beside, ROBOT, 0.8, STEER) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="nearest_m: must have shape"):
+        proximity_factor(np.ones(3), ROBOT, 0.8, STEER)

@@ -1,0 +1,74 @@
+"""`python -m evaluation`: a quick run of a tiny setup writes its figures, CSVs and markdown."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from evaluation.__main__ import main
+from evaluation.tables import read_section
+
+REPO = Path(__file__).resolve().parents[2]
+SCENARIOS = REPO / "resources" / "scenarios"
+EXPECTED_FIGURES = {"training_error.png", "generalisation.png", "fig11_obstacle.png",
+                    "fig12_human_obstacle.png", "fig7_trap.png", "localisation_error.png",
+                    "barn_causes.png", "barn_success_per_map.png", "scenarios_success.png"}
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    """Scenario folder of the three paper scenes and a one-map BARN index."""
+    scen = tmp_path / "scenarios"
+    scen.mkdir()
+    for name in ("fig11_obstacle", "fig12_human_obstacle", "fig7_trap"):
+        shutil.copy(SCENARIOS / f"{name}.json", scen / f"{name}.json")
+    barn = tmp_path / "barn"
+    barn.mkdir()
+    for suffix in ("yaml", "pgm"):
+        shutil.copy(SCENARIOS / f"barn_example.{suffix}", barn / f"barn_example.{suffix}")
+    (barn / "index.json").write_text(json.dumps([{
+        "map": "barn_example.yaml", "start": [2.5, 0.8, 90.0], "goal": [2.5, 7.4],
+        "goal_tolerance_m": 0.5, "time_limit_s": 100.0}]))
+    return tmp_path, scen, barn / "index.json"
+
+
+def test_quick_run_writes_figures_csvs_and_markdown(tiny, capsys):
+    root, scen, index = tiny
+    out = root / "docs"
+    argv = ["--out", str(out), "--quick", "--seeds", "1", "--workers", "1", "--epochs", "300",
+            "--time-limit", "4", "--scenarios-dir", str(scen), "--barn-index", str(index)]
+    assert main(argv) == 0
+    figs = {p.name for p in (out / "figures").glob("*.png")}
+    assert figs == EXPECTED_FIGURES
+    for name in figs:
+        assert (out / "figures" / name).read_bytes()[:8] == PNG_MAGIC
+    text = (out / "results.md").read_text()
+    for section in ("training", "generalisation", "fig11", "fig12", "trap", "localisation",
+                    "barn", "scenarios", "run-info", "before-after"):
+        assert read_section(text, section), section
+    assert "300 epochs" in read_section(text, "training")
+    assert "| DWA (published, 270-deg laser) | - | 88.0 % |" in read_section(text, "barn")
+    assert "robot radius 0.25 m" in read_section(text, "barn")
+    # one row per (method, seed) of the 1-map index; the CSV keeps the failure cause
+    barn_csv = (out / "eval-data" / "barn.csv").read_text().splitlines()
+    assert len(barn_csv) == 1 + 3
+    assert "cause" in barn_csv[0] and "barn_score" in barn_csv[0]
+    # the first run saved itself as the baseline; a rerun keeps the hand-written text
+    assert (out / "eval-data" / "baseline" / "fig11.csv").is_file()
+    (out / "results.md").write_text(text + "\nMy analysis.\n")
+    assert main(argv[:-4] + ["--only", "fig11"] + argv[-4:]) == 0
+    text2 = (out / "results.md").read_text()
+    assert "My analysis." in text2
+    assert read_section(text2, "barn") == read_section(text, "barn")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--only", "nonsense"], "--only: unknown part(s) nonsense"),
+    (["--seeds", "0"], "--seeds"),
+    (["--time-limit", "nan"], "--time-limit"),
+])
+def test_bad_options_give_a_clear_error(tmp_path, capsys, argv, message):
+    assert main(["--out", str(tmp_path)] + argv) == 2
+    assert message in capsys.readouterr().err

@@ -1,0 +1,94 @@
+"""Markdown tables, generated sections, before/after and the benchmark table."""
+
+import math
+
+import pytest
+
+from evaluation.bench import parse_benchmarks
+from evaluation.report import ReportError, before_after, save_rows, update_results
+from evaluation.tables import TableError, fmt, markdown_table, pct, read_section, replace_section
+
+
+def test_fmt_cells():
+    assert fmt(None) == "-"
+    assert fmt(math.nan) == "-"
+    assert fmt(math.inf) == "inf"
+    assert fmt(True) == "yes"
+    assert fmt(3) == "3"
+    assert fmt(0.12345, 3) == "0.123"
+    assert fmt("a|b") == "a\\|b"
+    assert pct(0.875, 1) == "87.5 %"
+    assert pct(math.nan) == "-"
+
+
+def test_markdown_table_exact_text():
+    text = markdown_table(["method", "success"], [["paper", 0.5], ["vfh", math.nan]])
+    assert text == ("| method | success |\n"
+                    "| :--- | ---: |\n"
+                    "| paper | 0.50 |\n"
+                    "| vfh | - |")
+
+
+def test_markdown_table_rejects_ragged_rows_and_bad_align():
+    with pytest.raises(TableError, match=r"rows\[1\]: has 1 cells, expected 2"):
+        markdown_table(["a", "b"], [[1, 2], [3]])
+    with pytest.raises(TableError, match="align"):
+        markdown_table(["a", "b"], [[1, 2]], align="lx")
+
+
+def test_replace_section_keeps_the_text_around_it():
+    text = "intro\n<!-- BEGIN generated:x -->\nold\n<!-- END generated:x -->\nanalysis\n"
+    new = replace_section(text, "x", "new table")
+    assert new == "intro\n<!-- BEGIN generated:x -->\nnew table\n<!-- END generated:x -->\nanalysis\n"
+    assert replace_section(new, "x", "new table") == new  # idempotent
+    assert read_section(new, "x") == "new table"
+
+
+def test_replace_section_appends_a_missing_section_and_rejects_bad_names():
+    out = replace_section("head\n", "y", "body")
+    assert out == "head\n\n<!-- BEGIN generated:y -->\nbody\n<!-- END generated:y -->\n"
+    assert read_section("no markers", "y") is None
+    with pytest.raises(TableError, match="name"):
+        replace_section("", "bad name", "x")
+
+
+def test_update_results_adds_a_heading_once_and_keeps_hand_text(tmp_path):
+    path = tmp_path / "results.md"
+    update_results(path, [("a", "Part A", "first")])
+    path.write_text(path.read_text() + "\nHand-written analysis.\n")
+    update_results(path, [("a", "Part A", "second")])
+    text = path.read_text()
+    assert text.count("## Part A") == 1
+    assert read_section(text, "a") == "second"
+    assert "Hand-written analysis." in text
+
+
+def _rows(successes, method="paper"):
+    return [{"scenario": "s", "method": method, "fusion": "ekf", "success": ok,
+             "collisions": 0, "time_s": t} for ok, t in successes]
+
+
+def test_before_after_compares_success_and_time(tmp_path):
+    save_rows(tmp_path, "fig11", _rows([(False, 120.0), (True, 30.0)]))
+    md = before_after(tmp_path, {"fig11": _rows([(True, 20.0), (True, 24.0)])})
+    # before: 1/2 success, 30 s mean over successes; now: 2/2, 22 s
+    assert "| fig11 | paper | 50 % | 100 % | 30.00 | 22.00 |" in md
+
+
+def test_before_after_without_earlier_csv_says_so(tmp_path):
+    assert before_after(tmp_path, {"fig11": _rows([(True, 1.0)])}) == \
+        "No earlier run to compare with."
+
+
+def test_before_after_names_missing_columns(tmp_path):
+    (tmp_path / "fig11.csv").write_text("scenario,method\ns,paper\n")
+    with pytest.raises(ReportError, match="fig11.csv: missing columns collisions, success"):
+        before_after(tmp_path, {"fig11": _rows([(True, 1.0)])})
+
+
+def test_parse_benchmarks_splits_blocks():
+    out = ("# machine: x86_64\n\n## bench_vfh\nVFH: median 30.0 us (target <= 40 us)\n(1.5 s)\n"
+           "\n## bench_link\nFAILED: OSError: no pty\n")
+    assert parse_benchmarks(out) == [
+        ("bench_vfh", ["VFH: median 30.0 us (target <= 40 us)"], "1.5"),
+        ("bench_link", ["FAILED: OSError: no pty"], "")]
