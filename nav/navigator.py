@@ -146,8 +146,7 @@ class Navigator:
                                      self.params.robot, self.params.steering)
 
         agpm = decision.agpm
-        valid_ranges = [r for r, ok in zip(sonar, sonar_ok) if ok] + \
-                       [r for r, ok in zip(ir, ir_ok) if ok]
+        valid_ranges = [r for r, ok in zip(sonar + ir, sonar_ok + ir_ok, strict=True) if ok]
         telemetry = NavTelemetry(
             time_s=float(frame.time_s), method=self.method_name, fusion=self.fusion,
             pose=pose, pose_covariance=estimate.covariance.copy(),
