@@ -180,10 +180,16 @@ def _clean_ranges(values: object, valid: object, count: int, name: str,
 
     NaN, negative, non-numeric or missing entries are invalid; math.inf (no echo) is valid.
     """
-    ranges: list[float] = [math.inf] * count
-    ok: list[bool] = [False] * count
     seq = tuple(values) if isinstance(values, (tuple, list)) else ()
     flags = tuple(valid) if isinstance(valid, (tuple, list)) else ()
+    # Fast path (every cycle of a healthy robot): count floats, none NaN or negative, all valid.
+    if (len(seq) == count and len(flags) == count and all(flags)
+            and all(type(v) is float for v in seq) and min(seq) >= 0.0):
+        total = sum(seq)  # NaN anywhere makes the sum NaN (min() skips a NaN not first)
+        if total == total:
+            return list(seq), [True] * count
+    ranges: list[float] = [math.inf] * count
+    ok: list[bool] = [False] * count
     if len(seq) != count:
         invalid.append(f"{name}: expected {count} ranges, got {len(seq)}")
     for i in range(count):

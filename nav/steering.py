@@ -101,9 +101,16 @@ def density_ahead(spod: np.ndarray, heading_rad: float,
     if spod.ndim != 1 or spod.size == 0:
         raise SteeringInputError(f"spod: must be a 1-D array of sector densities, got {spod.shape}")
     n = spod.size
-    centres = (np.arange(n) + 0.5) * (TWO_PI / n)
-    offsets = np.abs((centres - heading_rad + math.pi) % TWO_PI - math.pi)
-    return float(spod[offsets <= half_width_rad].max(initial=0.0))
+    alpha = TWO_PI / n
+    # Sector k (centre (k + 1/2) alpha) is ahead when |(k + 1/2) alpha - heading| <= half width:
+    # k runs over a contiguous (circular) index range, found without touching every sector.
+    first = math.ceil((heading_rad - half_width_rad) / alpha - 0.5 - 1e-9)
+    last = math.floor((heading_rad + half_width_rad) / alpha - 0.5 + 1e-9)
+    if last < first:
+        return 0.0
+    if last - first + 1 >= n:
+        return float(spod.max())
+    return float(max(spod[k % n] for k in range(first, last + 1)))
 
 
 def speed_law(spod: np.ndarray, heading_rad: float, theta_steer_rad: float, robot: RobotParams,
