@@ -54,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true",
                    help="1 seed, short training, 2 BARN maps, 2 scenarios (about a minute)")
     p.add_argument("--seeds", type=_positive, default=None, help="seeds 0..N-1 (default 20)")
-    p.add_argument("--barn-seeds", type=_positive, default=None, help="BARN seeds (default 2)")
+    p.add_argument("--barn-seeds", type=_positive, default=None, help="BARN seeds (default 5)")
     p.add_argument("--workers", type=_positive, default=2, help="process-pool size (1 = serial)")
     p.add_argument("--only", default=None,
                    help=f"comma-separated parts to run: {','.join(ALL_PARTS)}")
@@ -72,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _config(args: argparse.Namespace) -> EvalConfig:
     n_seeds = args.seeds if args.seeds is not None else (1 if args.quick else 20)
-    barn_seeds = args.barn_seeds if args.barn_seeds is not None else (1 if args.quick else 2)
+    barn_seeds = args.barn_seeds if args.barn_seeds is not None else (1 if args.quick else 5)
     epochs = args.epochs or (QUICK_TRAINING_EPOCHS if args.quick else 50_000)
     cfg = EvalConfig(out_dir=args.out, seeds=tuple(range(n_seeds)),
                      barn_seeds=tuple(range(barn_seeds)), workers=args.workers,

@@ -14,7 +14,7 @@ from evaluation import figures
 from evaluation.claims import Section, _fig_link
 from evaluation.context import METHODS, EvalConfig, EvaluationError, Runner
 from evaluation.runs import CAUSES, run_traced
-from evaluation.stats import group_by, method_summary
+from evaluation.stats import group_by, mean, method_summary
 from evaluation.tables import markdown_table, pct
 from sim.batch import expand_sources
 from sim.scenario import ScenarioError
@@ -58,6 +58,28 @@ def causes_table(rows: list[dict]) -> str:
     return markdown_table(["method", "runs"] + list(CAUSES), body)
 
 
+SENSED_HALF_ANGLE_DEG = 90.0  # the 8 sensor axes span -78.75..+78.75 deg (+ half a sector)
+
+
+def diagnostics_table(rows: list[dict]) -> str:
+    """Per method, from the telemetry: where collisions touched (inside the sensed front half
+    or beside/behind it), and how far the timeouts ended from the goal."""
+    body = []
+    for (method,), g in group_by(rows, "method").items():
+        hits = [float(r["first_contact_bearing_deg"]) for r in g
+                if float(r["collisions"]) > 0 and math.isfinite(float(r["first_contact_bearing_deg"]))]
+        front = sum(1 for b in hits if abs(b) <= SENSED_HALF_ANGLE_DEG)
+        t_o = [r for r in g if r["outcome"] == "timeout"]
+        body.append([method, len(hits), front, len(hits) - front, len(t_o),
+                     mean(r["final_goal_m"] for r in t_o),
+                     mean(r["moved_last_20s_m"] for r in t_o),
+                     mean(r["trap_detections"] for r in t_o)])
+    return markdown_table(["method", "runs with a collision", "first contact in the sensed "
+                           "front half", "first contact beside/behind", "timeouts",
+                           "timeouts: final distance to goal [m]", "timeouts: moved in last "
+                           "20 s [m]", "timeouts: trap detections / run"], body)
+
+
 def run_barn(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
     """Every map of cfg.barn_index x METHODS x cfg.barn_seeds."""
     try:
@@ -97,6 +119,7 @@ def run_barn(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
           "collision ends the run as a failure. Robot: "
           f"{sensor_layout_text(cfg.barn_robot_radius_m)}.\n\n{table}\n\n"
           f"Failure causes (counts of runs):\n\n{causes_table(rows)}\n\n"
+          f"From the telemetry:\n\n{diagnostics_table(rows)}\n\n"
           f"{_fig_link(cfg, fig_causes, 'BARN failure causes')}\n\n"
           f"{_fig_link(cfg, fig_maps, 'BARN success per map')}")
     return Section("barn", "BARN comparison", md, rows, [fig_causes, fig_maps])
@@ -123,6 +146,7 @@ def run_scenarios(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
           f"{len(cfg.seeds)} seeds (scenario's own robot, limits and tolerance; collisions are "
           "counted but do not stop these runs). BARN score as defined above.\n\n"
           f"{comparison_table(rows, 'scenario')}\n\nFailure causes:\n\n{causes_table(rows)}\n\n"
+          f"From the telemetry:\n\n{diagnostics_table(rows)}\n\n"
           f"{_fig_link(cfg, fig, 'success per scenario')}")
     return Section("scenarios", "Scenario comparison", md, rows, [fig])
 

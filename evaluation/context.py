@@ -34,7 +34,7 @@ class EvalConfig:
 
     out_dir: Path = REPO / "docs"
     seeds: tuple[int, ...] = tuple(range(20))
-    barn_seeds: tuple[int, ...] = (0, 1)
+    barn_seeds: tuple[int, ...] = (0, 1, 2, 3, 4)
     workers: int = 2
     quick: bool = False
     scenarios_dir: Path = SCENARIOS_DIR

@@ -189,7 +189,9 @@ def band_figure(path: str | Path, title: str, t_s: np.ndarray,
 def bar_figure(path: str | Path, title: str, categories: Sequence[str],
                values: Mapping[str, Sequence[float]], y_label: str) -> Path:
     """Grouped bars: values label -> one value per category (C,)."""
-    width_px = max(1000, 22 * len(categories) * max(len(values), 1))
+    # room for each label when the categories are few, for each bar when they are many
+    n_cat = len(categories)
+    width_px = max(1000, 130 * n_cat if n_cat <= 15 else 9 * n_cat * max(len(values), 1))
     pg, widget, item = _plot(title, "", y_label, size=(width_px, 600))
     item.addLegend(offset=(-10, 10))
     n = max(len(values), 1)

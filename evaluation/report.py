@@ -33,8 +33,17 @@ def save_rows(data_dir: Path, name: str, rows: Sequence[dict]) -> Path | None:
     data_dir.mkdir(parents=True, exist_ok=True)
     keys = list(dict.fromkeys(k for r in rows for k in r))
     path = data_dir / f"{name}.csv"
-    write_csv(rows, path, keys)
+    write_csv([{k: _compact(v) for k, v in r.items()} for r in rows], path, keys)
     return path
+
+
+CSV_DECIMALS = 4  # 0.1 mm / 0.1 ms: far below any difference the tables show; keeps CSVs small
+
+
+def _compact(value):
+    if isinstance(value, float) and math.isfinite(value):
+        return round(value, CSV_DECIMALS)
+    return value
 
 
 def load_rows(path: Path) -> list[dict]:

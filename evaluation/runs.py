@@ -70,6 +70,22 @@ def optimal_time_s(start_xy, goal_xy) -> float:
     return math.dist(start_xy, goal_xy) / BARN_SPEED_M_S
 
 
+CONTACT_RAYS = 72  # rays around the robot to find where a collision touched (5-deg steps)
+CONTACT_RANGE_M = 1.5
+
+
+def contact_bearing_deg(world, x_m: float, y_m: float, heading_rad: float,
+                        time_s: float) -> float:
+    """Bearing [deg, +CCW, 0 = straight ahead] of the nearest surface seen from (x, y):
+    where a collision touched the body. NaN if nothing lies within CONTACT_RANGE_M."""
+    ang = heading_rad + np.linspace(-math.pi, math.pi, CONTACT_RAYS, endpoint=False)
+    dist = np.asarray(world.cast_rays(np.array([x_m, y_m]), ang, CONTACT_RANGE_M, time_s))
+    if not np.isfinite(dist).any():
+        return math.nan
+    rel = ang[int(np.argmin(dist))] - heading_rad
+    return math.degrees(math.atan2(math.sin(rel), math.cos(rel)))
+
+
 def _moved_recent(trace_t: list[float], trace_xy: list[tuple[float, float]]) -> float:
     if not trace_t:
         return 0.0
@@ -96,11 +112,15 @@ def _simulate(scenario: Scenario, job: Job, patrol: bool) -> dict:
     err_t: list[float] = []
     err_m: list[float] = []
     wp = 0
-    record = None
+    contact_deg = math.nan
     while not sim.done:
         record = sim.step()
         tel = record.telemetry
         pose = record.true_pose
+        if record.collided and math.isnan(contact_deg):
+            now = sim.robot.true_pose  # after the move that collided
+            contact_deg = contact_bearing_deg(sim.world, now.x_m, now.y_m, now.heading_rad,
+                                              sim.time_s)
         if patrol and tel is not None:
             target = route[wp % len(route)]
             if math.hypot(tel.pose.x_m - target[0], tel.pose.y_m - target[1]) < PATROL_SWITCH_M:
@@ -129,6 +149,7 @@ def _simulate(scenario: Scenario, job: Job, patrol: bool) -> dict:
         "final_goal_m": final_goal_m, "final_clearance_m": clearance_m,
         "moved_last_20s_m": moved, "optimal_time_s": opt,
         "robot_radius_m": radius, "waypoints_reached": wp,
+        "first_contact_bearing_deg": contact_deg,
         "cause": classify_outcome(metrics.outcome, final_goal_m, scenario.goal_tolerance_m,
                                   moved, clearance_m),
         "barn_score": barn_score(metrics.success, metrics.time_s, opt) if opt > 0 else 0.0,

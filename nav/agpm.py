@@ -54,6 +54,7 @@ EVENT_TRAP = "trap detected"
 EVENT_ESCAPED = "escaped"
 EVENT_TRAP_CLEARED = "trap point cleared"
 EVENT_NEW_GOAL = "new goal"
+EVENT_ESCAPE_TIMEOUT = "escape timed out"
 
 
 class AgpmInputError(ValueError):
@@ -114,6 +115,8 @@ class Agpm:
         self._escape_count = 0
         self._accum_rad = 0.0
         self._escape_distance_m = 0.0
+        self._escape_started_s: float | None = None
+        self._flip_side = False
         self._prev_error_rad: float | None = None
         self._state = AgpmState(AGPM_GOAL, self._goal, self._goal, None, None, 0, 0, 0.0, 0.0)
 
@@ -123,7 +126,7 @@ class Agpm:
         return self._state
 
     def update(self, pose: Pose2D, goal_xy: tuple[float, float], wall_ahead: bool,
-               free_direction_rad: float | None) -> AgpmState:
+               free_direction_rad: float | None, time_s: float | None = None) -> AgpmState:
         """One step. pose: current estimate; goal_xy: the real goal (a change resets AGPM);
         wall_ahead: an obstacle blocks the way ahead (e.g. the front wedge bits);
         free_direction_rad: world heading of the nearest free direction, None if there is none."""
@@ -170,7 +173,15 @@ class Agpm:
                 events.append(EVENT_VIRTUAL_REACHED)
         elif self._mode == AGPM_ESCAPE:
             cleared = trap_distance >= max(p.escape_clear_distance_m, self._escape_distance_m)
-            if cleared or self._distance_to_virtual(x, y) <= p.virtual_goal_reached_m:
+            timed_out = (time_s is not None and self._escape_started_s is not None
+                         and time_s - self._escape_started_s > p.escape_timeout_s)
+            if timed_out and not cleared:
+                # The virtual goal cannot be reached (behind clutter, off the floor): give up,
+                # head for the real goal again, and put the next escape goal on the other side.
+                self._mode, self._virtual, self._accum_rad = AGPM_GOAL, None, 0.0
+                self._flip_side = not self._flip_side
+                events.append(EVENT_ESCAPE_TIMEOUT)
+            elif cleared or self._distance_to_virtual(x, y) <= p.virtual_goal_reached_m:
                 self._mode, self._virtual, self._accum_rad = AGPM_GOAL, None, 0.0
                 self._escape_count += 1
                 events.append(EVENT_ESCAPED)
@@ -183,12 +194,15 @@ class Agpm:
             self._mode, self._accum_rad = AGPM_ESCAPE, 0.0
             distance = p.virtual_goal_distance_m + self._trap_count * p.virtual_goal_growth_m
             self._escape_distance_m = distance
+            self._escape_started_s = time_s
             if p.escape_direction == "sideways":
                 # At right angles to the goal direction, on the side of the free direction
                 # (left without one), measured from the trap point.
                 side = 1.0
                 if free_direction_rad is not None:
                     side = 1.0 if wrap_to_pi(free_direction_rad - theta_goal) >= 0.0 else -1.0
+                if self._flip_side:
+                    side = -side
                 tx, ty = self._trap
                 self._virtual = self._along(tx, ty, theta_goal + side * math.pi / 2.0, distance)
             else:

@@ -133,7 +133,8 @@ class Navigator:
         binary = self._polar.binary(spod)
         human_bits = np.array([1.0 if flag else 0.0 for flag in frame.pir_detected[:2]])
         ctx = MethodContext(pose=pose, goal_xy=self._goal, window=window, pod=pod, spod=spod,
-                            binary=binary, human_bits=human_bits, polar=self._polar, dt_s=dt_s)
+                            binary=binary, human_bits=human_bits, polar=self._polar, dt_s=dt_s,
+                            time_s=float(frame.time_s))
         decision = self._method.decide(ctx)
         if goal_reached:
             command = MotionCommand.halt()

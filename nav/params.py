@@ -167,8 +167,10 @@ class SteeringParams:
     slow_heading_error_rad: float = math.radians(90.0)  # speed falls to the floor at this error
     slow_density_threshold_factor: float = 16.0  # speed reaches its floor at SPOD ahead = this x threshold
     goal_approach_gain_per_s: float = 1.0  # speed <= gain * distance to the goal (no overshoot)
-    stop_margin_m: float = 0.05  # forward motion stops when an obstacle ahead is this near the body
+    stop_margin_m: float = 0.02  # forward motion stops when an obstacle ahead is this near the body
+    ahead_speed_factor: float = 0.2  # speed factor with an obstacle ahead at the body
     side_speed_factor: float = 0.5  # speed cap with an obstacle beside the robot at the body
+    free_path_gain_per_s: float = 1.0  # speed <= gain * free straight path ahead of the body
     goal_tolerance_m: float = 0.25  # the navigator stops when its estimate is this close
     # What the network's correction theta of (3.1) is added to while an obstacle is inside the
     # collision radius: "heading" (the sector bits are robot-relative, so the teacher's theta is
@@ -182,6 +184,7 @@ class SteeringParams:
                                "slow_heading_error_rad", "slow_density_threshold_factor",
                                "goal_tolerance_m", "goal_approach_gain_per_s")
         _check_finite_positive(self, "stop_margin_m", "side_speed_factor", allow_zero=True)
+        _check_finite_positive(self, "free_path_gain_per_s")
         _check(self.side_speed_factor <= 1.0, "side_speed_factor", "must be in 0..1")
         _check_finite_positive(self, "min_speed_m_s", allow_zero=True)
         _check(self.correction_reference in ("heading", "target"), "correction_reference",
@@ -207,11 +210,19 @@ class AgpmParams:
     # angles to the goal direction on the free side, so the robot goes round the trap instead of
     # backing out and driving straight in again; "free" = along the nearest free direction.
     escape_direction: str = "sideways"
+    escape_timeout_s: float = 20.0  # give up an unreachable escape goal; the next goes the other way
+    # The "nearest free direction" for virtual goals: this far inside the free valley nearest the
+    # goal direction, from its border (classic VFH steers s_max/2 = 45 deg in: too far for AGPM).
+    free_direction_margin_deg: float = 15.0
+    # "A wall appears" (Avoid-Trap-Mode): this many central wedges are all blocked (2: the two
+    # beside straight ahead; 4: +/-45 deg, a wall rather than a post the network steers round).
+    wall_wedges: int = 4
 
     def validate(self) -> None:
         _check_finite_positive(self, *[f.name for f in fields(self)
                                        if f.name not in ("direction_error_sum",
-                                                         "escape_direction")])
+                                                         "escape_direction", "wall_wedges")])
+        _check(self.wall_wedges in (2, 4, 6, 8), "wall_wedges", "must be 2, 4, 6 or 8")
         _check(self.escape_direction in ("sideways", "free"), "escape_direction",
                f"must be 'sideways' or 'free', got {self.escape_direction!r}")
         _check(self.direction_error_sum in ("signed", "absolute"), "direction_error_sum",

@@ -140,29 +140,38 @@ def speed_law(spod: np.ndarray, heading_rad: float, theta_steer_rad: float, robo
 
 def proximity_factor(nearest_m: np.ndarray, robot: RobotParams, radius_m: float,
                      steering: SteeringParams) -> float:
-    """Speed factor in [0, 1] from the nearest occupied cell in each front wedge.
+    """Speed factor in (0, 1] from the nearest occupied cell in each front wedge.
 
     nearest_m: (8,) distance [m] from the VCP to the nearest occupied cell inside the collision
     radius per robot-relative wedge (nav.vfh.SectorOccupancy.nearest_m; inf = none). With
-    r0 = robot radius + stop_margin_m and span = radius_m - r0:
-    f_ahead = clip((d_ahead - r0) / span, 0, 1) over the four wedges within +/-45 deg, 0 = stop
-    and turn in place; an obstacle beside (the outer wedges) caps the factor at
-    side_speed_factor + (1 - side_speed_factor) * clip((d_side - r0) / span, 0, 1), so the robot
-    slows, but keeps moving, while it passes close by something. 1 with nothing in the radius.
+    r0 = robot radius + stop_margin_m, span = radius_m - r0 and
+    g(d, floor) = floor + (1 - floor) * clip((d - r0) / span, 0, 1):
+    factor = min(g(d_ahead, ahead_speed_factor), g(d_side, side_speed_factor)) over the four
+    wedges within +/-45 deg (ahead) and the outer four (beside): the robot slows as it nears
+    something, most for what is ahead, but never stops here: stopping is the free-path cap's job
+    (free_path_speed_cap), which knows whether the body would actually touch it. 1 when nothing
+    is inside the radius.
     """
     nearest = np.asarray(nearest_m, dtype=float)
     if nearest.shape != (8,):
         raise SteeringInputError(f"nearest_m: must have shape (8,), got {nearest.shape}")
     r0 = robot.radius_m + steering.stop_margin_m
     span = max(radius_m - r0, 1e-6)
-    ahead = float(nearest[2:6].min())
-    factor = min(max((ahead - r0) / span, 0.0), 1.0)
-    side = min(float(nearest[:2].min()), float(nearest[6:].min()))
-    if side < radius_m:
-        side_cap = steering.side_speed_factor + (1.0 - steering.side_speed_factor) * min(
-            max((side - r0) / span, 0.0), 1.0)
-        factor = min(factor, side_cap)
+    factor = 1.0
+    for distance, floor in ((float(nearest[2:6].min()), steering.ahead_speed_factor),
+                            (min(float(nearest[:2].min()), float(nearest[6:].min())),
+                             steering.side_speed_factor)):
+        if distance < radius_m:
+            closeness = min(max((distance - r0) / span, 0.0), 1.0)
+            factor = min(factor, floor + (1.0 - floor) * closeness)
     return factor
+
+
+def free_path_speed_cap(free_path_m: float, steering: SteeringParams) -> float:
+    """Speed cap [m/s] from the free straight path ahead of the body (PolarHistogram.free_path_m):
+    free_path_gain_per_s * (free_path - stop_margin_m), 0 once the path is shorter than the
+    margin, so the robot stops before touching what it is heading for and turns in place."""
+    return max(free_path_m - steering.stop_margin_m, 0.0) * steering.free_path_gain_per_s
 
 
 def motion_command(heading_rad: float, theta_steer_rad: float, speed_m_s: float,

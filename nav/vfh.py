@@ -322,6 +322,8 @@ class PolarHistogram:
             table.flags.writeable = False
         self._sector_flat = self.sector.ravel()
         self._d_flat = self.d_m.ravel()
+        self._dx_flat = np.ascontiguousarray(dx).ravel().copy()
+        self._dy_flat = np.ascontiguousarray(dy).ravel().copy()
         self._d_flat_max = float(self._d_flat.max())
         self._weight_flat = self.weight.ravel()
         self._smoother = self._smoothing_matrix(vfh)
@@ -446,6 +448,30 @@ class PolarHistogram:
         nearest = np.minimum(nearest32[4:4 + N_WEDGES], nearest32[20:20 + N_WEDGES])
         bits = (density > threshold).astype(np.int8)
         return SectorOccupancy(bits, density, nearest, threshold, radius)
+
+
+    def free_path_m(self, window: np.ndarray, heading_rad: float, half_width_m: float,
+                    min_certainty: int) -> float:
+        """Distance [m] the robot can drive straight ahead before its body would touch an
+        occupied cell: the corridor of half width half_width_m along heading_rad, starting at
+        the VCP. Cells of certainty >= min_certainty count as occupied, treated as points at
+        their centres (pass the robot radius plus margins, including about cell_m / sqrt(2) for
+        the cell's extent). Returns math.inf when the corridor is free within the window.
+        """
+        array = self._check_window(window).ravel()
+        occupied = (array >= min_certainty).nonzero()[0]
+        if occupied.size == 0:
+            return math.inf
+        dx, dy = self._dx_flat.take(occupied), self._dy_flat.take(occupied)
+        c, s = math.cos(heading_rad), math.sin(heading_rad)
+        forward = dx * c + dy * s
+        lateral = dy * c - dx * s
+        inside = (np.abs(lateral) < half_width_m) & (forward > 0.0)
+        if not inside.any():
+            return math.inf
+        lat = lateral[inside]
+        touch = forward[inside] - np.sqrt(half_width_m * half_width_m - lat * lat)
+        return max(float(touch.min()), 0.0)
 
 
 def sector_occupancy(window: np.ndarray, heading_rad: float, radius_m: float, vfh: VfhParams,

@@ -40,6 +40,7 @@ class MethodContext:
     human_bits: np.ndarray
     polar: PolarHistogram
     dt_s: float
+    time_s: float = 0.0  # the frame's time stamp
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,18 @@ class SteeringDecision:
     nn_outputs: np.ndarray  # (8,)
     nn_choice: int  # -1 when the network was not consulted
     agpm: AgpmState | None = None
+
+
+CELL_EXTENT_FACTOR = 0.71  # ~1/sqrt(2): a cell's corner lies this many cell sizes from its centre
+
+
+def free_path(ctx: MethodContext, params: NavParams) -> float:
+    """Free straight path [m] ahead of the robot's body: the corridor as wide as the body plus
+    the stop margin plus a cell's extent (cells are treated as points at their centres)."""
+    half_width = (params.robot.radius_m + params.steering.stop_margin_m
+                  + CELL_EXTENT_FACTOR * params.vfh.cell_m)
+    return ctx.polar.free_path_m(ctx.window, ctx.pose.heading_rad, half_width,
+                                 params.vfh.wedge_min_certainty)
 
 
 class Method:

@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from nav.methods.base import Method, MethodContext, SteeringDecision
-from nav.steering import proximity_factor, speed_law
+from nav.methods.base import Method, MethodContext, SteeringDecision, free_path
+from nav.steering import free_path_speed_cap, proximity_factor, speed_law
 from nav.vfh import select_valley
 
 ZERO_BITS = np.zeros(8, dtype=np.int8)
@@ -41,6 +41,7 @@ class ClassicVfh(Method):
         occupancy = ctx.polar.sector_occupancy(ctx.window, pose.heading_rad, radius_m)
         speed *= proximity_factor(occupancy.nearest_m, self.params.robot, radius_m,
                                   self.params.steering)
+        speed = min(speed, free_path_speed_cap(free_path(ctx, self.params), self.params.steering))
         return SteeringDecision(
             theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed,

@@ -15,14 +15,17 @@ Each step (paper 3.1-3.3):
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from nav.agpm import Agpm, AgpmState
-from nav.methods.base import Method, MethodContext, SteeringDecision
+from nav.geometry import wrap_to_pi
+from nav.methods.base import Method, MethodContext, SteeringDecision, free_path
 from nav.steering import (
     human_weighting,
     nearest_obstacle_bits,
+    free_path_speed_cap,
     path_correction,
     proximity_factor,
     speed_law,
@@ -30,8 +33,8 @@ from nav.steering import (
 )
 from nav.vfh import select_valley
 
-FRONT_WEDGES = (3, 4)  # the two wedges either side of straight ahead
 N_INPUTS, N_HIDDEN, N_OUTPUTS = 10, 5, 8
+BLOCKED_TURN_RAD = math.pi / 2.0  # steering offset while turning in place, blocked ahead
 
 
 class NeuralVfh(Method):
@@ -44,6 +47,10 @@ class NeuralVfh(Method):
         self._corrections_rad = tuple(math.radians(d)
                                       for d in params.network.output_corrections_deg)
         self._inputs = np.zeros(N_INPUTS)
+        self._turn_sign = 0  # committed turn direction while blocked ahead (0: not blocked)
+
+    def reset(self, goal_xy: tuple[float, float]) -> None:
+        self._turn_sign = 0
 
     def _active_goal(self, ctx: MethodContext, bits: np.ndarray
                      ) -> tuple[tuple[float, float], AgpmState | None]:
@@ -78,6 +85,21 @@ class NeuralVfh(Method):
         speed = speed_law(ctx.spod, pose.heading_rad, theta_steer, params.robot, params.vfh,
                           params.steering)
         speed *= proximity_factor(occupancy.nearest_m, params.robot, radius_m, params.steering)
+        cap = free_path_speed_cap(free_path(ctx, params), params.steering)
+        if cap > 0.0:
+            self._turn_sign = 0
+            speed = min(speed, cap)
+        else:
+            # Blocked ahead: turn in place, committed to one side until the path clears. Left to
+            # the network, near-symmetric patterns get +/-10 deg answers that rock the robot on
+            # the spot forever (measured on BARN maps).
+            if self._turn_sign == 0:
+                toward = correction if correction != 0.0 else wrap_to_pi(theta_target
+                                                                          - pose.heading_rad)
+                self._turn_sign = 1 if toward >= 0.0 else -1
+            correction = self._turn_sign * BLOCKED_TURN_RAD
+            theta_steer = steer_heading(pose.heading_rad, correction)
+            speed = 0.0
         return SteeringDecision(
             theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
@@ -92,21 +114,28 @@ class PaperMethod(NeuralVfh):
     def __init__(self, params, network) -> None:
         super().__init__(params, network)
         self._agpm = Agpm(params.agpm)
+        # Valley selection for AGPM's free direction: a valley counts as wide from twice the
+        # margin, so the direction lies free_direction_margin_deg inside its border.
+        margin_sectors = max(1, round(params.agpm.free_direction_margin_deg / params.vfh.sector_deg))
+        self._free_direction_vfh = replace(params.vfh, valley_wide_sectors=2 * margin_sectors)
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
+        super().reset(goal_xy)
         self._agpm.reset(goal_xy)
 
     def _active_goal(self, ctx: MethodContext, bits: np.ndarray
                      ) -> tuple[tuple[float, float], AgpmState]:
         pose, goal = ctx.pose, ctx.goal_xy
-        wall_ahead = bool(bits[FRONT_WEDGES[0]] or bits[FRONT_WEDGES[1]])
+        half = self.params.agpm.wall_wedges // 2
+        wall_ahead = bool(bits[4 - half:4 + half].all())
         # The nearest free direction to the goal (classic VFH valley selection), also when no
         # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected.
         goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        sector = select_valley(ctx.binary, ctx.polar.sector_of(goal_direction), self.params.vfh)
+        sector = select_valley(ctx.binary, ctx.polar.sector_of(goal_direction),
+                               self._free_direction_vfh)
         free_direction = (None if sector is None else
                           math.remainder(ctx.polar.sector_centre_rad(sector), 2.0 * math.pi))
-        state = self._agpm.update(pose, goal, wall_ahead, free_direction)
+        state = self._agpm.update(pose, goal, wall_ahead, free_direction, ctx.time_s)
         return state.active_goal, state
 
 

@@ -88,3 +88,31 @@ def test_error_matrix_interpolates_and_blanks_after_the_run():
     assert m[0, :3] == pytest.approx([0.0, 0.5, 1.0])
     assert math.isnan(m[0, 3])  # the first run ended at 2 s
     assert m[1] == pytest.approx([2.0, 2.0, 2.0, 2.0])
+
+
+def _world_with_pillar(x_m, y_m, radius_m):
+    from nav.types import Pose2D
+    from sim.scenario import CircleObstacle, Scenario
+    from sim.world import World
+
+    sc = Scenario(bounds_m=(0.0, 0.0, 10.0, 10.0),
+                  obstacles=[CircleObstacle(x_m, y_m, radius_m)],
+                  start=Pose2D(1.0, 1.0, 0.0), goal=(9.0, 9.0))
+    return World.from_scenario(sc.validate())
+
+
+@pytest.mark.parametrize("heading_deg, expected_deg", [(0.0, 90.0), (90.0, 0.0), (180.0, -90.0)])
+def test_contact_bearing_points_at_the_nearest_surface(heading_deg, expected_deg):
+    from evaluation.runs import contact_bearing_deg
+
+    # a pillar 1 m north of the robot (surface 0.5 m away): bearing = 90 deg - heading
+    world = _world_with_pillar(5.0, 6.0, 0.5)
+    bearing = contact_bearing_deg(world, 5.0, 5.0, math.radians(heading_deg), 0.0)
+    assert bearing == pytest.approx(expected_deg, abs=1e-6)
+
+
+def test_contact_bearing_is_nan_with_nothing_in_range():
+    from evaluation.runs import contact_bearing_deg
+
+    world = _world_with_pillar(8.0, 8.0, 0.2)
+    assert math.isnan(contact_bearing_deg(world, 3.0, 5.0, 0.0, 0.0))

@@ -92,3 +92,11 @@ def test_parse_benchmarks_splits_blocks():
     assert parse_benchmarks(out) == [
         ("bench_vfh", ["VFH: median 30.0 us (target <= 40 us)"], "1.5"),
         ("bench_link", ["FAILED: OSError: no pty"], "")]
+
+
+def test_save_rows_rounds_floats_and_keeps_inf(tmp_path):
+    from evaluation.report import load_rows
+
+    path = save_rows(tmp_path, "x", [{"a": 1.234567891, "b": math.inf, "c": "paper"}])
+    assert load_rows(path) == [{"a": "1.2346", "b": "inf", "c": "paper"}]
+    assert save_rows(tmp_path, "empty", []) is None

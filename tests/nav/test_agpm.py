@@ -8,6 +8,7 @@ import pytest
 
 from nav.agpm import (
     EVENT_ENTER_AVOID,
+    EVENT_ESCAPE_TIMEOUT,
     EVENT_ESCAPED,
     EVENT_LEAVE_AVOID,
     EVENT_NEW_GOAL,
@@ -210,3 +211,21 @@ def test_a_new_goal_resets_and_bad_input_is_named():
         agpm.update(pose(0, 0, 0), GOAL, True, math.nan)
     with pytest.raises(ValueError, match="trap_epsilon_m"):
         Agpm(AgpmParams(trap_epsilon_m=-1.0))
+
+
+def test_an_unreachable_escape_goal_times_out_and_the_next_goes_the_other_way():
+    agpm = Agpm(AgpmParams(escape_timeout_s=20.0))
+    agpm.reset(GOAL)
+    agpm.update(pose(0.0, 0.0, 0.0), GOAL, True, LEFT, time_s=0.0)
+    for k in range(1, 7):  # turn on the spot near the trap point: trapped at k = 6
+        state = agpm.update(pose(0.1, 0.0, 30 * k), GOAL, False, LEFT, time_s=0.1 * k)
+    assert state.mode == AGPM_ESCAPE and state.virtual_goal == pytest.approx((0.0, 2.5))
+    # 20.6 s later, still 0.1 m from the trap point: give up
+    state = agpm.update(pose(0.1, 0.0, 180), GOAL, False, LEFT, time_s=21.0)
+    assert state.mode == AGPM_GOAL and state.events == (EVENT_ESCAPE_TIMEOUT,)
+    assert state.virtual_goal is None and state.trap_count == 1
+    # trapped again: 1.5 + 2 x 1.0 m, now on the right of the goal direction
+    for k in range(1, 7):
+        state = agpm.update(pose(0.1, 0.0, 180 + 30 * k), GOAL, False, LEFT, time_s=21 + 0.1 * k)
+    assert state.mode == AGPM_ESCAPE and state.trap_count == 2
+    assert state.virtual_goal == pytest.approx((0.0, -3.5))

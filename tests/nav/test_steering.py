@@ -14,6 +14,7 @@ from nav.steering import (
     human_weighting,
     motion_command,
     nearest_obstacle_bits,
+    free_path_speed_cap,
     path_correction,
     proximity_factor,
     speed_law,
@@ -132,18 +133,25 @@ def test_motion_command_rejects_nan():
 
 
 def test_proximity_factor_by_hand():
-    # r0 = 0.2 + 0.05 = 0.25 m, span = 0.8 - 0.25 = 0.55 m
+    # r0 = 0.2 + 0.02 = 0.22 m, span = 0.8 - 0.22 = 0.58 m; floors 0.2 ahead, 0.5 beside
     free = np.full(8, math.inf)
     assert proximity_factor(free, ROBOT, 0.8, STEER) == 1.0
     ahead = free.copy()
-    ahead[3] = 0.25 + 0.55 / 2  # half way between the stop distance and the radius
-    assert proximity_factor(ahead, ROBOT, 0.8, STEER) == pytest.approx(0.5)
-    ahead[4] = 0.2  # inside the stop distance: stop and turn in place
-    assert proximity_factor(ahead, ROBOT, 0.8, STEER) == 0.0
+    ahead[3] = 0.22 + 0.58 / 2  # half way between the stop distance and the radius
+    assert proximity_factor(ahead, ROBOT, 0.8, STEER) == pytest.approx(0.2 + 0.8 * 0.5)
+    ahead[4] = 0.1  # inside the stop distance: the floor (stopping is the free path's job)
+    assert proximity_factor(ahead, ROBOT, 0.8, STEER) == pytest.approx(0.2)
     beside = free.copy()
-    beside[0] = 0.25  # at the stop distance, but beside: capped at side_speed_factor
+    beside[0] = 0.22  # at the stop distance, but beside
     assert proximity_factor(beside, ROBOT, 0.8, STEER) == pytest.approx(0.5)
-    beside[0] = 0.25 + 0.55  # at the radius: no cap
-    assert proximity_factor(beside, ROBOT, 0.8, STEER) == pytest.approx(1.0)
+    beside[0] = 0.79  # just inside the radius: almost no slowing
+    assert proximity_factor(beside, ROBOT, 0.8, STEER) == pytest.approx(0.5 + 0.5 * 0.57 / 0.58)
     with pytest.raises(ValueError, match="nearest_m: must have shape"):
         proximity_factor(np.ones(3), ROBOT, 0.8, STEER)
+
+
+def test_free_path_cap_stops_before_the_margin():
+    # gain 1/s, margin 0.02 m
+    assert free_path_speed_cap(math.inf, STEER) == math.inf
+    assert free_path_speed_cap(0.52, STEER) == pytest.approx(0.5)
+    assert free_path_speed_cap(0.01, STEER) == 0.0

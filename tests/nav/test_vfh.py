@@ -418,3 +418,19 @@ def test_float_windows_work_and_nan_is_rejected():
     window[0, 0] = math.nan
     with pytest.raises(VfhInputError, match="window: certainty values must be finite"):
         polar.pod(window)
+
+
+def test_free_path_along_the_heading_by_hand():
+    vfh = VfhParams()
+    polar = PolarHistogram(vfh)
+    window = np.zeros((33, 33), dtype=np.uint8)
+    # one certain cell 1.0 m straight ahead (+x) and 0.1 m to the left of the VCP's cell centre
+    window[16 + 1, 16 + 10] = 15
+    half_width = 0.3
+    expected = 1.0 - math.sqrt(half_width**2 - 0.1**2)  # where the corridor's edge touches it
+    assert polar.free_path_m(window, 0.0, half_width, 5) == pytest.approx(expected)
+    # heading 90 deg: the cell is 1 m to the right, outside the corridor
+    assert polar.free_path_m(window, math.pi / 2, half_width, 5) == math.inf
+    # below the certainty threshold it does not count
+    window[17, 26] = 4
+    assert polar.free_path_m(window, 0.0, half_width, 5) == math.inf
