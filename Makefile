@@ -3,6 +3,10 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# What Qt 6 needs from the system: offscreen rendering (EGL, GL, fonts) and the X11 plugin.
+QT_SYSTEM_PACKAGES := libegl1 libgl1 libxkbcommon0 libxkbcommon-x11-0 libfontconfig1 libdbus-1-3 \
+	libxcb-cursor0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 libxcb-randr0 libxcb-render-util0 \
+	libxcb-shape0 libxcb-xinerama0
 
 .PHONY: setup run test bench evaluate lint clean
 
@@ -10,10 +14,13 @@ setup: $(STAMP)
 
 # Re-install when the project's metadata changes; otherwise setup is a no-op.
 $(STAMP): pyproject.toml
-	@if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1 && ! ldconfig -p | grep -q libEGL.so.1; then \
-		echo "installing Qt's system libraries (libegl1, libxkbcommon0, libgl1, libfontconfig1, libdbus-1-3)"; \
-		(apt-get install -y -qq libegl1 libxkbcommon0 libgl1 libfontconfig1 libdbus-1-3 >/dev/null 2>&1 || \
-		 (apt-get update -qq >/dev/null && apt-get install -y -qq libegl1 libxkbcommon0 libgl1 libfontconfig1 libdbus-1-3 >/dev/null)); \
+	@if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
+		missing=""; for p in $(QT_SYSTEM_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+		if [ -n "$$missing" ]; then \
+			echo "installing Qt's system libraries:$$missing"; \
+			apt-get install -y -qq $$missing >/dev/null 2>&1 || \
+			(apt-get update -qq >/dev/null && apt-get install -y -qq $$missing >/dev/null); \
+		fi; \
 	fi
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip

@@ -36,6 +36,28 @@ def display_available(environ: dict[str, str] | None = None, platform: str | Non
     return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
 
 
+# Qt >= 6.5's X11 plugin cannot load without these (it aborts with a plugin dump otherwise).
+XCB_LIBRARIES = {"xcb-cursor": "libxcb-cursor0", "xkbcommon-x11": "libxkbcommon-x11-0"}
+
+
+def missing_x11_libraries(environ: dict[str, str] | None = None,
+                          platform: str | None = None,
+                          find_library: Any = None) -> list[str]:
+    """Debian package names of the system libraries Qt's X11 (xcb) plugin needs and cannot find;
+    empty when the X11 plugin will not be used (another platform, Wayland, not Linux)."""
+    import ctypes.util
+
+    env = os.environ if environ is None else environ
+    plat = sys.platform if platform is None else platform
+    find = ctypes.util.find_library if find_library is None else find_library
+    qpa = env.get("QT_QPA_PLATFORM", "").split(":")[0].strip().lower()
+    uses_xcb = qpa == "xcb" or (not qpa and bool(env.get("DISPLAY"))
+                                and not env.get("WAYLAND_DISPLAY"))
+    if not plat.startswith("linux") or not uses_xcb:
+        return []
+    return [package for library, package in XCB_LIBRARIES.items() if find(library) is None]
+
+
 def fallback_scenario() -> Any:
     """A small demonstration scenario built in code (when default.json is missing)."""
     from nav.types import Pose2D
@@ -78,6 +100,11 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
     if not display_available():
         print(NO_DISPLAY_MESSAGE)
+        return 2
+    missing = missing_x11_libraries()
+    if missing:
+        print(f"fusionnav: Qt's X11 plugin needs the system package(s) {', '.join(missing)} "
+              f"(`sudo apt-get install {' '.join(missing)}`, or run `make setup` as root)")
         return 2
     import pyqtgraph as pg
     from PySide6.QtWidgets import QApplication

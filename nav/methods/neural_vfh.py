@@ -23,9 +23,9 @@ from nav.agpm import Agpm, AgpmState
 from nav.geometry import wrap_to_pi
 from nav.methods.base import Method, MethodContext, SteeringDecision, free_path
 from nav.steering import (
+    free_path_speed_cap,
     human_weighting,
     nearest_obstacle_bits,
-    free_path_speed_cap,
     path_correction,
     proximity_factor,
     speed_law,

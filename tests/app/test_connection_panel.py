@@ -137,11 +137,16 @@ def test_monitor_keeps_only_the_last_n_frames(qtbot, panel):
     assert panel.monitor.toPlainText().splitlines() == [f"rx {i:02x}" for i in range(7, 12)]
 
 
+def motors_running(emu) -> bool:
+    """Either wheel turning (forward, or backward while the navigator turns on the spot)."""
+    return max(abs(v) for v in emu.robot.wheel_speeds_m_s) > 0.05
+
+
 def test_emergency_stop_button_and_esc_stop_the_motors(qtbot, panel, emulator):
     emu, _sc = emulator
     connect(qtbot, panel, emu)
     panel.go()
-    assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s[0] > 0.05, 4.0)
+    assert emu.wait_for(motors_running, 4.0)
     assert "background: #c62828" in panel.estop_button.styleSheet()  # red
     stops = emu.stats.stops_received
     panel.estop_button.click()
@@ -150,7 +155,7 @@ def test_emergency_stop_button_and_esc_stop_the_motors(qtbot, panel, emulator):
     qtbot.waitUntil(lambda: "EMERGENCY STOP" in panel.message_label.text(), timeout=1000)
     # Go again, then Esc (the panel's shortcut) stops again.
     panel.go()
-    assert emu.wait_for(lambda e: not e.motors_stopped and e.robot.wheel_speeds_m_s[0] > 0.05, 4.0)
+    assert emu.wait_for(lambda e: not e.motors_stopped and motors_running(e), 4.0)
     stops = emu.stats.stops_received
     panel.esc.activated.emit()
     assert emu.wait_for(lambda e: e.stats.stops_received > stops and e.motors_stopped, 2.0)

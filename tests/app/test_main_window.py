@@ -226,3 +226,18 @@ def test_main_without_a_display_prints_one_line_and_exits_2(monkeypatch, capsys)
     out = capsys.readouterr().out.strip().splitlines()
     assert len(out) == 1
     assert "fusionnav run --help" in out[0]
+
+
+def test_missing_x11_libraries_are_named_instead_of_a_qt_plugin_dump():
+    from app.main import missing_x11_libraries
+
+    def nothing(_name):
+        return None
+
+    x11 = {"DISPLAY": ":0"}
+    assert missing_x11_libraries(x11, "linux", nothing) == ["libxcb-cursor0", "libxkbcommon-x11-0"]
+    assert missing_x11_libraries(x11, "linux", lambda name: f"lib{name}.so") == []
+    assert missing_x11_libraries({"QT_QPA_PLATFORM": "offscreen", "DISPLAY": ":0"}, "linux",
+                                 nothing) == []
+    assert missing_x11_libraries({"WAYLAND_DISPLAY": "w", "DISPLAY": ":0"}, "linux", nothing) == []
+    assert missing_x11_libraries(x11, "darwin", nothing) == []

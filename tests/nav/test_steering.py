@@ -11,10 +11,10 @@ from nav.params import RobotParams, SteeringParams, VfhParams
 from nav.steering import (
     SteeringInputError,
     density_ahead,
+    free_path_speed_cap,
     human_weighting,
     motion_command,
     nearest_obstacle_bits,
-    free_path_speed_cap,
     path_correction,
     proximity_factor,
     speed_law,
