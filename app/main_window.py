@@ -275,6 +275,10 @@ class MainWindow(QMainWindow):
             run_menu.addAction(action)
         self.view_menu = self.menuBar().addMenu("&View")
         self._action(self.view_menu, "Fit map", self.map_view.fit_bounds, "F")
+        self.legend_action = self.view_menu.addAction("Map legend")
+        self.legend_action.setCheckable(True)
+        self.legend_action.setChecked(True)
+        self.legend_action.toggled.connect(self.map_view.legend.setVisible)
         self.view_menu.addSeparator()
 
     def _guarded(self, fn: Any) -> Any:

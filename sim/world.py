@@ -142,6 +142,46 @@ class _Solid:
     stop: int
 
 
+class _Window:
+    """The deduplicated candidates of one bucket window and their per-segment terms, built once:
+    a robot stays inside one window for many control steps, so a step only looks it up.
+
+    Ray casting is one matrix product: with ray rows R_i = [1, ox, oy, dx, dy, dy, -dx, q_i]
+    (origin o and direction d relative to the window's reference point, q = -(ox dy - oy dx))
+    and segment columns of `ray_mat` (8, 3K), R @ ray_mat = [cross(p0 - o, e) | cross(d, e) |
+    cross(p0 - o, d)] (N, 3K): the numerators and denominator of the ray parameter t and the
+    segment parameter s. Coordinates are taken relative to the window centre so the constant
+    cross(p0, e) stays small (no cancellation from large world coordinates).
+    """
+
+    __slots__ = ("seg_ids", "ref_x", "ref_y", "ray_mat", "seg_len", "circles",
+                 "x0", "y0", "ex", "ey", "len2")
+
+    def __init__(self, world: World, seg_ids: np.ndarray, circ_ids: np.ndarray | None,
+                 ref_xy: tuple[float, float]):
+        ids = np.unique(seg_ids)
+        k = len(ids)
+        self.seg_ids = ids
+        self.ref_x, self.ref_y = ref_xy
+        self.x0, self.y0 = world._x0[ids], world._y0[ids]
+        self.ex, self.ey = world._ex[ids], world._ey[ids]
+        self.len2 = world._len2[ids]
+        self.seg_len = world._len[ids]
+        rx, ry = self.x0 - self.ref_x, self.y0 - self.ref_y
+        m = np.zeros((8, 3 * k))
+        m[0, :k] = rx * self.ey - ry * self.ex
+        m[1, :k] = -self.ey
+        m[2, :k] = self.ex
+        m[3, k:2 * k] = self.ey
+        m[4, k:2 * k] = -self.ex
+        m[5, 2 * k:] = rx
+        m[6, 2 * k:] = ry
+        m[7, 2 * k:] = 1.0
+        self.ray_mat = m
+        circ = world._circ if circ_ids is None else world._circ[np.unique(circ_ids)]
+        self.circles = np.ascontiguousarray(circ)
+
+
 class World:
     """Static geometry (segments (M, 4), circles (C, 3)) + humans, with a bucket index."""
 
@@ -184,6 +224,9 @@ class World:
         self._circ_index = _BucketIndex(circ_box, extent, bucket_m)
         self._all_seg = np.arange(len(seg))
         self._all_circ = np.arange(len(circ))
+        # bucket window (i0, i1, j0, j1), or None for "everything" -> its _Window; bounded
+        self._windows: dict[tuple[int, int, int, int] | None, _Window] = {}
+        self._bucket_solids: dict[int, np.ndarray] = {}  # bucket id -> solids whose box meets it
 
     # ------------------------------------------------------------------------------------------
     @classmethod

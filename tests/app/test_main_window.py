@@ -241,3 +241,12 @@ def test_missing_x11_libraries_are_named_instead_of_a_qt_plugin_dump():
                                  nothing) == []
     assert missing_x11_libraries({"WAYLAND_DISPLAY": "w", "DISPLAY": ":0"}, "linux", nothing) == []
     assert missing_x11_libraries(x11, "darwin", nothing) == []
+
+
+def test_the_map_legend_can_be_hidden_from_the_view_menu(main_window):
+    legend = main_window.map_view.legend
+    assert legend.isVisible() and main_window.legend_action.isChecked()
+    main_window.legend_action.setChecked(False)
+    assert not legend.isVisible()
+    main_window.legend_action.setChecked(True)
+    assert legend.isVisible()
