@@ -1,5 +1,6 @@
 """Median cost of World.cast_rays (64 rays of 3 m from one point, as one control step casts)
-against world size, plus the multi-origin (sonar-cone) path and clearance.
+against world size, plus the multi-origin (sonar-cone) path, the robot's body-fixed sensor fan
+(`World.cast_fan`, what `SimRobot.sense` uses) and clearance.
 
 Run: .venv/bin/python -m benchmarks.bench_world [--quick]
 Targets (DESIGN.md 6): <= 40 us per 64-ray call with 200 segments; 10,000 segments no more than
@@ -15,6 +16,9 @@ import time
 
 import numpy as np
 
+from nav.params import RobotParams
+from sim.params import SimParams
+from sim.sensors import RangeSensors
 from sim.world import World
 
 DENSITY_PER_M2 = 2.0  # short wall segments per square metre in every benchmark world
@@ -46,6 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     repeats = 300 if quick else 3000
     rng = np.random.default_rng(0)
     angles = np.linspace(-math.pi, math.pi, 64, endpoint=False)
+    fan = RangeSensors(RobotParams(), SimParams(), rng)._fan  # 7-ray sonar cones + IR: 64 rays
     results = {}
     for n in (100, 200, 1000, 10_000):
         world, side = make_world(n, rng)
@@ -60,12 +65,18 @@ def main(argv: list[str] | None = None) -> int:
             origins = p + 0.2 * np.column_stack([np.cos(angles), np.sin(angles)])
             world.cast_rays(origins, angles, 3.0)
 
+        def sensor_fan(world=world, points=points, it=it):
+            k = next(it)
+            p = points[k % 16]
+            world.cast_fan(fan, p[0], p[1], 0.1 * k, 3.0)
+
         def clear(world=world, points=points, it=it):
             world.clearance(points[next(it) % 16])
 
         results[n] = median_us(shared, repeats)
         print(f"{n:>6} segments: cast_rays 64 rays/one origin {results[n]:7.1f} us | "
               f"64 origins {median_us(spread, repeats // 3):7.1f} us | "
+              f"sensor fan {median_us(sensor_fan, repeats // 3):7.1f} us | "
               f"clearance {median_us(clear, repeats):6.1f} us")
     ratio = results[10_000] / results[100]
     ok = results[200] <= TARGET_200_US and ratio <= TARGET_RATIO

@@ -186,7 +186,9 @@ class SimRobot:
         sub = dt_s / n
         dv = r.max_accel_m_s2 * sub
         if self.sim.wheel_slip_sigma > 0:
-            slip_l, slip_r = self.rngs.slip.standard_normal(2) * self.sim.wheel_slip_sigma
+            # plain floats: numpy scalars would make every sub-step's arithmetic ~5x slower
+            slip_l, slip_r = (self.rngs.slip.standard_normal(2)
+                              * self.sim.wheel_slip_sigma).tolist()
         else:
             slip_l = slip_r = 0.0
         gain_l = self._true_radius_l * (1.0 + slip_l)
@@ -213,8 +215,14 @@ class SimRobot:
             x, y, h = arc_step(self._x, self._y, self._h, ds / sub, dth / sub, sub)
             step_m = abs(ds)
             # safe without a query while the bound after this move stays above the body radius
-            lb_static, lb_human = self.clearance_bound(t)
-            if step_m > 0.0 and min(lb_static, lb_human) - step_m < radius:
+            # (clearance_bound(t), inlined: this runs every sub-step)
+            ref = self._ref
+            if ref is None:
+                lb = -math.inf
+            else:
+                lb = min(ref[0] - self._moved_m,
+                         ref[1] - self._moved_m - self._max_human_speed_m_s * max(t - ref[2], 0.0))
+            if step_m > 0.0 and lb - step_m < radius:
                 static1, human1 = self.world.clearance((x, y), t)
                 if static1 < radius or human1 < radius:
                     if min(static1, human1) <= min(self.clearance(t)):

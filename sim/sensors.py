@@ -6,8 +6,9 @@ source (`SensorRngs`), so a run is reproducible for a seed and changing one mode
 not shift the others' streams.
 
 Sensors sit on the body edge (`RobotParams.sensor_offset_m` from the centre) along their axes.
-All sonar and IR rays of one control cycle go through ONE `World.cast_rays` call: that is the
-simulator's hot path.
+All sonar and IR rays of one control cycle go through ONE cast: `World.cast_fan` of the
+sensors' body-fixed `RayFan` (or `cast_rays` on a world without it): that is the simulator's
+hot path.
 
 Conventions follow nav/types.py: ranges in metres, `math.inf` = no echo within the maximum
 range, `None` = no reading this cycle.
@@ -24,6 +25,7 @@ import numpy as np
 from nav.geometry import wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
 from sim.params import SimParams
+from sim.world import RayFan
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
 
@@ -36,6 +38,14 @@ class RayWorld(Protocol):
                   return_incidence: bool = False): ...
 
     def human_positions(self, time_s: float) -> np.ndarray: ...
+
+
+class FanWorld(RayWorld, Protocol):
+    """A world that casts a prepared body-fixed fan directly (`sim.world.World`)."""
+
+    def cast_fan(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
+                 max_range_m: float, time_s: float = 0.0, include_humans: bool = True,
+                 return_incidence: bool = False): ...
 
 
 @dataclass(frozen=True)
@@ -105,56 +115,65 @@ class RangeSensors:
         self.n_sonar = sonar_axes.size
         self.n_ir = ir_axes.size
         self.n_cone = n_cone
-        # per ray: mount axis (where its sensor sits) and ray direction, both body frame (N,)
-        mount = np.concatenate([np.repeat(sonar_axes, n_cone), ir_axes])
-        self._ray_rel_rad = np.concatenate([(sonar_axes[:, None] + cone_offsets[None, :]).ravel(),
+        # per ray: mount axis (where its sensor sits) and ray direction, both body frame (N,);
+        # cone-major order (ray c * n_sonar + i = offset c of sonar i) so a cone's nearest echo
+        # is a reduction over the leading axis of (n_cone, n_sonar)
+        mount = np.concatenate([np.tile(sonar_axes, n_cone), ir_axes])
+        self._ray_rel_rad = np.concatenate([(cone_offsets[:, None] + sonar_axes[None, :]).ravel(),
                                             ir_axes])
         self._mount_xy = robot.sensor_offset_m * np.stack([np.cos(mount), np.sin(mount)], axis=1)
+        self._fan = RayFan(self._mount_xy, self._ray_rel_rad)
         self._n_sonar_rays = self.n_sonar * n_cone
         self.max_range_m = max(robot.sonar_max_range_m, robot.ir_max_range_m)
         self._specular = sim.sonar_specular_miss_prob > 0.0
         self._specular_rad = math.radians(sim.sonar_specular_max_incidence_deg)
         ns, ni = self.n_sonar, self.n_ir
-        self._sigma_m = np.array([sim.sonar_noise_sigma_m] * ns + [sim.ir_noise_sigma_m] * ni)
-        self._rel = np.array([sim.sonar_noise_rel] * ns + [0.0] * ni)
-        self._min_m = np.array([robot.sonar_min_range_m] * ns + [robot.ir_min_range_m] * ni)
-        self._max_m = np.array([robot.sonar_max_range_m] * ns + [robot.ir_max_range_m] * ni)
+        # per reading (sonar then IR): (noise sigma [m], relative noise, min [m], max [m])
+        self._noise_model = ([(sim.sonar_noise_sigma_m, sim.sonar_noise_rel,
+                               robot.sonar_min_range_m, robot.sonar_max_range_m)] * ns
+                             + [(sim.ir_noise_sigma_m, 0.0, robot.ir_min_range_m,
+                                 robot.ir_max_range_m)] * ni)
 
     def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
-        """World-frame ray origins (N, 2) and angles (N,), sonar rays first (cone by cone), then IR."""
+        """World-frame ray origins (N, 2) and angles (N,): the sonar rays first, cone-major (the
+        first ray of every cone, then the second, ...), then the IR beams."""
         c, s = math.cos(heading_rad), math.sin(heading_rad)
         # row [mx, my] @ [[c, s], [-s, c]] = body -> world rotation of each mount point
         origins = self._mount_xy @ np.array(((c, s), (-s, c)))
         origins += (x_m, y_m)
         return origins, self._ray_rel_rad + heading_rad
 
-    def read(self, world: RayWorld, x_m: float, y_m: float, heading_rad: float,
+    def read(self, world: RayWorld | FanWorld, x_m: float, y_m: float, heading_rad: float,
              time_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(sonar ranges (8,), IR ranges (8,)) in metres, inf = no echo."""
-        origins, angles = self.rays(x_m, y_m, heading_rad)
-        if self._specular:
-            dist, incidence = world.cast_rays(origins, angles, self.max_range_m, time_s,
-                                              include_humans=True, return_incidence=True)
+        spec = self._specular
+        cast_fan = getattr(world, "cast_fan", None)
+        if cast_fan is not None:  # the real World: no per-ray origins to build
+            out = cast_fan(self._fan, x_m, y_m, heading_rad, self.max_range_m, time_s,
+                           include_humans=True, return_incidence=spec)
         else:
-            dist = world.cast_rays(origins, angles, self.max_range_m, time_s)
-        dist = np.asarray(dist, dtype=float)
-        cone = dist[: self._n_sonar_rays].reshape(self.n_sonar, self.n_cone)
-        if self._specular:
-            inc = np.asarray(incidence, dtype=float)[: self._n_sonar_rays]
-            lost = (np.abs(inc) > self._specular_rad) & (
-                self.rng.random(inc.size) < self.sim.sonar_specular_miss_prob)
-            cone = np.where(lost.reshape(cone.shape), math.inf, cone)
-        true_m = np.empty(self.n_sonar + self.n_ir)
-        cone.min(axis=1, out=true_m[: self.n_sonar])
-        true_m[self.n_sonar:] = dist[self._n_sonar_rays:]
-        noise = self.rng.standard_normal(true_m.size)
-        # one vectorised pass over sonar and IR together (per-sensor sigma, rel, limits)
-        finite = np.isfinite(true_m)
-        safe = np.where(finite, true_m, 0.0)  # keep inf out of the arithmetic (no inf - inf)
-        noisy = safe + noise * (self._sigma_m + self._rel * safe)
-        out = np.where(finite & (noisy <= self._max_m), np.maximum(noisy, self._min_m),
-                       math.inf).tolist()
-        return tuple(out[: self.n_sonar]), tuple(out[self.n_sonar:])
+            origins, angles = self.rays(x_m, y_m, heading_rad)
+            out = world.cast_rays(origins, angles, self.max_range_m, time_s,
+                                  include_humans=True, return_incidence=spec)
+        dist = np.asarray(out[0] if spec else out, dtype=float)
+        ns, nr = self.n_sonar, self._n_sonar_rays
+        cone = dist[:nr].reshape(self.n_cone, ns)
+        if spec:
+            inc = np.asarray(out[1], dtype=float)[:nr].reshape(self.n_cone, ns)
+            # draws in sensor-major order (sonar 0's rays first), as the streams always were
+            u = self.rng.random(nr).reshape(ns, self.n_cone).T
+            lost = (np.abs(inc) > self._specular_rad) & (u < self.sim.sonar_specular_miss_prob)
+            cone = np.where(lost, math.inf, cone)
+        true_m = cone.min(axis=0).tolist() + dist[nr:].tolist()
+        noise = self.rng.standard_normal(len(true_m)).tolist()
+        # 16 readings: plain floats beat a dozen tiny array operations. An infinite true range
+        # gives inf or NaN here, both fail `<= max` and read as no echo.
+        out = []
+        for true, z, (sigma, rel, lo, hi) in zip(true_m, noise, self._noise_model,
+                                                 strict=True):
+            v = true + z * (sigma + rel * true)
+            out.append((v if v > lo else lo) if v <= hi else math.inf)
+        return tuple(out[:ns]), tuple(out[ns:])
 
 
 class PirSensors:
@@ -182,24 +201,31 @@ class PirSensors:
             return (False,) * n_det
         if human_radii_m is None:
             human_radii_m = np.asarray(getattr(world, "human_radii", np.zeros(len(humans_xy))))
-        axes_world = heading_rad + self._axes  # (D,)
-        off = self.robot.sensor_offset_m
-        origins = np.stack([x_m + off * np.cos(axes_world), y_m + off * np.sin(axes_world)], 1)
-        vec = humans_xy[None, :, :] - origins[:, None, :]  # (D, H, 2)
-        dist = np.hypot(vec[..., 0], vec[..., 1])
-        bearing = np.arctan2(vec[..., 1], vec[..., 0])
-        rel = (bearing - axes_world[:, None] + math.pi) % (2 * math.pi) - math.pi
-        cand = (dist <= self.robot.pir_max_range_m) & (np.abs(rel) <= self._half_fov)
-        if not cand.any():
+        radii = np.asarray(human_radii_m, dtype=float).tolist()
+        off, max_m, half = self.robot.sensor_offset_m, self.robot.pir_max_range_m, self._half_fov
+        # D x H pairs (2 x a few): plain floats, far cheaper than tiny arrays
+        origins, bearings, need = [], [], []  # per candidate pair
+        for d, axis in enumerate(self._axes.tolist()):
+            axis_world = heading_rad + axis
+            ox = x_m + off * math.cos(axis_world)
+            oy = y_m + off * math.sin(axis_world)
+            for (hx, hy), r in zip(humans_xy.tolist(), radii, strict=True):
+                vx, vy = hx - ox, hy - oy
+                dist = math.hypot(vx, vy)
+                bearing = math.atan2(vy, vx)
+                rel = (bearing - axis_world + math.pi) % (2 * math.pi) - math.pi
+                if dist <= max_m and abs(rel) <= half:
+                    origins.append((ox, oy))
+                    bearings.append(bearing)
+                    need.append((d, dist - r))  # the line of sight must reach the body
+        if not origins:
             return (False,) * n_det
-        d_idx, h_idx = np.nonzero(cand)
-        hit = np.asarray(world.cast_rays(origins[d_idx], bearing[d_idx, h_idx],
-                                         self.robot.pir_max_range_m, time_s,
-                                         include_humans=False), dtype=float)
-        visible = hit > dist[d_idx, h_idx] - np.asarray(human_radii_m, dtype=float)[h_idx]
+        hit = np.asarray(world.cast_rays(np.array(origins), np.array(bearings), max_m, time_s,
+                                         include_humans=False), dtype=float).tolist()
         flags = [False] * n_det
-        for d in d_idx[visible].tolist():
-            flags[d] = True
+        for (d, body_m), got in zip(need, hit, strict=True):
+            if got > body_m:
+                flags[d] = True
         return tuple(flags)
 
 

@@ -5,10 +5,17 @@ Everything static is compiled once by `World.from_scenario`: polygons -> their e
 trap prefabs -> rectangle edges, the floor bounds -> four boundary walls, the raster -> the
 boundary edges between occupied and free cells merged into maximal straight runs. So a sensor
 ray meets a ROS-map wall exactly as it meets a drawn one. Humans stay circles that move with time.
+
+Speed (the simulator's hot path): a query's box selects a window of buckets; each window's
+deduplicated candidates and their per-segment terms are built once and cached (`_Window`), so a
+control step casts all its rays (`cast_rays`, or `cast_fan` for the robot's body-fixed sensors
+placed by one 6 x 6 matrix) with one matrix product and a handful of array operations, and a
+clearance query reuses the same cache. A result depends only on the query, never on the cache.
 """
 
 from __future__ import annotations
 
+import bisect
 import copy
 import math
 from dataclasses import dataclass
@@ -27,6 +34,8 @@ from sim.traps import trap_walls
 
 BUCKET_M = 1.0  # spatial-index bucket side: about one sensor range step
 INDEX_MIN_SEGMENTS = 64  # below this many segments gathering from buckets costs more than it saves
+MAX_CACHED_WINDOWS = 4096  # candidate windows kept per world, then the cache starts over ...
+MAX_CACHED_FLOATS = 2_000_000  # ... or once their arrays hold this many floats (16 MB)
 
 
 def wall_corners(wall: WallObstacle) -> np.ndarray:
@@ -115,6 +124,28 @@ class _BucketIndex:
         j = np.clip(np.floor((y - self.y0) / self.bucket_m), 0, self.ny - 1).astype(np.int64)
         return i, j
 
+    def window(self, xlo: float, ylo: float, xhi: float, yhi: float
+               ) -> tuple[int, int, int, int]:
+        """(i0, i1, j0, j1): the bucket columns and rows the box touches (i0 > i1 or j0 > j1
+        when it misses the grid)."""
+        b = self.bucket_m
+        return (max(0, int((xlo - self.x0) // b)), min(self.nx - 1, int((xhi - self.x0) // b)),
+                max(0, int((ylo - self.y0) // b)), min(self.ny - 1, int((yhi - self.y0) // b)))
+
+    def window_items(self, key: tuple[int, int, int, int]) -> np.ndarray:
+        """Ids registered in the buckets of a `window` key (repeats possible)."""
+        i0, i1, j0, j1 = key
+        if i0 > i1 or j0 > j1:
+            return self.items[:0]
+        starts, items, nx = self.starts, self.items, self.nx
+        parts = [items[starts[j * nx + i0]:starts[j * nx + i1 + 1]] for j in range(j0, j1 + 1)]
+        return np.concatenate(parts) if len(parts) > 1 else parts[0]
+
+    def window_centre(self, key: tuple[int, int, int, int]) -> tuple[float, float]:
+        i0, i1, j0, j1 = key
+        b = self.bucket_m
+        return self.x0 + 0.5 * (i0 + i1 + 1) * b, self.y0 + 0.5 * (j0 + j1 + 1) * b
+
     def query(self, xlo: float, ylo: float, xhi: float, yhi: float) -> np.ndarray:
         """Ids of the items registered in the buckets the box touches (an item spanning several
         buckets repeats: de-duplicating costs more than the repeated tests, which are exact)."""
@@ -146,12 +177,13 @@ class _Window:
     """The deduplicated candidates of one bucket window and their per-segment terms, built once:
     a robot stays inside one window for many control steps, so a step only looks it up.
 
-    Ray casting is one matrix product: with ray rows R_i = [1, ox, oy, dx, dy, dy, -dx, q_i]
-    (origin o and direction d relative to the window's reference point, q = -(ox dy - oy dx))
-    and segment columns of `ray_mat` (8, 3K), R @ ray_mat = [cross(p0 - o, e) | cross(d, e) |
-    cross(p0 - o, d)] (N, 3K): the numerators and denominator of the ray parameter t and the
-    segment parameter s. Coordinates are taken relative to the window centre so the constant
-    cross(p0, e) stays small (no cancellation from large world coordinates).
+    Ray casting is one matrix product. With origin o and unit direction d taken relative to the
+    window's reference point (so no term grows with the world coordinates), w = p0 - o and
+    q = cross(d, o), `ray_mat` (4K, 6) times a ray column R = [1, ox, oy, dx, dy, q] (6,) gives
+    the blocks [cross(w, e); cross(w, d); cross(d, e) - cross(w, d); cross(d, e)] (4, K), so ONE
+    division by the last block yields the ray parameter t, the segment parameter s and 1 - s of
+    every (segment, ray) pair: a hit is min(t, s, 1 - s) >= 0. Rays run along the last axis so
+    every reduction is over a leading axis (vectorised across rays: far cheaper in numpy).
     """
 
     __slots__ = ("seg_ids", "ref_x", "ref_y", "ray_mat", "seg_len", "circles",
@@ -163,23 +195,85 @@ class _Window:
         k = len(ids)
         self.seg_ids = ids
         self.ref_x, self.ref_y = ref_xy
-        self.x0, self.y0 = world._x0[ids], world._y0[ids]
-        self.ex, self.ey = world._ex[ids], world._ey[ids]
-        self.len2 = world._len2[ids]
-        self.seg_len = world._len[ids]
+        self.x0, self.y0, self.ex, self.ey, self.seg_len, self.len2 = world._seg_rows[:, ids]
+        ex, ey = self.ex, self.ey
         rx, ry = self.x0 - self.ref_x, self.y0 - self.ref_y
-        m = np.zeros((8, 3 * k))
-        m[0, :k] = rx * self.ey - ry * self.ex
-        m[1, :k] = -self.ey
-        m[2, :k] = self.ex
-        m[3, k:2 * k] = self.ey
-        m[4, k:2 * k] = -self.ex
-        m[5, 2 * k:] = rx
-        m[6, 2 * k:] = ry
-        m[7, 2 * k:] = 1.0
-        self.ray_mat = m
-        circ = world._circ if circ_ids is None else world._circ[np.unique(circ_ids)]
-        self.circles = np.ascontiguousarray(circ)
+        m = np.zeros((4, k, 6))  # block, segment, ray feature [1, ox, oy, dx, dy, cross(d, o)]
+        m[0, :, 0] = rx * ey - ry * ex  # cross(w, e) = cross(p0, e) - ox ey + oy ex
+        m[0, :, 1] = -ey
+        m[0, :, 2] = ex
+        m[1, :, 3] = -ry  # cross(w, d) = cross(p0, d) + cross(d, o)
+        m[1, :, 4] = rx
+        m[1, :, 5] = 1.0
+        m[3, :, 3] = ey  # cross(d, e)
+        m[3, :, 4] = -ex
+        m[2, :, 3:] = m[3, :, 3:] - m[1, :, 3:]  # cross(d, e) - cross(w, d)
+        self.ray_mat = m.reshape(4 * k, 6)
+        circ = world._circ
+        if circ_ids is not None and len(circ):
+            circ = circ[np.unique(circ_ids)]
+        self.circles = circ - (self.ref_x, self.ref_y, 0.0)  # (C, 3), centres relative to ref
+
+
+class _HumanWalk:
+    """`Human.position_at` with the waypoint table built once (the same arithmetic, in the same
+    order, so the positions are identical; tests/sim/test_world_fast.py checks it)."""
+
+    __slots__ = ("pts", "cum", "total", "speed", "loop", "still")
+
+    def __init__(self, human: Human):
+        pts = [(float(x), float(y)) for x, y in human.path]
+        if human.mode == "loop" and len(pts) > 1:
+            pts = pts + [pts[0]]  # closed walk back to the start
+        cum = [0.0]
+        for (xa, ya), (xb, yb) in zip(pts[:-1], pts[1:], strict=True):
+            cum.append(cum[-1] + math.hypot(xb - xa, yb - ya))
+        self.pts, self.cum, self.total = pts, cum, cum[-1]
+        self.speed = human.speed_m_s
+        self.loop = human.mode == "loop"
+        self.still = human.mode == "stand" or self.total <= 0.0 or self.speed <= 0.0
+
+    def position_at(self, time_s: float) -> tuple[float, float]:
+        pts, cum, total = self.pts, self.cum, self.total
+        if self.still:
+            return pts[0]
+        s = self.speed * max(time_s, 0.0)
+        if self.loop:
+            s = s % total
+        else:  # pingpong: out and back is one period of 2 * total
+            s = s % (2.0 * total)
+            if s > total:
+                s = 2.0 * total - s
+        i = min(max(bisect.bisect_right(cum, s) - 1, 0), len(pts) - 2)
+        seg = cum[i + 1] - cum[i]
+        f = 0.0 if seg <= 0.0 else (s - cum[i]) / seg
+        (xa, ya), (xb, yb) = pts[i], pts[i + 1]
+        return (xa + f * (xb - xa), ya + f * (yb - ya))
+
+
+class RayFan:
+    """Rays fixed to a moving body, prepared once for `World.cast_fan`.
+
+    mount_xy_m: (N, 2) ray origins in the body frame [m]; angles_rad: (N,) ray directions in the
+    body frame. Stored as the body columns [1, mx, my, ux, uy, cross(u, m)] (6, N) that one
+    (6, 6) placement matrix per pose turns into world rays (cross(u, m) is rotation invariant).
+    """
+
+    def __init__(self, mount_xy_m: np.ndarray, angles_rad: np.ndarray):
+        mount = np.asarray(mount_xy_m, float)
+        ang = np.asarray(angles_rad, float).reshape(-1)
+        if mount.shape != (len(ang), 2):
+            raise ValueError(f"mount_xy_m: must have shape (N, 2) matching angles "
+                             f"(N={len(ang)}), got {mount.shape}")
+        if not (np.all(np.isfinite(mount)) and np.all(np.isfinite(ang))):
+            raise ValueError("mount_xy_m/angles_rad: must be finite")
+        ux, uy = np.cos(ang), np.sin(ang)
+        mx, my = mount[:, 0], mount[:, 1]
+        self.body = np.array([np.ones(len(ang)), mx, my, ux, uy, ux * my - uy * mx])
+        self.reach_m = float(np.hypot(mx, my).max()) if len(ang) else 0.0
+
+    def __len__(self) -> int:
+        return self.body.shape[1]
 
 
 class World:
@@ -199,12 +293,16 @@ class World:
         self.raster = raster
         self._humans = copy.deepcopy(list(humans))  # a snapshot: the editor may mutate its own
         self._human_r = np.array([h.radius_m for h in self._humans], float)
+        self._walks = [_HumanWalk(h) for h in self._humans]
         self._hcache: tuple[float, np.ndarray] | None = None
+        self._ccache: tuple[float, np.ndarray] | None = None  # (time, human discs (H, 3))
         # Per-segment arrays, computed once.
         self._x0, self._y0 = seg[:, 0].copy(), seg[:, 1].copy()
         self._ex, self._ey = seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]
         self._len = np.hypot(self._ex, self._ey)
         self._len2 = np.maximum(self._len ** 2, 1e-300)
+        self._seg_rows = np.array([self._x0, self._y0, self._ex, self._ey, self._len,
+                                   self._len2]).reshape(6, -1)  # one gather per window
         solids = solids or []
         self._solids = solids
         self._solid_box = np.array(
@@ -221,11 +319,13 @@ class World:
         extent = (boxes[:, 0].min(), boxes[:, 1].min(), boxes[:, 2].max(), boxes[:, 3].max())
         self._use_index = len(seg) >= index_min_segments
         self._seg_index = _BucketIndex(seg_box, extent, bucket_m)
+        self._solid_index = _BucketIndex(self._solid_box, extent, bucket_m)
         self._circ_index = _BucketIndex(circ_box, extent, bucket_m)
         self._all_seg = np.arange(len(seg))
         self._all_circ = np.arange(len(circ))
         # bucket window (i0, i1, j0, j1), or None for "everything" -> its _Window; bounded
         self._windows: dict[tuple[int, int, int, int] | None, _Window] = {}
+        self._cached_floats = 0  # floats held by the cached windows (24 + 6 per segment)
         self._bucket_solids: dict[int, np.ndarray] = {}  # bucket id -> solids whose box meets it
 
     # ------------------------------------------------------------------------------------------
@@ -285,25 +385,48 @@ class World:
 
     def human_positions(self, time_s: float) -> np.ndarray:
         """(H, 2) human centres at time_s (cached for the last time asked)."""
+        if not self._humans:
+            return np.zeros((0, 2))
         cached = self._hcache
         if cached is not None and cached[0] == time_s:
             return cached[1].copy()
-        pos = np.array([h.position_at(time_s) for h in self._humans], float).reshape(-1, 2)
+        pos = np.array([w.position_at(time_s) for w in self._walks], float).reshape(-1, 2)
         self._hcache = (time_s, pos)
         return pos.copy()
 
     def _dynamic_circles(self, time_s: float) -> np.ndarray:
+        """(H, 3) human discs [x, y, r] at time_s; cached per time, callers only read it."""
         if not self._humans:
             return np.zeros((0, 3))
-        cached = self._hcache
-        pos = cached[1] if cached is not None and cached[0] == time_s \
-            else self.human_positions(time_s)
-        return np.column_stack([pos, self._human_r])
+        cached = self._ccache
+        if cached is not None and cached[0] == time_s:
+            return cached[1]
+        hc = self._hcache
+        pos = hc[1] if hc is not None and hc[0] == time_s else self.human_positions(time_s)
+        circ = np.column_stack([pos, self._human_r])
+        self._ccache = (time_s, circ)
+        return circ
 
-    def _segment_candidates(self, box: tuple[float, float, float, float]) -> np.ndarray:
-        if not self._use_index or self._seg_index.covers_all(*box):
-            return self._all_seg
-        return self._seg_index.query(*box)
+    def _window(self, xlo: float, ylo: float, xhi: float, yhi: float) -> _Window:
+        """The cached candidate window of the buckets the box touches (all geometry without an
+        index; a box covering the whole grid gets every item through its buckets)."""
+        index = self._seg_index
+        key = index.window(xlo, ylo, xhi, yhi) if self._use_index else None
+        win = self._windows.get(key)
+        if win is None:
+            if len(self._windows) >= MAX_CACHED_WINDOWS or self._cached_floats > MAX_CACHED_FLOATS:
+                self._windows.clear()
+                self._cached_floats = 0
+            if key is None:
+                ref = (0.5 * (self.bounds_m[0] + self.bounds_m[2]),
+                       0.5 * (self.bounds_m[1] + self.bounds_m[3]))
+                win = _Window(self, self._all_seg, None, ref)
+            else:
+                circ_ids = self._circ_index.window_items(key) if len(self._circ) else None
+                win = _Window(self, index.window_items(key), circ_ids, index.window_centre(key))
+            self._windows[key] = win
+            self._cached_floats += 30 * len(win.seg_ids) + win.circles.size
+        return win
 
     # ------------------------------------------------------------------------------------------
     def cast_rays(self, origins: np.ndarray, angles_rad: np.ndarray, max_range_m: float,
@@ -315,6 +438,8 @@ class World:
         Returns distances (N,) [m], math.inf where nothing lies within max_range_m; with
         return_incidence=True also incidence (N,) [rad]: angle between the ray and the surface
         normal at the hit (0 = head-on, pi/2 = grazing; nan where no hit).
+        All rays are tested against the candidates of ONE bucket window (the box of the origins
+        grown by max_range_m) in one matrix product (see `_Window`).
         """
         ang = np.asarray(angles_rad, float).reshape(-1)
         org = np.asarray(origins, float)
@@ -328,142 +453,160 @@ class World:
         n = len(ang)
         if n == 0:
             return (np.zeros(0), np.zeros(0)) if return_incidence else np.zeros(0)
-        if org.shape[0] > 1 and (org == org[0]).all():
-            org = org[:1]  # one shared origin: per-segment terms become (1, K), not (N, K)
-        ox, oy = org[:, 0:1], org[:, 1:2]
+        # ray columns [1, ox, oy, dx, dy, cross(d, o)] (6, N), origins still absolute here
+        ray = np.empty((6, n))
+        ray[0] = 1.0
+        np.cos(ang, out=ray[3])
+        np.sin(ang, out=ray[4])
         if org.shape[0] == 1:
-            x, y = float(org[0, 0]), float(org[0, 1])
-            box = (x - max_range_m, y - max_range_m, x + max_range_m, y + max_range_m)
+            xlo, ylo = xhi, yhi = org[0].tolist()
+            ray[1], ray[2] = xlo, ylo
         else:
-            box = (float(ox.min()) - max_range_m, float(oy.min()) - max_range_m,
-                   float(ox.max()) + max_range_m, float(oy.max()) + max_range_m)
-        best = np.full(n, np.inf)
-        cos_inc = np.full(n, np.nan) if return_incidence else None
-        rows = np.arange(n)
+            ray[1:3] = org.T
+            xlo, ylo = ray[1:3].min(axis=1).tolist()
+            xhi, yhi = ray[1:3].max(axis=1).tolist()
+        win = self._window(xlo - max_range_m, ylo - max_range_m,
+                           xhi + max_range_m, yhi + max_range_m)
+        ray[1] -= win.ref_x
+        ray[2] -= win.ref_y
+        ray[5] = ray[2] * ray[3] - ray[1] * ray[4]
+        return self._cast(win, ray, max_range_m, time_s, include_humans, return_incidence)
+
+    def cast_fan(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
+                 max_range_m: float, time_s: float = 0.0, include_humans: bool = True,
+                 return_incidence: bool = False):
+        """`cast_rays` of a body-fixed fan placed at the pose (x_m, y_m, heading_rad): the
+        same distances (N,) [m] (and incidences (N,) [rad]) as casting its world rays one by
+        one, without building them: candidates come from the buckets of the sensing disc
+        (centre, fan.reach_m + max_range_m) and the rays from one (6, 6) placement matrix."""
+        x, y, h = float(x_m), float(y_m), float(heading_rad)
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(h)):
+            raise ValueError(f"pose: must be finite, got ({x_m!r}, {y_m!r}, {heading_rad!r})")
+        if not (math.isfinite(max_range_m) and max_range_m > 0):
+            raise ValueError(f"max_range_m: must be finite and > 0, got {max_range_m!r}")
+        if len(fan) == 0:
+            return (np.zeros(0), np.zeros(0)) if return_incidence else np.zeros(0)
+        reach = fan.reach_m + max_range_m
+        win = self._window(x - reach, y - reach, x + reach, y + reach)
+        c, s = math.cos(h), math.sin(h)
+        xr, yr = x - win.ref_x, y - win.ref_y
+        place = np.array(((1.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+                          (xr, c, -s, 0.0, 0.0, 0.0),  # ox = x + c mx - s my
+                          (yr, s, c, 0.0, 0.0, 0.0),  # oy = y + s mx + c my
+                          (0.0, 0.0, 0.0, c, -s, 0.0),  # dx
+                          (0.0, 0.0, 0.0, s, c, 0.0),  # dy
+                          # cross(d, o) = cross(R u, p) + cross(u, m)
+                          (0.0, 0.0, 0.0, c * yr - s * xr, -(s * yr + c * xr), 1.0)))
+        return self._cast(win, place @ fan.body, max_range_m, time_s, include_humans,
+                          return_incidence)
+
+    def _cast(self, win: _Window, ray: np.ndarray, max_range_m: float, time_s: float,
+              include_humans: bool, want_incidence: bool):
+        """Rays (6, N) relative to the window (see `_Window`) -> distances, [incidences]."""
+        rows = np.arange(ray.shape[1])
         with np.errstate(divide="ignore", invalid="ignore"):
-            cand = self._segment_candidates(box)
-            if len(cand) and org.shape[0] == 1:
-                best, cos_inc = self._cast_shared_origin(
-                    float(org[0, 0]), float(org[0, 1]), ang, cand, return_incidence)
-            elif len(cand):
-                dx, dy = np.cos(ang)[:, None], np.sin(ang)[:, None]
-                ex, ey = self._ex[cand], self._ey[cand]
-                wx, wy = self._x0[cand] - ox, self._y0[cand] - oy  # (1 or N, K)
-                denom = dx * ey - dy * ex  # (N, K): cross(d, e)
-                inv = 1.0 / denom
-                t = (wx * ey - wy * ex) * inv
-                s = (wx * dy - wy * dx) * inv
-                t = np.where((s >= 0.0) & (s <= 1.0) & (t >= 0.0), t, np.inf)
-                k = t.argmin(axis=1)
-                best = t[rows, k]
-                if return_incidence:
-                    cos_inc = np.abs(denom[rows, k]) / self._len[cand[k]]
-            circ = self._circ
-            if len(circ) and self._use_index:
-                circ = circ[self._circ_index.query(*box)]
+            best, cos_inc = self._cast_segments(win, ray, rows, want_incidence)
+            circ = win.circles
             if include_humans and self._humans:
-                circ = np.vstack([circ, self._dynamic_circles(time_s)])
+                dyn = self._dynamic_circles(time_s) - (win.ref_x, win.ref_y, 0.0)
+                circ = np.vstack([circ, dyn]) if len(circ) else dyn
             if len(circ):
-                dx, dy = np.cos(ang)[:, None], np.sin(ang)[:, None]
-                fx, fy = ox - circ[:, 0], oy - circ[:, 1]  # (1 or N, C)
-                b = fx * dx + fy * dy  # (N, C)
-                cc = fx * fx + fy * fy - circ[:, 2] ** 2
-                root = np.sqrt(np.maximum(b * b - cc, 0.0))
-                tc = -b - root
-                hit = (b * b - cc >= 0.0) & (tc >= 0.0)
-                tc = np.where(cc <= 0.0, 0.0, np.where(hit, tc, np.inf))  # inside -> 0
-                kc = tc.argmin(axis=1)
-                bc = tc[rows, kc]
-                closer = bc < best
-                if np.any(closer):
-                    best = np.where(closer, bc, best)
-                    if return_incidence:
-                        r = circ[kc, 2]
-                        cos_c = np.where(cc[rows % cc.shape[0], kc] <= 0.0, 1.0,
-                                         root[rows, kc] / r)
-                        cos_inc = np.where(closer, cos_c, cos_inc)
+                self._cast_circles(circ, ray, rows, best, cos_inc)
         best[best > max_range_m] = np.inf
-        if not return_incidence:
+        if not want_incidence:
             return best
         inc = np.arccos(np.clip(cos_inc, 0.0, 1.0))
         inc[~np.isfinite(best)] = np.nan
         return best, inc
 
-    def _cast_shared_origin(self, ox: float, oy: float, ang: np.ndarray, cand: np.ndarray,
-                            want_incidence: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        """All rays from one point: pair each segment only with the rays inside the arc it
-        subtends (exact culling), so the work is ~ (pairs) instead of (rays x segments).
-        ang: (N,), cand: (K,) segment ids (repeats allowed). Returns best (N,) and
-        cos(incidence) (N,) or None."""
-        n = len(ang)
-        two_pi = 2.0 * math.pi
-        wx, wy = self._x0[cand] - ox, self._y0[cand] - oy  # origin -> p0, (K,)
-        ex, ey = self._ex[cand], self._ey[cand]
-        cross_we = wx * ey - wy * ex  # t numerator, and the sign of the swept arc
-        sweep = np.arctan2(cross_we, wx * (wx + ex) + wy * (wy + ey))  # angle p0 -> p1
-        lo = (np.arctan2(wy, wx) + np.minimum(sweep, 0.0)) % two_pi - 1e-9
-        order = np.argsort(ang % two_pi)
-        sorted_a = ang[order] % two_pi
-        ext = np.concatenate([sorted_a, sorted_a + two_pi, [np.inf]])
-        i0 = np.searchsorted(ext, lo, side="left")
-        i1 = np.minimum(np.searchsorted(ext, lo + np.abs(sweep) + 2e-9, side="right"), i0 + n)
-        counts = i1 - i0
-        total = int(counts.sum())
-        best = np.full(n, np.inf)
-        cos_inc = np.full(n, np.nan) if want_incidence else None
-        if total == 0:
-            return best, cos_inc
-        seg_k = np.repeat(np.arange(len(cand)), counts)
-        ray = order[(np.arange(total) + np.repeat(i0 - (np.cumsum(counts) - counts), counts)) % n]
-        dx, dy = np.cos(ang[ray]), np.sin(ang[ray])
-        pex, pey = ex[seg_k], ey[seg_k]
-        denom = dx * pey - dy * pex
-        t = cross_we[seg_k] / denom
-        s = (wx[seg_k] * dy - wy[seg_k] * dx) / denom
-        t[(s < 0.0) | (s > 1.0) | (t < 0.0)] = np.inf
-        np.minimum.at(best, ray, t)
-        if want_incidence:
-            won = np.isfinite(t) & (t == best[ray])
-            cos_inc[ray[won]] = np.abs(denom[won]) / self._len[cand[seg_k[won]]]
-        return best, cos_inc
+    @staticmethod
+    def _cast_segments(win: _Window, ray: np.ndarray, rows: np.ndarray, want_incidence: bool
+                       ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Nearest segment hit of every ray. ray (6, N) relative to the window (`_Window`).
+        Returns t (N,) [m] (inf: no hit) and cos(incidence) (N,) or None."""
+        n, k = ray.shape[1], len(win.seg_ids)
+        if k == 0:
+            return np.full(n, np.inf), (np.full(n, np.nan) if want_incidence else None)
+        prod = (win.ray_mat @ ray).reshape(4, k, n)
+        ts = prod[:3] / prod[3]  # (3, K, N): t, s, 1 - s
+        t = np.where(ts.min(axis=0) >= 0.0, ts[0], np.inf)  # NaN (parallel ray) is no hit
+        if not want_incidence:
+            return t.min(axis=0), None
+        j = t.argmin(axis=0)
+        return t[j, rows], np.abs(prod[3, j, rows]) / win.seg_len[j]
+
+    @staticmethod
+    def _cast_circles(circ: np.ndarray, ray: np.ndarray, rows: np.ndarray, best: np.ndarray,
+                      cos_inc: np.ndarray | None) -> None:
+        """Lower best (N,) (and set cos_inc (N,)) in place where a ray (6, N) meets one of the
+        circles (C, 3) [x, y, r] (both relative to the same point) sooner; a ray starting inside
+        a circle hits it at 0, head-on."""
+        fx = ray[1] - circ[:, 0:1]  # (C, N): circle centre -> ray origin
+        fy = ray[2] - circ[:, 1:2]
+        b = fx * ray[3] + fy * ray[4]
+        cc = fx * fx + fy * fy - circ[:, 2:3] ** 2
+        root = np.sqrt(b * b - cc)  # NaN: the ray's line misses the circle
+        tc = -b - root
+        tc = np.where(tc >= 0.0, tc, np.inf)
+        tc = np.where(cc <= 0.0, 0.0, tc)  # inside -> 0
+        if cos_inc is None:
+            np.minimum(best, tc.min(axis=0), out=best)
+            return
+        kc = tc.argmin(axis=0)
+        bc = tc[kc, rows]
+        closer = bc < best
+        if closer.any():
+            best[closer] = bc[closer]
+            cos_c = np.where(cc[kc, rows] <= 0.0, 1.0, root[kc, rows] / circ[kc, 2])
+            cos_inc[closer] = cos_c[closer]
 
     # ------------------------------------------------------------------------------------------
-    def _segment_distance(self, px: float, py: float, cand: np.ndarray) -> float:
-        if len(cand) == 0:
+    @staticmethod
+    def _window_distance(px: float, py: float, win: _Window) -> float:
+        """Exact distance from the point to the nearest segment of the window (inf if none)."""
+        if len(win.seg_ids) == 0:
             return math.inf
-        wx, wy = px - self._x0[cand], py - self._y0[cand]
-        ex, ey = self._ex[cand], self._ey[cand]
-        u = np.clip((wx * ex + wy * ey) / self._len2[cand], 0.0, 1.0)
+        wx, wy = px - win.x0, py - win.y0
+        ex, ey = win.ex, win.ey
+        u = np.clip((wx * ex + wy * ey) / win.len2, 0.0, 1.0)
         return float(np.hypot(wx - u * ex, wy - u * ey).min())
 
     def _nearest_segment_m(self, px: float, py: float) -> float:
         """Exact distance to the nearest segment, growing the searched square until it holds."""
         if not self._use_index or len(self._seg) == 0:
-            return self._segment_distance(px, py, self._all_seg)
+            return self._window_distance(px, py, self._window(px, py, px, py))
         half = self._seg_index.bucket_m
         while True:
             box = (px - half, py - half, px + half, py + half)
-            if self._seg_index.covers_all(*box):
-                return self._segment_distance(px, py, self._all_seg)
-            d = self._segment_distance(px, py, self._seg_index.query(*box))
-            if d <= half:  # anything nearer than `half` touches a bucket of this square
-                return d
+            d = self._window_distance(px, py, self._window(*box))
+            if d <= half or self._seg_index.covers_all(*box):
+                return d  # anything nearer than `half` touches a bucket of this square
             half *= 2.0
+
+    def _raster_occupied(self, px: float, py: float) -> bool:
+        """RasterLayer.occupied_at for one point, in plain floats (False outside the raster)."""
+        raster = self.raster
+        res = raster.resolution_m
+        row = math.floor((py - raster.origin_xy[1]) / res)
+        col = math.floor((px - raster.origin_xy[0]) / res)
+        rows, cols = raster.occupied.shape
+        return 0 <= row < rows and 0 <= col < cols and bool(raster.occupied[row, col])
 
     def inside_static(self, px: float, py: float) -> bool:
         """Is the point inside a solid (polygon, wall, occupied raster cell) or off the floor?"""
         xmin, ymin, xmax, ymax = self.bounds_m
         if not (xmin <= px <= xmax and ymin <= py <= ymax):
             return True
-        if self.raster is not None and bool(self.raster.occupied_at(px, py)):
+        if self.raster is not None and self._raster_occupied(px, py):
             return True
         if len(self._solids) == 0:
             return False
+        # solids whose box may hold the point: those registered in the point's bucket
         sb = self._solid_box
-        near = np.nonzero((sb[:, 0] <= px) & (px <= sb[:, 2])
-                          & (sb[:, 1] <= py) & (py <= sb[:, 3]))[0]
-        for i in near:  # even-odd rule with a ray toward +x
-            s = self._solids[i]
+        for i in self._solid_index.query(px, py, px, py).tolist():
+            if not (sb[i, 0] <= px <= sb[i, 2] and sb[i, 1] <= py <= sb[i, 3]):
+                continue
+            s = self._solids[i]  # even-odd rule with a ray toward +x
             seg = self._seg[s.start:s.stop]
             y0, y1 = seg[:, 1], seg[:, 3]
             straddle = (y0 > py) != (y1 > py)
@@ -476,7 +619,10 @@ class World:
     def clearance(self, xy, time_s: float = 0.0) -> tuple[float, float]:
         """(static_m, human_m): distance from the point (2,) to the nearest static surface and to
         the nearest human's surface; inf if none; <= 0 inside (negative depth of penetration)."""
-        px, py = (float(v) for v in np.asarray(xy, float).reshape(2))
+        if isinstance(xy, tuple) and len(xy) == 2:
+            px, py = float(xy[0]), float(xy[1])
+        else:
+            px, py = (float(v) for v in np.asarray(xy, float).reshape(2))
         if not (math.isfinite(px) and math.isfinite(py)):
             raise ValueError(f"xy: must be finite, got {xy!r}")
         d_seg = self._nearest_segment_m(px, py)
