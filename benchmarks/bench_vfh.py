@@ -2,8 +2,10 @@
 
 Run: .venv/bin/python -m benchmarks.bench_vfh [--quick]
 Measures HistogramGrid.update (8 sonar + 8 IR) + window + pod + smooth + binary +
-sector_occupancy, per step and per part. Target (DESIGN.md 6, share of Navigator.step's
-0.1 ms): <= 40 us median for the whole VFH part.
+sector_occupancy, per step and per part, through the public (checked) entry points; then the
+same stage through the unchecked entry points Navigator.step uses (update_ranges,
+window_unchecked, pod_flat, smooth_unchecked, wedges). Target (DESIGN.md 6, share of
+Navigator.step's 0.1 ms): <= 40 us median for the whole VFH part.
 
 The stream: the robot drives a gentle S along a 2 m wide corridor with round pillars, 10 Hz at
 0.4 m/s, for far longer than the grid (so it scrolls); ranges are cast analytically against the
@@ -97,6 +99,28 @@ def run(stream, repeats: int) -> dict[str, float]:
     return {name: statistics.median(values) for name, values in medians.items()}
 
 
+def run_fast(stream, repeats: int) -> float:
+    """Median us per step of the VFH stage through the navigator's unchecked entry points."""
+    vfh, robot = VfhParams(), RobotParams()
+    medians = []
+    for _ in range(repeats):
+        grid, polar = HistogramGrid(vfh, robot), PolarHistogram(vfh)
+        grid.reset((0.0, 0.0))
+        samples = []
+        clock = time.perf_counter_ns
+        for pose, sonar, ir in stream:
+            t0 = clock()
+            grid.update_ranges(pose.x_m, pose.y_m, pose.heading_rad, [*sonar, *ir])
+            window, _ = grid.window_unchecked(pose.x_m, pose.y_m)
+            flat = window.ravel()
+            spod = polar.smooth_unchecked(polar.pod_flat(flat))
+            _ = spod > polar.threshold
+            polar.wedges(flat, pose.heading_rad, 0.8)
+            samples.append(clock() - t0)
+        medians.append(statistics.median(samples) / 1000.0)
+    return statistics.median(medians)
+
+
 def main(argv: list[str] | None = None) -> int:
     quick = bool(argv) and "--quick" in argv
     stream = make_stream(400 if quick else 3000)
@@ -107,6 +131,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"VFH stage total (update 16 sensors + window + pod + smooth + binary + sectors): "
           f"median {total:.1f} us (target <= {TARGET_US:.0f} us: "
           f"{'ok' if total <= TARGET_US else 'MISSED'})")
+    fast = run_fast(stream, 3 if quick else 7)
+    print(f"VFH stage total as Navigator.step runs it (unchecked entry points): median "
+          f"{fast:.1f} us (target <= {TARGET_US:.0f} us: {'ok' if fast <= TARGET_US else 'MISSED'})")
     return 0
 
 

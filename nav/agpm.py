@@ -63,7 +63,8 @@ class AgpmInputError(ValueError):
 
 def _point(name: str, xy: tuple[float, float]) -> tuple[float, float]:
     try:
-        x, y = (float(v) for v in xy)
+        x, y = xy  # (unpacked then converted: cheaper than a generator, same errors)
+        x, y = float(x), float(y)
     except (TypeError, ValueError):
         raise AgpmInputError(f"{name}: must be an (x_m, y_m) pair, got {xy!r}") from None
     if not (math.isfinite(x) and math.isfinite(y)):

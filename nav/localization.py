@@ -369,7 +369,9 @@ class Localizer:
 
     def _cov_array(self) -> np.ndarray:
         p01, p02, p12 = self._p01, self._p02, self._p12
-        return np.array([[self._p00, p01, p02], [p01, self._p11, p12], [p02, p12, self._p22]])
+        # from a flat tuple, then reshaped: about 3x cheaper than from nested lists
+        return np.array((self._p00, p01, p02, p01, self._p11, p12, p02, p12,
+                         self._p22)).reshape(3, 3)
 
     # -- prediction
 
@@ -519,7 +521,11 @@ class Localizer:
         if d_left_m != 0.0 or d_right_m != 0.0:
             self._predict(d_left_m, d_right_m)
 
-        status, fix, excluded = self._gps_fix(frame.gps_counts)
+        counts = frame.gps_counts
+        if counts is None:  # most cycles: the GPS fires at 1-2 Hz
+            status, fix, excluded = "none", None, None
+        else:
+            status, fix, excluded = self._gps_fix(counts)
         gps_xy = None if fix is None else fix.position
         if status == "":
             if self._mode == "ekf":
@@ -530,16 +536,9 @@ class Localizer:
                 status = "accepted"  # a valid fix, reported but not used by pure odometry
 
         compass_used = self._compass(frame.compass_heading_rad)
-        dx, dy, dth = self._dr.pose_floats()
+        # positional arguments: keyword matching costs ~0.1 us per field on this hot path
         return LocalizationEstimate(
-            pose=Pose2D(self._x, self._y, self._th),
-            covariance=self._cov_array(),
-            dead_reckoning_pose=Pose2D(dx, dy, dth),
-            gps_fix=gps_xy,
-            gps_residual_m=None if fix is None else fix.residual_rms_m,
-            gps_status=status,
-            compass_used=compass_used,
-            d_left_m=d_left_m,
-            d_right_m=d_right_m,
-            gps_excluded_receiver=excluded,
-        )
+            Pose2D(self._x, self._y, self._th), self._cov_array(),
+            Pose2D(*self._dr.pose_floats()), gps_xy,
+            None if fix is None else fix.residual_rms_m, status, compass_used,
+            d_left_m, d_right_m, excluded)

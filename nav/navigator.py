@@ -24,9 +24,9 @@ from nav.localization import FUSION_MODES, Localizer
 from nav.methods import MethodContext, create_method
 from nav.neural import SteeringNetwork, load_network
 from nav.params import NavParams
-from nav.steering import motion_command
+from nav.steering import motion_command_unchecked
 from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame
-from nav.vfh import HistogramGrid, PolarHistogram
+from nav.vfh import MAX_WORLD_M, HistogramGrid, PolarHistogram, VfhInputError
 
 DEFAULT_DT_S = 0.1  # assumed control period for the first frame after a reset
 
@@ -122,15 +122,28 @@ class Navigator:
 
         estimate = self._localizer.step(frame)
         pose = estimate.pose
-        self._grid.update(pose, sonar, sonar_ok, ir, ir_ok)
-        window, window_origin = self._grid.window(pose.x_m, pose.y_m)
-        goal_distance_m = math.hypot(self._goal[0] - pose.x_m, self._goal[1] - pose.y_m)
+        x_m, y_m, heading_rad = pose.x_m, pose.y_m, pose.heading_rad
+        # The VFH stage through its unchecked entry points (the public ones check every input;
+        # here the ranges are clean and the pose is checked once, as HistogramGrid.update does).
+        if not (math.isfinite(x_m + y_m + heading_rad) and abs(x_m) + abs(y_m) < MAX_WORLD_M):
+            raise VfhInputError(f"pose: x_m, y_m and heading_rad must be finite (|x|, |y| < "
+                                f"{MAX_WORLD_M:.0e} m), got {pose!r}")
+        ranges = sonar + ir
+        oks = sonar_ok + ir_ok
+        if all(oks):
+            valid_ranges = ranges
+        else:
+            valid_ranges = [r for r, ok in zip(ranges, oks, strict=True) if ok]
+            ranges = [r if ok else math.nan for r, ok in zip(ranges, oks, strict=True)]
+        self._grid.update_ranges(float(x_m), float(y_m), float(heading_rad), ranges)
+        window, window_origin = self._grid.window_unchecked(x_m, y_m)
+        goal_distance_m = math.hypot(self._goal[0] - x_m, self._goal[1] - y_m)
         goal_reached = goal_distance_m <= self.params.steering.goal_tolerance_m
         cutoff_m = (goal_distance_m + self.params.robot.radius_m
                     if self.params.vfh.ignore_beyond_goal else None)
-        pod = self._polar.pod(window, cutoff_m)
-        spod = self._polar.smooth(pod)
-        binary = self._polar.binary(spod)
+        pod = self._polar.pod_flat(window.ravel(), cutoff_m)
+        spod = self._polar.smooth_unchecked(pod)
+        binary = spod > self._polar.threshold
         human_bits = np.array([1.0 if flag else 0.0 for flag in frame.pir_detected[:2]])
         ctx = MethodContext(pose=pose, goal_xy=self._goal, window=window, pod=pod, spod=spod,
                             binary=binary, human_bits=human_bits, polar=self._polar, dt_s=dt_s,
@@ -143,14 +156,15 @@ class Navigator:
             speed = min(decision.speed_m_s,
                         max(self.params.steering.goal_approach_gain_per_s * goal_distance_m,
                             self.params.steering.min_speed_m_s))
-            command = motion_command(pose.heading_rad, decision.theta_steer_rad, speed,
-                                     self.params.robot, self.params.steering)
+            # unchecked: the pose was checked above and the method's outputs derive from it
+            command = motion_command_unchecked(heading_rad, decision.theta_steer_rad, speed,
+                                               self.params.robot, self.params.steering)
 
         agpm = decision.agpm
-        valid_ranges = [r for r, ok in zip(sonar + ir, sonar_ok + ir_ok, strict=True) if ok]
         telemetry = NavTelemetry(
             time_s=float(frame.time_s), method=self.method_name, fusion=self.fusion,
-            pose=pose, pose_covariance=estimate.covariance.copy(),
+            # the estimate's covariance is a fresh array (Localizer.step builds it): no copy
+            pose=pose, pose_covariance=estimate.covariance,
             dead_reckoning_pose=estimate.dead_reckoning_pose, gps_fix=estimate.gps_fix,
             gps_residual_m=estimate.gps_residual_m, gps_status=estimate.gps_status,
             compass_used=estimate.compass_used,

@@ -344,44 +344,66 @@ def _train_batch(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int
                                                     list[float], bool]:
     # Layout: features x patterns, so every row block is contiguous; biases ride along as an
     # extra constant input row. Tanh form: P = W/2 (a uniform rescaling, so plain gradient
-    # descent on P with step lr/4 is exactly gradient descent on W with step lr), S = tanh(P a),
-    # o = (1 + S)/2, and o - t = (S - Y)/2 with Y = 2t - 1.
+    # descent on P with step lr/4 is exactly gradient descent on W with step lr), T = tanh(P1 x)
+    # (hidden h = (1 + T)/2), S = tanh(P2 [h; 1]), o = (1 + S)/2, and o - t = (S - Y)/2 with
+    # Y = 2t - 1.
+    #
+    # Layer 2 is held in the coordinates Q2 = P2 B of the tanh outputs, B = [[I/2, 1/2], [0, 1]]
+    # (6 x 6), so that P2 [h; 1] = Q2 [T; 1]: the forward pass then needs no h = (1 + T)/2 (two
+    # calls on (5, N)). Momentum descent is linear, so it maps exactly: with V2 = velocity of P2,
+    # V2 B follows V2 B <- mom V2 B - step * dL/dP2 B, and dL/dP2 = D [h; 1]^T = D [T; 1]^T B^T,
+    # i.e. the Q2 step is (D [T; 1]^T)(B^T B) times the step size: one 8 x 6 @ 6 x 6 product.
+    # The step sizes are folded into the constant matrices (B^T B and the input rows) once, so
+    # the gradients come out scaled. Same algorithm as plain backprop on W; float32 rounding
+    # differs in the last bits only.
     f32 = np.float32
     n = x.shape[0]
+    # Per-sample loss 0.5*sum (o - t)^2: dL/dz2 = (S - Y)(1 - S^2)/8 = D/8, and
+    # dL/dz1 = P2w^T D (1 - T^2)/16 = Q2w^T D (1 - T^2)/8 (P2w = 2 Q2w). The step on P is
+    # lr/2 times its gradient, averaged over the N patterns: lr/2/8/N on both layers.
+    step1 = step2 = lr / 2.0 / 8.0 / n
     x_aug = np.ascontiguousarray(np.vstack([x.T, np.ones((1, n))]), dtype=f32)  # (11, N)
+    # (N, 11) as the transposed view of a C-contiguous (11, N): BLAS runs this layout ~2x faster
+    x_step_t = np.ascontiguousarray(x_aug.astype(np.float64) * step1, dtype=f32).T
     y = np.ascontiguousarray((2.0 * t - 1.0).T, dtype=f32)  # (8, N)
+    b = np.zeros((N_HIDDEN + 1, N_HIDDEN + 1))
+    b[:N_HIDDEN, :N_HIDDEN] = 0.5 * np.eye(N_HIDDEN)
+    b[:N_HIDDEN, N_HIDDEN] = 0.5
+    b[N_HIDDEN, N_HIDDEN] = 1.0
+    btb_step = (b.T @ b * step2).astype(f32)
     params = np.empty(N_HIDDEN * (N_INPUTS + 1) + N_OUTPUTS * (N_HIDDEN + 1), dtype=f32)
     split = N_HIDDEN * (N_INPUTS + 1)
     p1 = params[:split].reshape(N_HIDDEN, N_INPUTS + 1)  # views into one flat buffer, so the
-    p2 = params[split:].reshape(N_OUTPUTS, N_HIDDEN + 1)  # momentum update is 4 calls, not 8
+    q2 = params[split:].reshape(N_OUTPUTS, N_HIDDEN + 1)  # momentum update is 3 calls, not 6
     p1[:, :N_INPUTS] = net.w_hidden * 0.5
     p1[:, N_INPUTS] = net.b_hidden * 0.5
-    p2[:, :N_HIDDEN] = net.w_out * 0.5
-    p2[:, N_HIDDEN] = net.b_out * 0.5
+    p2_start = np.hstack([net.w_out * 0.5, net.b_out[:, None] * 0.5])
+    q2[...] = p2_start @ b
     grads = np.empty_like(params)
     g1 = grads[:split].reshape(p1.shape)
-    g2 = grads[split:].reshape(p2.shape)
+    g2 = grads[split:].reshape(q2.shape)
+    g2_raw = np.empty((N_OUTPUTS, N_HIDDEN + 1), dtype=f32)
     velocity = np.zeros_like(params)
-    # Per-sample loss 0.5*sum (o - t)^2: dL/dz2 = (S - Y)(1 - S^2)/8 and
-    # dL/dz1 = P2^T D (1 - T^2)/16 with D = (S - Y)(1 - S^2). Step on P = (lr/2) dL/dW,
-    # averaged over the N patterns.
-    scale = np.empty_like(params)
-    scale[:split] = lr / 2.0 / 16.0 / n
-    scale[split:] = lr / 2.0 / 8.0 / n
-    hid_aug = np.ones((N_HIDDEN + 1, n), dtype=f32)  # [h; 1]
-    hid = hid_aug[:N_HIDDEN]
-    tanh_h = np.empty((N_HIDDEN, n), dtype=f32)
-    deriv_h = np.empty_like(tanh_h)
-    back = np.empty((N_HIDDEN + 1, n), dtype=f32)
-    back_h = back[:N_HIDDEN]
-    s = np.empty((N_OUTPUTS, n), dtype=f32)
+    # One buffer [T; 1; S] (14, N), so both tanh derivatives 1 - T^2 and 1 - S^2 take two
+    # calls instead of four (the ones row gives a harmless 0). Row blocks are contiguous:
+    # valid out= arguments for np.dot.
+    acts = np.ones((N_HIDDEN + 1 + N_OUTPUTS, n), dtype=f32)
+    tanh_aug = acts[:N_HIDDEN + 1]  # [T; 1]
+    tanh_h = acts[:N_HIDDEN]
+    s = acts[N_HIDDEN + 1:]
+    derivs = np.empty_like(acts)
+    deriv_h = derivs[:N_HIDDEN]
+    deriv_s = derivs[N_HIDDEN + 1:]
+    back = np.empty((N_HIDDEN + 1, n), dtype=f32)  # (the bias row is computed, unused: a
+    back_h = back[:N_HIDDEN]  # strided (5, 8) weight view made np.dot copy and run slower)
     d = np.empty_like(s)
     err = np.empty_like(s)
     mom32 = f32(mom)
-    dot, tanh, multiply, subtract, square = np.dot, np.tanh, np.multiply, np.subtract, np.square
-    p2_t = p2.T
-    x_aug_t = x_aug.T
-    hid_aug_t = hid_aug.T
+    one32 = f32(1.0)  # a float32 scalar: no Python-float conversion per call
+    dot, tanh, square = np.dot, np.tanh, np.square
+    add, multiply, subtract = np.add, np.multiply, np.subtract
+    q2_t = q2.T
+    tanh_aug_t = tanh_aug.T
     history_epochs: list[int] = []
     history: list[float] = []
     stopped = False
@@ -389,27 +411,23 @@ def _train_batch(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int
     while epoch < epochs:
         chunk_end = min(epochs, (epoch // every + 1) * every)
         for _ in range(chunk_end - epoch):
-            # Positional out= arguments: keyword parsing costs ~0.1 us a call, 19 calls a epoch.
+            # Positional out= arguments: keyword parsing costs ~0.1 us a call, 16 calls a epoch.
             dot(p1, x_aug, tanh_h)
             tanh(tanh_h, tanh_h)
-            multiply(tanh_h, 0.5, hid)
-            hid += 0.5
-            dot(p2, hid_aug, s)
+            dot(q2, tanh_aug, s)
             tanh(s, s)
             subtract(s, y, err)
-            square(s, d)  # np.square beats multiply(s, s) by ~0.5 us here
-            subtract(1.0, d, d)
-            d *= err
-            dot(d, hid_aug_t, g2)
-            dot(p2_t, d, back)
-            square(tanh_h, deriv_h)
-            subtract(1.0, deriv_h, deriv_h)
-            back_h *= deriv_h
-            dot(back_h, x_aug_t, g1)
-            grads *= scale
-            velocity *= mom32
-            velocity -= grads
-            params += velocity
+            square(acts, derivs)  # np.square beats multiply(a, a) by ~0.5 us here
+            subtract(one32, derivs, derivs)
+            multiply(deriv_s, err, d)
+            dot(d, tanh_aug_t, g2_raw)
+            dot(g2_raw, btb_step, g2)
+            dot(q2_t, d, back)
+            multiply(back_h, deriv_h, back_h)
+            dot(back_h, x_step_t, g1)
+            multiply(velocity, mom32, velocity)
+            subtract(velocity, grads, velocity)
+            add(params, velocity, params)
         # err holds S - Y of the last epoch, before its update: MSE = mean(err^2)/4.
         last = chunk_end - 1
         value = float(np.dot(err.ravel(), err.ravel())) / (4.0 * err.size)
@@ -419,7 +437,7 @@ def _train_batch(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int
             stopped = reason == "callback"
             break
     p1_64 = p1.astype(np.float64) * 2.0
-    p2_64 = p2.astype(np.float64) * 2.0
+    p2_64 = np.linalg.solve(b.T, q2.astype(np.float64).T).T * 2.0  # P2 = Q2 B^-1
     weights = (p1_64[:, :N_INPUTS], p1_64[:, N_INPUTS], p2_64[:, :N_HIDDEN], p2_64[:, N_HIDDEN])
     return weights, epoch, history_epochs, history, stopped
 

@@ -140,8 +140,16 @@ class DeadReckoning:
         if self._prev_left is None:
             self._prev_left, self._prev_right = left, right
             return 0.0, 0.0
-        d_left_m = self._delta(self._prev_left, left) * self._metres_per_tick
-        d_right_m = self._delta(self._prev_right, right) * self._metres_per_tick
+        # _delta inlined (this runs every control cycle)
+        modulus, half = self._modulus, self._half_modulus
+        delta_left = (left - self._prev_left) % modulus
+        delta_right = (right - self._prev_right) % modulus
+        if delta_left > half:
+            delta_left -= modulus
+        if delta_right > half:
+            delta_right -= modulus
+        d_left_m = delta_left * self._metres_per_tick
+        d_right_m = delta_right * self._metres_per_tick
         self._prev_left, self._prev_right = left, right
         self._x_m, self._y_m, self._heading_rad = midpoint_update_floats(
             self._x_m, self._y_m, self._heading_rad, d_left_m, d_right_m, self._wheelbase_m)

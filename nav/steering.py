@@ -55,7 +55,12 @@ def human_weighting(human_bits: Sequence[int], steering: SteeringParams) -> tupl
     bits = np.asarray(human_bits)
     if bits.shape != (2,):
         raise SteeringInputError(f"human_bits: must list 2 flags, got {human_bits!r}")
-    if bits.any():
+    return human_weighting_flag(bool(bits.any()), steering)
+
+
+def human_weighting_flag(human_seen: bool, steering: SteeringParams) -> tuple[float, float]:
+    """`human_weighting` from one flag (a human seen by either detector), without checks."""
+    if human_seen:
         return (steering.collision_radius_m * steering.human_radius_gain,
                 steering.human_correction_gain)
     return steering.collision_radius_m, 1.0
@@ -74,13 +79,24 @@ def nearest_obstacle_bits(bits: np.ndarray, nearest_m: np.ndarray,
     nearest = np.asarray(nearest_m, dtype=float)
     if bits.shape != (8,) or nearest.shape != (8,):
         raise SteeringInputError("bits / nearest_m: must both have shape (8,)")
-    set_mask = bits != 0
-    if not set_mask.any():
-        return np.zeros(8, dtype=np.int8)
-    closest = nearest[set_mask].min()
+    return np.array(nearest_obstacle_bits_list(bits.tolist(), nearest.tolist(), depth_m),
+                    dtype=np.int8)
+
+
+def nearest_obstacle_bits_list(bits: Sequence[int], nearest_m: Sequence[float],
+                               depth_m: float = 0.3) -> list[int]:
+    """`nearest_obstacle_bits` on 8-element lists, without checks; returns a list of 0/1
+    (plain Python: cheaper than numpy on 8 values)."""
+    closest = None
+    for b, d in zip(bits, nearest_m, strict=True):
+        if b and (closest is None or d < closest):
+            closest = d
+    if closest is None:
+        return [0] * 8
     if not math.isfinite(closest):
-        return set_mask.astype(np.int8)  # no distances known: keep every set wedge
-    return (set_mask & (nearest <= closest + depth_m)).astype(np.int8)
+        return [1 if b else 0 for b in bits]  # no distances known: keep every set wedge
+    limit = closest + depth_m
+    return [1 if b and d <= limit else 0 for b, d in zip(bits, nearest_m, strict=True)]
 
 
 def path_correction(network_theta_rad: float, obstacle_inside_radius: bool,
@@ -90,7 +106,7 @@ def path_correction(network_theta_rad: float, obstacle_inside_radius: bool,
     theta = _finite("network_theta_rad", network_theta_rad)
     if not obstacle_inside_radius:
         return 0.0
-    return float(np.clip(theta * _finite("gain", gain), -math.pi, math.pi))
+    return min(max(theta * _finite("gain", gain), -math.pi), math.pi)  # (np.clip: ~4 us)
 
 
 def density_ahead(spod: np.ndarray, heading_rad: float,
@@ -100,7 +116,13 @@ def density_ahead(spod: np.ndarray, heading_rad: float,
     spod = np.asarray(spod, dtype=float)
     if spod.ndim != 1 or spod.size == 0:
         raise SteeringInputError(f"spod: must be a 1-D array of sector densities, got {spod.shape}")
-    n = spod.size
+    return density_ahead_unchecked(spod, heading_rad, half_width_rad)
+
+
+def density_ahead_unchecked(spod: Sequence[float], heading_rad: float,
+                            half_width_rad: float = AHEAD_HALF_WIDTH_RAD) -> float:
+    """`density_ahead` without checks: spod is a non-empty 1-D float array or list."""
+    n = len(spod)
     alpha = TWO_PI / n
     # Sector k (centre (k + 1/2) alpha) is ahead when |(k + 1/2) alpha - heading| <= half width:
     # k runs over a contiguous (circular) index range, found without touching every sector.
@@ -109,7 +131,9 @@ def density_ahead(spod: np.ndarray, heading_rad: float,
     if last < first:
         return 0.0
     if last - first + 1 >= n:
-        return float(spod.max())
+        return float(max(spod))
+    if 0 <= first and last < n:
+        return float(max(spod[first:last + 1]))  # no wrap-around: one slice
     return float(max(spod[k % n] for k in range(first, last + 1)))
 
 
@@ -125,13 +149,23 @@ def speed_law(spod: np.ndarray, heading_rad: float, theta_steer_rad: float, robo
         falling smoothly to 0 (the floor) at e_slow = slow_heading_error_rad;
     and v = 0 (rotate in place) when e > e_slow. Non-increasing in both density and error.
     """
-    error = abs(wrap_to_pi(_finite("theta_steer_rad", theta_steer_rad)
-                           - _finite("heading_rad", heading_rad)))
+    theta_steer = _finite("theta_steer_rad", theta_steer_rad)
+    heading = _finite("heading_rad", heading_rad)
+    spod = np.asarray(spod, dtype=float)
+    if spod.ndim != 1 or spod.size == 0:
+        raise SteeringInputError(f"spod: must be a 1-D array of sector densities, got {spod.shape}")
+    return speed_law_unchecked(spod, heading, theta_steer, robot, vfh, steering)
+
+
+def speed_law_unchecked(spod: Sequence[float], heading_rad: float, theta_steer_rad: float,
+                        robot: RobotParams, vfh: VfhParams, steering: SteeringParams) -> float:
+    """`speed_law` without checks: finite float angles, spod a non-empty float array or list."""
+    error = abs(wrap_to_pi(theta_steer_rad - heading_rad))
     if error > steering.slow_heading_error_rad:
         return 0.0
     v_max = robot.max_speed_m_s
     v_min = min(steering.min_speed_m_s, v_max)
-    h_ahead = density_ahead(spod, heading_rad)
+    h_ahead = density_ahead_unchecked(spod, heading_rad)
     f_density = min(max(1.0 - h_ahead / (steering.slow_density_threshold_factor
                                          * vfh.threshold), 0.0), 1.0)
     f_heading = 0.5 * (1.0 + math.cos(math.pi * error / steering.slow_heading_error_rad))
@@ -155,11 +189,17 @@ def proximity_factor(nearest_m: np.ndarray, robot: RobotParams, radius_m: float,
     nearest = np.asarray(nearest_m, dtype=float)
     if nearest.shape != (8,):
         raise SteeringInputError(f"nearest_m: must have shape (8,), got {nearest.shape}")
+    return proximity_factor_list(nearest.tolist(), robot, radius_m, steering)
+
+
+def proximity_factor_list(nearest_m: list[float], robot: RobotParams, radius_m: float,
+                          steering: SteeringParams) -> float:
+    """`proximity_factor` on a list of 8 floats, without checks."""
     r0 = robot.radius_m + steering.stop_margin_m
     span = max(radius_m - r0, 1e-6)
     factor = 1.0
-    for distance, floor in ((float(nearest[2:6].min()), steering.ahead_speed_factor),
-                            (min(float(nearest[:2].min()), float(nearest[6:].min())),
+    for distance, floor in ((min(nearest_m[2:6]), steering.ahead_speed_factor),
+                            (min(min(nearest_m[:2]), min(nearest_m[6:])),
                              steering.side_speed_factor)):
         if distance < radius_m:
             closeness = min(max((distance - r0) / span, 0.0), 1.0)
@@ -182,9 +222,16 @@ def motion_command(heading_rad: float, theta_steer_rad: float, speed_m_s: float,
     left = v - omega W / 2, right = v + omega W / 2. When a wheel would exceed max_speed_m_s both
     wheels (and so v and omega) are scaled by the same factor, keeping the turn radius.
     """
-    error = wrap_to_pi(_finite("theta_steer_rad", theta_steer_rad)
-                       - _finite("heading_rad", heading_rad))
-    v = min(max(_finite("speed_m_s", speed_m_s), -robot.max_speed_m_s), robot.max_speed_m_s)
+    return motion_command_unchecked(_finite("heading_rad", heading_rad),
+                                    _finite("theta_steer_rad", theta_steer_rad),
+                                    _finite("speed_m_s", speed_m_s), robot, steering)
+
+
+def motion_command_unchecked(heading_rad: float, theta_steer_rad: float, speed_m_s: float,
+                             robot: RobotParams, steering: SteeringParams) -> MotionCommand:
+    """`motion_command` for finite float inputs, without checks."""
+    error = wrap_to_pi(theta_steer_rad - heading_rad)
+    v = min(max(speed_m_s, -robot.max_speed_m_s), robot.max_speed_m_s)
     omega = steering.heading_gain_per_s * error
     omega = min(max(omega, -robot.max_omega_rad_s), robot.max_omega_rad_s)
     half_track = robot.wheelbase_m / 2.0
@@ -193,4 +240,4 @@ def motion_command(heading_rad: float, theta_steer_rad: float, speed_m_s: float,
     if peak > robot.max_speed_m_s:
         scale = robot.max_speed_m_s / peak
         left, right, v, omega = left * scale, right * scale, v * scale, omega * scale
-    return MotionCommand(left_m_s=left, right_m_s=right, v_m_s=v, omega_rad_s=omega)
+    return MotionCommand(left, right, v, omega)  # (left_m_s, right_m_s, v_m_s, omega_rad_s)

@@ -85,11 +85,19 @@ class HistogramGrid:
         self._half_window = vfh.window_cells // 2
         # Stored as int16 so one update's increments and decrements can be summed in place
         # before clamping; every value is in 0..certainty_max, handed out as uint8.
-        self._grid = np.zeros((n, n), dtype=np.int16)
-        self._flat = self._grid.reshape(-1)  # a view: writes go to the grid
-        self._origin = np.zeros(2, dtype=np.int64)  # world cell index (ix, iy) of grid[0, 0]
         reach_cells = math.ceil((robot.sensor_offset_m + max(robot.sonar_max_range_m,
                                                              robot.ir_max_range_m)) / self.cell_m)
+        # Positions are shifted by this many cells before truncating to int, so truncation is
+        # floor (rays never reach this far outside the grid). The grid sits at offset
+        # _bias_flat of a longer buffer, so update_ranges indexes the buffer with the biased
+        # flat cell numbers directly (no subtraction per update).
+        self._bias_cells = float(reach_cells + n)
+        self._bias_flat = int(self._bias_cells) * (n + 1)
+        self._biased = np.zeros(self._bias_flat + n * n, dtype=np.int16)
+        self._grid = self._biased[self._bias_flat:].reshape(n, n)  # a view into the buffer
+        self._flat = self._grid.reshape(-1)  # a view: writes go to the grid
+        # world cell index (ix, iy) of grid[0, 0], as Python ints (read every update)
+        self._ox = self._oy = 0
         # Scroll a window's width before the edge (or the sensor reach if longer), but never so
         # much that the robot cannot sit inside: rays beyond the grid are clipped, not wrapped.
         self.margin_cells = min(max(vfh.window_cells, reach_cells + 1), n // 2 - 1)
@@ -105,6 +113,18 @@ class HistogramGrid:
                                    dtype=np.int16)
         decrement = np.array([vfh.sonar_decrement] * 8 + [vfh.ir_decrement] * 8, dtype=np.int16)
         self._neg_decrement = -decrement
+        # Plain-Python copies for the per-reading loop of update_ranges, and its scratch lists.
+        self._max_range_list = self._max_range_m.tolist()
+        self._increment_list = self._increment.tolist()
+        self._neg_decrement_list = self._neg_decrement.tolist()
+        self._reach_buf = [0.0] * 16
+        self._far_weight_buf = [0] * 16
+        # Clamp table of update_ranges: entry v (v >= 0) is min(v, certainty_max); the tail of
+        # zeros is reached by negative sums (numpy's take counts negative indices from the end).
+        low = 16 * int(decrement.max())
+        high = vfh.certainty_max + 16 * int(self._increment.max())
+        self._clamp_table = np.concatenate([np.minimum(np.arange(high + 1), vfh.certainty_max),
+                                            np.zeros(low, dtype=np.int64)]).astype(np.int16)
         # Rays are sampled BACKWARD from their far end (the echo, or the maximum range without
         # echo) every cell_m/2 to the sensor: sample j lies (reach - j/2) cells from the sensor.
         max_cells = float(self._max_range_cells.max())
@@ -116,10 +136,10 @@ class HistogramGrid:
         # Per-update scratch, (16, S).
         self._take = np.ones((16, n_steps), dtype=bool)
         self._scratch = np.empty((16, n_steps), dtype=bool)
-        # Positions are shifted by this many cells before truncating to int, so truncation is
-        # floor (rays never reach this far outside the grid).
-        self._bias_cells = float(reach_cells + n)
-        self._bias_flat = int(self._bias_cells) * (n + 1)
+        self._distance_buf = np.empty((16, n_steps))
+        self._points_buf = np.empty((2, 16, n_steps))
+        self._cells_buf = np.empty((2, 16, n_steps), dtype=np.intp)
+        self._flat_buf = np.empty((16, n_steps), dtype=np.intp)
         self.reset((0.0, 0.0))
 
     # ----------------------------------------------------------------- geometry helpers
@@ -131,12 +151,12 @@ class HistogramGrid:
     @property
     def origin_cell(self) -> tuple[int, int]:
         """World cell index (ix, iy) of grid[0, 0]."""
-        return int(self._origin[0]), int(self._origin[1])
+        return self._ox, self._oy
 
     @property
     def origin_m(self) -> tuple[float, float]:
         """World (x, y) [m] of the lower-left corner of the whole grid."""
-        return self._origin[0] * self.cell_m, self._origin[1] * self.cell_m
+        return self._ox * self.cell_m, self._oy * self.cell_m
 
     def world_cell(self, x_m: float, y_m: float) -> tuple[int, int]:
         """Exact integer world cell index (ix, iy) of a point."""
@@ -145,7 +165,7 @@ class HistogramGrid:
     def certainty_at(self, x_m: float, y_m: float) -> int:
         """Certainty value of the cell holding (x_m, y_m); 0 outside the grid."""
         ix, iy = self.world_cell(x_m, y_m)
-        col, row = ix - int(self._origin[0]), iy - int(self._origin[1])
+        col, row = ix - self._ox, iy - self._oy
         if 0 <= col < self.n_cells and 0 <= row < self.n_cells:
             return int(self._grid[row, col])
         return 0
@@ -156,17 +176,18 @@ class HistogramGrid:
         _check_finite("center_xy", *center_xy)
         self._grid.fill(0)
         ix, iy = self.world_cell(*center_xy)
-        self._origin[:] = (ix - self.n_cells // 2, iy - self.n_cells // 2)
+        self._ox, self._oy = ix - self.n_cells // 2, iy - self.n_cells // 2
 
-    def _ensure_inner(self, x_m: float, y_m: float) -> None:
-        """Scroll so that (x_m, y_m) is at least margin_cells from every edge."""
+    def _ensure_inner(self, x_m: float, y_m: float) -> tuple[int, int]:
+        """Scroll so that (x_m, y_m) is at least margin_cells from every edge; returns the
+        point's world cell (ix, iy)."""
         ix, iy = self.world_cell(x_m, y_m)
-        col, row = ix - int(self._origin[0]), iy - int(self._origin[1])
+        col, row = ix - self._ox, iy - self._oy
         lo, hi = self.margin_cells, self.n_cells - self.margin_cells
         if lo <= col < hi and lo <= row < hi:
-            return
-        new_origin = np.array([ix - self.n_cells // 2, iy - self.n_cells // 2], dtype=np.int64)
-        shift_x, shift_y = (int(v) for v in new_origin - self._origin)
+            return ix, iy
+        new_ox, new_oy = ix - self.n_cells // 2, iy - self.n_cells // 2
+        shift_x, shift_y = new_ox - self._ox, new_oy - self._oy
         n = self.n_cells
         moved = np.zeros_like(self._grid)
         if abs(shift_x) < n and abs(shift_y) < n:
@@ -177,7 +198,8 @@ class HistogramGrid:
             src_c = slice(max(0, shift_x), min(n, n + shift_x))
             moved[dst_r, dst_c] = self._grid[src_r, src_c]
         self._grid[...] = moved
-        self._origin[:] = new_origin
+        self._ox, self._oy = new_ox, new_oy
+        return ix, iy
 
     def update(self, pose: Pose2D, sonar_range_m: Sequence[float], sonar_valid: Sequence[bool],
                ir_range_m: Sequence[float], ir_valid: Sequence[bool]) -> None:
@@ -200,52 +222,85 @@ class HistogramGrid:
             if not hasattr(values, "__len__") or len(values) != 8:
                 raise VfhInputError(f"{name}: must list 8 values, got {values!r}")
         try:
-            ranges = np.array((*sonar_range_m, *ir_range_m), dtype=float)  # (16,)
-            if not (all(sonar_valid) and all(ir_valid)):
-                ranges[~np.array((*sonar_valid, *ir_valid), dtype=bool)] = math.nan
+            ranges = [float(r) if ok else math.nan for r, ok in
+                      zip((*sonar_range_m, *ir_range_m), (*sonar_valid, *ir_valid), strict=True)]
         except (TypeError, ValueError):
             raise VfhInputError("sonar_range_m / ir_range_m: must be numbers, "
                                 "*_valid: must be flags") from None
+        self.update_ranges(float(pose.x_m), float(pose.y_m), float(pose.heading_rad), ranges)
+
+    def update_ranges(self, x_m: float, y_m: float, heading_rad: float,
+                      ranges_m: list[float]) -> None:
+        """`update` without input checks, for callers that validated already (the navigator).
+
+        x_m, y_m, heading_rad: finite floats with |x| + |y| < MAX_WORLD_M; ranges_m: 16 floats,
+        sonar then IR, math.inf = no echo, NaN (or negative) = skip that sensor.
+        """
         inv_cell = 1.0 / self.cell_m
-        ok = ranges >= 0.0  # NaN and flagged-invalid (set to NaN) compare False: skipped
-        hit = ok & (ranges <= self._max_range_m)  # inf and beyond max: no echo
-        # Far end of each ray [cells]; one cell behind the sensor leaves an unusable sensor
-        # without any sample.
-        reach_cells = np.where(hit, ranges, np.where(ok, self._max_range_m, -self.cell_m))
-        reach_cells *= inv_cell
-        self._ensure_inner(pose.x_m, pose.y_m)
+        # Far end of each ray [cells] and the HIMM weight of that end, on 16 plain floats (a
+        # Python loop beats six numpy calls on (16,) arrays). Invalid (NaN compares False,
+        # negative): one cell behind the sensor, so the ray has no sample at all; no echo (inf,
+        # or beyond the maximum range): the maximum range, decremented like the cells before it.
+        reach = self._reach_buf
+        far_weight = self._far_weight_buf
+        behind = -self.cell_m * inv_cell
+        for i, r in enumerate(ranges_m):
+            if r >= 0.0:
+                limit = self._max_range_list[i]
+                if r <= limit:
+                    reach[i] = r * inv_cell
+                    far_weight[i] = self._increment_list[i]
+                else:
+                    reach[i] = limit * inv_cell
+                    far_weight[i] = self._neg_decrement_list[i]
+            else:
+                reach[i] = behind
+                far_weight[i] = self._neg_decrement_list[i]
+        reach_cells = np.array(reach)
+        self._weights[:, 0] = far_weight
+        self._ensure_inner(x_m, y_m)
 
         n = self.n_cells
-        dirs = np.cos(pose.heading_rad + self._axes2_rad)  # (2, 16): rows x, y of each axis
+        dirs = np.cos(heading_rad + self._axes2_rad)  # (2, 16): rows x, y of each axis
         bias = self._bias_cells + CELL_EPS
-        start = np.array(((pose.x_m * inv_cell + bias - float(self._origin[0]),),
-                          (pose.y_m * inv_cell + bias - float(self._origin[1]),)))
+        start = np.array(((x_m * inv_cell + bias - float(self._ox),),
+                          (y_m * inv_cell + bias - float(self._oy),)))
         # Sensor positions in biased fractional local-grid cells (x, y), (2, 16)
         sensors = dirs * (self.robot.sensor_offset_m * inv_cell) + start
-        distance_cells = reach_cells[:, None] - self._back_cells  # (16, S), >= 0 on the ray
-        cells = (sensors[:, :, None] + dirs[:, :, None] * distance_cells).astype(np.intp)
-        flat = cells[1] * n + cells[0]  # (16, S), biased by _bias_flat
+        # cells = sensors + dirs * distance, (2, 16, S), into preallocated buffers (out=
+        # arguments save an allocation per op on these ~2000-element arrays).
+        distance_cells = np.subtract(reach_cells[:, None], self._back_cells,
+                                     self._distance_buf)  # (16, S), >= 0 on the ray
+        points = np.multiply(dirs[:, :, None], distance_cells, self._points_buf)
+        np.add(points, sensors[:, :, None], points)
+        cells = self._cells_buf
+        cells[...] = points  # truncation to int is floor: the coordinates are biased positive
+        flat = np.multiply(cells[1], n, self._flat_buf)
+        np.add(flat, cells[0], flat)  # (16, S), biased by _bias_flat
         # Column 0 is the echo (+increment) or, without echo, the last cell in range
         # (-decrement). Walking back, a sample is taken when its cell differs from the previous
         # one: each cell once per reading (a ray's cells are monotone along it), and the echo's
         # own cell never decremented. Samples behind the sensor are dropped. In-place ops into
         # scratch buffers: about twice as fast here as allocating temporaries.
         take, scratch = self._take, self._scratch
+        # Compared as one contiguous 1-D run (faster than the strided 2-D slices); each row's
+        # first entry, compared with the previous row's last, is then overwritten.
+        flat_1d, take_1d = flat.reshape(-1), take.reshape(-1)
+        np.not_equal(flat_1d[1:], flat_1d[:-1], out=take_1d[1:])
         take[:, 0] = True
-        np.not_equal(flat[:, 1:], flat[:, :-1], out=take[:, 1:])
         np.greater_equal(distance_cells, -1e-9, out=scratch)
         take &= scratch
-        self._weights[:, 0] = np.where(hit, self._increment, self._neg_decrement)
         if not self._rays_inside:
             b = int(self._bias_cells)
             take &= ((cells >= b) & (cells < b + n)).all(axis=0)
-        chosen = take.reshape(-1).nonzero()[0]  # (np.flatnonzero adds two wrapper calls)
-        idx = flat.take(chosen) - self._bias_flat
-        np.add.at(self._flat, idx, self._weights_flat.take(chosen))
-        values = self._flat.take(idx)
-        np.maximum(values, 0, out=values)  # (np.clip has a much higher call overhead)
-        np.minimum(values, self.vfh.certainty_max, out=values)
-        self._flat[idx] = values
+        chosen = take_1d.nonzero()[0]  # (np.flatnonzero adds two wrapper calls)
+        idx = flat_1d.take(chosen)  # biased: indexes self._biased
+        biased = self._biased
+        np.add.at(biased, idx, self._weights_flat.take(chosen))
+        # Clamp to 0..certainty_max by one table lookup instead of maximum + minimum: the sums
+        # lie in [-16 max_decrement, certainty_max + 16 max_increment], and a negative sum
+        # indexes the table's zero tail from the end.
+        biased[idx] = self._clamp_table.take(biased.take(idx))
 
     def window(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
         """Active window around the cell holding (x_m, y_m) (the VCP).
@@ -257,11 +312,14 @@ class HistogramGrid:
         _check_finite("window position", x_m, y_m)
         if abs(x_m) + abs(y_m) >= MAX_WORLD_M:
             raise VfhInputError(f"window position: must be within {MAX_WORLD_M:.0e} m")
-        self._ensure_inner(x_m, y_m)
-        ix, iy = self.world_cell(x_m, y_m)
+        return self.window_unchecked(x_m, y_m)
+
+    def window_unchecked(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
+        """`window` for a position already checked finite and within MAX_WORLD_M."""
+        ix, iy = self._ensure_inner(x_m, y_m)
         h = self._half_window
-        col = ix - int(self._origin[0])
-        row = iy - int(self._origin[1])
+        col = ix - self._ox
+        row = iy - self._oy
         cells = self._grid[row - h:row + h + 1, col - h:col + h + 1].astype(np.uint8)
         return cells, ((ix - h) * self.cell_m, (iy - h) * self.cell_m)
 
@@ -324,6 +382,7 @@ class PolarHistogram:
         self._d_flat = self.d_m.ravel()
         self._dx_flat = np.ascontiguousarray(dx).ravel().copy()
         self._dy_flat = np.ascontiguousarray(dy).ravel().copy()
+        self._dxy_flat = np.stack([self._dx_flat, self._dy_flat])  # (2, ws * ws)
         self._d_flat_max = float(self._d_flat.max())
         self._weight_flat = self.weight.ravel()
         self._smoother = self._smoothing_matrix(vfh)
@@ -336,9 +395,10 @@ class PolarHistogram:
         self._by_d_m = self.d_m.ravel()[order]
         self._by_d_beta = self.beta_rad.ravel()[order]
         self._by_d_weight = self._weight_flat[order]
-        # radius -> (number of cells inside, wedge threshold): a cache, radii rarely change
-        self._per_radius: dict[float, tuple[int, float]] = {}
-        self._no_nearest = np.full(4 * N_WEDGES + 1, math.inf)  # + 1: u may round up to 4 pi
+        # radius -> (indices of the cells inside, wedge threshold): a cache, radii rarely change
+        self._per_radius: dict[float, tuple[np.ndarray, float]] = {}
+        self._by_d_table = np.stack([self._by_d_beta, self._by_d_weight, self._by_d_m])
+        self._no_nearest = np.full(2 * N_WEDGES, math.inf)  # wedge bins folded modulo 16
 
     @staticmethod
     def _smoothing_matrix(vfh: VfhParams) -> np.ndarray:
@@ -374,7 +434,13 @@ class PolarHistogram:
         max_distance_m: only cells whose centre is at most this far from the VCP count (the
         navigator passes the goal distance, so an obstacle behind the goal does not block it).
         """
-        weights = self._squared(self._check_window(window).ravel()) * self._weight_flat
+        return self.pod_flat(self._check_window(window).ravel(), max_distance_m)
+
+    def pod_flat(self, window_flat: np.ndarray, max_distance_m: float | None = None
+                 ) -> np.ndarray:
+        """`pod` on the raveled (ws * ws,) window, without the shape check."""
+        weights = self._squared(window_flat)
+        weights *= self._weight_flat
         if max_distance_m is not None and max_distance_m < self._d_flat_max:
             weights *= self._d_flat <= max_distance_m
         return np.bincount(self._sector_flat, weights=weights, minlength=self.n_sectors)
@@ -391,6 +457,10 @@ class PolarHistogram:
         if array.shape != (self.n_sectors,):
             raise VfhInputError(f"pod: must have shape ({self.n_sectors},), got {array.shape}")
         return self._smoother @ array
+
+    def smooth_unchecked(self, pod: np.ndarray) -> np.ndarray:
+        """`smooth` for a (n_sectors,) float array (pod's own output), without checks."""
+        return self._smoother @ pod
 
     def binary(self, spod: np.ndarray) -> np.ndarray:
         """(n_sectors,) bool: True = occupied (SPOD above VfhParams.threshold)."""
@@ -423,32 +493,45 @@ class PolarHistogram:
             raise VfhInputError(f"heading_rad / radius_m: must be finite, got "
                                 f"{heading_rad!r} / {radius_m!r}")
         radius = radius_m + self.vfh.collision_margin_m
-        cached = self._per_radius.get(radius)
-        if cached is None:
-            cached = (int(np.searchsorted(self._by_d_m, radius, side="right")),
-                      self.wedge_threshold(radius))
-            if len(self._per_radius) > 64:  # radii vary continuously: keep the cache small
-                self._per_radius.clear()
-            self._per_radius[radius] = cached
-        count, threshold = cached
-        c = array.ravel().take(self._by_d_index[:count])
-        occupied = c.nonzero()[0]  # only cells of nonzero certainty contribute
-        c = c.take(occupied)
-        # u = beta - heading + pi lies in [0, 4 pi) for heading in [-pi, pi): 32 bins of 22.5
-        # deg, folded modulo 16; bins 4..11 are the front wedges 0..7 (relative -90..+90 deg).
-        # Truncation is floor since u >= 0; this avoids a float modulo per cell.
-        heading = (heading_rad + math.pi) % TWO_PI - math.pi
-        u = self._by_d_beta.take(occupied) - (heading - math.pi)
-        bins = (u / WEDGE_RAD).astype(np.intp)  # division: u = pi (dead ahead) gives 8 exactly
-        m = self._squared(c) * self._by_d_weight.take(occupied)
-        density32 = np.bincount(bins, weights=m, minlength=4 * N_WEDGES + 1)
-        density = density32[4:4 + N_WEDGES] + density32[20:20 + N_WEDGES]
-        nearest32 = self._no_nearest.copy()
-        np.minimum.at(nearest32, bins, self._by_d_m.take(occupied))
-        nearest = np.minimum(nearest32[4:4 + N_WEDGES], nearest32[20:20 + N_WEDGES])
+        density, nearest, threshold = self.wedges(array.ravel(), heading_rad, radius_m)
         bits = (density > threshold).astype(np.int8)
         return SectorOccupancy(bits, density, nearest, threshold, radius)
 
+    def wedges(self, window_flat: np.ndarray, heading_rad: float,
+               radius_m: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """`sector_occupancy` without checks or dataclass, for callers that validated already.
+
+        window_flat: (ws * ws,) certainties (the raveled window; uint8 takes the fast c^2
+        table). Returns (density (8,), nearest_m (8,), threshold).
+        """
+        radius = radius_m + self.vfh.collision_margin_m
+        cached = self._per_radius.get(radius)
+        if cached is None:
+            count = int(np.searchsorted(self._by_d_m, radius, side="right"))
+            cached = (self._by_d_index[:count], self.wedge_threshold(radius))
+            if len(self._per_radius) > 64:  # radii vary continuously: keep the cache small
+                self._per_radius.clear()
+            self._per_radius[radius] = cached
+        inside, threshold = cached
+        c = window_flat.take(inside)
+        occupied = c.nonzero()[0]  # only cells of nonzero certainty contribute
+        # beta, weight and d of the occupied cells in one take from the stacked (3, M) table
+        table = self._by_d_table.take(occupied, axis=1)
+        beta, weight, d = table[0], table[1], table[2]  # (indexing: unpacking costs ~1 us)
+        # u = beta - heading + pi lies in [0, 4 pi) for heading in [-pi, pi): 32 bins of 22.5
+        # deg; bins 4..11 (and 20..27, the same directions one turn on) are the front wedges
+        # 0..7 (relative -90..+90 deg). Truncation is floor since u >= 0; this avoids a float
+        # modulo per cell, and "& 15" folds the two turns together in one integer op.
+        heading = (heading_rad + math.pi) % TWO_PI - math.pi
+        u = beta - (heading - math.pi)
+        bins = (u / WEDGE_RAD).astype(np.intp)  # division: u = pi (dead ahead) gives 8 exactly
+        bins &= 15
+        m = self._squared(c.take(occupied))
+        m *= weight
+        density = np.bincount(bins, weights=m, minlength=16)[4:4 + N_WEDGES]
+        nearest16 = self._no_nearest.copy()
+        np.minimum.at(nearest16, bins, d)
+        return density, nearest16[4:4 + N_WEDGES], threshold
 
     def free_path_m(self, window: np.ndarray, heading_rad: float, half_width_m: float,
                     min_certainty: int) -> float:
@@ -458,20 +541,29 @@ class PolarHistogram:
         their centres (pass the robot radius plus margins, including about cell_m / sqrt(2) for
         the cell's extent). Returns math.inf when the corridor is free within the window.
         """
-        array = self._check_window(window).ravel()
-        occupied = (array >= min_certainty).nonzero()[0]
+        return self.free_path_flat(self._check_window(window).ravel(), heading_rad,
+                                   half_width_m, min_certainty)
+
+    def free_path_flat(self, window_flat: np.ndarray, heading_rad: float, half_width_m: float,
+                       min_certainty: int) -> float:
+        """`free_path_m` on the raveled (ws * ws,) window, without the shape check."""
+        occupied = (window_flat >= min_certainty).nonzero()[0]
         if occupied.size == 0:
             return math.inf
-        dx, dy = self._dx_flat.take(occupied), self._dy_flat.take(occupied)
         c, s = math.cos(heading_rad), math.sin(heading_rad)
-        forward = dx * c + dy * s
-        lateral = dy * c - dx * s
-        inside = (np.abs(lateral) < half_width_m) & (forward > 0.0)
-        if not inside.any():
+        # (forward, lateral) of every occupied cell by one 2x2 rotation of the stacked (2, M)
+        # offsets: 3 numpy calls instead of 8.
+        rotated = np.array(((c, s), (-s, c))) @ self._dxy_flat.take(occupied, axis=1)
+        forward, lateral = rotated[0], rotated[1]  # (indexing: unpacking costs ~1 us)
+        inside = ((np.abs(lateral) < half_width_m) & (forward > 0.0)).nonzero()[0]
+        if inside.size == 0:
             return math.inf
-        lat = lateral[inside]
-        touch = forward[inside] - np.sqrt(half_width_m * half_width_m - lat * lat)
-        return max(float(touch.min()), 0.0)
+        # The few cells inside the corridor (typically under 20) in plain floats; math.sqrt
+        # rounds exactly like np.sqrt.
+        hw2 = half_width_m * half_width_m
+        touch = min(f - math.sqrt(hw2 - lat * lat) for f, lat in
+                    zip(forward.take(inside).tolist(), lateral.take(inside).tolist(), strict=True))
+        return max(touch, 0.0)
 
 
 def sector_occupancy(window: np.ndarray, heading_rad: float, radius_m: float, vfh: VfhParams,
@@ -504,26 +596,31 @@ def select_valley(binary: np.ndarray, target_sector: int, vfh: VfhParams) -> int
     if not isinstance(target_sector, (int, np.integer)) or not 0 <= target_sector < n:
         raise VfhInputError(f"target_sector: must be an integer in 0..{n - 1}, "
                             f"got {target_sector!r}")
-    target = int(target_sector)
-    if occupied.all():
-        return None
+    return select_valley_list(occupied.tolist(), int(target_sector), vfh.valley_wide_sectors)
+
+
+def select_valley_list(occupied: list[bool], target: int, wide_sectors: int) -> int | None:
+    """`select_valley` on a plain list of n occupied flags, without checks (the navigator's
+    path: a list walk is cheaper than a dozen numpy calls on 72 sectors)."""
+    n = len(occupied)
     if not occupied[target]:
         return target
-    free = np.flatnonzero(~occupied)
-    ccw = (free - target) % n  # steps counter-clockwise from the target
-    cw = (target - free) % n
-    distance = np.minimum(ccw, cw)
-    best = distance.min()
-    ccw_candidates = free[(ccw == best)]
-    if ccw_candidates.size:
-        near, direction = int(ccw_candidates[0]), 1  # valley extends counter-clockwise
+    # The free sector nearest the target: walk outward one step at a time, the
+    # counter-clockwise side first, so a tie goes counter-clockwise (as the direct search over
+    # all free sectors by circular distance does).
+    for step in range(1, n // 2 + 1):
+        if not occupied[(target + step) % n]:
+            near, direction = (target + step) % n, 1  # valley extends counter-clockwise
+            break
+        if not occupied[(target - step) % n]:
+            near, direction = (target - step) % n, -1
+            break
     else:
-        near, direction = int(free[cw == best][0]), -1
+        return None  # every sector occupied
     # width of the valley: free sectors from the near border onward in `direction`
     width = 0
     while width < n and not occupied[(near + direction * width) % n]:
         width += 1
-    s_max = vfh.valley_wide_sectors
-    if width > s_max:
-        return (near + direction * (s_max // 2)) % n
+    if width > wide_sectors:
+        return (near + direction * (wide_sectors // 2)) % n
     return (near + direction * ((width - 1) // 2)) % n

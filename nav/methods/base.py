@@ -69,8 +69,9 @@ def free_path(ctx: MethodContext, params: NavParams) -> float:
     the stop margin plus a cell's extent (cells are treated as points at their centres)."""
     half_width = (params.robot.radius_m + params.steering.stop_margin_m
                   + CELL_EXTENT_FACTOR * params.vfh.cell_m)
-    return ctx.polar.free_path_m(ctx.window, ctx.pose.heading_rad, half_width,
-                                 params.vfh.wedge_min_certainty)
+    # the unchecked form: the navigator built ctx.window with the right shape
+    return ctx.polar.free_path_flat(ctx.window.ravel(), ctx.pose.heading_rad, half_width,
+                                    params.vfh.wedge_min_certainty)
 
 
 class Method:

@@ -12,8 +12,8 @@ import math
 import numpy as np
 
 from nav.methods.base import Method, MethodContext, SteeringDecision, free_path
-from nav.steering import free_path_speed_cap, proximity_factor, speed_law
-from nav.vfh import select_valley
+from nav.steering import free_path_speed_cap, proximity_factor_list, speed_law_unchecked
+from nav.vfh import select_valley_list
 
 ZERO_BITS = np.zeros(8, dtype=np.int8)
 
@@ -26,7 +26,8 @@ class ClassicVfh(Method):
         pose, goal = ctx.pose, ctx.goal_xy
         theta_target = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
         target_sector = ctx.polar.sector_of(theta_target)
-        chosen = select_valley(ctx.binary, target_sector, self.params.vfh)
+        chosen = select_valley_list(ctx.binary.tolist(), target_sector,
+                                    self.params.vfh.valley_wide_sectors)
         if chosen is None:
             chosen = int(np.argmin(ctx.spod))
         if chosen == target_sector and not ctx.binary[target_sector]:
@@ -35,12 +36,13 @@ class ClassicVfh(Method):
             theta_steer = ctx.polar.sector_centre_rad(chosen)
         theta_steer = math.remainder(theta_steer, 2.0 * math.pi)
         correction = math.remainder(theta_steer - theta_target, 2.0 * math.pi)
-        speed = speed_law(ctx.spod, pose.heading_rad, theta_steer, self.params.robot,
-                          self.params.vfh, self.params.steering)
+        # The checked steering/VFH functions' unchecked cores: ctx comes from the navigator.
+        speed = speed_law_unchecked(ctx.spod, pose.heading_rad, theta_steer, self.params.robot,
+                                    self.params.vfh, self.params.steering)
         radius_m = self.params.steering.collision_radius_m
-        occupancy = ctx.polar.sector_occupancy(ctx.window, pose.heading_rad, radius_m)
-        speed *= proximity_factor(occupancy.nearest_m, self.params.robot, radius_m,
-                                  self.params.steering)
+        nearest_m = ctx.polar.wedges(ctx.window.ravel(), pose.heading_rad, radius_m)[1]
+        speed *= proximity_factor_list(nearest_m.tolist(), self.params.robot, radius_m,
+                                       self.params.steering)
         speed = min(speed, free_path_speed_cap(free_path(ctx, self.params), self.params.steering))
         return SteeringDecision(
             theta_target_rad=theta_target, correction_rad=correction,

@@ -24,14 +24,12 @@ from nav.geometry import wrap_to_pi
 from nav.methods.base import Method, MethodContext, SteeringDecision, free_path
 from nav.steering import (
     free_path_speed_cap,
-    human_weighting,
-    nearest_obstacle_bits,
-    path_correction,
-    proximity_factor,
-    speed_law,
-    steer_heading,
+    human_weighting_flag,
+    nearest_obstacle_bits_list,
+    proximity_factor_list,
+    speed_law_unchecked,
 )
-from nav.vfh import select_valley
+from nav.vfh import select_valley_list
 
 N_INPUTS, N_HIDDEN, N_OUTPUTS = 10, 5, 8
 BLOCKED_TURN_RAD = math.pi / 2.0  # steering offset while turning in place, blocked ahead
@@ -52,39 +50,47 @@ class NeuralVfh(Method):
     def reset(self, goal_xy: tuple[float, float]) -> None:
         self._turn_sign = 0
 
-    def _active_goal(self, ctx: MethodContext, bits: np.ndarray
+    def _active_goal(self, ctx: MethodContext, bits: list[int]
                      ) -> tuple[tuple[float, float], AgpmState | None]:
         return ctx.goal_xy, None
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
+        # Runs every control cycle inside Navigator.step's 0.1 ms: the 8-wedge work is done on
+        # plain Python lists (cheaper than numpy calls on 8 values), with the checked steering
+        # functions' unchecked cores (ctx comes from the navigator, which validated it).
         params = self.params
         pose = ctx.pose
-        radius_m, gain = human_weighting(ctx.human_bits, params.steering)
-        occupancy = ctx.polar.sector_occupancy(ctx.window, pose.heading_rad, radius_m)
-        bits = nearest_obstacle_bits(occupancy.bits, occupancy.nearest_m)
-        active_goal, agpm_state = self._active_goal(ctx, occupancy.bits)
+        heading = pose.heading_rad
+        human_list = ctx.human_bits.tolist()
+        radius_m, gain = human_weighting_flag(any(human_list), params.steering)
+        density, nearest_arr, threshold = ctx.polar.wedges(ctx.window.ravel(), heading,
+                                                            radius_m)
+        nearest_m = nearest_arr.tolist()
+        raw_bits = [1 if h > threshold else 0 for h in density.tolist()]
+        bits = nearest_obstacle_bits_list(raw_bits, nearest_m)
+        active_goal, agpm_state = self._active_goal(ctx, raw_bits)
         theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
 
-        inputs = np.empty(N_INPUTS)
-        inputs[:8] = bits
-        inputs[8:] = ctx.human_bits
-        if bits.any():
+        inputs = np.array(bits + human_list, dtype=float)  # (10,)
+        blocked = any(bits)
+        if blocked:
             hidden, outputs = self.network.forward(inputs)
-            choice = int(np.argmax(outputs))
-            network_theta = self._corrections_rad[choice]
+            choice = int(outputs.argmax())
+            # path_correction of (3.1), inline: the network's theta times the human gain,
+            # clipped to [-pi, pi]
+            correction = min(max(self._corrections_rad[choice] * gain, -math.pi), math.pi)
         else:
             hidden, outputs = np.zeros(N_HIDDEN), np.zeros(N_OUTPUTS)
-            choice, network_theta = -1, 0.0
-        correction = path_correction(network_theta, bool(bits.any()), gain)
+            choice, correction = -1, 0.0
         # (3.1) theta_steer = theta_Tar + theta. The sector bits, and so theta, are robot-relative:
         # with correction_reference "heading" theta is a turn from the current heading (which is
         # theta_Tar at first contact); "target" applies it to theta_Tar throughout.
-        reference = (pose.heading_rad if correction != 0.0
+        reference = (heading if correction != 0.0
                      and params.steering.correction_reference == "heading" else theta_target)
-        theta_steer = steer_heading(reference, correction)
-        speed = speed_law(ctx.spod, pose.heading_rad, theta_steer, params.robot, params.vfh,
-                          params.steering)
-        speed *= proximity_factor(occupancy.nearest_m, params.robot, radius_m, params.steering)
+        theta_steer = wrap_to_pi(float(reference) + correction)
+        speed = speed_law_unchecked(ctx.spod, heading, theta_steer, params.robot,
+                                    params.vfh, params.steering)
+        speed *= proximity_factor_list(nearest_m, params.robot, radius_m, params.steering)
         cap = free_path_speed_cap(free_path(ctx, params), params.steering)
         if cap > 0.0:
             self._turn_sign = 0
@@ -94,16 +100,15 @@ class NeuralVfh(Method):
             # the network, near-symmetric patterns get +/-10 deg answers that rock the robot on
             # the spot forever (measured on BARN maps).
             if self._turn_sign == 0:
-                toward = correction if correction != 0.0 else wrap_to_pi(theta_target
-                                                                          - pose.heading_rad)
+                toward = correction if correction != 0.0 else wrap_to_pi(theta_target - heading)
                 self._turn_sign = 1 if toward >= 0.0 else -1
             correction = self._turn_sign * BLOCKED_TURN_RAD
-            theta_steer = steer_heading(pose.heading_rad, correction)
+            theta_steer = wrap_to_pi(float(heading) + correction)
             speed = 0.0
         return SteeringDecision(
             theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
-            active_goal=active_goal, sector_bits=bits.astype(float), nn_inputs=inputs,
+            active_goal=active_goal, sector_bits=np.array(bits, dtype=float), nn_inputs=inputs,
             nn_hidden=hidden, nn_outputs=outputs, nn_choice=choice, agpm=agpm_state)
 
 
@@ -123,16 +128,16 @@ class PaperMethod(NeuralVfh):
         super().reset(goal_xy)
         self._agpm.reset(goal_xy)
 
-    def _active_goal(self, ctx: MethodContext, bits: np.ndarray
+    def _active_goal(self, ctx: MethodContext, bits: list[int]
                      ) -> tuple[tuple[float, float], AgpmState]:
         pose, goal = ctx.pose, ctx.goal_xy
         half = self.params.agpm.wall_wedges // 2
-        wall_ahead = bool(bits[4 - half:4 + half].all())
+        wall_ahead = all(bits[4 - half:4 + half])
         # The nearest free direction to the goal (classic VFH valley selection), also when no
         # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected.
         goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        sector = select_valley(ctx.binary, ctx.polar.sector_of(goal_direction),
-                               self._free_direction_vfh)
+        sector = select_valley_list(ctx.binary.tolist(), ctx.polar.sector_of(goal_direction),
+                                    self._free_direction_vfh.valley_wide_sectors)
         free_direction = (None if sector is None else
                           math.remainder(ctx.polar.sector_centre_rad(sector), 2.0 * math.pi))
         state = self._agpm.update(pose, goal, wall_ahead, free_direction, ctx.time_s)
