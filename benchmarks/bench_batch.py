@@ -27,7 +27,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--scenario", default=str(SCENARIO))
+    p.add_argument("--quick", action="store_true", help="4 jobs x 20 s, one repeat")
     args = p.parse_args(argv)
+    if args.quick:
+        args.jobs, args.time_limit, args.repeats = 4, 20.0, 1
     jobs = make_jobs(expand_sources([args.scenario]), list(range(args.jobs)), ["paper"],
                      time_limit_s=args.time_limit)
     serial_s, parallel_s = [], []

@@ -136,8 +136,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=1000)
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--profile", action="store_true")
+    p.add_argument("--quick", action="store_true", help="300 steps, two repeats")
     p.add_argument("--method", default="paper", help="navigation method (default paper)")
     args = p.parse_args(argv)
+    if args.quick:
+        args.steps, args.repeats = 300, 2
     closed_loop(args.steps, args.repeats, args.profile, args.method)
     small, n_small = sense_cost(100, 500, args.repeats)
     large, n_large = sense_cost(10_000, 500, args.repeats)

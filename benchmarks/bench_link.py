@@ -31,8 +31,11 @@ from sim.scenario import CircleObstacle, Scenario
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=6.0)
+    ap.add_argument("--quick", action="store_true", help="2 s on the line")
     ap.add_argument("--baud", type=int, default=9600)
     args = ap.parse_args(argv)
+    if args.quick:
+        args.seconds = 2.0
     line_fps = args.baud / 10.0 / SENSOR_FRAME_WIRE_BYTES
     # 1.5x the line's frame rate: the line, not the robot loop, is the bottleneck.
     scenario = Scenario(obstacles=[CircleObstacle(6.0, 5.0, 0.5)], start=Pose2D(1.0, 5.0, 0.0),

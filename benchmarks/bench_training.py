@@ -20,11 +20,14 @@ from nav.teacher import DEFAULT_TRAINING_SET, load_training_set
 from nav.train_cli import DEFAULT_INIT_SEED
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--epochs", type=int, default=50_000)
-    args = parser.parse_args()
+    parser.add_argument("--quick", action="store_true", help="one repeat")
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.repeats = 1
     params = NetworkParams()
     ts = load_training_set(DEFAULT_TRAINING_SET)
     seconds, final = [], []
