@@ -127,19 +127,27 @@ class HistogramGrid:
                                             np.zeros(low, dtype=np.int64)]).astype(np.int16)
         # Rays are sampled BACKWARD from their far end (the echo, or the maximum range without
         # echo) every cell_m/2 to the sensor: sample j lies (reach - j/2) cells from the sensor.
-        max_cells = float(self._max_range_cells.max())
-        self._back_cells = np.arange(0.0, max_cells + 1e-9, 0.5)  # (S,)
-        n_steps = self._back_cells.size
-        # HIMM weight of each (sensor, sample): column 0 (the far end) is set per update.
-        self._weights = np.repeat(decrement[:, None], n_steps, axis=1) * -1  # (16, S) int16
-        self._weights_flat = self._weights.reshape(-1)  # a view
-        # Per-update scratch, (16, S).
-        self._take = np.ones((16, n_steps), dtype=bool)
-        self._scratch = np.empty((16, n_steps), dtype=bool)
-        self._distance_buf = np.empty((16, n_steps))
-        self._points_buf = np.empty((2, 16, n_steps))
-        self._cells_buf = np.empty((2, 16, n_steps), dtype=np.intp)
-        self._flat_buf = np.empty((16, n_steps), dtype=np.intp)
+        # The samples of all 16 rays are laid out ray after ray in one flat run, each ray only
+        # as long as its own maximum range needs (one spare sample): 61 per sonar but 17 per IR
+        # beam by default, 624 samples instead of 16 x 61 = 976 (measured: grid update
+        # 24.2 -> 23.0 us; every sample op is elementwise, so the layout changes no value).
+        back_rows = [np.arange(0.0, cells + 1e-9, 0.5) for cells in self._max_range_cells]
+        back_rows = [np.append(row, row[-1] + 0.5) for row in back_rows]  # the spare sample
+        lengths = [row.size for row in back_rows]
+        self._back_flat = np.concatenate(back_rows)  # (T,)
+        self._ray_of_sample = np.repeat(np.arange(16), lengths)  # (T,) ray index per sample
+        self._row_starts = np.cumsum([0] + lengths[:-1])  # (16,) first sample of each ray
+        n_samples = self._back_flat.size
+        # HIMM weight of each sample: the far end (row start) is set per update.
+        self._weights_flat = (-decrement).take(self._ray_of_sample)  # (T,) int16
+        # Per-update scratch, (T,) or (2, T).
+        self._take = np.ones(n_samples, dtype=bool)
+        self._scratch = np.empty(n_samples, dtype=bool)
+        self._distance_buf = np.empty(n_samples)
+        self._points_buf = np.empty((2, n_samples))
+        self._cells_buf = np.empty((2, n_samples), dtype=np.intp)
+        self._flat_buf = np.empty(n_samples, dtype=np.intp)
+        self._axis_buf = np.empty((4, 16))  # rows: axis x, axis y, sensor x, sensor y
         self.reset((0.0, 0.0))
 
     # ----------------------------------------------------------------- geometry helpers
@@ -257,37 +265,41 @@ class HistogramGrid:
                 reach[i] = behind
                 far_weight[i] = self._neg_decrement_list[i]
         reach_cells = np.array(reach)
-        self._weights[:, 0] = far_weight
+        self._weights_flat[self._row_starts] = far_weight
         self._ensure_inner(x_m, y_m)
 
         n = self.n_cells
-        dirs = np.cos(heading_rad + self._axes2_rad)  # (2, 16): rows x, y of each axis
+        axis = self._axis_buf
+        dirs = np.cos(heading_rad + self._axes2_rad, out=axis[:2])  # (2, 16): axis x, y
         bias = self._bias_cells + CELL_EPS
         start = np.array(((x_m * inv_cell + bias - float(self._ox),),
                           (y_m * inv_cell + bias - float(self._oy),)))
         # Sensor positions in biased fractional local-grid cells (x, y), (2, 16)
-        sensors = dirs * (self.robot.sensor_offset_m * inv_cell) + start
-        # cells = sensors + dirs * distance, (2, 16, S), into preallocated buffers (out=
-        # arguments save an allocation per op on these ~2000-element arrays).
-        distance_cells = np.subtract(reach_cells[:, None], self._back_cells,
-                                     self._distance_buf)  # (16, S), >= 0 on the ray
-        points = np.multiply(dirs[:, :, None], distance_cells, self._points_buf)
-        np.add(points, sensors[:, :, None], points)
+        np.multiply(dirs, self.robot.sensor_offset_m * inv_cell, out=axis[2:])
+        np.add(axis[2:], start, out=axis[2:])
+        # Each sample's ray: its axis and sensor position (4, T), its far end (T,)
+        per_sample = axis.take(self._ray_of_sample, axis=1)
+        # cells = sensors + dirs * distance, (2, T), into preallocated buffers (out=
+        # arguments save an allocation per op on these ~1000-element arrays).
+        distance_cells = np.subtract(reach_cells.take(self._ray_of_sample), self._back_flat,
+                                     self._distance_buf)  # (T,), >= 0 on the ray
+        points = np.multiply(per_sample[:2], distance_cells, self._points_buf)
+        np.add(points, per_sample[2:], points)
         cells = self._cells_buf
         cells[...] = points  # truncation to int is floor: the coordinates are biased positive
         flat = np.multiply(cells[1], n, self._flat_buf)
-        np.add(flat, cells[0], flat)  # (16, S), biased by _bias_flat
-        # Column 0 is the echo (+increment) or, without echo, the last cell in range
+        np.add(flat, cells[0], flat)  # (T,), biased by _bias_flat
+        # A ray's first sample is the echo (+increment) or, without echo, the last cell in range
         # (-decrement). Walking back, a sample is taken when its cell differs from the previous
         # one: each cell once per reading (a ray's cells are monotone along it), and the echo's
         # own cell never decremented. Samples behind the sensor are dropped. In-place ops into
         # scratch buffers: about twice as fast here as allocating temporaries.
         take, scratch = self._take, self._scratch
-        # Compared as one contiguous 1-D run (faster than the strided 2-D slices); each row's
-        # first entry, compared with the previous row's last, is then overwritten.
-        flat_1d, take_1d = flat.reshape(-1), take.reshape(-1)
-        np.not_equal(flat_1d[1:], flat_1d[:-1], out=take_1d[1:])
-        take[:, 0] = True
+        # Compared as one contiguous run; each ray's first sample, compared with the previous
+        # ray's last, is then overwritten.
+        flat_1d, take_1d = flat, take
+        np.not_equal(flat[1:], flat[:-1], out=take[1:])
+        take[self._row_starts] = True
         np.greater_equal(distance_cells, -1e-9, out=scratch)
         take &= scratch
         if not self._rays_inside:

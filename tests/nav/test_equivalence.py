@@ -29,11 +29,13 @@ ROBOT = RobotParams()
 
 # ------------------------------------------------------------------ HIMM grid update
 def reference_himm(grid: HistogramGrid, before: np.ndarray, pose: Pose2D,
-                   ranges: list[float], valid: list[bool]) -> np.ndarray:
+                   ranges: list[float], valid: list[bool], robot: RobotParams = ROBOT,
+                   vfh: VfhParams = VFH) -> np.ndarray:
     """The HIMM update of HistogramGrid's docstring, one sensor and one sample at a time.
 
     before: (n, n) int grid, same origin as `grid`. Returns the expected (n, n) grid.
     """
+    ROBOT, VFH = robot, vfh  # noqa: N806 (the module defaults, or the test's own)
     cell = grid.cell_m
     ox, oy = grid.origin_cell
     axes = list(ROBOT.sonar_angles_rad) + list(ROBOT.ir_angles_rad)
@@ -80,6 +82,38 @@ def test_grid_update_matches_per_sample_loop(seed: int) -> None:
                     tuple(valid[8:]))
         assert grid.origin_cell == origin  # the robot stays central: no scroll here
         expected = reference_himm(grid, before, pose, ranges.tolist(), valid)
+        np.testing.assert_array_equal(grid.grid, expected)
+
+
+@pytest.mark.parametrize(("sonar_max_m", "ir_max_m", "cell_m"),
+                         [(1.2, 2.0, 0.07), (3.0, 0.8, 0.13), (0.95, 0.95, 0.1)])
+def test_grid_update_per_sensor_sample_runs_match_loop(sonar_max_m: float, ir_max_m: float,
+                                                       cell_m: float) -> None:
+    """The update samples each ray only as far as its own sensor's maximum range (a ragged run
+    per ray): with IR reaching farther than sonar, cells that do not divide the ranges, and
+    readings exactly at, just inside and just beyond the maximum, it still equals the loop."""
+    robot = RobotParams(sonar_max_range_m=sonar_max_m, ir_max_range_m=ir_max_m,
+                        sonar_min_range_m=0.05, ir_min_range_m=0.05)
+    vfh = VfhParams(cell_m=cell_m, window_cells=33, grid_cells=161)
+    rng = np.random.default_rng(11)
+    grid = HistogramGrid(vfh, robot)
+    grid.reset((0.0, 0.0))
+    limits = np.array([sonar_max_m] * 8 + [ir_max_m] * 8)
+    for k in range(25):
+        pose = Pose2D(float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.5, 0.5)),
+                      float(rng.uniform(-math.pi, math.pi)))
+        ranges = rng.uniform(0.05, 1.2, 16) * limits
+        edge = rng.integers(0, 4, 16)  # 0: random, 1: at the limit, 2: just inside, 3: beyond
+        ranges = np.where(edge == 1, limits, ranges)
+        ranges = np.where(edge == 2, limits - 1e-12, ranges)
+        ranges = np.where(edge == 3, limits + 1e-12, ranges)
+        if k % 5 == 0:
+            ranges[:] = math.inf  # no echo anywhere: every ray at full length
+        valid = (rng.random(16) > 0.1).tolist()
+        before = grid.grid.astype(np.int64)
+        grid.update(pose, tuple(ranges[:8]), tuple(valid[:8]), tuple(ranges[8:]),
+                    tuple(valid[8:]))
+        expected = reference_himm(grid, before, pose, ranges.tolist(), valid, robot, vfh)
         np.testing.assert_array_equal(grid.grid, expected)
 
 
