@@ -215,7 +215,7 @@ def test_ekf_prediction_matches_numeric_jacobians():
 def test_ekf_compass_update_wraps():
     # heading 179 deg, compass -179 deg: the innovation is +2 deg, not -358 deg
     var_h = 0.05 ** 2
-    var_c = math.radians(3.0) ** 2
+    var_c = LocalizationParams().compass_sigma_rad ** 2
     loc = localizer("ekf", Pose2D(0.0, 0.0, math.radians(179.0)), np.diag([0.01, 0.01, var_h]))
     est = loc.step(frame(compass=math.radians(-179.0)))
     assert est.compass_used
