@@ -114,7 +114,9 @@ def main(argv: list[str] | None = None) -> int:
     app = QApplication.instance() or QApplication([sys.argv[0]])
     app.setApplicationName("FusionNav")
     app.setOrganizationName("FusionNav")
-    pg.setConfigOptions(antialias=True)
+    # Antialiasing costs a third of the frame rate at 10x (measured: 24 vs 32 frames/s offscreen,
+    # benchmarks/bench_gui.py); the live views favour the rate, evaluation figures keep it.
+    pg.setConfigOptions(antialias=False)
     window = MainWindow()
     scenario, path, error = initial_scenario(args.scenario)
     window.controller.set_seed(max(0, args.seed))

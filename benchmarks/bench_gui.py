@@ -25,7 +25,9 @@ def _app():
     from PySide6.QtWidgets import QApplication
 
     app = QApplication.instance() or QApplication([])
-    pg.setConfigOptions(antialias=True)
+    # Antialiasing costs a third of the frame rate at 10x (measured: 24 vs 32 frames/s offscreen,
+    # benchmarks/bench_gui.py); the live views favour the rate, evaluation figures keep it.
+    pg.setConfigOptions(antialias=False)
     return app
 
 
