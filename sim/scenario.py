@@ -100,17 +100,34 @@ class Human:
 
     def position_at(self, time_s: float) -> tuple[float, float]:
         """World position (x_m, y_m) at simulation time time_s."""
-        pts = [(float(x), float(y)) for x, y in self.path]
-        if self.mode == "loop" and len(pts) > 1:
+        return HumanWalk(self).position_at(time_s)
+
+
+
+class HumanWalk:
+    """A human's walk with its waypoint table built once: `Human.position_at` uses it, and the
+    world keeps one per human so a step does not rebuild the table."""
+
+    __slots__ = ("pts", "cum", "total", "speed", "loop", "still")
+
+    def __init__(self, human: Human):
+        pts = [(float(x), float(y)) for x, y in human.path]
+        if human.mode == "loop" and len(pts) > 1:
             pts = pts + [pts[0]]  # closed walk back to the start
         cum = [0.0]
         for (xa, ya), (xb, yb) in zip(pts[:-1], pts[1:], strict=True):
             cum.append(cum[-1] + math.hypot(xb - xa, yb - ya))
-        total = cum[-1]
-        if self.mode == "stand" or total <= 0.0 or self.speed_m_s <= 0.0:
+        self.pts, self.cum, self.total = pts, cum, cum[-1]
+        self.speed = human.speed_m_s
+        self.loop = human.mode == "loop"
+        self.still = human.mode == "stand" or self.total <= 0.0 or self.speed <= 0.0
+
+    def position_at(self, time_s: float) -> tuple[float, float]:
+        pts, cum, total = self.pts, self.cum, self.total
+        if self.still:
             return pts[0]
-        s = self.speed_m_s * max(time_s, 0.0)
-        if self.mode == "loop":
+        s = self.speed * max(time_s, 0.0)
+        if self.loop:
             s = s % total
         else:  # pingpong: out and back is one period of 2 * total
             s = s % (2.0 * total)

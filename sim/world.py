@@ -15,7 +15,6 @@ clearance query reuses the same cache. A result depends only on the query, never
 
 from __future__ import annotations
 
-import bisect
 import copy
 import math
 from dataclasses import dataclass
@@ -25,6 +24,7 @@ import numpy as np
 from sim.scenario import (
     CircleObstacle,
     Human,
+    HumanWalk,
     PolygonObstacle,
     RasterLayer,
     Scenario,
@@ -215,42 +215,6 @@ class _Window:
         self.circles = circ - (self.ref_x, self.ref_y, 0.0)  # (C, 3), centres relative to ref
 
 
-class _HumanWalk:
-    """`Human.position_at` with the waypoint table built once (the same arithmetic, in the same
-    order, so the positions are identical; tests/sim/test_world_fast.py checks it)."""
-
-    __slots__ = ("pts", "cum", "total", "speed", "loop", "still")
-
-    def __init__(self, human: Human):
-        pts = [(float(x), float(y)) for x, y in human.path]
-        if human.mode == "loop" and len(pts) > 1:
-            pts = pts + [pts[0]]  # closed walk back to the start
-        cum = [0.0]
-        for (xa, ya), (xb, yb) in zip(pts[:-1], pts[1:], strict=True):
-            cum.append(cum[-1] + math.hypot(xb - xa, yb - ya))
-        self.pts, self.cum, self.total = pts, cum, cum[-1]
-        self.speed = human.speed_m_s
-        self.loop = human.mode == "loop"
-        self.still = human.mode == "stand" or self.total <= 0.0 or self.speed <= 0.0
-
-    def position_at(self, time_s: float) -> tuple[float, float]:
-        pts, cum, total = self.pts, self.cum, self.total
-        if self.still:
-            return pts[0]
-        s = self.speed * max(time_s, 0.0)
-        if self.loop:
-            s = s % total
-        else:  # pingpong: out and back is one period of 2 * total
-            s = s % (2.0 * total)
-            if s > total:
-                s = 2.0 * total - s
-        i = min(max(bisect.bisect_right(cum, s) - 1, 0), len(pts) - 2)
-        seg = cum[i + 1] - cum[i]
-        f = 0.0 if seg <= 0.0 else (s - cum[i]) / seg
-        (xa, ya), (xb, yb) = pts[i], pts[i + 1]
-        return (xa + f * (xb - xa), ya + f * (yb - ya))
-
-
 class RayFan:
     """Rays fixed to a moving body, prepared once for `World.cast_fan`.
 
@@ -293,7 +257,7 @@ class World:
         self.raster = raster
         self._humans = copy.deepcopy(list(humans))  # a snapshot: the editor may mutate its own
         self._human_r = np.array([h.radius_m for h in self._humans], float)
-        self._walks = [_HumanWalk(h) for h in self._humans]
+        self._walks = [HumanWalk(h) for h in self._humans]
         self._hcache: tuple[float, np.ndarray] | None = None
         self._ccache: tuple[float, np.ndarray] | None = None  # (time, human discs (H, 3))
         # Per-segment arrays, computed once.
