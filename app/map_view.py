@@ -243,18 +243,16 @@ class MapView(pg.PlotWidget):
         self.window_outline_item = pg.PlotDataItem(pen=pg.mkPen("#e377c2", width=1))
         self.sonar_item = pg.PlotDataItem(pen=pg.mkPen(31, 119, 180, 110), connect="finite",
                                           fillLevel=None)
-        self.ir_item = pg.PlotDataItem(pen=pg.mkPen(214, 39, 40, 170, width=2), connect="finite")
+        # Live items use 1-px solid pens: wide and dashed pens cost ~10 % of the frame rate at 10x
+        # (benchmarks/bench_gui.py: 32 -> 36 frames/s); colours tell the trails apart.
+        self.ir_item = pg.PlotDataItem(pen=pg.mkPen(214, 39, 40, 200), connect="finite")
         self.hits_item = pg.ScatterPlotItem(symbol="x", size=7, pen=pg.mkPen("#d62728"),
                                             brush=None)
-        self.trail_true = pg.PlotDataItem(pen=pg.mkPen(TRAIL_TRUE, width=2), name="true trail")
-        self.trail_dr = pg.PlotDataItem(pen=pg.mkPen(TRAIL_DR, width=1.5,
-                                                     style=Qt.PenStyle.DashLine),
-                                        name="dead reckoning")
-        self.trail_fused = pg.PlotDataItem(pen=pg.mkPen(TRAIL_FUSED, width=1.5), name="fused estimate")
-        self.robot_true_item = pg.PlotDataItem(pen=pg.mkPen("#1f77b4", width=2), connect="finite")
-        self.robot_est_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=2,
-                                                           style=Qt.PenStyle.DashLine),
-                                              connect="finite")
+        self.trail_true = pg.PlotDataItem(pen=pg.mkPen(TRAIL_TRUE), name="true trail")
+        self.trail_dr = pg.PlotDataItem(pen=pg.mkPen(TRAIL_DR), name="dead reckoning")
+        self.trail_fused = pg.PlotDataItem(pen=pg.mkPen(TRAIL_FUSED), name="fused estimate")
+        self.robot_true_item = pg.PlotDataItem(pen=pg.mkPen("#1f77b4"), connect="finite")
+        self.robot_est_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c"), connect="finite")
         self.cov_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=1))
         self.humans_item = pg.ScatterPlotItem(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
                                               pen=pg.mkPen("#5b3c88"), name="humans")

@@ -328,6 +328,7 @@ class RobotEmulator:
         self._encoder = Encoder()
         self.time_s = 0.0  # robot clock
         self.watchdog_tripped = False
+        self._hello_due = True  # HELLO again in reply to the PC's first message (see _handle)
         self.motors_stopped = False  # by a STOP message
         self.last_command: MotionCommand = MotionCommand.halt()
         self._last_feed_s = 0.0
@@ -429,6 +430,7 @@ class RobotEmulator:
     def _check_watchdog(self) -> None:
         if not self.watchdog_tripped and self.time_s - self._last_feed_s > self.watchdog_s:
             self.watchdog_tripped = True
+            self._hello_due = True  # a PC that comes (back) after a silence gets HELLO again
             self.stats.watchdog_trips += 1
             self.robot.apply(MotionCommand.halt())
             self._send_status()
@@ -452,6 +454,11 @@ class RobotEmulator:
                           rx_crc_errors=self.decoder.stats.crc_errors % 0x10000))
 
     def _handle(self, message: Message) -> None:
+        if self._hello_due and isinstance(message, (MotionCommandMessage, Heartbeat)):
+            # The PC may have opened the port after the power-up HELLO (or flushed it): answer
+            # its first message with HELLO, so it always learns the robot (docs/protocol.md).
+            self._hello_due = False
+            self._send(hello_from_robot_params(self.robot_params))
         if isinstance(message, MotionCommandMessage):
             self.stats.commands_received += 1
             command = message_to_motion_command(message, self.robot_params.wheelbase_m)

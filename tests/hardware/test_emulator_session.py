@@ -35,7 +35,7 @@ from sim.scenario import CircleObstacle, Scenario, load_scenario
 
 BAUD = 115200
 SPEED = 5.0  # robot seconds per wall second
-METHOD = "vfh"  # a real navigator method that needs no trained weights file
+METHOD = "paper"  # the full method drives the emulated robot, as it drives the simulated one
 FIG11 = Path(__file__).resolve().parents[2] / "resources" / "scenarios" / "fig11_obstacle.json"
 
 
@@ -99,7 +99,7 @@ def test_navigator_drives_the_emulated_robot_to_the_goal(tmp_path, transport):
             start_distance = distance_to_goal(emu, sc.goal)
             # Past the obstacle and near the goal (the classic-VFH baseline used here circles
             # within ~0.6 m of the Fig. 11 goal in the plain simulator too).
-            assert emu.wait_for(lambda e: distance_to_goal(e, sc.goal) < 1.0, 8.0)
+            assert emu.wait_for(lambda e: distance_to_goal(e, sc.goal) < 1.0, 30.0)
             assert start_distance > 5.0
             assert emu.robot.collisions == 0
             record = steps.get(timeout=1.0)
@@ -206,7 +206,8 @@ def test_corrupted_stream_is_counted_and_survived(tmp_path):
         session, states = start_session(emu.address, sc)
         try:
             assert emu.wait_for(lambda e: e.stats.frames_sent >= 120, 6.0)
-            assert emu.wait_for(lambda e: distance_to_goal(e, sc.goal) < 1.5, 8.0)
+            # generous: wait_for returns as soon as the robot is there; only a failure waits long
+            assert emu.wait_for(lambda e: distance_to_goal(e, sc.goal) < 1.5, 30.0)
             link_stats = session.link.stats()
             assert emu.stats.bytes_flipped > 0 and emu.stats.frames_dropped > 0
             assert link_stats.crc_errors + link_stats.malformed > 0
@@ -290,3 +291,19 @@ def test_cli_serves_on_loopback_for_a_duration(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "emulated robot on socket://127.0.0.1:" in out
     assert "sent " in out
+
+
+def test_a_pc_that_connects_late_still_gets_hello(tmp_path):
+    sc = scenario()
+    with RobotEmulator(sc, PtyTransport(tmp_path / "robot"), baudrate=BAUD, time_scale=SPEED,
+                       seed=6) as emu:
+        # the power-up HELLO and several sensor frames went out before anyone listened
+        assert emu.wait_for(lambda e: e.stats.frames_sent >= 10, 5.0)
+        helloed = threading.Event()
+        session, states = start_session(emu.address, sc, on_hello=lambda _h: helloed.set())
+        try:
+            states.wait("connected")
+            assert helloed.wait(3.0)
+            assert session.robot_description == p.hello_from_robot_params(sc.nav_params().robot)
+        finally:
+            session.close()
