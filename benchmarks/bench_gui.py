@@ -67,10 +67,15 @@ def bench_fps(seconds: float) -> tuple[float, float, int, float]:
     app.processEvents()
     window.controller.set_speed(10.0)
     updates0 = {name: b.updates for name, b in window.bindings.items()}
-    window.controller.run()
     loop = QEventLoop()
+    # Measure while the run runs: the default scenario reaches its goal in about 26 s of sim
+    # time (2.6 s at 10x), after which nothing is painted; counting that idle time would
+    # understate the frame rate. So the window closes at `seconds` or when the run finishes.
+    window.controller.sigRunStateChanged.connect(
+        lambda state: loop.quit() if state != "running" else None)
     QTimer.singleShot(int(seconds * 1000), loop.quit)
     t0 = time.perf_counter()
+    window.controller.run()
     loop.exec()
     elapsed = time.perf_counter() - t0
     window.controller.pause()
