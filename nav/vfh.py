@@ -19,6 +19,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from nav.geometry import TWO_PI
@@ -51,6 +52,70 @@ def _check_finite(name: str, *values: float) -> None:
     for value in values:
         if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
             raise VfhInputError(f"{name}: must be finite numbers, got {value!r}")
+
+
+@numba.njit(cache=True, nogil=True)
+def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, start_x: float,
+                 start_y: float, offset_cells: float, inv_cell: float, cell_m: float,
+                 max_range_m: np.ndarray, increment: np.ndarray, neg_decrement: np.ndarray,
+                 ray_lengths: np.ndarray, n: int, bias: int, rays_inside: bool,
+                 certainty_max: int, idx_buf: np.ndarray) -> None:
+    """One HIMM update of the biased grid buffer, in place (see `HistogramGrid`).
+
+    biased: (B,) int16 grid buffer indexed by biased flat cell numbers (row * n + col with row
+    and col shifted by `bias`); ranges_m: (16,) sonar then IR [m], inf = no echo, NaN/negative =
+    skip; dirs: (2, 16) axis (x, y) unit vectors; start_x/start_y: the robot position in biased
+    fractional cells; max_range_m, increment, neg_decrement, ray_lengths: (16,) per ray;
+    idx_buf: (T,) int64 scratch for the touched cells, T = ray_lengths.sum().
+    """
+    behind = -cell_m * inv_cell  # invalid reading: its far end one cell behind the sensor
+    count = 0
+    prev = -1
+    for i in range(ranges_m.shape[0]):
+        r = ranges_m[i]
+        # Far end [cells] and its HIMM weight: the echo (+increment), or without echo (inf, or
+        # beyond the maximum range) the maximum range, decremented like the cells before it.
+        # NaN compares False, so it lands behind the sensor with no sample at all.
+        if r >= 0.0:
+            limit = max_range_m[i]
+            if r <= limit:
+                reach = r * inv_cell
+                weight = increment[i]
+            else:
+                reach = limit * inv_cell
+                weight = neg_decrement[i]
+        else:
+            reach = behind
+            weight = neg_decrement[i]
+        dx = dirs[0, i]
+        dy = dirs[1, i]
+        sx = dx * offset_cells + start_x
+        sy = dy * offset_cells + start_y
+        # Walking back from the far end every half cell, a sample counts when its cell differs
+        # from the previous sample's (a ray's cells are monotone along it: each cell once, the
+        # echo's own cell never decremented); samples behind the sensor are dropped.
+        for j in range(ray_lengths[i]):
+            distance = reach - j * 0.5
+            cx = int(dx * distance + sx)  # truncation is floor: the coordinates are biased > 0
+            cy = int(dy * distance + sy)
+            flat = cy * n + cx
+            fresh = j == 0 or flat != prev
+            prev = flat
+            if not fresh or distance < -1e-9:
+                continue
+            if not rays_inside and not (bias <= cx < bias + n and bias <= cy < bias + n):
+                continue
+            biased[flat] += weight if j == 0 else neg_decrement[i]
+            idx_buf[count] = flat
+            count += 1
+    # Clamp once after all 16 readings, so sonar and IR evidence on one cell add up first.
+    for k in range(count):
+        flat = idx_buf[k]
+        v = biased[flat]
+        if v < 0:
+            biased[flat] = 0
+        elif v > certainty_max:
+            biased[flat] = certainty_max
 
 
 class HistogramGrid:
@@ -95,7 +160,6 @@ class HistogramGrid:
         self._bias_flat = int(self._bias_cells) * (n + 1)
         self._biased = np.zeros(self._bias_flat + n * n, dtype=np.int16)
         self._grid = self._biased[self._bias_flat:].reshape(n, n)  # a view into the buffer
-        self._flat = self._grid.reshape(-1)  # a view: writes go to the grid
         # world cell index (ix, iy) of grid[0, 0], as Python ints (read every update)
         self._ox = self._oy = 0
         # Scroll a window's width before the edge (or the sensor reach if longer), but never so
@@ -113,41 +177,14 @@ class HistogramGrid:
                                    dtype=np.int16)
         decrement = np.array([vfh.sonar_decrement] * 8 + [vfh.ir_decrement] * 8, dtype=np.int16)
         self._neg_decrement = -decrement
-        # Plain-Python copies for the per-reading loop of update_ranges, and its scratch lists.
-        self._max_range_list = self._max_range_m.tolist()
-        self._increment_list = self._increment.tolist()
-        self._neg_decrement_list = self._neg_decrement.tolist()
-        self._reach_buf = [0.0] * 16
-        self._far_weight_buf = [0] * 16
-        # Clamp table of update_ranges: entry v (v >= 0) is min(v, certainty_max); the tail of
-        # zeros is reached by negative sums (numpy's take counts negative indices from the end).
-        low = 16 * int(decrement.max())
-        high = vfh.certainty_max + 16 * int(self._increment.max())
-        self._clamp_table = np.concatenate([np.minimum(np.arange(high + 1), vfh.certainty_max),
-                                            np.zeros(low, dtype=np.int64)]).astype(np.int16)
         # Rays are sampled BACKWARD from their far end (the echo, or the maximum range without
         # echo) every cell_m/2 to the sensor: sample j lies (reach - j/2) cells from the sensor.
-        # The samples of all 16 rays are laid out ray after ray in one flat run, each ray only
-        # as long as its own maximum range needs (one spare sample): 61 per sonar but 17 per IR
-        # beam by default, 624 samples instead of 16 x 61 = 976 (measured: grid update
-        # 24.2 -> 23.0 us; every sample op is elementwise, so the layout changes no value).
-        back_rows = [np.arange(0.0, cells + 1e-9, 0.5) for cells in self._max_range_cells]
-        back_rows = [np.append(row, row[-1] + 0.5) for row in back_rows]  # the spare sample
-        lengths = [row.size for row in back_rows]
-        self._back_flat = np.concatenate(back_rows)  # (T,)
-        self._ray_of_sample = np.repeat(np.arange(16), lengths)  # (T,) ray index per sample
-        self._row_starts = np.cumsum([0] + lengths[:-1])  # (16,) first sample of each ray
-        n_samples = self._back_flat.size
-        # HIMM weight of each sample: the far end (row start) is set per update.
-        self._weights_flat = (-decrement).take(self._ray_of_sample)  # (T,) int16
-        # Per-update scratch, (T,) or (2, T).
-        self._take = np.ones(n_samples, dtype=bool)
-        self._scratch = np.empty(n_samples, dtype=bool)
-        self._distance_buf = np.empty(n_samples)
-        self._points_buf = np.empty((2, n_samples))
-        self._cells_buf = np.empty((2, n_samples), dtype=np.intp)
-        self._flat_buf = np.empty(n_samples, dtype=np.intp)
-        self._axis_buf = np.empty((4, 16))  # rows: axis x, axis y, sensor x, sensor y
+        # Each ray gets as many samples as its own maximum range needs plus one spare: 61 per
+        # sonar but 17 per IR beam by default (624 in all).
+        self._ray_lengths = np.array([np.arange(0.0, cells + 1e-9, 0.5).size + 1
+                                      for cells in self._max_range_cells], dtype=np.int64)
+        self._idx_buf = np.empty(int(self._ray_lengths.sum()), dtype=np.int64)  # cells touched
+        self._axis_buf = np.empty((2, 16))  # rows: axis x, axis y
         self.reset((0.0, 0.0))
 
     # ----------------------------------------------------------------- geometry helpers
@@ -245,74 +282,17 @@ class HistogramGrid:
         sonar then IR, math.inf = no echo, NaN (or negative) = skip that sensor.
         """
         inv_cell = 1.0 / self.cell_m
-        # Far end of each ray [cells] and the HIMM weight of that end, on 16 plain floats (a
-        # Python loop beats six numpy calls on (16,) arrays). Invalid (NaN compares False,
-        # negative): one cell behind the sensor, so the ray has no sample at all; no echo (inf,
-        # or beyond the maximum range): the maximum range, decremented like the cells before it.
-        reach = self._reach_buf
-        far_weight = self._far_weight_buf
-        behind = -self.cell_m * inv_cell
-        for i, r in enumerate(ranges_m):
-            if r >= 0.0:
-                limit = self._max_range_list[i]
-                if r <= limit:
-                    reach[i] = r * inv_cell
-                    far_weight[i] = self._increment_list[i]
-                else:
-                    reach[i] = limit * inv_cell
-                    far_weight[i] = self._neg_decrement_list[i]
-            else:
-                reach[i] = behind
-                far_weight[i] = self._neg_decrement_list[i]
-        reach_cells = np.array(reach)
-        self._weights_flat[self._row_starts] = far_weight
         self._ensure_inner(x_m, y_m)
-
-        n = self.n_cells
-        axis = self._axis_buf
-        dirs = np.cos(heading_rad + self._axes2_rad, out=axis[:2])  # (2, 16): axis x, y
+        # numpy's cos (not the kernel's libm) so the axes keep their established values
+        dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf[:2])  # (2, 16)
         bias = self._bias_cells + CELL_EPS
-        start = np.array(((x_m * inv_cell + bias - float(self._ox),),
-                          (y_m * inv_cell + bias - float(self._oy),)))
-        # Sensor positions in biased fractional local-grid cells (x, y), (2, 16)
-        np.multiply(dirs, self.robot.sensor_offset_m * inv_cell, out=axis[2:])
-        np.add(axis[2:], start, out=axis[2:])
-        # Each sample's ray: its axis and sensor position (4, T), its far end (T,)
-        per_sample = axis.take(self._ray_of_sample, axis=1)
-        # cells = sensors + dirs * distance, (2, T), into preallocated buffers (out=
-        # arguments save an allocation per op on these ~1000-element arrays).
-        distance_cells = np.subtract(reach_cells.take(self._ray_of_sample), self._back_flat,
-                                     self._distance_buf)  # (T,), >= 0 on the ray
-        points = np.multiply(per_sample[:2], distance_cells, self._points_buf)
-        np.add(points, per_sample[2:], points)
-        cells = self._cells_buf
-        cells[...] = points  # truncation to int is floor: the coordinates are biased positive
-        flat = np.multiply(cells[1], n, self._flat_buf)
-        np.add(flat, cells[0], flat)  # (T,), biased by _bias_flat
-        # A ray's first sample is the echo (+increment) or, without echo, the last cell in range
-        # (-decrement). Walking back, a sample is taken when its cell differs from the previous
-        # one: each cell once per reading (a ray's cells are monotone along it), and the echo's
-        # own cell never decremented. Samples behind the sensor are dropped. In-place ops into
-        # scratch buffers: about twice as fast here as allocating temporaries.
-        take, scratch = self._take, self._scratch
-        # Compared as one contiguous run; each ray's first sample, compared with the previous
-        # ray's last, is then overwritten.
-        flat_1d, take_1d = flat, take
-        np.not_equal(flat[1:], flat[:-1], out=take[1:])
-        take[self._row_starts] = True
-        np.greater_equal(distance_cells, -1e-9, out=scratch)
-        take &= scratch
-        if not self._rays_inside:
-            b = int(self._bias_cells)
-            take &= ((cells >= b) & (cells < b + n)).all(axis=0)
-        chosen = take_1d.nonzero()[0]  # (np.flatnonzero adds two wrapper calls)
-        idx = flat_1d.take(chosen)  # biased: indexes self._biased
-        biased = self._biased
-        np.add.at(biased, idx, self._weights_flat.take(chosen))
-        # Clamp to 0..certainty_max by one table lookup instead of maximum + minimum: the sums
-        # lie in [-16 max_decrement, certainty_max + 16 max_increment], and a negative sum
-        # indexes the table's zero tail from the end.
-        biased[idx] = self._clamp_table.take(biased.take(idx))
+        _himm_update(self._biased, np.array(ranges_m, dtype=np.float64), dirs,
+                     x_m * inv_cell + bias - float(self._ox),
+                     y_m * inv_cell + bias - float(self._oy),
+                     self.robot.sensor_offset_m * inv_cell, inv_cell, self.cell_m,
+                     self._max_range_m, self._increment, self._neg_decrement,
+                     self._ray_lengths, self.n_cells, int(self._bias_cells),
+                     self._rays_inside, self.vfh.certainty_max, self._idx_buf)
 
     def window(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
         """Active window around the cell holding (x_m, y_m) (the VCP).

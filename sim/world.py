@@ -9,7 +9,7 @@ ray meets a ROS-map wall exactly as it meets a drawn one. Humans stay circles th
 Speed (the simulator's hot path): a query's box selects a window of buckets; each window's
 deduplicated candidates and their per-segment terms are built once and cached (`_Window`), so a
 control step casts all its rays (`cast_rays`, or `cast_fan` for the robot's body-fixed sensors
-placed by one 6 x 6 matrix) with one matrix product and a handful of array operations, and a
+placed by one 6 x 6 matrix) with one compiled kernel (`_cast_kernel`), and a
 clearance query reuses the same cache. A result depends only on the query, never on the cache.
 """
 
@@ -19,6 +19,7 @@ import copy
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from sim.scenario import (
@@ -36,6 +37,68 @@ BUCKET_M = 1.0  # spatial-index bucket side: about one sensor range step
 INDEX_MIN_SEGMENTS = 64  # below this many segments gathering from buckets costs more than it saves
 MAX_CACHED_WINDOWS = 4096  # candidate windows kept per world, then the cache starts over ...
 MAX_CACHED_FLOATS = 2_000_000  # ... or once their arrays hold this many floats (16 MB)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")  # IEEE division: x / 0 = inf or nan
+def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, ray: np.ndarray, circ: np.ndarray,
+                 max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest hit of every ray among a window's segments and circles (see `_Window`).
+
+    ray_mat: (4K, 6) segment blocks; seg_len: (K,) [m]; ray: (6, N) ray columns
+    [1, ox, oy, dx, dy, cross(d, o)]; circ: (C, 3) [x, y, r]; rays and geometry relative to the
+    same reference point. Returns distances (N,) [m] (inf: nothing within max_range_m) and
+    cos(incidence) (N,) (nan where no segment or circle was hit; only when want_incidence).
+    """
+    k_seg = seg_len.shape[0]
+    n_ray = ray.shape[1]
+    best_out = np.empty(n_ray)
+    cos_out = np.full(n_ray, np.nan)
+    for n in range(n_ray):
+        best = np.inf
+        best_j = 0  # the first minimum, as argmin picks it (segment 0 when none is hit)
+        for k in range(k_seg):
+            # the four blocks: cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e)
+            p0 = 0.0
+            p1 = 0.0
+            p2 = 0.0
+            p3 = 0.0
+            for f in range(6):
+                rf = ray[f, n]
+                p0 += ray_mat[k, f] * rf
+                p1 += ray_mat[k_seg + k, f] * rf
+                p2 += ray_mat[2 * k_seg + k, f] * rf
+                p3 += ray_mat[3 * k_seg + k, f] * rf
+            t = p0 / p3
+            # a hit is min(t, s, 1 - s) >= 0; NaN (parallel ray) compares False: no hit
+            if t >= 0.0 and p1 / p3 >= 0.0 and p2 / p3 >= 0.0 and t < best:
+                best = t
+                best_j = k
+        if want_incidence and k_seg > 0:
+            p3 = 0.0
+            for f in range(6):
+                p3 += ray_mat[3 * k_seg + best_j, f] * ray[f, n]
+            cos_out[n] = abs(p3) / seg_len[best_j]
+        best_c = np.inf
+        cos_c = np.nan
+        for c in range(circ.shape[0]):
+            fx = ray[1, n] - circ[c, 0]  # circle centre -> ray origin
+            fy = ray[2, n] - circ[c, 1]
+            b = fx * ray[3, n] + fy * ray[4, n]
+            cc = fx * fx + fy * fy - circ[c, 2] * circ[c, 2]
+            root = np.sqrt(b * b - cc)  # NaN: the ray's line misses the circle
+            tc = -b - root
+            if not tc >= 0.0:
+                tc = np.inf
+            if cc <= 0.0:  # a ray starting inside hits at 0, head-on
+                tc = 0.0
+            if tc < best_c:
+                best_c = tc
+                cos_c = 1.0 if cc <= 0.0 else root / circ[c, 2]
+        if best_c < best:
+            best = best_c
+            cos_out[n] = cos_c
+        best_out[n] = np.inf if best > max_range_m else best
+    return best_out, cos_out
 
 
 def wall_corners(wall: WallObstacle) -> np.ndarray:
@@ -177,13 +240,13 @@ class _Window:
     """The deduplicated candidates of one bucket window and their per-segment terms, built once:
     a robot stays inside one window for many control steps, so a step only looks it up.
 
-    Ray casting is one matrix product. With origin o and unit direction d taken relative to the
-    window's reference point (so no term grows with the world coordinates), w = p0 - o and
-    q = cross(d, o), `ray_mat` (4K, 6) times a ray column R = [1, ox, oy, dx, dy, q] (6,) gives
-    the blocks [cross(w, e); cross(w, d); cross(d, e) - cross(w, d); cross(d, e)] (4, K), so ONE
-    division by the last block yields the ray parameter t, the segment parameter s and 1 - s of
-    every (segment, ray) pair: a hit is min(t, s, 1 - s) >= 0. Rays run along the last axis so
-    every reduction is over a leading axis (vectorised across rays: far cheaper in numpy).
+    Ray casting (`_cast_kernel`) is one (4K, 6) matrix-vector product per ray. With origin o and
+    unit direction d taken relative to the window's reference point (so no term grows with the
+    world coordinates), w = p0 - o and q = cross(d, o), `ray_mat` (4K, 6) times a ray column
+    R = [1, ox, oy, dx, dy, q] (6,) gives the blocks [cross(w, e); cross(w, d);
+    cross(d, e) - cross(w, d); cross(d, e)] (4, K), so ONE division by the last block yields the
+    ray parameter t, the segment parameter s and 1 - s of every (segment, ray) pair: a hit is
+    min(t, s, 1 - s) >= 0.
     """
 
     __slots__ = ("seg_ids", "ref_x", "ref_y", "ray_mat", "seg_len", "circles",
@@ -403,7 +466,7 @@ class World:
         return_incidence=True also incidence (N,) [rad]: angle between the ray and the surface
         normal at the hit (0 = head-on, pi/2 = grazing; nan where no hit).
         All rays are tested against the candidates of ONE bucket window (the box of the origins
-        grown by max_range_m) in one matrix product (see `_Window`).
+        grown by max_range_m) by `_cast_kernel` (see `_Window`).
         """
         ang = np.asarray(angles_rad, float).reshape(-1)
         org = np.asarray(origins, float)
@@ -467,62 +530,18 @@ class World:
     def _cast(self, win: _Window, ray: np.ndarray, max_range_m: float, time_s: float,
               include_humans: bool, want_incidence: bool):
         """Rays (6, N) relative to the window (see `_Window`) -> distances, [incidences]."""
-        rows = np.arange(ray.shape[1])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            best, cos_inc = self._cast_segments(win, ray, rows, want_incidence)
-            circ = win.circles
-            if include_humans and self._humans:
-                dyn = self._dynamic_circles(time_s) - (win.ref_x, win.ref_y, 0.0)
-                circ = np.vstack([circ, dyn]) if len(circ) else dyn
-            if len(circ):
-                self._cast_circles(circ, ray, rows, best, cos_inc)
-        best[best > max_range_m] = np.inf
+        circ = win.circles
+        if include_humans and self._humans:
+            dyn = self._dynamic_circles(time_s) - (win.ref_x, win.ref_y, 0.0)
+            circ = np.vstack([circ, dyn]) if len(circ) else dyn
+        best, cos_inc = _cast_kernel(win.ray_mat, win.seg_len, ray, circ, max_range_m,
+                                     want_incidence)
         if not want_incidence:
             return best
+        # numpy's arccos (not the kernel's libm) so incidences keep their established values
         inc = np.arccos(np.clip(cos_inc, 0.0, 1.0))
         inc[~np.isfinite(best)] = np.nan
         return best, inc
-
-    @staticmethod
-    def _cast_segments(win: _Window, ray: np.ndarray, rows: np.ndarray, want_incidence: bool
-                       ) -> tuple[np.ndarray, np.ndarray | None]:
-        """Nearest segment hit of every ray. ray (6, N) relative to the window (`_Window`).
-        Returns t (N,) [m] (inf: no hit) and cos(incidence) (N,) or None."""
-        n, k = ray.shape[1], len(win.seg_ids)
-        if k == 0:
-            return np.full(n, np.inf), (np.full(n, np.nan) if want_incidence else None)
-        prod = (win.ray_mat @ ray).reshape(4, k, n)
-        ts = prod[:3] / prod[3]  # (3, K, N): t, s, 1 - s
-        t = np.where(ts.min(axis=0) >= 0.0, ts[0], np.inf)  # NaN (parallel ray) is no hit
-        if not want_incidence:
-            return t.min(axis=0), None
-        j = t.argmin(axis=0)
-        return t[j, rows], np.abs(prod[3, j, rows]) / win.seg_len[j]
-
-    @staticmethod
-    def _cast_circles(circ: np.ndarray, ray: np.ndarray, rows: np.ndarray, best: np.ndarray,
-                      cos_inc: np.ndarray | None) -> None:
-        """Lower best (N,) (and set cos_inc (N,)) in place where a ray (6, N) meets one of the
-        circles (C, 3) [x, y, r] (both relative to the same point) sooner; a ray starting inside
-        a circle hits it at 0, head-on."""
-        fx = ray[1] - circ[:, 0:1]  # (C, N): circle centre -> ray origin
-        fy = ray[2] - circ[:, 1:2]
-        b = fx * ray[3] + fy * ray[4]
-        cc = fx * fx + fy * fy - circ[:, 2:3] ** 2
-        root = np.sqrt(b * b - cc)  # NaN: the ray's line misses the circle
-        tc = -b - root
-        tc = np.where(tc >= 0.0, tc, np.inf)
-        tc = np.where(cc <= 0.0, 0.0, tc)  # inside -> 0
-        if cos_inc is None:
-            np.minimum(best, tc.min(axis=0), out=best)
-            return
-        kc = tc.argmin(axis=0)
-        bc = tc[kc, rows]
-        closer = bc < best
-        if closer.any():
-            best[closer] = bc[closer]
-            cos_c = np.where(cc[kc, rows] <= 0.0, 1.0, root[kc, rows] / circ[kc, 2])
-            cos_inc[closer] = cos_c[closer]
 
     # ------------------------------------------------------------------------------------------
     @staticmethod

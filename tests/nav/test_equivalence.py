@@ -308,3 +308,38 @@ def test_batch_training_matches_float64_reference_with_momentum() -> None:
         np.testing.assert_allclose(a, e, atol=2e-5, rtol=1e-4, err_msg=name)
     assert result.epochs_run == epochs
     np.testing.assert_array_equal(result.history_epochs, [6, 13, 20, 27, 34, 39])
+
+
+def test_grid_update_single_axis_by_hand() -> None:
+    # Robot at (0.05, 0.05) [m], heading -a so sonar 3 and IR 3 (both at body angle a) point
+    # exactly along world +x (heading + a == 0.0 in floating point). The sensors sit 0.2 m out,
+    # at x = 0.25 (cell 2). Only that one sonar / IR pair is valid in each update.
+    grid = HistogramGrid(VFH, ROBOT)
+    grid.reset((0.0, 0.0))
+    a = ROBOT.sonar_angles_rad[3]
+    assert ROBOT.ir_angles_rad[3] == a
+    pose = Pose2D(0.05, 0.05, -a)
+    only = [k == 3 for k in range(8)]
+    off = [False] * 8
+    inf8 = [math.inf] * 8
+
+    def row0(cols: range) -> list[int]:
+        return [grid.certainty_at(0.1 * c + 0.05, 0.05) for c in cols]
+
+    # 1) sonar echo at 0.5 m: x = 0.75, cell 7 gets +3; cells 2..6 are decremented (stay 0).
+    grid.update(pose, [0.5] * 8, only, inf8, off)
+    assert row0(range(0, 12)) == [0, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0]
+    # 2) sonar echo at 0.8 m: x = 1.05, cell 10 gets +3; cell 7 lies before it: 3 - 1 = 2.
+    grid.update(pose, [0.8] * 8, only, inf8, off)
+    assert row0(range(0, 12)) == [0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 3, 0]
+    # 3) sonar miss: every cell up to 0.25 + 3.0 = 3.25 m (cell 32) loses 1: cells 7, 10 -> 1, 2.
+    grid.update(pose, inf8, only, inf8, off)
+    assert row0(range(0, 12)) == [0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 2, 0]
+    # 4) sonar miss + IR echo at 0.5 m in one update: cell 7 nets +3 - 1 (1 -> 3) before the
+    #    clamp; cell 10 only sees the sonar miss (2 -> 1): the IR beam stops at its echo.
+    grid.update(pose, inf8, only, [0.5] * 8, only)
+    assert row0(range(0, 12)) == [0, 0, 0, 0, 0, 0, 0, 3, 0, 0, 1, 0]
+    # 5) repeated echoes saturate at certainty_max (15), they do not wrap.
+    for _ in range(10):
+        grid.update(pose, [0.5] * 8, only, inf8, off)
+    assert grid.certainty_at(0.75, 0.05) == VFH.certainty_max == 15

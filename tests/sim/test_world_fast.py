@@ -251,3 +251,33 @@ def test_precomputed_walks_match_human_position_at():
         assert world.human_positions(float(t)).tolist() == [list(p) for p in expected]
     # by hand: the loop walker after 5 s has walked 4 m: 3 m along x, then 1 m up
     assert world.human_positions(5.0)[0].tolist() == [4.0, 2.0]
+
+
+def test_circle_hits_by_hand():
+    # Disc of radius 1 at (3, 0). A ray from (0, 0) along +x meets it at x = 2, head-on; one
+    # from (0, 0.5) meets it at x = 3 - sqrt(1 - 0.25), where the normal is 30 deg off the ray
+    # (cos(incidence) = sqrt(0.75) / 1); from inside (3.2, 0) the distance is 0; a ray along +y
+    # from the origin misses; with max range 1.5 the first hit (2 m) is reported as no echo.
+    world = World(np.zeros((0, 4)), np.array([[3.0, 0.0, 1.0]]), [], (-6.0, -6.0, 6.0, 6.0))
+    origins = np.array([[0.0, 0.0], [0.0, 0.5], [3.2, 0.0], [0.0, 0.0]])
+    angles = np.array([0.0, 0.0, 1.0, math.pi / 2])
+    dist, inc = world.cast_rays(origins, angles, 3.0, return_incidence=True)
+    assert dist[0] == pytest.approx(2.0, abs=1e-12)
+    assert inc[0] == pytest.approx(0.0, abs=1e-6)
+    assert dist[1] == pytest.approx(3.0 - math.sqrt(0.75), abs=1e-12)
+    assert inc[1] == pytest.approx(math.radians(30.0), abs=1e-9)
+    assert dist[2] == 0.0 and inc[2] == 0.0
+    assert dist[3] == math.inf and math.isnan(inc[3])
+    assert world.cast_rays(origins[:1], angles[:1], 1.5).tolist() == [math.inf]
+
+
+def test_nearest_of_several_segments_and_circles_by_hand():
+    # Along +x from the origin: a wall at x = 2.5, a disc (x = 1.75, r = 0.25) nearer at 1.5,
+    # and a wall at x = 1 that the ray passes below (it spans y in [0.5, 1]): nearest is 1.5,
+    # head-on. Without the disc the wall at 2.5 is next, its incidence 0 as well.
+    seg = np.array([[2.5, -1.0, 2.5, 1.0], [1.0, 0.5, 1.0, 1.0]])
+    for circles, expected in ((np.array([[1.75, 0.0, 0.25]]), 1.5), (np.zeros((0, 3)), 2.5)):
+        world = World(seg, circles, [], (-6.0, -6.0, 6.0, 6.0))
+        dist, inc = world.cast_rays(np.zeros(2), np.array([0.0]), 3.0, return_incidence=True)
+        assert dist[0] == pytest.approx(expected, abs=1e-12)
+        assert inc[0] == pytest.approx(0.0, abs=1e-6)
