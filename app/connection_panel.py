@@ -45,6 +45,7 @@ from PySide6.QtWidgets import (
 
 from app.replay import ReplayLoader
 from app.robot_bridge import STATE_CONNECTING, BridgeStats, RobotBridge
+from app.signals import disconnect_all
 
 MODE_SIMULATION = "simulation"
 MODE_ROBOT = "robot"
@@ -586,9 +587,5 @@ class ConnectionPanel(QWidget):
         """Disconnect the robot, join worker threads, disconnect signals (idempotent)."""
         self.bridge.shutdown()
         self.replay_loader.wait()
-        for signal, slot in self._connections:
-            try:
-                signal.disconnect(slot)
-            except (RuntimeError, TypeError):
-                pass
+        disconnect_all(self._connections)
         self._connections.clear()

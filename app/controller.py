@@ -19,6 +19,7 @@ from typing import Any
 
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
 
+from app.signals import disconnect_all
 from app.timeline_store import TimelineStore
 
 STATE_IDLE = "idle"
@@ -423,12 +424,8 @@ class SessionController(QObject):
         bridge, self.robot = self.robot, None
         if bridge is None:
             return
-        for signal, slot in ((bridge.sigStep, self.add_robot_record),
-                             (bridge.sigLinkState, self._on_robot_state)):
-            try:
-                signal.disconnect(slot)
-            except (RuntimeError, TypeError):
-                pass
+        disconnect_all(((bridge.sigStep, self.add_robot_record),
+                        (bridge.sigLinkState, self._on_robot_state)))
         if reset:
             self.reset()
 

@@ -22,6 +22,7 @@ from app.file_actions import Dialogs, FileActions
 from app.map_editor import EditError, MapEditor
 from app.map_view import MapView
 from app.run_toolbar import RunToolbar
+from app.signals import disconnect_all
 from app.timeline_widget import TimelineWidget
 
 # (class name in app.panels, dock title, dock area)
@@ -139,11 +140,7 @@ class PanelBinding:
 
     def cleanup(self) -> None:
         self._timer.stop()
-        for signal, slot in self._connections:
-            try:
-                signal.disconnect(slot)
-            except (RuntimeError, TypeError):
-                pass
+        disconnect_all(self._connections)
         self._connections.clear()
         cleanup = getattr(self.panel, "cleanup", None)
         if callable(cleanup):
@@ -427,9 +424,5 @@ class MainWindow(QMainWindow):
         self.run_toolbar.cleanup()
         self.connection_panel.cleanup()
         self.timeline_widget.cleanup()
-        for signal, slot in ((self.controller.sigStep, self.map_view.set_step),
-                             (self.controller.sigReset, self._on_reset)):
-            try:
-                signal.disconnect(slot)
-            except (RuntimeError, TypeError):
-                pass
+        disconnect_all(((self.controller.sigStep, self.map_view.set_step),
+                        (self.controller.sigReset, self._on_reset)))

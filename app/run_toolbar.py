@@ -13,6 +13,7 @@ from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QComboBox, QLabel, QSpinBox, QToolBar
 
 from app.controller import SPEEDS, STATE_RUNNING, speed_label
+from app.signals import disconnect_all
 
 FUSION_MODES = ("odometry", "reset", "ekf")
 
@@ -120,9 +121,5 @@ class RunToolbar(QToolBar):
         self.action_step.setEnabled(state != "finished")
 
     def cleanup(self) -> None:
-        for signal, slot in ((self.controller.sigRunStateChanged, self.on_state),
-                             (self.controller.sigReset, self.on_reset)):
-            try:
-                signal.disconnect(slot)
-            except (RuntimeError, TypeError):
-                pass
+        disconnect_all(((self.controller.sigRunStateChanged, self.on_state),
+                        (self.controller.sigReset, self.on_reset)))

@@ -12,6 +12,8 @@ from typing import Any
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QSlider, QWidget
 
+from app.signals import disconnect_all
+
 
 class TimelineWidget(QWidget):
     """Bound to a SessionController; `cleanup()` disconnects."""
@@ -69,9 +71,5 @@ class TimelineWidget(QWidget):
         self.slider.setValue(int(index))
 
     def cleanup(self) -> None:
-        for signal, slot in ((self.controller.sigStep, self.on_step),
-                             (self.controller.sigReset, self.on_reset)):
-            try:
-                signal.disconnect(slot)
-            except (RuntimeError, TypeError):
-                pass
+        disconnect_all(((self.controller.sigStep, self.on_step),
+                        (self.controller.sigReset, self.on_reset)))

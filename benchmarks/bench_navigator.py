@@ -1,8 +1,8 @@
 """Median cost of Navigator.step on a realistic frame stream (DESIGN.md 6: <= 0.1 ms).
 
 The stream is recorded from the simulator on the default scenario (obstacles, a trap, walking
-humans, GPS at 2 Hz), then replayed into fresh navigators so only the navigator is timed.
-Also prints the cost of each stage on the same frames, so a regression can be located.
+humans, GPS at 2 Hz), then replayed into fresh navigators so only the navigator is timed, for each method and for
+two fusion modes. Stage costs: benchmarks/bench_vfh.py and benchmarks/bench_localization.py.
 
 Run: .venv/bin/python -m benchmarks.bench_navigator [--quick]
 """
