@@ -526,10 +526,13 @@ class ConnectionPanel(QWidget):
         self.frames_shown += 1
 
     def _on_hello(self, hello: Any) -> None:
+        # The session has adopted (or refused) this geometry before the signal arrives.
+        note = getattr(self.bridge.session, "robot_geometry_note", "")
         self.robot_label.setText(
             f"protocol v{hello.protocol_version}, radius {hello.robot_radius_mm / 1000:.3f} m, "
             f"wheelbase {hello.wheelbase_mm10 / 10000:.3f} m, wheel radius "
-            f"{hello.wheel_radius_mm100 / 100000:.4f} m, {hello.encoder_pulses_per_rev} pulses/rev")
+            f"{hello.wheel_radius_mm100 / 100000:.4f} m, {hello.encoder_pulses_per_rev} pulses/rev"
+            f" · {note or 'the navigator uses this geometry'}")
 
     def set_step(self, record: Any) -> None:
         """Show the robot's estimated pose and sensor readings of one StepRecord."""

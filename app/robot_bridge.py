@@ -27,7 +27,7 @@ import errno
 import math
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -405,7 +405,8 @@ class RobotBridge(QObject):
 
                 Path(req.record_path).parent.mkdir(parents=True, exist_ok=True)
                 recorder = SessionRecorder(req.record_path, navigator.params, req.method,
-                                           req.fusion)
+                                           req.fusion,
+                                           network=getattr(navigator, "network", None))
             gen = req.generation
             link = TappedSerialLink(req.url, req.baudrate,
                                     on_raw=lambda d, f: self._qRaw.emit(gen, hex_frame(d, f)),
@@ -416,7 +417,10 @@ class RobotBridge(QObject):
                 on_state=lambda s, why: self._qState.emit(gen, s, why),
                 on_status=lambda st: self._qStatus.emit(gen, st),
                 on_hello=lambda h: self._qHello.emit(gen, h),
-                recorder=recorder)
+                recorder=recorder,
+                # the robot's HELLO geometry replaces the scenario's (same method and network)
+                navigator_factory=lambda params: self._make_navigator(
+                    replace(req, nav_params=params)))
         except Exception as exc:  # bad parameters, unwritable recording folder, bad weights
             if recorder is not None:
                 recorder.close()

@@ -2,16 +2,25 @@
 
 File layout (one JSON object per line, UTF-8):
 
-    {"format": "fusionnav-robot-recording", "version": 1, "method": ..., "fusion": ...,
-     "params": {<NavParams as nested objects>}, "navigator_seed": int | null}
+    {"format": "fusionnav-robot-recording", "version": 2, "method": ..., "fusion": ...,
+     "params": {<NavParams as nested objects>}, "navigator_seed": int | null,
+     "network": {"w_hidden": [[...]], "b_hidden": [...], "w_out": [[...]], "b_out": [...]} | null}
     {"kind": "reset", "index": i, "pose": [x_m, y_m, heading_rad], "goal": [x_m, y_m]}
     {"kind": "frame", "index": i, "frame": {...SensorFrame...}, "command": {...MotionCommand...}}
     {"kind": "goal", "index": i, "goal": [x_m, y_m], "reset_pose": [x, y, h] | null}
+    {"kind": "robot", "index": i, "robot": {<RobotParams>}, "reset_pose": [x, y, h]}
 
 Ranges of math.inf are written as the string "inf" (strict JSON has no infinity). Events apply in
-file order; "goal" takes effect before frame `index`. The navigator is deterministic, so a
-replay feeds the recorded frames to a fresh navigator with the recorded configuration, rebuilds
-the telemetry and checks every command matches the recorded one.
+file order; "goal" and "robot" take effect before frame `index`. "network" holds the weights the
+session's navigator used (null: a method without a network); JSON floats round-trip exactly, so a
+custom network replays bit for bit. A "robot" event is the robot's own description (its HELLO)
+replacing the robot section of the parameters: the navigator was rebuilt with it and restarted at
+reset_pose. Version 1 files (no "network", no "robot" events) are still read; their network is
+the one their params name.
+
+The navigator is deterministic, so a replay feeds the recorded frames to a fresh navigator with
+the recorded configuration, rebuilds the telemetry and checks every command matches the recorded
+one.
 """
 
 from __future__ import annotations
@@ -19,11 +28,12 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from typing import IO, Any
 
 import numpy as np
 
+from nav.neural import SteeringNetwork
 from nav.params import (
     AgpmParams,
     LocalizationParams,
@@ -37,7 +47,8 @@ from nav.types import MotionCommand, Pose2D, SensorFrame
 from sim.engine import StepRecord
 
 FORMAT = "fusionnav-robot-recording"
-VERSION = 1
+VERSION = 2
+READABLE_VERSIONS = (1, 2)
 _SECTIONS = {"robot": RobotParams, "vfh": VfhParams, "network": NetworkParams,
              "steering": SteeringParams, "agpm": AgpmParams, "localization": LocalizationParams}
 
@@ -125,6 +136,28 @@ def nav_params_to_dict(params: NavParams) -> dict[str, Any]:
     return asdict(params)
 
 
+def _section_from_dict(cls: type, values: Any, where: str) -> Any:
+    """One parameter section (a frozen dataclass) from an object; unknown fields are errors."""
+    if not isinstance(values, dict):
+        raise RecordingError(f"{where}: must be an object")
+    known = {f.name for f in fields(cls)}
+    for key in values:
+        if key not in known:
+            raise RecordingError(f"{where}.{key}: unknown field")
+    try:
+        return cls(**{k: _tuplify(v) for k, v in values.items()})
+    except TypeError as exc:  # e.g. a field given the wrong kind of value for the constructor
+        raise RecordingError(f"{where}: {exc}") from None
+
+
+def _validated(params: NavParams, where: str) -> NavParams:
+    try:
+        params.validate()
+    except ValueError as exc:
+        raise RecordingError(f"{where}.{exc}") from None
+    return params
+
+
 def nav_params_from_dict(d: Any, where: str = "params") -> NavParams:
     """NavParams from nested objects; unknown sections/fields and invalid values are errors."""
     if not isinstance(d, dict):
@@ -134,19 +167,34 @@ def nav_params_from_dict(d: Any, where: str = "params") -> NavParams:
         cls = _SECTIONS.get(name)
         if cls is None:
             raise RecordingError(f"{where}.{name}: unknown section")
-        if not isinstance(values, dict):
-            raise RecordingError(f"{where}.{name}: must be an object")
-        known = {f.name for f in fields(cls)}
-        for key in values:
-            if key not in known:
-                raise RecordingError(f"{where}.{name}.{key}: unknown field")
-        sections[name] = cls(**{k: _tuplify(v) for k, v in values.items()})
-    params = NavParams(**sections)
+        sections[name] = _section_from_dict(cls, values, f"{where}.{name}")
+    return _validated(NavParams(**sections), where)
+
+
+def network_to_dict(network: SteeringNetwork | None) -> dict[str, Any] | None:
+    if network is None:
+        return None
+    return {name: array.tolist() for name, array in network.weights().items()}
+
+
+def network_from_dict(d: Any, where: str = "network") -> SteeringNetwork | None:
+    """The recorded weights (None for null); shape and finiteness are checked by the network."""
+    if d is None:
+        return None
+    if not isinstance(d, dict):
+        raise RecordingError(f"{where}: must be an object or null")
+    names = ("w_hidden", "b_hidden", "w_out", "b_out")
+    unknown = sorted(set(d) - set(names))
+    if unknown:
+        raise RecordingError(f"{where}.{unknown[0]}: unknown field")
+    missing = [n for n in names if n not in d]
+    if missing:
+        raise RecordingError(f"{where}.{missing[0]}: missing")
     try:
-        params.validate()
-    except ValueError as exc:
-        raise RecordingError(f"{where}.{exc}") from None
-    return params
+        arrays = [np.asarray(d[n], dtype=float) for n in names]
+        return SteeringNetwork(*arrays, source=where)
+    except (TypeError, ValueError) as exc:
+        raise RecordingError(f"{where}: {exc}") from None
 
 
 def _pair(value: Any, where: str) -> tuple[float, float]:
@@ -171,11 +219,13 @@ class SessionRecorder:
     """Appends a session to a JSON-lines file; flushes every line (a crash loses at most one)."""
 
     def __init__(self, path: str | os.PathLike, params: NavParams, method: str, fusion: str,
-                 navigator_seed: int | None = None) -> None:
+                 navigator_seed: int | None = None,
+                 network: SteeringNetwork | None = None) -> None:
         self.path = os.fspath(path)
         self._file: IO[str] | None = open(self.path, "w", encoding="utf-8")  # noqa: SIM115
         self._write({"format": FORMAT, "version": VERSION, "method": method, "fusion": fusion,
-                     "params": nav_params_to_dict(params), "navigator_seed": navigator_seed})
+                     "params": nav_params_to_dict(params), "navigator_seed": navigator_seed,
+                     "network": network_to_dict(network)})
         self._index = 0
 
     def _write(self, obj: dict[str, Any]) -> None:
@@ -199,6 +249,11 @@ class SessionRecorder:
                                                 reset_pose.heading_rad]
         self._write({"kind": "goal", "index": index, "goal": list(goal_xy), "reset_pose": pose})
 
+    def write_robot(self, robot: RobotParams, index: int, reset_pose: Pose2D) -> None:
+        """The navigator was rebuilt for `robot` (the robot's HELLO) and reset at reset_pose."""
+        self._write({"kind": "robot", "index": index, "robot": asdict(robot),
+                     "reset_pose": [reset_pose.x_m, reset_pose.y_m, reset_pose.heading_rad]})
+
     def close(self) -> None:
         if self._file is not None:
             self._file.close()
@@ -216,6 +271,7 @@ class Recording:
     params: NavParams
     navigator_seed: int | None
     events: tuple[dict[str, Any], ...]  # parsed: {"kind", "index", and typed values}
+    network: SteeringNetwork | None = None  # the recorded weights (None: not recorded)
 
     @property
     def frames(self) -> list[tuple[SensorFrame, MotionCommand]]:
@@ -246,9 +302,11 @@ def load_recording(path: str | os.PathLike) -> Recording:
     header = objects[0]
     if header.get("format") != FORMAT:
         raise RecordingError(f"line 1: format: must be {FORMAT!r}, got {header.get('format')!r}")
-    if header.get("version") != VERSION:
-        raise RecordingError(f"line 1: version: {header.get('version')!r} is not supported "
-                             f"(this build reads version {VERSION})")
+    version = header.get("version")
+    if isinstance(version, bool) or version not in READABLE_VERSIONS:
+        raise RecordingError(f"line 1: version: {version!r} is not supported "
+                             f"(this build reads versions "
+                             f"{', '.join(str(v) for v in READABLE_VERSIONS)})")
     for key in ("method", "fusion"):
         if not isinstance(header.get(key), str):
             raise RecordingError(f"line 1: {key}: must be a string")
@@ -256,6 +314,8 @@ def load_recording(path: str | os.PathLike) -> Recording:
     seed = header.get("navigator_seed")
     if seed is not None and (not isinstance(seed, int) or seed < 0):
         raise RecordingError("line 1: navigator_seed: must be an integer >= 0 or null")
+    network = network_from_dict(header.get("network"), "line 1: network")
+    robot_params = params  # the parameters in force, as "robot" events replace the robot
     events = []
     for n, obj in enumerate(objects[1:], start=2):
         kind = obj.get("kind")
@@ -277,11 +337,16 @@ def load_recording(path: str | os.PathLike) -> Recording:
                            "goal": _pair(obj.get("goal"), f"{where}: goal"),
                            "reset_pose": None if pose is None
                            else _pose(pose, f"{where}: reset_pose")})
+        elif kind == "robot" and version >= 2:
+            robot = _section_from_dict(RobotParams, obj.get("robot"), f"{where}: robot")
+            robot_params = _validated(replace(robot_params, robot=robot), f"{where}: params")
+            events.append({"kind": kind, "index": index, "params": robot_params,
+                           "reset_pose": _pose(obj.get("reset_pose"), f"{where}: reset_pose")})
         else:
             raise RecordingError(f"{where}: kind: unknown event {kind!r}")
     if not any(e["kind"] == "reset" for e in events):
         raise RecordingError("recording: has no reset event (no start pose and goal)")
-    return Recording(header["method"], header["fusion"], params, seed, tuple(events))
+    return Recording(header["method"], header["fusion"], params, seed, tuple(events), network)
 
 
 @dataclass(frozen=True)
@@ -297,27 +362,34 @@ class ReplayResult:
 def replay(recording: Recording, navigator=None, tolerance: float = 1e-12) -> ReplayResult:
     """Re-run the navigator on the recorded frames; compare commands (abs tolerance, m/s, rad/s).
 
-    navigator: default a fresh nav.navigator.Navigator built from the recorded configuration.
+    navigator: default a fresh nav.navigator.Navigator built from the recorded configuration
+    (with the recorded network), rebuilt at each "robot" event. A navigator passed in cannot be
+    rebuilt: a recording with "robot" events then raises RecordingError.
     """
+    if navigator is not None and any(e["kind"] == "robot" for e in recording.events):
+        raise RecordingError("recording: the robot described itself mid-session (a \"robot\" "
+                             "event); replay it with navigator=None so it can be rebuilt")
     if navigator is None:
-        from nav.navigator import Navigator
-
-        rng = (None if recording.navigator_seed is None
-               else np.random.default_rng(recording.navigator_seed))
-        navigator = Navigator(recording.params, method=recording.method,
-                              fusion=recording.fusion, rng=rng)
+        navigator = _fresh_navigator(recording, recording.params)
     records: list[StepRecord] = []
     mismatches: list[int] = []
+    goal_xy: tuple[float, float] | None = None
     for event in recording.events:
         kind = event["kind"]
         if kind == "reset":
-            navigator.reset(event["pose"], event["goal"])
+            goal_xy = event["goal"]
+            navigator.reset(event["pose"], goal_xy)
         elif kind == "goal":
+            goal_xy = event["goal"]
             setter = getattr(navigator, "set_goal", None)
             if event["reset_pose"] is None and callable(setter):
-                setter(event["goal"])
+                setter(goal_xy)
             else:
-                navigator.reset(event["reset_pose"], event["goal"])
+                navigator.reset(event["reset_pose"], goal_xy)
+        elif kind == "robot":
+            navigator = _fresh_navigator(recording, event["params"])
+            if goal_xy is not None:  # before the first reset there is nothing to restart
+                navigator.reset(event["reset_pose"], goal_xy)
         else:
             frame, recorded = event["frame"], event["command"]
             command, telemetry = navigator.step(frame)
@@ -330,6 +402,15 @@ def replay(recording: Recording, navigator=None, tolerance: float = 1e-12) -> Re
                 collided=False, collisions=0, outcome="success" if reached else "running",
                 done=reached))
     return ReplayResult(records, mismatches)
+
+
+def _fresh_navigator(recording: Recording, params: NavParams):
+    from nav.navigator import Navigator
+
+    rng = (None if recording.navigator_seed is None
+           else np.random.default_rng(recording.navigator_seed))
+    return Navigator(params, method=recording.method, fusion=recording.fusion,
+                     network=recording.network, rng=rng)
 
 
 def _same_command(a: MotionCommand, b: MotionCommand, tolerance: float) -> bool:

@@ -10,7 +10,14 @@ and never block for more than one locked port write.
                                              and session states ("running", "paused", "estop",
                                              "closed") in one stream
     on_status(status: protocol.Status)       the robot's STATUS reports
-    on_hello(hello: protocol.Hello)          the robot's description
+    on_hello(hello: protocol.Hello)          the robot's description (after it was adopted)
+
+The robot's geometry: a HELLO describes the robot (radius, wheels, encoders, sensor angles and
+ranges). Given a `navigator_factory`, the session adopts it: when the description differs from
+the navigator's `params.robot`, the navigator is rebuilt with it and restarted at the last pose
+estimate (the recorder logs a "robot" event, so a replay rebuilds it too). Without a factory, or
+for a description the parameters reject, the navigator keeps its configured geometry and the
+reason is logged and reported as `robot_geometry_note`.
 
 Safety: STOP is sent on pause, emergency stop, close and link loss; while paused, a HEARTBEAT
 answers the robot's frames (at most every `heartbeat_interval_s` [s, wall clock]) so its
@@ -28,18 +35,22 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from hardware.link import STATE_LOST, SerialLink
 from hardware.protocol import (
+    PROTOCOL_VERSION,
     Heartbeat,
     Hello,
     Message,
+    ProtocolError,
     SensorFrameMessage,
     Status,
     Stop,
+    hello_from_robot_params,
+    hello_to_robot_params,
     message_to_sensor_frame,
     motion_command_to_message,
 )
@@ -75,6 +86,8 @@ class RobotSession:
     link: a SerialLink (not yet started, or started: the session takes over its callbacks).
     navigator: anything with reset(pose, goal_xy) and step(SensorFrame) -> (cmd, telemetry).
     recorder: optional hardware.recording.SessionRecorder (frames + commands to JSON lines).
+    navigator_factory: optional callable(NavParams) -> navigator, used to adopt the geometry a
+        HELLO describes (the navigator must then expose `params`, as nav.navigator.Navigator).
     """
 
     def __init__(self, link: SerialLink, navigator, goal_xy: tuple[float, float], *,
@@ -83,9 +96,12 @@ class RobotSession:
                  on_state: Callable[[str, str], None] | None = None,
                  on_status: Callable[[Status], None] | None = None,
                  on_hello: Callable[[Hello], None] | None = None,
-                 recorder=None, heartbeat_interval_s: float = 0.0) -> None:
+                 recorder=None, heartbeat_interval_s: float = 0.0,
+                 navigator_factory: Callable[..., object] | None = None) -> None:
         self.link = link
         self.navigator = navigator
+        self.navigator_factory = navigator_factory
+        self.robot_geometry_note = ""  # why the last HELLO's geometry was not adopted ("" if it was)
         self.goal_xy = _check_goal(goal_xy)
         self.start_pose = start_pose if start_pose is not None else Pose2D(0.0, 0.0, 0.0)
         self.on_step = on_step
@@ -179,7 +195,40 @@ class RobotSession:
             self._emit(self.on_status, message)
         elif isinstance(message, Hello):
             self.robot_description = message
+            self._adopt_robot_description(message)
             self._emit(self.on_hello, message)
+
+    def _adopt_robot_description(self, hello: Hello) -> None:
+        """Rebuild the navigator for the geometry the robot reports (see the module docstring)."""
+        params = getattr(self.navigator, "params", None)
+        if self.navigator_factory is None or params is None:
+            self.robot_geometry_note = "no navigator factory: the configured geometry is kept"
+            return
+        # Same description to the wire's resolution (mm, 0.01 deg): keep the configured values
+        # rather than their rounded copies, and do not restart the navigator.
+        if replace(hello, protocol_version=PROTOCOL_VERSION) == hello_from_robot_params(
+                params.robot):
+            self.robot_geometry_note = ""
+            return
+        try:
+            robot = hello_to_robot_params(hello, base=params.robot)
+        except ProtocolError as exc:
+            self.robot_geometry_note = f"HELLO geometry rejected ({exc}); configured one kept"
+            log.warning("%s", self.robot_geometry_note)
+            return
+        try:
+            navigator = self.navigator_factory(replace(params, robot=robot))
+        except (ValueError, TypeError) as exc:  # parameters the navigator refuses
+            self.robot_geometry_note = f"HELLO geometry rejected ({exc}); configured one kept"
+            log.warning("%s", self.robot_geometry_note)
+            return
+        with self._lock:
+            pose, goal = self._last_pose, self.goal_xy
+            navigator.reset(pose, goal)
+            self.navigator = navigator
+            if self.recorder is not None:
+                self.recorder.write_robot(robot, self._index, pose)
+        self.robot_geometry_note = ""
 
     def _on_frame(self, message: SensorFrameMessage) -> None:
         rx_s = self.link.last_rx_perf_s

@@ -104,6 +104,7 @@ def test_connect_steps_stats_monitor_and_pose(qtbot, panel, emulator, tmp_path):
     assert panel.record_label.text() == f"recording to {expected}"
     qtbot.waitUntil(lambda: panel.stat_labels["frames"].text() not in ("—", "0"), timeout=2000)
     qtbot.waitUntil(lambda: panel.robot_label.text().startswith("protocol v1"), timeout=2000)
+    assert panel.robot_label.text().endswith("the navigator uses this geometry")
     assert panel.pose_label.text() == "—"  # no navigated step yet
     with qtbot.waitSignal(panel.bridge.sigStep, timeout=3000):
         panel.go()

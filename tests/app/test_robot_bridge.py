@@ -6,6 +6,7 @@ every bridge is shut down and every emulator stopped at teardown.
 
 from __future__ import annotations
 
+import copy
 import errno
 import threading
 
@@ -220,3 +221,28 @@ def test_replay_of_a_malformed_file_names_the_line(tmp_path):
     bad.write_text('{"format": "fusionnav-robot-recording", "version": 1}\n{oops\n')
     with pytest.raises(RecordingError, match="line"):
         load_replay(bad)
+
+
+def test_the_robot_geometry_from_hello_drives_the_navigator_and_the_recording(
+        qtbot, bridge, load_bundled, tmp_path):
+    sc = emulator_scenario(load_bundled)
+    real = copy.deepcopy(sc)
+    robot = sc.nav_params().robot
+    real.nav = real.nav.replace_in("robot", wheelbase_m=round(robot.wheelbase_m * 1.2, 4))
+    path = tmp_path / "session.jsonl"
+    with RobotEmulator(real, TcpTransport("127.0.0.1", 0), baudrate=BAUD, time_scale=SPEED,
+                       seed=2) as emu:
+        connect(qtbot, bridge, emu, sc, record_path=str(path))
+        qtbot.waitUntil(lambda: bridge.hello is not None, timeout=2000)
+        session = bridge.session
+        assert session.navigator.params.robot.wheelbase_m == pytest.approx(
+            real.nav_params().robot.wheelbase_m, abs=1e-4)
+        assert session.navigator.method_name == METHOD  # same method and fusion, rebuilt
+        with qtbot.waitSignal(bridge.sigStep, timeout=3000):
+            assert bridge.go(sc.goal)
+        assert emu.wait_for(lambda e: e.stats.commands_received >= 8, 3.0)
+        bridge.disconnect_robot()
+    data = load_replay(path)  # the robot event rebuilds the navigator in the replay too
+    assert data.ok, data.mismatches
+    assert len(data.records) >= 5
+    assert any(e["kind"] == "robot" for e in data.recording.events)

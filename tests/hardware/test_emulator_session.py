@@ -6,6 +6,7 @@ under 10 s. Waits are Event / Condition waits with timeouts, never sleep-polling
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import queue
@@ -307,3 +308,75 @@ def test_a_pc_that_connects_late_still_gets_hello(tmp_path):
             assert session.robot_description == p.hello_from_robot_params(sc.nav_params().robot)
         finally:
             session.close()
+
+
+def robot_with_other_geometry(sc: Scenario) -> Scenario:
+    """The same world, but the robot on the line has a 25 % wider wheelbase and a 2 cm larger
+    radius than the scenario the PC was configured with (a robot rebuilt since)."""
+    other = copy.deepcopy(sc)
+    robot = sc.nav_params().robot
+    other.nav = other.nav.replace_in("robot", wheelbase_m=round(robot.wheelbase_m * 1.25, 4),
+                                     radius_m=robot.radius_m + 0.02)
+    return other
+
+
+def test_session_adopts_the_geometry_the_robot_reports(tmp_path):
+    sc = scenario()
+    real = robot_with_other_geometry(sc)
+    path = tmp_path / "session.jsonl"
+    made = []
+
+    def factory(params):
+        made.append(params)
+        return Navigator(params, method=METHOD, fusion="ekf")
+
+    with RobotEmulator(real, TcpTransport(), baudrate=BAUD, time_scale=SPEED, seed=5) as emu:
+        recorder = SessionRecorder(path, sc.nav_params(), METHOD, "ekf")
+        session, _ = start_session(emu.address, sc, recorder=recorder, navigator_factory=factory)
+        try:
+            assert emu.wait_for(lambda e: e.stats.commands_received >= 15, 4.0)
+            robot = session.navigator.params.robot
+            assert robot.wheelbase_m == pytest.approx(real.nav_params().robot.wheelbase_m,
+                                                      abs=1e-4)
+            assert robot.radius_m == pytest.approx(real.nav_params().robot.radius_m, abs=1e-3)
+            assert session.robot_geometry_note == ""
+            assert len(made) == 1  # adopted once: the repeated HELLOs describe the same robot
+        finally:
+            session.close()
+    recording = load_recording(path)
+    robot_events = [e for e in recording.events if e["kind"] == "robot"]
+    assert len(robot_events) == 1
+    assert robot_events[0]["params"].robot.wheelbase_m == pytest.approx(
+        real.nav_params().robot.wheelbase_m, abs=1e-4)
+    result = replay(recording)  # rebuilds the navigator at the robot event, as the session did
+    assert result.ok, result.mismatches
+    assert len(result.records) == len(recording.frames) >= 10
+
+
+def test_session_without_factory_keeps_the_configured_geometry():
+    sc = scenario()
+    real = robot_with_other_geometry(sc)
+    with RobotEmulator(real, TcpTransport(), baudrate=BAUD, time_scale=SPEED, seed=5) as emu:
+        session, _ = start_session(emu.address, sc)
+        try:
+            assert emu.wait_for(lambda e: e.stats.commands_received >= 5, 4.0)
+            assert session.robot_description.wheelbase_mm10 == round(
+                real.nav_params().robot.wheelbase_m * 1e4)
+            assert session.navigator.params.robot == sc.nav_params().robot
+            assert "configured geometry is kept" in session.robot_geometry_note
+        finally:
+            session.close()
+
+
+def test_a_robot_matching_the_configuration_keeps_its_exact_values(pty_emulator):
+    emu, sc = pty_emulator
+    made = []
+    session, states = start_session(emu.address, sc, navigator_factory=made.append)
+    try:
+        states.wait("connected")
+        assert emu.wait_for(lambda e: e.stats.commands_received >= 5, 4.0)
+        assert session.robot_description is not None
+        assert made == []  # same robot to the wire's resolution: no rebuild, no rounding
+        assert session.robot_geometry_note == ""
+    finally:
+        session.close()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from hardware.recording import (
@@ -17,6 +18,7 @@ from hardware.recording import (
     replay,
 )
 from nav.navigator import Navigator
+from nav.neural import SteeringNetwork
 from nav.params import NavParams
 from nav.types import Pose2D, SensorFrame
 
@@ -92,7 +94,7 @@ def test_frame_dict_round_trip_is_exact():
     (lambda lines: lines[:-1] + [lines[-1][:30]], "line 14: not valid JSON"),
     (lambda lines: [lines[0].replace("fusionnav-robot-recording", "other")] + lines[1:],
      "line 1: format"),
-    (lambda lines: [lines[0].replace('"version": 1', '"version": 9')] + lines[1:],
+    (lambda lines: [lines[0].replace('"version": 2', '"version": 9')] + lines[1:],
      "line 1: version"),
     (lambda lines: [lines[0]] + lines[2:], "no reset event"),
     (lambda lines: lines[:3] + [json.dumps({"kind": "teleport", "index": 3})],
@@ -120,3 +122,104 @@ def test_missing_file_and_bad_params_are_clear(tmp_path):
     from dataclasses import asdict
 
     assert nav_params_from_dict(json.loads(json.dumps(asdict(params)))) == params
+
+
+def wall_frames(n: int) -> list[SensorFrame]:
+    """A robot standing 0.5 m before a wall: the network is consulted every step."""
+    sonar = (math.inf, math.inf, 0.9, 0.6, 0.5, 0.6, 0.9, math.inf)
+    return [SensorFrame(0.1 * k, 0, 0, sonar, (math.inf,) * 8, compass_heading_rad=0.0)
+            for k in range(n)]
+
+
+def write_network_recording(path, network) -> list:
+    params = NavParams()
+    navigator = Navigator(params, method="vfh-nn", fusion="ekf", network=network)
+    recorder = SessionRecorder(path, params, "vfh-nn", "ekf", network=navigator.network)
+    navigator.reset(START, GOAL)
+    recorder.write_reset(START, GOAL)
+    commands = []
+    for i, frame in enumerate(wall_frames(8)):
+        command, _ = navigator.step(frame)
+        recorder.write_frame(i, frame, command)
+        commands.append(command)
+    recorder.close()
+    return commands
+
+
+def test_a_custom_network_is_recorded_and_replays_bit_for_bit(tmp_path):
+    custom = SteeringNetwork.initial(np.random.default_rng(7))  # turns left where the shipped
+    path = tmp_path / "run.jsonl"                                # network turns right
+    commands = write_network_recording(path, custom)
+    recording = load_recording(path)
+    for name, array in custom.weights().items():
+        assert np.array_equal(recording.network.weights()[name], array)
+    result = replay(recording)
+    assert result.ok and [r.command for r in result.records] == commands
+    assert commands[-1].omega_rad_s > 0.0  # the custom network's left turn
+    # The same file without its weights replays with the shipped network: every command the
+    # network shaped (a turn; the first steps see no wall yet in the grid) differs.
+    lines = path.read_text().splitlines()
+    header = json.loads(lines[0])
+    header["network"] = None
+    path.write_text("\n".join([json.dumps(header)] + lines[1:]) + "\n")
+    turned = [i for i, c in enumerate(commands) if c.omega_rad_s != 0.0]
+    assert len(turned) >= 4
+    assert replay(load_recording(path)).mismatches == turned
+
+
+def test_version_1_recordings_still_load_and_replay(tmp_path):
+    path = tmp_path / "run.jsonl"
+    commands = write_recording(path)
+    lines = path.read_text().splitlines()
+    header = json.loads(lines[0])
+    del header["network"]
+    header["version"] = 1
+    path.write_text("\n".join([json.dumps(header)] + lines[1:]) + "\n")
+    recording = load_recording(path)
+    assert recording.network is None
+    assert [r.command for r in replay(recording).records] == commands
+
+
+@pytest.mark.parametrize("network, message", [
+    ({"w_hidden": [[0.0] * 10] * 4, "b_hidden": [0.0] * 5, "w_out": [[0.0] * 5] * 8,
+      "b_out": [0.0] * 8}, "line 1: network.*w_hidden"),
+    ({"w_hidden": [[0.0] * 10] * 5, "b_hidden": [0.0] * 5, "w_out": [[0.0] * 5] * 8},
+     r"line 1: network\.b_out: missing"),
+    ([1, 2], "line 1: network: must be an object or null"),
+])
+def test_bad_recorded_networks_name_the_problem(tmp_path, network, message):
+    path = tmp_path / "run.jsonl"
+    write_recording(path)
+    lines = path.read_text().splitlines()
+    header = json.loads(lines[0])
+    header["network"] = network
+    path.write_text("\n".join([json.dumps(header)] + lines[1:]) + "\n")
+    with pytest.raises(RecordingError, match=message):
+        load_recording(path)
+
+
+def test_robot_events_rebuild_the_navigator_and_bad_ones_are_named(tmp_path):
+    from dataclasses import asdict, replace
+
+    path = tmp_path / "run.jsonl"
+    params = NavParams()
+    wide = replace(params.robot, wheelbase_m=params.robot.wheelbase_m * 1.25)
+    recorder = SessionRecorder(path, params, "vfh", "ekf")
+    recorder.write_robot(wide, 0, START)
+    recorder.write_reset(START, GOAL)
+    navigator = Navigator(replace(params, robot=wide), method="vfh", fusion="ekf")
+    navigator.reset(START, GOAL)
+    for i, frame in enumerate(frames(6)):
+        recorder.write_frame(i, frame, navigator.step(frame)[0])
+    recorder.close()
+    recording = load_recording(path)
+    assert recording.events[0]["params"].robot == wide
+    assert replay(recording).ok
+    with pytest.raises(RecordingError, match="a .robot. event"):
+        replay(recording, navigator=Navigator(params, method="vfh", fusion="ekf"))
+    lines = path.read_text().splitlines()
+    bad = json.loads(lines[1])
+    bad["robot"] = dict(asdict(wide), wheelbase_m=-1.0)
+    path.write_text("\n".join([lines[0], json.dumps(bad)] + lines[2:]) + "\n")
+    with pytest.raises(RecordingError, match=r"line 2: params\.robot\.wheelbase_m"):
+        load_recording(path)
