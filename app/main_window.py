@@ -261,6 +261,9 @@ class MainWindow(QMainWindow):
             tools.addAction(action)
             self.tool_actions[tool] = action
         self.tool_actions["select"].setChecked(True)
+        self.tool_actions["select"].setToolTip(
+            "Select/Move: click to select, drag to move, Shift+drag to rotate "
+            "(the start pose: Shift+drag points its heading)")
         self.addToolBarBreak()
         self.addToolBar(tools)
         self.edit_toolbar = tools

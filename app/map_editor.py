@@ -34,6 +34,7 @@ DEFAULT_TRAP = {"width_m": 2.0, "depth_m": 1.6, "thickness_m": 0.1}
 DEFAULT_HUMAN_SPEED_M_S = 0.5
 DEFAULT_GPS_HEIGHT_M = 2.5
 ROTATE_STEP_DEG = 15.0
+ROTATABLE = ("obstacles", "traps", "humans", "start")  # what a Shift+drag can turn
 
 
 class EditError(ValueError):
@@ -231,6 +232,7 @@ class MapEditor(QObject):
         self._press_xy: tuple[float, float] | None = None
         self._drag_ref: tuple | None = None
         self._drag_original: Any = None
+        self._drag_rotates = False  # a Shift+drag turns the picked item about its centre
         self._polygon_pts: list[tuple[float, float]] = []
         self._suspend_change = False
         if view is not None:
@@ -455,8 +457,12 @@ class MapEditor(QObject):
         self.add("obstacles", PolygonObstacle(points=list(pts)))
         return True
 
-    def press(self, x_m: float, y_m: float) -> bool:
-        """Start of a left-button drag. True when the editor takes the drag (else: pan)."""
+    def press(self, x_m: float, y_m: float, rotate: bool = False) -> bool:
+        """Start of a left-button drag. True when the editor takes the drag (else: pan).
+
+        rotate (Shift held, select tool): the drag turns the picked obstacle, trap, human path or
+        start pose about its centre by the angle the pointer sweeps around that centre.
+        """
         if self.scenario is None:
             return False
         self._press_xy = (x_m, y_m)
@@ -468,6 +474,7 @@ class MapEditor(QObject):
             self.selection = ref if ref[0] != "waypoint" else self._selection
             self._drag_ref = ref
             self._drag_original = copy.deepcopy(self.get(ref))
+            self._drag_rotates = rotate and ref[0] in ROTATABLE
             if self.view is not None and ref[0] in ("obstacles", "traps"):
                 self.view.begin_drag(ref)
             return True
@@ -478,6 +485,11 @@ class MapEditor(QObject):
         if self._press_xy is None:
             return
         x0, y0 = self._press_xy
+        if self.tool == "select" and self._drag_ref is not None and self._drag_rotates:
+            turned = rotated(self._drag_original, self._swept_angle_rad(x0, y0, x_m, y_m))
+            self._preview(outlines_of(turned) if self._drag_ref[0] in ("obstacles", "traps")
+                          else self._heading_marker(turned))
+            return
         if self.tool == "select" and self._drag_ref is not None:
             ref = self._drag_ref
             if ref[0] in ("obstacles", "traps") and self.view is not None:
@@ -502,7 +514,12 @@ class MapEditor(QObject):
             self._drag_ref = None
             if self.view is not None:
                 self.view.end_drag()
-            if math.hypot(x_m - x0, y_m - y0) > 1e-9:
+            if self._drag_rotates:
+                self._drag_rotates = False
+                angle = self._swept_angle_rad(x0, y0, x_m, y_m)
+                if abs(angle) > 1e-9:
+                    self.rotate(ref, angle_deg=math.degrees(angle))
+            elif math.hypot(x_m - x0, y_m - y0) > 1e-9:
                 self.move(ref, x_m - x0, y_m - y0)
             return True
         shape = self._shape_from_drag(x0, y0, x_m, y_m)
@@ -510,6 +527,31 @@ class MapEditor(QObject):
             return False
         self.add("obstacles", shape)
         return True
+
+    def _swept_angle_rad(self, x0: float, y0: float, x_m: float, y_m: float) -> float:
+        """CCW turn for a rotating drag: the angle the pointer swept about the item's centre
+        since the press; for the start pose, the turn that points its heading at the pointer
+        (the press lands on the marker itself, too near the centre to measure a sweep)."""
+        original = self._drag_original
+        cx, cy = centre_of(original)
+        if math.hypot(x_m - cx, y_m - cy) < 1e-9:
+            return 0.0  # on the centre itself: no defined direction
+        if isinstance(original, Pose2D):
+            swept = math.atan2(y_m - cy, x_m - cx) - original.heading_rad
+        elif math.hypot(x0 - cx, y0 - cy) < 1e-9:
+            return 0.0
+        else:
+            swept = math.atan2(y_m - cy, x_m - cx) - math.atan2(y0 - cy, x0 - cx)
+        return math.remainder(swept, 2.0 * math.pi)
+
+    @staticmethod
+    def _heading_marker(obj: Any) -> list[np.ndarray]:
+        """Preview of a rotated start pose or human path: the path, or a 0.5 m heading arrow."""
+        if isinstance(obj, Pose2D):
+            tip = (obj.x_m + 0.5 * math.cos(obj.heading_rad),
+                   obj.y_m + 0.5 * math.sin(obj.heading_rad))
+            return [np.array([[obj.x_m, obj.y_m], tip])]
+        return [np.asarray(obj.path, dtype=float).reshape(-1, 2)]
 
     def _shape_from_drag(self, x0: float, y0: float, x1: float, y1: float) -> Any:
         from sim.scenario import CircleObstacle, PolygonObstacle, WallObstacle
@@ -536,11 +578,14 @@ class MapEditor(QObject):
         return self._guard(self.click, xy[0], xy[1], bool(ev.double()))
 
     def mouse_drag(self, ev: Any, xy: tuple[float, float]) -> bool:
+        from PySide6.QtCore import Qt
+
         if ev.isStart():
             start = ev.buttonDownScenePos()
             p = self.view.view_box.mapSceneToView(start) if self.view is not None else None
             sx, sy = (p.x(), p.y()) if p is not None else xy
-            return bool(self._guard(self.press, sx, sy))
+            shift = bool(ev.modifiers() & Qt.KeyboardModifier.ShiftModifier)
+            return bool(self._guard(self.press, sx, sy, shift))
         if self._press_xy is None:
             return False
         if ev.isFinish():

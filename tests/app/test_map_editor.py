@@ -234,3 +234,68 @@ def test_drag_a_human_waypoint_and_undo(window):
     assert scenario.humans[ref[1]].path == [(2.0, 7.0), (4.5, 8.0)]
     editor.undo()
     assert scenario.humans[ref[1]].path == [(2.0, 7.0), (4.0, 7.0)]
+
+
+def test_shift_drag_turns_a_box_about_its_centre_in_one_undoable_step(window):
+    from sim.scenario import PolygonObstacle
+
+    editor, scenario, view = window.editor, window.controller.scenario, window.map_view
+    box = [(6.0, 6.0), (8.0, 6.0), (8.0, 7.0), (6.0, 7.0)]  # centre (7, 6.5)
+    ref = editor.add("obstacles", PolygonObstacle(points=list(box)))
+    editor.set_tool("select")
+    # Press on the box's right edge (east of the centre), sweep a quarter turn to the north.
+    assert editor.press(7.9, 6.5, rotate=True)
+    editor.drag(7.0 + 0.6, 6.5 + 0.6)  # 45 deg: the preview shows the turned outline
+    preview = view.drag_item.path().boundingRect()
+    assert preview.width() == pytest.approx((2.0 + 1.0) / math.sqrt(2.0), abs=0.05)  # 2x1 at 45°
+    editor.release(7.0, 6.5 + 0.9)
+    turned = scenario.obstacles[ref[1]].points
+    # 90 deg CCW about (7, 6.5): (x, y) -> (7 - (y - 6.5), 6.5 + (x - 7))
+    expected = [(7.0 - (y - 6.5), 6.5 + (x - 7.0)) for x, y in box]
+    assert np.allclose(turned, expected, atol=1e-9)
+    editor.undo()
+    assert np.allclose(scenario.obstacles[ref[1]].points, box)
+    # Without Shift the same gesture moves the box instead.
+    assert editor.press(7.9, 6.5)
+    editor.release(7.9, 7.4)
+    assert np.allclose(scenario.obstacles[ref[1]].points, [(x, y + 0.9) for x, y in box])
+
+
+def test_shift_drag_points_the_start_heading_at_the_pointer(window):
+    editor, scenario = window.editor, window.controller.scenario
+    start = scenario.start
+    editor.set_tool("select")
+    assert editor.press(start.x_m, start.y_m, rotate=True)
+    editor.release(start.x_m - 1.0, start.y_m + 1.0)  # north-west
+    assert scenario.start.heading_rad == pytest.approx(math.radians(135.0), abs=1e-9)
+    assert (scenario.start.x_m, scenario.start.y_m) == (start.x_m, start.y_m)
+    editor.undo()
+    assert scenario.start == start
+
+
+def test_real_shift_drag_on_the_map_rotates(window, qtbot):
+    from PySide6.QtCore import QEvent, QPointF, Qt
+    from PySide6.QtGui import QMouseEvent
+    from PySide6.QtWidgets import QApplication
+
+    from sim.scenario import WallObstacle
+
+    view, editor, scenario = window.map_view, window.editor, window.controller.scenario
+    ref = editor.add("obstacles", WallObstacle(5.0, 8.0, 7.0, 8.0, 0.1))  # centre (6, 8)
+    window.show()
+    qtbot.waitExposed(window)
+    view.fit_bounds()
+    window.tool_actions["select"].trigger()
+    vp, shift = view.viewport(), Qt.KeyboardModifier.ShiftModifier
+    qtbot.mousePress(vp, Qt.MouseButton.LeftButton, shift, pos=_viewport_pos(view, 6.9, 8.0))
+    for k in range(1, 7):  # QTest moves carry no modifiers: send Shift-held moves directly
+        a = math.radians(15.0 * k)
+        pos = QPointF(_viewport_pos(view, 6.0 + 0.9 * math.cos(a), 8.0 + 0.9 * math.sin(a)))
+        QApplication.sendEvent(vp, QMouseEvent(QEvent.Type.MouseMove, pos,
+                                               QPointF(vp.mapToGlobal(pos.toPoint())),
+                                               Qt.MouseButton.NoButton,
+                                               Qt.MouseButton.LeftButton, shift))
+    qtbot.mouseRelease(vp, Qt.MouseButton.LeftButton, shift, pos=_viewport_pos(view, 6.0, 8.9))
+    wall = scenario.obstacles[ref[1]]
+    assert (wall.x0_m, wall.x1_m) == pytest.approx((6.0, 6.0), abs=0.05)  # now north-south
+    assert sorted((wall.y0_m, wall.y1_m)) == pytest.approx([7.0, 9.0], abs=0.05)
