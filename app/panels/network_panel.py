@@ -19,6 +19,7 @@ from app.panels._common import ChangeCache, deg, signed_deg_text
 from nav.params import NetworkParams
 
 LAYER_SIZES = (10, 5, 8)
+IDLE_NODE_RGB = (40, 40, 40)  # a node with no activation to show
 LAYER_X = (0.0, 1.0, 2.0)
 INPUT_LABELS = (*(f"S{i} {-78.75 + 22.5 * i:+.1f}°" for i in range(8)), "PIR R", "PIR L")
 _NODE_SIZE = 28
@@ -58,7 +59,7 @@ class NetworkPanel(QWidget):
         self._edge_items: list[pg.PlotCurveItem] = []
         self.layers = [pg.ScatterPlotItem(pos=node_positions(i), size=_NODE_SIZE,
                                           pen=pg.mkPen((220, 220, 220), width=1),
-                                          brush=pg.mkBrush(40, 40, 40)) for i in range(3)]
+                                          brush=pg.mkBrush(*IDLE_NODE_RGB)) for i in range(3)]
         self.choice_ring = pg.ScatterPlotItem(size=_NODE_SIZE + 12, brush=pg.mkBrush(None),
                                               pen=pg.mkPen((255, 255, 255), width=3))
         for layer in self.layers:
@@ -153,8 +154,9 @@ class NetworkPanel(QWidget):
 
     def clear(self) -> None:
         self._cache.clear()
-        for layer in self.layers:
-            layer.setBrush(pg.mkBrush(40, 40, 40))
+        for layer, size in zip(self.layers, LAYER_SIZES, strict=True):
+            # one brush per node: a single brush only sets the default, under the per-node ones
+            layer.setBrush([pg.mkBrush(*IDLE_NODE_RGB)] * size)
         for texts in self.activation_texts:
             for text in texts:
                 text.setText("")

@@ -183,7 +183,7 @@ def _known_network():
 
 def test_network_nodes_coloured_by_activation_and_choice_text(qtbot):
     from app.panels import NetworkPanel
-    from app.panels.network_panel import activation_color
+    from app.panels.network_panel import IDLE_NODE_RGB, activation_color
 
     panel = NetworkPanel()
     qtbot.addWidget(panel)
@@ -205,6 +205,11 @@ def test_network_nodes_coloured_by_activation_and_choice_text(qtbot):
     labels = [t.toPlainText() for t in panel.input_labels]
     assert labels[0] == "S0 -78.8°" and labels[8:] == ["PIR R", "PIR L"]
     save_png(panel, "network")
+    # A reset clears every node back to the idle grey (not just the default brush).
+    panel.clear()
+    for layer in range(3):
+        assert {c.getRgb()[:3] for c in panel.node_colors(layer)} == {IDLE_NODE_RGB}
+    assert panel.choice_label.text() == "no step yet"
 
 
 def test_network_edges_follow_weight_sign_and_magnitude(qtbot):
