@@ -118,6 +118,101 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
             biased[flat] = certainty_max
 
 
+@numba.njit(cache=True, nogil=True)
+def _polar_density(window_flat: np.ndarray, sector_flat: np.ndarray, weight_flat: np.ndarray,
+                   d_flat: np.ndarray, max_distance_m: float, n_sectors: int) -> np.ndarray:
+    """h_k = sum over cells of sector k of c_ij^2 (a - b d_ij) (2.20-2.23), in flat cell order.
+
+    window_flat: (ws * ws,) uint8 certainties; sector_flat / weight_flat / d_flat: the
+    PolarHistogram tables raveled; only cells with d <= max_distance_m count (inf: all).
+    Accumulates in the same order as np.bincount, skipping the zero terms: bit-identical.
+    """
+    pod = np.zeros(n_sectors)
+    for i in range(window_flat.shape[0]):
+        c = window_flat[i]
+        if c != 0 and d_flat[i] <= max_distance_m:
+            pod[sector_flat[i]] += float(c) * float(c) * weight_flat[i]
+    return pod
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedge_sums(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                by_d_table: np.ndarray, shift_rad: float, density: np.ndarray,
+                nearest_m: np.ndarray) -> None:
+    """Density and nearest distance of the 8 robot-relative wedges of paper 3.1, in place.
+
+    Over the first `count` cells by distance (those inside the radius), each of nonzero
+    certainty c adds m = c^2 (a - b d) to its wedge and lowers the wedge's nearest distance.
+    by_d_table: (3, M) beta, weight, d of the cells in distance order; shift_rad: heading - pi,
+    so u = beta - shift lies in [0, 4 pi): bins of 22.5 deg folded modulo 16, bins 4..11 being
+    wedges 0..7 (see PolarHistogram.wedges). density (8,) and nearest_m (8,) are overwritten.
+    """
+    for w in range(N_WEDGES):
+        density[w] = 0.0
+        nearest_m[w] = math.inf
+    for k in range(count):
+        c = window_flat[by_d_index[k]]
+        if c == 0:
+            continue
+        u = by_d_table[0, k] - shift_rad
+        wedge = (int(u / WEDGE_RAD) & 15) - 4  # truncation is floor: u >= 0
+        if 0 <= wedge < N_WEDGES:
+            density[wedge] += float(c) * float(c) * by_d_table[1, k]
+            d = by_d_table[2, k]
+            if d < nearest_m[wedge]:
+                nearest_m[wedge] = d
+
+
+@numba.njit(cache=True, nogil=True)
+def _free_path(window_flat: np.ndarray, dx_flat: np.ndarray, dy_flat: np.ndarray,
+               cos_h: float, sin_h: float, half_width_m: float, min_certainty: float) -> float:
+    """Free straight path [m] along the heading (see PolarHistogram.free_path_m).
+
+    Every cell of certainty >= min_certainty at (forward, lateral) = R(-heading) (dx, dy) with
+    |lateral| < half_width and forward > 0 stops the body at forward - sqrt(hw^2 - lateral^2);
+    the nearest such stop, floored at 0, or inf when there is none.
+    """
+    hw2 = half_width_m * half_width_m
+    best = math.inf
+    for i in range(window_flat.shape[0]):
+        if not window_flat[i] >= min_certainty:  # (written so that a NaN cell is free)
+            continue
+        dx = dx_flat[i]
+        dy = dy_flat[i]
+        forward = cos_h * dx + sin_h * dy
+        lateral = -sin_h * dx + cos_h * dy
+        if abs(lateral) < half_width_m and forward > 0.0:
+            touch = forward - math.sqrt(hw2 - lateral * lateral)
+            if touch < best:
+                best = touch
+    return max(best, 0.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _select_valley(occupied: np.ndarray, target: int, wide_sectors: int) -> int:
+    """`select_valley_list` over a (n,) bool array; -1 when every sector is occupied."""
+    n = occupied.shape[0]
+    if not occupied[target]:
+        return target
+    near = -1
+    direction = 0
+    for step in range(1, n // 2 + 1):  # counter-clockwise side first: ties go CCW
+        if not occupied[(target + step) % n]:
+            near, direction = (target + step) % n, 1
+            break
+        if not occupied[(target - step) % n]:
+            near, direction = (target - step) % n, -1
+            break
+    if near < 0:
+        return -1
+    width = 0
+    while width < n and not occupied[(near + direction * width) % n]:
+        width += 1
+    if width > wide_sectors:
+        return (near + direction * (wide_sectors // 2)) % n
+    return (near + direction * ((width - 1) // 2)) % n
+
+
 class HistogramGrid:
     """Scrolling histogram grid of HIMM certainty values (paper 2.19; Borenstein & Koren).
 
@@ -374,23 +469,20 @@ class PolarHistogram:
         self._d_flat = self.d_m.ravel()
         self._dx_flat = np.ascontiguousarray(dx).ravel().copy()
         self._dy_flat = np.ascontiguousarray(dy).ravel().copy()
-        self._dxy_flat = np.stack([self._dx_flat, self._dy_flat])  # (2, ws * ws)
         self._d_flat_max = float(self._d_flat.max())
         self._weight_flat = self.weight.ravel()
         self._smoother = self._smoothing_matrix(vfh)
-        self._squares = np.arange(256, dtype=float) ** 2  # c -> c^2 for uint8 certainties
 
         # Wedge tables: cells sorted by distance, the VCP cell dropped, so "inside radius r" is
         # a prefix found by one searchsorted.
         order = np.argsort(self.d_m.ravel(), kind="stable")[1:]
         self._by_d_index = order
         self._by_d_m = self.d_m.ravel()[order]
-        self._by_d_beta = self.beta_rad.ravel()[order]
-        self._by_d_weight = self._weight_flat[order]
-        # radius -> (indices of the cells inside, wedge threshold): a cache, radii rarely change
-        self._per_radius: dict[float, tuple[np.ndarray, float]] = {}
-        self._by_d_table = np.stack([self._by_d_beta, self._by_d_weight, self._by_d_m])
-        self._no_nearest = np.full(2 * N_WEDGES, math.inf)  # wedge bins folded modulo 16
+        # radius -> (count of the cells inside, wedge threshold): a cache, radii rarely change
+        self._per_radius: dict[float, tuple[int, float]] = {}
+        # beta, weight and d of the cells in distance order, one (3, M) table for the kernel
+        self._by_d_table = np.stack([self.beta_rad.ravel()[order], self._weight_flat[order],
+                                     self._by_d_m])
 
     @staticmethod
     def _smoothing_matrix(vfh: VfhParams) -> np.ndarray:
@@ -403,14 +495,16 @@ class PolarHistogram:
             np.add.at(matrix, (rows, (rows + j) % n), (l_ - abs(j)) / denominator)
         return matrix
 
-    def _squared(self, c: np.ndarray) -> np.ndarray:
-        """c^2 as float; a table lookup for uint8 certainties (the grid's own dtype)."""
-        if c.dtype == np.uint8:
-            return self._squares.take(c)
-        c = c.astype(float)
+    @staticmethod
+    def _certainties(window_flat: np.ndarray) -> np.ndarray:
+        """The raveled window as the kernels take it: uint8 (the grid's own dtype) as is, any
+        other dtype as finite floats (so a kernel compiles for two dtypes only)."""
+        if window_flat.dtype == np.uint8:
+            return window_flat
+        c = window_flat.astype(float)
         if not np.isfinite(c).all():
             raise VfhInputError("window: certainty values must be finite")
-        return c * c
+        return c
 
     def _check_window(self, window: np.ndarray) -> np.ndarray:
         array = np.asarray(window)
@@ -431,11 +525,10 @@ class PolarHistogram:
     def pod_flat(self, window_flat: np.ndarray, max_distance_m: float | None = None
                  ) -> np.ndarray:
         """`pod` on the raveled (ws * ws,) window, without the shape check."""
-        weights = self._squared(window_flat)
-        weights *= self._weight_flat
-        if max_distance_m is not None and max_distance_m < self._d_flat_max:
-            weights *= self._d_flat <= max_distance_m
-        return np.bincount(self._sector_flat, weights=weights, minlength=self.n_sectors)
+        cutoff_m = (float(max_distance_m) if max_distance_m is not None
+                    and max_distance_m < self._d_flat_max else math.inf)
+        return _polar_density(self._certainties(window_flat), self._sector_flat,
+                              self._weight_flat, self._d_flat, cutoff_m, self.n_sectors)
 
     def smooth(self, pod: np.ndarray) -> np.ndarray:
         """Smoothed POD of (2.24), circular over the sectors.
@@ -493,37 +586,25 @@ class PolarHistogram:
                radius_m: float) -> tuple[np.ndarray, np.ndarray, float]:
         """`sector_occupancy` without checks or dataclass, for callers that validated already.
 
-        window_flat: (ws * ws,) certainties (the raveled window; uint8 takes the fast c^2
-        table). Returns (density (8,), nearest_m (8,), threshold).
+        window_flat: (ws * ws,) certainties (the raveled window; uint8, the grid's dtype, goes
+        to the kernel without a conversion). Returns (density (8,), nearest_m (8,), threshold).
         """
         radius = radius_m + self.vfh.collision_margin_m
         cached = self._per_radius.get(radius)
         if cached is None:
             count = int(np.searchsorted(self._by_d_m, radius, side="right"))
-            cached = (self._by_d_index[:count], self.wedge_threshold(radius))
+            cached = (count, self.wedge_threshold(radius))
             if len(self._per_radius) > 64:  # radii vary continuously: keep the cache small
                 self._per_radius.clear()
             self._per_radius[radius] = cached
-        inside, threshold = cached
-        c = window_flat.take(inside)
-        occupied = c.nonzero()[0]  # only cells of nonzero certainty contribute
-        # beta, weight and d of the occupied cells in one take from the stacked (3, M) table
-        table = self._by_d_table.take(occupied, axis=1)
-        beta, weight, d = table[0], table[1], table[2]  # (indexing: unpacking costs ~1 us)
-        # u = beta - heading + pi lies in [0, 4 pi) for heading in [-pi, pi): 32 bins of 22.5
-        # deg; bins 4..11 (and 20..27, the same directions one turn on) are the front wedges
-        # 0..7 (relative -90..+90 deg). Truncation is floor since u >= 0; this avoids a float
-        # modulo per cell, and "& 15" folds the two turns together in one integer op.
+        count, threshold = cached
+        # The kernel takes beta - (heading - pi) with the heading wrapped to [-pi, pi), so
+        # u lies in [0, 4 pi) and needs no float modulo per cell (see _wedge_sums).
         heading = (heading_rad + math.pi) % TWO_PI - math.pi
-        u = beta - (heading - math.pi)
-        bins = (u / WEDGE_RAD).astype(np.intp)  # division: u = pi (dead ahead) gives 8 exactly
-        bins &= 15
-        m = self._squared(c.take(occupied))
-        m *= weight
-        density = np.bincount(bins, weights=m, minlength=16)[4:4 + N_WEDGES]
-        nearest16 = self._no_nearest.copy()
-        np.minimum.at(nearest16, bins, d)
-        return density, nearest16[4:4 + N_WEDGES], threshold
+        density, nearest = np.empty(N_WEDGES), np.empty(N_WEDGES)
+        _wedge_sums(self._certainties(window_flat), self._by_d_index, count, self._by_d_table,
+                    heading - math.pi, density, nearest)
+        return density, nearest, threshold
 
     def free_path_m(self, window: np.ndarray, heading_rad: float, half_width_m: float,
                     min_certainty: int) -> float:
@@ -539,23 +620,10 @@ class PolarHistogram:
     def free_path_flat(self, window_flat: np.ndarray, heading_rad: float, half_width_m: float,
                        min_certainty: int) -> float:
         """`free_path_m` on the raveled (ws * ws,) window, without the shape check."""
-        occupied = (window_flat >= min_certainty).nonzero()[0]
-        if occupied.size == 0:
-            return math.inf
-        c, s = math.cos(heading_rad), math.sin(heading_rad)
-        # (forward, lateral) of every occupied cell by one 2x2 rotation of the stacked (2, M)
-        # offsets: 3 numpy calls instead of 8.
-        rotated = np.array(((c, s), (-s, c))) @ self._dxy_flat.take(occupied, axis=1)
-        forward, lateral = rotated[0], rotated[1]  # (indexing: unpacking costs ~1 us)
-        inside = ((np.abs(lateral) < half_width_m) & (forward > 0.0)).nonzero()[0]
-        if inside.size == 0:
-            return math.inf
-        # The few cells inside the corridor (typically under 20) in plain floats; math.sqrt
-        # rounds exactly like np.sqrt.
-        hw2 = half_width_m * half_width_m
-        touch = min(f - math.sqrt(hw2 - lat * lat) for f, lat in
-                    zip(forward.take(inside).tolist(), lateral.take(inside).tolist(), strict=True))
-        return max(touch, 0.0)
+        if window_flat.dtype != np.uint8:
+            window_flat = window_flat.astype(float)  # (NaN cells count as free, as before)
+        return _free_path(window_flat, self._dx_flat, self._dy_flat, math.cos(heading_rad),
+                          math.sin(heading_rad), float(half_width_m), float(min_certainty))
 
 
 def sector_occupancy(window: np.ndarray, heading_rad: float, radius_m: float, vfh: VfhParams,
@@ -588,12 +656,13 @@ def select_valley(binary: np.ndarray, target_sector: int, vfh: VfhParams) -> int
     if not isinstance(target_sector, (int, np.integer)) or not 0 <= target_sector < n:
         raise VfhInputError(f"target_sector: must be an integer in 0..{n - 1}, "
                             f"got {target_sector!r}")
-    return select_valley_list(occupied.tolist(), int(target_sector), vfh.valley_wide_sectors)
+    chosen = _select_valley(occupied, int(target_sector), vfh.valley_wide_sectors)
+    return None if chosen < 0 else chosen
 
 
 def select_valley_list(occupied: list[bool], target: int, wide_sectors: int) -> int | None:
-    """`select_valley` on a plain list of n occupied flags, without checks (the navigator's
-    path: a list walk is cheaper than a dozen numpy calls on 72 sectors)."""
+    """`select_valley` on a plain list of n occupied flags, without checks (see also the
+    kernel `_select_valley`, which the navigator's methods call on the bool array)."""
     n = len(occupied)
     if not occupied[target]:
         return target

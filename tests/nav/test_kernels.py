@@ -1,0 +1,188 @@
+"""The numba kernels of nav/vfh.py against the numpy code they replaced, written out here.
+
+Polar density, wedge sums and valley selection must be bit-identical to the numpy forms
+(same operations, same accumulation order). The free path differs in the last bit at most:
+numpy's 2 x 2 rotation matmul goes through BLAS, which rounds c dx + s dy with a fused
+multiply-add; the kernel rounds each product (the plain equation). The test bounds that.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nav.geometry import TWO_PI
+from nav.params import VfhParams
+from nav.vfh import N_WEDGES, WEDGE_RAD, PolarHistogram, select_valley, select_valley_list
+
+VFH = VfhParams()
+
+
+def random_window(rng: np.random.Generator, fill: float) -> np.ndarray:
+    ws = VFH.window_cells
+    window = rng.integers(1, VFH.certainty_max + 1, (ws, ws)).astype(np.uint8)
+    window[rng.random((ws, ws)) > fill] = 0
+    return window
+
+
+# ------------------------------------------------------------------ the numpy references
+def numpy_pod(polar: PolarHistogram, window: np.ndarray, max_distance_m: float | None) -> np.ndarray:
+    """The bincount form: weights c^2 (a - b d), masked by the cut-off, summed per sector."""
+    flat = window.ravel()
+    weights = (np.arange(256, dtype=float) ** 2).take(flat)
+    weights *= polar.weight.ravel()
+    if max_distance_m is not None and max_distance_m < polar.d_m.max():
+        weights *= polar.d_m.ravel() <= max_distance_m
+    return np.bincount(polar.sector.ravel(), weights=weights, minlength=polar.n_sectors)
+
+
+def numpy_wedges(polar: PolarHistogram, window: np.ndarray, heading_rad: float,
+                 radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cells by distance inside the radius, binned into 16 folded 22.5-deg bins (4..11 front)."""
+    radius = radius_m + VFH.collision_margin_m
+    order = np.argsort(polar.d_m.ravel(), kind="stable")[1:]
+    by_d = polar.d_m.ravel()[order]
+    inside = order[:int(np.searchsorted(by_d, radius, side="right"))]
+    c = window.ravel().take(inside)
+    occupied = c.nonzero()[0]
+    cells = inside[occupied]
+    beta, weight, d = (polar.beta_rad.ravel()[cells], polar.weight.ravel()[cells],
+                       polar.d_m.ravel()[cells])
+    heading = (heading_rad + math.pi) % TWO_PI - math.pi
+    bins = ((beta - (heading - math.pi)) / WEDGE_RAD).astype(np.intp) & 15
+    m = (np.arange(256, dtype=float) ** 2).take(c.take(occupied)) * weight
+    density = np.bincount(bins, weights=m, minlength=16)[4:4 + N_WEDGES]
+    nearest = np.full(16, math.inf)
+    np.minimum.at(nearest, bins, d)
+    return density, nearest[4:4 + N_WEDGES]
+
+
+def numpy_free_path(polar: PolarHistogram, window: np.ndarray, heading_rad: float,
+                    half_width_m: float, min_certainty: int) -> float:
+    """The rotation of every occupied cell's offset by one (2, 2) @ (2, M) matmul."""
+    occupied = (window.ravel() >= min_certainty).nonzero()[0]
+    h = polar.ws // 2
+    offsets = (np.arange(polar.ws) - h) * VFH.cell_m
+    dxy = np.stack([np.broadcast_to(offsets[None, :], window.shape).ravel(),
+                    np.broadcast_to(offsets[:, None], window.shape).ravel()])
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    forward, lateral = np.array(((c, s), (-s, c))) @ dxy.take(occupied, axis=1)
+    inside = (np.abs(lateral) < half_width_m) & (forward > 0.0)
+    if not inside.any():
+        return math.inf
+    touch = forward[inside] - np.sqrt(half_width_m ** 2 - lateral[inside] ** 2)
+    return max(float(touch.min()), 0.0)
+
+
+# ------------------------------------------------------------------ kernels vs references
+@pytest.mark.parametrize("fill", [0.0, 0.03, 0.2, 0.9])
+def test_pod_kernel_is_bit_identical_to_bincount(fill: float) -> None:
+    polar = PolarHistogram(VFH)
+    rng = np.random.default_rng(int(fill * 100))
+    for _ in range(20):
+        window = random_window(rng, fill)
+        # cut-offs between cells, beyond the window, and exactly at cell distances (counted)
+        exact = [float(polar.d_m.ravel()[k]) for k in rng.integers(0, polar.d_m.size, 3)]
+        for cutoff in (None, 0.35, float(rng.uniform(0.0, 2.5)), 10.0, *exact):
+            got = polar.pod(window, cutoff)
+            np.testing.assert_array_equal(got, numpy_pod(polar, window, cutoff))
+    assert fill == 0.0 or got.sum() > 0
+
+
+def test_pod_kernel_by_hand_and_on_float_windows() -> None:
+    polar = PolarHistogram(VFH)
+    ws, h = VFH.window_cells, VFH.window_cells // 2
+    window = np.zeros((ws, ws), dtype=np.uint8)
+    window[h, h + 3] = 15  # 0.3 m straight along +x: sector 0, 225 (10 - 10 / d_max 0.3)
+    window[h, h] = 15  # the VCP's own cell weighs 0
+    expected = 225.0 * (10.0 - 10.0 / VFH.d_max_m * 0.3)
+    got = polar.pod(window)
+    assert got[0] == pytest.approx(expected, rel=1e-12) and got[1:].sum() == 0.0
+    assert polar.pod(window, 0.29).sum() == 0.0  # cut off before the cell
+    # other dtypes go through the float kernel and give the same numbers; NaN is refused
+    np.testing.assert_array_equal(polar.pod(window.astype(np.int64)), got)
+    np.testing.assert_array_equal(polar.pod(window.astype(float)), got)
+    bad = window.astype(float)
+    bad[0, 0] = math.nan
+    with pytest.raises(ValueError, match="finite"):
+        polar.pod(bad)
+
+
+@pytest.mark.parametrize("radius_m", [0.3, 0.8, 1.04, 3.0])
+def test_wedge_kernel_is_bit_identical_to_numpy_bins(radius_m: float) -> None:
+    polar = PolarHistogram(VFH)
+    rng = np.random.default_rng(int(radius_m * 10))
+    for _ in range(40):
+        window = random_window(rng, float(rng.choice([0.02, 0.2, 0.8])))
+        # headings over several turns, and exact multiples of the wedge width
+        heading = float(rng.choice([rng.uniform(-7.0, 7.0), rng.integers(-16, 16) * WEDGE_RAD]))
+        density, nearest, _ = polar.wedges(window.ravel(), heading, radius_m)
+        want_density, want_nearest = numpy_wedges(polar, window, heading, radius_m)
+        np.testing.assert_array_equal(density, want_density)
+        np.testing.assert_array_equal(nearest, want_nearest)
+
+
+def test_wedge_kernel_outputs_are_fresh_arrays() -> None:
+    polar = PolarHistogram(VFH)
+    window = random_window(np.random.default_rng(1), 0.3)
+    first = polar.wedges(window.ravel(), 0.0, 0.8)
+    kept = first[0].copy(), first[1].copy()
+    polar.wedges(np.zeros_like(window).ravel(), 1.0, 0.8)
+    np.testing.assert_array_equal(first[0], kept[0])
+    np.testing.assert_array_equal(first[1], kept[1])
+
+
+def test_free_path_kernel_within_an_ulp_of_the_matmul_form() -> None:
+    polar = PolarHistogram(VFH)
+    rng = np.random.default_rng(21)
+    worst, finite = 0.0, 0
+    for _ in range(400):
+        window = random_window(rng, float(rng.choice([0.005, 0.05, 0.3])))
+        heading = float(rng.uniform(-4.0, 4.0))
+        half_width = float(rng.uniform(0.1, 0.5))
+        got = polar.free_path_m(window, heading, half_width, 5)
+        want = numpy_free_path(polar, window, heading, half_width, 5)
+        if math.isinf(want):
+            assert got == want
+            continue
+        finite += 1
+        worst = max(worst, abs(got - want))
+    assert finite > 100
+    assert worst < 1e-12
+
+
+def test_free_path_kernel_by_hand() -> None:
+    polar = PolarHistogram(VFH)
+    ws, h = VFH.window_cells, VFH.window_cells // 2
+    window = np.zeros((ws, ws), dtype=np.uint8)
+    window[h + 1, h + 5] = 9  # (0.5, 0.1) m from the VCP
+    # heading +x, half width 0.2: lateral 0.1, so the body touches at 0.5 - sqrt(0.04 - 0.01)
+    assert polar.free_path_m(window, 0.0, 0.2, 5) == pytest.approx(0.5 - math.sqrt(0.03),
+                                                                   abs=1e-12)
+    assert polar.free_path_m(window, 0.0, 0.2, 10) == math.inf  # certainty below the minimum
+    assert polar.free_path_m(window, 0.0, 0.09, 5) == math.inf  # outside the corridor
+    assert polar.free_path_m(window, math.pi, 0.2, 5) == math.inf  # behind the robot
+    window[h, h + 1] = 15  # a cell 0.1 m ahead: the body already overlaps it
+    assert polar.free_path_m(window, 0.0, 0.2, 5) == 0.0
+    floats = window.astype(float)
+    floats[h, h + 1] = math.nan  # a NaN cell counts as free (the numpy comparison did so)
+    assert polar.free_path_m(floats, 0.0, 0.2, 5) == pytest.approx(0.5 - math.sqrt(0.03),
+                                                                   abs=1e-12)
+
+
+def test_valley_kernel_matches_the_list_walk() -> None:
+    rng = np.random.default_rng(8)
+    seen_none = seen_other = 0
+    for trial in range(600):
+        fill = (0.3, 0.7, 0.95, 1.0)[trial % 4]
+        occupied = rng.random(VFH.n_sectors) < fill
+        target = int(rng.integers(VFH.n_sectors))
+        wide = int(rng.integers(1, 20))
+        want = select_valley_list(occupied.tolist(), target, wide)
+        got = select_valley(occupied, target, VfhParams(valley_wide_sectors=wide))
+        assert got == want
+        seen_none += want is None
+        seen_other += want is not None and want != target
+    assert seen_none > 0 and seen_other > 0
