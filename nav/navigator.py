@@ -135,8 +135,8 @@ class Navigator:
         else:
             valid_ranges = [r for r, ok in zip(ranges, oks, strict=True) if ok]
             ranges = [r if ok else math.nan for r, ok in zip(ranges, oks, strict=True)]
-        self._grid.update_ranges(float(x_m), float(y_m), float(heading_rad), ranges)
-        window, window_origin = self._grid.window_unchecked(x_m, y_m)
+        window, window_origin = self._grid.update_and_window(float(x_m), float(y_m),
+                                                             float(heading_rad), ranges)
         goal_distance_m = math.hypot(self._goal[0] - x_m, self._goal[1] - y_m)
         goal_reached = goal_distance_m <= self.params.steering.goal_tolerance_m
         cutoff_m = (goal_distance_m + self.params.robot.radius_m

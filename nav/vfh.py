@@ -189,6 +189,18 @@ def _free_path(window_flat: np.ndarray, dx_flat: np.ndarray, dy_flat: np.ndarray
 
 
 @numba.njit(cache=True, nogil=True)
+def _wedges_and_free_path(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                          by_d_table: np.ndarray, shift_rad: float, density: np.ndarray,
+                          nearest_m: np.ndarray, dx_flat: np.ndarray, dy_flat: np.ndarray,
+                          cos_h: float, sin_h: float, half_width_m: float,
+                          min_certainty: float) -> float:
+    """`_wedge_sums` (in place) and `_free_path` (returned) in one dispatch: a method needs
+    both every step."""
+    _wedge_sums(window_flat, by_d_index, count, by_d_table, shift_rad, density, nearest_m)
+    return _free_path(window_flat, dx_flat, dy_flat, cos_h, sin_h, half_width_m, min_certainty)
+
+
+@numba.njit(cache=True, nogil=True)
 def _select_valley(occupied: np.ndarray, target: int, wide_sectors: int) -> int:
     """`select_valley_list` over a (n,) bool array; -1 when every sector is occupied."""
     n = occupied.shape[0]
@@ -280,6 +292,11 @@ class HistogramGrid:
                                       for cells in self._max_range_cells], dtype=np.int64)
         self._idx_buf = np.empty(int(self._ray_lengths.sum()), dtype=np.int64)  # cells touched
         self._axis_buf = np.empty((2, 16))  # rows: axis x, axis y
+        # constants of every update, in the kernel's units (fractional cells)
+        self._inv_cell = 1.0 / self.cell_m
+        self._offset_cells = robot.sensor_offset_m * self._inv_cell
+        self._bias_start = self._bias_cells + CELL_EPS
+        self._bias_int = int(self._bias_cells)
         self.reset((0.0, 0.0))
 
     # ----------------------------------------------------------------- geometry helpers
@@ -376,17 +393,29 @@ class HistogramGrid:
         x_m, y_m, heading_rad: finite floats with |x| + |y| < MAX_WORLD_M; ranges_m: 16 floats,
         sonar then IR, math.inf = no echo, NaN (or negative) = skip that sensor.
         """
-        inv_cell = 1.0 / self.cell_m
         self._ensure_inner(x_m, y_m)
+        self._himm(x_m, y_m, heading_rad, ranges_m)
+
+    def update_and_window(self, x_m: float, y_m: float, heading_rad: float,
+                          ranges_m: list[float]) -> tuple[np.ndarray, tuple[float, float]]:
+        """`update_ranges` then `window_unchecked` at the same position (one scroll check):
+        the navigator's step. Inputs as update_ranges."""
+        ix, iy = self._ensure_inner(x_m, y_m)
+        self._himm(x_m, y_m, heading_rad, ranges_m)
+        return self._window_at(ix, iy)
+
+    def _himm(self, x_m: float, y_m: float, heading_rad: float, ranges_m: list[float]) -> None:
+        """The HIMM kernel on the grid as it is (no scroll: the caller ensured the margin)."""
+        inv_cell = self._inv_cell
+        bias = self._bias_start
         # numpy's cos (not the kernel's libm) so the axes keep their established values
-        dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf[:2])  # (2, 16)
-        bias = self._bias_cells + CELL_EPS
+        dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf)  # (2, 16)
         _himm_update(self._biased, np.array(ranges_m, dtype=np.float64), dirs,
                      x_m * inv_cell + bias - float(self._ox),
                      y_m * inv_cell + bias - float(self._oy),
-                     self.robot.sensor_offset_m * inv_cell, inv_cell, self.cell_m,
+                     self._offset_cells, inv_cell, self.cell_m,
                      self._max_range_m, self._increment, self._neg_decrement,
-                     self._ray_lengths, self.n_cells, int(self._bias_cells),
+                     self._ray_lengths, self.n_cells, self._bias_int,
                      self._rays_inside, self.vfh.certainty_max, self._idx_buf)
 
     def window(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
@@ -403,7 +432,10 @@ class HistogramGrid:
 
     def window_unchecked(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
         """`window` for a position already checked finite and within MAX_WORLD_M."""
-        ix, iy = self._ensure_inner(x_m, y_m)
+        return self._window_at(*self._ensure_inner(x_m, y_m))
+
+    def _window_at(self, ix: int, iy: int) -> tuple[np.ndarray, tuple[float, float]]:
+        """The window around world cell (ix, iy), which lies inside the margin."""
         h = self._half_window
         col = ix - self._ox
         row = iy - self._oy
@@ -589,6 +621,29 @@ class PolarHistogram:
         window_flat: (ws * ws,) certainties (the raveled window; uint8, the grid's dtype, goes
         to the kernel without a conversion). Returns (density (8,), nearest_m (8,), threshold).
         """
+        count, threshold = self._cells_inside(radius_m)
+        density, nearest = np.empty(N_WEDGES), np.empty(N_WEDGES)
+        _wedge_sums(self._certainties(window_flat), self._by_d_index, count, self._by_d_table,
+                    _wedge_shift_rad(heading_rad), density, nearest)
+        return density, nearest, threshold
+
+    def wedges_and_free_path(self, window_flat: np.ndarray, heading_rad: float,
+                             radius_m: float, half_width_m: float, min_certainty: int
+                             ) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """`wedges` and `free_path_flat` in one kernel call, for a uint8 window (the grid's):
+        (density (8,), nearest_m (8,), threshold, free path [m])."""
+        count, threshold = self._cells_inside(radius_m)
+        density, nearest = np.empty(N_WEDGES), np.empty(N_WEDGES)
+        free_m = _wedges_and_free_path(window_flat, self._by_d_index, count, self._by_d_table,
+                                       _wedge_shift_rad(heading_rad), density, nearest,
+                                       self._dx_flat, self._dy_flat, math.cos(heading_rad),
+                                       math.sin(heading_rad), half_width_m,
+                                       float(min_certainty))
+        return density, nearest, threshold, free_m
+
+    def _cells_inside(self, radius_m: float) -> tuple[int, float]:
+        """(number of cells by distance within radius_m + collision_margin_m, the wedge
+        threshold at that radius), cached per radius."""
         radius = radius_m + self.vfh.collision_margin_m
         cached = self._per_radius.get(radius)
         if cached is None:
@@ -597,14 +652,7 @@ class PolarHistogram:
             if len(self._per_radius) > 64:  # radii vary continuously: keep the cache small
                 self._per_radius.clear()
             self._per_radius[radius] = cached
-        count, threshold = cached
-        # The kernel takes beta - (heading - pi) with the heading wrapped to [-pi, pi), so
-        # u lies in [0, 4 pi) and needs no float modulo per cell (see _wedge_sums).
-        heading = (heading_rad + math.pi) % TWO_PI - math.pi
-        density, nearest = np.empty(N_WEDGES), np.empty(N_WEDGES)
-        _wedge_sums(self._certainties(window_flat), self._by_d_index, count, self._by_d_table,
-                    heading - math.pi, density, nearest)
-        return density, nearest, threshold
+        return cached
 
     def free_path_m(self, window: np.ndarray, heading_rad: float, half_width_m: float,
                     min_certainty: int) -> float:
@@ -624,6 +672,12 @@ class PolarHistogram:
             window_flat = window_flat.astype(float)  # (NaN cells count as free, as before)
         return _free_path(window_flat, self._dx_flat, self._dy_flat, math.cos(heading_rad),
                           math.sin(heading_rad), float(half_width_m), float(min_certainty))
+
+
+def _wedge_shift_rad(heading_rad: float) -> float:
+    """heading - pi with the heading wrapped to [-pi, pi): the kernel's u = beta - shift then
+    lies in [0, 4 pi) and needs no float modulo per cell (see _wedge_sums)."""
+    return ((heading_rad + math.pi) % TWO_PI - math.pi) - math.pi
 
 
 def sector_occupancy(window: np.ndarray, heading_rad: float, radius_m: float, vfh: VfhParams,
@@ -656,7 +710,13 @@ def select_valley(binary: np.ndarray, target_sector: int, vfh: VfhParams) -> int
     if not isinstance(target_sector, (int, np.integer)) or not 0 <= target_sector < n:
         raise VfhInputError(f"target_sector: must be an integer in 0..{n - 1}, "
                             f"got {target_sector!r}")
-    chosen = _select_valley(occupied, int(target_sector), vfh.valley_wide_sectors)
+    return select_valley_unchecked(occupied, int(target_sector), vfh.valley_wide_sectors)
+
+
+def select_valley_unchecked(occupied: np.ndarray, target: int, wide_sectors: int) -> int | None:
+    """`select_valley` on a (n,) bool array, without checks (the methods' path): one kernel
+    call instead of a list walk over the 72 sectors."""
+    chosen = _select_valley(occupied, target, wide_sectors)
     return None if chosen < 0 else chosen
 
 

@@ -64,14 +64,28 @@ class SteeringDecision:
 CELL_EXTENT_FACTOR = 0.71  # ~1/sqrt(2): a cell's corner lies this many cell sizes from its centre
 
 
+def free_path_half_width_m(params: NavParams) -> float:
+    """Half width [m] of the free-path corridor: the body plus the stop margin plus a cell's
+    extent (cells are treated as points at their centres)."""
+    return (params.robot.radius_m + params.steering.stop_margin_m
+            + CELL_EXTENT_FACTOR * params.vfh.cell_m)
+
+
 def free_path(ctx: MethodContext, params: NavParams) -> float:
-    """Free straight path [m] ahead of the robot's body: the corridor as wide as the body plus
-    the stop margin plus a cell's extent (cells are treated as points at their centres)."""
-    half_width = (params.robot.radius_m + params.steering.stop_margin_m
-                  + CELL_EXTENT_FACTOR * params.vfh.cell_m)
+    """Free straight path [m] ahead of the robot's body (see free_path_half_width_m)."""
     # the unchecked form: the navigator built ctx.window with the right shape
-    return ctx.polar.free_path_flat(ctx.window.ravel(), ctx.pose.heading_rad, half_width,
+    return ctx.polar.free_path_flat(ctx.window.ravel(), ctx.pose.heading_rad,
+                                    free_path_half_width_m(params),
                                     params.vfh.wedge_min_certainty)
+
+
+def wedges_and_free_path(ctx: MethodContext, params: NavParams, radius_m: float
+                         ) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(density (8,), nearest_m (8,), threshold) of PolarHistogram.wedges at radius_m and
+    `free_path`, from one kernel call (what every method needs each step)."""
+    return ctx.polar.wedges_and_free_path(ctx.window.ravel(), ctx.pose.heading_rad, radius_m,
+                                          free_path_half_width_m(params),
+                                          params.vfh.wedge_min_certainty)
 
 
 class Method:

@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 
-from nav.methods.base import Method, MethodContext, SteeringDecision, free_path
+from nav.methods.base import Method, MethodContext, SteeringDecision, wedges_and_free_path
 from nav.steering import free_path_speed_cap, proximity_factor_list, speed_law_unchecked
-from nav.vfh import select_valley_list
+from nav.vfh import select_valley_unchecked
 
 ZERO_BITS = np.zeros(8, dtype=np.int8)
 
@@ -26,8 +26,8 @@ class ClassicVfh(Method):
         pose, goal = ctx.pose, ctx.goal_xy
         theta_target = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
         target_sector = ctx.polar.sector_of(theta_target)
-        chosen = select_valley_list(ctx.binary.tolist(), target_sector,
-                                    self.params.vfh.valley_wide_sectors)
+        chosen = select_valley_unchecked(ctx.binary, target_sector,
+                                         self.params.vfh.valley_wide_sectors)
         if chosen is None:
             chosen = int(np.argmin(ctx.spod))
         if chosen == target_sector and not ctx.binary[target_sector]:
@@ -40,10 +40,10 @@ class ClassicVfh(Method):
         speed = speed_law_unchecked(ctx.spod, pose.heading_rad, theta_steer, self.params.robot,
                                     self.params.vfh, self.params.steering)
         radius_m = self.params.steering.collision_radius_m
-        nearest_m = ctx.polar.wedges(ctx.window.ravel(), pose.heading_rad, radius_m)[1]
+        _, nearest_m, _, free_m = wedges_and_free_path(ctx, self.params, radius_m)
         speed *= proximity_factor_list(nearest_m.tolist(), self.params.robot, radius_m,
                                        self.params.steering)
-        speed = min(speed, free_path_speed_cap(free_path(ctx, self.params), self.params.steering))
+        speed = min(speed, free_path_speed_cap(free_m, self.params.steering))
         return SteeringDecision(
             theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed,

@@ -21,7 +21,7 @@ import numpy as np
 
 from nav.agpm import Agpm, AgpmState
 from nav.geometry import wrap_to_pi
-from nav.methods.base import Method, MethodContext, SteeringDecision, free_path
+from nav.methods.base import Method, MethodContext, SteeringDecision, wedges_and_free_path
 from nav.steering import (
     free_path_speed_cap,
     human_weighting_flag,
@@ -29,7 +29,7 @@ from nav.steering import (
     proximity_factor_list,
     speed_law_unchecked,
 )
-from nav.vfh import select_valley_list
+from nav.vfh import select_valley_unchecked
 
 N_INPUTS, N_HIDDEN, N_OUTPUTS = 10, 5, 8
 BLOCKED_TURN_RAD = math.pi / 2.0  # steering offset while turning in place, blocked ahead
@@ -63,8 +63,7 @@ class NeuralVfh(Method):
         heading = pose.heading_rad
         human_list = ctx.human_bits.tolist()
         radius_m, gain = human_weighting_flag(any(human_list), params.steering)
-        density, nearest_arr, threshold = ctx.polar.wedges(ctx.window.ravel(), heading,
-                                                            radius_m)
+        density, nearest_arr, threshold, free_m = wedges_and_free_path(ctx, params, radius_m)
         nearest_m = nearest_arr.tolist()
         raw_bits = [1 if h > threshold else 0 for h in density.tolist()]
         bits = nearest_obstacle_bits_list(raw_bits, nearest_m)
@@ -91,7 +90,7 @@ class NeuralVfh(Method):
         speed = speed_law_unchecked(ctx.spod, heading, theta_steer, params.robot,
                                     params.vfh, params.steering)
         speed *= proximity_factor_list(nearest_m, params.robot, radius_m, params.steering)
-        cap = free_path_speed_cap(free_path(ctx, params), params.steering)
+        cap = free_path_speed_cap(free_m, params.steering)
         if cap > 0.0:
             self._turn_sign = 0
             speed = min(speed, cap)
@@ -136,8 +135,8 @@ class PaperMethod(NeuralVfh):
         # The nearest free direction to the goal (classic VFH valley selection), also when no
         # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected.
         goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        sector = select_valley_list(ctx.binary.tolist(), ctx.polar.sector_of(goal_direction),
-                                    self._free_direction_vfh.valley_wide_sectors)
+        sector = select_valley_unchecked(ctx.binary, ctx.polar.sector_of(goal_direction),
+                                         self._free_direction_vfh.valley_wide_sectors)
         free_direction = (None if sector is None else
                           math.remainder(ctx.polar.sector_centre_rad(sector), 2.0 * math.pi))
         state = self._agpm.update(pose, goal, wall_ahead, free_direction, ctx.time_s)

@@ -14,8 +14,15 @@ import numpy as np
 import pytest
 
 from nav.geometry import TWO_PI
-from nav.params import VfhParams
-from nav.vfh import N_WEDGES, WEDGE_RAD, PolarHistogram, select_valley, select_valley_list
+from nav.params import RobotParams, VfhParams
+from nav.vfh import (
+    N_WEDGES,
+    WEDGE_RAD,
+    HistogramGrid,
+    PolarHistogram,
+    select_valley,
+    select_valley_list,
+)
 
 VFH = VfhParams()
 
@@ -186,3 +193,35 @@ def test_valley_kernel_matches_the_list_walk() -> None:
         seen_none += want is None
         seen_other += want is not None and want != target
     assert seen_none > 0 and seen_other > 0
+
+
+def test_wedges_and_free_path_equal_the_separate_calls() -> None:
+    polar = PolarHistogram(VFH)
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        window = random_window(rng, float(rng.choice([0.01, 0.1, 0.4]))).ravel()
+        heading, radius = float(rng.uniform(-4.0, 4.0)), float(rng.uniform(0.3, 1.5))
+        density, nearest, threshold, free_m = polar.wedges_and_free_path(
+            window, heading, radius, 0.291, 5)
+        want = polar.wedges(window, heading, radius)
+        np.testing.assert_array_equal(density, want[0])
+        np.testing.assert_array_equal(nearest, want[1])
+        assert threshold == want[2]
+        assert free_m == polar.free_path_flat(window, heading, 0.291, 5)
+
+
+def test_update_and_window_equals_update_then_window() -> None:
+    rng = np.random.default_rng(6)
+    one, two = HistogramGrid(VFH, RobotParams()), HistogramGrid(VFH, RobotParams())
+    for k in range(60):  # drives 9 m: both grids scroll
+        x, y, heading = 0.15 * k, -0.05 * k, float(rng.uniform(-math.pi, math.pi))
+        ranges = rng.uniform(0.1, 3.5, 16)
+        ranges[rng.random(16) < 0.2] = math.nan
+        window, origin = one.update_and_window(x, y, heading, ranges.tolist())
+        two.update_ranges(x, y, heading, ranges.tolist())
+        want_window, want_origin = two.window_unchecked(x, y)
+        np.testing.assert_array_equal(window, want_window)
+        assert origin == want_origin and one.origin_cell == two.origin_cell
+        assert window.dtype == np.uint8
+    np.testing.assert_array_equal(one.grid, two.grid)
+    assert one.origin_cell != (-80, -80) and one.grid.sum() > 0
