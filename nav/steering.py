@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numba
 import numpy as np
 
 from nav.geometry import TWO_PI, wrap_to_pi
@@ -27,6 +28,8 @@ from nav.types import MotionCommand
 # Sectors of the world polar histogram whose centre lies within this angle of the heading are
 # "ahead" for the speed law: the two central 22.5-deg wedges of paper 3.1.
 AHEAD_HALF_WIDTH_RAD = math.radians(22.5)
+# Set wedges within this depth [m] of the nearest one belong to the obstacle avoided first.
+NEAREST_OBSTACLE_DEPTH_M = 0.3
 
 
 class SteeringInputError(ValueError):
@@ -67,7 +70,7 @@ def human_weighting_flag(human_seen: bool, steering: SteeringParams) -> tuple[fl
 
 
 def nearest_obstacle_bits(bits: np.ndarray, nearest_m: np.ndarray,
-                          depth_m: float = 0.3) -> np.ndarray:
+                          depth_m: float = NEAREST_OBSTACLE_DEPTH_M) -> np.ndarray:
     """Keep only the wedges of the nearest obstacle: "avoid the nearest obstacle first" (3).
 
     bits: (8,) 0/1 wedge bits; nearest_m: (8,) nearest occupied distance per wedge [m]
@@ -84,7 +87,7 @@ def nearest_obstacle_bits(bits: np.ndarray, nearest_m: np.ndarray,
 
 
 def nearest_obstacle_bits_list(bits: Sequence[int], nearest_m: Sequence[float],
-                               depth_m: float = 0.3) -> list[int]:
+                               depth_m: float = NEAREST_OBSTACLE_DEPTH_M) -> list[int]:
     """`nearest_obstacle_bits` on 8-element lists, without checks; returns a list of 0/1
     (plain Python: cheaper than numpy on 8 values)."""
     closest = None
@@ -97,6 +100,69 @@ def nearest_obstacle_bits_list(bits: Sequence[int], nearest_m: Sequence[float],
         return [1 if b else 0 for b in bits]  # no distances known: keep every set wedge
     limit = closest + depth_m
     return [1 if b and d <= limit else 0 for b, d in zip(bits, nearest_m, strict=True)]
+
+
+@numba.njit(cache=True, nogil=True)
+def _py_min(a: float, b: float) -> float:
+    """min(a, b) exactly as Python's builtin picks (the first unless the second is smaller)."""
+    return b if b < a else a
+
+
+@numba.njit(cache=True, nogil=True)
+def _py_max(a: float, b: float) -> float:
+    """max(a, b) exactly as Python's builtin picks (the first unless the second is larger)."""
+    return b if b > a else a
+
+
+@numba.njit(cache=True, nogil=True)
+def wedge_steering_inputs(density: np.ndarray, nearest_m: np.ndarray, threshold: float,
+                          depth_m: float, human_right: float, human_left: float,
+                          radius_m: float, r0_m: float, ahead_floor: float, side_floor: float,
+                          inputs: np.ndarray, sector_bits: np.ndarray) -> tuple[int, int, float]:
+    """The 8 wedges of one step turned into the network inputs and the proximity factor.
+
+    The kernel form of `nearest_obstacle_bits_list` and `proximity_factor_list` (same
+    comparisons in the same order, bit-identical): raw bit i = density[i] > threshold; the
+    nearest-obstacle bits fill sector_bits (8,) and inputs[:8], the human bits inputs[8:10].
+    r0_m = robot radius + stop margin. Returns (raw bits mask, kept bits mask, proximity
+    factor), bit i of a mask = wedge i.
+    """
+    raw_mask = 0
+    found = False
+    closest = math.inf
+    for i in range(8):
+        if density[i] > threshold:
+            raw_mask |= 1 << i
+            if not found or nearest_m[i] < closest:
+                closest = nearest_m[i]
+                found = True
+    kept_mask = 0
+    if found:
+        finite = math.isfinite(closest)  # no distances known: keep every set wedge
+        limit = closest + depth_m
+        for i in range(8):
+            if raw_mask >> i & 1 and (not finite or nearest_m[i] <= limit):
+                kept_mask |= 1 << i
+    for i in range(8):
+        bit = 1.0 if kept_mask >> i & 1 else 0.0
+        sector_bits[i] = bit
+        inputs[i] = bit
+    inputs[8] = human_right
+    inputs[9] = human_left
+    # proximity factor: the 4 wedges ahead (2..5), then the 2 + 2 beside
+    span = _py_max(radius_m - r0_m, 1e-6)
+    ahead = nearest_m[2]
+    for i in range(3, 6):
+        ahead = _py_min(ahead, nearest_m[i])
+    side = _py_min(_py_min(nearest_m[0], nearest_m[1]), _py_min(nearest_m[6], nearest_m[7]))
+    factor = 1.0
+    if ahead < radius_m:
+        closeness = _py_min(_py_max((ahead - r0_m) / span, 0.0), 1.0)
+        factor = _py_min(factor, ahead_floor + (1.0 - ahead_floor) * closeness)
+    if side < radius_m:
+        closeness = _py_min(_py_max((side - r0_m) / span, 0.0), 1.0)
+        factor = _py_min(factor, side_floor + (1.0 - side_floor) * closeness)
+    return raw_mask, kept_mask, factor
 
 
 def path_correction(network_theta_rad: float, obstacle_inside_radius: bool,

@@ -23,11 +23,11 @@ from nav.agpm import Agpm, AgpmState
 from nav.geometry import wrap_to_pi
 from nav.methods.base import Method, MethodContext, SteeringDecision, wedges_and_free_path
 from nav.steering import (
+    NEAREST_OBSTACLE_DEPTH_M,
     free_path_speed_cap,
     human_weighting_flag,
-    nearest_obstacle_bits_list,
-    proximity_factor_list,
     speed_law_unchecked,
+    wedge_steering_inputs,
 )
 from nav.vfh import select_valley_unchecked
 
@@ -46,32 +46,37 @@ class NeuralVfh(Method):
                                       for d in params.network.output_corrections_deg)
         self._inputs = np.zeros(N_INPUTS)
         self._turn_sign = 0  # committed turn direction while blocked ahead (0: not blocked)
+        self._r0_m = params.robot.radius_m + params.steering.stop_margin_m  # proximity's r0
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         self._turn_sign = 0
 
-    def _active_goal(self, ctx: MethodContext, bits: list[int]
+    def _active_goal(self, ctx: MethodContext, raw_mask: int
                      ) -> tuple[tuple[float, float], AgpmState | None]:
+        """The goal to steer to; raw_mask: the wedges above threshold (bit i = wedge i)."""
         return ctx.goal_xy, None
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
-        # Runs every control cycle inside Navigator.step's 0.1 ms: the 8-wedge work is done on
-        # plain Python lists (cheaper than numpy calls on 8 values), with the checked steering
-        # functions' unchecked cores (ctx comes from the navigator, which validated it).
+        # Runs every control cycle inside Navigator.step: the 8-wedge work is two kernel calls
+        # (nav.vfh, nav.steering), then the checked steering functions' unchecked cores (ctx
+        # comes from the navigator, which validated it).
         params = self.params
+        steering = params.steering
         pose = ctx.pose
         heading = pose.heading_rad
         human_list = ctx.human_bits.tolist()
-        radius_m, gain = human_weighting_flag(any(human_list), params.steering)
-        density, nearest_arr, threshold, free_m = wedges_and_free_path(ctx, params, radius_m)
-        nearest_m = nearest_arr.tolist()
-        raw_bits = [1 if h > threshold else 0 for h in density.tolist()]
-        bits = nearest_obstacle_bits_list(raw_bits, nearest_m)
-        active_goal, agpm_state = self._active_goal(ctx, raw_bits)
+        radius_m, gain = human_weighting_flag(any(human_list), steering)
+        density, nearest_m, threshold, free_m = wedges_and_free_path(ctx, params, radius_m)
+        human_right, human_left = (human_list + [0.0, 0.0])[:2]
+        inputs, sector_bits = np.empty(N_INPUTS), np.empty(8)  # filled by the kernel
+        raw_mask, kept_mask, proximity = wedge_steering_inputs(
+            density, nearest_m, threshold, NEAREST_OBSTACLE_DEPTH_M, human_right, human_left,
+            radius_m, self._r0_m, steering.ahead_speed_factor, steering.side_speed_factor,
+            inputs, sector_bits)
+        active_goal, agpm_state = self._active_goal(ctx, raw_mask)
         theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
 
-        inputs = np.array(bits + human_list, dtype=float)  # (10,)
-        blocked = any(bits)
+        blocked = kept_mask != 0
         if blocked:
             hidden, outputs = self.network.forward(inputs)
             choice = int(outputs.argmax())
@@ -89,7 +94,7 @@ class NeuralVfh(Method):
         theta_steer = wrap_to_pi(float(reference) + correction)
         speed = speed_law_unchecked(ctx.spod, heading, theta_steer, params.robot,
                                     params.vfh, params.steering)
-        speed *= proximity_factor_list(nearest_m, params.robot, radius_m, params.steering)
+        speed *= proximity
         cap = free_path_speed_cap(free_m, params.steering)
         if cap > 0.0:
             self._turn_sign = 0
@@ -107,7 +112,7 @@ class NeuralVfh(Method):
         return SteeringDecision(
             theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
-            active_goal=active_goal, sector_bits=np.array(bits, dtype=float), nn_inputs=inputs,
+            active_goal=active_goal, sector_bits=sector_bits, nn_inputs=inputs,
             nn_hidden=hidden, nn_outputs=outputs, nn_choice=choice, agpm=agpm_state)
 
 
@@ -118,6 +123,9 @@ class PaperMethod(NeuralVfh):
     def __init__(self, params, network) -> None:
         super().__init__(params, network)
         self._agpm = Agpm(params.agpm)
+        # A wall ahead: every one of the wall_wedges central wedges above threshold.
+        half = params.agpm.wall_wedges // 2
+        self._wall_mask = sum(1 << i for i in range(4 - half, 4 + half))
         # Valley selection for AGPM's free direction: a valley counts as wide from twice the
         # margin, so the direction lies free_direction_margin_deg inside its border.
         margin_sectors = max(1, round(params.agpm.free_direction_margin_deg / params.vfh.sector_deg))
@@ -127,11 +135,10 @@ class PaperMethod(NeuralVfh):
         super().reset(goal_xy)
         self._agpm.reset(goal_xy)
 
-    def _active_goal(self, ctx: MethodContext, bits: list[int]
+    def _active_goal(self, ctx: MethodContext, raw_mask: int
                      ) -> tuple[tuple[float, float], AgpmState]:
         pose, goal = ctx.pose, ctx.goal_xy
-        half = self.params.agpm.wall_wedges // 2
-        wall_ahead = all(bits[4 - half:4 + half])
+        wall_ahead = raw_mask & self._wall_mask == self._wall_mask
         # The nearest free direction to the goal (classic VFH valley selection), also when no
         # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected.
         goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)

@@ -1,6 +1,6 @@
-"""The numba kernels of nav/vfh.py against the numpy code they replaced, written out here.
+"""The numba kernels of nav/vfh.py and nav/steering.py against the code they replaced, written out here.
 
-Polar density, wedge sums and valley selection must be bit-identical to the numpy forms
+Polar density, wedge sums, valley selection and the wedge steering inputs must be bit-identical to the numpy forms
 (same operations, same accumulation order). The free path differs in the last bit at most:
 numpy's 2 x 2 rotation matmul goes through BLAS, which rounds c dx + s dy with a fused
 multiply-add; the kernel rounds each product (the plain equation). The test bounds that.
@@ -14,7 +14,13 @@ import numpy as np
 import pytest
 
 from nav.geometry import TWO_PI
-from nav.params import RobotParams, VfhParams
+from nav.params import RobotParams, SteeringParams, VfhParams
+from nav.steering import (
+    NEAREST_OBSTACLE_DEPTH_M,
+    nearest_obstacle_bits_list,
+    proximity_factor_list,
+    wedge_steering_inputs,
+)
 from nav.vfh import (
     N_WEDGES,
     WEDGE_RAD,
@@ -225,3 +231,50 @@ def test_update_and_window_equals_update_then_window() -> None:
         assert window.dtype == np.uint8
     np.testing.assert_array_equal(one.grid, two.grid)
     assert one.origin_cell != (-80, -80) and one.grid.sum() > 0
+
+
+# ------------------------------------------------------------------ steering kernel
+def test_wedge_steering_inputs_match_the_list_forms() -> None:
+    robot, steering = RobotParams(), SteeringParams()
+    r0 = robot.radius_m + steering.stop_margin_m
+    rng = np.random.default_rng(9)
+    kept_some = 0
+    for trial in range(2000):
+        density = rng.uniform(0.0, 2000.0, 8) * (rng.random(8) < 0.5)
+        nearest = np.where(density > 0, rng.uniform(0.1, 1.2, 8), math.inf)
+        if trial % 50 == 0:
+            nearest[:] = math.inf  # set wedges with no distance known: all kept
+        nearest = np.round(nearest, 1)  # ties between wedges, distances exactly at the limit
+        threshold, radius = float(rng.choice([0.0, 300.0, 900.0])), float(rng.uniform(0.3, 1.3))
+        human = [float(rng.integers(0, 2)), float(rng.integers(0, 2))]
+        inputs, bits_out = np.full(10, -1.0), np.full(8, -1.0)
+        raw_mask, kept_mask, factor = wedge_steering_inputs(
+            density, nearest, threshold, NEAREST_OBSTACLE_DEPTH_M, human[0], human[1], radius,
+            r0, steering.ahead_speed_factor, steering.side_speed_factor, inputs, bits_out)
+        raw = [1 if h > threshold else 0 for h in density.tolist()]
+        kept = nearest_obstacle_bits_list(raw, nearest.tolist())
+        assert raw_mask == sum(b << i for i, b in enumerate(raw))
+        assert kept_mask == sum(b << i for i, b in enumerate(kept))
+        np.testing.assert_array_equal(bits_out, kept)
+        np.testing.assert_array_equal(inputs, kept + human)
+        assert factor == proximity_factor_list(nearest.tolist(), robot, radius, steering)
+        kept_some += 0 < sum(kept) < sum(raw)
+    assert kept_some > 50  # the nearest-obstacle rule did drop farther wedges
+
+
+def test_wedge_steering_inputs_by_hand() -> None:
+    robot, steering = RobotParams(), SteeringParams()
+    r0 = robot.radius_m + steering.stop_margin_m  # 0.22
+    density = np.array([0.0, 0.0, 600.0, 700.0, 0.0, 0.0, 900.0, 100.0])
+    nearest = np.array([math.inf, math.inf, 0.5, 0.7, math.inf, math.inf, 0.9, 0.4])
+    inputs, bits = np.empty(10), np.empty(8)
+    raw_mask, kept_mask, factor = wedge_steering_inputs(
+        density, nearest, 500.0, 0.3, 0.0, 1.0, 0.8, r0, steering.ahead_speed_factor,
+        steering.side_speed_factor, inputs, bits)
+    # above 500: wedges 2, 3, 6; 6 (0.9 m) is more than 0.3 m beyond the nearest (0.5 m)
+    assert raw_mask == 0b01001100 and kept_mask == 0b00001100
+    np.testing.assert_array_equal(inputs, [0, 0, 1, 1, 0, 0, 0, 0, 0, 1])
+    # ahead (2..5) nearest 0.5 m, beside nearest 0.4 m (wedge 7), radius 0.8, span 0.58
+    ahead = steering.ahead_speed_factor + (1 - steering.ahead_speed_factor) * (0.5 - r0) / 0.58
+    side = steering.side_speed_factor + (1 - steering.side_speed_factor) * (0.4 - r0) / 0.58
+    assert factor == pytest.approx(min(ahead, side), rel=1e-12)
