@@ -1,9 +1,10 @@
-"""The numba kernels of nav/vfh.py and nav/steering.py against the code they replaced, written out here.
+"""The numba kernels of nav/vfh.py and nav/steering.py against the code they replaced.
 
-Polar density, wedge sums, valley selection and the wedge steering inputs must be bit-identical to the numpy forms
-(same operations, same accumulation order). The free path differs in the last bit at most:
-numpy's 2 x 2 rotation matmul goes through BLAS, which rounds c dx + s dy with a fused
-multiply-add; the kernel rounds each product (the plain equation). The test bounds that.
+Polar density, wedge sums, valley selection and the wedge steering inputs must be
+bit-identical to the numpy / list forms written out here (same operations, same order). The
+free path differs in the last bit at most: numpy's 2 x 2 rotation matmul goes through BLAS,
+which rounds c dx + s dy with a fused multiply-add; the kernel rounds each product (the plain
+equation). The test bounds that.
 """
 
 from __future__ import annotations
