@@ -68,6 +68,12 @@ class Navigator:
         self._polar = PolarHistogram(params.vfh)
         self._n_sonar = len(params.robot.sonar_angles_rad)
         self._n_ir = len(params.robot.ir_angles_rad)
+        self._all_valid = ((True,) * self._n_sonar, (True,) * self._n_ir)  # a healthy frame
+        # read every step: looked up once
+        self._goal_tolerance_m = params.steering.goal_tolerance_m
+        self._approach_gain_per_s = params.steering.goal_approach_gain_per_s
+        self._min_speed_m_s = params.steering.min_speed_m_s
+        self._cutoff_margin_m = params.robot.radius_m if params.vfh.ignore_beyond_goal else None
         self._goal: tuple[float, float] = (0.0, 0.0)
         self._last_time_s: float | None = None
         self.reset(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0))
@@ -106,9 +112,18 @@ class Navigator:
         if not (isinstance(frame.time_s, (int, float)) and math.isfinite(frame.time_s)):
             raise NavigatorError(f"frame.time_s: must be a finite number, got {frame.time_s!r}")
         invalid: list[str] = []
-        sonar, sonar_ok = _clean_ranges(frame.sonar_range_m, frame.sonar_valid, self._n_sonar,
-                                        "sonar", invalid)
-        ir, ir_ok = _clean_ranges(frame.ir_range_m, frame.ir_valid, self._n_ir, "ir", invalid)
+        ranges = _healthy_ranges(frame, self._all_valid, self._n_sonar + self._n_ir)
+        if ranges is not None:
+            valid_ranges = ranges
+        else:
+            sonar, sonar_ok = _clean_ranges(frame.sonar_range_m, frame.sonar_valid,
+                                            self._n_sonar, "sonar", invalid)
+            ir, ir_ok = _clean_ranges(frame.ir_range_m, frame.ir_valid, self._n_ir, "ir",
+                                      invalid)
+            ranges = sonar + ir
+            oks = sonar_ok + ir_ok
+            valid_ranges = [r for r, ok in zip(ranges, oks, strict=True) if ok]
+            ranges = [r if ok else math.nan for r, ok in zip(ranges, oks, strict=True)]
         compass = frame.compass_heading_rad
         if compass is not None and not (isinstance(compass, (int, float))
                                         and math.isfinite(compass)):
@@ -128,23 +143,18 @@ class Navigator:
         if not (math.isfinite(x_m + y_m + heading_rad) and abs(x_m) + abs(y_m) < MAX_WORLD_M):
             raise VfhInputError(f"pose: x_m, y_m and heading_rad must be finite (|x|, |y| < "
                                 f"{MAX_WORLD_M:.0e} m), got {pose!r}")
-        ranges = sonar + ir
-        oks = sonar_ok + ir_ok
-        if all(oks):
-            valid_ranges = ranges
-        else:
-            valid_ranges = [r for r, ok in zip(ranges, oks, strict=True) if ok]
-            ranges = [r if ok else math.nan for r, ok in zip(ranges, oks, strict=True)]
         window, window_origin = self._grid.update_and_window(float(x_m), float(y_m),
                                                              float(heading_rad), ranges)
         goal_distance_m = math.hypot(self._goal[0] - x_m, self._goal[1] - y_m)
-        goal_reached = goal_distance_m <= self.params.steering.goal_tolerance_m
-        cutoff_m = (goal_distance_m + self.params.robot.radius_m
-                    if self.params.vfh.ignore_beyond_goal else None)
+        goal_reached = goal_distance_m <= self._goal_tolerance_m
+        cutoff_m = (goal_distance_m + self._cutoff_margin_m
+                    if self._cutoff_margin_m is not None else None)
         pod = self._polar.pod_flat(window.ravel(), cutoff_m)
         spod = self._polar.smooth_unchecked(pod)
         binary = spod > self._polar.threshold
-        human_bits = np.array([1.0 if flag else 0.0 for flag in frame.pir_detected[:2]])
+        pir = frame.pir_detected
+        human_bits = (np.zeros(2) if type(pir) is tuple and pir == (False, False)
+                      else np.array([1.0 if flag else 0.0 for flag in pir[:2]]))
         ctx = MethodContext(pose=pose, goal_xy=self._goal, window=window, pod=pod, spod=spod,
                             binary=binary, human_bits=human_bits, polar=self._polar, dt_s=dt_s,
                             time_s=float(frame.time_s))
@@ -154,13 +164,17 @@ class Navigator:
         else:
             # Slow down on the final approach so the robot stops on the goal, not past it.
             speed = min(decision.speed_m_s,
-                        max(self.params.steering.goal_approach_gain_per_s * goal_distance_m,
-                            self.params.steering.min_speed_m_s))
+                        max(self._approach_gain_per_s * goal_distance_m, self._min_speed_m_s))
             # unchecked: the pose was checked above and the method's outputs derive from it
             command = motion_command_unchecked(heading_rad, decision.theta_steer_rad, speed,
                                                self.params.robot, self.params.steering)
 
         agpm = decision.agpm
+        if agpm is None:
+            agpm_mode, virtual_goal, trap_point, trap_count, accum_rad = "goal", None, None, 0, 0.0
+        else:
+            agpm_mode, virtual_goal, trap_point = agpm.mode, agpm.virtual_goal, agpm.trap_point
+            trap_count, accum_rad = agpm.trap_count, agpm.direction_error_accum_rad
         telemetry = NavTelemetry(
             time_s=float(frame.time_s), method=self.method_name, fusion=self.fusion,
             # the estimate's covariance is a fresh array (Localizer.step builds it): no copy
@@ -178,15 +192,31 @@ class Navigator:
             theta_steer_rad=decision.theta_steer_rad,
             collision_radius_m=decision.collision_radius_m,
             nearest_obstacle_m=min(valid_ranges, default=math.inf),
-            agpm_mode=agpm.mode if agpm is not None else "goal", goal=self._goal,
-            active_goal=decision.active_goal,
-            virtual_goal=agpm.virtual_goal if agpm is not None else None,
-            trap_point=agpm.trap_point if agpm is not None else None,
-            trap_count=agpm.trap_count if agpm is not None else 0,
-            direction_error_accum_rad=agpm.direction_error_accum_rad if agpm is not None else 0.0,
+            agpm_mode=agpm_mode, goal=self._goal, active_goal=decision.active_goal,
+            virtual_goal=virtual_goal, trap_point=trap_point, trap_count=trap_count,
+            direction_error_accum_rad=accum_rad,
             command=command, goal_reached=goal_reached, invalid_readings=tuple(invalid),
         )
         return command, telemetry
+
+
+def _healthy_ranges(frame: SensorFrame, all_valid: tuple[tuple[bool, ...], tuple[bool, ...]],
+                    count: int) -> tuple[float, ...] | None:
+    """Sonar then IR ranges when every reading is usable (every cycle of a healthy robot):
+    tuples of floats, none NaN or negative, every flag True; None otherwise (then
+    `_clean_ranges` sorts out each reading)."""
+    sonar, ir = frame.sonar_range_m, frame.ir_range_m
+    if not (type(sonar) is tuple and type(ir) is tuple and type(frame.sonar_valid) is tuple
+            and type(frame.ir_valid) is tuple and frame.sonar_valid == all_valid[0]
+            and frame.ir_valid == all_valid[1]):
+        return None
+    ranges = sonar + ir
+    if len(ranges) != count or len(sonar) != len(all_valid[0]) or set(map(type, ranges)) != {float}:
+        return None
+    # NaN anywhere makes the sum NaN (min() skips a NaN not first)
+    if not min(ranges) >= 0.0 or sum(ranges) != sum(ranges):
+        return None
+    return ranges
 
 
 def _clean_ranges(values: object, valid: object, count: int, name: str,
