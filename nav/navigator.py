@@ -143,13 +143,12 @@ class Navigator:
         if not (math.isfinite(x_m + y_m + heading_rad) and abs(x_m) + abs(y_m) < MAX_WORLD_M):
             raise VfhInputError(f"pose: x_m, y_m and heading_rad must be finite (|x|, |y| < "
                                 f"{MAX_WORLD_M:.0e} m), got {pose!r}")
-        window, window_origin = self._grid.update_and_window(float(x_m), float(y_m),
-                                                             float(heading_rad), ranges)
         goal_distance_m = math.hypot(self._goal[0] - x_m, self._goal[1] - y_m)
         goal_reached = goal_distance_m <= self._goal_tolerance_m
         cutoff_m = (goal_distance_m + self._cutoff_margin_m
                     if self._cutoff_margin_m is not None else None)
-        pod = self._polar.pod_flat(window.ravel(), cutoff_m)
+        window, window_origin, pod = self._grid.update_window_density(
+            float(x_m), float(y_m), float(heading_rad), ranges, self._polar, cutoff_m)
         spod = self._polar.smooth_unchecked(pod)
         binary = spod > self._polar.threshold
         pir = frame.pir_detected

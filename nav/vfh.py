@@ -136,6 +136,42 @@ def _polar_density(window_flat: np.ndarray, sector_flat: np.ndarray, weight_flat
 
 
 @numba.njit(cache=True, nogil=True)
+def _window_density(grid: np.ndarray, row0: int, col0: int, ws: int, sector_flat: np.ndarray,
+                    weight_flat: np.ndarray, d_flat: np.ndarray, max_distance_m: float,
+                    n_sectors: int) -> tuple[np.ndarray, np.ndarray]:
+    """The active window grid[row0:row0 + ws, col0:col0 + ws] as a fresh (ws, ws) uint8 array
+    and its polar density (`_polar_density`, same order: bit-identical), in one pass."""
+    window = np.empty((ws, ws), dtype=np.uint8)
+    pod = np.zeros(n_sectors)
+    for r in range(ws):
+        for c in range(ws):
+            v = grid[row0 + r, col0 + c]
+            window[r, c] = v
+            i = r * ws + c
+            if v != 0 and d_flat[i] <= max_distance_m:
+                pod[sector_flat[i]] += float(v) * float(v) * weight_flat[i]
+    return window, pod
+
+
+@numba.njit(cache=True, nogil=True)
+def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray,
+                         start_x: float, start_y: float, offset_cells: float, inv_cell: float,
+                         cell_m: float, max_range_m: np.ndarray, increment: np.ndarray,
+                         neg_decrement: np.ndarray, ray_lengths: np.ndarray, n: int, bias: int,
+                         rays_inside: bool, certainty_max: int, idx_buf: np.ndarray,
+                         grid: np.ndarray, row0: int, col0: int, ws: int,
+                         sector_flat: np.ndarray, weight_flat: np.ndarray, d_flat: np.ndarray,
+                         max_distance_m: float, n_sectors: int) -> tuple[np.ndarray, np.ndarray]:
+    """`_himm_update` then `_window_density` in one dispatch (the navigator's step); grid is
+    the (n, n) view of `biased` the window is cut from."""
+    _himm_update(biased, ranges_m, dirs, start_x, start_y, offset_cells, inv_cell, cell_m,
+                 max_range_m, increment, neg_decrement, ray_lengths, n, bias, rays_inside,
+                 certainty_max, idx_buf)
+    return _window_density(grid, row0, col0, ws, sector_flat, weight_flat, d_flat,
+                           max_distance_m, n_sectors)
+
+
+@numba.njit(cache=True, nogil=True)
 def _wedge_sums(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
                 by_d_table: np.ndarray, shift_rad: float, density: np.ndarray,
                 nearest_m: np.ndarray) -> None:
@@ -404,6 +440,30 @@ class HistogramGrid:
         self._himm(x_m, y_m, heading_rad, ranges_m)
         return self._window_at(ix, iy)
 
+    def update_window_density(self, x_m: float, y_m: float, heading_rad: float,
+                              ranges_m: list[float], polar: PolarHistogram,
+                              max_distance_m: float | None
+                              ) -> tuple[np.ndarray, tuple[float, float], np.ndarray]:
+        """`update_and_window`, and `polar.pod_flat(window, max_distance_m)` of that window, in
+        one kernel call: (window, window origin, pod). polar must be built for this grid's
+        window size (the navigator's own)."""
+        ix, iy = self._ensure_inner(x_m, y_m)
+        inv_cell = self._inv_cell
+        bias = self._bias_start
+        h = self._half_window
+        # numpy's cos (not the kernel's libm) so the axes keep their established values
+        dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf)  # (2, 16)
+        window, pod = _himm_window_density(
+            self._biased, np.array(ranges_m, dtype=np.float64), dirs,
+            x_m * inv_cell + bias - float(self._ox), y_m * inv_cell + bias - float(self._oy),
+            self._offset_cells, inv_cell, self.cell_m, self._max_range_m, self._increment,
+            self._neg_decrement, self._ray_lengths, self.n_cells, self._bias_int,
+            self._rays_inside, self.vfh.certainty_max, self._idx_buf,
+            self._grid, iy - self._oy - h, ix - self._ox - h, 2 * h + 1,
+            polar._sector_flat, polar._weight_flat, polar._d_flat,
+            polar.cutoff_m(max_distance_m), polar.n_sectors)
+        return window, ((ix - h) * self.cell_m, (iy - h) * self.cell_m), pod
+
     def _himm(self, x_m: float, y_m: float, heading_rad: float, ranges_m: list[float]) -> None:
         """The HIMM kernel on the grid as it is (no scroll: the caller ensured the margin)."""
         inv_cell = self._inv_cell
@@ -557,10 +617,16 @@ class PolarHistogram:
     def pod_flat(self, window_flat: np.ndarray, max_distance_m: float | None = None
                  ) -> np.ndarray:
         """`pod` on the raveled (ws * ws,) window, without the shape check."""
-        cutoff_m = (float(max_distance_m) if max_distance_m is not None
-                    and max_distance_m < self._d_flat_max else math.inf)
         return _polar_density(self._certainties(window_flat), self._sector_flat,
-                              self._weight_flat, self._d_flat, cutoff_m, self.n_sectors)
+                              self._weight_flat, self._d_flat, self.cutoff_m(max_distance_m),
+                              self.n_sectors)
+
+    def cutoff_m(self, max_distance_m: float | None) -> float:
+        """The kernels' distance cut-off for pod's max_distance_m: inf for none (or beyond
+        every cell of the window)."""
+        if max_distance_m is not None and max_distance_m < self._d_flat_max:
+            return float(max_distance_m)
+        return math.inf
 
     def smooth(self, pod: np.ndarray) -> np.ndarray:
         """Smoothed POD of (2.24), circular over the sectors.
