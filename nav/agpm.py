@@ -45,7 +45,7 @@ import numpy as np
 
 from nav.geometry import wrap_to_pi
 from nav.params import AgpmParams
-from nav.types import AGPM_AVOID, AGPM_ESCAPE, AGPM_GOAL, Pose2D
+from nav.types import AGPM_AVOID, AGPM_ESCAPE, AGPM_GOAL, Pose2D, frozen_from_fields
 
 EVENT_ENTER_AVOID = "enter avoid-trap"
 EVENT_LEAVE_AVOID = "leave avoid-trap"
@@ -138,8 +138,15 @@ class Agpm:
         if free_direction_rad is not None and not math.isfinite(free_direction_rad):
             raise AgpmInputError(f"free_direction_rad: must be finite or None, "
                                  f"got {free_direction_rad!r}")
+        return self.update_unchecked(x, y, heading, _point("goal_xy", goal_xy),
+                                     wall_ahead, free_direction_rad, time_s)
+
+    def update_unchecked(self, x: float, y: float, heading: float, goal: tuple[float, float],
+                         wall_ahead: bool, free_direction_rad: float | None,
+                         time_s: float | None = None) -> AgpmState:
+        """`update` for floats x, y [m], a finite heading [rad], a finite (x_m, y_m) float
+        goal and free_direction_rad finite or None, without checks (the navigator's path)."""
         events: list[str] = []
-        goal = _point("goal_xy", goal_xy)
         if goal != self._goal:
             self.reset(goal)
             events.append(EVENT_NEW_GOAL)
@@ -213,8 +220,8 @@ class Agpm:
             events.append(EVENT_TRAP)
 
         active = self._virtual if self._mode != AGPM_GOAL and self._virtual is not None else goal
-        self._state = AgpmState(
-            mode=self._mode, goal=goal, active_goal=active, virtual_goal=self._virtual,
+        self._state = frozen_from_fields(
+            AgpmState, mode=self._mode, goal=goal, active_goal=active, virtual_goal=self._virtual,
             trap_point=self._trap, trap_count=self._trap_count, escape_count=self._escape_count,
             direction_error_accum_rad=self._accum_rad,
             theta_target_rad=math.atan2(active[1] - y, active[0] - x), events=tuple(events))

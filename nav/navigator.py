@@ -25,7 +25,7 @@ from nav.methods import MethodContext, create_method
 from nav.neural import SteeringNetwork, load_network
 from nav.params import NavParams
 from nav.steering import motion_command_unchecked
-from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame
+from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame, frozen_from_fields
 from nav.vfh import MAX_WORLD_M, HistogramGrid, PolarHistogram, VfhInputError
 
 DEFAULT_DT_S = 0.1  # assumed control period for the first frame after a reset
@@ -154,9 +154,9 @@ class Navigator:
         pir = frame.pir_detected
         human_bits = (np.zeros(2) if type(pir) is tuple and pir == (False, False)
                       else np.array([1.0 if flag else 0.0 for flag in pir[:2]]))
-        ctx = MethodContext(pose=pose, goal_xy=self._goal, window=window, pod=pod, spod=spod,
-                            binary=binary, human_bits=human_bits, polar=self._polar, dt_s=dt_s,
-                            time_s=float(frame.time_s))
+        ctx = frozen_from_fields(MethodContext, pose=pose, goal_xy=self._goal, window=window,
+                                 pod=pod, spod=spod, binary=binary, human_bits=human_bits,
+                                 polar=self._polar, dt_s=dt_s, time_s=float(frame.time_s))
         decision = self._method.decide(ctx)
         if goal_reached:
             command = MotionCommand.halt()

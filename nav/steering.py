@@ -23,7 +23,7 @@ import numpy as np
 
 from nav.geometry import TWO_PI, wrap_to_pi
 from nav.params import RobotParams, SteeringParams, VfhParams
-from nav.types import MotionCommand
+from nav.types import MotionCommand, frozen_from_fields
 
 # Sectors of the world polar histogram whose centre lies within this angle of the heading are
 # "ahead" for the speed law: the two central 22.5-deg wedges of paper 3.1.
@@ -306,4 +306,5 @@ def motion_command_unchecked(heading_rad: float, theta_steer_rad: float, speed_m
     if peak > robot.max_speed_m_s:
         scale = robot.max_speed_m_s / peak
         left, right, v, omega = left * scale, right * scale, v * scale, omega * scale
-    return MotionCommand(left, right, v, omega)  # (left_m_s, right_m_s, v_m_s, omega_rad_s)
+    return frozen_from_fields(MotionCommand, left_m_s=left, right_m_s=right, v_m_s=v,
+                              omega_rad_s=omega, stop=False)

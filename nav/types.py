@@ -20,10 +20,27 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 
 NO_ECHO = math.inf  # range value meaning "nothing within the sensor's maximum range"
+
+_T = TypeVar("_T")
+
+
+def frozen_from_fields(cls: type[_T], /, **values: object) -> _T:
+    """An instance of the frozen dataclass `cls` (no __post_init__, no slots) from keyword
+    values for EVERY field, defaults included, without running its __init__.
+
+    For the objects built every control cycle: a frozen __init__ sets each field through
+    object.__setattr__ (~0.1 us a field); this fills the instance dict at once. The instance
+    is the same (equal, frozen, same repr); tests/nav/test_unchecked.py checks each call site
+    passes exactly the class's fields.
+    """
+    obj = object.__new__(cls)
+    obj.__dict__.update(values)
+    return obj
 
 
 @dataclass(frozen=True)

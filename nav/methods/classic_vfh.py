@@ -13,6 +13,7 @@ import numpy as np
 
 from nav.methods.base import Method, MethodContext, SteeringDecision, wedges_and_free_path
 from nav.steering import free_path_speed_cap, proximity_factor_list, speed_law_unchecked
+from nav.types import frozen_from_fields
 from nav.vfh import select_valley_unchecked
 
 ZERO_BITS = np.zeros(8, dtype=np.int8)
@@ -44,12 +45,12 @@ class ClassicVfh(Method):
         speed *= proximity_factor_list(nearest_m.tolist(), self.params.robot, radius_m,
                                        self.params.steering)
         speed = min(speed, free_path_speed_cap(free_m, self.params.steering))
-        return SteeringDecision(
-            theta_target_rad=theta_target, correction_rad=correction,
+        return frozen_from_fields(
+            SteeringDecision, theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed,
             collision_radius_m=self.params.steering.collision_radius_m, active_goal=goal,
             sector_bits=ZERO_BITS, nn_inputs=np.zeros(10), nn_hidden=np.zeros(5),
-            nn_outputs=np.zeros(8), nn_choice=-1)
+            nn_outputs=np.zeros(8), nn_choice=-1, agpm=None)
 
 
 METHODS = (ClassicVfh,)

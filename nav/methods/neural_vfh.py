@@ -29,6 +29,7 @@ from nav.steering import (
     speed_law_unchecked,
     wedge_steering_inputs,
 )
+from nav.types import frozen_from_fields
 from nav.vfh import select_valley_unchecked
 
 N_INPUTS, N_HIDDEN, N_OUTPUTS = 10, 5, 8
@@ -109,8 +110,8 @@ class NeuralVfh(Method):
             correction = self._turn_sign * BLOCKED_TURN_RAD
             theta_steer = wrap_to_pi(float(heading) + correction)
             speed = 0.0
-        return SteeringDecision(
-            theta_target_rad=theta_target, correction_rad=correction,
+        return frozen_from_fields(
+            SteeringDecision, theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
             active_goal=active_goal, sector_bits=sector_bits, nn_inputs=inputs,
             nn_hidden=hidden, nn_outputs=outputs, nn_choice=choice, agpm=agpm_state)
@@ -146,7 +147,9 @@ class PaperMethod(NeuralVfh):
                                          self._free_direction_vfh.valley_wide_sectors)
         free_direction = (None if sector is None else
                           math.remainder(ctx.polar.sector_centre_rad(sector), 2.0 * math.pi))
-        state = self._agpm.update(pose, goal, wall_ahead, free_direction, ctx.time_s)
+        # unchecked: the navigator checked the pose, and its goal is a pair of finite floats
+        state = self._agpm.update_unchecked(float(pose.x_m), float(pose.y_m), pose.heading_rad,
+                                            goal, wall_ahead, free_direction, ctx.time_s)
         return state.active_goal, state
 
 

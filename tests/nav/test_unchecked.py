@@ -1,0 +1,104 @@
+"""The navigator's unchecked fast paths against their checked forms.
+
+- `frozen_from_fields` builds the per-step frozen dataclasses (MethodContext, SteeringDecision,
+  AgpmState, MotionCommand) without their __init__: each call site must pass exactly the
+  class's fields, and the result must equal (and be as frozen as) the normal construction.
+- `Agpm.update_unchecked` is `Agpm.update` without the input checks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from nav.agpm import Agpm, AgpmState
+from nav.methods import MethodContext, SteeringDecision
+from nav.navigator import Navigator
+from nav.params import AgpmParams, NavParams
+from nav.types import MotionCommand, Pose2D, SensorFrame, frozen_from_fields
+
+
+def field_names(cls) -> set[str]:
+    return {f.name for f in dataclasses.fields(cls)}
+
+
+def assert_like_constructed(obj, cls) -> None:
+    """obj has exactly cls's fields, equals cls(**fields) and refuses assignment."""
+    assert type(obj) is cls
+    assert set(vars(obj)) == field_names(cls)
+    rebuilt = cls(**vars(obj))
+    for name in field_names(cls):
+        a, b = getattr(obj, name), getattr(rebuilt, name)
+        assert a is b, name
+    assert repr(obj) == repr(rebuilt)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        setattr(obj, next(iter(field_names(cls))), None)
+
+
+def test_frozen_from_fields_by_hand() -> None:
+    command = frozen_from_fields(MotionCommand, left_m_s=0.1, right_m_s=0.2, v_m_s=0.15,
+                                 omega_rad_s=0.5, stop=False)
+    assert command == MotionCommand(0.1, 0.2, 0.15, 0.5)
+    assert hash(command) == hash(MotionCommand(0.1, 0.2, 0.15, 0.5))
+    assert_like_constructed(command, MotionCommand)
+    missing = frozen_from_fields(MotionCommand, left_m_s=0.1, right_m_s=0.2, v_m_s=0.15,
+                                 omega_rad_s=0.5)  # "stop" left out: the check must see it
+    assert set(vars(missing)) != field_names(MotionCommand)
+
+
+@pytest.mark.parametrize("method", ["paper", "vfh-nn", "vfh"])
+def test_every_per_step_object_has_exactly_its_fields(method: str) -> None:
+    nav = Navigator(NavParams(), method=method, fusion="odometry")
+    nav.reset(Pose2D(0.0, 0.0, 0.0), (5.0, 0.0))
+    seen: list[tuple[MethodContext, SteeringDecision]] = []
+    decide = nav._method.decide
+
+    def recording_decide(ctx: MethodContext) -> SteeringDecision:
+        decision = decide(ctx)
+        seen.append((ctx, decision))
+        return decision
+
+    nav._method.decide = recording_decide
+    wall = (0.6, 0.5, 0.4, 0.35, 0.35, 0.4, 0.5, 0.6)  # an obstacle ahead: the network answers
+    for k in range(30):
+        sonar = wall if k >= 10 else (math.inf,) * 8
+        frame = SensorFrame(time_s=0.1 * k, ticks_left=30 * k, ticks_right=30 * k,
+                            sonar_range_m=sonar, ir_range_m=(math.inf,) * 8)
+        command, _ = nav.step(frame)
+        assert_like_constructed(command, MotionCommand)
+    for ctx, decision in seen:
+        assert_like_constructed(ctx, MethodContext)
+        assert_like_constructed(decision, SteeringDecision)
+        if decision.agpm is not None:
+            assert_like_constructed(decision.agpm, AgpmState)
+    assert any(decision.nn_choice >= 0 for _, decision in seen) or method == "vfh"
+    assert (method == "paper") == all(decision.agpm is not None for _, decision in seen)
+
+
+def test_agpm_update_unchecked_equals_update() -> None:
+    rng = np.random.default_rng(2)
+    params = AgpmParams()
+    checked, fast = Agpm(params), Agpm(params)
+    goal = (3.0, 1.0)
+    for agpm in (checked, fast):
+        agpm.reset(goal)
+    x = y = heading = 0.0
+    events = set()
+    for k in range(600):
+        # wander and circle near the start so that avoid, trap and escape all happen
+        heading = heading + float(rng.uniform(-0.2, 0.6))
+        x += 0.05 * math.cos(heading)
+        y += 0.05 * math.sin(heading)
+        heading = math.remainder(heading, 2 * math.pi)
+        wall = bool(rng.random() < 0.6)
+        free = None if rng.random() < 0.1 else float(rng.uniform(-math.pi, math.pi))
+        if k == 400:
+            goal = (-2.0, 2.0)  # a new goal resets both
+        want = checked.update(Pose2D(x, y, heading), goal, wall, free, 0.1 * k)
+        got = fast.update_unchecked(x, y, heading, goal, wall, free, 0.1 * k)
+        assert got == want
+        events.update(want.events)
+    assert {"enter avoid-trap", "trap detected", "new goal"} <= events
