@@ -198,8 +198,10 @@ def density_ahead_unchecked(spod: Sequence[float], heading_rad: float,
         return 0.0
     if last - first + 1 >= n:
         return float(max(spod))
-    if 0 <= first and last < n:
-        return float(max(spod[first:last + 1]))  # no wrap-around: one slice
+    if 0 <= first and last < n:  # no wrap-around: one slice
+        ahead = spod[first:last + 1]
+        # (max over a few Python floats: half the cost of max over numpy scalars)
+        return float(max(ahead.tolist() if isinstance(ahead, np.ndarray) else ahead))
     return float(max(spod[k % n] for k in range(first, last + 1)))
 
 

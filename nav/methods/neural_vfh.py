@@ -21,7 +21,7 @@ import numpy as np
 
 from nav.agpm import Agpm, AgpmState
 from nav.geometry import wrap_to_pi
-from nav.methods.base import Method, MethodContext, SteeringDecision, wedges_and_free_path
+from nav.methods.base import Method, MethodContext, SteeringDecision, free_path_half_width_m
 from nav.steering import (
     NEAREST_OBSTACLE_DEPTH_M,
     free_path_speed_cap,
@@ -47,7 +47,13 @@ class NeuralVfh(Method):
                                       for d in params.network.output_corrections_deg)
         self._inputs = np.zeros(N_INPUTS)
         self._turn_sign = 0  # committed turn direction while blocked ahead (0: not blocked)
-        self._r0_m = params.robot.radius_m + params.steering.stop_margin_m  # proximity's r0
+        steering = params.steering
+        # read every step: looked up once
+        self._r0_m = params.robot.radius_m + steering.stop_margin_m  # proximity's r0
+        self._floors = (steering.ahead_speed_factor, steering.side_speed_factor)
+        self._half_width_m = free_path_half_width_m(params)
+        self._min_certainty = params.vfh.wedge_min_certainty
+        self._turn_from_heading = steering.correction_reference == "heading"
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         self._turn_sign = 0
@@ -67,13 +73,15 @@ class NeuralVfh(Method):
         heading = pose.heading_rad
         human_list = ctx.human_bits.tolist()
         radius_m, gain = human_weighting_flag(any(human_list), steering)
-        density, nearest_m, threshold, free_m = wedges_and_free_path(ctx, params, radius_m)
+        # the unchecked forms: the navigator built ctx.window with the right shape
+        density, nearest_m, threshold, free_m = ctx.polar.wedges_and_free_path(
+            ctx.window.ravel(), heading, radius_m, self._half_width_m, self._min_certainty)
         human_right, human_left = (human_list + [0.0, 0.0])[:2]
         inputs, sector_bits = np.empty(N_INPUTS), np.empty(8)  # filled by the kernel
+        ahead_floor, side_floor = self._floors
         raw_mask, kept_mask, proximity = wedge_steering_inputs(
             density, nearest_m, threshold, NEAREST_OBSTACLE_DEPTH_M, human_right, human_left,
-            radius_m, self._r0_m, steering.ahead_speed_factor, steering.side_speed_factor,
-            inputs, sector_bits)
+            radius_m, self._r0_m, ahead_floor, side_floor, inputs, sector_bits)
         active_goal, agpm_state = self._active_goal(ctx, raw_mask)
         theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
 
@@ -90,13 +98,13 @@ class NeuralVfh(Method):
         # (3.1) theta_steer = theta_Tar + theta. The sector bits, and so theta, are robot-relative:
         # with correction_reference "heading" theta is a turn from the current heading (which is
         # theta_Tar at first contact); "target" applies it to theta_Tar throughout.
-        reference = (heading if correction != 0.0
-                     and params.steering.correction_reference == "heading" else theta_target)
+        reference = (heading if correction != 0.0 and self._turn_from_heading
+                     else theta_target)
         theta_steer = wrap_to_pi(float(reference) + correction)
         speed = speed_law_unchecked(ctx.spod, heading, theta_steer, params.robot,
-                                    params.vfh, params.steering)
+                                    params.vfh, steering)
         speed *= proximity
-        cap = free_path_speed_cap(free_m, params.steering)
+        cap = free_path_speed_cap(free_m, steering)
         if cap > 0.0:
             self._turn_sign = 0
             speed = min(speed, cap)
