@@ -74,6 +74,8 @@ class Navigator:
         self._approach_gain_per_s = params.steering.goal_approach_gain_per_s
         self._min_speed_m_s = params.steering.min_speed_m_s
         self._cutoff_margin_m = params.robot.radius_m if params.vfh.ignore_beyond_goal else None
+        self._cell_m = params.vfh.cell_m
+        self._threshold = params.vfh.threshold
         self._goal: tuple[float, float] = (0.0, 0.0)
         self._last_time_s: float | None = None
         self.reset(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0))
@@ -168,35 +170,54 @@ class Navigator:
             command = motion_command_unchecked(heading_rad, decision.theta_steer_rad, speed,
                                                self.params.robot, self.params.steering)
 
+        # Built field by field, which is what NavTelemetry.__init__ does, without its matching
+        # of 38 keyword arguments (~2 us a step); tests/nav/test_unchecked.py checks that every
+        # field is set and the result equals the keyword construction.
+        tel = object.__new__(NavTelemetry)
+        tel.time_s = float(frame.time_s)
+        tel.method = self.method_name
+        tel.fusion = self.fusion
+        tel.pose = pose
+        # the estimate's covariance is a fresh array (Localizer.step builds it): no copy
+        tel.pose_covariance = estimate.covariance
+        tel.dead_reckoning_pose = estimate.dead_reckoning_pose
+        tel.gps_fix = estimate.gps_fix
+        tel.gps_residual_m = estimate.gps_residual_m
+        tel.gps_status = estimate.gps_status
+        tel.compass_used = estimate.compass_used
+        tel.grid_window = window
+        tel.grid_window_origin_m = window_origin
+        tel.grid_cell_m = self._cell_m
+        tel.pod = pod
+        tel.spod = spod
+        tel.pod_threshold = self._threshold
+        tel.pod_binary = binary
+        tel.sector_bits = decision.sector_bits
+        tel.human_bits = human_bits
+        tel.nn_inputs = decision.nn_inputs
+        tel.nn_hidden = decision.nn_hidden
+        tel.nn_outputs = decision.nn_outputs
+        tel.nn_choice = decision.nn_choice
+        tel.correction_rad = decision.correction_rad
+        tel.theta_target_rad = decision.theta_target_rad
+        tel.theta_steer_rad = decision.theta_steer_rad
+        tel.collision_radius_m = decision.collision_radius_m
+        tel.nearest_obstacle_m = min(valid_ranges, default=math.inf)
         agpm = decision.agpm
         if agpm is None:
-            agpm_mode, virtual_goal, trap_point, trap_count, accum_rad = "goal", None, None, 0, 0.0
+            tel.agpm_mode, tel.virtual_goal, tel.trap_point = "goal", None, None
+            tel.trap_count, tel.direction_error_accum_rad = 0, 0.0
         else:
-            agpm_mode, virtual_goal, trap_point = agpm.mode, agpm.virtual_goal, agpm.trap_point
-            trap_count, accum_rad = agpm.trap_count, agpm.direction_error_accum_rad
-        telemetry = NavTelemetry(
-            time_s=float(frame.time_s), method=self.method_name, fusion=self.fusion,
-            # the estimate's covariance is a fresh array (Localizer.step builds it): no copy
-            pose=pose, pose_covariance=estimate.covariance,
-            dead_reckoning_pose=estimate.dead_reckoning_pose, gps_fix=estimate.gps_fix,
-            gps_residual_m=estimate.gps_residual_m, gps_status=estimate.gps_status,
-            compass_used=estimate.compass_used,
-            grid_window=window, grid_window_origin_m=window_origin,
-            grid_cell_m=self.params.vfh.cell_m, pod=pod, spod=spod,
-            pod_threshold=self.params.vfh.threshold, pod_binary=binary,
-            sector_bits=decision.sector_bits, human_bits=human_bits,
-            nn_inputs=decision.nn_inputs, nn_hidden=decision.nn_hidden,
-            nn_outputs=decision.nn_outputs, nn_choice=decision.nn_choice,
-            correction_rad=decision.correction_rad, theta_target_rad=decision.theta_target_rad,
-            theta_steer_rad=decision.theta_steer_rad,
-            collision_radius_m=decision.collision_radius_m,
-            nearest_obstacle_m=min(valid_ranges, default=math.inf),
-            agpm_mode=agpm_mode, goal=self._goal, active_goal=decision.active_goal,
-            virtual_goal=virtual_goal, trap_point=trap_point, trap_count=trap_count,
-            direction_error_accum_rad=accum_rad,
-            command=command, goal_reached=goal_reached, invalid_readings=tuple(invalid),
-        )
-        return command, telemetry
+            tel.agpm_mode, tel.virtual_goal, tel.trap_point = (agpm.mode, agpm.virtual_goal,
+                                                               agpm.trap_point)
+            tel.trap_count = agpm.trap_count
+            tel.direction_error_accum_rad = agpm.direction_error_accum_rad
+        tel.goal = self._goal
+        tel.active_goal = decision.active_goal
+        tel.command = command
+        tel.goal_reached = goal_reached
+        tel.invalid_readings = tuple(invalid)
+        return command, tel
 
 
 def _healthy_ranges(frame: SensorFrame, all_valid: tuple[tuple[bool, ...], tuple[bool, ...]],

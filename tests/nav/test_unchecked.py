@@ -3,6 +3,7 @@
 - `frozen_from_fields` builds the per-step frozen dataclasses (MethodContext, SteeringDecision,
   AgpmState, MotionCommand) without their __init__: each call site must pass exactly the
   class's fields, and the result must equal (and be as frozen as) the normal construction.
+  Navigator.step sets the NavTelemetry fields one by one: all of them, none else.
 - `Agpm.update_unchecked` is `Agpm.update` without the input checks.
 """
 
@@ -18,15 +19,15 @@ from nav.agpm import Agpm, AgpmState
 from nav.methods import MethodContext, SteeringDecision
 from nav.navigator import Navigator
 from nav.params import AgpmParams, NavParams
-from nav.types import MotionCommand, Pose2D, SensorFrame, frozen_from_fields
+from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame, frozen_from_fields
 
 
 def field_names(cls) -> set[str]:
     return {f.name for f in dataclasses.fields(cls)}
 
 
-def assert_like_constructed(obj, cls) -> None:
-    """obj has exactly cls's fields, equals cls(**fields) and refuses assignment."""
+def assert_like_constructed(obj, cls, frozen: bool = True) -> None:
+    """obj has exactly cls's fields, equals cls(**fields) and (frozen) refuses assignment."""
     assert type(obj) is cls
     assert set(vars(obj)) == field_names(cls)
     rebuilt = cls(**vars(obj))
@@ -34,6 +35,8 @@ def assert_like_constructed(obj, cls) -> None:
         a, b = getattr(obj, name), getattr(rebuilt, name)
         assert a is b, name
     assert repr(obj) == repr(rebuilt)
+    if not frozen:
+        return
     with pytest.raises(dataclasses.FrozenInstanceError):
         setattr(obj, next(iter(field_names(cls))), None)
 
@@ -67,8 +70,9 @@ def test_every_per_step_object_has_exactly_its_fields(method: str) -> None:
         sonar = wall if k >= 10 else (math.inf,) * 8
         frame = SensorFrame(time_s=0.1 * k, ticks_left=30 * k, ticks_right=30 * k,
                             sonar_range_m=sonar, ir_range_m=(math.inf,) * 8)
-        command, _ = nav.step(frame)
+        command, telemetry = nav.step(frame)
         assert_like_constructed(command, MotionCommand)
+        assert_like_constructed(telemetry, NavTelemetry, frozen=False)  # built field by field
     for ctx, decision in seen:
         assert_like_constructed(ctx, MethodContext)
         assert_like_constructed(decision, SteeringDecision)
