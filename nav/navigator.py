@@ -234,9 +234,10 @@ def _healthy_ranges(frame: SensorFrame, all_valid: tuple[tuple[bool, ...], tuple
     if len(ranges) != count or len(sonar) != len(all_valid[0]) or set(map(type, ranges)) != {float}:
         return None
     # NaN anywhere makes the sum NaN (min() skips a NaN not first)
-    if not min(ranges) >= 0.0 or sum(ranges) != sum(ranges):
+    if not min(ranges) >= 0.0:
         return None
-    return ranges
+    total = sum(ranges)
+    return ranges if total == total else None
 
 
 def _clean_ranges(values: object, valid: object, count: int, name: str,

@@ -198,11 +198,17 @@ def density_ahead_unchecked(spod: Sequence[float], heading_rad: float,
         return 0.0
     if last - first + 1 >= n:
         return float(max(spod))
-    if 0 <= first and last < n:  # no wrap-around: one slice
-        ahead = spod[first:last + 1]
-        # (max over a few Python floats: half the cost of max over numpy scalars)
+    # Sectors k % n for k = first..last: one slice, or two when the range wraps past sector 0
+    # (fewer than n sectors, so it wraps at most once). The max is taken over Python floats:
+    # half the cost of a max over numpy scalars.
+    lo, hi = first % n, last % n
+    if lo <= hi:
+        ahead = spod[lo:hi + 1]
         return float(max(ahead.tolist() if isinstance(ahead, np.ndarray) else ahead))
-    return float(max(spod[k % n] for k in range(first, last + 1)))
+    high, low = spod[lo:], spod[:hi + 1]
+    if isinstance(spod, np.ndarray):
+        high, low = high.tolist(), low.tolist()
+    return float(max(max(high), max(low)))
 
 
 def speed_law(spod: np.ndarray, heading_rad: float, theta_steer_rad: float, robot: RobotParams,

@@ -698,7 +698,8 @@ class PolarHistogram:
                              ) -> tuple[np.ndarray, np.ndarray, float, float]:
         """`wedges` and `free_path_flat` in one kernel call, for a uint8 window (the grid's):
         (density (8,), nearest_m (8,), threshold, free path [m])."""
-        count, threshold = self._cells_inside(radius_m)
+        cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # (inlined)
+        count, threshold = cached if cached is not None else self._cells_inside(radius_m)
         density, nearest = np.empty(N_WEDGES), np.empty(N_WEDGES)
         free_m = _wedges_and_free_path(window_flat, self._by_d_index, count, self._by_d_table,
                                        _wedge_shift_rad(heading_rad), density, nearest,

@@ -72,11 +72,11 @@ class NeuralVfh(Method):
         pose = ctx.pose
         heading = pose.heading_rad
         human_list = ctx.human_bits.tolist()
+        human_right, human_left = (human_list + [0.0, 0.0])[:2]
         radius_m, gain = human_weighting_flag(any(human_list), steering)
         # the unchecked forms: the navigator built ctx.window with the right shape
         density, nearest_m, threshold, free_m = ctx.polar.wedges_and_free_path(
             ctx.window.ravel(), heading, radius_m, self._half_width_m, self._min_certainty)
-        human_right, human_left = (human_list + [0.0, 0.0])[:2]
         inputs, sector_bits = np.empty(N_INPUTS), np.empty(8)  # filled by the kernel
         ahead_floor, side_floor = self._floors
         raw_mask, kept_mask, proximity = wedge_steering_inputs(

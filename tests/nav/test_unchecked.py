@@ -5,6 +5,7 @@
   class's fields, and the result must equal (and be as frozen as) the normal construction.
   Navigator.step sets the NavTelemetry fields one by one: all of them, none else.
 - `Agpm.update_unchecked` is `Agpm.update` without the input checks.
+- `density_ahead_unchecked` gathers the sectors ahead as one or two slices.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from nav.agpm import Agpm, AgpmState
 from nav.methods import MethodContext, SteeringDecision
 from nav.navigator import Navigator
 from nav.params import AgpmParams, NavParams
+from nav.steering import density_ahead, density_ahead_unchecked
 from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame, frozen_from_fields
 
 
@@ -106,3 +108,31 @@ def test_agpm_update_unchecked_equals_update() -> None:
         assert got == want
         events.update(want.events)
     assert {"enter avoid-trap", "trap detected", "new goal"} <= events
+
+
+def test_density_ahead_matches_the_sector_by_sector_definition() -> None:
+    rng = np.random.default_rng(4)
+    half = math.radians(22.5)
+    wrapped = 0
+    for trial in range(3000):
+        n = int(rng.choice([72, 36, 16, 8]))
+        spod = rng.uniform(0.0, 900.0, n) * (rng.random(n) < 0.6)
+        heading = float(rng.uniform(-2 * math.pi, 2 * math.pi))
+        if trial % 10 == 0:  # exactly on a sector centre or border
+            heading = (int(rng.integers(-n, n)) + 0.5 * int(rng.integers(0, 2))) * 2 * math.pi / n
+        alpha = 2 * math.pi / n
+        first = math.ceil((heading - half) / alpha - 0.5 - 1e-9)
+        last = math.floor((heading + half) / alpha - 0.5 + 1e-9)
+        # the previous form: every k of the range, modulo n, one at a time
+        expected = float(max(spod[k % n] for k in range(first, last + 1))) if last >= first else 0.0
+        assert density_ahead_unchecked(spod, heading) == expected
+        assert density_ahead_unchecked(spod.tolist(), heading) == expected
+        assert density_ahead(spod, heading) == expected
+        wrapped += first % n > last % n
+        # and the definition: the largest value among sectors whose centre is within the half
+        # width of the heading (away from the 1e-9 borders)
+        gaps = [abs(math.remainder((k + 0.5) * alpha - heading, 2 * math.pi)) for k in range(n)]
+        if all(abs(g - half) > 1e-6 for g in gaps):
+            ahead = [float(spod[k]) for k in range(n) if gaps[k] <= half]
+            assert expected == (max(ahead) if ahead else 0.0)
+    assert wrapped > 200
