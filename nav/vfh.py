@@ -24,6 +24,7 @@ import numpy as np
 
 from nav.geometry import TWO_PI
 from nav.params import RobotParams, VfhParams
+from nav.steering import wedge_steering_inputs
 from nav.types import Pose2D
 
 # Added before flooring world/cell ratios so that a coordinate on a cell border (0.3 m with
@@ -234,6 +235,27 @@ def _wedges_and_free_path(window_flat: np.ndarray, by_d_index: np.ndarray, count
     both every step."""
     _wedge_sums(window_flat, by_d_index, count, by_d_table, shift_rad, density, nearest_m)
     return _free_path(window_flat, dx_flat, dy_flat, cos_h, sin_h, half_width_m, min_certainty)
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedge_inputs(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                  by_d_table: np.ndarray, shift_rad: float, dx_flat: np.ndarray,
+                  dy_flat: np.ndarray, cos_h: float, sin_h: float, half_width_m: float,
+                  min_certainty: float, threshold: float, depth_m: float, human_right: float,
+                  human_left: float, radius_m: float, r0_m: float, ahead_floor: float,
+                  side_floor: float, inputs: np.ndarray, sector_bits: np.ndarray
+                  ) -> tuple[int, int, float, float]:
+    """`_wedges_and_free_path`, then nav.steering.wedge_steering_inputs on its wedges, in one
+    dispatch: (raw bits mask, kept bits mask, proximity factor, free path [m])."""
+    density = np.empty(N_WEDGES)
+    nearest_m = np.empty(N_WEDGES)
+    free_m = _wedges_and_free_path(window_flat, by_d_index, count, by_d_table, shift_rad,
+                                   density, nearest_m, dx_flat, dy_flat, cos_h, sin_h,
+                                   half_width_m, min_certainty)
+    raw_mask, kept_mask, proximity = wedge_steering_inputs(
+        density, nearest_m, threshold, depth_m, human_right, human_left, radius_m, r0_m,
+        ahead_floor, side_floor, inputs, sector_bits)
+    return raw_mask, kept_mask, proximity, free_m
 
 
 @numba.njit(cache=True, nogil=True)
@@ -707,6 +729,25 @@ class PolarHistogram:
                                        math.sin(heading_rad), half_width_m,
                                        float(min_certainty))
         return density, nearest, threshold, free_m
+
+    def wedge_inputs(self, window_flat: np.ndarray, heading_rad: float, radius_m: float,
+                     half_width_m: float, min_certainty: int, depth_m: float,
+                     human_right: float, human_left: float, r0_m: float, ahead_floor: float,
+                     side_floor: float, inputs: np.ndarray, sector_bits: np.ndarray
+                     ) -> tuple[int, int, float, float]:
+        """The network inputs of paper 3.1 from a uint8 window in one kernel call: the wedges
+        at radius_m (`wedges`) through nav.steering.wedge_steering_inputs (depth_m .. side_floor
+        are its parameters; it fills inputs (10,) and sector_bits (8,)), and the free path
+        (`free_path_flat`). Returns (raw bits mask, kept bits mask, proximity factor, free
+        path [m])."""
+        cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # (inlined)
+        count, threshold = cached if cached is not None else self._cells_inside(radius_m)
+        return _wedge_inputs(window_flat, self._by_d_index, count, self._by_d_table,
+                             _wedge_shift_rad(heading_rad), self._dx_flat, self._dy_flat,
+                             math.cos(heading_rad), math.sin(heading_rad), half_width_m,
+                             float(min_certainty), threshold, depth_m, human_right,
+                             human_left, radius_m, r0_m, ahead_floor, side_floor, inputs,
+                             sector_bits)
 
     def _cells_inside(self, radius_m: float) -> tuple[int, float]:
         """(number of cells by distance within radius_m + collision_margin_m, the wedge

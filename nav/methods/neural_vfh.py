@@ -27,7 +27,6 @@ from nav.steering import (
     free_path_speed_cap,
     human_weighting_flag,
     speed_law_unchecked,
-    wedge_steering_inputs,
 )
 from nav.types import frozen_from_fields
 from nav.vfh import select_valley_unchecked
@@ -74,14 +73,13 @@ class NeuralVfh(Method):
         human_list = ctx.human_bits.tolist()
         human_right, human_left = (human_list + [0.0, 0.0])[:2]
         radius_m, gain = human_weighting_flag(any(human_list), steering)
-        # the unchecked forms: the navigator built ctx.window with the right shape
-        density, nearest_m, threshold, free_m = ctx.polar.wedges_and_free_path(
-            ctx.window.ravel(), heading, radius_m, self._half_width_m, self._min_certainty)
         inputs, sector_bits = np.empty(N_INPUTS), np.empty(8)  # filled by the kernel
         ahead_floor, side_floor = self._floors
-        raw_mask, kept_mask, proximity = wedge_steering_inputs(
-            density, nearest_m, threshold, NEAREST_OBSTACLE_DEPTH_M, human_right, human_left,
-            radius_m, self._r0_m, ahead_floor, side_floor, inputs, sector_bits)
+        # the unchecked form: the navigator built ctx.window with the right shape
+        raw_mask, kept_mask, proximity, free_m = ctx.polar.wedge_inputs(
+            ctx.window.ravel(), heading, radius_m, self._half_width_m, self._min_certainty,
+            NEAREST_OBSTACLE_DEPTH_M, human_right, human_left, self._r0_m, ahead_floor,
+            side_floor, inputs, sector_bits)
         active_goal, agpm_state = self._active_goal(ctx, raw_mask)
         theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
 

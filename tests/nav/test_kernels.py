@@ -279,3 +279,27 @@ def test_wedge_steering_inputs_by_hand() -> None:
     ahead = steering.ahead_speed_factor + (1 - steering.ahead_speed_factor) * (0.5 - r0) / 0.58
     side = steering.side_speed_factor + (1 - steering.side_speed_factor) * (0.4 - r0) / 0.58
     assert factor == pytest.approx(min(ahead, side), rel=1e-12)
+
+
+def test_wedge_inputs_equal_the_two_kernels_in_turn() -> None:
+    polar, robot, steering = PolarHistogram(VFH), RobotParams(), SteeringParams()
+    r0 = robot.radius_m + steering.stop_margin_m
+    rng = np.random.default_rng(12)
+    for _ in range(200):
+        window = random_window(rng, float(rng.choice([0.01, 0.05, 0.3]))).ravel()
+        heading, radius = float(rng.uniform(-4.0, 4.0)), float(rng.uniform(0.3, 1.5))
+        human = (float(rng.integers(0, 2)), float(rng.integers(0, 2)))
+        args = (NEAREST_OBSTACLE_DEPTH_M, *human, radius, r0, steering.ahead_speed_factor,
+                steering.side_speed_factor)
+        inputs, bits = np.full(10, -1.0), np.full(8, -1.0)
+        got = polar.wedge_inputs(window, heading, radius, 0.291, 5, NEAREST_OBSTACLE_DEPTH_M,
+                                 *human, r0, steering.ahead_speed_factor,
+                                 steering.side_speed_factor, inputs, bits)
+        density, nearest, threshold, free_m = polar.wedges_and_free_path(window, heading,
+                                                                         radius, 0.291, 5)
+        want_inputs, want_bits = np.empty(10), np.empty(8)
+        want = wedge_steering_inputs(density, nearest, threshold, *args, want_inputs,
+                                     want_bits)
+        assert got == (*want, free_m)
+        np.testing.assert_array_equal(inputs, want_inputs)
+        np.testing.assert_array_equal(bits, want_bits)
