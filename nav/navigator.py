@@ -149,10 +149,8 @@ class Navigator:
         goal_reached = goal_distance_m <= self._goal_tolerance_m
         cutoff_m = (goal_distance_m + self._cutoff_margin_m
                     if self._cutoff_margin_m is not None else None)
-        window, window_origin, pod = self._grid.update_window_density(
+        window, window_origin, pod, spod, binary = self._grid.update_window_density(
             float(x_m), float(y_m), float(heading_rad), ranges, self._polar, cutoff_m)
-        spod = self._polar.smooth_unchecked(pod)
-        binary = spod > self._polar.threshold
         pir = frame.pir_detected
         human_bits = (np.zeros(2) if type(pir) is tuple and pir == (False, False)
                       else np.array([1.0 if flag else 0.0 for flag in pir[:2]]))

@@ -155,6 +155,21 @@ def _window_density(grid: np.ndarray, row0: int, col0: int, ws: int, sector_flat
 
 
 @numba.njit(cache=True, nogil=True)
+def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) -> np.ndarray:
+    """h'_k of (2.24): row k of the circulant smoothing matrix times pod, over the row's
+    nonzero entries (band_cols (n, m) ascending, band_weights (n, m)) summed in column order:
+    exactly the dense row-by-row dot product, as the matrix's zeros add nothing."""
+    n, m = band_cols.shape
+    spod = np.empty(n)
+    for k in range(n):
+        total = 0.0
+        for j in range(m):
+            total += band_weights[k, j] * pod[band_cols[k, j]]
+        spod[k] = total
+    return spod
+
+
+@numba.njit(cache=True, nogil=True)
 def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray,
                          start_x: float, start_y: float, offset_cells: float, inv_cell: float,
                          cell_m: float, max_range_m: np.ndarray, increment: np.ndarray,
@@ -162,14 +177,19 @@ def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndar
                          rays_inside: bool, certainty_max: int, idx_buf: np.ndarray,
                          grid: np.ndarray, row0: int, col0: int, ws: int,
                          sector_flat: np.ndarray, weight_flat: np.ndarray, d_flat: np.ndarray,
-                         max_distance_m: float, n_sectors: int) -> tuple[np.ndarray, np.ndarray]:
-    """`_himm_update` then `_window_density` in one dispatch (the navigator's step); grid is
-    the (n, n) view of `biased` the window is cut from."""
+                         max_distance_m: float, n_sectors: int, band_cols: np.ndarray,
+                         band_weights: np.ndarray, threshold: float
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`_himm_update`, `_window_density` and `_smooth` in one dispatch (the navigator's step):
+    (window, pod, spod, binary = spod > threshold); grid is the (n, n) view of `biased` the
+    window is cut from."""
     _himm_update(biased, ranges_m, dirs, start_x, start_y, offset_cells, inv_cell, cell_m,
                  max_range_m, increment, neg_decrement, ray_lengths, n, bias, rays_inside,
                  certainty_max, idx_buf)
-    return _window_density(grid, row0, col0, ws, sector_flat, weight_flat, d_flat,
-                           max_distance_m, n_sectors)
+    window, pod = _window_density(grid, row0, col0, ws, sector_flat, weight_flat, d_flat,
+                                  max_distance_m, n_sectors)
+    spod = _smooth(pod, band_cols, band_weights)
+    return window, pod, spod, spod > threshold
 
 
 @numba.njit(cache=True, nogil=True)
@@ -465,17 +485,19 @@ class HistogramGrid:
     def update_window_density(self, x_m: float, y_m: float, heading_rad: float,
                               ranges_m: list[float], polar: PolarHistogram,
                               max_distance_m: float | None
-                              ) -> tuple[np.ndarray, tuple[float, float], np.ndarray]:
-        """`update_and_window`, and `polar.pod_flat(window, max_distance_m)` of that window, in
-        one kernel call: (window, window origin, pod). polar must be built for this grid's
-        window size (the navigator's own)."""
+                              ) -> tuple[np.ndarray, tuple[float, float], np.ndarray,
+                                         np.ndarray, np.ndarray]:
+        """`update_and_window`, then of that window `polar.pod_flat(window, max_distance_m)`,
+        its `polar.smooth_unchecked` and `polar.binary`, in one kernel call: (window, window
+        origin, pod, spod, binary). polar must be built for this grid's window size (the
+        navigator's own)."""
         ix, iy = self._ensure_inner(x_m, y_m)
         inv_cell = self._inv_cell
         bias = self._bias_start
         h = self._half_window
         # numpy's cos (not the kernel's libm) so the axes keep their established values
         dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf)  # (2, 16)
-        window, pod = _himm_window_density(
+        window, pod, spod, binary = _himm_window_density(
             self._biased, np.array(ranges_m, dtype=np.float64), dirs,
             x_m * inv_cell + bias - float(self._ox), y_m * inv_cell + bias - float(self._oy),
             self._offset_cells, inv_cell, self.cell_m, self._max_range_m, self._increment,
@@ -483,8 +505,9 @@ class HistogramGrid:
             self._rays_inside, self.vfh.certainty_max, self._idx_buf,
             self._grid, iy - self._oy - h, ix - self._ox - h, 2 * h + 1,
             polar._sector_flat, polar._weight_flat, polar._d_flat,
-            polar.cutoff_m(max_distance_m), polar.n_sectors)
-        return window, ((ix - h) * self.cell_m, (iy - h) * self.cell_m), pod
+            polar.cutoff_m(max_distance_m), polar.n_sectors, polar._band_cols,
+            polar._band_weights, polar.threshold)
+        return window, ((ix - h) * self.cell_m, (iy - h) * self.cell_m), pod, spod, binary
 
     def _himm(self, x_m: float, y_m: float, heading_rad: float, ranges_m: list[float]) -> None:
         """The HIMM kernel on the grid as it is (no scroll: the caller ensured the margin)."""
@@ -586,6 +609,10 @@ class PolarHistogram:
         self._d_flat_max = float(self._d_flat.max())
         self._weight_flat = self.weight.ravel()
         self._smoother = self._smoothing_matrix(vfh)
+        # its nonzero entries, row by row in column order, for the kernel (a circulant matrix:
+        # every row has as many)
+        self._band_cols = np.array([row.nonzero()[0] for row in self._smoother], dtype=np.int64)
+        self._band_weights = np.array([row[row.nonzero()[0]] for row in self._smoother])
 
         # Wedge tables: cells sorted by distance, the VCP cell dropped, so "inside radius r" is
         # a prefix found by one searchsorted.
@@ -661,11 +688,11 @@ class PolarHistogram:
         array = np.asarray(pod, dtype=float)
         if array.shape != (self.n_sectors,):
             raise VfhInputError(f"pod: must have shape ({self.n_sectors},), got {array.shape}")
-        return self._smoother @ array
+        return _smooth(array, self._band_cols, self._band_weights)
 
     def smooth_unchecked(self, pod: np.ndarray) -> np.ndarray:
         """`smooth` for a (n_sectors,) float array (pod's own output), without checks."""
-        return self._smoother @ pod
+        return _smooth(pod, self._band_cols, self._band_weights)
 
     def binary(self, spod: np.ndarray) -> np.ndarray:
         """(n_sectors,) bool: True = occupied (SPOD above VfhParams.threshold)."""

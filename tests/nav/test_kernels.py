@@ -1,10 +1,11 @@
 """The numba kernels of nav/vfh.py and nav/steering.py against the code they replaced.
 
 Polar density, wedge sums, valley selection and the wedge steering inputs must be
-bit-identical to the numpy / list forms written out here (same operations, same order). The
-free path differs in the last bit at most: numpy's 2 x 2 rotation matmul goes through BLAS,
-which rounds c dx + s dy with a fused multiply-add; the kernel rounds each product (the plain
-equation). The test bounds that.
+bit-identical to the numpy / list forms written out here (same operations, same order). Two
+kernels replace a BLAS call and differ from it in the last bits only, which the tests bound:
+the free path (numpy's 2 x 2 rotation matmul rounds c dx + s dy with a fused multiply-add,
+the kernel rounds each product: the plain equation) and the smoothing (the kernel is exactly
+the dense row-by-row dot product; BLAS sums a row in another order).
 """
 
 from __future__ import annotations
@@ -303,3 +304,52 @@ def test_wedge_inputs_equal_the_two_kernels_in_turn() -> None:
         assert got == (*want, free_m)
         np.testing.assert_array_equal(inputs, want_inputs)
         np.testing.assert_array_equal(bits, want_bits)
+
+
+# ------------------------------------------------------------------ smoothing
+@pytest.mark.parametrize(("n_sectors", "l_", "normalise"),
+                         [(72, 5, True), (72, 3, False), (36, 5, True), (8, 5, True)])
+def test_smoothing_kernel_is_the_dense_row_by_row_dot_product(n_sectors: int, l_: int,
+                                                                normalise: bool) -> None:
+    vfh = VfhParams(sector_deg=360.0 / n_sectors, smoothing_l=l_, smoothing_normalise=normalise)
+    polar = PolarHistogram(vfh)
+    matrix = polar._smoother
+    rng = np.random.default_rng(n_sectors + l_)
+    worst = 0.0
+    for _ in range(200):
+        pod = rng.uniform(0.0, 3000.0, n_sectors) * (rng.random(n_sectors) < 0.4)
+        got = polar.smooth(pod)
+        # the obvious form: each row of (2.24)'s matrix times pod, column after column
+        dense = np.array([sum(matrix[k, j] * pod[j] for j in range(n_sectors))
+                          for k in range(n_sectors)])
+        np.testing.assert_array_equal(got, dense)
+        np.testing.assert_array_equal(polar.smooth_unchecked(pod), got)
+        # and the BLAS matmul it replaced, which sums in another order: last bits only
+        blas = matrix @ pod
+        worst = max(worst, float(np.max(np.abs(got - blas) / np.maximum(np.abs(blas), 1.0))))
+    assert worst < 1e-14
+
+
+def test_update_window_density_gives_the_polar_stages_of_its_window() -> None:
+    rng = np.random.default_rng(7)
+    grid, polar = HistogramGrid(VFH, RobotParams()), PolarHistogram(VFH)
+    twin = HistogramGrid(VFH, RobotParams())
+    occupied = 0
+    walls = np.round(rng.uniform(0.3, 1.5, 16), 2)  # the same echoes build up certainty
+    for k in range(60):
+        # creeping along, then a jump that scrolls the grid
+        x, y, heading = 0.01 * k + 9.0 * (k >= 40), 0.005 * k, 0.3 + 0.01 * k
+        ranges = walls + rng.normal(0.0, 0.02, 16)
+        ranges[rng.random(16) < 0.1] = math.inf
+        cutoff = None if k % 3 else float(rng.uniform(0.2, 2.0))
+        window, origin, pod, spod, binary = grid.update_window_density(
+            x, y, heading, ranges.tolist(), polar, cutoff)
+        want_window, want_origin = twin.update_and_window(x, y, heading, ranges.tolist())
+        np.testing.assert_array_equal(window, want_window)
+        assert origin == want_origin
+        np.testing.assert_array_equal(pod, polar.pod(want_window, cutoff))
+        np.testing.assert_array_equal(spod, polar.smooth(pod))
+        np.testing.assert_array_equal(binary, polar.binary(spod))
+        assert binary.dtype == bool and window.dtype == np.uint8
+        occupied += int(binary.any())
+    assert occupied > 10
