@@ -3,9 +3,10 @@
 Run: .venv/bin/python -m benchmarks.bench_vfh [--quick]
 Measures HistogramGrid.update (8 sonar + 8 IR) + window + pod + smooth + binary +
 sector_occupancy, per step and per part, through the public (checked) entry points; then the
-same stage through the unchecked entry points Navigator.step uses (update_ranges,
-window_unchecked, pod_flat, smooth_unchecked, wedges). Target (DESIGN.md 6, share of
-Navigator.step's 0.1 ms): <= 40 us median for the whole VFH part.
+same stage as Navigator.step runs it: two kernel calls, HistogramGrid.update_window_density
+(update + window + pod + smooth + binary) and PolarHistogram.wedge_inputs (wedges + free path
++ network inputs). Target (DESIGN.md 6, share of Navigator.step's 0.1 ms): <= 40 us median for
+the whole VFH part.
 
 The stream: the robot drives a gentle S along a 2 m wide corridor with round pillars, 10 Hz at
 0.4 m/s, for far longer than the grid (so it scrolls); ranges are cast analytically against the
@@ -20,7 +21,9 @@ import time
 
 import numpy as np
 
-from nav.params import RobotParams, VfhParams
+from nav.methods.base import free_path_half_width_m
+from nav.params import NavParams, RobotParams, VfhParams
+from nav.steering import NEAREST_OBSTACLE_DEPTH_M
 from nav.types import Pose2D
 from nav.vfh import HistogramGrid, PolarHistogram
 
@@ -100,8 +103,11 @@ def run(stream, repeats: int) -> dict[str, float]:
 
 
 def run_fast(stream, repeats: int) -> float:
-    """Median us per step of the VFH stage through the navigator's unchecked entry points."""
-    vfh, robot = VfhParams(), RobotParams()
+    """Median us per step of the VFH stage through the navigator's fused entry points."""
+    params = NavParams()
+    vfh, robot, steering = params.vfh, params.robot, params.steering
+    r0_m = robot.radius_m + steering.stop_margin_m
+    half_width_m = free_path_half_width_m(params)
     medians = []
     for _ in range(repeats):
         grid, polar = HistogramGrid(vfh, robot), PolarHistogram(vfh)
@@ -110,12 +116,13 @@ def run_fast(stream, repeats: int) -> float:
         clock = time.perf_counter_ns
         for pose, sonar, ir in stream:
             t0 = clock()
-            grid.update_ranges(pose.x_m, pose.y_m, pose.heading_rad, [*sonar, *ir])
-            window, _ = grid.window_unchecked(pose.x_m, pose.y_m)
-            flat = window.ravel()
-            spod = polar.smooth_unchecked(polar.pod_flat(flat))
-            _ = spod > polar.threshold
-            polar.wedges(flat, pose.heading_rad, 0.8)
+            window, _, _, _, _ = grid.update_window_density(
+                pose.x_m, pose.y_m, pose.heading_rad, sonar + ir, polar, None)
+            inputs, bits = np.empty(10), np.empty(8)
+            polar.wedge_inputs(window.ravel(), pose.heading_rad, 0.8, half_width_m,
+                               vfh.wedge_min_certainty, NEAREST_OBSTACLE_DEPTH_M, 0.0, 0.0,
+                               r0_m, steering.ahead_speed_factor, steering.side_speed_factor,
+                               inputs, bits)
             samples.append(clock() - t0)
         medians.append(statistics.median(samples) / 1000.0)
     return statistics.median(medians)
@@ -132,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
           f"median {total:.1f} us (target <= {TARGET_US:.0f} us: "
           f"{'ok' if total <= TARGET_US else 'MISSED'})")
     fast = run_fast(stream, 3 if quick else 7)
-    print(f"VFH stage total as Navigator.step runs it (unchecked entry points): median "
+    print(f"VFH stage total as Navigator.step runs it (two fused kernel calls): median "
           f"{fast:.1f} us (target <= {TARGET_US:.0f} us: {'ok' if fast <= TARGET_US else 'MISSED'})")
     return 0
 
