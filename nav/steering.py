@@ -246,6 +246,46 @@ def speed_law_unchecked(spod: Sequence[float], heading_rad: float, theta_steer_r
     return v_min + (v_max - v_min) * f_density * f_heading
 
 
+@numba.njit(cache=True, nogil=True)
+def speed_law_kernel(spod: np.ndarray, heading_rad: float, theta_steer_rad: float,
+                     v_max_m_s: float, v_min_m_s: float, slow_heading_error_rad: float,
+                     slow_density: float, half_width_rad: float) -> float:
+    """`speed_law_unchecked` for a (n_sectors,) float array, as one kernel call.
+
+    Same operations in the same order (Python's float % and min/max semantics, libm cos):
+    bit-identical. v_min_m_s = min(min_speed_m_s, v_max_m_s); slow_density =
+    slow_density_threshold_factor * threshold; half_width_rad: AHEAD_HALF_WIDTH_RAD.
+    """
+    error = abs((theta_steer_rad - heading_rad + math.pi) % TWO_PI - math.pi)
+    if error > slow_heading_error_rad:
+        return 0.0
+    # density_ahead_unchecked: the largest spod over the sectors k % n, k = first..last
+    n = spod.shape[0]
+    alpha = TWO_PI / n
+    first = math.ceil((heading_rad - half_width_rad) / alpha - 0.5 - 1e-9)
+    last = math.floor((heading_rad + half_width_rad) / alpha - 0.5 + 1e-9)
+    if last < first:
+        h_ahead = 0.0
+    else:
+        if last - first + 1 >= n:
+            first, last = 0, n - 1
+        h_ahead = spod[first % n]
+        for k in range(first + 1, last + 1):
+            h_ahead = _py_max(h_ahead, spod[k % n])
+    f_density = _py_min(_py_max(1.0 - h_ahead / slow_density, 0.0), 1.0)
+    f_heading = 0.5 * (1.0 + math.cos(math.pi * error / slow_heading_error_rad))
+    return v_min_m_s + (v_max_m_s - v_min_m_s) * f_density * f_heading
+
+
+def speed_law_constants(robot: RobotParams, vfh: VfhParams, steering: SteeringParams
+                        ) -> tuple[float, float, float, float, float]:
+    """(v_max_m_s, v_min_m_s, slow_heading_error_rad, slow_density, half_width_rad): the
+    parameters of `speed_law_kernel`, computed as speed_law_unchecked computes them."""
+    v_max = robot.max_speed_m_s
+    return (v_max, min(steering.min_speed_m_s, v_max), steering.slow_heading_error_rad,
+            steering.slow_density_threshold_factor * vfh.threshold, AHEAD_HALF_WIDTH_RAD)
+
+
 def proximity_factor(nearest_m: np.ndarray, robot: RobotParams, radius_m: float,
                      steering: SteeringParams) -> float:
     """Speed factor in (0, 1] from the nearest occupied cell in each front wedge.

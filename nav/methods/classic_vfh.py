@@ -12,7 +12,12 @@ import math
 import numpy as np
 
 from nav.methods.base import Method, MethodContext, SteeringDecision, wedges_and_free_path
-from nav.steering import free_path_speed_cap, proximity_factor_list, speed_law_unchecked
+from nav.steering import (
+    free_path_speed_cap,
+    proximity_factor_list,
+    speed_law_constants,
+    speed_law_kernel,
+)
 from nav.types import frozen_from_fields
 from nav.vfh import select_valley_unchecked
 
@@ -38,8 +43,9 @@ class ClassicVfh(Method):
         theta_steer = math.remainder(theta_steer, 2.0 * math.pi)
         correction = math.remainder(theta_steer - theta_target, 2.0 * math.pi)
         # The checked steering/VFH functions' unchecked cores: ctx comes from the navigator.
-        speed = speed_law_unchecked(ctx.spod, pose.heading_rad, theta_steer, self.params.robot,
-                                    self.params.vfh, self.params.steering)
+        speed = speed_law_kernel(ctx.spod, pose.heading_rad, theta_steer,
+                                 *speed_law_constants(self.params.robot, self.params.vfh,
+                                                      self.params.steering))
         radius_m = self.params.steering.collision_radius_m
         _, nearest_m, _, free_m = wedges_and_free_path(ctx, self.params, radius_m)
         speed *= proximity_factor_list(nearest_m.tolist(), self.params.robot, radius_m,

@@ -26,7 +26,8 @@ from nav.steering import (
     NEAREST_OBSTACLE_DEPTH_M,
     free_path_speed_cap,
     human_weighting_flag,
-    speed_law_unchecked,
+    speed_law_constants,
+    speed_law_kernel,
 )
 from nav.types import frozen_from_fields
 from nav.vfh import select_valley_unchecked
@@ -53,6 +54,7 @@ class NeuralVfh(Method):
         self._half_width_m = free_path_half_width_m(params)
         self._min_certainty = params.vfh.wedge_min_certainty
         self._turn_from_heading = steering.correction_reference == "heading"
+        self._speed_law = speed_law_constants(params.robot, params.vfh, steering)
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         self._turn_sign = 0
@@ -99,9 +101,7 @@ class NeuralVfh(Method):
         reference = (heading if correction != 0.0 and self._turn_from_heading
                      else theta_target)
         theta_steer = wrap_to_pi(float(reference) + correction)
-        speed = speed_law_unchecked(ctx.spod, heading, theta_steer, params.robot,
-                                    params.vfh, steering)
-        speed *= proximity
+        speed = speed_law_kernel(ctx.spod, heading, theta_steer, *self._speed_law) * proximity
         cap = free_path_speed_cap(free_m, steering)
         if cap > 0.0:
             self._turn_sign = 0

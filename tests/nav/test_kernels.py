@@ -21,6 +21,9 @@ from nav.steering import (
     NEAREST_OBSTACLE_DEPTH_M,
     nearest_obstacle_bits_list,
     proximity_factor_list,
+    speed_law_constants,
+    speed_law_kernel,
+    speed_law_unchecked,
     wedge_steering_inputs,
 )
 from nav.vfh import (
@@ -353,3 +356,22 @@ def test_update_window_density_gives_the_polar_stages_of_its_window() -> None:
         assert binary.dtype == bool and window.dtype == np.uint8
         occupied += int(binary.any())
     assert occupied > 10
+
+
+def test_speed_law_kernel_is_bit_identical_to_the_python_form() -> None:
+    rng = np.random.default_rng(13)
+    robot, steering = RobotParams(), SteeringParams()
+    moving = 0
+    for trial in range(5000):
+        n = int(rng.choice([72, 36, 8, 4]))
+        vfh = VfhParams(sector_deg=360.0 / n, threshold=float(rng.choice([100.0, 500.0])))
+        spod = rng.uniform(0.0, 3000.0, n) * (rng.random(n) < 0.5)
+        heading = float(rng.uniform(-2 * math.pi, 2 * math.pi))
+        steer = heading + float(rng.normal(0.0, 0.6))
+        if trial % 7 == 0:
+            heading = int(rng.integers(-n, n)) * 2 * math.pi / n  # on a sector border
+        want = speed_law_unchecked(spod, heading, steer, robot, vfh, steering)
+        got = speed_law_kernel(spod, heading, steer, *speed_law_constants(robot, vfh, steering))
+        assert got == want, (trial, got, want)
+        moving += want > 0.0
+    assert moving > 1000
