@@ -747,7 +747,7 @@ class PolarHistogram:
                              ) -> tuple[np.ndarray, np.ndarray, float, float]:
         """`wedges` and `free_path_flat` in one kernel call, for a uint8 window (the grid's):
         (density (8,), nearest_m (8,), threshold, free path [m])."""
-        cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # (inlined)
+        cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # fast path
         count, threshold = cached if cached is not None else self._cells_inside(radius_m)
         density, nearest = np.empty(N_WEDGES), np.empty(N_WEDGES)
         free_m = _wedges_and_free_path(window_flat, self._by_d_index, count, self._by_d_table,
@@ -767,7 +767,7 @@ class PolarHistogram:
         are its parameters; it fills inputs (10,) and sector_bits (8,)), and the free path
         (`free_path_flat`). Returns (raw bits mask, kept bits mask, proximity factor, free
         path [m])."""
-        cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # (inlined)
+        cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # fast path
         count, threshold = cached if cached is not None else self._cells_inside(radius_m)
         return _wedge_inputs(window_flat, self._by_d_index, count, self._by_d_table,
                              _wedge_shift_rad(heading_rad), self._dx_flat, self._dy_flat,

@@ -65,8 +65,9 @@ class NeuralVfh(Method):
         return ctx.goal_xy, None
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
-        # Runs every control cycle inside Navigator.step: the 8-wedge work is two kernel calls
-        # (nav.vfh, nav.steering), then the checked steering functions' unchecked cores (ctx
+        # Runs every control cycle inside Navigator.step: the 8 wedges, network inputs,
+        # proximity factor and free path are one kernel call (PolarHistogram.wedge_inputs), the
+        # speed law another; the rest uses the checked steering functions' unchecked cores (ctx
         # comes from the navigator, which validated it).
         params = self.params
         steering = params.steering
@@ -145,7 +146,7 @@ class PaperMethod(NeuralVfh):
     def _active_goal(self, ctx: MethodContext, raw_mask: int
                      ) -> tuple[tuple[float, float], AgpmState]:
         pose, goal = ctx.pose, ctx.goal_xy
-        wall_ahead = raw_mask & self._wall_mask == self._wall_mask
+        wall_ahead = (raw_mask & self._wall_mask) == self._wall_mask
         # The nearest free direction to the goal (classic VFH valley selection), also when no
         # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected.
         goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
