@@ -303,6 +303,17 @@ def _select_valley(occupied: np.ndarray, target: int, wide_sectors: int) -> int:
     return (near + direction * ((width - 1) // 2)) % n
 
 
+@numba.njit(cache=True, nogil=True)
+def _valley_centre(occupied: np.ndarray, angle_rad: float, alpha_rad: float,
+                   wide_sectors: int) -> float:
+    """Centre [rad, in [0, 2 pi)] of the sector `_select_valley` picks for the target sector
+    holding angle_rad (PolarHistogram.sector_of / sector_centre_rad, same operations); NaN
+    when every sector is occupied."""
+    n = occupied.shape[0]
+    chosen = _select_valley(occupied, int((angle_rad % TWO_PI) / alpha_rad) % n, wide_sectors)
+    return math.nan if chosen < 0 else (chosen + 0.5) * alpha_rad
+
+
 class HistogramGrid:
     """Scrolling histogram grid of HIMM certainty values (paper 2.19; Borenstein & Koren).
 
@@ -705,6 +716,14 @@ class PolarHistogram:
     def sector_centre_rad(self, k: int) -> float:
         """World angle of the centre of sector k, in [0, 2 pi)."""
         return (k + 0.5) * self.alpha_rad
+
+    def valley_centre_rad(self, binary: np.ndarray, angle_rad: float,
+                          wide_sectors: int) -> float | None:
+        """sector_centre_rad(select_valley(binary, sector_of(angle_rad))) with the valley
+        width wide_sectors, in one kernel call; None when every sector is occupied. binary:
+        (n_sectors,) bool, angle_rad finite (unchecked)."""
+        centre = _valley_centre(binary, angle_rad, self.alpha_rad, wide_sectors)
+        return None if centre != centre else centre  # NaN: no free sector
 
     def wedge_threshold(self, radius_m: float) -> float:
         """Density above which a wedge is blocked: one cell of certainty wedge_min_certainty at

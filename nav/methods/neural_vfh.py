@@ -30,7 +30,6 @@ from nav.steering import (
     speed_law_kernel,
 )
 from nav.types import frozen_from_fields
-from nav.vfh import select_valley_unchecked
 
 N_INPUTS, N_HIDDEN, N_OUTPUTS = 10, 5, 8
 BLOCKED_TURN_RAD = math.pi / 2.0  # steering offset while turning in place, blocked ahead
@@ -150,10 +149,9 @@ class PaperMethod(NeuralVfh):
         # The nearest free direction to the goal (classic VFH valley selection), also when no
         # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected.
         goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        sector = select_valley_unchecked(ctx.binary, ctx.polar.sector_of(goal_direction),
-                                         self._free_direction_vfh.valley_wide_sectors)
-        free_direction = (None if sector is None else
-                          math.remainder(ctx.polar.sector_centre_rad(sector), 2.0 * math.pi))
+        centre = ctx.polar.valley_centre_rad(ctx.binary, goal_direction,
+                                             self._free_direction_vfh.valley_wide_sectors)
+        free_direction = None if centre is None else math.remainder(centre, 2.0 * math.pi)
         # unchecked: the navigator checked the pose, and its goal is a pair of finite floats
         state = self._agpm.update_unchecked(float(pose.x_m), float(pose.y_m), pose.heading_rad,
                                             goal, wall_ahead, free_direction, ctx.time_s)

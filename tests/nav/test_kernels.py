@@ -375,3 +375,17 @@ def test_speed_law_kernel_is_bit_identical_to_the_python_form() -> None:
         assert got == want, (trial, got, want)
         moving += want > 0.0
     assert moving > 1000
+
+
+def test_valley_centre_is_sector_of_valley_and_centre_in_turn() -> None:
+    polar = PolarHistogram(VFH)
+    rng = np.random.default_rng(14)
+    for trial in range(2000):
+        occupied = rng.random(VFH.n_sectors) < (0.3, 0.7, 0.95, 1.0)[trial % 4]
+        angle = float(rng.uniform(-7.0, 7.0))
+        if trial % 9 == 0:
+            angle = int(rng.integers(-80, 80)) * polar.alpha_rad  # on a sector border
+        wide = int(rng.integers(1, 20))
+        chosen = select_valley_list(occupied.tolist(), polar.sector_of(angle), wide)
+        want = None if chosen is None else polar.sector_centre_rad(chosen)
+        assert polar.valley_centre_rad(occupied, angle, wide) == want
