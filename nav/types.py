@@ -106,7 +106,9 @@ AGPM_AVOID = "avoid-trap"  # Avoid-Trap-Mode: a virtual goal toward the nearest 
 AGPM_ESCAPE = "escape-trap"  # Escape-Trap-Mode: trapped; virtual goal placed farther each time
 
 
-@dataclass
+# slots: built every step (Navigator.step sets the fields one by one; a misspelt name raises)
+# and kept by the thousand in timelines
+@dataclass(slots=True)
 class NavTelemetry:
     """Everything the panels show about one navigator step.
 

@@ -31,8 +31,10 @@ def field_names(cls) -> set[str]:
 def assert_like_constructed(obj, cls, frozen: bool = True) -> None:
     """obj has exactly cls's fields, equals cls(**fields) and (frozen) refuses assignment."""
     assert type(obj) is cls
-    assert set(vars(obj)) == field_names(cls)
-    rebuilt = cls(**vars(obj))
+    if hasattr(obj, "__dict__"):
+        assert set(vars(obj)) == field_names(cls)
+    values = {name: getattr(obj, name) for name in field_names(cls)}  # raises if one is unset
+    rebuilt = cls(**values)
     for name in field_names(cls):
         a, b = getattr(obj, name), getattr(rebuilt, name)
         assert a is b, name
@@ -75,6 +77,7 @@ def test_every_per_step_object_has_exactly_its_fields(method: str) -> None:
         command, telemetry = nav.step(frame)
         assert_like_constructed(command, MotionCommand)
         assert_like_constructed(telemetry, NavTelemetry, frozen=False)  # built field by field
+        assert not hasattr(telemetry, "__dict__")  # slots: no field can be misspelt
     for ctx, decision in seen:
         assert_like_constructed(ctx, MethodContext)
         assert_like_constructed(decision, SteeringDecision)
