@@ -25,7 +25,7 @@ from nav.methods import MethodContext, create_method
 from nav.neural import SteeringNetwork, load_network
 from nav.params import NavParams
 from nav.steering import motion_command_unchecked
-from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame
+from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame, frozen_from_fields
 from nav.vfh import MAX_WORLD_M, HistogramGrid, PolarHistogram, VfhInputError
 
 DEFAULT_DT_S = 0.1  # assumed control period for the first frame after a reset
@@ -68,6 +68,14 @@ class Navigator:
         self._polar = PolarHistogram(params.vfh)
         self._n_sonar = len(params.robot.sonar_angles_rad)
         self._n_ir = len(params.robot.ir_angles_rad)
+        self._all_valid = ((True,) * self._n_sonar, (True,) * self._n_ir)  # a healthy frame
+        # read every step: looked up once
+        self._goal_tolerance_m = params.steering.goal_tolerance_m
+        self._approach_gain_per_s = params.steering.goal_approach_gain_per_s
+        self._min_speed_m_s = params.steering.min_speed_m_s
+        self._cutoff_margin_m = params.robot.radius_m if params.vfh.ignore_beyond_goal else None
+        self._cell_m = params.vfh.cell_m
+        self._threshold = params.vfh.threshold
         self._goal: tuple[float, float] = (0.0, 0.0)
         self._last_time_s: float | None = None
         self.reset(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0))
@@ -106,9 +114,18 @@ class Navigator:
         if not (isinstance(frame.time_s, (int, float)) and math.isfinite(frame.time_s)):
             raise NavigatorError(f"frame.time_s: must be a finite number, got {frame.time_s!r}")
         invalid: list[str] = []
-        sonar, sonar_ok = _clean_ranges(frame.sonar_range_m, frame.sonar_valid, self._n_sonar,
-                                        "sonar", invalid)
-        ir, ir_ok = _clean_ranges(frame.ir_range_m, frame.ir_valid, self._n_ir, "ir", invalid)
+        ranges = _healthy_ranges(frame, self._all_valid, self._n_sonar + self._n_ir)
+        if ranges is not None:
+            valid_ranges = ranges
+        else:
+            sonar, sonar_ok = _clean_ranges(frame.sonar_range_m, frame.sonar_valid,
+                                            self._n_sonar, "sonar", invalid)
+            ir, ir_ok = _clean_ranges(frame.ir_range_m, frame.ir_valid, self._n_ir, "ir",
+                                      invalid)
+            ranges = sonar + ir
+            oks = sonar_ok + ir_ok
+            valid_ranges = [r for r, ok in zip(ranges, oks, strict=True) if ok]
+            ranges = [r if ok else math.nan for r, ok in zip(ranges, oks, strict=True)]
         compass = frame.compass_heading_rad
         if compass is not None and not (isinstance(compass, (int, float))
                                         and math.isfinite(compass)):
@@ -128,65 +145,97 @@ class Navigator:
         if not (math.isfinite(x_m + y_m + heading_rad) and abs(x_m) + abs(y_m) < MAX_WORLD_M):
             raise VfhInputError(f"pose: x_m, y_m and heading_rad must be finite (|x|, |y| < "
                                 f"{MAX_WORLD_M:.0e} m), got {pose!r}")
-        ranges = sonar + ir
-        oks = sonar_ok + ir_ok
-        if all(oks):
-            valid_ranges = ranges
-        else:
-            valid_ranges = [r for r, ok in zip(ranges, oks, strict=True) if ok]
-            ranges = [r if ok else math.nan for r, ok in zip(ranges, oks, strict=True)]
-        self._grid.update_ranges(float(x_m), float(y_m), float(heading_rad), ranges)
-        window, window_origin = self._grid.window_unchecked(x_m, y_m)
         goal_distance_m = math.hypot(self._goal[0] - x_m, self._goal[1] - y_m)
-        goal_reached = goal_distance_m <= self.params.steering.goal_tolerance_m
-        cutoff_m = (goal_distance_m + self.params.robot.radius_m
-                    if self.params.vfh.ignore_beyond_goal else None)
-        pod = self._polar.pod_flat(window.ravel(), cutoff_m)
-        spod = self._polar.smooth_unchecked(pod)
-        binary = spod > self._polar.threshold
-        human_bits = np.array([1.0 if flag else 0.0 for flag in frame.pir_detected[:2]])
-        ctx = MethodContext(pose=pose, goal_xy=self._goal, window=window, pod=pod, spod=spod,
-                            binary=binary, human_bits=human_bits, polar=self._polar, dt_s=dt_s,
-                            time_s=float(frame.time_s))
+        goal_reached = goal_distance_m <= self._goal_tolerance_m
+        cutoff_m = (goal_distance_m + self._cutoff_margin_m
+                    if self._cutoff_margin_m is not None else None)
+        window, window_origin, pod, spod, binary = self._grid.update_window_density(
+            float(x_m), float(y_m), float(heading_rad), ranges, self._polar, cutoff_m)
+        pir = frame.pir_detected
+        human_bits = (np.zeros(2) if type(pir) is tuple and pir == (False, False)
+                      else np.array([1.0 if flag else 0.0 for flag in pir[:2]]))
+        ctx = frozen_from_fields(MethodContext, pose=pose, goal_xy=self._goal, window=window,
+                                 pod=pod, spod=spod, binary=binary, human_bits=human_bits,
+                                 polar=self._polar, dt_s=dt_s, time_s=float(frame.time_s))
         decision = self._method.decide(ctx)
         if goal_reached:
             command = MotionCommand.halt()
         else:
             # Slow down on the final approach so the robot stops on the goal, not past it.
             speed = min(decision.speed_m_s,
-                        max(self.params.steering.goal_approach_gain_per_s * goal_distance_m,
-                            self.params.steering.min_speed_m_s))
+                        max(self._approach_gain_per_s * goal_distance_m, self._min_speed_m_s))
             # unchecked: the pose was checked above and the method's outputs derive from it
             command = motion_command_unchecked(heading_rad, decision.theta_steer_rad, speed,
                                                self.params.robot, self.params.steering)
 
+        # Built field by field, which is what NavTelemetry.__init__ does, without its matching
+        # of 38 keyword arguments (~2 us a step); tests/nav/test_unchecked.py checks that every
+        # field is set and the result equals the keyword construction.
+        tel = object.__new__(NavTelemetry)
+        tel.time_s = float(frame.time_s)
+        tel.method = self.method_name
+        tel.fusion = self.fusion
+        tel.pose = pose
+        # the estimate's covariance is a fresh array (Localizer.step builds it): no copy
+        tel.pose_covariance = estimate.covariance
+        tel.dead_reckoning_pose = estimate.dead_reckoning_pose
+        tel.gps_fix = estimate.gps_fix
+        tel.gps_residual_m = estimate.gps_residual_m
+        tel.gps_status = estimate.gps_status
+        tel.compass_used = estimate.compass_used
+        tel.grid_window = window
+        tel.grid_window_origin_m = window_origin
+        tel.grid_cell_m = self._cell_m
+        tel.pod = pod
+        tel.spod = spod
+        tel.pod_threshold = self._threshold
+        tel.pod_binary = binary
+        tel.sector_bits = decision.sector_bits
+        tel.human_bits = human_bits
+        tel.nn_inputs = decision.nn_inputs
+        tel.nn_hidden = decision.nn_hidden
+        tel.nn_outputs = decision.nn_outputs
+        tel.nn_choice = decision.nn_choice
+        tel.correction_rad = decision.correction_rad
+        tel.theta_target_rad = decision.theta_target_rad
+        tel.theta_steer_rad = decision.theta_steer_rad
+        tel.collision_radius_m = decision.collision_radius_m
+        tel.nearest_obstacle_m = min(valid_ranges, default=math.inf)
         agpm = decision.agpm
-        telemetry = NavTelemetry(
-            time_s=float(frame.time_s), method=self.method_name, fusion=self.fusion,
-            # the estimate's covariance is a fresh array (Localizer.step builds it): no copy
-            pose=pose, pose_covariance=estimate.covariance,
-            dead_reckoning_pose=estimate.dead_reckoning_pose, gps_fix=estimate.gps_fix,
-            gps_residual_m=estimate.gps_residual_m, gps_status=estimate.gps_status,
-            compass_used=estimate.compass_used,
-            grid_window=window, grid_window_origin_m=window_origin,
-            grid_cell_m=self.params.vfh.cell_m, pod=pod, spod=spod,
-            pod_threshold=self.params.vfh.threshold, pod_binary=binary,
-            sector_bits=decision.sector_bits, human_bits=human_bits,
-            nn_inputs=decision.nn_inputs, nn_hidden=decision.nn_hidden,
-            nn_outputs=decision.nn_outputs, nn_choice=decision.nn_choice,
-            correction_rad=decision.correction_rad, theta_target_rad=decision.theta_target_rad,
-            theta_steer_rad=decision.theta_steer_rad,
-            collision_radius_m=decision.collision_radius_m,
-            nearest_obstacle_m=min(valid_ranges, default=math.inf),
-            agpm_mode=agpm.mode if agpm is not None else "goal", goal=self._goal,
-            active_goal=decision.active_goal,
-            virtual_goal=agpm.virtual_goal if agpm is not None else None,
-            trap_point=agpm.trap_point if agpm is not None else None,
-            trap_count=agpm.trap_count if agpm is not None else 0,
-            direction_error_accum_rad=agpm.direction_error_accum_rad if agpm is not None else 0.0,
-            command=command, goal_reached=goal_reached, invalid_readings=tuple(invalid),
-        )
-        return command, telemetry
+        if agpm is None:
+            tel.agpm_mode, tel.virtual_goal, tel.trap_point = "goal", None, None
+            tel.trap_count, tel.direction_error_accum_rad = 0, 0.0
+        else:
+            tel.agpm_mode, tel.virtual_goal, tel.trap_point = (agpm.mode, agpm.virtual_goal,
+                                                               agpm.trap_point)
+            tel.trap_count = agpm.trap_count
+            tel.direction_error_accum_rad = agpm.direction_error_accum_rad
+        tel.goal = self._goal
+        tel.active_goal = decision.active_goal
+        tel.command = command
+        tel.goal_reached = goal_reached
+        tel.invalid_readings = tuple(invalid)
+        return command, tel
+
+
+def _healthy_ranges(frame: SensorFrame, all_valid: tuple[tuple[bool, ...], tuple[bool, ...]],
+                    count: int) -> tuple[float, ...] | None:
+    """Sonar then IR ranges when every reading is usable (every cycle of a healthy robot):
+    tuples of floats, none NaN or negative, every flag True; None otherwise (then
+    `_clean_ranges` sorts out each reading)."""
+    sonar, ir = frame.sonar_range_m, frame.ir_range_m
+    if not (type(sonar) is tuple and type(ir) is tuple and type(frame.sonar_valid) is tuple
+            and type(frame.ir_valid) is tuple and frame.sonar_valid == all_valid[0]
+            and frame.ir_valid == all_valid[1]):
+        return None
+    ranges = sonar + ir
+    if len(ranges) != count or len(sonar) != len(all_valid[0]) or set(map(type, ranges)) != {float}:
+        return None
+    # NaN anywhere makes the sum NaN (min() skips a NaN not first)
+    if not min(ranges) >= 0.0:
+        return None
+    total = sum(ranges)
+    return ranges if total == total else None
 
 
 def _clean_ranges(values: object, valid: object, count: int, name: str,

@@ -24,6 +24,7 @@ import numpy as np
 
 from nav.geometry import TWO_PI
 from nav.params import RobotParams, VfhParams
+from nav.steering import wedge_steering_inputs
 from nav.types import Pose2D
 
 # Added before flooring world/cell ratios so that a coordinate on a cell border (0.3 m with
@@ -118,6 +119,201 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
             biased[flat] = certainty_max
 
 
+@numba.njit(cache=True, nogil=True)
+def _polar_density(window_flat: np.ndarray, sector_flat: np.ndarray, weight_flat: np.ndarray,
+                   d_flat: np.ndarray, max_distance_m: float, n_sectors: int) -> np.ndarray:
+    """h_k = sum over cells of sector k of c_ij^2 (a - b d_ij) (2.20-2.23), in flat cell order.
+
+    window_flat: (ws * ws,) uint8 certainties; sector_flat / weight_flat / d_flat: the
+    PolarHistogram tables raveled; only cells with d <= max_distance_m count (inf: all).
+    Accumulates in the same order as np.bincount, skipping the zero terms: bit-identical.
+    """
+    pod = np.zeros(n_sectors)
+    for i in range(window_flat.shape[0]):
+        c = window_flat[i]
+        if c != 0 and d_flat[i] <= max_distance_m:
+            pod[sector_flat[i]] += float(c) * float(c) * weight_flat[i]
+    return pod
+
+
+@numba.njit(cache=True, nogil=True)
+def _window_density(grid: np.ndarray, row0: int, col0: int, ws: int, sector_flat: np.ndarray,
+                    weight_flat: np.ndarray, d_flat: np.ndarray, max_distance_m: float,
+                    n_sectors: int) -> tuple[np.ndarray, np.ndarray]:
+    """The active window grid[row0:row0 + ws, col0:col0 + ws] as a fresh (ws, ws) uint8 array
+    and its polar density (`_polar_density`, same order: bit-identical), in one pass."""
+    window = np.empty((ws, ws), dtype=np.uint8)
+    pod = np.zeros(n_sectors)
+    for r in range(ws):
+        for c in range(ws):
+            v = grid[row0 + r, col0 + c]
+            window[r, c] = v
+            i = r * ws + c
+            if v != 0 and d_flat[i] <= max_distance_m:
+                pod[sector_flat[i]] += float(v) * float(v) * weight_flat[i]
+    return window, pod
+
+
+@numba.njit(cache=True, nogil=True)
+def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) -> np.ndarray:
+    """h'_k of (2.24): row k of the circulant smoothing matrix times pod, over the row's
+    nonzero entries (band_cols (n, m) ascending, band_weights (n, m)) summed in column order:
+    exactly the dense row-by-row dot product, as the matrix's zeros add nothing."""
+    n, m = band_cols.shape
+    spod = np.empty(n)
+    for k in range(n):
+        total = 0.0
+        for j in range(m):
+            total += band_weights[k, j] * pod[band_cols[k, j]]
+        spod[k] = total
+    return spod
+
+
+@numba.njit(cache=True, nogil=True)
+def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray,
+                         start_x: float, start_y: float, offset_cells: float, inv_cell: float,
+                         cell_m: float, max_range_m: np.ndarray, increment: np.ndarray,
+                         neg_decrement: np.ndarray, ray_lengths: np.ndarray, n: int, bias: int,
+                         rays_inside: bool, certainty_max: int, idx_buf: np.ndarray,
+                         grid: np.ndarray, row0: int, col0: int, ws: int,
+                         sector_flat: np.ndarray, weight_flat: np.ndarray, d_flat: np.ndarray,
+                         max_distance_m: float, n_sectors: int, band_cols: np.ndarray,
+                         band_weights: np.ndarray, threshold: float
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`_himm_update`, `_window_density` and `_smooth` in one dispatch (the navigator's step):
+    (window, pod, spod, binary = spod > threshold); grid is the (n, n) view of `biased` the
+    window is cut from."""
+    _himm_update(biased, ranges_m, dirs, start_x, start_y, offset_cells, inv_cell, cell_m,
+                 max_range_m, increment, neg_decrement, ray_lengths, n, bias, rays_inside,
+                 certainty_max, idx_buf)
+    window, pod = _window_density(grid, row0, col0, ws, sector_flat, weight_flat, d_flat,
+                                  max_distance_m, n_sectors)
+    spod = _smooth(pod, band_cols, band_weights)
+    return window, pod, spod, spod > threshold
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedge_sums(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                by_d_table: np.ndarray, shift_rad: float, density: np.ndarray,
+                nearest_m: np.ndarray) -> None:
+    """Density and nearest distance of the 8 robot-relative wedges of paper 3.1, in place.
+
+    Over the first `count` cells by distance (those inside the radius), each of nonzero
+    certainty c adds m = c^2 (a - b d) to its wedge and lowers the wedge's nearest distance.
+    by_d_table: (3, M) beta, weight, d of the cells in distance order; shift_rad: heading - pi,
+    so u = beta - shift lies in [0, 4 pi): bins of 22.5 deg folded modulo 16, bins 4..11 being
+    wedges 0..7 (see PolarHistogram.wedges). density (8,) and nearest_m (8,) are overwritten.
+    """
+    for w in range(N_WEDGES):
+        density[w] = 0.0
+        nearest_m[w] = math.inf
+    for k in range(count):
+        c = window_flat[by_d_index[k]]
+        if c == 0:
+            continue
+        u = by_d_table[0, k] - shift_rad
+        wedge = (int(u / WEDGE_RAD) & 15) - 4  # truncation is floor: u >= 0
+        if 0 <= wedge < N_WEDGES:
+            density[wedge] += float(c) * float(c) * by_d_table[1, k]
+            d = by_d_table[2, k]
+            if d < nearest_m[wedge]:
+                nearest_m[wedge] = d
+
+
+@numba.njit(cache=True, nogil=True)
+def _free_path(window_flat: np.ndarray, dx_flat: np.ndarray, dy_flat: np.ndarray,
+               cos_h: float, sin_h: float, half_width_m: float, min_certainty: float) -> float:
+    """Free straight path [m] along the heading (see PolarHistogram.free_path_m).
+
+    Every cell of certainty >= min_certainty at (forward, lateral) = R(-heading) (dx, dy) with
+    |lateral| < half_width and forward > 0 stops the body at forward - sqrt(hw^2 - lateral^2);
+    the nearest such stop, floored at 0, or inf when there is none.
+    """
+    hw2 = half_width_m * half_width_m
+    best = math.inf
+    for i in range(window_flat.shape[0]):
+        if not window_flat[i] >= min_certainty:  # (written so that a NaN cell is free)
+            continue
+        dx = dx_flat[i]
+        dy = dy_flat[i]
+        forward = cos_h * dx + sin_h * dy
+        lateral = -sin_h * dx + cos_h * dy
+        if abs(lateral) < half_width_m and forward > 0.0:
+            touch = forward - math.sqrt(hw2 - lateral * lateral)
+            if touch < best:
+                best = touch
+    return max(best, 0.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedges_and_free_path(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                          by_d_table: np.ndarray, shift_rad: float, density: np.ndarray,
+                          nearest_m: np.ndarray, dx_flat: np.ndarray, dy_flat: np.ndarray,
+                          cos_h: float, sin_h: float, half_width_m: float,
+                          min_certainty: float) -> float:
+    """`_wedge_sums` (in place) and `_free_path` (returned) in one dispatch: a method needs
+    both every step."""
+    _wedge_sums(window_flat, by_d_index, count, by_d_table, shift_rad, density, nearest_m)
+    return _free_path(window_flat, dx_flat, dy_flat, cos_h, sin_h, half_width_m, min_certainty)
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedge_inputs(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                  by_d_table: np.ndarray, shift_rad: float, dx_flat: np.ndarray,
+                  dy_flat: np.ndarray, cos_h: float, sin_h: float, half_width_m: float,
+                  min_certainty: float, threshold: float, depth_m: float, human_right: float,
+                  human_left: float, radius_m: float, r0_m: float, ahead_floor: float,
+                  side_floor: float, inputs: np.ndarray, sector_bits: np.ndarray
+                  ) -> tuple[int, int, float, float]:
+    """`_wedges_and_free_path`, then nav.steering.wedge_steering_inputs on its wedges, in one
+    dispatch: (raw bits mask, kept bits mask, proximity factor, free path [m])."""
+    density = np.empty(N_WEDGES)
+    nearest_m = np.empty(N_WEDGES)
+    free_m = _wedges_and_free_path(window_flat, by_d_index, count, by_d_table, shift_rad,
+                                   density, nearest_m, dx_flat, dy_flat, cos_h, sin_h,
+                                   half_width_m, min_certainty)
+    raw_mask, kept_mask, proximity = wedge_steering_inputs(
+        density, nearest_m, threshold, depth_m, human_right, human_left, radius_m, r0_m,
+        ahead_floor, side_floor, inputs, sector_bits)
+    return raw_mask, kept_mask, proximity, free_m
+
+
+@numba.njit(cache=True, nogil=True)
+def _select_valley(occupied: np.ndarray, target: int, wide_sectors: int) -> int:
+    """`select_valley_list` over a (n,) bool array; -1 when every sector is occupied."""
+    n = occupied.shape[0]
+    if not occupied[target]:
+        return target
+    near = -1
+    direction = 0
+    for step in range(1, n // 2 + 1):  # counter-clockwise side first: ties go CCW
+        if not occupied[(target + step) % n]:
+            near, direction = (target + step) % n, 1
+            break
+        if not occupied[(target - step) % n]:
+            near, direction = (target - step) % n, -1
+            break
+    if near < 0:
+        return -1
+    width = 0
+    while width < n and not occupied[(near + direction * width) % n]:
+        width += 1
+    if width > wide_sectors:
+        return (near + direction * (wide_sectors // 2)) % n
+    return (near + direction * ((width - 1) // 2)) % n
+
+
+@numba.njit(cache=True, nogil=True)
+def _valley_centre(occupied: np.ndarray, angle_rad: float, alpha_rad: float,
+                   wide_sectors: int) -> float:
+    """Centre [rad, in [0, 2 pi)] of the sector `_select_valley` picks for the target sector
+    holding angle_rad (PolarHistogram.sector_of / sector_centre_rad, same operations); NaN
+    when every sector is occupied."""
+    n = occupied.shape[0]
+    chosen = _select_valley(occupied, int((angle_rad % TWO_PI) / alpha_rad) % n, wide_sectors)
+    return math.nan if chosen < 0 else (chosen + 0.5) * alpha_rad
+
+
 class HistogramGrid:
     """Scrolling histogram grid of HIMM certainty values (paper 2.19; Borenstein & Koren).
 
@@ -185,6 +381,11 @@ class HistogramGrid:
                                       for cells in self._max_range_cells], dtype=np.int64)
         self._idx_buf = np.empty(int(self._ray_lengths.sum()), dtype=np.int64)  # cells touched
         self._axis_buf = np.empty((2, 16))  # rows: axis x, axis y
+        # constants of every update, in the kernel's units (fractional cells)
+        self._inv_cell = 1.0 / self.cell_m
+        self._offset_cells = robot.sensor_offset_m * self._inv_cell
+        self._bias_start = self._bias_cells + CELL_EPS
+        self._bias_int = int(self._bias_cells)
         self.reset((0.0, 0.0))
 
     # ----------------------------------------------------------------- geometry helpers
@@ -281,17 +482,56 @@ class HistogramGrid:
         x_m, y_m, heading_rad: finite floats with |x| + |y| < MAX_WORLD_M; ranges_m: 16 floats,
         sonar then IR, math.inf = no echo, NaN (or negative) = skip that sensor.
         """
-        inv_cell = 1.0 / self.cell_m
         self._ensure_inner(x_m, y_m)
+        self._himm(x_m, y_m, heading_rad, ranges_m)
+
+    def update_and_window(self, x_m: float, y_m: float, heading_rad: float,
+                          ranges_m: list[float]) -> tuple[np.ndarray, tuple[float, float]]:
+        """`update_ranges` then `window_unchecked` at the same position (one scroll check):
+        the navigator's step. Inputs as update_ranges."""
+        ix, iy = self._ensure_inner(x_m, y_m)
+        self._himm(x_m, y_m, heading_rad, ranges_m)
+        return self._window_at(ix, iy)
+
+    def update_window_density(self, x_m: float, y_m: float, heading_rad: float,
+                              ranges_m: list[float], polar: PolarHistogram,
+                              max_distance_m: float | None
+                              ) -> tuple[np.ndarray, tuple[float, float], np.ndarray,
+                                         np.ndarray, np.ndarray]:
+        """`update_and_window`, then of that window `polar.pod_flat(window, max_distance_m)`,
+        its `polar.smooth_unchecked` and `polar.binary`, in one kernel call: (window, window
+        origin, pod, spod, binary). polar must be built for this grid's window size (the
+        navigator's own)."""
+        ix, iy = self._ensure_inner(x_m, y_m)
+        inv_cell = self._inv_cell
+        bias = self._bias_start
+        h = self._half_window
         # numpy's cos (not the kernel's libm) so the axes keep their established values
-        dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf[:2])  # (2, 16)
-        bias = self._bias_cells + CELL_EPS
+        dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf)  # (2, 16)
+        window, pod, spod, binary = _himm_window_density(
+            self._biased, np.array(ranges_m, dtype=np.float64), dirs,
+            x_m * inv_cell + bias - float(self._ox), y_m * inv_cell + bias - float(self._oy),
+            self._offset_cells, inv_cell, self.cell_m, self._max_range_m, self._increment,
+            self._neg_decrement, self._ray_lengths, self.n_cells, self._bias_int,
+            self._rays_inside, self.vfh.certainty_max, self._idx_buf,
+            self._grid, iy - self._oy - h, ix - self._ox - h, 2 * h + 1,
+            polar._sector_flat, polar._weight_flat, polar._d_flat,
+            polar.cutoff_m(max_distance_m), polar.n_sectors, polar._band_cols,
+            polar._band_weights, polar.threshold)
+        return window, ((ix - h) * self.cell_m, (iy - h) * self.cell_m), pod, spod, binary
+
+    def _himm(self, x_m: float, y_m: float, heading_rad: float, ranges_m: list[float]) -> None:
+        """The HIMM kernel on the grid as it is (no scroll: the caller ensured the margin)."""
+        inv_cell = self._inv_cell
+        bias = self._bias_start
+        # numpy's cos (not the kernel's libm) so the axes keep their established values
+        dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf)  # (2, 16)
         _himm_update(self._biased, np.array(ranges_m, dtype=np.float64), dirs,
                      x_m * inv_cell + bias - float(self._ox),
                      y_m * inv_cell + bias - float(self._oy),
-                     self.robot.sensor_offset_m * inv_cell, inv_cell, self.cell_m,
+                     self._offset_cells, inv_cell, self.cell_m,
                      self._max_range_m, self._increment, self._neg_decrement,
-                     self._ray_lengths, self.n_cells, int(self._bias_cells),
+                     self._ray_lengths, self.n_cells, self._bias_int,
                      self._rays_inside, self.vfh.certainty_max, self._idx_buf)
 
     def window(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
@@ -308,7 +548,10 @@ class HistogramGrid:
 
     def window_unchecked(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
         """`window` for a position already checked finite and within MAX_WORLD_M."""
-        ix, iy = self._ensure_inner(x_m, y_m)
+        return self._window_at(*self._ensure_inner(x_m, y_m))
+
+    def _window_at(self, ix: int, iy: int) -> tuple[np.ndarray, tuple[float, float]]:
+        """The window around world cell (ix, iy), which lies inside the margin."""
         h = self._half_window
         col = ix - self._ox
         row = iy - self._oy
@@ -374,23 +617,24 @@ class PolarHistogram:
         self._d_flat = self.d_m.ravel()
         self._dx_flat = np.ascontiguousarray(dx).ravel().copy()
         self._dy_flat = np.ascontiguousarray(dy).ravel().copy()
-        self._dxy_flat = np.stack([self._dx_flat, self._dy_flat])  # (2, ws * ws)
         self._d_flat_max = float(self._d_flat.max())
         self._weight_flat = self.weight.ravel()
         self._smoother = self._smoothing_matrix(vfh)
-        self._squares = np.arange(256, dtype=float) ** 2  # c -> c^2 for uint8 certainties
+        # its nonzero entries, row by row in column order, for the kernel (a circulant matrix:
+        # every row has as many)
+        self._band_cols = np.array([row.nonzero()[0] for row in self._smoother], dtype=np.int64)
+        self._band_weights = np.array([row[row.nonzero()[0]] for row in self._smoother])
 
         # Wedge tables: cells sorted by distance, the VCP cell dropped, so "inside radius r" is
         # a prefix found by one searchsorted.
         order = np.argsort(self.d_m.ravel(), kind="stable")[1:]
         self._by_d_index = order
         self._by_d_m = self.d_m.ravel()[order]
-        self._by_d_beta = self.beta_rad.ravel()[order]
-        self._by_d_weight = self._weight_flat[order]
-        # radius -> (indices of the cells inside, wedge threshold): a cache, radii rarely change
-        self._per_radius: dict[float, tuple[np.ndarray, float]] = {}
-        self._by_d_table = np.stack([self._by_d_beta, self._by_d_weight, self._by_d_m])
-        self._no_nearest = np.full(2 * N_WEDGES, math.inf)  # wedge bins folded modulo 16
+        # radius -> (count of the cells inside, wedge threshold): a cache, radii rarely change
+        self._per_radius: dict[float, tuple[int, float]] = {}
+        # beta, weight and d of the cells in distance order, one (3, M) table for the kernel
+        self._by_d_table = np.stack([self.beta_rad.ravel()[order], self._weight_flat[order],
+                                     self._by_d_m])
 
     @staticmethod
     def _smoothing_matrix(vfh: VfhParams) -> np.ndarray:
@@ -403,14 +647,16 @@ class PolarHistogram:
             np.add.at(matrix, (rows, (rows + j) % n), (l_ - abs(j)) / denominator)
         return matrix
 
-    def _squared(self, c: np.ndarray) -> np.ndarray:
-        """c^2 as float; a table lookup for uint8 certainties (the grid's own dtype)."""
-        if c.dtype == np.uint8:
-            return self._squares.take(c)
-        c = c.astype(float)
+    @staticmethod
+    def _certainties(window_flat: np.ndarray) -> np.ndarray:
+        """The raveled window as the kernels take it: uint8 (the grid's own dtype) as is, any
+        other dtype as finite floats (so a kernel compiles for two dtypes only)."""
+        if window_flat.dtype == np.uint8:
+            return window_flat
+        c = window_flat.astype(float)
         if not np.isfinite(c).all():
             raise VfhInputError("window: certainty values must be finite")
-        return c * c
+        return c
 
     def _check_window(self, window: np.ndarray) -> np.ndarray:
         array = np.asarray(window)
@@ -431,11 +677,16 @@ class PolarHistogram:
     def pod_flat(self, window_flat: np.ndarray, max_distance_m: float | None = None
                  ) -> np.ndarray:
         """`pod` on the raveled (ws * ws,) window, without the shape check."""
-        weights = self._squared(window_flat)
-        weights *= self._weight_flat
+        return _polar_density(self._certainties(window_flat), self._sector_flat,
+                              self._weight_flat, self._d_flat, self.cutoff_m(max_distance_m),
+                              self.n_sectors)
+
+    def cutoff_m(self, max_distance_m: float | None) -> float:
+        """The kernels' distance cut-off for pod's max_distance_m: inf for none (or beyond
+        every cell of the window)."""
         if max_distance_m is not None and max_distance_m < self._d_flat_max:
-            weights *= self._d_flat <= max_distance_m
-        return np.bincount(self._sector_flat, weights=weights, minlength=self.n_sectors)
+            return float(max_distance_m)
+        return math.inf
 
     def smooth(self, pod: np.ndarray) -> np.ndarray:
         """Smoothed POD of (2.24), circular over the sectors.
@@ -448,11 +699,11 @@ class PolarHistogram:
         array = np.asarray(pod, dtype=float)
         if array.shape != (self.n_sectors,):
             raise VfhInputError(f"pod: must have shape ({self.n_sectors},), got {array.shape}")
-        return self._smoother @ array
+        return _smooth(array, self._band_cols, self._band_weights)
 
     def smooth_unchecked(self, pod: np.ndarray) -> np.ndarray:
         """`smooth` for a (n_sectors,) float array (pod's own output), without checks."""
-        return self._smoother @ pod
+        return _smooth(pod, self._band_cols, self._band_weights)
 
     def binary(self, spod: np.ndarray) -> np.ndarray:
         """(n_sectors,) bool: True = occupied (SPOD above VfhParams.threshold)."""
@@ -465,6 +716,14 @@ class PolarHistogram:
     def sector_centre_rad(self, k: int) -> float:
         """World angle of the centre of sector k, in [0, 2 pi)."""
         return (k + 0.5) * self.alpha_rad
+
+    def valley_centre_rad(self, binary: np.ndarray, angle_rad: float,
+                          wide_sectors: int) -> float | None:
+        """sector_centre_rad(select_valley(binary, sector_of(angle_rad))) with the valley
+        width wide_sectors, in one kernel call; None when every sector is occupied. binary:
+        (n_sectors,) bool, angle_rad finite (unchecked)."""
+        centre = _valley_centre(binary, angle_rad, self.alpha_rad, wide_sectors)
+        return None if centre != centre else centre  # NaN: no free sector
 
     def wedge_threshold(self, radius_m: float) -> float:
         """Density above which a wedge is blocked: one cell of certainty wedge_min_certainty at
@@ -493,37 +752,61 @@ class PolarHistogram:
                radius_m: float) -> tuple[np.ndarray, np.ndarray, float]:
         """`sector_occupancy` without checks or dataclass, for callers that validated already.
 
-        window_flat: (ws * ws,) certainties (the raveled window; uint8 takes the fast c^2
-        table). Returns (density (8,), nearest_m (8,), threshold).
+        window_flat: (ws * ws,) certainties (the raveled window; uint8, the grid's dtype, goes
+        to the kernel without a conversion). Returns (density (8,), nearest_m (8,), threshold).
         """
+        count, threshold = self._cells_inside(radius_m)
+        density, nearest = np.empty(N_WEDGES), np.empty(N_WEDGES)
+        _wedge_sums(self._certainties(window_flat), self._by_d_index, count, self._by_d_table,
+                    _wedge_shift_rad(heading_rad), density, nearest)
+        return density, nearest, threshold
+
+    def wedges_and_free_path(self, window_flat: np.ndarray, heading_rad: float,
+                             radius_m: float, half_width_m: float, min_certainty: int
+                             ) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """`wedges` and `free_path_flat` in one kernel call, for a uint8 window (the grid's):
+        (density (8,), nearest_m (8,), threshold, free path [m])."""
+        cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # fast path
+        count, threshold = cached if cached is not None else self._cells_inside(radius_m)
+        density, nearest = np.empty(N_WEDGES), np.empty(N_WEDGES)
+        free_m = _wedges_and_free_path(window_flat, self._by_d_index, count, self._by_d_table,
+                                       _wedge_shift_rad(heading_rad), density, nearest,
+                                       self._dx_flat, self._dy_flat, math.cos(heading_rad),
+                                       math.sin(heading_rad), half_width_m,
+                                       float(min_certainty))
+        return density, nearest, threshold, free_m
+
+    def wedge_inputs(self, window_flat: np.ndarray, heading_rad: float, radius_m: float,
+                     half_width_m: float, min_certainty: int, depth_m: float,
+                     human_right: float, human_left: float, r0_m: float, ahead_floor: float,
+                     side_floor: float, inputs: np.ndarray, sector_bits: np.ndarray
+                     ) -> tuple[int, int, float, float]:
+        """The network inputs of paper 3.1 from a uint8 window in one kernel call: the wedges
+        at radius_m (`wedges`) through nav.steering.wedge_steering_inputs (depth_m .. side_floor
+        are its parameters; it fills inputs (10,) and sector_bits (8,)), and the free path
+        (`free_path_flat`). Returns (raw bits mask, kept bits mask, proximity factor, free
+        path [m])."""
+        cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # fast path
+        count, threshold = cached if cached is not None else self._cells_inside(radius_m)
+        return _wedge_inputs(window_flat, self._by_d_index, count, self._by_d_table,
+                             _wedge_shift_rad(heading_rad), self._dx_flat, self._dy_flat,
+                             math.cos(heading_rad), math.sin(heading_rad), half_width_m,
+                             float(min_certainty), threshold, depth_m, human_right,
+                             human_left, radius_m, r0_m, ahead_floor, side_floor, inputs,
+                             sector_bits)
+
+    def _cells_inside(self, radius_m: float) -> tuple[int, float]:
+        """(number of cells by distance within radius_m + collision_margin_m, the wedge
+        threshold at that radius), cached per radius."""
         radius = radius_m + self.vfh.collision_margin_m
         cached = self._per_radius.get(radius)
         if cached is None:
             count = int(np.searchsorted(self._by_d_m, radius, side="right"))
-            cached = (self._by_d_index[:count], self.wedge_threshold(radius))
+            cached = (count, self.wedge_threshold(radius))
             if len(self._per_radius) > 64:  # radii vary continuously: keep the cache small
                 self._per_radius.clear()
             self._per_radius[radius] = cached
-        inside, threshold = cached
-        c = window_flat.take(inside)
-        occupied = c.nonzero()[0]  # only cells of nonzero certainty contribute
-        # beta, weight and d of the occupied cells in one take from the stacked (3, M) table
-        table = self._by_d_table.take(occupied, axis=1)
-        beta, weight, d = table[0], table[1], table[2]  # (indexing: unpacking costs ~1 us)
-        # u = beta - heading + pi lies in [0, 4 pi) for heading in [-pi, pi): 32 bins of 22.5
-        # deg; bins 4..11 (and 20..27, the same directions one turn on) are the front wedges
-        # 0..7 (relative -90..+90 deg). Truncation is floor since u >= 0; this avoids a float
-        # modulo per cell, and "& 15" folds the two turns together in one integer op.
-        heading = (heading_rad + math.pi) % TWO_PI - math.pi
-        u = beta - (heading - math.pi)
-        bins = (u / WEDGE_RAD).astype(np.intp)  # division: u = pi (dead ahead) gives 8 exactly
-        bins &= 15
-        m = self._squared(c.take(occupied))
-        m *= weight
-        density = np.bincount(bins, weights=m, minlength=16)[4:4 + N_WEDGES]
-        nearest16 = self._no_nearest.copy()
-        np.minimum.at(nearest16, bins, d)
-        return density, nearest16[4:4 + N_WEDGES], threshold
+        return cached
 
     def free_path_m(self, window: np.ndarray, heading_rad: float, half_width_m: float,
                     min_certainty: int) -> float:
@@ -539,23 +822,16 @@ class PolarHistogram:
     def free_path_flat(self, window_flat: np.ndarray, heading_rad: float, half_width_m: float,
                        min_certainty: int) -> float:
         """`free_path_m` on the raveled (ws * ws,) window, without the shape check."""
-        occupied = (window_flat >= min_certainty).nonzero()[0]
-        if occupied.size == 0:
-            return math.inf
-        c, s = math.cos(heading_rad), math.sin(heading_rad)
-        # (forward, lateral) of every occupied cell by one 2x2 rotation of the stacked (2, M)
-        # offsets: 3 numpy calls instead of 8.
-        rotated = np.array(((c, s), (-s, c))) @ self._dxy_flat.take(occupied, axis=1)
-        forward, lateral = rotated[0], rotated[1]  # (indexing: unpacking costs ~1 us)
-        inside = ((np.abs(lateral) < half_width_m) & (forward > 0.0)).nonzero()[0]
-        if inside.size == 0:
-            return math.inf
-        # The few cells inside the corridor (typically under 20) in plain floats; math.sqrt
-        # rounds exactly like np.sqrt.
-        hw2 = half_width_m * half_width_m
-        touch = min(f - math.sqrt(hw2 - lat * lat) for f, lat in
-                    zip(forward.take(inside).tolist(), lateral.take(inside).tolist(), strict=True))
-        return max(touch, 0.0)
+        if window_flat.dtype != np.uint8:
+            window_flat = window_flat.astype(float)  # (NaN cells count as free, as before)
+        return _free_path(window_flat, self._dx_flat, self._dy_flat, math.cos(heading_rad),
+                          math.sin(heading_rad), float(half_width_m), float(min_certainty))
+
+
+def _wedge_shift_rad(heading_rad: float) -> float:
+    """heading - pi with the heading wrapped to [-pi, pi): the kernel's u = beta - shift then
+    lies in [0, 4 pi) and needs no float modulo per cell (see _wedge_sums)."""
+    return ((heading_rad + math.pi) % TWO_PI - math.pi) - math.pi
 
 
 def sector_occupancy(window: np.ndarray, heading_rad: float, radius_m: float, vfh: VfhParams,
@@ -588,12 +864,19 @@ def select_valley(binary: np.ndarray, target_sector: int, vfh: VfhParams) -> int
     if not isinstance(target_sector, (int, np.integer)) or not 0 <= target_sector < n:
         raise VfhInputError(f"target_sector: must be an integer in 0..{n - 1}, "
                             f"got {target_sector!r}")
-    return select_valley_list(occupied.tolist(), int(target_sector), vfh.valley_wide_sectors)
+    return select_valley_unchecked(occupied, int(target_sector), vfh.valley_wide_sectors)
+
+
+def select_valley_unchecked(occupied: np.ndarray, target: int, wide_sectors: int) -> int | None:
+    """`select_valley` on a (n,) bool array, without checks (the methods' path): one kernel
+    call instead of a list walk over the 72 sectors."""
+    chosen = _select_valley(occupied, target, wide_sectors)
+    return None if chosen < 0 else chosen
 
 
 def select_valley_list(occupied: list[bool], target: int, wide_sectors: int) -> int | None:
-    """`select_valley` on a plain list of n occupied flags, without checks (the navigator's
-    path: a list walk is cheaper than a dozen numpy calls on 72 sectors)."""
+    """`select_valley` on a plain list of n occupied flags, without checks (see also the
+    kernel `_select_valley`, which the navigator's methods call on the bool array)."""
     n = len(occupied)
     if not occupied[target]:
         return target

@@ -21,15 +21,15 @@ import numpy as np
 
 from nav.agpm import Agpm, AgpmState
 from nav.geometry import wrap_to_pi
-from nav.methods.base import Method, MethodContext, SteeringDecision, free_path
+from nav.methods.base import Method, MethodContext, SteeringDecision, free_path_half_width_m
 from nav.steering import (
+    NEAREST_OBSTACLE_DEPTH_M,
     free_path_speed_cap,
     human_weighting_flag,
-    nearest_obstacle_bits_list,
-    proximity_factor_list,
-    speed_law_unchecked,
+    speed_law_constants,
+    speed_law_kernel,
 )
-from nav.vfh import select_valley_list
+from nav.types import frozen_from_fields
 
 N_INPUTS, N_HIDDEN, N_OUTPUTS = 10, 5, 8
 BLOCKED_TURN_RAD = math.pi / 2.0  # steering offset while turning in place, blocked ahead
@@ -46,33 +46,46 @@ class NeuralVfh(Method):
                                       for d in params.network.output_corrections_deg)
         self._inputs = np.zeros(N_INPUTS)
         self._turn_sign = 0  # committed turn direction while blocked ahead (0: not blocked)
+        steering = params.steering
+        # read every step: looked up once
+        self._r0_m = params.robot.radius_m + steering.stop_margin_m  # proximity's r0
+        self._floors = (steering.ahead_speed_factor, steering.side_speed_factor)
+        self._half_width_m = free_path_half_width_m(params)
+        self._min_certainty = params.vfh.wedge_min_certainty
+        self._turn_from_heading = steering.correction_reference == "heading"
+        self._speed_law = speed_law_constants(params.robot, params.vfh, steering)
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         self._turn_sign = 0
 
-    def _active_goal(self, ctx: MethodContext, bits: list[int]
+    def _active_goal(self, ctx: MethodContext, raw_mask: int
                      ) -> tuple[tuple[float, float], AgpmState | None]:
+        """The goal to steer to; raw_mask: the wedges above threshold (bit i = wedge i)."""
         return ctx.goal_xy, None
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
-        # Runs every control cycle inside Navigator.step's 0.1 ms: the 8-wedge work is done on
-        # plain Python lists (cheaper than numpy calls on 8 values), with the checked steering
-        # functions' unchecked cores (ctx comes from the navigator, which validated it).
+        # Runs every control cycle inside Navigator.step: the 8 wedges, network inputs,
+        # proximity factor and free path are one kernel call (PolarHistogram.wedge_inputs), the
+        # speed law another; the rest uses the checked steering functions' unchecked cores (ctx
+        # comes from the navigator, which validated it).
         params = self.params
+        steering = params.steering
         pose = ctx.pose
         heading = pose.heading_rad
         human_list = ctx.human_bits.tolist()
-        radius_m, gain = human_weighting_flag(any(human_list), params.steering)
-        density, nearest_arr, threshold = ctx.polar.wedges(ctx.window.ravel(), heading,
-                                                            radius_m)
-        nearest_m = nearest_arr.tolist()
-        raw_bits = [1 if h > threshold else 0 for h in density.tolist()]
-        bits = nearest_obstacle_bits_list(raw_bits, nearest_m)
-        active_goal, agpm_state = self._active_goal(ctx, raw_bits)
+        human_right, human_left = (human_list + [0.0, 0.0])[:2]
+        radius_m, gain = human_weighting_flag(any(human_list), steering)
+        inputs, sector_bits = np.empty(N_INPUTS), np.empty(8)  # filled by the kernel
+        ahead_floor, side_floor = self._floors
+        # the unchecked form: the navigator built ctx.window with the right shape
+        raw_mask, kept_mask, proximity, free_m = ctx.polar.wedge_inputs(
+            ctx.window.ravel(), heading, radius_m, self._half_width_m, self._min_certainty,
+            NEAREST_OBSTACLE_DEPTH_M, human_right, human_left, self._r0_m, ahead_floor,
+            side_floor, inputs, sector_bits)
+        active_goal, agpm_state = self._active_goal(ctx, raw_mask)
         theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
 
-        inputs = np.array(bits + human_list, dtype=float)  # (10,)
-        blocked = any(bits)
+        blocked = kept_mask != 0
         if blocked:
             hidden, outputs = self.network.forward(inputs)
             choice = int(outputs.argmax())
@@ -85,13 +98,11 @@ class NeuralVfh(Method):
         # (3.1) theta_steer = theta_Tar + theta. The sector bits, and so theta, are robot-relative:
         # with correction_reference "heading" theta is a turn from the current heading (which is
         # theta_Tar at first contact); "target" applies it to theta_Tar throughout.
-        reference = (heading if correction != 0.0
-                     and params.steering.correction_reference == "heading" else theta_target)
+        reference = (heading if correction != 0.0 and self._turn_from_heading
+                     else theta_target)
         theta_steer = wrap_to_pi(float(reference) + correction)
-        speed = speed_law_unchecked(ctx.spod, heading, theta_steer, params.robot,
-                                    params.vfh, params.steering)
-        speed *= proximity_factor_list(nearest_m, params.robot, radius_m, params.steering)
-        cap = free_path_speed_cap(free_path(ctx, params), params.steering)
+        speed = speed_law_kernel(ctx.spod, heading, theta_steer, *self._speed_law) * proximity
+        cap = free_path_speed_cap(free_m, steering)
         if cap > 0.0:
             self._turn_sign = 0
             speed = min(speed, cap)
@@ -105,10 +116,10 @@ class NeuralVfh(Method):
             correction = self._turn_sign * BLOCKED_TURN_RAD
             theta_steer = wrap_to_pi(float(heading) + correction)
             speed = 0.0
-        return SteeringDecision(
-            theta_target_rad=theta_target, correction_rad=correction,
+        return frozen_from_fields(
+            SteeringDecision, theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
-            active_goal=active_goal, sector_bits=np.array(bits, dtype=float), nn_inputs=inputs,
+            active_goal=active_goal, sector_bits=sector_bits, nn_inputs=inputs,
             nn_hidden=hidden, nn_outputs=outputs, nn_choice=choice, agpm=agpm_state)
 
 
@@ -119,6 +130,9 @@ class PaperMethod(NeuralVfh):
     def __init__(self, params, network) -> None:
         super().__init__(params, network)
         self._agpm = Agpm(params.agpm)
+        # A wall ahead: every one of the wall_wedges central wedges above threshold.
+        half = params.agpm.wall_wedges // 2
+        self._wall_mask = sum(1 << i for i in range(4 - half, 4 + half))
         # Valley selection for AGPM's free direction: a valley counts as wide from twice the
         # margin, so the direction lies free_direction_margin_deg inside its border.
         margin_sectors = max(1, round(params.agpm.free_direction_margin_deg / params.vfh.sector_deg))
@@ -128,19 +142,19 @@ class PaperMethod(NeuralVfh):
         super().reset(goal_xy)
         self._agpm.reset(goal_xy)
 
-    def _active_goal(self, ctx: MethodContext, bits: list[int]
+    def _active_goal(self, ctx: MethodContext, raw_mask: int
                      ) -> tuple[tuple[float, float], AgpmState]:
         pose, goal = ctx.pose, ctx.goal_xy
-        half = self.params.agpm.wall_wedges // 2
-        wall_ahead = all(bits[4 - half:4 + half])
+        wall_ahead = (raw_mask & self._wall_mask) == self._wall_mask
         # The nearest free direction to the goal (classic VFH valley selection), also when no
         # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected.
         goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        sector = select_valley_list(ctx.binary.tolist(), ctx.polar.sector_of(goal_direction),
-                                    self._free_direction_vfh.valley_wide_sectors)
-        free_direction = (None if sector is None else
-                          math.remainder(ctx.polar.sector_centre_rad(sector), 2.0 * math.pi))
-        state = self._agpm.update(pose, goal, wall_ahead, free_direction, ctx.time_s)
+        centre = ctx.polar.valley_centre_rad(ctx.binary, goal_direction,
+                                             self._free_direction_vfh.valley_wide_sectors)
+        free_direction = None if centre is None else math.remainder(centre, 2.0 * math.pi)
+        # unchecked: the navigator checked the pose, and its goal is a pair of finite floats
+        state = self._agpm.update_unchecked(float(pose.x_m), float(pose.y_m), pose.heading_rad,
+                                            goal, wall_ahead, free_direction, ctx.time_s)
         return state.active_goal, state
 
 
