@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 
 from nav.params import NetworkParams
@@ -337,6 +338,53 @@ def _report(epoch: int, value: float, history_epochs: list[int], history: list[f
     return None
 
 
+@numba.njit(cache=True, nogil=True)
+def _output_deltas(s: np.ndarray, y: np.ndarray, d: np.ndarray) -> None:
+    """D = (1 - S^2)(S - Y), elementwise, into d; s, y, d (8, N) float32.
+
+    S = tanh(P2 [h; 1]) and Y = 2t - 1, so S - Y = 2 (o - t) and 1 - S^2 = 4 o (1 - o): D is 8x
+    the output delta (o - t) o (1 - o) of backprop (the 1/8 is in the step size).
+    """
+    one = np.float32(1.0)
+    for k in range(s.shape[0]):
+        for m in range(s.shape[1]):
+            d[k, m] = (one - s[k, m] * s[k, m]) * (s[k, m] - y[k, m])
+
+
+@numba.njit(cache=True, nogil=True)
+def _times_tanh_slope(back: np.ndarray, tanh_h: np.ndarray) -> None:
+    """back *= 1 - T^2, elementwise, in place; back, tanh_h (5, N) float32.
+
+    With back = Q2w^T D this is 8x the hidden delta of backprop, (W2^T delta2) h (1 - h).
+    """
+    one = np.float32(1.0)
+    for j in range(back.shape[0]):
+        for m in range(back.shape[1]):
+            back[j, m] *= one - tanh_h[j, m] * tanh_h[j, m]
+
+
+@numba.njit(cache=True, nogil=True)
+def _momentum_step(params: np.ndarray, velocity: np.ndarray, grads: np.ndarray,
+                   g2_raw: np.ndarray, btb_step: np.ndarray, mom: np.float32) -> None:
+    """One momentum update v <- mom v - g, p <- p + v on the flat float32 buffers (K,).
+
+    grads holds the scaled layer-1 gradient in its first 5 x 11 entries; the layer-2 entries
+    (8 x 6, row-major, after them) are filled here as g2_raw (8, 6) @ btb_step (6, 6): the
+    step in the coordinates Q2 (see `_train_batch`).
+    """
+    split = grads.shape[0] - g2_raw.shape[0] * g2_raw.shape[1]
+    n_cols = btb_step.shape[1]
+    for k in range(g2_raw.shape[0]):
+        for c in range(n_cols):
+            acc = g2_raw[k, 0] * btb_step[0, c]
+            for r in range(1, btb_step.shape[0]):
+                acc += g2_raw[k, r] * btb_step[r, c]
+            grads[split + k * n_cols + c] = acc
+    for i in range(params.shape[0]):
+        velocity[i] = velocity[i] * mom - grads[i]
+        params[i] += velocity[i]
+
+
 def _train_batch(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int, lr: float,
                  mom: float, rng: np.random.Generator | None,
                  callback: Callable[[int, float], bool | None] | None, every: int,
@@ -374,34 +422,24 @@ def _train_batch(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int
     params = np.empty(N_HIDDEN * (N_INPUTS + 1) + N_OUTPUTS * (N_HIDDEN + 1), dtype=f32)
     split = N_HIDDEN * (N_INPUTS + 1)
     p1 = params[:split].reshape(N_HIDDEN, N_INPUTS + 1)  # views into one flat buffer, so the
-    q2 = params[split:].reshape(N_OUTPUTS, N_HIDDEN + 1)  # momentum update is 3 calls, not 6
+    q2 = params[split:].reshape(N_OUTPUTS, N_HIDDEN + 1)  # momentum update is one flat loop
     p1[:, :N_INPUTS] = net.w_hidden * 0.5
     p1[:, N_INPUTS] = net.b_hidden * 0.5
     p2_start = np.hstack([net.w_out * 0.5, net.b_out[:, None] * 0.5])
     q2[...] = p2_start @ b
     grads = np.empty_like(params)
-    g1 = grads[:split].reshape(p1.shape)
-    g2 = grads[split:].reshape(q2.shape)
+    g1 = grads[:split].reshape(p1.shape)  # (the layer-2 part is written by _momentum_step)
     g2_raw = np.empty((N_OUTPUTS, N_HIDDEN + 1), dtype=f32)
     velocity = np.zeros_like(params)
-    # One buffer [T; 1; S] (14, N), so both tanh derivatives 1 - T^2 and 1 - S^2 take two
-    # calls instead of four (the ones row gives a harmless 0). Row blocks are contiguous:
-    # valid out= arguments for np.dot.
-    acts = np.ones((N_HIDDEN + 1 + N_OUTPUTS, n), dtype=f32)
-    tanh_aug = acts[:N_HIDDEN + 1]  # [T; 1]
-    tanh_h = acts[:N_HIDDEN]
-    s = acts[N_HIDDEN + 1:]
-    derivs = np.empty_like(acts)
-    deriv_h = derivs[:N_HIDDEN]
-    deriv_s = derivs[N_HIDDEN + 1:]
+    tanh_aug = np.ones((N_HIDDEN + 1, n), dtype=f32)  # [T; 1]
+    tanh_h = tanh_aug[:N_HIDDEN]  # row blocks are contiguous: valid out= arguments for np.dot
+    s = np.empty((N_OUTPUTS, n), dtype=f32)
+    d = np.empty_like(s)
     back = np.empty((N_HIDDEN + 1, n), dtype=f32)  # (the bias row is computed, unused: a
     back_h = back[:N_HIDDEN]  # strided (5, 8) weight view made np.dot copy and run slower)
-    d = np.empty_like(s)
-    err = np.empty_like(s)
     mom32 = f32(mom)
-    one32 = f32(1.0)  # a float32 scalar: no Python-float conversion per call
-    dot, tanh, square = np.dot, np.tanh, np.square
-    add, multiply, subtract = np.add, np.multiply, np.subtract
+    dot, tanh = np.dot, np.tanh  # locals: no global lookups in the loop
+    deltas, slope, momentum_step = _output_deltas, _times_tanh_slope, _momentum_step
     q2_t = q2.T
     tanh_aug_t = tanh_aug.T
     history_epochs: list[int] = []
@@ -411,26 +449,23 @@ def _train_batch(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int
     while epoch < epochs:
         chunk_end = min(epochs, (epoch // every + 1) * every)
         for _ in range(chunk_end - epoch):
-            # Positional out= arguments: keyword parsing costs ~0.1 us a call, 16 calls a epoch.
+            # The gemms and tanh stay in BLAS / numpy's SIMD loops (faster than numba loops
+            # here); the elementwise steps between them are fused kernels: 10 calls an epoch.
+            # Positional out= arguments: keyword parsing costs ~0.1 us a call.
             dot(p1, x_aug, tanh_h)
             tanh(tanh_h, tanh_h)
             dot(q2, tanh_aug, s)
             tanh(s, s)
-            subtract(s, y, err)
-            square(acts, derivs)  # np.square beats multiply(a, a) by ~0.5 us here
-            subtract(one32, derivs, derivs)
-            multiply(deriv_s, err, d)
+            deltas(s, y, d)
             dot(d, tanh_aug_t, g2_raw)
-            dot(g2_raw, btb_step, g2)
             dot(q2_t, d, back)
-            multiply(back_h, deriv_h, back_h)
+            slope(back_h, tanh_h)
             dot(back_h, x_step_t, g1)
-            multiply(velocity, mom32, velocity)
-            subtract(velocity, grads, velocity)
-            add(params, velocity, params)
-        # err holds S - Y of the last epoch, before its update: MSE = mean(err^2)/4.
+            momentum_step(params, velocity, grads, g2_raw, btb_step, mom32)
+        # s holds S of the last epoch, before its update: MSE = mean((S - Y)^2)/4.
+        err = (s - y).ravel()
         last = chunk_end - 1
-        value = float(np.dot(err.ravel(), err.ravel())) / (4.0 * err.size)
+        value = float(np.dot(err, err)) / (4.0 * err.size)
         epoch = chunk_end
         reason = _report(last, value, history_epochs, history, callback, target_mse)
         if reason is not None:
