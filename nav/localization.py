@@ -32,9 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nav.geometry import wrap_to_pi
+from nav.geometry import TWO_PI, wrap_to_pi
 from nav.kinematics import wrap_heading
-from nav.odometry import DeadReckoning, OdometryError, midpoint_update_floats
+from nav.odometry import DeadReckoning, OdometryError
 from nav.params import LocalizationParams, RobotParams
 from nav.types import Pose2D, SensorFrame
 
@@ -75,7 +75,7 @@ class TrilaterationResult:
     geometry: float = 0.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class LocalizationEstimate:
     """One Localizer step.
 
@@ -99,6 +99,35 @@ class LocalizationEstimate:
     d_left_m: float
     d_right_m: float
     gps_excluded_receiver: int | None = None
+
+    def __init__(self, pose: Pose2D, covariance: np.ndarray, dead_reckoning_pose: Pose2D,
+                 gps_fix: tuple[float, float] | None, gps_residual_m: float | None,
+                 gps_status: str, compass_used: bool, d_left_m: float, d_right_m: float,
+                 gps_excluded_receiver: int | None = None) -> None:
+        # The frozen dataclass __init__ sets each field through object.__setattr__ (~1.2 us for
+        # ten); filling the instance dict makes the same object in a third of that.
+        fields = self.__dict__
+        fields["pose"] = pose
+        fields["covariance"] = covariance
+        fields["dead_reckoning_pose"] = dead_reckoning_pose
+        fields["gps_fix"] = gps_fix
+        fields["gps_residual_m"] = gps_residual_m
+        fields["gps_status"] = gps_status
+        fields["compass_used"] = compass_used
+        fields["d_left_m"] = d_left_m
+        fields["d_right_m"] = d_right_m
+        fields["gps_excluded_receiver"] = gps_excluded_receiver
+
+
+def _pose(x_m: float, y_m: float, heading_rad: float) -> Pose2D:
+    """Pose2D(x_m, y_m, heading_rad) for the per-step estimate, without the frozen dataclass
+    __init__ (one object.__setattr__ per field): the same object, half the cost."""
+    pose = object.__new__(Pose2D)
+    fields = pose.__dict__
+    fields["x_m"] = x_m
+    fields["y_m"] = y_m
+    fields["heading_rad"] = heading_rad
+    return pose
 
 
 # --------------------------------------------------------------------------- indoor GPS
@@ -313,6 +342,12 @@ class Localizer:
     P - P H^T S^-1 H P, which keeps it symmetric and positive definite.
     """
 
+    # Slots: attribute reads and writes are most of the plain-float EKF's cost (~15 % faster).
+    __slots__ = ("_params", "_mode", "_dr", "_wheelbase_m", "_two_wheelbase_m", "_inv_wheelbase",
+                 "_rx_x", "_rx_y", "_rx_h", "_metres_per_count", "_odo_var_per_m", "_gps_var",
+                 "_compass_var", "_gate_chi2", "_x", "_y", "_th", "_p00", "_p01", "_p02", "_p11",
+                 "_p12", "_p22")
+
     def __init__(self, params: LocalizationParams | None = None, robot: RobotParams | None = None,
                  mode: str = "ekf") -> None:
         params = params if params is not None else LocalizationParams()
@@ -325,6 +360,8 @@ class Localizer:
         self._mode = mode
         self._dr = DeadReckoning(robot)
         self._wheelbase_m = float(robot.wheelbase_m)
+        self._two_wheelbase_m = 2.0 * self._wheelbase_m
+        self._inv_wheelbase = 1.0 / self._wheelbase_m
         # Precomputed once: receiver coordinates, and the count -> metres factor of (4.1).
         self._rx_x = [float(r[0]) for r in params.gps_receivers_m]
         self._rx_y = [float(r[1]) for r in params.gps_receivers_m]
@@ -333,6 +370,7 @@ class Localizer:
         self._odo_var_per_m = params.odometry_sigma_per_m ** 2
         self._gps_var = params.gps_sigma_m ** 2
         self._compass_var = params.compass_sigma_rad ** 2
+        self._gate_chi2 = params.gate_chi2
         self.reset(Pose2D(0.0, 0.0, 0.0))
 
     @property
@@ -369,9 +407,10 @@ class Localizer:
 
     def _cov_array(self) -> np.ndarray:
         p01, p02, p12 = self._p01, self._p02, self._p12
-        # from a flat tuple, then reshaped: about 3x cheaper than from nested lists
-        return np.array((self._p00, p01, p02, p01, self._p11, p12, p02, p12,
-                         self._p22)).reshape(3, 3)
+        # from a flat tuple, shaped in place: about 3x cheaper than from nested lists
+        cov = np.array((self._p00, p01, p02, p01, self._p11, p12, p02, p12, self._p22))
+        cov.shape = (3, 3)
+        return cov
 
     # -- prediction
 
@@ -379,10 +418,15 @@ class Localizer:
         """Midpoint model (2.12-2.14) on the fused state, with its covariance."""
         th = self._th
         distance = 0.5 * (d_right_m + d_left_m)
-        mid = th + 0.5 * (d_right_m - d_left_m) / self._wheelbase_m
-        self._x, self._y, self._th = midpoint_update_floats(
-            self._x, self._y, th, d_left_m, d_right_m, self._wheelbase_m)
+        turn = (d_right_m - d_left_m) / self._wheelbase_m
+        mid = th + 0.5 * turn
+        # midpoint_update_floats inlined, the same expressions in the same order (bit-identical),
+        # so that one cos/sin serves both the state and its Jacobian.
         c, s = math.cos(mid), math.sin(mid)
+        self._x += distance * c
+        self._y += distance * s
+        heading = th + turn
+        self._th = heading if -math.pi <= heading < math.pi else wrap_to_pi(heading)
         # F = I + a e0 e2^T + b e1 e2^T (state Jacobian); P <- F P F^T, expanded by hand.
         a, b = -distance * s, distance * c
         p00, p01, p02, p11, p12, p22 = (self._p00, self._p01, self._p02, self._p11,
@@ -393,17 +437,20 @@ class Localizer:
         q11 = p11 + 2.0 * b * p12 + b * b * p22
         q12 = p12 + b * p22
         # Input Jacobian columns for dr and dl, and their variances sigma^2 |d|.
-        w2 = 2.0 * self._wheelbase_m
-        inv_w = 1.0 / self._wheelbase_m
-        gr0, gr1, gr2 = 0.5 * c + a / w2, 0.5 * s + b / w2, inv_w
-        gl0, gl1, gl2 = 0.5 * c - a / w2, 0.5 * s - b / w2, -inv_w
+        w2 = self._two_wheelbase_m
+        inv_w = self._inv_wheelbase
+        a_w2, b_w2 = a / w2, b / w2
+        gr0, gr1, gr2 = 0.5 * c + a_w2, 0.5 * s + b_w2, inv_w
+        gl0, gl1, gl2 = 0.5 * c - a_w2, 0.5 * s - b_w2, -inv_w
         vr = self._odo_var_per_m * abs(d_right_m)
         vl = self._odo_var_per_m * abs(d_left_m)
-        self._p00 = q00 + vr * gr0 * gr0 + vl * gl0 * gl0
-        self._p01 = q01 + vr * gr0 * gr1 + vl * gl0 * gl1
-        self._p02 = q02 + vr * gr0 * gr2 + vl * gl0 * gl2
-        self._p11 = q11 + vr * gr1 * gr1 + vl * gl1 * gl1
-        self._p12 = q12 + vr * gr1 * gr2 + vl * gl1 * gl2
+        # Shared left factors: vr * g * h evaluates as (vr * g) * h, so reusing vr * g is exact.
+        vr0, vr1, vl0, vl1 = vr * gr0, vr * gr1, vl * gl0, vl * gl1
+        self._p00 = q00 + vr0 * gr0 + vl0 * gl0
+        self._p01 = q01 + vr0 * gr1 + vl0 * gl1
+        self._p02 = q02 + vr0 * gr2 + vl0 * gl2
+        self._p11 = q11 + vr1 * gr1 + vl1 * gl1
+        self._p12 = q12 + vr1 * gr2 + vl1 * gl2
         self._p22 = p22 + vr * gr2 * gr2 + vl * gl2 * gl2
 
     # -- GPS
@@ -476,13 +523,13 @@ class Localizer:
     def _compass(self, heading: object) -> bool:
         if heading is None:
             return False
-        if isinstance(heading, (bool, np.bool_)) or not isinstance(
-                heading, (int, float, np.integer, np.floating)):
+        if type(heading) is not float and (isinstance(heading, (bool, np.bool_)) or not isinstance(
+                heading, (int, float, np.integer, np.floating))):  # (a float: the common case)
             raise LocalizationError(
                 f"compass_heading_rad: must be a number or None, got {type(heading).__name__}")
         if not math.isfinite(heading) or self._mode == "odometry":
             return False  # a NaN/inf reading carries no information: ignore it
-        innovation = wrap_to_pi(float(heading) - self._th)
+        innovation = (float(heading) - self._th + math.pi) % TWO_PI - math.pi  # wrap_to_pi inlined
         if self._mode == "reset":
             gain = self._params.compass_reset_gain
             if gain <= 0.0:
@@ -496,12 +543,13 @@ class Localizer:
             return True
         p02, p12, p22 = self._p02, self._p12, self._p22
         s = p22 + self._compass_var
-        if innovation * innovation / s > self._params.gate_chi2:
+        if innovation * innovation / s > self._gate_chi2:
             return False
         k0, k1, k2 = p02 / s, p12 / s, p22 / s
         self._x += k0 * innovation
         self._y += k1 * innovation
-        self._th = wrap_heading(self._th + k2 * innovation)
+        heading = self._th + k2 * innovation
+        self._th = heading if -math.pi <= heading < math.pi else wrap_to_pi(heading)
         self._p00 -= k0 * p02
         self._p01 -= k0 * p12
         self._p02 -= k0 * p22
@@ -538,7 +586,7 @@ class Localizer:
         compass_used = self._compass(frame.compass_heading_rad)
         # positional arguments: keyword matching costs ~0.1 us per field on this hot path
         return LocalizationEstimate(
-            Pose2D(self._x, self._y, self._th), self._cov_array(),
-            Pose2D(*self._dr.pose_floats()), gps_xy,
+            _pose(self._x, self._y, self._th), self._cov_array(),
+            _pose(*self._dr.pose_floats()), gps_xy,
             None if fix is None else fix.residual_rms_m, status, compass_used,
             d_left_m, d_right_m, excluded)

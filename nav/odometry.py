@@ -93,6 +93,9 @@ class DeadReckoning:
     nothing, because a robot's counters start at an arbitrary value.
     """
 
+    __slots__ = ("_metres_per_tick", "_wheelbase_m", "_modulus", "_half_modulus", "_x_m", "_y_m",
+                 "_heading_rad", "_prev_left", "_prev_right")
+
     def __init__(self, robot: RobotParams) -> None:
         robot.validate()
         self._metres_per_tick = robot.metres_per_tick
@@ -151,6 +154,13 @@ class DeadReckoning:
         d_left_m = delta_left * self._metres_per_tick
         d_right_m = delta_right * self._metres_per_tick
         self._prev_left, self._prev_right = left, right
-        self._x_m, self._y_m, self._heading_rad = midpoint_update_floats(
-            self._x_m, self._y_m, self._heading_rad, d_left_m, d_right_m, self._wheelbase_m)
+        # midpoint_update_floats inlined (same expressions, bit-identical): one call less
+        heading = self._heading_rad
+        distance = 0.5 * (d_right_m + d_left_m)
+        turn = (d_right_m - d_left_m) / self._wheelbase_m
+        mid = heading + 0.5 * turn
+        self._x_m += distance * math.cos(mid)
+        self._y_m += distance * math.sin(mid)
+        heading += turn
+        self._heading_rad = heading if -math.pi <= heading < math.pi else wrap_heading(heading)
         return d_left_m, d_right_m
