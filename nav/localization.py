@@ -55,7 +55,7 @@ class LocalizationError(ValueError):
     """Bad localisation input: the message names the field and says what is wrong."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class TrilaterationResult:
     """Outcome of trilaterate().
 
@@ -73,6 +73,19 @@ class TrilaterationResult:
     reason: str
     excluded_index: int | None = None
     geometry: float = 0.0
+
+    def __init__(self, position: tuple[float, float] | None, residual_rms_m: float | None,
+                 ok: bool, reason: str, excluded_index: int | None = None,
+                 geometry: float = 0.0) -> None:
+        # instance dict filled directly: the frozen dataclass __init__ costs ~0.8 us (see
+        # LocalizationEstimate); the same object
+        fields = self.__dict__
+        fields["position"] = position
+        fields["residual_rms_m"] = residual_rms_m
+        fields["ok"] = ok
+        fields["reason"] = reason
+        fields["excluded_index"] = excluded_index
+        fields["geometry"] = geometry
 
 
 @dataclass(frozen=True, init=False)
@@ -105,7 +118,7 @@ class LocalizationEstimate:
                  gps_status: str, compass_used: bool, d_left_m: float, d_right_m: float,
                  gps_excluded_receiver: int | None = None) -> None:
         # The frozen dataclass __init__ sets each field through object.__setattr__ (~1.2 us for
-        # ten); filling the instance dict makes the same object in a third of that.
+        # ten); filling the instance dict directly makes the same object in a third of that.
         fields = self.__dict__
         fields["pose"] = pose
         fields["covariance"] = covariance
@@ -469,18 +482,22 @@ class Localizer:
         ys: list[float] = []
         ds: list[float] = []
         hs: list[float] = []
+        metres_per_count, heights = self._metres_per_count, self._rx_h
         for i, count in enumerate(counts):
-            r = _count_to_range(count, self._metres_per_count)
-            if r is None:
-                continue
-            d = _horizontal(r, self._rx_h[i], RANGE_BELOW_HEIGHT_TOLERANCE_M)
-            if d is None:
+            if type(count) is int and count >= 0:  # the usual reading: _count_to_range inlined
+                r = float(count) * metres_per_count
+            else:
+                r = _count_to_range(count, metres_per_count)
+                if r is None:
+                    continue
+            h = heights[i]
+            if r < h - RANGE_BELOW_HEIGHT_TOLERANCE_M:  # _horizontal inlined
                 continue
             used.append(i)
             xs.append(self._rx_x[i])
             ys.append(self._rx_y[i])
-            ds.append(d)
-            hs.append(self._rx_h[i])
+            ds.append(math.sqrt(max(r * r - h * h, 0.0)))
+            hs.append(h)
         result = trilaterate_lists(xs, ys, ds, self._params.gps_min_geometry,
                                    self._params.gps_max_residual_m, hs)
         excluded = None if result.excluded_index is None else used[result.excluded_index]

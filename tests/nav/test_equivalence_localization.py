@@ -159,3 +159,40 @@ def test_estimate_constructor_keeps_the_dataclass_interface() -> None:
         positional.gps_status = "none"  # type: ignore[misc]
     with pytest.raises(TypeError):
         LocalizationEstimate(*args[:-1])  # a field missing
+
+
+def test_trilateration_result_constructor_keeps_the_dataclass_interface() -> None:
+    from nav.localization import TrilaterationResult
+    names = [f.name for f in dataclasses.fields(TrilaterationResult)]
+    assert names == ["position", "residual_rms_m", "ok", "reason", "excluded_index", "geometry"]
+    result = TrilaterationResult((1.0, 2.0), 0.01, True, "")
+    assert (result.excluded_index, result.geometry) == (None, 0.0)  # the defaults
+    assert result == TrilaterationResult(position=(1.0, 2.0), residual_rms_m=0.01, ok=True,
+                                         reason="", excluded_index=None, geometry=0.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.ok = False  # type: ignore[misc]
+
+
+def test_gps_counts_as_int_float_and_numpy_ints_give_the_same_estimate() -> None:
+    # int counts take the inlined fast path, the others _count_to_range: same numbers.
+    params = LocalizationParams(gps_receivers_m=RECEIVERS, gps_counter_clock_hz=CLOCK_HZ)
+    base = next(f for f in _frames(3, 20) if f.gps_counts is not None and None not in f.gps_counts)
+    estimates = []
+    for convert in (int, float, np.int64):
+        loc = Localizer(params, ROBOT, "ekf")
+        loc.reset(Pose2D(1.0, 2.5, 0.3))
+        counts = tuple(convert(c) for c in base.gps_counts)
+        loc.step(dataclasses.replace(base, gps_counts=counts))
+        estimates.append(loc.step(dataclasses.replace(base, gps_counts=counts)))
+    assert estimates[0].gps_status == "accepted"
+    for est in estimates[1:]:
+        assert est.gps_fix == estimates[0].gps_fix
+        assert est.pose == estimates[0].pose
+        assert np.array_equal(est.covariance, estimates[0].covariance)
+    # a bool or a negative count is no reading (3 receivers left), not a number of ticks
+    loc = Localizer(params, ROBOT, "ekf")
+    loc.reset(Pose2D(1.0, 2.5, 0.3))
+    for bad in (True, -5):
+        counts = (bad, *base.gps_counts[1:])
+        est = loc.step(dataclasses.replace(base, gps_counts=counts))
+        assert est.gps_fix is not None and est.gps_excluded_receiver is None
