@@ -478,10 +478,7 @@ class Localizer:
         if len(counts) != n:
             return f"rejected: expected {n} counts, got {len(counts)}", None, None
         used: list[int] = []
-        xs: list[float] = []
-        ys: list[float] = []
         ds: list[float] = []
-        hs: list[float] = []
         metres_per_count, heights = self._metres_per_count, self._rx_h
         for i, count in enumerate(counts):
             if type(count) is int and count >= 0:  # the usual reading: _count_to_range inlined
@@ -494,10 +491,13 @@ class Localizer:
             if r < h - RANGE_BELOW_HEIGHT_TOLERANCE_M:  # _horizontal inlined
                 continue
             used.append(i)
-            xs.append(self._rx_x[i])
-            ys.append(self._rx_y[i])
             ds.append(math.sqrt(max(r * r - h * h, 0.0)))
-            hs.append(h)
+        if len(used) == n:  # every receiver heard (the usual case): the full lists, no copies
+            xs, ys, hs = self._rx_x, self._rx_y, heights
+        else:
+            xs = [self._rx_x[i] for i in used]
+            ys = [self._rx_y[i] for i in used]
+            hs = [heights[i] for i in used]
         result = trilaterate_lists(xs, ys, ds, self._params.gps_min_geometry,
                                    self._params.gps_max_residual_m, hs)
         excluded = None if result.excluded_index is None else used[result.excluded_index]
