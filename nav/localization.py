@@ -36,7 +36,7 @@ from nav.geometry import TWO_PI, wrap_to_pi
 from nav.kinematics import wrap_heading
 from nav.odometry import DeadReckoning, OdometryError
 from nav.params import LocalizationParams, RobotParams
-from nav.types import Pose2D, SensorFrame
+from nav.types import Pose2D, SensorFrame, frozen_from_fields
 
 FUSION_MODES = ("odometry", "reset", "ekf")
 
@@ -130,17 +130,6 @@ class LocalizationEstimate:
         fields["d_left_m"] = d_left_m
         fields["d_right_m"] = d_right_m
         fields["gps_excluded_receiver"] = gps_excluded_receiver
-
-
-def _pose(x_m: float, y_m: float, heading_rad: float) -> Pose2D:
-    """Pose2D(x_m, y_m, heading_rad) for the per-step estimate, without the frozen dataclass
-    __init__ (one object.__setattr__ per field): the same object, half the cost."""
-    pose = object.__new__(Pose2D)
-    fields = pose.__dict__
-    fields["x_m"] = x_m
-    fields["y_m"] = y_m
-    fields["heading_rad"] = heading_rad
-    return pose
 
 
 # --------------------------------------------------------------------------- indoor GPS
@@ -602,8 +591,11 @@ class Localizer:
 
         compass_used = self._compass(frame.compass_heading_rad)
         # positional arguments: keyword matching costs ~0.1 us per field on this hot path
+        dr_x, dr_y, dr_th = self._dr.pose_floats()
+        # the poses without Pose2D's frozen __init__ (one object.__setattr__ per field)
         return LocalizationEstimate(
-            _pose(self._x, self._y, self._th), self._cov_array(),
-            _pose(*self._dr.pose_floats()), gps_xy,
+            frozen_from_fields(Pose2D, x_m=self._x, y_m=self._y, heading_rad=self._th),
+            self._cov_array(),
+            frozen_from_fields(Pose2D, x_m=dr_x, y_m=dr_y, heading_rad=dr_th), gps_xy,
             None if fix is None else fix.residual_rms_m, status, compass_used,
             d_left_m, d_right_m, excluded)

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from nav.geometry import wrap_to_pi
-from nav.localization import LocalizationEstimate, Localizer, _pose
+from nav.localization import LocalizationEstimate, Localizer
 from nav.odometry import DeadReckoning, midpoint_update_floats
 from nav.params import LocalizationParams, RobotParams
-from nav.types import Pose2D, SensorFrame
+from nav.types import Pose2D, SensorFrame, frozen_from_fields
 
 RECEIVERS = ((0.0, 0.0, 2.5), (6.0, 0.0, 2.4), (6.0, 5.0, 2.6), (0.0, 5.0, 2.5))
 CLOCK_HZ = 1_000_000.0
@@ -133,7 +133,8 @@ def test_dead_reckoning_is_the_midpoint_update_step_by_step() -> None:
 
 
 def test_fast_pose_is_a_pose2d() -> None:
-    fast, plain = _pose(1.5, -2.0, 0.25), Pose2D(1.5, -2.0, 0.25)
+    fast = frozen_from_fields(Pose2D, x_m=1.5, y_m=-2.0, heading_rad=0.25)
+    plain = Pose2D(1.5, -2.0, 0.25)
     assert type(fast) is Pose2D
     assert fast == plain and hash(fast) == hash(plain) and repr(fast) == repr(plain)
     assert fast.as_array().tolist() == [1.5, -2.0, 0.25]
