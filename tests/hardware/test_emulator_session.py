@@ -56,8 +56,11 @@ class States:
         self.q.put((state, reason))
 
     def wait(self, wanted: str, timeout_s: float = 3.0) -> str:
+        """The reason of the first `wanted` state within timeout_s in all (queue.Empty if none):
+        one deadline, so a link cycling through other states cannot keep the wait alive."""
+        deadline = time.monotonic() + timeout_s
         while True:
-            state, reason = self.q.get(timeout=timeout_s)
+            state, reason = self.q.get(timeout=max(deadline - time.monotonic(), 0.0))
             if state == wanted:
                 return reason
 
@@ -126,9 +129,10 @@ def test_watchdog_stops_the_motors_when_the_pc_goes_silent(pty_emulator):
         session.link.on_message = lambda m: statuses.put(m) if isinstance(m, p.Status) else None
         assert emu.wait_for(lambda e: e.stats.watchdog_trips == 1, 3.0)
         assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s == (0.0, 0.0), 3.0)
+        deadline = time.monotonic() + 2.0  # one deadline for all the STATUS reports
         status = statuses.get(timeout=2.0)
         while not status.watchdog_tripped:
-            status = statuses.get(timeout=2.0)
+            status = statuses.get(timeout=max(deadline - time.monotonic(), 0.0))
         assert status.watchdog_tripped
     finally:
         session.close()

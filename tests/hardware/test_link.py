@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
 
 import pytest
 import serial
@@ -36,8 +37,10 @@ class Recorder:
         self.states.put((state, reason))
 
     def wait_state(self, wanted: str, timeout_s: float = 3.0) -> str:
+        """The reason of the first `wanted` state within timeout_s in all (queue.Empty if none)."""
+        deadline = time.monotonic() + timeout_s
         while True:
-            state, reason = self.states.get(timeout=timeout_s)
+            state, reason = self.states.get(timeout=max(deadline - time.monotonic(), 0.0))
             if state == wanted:
                 return reason
 
@@ -168,8 +171,9 @@ def test_real_robot_says_hello(robot_port):
     rec = Recorder()
     link = SerialLink(robot_port, on_message=rec.on_message).start()
     try:
+        deadline = time.monotonic() + 5.0
         while True:
-            message = rec.messages.get(timeout=5.0)
+            message = rec.messages.get(timeout=max(deadline - time.monotonic(), 0.0))
             if isinstance(message, (p.Hello, p.SensorFrameMessage)):
                 break
     finally:
