@@ -20,12 +20,13 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+import numba
 import numpy as np
 
 from nav.geometry import wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
 from sim.params import SimParams
-from sim.world import RayFan
+from sim.world import RayFan, World
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
 
@@ -67,6 +68,21 @@ class SensorRngs:
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
         return SensorRngs(*rng.spawn(4))
+
+
+@numba.njit(cache=True, nogil=True)
+def _noisy_ranges(true_m: np.ndarray, noise: np.ndarray, model: np.ndarray) -> np.ndarray:
+    """Readings (R,) [m] from true ranges (R,) [m], standard normal draws (R,) and the noise
+    model (R, 4) [sigma_m, rel, min_m, max_m] per reading: v = true + z * (sigma + rel * true),
+    the minimum if below it, inf (no echo) if above the maximum. An infinite true range gives
+    inf or NaN there, both fail `<= max` and read as no echo."""
+    out = np.empty(true_m.shape[0])
+    for r in range(true_m.shape[0]):
+        true = true_m[r]
+        v = true + noise[r] * (model[r, 0] + model[r, 1] * true)
+        lo = model[r, 2]
+        out[r] = (v if v > lo else lo) if v <= model[r, 3] else np.inf
+    return out
 
 
 class RateGate:
@@ -122,17 +138,19 @@ class RangeSensors:
         self._ray_rel_rad = np.concatenate([(cone_offsets[:, None] + sonar_axes[None, :]).ravel(),
                                             ir_axes])
         self._mount_xy = robot.sensor_offset_m * np.stack([np.cos(mount), np.sin(mount)], axis=1)
-        self._fan = RayFan(self._mount_xy, self._ray_rel_rad)
+        sensor_of_ray = np.concatenate([np.tile(np.arange(self.n_sonar), n_cone),
+                                        self.n_sonar + np.arange(self.n_ir)])
+        self._fan = RayFan(self._mount_xy, self._ray_rel_rad, sensor_of_ray)
         self._n_sonar_rays = self.n_sonar * n_cone
         self.max_range_m = max(robot.sonar_max_range_m, robot.ir_max_range_m)
         self._specular = sim.sonar_specular_miss_prob > 0.0
         self._specular_rad = math.radians(sim.sonar_specular_max_incidence_deg)
         ns, ni = self.n_sonar, self.n_ir
-        # per reading (sonar then IR): (noise sigma [m], relative noise, min [m], max [m])
-        self._noise_model = ([(sim.sonar_noise_sigma_m, sim.sonar_noise_rel,
-                               robot.sonar_min_range_m, robot.sonar_max_range_m)] * ns
-                             + [(sim.ir_noise_sigma_m, 0.0, robot.ir_min_range_m,
-                                 robot.ir_max_range_m)] * ni)
+        # per reading (sonar then IR): [noise sigma [m], relative noise, min [m], max [m]]
+        self._model = np.array([(sim.sonar_noise_sigma_m, sim.sonar_noise_rel,
+                                 robot.sonar_min_range_m, robot.sonar_max_range_m)] * ns
+                               + [(sim.ir_noise_sigma_m, 0.0, robot.ir_min_range_m,
+                                   robot.ir_max_range_m)] * ni, dtype=float).reshape(ns + ni, 4)
 
     def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """World-frame ray origins (N, 2) and angles (N,): the sonar rays first, cone-major (the
@@ -147,6 +165,12 @@ class RangeSensors:
              time_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(sonar ranges (8,), IR ranges (8,)) in metres, inf = no echo."""
         spec = self._specular
+        if not spec and isinstance(world, World):  # the hot path: two compiled calls
+            true_m = world.fan_nearest_m(self._fan, x_m, y_m, heading_rad, self.max_range_m,
+                                         time_s)
+            noise = self.rng.standard_normal(self.n_sonar + self.n_ir)
+            out = _noisy_ranges(true_m, noise, self._model).tolist()
+            return tuple(out[:self.n_sonar]), tuple(out[self.n_sonar:])
         cast_fan = getattr(world, "cast_fan", None)
         if cast_fan is not None:  # the real World: no per-ray origins to build
             out = cast_fan(self._fan, x_m, y_m, heading_rad, self.max_range_m, time_s,
@@ -164,15 +188,9 @@ class RangeSensors:
             u = self.rng.random(nr).reshape(ns, self.n_cone).T
             lost = (np.abs(inc) > self._specular_rad) & (u < self.sim.sonar_specular_miss_prob)
             cone = np.where(lost, math.inf, cone)
-        true_m = cone.min(axis=0).tolist() + dist[nr:].tolist()
-        noise = self.rng.standard_normal(len(true_m)).tolist()
-        # 16 readings: plain floats beat a dozen tiny array operations. An infinite true range
-        # gives inf or NaN here, both fail `<= max` and read as no echo.
-        out = []
-        for true, z, (sigma, rel, lo, hi) in zip(true_m, noise, self._noise_model,
-                                                 strict=True):
-            v = true + z * (sigma + rel * true)
-            out.append((v if v > lo else lo) if v <= hi else math.inf)
+        true_m = np.concatenate([cone.min(axis=0), dist[nr:]])
+        noise = self.rng.standard_normal(len(true_m))
+        out = _noisy_ranges(true_m, noise, self._model).tolist()
         return tuple(out[:ns]), tuple(out[ns:])
 
 

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
 
 from sim.scenario import (
     CircleObstacle,
@@ -37,40 +39,133 @@ BUCKET_M = 1.0  # spatial-index bucket side: about one sensor range step
 INDEX_MIN_SEGMENTS = 64  # below this many segments gathering from buckets costs more than it saves
 MAX_CACHED_WINDOWS = 4096  # candidate windows kept per world, then the cache starts over ...
 MAX_CACHED_FLOATS = 2_000_000  # ... or once their arrays hold this many floats (16 MB)
+_NO_DISCS = np.zeros((0, 3))  # the kernel's 'no humans' (never written)
+_NO_DISCS.flags.writeable = False
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c rounded once (LLVM's llvm.fma.f64), as an FMA instruction computes it."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return sig, codegen
+
+
+@numba.njit(cache=True, nogil=True)
+def _place_fan(body: np.ndarray, x_rel_m: float, y_rel_m: float, cos_h: float,
+               sin_h: float) -> np.ndarray:
+    """World ray columns (6, N) of a `RayFan` at a pose: place (6, 6) @ body (6, N), the
+    placement matrix of `World.cast_fan` (pose relative to the window's reference point).
+
+    Each entry is the fused multiply-add chain acc = fma(place[i, k], body[k, j], acc) over
+    k = 0..5, which is how numpy's matmul (OpenBLAS's FMA kernel) computed it before this kernel
+    existed: the rays, hence every sensor reading, stay bit-identical to that.
+    """
+    c, s, xr, yr = cos_h, sin_h, x_rel_m, y_rel_m
+    place = np.zeros((6, 6))
+    place[0, 0] = 1.0
+    place[1, 0], place[1, 1], place[1, 2] = xr, c, -s  # ox = x + c mx - s my
+    place[2, 0], place[2, 1], place[2, 2] = yr, s, c  # oy = y + s mx + c my
+    place[3, 3], place[3, 4] = c, -s  # dx
+    place[4, 3], place[4, 4] = s, c  # dy
+    # cross(d, o) = cross(R u, p) + cross(u, m)
+    place[5, 3], place[5, 4], place[5, 5] = c * yr - s * xr, -(s * yr + c * xr), 1.0
+    n = body.shape[1]
+    ray = np.empty((6, n))
+    for i in range(6):
+        for j in range(n):
+            acc = 0.0
+            for k in range(6):
+                acc = _fma(place[i, k], body[k, j], acc)
+            ray[i, j] = acc
+    return ray
+
+
+@numba.njit(cache=True, nogil=True)
+def _fan_segments(seg_rel: np.ndarray, body: np.ndarray, x_rel_m: float, y_rel_m: float,
+                  cos_h: float, sin_h: float, max_range_m: float) -> np.ndarray:
+    """Indices (increasing) of the window's segments that a fan's rays placed at the pose could
+    hit within max_range_m; the others are ruled out exactly, without casting.
+
+    Every ray point o + t d, 0 <= t <= max_range_m, lies in the body-frame box [f_lo, f_hi] x
+    [l_lo, l_hi] (forward, left) of the ray segments m + t u [m]; a segment with both endpoints
+    beyond the same side of that box (by more than a rounding margin) misses every ray within
+    range (Cohen-Sutherland trivial reject), and a hit farther than max_range_m reads as no hit
+    anyway, so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
+    window's reference point, like (x_rel_m, y_rel_m).
+    """
+    margin = 1e-6 * (1.0 + max_range_m)  # far above the rounding of any term here
+    f_lo = l_lo = np.inf
+    f_hi = l_hi = -np.inf
+    for j in range(body.shape[1]):
+        mx, my, ux, uy = body[1, j], body[2, j], body[3, j], body[4, j]
+        fx, ly = mx + max_range_m * ux, my + max_range_m * uy
+        f_lo, f_hi = min(f_lo, mx, fx), max(f_hi, mx, fx)
+        l_lo, l_hi = min(l_lo, my, ly), max(l_hi, my, ly)
+    f_lo -= margin
+    l_lo -= margin
+    f_hi += margin
+    l_hi += margin
+    sel = np.empty(seg_rel.shape[0], dtype=np.int64)
+    n = 0
+    for k in range(seg_rel.shape[0]):
+        wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from the centre
+        vx, vy = wx + seg_rel[k, 2], wy + seg_rel[k, 3]
+        f0, f1 = wx * cos_h + wy * sin_h, vx * cos_h + vy * sin_h  # rotated into the body frame
+        l0, l1 = wy * cos_h - wx * sin_h, vy * cos_h - vx * sin_h
+        if ((f0 < f_lo and f1 < f_lo) or (f0 > f_hi and f1 > f_hi)
+                or (l0 < l_lo and l1 < l_lo) or (l0 > l_hi and l1 > l_hi)):
+            continue
+        sel[n] = k
+        n += 1
+    return sel[:n]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")  # IEEE division: x / 0 = inf or nan
-def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, ray: np.ndarray, circ: np.ndarray,
+def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_sel: np.ndarray, ray: np.ndarray,
+                 circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
                  max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
     """Nearest hit of every ray among a window's segments and circles (see `_Window`).
 
-    ray_mat: (4K, 6) segment blocks; seg_len: (K,) [m]; ray: (6, N) ray columns
-    [1, ox, oy, dx, dy, cross(d, o)]; circ: (C, 3) [x, y, r]; rays and geometry relative to the
-    same reference point. Returns distances (N,) [m] (inf: nothing within max_range_m) and
-    cos(incidence) (N,) (nan where no segment or circle was hit; only when want_incidence).
+    ray_mat: (4K, 6) segment blocks; seg_len: (K,) [m]; seg_sel: the window's segments to test
+    (increasing; all of them, or those `_fan_segments` could not rule out); ray: (6, N) ray columns
+    [1, ox, oy, dx, dy, cross(d, o)]; circ: (C, 3) [x, y, r]; rays, segments and circles
+    relative to the window's reference point (ref_x, ref_y) [m]. discs: (H, 3) [x, y, r] more
+    circles (the humans) in WORLD coordinates, tested after circ as if appended to it.
+    Returns distances (N,) [m] (inf: nothing within max_range_m) and cos(incidence) (N,) (nan
+    where no segment or circle was hit; only when want_incidence).
     """
     k_seg = seg_len.shape[0]
     n_ray = ray.shape[1]
+    n_circ = circ.shape[0]
     best_out = np.empty(n_ray)
     cos_out = np.full(n_ray, np.nan)
     for n in range(n_ray):
+        r0, r1, r2, r3, r4, r5 = ray[0, n], ray[1, n], ray[2, n], ray[3, n], ray[4, n], ray[5, n]
         best = np.inf
         best_j = 0  # the first minimum, as argmin picks it (segment 0 when none is hit)
-        for k in range(k_seg):
-            # the four blocks: cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e)
-            p0 = 0.0
-            p1 = 0.0
-            p2 = 0.0
-            p3 = 0.0
-            for f in range(6):
-                rf = ray[f, n]
-                p0 += ray_mat[k, f] * rf
-                p1 += ray_mat[k_seg + k, f] * rf
-                p2 += ray_mat[2 * k_seg + k, f] * rf
-                p3 += ray_mat[3 * k_seg + k, f] * rf
+        for k in seg_sel:
+            # the four blocks: cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e),
+            # each the sum over the 6 ray features in order (the sums of a matrix product);
+            # s and 1 - s only for a ray parameter t that could win
+            a, b = k, 3 * k_seg + k  # (rows indexed directly: a row view costs a refcount)
+            p0 = (0.0 + ray_mat[a, 0] * r0 + ray_mat[a, 1] * r1 + ray_mat[a, 2] * r2
+                  + ray_mat[a, 3] * r3 + ray_mat[a, 4] * r4 + ray_mat[a, 5] * r5)
+            p3 = (0.0 + ray_mat[b, 0] * r0 + ray_mat[b, 1] * r1 + ray_mat[b, 2] * r2
+                  + ray_mat[b, 3] * r3 + ray_mat[b, 4] * r4 + ray_mat[b, 5] * r5)
             t = p0 / p3
             # a hit is min(t, s, 1 - s) >= 0; NaN (parallel ray) compares False: no hit
-            if t >= 0.0 and p1 / p3 >= 0.0 and p2 / p3 >= 0.0 and t < best:
+            if not (t >= 0.0 and t < best):
+                continue
+            a, b = k_seg + k, 2 * k_seg + k
+            p1 = (0.0 + ray_mat[a, 0] * r0 + ray_mat[a, 1] * r1 + ray_mat[a, 2] * r2
+                  + ray_mat[a, 3] * r3 + ray_mat[a, 4] * r4 + ray_mat[a, 5] * r5)
+            p2 = (0.0 + ray_mat[b, 0] * r0 + ray_mat[b, 1] * r1 + ray_mat[b, 2] * r2
+                  + ray_mat[b, 3] * r3 + ray_mat[b, 4] * r4 + ray_mat[b, 5] * r5)
+            if p1 / p3 >= 0.0 and p2 / p3 >= 0.0:
                 best = t
                 best_j = k
         if want_incidence and k_seg > 0:
@@ -80,11 +175,17 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, ray: np.ndarray, circ
             cos_out[n] = abs(p3) / seg_len[best_j]
         best_c = np.inf
         cos_c = np.nan
-        for c in range(circ.shape[0]):
-            fx = ray[1, n] - circ[c, 0]  # circle centre -> ray origin
-            fy = ray[2, n] - circ[c, 1]
+        for c in range(n_circ + discs.shape[0]):
+            if c < n_circ:
+                cx, cy, cr = circ[c, 0], circ[c, 1], circ[c, 2]
+            else:  # a disc moved into the window's frame
+                cx = discs[c - n_circ, 0] - ref_x
+                cy = discs[c - n_circ, 1] - ref_y
+                cr = discs[c - n_circ, 2]
+            fx = ray[1, n] - cx  # circle centre -> ray origin
+            fy = ray[2, n] - cy
             b = fx * ray[3, n] + fy * ray[4, n]
-            cc = fx * fx + fy * fy - circ[c, 2] * circ[c, 2]
+            cc = fx * fx + fy * fy - cr * cr
             root = np.sqrt(b * b - cc)  # NaN: the ray's line misses the circle
             tc = -b - root
             if not tc >= 0.0:
@@ -93,12 +194,43 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, ray: np.ndarray, circ
                 tc = 0.0
             if tc < best_c:
                 best_c = tc
-                cos_c = 1.0 if cc <= 0.0 else root / circ[c, 2]
+                cos_c = 1.0 if cc <= 0.0 else root / cr
         if best_c < best:
             best = best_c
             cos_out[n] = cos_c
         best_out[n] = np.inf if best > max_range_m else best
     return best_out, cos_out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _cast_fan_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                     circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                     body: np.ndarray, x_m: float, y_m: float, cos_h: float, sin_h: float,
+                     max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
+    """`World.cast_fan` in one call: place the fan at the pose (x_m, y_m) [m] world, heading
+    (cos_h, sin_h) (`_place_fan`), rule out segments (`_fan_segments`), cast (`_cast_kernel`)."""
+    x_rel, y_rel = x_m - ref_x, y_m - ref_y
+    ray = _place_fan(body, x_rel, y_rel, cos_h, sin_h)
+    sel = _fan_segments(seg_rel, body, x_rel, y_rel, cos_h, sin_h, max_range_m)
+    return _cast_kernel(ray_mat, seg_len, sel, ray, circ, discs, ref_x, ref_y, max_range_m,
+                        want_incidence)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_nearest_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                        circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                        body: np.ndarray, x_m: float, y_m: float, cos_h: float, sin_h: float,
+                        max_range_m: float, sensor_of_ray: np.ndarray,
+                        n_sensors: int) -> np.ndarray:
+    """Nearest echo [m] of each sensor (inf: none within range): the minimum of the
+    `_cast_fan_kernel` distances over the rays of that sensor (sensor_of_ray (N,))."""
+    dist, _cos = _cast_fan_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
+                                  x_m, y_m, cos_h, sin_h, max_range_m, False)
+    out = np.full(n_sensors, np.inf)
+    for j in range(dist.shape[0]):
+        g = sensor_of_ray[j]
+        out[g] = min(out[g], dist[j])
+    return out
 
 
 def wall_corners(wall: WallObstacle) -> np.ndarray:
@@ -250,7 +382,7 @@ class _Window:
     """
 
     __slots__ = ("seg_ids", "ref_x", "ref_y", "ray_mat", "seg_len", "circles",
-                 "x0", "y0", "ex", "ey", "len2")
+                 "x0", "y0", "ex", "ey", "len2", "seg_rel", "all_segments")
 
     def __init__(self, world: World, seg_ids: np.ndarray, circ_ids: np.ndarray | None,
                  ref_xy: tuple[float, float]):
@@ -272,6 +404,8 @@ class _Window:
         m[3, :, 4] = -ex
         m[2, :, 3:] = m[3, :, 3:] - m[1, :, 3:]  # cross(d, e) - cross(w, d)
         self.ray_mat = m.reshape(4 * k, 6)
+        self.seg_rel = np.ascontiguousarray(np.column_stack([rx, ry, ex, ey]))  # (K, 4)
+        self.all_segments = np.arange(k)  # the kernel's selection "every segment"
         circ = world._circ
         if circ_ids is not None and len(circ):
             circ = circ[np.unique(circ_ids)]
@@ -284,9 +418,12 @@ class RayFan:
     mount_xy_m: (N, 2) ray origins in the body frame [m]; angles_rad: (N,) ray directions in the
     body frame. Stored as the body columns [1, mx, my, ux, uy, cross(u, m)] (6, N) that one
     (6, 6) placement matrix per pose turns into world rays (cross(u, m) is rotation invariant).
+    sensor_of_ray: (N,) optional sensor index 0..S-1 of each ray, for `World.fan_nearest_m`
+    (the nearest echo per sensor); default one sensor per ray.
     """
 
-    def __init__(self, mount_xy_m: np.ndarray, angles_rad: np.ndarray):
+    def __init__(self, mount_xy_m: np.ndarray, angles_rad: np.ndarray,
+                 sensor_of_ray: np.ndarray | None = None):
         mount = np.asarray(mount_xy_m, float)
         ang = np.asarray(angles_rad, float).reshape(-1)
         if mount.shape != (len(ang), 2):
@@ -294,6 +431,13 @@ class RayFan:
                              f"(N={len(ang)}), got {mount.shape}")
         if not (np.all(np.isfinite(mount)) and np.all(np.isfinite(ang))):
             raise ValueError("mount_xy_m/angles_rad: must be finite")
+        sensor = (np.arange(len(ang)) if sensor_of_ray is None
+                  else np.asarray(sensor_of_ray).reshape(-1))
+        if sensor.shape != ang.shape or (len(sensor) and (
+                not np.issubdtype(sensor.dtype, np.integer) or sensor.min() < 0)):
+            raise ValueError(f"sensor_of_ray: must be (N={len(ang)},) integers >= 0")
+        self.sensor_of_ray = sensor.astype(np.int64)
+        self.n_sensors = int(sensor.max()) + 1 if len(sensor) else 0
         ux, uy = np.cos(ang), np.sin(ang)
         mx, my = mount[:, 0], mount[:, 1]
         self.body = np.array([np.ones(len(ang)), mx, my, ux, uy, ux * my - uy * mx])
@@ -352,7 +496,7 @@ class World:
         self._all_circ = np.arange(len(circ))
         # bucket window (i0, i1, j0, j1), or None for "everything" -> its _Window; bounded
         self._windows: dict[tuple[int, int, int, int] | None, _Window] = {}
-        self._cached_floats = 0  # floats held by the cached windows (24 + 6 per segment)
+        self._cached_floats = 0  # floats held by the cached windows (24 + 11 per segment)
         self._bucket_solids: dict[int, np.ndarray] = {}  # bucket id -> solids whose box meets it
 
     # ------------------------------------------------------------------------------------------
@@ -424,7 +568,7 @@ class World:
     def _dynamic_circles(self, time_s: float) -> np.ndarray:
         """(H, 3) human discs [x, y, r] at time_s; cached per time, callers only read it."""
         if not self._humans:
-            return np.zeros((0, 3))
+            return _NO_DISCS
         cached = self._ccache
         if cached is not None and cached[0] == time_s:
             return cached[1]
@@ -452,7 +596,7 @@ class World:
                 circ_ids = self._circ_index.window_items(key) if len(self._circ) else None
                 win = _Window(self, index.window_items(key), circ_ids, index.window_centre(key))
             self._windows[key] = win
-            self._cached_floats += 30 * len(win.seg_ids) + win.circles.size
+            self._cached_floats += 35 * len(win.seg_ids) + win.circles.size
         return win
 
     # ------------------------------------------------------------------------------------------
@@ -513,31 +657,45 @@ class World:
             raise ValueError(f"max_range_m: must be finite and > 0, got {max_range_m!r}")
         if len(fan) == 0:
             return (np.zeros(0), np.zeros(0)) if return_incidence else np.zeros(0)
+        win = self.fan_window(fan, x, y, max_range_m)
+        discs = self._dynamic_circles(time_s) if include_humans else _NO_DISCS
+        best, cos_inc = _cast_fan_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
+                                         discs, win.ref_x, win.ref_y, fan.body, x, y,
+                                         math.cos(h), math.sin(h), max_range_m,
+                                         return_incidence)
+        return self._incidence(best, cos_inc) if return_incidence else best
+
+    def fan_nearest_m(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
+                      max_range_m: float, time_s: float = 0.0) -> np.ndarray:
+        """(fan.n_sensors,) nearest echo [m] of each sensor of the fan at the pose, humans
+        included (inf: none within max_range_m): the minimum of `cast_fan` over each sensor's
+        rays, in one compiled call. Unchecked: the simulator's hot path (finite pose, range > 0).
+        """
+        win = self.fan_window(fan, x_m, y_m, max_range_m)
+        return _fan_nearest_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
+                                   self._dynamic_circles(time_s), win.ref_x, win.ref_y,
+                                   fan.body, x_m, y_m, math.cos(heading_rad),
+                                   math.sin(heading_rad), max_range_m, fan.sensor_of_ray,
+                                   fan.n_sensors)
+
+    def fan_window(self, fan: RayFan, x_m: float, y_m: float, max_range_m: float) -> _Window:
+        """The candidate window `cast_fan` uses at (x_m, y_m): the buckets of the sensing disc
+        (centre, fan.reach_m + max_range_m). Unchecked (the hot path's internal)."""
         reach = fan.reach_m + max_range_m
-        win = self._window(x - reach, y - reach, x + reach, y + reach)
-        c, s = math.cos(h), math.sin(h)
-        xr, yr = x - win.ref_x, y - win.ref_y
-        place = np.array(((1.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-                          (xr, c, -s, 0.0, 0.0, 0.0),  # ox = x + c mx - s my
-                          (yr, s, c, 0.0, 0.0, 0.0),  # oy = y + s mx + c my
-                          (0.0, 0.0, 0.0, c, -s, 0.0),  # dx
-                          (0.0, 0.0, 0.0, s, c, 0.0),  # dy
-                          # cross(d, o) = cross(R u, p) + cross(u, m)
-                          (0.0, 0.0, 0.0, c * yr - s * xr, -(s * yr + c * xr), 1.0)))
-        return self._cast(win, place @ fan.body, max_range_m, time_s, include_humans,
-                          return_incidence)
+        return self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
 
     def _cast(self, win: _Window, ray: np.ndarray, max_range_m: float, time_s: float,
               include_humans: bool, want_incidence: bool):
         """Rays (6, N) relative to the window (see `_Window`) -> distances, [incidences]."""
-        circ = win.circles
-        if include_humans and self._humans:
-            dyn = self._dynamic_circles(time_s) - (win.ref_x, win.ref_y, 0.0)
-            circ = np.vstack([circ, dyn]) if len(circ) else dyn
-        best, cos_inc = _cast_kernel(win.ray_mat, win.seg_len, ray, circ, max_range_m,
+        discs = self._dynamic_circles(time_s) if include_humans else _NO_DISCS
+        best, cos_inc = _cast_kernel(win.ray_mat, win.seg_len, win.all_segments, ray,
+                                     win.circles, discs, win.ref_x, win.ref_y, max_range_m,
                                      want_incidence)
-        if not want_incidence:
-            return best
+        return self._incidence(best, cos_inc) if want_incidence else best
+
+    @staticmethod
+    def _incidence(best: np.ndarray, cos_inc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(distances, incidences [rad], nan where nothing was hit within range)."""
         # numpy's arccos (not the kernel's libm) so incidences keep their established values
         inc = np.arccos(np.clip(cos_inc, 0.0, 1.0))
         inc[~np.isfinite(best)] = np.nan

@@ -1,0 +1,174 @@
+"""The compiled sensing kernels of sim.world / sim.sensors against plain references written
+here: the fan placement (fused multiply-add chains, as numpy's matmul computed them), the
+segment pre-selection of a fan cast (it must never change a distance), and the one-call range
+readings (bit-identical to casting, taking each cone's minimum and adding the noise in Python
+with the same draws)."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from nav.params import RobotParams
+from sim.params import SimParams
+from sim.scenario import Human
+from sim.sensors import RangeSensors
+from sim.world import RayFan, World, _cast_kernel, _fan_segments, _place_fan
+
+from .test_world_fast import _brute_cast, _random_world
+
+
+def _fma_exact(a: float, b: float, c: float) -> float:
+    """a * b + c rounded once (exact rational arithmetic, then one rounding to float)."""
+    return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+def _placement(xr, yr, c, s):
+    return [[1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [xr, c, -s, 0.0, 0.0, 0.0],
+            [yr, s, c, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, c, -s, 0.0],
+            [0.0, 0.0, 0.0, s, c, 0.0],
+            [0.0, 0.0, 0.0, c * yr - s * xr, -(s * yr + c * xr), 1.0]]
+
+
+def _sensor_fan():
+    return RangeSensors(RobotParams(), SimParams(), np.random.default_rng(0))._fan
+
+
+def test_place_fan_is_the_fma_chain_of_the_placement_product():
+    body = _sensor_fan().body
+    rng = np.random.default_rng(4)
+    for _ in range(12):
+        xr, yr, h = rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0)
+        c, s = math.cos(h), math.sin(h)
+        ray = _place_fan(body, xr, yr, c, s)
+        place = _placement(xr, yr, c, s)
+        ref = [[0.0] * body.shape[1] for _ in range(6)]
+        for i in range(6):
+            for j in range(body.shape[1]):
+                acc = 0.0
+                for k in range(6):
+                    acc = _fma_exact(place[i][k], float(body[k, j]), acc)
+                ref[i][j] = acc
+        assert ray.tolist() == ref  # bit for bit
+        # and it is the placement product up to rounding
+        np.testing.assert_allclose(ray, np.array(place) @ body, rtol=0, atol=1e-12)
+
+
+def test_place_fan_by_hand():
+    # A ray mounted at (0.2, 0) pointing along the body x axis, body at (1, 2) heading 90 deg:
+    # origin (1, 2.2), direction (0, 1), cross(d, o) = dx oy - dy ox = -1.
+    body = np.array([[1.0], [0.2], [0.0], [1.0], [0.0], [0.0]])
+    ray = _place_fan(body, 1.0, 2.0, 0.0, 1.0)
+    np.testing.assert_allclose(ray[:, 0], [1.0, 1.0, 2.2, 0.0, 1.0, -1.0], atol=1e-15)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fan_segment_selection_never_changes_a_distance(seed):
+    rng = np.random.default_rng(500 + seed)
+    world, seg, circ = _random_world(rng, n_segments=200, side_m=12.0, bucket_m=0.5)
+    fan = _sensor_fan()
+    kept = total = 0
+    for _ in range(20):
+        x, y, h = rng.uniform(1.0, 11.0), rng.uniform(1.0, 11.0), rng.uniform(-4.0, 4.0)
+        max_range = float(rng.choice([0.8, 3.0, 5.0]))
+        win = world.fan_window(fan, x, y, max_range)
+        c, s = math.cos(h), math.sin(h)
+        xr, yr = x - win.ref_x, y - win.ref_y
+        ray = _place_fan(fan.body, xr, yr, c, s)
+        every = _cast_kernel(win.ray_mat, win.seg_len, win.all_segments, ray, win.circles,
+                             np.zeros((0, 3)), win.ref_x, win.ref_y, max_range, False)[0]
+        sel = _fan_segments(win.seg_rel, fan.body, xr, yr, c, s, max_range)
+        some = _cast_kernel(win.ray_mat, win.seg_len, sel, ray, win.circles, np.zeros((0, 3)),
+                            win.ref_x, win.ref_y, max_range, False)[0]
+        assert some.tolist() == every.tolist()
+        assert np.all(np.diff(sel) > 0)
+        fast = world.cast_fan(fan, x, y, h, max_range)
+        assert fast.tolist() == every.tolist()
+        origins = ray[1:3].T + (win.ref_x, win.ref_y)
+        np.testing.assert_allclose(fast, _brute_cast(seg, circ, origins, np.arctan2(ray[4],
+                                                                                  ray[3]),
+                                                     max_range)[0], rtol=1e-9, atol=1e-9)
+        kept += len(sel)
+        total += len(win.seg_ids)
+    assert kept < 0.8 * total  # the selection does rule segments out
+
+
+def test_fan_segment_selection_by_hand():
+    # Robot at the origin heading +x; one ray from (0.2, 0) along +x, range 1: its box is
+    # x in [0.2, 1.2], y = 0. A wall at x = 1 crossing y = 0 is kept; one at x = 2 (beyond the
+    # range), one behind (x = -1) and one beside (y = 0.5 .. 1, at x = 0.5) are ruled out.
+    body = np.array([[1.0], [0.2], [0.0], [1.0], [0.0], [0.0]])
+    seg_rel = np.array([[1.0, -0.5, 0.0, 1.0], [2.0, -0.5, 0.0, 1.0], [-1.0, -0.5, 0.0, 1.0],
+                        [0.5, 0.5, 0.0, 0.5]])
+    assert _fan_segments(seg_rel, body, 0.0, 0.0, 1.0, 0.0, 1.0).tolist() == [0]
+    # turned to heading 180 deg the ray runs along -x: only the wall behind can be met
+    assert _fan_segments(seg_rel, body, 0.0, 0.0, -1.0, 0.0, 1.5).tolist() == [2]
+
+
+def _reference_read(sensors: RangeSensors, world: World, x, y, h, t):
+    """RangeSensors.read without specular misses, the plain way: cast the fan, each cone's
+    nearest echo, 16 noise draws, limits (as sim/sensors.py did before its kernel)."""
+    dist = world.cast_fan(sensors._fan, x, y, h, sensors.max_range_m, t)
+    assert np.array_equal(world.fan_nearest_m(sensors._fan, x, y, h, sensors.max_range_m, t),
+                          np.concatenate([dist[:sensors.n_sonar * sensors.n_cone].reshape(
+                              sensors.n_cone, sensors.n_sonar).min(axis=0),
+                              dist[sensors.n_sonar * sensors.n_cone:]]))
+    ns, nc = sensors.n_sonar, sensors.n_cone
+    true_m = dist[:ns * nc].reshape(nc, ns).min(axis=0).tolist() + dist[ns * nc:].tolist()
+    noise = sensors.rng.standard_normal(len(true_m)).tolist()
+    robot, sim = sensors.robot, sensors.sim
+    model = ([(sim.sonar_noise_sigma_m, sim.sonar_noise_rel, robot.sonar_min_range_m,
+               robot.sonar_max_range_m)] * ns
+             + [(sim.ir_noise_sigma_m, 0.0, robot.ir_min_range_m, robot.ir_max_range_m)]
+             * sensors.n_ir)
+    out = []
+    for true, z, (sigma, rel, lo, hi) in zip(true_m, noise, model, strict=True):
+        v = true + z * (sigma + rel * true)
+        out.append((v if v > lo else lo) if v <= hi else math.inf)
+    return tuple(out[:ns]), tuple(out[ns:])
+
+
+@pytest.mark.parametrize("rays_per_cone", [1, 3, 7])
+def test_range_readings_kernel_equals_the_plain_reading(rays_per_cone):
+    rng = np.random.default_rng(40 + rays_per_cone)
+    world, seg, circ = _random_world(rng, n_segments=150, side_m=8.0, bucket_m=0.6)
+    walker = Human(path=[(2.0, 2.0), (6.0, 6.0)], speed_m_s=0.8, radius_m=0.3, mode="pingpong")
+    world = World(seg, circ, [walker], world.bounds_m, bucket_m=0.6, index_min_segments=0)
+    sim = SimParams(sonar_rays_per_cone=rays_per_cone)
+    fast = RangeSensors(RobotParams(), sim, np.random.default_rng(9))
+    ref = RangeSensors(RobotParams(), sim, np.random.default_rng(9))
+    finite = 0
+    for k in range(40):
+        x, y, h = rng.uniform(0.5, 7.5), rng.uniform(0.5, 7.5), rng.uniform(-4.0, 4.0)
+        a = fast.read(world, x, y, h, 0.25 * k)
+        b = _reference_read(ref, world, x, y, h, 0.25 * k)
+        assert a == b  # bit for bit, and the same draws (the streams stay in step)
+        finite += sum(math.isfinite(v) for v in a[0] + a[1])
+    assert finite > 100  # the scenes do produce echoes
+    assert fast.rng.random() == ref.rng.random()
+
+
+def test_standard_normal_batch_equals_single_draws():
+    # the readings draw their 16 normals in one call; that is the same stream as 16 calls
+    a, b = np.random.default_rng(5), np.random.default_rng(5)
+    assert a.standard_normal(16).tolist() == [float(b.standard_normal()) for _ in range(16)]
+
+
+def test_fan_nearest_by_hand_and_sensor_groups_checked():
+    # Wall x = 2. Two sensors at the origin (mount offset 0): sensor 0 has rays at 0 and 60 deg
+    # (2 m and 4 m: nearest 2), sensor 1 one ray at 180 deg (nothing within 5 m).
+    world = World(np.array([[2.0, -9.0, 2.0, 9.0]]), np.zeros((0, 3)), [],
+                  (-10.0, -10.0, 10.0, 10.0))
+    fan = RayFan(np.zeros((3, 2)), np.radians([0.0, 60.0, 180.0]), np.array([0, 0, 1]))
+    near = world.fan_nearest_m(fan, 0.0, 0.0, 0.0, 5.0)
+    assert near[0] == pytest.approx(2.0, abs=1e-12) and near[1] == math.inf
+    assert world.fan_nearest_m(fan, 0.0, 0.0, math.pi, 5.0).tolist() == [math.inf, 2.0]
+    with pytest.raises(ValueError, match="sensor_of_ray"):
+        RayFan(np.zeros((2, 2)), np.zeros(2), np.array([0, -1]))
+    with pytest.raises(ValueError, match="sensor_of_ray"):
+        RayFan(np.zeros((2, 2)), np.zeros(2), np.array([0]))
