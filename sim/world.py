@@ -233,6 +233,53 @@ def _fan_nearest_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.nd
     return out
 
 
+@numba.njit(cache=True, nogil=True)
+def _segment_distance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
+                             ex: np.ndarray, ey: np.ndarray, len2: np.ndarray) -> float:
+    """Distance [m] from the point to the nearest segment p0 + u e, u in [0, 1] (inf if none):
+    u = clip((w . e) / |e|^2, 0, 1), |w - u e| with w = p - p0, numpy's hypot (the same libm
+    call numpy's elementwise version makes)."""
+    best = np.inf
+    for k in range(x0.shape[0]):
+        wx, wy = px - x0[k], py - y0[k]
+        u = min(max((wx * ex[k] + wy * ey[k]) / len2[k], 0.0), 1.0)
+        best = min(best, np.hypot(wx - u * ex[k], wy - u * ey[k]))
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _inside_solids_kernel(px: float, py: float, seg: np.ndarray, solid_box: np.ndarray,
+                          solid_start: np.ndarray, solid_stop: np.ndarray,
+                          candidates: np.ndarray) -> bool:
+    """Is the point inside one of the candidate solids (closed polygons: their slices
+    solid_start..solid_stop of seg (M, 4))? Even-odd rule with a ray toward +x: an edge counts
+    when it straddles y = py and crosses it at x > px, x = x0 + (py - y0) (x1 - x0) / (y1 - y0).
+    """
+    for i in candidates:
+        if not (solid_box[i, 0] <= px <= solid_box[i, 2]
+                and solid_box[i, 1] <= py <= solid_box[i, 3]):
+            continue
+        crossings = 0
+        for k in range(solid_start[i], solid_stop[i]):
+            y0, y1 = seg[k, 1], seg[k, 3]
+            if (y0 > py) != (y1 > py):  # never horizontal: no division by zero
+                if seg[k, 0] + (py - y0) * (seg[k, 2] - seg[k, 0]) / (y1 - y0) > px:
+                    crossings += 1
+        if crossings % 2 == 1:
+            return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
+def _circle_clearance_kernel(px: float, py: float, circ: np.ndarray) -> float:
+    """Distance [m] from the point to the nearest circle surface (C, 3) [x, y, r] (negative
+    inside; inf if none): min |p - c| - r, numpy's hypot."""
+    best = np.inf
+    for c in range(circ.shape[0]):
+        best = min(best, np.hypot(circ[c, 0] - px, circ[c, 1] - py) - circ[c, 2])
+    return best
+
+
 def wall_corners(wall: WallObstacle) -> np.ndarray:
     """(4, 2) corners of the thick wall's rectangle, counter-clockwise."""
     p0 = np.array([wall.x0_m, wall.y0_m], float)
@@ -491,6 +538,8 @@ class World:
         self._use_index = len(seg) >= index_min_segments
         self._seg_index = _BucketIndex(seg_box, extent, bucket_m)
         self._solid_index = _BucketIndex(self._solid_box, extent, bucket_m)
+        self._solid_start = np.array([sl.start for sl in solids], dtype=np.int64)
+        self._solid_stop = np.array([sl.stop for sl in solids], dtype=np.int64)
         self._circ_index = _BucketIndex(circ_box, extent, bucket_m)
         self._all_seg = np.arange(len(seg))
         self._all_circ = np.arange(len(circ))
@@ -705,12 +754,7 @@ class World:
     @staticmethod
     def _window_distance(px: float, py: float, win: _Window) -> float:
         """Exact distance from the point to the nearest segment of the window (inf if none)."""
-        if len(win.seg_ids) == 0:
-            return math.inf
-        wx, wy = px - win.x0, py - win.y0
-        ex, ey = win.ex, win.ey
-        u = np.clip((wx * ex + wy * ey) / win.len2, 0.0, 1.0)
-        return float(np.hypot(wx - u * ex, wy - u * ey).min())
+        return _segment_distance_kernel(px, py, win.x0, win.y0, win.ex, win.ey, win.len2)
 
     def _nearest_segment_m(self, px: float, py: float) -> float:
         """Exact distance to the nearest segment, growing the searched square until it holds."""
@@ -743,19 +787,9 @@ class World:
         if len(self._solids) == 0:
             return False
         # solids whose box may hold the point: those registered in the point's bucket
-        sb = self._solid_box
-        for i in self._solid_index.query(px, py, px, py).tolist():
-            if not (sb[i, 0] <= px <= sb[i, 2] and sb[i, 1] <= py <= sb[i, 3]):
-                continue
-            s = self._solids[i]  # even-odd rule with a ray toward +x
-            seg = self._seg[s.start:s.stop]
-            y0, y1 = seg[:, 1], seg[:, 3]
-            straddle = (y0 > py) != (y1 > py)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                xc = seg[:, 0] + (py - y0) * (seg[:, 2] - seg[:, 0]) / (y1 - y0)
-            if np.count_nonzero(straddle & (xc > px)) % 2 == 1:
-                return True
-        return False
+        return bool(_inside_solids_kernel(px, py, self._seg, self._solid_box, self._solid_start,
+                                          self._solid_stop,
+                                          self._solid_index.query(px, py, px, py)))
 
     def clearance(self, xy, time_s: float = 0.0) -> tuple[float, float]:
         """(static_m, human_m): distance from the point (2,) to the nearest static surface and to
@@ -769,12 +803,10 @@ class World:
         d_seg = self._nearest_segment_m(px, py)
         static = -d_seg if self.inside_static(px, py) else d_seg
         if len(self._circ):
-            c = self._circ
-            static = min(static, float((np.hypot(c[:, 0] - px, c[:, 1] - py) - c[:, 2]).min()))
+            static = min(static, _circle_clearance_kernel(px, py, self._circ))
         human = math.inf
         if self._humans:
-            h = self._dynamic_circles(time_s)
-            human = float((np.hypot(h[:, 0] - px, h[:, 1] - py) - h[:, 2]).min())
+            human = _circle_clearance_kernel(px, py, self._dynamic_circles(time_s))
         return static, human
 
     def circle_collides(self, xy, radius_m: float, time_s: float = 0.0) -> bool:

@@ -172,3 +172,56 @@ def test_fan_nearest_by_hand_and_sensor_groups_checked():
         RayFan(np.zeros((2, 2)), np.zeros(2), np.array([0, -1]))
     with pytest.raises(ValueError, match="sensor_of_ray"):
         RayFan(np.zeros((2, 2)), np.zeros(2), np.array([0]))
+
+
+def _numpy_clearance(world: World, px: float, py: float, time_s: float) -> tuple[float, float]:
+    """World.clearance as numpy array expressions over ALL segments, solids and circles (the
+    arithmetic sim/world.py used before its kernels): the kernels must give the same floats."""
+    seg = np.asarray(world.segments)
+    wx, wy = px - seg[:, 0], py - seg[:, 1]
+    ex, ey = seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]
+    u = np.clip((wx * ex + wy * ey) / np.maximum(np.hypot(ex, ey) ** 2, 1e-300), 0.0, 1.0)
+    d_seg = float(np.hypot(wx - u * ex, wy - u * ey).min()) if len(seg) else math.inf
+    xmin, ymin, xmax, ymax = world.bounds_m
+    inside = not (xmin <= px <= xmax and ymin <= py <= ymax)
+    for solid in world._solids:
+        e = seg[solid.start:solid.stop]
+        y0, y1 = e[:, 1], e[:, 3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = e[:, 0] + (py - y0) * (e[:, 2] - e[:, 0]) / (y1 - y0)
+        inside |= np.count_nonzero(((y0 > py) != (y1 > py)) & (xc > px)) % 2 == 1
+    static = -d_seg if inside else d_seg
+    c = np.asarray(world.circles)
+    if len(c):
+        static = min(static, float((np.hypot(c[:, 0] - px, c[:, 1] - py) - c[:, 2]).min()))
+    human = math.inf
+    if world.humans:
+        h = np.column_stack([world.human_positions(time_s), world.human_radii])
+        human = float((np.hypot(h[:, 0] - px, h[:, 1] - py) - h[:, 2]).min())
+    return static, human
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_clearance_kernels_equal_the_numpy_expressions(seed):
+    from nav.types import Pose2D
+    from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, WallObstacle
+    rng = np.random.default_rng(60 + seed)
+    obstacles = []
+    for _ in range(25):
+        x, y = rng.uniform(1.0, 11.0, 2)
+        w, h = rng.uniform(0.2, 1.5, 2)
+        obstacles.append(PolygonObstacle([(x, y), (x + w, y), (x + w, y + h), (x, y + h)]))
+    for _ in range(10):
+        x, y, a = rng.uniform(1.0, 11.0), rng.uniform(1.0, 11.0), rng.uniform(0.0, math.pi)
+        obstacles.append(WallObstacle(x, y, x + math.cos(a), y + math.sin(a), 0.1))
+    obstacles += [CircleObstacle(*rng.uniform(1.0, 11.0, 2), 0.4) for _ in range(3)]
+    humans = [Human(path=[(2.0, 2.0), (10.0, 9.0)], speed_m_s=0.9, mode="pingpong")]
+    sc = Scenario(bounds_m=(0.0, 0.0, 12.0, 12.0), start=Pose2D(0.5, 0.5, 0.0),
+                  goal=(11.5, 11.5), obstacles=obstacles, humans=humans)
+    world = World.from_scenario(sc, index_min_segments=0, bucket_m=0.8)
+    inside = 0
+    for k, (px, py) in enumerate(rng.uniform(-0.5, 12.5, (300, 2)).tolist()):
+        got = world.clearance((px, py), 0.3 * k)
+        assert got == _numpy_clearance(world, px, py, 0.3 * k)  # bit for bit
+        inside += got[0] < 0
+    assert inside > 20  # points inside solids (and off the floor) were tried
