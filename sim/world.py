@@ -85,53 +85,66 @@ def _place_fan(body: np.ndarray, x_rel_m: float, y_rel_m: float, cos_h: float,
 
 
 @numba.njit(cache=True, nogil=True)
-def _fan_segments(seg_rel: np.ndarray, body: np.ndarray, x_rel_m: float, y_rel_m: float,
-                  cos_h: float, sin_h: float, max_range_m: float) -> np.ndarray:
-    """Indices (increasing) of the window's segments that a fan's rays placed at the pose could
-    hit within max_range_m; the others are ruled out exactly, without casting.
+def _fan_segments(seg_rel: np.ndarray, body: np.ndarray, sensor_of_ray: np.ndarray,
+                  sensor_axis: np.ndarray, x_rel_m: float, y_rel_m: float, cos_h: float,
+                  sin_h: float, max_range_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per sensor of a fan placed at the pose, the window's segments its rays could hit within
+    max_range_m: (cand (S, K) indices, increasing, the first count[g] of row g valid; count
+    (S,)). The others are ruled out exactly, without casting.
 
-    Every ray point o + t d, 0 <= t <= max_range_m, lies in the body-frame box [f_lo, f_hi] x
-    [l_lo, l_hi] (forward, left) of the ray segments m + t u [m]; a segment with both endpoints
-    beyond the same side of that box (by more than a rounding margin) misses every ray within
-    range (Cohen-Sutherland trivial reject), and a hit farther than max_range_m reads as no hit
-    anyway, so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
-    window's reference point, like (x_rel_m, y_rel_m).
+    Every point o + t d, 0 <= t <= max_range_m, of a ray of sensor g lies in the box
+    [f_lo, f_hi] x [l_lo, l_hi] of its ray segments m + t u [m] in the sensor's frame (forward
+    along its axis sensor_axis[g] = (cos, sin) in the body frame, and left of it). A segment with
+    both endpoints beyond the same side of that box (by more than a rounding margin) misses
+    every such ray within range (Cohen-Sutherland trivial reject); a hit farther than
+    max_range_m reads as no hit anyway, so dropping it changes no distance. seg_rel: (K, 4)
+    [x0, y0, ex, ey] relative to the window's reference point, like (x_rel_m, y_rel_m).
     """
+    n_sensor = sensor_axis.shape[0]
     margin = 1e-6 * (1.0 + max_range_m)  # far above the rounding of any term here
-    f_lo = l_lo = np.inf
-    f_hi = l_hi = -np.inf
+    box = np.empty((n_sensor, 4))  # f_lo, f_hi, l_lo, l_hi
+    box[:, 0] = box[:, 2] = np.inf
+    box[:, 1] = box[:, 3] = -np.inf
     for j in range(body.shape[1]):
+        g = sensor_of_ray[j]
+        ca, sa = sensor_axis[g, 0], sensor_axis[g, 1]
         mx, my, ux, uy = body[1, j], body[2, j], body[3, j], body[4, j]
-        fx, ly = mx + max_range_m * ux, my + max_range_m * uy
-        f_lo, f_hi = min(f_lo, mx, fx), max(f_hi, mx, fx)
-        l_lo, l_hi = min(l_lo, my, ly), max(l_hi, my, ly)
-    f_lo -= margin
-    l_lo -= margin
-    f_hi += margin
-    l_hi += margin
-    sel = np.empty(seg_rel.shape[0], dtype=np.int64)
-    n = 0
-    for k in range(seg_rel.shape[0]):
-        wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from the centre
-        vx, vy = wx + seg_rel[k, 2], wy + seg_rel[k, 3]
-        f0, f1 = wx * cos_h + wy * sin_h, vx * cos_h + vy * sin_h  # rotated into the body frame
-        l0, l1 = wy * cos_h - wx * sin_h, vy * cos_h - vx * sin_h
-        if ((f0 < f_lo and f1 < f_lo) or (f0 > f_hi and f1 > f_hi)
-                or (l0 < l_lo and l1 < l_lo) or (l0 > l_hi and l1 > l_hi)):
-            continue
-        sel[n] = k
-        n += 1
-    return sel[:n]
+        for px, py in ((mx, my), (mx + max_range_m * ux, my + max_range_m * uy)):
+            f, lat = px * ca + py * sa, py * ca - px * sa
+            box[g, 0], box[g, 1] = min(box[g, 0], f), max(box[g, 1], f)
+            box[g, 2], box[g, 3] = min(box[g, 2], lat), max(box[g, 3], lat)
+    k_seg = seg_rel.shape[0]
+    cand = np.empty((n_sensor, k_seg), dtype=np.int64)
+    count = np.zeros(n_sensor, dtype=np.int64)
+    for g in range(n_sensor):
+        # the sensor's axis in the world frame: heading rotation of the body-frame axis
+        ca = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
+        sa = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
+        f_lo, f_hi = box[g, 0] - margin, box[g, 1] + margin
+        l_lo, l_hi = box[g, 2] - margin, box[g, 3] + margin
+        for k in range(k_seg):
+            wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from centre
+            vx, vy = wx + seg_rel[k, 2], wy + seg_rel[k, 3]
+            f0, f1 = wx * ca + wy * sa, vx * ca + vy * sa  # rotated into the sensor's frame
+            l0, l1 = wy * ca - wx * sa, vy * ca - vx * sa
+            if ((f0 < f_lo and f1 < f_lo) or (f0 > f_hi and f1 > f_hi)
+                    or (l0 < l_lo and l1 < l_lo) or (l0 > l_hi and l1 > l_hi)):
+                continue
+            cand[g, count[g]] = k
+            count[g] += 1
+    return cand, count
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")  # IEEE division: x / 0 = inf or nan
-def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_sel: np.ndarray, ray: np.ndarray,
-                 circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
-                 max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
+def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray, count: np.ndarray,
+                 group_of_ray: np.ndarray, ray: np.ndarray, circ: np.ndarray, discs: np.ndarray,
+                 ref_x: float, ref_y: float, max_range_m: float,
+                 want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
     """Nearest hit of every ray among a window's segments and circles (see `_Window`).
 
-    ray_mat: (4K, 6) segment blocks; seg_len: (K,) [m]; seg_sel: the window's segments to test
-    (increasing; all of them, or those `_fan_segments` could not rule out); ray: (6, N) ray columns
+    ray_mat: (4K, 6) segment blocks; seg_len: (K,) [m]; the segments ray n tests: the first
+    count[g] of row g = group_of_ray[n] of cand (G, K) (increasing indices; every segment, or
+    those `_fan_segments` could not rule out); ray: (6, N) ray columns
     [1, ox, oy, dx, dy, cross(d, o)]; circ: (C, 3) [x, y, r]; rays, segments and circles
     relative to the window's reference point (ref_x, ref_y) [m]. discs: (H, 3) [x, y, r] more
     circles (the humans) in WORLD coordinates, tested after circ as if appended to it.
@@ -147,7 +160,9 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_sel: np.ndarray, 
         r0, r1, r2, r3, r4, r5 = ray[0, n], ray[1, n], ray[2, n], ray[3, n], ray[4, n], ray[5, n]
         best = np.inf
         best_j = 0  # the first minimum, as argmin picks it (segment 0 when none is hit)
-        for k in seg_sel:
+        g = group_of_ray[n]
+        for kk in range(count[g]):
+            k = cand[g, kk]
             # the four blocks: cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e),
             # each the sum over the 6 ray features in order (the sums of a matrix product);
             # s and 1 - s only for a ray parameter t that could win
@@ -205,28 +220,32 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_sel: np.ndarray, 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _cast_fan_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
                      circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
-                     body: np.ndarray, x_m: float, y_m: float, cos_h: float, sin_h: float,
-                     max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
-    """`World.cast_fan` in one call: place the fan at the pose (x_m, y_m) [m] world, heading
-    (cos_h, sin_h) (`_place_fan`), rule out segments (`_fan_segments`), cast (`_cast_kernel`)."""
+                     body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                     x_m: float, y_m: float, cos_h: float, sin_h: float, max_range_m: float,
+                     want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
+    """`World.cast_fan` in one call: place the fan (`RayFan` arrays) at the pose (x_m, y_m) [m]
+    world, heading (cos_h, sin_h) (`_place_fan`), rule out segments per sensor
+    (`_fan_segments`), cast (`_cast_kernel`)."""
     x_rel, y_rel = x_m - ref_x, y_m - ref_y
     ray = _place_fan(body, x_rel, y_rel, cos_h, sin_h)
-    sel = _fan_segments(seg_rel, body, x_rel, y_rel, cos_h, sin_h, max_range_m)
-    return _cast_kernel(ray_mat, seg_len, sel, ray, circ, discs, ref_x, ref_y, max_range_m,
-                        want_incidence)
+    cand, count = _fan_segments(seg_rel, body, sensor_of_ray, sensor_axis, x_rel, y_rel, cos_h,
+                                sin_h, max_range_m)
+    return _cast_kernel(ray_mat, seg_len, cand, count, sensor_of_ray, ray, circ, discs, ref_x,
+                        ref_y, max_range_m, want_incidence)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _fan_nearest_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
                         circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
-                        body: np.ndarray, x_m: float, y_m: float, cos_h: float, sin_h: float,
-                        max_range_m: float, sensor_of_ray: np.ndarray,
-                        n_sensors: int) -> np.ndarray:
+                        body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                        x_m: float, y_m: float, cos_h: float, sin_h: float,
+                        max_range_m: float) -> np.ndarray:
     """Nearest echo [m] of each sensor (inf: none within range): the minimum of the
     `_cast_fan_kernel` distances over the rays of that sensor (sensor_of_ray (N,))."""
     dist, _cos = _cast_fan_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
-                                  x_m, y_m, cos_h, sin_h, max_range_m, False)
-    out = np.full(n_sensors, np.inf)
+                                  sensor_of_ray, sensor_axis, x_m, y_m, cos_h, sin_h,
+                                  max_range_m, False)
+    out = np.full(sensor_axis.shape[0], np.inf)
     for j in range(dist.shape[0]):
         g = sensor_of_ray[j]
         out[g] = min(out[g], dist[j])
@@ -429,7 +448,7 @@ class _Window:
     """
 
     __slots__ = ("seg_ids", "ref_x", "ref_y", "ray_mat", "seg_len", "circles",
-                 "x0", "y0", "ex", "ey", "len2", "seg_rel", "all_segments")
+                 "x0", "y0", "ex", "ey", "len2", "seg_rel", "all_segments", "all_count")
 
     def __init__(self, world: World, seg_ids: np.ndarray, circ_ids: np.ndarray | None,
                  ref_xy: tuple[float, float]):
@@ -452,7 +471,8 @@ class _Window:
         m[2, :, 3:] = m[3, :, 3:] - m[1, :, 3:]  # cross(d, e) - cross(w, d)
         self.ray_mat = m.reshape(4 * k, 6)
         self.seg_rel = np.ascontiguousarray(np.column_stack([rx, ry, ex, ey]))  # (K, 4)
-        self.all_segments = np.arange(k)  # the kernel's selection "every segment"
+        # the kernel's candidates "every segment" (one group: `_cast_kernel`)
+        self.all_segments, self.all_count = np.arange(k).reshape(1, k), np.array([k])
         circ = world._circ
         if circ_ids is not None and len(circ):
             circ = circ[np.unique(circ_ids)]
@@ -485,6 +505,12 @@ class RayFan:
             raise ValueError(f"sensor_of_ray: must be (N={len(ang)},) integers >= 0")
         self.sensor_of_ray = sensor.astype(np.int64)
         self.n_sensors = int(sensor.max()) + 1 if len(sensor) else 0
+        # each sensor's mean ray direction (cos, sin) (S, 2), body frame: the frame of the box
+        # that bounds its rays (`_fan_segments`); any direction would be exact, this is tight
+        sx = np.bincount(sensor, weights=np.cos(ang), minlength=self.n_sensors)
+        sy = np.bincount(sensor, weights=np.sin(ang), minlength=self.n_sensors)
+        axis = np.arctan2(sy, sx)
+        self.sensor_axis = np.ascontiguousarray(np.column_stack([np.cos(axis), np.sin(axis)]))
         ux, uy = np.cos(ang), np.sin(ang)
         mx, my = mount[:, 0], mount[:, 1]
         self.body = np.array([np.ones(len(ang)), mx, my, ux, uy, ux * my - uy * mx])
@@ -709,9 +735,9 @@ class World:
         win = self.fan_window(fan, x, y, max_range_m)
         discs = self._dynamic_circles(time_s) if include_humans else _NO_DISCS
         best, cos_inc = _cast_fan_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
-                                         discs, win.ref_x, win.ref_y, fan.body, x, y,
-                                         math.cos(h), math.sin(h), max_range_m,
-                                         return_incidence)
+                                         discs, win.ref_x, win.ref_y, fan.body,
+                                         fan.sensor_of_ray, fan.sensor_axis, x, y, math.cos(h),
+                                         math.sin(h), max_range_m, return_incidence)
         return self._incidence(best, cos_inc) if return_incidence else best
 
     def fan_nearest_m(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
@@ -723,9 +749,8 @@ class World:
         win = self.fan_window(fan, x_m, y_m, max_range_m)
         return _fan_nearest_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
                                    self._dynamic_circles(time_s), win.ref_x, win.ref_y,
-                                   fan.body, x_m, y_m, math.cos(heading_rad),
-                                   math.sin(heading_rad), max_range_m, fan.sensor_of_ray,
-                                   fan.n_sensors)
+                                   fan.body, fan.sensor_of_ray, fan.sensor_axis, x_m, y_m,
+                                   math.cos(heading_rad), math.sin(heading_rad), max_range_m)
 
     def fan_window(self, fan: RayFan, x_m: float, y_m: float, max_range_m: float) -> _Window:
         """The candidate window `cast_fan` uses at (x_m, y_m): the buckets of the sensing disc
@@ -737,9 +762,9 @@ class World:
               include_humans: bool, want_incidence: bool):
         """Rays (6, N) relative to the window (see `_Window`) -> distances, [incidences]."""
         discs = self._dynamic_circles(time_s) if include_humans else _NO_DISCS
-        best, cos_inc = _cast_kernel(win.ray_mat, win.seg_len, win.all_segments, ray,
-                                     win.circles, discs, win.ref_x, win.ref_y, max_range_m,
-                                     want_incidence)
+        best, cos_inc = _cast_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count,
+                                     np.zeros(ray.shape[1], dtype=np.int64), ray, win.circles,
+                                     discs, win.ref_x, win.ref_y, max_range_m, want_incidence)
         return self._incidence(best, cos_inc) if want_incidence else best
 
     @staticmethod

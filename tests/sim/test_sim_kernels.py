@@ -80,34 +80,47 @@ def test_fan_segment_selection_never_changes_a_distance(seed):
         c, s = math.cos(h), math.sin(h)
         xr, yr = x - win.ref_x, y - win.ref_y
         ray = _place_fan(fan.body, xr, yr, c, s)
-        every = _cast_kernel(win.ray_mat, win.seg_len, win.all_segments, ray, win.circles,
-                             np.zeros((0, 3)), win.ref_x, win.ref_y, max_range, False)[0]
-        sel = _fan_segments(win.seg_rel, fan.body, xr, yr, c, s, max_range)
-        some = _cast_kernel(win.ray_mat, win.seg_len, sel, ray, win.circles, np.zeros((0, 3)),
-                            win.ref_x, win.ref_y, max_range, False)[0]
+        zeros = np.zeros(len(fan), dtype=np.int64)
+        every = _cast_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count, zeros,
+                             ray, win.circles, np.zeros((0, 3)), win.ref_x, win.ref_y,
+                             max_range, False)[0]
+        cand, count = _fan_segments(win.seg_rel, fan.body, fan.sensor_of_ray, fan.sensor_axis,
+                                    xr, yr, c, s, max_range)
+        some = _cast_kernel(win.ray_mat, win.seg_len, cand, count, fan.sensor_of_ray, ray,
+                            win.circles, np.zeros((0, 3)), win.ref_x, win.ref_y, max_range,
+                            False)[0]
         assert some.tolist() == every.tolist()
-        assert np.all(np.diff(sel) > 0)
+        for g in range(fan.n_sensors):
+            assert np.all(np.diff(cand[g, :count[g]]) > 0)
         fast = world.cast_fan(fan, x, y, h, max_range)
         assert fast.tolist() == every.tolist()
         origins = ray[1:3].T + (win.ref_x, win.ref_y)
         np.testing.assert_allclose(fast, _brute_cast(seg, circ, origins, np.arctan2(ray[4],
                                                                                   ray[3]),
                                                      max_range)[0], rtol=1e-9, atol=1e-9)
-        kept += len(sel)
-        total += len(win.seg_ids)
-    assert kept < 0.8 * total  # the selection does rule segments out
+        kept += count.sum()
+        total += len(win.seg_ids) * fan.n_sensors
+    assert kept < 0.5 * total  # the selection does rule segments out
 
 
 def test_fan_segment_selection_by_hand():
     # Robot at the origin heading +x; one ray from (0.2, 0) along +x, range 1: its box is
     # x in [0.2, 1.2], y = 0. A wall at x = 1 crossing y = 0 is kept; one at x = 2 (beyond the
     # range), one behind (x = -1) and one beside (y = 0.5 .. 1, at x = 0.5) are ruled out.
-    body = np.array([[1.0], [0.2], [0.0], [1.0], [0.0], [0.0]])
+    # A second sensor's ray from (0, 0.2) along +y (box y in [0.2, 1.2]) keeps only the one
+    # beside.
+    fan = RayFan(np.array([[0.2, 0.0], [0.0, 0.2]]), np.array([0.0, math.pi / 2]))
     seg_rel = np.array([[1.0, -0.5, 0.0, 1.0], [2.0, -0.5, 0.0, 1.0], [-1.0, -0.5, 0.0, 1.0],
-                        [0.5, 0.5, 0.0, 0.5]])
-    assert _fan_segments(seg_rel, body, 0.0, 0.0, 1.0, 0.0, 1.0).tolist() == [0]
-    # turned to heading 180 deg the ray runs along -x: only the wall behind can be met
-    assert _fan_segments(seg_rel, body, 0.0, 0.0, -1.0, 0.0, 1.5).tolist() == [2]
+                        [-0.1, 0.5, 0.2, 0.5]])
+
+    def kept(cos_h, sin_h, max_range):
+        cand, count = _fan_segments(seg_rel, fan.body, fan.sensor_of_ray, fan.sensor_axis, 0.0,
+                                    0.0, cos_h, sin_h, max_range)
+        return [cand[g, :count[g]].tolist() for g in range(2)]
+
+    assert kept(1.0, 0.0, 1.0) == [[0], [3]]
+    # turned to heading 180 deg sensor 0 looks along -x: only the wall behind can be met
+    assert kept(-1.0, 0.0, 1.5) == [[2], []]
 
 
 def _reference_read(sensors: RangeSensors, world: World, x, y, h, t):
