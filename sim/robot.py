@@ -185,26 +185,32 @@ class SimRobot:
                           / (MAX_SUBSTEP_TRAVEL_FRACTION * r.radius_m)))
         sub = dt_s / n
         dv = r.max_accel_m_s2 * sub
-        if self.sim.wheel_slip_sigma > 0:
+        sigma = self.sim.wheel_slip_sigma
+        if sigma > 0:
             # plain floats: numpy scalars would make every sub-step's arithmetic ~5x slower
-            slip_l, slip_r = (self.rngs.slip.standard_normal(2)
-                              * self.sim.wheel_slip_sigma).tolist()
+            z_l, z_r = self.rngs.slip.standard_normal(2).tolist()
+            slip_l, slip_r = z_l * sigma, z_r * sigma
         else:
             slip_l = slip_r = 0.0
         gain_l = self._true_radius_l * (1.0 + slip_l)
         gain_r = self._true_radius_r * (1.0 + slip_r)
         wb = self._true_wheelbase_m
         radius = r.radius_m
+        human_m_s = self._max_human_speed_m_s
+        encoders = self.encoders
         t_start = self.time_s
         new_collision = False
         for k in range(n):
             t = t_start + (k + 1) * sub
             vl0, vr0 = self._vl, self._vr
-            if vl0 == self._target_l and vr0 == self._target_r and k < n - 1 \
+            target_l, target_r = self._target_l, self._target_r
+            if vl0 == target_l and vr0 == target_r and k < n - 1 \
                     and self._coast(t_start + k * sub, (n - k) * sub, gain_l, gain_r, wb):
                 break  # the rest of the cycle at constant wheel speeds: one exact arc
-            vl = vl0 + min(max(self._target_l - vl0, -dv), dv)
-            vr = vr0 + min(max(self._target_r - vr0, -dv), dv)
+            # each wheel's speed change limited to +-dv (conditionals: no builtin calls)
+            d_l, d_r = target_l - vl0, target_r - vr0
+            vl = vl0 + (dv if d_l > dv else -dv if d_l < -dv else d_l)
+            vr = vr0 + (dv if d_r > dv else -dv if d_r < -dv else d_r)
             # trapezoidal wheel travel over the ramp (nominal geometry, what the encoders see)
             dl_nom, dr_nom = 0.5 * (vl0 + vl) * sub, 0.5 * (vr0 + vr) * sub
             dl, dr = dl_nom * gain_l, dr_nom * gain_r
@@ -220,8 +226,11 @@ class SimRobot:
             if ref is None:
                 lb = -math.inf
             else:
-                lb = min(ref[0] - self._moved_m,
-                         ref[1] - self._moved_m - self._max_human_speed_m_s * max(t - ref[2], 0.0))
+                moved = self._moved_m
+                since_s = t - ref[2]
+                lb_s = ref[0] - moved
+                lb_h = ref[1] - moved - human_m_s * (since_s if since_s > 0.0 else 0.0)
+                lb = lb_h if lb_h < lb_s else lb_s
             if step_m > 0.0 and lb - step_m < radius:
                 static1, human1 = self.world.clearance((x, y), t)
                 if static1 < radius or human1 < radius:
@@ -241,7 +250,8 @@ class SimRobot:
                 self._moved_m += step_m
             self._x, self._y, self._h = x, y, h
             self._vl, self._vr = vl, vr
-            self.encoders.add_rotation(dl_nom, dr_nom)
+            encoders.travel_left_m += dl_nom  # Encoders.add_rotation, inlined
+            encoders.travel_right_m += dr_nom
             self.path_length_m += step_m
             if self._in_contact and min(self.clearance_bound(t)) >= radius + CONTACT_RELEASE_M:
                 self._in_contact = False
