@@ -282,6 +282,7 @@ class IndoorGps:
         if not np.all(np.isfinite(rec)):
             raise ValueError("gps_receivers: coordinates must be finite")
         self.receivers = rec
+        self._receivers_xy_h2 = [(x, y, h * h) for x, y, h in rec.tolist()]
         self.sim = sim
         self.counts_per_m = loc.gps_counter_clock_hz / loc.speed_of_sound_m_s
         self.rng = rng
@@ -294,17 +295,24 @@ class IndoorGps:
         n = self.receivers.shape[0]
         if n == 0 or not self.gate.due(time_s):
             return None
-        rec = self.receivers
-        slant = np.sqrt((rec[:, 0] - x_m) ** 2 + (rec[:, 1] - y_m) ** 2 + rec[:, 2] ** 2)
-        u_drop = self.rng.random(n)
-        u_out = self.rng.random(n)
-        extra = self.rng.exponential(1.0, n) * self.sim.gps_outlier_extra_m
-        jitter = self.rng.standard_normal(n) * self.sim.gps_jitter_counts
-        path = slant + np.where(u_out < self.sim.gps_outlier_prob, extra, 0.0)
-        counts = np.maximum(np.rint(path * self.counts_per_m + jitter), 0).astype(np.int64)
-        drop = u_drop < self.sim.gps_dropout_prob
-        return tuple(None if d else int(c) for c, d in zip(counts.tolist(), drop.tolist(),
-                                                          strict=True))
+        sim = self.sim
+        rng = self.rng
+        # a few receivers: plain floats, the same operations as the array expressions
+        # slant = sqrt(dx^2 + dy^2 + h^2), path = slant (+ extra if an outlier),
+        # count = max(rint(path * counts_per_m + jitter), 0)
+        u_drop = rng.random(n).tolist()
+        u_out = rng.random(n).tolist()
+        extra = rng.exponential(1.0, n).tolist()
+        jitter = rng.standard_normal(n).tolist()
+        counts: list[int | None] = []
+        for i, (rx, ry, h2) in enumerate(self._receivers_xy_h2):
+            dx, dy = rx - x_m, ry - y_m
+            path = math.sqrt(dx * dx + dy * dy + h2)
+            if u_out[i] < sim.gps_outlier_prob:
+                path += extra[i] * sim.gps_outlier_extra_m
+            count = round(path * self.counts_per_m + jitter[i] * sim.gps_jitter_counts)
+            counts.append(None if u_drop[i] < sim.gps_dropout_prob else max(count, 0))
+        return tuple(counts)
 
 
 class Encoders:

@@ -238,3 +238,30 @@ def test_clearance_kernels_equal_the_numpy_expressions(seed):
         assert got == _numpy_clearance(world, px, py, 0.3 * k)  # bit for bit
         inside += got[0] < 0
     assert inside > 20  # points inside solids (and off the floor) were tried
+
+
+def test_gps_float_path_equals_the_array_expressions():
+    from nav.params import LocalizationParams
+    from sim.sensors import IndoorGps
+    rec = np.array([[1.0, 2.0, 2.5], [9.0, 1.5, 2.4], [5.0, 8.0, 2.6], [0.5, 7.5, 2.5]])
+    sim = SimParams(gps_rate_hz=10.0, gps_outlier_prob=0.3, gps_dropout_prob=0.2)
+    loc = LocalizationParams()
+    gps = IndoorGps(rec, sim, loc, np.random.default_rng(21))
+    rng = np.random.default_rng(21)
+    cpm = loc.gps_counter_clock_hz / loc.speed_of_sound_m_s
+    seen = set()
+    for k, (x, y) in enumerate(np.random.default_rng(2).uniform(0.0, 10.0, (200, 2)).tolist()):
+        got = gps.read(x, y, 0.1 * k)
+        # the array expressions IndoorGps used before its float path
+        slant = np.sqrt((rec[:, 0] - x) ** 2 + (rec[:, 1] - y) ** 2 + rec[:, 2] ** 2)
+        u_drop, u_out = rng.random(4), rng.random(4)
+        extra = rng.exponential(1.0, 4) * sim.gps_outlier_extra_m
+        jitter = rng.standard_normal(4) * sim.gps_jitter_counts
+        path = slant + np.where(u_out < sim.gps_outlier_prob, extra, 0.0)
+        counts = np.maximum(np.rint(path * cpm + jitter), 0).astype(np.int64)
+        want = tuple(None if d else int(c) for c, d in zip(counts.tolist(),
+                                                          (u_drop < sim.gps_dropout_prob).tolist(),
+                                                          strict=True))
+        assert got == want
+        seen.update(type(c) for c in got)
+    assert seen == {int, type(None)}
