@@ -25,7 +25,7 @@ import numpy as np
 from nav.params import NavParams
 from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame
 from sim.metrics import MetricsAccumulator, RunMetrics
-from sim.robot import SimRobot
+from sim.robot import SimRobot, build_frozen
 from sim.sensors import SensorRngs
 
 OUTCOMES = ("running", "success", "timeout", "collision")
@@ -156,13 +156,13 @@ class Simulation:
             else:
                 outcome = "running"
         self.outcome = outcome
-        record = StepRecord(
+        record = build_frozen(StepRecord, dict(
             index=k, time_s=t,
             true_pose=pose, frame=frame, command=command, telemetry=telemetry,
             human_positions=humans, collided=collided, collisions=robot.collisions,
             outcome=outcome, done=outcome != "running", clearance_m=static_m,
             human_clearance_m=human_m, path_length_m=robot.path_length_m,
-            end_time_s=self.time_s)
+            end_time_s=self.time_s))
         self.accumulator.add(record)
         self.last_record = record
         return record

@@ -41,6 +41,16 @@ class PhysicsWorld(Protocol):
     def human_positions(self, time_s: float) -> np.ndarray: ...
 
 
+def build_frozen(cls, values: dict):
+    """An instance of the frozen dataclass `cls` holding `values` (every field, by name), made
+    without the generated __init__, which sets each field through object.__setattr__ (~6x
+    slower for a record of a dozen fields); equal to cls(**values) otherwise. Only for the
+    hot path's records (no __post_init__, no __slots__: tests/sim/test_sim_kernels.py)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(values)
+    return obj
+
+
 def arc_step(x_m: float, y_m: float, heading_rad: float, v_m_s: float, omega_rad_s: float,
              dt_s: float) -> tuple[float, float, float]:
     """Exact constant-(v, w) arc over dt_s; returns the new (x_m, y_m, heading_rad)."""
@@ -137,11 +147,13 @@ class SimRobot:
         if not (math.isfinite(left) and math.isfinite(right)):
             raise ValueError(f"command: wheel speeds must be finite, got ({left!r}, {right!r})")
         vmax = self.robot.max_speed_m_s
-        left, right = min(max(left, -vmax), vmax), min(max(right, -vmax), vmax)
+        # clamps as conditionals (the values min(max(v, -lim), lim) gives, without the calls)
+        left = vmax if left > vmax else -vmax if left < -vmax else left
+        right = vmax if right > vmax else -vmax if right < -vmax else right
         # limit the turn rate by shrinking the wheel-speed difference around the mean
-        half_diff_max = 0.5 * self.robot.max_omega_rad_s * self.robot.wheelbase_m
+        half_max = 0.5 * self.robot.max_omega_rad_s * self.robot.wheelbase_m
         mean, half = 0.5 * (left + right), 0.5 * (right - left)
-        half = min(max(half, -half_diff_max), half_diff_max)
+        half = half_max if half > half_max else -half_max if half < -half_max else half
         self._target_l, self._target_r = mean - half, mean + half
 
     def clearance(self, time_s: float) -> tuple[float, float]:
@@ -286,9 +298,9 @@ class SimRobot:
         sonar, ir = self.ranges.read(self.world, x, y, h, time_s)
         pir = self.pir.read(self.world, x, y, h, time_s)
         ticks_l, ticks_r = self.encoders.ticks()
-        return SensorFrame(
+        return build_frozen(SensorFrame, dict(
             time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,
             sonar_range_m=sonar, ir_range_m=ir,
             sonar_valid=(True,) * len(sonar), ir_valid=(True,) * len(ir),
             pir_detected=pir, compass_heading_rad=self.compass.read(h, time_s),
-            gps_counts=self.gps.read(x, y, time_s))
+            gps_counts=self.gps.read(x, y, time_s)))

@@ -213,10 +213,10 @@ class PirSensors:
         """Flags (2,), right then left. humans_xy (H, 2) may be passed to avoid a second lookup."""
         if humans_xy is None:
             humans_xy = world.human_positions(time_s)
-        humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
         n_det = self._axes.size
-        if humans_xy.shape[0] == 0:
+        if len(humans_xy) == 0:  # nobody around (the common case): nothing to convert
             return (False,) * n_det
+        humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
         if human_radii_m is None:
             human_radii_m = np.asarray(getattr(world, "human_radii", np.zeros(len(humans_xy))))
         radii = np.asarray(human_radii_m, dtype=float).tolist()

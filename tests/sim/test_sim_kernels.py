@@ -265,3 +265,33 @@ def test_gps_float_path_equals_the_array_expressions():
         assert got == want
         seen.update(type(c) for c in got)
     assert seen == {int, type(None)}
+
+
+def test_build_frozen_equals_the_dataclass_init():
+    import dataclasses
+
+    from nav.types import MotionCommand, Pose2D, SensorFrame
+    from sim.engine import StepRecord
+    from sim.robot import build_frozen
+    frame_values = dict(time_s=0.1, ticks_left=3, ticks_right=4, sonar_range_m=(1.0,) * 8,
+                        ir_range_m=(math.inf,) * 8, sonar_valid=(True,) * 8,
+                        ir_valid=(True,) * 8, pir_detected=(False, True),
+                        compass_heading_rad=None, gps_counts=(5, None))
+    record_values = dict(index=2, time_s=0.2, true_pose=Pose2D(1.0, 2.0, 0.5),
+                         frame=SensorFrame(**frame_values),
+                         command=MotionCommand(0.1, 0.2, 0.15, 0.5), telemetry=None,
+                         human_positions=np.zeros((0, 2)), collided=False, collisions=1,
+                         outcome="running", done=False, clearance_m=0.4,
+                         human_clearance_m=None, path_length_m=1.5, end_time_s=0.3)
+    for cls, values in ((SensorFrame, frame_values), (StepRecord, record_values)):
+        # the shortcut is only valid for plain frozen dataclasses given every field
+        assert not hasattr(cls, "__post_init__") and not hasattr(cls, "__slots__")
+        assert [f.name for f in dataclasses.fields(cls)] == list(values)
+        fast, slow = build_frozen(cls, values), cls(**values)
+        assert type(fast) is cls
+        assert dataclasses.asdict(fast).keys() == dataclasses.asdict(slow).keys()
+        for name in values:
+            assert getattr(fast, name) is getattr(slow, name)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            fast.time_s = 1.0
+    assert build_frozen(SensorFrame, frame_values) == SensorFrame(**frame_values)
