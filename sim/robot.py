@@ -19,9 +19,10 @@ from __future__ import annotations
 import math
 from typing import Protocol
 
+import numba
 import numpy as np
 
-from nav.geometry import wrap_to_pi
+from nav.geometry import TWO_PI, wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
 from nav.types import MotionCommand, Pose2D, SensorFrame
 from sim.params import SimParams
@@ -51,9 +52,11 @@ def build_frozen(cls, values: dict):
     return obj
 
 
+@numba.njit(cache=True, nogil=True)
 def arc_step(x_m: float, y_m: float, heading_rad: float, v_m_s: float, omega_rad_s: float,
              dt_s: float) -> tuple[float, float, float]:
-    """Exact constant-(v, w) arc over dt_s; returns the new (x_m, y_m, heading_rad)."""
+    """Exact constant-(v, w) arc over dt_s; returns the new (x_m, y_m, heading_rad), the
+    heading wrapped to [-pi, pi) as nav.geometry.wrap_to_pi does."""
     dth = omega_rad_s * dt_s
     if abs(omega_rad_s) < STRAIGHT_OMEGA_EPS:
         return (x_m + v_m_s * dt_s * math.cos(heading_rad),
@@ -61,7 +64,89 @@ def arc_step(x_m: float, y_m: float, heading_rad: float, v_m_s: float, omega_rad
     r = v_m_s / omega_rad_s
     h1 = heading_rad + dth
     return (x_m + r * (math.sin(h1) - math.sin(heading_rad)),
-            y_m - r * (math.cos(h1) - math.cos(heading_rad)), wrap_to_pi(h1))
+            y_m - r * (math.cos(h1) - math.cos(heading_rad)), (h1 + math.pi) % TWO_PI - math.pi)
+
+
+@numba.njit(cache=True, nogil=True)
+def _free_bound_m(has_ref: bool, ref_static_m: float, ref_human_m: float, ref_time_s: float,
+                  moved_m: float, human_speed_m_s: float, time_s: float) -> float:
+    """min(SimRobot.clearance_bound(time_s)): -inf before any exact query."""
+    if not has_ref:
+        return -np.inf
+    return min(ref_static_m - moved_m,
+               ref_human_m - moved_m - human_speed_m_s * max(time_s - ref_time_s, 0.0))
+
+
+@numba.njit(cache=True, nogil=True)
+def _free_substeps(k0: int, n: int, t_start_s: float, sub_s: float, dv_m_s: float,
+                   gain_l: float, gain_r: float, wheelbase_m: float, radius_m: float,
+                   human_speed_m_s: float, release_m: float, x: float, y: float, h: float,
+                   vl: float, vr: float, target_l: float, target_r: float, moved_m: float,
+                   path_m: float, travel_l_m: float, travel_r_m: float, contact: bool,
+                   has_ref: bool, ref_static_m: float, ref_human_m: float, ref_time_s: float):
+    """Physics sub-steps k0..n-1 of `SimRobot.advance` that need no world query.
+
+    Each sub-step: at constant wheel speeds, coast the rest of the cycle as one arc if the
+    clearance bound proves it free (then done); else ramp the wheel speeds by at most
+    dv_m_s, move by the trapezoidal travel times the true gains over the true wheelbase (one
+    exact arc), and stop BEFORE committing a move the bound cannot prove free: that sub-step
+    needs the world (Python does it). Returns (k, needs_query, the state x, y, h, vl, vr,
+    moved_m, path_m, travel_l_m, travel_r_m, contact before sub-step k, and sub-step k's
+    candidate move x, y, h, vl, vr, dl_nom, dr_nom, step_m, time_s) - k = n when done.
+    """
+    for k in range(k0, n):
+        t = t_start_s + (k + 1) * sub_s
+        vl0, vr0 = vl, vr
+        if vl0 == target_l and vr0 == target_r and k < n - 1:
+            # the rest of the cycle at constant wheel speeds: one exact arc, if provably free
+            span = (n - k) * sub_s
+            dl_nom, dr_nom = vl * span, vr * span
+            dl, dr = dl_nom * gain_l, dr_nom * gain_r
+            ds = 0.5 * (dl + dr)
+            t1 = t_start_s + k * sub_s + span
+            lb = _free_bound_m(has_ref, ref_static_m, ref_human_m, ref_time_s, moved_m,
+                               human_speed_m_s, t1)
+            if not lb - abs(ds) < radius_m + release_m:
+                if ds != 0.0 or dr != dl:
+                    x, y, h = arc_step(x, y, h, ds / span, (dr - dl) / wheelbase_m / span, span)
+                    moved_m += abs(ds)
+                    travel_l_m += dl_nom
+                    travel_r_m += dr_nom
+                    path_m += abs(ds)
+                if contact and _free_bound_m(has_ref, ref_static_m, ref_human_m, ref_time_s,
+                                             moved_m, human_speed_m_s, t1) \
+                        >= radius_m + release_m:
+                    contact = False
+                break
+        d_l, d_r = target_l - vl0, target_r - vr0
+        vl1 = vl0 + (dv_m_s if d_l > dv_m_s else -dv_m_s if d_l < -dv_m_s else d_l)
+        vr1 = vr0 + (dv_m_s if d_r > dv_m_s else -dv_m_s if d_r < -dv_m_s else d_r)
+        # trapezoidal wheel travel over the ramp (nominal geometry, what the encoders see)
+        dl_nom, dr_nom = 0.5 * (vl0 + vl1) * sub_s, 0.5 * (vr0 + vr1) * sub_s
+        dl, dr = dl_nom * gain_l, dr_nom * gain_r
+        ds, dth = 0.5 * (dl + dr), (dr - dl) / wheelbase_m
+        if ds == 0.0 and dth == 0.0:
+            vl, vr = vl1, vr1
+            continue
+        x1, y1, h1 = arc_step(x, y, h, ds / sub_s, dth / sub_s, sub_s)
+        step_m = abs(ds)
+        # safe without a query while the bound after this move stays above the body radius
+        lb = _free_bound_m(has_ref, ref_static_m, ref_human_m, ref_time_s, moved_m,
+                           human_speed_m_s, t)
+        if step_m > 0.0 and lb - step_m < radius_m:
+            return (k, True, x, y, h, vl, vr, moved_m, path_m, travel_l_m, travel_r_m, contact,
+                    x1, y1, h1, vl1, vr1, dl_nom, dr_nom, step_m, t)
+        moved_m += step_m
+        x, y, h = x1, y1, h1
+        vl, vr = vl1, vr1
+        travel_l_m += dl_nom
+        travel_r_m += dr_nom
+        path_m += step_m
+        if contact and _free_bound_m(has_ref, ref_static_m, ref_human_m, ref_time_s, moved_m,
+                                     human_speed_m_s, t) >= radius_m + release_m:
+            contact = False
+    return (n, False, x, y, h, vl, vr, moved_m, path_m, travel_l_m, travel_r_m, contact,
+            x, y, h, vl, vr, 0.0, 0.0, 0.0, 0.0)
 
 
 class SimRobot:
@@ -208,88 +293,48 @@ class SimRobot:
         gain_r = self._true_radius_r * (1.0 + slip_r)
         wb = self._true_wheelbase_m
         radius = r.radius_m
-        human_m_s = self._max_human_speed_m_s
         encoders = self.encoders
         t_start = self.time_s
         new_collision = False
-        for k in range(n):
-            t = t_start + (k + 1) * sub
-            vl0, vr0 = self._vl, self._vr
-            target_l, target_r = self._target_l, self._target_r
-            if vl0 == target_l and vr0 == target_r and k < n - 1 \
-                    and self._coast(t_start + k * sub, (n - k) * sub, gain_l, gain_r, wb):
-                break  # the rest of the cycle at constant wheel speeds: one exact arc
-            # each wheel's speed change limited to +-dv (conditionals: no builtin calls)
-            d_l, d_r = target_l - vl0, target_r - vr0
-            vl = vl0 + (dv if d_l > dv else -dv if d_l < -dv else d_l)
-            vr = vr0 + (dv if d_r > dv else -dv if d_r < -dv else d_r)
-            # trapezoidal wheel travel over the ramp (nominal geometry, what the encoders see)
-            dl_nom, dr_nom = 0.5 * (vl0 + vl) * sub, 0.5 * (vr0 + vr) * sub
-            dl, dr = dl_nom * gain_l, dr_nom * gain_r
-            ds, dth = 0.5 * (dl + dr), (dr - dl) / wb
-            if ds == 0.0 and dth == 0.0:
-                self._vl, self._vr = vl, vr
-                continue
-            x, y, h = arc_step(self._x, self._y, self._h, ds / sub, dth / sub, sub)
-            step_m = abs(ds)
-            # safe without a query while the bound after this move stays above the body radius
-            # (clearance_bound(t), inlined: this runs every sub-step)
+        k = 0
+        while k < n:
             ref = self._ref
-            if ref is None:
-                lb = -math.inf
-            else:
-                moved = self._moved_m
-                since_s = t - ref[2]
-                lb_s = ref[0] - moved
-                lb_h = ref[1] - moved - human_m_s * (since_s if since_s > 0.0 else 0.0)
-                lb = lb_h if lb_h < lb_s else lb_s
-            if step_m > 0.0 and lb - step_m < radius:
-                static1, human1 = self.world.clearance((x, y), t)
-                if static1 < radius or human1 < radius:
-                    if min(static1, human1) <= min(self.clearance(t)):
-                        # move refused: the robot stops against the obstacle, wheels stall
-                        self._vl = self._vr = 0.0
-                        self._target_l = self._target_r = 0.0
-                        if not self._in_contact:
-                            self._in_contact = True
-                            self.collisions += 1
-                            new_collision = True
-                        continue
-                self._ref, self._moved_m = (static1, human1, t), 0.0
-                self._clearance_key = (x, y, t)
-                self._clearance = (static1, human1)
-            else:
-                self._moved_m += step_m
+            has_ref = ref is not None
+            rs, rh, rt = ref if has_ref else (0.0, 0.0, 0.0)
+            (k, needs_query, self._x, self._y, self._h, self._vl, self._vr, self._moved_m,
+             self.path_length_m, encoders.travel_left_m, encoders.travel_right_m,
+             self._in_contact, x, y, h, vl, vr, dl_nom, dr_nom, step_m, t) = _free_substeps(
+                k, n, t_start, sub, dv, gain_l, gain_r, wb, radius, self._max_human_speed_m_s,
+                CONTACT_RELEASE_M, self._x, self._y, self._h, self._vl, self._vr,
+                self._target_l, self._target_r, self._moved_m, self.path_length_m,
+                encoders.travel_left_m, encoders.travel_right_m, self._in_contact, has_ref,
+                rs, rh, rt)
+            if not needs_query:
+                break
+            # sub-step k's move needs the world: check the body circle at the new pose
+            k += 1
+            static1, human1 = self.world.clearance((x, y), t)
+            if static1 < radius or human1 < radius:
+                if min(static1, human1) <= min(self.clearance(t)):
+                    # move refused: the robot stops against the obstacle, wheels stall
+                    self._vl = self._vr = 0.0
+                    self._target_l = self._target_r = 0.0
+                    if not self._in_contact:
+                        self._in_contact = True
+                        self.collisions += 1
+                        new_collision = True
+                    continue
+            self._ref, self._moved_m = (static1, human1, t), 0.0
+            self._clearance_key = (x, y, t)
+            self._clearance = (static1, human1)
             self._x, self._y, self._h = x, y, h
             self._vl, self._vr = vl, vr
-            encoders.travel_left_m += dl_nom  # Encoders.add_rotation, inlined
-            encoders.travel_right_m += dr_nom
+            encoders.add_rotation(dl_nom, dr_nom)
             self.path_length_m += step_m
             if self._in_contact and min(self.clearance_bound(t)) >= radius + CONTACT_RELEASE_M:
                 self._in_contact = False
         self.time_s = t_start + dt_s
         return new_collision
-
-    def _coast(self, t0: float, span_s: float, gain_l: float, gain_r: float,
-               wb: float) -> bool:
-        """Move span_s at the current (constant) wheel speeds as ONE exact arc, if the clearance
-        bound proves the whole arc collision-free; returns False (nothing done) otherwise."""
-        dl_nom, dr_nom = self._vl * span_s, self._vr * span_s
-        dl, dr = dl_nom * gain_l, dr_nom * gain_r
-        ds = 0.5 * (dl + dr)
-        t1 = t0 + span_s
-        if min(self.clearance_bound(t1)) - abs(ds) < self.robot.radius_m + CONTACT_RELEASE_M:
-            return False
-        if ds != 0.0 or dr != dl:
-            self._x, self._y, self._h = arc_step(self._x, self._y, self._h, ds / span_s,
-                                                 (dr - dl) / wb / span_s, span_s)
-            self._moved_m += abs(ds)
-            self.encoders.add_rotation(dl_nom, dr_nom)
-            self.path_length_m += abs(ds)
-        if self._in_contact and min(self.clearance_bound(t1)) >= \
-                self.robot.radius_m + CONTACT_RELEASE_M:
-            self._in_contact = False
-        return True
 
     # -- sensing -----------------------------------------------------------------------------
     def sense(self, time_s: float) -> SensorFrame:
