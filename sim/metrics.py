@@ -86,7 +86,11 @@ class MetricsAccumulator:
         self.collisions = int(record.collisions)
         self.outcome = record.outcome
         tel = record.telemetry
-        est = (tel.pose.x_m, tel.pose.y_m) if tel is not None else None
+        if tel is not None:
+            pose = tel.pose
+            est = (pose.x_m, pose.y_m)
+        else:
+            est = None
         path = getattr(record, "path_length_m", None)
         if path is not None:
             self._path_m = float(path)
@@ -94,25 +98,28 @@ class MetricsAccumulator:
             if self._last_est_xy is not None:
                 self._path_m += math.dist(est, self._last_est_xy)
         self._last_est_xy = est
+        radius = self.robot_radius_m
         static_m = getattr(record, "clearance_m", None)
         if static_m is not None:
-            self._min_static_m = min(self._min_static_m, static_m - self.robot_radius_m)
+            self._min_static_m = min(self._min_static_m, static_m - radius)
         human_m = getattr(record, "human_clearance_m", None)
         if human_m is not None:
-            self._min_human_m = min(self._min_human_m, human_m - self.robot_radius_m)
+            self._min_human_m = min(self._min_human_m, human_m - radius)
         if tel is not None:
             tc = int(tel.trap_count)
-            if self._prev_trap_count is not None and tc > self._prev_trap_count:
-                self._trap_detections += tc - self._prev_trap_count
-            elif self._prev_trap_count is None and tc > 0:
+            prev = self._prev_trap_count
+            if prev is not None and tc > prev:
+                self._trap_detections += tc - prev
+            elif prev is None and tc > 0:
                 self._trap_detections += tc
             self._prev_trap_count = tc
-            if self._prev_mode == AGPM_ESCAPE and tel.agpm_mode == AGPM_GOAL:
+            mode = tel.agpm_mode
+            if self._prev_mode == AGPM_ESCAPE and mode == AGPM_GOAL:
                 self._trap_escapes += 1
-            self._prev_mode = tel.agpm_mode
-            if record.true_pose is not None:
-                err = math.hypot(tel.pose.x_m - record.true_pose.x_m,
-                                 tel.pose.y_m - record.true_pose.y_m)
+            self._prev_mode = mode
+            true_pose = record.true_pose
+            if true_pose is not None:
+                err = math.hypot(est[0] - true_pose.x_m, est[1] - true_pose.y_m)
                 self._sq_err_sum += err * err
                 self._err_count += 1
                 self._final_err = err
