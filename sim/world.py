@@ -421,6 +421,16 @@ class _BucketIndex:
         parts = [items[starts[j * nx + i0]:starts[j * nx + i1 + 1]] for j in range(j0, j1 + 1)]
         return np.concatenate(parts) if len(parts) > 1 else parts[0]
 
+    def point_items(self, px: float, py: float) -> np.ndarray:
+        """`query(px, py, px, py)`: the ids registered in the one bucket holding the point
+        (none off the grid), as a slice without the general query's list of parts."""
+        b = self.bucket_m
+        i, j = int((px - self.x0) // b), int((py - self.y0) // b)
+        if not (0 <= i < self.nx and 0 <= j < self.ny):
+            return self.items[:0]
+        k = j * self.nx + i
+        return self.items[self.starts[k]:self.starts[k + 1]]
+
     def covers_all(self, xlo: float, ylo: float, xhi: float, yhi: float) -> bool:
         return (xlo <= self.x0 and ylo <= self.y0 and xhi >= self.x0 + self.nx * self.bucket_m
                 and yhi >= self.y0 + self.ny * self.bucket_m)
@@ -814,7 +824,7 @@ class World:
         # solids whose box may hold the point: those registered in the point's bucket
         return bool(_inside_solids_kernel(px, py, self._seg, self._solid_box, self._solid_start,
                                           self._solid_stop,
-                                          self._solid_index.query(px, py, px, py)))
+                                          self._solid_index.point_items(px, py)))
 
     def clearance(self, xy, time_s: float = 0.0) -> tuple[float, float]:
         """(static_m, human_m): distance from the point (2,) to the nearest static surface and to

@@ -295,3 +295,11 @@ def test_build_frozen_equals_the_dataclass_init():
         with pytest.raises(dataclasses.FrozenInstanceError):
             fast.time_s = 1.0
     assert build_frozen(SensorFrame, frame_values) == SensorFrame(**frame_values)
+
+
+def test_point_items_equal_the_box_query_of_the_point():
+    world, _seg, _circ = _random_world(np.random.default_rng(12), n_segments=150, bucket_m=0.7)
+    index = world._seg_index
+    for px, py in np.random.default_rng(13).uniform(-2.0, 14.0, (400, 2)).tolist():
+        assert index.point_items(px, py).tolist() == index.query(px, py, px, py).tolist()
+    assert index.point_items(-5.0, 1.0).size == 0 and index.point_items(1.0, 99.0).size == 0
