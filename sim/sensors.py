@@ -6,9 +6,11 @@ source (`SensorRngs`), so a run is reproducible for a seed and changing one mode
 not shift the others' streams.
 
 Sensors sit on the body edge (`RobotParams.sensor_offset_m` from the centre) along their axes.
-All sonar and IR rays of one control cycle go through ONE cast: `World.cast_fan` of the
-sensors' body-fixed `RayFan` (or `cast_rays` on a world without it): that is the simulator's
-hot path.
+All sonar and IR rays of one control cycle go through ONE cast of the sensors' body-fixed
+`RayFan`: on the real World one compiled call casts, takes each cone's nearest echo and applies
+the noise model (`World.fan_readings_m`); with specular misses, or on a world offering only
+`cast_rays`, the same steps run around `cast_fan` / `cast_rays`. That is the simulator's hot
+path.
 
 Conventions follow nav/types.py: ranges in metres, `math.inf` = no echo within the maximum
 range, `None` = no reading this cycle.
@@ -20,13 +22,12 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-import numba
 import numpy as np
 
 from nav.geometry import wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
 from sim.params import SimParams
-from sim.world import RayFan, World
+from sim.world import RayFan, World, range_readings
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
 
@@ -68,21 +69,6 @@ class SensorRngs:
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
         return SensorRngs(*rng.spawn(4))
-
-
-@numba.njit(cache=True, nogil=True)
-def _noisy_ranges(true_m: np.ndarray, noise: np.ndarray, model: np.ndarray) -> np.ndarray:
-    """Readings (R,) [m] from true ranges (R,) [m], standard normal draws (R,) and the noise
-    model (R, 4) [sigma_m, rel, min_m, max_m] per reading: v = true + z * (sigma + rel * true),
-    the minimum if below it, inf (no echo) if above the maximum. An infinite true range gives
-    inf or NaN there, both fail `<= max` and read as no echo."""
-    out = np.empty(true_m.shape[0])
-    for r in range(true_m.shape[0]):
-        true = true_m[r]
-        v = true + noise[r] * (model[r, 0] + model[r, 1] * true)
-        lo = model[r, 2]
-        out[r] = (v if v > lo else lo) if v <= model[r, 3] else np.inf
-    return out
 
 
 class RateGate:
@@ -165,11 +151,11 @@ class RangeSensors:
              time_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(sonar ranges (8,), IR ranges (8,)) in metres, inf = no echo."""
         spec = self._specular
-        if not spec and isinstance(world, World):  # the hot path: two compiled calls
-            true_m = world.fan_nearest_m(self._fan, x_m, y_m, heading_rad, self.max_range_m,
-                                         time_s)
+        if not spec and isinstance(world, World):  # the hot path: one compiled call
+            # (the cast draws nothing, so the noise may be drawn first)
             noise = self.rng.standard_normal(self.n_sonar + self.n_ir)
-            out = _noisy_ranges(true_m, noise, self._model).tolist()
+            out = world.fan_readings_m(self._fan, x_m, y_m, heading_rad, self.max_range_m,
+                                       time_s, noise, self._model).tolist()
             return tuple(out[:self.n_sonar]), tuple(out[self.n_sonar:])
         cast_fan = getattr(world, "cast_fan", None)
         if cast_fan is not None:  # the real World: no per-ray origins to build
@@ -190,7 +176,7 @@ class RangeSensors:
             cone = np.where(lost, math.inf, cone)
         true_m = np.concatenate([cone.min(axis=0), dist[nr:]])
         noise = self.rng.standard_normal(len(true_m))
-        out = _noisy_ranges(true_m, noise, self._model).tolist()
+        out = range_readings(true_m, noise, self._model).tolist()
         return tuple(out[:ns]), tuple(out[ns:])
 
 

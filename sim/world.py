@@ -253,6 +253,37 @@ def _fan_nearest_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.nd
 
 
 @numba.njit(cache=True, nogil=True)
+def range_readings(true_m: np.ndarray, noise: np.ndarray, model: np.ndarray) -> np.ndarray:
+    """The range sensors' reading model (sim.sensors.RangeSensors; compiled here, next to the
+    fan cast it follows in `_fan_readings_kernel`, because numba's cache cannot see changes
+    in another file): readings (R,) [m] from true ranges (R,) [m], standard normal draws (R,)
+    and per reading [sigma_m, rel, min_m, max_m] (R, 4): v = true + z * (sigma + rel * true),
+    the minimum if below it, inf (no echo) if above the maximum. An infinite true range gives
+    inf or NaN there, both fail `<= max` and read as no echo."""
+    out = np.empty(true_m.shape[0])
+    for r in range(true_m.shape[0]):
+        true = true_m[r]
+        v = true + noise[r] * (model[r, 0] + model[r, 1] * true)
+        lo = model[r, 2]
+        out[r] = (v if v > lo else lo) if v <= model[r, 3] else np.inf
+    return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_readings_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                         circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                         body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                         x_m: float, y_m: float, cos_h: float, sin_h: float,
+                         max_range_m: float, noise: np.ndarray,
+                         model: np.ndarray) -> np.ndarray:
+    """`range_readings` of the `_fan_nearest_kernel` echoes, in one call."""
+    true_m = _fan_nearest_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
+                                 sensor_of_ray, sensor_axis, x_m, y_m, cos_h, sin_h,
+                                 max_range_m)
+    return range_readings(true_m, noise, model)
+
+
+@numba.njit(cache=True, nogil=True)
 def _segment_distance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
                              ex: np.ndarray, ey: np.ndarray, len2: np.ndarray) -> float:
     """Distance [m] from the point to the nearest segment p0 + u e, u in [0, 1] (inf if none):
@@ -761,6 +792,18 @@ class World:
                                    self._dynamic_circles(time_s), win.ref_x, win.ref_y,
                                    fan.body, fan.sensor_of_ray, fan.sensor_axis, x_m, y_m,
                                    math.cos(heading_rad), math.sin(heading_rad), max_range_m)
+
+    def fan_readings_m(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
+                       max_range_m: float, time_s: float, noise: np.ndarray,
+                       model: np.ndarray) -> np.ndarray:
+        """`range_readings(fan_nearest_m(...), noise, model)` in one compiled call (the range
+        sensors' hot path). Unchecked, like fan_nearest_m; noise (S,), model (S, 4)."""
+        win = self.fan_window(fan, x_m, y_m, max_range_m)
+        return _fan_readings_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
+                                    self._dynamic_circles(time_s), win.ref_x, win.ref_y,
+                                    fan.body, fan.sensor_of_ray, fan.sensor_axis, x_m, y_m,
+                                    math.cos(heading_rad), math.sin(heading_rad), max_range_m,
+                                    noise, model)
 
     def fan_window(self, fan: RayFan, x_m: float, y_m: float, max_range_m: float) -> _Window:
         """The candidate window `cast_fan` uses at (x_m, y_m): the buckets of the sensing disc
