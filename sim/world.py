@@ -85,24 +85,14 @@ def _place_fan(body: np.ndarray, x_rel_m: float, y_rel_m: float, cos_h: float,
 
 
 @numba.njit(cache=True, nogil=True)
-def _fan_segments(seg_rel: np.ndarray, body: np.ndarray, sensor_of_ray: np.ndarray,
-                  sensor_axis: np.ndarray, x_rel_m: float, y_rel_m: float, cos_h: float,
-                  sin_h: float, max_range_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per sensor of a fan placed at the pose, the window's segments its rays could hit within
-    max_range_m: (cand (S, K) indices, increasing, the first count[g] of row g valid; count
-    (S,)). The others are ruled out exactly, without casting.
-
-    Every point o + t d, 0 <= t <= max_range_m, of a ray of sensor g lies in the box
-    [f_lo, f_hi] x [l_lo, l_hi] of its ray segments m + t u [m] in the sensor's frame (forward
-    along its axis sensor_axis[g] = (cos, sin) in the body frame, and left of it). A segment with
-    both endpoints beyond the same side of that box (by more than a rounding margin) misses
-    every such ray within range (Cohen-Sutherland trivial reject); a hit farther than
-    max_range_m reads as no hit anyway, so dropping it changes no distance. seg_rel: (K, 4)
-    [x0, y0, ex, ey] relative to the window's reference point, like (x_rel_m, y_rel_m).
-    """
+def _sensor_boxes(body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                  max_range_m: float) -> np.ndarray:
+    """(S, 4) [f_lo, f_hi, l_lo, l_hi] [m] per sensor of a fan: the box, in the sensor's frame
+    (forward along its axis sensor_axis[g] = (cos, sin) in the body frame, and left of it), of
+    its rays' segments m + t u, 0 <= t <= max_range_m, grown by a rounding margin."""
     n_sensor = sensor_axis.shape[0]
     margin = 1e-6 * (1.0 + max_range_m)  # far above the rounding of any term here
-    box = np.empty((n_sensor, 4))  # f_lo, f_hi, l_lo, l_hi
+    box = np.empty((n_sensor, 4))
     box[:, 0] = box[:, 2] = np.inf
     box[:, 1] = box[:, 3] = -np.inf
     for j in range(body.shape[1]):
@@ -113,6 +103,29 @@ def _fan_segments(seg_rel: np.ndarray, body: np.ndarray, sensor_of_ray: np.ndarr
             f, lat = px * ca + py * sa, py * ca - px * sa
             box[g, 0], box[g, 1] = min(box[g, 0], f), max(box[g, 1], f)
             box[g, 2], box[g, 3] = min(box[g, 2], lat), max(box[g, 3], lat)
+    box[:, 0] -= margin
+    box[:, 2] -= margin
+    box[:, 1] += margin
+    box[:, 3] += margin
+    return box
+
+
+@numba.njit(cache=True, nogil=True)
+def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.ndarray,
+                  x_rel_m: float, y_rel_m: float, cos_h: float,
+                  sin_h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per sensor of a fan placed at the pose, the window's segments its rays could hit within
+    the range of sensor_box (`_sensor_boxes`): (cand (S, K) indices, increasing, the first
+    count[g] of row g valid; count (S,)). The others are ruled out exactly, without casting.
+
+    Every point o + t d, 0 <= t <= max_range_m, of a ray of sensor g lies in its box. A segment
+    with both endpoints beyond the same side of that box misses every such ray within range
+    (Cohen-Sutherland trivial reject); a hit farther than max_range_m reads as no hit anyway,
+    so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
+    window's reference point, like (x_rel_m, y_rel_m).
+    """
+    n_sensor = sensor_axis.shape[0]
+    box = sensor_box
     k_seg = seg_rel.shape[0]
     cand = np.empty((n_sensor, k_seg), dtype=np.int64)
     count = np.zeros(n_sensor, dtype=np.int64)
@@ -120,8 +133,7 @@ def _fan_segments(seg_rel: np.ndarray, body: np.ndarray, sensor_of_ray: np.ndarr
         # the sensor's axis in the world frame: heading rotation of the body-frame axis
         ca = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
         sa = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
-        f_lo, f_hi = box[g, 0] - margin, box[g, 1] + margin
-        l_lo, l_hi = box[g, 2] - margin, box[g, 3] + margin
+        f_lo, f_hi, l_lo, l_hi = box[g, 0], box[g, 1], box[g, 2], box[g, 3]
         for k in range(k_seg):
             wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from centre
             vx, vy = wx + seg_rel[k, 2], wy + seg_rel[k, 3]
@@ -221,15 +233,14 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray, cou
 def _cast_fan_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
                      circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
                      body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
-                     x_m: float, y_m: float, cos_h: float, sin_h: float, max_range_m: float,
-                     want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
-    """`World.cast_fan` in one call: place the fan (`RayFan` arrays) at the pose (x_m, y_m) [m]
-    world, heading (cos_h, sin_h) (`_place_fan`), rule out segments per sensor
-    (`_fan_segments`), cast (`_cast_kernel`)."""
+                     sensor_box: np.ndarray, x_m: float, y_m: float, cos_h: float,
+                     sin_h: float, max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
+    """`World.cast_fan` in one call: place the fan (`RayFan` arrays; sensor_box: its
+    `_sensor_boxes` for max_range_m) at the pose (x_m, y_m) [m] world, heading (cos_h, sin_h)
+    (`_place_fan`), rule out segments per sensor (`_fan_segments`), cast (`_cast_kernel`)."""
     x_rel, y_rel = x_m - ref_x, y_m - ref_y
     ray = _place_fan(body, x_rel, y_rel, cos_h, sin_h)
-    cand, count = _fan_segments(seg_rel, body, sensor_of_ray, sensor_axis, x_rel, y_rel, cos_h,
-                                sin_h, max_range_m)
+    cand, count = _fan_segments(seg_rel, sensor_axis, sensor_box, x_rel, y_rel, cos_h, sin_h)
     return _cast_kernel(ray_mat, seg_len, cand, count, sensor_of_ray, ray, circ, discs, ref_x,
                         ref_y, max_range_m, want_incidence)
 
@@ -238,13 +249,13 @@ def _cast_fan_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarr
 def _fan_nearest_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
                         circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
                         body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
-                        x_m: float, y_m: float, cos_h: float, sin_h: float,
-                        max_range_m: float) -> np.ndarray:
+                        sensor_box: np.ndarray, x_m: float, y_m: float, cos_h: float,
+                        sin_h: float, max_range_m: float) -> np.ndarray:
     """Nearest echo [m] of each sensor (inf: none within range): the minimum of the
     `_cast_fan_kernel` distances over the rays of that sensor (sensor_of_ray (N,))."""
     dist, _cos = _cast_fan_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
-                                  sensor_of_ray, sensor_axis, x_m, y_m, cos_h, sin_h,
-                                  max_range_m, False)
+                                  sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h,
+                                  sin_h, max_range_m, False)
     out = np.full(sensor_axis.shape[0], np.inf)
     for j in range(dist.shape[0]):
         g = sensor_of_ray[j]
@@ -273,13 +284,13 @@ def range_readings(true_m: np.ndarray, noise: np.ndarray, model: np.ndarray) -> 
 def _fan_readings_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
                          circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
                          body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
-                         x_m: float, y_m: float, cos_h: float, sin_h: float,
-                         max_range_m: float, noise: np.ndarray,
+                         sensor_box: np.ndarray, x_m: float, y_m: float, cos_h: float,
+                         sin_h: float, max_range_m: float, noise: np.ndarray,
                          model: np.ndarray) -> np.ndarray:
     """`range_readings` of the `_fan_nearest_kernel` echoes, in one call."""
     true_m = _fan_nearest_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
-                                 sensor_of_ray, sensor_axis, x_m, y_m, cos_h, sin_h,
-                                 max_range_m)
+                                 sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h,
+                                 sin_h, max_range_m)
     return range_readings(true_m, noise, model)
 
 
@@ -552,6 +563,7 @@ class RayFan:
         sy = np.bincount(sensor, weights=np.sin(ang), minlength=self.n_sensors)
         axis = np.arctan2(sy, sx)
         self.sensor_axis = np.ascontiguousarray(np.column_stack([np.cos(axis), np.sin(axis)]))
+        self._boxes: dict[float, np.ndarray] = {}  # max_range_m -> `_sensor_boxes`
         ux, uy = np.cos(ang), np.sin(ang)
         mx, my = mount[:, 0], mount[:, 1]
         self.body = np.array([np.ones(len(ang)), mx, my, ux, uy, ux * my - uy * mx])
@@ -559,6 +571,16 @@ class RayFan:
 
     def __len__(self) -> int:
         return self.body.shape[1]
+
+    def sensor_box(self, max_range_m: float) -> np.ndarray:
+        """(S, 4) per-sensor bounding boxes of the rays out to max_range_m (`_sensor_boxes`),
+        computed once per range."""
+        box = self._boxes.get(max_range_m)
+        if box is None:
+            box = _sensor_boxes(self.body, self.sensor_of_ray, self.sensor_axis,
+                                float(max_range_m))
+            self._boxes[max_range_m] = box
+        return box
 
 
 class World:
@@ -777,7 +799,8 @@ class World:
         discs = self._dynamic_circles(time_s) if include_humans else _NO_DISCS
         best, cos_inc = _cast_fan_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
                                          discs, win.ref_x, win.ref_y, fan.body,
-                                         fan.sensor_of_ray, fan.sensor_axis, x, y, math.cos(h),
+                                         fan.sensor_of_ray, fan.sensor_axis,
+                                         fan.sensor_box(max_range_m), x, y, math.cos(h),
                                          math.sin(h), max_range_m, return_incidence)
         return self._incidence(best, cos_inc) if return_incidence else best
 
@@ -790,7 +813,8 @@ class World:
         win = self.fan_window(fan, x_m, y_m, max_range_m)
         return _fan_nearest_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
                                    self._dynamic_circles(time_s), win.ref_x, win.ref_y,
-                                   fan.body, fan.sensor_of_ray, fan.sensor_axis, x_m, y_m,
+                                   fan.body, fan.sensor_of_ray, fan.sensor_axis,
+                                   fan.sensor_box(max_range_m), x_m, y_m,
                                    math.cos(heading_rad), math.sin(heading_rad), max_range_m)
 
     def fan_readings_m(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
@@ -801,7 +825,8 @@ class World:
         win = self.fan_window(fan, x_m, y_m, max_range_m)
         return _fan_readings_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
                                     self._dynamic_circles(time_s), win.ref_x, win.ref_y,
-                                    fan.body, fan.sensor_of_ray, fan.sensor_axis, x_m, y_m,
+                                    fan.body, fan.sensor_of_ray, fan.sensor_axis,
+                                    fan.sensor_box(max_range_m), x_m, y_m,
                                     math.cos(heading_rad), math.sin(heading_rad), max_range_m,
                                     noise, model)
 

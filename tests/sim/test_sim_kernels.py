@@ -84,8 +84,8 @@ def test_fan_segment_selection_never_changes_a_distance(seed):
         every = _cast_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count, zeros,
                              ray, win.circles, np.zeros((0, 3)), win.ref_x, win.ref_y,
                              max_range, False)[0]
-        cand, count = _fan_segments(win.seg_rel, fan.body, fan.sensor_of_ray, fan.sensor_axis,
-                                    xr, yr, c, s, max_range)
+        cand, count = _fan_segments(win.seg_rel, fan.sensor_axis, fan.sensor_box(max_range),
+                                    xr, yr, c, s)
         some = _cast_kernel(win.ray_mat, win.seg_len, cand, count, fan.sensor_of_ray, ray,
                             win.circles, np.zeros((0, 3)), win.ref_x, win.ref_y, max_range,
                             False)[0]
@@ -114,8 +114,8 @@ def test_fan_segment_selection_by_hand():
                         [-0.1, 0.5, 0.2, 0.5]])
 
     def kept(cos_h, sin_h, max_range):
-        cand, count = _fan_segments(seg_rel, fan.body, fan.sensor_of_ray, fan.sensor_axis, 0.0,
-                                    0.0, cos_h, sin_h, max_range)
+        cand, count = _fan_segments(seg_rel, fan.sensor_axis, fan.sensor_box(max_range), 0.0,
+                                    0.0, cos_h, sin_h)
         return [cand[g, :count[g]].tolist() for g in range(2)]
 
     assert kept(1.0, 0.0, 1.0) == [[0], [3]]
