@@ -431,9 +431,13 @@ class _BucketIndex:
                ) -> tuple[int, int, int, int]:
         """(i0, i1, j0, j1): the bucket columns and rows the box touches (i0 > i1 or j0 > j1
         when it misses the grid)."""
-        b = self.bucket_m
-        return (max(0, int((xlo - self.x0) // b)), min(self.nx - 1, int((xhi - self.x0) // b)),
-                max(0, int((ylo - self.y0) // b)), min(self.ny - 1, int((yhi - self.y0) // b)))
+        b, x0, y0 = self.bucket_m, self.x0, self.y0
+        i0, i1 = int((xlo - x0) // b), int((xhi - x0) // b)
+        j0, j1 = int((ylo - y0) // b), int((yhi - y0) // b)
+        i_max, j_max = self.nx - 1, self.ny - 1
+        # clamped to the grid (conditionals: the values of max(0, i0), min(i_max, i1), ...)
+        return (i0 if i0 > 0 else 0, i1 if i1 < i_max else i_max,
+                j0 if j0 > 0 else 0, j1 if j1 < j_max else j_max)
 
     def window_items(self, key: tuple[int, int, int, int]) -> np.ndarray:
         """Ids registered in the buckets of a `window` key (repeats possible)."""

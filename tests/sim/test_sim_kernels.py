@@ -303,3 +303,14 @@ def test_point_items_equal_the_box_query_of_the_point():
     for px, py in np.random.default_rng(13).uniform(-2.0, 14.0, (400, 2)).tolist():
         assert index.point_items(px, py).tolist() == index.query(px, py, px, py).tolist()
     assert index.point_items(-5.0, 1.0).size == 0 and index.point_items(1.0, 99.0).size == 0
+
+
+def test_window_key_equals_the_clamped_floor_divisions():
+    world, _seg, _circ = _random_world(np.random.default_rng(14), bucket_m=0.7)
+    index = world._seg_index
+    b, x0, y0 = index.bucket_m, index.x0, index.y0
+    for xlo, ylo, w, h in np.random.default_rng(15).uniform(-5.0, 15.0, (500, 4)).tolist():
+        xhi, yhi = xlo + abs(w), ylo + abs(h)
+        assert index.window(xlo, ylo, xhi, yhi) == (
+            max(0, int((xlo - x0) // b)), min(index.nx - 1, int((xhi - x0) // b)),
+            max(0, int((ylo - y0) // b)), min(index.ny - 1, int((yhi - y0) // b)))
