@@ -125,7 +125,8 @@ class Simulation:
         """Advance one control cycle (no-op returning the last record once done)."""
         if self.done and self.last_record is not None:
             return self.last_record
-        k, t = self.index, self.time_s
+        k = self.index
+        t = k * self.dt_s  # self.time_s
         robot = self.robot
         pose = robot.true_pose
         frame = robot.sense(t)
@@ -133,9 +134,10 @@ class Simulation:
         # exact clearance only when it could lower the run's minimum (a world query is the
         # costliest part of a step); otherwise the cheap bound proves it cannot
         lb_static, lb_human = robot.clearance_bound(t)
-        radius = self.nav_params.robot.radius_m
-        if (lb_static - radius < self.accumulator.min_clearance_m
-                or lb_human - radius < self.accumulator.min_human_clearance_m):
+        radius = robot.robot.radius_m  # the navigator's robot (SimRobot gets nav_params.robot)
+        acc = self.accumulator
+        if (lb_static - radius < acc.min_clearance_m
+                or lb_human - radius < acc.min_human_clearance_m):
             static_m, human_m = robot.clearance(t)
         else:
             static_m = human_m = None
@@ -163,7 +165,7 @@ class Simulation:
             outcome=outcome, done=outcome != "running", clearance_m=static_m,
             human_clearance_m=human_m, path_length_m=robot.path_length_m,
             end_time_s=self.time_s))
-        self.accumulator.add(record)
+        acc.add(record)
         self.last_record = record
         return record
 

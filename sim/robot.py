@@ -212,7 +212,7 @@ class SimRobot:
 
     @property
     def true_pose(self) -> Pose2D:
-        return Pose2D(self._x, self._y, self._h)
+        return build_frozen(Pose2D, {"x_m": self._x, "y_m": self._y, "heading_rad": self._h})
 
     @property
     def wheel_speeds_m_s(self) -> tuple[float, float]:

@@ -283,7 +283,9 @@ def test_build_frozen_equals_the_dataclass_init():
                          human_positions=np.zeros((0, 2)), collided=False, collisions=1,
                          outcome="running", done=False, clearance_m=0.4,
                          human_clearance_m=None, path_length_m=1.5, end_time_s=0.3)
-    for cls, values in ((SensorFrame, frame_values), (StepRecord, record_values)):
+    pose_values = dict(x_m=1.0, y_m=-2.0, heading_rad=0.25)
+    for cls, values in ((SensorFrame, frame_values), (StepRecord, record_values),
+                        (Pose2D, pose_values)):
         # the shortcut is only valid for plain frozen dataclasses given every field
         assert not hasattr(cls, "__post_init__") and not hasattr(cls, "__slots__")
         assert [f.name for f in dataclasses.fields(cls)] == list(values)
@@ -295,6 +297,8 @@ def test_build_frozen_equals_the_dataclass_init():
         with pytest.raises(dataclasses.FrozenInstanceError):
             fast.time_s = 1.0
     assert build_frozen(SensorFrame, frame_values) == SensorFrame(**frame_values)
+    assert build_frozen(Pose2D, pose_values) == Pose2D(**pose_values)
+    assert hash(build_frozen(Pose2D, pose_values)) == hash(Pose2D(**pose_values))
 
 
 def test_point_items_equal_the_box_query_of_the_point():
