@@ -60,27 +60,25 @@ def _place_fan(body: np.ndarray, x_rel_m: float, y_rel_m: float, cos_h: float,
     """World ray columns (6, N) of a `RayFan` at a pose: place (6, 6) @ body (6, N), the
     placement matrix of `World.cast_fan` (pose relative to the window's reference point).
 
-    Each entry is the fused multiply-add chain acc = fma(place[i, k], body[k, j], acc) over
-    k = 0..5, which is how numpy's matmul (OpenBLAS's FMA kernel) computed it before this kernel
-    existed: the rays, hence every sensor reading, stay bit-identical to that.
+    Each entry is what numpy's matmul (OpenBLAS's FMA kernel) computed before this kernel
+    existed, so the rays, hence every sensor reading, stay bit-identical to it: the chain
+    acc = fma(place[i, k], body[k, j], acc), k = 0..5, from acc = +0. Its terms with a zero
+    placement entry are dropped: the accumulator of such a chain is never -0 (x + y is -0 only
+    for x = y = -0), so fma(0, b, acc) = acc exactly; fma(a, b, +0) = 0.0 + a * b and
+    fma(1, b, acc) = acc + b.
     """
     c, s, xr, yr = cos_h, sin_h, x_rel_m, y_rel_m
-    place = np.zeros((6, 6))
-    place[0, 0] = 1.0
-    place[1, 0], place[1, 1], place[1, 2] = xr, c, -s  # ox = x + c mx - s my
-    place[2, 0], place[2, 1], place[2, 2] = yr, s, c  # oy = y + s mx + c my
-    place[3, 3], place[3, 4] = c, -s  # dx
-    place[4, 3], place[4, 4] = s, c  # dy
-    # cross(d, o) = cross(R u, p) + cross(u, m)
-    place[5, 3], place[5, 4], place[5, 5] = c * yr - s * xr, -(s * yr + c * xr), 1.0
+    q_cos, q_sin = c * yr - s * xr, -(s * yr + c * xr)  # cross(d, o) = cross(R u, p) + ...
     n = body.shape[1]
     ray = np.empty((6, n))
-    for i in range(6):
-        for j in range(n):
-            acc = 0.0
-            for k in range(6):
-                acc = _fma(place[i, k], body[k, j], acc)
-            ray[i, j] = acc
+    for j in range(n):
+        mx, my, ux, uy = body[1, j], body[2, j], body[3, j], body[4, j]
+        ray[0, j] = 1.0
+        ray[1, j] = _fma(-s, my, _fma(c, mx, xr + 0.0))  # ox = x + c mx - s my
+        ray[2, j] = _fma(c, my, _fma(s, mx, yr + 0.0))  # oy = y + s mx + c my
+        ray[3, j] = _fma(-s, uy, 0.0 + c * ux)  # dx
+        ray[4, j] = _fma(c, uy, 0.0 + s * ux)  # dy
+        ray[5, j] = _fma(q_sin, uy, 0.0 + q_cos * ux) + body[5, j]  # ... + cross(u, m)
     return ray
 
 

@@ -40,11 +40,16 @@ def _sensor_fan():
 
 
 def test_place_fan_is_the_fma_chain_of_the_placement_product():
-    body = _sensor_fan().body
+    bodies = [_sensor_fan().body,
+              RayFan(np.array([[0.0, 0.0], [-0.0, 0.3], [0.2, -0.0], [0.0, 0.0], [-0.1, 0.1]]),
+                     np.array([0.0, math.pi / 2, math.pi, -math.pi / 2, 1.0])).body]
     rng = np.random.default_rng(4)
-    for _ in range(12):
-        xr, yr, h = rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0)
-        c, s = math.cos(h), math.sin(h)
+    cases = [(rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0), math.cos(h), math.sin(h))
+             for h in rng.uniform(-4.0, 4.0, 12)]
+    # signed zeros and exact axis headings, where a dropped zero term could show
+    cases += [(-0.0, 0.0, 1.0, 0.0), (0.0, -0.0, 0.0, 1.0), (-0.0, -0.0, -1.0, 0.0),
+              (1.0, -2.0, 0.0, -1.0), (-0.0, 3.0, -0.0, 1.0), (2.0, -0.0, 1.0, -0.0)]
+    for body, (xr, yr, c, s) in ((b, case) for b in bodies for case in cases):
         ray = _place_fan(body, xr, yr, c, s)
         place = _placement(xr, yr, c, s)
         ref = [[0.0] * body.shape[1] for _ in range(6)]
@@ -54,7 +59,8 @@ def test_place_fan_is_the_fma_chain_of_the_placement_product():
                 for k in range(6):
                     acc = _fma_exact(place[i][k], float(body[k, j]), acc)
                 ref[i][j] = acc
-        assert ray.tolist() == ref  # bit for bit
+        assert ray.tolist() == ref  # bit for bit, the sign of zeros included
+        assert np.array_equal(np.signbit(ray), np.signbit(np.array(ref)))
         # and it is the placement product up to rounding
         np.testing.assert_allclose(ray, np.array(place) @ body, rtol=0, atol=1e-12)
 
