@@ -145,6 +145,34 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
     return cand, count
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _segment_hit(ray_mat: np.ndarray, k_seg: int, k: int, ray: np.ndarray, n: int,
+                 best: float, best_j: int) -> tuple[float, int]:
+    """(best, best_j) after testing ray n against segment k of `_cast_kernel`: the four
+    blocks cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e), each the sum over
+    the 6 ray features in order (t = block 0 / block 3, s = block 1 / block 3, 1 - s = block 2 /
+    block 3); a hit is min(t, s, 1 - s) >= 0 (NaN, a parallel ray, compares False: no hit),
+    kept when strictly nearer."""
+    p0 = 0.0
+    p3 = 0.0
+    for f in range(6):
+        rf = ray[f, n]
+        p0 += ray_mat[k, f] * rf
+        p3 += ray_mat[3 * k_seg + k, f] * rf
+    t = p0 / p3
+    if not (t >= 0.0 and t < best):  # s and 1 - s only for a t that could win
+        return best, best_j
+    p1 = 0.0
+    p2 = 0.0
+    for f in range(6):
+        rf = ray[f, n]
+        p1 += ray_mat[k_seg + k, f] * rf
+        p2 += ray_mat[2 * k_seg + k, f] * rf
+    if p1 / p3 >= 0.0 and p2 / p3 >= 0.0:
+        return t, k
+    return best, best_j
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")  # IEEE division: x / 0 = inf or nan
 def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray, count: np.ndarray,
                  group_of_ray: np.ndarray, ray: np.ndarray, circ: np.ndarray, discs: np.ndarray,
@@ -167,32 +195,15 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray, cou
     best_out = np.empty(n_ray)
     cos_out = np.full(n_ray, np.nan)
     for n in range(n_ray):
-        r0, r1, r2, r3, r4, r5 = ray[0, n], ray[1, n], ray[2, n], ray[3, n], ray[4, n], ray[5, n]
         best = np.inf
         best_j = 0  # the first minimum, as argmin picks it (segment 0 when none is hit)
         g = group_of_ray[n]
-        for kk in range(count[g]):
-            k = cand[g, kk]
-            # the four blocks: cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e),
-            # each the sum over the 6 ray features in order (the sums of a matrix product);
-            # s and 1 - s only for a ray parameter t that could win
-            a, b = k, 3 * k_seg + k  # (rows indexed directly: a row view costs a refcount)
-            p0 = (0.0 + ray_mat[a, 0] * r0 + ray_mat[a, 1] * r1 + ray_mat[a, 2] * r2
-                  + ray_mat[a, 3] * r3 + ray_mat[a, 4] * r4 + ray_mat[a, 5] * r5)
-            p3 = (0.0 + ray_mat[b, 0] * r0 + ray_mat[b, 1] * r1 + ray_mat[b, 2] * r2
-                  + ray_mat[b, 3] * r3 + ray_mat[b, 4] * r4 + ray_mat[b, 5] * r5)
-            t = p0 / p3
-            # a hit is min(t, s, 1 - s) >= 0; NaN (parallel ray) compares False: no hit
-            if not (t >= 0.0 and t < best):
-                continue
-            a, b = k_seg + k, 2 * k_seg + k
-            p1 = (0.0 + ray_mat[a, 0] * r0 + ray_mat[a, 1] * r1 + ray_mat[a, 2] * r2
-                  + ray_mat[a, 3] * r3 + ray_mat[a, 4] * r4 + ray_mat[a, 5] * r5)
-            p2 = (0.0 + ray_mat[b, 0] * r0 + ray_mat[b, 1] * r1 + ray_mat[b, 2] * r2
-                  + ray_mat[b, 3] * r3 + ray_mat[b, 4] * r4 + ray_mat[b, 5] * r5)
-            if p1 / p3 >= 0.0 and p2 / p3 >= 0.0:
-                best = t
-                best_j = k
+        if count[g] == k_seg:  # every segment: a plain range lets the compiler drop the
+            for k in range(k_seg):  # negative-index handling of each row access
+                best, best_j = _segment_hit(ray_mat, k_seg, k, ray, n, best, best_j)
+        else:
+            for kk in range(count[g]):
+                best, best_j = _segment_hit(ray_mat, k_seg, cand[g, kk], ray, n, best, best_j)
         if want_incidence and k_seg > 0:
             p3 = 0.0
             for f in range(6):
