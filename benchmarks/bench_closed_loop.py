@@ -5,7 +5,8 @@
 Prints medians of:
   1. closed-loop control steps per second in a 200-segment world, as a multiple of real time at
      the 10 Hz control rate (DESIGN.md target >= 1000x, floor 500x), and the sim-side share
-     (sense + physics + clearance) in microseconds per step (budget ~100 us);
+     (sense + physics + clearance + record + metrics) in microseconds per step (target
+     <= 40 us, leaving ~60 us of the 100 us step budget to the navigator);
   2. sensor simulation (`SimRobot.sense`) per step in a 100- and a 10,000-segment world and their
      ratio (target <= 2x).
 """
@@ -93,6 +94,7 @@ def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") 
     scenario = boxes_scenario(49, 0.6, np.random.default_rng(7))
     n_seg = len(World.from_scenario(scenario).segments)
     sim = Simulation(scenario, method=method, seed=1)
+    _run_steps(sim, 100)  # warm-up, untimed: loads the compiled kernels, builds the windows
     rates, sim_us, nav_us = [], [], []
     for _ in range(repeats):
         sim.reset(1)
@@ -105,7 +107,7 @@ def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") 
           f"steps/s = {rate * sim.dt_s:,.0f}x real time at {1 / sim.dt_s:g} Hz "
           f"(target >= 1000x, floor 500x)")
     print(f"  sim side (sense + physics + clearance + record + metrics): "
-          f"{statistics.median(sim_us):.1f} us/step (budget ~100 us); "
+          f"{statistics.median(sim_us):.1f} us/step (target <= 40 us); "
           f"navigator: {statistics.median(nav_us):.1f} us/step")
     if profile:
         sim.reset(1)
@@ -122,6 +124,7 @@ def sense_cost(n_segments: int, calls: int, repeats: int) -> tuple[float, int]:
     world = World.from_scenario(scenario)
     robot = SimRobot(scenario, world, SensorRngs.from_seed_sequence(np.random.SeedSequence(0)))
     robot.apply(MotionCommand(0.3, 0.25, 0.275, -0.17))
+    robot.sense(0.0)  # warm-up, untimed
     samples = []
     for _ in range(repeats):
         t0 = time.perf_counter()
