@@ -6,9 +6,11 @@ source (`SensorRngs`), so a run is reproducible for a seed and changing one mode
 not shift the others' streams.
 
 Sensors sit on the body edge (`RobotParams.sensor_offset_m` from the centre) along their axes.
-All sonar and IR rays of one control cycle go through ONE cast: `World.cast_fan` of the
-sensors' body-fixed `RayFan` (or `cast_rays` on a world without it): that is the simulator's
-hot path.
+All sonar and IR rays of one control cycle go through ONE cast of the sensors' body-fixed
+`RayFan`: on the real World one compiled call casts, takes each cone's nearest echo and applies
+the noise model (`World.fan_readings_m`); with specular misses, or on a world offering only
+`cast_rays`, the same steps run around `cast_fan` / `cast_rays`. That is the simulator's hot
+path.
 
 Conventions follow nav/types.py: ranges in metres, `math.inf` = no echo within the maximum
 range, `None` = no reading this cycle.
@@ -25,7 +27,7 @@ import numpy as np
 from nav.geometry import wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
 from sim.params import SimParams
-from sim.world import RayFan
+from sim.world import RayFan, World, range_readings
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
 
@@ -122,17 +124,19 @@ class RangeSensors:
         self._ray_rel_rad = np.concatenate([(cone_offsets[:, None] + sonar_axes[None, :]).ravel(),
                                             ir_axes])
         self._mount_xy = robot.sensor_offset_m * np.stack([np.cos(mount), np.sin(mount)], axis=1)
-        self._fan = RayFan(self._mount_xy, self._ray_rel_rad)
+        sensor_of_ray = np.concatenate([np.tile(np.arange(self.n_sonar), n_cone),
+                                        self.n_sonar + np.arange(self.n_ir)])
+        self._fan = RayFan(self._mount_xy, self._ray_rel_rad, sensor_of_ray)
         self._n_sonar_rays = self.n_sonar * n_cone
         self.max_range_m = max(robot.sonar_max_range_m, robot.ir_max_range_m)
         self._specular = sim.sonar_specular_miss_prob > 0.0
         self._specular_rad = math.radians(sim.sonar_specular_max_incidence_deg)
         ns, ni = self.n_sonar, self.n_ir
-        # per reading (sonar then IR): (noise sigma [m], relative noise, min [m], max [m])
-        self._noise_model = ([(sim.sonar_noise_sigma_m, sim.sonar_noise_rel,
-                               robot.sonar_min_range_m, robot.sonar_max_range_m)] * ns
-                             + [(sim.ir_noise_sigma_m, 0.0, robot.ir_min_range_m,
-                                 robot.ir_max_range_m)] * ni)
+        # per reading (sonar then IR): [noise sigma [m], relative noise, min [m], max [m]]
+        self._model = np.array([(sim.sonar_noise_sigma_m, sim.sonar_noise_rel,
+                                 robot.sonar_min_range_m, robot.sonar_max_range_m)] * ns
+                               + [(sim.ir_noise_sigma_m, 0.0, robot.ir_min_range_m,
+                                   robot.ir_max_range_m)] * ni, dtype=float).reshape(ns + ni, 4)
 
     def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """World-frame ray origins (N, 2) and angles (N,): the sonar rays first, cone-major (the
@@ -147,6 +151,12 @@ class RangeSensors:
              time_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(sonar ranges (8,), IR ranges (8,)) in metres, inf = no echo."""
         spec = self._specular
+        if not spec and isinstance(world, World):  # the hot path: one compiled call
+            # (the cast draws nothing, so the noise may be drawn first)
+            noise = self.rng.standard_normal(self.n_sonar + self.n_ir)
+            out = world.fan_readings_m(self._fan, x_m, y_m, heading_rad, self.max_range_m,
+                                       time_s, noise, self._model).tolist()
+            return tuple(out[:self.n_sonar]), tuple(out[self.n_sonar:])
         cast_fan = getattr(world, "cast_fan", None)
         if cast_fan is not None:  # the real World: no per-ray origins to build
             out = cast_fan(self._fan, x_m, y_m, heading_rad, self.max_range_m, time_s,
@@ -164,15 +174,9 @@ class RangeSensors:
             u = self.rng.random(nr).reshape(ns, self.n_cone).T
             lost = (np.abs(inc) > self._specular_rad) & (u < self.sim.sonar_specular_miss_prob)
             cone = np.where(lost, math.inf, cone)
-        true_m = cone.min(axis=0).tolist() + dist[nr:].tolist()
-        noise = self.rng.standard_normal(len(true_m)).tolist()
-        # 16 readings: plain floats beat a dozen tiny array operations. An infinite true range
-        # gives inf or NaN here, both fail `<= max` and read as no echo.
-        out = []
-        for true, z, (sigma, rel, lo, hi) in zip(true_m, noise, self._noise_model,
-                                                 strict=True):
-            v = true + z * (sigma + rel * true)
-            out.append((v if v > lo else lo) if v <= hi else math.inf)
+        true_m = np.concatenate([cone.min(axis=0), dist[nr:]])
+        noise = self.rng.standard_normal(len(true_m))
+        out = range_readings(true_m, noise, self._model).tolist()
         return tuple(out[:ns]), tuple(out[ns:])
 
 
@@ -195,10 +199,10 @@ class PirSensors:
         """Flags (2,), right then left. humans_xy (H, 2) may be passed to avoid a second lookup."""
         if humans_xy is None:
             humans_xy = world.human_positions(time_s)
-        humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
         n_det = self._axes.size
-        if humans_xy.shape[0] == 0:
+        if len(humans_xy) == 0:  # nobody around (the common case): nothing to convert
             return (False,) * n_det
+        humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
         if human_radii_m is None:
             human_radii_m = np.asarray(getattr(world, "human_radii", np.zeros(len(humans_xy))))
         radii = np.asarray(human_radii_m, dtype=float).tolist()
@@ -264,6 +268,7 @@ class IndoorGps:
         if not np.all(np.isfinite(rec)):
             raise ValueError("gps_receivers: coordinates must be finite")
         self.receivers = rec
+        self._receivers_xy_h2 = [(x, y, h * h) for x, y, h in rec.tolist()]
         self.sim = sim
         self.counts_per_m = loc.gps_counter_clock_hz / loc.speed_of_sound_m_s
         self.rng = rng
@@ -276,17 +281,24 @@ class IndoorGps:
         n = self.receivers.shape[0]
         if n == 0 or not self.gate.due(time_s):
             return None
-        rec = self.receivers
-        slant = np.sqrt((rec[:, 0] - x_m) ** 2 + (rec[:, 1] - y_m) ** 2 + rec[:, 2] ** 2)
-        u_drop = self.rng.random(n)
-        u_out = self.rng.random(n)
-        extra = self.rng.exponential(1.0, n) * self.sim.gps_outlier_extra_m
-        jitter = self.rng.standard_normal(n) * self.sim.gps_jitter_counts
-        path = slant + np.where(u_out < self.sim.gps_outlier_prob, extra, 0.0)
-        counts = np.maximum(np.rint(path * self.counts_per_m + jitter), 0).astype(np.int64)
-        drop = u_drop < self.sim.gps_dropout_prob
-        return tuple(None if d else int(c) for c, d in zip(counts.tolist(), drop.tolist(),
-                                                          strict=True))
+        sim = self.sim
+        rng = self.rng
+        # a few receivers: plain floats, the same operations as the array expressions
+        # slant = sqrt(dx^2 + dy^2 + h^2), path = slant (+ extra if an outlier),
+        # count = max(rint(path * counts_per_m + jitter), 0)
+        u_drop = rng.random(n).tolist()
+        u_out = rng.random(n).tolist()
+        extra = rng.exponential(1.0, n).tolist()
+        jitter = rng.standard_normal(n).tolist()
+        counts: list[int | None] = []
+        for i, (rx, ry, h2) in enumerate(self._receivers_xy_h2):
+            dx, dy = rx - x_m, ry - y_m
+            path = math.sqrt(dx * dx + dy * dy + h2)
+            if u_out[i] < sim.gps_outlier_prob:
+                path += extra[i] * sim.gps_outlier_extra_m
+            count = round(path * self.counts_per_m + jitter[i] * sim.gps_jitter_counts)
+            counts.append(None if u_drop[i] < sim.gps_dropout_prob else max(count, 0))
+        return tuple(counts)
 
 
 class Encoders:

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
 
 from sim.scenario import (
     CircleObstacle,
@@ -37,42 +39,171 @@ BUCKET_M = 1.0  # spatial-index bucket side: about one sensor range step
 INDEX_MIN_SEGMENTS = 64  # below this many segments gathering from buckets costs more than it saves
 MAX_CACHED_WINDOWS = 4096  # candidate windows kept per world, then the cache starts over ...
 MAX_CACHED_FLOATS = 2_000_000  # ... or once their arrays hold this many floats (16 MB)
+_NO_DISCS = np.zeros((0, 3))  # the kernel's 'no humans' (never written)
+_NO_DISCS.flags.writeable = False
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c rounded once (LLVM's llvm.fma.f64), as an FMA instruction computes it."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return sig, codegen
+
+
+@numba.njit(cache=True, nogil=True)
+def _place_fan(body: np.ndarray, x_rel_m: float, y_rel_m: float, cos_h: float,
+               sin_h: float) -> np.ndarray:
+    """World ray columns (6, N) of a `RayFan` at a pose: place (6, 6) @ body (6, N), the
+    placement matrix of `World.cast_fan` (pose relative to the window's reference point).
+
+    Each entry is what numpy's matmul (OpenBLAS's FMA kernel) computed before this kernel
+    existed, so the rays, hence every sensor reading, stay bit-identical to it: the chain
+    acc = fma(place[i, k], body[k, j], acc), k = 0..5, from acc = +0. Its terms with a zero
+    placement entry are dropped: the accumulator of such a chain is never -0 (x + y is -0 only
+    for x = y = -0), so fma(0, b, acc) = acc exactly; fma(a, b, +0) = 0.0 + a * b and
+    fma(1, b, acc) = acc + b.
+    """
+    c, s, xr, yr = cos_h, sin_h, x_rel_m, y_rel_m
+    q_cos, q_sin = c * yr - s * xr, -(s * yr + c * xr)  # cross(d, o) = cross(R u, p) + ...
+    n = body.shape[1]
+    ray = np.empty((6, n))
+    for j in range(n):
+        mx, my, ux, uy = body[1, j], body[2, j], body[3, j], body[4, j]
+        ray[0, j] = 1.0
+        ray[1, j] = _fma(-s, my, _fma(c, mx, xr + 0.0))  # ox = x + c mx - s my
+        ray[2, j] = _fma(c, my, _fma(s, mx, yr + 0.0))  # oy = y + s mx + c my
+        ray[3, j] = _fma(-s, uy, 0.0 + c * ux)  # dx
+        ray[4, j] = _fma(c, uy, 0.0 + s * ux)  # dy
+        ray[5, j] = _fma(q_sin, uy, 0.0 + q_cos * ux) + body[5, j]  # ... + cross(u, m)
+    return ray
+
+
+@numba.njit(cache=True, nogil=True)
+def _sensor_boxes(body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                  max_range_m: float) -> np.ndarray:
+    """(S, 4) [f_lo, f_hi, l_lo, l_hi] [m] per sensor of a fan: the box, in the sensor's frame
+    (forward along its axis sensor_axis[g] = (cos, sin) in the body frame, and left of it), of
+    its rays' segments m + t u, 0 <= t <= max_range_m, grown by a rounding margin."""
+    n_sensor = sensor_axis.shape[0]
+    margin = 1e-6 * (1.0 + max_range_m)  # far above the rounding of any term here
+    box = np.empty((n_sensor, 4))
+    box[:, 0] = box[:, 2] = np.inf
+    box[:, 1] = box[:, 3] = -np.inf
+    for j in range(body.shape[1]):
+        g = sensor_of_ray[j]
+        ca, sa = sensor_axis[g, 0], sensor_axis[g, 1]
+        mx, my, ux, uy = body[1, j], body[2, j], body[3, j], body[4, j]
+        for px, py in ((mx, my), (mx + max_range_m * ux, my + max_range_m * uy)):
+            f, lat = px * ca + py * sa, py * ca - px * sa
+            box[g, 0], box[g, 1] = min(box[g, 0], f), max(box[g, 1], f)
+            box[g, 2], box[g, 3] = min(box[g, 2], lat), max(box[g, 3], lat)
+    box[:, 0] -= margin
+    box[:, 2] -= margin
+    box[:, 1] += margin
+    box[:, 3] += margin
+    return box
+
+
+@numba.njit(cache=True, nogil=True)
+def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.ndarray,
+                  x_rel_m: float, y_rel_m: float, cos_h: float,
+                  sin_h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per sensor of a fan placed at the pose, the window's segments its rays could hit within
+    the range of sensor_box (`_sensor_boxes`): (cand (S, K) indices, increasing, the first
+    count[g] of row g valid; count (S,)). The others are ruled out exactly, without casting.
+
+    Every point o + t d, 0 <= t <= max_range_m, of a ray of sensor g lies in its box. A segment
+    with both endpoints beyond the same side of that box misses every such ray within range
+    (Cohen-Sutherland trivial reject); a hit farther than max_range_m reads as no hit anyway,
+    so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
+    window's reference point, like (x_rel_m, y_rel_m).
+    """
+    n_sensor = sensor_axis.shape[0]
+    box = sensor_box
+    k_seg = seg_rel.shape[0]
+    cand = np.empty((n_sensor, k_seg), dtype=np.int64)
+    count = np.zeros(n_sensor, dtype=np.int64)
+    for g in range(n_sensor):
+        # the sensor's axis in the world frame: heading rotation of the body-frame axis
+        ca = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
+        sa = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
+        f_lo, f_hi, l_lo, l_hi = box[g, 0], box[g, 1], box[g, 2], box[g, 3]
+        for k in range(k_seg):
+            wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from centre
+            vx, vy = wx + seg_rel[k, 2], wy + seg_rel[k, 3]
+            f0, f1 = wx * ca + wy * sa, vx * ca + vy * sa  # rotated into the sensor's frame
+            l0, l1 = wy * ca - wx * sa, vy * ca - vx * sa
+            if ((f0 < f_lo and f1 < f_lo) or (f0 > f_hi and f1 > f_hi)
+                    or (l0 < l_lo and l1 < l_lo) or (l0 > l_hi and l1 > l_hi)):
+                continue
+            cand[g, count[g]] = k
+            count[g] += 1
+    return cand, count
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _segment_hit(ray_mat: np.ndarray, k_seg: int, k: int, ray: np.ndarray, n: int,
+                 best: float, best_j: int) -> tuple[float, int]:
+    """(best, best_j) after testing ray n against segment k of `_cast_kernel`: the four
+    blocks cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e), each the sum over
+    the 6 ray features in order (t = block 0 / block 3, s = block 1 / block 3, 1 - s = block 2 /
+    block 3); a hit is min(t, s, 1 - s) >= 0 (NaN, a parallel ray, compares False: no hit),
+    kept when strictly nearer."""
+    p0 = 0.0
+    p3 = 0.0
+    for f in range(6):
+        rf = ray[f, n]
+        p0 += ray_mat[k, f] * rf
+        p3 += ray_mat[3 * k_seg + k, f] * rf
+    t = p0 / p3
+    if not (t >= 0.0 and t < best):  # s and 1 - s only for a t that could win
+        return best, best_j
+    p1 = 0.0
+    p2 = 0.0
+    for f in range(6):
+        rf = ray[f, n]
+        p1 += ray_mat[k_seg + k, f] * rf
+        p2 += ray_mat[2 * k_seg + k, f] * rf
+    if p1 / p3 >= 0.0 and p2 / p3 >= 0.0:
+        return t, k
+    return best, best_j
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")  # IEEE division: x / 0 = inf or nan
-def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, ray: np.ndarray, circ: np.ndarray,
-                 max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
+def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray, count: np.ndarray,
+                 group_of_ray: np.ndarray, ray: np.ndarray, circ: np.ndarray, discs: np.ndarray,
+                 ref_x: float, ref_y: float, max_range_m: float,
+                 want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
     """Nearest hit of every ray among a window's segments and circles (see `_Window`).
 
-    ray_mat: (4K, 6) segment blocks; seg_len: (K,) [m]; ray: (6, N) ray columns
-    [1, ox, oy, dx, dy, cross(d, o)]; circ: (C, 3) [x, y, r]; rays and geometry relative to the
-    same reference point. Returns distances (N,) [m] (inf: nothing within max_range_m) and
-    cos(incidence) (N,) (nan where no segment or circle was hit; only when want_incidence).
+    ray_mat: (4K, 6) segment blocks; seg_len: (K,) [m]; the segments ray n tests: the first
+    count[g] of row g = group_of_ray[n] of cand (G, K) (increasing indices; every segment, or
+    those `_fan_segments` could not rule out); ray: (6, N) ray columns
+    [1, ox, oy, dx, dy, cross(d, o)]; circ: (C, 3) [x, y, r]; rays, segments and circles
+    relative to the window's reference point (ref_x, ref_y) [m]. discs: (H, 3) [x, y, r] more
+    circles (the humans) in WORLD coordinates, tested after circ as if appended to it.
+    Returns distances (N,) [m] (inf: nothing within max_range_m) and cos(incidence) (N,) (nan
+    where no segment or circle was hit; only when want_incidence).
     """
     k_seg = seg_len.shape[0]
     n_ray = ray.shape[1]
+    n_circ = circ.shape[0]
     best_out = np.empty(n_ray)
     cos_out = np.full(n_ray, np.nan)
     for n in range(n_ray):
         best = np.inf
         best_j = 0  # the first minimum, as argmin picks it (segment 0 when none is hit)
-        for k in range(k_seg):
-            # the four blocks: cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e)
-            p0 = 0.0
-            p1 = 0.0
-            p2 = 0.0
-            p3 = 0.0
-            for f in range(6):
-                rf = ray[f, n]
-                p0 += ray_mat[k, f] * rf
-                p1 += ray_mat[k_seg + k, f] * rf
-                p2 += ray_mat[2 * k_seg + k, f] * rf
-                p3 += ray_mat[3 * k_seg + k, f] * rf
-            t = p0 / p3
-            # a hit is min(t, s, 1 - s) >= 0; NaN (parallel ray) compares False: no hit
-            if t >= 0.0 and p1 / p3 >= 0.0 and p2 / p3 >= 0.0 and t < best:
-                best = t
-                best_j = k
+        g = group_of_ray[n]
+        if count[g] == k_seg:  # every segment: a plain range lets the compiler drop the
+            for k in range(k_seg):  # negative-index handling of each row access
+                best, best_j = _segment_hit(ray_mat, k_seg, k, ray, n, best, best_j)
+        else:
+            for kk in range(count[g]):
+                best, best_j = _segment_hit(ray_mat, k_seg, cand[g, kk], ray, n, best, best_j)
         if want_incidence and k_seg > 0:
             p3 = 0.0
             for f in range(6):
@@ -80,11 +211,17 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, ray: np.ndarray, circ
             cos_out[n] = abs(p3) / seg_len[best_j]
         best_c = np.inf
         cos_c = np.nan
-        for c in range(circ.shape[0]):
-            fx = ray[1, n] - circ[c, 0]  # circle centre -> ray origin
-            fy = ray[2, n] - circ[c, 1]
+        for c in range(n_circ + discs.shape[0]):
+            if c < n_circ:
+                cx, cy, cr = circ[c, 0], circ[c, 1], circ[c, 2]
+            else:  # a disc moved into the window's frame
+                cx = discs[c - n_circ, 0] - ref_x
+                cy = discs[c - n_circ, 1] - ref_y
+                cr = discs[c - n_circ, 2]
+            fx = ray[1, n] - cx  # circle centre -> ray origin
+            fy = ray[2, n] - cy
             b = fx * ray[3, n] + fy * ray[4, n]
-            cc = fx * fx + fy * fy - circ[c, 2] * circ[c, 2]
+            cc = fx * fx + fy * fy - cr * cr
             root = np.sqrt(b * b - cc)  # NaN: the ray's line misses the circle
             tc = -b - root
             if not tc >= 0.0:
@@ -93,12 +230,124 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, ray: np.ndarray, circ
                 tc = 0.0
             if tc < best_c:
                 best_c = tc
-                cos_c = 1.0 if cc <= 0.0 else root / circ[c, 2]
+                cos_c = 1.0 if cc <= 0.0 else root / cr
         if best_c < best:
             best = best_c
             cos_out[n] = cos_c
         best_out[n] = np.inf if best > max_range_m else best
     return best_out, cos_out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _cast_fan_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                     circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                     body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                     sensor_box: np.ndarray, x_m: float, y_m: float, cos_h: float,
+                     sin_h: float, max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
+    """`World.cast_fan` in one call: place the fan (`RayFan` arrays; sensor_box: its
+    `_sensor_boxes` for max_range_m) at the pose (x_m, y_m) [m] world, heading (cos_h, sin_h)
+    (`_place_fan`), rule out segments per sensor (`_fan_segments`), cast (`_cast_kernel`)."""
+    x_rel, y_rel = x_m - ref_x, y_m - ref_y
+    ray = _place_fan(body, x_rel, y_rel, cos_h, sin_h)
+    cand, count = _fan_segments(seg_rel, sensor_axis, sensor_box, x_rel, y_rel, cos_h, sin_h)
+    return _cast_kernel(ray_mat, seg_len, cand, count, sensor_of_ray, ray, circ, discs, ref_x,
+                        ref_y, max_range_m, want_incidence)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_nearest_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                        circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                        body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                        sensor_box: np.ndarray, x_m: float, y_m: float, cos_h: float,
+                        sin_h: float, max_range_m: float) -> np.ndarray:
+    """Nearest echo [m] of each sensor (inf: none within range): the minimum of the
+    `_cast_fan_kernel` distances over the rays of that sensor (sensor_of_ray (N,))."""
+    dist, _cos = _cast_fan_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
+                                  sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h,
+                                  sin_h, max_range_m, False)
+    out = np.full(sensor_axis.shape[0], np.inf)
+    for j in range(dist.shape[0]):
+        g = sensor_of_ray[j]
+        out[g] = min(out[g], dist[j])
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def range_readings(true_m: np.ndarray, noise: np.ndarray, model: np.ndarray) -> np.ndarray:
+    """The range sensors' reading model (sim.sensors.RangeSensors; compiled here, next to the
+    fan cast it follows in `_fan_readings_kernel`, because numba's cache cannot see changes
+    in another file): readings (R,) [m] from true ranges (R,) [m], standard normal draws (R,)
+    and per reading [sigma_m, rel, min_m, max_m] (R, 4): v = true + z * (sigma + rel * true),
+    the minimum if below it, inf (no echo) if above the maximum. An infinite true range gives
+    inf or NaN there, both fail `<= max` and read as no echo."""
+    out = np.empty(true_m.shape[0])
+    for r in range(true_m.shape[0]):
+        true = true_m[r]
+        v = true + noise[r] * (model[r, 0] + model[r, 1] * true)
+        lo = model[r, 2]
+        out[r] = (v if v > lo else lo) if v <= model[r, 3] else np.inf
+    return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_readings_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                         circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                         body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                         sensor_box: np.ndarray, x_m: float, y_m: float, cos_h: float,
+                         sin_h: float, max_range_m: float, noise: np.ndarray,
+                         model: np.ndarray) -> np.ndarray:
+    """`range_readings` of the `_fan_nearest_kernel` echoes, in one call."""
+    true_m = _fan_nearest_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
+                                 sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h,
+                                 sin_h, max_range_m)
+    return range_readings(true_m, noise, model)
+
+
+@numba.njit(cache=True, nogil=True)
+def _segment_distance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
+                             ex: np.ndarray, ey: np.ndarray, len2: np.ndarray) -> float:
+    """Distance [m] from the point to the nearest segment p0 + u e, u in [0, 1] (inf if none):
+    u = clip((w . e) / |e|^2, 0, 1), |w - u e| with w = p - p0, numpy's hypot (the same libm
+    call numpy's elementwise version makes)."""
+    best = np.inf
+    for k in range(x0.shape[0]):
+        wx, wy = px - x0[k], py - y0[k]
+        u = min(max((wx * ex[k] + wy * ey[k]) / len2[k], 0.0), 1.0)
+        best = min(best, np.hypot(wx - u * ex[k], wy - u * ey[k]))
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _inside_solids_kernel(px: float, py: float, seg: np.ndarray, solid_box: np.ndarray,
+                          solid_start: np.ndarray, solid_stop: np.ndarray,
+                          candidates: np.ndarray) -> bool:
+    """Is the point inside one of the candidate solids (closed polygons: their slices
+    solid_start..solid_stop of seg (M, 4))? Even-odd rule with a ray toward +x: an edge counts
+    when it straddles y = py and crosses it at x > px, x = x0 + (py - y0) (x1 - x0) / (y1 - y0).
+    """
+    for i in candidates:
+        if not (solid_box[i, 0] <= px <= solid_box[i, 2]
+                and solid_box[i, 1] <= py <= solid_box[i, 3]):
+            continue
+        crossings = 0
+        for k in range(solid_start[i], solid_stop[i]):
+            y0, y1 = seg[k, 1], seg[k, 3]
+            if (y0 > py) != (y1 > py):  # never horizontal: no division by zero
+                if seg[k, 0] + (py - y0) * (seg[k, 2] - seg[k, 0]) / (y1 - y0) > px:
+                    crossings += 1
+        if crossings % 2 == 1:
+            return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
+def _circle_clearance_kernel(px: float, py: float, circ: np.ndarray) -> float:
+    """Distance [m] from the point to the nearest circle surface (C, 3) [x, y, r] (negative
+    inside; inf if none): min |p - c| - r, numpy's hypot."""
+    best = np.inf
+    for c in range(circ.shape[0]):
+        best = min(best, np.hypot(circ[c, 0] - px, circ[c, 1] - py) - circ[c, 2])
+    return best
 
 
 def wall_corners(wall: WallObstacle) -> np.ndarray:
@@ -191,9 +440,13 @@ class _BucketIndex:
                ) -> tuple[int, int, int, int]:
         """(i0, i1, j0, j1): the bucket columns and rows the box touches (i0 > i1 or j0 > j1
         when it misses the grid)."""
-        b = self.bucket_m
-        return (max(0, int((xlo - self.x0) // b)), min(self.nx - 1, int((xhi - self.x0) // b)),
-                max(0, int((ylo - self.y0) // b)), min(self.ny - 1, int((yhi - self.y0) // b)))
+        b, x0, y0 = self.bucket_m, self.x0, self.y0
+        i0, i1 = int((xlo - x0) // b), int((xhi - x0) // b)
+        j0, j1 = int((ylo - y0) // b), int((yhi - y0) // b)
+        i_max, j_max = self.nx - 1, self.ny - 1
+        # clamped to the grid (conditionals: the values of max(0, i0), min(i_max, i1), ...)
+        return (i0 if i0 > 0 else 0, i1 if i1 < i_max else i_max,
+                j0 if j0 > 0 else 0, j1 if j1 < j_max else j_max)
 
     def window_items(self, key: tuple[int, int, int, int]) -> np.ndarray:
         """Ids registered in the buckets of a `window` key (repeats possible)."""
@@ -223,6 +476,16 @@ class _BucketIndex:
         parts = [items[starts[j * nx + i0]:starts[j * nx + i1 + 1]] for j in range(j0, j1 + 1)]
         return np.concatenate(parts) if len(parts) > 1 else parts[0]
 
+    def point_items(self, px: float, py: float) -> np.ndarray:
+        """`query(px, py, px, py)`: the ids registered in the one bucket holding the point
+        (none off the grid), as a slice without the general query's list of parts."""
+        b = self.bucket_m
+        i, j = int((px - self.x0) // b), int((py - self.y0) // b)
+        if not (0 <= i < self.nx and 0 <= j < self.ny):
+            return self.items[:0]
+        k = j * self.nx + i
+        return self.items[self.starts[k]:self.starts[k + 1]]
+
     def covers_all(self, xlo: float, ylo: float, xhi: float, yhi: float) -> bool:
         return (xlo <= self.x0 and ylo <= self.y0 and xhi >= self.x0 + self.nx * self.bucket_m
                 and yhi >= self.y0 + self.ny * self.bucket_m)
@@ -250,7 +513,7 @@ class _Window:
     """
 
     __slots__ = ("seg_ids", "ref_x", "ref_y", "ray_mat", "seg_len", "circles",
-                 "x0", "y0", "ex", "ey", "len2")
+                 "x0", "y0", "ex", "ey", "len2", "seg_rel", "all_segments", "all_count")
 
     def __init__(self, world: World, seg_ids: np.ndarray, circ_ids: np.ndarray | None,
                  ref_xy: tuple[float, float]):
@@ -272,6 +535,9 @@ class _Window:
         m[3, :, 4] = -ex
         m[2, :, 3:] = m[3, :, 3:] - m[1, :, 3:]  # cross(d, e) - cross(w, d)
         self.ray_mat = m.reshape(4 * k, 6)
+        self.seg_rel = np.ascontiguousarray(np.column_stack([rx, ry, ex, ey]))  # (K, 4)
+        # the kernel's candidates "every segment" (one group: `_cast_kernel`)
+        self.all_segments, self.all_count = np.arange(k).reshape(1, k), np.array([k])
         circ = world._circ
         if circ_ids is not None and len(circ):
             circ = circ[np.unique(circ_ids)]
@@ -284,9 +550,12 @@ class RayFan:
     mount_xy_m: (N, 2) ray origins in the body frame [m]; angles_rad: (N,) ray directions in the
     body frame. Stored as the body columns [1, mx, my, ux, uy, cross(u, m)] (6, N) that one
     (6, 6) placement matrix per pose turns into world rays (cross(u, m) is rotation invariant).
+    sensor_of_ray: (N,) optional sensor index 0..S-1 of each ray, for `World.fan_nearest_m`
+    (the nearest echo per sensor); default one sensor per ray.
     """
 
-    def __init__(self, mount_xy_m: np.ndarray, angles_rad: np.ndarray):
+    def __init__(self, mount_xy_m: np.ndarray, angles_rad: np.ndarray,
+                 sensor_of_ray: np.ndarray | None = None):
         mount = np.asarray(mount_xy_m, float)
         ang = np.asarray(angles_rad, float).reshape(-1)
         if mount.shape != (len(ang), 2):
@@ -294,6 +563,20 @@ class RayFan:
                              f"(N={len(ang)}), got {mount.shape}")
         if not (np.all(np.isfinite(mount)) and np.all(np.isfinite(ang))):
             raise ValueError("mount_xy_m/angles_rad: must be finite")
+        sensor = (np.arange(len(ang)) if sensor_of_ray is None
+                  else np.asarray(sensor_of_ray).reshape(-1))
+        if sensor.shape != ang.shape or (len(sensor) and (
+                not np.issubdtype(sensor.dtype, np.integer) or sensor.min() < 0)):
+            raise ValueError(f"sensor_of_ray: must be (N={len(ang)},) integers >= 0")
+        self.sensor_of_ray = sensor.astype(np.int64)
+        self.n_sensors = int(sensor.max()) + 1 if len(sensor) else 0
+        # each sensor's mean ray direction (cos, sin) (S, 2), body frame: the frame of the box
+        # that bounds its rays (`_fan_segments`); any direction would be exact, this is tight
+        sx = np.bincount(sensor, weights=np.cos(ang), minlength=self.n_sensors)
+        sy = np.bincount(sensor, weights=np.sin(ang), minlength=self.n_sensors)
+        axis = np.arctan2(sy, sx)
+        self.sensor_axis = np.ascontiguousarray(np.column_stack([np.cos(axis), np.sin(axis)]))
+        self._boxes: dict[float, np.ndarray] = {}  # max_range_m -> `_sensor_boxes`
         ux, uy = np.cos(ang), np.sin(ang)
         mx, my = mount[:, 0], mount[:, 1]
         self.body = np.array([np.ones(len(ang)), mx, my, ux, uy, ux * my - uy * mx])
@@ -301,6 +584,16 @@ class RayFan:
 
     def __len__(self) -> int:
         return self.body.shape[1]
+
+    def sensor_box(self, max_range_m: float) -> np.ndarray:
+        """(S, 4) per-sensor bounding boxes of the rays out to max_range_m (`_sensor_boxes`),
+        computed once per range."""
+        box = self._boxes.get(max_range_m)
+        if box is None:
+            box = _sensor_boxes(self.body, self.sensor_of_ray, self.sensor_axis,
+                                float(max_range_m))
+            self._boxes[max_range_m] = box
+        return box
 
 
 class World:
@@ -347,12 +640,14 @@ class World:
         self._use_index = len(seg) >= index_min_segments
         self._seg_index = _BucketIndex(seg_box, extent, bucket_m)
         self._solid_index = _BucketIndex(self._solid_box, extent, bucket_m)
+        self._solid_start = np.array([sl.start for sl in solids], dtype=np.int64)
+        self._solid_stop = np.array([sl.stop for sl in solids], dtype=np.int64)
         self._circ_index = _BucketIndex(circ_box, extent, bucket_m)
         self._all_seg = np.arange(len(seg))
         self._all_circ = np.arange(len(circ))
         # bucket window (i0, i1, j0, j1), or None for "everything" -> its _Window; bounded
         self._windows: dict[tuple[int, int, int, int] | None, _Window] = {}
-        self._cached_floats = 0  # floats held by the cached windows (24 + 6 per segment)
+        self._cached_floats = 0  # floats held by the cached windows (24 + 11 per segment)
         self._bucket_solids: dict[int, np.ndarray] = {}  # bucket id -> solids whose box meets it
 
     # ------------------------------------------------------------------------------------------
@@ -424,7 +719,7 @@ class World:
     def _dynamic_circles(self, time_s: float) -> np.ndarray:
         """(H, 3) human discs [x, y, r] at time_s; cached per time, callers only read it."""
         if not self._humans:
-            return np.zeros((0, 3))
+            return _NO_DISCS
         cached = self._ccache
         if cached is not None and cached[0] == time_s:
             return cached[1]
@@ -452,7 +747,7 @@ class World:
                 circ_ids = self._circ_index.window_items(key) if len(self._circ) else None
                 win = _Window(self, index.window_items(key), circ_ids, index.window_centre(key))
             self._windows[key] = win
-            self._cached_floats += 30 * len(win.seg_ids) + win.circles.size
+            self._cached_floats += 35 * len(win.seg_ids) + win.circles.size
         return win
 
     # ------------------------------------------------------------------------------------------
@@ -513,31 +808,59 @@ class World:
             raise ValueError(f"max_range_m: must be finite and > 0, got {max_range_m!r}")
         if len(fan) == 0:
             return (np.zeros(0), np.zeros(0)) if return_incidence else np.zeros(0)
+        win = self.fan_window(fan, x, y, max_range_m)
+        discs = self._dynamic_circles(time_s) if include_humans else _NO_DISCS
+        best, cos_inc = _cast_fan_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
+                                         discs, win.ref_x, win.ref_y, fan.body,
+                                         fan.sensor_of_ray, fan.sensor_axis,
+                                         fan.sensor_box(max_range_m), x, y, math.cos(h),
+                                         math.sin(h), max_range_m, return_incidence)
+        return self._incidence(best, cos_inc) if return_incidence else best
+
+    def fan_nearest_m(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
+                      max_range_m: float, time_s: float = 0.0) -> np.ndarray:
+        """(fan.n_sensors,) nearest echo [m] of each sensor of the fan at the pose, humans
+        included (inf: none within max_range_m): the minimum of `cast_fan` over each sensor's
+        rays, in one compiled call. Unchecked: the simulator's hot path (finite pose, range > 0).
+        """
+        win = self.fan_window(fan, x_m, y_m, max_range_m)
+        return _fan_nearest_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
+                                   self._dynamic_circles(time_s), win.ref_x, win.ref_y,
+                                   fan.body, fan.sensor_of_ray, fan.sensor_axis,
+                                   fan.sensor_box(max_range_m), x_m, y_m,
+                                   math.cos(heading_rad), math.sin(heading_rad), max_range_m)
+
+    def fan_readings_m(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
+                       max_range_m: float, time_s: float, noise: np.ndarray,
+                       model: np.ndarray) -> np.ndarray:
+        """`range_readings(fan_nearest_m(...), noise, model)` in one compiled call (the range
+        sensors' hot path). Unchecked, like fan_nearest_m; noise (S,), model (S, 4)."""
+        win = self.fan_window(fan, x_m, y_m, max_range_m)
+        return _fan_readings_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
+                                    self._dynamic_circles(time_s), win.ref_x, win.ref_y,
+                                    fan.body, fan.sensor_of_ray, fan.sensor_axis,
+                                    fan.sensor_box(max_range_m), x_m, y_m,
+                                    math.cos(heading_rad), math.sin(heading_rad), max_range_m,
+                                    noise, model)
+
+    def fan_window(self, fan: RayFan, x_m: float, y_m: float, max_range_m: float) -> _Window:
+        """The candidate window `cast_fan` uses at (x_m, y_m): the buckets of the sensing disc
+        (centre, fan.reach_m + max_range_m). Unchecked (the hot path's internal)."""
         reach = fan.reach_m + max_range_m
-        win = self._window(x - reach, y - reach, x + reach, y + reach)
-        c, s = math.cos(h), math.sin(h)
-        xr, yr = x - win.ref_x, y - win.ref_y
-        place = np.array(((1.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-                          (xr, c, -s, 0.0, 0.0, 0.0),  # ox = x + c mx - s my
-                          (yr, s, c, 0.0, 0.0, 0.0),  # oy = y + s mx + c my
-                          (0.0, 0.0, 0.0, c, -s, 0.0),  # dx
-                          (0.0, 0.0, 0.0, s, c, 0.0),  # dy
-                          # cross(d, o) = cross(R u, p) + cross(u, m)
-                          (0.0, 0.0, 0.0, c * yr - s * xr, -(s * yr + c * xr), 1.0)))
-        return self._cast(win, place @ fan.body, max_range_m, time_s, include_humans,
-                          return_incidence)
+        return self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
 
     def _cast(self, win: _Window, ray: np.ndarray, max_range_m: float, time_s: float,
               include_humans: bool, want_incidence: bool):
         """Rays (6, N) relative to the window (see `_Window`) -> distances, [incidences]."""
-        circ = win.circles
-        if include_humans and self._humans:
-            dyn = self._dynamic_circles(time_s) - (win.ref_x, win.ref_y, 0.0)
-            circ = np.vstack([circ, dyn]) if len(circ) else dyn
-        best, cos_inc = _cast_kernel(win.ray_mat, win.seg_len, ray, circ, max_range_m,
-                                     want_incidence)
-        if not want_incidence:
-            return best
+        discs = self._dynamic_circles(time_s) if include_humans else _NO_DISCS
+        best, cos_inc = _cast_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count,
+                                     np.zeros(ray.shape[1], dtype=np.int64), ray, win.circles,
+                                     discs, win.ref_x, win.ref_y, max_range_m, want_incidence)
+        return self._incidence(best, cos_inc) if want_incidence else best
+
+    @staticmethod
+    def _incidence(best: np.ndarray, cos_inc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(distances, incidences [rad], nan where nothing was hit within range)."""
         # numpy's arccos (not the kernel's libm) so incidences keep their established values
         inc = np.arccos(np.clip(cos_inc, 0.0, 1.0))
         inc[~np.isfinite(best)] = np.nan
@@ -547,12 +870,7 @@ class World:
     @staticmethod
     def _window_distance(px: float, py: float, win: _Window) -> float:
         """Exact distance from the point to the nearest segment of the window (inf if none)."""
-        if len(win.seg_ids) == 0:
-            return math.inf
-        wx, wy = px - win.x0, py - win.y0
-        ex, ey = win.ex, win.ey
-        u = np.clip((wx * ex + wy * ey) / win.len2, 0.0, 1.0)
-        return float(np.hypot(wx - u * ex, wy - u * ey).min())
+        return _segment_distance_kernel(px, py, win.x0, win.y0, win.ex, win.ey, win.len2)
 
     def _nearest_segment_m(self, px: float, py: float) -> float:
         """Exact distance to the nearest segment, growing the searched square until it holds."""
@@ -585,19 +903,9 @@ class World:
         if len(self._solids) == 0:
             return False
         # solids whose box may hold the point: those registered in the point's bucket
-        sb = self._solid_box
-        for i in self._solid_index.query(px, py, px, py).tolist():
-            if not (sb[i, 0] <= px <= sb[i, 2] and sb[i, 1] <= py <= sb[i, 3]):
-                continue
-            s = self._solids[i]  # even-odd rule with a ray toward +x
-            seg = self._seg[s.start:s.stop]
-            y0, y1 = seg[:, 1], seg[:, 3]
-            straddle = (y0 > py) != (y1 > py)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                xc = seg[:, 0] + (py - y0) * (seg[:, 2] - seg[:, 0]) / (y1 - y0)
-            if np.count_nonzero(straddle & (xc > px)) % 2 == 1:
-                return True
-        return False
+        return bool(_inside_solids_kernel(px, py, self._seg, self._solid_box, self._solid_start,
+                                          self._solid_stop,
+                                          self._solid_index.point_items(px, py)))
 
     def clearance(self, xy, time_s: float = 0.0) -> tuple[float, float]:
         """(static_m, human_m): distance from the point (2,) to the nearest static surface and to
@@ -611,12 +919,10 @@ class World:
         d_seg = self._nearest_segment_m(px, py)
         static = -d_seg if self.inside_static(px, py) else d_seg
         if len(self._circ):
-            c = self._circ
-            static = min(static, float((np.hypot(c[:, 0] - px, c[:, 1] - py) - c[:, 2]).min()))
+            static = min(static, _circle_clearance_kernel(px, py, self._circ))
         human = math.inf
         if self._humans:
-            h = self._dynamic_circles(time_s)
-            human = float((np.hypot(h[:, 0] - px, h[:, 1] - py) - h[:, 2]).min())
+            human = _circle_clearance_kernel(px, py, self._dynamic_circles(time_s))
         return static, human
 
     def circle_collides(self, xy, radius_m: float, time_s: float = 0.0) -> bool:
