@@ -23,9 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from nav.params import NavParams
-from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame
+from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame, frozen_from_fields
 from sim.metrics import MetricsAccumulator, RunMetrics
-from sim.robot import SimRobot, build_frozen
+from sim.robot import SimRobot
 from sim.sensors import SensorRngs
 
 OUTCOMES = ("running", "success", "timeout", "collision")
@@ -158,13 +158,13 @@ class Simulation:
             else:
                 outcome = "running"
         self.outcome = outcome
-        record = build_frozen(StepRecord, dict(
-            index=k, time_s=t,
+        record = frozen_from_fields(
+            StepRecord, index=k, time_s=t,
             true_pose=pose, frame=frame, command=command, telemetry=telemetry,
             human_positions=humans, collided=collided, collisions=robot.collisions,
             outcome=outcome, done=outcome != "running", clearance_m=static_m,
             human_clearance_m=human_m, path_length_m=robot.path_length_m,
-            end_time_s=self.time_s))
+            end_time_s=self.time_s)
         acc.add(record)
         self.last_record = record
         return record

@@ -24,7 +24,7 @@ import numpy as np
 
 from nav.geometry import TWO_PI, wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
-from nav.types import MotionCommand, Pose2D, SensorFrame
+from nav.types import MotionCommand, Pose2D, SensorFrame, frozen_from_fields
 from sim.params import SimParams
 from sim.sensors import Compass, Encoders, IndoorGps, PirSensors, RangeSensors, SensorRngs
 
@@ -40,16 +40,6 @@ class PhysicsWorld(Protocol):
     def clearance(self, xy, time_s: float) -> tuple[float, float]: ...
 
     def human_positions(self, time_s: float) -> np.ndarray: ...
-
-
-def build_frozen(cls, values: dict):
-    """An instance of the frozen dataclass `cls` holding `values` (every field, by name), made
-    without the generated __init__, which sets each field through object.__setattr__ (~6x
-    slower for a record of a dozen fields); equal to cls(**values) otherwise. Only for the
-    hot path's records (no __post_init__, no __slots__: tests/sim/test_sim_kernels.py)."""
-    obj = object.__new__(cls)
-    obj.__dict__.update(values)
-    return obj
 
 
 @numba.njit(cache=True, nogil=True)
@@ -212,7 +202,7 @@ class SimRobot:
 
     @property
     def true_pose(self) -> Pose2D:
-        return build_frozen(Pose2D, {"x_m": self._x, "y_m": self._y, "heading_rad": self._h})
+        return frozen_from_fields(Pose2D, x_m=self._x, y_m=self._y, heading_rad=self._h)
 
     @property
     def wheel_speeds_m_s(self) -> tuple[float, float]:
@@ -343,9 +333,9 @@ class SimRobot:
         sonar, ir = self.ranges.read(self.world, x, y, h, time_s)
         pir = self.pir.read(self.world, x, y, h, time_s)
         ticks_l, ticks_r = self.encoders.ticks()
-        return build_frozen(SensorFrame, dict(
-            time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,
+        return frozen_from_fields(
+            SensorFrame, time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,
             sonar_range_m=sonar, ir_range_m=ir,
             sonar_valid=(True,) * len(sonar), ir_valid=(True,) * len(ir),
             pir_detected=pir, compass_heading_rad=self.compass.read(h, time_s),
-            gps_counts=self.gps.read(x, y, time_s)))
+            gps_counts=self.gps.read(x, y, time_s))

@@ -273,12 +273,12 @@ def test_gps_float_path_equals_the_array_expressions():
     assert seen == {int, type(None)}
 
 
-def test_build_frozen_equals_the_dataclass_init():
+def test_frozen_from_fields_equals_the_dataclass_init_for_the_sim_records():
     import dataclasses
 
-    from nav.types import MotionCommand, Pose2D, SensorFrame
+    from nav.types import MotionCommand, Pose2D, SensorFrame, frozen_from_fields
     from sim.engine import StepRecord
-    from sim.robot import build_frozen
+
     frame_values = dict(time_s=0.1, ticks_left=3, ticks_right=4, sonar_range_m=(1.0,) * 8,
                         ir_range_m=(math.inf,) * 8, sonar_valid=(True,) * 8,
                         ir_valid=(True,) * 8, pir_detected=(False, True),
@@ -295,16 +295,16 @@ def test_build_frozen_equals_the_dataclass_init():
         # the shortcut is only valid for plain frozen dataclasses given every field
         assert not hasattr(cls, "__post_init__") and not hasattr(cls, "__slots__")
         assert [f.name for f in dataclasses.fields(cls)] == list(values)
-        fast, slow = build_frozen(cls, values), cls(**values)
+        fast, slow = frozen_from_fields(cls, **values), cls(**values)
         assert type(fast) is cls
         assert dataclasses.asdict(fast).keys() == dataclasses.asdict(slow).keys()
         for name in values:
             assert getattr(fast, name) is getattr(slow, name)
         with pytest.raises(dataclasses.FrozenInstanceError):
             fast.time_s = 1.0
-    assert build_frozen(SensorFrame, frame_values) == SensorFrame(**frame_values)
-    assert build_frozen(Pose2D, pose_values) == Pose2D(**pose_values)
-    assert hash(build_frozen(Pose2D, pose_values)) == hash(Pose2D(**pose_values))
+    assert frozen_from_fields(SensorFrame, **frame_values) == SensorFrame(**frame_values)
+    assert frozen_from_fields(Pose2D, **pose_values) == Pose2D(**pose_values)
+    assert hash(frozen_from_fields(Pose2D, **pose_values)) == hash(Pose2D(**pose_values))
 
 
 def test_point_items_equal_the_box_query_of_the_point():
