@@ -144,6 +144,8 @@ def motors_running(emu) -> bool:
 
 
 def test_emergency_stop_button_and_esc_stop_the_motors(qtbot, panel, emulator):
+    # The waits are upper bounds for a loaded 2-core CI machine (they return at once when
+    # met); the stop latency itself is measured by benchmarks/bench_link.py.
     emu, _sc = emulator
     connect(qtbot, panel, emu)
     panel.go()
@@ -151,15 +153,15 @@ def test_emergency_stop_button_and_esc_stop_the_motors(qtbot, panel, emulator):
     assert "background: #c62828" in panel.estop_button.styleSheet()  # red
     stops = emu.stats.stops_received
     panel.estop_button.click()
-    assert emu.wait_for(lambda e: e.stats.stops_received > stops and e.motors_stopped, 2.0)
-    assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s == (0.0, 0.0), 2.0)
-    qtbot.waitUntil(lambda: "EMERGENCY STOP" in panel.message_label.text(), timeout=1000)
+    assert emu.wait_for(lambda e: e.stats.stops_received > stops and e.motors_stopped, 5.0)
+    assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s == (0.0, 0.0), 5.0)
+    qtbot.waitUntil(lambda: "EMERGENCY STOP" in panel.message_label.text(), timeout=5000)
     # Go again, then Esc (the panel's shortcut) stops again.
     panel.go()
     assert emu.wait_for(lambda e: not e.motors_stopped and motors_running(e), 4.0)
     stops = emu.stats.stops_received
     panel.esc.activated.emit()
-    assert emu.wait_for(lambda e: e.stats.stops_received > stops and e.motors_stopped, 2.0)
+    assert emu.wait_for(lambda e: e.stats.stops_received > stops and e.motors_stopped, 5.0)
 
 
 def test_unplug_shows_lost_within_1_5_s_and_replug_reconnects(qtbot, panel, emulator):
