@@ -25,6 +25,7 @@ $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[test,cluster,dev]'
+	$(PY) -m sim.warmup
 	@touch $(STAMP)
 
 run: setup
