@@ -123,10 +123,11 @@ class Simulation:
 
     def step(self) -> StepRecord:
         """Advance one control cycle (no-op returning the last record once done)."""
-        if self.done and self.last_record is not None:
+        if self.outcome != "running" and self.last_record is not None:  # self.done
             return self.last_record
         k = self.index
-        t = k * self.dt_s  # self.time_s
+        dt = self.dt_s
+        t = k * dt  # self.time_s
         robot = self.robot
         pose = robot.true_pose
         frame = robot.sense(t)
@@ -143,29 +144,31 @@ class Simulation:
             static_m = human_m = None
         command, telemetry = self.navigator.step(frame)
         collided = False
-        if math.hypot(pose.x_m - self.goal_xy[0], pose.y_m - self.goal_xy[1]) \
-                <= self.goal_tolerance_m:
+        goal_x, goal_y = self.goal_xy
+        if math.hypot(pose.x_m - goal_x, pose.y_m - goal_y) <= self.goal_tolerance_m:
             outcome = "success"
             robot.apply(MotionCommand.halt())
+            end_t = t
         else:
             robot.apply(command)
-            collided = robot.advance(self.dt_s, time_s=t)
-            self.index += 1
+            collided = robot.advance(dt, time_s=t)
+            self.index = k + 1
+            end_t = (k + 1) * dt  # self.time_s
             if collided and self.sim_params.stop_on_collision:
                 outcome = "collision"
-            elif self.time_s >= self.time_limit_s - 1e-9:
+            elif end_t >= self.time_limit_s - 1e-9:
                 outcome = "timeout"
             else:
                 outcome = "running"
         self.outcome = outcome
+        collisions, path_m = robot.collisions, robot.path_length_m
         record = frozen_from_fields(
             StepRecord, index=k, time_s=t,
             true_pose=pose, frame=frame, command=command, telemetry=telemetry,
-            human_positions=humans, collided=collided, collisions=robot.collisions,
+            human_positions=humans, collided=collided, collisions=collisions,
             outcome=outcome, done=outcome != "running", clearance_m=static_m,
-            human_clearance_m=human_m, path_length_m=robot.path_length_m,
-            end_time_s=self.time_s)
-        acc.add(record)
+            human_clearance_m=human_m, path_length_m=path_m, end_time_s=end_t)
+        acc.add_fields(end_t, collisions, outcome, telemetry, path_m, static_m, human_m, pose)
         self.last_record = record
         return record
 

@@ -80,18 +80,25 @@ class MetricsAccumulator:
         self._final_err = math.nan
 
     def add(self, record) -> None:
-        self.steps += 1
         end = getattr(record, "end_time_s", None)
-        self.time_s = float(record.time_s if end is None else end)
-        self.collisions = int(record.collisions)
-        self.outcome = record.outcome
-        tel = record.telemetry
+        self.add_fields(record.time_s if end is None else end, record.collisions,
+                        record.outcome, record.telemetry, getattr(record, "path_length_m", None),
+                        getattr(record, "clearance_m", None),
+                        getattr(record, "human_clearance_m", None), record.true_pose)
+
+    def add_fields(self, time_s: float, collisions: int, outcome: str, tel, path,
+                   static_m: float | None, human_m: float | None, true_pose) -> None:
+        """`add` of a record given as its fields (time_s: end_time_s if set, else time_s; tel:
+        telemetry; path: path_length_m), for the engine's hot path: no attribute lookups."""
+        self.steps += 1
+        self.time_s = float(time_s)
+        self.collisions = int(collisions)
+        self.outcome = outcome
         if tel is not None:
             pose = tel.pose
             est = (pose.x_m, pose.y_m)
         else:
             est = None
-        path = getattr(record, "path_length_m", None)
         if path is not None:
             self._path_m = float(path)
         elif est is not None:
@@ -99,12 +106,15 @@ class MetricsAccumulator:
                 self._path_m += math.dist(est, self._last_est_xy)
         self._last_est_xy = est
         radius = self.robot_radius_m
-        static_m = getattr(record, "clearance_m", None)
+        # conditionals: the values min(current, v) gives (NaN keeps the current), no calls
         if static_m is not None:
-            self._min_static_m = min(self._min_static_m, static_m - radius)
-        human_m = getattr(record, "human_clearance_m", None)
+            v = static_m - radius
+            if v < self._min_static_m:
+                self._min_static_m = v
         if human_m is not None:
-            self._min_human_m = min(self._min_human_m, human_m - radius)
+            v = human_m - radius
+            if v < self._min_human_m:
+                self._min_human_m = v
         if tel is not None:
             tc = int(tel.trap_count)
             prev = self._prev_trap_count
@@ -117,7 +127,6 @@ class MetricsAccumulator:
             if self._prev_mode == AGPM_ESCAPE and mode == AGPM_GOAL:
                 self._trap_escapes += 1
             self._prev_mode = mode
-            true_pose = record.true_pose
             if true_pose is not None:
                 err = math.hypot(est[0] - true_pose.x_m, est[1] - true_pose.y_m)
                 self._sq_err_sum += err * err

@@ -167,6 +167,12 @@ class SimRobot:
         self.compass = Compass(self.sim, self.rngs.compass)
         self.gps = IndoorGps(receivers, self.sim, loc, self.rngs.gps)
         self.encoders = Encoders(self.robot)
+        # the frame's constant parts, built once (sense runs every control cycle)
+        self._sonar_valid = (True,) * self.ranges.n_sonar
+        self._ir_valid = (True,) * self.ranges.n_ir
+        # no humans, no PIR detection: World snapshots its humans, so this holds for the run
+        self._pir_quiet = (False,) * len(self.pir._axes) if not getattr(world, "humans", True) \
+            else None
         self._true_radius_l = 1.0 + self.sim.wheel_radius_error_left
         self._true_radius_r = 1.0 + self.sim.wheel_radius_error_right
         self._true_wheelbase_m = self.robot.wheelbase_m * (1.0 + self.sim.wheelbase_error)
@@ -331,11 +337,13 @@ class SimRobot:
         """All readings at the current true pose, stamped time_s."""
         x, y, h = self._x, self._y, self._h
         sonar, ir = self.ranges.read(self.world, x, y, h, time_s)
-        pir = self.pir.read(self.world, x, y, h, time_s)
+        pir = self._pir_quiet
+        if pir is None:
+            pir = self.pir.read(self.world, x, y, h, time_s)
         ticks_l, ticks_r = self.encoders.ticks()
         return frozen_from_fields(
             SensorFrame, time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,
             sonar_range_m=sonar, ir_range_m=ir,
-            sonar_valid=(True,) * len(sonar), ir_valid=(True,) * len(ir),
+            sonar_valid=self._sonar_valid, ir_valid=self._ir_valid,
             pir_detected=pir, compass_heading_rad=self.compass.read(h, time_s),
             gps_counts=self.gps.read(x, y, time_s))

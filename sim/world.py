@@ -736,18 +736,25 @@ class World:
         key = index.window(xlo, ylo, xhi, yhi) if self._use_index else None
         win = self._windows.get(key)
         if win is None:
-            if len(self._windows) >= MAX_CACHED_WINDOWS or self._cached_floats > MAX_CACHED_FLOATS:
-                self._windows.clear()
-                self._cached_floats = 0
-            if key is None:
-                ref = (0.5 * (self.bounds_m[0] + self.bounds_m[2]),
-                       0.5 * (self.bounds_m[1] + self.bounds_m[3]))
-                win = _Window(self, self._all_seg, None, ref)
-            else:
-                circ_ids = self._circ_index.window_items(key) if len(self._circ) else None
-                win = _Window(self, index.window_items(key), circ_ids, index.window_centre(key))
-            self._windows[key] = win
-            self._cached_floats += 35 * len(win.seg_ids) + win.circles.size
+            win = self._build_window(key)
+        return win
+
+    def _build_window(self, key: tuple[int, int, int, int] | None) -> _Window:
+        """Build and cache the `_Window` of a bucket window key (None: everything)."""
+        index = self._seg_index
+        if (len(self._windows) >= MAX_CACHED_WINDOWS
+                or self._cached_floats > MAX_CACHED_FLOATS):
+            self._windows.clear()
+            self._cached_floats = 0
+        if key is None:
+            ref = (0.5 * (self.bounds_m[0] + self.bounds_m[2]),
+                   0.5 * (self.bounds_m[1] + self.bounds_m[3]))
+            win = _Window(self, self._all_seg, None, ref)
+        else:
+            circ_ids = self._circ_index.window_items(key) if len(self._circ) else None
+            win = _Window(self, index.window_items(key), circ_ids, index.window_centre(key))
+        self._windows[key] = win
+        self._cached_floats += 35 * len(win.seg_ids) + win.circles.size
         return win
 
     # ------------------------------------------------------------------------------------------
@@ -835,11 +842,23 @@ class World:
                        model: np.ndarray) -> np.ndarray:
         """`range_readings(fan_nearest_m(...), noise, model)` in one compiled call (the range
         sensors' hot path). Unchecked, like fan_nearest_m; noise (S,), model (S, 4)."""
-        win = self.fan_window(fan, x_m, y_m, max_range_m)
+        # fan_window, _window and _dynamic_circles inlined: this runs every control cycle
+        reach = fan.reach_m + max_range_m
+        if self._use_index:
+            key = self._seg_index.window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
+        else:
+            key = None
+        win = self._windows.get(key)
+        if win is None:
+            win = self._build_window(key)
+        box = fan._boxes.get(max_range_m)
+        if box is None:
+            box = fan.sensor_box(max_range_m)
         return _fan_readings_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
-                                    self._dynamic_circles(time_s), win.ref_x, win.ref_y,
+                                    self._dynamic_circles(time_s) if self._humans
+                                    else _NO_DISCS, win.ref_x, win.ref_y,
                                     fan.body, fan.sensor_of_ray, fan.sensor_axis,
-                                    fan.sensor_box(max_range_m), x_m, y_m,
+                                    box, x_m, y_m,
                                     math.cos(heading_rad), math.sin(heading_rad), max_range_m,
                                     noise, model)
 
