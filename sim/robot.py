@@ -167,6 +167,7 @@ class SimRobot:
         self.compass = Compass(self.sim, self.rngs.compass)
         self.gps = IndoorGps(receivers, self.sim, loc, self.rngs.gps)
         self.encoders = Encoders(self.robot)
+        self._substeps = (math.nan, 0, 0.0, 0.0)  # (dt_s, n, sub-step [s], dv [m/s]) cached
         # the frame's constant parts, built once (sense runs every control cycle)
         self._sonar_valid = (True,) * self.ranges.n_sonar
         self._ir_valid = (True,) * self.ranges.n_ir
@@ -273,11 +274,14 @@ class SimRobot:
         if time_s is not None:
             self.time_s = float(time_s)
         r = self.robot
-        n = max(self.sim.physics_substeps,
-                math.ceil(self._max_ground_m_s * dt_s
-                          / (MAX_SUBSTEP_TRAVEL_FRACTION * r.radius_m)))
-        sub = dt_s / n
-        dv = r.max_accel_m_s2 * sub
+        substeps = self._substeps
+        if substeps[0] != dt_s:  # the sub-step sizes of this period (one period in a run)
+            n = max(self.sim.physics_substeps,
+                    math.ceil(self._max_ground_m_s * dt_s
+                              / (MAX_SUBSTEP_TRAVEL_FRACTION * r.radius_m)))
+            sub = dt_s / n
+            substeps = self._substeps = (dt_s, n, sub, r.max_accel_m_s2 * sub)
+        _dt, n, sub, dv = substeps
         sigma = self.sim.wheel_slip_sigma
         if sigma > 0:
             # plain floats: numpy scalars would make every sub-step's arithmetic ~5x slower

@@ -350,6 +350,73 @@ def _circle_clearance_kernel(px: float, py: float, circ: np.ndarray) -> float:
     return best
 
 
+@numba.njit(cache=True, nogil=True)
+def _bucket_segment_distance(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
+                             ex: np.ndarray, ey: np.ndarray, len2: np.ndarray,
+                             starts: np.ndarray, items: np.ndarray, grid_x0: float,
+                             grid_y0: float, bucket_m: float, nx: int, ny: int, xlo: float,
+                             ylo: float, xhi: float, yhi: float) -> float:
+    """`_segment_distance_kernel` over the segments registered in the buckets the box
+    touches (`_BucketIndex.window` clamping, repeats harmless: the minimum is exact)."""
+    i0, i1 = int((xlo - grid_x0) // bucket_m), int((xhi - grid_x0) // bucket_m)
+    j0, j1 = int((ylo - grid_y0) // bucket_m), int((yhi - grid_y0) // bucket_m)
+    i0, i1 = max(i0, 0), min(i1, nx - 1)
+    j0, j1 = max(j0, 0), min(j1, ny - 1)
+    best = np.inf
+    for j in range(j0, j1 + 1):
+        if i0 > i1:
+            break
+        for m in range(starts[j * nx + i0], starts[j * nx + i1 + 1]):
+            k = items[m]
+            wx, wy = px - x0[k], py - y0[k]
+            u = min(max((wx * ex[k] + wy * ey[k]) / len2[k], 0.0), 1.0)
+            best = min(best, np.hypot(wx - u * ex[k], wy - u * ey[k]))
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _static_clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
+                             ex: np.ndarray, ey: np.ndarray, len2: np.ndarray, use_index: bool,
+                             seg_starts: np.ndarray, seg_items: np.ndarray, grid_x0: float,
+                             grid_y0: float, bucket_m: float, nx: int, ny: int,
+                             outside_or_raster: bool, seg: np.ndarray, solid_box: np.ndarray,
+                             solid_start: np.ndarray, solid_stop: np.ndarray,
+                             solid_starts: np.ndarray, solid_items: np.ndarray,
+                             circ: np.ndarray) -> float:
+    """The static part of `World.clearance` in one call: the exact distance to the nearest
+    segment (the buckets of a square of half side bucket_m around the point, doubled until
+    the distance is <= the half side - anything nearer touches a bucket of that square - or
+    the square covers the grid; every segment without an index), negated inside a solid (`World.inside_static`; outside_or_raster: the
+    point is off the floor or in an occupied raster cell, checked by the caller), then the
+    minimum with the circles' `_circle_clearance_kernel`."""
+    if not use_index or x0.shape[0] == 0:
+        d = _segment_distance_kernel(px, py, x0, y0, ex, ey, len2)
+    else:
+        half = bucket_m
+        while True:
+            xlo, ylo, xhi, yhi = px - half, py - half, px + half, py + half
+            d = _bucket_segment_distance(px, py, x0, y0, ex, ey, len2, seg_starts, seg_items,
+                                         grid_x0, grid_y0, bucket_m, nx, ny, xlo, ylo, xhi,
+                                         yhi)
+            if d <= half or (xlo <= grid_x0 and ylo <= grid_y0
+                             and xhi >= grid_x0 + nx * bucket_m
+                             and yhi >= grid_y0 + ny * bucket_m):  # _BucketIndex.covers_all
+                break
+            half *= 2.0
+    inside = outside_or_raster
+    if not inside and solid_start.shape[0] > 0:
+        # the solids registered in the point's bucket (`_BucketIndex.point_items`)
+        i, j = int((px - grid_x0) // bucket_m), int((py - grid_y0) // bucket_m)
+        if 0 <= i < nx and 0 <= j < ny:
+            k = j * nx + i
+            inside = _inside_solids_kernel(px, py, seg, solid_box, solid_start, solid_stop,
+                                           solid_items[solid_starts[k]:solid_starts[k + 1]])
+    static = -d if inside else d
+    if circ.shape[0] > 0:
+        static = min(static, _circle_clearance_kernel(px, py, circ))
+    return static
+
+
 def wall_corners(wall: WallObstacle) -> np.ndarray:
     """(4, 2) corners of the thick wall's rectangle, counter-clockwise."""
     p0 = np.array([wall.x0_m, wall.y0_m], float)
@@ -886,23 +953,6 @@ class World:
         return best, inc
 
     # ------------------------------------------------------------------------------------------
-    @staticmethod
-    def _window_distance(px: float, py: float, win: _Window) -> float:
-        """Exact distance from the point to the nearest segment of the window (inf if none)."""
-        return _segment_distance_kernel(px, py, win.x0, win.y0, win.ex, win.ey, win.len2)
-
-    def _nearest_segment_m(self, px: float, py: float) -> float:
-        """Exact distance to the nearest segment, growing the searched square until it holds."""
-        if not self._use_index or len(self._seg) == 0:
-            return self._window_distance(px, py, self._window(px, py, px, py))
-        half = self._seg_index.bucket_m
-        while True:
-            box = (px - half, py - half, px + half, py + half)
-            d = self._window_distance(px, py, self._window(*box))
-            if d <= half or self._seg_index.covers_all(*box):
-                return d  # anything nearer than `half` touches a bucket of this square
-            half *= 2.0
-
     def _raster_occupied(self, px: float, py: float) -> bool:
         """RasterLayer.occupied_at for one point, in plain floats (False outside the raster)."""
         raster = self.raster
@@ -935,10 +985,15 @@ class World:
             px, py = (float(v) for v in np.asarray(xy, float).reshape(2))
         if not (math.isfinite(px) and math.isfinite(py)):
             raise ValueError(f"xy: must be finite, got {xy!r}")
-        d_seg = self._nearest_segment_m(px, py)
-        static = -d_seg if self.inside_static(px, py) else d_seg
-        if len(self._circ):
-            static = min(static, _circle_clearance_kernel(px, py, self._circ))
+        xmin, ymin, xmax, ymax = self.bounds_m
+        outside = not (xmin <= px <= xmax and ymin <= py <= ymax) or (
+            self.raster is not None and self._raster_occupied(px, py))
+        index = self._seg_index
+        static = _static_clearance_kernel(
+            px, py, self._x0, self._y0, self._ex, self._ey, self._len2, self._use_index,
+            index.starts, index.items, index.x0, index.y0, index.bucket_m, index.nx, index.ny,
+            outside, self._seg, self._solid_box, self._solid_start, self._solid_stop,
+            self._solid_index.starts, self._solid_index.items, self._circ)
         human = math.inf
         if self._humans:
             human = _circle_clearance_kernel(px, py, self._dynamic_circles(time_s))
