@@ -118,8 +118,9 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
 
     Every point o + t d, 0 <= t <= max_range_m, of a ray of sensor g lies in its box. A segment
     with both endpoints beyond the same side of that box misses every such ray within range
-    (Cohen-Sutherland trivial reject); a hit farther than max_range_m reads as no hit anyway,
-    so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
+    (Cohen-Sutherland trivial reject); so does a segment farther from the centre than every
+    box's farthest corner (one test for all sensors, first); a hit farther than max_range_m
+    reads as no hit anyway, so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
     window's reference point, like (x_rel_m, y_rel_m).
     """
     n_sensor = sensor_axis.shape[0]
@@ -127,18 +128,36 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
     k_seg = seg_rel.shape[0]
     cand = np.empty((n_sensor, k_seg), dtype=np.int64)
     count = np.zeros(n_sensor, dtype=np.int64)
+    # every box lies within `reach` of the centre (its farthest corner), so a segment farther
+    # than that from the centre misses every sensor's box: one test instead of one per sensor
+    reach2 = 0.0
     for g in range(n_sensor):
-        # the sensor's axis in the world frame: heading rotation of the body-frame axis
-        ca = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
-        sa = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
-        f_lo, f_hi, l_lo, l_hi = box[g, 0], box[g, 1], box[g, 2], box[g, 3]
-        for k in range(k_seg):
-            wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from centre
-            vx, vy = wx + seg_rel[k, 2], wy + seg_rel[k, 3]
+        f = max(abs(box[g, 0]), abs(box[g, 1]))
+        lat = max(abs(box[g, 2]), abs(box[g, 3]))
+        reach2 = max(reach2, f * f + lat * lat)
+    reach = np.sqrt(reach2) + 1e-6  # + far above the rounding of the distance below
+    reach2 = reach * reach
+    # each sensor's axis in the world frame: heading rotation of the body-frame axis
+    axis = np.empty((n_sensor, 2))
+    for g in range(n_sensor):
+        axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
+        axis[g, 1] = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
+    for k in range(k_seg):  # segment-major: row g of cand still fills in increasing k
+        wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from centre
+        ex, ey = seg_rel[k, 2], seg_rel[k, 3]
+        len2 = ex * ex + ey * ey
+        u = 0.0 if len2 == 0.0 else min(max(-(wx * ex + wy * ey) / len2, 0.0), 1.0)
+        px, py = wx + u * ex, wy + u * ey  # the segment's point nearest the centre
+        if px * px + py * py > reach2:
+            continue
+        vx, vy = wx + ex, wy + ey
+        for g in range(n_sensor):
+            ca, sa = axis[g, 0], axis[g, 1]
             f0, f1 = wx * ca + wy * sa, vx * ca + vy * sa  # rotated into the sensor's frame
+            if (f0 < box[g, 0] and f1 < box[g, 0]) or (f0 > box[g, 1] and f1 > box[g, 1]):
+                continue
             l0, l1 = wy * ca - wx * sa, vy * ca - vx * sa
-            if ((f0 < f_lo and f1 < f_lo) or (f0 > f_hi and f1 > f_hi)
-                    or (l0 < l_lo and l1 < l_lo) or (l0 > l_hi and l1 > l_hi)):
+            if (l0 < box[g, 2] and l1 < box[g, 2]) or (l0 > box[g, 3] and l1 > box[g, 3]):
                 continue
             cand[g, count[g]] = k
             count[g] += 1
