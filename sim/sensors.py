@@ -117,6 +117,7 @@ class RangeSensors:
         self.n_sonar = sonar_axes.size
         self.n_ir = ir_axes.size
         self.n_cone = n_cone
+        self._n_readings = self.n_sonar + self.n_ir
         # per ray: mount axis (where its sensor sits) and ray direction, both body frame (N,);
         # cone-major order (ray c * n_sonar + i = offset c of sonar i) so a cone's nearest echo
         # is a reduction over the leading axis of (n_cone, n_sonar)
@@ -153,10 +154,11 @@ class RangeSensors:
         spec = self._specular
         if not spec and isinstance(world, World):  # the hot path: one compiled call
             # (the cast draws nothing, so the noise may be drawn first)
-            noise = self.rng.standard_normal(self.n_sonar + self.n_ir)
+            noise = self.rng.standard_normal(self._n_readings)
             out = world.fan_readings_m(self._fan, x_m, y_m, heading_rad, self.max_range_m,
                                        time_s, noise, self._model).tolist()
-            return tuple(out[:self.n_sonar]), tuple(out[self.n_sonar:])
+            ns = self.n_sonar
+            return tuple(out[:ns]), tuple(out[ns:])
         cast_fan = getattr(world, "cast_fan", None)
         if cast_fan is not None:  # the real World: no per-ray origins to build
             out = cast_fan(self._fan, x_m, y_m, heading_rad, self.max_range_m, time_s,
@@ -245,7 +247,9 @@ class Compass:
         self.gate.reset()
 
     def read(self, heading_rad: float, time_s: float) -> float | None:
-        if not self.gate.due(time_s):
+        gate = self.gate
+        # not due: the first test of RateGate.due, without the call (most frames at a low rate)
+        if time_s + RATE_EPS_S < gate._next_s or not gate.due(time_s):
             return None
         noise = float(self.rng.standard_normal()) * self.sim.compass_noise_sigma_rad
         return wrap_to_pi(heading_rad + self.sim.compass_bias_rad + noise)
@@ -278,8 +282,11 @@ class IndoorGps:
         self.gate.reset()
 
     def read(self, x_m: float, y_m: float, time_s: float) -> tuple[int | None, ...] | None:
+        gate = self.gate
+        if time_s + RATE_EPS_S < gate._next_s:  # not due (RateGate.due's test, no call)
+            return None
         n = self.receivers.shape[0]
-        if n == 0 or not self.gate.due(time_s):
+        if n == 0 or not gate.due(time_s):
             return None
         sim = self.sim
         rng = self.rng
