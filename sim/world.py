@@ -171,22 +171,25 @@ def _segment_hit(ray_mat: np.ndarray, k_seg: int, k: int, ray: np.ndarray, n: in
     blocks cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e), each the sum over
     the 6 ray features in order (t = block 0 / block 3, s = block 1 / block 3, 1 - s = block 2 /
     block 3); a hit is min(t, s, 1 - s) >= 0 (NaN, a parallel ray, compares False: no hit),
-    kept when strictly nearer."""
-    p0 = 0.0
-    p3 = 0.0
-    for f in range(6):
-        rf = ray[f, n]
-        p0 += ray_mat[k, f] * rf
-        p3 += ray_mat[3 * k_seg + k, f] * rf
+    kept when strictly nearer.
+
+    The sums skip the features whose `_Window` matrix entry is always +0 (block 0: f >= 3;
+    blocks 1 and 2: f < 3; block 3: f = 0, 1, 2, 5) and keep the others' order, bit for bit
+    the full six-term sums: a sum from +0 is never -0 (round to nearest gives -0 only for
+    -0 + -0), and adding a +-0 term (+0 * x) to a partial sum that is nonzero or +0 leaves
+    it unchanged."""
+    rs = 3 * k_seg + k
+    p0 = ((0.0 + ray_mat[k, 0] * ray[0, n]) + ray_mat[k, 1] * ray[1, n]) \
+        + ray_mat[k, 2] * ray[2, n]
+    p3 = (0.0 + ray_mat[rs, 3] * ray[3, n]) + ray_mat[rs, 4] * ray[4, n]
     t = p0 / p3
     if not (t >= 0.0 and t < best):  # s and 1 - s only for a t that could win
         return best, best_j
-    p1 = 0.0
-    p2 = 0.0
-    for f in range(6):
-        rf = ray[f, n]
-        p1 += ray_mat[k_seg + k, f] * rf
-        p2 += ray_mat[2 * k_seg + k, f] * rf
+    r1, r2 = k_seg + k, 2 * k_seg + k
+    p1 = ((0.0 + ray_mat[r1, 3] * ray[3, n]) + ray_mat[r1, 4] * ray[4, n]) \
+        + ray_mat[r1, 5] * ray[5, n]
+    p2 = ((0.0 + ray_mat[r2, 3] * ray[3, n]) + ray_mat[r2, 4] * ray[4, n]) \
+        + ray_mat[r2, 5] * ray[5, n]
     if p1 / p3 >= 0.0 and p2 / p3 >= 0.0:
         return t, k
     return best, best_j
