@@ -84,7 +84,8 @@ class MetricsAccumulator:
         self.add_fields(record.time_s if end is None else end, record.collisions,
                         record.outcome, record.telemetry, getattr(record, "path_length_m", None),
                         getattr(record, "clearance_m", None),
-                        getattr(record, "human_clearance_m", None), record.true_pose)
+                        getattr(record, "human_clearance_m", None),
+                        getattr(record, "true_pose", None))
 
     def add_fields(self, time_s: float, collisions: int, outcome: str, tel, path,
                    static_m: float | None, human_m: float | None, true_pose) -> None:

@@ -171,3 +171,19 @@ def test_skipped_clearance_queries_do_not_change_the_minimum():
     assert any(r.clearance_m is None for r in records)  # the shortcut did skip some queries
     assert m.min_clearance_m == pytest.approx(min(s for s, _ in exact) - radius)
     assert m.min_human_clearance_m == pytest.approx(min(h for _, h in exact) - radius)
+
+
+def test_engine_metrics_equal_its_records_fed_through_add():
+    """The engine feeds its accumulator field by field (add_fields); the records it returns,
+    fed through the generic add(record), give the very same RunMetrics."""
+    from sim.metrics import MetricsAccumulator
+
+    sim = Simulation(load_scenario(SCENARIOS / "walking_humans.json"), method="vfh", seed=3)
+    records = []
+    metrics = sim.run(time_limit_s=8.0, on_step=records.append)
+    acc = MetricsAccumulator(sim.nav_params.robot.radius_m)
+    for r in records:
+        acc.add(r)
+    assert acc.result().to_json_dict() == metrics.to_json_dict()  # NaN-safe equality
+    assert metrics.steps == len(records) > 10
+    assert any(r.clearance_m is not None for r in records)
