@@ -118,8 +118,9 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
 
     Every point o + t d, 0 <= t <= max_range_m, of a ray of sensor g lies in its box. A segment
     with both endpoints beyond the same side of that box misses every such ray within range
-    (Cohen-Sutherland trivial reject); a hit farther than max_range_m reads as no hit anyway,
-    so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
+    (Cohen-Sutherland trivial reject); so does a segment farther from the centre than every
+    box's farthest corner (one test for all sensors, first); a hit farther than max_range_m
+    reads as no hit anyway, so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
     window's reference point, like (x_rel_m, y_rel_m).
     """
     n_sensor = sensor_axis.shape[0]
@@ -127,18 +128,36 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
     k_seg = seg_rel.shape[0]
     cand = np.empty((n_sensor, k_seg), dtype=np.int64)
     count = np.zeros(n_sensor, dtype=np.int64)
+    # every box lies within `reach` of the centre (its farthest corner), so a segment farther
+    # than that from the centre misses every sensor's box: one test instead of one per sensor
+    reach2 = 0.0
     for g in range(n_sensor):
-        # the sensor's axis in the world frame: heading rotation of the body-frame axis
-        ca = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
-        sa = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
-        f_lo, f_hi, l_lo, l_hi = box[g, 0], box[g, 1], box[g, 2], box[g, 3]
-        for k in range(k_seg):
-            wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from centre
-            vx, vy = wx + seg_rel[k, 2], wy + seg_rel[k, 3]
+        f = max(abs(box[g, 0]), abs(box[g, 1]))
+        lat = max(abs(box[g, 2]), abs(box[g, 3]))
+        reach2 = max(reach2, f * f + lat * lat)
+    reach = np.sqrt(reach2) + 1e-6  # + far above the rounding of the distance below
+    reach2 = reach * reach
+    # each sensor's axis in the world frame: heading rotation of the body-frame axis
+    axis = np.empty((n_sensor, 2))
+    for g in range(n_sensor):
+        axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
+        axis[g, 1] = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
+    for k in range(k_seg):  # segment-major: row g of cand still fills in increasing k
+        wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from centre
+        ex, ey = seg_rel[k, 2], seg_rel[k, 3]
+        len2 = ex * ex + ey * ey
+        u = 0.0 if len2 == 0.0 else min(max(-(wx * ex + wy * ey) / len2, 0.0), 1.0)
+        px, py = wx + u * ex, wy + u * ey  # the segment's point nearest the centre
+        if px * px + py * py > reach2:
+            continue
+        vx, vy = wx + ex, wy + ey
+        for g in range(n_sensor):
+            ca, sa = axis[g, 0], axis[g, 1]
             f0, f1 = wx * ca + wy * sa, vx * ca + vy * sa  # rotated into the sensor's frame
+            if (f0 < box[g, 0] and f1 < box[g, 0]) or (f0 > box[g, 1] and f1 > box[g, 1]):
+                continue
             l0, l1 = wy * ca - wx * sa, vy * ca - vx * sa
-            if ((f0 < f_lo and f1 < f_lo) or (f0 > f_hi and f1 > f_hi)
-                    or (l0 < l_lo and l1 < l_lo) or (l0 > l_hi and l1 > l_hi)):
+            if (l0 < box[g, 2] and l1 < box[g, 2]) or (l0 > box[g, 3] and l1 > box[g, 3]):
                 continue
             cand[g, count[g]] = k
             count[g] += 1
@@ -152,22 +171,25 @@ def _segment_hit(ray_mat: np.ndarray, k_seg: int, k: int, ray: np.ndarray, n: in
     blocks cross(w, e), cross(w, d), cross(d, e) - cross(w, d), cross(d, e), each the sum over
     the 6 ray features in order (t = block 0 / block 3, s = block 1 / block 3, 1 - s = block 2 /
     block 3); a hit is min(t, s, 1 - s) >= 0 (NaN, a parallel ray, compares False: no hit),
-    kept when strictly nearer."""
-    p0 = 0.0
-    p3 = 0.0
-    for f in range(6):
-        rf = ray[f, n]
-        p0 += ray_mat[k, f] * rf
-        p3 += ray_mat[3 * k_seg + k, f] * rf
+    kept when strictly nearer.
+
+    The sums skip the features whose `_Window` matrix entry is always +0 (block 0: f >= 3;
+    blocks 1 and 2: f < 3; block 3: f = 0, 1, 2, 5) and keep the others' order, bit for bit
+    the full six-term sums: a sum from +0 is never -0 (round to nearest gives -0 only for
+    -0 + -0), and adding a +-0 term (+0 * x) to a partial sum that is nonzero or +0 leaves
+    it unchanged."""
+    rs = 3 * k_seg + k
+    p0 = ((0.0 + ray_mat[k, 0] * ray[0, n]) + ray_mat[k, 1] * ray[1, n]) \
+        + ray_mat[k, 2] * ray[2, n]
+    p3 = (0.0 + ray_mat[rs, 3] * ray[3, n]) + ray_mat[rs, 4] * ray[4, n]
     t = p0 / p3
     if not (t >= 0.0 and t < best):  # s and 1 - s only for a t that could win
         return best, best_j
-    p1 = 0.0
-    p2 = 0.0
-    for f in range(6):
-        rf = ray[f, n]
-        p1 += ray_mat[k_seg + k, f] * rf
-        p2 += ray_mat[2 * k_seg + k, f] * rf
+    r1, r2 = k_seg + k, 2 * k_seg + k
+    p1 = ((0.0 + ray_mat[r1, 3] * ray[3, n]) + ray_mat[r1, 4] * ray[4, n]) \
+        + ray_mat[r1, 5] * ray[5, n]
+    p2 = ((0.0 + ray_mat[r2, 3] * ray[3, n]) + ray_mat[r2, 4] * ray[4, n]) \
+        + ray_mat[r2, 5] * ray[5, n]
     if p1 / p3 >= 0.0 and p2 / p3 >= 0.0:
         return t, k
     return best, best_j
@@ -348,6 +370,73 @@ def _circle_clearance_kernel(px: float, py: float, circ: np.ndarray) -> float:
     for c in range(circ.shape[0]):
         best = min(best, np.hypot(circ[c, 0] - px, circ[c, 1] - py) - circ[c, 2])
     return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _bucket_segment_distance(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
+                             ex: np.ndarray, ey: np.ndarray, len2: np.ndarray,
+                             starts: np.ndarray, items: np.ndarray, grid_x0: float,
+                             grid_y0: float, bucket_m: float, nx: int, ny: int, xlo: float,
+                             ylo: float, xhi: float, yhi: float) -> float:
+    """`_segment_distance_kernel` over the segments registered in the buckets the box
+    touches (`_BucketIndex.window` clamping, repeats harmless: the minimum is exact)."""
+    i0, i1 = int((xlo - grid_x0) // bucket_m), int((xhi - grid_x0) // bucket_m)
+    j0, j1 = int((ylo - grid_y0) // bucket_m), int((yhi - grid_y0) // bucket_m)
+    i0, i1 = max(i0, 0), min(i1, nx - 1)
+    j0, j1 = max(j0, 0), min(j1, ny - 1)
+    best = np.inf
+    for j in range(j0, j1 + 1):
+        if i0 > i1:
+            break
+        for m in range(starts[j * nx + i0], starts[j * nx + i1 + 1]):
+            k = items[m]
+            wx, wy = px - x0[k], py - y0[k]
+            u = min(max((wx * ex[k] + wy * ey[k]) / len2[k], 0.0), 1.0)
+            best = min(best, np.hypot(wx - u * ex[k], wy - u * ey[k]))
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _static_clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
+                             ex: np.ndarray, ey: np.ndarray, len2: np.ndarray, use_index: bool,
+                             seg_starts: np.ndarray, seg_items: np.ndarray, grid_x0: float,
+                             grid_y0: float, bucket_m: float, nx: int, ny: int,
+                             outside_or_raster: bool, seg: np.ndarray, solid_box: np.ndarray,
+                             solid_start: np.ndarray, solid_stop: np.ndarray,
+                             solid_starts: np.ndarray, solid_items: np.ndarray,
+                             circ: np.ndarray) -> float:
+    """The static part of `World.clearance` in one call: the exact distance to the nearest
+    segment (the buckets of a square of half side bucket_m around the point, doubled until
+    the distance is <= the half side - anything nearer touches a bucket of that square - or
+    the square covers the grid; every segment without an index), negated inside a solid (`World.inside_static`; outside_or_raster: the
+    point is off the floor or in an occupied raster cell, checked by the caller), then the
+    minimum with the circles' `_circle_clearance_kernel`."""
+    if not use_index or x0.shape[0] == 0:
+        d = _segment_distance_kernel(px, py, x0, y0, ex, ey, len2)
+    else:
+        half = bucket_m
+        while True:
+            xlo, ylo, xhi, yhi = px - half, py - half, px + half, py + half
+            d = _bucket_segment_distance(px, py, x0, y0, ex, ey, len2, seg_starts, seg_items,
+                                         grid_x0, grid_y0, bucket_m, nx, ny, xlo, ylo, xhi,
+                                         yhi)
+            if d <= half or (xlo <= grid_x0 and ylo <= grid_y0
+                             and xhi >= grid_x0 + nx * bucket_m
+                             and yhi >= grid_y0 + ny * bucket_m):  # _BucketIndex.covers_all
+                break
+            half *= 2.0
+    inside = outside_or_raster
+    if not inside and solid_start.shape[0] > 0:
+        # the solids registered in the point's bucket (`_BucketIndex.point_items`)
+        i, j = int((px - grid_x0) // bucket_m), int((py - grid_y0) // bucket_m)
+        if 0 <= i < nx and 0 <= j < ny:
+            k = j * nx + i
+            inside = _inside_solids_kernel(px, py, seg, solid_box, solid_start, solid_stop,
+                                           solid_items[solid_starts[k]:solid_starts[k + 1]])
+    static = -d if inside else d
+    if circ.shape[0] > 0:
+        static = min(static, _circle_clearance_kernel(px, py, circ))
+    return static
 
 
 def wall_corners(wall: WallObstacle) -> np.ndarray:
@@ -736,18 +825,25 @@ class World:
         key = index.window(xlo, ylo, xhi, yhi) if self._use_index else None
         win = self._windows.get(key)
         if win is None:
-            if len(self._windows) >= MAX_CACHED_WINDOWS or self._cached_floats > MAX_CACHED_FLOATS:
-                self._windows.clear()
-                self._cached_floats = 0
-            if key is None:
-                ref = (0.5 * (self.bounds_m[0] + self.bounds_m[2]),
-                       0.5 * (self.bounds_m[1] + self.bounds_m[3]))
-                win = _Window(self, self._all_seg, None, ref)
-            else:
-                circ_ids = self._circ_index.window_items(key) if len(self._circ) else None
-                win = _Window(self, index.window_items(key), circ_ids, index.window_centre(key))
-            self._windows[key] = win
-            self._cached_floats += 35 * len(win.seg_ids) + win.circles.size
+            win = self._build_window(key)
+        return win
+
+    def _build_window(self, key: tuple[int, int, int, int] | None) -> _Window:
+        """Build and cache the `_Window` of a bucket window key (None: everything)."""
+        index = self._seg_index
+        if (len(self._windows) >= MAX_CACHED_WINDOWS
+                or self._cached_floats > MAX_CACHED_FLOATS):
+            self._windows.clear()
+            self._cached_floats = 0
+        if key is None:
+            ref = (0.5 * (self.bounds_m[0] + self.bounds_m[2]),
+                   0.5 * (self.bounds_m[1] + self.bounds_m[3]))
+            win = _Window(self, self._all_seg, None, ref)
+        else:
+            circ_ids = self._circ_index.window_items(key) if len(self._circ) else None
+            win = _Window(self, index.window_items(key), circ_ids, index.window_centre(key))
+        self._windows[key] = win
+        self._cached_floats += 35 * len(win.seg_ids) + win.circles.size
         return win
 
     # ------------------------------------------------------------------------------------------
@@ -835,11 +931,23 @@ class World:
                        model: np.ndarray) -> np.ndarray:
         """`range_readings(fan_nearest_m(...), noise, model)` in one compiled call (the range
         sensors' hot path). Unchecked, like fan_nearest_m; noise (S,), model (S, 4)."""
-        win = self.fan_window(fan, x_m, y_m, max_range_m)
+        # fan_window, _window and _dynamic_circles inlined: this runs every control cycle
+        reach = fan.reach_m + max_range_m
+        if self._use_index:
+            key = self._seg_index.window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
+        else:
+            key = None
+        win = self._windows.get(key)
+        if win is None:
+            win = self._build_window(key)
+        box = fan._boxes.get(max_range_m)
+        if box is None:
+            box = fan.sensor_box(max_range_m)
         return _fan_readings_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
-                                    self._dynamic_circles(time_s), win.ref_x, win.ref_y,
+                                    self._dynamic_circles(time_s) if self._humans
+                                    else _NO_DISCS, win.ref_x, win.ref_y,
                                     fan.body, fan.sensor_of_ray, fan.sensor_axis,
-                                    fan.sensor_box(max_range_m), x_m, y_m,
+                                    box, x_m, y_m,
                                     math.cos(heading_rad), math.sin(heading_rad), max_range_m,
                                     noise, model)
 
@@ -867,23 +975,6 @@ class World:
         return best, inc
 
     # ------------------------------------------------------------------------------------------
-    @staticmethod
-    def _window_distance(px: float, py: float, win: _Window) -> float:
-        """Exact distance from the point to the nearest segment of the window (inf if none)."""
-        return _segment_distance_kernel(px, py, win.x0, win.y0, win.ex, win.ey, win.len2)
-
-    def _nearest_segment_m(self, px: float, py: float) -> float:
-        """Exact distance to the nearest segment, growing the searched square until it holds."""
-        if not self._use_index or len(self._seg) == 0:
-            return self._window_distance(px, py, self._window(px, py, px, py))
-        half = self._seg_index.bucket_m
-        while True:
-            box = (px - half, py - half, px + half, py + half)
-            d = self._window_distance(px, py, self._window(*box))
-            if d <= half or self._seg_index.covers_all(*box):
-                return d  # anything nearer than `half` touches a bucket of this square
-            half *= 2.0
-
     def _raster_occupied(self, px: float, py: float) -> bool:
         """RasterLayer.occupied_at for one point, in plain floats (False outside the raster)."""
         raster = self.raster
@@ -916,10 +1007,15 @@ class World:
             px, py = (float(v) for v in np.asarray(xy, float).reshape(2))
         if not (math.isfinite(px) and math.isfinite(py)):
             raise ValueError(f"xy: must be finite, got {xy!r}")
-        d_seg = self._nearest_segment_m(px, py)
-        static = -d_seg if self.inside_static(px, py) else d_seg
-        if len(self._circ):
-            static = min(static, _circle_clearance_kernel(px, py, self._circ))
+        xmin, ymin, xmax, ymax = self.bounds_m
+        outside = not (xmin <= px <= xmax and ymin <= py <= ymax) or (
+            self.raster is not None and self._raster_occupied(px, py))
+        index = self._seg_index
+        static = _static_clearance_kernel(
+            px, py, self._x0, self._y0, self._ex, self._ey, self._len2, self._use_index,
+            index.starts, index.items, index.x0, index.y0, index.bucket_m, index.nx, index.ny,
+            outside, self._seg, self._solid_box, self._solid_start, self._solid_stop,
+            self._solid_index.starts, self._solid_index.items, self._circ)
         human = math.inf
         if self._humans:
             human = _circle_clearance_kernel(px, py, self._dynamic_circles(time_s))
