@@ -97,12 +97,14 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
         # echo's own cell never decremented); samples behind the sensor are dropped.
         for j in range(ray_lengths[i]):
             distance = reach - j * 0.5
+            if distance < -1e-9:
+                break  # behind the sensor, and so is every later sample
             cx = int(dx * distance + sx)  # truncation is floor: the coordinates are biased > 0
             cy = int(dy * distance + sy)
             flat = cy * n + cx
             fresh = j == 0 or flat != prev
             prev = flat
-            if not fresh or distance < -1e-9:
+            if not fresh:
                 continue
             if not rays_inside and not (bias <= cx < bias + n and bias <= cy < bias + n):
                 continue
@@ -145,9 +147,17 @@ def _window_density(grid: np.ndarray, row0: int, col0: int, ws: int, sector_flat
     window = np.empty((ws, ws), dtype=np.uint8)
     pod = np.zeros(n_sectors)
     for r in range(ws):
-        for c in range(ws):
-            v = grid[row0 + r, col0 + c]
-            window[r, c] = v
+        src = grid[row0 + r]
+        dst = window[r]
+        seen = 0
+        for c in range(ws):  # branch-free: copy the row, note whether any cell is set
+            v = src[col0 + c]
+            dst[c] = v
+            seen |= v
+        if seen == 0:
+            continue  # most rows of the window are empty
+        for c in range(ws):  # the row's nonzero cells, in flat order as before
+            v = dst[c]
             i = r * ws + c
             if v != 0 and d_flat[i] <= max_distance_m:
                 pod[sector_flat[i]] += float(v) * float(v) * weight_flat[i]
@@ -171,23 +181,29 @@ def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) ->
 
 @numba.njit(cache=True, nogil=True)
 def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray,
-                         start_x: float, start_y: float, offset_cells: float, inv_cell: float,
-                         cell_m: float, max_range_m: np.ndarray, increment: np.ndarray,
-                         neg_decrement: np.ndarray, ray_lengths: np.ndarray, n: int, bias: int,
-                         rays_inside: bool, certainty_max: int, idx_buf: np.ndarray,
-                         grid: np.ndarray, row0: int, col0: int, ws: int,
-                         sector_flat: np.ndarray, weight_flat: np.ndarray, d_flat: np.ndarray,
-                         max_distance_m: float, n_sectors: int, band_cols: np.ndarray,
-                         band_weights: np.ndarray, threshold: float
+                         start_x: float, start_y: float, row0: int, col0: int,
+                         max_distance_m: float, idx_buf: np.ndarray, max_range_m: np.ndarray,
+                         ray_ints: np.ndarray, grid_floats: np.ndarray, grid_ints: np.ndarray,
+                         sector_flat: np.ndarray, weight_d_flat: np.ndarray,
+                         band_cols: np.ndarray, band_weights: np.ndarray, threshold: float
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """`_himm_update`, `_window_density` and `_smooth` in one dispatch (the navigator's step):
-    (window, pod, spod, binary = spod > threshold); grid is the (n, n) view of `biased` the
-    window is cut from."""
-    _himm_update(biased, ranges_m, dirs, start_x, start_y, offset_cells, inv_cell, cell_m,
-                 max_range_m, increment, neg_decrement, ray_lengths, n, bias, rays_inside,
-                 certainty_max, idx_buf)
-    window, pod = _window_density(grid, row0, col0, ws, sector_flat, weight_flat, d_flat,
-                                  max_distance_m, n_sectors)
+    (window, pod, spod, binary = spod > threshold).
+
+    The constant tables come packed (each argument costs the dispatch ~40 ns): ray_ints (3,
+    16) int64 rows increment, -decrement, samples per ray; grid_floats (offset_cells,
+    inv_cell, cell_m); grid_ints (n, bias, rays_inside, certainty_max, ws, bias_flat), the
+    grid being the (n, n) view of `biased` from bias_flat; weight_d_flat (2, ws * ws) rows
+    weight and d of the PolarHistogram tables. The other arguments as `_himm_update`.
+    """
+    n, bias, rays_inside, certainty_max, ws, bias_flat = (
+        grid_ints[0], grid_ints[1], grid_ints[2] != 0, grid_ints[3], grid_ints[4], grid_ints[5])
+    _himm_update(biased, ranges_m, dirs, start_x, start_y, grid_floats[0], grid_floats[1],
+                 grid_floats[2], max_range_m, ray_ints[0], ray_ints[1], ray_ints[2], n, bias,
+                 rays_inside, certainty_max, idx_buf)
+    grid = biased[bias_flat:].reshape((n, n))
+    window, pod = _window_density(grid, row0, col0, ws, sector_flat, weight_d_flat[0],
+                                  weight_d_flat[1], max_distance_m, band_cols.shape[0])
     spod = _smooth(pod, band_cols, band_weights)
     return window, pod, spod, spod > threshold
 
@@ -386,6 +402,13 @@ class HistogramGrid:
         self._offset_cells = robot.sensor_offset_m * self._inv_cell
         self._bias_start = self._bias_cells + CELL_EPS
         self._bias_int = int(self._bias_cells)
+        # _himm_window_density's constant arguments, packed (fewer arguments, cheaper dispatch)
+        self._density_tables = (
+            self._max_range_m,
+            np.stack([self._increment, self._neg_decrement, self._ray_lengths]).astype(np.int64),
+            np.array([self._offset_cells, self._inv_cell, self.cell_m]),
+            np.array([n, self._bias_int, self._rays_inside, vfh.certainty_max,
+                      2 * self._half_window + 1, self._bias_flat], dtype=np.int64))
         self.reset((0.0, 0.0))
 
     # ----------------------------------------------------------------- geometry helpers
@@ -511,13 +534,8 @@ class HistogramGrid:
         window, pod, spod, binary = _himm_window_density(
             self._biased, np.array(ranges_m, dtype=np.float64), dirs,
             x_m * inv_cell + bias - float(self._ox), y_m * inv_cell + bias - float(self._oy),
-            self._offset_cells, inv_cell, self.cell_m, self._max_range_m, self._increment,
-            self._neg_decrement, self._ray_lengths, self.n_cells, self._bias_int,
-            self._rays_inside, self.vfh.certainty_max, self._idx_buf,
-            self._grid, iy - self._oy - h, ix - self._ox - h, 2 * h + 1,
-            polar._sector_flat, polar._weight_flat, polar._d_flat,
-            polar.cutoff_m(max_distance_m), polar.n_sectors, polar._band_cols,
-            polar._band_weights, polar.threshold)
+            iy - self._oy - h, ix - self._ox - h, polar.cutoff_m(max_distance_m),
+            self._idx_buf, *self._density_tables, *polar._density_tables)
         return window, ((ix - h) * self.cell_m, (iy - h) * self.cell_m), pod, spod, binary
 
     def _himm(self, x_m: float, y_m: float, heading_rad: float, ranges_m: list[float]) -> None:
@@ -624,6 +642,9 @@ class PolarHistogram:
         # every row has as many)
         self._band_cols = np.array([row.nonzero()[0] for row in self._smoother], dtype=np.int64)
         self._band_weights = np.array([row[row.nonzero()[0]] for row in self._smoother])
+        # HistogramGrid.update_window_density's arguments from these tables, packed
+        self._density_tables = (self._sector_flat, np.stack([self._weight_flat, self._d_flat]),
+                                self._band_cols, self._band_weights, self.threshold)
 
         # Wedge tables: cells sorted by distance, the VCP cell dropped, so "inside radius r" is
         # a prefix found by one searchsorted.
