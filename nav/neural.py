@@ -56,6 +56,8 @@ WEIGHT_SHAPES: dict[str, tuple[int, ...]] = {
     "b_out": (N_OUTPUTS,),
 }
 DEFAULT_WEIGHTS = RESOURCES_DIR / "network_weights.npz"
+# forward_pattern keeps at most this many patterns (all 2^10 binary inputs fit)
+MAX_MEMO_PATTERNS = 4096
 INIT_SCALE = 0.5  # initial weights uniform in [-0.5, 0.5]: the usual backprop starting range
 
 
@@ -97,6 +99,8 @@ class SteeringNetwork:
         self._c_hidden = self.b_hidden * 0.5
         self._a_out = self.w_out * 0.5
         self._c_out = self.b_out * 0.5
+        # forward_pattern's memo: input bytes -> (hidden, out); the weights never change
+        self._patterns: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
     @classmethod
     def initial(cls, rng: np.random.Generator, scale: float = INIT_SCALE) -> SteeringNetwork:
@@ -139,6 +143,22 @@ class SteeringNetwork:
         out = u * 0.5
         out += 0.5
         return hidden, out
+
+    def forward_pattern(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`forward` of one float64 pattern x (10,), memoised on its exact bytes: the navigator
+        feeds 8 sector bits and 2 human bits, so a run sees a few dozen patterns, and the
+        weights are read-only, so a pattern's activations never change. Fresh arrays every
+        call (the caller may keep or modify them)."""
+        if x.dtype != np.float64 or x.shape != (N_INPUTS,):
+            return self.forward(x)  # not a navigator pattern: computed, not kept
+        key = x.tobytes()
+        known = self._patterns.get(key)
+        if known is None:
+            known = self.forward(x)
+            if len(self._patterns) >= MAX_MEMO_PATTERNS:
+                self._patterns.clear()
+            self._patterns[key] = known
+        return known[0].copy(), known[1].copy()
 
     def predict(self, x: np.ndarray) -> np.ndarray | int:
         """Winning output class: int for x (10,), (N,) int64 for x (N, 10)."""

@@ -87,7 +87,7 @@ class NeuralVfh(Method):
 
         blocked = kept_mask != 0
         if blocked:
-            hidden, outputs = self.network.forward(inputs)
+            hidden, outputs = self.network.forward_pattern(inputs)  # (memoised)
             choice = int(outputs.argmax())
             # path_correction of (3.1), inline: the network's theta times the human gain,
             # clipped to [-pi, pi]

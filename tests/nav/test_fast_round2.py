@@ -5,6 +5,8 @@
   window pass that skips empty rows: bit-identical to the per-sample HIMM loop of
   test_equivalence.reference_himm, the window cut from that grid, the bincount POD and the
   dense smoothing matrix.
+- SteeringNetwork.forward_pattern (the navigator's network call, memoised per input pattern):
+  bit-identical to forward, which itself matches the sigmoid equations to rounding.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import math
 import numpy as np
 import pytest
 
+from nav.neural import MAX_MEMO_PATTERNS, SteeringNetwork
 from nav.params import RobotParams, VfhParams
 from nav.types import Pose2D
 from nav.vfh import HistogramGrid, PolarHistogram
@@ -97,3 +100,73 @@ def test_update_window_density_by_hand_one_echo_straight_ahead() -> None:
     want[0] = VFH.sonar_increment ** 2 * weight  # straight along +x: sector 0
     np.testing.assert_allclose(pod, want, rtol=1e-12)
     assert spod.shape == (VFH.n_sectors,) and binary.dtype == bool
+
+
+# ------------------------------------------------------------------ memoised network forward
+def plain_forward(net, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The 10-5-8 sigmoid network as the equations read, sigma(z) = 1 / (1 + e^-z)."""
+    hidden = 1.0 / (1.0 + np.exp(-(net.w_hidden @ x + net.b_hidden)))
+    out = 1.0 / (1.0 + np.exp(-(net.w_out @ hidden + net.b_out)))
+    return hidden, out
+
+
+def all_navigator_patterns() -> list[np.ndarray]:
+    """Every input the navigator can feed: 8 sector bits and 2 human bits, 0.0 or 1.0."""
+    return [np.array([float(k >> i & 1) for i in range(10)]) for k in range(1 << 10)]
+
+
+def test_forward_pattern_is_forward_on_every_navigator_pattern() -> None:
+    net = SteeringNetwork.initial(np.random.default_rng(4))
+    for rounds in range(2):  # the first round fills the memo, the second reads it
+        for x in all_navigator_patterns():
+            hidden, out = net.forward_pattern(x)
+            want_hidden, want_out = net.forward(x)
+            np.testing.assert_array_equal(hidden, want_hidden)
+            np.testing.assert_array_equal(out, want_out)
+            plain_hidden, plain_out = plain_forward(net, x)
+            np.testing.assert_allclose(out, plain_out, rtol=1e-12)
+            np.testing.assert_allclose(hidden, plain_hidden, rtol=1e-12)
+    assert len(net._patterns) == 1 << 10
+
+
+def test_forward_does_not_depend_on_where_the_pattern_lies_in_memory() -> None:
+    """What makes the memo exact: forward of the same values at another address (another
+    alignment, a view, a fresh array) gives the same bits, so a remembered answer is the one
+    forward would give now."""
+    net = SteeringNetwork.initial(np.random.default_rng(5))
+    buffer = np.zeros(64)
+    for x in all_navigator_patterns()[::7]:
+        want_hidden, want_out = net.forward(x)
+        for offset in (1, 3, 8, 13):
+            buffer[offset:offset + 10] = x
+            hidden, out = net.forward(buffer[offset:offset + 10])
+            np.testing.assert_array_equal(hidden, want_hidden)
+            np.testing.assert_array_equal(out, want_out)
+
+
+def test_forward_pattern_hands_out_fresh_arrays_and_skips_other_inputs() -> None:
+    net = SteeringNetwork.initial(np.random.default_rng(6))
+    x = all_navigator_patterns()[0b1100110011]
+    hidden, out = net.forward_pattern(x)
+    hidden[:] = -1.0  # the caller may modify what it got
+    out[:] = -1.0
+    again_hidden, again_out = net.forward_pattern(x)
+    np.testing.assert_array_equal(again_hidden, net.forward(x)[0])
+    np.testing.assert_array_equal(again_out, net.forward(x)[1])
+    assert again_out is not net.forward_pattern(x)[1]
+    # not a (10,) float64 pattern: the plain forward, nothing remembered
+    before = len(net._patterns)
+    ints = x.astype(np.int64)
+    np.testing.assert_array_equal(net.forward_pattern(ints)[1], net.forward(ints)[1])
+    batch = np.stack([x, x])
+    np.testing.assert_array_equal(net.forward_pattern(batch)[1], net.forward(batch)[1])
+    assert len(net._patterns) == before
+
+
+def test_forward_pattern_memo_stays_bounded() -> None:
+    net = SteeringNetwork.initial(np.random.default_rng(7))
+    rng = np.random.default_rng(8)
+    for _ in range(MAX_MEMO_PATTERNS + 10):
+        x = rng.uniform(0.0, 1.0, 10)
+        np.testing.assert_array_equal(net.forward_pattern(x)[1], net.forward(x)[1])
+    assert len(net._patterns) <= MAX_MEMO_PATTERNS
