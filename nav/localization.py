@@ -30,6 +30,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from nav.geometry import TWO_PI, wrap_to_pi
@@ -327,6 +328,79 @@ def _check_covariance(covariance: object) -> np.ndarray:
     return cov
 
 
+@numba.njit(cache=True, nogil=True)
+def _wrap_heading(angle_rad: float) -> float:
+    """nav.kinematics.wrap_heading: unchanged inside [-pi, pi), else wrap_to_pi."""
+    if -math.pi <= angle_rad < math.pi:
+        return angle_rad
+    return (angle_rad + math.pi) % TWO_PI - math.pi
+
+
+@numba.njit(cache=True, nogil=True)
+def _ekf_predict_compass(x: float, y: float, th: float, p00: float, p01: float, p02: float,
+                         p11: float, p12: float, p22: float, d_left_m: float, d_right_m: float,
+                         wheelbase_m: float, two_wheelbase_m: float, inv_wheelbase: float,
+                         odo_var_per_m: float, compass_rad: float, compass_var: float,
+                         gate_chi2: float):
+    """Localizer._predict (when a wheel moved), then the ekf-mode compass update of
+    Localizer._compass (compass_rad NaN: no reading), in one call: the usual EKF cycle, no GPS.
+
+    The same expressions in the same order as those methods (libm cos/sin, Python's float %):
+    bit-identical. Returns the new (x, y, th, p00, p01, p02, p11, p12, p22), whether the compass
+    was used, and the (3, 3) covariance array (as Localizer._cov_array builds it).
+    """
+    if d_left_m != 0.0 or d_right_m != 0.0:
+        # midpoint model (2.12-2.14) and P <- F P F^T + G Q G^T, as in Localizer._predict
+        distance = 0.5 * (d_right_m + d_left_m)
+        turn = (d_right_m - d_left_m) / wheelbase_m
+        mid = th + 0.5 * turn
+        c, s = math.cos(mid), math.sin(mid)
+        x += distance * c
+        y += distance * s
+        heading = _wrap_heading(th + turn)
+        a, b = -distance * s, distance * c
+        q00 = p00 + 2.0 * a * p02 + a * a * p22
+        q01 = p01 + a * p12 + b * p02 + a * b * p22
+        q02 = p02 + a * p22
+        q11 = p11 + 2.0 * b * p12 + b * b * p22
+        q12 = p12 + b * p22
+        a_w2, b_w2 = a / two_wheelbase_m, b / two_wheelbase_m
+        gr0, gr1, gr2 = 0.5 * c + a_w2, 0.5 * s + b_w2, inv_wheelbase
+        gl0, gl1, gl2 = 0.5 * c - a_w2, 0.5 * s - b_w2, -inv_wheelbase
+        vr = odo_var_per_m * abs(d_right_m)
+        vl = odo_var_per_m * abs(d_left_m)
+        vr0, vr1, vl0, vl1 = vr * gr0, vr * gr1, vl * gl0, vl * gl1
+        p00 = q00 + vr0 * gr0 + vl0 * gl0
+        p01 = q01 + vr0 * gr1 + vl0 * gl1
+        p02 = q02 + vr0 * gr2 + vl0 * gl2
+        p11 = q11 + vr1 * gr1 + vl1 * gl1
+        p12 = q12 + vr1 * gr2 + vl1 * gl2
+        p22 = p22 + vr * gr2 * gr2 + vl * gl2 * gl2
+        th = heading
+    used = False
+    if math.isfinite(compass_rad):
+        # H = [0 0 1], innovation wrapped, gated on its squared Mahalanobis distance
+        innovation = (compass_rad - th + math.pi) % TWO_PI - math.pi
+        s_var = p22 + compass_var
+        if not innovation * innovation / s_var > gate_chi2:
+            k0, k1, k2 = p02 / s_var, p12 / s_var, p22 / s_var
+            x += k0 * innovation
+            y += k1 * innovation
+            th = _wrap_heading(th + k2 * innovation)
+            p00 -= k0 * p02
+            p01 -= k0 * p12
+            p02 -= k0 * p22
+            p11 -= k1 * p12
+            p12 -= k1 * p22
+            p22 = p22 - k2 * p22
+            used = True
+    cov = np.empty((3, 3))
+    cov[0, 0], cov[0, 1], cov[0, 2] = p00, p01, p02
+    cov[1, 0], cov[1, 1], cov[1, 2] = p01, p11, p12
+    cov[2, 0], cov[2, 1], cov[2, 2] = p02, p12, p22
+    return x, y, th, p00, p01, p02, p11, p12, p22, used, cov
+
+
 class Localizer:
     """Fuses dead reckoning with the indoor GPS and the compass, one SensorFrame at a time.
 
@@ -572,10 +646,26 @@ class Localizer:
             d_left_m, d_right_m = self._dr.update(frame.ticks_left, frame.ticks_right)
         except OdometryError as exc:
             raise LocalizationError(str(exc)) from None
+        counts = frame.gps_counts
+        compass = frame.compass_heading_rad
+        if counts is None and self._mode == "ekf" and (compass is None
+                                                       or type(compass) is float):
+            # The usual cycle (the GPS fires at 1-2 Hz): prediction and compass in one kernel
+            # call, bit-identical to _predict then _compass.
+            (self._x, self._y, self._th, self._p00, self._p01, self._p02, self._p11, self._p12,
+             self._p22, compass_used, covariance) = _ekf_predict_compass(
+                self._x, self._y, self._th, self._p00, self._p01, self._p02, self._p11,
+                self._p12, self._p22, d_left_m, d_right_m, self._wheelbase_m,
+                self._two_wheelbase_m, self._inv_wheelbase, self._odo_var_per_m,
+                math.nan if compass is None else compass, self._compass_var, self._gate_chi2)
+            dr_x, dr_y, dr_th = self._dr.pose_floats()
+            return LocalizationEstimate(
+                frozen_from_fields(Pose2D, x_m=self._x, y_m=self._y, heading_rad=self._th),
+                covariance, frozen_from_fields(Pose2D, x_m=dr_x, y_m=dr_y, heading_rad=dr_th),
+                None, None, "none", compass_used, d_left_m, d_right_m, None)
+
         if d_left_m != 0.0 or d_right_m != 0.0:
             self._predict(d_left_m, d_right_m)
-
-        counts = frame.gps_counts
         if counts is None:  # most cycles: the GPS fires at 1-2 Hz
             status, fix, excluded = "none", None, None
         else:
@@ -589,7 +679,7 @@ class Localizer:
             else:
                 status = "accepted"  # a valid fix, reported but not used by pure odometry
 
-        compass_used = self._compass(frame.compass_heading_rad)
+        compass_used = self._compass(compass)
         # positional arguments: keyword matching costs ~0.1 us per field on this hot path
         dr_x, dr_y, dr_th = self._dr.pose_floats()
         # the poses without Pose2D's frozen __init__ (one object.__setattr__ per field)

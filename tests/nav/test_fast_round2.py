@@ -7,20 +7,26 @@
   dense smoothing matrix.
 - SteeringNetwork.forward_pattern (the navigator's network call, memoised per input pattern):
   bit-identical to forward, which itself matches the sigmoid equations to rounding.
+- The Localizer's usual EKF cycle (no GPS) as one kernel, _ekf_predict_compass: bit-identical
+  to Localizer._predict then Localizer._compass, which test_equivalence_localization checks
+  against the textbook matrix EKF.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
+from nav.localization import Localizer, _ekf_predict_compass
 from nav.neural import MAX_MEMO_PATTERNS, SteeringNetwork
-from nav.params import RobotParams, VfhParams
+from nav.params import LocalizationParams, RobotParams, VfhParams
 from nav.types import Pose2D
 from nav.vfh import HistogramGrid, PolarHistogram
 from tests.nav.test_equivalence import reference_himm
+from tests.nav.test_equivalence_localization import CLOCK_HZ, RECEIVERS, _frames
 from tests.nav.test_kernels import numpy_pod
 
 VFH = VfhParams()
@@ -170,3 +176,93 @@ def test_forward_pattern_memo_stays_bounded() -> None:
         x = rng.uniform(0.0, 1.0, 10)
         np.testing.assert_array_equal(net.forward_pattern(x)[1], net.forward(x)[1])
     assert len(net._patterns) <= MAX_MEMO_PATTERNS
+
+
+# ------------------------------------------------------------------ the EKF cycle in one kernel
+STATE_SLOTS = ("_x", "_y", "_th", "_p00", "_p01", "_p02", "_p11", "_p12", "_p22")
+
+
+def random_state(rng: np.random.Generator) -> tuple[float, ...]:
+    """A pose (headings near the +-pi seam too) and an SPD covariance, as floats."""
+    heading = float(rng.choice([rng.uniform(-math.pi, math.pi), math.pi - 1e-3, -math.pi]))
+    root = rng.normal(0.0, 0.05, (3, 3))
+    cov = root @ root.T + np.diag(rng.uniform(1e-6, 1e-3, 3))
+    return (float(rng.uniform(-5, 5)), float(rng.uniform(-5, 5)), heading,
+            float(cov[0, 0]), float(cov[0, 1]), float(cov[0, 2]), float(cov[1, 1]),
+            float(cov[1, 2]), float(cov[2, 2]))
+
+
+def test_ekf_kernel_is_bit_identical_to_predict_then_compass() -> None:
+    loc = Localizer(LocalizationParams(), RobotParams(), "ekf")
+    rng = np.random.default_rng(21)
+    used = gated = still = 0
+    for trial in range(3000):
+        state = random_state(rng)
+        d_left, d_right = (float(v) for v in rng.normal(0.0, 0.03, 2))
+        if trial % 10 == 0:
+            d_left = d_right = 0.0  # standing still: no prediction
+        kind = trial % 7
+        compass = {0: math.nan, 1: math.inf}.get(kind, state[2] + float(rng.normal(0, 0.1)))
+        if kind == 2:
+            compass = state[2] + math.pi * 0.9  # a far-off reading: gated out
+        for name, value in zip(STATE_SLOTS, state, strict=True):
+            setattr(loc, name, value)
+        if d_left != 0.0 or d_right != 0.0:
+            loc._predict(d_left, d_right)
+        want_used = loc._compass(compass)
+        want = tuple(getattr(loc, name) for name in STATE_SLOTS)
+        got = _ekf_predict_compass(*state, d_left, d_right, loc._wheelbase_m,
+                                   loc._two_wheelbase_m, loc._inv_wheelbase,
+                                   loc._odo_var_per_m, compass, loc._compass_var,
+                                   loc._gate_chi2)
+        assert got[:9] == want, trial  # every float to the last bit
+        assert got[9] is want_used
+        np.testing.assert_array_equal(got[10], loc._cov_array())
+        assert all(type(v) is float for v in got[:9])
+        used += want_used
+        gated += kind == 2 and not want_used
+        still += d_left == d_right == 0.0
+    assert used > 1000 and gated > 100 and still > 100
+
+
+def test_ekf_kernel_by_hand_straight_drive_no_compass() -> None:
+    """From (0, 0, 0) with P = diag(1e-4, 1e-4, 1e-4), both wheels 0.1 m: x = 0.1, heading 0;
+    F = [[1, 0, 0], [0, 1, 0.1], [0, 0, 1]] adds 0.1 * 1e-4 to P12 and 0.01 * 1e-4 to P11; the
+    wheels' columns G = (0.5, +-0.1 / 2w, +-1 / w) add 2 q (0.1 / 2w) / w to P12 and cancel in
+    P01 and P02."""
+    loc = Localizer(LocalizationParams(), RobotParams(), "ekf")
+    w, var = loc._wheelbase_m, loc._odo_var_per_m
+    got = _ekf_predict_compass(0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4, 0.1, 0.1, w,
+                               2 * w, 1 / w, var, math.nan, loc._compass_var, loc._gate_chi2)
+    x, y, th, p00, p01, p02, p11, p12, p22, used, cov = got
+    assert (x, y, th, used) == (0.1, 0.0, 0.0, False)
+    q = var * 0.1  # each wheel's travel variance
+    assert p00 == pytest.approx(1e-4 + 2 * q * 0.25, rel=1e-12)  # both wheels: 0.5 each
+    assert p11 == pytest.approx(1e-4 + 1e-2 * 1e-4 + 2 * q * (0.1 / (2 * w)) ** 2, rel=1e-12)
+    assert p12 == pytest.approx(0.1 * 1e-4 + 2 * q * (0.1 / (2 * w)) / w, rel=1e-12)
+    assert p22 == pytest.approx(1e-4 + 2 * q / w ** 2, rel=1e-12)
+    assert p01 == pytest.approx(0.0, abs=1e-18) and p02 == pytest.approx(0.0, abs=1e-18)
+    np.testing.assert_array_equal(cov, cov.T)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_localizer_kernel_cycle_equals_the_python_cycle(seed: int) -> None:
+    """The same stream twice: compass readings as floats (the kernel cycle) and as numpy
+    floats (which take the Python methods): every estimate identical to the last bit."""
+    params = LocalizationParams(gps_receivers_m=RECEIVERS, gps_counter_clock_hz=CLOCK_HZ)
+    fast, plain = Localizer(params, ROBOT, "ekf"), Localizer(params, ROBOT, "ekf")
+    start = Pose2D(1.0, 2.5, 0.3)
+    fast.reset(start)
+    plain.reset(start)
+    for frame in _frames(seed, 800):
+        compass = frame.compass_heading_rad
+        slow_frame = dataclasses.replace(
+            frame, compass_heading_rad=None if compass is None else np.float64(compass))
+        a, b = fast.step(frame), plain.step(slow_frame)
+        assert (a.pose, a.dead_reckoning_pose) == (b.pose, b.dead_reckoning_pose)
+        assert type(a.pose.x_m) is float and type(a.pose.heading_rad) is float
+        np.testing.assert_array_equal(a.covariance, b.covariance)
+        assert (a.gps_fix, a.gps_residual_m, a.gps_status, a.compass_used) == (
+            b.gps_fix, b.gps_residual_m, b.gps_status, b.compass_used)
+        assert (a.d_left_m, a.d_right_m, a.gps_excluded_receiver) == (
+            b.d_left_m, b.d_right_m, b.gps_excluded_receiver)
