@@ -180,8 +180,9 @@ def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) ->
 
 
 @numba.njit(cache=True, nogil=True)
-def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray,
-                         start_x: float, start_y: float, row0: int, col0: int,
+def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: float,
+                         axes2_rad: np.ndarray, start_x: float, start_y: float, row0: int,
+                         col0: int,
                          max_distance_m: float, idx_buf: np.ndarray, max_range_m: np.ndarray,
                          ray_ints: np.ndarray, grid_floats: np.ndarray, grid_ints: np.ndarray,
                          sector_flat: np.ndarray, weight_d_flat: np.ndarray,
@@ -194,8 +195,14 @@ def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndar
     16) int64 rows increment, -decrement, samples per ray; grid_floats (offset_cells,
     inv_cell, cell_m); grid_ints (n, bias, rays_inside, certainty_max, ws, bias_flat), the
     grid being the (n, n) view of `biased` from bias_flat; weight_d_flat (2, ws * ws) rows
-    weight and d of the PolarHistogram tables. The other arguments as `_himm_update`.
+    weight and d of the PolarHistogram tables. The ray directions are cos(heading_rad +
+    axes2_rad) (HistogramGrid._axes2_rad: (2, 16), rows axis x, axis y), by libm's cos as
+    numpy's cos on one element. The other arguments as `_himm_update`.
     """
+    dirs = np.empty(axes2_rad.shape)
+    for axis in range(axes2_rad.shape[0]):
+        for i in range(axes2_rad.shape[1]):
+            dirs[axis, i] = math.cos(heading_rad + axes2_rad[axis, i])
     n, bias, rays_inside, certainty_max, ws, bias_flat = (
         grid_ints[0], grid_ints[1], grid_ints[2] != 0, grid_ints[3], grid_ints[4], grid_ints[5])
     _himm_update(biased, ranges_m, dirs, start_x, start_y, grid_floats[0], grid_floats[1],
@@ -529,10 +536,8 @@ class HistogramGrid:
         inv_cell = self._inv_cell
         bias = self._bias_start
         h = self._half_window
-        # numpy's cos (not the kernel's libm) so the axes keep their established values
-        dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf)  # (2, 16)
         window, pod, spod, binary = _himm_window_density(
-            self._biased, np.array(ranges_m, dtype=np.float64), dirs,
+            self._biased, np.array(ranges_m, dtype=np.float64), heading_rad, self._axes2_rad,
             x_m * inv_cell + bias - float(self._ox), y_m * inv_cell + bias - float(self._oy),
             iy - self._oy - h, ix - self._ox - h, polar.cutoff_m(max_distance_m),
             self._idx_buf, *self._density_tables, *polar._density_tables)
