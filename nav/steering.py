@@ -344,15 +344,30 @@ def motion_command(heading_rad: float, theta_steer_rad: float, speed_m_s: float,
 def motion_command_unchecked(heading_rad: float, theta_steer_rad: float, speed_m_s: float,
                              robot: RobotParams, steering: SteeringParams) -> MotionCommand:
     """`motion_command` for finite float inputs, without checks."""
-    error = wrap_to_pi(theta_steer_rad - heading_rad)
-    v = min(max(speed_m_s, -robot.max_speed_m_s), robot.max_speed_m_s)
-    omega = steering.heading_gain_per_s * error
-    omega = min(max(omega, -robot.max_omega_rad_s), robot.max_omega_rad_s)
-    half_track = robot.wheelbase_m / 2.0
-    left, right = v - omega * half_track, v + omega * half_track
-    peak = max(abs(left), abs(right))
-    if peak > robot.max_speed_m_s:
-        scale = robot.max_speed_m_s / peak
-        left, right, v, omega = left * scale, right * scale, v * scale, omega * scale
+    left, right, v, omega = wheel_speeds_kernel(
+        heading_rad, theta_steer_rad, speed_m_s, robot.max_speed_m_s, robot.max_omega_rad_s,
+        steering.heading_gain_per_s, robot.wheelbase_m)
     return frozen_from_fields(MotionCommand, left_m_s=left, right_m_s=right, v_m_s=v,
                               omega_rad_s=omega, stop=False)
+
+
+@numba.njit(cache=True, nogil=True)
+def wheel_speeds_kernel(heading_rad: float, theta_steer_rad: float, speed_m_s: float,
+                        max_speed_m_s: float, max_omega_rad_s: float, heading_gain_per_s: float,
+                        wheelbase_m: float) -> tuple[float, float, float, float]:
+    """(left, right, v, omega) of `motion_command` (2.5, 2.6), as one kernel call.
+
+    The operations of the Python form it replaced in the same order (Python's float % and
+    min/max semantics): bit-identical (tests/nav/test_fast_round2.py keeps that form).
+    """
+    error = (theta_steer_rad - heading_rad + math.pi) % TWO_PI - math.pi
+    v = _py_min(_py_max(speed_m_s, -max_speed_m_s), max_speed_m_s)
+    omega = heading_gain_per_s * error
+    omega = _py_min(_py_max(omega, -max_omega_rad_s), max_omega_rad_s)
+    half_track = wheelbase_m / 2.0
+    left, right = v - omega * half_track, v + omega * half_track
+    peak = _py_max(abs(left), abs(right))
+    if peak > max_speed_m_s:
+        scale = max_speed_m_s / peak
+        left, right, v, omega = left * scale, right * scale, v * scale, omega * scale
+    return left, right, v, omega

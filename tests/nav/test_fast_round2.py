@@ -10,6 +10,8 @@
 - The Localizer's usual EKF cycle (no GPS) as one kernel, _ekf_predict_compass: bit-identical
   to Localizer._predict then Localizer._compass, which test_equivalence_localization checks
   against the textbook matrix EKF.
+- The heading controller's arithmetic as one kernel (wheel_speeds_kernel): bit-identical to
+  the Python form it replaced, kept here.
 """
 
 from __future__ import annotations
@@ -20,10 +22,12 @@ import math
 import numpy as np
 import pytest
 
+from nav.geometry import wrap_to_pi
 from nav.localization import Localizer, _ekf_predict_compass
 from nav.neural import MAX_MEMO_PATTERNS, SteeringNetwork
-from nav.params import LocalizationParams, RobotParams, VfhParams
-from nav.types import Pose2D
+from nav.params import LocalizationParams, RobotParams, SteeringParams, VfhParams
+from nav.steering import motion_command_unchecked
+from nav.types import MotionCommand, Pose2D
 from nav.vfh import HistogramGrid, PolarHistogram
 from tests.nav.test_equivalence import reference_himm
 from tests.nav.test_equivalence_localization import CLOCK_HZ, RECEIVERS, _frames
@@ -266,3 +270,58 @@ def test_localizer_kernel_cycle_equals_the_python_cycle(seed: int) -> None:
             b.gps_fix, b.gps_residual_m, b.gps_status, b.compass_used)
         assert (a.d_left_m, a.d_right_m, a.gps_excluded_receiver) == (
             b.d_left_m, b.d_right_m, b.gps_excluded_receiver)
+
+
+# ------------------------------------------------------------------ heading controller kernel
+def python_motion_command(heading_rad: float, theta_steer_rad: float, speed_m_s: float,
+                          robot: RobotParams, steering: SteeringParams) -> MotionCommand:
+    """The Python form the kernel replaced (round 1's motion_command_unchecked), verbatim."""
+    error = wrap_to_pi(theta_steer_rad - heading_rad)
+    v = min(max(speed_m_s, -robot.max_speed_m_s), robot.max_speed_m_s)
+    omega = steering.heading_gain_per_s * error
+    omega = min(max(omega, -robot.max_omega_rad_s), robot.max_omega_rad_s)
+    half_track = robot.wheelbase_m / 2.0
+    left, right = v - omega * half_track, v + omega * half_track
+    peak = max(abs(left), abs(right))
+    if peak > robot.max_speed_m_s:
+        scale = robot.max_speed_m_s / peak
+        left, right, v, omega = left * scale, right * scale, v * scale, omega * scale
+    return MotionCommand(left, right, v, omega)
+
+
+def test_motion_command_kernel_is_bit_identical_to_the_python_form() -> None:
+    rng = np.random.default_rng(31)
+    robot, steering = RobotParams(), SteeringParams()
+    scaled = clipped = 0
+    for trial in range(5000):
+        heading = float(rng.uniform(-4.0, 4.0))
+        steer = heading + float(rng.normal(0.0, 1.5))
+        speed = float(rng.choice([0.0, robot.max_speed_m_s, rng.uniform(-1.0, 1.0)]))
+        if trial % 11 == 0:
+            steer = heading + math.pi  # on the wrap seam
+        got = motion_command_unchecked(heading, steer, speed, robot, steering)
+        want = python_motion_command(heading, steer, speed, robot, steering)
+        assert (got.left_m_s, got.right_m_s, got.v_m_s, got.omega_rad_s, got.stop) == (
+            want.left_m_s, want.right_m_s, want.v_m_s, want.omega_rad_s, want.stop), trial
+        assert all(type(v) is float for v in (got.left_m_s, got.right_m_s, got.v_m_s))
+        scaled += abs(want.v_m_s) < abs(min(max(speed, -robot.max_speed_m_s),
+                                            robot.max_speed_m_s))
+        clipped += abs(want.omega_rad_s) == robot.max_omega_rad_s
+    assert scaled > 500 and clipped > 500
+
+
+def test_motion_command_by_hand() -> None:
+    """On course at half speed: both wheels at the speed; a quarter turn left at rest: omega
+    clipped to the maximum, wheels +-omega W/2."""
+    robot, steering = RobotParams(), SteeringParams()
+    straight = motion_command_unchecked(0.3, 0.3, 0.5 * robot.max_speed_m_s, robot, steering)
+    assert straight.left_m_s == straight.right_m_s == 0.5 * robot.max_speed_m_s
+    assert straight.omega_rad_s == 0.0
+    turn = motion_command_unchecked(0.0, math.pi / 2, 0.0, robot, steering)
+    omega = min(steering.heading_gain_per_s * math.pi / 2, robot.max_omega_rad_s)
+    half = robot.wheelbase_m / 2.0
+    peak = omega * half
+    scale = min(1.0, robot.max_speed_m_s / peak)
+    assert turn.omega_rad_s == pytest.approx(omega * scale, rel=1e-12)
+    assert turn.right_m_s == pytest.approx(peak * scale, rel=1e-12)
+    assert turn.left_m_s == pytest.approx(-peak * scale, rel=1e-12)
