@@ -282,14 +282,18 @@ def _wedges_and_free_path(window_flat: np.ndarray, by_d_index: np.ndarray, count
 
 @numba.njit(cache=True, nogil=True)
 def _wedge_inputs(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
-                  by_d_table: np.ndarray, shift_rad: float, dx_flat: np.ndarray,
-                  dy_flat: np.ndarray, cos_h: float, sin_h: float, half_width_m: float,
-                  min_certainty: float, threshold: float, depth_m: float, human_right: float,
-                  human_left: float, radius_m: float, r0_m: float, ahead_floor: float,
-                  side_floor: float, inputs: np.ndarray, sector_bits: np.ndarray
-                  ) -> tuple[int, int, float, float]:
+                  by_d_table: np.ndarray, heading_rad: float, dx_flat: np.ndarray,
+                  dy_flat: np.ndarray, half_width_m: float, min_certainty: float,
+                  threshold: float, depth_m: float, human_right: float, human_left: float,
+                  radius_m: float, r0_m: float, ahead_floor: float, side_floor: float,
+                  inputs: np.ndarray, sector_bits: np.ndarray) -> tuple[int, int, float, float]:
     """`_wedges_and_free_path`, then nav.steering.wedge_steering_inputs on its wedges, in one
-    dispatch: (raw bits mask, kept bits mask, proximity factor, free path [m])."""
+    dispatch: (raw bits mask, kept bits mask, proximity factor, free path [m]). The wedge
+    shift (`_wedge_shift_rad`) and cos / sin of the heading are computed here, the same
+    operations (Python's float %, libm's cos and sin as math's)."""
+    shift_rad = ((heading_rad + math.pi) % TWO_PI - math.pi) - math.pi
+    cos_h = math.cos(heading_rad)
+    sin_h = math.sin(heading_rad)
     density = np.empty(N_WEDGES)
     nearest_m = np.empty(N_WEDGES)
     free_m = _wedges_and_free_path(window_flat, by_d_index, count, by_d_table, shift_rad,
@@ -815,8 +819,7 @@ class PolarHistogram:
         cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # fast path
         count, threshold = cached if cached is not None else self._cells_inside(radius_m)
         return _wedge_inputs(window_flat, self._by_d_index, count, self._by_d_table,
-                             _wedge_shift_rad(heading_rad), self._dx_flat, self._dy_flat,
-                             math.cos(heading_rad), math.sin(heading_rad), half_width_m,
+                             heading_rad, self._dx_flat, self._dy_flat, half_width_m,
                              float(min_certainty), threshold, depth_m, human_right,
                              human_left, radius_m, r0_m, ahead_floor, side_floor, inputs,
                              sector_bits)
