@@ -648,16 +648,19 @@ class Localizer:
             raise LocalizationError(str(exc)) from None
         counts = frame.gps_counts
         compass = frame.compass_heading_rad
-        if counts is None and self._mode == "ekf" and (compass is None
-                                                       or type(compass) is float):
+        if counts is None and self._mode != "reset" and (compass is None
+                                                         or type(compass) is float):
             # The usual cycle (the GPS fires at 1-2 Hz): prediction and compass in one kernel
-            # call, bit-identical to _predict then _compass.
+            # call, bit-identical to _predict then _compass (which ignores the compass in
+            # "odometry" mode: NaN is no reading).
+            if compass is None or self._mode == "odometry":
+                compass = math.nan
             (self._x, self._y, self._th, self._p00, self._p01, self._p02, self._p11, self._p12,
              self._p22, compass_used, covariance) = _ekf_predict_compass(
                 self._x, self._y, self._th, self._p00, self._p01, self._p02, self._p11,
                 self._p12, self._p22, d_left_m, d_right_m, self._wheelbase_m,
                 self._two_wheelbase_m, self._inv_wheelbase, self._odo_var_per_m,
-                math.nan if compass is None else compass, self._compass_var, self._gate_chi2)
+                compass, self._compass_var, self._gate_chi2)
             dr_x, dr_y, dr_th = self._dr.pose_floats()
             return LocalizationEstimate(
                 frozen_from_fields(Pose2D, x_m=self._x, y_m=self._y, heading_rad=self._th),

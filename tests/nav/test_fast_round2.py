@@ -249,12 +249,14 @@ def test_ekf_kernel_by_hand_straight_drive_no_compass() -> None:
     np.testing.assert_array_equal(cov, cov.T)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_localizer_kernel_cycle_equals_the_python_cycle(seed: int) -> None:
-    """The same stream twice: compass readings as floats (the kernel cycle) and as numpy
-    floats (which take the Python methods): every estimate identical to the last bit."""
+@pytest.mark.parametrize(("seed", "mode"), [(0, "ekf"), (1, "ekf"), (2, "odometry"),
+                                            (3, "reset")])
+def test_localizer_kernel_cycle_equals_the_python_cycle(seed: int, mode: str) -> None:
+    """The same stream twice: compass readings as floats (the kernel cycle; "reset" mode
+    never takes it) and as numpy floats (which take the Python methods): every estimate
+    identical to the last bit."""
     params = LocalizationParams(gps_receivers_m=RECEIVERS, gps_counter_clock_hz=CLOCK_HZ)
-    fast, plain = Localizer(params, ROBOT, "ekf"), Localizer(params, ROBOT, "ekf")
+    fast, plain = Localizer(params, ROBOT, mode), Localizer(params, ROBOT, mode)
     start = Pose2D(1.0, 2.5, 0.3)
     fast.reset(start)
     plain.reset(start)
