@@ -180,10 +180,23 @@ def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) ->
 
 
 @numba.njit(cache=True, nogil=True)
+def _ray_directions(heading_rad: float, axes2_rad: np.ndarray) -> np.ndarray:
+    """cos(heading_rad + axes2_rad), (2, 16): rows the x and y components of the sensor axes
+    (HistogramGrid._axes2_rad holds the axis angles and the same minus pi/2, so one cos gives
+    the sine too). libm's cos, element by element: the same bits as numpy's float64 cos on
+    this machine (0 of 2e6 random angles differ), where it does not use a SIMD cos."""
+    dirs = np.empty(axes2_rad.shape)
+    for axis in range(axes2_rad.shape[0]):
+        for i in range(axes2_rad.shape[1]):
+            dirs[axis, i] = math.cos(heading_rad + axes2_rad[axis, i])
+    return dirs
+
+
+@numba.njit(cache=True, nogil=True)
 def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: float,
                          axes2_rad: np.ndarray, start_x: float, start_y: float, row0: int,
-                         col0: int,
-                         max_distance_m: float, idx_buf: np.ndarray, max_range_m: np.ndarray,
+                         col0: int, max_distance_m: float, idx_buf: np.ndarray,
+                         max_range_m: np.ndarray,
                          ray_ints: np.ndarray, grid_floats: np.ndarray, grid_ints: np.ndarray,
                          sector_flat: np.ndarray, weight_d_flat: np.ndarray,
                          band_cols: np.ndarray, band_weights: np.ndarray, threshold: float
@@ -195,14 +208,10 @@ def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: 
     16) int64 rows increment, -decrement, samples per ray; grid_floats (offset_cells,
     inv_cell, cell_m); grid_ints (n, bias, rays_inside, certainty_max, ws, bias_flat), the
     grid being the (n, n) view of `biased` from bias_flat; weight_d_flat (2, ws * ws) rows
-    weight and d of the PolarHistogram tables. The ray directions are cos(heading_rad +
-    axes2_rad) (HistogramGrid._axes2_rad: (2, 16), rows axis x, axis y), by libm's cos as
-    numpy's cos on one element. The other arguments as `_himm_update`.
+    weight and d of the PolarHistogram tables; heading_rad and axes2_rad: see
+    `_ray_directions`. The other arguments as `_himm_update`.
     """
-    dirs = np.empty(axes2_rad.shape)
-    for axis in range(axes2_rad.shape[0]):
-        for i in range(axes2_rad.shape[1]):
-            dirs[axis, i] = math.cos(heading_rad + axes2_rad[axis, i])
+    dirs = _ray_directions(heading_rad, axes2_rad)
     n, bias, rays_inside, certainty_max, ws, bias_flat = (
         grid_ints[0], grid_ints[1], grid_ints[2] != 0, grid_ints[3], grid_ints[4], grid_ints[5])
     _himm_update(biased, ranges_m, dirs, start_x, start_y, grid_floats[0], grid_floats[1],
@@ -407,7 +416,6 @@ class HistogramGrid:
         self._ray_lengths = np.array([np.arange(0.0, cells + 1e-9, 0.5).size + 1
                                       for cells in self._max_range_cells], dtype=np.int64)
         self._idx_buf = np.empty(int(self._ray_lengths.sum()), dtype=np.int64)  # cells touched
-        self._axis_buf = np.empty((2, 16))  # rows: axis x, axis y
         # constants of every update, in the kernel's units (fractional cells)
         self._inv_cell = 1.0 / self.cell_m
         self._offset_cells = robot.sensor_offset_m * self._inv_cell
@@ -551,8 +559,7 @@ class HistogramGrid:
         """The HIMM kernel on the grid as it is (no scroll: the caller ensured the margin)."""
         inv_cell = self._inv_cell
         bias = self._bias_start
-        # numpy's cos (not the kernel's libm) so the axes keep their established values
-        dirs = np.cos(heading_rad + self._axes2_rad, out=self._axis_buf)  # (2, 16)
+        dirs = _ray_directions(heading_rad, self._axes2_rad)  # as update_window_density
         _himm_update(self._biased, np.array(ranges_m, dtype=np.float64), dirs,
                      x_m * inv_cell + bias - float(self._ox),
                      y_m * inv_cell + bias - float(self._oy),

@@ -28,7 +28,7 @@ from nav.neural import MAX_MEMO_PATTERNS, SteeringNetwork
 from nav.params import LocalizationParams, RobotParams, SteeringParams, VfhParams
 from nav.steering import motion_command_unchecked
 from nav.types import MotionCommand, Pose2D
-from nav.vfh import HistogramGrid, PolarHistogram
+from nav.vfh import HistogramGrid, PolarHistogram, _ray_directions
 from tests.nav.test_equivalence import reference_himm
 from tests.nav.test_equivalence_localization import CLOCK_HZ, RECEIVERS, _frames
 from tests.nav.test_kernels import numpy_pod
@@ -327,3 +327,19 @@ def test_motion_command_by_hand() -> None:
     assert turn.omega_rad_s == pytest.approx(omega * scale, rel=1e-12)
     assert turn.right_m_s == pytest.approx(peak * scale, rel=1e-12)
     assert turn.left_m_s == pytest.approx(-peak * scale, rel=1e-12)
+
+
+def test_ray_directions_are_the_axes_cosines_and_sines() -> None:
+    """Both grid update paths take their axis vectors from _ray_directions: libm's cos of
+    heading + axis (row 0) and of heading + axis - pi/2 (row 1, the sine), and within an ulp
+    of 1 of numpy's cos (the form it replaced; here the same bits)."""
+    grid = HistogramGrid(VFH, ROBOT)
+    axes = list(ROBOT.sonar_angles_rad) + list(ROBOT.ir_angles_rad)
+    for heading in np.random.default_rng(41).uniform(-4.0, 4.0, 300).tolist() + [0.0, math.pi]:
+        dirs = _ray_directions(heading, grid._axes2_rad)
+        assert dirs.shape == (2, 16)
+        assert dirs[0].tolist() == [math.cos(heading + a) for a in grid._axes2_rad[0]]
+        assert dirs[1].tolist() == [math.cos(heading + a) for a in grid._axes2_rad[1]]
+        np.testing.assert_allclose(dirs, np.cos(heading + grid._axes2_rad), rtol=0,
+                                   atol=2.3e-16)
+        np.testing.assert_allclose(dirs[1], [math.sin(heading + a) for a in axes], atol=1e-15)
