@@ -54,6 +54,9 @@ class NeuralVfh(Method):
         self._min_certainty = params.vfh.wedge_min_certainty
         self._turn_from_heading = steering.correction_reference == "heading"
         self._speed_law = speed_law_constants(params.robot, params.vfh, steering)
+        # (collision radius, correction gain) without / with a human seen (frozen params)
+        self._weighting = (human_weighting_flag(False, steering),
+                           human_weighting_flag(True, steering))
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         self._turn_sign = 0
@@ -74,7 +77,7 @@ class NeuralVfh(Method):
         heading = pose.heading_rad
         human_list = ctx.human_bits.tolist()
         human_right, human_left = (human_list + [0.0, 0.0])[:2]
-        radius_m, gain = human_weighting_flag(any(human_list), steering)
+        radius_m, gain = self._weighting[any(human_list)]
         inputs, sector_bits = np.empty(N_INPUTS), np.empty(8)  # filled by the kernel
         ahead_floor, side_floor = self._floors
         # the unchecked form: the navigator built ctx.window with the right shape
