@@ -12,6 +12,8 @@
   against the textbook matrix EKF.
 - The heading controller's arithmetic as one kernel (wheel_speeds_kernel): bit-identical to
   the Python form it replaced, kept here.
+- The sensor axis vectors of both grid update paths (_ray_directions): libm's cos, within an
+  ulp of numpy's cos (the same bits on this machine).
 """
 
 from __future__ import annotations
