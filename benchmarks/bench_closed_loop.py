@@ -5,8 +5,8 @@
 Prints medians of:
   1. closed-loop control steps per second in a 200-segment world, as a multiple of real time at
      the 10 Hz control rate (DESIGN.md target >= 1000x, floor 500x), and the sim-side share
-     (sense + physics + clearance + record + metrics) in microseconds per step (target
-     <= 33 us, leaving ~67 us of the 100 us step budget to the navigator);
+     (sense + physics + clearance + record + metrics) and the navigator's, in microseconds per
+     step (together they have the 100 us a step that 1000x at 10 Hz allows);
   2. sensor simulation (`SimRobot.sense`) per step in a 100- and a 10,000-segment world and their
      ratio (target <= 2x).
 """
@@ -107,8 +107,8 @@ def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") 
           f"steps/s = {rate * sim.dt_s:,.0f}x real time at {1 / sim.dt_s:g} Hz "
           f"(target >= 1000x, floor 500x)")
     print(f"  sim side (sense + physics + clearance + record + metrics): "
-          f"{statistics.median(sim_us):.1f} us/step (target <= 33 us); "
-          f"navigator: {statistics.median(nav_us):.1f} us/step")
+          f"{statistics.median(sim_us):.1f} us/step; navigator: "
+          f"{statistics.median(nav_us):.1f} us/step (1000x allows 100 us for both)")
     if profile:
         sim.reset(1)
         prof = cProfile.Profile()
