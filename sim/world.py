@@ -39,8 +39,9 @@ BUCKET_M = 1.0  # spatial-index bucket side: about one sensor range step
 INDEX_MIN_SEGMENTS = 64  # below this many segments gathering from buckets costs more than it saves
 MAX_CACHED_WINDOWS = 4096  # candidate windows kept per world, then the cache starts over ...
 MAX_CACHED_FLOATS = 2_000_000  # ... or once their arrays hold this many floats (16 MB)
-_NO_DISCS = np.zeros((0, 3))  # the kernel's 'no humans' (never written)
-_NO_DISCS.flags.writeable = False
+# The kernels' 'no humans'. Empty, so there is nothing to write; left writeable like the human
+# discs, so the kernels see one array type and compile once (a read-only array is another type).
+_NO_DISCS = np.zeros((0, 3))
 
 
 @intrinsic
