@@ -316,7 +316,10 @@ def _wedge_inputs(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
 
 @numba.njit(cache=True, nogil=True)
 def _select_valley(occupied: np.ndarray, target: int, wide_sectors: int) -> int:
-    """`select_valley_list` over a (n,) bool array; -1 when every sector is occupied."""
+    """`select_valley`'s rule on a (n,) bool array (True = occupied); -1 when every sector is
+    occupied. The free sector nearest the target is found by walking outward one step at a
+    time, the counter-clockwise side first, so a tie goes counter-clockwise (as the direct
+    search over all free sectors by circular distance does)."""
     n = occupied.shape[0]
     if not occupied[target]:
         return target
@@ -904,34 +907,6 @@ def select_valley(binary: np.ndarray, target_sector: int, vfh: VfhParams) -> int
 
 
 def select_valley_unchecked(occupied: np.ndarray, target: int, wide_sectors: int) -> int | None:
-    """`select_valley` on a (n,) bool array, without checks (the methods' path): one kernel
-    call instead of a list walk over the 72 sectors."""
+    """`select_valley` on a (n,) bool array, without checks (the methods' path)."""
     chosen = _select_valley(occupied, target, wide_sectors)
     return None if chosen < 0 else chosen
-
-
-def select_valley_list(occupied: list[bool], target: int, wide_sectors: int) -> int | None:
-    """`select_valley` on a plain list of n occupied flags, without checks (see also the
-    kernel `_select_valley`, which the navigator's methods call on the bool array)."""
-    n = len(occupied)
-    if not occupied[target]:
-        return target
-    # The free sector nearest the target: walk outward one step at a time, the
-    # counter-clockwise side first, so a tie goes counter-clockwise (as the direct search over
-    # all free sectors by circular distance does).
-    for step in range(1, n // 2 + 1):
-        if not occupied[(target + step) % n]:
-            near, direction = (target + step) % n, 1  # valley extends counter-clockwise
-            break
-        if not occupied[(target - step) % n]:
-            near, direction = (target - step) % n, -1
-            break
-    else:
-        return None  # every sector occupied
-    # width of the valley: free sectors from the near border onward in `direction`
-    width = 0
-    while width < n and not occupied[(near + direction * width) % n]:
-        width += 1
-    if width > wide_sectors:
-        return (near + direction * (wide_sectors // 2)) % n
-    return (near + direction * ((width - 1) // 2)) % n

@@ -273,15 +273,18 @@ def test_steering_list_forms_match_hand_values() -> None:
 
 # ------------------------------------------------------------------ batch training
 def reference_train(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int,
-                    lr: float, mom: float) -> list[np.ndarray]:
+                    lr: float, mom: float) -> tuple[list[np.ndarray], float]:
     """Plain float64 batch backprop with momentum on the logistic network (module docstring
-    of nav/neural.py): each step descends the pattern-averaged 0.5 * sum (o - t)^2."""
+    of nav/neural.py): each step descends the pattern-averaged 0.5 * sum (o - t)^2. Returns
+    the weights and the MSE of the last epoch before its update."""
     w1, b1, w2, b2 = (a.copy() for a in (net.w_hidden, net.b_hidden, net.w_out, net.b_out))
     velocities = [np.zeros_like(a) for a in (w1, b1, w2, b2)]
     n = x.shape[0]
+    last_mse = np.nan
     for _ in range(epochs):
         h = 1.0 / (1.0 + np.exp(-(x @ w1.T + b1)))
         o = 1.0 / (1.0 + np.exp(-(h @ w2.T + b2)))
+        last_mse = float(np.mean((o - t) ** 2))
         delta2 = (o - t) * o * (1.0 - o)
         delta1 = (delta2 @ w2) * h * (1.0 - h)
         grads = (delta1.T @ x / n, delta1.mean(axis=0), delta2.T @ h / n, delta2.mean(axis=0))
@@ -289,7 +292,7 @@ def reference_train(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: 
             velocity *= mom
             velocity -= lr * grad
             params += velocity
-    return [w1, b1, w2, b2]
+    return [w1, b1, w2, b2], last_mse
 
 
 def test_batch_training_matches_float64_reference_with_momentum() -> None:
@@ -298,7 +301,7 @@ def test_batch_training_matches_float64_reference_with_momentum() -> None:
     net = SteeringNetwork.initial(np.random.default_rng(4))
     epochs, lr, mom = 40, 2.0, 0.9  # momentum builds up over 40 epochs
     result = train(net, x, t, epochs, lr, mom, callback_every=7)
-    expected = reference_train(net, x, t, epochs, lr, mom)
+    expected, _ = reference_train(net, x, t, epochs, lr, mom)
     got = (result.network.w_hidden, result.network.b_hidden, result.network.w_out,
            result.network.b_out)
     for name, a, e, start in zip(("w_hidden", "b_hidden", "w_out", "b_out"), got, expected,

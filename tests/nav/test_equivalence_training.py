@@ -15,6 +15,7 @@ from nav.neural import (
 )
 from nav.params import NetworkParams
 from nav.teacher import DEFAULT_TRAINING_SET, load_training_set
+from tests.nav.test_equivalence import reference_train  # the float64 textbook loop
 
 F32 = np.float32
 
@@ -110,28 +111,6 @@ def test_momentum_step_by_hand() -> None:
     np.testing.assert_array_equal(params, [1.5, -2.0, -2.0])
 
 
-def _reference_batch_train(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: int,
-                           lr: float, mom: float) -> tuple[list[np.ndarray], float]:
-    """Textbook float64 batch backprop with momentum on the logistic 10-5-8 network; returns
-    the weights and the MSE of the last epoch before its update."""
-    w1, b1, w2, b2 = (a.copy() for a in (net.w_hidden, net.b_hidden, net.w_out, net.b_out))
-    velocities = [np.zeros_like(a) for a in (w1, b1, w2, b2)]
-    n = x.shape[0]
-    last_mse = np.nan
-    for _ in range(epochs):
-        h = 1.0 / (1.0 + np.exp(-(x @ w1.T + b1)))
-        o = 1.0 / (1.0 + np.exp(-(h @ w2.T + b2)))
-        last_mse = float(np.mean((o - t) ** 2))
-        delta2 = (o - t) * o * (1.0 - o)
-        delta1 = (delta2 @ w2) * h * (1.0 - h)
-        grads = (delta1.T @ x / n, delta1.mean(axis=0), delta2.T @ h / n, delta2.mean(axis=0))
-        for params, velocity, grad in zip((w1, b1, w2, b2), velocities, grads, strict=True):
-            velocity *= mom
-            velocity -= lr * grad
-            params += velocity
-    return [w1, b1, w2, b2], last_mse
-
-
 def test_batch_training_on_full_split_matches_float64_reference() -> None:
     ts = load_training_set(DEFAULT_TRAINING_SET)
     x, t = ts.train_inputs, ts.train_targets  # all 819 patterns: the shape the benchmark times
@@ -140,8 +119,8 @@ def test_batch_training_on_full_split_matches_float64_reference() -> None:
     epochs = 60
     result = train(net, x, t, epochs, params.learning_rate, params.momentum,
                    callback_every=25)
-    expected, last_mse = _reference_batch_train(net, x, t, epochs, params.learning_rate,
-                                                params.momentum)
+    expected, last_mse = reference_train(net, x, t, epochs, params.learning_rate,
+                                          params.momentum)
     got = (result.network.w_hidden, result.network.b_hidden, result.network.w_out,
            result.network.b_out)
     for name, a, e, start in zip(("w_hidden", "b_hidden", "w_out", "b_out"), got, expected,

@@ -129,7 +129,7 @@ def all_navigator_patterns() -> list[np.ndarray]:
 
 def test_forward_pattern_is_forward_on_every_navigator_pattern() -> None:
     net = SteeringNetwork.initial(np.random.default_rng(4))
-    for rounds in range(2):  # the first round fills the memo, the second reads it
+    for _round in range(2):  # the first round fills the memo, the second reads it
         for x in all_navigator_patterns():
             hidden, out = net.forward_pattern(x)
             want_hidden, want_out = net.forward(x)

@@ -32,10 +32,32 @@ from nav.vfh import (
     HistogramGrid,
     PolarHistogram,
     select_valley,
-    select_valley_list,
 )
 
 VFH = VfhParams()
+
+
+def select_valley_list(occupied: list[bool], target: int, wide_sectors: int) -> int | None:
+    """The list walk the valley kernel replaced (nav/vfh.py before the kernels), kept here as
+    its reference: select_valley's rule on a plain list of n occupied flags."""
+    n = len(occupied)
+    if not occupied[target]:
+        return target
+    for step in range(1, n // 2 + 1):
+        if not occupied[(target + step) % n]:
+            near, direction = (target + step) % n, 1  # valley extends counter-clockwise
+            break
+        if not occupied[(target - step) % n]:
+            near, direction = (target - step) % n, -1
+            break
+    else:
+        return None  # every sector occupied
+    width = 0  # free sectors from the near border onward in `direction`
+    while width < n and not occupied[(near + direction * width) % n]:
+        width += 1
+    if width > wide_sectors:
+        return (near + direction * (wide_sectors // 2)) % n
+    return (near + direction * ((width - 1) // 2)) % n
 
 
 def random_window(rng: np.random.Generator, fill: float) -> np.ndarray:

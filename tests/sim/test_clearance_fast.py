@@ -12,8 +12,12 @@ import pytest
 
 from nav.types import Pose2D
 from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, WallObstacle
-from sim.world import (World, _circle_clearance_kernel, _inside_solids_kernel,
-                       _segment_distance_kernel)
+from sim.world import (
+    World,
+    _circle_clearance_kernel,
+    _inside_solids_kernel,
+    _segment_distance_kernel,
+)
 
 
 def _reference_static(world: World, px: float, py: float) -> float:
