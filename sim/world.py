@@ -602,8 +602,8 @@ class _Window:
     min(t, s, 1 - s) >= 0.
     """
 
-    __slots__ = ("seg_ids", "ref_x", "ref_y", "ray_mat", "seg_len", "circles",
-                 "x0", "y0", "ex", "ey", "len2", "seg_rel", "all_segments", "all_count")
+    __slots__ = ("seg_ids", "ref_x", "ref_y", "ray_mat", "seg_len", "circles", "seg_rel",
+                 "all_segments", "all_count")
 
     def __init__(self, world: World, seg_ids: np.ndarray, circ_ids: np.ndarray | None,
                  ref_xy: tuple[float, float]):
@@ -611,9 +611,8 @@ class _Window:
         k = len(ids)
         self.seg_ids = ids
         self.ref_x, self.ref_y = ref_xy
-        self.x0, self.y0, self.ex, self.ey, self.seg_len, self.len2 = world._seg_rows[:, ids]
-        ex, ey = self.ex, self.ey
-        rx, ry = self.x0 - self.ref_x, self.y0 - self.ref_y
+        x0, y0, ex, ey, self.seg_len, _len2 = world._seg_rows[:, ids]
+        rx, ry = x0 - self.ref_x, y0 - self.ref_y
         m = np.zeros((4, k, 6))  # block, segment, ray feature [1, ox, oy, dx, dy, cross(d, o)]
         m[0, :, 0] = rx * ey - ry * ex  # cross(w, e) = cross(p0, e) - ox ey + oy ex
         m[0, :, 1] = -ey
