@@ -30,7 +30,8 @@ from nav.neural import MAX_MEMO_PATTERNS, SteeringNetwork
 from nav.params import LocalizationParams, RobotParams, SteeringParams, VfhParams
 from nav.steering import motion_command_unchecked
 from nav.types import MotionCommand, Pose2D
-from nav.vfh import HistogramGrid, PolarHistogram, _ray_directions
+from nav.vfh import HistogramGrid, PolarHistogram
+from nav.vfh_kernels import _ray_directions
 from tests.nav.test_equivalence import reference_himm
 from tests.nav.test_equivalence_localization import CLOCK_HZ, RECEIVERS, _frames
 from tests.nav.test_kernels import numpy_pod

@@ -26,13 +26,8 @@ from nav.steering import (
     speed_law_unchecked,
     wedge_steering_inputs,
 )
-from nav.vfh import (
-    N_WEDGES,
-    WEDGE_RAD,
-    HistogramGrid,
-    PolarHistogram,
-    select_valley,
-)
+from nav.vfh import N_WEDGES, HistogramGrid, PolarHistogram, select_valley
+from nav.vfh_kernels import WEDGE_RAD
 
 VFH = VfhParams()
 

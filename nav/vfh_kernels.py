@@ -1,0 +1,321 @@
+"""The compiled loops of the VFH stage (nav/vfh.py holds the objects and the checked API).
+
+numba kernels (`@njit(cache=True)`, no fastmath): the HIMM grid update, the active window and its
+polar density, smoothing (2.24) and threshold, the 8 robot-relative wedges with the free path
+ahead, and valley selection. They live in one file because a kernel that calls another must:
+numba's cache does not see an edit to a callee in another module. The one exception is
+`_wedge_inputs`, which calls nav.steering.wedge_steering_inputs (the steering rule stays with its
+equations in nav/steering.py): after editing that kernel, delete nav/__pycache__/*.nb[ci] so
+`_wedge_inputs` recompiles. Each kernel is checked against a plain loop in
+tests/nav/test_kernels.py, test_equivalence.py and test_fast_round2.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from nav.geometry import TWO_PI
+from nav.steering import wedge_steering_inputs
+
+N_WEDGES = 8  # robot-relative sectors across the front (paper 3.1)
+WEDGE_RAD = math.pi / 8.0  # 22.5 deg; exact power-of-two scaling of pi (see sector_occupancy)
+
+@numba.njit(cache=True, nogil=True)
+def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, start_x: float,
+                 start_y: float, offset_cells: float, inv_cell: float, cell_m: float,
+                 max_range_m: np.ndarray, increment: np.ndarray, neg_decrement: np.ndarray,
+                 ray_lengths: np.ndarray, n: int, bias: int, rays_inside: bool,
+                 certainty_max: int, idx_buf: np.ndarray) -> None:
+    """One HIMM update of the biased grid buffer, in place (see `HistogramGrid`).
+
+    biased: (B,) int16 grid buffer indexed by biased flat cell numbers (row * n + col with row
+    and col shifted by `bias`); ranges_m: (16,) sonar then IR [m], inf = no echo, NaN/negative =
+    skip; dirs: (2, 16) axis (x, y) unit vectors; start_x/start_y: the robot position in biased
+    fractional cells; max_range_m, increment, neg_decrement, ray_lengths: (16,) per ray;
+    idx_buf: (T,) int64 scratch for the touched cells, T = ray_lengths.sum().
+    """
+    behind = -cell_m * inv_cell  # invalid reading: its far end one cell behind the sensor
+    count = 0
+    prev = -1
+    for i in range(ranges_m.shape[0]):
+        r = ranges_m[i]
+        # Far end [cells] and its HIMM weight: the echo (+increment), or without echo (inf, or
+        # beyond the maximum range) the maximum range, decremented like the cells before it.
+        # NaN compares False, so it lands behind the sensor with no sample at all.
+        if r >= 0.0:
+            limit = max_range_m[i]
+            if r <= limit:
+                reach = r * inv_cell
+                weight = increment[i]
+            else:
+                reach = limit * inv_cell
+                weight = neg_decrement[i]
+        else:
+            reach = behind
+            weight = neg_decrement[i]
+        dx = dirs[0, i]
+        dy = dirs[1, i]
+        sx = dx * offset_cells + start_x
+        sy = dy * offset_cells + start_y
+        # Walking back from the far end every half cell, a sample counts when its cell differs
+        # from the previous sample's (a ray's cells are monotone along it: each cell once, the
+        # echo's own cell never decremented); samples behind the sensor are dropped.
+        for j in range(ray_lengths[i]):
+            distance = reach - j * 0.5
+            if distance < -1e-9:
+                break  # behind the sensor, and so is every later sample
+            cx = int(dx * distance + sx)  # truncation is floor: the coordinates are biased > 0
+            cy = int(dy * distance + sy)
+            flat = cy * n + cx
+            fresh = j == 0 or flat != prev
+            prev = flat
+            if not fresh:
+                continue
+            if not rays_inside and not (bias <= cx < bias + n and bias <= cy < bias + n):
+                continue
+            biased[flat] += weight if j == 0 else neg_decrement[i]
+            idx_buf[count] = flat
+            count += 1
+    # Clamp once after all 16 readings, so sonar and IR evidence on one cell add up first.
+    for k in range(count):
+        flat = idx_buf[k]
+        v = biased[flat]
+        if v < 0:
+            biased[flat] = 0
+        elif v > certainty_max:
+            biased[flat] = certainty_max
+
+
+@numba.njit(cache=True, nogil=True)
+def _polar_density(window_flat: np.ndarray, sector_flat: np.ndarray, weight_flat: np.ndarray,
+                   d_flat: np.ndarray, max_distance_m: float, n_sectors: int) -> np.ndarray:
+    """h_k = sum over cells of sector k of c_ij^2 (a - b d_ij) (2.20-2.23), in flat cell order.
+
+    window_flat: (ws * ws,) uint8 certainties; sector_flat / weight_flat / d_flat: the
+    PolarHistogram tables raveled; only cells with d <= max_distance_m count (inf: all).
+    Accumulates in the same order as np.bincount, skipping the zero terms: bit-identical.
+    """
+    pod = np.zeros(n_sectors)
+    for i in range(window_flat.shape[0]):
+        c = window_flat[i]
+        if c != 0 and d_flat[i] <= max_distance_m:
+            pod[sector_flat[i]] += float(c) * float(c) * weight_flat[i]
+    return pod
+
+
+@numba.njit(cache=True, nogil=True)
+def _window_density(grid: np.ndarray, row0: int, col0: int, ws: int, sector_flat: np.ndarray,
+                    weight_flat: np.ndarray, d_flat: np.ndarray, max_distance_m: float,
+                    n_sectors: int) -> tuple[np.ndarray, np.ndarray]:
+    """The active window grid[row0:row0 + ws, col0:col0 + ws] as a fresh (ws, ws) uint8 array
+    and its polar density (`_polar_density`, same order: bit-identical), in one pass."""
+    window = np.empty((ws, ws), dtype=np.uint8)
+    pod = np.zeros(n_sectors)
+    for r in range(ws):
+        src = grid[row0 + r]
+        dst = window[r]
+        seen = 0
+        for c in range(ws):  # branch-free: copy the row, note whether any cell is set
+            v = src[col0 + c]
+            dst[c] = v
+            seen |= v
+        if seen == 0:
+            continue  # most rows of the window are empty
+        for c in range(ws):  # the row's nonzero cells, in flat order as before
+            v = dst[c]
+            i = r * ws + c
+            if v != 0 and d_flat[i] <= max_distance_m:
+                pod[sector_flat[i]] += float(v) * float(v) * weight_flat[i]
+    return window, pod
+
+
+@numba.njit(cache=True, nogil=True)
+def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) -> np.ndarray:
+    """h'_k of (2.24): row k of the circulant smoothing matrix times pod, over the row's
+    nonzero entries (band_cols (n, m) ascending, band_weights (n, m)) summed in column order:
+    exactly the dense row-by-row dot product, as the matrix's zeros add nothing."""
+    n, m = band_cols.shape
+    spod = np.empty(n)
+    for k in range(n):
+        total = 0.0
+        for j in range(m):
+            total += band_weights[k, j] * pod[band_cols[k, j]]
+        spod[k] = total
+    return spod
+
+
+@numba.njit(cache=True, nogil=True)
+def _ray_directions(heading_rad: float, axes2_rad: np.ndarray) -> np.ndarray:
+    """cos(heading_rad + axes2_rad), (2, 16): rows the x and y components of the sensor axes
+    (HistogramGrid._axes2_rad holds the axis angles and the same minus pi/2, so one cos gives
+    the sine too). libm's cos, element by element: the same bits as numpy's float64 cos on
+    this machine (0 of 2e6 random angles differ), where it does not use a SIMD cos."""
+    dirs = np.empty(axes2_rad.shape)
+    for axis in range(axes2_rad.shape[0]):
+        for i in range(axes2_rad.shape[1]):
+            dirs[axis, i] = math.cos(heading_rad + axes2_rad[axis, i])
+    return dirs
+
+
+@numba.njit(cache=True, nogil=True)
+def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: float,
+                         axes2_rad: np.ndarray, start_x: float, start_y: float, row0: int,
+                         col0: int, max_distance_m: float, idx_buf: np.ndarray,
+                         max_range_m: np.ndarray,
+                         ray_ints: np.ndarray, grid_floats: np.ndarray, grid_ints: np.ndarray,
+                         sector_flat: np.ndarray, weight_d_flat: np.ndarray,
+                         band_cols: np.ndarray, band_weights: np.ndarray, threshold: float
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`_himm_update`, `_window_density` and `_smooth` in one dispatch (the navigator's step):
+    (window, pod, spod, binary = spod > threshold).
+
+    The constant tables come packed (each argument costs the dispatch ~40 ns): ray_ints (3,
+    16) int64 rows increment, -decrement, samples per ray; grid_floats (offset_cells,
+    inv_cell, cell_m); grid_ints (n, bias, rays_inside, certainty_max, ws, bias_flat), the
+    grid being the (n, n) view of `biased` from bias_flat; weight_d_flat (2, ws * ws) rows
+    weight and d of the PolarHistogram tables; heading_rad and axes2_rad: see
+    `_ray_directions`. The other arguments as `_himm_update`.
+    """
+    dirs = _ray_directions(heading_rad, axes2_rad)
+    n, bias, rays_inside, certainty_max, ws, bias_flat = (
+        grid_ints[0], grid_ints[1], grid_ints[2] != 0, grid_ints[3], grid_ints[4], grid_ints[5])
+    _himm_update(biased, ranges_m, dirs, start_x, start_y, grid_floats[0], grid_floats[1],
+                 grid_floats[2], max_range_m, ray_ints[0], ray_ints[1], ray_ints[2], n, bias,
+                 rays_inside, certainty_max, idx_buf)
+    grid = biased[bias_flat:].reshape((n, n))
+    window, pod = _window_density(grid, row0, col0, ws, sector_flat, weight_d_flat[0],
+                                  weight_d_flat[1], max_distance_m, band_cols.shape[0])
+    spod = _smooth(pod, band_cols, band_weights)
+    return window, pod, spod, spod > threshold
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedge_sums(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                by_d_table: np.ndarray, shift_rad: float, density: np.ndarray,
+                nearest_m: np.ndarray) -> None:
+    """Density and nearest distance of the 8 robot-relative wedges of paper 3.1, in place.
+
+    Over the first `count` cells by distance (those inside the radius), each of nonzero
+    certainty c adds m = c^2 (a - b d) to its wedge and lowers the wedge's nearest distance.
+    by_d_table: (3, M) beta, weight, d of the cells in distance order; shift_rad: heading - pi,
+    so u = beta - shift lies in [0, 4 pi): bins of 22.5 deg folded modulo 16, bins 4..11 being
+    wedges 0..7 (see PolarHistogram.wedges). density (8,) and nearest_m (8,) are overwritten.
+    """
+    for w in range(N_WEDGES):
+        density[w] = 0.0
+        nearest_m[w] = math.inf
+    for k in range(count):
+        c = window_flat[by_d_index[k]]
+        if c == 0:
+            continue
+        u = by_d_table[0, k] - shift_rad
+        wedge = (int(u / WEDGE_RAD) & 15) - 4  # truncation is floor: u >= 0
+        if 0 <= wedge < N_WEDGES:
+            density[wedge] += float(c) * float(c) * by_d_table[1, k]
+            d = by_d_table[2, k]
+            if d < nearest_m[wedge]:
+                nearest_m[wedge] = d
+
+
+@numba.njit(cache=True, nogil=True)
+def _free_path(window_flat: np.ndarray, dx_flat: np.ndarray, dy_flat: np.ndarray,
+               cos_h: float, sin_h: float, half_width_m: float, min_certainty: float) -> float:
+    """Free straight path [m] along the heading (see PolarHistogram.free_path_m).
+
+    Every cell of certainty >= min_certainty at (forward, lateral) = R(-heading) (dx, dy) with
+    |lateral| < half_width and forward > 0 stops the body at forward - sqrt(hw^2 - lateral^2);
+    the nearest such stop, floored at 0, or inf when there is none.
+    """
+    hw2 = half_width_m * half_width_m
+    best = math.inf
+    for i in range(window_flat.shape[0]):
+        if not window_flat[i] >= min_certainty:  # (written so that a NaN cell is free)
+            continue
+        dx = dx_flat[i]
+        dy = dy_flat[i]
+        forward = cos_h * dx + sin_h * dy
+        lateral = -sin_h * dx + cos_h * dy
+        if abs(lateral) < half_width_m and forward > 0.0:
+            touch = forward - math.sqrt(hw2 - lateral * lateral)
+            if touch < best:
+                best = touch
+    return max(best, 0.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedges_and_free_path(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                          by_d_table: np.ndarray, shift_rad: float, density: np.ndarray,
+                          nearest_m: np.ndarray, dx_flat: np.ndarray, dy_flat: np.ndarray,
+                          cos_h: float, sin_h: float, half_width_m: float,
+                          min_certainty: float) -> float:
+    """`_wedge_sums` (in place) and `_free_path` (returned) in one dispatch: a method needs
+    both every step."""
+    _wedge_sums(window_flat, by_d_index, count, by_d_table, shift_rad, density, nearest_m)
+    return _free_path(window_flat, dx_flat, dy_flat, cos_h, sin_h, half_width_m, min_certainty)
+
+
+@numba.njit(cache=True, nogil=True)
+def _wedge_inputs(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                  by_d_table: np.ndarray, heading_rad: float, dx_flat: np.ndarray,
+                  dy_flat: np.ndarray, half_width_m: float, min_certainty: float,
+                  threshold: float, depth_m: float, human_right: float, human_left: float,
+                  radius_m: float, r0_m: float, ahead_floor: float, side_floor: float,
+                  inputs: np.ndarray, sector_bits: np.ndarray) -> tuple[int, int, float, float]:
+    """`_wedges_and_free_path`, then nav.steering.wedge_steering_inputs on its wedges, in one
+    dispatch: (raw bits mask, kept bits mask, proximity factor, free path [m]). The wedge
+    shift (`_wedge_shift_rad`) and cos / sin of the heading are computed here, the same
+    operations (Python's float %, libm's cos and sin as math's)."""
+    shift_rad = ((heading_rad + math.pi) % TWO_PI - math.pi) - math.pi
+    cos_h = math.cos(heading_rad)
+    sin_h = math.sin(heading_rad)
+    density = np.empty(N_WEDGES)
+    nearest_m = np.empty(N_WEDGES)
+    free_m = _wedges_and_free_path(window_flat, by_d_index, count, by_d_table, shift_rad,
+                                   density, nearest_m, dx_flat, dy_flat, cos_h, sin_h,
+                                   half_width_m, min_certainty)
+    raw_mask, kept_mask, proximity = wedge_steering_inputs(
+        density, nearest_m, threshold, depth_m, human_right, human_left, radius_m, r0_m,
+        ahead_floor, side_floor, inputs, sector_bits)
+    return raw_mask, kept_mask, proximity, free_m
+
+
+@numba.njit(cache=True, nogil=True)
+def _select_valley(occupied: np.ndarray, target: int, wide_sectors: int) -> int:
+    """`select_valley`'s rule on a (n,) bool array (True = occupied); -1 when every sector is
+    occupied. The free sector nearest the target is found by walking outward one step at a
+    time, the counter-clockwise side first, so a tie goes counter-clockwise (as the direct
+    search over all free sectors by circular distance does)."""
+    n = occupied.shape[0]
+    if not occupied[target]:
+        return target
+    near = -1
+    direction = 0
+    for step in range(1, n // 2 + 1):  # counter-clockwise side first: ties go CCW
+        if not occupied[(target + step) % n]:
+            near, direction = (target + step) % n, 1
+            break
+        if not occupied[(target - step) % n]:
+            near, direction = (target - step) % n, -1
+            break
+    if near < 0:
+        return -1
+    width = 0
+    while width < n and not occupied[(near + direction * width) % n]:
+        width += 1
+    if width > wide_sectors:
+        return (near + direction * (wide_sectors // 2)) % n
+    return (near + direction * ((width - 1) // 2)) % n
+
+
+@numba.njit(cache=True, nogil=True)
+def _valley_centre(occupied: np.ndarray, angle_rad: float, alpha_rad: float,
+                   wide_sectors: int) -> float:
+    """Centre [rad, in [0, 2 pi)] of the sector `_select_valley` picks for the target sector
+    holding angle_rad (PolarHistogram.sector_of / sector_centre_rad, same operations); NaN
+    when every sector is occupied."""
+    n = occupied.shape[0]
+    chosen = _select_valley(occupied, int((angle_rad % TWO_PI) / alpha_rad) % n, wide_sectors)
+    return math.nan if chosen < 0 else (chosen + 0.5) * alpha_rad
