@@ -27,7 +27,8 @@ import numpy as np
 from nav.geometry import wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
 from sim.params import SimParams
-from sim.world import RayFan, World, range_readings
+from sim.world import RayFan, World
+from sim.world_kernels import range_readings
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
 

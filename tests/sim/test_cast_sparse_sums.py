@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.world import World, _cast_kernel
+from sim.world import World
+from sim.world_kernels import _cast_kernel
 
 
 def _reference_cast(ray_mat, seg_len, cand, count, group_of_ray, ray, max_range_m):

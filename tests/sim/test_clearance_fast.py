@@ -12,8 +12,8 @@ import pytest
 
 from nav.types import Pose2D
 from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, WallObstacle
-from sim.world import (
-    World,
+from sim.world import World
+from sim.world_kernels import (
     _circle_clearance_kernel,
     _inside_solids_kernel,
     _segment_distance_kernel,

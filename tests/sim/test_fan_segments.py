@@ -13,7 +13,8 @@ import pytest
 from nav.params import RobotParams
 from sim.params import SimParams
 from sim.sensors import RangeSensors
-from sim.world import World, _cast_kernel, _fan_segments, _place_fan
+from sim.world import World
+from sim.world_kernels import _cast_kernel, _fan_segments, _place_fan
 
 
 def _reference_candidates(seg_rel, sensor_axis, box, x_rel, y_rel, cos_h, sin_h):
@@ -103,7 +104,7 @@ def test_a_far_segment_is_dropped_a_near_one_kept():
                         [3.0, -1.0, 0.0, 2.0],  # 3 m away: dropped by the reach test
                         [-0.5, 0.9, 0.0, 0.2]])  # within reach, behind and above: box test
     body = np.array([[1.0], [0.0], [0.0], [1.0], [0.0], [0.0]])
-    from sim.world import _sensor_boxes
+    from sim.world_kernels import _sensor_boxes
     axis = np.array([[1.0, 0.0]])
     box = _sensor_boxes(body, np.zeros(1, dtype=np.int64), axis, 1.0)
     cand, count = _fan_segments(seg_rel, axis, box, 0.0, 0.0, 1.0, 0.0)

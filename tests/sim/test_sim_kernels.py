@@ -16,7 +16,8 @@ from nav.params import RobotParams
 from sim.params import SimParams
 from sim.scenario import Human
 from sim.sensors import RangeSensors
-from sim.world import RayFan, World, _cast_kernel, _fan_segments, _place_fan
+from sim.world import RayFan, World
+from sim.world_kernels import _cast_kernel, _fan_segments, _place_fan
 
 from .test_world_fast import _brute_cast, _random_world
 
