@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+import sim.world as world_mod
 from nav.params import RobotParams
 from nav.types import Pose2D
 from sim.params import SimParams
