@@ -1,6 +1,6 @@
 """Parallel efficiency of a batch on 2 worker processes vs serial (DESIGN.md target >= 85 %).
 
-    .venv/bin/python -m benchmarks.bench_batch [--seeds 4] [--repeats 3] [--workers 2] [--quick]
+    .venv/bin/python -m benchmarks.bench_batch [--seeds 16] [--repeats 3] [--workers 2] [--quick]
 
 efficiency = T_serial / (workers * T_parallel), medians over the repeats; T_parallel includes
 starting the ProcessPoolExecutor, as `fusionnav batch` does. The same run also checks that the
@@ -8,7 +8,7 @@ parallel rows equal the serial ones.
 
 The target figure is a representative batch: every scenario in resources/scenarios x `--seeds`
 seeds with the paper's method and each scenario's own time limit (runs from ~18 s to 120 s of
-simulated time, so the load is as uneven as in a real evaluation). The reference line is a tiny
+simulated time, so the load is as uneven as in a real evaluation; 144 runs, about 4 s serial). The reference line is a tiny
 batch (16 runs of cluttered_field cut at 20 s, well under a second serial): there the pool's
 start-up and the last job's tail are most of the time, so it shows the fixed overhead, not the
 scaling.
@@ -48,7 +48,7 @@ def _timed_batches(jobs: list[Job], workers: int, repeats: int) -> tuple[float, 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--seeds", type=int, default=4, help="seeds per scenario (default 4)")
+    p.add_argument("--seeds", type=int, default=16, help="seeds per scenario (default 16)")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--quick", action="store_true", help="1 seed, one repeat, no reference")
