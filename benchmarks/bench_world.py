@@ -3,8 +3,9 @@ against world size, plus the multi-origin (sonar-cone) path, the robot's body-fi
 (`World.cast_fan`, what `SimRobot.sense` uses) and clearance.
 
 Run: .venv/bin/python -m benchmarks.bench_world [--quick]
-Targets (DESIGN.md 6): <= 40 us per 64-ray call with 200 segments; 10,000 segments no more than
-2x the cost of 100 (same obstacle density, larger floor: what the bucket index is for).
+Target (DESIGN.md 6): 10,000 segments no more than 2x the cost of 100 (same obstacle density,
+larger floor: what the bucket index is for), checked for the generic cast and for the sensor fan.
+The cost per control step itself is bench_closed_loop's figure (the fan is what a step casts).
 """
 
 from __future__ import annotations
@@ -22,7 +23,6 @@ from sim.sensors import RangeSensors
 from sim.world import World
 
 DENSITY_PER_M2 = 2.0  # short wall segments per square metre in every benchmark world
-TARGET_200_US = 40.0
 TARGET_RATIO = 2.0
 
 
@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(0)
     angles = np.linspace(-math.pi, math.pi, 64, endpoint=False)
     fan = RangeSensors(RobotParams(), SimParams(), rng)._fan  # 7-ray sonar cones + IR: 64 rays
-    results = {}
+    results, fan_results = {}, {}
     for n in (100, 200, 1000, 10_000):
         world, side = make_world(n, rng)
         points = rng.uniform(0.2 * side, 0.8 * side, (16, 2))
@@ -74,15 +74,16 @@ def main(argv: list[str] | None = None) -> int:
             world.clearance(points[next(it) % 16])
 
         results[n] = median_us(shared, repeats)
+        fan_results[n] = median_us(sensor_fan, repeats // 3)
         print(f"{n:>6} segments: cast_rays 64 rays/one origin {results[n]:7.1f} us | "
               f"64 origins {median_us(spread, repeats // 3):7.1f} us | "
-              f"sensor fan {median_us(sensor_fan, repeats // 3):7.1f} us | "
+              f"sensor fan {fan_results[n]:7.1f} us | "
               f"clearance {median_us(clear, repeats):6.1f} us")
     ratio = results[10_000] / results[100]
-    ok = results[200] <= TARGET_200_US and ratio <= TARGET_RATIO
-    print(f"200 segments: {results[200]:.1f} us (target <= {TARGET_200_US:.0f} us); "
-          f"10k / 100 cost ratio: {ratio:.2f} (target <= {TARGET_RATIO:.1f})"
-          f" -> {'OK' if ok else 'MISSED'}")
+    fan_ratio = fan_results[10_000] / fan_results[100]
+    ok = ratio <= TARGET_RATIO and fan_ratio <= TARGET_RATIO
+    print(f"10k / 100 segments cost ratio: cast_rays {ratio:.2f}, sensor fan {fan_ratio:.2f} "
+          f"(target <= {TARGET_RATIO:.1f}) -> {'OK' if ok else 'MISSED'}")
     return 0
 
 
