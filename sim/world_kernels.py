@@ -299,6 +299,16 @@ def _fan_readings_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.n
     return range_readings(true_m, noise, model)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _point_segment_distance(px: float, py: float, x0: np.ndarray, y0: np.ndarray, ex: np.ndarray,
+                            ey: np.ndarray, len2: np.ndarray, k: int) -> float:
+    """Distance [m] from the point to segment k, p0 + u e with u in [0, 1]:
+    u = clip((w . e) / |e|^2, 0, 1), |w - u e| with w = p - p0 (numpy's hypot)."""
+    wx, wy = px - x0[k], py - y0[k]
+    u = min(max((wx * ex[k] + wy * ey[k]) / len2[k], 0.0), 1.0)
+    return np.hypot(wx - u * ex[k], wy - u * ey[k])
+
+
 @numba.njit(cache=True, nogil=True)
 def _segment_distance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
                              ex: np.ndarray, ey: np.ndarray, len2: np.ndarray) -> float:
@@ -307,9 +317,7 @@ def _segment_distance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarra
     call numpy's elementwise version makes)."""
     best = np.inf
     for k in range(x0.shape[0]):
-        wx, wy = px - x0[k], py - y0[k]
-        u = min(max((wx * ex[k] + wy * ey[k]) / len2[k], 0.0), 1.0)
-        best = min(best, np.hypot(wx - u * ex[k], wy - u * ey[k]))
+        best = min(best, _point_segment_distance(px, py, x0, y0, ex, ey, len2, k))
     return best
 
 
@@ -363,10 +371,7 @@ def _bucket_segment_distance(px: float, py: float, x0: np.ndarray, y0: np.ndarra
         if i0 > i1:
             break
         for m in range(starts[j * nx + i0], starts[j * nx + i1 + 1]):
-            k = items[m]
-            wx, wy = px - x0[k], py - y0[k]
-            u = min(max((wx * ex[k] + wy * ey[k]) / len2[k], 0.0), 1.0)
-            best = min(best, np.hypot(wx - u * ex[k], wy - u * ey[k]))
+            best = min(best, _point_segment_distance(px, py, x0, y0, ex, ey, len2, items[m]))
     return best
 
 
