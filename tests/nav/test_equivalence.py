@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 from nav.neural import SteeringNetwork, train
-from nav.params import RobotParams, SteeringParams, VfhParams
+from nav.params import NetworkParams, RobotParams, SteeringParams, VfhParams
 from nav.steering import (
     density_ahead,
     nearest_obstacle_bits,
     proximity_factor,
 )
-from nav.teacher import make_training_set
+from nav.teacher import DEFAULT_TRAINING_SET, load_training_set, make_training_set
 from nav.types import Pose2D
 from nav.vfh import CELL_EPS, HistogramGrid, PolarHistogram, select_valley
 
@@ -295,13 +295,24 @@ def reference_train(net: SteeringNetwork, x: np.ndarray, t: np.ndarray, epochs: 
     return [w1, b1, w2, b2], last_mse
 
 
-def test_batch_training_matches_float64_reference_with_momentum() -> None:
-    ts = make_training_set()
-    x, t = ts.inputs[:200], ts.targets[:200]
-    net = SteeringNetwork.initial(np.random.default_rng(4))
-    epochs, lr, mom = 40, 2.0, 0.9  # momentum builds up over 40 epochs
-    result = train(net, x, t, epochs, lr, mom, callback_every=7)
-    expected, _ = reference_train(net, x, t, epochs, lr, mom)
+@pytest.mark.parametrize("patterns, seed, epochs, lr, mom, every, recorded", [
+    # 200 patterns, momentum building up over 40 epochs
+    ("first 200", 4, 40, 2.0, 0.9, 7, [6, 13, 20, 27, 34, 39]),
+    # all 819 training patterns with the shipped parameters: the shape the benchmark times
+    ("training split", 11, 60, NetworkParams().learning_rate, NetworkParams().momentum, 25,
+     [24, 49, 59]),
+])
+def test_batch_training_matches_float64_reference_with_momentum(patterns, seed, epochs, lr, mom,
+                                                                every, recorded) -> None:
+    if patterns == "first 200":
+        ts = make_training_set()
+        x, t = ts.inputs[:200], ts.targets[:200]
+    else:
+        ts = load_training_set(DEFAULT_TRAINING_SET)
+        x, t = ts.train_inputs, ts.train_targets
+    net = SteeringNetwork.initial(np.random.default_rng(seed))
+    result = train(net, x, t, epochs, lr, mom, callback_every=every)
+    expected, last_mse = reference_train(net, x, t, epochs, lr, mom)
     got = (result.network.w_hidden, result.network.b_hidden, result.network.w_out,
            result.network.b_out)
     for name, a, e, start in zip(("w_hidden", "b_hidden", "w_out", "b_out"), got, expected,
@@ -310,7 +321,9 @@ def test_batch_training_matches_float64_reference_with_momentum() -> None:
         # float32 inside: agreement to ~1e-5 on moves of ~0.1-1
         np.testing.assert_allclose(a, e, atol=2e-5, rtol=1e-4, err_msg=name)
     assert result.epochs_run == epochs
-    np.testing.assert_array_equal(result.history_epochs, [6, 13, 20, 27, 34, 39])
+    np.testing.assert_array_equal(result.history_epochs, recorded)
+    # the last recorded MSE is that of the last epoch, before its update
+    assert abs(result.mse_history[-1] - last_mse) < 1e-6
 
 
 def test_grid_update_single_axis_by_hand() -> None:

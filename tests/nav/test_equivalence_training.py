@@ -7,15 +7,10 @@ from __future__ import annotations
 import numpy as np
 
 from nav.neural import (
-    SteeringNetwork,
     _momentum_step,
     _output_deltas,
     _times_tanh_slope,
-    train,
 )
-from nav.params import NetworkParams
-from nav.teacher import DEFAULT_TRAINING_SET, load_training_set
-from tests.nav.test_equivalence import reference_train  # the float64 textbook loop
 
 F32 = np.float32
 
@@ -109,24 +104,3 @@ def test_momentum_step_by_hand() -> None:
     np.testing.assert_array_equal(grads, [0.5, 3.0, 2.0])
     np.testing.assert_array_equal(velocity, [0.5, -3.0, -3.0])
     np.testing.assert_array_equal(params, [1.5, -2.0, -2.0])
-
-
-def test_batch_training_on_full_split_matches_float64_reference() -> None:
-    ts = load_training_set(DEFAULT_TRAINING_SET)
-    x, t = ts.train_inputs, ts.train_targets  # all 819 patterns: the shape the benchmark times
-    params = NetworkParams()
-    net = SteeringNetwork.initial(np.random.default_rng(11))
-    epochs = 60
-    result = train(net, x, t, epochs, params.learning_rate, params.momentum,
-                   callback_every=25)
-    expected, last_mse = reference_train(net, x, t, epochs, params.learning_rate,
-                                          params.momentum)
-    got = (result.network.w_hidden, result.network.b_hidden, result.network.w_out,
-           result.network.b_out)
-    for name, a, e, start in zip(("w_hidden", "b_hidden", "w_out", "b_out"), got, expected,
-                                 net.weights().values(), strict=True):
-        assert np.abs(e - start).max() > 0.05, name  # the weights did move
-        np.testing.assert_allclose(a, e, atol=2e-5, rtol=1e-4, err_msg=name)
-    np.testing.assert_array_equal(result.history_epochs, [24, 49, 59])
-    # the last recorded MSE is that of epoch 59, before its update
-    assert abs(result.mse_history[-1] - last_mse) < 1e-6
