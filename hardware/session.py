@@ -201,14 +201,17 @@ class RobotSession:
     def _adopt_robot_description(self, hello: Hello) -> None:
         """Rebuild the navigator for the geometry the robot reports (see the module docstring)."""
         params = getattr(self.navigator, "params", None)
-        if self.navigator_factory is None or params is None:
-            self.robot_geometry_note = "no navigator factory: the configured geometry is kept"
+        if params is None:
+            self.robot_geometry_note = "the navigator has no params: its geometry is kept"
             return
         # Same description to the wire's resolution (mm, 0.01 deg): keep the configured values
         # rather than their rounded copies, and do not restart the navigator.
         if replace(hello, protocol_version=PROTOCOL_VERSION) == hello_from_robot_params(
                 params.robot):
             self.robot_geometry_note = ""
+            return
+        if self.navigator_factory is None:
+            self.robot_geometry_note = "no navigator factory: the configured geometry is kept"
             return
         try:
             robot = hello_to_robot_params(hello, base=params.robot)
