@@ -310,6 +310,7 @@ def test_a_pc_that_connects_late_still_gets_hello(tmp_path):
             states.wait("connected")
             assert helloed.wait(3.0)
             assert session.robot_description == p.hello_from_robot_params(sc.nav_params().robot)
+            assert session.robot_geometry_note == ""  # the configured robot: nothing to adopt
         finally:
             session.close()
 
