@@ -39,14 +39,15 @@ def frames(n: int) -> list[SensorFrame]:
     return out
 
 
-def write_recording(path, n=12, goal_change_at=None):
+def write_recording(path, n=12, goal_change_at=None, method="vfh", network=None, stream=None):
+    """Record a session of `stream` (default frames(n)) as RobotSession would; its commands."""
     params = NavParams()
-    navigator = Navigator(params, method="vfh", fusion="ekf")
-    recorder = SessionRecorder(path, params, "vfh", "ekf")
+    navigator = Navigator(params, method=method, fusion="ekf", network=network)
+    recorder = SessionRecorder(path, params, method, "ekf", network=navigator.network)
     navigator.reset(START, GOAL)
     recorder.write_reset(START, GOAL)
     commands = []
-    for i, frame in enumerate(frames(n)):
+    for i, frame in enumerate(frames(n) if stream is None else stream):
         if i == goal_change_at:
             navigator.set_goal((5.0, 4.0))
             recorder.write_goal((5.0, 4.0), i)
@@ -131,25 +132,10 @@ def wall_frames(n: int) -> list[SensorFrame]:
             for k in range(n)]
 
 
-def write_network_recording(path, network) -> list:
-    params = NavParams()
-    navigator = Navigator(params, method="vfh-nn", fusion="ekf", network=network)
-    recorder = SessionRecorder(path, params, "vfh-nn", "ekf", network=navigator.network)
-    navigator.reset(START, GOAL)
-    recorder.write_reset(START, GOAL)
-    commands = []
-    for i, frame in enumerate(wall_frames(8)):
-        command, _ = navigator.step(frame)
-        recorder.write_frame(i, frame, command)
-        commands.append(command)
-    recorder.close()
-    return commands
-
-
 def test_a_custom_network_is_recorded_and_replays_bit_for_bit(tmp_path):
     custom = SteeringNetwork.initial(np.random.default_rng(7))  # turns left where the shipped
     path = tmp_path / "run.jsonl"                                # network turns right
-    commands = write_network_recording(path, custom)
+    commands = write_recording(path, method="vfh-nn", network=custom, stream=wall_frames(8))
     recording = load_recording(path)
     for name, array in custom.weights().items():
         assert np.array_equal(recording.network.weights()[name], array)
