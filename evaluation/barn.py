@@ -12,7 +12,7 @@ import math
 
 from evaluation import figures
 from evaluation.claims import Section, _fig_link
-from evaluation.context import METHODS, EvalConfig, EvaluationError, Runner
+from evaluation.context import METHODS, EvalConfig, EvaluationError, Runner, repo_relative
 from evaluation.runs import CAUSES, run_traced
 from evaluation.stats import group_by, mean, method_summary
 from evaluation.tables import markdown_table, pct
@@ -114,7 +114,7 @@ def run_barn(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
     fig_maps = figures.bar_figure(
         cfg.figures_dir / "barn_success_per_map.png", "BARN: success rate per map",
         [mp.replace("barn_", "") for mp in maps], success_by_method, "success rate")
-    md = (f"Index `{cfg.barn_index}` ({len(tasks)} maps) x {len(METHODS)} methods x "
+    md = (f"Index `{repo_relative(cfg.barn_index)}` ({len(tasks)} maps) x {len(METHODS)} methods x "
           f"{len(cfg.barn_seeds)} seeds; goal tolerance and time limit from the index; a "
           "collision ends the run as a failure. Robot: "
           f"{sensor_layout_text(cfg.barn_robot_radius_m)}.\n\n{table}\n\n"

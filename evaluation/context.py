@@ -8,6 +8,7 @@ simulated once.
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -18,7 +19,8 @@ from sim.batch import Job, Task, make_jobs, run_batch
 
 REPO = Path(__file__).resolve().parent.parent
 SCENARIOS_DIR = REPO / "resources" / "scenarios"
-BARN_INDEX = Path("/work/shared/maps/barn/index.json")
+# shared/ lies beside the checkout (as on every developer machine and in CI)
+BARN_INDEX = REPO.parent / "shared" / "maps" / "barn" / "index.json"
 BARN_ROBOT_RADIUS_M = 0.25  # BARN was made for a ~0.5 m wide robot
 METHODS = ("paper", "vfh-nn", "vfh")
 FUSIONS = ("odometry", "reset", "ekf")
@@ -106,6 +108,12 @@ class Runner:
             for job, res in zip(todo, results, strict=True):
                 self._cache[_key(job_fn, job)] = res
         return [self._cache[k] for k in keys]
+
+
+def repo_relative(path: Path) -> str:
+    """`path` as generated text names it: relative to the repository (`../shared/...` for
+    what lies beside it), never the machine's absolute path."""
+    return os.path.relpath(Path(path).resolve(), REPO)
 
 
 def _key(job_fn: Callable[[Job], dict], job: Job) -> tuple:

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
+from evaluation.context import repo_relative
 from evaluation.stats import group_by, mean, method_summary
 from evaluation.tables import markdown_table, pct, replace_section
 from sim.batch import write_csv
@@ -33,11 +35,18 @@ def save_rows(data_dir: Path, name: str, rows: Sequence[dict]) -> Path | None:
     data_dir.mkdir(parents=True, exist_ok=True)
     keys = list(dict.fromkeys(k for r in rows for k in r))
     path = data_dir / f"{name}.csv"
-    write_csv([{k: _compact(v) for k, v in r.items()} for r in rows], path, keys)
+    write_csv([{k: _shown(k, v) for k, v in r.items()} for r in rows], path, keys)
     return path
 
 
 CSV_DECIMALS = 4  # 0.1 mm / 0.1 ms: far below any difference the tables show; keeps CSVs small
+
+
+def _shown(key: str, value):
+    """A CSV cell: sources as paths relative to the repository, numbers compacted."""
+    if key == "source" and isinstance(value, str) and os.path.isabs(value):
+        return repo_relative(Path(value))
+    return _compact(value)
 
 
 def _compact(value):
