@@ -1,12 +1,20 @@
-"""Closed-loop speed (sim + nav) and sensor-simulation cost vs world size.
+"""Closed-loop speed (sim + nav) on segment, circle, raster and 100,000-obstacle worlds, and
+sensor-simulation cost vs world size.
 
     .venv/bin/python -m benchmarks.bench_closed_loop [--steps 1000] [--repeats 5] [--profile]
+        [--worlds boxes49,circles50,...]
 
 Prints medians of:
-  1. closed-loop control steps per second in a 200-segment world, as a multiple of real time at
-     the 10 Hz control rate (DESIGN.md target >= 1000x, floor 500x), and the sim-side share
-     (sense + physics + clearance + record + metrics) and the navigator's, in microseconds per
-     step (together they have the 100 us a step that 1000x at 10 Hz allows);
+  1. closed-loop control steps per second of `Simulation(world, "paper", "ekf", 1).step()` as
+     a multiple of real time at the 10 Hz control rate (target >= 1000x on every world), with
+     the sim side (sense + physics + clearance + record + metrics) and the navigator in
+     microseconds per step, on: the 200-segment reference world (49 boxes), circle worlds of
+     50, 200, 1,000 (20 m x 20 m) and 10,000 circles (63 m x 63 m, the 1,000 world's
+     density: benchmarks.worlds.circle_side_m), the bundled BARN raster map and a
+     100,000-obstacle floor (circles, boxes and walls; benchmarks.worlds.mixed_scenario).
+     The worlds' repeats are interleaved, so a load change on a shared machine hits them
+     alike; each world's cost is also given relative to the reference world's, and the
+     10,000-circle world's relative to the 50-circle one's (target <= 1.5x);
   2. sensor simulation (`SimRobot.sense`) per step in a 100- and a 10,000-segment world and their
      ratio (target <= 2x).
 """
@@ -21,42 +29,25 @@ import time
 
 import numpy as np
 
-from nav.types import MotionCommand, Pose2D
+from benchmarks.worlds import boxes_scenario, named_scenario, walls_scenario
+from nav.types import MotionCommand
 from sim.engine import Simulation
 from sim.robot import SimRobot
-from sim.scenario import PolygonObstacle, Scenario, WallObstacle
 from sim.sensors import SensorRngs
 from sim.world import World
 
-
-def boxes_scenario(n_boxes: int, size_m: float, rng: np.random.Generator,
-                   keep_clear: tuple[tuple[float, float], ...] = ((1.0, 1.0), (19.0, 19.0)),
-                   ) -> Scenario:
-    """A 20 m x 20 m floor with n_boxes square boxes (4 segments each) away from start/goal."""
-    obstacles = []
-    while len(obstacles) < n_boxes:
-        x, y = rng.uniform(1.0, 19.0, 2)
-        if any(np.hypot(x - cx, y - cy) < 1.5 for cx, cy in keep_clear):
-            continue
-        h = size_m / 2
-        obstacles.append(PolygonObstacle([(x - h, y - h), (x + h, y - h), (x + h, y + h),
-                                          (x - h, y + h)]))
-    return Scenario(name=f"boxes{n_boxes}", bounds_m=(0.0, 0.0, 20.0, 20.0),
-                    obstacles=obstacles, start=Pose2D(1.0, 1.0, 0.78), goal=(19.0, 19.0),
-                    goal_tolerance_m=0.3, time_limit_s=1e5)
+REFERENCE = "boxes49"  # the 200-segment world of docs/results.md's closed-loop figure
+WORLDS = (REFERENCE, "circles50", "circles200", "circles1000", "circles10000", "barn",
+          "mixed100000")
+TARGET_X = 1000.0  # real-time factor
+TARGET_10K_OVER_50 = 1.5
 
 
-def walls_scenario(n_walls: int, rng: np.random.Generator) -> Scenario:
-    """Short thin walls scattered over a floor sized so density stays ~constant."""
-    side = max(20.0, float(np.sqrt(n_walls)) * 2.0)
-    obstacles = []
-    for _ in range(n_walls):
-        x, y = rng.uniform(0.0, side, 2)
-        a = rng.uniform(0, np.pi)
-        obstacles.append(WallObstacle(x, y, x + 0.5 * np.cos(a), y + 0.5 * np.sin(a), 0.05))
-    return Scenario(name=f"walls{n_walls}", bounds_m=(0.0, 0.0, side, side), obstacles=obstacles,
-                    start=Pose2D(side / 2, side / 2, 0.0), goal=(side / 2 + 1, side / 2),
-                    time_limit_s=1e5)
+def world_scenario(name: str):
+    """A WORLDS entry's scenario (benchmarks.worlds.named_scenario, plus the boxes)."""
+    if name.startswith("boxes"):
+        return boxes_scenario(int(name[len("boxes"):]), 0.6, np.random.default_rng(7))
+    return named_scenario(name)
 
 
 class _TimedNavigator:
@@ -90,32 +81,52 @@ def _run_steps(sim: Simulation, steps: int) -> tuple[float, float]:
     return total, nav_s + timed.seconds
 
 
-def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") -> None:
-    scenario = boxes_scenario(49, 0.6, np.random.default_rng(7))
-    n_seg = len(World.from_scenario(scenario).segments)
-    sim = Simulation(scenario, method=method, seed=1)
-    _run_steps(sim, 100)  # warm-up, untimed: loads the compiled kernels, builds the windows
-    rates, sim_us, nav_us = [], [], []
-    for _ in range(repeats):
-        sim.reset(1)
-        total_s, nav_s = _run_steps(sim, steps)
-        rates.append(steps / total_s)
-        sim_us.append(1e6 * (total_s - nav_s) / steps)
-        nav_us.append(1e6 * nav_s / steps)
-    rate = statistics.median(rates)
-    print(f"closed loop ({method}), {n_seg}-segment world, Simulation.step(): {rate:,.0f} "
-          f"steps/s = {rate * sim.dt_s:,.0f}x real time at {1 / sim.dt_s:g} Hz "
-          f"(target >= 1000x, floor 500x)")
-    print(f"  sim side (sense + physics + clearance + record + metrics): "
-          f"{statistics.median(sim_us):.1f} us/step; navigator: "
-          f"{statistics.median(nav_us):.1f} us/step (1000x allows 100 us for both)")
+def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper",
+                worlds: tuple[str, ...] = WORLDS) -> int:
+    """Print each world's closed-loop figures; 1 if a target is missed."""
+    sims = {}
+    for name in worlds:
+        sim = Simulation(world_scenario(name), method=method, fusion="ekf", seed=1)
+        _run_steps(sim, 100)  # warm-up, untimed: loads the compiled kernels, builds windows
+        sims[name] = sim
+    total_us: dict[str, list[float]] = {n: [] for n in worlds}
+    nav_us: dict[str, list[float]] = {n: [] for n in worlds}
+    for _ in range(repeats):  # interleaved: a load change on a shared machine hits all alike
+        for name, sim in sims.items():
+            sim.reset(1)
+            total_s, nav_s = _run_steps(sim, steps)
+            total_us[name].append(1e6 * total_s / steps)
+            nav_us[name].append(1e6 * nav_s / steps)
+    dt_s = next(iter(sims.values())).dt_s
+    med = {n: statistics.median(v) for n, v in total_us.items()}
+    missed = 0
+    print(f"closed loop ({method}, ekf), Simulation.step(), medians of {repeats} x {steps} "
+          f"steps (target >= {TARGET_X:.0f}x real time at {1 / dt_s:g} Hz: "
+          f"{1e6 * dt_s / TARGET_X:.0f} us a step):")
+    for name, sim in sims.items():
+        world = sim.world
+        rate_x = 1e6 / med[name] * dt_s
+        missed += rate_x < TARGET_X
+        ref = f"; {med[name] / med[REFERENCE]:.2f}x the {REFERENCE} cost" \
+            if REFERENCE in med and name != REFERENCE else ""
+        nav = statistics.median(nav_us[name])
+        print(f"  {name:>13} ({len(world.segments)} segments, {len(world.circles)} circles): "
+              f"{rate_x:,.0f}x real time; sim side {med[name] - nav:.1f} us/step, navigator "
+              f"{nav:.1f} us/step{ref}")
+    if "circles50" in med and "circles10000" in med:
+        ratio = med["circles10000"] / med["circles50"]
+        missed += ratio > TARGET_10K_OVER_50
+        print(f"  10,000-circle world / 50-circle world cost: {ratio:.2f}x "
+              f"(target <= {TARGET_10K_OVER_50}x)")
     if profile:
+        sim = sims[worlds[-1]]
         sim.reset(1)
         prof = cProfile.Profile()
         prof.enable()
         _run_steps(sim, steps)
         prof.disable()
         pstats.Stats(prof).sort_stats("tottime").print_stats(25)
+    return 1 if missed else 0
 
 
 def sense_cost(n_segments: int, calls: int, repeats: int) -> tuple[float, int]:
@@ -141,10 +152,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--profile", action="store_true")
     p.add_argument("--quick", action="store_true", help="300 steps, two repeats")
     p.add_argument("--method", default="paper", help="navigation method (default paper)")
+    p.add_argument("--worlds", default=",".join(WORLDS),
+                   help=f"comma-separated worlds (default {','.join(WORLDS)})")
     args = p.parse_args(argv)
     if args.quick:
         args.steps, args.repeats = 300, 2
-    closed_loop(args.steps, args.repeats, args.profile, args.method)
+    worlds = tuple(w for w in args.worlds.split(",") if w)
+    closed_loop(args.steps, args.repeats, args.profile, args.method, worlds)
     small, n_small = sense_cost(100, 500, args.repeats)
     large, n_large = sense_cost(10_000, 500, args.repeats)
     print(f"sensor simulation: {small:.1f} us/step at {n_small} segments, {large:.1f} us/step "

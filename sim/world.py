@@ -6,6 +6,12 @@ trap prefabs -> rectangle edges, the floor bounds -> four boundary walls, the ra
 boundary edges between occupied and free cells merged into maximal straight runs. So a sensor
 ray meets a ROS-map wall exactly as it meets a drawn one. Humans stay circles that move with time.
 
+One index for every static kind: segments (polygon, wall, trap, floor and raster edges) and
+circles are registered in buckets of the same grid (solids too, for the inside test), and a
+world is indexed once it holds INDEX_MIN_SEGMENTS static items of any kind, so a floor of
+circles costs what a floor of walls does. The humans are the one dynamic part: every ray and
+clearance query tests each of them, after the static candidates.
+
 Speed (the simulator's hot path): a query's box selects a window of buckets; each window's
 deduplicated candidates and their per-segment terms are built once and cached (`_Window`), so a
 control step casts all its rays (`cast_rays`, or `cast_fan` for the robot's body-fixed sensors
@@ -44,7 +50,8 @@ from sim.world_kernels import (
 )
 
 BUCKET_M = 1.0  # spatial-index bucket side: about one sensor range step
-INDEX_MIN_SEGMENTS = 64  # below this many segments gathering from buckets costs more than it saves
+INDEX_MIN_SEGMENTS = 64  # below this many static items (segments + circles) gathering from
+# buckets costs more than it saves
 MAX_CACHED_WINDOWS = 4096  # candidate windows kept per world, then the cache starts over ...
 MAX_CACHED_FLOATS = 2_000_000  # ... or once their arrays hold this many floats (16 MB)
 # The kernels' 'no humans'. Empty, so there is nothing to write; left writeable like the human
@@ -338,7 +345,9 @@ class World:
                                     circ[:, 0] + circ[:, 2], circ[:, 1] + circ[:, 2]])
         boxes = np.vstack([seg_box, circ_box, [self.bounds_m]])
         extent = (boxes[:, 0].min(), boxes[:, 1].min(), boxes[:, 2].max(), boxes[:, 3].max())
-        self._use_index = len(seg) >= index_min_segments
+        # one index for every static kind: segments (polygon, wall, trap, raster and floor
+        # edges) and circles share the grid, so a world of circles is indexed like one of walls
+        self._use_index = len(seg) + len(circ) >= index_min_segments
         self._seg_index = _BucketIndex(seg_box, extent, bucket_m)
         self._solid_index = _BucketIndex(self._solid_box, extent, bucket_m)
         self._solid_start = np.array([sl.start for sl in solids], dtype=np.int64)
@@ -627,7 +636,8 @@ class World:
             px, py, self._x0, self._y0, self._ex, self._ey, self._len2, self._use_index,
             index.starts, index.items, index.x0, index.y0, index.bucket_m, index.nx, index.ny,
             outside, self._seg, self._solid_box, self._solid_start, self._solid_stop,
-            self._solid_index.starts, self._solid_index.items, self._circ)
+            self._solid_index.starts, self._solid_index.items, self._circ,
+            self._circ_index.starts, self._circ_index.items)
         human = math.inf
         if self._humans:
             human = _circle_clearance_kernel(px, py, self._dynamic_circles(time_s))

@@ -1,12 +1,13 @@
 """The compiled loops of the world (sim/world.py holds the geometry objects and the query API).
 
 numba kernels (`@njit(cache=True)`, no fastmath): the sensor fan placed at the pose, the
-per-sensor segment pre-selection, the ray-segment/ray-circle cast with the nearest echo per
-sensor and the range noise model (`range_readings`), and the clearance queries (segment
-distance, inside-solid test, circles, the bucket search). One file, because a kernel that calls
+per-sensor segment and circle pre-selection, the ray-segment/ray-circle cast with the nearest
+echo per sensor and the range noise model (`range_readings`), and the clearance queries
+(segment distance, inside-solid test, circles, the bucket searches). One file, because a kernel that calls
 another must: numba's cache does not see an edit to a callee in another module. Each is checked
 against a plain reference in tests/sim/test_sim_kernels.py, test_world_fast.py,
-test_fan_segments.py, test_cast_sparse_sums.py and test_clearance_fast.py.
+test_fan_segments.py, test_cast_sparse_sums.py, test_clearance_fast.py and
+test_circle_index.py.
 """
 
 from __future__ import annotations
@@ -169,19 +170,50 @@ def _segment_hit(ray_mat: np.ndarray, k_seg: int, k: int, ray: np.ndarray, n: in
     return best, best_j
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _circle_hit(cx: float, cy: float, cr: float, ox: float, oy: float, dx: float, dy: float,
+                best_c: float, cos_c: float) -> tuple[float, float]:
+    """(best_c, cos_c) after testing the ray o + t d (|d| = 1) against the circle (cx, cy, cr):
+    the nearest root t = -b - sqrt(b^2 - cc) >= 0 with f = o - c, b = f . d,
+    cc = |f|^2 - cr^2; a ray starting inside (cc <= 0) hits at 0, head-on (cos 1); kept when
+    strictly nearer, with cos(incidence) = sqrt(b^2 - cc) / cr.
+
+    Outside the circle (cc > 0) a ray with b >= 0 points away from it: then sqrt(b^2 - cc)
+    is NaN (b = 0) or below b, so t < 0 (or NaN) and the test would reject it; it is rejected
+    before the square root. Every other case is the plain formula's arithmetic, bit for bit."""
+    fx = ox - cx  # circle centre -> ray origin
+    fy = oy - cy
+    b = fx * dx + fy * dy
+    cc = fx * fx + fy * fy - cr * cr
+    if cc <= 0.0:
+        if 0.0 < best_c:
+            return 0.0, 1.0
+        return best_c, cos_c
+    if b >= 0.0:
+        return best_c, cos_c
+    root = np.sqrt(b * b - cc)  # NaN: the ray's line misses the circle
+    tc = -b - root
+    if tc >= 0.0 and tc < best_c:
+        return tc, root / cr
+    return best_c, cos_c
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")  # IEEE division: x / 0 = inf or nan
-def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray, count: np.ndarray,
-                 group_of_ray: np.ndarray, ray: np.ndarray, circ: np.ndarray, discs: np.ndarray,
-                 ref_x: float, ref_y: float, max_range_m: float,
-                 want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
+def _cast_select_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray,
+                        count: np.ndarray, group_of_ray: np.ndarray, ray: np.ndarray,
+                        circ: np.ndarray, circ_cand: np.ndarray, circ_count: np.ndarray,
+                        discs: np.ndarray, ref_x: float, ref_y: float, max_range_m: float,
+                        want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
     """Nearest hit of every ray among a window's segments and circles (see `_Window`).
 
     ray_mat: (4K, 6) segment blocks; seg_len: (K,) [m]; the segments ray n tests: the first
     count[g] of row g = group_of_ray[n] of cand (G, K) (increasing indices; every segment, or
     those `_fan_segments` could not rule out); ray: (6, N) ray columns
-    [1, ox, oy, dx, dy, cross(d, o)]; circ: (C, 3) [x, y, r]; rays, segments and circles
-    relative to the window's reference point (ref_x, ref_y) [m]. discs: (H, 3) [x, y, r] more
-    circles (the humans) in WORLD coordinates, tested after circ as if appended to it.
+    [1, ox, oy, dx, dy, cross(d, o)]; circ: (C, 3) [x, y, r], of which ray n tests the first
+    circ_count[g] of row g of circ_cand (G, C) (increasing; every circle, or those
+    `_fan_circles` could not rule out); rays, segments and circles relative to the window's
+    reference point (ref_x, ref_y) [m]. discs: (H, 3) [x, y, r] the dynamic circles (the
+    humans) in WORLD coordinates, all tested by every ray after circ, as if appended to it.
     Returns distances (N,) [m] (inf: nothing within max_range_m) and cos(incidence) (N,) (nan
     where no segment or circle was hit; only when want_incidence).
     """
@@ -205,33 +237,87 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray, cou
             for f in range(6):
                 p3 += ray_mat[3 * k_seg + best_j, f] * ray[f, n]
             cos_out[n] = abs(p3) / seg_len[best_j]
+        ox, oy, dx, dy = ray[1, n], ray[2, n], ray[3, n], ray[4, n]
         best_c = np.inf
         cos_c = np.nan
-        for c in range(n_circ + discs.shape[0]):
-            if c < n_circ:
-                cx, cy, cr = circ[c, 0], circ[c, 1], circ[c, 2]
-            else:  # a disc moved into the window's frame
-                cx = discs[c - n_circ, 0] - ref_x
-                cy = discs[c - n_circ, 1] - ref_y
-                cr = discs[c - n_circ, 2]
-            fx = ray[1, n] - cx  # circle centre -> ray origin
-            fy = ray[2, n] - cy
-            b = fx * ray[3, n] + fy * ray[4, n]
-            cc = fx * fx + fy * fy - cr * cr
-            root = np.sqrt(b * b - cc)  # NaN: the ray's line misses the circle
-            tc = -b - root
-            if not tc >= 0.0:
-                tc = np.inf
-            if cc <= 0.0:  # a ray starting inside hits at 0, head-on
-                tc = 0.0
-            if tc < best_c:
-                best_c = tc
-                cos_c = 1.0 if cc <= 0.0 else root / cr
+        if circ_count[g] == n_circ:
+            for c in range(n_circ):
+                best_c, cos_c = _circle_hit(circ[c, 0], circ[c, 1], circ[c, 2], ox, oy, dx, dy,
+                                            best_c, cos_c)
+        else:
+            for cc in range(circ_count[g]):
+                c = circ_cand[g, cc]
+                best_c, cos_c = _circle_hit(circ[c, 0], circ[c, 1], circ[c, 2], ox, oy, dx, dy,
+                                            best_c, cos_c)
+        for h in range(discs.shape[0]):  # the humans: a disc moved into the window's frame
+            best_c, cos_c = _circle_hit(discs[h, 0] - ref_x, discs[h, 1] - ref_y, discs[h, 2],
+                                        ox, oy, dx, dy, best_c, cos_c)
         if best_c < best:
             best = best_c
             cos_out[n] = cos_c
         best_out[n] = np.inf if best > max_range_m else best
     return best_out, cos_out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray, count: np.ndarray,
+                 group_of_ray: np.ndarray, ray: np.ndarray, circ: np.ndarray, discs: np.ndarray,
+                 ref_x: float, ref_y: float, max_range_m: float,
+                 want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
+    """`_cast_select_kernel` with every ray testing every circle of circ (C, 3)."""
+    n_group, n_circ = cand.shape[0], circ.shape[0]
+    circ_cand = np.empty((n_group, n_circ), dtype=np.int64)
+    for g in range(n_group):
+        for c in range(n_circ):
+            circ_cand[g, c] = c
+    circ_count = np.full(n_group, n_circ, dtype=np.int64)
+    return _cast_select_kernel(ray_mat, seg_len, cand, count, group_of_ray, ray, circ,
+                               circ_cand, circ_count, discs, ref_x, ref_y, max_range_m,
+                               want_incidence)
+
+
+@numba.njit(cache=True, nogil=True)
+def _fan_circles(circ: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.ndarray,
+                 x_rel_m: float, y_rel_m: float, cos_h: float,
+                 sin_h: float) -> tuple[np.ndarray, np.ndarray]:
+    """`_fan_segments` for the window's circles (C, 3) [x, y, r] (relative to its reference
+    point): per sensor (cand (S, C) indices, increasing, the first count[g] of row g valid;
+    count (S,)), ruling out exactly the circles none of the sensor's rays can reach within
+    range: a circle farther than every box's farthest corner from the centre (one test for
+    all sensors), or whose box in the sensor's frame, centre +- r, lies beyond one side of
+    the sensor's box. A ray starting inside a circle starts inside the box too, so that
+    circle (hit at 0) is kept."""
+    n_sensor = sensor_axis.shape[0]
+    box = sensor_box
+    n_circ = circ.shape[0]
+    cand = np.empty((n_sensor, n_circ), dtype=np.int64)
+    count = np.zeros(n_sensor, dtype=np.int64)
+    reach2 = 0.0
+    for g in range(n_sensor):
+        f = max(abs(box[g, 0]), abs(box[g, 1]))
+        lat = max(abs(box[g, 2]), abs(box[g, 3]))
+        reach2 = max(reach2, f * f + lat * lat)
+    reach = np.sqrt(reach2) + 1e-6  # + far above the rounding of the distance below
+    axis = np.empty((n_sensor, 2))
+    for g in range(n_sensor):
+        axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
+        axis[g, 1] = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
+    for c in range(n_circ):  # circle-major: row g of cand still fills in increasing c
+        wx, wy, r = circ[c, 0] - x_rel_m, circ[c, 1] - y_rel_m, circ[c, 2]
+        far = reach + r
+        if wx * wx + wy * wy > far * far:
+            continue
+        for g in range(n_sensor):
+            ca, sa = axis[g, 0], axis[g, 1]
+            f = wx * ca + wy * sa  # the centre in the sensor's frame
+            if f + r < box[g, 0] or f - r > box[g, 1]:
+                continue
+            lat = wy * ca - wx * sa
+            if lat + r < box[g, 2] or lat - r > box[g, 3]:
+                continue
+            cand[g, count[g]] = c
+            count[g] += 1
+    return cand, count
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -242,12 +328,16 @@ def _cast_fan_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarr
                      sin_h: float, max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
     """`World.cast_fan` in one call: place the fan (`RayFan` arrays; sensor_box: its
     `_sensor_boxes` for max_range_m) at the pose (x_m, y_m) [m] world, heading (cos_h, sin_h)
-    (`_place_fan`), rule out segments per sensor (`_fan_segments`), cast (`_cast_kernel`)."""
+    (`_place_fan`), rule out segments and circles per sensor (`_fan_segments`,
+    `_fan_circles`), cast (`_cast_select_kernel`)."""
     x_rel, y_rel = x_m - ref_x, y_m - ref_y
     ray = _place_fan(body, x_rel, y_rel, cos_h, sin_h)
     cand, count = _fan_segments(seg_rel, sensor_axis, sensor_box, x_rel, y_rel, cos_h, sin_h)
-    return _cast_kernel(ray_mat, seg_len, cand, count, sensor_of_ray, ray, circ, discs, ref_x,
-                        ref_y, max_range_m, want_incidence)
+    circ_cand, circ_count = _fan_circles(circ, sensor_axis, sensor_box, x_rel, y_rel, cos_h,
+                                         sin_h)
+    return _cast_select_kernel(ray_mat, seg_len, cand, count, sensor_of_ray, ray, circ,
+                               circ_cand, circ_count, discs, ref_x, ref_y, max_range_m,
+                               want_incidence)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -376,6 +466,33 @@ def _bucket_segment_distance(px: float, py: float, x0: np.ndarray, y0: np.ndarra
 
 
 @numba.njit(cache=True, nogil=True)
+def _bucket_circle_clearance(px: float, py: float, circ: np.ndarray, starts: np.ndarray,
+                             items: np.ndarray, grid_x0: float, grid_y0: float,
+                             bucket_m: float, nx: int, ny: int) -> float:
+    """`_circle_clearance_kernel` over the circles (C, 3) registered in the buckets of a square
+    of half side bucket_m around the point, doubled until the nearest surface found is
+    nearer than the half side (a nearer circle's box, which holds its nearest surface point,
+    touches that square; 1e-9 m of margin for the rounding) or the square covers the grid.
+    The minimum over a superset of the nearest circle: exactly `_circle_clearance_kernel`."""
+    half = bucket_m
+    while True:
+        i0, i1 = int((px - half - grid_x0) // bucket_m), int((px + half - grid_x0) // bucket_m)
+        j0, j1 = int((py - half - grid_y0) // bucket_m), int((py + half - grid_y0) // bucket_m)
+        covers = i0 <= 0 and j0 <= 0 and i1 >= nx - 1 and j1 >= ny - 1
+        i0, i1 = max(i0, 0), min(i1, nx - 1)
+        j0, j1 = max(j0, 0), min(j1, ny - 1)
+        best = np.inf
+        if i0 <= i1:
+            for j in range(j0, j1 + 1):
+                for m in range(starts[j * nx + i0], starts[j * nx + i1 + 1]):
+                    c = items[m]
+                    best = min(best, np.hypot(circ[c, 0] - px, circ[c, 1] - py) - circ[c, 2])
+        if best < half - 1e-9 or covers:
+            return best
+        half *= 2.0
+
+
+@numba.njit(cache=True, nogil=True)
 def _static_clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
                              ex: np.ndarray, ey: np.ndarray, len2: np.ndarray, use_index: bool,
                              seg_starts: np.ndarray, seg_items: np.ndarray, grid_x0: float,
@@ -383,13 +500,15 @@ def _static_clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarra
                              outside_or_raster: bool, seg: np.ndarray, solid_box: np.ndarray,
                              solid_start: np.ndarray, solid_stop: np.ndarray,
                              solid_starts: np.ndarray, solid_items: np.ndarray,
-                             circ: np.ndarray) -> float:
+                             circ: np.ndarray, circ_starts: np.ndarray,
+                             circ_items: np.ndarray) -> float:
     """The static part of `World.clearance` in one call: the exact distance to the nearest
     segment (the buckets of a square of half side bucket_m around the point, doubled until
     the distance is <= the half side - anything nearer touches a bucket of that square - or
     the square covers the grid; every segment without an index), negated inside a solid (`World.inside_static`; outside_or_raster: the
     point is off the floor or in an occupied raster cell, checked by the caller), then the
-    minimum with the circles' `_circle_clearance_kernel`."""
+    minimum with the circles' `_circle_clearance_kernel` (`_bucket_circle_clearance`, the
+    same value, with the index)."""
     if not use_index or x0.shape[0] == 0:
         d = _segment_distance_kernel(px, py, x0, y0, ex, ey, len2)
     else:
@@ -414,5 +533,9 @@ def _static_clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarra
                                            solid_items[solid_starts[k]:solid_starts[k + 1]])
     static = -d if inside else d
     if circ.shape[0] > 0:
-        static = min(static, _circle_clearance_kernel(px, py, circ))
+        if use_index:
+            static = min(static, _bucket_circle_clearance(px, py, circ, circ_starts, circ_items,
+                                                          grid_x0, grid_y0, bucket_m, nx, ny))
+        else:
+            static = min(static, _circle_clearance_kernel(px, py, circ))
     return static
