@@ -1,8 +1,12 @@
-"""Median cost of Navigator.step on a realistic frame stream (DESIGN.md 6: <= 0.1 ms).
+"""Median cost of Navigator.step on recorded frame streams, sparse and dense (DESIGN.md 6:
+<= 40 us sparse, <= 50 us in dense clutter).
 
-The stream is recorded from the simulator on the default scenario (obstacles, a trap, walking
-humans, GPS at 2 Hz), then replayed into fresh navigators so only the navigator is timed, for each method and for
-two fusion modes. Stage costs: benchmarks/bench_vfh.py and benchmarks/bench_localization.py.
+Each stream is recorded once from the simulator (`Simulation(scenario, "paper", "ekf", 1)`),
+then replayed into fresh navigators so only the navigator is timed, for each configuration
+(method, fusion) of CONFIGS. STREAMS: the sparse default scenario (obstacles, a trap, walking
+humans, GPS at 2 Hz) and the dense ones, the bundled BARN raster map and the circle worlds of
+bench_closed_loop. To add a line, add a stream or a configuration to the tables below.
+Stage costs: benchmarks/bench_vfh.py and benchmarks/bench_localization.py.
 
 Run: .venv/bin/python -m benchmarks.bench_navigator [--quick]
 """
@@ -12,18 +16,31 @@ from __future__ import annotations
 import statistics
 import sys
 import time
-from pathlib import Path
+from dataclasses import dataclass
 
+from benchmarks.worlds import named_scenario
 from nav.navigator import Navigator
 from sim.engine import Simulation
-from sim.scenario import load_scenario
-
-SCENARIO = Path(__file__).resolve().parent.parent / "resources" / "scenarios" / "default.json"
-TARGET_MS = 0.1
 
 
-def record_frames(steps: int):
-    scenario = load_scenario(SCENARIO)
+@dataclass(frozen=True)
+class Stream:
+    """A recorded frame stream: its world (a benchmarks.worlds name) and its target."""
+
+    world: str
+    kind: str  # "sparse" or "dense"
+    target_us: float
+
+
+STREAMS = (Stream("default", "sparse", 40.0), Stream("barn", "dense", 50.0),
+           Stream("circles1000", "dense", 50.0), Stream("circles10000", "dense", 50.0))
+CONFIGS = (("paper", "ekf"), ("vfh-nn", "ekf"), ("vfh", "ekf"), ("paper", "odometry"))
+DENSE_CONFIGS = (("paper", "ekf"),)  # the dense streams: the paper method (the issue's figure)
+
+
+def record_frames(world: str, steps: int):
+    """(scenario, frames) of up to `steps` control steps of the paper method."""
+    scenario = named_scenario(world)
     sim = Simulation(scenario, method="paper", fusion="ekf", seed=1)
     frames = []
     for _ in range(steps):
@@ -34,32 +51,40 @@ def record_frames(steps: int):
     return scenario, frames
 
 
-def median_step_ms(scenario, frames, method: str, fusion: str, repeats: int) -> float:
-    medians = []
-    for _ in range(repeats):
-        nav = Navigator(scenario.nav_params(), method=method, fusion=fusion)
-        nav.reset(scenario.start, scenario.goal)
-        step = nav.step
-        samples = []
-        for frame in frames:
-            t0 = time.perf_counter_ns()
-            step(frame)
-            samples.append(time.perf_counter_ns() - t0)
-        medians.append(statistics.median(samples) / 1e6)
-    return statistics.median(medians)
+def replay_median_us(scenario, frames, method: str, fusion: str) -> float:
+    """Median Navigator.step time [us] over one replay of the frames into a fresh navigator."""
+    nav = Navigator(scenario.nav_params(), method=method, fusion=fusion)
+    nav.reset(scenario.start, scenario.goal)
+    step = nav.step
+    samples = []
+    for frame in frames:
+        t0 = time.perf_counter_ns()
+        step(frame)
+        samples.append(time.perf_counter_ns() - t0)
+    return statistics.median(samples) / 1e3
 
 
 def main(argv: list[str] | None = None) -> int:
     quick = "--quick" in (argv or [])
-    scenario, frames = record_frames(150 if quick else 600)
-    repeats = 3 if quick else 7
-    print(f"frame stream: {len(frames)} frames from {SCENARIO.name}")
-    for method, fusion in (("paper", "ekf"), ("vfh-nn", "ekf"), ("vfh", "ekf"),
-                           ("paper", "odometry")):
-        ms = median_step_ms(scenario, frames, method, fusion, repeats)
-        verdict = "ok" if ms <= TARGET_MS else "MISSED"
-        print(f"Navigator.step {method:7s} {fusion:9s}: median {ms * 1000:6.1f} us "
-              f"(target <= {TARGET_MS * 1000:.0f} us: {verdict})")
+    steps, repeats = (150, 3) if quick else (600, 7)
+    recorded = [(s, *record_frames(s.world, steps)) for s in STREAMS]
+    print("frame streams: " + ", ".join(f"{s.world} ({s.kind}, {len(f)} frames)"
+                                        for s, _sc, f in recorded))
+    lines = [(stream, scenario, frames, method, fusion)
+             for stream, scenario, frames in recorded
+             for method, fusion in (CONFIGS if stream.kind == "sparse" else DENSE_CONFIGS)]
+    samples: list[list[float]] = [[] for _ in lines]
+    for _ in range(repeats):  # interleaved: a load change on a shared machine hits all alike
+        for line, out in zip(lines, samples, strict=True):
+            out.append(replay_median_us(*line[1:]))
+    reference = statistics.median(samples[0])  # the first line: the sparse stream, paper + ekf
+    print(f"median over {repeats} interleaved replays of each line's median step:")
+    for (stream, _sc, _frames, method, fusion), out in zip(lines, samples, strict=True):
+        us = statistics.median(out)
+        verdict = "ok" if us <= stream.target_us else "MISSED"
+        print(f"Navigator.step {stream.world:>12} {method:7s} {fusion:9s}: median "
+              f"{us:6.1f} us, {us / reference:.2f}x the first line "
+              f"(target <= {stream.target_us:.0f} us: {verdict})")
     return 0
 
 

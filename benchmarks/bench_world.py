@@ -5,6 +5,10 @@ against world size, plus the multi-origin (sonar-cone) path, the robot's body-fi
 Run: .venv/bin/python -m benchmarks.bench_world [--quick]
 Target (DESIGN.md 6): 10,000 segments no more than 2x the cost of 100 (same obstacle density,
 larger floor: what the bucket index is for), checked for the generic cast and for the sensor fan.
+The same queries on the other static kinds behind the one index: the circle worlds of
+bench_closed_loop (50, 200, 1,000 circles on 20 m x 20 m, 10,000 on 63 m x 63 m), the bundled
+BARN raster map and the 100,000-obstacle floor, each also as a ratio to the 200-segment world
+measured in the same run (the machine may be shared).
 The cost per control step itself is bench_closed_loop's figure (the fan is what a step casts).
 """
 
@@ -17,6 +21,7 @@ import time
 
 import numpy as np
 
+from benchmarks.worlds import named_scenario
 from nav.params import RobotParams
 from sim.params import SimParams
 from sim.sensors import RangeSensors
@@ -24,6 +29,7 @@ from sim.world import World
 
 DENSITY_PER_M2 = 2.0  # short wall segments per square metre in every benchmark world
 TARGET_RATIO = 2.0
+OTHER_WORLDS = ("circles50", "circles200", "circles1000", "circles10000", "barn", "mixed100000")
 
 
 def make_world(n_segments: int, rng: np.random.Generator) -> tuple[World, float]:
@@ -51,10 +57,17 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(0)
     angles = np.linspace(-math.pi, math.pi, 64, endpoint=False)
     fan = RangeSensors(RobotParams(), SimParams(), rng)._fan  # 7-ray sonar cones + IR: 64 rays
-    results, fan_results = {}, {}
-    for n in (100, 200, 1000, 10_000):
-        world, side = make_world(n, rng)
-        points = rng.uniform(0.2 * side, 0.8 * side, (16, 2))
+    results, fan_results, clear_results = {}, {}, {}
+    worlds = [(f"segments{n}", *make_world(n, rng)) for n in (100, 200, 1000, 10_000)]
+    for name in OTHER_WORLDS:
+        world = World.from_scenario(named_scenario(name))
+        worlds.append((name, world, world.bounds_m[2] - world.bounds_m[0]))
+    for name, world, side in worlds:
+        x0, y0, x1, y1 = world.bounds_m
+        # query points in the middle 60 % of the floor, off the solids (a robot's places)
+        points = rng.uniform((x0 + 0.2 * (x1 - x0), y0 + 0.2 * (y1 - y0)),
+                             (x0 + 0.8 * (x1 - x0), y0 + 0.8 * (y1 - y0)), (64, 2))
+        points = np.array([p for p in points if not world.inside_static(*p)][:16])
         it = iter(range(10**9))
 
         def shared(world=world, points=points, it=it):
@@ -73,17 +86,29 @@ def main(argv: list[str] | None = None) -> int:
         def clear(world=world, points=points, it=it):
             world.clearance(points[next(it) % 16])
 
-        results[n] = median_us(shared, repeats)
-        fan_results[n] = median_us(sensor_fan, repeats // 3)
-        print(f"{n:>6} segments: cast_rays 64 rays/one origin {results[n]:7.1f} us | "
+        results[name] = median_us(shared, repeats)
+        fan_results[name] = median_us(sensor_fan, repeats // 3)
+        clear_results[name] = median_us(clear, repeats)
+        ref = "segments200"
+        vs = (f" | {fan_results[name] / fan_results[ref]:.2f}x the 200-segment fan, "
+              f"{clear_results[name] / clear_results[ref]:.2f}x its clearance"
+              if ref in fan_results and not name.startswith("segments") else "")
+        print(f"{name:>14} ({len(world.segments)} segments, {len(world.circles)} circles): "
+              f"cast_rays 64 rays/one origin {results[name]:7.1f} us | "
               f"64 origins {median_us(spread, repeats // 3):7.1f} us | "
-              f"sensor fan {fan_results[n]:7.1f} us | "
-              f"clearance {median_us(clear, repeats):6.1f} us")
+              f"sensor fan {fan_results[name]:7.1f} us | "
+              f"clearance {clear_results[name]:6.1f} us{vs}")
+    results[100], results[10_000] = results["segments100"], results["segments10000"]
+    fan_results[100], fan_results[10_000] = (fan_results["segments100"],
+                                             fan_results["segments10000"])
     ratio = results[10_000] / results[100]
     fan_ratio = fan_results[10_000] / fan_results[100]
     ok = ratio <= TARGET_RATIO and fan_ratio <= TARGET_RATIO
     print(f"10k / 100 segments cost ratio: cast_rays {ratio:.2f}, sensor fan {fan_ratio:.2f} "
           f"(target <= {TARGET_RATIO:.1f}) -> {'OK' if ok else 'MISSED'}")
+    c_ratio = results["circles10000"] / results["circles50"]
+    c_fan = fan_results["circles10000"] / fan_results["circles50"]
+    print(f"10,000 / 50 circles cost ratio: cast_rays {c_ratio:.2f}, sensor fan {c_fan:.2f}")
     return 0
 
 
