@@ -84,6 +84,23 @@ def _sensor_boxes(body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.n
 
 
 @numba.njit(cache=True, nogil=True)
+def _box_reach2(box: np.ndarray) -> tuple[float, np.ndarray]:
+    """Squared distances [m^2] from the centre beyond which nothing meets the sensor boxes
+    (S, 4) [f_lo, f_hi, l_lo, l_hi]: (all boxes, (S,) each box), from each box's farthest
+    corner plus 1e-6 m (far above the rounding of the distances compared with them)."""
+    n_sensor = box.shape[0]
+    each = np.empty(n_sensor)
+    reach = 0.0
+    for g in range(n_sensor):
+        f = max(abs(box[g, 0]), abs(box[g, 1]))
+        lat = max(abs(box[g, 2]), abs(box[g, 3]))
+        r = np.sqrt(f * f + lat * lat) + 1e-6
+        each[g] = r * r
+        reach = max(reach, r)
+    return reach * reach, each
+
+
+@numba.njit(cache=True, nogil=True)
 def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.ndarray,
                   x_rel_m: float, y_rel_m: float, cos_h: float,
                   sin_h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -94,7 +111,7 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
     Every point o + t d, 0 <= t <= max_range_m, of a ray of sensor g lies in its box. A segment
     with both endpoints beyond the same side of that box misses every such ray within range
     (Cohen-Sutherland trivial reject); so does a segment farther from the centre than every
-    box's farthest corner (one test for all sensors, first); a hit farther than max_range_m
+    box's farthest corner (one test for all sensors, first), or than the sensor's own; a hit farther than max_range_m
     reads as no hit anyway, so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
     window's reference point, like (x_rel_m, y_rel_m).
     """
@@ -104,14 +121,9 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
     cand = np.empty((n_sensor, k_seg), dtype=np.int64)
     count = np.zeros(n_sensor, dtype=np.int64)
     # every box lies within `reach` of the centre (its farthest corner), so a segment farther
-    # than that from the centre misses every sensor's box: one test instead of one per sensor
-    reach2 = 0.0
-    for g in range(n_sensor):
-        f = max(abs(box[g, 0]), abs(box[g, 1]))
-        lat = max(abs(box[g, 2]), abs(box[g, 3]))
-        reach2 = max(reach2, f * f + lat * lat)
-    reach = np.sqrt(reach2) + 1e-6  # + far above the rounding of the distance below
-    reach2 = reach * reach
+    # than that from the centre misses every sensor's box: one test instead of one per sensor;
+    # the same per sensor (its own corner) before its box test: short-range sensors skip most
+    reach2, sensor_reach2 = _box_reach2(box)
     # each sensor's axis in the world frame: heading rotation of the body-frame axis
     axis = np.empty((n_sensor, 2))
     for g in range(n_sensor):
@@ -123,10 +135,13 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
         len2 = ex * ex + ey * ey
         u = 0.0 if len2 == 0.0 else min(max(-(wx * ex + wy * ey) / len2, 0.0), 1.0)
         px, py = wx + u * ex, wy + u * ey  # the segment's point nearest the centre
-        if px * px + py * py > reach2:
+        d2 = px * px + py * py
+        if d2 > reach2:
             continue
         vx, vy = wx + ex, wy + ey
         for g in range(n_sensor):
+            if d2 > sensor_reach2[g]:
+                continue
             ca, sa = axis[g, 0], axis[g, 1]
             f0, f1 = wx * ca + wy * sa, vx * ca + vy * sa  # rotated into the sensor's frame
             if (f0 < box[g, 0] and f1 < box[g, 0]) or (f0 > box[g, 1] and f1 > box[g, 1]):
@@ -284,7 +299,7 @@ def _fan_circles(circ: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.ndarr
     point): per sensor (cand (S, C) indices, increasing, the first count[g] of row g valid;
     count (S,)), ruling out exactly the circles none of the sensor's rays can reach within
     range: a circle farther than every box's farthest corner from the centre (one test for
-    all sensors), or whose box in the sensor's frame, centre +- r, lies beyond one side of
+    all sensors, then one per sensor with its own box's corner), or whose box in the sensor's frame, centre +- r, lies beyond one side of
     the sensor's box. A ray starting inside a circle starts inside the box too, so that
     circle (hit at 0) is kept."""
     n_sensor = sensor_axis.shape[0]
@@ -292,12 +307,9 @@ def _fan_circles(circ: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.ndarr
     n_circ = circ.shape[0]
     cand = np.empty((n_sensor, n_circ), dtype=np.int64)
     count = np.zeros(n_sensor, dtype=np.int64)
-    reach2 = 0.0
-    for g in range(n_sensor):
-        f = max(abs(box[g, 0]), abs(box[g, 1]))
-        lat = max(abs(box[g, 2]), abs(box[g, 3]))
-        reach2 = max(reach2, f * f + lat * lat)
-    reach = np.sqrt(reach2) + 1e-6  # + far above the rounding of the distance below
+    reach2, sensor_reach2 = _box_reach2(box)
+    reach = np.sqrt(reach2)
+    sensor_reach = np.sqrt(sensor_reach2)
     axis = np.empty((n_sensor, 2))
     for g in range(n_sensor):
         axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
@@ -305,9 +317,13 @@ def _fan_circles(circ: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.ndarr
     for c in range(n_circ):  # circle-major: row g of cand still fills in increasing c
         wx, wy, r = circ[c, 0] - x_rel_m, circ[c, 1] - y_rel_m, circ[c, 2]
         far = reach + r
-        if wx * wx + wy * wy > far * far:
+        d2 = wx * wx + wy * wy
+        if d2 > far * far:
             continue
         for g in range(n_sensor):
+            far = sensor_reach[g] + r
+            if d2 > far * far:
+                continue
             ca, sa = axis[g, 0], axis[g, 1]
             f = wx * ca + wy * sa  # the centre in the sensor's frame
             if f + r < box[g, 0] or f - r > box[g, 1]:
