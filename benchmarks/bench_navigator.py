@@ -51,8 +51,8 @@ def record_frames(world: str, steps: int):
     return scenario, frames
 
 
-def replay_median_us(scenario, frames, method: str, fusion: str) -> float:
-    """Median Navigator.step time [us] over one replay of the frames into a fresh navigator."""
+def replay_us(scenario, frames, method: str, fusion: str) -> list[float]:
+    """Navigator.step time [us] of each frame, replayed into a fresh navigator."""
     nav = Navigator(scenario.nav_params(), method=method, fusion=fusion)
     nav.reset(scenario.start, scenario.goal)
     step = nav.step
@@ -60,8 +60,8 @@ def replay_median_us(scenario, frames, method: str, fusion: str) -> float:
     for frame in frames:
         t0 = time.perf_counter_ns()
         step(frame)
-        samples.append(time.perf_counter_ns() - t0)
-    return statistics.median(samples) / 1e3
+        samples.append((time.perf_counter_ns() - t0) / 1e3)
+    return samples
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,18 +73,23 @@ def main(argv: list[str] | None = None) -> int:
     lines = [(stream, scenario, frames, method, fusion)
              for stream, scenario, frames in recorded
              for method, fusion in (CONFIGS if stream.kind == "sparse" else DENSE_CONFIGS)]
-    samples: list[list[float]] = [[] for _ in lines]
+    medians: list[list[float]] = [[] for _ in lines]
+    fastest: list[list[float] | None] = [None for _ in lines]  # per frame, over the replays
     for _ in range(repeats):  # interleaved: a load change on a shared machine hits all alike
-        for line, out in zip(lines, samples, strict=True):
-            out.append(replay_median_us(*line[1:]))
-    reference = statistics.median(samples[0])  # the first line: the sparse stream, paper + ekf
-    print(f"median over {repeats} interleaved replays of each line's median step:")
-    for (stream, _sc, _frames, method, fusion), out in zip(lines, samples, strict=True):
-        us = statistics.median(out)
+        for i, line in enumerate(lines):
+            samples = replay_us(*line[1:])
+            medians[i].append(statistics.median(samples))
+            fastest[i] = samples if fastest[i] is None else list(map(min, fastest[i], samples))
+    reference = statistics.median(medians[0])  # the first line: the sparse stream, paper + ekf
+    print(f"median over {repeats} interleaved replays of each line's median step (in brackets "
+          f"the median over frames of each frame's fastest replay: what a shared machine's "
+          f"load inflates least):")
+    for i, (stream, _sc, _frames, method, fusion) in enumerate(lines):
+        us = statistics.median(medians[i])
         verdict = "ok" if us <= stream.target_us else "MISSED"
         print(f"Navigator.step {stream.world:>12} {method:7s} {fusion:9s}: median "
-              f"{us:6.1f} us, {us / reference:.2f}x the first line "
-              f"(target <= {stream.target_us:.0f} us: {verdict})")
+              f"{us:6.1f} us ({statistics.median(fastest[i]):5.1f} us), {us / reference:.2f}x "
+              f"the first line (target <= {stream.target_us:.0f} us: {verdict})")
     return 0
 
 

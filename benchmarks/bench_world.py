@@ -108,7 +108,12 @@ def main(argv: list[str] | None = None) -> int:
           f"(target <= {TARGET_RATIO:.1f}) -> {'OK' if ok else 'MISSED'}")
     c_ratio = results["circles10000"] / results["circles50"]
     c_fan = fan_results["circles10000"] / fan_results["circles50"]
-    print(f"10,000 / 50 circles cost ratio: cast_rays {c_ratio:.2f}, sensor fan {c_fan:.2f}")
+    print(f"10,000 / 50 circles cost ratio: cast_rays {c_ratio:.2f}, sensor fan {c_fan:.2f} "
+          f"(20x the density, see benchmarks.worlds.circle_side_m)")
+    d_ratio = results["circles10000"] / results["circles1000"]
+    d_fan = fan_results["circles10000"] / fan_results["circles1000"]
+    print(f"10,000 / 1,000 circles (same density, 10x the floor) cost ratio: cast_rays "
+          f"{d_ratio:.2f}, sensor fan {d_fan:.2f}")
     return 0
 
 
