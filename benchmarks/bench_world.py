@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in OTHER_WORLDS:
         world = World.from_scenario(named_scenario(name))
         worlds.append((name, world, world.bounds_m[2] - world.bounds_m[0]))
-    for name, world, side in worlds:
+    for name, world, _side in worlds:
         x0, y0, x1, y1 = world.bounds_m
         # query points in the middle 60 % of the floor, off the solids (a robot's places)
         points = rng.uniform((x0 + 0.2 * (x1 - x0), y0 + 0.2 * (y1 - y0)),
