@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from nav.types import Pose2D
+from sim.crowd_library import CROWD_BUILDERS
 from sim.rosmap import load_ros_map, write_pgm
 from sim.scenario import (
     CircleObstacle,
@@ -165,6 +166,7 @@ BUILDERS: dict[str, Callable[[], Scenario]] = {
     "fig7_trap": fig7_trap, "corridor": corridor, "furnished_room": furnished_room,
     "cluttered_field": cluttered_field, "walking_humans": walking_humans, "default": default,
 }
+BUILDERS.update(CROWD_BUILDERS)  # the crowd scenarios (sim/crowd_library.py)
 
 
 def write_library(folder: str | Path = DEFAULT_FOLDER) -> list[Path]:

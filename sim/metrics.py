@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from nav.types import AGPM_ESCAPE, AGPM_GOAL
 
 METRIC_NAMES = ("success", "time_s", "path_length_m", "collisions", "min_clearance_m",
@@ -151,3 +153,116 @@ class MetricsAccumulator:
             min_human_clearance_m=self._min_human_m, trap_detections=self._trap_detections,
             trap_escapes=self._trap_escapes, localization_rms_m=rms,
             final_position_error_m=self._final_err, outcome=self.outcome, steps=self.steps)
+
+
+# ----------------------------------------------------------------------------------------------
+# Social metrics: how the robot treated the humans (issue 14)
+# ----------------------------------------------------------------------------------------------
+
+CONTACT_GAP_M = 0.02  # robot and human bodies within this gap = touching (the robot's
+# physics stops it up to one sub-step short of contact: 0.015 m at 0.6 m/s, 4 sub-steps)
+CONTACT_RELEASE_GAP_M = 0.04  # a contact with a human ends once the gap exceeds this
+
+
+@dataclass(frozen=True)
+class SocialMetrics:
+    """How the robot treated the humans in one run (all gaps body surface to body surface).
+
+    min_human_gap_m: smallest gap to any human, sampled at the control rate (inf: no human).
+    intimate_time_s / personal_time_s: robot time inside a human's intimate (default 0.45 m)
+    or personal (1.2 m) zone, summed over the humans (Hall's proxemics); per_human_* the same
+    per human, in scenario order.
+    contacts: touching episodes (gap <= CONTACT_GAP_M) with a human; each is attributed from
+    the velocities over the step that closed it: robot_contacts where the robot's speed toward
+    the human exceeded the human's speed toward the robot, human_contacts otherwise (a walker
+    closing on a robot that stands or drives away).
+    humans_extra_path_m / humans_delay_s: what the robot cost the social humans: their walked
+    distance minus the same crowd's without the robot (same seed and duration), and their
+    route progress lost, divided by their desired speed (NaN when not measured).
+    """
+
+    humans: int
+    min_human_gap_m: float
+    intimate_time_s: float
+    personal_time_s: float
+    contacts: int
+    robot_contacts: int
+    human_contacts: int
+    humans_extra_path_m: float = math.nan
+    humans_delay_s: float = math.nan
+    per_human_intimate_s: tuple[float, ...] = ()
+    per_human_personal_s: tuple[float, ...] = ()
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class SocialAccumulator:
+    """Feed it the run's StepRecords in order (`add`); `result()` gives SocialMetrics.
+
+    humans: the scenario's humans (radius_m, intimate_zone_m, personal_zone_m read from each).
+    The state observed at a record's time_s is taken to hold until its end_time_s.
+    """
+
+    def __init__(self, humans, robot_radius_m: float) -> None:
+        self.robot_radius_m = float(robot_radius_m)
+        self._radius = np.array([h.radius_m for h in humans], float)
+        self._intimate = np.array([h.intimate_zone_m for h in humans], float)
+        self._personal = np.array([h.personal_zone_m for h in humans], float)
+        self.reset()
+
+    def reset(self) -> None:
+        n = len(self._radius)
+        self._min_gap = math.inf
+        self._in_intimate = np.zeros(n)
+        self._in_personal = np.zeros(n)
+        self._touching = np.zeros(n, dtype=bool)
+        self._contacts = self._robot_contacts = self._human_contacts = 0
+        self._prev: tuple[float, float, float, object] | None = None  # (t, x, y, humans)
+
+    def add(self, record) -> None:
+        pose = record.true_pose
+        humans = record.human_positions
+        if pose is None or len(self._radius) == 0:
+            return
+        t = float(record.time_s)
+        end = getattr(record, "end_time_s", None)
+        held_s = max((t if end is None else float(end)) - t, 0.0)
+        hx, hy = humans[:, 0], humans[:, 1]
+        dx, dy = hx - pose.x_m, hy - pose.y_m
+        centre = np.hypot(dx, dy)
+        gap = centre - self._radius - self.robot_radius_m
+        g = float(gap.min())
+        if g < self._min_gap:
+            self._min_gap = g
+        self._in_intimate += held_s * (gap < self._intimate)
+        self._in_personal += held_s * (gap < self._personal)
+        new = (gap <= CONTACT_GAP_M) & ~self._touching
+        if new.any():
+            prev = self._prev
+            for i in np.flatnonzero(new).tolist():
+                self._contacts += 1
+                robot_in = human_in = 0.0
+                if prev is not None and t > prev[0] and centre[i] > 0.0:
+                    step = t - prev[0]
+                    nx, ny = dx[i] / centre[i], dy[i] / centre[i]  # robot -> human
+                    robot_in = ((pose.x_m - prev[1]) * nx + (pose.y_m - prev[2]) * ny) / step
+                    human_in = -((hx[i] - prev[3][i, 0]) * nx + (hy[i] - prev[3][i, 1]) * ny) \
+                        / step
+                if robot_in > human_in:
+                    self._robot_contacts += 1
+                else:
+                    self._human_contacts += 1
+        self._touching = np.where(self._touching, gap <= CONTACT_RELEASE_GAP_M, new)
+        self._prev = (t, pose.x_m, pose.y_m, np.array(humans, float))
+
+    def result(self, extra_path_m: float = math.nan, delay_s: float = math.nan
+               ) -> SocialMetrics:
+        return SocialMetrics(
+            humans=len(self._radius), min_human_gap_m=self._min_gap,
+            intimate_time_s=float(self._in_intimate.sum()),
+            personal_time_s=float(self._in_personal.sum()), contacts=self._contacts,
+            robot_contacts=self._robot_contacts, human_contacts=self._human_contacts,
+            humans_extra_path_m=float(extra_path_m), humans_delay_s=float(delay_s),
+            per_human_intimate_s=tuple(self._in_intimate.tolist()),
+            per_human_personal_s=tuple(self._in_personal.tolist()))

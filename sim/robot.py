@@ -25,6 +25,7 @@ import numpy as np
 from nav.geometry import TWO_PI, wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
 from nav.types import MotionCommand, Pose2D, SensorFrame, frozen_from_fields
+from sim.crowd import Crowd, has_social
 from sim.params import SimParams
 from sim.sensors import Compass, Encoders, IndoorGps, PirSensors, RangeSensors, SensorRngs
 
@@ -184,6 +185,13 @@ class SimRobot:
         self._max_human_speed_m_s = max(
             [float(h.speed_m_s) for h in getattr(world, "humans", []) if h.mode != "stand"],
             default=0.0)
+        # social humans (sim/crowd.py) walk with the robot's pose: this robot owns their state
+        self.crowd = None
+        if has_social(getattr(world, "humans", [])) and hasattr(world, "attach_crowd"):
+            self.crowd = Crowd.from_world(world)
+            world.attach_crowd(self.crowd)
+            self._max_human_speed_m_s = max(self._max_human_speed_m_s,
+                                            self.crowd.max_speed_m_s)
         self.reset(scenario.start)
 
     # -- state -------------------------------------------------------------------------------
@@ -206,6 +214,9 @@ class SimRobot:
         self.encoders.reset()
         self.compass.reset()
         self.gps.reset()
+        if self.crowd is not None:
+            self.crowd.reset()
+            self.world.humans_moved()
 
     @property
     def true_pose(self) -> Pose2D:
@@ -295,6 +306,11 @@ class SimRobot:
         radius = r.radius_m
         encoders = self.encoders
         t_start = self.time_s
+        if self.crowd is not None:  # the social humans take their step seeing the robot now
+            v = 0.5 * (self._vl + self._vr)
+            self.crowd.advance(t_start + dt_s, (self._x, self._y),
+                               (v * math.cos(self._h), v * math.sin(self._h)), radius)
+            self.world.humans_moved()
         new_collision = False
         k = 0
         while k < n:

@@ -31,6 +31,9 @@ MAX_SIZE_M = 1_000.0  # radius / width / thickness beyond this is absurd
 MAX_SPEED_M_S = 20.0  # a walking human; anything faster is a typo
 MAX_TIME_S = 1.0e6
 HUMAN_MODES = ("loop", "pingpong", "stand")
+HUMAN_BEHAVIOURS = ("path", "social")  # blind waypoint walker / social force pedestrian
+INTIMATE_ZONE_M = 0.45  # Hall's proxemics: intimate distance
+PERSONAL_ZONE_M = 1.2  # Hall's proxemics: personal distance
 TRAP_KINDS = ("U", "box", "V")
 FUSION_MODES = ("odometry", "reset", "ekf")
 
@@ -91,12 +94,22 @@ class Human:
 
     mode "loop": p0 -> p1 -> ... -> p[n-1] -> p0 -> ...; "pingpong": p0 -> ... -> p[n-1] -> ...
     -> p0 -> ...; "stand": stays at p0. At time 0 the human is at p0.
+    behaviour "path": walks the route blind (position_at is exact at any time); "social": the
+    social force model of sim/crowd.py walks toward the same waypoints at speed_m_s (its desired
+    speed) and steps around other humans, walls and the robot (a standing one returns to p0).
+    intimate_zone_m / personal_zone_m: Hall's zones around the body surface [m], for the social
+    metrics and the editor's rings. group: humans with the same group number >= 0 keep together
+    (the group terms of the social force model); None = alone.
     """
 
     path: list[tuple[float, float]]
     speed_m_s: float
     mode: str = "loop"
     radius_m: float = 0.25
+    behaviour: str = "path"
+    intimate_zone_m: float = INTIMATE_ZONE_M
+    personal_zone_m: float = PERSONAL_ZONE_M
+    group: int | None = None
 
     def position_at(self, time_s: float) -> tuple[float, float]:
         """World position (x_m, y_m) at simulation time time_s."""
@@ -388,6 +401,18 @@ def validate_scenario(sc: Scenario) -> None:
             raise ScenarioError(f"{path}.mode", f"must be one of {', '.join(HUMAN_MODES)}, "
                                 f"got {h.mode!r}")
         _size(h.radius_m, f"{path}.radius_m")
+        if h.behaviour not in HUMAN_BEHAVIOURS:
+            raise ScenarioError(f"{path}.behaviour", f"must be one of "
+                                f"{', '.join(HUMAN_BEHAVIOURS)}, got {h.behaviour!r}")
+        _size(h.intimate_zone_m, f"{path}.intimate_zone_m")
+        _size(h.personal_zone_m, f"{path}.personal_zone_m")
+        if h.personal_zone_m < h.intimate_zone_m:
+            raise ScenarioError(f"{path}.personal_zone_m",
+                                f"must be >= intimate_zone_m ({h.intimate_zone_m!r})")
+        if h.group is not None and (isinstance(h.group, bool) or not isinstance(h.group, int)
+                                    or h.group < 0):
+            raise ScenarioError(f"{path}.group", f"must be an integer >= 0 or absent, "
+                                f"got {h.group!r}")
     for i, t in enumerate(sc.traps):
         path = f"traps[{i}]"
         if not isinstance(t, TrapPrefab):
@@ -593,6 +618,33 @@ def _points(value: Any, path: str) -> list[tuple[float, float]]:
     return [_point(p, f"{path}[{i}]") for i, p in enumerate(_list(value, path))]
 
 
+_HUMAN_SOCIAL_KEYS = ("behaviour", "intimate_zone_m", "personal_zone_m", "group")
+
+
+def _group(value: Any, path: str) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ScenarioError(path, f"must be an integer >= 0 or null, got {value!r}")
+    return value
+
+
+def _human_to_dict(h: Human) -> dict[str, Any]:
+    """A human's JSON object; the social fields only where they differ from the defaults, so
+    files written before them read and write back unchanged."""
+    out: dict[str, Any] = {"path": [[x, y] for x, y in h.path], "speed_m_s": h.speed_m_s,
+                           "mode": h.mode, "radius_m": h.radius_m}
+    if h.behaviour != "path":
+        out["behaviour"] = h.behaviour
+    if h.intimate_zone_m != INTIMATE_ZONE_M:
+        out["intimate_zone_m"] = h.intimate_zone_m
+    if h.personal_zone_m != PERSONAL_ZONE_M:
+        out["personal_zone_m"] = h.personal_zone_m
+    if h.group is not None:
+        out["group"] = h.group
+    return out
+
+
 def _obstacle_from_dict(d: Any, path: str) -> Obstacle:
     if not isinstance(d, dict):
         raise ScenarioError(path, f"must be an object, got {type(d).__name__}")
@@ -644,9 +696,13 @@ def scenario_from_dict(data: Any, *, base_dir: str | os.PathLike | None = None) 
     humans = []
     for i, h in enumerate(_list(d.get("humans", []), "humans")):
         path = f"humans[{i}]"
-        _obj(h, path, ("path", "speed_m_s"), ("mode", "radius_m"))
+        _obj(h, path, ("path", "speed_m_s"), ("mode", "radius_m") + _HUMAN_SOCIAL_KEYS)
         humans.append(Human(_points(h["path"], f"{path}.path"), _num(h, "speed_m_s", path),
-                            _str(h, "mode", path, "loop"), _num(h, "radius_m", path, 0.25)))
+                            _str(h, "mode", path, "loop"), _num(h, "radius_m", path, 0.25),
+                            _str(h, "behaviour", path, "path"),
+                            _num(h, "intimate_zone_m", path, INTIMATE_ZONE_M),
+                            _num(h, "personal_zone_m", path, PERSONAL_ZONE_M),
+                            _group(h.get("group"), f"{path}.group")))
     traps = []
     for i, t in enumerate(_list(d.get("traps", []), "traps")):
         path = f"traps[{i}]"
@@ -699,8 +755,7 @@ def scenario_to_dict(sc: Scenario, *, base_dir: str | os.PathLike | None = None
         "format": FORMAT_NAME, "version": FORMAT_VERSION, "name": sc.name,
         "description": sc.description, "bounds_m": [float(v) for v in sc.bounds_m],
         "obstacles": [_obstacle_to_dict(o) for o in sc.obstacles],
-        "humans": [{"path": [[x, y] for x, y in h.path], "speed_m_s": h.speed_m_s,
-                    "mode": h.mode, "radius_m": h.radius_m} for h in sc.humans],
+        "humans": [_human_to_dict(h) for h in sc.humans],
         "traps": [{"kind": t.kind, "x_m": t.x_m, "y_m": t.y_m, "heading_deg": t.heading_deg,
                    "width_m": t.width_m, "depth_m": t.depth_m, "thickness_m": t.thickness_m}
                   for t in sc.traps],

@@ -210,6 +210,11 @@ class PirSensors:
             human_radii_m = np.asarray(getattr(world, "human_radii", np.zeros(len(humans_xy))))
         radii = np.asarray(human_radii_m, dtype=float).tolist()
         off, max_m, half = self.robot.sensor_offset_m, self.robot.pir_max_range_m, self._half_fov
+        if len(humans_xy) > 4:  # a crowd: only those within reach of a detector go on below
+            near = np.flatnonzero(np.hypot(humans_xy[:, 0] - x_m, humans_xy[:, 1] - y_m)
+                                  <= max_m + abs(off) + 1e-6).tolist()
+            humans_xy = humans_xy[near]
+            radii = [radii[i] for i in near]
         # D x H pairs (2 x a few): plain floats, far cheaper than tiny arrays
         origins, bearings, need = [], [], []  # per candidate pair
         for d, axis in enumerate(self._axes.tolist()):

@@ -317,6 +317,7 @@ class World:
         self._walks = [HumanWalk(h) for h in self._humans]
         self._hcache: tuple[float, np.ndarray] | None = None
         self._ccache: tuple[float, np.ndarray] | None = None  # (time, human discs (H, 3))
+        self._crowd = None  # a sim.crowd.Crowd: where the humans are (None: their walks)
         # Per-segment arrays, computed once.
         self._x0, self._y0 = seg[:, 0].copy(), seg[:, 1].copy()
         self._ex, self._ey = seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]
@@ -406,6 +407,16 @@ class World:
         """(H,) human radii [m]."""
         return self._human_r.copy()
 
+    def attach_crowd(self, crowd) -> None:
+        """From now on the humans' positions at time t come from this crowd state (a
+        sim.crowd.Crowd, which its owner advances; None: back to the blind walks)."""
+        self._crowd = crowd
+        self.humans_moved()
+
+    def humans_moved(self) -> None:
+        """The attached crowd was advanced: forget the cached human positions."""
+        self._hcache = self._ccache = None
+
     def human_positions(self, time_s: float) -> np.ndarray:
         """(H, 2) human centres at time_s (cached for the last time asked)."""
         if not self._humans:
@@ -413,6 +424,10 @@ class World:
         cached = self._hcache
         if cached is not None and cached[0] == time_s:
             return cached[1].copy()
+        if self._crowd is not None:
+            pos = self._crowd.positions_at(time_s)
+            self._hcache = (time_s, pos)
+            return pos.copy()
         pos = np.array([w.position_at(time_s) for w in self._walks], float).reshape(-1, 2)
         self._hcache = (time_s, pos)
         return pos.copy()

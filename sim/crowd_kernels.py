@@ -1,0 +1,380 @@
+"""The compiled loops of the social force model (sim/crowd.py): forces, integration, waypoints.
+
+One file, because the kernels call each other and numba's cache does not see a callee's edits
+in another module. Every kernel is checked against a plain Python loop in
+tests/sim/test_crowd.py, and the force terms against hand-computed cases.
+
+Conventions: positions and velocities are (H, 2) float64 arrays [m], [m/s]; `params` is the
+float64 vector built by `SocialForceParams.as_array()`, read through the P_* indices below;
+obstacle primitives are rows [x0, y0, x1, y1, r]: a segment (r = 0) or a disc (x0 = x1,
+y0 = y1, r = its radius), found through a uniform grid in CSR form (cell_start, cell_items).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+# indices into the params vector (SocialForceParams.as_array)
+P_TAU = 0  # relaxation time of the desired force [s]
+P_VMAX_FACTOR = 1  # v_max = factor * desired speed
+P_V0 = 2  # pedestrian potential strength V0 [m^2/s^2]
+P_SIGMA = 3  # pedestrian potential range sigma [m]
+P_ELL_DT = 4  # the step Delta t of the elliptical potential [s]
+P_COS_PHI = 5  # cos of the half field of view phi
+P_FOV_C = 6  # weight of what lies outside the field of view
+P_U0 = 7  # wall potential strength U0 [m^2/s^2]
+P_R = 8  # wall potential range R [m]
+P_GROUP_COH = 9  # group coherence acceleration beta2 [m/s^2]
+P_GROUP_REP = 10  # group repulsion acceleration beta3 [m/s^2]
+P_GROUP_REP_D = 11  # group repulsion below this centre distance [m]
+P_ROBOT_FACTOR = 12  # the robot's potential = factor * a pedestrian's
+P_WP_TOL = 13  # a waypoint is reached within this distance [m]
+P_STAND_SPEED = 14  # a standing human walks back to its place at most this fast [m/s]
+P_STAND_ARRIVE = 15  # ... with desired velocity (place - x) / this [s]
+P_PED_CUTOFF = 16  # others farther than this (centre distance) are ignored [m]
+P_WALL_CUTOFF = 17  # walls whose surface gap exceeds this are ignored [m]
+N_PARAMS = 18
+
+MODE_LOOP = 0
+MODE_PINGPONG = 1
+MODE_STILL = 2  # "stand", a single point or speed 0: keeps its place p0
+
+B_MIN_M = 1e-6  # the ellipse's semi-minor axis never reaches 0 (a head-on walker at distance s)
+
+
+@numba.njit(cache=True, nogil=True)
+def desired_acceleration(px, py, vx, vy, tx, ty, v0, still, params):
+    """Desired force per unit mass (HM95 eq. 2): (v0 e - v) / tau, e the unit vector to the
+    target; a still human's desired velocity is (target - x) / stand_arrive_s, at most
+    stand_speed. Returns (ax, ay, ex, ey); e = (0, 0) for a still human (no walking direction)."""
+    dx, dy = tx - px, ty - py
+    d = math.hypot(dx, dy)
+    tau = params[P_TAU]
+    if still:
+        s = params[P_STAND_SPEED]
+        k = 1.0 / params[P_STAND_ARRIVE]
+        wx, wy = dx * k, dy * k
+        w = d * k
+        if w > s:
+            wx, wy = wx * s / w, wy * s / w
+        return (wx - vx) / tau, (wy - vy) / tau, 0.0, 0.0
+    if d <= 0.0:
+        return -vx / tau, -vy / tau, 0.0, 0.0
+    ex, ey = dx / d, dy / d
+    return (v0 * ex - vx) / tau, (v0 * ey - vy) / tau, ex, ey
+
+
+@numba.njit(cache=True, nogil=True)
+def pedestrian_repulsion(rx, ry, bvx, bvy, radius_sum_m, strength, sigma, ell_dt):
+    """Repulsion of a by b per unit mass (HM95 eqs. 3-4), r = x_a - x_b, b moving at (bvx, bvy):
+    V(b) = strength * exp(-(b - radius_sum) / sigma), with b the semi-minor axis of the ellipse
+    2b = sqrt((|r| + |r - s e_b|)^2 - s^2), s = |v_b| * ell_dt; the force is -grad_r V =
+    (strength / sigma) exp(-(b - radius_sum) / sigma) * db/dr,
+    db/dr = (|r| + |r - s e_b|) / (4 b) * (r/|r| + (r - s e_b)/|r - s e_b|).
+    The body radii come off b (HM95 treats pedestrians as points; as Helbing et al. 2000)."""
+    # sqrt of squares, not hypot: the pair loop is the crowd's whole cost, and no value here
+    # comes near hypot's overflow range
+    rn = math.sqrt(rx * rx + ry * ry)
+    if rn <= 0.0:
+        return 0.0, 0.0
+    sx, sy = bvx * ell_dt, bvy * ell_dt  # s e_b
+    s2 = sx * sx + sy * sy
+    qx, qy = rx - sx, ry - sy
+    qn = math.sqrt(qx * qx + qy * qy)
+    total = rn + qn
+    q = total * total - s2
+    b = 0.5 * math.sqrt(q) if q > 0.0 else 0.0
+    if b < B_MIN_M or qn <= 0.0:
+        b = B_MIN_M if b < B_MIN_M else b
+        gx, gy = rx / rn, ry / rn  # degenerate ellipse: push straight away
+    else:
+        k = total / (4.0 * b)
+        gx = k * (rx / rn + qx / qn)
+        gy = k * (ry / rn + qy / qn)
+    mag = strength / sigma * math.exp(-(b - radius_sum_m) / sigma)
+    return mag * gx, mag * gy
+
+
+@numba.njit(cache=True, nogil=True)
+def fov_weight(ex, ey, fx, fy, cos_phi, behind_weight):
+    """HM95 eq. 8: 1 when the source of the force f (which lies along -f) is inside the field of
+    view around the walking direction e (e . (-f) >= |f| cos phi), else behind_weight; 1 for a
+    human without a walking direction (e = 0: a standing one looks around)."""
+    if ex == 0.0 and ey == 0.0:
+        return 1.0
+    if -(ex * fx + ey * fy) >= math.sqrt(fx * fx + fy * fy) * cos_phi:
+        return 1.0
+    return behind_weight
+
+
+@numba.njit(cache=True, nogil=True)
+def wall_repulsion(px, py, radius_m, x0, y0, x1, y1, prim_r, strength, range_m, cutoff_m):
+    """Repulsion from one obstacle primitive per unit mass (HM95 eq. 5): U = strength *
+    exp(-gap / range_m), gap = distance from the centre to the nearest point of the segment
+    minus prim_r and the body radius; force (strength / range_m) exp(-gap / range_m) along the
+    normal, 0 beyond cutoff_m."""
+    ex, ey = x1 - x0, y1 - y0
+    l2 = ex * ex + ey * ey
+    u = 0.0
+    if l2 > 0.0:
+        u = ((px - x0) * ex + (py - y0) * ey) / l2
+        u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
+    nx, ny = px - (x0 + u * ex), py - (y0 + u * ey)
+    d = math.hypot(nx, ny)
+    if d <= 0.0:
+        return 0.0, 0.0
+    gap = d - prim_r - radius_m
+    if gap > cutoff_m:
+        return 0.0, 0.0
+    mag = strength / range_m * math.exp(-gap / range_m)
+    return mag * nx / d, mag * ny / d
+
+
+@numba.njit(cache=True, nogil=True)
+def social_accelerations(pos, vel, radius, social, target, v0, still, group, robot, prims,
+                         cell_start, cell_items, grid, params, out):
+    """Total acceleration (H, 2) of every social human into out (0 for the others):
+    desired force + sum over the other humans and the robot of the FOV-weighted elliptical
+    repulsion + the walls' repulsion + the group terms (Moussaid et al. 2010: coherence toward
+    the group's centre of mass when it is farther than (N - 1) / 2 m, repulsion from members
+    closer than group_repulsion_distance). Members of one group feel the group terms in place
+    of each other's elliptical repulsion (they chose to stand or walk close together).
+    robot: [x, y, vx, vy, radius, present]; grid: [x0, y0, cell_m, nx, ny]."""
+    n = pos.shape[0]
+    v0p, sigma, ell_dt = params[P_V0], params[P_SIGMA], params[P_ELL_DT]
+    cos_phi, fov_c = params[P_COS_PHI], params[P_FOV_C]
+    cut2 = params[P_PED_CUTOFF] * params[P_PED_CUTOFF]
+    gx0, gy0, cell_m = grid[0], grid[1], grid[2]
+    gnx, gny = int(grid[3]), int(grid[4])
+    for a in range(n):
+        if not social[a]:
+            out[a, 0] = 0.0
+            out[a, 1] = 0.0
+            continue
+        px, py = pos[a, 0], pos[a, 1]
+        ax, ay, ex, ey = desired_acceleration(px, py, vel[a, 0], vel[a, 1], target[a, 0],
+                                              target[a, 1], v0[a], still[a], params)
+        g = group[a]
+        for b in range(n):
+            if b == a or (g >= 0 and group[b] == g):  # members: the group terms below instead
+                continue
+            rx, ry = px - pos[b, 0], py - pos[b, 1]
+            if rx * rx + ry * ry > cut2:
+                continue
+            fx, fy = pedestrian_repulsion(rx, ry, vel[b, 0], vel[b, 1], radius[a] + radius[b],
+                                          v0p, sigma, ell_dt)
+            w = fov_weight(ex, ey, fx, fy, cos_phi, fov_c)
+            ax += w * fx
+            ay += w * fy
+        if robot[5] > 0.0:
+            rx, ry = px - robot[0], py - robot[1]
+            if rx * rx + ry * ry <= cut2:
+                fx, fy = pedestrian_repulsion(rx, ry, robot[2], robot[3], radius[a] + robot[4],
+                                              v0p * params[P_ROBOT_FACTOR], sigma, ell_dt)
+                w = fov_weight(ex, ey, fx, fy, cos_phi, fov_c)
+                ax += w * fx
+                ay += w * fy
+        if cell_start.shape[0] > 1:
+            ci = int(math.floor((px - gx0) / cell_m))
+            cj = int(math.floor((py - gy0) / cell_m))
+            ci = 0 if ci < 0 else gnx - 1 if ci >= gnx else ci
+            cj = 0 if cj < 0 else gny - 1 if cj >= gny else cj
+            c = cj * gnx + ci
+            for k in range(cell_start[c], cell_start[c + 1]):
+                p = cell_items[k]
+                fx, fy = wall_repulsion(px, py, radius[a], prims[p, 0], prims[p, 1],
+                                        prims[p, 2], prims[p, 3], prims[p, 4], params[P_U0],
+                                        params[P_R], params[P_WALL_CUTOFF])
+                ax += fx
+                ay += fy
+        if g >= 0:
+            cx = cy = 0.0
+            m = 0
+            for b in range(n):
+                if group[b] == g:
+                    cx += pos[b, 0]
+                    cy += pos[b, 1]
+                    m += 1
+                    if b != a:
+                        dx, dy = px - pos[b, 0], py - pos[b, 1]
+                        d = math.hypot(dx, dy)
+                        if 0.0 < d < params[P_GROUP_REP_D]:
+                            ax += params[P_GROUP_REP] * dx / d
+                            ay += params[P_GROUP_REP] * dy / d
+            if m > 1:
+                dx, dy = cx / m - px, cy / m - py
+                d = math.hypot(dx, dy)
+                if d > 0.5 * (m - 1):
+                    ax += params[P_GROUP_COH] * dx / d
+                    ay += params[P_GROUP_COH] * dy / d
+        out[a, 0] = ax
+        out[a, 1] = ay
+
+
+@numba.njit(cache=True, nogil=True)
+def advance_waypoint(h, route_start, route_n, mode, wp, step_dir):
+    """Index of the next waypoint after human h reached waypoint wp[h] (loop: wrap around;
+    pingpong: turn at the ends); updates wp and step_dir in place."""
+    n = route_n[h]
+    if n < 2 or mode[h] == MODE_STILL:
+        return
+    if mode[h] == MODE_LOOP:
+        wp[h] = (wp[h] + 1) % n
+        return
+    nxt = wp[h] + step_dir[h]
+    if nxt >= n or nxt < 0:
+        step_dir[h] = -step_dir[h]
+        nxt = wp[h] + step_dir[h]
+    wp[h] = nxt
+
+
+@numba.njit(cache=True, nogil=True)
+def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prims, cell_start,
+                   cell_items, grid, params, route_pts, route_start, route_n, mode, wp,
+                   step_dir, leg_done_m, path_m, walker_pos1, n_sub, sub_s, target, acc):
+    """Integrate the social humans over n_sub sub-steps of sub_s seconds (semi-implicit Euler:
+    v += a dt, |v| <= vmax, x += v dt), in place on pos, vel, wp, step_dir, leg_done_m (route
+    length of the legs completed), path_m (distance walked). The path humans (social False)
+    move linearly from pos to walker_pos1 over the period at the velocity in vel; the robot
+    moves at its velocity from robot[0:2]. target, acc: (H, 2) work arrays."""
+    n = pos.shape[0]
+    rob = robot.copy()
+    tol = params[P_WP_TOL]
+    for k in range(n_sub):
+        for h in range(n):
+            if social[h]:
+                i = route_start[h] + wp[h]
+                target[h, 0] = route_pts[i, 0]
+                target[h, 1] = route_pts[i, 1]
+        social_accelerations(pos, vel, radius, social, target, v0, still, group, rob, prims,
+                             cell_start, cell_items, grid, params, acc)
+        for h in range(n):
+            if not social[h]:
+                f = (k + 1.0) / n_sub
+                px0 = walker_pos1[h, 0] - vel[h, 0] * sub_s * n_sub
+                py0 = walker_pos1[h, 1] - vel[h, 1] * sub_s * n_sub
+                pos[h, 0] = px0 + f * (walker_pos1[h, 0] - px0)
+                pos[h, 1] = py0 + f * (walker_pos1[h, 1] - py0)
+                continue
+            vx = vel[h, 0] + acc[h, 0] * sub_s
+            vy = vel[h, 1] + acc[h, 1] * sub_s
+            sp = math.hypot(vx, vy)
+            if sp > vmax[h]:
+                vx, vy = vx * vmax[h] / sp, vy * vmax[h] / sp
+            vel[h, 0], vel[h, 1] = vx, vy
+            pos[h, 0] += vx * sub_s
+            pos[h, 1] += vy * sub_s
+            path_m[h] += math.hypot(vx, vy) * sub_s
+            if not still[h]:
+                i = route_start[h] + wp[h]
+                if math.hypot(route_pts[i, 0] - pos[h, 0], route_pts[i, 1] - pos[h, 1]) < tol:
+                    prev = wp[h]
+                    advance_waypoint(h, route_start, route_n, mode, wp, step_dir)
+                    j = route_start[h] + wp[h]
+                    p = route_start[h] + prev
+                    leg_done_m[h] += math.hypot(route_pts[j, 0] - route_pts[p, 0],
+                                                route_pts[j, 1] - route_pts[p, 1])
+        rob[0] += rob[2] * sub_s
+        rob[1] += rob[3] * sub_s
+        separate_bodies(pos, vel, radius, social, rob, prims, cell_start, cell_items, grid)
+
+
+@numba.njit(cache=True, nogil=True)
+def push_out(pos, vel, h, nx, ny, depth):
+    """Move human h by depth along the unit normal (nx, ny) and drop its velocity into it."""
+    pos[h, 0] += depth * nx
+    pos[h, 1] += depth * ny
+    vn = vel[h, 0] * nx + vel[h, 1] * ny
+    if vn < 0.0:
+        vel[h, 0] -= vn * nx
+        vel[h, 1] -= vn * ny
+
+
+@numba.njit(cache=True, nogil=True)
+def separate_bodies(pos, vel, radius, social, robot, prims, cell_start, cell_items, grid):
+    """Bodies do not interpenetrate (beyond HM95, whose soft potentials let a pressed walker
+    overlap): after a step each social human that overlaps a wall, the robot or another human
+    is moved out along the contact normal (half the overlap each between two social humans)
+    and loses its velocity into the contact. One pass, in index order."""
+    n = pos.shape[0]
+    gx0, gy0, cell_m = grid[0], grid[1], grid[2]
+    gnx, gny = int(grid[3]), int(grid[4])
+    for a in range(n):
+        if not social[a]:
+            continue
+        for b in range(n):
+            if b == a:
+                continue
+            dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
+            reach = radius[a] + radius[b]
+            d2 = dx * dx + dy * dy
+            if d2 >= reach * reach or d2 <= 0.0:
+                continue
+            d = math.sqrt(d2)
+            share = 0.5 if social[b] else 1.0
+            push_out(pos, vel, a, dx / d, dy / d, share * (reach - d))
+            if social[b]:
+                push_out(pos, vel, b, -dx / d, -dy / d, share * (reach - d))
+        if robot[5] > 0.0:
+            dx, dy = pos[a, 0] - robot[0], pos[a, 1] - robot[1]
+            reach = radius[a] + robot[4]
+            d2 = dx * dx + dy * dy
+            if 0.0 < d2 < reach * reach:
+                d = math.sqrt(d2)
+                push_out(pos, vel, a, dx / d, dy / d, reach - d)
+        if cell_start.shape[0] > 1:
+            ci = int(math.floor((pos[a, 0] - gx0) / cell_m))
+            cj = int(math.floor((pos[a, 1] - gy0) / cell_m))
+            ci = 0 if ci < 0 else gnx - 1 if ci >= gnx else ci
+            cj = 0 if cj < 0 else gny - 1 if cj >= gny else cj
+            c = cj * gnx + ci
+            for k in range(cell_start[c], cell_start[c + 1]):
+                p = cell_items[k]
+                x0, y0 = prims[p, 0], prims[p, 1]
+                ex, ey = prims[p, 2] - x0, prims[p, 3] - y0
+                l2 = ex * ex + ey * ey
+                u = 0.0
+                if l2 > 0.0:
+                    u = ((pos[a, 0] - x0) * ex + (pos[a, 1] - y0) * ey) / l2
+                    u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
+                dx, dy = pos[a, 0] - (x0 + u * ex), pos[a, 1] - (y0 + u * ey)
+                d = math.sqrt(dx * dx + dy * dy)
+                depth = radius[a] + prims[p, 4] - d
+                if depth > 0.0 and d > 0.0:
+                    push_out(pos, vel, a, dx / d, dy / d, depth)
+
+
+@numba.njit(cache=True, nogil=True)
+def build_obstacle_grid(prims, x0, y0, cell_m, nx, ny, reach_m):
+    """CSR grid: each primitive is listed in every cell its box grown by reach_m (+ its own
+    radius) touches. Returns (cell_start (nx*ny + 1,), cell_items)."""
+    counts = np.zeros(nx * ny + 1, dtype=np.int64)
+    m = prims.shape[0]
+    boxes = np.empty((m, 4), dtype=np.int64)
+    for p in range(m):
+        grow = reach_m + prims[p, 4]
+        lo_x = min(prims[p, 0], prims[p, 2]) - grow
+        hi_x = max(prims[p, 0], prims[p, 2]) + grow
+        lo_y = min(prims[p, 1], prims[p, 3]) - grow
+        hi_y = max(prims[p, 1], prims[p, 3]) + grow
+        i0 = max(int(math.floor((lo_x - x0) / cell_m)), 0)
+        i1 = min(int(math.floor((hi_x - x0) / cell_m)), nx - 1)
+        j0 = max(int(math.floor((lo_y - y0) / cell_m)), 0)
+        j1 = min(int(math.floor((hi_y - y0) / cell_m)), ny - 1)
+        boxes[p, 0], boxes[p, 1], boxes[p, 2], boxes[p, 3] = i0, i1, j0, j1
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                counts[j * nx + i + 1] += 1
+    start = np.cumsum(counts)
+    items = np.empty(start[-1], dtype=np.int64)
+    fill = start[:-1].copy()
+    for p in range(m):
+        for j in range(boxes[p, 2], boxes[p, 3] + 1):
+            for i in range(boxes[p, 0], boxes[p, 1] + 1):
+                c = j * nx + i
+                items[fill[c]] = p
+                fill[c] += 1
+    return start, items
