@@ -8,7 +8,10 @@ field of view), by an exponential potential of every wall, and, in a group, by t
 of Moussaid et al. 2010 (coherence toward the group's centre of mass, repulsion between
 members too close). The parameters are the published ones (`SocialForceParams`). Beyond HM95,
 which treats pedestrians as points: the body radii come off the distances (as in Helbing,
-Farkas & Vicsek 2000), and a standing human walks back to its place when pushed off it.
+Farkas & Vicsek 2000); bodies never interpenetrate (an overlap after a step is pushed out);
+people facing each other both step to their right (a share of the head-on push turned
+sideways: without it a symmetric meeting is a frozen equilibrium of the deterministic model);
+and a standing human walks back to its place when pushed off it.
 
 The model is written here (numba kernels in sim/crowd_kernels.py) rather than taken from a
 library: `pysocialforce` (2020, unmaintained) rebuilds its numpy state every step and costs
@@ -59,6 +62,7 @@ class SocialForceParams:
     pedestrian_cutoff_m: float = 4.0  # others farther (centres) are ignored: even a walker
     # heading straight in at 1.3 m/s pushes < 0.015 m/s^2 from there (b >= sqrt(4 x 1.4) m)
     wall_cutoff_m: float = 1.5  # walls with a larger surface gap are ignored: force < 0.03
+    keep_right_share: float = 0.2  # of a head-on push, turned to the walker's right
     max_substep_s: float = 0.1  # integration step: one per 10 Hz control period (stable:
     # the stiffest term, the wall's U0 / R^2 = 250 s^-2, gives omega dt = 1.6 < 2)
 
@@ -66,7 +70,7 @@ class SocialForceParams:
         for name, value in zip(self.__dataclass_fields__, astuple(self), strict=True):
             ok = math.isfinite(value) and (value >= 0.0 if name in (
                 "fov_behind_weight", "group_coherence_m_s2", "group_repulsion_m_s2",
-                "group_repulsion_distance_m", "robot_strength_factor") else value > 0.0)
+                "group_repulsion_distance_m", "robot_strength_factor", "keep_right_share") else value > 0.0)
             if not ok:
                 raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
         if not 0.0 < self.fov_half_angle_deg <= 180.0:
@@ -95,6 +99,7 @@ class SocialForceParams:
         p[ck.P_STAND_ARRIVE] = self.stand_arrive_s
         p[ck.P_PED_CUTOFF] = self.pedestrian_cutoff_m
         p[ck.P_WALL_CUTOFF] = self.wall_cutoff_m
+        p[ck.P_KEEP_RIGHT] = self.keep_right_share
         return p
 
 
@@ -209,7 +214,7 @@ class Crowd:
     def progress_m(self) -> np.ndarray:
         """(H,) route distance covered by each social human: the legs completed plus the part
         of the current leg behind it (for the delay the robot caused)."""
-        out = self.leg_done_m.copy()
+        out = self.leg_done_m.copy()  # 0 for the still ones
         pts = self._route_pts.tolist()
         for i in np.flatnonzero(self.social & ~self.still).tolist():
             s = int(self._route_start[i])
@@ -268,12 +273,17 @@ def humans_alone(humans: list[Human], world, duration_s: float, dt_s: float,
 
 def robot_cost(crowd: Crowd, alone: Crowd) -> tuple[float, float]:
     """(extra path [m], delay [s]) of the social humans of `crowd` against the same humans run
-    without the robot (`alone`, same duration): walked distance with minus without, and the
-    route progress lost divided by each walker's desired speed, summed over the humans."""
+    without the robot (`alone`, same duration), summed over the humans. Extra path: the detour,
+    distance walked beyond the route progress made, with minus without (a standing human's
+    progress is 0: all it walks is detour). Delay: the route progress lost, divided by each
+    walker's desired speed. Both over the same duration, so a walker held up walks less but
+    its detour and delay still show."""
     social = crowd.social
-    extra = float(np.sum(crowd.path_m[social] - alone.path_m[social]))
+    with_p, alone_p = crowd.progress_m(), alone.progress_m()
+    detour = (crowd.path_m - with_p) - (alone.path_m - alone_p)
+    extra = float(np.sum(detour[social]))
     walkers = social & ~crowd.still
-    lost = alone.progress_m()[walkers] - crowd.progress_m()[walkers]
+    lost = alone_p[walkers] - with_p[walkers]
     return extra, float(np.sum(lost / crowd.v0[walkers]))
 
 

@@ -36,7 +36,8 @@ P_STAND_SPEED = 14  # a standing human walks back to its place at most this fast
 P_STAND_ARRIVE = 15  # ... with desired velocity (place - x) / this [s]
 P_PED_CUTOFF = 16  # others farther than this (centre distance) are ignored [m]
 P_WALL_CUTOFF = 17  # walls whose surface gap exceeds this are ignored [m]
-N_PARAMS = 18
+P_KEEP_RIGHT = 18  # sideways share of a head-on push (to the walker's right)
+N_PARAMS = 19
 
 MODE_LOOP = 0
 MODE_PINGPONG = 1
@@ -111,6 +112,17 @@ def fov_weight(ex, ey, fx, fy, cos_phi, behind_weight):
 
 
 @numba.njit(cache=True, nogil=True)
+def keep_right(ex, ey, fx, fy, share):
+    """The push (fx, fy) from someone ahead plus share x its head-on part (against the walking
+    direction e) turned to the walker's right (ey, -ex): people facing each other both step
+    to their right, so a symmetric head-on meeting does not freeze (beyond HM95)."""
+    head_on = -(ex * fx + ey * fy)
+    if head_on <= 0.0:
+        return fx, fy
+    return fx + share * head_on * ey, fy - share * head_on * ex
+
+
+@numba.njit(cache=True, nogil=True)
 def wall_repulsion(px, py, radius_m, x0, y0, x1, y1, prim_r, strength, range_m, cutoff_m):
     """Repulsion from one obstacle primitive per unit mass (HM95 eq. 5): U = strength *
     exp(-gap / range_m), gap = distance from the centre to the nearest point of the segment
@@ -138,7 +150,7 @@ def social_accelerations(pos, vel, radius, social, target, v0, still, group, rob
                          cell_start, cell_items, grid, params, out):
     """Total acceleration (H, 2) of every social human into out (0 for the others):
     desired force + sum over the other humans and the robot of the FOV-weighted elliptical
-    repulsion + the walls' repulsion + the group terms (Moussaid et al. 2010: coherence toward
+    repulsion (with its keep-right share) + the walls' repulsion + the group terms (Moussaid et al. 2010: coherence toward
     the group's centre of mass when it is farther than (N - 1) / 2 m, repulsion from members
     closer than group_repulsion_distance). Members of one group feel the group terms in place
     of each other's elliptical repulsion (they chose to stand or walk close together).
@@ -167,6 +179,7 @@ def social_accelerations(pos, vel, radius, social, target, v0, still, group, rob
             fx, fy = pedestrian_repulsion(rx, ry, vel[b, 0], vel[b, 1], radius[a] + radius[b],
                                           v0p, sigma, ell_dt)
             w = fov_weight(ex, ey, fx, fy, cos_phi, fov_c)
+            fx, fy = keep_right(ex, ey, fx, fy, params[P_KEEP_RIGHT])
             ax += w * fx
             ay += w * fy
         if robot[5] > 0.0:
@@ -175,6 +188,7 @@ def social_accelerations(pos, vel, radius, social, target, v0, still, group, rob
                 fx, fy = pedestrian_repulsion(rx, ry, robot[2], robot[3], radius[a] + robot[4],
                                               v0p * params[P_ROBOT_FACTOR], sigma, ell_dt)
                 w = fov_weight(ex, ey, fx, fy, cos_phi, fov_c)
+                fx, fy = keep_right(ex, ey, fx, fy, params[P_KEEP_RIGHT])
                 ax += w * fx
                 ay += w * fy
         if cell_start.shape[0] > 1:

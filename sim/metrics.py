@@ -176,9 +176,10 @@ class SocialMetrics:
     the velocities over the step that closed it: robot_contacts where the robot's speed toward
     the human exceeded the human's speed toward the robot, human_contacts otherwise (a walker
     closing on a robot that stands or drives away).
-    humans_extra_path_m / humans_delay_s: what the robot cost the social humans: their walked
-    distance minus the same crowd's without the robot (same seed and duration), and their
-    route progress lost, divided by their desired speed (NaN when not measured).
+    humans_extra_path_m / humans_delay_s: what the robot cost the social humans, against the
+    same crowd run without the robot for as long (sim.crowd.robot_cost): their detour (distance
+    walked beyond the route progress made, with minus without) and their route progress lost,
+    divided by their desired speed; 0 for blind path humans, NaN when not measured.
     """
 
     humans: int

@@ -1,0 +1,175 @@
+"""Social metrics (sim/metrics.py SocialAccumulator), the Human's social fields in scenario
+files, and social humans in the closed loop (sim/robot.py, sim/world.py's crowd hook)."""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from nav.types import Pose2D
+from sim.crowd import run_with_social_metrics
+from sim.engine import Simulation
+from sim.library import BUILDERS
+from sim.metrics import SocialAccumulator
+from sim.scenario import Human, ScenarioError, scenario_from_dict, scenario_to_dict
+
+
+def _record(t, robot_xy, humans_xy, dt=0.1):
+    return SimpleNamespace(time_s=t, end_time_s=t + dt, true_pose=Pose2D(*robot_xy, 0.0),
+                           human_positions=np.array(humans_xy, float).reshape(-1, 2))
+
+
+def _standing(x, y):
+    return Human([(x, y)], 0.0, "stand")
+
+
+def test_zone_times_and_minimum_gap_by_hand():
+    # robot (radius 0.2) at the origin; a human (0.25) 1.0 m away for 3 steps (gap 0.55: in
+    # the personal 1.2 m zone, not the intimate 0.45 m), then 0.8 m (gap 0.35: both) for 2
+    acc = SocialAccumulator([_standing(0.0, 0.0)], 0.2)
+    for k, x in enumerate([1.0, 1.0, 1.0, 0.8, 0.8]):
+        acc.add(_record(0.1 * k, (0.0, 0.0), [(x, 0.0)]))
+    m = acc.result()
+    assert m.personal_time_s == pytest.approx(0.5)
+    assert m.intimate_time_s == pytest.approx(0.2)
+    assert m.min_human_gap_m == pytest.approx(0.35)
+    assert m.contacts == 0
+    assert math.isnan(m.humans_extra_path_m)
+
+
+def test_a_walker_closing_on_a_standing_robot_is_the_walkers_contact():
+    # the human walks in at 1 m/s from +x; the robot stands: gap 0.25, 0.15, 0.05, 0.0 (touch)
+    acc = SocialAccumulator([_standing(0.0, 0.0)], 0.2)
+    for k, x in enumerate([0.7, 0.6, 0.5, 0.45, 0.45, 0.45]):
+        acc.add(_record(0.1 * k, (0.0, 0.0), [(x, 0.0)]))
+    m = acc.result()
+    assert (m.contacts, m.robot_contacts, m.human_contacts) == (1, 0, 1)
+
+
+def test_a_robot_driving_into_a_standing_human_is_the_robots_contact():
+    acc = SocialAccumulator([_standing(1.0, 0.0)], 0.2)
+    for k, x in enumerate([0.25, 0.35, 0.45, 0.55, 0.55]):  # the robot drives +x at 1 m/s
+        acc.add(_record(0.1 * k, (x, 0.0), [(1.0, 0.0)]))
+    m = acc.result()
+    assert (m.contacts, m.robot_contacts, m.human_contacts) == (1, 1, 0)
+
+
+def test_who_closed_faster_is_at_fault_and_a_release_ends_the_episode():
+    # robot 0.2 m/s toward the human, human 0.5 m/s toward the robot: the human's contact;
+    # then they part (gap > 0.04) and the robot drives in alone: a second, robot's, contact
+    acc = SocialAccumulator([_standing(0.0, 0.0)], 0.2)
+    steps = [(0.0, 1.2), (0.02, 1.15), (0.04, 1.10), (0.06, 1.05), (0.08, 1.00), (0.10, 0.95),
+             (0.12, 0.90), (0.14, 0.85), (0.16, 0.80), (0.18, 0.75), (0.20, 0.70),
+             (0.22, 0.65), (0.24, 0.60)]  # gap reaches 0.01 at the last
+    steps += [(0.24, 0.80), (0.30, 0.80), (0.35, 0.80)]  # apart; the robot closes alone
+    for k, (rx, hx) in enumerate(steps):
+        acc.add(_record(0.1 * k, (rx, 0.0), [(hx, 0.0)]))
+    m = acc.result()
+    assert (m.contacts, m.human_contacts, m.robot_contacts) == (2, 1, 1)
+
+
+def test_per_human_zone_sizes_come_from_each_human():
+    near = Human([(0.0, 0.0)], 0.0, "stand", intimate_zone_m=0.1, personal_zone_m=0.6)
+    acc = SocialAccumulator([near, _standing(0.0, 0.0)], 0.2)
+    acc.add(_record(0.0, (0.0, 0.0), [(1.0, 0.0), (0.0, 1.0)], dt=1.0))  # both gaps 0.55
+    m = acc.result()
+    assert m.per_human_personal_s == (1.0, 1.0)
+    assert m.per_human_intimate_s == (0.0, 0.0)
+    acc.reset()
+    acc.add(_record(0.0, (0.0, 0.0), [(0.7, 0.0), (0.0, 0.7)], dt=1.0))  # gaps 0.25
+    assert acc.result().per_human_intimate_s == (0.0, 1.0)
+
+
+# -- scenario fields --------------------------------------------------------------------------
+def _human_dict(**extra):
+    d = scenario_to_dict(BUILDERS["walking_humans"]())
+    d["humans"][0].update(extra)
+    return d
+
+
+def test_social_fields_round_trip_and_defaults_stay_out_of_the_file():
+    d = _human_dict(behaviour="social", personal_zone_m=1.5, group=2)
+    sc = scenario_from_dict(d)
+    h = sc.humans[0]
+    assert (h.behaviour, h.personal_zone_m, h.intimate_zone_m, h.group) == ("social", 1.5,
+                                                                           0.45, 2)
+    out = scenario_to_dict(sc)["humans"]
+    assert out[0]["behaviour"] == "social" and out[0]["group"] == 2
+    assert "intimate_zone_m" not in out[0]
+    assert set(out[1]) == {"path", "speed_m_s", "mode", "radius_m"}  # a blind walker as before
+    assert sc.humans[1].behaviour == "path"
+
+
+@pytest.mark.parametrize("extra, field", [
+    ({"behaviour": "smart"}, "humans[0].behaviour"),
+    ({"personal_zone_m": 0.3}, "humans[0].personal_zone_m"),  # below the intimate 0.45
+    ({"intimate_zone_m": -1.0}, "humans[0].intimate_zone_m"),
+    ({"group": -1}, "humans[0].group"),
+    ({"group": True}, "humans[0].group"),
+    ({"group": 1.5}, "humans[0].group"),
+])
+def test_bad_social_fields_name_the_field(extra, field):
+    with pytest.raises(ScenarioError) as err:
+        scenario_from_dict(_human_dict(**extra))
+    assert err.value.field == field
+
+
+# -- in the closed loop -----------------------------------------------------------------------
+def test_blind_humans_get_no_crowd_and_walk_their_paths():
+    sim = Simulation(BUILDERS["walking_humans"](), seed=3)
+    assert sim.robot.crowd is None
+    for _ in range(20):
+        rec = sim.step()
+    expected = [h.position_at(rec.time_s) for h in sim.scenario.humans]
+    np.testing.assert_allclose(rec.human_positions, expected)
+
+
+def test_social_humans_step_with_the_robot_and_runs_repeat_for_a_seed():
+    sc = BUILDERS["crowd_standing_group"]()
+    a, b = Simulation(sc, seed=5), Simulation(sc, seed=5)
+    ra = [a.step() for _ in range(150)]
+    rb = [b.step() for _ in range(150)]
+    assert a.robot.crowd is not None
+    for x, y in zip(ra, rb, strict=True):
+        assert x.true_pose == y.true_pose
+        assert np.array_equal(x.human_positions, y.human_positions)
+    # the walker (index 4) is social: not where its blind walk would put it once it met the
+    # group's neighbourhood or the robot, but it keeps walking its route
+    assert a.robot._max_human_speed_m_s == pytest.approx(1.3 * 0.8)
+    # the world reports the crowd's positions at the step's time (as the sensors see them)
+    t = ra[-1].time_s
+    np.testing.assert_allclose(a.world.human_positions(t), ra[-1].human_positions)
+    # reset: everyone back at the start, the same run again
+    a.reset(5)
+    again = [a.step() for _ in range(150)]
+    assert np.array_equal(again[-1].human_positions, ra[-1].human_positions)
+
+
+def test_the_standing_group_makes_way_and_the_paper_robot_touches_nobody():
+    sim = Simulation(BUILDERS["crowd_standing_group"](), method="paper", seed=0)
+    metrics, social = run_with_social_metrics(sim)
+    assert metrics.success
+    assert social.contacts == 0 and social.min_human_gap_m > 0.1
+    assert social.humans == 5 and social.personal_time_s > 0.0
+    assert math.isfinite(social.humans_extra_path_m) and math.isfinite(social.humans_delay_s)
+
+
+def test_a_social_walker_steps_around_the_robot_where_a_blind_one_walks_into_it():
+    # a walker comes head-on down the robot's line; the robot holds still (0 max speed)
+    sc = copy.deepcopy(BUILDERS["walking_humans"]())
+    sc.humans = [Human([(6.0, 4.0), (0.5, 4.0)], 1.0, "pingpong")]
+    sc.nav = replace(sc.nav, robot=replace(sc.nav.robot, max_speed_m_s=1e-6))
+    gaps = {}
+    for behaviour in ("path", "social"):
+        sc.humans[0].behaviour = behaviour
+        sim = Simulation(sc, seed=0)
+        _, social = run_with_social_metrics(sim, time_limit_s=8.0)
+        gaps[behaviour] = (social.min_human_gap_m, social.human_contacts, social.robot_contacts)
+    # blind: through the robot on the way out and again on the way back, both its doing
+    assert gaps["path"][0] < 0.0 and gaps["path"][1] == 2 and gaps["path"][2] == 0
+    assert gaps["social"][0] > 0.1 and gaps["social"][1] == 0
