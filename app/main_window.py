@@ -180,6 +180,7 @@ class MainWindow(QMainWindow):
         self._build_menus_and_tools()
         self._build_panels(panel_classes if panel_classes is not None else load_panel_classes())
         self._build_connection_dock()
+        self._build_human_dock()
         self._shown_scenario: Any = None
         c = self.controller
         c.sigReset.connect(self._on_reset)
@@ -329,6 +330,22 @@ class MainWindow(QMainWindow):
         if right:
             self.resizeDocks(right, [560] * len(right), Qt.Orientation.Horizontal)
 
+    def _build_human_dock(self) -> None:
+        """The selected human's parameters (app/human_panel.py), beside the parameters."""
+        from app.human_panel import HumanPanel
+
+        self.human_panel = HumanPanel(self.editor)
+        dock = QDockWidget("Human", self)
+        dock.setObjectName("dock_HumanPanel")
+        dock.setWidget(self.human_panel)
+        self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, dock)
+        self.view_menu.addAction(dock.toggleViewAction())
+        metrics = self.docks.get("MetricsPanel")
+        if metrics is not None:
+            self.tabifyDockWidget(metrics, dock)
+            metrics.raise_()
+        self.human_dock = dock
+
     def _build_connection_dock(self) -> None:
         """The robot connection dock; Esc stays the window's Stop action (controller.stop())."""
         panel = ConnectionPanel(esc_shortcut=False)
@@ -426,6 +443,7 @@ class MainWindow(QMainWindow):
             binding.cleanup()
         self.run_toolbar.cleanup()
         self.connection_panel.cleanup()
+        self.human_panel.cleanup()
         self.timeline_widget.cleanup()
         disconnect_all(((self.controller.sigStep, self.map_view.set_step),
                         (self.controller.sigReset, self._on_reset)))

@@ -387,6 +387,23 @@ class MapEditor(QObject):
         """Import a ROS map as the scenario's raster layer (undoable)."""
         self._push(SetAttributeCommand(self, "raster", raster, "import ROS map"))
 
+    def set_human(self, human_index: int, **fields: Any) -> None:
+        """Edit a human's behaviour, speed, mode, zones or group (one undoable step); the new
+        human is validated first, so a bad value changes nothing (EditError names it)."""
+        from sim.scenario import ScenarioError, validate_scenario
+
+        human = self.scenario.humans[human_index]
+        try:
+            new = dataclasses.replace(human, **fields)
+            trial = copy.copy(self.scenario)  # shallow: only its humans list is replaced
+            trial.humans = list(self.scenario.humans)
+            trial.humans[human_index] = new
+            validate_scenario(trial)
+        except (TypeError, ScenarioError) as exc:
+            raise EditError(str(exc)) from None
+        if new != human:
+            self._push(ReplaceCommand(self, "humans", human_index, new, "edit human"))
+
     def add_waypoint(self, human_index: int, x_m: float, y_m: float) -> None:
         human = self.scenario.humans[human_index]
         path = list(human.path) + [(float(x_m), float(y_m))]
@@ -622,6 +639,9 @@ class MapEditor(QObject):
 
                 hx, hy = human.position_at(0.0)
                 shapes.append(circle_points(hx, hy, human.radius_m + 0.05))
+                # Hall's zones around the body: the intimate and the personal ring
+                for zone_m in (human.intimate_zone_m, human.personal_zone_m):
+                    shapes.append(circle_points(hx, hy, human.radius_m + zone_m))
             elif ref is not None:
                 from app.map_view import circle_points
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from evaluation.barn import COMPARISONS
 from evaluation.claims import CLAIMS
+from evaluation.crowd import run_crowds
 from evaluation.context import BARN_INDEX, REPO, SCENARIOS_DIR, EvalConfig, EvaluationError, Runner
 from evaluation.report import (
     BASELINE_DIR_NAME,
@@ -26,7 +27,8 @@ from evaluation.report import (
     update_results,
 )
 
-ALL_PARTS = tuple(CLAIMS) + tuple(COMPARISONS)
+CROWDS = {"crowds": run_crowds}  # evaluation/crowd.py: the crowd scenarios, social metrics
+ALL_PARTS = tuple(CLAIMS) + tuple(COMPARISONS) + tuple(CROWDS)
 QUICK_TRAINING_EPOCHS = 2000
 QUICK_BARN_MAPS = 2
 QUICK_PATROL_S = 60.0
@@ -121,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     with Runner(cfg) as runner:
         for name in parts:
             t0 = time.perf_counter()
-            fn = CLAIMS.get(name) or COMPARISONS[name]
+            fn = CLAIMS.get(name) or COMPARISONS.get(name) or CROWDS[name]
             section = fn(cfg, runner, cache)
             sections.append(section)
             print(f"{name}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
