@@ -61,14 +61,19 @@ def crowd_table(rows: list[dict]) -> str:
 
 
 def run_crowds(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
-    """CROWD_SCENARIOS x every method x cfg.seeds."""
-    paths = [str(cfg.scenario(n)) for n in CROWD_SCENARIOS]
+    """CROWD_SCENARIOS (those in cfg.scenarios_dir) x every method x cfg.seeds."""
+    present = [n for n in CROWD_SCENARIOS if (cfg.scenarios_dir / f"{n}.json").is_file()]
+    if not present:
+        return Section("crowds", "Crowds: social humans",
+                       f"No crowd scenario ({', '.join(CROWD_SCENARIOS)}) in "
+                       f"`{cfg.scenarios_dir.name}/`: not run.")
+    paths = [str(cfg.scenario(n)) for n in present]
     methods = crowd_methods()
     results = runner.run(expand_sources(paths), run_crowd, methods=methods)
     rows = [r["row"] for r in results]
     robot_contacts = {m: sum(int(r["robot_contacts"]) for r in rows if r["method"] == m)
                       for m in methods}
-    md = (f"The crowd scenarios ({', '.join(f'`{n}`' for n in CROWD_SCENARIOS)}) x "
+    md = (f"The crowd scenarios ({', '.join(f'`{n}`' for n in present)}) x "
           f"{len(methods)} methods x {len(cfg.seeds)} seeds. Every human is `social`: a social "
           "force pedestrian (Helbing & Molnar 1995, sim/crowd.py) that walks its route and "
           "steps around the others, the walls and the robot. Gaps are body surface to body "
@@ -77,7 +82,9 @@ def run_crowds(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
           "robot's when its speed toward the human exceeded the human's speed toward it over "
           "the step that closed it, else the human's (a walker closing on a robot that waits "
           "or drives away); detour and delay are what the robot cost the humans, summed over "
-          "them, against the same crowd run without the robot for as long (means per run)."
+          "them, against the same crowd run without the robot for as long (means per run; a crowd is "
+          "chaotic, so a small robot-made change can also spare the humans some of their own "
+          "encounters: a negative detour or delay)."
           f"\n\n{crowd_table(rows)}\n\nContacts the robot caused, all crowd runs: "
           + ", ".join(f"{m} {n}" for m, n in robot_contacts.items()) + ".")
     return Section("crowds", "Crowds: social humans", md, rows,

@@ -72,3 +72,29 @@ def test_quick_run_writes_figures_csvs_and_markdown(tiny, capsys):
 def test_bad_options_give_a_clear_error(tmp_path, capsys, argv, message):
     assert main(["--out", str(tmp_path)] + argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_crowd_section_runs_every_method_on_the_crowd_scenarios(tmp_path):
+    """The `crowds` part: one row per crowd scenario x method x seed, with social metrics; a
+    scenarios folder without crowd scenarios gets a section that says so."""
+    from evaluation.context import EvalConfig, Runner
+    from evaluation.crowd import SOCIAL_KEYS, crowd_methods, run_crowds
+
+    scen = tmp_path / "scenarios"
+    scen.mkdir()
+    shutil.copy(SCENARIOS / "crowd_standing_group.json", scen / "crowd_standing_group.json")
+    cfg = EvalConfig(out_dir=tmp_path / "docs", seeds=(0,), workers=1, scenarios_dir=scen,
+                     progress=None)
+    cfg.time_limit_s = 3.0
+    with Runner(cfg) as runner:
+        section = run_crowds(cfg, runner, {})
+    assert len(section.rows) == len(crowd_methods())
+    for row in section.rows:
+        assert row["scenario"] == "crowd_standing_group" and row["humans"] == 5
+        assert set(SOCIAL_KEYS) <= set(row)
+    assert "| crowd_standing_group | paper | 1 |" in section.markdown
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    cfg.scenarios_dir = empty
+    with Runner(cfg) as runner:
+        assert "not run" in run_crowds(cfg, runner, {}).markdown
