@@ -6,7 +6,9 @@ The world is bench_closed_loop's 200-segment floor (49 boxes on 20 m x 20 m); th
 ping-pong routes between random points clear of the boxes. Prints the medians of
 Simulation.step() as a multiple of real time at 10 Hz for: no humans (the in-run reference),
 the humans blind (`path`) and the humans `social` (issue 14's target: >= 500x), and the
-crowd's own step (Crowd.advance) in microseconds.
+crowd's own step (Crowd.advance) in microseconds. Times are this process's CPU time
+(time.process_time), so a shared machine's other load inflates them less than wall time would;
+the ratio to the reference is the figure to compare across machines.
 """
 
 from __future__ import annotations
@@ -46,12 +48,12 @@ def _rate(sim: Simulation, steps: int, repeats: int) -> float:
     rates = []
     for _ in range(repeats):
         sim.reset(1)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(steps):
             if sim.done:
                 sim.reset()
             sim.step()
-        rates.append(steps / (time.perf_counter() - t0))
+        rates.append(steps / (time.process_time() - t0))
     return statistics.median(rates)
 
 
@@ -62,10 +64,10 @@ def crowd_advance_us(scenario, steps: int, repeats: int) -> float:
     samples = []
     for _ in range(repeats):
         crowd.reset()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for k in range(1, steps + 1):
             crowd.advance(0.1 * k, (1.0, 1.0), (0.0, 0.0), 0.2)
-        samples.append(1e6 * (time.perf_counter() - t0) / steps)
+        samples.append(1e6 * (time.process_time() - t0) / steps)
     return statistics.median(samples)
 
 

@@ -28,7 +28,10 @@ from nav.geometry import wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
 from sim.params import SimParams
 from sim.world import RayFan, World
+from sim.pir_kernels import pir_candidates
 from sim.world_kernels import range_readings
+
+CROWD_HUMANS = 4  # PIR: more humans than this take the compiled candidate search
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
 
@@ -210,11 +213,17 @@ class PirSensors:
             human_radii_m = np.asarray(getattr(world, "human_radii", np.zeros(len(humans_xy))))
         radii = np.asarray(human_radii_m, dtype=float).tolist()
         off, max_m, half = self.robot.sensor_offset_m, self.robot.pir_max_range_m, self._half_fov
-        if len(humans_xy) > 4:  # a crowd: only those within reach of a detector go on below
-            near = np.flatnonzero(np.hypot(humans_xy[:, 0] - x_m, humans_xy[:, 1] - y_m)
-                                  <= max_m + abs(off) + 1e-6).tolist()
-            humans_xy = humans_xy[near]
-            radii = [radii[i] for i in near]
+        if len(humans_xy) > CROWD_HUMANS:  # a crowd: the same pairs from a compiled loop
+            origins, bearings, dets, body = pir_candidates(
+                self._axes, x_m, y_m, heading_rad, off, max_m, half, humans_xy,
+                np.asarray(human_radii_m, dtype=float))
+            if not len(dets):
+                return (False,) * n_det
+            hit = world.cast_rays(origins, bearings, max_m, time_s, include_humans=False)
+            flags = [False] * n_det
+            for d in dets[hit > body].tolist():
+                flags[d] = True
+            return tuple(flags)
         # D x H pairs (2 x a few): plain floats, far cheaper than tiny arrays
         origins, bearings, need = [], [], []  # per candidate pair
         for d, axis in enumerate(self._axes.tolist()):

@@ -173,3 +173,32 @@ def test_a_social_walker_steps_around_the_robot_where_a_blind_one_walks_into_it(
     # blind: through the robot on the way out and again on the way back, both its doing
     assert gaps["path"][0] < 0.0 and gaps["path"][1] == 2 and gaps["path"][2] == 0
     assert gaps["social"][0] > 0.1 and gaps["social"][1] == 0
+
+
+def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
+    """PirSensors.read with more than CROWD_HUMANS humans takes the compiled candidate search;
+    over many poses it fires exactly as the plain per-pair loop does."""
+    import sim.sensors as sensors
+    from sim.pir_kernels import pir_candidates
+    from sim.world import World
+
+    sc = BUILDERS["crowd_doorway"]()  # walls hide some of them
+    rng = np.random.default_rng(4)
+    sc.humans = [Human([tuple(rng.uniform(0.5, 11.5, 2))], 0.0, "stand",
+                       radius_m=float(rng.uniform(0.2, 0.3))) for _ in range(12)]
+    world = World.from_scenario(sc)
+    pir = sensors.PirSensors(sc.nav.robot)
+    poses = [(*rng.uniform(0.5, 11.5, 2), rng.uniform(-math.pi, math.pi)) for _ in range(300)]
+    fast = [pir.read(world, x, y, h, 0.0) for x, y, h in poses]
+    monkeypatch.setattr(sensors, "CROWD_HUMANS", 100)
+    plain = [pir.read(world, x, y, h, 0.0) for x, y, h in poses]
+    assert fast == plain
+    assert sum(any(f) for f in fast) > 30 and sum(not any(f) for f in fast) > 30
+    # the candidate pairs by hand: a detector at the origin's +40 deg axis, a human 1 m
+    # along it (seen, the body 1 - 0.25 m away) and one 1 m behind (not seen)
+    origins, bearings, det, body = pir_candidates(
+        np.array([math.radians(40.0)]), 0.0, 0.0, 0.0, 0.0, 3.0, math.radians(40.0),
+        np.array([[math.cos(math.radians(40.0)), math.sin(math.radians(40.0))], [-1.0, 0.0]]),
+        np.array([0.25, 0.25]))
+    assert det.tolist() == [0] and body == pytest.approx([0.75])
+    assert bearings == pytest.approx([math.radians(40.0)])
