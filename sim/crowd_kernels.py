@@ -250,14 +250,17 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
                    cell_items, grid, params, route_pts, route_start, route_n, mode, wp,
                    step_dir, leg_done_m, path_m, walker_pos1, n_sub, sub_s, target, acc):
     """Integrate the social humans over n_sub sub-steps of sub_s seconds (semi-implicit Euler:
-    v += a dt, |v| <= vmax, x += v dt), in place on pos, vel, wp, step_dir, leg_done_m (route
+    v += a dt, |v| <= vmax, x += v dt; then bodies separated, the step's displacement at most
+    vmax dt), in place on pos, vel, wp, step_dir, leg_done_m (route
     length of the legs completed), path_m (distance walked). The path humans (social False)
     move linearly from pos to walker_pos1 over the period at the velocity in vel; the robot
     moves at its velocity from robot[0:2]. target, acc: (H, 2) work arrays."""
     n = pos.shape[0]
     rob = robot.copy()
     tol = params[P_WP_TOL]
+    start = np.empty((n, 2))
     for k in range(n_sub):
+        start[:, :] = pos
         for h in range(n):
             if social[h]:
                 i = route_start[h] + wp[h]
@@ -294,6 +297,16 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
         rob[0] += rob[2] * sub_s
         rob[1] += rob[3] * sub_s
         separate_bodies(pos, vel, radius, social, rob, prims, cell_start, cell_items, grid)
+        # no body moves farther than vmax * dt in a step, pushes included: the robot's
+        # clearance bound (sim/robot.py) counts on it
+        for h in range(n):
+            if social[h]:
+                dx, dy = pos[h, 0] - start[h, 0], pos[h, 1] - start[h, 1]
+                moved = math.sqrt(dx * dx + dy * dy)
+                limit = vmax[h] * sub_s
+                if moved > limit:
+                    pos[h, 0] = start[h, 0] + dx * limit / moved
+                    pos[h, 1] = start[h, 1] + dy * limit / moved
 
 
 @numba.njit(cache=True, nogil=True)

@@ -413,3 +413,17 @@ def test_params_validate():
         SocialForceParams(fov_half_angle_deg=270.0).validate()
     with pytest.raises(ValueError, match="wall_range_m"):
         SocialForceParams(wall_range_m=math.nan).validate()
+
+
+def test_no_human_moves_faster_than_vmax_even_when_pushed():
+    # three walkers squeezed into a 0.8 m gap between two discs: pushes and forces are large,
+    # yet each step moves each of them at most vmax * dt (the robot's clearance bound)
+    humans = [Human([(1.0, 3.0 + 0.1 * i), (19.0, 3.0)], 1.2, "pingpong", behaviour="social")
+              for i in range(3)]
+    circles = np.array([[10.0, 2.35, 0.5], [10.0, 3.65, 0.5]])
+    crowd = Crowd(humans, _hall(), circles, (0.0, 0.0, 20.0, 6.0))
+    for k in range(1, 301):
+        before = crowd.pos1.copy()
+        crowd.advance(0.1 * k, (10.0, 3.0), (0.0, 0.0), 0.1)
+        step = np.hypot(*(crowd.pos1 - before).T)
+        assert np.all(step <= 1.3 * 1.2 * 0.1 + 1e-12)
