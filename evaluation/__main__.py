@@ -16,8 +16,8 @@ from pathlib import Path
 
 from evaluation.barn import COMPARISONS
 from evaluation.claims import CLAIMS
-from evaluation.crowd import run_crowds
 from evaluation.context import BARN_INDEX, REPO, SCENARIOS_DIR, EvalConfig, EvaluationError, Runner
+from evaluation.crowd import run_crowds
 from evaluation.report import (
     BASELINE_DIR_NAME,
     ReportError,

@@ -27,8 +27,8 @@ import numpy as np
 from nav.geometry import wrap_to_pi
 from nav.params import LocalizationParams, RobotParams
 from sim.params import SimParams
-from sim.world import RayFan, World
 from sim.pir_kernels import pir_candidates
+from sim.world import RayFan, World
 from sim.world_kernels import range_readings
 
 CROWD_HUMANS = 4  # PIR: more humans than this take the compiled candidate search

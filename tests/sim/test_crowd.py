@@ -107,9 +107,11 @@ def test_wall_repulsion_is_u0_over_r_exp_of_the_gap():
     assert ck.wall_repulsion(0.0, 2.0, 0.25, -5.0, 0.0, 5.0, 0.0, 0.0, 10.0, 0.2, 1.5) == (0, 0)
 
 
-def _accelerations(pos, vel, group, robot=np.zeros(6), prims=np.zeros((0, 5)), grid=NO_GRID,
-                   target=None, v0=None, still=None, social=None):
+def _accelerations(pos, vel, group, robot=None, prims=None, grid=NO_GRID, target=None,
+                   v0=None, still=None, social=None):
     n = len(pos)
+    robot = np.zeros(6) if robot is None else robot
+    prims = np.zeros((0, 5)) if prims is None else prims
     out = np.zeros((n, 2))
     ck.social_accelerations(np.asarray(pos, float), np.asarray(vel, float), np.full(n, 0.25),
                             np.ones(n, bool) if social is None else social,
