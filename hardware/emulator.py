@@ -16,6 +16,7 @@ line speed stays in wall time. All randomness (sensors and faults) comes from on
 from __future__ import annotations
 
 import contextlib
+import copy
 import errno
 import ipaddress
 import os
@@ -304,6 +305,7 @@ class RobotEmulator:
         self.faults = (faults or FaultConfig()).validate()
         nav_params = scenario.nav_params()
         self.robot_params = nav_params.robot
+        self.gps_counter_clock_hz = nav_params.localization.gps_counter_clock_hz
         if len(scenario.gps_receivers) > GPS_MAX_RECEIVERS:
             raise EmulatorError(f"gps_receivers: the protocol carries at most "
                                 f"{GPS_MAX_RECEIVERS}, the scenario has {len(scenario.gps_receivers)}")
@@ -349,6 +351,10 @@ class RobotEmulator:
 
     def start(self) -> str:
         """Open the transport, start the robot thread; returns the address for the PC."""
+        # Sense once before power-up: the first call loads the sensor kernels (about a second),
+        # which a real robot's first cycle never takes; the PC would count it as link loss.
+        # A copy senses, so the robot's own random streams stay as the seed made them.
+        copy.deepcopy(self.robot).sense(self.time_s)
         self.address = self.transport.open()
         self._thread = threading.Thread(target=self._run, name="RobotEmulator", daemon=True)
         self._thread.start()
@@ -373,7 +379,7 @@ class RobotEmulator:
             self.stats.reconnects += 1
             self._unplugged_at_s = None
             self.decoder.reset()
-        self._send(hello_from_robot_params(self.robot_params))
+        self._send(self._hello())
         return self.address
 
     def wait_for(self, predicate: Callable[[RobotEmulator], bool], timeout_s: float) -> bool:
@@ -391,8 +397,11 @@ class RobotEmulator:
 
     # ---------------------------------------------------------------- the firmware loop
 
+    def _hello(self):
+        return hello_from_robot_params(self.robot_params, self.gps_counter_clock_hz)
+
     def _run(self) -> None:
-        self._send(hello_from_robot_params(self.robot_params))
+        self._send(self._hello())
         wall_next = time.perf_counter()
         first = True
         while not self._stop.is_set():
@@ -458,7 +467,7 @@ class RobotEmulator:
             # The PC may have opened the port after the power-up HELLO (or flushed it): answer
             # its first message with HELLO, so it always learns the robot (docs/protocol.md).
             self._hello_due = False
-            self._send(hello_from_robot_params(self.robot_params))
+            self._send(self._hello())
         if isinstance(message, MotionCommandMessage):
             self.stats.commands_received += 1
             command = message_to_motion_command(message, self.robot_params.wheelbase_m)
@@ -503,7 +512,7 @@ class RobotEmulator:
                     # A PC just connected (TCP): introduce the robot, as on power-up.
                     self.transport.new_connection = False
                     self.decoder.reset()
-                    self._send(hello_from_robot_params(self.robot_params))
+                    self._send(self._hello())
 
     def _send(self, message: Message, faults: bool = False) -> None:
         """Encode, inject faults, pace to the baud rate, write."""

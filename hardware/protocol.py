@@ -21,10 +21,11 @@ import struct
 from dataclasses import dataclass, field, replace
 
 from nav.geometry import wrap_to_pi
-from nav.params import RobotParams
+from nav.params import LocalizationParams, RobotParams
 from nav.types import MotionCommand, SensorFrame
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
+LEGACY_PROTOCOL_VERSION = 1  # its 52-byte HELLO is recognised (to say why) but never adopted
 SYNC = b"\xa5\x5a"
 HEADER_BYTES = 5  # sync (2) + length + type + sequence
 CRC_BYTES = 2
@@ -109,6 +110,16 @@ class Hello:
     pir_angles_cdeg: tuple[int, ...]  # 2 x i16 [0.01 deg]
     sonar_max_range_mm: int  # u16 [mm]
     ir_max_range_mm: int  # u16 [mm]
+    # Version 2 appends these (payload offsets 52..61). A version-1 HELLO has none (all None).
+    max_wheel_speed_mm_s: int | None = None  # u16 [mm/s], each wheel's surface speed limit
+    max_omega_mrad_s: int | None = None  # u16 [mrad/s], turn-rate limit
+    max_accel_mm_s2: int | None = None  # u16 [mm/s^2], each wheel's acceleration limit
+    gps_counter_clock_hz: int | None = None  # u32 [Hz], CL in r = count x 340 / CL (paper 4.1)
+
+    @property
+    def has_limits(self) -> bool:
+        """True for the 62-byte form (version 2): speed limits and GPS clock present."""
+        return self.max_wheel_speed_mm_s is not None
 
 
 @dataclass(frozen=True)
@@ -170,7 +181,10 @@ class Status:
 
 Message = Hello | SensorFrameMessage | MotionCommandMessage | Heartbeat | Stop | Status
 
-_HELLO_STRUCT = struct.Struct("<BHHHHHB8h8h2hHH")
+_HELLO_V1_STRUCT = struct.Struct("<BHHHHHB8h8h2hHH")  # 52 bytes: the version-1 HELLO
+_HELLO_V2_TAIL = struct.Struct("<HHHI")  # 10 bytes appended by version 2
+HELLO_V1_PAYLOAD_BYTES = _HELLO_V1_STRUCT.size  # 52
+HELLO_PAYLOAD_BYTES = _HELLO_V1_STRUCT.size + _HELLO_V2_TAIL.size  # 62
 _SENSOR_HEAD = struct.Struct("<IHH")  # time, ticks L, ticks R
 _SENSOR_TAIL = struct.Struct("<BH4H")  # flags, compass, 4 GPS counts
 _MOTION_STRUCT = struct.Struct("<hhB")
@@ -178,14 +192,18 @@ _STATUS_STRUCT = struct.Struct("<BBHH")
 SENSOR_PAYLOAD_BYTES = _SENSOR_HEAD.size + 12 + 8 + _SENSOR_TAIL.size  # 39
 
 PAYLOAD_BYTES = {
-    TYPE_HELLO: _HELLO_STRUCT.size,
+    TYPE_HELLO: HELLO_PAYLOAD_BYTES,
     TYPE_SENSOR_FRAME: SENSOR_PAYLOAD_BYTES,
     TYPE_MOTION_COMMAND: _MOTION_STRUCT.size,
     TYPE_HEARTBEAT: 0,
     TYPE_STOP: 0,
     TYPE_STATUS: _STATUS_STRUCT.size,
 }
-MAX_FRAME_BYTES = OVERHEAD_BYTES + max(PAYLOAD_BYTES.values())
+# Every payload length a receiver accepts per type: PAYLOAD_BYTES plus the version-1 HELLO,
+# so a PC can tell the user that the robot speaks version 1 instead of ignoring it as noise.
+ACCEPTED_PAYLOAD_BYTES = {type_code: (n,) for type_code, n in PAYLOAD_BYTES.items()}
+ACCEPTED_PAYLOAD_BYTES[TYPE_HELLO] = (HELLO_PAYLOAD_BYTES, HELLO_V1_PAYLOAD_BYTES)
+MAX_FRAME_BYTES = OVERHEAD_BYTES + max(PAYLOAD_BYTES.values())  # 69 (HELLO)
 SENSOR_FRAME_WIRE_BYTES = OVERHEAD_BYTES + SENSOR_PAYLOAD_BYTES  # 46
 
 _TYPE_OF = {Hello: TYPE_HELLO, SensorFrameMessage: TYPE_SENSOR_FRAME,
@@ -267,7 +285,21 @@ def encode_payload(message: Message) -> tuple[int, bytes]:
             _require_int("sonar_max_range_mm", m.sonar_max_range_mm, 0, 0xFFFF),
             _require_int("ir_max_range_mm", m.ir_max_range_mm, 0, 0xFFFF),
         ]
-        return TYPE_HELLO, _HELLO_STRUCT.pack(*values)
+        payload = _HELLO_V1_STRUCT.pack(*values)
+        tail = (m.max_wheel_speed_mm_s, m.max_omega_mrad_s, m.max_accel_mm_s2,
+                m.gps_counter_clock_hz)
+        if all(v is None for v in tail):
+            if m.protocol_version != LEGACY_PROTOCOL_VERSION:
+                raise ProtocolError("protocol_version: a HELLO without speed limits and GPS "
+                                    f"clock is version {LEGACY_PROTOCOL_VERSION}, "
+                                    f"got {m.protocol_version}")
+            return TYPE_HELLO, payload
+        payload += _HELLO_V2_TAIL.pack(
+            _require_int("max_wheel_speed_mm_s", m.max_wheel_speed_mm_s, 0, 0xFFFF),
+            _require_int("max_omega_mrad_s", m.max_omega_mrad_s, 0, 0xFFFF),
+            _require_int("max_accel_mm_s2", m.max_accel_mm_s2, 0, 0xFFFF),
+            _require_int("gps_counter_clock_hz", m.gps_counter_clock_hz, 0, 0xFFFFFFFF))
+        return TYPE_HELLO, payload
     if isinstance(message, Status):
         return TYPE_STATUS, _STATUS_STRUCT.pack(
             _require_int("flags", message.flags, 0, 0xFF),
@@ -283,12 +315,12 @@ def encode_payload(message: Message) -> tuple[int, bytes]:
 
 def decode_payload(type_code: int, payload: bytes) -> Message:
     """Message from (type code, payload); ProtocolError on an unknown type or malformed payload."""
-    expected = PAYLOAD_BYTES.get(type_code)
+    expected = ACCEPTED_PAYLOAD_BYTES.get(type_code)
     if expected is None:
         raise ProtocolError(f"type: unknown message type 0x{type_code:02X}")
-    if len(payload) != expected:
-        raise ProtocolError(f"length: type 0x{type_code:02X} needs {expected} payload bytes, "
-                            f"got {len(payload)}")
+    if len(payload) not in expected:
+        raise ProtocolError(f"length: type 0x{type_code:02X} needs "
+                            f"{' or '.join(map(str, expected))} payload bytes, got {len(payload)}")
     if type_code == TYPE_SENSOR_FRAME:
         time_ms, ticks_left, ticks_right = _SENSOR_HEAD.unpack_from(payload, 0)
         sonar = _unpack_12bit(payload[8:20])
@@ -311,9 +343,16 @@ def decode_payload(type_code: int, payload: bytes) -> Message:
             raise ProtocolError("flags: reserved bits 1-7 must be 0")
         return MotionCommandMessage(left, right, bool(flags & 0x01))
     if type_code == TYPE_HELLO:
-        v = _HELLO_STRUCT.unpack(payload)
+        v = _HELLO_V1_STRUCT.unpack_from(payload, 0)
+        if len(payload) == HELLO_V1_PAYLOAD_BYTES:
+            if v[0] != LEGACY_PROTOCOL_VERSION:
+                raise ProtocolError(f"protocol_version: a 52-byte HELLO is version "
+                                    f"{LEGACY_PROTOCOL_VERSION}, got {v[0]}")
+            tail: tuple[int | None, ...] = (None,) * 4
+        else:
+            tail = _HELLO_V2_TAIL.unpack_from(payload, HELLO_V1_PAYLOAD_BYTES)
         return Hello(v[0], v[1], v[2], v[3], v[4], v[5], v[6], tuple(v[7:15]), tuple(v[15:23]),
-                     tuple(v[23:25]), v[25], v[26])
+                     tuple(v[23:25]), v[25], v[26], *tail)
     if type_code == TYPE_STATUS:
         return Status(*_STATUS_STRUCT.unpack(payload))
     if type_code == TYPE_HEARTBEAT:
@@ -380,7 +419,7 @@ class Decoder:
             if len(buf) < HEADER_BYTES:
                 return out
             length, type_code, sequence = buf[2], buf[3], buf[4]
-            if PAYLOAD_BYTES.get(type_code) != length:
+            if length not in ACCEPTED_PAYLOAD_BYTES.get(type_code, ()):
                 stats.bytes_discarded += 1
                 del buf[:1]
                 continue
@@ -558,8 +597,14 @@ def _cdeg(angle_rad: float) -> int:
     return round(math.degrees(angle_rad) * 100.0)
 
 
-def hello_from_robot_params(robot: RobotParams) -> Hello:
-    """The robot description a robot with these parameters announces."""
+def hello_from_robot_params(robot: RobotParams,
+                            gps_counter_clock_hz: float = LocalizationParams.gps_counter_clock_hz
+                            ) -> Hello:
+    """The robot description (version 2) a robot with these parameters announces."""
+    clock_hz = _finite("gps_counter_clock_hz", gps_counter_clock_hz)
+    if not (math.isfinite(clock_hz) and 0 < round(clock_hz) <= 0xFFFFFFFF):
+        raise ProtocolError(f"gps_counter_clock_hz: must be in 1..4294967295 Hz, "
+                            f"got {gps_counter_clock_hz!r}")
     return Hello(
         protocol_version=PROTOCOL_VERSION, robot_radius_mm=round(robot.radius_m * 1000),
         wheel_radius_mm100=round(robot.wheel_radius_m * 1e5), wheelbase_mm10=round(robot.wheelbase_m * 1e4),
@@ -569,12 +614,22 @@ def hello_from_robot_params(robot: RobotParams) -> Hello:
         ir_angles_cdeg=tuple(_cdeg(a) for a in robot.ir_angles_rad),
         pir_angles_cdeg=tuple(_cdeg(a) for a in robot.pir_angles_rad),
         sonar_max_range_mm=round(robot.sonar_max_range_m * 1000),
-        ir_max_range_mm=round(robot.ir_max_range_m * 1000))
+        ir_max_range_mm=round(robot.ir_max_range_m * 1000),
+        max_wheel_speed_mm_s=round(robot.max_speed_m_s * 1000),
+        max_omega_mrad_s=round(robot.max_omega_rad_s * 1000),
+        max_accel_mm_s2=round(robot.max_accel_m_s2 * 1000),
+        gps_counter_clock_hz=round(clock_hz))
 
 
 def hello_to_robot_params(hello: Hello, base: RobotParams | None = None) -> RobotParams:
-    """RobotParams described by a HELLO (fields the HELLO does not carry come from `base`)."""
+    """RobotParams described by a version-2 HELLO (fields it does not carry come from `base`).
+
+    The GPS counter clock is a localisation parameter: see hello_gps_counter_clock_hz.
+    """
     base = RobotParams() if base is None else base
+    if hello.protocol_version != PROTOCOL_VERSION or not hello.has_limits:
+        raise ProtocolError(f"hello.protocol_version: this PC speaks version {PROTOCOL_VERSION}, "
+                            f"the robot version {hello.protocol_version}")
     params = replace(
         base, radius_m=hello.robot_radius_mm / 1000.0, wheel_radius_m=hello.wheel_radius_mm100 / 1e5,
         wheelbase_m=hello.wheelbase_mm10 / 1e4, encoder_pulses_per_rev=hello.encoder_pulses_per_rev,
@@ -583,7 +638,12 @@ def hello_to_robot_params(hello: Hello, base: RobotParams | None = None) -> Robo
         ir_angles_rad=tuple(math.radians(a / 100.0) for a in hello.ir_angles_cdeg),
         pir_angles_rad=tuple(math.radians(a / 100.0) for a in hello.pir_angles_cdeg),
         sonar_max_range_m=hello.sonar_max_range_mm / 1000.0,
-        ir_max_range_m=hello.ir_max_range_mm / 1000.0)
+        ir_max_range_m=hello.ir_max_range_mm / 1000.0,
+        max_speed_m_s=hello.max_wheel_speed_mm_s / 1000.0,
+        max_omega_rad_s=hello.max_omega_mrad_s / 1000.0,
+        max_accel_m_s2=hello.max_accel_mm_s2 / 1000.0)
+    if hello.gps_counter_clock_hz == 0:
+        raise ProtocolError("hello.gps_counter_clock_hz: must be > 0, got 0")
     try:
         params.validate()
     except ValueError as exc:

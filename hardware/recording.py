@@ -8,7 +8,8 @@ File layout (one JSON object per line, UTF-8):
     {"kind": "reset", "index": i, "pose": [x_m, y_m, heading_rad], "goal": [x_m, y_m]}
     {"kind": "frame", "index": i, "frame": {...SensorFrame...}, "command": {...MotionCommand...}}
     {"kind": "goal", "index": i, "goal": [x_m, y_m], "reset_pose": [x, y, h] | null}
-    {"kind": "robot", "index": i, "robot": {<RobotParams>}, "reset_pose": [x, y, h]}
+    {"kind": "robot", "index": i, "robot": {<RobotParams>}, "reset_pose": [x, y, h],
+     "gps_counter_clock_hz": float}   (the clock key is optional: absent = keep the one in force)
 
 Ranges of math.inf are written as the string "inf" (strict JSON has no infinity). Events apply in
 file order; "goal" and "robot" take effect before frame `index`. "network" holds the weights the
@@ -249,10 +250,14 @@ class SessionRecorder:
                                                 reset_pose.heading_rad]
         self._write({"kind": "goal", "index": index, "goal": list(goal_xy), "reset_pose": pose})
 
-    def write_robot(self, robot: RobotParams, index: int, reset_pose: Pose2D) -> None:
+    def write_robot(self, robot: RobotParams, index: int, reset_pose: Pose2D,
+                    gps_counter_clock_hz: float | None = None) -> None:
         """The navigator was rebuilt for `robot` (the robot's HELLO) and reset at reset_pose."""
-        self._write({"kind": "robot", "index": index, "robot": asdict(robot),
-                     "reset_pose": [reset_pose.x_m, reset_pose.y_m, reset_pose.heading_rad]})
+        event = {"kind": "robot", "index": index, "robot": asdict(robot),
+                 "reset_pose": [reset_pose.x_m, reset_pose.y_m, reset_pose.heading_rad]}
+        if gps_counter_clock_hz is not None:
+            event["gps_counter_clock_hz"] = float(gps_counter_clock_hz)
+        self._write(event)
 
     def close(self) -> None:
         if self._file is not None:
@@ -339,7 +344,13 @@ def load_recording(path: str | os.PathLike) -> Recording:
                            else _pose(pose, f"{where}: reset_pose")})
         elif kind == "robot" and version >= 2:
             robot = _section_from_dict(RobotParams, obj.get("robot"), f"{where}: robot")
-            robot_params = _validated(replace(robot_params, robot=robot), f"{where}: params")
+            changed = replace(robot_params, robot=robot)
+            if "gps_counter_clock_hz" in obj:
+                clock = obj["gps_counter_clock_hz"]
+                if isinstance(clock, bool) or not isinstance(clock, (int, float)):
+                    raise RecordingError(f"{where}: gps_counter_clock_hz: must be a number")
+                changed = changed.replace_in("localization", gps_counter_clock_hz=float(clock))
+            robot_params = _validated(changed, f"{where}: params")
             events.append({"kind": kind, "index": index, "params": robot_params,
                            "reset_pose": _pose(obj.get("reset_pose"), f"{where}: reset_pose")})
         else:

@@ -200,14 +200,21 @@ class RobotSession:
 
     def _adopt_robot_description(self, hello: Hello) -> None:
         """Rebuild the navigator for the geometry the robot reports (see the module docstring)."""
+        if hello.protocol_version != PROTOCOL_VERSION or not hello.has_limits:
+            # Never guess at another version's meaning: keep the configuration, say why.
+            self.robot_geometry_note = (
+                f"robot speaks protocol version {hello.protocol_version}, this PC version "
+                f"{PROTOCOL_VERSION}: its HELLO is ignored and the configured robot kept")
+            log.warning("%s", self.robot_geometry_note)
+            return
         params = getattr(self.navigator, "params", None)
         if params is None:
             self.robot_geometry_note = "the navigator has no params: its geometry is kept"
             return
         # Same description to the wire's resolution (mm, 0.01 deg): keep the configured values
         # rather than their rounded copies, and do not restart the navigator.
-        if replace(hello, protocol_version=PROTOCOL_VERSION) == hello_from_robot_params(
-                params.robot):
+        if hello == hello_from_robot_params(params.robot,
+                                            params.localization.gps_counter_clock_hz):
             self.robot_geometry_note = ""
             return
         if self.navigator_factory is None:
@@ -219,8 +226,11 @@ class RobotSession:
             self.robot_geometry_note = f"HELLO geometry rejected ({exc}); configured one kept"
             log.warning("%s", self.robot_geometry_note)
             return
+        localization = replace(params.localization,
+                               gps_counter_clock_hz=float(hello.gps_counter_clock_hz))
         try:
-            navigator = self.navigator_factory(replace(params, robot=robot))
+            navigator = self.navigator_factory(replace(params, robot=robot,
+                                                       localization=localization))
         except (ValueError, TypeError) as exc:  # parameters the navigator refuses
             self.robot_geometry_note = f"HELLO geometry rejected ({exc}); configured one kept"
             log.warning("%s", self.robot_geometry_note)
@@ -230,7 +240,8 @@ class RobotSession:
             navigator.reset(pose, goal)
             self.navigator = navigator
             if self.recorder is not None:
-                self.recorder.write_robot(robot, self._index, pose)
+                self.recorder.write_robot(robot, self._index, pose,
+                                          localization.gps_counter_clock_hz)
         self.robot_geometry_note = ""
 
     def _on_frame(self, message: SensorFrameMessage) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import struct
+from dataclasses import replace
 
 import pytest
 from hypothesis import given, settings
@@ -163,6 +164,44 @@ def test_hello_describes_the_robot_params():
     assert back.sonar_angles_rad == pytest.approx(robot.sonar_angles_rad)
 
 
+def test_hello_v2_carries_limits_and_gps_clock_at_the_documented_offsets():
+    robot = RobotParams(max_speed_m_s=0.45, max_omega_rad_s=1.75, max_accel_m_s2=0.8)
+    wire = p.encode(p.hello_from_robot_params(robot, gps_counter_clock_hz=2_000_000), 0)
+    assert len(wire) == 69 and wire[2] == 62  # 62 payload bytes + 7
+    payload = wire[5:-2]
+    assert payload[0] == 2  # protocol version 2
+    assert struct.unpack_from("<HHHI", payload, 52) == (450, 1750, 800, 2_000_000)
+    back = p.Decoder().feed(wire)[0]
+    limits = p.hello_to_robot_params(back)
+    assert (limits.max_speed_m_s, limits.max_omega_rad_s, limits.max_accel_m_s2) == (0.45, 1.75, 0.8)
+    assert back.gps_counter_clock_hz == 2_000_000
+
+
+def test_version_1_hello_is_decoded_but_never_adopted():
+    v1 = replace(p.hello_from_robot_params(RobotParams()), protocol_version=1, max_wheel_speed_mm_s=None,
+                 max_omega_mrad_s=None, max_accel_mm_s2=None, gps_counter_clock_hz=None)
+    wire = p.encode(v1, 3)
+    assert len(wire) == 59 and wire[2] == 52  # the version-1 frame
+    d = p.Decoder()
+    (decoded,) = d.feed(wire)
+    assert decoded.protocol_version == 1 and not decoded.has_limits
+    with pytest.raises(p.ProtocolError, match="version 2.*version 1"):
+        p.hello_to_robot_params(decoded)
+    # A 52-byte HELLO claiming version 2 is malformed (version 2 is 62 bytes).
+    body = bytearray(wire[2:-2])
+    body[3] = 2
+    forged = p.SYNC + bytes(body) + p.crc16_ccitt_false(bytes(body)).to_bytes(2, "little")
+    assert d.feed(forged) == [] and d.stats.malformed == 1
+
+
+def test_hello_of_an_unknown_version_decodes_and_is_refused():
+    future = p.encode(replace(p.hello_from_robot_params(RobotParams()), protocol_version=3), 0)
+    (decoded,) = p.Decoder().feed(future)
+    assert decoded.protocol_version == 3
+    with pytest.raises(p.ProtocolError, match="version 3"):
+        p.hello_to_robot_params(decoded)
+
+
 def test_encode_rejects_out_of_range_wire_values():
     with pytest.raises(p.ProtocolError, match="sequence"):
         p.encode(p.Stop(), 256)
@@ -285,5 +324,5 @@ def test_docs_hold_the_same_examples():
     for message, hex_text in examples.items():
         assert hex_text in flat
         assert p.encode(message, 7) == bytes.fromhex(hex_text)
-    hello_hex = re.search(r"sequence 7:\s*```\s*(a5 5a 34[0-9a-f \n]+)```", doc).group(1)
+    hello_hex = re.search(r"sequence 7:\s*```\s*(a5 5a 3e[0-9a-f \n]+)```", doc).group(1)
     assert p.encode(p.hello_from_robot_params(RobotParams()), 7) == bytes.fromhex(hello_hex)
