@@ -11,6 +11,15 @@ The emulator runs the firmware's loop around a `sim.robot.SimRobot`:
 The line pacer delivers bytes no faster than baudrate / 10 bytes per wall second (8N1), like a
 real line. `time_scale` > 1 runs the robot clock faster than the wall clock (for tests); the
 line speed stays in wall time. All randomness (sensors and faults) comes from one seed.
+
+`lockstep=True` (for tests on a loaded machine): after each SENSOR_FRAME the robot clock waits
+for the PC's answer (MOTION_COMMAND, HEARTBEAT or STOP), up to `lockstep_timeout_s` of wall
+time; a PC that stops answering is waited for once, then the robot runs on its clock again (so
+the watchdog still trips). A run then depends on what the PC sends, not on how fast it is.
+
+Outgoing frames go through one outbox and one pump (`_service_until`), which numbers each frame
+as it goes on the line: frames always leave in sequence order, and a flood of PC messages only
+queues replies (STATUS at most once), it never nests sends.
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ import socket
 import threading
 import time
 import tty
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -32,6 +42,7 @@ import numpy as np
 
 from hardware.protocol import (
     GPS_MAX_RECEIVERS,
+    SENSOR_FRAME_WIRE_BYTES,
     STATUS_MOTORS_STOPPED,
     STATUS_WATCHDOG_TRIPPED,
     Decoder,
@@ -39,15 +50,18 @@ from hardware.protocol import (
     Heartbeat,
     Message,
     MotionCommandMessage,
+    SensorFrameMessage,
     Status,
     Stop,
     hello_from_robot_params,
     message_to_motion_command,
+    paper_suite_problem,
     sensor_frame_to_message,
 )
 from nav.types import MotionCommand
 
 WATCHDOG_S = 0.5  # the protocol's robot-side watchdog (docs/protocol.md)
+LOCKSTEP_TIMEOUT_S = 0.5  # lockstep: longest wait [wall s] for an answer (below the PC's 1-s loss timer)
 STATUS_INTERVAL_S = 1.0  # STATUS at least this often (robot time)
 BATTERY_MV = 12000  # the emulated battery never runs low
 
@@ -275,6 +289,7 @@ class EmulatorStats:
     heartbeats_received: int = 0
     stops_received: int = 0
     watchdog_trips: int = 0
+    frames_skipped: int = 0  # sensor frames replaced by a newer one while the line was busy
     disconnects: int = 0
     reconnects: int = 0
 
@@ -292,7 +307,8 @@ class RobotEmulator:
     def __init__(self, scenario, transport: PtyTransport | TcpTransport, *,
                  baudrate: int = 9600, time_scale: float = 1.0,
                  faults: FaultConfig | None = None, seed: int = 0,
-                 watchdog_s: float = WATCHDOG_S, world=None) -> None:
+                 watchdog_s: float = WATCHDOG_S, world=None, lockstep: bool = False,
+                 lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S) -> None:
         from sim.robot import SimRobot
         from sim.sensors import SensorRngs
 
@@ -302,6 +318,8 @@ class RobotEmulator:
             raise EmulatorError(f"time_scale: must be in (0, 1000], got {time_scale!r}")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise EmulatorError(f"seed: must be an integer >= 0, got {seed!r}")
+        if not isinstance(lockstep_timeout_s, (int, float)) or not lockstep_timeout_s > 0:
+            raise EmulatorError(f"lockstep_timeout_s: must be > 0, got {lockstep_timeout_s!r}")
         self.faults = (faults or FaultConfig()).validate()
         nav_params = scenario.nav_params()
         self.robot_params = nav_params.robot
@@ -311,6 +329,9 @@ class RobotEmulator:
                                 f"{GPS_MAX_RECEIVERS}, the scenario has {len(scenario.gps_receivers)}")
         if self.robot_params.encoder_counter_bits > 16:
             raise EmulatorError("nav.robot.encoder_counter_bits: the wire carries 16-bit counters")
+        problem = paper_suite_problem(self.robot_params)
+        if problem:
+            raise EmulatorError(problem)
         if world is None:
             from sim.world import World
 
@@ -324,22 +345,33 @@ class RobotEmulator:
         self.baudrate = baudrate
         self.time_scale = float(time_scale)
         self.watchdog_s = float(watchdog_s)
+        self.lockstep = bool(lockstep)
+        self.lockstep_timeout_s = float(lockstep_timeout_s)
         self.dt_s = scenario.sim.control_dt_s
         self.stats = EmulatorStats()
         self.decoder = Decoder()
         self._encoder = Encoder()
         self.time_s = 0.0  # robot clock
+        # The watchdog is armed by the PC's first MOTION_COMMAND / HEARTBEAT: before that the
+        # motors have never run, so there is nothing to trip (STATUS bit 0 stays 0).
+        self.watchdog_armed = False
         self.watchdog_tripped = False
         self._hello_due = True  # HELLO again in reply to the PC's first message (see _handle)
-        self.motors_stopped = False  # by a STOP message
+        self.motors_stopped = False  # by a STOP message or a MOTION_COMMAND's stop flag
         self.last_command: MotionCommand = MotionCommand.halt()
         self._last_feed_s = 0.0
         self._line_free_at = 0.0  # wall time (perf_counter) when the line is idle again
         self._unplugged_at_s: float | None = None
         self._fault_disconnect_done = False
         self._next_status_s = 0.0
-        self._sending = False
-        self._status_pending = False
+        # Outgoing frames wait here in order; only the pump (_service_until) numbers and writes
+        # them, so a frame is numbered when it goes on the line and frames leave in sequence
+        # order. HELLO and STATUS are queued at most once each (their content is read when they
+        # leave); a SENSOR_FRAME still waiting when the next one is sensed is replaced by it.
+        self._outbox: deque[_Faulted | str] = deque()
+        self._in_flight: tuple[bytes, float] | None = None  # (frame, wall time it is delivered)
+        self._answered = False  # the PC answered the last SENSOR_FRAME (lockstep)
+        self._pc_answers = False  # lockstep waits only while the PC keeps answering
         self._stop = threading.Event()
         self._cond = threading.Condition()
         self._thread: threading.Thread | None = None
@@ -372,6 +404,8 @@ class RobotEmulator:
             self.transport.disconnect()
             self.stats.disconnects += 1
             self._unplugged_at_s = self.time_s
+            self._outbox.clear()  # bytes of an unplugged line fall on the floor
+            self._in_flight = None
 
     def replug(self) -> str:
         with self._lock:
@@ -379,11 +413,15 @@ class RobotEmulator:
             self.stats.reconnects += 1
             self._unplugged_at_s = None
             self.decoder.reset()
-        self._send(self._hello())
+        self._queue(_HELLO)
         return self.address
 
     def wait_for(self, predicate: Callable[[RobotEmulator], bool], timeout_s: float) -> bool:
-        """Block until predicate(self) holds (checked after every control cycle) or timeout."""
+        """Block until predicate(self) holds (checked after every control cycle) or timeout.
+
+        timeout_s is a wall-clock guard against a hang; tests put robot time in the predicate
+        (e.g. `lambda e: done(e) or e.time_s > limit`) so the outcome never depends on speed.
+        """
         with self._cond:
             return self._cond.wait_for(lambda: predicate(self), timeout_s)
 
@@ -401,7 +439,7 @@ class RobotEmulator:
         return hello_from_robot_params(self.robot_params, self.gps_counter_clock_hz)
 
     def _run(self) -> None:
-        self._send(self._hello())
+        self._queue(_HELLO)
         wall_next = time.perf_counter()
         first = True
         while not self._stop.is_set():
@@ -413,18 +451,30 @@ class RobotEmulator:
             self._check_watchdog()
             if self.transport.connected:
                 frame = self.robot.sense(self.time_s)
-                self._send(sensor_frame_to_message(frame), faults=True)
-                self.stats.frames_sent += 1
+                # Lockstep waits only for a frame that leaves intact: a PC cannot answer a frame
+                # the fault injector dropped or corrupted.
+                self._answered = not self._queue(sensor_frame_to_message(frame))
             if self.time_s >= self._next_status_s:
-                self._send_status()
+                self._queue(_STATUS)
             self.stats.cycles += 1
             with self._cond:
                 self._cond.notify_all()
             callback = self.on_cycle
             if callback is not None:
                 callback(self)
-            wall_next += self.dt_s / self.time_scale
+            period_s = self.dt_s / self.time_scale
+            # A robot that fell more than a cycle behind (a loaded host) does not race to catch
+            # up: its clock runs slower for a moment, as a real robot's line would not burst.
+            wall_next = max(wall_next + period_s, time.perf_counter() - period_s)
             self._service_until(wall_next)
+            if self.lockstep and self._pc_answers and not self._answered:
+                # Robot time waits for the PC's answer, so a slow (loaded) PC never looks late
+                # to the watchdog; a PC that stops answering is waited for once, then not.
+                limit = time.perf_counter() + self.lockstep_timeout_s
+                self._service_until(limit, until_answered=True)
+                if not self._answered:
+                    self._pc_answers = False
+                wall_next = max(wall_next, time.perf_counter())
 
     def _check_faults(self) -> None:
         f = self.faults
@@ -437,113 +487,163 @@ class RobotEmulator:
             self.replug()
 
     def _check_watchdog(self) -> None:
-        if not self.watchdog_tripped and self.time_s - self._last_feed_s > self.watchdog_s:
+        if (self.watchdog_armed and not self.watchdog_tripped
+                and self.time_s - self._last_feed_s > self.watchdog_s):
             self.watchdog_tripped = True
             self._hello_due = True  # a PC that comes (back) after a silence gets HELLO again
             self.stats.watchdog_trips += 1
             self.robot.apply(MotionCommand.halt())
-            self._send_status()
+            self._queue(_STATUS)
 
     def _feed_watchdog(self) -> None:
         self._last_feed_s = self.time_s
+        self.watchdog_armed = True
         if self.watchdog_tripped:
             self.watchdog_tripped = False
-            self._send_status()
+            self._queue(_STATUS)
 
-    def _send_status(self) -> None:
-        if self._sending:
-            # A command handled while a frame waits for the line: report after that frame,
-            # so frames leave in sequence order.
-            self._status_pending = True
-            return
+    def _status(self) -> Status:
         flags = ((STATUS_WATCHDOG_TRIPPED if self.watchdog_tripped else 0)
                  | (STATUS_MOTORS_STOPPED if self.motors_stopped else 0))
         self._next_status_s = self.time_s + STATUS_INTERVAL_S
-        self._send(Status(flags=flags, battery_mv=BATTERY_MV,
-                          rx_crc_errors=self.decoder.stats.crc_errors % 0x10000))
+        return Status(flags=flags, battery_mv=BATTERY_MV,
+                      rx_crc_errors=self.decoder.stats.crc_errors % 0x10000)
+
+    def _set_motors_stopped(self, stopped: bool) -> None:
+        if stopped != self.motors_stopped:
+            self.motors_stopped = stopped
+            self._queue(_STATUS)  # STATUS on every change of a flag
 
     def _handle(self, message: Message) -> None:
+        """Act on one PC message at once. Only queues replies: never writes, never recurses."""
+        if isinstance(message, (MotionCommandMessage, Heartbeat, Stop)):
+            self._answered = True
+            self._pc_answers = True
         if self._hello_due and isinstance(message, (MotionCommandMessage, Heartbeat)):
             # The PC may have opened the port after the power-up HELLO (or flushed it): answer
             # its first message with HELLO, so it always learns the robot (docs/protocol.md).
             self._hello_due = False
-            self._send(self._hello())
+            self._queue(_HELLO)
         if isinstance(message, MotionCommandMessage):
             self.stats.commands_received += 1
             command = message_to_motion_command(message, self.robot_params.wheelbase_m)
-            self.motors_stopped = command.stop
             self.last_command = command
             self._feed_watchdog()
+            self._set_motors_stopped(command.stop)
             self.robot.apply(command)
         elif isinstance(message, Heartbeat):
             self.stats.heartbeats_received += 1
             self._feed_watchdog()
         elif isinstance(message, Stop):
             self.stats.stops_received += 1
-            self.motors_stopped = True
             self.last_command = MotionCommand.halt()
             self.robot.apply(self.last_command)
-            self._send_status()
+            self._set_motors_stopped(True)
 
-    def _service_until(self, wall_deadline: float) -> None:
-        """Read and handle PC bytes until the wall deadline (select, never a busy loop)."""
-        while not self._stop.is_set():
-            remaining = wall_deadline - time.perf_counter()
-            if remaining <= 0:
-                return
-            with self._lock:
-                fds = self.transport.read_fds()
-            if not fds:
-                self._stop.wait(remaining)
-                return
-            try:
-                readable, _, _ = select.select(fds, [], [], remaining)
-            except (OSError, ValueError):  # an fd closed under us by unplug()
-                continue
-            for fd in readable:
-                with self._lock:
-                    try:
-                        data = self.transport.on_readable(fd)
-                    except OSError:
-                        data = b""
-                for message in self.decoder.feed(data) if data else ():
-                    self._handle(message)
-                if getattr(self.transport, "new_connection", False):
-                    # A PC just connected (TCP): introduce the robot, as on power-up.
-                    self.transport.new_connection = False
-                    self.decoder.reset()
-                    self._send(self._hello())
+    def _queue(self, item: Message | str) -> bool:
+        """Queue a frame: a SensorFrameMessage, or _HELLO / _STATUS (built when they leave).
+        True when a SENSOR_FRAME goes out intact (neither dropped nor corrupted).
 
-    def _send(self, message: Message, faults: bool = False) -> None:
-        """Encode, inject faults, pace to the baud rate, write."""
-        self._sending = True
-        try:
-            self._send_paced(message, faults)
-        finally:
-            self._sending = False
-        if self._status_pending:
-            self._status_pending = False
-            self._send_status()
+        Faults for a SENSOR_FRAME are drawn here, once per sensed frame in robot-time order,
+        so a seed injects the same faults whatever the line's or the machine's speed.
+        """
+        if item in (_HELLO, _STATUS):
+            if item not in self._outbox:
+                self._outbox.append(item)
+            return False
+        self.stats.frames_sent += 1  # sensed and sent to the line, dropped by a fault or not
+        rng, f = self._fault_rng, self.faults
+        if f.drop_prob and rng.random() < f.drop_prob:
+            self.stats.frames_dropped += 1
+            return False
+        flips: tuple[tuple[int, int], ...] = ()
+        if f.flip_prob:
+            hits = np.flatnonzero(rng.random(SENSOR_FRAME_WIRE_BYTES) < f.flip_prob)
+            flips = tuple((int(i), int(rng.integers(8))) for i in hits)
+            self.stats.bytes_flipped += len(flips)
+        outgoing = _Faulted(item, flips)  # type: ignore[arg-type]
+        for i, queued in enumerate(self._outbox):
+            if isinstance(queued, _Faulted):
+                self._outbox[i] = outgoing  # the line is behind: the newest reading wins
+                self.stats.frames_skipped += 1
+                return not flips
+        self._outbox.append(outgoing)
+        return not flips
 
-    def _send_paced(self, message: Message, faults: bool) -> None:
-        frame = bytearray(self._encoder.encode(message))
-        if faults:
-            rng = self._fault_rng
-            if self.faults.drop_prob and rng.random() < self.faults.drop_prob:
-                self.stats.frames_dropped += 1
-                return
-            if self.faults.flip_prob:
-                hits = np.flatnonzero(rng.random(len(frame)) < self.faults.flip_prob)
-                for i in hits:
-                    frame[i] ^= 1 << int(rng.integers(8))
-                self.stats.bytes_flipped += len(hits)
-        if faults and self.faults.delay_ms:
-            self._service_until(time.perf_counter() + self.faults.delay_ms / 1000.0)
+    def _next_frame(self, now: float) -> None:
+        """Take the outbox head onto the line: number it now, apply its faults, pace it."""
+        if self._in_flight is not None or not self._outbox:
+            return
+        item = self._outbox.popleft()
+        delay_s = 0.0
+        if item == _HELLO:
+            frame = bytearray(self._encoder.encode(self._hello()))
+        elif item == _STATUS:
+            frame = bytearray(self._encoder.encode(self._status()))
+        else:
+            frame = bytearray(self._encoder.encode(item.message))
+            for index, bit in item.flips:
+                frame[index] ^= 1 << bit
+            delay_s = self.faults.delay_ms / 1000.0
         # The line carries baud/10 bytes per second: the last byte arrives this long after the
-        # line became free; deliver the frame then (while still serving the PC's bytes).
-        start = max(time.perf_counter(), self._line_free_at)
-        self._line_free_at = start + len(frame) * 10.0 / self.baudrate
-        self._service_until(self._line_free_at)
+        # line became free; the frame is written then.
+        begin = max(now + delay_s, self._line_free_at)
+        self._line_free_at = begin + len(frame) * 10.0 / self.baudrate
+        self._in_flight = (bytes(frame), self._line_free_at)
+
+    def _service_until(self, wall_deadline: float, until_answered: bool = False) -> None:
+        """Until the wall deadline: put queued frames on the line, read and handle PC bytes
+        (select, never a busy loop). The one place that writes to the transport. The PC's
+        bytes are read at least once per call, even when the robot runs late."""
+        while not self._stop.is_set():
+            now = time.perf_counter()
+            self._next_frame(now)
+            if self._in_flight is not None and now >= self._in_flight[1]:
+                frame, self._in_flight = self._in_flight[0], None
+                with self._lock:
+                    if self.transport.write(frame):
+                        self.stats.bytes_sent += len(frame)
+                continue
+            wake = wall_deadline if self._in_flight is None else min(wall_deadline,
+                                                                       self._in_flight[1])
+            self._read_input(max(wake - now, 0.0))
+            if time.perf_counter() >= wall_deadline or (until_answered and self._answered):
+                return
+
+    def _read_input(self, timeout_s: float) -> None:
+        """Wait up to timeout_s for the PC's bytes and act on every message they complete."""
         with self._lock:
-            if self.transport.write(bytes(frame)):
-                self.stats.bytes_sent += len(frame)
+            fds = self.transport.read_fds()
+        if not fds:
+            self._stop.wait(timeout_s)
+            return
+        try:
+            readable, _, _ = select.select(fds, [], [], timeout_s)
+        except (OSError, ValueError):  # an fd closed under us by unplug()
+            return
+        for fd in readable:
+            with self._lock:
+                try:
+                    data = self.transport.on_readable(fd)
+                except OSError:
+                    data = b""
+            for message in self.decoder.feed(data) if data else ():
+                self._handle(message)
+            if getattr(self.transport, "new_connection", False):
+                # A PC just connected (TCP): introduce the robot, as on power-up.
+                self.transport.new_connection = False
+                self.decoder.reset()
+                self._queue(_HELLO)
+
+
+# Outbox tokens: HELLO and STATUS are built when they leave, so they report the state then.
+_HELLO = "hello"
+_STATUS = "status"
+
+
+@dataclass(frozen=True)
+class _Faulted:
+    """A SENSOR_FRAME in the outbox with the bit flips drawn for it: (byte index, bit)."""
+
+    message: SensorFrameMessage
+    flips: tuple[tuple[int, int], ...]

@@ -6,10 +6,17 @@ Shaped like pyserial's `serial.threaded`: bytes are read on a daemon reader thre
     on_message(message)          every valid decoded message
     on_state(state, reason)      on every state change
 
-States: "connecting" (no port yet), "open" (port open, no valid frame yet), "connected" (valid
-frames arriving), "lost" (no valid frame for `lost_after_s`, or the port failed: unplugged),
-"closed" (close() was called). After a port failure the reader retries opening the same URL with
-exponential backoff (a pty path that reappears, a socket:// server that comes back).
+States: "connecting" (no port yet), "open" (port open, no SENSOR_FRAME yet), "connected"
+(SENSOR_FRAMEs arriving), "lost" (no valid SENSOR_FRAME for `lost_after_s`, or the port failed:
+unplugged), "closed" (close() was called). After a port failure the reader retries opening the
+same URL with exponential backoff (a pty path that reappears, a socket:// server that comes
+back); silence alone keeps the port open (the robot may come back on it).
+
+Which frames count (docs/protocol.md, "Link loss"): with `peer="robot"` (the default, a PC
+talking to a robot) only a SENSOR_FRAME proves the link alive: a robot that sends only STATUS
+or HELLO is lost after `lost_after_s`. Frames of the PC's own direction (MOTION_COMMAND,
+HEARTBEAT, STOP: an echoing line, a crossed cable) are counted as `wrong_direction` and never
+handed on. `peer="any"` (loop:// diagnostics) hands on every frame and every frame counts.
 
 The caller's thread never blocks for long: `write()` takes a lock only around one port write
 (with a short write timeout), and `close()` joins the reader within its read timeout.
@@ -25,7 +32,7 @@ from dataclasses import dataclass
 
 import serial
 
-from hardware.protocol import Decoder, Encoder, Message
+from hardware.protocol import Decoder, Encoder, Hello, Message, SensorFrameMessage, Status
 
 try:  # termios exists on POSIX only; a pty unplug can raise termios.error from pyserial.
     import termios
@@ -42,6 +49,10 @@ STATE_OPEN = "open"
 STATE_CONNECTED = "connected"
 STATE_LOST = "lost"
 STATE_CLOSED = "closed"
+
+PEER_ROBOT = "robot"
+PEER_ANY = "any"
+_FROM_ROBOT = (Hello, SensorFrameMessage, Status)  # the robot -> PC message types
 
 MessageCallback = Callable[[Message], None]
 StateCallback = Callable[[str, str], None]
@@ -61,6 +72,7 @@ class LinkStats:
     frames_out: int = 0
     write_errors: int = 0
     reconnects: int = 0  # successful re-opens after a port failure
+    wrong_direction: int = 0  # valid frames of the PC's own direction (ignored)
     callback_errors: int = 0  # exceptions raised by on_message / on_state (logged, survived)
 
 
@@ -95,7 +107,8 @@ class SerialLink:
                  on_state: StateCallback | None = None,
                  timeout_s: float = 0.01, write_timeout_s: float = 0.2,
                  lost_after_s: float = 1.0, reconnect: bool = True,
-                 backoff_initial_s: float = 0.05, backoff_max_s: float = 1.0) -> None:
+                 backoff_initial_s: float = 0.05, backoff_max_s: float = 1.0,
+                 peer: str = PEER_ROBOT) -> None:
         if url is None and port is None:
             raise LinkError("url: give a port URL or an open port")
         if isinstance(baudrate, bool) or not isinstance(baudrate, int) or baudrate <= 0:
@@ -105,6 +118,9 @@ class SerialLink:
                             ("backoff_max_s", backoff_max_s)):
             if not isinstance(value, (int, float)) or not value > 0:
                 raise LinkError(f"{name}: must be a number > 0, got {value!r}")
+        if peer not in (PEER_ROBOT, PEER_ANY):
+            raise LinkError(f"peer: must be {PEER_ROBOT!r} or {PEER_ANY!r}, got {peer!r}")
+        self.peer = peer
         self.url = url if url is not None else getattr(port, "portstr", None) or "<port>"
         self.baudrate = baudrate
         self.on_message = on_message
@@ -126,7 +142,7 @@ class SerialLink:
         self._thread: threading.Thread | None = None
         self._state = STATE_CONNECTING
         self._counts = dict(bytes_in=0, bytes_out=0, frames_out=0, write_errors=0,
-                            reconnects=0, callback_errors=0)
+                            reconnects=0, callback_errors=0, wrong_direction=0)
         self._last_frame_perf_s = 0.0
         self.last_rx_perf_s = 0.0  # time.perf_counter() when the bytes of the current message arrived
 
@@ -272,7 +288,8 @@ class SerialLink:
                 self._handle_bytes(data, now)
             if (self._state in (STATE_OPEN, STATE_CONNECTED)
                     and now - self._last_frame_perf_s > self._lost_after_s):
-                self._set_state(STATE_LOST, f"no valid frame for {self._lost_after_s:g} s")
+                what = "SENSOR_FRAME" if self.peer == PEER_ROBOT else "frame"
+                self._set_state(STATE_LOST, f"no valid {what} for {self._lost_after_s:g} s")
 
     def _opened(self) -> None:
         self._decoder.reset()
@@ -285,9 +302,20 @@ class SerialLink:
         messages = self._decoder.feed(data)
         if not messages:
             return
-        self._last_frame_perf_s = now
+        if self.peer == PEER_ROBOT:
+            kept = [m for m in messages if isinstance(m, _FROM_ROBOT)]
+            if len(kept) != len(messages):
+                with self._stats_lock:
+                    self._counts["wrong_direction"] += len(messages) - len(kept)
+            messages = kept
+            alive = any(isinstance(m, SensorFrameMessage) for m in messages)
+        else:
+            alive = bool(messages)
         self.last_rx_perf_s = now
-        self._set_state(STATE_CONNECTED, "receiving valid frames")
+        if alive:
+            self._last_frame_perf_s = now
+            self._set_state(STATE_CONNECTED, "receiving sensor frames"
+                            if self.peer == PEER_ROBOT else "receiving valid frames")
         callback = self.on_message
         if callback is None:
             return

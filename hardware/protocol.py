@@ -621,6 +621,27 @@ def hello_from_robot_params(robot: RobotParams,
         gps_counter_clock_hz=round(clock_hz))
 
 
+PAPER_SUITE = "paper"  # the only sensor suite the wire carries: 8 sonar + 8 IR + 2 PIR
+
+
+def paper_suite_problem(robot: RobotParams) -> str:
+    """Why this robot cannot be driven over the wire ("" when it can).
+
+    The protocol carries the paper's sensor suite only: 8 sonars and 8 IR sensors in front and
+    2 PIR detectors. (RobotParams gains a `sensor_suite` field for `sonar-ring` / `lidar`; until
+    then the sensor counts decide.)
+    """
+    suite = getattr(robot, "sensor_suite", PAPER_SUITE)
+    if suite != PAPER_SUITE:
+        return (f"sensor suite {suite!r}: the robot link carries only the paper's suite "
+                f"(8 sonar + 8 IR + 2 PIR); drive this robot in the simulator")
+    counts = (len(robot.sonar_angles_rad), len(robot.ir_angles_rad), len(robot.pir_angles_rad))
+    if counts != (8, 8, 2):
+        return (f"sensors: {counts[0]} sonar + {counts[1]} IR + {counts[2]} PIR; the robot link "
+                f"carries only the paper's suite (8 sonar + 8 IR + 2 PIR)")
+    return ""
+
+
 def hello_to_robot_params(hello: Hello, base: RobotParams | None = None) -> RobotParams:
     """RobotParams described by a version-2 HELLO (fields it does not carry come from `base`).
 

@@ -39,7 +39,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hardware.link import STATE_LOST, SerialLink
+from hardware.link import STATE_LOST, STATE_OPEN, SerialLink
 from hardware.protocol import (
     PROTOCOL_VERSION,
     Heartbeat,
@@ -53,6 +53,7 @@ from hardware.protocol import (
     hello_to_robot_params,
     message_to_sensor_frame,
     motion_command_to_message,
+    paper_suite_problem,
 )
 from nav.types import MotionCommand, Pose2D
 from sim.engine import StepRecord
@@ -98,6 +99,10 @@ class RobotSession:
                  on_hello: Callable[[Hello], None] | None = None,
                  recorder=None, heartbeat_interval_s: float = 0.0,
                  navigator_factory: Callable[..., object] | None = None) -> None:
+        params = getattr(navigator, "params", None)
+        problem = paper_suite_problem(params.robot) if params is not None else ""
+        if problem:
+            raise ValueError(f"nav.robot.{problem}")
         self.link = link
         self.navigator = navigator
         self.navigator_factory = navigator_factory
@@ -122,6 +127,7 @@ class RobotSession:
                             command_write_failures=0, stops_sent=0, heartbeats_sent=0,
                             step_errors=0)
         self._last_status: Status | None = None
+        self._stop_owed = False  # a STOP failed to go out: send it when the port is open again
         link.on_message = self._on_message
         link.on_state = self._on_link_state
 
@@ -247,6 +253,8 @@ class RobotSession:
     def _on_frame(self, message: SensorFrameMessage) -> None:
         rx_s = self.link.last_rx_perf_s
         self._bump("frames_received")
+        if self._stop_owed:
+            self._send_stop()
         if self._state != SESSION_RUNNING:
             now = time.perf_counter()
             if now - self._last_heartbeat_s >= self.heartbeat_interval_s:
@@ -298,6 +306,8 @@ class RobotSession:
 
     def _on_link_state(self, state: str, reason: str) -> None:
         self._emit(self.on_state, state, reason)
+        if state == STATE_OPEN and self._stop_owed and self._state != SESSION_CLOSED:
+            self._send_stop()
         if state == STATE_LOST:
             self._send_stop()
             if self._state == SESSION_RUNNING:
@@ -306,10 +316,14 @@ class RobotSession:
     # ---------------------------------------------------------------- helpers
 
     def _send_stop(self) -> None:
-        if self.link.write(Stop()):
+        sent = self.link.write(Stop())
+        if sent:
             self._bump("stops_sent")
         # Also send a zero command: a robot that missed STOP still halts on the next one.
-        self.link.write(motion_command_to_message(MotionCommand.halt()))
+        sent = self.link.write(motion_command_to_message(MotionCommand.halt())) and sent
+        # A STOP that could not be written (the port is down) is owed: it goes out as soon as
+        # the port is open again, before anything else (docs/protocol.md, "Link loss").
+        self._stop_owed = not sent
 
     def _set_state(self, state: str, reason: str) -> None:
         with self._lock:

@@ -1,7 +1,9 @@
 """The real link + session + Navigator against the emulated robot, over a pty and over socket://.
 
-Runs at 115200 baud with the robot clock 5x faster than the wall clock, so each test stays well
-under 10 s. Waits are Event / Condition waits with timeouts, never sleep-polling.
+Runs at 115200 baud with the robot clock up to 5x faster than the wall clock, in lockstep (the
+robot clock waits for the PC's answer to each frame), so a loaded machine slows a test down but
+never changes what happens. Waits are Event / Condition waits on robot events or robot time;
+their wall-clock timeout (HANG_S) only guards against a hang, never decides a result.
 """
 
 from __future__ import annotations
@@ -35,7 +37,8 @@ from nav.types import Pose2D
 from sim.scenario import CircleObstacle, Scenario, load_scenario
 
 BAUD = 115200
-SPEED = 5.0  # robot seconds per wall second
+SPEED = 5.0  # robot seconds per wall second (at most: lockstep waits for the PC)
+HANG_S = 60.0  # wall-clock guard of every wait (a hang); results are bound by robot events
 METHOD = "paper"  # the full method drives the emulated robot, as it drives the simulated one
 FIG11 = Path(__file__).resolve().parents[2] / "resources" / "scenarios" / "fig11_obstacle.json"
 
@@ -55,7 +58,7 @@ class States:
     def __call__(self, state: str, reason: str) -> None:
         self.q.put((state, reason))
 
-    def wait(self, wanted: str, timeout_s: float = 3.0) -> str:
+    def wait(self, wanted: str, timeout_s: float = HANG_S) -> str:
         """The reason of the first `wanted` state within timeout_s in all (queue.Empty if none):
         one deadline, so a link cycling through other states cannot keep the wait alive."""
         deadline = time.monotonic() + timeout_s
@@ -85,7 +88,7 @@ def start_session(address: str, sc: Scenario, **kwargs):
 def pty_emulator(tmp_path):
     sc = scenario()
     emu = RobotEmulator(sc, PtyTransport(tmp_path / "robot"), baudrate=BAUD, time_scale=SPEED,
-                        seed=3)
+                        seed=3, lockstep=True)
     emu.start()
     yield emu, sc
     emu.stop()
@@ -96,21 +99,24 @@ def test_navigator_drives_the_emulated_robot_to_the_goal(tmp_path, transport):
     sc = scenario()
     tr = PtyTransport(tmp_path / "robot") if transport == "pty" else TcpTransport("127.0.0.1", 0)
     steps: queue.Queue = queue.Queue()
-    with RobotEmulator(sc, tr, baudrate=BAUD, time_scale=SPEED, seed=1) as emu:
+    with RobotEmulator(sc, tr, baudrate=BAUD, time_scale=SPEED, seed=1, lockstep=True) as emu:
         session, states = start_session(emu.address, sc, on_step=steps.put)
         try:
             states.wait("connected")
             start_distance = distance_to_goal(emu, sc.goal)
             # Past the obstacle and near the goal (the classic-VFH baseline used here circles
             # within ~0.6 m of the Fig. 11 goal in the plain simulator too).
-            assert emu.wait_for(lambda e: distance_to_goal(e, sc.goal) < 1.0, 30.0)
+            # Bound by robot time: within 40 robot seconds, however slow the machine.
+            assert emu.wait_for(lambda e: distance_to_goal(e, sc.goal) < 1.0 or e.time_s > 40.0,
+                                HANG_S)
+            assert distance_to_goal(emu, sc.goal) < 1.0, f"not there at {emu.time_s:.1f} s"
             assert start_distance > 5.0
             assert emu.robot.collisions == 0
-            record = steps.get(timeout=1.0)
+            record = steps.get(timeout=HANG_S)
             assert record.true_pose is None and record.telemetry is not None
             stats = session.stats()
             assert stats.commands_sent >= 20 and stats.step_errors == 0
-            assert stats.latency_median_ms is not None and stats.latency_median_ms < 20.0
+            assert stats.latency_median_ms is not None  # its size: benchmarks/bench_link.py
             assert session.robot_description == p.hello_from_robot_params(sc.nav_params().robot)
             assert session.link.stats().crc_errors == 0
         finally:
@@ -121,16 +127,16 @@ def test_watchdog_stops_the_motors_when_the_pc_goes_silent(pty_emulator):
     emu, sc = pty_emulator
     session, states = start_session(emu.address, sc)
     try:
-        assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s[0] > 0.1, 4.0)
+        assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s[0] > 0.1, HANG_S)
         assert emu.stats.watchdog_trips == 0
         statuses: queue.Queue = queue.Queue()
         session.on_status = statuses.put
         # The PC keeps the port open but stops answering frames (only STATUS is watched).
         session.link.on_message = lambda m: statuses.put(m) if isinstance(m, p.Status) else None
-        assert emu.wait_for(lambda e: e.stats.watchdog_trips == 1, 3.0)
-        assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s == (0.0, 0.0), 3.0)
-        deadline = time.monotonic() + 2.0  # one deadline for all the STATUS reports
-        status = statuses.get(timeout=2.0)
+        assert emu.wait_for(lambda e: e.stats.watchdog_trips == 1, HANG_S)
+        assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s == (0.0, 0.0), HANG_S)
+        deadline = time.monotonic() + HANG_S  # one deadline for all the STATUS reports
+        status = statuses.get(timeout=HANG_S)
         while not status.watchdog_tripped:
             status = statuses.get(timeout=max(deadline - time.monotonic(), 0.0))
         assert status.watchdog_tripped
@@ -142,25 +148,25 @@ def test_pause_sends_stop_and_heartbeats_keep_the_watchdog_quiet(pty_emulator):
     emu, sc = pty_emulator
     session, states = start_session(emu.address, sc)
     try:
-        assert emu.wait_for(lambda e: e.stats.commands_received >= 5, 4.0)
+        assert emu.wait_for(lambda e: e.stats.commands_received >= 5, HANG_S)
         session.pause()
         assert states.wait("paused") == "paused by the application"
-        assert emu.wait_for(lambda e: e.stats.stops_received >= 1, 2.0)
+        assert emu.wait_for(lambda e: e.stats.stops_received >= 1, HANG_S)
         # 1.5 s of robot time paused: heartbeats arrive, the watchdog never trips.
         t_pause = emu.time_s
-        assert emu.wait_for(lambda e: e.time_s > t_pause + 1.5, 3.0)
+        assert emu.wait_for(lambda e: e.time_s > t_pause + 1.5, HANG_S)
         assert emu.stats.heartbeats_received >= 3
         assert emu.stats.watchdog_trips == 0
         assert emu.robot.wheel_speeds_m_s == (0.0, 0.0)
         sent = emu.stats.commands_received
         session.resume()
-        assert emu.wait_for(lambda e: e.stats.commands_received > sent + 3, 2.0)
+        assert emu.wait_for(lambda e: e.stats.commands_received > sent + 3, HANG_S)
         session.emergency_stop()
         assert states.wait("estop") == "emergency stop"
-        assert emu.wait_for(lambda e: e.stats.stops_received >= 2, 2.0)
+        assert emu.wait_for(lambda e: e.stats.stops_received >= 2, HANG_S)
     finally:
         session.close()
-    assert emu.wait_for(lambda e: e.stats.stops_received >= 3, 2.0)  # close sends STOP too
+    assert emu.wait_for(lambda e: e.stats.stops_received >= 3, HANG_S)  # close sends STOP too
 
 
 def test_unplug_detected_within_1s_and_replug_reconnects(pty_emulator):
@@ -170,19 +176,17 @@ def test_unplug_detected_within_1s_and_replug_reconnects(pty_emulator):
     try:
         states.wait("connected")
         emu.unplug()
-        t0 = time.perf_counter()
-        reason = states.wait("lost", timeout_s=1.0)
+        reason = states.wait("lost")  # the 1-s silence timer itself: tests/hardware/test_link
         lost.set()
-        assert time.perf_counter() - t0 < 1.0
-        assert reason.startswith(("port error", "no valid frame"))
+        assert reason.startswith(("port error", "no valid SENSOR_FRAME"))
         assert session.state == "paused"
         assert not os.path.exists(emu.address)
         emu.replug()
-        states.wait("connected", timeout_s=3.0)
+        states.wait("connected")
         assert session.link.stats().reconnects == 1
         session.resume()
         n = emu.stats.commands_received
-        assert emu.wait_for(lambda e: e.stats.commands_received > n + 3, 3.0)
+        assert emu.wait_for(lambda e: e.stats.commands_received > n + 3, HANG_S)
     finally:
         session.close()
     assert lost.is_set()
@@ -192,12 +196,12 @@ def test_tcp_unplug_and_replug_through_fault_injection():
     sc = scenario()
     faults = FaultConfig(disconnect_after_s=1.0, reconnect_after_s=1.0)
     with RobotEmulator(sc, TcpTransport(), baudrate=BAUD, time_scale=SPEED, faults=faults,
-                       seed=2) as emu:
+                       seed=2, lockstep=True) as emu:
         session, states = start_session(emu.address, sc)
         try:
             states.wait("connected")
-            states.wait("lost", timeout_s=2.0)
-            states.wait("connected", timeout_s=4.0)
+            states.wait("lost")
+            states.wait("connected")
             assert emu.stats.disconnects == 1 and emu.stats.reconnects == 1
         finally:
             session.close()
@@ -207,12 +211,14 @@ def test_corrupted_stream_is_counted_and_survived(tmp_path):
     sc = scenario()
     faults = FaultConfig(flip_prob=0.01, drop_prob=0.1)
     with RobotEmulator(sc, PtyTransport(tmp_path / "robot"), baudrate=BAUD, time_scale=SPEED,
-                       faults=faults, seed=5) as emu:
+                       faults=faults, seed=5, lockstep=True) as emu:
         session, states = start_session(emu.address, sc)
         try:
-            assert emu.wait_for(lambda e: e.stats.frames_sent >= 120, 6.0)
+            assert emu.wait_for(lambda e: e.stats.frames_sent >= 120, HANG_S)
             # generous: wait_for returns as soon as the robot is there; only a failure waits long
-            assert emu.wait_for(lambda e: distance_to_goal(e, sc.goal) < 1.5, 30.0)
+            assert emu.wait_for(lambda e: distance_to_goal(e, sc.goal) < 1.5 or e.time_s > 50.0,
+                                HANG_S)
+            assert distance_to_goal(emu, sc.goal) < 1.5, f"not there at {emu.time_s:.1f} s"
             link_stats = session.link.stats()
             assert emu.stats.bytes_flipped > 0 and emu.stats.frames_dropped > 0
             assert link_stats.crc_errors + link_stats.malformed > 0
@@ -233,7 +239,7 @@ def test_fault_injection_is_deterministic_with_a_seed(tmp_path):
         emu.on_cycle = lambda e, h=history: h.append((e.stats.frames_dropped,
                                                        e.stats.bytes_flipped))
         with emu:
-            assert emu.wait_for(lambda e: e.stats.cycles >= 40, 5.0)
+            assert emu.wait_for(lambda e: e.stats.cycles >= 40, HANG_S)
         runs.append(history[:40])
     assert runs[0] == runs[1]  # the same seed injects the same faults cycle by cycle
     dropped, flipped = runs[0][-1]
@@ -243,14 +249,15 @@ def test_fault_injection_is_deterministic_with_a_seed(tmp_path):
 def test_recording_replays_to_the_same_commands(tmp_path):
     sc = scenario()
     path = tmp_path / "session.jsonl"
-    with RobotEmulator(sc, TcpTransport(), baudrate=BAUD, time_scale=SPEED, seed=4) as emu:
+    with RobotEmulator(sc, TcpTransport(), baudrate=BAUD, time_scale=SPEED, seed=4,
+                       lockstep=True) as emu:
         recorder = SessionRecorder(path, sc.nav_params(), METHOD, "ekf")
         session, states = start_session(emu.address, sc, recorder=recorder)
         try:
-            assert emu.wait_for(lambda e: e.stats.commands_received >= 15, 4.0)
+            assert emu.wait_for(lambda e: e.stats.commands_received >= 15, HANG_S)
             session.set_goal(4.0, 3.0)
             n = emu.stats.commands_received
-            assert emu.wait_for(lambda e: e.stats.commands_received >= n + 10, 4.0)
+            assert emu.wait_for(lambda e: e.stats.commands_received >= n + 10, HANG_S)
         finally:
             session.close()
     recording = load_recording(path)
@@ -301,9 +308,9 @@ def test_cli_serves_on_loopback_for_a_duration(tmp_path, capsys):
 def test_a_pc_that_connects_late_still_gets_hello(tmp_path):
     sc = scenario()
     with RobotEmulator(sc, PtyTransport(tmp_path / "robot"), baudrate=BAUD, time_scale=SPEED,
-                       seed=6) as emu:
+                       seed=6, lockstep=True) as emu:
         # the power-up HELLO and several sensor frames went out before anyone listened
-        assert emu.wait_for(lambda e: e.stats.frames_sent >= 10, 5.0)
+        assert emu.wait_for(lambda e: e.stats.frames_sent >= 10, HANG_S)
         helloed = threading.Event()
         session, states = start_session(emu.address, sc, on_hello=lambda _h: helloed.set())
         try:
@@ -335,11 +342,12 @@ def test_session_adopts_the_geometry_the_robot_reports(tmp_path):
         made.append(params)
         return Navigator(params, method=METHOD, fusion="ekf")
 
-    with RobotEmulator(real, TcpTransport(), baudrate=BAUD, time_scale=SPEED, seed=5) as emu:
+    with RobotEmulator(real, TcpTransport(), baudrate=BAUD, time_scale=SPEED, seed=5,
+                       lockstep=True) as emu:
         recorder = SessionRecorder(path, sc.nav_params(), METHOD, "ekf")
         session, _ = start_session(emu.address, sc, recorder=recorder, navigator_factory=factory)
         try:
-            assert emu.wait_for(lambda e: e.stats.commands_received >= 15, 4.0)
+            assert emu.wait_for(lambda e: e.stats.commands_received >= 15, HANG_S)
             robot = session.navigator.params.robot
             assert robot.wheelbase_m == pytest.approx(real.nav_params().robot.wheelbase_m,
                                                       abs=1e-4)
@@ -361,10 +369,11 @@ def test_session_adopts_the_geometry_the_robot_reports(tmp_path):
 def test_session_without_factory_keeps_the_configured_geometry():
     sc = scenario()
     real = robot_with_other_geometry(sc)
-    with RobotEmulator(real, TcpTransport(), baudrate=BAUD, time_scale=SPEED, seed=5) as emu:
+    with RobotEmulator(real, TcpTransport(), baudrate=BAUD, time_scale=SPEED, seed=5,
+                       lockstep=True) as emu:
         session, _ = start_session(emu.address, sc)
         try:
-            assert emu.wait_for(lambda e: e.stats.commands_received >= 5, 4.0)
+            assert emu.wait_for(lambda e: e.stats.commands_received >= 5, HANG_S)
             assert session.robot_description.wheelbase_mm10 == round(
                 real.nav_params().robot.wheelbase_m * 1e4)
             assert session.navigator.params.robot == sc.nav_params().robot
@@ -379,7 +388,7 @@ def test_a_robot_matching_the_configuration_keeps_its_exact_values(pty_emulator)
     session, states = start_session(emu.address, sc, navigator_factory=made.append)
     try:
         states.wait("connected")
-        assert emu.wait_for(lambda e: e.stats.commands_received >= 5, 4.0)
+        assert emu.wait_for(lambda e: e.stats.commands_received >= 5, HANG_S)
         assert session.robot_description is not None
         assert made == []  # same robot to the wire's resolution: no rebuild, no rounding
         assert session.robot_geometry_note == ""

@@ -48,7 +48,7 @@ class Recorder:
 @pytest.fixture
 def loop_link():
     rec = Recorder()
-    link = SerialLink("loop://", 9600, on_message=rec.on_message, on_state=rec.on_state)
+    link = SerialLink("loop://", 9600, peer="any", on_message=rec.on_message, on_state=rec.on_state)
     link.start()
     rec.wait_state("open")
     yield link, rec
@@ -73,7 +73,7 @@ def test_exchange_table_over_loop(loop_link):
 def test_garbage_and_corrupt_frames_are_counted_and_survived():
     port = serial.serial_for_url("loop://", timeout=0.01)
     rec = Recorder()
-    link = SerialLink(port=port, on_message=rec.on_message, on_state=rec.on_state).start()
+    link = SerialLink(port=port, peer="any", on_message=rec.on_message, on_state=rec.on_state).start()
     try:
         bad = bytearray(p.encode(p.MotionCommandMessage(1, 1), 0))
         bad[-1] ^= 0xFF
@@ -89,7 +89,7 @@ def test_garbage_and_corrupt_frames_are_counted_and_survived():
 
 def test_lost_after_silence_then_connected_again():
     rec = Recorder()
-    link = SerialLink("loop://", on_message=rec.on_message, on_state=rec.on_state,
+    link = SerialLink("loop://", peer="any", on_message=rec.on_message, on_state=rec.on_state,
                       lost_after_s=0.2).start()
     try:
         rec.wait_state("open")
@@ -134,7 +134,7 @@ def test_callback_exceptions_do_not_kill_the_reader():
             raise RuntimeError("GUI bug")
         got.set()
 
-    link = SerialLink("loop://", on_message=on_message).start()
+    link = SerialLink("loop://", peer="any", on_message=on_message).start()
     try:
         link.write(p.Stop())
         link.write(p.Heartbeat())
@@ -178,3 +178,34 @@ def test_real_robot_says_hello(robot_port):
                 break
     finally:
         link.close()
+
+
+# -- a PC talking to a robot (peer="robot"): which frames keep the link alive ---------------------
+
+
+def test_status_only_robot_is_lost_and_wrong_direction_frames_are_ignored():
+    """Found 4: a robot that sends only STATUS (or frames of the PC's own direction, as an
+    echoing line does) must not look connected: only SENSOR_FRAMEs keep the link alive."""
+    port = serial.serial_for_url("loop://", timeout=0.01)
+    rec = Recorder()
+    link = SerialLink(port=port, on_message=rec.on_message, on_state=rec.on_state,
+                      lost_after_s=0.3).start()
+    try:
+        rec.wait_state("open")
+        status = p.Status(battery_mv=12000)
+        port.write(p.encode(status, 0) + p.encode(p.Heartbeat(), 1) + p.encode(p.Stop(), 2))
+        assert rec.messages.get(timeout=2.0) == status  # STATUS is handed on...
+        assert "no valid SENSOR_FRAME for 0.3 s" in rec.wait_state("lost")  # ...but is no proof
+        assert link.stats().wrong_direction == 2
+        assert rec.messages.empty()  # HEARTBEAT / STOP were never handed on
+        frame = p.SensorFrameMessage(0, 0, 0, (p.SONAR_NO_ECHO,) * 8, (p.IR_NO_ECHO,) * 8,
+                                     False, False, p.COMPASS_NONE, False, ())
+        port.write(p.encode(frame, 3))
+        assert rec.wait_state("connected") == "receiving sensor frames"
+    finally:
+        link.close()
+
+
+def test_bad_peer_is_refused():
+    with pytest.raises(LinkError, match="peer"):
+        SerialLink("loop://", peer="pc")
