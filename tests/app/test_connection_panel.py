@@ -33,7 +33,8 @@ FIXED_CLOCK_S = 1_700_000_000.0  # the recording file name comes from this injec
 @pytest.fixture
 def emulator(load_bundled):
     sc = load_bundled("fig11_obstacle")
-    emu = RobotEmulator(sc, TcpTransport("127.0.0.1", 0), baudrate=BAUD, time_scale=SPEED, seed=2)
+    emu = RobotEmulator(sc, TcpTransport("127.0.0.1", 0), baudrate=BAUD, time_scale=SPEED, seed=2,
+                        lockstep=True)
     emu.start()
     yield emu, sc
     emu.stop()
@@ -103,7 +104,7 @@ def test_connect_steps_stats_monitor_and_pose(qtbot, panel, emulator, tmp_path):
     expected = tmp_path / "recordings" / recording_file_name(FIXED_CLOCK_S)
     assert panel.record_label.text() == f"recording to {expected}"
     qtbot.waitUntil(lambda: panel.stat_labels["frames"].text() not in ("—", "0"), timeout=2000)
-    qtbot.waitUntil(lambda: panel.robot_label.text().startswith("protocol v1"), timeout=2000)
+    qtbot.waitUntil(lambda: panel.robot_label.text().startswith("protocol v2"), timeout=2000)
     assert panel.robot_label.text().endswith("the navigator uses this geometry")
     assert panel.pose_label.text() == "—"  # no navigated step yet
     with qtbot.waitSignal(panel.bridge.sigStep, timeout=3000):

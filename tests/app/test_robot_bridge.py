@@ -42,7 +42,8 @@ def emulator_scenario(load_bundled) -> Scenario:
 @pytest.fixture
 def emulator(load_bundled):
     sc = emulator_scenario(load_bundled)
-    emu = RobotEmulator(sc, TcpTransport("127.0.0.1", 0), baudrate=BAUD, time_scale=SPEED, seed=1)
+    emu = RobotEmulator(sc, TcpTransport("127.0.0.1", 0), baudrate=BAUD, time_scale=SPEED, seed=1,
+                        lockstep=True)
     emu.start()
     yield emu, sc
     emu.stop()
