@@ -13,6 +13,7 @@ SUBCOMMANDS = {
     "run": ("sim.cli", "run_main"),
     "batch": ("sim.cli", "batch_main"),
     "emulate": ("hardware.emulator_cli", "main"),
+    "drive": ("hardware.drive_cli", "main"),
 }
 
 USAGE = """usage: fusionnav [SUBCOMMAND] [options]
@@ -24,6 +25,7 @@ subcommands:
   batch     run scenarios x seeds x methods x fusion modes, write a CSV table
   train     train the 10-5-8 steering network and write its weights
   emulate   run a simulated robot that speaks the wire protocol
+  drive     drive a real robot to a goal without the app (telemetry for monitors)
 
 'fusionnav SUBCOMMAND --help' describes each one.
 """

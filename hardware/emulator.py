@@ -36,11 +36,12 @@ import time
 import tty
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from hardware.protocol import (
+    GPS_MAX_COUNT,
     GPS_MAX_RECEIVERS,
     SENSOR_FRAME_WIRE_BYTES,
     STATUS_MOTORS_STOPPED,
@@ -450,7 +451,7 @@ class RobotEmulator:
             self._check_faults()
             self._check_watchdog()
             if self.transport.connected:
-                frame = self.robot.sense(self.time_s)
+                frame = _wire_gps(self.robot.sense(self.time_s))
                 # Lockstep waits only for a frame that leaves intact: a PC cannot answer a frame
                 # the fault injector dropped or corrupted.
                 self._answered = not self._queue(sensor_frame_to_message(frame))
@@ -634,6 +635,16 @@ class RobotEmulator:
                 self.transport.new_connection = False
                 self.decoder.reset()
                 self._queue(_HELLO)
+
+
+def _wire_gps(frame):
+    """A receiver too far away for a 16-bit count (65534 ticks: 22 m at 1 MHz) heard nothing,
+    as the protocol says; the firmware's timer overflows the same way."""
+    counts = frame.gps_counts
+    if counts is None or all(c is None or c <= GPS_MAX_COUNT for c in counts):
+        return frame
+    return replace(frame, gps_counts=tuple(None if c is None or c > GPS_MAX_COUNT else c
+                                           for c in counts))
 
 
 # Outbox tokens: HELLO and STATUS are built when they leave, so they report the state then.

@@ -287,9 +287,17 @@ class SerialLink:
             if data:
                 self._handle_bytes(data, now)
             if (self._state in (STATE_OPEN, STATE_CONNECTED)
-                    and now - self._last_frame_perf_s > self._lost_after_s):
+                    and now - self._last_frame_perf_s > self._lost_after_s
+                    and not self._input_waiting(port)):
                 what = "SENSOR_FRAME" if self.peer == PEER_ROBOT else "frame"
                 self._set_state(STATE_LOST, f"no valid {what} for {self._lost_after_s:g} s")
+
+    def _input_waiting(self, port: serial.SerialBase) -> bool:
+        """Bytes already wait to be read: the robot spoke, we were late reading it."""
+        try:
+            return bool(port.in_waiting)
+        except _PORT_ERRORS:
+            return False
 
     def _opened(self) -> None:
         self._decoder.reset()
@@ -325,3 +333,7 @@ class SerialLink:
             except Exception:
                 log.exception("on_message callback failed")
                 self._bump("callback_errors")
+        if alive:
+            # Time spent in our own callbacks (a navigator's first step loads its kernels) is
+            # not the robot's silence: the 1-s timer runs from when they return.
+            self._last_frame_perf_s = time.perf_counter()

@@ -271,3 +271,13 @@ def test_a_session_refuses_a_sensor_suite_the_wire_cannot_carry():
                                    pir_angles_rad=(0.0,) * 2)
     assert "16 sonar" in p.paper_suite_problem(counts)  # type: ignore[arg-type]
     assert p.paper_suite_problem(RobotParams()) == ""
+
+
+def test_a_receiver_out_of_16_bit_range_is_sent_as_heard_nothing():
+    """Found while testing `drive` on a 40-m floor: a count above 65534 killed the robot loop."""
+    from hardware.emulator import _wire_gps
+    from nav.types import SensorFrame
+
+    frame = SensorFrame(0.0, 0, 0, (1.0,) * 8, (1.0,) * 8, gps_counts=(66231, 5000, None))
+    assert _wire_gps(frame).gps_counts == (None, 5000, None)
+    p.sensor_frame_to_message(_wire_gps(frame))  # encodable now
