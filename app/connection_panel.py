@@ -43,6 +43,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from app.monitor import MonitorBox
 from app.replay import ReplayLoader
 from app.robot_bridge import STATE_CONNECTING, BridgeStats, RobotBridge
 from app.signals import disconnect_all
@@ -233,7 +234,13 @@ class ConnectionPanel(QWidget):
         self.message_label.setWordWrap(True)
         self.message_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         form.addRow(self.message_label)
+        suite_note = QLabel("The robot link carries the paper's sensor suite only: 8 sonar + "
+                            "8 IR + 2 PIR (docs/protocol.md).")
+        suite_note.setWordWrap(True)
+        form.addRow(suite_note)
         root.addWidget(link_box)
+        self.monitor_box = MonitorBox(parent=self)  # read-only view of a `fusionnav drive`
+        root.addWidget(self.monitor_box)
 
         drive_box = QGroupBox("Drive")
         drive = QGridLayout(drive_box)
@@ -588,6 +595,7 @@ class ConnectionPanel(QWidget):
     # -- teardown --------------------------------------------------------------------------
     def cleanup(self) -> None:
         """Disconnect the robot, join worker threads, disconnect signals (idempotent)."""
+        self.monitor_box.monitor.shutdown()
         self.bridge.shutdown()
         self.replay_loader.wait()
         disconnect_all(self._connections)

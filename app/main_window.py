@@ -347,6 +347,10 @@ class MainWindow(QMainWindow):
         panel.sigGoalChanged.connect(lambda x, y: self.map_view.goal_item.setData(pos=[(x, y)]))
         self.controller.sigNetworkChanged.connect(
             lambda _path: panel.set_network(self.controller.network))
+        monitor = panel.monitor_box.monitor  # a monitored session shows like a driven one
+        monitor.sigAttached.connect(lambda _a: self.controller.enter_robot_mode(monitor))
+        monitor.sigDetached.connect(lambda _why: self.controller.leave_robot_mode()
+                                    if self.controller.robot is monitor else None)
 
     def _on_mode(self, mode: str) -> None:
         """Robot mode: the controller shows the robot's steps and a map click sets its goal."""
