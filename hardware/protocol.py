@@ -56,6 +56,7 @@ GPS_MAX_COUNT = 0xFFFE
 STATUS_WATCHDOG_TRIPPED = 0x01
 STATUS_LOW_BATTERY = 0x02
 STATUS_MOTORS_STOPPED = 0x04
+STATUS_KNOWN_FLAGS = STATUS_WATCHDOG_TRIPPED | STATUS_LOW_BATTERY | STATUS_MOTORS_STOPPED
 
 
 class ProtocolError(ValueError):
@@ -334,6 +335,8 @@ def decode_payload(type_code: int, payload: bytes) -> Message:
             raise ProtocolError(f"flags: bad GPS receiver count {n_gps}")
         if compass != COMPASS_NONE and compass >= 36000:
             raise ProtocolError(f"compass_cdeg: out of range ({compass})")
+        if any(c != GPS_NONE for c in gps[n_gps:]):
+            raise ProtocolError(f"gps_counts: slots >= G = {n_gps} must be 0xFFFF")
         return SensorFrameMessage(time_ms, ticks_left, ticks_right, sonar, ir,
                                   bool(flags & 0x01), bool(flags & 0x02), compass, gps_fired,
                                   tuple(gps[:n_gps]))
@@ -354,7 +357,10 @@ def decode_payload(type_code: int, payload: bytes) -> Message:
         return Hello(v[0], v[1], v[2], v[3], v[4], v[5], v[6], tuple(v[7:15]), tuple(v[15:23]),
                      tuple(v[23:25]), v[25], v[26], *tail)
     if type_code == TYPE_STATUS:
-        return Status(*_STATUS_STRUCT.unpack(payload))
+        status = Status(*_STATUS_STRUCT.unpack(payload))
+        if status.flags & ~STATUS_KNOWN_FLAGS:
+            raise ProtocolError("flags: reserved STATUS bits 3-7 must be 0")
+        return status
     if type_code == TYPE_HEARTBEAT:
         return Heartbeat()
     return Stop()
@@ -665,6 +671,9 @@ def hello_to_robot_params(hello: Hello, base: RobotParams | None = None) -> Robo
         max_accel_m_s2=hello.max_accel_mm_s2 / 1000.0)
     if hello.gps_counter_clock_hz == 0:
         raise ProtocolError("hello.gps_counter_clock_hz: must be > 0, got 0")
+    if not 8 <= hello.encoder_counter_bits <= 16:
+        raise ProtocolError(f"hello.encoder_counter_bits: must be 8..16 (the wire carries 16 "
+                            f"bits), got {hello.encoder_counter_bits}")
     try:
         params.validate()
     except ValueError as exc:

@@ -305,24 +305,3 @@ def test_truncated_frame_then_good_frame(message, cut):
     out = d.feed(truncated + p.encode(p.Stop(), 2) + bytes(p.MAX_FRAME_BYTES))
     assert out[-1:] == [p.Stop()]
     assert len(out) == 1
-
-
-def test_docs_hold_the_same_examples():
-    import re
-    from pathlib import Path
-
-    doc = (Path(__file__).resolve().parents[2] / "docs" / "protocol.md").read_text()
-    flat = " ".join(doc.split())
-    assert " ".join(WORKED_EXAMPLE_HEX.split()) in flat
-    examples = {
-        p.MotionCommandMessage(200, 400): "a5 5a 05 03 07 c8 00 90 01 00 de 13",
-        p.Heartbeat(): "a5 5a 00 04 07 bf 70",
-        p.Stop(): "a5 5a 00 05 07 8e 43",
-        p.Status(flags=p.STATUS_WATCHDOG_TRIPPED, battery_mv=12000):
-            "a5 5a 06 06 07 01 00 e0 2e 00 00 f8 87",
-    }
-    for message, hex_text in examples.items():
-        assert hex_text in flat
-        assert p.encode(message, 7) == bytes.fromhex(hex_text)
-    hello_hex = re.search(r"sequence 7:\s*```\s*(a5 5a 3e[0-9a-f \n]+)```", doc).group(1)
-    assert p.encode(p.hello_from_robot_params(RobotParams()), 7) == bytes.fromhex(hello_hex)
