@@ -158,7 +158,7 @@ class TelemetryServer:
         self._stop = threading.Event()
         self._wake_r, self._wake_w = socket.socketpair()
         self.steps_published = 0
-        self.clients_dropped = 0
+        self.clients_dropped = 0  # clients cut off for falling MAX_BACKLOG_BYTES behind
         self._thread = threading.Thread(target=self._run, name="TelemetryServer", daemon=True)
         self._thread.start()
 
@@ -231,11 +231,11 @@ class TelemetryServer:
         if len(client.backlog) > MAX_BACKLOG_BYTES:
             log.warning("telemetry client too slow: dropped")
             self._drop(client)
+            self.clients_dropped += 1
 
     def _drop(self, client: _Client) -> None:
         if client in self._clients:
             self._clients.remove(client)
-            self.clients_dropped += 1
         with contextlib.suppress(OSError):
             client.sock.close()
 

@@ -250,3 +250,21 @@ def test_a_client_refuses_a_stream_that_is_not_telemetry():
         client.close()
     with pytest.raises(TelemetryError, match="cannot attach to 127.0.0.1:9"):
         TelemetryClient("127.0.0.1:9").start()
+
+
+def test_a_client_that_never_reads_is_dropped_without_slowing_the_publisher(monkeypatch):
+    import hardware.telemetry as telemetry
+
+    monkeypatch.setattr(telemetry, "MAX_BACKLOG_BYTES", 50_000)
+    with TelemetryServer() as server:
+        host, port = server.address.split(":")
+        sock = socket.create_connection((host, int(port)), timeout=HANG_S)
+        try:
+            sock.makefile("rb").readline()  # the header: the server has registered us
+            for i in range(5000):  # up to 50 MB, far beyond any socket buffer; we never read
+                server.publish_state("running", "x" * 10_000 + str(i))
+                if server.clients_dropped:
+                    break
+            assert server.clients_dropped == 1 and server.client_count == 0
+        finally:
+            sock.close()
