@@ -35,6 +35,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, fields, is_dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -49,8 +50,8 @@ VERSION = 1
 MAX_BACKLOG_BYTES = 2_000_000  # about 40 s of steps at 10 Hz; beyond it the client is dropped
 MAX_LINE_BYTES = 1_000_000  # a client refuses a longer line (not a telemetry stream)
 
-_TYPES: dict[str, type] = {cls.__name__: cls for cls in
-                           (StepRecord, SensorFrame, MotionCommand, NavTelemetry, Pose2D)}
+_TYPES = MappingProxyType({cls.__name__: cls for cls in
+                            (StepRecord, SensorFrame, MotionCommand, NavTelemetry, Pose2D)})
 
 
 class TelemetryError(ValueError):

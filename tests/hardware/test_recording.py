@@ -209,3 +209,28 @@ def test_robot_events_rebuild_the_navigator_and_bad_ones_are_named(tmp_path):
     path.write_text("\n".join([lines[0], json.dumps(bad)] + lines[2:]) + "\n")
     with pytest.raises(RecordingError, match=r"line 2: params\.robot\.wheelbase_m"):
         load_recording(path)
+
+
+def test_a_robot_event_carries_the_gps_clock_the_hello_announced(tmp_path):
+    """The frames' GPS counts become ranges with this clock (r = count x 340 / CL), so a replay
+    must use the robot's clock, not the configured one; an event without it keeps the old."""
+    path = tmp_path / "run.jsonl"
+    params = NavParams()
+    recorder = SessionRecorder(path, params, "vfh", "ekf")
+    recorder.write_robot(params.robot, 0, START, gps_counter_clock_hz=2_000_000)
+    recorder.write_robot(params.robot, 0, START)
+    recorder.write_reset(START, GOAL)
+    recorder.close()
+    first, second = load_recording(path).events[:2]
+    assert first["params"].localization.gps_counter_clock_hz == 2_000_000.0
+    assert second["params"].localization.gps_counter_clock_hz == 2_000_000.0  # kept
+    lines = path.read_text().splitlines()
+    bad = json.loads(lines[1])
+    bad["gps_counter_clock_hz"] = "fast"
+    path.write_text("\n".join([lines[0], json.dumps(bad)] + lines[2:]) + "\n")
+    with pytest.raises(RecordingError, match="line 2: gps_counter_clock_hz: must be a number"):
+        load_recording(path)
+    bad["gps_counter_clock_hz"] = 0
+    path.write_text("\n".join([lines[0], json.dumps(bad)] + lines[2:]) + "\n")
+    with pytest.raises(RecordingError, match="gps_counter_clock_hz"):
+        load_recording(path)
