@@ -240,6 +240,7 @@ class ConnectionPanel(QWidget):
         form.addRow(suite_note)
         root.addWidget(link_box)
         self.monitor_box = MonitorBox(parent=self)  # read-only view of a `fusionnav drive`
+        self.monitor_box.set_source(self.bridge)  # ...and "Serve" this window's own session
         root.addWidget(self.monitor_box)
 
         drive_box = QGroupBox("Drive")
@@ -595,7 +596,7 @@ class ConnectionPanel(QWidget):
     # -- teardown --------------------------------------------------------------------------
     def cleanup(self) -> None:
         """Disconnect the robot, join worker threads, disconnect signals (idempotent)."""
-        self.monitor_box.monitor.shutdown()
+        self.monitor_box.shutdown()
         self.bridge.shutdown()
         self.replay_loader.wait()
         disconnect_all(self._connections)

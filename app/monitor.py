@@ -14,7 +14,9 @@ Read-only: `go`, `pause` and `emergency_stop` do nothing here (the controller ca
 robot mode); the stream has no way back to the robot at all (hardware/telemetry.py).
 Attaching connects on a worker thread, so a dead host never freezes the window.
 
-`MonitorBox` is the connection panel's small "Monitor" group: address, Attach, Detach.
+`MonitorBox` is the connection panel's small "Monitor" group: address, Attach, Detach; and
+"Serve": this window's own robot session (a RobotBridge's steps and states) published on a
+loopback port, so another workbench can attach to it the same way.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from typing import Any
 
 from PySide6.QtCore import QObject, Qt, Signal, Slot
 from PySide6.QtWidgets import (
+    QCheckBox,
     QGroupBox,
     QHBoxLayout,
     QLabel,
@@ -33,9 +36,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from hardware.telemetry import TelemetryClient, TelemetryError, parse_address
+from hardware.telemetry import TelemetryClient, TelemetryError, TelemetryServer, parse_address
 
 DEFAULT_ADDRESS = "127.0.0.1:5770"
+DEFAULT_SERVE_ADDRESS = "127.0.0.1:5771"
 READ_ONLY_NOTE = "read-only: this window cannot command the monitored robot"
 
 
@@ -182,6 +186,18 @@ class MonitorBox(QGroupBox):
         self.status_label = QLabel("not attached")
         self.status_label.setWordWrap(True)
         layout.addWidget(self.status_label)
+        serve_row = QHBoxLayout()
+        self.serve_check = QCheckBox("Serve this window's robot session on")
+        self.serve_edit = QLineEdit(DEFAULT_SERVE_ADDRESS)
+        serve_row.addWidget(self.serve_check)
+        serve_row.addWidget(self.serve_edit, 1)
+        layout.addLayout(serve_row)
+        self.serve_label = QLabel("")
+        self.serve_label.setWordWrap(True)
+        layout.addWidget(self.serve_label)
+        self.server: TelemetryServer | None = None
+        self._source: Any = None
+        self.serve_check.toggled.connect(self.set_serving)
         self.attach_button.clicked.connect(self.attach)
         self.detach_button.clicked.connect(self.detach)
         m = self.monitor
@@ -200,6 +216,54 @@ class MonitorBox(QGroupBox):
     def detach(self) -> None:
         self.monitor.detach()
         self._update_enabled()
+
+    # -- serving this window's own robot session ----------------------------------------------
+    def set_source(self, bridge: Any) -> None:
+        """The RobotBridge whose steps and states "Serve" publishes (GUI thread signals)."""
+        self._source = bridge
+        bridge.sigStep.connect(self._publish_step)
+        bridge.sigLinkState.connect(self._publish_state)
+
+    def set_serving(self, on: bool) -> bool:
+        """Start or stop the telemetry server; a bad or busy address is a message."""
+        if self.server is not None:
+            self.server.close()
+            self.server = None
+        if on:
+            try:
+                host, port = parse_address(self.serve_edit.text().strip(), loopback_only=True)
+                goal = getattr(self._source, "goal_xy", None) or (0.0, 0.0)
+                self.server = TelemetryServer(host, port, goal_xy=goal)
+            except (TelemetryError, OSError) as exc:
+                self.serve_label.setText(f"cannot serve: {exc}")
+                self.serve_check.blockSignals(True)
+                self.serve_check.setChecked(False)
+                self.serve_check.blockSignals(False)
+                return False
+            self.serve_label.setText(f"serving on {self.server.address} (read-only for "
+                                     f"whoever attaches)")
+        else:
+            self.serve_label.setText("")
+        self.serve_edit.setEnabled(self.server is None)
+        return self.server is not None
+
+    def _publish_step(self, record: Any) -> None:
+        if self.server is not None:
+            goal = getattr(self._source, "goal_xy", None)
+            if goal is not None:
+                self.server.set_goal(goal)
+            self.server.publish_step(record)
+
+    def _publish_state(self, state: str, reason: str) -> None:
+        if self.server is not None:
+            self.server.publish_state(state, reason)
+
+    def shutdown(self) -> None:
+        """Detach, stop serving (call before the window goes away)."""
+        self.monitor.shutdown()
+        if self.server is not None:
+            self.server.close()
+            self.server = None
 
     def _on_attached(self, address: str) -> None:
         info = self.monitor.session_info

@@ -83,3 +83,33 @@ def test_the_connection_panel_names_the_only_sensor_suite_the_link_carries(main_
 
     texts = [label.text() for label in main_window.connection_panel.findChildren(QLabel)]
     assert any("8 sonar + 8 IR + 2 PIR" in t for t in texts)
+
+
+def test_a_workbench_serves_its_own_robot_session_to_another(main_window, load_bundled, qtbot):
+    from app.monitor import TelemetryMonitor
+
+    panel = main_window.connection_panel
+    box = panel.monitor_box
+    box.serve_edit.setText("127.0.0.1:0")  # any free port
+    box.serve_check.setChecked(True)
+    assert box.server is not None and box.serve_label.text().startswith("serving on 127.0.0.1:")
+    other = TelemetryMonitor()  # the other workbench's monitor
+    steps = []
+    other.sigStep.connect(steps.append)
+    with qtbot.waitSignal(other.sigAttached, timeout=WAIT_MS):
+        other.attach(box.server.address)
+    qtbot.waitUntil(lambda: box.server.client_count == 1, timeout=WAIT_MS)
+    record = robot_records(load_bundled("default"), 1)[0]
+    with qtbot.waitSignal(other.sigStep, timeout=WAIT_MS):
+        panel.bridge.sigStep.emit(record)  # what the bridge emits for each navigated frame
+    assert steps[0].index == record.index and steps[0].frame == record.frame
+    with qtbot.waitSignal(other.sigLinkState, timeout=WAIT_MS) as state:
+        panel.bridge.sigLinkState.emit("paused", "paused by the application")
+    assert state.args == ["paused", "paused by the application"]
+    other.detach()
+    box.serve_check.setChecked(False)
+    assert box.server is None and box.serve_edit.isEnabled()
+    box.serve_edit.setText("10.1.2.3:5000")
+    box.serve_check.setChecked(True)
+    assert box.server is None and "not a loopback address" in box.serve_label.text()
+    assert not box.serve_check.isChecked()
