@@ -7,17 +7,19 @@ STAMP := $(VENV)/.installed
 QT_SYSTEM_PACKAGES := libegl1 libgl1 libxkbcommon0 libxkbcommon-x11-0 libfontconfig1 libdbus-1-3 \
 	libxcb-cursor0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 libxcb-randr0 libxcb-render-util0 \
 	libxcb-shape0 libxcb-xinerama0
+# What the reference firmware needs (hardware/firmware/): the AVR toolchain and simavr for its tests.
+FIRMWARE_SYSTEM_PACKAGES := gcc-avr binutils-avr avr-libc simavr libsimavr-dev libelf-dev pkg-config
 
-.PHONY: setup run test bench evaluate lint clean
+.PHONY: setup run test bench evaluate lint clean firmware
 
 setup: $(STAMP)
 
 # Re-install when the project's metadata changes; otherwise setup is a no-op.
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml Makefile
 	@if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
-		missing=""; for p in $(QT_SYSTEM_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+		missing=""; for p in $(QT_SYSTEM_PACKAGES) $(FIRMWARE_SYSTEM_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 		if [ -n "$$missing" ]; then \
-			echo "installing Qt's system libraries:$$missing"; \
+			echo "installing system packages (Qt, AVR firmware tools):$$missing"; \
 			apt-get install -y -qq $$missing >/dev/null 2>&1 || \
 			(apt-get update -qq >/dev/null && apt-get install -y -qq $$missing >/dev/null); \
 		fi; \
@@ -39,6 +41,10 @@ bench: setup
 
 evaluate: setup
 	QT_QPA_PLATFORM=offscreen $(PY) -m evaluation --out docs
+
+# The reference firmware's .hex: hardware/firmware/build/fusionnav.hex (docs/firmware.md: flashing).
+firmware: setup
+	$(MAKE) -C hardware/firmware firmware
 
 lint: setup
 	$(VENV)/bin/ruff check .

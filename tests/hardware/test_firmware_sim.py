@@ -211,7 +211,7 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
             # included, and the 9600 bit/s line carries every one (a HELLO or STATUS queued in
             # front of a frame delays that one alone, so the line rate is taken end to end).
             stamps = [round(f.time_s * 1000) for f in navigator.frames]
-            assert all(b - a == 100 for a, b in zip(stamps, stamps[1:])), stamps
+            assert all(b - a == 100 for a, b in zip(stamps[:-1], stamps[1:], strict=True)), stamps
             sent = [f["t_us"] for f in harness.of_kind("TX") if f["type"] == p.TYPE_SENSOR_FRAME]
             steady = sent[2:]  # after the power-up HELLO and the HELLO answering the first command
             rate_hz = (len(steady) - 1) / ((steady[-1] - steady[0]) / 1e6)
