@@ -42,13 +42,8 @@ IR_MV = [2300, 1300, 300, 420, 610, 920, 740, 1475]
 # between 50 and 60 cm: 5 mm; under 0.3 mm/mV nearer).
 IR_EXPECTED_M = [0.100, 0.200, math.inf, 0.760, 0.500, 0.300, 0.400, 0.175]
 IR_TOLERANCE_M = [0.006, 0.006, 0.0, 0.014, 0.009, 0.006, 0.006, 0.006]
-# The compass: the harness's QMC5883L does not get past the I2C address phase with Debian's
-# simavr 1.6 TWI model, so the run has no compass and checks the firmware's answer to that:
-# no heading in the frames, error code 1 (ERROR_COMPASS_MISSING) in STATUS.
-ERROR_COMPASS_MISSING = 1
-# Receivers 0 and 1 are on input capture; receiver 2 (a pin-change line on port J) hears
-# nothing here: simavr 1.6 does not deliver port J's pin changes to PCINT1.
-GPS_US = [5000, 7000, 0]
+HEADING_CDEG = 27000  # the QMC5883L's field for a robot heading -90 deg (north = world +y)
+GPS_US = [5000, 7000, 6000]  # receivers 0, 1 on input capture, 2 on a pin-change line
 BATTERY_MV = 12000
 
 
@@ -154,7 +149,7 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
     harness = Harness([
         str(harness_exe), str(elf), "--link", str(link_path), "--speed", "1",
         "--sonar-mm", ",".join(map(str, SONAR_MM)), "--ir-mv", ",".join(map(str, IR_MV)),
-        "--pir", "1,0", "--no-compass",
+        "--pir", "1,0", "--heading-cdeg", str(HEADING_CDEG),
         "--gps-us", ",".join(map(str, GPS_US)), "--battery-mv", str(BATTERY_MV)])
     figures: dict[str, str] = {}
     link = SerialLink(str(link_path), 9600, lost_after_s=5.0)
@@ -180,13 +175,14 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
             for got, want, tol in zip(frame.ir_range_m, IR_EXPECTED_M, IR_TOLERANCE_M, strict=True):
                 assert got == pytest.approx(want, abs=tol), frame.ir_range_m
             assert frame.pir_detected == (True, False)
-            assert frame.compass_heading_rad is None
+            # 270.00 deg on the wire, wrapped to -90 deg; the chip's 1500-count field resolves 0.04 deg
+            assert frame.compass_heading_rad == pytest.approx(-math.pi / 2, abs=math.radians(0.05))
             gps = [f.gps_counts for f in navigator.frames if f.gps_counts is not None]
             assert 2 <= len(gps) <= 3  # every 5th frame: 2 Hz
             for counts in gps:
-                assert counts[2] is None
-                # input capture at 2 MHz, halved to the 1 MHz clock HELLO announces
-                assert counts[:2] == pytest.approx(GPS_US[:2], abs=2)
+                # counted at 2 MHz, halved to the 1 MHz clock HELLO announces; the trigger rises
+                # a few us after the timers are read, the pin-change ISR adds its latency: 6 us
+                assert counts == pytest.approx(GPS_US, abs=6)
             ticks = [(f.ticks_left, f.ticks_right) for f in navigator.frames]
             # The encoders (pulses from the harness's motor model): left counts down, right up,
             # about 200 : 300 (both ramp at 1 m/s^2, so the left is a little ahead of 2/3).
@@ -240,7 +236,7 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
         link.write(p.Heartbeat())
         _wait(lambda: hellos and statuses and not statuses[-1].watchdog_tripped,
               "HELLO and a cleared watchdog bit")
-        assert statuses[-1].error_code == ERROR_COMPASS_MISSING
+        assert statuses[-1].error_code == 0  # the compass answered on I2C
         link.write(p.MotionCommandMessage(150, 150))
         t_move = harness.wait_for(lambda k, f: k == "RX" and f["type"] == 3
                                   and f["t_us"] > stopped["t_us"], "the new command")[1]["t_us"]

@@ -105,11 +105,30 @@ static void trigger_hook(avr_irq_t *irq, uint32_t value, void *param)
 static const char gps_port[4] = {'L', 'L', 'J', 'J'};
 static const int gps_bit[4] = {0, 1, 0, 1};
 
+/* simavr 1.6 has no PCINT1 (port J's pin changes raise nothing): the harness declares the
+ * vector as the datasheet has it (PCIE1 in PCICR, PCIF1 in PCIFR, PCMSK1 bit n + 1 for PJn)
+ * and raises it on the GPS lines of port J. */
+#define R_PCICR 0x68
+#define R_PCIFR 0x3B
+#define R_PCMSK1 0x6C
+#define PCINT1_VECTOR 10
+static avr_int_vector_t pcint1 = {
+    .vector = PCINT1_VECTOR,
+    .enable = AVR_IO_REGBIT(R_PCICR, 1),
+    .raised = AVR_IO_REGBIT(R_PCIFR, 1),
+};
+
+static void port_j_pin_change(int bit)
+{
+    if (avr->data[R_PCMSK1] & (1u << (bit + 1))) avr_raise_interrupt(avr, &pcint1);
+}
+
 static avr_cycle_count_t gps_low(avr_t *a, avr_cycle_count_t when, void *param)
 {
     int i = (int)(intptr_t)param;
     (void)a; (void)when;
     avr_raise_irq(pin_irq(gps_port[i], gps_bit[i]), 0);
+    if (gps_port[i] == 'J') port_j_pin_change(gps_bit[i]);
     return 0;
 }
 
@@ -118,6 +137,7 @@ static avr_cycle_count_t gps_high(avr_t *a, avr_cycle_count_t when, void *param)
     int i = (int)(intptr_t)param;
     (void)when;
     avr_raise_irq(pin_irq(gps_port[i], gps_bit[i]), 1);
+    if (gps_port[i] == 'J') port_j_pin_change(gps_bit[i]);
     avr_cycle_timer_register_usec(a, 200, gps_low, param);
     return 0;
 }
@@ -178,6 +198,28 @@ static void qmc_update(void)
     qmc_regs[6] = 0x01;
 }
 
+/* Two fixes to simavr 1.6's TWI master, so that firmware written to the datasheet runs:
+ * it reports an acknowledged SLA+W as 0x28 (data ACK) instead of 0x18, and writing 1 to TWINT
+ * does not clear it (its vector is "sticky"), so a polling master would never wait. */
+#define R_TWSR 0xB9
+#define R_TWCR 0xBC
+#define TWINT_BIT 7
+static int twi_address_phase;
+
+static void twcr_write_fix(avr_t *a, avr_io_addr_t addr, uint8_t v, void *param)
+{
+    (void)param;
+    if (v & (1u << TWINT_BIT)) a->data[addr] &= (uint8_t)~(1u << TWINT_BIT);
+}
+
+static void twi_status_hook(avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq; (void)param;
+    if (twi_address_phase && value == 0x28)
+        avr->data[R_TWSR] = (uint8_t)((avr->data[R_TWSR] & 0x07) | 0x18);
+    twi_address_phase = 0;
+}
+
 static void twi_hook(avr_irq_t *irq, uint32_t value, void *param)
 {
     (void)irq; (void)param;
@@ -186,6 +228,7 @@ static void twi_hook(avr_irq_t *irq, uint32_t value, void *param)
     v.u.v = value;
     if (v.u.twi.msg & TWI_COND_STOP) qmc_selected = 0;
     if (v.u.twi.msg & TWI_COND_START) {
+        twi_address_phase = !(v.u.twi.addr & 1);
         qmc_selected = (v.u.twi.addr >> 1) == 0x0D;
         qmc_index = 0;
         if (qmc_selected) avr_raise_irq(to_avr, avr_twi_irq_msg(TWI_COND_ACK, v.u.twi.addr, 1));
@@ -340,12 +383,16 @@ int main(int argc, char **argv)
                   (uint32_t)(battery_mv / BATTERY_DIVIDER));
     avr_raise_irq(pin_irq('C', PIR_RIGHT_BIT), (uint32_t)pir[0]);
     avr_raise_irq(pin_irq('C', PIR_LEFT_BIT), (uint32_t)pir[1]);
+    avr_register_vector(avr, &pcint1);
     avr_irq_register_notify(pin_irq('L', GPS_TRIGGER_BIT), gps_trigger_hook, NULL);
     for (int i = 0; i < 4; i++) avr_raise_irq(pin_irq(gps_port[i], gps_bit[i]), 0);
     for (int side = 0; side < 2; side++)
         avr_cycle_timer_register_usec(avr, 1000, encoder_edge, (void *)(intptr_t)side);
-    if (compass_present)
+    if (compass_present) {
         avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_TWI_GETIRQ(0), TWI_IRQ_OUTPUT), twi_hook, NULL);
+        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_TWI_GETIRQ(0), TWI_IRQ_STATUS), twi_status_hook, NULL);
+        avr_register_io_write(avr, R_TWCR, twcr_write_fix, NULL); /* runs after simavr's own */
+    }
 
     open_pty();
     struct timespec t0;
