@@ -42,7 +42,7 @@ bench: setup
 evaluate: setup
 	QT_QPA_PLATFORM=offscreen $(PY) -m evaluation --out docs
 
-# The reference firmware's .hex: hardware/firmware/build/fusionnav.hex (docs/firmware.md: flashing).
+# The reference firmware's .hex: hardware/firmware/build/v2/fusionnav.hex (docs/firmware.md: flashing).
 firmware: setup
 	$(MAKE) -C hardware/firmware firmware
 

@@ -1,15 +1,16 @@
 # FusionNav reference firmware (ATmega2560 / Arduino Mega 2560), its host codec build and the
-# simavr harness. Outputs go to BUILD (default build/ here; the tests pass their own).
+# simavr harness. Outputs go to BUILD (default build/v<protocol version>/ here, so builds of
+# two versions never mix; the tests pass their own).
 #
-#   make firmware   build/fusionnav.hex (+ .elf, and the flash/RAM figures)
-#   make host       build/codec_cli: the firmware's codec compiled for the PC (tests)
-#   make harness    build/simavr_harness: runs the .elf in simavr with a pty on UART0
+#   make firmware   build/v2/fusionnav.hex (+ .elf, and the flash/RAM figures)
+#   make host       build/v2/codec_cli: the firmware's codec compiled for the PC (tests)
+#   make harness    build/v2/simavr_harness: runs the .elf in simavr with a pty on UART0
 #   make flash PORT=/dev/ttyACM0   avrdude, the Arduino bootloader (docs/firmware.md)
 #
 # PROTOCOL_VERSION selects the protocol version the codec speaks (see src/protocol.h).
 
-BUILD ?= build
 PROTOCOL_VERSION ?= 2
+BUILD ?= build/v$(PROTOCOL_VERSION)
 MCU := atmega2560
 F_CPU := 16000000UL
 AVR_CC ?= avr-gcc
@@ -42,7 +43,7 @@ $(BUILD)/fusionnav.elf: $(FW_SRC) $(FW_HDR) Makefile
 
 $(BUILD)/fusionnav.hex: $(BUILD)/fusionnav.elf
 	$(AVR_OBJCOPY) -O ihex -R .eeprom $< $@
-	@$(AVR_SIZE) -A $< | awk '$$1==".text"||$$1==".data"{flash+=$$2} $$1==".data"||$$1==".bss"{ram+=$$2} \
+	@$(AVR_SIZE) -A $< | awk '$$1==".text"||$$1==".data"{flash+=$$2} $$1==".data"||$$1==".bss"||$$1==".noinit"{ram+=$$2} \
 		END{printf "firmware: %s  flash %d bytes (limit 65536)  static RAM %d bytes (limit 4096)\n", "$@", flash, ram}'
 
 $(BUILD)/codec_cli: host/codec_cli.c src/protocol.c src/protocol.h Makefile
@@ -57,4 +58,4 @@ flash: $(BUILD)/fusionnav.hex
 	avrdude -p m2560 -c wiring -P $(PORT) -b 115200 -D -U flash:w:$<:i
 
 clean:
-	rm -rf $(BUILD)
+	rm -rf build

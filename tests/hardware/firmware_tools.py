@@ -35,8 +35,10 @@ def missing_tools(target: str) -> list[str]:
     return missing
 
 
-def build(target: str, build_dir: Path) -> Path:
-    """Run `make <target>` for hardware.protocol's version into build_dir; the output's path."""
+def build(target: str, build_dir: Path, protocol_version: int | None = None) -> Path:
+    """Run `make <target>` into build_dir for `protocol_version` (default: the version
+    hardware.protocol speaks); the output's path."""
+    version = p.PROTOCOL_VERSION if protocol_version is None else protocol_version
     missing = missing_tools(target)
     if missing:
         reason = (f"firmware {target}: {', '.join(missing)} not installed "
@@ -46,7 +48,7 @@ def build(target: str, build_dir: Path) -> Path:
         pytest.skip(reason)
     result = subprocess.run(
         ["make", "-s", "-C", str(FIRMWARE_DIR), target, f"BUILD={build_dir}",
-         f"PROTOCOL_VERSION={p.PROTOCOL_VERSION}"],
+         f"PROTOCOL_VERSION={version}"],
         capture_output=True, text=True, timeout=240)
     assert result.returncode == 0, f"make {target} failed:\n{result.stdout}\n{result.stderr}"
     outputs = {"host": "codec_cli", "firmware": "fusionnav.elf", "harness": "simavr_harness"}

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import random
+import struct
 import subprocess
 
 import pytest
@@ -214,3 +215,41 @@ def test_both_decoders_reject_reserved_bits_and_find_the_frame_inside(codec):
     assert c_view(got) == expected == [[], [], []]
     assert [m[0] for m in got] == [p.TYPE_HEARTBEAT] * 3
     assert stats[2] == decoder.stats.malformed == 3
+
+
+# max wheel speed [mm/s], max angular speed [mrad/s], max acceleration [mm/s^2], GPS clock [Hz]
+V2_EXTRAS = [(600, 2500, 1000, 1_000_000), (65535, 1, 0, 0xFFFFFFFF)]
+
+
+@pytest.fixture(scope="module")
+def codec_v2(tmp_path_factory):
+    exe = build("host", tmp_path_factory.mktemp("firmware-host-v2"), protocol_version=2)
+    proc = subprocess.run([str(exe)], input="V\n" + "\n".join(
+        f"E {p.TYPE_HELLO} 7 {fields}" for fields in v2_hello_fields()) + "\n",
+        capture_output=True, text=True, timeout=10, check=True)
+    return proc.stdout.split("\n")
+
+
+def v2_hello_fields() -> list[str]:
+    """Version 2 HELLOs as the C CLI takes them: version 1's 27 fields with version 2, then
+    V2_EXTRAS."""
+    v1 = flatten(p.hello_from_robot_params(RobotParams()))[:27]
+    return [" ".join(str(v) for v in [2, *v1[1:], *e]) for e in V2_EXTRAS]
+
+
+def test_hello_version_2_appends_limits_and_gps_clock_to_version_1(codec_v2):
+    """HELLO v2 (docs/protocol.md, being added on the robot-link branch): the 52 bytes of v1
+    with version 2 at offset 0, then u16 max wheel speed, u16 max angular speed, u16 max
+    acceleration, u32 GPS counter clock: 62 payload bytes, 69 on the wire."""
+    version, *frames = codec_v2
+    assert version == "V 2 62"
+    base = p.hello_from_robot_params(RobotParams())
+    v1_payload = p.encode_payload(base)[1][:52]  # version 1's layout, whatever Python speaks
+    assert len(frames) == len(V2_EXTRAS) + 1 and frames[-1] == ""  # the output's last newline
+    for frame_line, extras in zip(frames[:-1], V2_EXTRAS, strict=True):
+        frame = bytes.fromhex(frame_line[2:])
+        assert len(frame) == 69 and frame[:5] == bytes([0xA5, 0x5A, 62, p.TYPE_HELLO, 7])
+        payload = frame[5:-2]
+        assert payload[0] == 2 and payload[1:52] == v1_payload[1:]
+        assert payload[52:] == struct.pack("<HHHI", *extras)
+        assert int.from_bytes(frame[-2:], "little") == p.crc16_ccitt_false(frame[2:-2])

@@ -44,7 +44,6 @@ IR_EXPECTED_M = [0.100, 0.200, math.inf, 0.760, 0.500, 0.300, 0.400, 0.175]
 IR_TOLERANCE_M = [0.006, 0.006, 0.0, 0.014, 0.009, 0.006, 0.006, 0.006]
 HEADING_CDEG = 27000  # the QMC5883L's field for a robot heading -90 deg (north = world +y)
 GPS_US = [5000, 7000, 6000]  # receivers 0, 1 on input capture, 2 on a pin-change line
-BATTERY_MV = 12000
 
 
 class Harness:
@@ -150,7 +149,7 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
         str(harness_exe), str(elf), "--link", str(link_path), "--speed", "1",
         "--sonar-mm", ",".join(map(str, SONAR_MM)), "--ir-mv", ",".join(map(str, IR_MV)),
         "--pir", "1,0", "--heading-cdeg", str(HEADING_CDEG),
-        "--gps-us", ",".join(map(str, GPS_US)), "--battery-mv", str(BATTERY_MV)])
+        "--gps-us", ",".join(map(str, GPS_US))])
     figures: dict[str, str] = {}
     link = SerialLink(str(link_path), 9600, lost_after_s=5.0)
     try:

@@ -1,7 +1,7 @@
 /* simavr harness for the FusionNav firmware: runs build/fusionnav.elf on a simulated
  * ATmega2560, bridges UART0 to a pseudo-terminal the PC's link opens, plays the robot's parts
  * (HC-SR04 echoes, Sharp IR voltages, PIR levels, encoder pulses from a motor model, a
- * QMC5883L on I2C, the indoor-GPS receivers' edges, the battery divider) and prints what the
+ * QMC5883L on I2C, the indoor-GPS receivers' edges) and prints what the
  * firmware does, one event per line on stdout, times in simulated microseconds:
  *
  *   READY pty=<path>                         the PC may open <path> (or the --link symlink)
@@ -12,7 +12,7 @@
  *
  * Usage: simavr_harness FIRMWARE.elf [--link PATH] [--speed X] [--duration-ms N]
  *   [--sonar-mm a,..,h (0 = no echo, -1 = echo stuck high)] [--ir-mv a,..,h] [--pir R,L]
- *   [--heading-cdeg N | --no-compass] [--gps-us a,b,c,d (0 = not heard)] [--battery-mv N]
+ *   [--heading-cdeg N | --no-compass] [--gps-us a,b,c,d (0 = not heard)]
  *
  * --speed: simulated seconds per wall second (0 = as fast as possible); 1 by default so the
  * PC's wall-clock timeouts see a real robot. The UART's byte time is simavr's (11 bits at
@@ -63,7 +63,6 @@ static int ir_mv[8] = {300, 300, 300, 300, 300, 300, 300, 300};
 static int pir[2];
 static int heading_cdeg = 0, compass_present = 1;
 static int gps_us[4];
-static int battery_mv = 12000;
 static double speed = 1.0;
 static long duration_ms = 0;
 static const char *link_path;
@@ -344,7 +343,6 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--heading-cdeg")) { heading_cdeg = atoi(v); i++; }
         else if (!strcmp(argv[i], "--no-compass")) compass_present = 0;
         else if (!strcmp(argv[i], "--gps-us")) { parse_list(v, gps_us, 4); i++; }
-        else if (!strcmp(argv[i], "--battery-mv")) { battery_mv = atoi(v); i++; }
         else { fprintf(stderr, "unknown option %s\n", argv[i]); return 2; }
     }
     setvbuf(stdout, NULL, _IOLBF, 0);
@@ -379,8 +377,7 @@ int main(int argc, char **argv)
         avr_raise_irq(pin_irq('B', i), sonar_mm[i] < 0 ? 1 : 0); /* -1: echo stuck high */
         avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + i), (uint32_t)ir_mv[i]);
     }
-    avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + BATTERY_CHANNEL),
-                  (uint32_t)(battery_mv / BATTERY_DIVIDER));
+    /* The battery divider on ADC8 is not fed: simavr 1.6 keeps values for ADC0..7 only. */
     avr_raise_irq(pin_irq('C', PIR_RIGHT_BIT), (uint32_t)pir[0]);
     avr_raise_irq(pin_irq('C', PIR_LEFT_BIT), (uint32_t)pir[1]);
     avr_register_vector(avr, &pcint1);
