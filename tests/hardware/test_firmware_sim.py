@@ -132,6 +132,31 @@ class FixedNavigator:
         return self.command, None
 
 
+class Inbox:
+    """The robot's STATUS and HELLO messages, as the link's on_message callback."""
+
+    def __init__(self) -> None:
+        self.statuses: list[p.Status] = []
+        self.hellos: list[p.Hello] = []
+        self.cond = threading.Condition()
+
+    def __call__(self, message: p.Message) -> None:
+        with self.cond:
+            if isinstance(message, p.Status):
+                self.statuses.append(message)
+            elif isinstance(message, p.Hello):
+                self.hellos.append(message)
+            self.cond.notify_all()
+
+    def wait_for(self, predicate, what: str) -> list[p.Status]:
+        """The statuses so far, once predicate(statuses, hellos) holds; fails after WAIT_S."""
+        with self.cond:
+            ok = self.cond.wait_for(lambda: self.statuses and predicate(self.statuses, self.hellos),
+                                    WAIT_S)
+            assert ok, f"no {what} within {WAIT_S:g} s"
+            return list(self.statuses)
+
+
 def expected_duty(mm_s: int) -> int:
     return round(abs(mm_s) * (PWM_TOP + 1) / MAX_WHEEL_MM_S)
 
@@ -215,10 +240,8 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
             assert session.link.stats().crc_errors == 0
         finally:
             # ---- 2. The PC goes silent: the firmware's watchdog must stop the motors.
-            statuses: list[p.Status] = []
-            hellos: list[p.Hello] = []
-            link.on_message = lambda m: (statuses.append(m) if isinstance(m, p.Status) else
-                                         hellos.append(m) if isinstance(m, p.Hello) else None)
+            inbox = Inbox()
+            link.on_message = inbox
         last_command = max(f["t_us"] for f in harness.of_kind("RX") if f["type"] == 3)
         stopped = first_pwm_after(harness, last_command, lambda f: f["left"] == f["right"] == 0)
         # A command already on its way when the session fell silent counts as the last one.
@@ -229,12 +252,13 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
         figures["watchdog: last command -> motors off"] = f"{silence_ms:.1f} ms"
         harness.wait_for(lambda k, f: k == "TX" and f["type"] == p.TYPE_STATUS
                          and f["t_us"] >= stopped["t_us"], "the watchdog STATUS")
-        _wait(lambda: any(s.watchdog_tripped for s in statuses), "STATUS with the watchdog bit")
+        inbox.wait_for(lambda st, he: any(s.watchdog_tripped for s in st),
+                       "STATUS with the watchdog bit")
 
         # ---- 3. Back: a HEARTBEAT clears the bit and brings HELLO; STOP stops at once.
         link.write(p.Heartbeat())
-        _wait(lambda: hellos and statuses and not statuses[-1].watchdog_tripped,
-              "HELLO and a cleared watchdog bit")
+        statuses = inbox.wait_for(lambda st, he: he and not st[-1].watchdog_tripped,
+                                  "HELLO and a cleared watchdog bit")
         assert statuses[-1].error_code == 0  # the compass answered on I2C
         link.write(p.MotionCommandMessage(150, 150))
         t_move = harness.wait_for(lambda k, f: k == "RX" and f["type"] == 3
@@ -246,10 +270,17 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
         halted = first_pwm_after(harness, t_stop, lambda f: f["left"] == f["right"] == 0)
         assert halted["t_us"] - t_stop <= 5000
         figures["STOP -> PWM 0"] = f"{(halted['t_us'] - t_stop) / 1000:.3f} ms"
-        _wait(lambda: statuses[-1].motors_stopped, "STATUS with the STOP bit")
+        inbox.wait_for(lambda st, he: st[-1].motors_stopped, "STATUS with the STOP bit")
     finally:
         link.close()
         end = harness.stop()
+    # The AVR watchdog is armed (WDE, 250 ms: WDP2) and never fired: one run of the firmware,
+    # its frames numbered 0, 1, 2, ... without a restart, HELLO at power-up and after each
+    # silence only.
+    assert end["wdtcsr"] & 0x08 and end["wdtcsr"] & 0x27 == 0x04, hex(end["wdtcsr"])
+    sequences = [f["seq"] for f in harness.of_kind("TX")]
+    assert sequences == [i % 256 for i in range(len(sequences))]
+    assert sum(f["type"] == p.TYPE_HELLO for f in harness.of_kind("TX")) == 3
     flash, ram = (int(v) for v in re.search(r"flash (\d+) bytes.*static RAM (\d+) bytes",
                                             size_report).groups())
     figures["flash"] = f"{flash} bytes of 65536 (256 KiB part; target <= 64 KB)"
@@ -259,11 +290,3 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
     print("\nfirmware figures (simulated ATmega2560 at 16 MHz, simavr; robot time):")
     for name, value in figures.items():
         print(f"  {name}: {value}")
-
-
-def _wait(predicate, what: str) -> None:
-    deadline = time.monotonic() + WAIT_S
-    while not predicate():
-        if time.monotonic() > deadline:
-            pytest.fail(f"no {what} within {WAIT_S:g} s")
-        time.sleep(0.01)

@@ -8,7 +8,7 @@
  *   PWM t_us=T left=D left_fwd=F right=D right_fwd=F   the effective duty (0..799) changed
  *   RX t_us=T type=N seq=S                   a PC frame's last byte reached the UART
  *   TX t_us=T type=N seq=S                   the firmware wrote a frame's last byte
- *   END t_us=T stack_bytes=N                 at exit: deepest stack seen
+ *   END t_us=T stack_bytes=N wdtcsr=W        at exit: deepest stack seen, watchdog control
  *
  * Usage: simavr_harness FIRMWARE.elf [--link PATH] [--speed X] [--duration-ms N]
  *   [--sonar-mm a,..,h (0 = no echo, -1 = echo stuck high)] [--ir-mv a,..,h] [--pir R,L]
@@ -49,6 +49,7 @@
 #define R_OCR3CH 0x9D
 #define R_PORTH 0x102
 #define R_SPL 0x5D
+#define R_WDTCSR 0x60
 #define R_SPH 0x5E
 #define COM3A1 7
 #define COM3C1 3
@@ -418,8 +419,8 @@ int main(int argc, char **argv)
         }
     }
     service_pty();
-    printf("END t_us=%llu pc=0x%x stack_bytes=%u state=%d\n", (unsigned long long)now_us(), avr->pc,
-           (unsigned)(RAM_END - min_sp), state);
+    printf("END t_us=%llu stack_bytes=%u wdtcsr=%u state=%d\n", (unsigned long long)now_us(),
+           (unsigned)(RAM_END - min_sp), avr->data[R_WDTCSR], state);
     if (link_path) unlink(link_path);
     return 0;
 }
