@@ -201,9 +201,11 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
             assert frame.pir_detected == (True, False)
             # 270.00 deg on the wire, wrapped to -90 deg; the chip's 1500-count field resolves 0.04 deg
             assert frame.compass_heading_rad == pytest.approx(-math.pi / 2, abs=math.radians(0.05))
-            gps = [f.gps_counts for f in navigator.frames if f.gps_counts is not None]
-            assert 2 <= len(gps) <= 3  # every 5th frame: 2 Hz
-            for counts in gps:
+            frames = list(navigator.frames)
+            gps_stamps_ms = [round(f.time_s * 1000) for f in frames if f.gps_counts is not None]
+            assert len(gps_stamps_ms) >= 2  # every 5th frame: 2 Hz
+            assert {b - a for a, b in zip(gps_stamps_ms[:-1], gps_stamps_ms[1:], strict=True)} == {500}
+            for counts in (f.gps_counts for f in frames if f.gps_counts is not None):
                 # counted at 2 MHz, halved to the 1 MHz clock HELLO announces; the trigger rises
                 # a few us after the timers are read, the pin-change ISR adds its latency: 6 us
                 assert counts == pytest.approx(GPS_US, abs=6)

@@ -54,6 +54,7 @@ static uint8_t hello_due = 1;      /* answer the PC's first command / heartbeat 
 static uint8_t watchdog_tripped;
 static uint8_t stopped_by_stop;
 static uint8_t error_code;
+static uint8_t low_battery_reported;
 static uint32_t last_feed_ms, next_status_ms;
 static fn_decoder_t decoder;
 static uint8_t frame[FN_MAX_FRAME];
@@ -88,9 +89,10 @@ static void send_hello(void)
 static void send_status(void)
 {
     uint16_t battery = sensors_battery_mv();
+    low_battery_reported = battery && battery < LOW_BATTERY_MV;
     fn_status_t s = {
         .flags = (uint8_t)((watchdog_tripped ? FN_STATUS_WATCHDOG_TRIPPED : 0)
-                           | (battery && battery < LOW_BATTERY_MV ? FN_STATUS_LOW_BATTERY : 0)
+                           | (low_battery_reported ? FN_STATUS_LOW_BATTERY : 0)
                            | (stopped_by_stop ? FN_STATUS_MOTORS_STOPPED : 0)),
         .error_code = error_code,
         .battery_mv = battery,
@@ -151,6 +153,8 @@ static void send_sensor_frame(uint8_t gps_cycle, uint32_t time_ms)
     f.time_ms = time_ms;
     f.compass_cdeg = compass_read_cdeg();
     if (serial_write(frame, fn_encode_sensor(frame, seq, &f))) seq++;
+    uint16_t battery = sensors_battery_mv();
+    if ((battery && battery < LOW_BATTERY_MV) != low_battery_reported) send_status(); /* a change */
 }
 
 int main(void)
