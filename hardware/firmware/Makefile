@@ -23,6 +23,10 @@ FW_SRC := src/main.c src/protocol.c src/motors.c src/sensors.c src/serial.c src/
 FW_HDR := $(wildcard src/*.h)
 AVR_CFLAGS := -mmcu=$(MCU) -DF_CPU=$(F_CPU) -DFN_PROTOCOL_VERSION=$(PROTOCOL_VERSION) \
 	-std=gnu99 -Os -Wall -Wextra -ffunction-sections -fdata-sections -Wl,--gc-sections
+# Tests only: TEST_HANG_AT_MS=N builds a firmware whose loop stalls N ms after reset.
+ifneq ($(TEST_HANG_AT_MS),)
+AVR_CFLAGS += -DFN_TEST_HANG_AT_MS=$(TEST_HANG_AT_MS)UL
+endif
 HOST_CFLAGS := -std=c99 -O2 -Wall -Wextra -DFN_PROTOCOL_VERSION=$(PROTOCOL_VERSION)
 SIMAVR_CFLAGS := $(shell pkg-config --cflags simavr 2>/dev/null || echo -I/usr/include/simavr)
 SIMAVR_LIBS := $(shell pkg-config --libs simavr 2>/dev/null || echo -lsimavr) -lelf -lutil -lm

@@ -35,9 +35,10 @@ def missing_tools(target: str) -> list[str]:
     return missing
 
 
-def build(target: str, build_dir: Path, protocol_version: int | None = None) -> Path:
+def build(target: str, build_dir: Path, protocol_version: int | None = None,
+          extra: tuple[str, ...] = ()) -> Path:
     """Run `make <target>` into build_dir for `protocol_version` (default: the version
-    hardware.protocol speaks); the output's path."""
+    hardware.protocol speaks), with extra make variables; the output's path."""
     version = p.PROTOCOL_VERSION if protocol_version is None else protocol_version
     missing = missing_tools(target)
     if missing:
@@ -48,7 +49,7 @@ def build(target: str, build_dir: Path, protocol_version: int | None = None) -> 
         pytest.skip(reason)
     result = subprocess.run(
         ["make", "-s", "-C", str(FIRMWARE_DIR), target, f"BUILD={build_dir}",
-         f"PROTOCOL_VERSION={version}"],
+         f"PROTOCOL_VERSION={version}", *extra],
         capture_output=True, text=True, timeout=240)
     assert result.returncode == 0, f"make {target} failed:\n{result.stdout}\n{result.stderr}"
     outputs = {"host": "codec_cli", "firmware": "fusionnav.elf", "harness": "simavr_harness"}

@@ -292,3 +292,51 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
     print("\nfirmware figures (simulated ATmega2560 at 16 MHz, simavr; robot time):")
     for name, value in figures.items():
         print(f"  {name}: {value}")
+
+
+HANG_AT_MS = 1000
+
+
+@pytest.fixture(scope="module")
+def hanging_binaries(tmp_path_factory, binaries):
+    """A test build whose main loop stalls 1 s after reset (make TEST_HANG_AT_MS=1000)."""
+    build_dir = tmp_path_factory.mktemp("firmware-hang")
+    elf = build("firmware", build_dir, extra=(f"TEST_HANG_AT_MS={HANG_AT_MS}",))
+    return elf, binaries[1]
+
+
+def test_the_avr_watchdog_resets_a_stalled_firmware_with_the_motors_off(hanging_binaries,
+                                                                         tmp_path):
+    elf, harness_exe = hanging_binaries
+    link_path = tmp_path / "robot-tty"
+    harness = Harness([str(harness_exe), str(elf), "--link", str(link_path), "--speed", "1"])
+    inbox = Inbox()
+    command = p.MotionCommandMessage(300, 300)
+
+    def on_message(message: p.Message) -> None:
+        inbox(message)
+        if isinstance(message, p.SensorFrameMessage):
+            link.write(command)  # keep the motors running, as a PC would
+
+    link = SerialLink(str(link_path), 9600, lost_after_s=5.0, on_message=on_message)
+    try:
+        harness.wait_for(lambda k, f: k == "READY", "READY")
+        link.start()
+        running = first_pwm_after(harness, 0, lambda f: f["left"] == f["right"] == expected_duty(300))
+        assert running["t_us"] < HANG_AT_MS * 1000  # full speed before the loop stalls
+        # The loop stalls at 1 s: the PWM hardware keeps driving until the watchdog (nominal
+        # 250 ms; simavr counts 32768 periods of the 128 kHz oscillator: 256 ms) resets the
+        # chip, and the reset leaves the motors off.
+        off = first_pwm_after(harness, running["t_us"], lambda f: f["left"] == f["right"] == 0)
+        stalled_ms = off["t_us"] / 1000 - HANG_AT_MS
+        assert 240 <= stalled_ms <= 270, stalled_ms
+        # The firmware starts again: a new HELLO (numbered 0) and STATUS error code 2.
+        harness.wait_for(lambda k, f: k == "TX" and f["type"] == p.TYPE_HELLO and f["seq"] == 0
+                         and f["t_us"] > off["t_us"], "the HELLO after the reset")
+        statuses = inbox.wait_for(lambda st, he: len(he) >= 2 and st[-1].error_code == 2,
+                                  "STATUS error code 2 (watchdog reset)")
+        assert statuses[0].error_code == 0  # the first power-up was a clean one
+        print(f"\nAVR watchdog: loop stalled -> motors off after {stalled_ms:.1f} ms (robot time)")
+    finally:
+        link.close()
+        harness.stop()

@@ -409,6 +409,12 @@ int main(int argc, char **argv)
         if (t < next_service_us) continue;
         next_service_us = t + 200;
         service_pty();
+        /* An AVR reset (the watchdog) cancels every cycle timer: start the harness's again. */
+        if (!avr_cycle_timer_status(avr, uart_feed, NULL))
+            avr_cycle_timer_register_usec(avr, UART_BYTE_US, uart_feed, NULL);
+        for (int side = 0; side < 2; side++)
+            if (!avr_cycle_timer_status(avr, encoder_edge, (void *)(intptr_t)side))
+                avr_cycle_timer_register_usec(avr, 1000, encoder_edge, (void *)(intptr_t)side);
         if (duration_ms && t >= (uint64_t)duration_ms * 1000) break;
         if (speed > 0) { /* hold simulated time to speed x wall time */
             struct timespec w;

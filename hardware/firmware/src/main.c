@@ -177,6 +177,11 @@ int main(void)
 
     uint8_t ms_in_cycle = 0, cycle = 0;
     for (;;) {
+#ifdef FN_TEST_HANG_AT_MS
+        /* Test builds only (make TEST_HANG_AT_MS=...): the loop stalls, the AVR watchdog must
+         * reset the chip with the motors off. */
+        if (now_ms() >= FN_TEST_HANG_AT_MS) for (;;) {}
+#endif
         wdt_reset();
         uint8_t byte;
         fn_message_t m;
