@@ -273,6 +273,15 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
         assert halted["t_us"] - t_stop <= 5000
         figures["STOP -> PWM 0"] = f"{(halted['t_us'] - t_stop) / 1000:.3f} ms"
         inbox.wait_for(lambda st, he: st[-1].motors_stopped, "STATUS with the STOP bit")
+
+        # ---- 4. After STOP a command moves the motors again, within the robot's limits: -600 /
+        # +600 mm/s turns at (r - l) / 0.3 m = 4 rad/s > 2.5, so the difference shrinks to
+        # 2.5 x 0.3 = 0.75 m/s about the mean 0: -375 / +375 mm/s = 500 duty steps each side.
+        link.write(p.MotionCommandMessage(-600, 600))
+        spin = first_pwm_after(harness, halted["t_us"], lambda f: f["right"] == expected_duty(375))
+        assert spin["left"] == expected_duty(375) == 500
+        assert (spin["left_fwd"], spin["right_fwd"]) == (0, 1)
+        inbox.wait_for(lambda st, he: not st[-1].motors_stopped, "STATUS without the STOP bit")
     finally:
         link.close()
         end = harness.stop()
