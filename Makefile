@@ -43,7 +43,16 @@ evaluate: setup
 	QT_QPA_PLATFORM=offscreen $(PY) -m evaluation --out docs
 
 # The reference firmware's .hex: hardware/firmware/build/v2/fusionnav.hex (docs/firmware.md: flashing).
-firmware: setup
+# Needs only the AVR toolchain (installed here when missing), not the Python environment.
+firmware:
+	@if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
+		missing=""; for p in $(FIRMWARE_SYSTEM_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+		if [ -n "$$missing" ]; then \
+			echo "installing the AVR firmware tools:$$missing"; \
+			apt-get install -y -qq $$missing >/dev/null 2>&1 || \
+			(apt-get update -qq >/dev/null && apt-get install -y -qq $$missing >/dev/null); \
+		fi; \
+	fi
 	$(MAKE) -C hardware/firmware firmware
 
 lint: setup
