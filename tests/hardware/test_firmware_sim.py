@@ -23,7 +23,7 @@ import pytest
 from hardware import protocol as p
 from hardware.link import SerialLink
 from hardware.session import RobotSession
-from nav.params import RobotParams
+from nav.params import NavParams
 from nav.types import MotionCommand
 from tests.hardware.firmware_tools import build
 
@@ -117,6 +117,7 @@ class FixedNavigator:
     frames it was given: the navigator contract of RobotSession, nothing more."""
 
     def __init__(self, command: MotionCommand, frames_wanted: int) -> None:
+        self.params = NavParams()  # the configured robot the session compares HELLO with
         self.command = command
         self.frames = []
         self.enough = threading.Event()
@@ -191,7 +192,10 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
         session.start()
         try:
             assert navigator.enough.wait(WAIT_S), "fewer than 12 sensor frames navigated"
-            assert session.robot_description == p.hello_from_robot_params(RobotParams())
+            # The firmware describes the configured robot (nav.params defaults): the session
+            # finds nothing to adopt and says so with an empty note.
+            assert session.robot_description.protocol_version == p.PROTOCOL_VERSION
+            assert session.robot_geometry_note == ""
             frame = navigator.frames[-1]
             assert frame.sonar_range_m[:7] == pytest.approx(
                 [0.5, 1.0, math.inf, 3.0, 2.2, 0.151, 1.5], abs=0.002)
