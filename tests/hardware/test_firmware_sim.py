@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import re
 import signal
+import statistics
 import subprocess
 import threading
 import time
@@ -175,7 +176,8 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
         str(harness_exe), str(elf), "--link", str(link_path), "--speed", "1",
         "--sonar-mm", ",".join(map(str, SONAR_MM)), "--ir-mv", ",".join(map(str, IR_MV)),
         "--pir", "1,0", "--heading-cdeg", str(HEADING_CDEG),
-        "--gps-us", ",".join(map(str, GPS_US))])
+        "--gps-us", ",".join(map(str, GPS_US)),
+        "--flip-rx-byte", "8"])  # a line error in the PC's first frame: the firmware drops it
     figures: dict[str, str] = {}
     link = SerialLink(str(link_path), 9600, lost_after_s=5.0)
     try:
@@ -234,15 +236,17 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
             assert first["t_us"] - first_command["t_us"] <= 5000
 
             # 10 Hz: the firmware stamps a frame every 100 ms of its clock, sensor reads
-            # included, and the 9600 bit/s line carries every one (a HELLO or STATUS queued in
-            # front of a frame delays that one alone, so the line rate is taken end to end).
+            # included, and the 9600 bit/s line carries every one at that rate. (A HELLO queued
+            # in front of a frame delays that one frame; the next is on time again.)
             stamps = [round(f.time_s * 1000) for f in navigator.frames]
             assert all(b - a == 100 for a, b in zip(stamps[:-1], stamps[1:], strict=True)), stamps
             sent = [f["t_us"] for f in harness.of_kind("TX") if f["type"] == p.TYPE_SENSOR_FRAME]
-            steady = sent[2:]  # after the power-up HELLO and the HELLO answering the first command
-            rate_hz = (len(steady) - 1) / ((steady[-1] - steady[0]) / 1e6)
-            assert len(steady) >= 8 and 9.8 <= rate_hz <= 10.2, sent
-            figures["sensor frames on the 9600 bit/s line"] = f"{rate_hz:.3f} Hz ({len(sent)} frames)"
+            intervals_ms = [(b - a) / 1000 for a, b in zip(sent[:-1], sent[1:], strict=True)]
+            median_ms = statistics.median(intervals_ms)
+            assert len(sent) >= 10 and abs(median_ms - 100) <= 0.5, intervals_ms
+            assert max(intervals_ms) < 200, intervals_ms  # the line never falls behind
+            figures["sensor frames on the 9600 bit/s line"] = (
+                f"{1000 / median_ms:.3f} Hz (median interval {median_ms:.2f} ms, {len(sent)} frames)")
             assert session.link.stats().crc_errors == 0
         finally:
             # ---- 2. The PC goes silent: the firmware's watchdog must stop the motors.
@@ -266,6 +270,7 @@ def test_firmware_in_simavr_with_the_link_and_session(binaries, tmp_path):
         statuses = inbox.wait_for(lambda st, he: he and not st[-1].watchdog_tripped,
                                   "HELLO and a cleared watchdog bit")
         assert statuses[-1].error_code == 0  # the compass answered on I2C
+        assert statuses[-1].rx_crc_errors == 1  # the flipped bit, and nothing else
         link.write(p.MotionCommandMessage(150, 150))
         t_move = harness.wait_for(lambda k, f: k == "RX" and f["type"] == 3
                                   and f["t_us"] > stopped["t_us"], "the new command")[1]["t_us"]

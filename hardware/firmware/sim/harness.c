@@ -12,7 +12,7 @@
  *
  * Usage: simavr_harness FIRMWARE.elf [--link PATH] [--speed X] [--duration-ms N]
  *   [--sonar-mm a,..,h (0 = no echo, -1 = echo stuck high)] [--ir-mv a,..,h] [--pir R,L]
- *   [--heading-cdeg N | --no-compass] [--gps-us a,b,c,d (0 = not heard)]
+ *   [--heading-cdeg N | --no-compass] [--gps-us a,b,c,d (0 = not heard)] [--flip-rx-byte N]
  *
  * --speed: simulated seconds per wall second (0 = as fast as possible); 1 by default so the
  * PC's wall-clock timeouts see a real robot. The UART's byte time is simavr's (11 bits at
@@ -65,6 +65,7 @@ static int pir[2];
 static int heading_cdeg = 0, compass_present = 1;
 static int gps_us[4];
 static double speed = 1.0;
+static long flip_rx_byte;            /* flip a bit of the PC's byte number N (1-based): a line error */
 static long duration_ms = 0;
 static const char *link_path;
 
@@ -273,7 +274,9 @@ static avr_cycle_count_t uart_feed(avr_t *a, avr_cycle_count_t when, void *param
     (void)param;
     fn_message_t m;
     if (from_pc_done < from_pc_len && !uart_xoff) {
+        static long count;
         uint8_t b = from_pc[from_pc_done++];
+        if (++count == flip_rx_byte) b ^= 0x10;
         avr_raise_irq(avr_io_getirq(a, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT), b);
         fn_decoder_push(&rx_decoder, b);
         while (fn_decoder_next(&rx_decoder, &m)) /* the AVR has it one byte time later */
@@ -343,6 +346,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--pir")) { parse_list(v, pir, 2); i++; }
         else if (!strcmp(argv[i], "--heading-cdeg")) { heading_cdeg = atoi(v); i++; }
         else if (!strcmp(argv[i], "--no-compass")) compass_present = 0;
+        else if (!strcmp(argv[i], "--flip-rx-byte")) { flip_rx_byte = atol(v); i++; }
         else if (!strcmp(argv[i], "--gps-us")) { parse_list(v, gps_us, 4); i++; }
         else { fprintf(stderr, "unknown option %s\n", argv[i]); return 2; }
     }
