@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from pathlib import Path
 from typing import Any
 
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
@@ -29,7 +30,12 @@ STATE_FINISHED = "finished"
 
 SPEEDS: tuple[float | None, ...] = (0.25, 0.5, 1.0, 2.0, 5.0, 10.0, None)  # None = max
 TICK_INTERVAL_MS = 16  # ~60 ticks/s; each tick redraws the views once
-TICK_BUDGET_S = 0.012  # time a tick may spend stepping, so painting gets the rest
+TICK_BUDGET_S = 0.012  # time a tick may spend stepping at a set speed, so painting gets the rest
+# At "max" the session steps as fast as it can between frames: a tick steps for what is left of
+# one frame period after the last frame's drawing, so views and panels keep >= 25 refreshes/s
+# and the rest of the time goes to stepping (benchmarks/bench_gui.py measures both).
+MAX_SPEED_FRAME_S = 1.0 / 28.0
+MIN_MAX_SPEED_BUDGET_S = 0.004  # even a slow frame leaves this much stepping per tick
 MAX_BACKLOG_STEPS = 50  # a slow machine drops sim-time backlog rather than spiralling
 STATS_WINDOW_S = 1.0  # step rate / real-time factor measured over this window
 
@@ -54,6 +60,8 @@ class SessionController(QObject):
     sigScenarioEdited = Signal()
     sigStats = Signal(object)  # {"sim_time_s", "real_time_factor", "step_rate_hz", "outcome"}
     sigNetworkChanged = Signal(str)  # path of the weights now in use ("" = default)
+    sigNotice = Signal(str)  # something the user should know, e.g. "…: the run was reset"
+    sigModifiedChanged = Signal(bool)  # the scenario has (True) / has no (False) unsaved changes
 
     def __init__(self, parent: QObject | None = None, timeline: TimelineStore | None = None,
                  simulation_factory: Any = None, clock: Any = time.perf_counter) -> None:
@@ -70,7 +78,10 @@ class SessionController(QObject):
         self.seed = 0
         self.speed: float | None = 1.0
         self.state = STATE_IDLE
-        self.modified = False  # scenario edited since last load/save
+        # Unsaved changes: the editor's undo stack away from its clean (saved) index, or an
+        # edit that is not on the stack (parameters, a restored recovery copy).
+        self._stack_dirty = False
+        self._edits_off_stack = False
         self.viewing_index: int | None = None  # None = live; else the step scrubbed to
         self.last_metrics: Any = None
         self._timer = QTimer(self)
@@ -81,7 +92,34 @@ class SessionController(QObject):
         self._owed_steps = 0.0
         self._rate_samples: deque[tuple[float, int, float]] = deque()  # (wall_s, steps, sim_s)
         self._last_stats_s = 0.0
+        self._last_steps_end_s: float | None = None  # when its stepping loop ended
+        self._frame_overhead_s = 0.0  # smoothed drawing time between ticks (max speed)
         self.robot: Any = None  # a RobotBridge while in robot mode (see enter_robot_mode)
+        self.robot_sessions = 0  # robot sessions on the timeline since robot mode began
+        self._robot_hello_seen = False
+
+    # -- unsaved changes ---------------------------------------------------------------------
+    @property
+    def modified(self) -> bool:
+        """True when the scenario has changes that are not saved."""
+        return self._stack_dirty or self._edits_off_stack
+
+    @modified.setter
+    def modified(self, value: bool) -> None:
+        """True: an edit outside the undo stack. False: everything is saved (clean)."""
+        before = self.modified
+        self._edits_off_stack = bool(value)
+        if not value:
+            self._stack_dirty = False
+        if self.modified != before:
+            self.sigModifiedChanged.emit(self.modified)
+
+    def set_undo_stack_clean(self, clean: bool) -> None:
+        """The editor's QUndoStack.cleanChanged: at the saved index or away from it."""
+        before = self.modified
+        self._stack_dirty = not clean
+        if self.modified != before:
+            self.sigModifiedChanged.emit(self.modified)
 
     # -- session lifecycle -----------------------------------------------------------------
     def load_scenario(self, scenario: Any) -> None:
@@ -104,9 +142,12 @@ class SessionController(QObject):
         return factory(self.scenario, method=self.method, fusion=self.fusion, seed=self.seed,
                        network=self.network, nav_params=None)
 
-    def reset(self, seed: int | None = None) -> bool:
-        """Rebuild the session from the scenario; clears the timeline. False (and sigError) on error."""
+    def reset(self, seed: int | None = None, reason: str = "") -> bool:
+        """Rebuild the session from the scenario; clears the timeline. False (and sigError) on
+        error. With a `reason` ("method vfh"), a run that had steps is announced as reset
+        through sigNotice, so no action clears a run silently."""
         self.pause_timer()
+        cleared = len(self.timeline)
         if seed is not None:
             self.set_seed(seed)
         if self.scenario is None:
@@ -125,6 +166,8 @@ class SessionController(QObject):
         self.sigReset.emit(self.scenario)
         self._set_state(STATE_IDLE)
         self._emit_stats(force=True)
+        if reason and cleared:
+            self.sigNotice.emit(f"{reason}: the run was reset ({cleared} steps cleared)")
         return True
 
     # -- settings --------------------------------------------------------------------------
@@ -146,14 +189,14 @@ class SessionController(QObject):
         self.method = method
         if self.scenario is not None:
             self.scenario.method = method
-        self.reset()
+        self.reset(reason=f"method {method}")
 
     def set_fusion(self, fusion: str) -> None:
         """Choose the localisation fusion mode ("odometry", "reset", "ekf"); resets the run."""
         self.fusion = fusion
         if self.scenario is not None:
             self.scenario.fusion = fusion
-        self.reset()
+        self.reset(reason=f"fusion {fusion}")
 
     def set_parameters(self, nav_params: Any, sim_params: Any) -> bool:
         """New navigator/simulator parameter sets (saved with the scenario); resets the run."""
@@ -168,7 +211,7 @@ class SessionController(QObject):
             return False
         old = (self.scenario.nav, self.scenario.sim)
         self.scenario.nav, self.scenario.sim = nav_params, sim_params
-        if not self.reset():
+        if not self.reset(reason="parameters changed"):
             self.scenario.nav, self.scenario.sim = old
             self.reset()
             return False
@@ -188,7 +231,7 @@ class SessionController(QObject):
         self.network = network
         self.network_path = str(path)
         self.sigNetworkChanged.emit(self.network_path)
-        self.reset()
+        self.reset(reason=f"network weights {Path(path).name} in use")
         return True
 
     # -- editing ---------------------------------------------------------------------------
@@ -197,10 +240,12 @@ class SessionController(QObject):
         """Edits are allowed unless the run is running; an edit resets the run."""
         return self.scenario is not None and self.state != STATE_RUNNING
 
-    def notify_scenario_edited(self) -> None:
-        """The editor changed `self.scenario` in place: reset the run and tell the views."""
-        self.modified = True
-        self.reset()
+    def notify_scenario_edited(self, on_undo_stack: bool = False) -> None:
+        """`self.scenario` was changed in place: reset the run and tell the views. An edit made
+        by an undo-stack command (`on_undo_stack`) leaves the unsaved state to the stack."""
+        if not on_undo_stack:
+            self.modified = True
+        self.reset(reason="map edited")
         self.sigScenarioEdited.emit()
 
     def mark_saved(self) -> None:
@@ -236,6 +281,8 @@ class SessionController(QObject):
             return
         self.viewing_index = None
         self._last_tick_s = None
+        self._last_steps_end_s = None
+        self._frame_overhead_s = 0.0
         self._owed_steps = 0.0
         self._set_state(STATE_RUNNING)
         self._timer.start()
@@ -336,6 +383,7 @@ class SessionController(QObject):
         deadline = now + TICK_BUDGET_S
         if self.speed is None:
             due = math.inf
+            deadline = now + self._max_speed_budget_s(now)
         else:
             elapsed = 0.0 if self._last_tick_s is None else now - self._last_tick_s
             if self._last_tick_s is None:
@@ -356,9 +404,18 @@ class SessionController(QObject):
                 break
         if self.speed is not None:
             self._owed_steps = max(0.0, self._owed_steps - done)
+        self._last_steps_end_s = self._clock()
         if newest is not None:
             self.sigStep.emit(newest)
-        self._emit_stats()
+        self._emit_stats(force=self.state != STATE_RUNNING)  # the final time, not a stale one
+
+    def _max_speed_budget_s(self, now: float) -> float:
+        """Stepping time for this tick at "max": one frame period less the drawing the last
+        frame took (the time since the previous tick's steps ended, smoothed)."""
+        if self._last_steps_end_s is not None:
+            overhead = max(0.0, now - self._last_steps_end_s)
+            self._frame_overhead_s = 0.7 * self._frame_overhead_s + 0.3 * overhead
+        return max(MIN_MAX_SPEED_BUDGET_S, MAX_SPEED_FRAME_S - self._frame_overhead_s)
 
     def _emit_metrics(self) -> None:
         try:
@@ -414,8 +471,13 @@ class SessionController(QObject):
         self.leave_robot_mode(reset=False)
         self.pause_timer()
         self.robot = bridge
+        self.robot_sessions = 1
+        self._robot_hello_seen = False
         bridge.sigStep.connect(self.add_robot_record)
         bridge.sigLinkState.connect(self._on_robot_state)
+        hello = getattr(bridge, "sigHello", None)
+        if hello is not None:
+            hello.connect(self._on_robot_hello)
         self._clear_for_records()
         self._set_state(STATE_PAUSED)
 
@@ -426,19 +488,39 @@ class SessionController(QObject):
             return
         disconnect_all(((bridge.sigStep, self.add_robot_record),
                         (bridge.sigLinkState, self._on_robot_state)))
+        hello = getattr(bridge, "sigHello", None)
+        if hello is not None:
+            disconnect_all(((hello, self._on_robot_hello),))
         if reset:
             self.reset()
 
     def add_robot_record(self, record: Any) -> None:
         """One StepRecord from the robot (true_pose None): kept and shown like a sim step."""
-        last = self.timeline.last_index
-        if last is not None and record.index <= last:  # a new robot session restarts at 0
-            self._clear_for_records()
+        last = self.timeline.last
+        if last is not None and record.index <= last.index:
+            self.new_robot_session(f"the robot's step count restarted ({last.index} -> "
+                                   f"{record.index})")
+        elif last is not None and record.time_s < last.time_s:
+            self.new_robot_session(f"the robot's clock went back ({last.time_s:.1f} s -> "
+                                   f"{record.time_s:.1f} s)")
         self.timeline.append(record)
         self._rate_samples.append((self._clock(), 1, self._dt_s()))
         if self.viewing_index is None:
             self.sigStep.emit(record)
         self._emit_stats()
+
+    def new_robot_session(self, why: str) -> None:
+        """The robot restarted: the timeline starts a new session (the old steps would mix two
+        runs of the robot, with time going back)."""
+        self.robot_sessions += 1
+        self._clear_for_records()
+        self.sigNotice.emit(f"{why}: robot session {self.robot_sessions} starts on the timeline")
+
+    def _on_robot_hello(self, _hello: Any) -> None:
+        """A second HELLO on one connection means the robot restarted."""
+        if self._robot_hello_seen and len(self.timeline):
+            self.new_robot_session("the robot said HELLO again (it restarted)")
+        self._robot_hello_seen = True
 
     def show_records(self, records: Any) -> None:
         """Fill the timeline with recorded StepRecords (a replay) and show the last one."""

@@ -16,7 +16,7 @@ from typing import Any
 
 from PySide6.QtCore import QObject, QTimer, Signal
 
-from app.resources import recovery_path, scenarios_dir
+from app.resources import documents_dir, is_shipped, recovery_path, scenarios_dir
 from app.timeline_store import TRACE_COLUMNS
 
 SCENARIO_FILTER = "FusionNav scenario (*.json)"
@@ -72,11 +72,14 @@ class ScriptedDialogs(Dialogs):
         self.answers: list[str] = []
         self.errors: list[str] = []
         self.questions: list[str] = []
+        self.asked: list[tuple[str, str]] = []  # (title, start folder or suggested path)
 
     def open_path(self, title: str, file_filter: str, directory: str = "") -> str | None:
+        self.asked.append((title, directory))
         return self.paths.pop(0) if self.paths else None
 
     def save_path(self, title: str, file_filter: str, suggested: str = "") -> str | None:
+        self.asked.append((title, suggested))
         return self.paths.pop(0) if self.paths else None
 
     def unsaved_changes(self, name: str) -> str:
@@ -103,6 +106,8 @@ class FileActions(QObject):
         self.map_view = map_view
         self.dialogs = dialogs if dialogs is not None else Dialogs()
         self.current_path: Path | None = None
+        self.example_source: Path | None = None  # the shipped example an untitled copy came from
+        self.last_dir: Path | None = None  # the folder of the last file opened or saved
         self._recovery_file = Path(recovery_file) if recovery_file is not None else None
         self._autosave_timer = QTimer(self)
         self._autosave_timer.setInterval(int(autosave_interval_ms))
@@ -120,12 +125,36 @@ class FileActions(QObject):
 
     def set_current_path(self, path: Path | None) -> None:
         self.current_path = path
+        if path is not None:
+            self.example_source = None
+            self.last_dir = Path(path).parent
         self.sigPathChanged.emit(str(path) if path is not None else "")
+
+    def set_opened_path(self, path: str | Path) -> None:
+        """The scenario now shown came from `path`: a shipped example (resources/) becomes an
+        untitled copy, so Save asks where to keep it instead of overwriting the example."""
+        path = Path(path)
+        if is_shipped(path):
+            self.set_current_path(None)
+            self.example_source = path
+            self.sigMessage.emit(f"opened the example {path.name} as an untitled copy: "
+                                 f"Save asks where to keep it")
+        else:
+            self.set_current_path(path)
+
+    def start_dir(self) -> Path:
+        """Where a file dialog opens: the last folder used, else the documents folder
+        (never the shipped resources/ folder)."""
+        if self.last_dir is not None and self.last_dir.is_dir() and not is_shipped(self.last_dir):
+            return self.last_dir
+        return documents_dir()
 
     @property
     def display_name(self) -> str:
         if self.current_path is not None:
             return self.current_path.name
+        if self.example_source is not None:
+            return f"{self.example_source.stem} (copy of the example)"
         scenario = self.controller.scenario
         return getattr(scenario, "name", "untitled") if scenario is not None else "untitled"
 
@@ -142,6 +171,7 @@ class FileActions(QObject):
         self.controller.load_scenario(scenario)
         self.editor.undo_stack.clear()
         self.editor.selection = None
+        self.example_source = None
         self.set_current_path(path)
 
     # -- new / open / save -----------------------------------------------------------------
@@ -158,7 +188,7 @@ class FileActions(QObject):
         if not self.maybe_discard():
             return False
         if path is None:
-            path = self.dialogs.open_path("Open scenario", SCENARIO_FILTER, str(scenarios_dir()))
+            path = self.dialogs.open_path("Open scenario", SCENARIO_FILTER, str(self.start_dir()))
             if path is None:
                 return False
         from sim.scenario import load_scenario
@@ -168,9 +198,23 @@ class FileActions(QObject):
         except ValueError as exc:  # ScenarioError names the file and field
             self._error(f"open: {exc}")
             return False
-        self._adopt(scenario, Path(path))
-        self.sigMessage.emit(f"opened {Path(path).name}")
+        self._adopt(scenario, None)
+        self.set_opened_path(Path(path))
+        if self.current_path is not None:
+            self.sigMessage.emit(f"opened {Path(path).name}")
         return True
+
+    def open_example(self) -> bool:
+        """File > Open example: the open dialog in the shipped scenarios folder; the example
+        opens as an untitled copy."""
+        if not self.maybe_discard():
+            return False
+        path = self.dialogs.open_path("Open example scenario", SCENARIO_FILTER,
+                                      str(scenarios_dir()))
+        if path is None:
+            return False
+        self.controller.modified = False  # already asked: do not ask again
+        return self.open_scenario(path)
 
     def save(self) -> bool:
         if self.current_path is None:
@@ -179,7 +223,10 @@ class FileActions(QObject):
 
     def save_as(self, path: str | Path | None = None) -> bool:
         if path is None:
-            suggested = str(scenarios_dir() / f"{self.display_name.removesuffix('.json')}.json")
+            stem = (self.current_path.stem if self.current_path is not None
+                    else self.example_source.stem if self.example_source is not None
+                    else self.display_name.removesuffix(".json"))
+            suggested = str(self.start_dir() / f"{stem}.json")
             path = self.dialogs.save_path("Save scenario as", SCENARIO_FILTER, suggested)
             if path is None:
                 return False
@@ -204,6 +251,7 @@ class FileActions(QObject):
             self._error(f"save: {exc}")
             return False
         self.controller.mark_saved()
+        self.editor.undo_stack.setClean()  # undoing from here makes the scenario unsaved again
         if path.resolve() != self.recovery_file.resolve():
             self.discard_recovery()  # the work is safe in a real file now
         self.sigMessage.emit(f"saved {path.name}")
@@ -263,7 +311,7 @@ class FileActions(QObject):
     def import_ros_map(self, path: str | Path | None = None) -> bool:
         """Load a map_server YAML as the scenario's raster layer (one undoable edit)."""
         if path is None:
-            path = self.dialogs.open_path("Import ROS map", ROS_MAP_FILTER)
+            path = self.dialogs.open_path("Import ROS map", ROS_MAP_FILTER, str(self.start_dir()))
             if path is None:
                 return False
         from sim.rosmap import load_ros_map
@@ -280,7 +328,8 @@ class FileActions(QObject):
     def export_csv(self, path: str | Path | None = None) -> bool:
         """The run so far, one row per kept step (columns: TRACE_COLUMNS)."""
         if path is None:
-            path = self.dialogs.save_path("Export run as CSV", CSV_FILTER, "run.csv")
+            path = self.dialogs.save_path("Export run as CSV", CSV_FILTER,
+                                          str(self.start_dir() / "run.csv"))
             if path is None:
                 return False
         trace = self.controller.timeline.trace
@@ -303,7 +352,8 @@ class FileActions(QObject):
             self._error("export PNG: no map view")
             return False
         if path is None:
-            path = self.dialogs.save_path("Export map as PNG", PNG_FILTER, "map.png")
+            path = self.dialogs.save_path("Export map as PNG", PNG_FILTER,
+                                          str(self.start_dir() / "map.png"))
             if path is None:
                 return False
         try:

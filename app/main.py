@@ -107,6 +107,7 @@ def main(argv: list[str] | None = None) -> int:
               f"(`sudo apt-get install {' '.join(missing)}`, or run `make setup` as root)")
         return 2
     import pyqtgraph as pg
+    from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 
     from app.main_window import MainWindow
@@ -117,12 +118,12 @@ def main(argv: list[str] | None = None) -> int:
     # Antialiasing costs a third of the frame rate at 10x (measured: 24 vs 32 frames/s offscreen,
     # benchmarks/bench_gui.py); the live views favour the rate, evaluation figures keep it.
     pg.setConfigOptions(antialias=False)
-    window = MainWindow()
+    window = MainWindow(settings=QSettings())  # the dock layout is kept per user
     scenario, path, error = initial_scenario(args.scenario)
     window.controller.set_seed(max(0, args.seed))
     window.load_scenario(scenario)
     if path is not None:
-        window.file_actions.set_current_path(path)
+        window.file_actions.set_opened_path(path)  # a shipped example: an untitled copy
     if error:
         window.show_message(f"error: {error}")
     elif window.file_actions.has_recovery():

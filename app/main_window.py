@@ -18,9 +18,17 @@ from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QToolBar, QVBoxL
 
 from app.connection_panel import MODE_ROBOT, ConnectionPanel, GoalClickHandler
 from app.controller import SessionController
+from app.dock_layout import (
+    arrange_default,
+    fit_to_screen,
+    make_dock,
+    restore_layout,
+    save_layout,
+)
 from app.file_actions import Dialogs, FileActions
-from app.map_editor import EditError, MapEditor
+from app.map_editor import TOOL_HINTS, EditError, MapEditor
 from app.map_view import MapView
+from app.panels._common import ElidedLabel
 from app.run_toolbar import RunToolbar
 from app.signals import disconnect_all
 from app.timeline_widget import TimelineWidget
@@ -57,7 +65,9 @@ def load_panel_classes() -> dict[str, type]:
     return found
 
 
-PANEL_MIN_INTERVAL_S = 0.1  # while running, a panel redraws at most this often
+MESSAGE_TIMEOUT_MS = 12_000  # a status-bar message is cleared after this
+ERROR_TIMEOUT_MS = 30_000
+PANEL_MIN_INTERVAL_S = 1.0 / 30.0  # while running, a panel redraws at most this often
 
 
 class PanelBinding:
@@ -152,11 +162,14 @@ class MainWindow(QMainWindow):
 
     def __init__(self, controller: SessionController | None = None,
                  dialogs: Dialogs | None = None, recovery_file: Any = None,
-                 autosave_interval_ms: int = 30_000, panel_classes: dict[str, type] | None = None
-                 ) -> None:
+                 autosave_interval_ms: int = 30_000, panel_classes: dict[str, type] | None = None,
+                 settings: Any = None) -> None:
+        """`settings`: a QSettings where the dock layout is kept between sessions (None: the
+        layout is not saved; app.main passes the user's settings)."""
         super().__init__()
         self.setWindowTitle("FusionNav")
-        self.resize(1600, 1000)
+        fit_to_screen(self)
+        self.settings = settings
         self.controller = controller if controller is not None else SessionController(self)
         self.dialogs = dialogs if dialogs is not None else Dialogs(self)
         self.map_view = MapView()
@@ -180,14 +193,17 @@ class MainWindow(QMainWindow):
         self._build_menus_and_tools()
         self._build_panels(panel_classes if panel_classes is not None else load_panel_classes())
         self._build_connection_dock()
+        self._arrange_docks()
         self._shown_scenario: Any = None
         c = self.controller
         c.sigReset.connect(self._on_reset)
         c.sigStep.connect(self.map_view.set_step)
         c.sigError.connect(self._on_error)
+        c.sigNotice.connect(self.show_message)
         c.sigStats.connect(self._on_stats)
         c.sigRunStateChanged.connect(self._on_state)
         c.sigScenarioEdited.connect(self._update_title)
+        c.sigModifiedChanged.connect(lambda _modified: self._update_title())
         self.editor.sigMessage.connect(self.show_message)
         self.file_actions.sigMessage.connect(self.show_message)
         self.file_actions.sigPathChanged.connect(lambda _p: self._update_title())
@@ -196,12 +212,14 @@ class MainWindow(QMainWindow):
     # -- construction ----------------------------------------------------------------------
     def _build_status_bar(self) -> None:
         bar = self.statusBar()
+        self._message_timer = QTimer(self)
+        self._message_timer.setSingleShot(True)
+        self._message_timer.timeout.connect(lambda: self.status_message.setText(""))
         self.status_time = QLabel("t = 0.0 s")
         self.status_rtf = QLabel("RTF -")
         self.status_rate = QLabel("- steps/s")
         self.status_outcome = QLabel("idle")
-        self.status_message = QLabel("")
-        self.status_message.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.status_message = ElidedLabel("")  # a long message is cut, never widens the window
         bar.addWidget(self.status_message, 1)
         for label in (self.status_time, self.status_rtf, self.status_rate, self.status_outcome):
             label.setMinimumWidth(110)
@@ -220,6 +238,7 @@ class MainWindow(QMainWindow):
         file_menu = self.menuBar().addMenu("&File")
         self._action(file_menu, "&New", fa.new_scenario, QKeySequence.StandardKey.New)
         self._action(file_menu, "&Open...", fa.open_scenario, QKeySequence.StandardKey.Open)
+        self._action(file_menu, "Open &example...", fa.open_example)
         self._action(file_menu, "&Save", fa.save, QKeySequence.StandardKey.Save)
         self._action(file_menu, "Save &as...", fa.save_as, QKeySequence.StandardKey.SaveAs)
         file_menu.addSeparator()
@@ -261,9 +280,9 @@ class MainWindow(QMainWindow):
             tools.addAction(action)
             self.tool_actions[tool] = action
         self.tool_actions["select"].setChecked(True)
-        self.tool_actions["select"].setToolTip(
-            "Select/Move: click to select, drag to move, Shift+drag to rotate "
-            "(the start pose: Shift+drag points its heading)")
+        for tool, action in self.tool_actions.items():
+            action.setToolTip(f"{action.text()}: {TOOL_HINTS[tool]}")
+            action.setStatusTip(TOOL_HINTS[tool])
         self.addToolBarBreak()
         self.addToolBar(tools)
         self.edit_toolbar = tools
@@ -279,6 +298,11 @@ class MainWindow(QMainWindow):
         self.legend_action.setCheckable(True)
         self.legend_action.setChecked(True)
         self.legend_action.toggled.connect(self.map_view.legend.setVisible)
+        self.reference_action = self.view_menu.addAction("Reference map in robot mode")
+        self.reference_action.setCheckable(True)
+        self.reference_action.setToolTip("In robot mode, lay the edited scenario over the "
+                                         "robot's own grid (it is not the robot's world)")
+        self.reference_action.toggled.connect(self.map_view.set_reference_visible)
         self.view_menu.addSeparator()
 
     def _guarded(self, fn: Any) -> Any:
@@ -299,13 +323,8 @@ class MainWindow(QMainWindow):
             except Exception as exc:  # report, and build the rest
                 self.show_message(f"{name}: could not be created: {exc}")
                 continue
-            dock = QDockWidget(title, self)
-            dock.setObjectName(f"dock_{name}")
-            dock.setWidget(panel)
-            self.addDockWidget(area, dock)
-            self.view_menu.addAction(dock.toggleViewAction())
+            self.add_panel_dock(name, title, panel, area)
             self.panels[name] = panel
-            self.docks[name] = dock
             self.bindings[name] = PanelBinding(name, panel, self.controller)
         params = self.panels.get("ParametersPanel")
         if params is not None and hasattr(params, "sigParametersChanged"):
@@ -313,34 +332,35 @@ class MainWindow(QMainWindow):
         training = self.panels.get("TrainingPanel")
         if training is not None and hasattr(training, "sigWeightsReady"):
             training.sigWeightsReady.connect(self.controller.load_network)
-        # Tabify the bottom docks so the map keeps its height.
-        bottom = [self.docks[n] for n in ("TrainingPanel", "ParametersPanel") if n in self.docks]
-        if len(bottom) == 2:
-            self.tabifyDockWidget(bottom[0], bottom[1])
-        for dock in bottom:
-            dock.hide()  # editing tools, opened from the View menu
-        # Give the map most of the width: narrow left column, wider right column.
-        left = [self.docks[n] for n in ("AgpmPanel", "LocalizationPanel", "MetricsPanel")
-                if n in self.docks]
-        right = [self.docks[n] for n in ("HistogramPanel", "NetworkPanel", "SensorsPanel")
-                 if n in self.docks]
-        if left:
-            self.resizeDocks(left, [300] * len(left), Qt.Orientation.Horizontal)
-        if right:
-            self.resizeDocks(right, [560] * len(right), Qt.Orientation.Horizontal)
+
+    def add_panel_dock(self, name: str, title: str, widget: QWidget,
+                       area: Qt.DockWidgetArea) -> QDockWidget:
+        """The one place a dock is made: `widget` in a scroll area, listed in View; the
+        default arrangement (app.dock_layout) then decides its tab group."""
+        dock = make_dock(self, name, title, widget)
+        self.addDockWidget(area, dock)
+        self.view_menu.addAction(dock.toggleViewAction())
+        self.docks[name] = dock
+        return dock
+
+    def _arrange_docks(self) -> None:
+        arrange_default(self, self.docks)
+        self._default_layout = self.saveState()
+        self.view_menu.addSeparator()
+        self._action(self.view_menu, "Reset layout", self.reset_layout)
+        if self.settings is not None:
+            restore_layout(self.settings, self)
+
+    def reset_layout(self) -> None:
+        """View > Reset layout: the default dock arrangement for this screen."""
+        self.restoreState(self._default_layout)
+        self.show_message("layout reset")
 
     def _build_connection_dock(self) -> None:
         """The robot connection dock; Esc stays the window's Stop action (controller.stop())."""
         panel = ConnectionPanel(esc_shortcut=False)
-        dock = QDockWidget("Robot connection", self)
-        dock.setObjectName("dock_ConnectionPanel")
-        dock.setWidget(panel)
-        self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, dock)
-        self.view_menu.addAction(dock.toggleViewAction())
-        metrics = self.docks.get("MetricsPanel")
-        if metrics is not None:
-            self.tabifyDockWidget(metrics, dock)
-            metrics.raise_()
+        dock = self.add_panel_dock("ConnectionPanel", "Robot connection", panel,
+                                   Qt.DockWidgetArea.LeftDockWidgetArea)
         self.connection_panel, self.connection_dock = panel, dock
         panel.sigModeChanged.connect(self._on_mode)
         panel.sigReplayLoaded.connect(lambda data: self.controller.show_records(data.records))
@@ -350,6 +370,7 @@ class MainWindow(QMainWindow):
 
     def _on_mode(self, mode: str) -> None:
         """Robot mode: the controller shows the robot's steps and a map click sets its goal."""
+        self.map_view.set_robot_mode(mode == MODE_ROBOT)
         if mode == MODE_ROBOT:
             self.controller.enter_robot_mode(self.connection_panel.bridge)
             self.map_view.view_box.handler = GoalClickHandler(self.connection_panel)
@@ -383,11 +404,16 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"FusionNav - {self.file_actions.display_name}{mark}")
 
     # -- status ------------------------------------------------------------------------------
-    def show_message(self, text: str) -> None:
+    def show_message(self, text: str, timeout_ms: int = MESSAGE_TIMEOUT_MS) -> None:
+        """A status-bar message; it is cleared after `timeout_ms` so old news does not linger
+        (0 = keep it until the next message)."""
         self.status_message.setText(text)
+        self._message_timer.stop()
+        if text and timeout_ms > 0:
+            self._message_timer.start(int(timeout_ms))
 
     def _on_error(self, text: str) -> None:
-        self.status_message.setText(f"error: {text}")
+        self.show_message(f"error: {text}", ERROR_TIMEOUT_MS)
         self.dialogs.error("FusionNav", text)
 
     def _on_stats(self, stats: dict[str, Any]) -> None:
@@ -412,6 +438,8 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self.file_actions.discard_recovery()  # a clean close: nothing to recover
+        if self.settings is not None:
+            save_layout(self.settings, self)
         self.cleanup()
         event.accept()
 
@@ -422,6 +450,7 @@ class MainWindow(QMainWindow):
         self._closing_done = True
         self.controller.shutdown()
         self.file_actions.stop_autosave()
+        self._message_timer.stop()
         for binding in self.bindings.values():
             binding.cleanup()
         self.run_toolbar.cleanup()

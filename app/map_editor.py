@@ -35,6 +35,26 @@ DEFAULT_HUMAN_SPEED_M_S = 0.5
 DEFAULT_GPS_HEIGHT_M = 2.5
 ROTATE_STEP_DEG = 15.0
 ROTATABLE = ("obstacles", "traps", "humans", "start")  # what a Shift+drag can turn
+DUPLICATE_VERTEX_M = MIN_SIZE_M  # a polygon vertex this close to the previous one is a repeat
+# How each tool is used: the toolbar tooltips and the status-bar hint say this.
+TOOL_HINTS = {
+    "select": "click an object to select it (Delete removes it), drag to move it, Shift+drag to "
+              "rotate it (the start pose: Shift+drag points its heading); drag empty floor to pan",
+    "wall": "drag from one end of the wall to the other",
+    "box": "drag from one corner of the box to the opposite corner",
+    "polygon": "click each vertex; double-click the last one or press Return to finish "
+               "(choosing another tool drops it)",
+    "circle": "press at the centre and drag out the radius",
+    "human": "click where a standing human is placed; then give it a path with Human path",
+    "human_path": "select a human (Select tool), then click here to add waypoints it walks "
+                  "(back and forth, or in a loop)",
+    "trap_U": "click where the U-shaped trap's centre goes (Shift+drag with Select turns it)",
+    "trap_box": "click where the box canyon's centre goes (Shift+drag with Select turns it)",
+    "trap_V": "click where the V trap's centre goes (Shift+drag with Select turns it)",
+    "gps": "click where a ceiling GPS receiver is placed (height 2.5 m)",
+    "start": "click the robot's start position (Shift+drag with Select sets its heading)",
+    "goal": "click where the goal goes (with Select, drag it)",
+}
 
 
 class EditError(ValueError):
@@ -117,6 +137,21 @@ def _distance_to_polyline(x: float, y: float, poly: np.ndarray) -> float:
     t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / denom, 0.0, 1.0)
     px, py = a[:, 0] + t * ab[:, 0], a[:, 1] + t * ab[:, 1]
     return float(np.min(np.hypot(px - x, py - y))) if poly.shape[0] > 1 else math.inf
+
+
+def cleaned_polygon(points: list[tuple[float, float]],
+                    min_gap_m: float = DUPLICATE_VERTEX_M) -> list[tuple[float, float]]:
+    """The vertices without repeats: a vertex within `min_gap_m` of the one kept before it is
+    dropped (a double-click lands twice on its vertex), and so is a last vertex on the first."""
+    kept: list[tuple[float, float]] = []
+    for x, y in points:
+        if kept and math.hypot(x - kept[-1][0], y - kept[-1][1]) < min_gap_m:
+            continue
+        kept.append((float(x), float(y)))
+    while len(kept) > 1 and math.hypot(kept[-1][0] - kept[0][0],
+                                       kept[-1][1] - kept[0][1]) < min_gap_m:
+        kept.pop()
+    return kept
 
 
 def hits_shape(obj: Any, x: float, y: float, tolerance_m: float) -> bool:
@@ -227,6 +262,9 @@ class MapEditor(QObject):
         self.controller = controller
         self.view = view
         self.undo_stack = QUndoStack(self)
+        # The unsaved-changes state is the stack's: undoing back to the saved edit is clean.
+        self.undo_stack.cleanChanged.connect(
+            lambda clean: self.controller.set_undo_stack_clean(bool(clean)))
         self.tool = "select"
         self._selection: tuple | None = None
         self._press_xy: tuple[float, float] | None = None
@@ -258,7 +296,9 @@ class MapEditor(QObject):
             raise EditError(f"tool: unknown tool {tool!r} (choose from {', '.join(TOOLS)})")
         self.tool = tool
         self._polygon_pts = []
+        self._preview([])
         self.sigToolChanged.emit(tool)
+        self.sigMessage.emit(TOOL_HINTS[tool])
 
     def get(self, ref: tuple) -> Any:
         """The scenario object a reference names."""
@@ -446,15 +486,23 @@ class MapEditor(QObject):
         return True
 
     def finish_polygon(self) -> bool:
-        from sim.scenario import PolygonObstacle
+        """Return / double-click: add the polygon drawn so far (repeated vertices removed);
+        refused with a message when it is still not a simple polygon. With another tool, or no
+        vertex yet, there is nothing to finish and nothing is said."""
+        from sim.scenario import PolygonObstacle, polygon_is_simple
 
-        pts = self._polygon_pts
+        if self.tool != "polygon" or not self._polygon_pts:
+            return False
+        pts = cleaned_polygon(self._polygon_pts)
         self._polygon_pts = []
         self._preview([])
         if len(pts) < 3:
-            self.sigMessage.emit("a polygon needs at least 3 vertices")
+            self.sigMessage.emit("polygon: needs at least 3 distinct vertices; draw it again")
             return False
-        self.add("obstacles", PolygonObstacle(points=list(pts)))
+        if not polygon_is_simple(pts):
+            self.sigMessage.emit("polygon: its edges cross (or it has no area); draw it again")
+            return False
+        self.add("obstacles", PolygonObstacle(points=pts))
         return True
 
     def press(self, x_m: float, y_m: float, rotate: bool = False) -> bool:
@@ -577,6 +625,13 @@ class MapEditor(QObject):
             return False
         return self._guard(self.click, xy[0], xy[1], bool(ev.double()))
 
+    def mouse_double_click(self, ev: Any, xy: tuple[float, float]) -> bool:
+        from PySide6.QtCore import Qt
+
+        if ev.button() != Qt.MouseButton.LeftButton:
+            return False
+        return self._guard(self.click, xy[0], xy[1], True)
+
     def mouse_drag(self, ev: Any, xy: tuple[float, float]) -> bool:
         from PySide6.QtCore import Qt
 
@@ -636,5 +691,5 @@ class MapEditor(QObject):
         sel = self._selection
         if sel is not None and sel[0] in LISTS and sel[1] >= len(getattr(self.scenario, sel[0])):
             self._selection = None
-        self.controller.notify_scenario_edited()
+        self.controller.notify_scenario_edited(on_undo_stack=True)
         self._show_selection()

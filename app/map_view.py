@@ -158,17 +158,93 @@ def _heat_lut() -> np.ndarray:
     return lut
 
 
+DOUBLE_CLICK_SLOP_PX = 6  # the click that ends a double-click lands this close to it
+
+
+def _ignore_click(ev: Any) -> None:
+    ev.ignore()
+
+
+class MarkerScatter(pg.ScatterPlotItem):
+    """A scatter item that leaves clicks to the map's editor, which picks by position.
+    (pyqtgraph's accepts a click on one of its points, so a click on a human, a GPS receiver,
+    the start or the goal never reached the editor and selected nothing.)"""
+
+    def mouseClickEvent(self, ev: Any) -> None:  # noqa: N802 - pyqtgraph override
+        ev.ignore()
+
+
+class KnownGrid:
+    """The robot's own certainty grid as far as its steps show it: each step's active window
+    (NavTelemetry.grid_window, certainty 0..15) pasted where it lies; newer values win.
+
+    `cells` (rows = y, cols = x) starts at `origin_xy` [m] with square cells of `cell_m`; it
+    grows to hold every window pasted (a new cell size starts it again)."""
+
+    GROW_MARGIN_CELLS = 32  # room added on a side that needs it, so growth is rare
+
+    def __init__(self) -> None:
+        self.clear()
+
+    def clear(self) -> None:
+        self.cells: np.ndarray | None = None
+        self.origin_xy = (0.0, 0.0)
+        self.cell_m = 0.0
+
+    def paste(self, window: np.ndarray, origin_xy: tuple[float, float], cell_m: float) -> None:
+        window = np.asarray(window, dtype=float)
+        if window.ndim != 2 or window.size == 0 or not cell_m > 0:
+            return
+        rows, cols = window.shape
+        if self.cells is None or not math.isclose(cell_m, self.cell_m):
+            self.cells = np.zeros((rows, cols))
+            self.origin_xy, self.cell_m = (float(origin_xy[0]), float(origin_xy[1])), float(cell_m)
+        col0 = int(round((origin_xy[0] - self.origin_xy[0]) / self.cell_m))
+        row0 = int(round((origin_xy[1] - self.origin_xy[1]) / self.cell_m))
+        self._grow(row0, col0, rows, cols)
+        col0 = int(round((origin_xy[0] - self.origin_xy[0]) / self.cell_m))
+        row0 = int(round((origin_xy[1] - self.origin_xy[1]) / self.cell_m))
+        self.cells[row0:row0 + rows, col0:col0 + cols] = window
+
+    def _grow(self, row0: int, col0: int, rows: int, cols: int) -> None:
+        have_rows, have_cols = self.cells.shape
+        m = self.GROW_MARGIN_CELLS
+        add_bottom = m if row0 < 0 else 0
+        add_left = m if col0 < 0 else 0
+        add_bottom += max(0, -row0)
+        add_left += max(0, -col0)
+        add_top = max(0, row0 + rows - have_rows)
+        add_right = max(0, col0 + cols - have_cols)
+        add_top += m if add_top else 0
+        add_right += m if add_right else 0
+        if not (add_bottom or add_left or add_top or add_right):
+            return
+        grown = np.zeros((have_rows + add_bottom + add_top, have_cols + add_left + add_right))
+        grown[add_bottom:add_bottom + have_rows, add_left:add_left + have_cols] = self.cells
+        self.cells = grown
+        self.origin_xy = (self.origin_xy[0] - add_left * self.cell_m,
+                          self.origin_xy[1] - add_bottom * self.cell_m)
+
+
 class MapViewBox(pg.ViewBox):
     """A ViewBox that offers mouse clicks/drags to an editing handler before panning."""
 
     def __init__(self) -> None:
         super().__init__(lockAspect=True)
         self.handler: Any = None  # object with mouse_click(ev, xy) / mouse_drag(ev, xy) -> bool
+        self.pending_double_at: Any = None  # scene point of a double-click not yet delivered
 
     def mouseClickEvent(self, ev: Any) -> None:  # noqa: N802 - Qt override
         if self.handler is not None:
             xy = self.mapSceneToView(ev.scenePos())
-            if self.handler.mouse_click(ev, (xy.x(), xy.y())):
+            double_at, self.pending_double_at = self.pending_double_at, None
+            on_double = getattr(self.handler, "mouse_double_click", None)
+            if (double_at is not None and callable(on_double)
+                    and (ev.scenePos() - double_at).manhattanLength() <= DOUBLE_CLICK_SLOP_PX):
+                used = on_double(ev, (xy.x(), xy.y()))
+            else:
+                used = self.handler.mouse_click(ev, (xy.x(), xy.y()))
+            if used:
                 ev.accept()
                 return
         super().mouseClickEvent(ev)
@@ -184,6 +260,17 @@ class MapViewBox(pg.ViewBox):
 
 class MapView(pg.PlotWidget):
     """Map of the scenario and the live run. `set_scenario(s)`, `set_step(record)`, `clear_live()`."""
+
+    def mouseDoubleClickEvent(self, ev: Any) -> None:  # noqa: N802 - Qt override
+        """Qt 6 sends press, release, press, double-click, release. pyqtgraph turns the second
+        press into a plain click and queues the double-click for a release that never comes,
+        so it arrived one click late (a repeated polygon vertex, or a vertex at an old place).
+        Instead the click of the second press is delivered as the double-click."""
+        if ev.button() == Qt.MouseButton.LeftButton:
+            self.view_box.pending_double_at = self.mapToScene(ev.position().toPoint())
+            ev.accept()
+            return
+        super().mouseDoubleClickEvent(ev)
 
     def __init__(self, parent: Any = None) -> None:
         self.view_box = MapViewBox()
@@ -226,13 +313,13 @@ class MapView(pg.PlotWidget):
                                                              style=Qt.PenStyle.DotLine),
                                                 symbol="o", symbolSize=5, symbolBrush="#9467bd",
                                                 symbolPen=None, connect="finite")
-        self.gps_item = pg.ScatterPlotItem(symbol="s", size=11, brush=pg.mkBrush("#17becf"),
+        self.gps_item = MarkerScatter(symbol="s", size=11, brush=pg.mkBrush("#17becf"),
                                            pen=pg.mkPen("#0b5f66"), name="GPS receivers")
         self.start_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=2), symbol="t1",
                                           symbolSize=1, connect="finite")
-        self.start_marker = pg.ScatterPlotItem(symbol="o", size=12, brush=pg.mkBrush("#2ca02c"),
+        self.start_marker = MarkerScatter(symbol="o", size=12, brush=pg.mkBrush("#2ca02c"),
                                                pen=pg.mkPen("k"), name="start")
-        self.goal_item = pg.ScatterPlotItem(symbol="star", size=18, brush=pg.mkBrush("#ffd700"),
+        self.goal_item = MarkerScatter(symbol="star", size=18, brush=pg.mkBrush("#ffd700"),
                                             pen=pg.mkPen("k"), name="goal")
         self.goal_tolerance_item = pg.PlotDataItem(pen=pg.mkPen("#b8a000", width=1,
                                                                 style=Qt.PenStyle.DashLine))
@@ -240,13 +327,25 @@ class MapView(pg.PlotWidget):
         self.heat_item = pg.ImageItem()
         self.heat_item.setLookupTable(_heat_lut())
         self.heat_item.setZValue(-10)
+        # Robot mode: what the robot knows (its certainty grid) instead of the edited scenario,
+        # which can be laid over it as a labelled reference map.
+        self.robot_mode = False
+        self.reference_visible = False
+        self.known_grid = KnownGrid()
+        self.known_item = pg.ImageItem()
+        self.known_item.setLookupTable(_heat_lut())
+        self.known_item.setZValue(-15)
+        self.known_item.setVisible(False)
+        self.reference_label = pg.TextItem("reference map: the edited scenario, not the robot's "
+                                           "world", color="#666", anchor=(0, 1))
+        self.reference_label.setVisible(False)
         self.window_outline_item = pg.PlotDataItem(pen=pg.mkPen("#e377c2", width=1))
         self.sonar_item = pg.PlotDataItem(pen=pg.mkPen(31, 119, 180, 110), connect="finite",
                                           fillLevel=None)
         # Live items use 1-px solid pens: wide and dashed pens cost ~10 % of the frame rate at 10x
         # (benchmarks/bench_gui.py: 32 -> 36 frames/s); colours tell the trails apart.
         self.ir_item = pg.PlotDataItem(pen=pg.mkPen(214, 39, 40, 200), connect="finite")
-        self.hits_item = pg.ScatterPlotItem(symbol="x", size=7, pen=pg.mkPen("#d62728"),
+        self.hits_item = MarkerScatter(symbol="x", size=7, pen=pg.mkPen("#d62728"),
                                             brush=None)
         self.trail_true = pg.PlotDataItem(pen=pg.mkPen(TRAIL_TRUE), name="true trail")
         self.trail_dr = pg.PlotDataItem(pen=pg.mkPen(TRAIL_DR), name="dead reckoning")
@@ -254,11 +353,11 @@ class MapView(pg.PlotWidget):
         self.robot_true_item = pg.PlotDataItem(pen=pg.mkPen("#1f77b4"), connect="finite")
         self.robot_est_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c"), connect="finite")
         self.cov_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=1))
-        self.humans_item = pg.ScatterPlotItem(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
+        self.humans_item = MarkerScatter(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
                                               pen=pg.mkPen("#5b3c88"), name="humans")
-        self.virtual_goal_item = pg.ScatterPlotItem(symbol="d", size=14, brush=pg.mkBrush("#ff7f0e"),
+        self.virtual_goal_item = MarkerScatter(symbol="d", size=14, brush=pg.mkBrush("#ff7f0e"),
                                                     pen=pg.mkPen("k"), name="virtual goal")
-        self.trap_point_item = pg.ScatterPlotItem(symbol="x", size=16, pen=pg.mkPen("#d62728", width=3),
+        self.trap_point_item = MarkerScatter(symbol="x", size=16, pen=pg.mkPen("#d62728", width=3),
                                                   name="trap point")
         self.steer_item = pg.PlotDataItem(pen=pg.mkPen("#8c564b", width=2))
 
@@ -268,8 +367,11 @@ class MapView(pg.PlotWidget):
                      self.trail_dr, self.trail_fused, self.goal_tolerance_item, self.gps_item,
                      self.start_item, self.start_marker, self.goal_item, self.humans_item,
                      self.cov_item, self.robot_true_item, self.robot_est_item, self.steer_item,
-                     self.virtual_goal_item, self.trap_point_item, self.selection_item):
+                     self.virtual_goal_item, self.trap_point_item, self.selection_item,
+                     self.known_item, self.reference_label):
             self.addItem(item)
+            if isinstance(item, pg.PlotDataItem):  # its waypoint dots would take the click
+                item.scatter.mouseClickEvent = _ignore_click
         self._build_legend()
 
     def _build_legend(self) -> None:
@@ -301,6 +403,56 @@ class MapView(pg.PlotWidget):
         self.redraw_static()
         if fit and scenario is not None:
             self.fit_bounds()
+
+    # -- robot mode ------------------------------------------------------------------------
+    def _scenario_items(self) -> tuple[Any, ...]:
+        """The items that draw the edited scenario (the reference map in robot mode)."""
+        return (self.raster_item, self.bounds_item, self.obstacles_item, self.human_paths_item,
+                self.goal_tolerance_item, self.gps_item, self.start_item, self.start_marker,
+                self.humans_item)
+
+    def set_robot_mode(self, on: bool) -> None:
+        """Robot mode: draw the robot's own grid, estimate and trails; the scenario only as
+        the reference overlay (set_reference_visible)."""
+        self.robot_mode = bool(on)
+        self.known_grid.clear()
+        self.known_item.clear()
+        self._apply_layer_visibility()
+
+    def set_reference_visible(self, visible: bool) -> None:
+        self.reference_visible = bool(visible)
+        self._apply_layer_visibility()
+
+    def _apply_layer_visibility(self) -> None:
+        show_scenario = not self.robot_mode or self.reference_visible
+        for item in self._scenario_items():
+            item.setVisible(show_scenario)
+        if self.raster_item.image is None:
+            self.raster_item.setVisible(False)
+        self.obstacles_item.setOpacity(0.35 if self.robot_mode else 1.0)
+        self.raster_item.setOpacity(0.35 if self.robot_mode else 1.0)
+        self.known_item.setVisible(self.robot_mode)
+        self.reference_label.setVisible(self.robot_mode and self.reference_visible)
+        if self.scenario is not None:
+            xmin, _ymin, _xmax, ymax = self.scenario.bounds_m
+            self.reference_label.setPos(xmin, ymax)
+
+    def layers_shown(self) -> dict[str, bool]:
+        """Which layers are visible: "scenario", "known_grid", "reference_label"."""
+        return {"scenario": self.obstacles_item.isVisible(),
+                "known_grid": self.known_item.isVisible(),
+                "reference_label": self.reference_label.isVisible()}
+
+    def _draw_known_grid(self, tel: Any) -> None:
+        self.known_grid.paste(tel.grid_window, tel.grid_window_origin_m, tel.grid_cell_m)
+        cells = self.known_grid.cells
+        if cells is None:
+            return
+        rows, cols = cells.shape
+        cell = self.known_grid.cell_m
+        self.known_item.setImage(np.clip(cells, 0, 15).T, levels=(0, 15), autoLevels=False)
+        self.known_item.setRect(self.known_grid.origin_xy[0], self.known_grid.origin_xy[1],
+                                cols * cell, rows * cell)
 
     def fit_bounds(self) -> None:
         xmin, ymin, xmax, ymax = self.scenario.bounds_m
@@ -338,6 +490,7 @@ class MapView(pg.PlotWidget):
         self._draw_raster()
         self._draw_humans_static()
         self._draw_markers()
+        self._apply_layer_visibility()
 
     def _draw_raster(self) -> None:
         raster = self.scenario.raster
@@ -433,6 +586,8 @@ class MapView(pg.PlotWidget):
         self.virtual_goal_item.setData([], [])
         self.trap_point_item.setData([], [])
         self.heat_item.clear()
+        self.known_grid.clear()
+        self.known_item.clear()
         if self.scenario is not None:
             self._draw_humans_static()
 
@@ -471,6 +626,8 @@ class MapView(pg.PlotWidget):
                                           robot.sonar_max_range_m, robot.sensor_offset_m)
             self.hits_item.setData(pos=np.vstack([hits, sonar_hits]))
         self._draw_window(tel)
+        if self.robot_mode:
+            self._draw_known_grid(tel)
         length = 0.6
         self.steer_item.setData([tel.pose.x_m, tel.pose.x_m + length * math.cos(tel.theta_steer_rad)],
                                 [tel.pose.y_m, tel.pose.y_m + length * math.sin(tel.theta_steer_rad)])

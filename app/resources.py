@@ -34,6 +34,24 @@ def scenario_path(name: str) -> Path:
     return scenarios_dir() / f"{name}.json"
 
 
+def documents_dir() -> Path:
+    """Where file dialogs start: the user's documents folder (QStandardPaths), else home."""
+    from PySide6.QtCore import QStandardPaths
+
+    location = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.DocumentsLocation)
+    folder = Path(location) if location else Path.home()
+    return folder if folder.is_dir() else Path.home()
+
+
+def is_shipped(path: str | Path) -> bool:
+    """True for a file inside the project's resources/ folder (a shipped example)."""
+    try:
+        Path(path).resolve().relative_to(resources_dir().resolve())
+    except ValueError:
+        return False
+    return True
+
+
 def recovery_dir() -> Path:
     """Per-user folder for the autosaved recovery copy (QStandardPaths AppDataLocation).
 

@@ -92,7 +92,7 @@ class RunToolbar(QToolBar):
 
     def _on_seed(self, value: int) -> None:
         self.controller.set_seed(int(value))
-        self.controller.reset()
+        self.controller.reset(reason=f"seed {int(value)}")
 
     def _on_method(self, name: str) -> None:
         if name and name != self.controller.method:

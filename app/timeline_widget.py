@@ -15,6 +15,9 @@ from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QSlider, QWidget
 from app.signals import disconnect_all
 
 
+LABEL_WIDEST = "step 000000 / 000000   t = 00000.0 s  (scrubbed)"
+
+
 class TimelineWidget(QWidget):
     """Bound to a SessionController; `cleanup()` disconnects."""
 
@@ -27,11 +30,12 @@ class TimelineWidget(QWidget):
         self.slider = QSlider(Qt.Orientation.Horizontal)
         self.slider.setRange(0, 0)
         self.slider.setEnabled(False)
-        self.slider.setMinimumWidth(200)
+        self.slider.setMinimumWidth(120)
         self.slider.valueChanged.connect(self._on_value)
         layout.addWidget(self.slider, 1)
         self.label = QLabel("step - / -")
-        self.label.setMinimumWidth(190)
+        # A fixed width: a label that grew with its text would move the slider under the pointer.
+        self.label.setFixedWidth(self.label.fontMetrics().horizontalAdvance(LABEL_WIDEST) + 8)
         layout.addWidget(self.label)
         self.live_button = QPushButton("Live")
         self.live_button.setToolTip("Jump to the newest step")
@@ -44,7 +48,6 @@ class TimelineWidget(QWidget):
     def on_reset(self, _scenario: Any = None) -> None:
         self._set_slider(0, 0, 0)
         self.slider.setEnabled(False)
-        self.slider.setMinimumWidth(200)
         self.label.setText("step - / -")
 
     def on_step(self, record: Any) -> None:

@@ -91,6 +91,96 @@ def bench_fps(seconds: float) -> tuple[float, float, int, float]:
     return len(paints_in) / elapsed, median_ms, steps, panel_hz
 
 
+LIVE_PANELS = ("HistogramPanel", "NetworkPanel", "SensorsPanel", "AgpmPanel",
+               "LocalizationPanel", "MetricsPanel")
+
+
+def bench_max(seconds: float) -> dict[str, float]:
+    """Run default.json at "max" again and again (reset on each finish) with every panel docked.
+
+    Returns the real-time factor while running (sim seconds / wall seconds spent in the
+    running state; the resets between runs are left out and reported apart), the slowest live
+    panel's refreshes per running second, map frames per running second, and the headless
+    reference: the same scenario stepped by sim.engine.Simulation alone, in the same process.
+    """
+    from PySide6.QtCore import QEvent, QEventLoop, QObject, QTimer
+
+    from sim.engine import Simulation
+
+    app = _app()
+    window = _window()
+    c = window.controller
+    c.step()  # compile/warm the kernels before timing
+    c.reset()
+    paints: list[float] = []
+
+    class PaintCounter(QObject):
+        def eventFilter(self, obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.Paint:
+                paints.append(time.perf_counter())
+            return False
+
+    counter = PaintCounter()
+    window.map_view.viewport().installEventFilter(counter)
+    app.processEvents()
+    c.set_speed(None)
+    updates0 = {name: b.updates for name, b in window.bindings.items()}
+    run_wall = {"running_s": 0.0, "reset_s": 0.0, "sim_s": 0.0, "runs": 0, "started": 0.0}
+    loop = QEventLoop()
+    t_end = time.perf_counter() + seconds
+
+    def on_state(state: str) -> None:
+        now = time.perf_counter()
+        if state == "running":
+            run_wall["started"] = now
+            return
+        if state != "finished":
+            return
+        run_wall["running_s"] += now - run_wall["started"]
+        run_wall["sim_s"] += c.timeline.last.time_s
+        run_wall["runs"] += 1
+        if now >= t_end:
+            loop.quit()
+            return
+        QTimer.singleShot(0, restart)
+
+    def restart() -> None:
+        t0 = time.perf_counter()
+        c.reset()
+        run_wall["reset_s"] += time.perf_counter() - t0
+        c.run()
+
+    c.sigRunStateChanged.connect(on_state)
+    t0 = time.perf_counter()
+    c.run()
+    loop.exec()
+    elapsed = time.perf_counter() - t0
+    c.sigRunStateChanged.disconnect(on_state)
+    running = max(run_wall["running_s"], 1e-9)
+    panel_hz = min(window.bindings[n].updates - updates0[n] for n in LIVE_PANELS
+                   if n in window.bindings) / running
+    map_hz = len([t for t in paints if t >= t0]) / running
+    c.modified = False
+    window.cleanup()
+    window.close()
+    # Headless reference: the same scenario, the same seed, no GUI.
+    from app.resources import default_scenario_path
+    from sim.scenario import load_scenario
+
+    scenario = load_scenario(default_scenario_path())
+    sim_s = 0.0
+    h0 = time.perf_counter()
+    while time.perf_counter() - h0 < min(seconds, 2.0):
+        sim = Simulation(scenario, seed=0)
+        sim.run()
+        sim_s += sim.metrics().time_s
+    headless_rtf = sim_s / (time.perf_counter() - h0)
+    return {"rtf": run_wall["sim_s"] / running, "runs": run_wall["runs"],
+            "reset_ms": 1000.0 * run_wall["reset_s"] / max(run_wall["runs"], 1),
+            "overall_rtf": run_wall["sim_s"] / elapsed, "panel_hz": panel_hz,
+            "map_hz": map_hz, "headless_rtf": headless_rtf}
+
+
 def _many_obstacles(n: int, rng: np.random.Generator):
     from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, WallObstacle
 
@@ -187,6 +277,12 @@ def main(argv: list[str] | None = None) -> int:
         save_screenshot(target)
         print(f"screenshot written to {target}")
         return 0
+    m = bench_max(2.0 if quick else 6.0)
+    print(f"default.json at max, all panels docked: {m['rtf']:.0f}x real time while running "
+          f"({m['runs']} runs; {m['overall_rtf']:.0f}x counting the resets between runs, "
+          f"{m['reset_ms']:.0f} ms each), slowest panel refreshed {m['panel_hz']:.1f}/s, map "
+          f"{m['map_hz']:.1f} frames/s; targets >= 500x and >= 25/s. Reference, the core "
+          f"headless in this process: {m['headless_rtf']:.0f}x")
     fps, frame_ms, steps, panel_hz = bench_fps(2.0 if quick else 5.0)
     print(f"all panels live at 10x: {fps:.1f} map frames/s (median frame {frame_ms:.1f} ms, "
           f"{steps} steps; panels refreshed {panel_hz:.1f}/s), target >= 30")

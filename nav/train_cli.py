@@ -14,17 +14,38 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import TextIO
+from typing import Callable, TextIO
 
 import numpy as np
 
-from nav.neural import DEFAULT_WEIGHTS, SteeringNetwork, WeightsError, evaluate, train
+from nav.neural import (
+    DEFAULT_WEIGHTS,
+    SteeringNetwork,
+    TrainingResult,
+    WeightsError,
+    evaluate,
+    train,
+)
 from nav.params import NetworkParams
-from nav.teacher import DEFAULT_TRAINING_SET, TrainingSetError, load_training_set
+from nav.teacher import DEFAULT_TRAINING_SET, TrainingSet, TrainingSetError, load_training_set
 
 DEFAULT_INIT_SEED = 9  # initial weights: of seeds 0-11 (lr 2.0), 9 learns the wall-ahead patterns best
 # (99.6 % of all 1024 patterns, 94 % of those with wedges 2-5 blocked); seed 1 sticks near MSE 0.027
 BAR_WIDTH = 30
+PROGRESS_SAMPLES = 100  # MSE samples (progress bar, the app's live curve) per training run
+
+
+def train_network(training_set: TrainingSet, epochs: int, learning_rate: float, momentum: float,
+                  seed: int = DEFAULT_INIT_SEED,
+                  callback: Callable[[int, float], bool | None] | None = None,
+                  target_mse: float | None = None) -> TrainingResult:
+    """What `fusionnav train` runs, and the app's Training panel with it: initial weights from
+    `seed`, batch backprop with momentum on the set's training split, the MSE sampled
+    PROGRESS_SAMPLES times (`callback(epoch, mse)`; returning False stops)."""
+    net = SteeringNetwork.initial(np.random.default_rng(seed))
+    return train(net, training_set.train_inputs, training_set.train_targets, epochs,
+                 learning_rate, momentum, callback=callback,
+                 callback_every=max(1, epochs // PROGRESS_SAMPLES), target_mse=target_mse)
 
 
 class _UsageError(Exception):
@@ -112,10 +133,8 @@ def main(argv: list[str]) -> int:
         return 2
 
     bar = ProgressBar(args.epochs, sys.stderr)
-    net = SteeringNetwork.initial(np.random.default_rng(args.seed))
-    result = train(net, training_set.train_inputs, training_set.train_targets, args.epochs,
-                   args.learning_rate, args.momentum, callback=lambda e, m: bar.update(e, m),
-                   callback_every=max(1, args.epochs // 100))
+    result = train_network(training_set, args.epochs, args.learning_rate, args.momentum,
+                           args.seed, callback=lambda e, m: bar.update(e, m))
     bar.close()
     report = evaluate(result.network, training_set)
     metadata = {"epochs": result.epochs_run, "final_mse": result.final_mse,

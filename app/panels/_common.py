@@ -10,6 +10,9 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtCore import QSize, Qt
+from PySide6.QtGui import QPainter
+from PySide6.QtWidgets import QLabel, QSizePolicy
 
 # One palette for all panels, readable on pyqtgraph's default dark background.
 COLOR_POD = (100, 160, 255)
@@ -102,3 +105,36 @@ def _same(a: Any, b: Any) -> bool:
         return bool(a == b) and type(a) is type(b)
     except (TypeError, ValueError):
         return False
+
+
+
+class ElidedLabel(QLabel):
+    """A one-line plain-text label that shortens its text with "…" to the width it is given
+    instead of asking for more (so a long message never widens a dock or the window); the
+    full text stays in text() and the tooltip."""
+
+    MIN_WIDTH_PX = 24
+
+    def __init__(self, text: str = "", parent: Any = None) -> None:
+        super().__init__(parent)
+        self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.setTextFormat(Qt.TextFormat.PlainText)
+        self.setText(text)
+
+    def setText(self, text: str) -> None:  # noqa: N802 - Qt override
+        super().setText(text)
+        self.setToolTip(text)
+
+    def minimumSizeHint(self) -> QSize:  # noqa: N802 - Qt override
+        return QSize(self.MIN_WIDTH_PX, super().minimumSizeHint().height())
+
+    def elided_text(self) -> str:
+        """The text as drawn at the current width."""
+        return self.fontMetrics().elidedText(self.text(), Qt.TextElideMode.ElideRight,
+                                             max(0, self.contentsRect().width()))
+
+    def paintEvent(self, _event: Any) -> None:  # noqa: N802 - Qt override
+        painter = QPainter(self)
+        painter.setPen(self.palette().color(self.foregroundRole()))
+        painter.drawText(self.contentsRect(),
+                         int(self.alignment() | Qt.AlignmentFlag.AlignVCenter), self.elided_text())

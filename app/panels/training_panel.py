@@ -1,6 +1,7 @@
 """Training panel: edit the teacher's training set, train the 10-5-8 network, save the weights.
 
-Training runs `nav.neural.train` on a QThread (a TrainingWorker moved to the thread), so the GUI
+Training runs what `fusionnav train` runs (`nav.train_cli.train_network`: the same defaults,
+seed and code path) on a QThread (a TrainingWorker moved to the thread), so the GUI
 never freezes: the training callback emits progress through a queued signal and returns False
 once Stop has set a thread-safe flag. Saved weights are written atomically
 (SteeringNetwork.save) and announced with sigWeightsReady(path) so the next run uses them.
@@ -17,7 +18,7 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QObject, Qt, QThread, Signal, Slot
+from PySide6.QtCore import QObject, Qt, QThread, QTimer, Signal, Slot
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QDoubleSpinBox,
@@ -37,7 +38,8 @@ from PySide6.QtWidgets import (
 
 from app.panels._common import COLOR_SPOD, COLOR_THRESHOLD, make_plot
 from app.panels.training_model import TrainingSetModel
-from nav.neural import SteeringNetwork, TrainingResult, train
+from app.resources import documents_dir
+from nav.neural import SteeringNetwork, TrainingResult
 from nav.params import NetworkParams
 from nav.teacher import (
     DEFAULT_TRAINING_SET,
@@ -46,8 +48,10 @@ from nav.teacher import (
     make_training_set,
     write_training_set,
 )
+from nav.train_cli import DEFAULT_INIT_SEED, train_network
 
-MAX_CURVE_POINTS = 500  # progress samples per run: callback_every = epochs / this
+REDRAW_INTERVAL_MS = 100  # the live curve is redrawn at most this often: a busy GUI thread
+# holds the GIL and slowed the training thread 10x when every sample was drawn at once
 _JOIN_TIMEOUT_MS = 10_000
 
 
@@ -61,8 +65,7 @@ class TrainingWorker(QObject):
     def __init__(self, training_set: TrainingSet, epochs: int, learning_rate: float,
                  momentum: float, seed: int, target_mse: float | None = None) -> None:
         super().__init__()
-        self._inputs = training_set.train_inputs.copy()
-        self._targets = training_set.train_targets.copy()
+        self._training_set = training_set  # a copy (TrainingSetModel.training_set())
         self._epochs = int(epochs)
         self._learning_rate = float(learning_rate)
         self._momentum = float(momentum)
@@ -80,12 +83,9 @@ class TrainingWorker(QObject):
     @Slot()
     def run(self) -> None:
         try:
-            rng = np.random.default_rng(self._seed)
-            net = SteeringNetwork.initial(rng)
-            every = max(1, self._epochs // MAX_CURVE_POINTS)
-            result = train(net, self._inputs, self._targets, self._epochs, self._learning_rate,
-                           self._momentum, rng=rng, callback=self._callback,
-                           callback_every=every, target_mse=self._target_mse)
+            result = train_network(self._training_set, self._epochs, self._learning_rate,
+                                   self._momentum, self._seed, callback=self._callback,
+                                   target_mse=self._target_mse)
         except (ValueError, FloatingPointError, MemoryError) as exc:
             self.sigFailed.emit(f"training failed: {exc}")
             return
@@ -149,7 +149,12 @@ class TrainingPanel(QWidget):
                                    f"paper: {params.target_mse})")
         self.seed = QSpinBox()
         self.seed.setRange(0, 2**31 - 1)
-        self.seed.setValue(0)
+        self.seed.setValue(DEFAULT_INIT_SEED)  # the seed `fusionnav train` starts from
+        self.seed.setToolTip(f"seed of the initial weights (fusionnav train: {DEFAULT_INIT_SEED})")
+        self._redraw_timer = QTimer(self)
+        self._redraw_timer.setSingleShot(True)
+        self._redraw_timer.setInterval(REDRAW_INTERVAL_MS)
+        self._redraw_timer.timeout.connect(self._redraw_progress)
 
         self.load_button = QPushButton("Load CSV…")
         self.save_set_button = QPushButton("Save CSV…")
@@ -307,6 +312,7 @@ class TrainingPanel(QWidget):
 
     def cleanup(self) -> None:
         """Stop a running job and join its thread (call before the panel is destroyed)."""
+        self._redraw_timer.stop()
         thread = self._thread
         if thread is not None:
             if self._worker is not None:
@@ -324,12 +330,22 @@ class TrainingPanel(QWidget):
     def _on_progress(self, epoch: int, mse: float) -> None:
         self._epochs_done.append(epoch)
         self._mse.append(mse)
+        if not self._redraw_timer.isActive():
+            self._redraw_timer.start()
+
+    def _redraw_progress(self) -> None:
+        if not self._epochs_done:
+            return
+        epoch, mse = self._epochs_done[-1], self._mse[-1]
         self.curve.setData(self._epochs_done, self._mse)
         self.progress.setValue(min(epoch + 1, self.progress.maximum()))
-        self.status.setText(f"epoch {epoch + 1}: MSE {mse:.5f}")
+        if self._thread is not None:
+            self.status.setText(f"epoch {epoch + 1}: MSE {mse:.5f}")
 
     @Slot(object)
     def _on_finished(self, result: TrainingResult) -> None:
+        self._redraw_timer.stop()
+        self._redraw_progress()
         self.result = result
         self.network = result.network
         ts = self.model.training_set()
@@ -388,19 +404,20 @@ class TrainingPanel(QWidget):
 
     # ----- dialogs (thin wrappers over the methods above) -------------------------------
     def _ask_load_csv(self) -> None:
-        path, _ = QFileDialog.getOpenFileName(self, "Load training set",
-                                              str(DEFAULT_TRAINING_SET.parent), "CSV (*.csv)")
+        path, _ = QFileDialog.getOpenFileName(self, "Load training set", str(documents_dir()),
+                                              "CSV (*.csv)")
         if path:
             self.load_csv(path)
 
     def _ask_save_csv(self) -> None:
         path, _ = QFileDialog.getSaveFileName(self, "Save training set",
-                                              str(DEFAULT_TRAINING_SET), "CSV (*.csv)")
+                                              str(documents_dir() / "training_set.csv"),
+                                              "CSV (*.csv)")
         if path:
             self.save_csv(path)
 
     def _ask_save_weights(self) -> None:
-        start = DEFAULT_TRAINING_SET.parent / "trained_weights.npz"
+        start = documents_dir() / "trained_weights.npz"
         path, _ = QFileDialog.getSaveFileName(self, "Save network weights", str(start),
                                               "Weights (*.npz)")
         if path:

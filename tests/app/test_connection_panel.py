@@ -19,6 +19,7 @@ from app.connection_panel import (
     GoalClickHandler,
     recording_file_name,
 )
+from app.dock_layout import dock_content
 from app.robot_bridge import RobotBridge
 from hardware import ports as hw_ports
 from hardware.emulator import RobotEmulator, TcpTransport
@@ -281,7 +282,7 @@ def test_main_window_robot_mode_feeds_timeline_map_and_goal(qtbot, main_window, 
     sc_app.method = METHOD
     window.load_scenario(sc_app)
     panel = window.connection_panel
-    assert window.connection_dock.widget() is panel
+    assert dock_content(window.connection_dock) is panel
     panel.recordings_dir = tmp_path / "recordings"
     panel.port_combo.setCurrentText(emu.address)
     panel.baud_combo.setCurrentText(str(BAUD))

@@ -90,20 +90,30 @@ def test_pacing_runs_speed_times_real_time_in_one_tick(controller):
     assert controller.state == "paused"
 
 
-def test_max_speed_stops_at_the_tick_budget(controller):
-    """speed None = as fast as possible: steps until the tick's time budget is used."""
-    calls = {"n": 0}
+def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
+    """speed None = as fast as possible: a tick steps for one frame period (1/28 s) less the
+    smoothed time the last frame spent drawing, so the views keep their refresh rate."""
+    from app.controller import MAX_SPEED_FRAME_S
 
-    def clock() -> float:  # each reading advances 1 ms: the 12 ms budget allows ~12 steps
-        calls["n"] += 1
-        return 100.0 + 0.001 * calls["n"]
+    clock = {"now": 100.0}
 
-    controller._clock = clock
+    def read() -> float:  # each reading advances 1 ms: a step costs two readings (2 ms)
+        clock["now"] += 0.001
+        return clock["now"]
+
+    controller._clock = read
     controller.set_speed(None)
     controller.run()
     controller._on_tick()
-    n = len(controller.timeline)
-    assert 5 <= n <= 13
+    first = len(controller.timeline)
+    # No drawing measured yet: the whole 35.7 ms frame steps, 2 ms a step -> 17 or 18 steps.
+    assert first == pytest.approx(MAX_SPEED_FRAME_S / 0.002, abs=1.0)
+    clock["now"] += 0.050  # the frame took 50 ms to draw
+    controller._on_tick()
+    second = len(controller.timeline) - first
+    # overhead = 0.3 * (50 ms + the readings since the loop ended, ~2 ms) = ~15.6 ms:
+    # (35.7 - 15.6) ms / 2 ms = ~10 steps
+    assert second == pytest.approx((MAX_SPEED_FRAME_S - 0.3 * 0.052) / 0.002, abs=1.5)
     controller.pause()
 
 

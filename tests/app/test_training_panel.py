@@ -73,12 +73,12 @@ def test_training_runs_on_thread_curve_and_saved_weights(panel, qtbot, tmp_path)
     result = blocker.args[0]
     assert result.epochs_run == 400 and not result.stopped
     epochs, mse = panel.curve_data()
-    # callback_every = max(1, 400 // 500) = 1: one point per epoch, epochs 0..399.
-    assert list(epochs) == list(range(400))
+    # callback_every = max(1, 400 // 100) = 4: the MSE after epochs 3, 7, ..., 399.
+    assert list(epochs) == list(range(3, 400, 4))
     np.testing.assert_allclose(mse, result.mse_history)
     assert mse[-1] < mse[0]  # backprop lowers the error
     x, y = panel.curve.getData()
-    assert len(x) == 400
+    assert len(x) == 100  # the finished run's whole curve is drawn
     assert panel.progress.value() == 400
     with qtbot.waitSignal(panel.sigWeightsReady) as ready:
         saved = panel.save_weights(tmp_path / "w.npz")
@@ -92,14 +92,14 @@ def test_training_runs_on_thread_curve_and_saved_weights(panel, qtbot, tmp_path)
 
 
 def test_stop_ends_training_early(panel, qtbot):
-    panel.epochs.setValue(5_000_000)  # far more than the test will wait for
+    panel.epochs.setValue(500_000)  # far more than the test will wait for (5,000 a sample)
     panel.start_training()
     qtbot.waitUntil(lambda: len(panel.curve_data()[0]) >= 2, timeout=30_000)
     with qtbot.waitSignal(panel.sigTrainingFinished, timeout=30_000) as blocker:
         panel.stop_button.click()
     qtbot.waitUntil(lambda: not panel.is_training, timeout=10_000)
     result = blocker.args[0]
-    assert result.stopped and result.epochs_run < 5_000_000
+    assert result.stopped and result.epochs_run < 500_000
     assert panel.train_button.isEnabled() and panel.save_weights_button.isEnabled()
 
 
@@ -109,9 +109,25 @@ def test_save_weights_before_training_is_refused(panel, qtbot, tmp_path):
     assert not (tmp_path / "w.npz").exists()
 
 
-def test_training_uses_only_the_train_split(qtbot):
-    from app.panels.training_panel import TrainingWorker
+def test_panel_trains_with_the_cli_defaults_and_code_path(panel, qtbot):
+    """Same defaults as `fusionnav train` (seed 9, epochs, rate, momentum, training set) and the
+    same function: 300 epochs give bit-identical weights."""
+    from nav.train_cli import build_parser, train_network
 
-    ts = make_training_set()
-    worker = TrainingWorker(ts, 1, 0.5, 0.9, seed=0)
-    assert worker._inputs.shape == (int((~ts.heldout).sum()), 10)
+    args = build_parser().parse_args([])
+    assert panel.seed.value() == args.seed == 9
+    assert panel.epochs.value() == args.epochs
+    assert panel.learning_rate.value() == pytest.approx(args.learning_rate)
+    assert panel.momentum.value() == pytest.approx(args.momentum)
+    cli_set = load_training_set(args.training_set)
+    np.testing.assert_array_equal(panel.training_set().train_inputs, cli_set.train_inputs)
+    panel.epochs.setValue(300)
+    with qtbot.waitSignal(panel.sigTrainingFinished, timeout=30_000) as blocker:
+        panel.start_training()
+    qtbot.waitUntil(lambda: not panel.is_training, timeout=10_000)
+    expected = train_network(cli_set, 300, args.learning_rate, args.momentum, args.seed)
+    got = blocker.args[0].network
+    np.testing.assert_array_equal(got.w_hidden, expected.network.w_hidden)
+    np.testing.assert_array_equal(got.w_out, expected.network.w_out)
+    # The held-out split is not trained on: its patterns are fewer than all 1024.
+    assert cli_set.train_inputs.shape[0] < 1024

@@ -1,0 +1,145 @@
+"""Where the main window's docks go, and how their layout is kept per user.
+
+Every dock is made by `make_dock` (a panel inside a scroll area, so a panel taller or wider than
+its dock scrolls instead of growing the window) and placed by `arrange_default`, which reads one
+table per screen class: on a screen shorter than COMPACT_SCREEN_HEIGHT_PX (a 1366x768 or
+1280x720 laptop) more panels share a dock area as tabs. A dock this table does not name (a panel
+added later) joins the last tab group of the area it was added to, so it is reachable without
+making the window larger.
+
+The layout the user makes (dock positions, tabs, sizes, window geometry) is saved in QSettings
+on close and restored on start; View > Reset layout goes back to the default arrangement.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from PySide6.QtCore import QByteArray, Qt
+from PySide6.QtWidgets import QDockWidget, QFrame, QMainWindow, QScrollArea, QWidget
+
+LAYOUT_VERSION = 2  # bump when the default arrangement changes: older saved layouts are ignored
+COMPACT_SCREEN_HEIGHT_PX = 950
+DEFAULT_WINDOW_PX = (1600, 1000)
+WINDOW_FRAME_PX = 40  # title bar and frame a window manager adds around the window
+LEFT, RIGHT, BOTTOM = (Qt.DockWidgetArea.LeftDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea,
+                       Qt.DockWidgetArea.BottomDockWidgetArea)
+
+# (area, column of tab groups from top to bottom; the first name of a group is the tab shown)
+ROOMY_ARRANGEMENT: tuple[tuple[Qt.DockWidgetArea, tuple[tuple[str, ...], ...]], ...] = (
+    (LEFT, (("AgpmPanel",), ("LocalizationPanel",), ("MetricsPanel", "ConnectionPanel"))),
+    (RIGHT, (("HistogramPanel",), ("NetworkPanel",), ("SensorsPanel",))),
+    (BOTTOM, (("TrainingPanel", "ParametersPanel"),)),
+)
+COMPACT_ARRANGEMENT: tuple[tuple[Qt.DockWidgetArea, tuple[tuple[str, ...], ...]], ...] = (
+    (LEFT, (("AgpmPanel", "MetricsPanel", "ConnectionPanel"), ("LocalizationPanel",))),
+    (RIGHT, (("HistogramPanel",), ("NetworkPanel", "SensorsPanel"))),
+    (BOTTOM, (("TrainingPanel", "ParametersPanel"),)),
+)
+HIDDEN_AT_START = ("TrainingPanel", "ParametersPanel")  # editing tools, opened from View
+# Column widths [px] (left, right) by screen class; the map takes the rest.
+COLUMN_WIDTHS_PX = {"compact": (270, 400), "roomy": (330, 540)}
+
+
+def make_dock(window: QMainWindow, name: str, title: str, widget: QWidget) -> QDockWidget:
+    """A dock named `dock_<name>` holding `widget` in a frameless, resizable scroll area."""
+    scroll = QScrollArea()
+    scroll.setObjectName(f"scroll_{name}")
+    scroll.setWidgetResizable(True)
+    scroll.setFrameShape(QFrame.Shape.NoFrame)
+    scroll.setWidget(widget)
+    dock = QDockWidget(title, window)
+    dock.setObjectName(f"dock_{name}")
+    dock.setWidget(scroll)
+    return dock
+
+
+def dock_content(dock: QDockWidget) -> QWidget | None:
+    """The panel inside a dock made by make_dock (or the dock's widget itself)."""
+    widget = dock.widget()
+    return widget.widget() if isinstance(widget, QScrollArea) else widget
+
+
+def screen_class(window: QWidget) -> str:
+    """"compact" on a screen shorter than COMPACT_SCREEN_HEIGHT_PX, else "roomy"."""
+    screen = window.screen()
+    if screen is None:
+        return "compact"
+    return "compact" if screen.availableGeometry().height() < COMPACT_SCREEN_HEIGHT_PX else "roomy"
+
+
+def fit_to_screen(window: QWidget) -> None:
+    """Size the window to DEFAULT_WINDOW_PX or the screen's free area, whichever is smaller."""
+    width, height = DEFAULT_WINDOW_PX
+    screen = window.screen()
+    if screen is not None:
+        free = screen.availableGeometry()
+        width = min(width, free.width())
+        height = min(height, free.height() - WINDOW_FRAME_PX)
+    window.resize(width, height)
+
+
+def arrange_default(window: QMainWindow, docks: dict[str, QDockWidget],
+                    kind: str | None = None) -> None:
+    """Place every dock as the default arrangement for the screen class says."""
+    kind = kind or screen_class(window)
+    arrangement = COMPACT_ARRANGEMENT if kind == "compact" else ROOMY_ARRANGEMENT
+    # The side columns own the bottom corners: a bottom dock spans only the map's width.
+    window.setCorner(Qt.Corner.BottomLeftCorner, LEFT)
+    window.setCorner(Qt.Corner.BottomRightCorner, RIGHT)
+    named: set[str] = set()
+    last_group_head: dict[Qt.DockWidgetArea, QDockWidget] = {}
+    for area, column in arrangement:
+        for group in column:
+            present = [docks[n] for n in group if n in docks]
+            named.update(group)
+            if not present:
+                continue
+            head = present[0]
+            window.addDockWidget(area, head, Qt.Orientation.Vertical)
+            for other in present[1:]:
+                window.tabifyDockWidget(head, other)
+            last_group_head[area] = head
+    for name, dock in docks.items():
+        if name in named:
+            continue
+        area = window.dockWidgetArea(dock)
+        head = last_group_head.get(area)
+        if head is not None and head is not dock:
+            window.tabifyDockWidget(head, dock)
+    for area, column in arrangement:
+        for group in column:
+            present = [docks[n] for n in group if n in docks]
+            if present:
+                present[0].raise_()  # the group's first tab is the one shown
+    for name in HIDDEN_AT_START:
+        if name in docks:
+            docks[name].hide()
+    left_px, right_px = COLUMN_WIDTHS_PX[kind]
+    for area, width in ((LEFT, left_px), (RIGHT, right_px)):
+        in_area = [d for d in docks.values() if window.dockWidgetArea(d) == area]
+        if in_area:
+            window.resizeDocks(in_area, [width] * len(in_area), Qt.Orientation.Horizontal)
+
+
+def save_layout(settings: Any, window: QMainWindow) -> None:
+    """Write the window geometry and dock state to `settings` (a QSettings)."""
+    settings.setValue("layout/version", LAYOUT_VERSION)
+    settings.setValue("layout/geometry", window.saveGeometry())
+    settings.setValue("layout/state", window.saveState(LAYOUT_VERSION))
+    settings.sync()
+
+
+def restore_layout(settings: Any, window: QMainWindow) -> bool:
+    """Apply a layout saved by save_layout. False (nothing changed) when there is none, or it
+    was saved by another layout version."""
+    try:
+        version = int(settings.value("layout/version", 0))
+    except (TypeError, ValueError):
+        return False
+    geometry, state = settings.value("layout/geometry"), settings.value("layout/state")
+    if version != LAYOUT_VERSION or not isinstance(state, QByteArray):
+        return False
+    if isinstance(geometry, QByteArray):
+        window.restoreGeometry(geometry)
+    return bool(window.restoreState(state, LAYOUT_VERSION))

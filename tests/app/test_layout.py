@@ -1,0 +1,96 @@
+"""The main window on a laptop screen: it fits 1280x720 with every panel reachable, never
+grows by itself, keeps long labels from widening it, and keeps its dock layout per user."""
+
+from __future__ import annotations
+
+import pytest
+from PySide6.QtCore import QSettings
+
+from app.dock_layout import dock_content
+from app.panels._common import ElidedLabel
+
+LAPTOP = (1280, 720)
+
+
+@pytest.fixture
+def window(main_window, load_bundled, qtbot):
+    main_window.load_scenario(load_bundled("default"))
+    main_window.resize(1280, 680)  # 720 less a window manager's title bar
+    main_window.show()
+    qtbot.waitExposed(main_window)
+    return main_window
+
+
+def test_the_minimum_size_fits_1280x720_with_every_dock_open(window, qtbot):
+    for dock in window.docks.values():
+        dock.show()  # Training and Parameters too (they start hidden)
+    qtbot.wait(10)
+    hint = window.minimumSizeHint()
+    assert hint.width() <= LAPTOP[0] and hint.height() <= LAPTOP[1] - 40
+    assert window.minimumSize().width() <= LAPTOP[0]
+
+
+def test_the_window_does_not_grow_during_a_run(window, qtbot):
+    size = window.size()
+    controller = window.controller
+    for _ in range(40):
+        controller.step()
+        qtbot.wait(1)
+    window.show_message("a very long message " * 40)
+    controller.stop()
+    for dock in window.docks.values():
+        dock.show()
+    qtbot.wait(20)
+    assert window.size() == size
+
+
+def test_every_dock_is_reachable_from_the_view_menu(window):
+    titles = {a.text() for a in window.view_menu.actions()}
+    for name, dock in window.docks.items():
+        assert dock.windowTitle() in titles, name
+        assert dock_content(dock) is not None
+    assert "Reset layout" in titles
+    # Tabs: on a short screen the docks of a column share tab groups instead of stacking.
+    tabbed = {dock.objectName() for dock in window.docks.values()
+              if window.tabifiedDockWidgets(dock)}
+    assert "dock_NetworkPanel" in tabbed and "dock_SensorsPanel" in tabbed
+
+
+def test_a_long_label_is_elided_not_widening(qtbot):
+    label = ElidedLabel("")
+    qtbot.addWidget(label)
+    width_short = label.minimumSizeHint().width()
+    label.setText("weights: max |w| hidden 30.82, output 12.5, trained 50000 epochs " * 3)
+    assert label.minimumSizeHint().width() == width_short
+    label.resize(120, 20)
+    assert label.elided_text().endswith("…")
+    assert label.text().startswith("weights: max |w|")
+    assert label.toolTip() == label.text()
+
+
+def test_dock_layout_is_restored_per_user_and_reset_from_the_view_menu(
+        qtbot, dialogs, tmp_path, load_bundled):
+    from app.main_window import MainWindow
+
+    settings = QSettings(str(tmp_path / "layout.ini"), QSettings.Format.IniFormat)
+    first = MainWindow(dialogs=dialogs, recovery_file=tmp_path / "r.json",
+                       autosave_interval_ms=0, settings=settings)
+    qtbot.addWidget(first)
+    first.show()
+    first.docks["AgpmPanel"].hide()
+    first.docks["ParametersPanel"].show()
+    first.close()  # saves the layout
+    second = MainWindow(dialogs=dialogs, recovery_file=tmp_path / "r.json",
+                        autosave_interval_ms=0,
+                        settings=QSettings(str(tmp_path / "layout.ini"),
+                                           QSettings.Format.IniFormat))
+    qtbot.addWidget(second)
+    second.show()
+    assert not second.docks["AgpmPanel"].isVisible()
+    assert second.docks["ParametersPanel"].isVisible()
+    reset = next(a for a in second.view_menu.actions() if a.text() == "Reset layout")
+    reset.trigger()
+    assert second.docks["AgpmPanel"].isVisible()
+    assert not second.docks["ParametersPanel"].isVisible()
+    second.controller.modified = False
+    second.cleanup()
