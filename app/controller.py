@@ -44,6 +44,12 @@ class ControllerError(ValueError):
     """A bad request to the controller (bad value, missing scenario)."""
 
 
+def record_end_time_s(record: Any) -> float:
+    """The clock after a step's move (what the run metrics report as time), else its time."""
+    end = getattr(record, "end_time_s", None)
+    return float(end if end is not None else record.time_s)
+
+
 def speed_label(speed: float | None) -> str:
     return "max" if speed is None else f"{speed:g}x"
 
@@ -444,7 +450,7 @@ class SessionController(QObject):
         if self.state != STATE_RUNNING:
             rate, rtf = 0.0, 0.0
         return {
-            "sim_time_s": float(last.time_s) if last is not None else 0.0,
+            "sim_time_s": record_end_time_s(last) if last is not None else 0.0,
             "real_time_factor": rtf,
             "step_rate_hz": rate,
             "outcome": last.outcome if last is not None else "running",

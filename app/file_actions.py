@@ -135,8 +135,9 @@ class FileActions(QObject):
         untitled copy, so Save asks where to keep it instead of overwriting the example."""
         path = Path(path)
         if is_shipped(path):
-            self.set_current_path(None)
             self.example_source = path
+            self.current_path = None
+            self.sigPathChanged.emit("")
             self.sigMessage.emit(f"opened the example {path.name} as an untitled copy: "
                                  f"Save asks where to keep it")
         else:

@@ -86,6 +86,7 @@ class PanelBinding:
         self.min_interval_s = float(min_interval_s)
         self._last_update_s = -math.inf
         self._pending: Any = None
+        self._hidden_record: Any = None  # the newest step while the panel was hidden
         self._timer = QTimer()
         self._timer.setSingleShot(True)
         self._timer.timeout.connect(self._flush)
@@ -122,8 +123,25 @@ class PanelBinding:
         if record is not None:
             self._apply(record)
 
+    def _hidden(self) -> bool:
+        """A panel in a tab behind another, or in a closed dock, of a shown window."""
+        panel = self.panel
+        # Qt keeps a dock behind another tab "visible", with an empty visible region.
+        return (isinstance(panel, QWidget) and panel.window().isVisible()
+                and (not panel.isVisible() or panel.visibleRegion().isEmpty()))
+
+    def on_visibility(self, visible: bool) -> None:
+        """Its dock was shown or hidden: a panel that skipped steps while hidden catches up."""
+        if visible and self._hidden_record is not None:
+            record, self._hidden_record = self._hidden_record, None
+            self._apply(record)
+
     def _apply(self, record: Any) -> None:
         self._pending = None
+        if self._hidden():  # nobody sees it: draw it when it is shown (on_visibility)
+            self._hidden_record = record
+            return
+        self._hidden_record = None
         self._last_update_s = time.perf_counter()
         self.updates += 1
         try:
@@ -136,6 +154,7 @@ class PanelBinding:
     def on_reset(self, _scenario: Any) -> None:
         self._timer.stop()
         self._pending = None
+        self._hidden_record = None
         self.last_index = None
         try:
             self.panel.clear()
@@ -323,9 +342,10 @@ class MainWindow(QMainWindow):
             except Exception as exc:  # report, and build the rest
                 self.show_message(f"{name}: could not be created: {exc}")
                 continue
-            self.add_panel_dock(name, title, panel, area)
+            dock = self.add_panel_dock(name, title, panel, area)
             self.panels[name] = panel
-            self.bindings[name] = PanelBinding(name, panel, self.controller)
+            self.bindings[name] = binding = PanelBinding(name, panel, self.controller)
+            dock.visibilityChanged.connect(binding.on_visibility)
         params = self.panels.get("ParametersPanel")
         if params is not None and hasattr(params, "sigParametersChanged"):
             params.sigParametersChanged.connect(self.controller.set_parameters)

@@ -17,10 +17,12 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
-from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen
-from PySide6.QtWidgets import QGraphicsPathItem
+from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, QPixmap, QTransform
+from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
 CIRCLE_VERTICES = 32  # circles are drawn as regular 32-gons
+IMAGE_BATCH_OUTLINES = 5_000  # more static outlines than this are drawn as one image
+IMAGE_BATCH_MAX_PX = 2048  # its longer side (a 50 m world: 2.4 cm a pixel)
 TRAIL_TRUE = "#1f77b4"
 TRAIL_DR = "#ff7f0e"
 TRAIL_FUSED = "#2ca02c"
@@ -95,6 +97,89 @@ def concat_with_breaks(shapes: Sequence[np.ndarray]) -> tuple[np.ndarray, np.nda
 def shapes_path(shapes: Sequence[np.ndarray]) -> QPainterPath:
     """One QPainterPath with a closed subpath per shape."""
     x, y = concat_with_breaks(shapes)
+    if x.size == 0:
+        return QPainterPath()
+    path = pg.arrayToQPath(x, y, connect="finite")
+    path.setFillRule(Qt.FillRule.WindingFill)
+    return path
+
+
+def batch_circle_vertices(radius_m: np.ndarray) -> np.ndarray:
+    """Vertices per circle in the static batch: small circles need fewer to look round (a
+    100,000-obstacle world draws a third as many points)."""
+    r = np.asarray(radius_m, dtype=float)
+    return np.where(r < 0.3, 12, np.where(r < 1.0, 20, CIRCLE_VERTICES))
+
+
+def static_batch_xy(obstacles: Sequence[Any], traps: Sequence[Any],
+                    exclude: tuple[str, int] | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+    """(x, y, outline count) of every obstacle and trap outline, closed, NaN between outlines,
+    for one QPainterPath. Vectorised by kind (circles, walls, polygons of one vertex count), so
+    100,000 obstacles take a fraction of a second instead of one Python call each."""
+    skip_obstacle = exclude[1] if exclude is not None and exclude[0] == "obstacles" else -1
+    skip_trap = exclude[1] if exclude is not None and exclude[0] == "traps" else -1
+    circles: list[tuple[float, float, float]] = []
+    walls: list[tuple[float, float, float, float, float]] = []
+    polygons: dict[int, list[Any]] = {}
+    others: list[np.ndarray] = []
+    for i, ob in enumerate(obstacles):
+        if i == skip_obstacle:
+            continue
+        if hasattr(ob, "points"):
+            polygons.setdefault(len(ob.points), []).append(ob.points)
+        elif hasattr(ob, "x0_m"):
+            walls.append((ob.x0_m, ob.y0_m, ob.x1_m, ob.y1_m, ob.thickness_m))
+        elif hasattr(ob, "radius_m"):
+            circles.append((ob.x_m, ob.y_m, ob.radius_m))
+        else:
+            others.extend(outlines_of(ob))
+    for i, trap in enumerate(traps):
+        if i != skip_trap:
+            others.extend(outlines_of(trap))
+    blocks: list[np.ndarray] = []  # each (K, M, 2): K outlines of M points, the last one NaN
+    if circles:
+        c = np.asarray(circles, dtype=float)
+        counts = batch_circle_vertices(c[:, 2])
+        for n in np.unique(counts):
+            sel = c[counts == n]
+            t = np.linspace(0.0, 2.0 * math.pi, int(n) + 1)
+            block = np.full((sel.shape[0], int(n) + 2, 2), np.nan)
+            block[:, :-1, 0] = sel[:, :1] + sel[:, 2:3] * np.cos(t)
+            block[:, :-1, 1] = sel[:, 1:2] + sel[:, 2:3] * np.sin(t)
+            blocks.append(block)
+    if walls:
+        w = np.asarray(walls, dtype=float)
+        dx, dy = w[:, 2] - w[:, 0], w[:, 3] - w[:, 1]
+        length = np.hypot(dx, dy)
+        safe = np.where(length < 1e-12, 1.0, length)
+        nx = np.where(length < 1e-12, 0.0, -dy / safe)
+        ny = np.where(length < 1e-12, 1.0, dx / safe)
+        h = 0.5 * np.maximum(w[:, 4], 0.0)
+        block = np.full((w.shape[0], 6, 2), np.nan)
+        for k, (px, py, sign) in enumerate(((0, 1, 1), (2, 3, 1), (2, 3, -1), (0, 1, -1),
+                                            (0, 1, 1))):
+            block[:, k, 0] = w[:, px] + sign * nx * h
+            block[:, k, 1] = w[:, py] + sign * ny * h
+        blocks.append(block)
+    for n, group in polygons.items():
+        pts = np.asarray(group, dtype=float).reshape(len(group), n, 2)
+        block = np.full((len(group), n + 2, 2), np.nan)
+        block[:, :n] = pts
+        block[:, n] = pts[:, 0]
+        blocks.append(block)
+    parts = [b.reshape(-1, 2) for b in blocks]
+    nan_row = np.full((1, 2), np.nan)
+    for outline in others:
+        parts.extend((outline, nan_row))
+    count = sum(b.shape[0] for b in blocks) + len(others)
+    if not parts:
+        return np.zeros(0), np.zeros(0), 0
+    joined = np.vstack(parts)
+    return joined[:, 0], joined[:, 1], count
+
+
+def xy_path(x: np.ndarray, y: np.ndarray) -> QPainterPath:
+    """One QPainterPath from NaN-separated closed outlines."""
     if x.size == 0:
         return QPainterPath()
     path = pg.arrayToQPath(x, y, connect="finite")
@@ -301,6 +386,12 @@ class MapView(pg.PlotWidget):
         pen.setCosmetic(True)
         self.obstacles_item.setPen(pen)
         self.obstacles_item.setZValue(-5)
+        # A batch of more than IMAGE_BATCH_OUTLINES is drawn once into an image instead: with
+        # 100,000 obstacles one paint of the path takes far longer than a frame. (Qt's own item
+        # cache, DeviceCoordinateCache, stopped the whole window repainting under X11.)
+        self.batch_image_item = QGraphicsPixmapItem()
+        self.batch_image_item.setZValue(-5)
+        self.batch_image_item.setVisible(False)
         self.drag_item = QGraphicsPathItem()
         self.drag_item.setBrush(QBrush(DRAG_FILL))
         drag_pen = QPen(QColor(160, 80, 0))
@@ -368,7 +459,7 @@ class MapView(pg.PlotWidget):
                      self.start_item, self.start_marker, self.goal_item, self.humans_item,
                      self.cov_item, self.robot_true_item, self.robot_est_item, self.steer_item,
                      self.virtual_goal_item, self.trap_point_item, self.selection_item,
-                     self.known_item, self.reference_label):
+                     self.known_item, self.reference_label, self.batch_image_item):
             self.addItem(item)
             if isinstance(item, pg.PlotDataItem):  # its waypoint dots would take the click
                 item.scatter.mouseClickEvent = _ignore_click
@@ -429,6 +520,8 @@ class MapView(pg.PlotWidget):
             item.setVisible(show_scenario)
         if self.raster_item.image is None:
             self.raster_item.setVisible(False)
+        self.batch_image_item.setVisible(show_scenario
+                                         and not self.batch_image_item.pixmap().isNull())
         self.obstacles_item.setOpacity(0.35 if self.robot_mode else 1.0)
         self.raster_item.setOpacity(0.35 if self.robot_mode else 1.0)
         self.known_item.setVisible(self.robot_mode)
@@ -484,9 +577,7 @@ class MapView(pg.PlotWidget):
             return
         xmin, ymin, xmax, ymax = s.bounds_m
         self.bounds_item.setData([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin])
-        shapes = self.static_shapes(self._excluded)
-        self._static_shapes_count = len(shapes)
-        self.obstacles_item.setPath(shapes_path(shapes))
+        self._set_static_batch(self._excluded)
         self._draw_raster()
         self._draw_humans_static()
         self._draw_markers()
@@ -546,7 +637,7 @@ class MapView(pg.PlotWidget):
     def begin_drag(self, ref: tuple[str, int]) -> None:
         """Leave `ref` out of the static batch (rebuilt once) while it is dragged."""
         self._excluded = ref
-        self.obstacles_item.setPath(shapes_path(self.static_shapes(ref)))
+        self._set_static_batch(ref)
 
     def update_drag(self, shapes: Sequence[np.ndarray]) -> None:
         """Draw only the dragged object's outline(s) (cheap: called on every mouse move)."""
@@ -556,7 +647,45 @@ class MapView(pg.PlotWidget):
         self._excluded = None
         self.drag_item.setPath(QPainterPath())
         if self.scenario is not None:
-            self.obstacles_item.setPath(shapes_path(self.static_shapes()))
+            self._set_static_batch(None)
+
+    def _set_static_batch(self, exclude: tuple[str, int] | None) -> None:
+        x, y, count = static_batch_xy(self.scenario.obstacles, self.scenario.traps, exclude)
+        path = xy_path(x, y)
+        if count > IMAGE_BATCH_OUTLINES:
+            self.obstacles_item.setPath(QPainterPath())
+            self._draw_batch_image(path)
+        else:
+            self.obstacles_item.setPath(path)
+            self.batch_image_item.setPixmap(QPixmap())
+            self.batch_image_item.setVisible(False)
+        if exclude is None:
+            self._static_shapes_count = count
+
+    @property
+    def static_batch_is_image(self) -> bool:
+        """True when the obstacle batch is drawn as one image (a very large world)."""
+        return self.batch_image_item.isVisible()
+
+    def _draw_batch_image(self, path: QPainterPath) -> None:
+        """Paint the obstacle outlines once into an image placed at their world position."""
+        rect = path.boundingRect()
+        scale = IMAGE_BATCH_MAX_PX / max(rect.width(), rect.height(), 1e-9)  # pixels per metre
+        image = QImage(max(1, int(rect.width() * scale) + 2), max(1, int(rect.height() * scale) + 2),
+                       QImage.Format.Format_ARGB32_Premultiplied)
+        image.fill(Qt.GlobalColor.transparent)
+        painter = QPainter(image)
+        painter.setTransform(QTransform(scale, 0.0, 0.0, scale, -rect.left() * scale,
+                                        -rect.top() * scale))
+        painter.setBrush(self.obstacles_item.brush())
+        painter.setPen(self.obstacles_item.pen())
+        painter.drawPath(path)
+        painter.end()
+        self.batch_image_item.setPixmap(QPixmap.fromImage(image))
+        # Image row r is world y = top + r / scale: the view's y axis points up, like rows here.
+        self.batch_image_item.setTransform(QTransform.fromScale(1.0 / scale, 1.0 / scale))
+        self.batch_image_item.setPos(rect.left(), rect.top())
+        self.batch_image_item.setVisible(not self.robot_mode or self.reference_visible)
 
     def set_selection(self, shapes: Sequence[np.ndarray]) -> None:
         x, y = concat_with_breaks(list(shapes))

@@ -12,6 +12,7 @@ from typing import Any
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QSlider, QWidget
 
+from app.controller import record_end_time_s
 from app.signals import disconnect_all
 
 
@@ -57,7 +58,10 @@ class TimelineWidget(QWidget):
         self._set_slider(first, last, int(record.index))
         self.slider.setEnabled(last > first)
         live = "" if self.controller.viewing_index is None else "  (scrubbed)"
-        self.label.setText(f"step {record.index} / {last}   t = {record.time_s:.1f} s{live}")
+        # Steps counted from 1 and the clock after the step, as the metrics count them: after
+        # the first Step this reads "step 1 / 1  t = 0.1 s", not "step 0 / 0".
+        self.label.setText(f"step {record.index + 1} / {last + 1}   "
+                           f"t = {record_end_time_s(record):.1f} s{live}")
 
     def _set_slider(self, lo: int, hi: int, value: int) -> None:
         self._updating = True

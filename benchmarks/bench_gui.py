@@ -37,8 +37,13 @@ def _window():
     from app.resources import default_scenario_path
     from sim.scenario import load_scenario
 
+    from app.dock_layout import arrange_default
+
     window = MainWindow(dialogs=ScriptedDialogs(), recovery_file=os.devnull + ".fusionnav",
                         autosave_interval_ms=0)
+    # The layout of a 1920x1080 screen, where all six live panels are visible at once (on a
+    # short screen some share tabs, and a panel behind a tab is not redrawn).
+    arrange_default(window, window.docks, "roomy")
     window.resize(1600, 1000)
     window.load_scenario(load_scenario(default_scenario_path()))
     window.show()
@@ -195,9 +200,54 @@ def _many_obstacles(n: int, rng: np.random.Generator):
             obstacles.append(PolygonObstacle(points=[(x, y), (x + s, y), (x + s, y + s), (x, y + s)]))
         else:
             obstacles.append(WallObstacle(float(x), float(y), float(x + 0.8), float(y + 0.3), 0.1))
-    return Scenario(name="1000 obstacles", bounds_m=(0.0, 0.0, 50.0, 50.0), obstacles=obstacles,
+    return Scenario(name=f"{n} obstacles", bounds_m=(0.0, 0.0, 50.0, 50.0), obstacles=obstacles,
                     start=__import__("nav.types", fromlist=["Pose2D"]).Pose2D(0.5, 0.5, 0.0),
                     goal=(49.5, 49.5))
+
+
+def bench_many(n_obstacles: int, frames: int) -> dict[str, float]:
+    """Load a world of `n_obstacles` (circles, boxes and walls over 50 m x 50 m) into the
+    window, then step and redraw it `frames` times at 1x (one step, every visible view
+    repainted). Reference in the same run: the same frames on default.json.
+
+    Returns load seconds (all), the part spent building sim.world.World (sim/, measured apart
+    on the same scenario) and the map's static batch, and median frame ms for both worlds."""
+    from sim.world import World
+
+    app = _app()
+    window = _window()
+    c = window.controller
+
+    def frame_ms(count: int) -> float:
+        c.step()
+        app.processEvents()
+        times = []
+        for _ in range(count):
+            t0 = time.perf_counter()
+            c.step()
+            window.repaint()
+            app.processEvents()
+            times.append((time.perf_counter() - t0) * 1000.0)
+        return statistics.median(times)
+
+    reference_ms = frame_ms(frames)
+    scenario = _many_obstacles(n_obstacles, np.random.default_rng(1))
+    t0 = time.perf_counter()
+    window.load_scenario(scenario)
+    app.processEvents()  # the first paint of the static layer belongs to the load
+    load_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    World.from_scenario(scenario)
+    world_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    window.map_view.redraw_static()
+    static_s = time.perf_counter() - t0
+    many_ms = frame_ms(frames)
+    c.modified = False
+    window.cleanup()
+    window.close()
+    return {"load_s": load_s, "world_s": world_s, "static_s": static_s,
+            "frame_ms": many_ms, "reference_frame_ms": reference_ms}
 
 
 def bench_drag(n_obstacles: int, moves: int) -> tuple[float, float]:
@@ -286,6 +336,11 @@ def main(argv: list[str] | None = None) -> int:
     fps, frame_ms, steps, panel_hz = bench_fps(2.0 if quick else 5.0)
     print(f"all panels live at 10x: {fps:.1f} map frames/s (median frame {frame_ms:.1f} ms, "
           f"{steps} steps; panels refreshed {panel_hz:.1f}/s), target >= 30")
+    many = bench_many(100_000, 10 if quick else 30)
+    print(f"100,000 obstacles: load {many['load_s']:.2f} s (of which sim.world.World "
+          f"{many['world_s']:.2f} s, the map's static layer {many['static_s']:.2f} s), "
+          f"target <= 2 s; frame at 1x median {many['frame_ms']:.1f} ms (reference, "
+          f"default.json in the same run: {many['reference_frame_ms']:.1f} ms), target <= 40 ms")
     overlay, rebuild = bench_drag(1000, 20 if quick else 60)
     print(f"drag one of 1000 obstacles: median {overlay:.2f} ms per move "
           f"(reference, rebuild the batch each move: {rebuild:.2f} ms), target <= 16 ms")

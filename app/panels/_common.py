@@ -66,7 +66,9 @@ def fmt_xy(point: tuple[float, float] | None, digits: int = 2) -> str:
 def make_plot(title: str = "", x_label: str = "", y_label: str = "",
               parent: Any = None) -> pg.PlotWidget:
     """A PlotWidget with labelled axes, no mouse-menu clutter, grid on."""
-    plot = pg.PlotWidget(parent=parent, title=title)
+    plot = pg.PlotWidget(parent=parent)
+    if title:
+        plot.setTitle(title, size="9pt")  # small: panels share a laptop screen
     plot.setMenuEnabled(False)
     plot.showGrid(x=True, y=True, alpha=0.25)
     for axis in ("left", "bottom"):

@@ -106,7 +106,7 @@ class HistogramPanel(QWidget):
         self._cache = ChangeCache()
         self.outer_radius = 1.0  # polar view radius [sqrt(density)], set per step
 
-        self.polar = make_plot("Polar POD (r ∝ √density)")
+        self.polar = make_plot("polar POD (r ∝ √density)")
         self.polar.setAspectLocked(True)
         self.polar.hideAxis("left")
         self.polar.hideAxis("bottom")
@@ -135,6 +135,8 @@ class HistogramPanel(QWidget):
         self.steer_ray = self.polar.plot(pen=pg.mkPen(COLOR_STEER, width=2), name="θ steer")
 
         self.chart = make_plot("POD / SPOD by sector", "world angle [deg]", "density")
+        # The threshold's label sits at the left end of its line, the legend at the top right,
+        # so a high threshold no longer writes over the legend.
         self.chart.setXRange(0, 360, padding=0.01)
         self.chart.getAxis("bottom").setTicks([[(a, str(a)) for a in range(0, 361, 45)]])
         self.chart.addLegend(offset=(-5, 5))
@@ -150,7 +152,8 @@ class HistogramPanel(QWidget):
         self.threshold_line = pg.InfiniteLine(
             pos=0.0, angle=0, pen=pg.mkPen(COLOR_THRESHOLD, width=1.5,
                                            style=pg.QtCore.Qt.PenStyle.DashLine),
-            label="threshold", labelOpts={"position": 0.8, "color": COLOR_THRESHOLD})
+            label="threshold", labelOpts={"position": 0.02, "color": COLOR_THRESHOLD,
+                                          "anchors": [(0.0, 1.0), (0.0, 1.0)]})
         self.target_line = pg.InfiniteLine(pos=0.0, angle=90, pen=pg.mkPen(COLOR_TARGET, width=2),
                                            label="target", labelOpts={"position": 0.9,
                                                                       "color": COLOR_TARGET})

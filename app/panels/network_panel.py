@@ -15,7 +15,7 @@ import pyqtgraph as pg
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
-from app.panels._common import ChangeCache, deg, signed_deg_text
+from app.panels._common import ChangeCache, ElidedLabel, deg, signed_deg_text
 from nav.params import NetworkParams
 
 LAYER_SIZES = (10, 5, 8)
@@ -77,7 +77,7 @@ class NetworkPanel(QWidget):
 
         self.choice_label = QLabel("no step yet")
         self.choice_label.setWordWrap(True)
-        self.weights_label = QLabel("")
+        self.weights_label = ElidedLabel("")  # long: cut, never widening the dock
         self.weights_label.setStyleSheet("color: gray;")
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)

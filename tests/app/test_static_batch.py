@@ -1,0 +1,91 @@
+"""The map's static obstacle batch: built by kind with numpy (100,000 obstacles in a fraction of
+a second), drawn as one path, or as one image above IMAGE_BATCH_OUTLINES outlines."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from app.map_view import (
+    IMAGE_BATCH_OUTLINES,
+    MapView,
+    batch_circle_vertices,
+    outlines_of,
+    static_batch_xy,
+)
+from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, TrapPrefab, WallObstacle
+
+
+def split_outlines(x: np.ndarray, y: np.ndarray) -> list[np.ndarray]:
+    pts = np.column_stack([x, y])
+    breaks = np.flatnonzero(np.isnan(x))
+    out, start = [], 0
+    for b in breaks:
+        out.append(pts[start:b])
+        start = b + 1
+    return out
+
+
+def test_the_batch_has_each_outline_closed_and_where_the_object_is():
+    obstacles = [CircleObstacle(1.0, 2.0, 0.2), CircleObstacle(5.0, 5.0, 1.5),
+                 WallObstacle(0.0, 0.0, 2.0, 0.0, 0.2),
+                 PolygonObstacle(points=[(3.0, 3.0), (4.0, 3.0), (4.0, 4.0)]),
+                 PolygonObstacle(points=[(6.0, 1.0), (7.0, 1.0), (7.0, 2.0), (6.0, 2.0)])]
+    traps = [TrapPrefab(kind="U", x_m=8.0, y_m=8.0, heading_deg=0.0, width_m=2.0, depth_m=1.6,
+                        thickness_m=0.1)]
+    x, y, count = static_batch_xy(obstacles, traps)
+    outlines = split_outlines(x, y)
+    assert count == len(outlines) == 5 + len(outlines_of(traps[0]))
+    for outline in outlines:
+        np.testing.assert_allclose(outline[0], outline[-1])  # closed
+    small = [o for o in outlines if o.shape[0] == 12 + 1]  # r < 0.3 m: a 12-gon
+    assert len(small) == 1
+    np.testing.assert_allclose(np.hypot(small[0][:, 0] - 1.0, small[0][:, 1] - 2.0), 0.2)
+    big = [o for o in outlines if o.shape[0] == 32 + 1]
+    np.testing.assert_allclose(np.hypot(big[0][:, 0] - 5.0, big[0][:, 1] - 5.0), 1.5)
+    # The wall: the same rectangle outlines_of gives (0.1 m either side of the segment).
+    wall = next(o for o in outlines if o.shape[0] == 5 and np.allclose(o[:, 1].max(), 0.1))
+    np.testing.assert_allclose(wall, outlines_of(obstacles[2])[0])
+    triangle = next(o for o in outlines if o.shape[0] == 4)
+    np.testing.assert_allclose(triangle, outlines_of(obstacles[3])[0])
+    # Leaving one out (while it is dragged) drops exactly its outline.
+    _x, _y, fewer = static_batch_xy(obstacles, traps, exclude=("obstacles", 3))
+    assert fewer == count - 1
+
+
+def test_small_circles_get_fewer_vertices():
+    assert list(batch_circle_vertices(np.array([0.05, 0.29, 0.3, 0.99, 1.0, 4.0]))) == [
+        12, 12, 20, 20, 32, 32]
+
+
+@pytest.mark.parametrize("n", [IMAGE_BATCH_OUTLINES - 1, IMAGE_BATCH_OUTLINES + 1])
+def test_a_very_large_world_is_drawn_as_one_image_at_the_right_place(qtbot, n):
+    # n circles of 0.1 m on a 0.5 m lattice; one 1 m box at (40, 40) to look for in the image.
+    side = math.ceil(math.sqrt(n))
+    circles = [CircleObstacle(0.5 + 0.5 * (i % side), 0.5 + 0.5 * (i // side), 0.1)
+               for i in range(n - 1)]
+    box = PolygonObstacle(points=[(40.0, 40.0), (41.0, 40.0), (41.0, 41.0), (40.0, 41.0)])
+    scenario = Scenario(bounds_m=(0.0, 0.0, 45.0, 45.0), obstacles=[*circles, box])
+    view = MapView()
+    qtbot.addWidget(view)
+    view.set_scenario(scenario, fit=True)
+    assert view.static_shape_count == n
+    if n <= IMAGE_BATCH_OUTLINES:
+        assert not view.static_batch_is_image
+        assert view.obstacles_item.path().elementCount() > 0
+        return
+    assert view.static_batch_is_image
+    assert view.obstacles_item.path().elementCount() == 0
+    item = view.batch_image_item
+    image = item.pixmap().toImage()
+
+    def alpha_at(x_m: float, y_m: float) -> int:
+        local = item.mapFromParent(x_m, y_m)  # image pixel of the world point
+        return image.pixelColor(int(local.x()), int(local.y())).alpha()
+
+    assert alpha_at(40.5, 40.5) > 100  # inside the box: filled
+    assert alpha_at(38.0, 38.0) == 0  # empty floor between the lattice and the box
+    assert alpha_at(0.75, 0.75) == 0  # between four circles
+    assert alpha_at(0.5, 0.5) > 100  # the first circle's centre
