@@ -107,7 +107,7 @@ def arrange_default(window: QMainWindow, docks: dict[str, QDockWidget],
         head = last_group_head.get(area)
         if head is not None and head is not dock:
             window.tabifyDockWidget(head, dock)
-    for area, column in arrangement:
+    for _area, column in arrangement:
         for group in column:
             present = [docks[n] for n in group if n in docks]
             if present:
@@ -120,6 +120,22 @@ def arrange_default(window: QMainWindow, docks: dict[str, QDockWidget],
         in_area = [d for d in docks.values() if window.dockWidgetArea(d) == area]
         if in_area:
             window.resizeDocks(in_area, [width] * len(in_area), Qt.Orientation.Horizontal)
+
+
+BOTTOM_DOCK_HEIGHT_FRACTION = 0.33  # a bottom dock opened from View gets this much height
+
+
+def give_height_when_shown(window: QMainWindow, dock: QDockWidget) -> None:
+    """A bottom dock (Training, Parameters) opened from the View menu takes a useful share of
+    the height, instead of the two rows of its size hint."""
+
+    def on_visible(visible: bool) -> None:
+        if visible and window.dockWidgetArea(dock) == BOTTOM and not dock.isFloating():
+            height = int(window.height() * BOTTOM_DOCK_HEIGHT_FRACTION)
+            if dock.height() < height * 0.8:
+                window.resizeDocks([dock], [height], Qt.Orientation.Vertical)
+
+    dock.visibilityChanged.connect(on_visible)
 
 
 def save_layout(settings: Any, window: QMainWindow) -> None:

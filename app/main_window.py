@@ -21,6 +21,7 @@ from app.controller import SessionController
 from app.dock_layout import (
     arrange_default,
     fit_to_screen,
+    give_height_when_shown,
     make_dock,
     restore_layout,
     save_layout,
@@ -365,6 +366,8 @@ class MainWindow(QMainWindow):
 
     def _arrange_docks(self) -> None:
         arrange_default(self, self.docks)
+        for dock in self.docks.values():
+            give_height_when_shown(self, dock)
         self._default_layout = self.saveState()
         self.view_menu.addSeparator()
         self._action(self.view_menu, "Reset layout", self.reset_layout)

@@ -466,9 +466,9 @@ class MapView(pg.PlotWidget):
         self._build_legend()
 
     def _build_legend(self) -> None:
-        # Four columns keep it short; it can be dragged aside, or hidden (View > Map legend).
+        # Five columns keep it short (three rows); it can be dragged aside, or hidden (View > Map legend).
         legend = self.getPlotItem().addLegend(offset=(-5, -5), labelTextSize="7pt",
-                                              colCount=4, verSpacing=-6, labelTextColor="#222")
+                                              colCount=5, verSpacing=-6, labelTextColor="#222")
         legend.setBrush(pg.mkBrush(255, 255, 255, 210))
         legend.setPen(pg.mkPen("#999"))
         sample_obstacle = pg.PlotDataItem(pen=pg.mkPen(OBSTACLE_EDGE), fillLevel=0,

@@ -15,7 +15,6 @@ from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QSlider, QWidget
 from app.controller import record_end_time_s
 from app.signals import disconnect_all
 
-
 LABEL_WIDEST = "step 000000 / 000000   t = 00000.0 s  (scrubbed)"
 
 

@@ -1,11 +1,17 @@
-"""GUI benchmarks (offscreen): frames per second with all panels live at 10x, and the redraw
-time of a 1,000-obstacle map while one obstacle is dragged.
+"""GUI benchmarks (offscreen): the real-time factor at "max" with every panel refreshed, a
+100,000-obstacle world's load and frame time, the Training panel against `fusionnav train`,
+frames per second with all panels live at 10x, and the redraw time of a 1,000-obstacle map
+while one obstacle is dragged.
 
     QT_QPA_PLATFORM=offscreen .venv/bin/python -m benchmarks.bench_gui [--quick]
         [--screenshot docs/screenshot-main-window.png]
 
-Targets (DESIGN.md section 6): >= 30 frames/s at 10x; <= 16 ms per drag redraw. The drag figure
-is compared with the same-run reference of rebuilding the whole obstacle batch on every move.
+Targets (DESIGN.md section 6, issue 12): >= 500x real time at "max" with all panels refreshed
+>= 25 times a second; 100,000 obstacles: load <= 2 s, <= 40 ms a frame at 1x; training in the
+panel within 1.5x of `fusionnav train`; >= 30 frames/s at 10x; <= 16 ms per drag redraw.
+Each figure is printed with a reference measured in the same run (the core headless, the
+default scenario's frame, the training function called directly, rebuilding the whole
+obstacle batch on every drag move).
 """
 
 from __future__ import annotations
@@ -32,12 +38,11 @@ def _app():
 
 
 def _window():
+    from app.dock_layout import arrange_default
     from app.file_actions import ScriptedDialogs
     from app.main_window import MainWindow
     from app.resources import default_scenario_path
     from sim.scenario import load_scenario
-
-    from app.dock_layout import arrange_default
 
     window = MainWindow(dialogs=ScriptedDialogs(), recovery_file=os.devnull + ".fusionnav",
                         autosave_interval_ms=0)
@@ -250,6 +255,39 @@ def bench_many(n_obstacles: int, frames: int) -> dict[str, float]:
             "frame_ms": many_ms, "reference_frame_ms": reference_ms}
 
 
+def bench_training_panel(epochs: int) -> tuple[float, float, float]:
+    """Seconds to train `epochs` epochs in the Training panel (its thread, the live curve, the
+    GUI event loop running) and with `fusionnav train`'s function called directly, same
+    process, same defaults; and the panel run's final MSE."""
+    from PySide6.QtCore import QEventLoop
+
+    from app.panels import TrainingPanel
+    from nav.params import NetworkParams
+    from nav.teacher import DEFAULT_TRAINING_SET, load_training_set
+    from nav.train_cli import DEFAULT_INIT_SEED, train_network
+
+    _app()
+    params = NetworkParams()
+    t0 = time.perf_counter()
+    train_network(load_training_set(DEFAULT_TRAINING_SET), epochs, params.learning_rate,
+                  params.momentum, DEFAULT_INIT_SEED)
+    cli_s = time.perf_counter() - t0
+    panel = TrainingPanel()
+    panel.resize(900, 500)
+    panel.show()
+    panel.epochs.setValue(epochs)
+    loop = QEventLoop()
+    results = []
+    panel.sigTrainingFinished.connect(lambda r: (results.append(r), loop.quit()))
+    t0 = time.perf_counter()
+    panel.start_training()
+    loop.exec()
+    panel_s = time.perf_counter() - t0
+    panel.cleanup()
+    panel.close()
+    return panel_s, cli_s, float(results[0].final_mse)
+
+
 def bench_drag(n_obstacles: int, moves: int) -> tuple[float, float]:
     """Median ms per drag move (update + synchronous repaint): overlay vs. full rebuild."""
     from PySide6.QtCore import QEvent, QObject
@@ -341,6 +379,10 @@ def main(argv: list[str] | None = None) -> int:
           f"{many['world_s']:.2f} s, the map's static layer {many['static_s']:.2f} s), "
           f"target <= 2 s; frame at 1x median {many['frame_ms']:.1f} ms (reference, "
           f"default.json in the same run: {many['reference_frame_ms']:.1f} ms), target <= 40 ms")
+    panel_s, cli_s, panel_mse = bench_training_panel(50_000)
+    print(f"Training panel, 50,000 epochs: {panel_s:.2f} s (fusionnav train's function in the "
+          f"same process: {cli_s:.2f} s, ratio {panel_s / cli_s:.2f}), final MSE "
+          f"{panel_mse:.5f}; target <= 1.5x")
     overlay, rebuild = bench_drag(1000, 20 if quick else 60)
     print(f"drag one of 1000 obstacles: median {overlay:.2f} ms per move "
           f"(reference, rebuild the batch each move: {rebuild:.2f} ms), target <= 16 ms")

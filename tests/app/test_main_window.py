@@ -36,7 +36,7 @@ def test_step_moves_the_robot_and_every_panel_gets_the_step(main_window, load_bu
     for name in STEP_PANELS:
         assert window.bindings[name].last_index == 24, name
     assert window.map_view.last_record is last
-    assert window.status_time.text() == f"t = {last.time_s:.1f} s"
+    assert window.status_time.text() == f"t = {last.end_time_s:.1f} s"  # the metrics' clock
 
 
 def test_run_control_shortcuts(main_window, load_bundled):

@@ -11,7 +11,7 @@ import pytest  # noqa: E402
 from PySide6.QtCore import Qt  # noqa: E402
 
 from nav.neural import SteeringNetwork  # noqa: E402
-from nav.teacher import load_training_set, make_training_set, teacher_rule  # noqa: E402
+from nav.teacher import load_training_set, teacher_rule  # noqa: E402
 
 
 @pytest.fixture
