@@ -36,6 +36,7 @@ TICK_BUDGET_S = 0.012  # time a tick may spend stepping at a set speed, so paint
 # and the rest of the time goes to stepping (benchmarks/bench_gui.py measures both).
 MAX_SPEED_FRAME_S = 1.0 / 28.0
 MIN_MAX_SPEED_BUDGET_S = 0.004  # even a slow frame leaves this much stepping per tick
+MIN_STEPPING_SHARE_OF_DRAWING = 0.6  # and at least this much stepping per second of drawing
 MAX_BACKLOG_STEPS = 50  # a slow machine drops sim-time backlog rather than spiralling
 STATS_WINDOW_S = 1.0  # step rate / real-time factor measured over this window
 
@@ -99,6 +100,7 @@ class SessionController(QObject):
         self._rate_samples: deque[tuple[float, int, float]] = deque()  # (wall_s, steps, sim_s)
         self._last_stats_s = 0.0
         self._last_steps_end_s: float | None = None  # when its stepping loop ended
+        self.stepping_time_s = 0.0  # wall time spent stepping in ticks (benchmarks/bench_gui.py)
         self._frame_overhead_s = 0.0  # smoothed drawing time between ticks (max speed)
         self.robot: Any = None  # a RobotBridge while in robot mode (see enter_robot_mode)
         self.robot_sessions = 0  # robot sessions on the timeline since robot mode began
@@ -411,6 +413,7 @@ class SessionController(QObject):
         if self.speed is not None:
             self._owed_steps = max(0.0, self._owed_steps - done)
         self._last_steps_end_s = self._clock()
+        self.stepping_time_s += self._last_steps_end_s - now
         if newest is not None:
             self.sigStep.emit(newest)
         self._emit_stats(force=self.state != STATE_RUNNING)  # the final time, not a stale one
@@ -421,7 +424,10 @@ class SessionController(QObject):
         if self._last_steps_end_s is not None:
             overhead = max(0.0, now - self._last_steps_end_s)
             self._frame_overhead_s = 0.7 * self._frame_overhead_s + 0.3 * overhead
-        return max(MIN_MAX_SPEED_BUDGET_S, MAX_SPEED_FRAME_S - self._frame_overhead_s)
+        # When drawing alone takes most of a frame period, stepping still gets a fixed share
+        # of it (the refresh rate then falls instead of the stepping rate collapsing).
+        return max(MIN_MAX_SPEED_BUDGET_S, MAX_SPEED_FRAME_S - self._frame_overhead_s,
+                   MIN_STEPPING_SHARE_OF_DRAWING * self._frame_overhead_s)
 
     def _emit_metrics(self) -> None:
         try:

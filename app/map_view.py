@@ -678,7 +678,7 @@ class MapView(pg.PlotWidget):
         painter.setTransform(QTransform(scale, 0.0, 0.0, scale, -rect.left() * scale,
                                         -rect.top() * scale))
         painter.setBrush(self.obstacles_item.brush())
-        painter.setPen(self.obstacles_item.pen())
+        painter.setPen(Qt.PenStyle.NoPen)  # fill only: the outlines would double the work
         painter.drawPath(path)
         painter.end()
         self.batch_image_item.setPixmap(QPixmap.fromImage(image))

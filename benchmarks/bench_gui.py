@@ -161,12 +161,14 @@ def bench_max(seconds: float) -> dict[str, float]:
         c.run()
 
     c.sigRunStateChanged.connect(on_state)
+    c.stepping_time_s = 0.0
     t0 = time.perf_counter()
     c.run()
     loop.exec()
     elapsed = time.perf_counter() - t0
     c.sigRunStateChanged.disconnect(on_state)
     running = max(run_wall["running_s"], 1e-9)
+    stepping_share = c.stepping_time_s / running
     panel_hz = min(window.bindings[n].updates - updates0[n] for n in LIVE_PANELS
                    if n in window.bindings) / running
     map_hz = len([t for t in paints if t >= t0]) / running
@@ -188,7 +190,7 @@ def bench_max(seconds: float) -> dict[str, float]:
     return {"rtf": run_wall["sim_s"] / running, "runs": run_wall["runs"],
             "reset_ms": 1000.0 * run_wall["reset_s"] / max(run_wall["runs"], 1),
             "overall_rtf": run_wall["sim_s"] / elapsed, "panel_hz": panel_hz,
-            "map_hz": map_hz, "headless_rtf": headless_rtf}
+            "map_hz": map_hz, "headless_rtf": headless_rtf, "stepping_share": stepping_share}
 
 
 def _many_obstacles(n: int, rng: np.random.Generator):
@@ -370,7 +372,8 @@ def main(argv: list[str] | None = None) -> int:
           f"({m['runs']} runs; {m['overall_rtf']:.0f}x counting the resets between runs, "
           f"{m['reset_ms']:.0f} ms each), slowest panel refreshed {m['panel_hz']:.1f}/s, map "
           f"{m['map_hz']:.1f} frames/s; targets >= 500x and >= 25/s. Reference, the core "
-          f"headless in this process: {m['headless_rtf']:.0f}x")
+          f"headless in this process: {m['headless_rtf']:.0f}x; the run spent "
+          f"{100 * m['stepping_share']:.0f} % of its time stepping, the rest drawing")
     fps, frame_ms, steps, panel_hz = bench_fps(2.0 if quick else 5.0)
     print(f"all panels live at 10x: {fps:.1f} map frames/s (median frame {frame_ms:.1f} ms, "
           f"{steps} steps; panels refreshed {panel_hz:.1f}/s), target >= 30")
