@@ -21,6 +21,7 @@ from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, 
 from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
 CIRCLE_VERTICES = 32  # circles are drawn as regular 32-gons
+LEGEND_ROOM_FRACTION = 0.2  # fit_bounds leaves this much of the floor's height for the legend
 IMAGE_BATCH_OUTLINES = 5_000  # more static outlines than this are drawn as one image
 IMAGE_BATCH_MAX_PX = 2048  # its longer side (a 50 m world: 2.4 cm a pixel)
 TRAIL_TRUE = "#1f77b4"
@@ -466,9 +467,9 @@ class MapView(pg.PlotWidget):
         self._build_legend()
 
     def _build_legend(self) -> None:
-        # Five columns keep it short (three rows); it can be dragged aside, or hidden (View > Map legend).
+        # Four columns keep it short; it can be dragged aside, or hidden (View > Map legend).
         legend = self.getPlotItem().addLegend(offset=(-5, -5), labelTextSize="7pt",
-                                              colCount=5, verSpacing=-6, labelTextColor="#222")
+                                              colCount=4, verSpacing=-6, labelTextColor="#222")
         legend.setBrush(pg.mkBrush(255, 255, 255, 210))
         legend.setPen(pg.mkPen("#999"))
         sample_obstacle = pg.PlotDataItem(pen=pg.mkPen(OBSTACLE_EDGE), fillLevel=0,
@@ -548,8 +549,11 @@ class MapView(pg.PlotWidget):
                                 cols * cell, rows * cell)
 
     def fit_bounds(self) -> None:
+        """Show the whole floor; with the legend shown, room is left below the floor for it
+        (it lies over the bottom of the view, where it would hide the map's lower edge)."""
         xmin, ymin, xmax, ymax = self.scenario.bounds_m
-        self.view_box.setRange(xRange=(xmin, xmax), yRange=(ymin, ymax), padding=0.03)
+        below = LEGEND_ROOM_FRACTION * (ymax - ymin) if self.legend.isVisible() else 0.0
+        self.view_box.setRange(xRange=(xmin, xmax), yRange=(ymin - below, ymax), padding=0.03)
 
     def static_shapes(self, exclude: tuple[str, int] | None = None) -> list[np.ndarray]:
         """All obstacle and trap outlines of the scenario, leaving out `exclude` = (list, index)."""
