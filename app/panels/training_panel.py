@@ -50,7 +50,7 @@ from nav.teacher import (
 )
 from nav.train_cli import DEFAULT_INIT_SEED, train_network
 
-REDRAW_INTERVAL_MS = 100  # the live curve is redrawn at most this often: a busy GUI thread
+REDRAW_INTERVAL_MS = 250  # the live curve is redrawn at most this often: a busy GUI thread
 # holds the GIL and slowed the training thread 10x when every sample was drawn at once
 _JOIN_TIMEOUT_MS = 10_000
 
