@@ -18,9 +18,18 @@ from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QToolBar, QVBoxL
 
 from app.connection_panel import MODE_ROBOT, ConnectionPanel, GoalClickHandler
 from app.controller import SessionController
+from app.dock_layout import (
+    arrange_default,
+    fit_to_screen,
+    give_height_when_shown,
+    make_dock,
+    restore_layout,
+    save_layout,
+)
 from app.file_actions import Dialogs, FileActions
-from app.map_editor import EditError, MapEditor
+from app.map_editor import TOOL_HINTS, EditError, MapEditor
 from app.map_view import MapView
+from app.panels._common import ElidedLabel
 from app.run_toolbar import RunToolbar
 from app.signals import disconnect_all
 from app.timeline_widget import TimelineWidget
@@ -57,7 +66,9 @@ def load_panel_classes() -> dict[str, type]:
     return found
 
 
-PANEL_MIN_INTERVAL_S = 0.1  # while running, a panel redraws at most this often
+MESSAGE_TIMEOUT_MS = 12_000  # a status-bar message is cleared after this
+ERROR_TIMEOUT_MS = 30_000
+PANEL_MIN_INTERVAL_S = 1.0 / 30.0  # while running, a panel redraws at most this often
 
 
 class PanelBinding:
@@ -76,6 +87,7 @@ class PanelBinding:
         self.min_interval_s = float(min_interval_s)
         self._last_update_s = -math.inf
         self._pending: Any = None
+        self._hidden_record: Any = None  # the newest step while the panel was hidden
         self._timer = QTimer()
         self._timer.setSingleShot(True)
         self._timer.timeout.connect(self._flush)
@@ -112,8 +124,25 @@ class PanelBinding:
         if record is not None:
             self._apply(record)
 
+    def _hidden(self) -> bool:
+        """A panel in a tab behind another, or in a closed dock, of a shown window."""
+        panel = self.panel
+        # Qt keeps a dock behind another tab "visible", with an empty visible region.
+        return (isinstance(panel, QWidget) and panel.window().isVisible()
+                and (not panel.isVisible() or panel.visibleRegion().isEmpty()))
+
+    def on_visibility(self, visible: bool) -> None:
+        """Its dock was shown or hidden: a panel that skipped steps while hidden catches up."""
+        if visible and self._hidden_record is not None:
+            record, self._hidden_record = self._hidden_record, None
+            self._apply(record)
+
     def _apply(self, record: Any) -> None:
         self._pending = None
+        if self._hidden():  # nobody sees it: draw it when it is shown (on_visibility)
+            self._hidden_record = record
+            return
+        self._hidden_record = None
         self._last_update_s = time.perf_counter()
         self.updates += 1
         try:
@@ -126,6 +155,7 @@ class PanelBinding:
     def on_reset(self, _scenario: Any) -> None:
         self._timer.stop()
         self._pending = None
+        self._hidden_record = None
         self.last_index = None
         try:
             self.panel.clear()
@@ -152,11 +182,14 @@ class MainWindow(QMainWindow):
 
     def __init__(self, controller: SessionController | None = None,
                  dialogs: Dialogs | None = None, recovery_file: Any = None,
-                 autosave_interval_ms: int = 30_000, panel_classes: dict[str, type] | None = None
-                 ) -> None:
+                 autosave_interval_ms: int = 30_000, panel_classes: dict[str, type] | None = None,
+                 settings: Any = None) -> None:
+        """`settings`: a QSettings where the dock layout is kept between sessions (None: the
+        layout is not saved; app.main passes the user's settings)."""
         super().__init__()
         self.setWindowTitle("FusionNav")
-        self.resize(1600, 1000)
+        fit_to_screen(self)
+        self.settings = settings
         self.controller = controller if controller is not None else SessionController(self)
         self.dialogs = dialogs if dialogs is not None else Dialogs(self)
         self.map_view = MapView()
@@ -181,14 +214,17 @@ class MainWindow(QMainWindow):
         self._build_panels(panel_classes if panel_classes is not None else load_panel_classes())
         self._build_connection_dock()
         self._build_human_dock()
+        self._arrange_docks()
         self._shown_scenario: Any = None
         c = self.controller
         c.sigReset.connect(self._on_reset)
         c.sigStep.connect(self.map_view.set_step)
         c.sigError.connect(self._on_error)
+        c.sigNotice.connect(self.show_message)
         c.sigStats.connect(self._on_stats)
         c.sigRunStateChanged.connect(self._on_state)
         c.sigScenarioEdited.connect(self._update_title)
+        c.sigModifiedChanged.connect(lambda _modified: self._update_title())
         self.editor.sigMessage.connect(self.show_message)
         self.file_actions.sigMessage.connect(self.show_message)
         self.file_actions.sigPathChanged.connect(lambda _p: self._update_title())
@@ -197,12 +233,14 @@ class MainWindow(QMainWindow):
     # -- construction ----------------------------------------------------------------------
     def _build_status_bar(self) -> None:
         bar = self.statusBar()
+        self._message_timer = QTimer(self)
+        self._message_timer.setSingleShot(True)
+        self._message_timer.timeout.connect(lambda: self.status_message.setText(""))
         self.status_time = QLabel("t = 0.0 s")
         self.status_rtf = QLabel("RTF -")
         self.status_rate = QLabel("- steps/s")
         self.status_outcome = QLabel("idle")
-        self.status_message = QLabel("")
-        self.status_message.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.status_message = ElidedLabel("")  # a long message is cut, never widens the window
         bar.addWidget(self.status_message, 1)
         for label in (self.status_time, self.status_rtf, self.status_rate, self.status_outcome):
             label.setMinimumWidth(110)
@@ -221,6 +259,7 @@ class MainWindow(QMainWindow):
         file_menu = self.menuBar().addMenu("&File")
         self._action(file_menu, "&New", fa.new_scenario, QKeySequence.StandardKey.New)
         self._action(file_menu, "&Open...", fa.open_scenario, QKeySequence.StandardKey.Open)
+        self._action(file_menu, "Open &example...", fa.open_example)
         self._action(file_menu, "&Save", fa.save, QKeySequence.StandardKey.Save)
         self._action(file_menu, "Save &as...", fa.save_as, QKeySequence.StandardKey.SaveAs)
         file_menu.addSeparator()
@@ -262,9 +301,9 @@ class MainWindow(QMainWindow):
             tools.addAction(action)
             self.tool_actions[tool] = action
         self.tool_actions["select"].setChecked(True)
-        self.tool_actions["select"].setToolTip(
-            "Select/Move: click to select, drag to move, Shift+drag to rotate "
-            "(the start pose: Shift+drag points its heading)")
+        for tool, action in self.tool_actions.items():
+            action.setToolTip(f"{action.text()}: {TOOL_HINTS[tool]}")
+            action.setStatusTip(TOOL_HINTS[tool])
         self.addToolBarBreak()
         self.addToolBar(tools)
         self.edit_toolbar = tools
@@ -280,6 +319,11 @@ class MainWindow(QMainWindow):
         self.legend_action.setCheckable(True)
         self.legend_action.setChecked(True)
         self.legend_action.toggled.connect(self.map_view.legend.setVisible)
+        self.reference_action = self.view_menu.addAction("Reference map in robot mode")
+        self.reference_action.setCheckable(True)
+        self.reference_action.setToolTip("In robot mode, lay the edited scenario over the "
+                                         "robot's own grid (it is not the robot's world)")
+        self.reference_action.toggled.connect(self.map_view.set_reference_visible)
         self.view_menu.addSeparator()
 
     def _guarded(self, fn: Any) -> Any:
@@ -300,64 +344,55 @@ class MainWindow(QMainWindow):
             except Exception as exc:  # report, and build the rest
                 self.show_message(f"{name}: could not be created: {exc}")
                 continue
-            dock = QDockWidget(title, self)
-            dock.setObjectName(f"dock_{name}")
-            dock.setWidget(panel)
-            self.addDockWidget(area, dock)
-            self.view_menu.addAction(dock.toggleViewAction())
+            dock = self.add_panel_dock(name, title, panel, area)
             self.panels[name] = panel
-            self.docks[name] = dock
-            self.bindings[name] = PanelBinding(name, panel, self.controller)
+            self.bindings[name] = binding = PanelBinding(name, panel, self.controller)
+            dock.visibilityChanged.connect(binding.on_visibility)
         params = self.panels.get("ParametersPanel")
         if params is not None and hasattr(params, "sigParametersChanged"):
             params.sigParametersChanged.connect(self.controller.set_parameters)
         training = self.panels.get("TrainingPanel")
         if training is not None and hasattr(training, "sigWeightsReady"):
             training.sigWeightsReady.connect(self.controller.load_network)
-        # Tabify the bottom docks so the map keeps its height.
-        bottom = [self.docks[n] for n in ("TrainingPanel", "ParametersPanel") if n in self.docks]
-        if len(bottom) == 2:
-            self.tabifyDockWidget(bottom[0], bottom[1])
-        for dock in bottom:
-            dock.hide()  # editing tools, opened from the View menu
-        # Give the map most of the width: narrow left column, wider right column.
-        left = [self.docks[n] for n in ("AgpmPanel", "LocalizationPanel", "MetricsPanel")
-                if n in self.docks]
-        right = [self.docks[n] for n in ("HistogramPanel", "NetworkPanel", "SensorsPanel")
-                 if n in self.docks]
-        if left:
-            self.resizeDocks(left, [300] * len(left), Qt.Orientation.Horizontal)
-        if right:
-            self.resizeDocks(right, [560] * len(right), Qt.Orientation.Horizontal)
+
+    def add_panel_dock(self, name: str, title: str, widget: QWidget,
+                       area: Qt.DockWidgetArea) -> QDockWidget:
+        """The one place a dock is made: `widget` in a scroll area, listed in View; the
+        default arrangement (app.dock_layout) then decides its tab group."""
+        dock = make_dock(self, name, title, widget)
+        self.addDockWidget(area, dock)
+        self.view_menu.addAction(dock.toggleViewAction())
+        self.docks[name] = dock
+        return dock
+
+    def _arrange_docks(self) -> None:
+        arrange_default(self, self.docks)
+        for dock in self.docks.values():
+            give_height_when_shown(self, dock)
+        self._default_layout = self.saveState()
+        self.view_menu.addSeparator()
+        self._action(self.view_menu, "Reset layout", self.reset_layout)
+        if self.settings is not None:
+            restore_layout(self.settings, self)
+
+    def reset_layout(self) -> None:
+        """View > Reset layout: the default dock arrangement for this screen."""
+        self.restoreState(self._default_layout)
+        self.show_message("layout reset")
 
     def _build_human_dock(self) -> None:
-        """The selected human's parameters (app/human_panel.py), beside the parameters."""
+        """The selected human's parameters (app/human_panel.py), tabbed with the metrics."""
         from app.human_panel import HumanPanel
 
         self.human_panel = HumanPanel(self.editor)
-        dock = QDockWidget("Human", self)
-        dock.setObjectName("dock_HumanPanel")
-        dock.setWidget(self.human_panel)
-        self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, dock)
-        self.view_menu.addAction(dock.toggleViewAction())
-        metrics = self.docks.get("MetricsPanel")
-        if metrics is not None:
-            self.tabifyDockWidget(metrics, dock)
-            metrics.raise_()
-        self.human_dock = dock
+        self.human_dock = self.add_panel_dock("HumanPanel", "Human", self.human_panel,
+                                              Qt.DockWidgetArea.LeftDockWidgetArea)
 
     def _build_connection_dock(self) -> None:
         """The robot connection dock; Esc stays the window's Stop action (controller.stop())."""
         panel = ConnectionPanel(esc_shortcut=False)
-        dock = QDockWidget("Robot connection", self)
-        dock.setObjectName("dock_ConnectionPanel")
-        dock.setWidget(panel)
-        self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, dock)
-        self.view_menu.addAction(dock.toggleViewAction())
-        metrics = self.docks.get("MetricsPanel")
-        if metrics is not None:
-            self.tabifyDockWidget(metrics, dock)
-            metrics.raise_()
+        dock = self.add_panel_dock("ConnectionPanel", "Robot connection", panel,
+                                   Qt.DockWidgetArea.LeftDockWidgetArea)
         self.connection_panel, self.connection_dock = panel, dock
         panel.sigModeChanged.connect(self._on_mode)
         panel.sigReplayLoaded.connect(lambda data: self.controller.show_records(data.records))
@@ -371,6 +406,7 @@ class MainWindow(QMainWindow):
 
     def _on_mode(self, mode: str) -> None:
         """Robot mode: the controller shows the robot's steps and a map click sets its goal."""
+        self.map_view.set_robot_mode(mode == MODE_ROBOT)
         if mode == MODE_ROBOT:
             self.controller.enter_robot_mode(self.connection_panel.bridge)
             self.map_view.view_box.handler = GoalClickHandler(self.connection_panel)
@@ -404,11 +440,16 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"FusionNav - {self.file_actions.display_name}{mark}")
 
     # -- status ------------------------------------------------------------------------------
-    def show_message(self, text: str) -> None:
+    def show_message(self, text: str, timeout_ms: int = MESSAGE_TIMEOUT_MS) -> None:
+        """A status-bar message; it is cleared after `timeout_ms` so old news does not linger
+        (0 = keep it until the next message)."""
         self.status_message.setText(text)
+        self._message_timer.stop()
+        if text and timeout_ms > 0:
+            self._message_timer.start(int(timeout_ms))
 
     def _on_error(self, text: str) -> None:
-        self.status_message.setText(f"error: {text}")
+        self.show_message(f"error: {text}", ERROR_TIMEOUT_MS)
         self.dialogs.error("FusionNav", text)
 
     def _on_stats(self, stats: dict[str, Any]) -> None:
@@ -433,6 +474,8 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self.file_actions.discard_recovery()  # a clean close: nothing to recover
+        if self.settings is not None:
+            save_layout(self.settings, self)
         self.cleanup()
         event.accept()
 
@@ -443,6 +486,7 @@ class MainWindow(QMainWindow):
         self._closing_done = True
         self.controller.shutdown()
         self.file_actions.stop_autosave()
+        self._message_timer.stop()
         for binding in self.bindings.values():
             binding.cleanup()
         self.run_toolbar.cleanup()

@@ -17,10 +17,13 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
-from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen
-from PySide6.QtWidgets import QGraphicsPathItem
+from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, QPixmap, QTransform
+from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
 CIRCLE_VERTICES = 32  # circles are drawn as regular 32-gons
+LEGEND_ROOM_FRACTION = 0.2  # fit_bounds leaves this much of the floor's height for the legend
+IMAGE_BATCH_OUTLINES = 5_000  # more static outlines than this are drawn as one image
+IMAGE_BATCH_MAX_PX = 2048  # its longer side (a 50 m world: 2.4 cm a pixel)
 TRAIL_TRUE = "#1f77b4"
 TRAIL_DR = "#ff7f0e"
 TRAIL_FUSED = "#2ca02c"
@@ -102,6 +105,89 @@ def shapes_path(shapes: Sequence[np.ndarray]) -> QPainterPath:
     return path
 
 
+def batch_circle_vertices(radius_m: np.ndarray) -> np.ndarray:
+    """Vertices per circle in the static batch: small circles need fewer to look round (a
+    100,000-obstacle world draws a third as many points)."""
+    r = np.asarray(radius_m, dtype=float)
+    return np.where(r < 0.3, 12, np.where(r < 1.0, 20, CIRCLE_VERTICES))
+
+
+def static_batch_xy(obstacles: Sequence[Any], traps: Sequence[Any],
+                    exclude: tuple[str, int] | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+    """(x, y, outline count) of every obstacle and trap outline, closed, NaN between outlines,
+    for one QPainterPath. Vectorised by kind (circles, walls, polygons of one vertex count), so
+    100,000 obstacles take a fraction of a second instead of one Python call each."""
+    skip_obstacle = exclude[1] if exclude is not None and exclude[0] == "obstacles" else -1
+    skip_trap = exclude[1] if exclude is not None and exclude[0] == "traps" else -1
+    circles: list[tuple[float, float, float]] = []
+    walls: list[tuple[float, float, float, float, float]] = []
+    polygons: dict[int, list[Any]] = {}
+    others: list[np.ndarray] = []
+    for i, ob in enumerate(obstacles):
+        if i == skip_obstacle:
+            continue
+        if hasattr(ob, "points"):
+            polygons.setdefault(len(ob.points), []).append(ob.points)
+        elif hasattr(ob, "x0_m"):
+            walls.append((ob.x0_m, ob.y0_m, ob.x1_m, ob.y1_m, ob.thickness_m))
+        elif hasattr(ob, "radius_m"):
+            circles.append((ob.x_m, ob.y_m, ob.radius_m))
+        else:
+            others.extend(outlines_of(ob))
+    for i, trap in enumerate(traps):
+        if i != skip_trap:
+            others.extend(outlines_of(trap))
+    blocks: list[np.ndarray] = []  # each (K, M, 2): K outlines of M points, the last one NaN
+    if circles:
+        c = np.asarray(circles, dtype=float)
+        counts = batch_circle_vertices(c[:, 2])
+        for n in np.unique(counts):
+            sel = c[counts == n]
+            t = np.linspace(0.0, 2.0 * math.pi, int(n) + 1)
+            block = np.full((sel.shape[0], int(n) + 2, 2), np.nan)
+            block[:, :-1, 0] = sel[:, :1] + sel[:, 2:3] * np.cos(t)
+            block[:, :-1, 1] = sel[:, 1:2] + sel[:, 2:3] * np.sin(t)
+            blocks.append(block)
+    if walls:
+        w = np.asarray(walls, dtype=float)
+        dx, dy = w[:, 2] - w[:, 0], w[:, 3] - w[:, 1]
+        length = np.hypot(dx, dy)
+        safe = np.where(length < 1e-12, 1.0, length)
+        nx = np.where(length < 1e-12, 0.0, -dy / safe)
+        ny = np.where(length < 1e-12, 1.0, dx / safe)
+        h = 0.5 * np.maximum(w[:, 4], 0.0)
+        block = np.full((w.shape[0], 6, 2), np.nan)
+        for k, (px, py, sign) in enumerate(((0, 1, 1), (2, 3, 1), (2, 3, -1), (0, 1, -1),
+                                            (0, 1, 1))):
+            block[:, k, 0] = w[:, px] + sign * nx * h
+            block[:, k, 1] = w[:, py] + sign * ny * h
+        blocks.append(block)
+    for n, group in polygons.items():
+        pts = np.asarray(group, dtype=float).reshape(len(group), n, 2)
+        block = np.full((len(group), n + 2, 2), np.nan)
+        block[:, :n] = pts
+        block[:, n] = pts[:, 0]
+        blocks.append(block)
+    parts = [b.reshape(-1, 2) for b in blocks]
+    nan_row = np.full((1, 2), np.nan)
+    for outline in others:
+        parts.extend((outline, nan_row))
+    count = sum(b.shape[0] for b in blocks) + len(others)
+    if not parts:
+        return np.zeros(0), np.zeros(0), 0
+    joined = np.vstack(parts)
+    return joined[:, 0], joined[:, 1], count
+
+
+def xy_path(x: np.ndarray, y: np.ndarray) -> QPainterPath:
+    """One QPainterPath from NaN-separated closed outlines."""
+    if x.size == 0:
+        return QPainterPath()
+    path = pg.arrayToQPath(x, y, connect="finite")
+    path.setFillRule(Qt.FillRule.WindingFill)
+    return path
+
+
 def covariance_ellipse(x_m: float, y_m: float, cov_xy: np.ndarray, n_sigma: float = 2.0,
                        n: int = 48) -> np.ndarray:
     """Shape (n + 1, 2): the n_sigma ellipse of a (2, 2) position covariance."""
@@ -158,17 +244,93 @@ def _heat_lut() -> np.ndarray:
     return lut
 
 
+DOUBLE_CLICK_SLOP_PX = 6  # the click that ends a double-click lands this close to it
+
+
+def _ignore_click(ev: Any) -> None:
+    ev.ignore()
+
+
+class MarkerScatter(pg.ScatterPlotItem):
+    """A scatter item that leaves clicks to the map's editor, which picks by position.
+    (pyqtgraph's accepts a click on one of its points, so a click on a human, a GPS receiver,
+    the start or the goal never reached the editor and selected nothing.)"""
+
+    def mouseClickEvent(self, ev: Any) -> None:  # noqa: N802 - pyqtgraph override
+        ev.ignore()
+
+
+class KnownGrid:
+    """The robot's own certainty grid as far as its steps show it: each step's active window
+    (NavTelemetry.grid_window, certainty 0..15) pasted where it lies; newer values win.
+
+    `cells` (rows = y, cols = x) starts at `origin_xy` [m] with square cells of `cell_m`; it
+    grows to hold every window pasted (a new cell size starts it again)."""
+
+    GROW_MARGIN_CELLS = 32  # room added on a side that needs it, so growth is rare
+
+    def __init__(self) -> None:
+        self.clear()
+
+    def clear(self) -> None:
+        self.cells: np.ndarray | None = None
+        self.origin_xy = (0.0, 0.0)
+        self.cell_m = 0.0
+
+    def paste(self, window: np.ndarray, origin_xy: tuple[float, float], cell_m: float) -> None:
+        window = np.asarray(window, dtype=float)
+        if window.ndim != 2 or window.size == 0 or not cell_m > 0:
+            return
+        rows, cols = window.shape
+        if self.cells is None or not math.isclose(cell_m, self.cell_m):
+            self.cells = np.zeros((rows, cols))
+            self.origin_xy, self.cell_m = (float(origin_xy[0]), float(origin_xy[1])), float(cell_m)
+        col0 = int(round((origin_xy[0] - self.origin_xy[0]) / self.cell_m))
+        row0 = int(round((origin_xy[1] - self.origin_xy[1]) / self.cell_m))
+        self._grow(row0, col0, rows, cols)
+        col0 = int(round((origin_xy[0] - self.origin_xy[0]) / self.cell_m))
+        row0 = int(round((origin_xy[1] - self.origin_xy[1]) / self.cell_m))
+        self.cells[row0:row0 + rows, col0:col0 + cols] = window
+
+    def _grow(self, row0: int, col0: int, rows: int, cols: int) -> None:
+        have_rows, have_cols = self.cells.shape
+        m = self.GROW_MARGIN_CELLS
+        add_bottom = m if row0 < 0 else 0
+        add_left = m if col0 < 0 else 0
+        add_bottom += max(0, -row0)
+        add_left += max(0, -col0)
+        add_top = max(0, row0 + rows - have_rows)
+        add_right = max(0, col0 + cols - have_cols)
+        add_top += m if add_top else 0
+        add_right += m if add_right else 0
+        if not (add_bottom or add_left or add_top or add_right):
+            return
+        grown = np.zeros((have_rows + add_bottom + add_top, have_cols + add_left + add_right))
+        grown[add_bottom:add_bottom + have_rows, add_left:add_left + have_cols] = self.cells
+        self.cells = grown
+        self.origin_xy = (self.origin_xy[0] - add_left * self.cell_m,
+                          self.origin_xy[1] - add_bottom * self.cell_m)
+
+
 class MapViewBox(pg.ViewBox):
     """A ViewBox that offers mouse clicks/drags to an editing handler before panning."""
 
     def __init__(self) -> None:
         super().__init__(lockAspect=True)
         self.handler: Any = None  # object with mouse_click(ev, xy) / mouse_drag(ev, xy) -> bool
+        self.pending_double_at: Any = None  # scene point of a double-click not yet delivered
 
     def mouseClickEvent(self, ev: Any) -> None:  # noqa: N802 - Qt override
         if self.handler is not None:
             xy = self.mapSceneToView(ev.scenePos())
-            if self.handler.mouse_click(ev, (xy.x(), xy.y())):
+            double_at, self.pending_double_at = self.pending_double_at, None
+            on_double = getattr(self.handler, "mouse_double_click", None)
+            if (double_at is not None and callable(on_double)
+                    and (ev.scenePos() - double_at).manhattanLength() <= DOUBLE_CLICK_SLOP_PX):
+                used = on_double(ev, (xy.x(), xy.y()))
+            else:
+                used = self.handler.mouse_click(ev, (xy.x(), xy.y()))
+            if used:
                 ev.accept()
                 return
         super().mouseClickEvent(ev)
@@ -184,6 +346,17 @@ class MapViewBox(pg.ViewBox):
 
 class MapView(pg.PlotWidget):
     """Map of the scenario and the live run. `set_scenario(s)`, `set_step(record)`, `clear_live()`."""
+
+    def mouseDoubleClickEvent(self, ev: Any) -> None:  # noqa: N802 - Qt override
+        """Qt 6 sends press, release, press, double-click, release. pyqtgraph turns the second
+        press into a plain click and queues the double-click for a release that never comes,
+        so it arrived one click late (a repeated polygon vertex, or a vertex at an old place).
+        Instead the click of the second press is delivered as the double-click."""
+        if ev.button() == Qt.MouseButton.LeftButton:
+            self.view_box.pending_double_at = self.mapToScene(ev.position().toPoint())
+            ev.accept()
+            return
+        super().mouseDoubleClickEvent(ev)
 
     def __init__(self, parent: Any = None) -> None:
         self.view_box = MapViewBox()
@@ -214,6 +387,12 @@ class MapView(pg.PlotWidget):
         pen.setCosmetic(True)
         self.obstacles_item.setPen(pen)
         self.obstacles_item.setZValue(-5)
+        # A batch of more than IMAGE_BATCH_OUTLINES is drawn once into an image instead: with
+        # 100,000 obstacles one paint of the path takes far longer than a frame. (Qt's own item
+        # cache, DeviceCoordinateCache, stopped the whole window repainting under X11.)
+        self.batch_image_item = QGraphicsPixmapItem()
+        self.batch_image_item.setZValue(-5)
+        self.batch_image_item.setVisible(False)
         self.drag_item = QGraphicsPathItem()
         self.drag_item.setBrush(QBrush(DRAG_FILL))
         drag_pen = QPen(QColor(160, 80, 0))
@@ -226,13 +405,13 @@ class MapView(pg.PlotWidget):
                                                              style=Qt.PenStyle.DotLine),
                                                 symbol="o", symbolSize=5, symbolBrush="#9467bd",
                                                 symbolPen=None, connect="finite")
-        self.gps_item = pg.ScatterPlotItem(symbol="s", size=11, brush=pg.mkBrush("#17becf"),
+        self.gps_item = MarkerScatter(symbol="s", size=11, brush=pg.mkBrush("#17becf"),
                                            pen=pg.mkPen("#0b5f66"), name="GPS receivers")
         self.start_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=2), symbol="t1",
                                           symbolSize=1, connect="finite")
-        self.start_marker = pg.ScatterPlotItem(symbol="o", size=12, brush=pg.mkBrush("#2ca02c"),
+        self.start_marker = MarkerScatter(symbol="o", size=12, brush=pg.mkBrush("#2ca02c"),
                                                pen=pg.mkPen("k"), name="start")
-        self.goal_item = pg.ScatterPlotItem(symbol="star", size=18, brush=pg.mkBrush("#ffd700"),
+        self.goal_item = MarkerScatter(symbol="star", size=18, brush=pg.mkBrush("#ffd700"),
                                             pen=pg.mkPen("k"), name="goal")
         self.goal_tolerance_item = pg.PlotDataItem(pen=pg.mkPen("#b8a000", width=1,
                                                                 style=Qt.PenStyle.DashLine))
@@ -240,13 +419,25 @@ class MapView(pg.PlotWidget):
         self.heat_item = pg.ImageItem()
         self.heat_item.setLookupTable(_heat_lut())
         self.heat_item.setZValue(-10)
+        # Robot mode: what the robot knows (its certainty grid) instead of the edited scenario,
+        # which can be laid over it as a labelled reference map.
+        self.robot_mode = False
+        self.reference_visible = False
+        self.known_grid = KnownGrid()
+        self.known_item = pg.ImageItem()
+        self.known_item.setLookupTable(_heat_lut())
+        self.known_item.setZValue(-15)
+        self.known_item.setVisible(False)
+        self.reference_label = pg.TextItem("reference map: the edited scenario, not the robot's "
+                                           "world", color="#666", anchor=(0, 1))
+        self.reference_label.setVisible(False)
         self.window_outline_item = pg.PlotDataItem(pen=pg.mkPen("#e377c2", width=1))
         self.sonar_item = pg.PlotDataItem(pen=pg.mkPen(31, 119, 180, 110), connect="finite",
                                           fillLevel=None)
         # Live items use 1-px solid pens: wide and dashed pens cost ~10 % of the frame rate at 10x
         # (benchmarks/bench_gui.py: 32 -> 36 frames/s); colours tell the trails apart.
         self.ir_item = pg.PlotDataItem(pen=pg.mkPen(214, 39, 40, 200), connect="finite")
-        self.hits_item = pg.ScatterPlotItem(symbol="x", size=7, pen=pg.mkPen("#d62728"),
+        self.hits_item = MarkerScatter(symbol="x", size=7, pen=pg.mkPen("#d62728"),
                                             brush=None)
         self.trail_true = pg.PlotDataItem(pen=pg.mkPen(TRAIL_TRUE), name="true trail")
         self.trail_dr = pg.PlotDataItem(pen=pg.mkPen(TRAIL_DR), name="dead reckoning")
@@ -254,11 +445,11 @@ class MapView(pg.PlotWidget):
         self.robot_true_item = pg.PlotDataItem(pen=pg.mkPen("#1f77b4"), connect="finite")
         self.robot_est_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c"), connect="finite")
         self.cov_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=1))
-        self.humans_item = pg.ScatterPlotItem(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
+        self.humans_item = MarkerScatter(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
                                               pen=pg.mkPen("#5b3c88"), name="humans")
-        self.virtual_goal_item = pg.ScatterPlotItem(symbol="d", size=14, brush=pg.mkBrush("#ff7f0e"),
+        self.virtual_goal_item = MarkerScatter(symbol="d", size=14, brush=pg.mkBrush("#ff7f0e"),
                                                     pen=pg.mkPen("k"), name="virtual goal")
-        self.trap_point_item = pg.ScatterPlotItem(symbol="x", size=16, pen=pg.mkPen("#d62728", width=3),
+        self.trap_point_item = MarkerScatter(symbol="x", size=16, pen=pg.mkPen("#d62728", width=3),
                                                   name="trap point")
         self.steer_item = pg.PlotDataItem(pen=pg.mkPen("#8c564b", width=2))
 
@@ -268,8 +459,11 @@ class MapView(pg.PlotWidget):
                      self.trail_dr, self.trail_fused, self.goal_tolerance_item, self.gps_item,
                      self.start_item, self.start_marker, self.goal_item, self.humans_item,
                      self.cov_item, self.robot_true_item, self.robot_est_item, self.steer_item,
-                     self.virtual_goal_item, self.trap_point_item, self.selection_item):
+                     self.virtual_goal_item, self.trap_point_item, self.selection_item,
+                     self.known_item, self.reference_label, self.batch_image_item):
             self.addItem(item)
+            if isinstance(item, pg.PlotDataItem):  # its waypoint dots would take the click
+                item.scatter.mouseClickEvent = _ignore_click
         self._build_legend()
 
     def _build_legend(self) -> None:
@@ -302,9 +496,64 @@ class MapView(pg.PlotWidget):
         if fit and scenario is not None:
             self.fit_bounds()
 
+    # -- robot mode ------------------------------------------------------------------------
+    def _scenario_items(self) -> tuple[Any, ...]:
+        """The items that draw the edited scenario (the reference map in robot mode)."""
+        return (self.raster_item, self.bounds_item, self.obstacles_item, self.human_paths_item,
+                self.goal_tolerance_item, self.gps_item, self.start_item, self.start_marker,
+                self.humans_item)
+
+    def set_robot_mode(self, on: bool) -> None:
+        """Robot mode: draw the robot's own grid, estimate and trails; the scenario only as
+        the reference overlay (set_reference_visible)."""
+        self.robot_mode = bool(on)
+        self.known_grid.clear()
+        self.known_item.clear()
+        self._apply_layer_visibility()
+
+    def set_reference_visible(self, visible: bool) -> None:
+        self.reference_visible = bool(visible)
+        self._apply_layer_visibility()
+
+    def _apply_layer_visibility(self) -> None:
+        show_scenario = not self.robot_mode or self.reference_visible
+        for item in self._scenario_items():
+            item.setVisible(show_scenario)
+        if self.raster_item.image is None:
+            self.raster_item.setVisible(False)
+        self.batch_image_item.setVisible(show_scenario
+                                         and not self.batch_image_item.pixmap().isNull())
+        self.obstacles_item.setOpacity(0.35 if self.robot_mode else 1.0)
+        self.raster_item.setOpacity(0.35 if self.robot_mode else 1.0)
+        self.known_item.setVisible(self.robot_mode)
+        self.reference_label.setVisible(self.robot_mode and self.reference_visible)
+        if self.scenario is not None:
+            xmin, _ymin, _xmax, ymax = self.scenario.bounds_m
+            self.reference_label.setPos(xmin, ymax)
+
+    def layers_shown(self) -> dict[str, bool]:
+        """Which layers are visible: "scenario", "known_grid", "reference_label"."""
+        return {"scenario": self.obstacles_item.isVisible(),
+                "known_grid": self.known_item.isVisible(),
+                "reference_label": self.reference_label.isVisible()}
+
+    def _draw_known_grid(self, tel: Any) -> None:
+        self.known_grid.paste(tel.grid_window, tel.grid_window_origin_m, tel.grid_cell_m)
+        cells = self.known_grid.cells
+        if cells is None:
+            return
+        rows, cols = cells.shape
+        cell = self.known_grid.cell_m
+        self.known_item.setImage(np.clip(cells, 0, 15).T, levels=(0, 15), autoLevels=False)
+        self.known_item.setRect(self.known_grid.origin_xy[0], self.known_grid.origin_xy[1],
+                                cols * cell, rows * cell)
+
     def fit_bounds(self) -> None:
+        """Show the whole floor; with the legend shown, room is left below the floor for it
+        (it lies over the bottom of the view, where it would hide the map's lower edge)."""
         xmin, ymin, xmax, ymax = self.scenario.bounds_m
-        self.view_box.setRange(xRange=(xmin, xmax), yRange=(ymin, ymax), padding=0.03)
+        below = LEGEND_ROOM_FRACTION * (ymax - ymin) if self.legend.isVisible() else 0.0
+        self.view_box.setRange(xRange=(xmin, xmax), yRange=(ymin - below, ymax), padding=0.03)
 
     def static_shapes(self, exclude: tuple[str, int] | None = None) -> list[np.ndarray]:
         """All obstacle and trap outlines of the scenario, leaving out `exclude` = (list, index)."""
@@ -332,12 +581,11 @@ class MapView(pg.PlotWidget):
             return
         xmin, ymin, xmax, ymax = s.bounds_m
         self.bounds_item.setData([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin])
-        shapes = self.static_shapes(self._excluded)
-        self._static_shapes_count = len(shapes)
-        self.obstacles_item.setPath(shapes_path(shapes))
+        self._set_static_batch(self._excluded)
         self._draw_raster()
         self._draw_humans_static()
         self._draw_markers()
+        self._apply_layer_visibility()
 
     def _draw_raster(self) -> None:
         raster = self.scenario.raster
@@ -393,7 +641,7 @@ class MapView(pg.PlotWidget):
     def begin_drag(self, ref: tuple[str, int]) -> None:
         """Leave `ref` out of the static batch (rebuilt once) while it is dragged."""
         self._excluded = ref
-        self.obstacles_item.setPath(shapes_path(self.static_shapes(ref)))
+        self._set_static_batch(ref)
 
     def update_drag(self, shapes: Sequence[np.ndarray]) -> None:
         """Draw only the dragged object's outline(s) (cheap: called on every mouse move)."""
@@ -403,7 +651,45 @@ class MapView(pg.PlotWidget):
         self._excluded = None
         self.drag_item.setPath(QPainterPath())
         if self.scenario is not None:
-            self.obstacles_item.setPath(shapes_path(self.static_shapes()))
+            self._set_static_batch(None)
+
+    def _set_static_batch(self, exclude: tuple[str, int] | None) -> None:
+        x, y, count = static_batch_xy(self.scenario.obstacles, self.scenario.traps, exclude)
+        path = xy_path(x, y)
+        if count > IMAGE_BATCH_OUTLINES:
+            self.obstacles_item.setPath(QPainterPath())
+            self._draw_batch_image(path)
+        else:
+            self.obstacles_item.setPath(path)
+            self.batch_image_item.setPixmap(QPixmap())
+            self.batch_image_item.setVisible(False)
+        if exclude is None:
+            self._static_shapes_count = count
+
+    @property
+    def static_batch_is_image(self) -> bool:
+        """True when the obstacle batch is drawn as one image (a very large world)."""
+        return self.batch_image_item.isVisible()
+
+    def _draw_batch_image(self, path: QPainterPath) -> None:
+        """Paint the obstacle outlines once into an image placed at their world position."""
+        rect = path.boundingRect()
+        scale = IMAGE_BATCH_MAX_PX / max(rect.width(), rect.height(), 1e-9)  # pixels per metre
+        image = QImage(max(1, int(rect.width() * scale) + 2), max(1, int(rect.height() * scale) + 2),
+                       QImage.Format.Format_ARGB32_Premultiplied)
+        image.fill(Qt.GlobalColor.transparent)
+        painter = QPainter(image)
+        painter.setTransform(QTransform(scale, 0.0, 0.0, scale, -rect.left() * scale,
+                                        -rect.top() * scale))
+        painter.setBrush(self.obstacles_item.brush())
+        painter.setPen(Qt.PenStyle.NoPen)  # fill only: the outlines would double the work
+        painter.drawPath(path)
+        painter.end()
+        self.batch_image_item.setPixmap(QPixmap.fromImage(image))
+        # Image row r is world y = top + r / scale: the view's y axis points up, like rows here.
+        self.batch_image_item.setTransform(QTransform.fromScale(1.0 / scale, 1.0 / scale))
+        self.batch_image_item.setPos(rect.left(), rect.top())
+        self.batch_image_item.setVisible(not self.robot_mode or self.reference_visible)
 
     def set_selection(self, shapes: Sequence[np.ndarray]) -> None:
         x, y = concat_with_breaks(list(shapes))
@@ -433,6 +719,8 @@ class MapView(pg.PlotWidget):
         self.virtual_goal_item.setData([], [])
         self.trap_point_item.setData([], [])
         self.heat_item.clear()
+        self.known_grid.clear()
+        self.known_item.clear()
         if self.scenario is not None:
             self._draw_humans_static()
 
@@ -471,6 +759,8 @@ class MapView(pg.PlotWidget):
                                           robot.sonar_max_range_m, robot.sensor_offset_m)
             self.hits_item.setData(pos=np.vstack([hits, sonar_hits]))
         self._draw_window(tel)
+        if self.robot_mode:
+            self._draw_known_grid(tel)
         length = 0.6
         self.steer_item.setData([tel.pose.x_m, tel.pose.x_m + length * math.cos(tel.theta_steer_rad)],
                                 [tel.pose.y_m, tel.pose.y_m + length * math.sin(tel.theta_steer_rad)])

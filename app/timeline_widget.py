@@ -12,7 +12,10 @@ from typing import Any
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QSlider, QWidget
 
+from app.controller import record_end_time_s
 from app.signals import disconnect_all
+
+LABEL_WIDEST = "step 000000 / 000000   t = 00000.0 s  (scrubbed)"
 
 
 class TimelineWidget(QWidget):
@@ -27,11 +30,12 @@ class TimelineWidget(QWidget):
         self.slider = QSlider(Qt.Orientation.Horizontal)
         self.slider.setRange(0, 0)
         self.slider.setEnabled(False)
-        self.slider.setMinimumWidth(200)
+        self.slider.setMinimumWidth(120)
         self.slider.valueChanged.connect(self._on_value)
         layout.addWidget(self.slider, 1)
         self.label = QLabel("step - / -")
-        self.label.setMinimumWidth(190)
+        # A fixed width: a label that grew with its text would move the slider under the pointer.
+        self.label.setFixedWidth(self.label.fontMetrics().horizontalAdvance(LABEL_WIDEST) + 8)
         layout.addWidget(self.label)
         self.live_button = QPushButton("Live")
         self.live_button.setToolTip("Jump to the newest step")
@@ -44,7 +48,6 @@ class TimelineWidget(QWidget):
     def on_reset(self, _scenario: Any = None) -> None:
         self._set_slider(0, 0, 0)
         self.slider.setEnabled(False)
-        self.slider.setMinimumWidth(200)
         self.label.setText("step - / -")
 
     def on_step(self, record: Any) -> None:
@@ -54,7 +57,10 @@ class TimelineWidget(QWidget):
         self._set_slider(first, last, int(record.index))
         self.slider.setEnabled(last > first)
         live = "" if self.controller.viewing_index is None else "  (scrubbed)"
-        self.label.setText(f"step {record.index} / {last}   t = {record.time_s:.1f} s{live}")
+        # Steps counted from 1 and the clock after the step, as the metrics count them: after
+        # the first Step this reads "step 1 / 1  t = 0.1 s", not "step 0 / 0".
+        self.label.setText(f"step {record.index + 1} / {last + 1}   "
+                           f"t = {record_end_time_s(record):.1f} s{live}")
 
     def _set_slider(self, lo: int, hi: int, value: int) -> None:
         self._updating = True

@@ -1,11 +1,17 @@
-"""GUI benchmarks (offscreen): frames per second with all panels live at 10x, and the redraw
-time of a 1,000-obstacle map while one obstacle is dragged.
+"""GUI benchmarks (offscreen): the real-time factor at "max" with every panel refreshed, a
+100,000-obstacle world's load and frame time, the Training panel against `fusionnav train`,
+frames per second with all panels live at 10x, and the redraw time of a 1,000-obstacle map
+while one obstacle is dragged.
 
     QT_QPA_PLATFORM=offscreen .venv/bin/python -m benchmarks.bench_gui [--quick]
         [--screenshot docs/screenshot-main-window.png]
 
-Targets (DESIGN.md section 6): >= 30 frames/s at 10x; <= 16 ms per drag redraw. The drag figure
-is compared with the same-run reference of rebuilding the whole obstacle batch on every move.
+Targets (DESIGN.md section 6, issue 12): >= 500x real time at "max" with all panels refreshed
+>= 25 times a second; 100,000 obstacles: load <= 2 s, <= 40 ms a frame at 1x; training in the
+panel within 1.5x of `fusionnav train`; >= 30 frames/s at 10x; <= 16 ms per drag redraw.
+Each figure is printed with a reference measured in the same run (the core headless, the
+default scenario's frame, the training function called directly, rebuilding the whole
+obstacle batch on every drag move).
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ def _app():
 
 
 def _window():
+    from app.dock_layout import arrange_default
     from app.file_actions import ScriptedDialogs
     from app.main_window import MainWindow
     from app.resources import default_scenario_path
@@ -39,6 +46,9 @@ def _window():
 
     window = MainWindow(dialogs=ScriptedDialogs(), recovery_file=os.devnull + ".fusionnav",
                         autosave_interval_ms=0)
+    # The layout of a 1920x1080 screen, where all six live panels are visible at once (on a
+    # short screen some share tabs, and a panel behind a tab is not redrawn).
+    arrange_default(window, window.docks, "roomy")
     window.resize(1600, 1000)
     window.load_scenario(load_scenario(default_scenario_path()))
     window.show()
@@ -91,6 +101,98 @@ def bench_fps(seconds: float) -> tuple[float, float, int, float]:
     return len(paints_in) / elapsed, median_ms, steps, panel_hz
 
 
+LIVE_PANELS = ("HistogramPanel", "NetworkPanel", "SensorsPanel", "AgpmPanel",
+               "LocalizationPanel", "MetricsPanel")
+
+
+def bench_max(seconds: float) -> dict[str, float]:
+    """Run default.json at "max" again and again (reset on each finish) with every panel docked.
+
+    Returns the real-time factor while running (sim seconds / wall seconds spent in the
+    running state; the resets between runs are left out and reported apart), the slowest live
+    panel's refreshes per running second, map frames per running second, and the headless
+    reference: the same scenario stepped by sim.engine.Simulation alone, in the same process.
+    """
+    from PySide6.QtCore import QEvent, QEventLoop, QObject, QTimer
+
+    from sim.engine import Simulation
+
+    app = _app()
+    window = _window()
+    c = window.controller
+    c.step()  # compile/warm the kernels before timing
+    c.reset()
+    paints: list[float] = []
+
+    class PaintCounter(QObject):
+        def eventFilter(self, obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.Paint:
+                paints.append(time.perf_counter())
+            return False
+
+    counter = PaintCounter()
+    window.map_view.viewport().installEventFilter(counter)
+    app.processEvents()
+    c.set_speed(None)
+    updates0 = {name: b.updates for name, b in window.bindings.items()}
+    run_wall = {"running_s": 0.0, "reset_s": 0.0, "sim_s": 0.0, "runs": 0, "started": 0.0}
+    loop = QEventLoop()
+    t_end = time.perf_counter() + seconds
+
+    def on_state(state: str) -> None:
+        now = time.perf_counter()
+        if state == "running":
+            run_wall["started"] = now
+            return
+        if state != "finished":
+            return
+        run_wall["running_s"] += now - run_wall["started"]
+        run_wall["sim_s"] += c.timeline.last.time_s
+        run_wall["runs"] += 1
+        if now >= t_end:
+            loop.quit()
+            return
+        QTimer.singleShot(0, restart)
+
+    def restart() -> None:
+        t0 = time.perf_counter()
+        c.reset()
+        run_wall["reset_s"] += time.perf_counter() - t0
+        c.run()
+
+    c.sigRunStateChanged.connect(on_state)
+    c.stepping_time_s = 0.0
+    t0 = time.perf_counter()
+    c.run()
+    loop.exec()
+    elapsed = time.perf_counter() - t0
+    c.sigRunStateChanged.disconnect(on_state)
+    running = max(run_wall["running_s"], 1e-9)
+    stepping_share = c.stepping_time_s / running
+    panel_hz = min(window.bindings[n].updates - updates0[n] for n in LIVE_PANELS
+                   if n in window.bindings) / running
+    map_hz = len([t for t in paints if t >= t0]) / running
+    c.modified = False
+    window.cleanup()
+    window.close()
+    # Headless reference: the same scenario, the same seed, no GUI.
+    from app.resources import default_scenario_path
+    from sim.scenario import load_scenario
+
+    scenario = load_scenario(default_scenario_path())
+    sim_s = 0.0
+    h0 = time.perf_counter()
+    while time.perf_counter() - h0 < min(seconds, 2.0):
+        sim = Simulation(scenario, seed=0)
+        sim.run()
+        sim_s += sim.metrics().time_s
+    headless_rtf = sim_s / (time.perf_counter() - h0)
+    return {"rtf": run_wall["sim_s"] / running, "runs": run_wall["runs"],
+            "reset_ms": 1000.0 * run_wall["reset_s"] / max(run_wall["runs"], 1),
+            "overall_rtf": run_wall["sim_s"] / elapsed, "panel_hz": panel_hz,
+            "map_hz": map_hz, "headless_rtf": headless_rtf, "stepping_share": stepping_share}
+
+
 def _many_obstacles(n: int, rng: np.random.Generator):
     from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, WallObstacle
 
@@ -105,9 +207,87 @@ def _many_obstacles(n: int, rng: np.random.Generator):
             obstacles.append(PolygonObstacle(points=[(x, y), (x + s, y), (x + s, y + s), (x, y + s)]))
         else:
             obstacles.append(WallObstacle(float(x), float(y), float(x + 0.8), float(y + 0.3), 0.1))
-    return Scenario(name="1000 obstacles", bounds_m=(0.0, 0.0, 50.0, 50.0), obstacles=obstacles,
+    return Scenario(name=f"{n} obstacles", bounds_m=(0.0, 0.0, 50.0, 50.0), obstacles=obstacles,
                     start=__import__("nav.types", fromlist=["Pose2D"]).Pose2D(0.5, 0.5, 0.0),
                     goal=(49.5, 49.5))
+
+
+def bench_many(n_obstacles: int, frames: int) -> dict[str, float]:
+    """Load a world of `n_obstacles` (circles, boxes and walls over 50 m x 50 m) into the
+    window, then step and redraw it `frames` times at 1x (one step, every visible view
+    repainted). Reference in the same run: the same frames on default.json.
+
+    Returns load seconds (all), the part spent building sim.world.World (sim/, measured apart
+    on the same scenario) and the map's static batch, and median frame ms for both worlds."""
+    from sim.world import World
+
+    app = _app()
+    window = _window()
+    c = window.controller
+
+    def frame_ms(count: int) -> float:
+        c.step()
+        app.processEvents()
+        times = []
+        for _ in range(count):
+            t0 = time.perf_counter()
+            c.step()
+            window.repaint()
+            app.processEvents()
+            times.append((time.perf_counter() - t0) * 1000.0)
+        return statistics.median(times)
+
+    reference_ms = frame_ms(frames)
+    scenario = _many_obstacles(n_obstacles, np.random.default_rng(1))
+    t0 = time.perf_counter()
+    window.load_scenario(scenario)
+    app.processEvents()  # the first paint of the static layer belongs to the load
+    load_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    World.from_scenario(scenario)
+    world_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    window.map_view.redraw_static()
+    static_s = time.perf_counter() - t0
+    many_ms = frame_ms(frames)
+    c.modified = False
+    window.cleanup()
+    window.close()
+    return {"load_s": load_s, "world_s": world_s, "static_s": static_s,
+            "frame_ms": many_ms, "reference_frame_ms": reference_ms}
+
+
+def bench_training_panel(epochs: int) -> tuple[float, float, float]:
+    """Seconds to train `epochs` epochs in the Training panel (its thread, the live curve, the
+    GUI event loop running) and with `fusionnav train`'s function called directly, same
+    process, same defaults; and the panel run's final MSE."""
+    from PySide6.QtCore import QEventLoop
+
+    from app.panels import TrainingPanel
+    from nav.params import NetworkParams
+    from nav.teacher import DEFAULT_TRAINING_SET, load_training_set
+    from nav.train_cli import DEFAULT_INIT_SEED, train_network
+
+    _app()
+    params = NetworkParams()
+    t0 = time.perf_counter()
+    train_network(load_training_set(DEFAULT_TRAINING_SET), epochs, params.learning_rate,
+                  params.momentum, DEFAULT_INIT_SEED)
+    cli_s = time.perf_counter() - t0
+    panel = TrainingPanel()
+    panel.resize(900, 500)
+    panel.show()
+    panel.epochs.setValue(epochs)
+    loop = QEventLoop()
+    results = []
+    panel.sigTrainingFinished.connect(lambda r: (results.append(r), loop.quit()))
+    t0 = time.perf_counter()
+    panel.start_training()
+    loop.exec()
+    panel_s = time.perf_counter() - t0
+    panel.cleanup()
+    panel.close()
+    return panel_s, cli_s, float(results[0].final_mse)
 
 
 def bench_drag(n_obstacles: int, moves: int) -> tuple[float, float]:
@@ -187,9 +367,25 @@ def main(argv: list[str] | None = None) -> int:
         save_screenshot(target)
         print(f"screenshot written to {target}")
         return 0
+    m = bench_max(2.0 if quick else 6.0)
+    print(f"default.json at max, all panels docked: {m['rtf']:.0f}x real time while running "
+          f"({m['runs']} runs; {m['overall_rtf']:.0f}x counting the resets between runs, "
+          f"{m['reset_ms']:.0f} ms each), slowest panel refreshed {m['panel_hz']:.1f}/s, map "
+          f"{m['map_hz']:.1f} frames/s; targets >= 500x and >= 25/s. Reference, the core "
+          f"headless in this process: {m['headless_rtf']:.0f}x; the run spent "
+          f"{100 * m['stepping_share']:.0f} % of its time stepping, the rest drawing")
     fps, frame_ms, steps, panel_hz = bench_fps(2.0 if quick else 5.0)
     print(f"all panels live at 10x: {fps:.1f} map frames/s (median frame {frame_ms:.1f} ms, "
           f"{steps} steps; panels refreshed {panel_hz:.1f}/s), target >= 30")
+    many = bench_many(100_000, 10 if quick else 30)
+    print(f"100,000 obstacles: load {many['load_s']:.2f} s (of which sim.world.World "
+          f"{many['world_s']:.2f} s, the map's static layer {many['static_s']:.2f} s), "
+          f"target <= 2 s; frame at 1x median {many['frame_ms']:.1f} ms (reference, "
+          f"default.json in the same run: {many['reference_frame_ms']:.1f} ms), target <= 40 ms")
+    panel_s, cli_s, panel_mse = bench_training_panel(50_000)
+    print(f"Training panel, 50,000 epochs: {panel_s:.2f} s (fusionnav train's function in the "
+          f"same process: {cli_s:.2f} s, ratio {panel_s / cli_s:.2f}), final MSE "
+          f"{panel_mse:.5f}; target <= 1.5x")
     overlay, rebuild = bench_drag(1000, 20 if quick else 60)
     print(f"drag one of 1000 obstacles: median {overlay:.2f} ms per move "
           f"(reference, rebuild the batch each move: {rebuild:.2f} ms), target <= 16 ms")

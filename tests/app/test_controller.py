@@ -85,25 +85,46 @@ def test_pacing_runs_speed_times_real_time_in_one_tick(controller):
     stats = controller.stats()  # 20 steps of 0.1 s in 1 real second
     assert stats["step_rate_hz"] == pytest.approx(20.0)
     assert stats["real_time_factor"] == pytest.approx(2.0)
-    assert stats["sim_time_s"] == pytest.approx(2.0)
+    # 21 steps (0..20) of 0.1 s: the clock after the last one's move, as the metrics count it
+    assert stats["sim_time_s"] == pytest.approx(2.1)
     controller.pause()
     assert controller.state == "paused"
 
 
-def test_max_speed_stops_at_the_tick_budget(controller):
-    """speed None = as fast as possible: steps until the tick's time budget is used."""
-    calls = {"n": 0}
+def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
+    """speed None = as fast as possible: a tick steps for one frame period (1/28 s) less the
+    smoothed time the last frame spent drawing, so the views keep their refresh rate."""
+    from app.controller import MAX_SPEED_FRAME_S
 
-    def clock() -> float:  # each reading advances 1 ms: the 12 ms budget allows ~12 steps
-        calls["n"] += 1
-        return 100.0 + 0.001 * calls["n"]
+    clock = {"now": 100.0}
 
-    controller._clock = clock
+    def read() -> float:  # each reading advances 1 ms: a step costs two readings (2 ms)
+        clock["now"] += 0.001
+        return clock["now"]
+
+    controller._clock = read
     controller.set_speed(None)
     controller.run()
     controller._on_tick()
-    n = len(controller.timeline)
-    assert 5 <= n <= 13
+    first = len(controller.timeline)
+    # No drawing measured yet: the whole 35.7 ms frame steps, 2 ms a step -> 17 or 18 steps.
+    assert first == pytest.approx(MAX_SPEED_FRAME_S / 0.002, abs=1.0)
+    clock["now"] += 0.050  # the frame took 50 ms to draw
+    controller._on_tick()
+    second = len(controller.timeline) - first
+    # overhead = 0.3 * (50 ms + the readings since the loop ended, ~2 ms) = ~15.6 ms:
+    # (35.7 - 15.6) ms / 2 ms = ~10 steps
+    assert second == pytest.approx((MAX_SPEED_FRAME_S - 0.3 * 0.052) / 0.002, abs=1.5)
+    # A machine that draws for 200 ms a frame: the smoothed overhead climbs toward 200 ms and
+    # stepping gets 0.6 of it instead of the 4 ms floor.
+    overhead = controller._frame_overhead_s
+    for _ in range(3):
+        clock["now"] += 0.200
+        overhead = 0.7 * overhead + 0.3 * 0.202
+        before = len(controller.timeline)
+        controller._on_tick()
+    assert overhead > 0.13
+    assert len(controller.timeline) - before == pytest.approx(0.6 * overhead / 0.002, abs=2)
     controller.pause()
 
 
