@@ -25,7 +25,14 @@ from nav.methods import MethodContext, create_method
 from nav.neural import SteeringNetwork, load_network
 from nav.params import NavParams
 from nav.steering import motion_command_unchecked
-from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame, frozen_from_fields
+from nav.types import (
+    RANGE_FRAME_FIELDS,
+    MotionCommand,
+    NavTelemetry,
+    Pose2D,
+    SensorFrame,
+    frozen_from_fields,
+)
 from nav.vfh import MAX_WORLD_M, HistogramGrid, PolarHistogram, VfhInputError
 
 DEFAULT_DT_S = 0.1  # assumed control period for the first frame after a reset
@@ -66,8 +73,18 @@ class Navigator:
         self._localizer = Localizer(params.localization, params.robot, fusion)
         self._grid = HistogramGrid(params.vfh, params.robot)
         self._polar = PolarHistogram(params.vfh)
-        self._n_sonar = len(params.robot.sonar_angles_rad)
-        self._n_ir = len(params.robot.ir_angles_rad)
+        # the suite's readings: per range-sensor group (kind, frame field, validity field,
+        # count), in the grid's ray order
+        specs = self._grid.specs
+        self._groups = tuple((spec.kind, *RANGE_FRAME_FIELDS[spec.kind], len(spec.angles_rad))
+                             for spec in specs)
+        counts = {spec.kind: len(spec.angles_rad) for spec in specs}
+        self._n_sonar, self._n_ir = counts.get("sonar", 0), counts.get("ir", 0)
+        self._n_rays = self._grid.n_rays
+        # A suite of sonar and IR only, sonar first (the paper's), has the fast path for a
+        # healthy frame (tuples, every flag set): _healthy_ranges
+        self._sonar_ir_only = [spec.kind for spec in specs] in (["sonar", "ir"], ["sonar"],
+                                                                ["ir"])
         self._all_valid = ((True,) * self._n_sonar, (True,) * self._n_ir)  # a healthy frame
         # read every step: looked up once
         self._goal_tolerance_m = params.steering.goal_tolerance_m
@@ -114,18 +131,12 @@ class Navigator:
         if not (isinstance(frame.time_s, (int, float)) and math.isfinite(frame.time_s)):
             raise NavigatorError(f"frame.time_s: must be a finite number, got {frame.time_s!r}")
         invalid: list[str] = []
-        ranges = _healthy_ranges(frame, self._all_valid, self._n_sonar + self._n_ir)
+        ranges = (_healthy_ranges(frame, self._all_valid, self._n_rays)
+                  if self._sonar_ir_only else None)
         if ranges is not None:
-            valid_ranges = ranges
+            nearest_m = min(ranges, default=math.inf)
         else:
-            sonar, sonar_ok = _clean_ranges(frame.sonar_range_m, frame.sonar_valid,
-                                            self._n_sonar, "sonar", invalid)
-            ir, ir_ok = _clean_ranges(frame.ir_range_m, frame.ir_valid, self._n_ir, "ir",
-                                      invalid)
-            ranges = sonar + ir
-            oks = sonar_ok + ir_ok
-            valid_ranges = [r for r, ok in zip(ranges, oks, strict=True) if ok]
-            ranges = [r if ok else math.nan for r, ok in zip(ranges, oks, strict=True)]
+            ranges, nearest_m = self._clean_readings(frame, invalid)
         compass = frame.compass_heading_rad
         if compass is not None and not (isinstance(compass, (int, float))
                                         and math.isfinite(compass)):
@@ -200,7 +211,7 @@ class Navigator:
         tel.theta_target_rad = decision.theta_target_rad
         tel.theta_steer_rad = decision.theta_steer_rad
         tel.collision_radius_m = decision.collision_radius_m
-        tel.nearest_obstacle_m = min(valid_ranges, default=math.inf)
+        tel.nearest_obstacle_m = nearest_m
         agpm = decision.agpm
         if agpm is None:
             tel.agpm_mode, tel.virtual_goal, tel.trap_point = "goal", None, None
@@ -216,6 +227,61 @@ class Navigator:
         tel.goal_reached = goal_reached
         tel.invalid_readings = tuple(invalid)
         return command, tel
+
+
+    def _clean_readings(self, frame: SensorFrame, invalid: list[str]
+                        ) -> tuple[list[float] | np.ndarray, float]:
+        """Every range-sensor group of the suite from the frame, unusable readings NaN (and
+        listed in `invalid`): (the rays' ranges in the grid's order, the nearest valid one)."""
+        parts: list[list[float] | np.ndarray] = []
+        nearest_m = math.inf
+        for kind, range_field, valid_field, count in self._groups:
+            values = getattr(frame, range_field)
+            if valid_field is None:  # a scan: an array, NaN = invalid
+                part, near = _clean_scan(values, count, kind, invalid)
+            else:
+                cleaned, oks = _clean_ranges(values, getattr(frame, valid_field), count, kind,
+                                             invalid)
+                part = [r if ok else math.nan for r, ok in zip(cleaned, oks, strict=True)]
+                near = min((r for r, ok in zip(cleaned, oks, strict=True) if ok),
+                           default=math.inf)
+            parts.append(part)
+            nearest_m = min(nearest_m, near)
+        if len(parts) == 1:
+            return parts[0], nearest_m
+        if all(isinstance(part, list) for part in parts):
+            return [r for part in parts for r in part], nearest_m
+        return np.concatenate([np.asarray(part, dtype=np.float64) for part in parts]), nearest_m
+
+
+def _clean_scan(values: object, count: int, name: str, invalid: list[str]
+                ) -> tuple[np.ndarray, float]:
+    """A laser scan as (count,) float64 with every unusable reading NaN, and its nearest valid
+    range. NaN (the scanner's own mark) is skipped silently; negative or non-numeric readings
+    are listed in `invalid` (one line per kind of fault); a scan of the wrong length is
+    refused whole (all NaN)."""
+    if isinstance(values, np.ndarray) and values.dtype == np.float64 and values.shape == (count,):
+        nearest = float(values.min())
+        if nearest >= 0.0:  # NaN anywhere makes the minimum NaN
+            return values, nearest
+        scan = values.copy()
+    else:
+        try:
+            scan = np.array(values, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            invalid.append(f"{name}: not a list of numbers")
+            return np.full(count, math.nan), math.inf
+        if scan.shape != (count,):
+            invalid.append(f"{name}: expected {count} ranges, got {scan.size}")
+            return np.full(count, math.nan), math.inf
+    negative = scan < 0.0
+    if negative.any():
+        first = int(np.argmax(negative))
+        invalid.append(f"{name}: {int(negative.sum())} negative ranges (first {name}[{first}] "
+                       f"= {scan[first]:g})")
+        scan[negative] = math.nan
+    usable = scan[~np.isnan(scan)]
+    return scan, float(usable.min()) if usable.size else math.inf
 
 
 def _healthy_ranges(frame: SensorFrame, all_valid: tuple[tuple[bool, ...], tuple[bool, ...]],

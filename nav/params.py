@@ -7,9 +7,13 @@ raises `ValueError` naming the bad field.
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
+
+from nav.types import RANGE_FRAME_FIELDS
 
 SENSOR_SECTOR_DEG = 22.5  # 8 sectors of 22.5 deg across the front half (paper 3.1)
 
@@ -24,12 +28,78 @@ def _check(condition: bool, name: str, message: str) -> None:
         raise ValueError(f"{name}: {message}")
 
 
-def _check_finite_positive(obj: Any, *names: str, allow_zero: bool = False) -> None:
+def _check_finite_positive(obj: Any, *names: str, allow_zero: bool = False,
+                           prefix: str = "") -> None:
     for name in names:
         value = getattr(obj, name)
         ok = isinstance(value, (int, float)) and math.isfinite(value)
         ok = ok and (value >= 0 if allow_zero else value > 0)
-        _check(ok, name, f"must be a finite number {'>= 0' if allow_zero else '> 0'}, got {value!r}")
+        _check(ok, f"{prefix}.{name}" if prefix else name,
+               f"must be a finite number {'>= 0' if allow_zero else '> 0'}, got {value!r}")
+
+
+# Beam models of a range sensor (RangeSensorSpec.beam), as the simulator and the grid read them:
+# "cone": a sonar cone; the simulator casts SimParams.sonar_rays_per_cone rays over width_rad and
+#     reports the nearest echo; the grid updates HIMM on the axis, per reading (paper 2.19).
+# "narrow": one ray per reading (IR); HIMM on the axis, per reading.
+# "scan": a dense fan of narrow beams (a laser scanner), one ray per reading; the grid takes the
+#     whole scan as ONE update: a cell changes once per scan, +increment if any beam ends in it,
+#     else -decrement if any beam crosses it (see nav/vfh.py).
+BEAM_MODELS = ("cone", "narrow", "scan")
+
+# Hokuyo UTM-30LX (BARN's Jackal): 270 deg field, 0.25 deg steps, 0.1-30 m.
+LASER_FIELD_DEG = 270.0
+LASER_STEP_DEG = 0.25
+LASER_MIN_RANGE_M = 0.10
+LASER_MAX_RANGE_M = 30.0
+
+
+@dataclass(frozen=True)
+class RangeSensorSpec:
+    """A group of range sensors of one kind, as data: what the simulator casts and the grid
+    update (HIMM) enters. A sensor suite is a tuple of these (`range_sensor_specs`).
+
+    kind: "sonar", "ir" or "laser": names the SensorFrame field that carries the readings
+        (nav.types.RANGE_FRAME_FIELDS) and the simulator's noise model (SimParams.range_noise).
+    beam: the beam model, one of BEAM_MODELS.
+    angles_rad: sensor axes in the body frame (0 = forward, CCW), ascending: one reading each.
+    width_rad: cone opening ("cone") or beam width ("narrow", "scan": informational).
+    mount_radius_m: each sensor sits this far from the robot centre along its own axis.
+    increment / decrement: HIMM change of the echo cell / of the cells before it.
+    grid_range_m: readings enter the grid up to this range [m] (<= max_range_m): an echo
+        beyond it, or none, only decrements the cells up to it.
+    """
+
+    kind: str
+    beam: str
+    angles_rad: tuple[float, ...]
+    min_range_m: float
+    max_range_m: float
+    width_rad: float
+    mount_radius_m: float
+    increment: int
+    decrement: int
+    grid_range_m: float
+
+    def validate(self, name: str = "range_sensor") -> None:
+        _check(self.kind in RANGE_FRAME_FIELDS, f"{name}.kind",
+               f"must be one of {', '.join(RANGE_FRAME_FIELDS)}, got {self.kind!r}")
+        _check(self.beam in BEAM_MODELS, f"{name}.beam",
+               f"must be one of {', '.join(BEAM_MODELS)}, got {self.beam!r}")
+        _check(len(self.angles_rad) > 0 and all(isinstance(a, float) and math.isfinite(a)
+                                                 for a in self.angles_rad),
+               f"{name}.angles_rad", "must list one or more finite angles")
+        _check_finite_positive(self, "max_range_m", "width_rad", "grid_range_m", prefix=name)
+        _check_finite_positive(self, "min_range_m", "mount_radius_m", allow_zero=True,
+                               prefix=name)
+        _check(self.min_range_m < self.max_range_m, f"{name}.min_range_m",
+               "must be below max_range_m")
+        _check(self.grid_range_m <= self.max_range_m, f"{name}.grid_range_m",
+               "must be <= max_range_m")
+        for attr in ("increment", "decrement"):
+            value = getattr(self, attr)
+            _check(isinstance(value, int) and value >= 0, f"{name}.{attr}",
+                   "must be an integer >= 0")
 
 
 @dataclass(frozen=True)
@@ -56,6 +126,11 @@ class RobotParams:
     ir_max_range_m: float = 0.80
     pir_max_range_m: float = 3.0
     sensor_mount_radius_m: float | None = None  # sensors sit on the body edge when None
+    # The range sensors: a name of SENSOR_SUITES ("paper": the 8 sonar + 8 IR above, the wire
+    # protocol's suite; "sonar-ring": 16 sonars over 360 deg; "lidar": a 270-deg laser scanner).
+    # PIR, compass, GPS and encoders are in every suite. See range_sensor_specs.
+    sensor_suite: str = "paper"
+    laser_max_range_m: float = LASER_MAX_RANGE_M  # the lidar suite's range (0.1 m .. this)
 
     @property
     def sensor_offset_m(self) -> float:
@@ -83,6 +158,13 @@ class RobotParams:
                "must be below sonar_max_range_m")
         _check(self.ir_min_range_m < self.ir_max_range_m, "ir_min_range_m",
                "must be below ir_max_range_m")
+        _check(isinstance(self.sensor_suite, str) and self.sensor_suite in SENSOR_SUITES,
+               "sensor_suite", f"must be one of {', '.join(SENSOR_SUITES)}, "
+               f"got {self.sensor_suite!r}")
+        _check(isinstance(self.laser_max_range_m, (int, float))
+               and LASER_MIN_RANGE_M < self.laser_max_range_m <= LASER_MAX_RANGE_M,
+               "laser_max_range_m", f"must be in ({LASER_MIN_RANGE_M:g}, "
+               f"{LASER_MAX_RANGE_M:g}] m, got {self.laser_max_range_m!r}")
 
 
 @dataclass(frozen=True)
@@ -101,6 +183,11 @@ class VfhParams:
     sonar_decrement: int = 1  # HIMM: -1 on the cells before it
     ir_increment: int = 3  # IR uses its own (narrow, short) model
     ir_decrement: int = 1
+    laser_increment: int = 3  # laser scan (lidar suite): once per scan on each echo cell
+    laser_decrement: int = 1  # ... and on each cell a beam crossed (no echo in it)
+    # Laser echoes enter the grid up to this range [m] (farther ones only decrement up to it):
+    # the window is 3.3 m wide, and each metre more costs the update ~2 ms of beams per 1,000.
+    laser_grid_range_m: float = 4.0
     collision_margin_m: float = 0.0  # grid cells nearer than radius+margin count as blocking
     valley_wide_sectors: int = 18  # s_max of classic VFH: a valley this wide is "wide"
     # Sector bit (3.1): a robot-relative wedge is blocked when its density inside the collision
@@ -120,7 +207,7 @@ class VfhParams:
         return math.sqrt(2.0) * (self.window_cells - 1) / 2.0 * self.cell_m
 
     def validate(self) -> None:
-        _check_finite_positive(self, "cell_m", "sector_deg", "threshold")
+        _check_finite_positive(self, "cell_m", "sector_deg", "threshold", "laser_grid_range_m")
         _check(isinstance(self.window_cells, int) and self.window_cells >= 3
                and self.window_cells % 2 == 1, "window_cells", "must be an odd integer >= 3")
         _check(isinstance(self.grid_cells, int) and self.grid_cells >= 2 * self.window_cells,
@@ -130,7 +217,8 @@ class VfhParams:
         _check(isinstance(self.smoothing_l, int) and self.smoothing_l >= 1, "smoothing_l",
                "must be an integer >= 1")
         for name in ("certainty_max", "sonar_increment", "sonar_decrement", "ir_increment",
-                     "ir_decrement", "valley_wide_sectors", "wedge_min_certainty"):
+                     "ir_decrement", "laser_increment", "laser_decrement",
+                     "valley_wide_sectors", "wedge_min_certainty"):
             value = getattr(self, name)
             _check(isinstance(value, int) and value >= 0, name, "must be an integer >= 0")
 
@@ -281,6 +369,74 @@ class NavParams:
     def replace_in(self, section: str, **changes: Any) -> NavParams:
         """A copy with fields of one section changed: params.replace_in("vfh", threshold=300)."""
         return replace(self, **{section: replace(getattr(self, section), **changes)})
+
+
+# ----------------------------------------------------------------------------- sensor suites
+
+
+def paper_suite(robot: RobotParams, vfh: VfhParams) -> tuple[RangeSensorSpec, ...]:
+    """The paper's 8 sonar cones and 8 IR beams in front (RobotParams' sonar_* / ir_* fields)."""
+    offset = robot.sensor_offset_m
+    return (RangeSensorSpec("sonar", "cone", tuple(robot.sonar_angles_rad),
+                            robot.sonar_min_range_m, robot.sonar_max_range_m,
+                            robot.sonar_cone_rad, offset, vfh.sonar_increment,
+                            vfh.sonar_decrement, robot.sonar_max_range_m),
+            RangeSensorSpec("ir", "narrow", tuple(robot.ir_angles_rad), robot.ir_min_range_m,
+                            robot.ir_max_range_m, SENSOR_BEAM_WIDTH_RAD, offset,
+                            vfh.ir_increment, vfh.ir_decrement, robot.ir_max_range_m))
+
+
+def sonar_ring_suite(robot: RobotParams, vfh: VfhParams) -> tuple[RangeSensorSpec, ...]:
+    """16 sonars evenly over 360 deg (as on a Pioneer), the paper's sonar cone, range and HIMM:
+    axes -168.75, -146.25, ..., +168.75 deg, the paper's 8 front axes among them."""
+    angles = tuple(math.radians(-168.75 + SENSOR_SECTOR_DEG * i) for i in range(16))
+    return (RangeSensorSpec("sonar", "cone", angles, robot.sonar_min_range_m,
+                            robot.sonar_max_range_m, robot.sonar_cone_rad,
+                            robot.sensor_offset_m, vfh.sonar_increment, vfh.sonar_decrement,
+                            robot.sonar_max_range_m),)
+
+
+def laser_angles_rad() -> tuple[float, ...]:
+    """The 1081 beam axes of the lidar suite: -135, -134.75, ..., +135 deg (0.25-deg steps)."""
+    n = int(round(LASER_FIELD_DEG / LASER_STEP_DEG)) + 1
+    return tuple(math.radians(-0.5 * LASER_FIELD_DEG + LASER_STEP_DEG * i) for i in range(n))
+
+
+def lidar_suite(robot: RobotParams, vfh: VfhParams) -> tuple[RangeSensorSpec, ...]:
+    """A 2D laser scanner like the Hokuyo UTM-30LX at the robot centre: 270 deg, 1081 beams,
+    0.1 m .. robot.laser_max_range_m; echoes enter the grid up to vfh.laser_grid_range_m."""
+    max_m = float(robot.laser_max_range_m)
+    return (RangeSensorSpec("laser", "scan", laser_angles_rad(), LASER_MIN_RANGE_M, max_m,
+                            math.radians(LASER_STEP_DEG), 0.0, vfh.laser_increment,
+                            vfh.laser_decrement, min(vfh.laser_grid_range_m, max_m)),)
+
+
+SENSOR_BEAM_WIDTH_RAD = math.radians(2.0)  # IR beam width (informational: one ray is cast)
+
+# Named suites: constructors of the range-sensor list. PIR, compass, GPS, encoders: in all.
+SENSOR_SUITES: dict[str, Callable[[RobotParams, VfhParams], tuple[RangeSensorSpec, ...]]] = {
+    "paper": paper_suite,
+    "sonar-ring": sonar_ring_suite,
+    "lidar": lidar_suite,
+}
+
+
+@functools.lru_cache(maxsize=64)
+def range_sensor_specs(robot: RobotParams, vfh: VfhParams | None = None
+                       ) -> tuple[RangeSensorSpec, ...]:
+    """The range sensors of robot.sensor_suite, in reading order (validated; cached, both
+    parameter sets being frozen). vfh gives the HIMM increments (default VfhParams())."""
+    vfh = vfh if vfh is not None else VfhParams()
+    builder = SENSOR_SUITES.get(robot.sensor_suite)
+    _check(builder is not None, "sensor_suite", f"must be one of {', '.join(SENSOR_SUITES)}, "
+           f"got {robot.sensor_suite!r}")
+    specs = builder(robot, vfh)
+    kinds = [spec.kind for spec in specs]
+    _check(len(set(kinds)) == len(kinds), "sensor_suite",
+           f"{robot.sensor_suite!r} lists a sensor kind twice ({kinds})")
+    for i, spec in enumerate(specs):
+        spec.validate(f"range_sensors[{i}]")
+    return specs
 
 
 def _section_name(part: Any) -> str:

@@ -26,6 +26,14 @@ import numpy as np
 
 NO_ECHO = math.inf  # range value meaning "nothing within the sensor's maximum range"
 
+# Range-sensor kind (nav.params.RangeSensorSpec.kind) -> the SensorFrame fields that carry its
+# readings: (ranges, validity flags or None when the kind has none: NaN marks a bad reading).
+RANGE_FRAME_FIELDS: dict[str, tuple[str, str | None]] = {
+    "sonar": ("sonar_range_m", "sonar_valid"),
+    "ir": ("ir_range_m", "ir_valid"),
+    "laser": ("laser_range_m", None),
+}
+
 _T = TypeVar("_T")
 
 
@@ -63,9 +71,15 @@ class SensorFrame:
     time_s: robot clock [s], monotonic.
     ticks_left / ticks_right: cumulative encoder counters [counts] as the robot reports them,
         modulo 2**RobotParams.encoder_counter_bits (the navigator handles wrap-around).
-    sonar_range_m / ir_range_m: 8 ranges each [m]; math.inf = no echo within max range.
+    sonar_range_m / ir_range_m: one range per sonar / IR sensor of the robot's suite [m]
+        (the paper suite: 8 each; sonar-ring: 16 sonars, no IR; lidar: none); math.inf = no
+        echo within max range.
     sonar_valid / ir_valid: False where the robot marks a reading invalid (the range is then
         ignored whatever it says).
+    laser_range_m: the laser scan of the lidar suite, one range per beam [m] in beam order
+        (ascending angle), a read-only float64 array (1081 beams: a tuple would cost ~20 us a
+        frame); math.inf = no echo, NaN = the scanner marks the beam invalid. () otherwise.
+        The wire protocol carries the paper suite only (docs/protocol.md).
     pir_detected: one flag per motion detector: a warm moving body (human) in its field.
     compass_heading_rad: magnetic-compass heading in the world frame [rad], None = no reading.
     gps_counts: indoor-GPS time-of-flight counter values, one per ceiling receiver in the order
@@ -83,6 +97,7 @@ class SensorFrame:
     pir_detected: tuple[bool, ...] = (False, False)
     compass_heading_rad: float | None = None
     gps_counts: tuple[int | None, ...] | None = None
+    laser_range_m: np.ndarray | tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)

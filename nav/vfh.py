@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nav.geometry import TWO_PI
-from nav.params import RobotParams, VfhParams
+from nav.params import RobotParams, VfhParams, range_sensor_specs
 from nav.types import Pose2D
 from nav.vfh_kernels import (
     N_WEDGES,
@@ -55,6 +55,34 @@ POD_WEIGHT_A = 10.0
 # Positions farther out than this are rejected as absurd (cell indices stay far from overflow).
 MAX_WORLD_M = 1e7
 
+
+
+# A scan beam samples its cells from its echo back to where its neighbours (the beams left
+# active at that distance) lie at most this many cells apart (see scan_start_m).
+SCAN_COVER_CELLS = 0.5
+
+
+def scan_start_m(angles_rad: Sequence[float], cell_m: float) -> np.ndarray:
+    """Per beam of a dense, evenly spaced fan (a laser scan), the distance [m] from the sensor
+    down to which the grid update samples its cells: its echo cell always, the cells nearer
+    in only where the beams kept there are needed to cover every cell.
+
+    Beam i of level L = the number of trailing zero bits of i (the first and the last beam:
+    every level) starts at SCAN_COVER_CELLS * cell_m / (2^L * step), step = the angular
+    spacing: at any distance r the beams sampling there are at most 2 * SCAN_COVER_CELLS
+    cells apart, and the cost of a scan grows with the area it covers, not with beams x range
+    (a 1081-beam scan to 4 m: ~20,000 samples instead of ~90,000). Returns (N,) [m].
+    """
+    angles = np.asarray(angles_rad, dtype=float)
+    n = angles.size
+    if n < 3:
+        return np.zeros(n)
+    step = float(np.min(np.abs(np.diff(angles))))
+    start = np.zeros(n)
+    for i in range(1, n - 1):
+        level = (i & -i).bit_length() - 1  # trailing zero bits
+        start[i] = SCAN_COVER_CELLS * cell_m / (2.0 ** level * step)
+    return start
 
 
 class VfhInputError(ValueError):
@@ -97,10 +125,18 @@ class HistogramGrid:
         self.n_cells = n = vfh.grid_cells
         self.cell_m = vfh.cell_m
         self._half_window = vfh.window_cells // 2
+        specs = range_sensor_specs(robot, vfh)
+        self.specs = specs
+        # per ray (one per reading, in the suite's reading order) tables
+        axes_rad = np.array([a for spec in specs for a in spec.angles_rad])
+        self.n_rays = n_rays = axes_rad.size
+        self._counts = tuple(len(spec.angles_rad) for spec in specs)
+        per_ray = [(spec.grid_range_m, spec.mount_radius_m, spec.increment, spec.decrement,
+                    spec.beam == "scan") for spec in specs for _ in spec.angles_rad]
+        grid_range_m, mount_m, inc, dec, scan = (np.array(col) for col in zip(*per_ray))
         # Stored as int16 so one update's increments and decrements can be summed in place
         # before clamping; every value is in 0..certainty_max, handed out as uint8.
-        reach_cells = math.ceil((robot.sensor_offset_m + max(robot.sonar_max_range_m,
-                                                             robot.ir_max_range_m)) / self.cell_m)
+        reach_cells = math.ceil(float((mount_m + grid_range_m).max()) / self.cell_m)
         # Positions are shifted by this many cells before truncating to int, so truncation is
         # floor (rays never reach this far outside the grid). The grid sits at offset
         # _bias_flat of a longer buffer, so update_ranges indexes the buffer with the biased
@@ -109,6 +145,8 @@ class HistogramGrid:
         self._bias_flat = int(self._bias_cells) * (n + 1)
         self._biased = np.zeros(self._bias_flat + n * n, dtype=np.int16)
         self._grid = self._biased[self._bias_flat:].reshape(n, n)  # a view into the buffer
+        # scan beams' per-update cell marks (all zero between updates), like the buffer
+        self._mark = np.zeros(self._biased.size if scan.any() else 1, dtype=np.int32)
         # world cell index (ix, iy) of grid[0, 0], as Python ints (read every update)
         self._ox = self._oy = 0
         # Scroll a window's width before the edge (or the sensor reach if longer), but never so
@@ -116,16 +154,13 @@ class HistogramGrid:
         self.margin_cells = min(max(vfh.window_cells, reach_cells + 1), n // 2 - 1)
         self._rays_inside = self.margin_cells >= reach_cells + 1
 
-        # Per-sensor tables, sonar first then IR.
-        axes_rad = np.array(tuple(robot.sonar_angles_rad) + tuple(robot.ir_angles_rad))
-        # cos(heading + axes2) gives (cos, sin) of every sensor axis in one call, (2, 16)
+        # cos(heading + axes2) gives (cos, sin) of every sensor axis in one call, (2, R)
         self._axes2_rad = np.stack([axes_rad, axes_rad - math.pi / 2.0])
-        self._max_range_m = np.array([robot.sonar_max_range_m] * 8 + [robot.ir_max_range_m] * 8)
+        self._max_range_m = grid_range_m.astype(float)
         self._max_range_cells = self._max_range_m / self.cell_m
-        self._increment = np.array([vfh.sonar_increment] * 8 + [vfh.ir_increment] * 8,
-                                   dtype=np.int16)
-        decrement = np.array([vfh.sonar_decrement] * 8 + [vfh.ir_decrement] * 8, dtype=np.int16)
-        self._neg_decrement = -decrement
+        self._increment = inc.astype(np.int16)
+        self._neg_decrement = -dec.astype(np.int16)
+        self._scan = scan.astype(np.int64)
         # Rays are sampled BACKWARD from their far end (the echo, or the maximum range without
         # echo) every cell_m/2 to the sensor: sample j lies (reach - j/2) cells from the sensor.
         # Each ray gets as many samples as its own maximum range needs plus one spare: 61 per
@@ -133,18 +168,27 @@ class HistogramGrid:
         self._ray_lengths = np.array([np.arange(0.0, cells + 1e-9, 0.5).size + 1
                                       for cells in self._max_range_cells], dtype=np.int64)
         self._idx_buf = np.empty(int(self._ray_lengths.sum()), dtype=np.int64)  # cells touched
+        self._scan_buf = np.empty(self._idx_buf.size if scan.any() else 1, dtype=np.int64)
+        self._start_cells = np.concatenate([
+            scan_start_m(spec.angles_rad, self.cell_m) if spec.beam == "scan"
+            else np.zeros(len(spec.angles_rad)) for spec in specs]) / self.cell_m
         # constants of every update, in the kernel's units (fractional cells)
         self._inv_cell = 1.0 / self.cell_m
-        self._offset_cells = robot.sensor_offset_m * self._inv_cell
+        self._offset_cells = mount_m * self._inv_cell
         self._bias_start = self._bias_cells + CELL_EPS
         self._bias_int = int(self._bias_cells)
+        self._ray_floats = np.stack([self._max_range_m, self._offset_cells, self._start_cells,
+                                     np.cos(axes_rad), np.sin(axes_rad)])
         # _himm_window_density's constant arguments, packed (fewer arguments, cheaper dispatch)
         self._density_tables = (
-            self._max_range_m,
-            np.stack([self._increment, self._neg_decrement, self._ray_lengths]).astype(np.int64),
-            np.array([self._offset_cells, self._inv_cell, self.cell_m]),
+            self._ray_floats,
+            np.stack([self._increment, self._neg_decrement, self._ray_lengths,
+                      self._scan]).astype(np.int64),
+            np.array([self._inv_cell, self.cell_m]),
             np.array([n, self._bias_int, self._rays_inside, vfh.certainty_max,
-                      2 * self._half_window + 1, self._bias_flat], dtype=np.int64))
+                      2 * self._half_window + 1, self._bias_flat], dtype=np.int64),
+            self._mark, self._scan_buf)
+        assert n_rays == sum(self._counts)
         self.reset((0.0, 0.0))
 
     # ----------------------------------------------------------------- geometry helpers
@@ -208,10 +252,38 @@ class HistogramGrid:
 
     def update(self, pose: Pose2D, sonar_range_m: Sequence[float], sonar_valid: Sequence[bool],
                ir_range_m: Sequence[float], ir_valid: Sequence[bool]) -> None:
-        """HIMM update from one cycle of 8 sonar + 8 IR ranges [m] taken at `pose`.
+        """HIMM update from one cycle of sonar + IR ranges [m] taken at `pose` (the paper
+        suite's 8 + 8; any suite of sonar and IR sensors: as many as it has of each).
 
-        sonar_range_m / ir_range_m: 8 floats each, ordered as RobotParams.*_angles_rad (right to
-        left); math.inf = no echo. sonar_valid / ir_valid: 8 flags; False entries are skipped.
+        sonar_range_m / ir_range_m: floats, ordered as RobotParams.*_angles_rad (right to
+        left); math.inf = no echo. sonar_valid / ir_valid: one flag each; False entries are
+        skipped. Other suites (a laser scan): `update_readings`.
+        """
+        counts = dict(zip((spec.kind for spec in self.specs), self._counts, strict=True))
+        if set(counts) - {"sonar", "ir"}:
+            raise VfhInputError(f"update: the {self.robot.sensor_suite!r} suite has "
+                                f"{', '.join(counts)} sensors; use update_readings")
+        values = {"sonar_range_m": sonar_range_m, "ir_range_m": ir_range_m,
+                  "sonar_valid": sonar_valid, "ir_valid": ir_valid}
+        for name, seq in values.items():
+            expected = counts.get(name.split("_")[0], 0)
+            if not hasattr(seq, "__len__") or len(seq) != expected:
+                raise VfhInputError(f"{name}: must list {expected} values, got {seq!r}")
+        try:
+            readings = {"sonar": [float(r) if ok else math.nan
+                                  for r, ok in zip(sonar_range_m, sonar_valid, strict=True)],
+                        "ir": [float(r) if ok else math.nan
+                               for r, ok in zip(ir_range_m, ir_valid, strict=True)]}
+        except (TypeError, ValueError):
+            raise VfhInputError("sonar_range_m / ir_range_m: must be numbers, "
+                                "*_valid: must be flags") from None
+        self.update_readings(pose, [readings[spec.kind] for spec in self.specs])
+
+    def update_readings(self, pose: Pose2D, readings: Sequence[Sequence[float]]) -> None:
+        """HIMM update from one cycle of every range sensor of the suite, taken at `pose`.
+
+        readings: one sequence per RangeSensorSpec of `self.specs`, in that order, one range
+        [m] per axis of the spec (math.inf = no echo, NaN = invalid: skipped).
         """
         try:
             # NaN/inf propagate through the sum; positions beyond MAX_WORLD_M are absurd
@@ -222,24 +294,28 @@ class HistogramGrid:
         if not pose_ok:
             raise VfhInputError(f"pose: x_m, y_m and heading_rad must be finite (|x|, |y| < "
                                 f"{MAX_WORLD_M:.0e} m), got {pose!r}")
-        for name, values in (("sonar_range_m", sonar_range_m), ("ir_range_m", ir_range_m),
-                             ("sonar_valid", sonar_valid), ("ir_valid", ir_valid)):
-            if not hasattr(values, "__len__") or len(values) != 8:
-                raise VfhInputError(f"{name}: must list 8 values, got {values!r}")
-        try:
-            ranges = [float(r) if ok else math.nan for r, ok in
-                      zip((*sonar_range_m, *ir_range_m), (*sonar_valid, *ir_valid), strict=True)]
-        except (TypeError, ValueError):
-            raise VfhInputError("sonar_range_m / ir_range_m: must be numbers, "
-                                "*_valid: must be flags") from None
-        self.update_ranges(float(pose.x_m), float(pose.y_m), float(pose.heading_rad), ranges)
+        if not hasattr(readings, "__len__") or len(readings) != len(self.specs):
+            raise VfhInputError(f"readings: must list {len(self.specs)} groups "
+                                f"({', '.join(spec.kind for spec in self.specs)})")
+        parts = []
+        for spec, count, values in zip(self.specs, self._counts, readings, strict=True):
+            try:
+                array = np.asarray(values, dtype=np.float64).reshape(-1)
+            except (TypeError, ValueError):
+                raise VfhInputError(f"{spec.kind}: must be numbers") from None
+            if array.size != count:
+                raise VfhInputError(f"{spec.kind}: must list {count} values, got {array.size}")
+            parts.append(array)
+        self.update_ranges(float(pose.x_m), float(pose.y_m), float(pose.heading_rad),
+                           np.concatenate(parts))
 
     def update_ranges(self, x_m: float, y_m: float, heading_rad: float,
                       ranges_m: list[float]) -> None:
         """`update` without input checks, for callers that validated already (the navigator).
 
-        x_m, y_m, heading_rad: finite floats with |x| + |y| < MAX_WORLD_M; ranges_m: 16 floats,
-        sonar then IR, math.inf = no echo, NaN (or negative) = skip that sensor.
+        x_m, y_m, heading_rad: finite floats with |x| + |y| < MAX_WORLD_M; ranges_m: one float
+        per ray (`n_rays`: the specs' readings in order; the paper suite: sonar then IR),
+        math.inf = no echo, NaN (or negative) = skip that sensor.
         """
         self._ensure_inner(x_m, y_m)
         self._himm(x_m, y_m, heading_rad, ranges_m)
@@ -276,14 +352,16 @@ class HistogramGrid:
         """The HIMM kernel on the grid as it is (no scroll: the caller ensured the margin)."""
         inv_cell = self._inv_cell
         bias = self._bias_start
-        dirs = _ray_directions(heading_rad, self._axes2_rad)  # as update_window_density
+        # as update_window_density
+        dirs = _ray_directions(heading_rad, self._axes2_rad, self._ray_floats[3:5], self._scan)
         _himm_update(self._biased, np.array(ranges_m, dtype=np.float64), dirs,
                      x_m * inv_cell + bias - float(self._ox),
                      y_m * inv_cell + bias - float(self._oy),
                      self._offset_cells, inv_cell, self.cell_m,
                      self._max_range_m, self._increment, self._neg_decrement,
                      self._ray_lengths, self.n_cells, self._bias_int,
-                     self._rays_inside, self.vfh.certainty_max, self._idx_buf)
+                     self._rays_inside, self.vfh.certainty_max, self._idx_buf,
+                     self._start_cells, self._scan, self._mark, self._scan_buf)
 
     def window(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
         """Active window around the cell holding (x_m, y_m) (the VCP).

@@ -25,31 +25,44 @@ WEDGE_RAD = math.pi / 8.0  # 22.5 deg; exact power-of-two scaling of pi (see sec
 
 @numba.njit(cache=True, nogil=True)
 def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, start_x: float,
-                 start_y: float, offset_cells: float, inv_cell: float, cell_m: float,
+                 start_y: float, offset_cells: np.ndarray, inv_cell: float, cell_m: float,
                  max_range_m: np.ndarray, increment: np.ndarray, neg_decrement: np.ndarray,
                  ray_lengths: np.ndarray, n: int, bias: int, rays_inside: bool,
-                 certainty_max: int, idx_buf: np.ndarray) -> None:
+                 certainty_max: int, idx_buf: np.ndarray, start_cells: np.ndarray,
+                 scan: np.ndarray, mark: np.ndarray, scan_buf: np.ndarray) -> None:
     """One HIMM update of the biased grid buffer, in place (see `HistogramGrid`).
 
     biased: (B,) int16 grid buffer indexed by biased flat cell numbers (row * n + col with row
-    and col shifted by `bias`); ranges_m: (16,) sonar then IR [m], inf = no echo, NaN/negative =
-    skip; dirs: (2, 16) axis (x, y) unit vectors; start_x/start_y: the robot position in biased
-    fractional cells; max_range_m, increment, neg_decrement, ray_lengths: (16,) per ray;
-    idx_buf: (T,) int64 scratch for the touched cells, T = ray_lengths.sum().
+    and col shifted by `bias`); ranges_m: (R,) one per ray, in the order of the suite's
+    readings [m], inf = no echo, NaN/negative = skip; dirs: (2, R) axis (x, y) unit vectors;
+    start_x/start_y: the robot position in biased fractional cells; offset_cells, max_range_m,
+    increment, neg_decrement, ray_lengths: (R,) per ray (max_range_m: the range up to which the
+    ray enters the grid); idx_buf: (T,) int64 scratch for the touched cells, T =
+    ray_lengths.sum().
+
+    Rays with scan[i] = 0 ("cone" and "narrow" beams) are summed reading by reading. Rays with
+    scan[i] = 1 (a laser scan) change each cell once per update: mark (B,) int32 scratch, all
+    zero on entry and on return, records per cell the deciding ray (i + 1 crossed, -(i + 1)
+    ended in it: an echo wins over a crossing), scan_buf (T,) int64 the cells marked. Such a
+    ray samples its cells only down to start_cells[i] from the sensor (its echo always): near
+    the sensor its neighbours in a dense fan cross the same cells (`HistogramGrid`).
     """
     behind = -cell_m * inv_cell  # invalid reading: its far end one cell behind the sensor
     count = 0
+    n_scan = 0
     prev = -1
     for i in range(ranges_m.shape[0]):
         r = ranges_m[i]
         # Far end [cells] and its HIMM weight: the echo (+increment), or without echo (inf, or
         # beyond the maximum range) the maximum range, decremented like the cells before it.
         # NaN compares False, so it lands behind the sensor with no sample at all.
+        echo = False
         if r >= 0.0:
             limit = max_range_m[i]
             if r <= limit:
                 reach = r * inv_cell
                 weight = increment[i]
+                echo = True
             else:
                 reach = limit * inv_cell
                 weight = neg_decrement[i]
@@ -58,8 +71,10 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
             weight = neg_decrement[i]
         dx = dirs[0, i]
         dy = dirs[1, i]
-        sx = dx * offset_cells + start_x
-        sy = dy * offset_cells + start_y
+        sx = dx * offset_cells[i] + start_x
+        sy = dy * offset_cells[i] + start_y
+        in_scan = scan[i] != 0
+        lowest = start_cells[i] - 1e-9  # 0 for cone and narrow beams: down to the sensor
         # Walking back from the far end every half cell, a sample counts when its cell differs
         # from the previous sample's (a ray's cells are monotone along it: each cell once, the
         # echo's own cell never decremented); samples behind the sensor are dropped.
@@ -67,6 +82,8 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
             distance = reach - j * 0.5
             if distance < -1e-9:
                 break  # behind the sensor, and so is every later sample
+            if j > 0 and distance < lowest:
+                break  # a scan beam's start: its neighbours cover the cells nearer in
             cx = int(dx * distance + sx)  # truncation is floor: the coordinates are biased > 0
             cy = int(dy * distance + sy)
             flat = cy * n + cx
@@ -76,10 +93,29 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
                 continue
             if not rays_inside and not (bias <= cx < bias + n and bias <= cy < bias + n):
                 continue
+            if in_scan:
+                m = mark[flat]
+                if m == 0:
+                    scan_buf[n_scan] = flat
+                    n_scan += 1
+                if j == 0 and echo:
+                    if m >= 0:
+                        mark[flat] = -(i + 1)
+                elif m == 0:
+                    mark[flat] = i + 1
+                continue
             biased[flat] += weight if j == 0 else neg_decrement[i]
             idx_buf[count] = flat
             count += 1
-    # Clamp once after all 16 readings, so sonar and IR evidence on one cell add up first.
+    # The scan's cells, once each: +increment of the ray that ended in it, else -decrement.
+    for k in range(n_scan):
+        flat = scan_buf[k]
+        m = mark[flat]
+        mark[flat] = 0
+        biased[flat] += increment[-m - 1] if m < 0 else neg_decrement[m - 1]
+        idx_buf[count] = flat
+        count += 1
+    # Clamp once after all readings, so sonar and IR evidence on one cell add up first.
     for k in range(count):
         flat = idx_buf[k]
         v = biased[flat]
@@ -148,15 +184,27 @@ def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) ->
 
 
 @numba.njit(cache=True, nogil=True)
-def _ray_directions(heading_rad: float, axes2_rad: np.ndarray) -> np.ndarray:
-    """cos(heading_rad + axes2_rad), (2, 16): rows the x and y components of the sensor axes
-    (HistogramGrid._axes2_rad holds the axis angles and the same minus pi/2, so one cos gives
-    the sine too). libm's cos, element by element: the same bits as numpy's float64 cos on
-    this machine (0 of 2e6 random angles differ), where it does not use a SIMD cos."""
+def _ray_directions(heading_rad: float, axes2_rad: np.ndarray, body_dirs: np.ndarray,
+                    scan: np.ndarray) -> np.ndarray:
+    """(2, R) x and y components of the sensor axes at heading_rad.
+
+    Cone and narrow beams: cos(heading_rad + axes2_rad) (HistogramGrid._axes2_rad holds the
+    axis angles and the same minus pi/2, so one cos gives the sine too). libm's cos, element by
+    element: the same bits as numpy's float64 cos on this machine (0 of 2e6 random angles
+    differ), where it does not use a SIMD cos. Scan beams (scan[i] != 0, a thousand of them):
+    their body-frame (cos, sin) body_dirs (2, R) rotated by the heading, two cosines in all."""
     dirs = np.empty(axes2_rad.shape)
-    for axis in range(axes2_rad.shape[0]):
-        for i in range(axes2_rad.shape[1]):
-            dirs[axis, i] = math.cos(heading_rad + axes2_rad[axis, i])
+    c = math.cos(heading_rad)
+    s = math.sin(heading_rad)
+    for i in range(axes2_rad.shape[1]):
+        if scan[i] != 0:
+            ca = body_dirs[0, i]
+            sa = body_dirs[1, i]
+            dirs[0, i] = ca * c - sa * s
+            dirs[1, i] = sa * c + ca * s
+        else:
+            dirs[0, i] = math.cos(heading_rad + axes2_rad[0, i])
+            dirs[1, i] = math.cos(heading_rad + axes2_rad[1, i])
     return dirs
 
 
@@ -164,27 +212,30 @@ def _ray_directions(heading_rad: float, axes2_rad: np.ndarray) -> np.ndarray:
 def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: float,
                          axes2_rad: np.ndarray, start_x: float, start_y: float, row0: int,
                          col0: int, max_distance_m: float, idx_buf: np.ndarray,
-                         max_range_m: np.ndarray,
+                         ray_floats: np.ndarray,
                          ray_ints: np.ndarray, grid_floats: np.ndarray, grid_ints: np.ndarray,
+                         mark: np.ndarray, scan_buf: np.ndarray,
                          sector_flat: np.ndarray, weight_d_flat: np.ndarray,
                          band_cols: np.ndarray, band_weights: np.ndarray, threshold: float
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """`_himm_update`, `_window_density` and `_smooth` in one dispatch (the navigator's step):
     (window, pod, spod, binary = spod > threshold).
 
-    The constant tables come packed (each argument costs the dispatch ~40 ns): ray_ints (3,
-    16) int64 rows increment, -decrement, samples per ray; grid_floats (offset_cells,
-    inv_cell, cell_m); grid_ints (n, bias, rays_inside, certainty_max, ws, bias_flat), the
+    The constant tables come packed (each argument costs the dispatch ~40 ns): ray_floats (5,
+    R) rows max range [m], sensor offset [cells], scan start [cells], body-frame cos and sin of
+    the axis; ray_ints (4, R) int64 rows increment, -decrement, samples per ray, scan flag;
+    grid_floats (inv_cell, cell_m); grid_ints (n, bias, rays_inside, certainty_max, ws, bias_flat), the
     grid being the (n, n) view of `biased` from bias_flat; weight_d_flat (2, ws * ws) rows
     weight and d of the PolarHistogram tables; heading_rad and axes2_rad: see
     `_ray_directions`. The other arguments as `_himm_update`.
     """
-    dirs = _ray_directions(heading_rad, axes2_rad)
+    dirs = _ray_directions(heading_rad, axes2_rad, ray_floats[3:5], ray_ints[3])
     n, bias, rays_inside, certainty_max, ws, bias_flat = (
         grid_ints[0], grid_ints[1], grid_ints[2] != 0, grid_ints[3], grid_ints[4], grid_ints[5])
-    _himm_update(biased, ranges_m, dirs, start_x, start_y, grid_floats[0], grid_floats[1],
-                 grid_floats[2], max_range_m, ray_ints[0], ray_ints[1], ray_ints[2], n, bias,
-                 rays_inside, certainty_max, idx_buf)
+    _himm_update(biased, ranges_m, dirs, start_x, start_y, ray_floats[1], grid_floats[0],
+                 grid_floats[1], ray_floats[0], ray_ints[0], ray_ints[1], ray_ints[2], n, bias,
+                 rays_inside, certainty_max, idx_buf, ray_floats[2], ray_ints[3], mark,
+                 scan_buf)
     grid = biased[bias_flat:].reshape((n, n))
     window, pod = _window_density(grid, row0, col0, ws, sector_flat, weight_d_flat[0],
                                   weight_d_flat[1], max_distance_m, band_cols.shape[0])

@@ -23,6 +23,13 @@ class SimParams:
     sonar_specular_miss_prob: float = 0.0  # probability of losing such a grazing echo
     # Infrared: a narrow beam
     ir_noise_sigma_m: float = 0.01
+    # Laser scanner (lidar suite), Hokuyo UTM-30LX datasheet accuracy +-30 mm (0.1-10 m) and
+    # +-50 mm (10-30 m), read as 3-sigma bounds of a Gaussian (sigma 10 mm: the figure
+    # Gazebo's Hokuyo model and BARN's Jackal use), the draw clipped to the bound
+    laser_noise_sigma_m: float = 0.01
+    laser_far_noise_sigma_m: float = 0.05 / 3.0  # beyond laser_far_from_m
+    laser_far_from_m: float = 10.0
+    laser_noise_clip_sigmas: float = 3.0  # a draw is clipped to this many sigmas (0: none)
     # Compass
     compass_bias_rad: float = math.radians(2.0)
     compass_noise_sigma_rad: float = math.radians(3.0)
@@ -64,6 +71,23 @@ class SimParams:
             if getattr(self, name) > 1:
                 raise ValueError(f"{name}: must be a probability in 0..1")
         return self
+
+    def range_noise(self, kind: str) -> tuple[float, float, float, float, float]:
+        """The noise model of a range-sensor kind (nav.params.RangeSensorSpec.kind): (sigma_m,
+        relative sigma per metre of range, far sigma_m, far_from_m, clip in sigmas (0: none)).
+        A reading is true + z * (sigma + rel * true), z standard normal (clipped), with the far
+        sigma instead of sigma beyond far_from_m."""
+        models = {
+            "sonar": (self.sonar_noise_sigma_m, self.sonar_noise_rel, self.sonar_noise_sigma_m,
+                      math.inf, 0.0),
+            "ir": (self.ir_noise_sigma_m, 0.0, self.ir_noise_sigma_m, math.inf, 0.0),
+            "laser": (self.laser_noise_sigma_m, 0.0, self.laser_far_noise_sigma_m,
+                      self.laser_far_from_m, self.laser_noise_clip_sigmas),
+        }
+        if kind not in models:
+            raise ValueError(f"range sensor kind: no noise model for {kind!r} "
+                             f"(known: {', '.join(models)})")
+        return models[kind]
 
     @property
     def control_dt_s(self) -> float:

@@ -23,10 +23,28 @@ import numba
 import numpy as np
 
 from nav.geometry import TWO_PI, wrap_to_pi
-from nav.params import LocalizationParams, RobotParams
-from nav.types import MotionCommand, Pose2D, SensorFrame, frozen_from_fields
+from nav.params import LocalizationParams, RobotParams, range_sensor_specs
+from nav.types import (
+    RANGE_FRAME_FIELDS,
+    MotionCommand,
+    Pose2D,
+    SensorFrame,
+    frozen_from_fields,
+)
 from sim.params import SimParams
-from sim.sensors import Compass, Encoders, IndoorGps, PirSensors, RangeSensors, SensorRngs
+from sim.sensors import (
+    ECHO_BEAMS,
+    Compass,
+    Encoders,
+    IndoorGps,
+    LaserScanner,
+    PirSensors,
+    RangeSensors,
+    SensorRngs,
+)
+
+# the SensorFrame fields of range readings, one per kind (nav.types.RANGE_FRAME_FIELDS)
+_RANGE_FIELDS = tuple(fields[0] for fields in RANGE_FRAME_FIELDS.values())
 
 CONTACT_RELEASE_M = 0.02  # a contact episode ends when the body is this far from obstacles
 MAX_SUBSTEP_TRAVEL_FRACTION = 0.5  # of the body radius: no sub-step can tunnel through a wall
@@ -162,15 +180,34 @@ class SimRobot:
         self.rngs = rng if isinstance(rng, SensorRngs) else SensorRngs.from_generator(rng)
         receivers = np.array([[g.x_m, g.y_m, g.height_m] for g in scenario.gps_receivers],
                              dtype=float).reshape(-1, 3)
-        self.ranges = RangeSensors(self.robot, self.sim, self.rngs.ranges)
+        # the suite's range sensors: the echo sensors (cone, narrow) in one fan, each laser
+        # scan its own (nav.params.range_sensor_specs: one spec per kind)
+        specs = range_sensor_specs(self.robot)
+        self.range_specs = specs
+        self.ranges = RangeSensors(self.robot, self.sim, self.rngs.ranges,
+                                   tuple(spec for spec in specs if spec.beam in ECHO_BEAMS))
+        self.scanners = tuple(LaserScanner(spec, self.sim, self.rngs.ranges)
+                              for spec in specs if spec.beam not in ECHO_BEAMS)
+        # the frame's range fields: every kind's empty by default, the suite's filled in sense
+        self._echo_fields = tuple(RANGE_FRAME_FIELDS[spec.kind][0] for spec in self.ranges.specs)
+        self._scan_fields = tuple(RANGE_FRAME_FIELDS[sc.spec.kind][0] for sc in self.scanners)
+        self._empty_ranges = {fields[0]: () for fields in RANGE_FRAME_FIELDS.values()}
+        self._empty_ranges.update({fields[1]: () for fields in RANGE_FRAME_FIELDS.values()
+                                   if fields[1] is not None})
+        for spec in self.ranges.specs:
+            valid_field = RANGE_FRAME_FIELDS[spec.kind][1]
+            if valid_field is not None:
+                self._empty_ranges[valid_field] = (True,) * len(spec.angles_rad)
         self.pir = PirSensors(self.robot)
         self.compass = Compass(self.sim, self.rngs.compass)
         self.gps = IndoorGps(receivers, self.sim, loc, self.rngs.gps)
         self.encoders = Encoders(self.robot)
         self._substeps = (math.nan, 0, 0.0, 0.0)  # (dt_s, n, sub-step [s], dv [m/s]) cached
         # the frame's constant parts, built once (sense runs every control cycle)
-        self._sonar_valid = (True,) * self.ranges.n_sonar
-        self._ir_valid = (True,) * self.ranges.n_ir
+        self._sonar_valid = self._empty_ranges["sonar_valid"]
+        self._ir_valid = self._empty_ranges["ir_valid"]
+        self._paper_fields = self._echo_fields == ("sonar_range_m", "ir_range_m") \
+            and not self.scanners
         # no humans, no PIR detection: World snapshots its humans, so this holds for the run
         self._pir_quiet = (False,) * len(self.pir._axes) if not getattr(world, "humans", True) \
             else None
@@ -340,14 +377,21 @@ class SimRobot:
     def sense(self, time_s: float) -> SensorFrame:
         """All readings at the current true pose, stamped time_s."""
         x, y, h = self._x, self._y, self._h
-        sonar, ir = self.ranges.read(self.world, x, y, h, time_s)
+        echoes = self.ranges.read(self.world, x, y, h, time_s)
+        if self._paper_fields:  # the paper suite (every cycle): no dictionary to fill
+            ranges = {"sonar_range_m": echoes[0], "ir_range_m": echoes[1],
+                      "laser_range_m": ()}
+        else:
+            ranges = dict(zip(self._echo_fields, echoes, strict=True))
+            for name, scanner in zip(self._scan_fields, self.scanners, strict=True):
+                ranges[name] = scanner.read(self.world, x, y, h, time_s)
+            ranges = {name: ranges.get(name, ()) for name in _RANGE_FIELDS}
         pir = self._pir_quiet
         if pir is None:
             pir = self.pir.read(self.world, x, y, h, time_s)
         ticks_l, ticks_r = self.encoders.ticks()
         return frozen_from_fields(
             SensorFrame, time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,
-            sonar_range_m=sonar, ir_range_m=ir,
-            sonar_valid=self._sonar_valid, ir_valid=self._ir_valid,
+            **ranges, sonar_valid=self._sonar_valid, ir_valid=self._ir_valid,
             pir_detected=pir, compass_heading_rad=self.compass.read(h, time_s),
             gps_counts=self.gps.read(x, y, time_s))

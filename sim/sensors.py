@@ -25,12 +25,15 @@ from typing import Protocol
 import numpy as np
 
 from nav.geometry import wrap_to_pi
-from nav.params import LocalizationParams, RobotParams
+from nav.params import LocalizationParams, RangeSensorSpec, RobotParams, range_sensor_specs
 from sim.params import SimParams
+from sim.sensor_kernels import scan_readings
 from sim.world import RayFan, World
 from sim.world_kernels import range_readings
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
+ECHO_BEAMS = ("cone", "narrow")  # beam models RangeSensors casts (nearest echo per reading)
+SCAN_GROUP_BEAMS = 16  # laser beams per candidate-test group (4 deg at 0.25-deg steps)
 
 
 class RayWorld(Protocol):
@@ -93,52 +96,69 @@ class RateGate:
 
 
 class RangeSensors:
-    """8 sonar cones + 8 IR beams, cast in one batch.
+    """The suite's echo sensors (RangeSensorSpec beams "cone" and "narrow"; the paper suite: 8
+    sonar cones + 8 IR beams), cast in one batch.
 
-    Sonar: `sim.sonar_rays_per_cone` rays spread evenly over `robot.sonar_cone_rad`; the reading
-    is the nearest echo, with Gaussian noise of std `sonar_noise_sigma_m + sonar_noise_rel *
-    range`; nearer than `sonar_min_range_m` reads as the minimum (blind zone), farther than
-    `sonar_max_range_m` (after noise) is no echo. With `sonar_specular_miss_prob > 0`, each ray
-    hitting a surface at an incidence above `sonar_specular_max_incidence_deg` loses its echo
-    with that probability (grazing incidence reflects the sound away).
-    IR: one ray along the axis, range `ir_min_range_m..ir_max_range_m`, noise `ir_noise_sigma_m`.
+    Cone (sonar): `sim.sonar_rays_per_cone` rays spread evenly over the spec's width_rad; the
+    reading is the nearest echo, with Gaussian noise of std `sigma + rel * range`
+    (`SimParams.range_noise` of the spec's kind: for sonar `sonar_noise_sigma_m +
+    sonar_noise_rel * range`); nearer than min_range_m reads as the minimum (blind zone),
+    farther than max_range_m (after noise) is no echo. With `sonar_specular_miss_prob > 0`,
+    each cone ray hitting a surface at an incidence above `sonar_specular_max_incidence_deg`
+    loses its echo with that probability (grazing incidence reflects the sound away).
+    Narrow (IR): one ray along the axis, noise of its kind (`ir_noise_sigma_m`).
+    specs: the echo specs, cone specs first (default: those of robot.sensor_suite).
     """
 
-    def __init__(self, robot: RobotParams, sim: SimParams, rng: np.random.Generator) -> None:
+    def __init__(self, robot: RobotParams, sim: SimParams, rng: np.random.Generator,
+                 specs: tuple[RangeSensorSpec, ...] | None = None) -> None:
         self.robot = robot
         self.sim = sim
         self.rng = rng
+        if specs is None:
+            specs = tuple(spec for spec in range_sensor_specs(robot)
+                          if spec.beam in ECHO_BEAMS)
+        beams = [spec.beam for spec in specs]
+        if beams != sorted(beams, key=ECHO_BEAMS.index):
+            raise ValueError(f"range_sensors: echo sensors must list cone beams before narrow "
+                             f"ones, got {beams}")
+        self.specs = specs
+        cones = [spec for spec in specs if spec.beam == "cone"]
+        narrows = [spec for spec in specs if spec.beam == "narrow"]
         n_cone = sim.sonar_rays_per_cone
-        if n_cone == 1:
-            cone_offsets = np.zeros(1)
-        else:
-            cone_offsets = np.linspace(-0.5, 0.5, n_cone) * robot.sonar_cone_rad
-        sonar_axes = np.asarray(robot.sonar_angles_rad, dtype=float)
-        ir_axes = np.asarray(robot.ir_angles_rad, dtype=float)
-        self.n_sonar = sonar_axes.size
-        self.n_ir = ir_axes.size
+        cone_steps = np.zeros(1) if n_cone == 1 else np.linspace(-0.5, 0.5, n_cone)
+        sonar_axes = np.array([a for spec in cones for a in spec.angles_rad], dtype=float)
+        cone_width = np.array([spec.width_rad for spec in cones for _ in spec.angles_rad])
+        cone_mount_m = np.array([spec.mount_radius_m for spec in cones for _ in spec.angles_rad])
+        ir_axes = np.array([a for spec in narrows for a in spec.angles_rad], dtype=float)
+        ir_mount_m = np.array([spec.mount_radius_m for spec in narrows for _ in spec.angles_rad])
+        self.n_sonar = sonar_axes.size  # cone sensors (readings), first
+        self.n_ir = ir_axes.size  # narrow beams, after them
+        self.counts = tuple(len(spec.angles_rad) for spec in specs)
         self.n_cone = n_cone
         self._n_readings = self.n_sonar + self.n_ir
         # per ray: mount axis (where its sensor sits) and ray direction, both body frame (N,);
         # cone-major order (ray c * n_sonar + i = offset c of sonar i) so a cone's nearest echo
         # is a reduction over the leading axis of (n_cone, n_sonar)
         mount = np.concatenate([np.tile(sonar_axes, n_cone), ir_axes])
-        self._ray_rel_rad = np.concatenate([(cone_offsets[:, None] + sonar_axes[None, :]).ravel(),
+        mount_m = np.concatenate([np.tile(cone_mount_m, n_cone), ir_mount_m])
+        cone_offsets = cone_steps[:, None] * cone_width[None, :]
+        self._ray_rel_rad = np.concatenate([(cone_offsets + sonar_axes[None, :]).ravel(),
                                             ir_axes])
-        self._mount_xy = robot.sensor_offset_m * np.stack([np.cos(mount), np.sin(mount)], axis=1)
+        self._mount_xy = mount_m[:, None] * np.stack([np.cos(mount), np.sin(mount)], axis=1)
         sensor_of_ray = np.concatenate([np.tile(np.arange(self.n_sonar), n_cone),
-                                        self.n_sonar + np.arange(self.n_ir)])
+                                        self.n_sonar + np.arange(self.n_ir)]).astype(np.int64)
         self._fan = RayFan(self._mount_xy, self._ray_rel_rad, sensor_of_ray)
         self._n_sonar_rays = self.n_sonar * n_cone
-        self.max_range_m = max(robot.sonar_max_range_m, robot.ir_max_range_m)
+        self.max_range_m = max((spec.max_range_m for spec in specs), default=1.0)
         self._specular = sim.sonar_specular_miss_prob > 0.0
         self._specular_rad = math.radians(sim.sonar_specular_max_incidence_deg)
-        ns, ni = self.n_sonar, self.n_ir
-        # per reading (sonar then IR): [noise sigma [m], relative noise, min [m], max [m]]
-        self._model = np.array([(sim.sonar_noise_sigma_m, sim.sonar_noise_rel,
-                                 robot.sonar_min_range_m, robot.sonar_max_range_m)] * ns
-                               + [(sim.ir_noise_sigma_m, 0.0, robot.ir_min_range_m,
-                                   robot.ir_max_range_m)] * ni, dtype=float).reshape(ns + ni, 4)
+        # per reading: [noise sigma [m], relative noise, min [m], max [m]] (no far band: an
+        # echo sensor's noise grows with range through rel)
+        self._model = np.array([(*sim.range_noise(spec.kind)[:2], spec.min_range_m,
+                                 spec.max_range_m) for spec in specs
+                                for _ in spec.angles_rad], dtype=float).reshape(-1, 4)
+        self._bounds = np.cumsum((0,) + self.counts).tolist()
 
     def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """World-frame ray origins (N, 2) and angles (N,): the sonar rays first, cone-major (the
@@ -149,17 +169,23 @@ class RangeSensors:
         origins += (x_m, y_m)
         return origins, self._ray_rel_rad + heading_rad
 
+    def _split(self, out: list[float]) -> tuple[tuple[float, ...], ...]:
+        bounds = self._bounds
+        return tuple(tuple(out[bounds[k]:bounds[k + 1]]) for k in range(len(self.counts)))
+
     def read(self, world: RayWorld | FanWorld, x_m: float, y_m: float, heading_rad: float,
-             time_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """(sonar ranges (8,), IR ranges (8,)) in metres, inf = no echo."""
+             time_s: float) -> tuple[tuple[float, ...], ...]:
+        """One tuple of ranges [m] per spec, in spec order (inf = no echo): the paper suite's
+        (sonar ranges (8,), IR ranges (8,))."""
+        if self._n_readings == 0:
+            return ()
         spec = self._specular
         if not spec and isinstance(world, World):  # the hot path: one compiled call
             # (the cast draws nothing, so the noise may be drawn first)
             noise = self.rng.standard_normal(self._n_readings)
             out = world.fan_readings_m(self._fan, x_m, y_m, heading_rad, self.max_range_m,
                                        time_s, noise, self._model).tolist()
-            ns = self.n_sonar
-            return tuple(out[:ns]), tuple(out[ns:])
+            return self._split(out)
         cast_fan = getattr(world, "cast_fan", None)
         if cast_fan is not None:  # the real World: no per-ray origins to build
             out = cast_fan(self._fan, x_m, y_m, heading_rad, self.max_range_m, time_s,
@@ -179,8 +205,46 @@ class RangeSensors:
             cone = np.where(lost, math.inf, cone)
         true_m = np.concatenate([cone.min(axis=0), dist[nr:]])
         noise = self.rng.standard_normal(len(true_m))
-        out = range_readings(true_m, noise, self._model).tolist()
-        return tuple(out[:ns]), tuple(out[ns:])
+        return self._split(range_readings(true_m, noise, self._model).tolist())
+
+
+class LaserScanner:
+    """A laser scan (a RangeSensorSpec with the "scan" beam): one narrow ray per beam, from the
+    spec's mount, through `World.cast_fan`; readings true + z * sigma with the sigma of
+    `SimParams.range_noise(spec.kind)` (the far one beyond its far_from_m), z standard normal
+    clipped to +-clip; nearer than min_range_m reads as the minimum, beyond max_range_m (after
+    noise) is no echo. Humans are seen (they are solid to a laser).
+
+    The fan's rays are grouped SCAN_GROUP_BEAMS to a group for the world's candidate test
+    (`RayFan.sensor_of_ray`): a group's box is narrow enough to rule most segments out, and
+    there are few enough groups that the test stays cheap.
+    """
+
+    def __init__(self, spec: RangeSensorSpec, sim: SimParams, rng: np.random.Generator) -> None:
+        self.spec = spec
+        self.rng = rng
+        angles = np.asarray(spec.angles_rad, dtype=float)
+        self.n_beams = angles.size
+        mount_xy = spec.mount_radius_m * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        groups = np.arange(self.n_beams, dtype=np.int64) // SCAN_GROUP_BEAMS
+        self._fan = RayFan(mount_xy, angles, groups)
+        sigma, rel, far_sigma, far_from, clip = sim.range_noise(spec.kind)
+        self._model = np.array([sigma, rel, far_sigma, far_from, clip, spec.min_range_m,
+                                spec.max_range_m])
+
+    def true_ranges(self, world: FanWorld, x_m: float, y_m: float, heading_rad: float,
+                    time_s: float) -> np.ndarray:
+        """(n_beams,) noiseless ranges [m] at the pose, inf = nothing within max_range_m."""
+        return world.cast_fan(self._fan, x_m, y_m, heading_rad, self.spec.max_range_m, time_s)
+
+    def read(self, world: FanWorld, x_m: float, y_m: float, heading_rad: float,
+             time_s: float) -> np.ndarray:
+        """(n_beams,) read-only float64 readings [m], beam order, inf = no echo."""
+        noise = self.rng.standard_normal(self.n_beams)
+        true_m = self.true_ranges(world, x_m, y_m, heading_rad, time_s)
+        out = scan_readings(true_m, noise, self._model)
+        out.flags.writeable = False
+        return out
 
 
 class PirSensors:

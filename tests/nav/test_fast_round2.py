@@ -339,7 +339,7 @@ def test_ray_directions_are_the_axes_cosines_and_sines() -> None:
     grid = HistogramGrid(VFH, ROBOT)
     axes = list(ROBOT.sonar_angles_rad) + list(ROBOT.ir_angles_rad)
     for heading in np.random.default_rng(41).uniform(-4.0, 4.0, 300).tolist() + [0.0, math.pi]:
-        dirs = _ray_directions(heading, grid._axes2_rad)
+        dirs = _ray_directions(heading, grid._axes2_rad, grid._ray_floats[3:5], grid._scan)
         assert dirs.shape == (2, 16)
         assert dirs[0].tolist() == [math.cos(heading + a) for a in grid._axes2_rad[0]]
         assert dirs[1].tolist() == [math.cos(heading + a) for a in grid._axes2_rad[1]]

@@ -283,7 +283,7 @@ def test_frozen_from_fields_equals_the_dataclass_init_for_the_sim_records():
     frame_values = dict(time_s=0.1, ticks_left=3, ticks_right=4, sonar_range_m=(1.0,) * 8,
                         ir_range_m=(math.inf,) * 8, sonar_valid=(True,) * 8,
                         ir_valid=(True,) * 8, pir_detected=(False, True),
-                        compass_heading_rad=None, gps_counts=(5, None))
+                        compass_heading_rad=None, gps_counts=(5, None), laser_range_m=())
     record_values = dict(index=2, time_s=0.2, true_pose=Pose2D(1.0, 2.0, 0.5),
                          frame=SensorFrame(**frame_values),
                          command=MotionCommand(0.1, 0.2, 0.15, 0.5), telemetry=None,
