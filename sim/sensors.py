@@ -33,7 +33,6 @@ from sim.world_kernels import range_readings
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
 ECHO_BEAMS = ("cone", "narrow")  # beam models RangeSensors casts (nearest echo per reading)
-SCAN_GROUP_BEAMS = 16  # laser beams per candidate-test group (4 deg at 0.25-deg steps)
 
 
 class RayWorld(Protocol):
@@ -215,9 +214,9 @@ class LaserScanner:
     clipped to +-clip; nearer than min_range_m reads as the minimum, beyond max_range_m (after
     noise) is no echo. Humans are seen (they are solid to a laser).
 
-    The fan's rays are grouped SCAN_GROUP_BEAMS to a group for the world's candidate test
-    (`RayFan.sensor_of_ray`): a group's box is narrow enough to rule most segments out, and
-    there are few enough groups that the test stays cheap.
+    The scanner sits at the robot centre (its spec's mount_radius_m is 0) and its beams are
+    evenly spaced: `World.cast_scan` sweeps each obstacle over the beams it subtends, the
+    distances of `World.cast_rays` at a fraction of the cost of a thousand rays.
     """
 
     def __init__(self, spec: RangeSensorSpec, sim: SimParams, rng: np.random.Generator) -> None:
@@ -225,9 +224,15 @@ class LaserScanner:
         self.rng = rng
         angles = np.asarray(spec.angles_rad, dtype=float)
         self.n_beams = angles.size
-        mount_xy = spec.mount_radius_m * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-        groups = np.arange(self.n_beams, dtype=np.int64) // SCAN_GROUP_BEAMS
-        self._fan = RayFan(mount_xy, angles, groups)
+        steps = np.diff(angles)
+        if spec.mount_radius_m != 0.0 or self.n_beams < 2 or not np.allclose(
+                steps, steps[0], rtol=0.0, atol=1e-12) or steps[0] <= 0.0:
+            raise ValueError(f"range_sensors[{spec.kind}]: a scan is cast from the robot "
+                             f"centre (mount_radius_m 0) with 2 or more evenly spaced, "
+                             f"ascending beams")
+        self._step_rad = float(steps[0])
+        self._body_cos = np.cos(angles)
+        self._body_sin = np.sin(angles)
         sigma, rel, far_sigma, far_from, clip = sim.range_noise(spec.kind)
         self._model = np.array([sigma, rel, far_sigma, far_from, clip, spec.min_range_m,
                                 spec.max_range_m])
@@ -235,7 +240,8 @@ class LaserScanner:
     def true_ranges(self, world: FanWorld, x_m: float, y_m: float, heading_rad: float,
                     time_s: float) -> np.ndarray:
         """(n_beams,) noiseless ranges [m] at the pose, inf = nothing within max_range_m."""
-        return world.cast_fan(self._fan, x_m, y_m, heading_rad, self.spec.max_range_m, time_s)
+        return world.cast_scan(x_m, y_m, heading_rad, self._body_cos, self._body_sin,
+                               self._step_rad, self.spec.max_range_m, time_s)
 
     def read(self, world: FanWorld, x_m: float, y_m: float, heading_rad: float,
              time_s: float) -> np.ndarray:

@@ -31,6 +31,7 @@ from sim.scenario import (
     Scenario,
     WallObstacle,
 )
+from sim.sensor_kernels import scan_sweep
 from sim.traps import trap_walls
 from sim.world_kernels import (
     _cast_fan_kernel,
@@ -568,6 +569,22 @@ class World:
         (centre, fan.reach_m + max_range_m). Unchecked (the hot path's internal)."""
         reach = fan.reach_m + max_range_m
         return self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
+
+    def cast_scan(self, x_m: float, y_m: float, heading_rad: float, body_cos: np.ndarray,
+                  body_sin: np.ndarray, step_rad: float, max_range_m: float,
+                  time_s: float = 0.0) -> np.ndarray:
+        """`cast_rays` of a planar scan from one point (a laser scanner at (x_m, y_m)): N beams
+        at body angles beam 0 + k step_rad, body_cos / body_sin (N,) their cos and sin, turned
+        by heading_rad; humans included. The same distances (N,) [m] (inf: none within
+        max_range_m) up to rounding, computed per obstacle of the buckets within max_range_m
+        (`sim.sensor_kernels.scan_sweep`): a 1081-beam scan costs about what the obstacles and
+        the beam-obstacle pairs that meet cost. Unchecked (the simulator's hot path)."""
+        win = self._window(x_m - max_range_m, y_m - max_range_m, x_m + max_range_m,
+                           y_m + max_range_m)
+        return scan_sweep(win.seg_rel, win.circles,
+                          self._dynamic_circles(time_s) if self._humans else _NO_DISCS,
+                          win.ref_x, win.ref_y, x_m, y_m, math.cos(heading_rad),
+                          math.sin(heading_rad), body_cos, body_sin, step_rad, max_range_m)
 
     def _cast(self, win: _Window, ray: np.ndarray, max_range_m: float, time_s: float,
               include_humans: bool, want_incidence: bool):
