@@ -23,8 +23,9 @@ from sim.map_scenario import MapTask, load_map_index, scenario_from_map
 from sim.metrics import METRIC_NAMES
 from sim.scenario import Scenario, ScenarioError, load_scenario
 
-ROW_KEYS = ("source", "scenario", "method", "fusion", "seed") + METRIC_NAMES + ("outcome", "steps")
-SUMMARY_KEYS = ("method", "fusion", "runs", "success_rate", "mean_time_s", "mean_path_length_m",
+ROW_KEYS = ("source", "scenario", "method", "fusion", "sensors", "seed") + METRIC_NAMES + (
+    "outcome", "steps")
+SUMMARY_KEYS = ("method", "fusion", "sensors", "runs", "success_rate", "mean_time_s", "mean_path_length_m",
                 "mean_collisions", "mean_min_clearance_m", "min_min_clearance_m")
 
 
@@ -39,7 +40,8 @@ class Task:
 
 @dataclass(frozen=True)
 class Job:
-    """One run: picklable, self-contained. method/fusion None = the scenario's own."""
+    """One run: picklable, self-contained. method/fusion/sensor_suite None = the scenario's
+    own (sensor_suite: a name of nav.params.SENSOR_SUITES)."""
 
     index: int
     task: Task
@@ -48,6 +50,7 @@ class Job:
     fusion: str | None = None
     time_limit_s: float | None = None
     robot_radius_m: float | None = None
+    sensor_suite: str | None = None
 
 
 def expand_sources(sources: Iterable[str]) -> list[Task]:
@@ -79,8 +82,10 @@ def _looks_like_index(path: Path) -> bool:
     return head[:1] == b"["
 
 
-def load_task(task: Task, robot_radius_m: float | None = None) -> Scenario:
-    """The Scenario of a task, with an optional robot-radius override (validated)."""
+def load_task(task: Task, robot_radius_m: float | None = None,
+              sensor_suite: str | None = None) -> Scenario:
+    """The Scenario of a task, with optional robot-radius and sensor-suite overrides
+    (validated)."""
     if task.scenario_path is not None:
         scenario = load_scenario(task.scenario_path)
     elif task.map_task is not None:
@@ -90,21 +95,27 @@ def load_task(task: Task, robot_radius_m: float | None = None) -> Scenario:
     if robot_radius_m is not None:
         scenario.nav = scenario.nav.replace_in("robot", radius_m=float(robot_radius_m))
         scenario.validate()
+    if sensor_suite is not None:
+        scenario.nav = scenario.nav.replace_in("robot", sensor_suite=sensor_suite)
+        scenario.validate()
     return scenario
 
 
 def make_jobs(tasks: Sequence[Task], seeds: Sequence[int],
               methods: Sequence[str | None] = (None,), fusions: Sequence[str | None] = (None,),
               time_limit_s: float | None = None,
-              robot_radius_m: float | None = None) -> list[Job]:
-    """Cartesian product task x method x fusion x seed, indexed in that order."""
+              robot_radius_m: float | None = None,
+              sensors: Sequence[str | None] = (None,)) -> list[Job]:
+    """Cartesian product task x sensor suite x method x fusion x seed, indexed in that
+    order."""
     jobs = []
     for task in tasks:
-        for method in methods:
-            for fusion in fusions:
-                for seed in seeds:
-                    jobs.append(Job(len(jobs), task, int(seed), method, fusion, time_limit_s,
-                                    robot_radius_m))
+        for suite in sensors:
+            for method in methods:
+                for fusion in fusions:
+                    for seed in seeds:
+                        jobs.append(Job(len(jobs), task, int(seed), method, fusion,
+                                        time_limit_s, robot_radius_m, suite))
     return jobs
 
 
@@ -112,11 +123,11 @@ def run_job(job: Job) -> dict:
     """Run one job in this process; returns one CSV row (dict keyed by ROW_KEYS)."""
     from sim.engine import Simulation  # lazy: keeps `import sim.batch` light for the CLI
 
-    scenario = load_task(job.task, job.robot_radius_m)
+    scenario = load_task(job.task, job.robot_radius_m, job.sensor_suite)
     sim = Simulation(scenario, method=job.method, fusion=job.fusion, seed=job.seed)
     metrics = sim.run(time_limit_s=job.time_limit_s)
     row = {"source": job.task.source, "scenario": scenario.name, "method": sim.method,
-           "fusion": sim.fusion, "seed": job.seed}
+           "fusion": sim.fusion, "sensors": scenario.nav.robot.sensor_suite, "seed": job.seed}
     row.update(metrics.to_dict())
     return row
 
@@ -178,14 +189,15 @@ def summarize(rows: Sequence[dict]) -> list[dict]:
     """
     groups: dict[tuple[str, str], list[dict]] = {}
     for row in rows:
-        groups.setdefault((row["method"], row["fusion"]), []).append(row)
+        groups.setdefault((row["method"], row["fusion"], row.get("sensors", "paper")),
+                          []).append(row)
     out = []
-    for (method, fusion), group in groups.items():
+    for (method, fusion, sensors), group in groups.items():
         ok = [r for r in group if r["success"]]
         clear = [float(r["min_clearance_m"]) for r in group
                  if math.isfinite(float(r["min_clearance_m"]))]
         out.append({
-            "method": method, "fusion": fusion, "runs": len(group),
+            "method": method, "fusion": fusion, "sensors": sensors, "runs": len(group),
             "success_rate": len(ok) / len(group),
             "mean_time_s": _mean([float(r["time_s"]) for r in ok]),
             "mean_path_length_m": _mean([float(r["path_length_m"]) for r in ok]),
@@ -215,11 +227,13 @@ def summary_path(out: str | Path) -> Path:
 
 def format_summary(summary: Sequence[dict]) -> str:
     """A fixed-width text table of `summarize` rows."""
-    head = (f"{'method':<10} {'fusion':<9} {'runs':>5} {'success':>8} {'time_s':>8} "
+    head = (f"{'method':<10} {'fusion':<9} {'sensors':<10} {'runs':>5} {'success':>8} "
+            f"{'time_s':>8} "
             f"{'path_m':>8} {'collis':>7} {'clear_m':>8}")
     lines = [head, "-" * len(head)]
     for s in summary:
-        lines.append(f"{s['method']:<10} {s['fusion']:<9} {s['runs']:>5d} "
+        lines.append(f"{s['method']:<10} {s['fusion']:<9} {s.get('sensors', 'paper'):<10} "
+                     f"{s['runs']:>5d} "
                      f"{100 * s['success_rate']:>7.1f}% {s['mean_time_s']:>8.2f} "
                      f"{s['mean_path_length_m']:>8.2f} {s['mean_collisions']:>7.2f} "
                      f"{s['mean_min_clearance_m']:>8.3f}")

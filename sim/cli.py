@@ -110,6 +110,22 @@ def parse_fusions(text: str | None) -> list[str | None]:
     return names
 
 
+def parse_sensor_suites(text: str | None) -> list[str | None]:
+    """--sensors: a comma list of nav.params.SENSOR_SUITES names; [None] = the scenario's."""
+    if text is None:
+        return [None]
+    from nav.params import SENSOR_SUITES
+
+    names = [m.strip() for m in text.split(",") if m.strip()]
+    if not names:
+        raise CliError("--sensors: no sensor suite given")
+    for name in names:
+        if name not in SENSOR_SUITES:
+            raise CliError(f"--sensors: unknown sensor suite {name!r} "
+                           f"(choose from {', '.join(SENSOR_SUITES)})")
+    return names
+
+
 def join_negative_values(argv: Sequence[str], flags: Sequence[str]) -> list[str]:
     """['--start', '-2.25,3,90'] -> ['--start=-2.25,3,90']: argparse would take a value that
     starts with '-' (a negative coordinate list) for an option."""
@@ -149,6 +165,8 @@ def _run_parser() -> _Parser:
     p.add_argument("--robot-radius", help="robot body radius [m]")
     p.add_argument("--method", help="paper, vfh-nn or vfh (default: the scenario's)")
     p.add_argument("--fusion", help="odometry, reset or ekf (default: the scenario's)")
+    p.add_argument("--sensors", help="sensor suite: paper, sonar-ring or lidar "
+                                     "(default: the scenario's)")
     p.add_argument("--seed", default="0", help="random seed (integer >= 0)")
     p.add_argument("--time-limit", help="time limit [s] (default: the scenario's)")
     p.add_argument("--json", action="store_true", help="print one JSON object of metrics")
@@ -244,7 +262,10 @@ def run_main(argv: Sequence[str] | None = None) -> int:
         from sim.batch import load_task
         from sim.engine import Simulation, SimulationError
 
-        scenario = load_task(task, radius)
+        suites = parse_sensor_suites(args.sensors)
+        if len(suites) > 1:
+            raise CliError("--sensors: `run` takes one sensor suite (batch takes a list)")
+        scenario = load_task(task, radius, suites[0])
         sim = Simulation(scenario, method=methods[0], fusion=fusions[0], seed=seed)
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
@@ -272,12 +293,13 @@ def run_main(argv: Sequence[str] | None = None) -> int:
             log_file.close()
     if args.json:
         out = {"scenario": scenario.name, "method": sim.method, "fusion": sim.fusion,
-               "seed": seed}
+               "sensors": scenario.nav.robot.sensor_suite, "seed": seed}
         out.update(metrics.to_json_dict())
         print(json.dumps(out))
     else:
         print(f"{scenario.name}: {metrics.outcome} after {metrics.time_s:.1f} s "
               f"({sim.method}, {sim.fusion}, seed {seed})")
+        print(f"  {'sensors':<24} {scenario.nav.robot.sensor_suite}")
         for key, value in metrics.to_dict().items():
             if key not in ("outcome",):
                 print(f"  {key:<24} {_format_value(value)}")
@@ -294,6 +316,8 @@ def _batch_parser() -> _Parser:
     p.add_argument("--seeds", default="1", help="'A-B' (inclusive), 'N' (0..N-1) or 'a,b,c'")
     p.add_argument("--methods", help="comma list (default: each scenario's own)")
     p.add_argument("--fusion", help="comma list of odometry, reset, ekf (default: scenario's)")
+    p.add_argument("--sensors", help="comma list of sensor suites: paper, sonar-ring, lidar "
+                                     "(default: each scenario's)")
     p.add_argument("--workers", help="worker processes (default: CPU count; 1 = serial)")
     p.add_argument("--scheduler", help="Dask scheduler address tcp://host:port "
                                        "(needs the 'cluster' extra)")
@@ -342,6 +366,7 @@ def batch_main(argv: Sequence[str] | None = None, executor=None) -> int:
         seeds = parse_seeds(args.seeds)
         methods = parse_methods(args.methods)
         fusions = parse_fusions(args.fusion)
+        suites = parse_sensor_suites(args.sensors)
         limit = None if args.time_limit is None else parse_positive(args.time_limit,
                                                                    "--time-limit")
         radius = None if args.robot_radius is None else parse_positive(args.robot_radius,
@@ -368,7 +393,7 @@ def batch_main(argv: Sequence[str] | None = None, executor=None) -> int:
         print(f"fusionnav batch: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
-    jobs = make_jobs(tasks, seeds, methods, fusions, limit, radius)
+    jobs = make_jobs(tasks, seeds, methods, fusions, limit, radius, suites)
     progress = None if args.quiet else sys.stderr
     client = None
     owned = None

@@ -232,3 +232,38 @@ def test_each_suite_drives_round_an_obstacle_to_the_goal(suite):
     assert metrics.collisions == 0
     assert metrics.min_clearance_m > 0.05  # from the body surface
     assert metrics.path_length_m < 10.0  # round the post, not a wander
+
+
+# ------------------------------------------------------------------ CLI and batch
+def _post_scenario(path) -> str:
+    sc = Scenario(name="post", bounds_m=(0.0, 0.0, 10.0, 6.0),
+                  obstacles=[CircleObstacle(5.0, 3.1, 0.5)], start=Pose2D(1.0, 3.0, 0.0),
+                  goal=(9.0, 3.0), time_limit_s=1.0)
+    save_scenario(sc, path)
+    return str(path)
+
+
+def test_cli_run_takes_a_sensor_suite_and_names_it(tmp_path, capsys):
+    from sim.cli import run_main
+    path = _post_scenario(tmp_path / "post.json")
+    assert run_main([path, "--sensors", "lidar", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["sensors"] == "lidar" and data["steps"] == 10
+    assert run_main([path, "--sensors", "sonar"]) == 2
+    assert "--sensors: unknown sensor suite 'sonar' (choose from paper, sonar-ring, lidar)" in (
+        capsys.readouterr().err)
+
+
+def test_batch_runs_each_suite_and_the_table_has_a_sensors_column(tmp_path):
+    import csv
+
+    from sim.cli import batch_main
+    path = _post_scenario(tmp_path / "post.json")
+    out = tmp_path / "runs.csv"
+    assert batch_main([path, "--sensors", "paper,lidar", "--methods", "vfh", "--seeds", "2",
+                       "--workers", "1", "--out", str(out), "--quiet"]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert [(r["sensors"], r["seed"]) for r in rows] == [("paper", "0"), ("paper", "1"),
+                                                         ("lidar", "0"), ("lidar", "1")]
+    summary = list(csv.DictReader((tmp_path / "runs.summary.csv").open()))
+    assert [(s["sensors"], s["runs"]) for s in summary] == [("paper", "2"), ("lidar", "2")]
