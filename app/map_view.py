@@ -20,6 +20,9 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen
 from PySide6.QtWidgets import QGraphicsPathItem
 
+from nav.params import range_sensor_specs
+from nav.types import RANGE_FRAME_FIELDS
+
 CIRCLE_VERTICES = 32  # circles are drawn as regular 32-gons
 TRAIL_TRUE = "#1f77b4"
 TRAIL_DR = "#ff7f0e"
@@ -149,6 +152,23 @@ def beam_segments(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequen
     return segments, np.asarray(hits, dtype=float).reshape(-1, 2)
 
 
+def scan_beam_pairs(x_m: float, y_m: float, heading_rad: float, angles_rad: np.ndarray,
+                    ranges_m: np.ndarray, no_echo_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """A laser scan as one path of segment pairs (for connect="pairs"): x, y (2N,), beam k
+    from the scanner at (x_m, y_m) to its echo, or out to no_echo_m without one; invalid
+    (NaN) beams are left out."""
+    ranges = np.asarray(ranges_m, dtype=float)
+    keep = ~np.isnan(ranges)
+    r = np.where(np.isfinite(ranges), ranges, no_echo_m)[keep]
+    a = heading_rad + np.asarray(angles_rad, dtype=float)[keep]
+    xs = np.empty(2 * r.size)
+    ys = np.empty(2 * r.size)
+    xs[0::2], ys[0::2] = x_m, y_m
+    xs[1::2] = x_m + r * np.cos(a)
+    ys[1::2] = y_m + r * np.sin(a)
+    return xs, ys
+
+
 def _heat_lut() -> np.ndarray:
     """Shape (16, 4) uint8: certainty 0..15; 0 is transparent so the map shows through."""
     lut = pg.colormap.get("inferno").getLookupTable(0.15, 1.0, nPts=16, alpha=True)
@@ -248,6 +268,8 @@ class MapView(pg.PlotWidget):
         self.ir_item = pg.PlotDataItem(pen=pg.mkPen(214, 39, 40, 200), connect="finite")
         self.hits_item = pg.ScatterPlotItem(symbol="x", size=7, pen=pg.mkPen("#d62728"),
                                             brush=None)
+        # a laser scan's ~1000 beams: one path of segment pairs (scan_beam_pairs)
+        self.laser_item = pg.PlotDataItem(pen=pg.mkPen(255, 127, 14, 70), connect="pairs")
         self.trail_true = pg.PlotDataItem(pen=pg.mkPen(TRAIL_TRUE), name="true trail")
         self.trail_dr = pg.PlotDataItem(pen=pg.mkPen(TRAIL_DR), name="dead reckoning")
         self.trail_fused = pg.PlotDataItem(pen=pg.mkPen(TRAIL_FUSED), name="fused estimate")
@@ -264,7 +286,8 @@ class MapView(pg.PlotWidget):
 
         for item in (self.raster_item, self.bounds_item, self.obstacles_item, self.drag_item,
                      self.human_paths_item, self.heat_item, self.window_outline_item,
-                     self.sonar_item, self.ir_item, self.hits_item, self.trail_true,
+                     self.sonar_item, self.ir_item, self.laser_item, self.hits_item,
+                     self.trail_true,
                      self.trail_dr, self.trail_fused, self.goal_tolerance_item, self.gps_item,
                      self.start_item, self.start_marker, self.goal_item, self.humans_item,
                      self.cov_item, self.robot_true_item, self.robot_est_item, self.steer_item,
@@ -425,7 +448,8 @@ class MapView(pg.PlotWidget):
 
     def clear_live(self) -> None:
         self.last_record = None
-        for item in (self.sonar_item, self.ir_item, self.trail_true, self.trail_dr,
+        for item in (self.sonar_item, self.ir_item, self.laser_item, self.trail_true,
+                     self.trail_dr,
                      self.trail_fused, self.robot_true_item, self.robot_est_item, self.cov_item,
                      self.window_outline_item, self.steer_item):
             item.setData([], [])
@@ -455,27 +479,49 @@ class MapView(pg.PlotWidget):
         ell = covariance_ellipse(tel.pose.x_m, tel.pose.y_m, tel.pose_covariance)
         self.cov_item.setData(ell[:, 0], ell[:, 1])
         if robot is not None:
-            frame = record.frame
-            cones = sonar_cone_shapes(pose.x_m, pose.y_m, pose.heading_rad, robot.sonar_angles_rad,
-                                      frame.sonar_range_m, robot.sonar_cone_rad,
-                                      robot.sonar_max_range_m, robot.sensor_offset_m)
-            x, y = concat_with_breaks(cones)
-            self.sonar_item.setData(x, y, connect="finite")
-            beams, hits = beam_segments(pose.x_m, pose.y_m, pose.heading_rad, robot.ir_angles_rad,
-                                        frame.ir_range_m, robot.ir_max_range_m,
-                                        robot.sensor_offset_m)
-            x, y = concat_with_breaks(beams)
-            self.ir_item.setData(x, y, connect="finite")
-            _, sonar_hits = beam_segments(pose.x_m, pose.y_m, pose.heading_rad,
-                                          robot.sonar_angles_rad, frame.sonar_range_m,
-                                          robot.sonar_max_range_m, robot.sensor_offset_m)
-            self.hits_item.setData(pos=np.vstack([hits, sonar_hits]))
+            self._draw_range_sensors(robot, pose, record.frame)
         self._draw_window(tel)
         length = 0.6
         self.steer_item.setData([tel.pose.x_m, tel.pose.x_m + length * math.cos(tel.theta_steer_rad)],
                                 [tel.pose.y_m, tel.pose.y_m + length * math.sin(tel.theta_steer_rad)])
         self.virtual_goal_item.setData(pos=[tel.virtual_goal] if tel.virtual_goal is not None else [])
         self.trap_point_item.setData(pos=[tel.trap_point] if tel.trap_point is not None else [])
+
+    def _draw_range_sensors(self, robot: Any, pose: Any, frame: Any) -> None:
+        """The suite's range sensors (nav.params.range_sensor_specs) at the true pose: sonar
+        cones, IR beams and their hits, a laser scan as one path."""
+        vfh = self.scenario.nav.vfh if self.scenario is not None else None
+        cones, beams, hits = [], [], []
+        laser_x, laser_y = [], []
+        x, y, h = pose.x_m, pose.y_m, pose.heading_rad
+        for spec in range_sensor_specs(robot, vfh):
+            readings = getattr(frame, RANGE_FRAME_FIELDS[spec.kind][0], ())
+            if len(readings) != len(spec.angles_rad):
+                continue  # a frame of another suite (a recording, a robot link)
+            if spec.beam == "scan":
+                xs, ys = scan_beam_pairs(x, y, h, np.asarray(spec.angles_rad), readings,
+                                         spec.grid_range_m)
+                laser_x.append(xs)
+                laser_y.append(ys)
+                continue
+            segments, spec_hits = beam_segments(x, y, h, spec.angles_rad, readings,
+                                                spec.max_range_m, spec.mount_radius_m)
+            hits.append(spec_hits)
+            if spec.beam == "cone":
+                cones += sonar_cone_shapes(x, y, h, spec.angles_rad, readings, spec.width_rad,
+                                           spec.max_range_m, spec.mount_radius_m)
+            else:
+                beams += segments
+        sx, sy = concat_with_breaks(cones)
+        self.sonar_item.setData(sx, sy, connect="finite")
+        bx, by = concat_with_breaks(beams)
+        self.ir_item.setData(bx, by, connect="finite")
+        if laser_x:
+            self.laser_item.setData(np.concatenate(laser_x), np.concatenate(laser_y),
+                                    connect="pairs")
+        else:
+            self.laser_item.setData([], [])
+        self.hits_item.setData(pos=np.vstack(hits) if hits else np.zeros((0, 2)))
 
     def _draw_robot(self, item: pg.PlotDataItem, pose: Any, radius_m: float) -> None:
         if pose is None:

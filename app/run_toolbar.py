@@ -1,4 +1,5 @@
-"""Run-control toolbar: step, run, pause, reset, stop, speed, seed, method, fusion mode.
+"""Run-control toolbar: step, run, pause, reset, stop, speed, seed, method, fusion mode,
+sensor suite.
 
 Shortcuts: Space run/pause, N step, R reset, Esc stop (pause + halt; the emergency stop of a
 robot session). The toolbar only calls the controller and mirrors its run state.
@@ -13,6 +14,7 @@ from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QComboBox, QLabel, QSpinBox, QToolBar
 
 from app.controller import SPEEDS, STATE_RUNNING, speed_label
+from nav.params import SENSOR_SUITES
 from app.signals import disconnect_all
 
 FUSION_MODES = ("odometry", "reset", "ekf")
@@ -70,6 +72,16 @@ class RunToolbar(QToolBar):
         self.fusion_combo.addItems(list(FUSION_MODES))
         self.fusion_combo.currentTextChanged.connect(self._on_fusion)
         self.addWidget(self.fusion_combo)
+        self.addWidget(QLabel(" sensors "))
+        self.sensors_combo = QComboBox()
+        self.sensors_combo.addItems(list(SENSOR_SUITES))
+        self.sensors_combo.setToolTip(
+            "The robot's range sensors, saved with the scenario: paper (8 sonar + 8 IR in "
+            "front), sonar-ring (16 sonars all round), lidar (a 270-deg laser scanner). "
+            "PIR, compass, GPS and encoders are in every suite. The serial link to a real "
+            "robot carries the paper suite only.")
+        self.sensors_combo.currentTextChanged.connect(self._on_sensors)
+        self.addWidget(self.sensors_combo)
         controller.sigRunStateChanged.connect(self.on_state)
         controller.sigReset.connect(self.on_reset)
         self.on_state(controller.state)
@@ -102,10 +114,20 @@ class RunToolbar(QToolBar):
         if name and name != self.controller.fusion:
             self.controller.set_fusion(name)
 
+    def _on_sensors(self, name: str) -> None:
+        scenario = self.controller.scenario
+        if not name or scenario is None or name == scenario.nav.robot.sensor_suite:
+            return
+        nav = scenario.nav.replace_in("robot", sensor_suite=name)
+        if not self.controller.set_parameters(nav, scenario.sim):  # refused: show the old one
+            self.on_reset(scenario)
+
     def on_reset(self, scenario: Any) -> None:
-        """Mirror the scenario's method/fusion without re-triggering a reset."""
+        """Mirror the scenario's method/fusion/sensor suite without re-triggering a reset."""
+        suite = scenario.nav.robot.sensor_suite if scenario is not None else None
         for combo, value in ((self.method_combo, self.controller.method),
-                             (self.fusion_combo, self.controller.fusion)):
+                             (self.fusion_combo, self.controller.fusion),
+                             (self.sensors_combo, suite)):
             if value is None:
                 continue
             combo.blockSignals(True)

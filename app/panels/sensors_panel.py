@@ -185,10 +185,16 @@ class SensorsPanel(QWidget):
 
     def set_step(self, record: Any) -> None:
         frame = record.frame
-        if self._cache.changed("sonar", (tuple(frame.sonar_range_m), tuple(frame.sonar_valid))):
-            self.sonar.set_ranges(frame.sonar_range_m, frame.sonar_valid)
-        if self._cache.changed("ir", (tuple(frame.ir_range_m), tuple(frame.ir_valid))):
-            self.ir.set_ranges(frame.ir_range_m, frame.ir_valid)
+        # the bars show the paper suite's 8 + 8; another suite's readings (16 sonars, a laser
+        # scan: drawn on the map) leave them empty
+        for bars, key, ranges, valid in ((self.sonar, "sonar", frame.sonar_range_m,
+                                          frame.sonar_valid),
+                                         (self.ir, "ir", frame.ir_range_m, frame.ir_valid)):
+            if self._cache.changed(key, (tuple(ranges), tuple(valid))):
+                if len(ranges) == bars.x.size and len(valid) == bars.x.size:
+                    bars.set_ranges(ranges, valid)
+                else:
+                    bars.clear_ranges()
         pir = tuple(bool(p) for p in frame.pir_detected)
         for lamp, on in zip((self.pir_right, self.pir_left), pir, strict=True):
             lamp.setStyleSheet(_LAMP_ON if on else _LAMP_OFF)
