@@ -7,7 +7,10 @@ Prints medians of:
      the 10 Hz control rate (DESIGN.md target >= 1000x, floor 500x), and the sim-side share
      (sense + physics + clearance + record + metrics) and the navigator's, in microseconds per
      step (together they have the 100 us a step that 1000x at 10 Hz allows);
-  2. sensor simulation (`SimRobot.sense`) per step in a 100- and a 10,000-segment world and their
+  2. the same closed loop with each sensor suite (nav.params.SENSOR_SUITES: paper, sonar-ring,
+     lidar), the paper suite measured in the same run as the reference (target with the lidar:
+     >= 500x real time, 200 us a step for the simulator and the navigator together);
+  3. sensor simulation (`SimRobot.sense`) per step in a 100- and a 10,000-segment world and their
      ratio (target <= 2x).
 """
 
@@ -21,6 +24,7 @@ import time
 
 import numpy as np
 
+from nav.params import SENSOR_SUITES
 from nav.types import MotionCommand, Pose2D
 from sim.engine import Simulation
 from sim.robot import SimRobot
@@ -90,8 +94,12 @@ def _run_steps(sim: Simulation, steps: int) -> tuple[float, float]:
     return total, nav_s + timed.seconds
 
 
-def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") -> None:
+def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper",
+                suite: str | None = None, quiet: bool = False) -> tuple[float, float, float]:
+    """Print (unless quiet) and return the medians (steps/s, sim us/step, nav us/step)."""
     scenario = boxes_scenario(49, 0.6, np.random.default_rng(7))
+    if suite is not None:
+        scenario.nav = scenario.nav.replace_in("robot", sensor_suite=suite)
     n_seg = len(World.from_scenario(scenario).segments)
     sim = Simulation(scenario, method=method, seed=1)
     _run_steps(sim, 100)  # warm-up, untimed: loads the compiled kernels, builds the windows
@@ -103,6 +111,8 @@ def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") 
         sim_us.append(1e6 * (total_s - nav_s) / steps)
         nav_us.append(1e6 * nav_s / steps)
     rate = statistics.median(rates)
+    if quiet:
+        return rate, statistics.median(sim_us), statistics.median(nav_us)
     print(f"closed loop ({method}), {n_seg}-segment world, Simulation.step(): {rate:,.0f} "
           f"steps/s = {rate * sim.dt_s:,.0f}x real time at {1 / sim.dt_s:g} Hz "
           f"(target >= 1000x, floor 500x)")
@@ -116,6 +126,24 @@ def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper") 
         _run_steps(sim, steps)
         prof.disable()
         pstats.Stats(prof).sort_stats("tottime").print_stats(25)
+    return rate, statistics.median(sim_us), statistics.median(nav_us)
+
+
+def suites_closed_loop(steps: int, repeats: int, method: str) -> None:
+    """The closed loop with each sensor suite, interleaved (suite by suite, `repeats` rounds)
+    so a shared machine's load falls on all alike; the paper suite is the reference."""
+    rounds = {suite: [] for suite in SENSOR_SUITES}
+    for _ in range(repeats):
+        for suite in SENSOR_SUITES:
+            rounds[suite].append(closed_loop(steps, 1, False, method, suite, quiet=True))
+    reference = statistics.median(r[0] for r in rounds["paper"])
+    for suite, results in rounds.items():
+        rate = statistics.median(r[0] for r in results)
+        sim_us = statistics.median(r[1] for r in results)
+        nav_us = statistics.median(r[2] for r in results)
+        print(f"  {suite:<10} suite: {rate:8,.0f} steps/s = {rate * 0.1:6,.0f}x real time "
+              f"({sim_us:5.1f} us sim + {nav_us:5.1f} us navigator a step; "
+              f"{rate / reference:4.2f}x the paper suite's rate; lidar target >= 500x)")
 
 
 def sense_cost(n_segments: int, calls: int, repeats: int) -> tuple[float, int]:
@@ -145,6 +173,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.quick:
         args.steps, args.repeats = 300, 2
     closed_loop(args.steps, args.repeats, args.profile, args.method)
+    print(f"closed loop ({args.method}) per sensor suite, same world:")
+    suites_closed_loop(args.steps, args.repeats, args.method)
     small, n_small = sense_cost(100, 500, args.repeats)
     large, n_large = sense_cost(10_000, 500, args.repeats)
     print(f"sensor simulation: {small:.1f} us/step at {n_small} segments, {large:.1f} us/step "

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from nav.navigator import Navigator
+from nav.params import SENSOR_SUITES
 from sim.engine import Simulation
 from sim.scenario import load_scenario
 
@@ -22,8 +23,10 @@ SCENARIO = Path(__file__).resolve().parent.parent / "resources" / "scenarios" / 
 TARGET_MS = 0.1
 
 
-def record_frames(steps: int):
+def record_frames(steps: int, suite: str | None = None):
     scenario = load_scenario(SCENARIO)
+    if suite is not None:
+        scenario.nav = scenario.nav.replace_in("robot", sensor_suite=suite)
     sim = Simulation(scenario, method="paper", fusion="ekf", seed=1)
     frames = []
     for _ in range(steps):
@@ -60,6 +63,16 @@ def main(argv: list[str] | None = None) -> int:
         verdict = "ok" if ms <= TARGET_MS else "MISSED"
         print(f"Navigator.step {method:7s} {fusion:9s}: median {ms * 1000:6.1f} us "
               f"(target <= {TARGET_MS * 1000:.0f} us: {verdict})")
+    print("per sensor suite (each suite's own frame stream from the same scenario; the paper "
+          "suite is the reference):")
+    streams = {suite: record_frames(150 if quick else 600, suite)
+               for suite in SENSOR_SUITES}
+    for method in ("paper", "vfh"):
+        times = {suite: median_step_ms(*streams[suite], method, "ekf", repeats)
+                 for suite in SENSOR_SUITES}
+        for suite, ms in times.items():
+            print(f"Navigator.step {method:7s} ekf, {suite:<10} suite: median "
+                  f"{ms * 1000:6.1f} us ({ms / times['paper']:4.2f}x the paper suite)")
     return 0
 
 

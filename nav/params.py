@@ -186,7 +186,8 @@ class VfhParams:
     laser_increment: int = 3  # laser scan (lidar suite): once per scan on each echo cell
     laser_decrement: int = 1  # ... and on each cell a beam crossed (no echo in it)
     # Laser echoes enter the grid up to this range [m] (farther ones only decrement up to it):
-    # the window is 3.3 m wide, and each metre more costs the update ~2 ms of beams per 1,000.
+    # beyond the 3.3-m window and the sonar's 3 m; the update's cost grows with its square
+    # (an open-field scan samples ~4,100 cells at 3 m, ~6,800 at 4 m, ~9,500 at 5 m).
     laser_grid_range_m: float = 4.0
     collision_margin_m: float = 0.0  # grid cells nearer than radius+margin count as blocking
     valley_wide_sectors: int = 18  # s_max of classic VFH: a valley this wide is "wide"

@@ -60,6 +60,7 @@ MAX_WORLD_M = 1e7
 # A scan beam samples its cells from its echo back to where its neighbours (the beams left
 # active at that distance) lie at most this many cells apart (see scan_start_m).
 SCAN_COVER_CELLS = 0.5
+SCAN_STEP_CELLS = 1.0  # ... and samples along the beam every this many cells
 
 
 def scan_start_m(angles_rad: Sequence[float], cell_m: float) -> np.ndarray:
@@ -71,7 +72,8 @@ def scan_start_m(angles_rad: Sequence[float], cell_m: float) -> np.ndarray:
     every level) starts at SCAN_COVER_CELLS * cell_m / (2^L * step), step = the angular
     spacing: at any distance r the beams sampling there are at most 2 * SCAN_COVER_CELLS
     cells apart, and the cost of a scan grows with the area it covers, not with beams x range
-    (a 1081-beam scan to 4 m: ~20,000 samples instead of ~90,000). Returns (N,) [m].
+    (a 1081-beam scan of an open field to 4 m, sampled every cell: ~6,800 samples instead of
+    ~44,000, or ~88,000 every half cell). Returns (N,) [m].
     """
     angles = np.asarray(angles_rad, dtype=float)
     n = angles.size
@@ -105,14 +107,25 @@ class HistogramGrid:
     is central again and the uncovered part is cleared: obstacles keep their world coordinates and
     the grid works in a world of any size.
 
-    HIMM per reading, for sensor i at `robot.sensor_offset_m` on its axis (heading + angle_i):
-    a range r adds the sensor type's increment to the cell at r and subtracts its decrement from
-    the cells before it on the axis (sampled every cell_m/2 walking back from r to the sensor,
-    each cell once per reading, the echo's own cell excluded); no echo (math.inf, or a finite
-    range beyond the sensor's maximum) only decrements, every cell up to the maximum range; NaN,
-    negative or robot-flagged-invalid readings are skipped. All 16
-    readings of one update are summed per cell and clamped to 0..certainty_max once, so sonar and
-    IR evidence on the same cell add up (a sonar miss and an IR hit on one cell net +2).
+    The range sensors are the robot's suite, as data (`nav.params.range_sensor_specs`): one
+    ray per reading, in the suite's reading order (the paper suite: 8 sonar then 8 IR), each
+    with its spec's mount, grid range, increment and decrement; no code path knows a suite.
+
+    HIMM per reading of a "cone" or "narrow" beam, for sensor i at its spec's mount_radius_m on
+    its axis (heading + angle_i): a range r adds the spec's increment to the cell at r and
+    subtracts its decrement from the cells before it on the axis (sampled every cell_m/2
+    walking back from r to the sensor, each cell once per reading, the echo's own cell
+    excluded); no echo (math.inf, or a finite range beyond the spec's grid_range_m) only
+    decrements, every cell up to that range; NaN, negative or robot-flagged-invalid readings
+    are skipped. All readings of one update are summed per cell and clamped to
+    0..certainty_max once, so sonar and IR evidence on the same cell add up (a sonar miss and
+    an IR hit on one cell net +2).
+
+    A "scan" (a laser scanner's ~1000 narrow beams) is one update: each cell its beams reach
+    changes once, +increment if any beam's echo lies in it, else -decrement if any beam crossed
+    it (summed like a sonar's, a wall cell would get +3 from each of the dozen beams that end
+    in it and -1 from each grazing beam that crosses it). A beam is sampled every cell from its
+    echo back to `scan_start_m`: nearer in, its neighbours cover the same cells.
     """
 
     def __init__(self, vfh: VfhParams, robot: RobotParams) -> None:
@@ -165,8 +178,13 @@ class HistogramGrid:
         # echo) every cell_m/2 to the sensor: sample j lies (reach - j/2) cells from the sensor.
         # Each ray gets as many samples as its own maximum range needs plus one spare: 61 per
         # sonar but 17 per IR beam by default (624 in all).
-        self._ray_lengths = np.array([np.arange(0.0, cells + 1e-9, 0.5).size + 1
-                                      for cells in self._max_range_cells], dtype=np.int64)
+        # A scan beam samples every cell (its cells change once per scan, whichever beam
+        # samples them, and the beams near it cover what one skips): half the samples.
+        self._step_cells = np.where(scan, SCAN_STEP_CELLS, 0.5)
+        self._ray_lengths = np.array([np.arange(0.0, cells + 1e-9, step).size + 1
+                                      for cells, step in zip(self._max_range_cells,
+                                                             self._step_cells, strict=True)],
+                                     dtype=np.int64)
         self._idx_buf = np.empty(int(self._ray_lengths.sum()), dtype=np.int64)  # cells touched
         self._scan_buf = np.empty(self._idx_buf.size if scan.any() else 1, dtype=np.int64)
         self._start_cells = np.concatenate([
@@ -178,7 +196,7 @@ class HistogramGrid:
         self._bias_start = self._bias_cells + CELL_EPS
         self._bias_int = int(self._bias_cells)
         self._ray_floats = np.stack([self._max_range_m, self._offset_cells, self._start_cells,
-                                     np.cos(axes_rad), np.sin(axes_rad)])
+                                     np.cos(axes_rad), np.sin(axes_rad), self._step_cells])
         # _himm_window_density's constant arguments, packed (fewer arguments, cheaper dispatch)
         self._density_tables = (
             self._ray_floats,
@@ -361,7 +379,8 @@ class HistogramGrid:
                      self._max_range_m, self._increment, self._neg_decrement,
                      self._ray_lengths, self.n_cells, self._bias_int,
                      self._rays_inside, self.vfh.certainty_max, self._idx_buf,
-                     self._start_cells, self._scan, self._mark, self._scan_buf)
+                     self._start_cells, self._scan, self._mark, self._scan_buf,
+                     self._step_cells)
 
     def window(self, x_m: float, y_m: float) -> tuple[np.ndarray, tuple[float, float]]:
         """Active window around the cell holding (x_m, y_m) (the VCP).

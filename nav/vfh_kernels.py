@@ -29,7 +29,8 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
                  max_range_m: np.ndarray, increment: np.ndarray, neg_decrement: np.ndarray,
                  ray_lengths: np.ndarray, n: int, bias: int, rays_inside: bool,
                  certainty_max: int, idx_buf: np.ndarray, start_cells: np.ndarray,
-                 scan: np.ndarray, mark: np.ndarray, scan_buf: np.ndarray) -> None:
+                 scan: np.ndarray, mark: np.ndarray, scan_buf: np.ndarray,
+                 step_cells: np.ndarray) -> None:
     """One HIMM update of the biased grid buffer, in place (see `HistogramGrid`).
 
     biased: (B,) int16 grid buffer indexed by biased flat cell numbers (row * n + col with row
@@ -46,6 +47,8 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
     ended in it: an echo wins over a crossing), scan_buf (T,) int64 the cells marked. Such a
     ray samples its cells only down to start_cells[i] from the sensor (its echo always): near
     the sensor its neighbours in a dense fan cross the same cells (`HistogramGrid`).
+    step_cells (R,): the sampling step along each ray [cells] (0.5; a scan beam 1: its cells
+    are changed once per scan whichever beam samples them).
     """
     behind = -cell_m * inv_cell  # invalid reading: its far end one cell behind the sensor
     count = 0
@@ -75,11 +78,12 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
         sy = dy * offset_cells[i] + start_y
         in_scan = scan[i] != 0
         lowest = start_cells[i] - 1e-9  # 0 for cone and narrow beams: down to the sensor
-        # Walking back from the far end every half cell, a sample counts when its cell differs
+        step = step_cells[i]
+        # Walking back from the far end every step (half a cell), a sample counts when its cell differs
         # from the previous sample's (a ray's cells are monotone along it: each cell once, the
         # echo's own cell never decremented); samples behind the sensor are dropped.
         for j in range(ray_lengths[i]):
-            distance = reach - j * 0.5
+            distance = reach - j * step
             if distance < -1e-9:
                 break  # behind the sensor, and so is every later sample
             if j > 0 and distance < lowest:
@@ -221,9 +225,9 @@ def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: 
     """`_himm_update`, `_window_density` and `_smooth` in one dispatch (the navigator's step):
     (window, pod, spod, binary = spod > threshold).
 
-    The constant tables come packed (each argument costs the dispatch ~40 ns): ray_floats (5,
+    The constant tables come packed (each argument costs the dispatch ~40 ns): ray_floats (6,
     R) rows max range [m], sensor offset [cells], scan start [cells], body-frame cos and sin of
-    the axis; ray_ints (4, R) int64 rows increment, -decrement, samples per ray, scan flag;
+    the axis, sampling step [cells]; ray_ints (4, R) int64 rows increment, -decrement, samples per ray, scan flag;
     grid_floats (inv_cell, cell_m); grid_ints (n, bias, rays_inside, certainty_max, ws, bias_flat), the
     grid being the (n, n) view of `biased` from bias_flat; weight_d_flat (2, ws * ws) rows
     weight and d of the PolarHistogram tables; heading_rad and axes2_rad: see
@@ -235,7 +239,7 @@ def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: 
     _himm_update(biased, ranges_m, dirs, start_x, start_y, ray_floats[1], grid_floats[0],
                  grid_floats[1], ray_floats[0], ray_ints[0], ray_ints[1], ray_ints[2], n, bias,
                  rays_inside, certainty_max, idx_buf, ray_floats[2], ray_ints[3], mark,
-                 scan_buf)
+                 scan_buf, ray_floats[5])
     grid = biased[bias_flat:].reshape((n, n))
     window, pod = _window_density(grid, row0, col0, ws, sector_flat, weight_d_flat[0],
                                   weight_d_flat[1], max_distance_m, band_cols.shape[0])

@@ -186,8 +186,8 @@ def test_scan_start_distances_follow_the_level_of_each_beam():
 # ------------------------------------------------------------------ laser HIMM: plain loop
 def reference_scan_himm(grid: HistogramGrid, before: np.ndarray, pose: Pose2D,
                         ranges: np.ndarray, vfh: VfhParams) -> np.ndarray:
-    """The laser scan's HIMM, cell by cell: each beam from its echo back every half cell to
-    its start distance (0.5 cell / (2^level x step) for beam k of level = trailing zero bits
+    """The laser scan's HIMM, cell by cell: each beam from its echo back every cell to its
+    start distance (0.5 cell / (2^level x step) for beam k of level = trailing zero bits
     of k; 0 for the first and last), each cell once per scan: +increment if some beam's echo
     lies in it, else -decrement if some beam crossed it."""
     cell = grid.cell_m
@@ -208,8 +208,8 @@ def reference_scan_himm(grid: HistogramGrid, before: np.ndarray, pose: Pose2D,
         ca, sa = math.cos(angles[k]), math.sin(angles[k])
         dx, dy = ca * c - sa * s, sa * c + ca * s  # the beam axis in the world
         j = 0
-        while reach - 0.5 * j >= -1e-9 and (j == 0 or reach - 0.5 * j >= start_cells - 1e-9):
-            dist = reach - 0.5 * j
+        while reach - 1.0 * j >= -1e-9 and (j == 0 or reach - 1.0 * j >= start_cells - 1e-9):
+            dist = reach - 1.0 * j
             col = math.floor(pose.x_m / cell + dist * dx + CELL_EPS) - ox
             row = math.floor(pose.y_m / cell + dist * dy + CELL_EPS) - oy
             (echo_cells if j == 0 and hit else crossed).add((row, col))
