@@ -84,10 +84,10 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
         # echo's own cell never decremented); samples behind the sensor are dropped.
         for j in range(ray_lengths[i]):
             distance = reach - j * step
-            if distance < -1e-9:
-                break  # behind the sensor, and so is every later sample
-            if j > 0 and distance < lowest:
-                break  # a scan beam's start: its neighbours cover the cells nearer in
+            # behind the sensor (and so is every later sample), or nearer in than a scan
+            # beam's start (its neighbours cover those cells; its echo always counts)
+            if distance < lowest and (j > 0 or distance < -1e-9):
+                break
             cx = int(dx * distance + sx)  # truncation is floor: the coordinates are biased > 0
             cy = int(dy * distance + sy)
             flat = cy * n + cx
@@ -198,10 +198,14 @@ def _ray_directions(heading_rad: float, axes2_rad: np.ndarray, body_dirs: np.nda
     differ), where it does not use a SIMD cos. Scan beams (scan[i] != 0, a thousand of them):
     their body-frame (cos, sin) body_dirs (2, R) rotated by the heading, two cosines in all."""
     dirs = np.empty(axes2_rad.shape)
-    c = math.cos(heading_rad)
-    s = math.sin(heading_rad)
+    c = s = 0.0
+    rotated = False
     for i in range(axes2_rad.shape[1]):
         if scan[i] != 0:
+            if not rotated:  # the heading's cos and sin, once, for a suite with a scan
+                c = math.cos(heading_rad)
+                s = math.sin(heading_rad)
+                rotated = True
             ca = body_dirs[0, i]
             sa = body_dirs[1, i]
             dirs[0, i] = ca * c - sa * s

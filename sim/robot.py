@@ -45,6 +45,7 @@ from sim.sensors import (
 
 # the SensorFrame fields of range readings, one per kind (nav.types.RANGE_FRAME_FIELDS)
 _RANGE_FIELDS = tuple(fields[0] for fields in RANGE_FRAME_FIELDS.values())
+assert _RANGE_FIELDS == ("sonar_range_m", "ir_range_m", "laser_range_m")  # SimRobot.sense
 
 CONTACT_RELEASE_M = 0.02  # a contact episode ends when the body is this far from obstacles
 MAX_SUBSTEP_TRAVEL_FRACTION = 0.5  # of the body radius: no sub-step can tunnel through a wall
@@ -377,21 +378,22 @@ class SimRobot:
     def sense(self, time_s: float) -> SensorFrame:
         """All readings at the current true pose, stamped time_s."""
         x, y, h = self._x, self._y, self._h
-        echoes = self.ranges.read(self.world, x, y, h, time_s)
-        if self._paper_fields:  # the paper suite (every cycle): no dictionary to fill
-            ranges = {"sonar_range_m": echoes[0], "ir_range_m": echoes[1],
-                      "laser_range_m": ()}
+        if self._paper_fields:  # the paper suite (every cycle): sonar and IR, nothing to merge
+            sonar, ir = self.ranges.read(self.world, x, y, h, time_s)
+            laser = ()
         else:
-            ranges = dict(zip(self._echo_fields, echoes, strict=True))
+            ranges = dict(zip(self._echo_fields, self.ranges.read(self.world, x, y, h, time_s),
+                              strict=True))
             for name, scanner in zip(self._scan_fields, self.scanners, strict=True):
                 ranges[name] = scanner.read(self.world, x, y, h, time_s)
-            ranges = {name: ranges.get(name, ()) for name in _RANGE_FIELDS}
+            sonar, ir, laser = (ranges.get(name, ()) for name in _RANGE_FIELDS)
         pir = self._pir_quiet
         if pir is None:
             pir = self.pir.read(self.world, x, y, h, time_s)
         ticks_l, ticks_r = self.encoders.ticks()
         return frozen_from_fields(
             SensorFrame, time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,
-            **ranges, sonar_valid=self._sonar_valid, ir_valid=self._ir_valid,
-            pir_detected=pir, compass_heading_rad=self.compass.read(h, time_s),
+            sonar_range_m=sonar, ir_range_m=ir, sonar_valid=self._sonar_valid,
+            ir_valid=self._ir_valid, pir_detected=pir,
+            compass_heading_rad=self.compass.read(h, time_s), laser_range_m=laser,
             gps_counts=self.gps.read(x, y, time_s))

@@ -170,6 +170,8 @@ class RangeSensors:
 
     def _split(self, out: list[float]) -> tuple[tuple[float, ...], ...]:
         bounds = self._bounds
+        if len(bounds) == 3:  # two specs (the paper suite's sonar and IR): no generator
+            return tuple(out[:bounds[1]]), tuple(out[bounds[1]:])
         return tuple(tuple(out[bounds[k]:bounds[k + 1]]) for k in range(len(self.counts)))
 
     def read(self, world: RayWorld | FanWorld, x_m: float, y_m: float, heading_rad: float,
