@@ -14,8 +14,8 @@ from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QComboBox, QLabel, QSpinBox, QToolBar
 
 from app.controller import SPEEDS, STATE_RUNNING, speed_label
-from nav.params import SENSOR_SUITES
 from app.signals import disconnect_all
+from nav.params import SENSOR_SUITES
 
 FUSION_MODES = ("odometry", "reset", "ekf")
 

@@ -146,7 +146,7 @@ class HistogramGrid:
         self._counts = tuple(len(spec.angles_rad) for spec in specs)
         per_ray = [(spec.grid_range_m, spec.mount_radius_m, spec.increment, spec.decrement,
                     spec.beam == "scan") for spec in specs for _ in spec.angles_rad]
-        grid_range_m, mount_m, inc, dec, scan = (np.array(col) for col in zip(*per_ray))
+        grid_range_m, mount_m, inc, dec, scan = (np.array(col) for col in zip(*per_ray, strict=True))
         # Stored as int16 so one update's increments and decrements can be summed in place
         # before clamping; every value is in 0..certainty_max, handed out as uint8.
         reach_cells = math.ceil(float((mount_m + grid_range_m).max()) / self.cell_m)
