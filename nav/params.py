@@ -186,9 +186,10 @@ class VfhParams:
     laser_increment: int = 3  # laser scan (lidar suite): once per scan on each echo cell
     laser_decrement: int = 1  # ... and on each cell a beam crossed (no echo in it)
     # Laser echoes enter the grid up to this range [m] (farther ones only decrement up to it):
-    # beyond the 3.3-m window and the sonar's 3 m; the update's cost grows with its square
-    # (an open-field scan samples ~4,100 cells at 3 m, ~6,800 at 4 m, ~9,500 at 5 m).
-    laser_grid_range_m: float = 4.0
+    # the paper sonar's 3 m, so every suite fills the grid to the same reach and a comparison
+    # of suites is one of coverage and accuracy; the update's cost grows with its square (an
+    # open-field scan samples ~4,100 cells at 3 m, ~6,800 at 4 m, ~9,500 at 5 m).
+    laser_grid_range_m: float = 3.0
     collision_margin_m: float = 0.0  # grid cells nearer than radius+margin count as blocking
     valley_wide_sectors: int = 18  # s_max of classic VFH: a valley this wide is "wide"
     # Sector bit (3.1): a robot-relative wedge is blocked when its density inside the collision

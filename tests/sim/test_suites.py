@@ -190,10 +190,10 @@ def test_sonar_ring_senses_all_round_and_its_frame_has_16_sonars_and_no_ir():
 # ------------------------------------------------------------------ scenario file
 def test_the_suite_is_saved_and_loaded_with_the_scenario(tmp_path):
     sc = _room("lidar", laser_max_range_m=12.0)
-    sc.nav = sc.nav.replace_in("vfh", laser_grid_range_m=3.0)
+    sc.nav = sc.nav.replace_in("vfh", laser_grid_range_m=2.5)
     data = scenario_to_dict(sc)
     assert data["nav"]["robot"] == {"sensor_suite": "lidar", "laser_max_range_m": 12.0}
-    assert data["nav"]["vfh"] == {"laser_grid_range_m": 3.0}
+    assert data["nav"]["vfh"] == {"laser_grid_range_m": 2.5}
     path = tmp_path / "lidar.json"
     save_scenario(sc, path)
     loaded = load_scenario(path)
