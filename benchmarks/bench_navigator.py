@@ -1,8 +1,12 @@
-"""Median cost of Navigator.step on a realistic frame stream (DESIGN.md 6: <= 0.1 ms).
+"""Median cost of Navigator.step on recorded frame streams, sparse and dense (DESIGN.md 6:
+<= 40 us sparse, <= 50 us in dense clutter).
 
-The stream is recorded from the simulator on the default scenario (obstacles, a trap, walking
-humans, GPS at 2 Hz), then replayed into fresh navigators so only the navigator is timed, for each method and for
-two fusion modes. Stage costs: benchmarks/bench_vfh.py and benchmarks/bench_localization.py.
+Each stream is recorded once from the simulator (`Simulation(scenario, "paper", "ekf", 1)`),
+then replayed into fresh navigators so only the navigator is timed, for each configuration
+(method, fusion) of CONFIGS. STREAMS: the sparse default scenario (obstacles, a trap, walking
+humans, GPS at 2 Hz) and the dense ones, the bundled BARN raster map and the circle worlds of
+bench_closed_loop. To add a line, add a stream or a configuration to the tables below.
+Stage costs: benchmarks/bench_vfh.py and benchmarks/bench_localization.py.
 
 Run: .venv/bin/python -m benchmarks.bench_navigator [--quick]
 """
@@ -12,19 +16,33 @@ from __future__ import annotations
 import statistics
 import sys
 import time
-from pathlib import Path
+from dataclasses import dataclass
 
+from benchmarks.worlds import named_scenario
 from nav.navigator import Navigator
 from nav.params import SENSOR_SUITES
 from sim.engine import Simulation
-from sim.scenario import load_scenario
-
-SCENARIO = Path(__file__).resolve().parent.parent / "resources" / "scenarios" / "default.json"
-TARGET_MS = 0.1
 
 
-def record_frames(steps: int, suite: str | None = None):
-    scenario = load_scenario(SCENARIO)
+@dataclass(frozen=True)
+class Stream:
+    """A recorded frame stream: its world (a benchmarks.worlds name) and its target."""
+
+    world: str
+    kind: str  # "sparse" or "dense"
+    target_us: float
+
+
+STREAMS = (Stream("default", "sparse", 40.0), Stream("barn", "dense", 50.0),
+           Stream("circles1000", "dense", 50.0), Stream("circles10000", "dense", 50.0))
+CONFIGS = (("paper", "ekf"), ("vfh-nn", "ekf"), ("vfh", "ekf"), ("paper", "odometry"))
+DENSE_CONFIGS = (("paper", "ekf"),)  # the dense streams: the paper method (the issue's figure)
+
+
+def record_frames(world: str, steps: int, suite: str | None = None):
+    """(scenario, frames) of up to `steps` control steps of the paper method (with the robot's
+    sensor suite set to `suite`, a name of nav.params.SENSOR_SUITES, if given)."""
+    scenario = named_scenario(world)
     if suite is not None:
         scenario.nav = scenario.nav.replace_in("robot", sensor_suite=suite)
     sim = Simulation(scenario, method="paper", fusion="ekf", seed=1)
@@ -37,43 +55,65 @@ def record_frames(steps: int, suite: str | None = None):
     return scenario, frames
 
 
-def median_step_ms(scenario, frames, method: str, fusion: str, repeats: int) -> float:
-    medians = []
-    for _ in range(repeats):
-        nav = Navigator(scenario.nav_params(), method=method, fusion=fusion)
-        nav.reset(scenario.start, scenario.goal)
-        step = nav.step
-        samples = []
-        for frame in frames:
-            t0 = time.perf_counter_ns()
-            step(frame)
-            samples.append(time.perf_counter_ns() - t0)
-        medians.append(statistics.median(samples) / 1e6)
-    return statistics.median(medians)
+def replay_us(scenario, frames, method: str, fusion: str) -> list[float]:
+    """Navigator.step time [us] of each frame, replayed into a fresh navigator."""
+    nav = Navigator(scenario.nav_params(), method=method, fusion=fusion)
+    nav.reset(scenario.start, scenario.goal)
+    step = nav.step
+    samples = []
+    for frame in frames:
+        t0 = time.perf_counter_ns()
+        step(frame)
+        samples.append((time.perf_counter_ns() - t0) / 1e3)
+    return samples
 
 
 def main(argv: list[str] | None = None) -> int:
     quick = "--quick" in (argv or [])
-    scenario, frames = record_frames(150 if quick else 600)
-    repeats = 3 if quick else 7
-    print(f"frame stream: {len(frames)} frames from {SCENARIO.name}")
-    for method, fusion in (("paper", "ekf"), ("vfh-nn", "ekf"), ("vfh", "ekf"),
-                           ("paper", "odometry")):
-        ms = median_step_ms(scenario, frames, method, fusion, repeats)
-        verdict = "ok" if ms <= TARGET_MS else "MISSED"
-        print(f"Navigator.step {method:7s} {fusion:9s}: median {ms * 1000:6.1f} us "
-              f"(target <= {TARGET_MS * 1000:.0f} us: {verdict})")
-    print("per sensor suite (each suite's own frame stream from the same scenario; the paper "
-          "suite is the reference):")
-    streams = {suite: record_frames(150 if quick else 600, suite)
-               for suite in SENSOR_SUITES}
-    for method in ("paper", "vfh"):
-        times = {suite: median_step_ms(*streams[suite], method, "ekf", repeats)
-                 for suite in SENSOR_SUITES}
-        for suite, ms in times.items():
-            print(f"Navigator.step {method:7s} ekf, {suite:<10} suite: median "
-                  f"{ms * 1000:6.1f} us ({ms / times['paper']:4.2f}x the paper suite)")
+    steps, repeats = (150, 3) if quick else (600, 7)
+    recorded = [(s, *record_frames(s.world, steps)) for s in STREAMS]
+    print("frame streams: " + ", ".join(f"{s.world} ({s.kind}, {len(f)} frames)"
+                                        for s, _sc, f in recorded))
+    lines = [(stream, scenario, frames, method, fusion)
+             for stream, scenario, frames in recorded
+             for method, fusion in (CONFIGS if stream.kind == "sparse" else DENSE_CONFIGS)]
+    medians: list[list[float]] = [[] for _ in lines]
+    fastest: list[list[float] | None] = [None for _ in lines]  # per frame, over the replays
+    for _ in range(repeats):  # interleaved: a load change on a shared machine hits all alike
+        for i, line in enumerate(lines):
+            samples = replay_us(*line[1:])
+            medians[i].append(statistics.median(samples))
+            fastest[i] = samples if fastest[i] is None else list(map(min, fastest[i], samples))
+    reference = statistics.median(medians[0])  # the first line: the sparse stream, paper + ekf
+    print(f"median over {repeats} interleaved replays of each line's median step (in brackets "
+          f"the median over frames of each frame's fastest replay: what a shared machine's "
+          f"load inflates least):")
+    for i, (stream, _sc, _frames, method, fusion) in enumerate(lines):
+        us = statistics.median(medians[i])
+        verdict = "ok" if us <= stream.target_us else "MISSED"
+        print(f"Navigator.step {stream.world:>12} {method:7s} {fusion:9s}: median "
+              f"{us:6.1f} us ({statistics.median(fastest[i]):5.1f} us), {us / reference:.2f}x "
+              f"the first line (target <= {stream.target_us:.0f} us: {verdict})")
+    suites_per_method(steps, repeats)
     return 0
+
+
+def suites_per_method(steps: int, repeats: int, world: str = "default") -> None:
+    """Navigator.step per sensor suite: each suite's own frame stream of the same world,
+    replays interleaved; the paper suite is the reference (target <= 100 us with it)."""
+    streams = {suite: record_frames(world, steps, suite) for suite in SENSOR_SUITES}
+    lines = [(suite, method) for method in ("paper", "vfh") for suite in SENSOR_SUITES]
+    medians: dict[tuple[str, str], list[float]] = {line: [] for line in lines}
+    for _ in range(repeats):
+        for suite, method in lines:
+            medians[(suite, method)].append(
+                statistics.median(replay_us(*streams[suite], method, "ekf")))
+    print(f"per sensor suite ({world} world, each suite's own frame stream):")
+    for suite, method in lines:
+        us = statistics.median(medians[(suite, method)])
+        ref = statistics.median(medians[("paper", method)])
+        print(f"Navigator.step {method:7s} ekf, {suite:<10} suite: median {us:6.1f} us "
+              f"({us / ref:4.2f}x the paper suite)")
 
 
 if __name__ == "__main__":
