@@ -15,7 +15,10 @@ Prints medians of:
      The worlds' repeats are interleaved, so a load change on a shared machine hits them
      alike; each world's cost is also given relative to the reference world's, and the
      10,000-circle world's relative to the 50-circle one's (target <= 1.5x);
-  2. sensor simulation (`SimRobot.sense`) per step in a 100- and a 10,000-segment world and their
+  2. the closed loop on the reference world with each sensor suite (nav.params.SENSOR_SUITES:
+     paper, sonar-ring, lidar), interleaved, the paper suite the in-run reference (target with
+     the lidar: >= 500x real time, 200 us a step for the simulator and the navigator);
+  3. sensor simulation (`SimRobot.sense`) per step in a 100- and a 10,000-segment world and their
      ratio (target <= 2x).
 """
 
@@ -30,6 +33,7 @@ import time
 import numpy as np
 
 from benchmarks.worlds import boxes_scenario, named_scenario, walls_scenario
+from nav.params import SENSOR_SUITES
 from nav.types import MotionCommand
 from sim.engine import Simulation
 from sim.robot import SimRobot
@@ -129,6 +133,39 @@ def closed_loop(steps: int, repeats: int, profile: bool, method: str = "paper",
     return 1 if missed else 0
 
 
+LIDAR_TARGET_X = 500.0  # real-time factor with the lidar suite
+
+
+def suites_closed_loop(steps: int, repeats: int, method: str = "paper",
+                       world: str = REFERENCE) -> int:
+    """Print the closed loop on `world` with each sensor suite; 1 if the lidar misses 500x."""
+    sims = {}
+    for suite in SENSOR_SUITES:
+        scenario = world_scenario(world)
+        scenario.nav = scenario.nav.replace_in("robot", sensor_suite=suite)
+        sim = Simulation(scenario, method=method, fusion="ekf", seed=1)
+        _run_steps(sim, 100)  # warm-up, untimed
+        sims[suite] = sim
+    total_us: dict[str, list[float]] = {s: [] for s in sims}
+    nav_us: dict[str, list[float]] = {s: [] for s in sims}
+    for _ in range(repeats):  # interleaved: a load change on a shared machine hits all alike
+        for suite, sim in sims.items():
+            sim.reset(1)
+            total_s, nav_s = _run_steps(sim, steps)
+            total_us[suite].append(1e6 * total_s / steps)
+            nav_us[suite].append(1e6 * nav_s / steps)
+    dt_s = sims["paper"].dt_s
+    med = {s: statistics.median(v) for s, v in total_us.items()}
+    print(f"closed loop ({method}, ekf) per sensor suite, {world} world, medians of {repeats} x "
+          f"{steps} steps (lidar target >= {LIDAR_TARGET_X:.0f}x real time):")
+    for suite in sims:
+        nav = statistics.median(nav_us[suite])
+        print(f"  {suite:>10} suite: {1e6 / med[suite] * dt_s:,.0f}x real time; sim side "
+              f"{med[suite] - nav:.1f} us/step, navigator {nav:.1f} us/step; "
+              f"{med[suite] / med['paper']:.2f}x the paper suite's cost")
+    return 1 if 1e6 / med["lidar"] * dt_s < LIDAR_TARGET_X else 0
+
+
 def sense_cost(n_segments: int, calls: int, repeats: int) -> tuple[float, int]:
     """Median microseconds of one SimRobot.sense() in a world of ~n_segments segments."""
     scenario = walls_scenario(n_segments // 4, np.random.default_rng(3))
@@ -159,6 +196,7 @@ def main(argv: list[str] | None = None) -> int:
         args.steps, args.repeats = 300, 2
     worlds = tuple(w for w in args.worlds.split(",") if w)
     closed_loop(args.steps, args.repeats, args.profile, args.method, worlds)
+    suites_closed_loop(args.steps, args.repeats, args.method)
     small, n_small = sense_cost(100, 500, args.repeats)
     large, n_large = sense_cost(10_000, 500, args.repeats)
     print(f"sensor simulation: {small:.1f} us/step at {n_small} segments, {large:.1f} us/step "

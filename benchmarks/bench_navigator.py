@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 from benchmarks.worlds import named_scenario
 from nav.navigator import Navigator
+from nav.params import SENSOR_SUITES
 from sim.engine import Simulation
 
 
@@ -38,9 +39,12 @@ CONFIGS = (("paper", "ekf"), ("vfh-nn", "ekf"), ("vfh", "ekf"), ("paper", "odome
 DENSE_CONFIGS = (("paper", "ekf"),)  # the dense streams: the paper method (the issue's figure)
 
 
-def record_frames(world: str, steps: int):
-    """(scenario, frames) of up to `steps` control steps of the paper method."""
+def record_frames(world: str, steps: int, suite: str | None = None):
+    """(scenario, frames) of up to `steps` control steps of the paper method (with the robot's
+    sensor suite set to `suite`, a name of nav.params.SENSOR_SUITES, if given)."""
     scenario = named_scenario(world)
+    if suite is not None:
+        scenario.nav = scenario.nav.replace_in("robot", sensor_suite=suite)
     sim = Simulation(scenario, method="paper", fusion="ekf", seed=1)
     frames = []
     for _ in range(steps):
@@ -90,7 +94,26 @@ def main(argv: list[str] | None = None) -> int:
         print(f"Navigator.step {stream.world:>12} {method:7s} {fusion:9s}: median "
               f"{us:6.1f} us ({statistics.median(fastest[i]):5.1f} us), {us / reference:.2f}x "
               f"the first line (target <= {stream.target_us:.0f} us: {verdict})")
+    suites_per_method(steps, repeats)
     return 0
+
+
+def suites_per_method(steps: int, repeats: int, world: str = "default") -> None:
+    """Navigator.step per sensor suite: each suite's own frame stream of the same world,
+    replays interleaved; the paper suite is the reference (target <= 100 us with it)."""
+    streams = {suite: record_frames(world, steps, suite) for suite in SENSOR_SUITES}
+    lines = [(suite, method) for method in ("paper", "vfh") for suite in SENSOR_SUITES]
+    medians: dict[tuple[str, str], list[float]] = {line: [] for line in lines}
+    for _ in range(repeats):
+        for suite, method in lines:
+            medians[(suite, method)].append(
+                statistics.median(replay_us(*streams[suite], method, "ekf")))
+    print(f"per sensor suite ({world} world, each suite's own frame stream):")
+    for suite, method in lines:
+        us = statistics.median(medians[(suite, method)])
+        ref = statistics.median(medians[("paper", method)])
+        print(f"Navigator.step {method:7s} ekf, {suite:<10} suite: median {us:6.1f} us "
+              f"({us / ref:4.2f}x the paper suite)")
 
 
 if __name__ == "__main__":
