@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 import time
 import zipfile
 from collections.abc import Callable
@@ -35,6 +34,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from nav.atomic_file import atomic_write
 from nav.params import NetworkParams
 from nav.teacher import (  # noqa: F401  (re-exported: the architecture lists them here)
     RESOURCES_DIR,
@@ -169,17 +169,11 @@ class SteeringNetwork:
         """Write the .npz atomically (temp file in the same directory, then os.replace)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as handle:
-                np.savez(handle, format=np.array(WEIGHTS_FORMAT),
-                         version=np.array(WEIGHTS_VERSION, dtype=np.int64),
-                         metadata=np.array(json.dumps(metadata or {}, sort_keys=True)),
-                         **self.weights())
-            os.replace(tmp_name, path)
-        except BaseException:
-            Path(tmp_name).unlink(missing_ok=True)
-            raise
+        with atomic_write(path, "wb") as handle:
+            np.savez(handle, format=np.array(WEIGHTS_FORMAT),
+                     version=np.array(WEIGHTS_VERSION, dtype=np.int64),
+                     metadata=np.array(json.dumps(metadata or {}, sort_keys=True)),
+                     **self.weights())
         return path
 
     @classmethod

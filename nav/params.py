@@ -8,7 +8,10 @@ raises `ValueError` naming the bad field.
 from __future__ import annotations
 
 import math
+import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
+from types import MappingProxyType
 from typing import Any
 
 SENSOR_SECTOR_DEG = 22.5  # 8 sectors of 22.5 deg across the front half (paper 3.1)
@@ -30,6 +33,76 @@ def _check_finite_positive(obj: Any, *names: str, allow_zero: bool = False) -> N
         ok = isinstance(value, (int, float)) and math.isfinite(value)
         ok = ok and (value >= 0 if allow_zero else value > 0)
         _check(ok, name, f"must be a finite number {'>= 0' if allow_zero else '> 0'}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Range:
+    """The documented range of one numeric parameter (docs/scenario-format.md lists them all).
+
+    A parameter whose name ends in `_rad` is checked and reported in degrees, as the scenario
+    file writes it (`pir_fov_deg`); a tuple parameter applies the range to each element.
+    """
+
+    lo: float
+    hi: float
+    lo_open: bool = False  # (lo, ...] instead of [lo, ...]
+    hi_open: bool = False
+    integer: bool = False
+    optional: bool = False  # None is allowed
+
+    def describe(self) -> str:
+        if self.integer:
+            return f"an integer in {self.lo:g}..{self.hi:g}"
+        return (f"a number in {'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}"
+                f"{')' if self.hi_open else ']'}")
+
+    def contains(self, value: Any) -> bool:
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            return False
+        if self.integer and not isinstance(value, numbers.Integral):
+            return False
+        try:
+            v = float(value)
+        except OverflowError:  # an integer too large for a float is out of every range
+            return False
+        if not math.isfinite(v):
+            return False
+        above = v > self.lo if self.lo_open else v >= self.lo
+        below = v < self.hi if self.hi_open else v <= self.hi
+        return above and below
+
+
+def display_name(name: str) -> str:
+    """The name a parameter has in a scenario file: `*_rad` is written `*_deg`."""
+    return name[:-4] + "_deg" if name.endswith("_rad") else name
+
+
+def check_ranges(obj: Any, ranges: Mapping[str, Range] | None = None) -> None:
+    """Raise ValueError("field: must be ..., got ...") for the first field outside its Range.
+
+    ranges: name -> Range (default: PARAM_RANGES of the object's class)."""
+    for name, rng in (PARAM_RANGES[type(obj)] if ranges is None else ranges).items():
+        value = getattr(obj, name)
+        shown = display_name(name)
+        if value is None and rng.optional:
+            continue
+        degrees = name.endswith("_rad")
+        items = value if isinstance(value, tuple) else (value,)
+        for i, item in enumerate(items):
+            where = f"{shown}[{i}]" if isinstance(value, tuple) else shown
+            checked = item
+            if degrees and isinstance(item, numbers.Real) and not isinstance(item, bool):
+                try:
+                    checked = math.degrees(item)
+                except OverflowError:
+                    checked = math.inf
+            if not rng.contains(checked):
+                got = (f"{checked:g}" if isinstance(checked, float) and not rng.integer
+                       else repr(checked))
+                if isinstance(checked, int) and len(got) > 30:
+                    got = f"an integer of {len(got)} digits"
+                raise ValueError(f"{where}: must be {rng.describe()}"
+                                 f"{' deg' if degrees else ''}, got {got}")
 
 
 @dataclass(frozen=True)
@@ -67,6 +140,7 @@ class RobotParams:
         return 2.0 * math.pi * self.wheel_radius_m / (self.encoder_pulses_per_rev * self.gear_ratio)
 
     def validate(self) -> None:
+        check_ranges(self)
         _check_finite_positive(self, "radius_m", "wheel_radius_m", "wheelbase_m", "gear_ratio",
                                "max_speed_m_s", "max_accel_m_s2", "max_omega_rad_s",
                                "pir_fov_rad", "sonar_max_range_m", "sonar_cone_rad",
@@ -120,6 +194,7 @@ class VfhParams:
         return math.sqrt(2.0) * (self.window_cells - 1) / 2.0 * self.cell_m
 
     def validate(self) -> None:
+        check_ranges(self)
         _check_finite_positive(self, "cell_m", "sector_deg", "threshold")
         _check(isinstance(self.window_cells, int) and self.window_cells >= 3
                and self.window_cells % 2 == 1, "window_cells", "must be an odd integer >= 3")
@@ -149,6 +224,7 @@ class NetworkParams:
     target_mse: float = 0.012
 
     def validate(self) -> None:
+        check_ranges(self)
         _check(len(self.output_corrections_deg) == 8, "output_corrections_deg", "must list 8 values")
         _check_finite_positive(self, "learning_rate", "target_mse")
         _check_finite_positive(self, "momentum", allow_zero=True)
@@ -179,6 +255,7 @@ class SteeringParams:
     correction_reference: str = "heading"
 
     def validate(self) -> None:
+        check_ranges(self)
         _check_finite_positive(self, "collision_radius_m", "human_radius_gain",
                                "human_correction_gain", "heading_gain_per_s",
                                "slow_heading_error_rad", "slow_density_threshold_factor",
@@ -219,6 +296,7 @@ class AgpmParams:
     wall_wedges: int = 4
 
     def validate(self) -> None:
+        check_ranges(self)
         _check_finite_positive(self, *[f.name for f in fields(self)
                                        if f.name not in ("direction_error_sum",
                                                          "escape_direction", "wall_wedges")])
@@ -249,6 +327,7 @@ class LocalizationParams:
     gate_chi2: float = 11.8  # EKF innovation gate (chi-square, 2 dof, ~0.27 %)
 
     def validate(self) -> None:
+        check_ranges(self)
         _check_finite_positive(self, "gps_counter_clock_hz", "speed_of_sound_m_s",
                                "gps_max_residual_m", "gps_min_geometry", "gps_sigma_m",
                                "compass_sigma_rad", "odometry_sigma_per_m", "gate_chi2")
@@ -287,3 +366,69 @@ def _section_name(part: Any) -> str:
     return {RobotParams: "robot", VfhParams: "vfh", NetworkParams: "network",
             SteeringParams: "steering", AgpmParams: "agpm",
             LocalizationParams: "localization"}[type(part)]
+
+
+def _pos(hi: float) -> Range:
+    """(0, hi]: a positive quantity."""
+    return Range(0.0, hi, lo_open=True)
+
+
+def _nonneg(hi: float) -> Range:
+    return Range(0.0, hi)
+
+
+def _int(lo: int, hi: int) -> Range:
+    return Range(lo, hi, integer=True)
+
+
+_ANGLE = Range(-180.0, 180.0)  # a direction relative to the robot's heading [deg]
+_UNIT = Range(0.0, 1.0)  # a fraction or a probability
+
+# Each numeric parameter's documented range (angles `*_rad` in degrees). The bounds keep every
+# run finite and physical: they are what a 1-10 m indoor robot can be, widened generously, and
+# they stop a typo (sector_deg 0.001, 10^9 epochs) from turning into a run that never ends.
+PARAM_RANGES: Mapping[type, Mapping[str, Range]] = MappingProxyType({
+    RobotParams: MappingProxyType({
+        "radius_m": _pos(5.0), "wheel_radius_m": _pos(1.0), "wheelbase_m": _pos(10.0),
+        "encoder_pulses_per_rev": _int(1, 1_000_000), "gear_ratio": _pos(10_000.0),
+        "encoder_counter_bits": _int(8, 64), "max_speed_m_s": _pos(20.0),
+        "max_accel_m_s2": _pos(100.0), "max_omega_rad_s": _pos(100.0),
+        "sonar_angles_rad": _ANGLE, "ir_angles_rad": _ANGLE, "pir_angles_rad": _ANGLE,
+        "pir_fov_rad": _pos(360.0), "sonar_min_range_m": _nonneg(100.0),
+        "sonar_max_range_m": _pos(100.0), "sonar_cone_rad": _pos(180.0),
+        "ir_min_range_m": _nonneg(100.0), "ir_max_range_m": _pos(100.0),
+        "pir_max_range_m": _pos(100.0),
+        "sensor_mount_radius_m": Range(0.0, 5.0, optional=True)}),
+    VfhParams: MappingProxyType({
+        "cell_m": Range(0.01, 1.0), "window_cells": _int(3, 255),
+        "grid_cells": _int(6, 2001), "sector_deg": Range(1.0, 90.0),
+        "smoothing_l": _int(1, 90), "threshold": _pos(1e9), "certainty_max": _int(1, 255),
+        "sonar_increment": _int(0, 255), "sonar_decrement": _int(0, 255),
+        "ir_increment": _int(0, 255), "ir_decrement": _int(0, 255),
+        "collision_margin_m": _nonneg(10.0), "valley_wide_sectors": _int(0, 360),
+        "wedge_min_certainty": _int(0, 255)}),
+    NetworkParams: MappingProxyType({
+        "output_corrections_deg": _ANGLE, "learning_rate": _pos(100.0),
+        "momentum": Range(0.0, 1.0, hi_open=True), "epochs": _int(1, 10_000_000),
+        "target_mse": _pos(1.0)}),
+    SteeringParams: MappingProxyType({
+        "collision_radius_m": _pos(20.0), "human_radius_gain": _pos(10.0),
+        "human_correction_gain": _pos(10.0), "heading_gain_per_s": _pos(100.0),
+        "min_speed_m_s": _nonneg(20.0), "slow_heading_error_rad": _pos(180.0),
+        "slow_density_threshold_factor": _pos(1e6), "goal_approach_gain_per_s": _pos(100.0),
+        "stop_margin_m": _nonneg(10.0), "ahead_speed_factor": _UNIT,
+        "side_speed_factor": _UNIT, "free_path_gain_per_s": _pos(100.0),
+        "goal_tolerance_m": _pos(100.0)}),
+    AgpmParams: MappingProxyType({
+        "enter_heading_gap_deg": _pos(180.0), "trap_direction_error_deg": _pos(3600.0),
+        "trap_epsilon_m": _pos(100.0), "virtual_goal_distance_m": _pos(1000.0),
+        "virtual_goal_growth_m": _pos(1000.0), "escape_clear_distance_m": _pos(1000.0),
+        "virtual_goal_reached_m": _pos(100.0), "escape_timeout_s": _pos(1e6),
+        "free_direction_margin_deg": _pos(180.0), "wall_wedges": _int(2, 8)}),
+    LocalizationParams: MappingProxyType({
+        "gps_counter_clock_hz": _pos(1e10), "speed_of_sound_m_s": _pos(10_000.0),
+        "gps_max_residual_m": _pos(1000.0), "gps_min_geometry": _pos(1e6),
+        "gps_sigma_m": _pos(100.0), "compass_sigma_rad": _pos(360.0),
+        "compass_reset_gain": _UNIT, "odometry_sigma_per_m": _pos(10.0),
+        "gate_chi2": _pos(1e6)}),
+})

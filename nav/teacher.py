@@ -47,11 +47,12 @@ from __future__ import annotations
 import csv
 import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from nav.atomic_file import atomic_write
 
 N_INPUTS = 10
 N_OUTPUTS = 8
@@ -174,18 +175,12 @@ def write_training_set(training_set: TrainingSet, path: str | os.PathLike[str]) 
     """Write the CSV atomically (temp file in the same directory, then os.replace)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(CSV_COLUMNS)
-            for bits, label, held in zip(training_set.inputs.astype(int), training_set.labels,
-                                         training_set.heldout, strict=True):
-                writer.writerow([*bits.tolist(), int(label), "heldout" if held else "train"])
-        os.replace(tmp_name, path)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
+    with atomic_write(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(CSV_COLUMNS)
+        for bits, label, held in zip(training_set.inputs.astype(int), training_set.labels,
+                                     training_set.heldout, strict=True):
+            writer.writerow([*bits.tolist(), int(label), "heldout" if held else "train"])
     return path
 
 
@@ -226,7 +221,7 @@ def load_training_set(path: str | os.PathLike[str]) -> TrainingSet:
                                        f"got {cell!r}")
             inputs[i, j] = float(cell)
         target = row[N_INPUTS].strip()
-        if not (target.isdigit() and 0 <= int(target) < N_OUTPUTS):
+        if target not in {str(k) for k in range(N_OUTPUTS)}:  # not isdigit(): "²" is a digit
             raise TrainingSetError(f"{name}: row {line}, column target: must be an integer "
                                    f"0..{N_OUTPUTS - 1}, got {target!r}")
         labels[i] = int(target)

@@ -9,7 +9,6 @@ axis, so every point of the map has receivers on both sides (good trilateration 
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass, replace
@@ -19,7 +18,7 @@ from nav.params import NavParams
 from nav.types import Pose2D
 from sim.params import SimParams
 from sim.rosmap import load_ros_map
-from sim.scenario import GpsReceiver, Scenario, ScenarioError
+from sim.scenario import GpsReceiver, Scenario, ScenarioError, read_json_file
 
 GPS_HEIGHT_M = 2.5  # ceiling receivers this far above the transmitter
 GPS_INSET_FRACTION = 0.1  # receivers sit this fraction of the map's side in from each edge
@@ -95,15 +94,7 @@ def load_map_index(index_path: str | os.PathLike) -> list[MapTask]:
     goal_tolerance_m, time_limit_s}, ...]; map paths relative to the index's folder.
     BARN counts touching an obstacle as failure, so every task stops on collision."""
     path = Path(index_path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError("", "file not found", path.name) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError("", f"cannot read: {exc}", path.name) from None
-    except json.JSONDecodeError as exc:
-        raise ScenarioError("", f"invalid JSON at line {exc.lineno}, column {exc.colno}: "
-                            f"{exc.msg}", path.name) from None
+    data = read_json_file(path)
     if not isinstance(data, list):
         raise ScenarioError("", "must be a JSON list of tasks", path.name)
     tasks = []

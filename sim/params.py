@@ -6,7 +6,11 @@ Frozen like the navigator's parameters; a scenario stores one `SimParams`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+from nav.params import Range, check_ranges
 
 
 @dataclass(frozen=True)
@@ -44,27 +48,38 @@ class SimParams:
     stop_on_collision: bool = False  # end the run at the first collision (BARN rule)
 
     def validate(self) -> SimParams:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool):
-                continue
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"{f.name}: must be a finite number, got {value!r}")
-            if value < 0 and not f.name.startswith(("wheel_radius_error", "wheelbase_error",
-                                                    "compass_bias")):
-                raise ValueError(f"{f.name}: must be >= 0, got {value!r}")
-        for name in ("control_rate_hz", "gps_rate_hz", "compass_rate_hz"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name}: must be > 0")
-        if not isinstance(self.physics_substeps, int) or self.physics_substeps < 1:
-            raise ValueError("physics_substeps: must be an integer >= 1")
-        if not isinstance(self.sonar_rays_per_cone, int) or self.sonar_rays_per_cone < 1:
-            raise ValueError("sonar_rays_per_cone: must be an integer >= 1")
-        for name in ("sonar_specular_miss_prob", "gps_outlier_prob", "gps_dropout_prob"):
-            if getattr(self, name) > 1:
-                raise ValueError(f"{name}: must be a probability in 0..1")
+        """Raise ValueError("field: why") for the first field outside its range (SIM_RANGES)."""
+        if not isinstance(self.stop_on_collision, bool):
+            raise ValueError(f"stop_on_collision: must be true or false, "
+                             f"got {self.stop_on_collision!r}")
+        check_ranges(self, SIM_RANGES)
         return self
 
     @property
     def control_dt_s(self) -> float:
         return 1.0 / self.control_rate_hz
+
+
+_UNIT = Range(0.0, 1.0)  # a probability or a fraction
+
+
+def _pos(hi: float) -> Range:
+    return Range(0.0, hi, lo_open=True)
+
+
+# Each numeric parameter's documented range (`*_rad` in degrees, as the file writes them). The
+# upper bounds keep a run's cost finite: physics_substeps and sonar_rays_per_cone multiply the
+# work of every control step, the rates the number of steps.
+SIM_RANGES: Mapping[str, Range] = MappingProxyType({
+    "control_rate_hz": Range(0.1, 1000.0), "physics_substeps": Range(1, 100, integer=True),
+    "sonar_rays_per_cone": Range(1, 64, integer=True), "sonar_noise_sigma_m": Range(0.0, 10.0),
+    "sonar_noise_rel": _UNIT, "sonar_specular_max_incidence_deg": Range(0.0, 90.0),
+    "sonar_specular_miss_prob": _UNIT, "ir_noise_sigma_m": Range(0.0, 10.0),
+    "compass_bias_rad": Range(-180.0, 180.0), "compass_noise_sigma_rad": Range(0.0, 180.0),
+    "compass_rate_hz": _pos(1000.0), "gps_rate_hz": _pos(1000.0),
+    "gps_jitter_counts": Range(0.0, 1e6), "gps_outlier_prob": _UNIT,
+    "gps_outlier_extra_m": Range(0.0, 1000.0), "gps_dropout_prob": _UNIT,
+    "wheel_radius_error_left": Range(-0.5, 0.5), "wheel_radius_error_right": Range(-0.5, 0.5),
+    "wheelbase_error": Range(-0.5, 0.5), "wheel_slip_sigma": _UNIT,
+    "human_radius_m": Range(0.0, 10.0),
+})

@@ -23,6 +23,7 @@ import numpy as np
 from nav.params import NavParams
 from nav.types import Pose2D
 from sim.params import SimParams
+from sim.polygon import polygon_is_simple
 
 FORMAT_NAME = "fusionnav-scenario"
 FORMAT_VERSION = 1
@@ -30,6 +31,7 @@ MAX_COORD_M = 10_000.0  # |coordinate| beyond this is absurd for an indoor floor
 MAX_SIZE_M = 1_000.0  # radius / width / thickness beyond this is absurd
 MAX_SPEED_M_S = 20.0  # a walking human; anything faster is a typo
 MAX_TIME_S = 1.0e6
+MAX_HEADING_DEG = 3600.0  # ten turns: any larger heading is a typo
 HUMAN_MODES = ("loop", "pingpong", "stand")
 TRAP_KINDS = ("U", "box", "V")
 FUSION_MODES = ("odometry", "reset", "ekf")
@@ -274,13 +276,25 @@ class Scenario:
 # ----------------------------------------------------------------------------------------------
 
 
+def _short_repr(value: Any, limit: int = 40) -> str:
+    """repr for an error message, cut so a 400-digit integer or a huge list stays one line."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**limit:
+        return f"an integer of {len(str(abs(value)))} digits"
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def _finite(value: Any, path: str, lo: float | None = None, hi: float | None = None,
             lo_open: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ScenarioError(path, f"must be a number, got {value!r}")
-    v = float(value)
+        raise ScenarioError(path, f"must be a number, got {_short_repr(value)}")
+    try:
+        v = float(value)
+    except OverflowError:  # an integer too large for a float (1e400 written out in digits)
+        raise ScenarioError(path, f"must be a finite number, got "
+                            f"{_short_repr(value)}") from None
     if not math.isfinite(v):
-        raise ScenarioError(path, f"must be finite, got {value!r}")
+        raise ScenarioError(path, f"must be finite, got {_short_repr(value)}")
     if lo is not None and (v <= lo if lo_open else v < lo):
         raise ScenarioError(path, f"must be {'>' if lo_open else '>='} {lo:g}, got {v:g}")
     if hi is not None and v > hi:
@@ -298,46 +312,8 @@ def _size(value: Any, path: str) -> float:
 
 def _point(value: Any, path: str) -> tuple[float, float]:
     if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise ScenarioError(path, f"must be a point [x_m, y_m], got {value!r}")
+        raise ScenarioError(path, f"must be a point [x_m, y_m], got {_short_repr(value)}")
     return (_coord(value[0], f"{path}[0]"), _coord(value[1], f"{path}[1]"))
-
-
-def _segments_cross(p1, p2, p3, p4) -> bool:
-    """Do the closed segments p1p2 and p3p4 intersect (touching counts)?"""
-
-    def orient(a, b, c) -> float:
-        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-
-    def on_seg(a, b, c) -> bool:
-        return (min(a[0], b[0]) <= c[0] <= max(a[0], b[0])
-                and min(a[1], b[1]) <= c[1] <= max(a[1], b[1]))
-
-    d1, d2 = orient(p3, p4, p1), orient(p3, p4, p2)
-    d3, d4 = orient(p1, p2, p3), orient(p1, p2, p4)
-    if ((d1 > 0) != (d2 > 0)) and d1 != 0 and d2 != 0 and ((d3 > 0) != (d4 > 0)) \
-            and d3 != 0 and d4 != 0:
-        return True
-    return ((d1 == 0 and on_seg(p3, p4, p1)) or (d2 == 0 and on_seg(p3, p4, p2))
-            or (d3 == 0 and on_seg(p1, p2, p3)) or (d4 == 0 and on_seg(p1, p2, p4)))
-
-
-def polygon_is_simple(points: list[tuple[float, float]]) -> bool:
-    """True when no two non-adjacent edges of the closed polygon touch and the area is > 0."""
-    n = len(points)
-    area2 = sum(points[i][0] * points[(i + 1) % n][1] - points[(i + 1) % n][0] * points[i][1]
-                for i in range(n))
-    if abs(area2) <= 1e-12:
-        return False
-    for i in range(n):
-        a, b = points[i], points[(i + 1) % n]
-        if a == b:
-            return False
-        for j in range(i + 1, n):
-            if j == i or (j + 1) % n == i or j == (i + 1) % n:
-                continue  # adjacent edges share a vertex by construction
-            if _segments_cross(a, b, points[j], points[(j + 1) % n]):
-                return False
-    return True
 
 
 def _validate_obstacle(ob: Any, path: str) -> None:
@@ -386,7 +362,7 @@ def validate_scenario(sc: Scenario) -> None:
         _finite(h.speed_m_s, f"{path}.speed_m_s", 0.0, MAX_SPEED_M_S)
         if h.mode not in HUMAN_MODES:
             raise ScenarioError(f"{path}.mode", f"must be one of {', '.join(HUMAN_MODES)}, "
-                                f"got {h.mode!r}")
+                                f"got {_short_repr(h.mode)}")
         _size(h.radius_m, f"{path}.radius_m")
     for i, t in enumerate(sc.traps):
         path = f"traps[{i}]"
@@ -394,10 +370,10 @@ def validate_scenario(sc: Scenario) -> None:
             raise ScenarioError(path, "must be a TrapPrefab")
         if t.kind not in TRAP_KINDS:
             raise ScenarioError(f"{path}.kind", f"must be one of {', '.join(TRAP_KINDS)}, "
-                                f"got {t.kind!r}")
+                                f"got {_short_repr(t.kind)}")
         _coord(t.x_m, f"{path}.x_m")
         _coord(t.y_m, f"{path}.y_m")
-        _finite(t.heading_deg, f"{path}.heading_deg", -3600.0, 3600.0)
+        _finite(t.heading_deg, f"{path}.heading_deg", -MAX_HEADING_DEG, MAX_HEADING_DEG)
         _size(t.width_m, f"{path}.width_m")
         _size(t.depth_m, f"{path}.depth_m")
         _size(t.thickness_m, f"{path}.thickness_m")
@@ -413,7 +389,11 @@ def validate_scenario(sc: Scenario) -> None:
     if not isinstance(sc.start, Pose2D):
         raise ScenarioError("start", "must be a Pose2D")
     sx, sy = _coord(sc.start.x_m, "start.x_m"), _coord(sc.start.y_m, "start.y_m")
-    _finite(sc.start.heading_rad, "start.heading_deg", -100.0, 100.0)
+    _finite(sc.start.heading_rad, "start.heading_deg")
+    heading_deg = math.degrees(float(sc.start.heading_rad))
+    if abs(heading_deg) > MAX_HEADING_DEG:  # the file's unit, so the message quotes degrees
+        raise ScenarioError("start.heading_deg", f"must be in [-{MAX_HEADING_DEG:g}, "
+                            f"{MAX_HEADING_DEG:g}] deg, got {heading_deg:g}")
     gx, gy = _point(sc.goal, "goal")
     for label, (x, y) in (("start", (sx, sy)), ("goal", (gx, gy))):
         if not (xmin <= x <= xmax and ymin <= y <= ymax):
@@ -435,7 +415,7 @@ def validate_scenario(sc: Scenario) -> None:
         raise ScenarioError("method", "must be a non-empty string")
     if sc.fusion not in FUSION_MODES:
         raise ScenarioError("fusion", f"must be one of {', '.join(FUSION_MODES)}, "
-                            f"got {sc.fusion!r}")
+                            f"got {_short_repr(sc.fusion)}")
     if not isinstance(sc.nav, NavParams):
         raise ScenarioError("nav", "must be a NavParams")
     if not isinstance(sc.sim, SimParams):
@@ -484,20 +464,20 @@ def _parse_value(value: Any, type_text: str, path: str, degrees: bool) -> Any:
     base = type_text.replace("| None", "").strip()
     if base.startswith("tuple"):
         if not isinstance(value, list):
-            raise ScenarioError(path, f"must be a list of numbers, got {value!r}")
+            raise ScenarioError(path, f"must be a list of numbers, got {_short_repr(value)}")
         return tuple(_parse_value(v, "float", f"{path}[{i}]", degrees)
                      for i, v in enumerate(value))
     if base == "bool":
         if not isinstance(value, bool):
-            raise ScenarioError(path, f"must be true or false, got {value!r}")
+            raise ScenarioError(path, f"must be true or false, got {_short_repr(value)}")
         return value
     if base == "int":
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(path, f"must be an integer, got {value!r}")
+            raise ScenarioError(path, f"must be an integer, got {_short_repr(value)}")
         return value
     if base == "str":
         if not isinstance(value, str):
-            raise ScenarioError(path, f"must be a string, got {value!r}")
+            raise ScenarioError(path, f"must be a string, got {_short_repr(value)}")
         return value
     v = _finite(value, path)
     return math.radians(v) if degrees else v
@@ -585,7 +565,7 @@ def _num(d: dict[str, Any], key: str, path: str, default: Any = _MISSING) -> flo
 def _str(d: dict[str, Any], key: str, path: str, default: Any = _MISSING) -> str:
     value = d.get(key, default)
     if not isinstance(value, str):
-        raise ScenarioError(f"{path}.{key}" if path else key, f"must be a string, got {value!r}")
+        raise ScenarioError(f"{path}.{key}" if path else key, f"must be a string, got {_short_repr(value)}")
     return value
 
 
@@ -608,7 +588,7 @@ def _obstacle_from_dict(d: Any, path: str) -> Obstacle:
         _obj(d, path, ("type", "x0_m", "y0_m", "x1_m", "y1_m"), ("thickness_m",))
         return WallObstacle(_num(d, "x0_m", path), _num(d, "y0_m", path), _num(d, "x1_m", path),
                             _num(d, "y1_m", path), _num(d, "thickness_m", path, 0.1))
-    raise ScenarioError(f"{path}.type", f"must be circle, polygon or wall, got {kind!r}")
+    raise ScenarioError(f"{path}.type", f"must be circle, polygon or wall, got {_short_repr(kind)}")
 
 
 def _obstacle_to_dict(ob: Obstacle) -> dict[str, Any]:
@@ -628,13 +608,13 @@ def scenario_from_dict(data: Any, *, base_dir: str | os.PathLike | None = None) 
     """
     d = _obj(data, "", _REQUIRED_TOP, tuple(_TOP_KEYS))
     if d["format"] != FORMAT_NAME:
-        raise ScenarioError("format", f"must be {FORMAT_NAME!r}, got {d['format']!r} "
+        raise ScenarioError("format", f"must be {FORMAT_NAME!r}, got {_short_repr(d['format'])} "
                             "(not a FusionNav scenario file?)")
     version = d["version"]
     if isinstance(version, bool) or not isinstance(version, int) or version < 1:
-        raise ScenarioError("version", f"must be a positive integer, got {version!r}")
+        raise ScenarioError("version", f"must be a positive integer, got {_short_repr(version)}")
     if version > FORMAT_VERSION:
-        raise ScenarioError("version", f"version {version} is newer than this FusionNav "
+        raise ScenarioError("version", f"version {_short_repr(version)} is newer than this FusionNav "
                             f"supports ({FORMAT_VERSION})")
     bounds = _list(d["bounds_m"], "bounds_m")
     if len(bounds) != 4:
@@ -730,25 +710,59 @@ def scenario_to_dict(sc: Scenario, *, base_dir: str | os.PathLike | None = None
     return out
 
 
-def load_scenario(path: str | os.PathLike) -> Scenario:
-    """Read, parse and validate a scenario JSON file. Errors: ScenarioError "file: field: why"."""
+MAX_JSON_DEPTH = 32  # a scenario nests 5 levels deep; anything deeper is not a scenario
+
+
+def _json_depth_exceeds(data: Any, limit: int) -> bool:
+    """Does `data` nest lists/objects deeper than `limit`? (iterative: no recursion limit)"""
+    stack = [(data, 1)]
+    while stack:
+        value, depth = stack.pop()
+        if isinstance(value, (list, dict)):
+            if depth > limit:
+                return True
+            children = value.values() if isinstance(value, dict) else value
+            stack.extend((child, depth + 1) for child in children
+                         if isinstance(child, (list, dict)))
+    return False
+
+
+def read_json_file(path: str | os.PathLike) -> Any:
+    """Parse a JSON file; ScenarioError("file: why") when it is unreadable, malformed or nested
+    absurdly deep (json would raise RecursionError past ~1000 levels; 32 is plenty)."""
     path = Path(path)
     name = path.name
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ScenarioError("", "file not found", name) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError("", f"cannot read: {exc}", name) from None
+    except IsADirectoryError:
+        raise ScenarioError("", "is a folder, not a file", name) from None
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read: {exc.strerror or exc}", name) from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError("", f"not UTF-8 text (byte {exc.start})", name) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ScenarioError("", f"invalid JSON at line {exc.lineno}, column {exc.colno}: "
                             f"{exc.msg}", name) from None
+    except RecursionError:
+        raise ScenarioError("", f"JSON nested deeper than {MAX_JSON_DEPTH} levels",
+                            name) from None
+    if _json_depth_exceeds(data, MAX_JSON_DEPTH):
+        raise ScenarioError("", f"JSON nested deeper than {MAX_JSON_DEPTH} levels", name)
+    return data
+
+
+def load_scenario(path: str | os.PathLike) -> Scenario:
+    """Read, parse and validate a scenario JSON file. Errors: ScenarioError "file: field: why"."""
+    path = Path(path)
+    data = read_json_file(path)
     try:
         return scenario_from_dict(data, base_dir=path.parent)
     except ScenarioError as exc:
-        raise exc.in_file(name) from None
+        raise exc.in_file(path.name) from None
 
 
 def save_scenario(sc: Scenario, path: str | os.PathLike) -> None:

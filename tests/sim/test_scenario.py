@@ -107,7 +107,7 @@ def _write(tmp_path: Path, data, name="bad.json") -> Path:
     (lambda d: d.update(nav={"engine": {}}), "nav.engine: unknown section"),
     (lambda d: d.update(nav={"localization": {"gps_receivers_m": []}}),
      "nav.localization.gps_receivers_m: unknown field"),
-    (lambda d: d.update(sim={"gps_rate_hz": 0.0}), "sim.gps_rate_hz: must be > 0"),
+    (lambda d: d.update(sim={"gps_rate_hz": 0.0}), "sim.gps_rate_hz: must be a number in (0, 1000]"),
     (lambda d: d.update(sim={"physics_substeps": 2.5}), "sim.physics_substeps: must be an int"),
     (lambda d: d.update(fusion="magic"), "fusion: must be one of"),
 ])
