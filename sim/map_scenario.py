@@ -86,7 +86,10 @@ def scenario_from_map(task: MapTask, nav: NavParams | None = None,
         start=Pose2D(start[0], start[1], math.radians(start[2])), goal=goal,
         goal_tolerance_m=tol, time_limit_s=float(task.time_limit_s), raster=raster,
         nav=nav, sim=sim)
-    return scenario.validate()
+    try:
+        return scenario.validate()
+    except ScenarioError as exc:  # start/goal outside the map: name the map they were put on
+        raise exc.in_file(Path(task.map_path).name) from None
 
 
 def load_map_index(index_path: str | os.PathLike) -> list[MapTask]:

@@ -29,6 +29,7 @@ import numpy as np
 from sim.scenario import RasterLayer, ScenarioError
 
 MAX_PIXELS = 50_000_000  # refuse absurd images rather than exhausting memory
+MAX_ORIGIN_M = 10_000.0  # as a scenario's coordinates (sim/scenario.py MAX_COORD_M)
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
@@ -74,7 +75,7 @@ def parse_simple_yaml(text: str) -> dict[str, Any]:
         key, sep, value = line.partition(":")
         key = key.strip()
         if not sep or not key or " " in key:
-            raise _MapError(f"line {lineno}", f"expected 'key: value', got {raw.strip()!r}")
+            raise _MapError(f"line {lineno}", f"expected 'key: value', got {_short(raw.strip())}")
         value = value.strip()
         if value.startswith("["):
             if not value.endswith("]"):
@@ -129,7 +130,7 @@ def read_pgm(data: bytes) -> np.ndarray:
     try:
         width, height, maxval = (int(t) for t in tokens)
     except ValueError:
-        raise _MapError("image", f"bad PGM header values {tokens!r}") from None
+        raise _MapError("image", f"bad PGM header values {_short(tokens)}") from None
     if width <= 0 or height <= 0 or width * height > MAX_PIXELS:
         raise _MapError("image", f"bad PGM size {width}x{height}")
     if not 0 < maxval <= 65535:
@@ -143,9 +144,14 @@ def read_pgm(data: bytes) -> np.ndarray:
             raise _MapError("image", f"truncated PGM data: {n - pos} of {need} bytes")
         pixels = np.frombuffer(data, dtype=dtype, count=count, offset=pos)
     else:
+        values = data[pos:].split()
+        too_long = next((i for i, v in enumerate(values) if len(v) > 5), None)
+        if too_long is not None:  # maxval <= 65535: more than 5 digits is out of range
+            raise _MapError("image", f"P2 PGM value {too_long + 1} ({_short(values[too_long])}) "
+                            "is outside 0..maxval")
         try:
-            pixels = np.array(data[pos:].split(), dtype=np.int64)
-        except ValueError:
+            pixels = np.array(values, dtype=np.int64)
+        except (ValueError, OverflowError):
             raise _MapError("image", "non-numeric value in P2 PGM data") from None
         if pixels.size < count:
             raise _MapError("image", f"truncated PGM data: {pixels.size} of {count} values")
@@ -237,8 +243,9 @@ def read_png(data: bytes) -> tuple[np.ndarray, np.ndarray | None]:
     channels = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}.get(color)
     if channels is None:
         raise _MapError("image", f"bad PNG colour type {color}")
-    try:
-        raw = zlib.decompress(b"".join(idat))
+    need = height * (width * channels + 1)  # filter byte + samples per row
+    try:  # never inflate more than the image needs (a small file can expand to gigabytes)
+        raw = zlib.decompressobj().decompress(b"".join(idat), need)
     except zlib.error as exc:
         raise _MapError("image", f"corrupt PNG image data ({exc})") from None
     px = _unfilter(raw, height, width, channels).reshape(height, width, channels)
@@ -279,10 +286,27 @@ def _number(meta: dict[str, Any], key: str, default: Any = None) -> float:
     if value is None:
         raise _MapError(key, "missing")
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _MapError(key, f"must be a number, got {value!r}")
-    if not np.isfinite(value):
-        raise _MapError(key, f"must be finite, got {value!r}")
-    return float(value)
+        raise _MapError(key, f"must be a number, got {_short(value)}")
+    finite = _finite_float(value)
+    if finite is None:
+        raise _MapError(key, f"must be a finite number, got {_short(value)}")
+    return finite
+
+
+def _finite_float(value: Any) -> float | None:
+    """float(value) when it is a finite number (an int too large for a float is not)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        v = float(value)
+    except OverflowError:
+        return None
+    return v if np.isfinite(v) else None
+
+
+def _short(value: Any, limit: int = 40) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 def _load(yaml_path: Path) -> RasterLayer:
@@ -290,8 +314,12 @@ def _load(yaml_path: Path) -> RasterLayer:
         text = yaml_path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise _MapError("", "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise _MapError("", f"cannot read: {exc}") from None
+    except IsADirectoryError:
+        raise _MapError("", "is a folder, not a file") from None
+    except OSError as exc:
+        raise _MapError("", f"cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise _MapError("", f"not UTF-8 text (byte {exc.start})") from None
     meta = parse_simple_yaml(text)
     image = meta.get("image")
     if not isinstance(image, str) or not image:
@@ -301,15 +329,18 @@ def _load(yaml_path: Path) -> RasterLayer:
         raise _MapError("resolution", f"must be in (0, 100] m/pixel, got {resolution:g}")
     origin = meta.get("origin")
     if not isinstance(origin, list) or len(origin) != 3 or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
-            for v in origin):
-        raise _MapError("origin", f"must be [x, y, yaw] finite numbers, got {origin!r}")
+            _finite_float(v) is not None for v in origin):
+        raise _MapError("origin", f"must be [x, y, yaw] finite numbers, got {_short(origin)}")
+    origin = [float(v) for v in origin]
+    if max(abs(origin[0]), abs(origin[1])) > MAX_ORIGIN_M:
+        raise _MapError("origin", f"x and y must be within +-{MAX_ORIGIN_M:g} m, got "
+                        f"{origin[0]:g}, {origin[1]:g}")
     if abs(origin[2]) > 1e-9:
         raise _MapError("origin", f"yaw {origin[2]:g} rad is not supported (rotated maps): "
                         "rotate the image instead")
     negate = meta.get("negate", 0)
     if negate not in (0, 1) or not isinstance(negate, (int, bool)):
-        raise _MapError("negate", f"must be 0 or 1, got {negate!r}")
+        raise _MapError("negate", f"must be 0 or 1, got {_short(negate)}")
     occ_th = _number(meta, "occupied_thresh", 0.65)
     free_th = _number(meta, "free_thresh", 0.196)
     if not 0.0 <= free_th <= occ_th <= 1.0:
@@ -317,14 +348,15 @@ def _load(yaml_path: Path) -> RasterLayer:
                         f"{free_th:g} and {occ_th:g}")
     mode = meta.get("mode", "trinary")
     if mode not in ("trinary", "scale", "raw"):
-        raise _MapError("mode", f"must be trinary, scale or raw, got {mode!r}")
+        raise _MapError("mode", f"must be trinary, scale or raw, got {_short(mode)}")
     image_path = Path(image) if os.path.isabs(image) else yaml_path.parent / image
     try:
         data = image_path.read_bytes()
     except FileNotFoundError:
-        raise _MapError("image", f"image file {image!r} not found") from None
+        raise _MapError("image", f"image file {_short(image)} not found") from None
     except OSError as exc:
-        raise _MapError("image", f"cannot read image {image!r}: {exc}") from None
+        raise _MapError("image", f"cannot read image {_short(image)}: "
+                        f"{exc.strerror or exc}") from None
     suffix = image_path.suffix.lower()
     try:
         if data.startswith(_PNG_SIGNATURE) or suffix == ".png":

@@ -13,13 +13,13 @@ import bisect
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from nav.atomic_file import atomic_write
 from nav.params import NavParams
 from nav.types import Pose2D
 from sim.params import SimParams
@@ -397,7 +397,8 @@ def validate_scenario(sc: Scenario) -> None:
     gx, gy = _point(sc.goal, "goal")
     for label, (x, y) in (("start", (sx, sy)), ("goal", (gx, gy))):
         if not (xmin <= x <= xmax and ymin <= y <= ymax):
-            raise ScenarioError(label, f"({x:g}, {y:g}) lies outside bounds_m")
+            raise ScenarioError(label, f"({x:g}, {y:g}) lies outside bounds_m "
+                                f"[{xmin:g}, {ymin:g}, {xmax:g}, {ymax:g}]")
     _size(sc.goal_tolerance_m, "goal_tolerance_m")
     _finite(sc.time_limit_s, "time_limit_s", 0.0, MAX_TIME_S, lo_open=True)
     if sc.raster is not None:
@@ -773,16 +774,7 @@ def save_scenario(sc: Scenario, path: str | os.PathLike) -> None:
     except ScenarioError as exc:
         raise exc.in_file(path.name) from None
     text = json.dumps(data, indent=2, allow_nan=False) + "\n"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_write(path, "w", encoding="utf-8") as fh:
+        fh.write(text)
     if sc.raster is not None and sc.raster.path:
         sc.raster.source = data["raster"]["ros_map"]
