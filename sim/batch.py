@@ -13,19 +13,24 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Executor, as_completed
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, as_completed, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
+from nav.atomic_file import atomic_write
 from sim.map_scenario import MapTask, load_map_index, scenario_from_map
 from sim.metrics import METRIC_NAMES
 from sim.scenario import Scenario, ScenarioError, load_scenario
 
-ROW_KEYS = ("source", "scenario", "method", "fusion", "seed") + METRIC_NAMES + ("outcome", "steps")
+ROW_KEYS = ("source", "scenario", "method", "fusion", "seed") + METRIC_NAMES + ("outcome", "steps",
+                                                                              "error")
+RUN_KEYS = ("source", "scenario", "method", "fusion", "seed")  # what identifies a run's row
 SUMMARY_KEYS = ("method", "fusion", "runs", "success_rate", "mean_time_s", "mean_path_length_m",
-                "mean_collisions", "mean_min_clearance_m", "min_min_clearance_m")
+                "mean_collisions", "mean_min_clearance_m", "min_min_clearance_m", "errors")
+ERROR_OUTCOME = "error"  # the outcome of a run that raised; its message is in the "error" column
+MAX_RUNS = 100_000  # a batch larger than this is a typo (a seed range 0-1000000000)
 
 
 @dataclass(frozen=True)
@@ -93,19 +98,28 @@ def load_task(task: Task, robot_radius_m: float | None = None) -> Scenario:
     return scenario
 
 
-def make_jobs(tasks: Sequence[Task], seeds: Sequence[int],
+def iter_jobs(tasks: Sequence[Task], seeds: Sequence[int],
               methods: Sequence[str | None] = (None,), fusions: Sequence[str | None] = (None,),
               time_limit_s: float | None = None,
-              robot_radius_m: float | None = None) -> list[Job]:
-    """Cartesian product task x method x fusion x seed, indexed in that order."""
-    jobs = []
+              robot_radius_m: float | None = None) -> Iterator[Job]:
+    """Cartesian product task x method x fusion x seed, indexed in that order, made one at a
+    time (seeds may be a `range`: a long seed range costs nothing until its runs start)."""
+    index = 0
     for task in tasks:
         for method in methods:
             for fusion in fusions:
                 for seed in seeds:
-                    jobs.append(Job(len(jobs), task, int(seed), method, fusion, time_limit_s,
-                                    robot_radius_m))
-    return jobs
+                    yield Job(index, task, int(seed), method, fusion, time_limit_s,
+                              robot_radius_m)
+                    index += 1
+
+
+def make_jobs(tasks: Sequence[Task], seeds: Sequence[int],
+              methods: Sequence[str | None] = (None,), fusions: Sequence[str | None] = (None,),
+              time_limit_s: float | None = None,
+              robot_radius_m: float | None = None) -> list[Job]:
+    """`iter_jobs` as a list."""
+    return list(iter_jobs(tasks, seeds, methods, fusions, time_limit_s, robot_radius_m))
 
 
 def run_job(job: Job) -> dict:
@@ -165,46 +179,172 @@ def run_batch(jobs: Sequence[Job], executor: Executor | None = None,
     return rows  # type: ignore[return-value]
 
 
+def stream_batch(jobs: Iterable[Job], executor: Executor | None = None,
+                 job_fn: Callable[[Job], dict] = run_job, max_in_flight: int = 64
+                 ) -> Iterator[tuple[Job, dict | None, BaseException | None]]:
+    """(job, row, None) or (job, None, exception) for each job AS IT FINISHES.
+
+    Serially when executor is None; otherwise at most max_in_flight jobs are submitted at a
+    time, so a long job list is never turned into futures at once. Closing the generator
+    (Ctrl-C in the consumer) cancels the jobs not started yet.
+    """
+    if executor is None:
+        for job in jobs:
+            try:
+                row = job_fn(job)
+            except Exception as exc:  # noqa: BLE001 - one failed run is one error row
+                yield job, None, exc
+            else:
+                yield job, row, None
+        return
+    pending = iter(jobs)
+    in_flight: dict = {}
+    try:
+        for job in pending:
+            in_flight[executor.submit(job_fn, job)] = job
+            if len(in_flight) >= max_in_flight:
+                break
+        while in_flight:
+            finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+            for fut in sorted(finished, key=lambda f: in_flight[f].index):
+                job = in_flight.pop(fut)
+                exc = fut.exception()
+                yield job, (None if exc is not None else fut.result()), exc
+                nxt = next(pending, None)
+                if nxt is not None:
+                    in_flight[executor.submit(job_fn, nxt)] = nxt
+    finally:
+        for fut in in_flight:
+            fut.cancel()
+
+
+def run_key(row: dict) -> tuple[str, ...]:
+    """What identifies a run in the table: source, scenario, method, fusion, seed (as text)."""
+    return tuple(str(row[k]) for k in RUN_KEYS)
+
+
+def job_key(job: Job, scenario_name: str, method: str, fusion: str) -> tuple[str, ...]:
+    """run_key of the row `job` will give (method/fusion None = the scenario's own)."""
+    return (str(job.task.source), str(scenario_name), str(job.method or method),
+            str(job.fusion or fusion), str(job.seed))
+
+
+def error_row(job: Job, scenario_name: str, method: str, fusion: str,
+              exc: BaseException) -> dict:
+    """The row of a run that raised: its identity, outcome "error" and the one-line message."""
+    message = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
+    return {"source": str(job.task.source), "scenario": scenario_name,
+            "method": job.method or method, "fusion": job.fusion or fusion, "seed": job.seed,
+            "outcome": ERROR_OUTCOME, "error": message}
+
+
+class ResultsTable:
+    """The batch's CSV on disk, valid at every moment: the header, then one row per finished
+    run, each written whole and flushed as its run finishes (in finishing order).
+
+    Opening it checks the location (a folder, a missing folder, no permission: OSError before
+    any run) and writes the header. resume=True keeps the finished rows of an existing table
+    (rows of runs that raised are dropped, so they run again). `finish(keys)` rewrites the table
+    atomically in job order, so a resumed batch ends with the table a clean one gives.
+    """
+
+    def __init__(self, path: str | Path, resume: bool = False) -> None:
+        self.path = Path(path)
+        self.rows: dict[tuple[str, ...], dict] = {}
+        if resume and self.path.is_file():
+            for row in read_results(self.path):
+                if row.get("outcome") != ERROR_OUTCOME:
+                    self.rows[run_key(row)] = row
+        self.resumed = len(self.rows)
+        write_csv(list(self.rows.values()), self.path, ROW_KEYS)  # atomic: checks the place
+        self._file = self.path.open("a", newline="", encoding="utf-8")  # noqa: SIM115
+        self._writer = csv.DictWriter(self._file, fieldnames=list(ROW_KEYS),
+                                      extrasaction="ignore")
+
+    def __contains__(self, key: tuple[str, ...]) -> bool:
+        return key in self.rows
+
+    def add(self, row: dict) -> None:
+        self.rows[run_key(row)] = row
+        self._writer.writerow(row)
+        self._file.flush()
+
+    def close(self) -> None:
+        if not self._file.closed:
+            self._file.close()
+
+    def finish(self, order: Iterable[tuple[str, ...]]) -> list[dict]:
+        """Rewrite the table in `order` (rows of other runs kept after them); returns it."""
+        self.close()
+        wanted = dict.fromkeys(order)
+        rows = ([self.rows[k] for k in wanted if k in self.rows]
+                + [r for k, r in self.rows.items() if k not in wanted])
+        write_csv(rows, self.path, ROW_KEYS)
+        return rows
+
+
+def read_results(path: str | Path) -> list[dict]:
+    """Rows of a batch table written by `ResultsTable`; ScenarioError when it is not one."""
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            reader = csv.DictReader(fh)
+            header = tuple(reader.fieldnames or ())
+            if header != ROW_KEYS:
+                raise ScenarioError("", "cannot resume: not a batch table of this version "
+                                    f"(header {','.join(header)[:80]!r})", path.name)
+            rows = [row for row in reader if all(v is not None for v in row.values())]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ScenarioError("", f"cannot resume: {exc}", path.name) from None
+    return rows
+
+
 def _mean(values: list[float]) -> float:
     finite = [v for v in values if math.isfinite(v)]
     return sum(finite) / len(finite) if finite else math.nan
 
 
+def _is_true(value) -> bool:
+    """A success cell: True from a run, "True" from a row read back from the CSV."""
+    return value is True or value == "True"
+
+
 def summarize(rows: Sequence[dict]) -> list[dict]:
     """One row per (method, fusion) in first-seen order.
 
-    success_rate over all runs; mean time and path length over SUCCESSFUL runs (NaN if none);
-    mean collisions over all runs; mean and worst of each run's min clearance (finite ones).
+    success_rate over all finished runs; mean time and path length over SUCCESSFUL runs (NaN if
+    none); mean collisions over all runs; mean and worst of each run's min clearance (finite
+    ones). Runs that raised (outcome "error") count only in `errors`. Rows may come from a run
+    (numbers) or from a CSV read back (strings): both give the same summary.
     """
     groups: dict[tuple[str, str], list[dict]] = {}
     for row in rows:
         groups.setdefault((row["method"], row["fusion"]), []).append(row)
     out = []
     for (method, fusion), group in groups.items():
-        ok = [r for r in group if r["success"]]
-        clear = [float(r["min_clearance_m"]) for r in group
+        done = [r for r in group if r.get("outcome") != ERROR_OUTCOME]
+        ok = [r for r in done if _is_true(r["success"])]
+        clear = [float(r["min_clearance_m"]) for r in done
                  if math.isfinite(float(r["min_clearance_m"]))]
         out.append({
-            "method": method, "fusion": fusion, "runs": len(group),
-            "success_rate": len(ok) / len(group),
+            "method": method, "fusion": fusion, "runs": len(done),
+            "success_rate": len(ok) / len(done) if done else math.nan,
             "mean_time_s": _mean([float(r["time_s"]) for r in ok]),
             "mean_path_length_m": _mean([float(r["path_length_m"]) for r in ok]),
-            "mean_collisions": _mean([float(r["collisions"]) for r in group]),
+            "mean_collisions": _mean([float(r["collisions"]) for r in done]),
             "mean_min_clearance_m": _mean(clear),
-            "min_min_clearance_m": min(clear) if clear else math.nan})
+            "min_min_clearance_m": min(clear) if clear else math.nan,
+            "errors": len(group) - len(done)})
     return out
 
 
 def write_csv(rows: Sequence[dict], path: str | Path, keys: Sequence[str]) -> None:
     """Write rows atomically (temp file + rename) with the given column order."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as fh:
+    with atomic_write(path, "w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(keys), extrasaction="ignore")
         writer.writeheader()
         for row in rows:
             writer.writerow(row)
-    tmp.replace(path)
 
 
 def summary_path(out: str | Path) -> Path:
@@ -222,6 +362,7 @@ def format_summary(summary: Sequence[dict]) -> str:
         lines.append(f"{s['method']:<10} {s['fusion']:<9} {s['runs']:>5d} "
                      f"{100 * s['success_rate']:>7.1f}% {s['mean_time_s']:>8.2f} "
                      f"{s['mean_path_length_m']:>8.2f} {s['mean_collisions']:>7.2f} "
-                     f"{s['mean_min_clearance_m']:>8.3f}")
+                     f"{s['mean_min_clearance_m']:>8.3f}"
+                     + (f"  ({s['errors']} runs raised)" if s.get("errors") else ""))
     return "\n".join(lines)
 

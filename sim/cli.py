@@ -51,34 +51,45 @@ def parse_positive(text: str, name: str) -> float:
     try:
         value = float(text)
     except (TypeError, ValueError):
-        raise CliError(f"{name}: expected a number, got {text!r}") from None
+        raise CliError(f"{name}: expected a number, got {str(text)[:40]!r}") from None
     if not (math.isfinite(value) and value > 0):
-        raise CliError(f"{name}: must be a finite number > 0, got {text!r}")
+        raise CliError(f"{name}: must be a finite number > 0, got {str(text)[:40]!r}")
     return value
 
 
-def parse_seeds(text: str) -> list[int]:
-    """'0-19' -> 0..19 inclusive; 'N' -> 0..N-1; '3,5,8' -> those seeds."""
+MAX_SEED = 2**63 - 1  # seeds are written to CSV tables and read back as integers
+
+
+def parse_seeds(text: str) -> Sequence[int]:
+    """'0-19' -> 0..19 inclusive; 'N' -> 0..N-1; '3,5,8' -> those seeds.
+
+    A range comes back as a `range` (lazy: nothing is built for '0-99999'); more than
+    sim.batch.MAX_RUNS seeds is refused."""
+    from sim.batch import MAX_RUNS
+
     text = str(text).strip()
     try:
         if "," in text:
-            seeds = [int(p) for p in text.split(",")]
+            seeds: Sequence[int] = [int(p) for p in text.split(",")]
         elif "-" in text.lstrip("-"):
             lo_text, hi_text = text.split("-", 1)
             lo, hi = int(lo_text), int(hi_text)
             if hi < lo:
                 raise CliError(f"--seeds: range {text!r} is empty (end before start)")
-            seeds = list(range(lo, hi + 1))
+            seeds = range(lo, hi + 1)
         else:
             count = int(text)
             if count < 1:
-                raise CliError(f"--seeds: a count must be >= 1, got {text!r}")
-            seeds = list(range(count))
+                raise CliError(f"--seeds: a count must be >= 1, got {text[:40]!r}")
+            seeds = range(count)
     except ValueError:
         raise CliError(f"--seeds: expected 'A-B', 'N' or 'a,b,c' with integers, "
-                       f"got {text!r}") from None
-    if any(s < 0 for s in seeds):
-        raise CliError(f"--seeds: seeds must be >= 0, got {text!r}")
+                       f"got {text[:40]!r}") from None
+    if len(seeds) > MAX_RUNS:
+        raise CliError(f"--seeds: {len(seeds)} seeds is more than one batch runs "
+                       f"(at most {MAX_RUNS}); split it into several batches")
+    if min(seeds) < 0 or max(seeds) > MAX_SEED:
+        raise CliError(f"--seeds: seeds must be integers in 0..2**63-1, got {text[:40]!r}")
     return seeds
 
 
@@ -160,10 +171,41 @@ def _parse_seed(text: str) -> int:
     try:
         seed = int(text)
     except (TypeError, ValueError):
-        raise CliError(f"--seed: expected an integer >= 0, got {text!r}") from None
-    if seed < 0:
-        raise CliError(f"--seed: expected an integer >= 0, got {text!r}")
+        raise CliError(f"--seed: expected an integer >= 0, got {str(text)[:40]!r}") from None
+    if not 0 <= seed <= MAX_SEED:
+        raise CliError(f"--seed: expected an integer in 0..2**63-1, got {str(text)[:40]!r}")
     return seed
+
+
+def parse_radius(text: str | None) -> float | None:
+    """--robot-radius: a number in the documented range of nav.robot.radius_m."""
+    if text is None:
+        return None
+    from nav.params import PARAM_RANGES, RobotParams
+
+    value = parse_positive(text, "--robot-radius")
+    allowed = PARAM_RANGES[RobotParams]["radius_m"]
+    if not allowed.contains(value):
+        raise CliError(f"--robot-radius: must be {allowed.describe()} m, got {text!r}")
+    return value
+
+
+def parse_time_limit(text: str | None) -> float | None:
+    if text is None:
+        return None
+    from sim.scenario import MAX_TIME_S
+
+    value = parse_positive(text, "--time-limit")
+    if value > MAX_TIME_S:
+        raise CliError(f"--time-limit: must be <= {MAX_TIME_S:g} s, got {text!r}")
+    return value
+
+
+def _one(values: list, flag: str) -> str | None:
+    if len(values) > 1:
+        raise CliError(f"{flag}: run takes one, got {len(values)} "
+                       f"({', '.join(map(str, values))}); fusionnav batch runs several")
+    return values[0]
 
 
 def _build_run_task(args):
@@ -179,8 +221,7 @@ def _build_run_task(args):
         goal = parse_floats(args.goal, 2, "--goal")
         tol = 0.5 if args.goal_tolerance is None else parse_positive(args.goal_tolerance,
                                                                      "--goal-tolerance")
-        limit = 120.0 if args.time_limit is None else parse_positive(args.time_limit,
-                                                                    "--time-limit")
+        limit = 120.0 if args.time_limit is None else parse_time_limit(args.time_limit)
         return Task(source=args.map, map_task=MapTask(args.map, start, goal, tol, limit))
     for flag in ("start", "goal", "goal_tolerance"):
         if getattr(args, flag) is not None:
@@ -228,6 +269,17 @@ def _format_value(v) -> str:
     return str(v)
 
 
+def _run_logged(sim, limit: float | None, log_path: str):
+    """sim.run with a per-step CSV log, written atomically: the old log stays whole until the
+    new one is complete (a failed or interrupted run leaves it untouched)."""
+    from nav.atomic_file import atomic_write
+
+    with atomic_write(log_path, "w", newline="", encoding="utf-8") as log_file:
+        writer = csv.writer(log_file)
+        writer.writerow(LOG_COLUMNS)
+        return sim.run(time_limit_s=limit, on_step=lambda rec: writer.writerow(log_row(rec)))
+
+
 def run_main(argv: Sequence[str] | None = None) -> int:
     """Entry point of `fusionnav run`; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -235,46 +287,39 @@ def run_main(argv: Sequence[str] | None = None) -> int:
         args = _run_parser().parse_args(join_negative_values(argv, ("--start", "--goal")))
         task = _build_run_task(args)
         seed = _parse_seed(args.seed)
-        methods = parse_methods(args.method)
-        fusions = parse_fusions(args.fusion)
-        radius = None if args.robot_radius is None else parse_positive(args.robot_radius,
-                                                                      "--robot-radius")
-        limit = None if args.time_limit is None else parse_positive(args.time_limit,
-                                                                   "--time-limit")
+        method = _one(parse_methods(args.method), "--method")
+        fusion = _one(parse_fusions(args.fusion), "--fusion")
+        radius = parse_radius(args.robot_radius)
+        limit = parse_time_limit(args.time_limit)
         from sim.batch import load_task
         from sim.engine import Simulation, SimulationError
+        from sim.runnable import check_runnable
 
         scenario = load_task(task, radius)
-        sim = Simulation(scenario, method=methods[0], fusion=fusions[0], seed=seed)
+        check_runnable(scenario, Path(task.source).name)
+        sim = Simulation(scenario, method=method, fusion=fusion, seed=seed)
+        if args.log and Path(args.log).is_dir():
+            raise CliError(f"--log: {args.log!r} is a folder, not a file")
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
     except (CliError, ScenarioError, ValueError) as exc:
         print(f"fusionnav run: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    log_file = writer = None
     try:
-        if args.log:
-            try:
-                log_file = open(args.log, "w", newline="", encoding="utf-8")  # noqa: SIM115
-            except OSError as exc:
-                print(f"fusionnav run: error: --log: {_one_line(exc)}", file=sys.stderr)
-                return EXIT_BAD_INPUT
-            writer = csv.writer(log_file)
-            writer.writerow(LOG_COLUMNS)
-        on_step = None if writer is None else (lambda rec: writer.writerow(log_row(rec)))
-        try:
-            metrics = sim.run(time_limit_s=limit, on_step=on_step)
-        except SimulationError as exc:
-            print(f"fusionnav run: error: {_one_line(exc)}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-    finally:
-        if log_file is not None:
-            log_file.close()
+        metrics = sim.run(time_limit_s=limit) if not args.log else _run_logged(sim, limit,
+                                                                               args.log)
+    except SimulationError as exc:
+        print(f"fusionnav run: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        print(f"fusionnav run: error: --log: {exc.strerror or _one_line(exc)}: {args.log}",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.json:
         out = {"scenario": scenario.name, "method": sim.method, "fusion": sim.fusion,
                "seed": seed}
         out.update(metrics.to_json_dict())
-        print(json.dumps(out))
+        print(json.dumps(out, allow_nan=False))
     else:
         print(f"{scenario.name}: {metrics.outcome} after {metrics.time_s:.1f} s "
               f"({sim.method}, {sim.fusion}, seed {seed})")
@@ -299,7 +344,11 @@ def _batch_parser() -> _Parser:
                                        "(needs the 'cluster' extra)")
     p.add_argument("--scheduler-timeout", default="10",
                    help="seconds to wait for the Dask scheduler (default 10)")
-    p.add_argument("--out", default="results.csv", help="CSV of all runs (default results.csv)")
+    p.add_argument("--out", default="results.csv",
+                   help="CSV of all runs (default results.csv), written row by row as runs "
+                        "finish")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the finished rows already in --out and run only the others")
     p.add_argument("--summary", action="store_true", help="print the per-method summary")
     p.add_argument("--time-limit", help="override every scenario's time limit [s]")
     p.add_argument("--robot-radius", help="override the robot body radius [m]")
@@ -321,20 +370,45 @@ def _dask_executor(address: str, timeout_s: float):
     return client, client.get_executor()
 
 
+def _ignore_sigint() -> None:
+    """Pool workers ignore Ctrl-C: the main process stops the batch and keeps its rows."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_pool(pool, interrupted: bool) -> None:
+    """Shut our own process pool down; after Ctrl-C, end the runs still going at once."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    if interrupted:
+        for process in list((getattr(pool, "_processes", None) or {}).values()):
+            process.terminate()
+    pool.shutdown(wait=True)
+
+
 def batch_main(argv: Sequence[str] | None = None, executor=None) -> int:
-    """Entry point of `fusionnav batch`; `executor` may be injected (tests, embedding)."""
+    """Entry point of `fusionnav batch`; `executor` may be injected (tests, embedding).
+
+    Rows are written to --out as runs finish; a run that raises becomes an "error" row; Ctrl-C
+    keeps every finished row, writes the summary of what finished and returns 130; --resume
+    runs only what is missing. At the end the table is rewritten in job order."""
     from sim.batch import (
-        ROW_KEYS,
+        MAX_RUNS,
         SUMMARY_KEYS,
+        ProgressBar,
+        ResultsTable,
+        error_row,
         expand_sources,
         format_summary,
+        iter_jobs,
+        job_key,
         load_task,
-        make_jobs,
-        run_batch,
+        stream_batch,
         summarize,
         summary_path,
         write_csv,
     )
+    from sim.runnable import check_runnable
 
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
@@ -342,63 +416,106 @@ def batch_main(argv: Sequence[str] | None = None, executor=None) -> int:
         seeds = parse_seeds(args.seeds)
         methods = parse_methods(args.methods)
         fusions = parse_fusions(args.fusion)
-        limit = None if args.time_limit is None else parse_positive(args.time_limit,
-                                                                   "--time-limit")
-        radius = None if args.robot_radius is None else parse_positive(args.robot_radius,
-                                                                      "--robot-radius")
+        limit = parse_time_limit(args.time_limit)
+        radius = parse_radius(args.robot_radius)
         workers = os.cpu_count() or 1
         if args.workers is not None:
             try:
                 workers = int(args.workers)
             except ValueError:
                 raise CliError(f"--workers: expected an integer >= 1, "
-                               f"got {args.workers!r}") from None
-            if workers < 1:
-                raise CliError(f"--workers: expected an integer >= 1, got {args.workers!r}")
+                               f"got {args.workers[:40]!r}") from None
+            if not 1 <= workers <= 1024:
+                raise CliError(f"--workers: expected an integer in 1..1024, got {args.workers!r}")
         connect_s = parse_positive(args.scheduler_timeout, "--scheduler-timeout")
-        tasks = expand_sources(args.sources)
-        for task in dict.fromkeys(tasks):  # check every world once, here, not in the workers
-            load_task(task, radius)
+        tasks = list(dict.fromkeys(expand_sources(args.sources)))
+        total = len(tasks) * len(methods) * len(fusions) * len(seeds)
+        if total > MAX_RUNS:
+            raise CliError(f"{total} runs is more than one batch runs (at most {MAX_RUNS}); "
+                           "split it into several batches")
+        names = {}  # task -> (scenario name, its method, its fusion), for keys and error rows
+        for task in tasks:  # check every world once, here, not in the workers
+            scenario = load_task(task, radius)
+            check_runnable(scenario, Path(task.source).name)
+            names[task] = (scenario.name, scenario.method, scenario.fusion)
         out = Path(args.out)
+        if out.is_dir():
+            raise CliError(f"--out: {args.out!r} is a folder, not a file")
         if not out.parent.is_dir():
             raise CliError(f"--out: folder {str(out.parent)!r} does not exist")
+        client = None
+        if executor is None and args.scheduler:
+            client, executor = _dask_executor(args.scheduler, connect_s)
+        try:
+            table = ResultsTable(out, resume=args.resume)  # checks the place before any run
+        except OSError as exc:
+            if client is not None:
+                client.close()
+            raise CliError(f"--out: cannot write {args.out!r}: "
+                           f"{exc.strerror or _one_line(exc)}") from None
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
     except (CliError, ScenarioError, ValueError) as exc:
         print(f"fusionnav batch: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
-    jobs = make_jobs(tasks, seeds, methods, fusions, limit, radius)
-    progress = None if args.quiet else sys.stderr
-    client = None
+    def key(job):
+        return job_key(job, *names[job.task])
+
+    def jobs():
+        return iter_jobs(tasks, seeds, methods, fusions, limit, radius)
+
+    todo = (job for job in jobs() if key(job) not in table)
+    bar = ProgressBar(total - table.resumed, None if args.quiet else sys.stderr)
     owned = None
+    interrupted = False
+    errors = 0
     try:
-        if executor is None and args.scheduler:
-            try:
-                client, executor = _dask_executor(args.scheduler, connect_s)
-            except CliError as exc:
-                print(f"fusionnav batch: error: {_one_line(exc)}", file=sys.stderr)
-                return EXIT_BAD_INPUT
-        elif executor is None and workers > 1 and len(jobs) > 1:
+        if executor is None and workers > 1 and total - table.resumed > 1:
             from concurrent.futures import ProcessPoolExecutor
 
             import sim.engine  # noqa: F401  (forked workers inherit the imported navigator)
 
-            owned = executor = ProcessPoolExecutor(max_workers=min(workers, len(jobs)))
-        rows = run_batch(jobs, executor, progress)
+            owned = executor = ProcessPoolExecutor(
+                max_workers=min(workers, total - table.resumed), initializer=_ignore_sigint)
+        stream = stream_batch(todo, executor, max_in_flight=4 * workers)
+        try:
+            for job, row, exc in stream:
+                if exc is not None:
+                    row = error_row(job, *names[job.task], exc)
+                    errors += 1
+                table.add(row)
+                bar.update()
+        finally:
+            stream.close()
+    except KeyboardInterrupt:
+        interrupted = True
     finally:
         if owned is not None:
-            owned.shutdown()
+            _stop_pool(owned, interrupted)
         if client is not None:
             client.close()
+    if interrupted:
+        table.close()
+        rows = list(table.rows.values())
+    else:
+        rows = table.finish(key(job) for job in jobs())
     summary = summarize(rows)
     try:
-        write_csv(rows, out, ROW_KEYS)
         write_csv(summary, summary_path(out), SUMMARY_KEYS)
     except OSError as exc:
-        print(f"fusionnav batch: error: --out: {_one_line(exc)}", file=sys.stderr)
+        print(f"fusionnav batch: error: --out: {exc.strerror or _one_line(exc)}",
+              file=sys.stderr)
         return EXIT_BAD_INPUT
-    if args.summary:
+    if args.summary or interrupted:
         print(format_summary(summary))
+    if errors:
+        print(f"{errors} runs raised: see the 'error' column of {out}", file=sys.stderr)
+    if interrupted:
+        if bar.stream is not None:
+            bar.stream.write("\n")
+        print(f"interrupted: {len(rows)} finished runs kept in {out}; run the same command "
+              "with --resume to finish the batch", file=sys.stderr)
+        return 130
     print(f"{len(rows)} runs -> {out} (summary: {summary_path(out)})", file=sys.stderr)
     return 0

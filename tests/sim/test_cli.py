@@ -128,8 +128,8 @@ def test_map_scenario_bounds_receivers_and_radius(tmp_path):
 
 def test_value_parsers():
     assert parse_floats("1,2.5,-90", 3, "--start") == (1.0, 2.5, -90.0)
-    assert parse_seeds("0-19") == list(range(20))
-    assert parse_seeds("3") == [0, 1, 2]
+    assert list(parse_seeds("0-19")) == list(range(20))
+    assert list(parse_seeds("3")) == [0, 1, 2]
     assert parse_seeds("4,9") == [4, 9]
 
 
