@@ -193,9 +193,14 @@ def load_default() -> SteeringNetwork:
 
 
 def load_network(params: NetworkParams) -> SteeringNetwork:
-    """The network named by `params.weights_file` ("default" = the shipped weights)."""
+    """The network named by `params.weights_file` ("default" = the shipped weights, "user" =
+    the one `fusionnav train` wrote to the per-user data folder, nav/user_paths.py)."""
     if params.weights_file == "default":
         return load_default()
+    if params.weights_file == "user":
+        from nav.user_paths import user_weights_path
+
+        return SteeringNetwork.load(user_weights_path())
     return SteeringNetwork.load(params.weights_file)
 
 

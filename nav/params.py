@@ -214,7 +214,8 @@ class VfhParams:
 class NetworkParams:
     """The 10-5-8 backpropagation network (paper 3.2, Table 1, 5.2)."""
 
-    weights_file: str = "default"  # "default" = resources/network_weights.npz
+    weights_file: str = "default"  # "default" = resources/network_weights.npz; "user" = trained
+    # by `fusionnav train` into the per-user data folder (nav/user_paths.py); or a .npz path
     # Table 1: one-hot output k -> correction theta [deg]; +CCW. Row 3 read as -45 by symmetry.
     output_corrections_deg: tuple[float, ...] = (-10.0, -20.0, -45.0, -90.0,
                                                  10.0, 20.0, 45.0, 90.0)
