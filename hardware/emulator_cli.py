@@ -1,8 +1,16 @@
-"""`fusionnav emulate SCENARIO.json [--pty [--link PATH] | --listen 127.0.0.1:PORT] ...`."""
+"""`fusionnav emulate SCENARIO.json [--pty [--link PATH] | --listen 127.0.0.1:PORT] ...`.
+
+Bad input (a scenario that cannot be run, an argument out of range, a port in use, a --link
+path in a missing folder or onto a folder) prints one line `fusionnav emulate: error: ...` on
+stderr and exits 2; Ctrl-C or --duration ends the run cleanly with status 0.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
+import os
 import signal
 import sys
 import threading
@@ -16,9 +24,37 @@ from hardware.emulator import (
     check_loopback,
 )
 
+MAX_DURATION_S = 1.0e7  # about 4 months of wall time; threading's wait takes no more than ~292 y
+
+
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # noqa: D401  (argparse would print usage and exit)
+        raise _UsageError(message)
+
+
+def _number(lo: float, hi: float, lo_open: bool = False, integer: bool = False):
+    """An argparse type: a finite number (an integer if asked) in [lo, hi] ((lo, hi] if open)."""
+    def parse(text: str):
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            kind = "an integer" if integer else "a number"
+            raise argparse.ArgumentTypeError(f"must be {kind}, got {text[:40]!r}") from None
+        ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
+        if not ok:
+            span = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+            raise argparse.ArgumentTypeError(f"must be in {span}, got {text[:40]!r}")
+        return value
+
+    return parse
+
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="fusionnav emulate",
         description="Run a simulated robot that speaks the FusionNav wire protocol "
                     "(docs/protocol.md) on a pseudo-terminal or a loopback TCP port.")
@@ -29,20 +65,22 @@ def _parser() -> argparse.ArgumentParser:
                        help="serve on a loopback TCP port; connect with socket://HOST:PORT")
     p.add_argument("--link", metavar="PATH",
                    help="with --pty: a stable symlink to the slave device (survives replug)")
-    p.add_argument("--baud", type=int, default=9600, help="line speed to imitate [bit/s]")
-    p.add_argument("--speed", type=float, default=1.0,
+    p.add_argument("--baud", type=_number(300, 4_000_000, integer=True), default=9600, help="line speed to imitate [bit/s]")
+    p.add_argument("--speed", type=_number(0.0, 1000.0, lo_open=True), default=1.0,
                    help="robot seconds per wall second (faster than real time for tests)")
-    p.add_argument("--drop", type=float, default=0.0, metavar="P", help="frame drop probability")
-    p.add_argument("--flip", type=float, default=0.0, metavar="P",
+    p.add_argument("--drop", type=_number(0.0, 1.0), default=0.0, metavar="P", help="frame drop probability")
+    p.add_argument("--flip", type=_number(0.0, 1.0), default=0.0, metavar="P",
                    help="per-byte probability of one flipped bit")
-    p.add_argument("--delay-ms", type=float, default=0.0, metavar="X",
+    p.add_argument("--delay-ms", type=_number(0.0, 9999.0), default=0.0, metavar="X",
                    help="extra latency per frame [ms]")
-    p.add_argument("--disconnect-after", type=float, default=None, metavar="S",
+    p.add_argument("--disconnect-after", type=_number(0.0, MAX_DURATION_S, lo_open=True),
+                   default=None, metavar="S",
                    help="unplug after S seconds of robot time")
-    p.add_argument("--reconnect-after", type=float, default=None, metavar="S",
+    p.add_argument("--reconnect-after", type=_number(0.0, MAX_DURATION_S, lo_open=True),
+                   default=None, metavar="S",
                    help="replug S seconds after an unplug")
-    p.add_argument("--seed", type=int, default=0, help="seed of sensors and faults")
-    p.add_argument("--duration", type=float, default=None, metavar="S",
+    p.add_argument("--seed", type=_number(0, 2**63 - 1, integer=True), default=0, help="seed of sensors and faults")
+    p.add_argument("--duration", type=_number(0.0, MAX_DURATION_S, lo_open=True), default=None, metavar="S",
                    help="stop after S wall seconds (default: until Ctrl-C)")
     return p
 
@@ -54,29 +92,56 @@ def parse_listen(text: str) -> tuple[str, int]:
     return check_loopback(host), int(port)
 
 
+def _check_link(path: str) -> None:
+    """--link must name a new or symlink path in an existing folder (checked before opening)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise EmulatorError(f"--link: folder {os.path.dirname(path) or '.'!r} does not exist")
+    if os.path.isdir(path) and not os.path.islink(path):
+        raise EmulatorError(f"--link: {path!r} is a folder; give the path of a new link")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise EmulatorError(f"--link: folder {os.path.dirname(path) or '.'!r} is not writable")
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
     try:
+        args = _parser().parse_args(argv)
+        if args.link is not None and args.listen:
+            raise EmulatorError("--link: only with --pty (a TCP port has no device path)")
+        from sim.runnable import check_runnable
         from sim.scenario import load_scenario
 
         scenario = load_scenario(args.scenario)
+        check_runnable(scenario, os.path.basename(args.scenario))
         if args.listen:
             host, port = parse_listen(args.listen)
             transport = TcpTransport(host, port)
         else:
+            if args.link is not None:
+                _check_link(args.link)
             transport = PtyTransport(args.link)
         faults = FaultConfig(drop_prob=args.drop, flip_prob=args.flip, delay_ms=args.delay_ms,
                              disconnect_after_s=args.disconnect_after,
                              reconnect_after_s=args.reconnect_after)
         emulator = RobotEmulator(scenario, transport, baudrate=args.baud, time_scale=args.speed,
                                  faults=faults, seed=args.seed)
-    except (ValueError, OSError) as exc:  # ScenarioError and EmulatorError are ValueErrors
-        print(f"fusionnav emulate: {exc}", file=sys.stderr)
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    except (_UsageError, ValueError, OSError) as exc:  # ScenarioError, EmulatorError: ValueError
+        print(f"fusionnav emulate: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    try:
+        address = emulator.start()
+    except OSError as exc:  # the port is in use, the link cannot be made, no pty left
+        with contextlib.suppress(OSError):
+            transport.close()
+        where = f"--listen {args.listen}" if args.listen else (
+            f"--link {args.link}" if args.link else "--pty")
+        print(f"fusionnav emulate: error: {where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     done = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: done.set())
     signal.signal(signal.SIGTERM, lambda *_: done.set())
-    address = emulator.start()
     print(f"emulated robot on {address} at {args.baud} baud; Ctrl-C to stop", flush=True)
     try:
         done.wait(args.duration)
