@@ -73,6 +73,30 @@ def _range_in(value: Any, where: str) -> float:
     return float(value)
 
 
+def _integer(value: Any, where: str) -> int:
+    """An integer field (encoder ticks, GPS counts): ints only, never 1.5, true or Infinity."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise RecordingError(f"{where}: must be an integer, got {str(value)[:40]}")
+    return value
+
+
+def check_frame_layout(frame: SensorFrame, robot: RobotParams, receivers: int,
+                       where: str) -> None:
+    """A frame must carry one reading per sensor of the robot in force (and per GPS receiver)."""
+    for name, count in (("sonar_range_m", len(robot.sonar_angles_rad)),
+                        ("sonar_valid", len(robot.sonar_angles_rad)),
+                        ("ir_range_m", len(robot.ir_angles_rad)),
+                        ("ir_valid", len(robot.ir_angles_rad)),
+                        ("pir_detected", len(robot.pir_angles_rad))):
+        got = len(getattr(frame, name))
+        if got != count:
+            raise RecordingError(f"{where}.{name}: has {got} readings, the robot has {count} "
+                                 "sensors")
+    if frame.gps_counts is not None and receivers and len(frame.gps_counts) != receivers:
+        raise RecordingError(f"{where}.gps_counts: has {len(frame.gps_counts)} counts, the "
+                             f"configuration has {receivers} receivers")
+
+
 def frame_to_dict(frame: SensorFrame) -> dict[str, Any]:
     return {
         "time_s": frame.time_s, "ticks_left": frame.ticks_left, "ticks_right": frame.ticks_right,
@@ -97,8 +121,28 @@ def frame_from_dict(d: Any, where: str) -> SensorFrame:
             raise RecordingError(f"{where}.{key}: missing")
     try:
         gps = d["gps_counts"]
+        time_s = _range_in(d["time_s"], f"{where}.time_s")
+        if not math.isfinite(time_s):
+            raise RecordingError(f"{where}.time_s: must be a finite number, got {time_s!r}")
+        for key in ("ticks_left", "ticks_right"):
+            _integer(d[key], f"{where}.{key}")
+        if gps is not None:
+            if not isinstance(gps, list):
+                raise RecordingError(f"{where}.gps_counts: must be a list or null")
+            for i, c in enumerate(gps):
+                if c is not None:
+                    _integer(c, f"{where}.gps_counts[{i}]")
+        compass = d["compass_heading_rad"]
+        if compass is not None and (isinstance(compass, bool)
+                                    or not isinstance(compass, (int, float))
+                                    or not math.isfinite(compass)):
+            raise RecordingError(f"{where}.compass_heading_rad: must be a finite number or "
+                                 f"null, got {compass!r}")
+        for key in ("sonar_range_m", "ir_range_m", "sonar_valid", "ir_valid", "pir_detected"):
+            if not isinstance(d[key], list):
+                raise RecordingError(f"{where}.{key}: must be a list")
         return SensorFrame(
-            time_s=_range_in(d["time_s"], f"{where}.time_s"),
+            time_s=time_s,
             ticks_left=int(d["ticks_left"]), ticks_right=int(d["ticks_right"]),
             sonar_range_m=tuple(_range_in(r, f"{where}.sonar_range_m") for r in d["sonar_range_m"]),
             ir_range_m=tuple(_range_in(r, f"{where}.ir_range_m") for r in d["ir_range_m"]),
@@ -110,7 +154,7 @@ def frame_from_dict(d: Any, where: str) -> SensorFrame:
             gps_counts=None if gps is None else tuple(None if c is None else int(c) for c in gps))
     except RecordingError:
         raise
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise RecordingError(f"{where}: malformed ({exc})") from None
 
 
@@ -124,7 +168,7 @@ def command_from_dict(d: Any, where: str) -> MotionCommand:
                              float(d["omega_rad_s"]), bool(d.get("stop", False)))
     except KeyError as exc:
         raise RecordingError(f"{where}.{exc.args[0]}: missing") from None
-    except (TypeError, ValueError, AttributeError):
+    except (TypeError, ValueError, AttributeError, OverflowError):
         raise RecordingError(f"{where}: must be a motion command object") from None
 
 
@@ -197,17 +241,26 @@ def network_from_dict(d: Any, where: str = "network") -> SteeringNetwork | None:
         raise RecordingError(f"{where}: {exc}") from None
 
 
+def _finite_number(value: Any) -> bool:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an integer too large for a float
+        return False
+
+
 def _pair(value: Any, where: str) -> tuple[float, float]:
     if (not isinstance(value, list) or len(value) != 2
-            or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value)):
-        raise RecordingError(f"{where}: must be [x_m, y_m], got {value!r}")
+            or not all(_finite_number(v) for v in value)):
+        raise RecordingError(f"{where}: must be [x_m, y_m], got {str(value)[:60]}")
     return (float(value[0]), float(value[1]))
 
 
 def _pose(value: Any, where: str) -> Pose2D:
     if (not isinstance(value, list) or len(value) != 3
-            or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value)):
-        raise RecordingError(f"{where}: must be [x_m, y_m, heading_rad], got {value!r}")
+            or not all(_finite_number(v) for v in value)):
+        raise RecordingError(f"{where}: must be [x_m, y_m, heading_rad], got {str(value)[:60]}")
     return Pose2D(float(value[0]), float(value[1]), float(value[2]))
 
 
@@ -272,6 +325,7 @@ class Recording:
     navigator_seed: int | None
     events: tuple[dict[str, Any], ...]  # parsed: {"kind", "index", and typed values}
     network: SteeringNetwork | None = None  # the recorded weights (None: not recorded)
+    warnings: tuple[str, ...] = ()  # e.g. a last line cut off by a crash (replayed without it)
 
     @property
     def frames(self) -> list[tuple[SensorFrame, MotionCommand]]:
@@ -282,24 +336,38 @@ def load_recording(path: str | os.PathLike) -> Recording:
     """Parse and validate a recording; RecordingError("line N: field: why") when malformed."""
     try:
         with open(path, encoding="utf-8") as f:
-            lines = f.read().splitlines()
+            text = f.read()
+    except IsADirectoryError:
+        raise RecordingError(f"{os.path.basename(path)}: is a folder, not a recording") from None
     except OSError as exc:
         raise RecordingError(f"{os.fspath(path)}: cannot read ({exc.strerror})") from None
     except UnicodeDecodeError:
         raise RecordingError(f"{os.fspath(path)}: not a UTF-8 text file") from None
-    if not lines:
+    numbered = [(n, line) for n, line in enumerate(text.splitlines(), start=1) if line.strip()]
+    if not numbered:
         raise RecordingError(f"{os.fspath(path)}: empty file, not a recording")
+    warnings: list[str] = []
     objects = []
-    for n, line in enumerate(lines, start=1):
+    for k, (n, line) in enumerate(numbered):
         try:
-            obj = json.loads(line)
+            obj = json.loads(line, parse_constant=_refuse_constant)
         except json.JSONDecodeError as exc:
+            last = k == len(numbered) - 1
+            if last and k > 0 and not text.endswith("\n"):
+                # the recorder writes whole lines; a crash mid-write leaves only this one cut
+                warnings.append(f"line {n}: cut off mid-line (the recording was interrupted); "
+                                f"replaying up to line {numbered[k - 1][0]}")
+                break
             raise RecordingError(f"line {n}: not valid JSON ({exc.msg}); "
                                  "the file may be truncated") from None
+        except RecursionError:
+            raise RecordingError(f"line {n}: JSON nested too deeply") from None
+        except ValueError as exc:  # NaN / Infinity: the recorder writes strict JSON only
+            raise RecordingError(f"line {n}: {exc}") from None
         if not isinstance(obj, dict):
             raise RecordingError(f"line {n}: must be a JSON object")
-        objects.append(obj)
-    header = objects[0]
+        objects.append((n, obj))
+    header = objects[0][1]
     if header.get("format") != FORMAT:
         raise RecordingError(f"line 1: format: must be {FORMAT!r}, got {header.get('format')!r}")
     version = header.get("version")
@@ -317,15 +385,17 @@ def load_recording(path: str | os.PathLike) -> Recording:
     network = network_from_dict(header.get("network"), "line 1: network")
     robot_params = params  # the parameters in force, as "robot" events replace the robot
     events = []
-    for n, obj in enumerate(objects[1:], start=2):
+    for n, obj in objects[1:]:
         kind = obj.get("kind")
         where = f"line {n}"
         index = obj.get("index")
         if not isinstance(index, int) or index < 0:
             raise RecordingError(f"{where}: index: must be an integer >= 0")
         if kind == "frame":
-            events.append({"kind": kind, "index": index,
-                           "frame": frame_from_dict(obj.get("frame"), f"{where}: frame"),
+            frame = frame_from_dict(obj.get("frame"), f"{where}: frame")
+            check_frame_layout(frame, robot_params.robot,
+                               len(robot_params.localization.gps_receivers_m), f"{where}: frame")
+            events.append({"kind": kind, "index": index, "frame": frame,
                            "command": command_from_dict(obj.get("command"), f"{where}: command")})
         elif kind == "reset":
             events.append({"kind": kind, "index": index,
@@ -346,7 +416,12 @@ def load_recording(path: str | os.PathLike) -> Recording:
             raise RecordingError(f"{where}: kind: unknown event {kind!r}")
     if not any(e["kind"] == "reset" for e in events):
         raise RecordingError("recording: has no reset event (no start pose and goal)")
-    return Recording(header["method"], header["fusion"], params, seed, tuple(events), network)
+    return Recording(header["method"], header["fusion"], params, seed, tuple(events), network,
+                     tuple(warnings))
+
+
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number in strict JSON (the recorder writes \"inf\")")
 
 
 @dataclass(frozen=True)

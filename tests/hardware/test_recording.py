@@ -92,7 +92,8 @@ def test_frame_dict_round_trip_is_exact():
 
 
 @pytest.mark.parametrize("mutate, message", [
-    (lambda lines: lines[:-1] + [lines[-1][:30]], "line 14: not valid JSON"),
+    # a cut line in the middle is damage, not a crash (a crash cuts only the last line)
+    (lambda lines: lines[:5] + [lines[5][:30]] + lines[6:], "line 6: not valid JSON"),
     (lambda lines: [lines[0].replace("fusionnav-robot-recording", "other")] + lines[1:],
      "line 1: format"),
     (lambda lines: [lines[0].replace('"version": 2', '"version": 9')] + lines[1:],
