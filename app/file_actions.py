@@ -25,6 +25,13 @@ CSV_FILTER = "CSV table (*.csv)"
 PNG_FILTER = "PNG image (*.png)"
 AUTOSAVE_INTERVAL_MS = 30_000  # the recovery copy is rewritten this often while modified
 ANSWER_SAVE, ANSWER_DISCARD, ANSWER_CANCEL = "save", "discard", "cancel"
+# What loading a file may raise: ScenarioError (a ValueError naming the file and field) for any
+# bad content; the others only if a reader misses a case: the message is still one line.
+LOAD_ERRORS = (ValueError, OSError, OverflowError, RecursionError, MemoryError)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())[:300] or type(exc).__name__
 
 
 class Dialogs:
@@ -165,8 +172,8 @@ class FileActions(QObject):
 
         try:
             scenario = load_scenario(path)
-        except ValueError as exc:  # ScenarioError names the file and field
-            self._error(f"open: {exc}")
+        except LOAD_ERRORS as exc:  # ScenarioError names the file and field
+            self._error(f"open: {_one_line(exc)}")
             return False
         self._adopt(scenario, Path(path))
         self.sigMessage.emit(f"opened {Path(path).name}")
@@ -240,8 +247,8 @@ class FileActions(QObject):
 
         try:
             scenario = load_scenario(self.recovery_file)
-        except ValueError as exc:
-            self._error(f"restore: {exc}")
+        except LOAD_ERRORS as exc:
+            self._error(f"restore: {_one_line(exc)}")
             return False
         self._adopt(scenario, None)
         self.controller.modified = True  # not saved anywhere yet
@@ -271,8 +278,8 @@ class FileActions(QObject):
         try:
             raster = load_ros_map(path)
             self.editor.set_raster(raster)
-        except ValueError as exc:
-            self._error(f"import ROS map: {exc}")
+        except LOAD_ERRORS as exc:
+            self._error(f"import ROS map: {_one_line(exc)}")
             return False
         self.sigMessage.emit(f"imported ROS map {Path(path).name}")
         return True
