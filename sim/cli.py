@@ -478,7 +478,10 @@ def batch_main(argv: Sequence[str] | None = None, executor=None) -> int:
 
             owned = executor = ProcessPoolExecutor(
                 max_workers=min(workers, total - table.resumed), initializer=_ignore_sigint)
-        stream = stream_batch(todo, executor, max_in_flight=4 * workers)
+        import sim.batch  # looked up here, so a test can replace run_job
+
+        stream = stream_batch(todo, executor, job_fn=sim.batch.run_job,
+                              max_in_flight=4 * workers)
         try:
             for job, row, exc in stream:
                 if exc is not None:

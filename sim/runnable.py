@@ -19,9 +19,9 @@ def check_runnable(scenario: Scenario, file: str | None = None) -> None:
     x, y = float(scenario.start.x_m), float(scenario.start.y_m)
     radius = float(scenario.nav.robot.radius_m)
     where = f"({x:g}, {y:g})"
-    if world.inside_static(x, y):
+    static_m, human_m = world.clearance((x, y), 0.0)  # static_m <= 0: inside (or off the floor)
+    if static_m <= 0.0 or world.inside_static(x, y):
         raise ScenarioError("start", f"{where} lies inside an obstacle or off the floor", file)
-    static_m, human_m = world.clearance((x, y), 0.0)
     if static_m < radius:
         raise ScenarioError("nav.robot.radius_m", f"a robot of radius {radius:g} m at the start "
                             f"{where} overlaps an obstacle or the floor's edge (nearest "
