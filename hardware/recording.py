@@ -77,6 +77,9 @@ def _integer(value: Any, where: str) -> int:
     """An integer field (encoder ticks, GPS counts): ints only, never 1.5, true or Infinity."""
     if isinstance(value, bool) or not isinstance(value, int):
         raise RecordingError(f"{where}: must be an integer, got {str(value)[:40]}")
+    if not -(2**63) <= value < 2**63:  # counters are at most 64 bits wide
+        raise RecordingError(f"{where}: must fit in 64 bits, got an integer of "
+                             f"{len(str(abs(value)))} digits")
     return value
 
 
