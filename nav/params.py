@@ -52,7 +52,7 @@ class Range:
 
     def describe(self) -> str:
         if self.integer:
-            return f"an integer in {self.lo:g}..{self.hi:g}"
+            return f"an integer in {int(self.lo)}..{int(self.hi)}"
         return (f"a number in {'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}"
                 f"{')' if self.hi_open else ']'}")
 

@@ -259,7 +259,7 @@ def test_train_json_never_prints_nan(tmp_path, capsys):
 
 @pytest.mark.parametrize(("argv", "needle"), [
     (["--seed", "-1"], "--seed: must be an integer in 0..2**63-1"),
-    (["--epochs", "1" + "0" * 30], "--epochs: must be an integer in 1..1e+07"),
+    (["--epochs", "1" + "0" * 30], "--epochs: must be an integer in 1..10000000"),
 ])
 def test_train_bad_numbers_are_one_line(argv, needle, capsys, tmp_path):
     assert fusionnav_cli.main(["train", *argv, "--out", str(tmp_path / "w.npz")]) == 2
