@@ -65,7 +65,7 @@ def test_range_edges_by_hand():
 def test_the_scenario_format_document_lists_every_range():
     assert ranges_markdown() in DOC.read_text(encoding="utf-8"), \
         "docs/scenario-format.md is stale: run python -m sim.param_docs"
-    for cls, ranges in ALL:
+    for _cls, ranges in ALL:
         for name in ranges:
             shown = name[:-4] + "_deg" if name.endswith("_rad") else name
             assert f"{shown}` |" in ranges_markdown()
