@@ -13,8 +13,13 @@ from sim.scenario import Scenario, ScenarioError
 
 def check_runnable(scenario: Scenario, file: str | None = None) -> None:
     """Raise ScenarioError("file: start: why") when the robot cannot start where it is placed."""
+    from nav.methods import available_methods
     from sim.world import World  # lazy: the world compiles numba kernels
 
+    known = list(available_methods())
+    if scenario.method not in known:
+        raise ScenarioError("method", f"unknown method {scenario.method[:40]!r} (choose from "
+                            f"{', '.join(known)})", file)
     world = World.from_scenario(scenario)
     x, y = float(scenario.start.x_m), float(scenario.start.y_m)
     radius = float(scenario.nav.robot.radius_m)
