@@ -388,10 +388,13 @@ _UNIT = Range(0.0, 1.0)  # a fraction or a probability
 # Each numeric parameter's documented range (angles `*_rad` in degrees). The bounds keep every
 # run finite and physical: they are what a 1-10 m indoor robot can be, widened generously, and
 # they stop a typo (sector_deg 0.001, 10^9 epochs) from turning into a run that never ends.
+# Lower bounds matter too: a 1e-60 m robot or wheel makes step counts and encoder ticks that no
+# 64-bit integer holds (found by tests/sim/test_fuzz_inputs.py).
 PARAM_RANGES: Mapping[type, Mapping[str, Range]] = MappingProxyType({
     RobotParams: MappingProxyType({
-        "radius_m": _pos(5.0), "wheel_radius_m": _pos(1.0), "wheelbase_m": _pos(10.0),
-        "encoder_pulses_per_rev": _int(1, 1_000_000), "gear_ratio": _pos(10_000.0),
+        "radius_m": Range(0.01, 5.0), "wheel_radius_m": Range(0.001, 1.0),
+        "wheelbase_m": Range(0.01, 10.0),
+        "encoder_pulses_per_rev": _int(1, 100_000), "gear_ratio": Range(0.01, 1000.0),
         "encoder_counter_bits": _int(8, 64), "max_speed_m_s": _pos(20.0),
         "max_accel_m_s2": _pos(100.0), "max_omega_rad_s": _pos(100.0),
         "sonar_angles_rad": _ANGLE, "ir_angles_rad": _ANGLE, "pir_angles_rad": _ANGLE,
@@ -427,7 +430,7 @@ PARAM_RANGES: Mapping[type, Mapping[str, Range]] = MappingProxyType({
         "virtual_goal_reached_m": _pos(100.0), "escape_timeout_s": _pos(1e6),
         "free_direction_margin_deg": _pos(180.0), "wall_wedges": _int(2, 8)}),
     LocalizationParams: MappingProxyType({
-        "gps_counter_clock_hz": _pos(1e10), "speed_of_sound_m_s": _pos(10_000.0),
+        "gps_counter_clock_hz": Range(1.0, 1e9), "speed_of_sound_m_s": Range(1.0, 10_000.0),
         "gps_max_residual_m": _pos(1000.0), "gps_min_geometry": _pos(1e6),
         "gps_sigma_m": _pos(100.0), "compass_sigma_rad": _pos(360.0),
         "compass_reset_gain": _UNIT, "odometry_sigma_per_m": _pos(10.0),

@@ -85,8 +85,10 @@ def parse_seeds(text: str) -> Sequence[int]:
     except ValueError:
         raise CliError(f"--seeds: expected 'A-B', 'N' or 'a,b,c' with integers, "
                        f"got {text[:40]!r}") from None
-    if len(seeds) > MAX_RUNS:
-        raise CliError(f"--seeds: {len(seeds)} seeds is more than one batch runs "
+    # a range's length by arithmetic: len() of range(10**30) raises OverflowError
+    count = (seeds.stop - seeds.start) if isinstance(seeds, range) else len(seeds)
+    if count > MAX_RUNS:
+        raise CliError(f"--seeds: {count} seeds is more than one batch runs "
                        f"(at most {MAX_RUNS}); split it into several batches")
     if min(seeds) < 0 or max(seeds) > MAX_SEED:
         raise CliError(f"--seeds: seeds must be integers in 0..2**63-1, got {text[:40]!r}")

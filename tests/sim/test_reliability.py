@@ -128,7 +128,7 @@ def test_a_start_inside_an_obstacle_is_refused(tmp_path, capsys):
 
 def test_a_robot_radius_that_makes_the_start_collide_is_refused(capsys):
     assert run_main([str(FIG11), "--robot-radius", "50"]) == 2
-    assert "--robot-radius: must be a number in (0, 5] m" in one_line(capsys.readouterr().err)
+    assert "--robot-radius: must be a number in [0.01, 5] m" in one_line(capsys.readouterr().err)
     # fig11 starts at (1, 4), 1 m from the floor's edge: a 3 m robot overlaps it
     assert run_main([str(FIG11), "--robot-radius", "3"]) == 2
     line = one_line(capsys.readouterr().err)
