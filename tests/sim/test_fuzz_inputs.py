@@ -291,6 +291,8 @@ def test_any_command_line_exits_0_or_2_with_one_line(case, tmp_path_factory, cap
     folder = tmp_path_factory.mktemp("cli")
     monkeypatch.setenv("FUSIONNAV_DATA_DIR", str(folder / "data"))
     real = _materialise(argv, folder)
+    if command == "train":  # a valid default run trains 50 000 epochs: the fuzzed flags follow
+        real[1:1] = ["--epochs", "2"]
     if command == "emulate":
         real += ["--duration", "0.05"]  # the last --duration wins: the emulator always stops
     if command == "batch" and "--out" not in real:
