@@ -83,6 +83,24 @@ def polygon_is_simple(points: Sequence[Point]) -> bool:
         o = orient(tl, tr, right)  # both start at the shared vertex: order by direction
         return (o > 0) - (o < 0)
 
+    def position(active: list[int], i: int) -> int:
+        """Index of edge i in `active`, found by bisection at its right end (the edges there
+        are in order, none crossing); a scan only if that fails (a near-degenerate tie)."""
+        point = edges[i][1]
+        lo, hi = 0, len(active)
+        while lo < hi:  # first edge not strictly below the point
+            mid = (lo + hi) // 2
+            tl, tr = edges[active[mid]]
+            below = tr[1] < point[1] if tl[0] == tr[0] else orient(tl, tr, point) > 0
+            if below:
+                lo = mid + 1
+            else:
+                hi = mid
+        for k in range(lo, min(lo + 4, len(active))):  # edges ending at the point tie with i
+            if active[k] == i:
+                return k
+        return active.index(i)
+
     active: list[int] = []  # edges crossing the sweep line, bottom to top
     for _point, kind, i in events:
         if kind == 0:
@@ -102,7 +120,7 @@ def polygon_is_simple(points: Sequence[Point]) -> bool:
             if lo + 1 < len(active) and touch(i, active[lo + 1]):
                 return False
         else:
-            k = active.index(i)  # C speed; the active list is short for real shapes
+            k = position(active, i)
             del active[k]
             if 0 < k < len(active) and touch(active[k - 1], active[k]):
                 return False
