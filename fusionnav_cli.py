@@ -81,6 +81,11 @@ def run_subcommand(name: str, argv: list[str], debug: bool = False) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_INTERNAL_ERROR
     except Exception as exc:  # noqa: BLE001 - the boundary: one line, traceback to a file
+        from sim.batch import caused_by_interrupt
+
+        if caused_by_interrupt(exc):  # Ctrl-C inside a compiled kernel
+            print(f"fusionnav {name}: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
         if debug:
             traceback.print_exc()
         where = write_traceback(name, exc)

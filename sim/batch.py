@@ -179,6 +179,18 @@ def run_batch(jobs: Sequence[Job], executor: Executor | None = None,
     return rows  # type: ignore[return-value]
 
 
+def caused_by_interrupt(exc: BaseException | None) -> bool:
+    """Is `exc` a Ctrl-C in disguise? A SIGINT that lands inside a numba kernel comes back as
+    SystemError("... returned a result with an exception set") caused by the KeyboardInterrupt."""
+    seen = 0
+    while exc is not None and seen < 20:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__cause__ or exc.__context__
+        seen += 1
+    return False
+
+
 def stream_batch(jobs: Iterable[Job], executor: Executor | None = None,
                  job_fn: Callable[[Job], dict] = run_job, max_in_flight: int = 64
                  ) -> Iterator[tuple[Job, dict | None, BaseException | None]]:
@@ -193,6 +205,8 @@ def stream_batch(jobs: Iterable[Job], executor: Executor | None = None,
             try:
                 row = job_fn(job)
             except Exception as exc:  # noqa: BLE001 - one failed run is one error row
+                if caused_by_interrupt(exc):
+                    raise KeyboardInterrupt from None
                 yield job, None, exc
             else:
                 yield job, row, None

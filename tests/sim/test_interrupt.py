@@ -109,7 +109,7 @@ def test_ctrl_c_on_run_exits_130_and_keeps_the_old_log(tmp_path):
     wait_for(lambda: any(p.stat().st_size > 0 for p in tmp_path.glob(".run.csv.*.tmp")),
              "the run to write its log")
     _, err = interrupt(proc)
-    assert proc.returncode == 130
+    assert proc.returncode == 130, err
     assert err.strip() == "fusionnav run: interrupted"
     assert log.read_text() == "the previous log\n"
     assert not list(tmp_path.glob(".*.tmp"))

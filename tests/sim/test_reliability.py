@@ -371,3 +371,27 @@ def test_an_internal_error_is_one_line_naming_the_traceback_file(monkeypatch, ca
     err = capsys.readouterr().err
     assert "Traceback (most recent call last)" in err and "internal error" in err
     Path(err.split("traceback in ")[1].split(";")[0]).unlink()
+
+
+def test_ctrl_c_inside_a_compiled_kernel_is_still_an_interrupt(monkeypatch, capsys, tmp_path):
+    """numba turns a SIGINT that lands mid-kernel into SystemError caused by the interrupt."""
+    import sim.batch
+    import sim.cli
+
+    def kernel_interrupted(argv):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise SystemError("CPUDispatcher(...) returned a result with an exception set") \
+                from exc
+
+    monkeypatch.setattr(sim.cli, "run_main", kernel_interrupted)
+    assert fusionnav_cli.main(["run", "x.json"]) == 130
+    assert one_line(capsys.readouterr().err) == "fusionnav run: interrupted"
+    # a serial batch stops instead of recording the interrupted run as an error row
+    monkeypatch.setattr(sim.batch, "run_job", lambda job: kernel_interrupted([]))
+    scenario = write_open_scenario(tmp_path / "open.json")
+    out = tmp_path / "r.csv"
+    assert batch_main([str(scenario), "--seeds", "3", "--workers", "1", "--out", str(out),
+                       "--quiet"]) == 130
+    assert list(csv.DictReader(out.open())) == []
