@@ -53,13 +53,16 @@ def auto_gps_receivers(bounds_m: tuple[float, float, float, float],
 
 def _finite_tuple(values, n: int, field: str) -> tuple[float, ...]:
     try:
+        if isinstance(values, (str, bytes)) or any(
+                isinstance(v, (bool, str, bytes)) for v in values):
+            raise TypeError("not numbers")
         out = tuple(float(v) for v in values)
-    except (TypeError, ValueError):
-        raise ScenarioError(field, f"must be {n} numbers, got {values!r}") from None
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int no float holds
+        raise ScenarioError(field, f"must be {n} numbers, got {str(values)[:60]}") from None
     if len(out) != n:
         raise ScenarioError(field, f"must be {n} numbers, got {len(out)}")
     if not all(math.isfinite(v) for v in out):
-        raise ScenarioError(field, f"must be finite numbers, got {values!r}")
+        raise ScenarioError(field, f"must be finite numbers, got {str(values)[:60]}")
     return out
 
 

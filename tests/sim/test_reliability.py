@@ -395,3 +395,17 @@ def test_ctrl_c_inside_a_compiled_kernel_is_still_an_interrupt(monkeypatch, caps
     assert batch_main([str(scenario), "--seeds", "3", "--workers", "1", "--out", str(out),
                        "--quiet"]) == 130
     assert list(csv.DictReader(out.open())) == []
+
+
+@pytest.mark.parametrize(("entry", "needle"), [
+    ({"start": [10**400, 0, 0]}, "index.json: [0].start: must be 3 numbers"),
+    ({"start": [True, 1, 0]}, "index.json: [0].start: must be 3 numbers"),
+    ({"goal": "1,2"}, "index.json: [0].goal: must be 2 numbers"),
+    ({"goal_tolerance_m": -1}, "tiny.yaml: goal_tolerance_m: must be > 0"),
+])
+def test_a_barn_index_with_bad_numbers_is_one_line(tmp_path, capsys, entry, needle):
+    write_tiny_map(tmp_path)
+    task = {"map": "tiny.yaml", "start": [1, 1, 0], "goal": [2, 2]} | entry
+    (tmp_path / "index.json").write_text(json.dumps([task]))
+    assert batch_main([str(tmp_path / "index.json"), "--out", str(tmp_path / "r.csv")]) == 2
+    assert needle in one_line(capsys.readouterr().err)
