@@ -99,6 +99,8 @@ def _check_link(path: str) -> None:
         raise EmulatorError(f"--link: folder {os.path.dirname(path) or '.'!r} does not exist")
     if os.path.isdir(path) and not os.path.islink(path):
         raise EmulatorError(f"--link: {path!r} is a folder; give the path of a new link")
+    if os.path.lexists(path) and not os.path.islink(path):  # never replace a user's file
+        raise EmulatorError(f"--link: {path!r} exists and is not a link; give a new path")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise EmulatorError(f"--link: folder {os.path.dirname(path) or '.'!r} is not writable")
 

@@ -409,3 +409,27 @@ def test_a_barn_index_with_bad_numbers_is_one_line(tmp_path, capsys, entry, need
     (tmp_path / "index.json").write_text(json.dumps([task]))
     assert batch_main([str(tmp_path / "index.json"), "--out", str(tmp_path / "r.csv")]) == 2
     assert needle in one_line(capsys.readouterr().err)
+
+
+def test_emulate_refuses_bad_places_and_numbers(tmp_path, capsys):
+    import socket
+
+    keep = tmp_path / "notes.txt"
+    keep.write_text("mine")
+    cases = [(["--link", str(tmp_path / "no" / "link")], "--link: folder"),
+             (["--link", str(tmp_path)], "is a folder"),
+             (["--link", str(keep)], "exists and is not a link"),
+             (["--duration", "nan"], "--duration: must be in (0, 1e+07]"),
+             (["--duration", "-5"], "--duration: must be in (0, 1e+07]"),
+             (["--duration", "1e308"], "--duration: must be in (0, 1e+07]")]
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen(1)
+        port = busy.getsockname()[1]
+        cases.append((["--listen", f"127.0.0.1:{port}"], f"--listen 127.0.0.1:{port}: "))
+        for argv, needle in cases:
+            assert fusionnav_cli.main(["emulate", str(FIG11), *argv, "--duration", "0.05"]
+                                      if "--duration" not in argv else
+                                      ["emulate", str(FIG11), *argv]) == 2, argv
+            assert needle in one_line(capsys.readouterr().err), argv
+    assert keep.read_text() == "mine"
