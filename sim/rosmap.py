@@ -320,6 +320,8 @@ def _load(yaml_path: Path) -> RasterLayer:
         raise _MapError("", f"cannot read: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise _MapError("", f"not UTF-8 text (byte {exc.start})") from None
+    except ValueError:  # an embedded NUL: no file can have that name
+        raise _MapError("", "not a usable file name") from None
     meta = parse_simple_yaml(text)
     image = meta.get("image")
     if not isinstance(image, str) or not image:
@@ -357,6 +359,8 @@ def _load(yaml_path: Path) -> RasterLayer:
     except OSError as exc:
         raise _MapError("image", f"cannot read image {_short(image)}: "
                         f"{exc.strerror or exc}") from None
+    except ValueError:  # an embedded NUL byte
+        raise _MapError("image", f"{_short(image)} is not a usable file name") from None
     suffix = image_path.suffix.lower()
     try:
         if data.startswith(_PNG_SIGNATURE) or suffix == ".png":

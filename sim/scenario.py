@@ -743,6 +743,8 @@ def read_json_file(path: str | os.PathLike) -> Any:
         raise ScenarioError("", f"cannot read: {exc.strerror or exc}", name) from None
     except UnicodeDecodeError as exc:
         raise ScenarioError("", f"not UTF-8 text (byte {exc.start})", name) from None
+    except ValueError:  # an embedded NUL byte in the name
+        raise ScenarioError("", "not a usable file name", name) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -19,7 +19,7 @@ from dataclasses import fields
 from datetime import timedelta
 from pathlib import Path
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import fusionnav_cli
@@ -57,8 +57,9 @@ NASTY = [HUGE_INT, -HUGE_INT, 10**30, 1e308, -1e308, 1e9, 10**9, 0, -1, -0.0, 0.
 
 def nasty_json() -> st.SearchStrategy:
     deep = st.integers(1, 60).map(lambda d: json.loads("[" * d + "]" * d))
-    return st.one_of(st.sampled_from(NASTY), st.integers(), st.floats(), deep,
-                     st.text(max_size=6), st.lists(st.floats(-20, 20), max_size=4))
+    plausible = st.one_of(st.floats(0.0, 10.0), st.integers(0, 100))  # often in range: runs
+    return st.one_of(plausible, plausible, st.sampled_from(NASTY), st.integers(), st.floats(),
+                     deep, st.text(max_size=6), st.lists(st.floats(-20, 20), max_size=4))
 
 
 # -- scenario files -----------------------------------------------------------------------------
@@ -150,6 +151,7 @@ def test_any_mutated_scenario_runs_or_is_refused_naming_its_field(case, tmp_path
     path.write_text(json.dumps(data))  # NaN/Infinity written as JSON allows in Python
     code = fusionnav_cli.main(["run", str(path), "--time-limit", "0.2"])
     err = capsys.readouterr().err
+    event(f"exit status {code}")  # --hypothesis-show-statistics: how many ran, how many refused
     assert "Traceback" not in err, err
     assert code in (0, 2), err
     if code == 0:
@@ -185,6 +187,8 @@ def map_files(draw) -> tuple[dict, bytes]:
             del meta[key]
         else:
             meta[key] = draw(st.one_of(st.sampled_from(YAML_NASTY), st.text(max_size=8)))
+    if draw(st.booleans()):  # a good 4 x 4 image: the header keys decide
+        return meta, b"P5\n4 4\n255\n" + draw(st.binary(min_size=16, max_size=16))
     magic = draw(st.sampled_from([b"P5", b"P2", b"P6", b"\x89PNG\r\n\x1a\n", b""]))
     width, height, maxval = (draw(st.sampled_from(PGM_TOKENS)) for _ in range(3))
     header = magic + f"\n{width} {height}\n{maxval}\n".encode()
@@ -207,7 +211,9 @@ def test_any_mutated_map_loads_or_is_refused_naming_its_field(case, tmp_path_fac
     (folder / "m.yaml").write_text(text + "\n")
     try:
         layer = load_ros_map(folder / "m.yaml")
+        event("loaded")
     except ScenarioError as exc:
+        event("refused")
         message = str(exc)
         assert "\n" not in message and message.startswith("m.yaml: "), message
         assert exc.field, message  # names the key (or "line N") that is wrong
@@ -301,6 +307,7 @@ def test_any_command_line_exits_0_or_2_with_one_line(case, tmp_path_factory, cap
         real += ["--workers", "1"]
     code = fusionnav_cli.main(real)
     err = capsys.readouterr().err
+    event(f"{command}: exit status {code}")
     assert "Traceback" not in err, (real, err)
     assert code in (0, 2), (real, err)
     if code == 0:
