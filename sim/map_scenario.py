@@ -9,7 +9,6 @@ axis, so every point of the map has receivers on both sides (good trilateration 
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass, replace
@@ -19,7 +18,7 @@ from nav.params import NavParams
 from nav.types import Pose2D
 from sim.params import SimParams
 from sim.rosmap import load_ros_map
-from sim.scenario import GpsReceiver, Scenario, ScenarioError
+from sim.scenario import GpsReceiver, Scenario, ScenarioError, read_json_file
 
 GPS_HEIGHT_M = 2.5  # ceiling receivers this far above the transmitter
 GPS_INSET_FRACTION = 0.1  # receivers sit this fraction of the map's side in from each edge
@@ -54,13 +53,16 @@ def auto_gps_receivers(bounds_m: tuple[float, float, float, float],
 
 def _finite_tuple(values, n: int, field: str) -> tuple[float, ...]:
     try:
+        if isinstance(values, (str, bytes)) or any(
+                isinstance(v, (bool, str, bytes)) for v in values):
+            raise TypeError("not numbers")
         out = tuple(float(v) for v in values)
-    except (TypeError, ValueError):
-        raise ScenarioError(field, f"must be {n} numbers, got {values!r}") from None
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int no float holds
+        raise ScenarioError(field, f"must be {n} numbers, got {str(values)[:60]}") from None
     if len(out) != n:
         raise ScenarioError(field, f"must be {n} numbers, got {len(out)}")
     if not all(math.isfinite(v) for v in out):
-        raise ScenarioError(field, f"must be finite numbers, got {values!r}")
+        raise ScenarioError(field, f"must be finite numbers, got {str(values)[:60]}")
     return out
 
 
@@ -87,7 +89,10 @@ def scenario_from_map(task: MapTask, nav: NavParams | None = None,
         start=Pose2D(start[0], start[1], math.radians(start[2])), goal=goal,
         goal_tolerance_m=tol, time_limit_s=float(task.time_limit_s), raster=raster,
         nav=nav, sim=sim)
-    return scenario.validate()
+    try:
+        return scenario.validate()
+    except ScenarioError as exc:  # start/goal outside the map: name the map they were put on
+        raise exc.in_file(Path(task.map_path).name) from None
 
 
 def load_map_index(index_path: str | os.PathLike) -> list[MapTask]:
@@ -95,15 +100,7 @@ def load_map_index(index_path: str | os.PathLike) -> list[MapTask]:
     goal_tolerance_m, time_limit_s}, ...]; map paths relative to the index's folder.
     BARN counts touching an obstacle as failure, so every task stops on collision."""
     path = Path(index_path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError("", "file not found", path.name) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError("", f"cannot read: {exc}", path.name) from None
-    except json.JSONDecodeError as exc:
-        raise ScenarioError("", f"invalid JSON at line {exc.lineno}, column {exc.colno}: "
-                            f"{exc.msg}", path.name) from None
+    data = read_json_file(path)
     if not isinstance(data, list):
         raise ScenarioError("", "must be a JSON list of tasks", path.name)
     tasks = []

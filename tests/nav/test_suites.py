@@ -76,8 +76,8 @@ def test_lidar_is_1081_beams_over_270_deg_at_quarter_degree_steps_from_0_1_to_30
 
 @pytest.mark.parametrize(("changes", "message"), [
     ({"sensor_suite": "kinect"}, "robot.sensor_suite: must be one of paper, sonar-ring, lidar"),
-    ({"laser_max_range_m": 31.0}, "robot.laser_max_range_m: must be in (0.1, 30] m"),
-    ({"laser_max_range_m": 0.1}, "robot.laser_max_range_m: must be in (0.1, 30] m"),
+    ({"laser_max_range_m": 31.0}, "robot.laser_max_range_m: must be a number in (0.1, 30]"),
+    ({"laser_max_range_m": 0.1}, "robot.laser_max_range_m: must be a number in (0.1, 30]"),
 ])
 def test_bad_suite_settings_are_refused_naming_the_field(changes, message):
     params = NavParams().replace_in("robot", **changes)

@@ -207,7 +207,7 @@ def test_the_suite_is_saved_and_loaded_with_the_scenario(tmp_path):
 @pytest.mark.parametrize(("robot", "message"), [
     ({"sensor_suite": "radar"}, "nav.robot.sensor_suite: must be one of paper, sonar-ring, lidar"),
     ({"sensor_suite": 3}, "nav.robot.sensor_suite: must be a string"),
-    ({"sensor_suite": "lidar", "laser_max_range_m": 80}, "nav.robot.laser_max_range_m: must be in"),
+    ({"sensor_suite": "lidar", "laser_max_range_m": 80}, "nav.robot.laser_max_range_m: must be a number in (0.1, 30]"),
 ])
 def test_a_bad_suite_in_the_file_is_refused_naming_the_field(tmp_path, robot, message):
     data = scenario_to_dict(_room("paper"))
