@@ -47,7 +47,8 @@ class Navigator:
 
     def __init__(self, params: NavParams | None = None, method: str = "paper",
                  fusion: str = "ekf", network: SteeringNetwork | None = None,
-                 rng: np.random.Generator | None = None) -> None:
+                 rng: np.random.Generator | None = None,
+                 method_params: object | None = None) -> None:
         params = params if params is not None else NavParams()
         if not isinstance(params, NavParams):
             raise NavigatorError(f"params: expected NavParams, got {type(params).__name__}")
@@ -58,7 +59,7 @@ class Navigator:
         self.params = params
         self.fusion = fusion
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        method_obj = create_method(method, params, None)
+        method_obj = create_method(method, params, None, method_params)
         if method_obj.uses_network:
             method_obj.network = network if network is not None else load_network(params.network)
         self.method_name = method
@@ -99,6 +100,7 @@ class Navigator:
         self._grid.reset((pose.x_m, pose.y_m))
         self._method.reset(self._goal)
         self._last_time_s = None
+        self._last_command: MotionCommand | None = None
 
     def set_goal(self, goal_xy: tuple[float, float]) -> None:
         """Change the goal mid-run (a click on the map, a robot session's new target)."""
@@ -156,7 +158,9 @@ class Navigator:
                       else np.array([1.0 if flag else 0.0 for flag in pir[:2]]))
         ctx = frozen_from_fields(MethodContext, pose=pose, goal_xy=self._goal, window=window,
                                  pod=pod, spod=spod, binary=binary, human_bits=human_bits,
-                                 polar=self._polar, dt_s=dt_s, time_s=float(frame.time_s))
+                                 polar=self._polar, dt_s=dt_s, time_s=float(frame.time_s),
+                                 grid=self._grid.cells, grid_origin_cell=self._grid.origin_cell,
+                                 previous_command=self._last_command)
         decision = self._method.decide(ctx)
         if goal_reached:
             command = MotionCommand.halt()
@@ -215,6 +219,8 @@ class Navigator:
         tel.command = command
         tel.goal_reached = goal_reached
         tel.invalid_readings = tuple(invalid)
+        tel.method_view = decision.method_view
+        self._last_command = command
         return command, tel
 
 

@@ -161,3 +161,4 @@ class NavTelemetry:
     command: MotionCommand
     goal_reached: bool
     invalid_readings: tuple[str, ...] = field(default_factory=tuple)  # e.g. "sonar[3]: NaN"
+    method_view: object | None = None  # the method's internals (nav.methods.views); None: paper's

@@ -154,6 +154,11 @@ class HistogramGrid:
         return self._grid.astype(np.uint8)
 
     @property
+    def cells(self) -> np.ndarray:
+        """The live (grid_cells, grid_cells) int16 certainty array (no copy: read, never write)."""
+        return self._grid
+
+    @property
     def origin_cell(self) -> tuple[int, int]:
         """World cell index (ix, iy) of grid[0, 0]."""
         return self._ox, self._oy

@@ -14,7 +14,7 @@ import numpy as np
 from nav.agpm import AgpmState
 from nav.neural import SteeringNetwork
 from nav.params import NavParams
-from nav.types import Pose2D
+from nav.types import MotionCommand, Pose2D
 from nav.vfh import PolarHistogram
 
 
@@ -41,6 +41,9 @@ class MethodContext:
     polar: PolarHistogram
     dt_s: float
     time_s: float = 0.0  # the frame's time stamp
+    grid: np.ndarray | None = None
+    grid_origin_cell: tuple[int, int] = (0, 0)
+    previous_command: MotionCommand | None = None
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,8 @@ class SteeringDecision:
     nn_outputs: np.ndarray  # (8,)
     nn_choice: int  # -1 when the network was not consulted
     agpm: AgpmState | None = None
+    # the method's own internals for the panels (nav.methods.views), None for the paper's
+    method_view: object | None = None
 
 
 CELL_EXTENT_FACTOR = 0.71  # ~1/sqrt(2): a cell's corner lies this many cell sizes from its centre
@@ -94,10 +99,22 @@ class Method:
     name = ""
     description = ""
     uses_network = False
+    params_class: type | None = None  # the method's own frozen parameters, if it has any
 
-    def __init__(self, params: NavParams, network: SteeringNetwork | None) -> None:
+    def __init__(self, params: NavParams, network: SteeringNetwork | None,
+                 method_params: object | None = None) -> None:
         self.params = params
         self.network = network
+        if self.params_class is not None:
+            method_params = self.params_class() if method_params is None else method_params
+            if not isinstance(method_params, self.params_class):
+                raise ValueError(f"method_params: {self.name} takes "
+                                 f"{self.params_class.__name__}, got "
+                                 f"{type(method_params).__name__}")
+            method_params.validate()
+        elif method_params is not None:
+            raise ValueError(f"method_params: {self.name} has no parameters of its own")
+        self.method_params = method_params
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         """Forget all state of the previous run."""
@@ -136,6 +153,8 @@ def method_class(name: str) -> type[Method]:
         ) from None
 
 
-def create_method(name: str, params: NavParams, network: SteeringNetwork | None) -> Method:
-    """An instance of the method called `name`; UnknownMethodError lists the valid names."""
-    return method_class(name)(params, network)
+def create_method(name: str, params: NavParams, network: SteeringNetwork | None,
+                  method_params: object | None = None) -> Method:
+    """An instance of the method called `name` (with its own parameters, default if None);
+    UnknownMethodError lists the valid names."""
+    return method_class(name)(params, network, method_params)

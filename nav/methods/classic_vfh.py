@@ -56,7 +56,7 @@ class ClassicVfh(Method):
             theta_steer_rad=theta_steer, speed_m_s=speed,
             collision_radius_m=self.params.steering.collision_radius_m, active_goal=goal,
             sector_bits=ZERO_BITS, nn_inputs=np.zeros(10), nn_hidden=np.zeros(5),
-            nn_outputs=np.zeros(8), nn_choice=-1, agpm=None)
+            nn_outputs=np.zeros(8), nn_choice=-1, agpm=None, method_view=None)
 
 
 METHODS = (ClassicVfh,)

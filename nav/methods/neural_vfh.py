@@ -40,8 +40,8 @@ class NeuralVfh(Method):
     description = "the paper's network steering without trap recovery"
     uses_network = True
 
-    def __init__(self, params, network) -> None:
-        super().__init__(params, network)
+    def __init__(self, params, network, method_params=None) -> None:
+        super().__init__(params, network, method_params)
         self._corrections_rad = tuple(math.radians(d)
                                       for d in params.network.output_corrections_deg)
         self._inputs = np.zeros(N_INPUTS)
@@ -123,15 +123,16 @@ class NeuralVfh(Method):
             SteeringDecision, theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
             active_goal=active_goal, sector_bits=sector_bits, nn_inputs=inputs,
-            nn_hidden=hidden, nn_outputs=outputs, nn_choice=choice, agpm=agpm_state)
+            nn_hidden=hidden, nn_outputs=outputs, nn_choice=choice, agpm=agpm_state,
+            method_view=None)
 
 
 class PaperMethod(NeuralVfh):
     name = "paper"
     description = "the paper's full method: network steering + AGPM trap recovery"
 
-    def __init__(self, params, network) -> None:
-        super().__init__(params, network)
+    def __init__(self, params, network, method_params=None) -> None:
+        super().__init__(params, network, method_params)
         self._agpm = Agpm(params.agpm)
         # A wall ahead: every one of the wall_wedges central wedges above threshold.
         half = params.agpm.wall_wedges // 2

@@ -1,0 +1,150 @@
+"""The compiled loops of `dwa` (nav/methods/dwa.py), one file so the kernels share numba's cache.
+
+A distance field of the certainty grid around the robot (chamfer, two passes), then every
+velocity sample's forward simulation, clearance, admissibility and score against it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+DIAGONAL = math.sqrt(2.0)
+CELL_EPS = 1e-9  # as nav.vfh: a coordinate on a cell border lands in the cell it starts
+
+
+@numba.njit(cache=True, nogil=True)
+def distance_field(grid, row0: int, col0: int, min_certainty: int, cell_m: float,
+                   cap_m: float, out) -> None:
+    """out[i, j] = distance [m] from the centre of grid cell (row0 + i, col0 + j) to the centre
+    of the nearest cell of certainty >= min_certainty inside the patch, capped at cap_m.
+
+    The 3 x 3 chamfer distance (steps cell_m and sqrt(2) cell_m) in a forward and a backward
+    pass: at most 8 % above the Euclidean distance. Cells outside the grid count as free.
+    """
+    size_r, size_c = out.shape
+    n_rows, n_cols = grid.shape
+    diag = DIAGONAL * cell_m
+    for i in range(size_r):
+        r = row0 + i
+        for j in range(size_c):
+            c = col0 + j
+            occupied = 0 <= r < n_rows and 0 <= c < n_cols and grid[r, c] >= min_certainty
+            out[i, j] = 0.0 if occupied else cap_m
+    for i in range(size_r):
+        for j in range(size_c):
+            d = out[i, j]
+            if i > 0:
+                d = min(d, out[i - 1, j] + cell_m)
+                if j > 0:
+                    d = min(d, out[i - 1, j - 1] + diag)
+                if j < size_c - 1:
+                    d = min(d, out[i - 1, j + 1] + diag)
+            if j > 0:
+                d = min(d, out[i, j - 1] + cell_m)
+            out[i, j] = d
+    for i in range(size_r - 1, -1, -1):
+        for j in range(size_c - 1, -1, -1):
+            d = out[i, j]
+            if i < size_r - 1:
+                d = min(d, out[i + 1, j] + cell_m)
+                if j > 0:
+                    d = min(d, out[i + 1, j - 1] + diag)
+                if j < size_c - 1:
+                    d = min(d, out[i + 1, j + 1] + diag)
+            if j < size_c - 1:
+                d = min(d, out[i, j + 1] + cell_m)
+            out[i, j] = d
+
+
+@numba.njit(cache=True, nogil=True)
+def field_at(field, x0_m: float, y0_m: float, inv_cell: float, cap_m: float,
+             x_m: float, y_m: float) -> float:
+    """The distance field at a world point; (x0_m, y0_m) is the patch's lower-left corner."""
+    j = int(math.floor((x_m - x0_m) * inv_cell + CELL_EPS))
+    i = int(math.floor((y_m - y0_m) * inv_cell + CELL_EPS))
+    if i < 0 or j < 0 or i >= field.shape[0] or j >= field.shape[1]:
+        return cap_m
+    return field[i, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal, samples,
+                   settings, trajectories, terms, scores, admissible) -> int:
+    """Forward-simulate every (v, w) sample and score it; returns the best admissible sample's
+    index (-1: none).
+
+    pose: (x, y, heading); goal: (x, y); samples: (n, 2) [(v m/s, w rad/s)].
+    settings: n_steps, step_s, body_m (robot radius + obstacle extent), clearance_cap_m,
+    v_max_m_s, brake_m_s2, brake_rad_s2, w_heading, w_progress, w_clearance, w_velocity.
+    trajectories: (n, n_steps + 1, 2) out, the poses' positions every step_s (exact arcs);
+    terms: (n, 4) out: heading = 1 - |angle to the goal from the end pose| / pi, progress =
+    clip((d_goal start - d_goal end) / (v_max horizon), -1, 1), clearance = min(clearance
+    along the trajectory, cap) / cap (0 on contact), velocity = v / v_max; scores: (n,) the
+    weighted sum, nan if inadmissible. A point is in contact when its clearance (distance field
+    - body_m) is <= 0 and below the start's (moving away from a touch is allowed); a sample is
+    admissible when it can stop before the first contact: v <= sqrt(2 brake dist) and
+    |w| <= sqrt(2 brake_rad angle) over the distance and angle travelled up to it.
+    """
+    n_steps = int(settings[0])
+    step_s = settings[1]
+    body = settings[2]
+    cap = settings[3]
+    v_max = settings[4]
+    brake_v, brake_w = settings[5], settings[6]
+    wh, wp, wc, wv = settings[7], settings[8], settings[9], settings[10]
+    px, py, ph = pose[0], pose[1], pose[2]
+    gx, gy = goal[0], goal[1]
+    d_start = math.hypot(gx - px, gy - py)
+    clear_start = field_at(field, x0_m, y0_m, inv_cell, cap, px, py) - body
+    horizon_m = v_max * n_steps * step_s
+    best = -1
+    best_score = -math.inf
+    for s in range(samples.shape[0]):
+        v, w = samples[s, 0], samples[s, 1]
+        x, y, h = px, py, ph
+        trajectories[s, 0, 0], trajectories[s, 0, 1] = x, y
+        min_clear = cap
+        contact = -1
+        for k in range(1, n_steps + 1):
+            if abs(w) > 1e-9:
+                h_next = h + w * step_s
+                x += v / w * (math.sin(h_next) - math.sin(h))
+                y -= v / w * (math.cos(h_next) - math.cos(h))
+                h = h_next
+            else:
+                x += v * step_s * math.cos(h)
+                y += v * step_s * math.sin(h)
+            trajectories[s, k, 0], trajectories[s, k, 1] = x, y
+            clear = field_at(field, x0_m, y0_m, inv_cell, cap, x, y) - body
+            if clear < min_clear:
+                min_clear = clear
+            if contact < 0 and clear <= 0.0 and clear < clear_start:
+                contact = k
+        ok = True
+        if contact >= 0:
+            travel_s = (contact - 1) * step_s
+            ok = (v <= math.sqrt(2.0 * brake_v * abs(v) * travel_s)
+                  and abs(w) <= math.sqrt(2.0 * brake_w * abs(w) * travel_s))
+            min_clear = 0.0
+        bearing = math.atan2(gy - y, gx - x)
+        heading_term = 1.0 - abs((bearing - h + math.pi) % TWO_PI - math.pi) / math.pi
+        progress = (d_start - math.hypot(gx - x, gy - y)) / horizon_m
+        progress = min(max(progress, -1.0), 1.0)
+        clearance = min(max(min_clear, 0.0), cap) / cap
+        velocity = v / v_max
+        terms[s, 0], terms[s, 1], terms[s, 2], terms[s, 3] = (heading_term, progress,
+                                                              clearance, velocity)
+        admissible[s] = ok
+        if ok:
+            score = wh * heading_term + wp * progress + wc * clearance + wv * velocity
+            scores[s] = score
+            if score > best_score:
+                best_score = score
+                best = s
+        else:
+            scores[s] = np.nan
+    return best

@@ -1,0 +1,57 @@
+"""What each baseline method shows of itself (SteeringDecision.method_view, NavTelemetry.method_view).
+
+Plain frozen records of arrays owned by the record (a timeline keeps them), in the world frame.
+The paper's methods have none (their internals are the telemetry's network and AGPM fields).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class VfhPlusView:
+    """VFH+ at the robot: primary (n_sectors,) density, binary and masked (n_sectors,) int8 (1 =
+    blocked), the candidate directions (c,) [rad, world], the chosen one [rad] (nan: none), the
+    mask's limits relative to the heading [rad] and the thresholds."""
+
+    primary: np.ndarray
+    binary: np.ndarray
+    masked: np.ndarray
+    candidates_rad: np.ndarray
+    chosen_rad: float
+    right_limit_rad: float
+    left_limit_rad: float
+    tau_low: float
+    tau_high: float
+
+
+@dataclass(frozen=True)
+class VfhStarView:
+    """VFH* look-ahead tree: node positions (n, 2) [m], parents (n,) (-1 for the robot), depths
+    (n,), total costs f (n,), the chosen branch as node indices from the robot (b,), and the
+    root's VFH+ view."""
+
+    nodes_xy: np.ndarray
+    parents: np.ndarray
+    depths: np.ndarray
+    costs: np.ndarray
+    branch: np.ndarray
+    root: VfhPlusView
+
+
+@dataclass(frozen=True)
+class DwaView:
+    """DWA: the sampled velocities (n, 2) [(v m/s, w rad/s)], their forward-simulated
+    trajectories (n, p, 2) [m] (float32), total scores (n,) (nan where inadmissible), the score
+    terms (n, 4) [heading, progress, clearance, velocity] and the chosen sample (-1: none was
+    admissible, the robot brakes)."""
+
+    samples: np.ndarray
+    trajectories_xy: np.ndarray
+    scores: np.ndarray
+    terms: np.ndarray
+    admissible: np.ndarray
+    chosen: int
