@@ -85,7 +85,8 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
     clip((d_goal start - d_goal end) / (v_max horizon), -1, 1), clearance = min(clearance
     along the trajectory, cap) / cap (0 on contact), velocity = v / v_max; scores: (n,) the
     weighted sum, nan if inadmissible. A point is in contact when its clearance (distance field
-    - body_m) is <= 0 and below the start's (moving away from a touch is allowed); a sample is
+    - body_m) is <= 0, unless the start touches already and the point is farther out or the
+    sample turns on the spot (so the robot can get away from a touch); a sample is
     admissible when it can stop before the first contact: v <= sqrt(2 brake dist) and
     |w| <= sqrt(2 brake_rad angle) over the distance and angle travelled up to it.
     """
@@ -122,7 +123,9 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
             clear = field_at(field, x0_m, y0_m, inv_cell, cap, x, y) - body
             if clear < min_clear:
                 min_clear = clear
-            if contact < 0 and clear <= 0.0 and clear < clear_start:
+            # already touching: only moving away counts as free (turning on the spot is)
+            if contact < 0 and clear <= 0.0 and (clear_start > 0.0 or (
+                    clear <= clear_start and v > 0.0)):
                 contact = k
         ok = True
         if contact >= 0:

@@ -55,3 +55,12 @@ class DwaView:
     terms: np.ndarray
     admissible: np.ndarray
     chosen: int
+
+
+@dataclass(frozen=True)
+class PlanView:
+    """`paper*`: the path planned on the robot's grid (p, 2) [m] (empty: no path) and the
+    waypoint theta_target aims at (None: no path, the real goal is used)."""
+
+    path_xy: np.ndarray
+    waypoint_xy: tuple[float, float] | None
