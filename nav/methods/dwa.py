@@ -14,18 +14,22 @@ Each step:
    w_heading heading + w_progress progress + w_clearance clearance + w_velocity velocity, each
    term in [-1, 1] (nav/methods/dwa_kernels.rollout_scores says how), and the best is driven.
    With none admissible the robot brakes (the lowest v of the window, w = 0).
+Heading and progress aim at a local goal: by default a waypoint on a path planned on the same
+grid (nav/methods/grid_plan.py), as ROS runs dwa_local_planner behind a global planner on its
+costmap; `plan=None` aims at the goal itself, as Fox et al. did.
 The navigator's heading controller then reproduces w: theta_steer = heading + w / gain.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from nav.methods.base import Method, MethodContext, SteeringDecision
 from nav.methods.dwa_kernels import distance_field, rollout_scores
+from nav.methods.grid_plan import GridPlanner, GridPlanParams
 from nav.methods.views import DwaView
 from nav.types import frozen_from_fields
 
@@ -52,8 +56,14 @@ class DwaParams:
     # angular acceleration its wheels give, 2 a / W
     brake_m_s2: float | None = None
     brake_rad_s2: float | None = None
+    # The local goal the heading and progress terms aim at: a waypoint on a path planned on
+    # the same grid (as ROS pairs a global planner with dwa_local_planner), or None: the goal
+    # itself (Fox et al.'s original; it parks in front of an obstacle on the goal line)
+    plan: GridPlanParams | None = field(default_factory=GridPlanParams)
 
     def validate(self) -> None:
+        if self.plan is not None:
+            self.plan.validate()
         for name in ("v_samples", "w_samples"):
             value = getattr(self, name)
             if not (isinstance(value, int) and 1 <= value <= 101):
@@ -124,12 +134,17 @@ class Dwa(Method):
         self.half_cells = int(math.ceil(reach_m / cell)) + 1
         size = 2 * self.half_cells + 1
         self._field = np.empty((size, size))
+        self.planner = None if mp.plan is None else GridPlanner(params, mp.plan)
         self._settings = np.array([
             self.n_steps, mp.sim_step_s, robot.radius_m + mp.obstacle_extent_m,
             mp.clearance_cap_m, robot.max_speed_m_s,
             self.accel_m_s2 if mp.brake_m_s2 is None else mp.brake_m_s2,
             self.accel_rad_s2 if mp.brake_rad_s2 is None else mp.brake_rad_s2,
             mp.w_heading, mp.w_progress, mp.w_clearance, mp.w_velocity])
+
+    def reset(self, goal_xy: tuple[float, float]) -> None:
+        if self.planner is not None:
+            self.planner.reset()
 
     def current_velocity(self, ctx: MethodContext) -> tuple[float, float]:
         command = ctx.previous_command
@@ -141,6 +156,11 @@ class Dwa(Method):
         params, mp = self.params, self.method_params
         robot = params.robot
         pose, goal = ctx.pose, ctx.goal_xy
+        local_goal = goal
+        if self.planner is not None:
+            waypoint = self.planner.waypoint(ctx)
+            if waypoint is not None:
+                local_goal = waypoint
         v0, w0 = self.current_velocity(ctx)
         window = dynamic_window(v0, w0, ctx.dt_s, self.accel_m_s2, self.accel_rad_s2,
                                 robot.max_speed_m_s, robot.max_omega_rad_s)
@@ -160,7 +180,7 @@ class Dwa(Method):
         admissible = np.empty(n, dtype=np.bool_)
         best = rollout_scores(self._field, (ix - h) * cell, (iy - h) * cell, 1.0 / cell,
                               np.array([pose.x_m, pose.y_m, pose.heading_rad]),
-                              np.array(goal, dtype=float), samples, self._settings,
+                              np.array(local_goal, dtype=float), samples, self._settings,
                               trajectories, terms, scores, admissible)
         if best >= 0:
             v, w = float(samples[best, 0]), float(samples[best, 1])
@@ -172,7 +192,10 @@ class Dwa(Method):
         target = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
         view = DwaView(samples=samples,
                        trajectories_xy=trajectories[:, ::VIEW_STRIDE].astype(np.float32),
-                       scores=scores, terms=terms, admissible=admissible, chosen=best)
+                       scores=scores, terms=terms, admissible=admissible, chosen=best,
+                       local_goal_xy=local_goal,
+                       path_xy=(np.zeros((0, 2)) if self.planner is None
+                                else self.planner.path_xy.copy()))
         return frozen_from_fields(
             SteeringDecision, theta_target_rad=target,
             correction_rad=math.remainder(theta_steer - target, 2.0 * math.pi),

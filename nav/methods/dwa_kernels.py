@@ -75,7 +75,7 @@ def field_at(field, x0_m: float, y0_m: float, inv_cell: float, cap_m: float,
 def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal, samples,
                    settings, trajectories, terms, scores, admissible) -> int:
     """Forward-simulate every (v, w) sample and score it; returns the best admissible sample's
-    index (-1: none).
+    index (-1: none; (0, 0), standing still, only when no other sample is admissible).
 
     pose: (x, y, heading); goal: (x, y); samples: (n, 2) [(v m/s, w rad/s)].
     settings: n_steps, step_s, body_m (robot radius + obstacle extent), clearance_cap_m,
@@ -145,7 +145,14 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
         if ok:
             score = wh * heading_term + wp * progress + wc * clearance + wv * velocity
             scores[s] = score
-            if score > best_score:
+            # standing still is for braking only: the heading term alone would keep a robot
+            # facing the goal parked in front of an obstacle (a local minimum of the score)
+            if v == 0.0 and w == 0.0:
+                if best < 0:
+                    best = s
+                continue
+            if best < 0 or score > best_score or (samples[best, 0] == 0.0
+                                                   and samples[best, 1] == 0.0):
                 best_score = score
                 best = s
         else:

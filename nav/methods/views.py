@@ -46,8 +46,9 @@ class VfhStarView:
 class DwaView:
     """DWA: the sampled velocities (n, 2) [(v m/s, w rad/s)], their forward-simulated
     trajectories (n, p, 2) [m] (float32), total scores (n,) (nan where inadmissible), the score
-    terms (n, 4) [heading, progress, clearance, velocity] and the chosen sample (-1: none was
-    admissible, the robot brakes)."""
+    terms (n, 4) [heading, progress, clearance, velocity], the chosen sample (-1: none was
+    admissible, the robot brakes), the local goal the terms aimed at and the grid path it lies
+    on ((0, 2): none)."""
 
     samples: np.ndarray
     trajectories_xy: np.ndarray
@@ -55,6 +56,8 @@ class DwaView:
     terms: np.ndarray
     admissible: np.ndarray
     chosen: int
+    local_goal_xy: tuple[float, float]
+    path_xy: np.ndarray
 
 
 @dataclass(frozen=True)

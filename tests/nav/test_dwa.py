@@ -1,0 +1,173 @@
+"""DWA (nav/methods/dwa.py): the dynamic window, one trajectory's score and admissibility by
+hand, and the kernels against plain loops."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nav.methods.dwa import Dwa, DwaParams, dynamic_window, window_samples
+from nav.methods.dwa_kernels import distance_field, rollout_scores
+
+CELL = 0.1
+
+
+def test_dynamic_window_is_what_the_accelerations_reach_in_one_period():
+    # v = 0.3 m/s, w = 0.5 rad/s, dt 0.1 s, a = 1 m/s^2, a_w = 2 a / W = 6.667 rad/s^2
+    v_lo, v_hi, w_lo, w_hi = dynamic_window(0.3, 0.5, 0.1, 1.0, 2.0 / 0.3, 0.6, 2.5)
+    assert (v_lo, v_hi) == pytest.approx((0.2, 0.4))
+    assert (w_lo, w_hi) == pytest.approx((0.5 - 0.6667, 0.5 + 0.6667), abs=1e-4)
+    # cut to 0 <= v <= v_max and |w| <= w_max
+    assert dynamic_window(0.05, 2.3, 0.1, 1.0, 6.0, 0.6, 2.5) == pytest.approx(
+        (0.0, 0.15, 1.7, 2.5))
+    assert dynamic_window(0.58, -2.4, 0.1, 1.0, 6.0, 0.6, 2.5) == pytest.approx(
+        (0.48, 0.6, -2.5, -1.8))
+
+
+def test_window_samples_leave_out_what_a_wheel_cannot_drive():
+    # |v| + |w| W/2 <= 0.6 with W/2 = 0.15: (0.6, 1.0) needs 0.75 -> left out, (0.45, 1.0) kept
+    samples = window_samples((0.45, 0.6, -1.0, 1.0), 2, 3, 0.6, 0.15)
+    assert samples.tolist() == [[0.45, -1.0], [0.45, 0.0], [0.45, 1.0], [0.6, 0.0]]
+
+
+def one_obstacle_field(size: int = 41) -> tuple[np.ndarray, np.ndarray]:
+    """A grid with one certain cell 10 cells east of cell (20, 20), and its distance field."""
+    grid = np.zeros((size, size), dtype=np.int16)
+    grid[20, 30] = 15
+    field = np.empty((size, size))
+    distance_field(grid, 0, 0, 3, CELL, 0.8, field)
+    return grid, field
+
+
+def settings(brake_m_s2: float = 1.0) -> np.ndarray:
+    # 20 steps of 0.1 s, body 0.25 + 0.05, cap 0.5 m, v_max 0.6, brakes, weights 0.8 1 0.5 0.2
+    return np.array([20, 0.1, 0.30, 0.5, 0.6, brake_m_s2, 6.0, 0.8, 1.0, 0.5, 0.2])
+
+
+def score(samples, brake_m_s2=1.0, goal=(5.05, 2.05)):
+    _, field = one_obstacle_field()
+    n = len(samples)
+    traj = np.empty((n, 21, 2))
+    terms = np.empty((n, 4))
+    scores = np.empty(n)
+    admissible = np.empty(n, dtype=np.bool_)
+    # the robot at the centre of cell (20, 20) = (2.05, 2.05), heading east
+    best = rollout_scores(field, 0.0, 0.0, 1.0 / CELL, np.array([2.05, 2.05, 0.0]),
+                          np.array(goal), np.array(samples, dtype=float), settings(brake_m_s2),
+                          traj, terms, scores, admissible)
+    return best, traj, terms, scores, admissible
+
+
+def test_a_trajectory_clear_of_obstacles_scores_by_hand():
+    # v = 0.2 m/s straight east for 2 s: end (2.45, 2.05), heading 0, goal due east
+    best, traj, terms, scores, admissible = score([[0.2, 0.0]])
+    assert traj[0, -1] == pytest.approx([2.45, 2.05])
+    # nearest obstacle cell (3.05, 2.05) from the end cell's centre (2.45): 0.6 m; body 0.30
+    heading, progress, clearance, velocity = terms[0]
+    assert heading == pytest.approx(1.0)
+    assert progress == pytest.approx(0.4 / (0.6 * 2.0))  # 3.0 -> 2.6 m to the goal
+    assert clearance == pytest.approx((0.6 - 0.30) / 0.5)
+    assert velocity == pytest.approx(0.2 / 0.6)
+    assert scores[0] == pytest.approx(0.8 * 1.0 + 1.0 / 3.0 + 0.5 * 0.6 + 0.2 / 3.0)
+    assert admissible[0] and best == 0
+
+
+def test_a_trajectory_into_the_obstacle_is_admissible_only_if_it_can_stop_before_it():
+    # v = 0.5 m/s east: the points lie 0.05 k m ahead; the first in contact (distance field -
+    # 0.30 <= 0) is k = 13 (x = 2.70, cell 27, 0.3 m from cell 30): it travels 12 steps = 0.6 m
+    # before it. Braking at 1 m/s^2 stops from sqrt(2 * 1 * 0.6) = 1.10 m/s: admissible.
+    best, _, terms, scores, admissible = score([[0.5, 0.0]])
+    assert admissible[0] and terms[0, 2] == 0.0  # in contact: clearance term 0
+    # at 0.1 m/s^2 only sqrt(2 * 0.1 * 0.6) = 0.35 m/s can stop: 0.5 is not admissible
+    best, _, _, scores, admissible = score([[0.5, 0.0], [0.0, 1.0]], brake_m_s2=0.1)
+    assert not admissible[0] and math.isnan(scores[0])
+    assert admissible[1] and best == 1  # turning on the spot stays admissible
+
+
+def test_distance_field_is_the_octile_distance_to_the_nearest_obstacle():
+    rng = np.random.default_rng(3)
+    grid = np.where(rng.random((23, 29)) < 0.05, 15, 0).astype(np.int16)
+    grid[5, 7] = 2  # below the certainty threshold: not an obstacle
+    field = np.empty((23, 29))
+    distance_field(grid, 0, 0, 3, CELL, 1.5, field)
+    occupied = np.argwhere(grid >= 3)
+    for i in range(23):
+        for j in range(29):
+            best = 1.5
+            for r, c in occupied:
+                dr, dc = abs(r - i), abs(c - j)
+                best = min(best, (max(dr, dc) - min(dr, dc) + math.sqrt(2) * min(dr, dc)) * CELL)
+            assert field[i, j] == pytest.approx(best, abs=1e-9)
+
+
+def rollout_reference(field, pose, goal, v, w, s):
+    """One sample, as a plain loop from the docstring of rollout_scores."""
+    n_steps, step_s, body, cap, v_max, brake_v, brake_w = s[:7]
+    x, y, h = pose
+    clear0 = lookup(field, x, y, cap) - body
+    min_clear, contact = cap, -1
+    for k in range(1, int(n_steps) + 1):
+        if w != 0.0:
+            x += v / w * (math.sin(h + w * step_s) - math.sin(h))
+            y -= v / w * (math.cos(h + w * step_s) - math.cos(h))
+            h += w * step_s
+        else:
+            x += v * step_s * math.cos(h)
+            y += v * step_s * math.sin(h)
+        clear = lookup(field, x, y, cap) - body
+        min_clear = min(min_clear, clear)
+        if contact < 0 and clear <= 0 and (clear0 > 0 or (clear <= clear0 and v > 0)):
+            contact = k
+    ok = True
+    if contact >= 0:
+        t = (contact - 1) * step_s
+        ok = v <= math.sqrt(2 * brake_v * v * t) and abs(w) <= math.sqrt(2 * brake_w * abs(w) * t)
+        min_clear = 0.0
+    d0 = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
+    heading = 1 - abs(math.remainder(math.atan2(goal[1] - y, goal[0] - x) - h, 2 * math.pi)) / math.pi
+    progress = min(max((d0 - math.hypot(goal[0] - x, goal[1] - y)) / (v_max * n_steps * step_s),
+                       -1), 1)
+    terms = [heading, progress, min(max(min_clear, 0), cap) / cap, v / v_max]
+    return ok, terms
+
+
+def lookup(field, x, y, cap):
+    i, j = math.floor(y / CELL + 1e-9), math.floor(x / CELL + 1e-9)
+    if 0 <= i < field.shape[0] and 0 <= j < field.shape[1]:
+        return field[i, j]
+    return cap
+
+
+def test_rollout_kernel_matches_a_plain_loop():
+    rng = np.random.default_rng(8)
+    grid = np.where(rng.random((41, 41)) < 0.04, 15, 0).astype(np.int16)
+    grid[18:23, 18:23] = 0
+    field = np.empty((41, 41))
+    distance_field(grid, 0, 0, 3, CELL, 0.8, field)
+    samples = window_samples((0.0, 0.6, -2.0, 2.0), 5, 9, 0.6, 0.15)
+    n = len(samples)
+    traj, terms = np.empty((n, 21, 2)), np.empty((n, 4))
+    scores, admissible = np.empty(n), np.empty(n, dtype=np.bool_)
+    pose, goal = (2.05, 2.02, 0.7), (3.5, 3.9)
+    s = settings()
+    rollout_scores(field, 0.0, 0.0, 1.0 / CELL, np.array(pose), np.array(goal), samples, s,
+                   traj, terms, scores, admissible)
+    for k, (v, w) in enumerate(samples):
+        ok, want = rollout_reference(field, pose, goal, v, w, s)
+        assert admissible[k] == ok
+        assert terms[k] == pytest.approx(want, abs=1e-9)
+
+
+def test_params_are_validated():
+    with pytest.raises(ValueError, match="v_samples"):
+        DwaParams(v_samples=0).validate()
+    with pytest.raises(ValueError, match="sim_step_s"):
+        DwaParams(horizon_s=0.1, sim_step_s=0.2).validate()
+    with pytest.raises(ValueError, match="brake_m_s2"):
+        DwaParams(brake_m_s2=-1.0).validate()
+    from nav.params import NavParams
+
+    with pytest.raises(ValueError, match="method_params: dwa takes DwaParams"):
+        Dwa(NavParams(), None, object())
