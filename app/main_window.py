@@ -30,6 +30,7 @@ PANEL_SPECS: tuple[tuple[str, str, Qt.DockWidgetArea], ...] = (
     ("HistogramPanel", "Polar histogram", Qt.DockWidgetArea.RightDockWidgetArea),
     ("NetworkPanel", "Network", Qt.DockWidgetArea.RightDockWidgetArea),
     ("SensorsPanel", "Sensors", Qt.DockWidgetArea.RightDockWidgetArea),
+    ("MethodPanel", "Method internals", Qt.DockWidgetArea.RightDockWidgetArea),
     ("AgpmPanel", "AGPM", Qt.DockWidgetArea.LeftDockWidgetArea),
     ("LocalizationPanel", "Localisation", Qt.DockWidgetArea.LeftDockWidgetArea),
     ("MetricsPanel", "Metrics", Qt.DockWidgetArea.LeftDockWidgetArea),

@@ -158,6 +158,94 @@ def _heat_lut() -> np.ndarray:
     return lut
 
 
+SCORE_BINS = 5  # DWA trajectories are drawn in this many colours, low score red .. high green
+
+
+class MethodOverlay(pg.ItemGroup):
+    """The steering method's internals on the map (telemetry.method_view): DWA's sampled
+    trajectories coloured by score (inadmissible ones grey) and the chosen one; VFH*'s
+    look-ahead tree and its chosen branch; the grid path of dwa / paper* and its waypoint.
+    One entry point, set_view(view); clear() empties it."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.setZValue(5)
+        self.inadmissible_item = pg.PlotDataItem(pen=pg.mkPen(150, 150, 150, 110),
+                                                 connect="finite")
+        self.score_items = [pg.PlotDataItem(pen=pg.mkPen(int(230 * (1 - t)), int(200 * t + 30),
+                                                         60, 170), connect="finite")
+                            for t in np.linspace(0.0, 1.0, SCORE_BINS)]
+        self.chosen_item = pg.PlotDataItem(pen=pg.mkPen("#17becf", width=3))
+        self.tree_item = pg.PlotDataItem(pen=pg.mkPen(120, 120, 200, 160), connect="finite",
+                                         symbol="o", symbolSize=3, symbolPen=None,
+                                         symbolBrush=pg.mkBrush(120, 120, 200, 200))
+        self.branch_item = pg.PlotDataItem(pen=pg.mkPen("#ff00aa", width=3), symbol="o",
+                                           symbolSize=6, symbolBrush="#ff00aa")
+        self.path_item = pg.PlotDataItem(pen=pg.mkPen("#9467bd", width=2))
+        self.waypoint_item = pg.ScatterPlotItem(symbol="+", size=14,
+                                                pen=pg.mkPen("#9467bd", width=2))
+        for item in self.items():
+            self.addItem(item)
+
+    def items(self) -> list[Any]:
+        return [self.inadmissible_item, *self.score_items, self.tree_item, self.path_item,
+                self.chosen_item, self.branch_item, self.waypoint_item]
+
+    def clear(self) -> None:
+        for item in self.items():
+            item.setData([], [])
+
+    def set_view(self, view: Any) -> None:
+        from nav.methods.views import DwaView, PlanView, VfhStarView
+
+        self.clear()
+        if isinstance(view, DwaView):
+            self._set_dwa(view)
+            self._set_path(view.path_xy, view.local_goal_xy if len(view.path_xy) else None)
+        elif isinstance(view, VfhStarView):
+            self._set_tree(view)
+        elif isinstance(view, PlanView):
+            self._set_path(view.path_xy, view.waypoint_xy)
+
+    def _set_path(self, path_xy: np.ndarray, waypoint: Any) -> None:
+        path = np.asarray(path_xy, dtype=float).reshape(-1, 2)
+        self.path_item.setData(path[:, 0], path[:, 1])
+        self.waypoint_item.setData(pos=[waypoint] if waypoint is not None else [])
+
+    def _set_dwa(self, view: Any) -> None:
+        traj = np.asarray(view.trajectories_xy, dtype=float)
+        scores = np.asarray(view.scores, dtype=float)
+        finite = np.isfinite(scores)
+        self.inadmissible_item.setData(*_polylines(traj[~finite]), connect="finite")
+        if finite.any():
+            lo, hi = scores[finite].min(), scores[finite].max()
+            t = np.zeros(len(scores)) if hi <= lo else (scores - lo) / (hi - lo)
+            bins = np.minimum((np.nan_to_num(t) * SCORE_BINS).astype(int), SCORE_BINS - 1)
+            for b, item in enumerate(self.score_items):
+                item.setData(*_polylines(traj[finite & (bins == b)]), connect="finite")
+        if view.chosen >= 0:
+            self.chosen_item.setData(traj[view.chosen, :, 0], traj[view.chosen, :, 1])
+
+    def _set_tree(self, view: Any) -> None:
+        nodes = np.asarray(view.nodes_xy, dtype=float).reshape(-1, 2)
+        parents = np.asarray(view.parents)
+        edges = [np.vstack([nodes[p], nodes[i]]) for i, p in enumerate(parents) if p >= 0]
+        self.tree_item.setData(*_polylines(np.array(edges).reshape(-1, 2, 2)), connect="finite")
+        branch = nodes[np.asarray(view.branch, dtype=int)] if len(view.branch) else nodes[:0]
+        self.branch_item.setData(branch[:, 0], branch[:, 1])
+
+
+def _polylines(lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(k, p, 2) polylines as one x, y pair with NaN breaks between them."""
+    if len(lines) == 0:
+        return np.zeros(0), np.zeros(0)
+    k, p, _ = lines.shape
+    padded = np.full((k, p + 1, 2), np.nan)
+    padded[:, :p] = lines
+    flat = padded.reshape(-1, 2)
+    return flat[:, 0], flat[:, 1]
+
+
 class MapViewBox(pg.ViewBox):
     """A ViewBox that offers mouse clicks/drags to an editing handler before panning."""
 
@@ -261,6 +349,7 @@ class MapView(pg.PlotWidget):
         self.trap_point_item = pg.ScatterPlotItem(symbol="x", size=16, pen=pg.mkPen("#d62728", width=3),
                                                   name="trap point")
         self.steer_item = pg.PlotDataItem(pen=pg.mkPen("#8c564b", width=2))
+        self.method_overlay = MethodOverlay()  # the method's trajectories / tree / path
 
         for item in (self.raster_item, self.bounds_item, self.obstacles_item, self.drag_item,
                      self.human_paths_item, self.heat_item, self.window_outline_item,
@@ -268,7 +357,8 @@ class MapView(pg.PlotWidget):
                      self.trail_dr, self.trail_fused, self.goal_tolerance_item, self.gps_item,
                      self.start_item, self.start_marker, self.goal_item, self.humans_item,
                      self.cov_item, self.robot_true_item, self.robot_est_item, self.steer_item,
-                     self.virtual_goal_item, self.trap_point_item, self.selection_item):
+                     self.virtual_goal_item, self.trap_point_item, self.selection_item,
+                     self.method_overlay):
             self.addItem(item)
         self._build_legend()
 
@@ -433,6 +523,7 @@ class MapView(pg.PlotWidget):
         self.virtual_goal_item.setData([], [])
         self.trap_point_item.setData([], [])
         self.heat_item.clear()
+        self.method_overlay.clear()
         if self.scenario is not None:
             self._draw_humans_static()
 
@@ -471,6 +562,7 @@ class MapView(pg.PlotWidget):
                                           robot.sonar_max_range_m, robot.sensor_offset_m)
             self.hits_item.setData(pos=np.vstack([hits, sonar_hits]))
         self._draw_window(tel)
+        self.method_overlay.set_view(getattr(tel, "method_view", None))
         length = 0.6
         self.steer_item.setData([tel.pose.x_m, tel.pose.x_m + length * math.cos(tel.theta_steer_rad)],
                                 [tel.pose.y_m, tel.pose.y_m + length * math.sin(tel.theta_steer_rad)])

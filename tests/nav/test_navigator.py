@@ -42,8 +42,8 @@ def make(method: str = "paper", fusion: str = "odometry") -> Navigator:
 
 def test_registry_lists_the_three_methods_and_rejects_unknown_names():
     assert {"vfh", "vfh-nn", "paper"} <= set(available_methods())
-    with pytest.raises(UnknownMethodError, match=r"unknown method 'vfh\+'.*paper"):
-        Navigator(NavParams(), method="vfh+")
+    with pytest.raises(UnknownMethodError, match=r"unknown method 'vfh\+\+'.*paper"):
+        Navigator(NavParams(), method="vfh++")
     with pytest.raises(NavigatorError, match="fusion: unknown fusion mode 'kalman'"):
         Navigator(NavParams(), fusion="kalman")
 

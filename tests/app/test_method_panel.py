@@ -1,0 +1,111 @@
+"""Method panel and map overlay: each shows the method_view of the record it is given (records
+from short real runs of dwa, vfh*, vfh+ and paper*), and the paper's methods show none."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+import math  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from app.map_view import MapView  # noqa: E402
+from app.panels.method_panel import NO_VIEW_TEXT, MethodPanel  # noqa: E402
+from nav.methods.views import DwaView, PlanView, VfhPlusView, VfhStarView  # noqa: E402
+from nav.types import Pose2D  # noqa: E402
+from sim.engine import Simulation  # noqa: E402
+from sim.scenario import CircleObstacle, Scenario  # noqa: E402
+
+
+def record_of(method: str, steps: int = 25):
+    scenario = Scenario(name="post", bounds_m=(0.0, 0.0, 8.0, 6.0),
+                        obstacles=[CircleObstacle(3.0, 3.1, 0.4)], start=Pose2D(1.0, 3.0, 0.0),
+                        goal=(7.0, 3.0), time_limit_s=20.0).validate()
+    sim = Simulation(scenario, method=method, fusion="odometry", seed=0)
+    record = None
+    for _ in range(steps):
+        record = sim.step()
+    return record
+
+
+@pytest.fixture(scope="module")
+def records():
+    return {m: record_of(m) for m in ("dwa", "vfh*", "vfh+", "paper*", "paper")}
+
+
+def test_dwa_samples_are_plotted_in_v_w_and_the_chosen_one_ringed(qtbot, records):
+    panel = MethodPanel()
+    qtbot.addWidget(panel)
+    view = records["dwa"].telemetry.method_view
+    assert isinstance(view, DwaView)
+    panel.set_step(records["dwa"])
+    assert panel.kind == "dwa"
+    x, y = panel.samples_item.getData()
+    assert np.allclose(x, view.samples[:, 1]) and np.allclose(y, view.samples[:, 0])
+    assert view.chosen >= 0
+    cx, cy = panel.chosen_item.getData()
+    assert (cx[0], cy[0]) == pytest.approx((view.samples[view.chosen, 1],
+                                            view.samples[view.chosen, 0]))
+    admissible = int(np.count_nonzero(view.admissible))
+    assert f"{len(view.samples)} samples, {admissible} admissible" in panel.summary.text()
+
+
+def test_vfh_star_histogram_candidates_and_tree_summary(qtbot, records):
+    panel = MethodPanel()
+    qtbot.addWidget(panel)
+    view = records["vfh*"].telemetry.method_view
+    assert isinstance(view, VfhStarView)
+    panel.set_step(records["vfh*"])
+    assert panel.kind == "vfh*"
+    _, y = panel.primary_curve.getData()
+    assert np.allclose(y, view.root.primary)
+    assert len(panel.candidate_lines) == len(view.root.candidates_rad)
+    assert panel.chosen_line.value() == pytest.approx(math.degrees(view.root.chosen_rad) % 360)
+    assert f"{len(view.nodes_xy)} nodes" in panel.summary.text()
+    # vfh+ next: the same histogram items, its own numbers; then a paper step: only a note
+    plus = records["vfh+"].telemetry.method_view
+    assert isinstance(plus, VfhPlusView)
+    panel.set_step(records["vfh+"])
+    assert panel.kind == "vfh+"
+    assert np.allclose(panel.primary_curve.getData()[1], plus.primary)
+    assert len(panel.masked_bars.opts["x"]) == int(np.count_nonzero(plus.masked))
+    panel.set_step(records["paper"])
+    assert panel.kind == "none" and panel.summary.text() == NO_VIEW_TEXT
+    assert not panel.plot.isVisible()
+    panel.clear()
+    assert panel.title.text() == "—"
+
+
+def test_map_overlay_draws_dwa_trajectories_the_vfh_star_tree_and_the_grid_path(qtbot, records):
+    view = MapView()
+    qtbot.addWidget(view)
+    overlay = view.method_overlay
+    dwa = records["dwa"]
+    view.set_step(dwa)
+    dv = dwa.telemetry.method_view
+    x, y = overlay.chosen_item.getData()
+    assert np.allclose(x, dv.trajectories_xy[dv.chosen, :, 0])
+    assert np.allclose(y, dv.trajectories_xy[dv.chosen, :, 1])
+    # every admissible trajectory is in one of the score colours, the others in grey
+    drawn = sum(int(np.count_nonzero(np.isnan(item.getData()[0]))) for item in overlay.score_items
+                if item.getData()[0] is not None)
+    assert drawn == int(np.count_nonzero(np.isfinite(dv.scores)))
+    px, _ = overlay.path_item.getData()
+    assert len(px) == len(dv.path_xy) > 0  # dwa aims along the grid path
+    star = records["vfh*"]
+    view.set_step(star)
+    sv = star.telemetry.method_view
+    bx, by = overlay.branch_item.getData()
+    assert np.allclose(np.column_stack([bx, by]), sv.nodes_xy[sv.branch])
+    assert overlay.chosen_item.getData()[0] is None or len(overlay.chosen_item.getData()[0]) == 0
+    plan = records["paper*"]
+    assert isinstance(plan.telemetry.method_view, PlanView)
+    view.set_step(plan)
+    px, py = overlay.path_item.getData()
+    assert np.allclose(np.column_stack([px, py]), plan.telemetry.method_view.path_xy)
+    view.set_step(records["paper"])
+    assert all(item.getData()[0] is None or len(item.getData()[0]) == 0
+               for item in overlay.items() if hasattr(item, "getData"))
