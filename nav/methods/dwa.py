@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nav.methods.base import Method, MethodContext, SteeringDecision
-from nav.methods.dwa_kernels import distance_field, rollout_scores
+from nav.methods.dwa_kernels import distance_field, rollout_scores, window_samples_into
 from nav.methods.grid_plan import GridPlanner, GridPlanParams
 from nav.methods.views import DwaView
 from nav.types import frozen_from_fields
@@ -104,16 +104,10 @@ def dynamic_window(v_m_s: float, w_rad_s: float, dt_s: float, accel_m_s2: float,
 def window_samples(window: tuple[float, float, float, float], n_v: int, n_w: int,
                    v_max_m_s: float, half_track_m: float) -> np.ndarray:
     """(n, 2) (v, w) samples evenly spaced in the window, without those a wheel cannot drive
-    (|v| + |w| W/2 > v_max) unless none is left (then the one nearest the wheel limit)."""
-    v_lo, v_hi, w_lo, w_hi = window
-    vs = np.linspace(v_lo, v_hi, n_v) if n_v > 1 else np.array([0.5 * (v_lo + v_hi)])
-    ws = np.linspace(w_lo, w_hi, n_w) if n_w > 1 else np.array([0.5 * (w_lo + w_hi)])
-    grid = np.stack(np.meshgrid(vs, ws, indexing="ij"), axis=-1).reshape(-1, 2)
-    load = np.abs(grid[:, 0]) + np.abs(grid[:, 1]) * half_track_m
-    keep = load <= v_max_m_s + 1e-9
-    if not keep.any():
-        keep = load == load.min()
-    return np.ascontiguousarray(grid[keep])
+    (|v| + |w| W/2 > v_max) unless none is left (then the ones nearest the wheel limit)."""
+    out = np.empty((n_v * n_w, 2))
+    count = window_samples_into(*window, n_v, n_w, v_max_m_s, half_track_m, out)
+    return out[:count]
 
 
 class Dwa(Method):

@@ -61,6 +61,33 @@ def distance_field(grid, row0: int, col0: int, min_certainty: int, cell_m: float
 
 
 @numba.njit(cache=True, nogil=True)
+def window_samples_into(v_lo: float, v_hi: float, w_lo: float, w_hi: float, n_v: int,
+                        n_w: int, v_max_m_s: float, half_track_m: float, out) -> int:
+    """(v, w) samples evenly spaced in the window (n_v x n_w, v-major; one sample: the
+    middle) into out (n_v n_w, 2), leaving out those a wheel cannot drive (|v| + |w| W/2 >
+    v_max); returns their count. With none left, the ones nearest the wheel limit."""
+    count = 0
+    least = math.inf
+    for pass_ in range(2):
+        for i in range(n_v):
+            v = 0.5 * (v_lo + v_hi) if n_v == 1 else v_lo + (v_hi - v_lo) * i / (n_v - 1)
+            for j in range(n_w):
+                w = 0.5 * (w_lo + w_hi) if n_w == 1 else w_lo + (w_hi - w_lo) * j / (n_w - 1)
+                load = abs(v) + abs(w) * half_track_m
+                if pass_ == 0:
+                    least = min(least, load)
+                    if load <= v_max_m_s + 1e-9:
+                        out[count, 0], out[count, 1] = v, w
+                        count += 1
+                elif load == least:
+                    out[count, 0], out[count, 1] = v, w
+                    count += 1
+        if count:
+            break
+    return count
+
+
+@numba.njit(cache=True, nogil=True)
 def field_at(field, x0_m: float, y0_m: float, inv_cell: float, cap_m: float,
              x_m: float, y_m: float) -> float:
     """The distance field at a world point; (x0_m, y0_m) is the patch's lower-left corner."""
@@ -106,19 +133,25 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
     best_score = -math.inf
     for s in range(samples.shape[0]):
         v, w = samples[s, 0], samples[s, 1]
-        x, y, h = px, py, ph
+        x, y = px, py
         trajectories[s, 0, 0], trajectories[s, 0, 1] = x, y
         min_clear = cap
         contact = -1
+        # exact arcs; the heading's cos/sin advance by one rotation of w step_s per step
+        c, sn = math.cos(ph), math.sin(ph)
+        turning = abs(w) > 1e-9
+        cd, sd = math.cos(w * step_s), math.sin(w * step_s)
+        radius = v / w if turning else 0.0
         for k in range(1, n_steps + 1):
-            if abs(w) > 1e-9:
-                h_next = h + w * step_s
-                x += v / w * (math.sin(h_next) - math.sin(h))
-                y -= v / w * (math.cos(h_next) - math.cos(h))
-                h = h_next
+            if turning:
+                c_next = c * cd - sn * sd
+                s_next = sn * cd + c * sd
+                x += radius * (s_next - sn)
+                y -= radius * (c_next - c)
+                c, sn = c_next, s_next
             else:
-                x += v * step_s * math.cos(h)
-                y += v * step_s * math.sin(h)
+                x += v * step_s * c
+                y += v * step_s * sn
             trajectories[s, k, 0], trajectories[s, k, 1] = x, y
             clear = field_at(field, x0_m, y0_m, inv_cell, cap, x, y) - body
             if clear < min_clear:
@@ -134,6 +167,7 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
                   and abs(w) <= math.sqrt(2.0 * brake_w * abs(w) * travel_s))
             min_clear = 0.0
         bearing = math.atan2(gy - y, gx - x)
+        h = ph + w * step_s * n_steps
         heading_term = 1.0 - abs((bearing - h + math.pi) % TWO_PI - math.pi) / math.pi
         progress = (d_start - math.hypot(gx - x, gy - y)) / horizon_m
         progress = min(max(progress, -1.0), 1.0)

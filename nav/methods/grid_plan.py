@@ -16,7 +16,13 @@ import numpy as np
 
 from nav.methods.base import MethodContext
 from nav.methods.dwa_kernels import distance_field
-from nav.methods.grid_plan_kernels import MOVES_C, MOVES_LEN, MOVES_R, grid_astar
+from nav.methods.grid_plan_kernels import (
+    MOVES_C,
+    MOVES_LEN,
+    MOVES_R,
+    grid_astar,
+    nearest_path_point,
+)
 from nav.params import NavParams
 
 
@@ -119,18 +125,15 @@ class GridPlanner:
         path = self._path_xy
         if len(path) == 0:
             return None
-        x, y = ctx.pose.x_m, ctx.pose.y_m
-        ahead = path[self._progress:]
-        d2 = (ahead[:, 0] - x) ** 2 + (ahead[:, 1] - y) ** 2
-        nearest = int(np.argmin(d2))
-        if d2[nearest] > mp.off_path_m ** 2:
+        x, y = float(ctx.pose.x_m), float(ctx.pose.y_m)
+        nearest, d2 = nearest_path_point(path, self._progress, x, y)
+        if d2 > mp.off_path_m ** 2:
             self._plan(ctx)
             path = self._path_xy
             if len(path) == 0:
                 return None
-            ahead = path
             nearest = 0
-        self._progress += nearest
+        self._progress = nearest
         steps = max(1, int(round(mp.lookahead_m / self.params.vfh.cell_m)))
         k = min(self._progress + steps, len(path) - 1)
         return float(path[k, 0]), float(path[k, 1])

@@ -130,3 +130,14 @@ def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell
         k -= 1
         i = parent[i]
     return count, g[goal]
+
+
+@numba.njit(cache=True, nogil=True)
+def nearest_path_point(path_xy, start: int, x_m: float, y_m: float) -> tuple[int, float]:
+    """(index >= start of the path point nearest (x_m, y_m), its squared distance [m^2])."""
+    best, best_d2 = start, math.inf
+    for i in range(start, path_xy.shape[0]):
+        d2 = (path_xy[i, 0] - x_m) ** 2 + (path_xy[i, 1] - y_m) ** 2
+        if d2 < best_d2:
+            best, best_d2 = i, d2
+    return best, best_d2

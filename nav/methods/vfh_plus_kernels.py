@@ -186,13 +186,45 @@ def vfh_plus_at(grid, ox: int, oy: int, inv_cell: float, x_m: float, y_m: float,
     left limit)."""
     row0, col0 = cell_of(ox, oy, inv_cell, x_m, y_m)
     n_sectors = primary.size
-    primary_histogram(grid, row0, col0, off_r, off_c, tables[3], k_lo, k_count, n_sectors,
-                      primary)
+    # primary_histogram and masked_histogram's limits in one pass over the disc (the same
+    # arithmetic; tests/nav/test_vfh_plus.py checks it against the two kernels)
+    n_rows, n_cols = grid.shape
+    for k in range(n_sectors):
+        primary[k] = 0.0
+    s = math.sin(heading_rad)
+    co = math.cos(heading_rad)
+    rx, ry = turn_radius_m * s, -turn_radius_m * co
+    lx, ly = -turn_radius_m * s, turn_radius_m * co
+    reach2 = (turn_radius_m + enlarged_radius_m) ** 2
+    right_lim = -math.pi
+    left_lim = math.pi
+    dx, dy, beta, weight = tables[0], tables[1], tables[2], tables[3]
+    for i in range(off_r.size):
+        r = row0 + off_r[i]
+        c = col0 + off_c[i]
+        if r < 0 or c < 0 or r >= n_rows or c >= n_cols:
+            continue
+        value = grid[r, c]
+        if value <= 0:
+            continue
+        m = float(value) * float(value) * weight[i]
+        k = k_lo[i]
+        for _ in range(k_count[i]):
+            primary[k % n_sectors] += m
+            k += 1
+        if value < mask_min_certainty:
+            continue
+        rel = wrap_angle(beta[i] - heading_rad)
+        if rel < 0.0:
+            if rel > right_lim and (dx[i] - rx) ** 2 + (dy[i] - ry) ** 2 < reach2:
+                right_lim = rel
+        elif rel > 0.0:
+            if rel < left_lim and (dx[i] - lx) ** 2 + (dy[i] - ly) ** 2 < reach2:
+                left_lim = rel
     hysteresis_binary(primary, previous_binary, tau_low, tau_high, binary)
-    right_lim, left_lim = masked_histogram(grid, row0, col0, off_r, off_c, tables[0], tables[1],
-                                           tables[2], heading_rad, turn_radius_m,
-                                           enlarged_radius_m, mask_min_certainty, binary,
-                                           alpha_rad, masked)
+    for k in range(n_sectors):
+        rel_k = wrap_angle((k + 0.5) * alpha_rad - heading_rad)
+        masked[k] = 0 if (binary[k] == 0 and right_lim < rel_k < left_lim) else 1
     count = candidate_directions(masked, alpha_rad, target_rad, s_max, candidates)
     return count, right_lim, left_lim
 

@@ -195,3 +195,35 @@ def test_primary_and_mask_kernels_match_plain_loops_on_a_random_grid():
                                                 16, 0.1)
         assert (right, left) == pytest.approx((w_right, w_left), abs=1e-12)
         assert out.tolist() == w_out
+
+
+def test_vfh_plus_at_equals_the_stage_kernels_one_after_the_other():
+    from nav.methods.vfh_plus_kernels import vfh_plus_at
+
+    rng = np.random.default_rng(9)
+    grid = np.where(rng.random((41, 41)) < 0.1, rng.integers(1, 16, (41, 41)), 0).astype(
+        np.int16)
+    t = tables()
+    previous = (rng.random(N) < 0.5).astype(np.int8)
+    c = 20
+    # the robot at the centre of cell (20, 20) of a grid whose origin is world cell (0, 0)
+    x, y = (c + 0.5) * 0.1, (c + 0.5) * 0.1
+    for heading, r in ((0.4, 0.3), (-2.5, 0.0)):
+        want_primary = primary(grid, t)
+        want_binary = np.empty(N, dtype=np.int8)
+        hysteresis_binary(want_primary, previous, 150.0, 400.0, want_binary)
+        want_masked = np.empty(N, dtype=np.int8)
+        limits = masked_histogram(grid, c, c, t.off_r, t.off_c, t.table[0], t.table[1],
+                                  t.table[2], heading, r, 0.25, 3, want_binary, ALPHA,
+                                  want_masked)
+        want_candidates = np.empty(64)
+        n = candidate_directions(want_masked, ALPHA, 1.0, 16, want_candidates)
+        got = [np.empty(N), np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int8),
+               np.empty(64)]
+        count, right, left = vfh_plus_at(grid, 0, 0, 10.0, x, y, heading, 1.0, t.table,
+                                         t.k_lo, t.k_count, t.off_r, t.off_c, ALPHA, 150.0,
+                                         400.0, previous, r, 0.25, 3, 16, *got)
+        assert np.array_equal(got[0], want_primary)
+        assert np.array_equal(got[1], want_binary) and np.array_equal(got[2], want_masked)
+        assert (right, left) == limits and count == n
+        assert np.array_equal(got[3][:n], want_candidates[:n])
