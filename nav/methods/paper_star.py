@@ -31,9 +31,18 @@ class PaperStarParams:
     # AGPM keeps watching the real goal; True: its virtual goals take over from the path
     # (measured worse on BARN: 11 vs 13 of 17 worlds)
     agpm_virtual_goals: bool = False
+    # the network's collision radius [m] (None: SteeringParams.collision_radius_m, 0.8 m): with
+    # the path keeping off what the grid shows, the network need only catch what comes near.
+    # BARN, 25 tuning worlds (even index): 0.5 -> 80 %, 0.6 -> 88 %, 0.7 -> 76 %, 0.8 -> 72 %;
+    # the other 25 at 0.6: 80 %
+    collision_radius_m: float | None = 0.6
 
     def validate(self) -> None:
         self.plan.validate()
+        r = self.collision_radius_m
+        if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r > 0):
+            raise ValueError(f"collision_radius_m: must be None or a finite number > 0, got "
+                             f"{r!r}")
         if not isinstance(self.agpm_virtual_goals, bool):
             raise ValueError(f"agpm_virtual_goals: must be true or false, got "
                              f"{self.agpm_virtual_goals!r}")
@@ -45,6 +54,9 @@ class PaperStar(PaperMethod):
     params_class = PaperStarParams
 
     def __init__(self, params, network, method_params=None) -> None:
+        own = PaperStarParams() if method_params is None else method_params
+        if isinstance(own, PaperStarParams) and own.collision_radius_m is not None:
+            params = params.replace_in("steering", collision_radius_m=own.collision_radius_m)
         super().__init__(params, network, method_params)
         self.planner = GridPlanner(params, self.method_params.plan)
 
