@@ -147,7 +147,8 @@ def _run_parser() -> _Parser:
     p.add_argument("--goal", help="x,y (with --map)")
     p.add_argument("--goal-tolerance", help="success radius [m] (with --map; default 0.5)")
     p.add_argument("--robot-radius", help="robot body radius [m]")
-    p.add_argument("--method", help="paper, vfh-nn or vfh (default: the scenario's)")
+    p.add_argument("--method", help="paper, paper*, vfh-nn, vfh, vfh+, vfh* or dwa "
+                                    "(default: the scenario's)")
     p.add_argument("--fusion", help="odometry, reset or ekf (default: the scenario's)")
     p.add_argument("--seed", default="0", help="random seed (integer >= 0)")
     p.add_argument("--time-limit", help="time limit [s] (default: the scenario's)")

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from nav.methods.base import Method, MethodContext, SteeringDecision, wedges_and_free_path
-from nav.methods.views import VfhPlusView
 from nav.methods.vfh_plus_kernels import direction_cost, vfh_plus_at
+from nav.methods.views import VfhPlusView
 from nav.params import NavParams
 from nav.steering import (
     free_path_speed_cap,

@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nav.methods.base import MethodContext, SteeringDecision
-from nav.methods.views import VfhPlusView, VfhStarView
 from nav.methods.vfh_plus import MAX_CANDIDATES, VfhPlus, VfhPlusParams, turning_radius_m
 from nav.methods.vfh_plus_kernels import vfh_star_search
+from nav.methods.views import VfhPlusView, VfhStarView
 
 
 @dataclass(frozen=True)

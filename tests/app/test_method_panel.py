@@ -109,3 +109,18 @@ def test_map_overlay_draws_dwa_trajectories_the_vfh_star_tree_and_the_grid_path(
     view.set_step(records["paper"])
     assert all(item.getData()[0] is None or len(item.getData()[0]) == 0
                for item in overlay.items() if hasattr(item, "getData"))
+
+
+def test_the_window_lists_the_new_methods_and_its_method_dock_follows_a_dwa_step(main_window,
+                                                                                load_bundled):
+    combo = main_window.run_toolbar.method_combo
+    names = [combo.itemText(i) for i in range(combo.count())]
+    assert {"dwa", "vfh+", "vfh*", "paper*", "paper"} <= set(names)
+    panel = main_window.panels["MethodPanel"]
+    assert "MethodPanel" in main_window.docks
+    main_window.controller.load_scenario(load_bundled("fig11_obstacle"))
+    combo.setCurrentText("dwa")  # the toolbar sets the controller's method (and resets)
+    for _ in range(3):
+        main_window.controller.step()
+    assert panel.kind == "dwa"
+    assert main_window.map_view.method_overlay.chosen_item.getData()[0] is not None

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from nav.methods.dwa_kernels import distance_field
-from nav.methods.grid_plan_kernels import MOVES_C, MOVES_LEN, MOVES_R, grid_astar
 from nav.methods.grid_plan import GridPlanParams
+from nav.methods.grid_plan_kernels import MOVES_C, MOVES_LEN, MOVES_R, grid_astar
 from nav.methods.paper_star import PaperStarParams
 
 CELL = 0.1
@@ -108,7 +108,7 @@ def test_no_path_through_a_closed_wall_unless_crossing_it_may_be_paid_for():
 
 def test_astar_cost_equals_dijkstra_on_random_grids():
     rng = np.random.default_rng(11)
-    for trial in range(5):
+    for _ in range(5):
         grid = np.where(rng.random((25, 31)) < 0.12, 15, 0).astype(np.int16)
         start, goal = (1, 1), (23, 29)
         grid[start], grid[goal] = 0, 0
