@@ -42,7 +42,8 @@ class Navigator:
     params: NavParams (validated here); method: a name from nav.methods.available_methods();
     fusion: "odometry" | "reset" | "ekf"; network: the 10-5-8 SteeringNetwork (default: the one
     params.network.weights_file names, loaded only if the method uses a network); rng: a
-    numpy Generator for methods that randomise (none of the shipped ones do).
+    numpy Generator for methods that randomise (none of the shipped ones do); method_params:
+    the method's own parameters (its `params_class`, e.g. DwaParams; None: its defaults).
     """
 
     def __init__(self, params: NavParams | None = None, method: str = "paper",

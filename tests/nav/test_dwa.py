@@ -171,3 +171,19 @@ def test_params_are_validated():
 
     with pytest.raises(ValueError, match="method_params: dwa takes DwaParams"):
         Dwa(NavParams(), None, object())
+
+
+def test_the_navigator_passes_the_method_its_own_parameters():
+    from nav.navigator import Navigator
+    from nav.types import Pose2D, SensorFrame
+
+    nav = Navigator(method="dwa", fusion="odometry",
+                    method_params=DwaParams(v_samples=3, w_samples=5, plan=None))
+    nav.reset(Pose2D(0.0, 0.0, 0.0), (5.0, 0.0))
+    _, tel = nav.step(SensorFrame(time_s=0.0, ticks_left=0, ticks_right=0,
+                                  sonar_range_m=(math.inf,) * 8, ir_range_m=(math.inf,) * 8))
+    view = tel.method_view
+    assert len(view.samples) == 3 * 5  # standing: v in [0, 0.1], w in [-0.67, 0.67]
+    assert view.local_goal_xy == (5.0, 0.0) and len(view.path_xy) == 0  # plan=None: the goal
+    with pytest.raises(ValueError, match="method_params: paper has no parameters of its own"):
+        Navigator(method="paper", method_params=DwaParams())
