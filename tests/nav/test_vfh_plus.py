@@ -52,8 +52,8 @@ def test_one_cell_is_enlarged_by_asin_of_the_enlarged_radius_over_its_distance()
     h = primary(grid_with({(0, 10): 10}), tables())
     assert set(np.nonzero(h)[0]) == {0, 1, 2, 69, 70, 71}
     assert h[[0, 1, 2, 69, 70, 71]] == pytest.approx([343.75] * 6)
-    # closer, the enlargement widens: at 0.5 m gamma = asin(0.5) = 30 deg -> centres within
-    # +/-30 deg: 2.5 .. 27.5 (6 each side); 0.30 m away with r_rs 0.35 (safety 0.15): > r_rs? no
+    # closer, the enlargement widens: at 0.5 m gamma = asin(0.25 / 0.5) = 30 deg -> centres
+    # within +/-30 deg: 2.5 .. 27.5 deg (6 each side)
     h = primary(grid_with({(0, 5): 10}), tables())
     assert set(np.nonzero(h)[0]) == set(range(0, 6)) | set(range(66, 72))
     # nearer than r_rs: gamma = 90 deg, the whole half-plane toward it (sectors -87.5..87.5)
