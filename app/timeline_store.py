@@ -4,10 +4,12 @@ Memory bound (documented here and in the report):
 
 - `records`: every `StepRecord` is kept while the run has at most `max_records` steps
   (default 20,000 = 33 min at 10 Hz). The newest `full_records` (default 3,000) keep all their
-  arrays; older ones drop the heavy histogram-grid window (`telemetry.grid_window` becomes a
+  arrays; older ones drop the heavy histogram-grid window and the method's internals
+  (`telemetry.method_view` becomes None; `telemetry.grid_window` becomes a
   (0, 0) array, about 9 KB saved per step). When more than `max_records` are held, the older half
   is decimated by two (every second one is dropped), so the store never holds more than
-  `max_records` records: roughly 3,000 x 14 KB + 17,000 x 5 KB < 130 MB at the defaults.
+  `max_records` records: roughly 3,000 x 14 KB + 17,000 x 5 KB < 130 MB at the defaults
+  (with `dwa`, whose internals add ~13 KB to each full record, < 170 MB).
   Scrubbing to a dropped step shows the nearest earlier kept step.
 - `trace`: one row of `TRACE_COLUMNS` floats per step (poses, command, steering), used for the
   trails and the CSV export; at most `max_trace_rows` rows (default 200,000 = 5.5 h at 10 Hz,
@@ -64,10 +66,12 @@ def trace_row(record: Any) -> np.ndarray:
 
 
 def strip_heavy(record: Any) -> Any:
-    """A copy of a StepRecord without the histogram-grid window (the bulk of its memory)."""
+    """A copy of a StepRecord without the histogram-grid window (the bulk of its memory) and
+    the method's internals (DWA's trajectories are ~13 KB a step)."""
     if record.telemetry is None:
         return record
-    telemetry = dataclasses.replace(record.telemetry, grid_window=_EMPTY_WINDOW)
+    telemetry = dataclasses.replace(record.telemetry, grid_window=_EMPTY_WINDOW,
+                                    method_view=None)
     return dataclasses.replace(record, telemetry=telemetry)
 
 

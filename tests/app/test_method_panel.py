@@ -124,3 +124,11 @@ def test_the_window_lists_the_new_methods_and_its_method_dock_follows_a_dwa_step
         main_window.controller.step()
     assert panel.kind == "dwa"
     assert main_window.map_view.method_overlay.chosen_item.getData()[0] is not None
+
+
+def test_old_timeline_records_drop_the_method_view(records):
+    from app.timeline_store import strip_heavy
+
+    stripped = strip_heavy(records["dwa"])
+    assert stripped.telemetry.method_view is None
+    assert records["dwa"].telemetry.method_view is not None  # the original is untouched
