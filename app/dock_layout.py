@@ -18,7 +18,7 @@ from typing import Any
 from PySide6.QtCore import QByteArray, Qt
 from PySide6.QtWidgets import QDockWidget, QFrame, QMainWindow, QScrollArea, QWidget
 
-LAYOUT_VERSION = 2  # bump when the default arrangement changes: older saved layouts are ignored
+LAYOUT_VERSION = 3  # bump when the default arrangement changes: older saved layouts are ignored
 COMPACT_SCREEN_HEIGHT_PX = 950
 DEFAULT_WINDOW_PX = (1600, 1000)
 WINDOW_FRAME_PX = 40  # title bar and frame a window manager adds around the window
@@ -29,13 +29,13 @@ LEFT, RIGHT, BOTTOM = (Qt.DockWidgetArea.LeftDockWidgetArea, Qt.DockWidgetArea.R
 ROOMY_ARRANGEMENT: tuple[tuple[Qt.DockWidgetArea, tuple[tuple[str, ...], ...]], ...] = (
     (LEFT, (("AgpmPanel",), ("LocalizationPanel",),
             ("MetricsPanel", "ConnectionPanel", "HumanPanel"))),
-    (RIGHT, (("HistogramPanel",), ("NetworkPanel",), ("SensorsPanel",))),
+    (RIGHT, (("HistogramPanel", "MethodPanel"), ("NetworkPanel",), ("SensorsPanel",))),
     (BOTTOM, (("TrainingPanel", "ParametersPanel"),)),
 )
 COMPACT_ARRANGEMENT: tuple[tuple[Qt.DockWidgetArea, tuple[tuple[str, ...], ...]], ...] = (
     (LEFT, (("AgpmPanel", "MetricsPanel", "ConnectionPanel", "HumanPanel"),
             ("LocalizationPanel",))),
-    (RIGHT, (("HistogramPanel",), ("NetworkPanel", "SensorsPanel"))),
+    (RIGHT, (("HistogramPanel", "MethodPanel"), ("NetworkPanel", "SensorsPanel"))),
     (BOTTOM, (("TrainingPanel", "ParametersPanel"),)),
 )
 HIDDEN_AT_START = ("TrainingPanel", "ParametersPanel")  # editing tools, opened from View

@@ -8,6 +8,10 @@ humans, GPS at 2 Hz) and the dense ones, the bundled BARN raster map and the cir
 bench_closed_loop. To add a line, add a stream or a configuration to the tables below.
 Stage costs: benchmarks/bench_vfh.py and benchmarks/bench_localization.py.
 
+Every registered method is timed on the sparse stream (target <= 100 us each with the paper
+suite), and on the BARN world's lidar stream, where the grid is as full as a laser scanner makes
+it (DESIGN.md 6: DWA and VFH* <= 1 ms with the lidar).
+
 Run: .venv/bin/python -m benchmarks.bench_navigator [--quick]
 """
 
@@ -36,6 +40,8 @@ class Stream:
 STREAMS = (Stream("default", "sparse", 40.0), Stream("barn", "dense", 50.0),
            Stream("circles1000", "dense", 50.0), Stream("circles10000", "dense", 50.0))
 CONFIGS = (("paper", "ekf"), ("vfh-nn", "ekf"), ("vfh", "ekf"), ("paper", "odometry"))
+METHOD_TARGET_US = 100.0  # every method with the paper suite (issue 10)
+LIDAR_TARGET_US = 1000.0  # DWA and VFH* (and every other method) with the lidar suite
 DENSE_CONFIGS = (("paper", "ekf"),)  # the dense streams: the paper method (the issue's figure)
 
 
@@ -95,6 +101,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{us:6.1f} us ({statistics.median(fastest[i]):5.1f} us), {us / reference:.2f}x "
               f"the first line (target <= {stream.target_us:.0f} us: {verdict})")
     suites_per_method(steps, repeats)
+    methods_per_suite(steps, repeats)
     return 0
 
 
@@ -114,6 +121,29 @@ def suites_per_method(steps: int, repeats: int, world: str = "default") -> None:
         ref = statistics.median(medians[("paper", method)])
         print(f"Navigator.step {method:7s} ekf, {suite:<10} suite: median {us:6.1f} us "
               f"({us / ref:4.2f}x the paper suite)")
+
+
+def methods_per_suite(steps: int, repeats: int) -> None:
+    """Navigator.step of every registered method: on the default world's paper-suite stream
+    and on the BARN world's lidar stream (replays interleaved; `paper` is each one's reference)."""
+    from nav.methods import available_methods
+
+    methods = available_methods()
+    streams = {("default", "paper", METHOD_TARGET_US): record_frames("default", steps, "paper"),
+               ("barn", "lidar", LIDAR_TARGET_US): record_frames("barn", steps, "lidar")}
+    medians: dict[tuple, list[float]] = {(key, m): [] for key in streams for m in methods}
+    for _ in range(repeats):
+        for (key, method), values in medians.items():
+            values.append(statistics.median(replay_us(*streams[key], method, "ekf")))
+    for key in streams:
+        world, suite, target = key
+        ref = statistics.median(medians[(key, "paper")])
+        print(f"per method ({world} world, {suite} suite, {len(streams[key][1])} frames):")
+        for method in methods:
+            us = statistics.median(medians[(key, method)])
+            verdict = "ok" if us <= target else "MISSED"
+            print(f"Navigator.step {method:7s} ekf, {suite:<6} suite: median {us:7.1f} us "
+                  f"({us / ref:4.2f}x paper; target <= {target:.0f} us: {verdict})")
 
 
 if __name__ == "__main__":

@@ -176,7 +176,8 @@ def _run_parser() -> _Parser:
     p.add_argument("--goal", help="x,y (with --map)")
     p.add_argument("--goal-tolerance", help="success radius [m] (with --map; default 0.5)")
     p.add_argument("--robot-radius", help="robot body radius [m]")
-    p.add_argument("--method", help="paper, vfh-nn or vfh (default: the scenario's)")
+    p.add_argument("--method", help="paper, paper*, vfh-nn, vfh, vfh+, vfh* or dwa "
+                                    "(default: the scenario's)")
     p.add_argument("--fusion", help="odometry, reset or ekf (default: the scenario's)")
     p.add_argument("--sensors", help="sensor suite: paper, sonar-ring or lidar "
                                      "(default: the scenario's)")
