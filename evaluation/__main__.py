@@ -16,7 +16,16 @@ from pathlib import Path
 
 from evaluation.barn import COMPARISONS
 from evaluation.claims import CLAIMS
-from evaluation.context import BARN_INDEX, REPO, SCENARIOS_DIR, EvalConfig, EvaluationError, Runner
+from evaluation.context import (
+    BARN_INDEX,
+    REPO,
+    SCENARIOS_DIR,
+    SENSOR_SUITES,
+    EvalConfig,
+    EvaluationError,
+    Runner,
+    compared_methods,
+)
 from evaluation.report import (
     BASELINE_DIR_NAME,
     ReportError,
@@ -58,6 +67,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_positive, default=2, help="process-pool size (1 = serial)")
     p.add_argument("--only", default=None,
                    help=f"comma-separated parts to run: {','.join(ALL_PARTS)}")
+    p.add_argument("--methods", default=None,
+                   help="comma-separated methods of the comparisons (default: every one)")
+    p.add_argument("--suites", default=",".join(SENSOR_SUITES),
+                   help=f"comma-separated sensor suites of the comparisons "
+                        f"(default {','.join(SENSOR_SUITES)})")
     p.add_argument("--barn-index", type=Path, default=BARN_INDEX)
     p.add_argument("--scenarios-dir", type=Path, default=SCENARIOS_DIR)
     p.add_argument("--epochs", type=_positive, default=None, help="training epochs")
@@ -78,7 +92,9 @@ def _config(args: argparse.Namespace) -> EvalConfig:
                      barn_seeds=tuple(range(barn_seeds)), workers=args.workers,
                      quick=args.quick, scenarios_dir=args.scenarios_dir,
                      barn_index=args.barn_index, training_epochs=epochs,
-                     before_dir=args.before)
+                     before_dir=args.before,
+                     methods=_names(args.methods, compared_methods(), "--methods"),
+                     suites=_names(args.suites, SENSOR_SUITES, "--suites"))
     if args.time_limit is not None:
         if not (math.isfinite(args.time_limit) and args.time_limit > 0):
             raise EvaluationError(f"--time-limit: must be a finite number > 0, got "
@@ -90,6 +106,18 @@ def _config(args: argparse.Namespace) -> EvalConfig:
         cfg.comparison_scenarios = tuple(n for n in QUICK_SCENARIOS
                                          if (cfg.scenarios_dir / f"{n}.json").is_file()) or None
     return cfg
+
+
+def _names(text: str | None, known: tuple[str, ...], option: str) -> tuple[str, ...] | None:
+    """A comma-separated choice among `known` (None when the option was not given)."""
+    if text is None:
+        return None
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    unknown = [n for n in names if n not in known]
+    if unknown or not names:
+        raise EvaluationError(f"{option}: unknown name(s) {', '.join(unknown) or '(none)'}; "
+                              f"choose from {','.join(known)}")
+    return names
 
 
 def _parts(only: str | None) -> list[str]:

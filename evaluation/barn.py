@@ -12,7 +12,7 @@ import math
 
 from evaluation import figures
 from evaluation.claims import Section, _fig_link
-from evaluation.context import METHODS, EvalConfig, EvaluationError, Runner, repo_relative
+from evaluation.context import EvalConfig, EvaluationError, Runner, repo_relative
 from evaluation.runs import CAUSES, run_traced
 from evaluation.stats import group_by, mean, method_summary
 from evaluation.tables import markdown_table, pct
@@ -80,73 +80,142 @@ def diagnostics_table(rows: list[dict]) -> str:
                            "20 s [m]", "timeouts: trap detections / run"], body)
 
 
+SANITY_GAP_POINTS = 10.0  # a DWA + lidar figure this far from the published one needs a why
+
+
+def success_matrix(rows: list[dict], methods: tuple[str, ...], suites: tuple[str, ...]) -> str:
+    """Success (collided) per method x sensor suite: the controlled comparison at a glance."""
+    groups = group_by(rows, "method", "sensors")
+    body = []
+    for m in methods:
+        cells = []
+        for suite in suites:
+            g = groups.get((m, suite))
+            if not g:
+                cells.append("-")
+                continue
+            s = method_summary(g)
+            cells.append(f"{pct(s['success_rate'], 1)} ({pct(s['collision_rate'], 1)})")
+        body.append([m] + cells)
+    return markdown_table(["method"] + [f"{suite} suite" for suite in suites], body,
+                          align="l" + "r" * len(suites))
+
+
+def suite_table(rows: list[dict], key: str | None = None) -> str:
+    """Per (key,) sensor suite and method: success, collisions, time, path, clearance, score."""
+    keys = ((key,) if key else ()) + ("sensors", "method")
+    body = []
+    for group_key, g in group_by(rows, *keys).items():
+        s = method_summary(g)
+        body.append(list(group_key) + [
+            s["runs"], pct(s["success_rate"], 1), pct(s["collision_rate"], 1), s["mean_time_s"],
+            s["mean_path_length_m"], s["mean_min_clearance_m"], f"{s['mean_barn_score']:.3f}"])
+    headers = ([key] if key else []) + ["sensors", "method", "runs", "success", "collided",
+                                        "time [s] (successes)", "path [m] (successes)",
+                                        "clearance [m]", "BARN score"]
+    return markdown_table(headers, body, align="l" * len(keys) + "r" * 7)
+
+
+def causes_by_suite(rows: list[dict]) -> str:
+    """Counts of each failure cause per (sensor suite, method)."""
+    body = []
+    for (suite, method), g in group_by(rows, "sensors", "method").items():
+        body.append([suite, method, len(g)] + [sum(1 for r in g if r["cause"] == c)
+                                               for c in CAUSES])
+    return markdown_table(["sensors", "method", "runs"] + list(CAUSES), body)
+
+
+def sanity_check_text(rows: list[dict]) -> str:
+    """DWA with the lidar suite against the published DWA figure (Perille et al. 2020)."""
+    g = [r for r in rows if r["method"] == "dwa" and r["sensors"] == "lidar"]
+    if not g:
+        return "Simulator sanity check: not run (no `dwa` x `lidar` runs in this evaluation)."
+    ours = method_summary(g)["success_rate"]
+    gap = 100.0 * (ours - DWA_SUCCESS)
+    verdict = ("within" if abs(gap) <= SANITY_GAP_POINTS else "more than")
+    return (f"Simulator sanity check: `dwa` with the `lidar` suite reaches {pct(ours, 1)} of "
+            f"{len(g)} runs against the published {pct(DWA_SUCCESS, 0)} for DWA on BARN "
+            f"(Perille et al. 2020, a Jackal with a 270-degree laser in Gazebo): a difference of "
+            f"{gap:+.1f} points, {verdict} {SANITY_GAP_POINTS:.0f} points (see the analysis "
+            "below).")
+
+
 def run_barn(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
-    """Every map of cfg.barn_index x METHODS x cfg.barn_seeds."""
+    """Every map of cfg.barn_index x cfg.suites x the compared methods x cfg.barn_seeds."""
     try:
         tasks = expand_sources([str(cfg.barn_index)])
     except ScenarioError as exc:
         raise EvaluationError(f"barn_index: {exc}") from None
     if cfg.barn_max_maps is not None:
         tasks = tasks[:cfg.barn_max_maps]
-    results = runner.run(tasks, run_traced, methods=METHODS, seeds=cfg.barn_seeds,
-                         robot_radius_m=cfg.barn_robot_radius_m)
+    methods, suites = cfg.compared_methods, cfg.suites
+    results = runner.run(tasks, run_traced, methods=methods, seeds=cfg.barn_seeds,
+                         robot_radius_m=cfg.barn_robot_radius_m, sensors=suites)
     rows = [r["row"] for r in results]
-    body = []
-    for (method,), g in group_by(rows, "method").items():
-        s = method_summary(g)
-        body.append([method, s["runs"], pct(s["success_rate"], 1), pct(s["collision_rate"], 1),
-                     s["mean_time_s"], s["mean_path_length_m"], s["mean_min_clearance_m"],
-                     f"{s['mean_barn_score']:.3f}"])
-    body.append(["DWA (published, 270-deg laser)", "-", pct(DWA_SUCCESS, 1), "-", "-", "-", "-",
-                 "-"])
-    table = markdown_table(["method", "runs", "success", "collided", "time [s] (successes)",
-                            "path [m] (successes)", "clearance [m]", "BARN score"], body)
-    per_map = group_by(rows, "scenario", "method")
     maps = list(dict.fromkeys(r["scenario"] for r in rows))
-    success_by_method = {m: [method_summary(per_map[(mp, m)])["success_rate"]
-                             if (mp, m) in per_map else 0.0 for mp in maps] for m in METHODS}
+    per_map = group_by(rows, "sensors", "scenario", "method")
+    figs = []
+    for suite in suites:
+        success_by_method = {m: [method_summary(per_map[(suite, mp, m)])["success_rate"]
+                                 if (suite, mp, m) in per_map else 0.0 for mp in maps]
+                             for m in methods}
+        figs.append(figures.bar_figure(
+            cfg.figures_dir / f"barn_success_per_map_{suite}.png",
+            f"BARN, {suite} suite: success rate per map and method",
+            [mp.replace("barn_", "") for mp in maps], success_by_method, "success rate"))
     fig_causes = figures.bar_figure(
         cfg.figures_dir / "barn_causes.png",
-        f"BARN: outcome of {len(rows) // max(len(METHODS), 1)} runs per method",
+        f"BARN: outcome of {len(tasks) * len(cfg.barn_seeds)} runs per method and suite",
         [c.replace("timeout: ", "t/o: ") for c in CAUSES],
-        {m: [sum(1 for r in rows if r["method"] == m and r["cause"] == c) for c in CAUSES]
-         for m in METHODS}, "runs")
-    fig_maps = figures.bar_figure(
-        cfg.figures_dir / "barn_success_per_map.png", "BARN: success rate per map",
-        [mp.replace("barn_", "") for mp in maps], success_by_method, "success rate")
-    md = (f"Index `{repo_relative(cfg.barn_index)}` ({len(tasks)} maps) x {len(METHODS)} methods x "
-          f"{len(cfg.barn_seeds)} seeds; goal tolerance and time limit from the index; a "
-          "collision ends the run as a failure. Robot: "
-          f"{sensor_layout_text(cfg.barn_robot_radius_m)}.\n\n{table}\n\n"
-          f"Failure causes (counts of runs):\n\n{causes_table(rows)}\n\n"
-          f"From the telemetry:\n\n{diagnostics_table(rows)}\n\n"
-          f"{_fig_link(cfg, fig_causes, 'BARN failure causes')}\n\n"
-          f"{_fig_link(cfg, fig_maps, 'BARN success per map')}")
-    return Section("barn", "BARN comparison", md, rows, [fig_causes, fig_maps])
+        {f"{m} / {suite}": [sum(1 for r in rows if r["method"] == m and r["sensors"] == suite
+                                and r["cause"] == c) for c in CAUSES]
+         for suite in suites for m in methods}, "runs")
+    links = "\n\n".join(_fig_link(cfg, f, f"BARN success per map, {suite} suite")
+                         for f, suite in zip(figs, suites, strict=True))
+    md = (f"Index `{repo_relative(cfg.barn_index)}` ({len(tasks)} maps) x {len(suites)} sensor "
+          f"suites x {len(methods)} methods x {len(cfg.barn_seeds)} seeds; goal tolerance and "
+          "time limit from the index; a collision ends the run as a failure. Every method "
+          "drives the same body with the same limits and reads the same fused certainty grid; "
+          "only the sensor suite or the method changes between two cells of a row or a column. "
+          f"Robot: {sensor_layout_text(cfg.barn_robot_radius_m)}.\n\n"
+          f"Success (collided) per method and sensor suite:\n\n"
+          f"{success_matrix(rows, methods, suites)}\n\n"
+          f"{sanity_check_text(rows)}\n\n"
+          f"All figures:\n\n{suite_table(rows)}\n\n"
+          f"Failure causes (counts of runs):\n\n{causes_by_suite(rows)}\n\n"
+          f"From the telemetry (paper suite):\n\n"
+          f"{diagnostics_table([r for r in rows if r['sensors'] == 'paper'])}\n\n"
+          f"{_fig_link(cfg, fig_causes, 'BARN failure causes')}\n\n{links}")
+    return Section("barn", "BARN comparison", md, rows, [fig_causes, *figs])
 
 
 def run_scenarios(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
-    """The shipped scenarios (trap, cluttered, ...) x METHODS x cfg.seeds."""
+    """The shipped scenarios (trap, cluttered, ...) x cfg.suites x methods x cfg.seeds."""
     if cfg.comparison_scenarios is None:
         paths = [str(p) for p in sorted(cfg.scenarios_dir.glob("*.json"))]
     else:
         paths = [str(cfg.scenario(n)) for n in cfg.comparison_scenarios]
     if not paths:
-        raise EvaluationError(f"scenarios_dir: no scenario *.json in {cfg.scenarios_dir}")
+        raise EvaluationError(f"scenarios_dir: no scenario *.json in {repo_relative(cfg.scenarios_dir)}")
     tasks = expand_sources(paths)
-    results = runner.run(tasks, run_traced, methods=METHODS)
+    methods, suites = cfg.compared_methods, cfg.suites
+    results = runner.run(tasks, run_traced, methods=methods, sensors=suites)
     rows = [r["row"] for r in results]
     names = list(dict.fromkeys(r["scenario"] for r in rows))
-    groups = group_by(rows, "scenario", "method")
+    paper_rows = [r for r in rows if r["sensors"] == "paper"]
+    groups = group_by(paper_rows, "scenario", "method")
     fig = figures.bar_figure(
-        cfg.figures_dir / "scenarios_success.png", "Success rate per scenario", names,
-        {m: [method_summary(groups[(n, m)])["success_rate"] if (n, m) in groups else 0.0
-             for n in names] for m in METHODS}, "success rate")
-    md = (f"Every scenario of `{cfg.scenarios_dir.name}/` x {len(METHODS)} methods x "
-          f"{len(cfg.seeds)} seeds (scenario's own robot, limits and tolerance; collisions are "
-          "counted but do not stop these runs). BARN score as defined above.\n\n"
-          f"{comparison_table(rows, 'scenario')}\n\nFailure causes:\n\n{causes_table(rows)}\n\n"
-          f"From the telemetry:\n\n{diagnostics_table(rows)}\n\n"
+        cfg.figures_dir / "scenarios_success.png", "Success rate per scenario (paper suite)",
+        names, {m: [method_summary(groups[(n, m)])["success_rate"] if (n, m) in groups else 0.0
+                    for n in names] for m in methods}, "success rate")
+    md = (f"Every scenario of `{cfg.scenarios_dir.name}/` x {len(suites)} sensor suites x "
+          f"{len(methods)} methods x {len(cfg.seeds)} seeds (scenario's own robot body, limits "
+          "and tolerance; collisions are counted but do not stop these runs). BARN score as "
+          "defined above.\n\nPaper suite:\n\n"
+          f"{comparison_table(paper_rows, 'scenario')}\n\n"
+          f"Every suite, all scenarios together:\n\n{suite_table(rows)}\n\n"
+          f"Failure causes:\n\n{causes_by_suite(rows)}\n\n"
+          f"From the telemetry (paper suite):\n\n{diagnostics_table(paper_rows)}\n\n"
           f"{_fig_link(cfg, fig, 'success per scenario')}")
     return Section("scenarios", "Scenario comparison", md, rows, [fig])
 

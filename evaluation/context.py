@@ -22,7 +22,19 @@ SCENARIOS_DIR = REPO / "resources" / "scenarios"
 # shared/ lies beside the checkout (as on every developer machine and in CI)
 BARN_INDEX = REPO.parent / "shared" / "maps" / "barn" / "index.json"
 BARN_ROBOT_RADIUS_M = 0.25  # BARN was made for a ~0.5 m wide robot
-METHODS = ("paper", "vfh-nn", "vfh")
+METHODS = ("paper", "vfh-nn", "vfh")  # the paper's method and its own ablations (the claims)
+# The comparison's order: the paper's variants, then the standard baselines, then the rest.
+PREFERRED_ORDER = ("paper", "vfh-nn", "vfh", "vfh+", "vfh*", "dwa")
+SENSOR_SUITES = ("paper", "sonar-ring", "lidar")
+
+
+def compared_methods() -> tuple[str, ...]:
+    """Every registered steering method, in PREFERRED_ORDER then by name."""
+    from nav.methods import available_methods
+
+    names = available_methods()
+    return (tuple(m for m in PREFERRED_ORDER if m in names)
+            + tuple(m for m in names if m not in PREFERRED_ORDER))
 FUSIONS = ("odometry", "reset", "ekf")
 
 
@@ -44,6 +56,8 @@ class EvalConfig:
     barn_index: Path = BARN_INDEX
     barn_max_maps: int | None = None  # first N entries only (quick runs)
     barn_robot_radius_m: float = BARN_ROBOT_RADIUS_M
+    methods: tuple[str, ...] | None = None  # compared methods (None = every registered one)
+    suites: tuple[str, ...] = SENSOR_SUITES  # sensor suites of the comparisons
     training_epochs: int = 50_000
     patrol_time_s: float = 300.0
     time_limit_s: float | None = None  # overrides every scenario's limit (quick runs only)
@@ -57,6 +71,10 @@ class EvalConfig:
             raise EvaluationError("seeds: need at least one seed")
         if any(s < 0 for s in self.seeds + self.barn_seeds):
             raise EvaluationError("seeds: must be integers >= 0")
+
+    @property
+    def compared_methods(self) -> tuple[str, ...]:
+        return self.methods if self.methods is not None else compared_methods()
 
     @property
     def figures_dir(self) -> Path:
@@ -94,12 +112,15 @@ class Runner:
     def run(self, tasks: Sequence[Task], job_fn: Callable[[Job], dict],
             methods: Sequence[str | None] = (None,), fusions: Sequence[str | None] = (None,),
             seeds: Sequence[int] | None = None, time_limit_s: float | None = None,
-            robot_radius_m: float | None = None) -> list[dict]:
-        """Results of task x method x fusion x seed in that order (cached by job content)."""
+            robot_radius_m: float | None = None,
+            sensors: Sequence[str | None] = (None,)) -> list[dict]:
+        """Results of task x sensor suite x method x fusion x seed in that order (cached by
+        job content)."""
         seeds = self.config.seeds if seeds is None else seeds
         if time_limit_s is None:
             time_limit_s = self.config.time_limit_s
-        jobs = make_jobs(tasks, seeds, methods, fusions, time_limit_s, robot_radius_m)
+        jobs = make_jobs(tasks, seeds, methods, fusions, time_limit_s, robot_radius_m,
+                         sensors=sensors)
         keys = [_key(job_fn, j) for j in jobs]
         todo = [j for j, k in zip(jobs, keys, strict=True) if k not in self._cache]
         if todo:
@@ -119,4 +140,4 @@ def repo_relative(path: Path) -> str:
 def _key(job_fn: Callable[[Job], dict], job: Job) -> tuple:
     """What makes two jobs the same run (the index is only a position in one batch)."""
     return (job_fn.__name__, job.task, job.seed, job.method, job.fusion, job.time_limit_s,
-            job.robot_radius_m)
+            job.robot_radius_m, job.sensor_suite)

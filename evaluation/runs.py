@@ -136,7 +136,7 @@ def _simulate(scenario: Scenario, job: Job, patrol: bool) -> dict:
                 err_m.append(math.hypot(tel.pose.x_m - pose.x_m, tel.pose.y_m - pose.y_m))
     metrics = sim.metrics()
     row = {"source": job.task.source, "scenario": scenario.name, "method": sim.method,
-           "fusion": sim.fusion, "seed": job.seed}
+           "fusion": sim.fusion, "sensors": sim.nav_params.robot.sensor_suite, "seed": job.seed}
     row.update(metrics.to_dict())
     final = sim.robot.true_pose
     goal = (float(scenario.goal[0]), float(scenario.goal[1]))
@@ -160,7 +160,8 @@ def _simulate(scenario: Scenario, job: Job, patrol: bool) -> dict:
 
 def run_traced(job: Job) -> dict:
     """Run one batch job; {"row": metrics + cause/score columns, "trace": thinned arrays}."""
-    return _simulate(load_task(job.task, job.robot_radius_m), job, patrol=False)
+    return _simulate(load_task(job.task, job.robot_radius_m, job.sensor_suite), job,
+                     patrol=False)
 
 
 def patrol_scenario() -> Scenario:
