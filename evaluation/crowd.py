@@ -28,17 +28,10 @@ def run_crowd(job: Job) -> dict:
     sim = Simulation(scenario, method=job.method, fusion=job.fusion, seed=job.seed)
     metrics, social = run_with_social_metrics(sim, time_limit_s=job.time_limit_s)
     row = {"source": job.task.source, "scenario": scenario.name, "method": sim.method,
-           "fusion": sim.fusion, "seed": job.seed}
+           "fusion": sim.fusion, "sensors": sim.nav_params.robot.sensor_suite, "seed": job.seed}
     row.update(metrics.to_dict())
     row.update({k: getattr(social, k) for k in SOCIAL_KEYS})
     return {"row": row}
-
-
-def crowd_methods() -> tuple[str, ...]:
-    """Every registered navigation method (a new one joins the table by itself)."""
-    from nav.methods import available_methods
-
-    return tuple(available_methods())
 
 
 def crowd_table(rows: list[dict]) -> str:
@@ -68,7 +61,7 @@ def run_crowds(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
                        f"No crowd scenario ({', '.join(CROWD_SCENARIOS)}) in "
                        f"`{cfg.scenarios_dir.name}/`: not run.")
     paths = [str(cfg.scenario(n)) for n in present]
-    methods = crowd_methods()
+    methods = cfg.compared_methods
     results = runner.run(expand_sources(paths), run_crowd, methods=methods)
     rows = [r["row"] for r in results]
     robot_contacts = {m: sum(int(r["robot_contacts"]) for r in rows if r["method"] == m)

@@ -78,7 +78,8 @@ def test_the_crowd_section_runs_every_method_on_the_crowd_scenarios(tmp_path):
     """The `crowds` part: one row per crowd scenario x method x seed, with social metrics; a
     scenarios folder without crowd scenarios gets a section that says so."""
     from evaluation.context import EvalConfig, Runner
-    from evaluation.crowd import SOCIAL_KEYS, crowd_methods, run_crowds
+    from evaluation.crowd import SOCIAL_KEYS, run_crowds
+    from nav.methods import available_methods
 
     scen = tmp_path / "scenarios"
     scen.mkdir()
@@ -88,7 +89,7 @@ def test_the_crowd_section_runs_every_method_on_the_crowd_scenarios(tmp_path):
     cfg.time_limit_s = 3.0
     with Runner(cfg) as runner:
         section = run_crowds(cfg, runner, {})
-    assert len(section.rows) == len(crowd_methods())
+    assert len(section.rows) == len(available_methods())  # every method by default
     for row in section.rows:
         assert row["scenario"] == "crowd_standing_group" and row["humans"] == 5
         assert set(SOCIAL_KEYS) <= set(row)
