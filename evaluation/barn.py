@@ -12,7 +12,7 @@ import math
 
 from evaluation import figures
 from evaluation.claims import Section, _fig_link
-from evaluation.context import EvalConfig, EvaluationError, Runner, repo_relative
+from evaluation.context import SENSOR_SUITES, EvalConfig, EvaluationError, Runner, repo_relative
 from evaluation.crowd import CROWD_SCENARIOS
 from evaluation.runs import CAUSES, run_traced
 from evaluation.stats import group_by, mean, method_summary
@@ -24,17 +24,27 @@ DWA_SUCCESS = 0.88  # published BARN baseline: DWA with a 270-degree laser (Peri
 
 
 def sensor_layout_text(radius_m: float) -> str:
-    """The robot of the run, from nav.params.RobotParams (so the text follows the parameters)."""
-    from nav.params import RobotParams
+    """The robot of the runs and its sensor suites, from nav.params (so the text follows the
+    parameters)."""
+    from nav.params import RobotParams, range_sensor_specs
 
     rp = RobotParams()
     axes = ", ".join(f"{math.degrees(a):+.2f}" for a in rp.sonar_angles_rad)
+    suites = []
+    for suite in SENSOR_SUITES:
+        specs = range_sensor_specs(RobotParams(sensor_suite=suite))
+        parts = []
+        for spec in specs:
+            lo, hi = math.degrees(min(spec.angles_rad)), math.degrees(max(spec.angles_rad))
+            parts.append(f"{len(spec.angles_rad)} {spec.kind} ({spec.beam}, "
+                         f"{spec.min_range_m:g}-{spec.max_range_m:g} m, axes {lo:+.2f}..{hi:+.2f} "
+                         "deg)")
+        suites.append(f"`{suite}`: {' + '.join(parts)}")
     return (f"robot radius {radius_m:.2f} m (BARN runs; the scenarios use their own, default "
-            f"{rp.radius_m:.2f} m); {len(rp.sonar_angles_rad)} sonars (cone "
-            f"{math.degrees(rp.sonar_cone_rad):.0f} deg, {rp.sonar_min_range_m:g}-"
-            f"{rp.sonar_max_range_m:g} m) and {len(rp.ir_angles_rad)} IR beams "
-            f"({rp.ir_min_range_m:g}-{rp.ir_max_range_m:g} m) on the same axes [deg]: {axes}; "
-            f"nothing looks behind the robot; max speed {rp.max_speed_m_s:g} m/s")
+            f"{rp.radius_m:.2f} m), max speed {rp.max_speed_m_s:g} m/s, 2 PIR, compass, indoor "
+            f"GPS and encoders in every suite. Range sensors: {'; '.join(suites)}. The paper "
+            f"suite's sonar cones are {math.degrees(rp.sonar_cone_rad):.0f} deg wide on the "
+            f"axes [deg] {axes}: nothing looks behind the robot")
 
 
 def comparison_table(rows: list[dict], key: str) -> str:

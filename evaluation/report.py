@@ -80,7 +80,8 @@ RUN_COLUMNS = ("scenario", "method", "success", "collisions", "time_s")
 
 
 def before_after(before_dir: Path, current: dict[str, list[dict]]) -> str:
-    """Markdown: per (section, scenario-group, method) success and time before -> now.
+    """Markdown: per (section, scenario-group, method) success and time before -> now, with
+    the paper's sensor suite (the one every earlier run had).
 
     current: section name -> rows of this run. Sections whose CSV is absent in before_dir, or
     that are not runs (no success column), are skipped.
@@ -95,6 +96,8 @@ def before_after(before_dir: Path, current: dict[str, list[dict]]) -> str:
             missing = sorted(set(RUN_COLUMNS) - set(old[0]))
             raise ReportError(f"{path.name}: missing columns {', '.join(missing)}")
         key = "fusion" if name == "localisation" else "method"
+        # the earlier runs had the paper's sensors only: compare like with like
+        rows = [r for r in rows if r.get("sensors", "paper") == "paper"]
         old_g = group_by(old, key)
         for (k,), g in group_by(rows, key).items():
             was_rows = old_g.get((k,), [])
