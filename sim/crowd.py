@@ -36,6 +36,7 @@ from sim import crowd_kernels as ck
 from sim.scenario import Human, HumanWalk
 
 GRID_CELL_M = 1.0  # the crowd's obstacle grid (walls within the cutoff of each cell)
+TOUCH_MARGIN_M = 0.5  # the overlap pass's grid: primitives within a body radius + this of a cell
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,33 @@ def obstacle_primitives(segments: np.ndarray, circles: np.ndarray) -> np.ndarray
     return prims
 
 
+class WalkTable:
+    """The blind walks of a list of humans (`HumanWalk`s) as flat arrays, so that all their
+    positions at a time come from one compiled loop (ck.walk_positions) instead of one Python
+    call per human: the same numbers as `HumanWalk.position_at`."""
+
+    def __init__(self, walks: list[HumanWalk]) -> None:
+        self.count = np.array([len(w.pts) for w in walks], dtype=np.int64)
+        self.start = np.concatenate([[0], np.cumsum(self.count)[:-1]]).astype(np.int64)
+        self.pts = np.array([p for w in walks for p in w.pts], float).reshape(-1, 2)
+        self.cum = np.array([c for w in walks for c in w.cum], float)
+        self.speed = np.array([float(w.speed) for w in walks], float)
+        self.loop = np.array([w.loop for w in walks], dtype=np.bool_)
+        self.still = np.array([w.still for w in walks], dtype=np.bool_)
+        self.all_ids = np.arange(len(walks), dtype=np.int64)
+
+    def positions_into(self, time_s: float, ids: np.ndarray, out: np.ndarray) -> None:
+        """out[ids] = the walkers' centres at time_s (out (H, 2), ids int64)."""
+        ck.walk_positions(self.pts, self.cum, self.start, self.count, self.speed, self.loop,
+                          self.still, ids, float(time_s), out)
+
+    def positions_at(self, time_s: float) -> np.ndarray:
+        """(H, 2) centres of every walk at time_s."""
+        out = np.empty((len(self.count), 2))
+        self.positions_into(time_s, self.all_ids, out)
+        return out
+
+
 class Crowd:
     """The humans' state: social humans integrated per control period, path humans exact.
 
@@ -164,7 +192,13 @@ class Crowd:
         self._grid = np.array([x0, y0, GRID_CELL_M, nx, ny], float)
         self._cell_start, self._cell_items = ck.build_obstacle_grid(
             self._prims, x0, y0, GRID_CELL_M, nx, ny, reach)
-        self._path_ids = np.flatnonzero(~self.social).tolist()  # the blind walkers
+        # the overlap pass needs only what a body can touch (a primitive farther than a radius
+        # from the cell cannot overlap; the margin covers the pass's own pushes)
+        touch = (float(self.radius.max()) if n else 0.0) + TOUCH_MARGIN_M
+        self._touch_start, self._touch_items = ck.build_obstacle_grid(
+            self._prims, x0, y0, GRID_CELL_M, nx, ny, touch)
+        self._path_ids = np.flatnonzero(~self.social).astype(np.int64)  # the blind walkers
+        self._walk_table = WalkTable(self._walks)
         self._walker1 = np.zeros((n, 2))  # work array: the walkers' positions at the period end
         self._target = np.zeros((n, 2))
         self._acc = np.zeros((n, 2))
@@ -206,9 +240,8 @@ class Crowd:
         else:
             f = (time_s - t0) / (t1 - t0)
             pos = self.pos0 + f * (self.pos1 - self.pos0)
-        walks = self._walks
-        for i in self._path_ids:
-            pos[i] = walks[i].position_at(time_s)
+        if len(self._path_ids):
+            self._walk_table.positions_into(time_s, self._path_ids, pos)
         return pos
 
     def progress_m(self) -> np.ndarray:
@@ -241,9 +274,10 @@ class Crowd:
         walker1 = self._walker1
         pos = self.pos1.copy()
         vel = self.vel
-        for i in self._path_ids:
-            walker1[i] = self._walks[i].position_at(time_s)
-            vel[i] = (walker1[i] - pos[i]) / dt
+        ids = self._path_ids
+        if len(ids):
+            self._walk_table.positions_into(time_s, ids, walker1)
+            vel[ids] = (walker1[ids] - pos[ids]) / dt
         rob = self._robot
         if robot_xy is None:
             rob[:] = 0.0
@@ -253,7 +287,7 @@ class Crowd:
             rob[4], rob[5] = robot_radius_m, 1.0
         ck.crowd_substeps(pos, vel, self.radius, self.social, self.v0, self.vmax, self.still,
                           self.group, rob, self._prims, self._cell_start, self._cell_items,
-                          self._grid, self._p, self._route_pts, self._route_start,
+                          self._touch_start, self._touch_items, self._grid, self._p, self._route_pts, self._route_start,
                           self._route_n, self.mode, self.wp, self.step_dir, self.leg_done_m,
                           self.path_m, walker1, n_sub, dt / n_sub, self._target, self._acc)
         self.pos0, self.pos1 = self.pos1, pos

@@ -135,6 +135,11 @@ def wall_repulsion(px, py, radius_m, x0, y0, x1, y1, prim_r, strength, range_m, 
         u = ((px - x0) * ex + (py - y0) * ey) / l2
         u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
     nx, ny = px - (x0 + u * ex), py - (y0 + u * ey)
+    # most primitives of a cell lie beyond the cutoff: reject those on the squared distance,
+    # with a margin so only ones that hypot would also reject are skipped (the same numbers)
+    far = (cutoff_m + prim_r + radius_m) * (1.0 + 1e-9)
+    if nx * nx + ny * ny > far * far:
+        return 0.0, 0.0
     d = math.hypot(nx, ny)
     if d <= 0.0:
         return 0.0, 0.0
@@ -247,14 +252,18 @@ def advance_waypoint(h, route_start, route_n, mode, wp, step_dir):
 
 @numba.njit(cache=True, nogil=True)
 def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prims, cell_start,
-                   cell_items, grid, params, route_pts, route_start, route_n, mode, wp,
-                   step_dir, leg_done_m, path_m, walker_pos1, n_sub, sub_s, target, acc):
+                   cell_items, touch_start, touch_items, grid, params, route_pts, route_start,
+                   route_n, mode, wp, step_dir, leg_done_m, path_m, walker_pos1, n_sub, sub_s,
+                   target, acc):
     """Integrate the social humans over n_sub sub-steps of sub_s seconds (semi-implicit Euler:
     v += a dt, |v| <= vmax, x += v dt; then bodies separated, the step's displacement at most
     vmax dt), in place on pos, vel, wp, step_dir, leg_done_m (route
     length of the legs completed), path_m (distance walked). The path humans (social False)
     move linearly from pos to walker_pos1 over the period at the velocity in vel; the robot
-    moves at its velocity from robot[0:2]. target, acc: (H, 2) work arrays."""
+    moves at its velocity from robot[0:2]. target, acc: (H, 2) work arrays. (cell_start,
+    cell_items): the grid of the wall forces (primitives within the wall cutoff of a cell);
+    (touch_start, touch_items): the same grid with only the primitives a body can touch, for
+    the overlap pass."""
     n = pos.shape[0]
     rob = robot.copy()
     tol = params[P_WP_TOL]
@@ -296,7 +305,7 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
                                                 route_pts[j, 1] - route_pts[p, 1])
         rob[0] += rob[2] * sub_s
         rob[1] += rob[3] * sub_s
-        separate_bodies(pos, vel, radius, social, rob, prims, cell_start, cell_items, grid)
+        separate_bodies(pos, vel, radius, social, rob, prims, touch_start, touch_items, grid)
         # no body moves farther than vmax * dt in a step, pushes included: the robot's
         # clearance bound (sim/robot.py) counts on it
         for h in range(n):
@@ -405,3 +414,40 @@ def build_obstacle_grid(prims, x0, y0, cell_m, nx, ny, reach_m):
                 items[fill[c]] = p
                 fill[c] += 1
     return start, items
+
+
+@numba.njit(cache=True, nogil=True)
+def walk_positions(pts, cum, start, count, speed, loop, still, ids, time_s, out):
+    """Centres of the blind walkers ids at time_s into out[ids] (HumanWalk.position_at, the
+    same arithmetic): human h's walk is pts[start[h]:start[h] + count[h]] (a loop closed by
+    its first point repeated) with cumulative lengths cum[...]; still: it stays at its first
+    point; loop: the walk repeats, else it goes out and back (period 2 x its length)."""
+    for k in range(ids.shape[0]):
+        h = ids[k]
+        s0, n = start[h], count[h]
+        if still[h]:
+            out[h, 0], out[h, 1] = pts[s0, 0], pts[s0, 1]
+            continue
+        total = cum[s0 + n - 1]
+        s = speed[h] * max(time_s, 0.0)
+        if loop[h]:
+            s = s % total
+        else:
+            s = s % (2.0 * total)
+            if s > total:
+                s = 2.0 * total - s
+        # bisect_right(cum, s) - 1, clamped to [0, n - 2]
+        lo, hi = 0, n
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if s < cum[s0 + mid]:
+                hi = mid
+            else:
+                lo = mid + 1
+        i = min(max(lo - 1, 0), n - 2)
+        seg = cum[s0 + i + 1] - cum[s0 + i]
+        f = 0.0 if seg <= 0.0 else (s - cum[s0 + i]) / seg
+        xa, ya = pts[s0 + i, 0], pts[s0 + i, 1]
+        xb, yb = pts[s0 + i + 1, 0], pts[s0 + i + 1, 1]
+        out[h, 0] = xa + f * (xb - xa)
+        out[h, 1] = ya + f * (yb - ya)

@@ -34,9 +34,11 @@ def pir_candidates(axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_
         for i in range(n_h):
             vx, vy = humans_xy[i, 0] - ox, humans_xy[i, 1] - oy
             dist = math.hypot(vx, vy)
+            if not dist <= max_range_m:  # most of a crowd: no atan2 for them
+                continue
             bearing = math.atan2(vy, vx)
             rel = (bearing - axis_world + math.pi) % two_pi - math.pi
-            if dist <= max_range_m and abs(rel) <= half_fov_rad:
+            if abs(rel) <= half_fov_rad:
                 origins[k, 0], origins[k, 1] = ox, oy
                 bearings[k] = bearing
                 det[k] = d

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.crowd import WalkTable
 from sim.scenario import (
     CircleObstacle,
     Human,
@@ -42,6 +43,7 @@ from sim.world_kernels import (
     _cast_fan_kernel,
     _cast_kernel,
     _circle_clearance_kernel,
+    _discs_near,
     _fan_nearest_kernel,
     _fan_readings_kernel,
     _inside_solids_kernel,
@@ -54,6 +56,7 @@ INDEX_MIN_SEGMENTS = 64  # below this many static items (segments + circles) gat
 # buckets costs more than it saves
 MAX_CACHED_WINDOWS = 4096  # candidate windows kept per world, then the cache starts over ...
 MAX_CACHED_FLOATS = 2_000_000  # ... or once their arrays hold this many floats (16 MB)
+FAN_CULL_HUMANS = 8  # more humans than this: the range fan casts only against the near ones
 # The kernels' 'no humans'. Empty, so there is nothing to write; left writeable like the human
 # discs, so the kernels see one array type and compile once (a read-only array is another type).
 _NO_DISCS = np.zeros((0, 3))
@@ -322,6 +325,7 @@ class World:
         self._humans = copy.deepcopy(list(humans))  # a snapshot: the editor may mutate its own
         self._human_r = np.array([h.radius_m for h in self._humans], float)
         self._walks = [HumanWalk(h) for h in self._humans]
+        self._walk_table = WalkTable(self._walks)  # all walks at once, compiled
         self._hcache: tuple[float, np.ndarray] | None = None
         self._ccache: tuple[float, np.ndarray] | None = None  # (time, human discs (H, 3))
         self._crowd = None  # a sim.crowd.Crowd: where the humans are (None: their walks)
@@ -437,7 +441,7 @@ class World:
             pos = self._crowd.positions_at(time_s)
             self._hcache = (time_s, pos)
             return pos.copy()
-        pos = np.array([w.position_at(time_s) for w in self._walks], float).reshape(-1, 2)
+        pos = self._walk_table.positions_at(time_s)
         self._hcache = (time_s, pos)
         return pos.copy()
 
@@ -579,9 +583,13 @@ class World:
         box = fan._boxes.get(max_range_m)
         if box is None:
             box = fan.sensor_box(max_range_m)
+        discs = _NO_DISCS
+        if self._humans:  # a crowd: only the humans within the sensing disc can echo
+            discs = self._dynamic_circles(time_s)
+            if len(discs) > FAN_CULL_HUMANS:
+                discs = _discs_near(discs, x_m, y_m, reach + 1e-6)
         return _fan_readings_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
-                                    self._dynamic_circles(time_s) if self._humans
-                                    else _NO_DISCS, win.ref_x, win.ref_y,
+                                    discs, win.ref_x, win.ref_y,
                                     fan.body, fan.sensor_of_ray, fan.sensor_axis,
                                     box, x_m, y_m,
                                     math.cos(heading_rad), math.sin(heading_rad), max_range_m,

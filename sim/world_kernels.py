@@ -555,3 +555,23 @@ def _static_clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarra
         else:
             static = min(static, _circle_clearance_kernel(px, py, circ))
     return static
+
+
+@numba.njit(cache=True, nogil=True)
+def _discs_near(discs: np.ndarray, x_m: float, y_m: float, reach_m: float) -> np.ndarray:
+    """The rows [x, y, r] of discs (H, 3) whose surface comes within reach_m of (x_m, y_m), in
+    their order: a sensor fan casts only against these (a crowd's far humans cannot echo)."""
+    keep = np.empty(discs.shape[0], dtype=np.bool_)
+    n = 0
+    for i in range(discs.shape[0]):
+        dx, dy = discs[i, 0] - x_m, discs[i, 1] - y_m
+        far = reach_m + discs[i, 2]
+        keep[i] = dx * dx + dy * dy <= far * far
+        n += keep[i]
+    out = np.empty((n, 3))
+    k = 0
+    for i in range(discs.shape[0]):
+        if keep[i]:
+            out[k, 0], out[k, 1], out[k, 2] = discs[i, 0], discs[i, 1], discs[i, 2]
+            k += 1
+    return out

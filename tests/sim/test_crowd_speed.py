@@ -1,0 +1,160 @@
+"""The crowd's shortcuts (issue 14's speed target) give the very numbers of the plain loops:
+the compiled blind walks, the wall force's early reject, the overlap pass's tight grid, the
+range fan's cull of far humans."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nav.params import RobotParams
+from sim import crowd_kernels as ck
+from sim.crowd import Crowd, SocialForceParams, WalkTable, obstacle_primitives
+from sim.params import SimParams
+from sim.scenario import Human, HumanWalk
+from sim.sensors import RangeSensors
+from sim.world import World
+from sim.world_kernels import _discs_near, _fan_readings_kernel
+
+
+def _walkers():
+    return [Human([(1.0, 1.0), (4.0, 1.0), (4.0, 5.0)], 0.8, "loop"),
+            Human([(2.0, 2.0), (2.0, 6.0), (5.0, 6.0), (5.0, 6.0)], 1.1, "pingpong"),
+            Human([(7.0, 7.0), (8.0, 8.0)], 0.5, "stand"),
+            Human([(3.0, 3.0)], 1.0, "loop"),
+            Human([(3.0, 3.0), (3.0, 3.0)], 0.5, "loop"),
+            Human([(6.0, 1.0), (9.0, 4.0)], 0.0, "pingpong")]
+
+
+def test_walk_table_gives_exactly_human_walk_position_at():
+    humans = _walkers()
+    walks = [HumanWalk(h) for h in humans]
+    table = WalkTable(walks)
+    times = np.concatenate([[0.0, -1.0, 3.75, 12.0, 1e4],
+                            np.random.default_rng(2).uniform(0, 80, 200)])
+    for t in times.tolist():
+        assert table.positions_at(t).tolist() == [list(w.position_at(t)) for w in walks]
+    # a subset: only those rows are written
+    out = np.full((len(humans), 2), -7.0)
+    table.positions_into(5.0, np.array([0, 2], np.int64), out)
+    # by hand: the loop walker after 5 s has walked 4 m: 3 m along x, then 1 m up
+    assert out[0].tolist() == [4.0, 2.0] and out[2].tolist() == [7.0, 7.0]
+    assert np.all(out[[1, 3, 4, 5]] == -7.0)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_wall_force_reject_gives_the_plain_formula(seed):
+    """wall_repulsion = U0 / R exp(-gap / R) along the normal, 0 beyond the cutoff, with hypot:
+    the squared-distance reject in front of it drops no force, at and around the cutoff too."""
+    rng = np.random.default_rng(seed)
+    p = SocialForceParams()
+    u0, r_m, cut = p.wall_strength_m2_s2, p.wall_range_m, p.wall_cutoff_m
+    x0, y0, x1, y1 = 0.0, 0.0, 2.0, 1.0
+    for prim_r in (0.0, 0.3):
+        for radius in (0.2, 0.25):
+            # points at every gap from 0 to 2 cutoffs, and some just around the cutoff
+            gaps = np.concatenate([rng.uniform(0.0, 2 * cut, 200),
+                                   cut + rng.uniform(-1e-12, 1e-12, 50)])
+            for gap in gaps.tolist():
+                u, side = rng.uniform(0.0, 1.0), rng.choice([-1.0, 1.0])
+                n = np.array([-1.0, 2.0]) / math.sqrt(5.0) * side
+                px, py = np.array([x0, y0]) + u * np.array([x1 - x0, y1 - y0]) + \
+                    (gap + prim_r + radius) * n
+                got = ck.wall_repulsion(px, py, radius, x0, y0, x1, y1, prim_r, u0, r_m, cut)
+                ex, ey = x1 - x0, y1 - y0
+                uu = (px - x0) * ex + (py - y0) * ey
+                uu = min(max(uu / (ex * ex + ey * ey), 0.0), 1.0)
+                nx, ny = px - (x0 + uu * ex), py - (y0 + uu * ey)
+                d = math.hypot(nx, ny)
+                g = d - prim_r - radius
+                want = (0.0, 0.0) if g > cut else (u0 / r_m * math.exp(-g / r_m) * nx / d,
+                                                   u0 / r_m * math.exp(-g / r_m) * ny / d)
+                # zero exactly where the plain formula is (the reject drops nothing it keeps);
+                # the value itself to rounding (numba's exp against Python's)
+                assert (got == (0.0, 0.0)) == (want == (0.0, 0.0))
+                assert got == pytest.approx(want, rel=1e-13, abs=0.0)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_overlap_pass_with_the_touch_grid_equals_the_full_grid(seed):
+    """separate_bodies over the tight grid (primitives within a radius + margin of the cell)
+    moves everyone exactly as over the grid that lists every primitive everywhere."""
+    rng = np.random.default_rng(10 + seed)
+    n = 40
+    pos = rng.uniform(0.2, 9.8, (n, 2))
+    vel = rng.uniform(-1.0, 1.0, (n, 2))
+    radius = rng.uniform(0.2, 0.3, n)
+    social = rng.random(n) < 0.8
+    robot = np.array([5.0, 5.0, 0.3, -0.2, 0.2, 1.0])
+    segments = np.array([[0, 0, 10, 0], [10, 0, 10, 10], [10, 10, 0, 10], [0, 10, 0, 0],
+                         [4, 3, 6, 3.5], [2, 7, 2.2, 8]], float)
+    prims = obstacle_primitives(segments, np.array([[7.0, 7.0, 0.4], [3.0, 5.0, 0.1]]))
+    grid = np.array([-2.0, -2.0, 1.0, 14, 14])
+    counts = np.full(14 * 14, len(prims))
+    full = (np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+            np.tile(np.arange(len(prims), dtype=np.int64), 14 * 14))
+    touch = ck.build_obstacle_grid(prims, -2.0, -2.0, 1.0, 14, 14, radius.max() + 0.5)
+    assert len(touch[1]) < len(full[1]) / 10  # the tight grid is much shorter
+    p1, v1, p2, v2 = pos.copy(), vel.copy(), pos.copy(), vel.copy()
+    ck.separate_bodies(p1, v1, radius, social, robot, prims, *full, grid)
+    ck.separate_bodies(p2, v2, radius, social, robot, prims, *touch, grid)
+    assert not np.array_equal(p1, pos)  # something overlapped and was pushed out
+    assert p1.tobytes() == p2.tobytes() and v1.tobytes() == v2.tobytes()
+
+
+def test_crowd_builds_the_touch_grid_with_a_body_radius_reach():
+    humans = [Human([(2.0, 2.0), (8.0, 2.0)], 1.0, "pingpong", behaviour="social")]
+    segments = np.array([[0, 0, 10, 0], [5, 5, 5, 6]], float)
+    crowd = Crowd(humans, segments, np.zeros((0, 3)), (0.0, 0.0, 10.0, 10.0))
+    # the floor's edge segment reaches 0.25 + 0.5 m into the floor: only cell row 0 of the
+    # floor (y in [0, 1)) lists it, while the force grid (reach 1.75 m) lists it in rows 0, 1
+    gx0, gy0, cell, gnx = crowd._grid[:4]
+
+    def rows_listing(start, items, prim):
+        rows = set()
+        for c in range(len(start) - 1):
+            if prim in items[start[c]:start[c + 1]].tolist():
+                rows.add(math.floor(gy0 + cell * (c // int(gnx))))
+        return {r for r in rows if r >= 0}
+
+    assert rows_listing(crowd._touch_start, crowd._touch_items, 0) == {0}
+    assert rows_listing(crowd._cell_start, crowd._cell_items, 0) == {0, 1}
+
+
+def test_discs_near_keeps_exactly_the_discs_within_reach_in_order():
+    rng = np.random.default_rng(3)
+    discs = np.column_stack([rng.uniform(-10, 10, (60, 2)), rng.uniform(0.1, 0.5, 60)])
+    got = _discs_near(discs, 1.0, -2.0, 4.0)
+    want = [row for row in discs.tolist()
+            if math.hypot(row[0] - 1.0, row[1] + 2.0) <= 4.0 + row[2]]
+    assert got.tolist() == want and 0 < len(want) < 60
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_range_fan_with_far_humans_culled_reads_the_same(seed):
+    """World.fan_readings_m casts a crowd's near humans only: the same readings as the fan
+    kernel given every human."""
+    rng = np.random.default_rng(20 + seed)
+    humans = [Human([tuple(rng.uniform(0.5, 11.5, 2)), tuple(rng.uniform(0.5, 11.5, 2))],
+                    1.0, "pingpong") for _ in range(40)]
+    seg = np.array([[0, 0, 12, 0], [12, 0, 12, 12], [12, 12, 0, 12], [0, 12, 0, 0],
+                    [5, 5, 7, 6]], float)
+    world = World(seg, np.zeros((0, 3)), humans, (0.0, 0.0, 12.0, 12.0))
+    sensors = RangeSensors(RobotParams(), SimParams(), np.random.default_rng(0))
+    fan, max_m, model = sensors._fan, sensors.max_range_m, sensors._model
+    echoes = 0
+    for x, y, h, t in rng.uniform((1.0, 1.0, -math.pi, 0.0), (11.0, 11.0, math.pi, 30.0),
+                                  (40, 4)).tolist():
+        noise = rng.standard_normal(sensors._n_readings)
+        got = world.fan_readings_m(fan, x, y, h, max_m, t, noise, model)
+        win = world.fan_window(fan, x, y, max_m)
+        want = _fan_readings_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
+                                    world._dynamic_circles(t), win.ref_x, win.ref_y, fan.body,
+                                    fan.sensor_of_ray, fan.sensor_axis,
+                                    fan.sensor_box(max_m), x, y, math.cos(h), math.sin(h),
+                                    max_m, noise, model)
+        assert got.tobytes() == want.tobytes()
+        echoes += int(np.isfinite(got).sum())
+    assert echoes > 0
