@@ -5,10 +5,12 @@
 The world is bench_closed_loop's 200-segment floor (49 boxes on 20 m x 20 m); the humans walk
 ping-pong routes between random points clear of the boxes. Prints the medians of
 Simulation.step() as a multiple of real time at 10 Hz for: no humans (the in-run reference),
-the humans blind (`path`) and the humans `social` (issue 14's target: >= 500x), and the
-crowd's own step (Crowd.advance) in microseconds. Times are this process's CPU time
-(time.process_time), so a shared machine's other load inflates them less than wall time would;
-the ratio to the reference is the figure to compare across machines.
+the humans blind (`path`) and the humans `social` (issue 14's target: >= 500x), each as CPU
+time (time.process_time: a shared machine's other load inflates it less) and wall time, with
+the ratio to the reference and the humans' extra CPU microseconds a step over it (the three
+take turns within each repeat, so load swings hit them alike), and the crowd's own step
+(Crowd.advance) in microseconds. The ratio and the extra microseconds are the figures to
+compare across machines.
 """
 
 from __future__ import annotations
@@ -43,18 +45,31 @@ def crowd_scenario(n_humans: int, behaviour: str, seed: int = 11):
     return scenario
 
 
+def _time_steps(sim: Simulation, steps: int) -> tuple[float, float]:
+    """(CPU seconds, wall seconds) of `steps` steps from a reset (a done run restarts)."""
+    sim.reset(1)
+    c0, w0 = time.process_time(), time.perf_counter()
+    for _ in range(steps):
+        if sim.done:
+            sim.reset()
+        sim.step()
+    return time.process_time() - c0, time.perf_counter() - w0
+
+
 def _rate(sim: Simulation, steps: int, repeats: int) -> float:
-    """Median steps per second over repeats of `steps` steps (a done run restarts)."""
-    rates = []
+    """Median steps per CPU second over repeats of `steps` steps."""
+    return statistics.median(steps / _time_steps(sim, steps)[0] for _ in range(repeats))
+
+
+def interleaved_rates(sims: list[Simulation], steps: int, repeats: int):
+    """Per simulation, the median (CPU, wall) steps per second over repeats, the simulations
+    taking turns within each repeat, so a shared machine's load swings hit them alike."""
+    samples = [[] for _ in sims]
     for _ in range(repeats):
-        sim.reset(1)
-        t0 = time.process_time()
-        for _ in range(steps):
-            if sim.done:
-                sim.reset()
-            sim.step()
-        rates.append(steps / (time.process_time() - t0))
-    return statistics.median(rates)
+        for sim, out in zip(sims, samples, strict=True):
+            out.append(_time_steps(sim, steps))
+    return [(statistics.median(steps / c for c, _w in out),
+             statistics.median(steps / w for _c, w in out)) for out in samples]
 
 
 def crowd_advance_us(scenario, steps: int, repeats: int) -> float:
@@ -86,17 +101,20 @@ def main(argv: list[str] | None = None) -> int:
         h.behaviour = "path"
     empty = copy.deepcopy(social)
     empty.humans = []
-    rows = []
-    for label, scenario in (("no humans (reference)", empty),
-                            (f"{args.humans} path humans", blind),
-                            (f"{args.humans} social humans", social)):
-        sim = Simulation(scenario, seed=1)
+    labels = ("no humans (reference)", f"{args.humans} path humans",
+              f"{args.humans} social humans")
+    sims = [Simulation(scenario, seed=1) for scenario in (empty, blind, social)]
+    for sim in sims:
         _rate(sim, 100, 1)  # warm-up, untimed: compiled kernels, windows
-        rows.append((label, _rate(sim, args.steps, args.repeats), sim.dt_s))
-    ref = rows[0][1]
-    for label, rate, dt in rows:
-        print(f"closed loop (paper), 200-segment world, {label}: {rate:,.0f} steps/s = "
-              f"{rate * dt:,.0f}x real time ({rate / ref:.2f} of the reference)"
+    rates = interleaved_rates(sims, args.steps, args.repeats)
+    dt = sims[0].dt_s
+    (ref_cpu, ref_wall) = rates[0]
+    for label, (cpu, wall) in zip(labels, rates, strict=True):
+        extra = "" if cpu == ref_cpu else (
+            f"; +{1e6 * (1 / cpu - 1 / ref_cpu):.0f} us CPU a step over the reference")
+        print(f"closed loop (paper), 200-segment world, {label}: CPU {cpu * dt:,.0f}x real time "
+              f"({cpu / ref_cpu:.2f} of the reference), wall {wall * dt:,.0f}x "
+              f"({wall / ref_wall:.2f}){extra}"
               + ("  (target >= 500x)" if "social" in label else ""))
     print(f"crowd step (Crowd.advance, {args.humans} social humans): "
           f"{crowd_advance_us(social, args.steps, args.repeats):.1f} us per 10 Hz step")
