@@ -211,7 +211,6 @@ class PirSensors:
         humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
         if human_radii_m is None:
             human_radii_m = np.asarray(getattr(world, "human_radii", np.zeros(len(humans_xy))))
-        radii = np.asarray(human_radii_m, dtype=float).tolist()
         off, max_m, half = self.robot.sensor_offset_m, self.robot.pir_max_range_m, self._half_fov
         if len(humans_xy) > CROWD_HUMANS:  # a crowd: the same pairs from a compiled loop
             origins, bearings, dets, body = pir_candidates(
@@ -225,6 +224,7 @@ class PirSensors:
                 flags[d] = True
             return tuple(flags)
         # D x H pairs (2 x a few): plain floats, far cheaper than tiny arrays
+        radii = np.asarray(human_radii_m, dtype=float).tolist()
         origins, bearings, need = [], [], []  # per candidate pair
         for d, axis in enumerate(self._axes.tolist()):
             axis_world = heading_rad + axis

@@ -454,7 +454,9 @@ class World:
             return cached[1]
         hc = self._hcache
         pos = hc[1] if hc is not None and hc[0] == time_s else self.human_positions(time_s)
-        circ = np.column_stack([pos, self._human_r])
+        circ = np.empty((len(pos), 3))  # column_stack's cost, without its generality
+        circ[:, :2] = pos
+        circ[:, 2] = self._human_r
         self._ccache = (time_s, circ)
         return circ
 
@@ -521,8 +523,12 @@ class World:
             ray[1], ray[2] = xlo, ylo
         else:
             ray[1:3] = org.T
-            xlo, ylo = ray[1:3].min(axis=1).tolist()
-            xhi, yhi = ray[1:3].max(axis=1).tolist()
+            if n <= 16:  # a few rays (the PIR's lines of sight): plain floats are cheaper
+                xs, ys = ray[1].tolist(), ray[2].tolist()
+                xlo, ylo, xhi, yhi = min(xs), min(ys), max(xs), max(ys)
+            else:
+                xlo, ylo = ray[1:3].min(axis=1).tolist()
+                xhi, yhi = ray[1:3].max(axis=1).tolist()
         win = self._window(xlo - max_range_m, ylo - max_range_m,
                            xhi + max_range_m, yhi + max_range_m)
         ray[1] -= win.ref_x
