@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +77,29 @@ def polygon_edges(points: np.ndarray) -> np.ndarray:
     """(P, 2) closed polygon vertices -> (P, 4) edges [x0, y0, x1, y1]."""
     pts = np.asarray(points, float)
     return np.hstack([pts, np.roll(pts, -1, axis=0)])
+
+
+def wall_corners_many(walls: Sequence[WallObstacle]) -> np.ndarray:
+    """(W, 4, 2) corners of every wall, as wall_corners computes them one by one (the same
+    arithmetic elementwise, so the same bits), in one pass for worlds of many walls."""
+    ends = np.array([(w.x0_m, w.y0_m, w.x1_m, w.y1_m, w.thickness_m) for w in walls], float)
+    p0, p1, half = ends[:, 0:2], ends[:, 2:4], ends[:, 4] / 2.0
+    d = p1 - p0
+    n = np.column_stack([-d[:, 1], d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None] * half[:, None]
+    return np.stack([p0 - n, p1 - n, p1 + n, p0 + n], axis=1)
+
+
+def polygons_edges(shapes: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """polygon_edges of every (P_i, 2) shape, stacked: ((sum P_i, 4) edges, (S+1,) offsets:
+    shape i's edges are rows offsets[i]:offsets[i+1])."""
+    counts = np.array([len(p) for p in shapes], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    if not len(shapes):
+        return np.zeros((0, 4)), offsets
+    pts = np.concatenate([np.asarray(p, float).reshape(-1, 2) for p in shapes])
+    following = np.arange(1, len(pts) + 1)
+    following[offsets[1:] - 1] = offsets[:-1]  # each shape's last vertex closes on its first
+    return np.hstack([pts, pts[following]]), offsets
 
 
 def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -212,6 +236,26 @@ class _Solid:
     stop: int
 
 
+def _solid_boxes(seg: np.ndarray, solids: list[_Solid]) -> np.ndarray:
+    """(S, 4) bounding boxes [xmin, ymin, xmax, ymax] of each solid's segments; solids that
+    follow each other in the segment array (as from_scenario lays them) in one reduceat."""
+    if not solids:
+        return np.zeros((0, 4))
+    starts = np.array([sl.start for sl in solids], dtype=np.int64)
+    stops = np.array([sl.stop for sl in solids], dtype=np.int64)
+    if np.all(stops > starts) and np.all(starts[1:] == stops[:-1]):
+        part = seg[starts[0]:stops[-1]]
+        at = starts - starts[0]
+        xs, ys = part[:, 0::2], part[:, 1::2]
+        return np.column_stack([np.minimum.reduceat(xs.min(axis=1), at),
+                                np.minimum.reduceat(ys.min(axis=1), at),
+                                np.maximum.reduceat(xs.max(axis=1), at),
+                                np.maximum.reduceat(ys.max(axis=1), at)])
+    return np.array([[seg[s.start:s.stop, 0::2].min(), seg[s.start:s.stop, 1::2].min(),
+                      seg[s.start:s.stop, 0::2].max(), seg[s.start:s.stop, 1::2].max()]
+                     for s in solids], float).reshape(-1, 4)
+
+
 class _Window:
     """The deduplicated candidates of one bucket window and their per-segment terms, built once:
     a robot stays inside one window for many control steps, so a step only looks it up.
@@ -339,10 +383,7 @@ class World:
                                    self._len2]).reshape(6, -1)  # one gather per window
         solids = solids or []
         self._solids = solids
-        self._solid_box = np.array(
-            [[seg[s.start:s.stop, 0::2].min(), seg[s.start:s.stop, 1::2].min(),
-              seg[s.start:s.stop, 0::2].max(), seg[s.start:s.stop, 1::2].max()]
-             for s in solids], float).reshape(-1, 4)
+        self._solid_box = _solid_boxes(seg, solids)
         seg_box = np.column_stack([np.minimum(seg[:, 0], seg[:, 2]),
                                    np.minimum(seg[:, 1], seg[:, 3]),
                                    np.maximum(seg[:, 0], seg[:, 2]),
@@ -374,23 +415,19 @@ class World:
         xmin, ymin, xmax, ymax = scenario.bounds_m
         parts = [np.array([[xmin, ymin, xmax, ymin], [xmax, ymin, xmax, ymax],
                            [xmax, ymax, xmin, ymax], [xmin, ymax, xmin, ymin]], float)]
-        solids: list[_Solid] = []
-        count = 4
-        circles = []
         walls = [o for o in scenario.obstacles if isinstance(o, WallObstacle)]
         for trap in scenario.traps:
             walls.extend(trap_walls(trap))
         shapes = [np.asarray(o.points, float) for o in scenario.obstacles
                   if isinstance(o, PolygonObstacle)]
-        shapes += [wall_corners(w) for w in walls]
-        for pts in shapes:
-            edges = polygon_edges(pts)
-            parts.append(edges)
-            solids.append(_Solid(count, count + len(edges)))
-            count += len(edges)
-        for o in scenario.obstacles:
-            if isinstance(o, CircleObstacle):
-                circles.append((o.x_m, o.y_m, o.radius_m))
+        if walls:
+            shapes.extend(wall_corners_many(walls))
+        edges, bounds = polygons_edges(shapes)
+        parts.append(edges)
+        solids = [_Solid(4 + int(a), 4 + int(b)) for a, b in zip(bounds[:-1], bounds[1:],
+                                                                  strict=True)]
+        circles = [(o.x_m, o.y_m, o.radius_m) for o in scenario.obstacles
+                   if isinstance(o, CircleObstacle)]
         raster = scenario.raster
         if raster is not None:
             parts.append(raster_edges(raster.occupied, raster.resolution_m, raster.origin_xy))
