@@ -13,7 +13,9 @@ REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = REPO / "resources" / "scenarios"
 EXPECTED_FIGURES = {"training_error.png", "generalisation.png", "fig11_obstacle.png",
                     "fig12_human_obstacle.png", "fig7_trap.png", "localisation_error.png",
-                    "barn_causes.png", "barn_success_per_map.png", "scenarios_success.png"}
+                    "barn_causes.png", "barn_success_per_map_paper.png",
+                    "barn_success_per_map_sonar-ring.png", "barn_success_per_map_lidar.png",
+                    "scenarios_success.png"}
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -49,11 +51,15 @@ def test_quick_run_writes_figures_csvs_and_markdown(tiny, capsys):
                     "barn", "scenarios", "run-info", "before-after"):
         assert read_section(text, section), section
     assert "300 epochs" in read_section(text, "training")
-    assert "| DWA (published, 270-deg laser) | - | 88.0 % |" in read_section(text, "barn")
+    barn = read_section(text, "barn")
+    assert "the published 88 % for DWA on BARN" in barn  # the simulator sanity check
+    assert "| method | paper suite | sonar-ring suite | lidar suite |" in barn
     assert "robot radius 0.25 m" in read_section(text, "barn")
-    # one row per (method, seed) of the 1-map index; the CSV keeps the failure cause
+    # one row per (sensor suite, method, seed) of the 1-map index; the CSV keeps the cause
+    from evaluation.context import SENSOR_SUITES, compared_methods
+
     barn_csv = (out / "eval-data" / "barn.csv").read_text().splitlines()
-    assert len(barn_csv) == 1 + 3
+    assert len(barn_csv) == 1 + len(SENSOR_SUITES) * len(compared_methods())
     assert "cause" in barn_csv[0] and "barn_score" in barn_csv[0]
     # the first run saved itself as the baseline; a rerun keeps the hand-written text
     assert (out / "eval-data" / "baseline" / "fig11.csv").is_file()

@@ -100,3 +100,20 @@ def test_save_rows_rounds_floats_and_keeps_inf(tmp_path):
     path = save_rows(tmp_path, "x", [{"a": 1.234567891, "b": math.inf, "c": "paper"}])
     assert load_rows(path) == [{"a": "1.2346", "b": "inf", "c": "paper"}]
     assert save_rows(tmp_path, "empty", []) is None
+
+
+def test_the_success_matrix_and_the_sanity_check_count_each_suite_and_method():
+    from evaluation.barn import sanity_check_text, success_matrix
+
+    def row(method, suite, success, collisions=0):
+        return {"method": method, "sensors": suite, "success": success,
+                "collisions": collisions, "time_s": 20.0}
+
+    rows = ([row("dwa", "lidar", True)] * 3 + [row("dwa", "lidar", False, 1)]
+            + [row("paper", "paper", True), row("paper", "paper", False)])
+    table = success_matrix(rows, ("paper", "dwa"), ("paper", "lidar"))
+    assert "| paper | 50.0 % (0.0 %) | - |" in table
+    assert "| dwa | - | 75.0 % (25.0 %) |" in table
+    text = sanity_check_text(rows)  # 75 % of 4 runs against 88 %: -13 points
+    assert "75.0 % of 4 runs" in text and "-13.0 points, more than 10 points" in text
+    assert "not run" in sanity_check_text([r for r in rows if r["method"] == "paper"])
