@@ -17,7 +17,7 @@ from pathlib import Path
 
 from sim.batch import Job, Task, make_jobs, run_batch
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(os.path.abspath(__file__)).parent.parent
 SCENARIOS_DIR = REPO / "resources" / "scenarios"
 # shared/ lies beside the checkout (as on every developer machine and in CI)
 BARN_INDEX = REPO.parent / "shared" / "maps" / "barn" / "index.json"
@@ -134,7 +134,9 @@ class Runner:
 def repo_relative(path: Path) -> str:
     """`path` as generated text names it: relative to the repository (`../shared/...` for
     what lies beside it), never the machine's absolute path."""
-    return os.path.relpath(Path(path).resolve(), REPO)
+    # abspath, not resolve: a shared/ reached through a link is still named as beside the
+    # checkout
+    return os.path.relpath(os.path.abspath(path), REPO)
 
 
 def _key(job_fn: Callable[[Job], dict], job: Job) -> tuple:

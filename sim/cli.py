@@ -424,6 +424,7 @@ def batch_main(argv: Sequence[str] | None = None, executor=None) -> int:
         SUMMARY_KEYS,
         ProgressBar,
         ResultsTable,
+        caused_by_interrupt,
         error_row,
         expand_sources,
         format_summary,
@@ -523,6 +524,10 @@ def batch_main(argv: Sequence[str] | None = None, executor=None) -> int:
         finally:
             stream.close()
     except KeyboardInterrupt:
+        interrupted = True
+    except Exception as exc:  # a Ctrl-C that numba or the pool handed back wrapped
+        if not caused_by_interrupt(exc):
+            raise
         interrupted = True
     finally:
         if owned is not None:

@@ -56,7 +56,9 @@ def test_ctrl_c_keeps_finished_rows_and_resume_gives_the_clean_table(tmp_path):
     from sim.cli import batch_main
 
     scenario = write_open_scenario(tmp_path / "open.json", time_limit_s=2.0)
-    base = ["batch", str(scenario), "--seeds", "0-7", "--quiet"]
+    # 24 runs: the batch is still running when the Ctrl-C lands, even on a loaded machine
+    # that stalls this test between seeing two rows and sending the signal
+    base = ["batch", str(scenario), "--seeds", "0-23", "--quiet"]
     clean = tmp_path / "clean.csv"
     assert batch_main([*base[1:], "--workers", "1", "--out", str(clean)]) == 0
 
@@ -68,7 +70,7 @@ def test_ctrl_c_keeps_finished_rows_and_resume_gives_the_clean_table(tmp_path):
     assert "Traceback" not in err
     assert "interrupted:" in err and "--resume" in err
     kept = list(csv.DictReader(out.open()))
-    assert 2 <= len(kept) < 8  # the finished rows are there, whole
+    assert 2 <= len(kept) < 24  # the finished rows are there, whole
     assert all(r["outcome"] == "timeout" for r in kept)
     summary = list(csv.DictReader((tmp_path / "r.summary.csv").open()))
     assert summary[0]["runs"] == str(len(kept))  # the summary of what finished
