@@ -31,6 +31,17 @@ def sector_distance(a_rad: float, b_rad: float, alpha_rad: float) -> float:
 
 
 @numba.njit(cache=True, nogil=True)
+def add_enlarged_cell(hist, value, weight: float, k_lo: int, k_count: int,
+                      n_sectors: int) -> None:
+    """One cell's c^2 (a - b d^2) added to the k_count sectors from k_lo (its enlarged range)."""
+    m = float(value) * float(value) * weight
+    k = k_lo
+    for _ in range(k_count):
+        hist[k % n_sectors] += m
+        k += 1
+
+
+@numba.njit(cache=True, nogil=True)
 def primary_histogram(grid, row0: int, col0: int, off_r, off_c, weight, k_lo, k_count,
                       n_sectors: int, out) -> None:
     """VFH+ primary polar histogram of the active disc centred on grid cell (row0, col0):
@@ -47,11 +58,7 @@ def primary_histogram(grid, row0: int, col0: int, off_r, off_c, weight, k_lo, k_
         value = grid[r, c]
         if value <= 0:
             continue
-        m = float(value) * float(value) * weight[i]
-        k = k_lo[i]
-        for _ in range(k_count[i]):
-            out[k % n_sectors] += m
-            k += 1
+        add_enlarged_cell(out, value, weight[i], k_lo[i], k_count[i], n_sectors)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -207,11 +214,7 @@ def vfh_plus_at(grid, ox: int, oy: int, inv_cell: float, x_m: float, y_m: float,
         value = grid[r, c]
         if value <= 0:
             continue
-        m = float(value) * float(value) * weight[i]
-        k = k_lo[i]
-        for _ in range(k_count[i]):
-            primary[k % n_sectors] += m
-            k += 1
+        add_enlarged_cell(primary, value, weight[i], k_lo[i], k_count[i], n_sectors)
         if value < mask_min_certainty:
             continue
         rel = wrap_angle(beta[i] - heading_rad)
