@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from sim.scenario import WallObstacle, load_scenario, save_scenario
 from tests.sim.test_cli import write_open_scenario
 
 REPO = Path(__file__).resolve().parents[2]
@@ -104,7 +105,14 @@ def test_serial_ctrl_c_then_resume_in_process(tmp_path, capsys, monkeypatch):
 
 
 def test_ctrl_c_on_run_exits_130_and_keeps_the_old_log(tmp_path):
+    # the goal walled in: the run cannot end by arriving before the Ctrl-C lands (an open world
+    # let a fast run finish and rename its log between two polls)
     scenario = write_open_scenario(tmp_path / "open.json", time_limit_s=100_000.0)
+    walled = load_scenario(scenario)
+    walled.obstacles += [WallObstacle(8.0, 4.0, 10.0, 4.0, 0.1),
+                         WallObstacle(10.0, 4.0, 10.0, 6.0, 0.1),
+                         WallObstacle(10.0, 6.0, 8.0, 6.0, 0.1), WallObstacle(8.0, 6.0, 8.0, 4.0, 0.1)]
+    save_scenario(walled, scenario)
     log = tmp_path / "run.csv"
     log.write_text("the previous log\n")
     proc = start(["run", str(scenario), "--log", str(log)])
