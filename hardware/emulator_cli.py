@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import math
 import os
 import signal
 import sys
@@ -23,6 +22,7 @@ from hardware.emulator import (
     TcpTransport,
     check_loopback,
 )
+from nav.params import Range
 
 MAX_DURATION_S = 1.0e7  # about 4 months of wall time; threading's wait takes no more than ~292 y
 
@@ -38,19 +38,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _number(lo: float, hi: float, lo_open: bool = False, integer: bool = False):
     """An argparse type: a finite number (an integer if asked) in [lo, hi] ((lo, hi] if open)."""
-    def parse(text: str):
-        try:
-            value = int(text) if integer else float(text)
-        except ValueError:
-            kind = "an integer" if integer else "a number"
-            raise argparse.ArgumentTypeError(f"must be {kind}, got {text[:40]!r}") from None
-        ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
-        if not ok:
-            span = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-            raise argparse.ArgumentTypeError(f"must be in {span}, got {text[:40]!r}")
-        return value
-
-    return parse
+    return Range(lo, hi, lo_open=lo_open, integer=integer).argparse_type()
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -7,6 +7,7 @@ raises `ValueError` naming the bad field.
 
 from __future__ import annotations
 
+import argparse
 import functools
 import math
 import numbers
@@ -139,6 +140,21 @@ class Range:
         above = v > self.lo if self.lo_open else v >= self.lo
         below = v < self.hi if self.hi_open else v <= self.hi
         return above and below
+
+    def argparse_type(self) -> Callable[[str], float | int]:
+        """An argparse `type=`: parses the text as an int (integer ranges) or a float and
+        refuses, with a message that says this range, what is not a finite number inside it."""
+        def parse(text: str) -> float | int:
+            try:
+                value = int(text) if self.integer else float(text)
+            except ValueError:
+                kind = "an integer" if self.integer else "a number"
+                raise argparse.ArgumentTypeError(f"must be {kind}, got {text[:40]!r}") from None
+            if not self.contains(value):
+                raise argparse.ArgumentTypeError(f"must be {self.describe()}, got {text[:40]!r}")
+            return value
+
+        return parse
 
 
 def display_name(name: str) -> str:

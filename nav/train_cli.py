@@ -59,19 +59,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _ranged(name: str, integer: bool = False):
     """An argparse type: a number inside NetworkParams' documented range for `name`."""
-    allowed = PARAM_RANGES[NetworkParams][name]
-
-    def parse(text: str):
-        try:
-            value = int(text) if integer else float(text)
-        except ValueError:
-            kind = "an integer" if integer else "a number"
-            raise argparse.ArgumentTypeError(f"must be {kind}, got {text[:40]!r}") from None
-        if not allowed.contains(value):
-            raise argparse.ArgumentTypeError(f"must be {allowed.describe()}, got {text[:40]!r}")
-        return value
-
-    return parse
+    return PARAM_RANGES[NetworkParams][name].argparse_type()
 
 
 def _seed(text: str) -> int:

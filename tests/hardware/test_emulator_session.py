@@ -290,7 +290,7 @@ def test_cli_refuses_non_loopback_and_reports_bad_scenarios(tmp_path, capsys):
     assert emulate_main([str(good), "--listen", "0.0.0.0:5760"]) == 2
     assert "loopback" in capsys.readouterr().err
     assert emulate_main([str(good), "--listen", "127.0.0.1:0", "--drop", "1.5"]) == 2
-    assert "--drop: must be in [0, 1]" in capsys.readouterr().err  # names the flag typed
+    assert "--drop: must be a number in [0, 1]" in capsys.readouterr().err  # names the flag typed
 
 
 def test_cli_serves_on_loopback_for_a_duration(tmp_path, capsys):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import typing
 from dataclasses import fields, replace
@@ -60,6 +61,24 @@ def test_range_edges_by_hand():
     assert not positive.contains(math.nan) and not positive.contains(math.inf)
     assert steps.describe() == "an integer in 1..100"
     assert positive.describe() == "a number in (0, 5]"
+
+
+def test_range_as_an_argparse_type_parses_and_refuses_with_the_range_in_the_message():
+    probability = Range(0.0, 1.0).argparse_type()
+    assert probability("0.25") == 0.25
+    for text in ("1.5", "nan", "inf", "-0.1"):
+        with pytest.raises(argparse.ArgumentTypeError, match=r"must be a number in \[0, 1\], got"):
+            probability(text)
+    with pytest.raises(argparse.ArgumentTypeError, match="must be a number, got 'half'"):
+        probability("half")
+    baud = Range(300, 4_000_000, integer=True).argparse_type()
+    assert baud("9600") == 9600 and isinstance(baud("9600"), int)
+    with pytest.raises(argparse.ArgumentTypeError, match="must be an integer, got '9600.5'"):
+        baud("9600.5")
+    with pytest.raises(argparse.ArgumentTypeError, match=r"must be an integer in 300\.\.4000000, got '299'"):
+        baud("299")
+    with pytest.raises(argparse.ArgumentTypeError, match=r"must be a number in \(0, 2\], got '0'"):
+        Range(0.0, 2.0, lo_open=True).argparse_type()("0")
 
 
 def test_the_scenario_format_document_lists_every_range():

@@ -419,9 +419,9 @@ def test_emulate_refuses_bad_places_and_numbers(tmp_path, capsys):
     cases = [(["--link", str(tmp_path / "no" / "link")], "--link: folder"),
              (["--link", str(tmp_path)], "is a folder"),
              (["--link", str(keep)], "exists and is not a link"),
-             (["--duration", "nan"], "--duration: must be in (0, 1e+07]"),
-             (["--duration", "-5"], "--duration: must be in (0, 1e+07]"),
-             (["--duration", "1e308"], "--duration: must be in (0, 1e+07]")]
+             (["--duration", "nan"], "--duration: must be a number in (0, 1e+07]"),
+             (["--duration", "-5"], "--duration: must be a number in (0, 1e+07]"),
+             (["--duration", "1e308"], "--duration: must be a number in (0, 1e+07]")]
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))
         busy.listen(1)
