@@ -145,6 +145,24 @@ def test_a_map_start_in_an_occupied_cell_is_refused(tmp_path, capsys):
         capsys.readouterr().err)
 
 
+def test_a_goal_inside_an_obstacle_is_refused_unless_the_tolerance_reaches_free_room(
+        tmp_path, capsys):
+    yaml = write_tiny_map(tmp_path)  # a 0.4 m block over x 2.4..2.8, y 3.0..3.4
+    common = ["--map", str(yaml), "--start", "1,1,0", "--goal", "2.6,3.2", "--time-limit", "0.2"]
+    # tolerance 0.3 m: the farthest points looked at, 0.3 m from the block's centre, are 0.1 m
+    # from its edge, too close for the default 0.2 m robot
+    assert run_main(common + ["--goal-tolerance", "0.3"]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert "tiny.yaml: goal: (2.6, 3.2) lies inside an obstacle or off the floor" in line
+    assert "tolerance of 0.3 m" in line
+    # tolerance 1 m: (2.6, 3.2 + 0.75) is 0.55 m above the block, room enough: the run goes on
+    assert run_main(common + ["--goal-tolerance", "1"]) == 0
+    # a goal in the border wall, the tolerance reaching only into the wall and the floor's edge
+    assert run_main(["--map", str(yaml), "--start", "1,1,0", "--goal", "0.05,2",
+                     "--goal-tolerance", "0.1"]) == 2
+    assert "goal: (0.05, 2) lies inside an obstacle" in one_line(capsys.readouterr().err)
+
+
 # -- 4. polygon check: right answers on big polygons (speed: benchmarks/bench_polygon.py) ------
 def test_a_10000_vertex_star_is_simple_and_one_swap_breaks_it():
     import math
