@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from sim.scenario import RasterLayer, ScenarioError
+from sim.errors import ScenarioError
+from sim.raster import RasterLayer
 
 MAX_PIXELS = 50_000_000  # refuse absurd images rather than exhausting memory
 MAX_ORIGIN_M = 10_000.0  # as a scenario's coordinates (sim/scenario.py MAX_COORD_M)

@@ -13,7 +13,6 @@ import math
 
 from sim.scenario import Scenario, ScenarioError
 
-
 # where a goal inside an obstacle is looked around for free room: fractions of the tolerance and
 # bearings; a coarse search, as the question is only "can this goal be reached at all?"
 _GOAL_SEARCH_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
