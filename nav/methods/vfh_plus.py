@@ -25,19 +25,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nav.methods.base import Method, MethodContext, SteeringDecision, wedges_and_free_path
-from nav.methods.vfh_plus_kernels import direction_cost, vfh_plus_at
+from nav.methods.base import Method, MethodContext, SteeringDecision, free_path_half_width_m
+from nav.methods.vfh_plus_kernels import vfh_plus_choice
 from nav.methods.views import VfhPlusView
 from nav.params import NavParams
-from nav.steering import (
-    free_path_speed_cap,
-    proximity_factor_list,
-    speed_law_constants,
-    speed_law_kernel,
-)
+from nav.steering import free_path_speed_cap, speed_law_constants, speed_law_kernel
 from nav.types import frozen_from_fields
 
-ZERO_BITS = np.zeros(8, dtype=np.int8)
+
+
+def _read_only_zeros(n: int, dtype: type = float) -> np.ndarray:
+    zeros = np.zeros(n, dtype=dtype)
+    zeros.flags.writeable = False
+    return zeros
+
+
+# the network fields of a decision (no network here), shared by every step: read-only
+ZERO_BITS = _read_only_zeros(8, np.int8)
+ZERO_INPUTS, ZERO_HIDDEN, ZERO_OUTPUTS = (_read_only_zeros(n) for n in (10, 5, 8))
 MAX_CANDIDATES = 64  # 3 per opening; more openings than 21 cannot fit in 72 sectors anyway
 BLOCKED_TURN_RAD = math.pi / 2.0  # steering offset while turning in place, nothing free
 
@@ -80,7 +85,9 @@ class VfhPlusTables:
     """The active disc's per-cell tables for a given enlarged radius (computed once).
 
     For the cells within (ws - 1)/2 cells of the centre cell (the centre itself excluded):
-    off_r, off_c: (M,) row / column offsets; table: (4, M) rows dx_m, dy_m (from the centre
+    off_r, off_c: (M,) row / column offsets, row by row; spans: (S, 4) the same as runs of
+    consecutive cells in a row (row offset, first column offset, end column offset, index of
+    the run's first cell); table: (4, M) rows dx_m, dy_m (from the centre
     cell's centre), beta_rad (direction, [0, 2 pi)), weight a - b d^2 with a - b d_max^2 = 1;
     k_lo, k_count: (M,) the sectors k_lo .. k_lo + k_count - 1 (mod n) whose centres lie within
     [beta - gamma, beta + gamma], gamma = asin(min(1, r_rs / d)).
@@ -90,6 +97,7 @@ class VfhPlusTables:
         vfh = params.vfh
         half = vfh.window_cells // 2
         self.cell_m = cell = vfh.cell_m
+        self.inv_cell = 1.0 / cell
         self.alpha_rad = alpha = math.radians(vfh.sector_deg)
         self.n_sectors = n = vfh.n_sectors
         d_max = half * cell
@@ -109,14 +117,15 @@ class VfhPlusTables:
         self.k_count = np.minimum(k_hi - k_lo + 1, n).astype(np.int64)
         self.k_lo = np.mod(k_lo, n).astype(np.int64)
         self.table = np.ascontiguousarray(np.stack([dx, dy, beta, weight]))
+        # the disc's runs of consecutive cells in a row (the centre splits its row in two):
+        # row offset, first column offset, end column offset, index of the first cell
+        starts = np.flatnonzero(np.r_[True, (np.diff(self.off_r) != 0)
+                                      | (np.diff(self.off_c) != 1)])
+        ends = np.r_[starts[1:], self.off_r.size]
+        self.spans = np.ascontiguousarray(np.stack(
+            [self.off_r[starts], self.off_c[starts], self.off_c[ends - 1] + 1, starts],
+            axis=1).astype(np.int64))
         self.enlarged_radius_m = enlarged_radius_m
-
-
-def turning_radius_m(ctx: MethodContext, params: NavParams) -> float:
-    """Minimum turning radius [m] at the current speed: v / w_max (0 standing)."""
-    command = ctx.previous_command
-    v = 0.0 if command is None else abs(command.v_m_s)
-    return v / params.robot.max_omega_rad_s
 
 
 class VfhPlus(Method):
@@ -127,10 +136,25 @@ class VfhPlus(Method):
     def __init__(self, params, network, method_params=None) -> None:
         super().__init__(params, network, method_params)
         self.vp = mp = self._vfh_plus_params()
-        self.tables = VfhPlusTables(params, params.robot.radius_m + mp.safety_distance_m,
-                                    mp.weight_near)
+        self.tables = t = VfhPlusTables(params, params.robot.radius_m + mp.safety_distance_m,
+                                        mp.weight_near)
         self._speed_law = speed_law_constants(params.robot, params.vfh, params.steering)
-        self._n = self.tables.n_sectors
+        self._n = t.n_sectors
+        # the kernels' settings (see vfh_plus_kernels.vfh_star_search); [4], the turning
+        # radius, is set each step; [3] and from [11] on are VFH*'s
+        self._settings = np.array([
+            t.alpha_rad, mp.tau_low, mp.tau_high, mp.tau_high, 0.0, t.enlarged_radius_m,
+            mp.mask_min_certainty, mp.s_max_sectors, mp.mu1, mp.mu2, mp.mu3], dtype=float)
+        self._candidates = np.empty(MAX_CANDIDATES)  # scratch: the view copies its part
+        steering = params.steering
+        self._collision_radius_m = steering.collision_radius_m
+        self._free_path_half_width_m = free_path_half_width_m(params)
+        self._wedge_min_certainty = params.vfh.wedge_min_certainty
+        self._r0_m = params.robot.radius_m + steering.stop_margin_m  # proximity's r0
+        self._ahead_floor = steering.ahead_speed_factor
+        self._side_floor = steering.side_speed_factor
+        self._scratch_inputs, self._scratch_bits = np.empty(10), np.empty(8)
+        self._max_omega_rad_s = params.robot.max_omega_rad_s
         self.reset((0.0, 0.0))
 
     def _vfh_plus_params(self) -> VfhPlusParams:
@@ -141,39 +165,36 @@ class VfhPlus(Method):
         self._previous_rad: float | None = None
         self._turn_sign = 0
 
-    def _root(self, ctx: MethodContext, target_rad: float
-              ) -> tuple[int, float, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """VFH+ at the robot: (count, right limit, left limit, primary, binary, masked,
-        candidates); updates the hysteresis state."""
-        t, mp = self.tables, self.vp
-        primary = np.empty(self._n)
-        binary = np.empty(self._n, dtype=np.int8)
-        masked = np.empty(self._n, dtype=np.int8)
-        candidates = np.empty(MAX_CANDIDATES)
-        ox, oy = ctx.grid_origin_cell
-        pose = ctx.pose
-        count, right, left = vfh_plus_at(
-            ctx.grid, ox, oy, 1.0 / t.cell_m, pose.x_m, pose.y_m, pose.heading_rad, target_rad,
-            t.table, t.k_lo, t.k_count, t.off_r, t.off_c, t.alpha_rad, mp.tau_low, mp.tau_high,
-            self._previous_binary, turning_radius_m(ctx, self.params), t.enlarged_radius_m,
-            mp.mask_min_certainty, mp.s_max_sectors, primary, binary, masked, candidates)
-        self._previous_binary = binary
-        return count, right, left, primary, binary, masked, candidates[:count].copy()
+    def _turning_radius_m(self, ctx: MethodContext) -> float:
+        """Minimum turning radius [m] at the current speed: v / w_max (0 standing)."""
+        command = ctx.previous_command
+        v = 0.0 if command is None else abs(command.v_m_s)
+        return v / self._max_omega_rad_s
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
         pose, goal = ctx.pose, ctx.goal_xy
+        heading = pose.heading_rad
         target = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        count, right, left, primary, binary, masked, candidates = self._root(ctx, target)
-        previous = pose.heading_rad if self._previous_rad is None else self._previous_rad
-        mp, alpha = self.vp, self.tables.alpha_rad
-        chosen = math.nan
-        if count:
-            costs = [direction_cost(c, target, pose.heading_rad, previous, mp.mu1, mp.mu2,
-                                    mp.mu3, alpha) for c in candidates.tolist()]
-            chosen = float(candidates[int(np.argmin(costs))])
-        view = VfhPlusView(primary=primary, binary=binary, masked=masked,
-                           candidates_rad=candidates, chosen_rad=chosen, right_limit_rad=right,
-                           left_limit_rad=left, tau_low=mp.tau_low, tau_high=mp.tau_high)
+        previous = heading if self._previous_rad is None else self._previous_rad
+        t, mp = self.tables, self.vp
+        n = self._n
+        # fresh each step: the view (a timeline keeps it) owns them
+        primary = np.empty(n)
+        binary = np.empty(n, dtype=np.int8)
+        masked = np.empty(n, dtype=np.int8)
+        candidates = self._candidates
+        self._settings[4] = self._turning_radius_m(ctx)
+        ox, oy = ctx.grid_origin_cell
+        count, right, left, chosen_index = vfh_plus_choice(
+            ctx.grid, ox, oy, t.inv_cell, pose.x_m, pose.y_m, heading, target, previous,
+            t.table, t.k_lo, t.k_count, t.spans, self._settings, self._previous_binary,
+            primary, binary, masked, candidates)
+        self._previous_binary = binary
+        chosen = math.nan if chosen_index < 0 else float(candidates[chosen_index])
+        view = frozen_from_fields(
+            VfhPlusView, primary=primary, binary=binary, masked=masked,
+            candidates_rad=candidates[:count].copy(), chosen_rad=chosen, right_limit_rad=right,
+            left_limit_rad=left, tau_low=mp.tau_low, tau_high=mp.tau_high)
         return self.steer(ctx, target, chosen, view)
 
     def steer(self, ctx: MethodContext, target: float, chosen: float,
@@ -181,20 +202,23 @@ class VfhPlus(Method):
         """The decision for a chosen direction [rad] (nan: none free): the speed law, free-path
         cap and proximity slowing of `vfh`; with no direction, or nothing free ahead, a turn in
         place committed to one side until the path clears."""
-        params, pose = self.params, ctx.pose
-        heading = pose.heading_rad
-        radius_m = params.steering.collision_radius_m
-        _, nearest_m, _, free_m = wedges_and_free_path(ctx, params, radius_m)
+        params = self.params
+        heading = ctx.pose.heading_rad
+        radius_m = self._collision_radius_m
         if math.isnan(chosen):
             theta_steer, speed = heading, 0.0
         else:
             self._previous_rad = chosen
             theta_steer = chosen
+            # the wedges, proximity factor and free path in one kernel call (the unchecked
+            # form: the navigator built ctx.window); its network inputs are not used
+            _, _, proximity, free_m = ctx.polar.wedge_inputs(
+                ctx.window.ravel(), heading, radius_m, self._free_path_half_width_m,
+                self._wedge_min_certainty, 0.0, 0.0, 0.0, self._r0_m, self._ahead_floor,
+                self._side_floor, self._scratch_inputs, self._scratch_bits)
             speed = speed_law_kernel(ctx.spod, heading, theta_steer, *self._speed_law)
-            speed *= proximity_factor_list(nearest_m.tolist(), params.robot, radius_m,
-                                           params.steering)
-            cap = free_path_speed_cap(free_m, params.steering)
-            speed = min(speed, cap)
+            speed *= proximity
+            speed = min(speed, free_path_speed_cap(free_m, params.steering))
         if speed > 0.0:
             self._turn_sign = 0
         elif math.isnan(chosen) or abs(math.remainder(chosen - heading, 2 * math.pi)) < 0.2:
@@ -209,8 +233,8 @@ class VfhPlus(Method):
         return frozen_from_fields(
             SteeringDecision, theta_target_rad=target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
-            active_goal=ctx.goal_xy, sector_bits=ZERO_BITS, nn_inputs=np.zeros(10),
-            nn_hidden=np.zeros(5), nn_outputs=np.zeros(8), nn_choice=-1, agpm=None,
+            active_goal=ctx.goal_xy, sector_bits=ZERO_BITS, nn_inputs=ZERO_INPUTS,
+            nn_hidden=ZERO_HIDDEN, nn_outputs=ZERO_OUTPUTS, nn_choice=-1, agpm=None,
             method_view=view)
 
 

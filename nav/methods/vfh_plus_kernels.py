@@ -20,8 +20,18 @@ CELL_EPS = 1e-9  # as nav.vfh: a coordinate on a cell border lands in the cell i
 
 @numba.njit(cache=True, nogil=True)
 def wrap_angle(angle_rad: float) -> float:
-    """angle wrapped to [-pi, pi)."""
-    return (angle_rad + math.pi) % TWO_PI - math.pi
+    """angle wrapped to [-pi, pi): (angle + pi) % 2 pi - pi, Python's float modulo.
+
+    The modulo (a libm fmod) costs more than the rest of a sector's arithmetic; within one
+    turn either way of the range, which is every angle here, fmod(x, 2 pi) is x itself, so the
+    result is the same float without it (tests/nav/test_vfh_plus.py checks that bit for bit).
+    """
+    x = angle_rad + math.pi
+    if 0.0 <= x < TWO_PI:
+        return x - math.pi
+    if -TWO_PI < x < 0.0:
+        return (x + TWO_PI) - math.pi
+    return x % TWO_PI - math.pi
 
 
 @numba.njit(cache=True, nogil=True)
@@ -35,10 +45,16 @@ def add_enlarged_cell(hist, value, weight: float, k_lo: int, k_count: int,
                       n_sectors: int) -> None:
     """One cell's c^2 (a - b d^2) added to the k_count sectors from k_lo (its enlarged range)."""
     m = float(value) * float(value) * weight
-    k = k_lo
-    for _ in range(k_count):
-        hist[k % n_sectors] += m
-        k += 1
+    # the range k_lo .. k_lo + k_count - 1 (mod n) as one or two plain runs: no modulo a sector
+    end = k_lo + k_count
+    if end <= n_sectors:
+        for k in range(k_lo, end):
+            hist[k] += m
+    else:
+        for k in range(k_lo, n_sectors):
+            hist[k] += m
+        for k in range(end - n_sectors):
+            hist[k] += m
 
 
 @numba.njit(cache=True, nogil=True)
@@ -183,18 +199,20 @@ def cell_of(ox: int, oy: int, inv_cell: float, x_m: float, y_m: float) -> tuple[
 
 @numba.njit(cache=True, nogil=True)
 def vfh_plus_at(grid, ox: int, oy: int, inv_cell: float, x_m: float, y_m: float,
-                heading_rad: float, target_rad: float, tables, k_lo, k_count, off_r, off_c,
+                heading_rad: float, target_rad: float, tables, k_lo, k_count, spans,
                 alpha_rad: float, tau_low: float, tau_high: float, previous_binary,
                 turn_radius_m: float, enlarged_radius_m: float, mask_min_certainty: int,
                 s_max: int, primary, binary, masked, candidates) -> tuple[int, float, float]:
     """The VFH+ stages at one position: primary, binary (hysteresis against previous_binary;
     tau_low == tau_high gives one threshold), masked histogram and candidate directions.
-    tables: (4, M) rows dx_m, dy_m, beta_rad, weight. Returns (candidate count, right limit,
-    left limit)."""
+    tables: (4, M) rows dx_m, dy_m, beta_rad, weight; spans: (S, 4) the disc's rows of cells
+    (row offset, first and end column offset, index of the first cell in the tables), see
+    `VfhPlusTables.spans`. Returns (candidate count, right limit, left limit)."""
     row0, col0 = cell_of(ox, oy, inv_cell, x_m, y_m)
     n_sectors = primary.size
     # primary_histogram and masked_histogram's limits in one pass over the disc (the same
-    # arithmetic; tests/nav/test_vfh_plus.py checks it against the two kernels)
+    # arithmetic, the cells in the same order, row by row: only the grid's own cells are
+    # visited; tests/nav/test_vfh_plus.py checks it against the two kernels)
     n_rows, n_cols = grid.shape
     for k in range(n_sectors):
         primary[k] = 0.0
@@ -206,39 +224,89 @@ def vfh_plus_at(grid, ox: int, oy: int, inv_cell: float, x_m: float, y_m: float,
     right_lim = -math.pi
     left_lim = math.pi
     dx, dy, beta, weight = tables[0], tables[1], tables[2], tables[3]
-    for i in range(off_r.size):
-        r = row0 + off_r[i]
-        c = col0 + off_c[i]
-        if r < 0 or c < 0 or r >= n_rows or c >= n_cols:
+    for j in range(spans.shape[0]):
+        r = row0 + spans[j, 0]
+        if r < 0 or r >= n_rows:
             continue
-        value = grid[r, c]
-        if value <= 0:
-            continue
-        add_enlarged_cell(primary, value, weight[i], k_lo[i], k_count[i], n_sectors)
-        if value < mask_min_certainty:
-            continue
-        rel = wrap_angle(beta[i] - heading_rad)
-        if rel < 0.0:
-            if rel > right_lim and (dx[i] - rx) ** 2 + (dy[i] - ry) ** 2 < reach2:
-                right_lim = rel
-        elif rel > 0.0:
-            if rel < left_lim and (dx[i] - lx) ** 2 + (dy[i] - ly) ** 2 < reach2:
-                left_lim = rel
+        c_first = col0 + spans[j, 1]
+        c_end = col0 + spans[j, 2]
+        index_shift = spans[j, 3] - c_first  # the tables' index of column c: index_shift + c
+        c_first = max(c_first, 0)
+        c_end = min(c_end, n_cols)
+        for c in range(c_first, c_end):
+            value = grid[r, c]
+            if value <= 0:
+                continue
+            i = index_shift + c
+            add_enlarged_cell(primary, value, weight[i], k_lo[i], k_count[i], n_sectors)
+            if value < mask_min_certainty:
+                continue
+            # the turning circles' reach first: most cells are beyond both, and need no angle
+            near_right = (dx[i] - rx) ** 2 + (dy[i] - ry) ** 2 < reach2
+            near_left = (dx[i] - lx) ** 2 + (dy[i] - ly) ** 2 < reach2
+            if not (near_right or near_left):
+                continue
+            rel = wrap_angle(beta[i] - heading_rad)
+            if rel < 0.0:
+                if rel > right_lim and near_right:
+                    right_lim = rel
+            elif rel > 0.0:
+                if rel < left_lim and near_left:
+                    left_lim = rel
     hysteresis_binary(primary, previous_binary, tau_low, tau_high, binary)
     for k in range(n_sectors):
+        if binary[k] != 0:
+            masked[k] = 1  # blocked whatever the limits: no angle needed
+            continue
         rel_k = wrap_angle((k + 0.5) * alpha_rad - heading_rad)
-        masked[k] = 0 if (binary[k] == 0 and right_lim < rel_k < left_lim) else 1
+        masked[k] = 0 if right_lim < rel_k < left_lim else 1
     count = candidate_directions(masked, alpha_rad, target_rad, s_max, candidates)
     return count, right_lim, left_lim
 
 
 @numba.njit(cache=True, nogil=True)
+def cheapest_candidate(candidates, count: int, target_rad: float, heading_rad: float,
+                       previous_rad: float, mu1: float, mu2: float, mu3: float,
+                       alpha_rad: float) -> int:
+    """Index of the first candidate of least direction_cost among candidates[:count] (-1:
+    none)."""
+    best = -1
+    best_cost = math.inf
+    for i in range(count):
+        cost = direction_cost(candidates[i], target_rad, heading_rad, previous_rad, mu1, mu2,
+                              mu3, alpha_rad)
+        if cost < best_cost:
+            best_cost = cost
+            best = i
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def vfh_plus_choice(grid, ox: int, oy: int, inv_cell: float, x_m: float, y_m: float,
+                    heading_rad: float, target_rad: float, previous_rad: float, tables, k_lo,
+                    k_count, spans, settings, previous_binary, primary, binary, masked,
+                    candidates) -> tuple[int, float, float, int]:
+    """VFH+ at the robot and its choice in one call: `vfh_plus_at` (with hysteresis against
+    previous_binary) and `cheapest_candidate` (previous_rad: the previous step's direction).
+    settings: the first 11 entries of `vfh_star_search`'s. Returns (candidate count, right
+    limit, left limit, index of the chosen candidate or -1)."""
+    alpha = settings[0]
+    count, right, left = vfh_plus_at(
+        grid, ox, oy, inv_cell, x_m, y_m, heading_rad, target_rad, tables, k_lo, k_count,
+        spans, alpha, settings[1], settings[2], previous_binary, settings[4], settings[5],
+        int(settings[6]), int(settings[7]), primary, binary, masked, candidates)
+    chosen = cheapest_candidate(candidates, count, target_rad, heading_rad, previous_rad,
+                                settings[8], settings[9], settings[10], alpha)
+    return count, right, left, chosen
+
+
+@numba.njit(cache=True, nogil=True)
 def vfh_star_search(grid, ox: int, oy: int, inv_cell: float, x0: float, y0: float,
                     heading0: float, goal_x: float, goal_y: float, previous_rad: float,
-                    tables, k_lo, k_count, off_r, off_c, settings, previous_binary,
+                    tables, k_lo, k_count, spans, settings, previous_binary,
                     root_primary, root_binary, root_masked, root_candidates,
                     node_xy, node_dir, node_parent, node_depth, node_g, node_f,
-                    node_primary) -> tuple[int, int, int]:
+                    node_primary, branch) -> tuple[int, int, int, int, int]:
     """VFH* (Ulrich & Borenstein 2000): A* over candidate directions projected ahead.
 
     settings (float64): alpha_rad, tau_low, tau_high, projection_threshold, turn_radius_m,
@@ -252,10 +320,12 @@ def vfh_star_search(grid, ox: int, oy: int, inv_cell: float, x0: float, y0: floa
     direction from the node and its arrival direction for both theta and the previous
     direction; h(node) = lambda^depth (mu2 + mu3) Delta(k_t, arrival direction): the cost of
     heading straight for the target next (admissible: the mu1 term is then zero). The first
-    node popped at goal_depth, or within step_m of the goal, ends the search. Returns
-    (node count, that node or -1, the root candidate index of the chosen branch or -1). With
-    no node at goal depth, the chosen branch is the one that reached deepest (then least f):
-    a dead end it can foresee is left for the branch that goes farther.
+    node popped at goal_depth, or within step_m of the goal, ends the search. With no node at
+    goal depth, the chosen branch is the one that reached deepest (then least f): a dead end
+    it can foresee is left for the branch that goes farther. Returns (node count, depth-1 node
+    count, the node that ended the search or -1, the root candidate index of the chosen branch
+    or -1, b); branch[:b] holds the chosen branch's node indices from the robot to that node
+    (or the branch's first deepest node), b = 0 with none (branch holds goal_depth + 1).
     """
     alpha = settings[0]
     tau_low, tau_high, tau_proj = settings[1], settings[2], settings[3]
@@ -275,7 +345,7 @@ def vfh_star_search(grid, ox: int, oy: int, inv_cell: float, x0: float, y0: floa
 
     target0 = math.atan2(goal_y - y0, goal_x - x0)
     n_root, _, _ = vfh_plus_at(grid, ox, oy, inv_cell, x0, y0, heading0, target0, tables, k_lo,
-                               k_count, off_r, off_c, alpha, tau_low, tau_high, previous_binary,
+                               k_count, spans, alpha, tau_low, tau_high, previous_binary,
                                turn_r, enlarged_r, min_cert, s_max, root_primary, root_binary,
                                root_masked, root_candidates)
     node_xy[0, 0], node_xy[0, 1] = x0, y0
@@ -286,6 +356,7 @@ def vfh_star_search(grid, ox: int, oy: int, inv_cell: float, x0: float, y0: floa
     node_f[0] = 0.0
     node_primary[0] = -1
     count = 1
+    n_placed = min(n_root, max_nodes - 1)
     for i in range(n_root):
         if count >= max_nodes:
             break
@@ -304,6 +375,9 @@ def vfh_star_search(grid, ox: int, oy: int, inv_cell: float, x0: float, y0: floa
         node_primary[count] = i
         is_open[count] = True
         count += 1
+    if n_placed == 1:
+        # one candidate: the look-ahead could only confirm it; the tree stays at its first node
+        is_open[1] = False
 
     goal_node = -1
     while True:
@@ -326,7 +400,7 @@ def vfh_star_search(grid, ox: int, oy: int, inv_cell: float, x0: float, y0: floa
         arrival = node_dir[best]
         kt = math.atan2(goal_y - by, goal_x - bx)
         n_c, _, _ = vfh_plus_at(grid, ox, oy, inv_cell, bx, by, arrival, kt, tables, k_lo,
-                                k_count, off_r, off_c, alpha, tau_proj, tau_proj, binary,
+                                k_count, spans, alpha, tau_proj, tau_proj, binary,
                                 turn_r, enlarged_r, min_cert, s_max, primary, binary, masked,
                                 candidates)
         discount = lam ** node_depth[best]
@@ -351,12 +425,24 @@ def vfh_star_search(grid, ox: int, oy: int, inv_cell: float, x0: float, y0: floa
             is_open[count] = True
             count += 1
     if goal_node >= 0:
-        return count, goal_node, node_primary[goal_node]
-    deepest = -1
-    for j in range(1, count):
-        if deepest < 0 or node_depth[j] > node_depth[deepest] or (
-                node_depth[j] == node_depth[deepest] and node_f[j] < node_f[deepest]):
-            deepest = j
-    if deepest < 0:
-        return count, -1, -1
-    return count, -1, node_primary[deepest]
+        chosen = node_primary[goal_node]
+        end = goal_node
+    else:
+        deepest = -1
+        for j in range(1, count):
+            if deepest < 0 or node_depth[j] > node_depth[deepest] or (
+                    node_depth[j] == node_depth[deepest] and node_f[j] < node_f[deepest]):
+                deepest = j
+        if deepest < 0:
+            return count, n_placed, -1, -1, 0
+        chosen = node_primary[deepest]
+        end = -1  # the chosen branch's deepest node (the first of them)
+        for j in range(1, count):
+            if node_primary[j] == chosen and (end < 0 or node_depth[j] > node_depth[end]):
+                end = j
+    length = node_depth[end] + 1
+    j = end
+    for d in range(length - 1, -1, -1):
+        branch[d] = j
+        j = node_parent[j]
+    return count, n_placed, goal_node, chosen, length

@@ -18,9 +18,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nav.methods.base import MethodContext, SteeringDecision
-from nav.methods.vfh_plus import MAX_CANDIDATES, VfhPlus, VfhPlusParams, turning_radius_m
+from nav.methods.vfh_plus import VfhPlus, VfhPlusParams
 from nav.methods.vfh_plus_kernels import vfh_star_search
 from nav.methods.views import VfhPlusView, VfhStarView
+from nav.types import frozen_from_fields
 
 
 @dataclass(frozen=True)
@@ -70,13 +71,12 @@ class VfhStar(VfhPlus):
         self._node_g = np.empty(n)
         self._node_f = np.empty(n)
         self._node_primary = np.empty(n, dtype=np.int64)
+        self._branch = np.empty(method_params.goal_depth + 1, dtype=np.int64)
         proj = vp.tau_high if method_params.projection_threshold is None else \
             method_params.projection_threshold
-        t = self.tables
-        self._settings = np.array([
-            t.alpha_rad, vp.tau_low, vp.tau_high, proj, 0.0, t.enlarged_radius_m,
-            vp.mask_min_certainty, vp.s_max_sectors, vp.mu1, vp.mu2, vp.mu3,
-            method_params.discount, method_params.step_m, method_params.goal_depth, n])
+        self._settings[3] = proj
+        self._settings = np.concatenate([self._settings, [
+            method_params.discount, method_params.step_m, method_params.goal_depth, n]])
 
     def _vfh_plus_params(self) -> VfhPlusParams:
         return self.method_params.vfh_plus
@@ -87,39 +87,32 @@ class VfhStar(VfhPlus):
         t = self.tables
         vp = self.vp
         n = self._n
+        # fresh each step: the view (a timeline keeps it) owns them
         primary = np.empty(n)
         binary = np.empty(n, dtype=np.int8)
         masked = np.empty(n, dtype=np.int8)
-        candidates = np.empty(MAX_CANDIDATES)
-        self._settings[4] = turning_radius_m(ctx, self.params)
+        candidates = self._candidates
+        self._settings[4] = self._turning_radius_m(ctx)
         previous = pose.heading_rad if self._previous_rad is None else self._previous_rad
         ox, oy = ctx.grid_origin_cell
-        count, goal_node, chosen_index = vfh_star_search(
-            ctx.grid, ox, oy, 1.0 / t.cell_m, pose.x_m, pose.y_m, pose.heading_rad, goal[0],
-            goal[1], previous, t.table, t.k_lo, t.k_count, t.off_r, t.off_c, self._settings,
+        count, n_root, _, chosen_index, branch_length = vfh_star_search(
+            ctx.grid, ox, oy, t.inv_cell, pose.x_m, pose.y_m, pose.heading_rad, goal[0],
+            goal[1], previous, t.table, t.k_lo, t.k_count, t.spans, self._settings,
             self._previous_binary, primary, binary, masked, candidates, self._node_xy,
             self._node_dir, self._node_parent, self._node_depth, self._node_g, self._node_f,
-            self._node_primary)
+            self._node_primary, self._branch)
         self._previous_binary = binary
-        n_root = int(np.count_nonzero(self._node_depth[:count] == 1))
         chosen = math.nan if chosen_index < 0 else float(candidates[chosen_index])
-        end = goal_node
-        if end < 0 and chosen_index >= 0:  # the deepest node of the chosen branch
-            on_branch = np.nonzero(self._node_primary[:count] == chosen_index)[0]
-            end = int(on_branch[np.argmax(self._node_depth[on_branch])])
-        branch: list[int] = []
-        while end >= 0:
-            branch.append(end)
-            end = int(self._node_parent[end])
-        root = VfhPlusView(primary=primary, binary=binary, masked=masked,
-                           candidates_rad=candidates[:n_root].copy(), chosen_rad=chosen,
-                           right_limit_rad=math.nan, left_limit_rad=math.nan,
-                           tau_low=vp.tau_low, tau_high=vp.tau_high)
-        view = VfhStarView(nodes_xy=self._node_xy[:count].copy(),
-                           parents=self._node_parent[:count].copy(),
-                           depths=self._node_depth[:count].copy(),
-                           costs=self._node_f[:count].copy(),
-                           branch=np.array(branch[::-1], dtype=np.int64), root=root)
+        root = frozen_from_fields(
+            VfhPlusView, primary=primary, binary=binary, masked=masked,
+            candidates_rad=candidates[:n_root].copy(), chosen_rad=chosen,
+            right_limit_rad=math.nan, left_limit_rad=math.nan, tau_low=vp.tau_low,
+            tau_high=vp.tau_high)
+        view = frozen_from_fields(
+            VfhStarView, nodes_xy=self._node_xy[:count].copy(),
+            parents=self._node_parent[:count].copy(), depths=self._node_depth[:count].copy(),
+            costs=self._node_f[:count].copy(), branch=self._branch[:branch_length].copy(),
+            root=root)
         return self.steer(ctx, target, chosen, view)
 
 

@@ -221,7 +221,7 @@ def test_vfh_plus_at_equals_the_stage_kernels_one_after_the_other():
         got = [np.empty(N), np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int8),
                np.empty(64)]
         count, right, left = vfh_plus_at(grid, 0, 0, 10.0, x, y, heading, 1.0, t.table,
-                                         t.k_lo, t.k_count, t.off_r, t.off_c, ALPHA, 150.0,
+                                         t.k_lo, t.k_count, t.spans, ALPHA, 150.0,
                                          400.0, previous, r, 0.25, 3, 16, *got)
         assert np.array_equal(got[0], want_primary)
         assert np.array_equal(got[1], want_binary) and np.array_equal(got[2], want_masked)
