@@ -64,55 +64,57 @@ class VfhStar(VfhPlus):
         self.star = method_params = self.method_params
         vp = self.vp
         n = method_params.max_nodes
-        self._node_xy = np.empty((n, 2))
-        self._node_dir = np.empty(n)
-        self._node_parent = np.empty(n, dtype=np.int64)
-        self._node_depth = np.empty(n, dtype=np.int64)
-        self._node_g = np.empty(n)
-        self._node_f = np.empty(n)
-        self._node_primary = np.empty(n, dtype=np.int64)
-        self._branch = np.empty(method_params.goal_depth + 1, dtype=np.int64)
         proj = vp.tau_high if method_params.projection_threshold is None else \
             method_params.projection_threshold
         self._settings[3] = proj
         self._settings = np.concatenate([self._settings, [
             method_params.discount, method_params.step_m, method_params.goal_depth, n]])
+        # the search's node arrays, reused each step (the view copies what it shows)
+        self._node_xy = np.empty((n, 2))
+        self._node_f = np.empty(n)
+        self._node_links = np.empty((2, n), dtype=np.int64)  # parent, depth
+        self._branch = np.empty(method_params.goal_depth + 1, dtype=np.int64)
+        t = self.tables
+        self._search_tables = (t.table, t.k_lo, t.k_count, t.spans, self._settings)
+        self._search_nodes = (self._node_xy, np.empty(n), self._node_links[0],
+                              self._node_links[1], np.empty(n), self._node_f,
+                              np.empty(n, dtype=np.int64), self._branch)
 
     def _vfh_plus_params(self) -> VfhPlusParams:
         return self.method_params.vfh_plus
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
         pose, goal = ctx.pose, ctx.goal_xy
-        target = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        t = self.tables
-        vp = self.vp
+        x_m, y_m, heading = pose.x_m, pose.y_m, pose.heading_rad
+        target = math.atan2(goal[1] - y_m, goal[0] - x_m)
         n = self._n
         # fresh each step: the view (a timeline keeps it) owns them
         primary = np.empty(n)
         binary = np.empty(n, dtype=np.int8)
         masked = np.empty(n, dtype=np.int8)
         candidates = self._candidates
-        self._settings[4] = self._turning_radius_m(ctx)
-        previous = pose.heading_rad if self._previous_rad is None else self._previous_rad
+        command = ctx.previous_command  # the turning radius at the current speed
+        self._settings[4] = (0.0 if command is None else abs(command.v_m_s)) / \
+            self._max_omega_rad_s
+        previous = heading if self._previous_rad is None else self._previous_rad
         ox, oy = ctx.grid_origin_cell
         count, n_root, _, chosen_index, branch_length = vfh_star_search(
-            ctx.grid, ox, oy, t.inv_cell, pose.x_m, pose.y_m, pose.heading_rad, goal[0],
-            goal[1], previous, t.table, t.k_lo, t.k_count, t.spans, self._settings,
-            self._previous_binary, primary, binary, masked, candidates, self._node_xy,
-            self._node_dir, self._node_parent, self._node_depth, self._node_g, self._node_f,
-            self._node_primary, self._branch)
+            ctx.grid, ox, oy, self.tables.inv_cell, x_m, y_m, heading, goal[0], goal[1],
+            previous, *self._search_tables, self._previous_binary, primary, binary, masked,
+            candidates, *self._search_nodes)
         self._previous_binary = binary
         chosen = math.nan if chosen_index < 0 else float(candidates[chosen_index])
+        vp = self.vp
         root = frozen_from_fields(
             VfhPlusView, primary=primary, binary=binary, masked=masked,
             candidates_rad=candidates[:n_root].copy(), chosen_rad=chosen,
             right_limit_rad=math.nan, left_limit_rad=math.nan, tau_low=vp.tau_low,
             tau_high=vp.tau_high)
+        links = self._node_links[:, :count].copy()  # parents and depths, one copy
         view = frozen_from_fields(
-            VfhStarView, nodes_xy=self._node_xy[:count].copy(),
-            parents=self._node_parent[:count].copy(), depths=self._node_depth[:count].copy(),
-            costs=self._node_f[:count].copy(), branch=self._branch[:branch_length].copy(),
-            root=root)
+            VfhStarView, nodes_xy=self._node_xy[:count].copy(), parents=links[0],
+            depths=links[1], costs=self._node_f[:count].copy(),
+            branch=self._branch[:branch_length].copy(), root=root)
         return self.steer(ctx, target, chosen, view)
 
 

@@ -87,6 +87,33 @@ def test_every_per_step_object_has_exactly_its_fields(method: str) -> None:
     assert (method == "paper") == all(decision.agpm is not None for _, decision in seen)
 
 
+@pytest.mark.parametrize("method", ["vfh+", "vfh*"])
+def test_the_vfh_plus_decisions_and_views_have_exactly_their_fields(method: str) -> None:
+    from nav.methods.views import VfhPlusView, VfhStarView
+
+    nav = Navigator(NavParams(), method=method, fusion="odometry")
+    nav.reset(Pose2D(0.0, 0.0, 0.0), (5.0, 0.0))
+    seen: list[SteeringDecision] = []
+    decide = nav._method.decide
+    nav._method.decide = lambda ctx: seen.append(decide(ctx)) or seen[-1]
+    wall = (0.6, 0.5, 0.4, 0.35, 0.35, 0.4, 0.5, 0.6)
+    for k in range(30):
+        sonar = wall if k >= 10 else (math.inf,) * 8
+        nav.step(SensorFrame(time_s=0.1 * k, ticks_left=30 * k, ticks_right=30 * k,
+                             sonar_range_m=sonar, ir_range_m=(math.inf,) * 8))
+    for decision in seen:
+        assert_like_constructed(decision, SteeringDecision)
+        # the network fields (no network) are shared zeros nobody can write into
+        for name in ("sector_bits", "nn_inputs", "nn_hidden", "nn_outputs"):
+            value = getattr(decision, name)
+            assert not value.flags.writeable and not value.any()
+        view = decision.method_view
+        if method == "vfh*":
+            assert_like_constructed(view, VfhStarView)
+            view = view.root
+        assert_like_constructed(view, VfhPlusView)
+
+
 def test_agpm_update_unchecked_equals_update() -> None:
     rng = np.random.default_rng(2)
     params = AgpmParams()

@@ -227,3 +227,74 @@ def test_vfh_plus_at_equals_the_stage_kernels_one_after_the_other():
         assert np.array_equal(got[1], want_binary) and np.array_equal(got[2], want_masked)
         assert (right, left) == limits and count == n
         assert np.array_equal(got[3][:n], want_candidates[:n])
+
+
+def test_vfh_plus_at_clips_the_disc_at_the_grid_border_as_the_stage_kernels_do():
+    from nav.methods.vfh_plus_kernels import vfh_plus_at
+
+    rng = np.random.default_rng(11)
+    grid = np.where(rng.random((30, 45)) < 0.12, rng.integers(1, 16, (30, 45)), 0).astype(
+        np.int16)
+    t = tables()
+    previous = np.zeros(N, dtype=np.int8)
+    # near each corner and edge, the disc (radius 16 cells) hangs over the grid's border
+    for row, col, heading in ((2, 3, 0.7), (27, 40, -2.0), (15, 1, 3.0), (0, 44, -0.4)):
+        x, y = (col + 0.5) * 0.1, (row + 0.5) * 0.1
+        want_primary = np.empty(N)
+        primary_histogram(grid, row, col, t.off_r, t.off_c, t.table[3], t.k_lo, t.k_count, N,
+                          want_primary)
+        want_binary = np.empty(N, dtype=np.int8)
+        hysteresis_binary(want_primary, previous, 150.0, 400.0, want_binary)
+        want_masked = np.empty(N, dtype=np.int8)
+        limits = masked_histogram(grid, row, col, t.off_r, t.off_c, t.table[0], t.table[1],
+                                  t.table[2], heading, 0.3, 0.25, 3, want_binary, ALPHA,
+                                  want_masked)
+        got = [np.empty(N), np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int8),
+               np.empty(64)]
+        count, right, left = vfh_plus_at(grid, 0, 0, 10.0, x, y, heading, 1.0, t.table,
+                                         t.k_lo, t.k_count, t.spans, ALPHA, 150.0, 400.0,
+                                         previous, 0.3, 0.25, 3, 16, *got)
+        assert np.array_equal(got[0], want_primary)  # bit for bit: the same cells, same order
+        assert np.array_equal(got[2], want_masked) and (right, left) == limits
+
+
+def test_spans_are_the_disc_offsets_row_by_row():
+    t = tables()
+    cells = [(dr, dc) for dr, c0, c1, _ in t.spans.tolist() for dc in range(c0, c1)]
+    assert cells == list(zip(t.off_r.tolist(), t.off_c.tolist(), strict=True))
+    assert [i for *_, i in t.spans.tolist()] == np.cumsum(
+        [0] + [c1 - c0 for _, c0, c1, _ in t.spans.tolist()])[:-1].tolist()
+    # the centre's row is two runs (the centre cell is not in the disc)
+    assert [(c0, c1) for dr, c0, c1, _ in t.spans.tolist() if dr == 0] == [(-16, 0), (1, 17)]
+
+
+def test_wrap_angle_is_pythons_float_modulo_bit_for_bit():
+    from nav.methods.vfh_plus_kernels import wrap_angle
+
+    rng = np.random.default_rng(3)
+    two_pi = 2.0 * math.pi
+    values = [0.0, -0.0, math.pi, -math.pi, two_pi, -two_pi, 3 * math.pi, -3 * math.pi,
+              math.pi - 1e-16, -math.pi + 1e-16, -math.pi - 1e-16, 1e-300, -1e-300,
+              math.nextafter(math.pi, 0.0), math.nextafter(-math.pi, 0.0), 50.0, -50.0]
+    values += rng.uniform(-20.0, 20.0, 2000).tolist()
+    for a in values:
+        want = (a + math.pi) % two_pi - math.pi
+        got = wrap_angle(a)
+        assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), a
+
+
+def test_cheapest_candidate_is_the_first_least_cost():
+    from nav.methods.vfh_plus_kernels import cheapest_candidate
+
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        count = int(rng.integers(0, 7))
+        cands = rng.uniform(-math.pi, math.pi, 8)
+        if count >= 2 and rng.random() < 0.3:
+            cands[1] = cands[0]  # a tie: the first wins
+        target, heading, previous = rng.uniform(-math.pi, math.pi, 3)
+        costs = [direction_cost(c, target, heading, previous, 5.0, 2.0, 2.0, ALPHA)
+                 for c in cands[:count]]
+        want = -1 if not costs else min(range(count), key=lambda i: (costs[i], i))
+        assert cheapest_candidate(cands, count, target, heading, previous, 5.0, 2.0, 2.0,
+                                  ALPHA) == want
