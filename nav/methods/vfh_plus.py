@@ -33,7 +33,6 @@ from nav.steering import free_path_speed_cap, speed_law_constants, speed_law_ker
 from nav.types import frozen_from_fields
 
 
-
 def _read_only_zeros(n: int, dtype: type = float) -> np.ndarray:
     zeros = np.zeros(n, dtype=dtype)
     zeros.flags.writeable = False

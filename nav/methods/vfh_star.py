@@ -7,7 +7,8 @@ direction it arrived by, up to goal_depth steps. An A* search over that tree, wi
 discounted by lambda per step and the heuristic of heading straight for the target next (see
 nav/methods/vfh_plus_kernels.vfh_star_search), picks the primary direction whose branch reaches
 the look-ahead depth at least cost; branches that end in a dead end the grid already shows are
-dropped. Speed and the turn in place as `vfh+`.
+dropped. With a single candidate at the robot there is nothing to choose: the search stops
+there (the tree shows the robot and that one node). Speed and the turn in place as `vfh+`.
 """
 
 from __future__ import annotations
