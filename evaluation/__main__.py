@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from evaluation.barn import COMPARISONS
+from evaluation.barn import run_barn
 from evaluation.claims import CLAIMS
 from evaluation.context import (
     BARN_INDEX,
@@ -35,7 +35,9 @@ from evaluation.report import (
     save_rows,
     update_results,
 )
+from evaluation.scenarios import run_scenarios
 
+COMPARISONS = {"barn": run_barn, "scenarios": run_scenarios}
 CROWDS = {"crowds": run_crowds}  # evaluation/crowd.py: the crowd scenarios, social metrics
 ALL_PARTS = tuple(CLAIMS) + tuple(COMPARISONS) + tuple(CROWDS)
 QUICK_TRAINING_EPOCHS = 2000

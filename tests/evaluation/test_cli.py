@@ -15,7 +15,8 @@ EXPECTED_FIGURES = {"training_error.png", "generalisation.png", "fig11_obstacle.
                     "fig12_human_obstacle.png", "fig7_trap.png", "localisation_error.png",
                     "barn_causes.png", "barn_success_per_map_paper.png",
                     "barn_success_per_map_sonar-ring.png", "barn_success_per_map_lidar.png",
-                    "scenarios_success.png"}
+                    "scenarios_success_paper.png", "scenarios_success_sonar-ring.png",
+                    "scenarios_success_lidar.png"}
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -61,6 +62,14 @@ def test_quick_run_writes_figures_csvs_and_markdown(tiny, capsys):
     barn_csv = (out / "eval-data" / "barn.csv").read_text().splitlines()
     assert len(barn_csv) == 1 + len(SENSOR_SUITES) * len(compared_methods())
     assert "cause" in barn_csv[0] and "barn_score" in barn_csv[0]
+    # the scenarios as BARN: every method x every suite, one success table per suite
+    scenarios = read_section(text, "scenarios")
+    assert "| method | paper suite | sonar-ring suite | lidar suite |" in scenarios
+    for suite in SENSOR_SUITES:
+        assert f"`{suite}` suite:\n\n| scenario | {' | '.join(compared_methods())} |" in scenarios
+    scen_csv = (out / "eval-data" / "scenarios.csv").read_text().splitlines()
+    quick_scenarios = 1  # of --quick's two, only fig7_trap is in the tiny folder
+    assert len(scen_csv) == 1 + quick_scenarios * len(SENSOR_SUITES) * len(compared_methods())
     # the first run saved itself as the baseline; a rerun keeps the hand-written text
     assert (out / "eval-data" / "baseline" / "fig11.csv").is_file()
     (out / "results.md").write_text(text + "\nMy analysis.\n")

@@ -117,3 +117,42 @@ def test_the_success_matrix_and_the_sanity_check_count_each_suite_and_method():
     text = sanity_check_text(rows)  # 75 % of 4 runs against 88 %: -13 points
     assert "75.0 % of 4 runs" in text and "-13.0 points, more than 10 points" in text
     assert "not run" in sanity_check_text([r for r in rows if r["method"] == "paper"])
+
+
+def test_the_scenario_tables_count_each_scenario_suite_and_method():
+    from evaluation.scenarios import per_scenario_table, success_by_method, success_cell
+
+    def row(scenario, method, suite, success, collisions=0):
+        return {"scenario": scenario, "method": method, "sensors": suite, "success": success,
+                "collisions": collisions, "time_s": 20.0}
+
+    rows = ([row("trap", "paper", "paper", True)] * 3 + [row("trap", "paper", "paper", False, 2)]
+            + [row("trap", "vfh*", "paper", False)] * 2
+            + [row("field", "paper", "paper", True), row("field", "vfh*", "lidar", True)])
+    # trap x paper, paper suite: 3 of 4 succeed, 1 of 4 collided
+    assert success_cell(rows[:4]) == "75 % (25 %)" and success_cell([]) == "-"
+    table = per_scenario_table(rows, "paper", ("paper", "vfh*"), ["trap", "field"])
+    assert table.splitlines() == ["| scenario | paper | vfh* |", "| :--- | ---: | ---: |",
+                                  "| trap | 75 % (25 %) | 0 % (0 %) |",
+                                  "| field | 100 % (0 %) | - |"]
+    lidar = per_scenario_table(rows, "lidar", ("paper", "vfh*"), ["trap", "field"])
+    assert "| trap | - | - |" in lidar and "| field | - | 100 % (0 %) |" in lidar
+    # the figure's bars: 0 where a method did not run
+    assert success_by_method(rows, "paper", ("paper", "vfh*"), ["trap", "field"]) == {
+        "paper": [0.75, 1.0], "vfh*": [0.0, 0.0]}
+
+
+def test_the_scenario_comparison_leaves_the_crowds_out(tmp_path):
+    from evaluation.context import EvalConfig, EvaluationError
+    from evaluation.scenarios import comparison_paths
+
+    for name in ("fig7_trap", "crowd_corridor", "default"):
+        (tmp_path / f"{name}.json").write_text("{}")
+    cfg = EvalConfig(scenarios_dir=tmp_path)
+    assert [p.rsplit("/", 1)[-1] for p in comparison_paths(cfg)] == ["default.json",
+                                                                     "fig7_trap.json"]
+    only_crowds = tmp_path / "crowds"
+    only_crowds.mkdir()
+    (only_crowds / "crowd_doorway.json").write_text("{}")
+    with pytest.raises(EvaluationError, match="no scenario"):
+        comparison_paths(EvalConfig(scenarios_dir=only_crowds))
