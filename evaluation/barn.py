@@ -1,4 +1,4 @@
-"""Method comparison on BARN maps and on the trap/cluttered scenarios, with the BARN score.
+"""Method comparison on BARN maps, with the BARN score (the scenarios: evaluation/scenarios.py).
 
 BARN score of one run = success x optimal_time / clip(actual_time, 2 optimal, 8 optimal),
 optimal_time = straight-line start-goal distance / 2 m/s (`evaluation.runs.barn_score`).
@@ -13,7 +13,6 @@ import math
 from evaluation import figures
 from evaluation.claims import Section, _fig_link
 from evaluation.context import SENSOR_SUITES, EvalConfig, EvaluationError, Runner, repo_relative
-from evaluation.crowd import CROWD_SCENARIOS
 from evaluation.runs import CAUSES, run_traced
 from evaluation.stats import group_by, mean, method_summary
 from evaluation.tables import markdown_table, pct
@@ -45,19 +44,6 @@ def sensor_layout_text(radius_m: float) -> str:
             f"GPS and encoders in every suite. Range sensors: {'; '.join(suites)}. The paper "
             f"suite's sonar cones are {math.degrees(rp.sonar_cone_rad):.0f} deg wide on the "
             f"axes [deg] {axes}: nothing looks behind the robot")
-
-
-def comparison_table(rows: list[dict], key: str) -> str:
-    """Per (key, method): success, collisions, time, path, clearance, BARN score."""
-    body = []
-    for (name, method), g in group_by(rows, key, "method").items():
-        s = method_summary(g)
-        body.append([name, method, s["runs"], pct(s["success_rate"]), pct(s["collision_rate"]),
-                     s["mean_time_s"], s["mean_path_length_m"], s["mean_min_clearance_m"],
-                     f"{s['mean_barn_score']:.3f}"])
-    return markdown_table([key, "method", "runs", "success", "collided", "time [s]",
-                           "path [m]", "clearance [m]", "BARN score"], body,
-                          align="llrrrrrrr")
 
 
 def causes_table(rows: list[dict]) -> str:
@@ -198,38 +184,3 @@ def run_barn(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
           f"{diagnostics_table([r for r in rows if r['sensors'] == 'paper'])}\n\n"
           f"{_fig_link(cfg, fig_causes, 'BARN failure causes')}\n\n{links}")
     return Section("barn", "BARN comparison", md, rows, [fig_causes, *figs])
-
-
-def run_scenarios(cfg: EvalConfig, runner: Runner, cache: dict) -> Section:
-    """The shipped scenarios (trap, cluttered, ...) x cfg.suites x methods x cfg.seeds."""
-    if cfg.comparison_scenarios is None:  # the crowds have a section of their own
-        paths = [str(p) for p in sorted(cfg.scenarios_dir.glob("*.json"))
-                 if p.stem not in CROWD_SCENARIOS]
-    else:
-        paths = [str(cfg.scenario(n)) for n in cfg.comparison_scenarios]
-    if not paths:
-        raise EvaluationError(f"scenarios_dir: no scenario *.json in {repo_relative(cfg.scenarios_dir)}")
-    tasks = expand_sources(paths)
-    methods, suites = cfg.compared_methods, cfg.suites
-    results = runner.run(tasks, run_traced, methods=methods, sensors=suites)
-    rows = [r["row"] for r in results]
-    names = list(dict.fromkeys(r["scenario"] for r in rows))
-    paper_rows = [r for r in rows if r["sensors"] == "paper"]
-    groups = group_by(paper_rows, "scenario", "method")
-    fig = figures.bar_figure(
-        cfg.figures_dir / "scenarios_success.png", "Success rate per scenario (paper suite)",
-        names, {m: [method_summary(groups[(n, m)])["success_rate"] if (n, m) in groups else 0.0
-                    for n in names] for m in methods}, "success rate")
-    md = (f"Every scenario of `{cfg.scenarios_dir.name}/` x {len(suites)} sensor suites x "
-          f"{len(methods)} methods x {len(cfg.seeds)} seeds (scenario's own robot body, limits "
-          "and tolerance; collisions are counted but do not stop these runs). BARN score as "
-          "defined above.\n\nPaper suite:\n\n"
-          f"{comparison_table(paper_rows, 'scenario')}\n\n"
-          f"Every suite, all scenarios together:\n\n{suite_table(rows)}\n\n"
-          f"Failure causes:\n\n{causes_by_suite(rows)}\n\n"
-          f"From the telemetry (paper suite):\n\n{diagnostics_table(paper_rows)}\n\n"
-          f"{_fig_link(cfg, fig, 'success per scenario')}")
-    return Section("scenarios", "Scenario comparison", md, rows, [fig])
-
-
-COMPARISONS = {"barn": run_barn, "scenarios": run_scenarios}
