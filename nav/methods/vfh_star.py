@@ -94,9 +94,7 @@ class VfhStar(VfhPlus):
         binary = np.empty(n, dtype=np.int8)
         masked = np.empty(n, dtype=np.int8)
         candidates = self._candidates
-        command = ctx.previous_command  # the turning radius at the current speed
-        self._settings[4] = (0.0 if command is None else abs(command.v_m_s)) / \
-            self._max_omega_rad_s
+        self._settings[4] = self._turning_radius_m(ctx)
         previous = heading if self._previous_rad is None else self._previous_rad
         ox, oy = ctx.grid_origin_cell
         count, n_root, _, chosen_index, branch_length = vfh_star_search(
