@@ -7,7 +7,8 @@ direction it arrived by, up to goal_depth steps. An A* search over that tree, wi
 discounted by lambda per step and the heuristic of heading straight for the target next (see
 nav/methods/vfh_plus_kernels.vfh_star_search), picks the primary direction whose branch reaches
 the look-ahead depth at least cost; branches that end in a dead end the grid already shows are
-dropped. Speed and the turn in place as `vfh+`.
+dropped. With a single candidate at the robot there is nothing to choose: the search stops
+there (the tree shows the robot and that one node). Speed and the turn in place as `vfh+`.
 """
 
 from __future__ import annotations
@@ -18,9 +19,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nav.methods.base import MethodContext, SteeringDecision
-from nav.methods.vfh_plus import MAX_CANDIDATES, VfhPlus, VfhPlusParams, turning_radius_m
+from nav.methods.vfh_plus import VfhPlus, VfhPlusParams
 from nav.methods.vfh_plus_kernels import vfh_star_search
 from nav.methods.views import VfhPlusView, VfhStarView
+from nav.types import frozen_from_fields
 
 
 @dataclass(frozen=True)
@@ -63,63 +65,55 @@ class VfhStar(VfhPlus):
         self.star = method_params = self.method_params
         vp = self.vp
         n = method_params.max_nodes
-        self._node_xy = np.empty((n, 2))
-        self._node_dir = np.empty(n)
-        self._node_parent = np.empty(n, dtype=np.int64)
-        self._node_depth = np.empty(n, dtype=np.int64)
-        self._node_g = np.empty(n)
-        self._node_f = np.empty(n)
-        self._node_primary = np.empty(n, dtype=np.int64)
         proj = vp.tau_high if method_params.projection_threshold is None else \
             method_params.projection_threshold
+        self._settings[3] = proj
+        self._settings = np.concatenate([self._settings, [
+            method_params.discount, method_params.step_m, method_params.goal_depth, n]])
+        # the search's node arrays, reused each step (the view copies what it shows)
+        self._node_xy = np.empty((n, 2))
+        self._node_f = np.empty(n)
+        self._node_links = np.empty((2, n), dtype=np.int64)  # parent, depth
+        self._branch = np.empty(method_params.goal_depth + 1, dtype=np.int64)
         t = self.tables
-        self._settings = np.array([
-            t.alpha_rad, vp.tau_low, vp.tau_high, proj, 0.0, t.enlarged_radius_m,
-            vp.mask_min_certainty, vp.s_max_sectors, vp.mu1, vp.mu2, vp.mu3,
-            method_params.discount, method_params.step_m, method_params.goal_depth, n])
+        self._search_tables = (t.table, t.k_lo, t.k_count, t.spans, self._settings)
+        self._search_nodes = (self._node_xy, np.empty(n), self._node_links[0],
+                              self._node_links[1], np.empty(n), self._node_f,
+                              np.empty(n, dtype=np.int64), self._branch)
 
     def _vfh_plus_params(self) -> VfhPlusParams:
         return self.method_params.vfh_plus
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
         pose, goal = ctx.pose, ctx.goal_xy
-        target = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        t = self.tables
-        vp = self.vp
+        x_m, y_m, heading = pose.x_m, pose.y_m, pose.heading_rad
+        target = math.atan2(goal[1] - y_m, goal[0] - x_m)
         n = self._n
+        # fresh each step: the view (a timeline keeps it) owns them
         primary = np.empty(n)
         binary = np.empty(n, dtype=np.int8)
         masked = np.empty(n, dtype=np.int8)
-        candidates = np.empty(MAX_CANDIDATES)
-        self._settings[4] = turning_radius_m(ctx, self.params)
-        previous = pose.heading_rad if self._previous_rad is None else self._previous_rad
+        candidates = self._candidates
+        self._settings[4] = self._turning_radius_m(ctx)
+        previous = heading if self._previous_rad is None else self._previous_rad
         ox, oy = ctx.grid_origin_cell
-        count, goal_node, chosen_index = vfh_star_search(
-            ctx.grid, ox, oy, 1.0 / t.cell_m, pose.x_m, pose.y_m, pose.heading_rad, goal[0],
-            goal[1], previous, t.table, t.k_lo, t.k_count, t.off_r, t.off_c, self._settings,
-            self._previous_binary, primary, binary, masked, candidates, self._node_xy,
-            self._node_dir, self._node_parent, self._node_depth, self._node_g, self._node_f,
-            self._node_primary)
+        count, n_root, _, chosen_index, branch_length = vfh_star_search(
+            ctx.grid, ox, oy, self.tables.inv_cell, x_m, y_m, heading, goal[0], goal[1],
+            previous, *self._search_tables, self._previous_binary, primary, binary, masked,
+            candidates, *self._search_nodes)
         self._previous_binary = binary
-        n_root = int(np.count_nonzero(self._node_depth[:count] == 1))
         chosen = math.nan if chosen_index < 0 else float(candidates[chosen_index])
-        end = goal_node
-        if end < 0 and chosen_index >= 0:  # the deepest node of the chosen branch
-            on_branch = np.nonzero(self._node_primary[:count] == chosen_index)[0]
-            end = int(on_branch[np.argmax(self._node_depth[on_branch])])
-        branch: list[int] = []
-        while end >= 0:
-            branch.append(end)
-            end = int(self._node_parent[end])
-        root = VfhPlusView(primary=primary, binary=binary, masked=masked,
-                           candidates_rad=candidates[:n_root].copy(), chosen_rad=chosen,
-                           right_limit_rad=math.nan, left_limit_rad=math.nan,
-                           tau_low=vp.tau_low, tau_high=vp.tau_high)
-        view = VfhStarView(nodes_xy=self._node_xy[:count].copy(),
-                           parents=self._node_parent[:count].copy(),
-                           depths=self._node_depth[:count].copy(),
-                           costs=self._node_f[:count].copy(),
-                           branch=np.array(branch[::-1], dtype=np.int64), root=root)
+        vp = self.vp
+        root = frozen_from_fields(
+            VfhPlusView, primary=primary, binary=binary, masked=masked,
+            candidates_rad=candidates[:n_root].copy(), chosen_rad=chosen,
+            right_limit_rad=math.nan, left_limit_rad=math.nan, tau_low=vp.tau_low,
+            tau_high=vp.tau_high)
+        links = self._node_links[:, :count].copy()  # parents and depths, one copy
+        view = frozen_from_fields(
+            VfhStarView, nodes_xy=self._node_xy[:count].copy(), parents=links[0],
+            depths=links[1], costs=self._node_f[:count].copy(),
+            branch=self._branch[:branch_length].copy(), root=root)
         return self.steer(ctx, target, chosen, view)
 
 
