@@ -14,9 +14,13 @@ from pathlib import Path
 import numpy as np
 
 FIG_WIDTH_PX = 1000
+# one colour per method (and fusion mode), so a method keeps its colour across figures
 PALETTE = {"paper": (220, 50, 47), "vfh-nn": (38, 139, 210), "vfh": (133, 153, 0),
+           "vfh+": (181, 137, 0), "vfh*": (108, 113, 196), "dwa": (88, 110, 117),
+           "paper*": (211, 54, 130),
            "odometry": (203, 75, 22), "reset": (108, 113, 196), "ekf": (42, 161, 152)}
-FALLBACK = ((181, 137, 0), (211, 54, 130), (88, 110, 117))
+FALLBACK = ((203, 75, 22), (42, 161, 152), (147, 161, 161), (0, 43, 54))
+LEGEND_COLUMNS_MAX = 4  # a bar figure's legend wraps into rows of this many entries
 
 
 def _pg():
@@ -193,8 +197,10 @@ def bar_figure(path: str | Path, title: str, categories: Sequence[str],
     n_cat = len(categories)
     width_px = max(1000, 130 * n_cat if n_cat <= 15 else 9 * n_cat * max(len(values), 1))
     pg, widget, item = _plot(title, "", y_label, size=(width_px, 600))
-    item.addLegend(offset=(-10, 10))
     n = max(len(values), 1)
+    # the legend in rows across the top, above the bars (room made by the y range below)
+    legend_rows = math.ceil(n / LEGEND_COLUMNS_MAX)
+    item.addLegend(offset=(-10, 10), colCount=min(n, LEGEND_COLUMNS_MAX))
     width = 0.8 / n
     for i, (label, vals) in enumerate(values.items()):
         x = np.arange(len(categories)) - 0.4 + width * (i + 0.5)
@@ -205,5 +211,6 @@ def bar_figure(path: str | Path, title: str, categories: Sequence[str],
     item.setXRange(-0.6, len(categories) - 0.4, padding=0)
     top = max((float(np.nanmax(np.asarray(v, float))) for v in values.values() if len(v)),
               default=1.0)
-    item.setYRange(0.0, 1.25 * top if top > 0 else 1.0, padding=0)  # room for the legend
+    headroom = 1.15 + 0.1 * legend_rows  # room for the legend's rows above the highest bar
+    item.setYRange(0.0, headroom * top if top > 0 else headroom, padding=0)
     return _export(widget, item, path, width_px)
