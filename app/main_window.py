@@ -86,6 +86,9 @@ class PanelBinding:
         self.last_index: int | None = None  # index of the last record the panel accepted
         self.updates = 0  # set_step calls made (for the GUI benchmark)
         self.min_interval_s = float(min_interval_s)
+        # The controller's clock (injectable), so the rate limit follows the same time as the
+        # stepping budget and tests pace both by hand.
+        self._clock = getattr(controller, "_clock", time.perf_counter)
         self._last_update_s = -math.inf
         self._pending: Any = None
         self._hidden_record: Any = None  # the newest step while the panel was hidden
@@ -106,7 +109,7 @@ class PanelBinding:
         self._connections.append((signal, slot))
 
     def on_step(self, record: Any) -> None:
-        now = time.perf_counter()
+        now = self._clock()
         if self.controller.running and now - self._last_update_s < self.min_interval_s:
             self._pending = record
             if not self._timer.isActive():
@@ -144,7 +147,7 @@ class PanelBinding:
             self._hidden_record = record
             return
         self._hidden_record = None
-        self._last_update_s = time.perf_counter()
+        self._last_update_s = self._clock()
         self.updates += 1
         try:
             self.panel.set_step(record)

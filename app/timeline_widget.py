@@ -13,6 +13,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QSlider, QWidget
 
 from app.controller import record_end_time_s
+from app.panels._common import LiveLabel
 from app.signals import disconnect_all
 
 LABEL_WIDEST = "step 000000 / 000000   t = 00000.0 s  (scrubbed)"
@@ -33,8 +34,9 @@ class TimelineWidget(QWidget):
         self.slider.setMinimumWidth(120)
         self.slider.valueChanged.connect(self._on_value)
         layout.addWidget(self.slider, 1)
-        self.label = QLabel("step - / -")
-        # A fixed width: a label that grew with its text would move the slider under the pointer.
+        # Rewritten on every frame: a LiveLabel only repaints (a QLabel asked the window for a
+        # new layout each time). A fixed width: the slider never moves under the pointer.
+        self.label = LiveLabel("step - / -")
         self.label.setFixedWidth(self.label.fontMetrics().horizontalAdvance(LABEL_WIDEST) + 8)
         layout.addWidget(self.label)
         self.live_button = QPushButton("Live")

@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QSize, Qt
-from PySide6.QtGui import QPainter
-from PySide6.QtWidgets import QLabel, QSizePolicy
+from PySide6.QtGui import QAbstractTextDocumentLayout, QPainter, QPalette, QTextDocument
+from PySide6.QtWidgets import QLabel, QSizePolicy, QWidget
 
 # One palette for all panels, readable on pyqtgraph's default dark background.
 COLOR_POD = (100, 160, 255)
@@ -140,3 +140,113 @@ class ElidedLabel(QLabel):
         painter.setPen(self.palette().color(self.foregroundRole()))
         painter.drawText(self.contentsRect(),
                          int(self.alignment() | Qt.AlignmentFlag.AlignVCenter), self.elided_text())
+
+
+def set_style_sheet(widget: QWidget, style_sheet: str) -> None:
+    """Set a widget's style sheet only when it differs: Qt re-polishes the widget on every
+    setStyleSheet call, even with the same text (a lamp re-set each step cost a frame's
+    worth of styling)."""
+    if widget.styleSheet() != style_sheet:
+        widget.setStyleSheet(style_sheet)
+
+
+def set_text_item(item: pg.TextItem, text: str, color: Any = None) -> None:
+    """A pyqtgraph TextItem's text (and colour) set only when they change: each setText
+    lays its text out again and repaints the plot."""
+    if item.toPlainText() != text:
+        item.setText(text)
+    if color is not None and getattr(item, "_live_color", None) != color:
+        item._live_color = color
+        item.setColor(color)
+
+
+class LiveLabel(QWidget):
+    """Text that changes on every step, drawn without laying its panel out again.
+
+    A QLabel asks its layout for a new geometry on every setText (and a word-wrapped or rich
+    one lays the text out to answer), so a panel whose labels change every step re-laid out
+    the whole dock 25 times a second. This widget reserves `lines` lines of height, takes
+    whatever width it is given (never widens a dock), and a new text only repaints it.
+    Plain text is cut with "…" per line; `rich` text (HTML) is wrapped to the width and cut
+    at the reserved height. text() gives the text as set (the full text is the tooltip)."""
+
+    MIN_WIDTH_PX = 24
+
+    def __init__(self, text: str = "", lines: int = 1, rich: bool = False,
+                 parent: Any = None) -> None:
+        super().__init__(parent)
+        if not (isinstance(lines, int) and lines >= 1):
+            raise ValueError(f"lines: must be an integer >= 1, got {lines!r}")
+        self.lines = lines
+        self.rich = bool(rich)
+        self._text = ""
+        self._document: QTextDocument | None = None  # the laid-out rich text, until it changes
+        self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
+        self.setText(text)
+
+    def text(self) -> str:
+        return self._text
+
+    def setText(self, text: str) -> None:  # noqa: N802 - the QLabel name, for drop-in use
+        text = str(text)
+        if text == self._text:
+            return
+        self._text = text
+        self._document = None
+        self.update()
+
+    def event(self, event: Any) -> bool:
+        from PySide6.QtCore import QEvent
+        from PySide6.QtWidgets import QToolTip
+
+        if event.type() == QEvent.Type.ToolTip and not super().toolTip():
+            QToolTip.showText(event.globalPos(), self._plain_text(), self)
+            return True
+        return super().event(event)
+
+    def _plain_text(self) -> str:
+        if not self.rich:
+            return self._text
+        document = QTextDocument()
+        document.setHtml(self._text)
+        return document.toPlainText()
+
+    def sizeHint(self) -> QSize:  # noqa: N802 - Qt override
+        margins = self.contentsMargins()
+        height = self.fontMetrics().lineSpacing() * self.lines + 2 + margins.top() + margins.bottom()
+        return QSize(self.MIN_WIDTH_PX, height)
+
+    def minimumSizeHint(self) -> QSize:  # noqa: N802 - Qt override
+        return self.sizeHint()
+
+    def elided_lines(self) -> list[str]:
+        """The plain text as drawn at the current width: at most `lines` lines, each cut."""
+        width = max(0, self.contentsRect().width())
+        metrics = self.fontMetrics()
+        return [metrics.elidedText(line, Qt.TextElideMode.ElideRight, width)
+                for line in self._text.split("\n")[: self.lines]]
+
+    def paintEvent(self, _event: Any) -> None:  # noqa: N802 - Qt override
+        painter = QPainter(self)
+        rect = self.contentsRect()
+        painter.setClipRect(rect)
+        color = self.palette().color(self.foregroundRole())
+        if not self.rich:
+            painter.setPen(color)
+            step = self.fontMetrics().lineSpacing()
+            for i, line in enumerate(self.elided_lines()):
+                painter.drawText(rect.adjusted(0, i * step, 0, 0),
+                                 int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop), line)
+            return
+        document = self._document
+        if document is None or document.textWidth() != rect.width():
+            document = QTextDocument()
+            document.setDefaultFont(self.font())
+            document.setDocumentMargin(0)
+            document.setHtml(self._text)
+            document.setTextWidth(rect.width())
+            self._document = document
+        context = QAbstractTextDocumentLayout.PaintContext()
+        context.palette.setColor(QPalette.ColorRole.Text, color)
+        painter.translate(rect.topLeft())
+        document.documentLayout().draw(painter, context)

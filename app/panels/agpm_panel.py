@@ -16,7 +16,7 @@ from typing import Any
 import pyqtgraph as pg
 from PySide6.QtWidgets import QFormLayout, QLabel, QPlainTextEdit, QVBoxLayout, QWidget
 
-from app.panels._common import AGPM_COLORS, COLOR_THRESHOLD, fmt_xy
+from app.panels._common import AGPM_COLORS, COLOR_THRESHOLD, LiveLabel, fmt_xy, set_style_sheet
 from nav.params import AgpmParams
 
 MAX_LOG_LINES = 500  # the log is a QPlainTextEdit with a block limit: memory stays bounded
@@ -46,13 +46,15 @@ class AgpmPanel(QWidget):
         self._last_index: int | None = None
         self._last_mode: str | None = None
         self._last_traps = 0
+        self._cache_range: float | None = None  # the gauge's x range drawn
 
         self.mode_label = QLabel("—")
         self.mode_label.setStyleSheet(_mode_style(None))
-        self.trap_count_label = QLabel("—")
-        self.virtual_goal_label = QLabel("—")
-        self.trap_point_label = QLabel("—")
-        self.error_label = QLabel("—")
+        # Rewritten every step: LiveLabels repaint without re-laying out the dock.
+        self.trap_count_label = LiveLabel("—")
+        self.virtual_goal_label = LiveLabel("—")
+        self.trap_point_label = LiveLabel("—")
+        self.error_label = LiveLabel("—")
 
         self.gauge = pg.PlotWidget()
         self.gauge.setMenuEnabled(False)
@@ -114,14 +116,20 @@ class AgpmPanel(QWidget):
             self._last_index, self._last_mode = index, mode
             self._last_traps = int(tel.trap_count)
         self.mode_label.setText(mode)
-        self.mode_label.setStyleSheet(_mode_style(mode))
+        set_style_sheet(self.mode_label, _mode_style(mode))
         self.trap_count_label.setText(str(int(tel.trap_count)))
         error_deg = abs(math.degrees(float(tel.direction_error_accum_rad)))
         self.error_deg = error_deg
         self.error_label.setText(f"{error_deg:.1f}° of {self.threshold_deg:g}°")
         color = (214, 39, 40) if error_deg >= self.threshold_deg else (255, 165, 40)
         self.error_bar.setOpts(width=[error_deg], brush=pg.mkBrush(color))
-        self.gauge.setXRange(0.0, max(1.2 * self.threshold_deg, error_deg * 1.05), padding=0.0)
+        # The range grows in whole tenths of the threshold, so the axis is not laid out again
+        # on every step (only when the error passes the next mark).
+        tenth = max(self.threshold_deg, 1e-9) / 10.0
+        top = max(1.2 * self.threshold_deg, tenth * math.ceil(error_deg * 1.05 / tenth))
+        if self._cache_range != top:
+            self._cache_range = top
+            self.gauge.setXRange(0.0, top, padding=0.0)
         self.virtual_goal_distance_m = None
         if tel.virtual_goal is None:
             self.virtual_goal_label.setText("none (real goal active)")
@@ -139,6 +147,7 @@ class AgpmPanel(QWidget):
         self._last_index = None
         self._last_mode = None
         self._last_traps = 0
+        self._cache_range: float | None = None  # the gauge's x range drawn
         self.error_deg = 0.0
         self.virtual_goal_distance_m = None
         self.log.clear()

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtGui import QColor, QPainterPath, QPen
-from PySide6.QtWidgets import QGraphicsPathItem, QLabel, QSplitter, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QGraphicsPathItem, QSplitter, QVBoxLayout, QWidget
 
 from app.panels._common import (
     COLOR_BIT_ON,
@@ -33,6 +33,7 @@ from app.panels._common import (
     COLOR_TARGET,
     COLOR_THRESHOLD,
     ChangeCache,
+    LiveLabel,
     deg,
     make_plot,
 )
@@ -163,9 +164,8 @@ class HistogramPanel(QWidget):
         for line in (self.threshold_line, self.target_line, self.steer_line):
             self.chart.addItem(line)
 
-        self.summary = QLabel("no step yet")
-        self.summary.setTextFormat(pg.QtCore.Qt.TextFormat.RichText)
-        self.summary.setWordWrap(True)
+        # Rewritten every step: a LiveLabel repaints itself without re-laying out the dock.
+        self.summary = LiveLabel("no step yet", lines=3, rich=True)
         splitter = QSplitter()
         splitter.addWidget(self.polar)
         splitter.addWidget(self.chart)

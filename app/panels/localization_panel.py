@@ -20,7 +20,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
-from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, ElidedLabel, make_plot
+from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, LiveLabel, make_plot
 from nav.geometry import wrap_to_pi
 
 MAX_POINTS = 20_000  # per series; 33 min at 10 Hz before the first thinning
@@ -108,7 +108,7 @@ class LocalizationPanel(QWidget):
         self.heading_plot.addItem(self.cursors[1])
         self.notice = QLabel("")
         self.notice.setWordWrap(True)
-        self.readout = ElidedLabel("no step yet")
+        self.readout = LiveLabel("no step yet")  # rewritten every step
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addWidget(self.notice)

@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from app.panels._common import LiveLabel, set_style_sheet
 from app.panels.param_specs import unit_for_name
 
 _OUTCOME_COLORS = {"running": "#1f77b4", "success": "#2ca02c", "timeout": "#ff7f0e",
@@ -49,9 +50,10 @@ class MetricsPanel(QWidget):
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self.time_label = QLabel("—")
-        self.step_label = QLabel("—")
-        self.collisions_label = QLabel("—")
+        # Rewritten every step: LiveLabels repaint without re-laying out the dock.
+        self.time_label = LiveLabel("—")
+        self.step_label = LiveLabel("—")
+        self.collisions_label = LiveLabel("—")
         self.outcome_label = QLabel("—")
         self.table = QTableWidget(0, 2)
         self.table.setHorizontalHeaderLabels(["metric", "value"])
@@ -100,8 +102,8 @@ class MetricsPanel(QWidget):
         self.collisions_label.setText(str(record.collisions))
         outcome = str(record.outcome)
         self.outcome_label.setText(outcome)
-        self.outcome_label.setStyleSheet(
-            f"color: {_OUTCOME_COLORS.get(outcome, '#888888')}; font-weight: bold;")
+        set_style_sheet(self.outcome_label,
+                        f"color: {_OUTCOME_COLORS.get(outcome, '#888888')}; font-weight: bold;")
 
     def clear(self) -> None:
         self.table.setRowCount(0)

@@ -12,10 +12,18 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtGui import QColor
-from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+from PySide6.QtCore import QPointF
+from PySide6.QtGui import QColor, QPainterPath
+from PySide6.QtWidgets import QGraphicsPathItem, QVBoxLayout, QWidget
 
-from app.panels._common import ChangeCache, ElidedLabel, deg, signed_deg_text
+from app.panels._common import (
+    ChangeCache,
+    ElidedLabel,
+    LiveLabel,
+    deg,
+    set_text_item,
+    signed_deg_text,
+)
 from nav.params import NetworkParams
 
 LAYER_SIZES = (10, 5, 8)
@@ -36,9 +44,26 @@ def node_positions(layer: int) -> np.ndarray:
 
 
 def activation_color(value: float) -> QColor:
-    """Node fill for an activation, clipped to 0..1 (sigmoid units)."""
+    """Node fill for an activation, clipped to 0..1 (sigmoid units), in ACTIVATION_LEVELS
+    steps (the colour of its brush in activation_brushes)."""
+    level = activation_level(value)
+    return _COLORMAP.map(np.array([level / (ACTIVATION_LEVELS - 1)]), mode="qcolor")[0]
+
+
+ACTIVATION_LEVELS = 256  # node colours in steps of 1/255 (what a colour channel can show)
+
+
+def activation_brushes() -> list[Any]:
+    """One brush per activation level 0..ACTIVATION_LEVELS-1, made once per panel: a node's
+    brush is looked up, not built, on every step."""
+    values = np.arange(ACTIVATION_LEVELS) / (ACTIVATION_LEVELS - 1)
+    return [pg.mkBrush(c) for c in _COLORMAP.map(values, mode="qcolor")]
+
+
+def activation_level(value: float) -> int:
+    """The brush index of an activation (clipped to 0..1; NaN shows as 0)."""
     v = float(np.clip(value, 0.0, 1.0)) if np.isfinite(value) else 0.0
-    return _COLORMAP.map(np.array([v]), mode="qcolor")[0]
+    return int(round(v * (ACTIVATION_LEVELS - 1)))
 
 
 class NetworkPanel(QWidget):
@@ -47,6 +72,7 @@ class NetworkPanel(QWidget):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self._cache = ChangeCache()
+        self._brushes = activation_brushes()
         self._corrections_deg = tuple(NetworkParams().output_corrections_deg)
         self.network: Any = None
 
@@ -56,7 +82,7 @@ class NetworkPanel(QWidget):
         self.view.hideAxis("left")
         self.view.hideAxis("bottom")
         self.view.setRange(xRange=(-0.75, 2.75), yRange=(-5.2, 5.2), padding=0.0)
-        self._edge_items: list[pg.PlotCurveItem] = []
+        self._edge_items: list[QGraphicsPathItem] = []
         self.layers = [pg.ScatterPlotItem(pos=node_positions(i), size=_NODE_SIZE,
                                           pen=pg.mkPen((220, 220, 220), width=1),
                                           brush=pg.mkBrush(*IDLE_NODE_RGB)) for i in range(3)]
@@ -75,8 +101,7 @@ class NetworkPanel(QWidget):
             self._texts(layer, [""] * LAYER_SIZES[layer], anchor=(0.5, 0.5), dx=0.0,
                         color=(255, 255, 255), size=6) for layer in range(3)]
 
-        self.choice_label = QLabel("no step yet")
-        self.choice_label.setWordWrap(True)
+        self.choice_label = LiveLabel("no step yet", lines=2, rich=True)
         self.weights_label = ElidedLabel("")  # long: cut, never widening the dock
         self.weights_label.setStyleSheet("color: gray;")
         layout = QVBoxLayout(self)
@@ -142,11 +167,11 @@ class NetworkPanel(QWidget):
                 raise ValueError(f"telemetry.{('nn_inputs', 'nn_hidden', 'nn_outputs')[index]}: "
                                  f"expected shape ({size},), got {values.shape}")
             if self._cache.changed(f"layer{index}", values):
-                self.layers[index].setBrush([pg.mkBrush(activation_color(v)) for v in values])
+                self.layers[index].setBrush([self._brushes[activation_level(v)] for v in values])
                 for text, value in zip(self.activation_texts[index], values, strict=True):
                     # Values sit inside the node: dark text on the bright end of the map.
-                    text.setColor((0, 0, 0) if value > 0.6 else (255, 255, 255))
-                    text.setText(f"{value:.2f}")
+                    set_text_item(text, f"{value:.2f}",
+                                  (0, 0, 0) if value > 0.6 else (255, 255, 255))
         choice = int(tel.nn_choice)
         correction = float(tel.correction_rad)
         if self._cache.changed("choice", (choice, correction, self._corrections_deg)):
@@ -181,8 +206,7 @@ class NetworkPanel(QWidget):
 
     def edge_pens(self) -> list[tuple[QColor, float]]:
         """(colour, width) per edge: for hidden j, input i (j outer); then output k, hidden j."""
-        return [(QColor(item.opts["pen"].color()), item.opts["pen"].widthF())
-                for item in self._edge_items]
+        return [(QColor(item.pen().color()), item.pen().widthF()) for item in self._edge_items]
 
     # ----- drawing ----------------------------------------------------------------------
     def _show_choice(self, choice: int, correction_rad: float) -> None:
@@ -215,8 +239,13 @@ class NetworkPanel(QWidget):
                     strength = abs(w) / scale
                     rgb = _POSITIVE if w >= 0 else _NEGATIVE
                     pen = pg.mkPen((*rgb, int(40 + 200 * strength)), width=0.5 + 3.5 * strength)
-                    item = pg.PlotCurveItem(x=[src[i, 0], dst[j, 0]], y=[src[i, 1], dst[j, 1]],
-                                            pen=pen)
+                    pen.setCosmetic(True)  # width in pixels, as a plot curve's
+                    # A plain path item: Qt paints it without calling Python, and the 90 edges
+                    # are static (a PlotCurveItem each cost a frame 2 ms of Python painting).
+                    line = QPainterPath(QPointF(src[i, 0], src[i, 1]))
+                    line.lineTo(QPointF(dst[j, 0], dst[j, 1]))
+                    item = QGraphicsPathItem(line)
+                    item.setPen(pen)
                     self.view.addItem(item)
                     self._edge_items.append(item)
 

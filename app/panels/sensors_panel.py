@@ -20,8 +20,11 @@ from app.panels._common import (
     COLOR_INVALID,
     COLOR_NO_ECHO,
     ChangeCache,
+    LiveLabel,
     fmt_float,
     fmt_xy,
+    set_style_sheet,
+    set_text_item,
 )
 from nav.params import RobotParams
 
@@ -101,12 +104,11 @@ class RangeBars(pg.PlotWidget):
         self.invalid_bars.setOpts(height=np.where(status == STATUS_INVALID, full, 0.0))
         for i, (text, kind) in enumerate(zip(self.texts, self.status, strict=True)):
             if kind == STATUS_OK:
-                text.setText(f"{ranges[i]:.2f}")
-                text.setColor((220, 220, 220))
+                set_text_item(text, f"{ranges[i]:.2f}", (220, 220, 220))
                 text.setPos(i, min(ranges[i], self.max_range_m * 1.15))
             else:
-                text.setText("invalid" if kind == STATUS_INVALID else "no\necho")
-                text.setColor(COLOR_INVALID if kind == STATUS_INVALID else COLOR_NO_ECHO)
+                set_text_item(text, "invalid" if kind == STATUS_INVALID else "no\necho",
+                              COLOR_INVALID if kind == STATUS_INVALID else COLOR_NO_ECHO)
                 text.setPos(i, self.max_range_m)
 
     def heights(self) -> np.ndarray:
@@ -139,14 +141,14 @@ class SensorsPanel(QWidget):
         for lamp in (self.pir_right, self.pir_left):
             lamp.setStyleSheet(_LAMP_OFF)
             lamp.setToolTip("Motion detector: lit when a human (warm moving body) is seen")
-        self.compass = QLabel("—")
-        self.gps_fix = QLabel("—")
-        self.gps_status = QLabel("—")
-        self.gps_residual = QLabel("—")
-        self.encoders = QLabel("—")
-        self.invalid = QLabel("")
+        # Readings rewritten every step: LiveLabels repaint without re-laying out the dock.
+        self.compass = LiveLabel("—")
+        self.gps_fix = LiveLabel("—")
+        self.gps_status = LiveLabel("—")
+        self.gps_residual = LiveLabel("—")
+        self.encoders = LiveLabel("—")
+        self.invalid = LiveLabel("", lines=2)
         self.invalid.setStyleSheet("color: #d62728;")
-        self.invalid.setWordWrap(True)
 
         plots = QHBoxLayout()
         plots.addWidget(self.sonar)
@@ -197,7 +199,7 @@ class SensorsPanel(QWidget):
                     bars.clear_ranges()
         pir = tuple(bool(p) for p in frame.pir_detected)
         for lamp, on in zip((self.pir_right, self.pir_left), pir, strict=True):
-            lamp.setStyleSheet(_LAMP_ON if on else _LAMP_OFF)
+            set_style_sheet(lamp, _LAMP_ON if on else _LAMP_OFF)
         self.pir_states = pir
         heading = frame.compass_heading_rad
         self.compass.setText("no reading" if heading is None else
@@ -224,7 +226,7 @@ class SensorsPanel(QWidget):
         self.ir.clear_ranges()
         self.pir_states = (False, False)
         for lamp in (self.pir_right, self.pir_left):
-            lamp.setStyleSheet(_LAMP_OFF)
+            set_style_sheet(lamp, _LAMP_OFF)
         for label in (self.compass, self.gps_fix, self.gps_status, self.gps_residual,
                       self.encoders):
             label.setText("—")

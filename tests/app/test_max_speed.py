@@ -1,0 +1,121 @@
+""""max" speed decoupled from drawing: a frame steps the session many times, the views and
+panels show only the newest step, hidden panels skip it, and the timeline keeps every step.
+
+Paced by an injected clock (each reading advances 1 ms, so a step costs ~2 ms of it): no
+wall-clock time is measured."""
+
+from __future__ import annotations
+
+from app.controller import MAX_SPEED_FRAME_S
+
+
+class SteppingClock:
+    """A clock that advances `tick_s` on every reading (a step reads it about twice)."""
+
+    def __init__(self, tick_s: float = 0.001) -> None:
+        self.now_s = 1000.0
+        self.tick_s = tick_s
+
+    def __call__(self) -> float:
+        self.now_s += self.tick_s
+        return self.now_s
+
+
+def _window_with_clock(main_window, load_bundled, qtbot, clock):
+    from app.dock_layout import arrange_default
+
+    window = main_window
+    arrange_default(window, window.docks, "roomy")  # six live panels visible at once
+    window.controller._clock = clock
+    for binding in window.bindings.values():
+        binding._clock = clock
+    window.load_scenario(load_bundled("fig11_obstacle"))
+    window.show()
+    qtbot.waitExposed(window)
+    return window
+
+
+def test_a_max_speed_frame_runs_many_steps_and_every_panel_shows_the_newest(
+        main_window, load_bundled, qtbot):
+    clock = SteppingClock()
+    window = _window_with_clock(main_window, load_bundled, qtbot, clock)
+    c = window.controller
+    shown = []
+    c.sigStep.connect(lambda record: shown.append(record.index))
+    c.set_speed(None)
+    c.run()
+    c.pause_timer()  # the test drives the frames itself
+    visible = [name for name, b in window.bindings.items() if not b._hidden()]
+    assert "MetricsPanel" in visible and "HistogramPanel" in visible
+    updates_before = {name: window.bindings[name].updates for name in visible}
+    for frame in range(1, 4):
+        before = len(c.timeline)
+        c._on_tick()
+        stepped = len(c.timeline) - before
+        # one frame period of stepping at ~2 ms a step: many steps, one emitted
+        assert stepped >= 0.5 * MAX_SPEED_FRAME_S / 0.002, stepped
+        assert shown[-1] == c.timeline.last_index and len(shown) == frame
+        qtbot.wait(1)  # the frame is drawn: the event loop gets control
+        latest = c.timeline.last_index
+        # what the panels show is the session's newest step, not an older one
+        assert window.bindings["MetricsPanel"].last_index == latest
+        assert window.panels["MetricsPanel"].step_label.text() == str(latest)
+        assert window.timeline_widget.label.text().startswith(f"step {latest + 1} / {latest + 1}")
+        assert window.map_view.last_record.index == latest
+        for name in visible:
+            assert window.bindings[name].last_index == latest, name
+    # each visible panel drew once a frame, not once a step
+    for name in visible:
+        assert window.bindings[name].updates - updates_before[name] == 3, name
+    c.pause()
+    # the timeline kept every step, in order, with its trace row
+    assert c.timeline.indices == list(range(len(c.timeline)))
+    assert c.timeline.trace.shape[0] == len(c.timeline)
+    assert c.session.index == len(c.timeline)  # the session's step count: none missing
+
+
+def test_a_hidden_panel_is_not_drawn_at_max_speed_and_catches_up_when_shown(
+        main_window, load_bundled, qtbot):
+    clock = SteppingClock()
+    window = _window_with_clock(main_window, load_bundled, qtbot, clock)
+    c = window.controller
+    network, sensors = window.docks["NetworkPanel"], window.docks["SensorsPanel"]
+    if not window.tabifiedDockWidgets(network):
+        window.tabifyDockWidget(network, sensors)
+    network.raise_()
+    qtbot.waitUntil(lambda: window.panels["SensorsPanel"].visibleRegion().isEmpty(), timeout=2000)
+    hidden = window.bindings["SensorsPanel"]
+    shown = window.bindings["NetworkPanel"]
+    hidden_before, shown_before = hidden.updates, shown.updates
+    c.set_speed(None)
+    c.run()
+    c.pause_timer()
+    for _ in range(3):
+        c._on_tick()
+        qtbot.wait(1)
+    c.pause()
+    latest = c.timeline.last_index
+    assert latest > 10
+    assert hidden.updates == hidden_before and hidden.last_index is None
+    assert shown.updates > shown_before and shown.last_index == latest
+    sensors.raise_()
+    qtbot.waitUntil(lambda: hidden.last_index == latest, timeout=2000)
+    assert hidden.updates == hidden_before + 1  # one catch-up drawing, the newest step
+
+
+def test_scrubbing_after_a_max_speed_run_shows_any_kept_step(main_window, load_bundled, qtbot):
+    clock = SteppingClock()
+    window = _window_with_clock(main_window, load_bundled, qtbot, clock)
+    c = window.controller
+    c.set_speed(None)
+    c.run()
+    c.pause_timer()
+    c._on_tick()
+    c._on_tick()
+    c.pause()
+    middle = c.timeline.last_index // 2
+    window.timeline_widget.scrub_to(middle)
+    qtbot.wait(1)
+    assert window.map_view.last_record.index == middle
+    assert window.panels["MetricsPanel"].step_label.text() == str(middle)
+    assert "scrubbed" in window.timeline_widget.label.text()
