@@ -150,11 +150,24 @@ class PanelBinding:
         self._last_update_s = self._clock()
         self.updates += 1
         try:
+            self._hand_over_skipped(record)
             self.panel.set_step(record)
         except Exception as exc:  # a panel bug must not stop the run or the other panels
             self.controller.sigError.emit(f"{self.name}: {exc}")
             return
         self.last_index = int(record.index)
+
+    def _hand_over_skipped(self, record: Any) -> None:
+        """A panel that keeps a history (takes_every_step: the localisation errors, the AGPM
+        transitions) gets the live steps it was not shown since its last drawing (several run
+        per frame at high speed, and none is drawn while the panel is hidden)."""
+        if not getattr(self.panel, "takes_every_step", False):
+            return
+        if self.controller.viewing_index is not None:  # a scrub shows history, adds none
+            return
+        skipped = self.controller.timeline.records_between(self.last_index, int(record.index))
+        if skipped:
+            self.panel.add_steps(skipped)
 
     def on_reset(self, _scenario: Any) -> None:
         self._timer.stop()

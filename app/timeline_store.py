@@ -152,6 +152,13 @@ class TimelineStore:
             raise IndexError(f"index: {index} is before the first kept step {self._indices[0]}")
         return self._records[pos]
 
+    def records_between(self, after_index: int | None, before_index: int) -> list[Any]:
+        """Kept records with after_index < index < before_index, ascending (after_index None:
+        from the first)."""
+        lo = 0 if after_index is None else bisect.bisect_right(self._indices, int(after_index))
+        hi = bisect.bisect_left(self._indices, int(before_index))
+        return self._records[lo:hi]
+
     def records(self) -> list[Any]:
         return list(self._records)
 

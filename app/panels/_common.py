@@ -63,6 +63,16 @@ def fmt_xy(point: tuple[float, float] | None, digits: int = 2) -> str:
     return f"({point[0]:.{digits}f}, {point[1]:.{digits}f}) m"
 
 
+def nice_ceiling(value: float) -> float:
+    """Smallest 1, 2 or 5 x 10^k that is >= value (value > 0)."""
+    exponent = math.floor(math.log10(value))
+    for mantissa in (1.0, 2.0, 5.0, 10.0):
+        candidate = mantissa * 10.0**exponent
+        if candidate >= value * (1 - 1e-12):
+            return candidate
+    return 10.0 ** (exponent + 1)
+
+
 def make_plot(title: str = "", x_label: str = "", y_label: str = "",
               parent: Any = None) -> pg.PlotWidget:
     """A PlotWidget with labelled axes, no mouse-menu clutter, grid on."""

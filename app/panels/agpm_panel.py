@@ -46,7 +46,6 @@ class AgpmPanel(QWidget):
         self._last_index: int | None = None
         self._last_mode: str | None = None
         self._last_traps = 0
-        self._cache_range: float | None = None  # the gauge's x range drawn
 
         self.mode_label = QLabel("—")
         self.mode_label.setStyleSheet(_mode_style(None))
@@ -100,10 +99,19 @@ class AgpmPanel(QWidget):
         """Use `scenario.nav.agpm`'s threshold (the main window may call it on reset)."""
         self.set_params(scenario.nav.agpm)
 
-    def set_step(self, record: Any) -> None:
+    # The binding hands over every step the frames skipped (add_steps), so a mode change
+    # between two drawn frames is still logged.
+    takes_every_step = True
+
+    def add_steps(self, records: Any) -> None:
+        """Steps not drawn (several run between two frames at high speed): log their
+        transitions without drawing them."""
+        for record in records:
+            if record.telemetry is not None:
+                self._track(record)
+
+    def _track(self, record: Any) -> None:
         tel = record.telemetry
-        if tel is None:
-            return
         mode = str(tel.agpm_mode)
         index = int(record.index)
         if self._last_index is None or index > self._last_index:
@@ -115,6 +123,13 @@ class AgpmPanel(QWidget):
                                      int(tel.trap_count)))
             self._last_index, self._last_mode = index, mode
             self._last_traps = int(tel.trap_count)
+
+    def set_step(self, record: Any) -> None:
+        tel = record.telemetry
+        if tel is None:
+            return
+        self._track(record)
+        mode = str(tel.agpm_mode)
         self.mode_label.setText(mode)
         set_style_sheet(self.mode_label, _mode_style(mode))
         self.trap_count_label.setText(str(int(tel.trap_count)))
@@ -127,8 +142,8 @@ class AgpmPanel(QWidget):
         # on every step (only when the error passes the next mark).
         tenth = max(self.threshold_deg, 1e-9) / 10.0
         top = max(1.2 * self.threshold_deg, tenth * math.ceil(error_deg * 1.05 / tenth))
-        if self._cache_range != top:
-            self._cache_range = top
+        if self._gauge_top != top:
+            self._gauge_top = top
             self.gauge.setXRange(0.0, top, padding=0.0)
         self.virtual_goal_distance_m = None
         if tel.virtual_goal is None:
@@ -157,7 +172,8 @@ class AgpmPanel(QWidget):
                       self.trap_point_label):
             label.setText("—")
         self.error_bar.setOpts(width=[0.0])
-        self.gauge.setXRange(0.0, 1.2 * self.threshold_deg, padding=0.0)
+        self._gauge_top = 1.2 * self.threshold_deg  # the gauge's x range drawn
+        self.gauge.setXRange(0.0, self._gauge_top, padding=0.0)
 
     def cleanup(self) -> None:
         """Nothing to disconnect: the panel only receives calls."""

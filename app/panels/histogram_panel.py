@@ -36,6 +36,7 @@ from app.panels._common import (
     LiveLabel,
     deg,
     make_plot,
+    nice_ceiling,
 )
 
 N_SECTOR_BITS = 8
@@ -53,16 +54,6 @@ def sector_centres_deg(n_sectors: int) -> np.ndarray:
 def polar_radius(values: np.ndarray) -> np.ndarray:
     """The polar view's radius for densities (any shape): sqrt, negative values clamp to 0."""
     return np.sqrt(np.clip(np.asarray(values, dtype=float), 0.0, None))
-
-
-def nice_ceiling(value: float) -> float:
-    """Smallest 1, 2 or 5 x 10^k that is >= value (value > 0)."""
-    exponent = math.floor(math.log10(value))
-    for mantissa in (1.0, 2.0, 5.0, 10.0):
-        candidate = mantissa * 10.0**exponent
-        if candidate >= value * (1 - 1e-12):
-            return candidate
-    return 10.0 ** (exponent + 1)
 
 
 def _closed_polar(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -20,7 +20,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
-from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, LiveLabel, make_plot
+from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, LiveLabel, make_plot, nice_ceiling
 from nav.geometry import wrap_to_pi
 
 MAX_POINTS = 20_000  # per series; 33 min at 10 Hz before the first thinning
@@ -66,6 +66,12 @@ class Series:
         self.version += 1
 
 
+def _finite_max(values: np.ndarray) -> float:
+    """The largest finite value, 0 for none."""
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if finite.size else 0.0
+
+
 class LocalizationPanel(QWidget):
     """Entry points: set_step(record), clear()."""
 
@@ -73,6 +79,7 @@ class LocalizationPanel(QWidget):
         super().__init__(parent)
         self._last_index: int | None = None
         self._drawn: dict[int, int] = {}  # id(curve) -> Series.version last drawn
+        self._ranges: tuple[float, float, float] | None = None  # (t, position, heading) tops
         self.has_truth: bool | None = None
         self.fused_error = Series()  # [m]
         self.dr_error = Series()  # [m]
@@ -123,6 +130,18 @@ class LocalizationPanel(QWidget):
         """Time of the scrub cursor, None while showing the live (latest) step."""
         return self.cursors[0].value() if self.cursors[0].isVisible() else None
 
+    # The binding hands over every step the frames skipped (add_steps): the error curves
+    # have a point per step at any speed, not one per drawn frame.
+    takes_every_step = True
+
+    def add_steps(self, records: Any) -> None:
+        """Steps not drawn (several run between two frames at high speed): add their
+        errors to the series; the next set_step draws them."""
+        for record in records:
+            if record.telemetry is not None and (self._last_index is None
+                                                 or record.index > self._last_index):
+                self._append(record)
+
     def set_step(self, record: Any) -> None:
         tel = record.telemetry
         if tel is None:
@@ -135,11 +154,19 @@ class LocalizationPanel(QWidget):
             self.readout.setText(self._readout(record) + (
                 "  (scrubbed back)" if index < self._last_index else ""))
             return
+        self._append(record)
+        self._redraw()
+        for cursor in self.cursors:
+            cursor.setVisible(False)
+        self.readout.setText(self._readout(record))
+
+    def _append(self, record: Any) -> None:
+        tel = record.telemetry
         truth = record.true_pose is not None
         if self.has_truth is not None and truth != self.has_truth:
             self._clear_series()  # a different session kind: do not mix the two meanings
         self._set_mode(truth)
-        self._last_index = index
+        self._last_index = int(record.index)
         t = float(record.time_s)
         est = tel.pose
         if truth:
@@ -162,10 +189,6 @@ class LocalizationPanel(QWidget):
             if compass is not None:
                 self.fused_heading_error.append(
                     t, math.degrees(wrap_to_pi(compass - est.heading_rad)))
-        self._redraw()
-        for cursor in self.cursors:
-            cursor.setVisible(False)
-        self.readout.setText(self._readout(record))
 
     def clear(self) -> None:
         self._clear_series()
@@ -218,6 +241,23 @@ class LocalizationPanel(QWidget):
             if self._drawn.get(id(curve)) != series.version:
                 curve.setData(series.t, series.v)
                 self._drawn[id(curve)] = series.version
+        self._set_ranges()
+
+    def _set_ranges(self) -> None:
+        """Axis ranges that grow in 1-2-5 steps (time, |error|) instead of auto-ranging: an
+        axis whose range moves on every step is laid out and drawn again on every frame."""
+        series = (self.fused_error, self.dr_error, self.gps_error)
+        headings = (self.fused_heading_error, self.dr_heading_error)
+        t_end = max((s.t[-1] for s in series + headings if s.n), default=0.0)
+        t_top = nice_ceiling(max(t_end, 1.0) * 1.05)
+        pos_top = nice_ceiling(max(_finite_max(s.v) for s in series) * 1.1 or 0.1)
+        head_top = nice_ceiling(max(_finite_max(np.abs(s.v)) for s in headings) * 1.1 or 1.0)
+        ranges = (t_top, pos_top, head_top)
+        if ranges == self._ranges:
+            return
+        self._ranges = ranges
+        self.position_plot.setRange(xRange=(0.0, t_top), yRange=(0.0, pos_top), padding=0.02)
+        self.heading_plot.setRange(yRange=(-head_top, head_top), padding=0.02)
 
     def _readout(self, record: Any) -> str:
         tel = record.telemetry

@@ -6,6 +6,10 @@ wall-clock time is measured."""
 
 from __future__ import annotations
 
+import math
+
+import pytest
+
 from app.controller import MAX_SPEED_FRAME_S
 
 
@@ -72,6 +76,15 @@ def test_a_max_speed_frame_runs_many_steps_and_every_panel_shows_the_newest(
     assert c.timeline.indices == list(range(len(c.timeline)))
     assert c.timeline.trace.shape[0] == len(c.timeline)
     assert c.session.index == len(c.timeline)  # the session's step count: none missing
+    # panels that keep a history got the steps no frame drew: a localisation error per step
+    n = len(c.timeline)
+    loc = window.panels["LocalizationPanel"]
+    assert loc.fused_error.n == n and loc.dr_error.n == n
+    records = c.timeline.records()
+    expected = [math.hypot(r.telemetry.pose.x_m - r.true_pose.x_m,
+                           r.telemetry.pose.y_m - r.true_pose.y_m) for r in records]
+    assert loc.fused_error.v.tolist() == pytest.approx(expected)
+    assert loc.fused_error.t.tolist() == pytest.approx([r.time_s for r in records])
 
 
 def test_a_hidden_panel_is_not_drawn_at_max_speed_and_catches_up_when_shown(
