@@ -14,7 +14,7 @@ from typing import Any
 
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
-from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QToolBar, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QDockWidget, QMainWindow, QToolBar, QVBoxLayout, QWidget
 
 from app.connection_panel import MODE_ROBOT, ConnectionPanel, GoalClickHandler
 from app.controller import SessionController
@@ -29,7 +29,7 @@ from app.dock_layout import (
 from app.file_actions import Dialogs, FileActions
 from app.map_editor import TOOL_HINTS, EditError, MapEditor
 from app.map_view import MapView
-from app.panels._common import ElidedLabel
+from app.panels._common import ElidedLabel, LiveLabel
 from app.run_toolbar import RunToolbar
 from app.signals import disconnect_all
 from app.timeline_widget import TimelineWidget
@@ -253,14 +253,17 @@ class MainWindow(QMainWindow):
         self._message_timer = QTimer(self)
         self._message_timer.setSingleShot(True)
         self._message_timer.timeout.connect(lambda: self.status_message.setText(""))
-        self.status_time = QLabel("t = 0.0 s")
-        self.status_rtf = QLabel("RTF -")
-        self.status_rate = QLabel("- steps/s")
-        self.status_outcome = QLabel("idle")
+        # Rewritten four times a second while running: LiveLabels of a fixed width only
+        # repaint (a QLabel whose text changed asked the status bar, and so the whole window,
+        # for a new layout).
+        self.status_time = LiveLabel("t = 0.0 s")
+        self.status_rtf = LiveLabel("RTF -")
+        self.status_rate = LiveLabel("- steps/s")
+        self.status_outcome = LiveLabel("idle")
         self.status_message = ElidedLabel("")  # a long message is cut, never widens the window
         bar.addWidget(self.status_message, 1)
         for label in (self.status_time, self.status_rtf, self.status_rate, self.status_outcome):
-            label.setMinimumWidth(110)
+            label.setFixedWidth(110)
             bar.addPermanentWidget(label)
 
     def _action(self, menu: Any, text: str, slot: Any, shortcut: Any = None) -> QAction:
