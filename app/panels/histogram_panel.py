@@ -115,16 +115,17 @@ class HistogramPanel(QWidget):
         self.bits_off_item = _path_item(None, (150, 150, 150))
         self.polar.addItem(self.bits_on_item)
         self.polar.addItem(self.bits_off_item)
-        self.pod_polar = self.polar.plot(pen=pg.mkPen(COLOR_POD, width=1.5), name="POD")
-        self.spod_polar = self.polar.plot(pen=pg.mkPen(COLOR_SPOD, width=2.5), name="SPOD")
+        # 1-px live curves: a wider line costs the raster engine several times more per frame.
+        self.pod_polar = self.polar.plot(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
+        self.spod_polar = self.polar.plot(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
         self.threshold_circle = self.polar.plot(
             pen=pg.mkPen(COLOR_THRESHOLD, width=1.5, style=pg.QtCore.Qt.PenStyle.DashLine),
             name="threshold")
         self.heading_ray = self.polar.plot(
             pen=pg.mkPen(COLOR_HEADING, width=1, style=pg.QtCore.Qt.PenStyle.DotLine),
             name="heading")
-        self.target_ray = self.polar.plot(pen=pg.mkPen(COLOR_TARGET, width=2), name="θ target")
-        self.steer_ray = self.polar.plot(pen=pg.mkPen(COLOR_STEER, width=2), name="θ steer")
+        self.target_ray = self.polar.plot(pen=pg.mkPen(COLOR_TARGET, width=1), name="θ target")
+        self.steer_ray = self.polar.plot(pen=pg.mkPen(COLOR_STEER, width=1), name="θ steer")
 
         self.chart = make_plot("POD / SPOD by sector", "world angle [deg]", "density")
         # The threshold's label sits at the left end of its line, the legend at the top right,
@@ -140,7 +141,7 @@ class HistogramPanel(QWidget):
         self.chart.addItem(self.pod_bars)
         # A thin line over the bars carries the POD series too, so it shows in the legend.
         self.pod_curve = self.chart.plot(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
-        self.spod_curve = self.chart.plot(pen=pg.mkPen(COLOR_SPOD, width=2.5), name="SPOD")
+        self.spod_curve = self.chart.plot(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
         self.threshold_line = pg.InfiniteLine(
             pos=0.0, angle=0, pen=pg.mkPen(COLOR_THRESHOLD, width=1.5,
                                            style=pg.QtCore.Qt.PenStyle.DashLine),

@@ -87,11 +87,13 @@ class LocalizationPanel(QWidget):
         self.fused_heading_error = Series()  # [deg]; without truth: compass - estimate
         self.dr_heading_error = Series()  # [deg]
 
+        # 1-px pens: the raster engine draws a wider line several times slower, and these
+        # curves are drawn on every frame (2 plots: 4.5 -> 3.1 ms a repaint, offscreen).
         self.position_plot = make_plot("Position error", "time [s]", "error [m]")
         self.position_plot.addLegend(offset=(-5, 5))
-        self.fused_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=2),
+        self.fused_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=1),
                                                    name="fused − truth")
-        self.dr_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_DR, width=1.5),
+        self.dr_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_DR, width=1),
                                                 name="dead reckoning − truth")
         self.gps_curve = self.position_plot.plot(pen=None, symbol="o", symbolSize=4,
                                                  symbolBrush=COLOR_GPS, symbolPen=None,
@@ -99,9 +101,9 @@ class LocalizationPanel(QWidget):
         self.heading_plot = make_plot("Heading error", "time [s]", "error [deg]")
         self.heading_plot.setXLink(self.position_plot)
         self.heading_plot.addLegend(offset=(-5, 5))
-        self.fused_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=2),
+        self.fused_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=1),
                                                           name="fused − truth")
-        self.dr_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_DR, width=1.5),
+        self.dr_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_DR, width=1),
                                                        name="dead reckoning − truth")
         for curve in (self.fused_curve, self.dr_curve, self.fused_heading_curve,
                       self.dr_heading_curve):
