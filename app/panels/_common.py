@@ -191,7 +191,9 @@ class LiveLabel(QWidget):
         self.rich = bool(rich)
         self._text = ""
         self._document: QTextDocument | None = None  # the laid-out rich text, until it changes
-        self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
+        # Preferred over a hint of MIN_WIDTH_PX: it takes the room it is given, asks for none,
+        # and a fixed width set on it holds (an Ignored policy let a layout overrun it).
+        self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
         self.setText(text)
 
     def text(self) -> str:
@@ -243,8 +245,13 @@ class LiveLabel(QWidget):
         color = self.palette().color(self.foregroundRole())
         if not self.rich:
             painter.setPen(color)
+            lines = self.elided_lines()
+            if self.lines == 1:  # one line sits in the middle, as a QLabel's does
+                painter.drawText(rect, int(Qt.AlignmentFlag.AlignLeft
+                                           | Qt.AlignmentFlag.AlignVCenter), lines[0])
+                return
             step = self.fontMetrics().lineSpacing()
-            for i, line in enumerate(self.elided_lines()):
+            for i, line in enumerate(lines):
                 painter.drawText(rect.adjusted(0, i * step, 0, 0),
                                  int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop), line)
             return
