@@ -491,3 +491,36 @@ def test_network_panel_set_scenario_uses_table_1_corrections(qtbot):
     panel.set_step(make_record(correction_rad=math.radians(30.0)))
     assert "Output 6 → +30 deg" in panel.choice_label.text()
     assert "applied" not in panel.choice_label.text()  # no human weighting: same angle
+
+
+def test_agpm_logs_transitions_of_steps_no_frame_drew(qtbot):
+    """At high speed several steps run between two frames: the binding hands the skipped
+    ones to add_steps, so a mode change that lasted only between two frames is still logged."""
+    from app.panels import AgpmPanel
+
+    panel = AgpmPanel()
+    qtbot.addWidget(panel)
+    panel.set_step(make_record(index=1))
+    # steps 2..4 were never drawn: avoid at 2, escape at 3 (a trap), back to goal at 4
+    panel.add_steps([make_record(index=2, agpm_mode=AGPM_AVOID),
+                     make_record(index=3, agpm_mode=AGPM_ESCAPE, trap_count=1),
+                     make_record(index=4)])
+    panel.set_step(make_record(index=5))  # the frame draws step 5 (goal mode)
+    assert [(t.before, t.after, t.index) for t in panel.transitions] == [
+        ("goal", "avoid-trap", 2), ("avoid-trap", "escape-trap", 3), ("escape-trap", "goal", 4)]
+    assert panel.mode_label.text() == "goal"
+    # handing over a step already seen (after a scrub back) logs nothing twice
+    panel.add_steps([make_record(index=3, agpm_mode=AGPM_ESCAPE, trap_count=1)])
+    assert len(panel.transitions) == 3
+
+
+def test_localization_series_take_the_skipped_steps_once(qtbot):
+    from app.panels import LocalizationPanel
+
+    panel = LocalizationPanel()
+    qtbot.addWidget(panel)
+    panel.set_step(make_record(index=1))
+    panel.add_steps([make_record(index=2), make_record(index=3)])
+    panel.add_steps([make_record(index=3)])  # already taken: not added again
+    panel.set_step(make_record(index=4))
+    assert panel.fused_error.n == 4 and panel.dr_error.n == 4
