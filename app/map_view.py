@@ -360,19 +360,26 @@ class MethodOverlay(pg.ItemGroup):
                                                 pen=pg.mkPen("#9467bd", width=2))
         for item in self.items():
             self.addItem(item)
+        self._empty = True  # nothing drawn: clearing again would cost 12 setData calls a step
 
     def items(self) -> list[Any]:
         return [self.inadmissible_item, *self.score_items, self.tree_item, self.path_item,
                 self.chosen_item, self.branch_item, self.waypoint_item]
 
     def clear(self) -> None:
+        if self._empty:
+            return
         for item in self.items():
             item.setData([], [])
+        self._empty = True
 
     def set_view(self, view: Any) -> None:
         from nav.methods.views import DwaView, PlanView, VfhStarView
 
         self.clear()
+        if view is None:  # a method without internals to show (paper, vfh): stays empty
+            return
+        self._empty = False
         if isinstance(view, DwaView):
             self._set_dwa(view)
             self._set_path(view.path_xy, view.local_goal_xy if len(view.path_xy) else None)
@@ -481,6 +488,8 @@ class MapView(pg.PlotWidget):
         self.robot_params: Any = None
         self.last_record: Any = None
         self._excluded: tuple[str, int] | None = None  # object left out of the batch while dragged
+        self._markers_drawn: tuple[Any, Any] = (None, None)  # (virtual goal, trap point) shown
+        self._laser_drawn = False  # the laser item holds a scan
         self._static_shapes_count = 0
 
         # Static layer.
@@ -832,6 +841,8 @@ class MapView(pg.PlotWidget):
         self.hits_item.setData([], [])
         self.virtual_goal_item.setData([], [])
         self.trap_point_item.setData([], [])
+        self._markers_drawn = (None, None)
+        self._laser_drawn = False
         self.heat_item.clear()
         self.known_grid.clear()
         self.known_item.clear()
@@ -866,8 +877,13 @@ class MapView(pg.PlotWidget):
         length = 0.6
         self.steer_item.setData([tel.pose.x_m, tel.pose.x_m + length * math.cos(tel.theta_steer_rad)],
                                 [tel.pose.y_m, tel.pose.y_m + length * math.sin(tel.theta_steer_rad)])
-        self.virtual_goal_item.setData(pos=[tel.virtual_goal] if tel.virtual_goal is not None else [])
-        self.trap_point_item.setData(pos=[tel.trap_point] if tel.trap_point is not None else [])
+        # AGPM's points change a few times a run: set them only then (a scatter's setData
+        # rebuilds its points).
+        markers = (tel.virtual_goal, tel.trap_point)
+        if markers != self._markers_drawn:
+            self._markers_drawn = markers
+            self.virtual_goal_item.setData(pos=[markers[0]] if markers[0] is not None else [])
+            self.trap_point_item.setData(pos=[markers[1]] if markers[1] is not None else [])
 
     def _draw_range_sensors(self, robot: Any, pose: Any, frame: Any) -> None:
         """The suite's range sensors (nav.params.range_sensor_specs) at the true pose: sonar
@@ -901,8 +917,10 @@ class MapView(pg.PlotWidget):
         if laser_x:
             self.laser_item.setData(np.concatenate(laser_x), np.concatenate(laser_y),
                                     connect="pairs")
-        else:
+            self._laser_drawn = True
+        elif self._laser_drawn:  # no laser in this suite: empty it once, not every step
             self.laser_item.setData([], [])
+            self._laser_drawn = False
         self.hits_item.setData(pos=np.vstack(hits) if hits else np.zeros((0, 2)))
 
     def _draw_robot(self, item: pg.PlotDataItem, pose: Any, radius_m: float) -> None:
