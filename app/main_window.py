@@ -14,7 +14,7 @@ from typing import Any
 
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
-from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QToolBar, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QDockWidget, QMainWindow, QToolBar, QVBoxLayout, QWidget
 
 from app.connection_panel import MODE_ROBOT, ConnectionPanel, GoalClickHandler
 from app.controller import SessionController
@@ -29,7 +29,7 @@ from app.dock_layout import (
 from app.file_actions import Dialogs, FileActions
 from app.map_editor import TOOL_HINTS, EditError, MapEditor
 from app.map_view import MapView
-from app.panels._common import ElidedLabel
+from app.panels._common import ElidedLabel, LiveLabel
 from app.run_toolbar import RunToolbar
 from app.signals import disconnect_all
 from app.timeline_widget import TimelineWidget
@@ -86,6 +86,9 @@ class PanelBinding:
         self.last_index: int | None = None  # index of the last record the panel accepted
         self.updates = 0  # set_step calls made (for the GUI benchmark)
         self.min_interval_s = float(min_interval_s)
+        # The controller's clock (injectable), so the rate limit follows the same time as the
+        # stepping budget and tests pace both by hand.
+        self._clock = getattr(controller, "_clock", time.perf_counter)
         self._last_update_s = -math.inf
         self._pending: Any = None
         self._hidden_record: Any = None  # the newest step while the panel was hidden
@@ -106,7 +109,7 @@ class PanelBinding:
         self._connections.append((signal, slot))
 
     def on_step(self, record: Any) -> None:
-        now = time.perf_counter()
+        now = self._clock()
         if self.controller.running and now - self._last_update_s < self.min_interval_s:
             self._pending = record
             if not self._timer.isActive():
@@ -144,14 +147,27 @@ class PanelBinding:
             self._hidden_record = record
             return
         self._hidden_record = None
-        self._last_update_s = time.perf_counter()
+        self._last_update_s = self._clock()
         self.updates += 1
         try:
+            self._hand_over_skipped(record)
             self.panel.set_step(record)
         except Exception as exc:  # a panel bug must not stop the run or the other panels
             self.controller.sigError.emit(f"{self.name}: {exc}")
             return
         self.last_index = int(record.index)
+
+    def _hand_over_skipped(self, record: Any) -> None:
+        """A panel that keeps a history (takes_every_step: the localisation errors, the AGPM
+        transitions) gets the live steps it was not shown since its last drawing (several run
+        per frame at high speed, and none is drawn while the panel is hidden)."""
+        if not getattr(self.panel, "takes_every_step", False):
+            return
+        if self.controller.viewing_index is not None:  # a scrub shows history, adds none
+            return
+        skipped = self.controller.timeline.records_between(self.last_index, int(record.index))
+        if skipped:
+            self.panel.add_steps(skipped)
 
     def on_reset(self, _scenario: Any) -> None:
         self._timer.stop()
@@ -237,14 +253,17 @@ class MainWindow(QMainWindow):
         self._message_timer = QTimer(self)
         self._message_timer.setSingleShot(True)
         self._message_timer.timeout.connect(lambda: self.status_message.setText(""))
-        self.status_time = QLabel("t = 0.0 s")
-        self.status_rtf = QLabel("RTF -")
-        self.status_rate = QLabel("- steps/s")
-        self.status_outcome = QLabel("idle")
+        # Rewritten four times a second while running: LiveLabels of a fixed width only
+        # repaint (a QLabel whose text changed asked the status bar, and so the whole window,
+        # for a new layout).
+        self.status_time = LiveLabel("t = 0.0 s")
+        self.status_rtf = LiveLabel("RTF -")
+        self.status_rate = LiveLabel("- steps/s")
+        self.status_outcome = LiveLabel("idle")
         self.status_message = ElidedLabel("")  # a long message is cut, never widens the window
         bar.addWidget(self.status_message, 1)
         for label in (self.status_time, self.status_rtf, self.status_rate, self.status_outcome):
-            label.setMinimumWidth(110)
+            label.setFixedWidth(110)
             bar.addPermanentWidget(label)
 
     def _action(self, menu: Any, text: str, slot: Any, shortcut: Any = None) -> QAction:

@@ -16,7 +16,7 @@ from typing import Any
 import pyqtgraph as pg
 from PySide6.QtWidgets import QFormLayout, QLabel, QPlainTextEdit, QVBoxLayout, QWidget
 
-from app.panels._common import AGPM_COLORS, COLOR_THRESHOLD, fmt_xy
+from app.panels._common import AGPM_COLORS, COLOR_THRESHOLD, LiveLabel, fmt_xy, set_style_sheet
 from nav.params import AgpmParams
 
 MAX_LOG_LINES = 500  # the log is a QPlainTextEdit with a block limit: memory stays bounded
@@ -49,10 +49,11 @@ class AgpmPanel(QWidget):
 
         self.mode_label = QLabel("—")
         self.mode_label.setStyleSheet(_mode_style(None))
-        self.trap_count_label = QLabel("—")
-        self.virtual_goal_label = QLabel("—")
-        self.trap_point_label = QLabel("—")
-        self.error_label = QLabel("—")
+        # Rewritten every step: LiveLabels repaint without re-laying out the dock.
+        self.trap_count_label = LiveLabel("—")
+        self.virtual_goal_label = LiveLabel("—")
+        self.trap_point_label = LiveLabel("—")
+        self.error_label = LiveLabel("—")
 
         self.gauge = pg.PlotWidget()
         self.gauge.setMenuEnabled(False)
@@ -98,10 +99,19 @@ class AgpmPanel(QWidget):
         """Use `scenario.nav.agpm`'s threshold (the main window may call it on reset)."""
         self.set_params(scenario.nav.agpm)
 
-    def set_step(self, record: Any) -> None:
+    # The binding hands over every step the frames skipped (add_steps), so a mode change
+    # between two drawn frames is still logged.
+    takes_every_step = True
+
+    def add_steps(self, records: Any) -> None:
+        """Steps not drawn (several run between two frames at high speed): log their
+        transitions without drawing them."""
+        for record in records:
+            if record.telemetry is not None:
+                self._track(record)
+
+    def _track(self, record: Any) -> None:
         tel = record.telemetry
-        if tel is None:
-            return
         mode = str(tel.agpm_mode)
         index = int(record.index)
         if self._last_index is None or index > self._last_index:
@@ -113,15 +123,28 @@ class AgpmPanel(QWidget):
                                      int(tel.trap_count)))
             self._last_index, self._last_mode = index, mode
             self._last_traps = int(tel.trap_count)
+
+    def set_step(self, record: Any) -> None:
+        tel = record.telemetry
+        if tel is None:
+            return
+        self._track(record)
+        mode = str(tel.agpm_mode)
         self.mode_label.setText(mode)
-        self.mode_label.setStyleSheet(_mode_style(mode))
+        set_style_sheet(self.mode_label, _mode_style(mode))
         self.trap_count_label.setText(str(int(tel.trap_count)))
         error_deg = abs(math.degrees(float(tel.direction_error_accum_rad)))
         self.error_deg = error_deg
         self.error_label.setText(f"{error_deg:.1f}° of {self.threshold_deg:g}°")
         color = (214, 39, 40) if error_deg >= self.threshold_deg else (255, 165, 40)
         self.error_bar.setOpts(width=[error_deg], brush=pg.mkBrush(color))
-        self.gauge.setXRange(0.0, max(1.2 * self.threshold_deg, error_deg * 1.05), padding=0.0)
+        # The range grows in whole tenths of the threshold, so the axis is not laid out again
+        # on every step (only when the error passes the next mark).
+        tenth = max(self.threshold_deg, 1e-9) / 10.0
+        top = max(1.2 * self.threshold_deg, tenth * math.ceil(error_deg * 1.05 / tenth))
+        if self._gauge_top != top:
+            self._gauge_top = top
+            self.gauge.setXRange(0.0, top, padding=0.0)
         self.virtual_goal_distance_m = None
         if tel.virtual_goal is None:
             self.virtual_goal_label.setText("none (real goal active)")
@@ -139,6 +162,7 @@ class AgpmPanel(QWidget):
         self._last_index = None
         self._last_mode = None
         self._last_traps = 0
+        self._cache_range: float | None = None  # the gauge's x range drawn
         self.error_deg = 0.0
         self.virtual_goal_distance_m = None
         self.log.clear()
@@ -148,7 +172,8 @@ class AgpmPanel(QWidget):
                       self.trap_point_label):
             label.setText("—")
         self.error_bar.setOpts(width=[0.0])
-        self.gauge.setXRange(0.0, 1.2 * self.threshold_deg, padding=0.0)
+        self._gauge_top = 1.2 * self.threshold_deg  # the gauge's x range drawn
+        self.gauge.setXRange(0.0, self._gauge_top, padding=0.0)
 
     def cleanup(self) -> None:
         """Nothing to disconnect: the panel only receives calls."""

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtGui import QColor, QPainterPath, QPen
-from PySide6.QtWidgets import QGraphicsPathItem, QLabel, QSplitter, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QGraphicsPathItem, QSplitter, QVBoxLayout, QWidget
 
 from app.panels._common import (
     COLOR_BIT_ON,
@@ -33,8 +33,10 @@ from app.panels._common import (
     COLOR_TARGET,
     COLOR_THRESHOLD,
     ChangeCache,
+    LiveLabel,
     deg,
     make_plot,
+    nice_ceiling,
 )
 
 N_SECTOR_BITS = 8
@@ -52,16 +54,6 @@ def sector_centres_deg(n_sectors: int) -> np.ndarray:
 def polar_radius(values: np.ndarray) -> np.ndarray:
     """The polar view's radius for densities (any shape): sqrt, negative values clamp to 0."""
     return np.sqrt(np.clip(np.asarray(values, dtype=float), 0.0, None))
-
-
-def nice_ceiling(value: float) -> float:
-    """Smallest 1, 2 or 5 x 10^k that is >= value (value > 0)."""
-    exponent = math.floor(math.log10(value))
-    for mantissa in (1.0, 2.0, 5.0, 10.0):
-        candidate = mantissa * 10.0**exponent
-        if candidate >= value * (1 - 1e-12):
-            return candidate
-    return 10.0 ** (exponent + 1)
 
 
 def _closed_polar(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -123,16 +115,17 @@ class HistogramPanel(QWidget):
         self.bits_off_item = _path_item(None, (150, 150, 150))
         self.polar.addItem(self.bits_on_item)
         self.polar.addItem(self.bits_off_item)
-        self.pod_polar = self.polar.plot(pen=pg.mkPen(COLOR_POD, width=1.5), name="POD")
-        self.spod_polar = self.polar.plot(pen=pg.mkPen(COLOR_SPOD, width=2.5), name="SPOD")
+        # 1-px live curves: a wider line costs the raster engine several times more per frame.
+        self.pod_polar = self.polar.plot(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
+        self.spod_polar = self.polar.plot(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
         self.threshold_circle = self.polar.plot(
             pen=pg.mkPen(COLOR_THRESHOLD, width=1.5, style=pg.QtCore.Qt.PenStyle.DashLine),
             name="threshold")
         self.heading_ray = self.polar.plot(
             pen=pg.mkPen(COLOR_HEADING, width=1, style=pg.QtCore.Qt.PenStyle.DotLine),
             name="heading")
-        self.target_ray = self.polar.plot(pen=pg.mkPen(COLOR_TARGET, width=2), name="θ target")
-        self.steer_ray = self.polar.plot(pen=pg.mkPen(COLOR_STEER, width=2), name="θ steer")
+        self.target_ray = self.polar.plot(pen=pg.mkPen(COLOR_TARGET, width=1), name="θ target")
+        self.steer_ray = self.polar.plot(pen=pg.mkPen(COLOR_STEER, width=1), name="θ steer")
 
         self.chart = make_plot("POD / SPOD by sector", "world angle [deg]", "density")
         # The threshold's label sits at the left end of its line, the legend at the top right,
@@ -148,7 +141,7 @@ class HistogramPanel(QWidget):
         self.chart.addItem(self.pod_bars)
         # A thin line over the bars carries the POD series too, so it shows in the legend.
         self.pod_curve = self.chart.plot(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
-        self.spod_curve = self.chart.plot(pen=pg.mkPen(COLOR_SPOD, width=2.5), name="SPOD")
+        self.spod_curve = self.chart.plot(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
         self.threshold_line = pg.InfiniteLine(
             pos=0.0, angle=0, pen=pg.mkPen(COLOR_THRESHOLD, width=1.5,
                                            style=pg.QtCore.Qt.PenStyle.DashLine),
@@ -163,9 +156,8 @@ class HistogramPanel(QWidget):
         for line in (self.threshold_line, self.target_line, self.steer_line):
             self.chart.addItem(line)
 
-        self.summary = QLabel("no step yet")
-        self.summary.setTextFormat(pg.QtCore.Qt.TextFormat.RichText)
-        self.summary.setWordWrap(True)
+        # Rewritten every step: a LiveLabel repaints itself without re-laying out the dock.
+        self.summary = LiveLabel("no step yet", lines=3, rich=True)
         splitter = QSplitter()
         splitter.addWidget(self.polar)
         splitter.addWidget(self.chart)
