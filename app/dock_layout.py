@@ -18,9 +18,9 @@ from typing import Any
 from PySide6.QtCore import QByteArray, Qt
 from PySide6.QtWidgets import QDockWidget, QFrame, QMainWindow, QScrollArea, QWidget
 
-LAYOUT_VERSION = 3  # bump when the default arrangement changes: older saved layouts are ignored
+LAYOUT_VERSION = 4  # bump when the default arrangement changes: older saved layouts are ignored
 COMPACT_SCREEN_HEIGHT_PX = 950
-DEFAULT_WINDOW_PX = (1600, 1000)
+MAX_WINDOW_PX = (2560, 1600)  # the first window fills the screen's free area up to this size
 WINDOW_FRAME_PX = 40  # title bar and frame a window manager adds around the window
 LEFT, RIGHT, BOTTOM = (Qt.DockWidgetArea.LeftDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea,
                        Qt.DockWidgetArea.BottomDockWidgetArea)
@@ -40,7 +40,13 @@ COMPACT_ARRANGEMENT: tuple[tuple[Qt.DockWidgetArea, tuple[tuple[str, ...], ...]]
 )
 HIDDEN_AT_START = ("TrainingPanel", "ParametersPanel")  # editing tools, opened from View
 # Column widths [px] (left, right) by screen class; the map takes the rest.
-COLUMN_WIDTHS_PX = {"compact": (270, 400), "roomy": (330, 540)}
+COLUMN_WIDTHS_PX = {"compact": (270, 400), "roomy": (360, 560)}
+# Share of a column's height each tab group gets, top to bottom (the rows of the tables above):
+# the plots that need height (localisation errors, the polar histogram) get more than a list.
+ROW_HEIGHT_FRACTIONS = {
+    "roomy": {LEFT: (0.28, 0.42, 0.30), RIGHT: (0.36, 0.33, 0.31)},
+    "compact": {LEFT: (0.5, 0.5), RIGHT: (0.45, 0.55)},
+}
 
 
 def make_dock(window: QMainWindow, name: str, title: str, widget: QWidget) -> QDockWidget:
@@ -71,14 +77,18 @@ def screen_class(window: QWidget) -> str:
 
 
 def fit_to_screen(window: QWidget) -> None:
-    """Size the window to DEFAULT_WINDOW_PX or the screen's free area, whichever is smaller."""
-    width, height = DEFAULT_WINDOW_PX
+    """Size the window to the screen's free area (at most MAX_WINDOW_PX) and centre it there."""
+    width, height = MAX_WINDOW_PX
     screen = window.screen()
-    if screen is not None:
-        free = screen.availableGeometry()
-        width = min(width, free.width())
-        height = min(height, free.height() - WINDOW_FRAME_PX)
+    if screen is None:
+        window.resize(width, height)
+        return
+    free = screen.availableGeometry()
+    width = min(width, free.width())
+    height = min(height, free.height() - WINDOW_FRAME_PX)
     window.resize(width, height)
+    window.move(free.x() + (free.width() - width) // 2,
+                free.y() + max(0, (free.height() - WINDOW_FRAME_PX - height) // 2))
 
 
 def arrange_default(window: QMainWindow, docks: dict[str, QDockWidget],
@@ -122,6 +132,25 @@ def arrange_default(window: QMainWindow, docks: dict[str, QDockWidget],
         in_area = [d for d in docks.values() if window.dockWidgetArea(d) == area]
         if in_area:
             window.resizeDocks(in_area, [width] * len(in_area), Qt.Orientation.Horizontal)
+    _share_column_heights(window, docks, arrangement, ROW_HEIGHT_FRACTIONS[kind])
+
+
+def _share_column_heights(window: QMainWindow, docks: dict[str, QDockWidget], arrangement,
+                          fractions: dict[Qt.DockWidgetArea, tuple[float, ...]]) -> None:
+    """Give each tab group of a side column its share of the window's height."""
+    height = max(window.height(), 1)
+    for area, column in arrangement:
+        shares = fractions.get(area)
+        if shares is None:
+            continue
+        heads, sizes = [], []
+        for group, share in zip(column, shares, strict=False):
+            present = [docks[n] for n in group if n in docks and not docks[n].isHidden()]
+            if present:
+                heads.append(present[0])
+                sizes.append(max(1, int(share * height)))
+        if len(heads) > 1:
+            window.resizeDocks(heads, sizes, Qt.Orientation.Vertical)
 
 
 BOTTOM_DOCK_HEIGHT_FRACTION = 0.33  # a bottom dock opened from View gets this much height

@@ -18,12 +18,17 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, LiveLabel, make_plot, nice_ceiling
 from nav.geometry import wrap_to_pi
 
 MAX_POINTS = 20_000  # per series; 33 min at 10 Hz before the first thinning
+
+
+def _key_entry(color: tuple[int, int, int], mark: str, name: str) -> str:
+    r, g, b = color
+    return f"<span style='color:rgb({r},{g},{b})'>{mark}</span>&nbsp;{name}"
 
 
 class Series:
@@ -90,21 +95,19 @@ class LocalizationPanel(QWidget):
         # 1-px pens: the raster engine draws a wider line several times slower, and these
         # curves are drawn on every frame (2 plots: 4.5 -> 3.1 ms a repaint, offscreen).
         self.position_plot = make_plot("Position error", "time [s]", "error [m]")
-        self.position_plot.addLegend(offset=(-5, 5))
         self.fused_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=1),
-                                                   name="fused − truth")
+                                                   name="fused")
         self.dr_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_DR, width=1),
-                                                name="dead reckoning − truth")
+                                                name="dead reckoning")
         self.gps_curve = self.position_plot.plot(pen=None, symbol="o", symbolSize=4,
                                                  symbolBrush=COLOR_GPS, symbolPen=None,
-                                                 name="GPS fix − truth")
+                                                 name="GPS fix")
         self.heading_plot = make_plot("Heading error", "time [s]", "error [deg]")
         self.heading_plot.setXLink(self.position_plot)
-        self.heading_plot.addLegend(offset=(-5, 5))
         self.fused_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=1),
-                                                          name="fused − truth")
+                                                          name="fused")
         self.dr_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_DR, width=1),
-                                                       name="dead reckoning − truth")
+                                                       name="dead reckoning")
         for curve in (self.fused_curve, self.dr_curve, self.fused_heading_curve,
                       self.dr_heading_curve):
             # Long runs: draw only the visible part, decimated to the pixel width.
@@ -117,10 +120,16 @@ class LocalizationPanel(QWidget):
         self.heading_plot.addItem(self.cursors[1])
         self.notice = QLabel("")
         self.notice.setWordWrap(True)
+        # one key for both plots, above them: an in-plot legend covers the curves of a plot
+        # ~250 px wide and 100 px high (a laptop's dock). One line that never widens the dock
+        # (a wrapped label would make the scroll area ask for its height at a narrow width)
+        self.key = QLabel("")
+        self.key.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
         self.readout = LiveLabel("no step yet")  # rewritten every step
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addWidget(self.notice)
+        layout.addWidget(self.key)
         layout.addWidget(self.position_plot, 3)
         layout.addWidget(self.heading_plot, 2)
         layout.addWidget(self.readout)
@@ -217,18 +226,18 @@ class LocalizationPanel(QWidget):
         if truth == self.has_truth:
             return
         self.has_truth = truth
-        names = (("fused − truth", "dead reckoning − truth", "GPS fix − truth", "fused − truth",
-                  "dead reckoning − truth") if truth else
-                 ("", "", "GPS fix − estimate", "compass − estimate", ""))
-        items = (self.fused_curve, self.dr_curve, self.gps_curve, self.fused_heading_curve,
-                 self.dr_heading_curve)
-        legends = (self.position_plot.plotItem.legend,) * 3 + (self.heading_plot.plotItem.legend,) * 2
-        for item, name, legend in zip(items, names, legends, strict=True):
-            legend.removeItem(item)
-            item.setVisible(bool(name))
-            if name:
-                item.opts["name"] = name
-                legend.addItem(item, name)
+        self.position_plot.setTitle("Position error (− truth)" if truth else
+                                    "Position residual (GPS fix − estimate)", size="9pt")
+        self.heading_plot.setTitle("Heading error (− truth)" if truth else
+                                   "Heading residual (compass − estimate)", size="9pt")
+        for curve in (self.fused_curve, self.dr_curve, self.dr_heading_curve):
+            curve.setVisible(truth)  # without truth only the residuals are drawn
+        entries = ([_key_entry(COLOR_FUSED, "━", "fused"),
+                    _key_entry(COLOR_DR, "━", "dead reckoning"),
+                    _key_entry(COLOR_GPS, "●", "GPS fix")] if truth else
+                   [_key_entry(COLOR_GPS, "●", "GPS fix − estimate"),
+                    _key_entry(COLOR_FUSED, "━", "compass − estimate")])
+        self.key.setText("&nbsp;&nbsp; ".join(entries))
         self.notice.setText("" if truth else
                             "<b>No ground truth (real robot)</b>: showing the residual between "
                             "the GPS fix and the estimate, and compass − estimated heading.")

@@ -94,3 +94,32 @@ def test_dock_layout_is_restored_per_user_and_reset_from_the_view_menu(
     assert not second.docks["ParametersPanel"].isVisible()
     second.controller.modified = False
     second.cleanup()
+
+
+def test_the_first_window_fills_the_screens_free_area_up_to_the_maximum(main_window):
+    from app.dock_layout import MAX_WINDOW_PX, WINDOW_FRAME_PX, fit_to_screen
+
+    free = main_window.screen().availableGeometry()
+    fit_to_screen(main_window)
+    # (the offscreen screen is 800 px wide, less than the window's minimum width: Qt keeps that)
+    assert main_window.width() == max(min(MAX_WINDOW_PX[0], free.width()),
+                                      main_window.minimumSizeHint().width())
+    assert main_window.height() == min(MAX_WINDOW_PX[1], free.height() - WINDOW_FRAME_PX)
+    assert main_window.x() >= free.x() and main_window.y() >= free.y()
+
+
+def test_on_a_big_screen_the_plots_get_the_taller_rows(main_window, load_bundled, qtbot):
+    from app.dock_layout import arrange_default
+
+    main_window.load_scenario(load_bundled("default"))
+    main_window.resize(1920, 1040)
+    main_window.show()
+    qtbot.waitExposed(main_window)
+    arrange_default(main_window, main_window.docks, "roomy")
+    qtbot.wait(20)
+    docks = main_window.docks
+    # left column shares 0.28 / 0.42 / 0.30: the localisation plots get the most height
+    assert docks["LocalizationPanel"].height() > docks["AgpmPanel"].height()
+    assert docks["LocalizationPanel"].height() > docks["MetricsPanel"].height()
+    # right column 0.36 / 0.33 / 0.31: the polar histogram is not the squashed one
+    assert docks["HistogramPanel"].height() >= docks["SensorsPanel"].height()

@@ -361,6 +361,17 @@ def test_localization_without_truth_shows_gps_residual(qtbot):
     np.testing.assert_allclose(panel.gps_error.v, [math.hypot(0.1, 0.1)])
     np.testing.assert_allclose(panel.fused_heading_error.v, [-130.0])
     assert panel.fused_error.n == 0 and not panel.fused_curve.isVisible()
+    # the key above the plots names what is drawn, and only that
+    key = panel.key.text()
+    assert "GPS fix − estimate" in key and "compass − estimate" in key
+    assert "dead reckoning" not in key and not panel.dr_heading_curve.isVisible()
+    assert "Heading residual (compass − estimate)" in panel.heading_plot.plotItem.titleLabel.text
+    # truth again (the simulator): the three error curves are named
+    panel.clear()
+    panel.set_step(make_record(index=1, true_pose=Pose2D(1.0, 2.0, 0.0)))
+    key = panel.key.text()
+    assert all(name in key for name in ("fused", "dead reckoning", "GPS fix"))
+    assert "estimate" not in key and panel.dr_heading_curve.isVisible()
 
 
 def test_localization_series_is_bounded():
