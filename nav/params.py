@@ -197,6 +197,10 @@ class RobotParams:
     ir_min_range_m: float = 0.10
     ir_max_range_m: float = 0.80
     pir_max_range_m: float = 3.0
+    # A passive-infrared detector sees a change of the heat it receives, not a presence: a
+    # human walking slower than this [m/s] (one standing still) does not trigger it. Only the
+    # simulator reads it (a real robot's detectors report what they see).
+    pir_motion_threshold_m_s: float = 0.2
     sensor_mount_radius_m: float | None = None  # sensors sit on the body edge when None
     # The range sensors: a name of SENSOR_SUITES ("paper": the 8 sonar + 8 IR above, the wire
     # protocol's suite; "sonar-ring": 16 sonars over 360 deg; "lidar": a 270-deg laser scanner).
@@ -219,7 +223,8 @@ class RobotParams:
                                "max_speed_m_s", "max_accel_m_s2", "max_omega_rad_s",
                                "pir_fov_rad", "sonar_max_range_m", "sonar_cone_rad",
                                "ir_max_range_m", "pir_max_range_m")
-        _check_finite_positive(self, "sonar_min_range_m", "ir_min_range_m", allow_zero=True)
+        _check_finite_positive(self, "sonar_min_range_m", "ir_min_range_m",
+                               "pir_motion_threshold_m_s", allow_zero=True)
         _check(isinstance(self.encoder_pulses_per_rev, int) and self.encoder_pulses_per_rev > 0,
                "encoder_pulses_per_rev", "must be a positive integer")
         _check(isinstance(self.encoder_counter_bits, int) and 8 <= self.encoder_counter_bits <= 64,
@@ -554,7 +559,7 @@ PARAM_RANGES: Mapping[type, Mapping[str, Range]] = MappingProxyType({
         "pir_fov_rad": _pos(360.0), "sonar_min_range_m": _nonneg(100.0),
         "sonar_max_range_m": _pos(100.0), "sonar_cone_rad": _pos(180.0),
         "ir_min_range_m": _nonneg(100.0), "ir_max_range_m": _pos(100.0),
-        "pir_max_range_m": _pos(100.0),
+        "pir_max_range_m": _pos(100.0), "pir_motion_threshold_m_s": _nonneg(10.0),
         "sensor_mount_radius_m": Range(0.0, 5.0, optional=True),
         "laser_max_range_m": Range(LASER_MIN_RANGE_M, LASER_MAX_RANGE_M, lo_open=True)}),
     VfhParams: MappingProxyType({

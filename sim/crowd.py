@@ -244,6 +244,11 @@ class Crowd:
             self._walk_table.positions_into(time_s, self._path_ids, pos)
         return pos
 
+    def speeds_m_s(self) -> np.ndarray:
+        """(H,) speeds over the ground [m/s]: a social human's model speed at the end of the
+        current period, a blind walker's walking speed (0 standing)."""
+        return np.where(self.social, np.hypot(self.vel[:, 0], self.vel[:, 1]), self.v0)
+
     def progress_m(self) -> np.ndarray:
         """(H,) route distance covered by each social human: the legs completed plus the part
         of the current leg behind it (for the delay the robot caused)."""

@@ -50,10 +50,12 @@ def fig12_human_obstacle() -> Scenario:
     return Scenario(
         name="fig12_human_obstacle",
         description="Paper Fig. 12: a general obstacle and a human near the path at once; the "
-                    "robot should avoid the human more broadly.",
+                    "robot should avoid the human more broadly. The human paces on the spot "
+                    "(0.6 m at 0.3 m/s): the motion detectors see motion, not a standing body.",
         bounds_m=(0.0, 0.0, 10.0, 8.0),
         obstacles=[PolygonObstacle([(3.6, 3.3), (4.4, 3.3), (4.4, 4.1), (3.6, 4.1)])],
-        humans=[Human([(6.5, 4.2)], 0.0, "stand")],
+        # pacing, not standing: a PIR sees motion (RobotParams.pir_motion_threshold_m_s)
+        humans=[Human([(6.2, 4.2), (6.8, 4.2)], 0.3, "pingpong")],
         gps_receivers=_receivers(10.0, 8.0), start=Pose2D(1.0, 4.0, 0.0), goal=(9.0, 4.0))
 
 

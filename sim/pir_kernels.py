@@ -15,11 +15,12 @@ import numpy as np
 
 @numba.njit(cache=True, nogil=True)
 def pir_candidates(axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_fov_rad,
-                   humans_xy, radii_m):
-    """The (detector, human) pairs a detector could see: the human centre within max_range_m
-    of the detector and within +-half_fov_rad of its axis. Returns (origins (K, 2), bearings
-    (K,), detector (K,), body_m (K,): the distance the line of sight must reach), K <= D * H,
-    in detector-then-human order."""
+                   humans_xy, radii_m, speeds_m_s, motion_threshold_m_s):
+    """The (detector, human) pairs a detector could see: a human moving at least
+    motion_threshold_m_s (a passive-infrared detector sees motion, not presence), its centre
+    within max_range_m of the detector and within +-half_fov_rad of its axis. Returns
+    (origins (K, 2), bearings (K,), detector (K,), body_m (K,): the distance the line of sight
+    must reach), K <= D * H, in detector-then-human order."""
     n_det, n_h = axes_rad.shape[0], humans_xy.shape[0]
     origins = np.empty((n_det * n_h, 2))
     bearings = np.empty(n_det * n_h)
@@ -32,6 +33,8 @@ def pir_candidates(axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_
         ox = x_m + offset_m * math.cos(axis_world)
         oy = y_m + offset_m * math.sin(axis_world)
         for i in range(n_h):
+            if speeds_m_s[i] < motion_threshold_m_s:  # standing: no change for the detector
+                continue
             vx, vy = humans_xy[i, 0] - ox, humans_xy[i, 1] - oy
             dist = math.hypot(vx, vy)
             if not dist <= max_range_m:  # most of a crowd: no atan2 for them

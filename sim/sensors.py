@@ -47,6 +47,11 @@ class RayWorld(Protocol):
 
     def human_positions(self, time_s: float) -> np.ndarray: ...
 
+    def human_speeds_m_s(self, time_s: float) -> np.ndarray: ...
+
+    @property
+    def human_radii(self) -> np.ndarray: ...
+
 
 class FanWorld(RayWorld, Protocol):
     """A world that casts a prepared body-fixed fan directly (`sim.world.World`)."""
@@ -259,50 +264,58 @@ class LaserScanner:
 
 
 class PirSensors:
-    """Two passive-infrared motion detectors: they see humans only, never walls.
+    """Two passive-infrared motion detectors: they see moving humans only, never walls.
 
     A detector fires when a human centre is within `pir_max_range_m` of the detector, within
-    +-pir_fov_rad/2 of its axis, and no static obstacle blocks the line of sight (walls hide a
-    human; the wall itself never triggers the detector).
+    +-pir_fov_rad/2 of its axis, the human walks at least `pir_motion_threshold_m_s` (the
+    detector sees a change of the heat it receives, not a presence: a human standing still
+    stays unseen), and no static obstacle blocks the line of sight (walls hide a human; the
+    wall itself never triggers the detector).
     """
 
     def __init__(self, robot: RobotParams) -> None:
         self.robot = robot
         self._axes = np.asarray(robot.pir_angles_rad, dtype=float)
         self._half_fov = 0.5 * robot.pir_fov_rad
+        self._quiet = (False,) * self._axes.size
 
-    def read(self, world: RayWorld, x_m: float, y_m: float, heading_rad: float, time_s: float,
-             humans_xy: np.ndarray | None = None,
-             human_radii_m: np.ndarray | None = None) -> tuple[bool, ...]:
-        """Flags (2,), right then left. humans_xy (H, 2) may be passed to avoid a second lookup."""
-        if humans_xy is None:
-            humans_xy = world.human_positions(time_s)
-        n_det = self._axes.size
+    def read(self, world: RayWorld, x_m: float, y_m: float, heading_rad: float,
+             time_s: float) -> tuple[bool, ...]:
+        """Flags (2,), right then left."""
+        humans_xy = world.human_positions(time_s)
         if len(humans_xy) == 0:  # nobody around (the common case): nothing to convert
-            return (False,) * n_det
+            return self._quiet
         humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
-        if human_radii_m is None:
-            human_radii_m = np.asarray(getattr(world, "human_radii", np.zeros(len(humans_xy))))
-        off, max_m, half = self.robot.sensor_offset_m, self.robot.pir_max_range_m, self._half_fov
+        radii = np.asarray(world.human_radii, dtype=float)
+        speeds = np.asarray(world.human_speeds_m_s(time_s), dtype=float)
+        robot = self.robot
+        off, max_m, half = robot.sensor_offset_m, robot.pir_max_range_m, self._half_fov
+        threshold = robot.pir_motion_threshold_m_s
         if len(humans_xy) > CROWD_HUMANS:  # a crowd: the same pairs from a compiled loop
             origins, bearings, dets, body = pir_candidates(
-                self._axes, x_m, y_m, heading_rad, off, max_m, half, humans_xy,
-                np.asarray(human_radii_m, dtype=float))
+                self._axes, x_m, y_m, heading_rad, off, max_m, half, humans_xy, radii,
+                speeds, threshold)
             if not len(dets):
-                return (False,) * n_det
-            hit = world.cast_rays(origins, bearings, max_m, time_s, include_humans=False)
-            flags = [False] * n_det
+                return self._quiet
+            sight = getattr(world, "sight_ranges_m", None)  # World: one compiled cast
+            if sight is not None:
+                hit = sight(origins, bearings, max_m)
+            else:
+                hit = world.cast_rays(origins, bearings, max_m, time_s, include_humans=False)
+            flags = [False] * len(self._quiet)
             for d in dets[hit > body].tolist():
                 flags[d] = True
             return tuple(flags)
         # D x H pairs (2 x a few): plain floats, far cheaper than tiny arrays
-        radii = np.asarray(human_radii_m, dtype=float).tolist()
         origins, bearings, need = [], [], []  # per candidate pair
+        moving = [(hx, hy, r) for (hx, hy), r, v in zip(humans_xy.tolist(), radii.tolist(),
+                                                        speeds.tolist(), strict=True)
+                  if v >= threshold]
         for d, axis in enumerate(self._axes.tolist()):
             axis_world = heading_rad + axis
             ox = x_m + off * math.cos(axis_world)
             oy = y_m + off * math.sin(axis_world)
-            for (hx, hy), r in zip(humans_xy.tolist(), radii, strict=True):
+            for hx, hy, r in moving:
                 vx, vy = hx - ox, hy - oy
                 dist = math.hypot(vx, vy)
                 bearing = math.atan2(vy, vx)
@@ -312,10 +325,10 @@ class PirSensors:
                     bearings.append(bearing)
                     need.append((d, dist - r))  # the line of sight must reach the body
         if not origins:
-            return (False,) * n_det
+            return self._quiet
         hit = np.asarray(world.cast_rays(np.array(origins), np.array(bearings), max_m, time_s,
                                          include_humans=False), dtype=float).tolist()
-        flags = [False] * n_det
+        flags = [False] * len(self._quiet)
         for (d, body_m), got in zip(need, hit, strict=True):
             if got > body_m:
                 flags[d] = True

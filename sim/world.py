@@ -49,7 +49,9 @@ from sim.world_kernels import (
     _fan_nearest_kernel,
     _fan_readings_kernel,
     _inside_solids_kernel,
+    _points_box,
     _sensor_boxes,
+    _sight_kernel,
     _static_clearance_kernel,
 )
 
@@ -371,6 +373,8 @@ class World:
         self._human_r = np.array([h.radius_m for h in self._humans], float)
         self._walks = [HumanWalk(h) for h in self._humans]
         self._walk_table = WalkTable(self._walks)  # all walks at once, compiled
+        self._walk_speed = np.array([0.0 if w.still else float(w.speed) for w in self._walks],
+                                    float)
         self._hcache: tuple[float, np.ndarray] | None = None
         self._ccache: tuple[float, np.ndarray] | None = None  # (time, human discs (H, 3))
         self._crowd = None  # a sim.crowd.Crowd: where the humans are (None: their walks)
@@ -483,6 +487,13 @@ class World:
         self._hcache = (time_s, pos)
         return pos.copy()
 
+    def human_speeds_m_s(self, time_s: float) -> np.ndarray:
+        """(H,) each human's speed over the ground [m/s] at time_s: a blind walker's walking
+        speed (0 standing), a social human's speed in the crowd's current period."""
+        if self._crowd is not None:
+            return self._crowd.speeds_m_s()
+        return self._walk_speed.copy()
+
     def _dynamic_circles(self, time_s: float) -> np.ndarray:
         """(H, 3) human discs [x, y, r] at time_s; cached per time, callers only read it."""
         if not self._humans:
@@ -573,6 +584,19 @@ class World:
         ray[2] -= win.ref_y
         ray[5] = ray[2] * ray[3] - ray[1] * ray[4]
         return self._cast(win, ray, max_range_m, time_s, include_humans, return_incidence)
+
+    def sight_ranges_m(self, origins: np.ndarray, bearings_rad: np.ndarray,
+                       max_range_m: float) -> np.ndarray:
+        """`cast_rays(origins, bearings_rad, max_range_m, include_humans=False)` in one compiled
+        call (the ray columns built in the kernel): the distances (K,) [m] to the first static
+        surface along each line of sight (the PIR's), inf within max_range_m of none.
+        Unchecked: origins (K, 2) and bearings (K,) float64, max_range_m finite > 0."""
+        xlo, ylo, xhi, yhi = _points_box(origins)
+        win = self._window(xlo - max_range_m, ylo - max_range_m, xhi + max_range_m,
+                           yhi + max_range_m)
+        return _sight_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count,
+                             win.circles, win.ref_x, win.ref_y, origins, bearings_rad,
+                             max_range_m)
 
     def cast_fan(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
                  max_range_m: float, time_s: float = 0.0, include_humans: bool = True,

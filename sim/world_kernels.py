@@ -575,3 +575,36 @@ def _discs_near(discs: np.ndarray, x_m: float, y_m: float, reach_m: float) -> np
             out[k, 0], out[k, 1], out[k, 2] = discs[i, 0], discs[i, 1], discs[i, 2]
             k += 1
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _points_box(points: np.ndarray) -> tuple[float, float, float, float]:
+    """(xlo, ylo, xhi, yhi) of points (K >= 1, 2)."""
+    xlo = xhi = points[0, 0]
+    ylo = yhi = points[0, 1]
+    for k in range(1, points.shape[0]):
+        x, y = points[k, 0], points[k, 1]
+        xlo, xhi = min(xlo, x), max(xhi, x)
+        ylo, yhi = min(ylo, y), max(yhi, y)
+    return xlo, ylo, xhi, yhi
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _sight_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray,
+                  count: np.ndarray, circ: np.ndarray, ref_x: float, ref_y: float,
+                  origins: np.ndarray, bearings_rad: np.ndarray,
+                  max_range_m: float) -> np.ndarray:
+    """`World.sight_ranges_m`: the ray columns [1, ox, oy, dx, dy, cross(d, o)] of
+    `World.cast_rays` (origins (K, 2) world [m] moved to the window's reference point,
+    directions at bearings_rad (K,)) cast against every segment and circle of the window,
+    no humans (`_cast_kernel`). Returns the distances (K,) [m], inf: nothing within range."""
+    n = bearings_rad.shape[0]
+    ray = np.empty((6, n))
+    for j in range(n):
+        ox, oy = origins[j, 0] - ref_x, origins[j, 1] - ref_y
+        dx, dy = np.cos(bearings_rad[j]), np.sin(bearings_rad[j])
+        ray[0, j], ray[1, j], ray[2, j], ray[3, j], ray[4, j] = 1.0, ox, oy, dx, dy
+        ray[5, j] = oy * dx - ox * dy
+    best, _cos = _cast_kernel(ray_mat, seg_len, cand, count, np.zeros(n, dtype=np.int64), ray,
+                              circ, np.zeros((0, 3)), ref_x, ref_y, max_range_m, False)
+    return best

@@ -196,6 +196,7 @@ _EXPLICIT: dict[tuple[str, str], tuple[float, float, str]] = {
     ("robot", "ir_min_range_m"): (0.0, 2.0, "IR minimum range."),
     ("robot", "ir_max_range_m"): (0.05, 5.0, "IR maximum range (short, narrow beam)."),
     ("robot", "pir_max_range_m"): (0.1, 20.0, "Distance at which a motion detector sees a human."),
+    ("robot", "pir_motion_threshold_m_s"): (0.0, 10.0, "A human slower than this (standing) does not trigger a motion detector."),
     ("robot", "sensor_mount_radius_m"): (0.0, 2.0, "Sensor ring radius; empty = on the body edge."),
     # vfh
     ("vfh", "cell_m"): (0.01, 1.0, "Histogram-grid cell size."),

@@ -13,18 +13,21 @@ import pytest
 
 from nav.params import LocalizationParams, RobotParams
 from sim.params import SimParams
+from sim.scenario import Human
 from sim.sensors import Compass, Encoders, IndoorGps, PirSensors, RangeSensors, RateGate
 
 
 class WallWorld:
     """Vertical walls: the half-plane x >= wall_x is solid (and optional thin walls); humans are
-    circles standing still. Implements the parts of sim.world.World the robot uses."""
+    circles that hold their place but report a walking speed (human_speed_m_s each, so the PIR
+    sees them). Implements the parts of sim.world.World the robot uses."""
 
     def __init__(self, wall_x_m: float = math.inf, humans_xy=(), human_radius_m: float = 0.25,
-                 thin_wall=None):
+                 thin_wall=None, human_speed_m_s: float = 1.0):
         self.wall_x_m = wall_x_m
         self.humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
         self.human_radii = np.full(len(self.humans_xy), human_radius_m)
+        self.human_speeds = np.full(len(self.humans_xy), human_speed_m_s)
         self.thin_wall = thin_wall  # (x0, x1): a solid slab x0 <= x <= x1
         self.cast_calls = 0
 
@@ -53,6 +56,9 @@ class WallWorld:
 
     def human_positions(self, time_s):
         return self.humans_xy.copy()
+
+    def human_speeds_m_s(self, time_s):
+        return self.human_speeds.copy()
 
     def clearance(self, xy, time_s):
         """(static_m, human_m) from the point to the nearest surfaces (negative inside)."""
@@ -157,6 +163,48 @@ def test_pir_sees_a_human_never_a_wall():
     assert pir.read(WallWorld(humans_xy=[(3.5, 0.5)]), 0.0, 0.0, 0.0, 0.0) == (False, False)
     # behind the robot: outside both fields
     assert pir.read(WallWorld(humans_xy=[(-1.0, 0.0)]), 0.0, 0.0, 0.0, 0.0) == (False, False)
+
+
+def test_pir_sees_motion_not_presence():
+    """A PIR sees a change of heat: a human in the left detector's cone (the detector at
+    0.2 m along +40 deg, (0.153, 0.129); the human at (1.5, 0.5) lies 1.40 m from it at
+    bearing 15.4 deg, 24.6 deg off its axis) is not seen standing, and is seen walking. The
+    threshold is RobotParams.pir_motion_threshold_m_s (0.2 m/s)."""
+    assert ROBOT.pir_motion_threshold_m_s == 0.2
+    pir = PirSensors(ROBOT)
+    at = [(1.5, 0.5)]
+    assert pir.read(WallWorld(humans_xy=at, human_speed_m_s=0.0), 0.0, 0.0, 0.0,
+                    0.0) == (False, False)
+    assert pir.read(WallWorld(humans_xy=at, human_speed_m_s=1.2), 0.0, 0.0, 0.0,
+                    0.0) == (False, True)
+    # just below and at the threshold
+    assert pir.read(WallWorld(humans_xy=at, human_speed_m_s=0.19), 0.0, 0.0, 0.0,
+                    0.0) == (False, False)
+    assert pir.read(WallWorld(humans_xy=at, human_speed_m_s=0.2), 0.0, 0.0, 0.0,
+                    0.0) == (False, True)
+    # threshold 0: presence is enough (the model before the threshold existed)
+    presence = PirSensors(RobotParams(pir_motion_threshold_m_s=0.0))
+    assert presence.read(WallWorld(humans_xy=at, human_speed_m_s=0.0), 0.0, 0.0, 0.0,
+                         0.0) == (False, True)
+
+
+def test_pir_in_the_simulator_ignores_a_standing_human_and_sees_a_walker():
+    """The World's humans: one standing at (1.5, 0.4), 28.6 deg off the left detector's axis,
+    and one walking down x = 1.5 m at 1 m/s; only the walker fires its detector."""
+    from sim.world import World
+
+    standing = Human([(1.5, 0.4)], 0.0, "stand")
+    walker = Human([(1.5, -0.2), (1.5, -2.2)], 1.0, "pingpong")
+    world = World(np.zeros((0, 4)), np.zeros((0, 3)), [standing], (-5.0, -5.0, 5.0, 5.0))
+    pir = PirSensors(ROBOT)
+    assert world.human_speeds_m_s(0.0).tolist() == [0.0]
+    assert pir.read(world, 0.0, 0.0, 0.0, 0.0) == (False, False)
+    both = World(np.zeros((0, 4)), np.zeros((0, 3)), [standing, walker],
+                 (-5.0, -5.0, 5.0, 5.0))
+    assert both.human_speeds_m_s(0.5).tolist() == [0.0, 1.0]
+    # at 0.5 s the walker is at (1.5, -0.7): bearing -25 deg, inside the right detector's
+    # -80..0 deg; the standing human is still invisible to the left one
+    assert pir.read(both, 0.0, 0.0, 0.0, 0.5) == (True, False)
 
 
 def test_compass_bias_recovered_and_rate():

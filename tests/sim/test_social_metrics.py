@@ -176,16 +176,21 @@ def test_a_social_walker_steps_around_the_robot_where_a_blind_one_walks_into_it(
 
 
 def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
-    """PirSensors.read with more than CROWD_HUMANS humans takes the compiled candidate search;
-    over many poses it fires exactly as the plain per-pair loop does."""
+    """PirSensors.read with more than CROWD_HUMANS humans takes the compiled candidate search
+    and the compiled line-of-sight cast (World.sight_ranges_m); over many poses it fires
+    exactly as the plain per-pair loop with World.cast_rays does, standing humans unseen."""
     import sim.sensors as sensors
     from sim.pir_kernels import pir_candidates
     from sim.world import World
 
     sc = BUILDERS["crowd_doorway"]()  # walls hide some of them
     rng = np.random.default_rng(4)
-    sc.humans = [Human([tuple(rng.uniform(0.5, 11.5, 2))], 0.0, "stand",
-                       radius_m=float(rng.uniform(0.2, 0.3))) for _ in range(12)]
+    sc.humans = []
+    for k in range(12):  # two of three walk (pingpong from their point), every third stands
+        x, y = rng.uniform(0.5, 11.5, 2).tolist()
+        radius = float(rng.uniform(0.2, 0.3))
+        sc.humans.append(Human([(x, y)], 0.0, "stand", radius_m=radius) if k % 3 == 0 else
+                         Human([(x, y), (x + 0.5, y)], 1.0, "pingpong", radius_m=radius))
     world = World.from_scenario(sc)
     pir = sensors.PirSensors(sc.nav.robot)
     poses = [(*rng.uniform(0.5, 11.5, 2), rng.uniform(-math.pi, math.pi)) for _ in range(300)]
@@ -194,11 +199,27 @@ def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
     plain = [pir.read(world, x, y, h, 0.0) for x, y, h in poses]
     assert fast == plain
     assert sum(any(f) for f in fast) > 30 and sum(not any(f) for f in fast) > 30
-    # the candidate pairs by hand: a detector at the origin's +40 deg axis, a human 1 m
-    # along it (seen, the body 1 - 0.25 m away) and one 1 m behind (not seen)
+    # the standing ones alone: never seen; as walkers (threshold 0): seen from some poses
+    standing = [h for h in sc.humans if h.mode == "stand"]
+    sc.humans = standing
+    still_world = World.from_scenario(sc)
+    assert not any(any(pir.read(still_world, x, y, h, 0.0)) for x, y, h in poses)
+    presence = sensors.PirSensors(replace(sc.nav.robot, pir_motion_threshold_m_s=0.0))
+    assert any(any(presence.read(still_world, x, y, h, 0.0)) for x, y, h in poses)
+    # the compiled line of sight against cast_rays, rays that hit walls and rays that do not
+    origins = rng.uniform(0.5, 11.5, (200, 2))
+    bearings = rng.uniform(-math.pi, math.pi, 200)
+    got = world.sight_ranges_m(origins, bearings, 3.0)
+    want = world.cast_rays(origins, bearings, 3.0, 0.0, include_humans=False)
+    assert np.array_equal(np.isinf(got), np.isinf(want)) and 20 < np.isinf(got).sum() < 180
+    assert got[np.isfinite(got)] == pytest.approx(want[np.isfinite(want)], abs=1e-12)
+    # the candidate pairs by hand: a detector at the origin's +40 deg axis, a walker 1 m
+    # along it (seen, the body 1 - 0.25 m away), one 1 m behind (not seen) and one standing
+    # 2 m along the axis (0.1 m/s, below the 0.2 m/s threshold: not seen)
+    axis = (math.cos(math.radians(40.0)), math.sin(math.radians(40.0)))
     origins, bearings, det, body = pir_candidates(
         np.array([math.radians(40.0)]), 0.0, 0.0, 0.0, 0.0, 3.0, math.radians(40.0),
-        np.array([[math.cos(math.radians(40.0)), math.sin(math.radians(40.0))], [-1.0, 0.0]]),
-        np.array([0.25, 0.25]))
+        np.array([axis, [-1.0, 0.0], [2.0 * axis[0], 2.0 * axis[1]]]),
+        np.array([0.25, 0.25, 0.25]), np.array([1.0, 1.0, 0.1]), 0.2)
     assert det.tolist() == [0] and body == pytest.approx([0.75])
     assert bearings == pytest.approx([math.radians(40.0)])
