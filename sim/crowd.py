@@ -221,6 +221,7 @@ class Crowd:
         self.step_dir = np.ones(n, dtype=np.int64)
         self.leg_done_m = np.zeros(n)
         self.path_m = np.zeros(n)
+        self._speeds: np.ndarray | None = None  # speeds_m_s of this period, once asked
 
     @property
     def max_speed_m_s(self) -> float:
@@ -247,7 +248,10 @@ class Crowd:
     def speeds_m_s(self) -> np.ndarray:
         """(H,) speeds over the ground [m/s]: a social human's model speed at the end of the
         current period, a blind walker's walking speed (0 standing)."""
-        return np.where(self.social, np.hypot(self.vel[:, 0], self.vel[:, 1]), self.v0)
+        if self._speeds is None:  # once per period: the PIR asks every control cycle
+            self._speeds = np.where(self.social, np.hypot(self.vel[:, 0], self.vel[:, 1]),
+                                    self.v0)
+        return self._speeds.copy()
 
     def progress_m(self) -> np.ndarray:
         """(H,) route distance covered by each social human: the legs completed plus the part
@@ -297,6 +301,7 @@ class Crowd:
                           self.path_m, walker1, n_sub, dt / n_sub, self._target, self._acc)
         self.pos0, self.pos1 = self.pos1, pos
         self.t0, self.t1 = self.t1, float(time_s)
+        self._speeds = None
 
 
 def humans_alone(humans: list[Human], world, duration_s: float, dt_s: float,

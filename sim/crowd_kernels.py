@@ -106,7 +106,10 @@ def fov_weight(ex, ey, fx, fy, cos_phi, behind_weight):
     human without a walking direction (e = 0: a standing one looks around)."""
     if ex == 0.0 and ey == 0.0:
         return 1.0
-    if -(ex * fx + ey * fy) >= math.sqrt(fx * fx + fy * fy) * cos_phi:
+    ahead = -(ex * fx + ey * fy)
+    if ahead >= 0.0 and cos_phi <= 0.0:  # phi >= 90 deg: no sqrt needed to know it is in view
+        return 1.0
+    if ahead >= math.sqrt(fx * fx + fy * fy) * cos_phi:
         return 1.0
     return behind_weight
 

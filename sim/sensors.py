@@ -27,12 +27,11 @@ import numpy as np
 from nav.geometry import wrap_to_pi
 from nav.params import LocalizationParams, RangeSensorSpec, RobotParams, range_sensor_specs
 from sim.params import SimParams
-from sim.pir_kernels import pir_candidates
 from sim.sensor_kernels import scan_readings
 from sim.world import RayFan, World
 from sim.world_kernels import range_readings
 
-CROWD_HUMANS = 4  # PIR: more humans than this take the compiled candidate search
+CROWD_HUMANS = 4  # PIR: more humans than this take one compiled call (World.pir_flags)
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
 ECHO_BEAMS = ("cone", "narrow")  # beam models RangeSensors casts (nearest echo per reading)
@@ -285,27 +284,16 @@ class PirSensors:
         humans_xy = world.human_positions(time_s)
         if len(humans_xy) == 0:  # nobody around (the common case): nothing to convert
             return self._quiet
-        humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
-        radii = np.asarray(world.human_radii, dtype=float)
-        speeds = np.asarray(world.human_speeds_m_s(time_s), dtype=float)
         robot = self.robot
         off, max_m, half = robot.sensor_offset_m, robot.pir_max_range_m, self._half_fov
         threshold = robot.pir_motion_threshold_m_s
-        if len(humans_xy) > CROWD_HUMANS:  # a crowd: the same pairs from a compiled loop
-            origins, bearings, dets, body = pir_candidates(
-                self._axes, x_m, y_m, heading_rad, off, max_m, half, humans_xy, radii,
-                speeds, threshold)
-            if not len(dets):
-                return self._quiet
-            sight = getattr(world, "sight_ranges_m", None)  # World: one compiled cast
-            if sight is not None:
-                hit = sight(origins, bearings, max_m)
-            else:
-                hit = world.cast_rays(origins, bearings, max_m, time_s, include_humans=False)
-            flags = [False] * len(self._quiet)
-            for d in dets[hit > body].tolist():
-                flags[d] = True
-            return tuple(flags)
+        compiled = getattr(world, "pir_flags", None)  # World: one compiled call
+        if len(humans_xy) > CROWD_HUMANS and compiled is not None:  # a crowd
+            return compiled(self._axes, x_m, y_m, heading_rad, off, max_m, half, threshold,
+                            time_s)
+        humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
+        radii = np.asarray(world.human_radii, dtype=float)
+        speeds = np.asarray(world.human_speeds_m_s(time_s), dtype=float)
         # D x H pairs (2 x a few): plain floats, far cheaper than tiny arrays
         origins, bearings, need = [], [], []  # per candidate pair
         moving = [(hx, hy, r) for (hx, hy), r, v in zip(humans_xy.tolist(), radii.tolist(),

@@ -49,9 +49,8 @@ from sim.world_kernels import (
     _fan_nearest_kernel,
     _fan_readings_kernel,
     _inside_solids_kernel,
-    _points_box,
+    _pir_flags_kernel,
     _sensor_boxes,
-    _sight_kernel,
     _static_clearance_kernel,
 )
 
@@ -585,18 +584,24 @@ class World:
         ray[5] = ray[2] * ray[3] - ray[1] * ray[4]
         return self._cast(win, ray, max_range_m, time_s, include_humans, return_incidence)
 
-    def sight_ranges_m(self, origins: np.ndarray, bearings_rad: np.ndarray,
-                       max_range_m: float) -> np.ndarray:
-        """`cast_rays(origins, bearings_rad, max_range_m, include_humans=False)` in one compiled
-        call (the ray columns built in the kernel): the distances (K,) [m] to the first static
-        surface along each line of sight (the PIR's), inf within max_range_m of none.
-        Unchecked: origins (K, 2) and bearings (K,) float64, max_range_m finite > 0."""
-        xlo, ylo, xhi, yhi = _points_box(origins)
-        win = self._window(xlo - max_range_m, ylo - max_range_m, xhi + max_range_m,
-                           yhi + max_range_m)
-        return _sight_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count,
-                             win.circles, win.ref_x, win.ref_y, origins, bearings_rad,
-                             max_range_m)
+    def pir_flags(self, axes_rad: np.ndarray, x_m: float, y_m: float, heading_rad: float,
+                  offset_m: float, max_range_m: float, half_fov_rad: float,
+                  motion_threshold_m_s: float, time_s: float) -> tuple[bool, ...]:
+        """The PIR detectors (sim.sensors.PirSensors) in one compiled call: per detector at
+        offset_m from the centre along its axis (heading_rad + axes_rad, (D,)), does a human
+        moving at least motion_threshold_m_s lie within max_range_m and +-half_fov_rad of
+        the axis, its line of sight reaching the body past every static surface? Unchecked
+        (the crowd's hot path)."""
+        reach = offset_m + max_range_m  # the box of every line of sight
+        win = self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
+        hc = self._hcache
+        pos = hc[1] if hc is not None and hc[0] == time_s else self.human_positions(time_s)
+        flags = _pir_flags_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count,
+                                  win.circles, win.ref_x, win.ref_y, axes_rad, x_m, y_m,
+                                  heading_rad, offset_m, max_range_m, half_fov_rad, pos,
+                                  self._human_r, self.human_speeds_m_s(time_s),
+                                  motion_threshold_m_s)
+        return tuple(flags.tolist())
 
     def cast_fan(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
                  max_range_m: float, time_s: float = 0.0, include_humans: bool = True,

@@ -2,7 +2,8 @@
 
 numba kernels (`@njit(cache=True)`, no fastmath): the sensor fan placed at the pose, the
 per-sensor segment and circle pre-selection, the ray-segment/ray-circle cast with the nearest
-echo per sensor and the range noise model (`range_readings`), and the clearance queries
+echo per sensor and the range noise model (`range_readings`), the PIR detectors' candidate
+pairs and lines of sight (`pir_candidates`, `_pir_flags_kernel`), and the clearance queries
 (segment distance, inside-solid test, circles, the bucket searches). One file, because a kernel that calls
 another must: numba's cache does not see an edit to a callee in another module. Each is checked
 against a plain reference in tests/sim/test_sim_kernels.py, test_world_fast.py,
@@ -11,6 +12,8 @@ test_circle_index.py.
 """
 
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
@@ -577,24 +580,12 @@ def _discs_near(discs: np.ndarray, x_m: float, y_m: float, reach_m: float) -> np
     return out
 
 
-@numba.njit(cache=True, nogil=True)
-def _points_box(points: np.ndarray) -> tuple[float, float, float, float]:
-    """(xlo, ylo, xhi, yhi) of points (K >= 1, 2)."""
-    xlo = xhi = points[0, 0]
-    ylo = yhi = points[0, 1]
-    for k in range(1, points.shape[0]):
-        x, y = points[k, 0], points[k, 1]
-        xlo, xhi = min(xlo, x), max(xhi, x)
-        ylo, yhi = min(ylo, y), max(yhi, y)
-    return xlo, ylo, xhi, yhi
-
-
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _sight_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray,
                   count: np.ndarray, circ: np.ndarray, ref_x: float, ref_y: float,
                   origins: np.ndarray, bearings_rad: np.ndarray,
                   max_range_m: float) -> np.ndarray:
-    """`World.sight_ranges_m`: the ray columns [1, ox, oy, dx, dy, cross(d, o)] of
+    """Lines of sight (the PIR's): the ray columns [1, ox, oy, dx, dy, cross(d, o)] of
     `World.cast_rays` (origins (K, 2) world [m] moved to the window's reference point,
     directions at bearings_rad (K,)) cast against every segment and circle of the window,
     no humans (`_cast_kernel`). Returns the distances (K,) [m], inf: nothing within range."""
@@ -608,3 +599,64 @@ def _sight_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray,
     best, _cos = _cast_kernel(ray_mat, seg_len, cand, count, np.zeros(n, dtype=np.int64), ray,
                               circ, np.zeros((0, 3)), ref_x, ref_y, max_range_m, False)
     return best
+
+
+@numba.njit(cache=True, nogil=True)
+def pir_candidates(axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_fov_rad,
+                   humans_xy, radii_m, speeds_m_s, motion_threshold_m_s):
+    """The (detector, human) pairs a detector could see: a human moving at least
+    motion_threshold_m_s (a passive-infrared detector sees motion, not presence), its centre
+    within max_range_m of the detector and within +-half_fov_rad of its axis. Returns
+    (origins (K, 2), bearings (K,), detector (K,), body_m (K,): the distance the line of sight
+    must reach), K <= D * H, in detector-then-human order."""
+    n_det, n_h = axes_rad.shape[0], humans_xy.shape[0]
+    origins = np.empty((n_det * n_h, 2))
+    bearings = np.empty(n_det * n_h)
+    det = np.empty(n_det * n_h, dtype=np.int64)
+    body = np.empty(n_det * n_h)
+    k = 0
+    two_pi = 2.0 * math.pi
+    for d in range(n_det):
+        axis_world = heading_rad + axes_rad[d]
+        ox = x_m + offset_m * math.cos(axis_world)
+        oy = y_m + offset_m * math.sin(axis_world)
+        for i in range(n_h):
+            if speeds_m_s[i] < motion_threshold_m_s:  # standing: no change for the detector
+                continue
+            vx, vy = humans_xy[i, 0] - ox, humans_xy[i, 1] - oy
+            dist = math.hypot(vx, vy)
+            if not dist <= max_range_m:  # most of a crowd: no atan2 for them
+                continue
+            bearing = math.atan2(vy, vx)
+            rel = (bearing - axis_world + math.pi) % two_pi - math.pi
+            if abs(rel) <= half_fov_rad:
+                origins[k, 0], origins[k, 1] = ox, oy
+                bearings[k] = bearing
+                det[k] = d
+                body[k] = dist - radii_m[i]
+                k += 1
+    return origins[:k], bearings[:k], det[:k], body[:k]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray,
+                      count: np.ndarray, circ: np.ndarray, ref_x: float, ref_y: float,
+                      axes_rad: np.ndarray, x_m: float, y_m: float, heading_rad: float,
+                      offset_m: float, max_range_m: float, half_fov_rad: float,
+                      humans_xy: np.ndarray, radii_m: np.ndarray, speeds_m_s: np.ndarray,
+                      motion_threshold_m_s: float) -> np.ndarray:
+    """`World.pir_flags`: per detector (D,), does it see a moving human? The candidate pairs
+    (`pir_candidates`), then each pair's line of sight against the window's static geometry
+    (`_sight_kernel`): the detector fires when nothing static lies nearer than the body."""
+    origins, bearings, det, body = pir_candidates(
+        axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_fov_rad, humans_xy,
+        radii_m, speeds_m_s, motion_threshold_m_s)
+    flags = np.zeros(axes_rad.shape[0], dtype=np.bool_)
+    if det.shape[0] == 0:
+        return flags
+    hit = _sight_kernel(ray_mat, seg_len, cand, count, circ, ref_x, ref_y, origins, bearings,
+                        max_range_m)
+    for k in range(det.shape[0]):
+        if hit[k] > body[k]:
+            flags[det[k]] = True
+    return flags

@@ -158,3 +158,17 @@ def test_range_fan_with_far_humans_culled_reads_the_same(seed):
         assert got.tobytes() == want.tobytes()
         echoes += int(np.isfinite(got).sum())
     assert echoes > 0
+
+
+@pytest.mark.parametrize("half_angle_deg", [30.0, 90.0, 100.0, 180.0])
+def test_fov_weight_shortcut_gives_the_plain_formula(half_angle_deg):
+    """HM95 eq. 8 as written (1 where e . (-f) >= |f| cos phi, else c) against the kernel,
+    whose shortcut for phi >= 90 deg skips |f| when e . (-f) >= 0."""
+    rng = np.random.default_rng(int(half_angle_deg))
+    cos_phi = math.cos(math.radians(half_angle_deg))
+    for ex, ey, fx, fy in rng.normal(size=(2000, 4)).tolist() + [[1.0, 0.0, 0.0, 1.0],
+                                                                 [1.0, 0.0, -0.0, 0.0]]:
+        n = math.hypot(ex, ey)
+        ex, ey = ex / n, ey / n
+        plain = 1.0 if -(ex * fx + ey * fy) >= math.sqrt(fx * fx + fy * fy) * cos_phi else 0.5
+        assert ck.fov_weight(ex, ey, fx, fy, cos_phi, 0.5) == plain

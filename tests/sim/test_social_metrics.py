@@ -176,12 +176,12 @@ def test_a_social_walker_steps_around_the_robot_where_a_blind_one_walks_into_it(
 
 
 def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
-    """PirSensors.read with more than CROWD_HUMANS humans takes the compiled candidate search
-    and the compiled line-of-sight cast (World.sight_ranges_m); over many poses it fires
-    exactly as the plain per-pair loop with World.cast_rays does, standing humans unseen."""
+    """PirSensors.read with more than CROWD_HUMANS humans takes one compiled call
+    (World.pir_flags: candidate pairs, then lines of sight); over many poses it fires exactly
+    as the plain per-pair loop with World.cast_rays does, standing humans unseen."""
     import sim.sensors as sensors
-    from sim.pir_kernels import pir_candidates
     from sim.world import World
+    from sim.world_kernels import _sight_kernel, pir_candidates
 
     sc = BUILDERS["crowd_doorway"]()  # walls hide some of them
     rng = np.random.default_rng(4)
@@ -209,7 +209,9 @@ def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
     # the compiled line of sight against cast_rays, rays that hit walls and rays that do not
     origins = rng.uniform(0.5, 11.5, (200, 2))
     bearings = rng.uniform(-math.pi, math.pi, 200)
-    got = world.sight_ranges_m(origins, bearings, 3.0)
+    win = world._window(0.5 - 3.0, 0.5 - 3.0, 11.5 + 3.0, 11.5 + 3.0)
+    got = _sight_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count, win.circles,
+                        win.ref_x, win.ref_y, origins, bearings, 3.0)
     want = world.cast_rays(origins, bearings, 3.0, 0.0, include_humans=False)
     assert np.array_equal(np.isinf(got), np.isinf(want)) and 20 < np.isinf(got).sum() < 180
     assert got[np.isfinite(got)] == pytest.approx(want[np.isfinite(want)], abs=1e-12)
