@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from nav.types import AGPM_ESCAPE, AGPM_GOAL
+from sim.metrics_kernels import social_step
 
 METRIC_NAMES = ("success", "time_s", "path_length_m", "collisions", "min_clearance_m",
                 "min_human_clearance_m", "trap_detections", "trap_escapes",
@@ -219,43 +220,31 @@ class SocialAccumulator:
         self._in_personal = np.zeros(n)
         self._touching = np.zeros(n, dtype=bool)
         self._contacts = self._robot_contacts = self._human_contacts = 0
-        self._prev: tuple[float, float, float, object] | None = None  # (t, x, y, humans)
+        self._has_prev = False  # the previous record: its time, robot and humans
+        self._prev_t_s = self._prev_x_m = self._prev_y_m = 0.0
+        self._prev_humans = np.zeros((n, 2))
 
     def add(self, record) -> None:
         pose = record.true_pose
-        humans = record.human_positions
         if pose is None or len(self._radius) == 0:
             return
         t = float(record.time_s)
         end = getattr(record, "end_time_s", None)
         held_s = max((t if end is None else float(end)) - t, 0.0)
-        hx, hy = humans[:, 0], humans[:, 1]
-        dx, dy = hx - pose.x_m, hy - pose.y_m
-        centre = np.hypot(dx, dy)
-        gap = centre - self._radius - self.robot_radius_m
-        g = float(gap.min())
-        if g < self._min_gap:
-            self._min_gap = g
-        self._in_intimate += held_s * (gap < self._intimate)
-        self._in_personal += held_s * (gap < self._personal)
-        new = (gap <= CONTACT_GAP_M) & ~self._touching
-        if new.any():
-            prev = self._prev
-            for i in np.flatnonzero(new).tolist():
-                self._contacts += 1
-                robot_in = human_in = 0.0
-                if prev is not None and t > prev[0] and centre[i] > 0.0:
-                    step = t - prev[0]
-                    nx, ny = dx[i] / centre[i], dy[i] / centre[i]  # robot -> human
-                    robot_in = ((pose.x_m - prev[1]) * nx + (pose.y_m - prev[2]) * ny) / step
-                    human_in = -((hx[i] - prev[3][i, 0]) * nx + (hy[i] - prev[3][i, 1]) * ny) \
-                        / step
-                if robot_in > human_in:
-                    self._robot_contacts += 1
-                else:
-                    self._human_contacts += 1
-        self._touching = np.where(self._touching, gap <= CONTACT_RELEASE_GAP_M, new)
-        self._prev = (t, pose.x_m, pose.y_m, np.array(humans, float))
+        humans = np.asarray(record.human_positions, dtype=float).reshape(-1, 2)
+        x, y = float(pose.x_m), float(pose.y_m)
+        gap, robot_contacts, human_contacts = social_step(
+            humans, x, y, self._radius, self.robot_radius_m, self._intimate, self._personal,
+            held_s, CONTACT_GAP_M, CONTACT_RELEASE_GAP_M, self._in_intimate,
+            self._in_personal, self._touching, self._has_prev, self._prev_t_s,
+            self._prev_x_m, self._prev_y_m, self._prev_humans, t)
+        if gap < self._min_gap:
+            self._min_gap = gap
+        self._contacts += robot_contacts + human_contacts
+        self._robot_contacts += robot_contacts
+        self._human_contacts += human_contacts
+        self._has_prev = True
+        self._prev_t_s, self._prev_x_m, self._prev_y_m = t, x, y
 
     def result(self, extra_path_m: float = math.nan, delay_s: float = math.nan
                ) -> SocialMetrics:

@@ -3,7 +3,8 @@
 The hot-path kernels in nav/ and sim/ compile on their first call (about 10 s for all of them
 on a 2-core machine) and are cached in `__pycache__` from then on. Without this step that first
 call would land on the app's first Step or a test's first run. It runs every steering method and
-fusion mode for a few control cycles on a small world with an obstacle, a human and GPS, every
+fusion mode for a few control cycles on a small world with an obstacle, a human and GPS (with
+the social metrics of a crowd evaluation), every
 shipped scenario (polygons, walls, traps, a raster map) for a few cycles, and a few training
 epochs: that reaches every kernel the simulator, the navigator and the trainer use
 (tests/sim/test_warmup.py checks that real runs compile nothing new afterwards).
@@ -28,6 +29,7 @@ def warm_up() -> float:
     from nav.teacher import make_training_set
     from nav.types import Pose2D
     from sim.engine import Simulation
+    from sim.metrics import SocialAccumulator
     from sim.scenario import (
         FUSION_MODES,
         CircleObstacle,
@@ -48,11 +50,14 @@ def warm_up() -> float:
     runs = [Simulation(scenario, method=method, fusion=fusion, seed=0)
             for method in available_methods() for fusion in FUSION_MODES]
     runs += [Simulation(load_scenario(path), seed=0) for path in sorted(SCENARIOS.glob("*.json"))]
+    social = SocialAccumulator(scenario.humans, scenario.nav.robot.radius_m)
     for sim in runs:
         for _ in range(WARMUP_STEPS):
             if sim.done:
                 break
-            sim.step()
+            record = sim.step()
+            if sim.scenario is scenario:  # the social metrics' kernel too
+                social.add(record)
     data = make_training_set()
     net = SteeringNetwork.initial(np.random.default_rng(0))
     kept = ~data.heldout

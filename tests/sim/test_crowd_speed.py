@@ -160,6 +160,36 @@ def test_range_fan_with_far_humans_culled_reads_the_same(seed):
     assert echoes > 0
 
 
+def test_wall_force_box_reject_gives_the_plain_formula():
+    """Points all around a segment and a disc, beside their ends and corners too, where the
+    box reject in front of the squared-distance one acts: the same forces as the formula."""
+    rng = np.random.default_rng(7)
+    p = SocialForceParams()
+    u0, r_m, cut = p.wall_strength_m2_s2, p.wall_range_m, p.wall_cutoff_m
+    for x0, y0, x1, y1, prim_r in ((0.0, 0.0, 2.0, 1.0, 0.0), (1.0, 1.0, 1.0, 1.0, 0.3),
+                                   (0.0, 2.0, 0.0, -1.0, 0.0)):
+        pts = rng.uniform(-4.0, 6.0, (3000, 2)).tolist()
+        # and points just around the grown box's edges (the reject's own boundary)
+        far = cut + prim_r + 0.25
+        pts += [[min(x0, x1) - far + e, y] for e, y in zip(rng.uniform(-1e-6, 1e-6, 200).tolist(),
+                                                           rng.uniform(-4.0, 6.0, 200).tolist())]
+        kept = 0
+        for px, py in pts:
+            got = ck.wall_repulsion(px, py, 0.25, x0, y0, x1, y1, prim_r, u0, r_m, cut)
+            ex, ey = x1 - x0, y1 - y0
+            l2 = ex * ex + ey * ey
+            u = 0.0 if l2 == 0.0 else min(max(((px - x0) * ex + (py - y0) * ey) / l2, 0.0), 1.0)
+            nx, ny = px - (x0 + u * ex), py - (y0 + u * ey)
+            d = math.hypot(nx, ny)
+            g = d - prim_r - 0.25
+            want = (0.0, 0.0) if g > cut or d <= 0.0 else (
+                u0 / r_m * math.exp(-g / r_m) * nx / d, u0 / r_m * math.exp(-g / r_m) * ny / d)
+            assert (got == (0.0, 0.0)) == (want == (0.0, 0.0))
+            assert got == pytest.approx(want, rel=1e-13, abs=0.0)
+            kept += got != (0.0, 0.0)
+        assert 100 < kept < len(pts) - 100  # both sides of the cutoff were tried
+
+
 @pytest.mark.parametrize("half_angle_deg", [30.0, 90.0, 100.0, 180.0])
 def test_fov_weight_shortcut_gives_the_plain_formula(half_angle_deg):
     """HM95 eq. 8 as written (1 where e . (-f) >= |f| cos phi, else c) against the kernel,

@@ -73,6 +73,70 @@ def test_who_closed_faster_is_at_fault_and_a_release_ends_the_episode():
     assert (m.contacts, m.human_contacts, m.robot_contacts) == (2, 1, 1)
 
 
+def _plain_social_metrics(humans, robot_radius_m, records):
+    """SocialAccumulator's arithmetic as a plain per-human loop: (min gap, intimate (H,),
+    personal (H,), contacts, robot's, humans')."""
+    from sim.metrics import CONTACT_GAP_M, CONTACT_RELEASE_GAP_M
+
+    n = len(humans)
+    intimate, personal, touching = [0.0] * n, [0.0] * n, [False] * n
+    min_gap, counts, prev = math.inf, [0, 0, 0], None
+    for rec in records:
+        t, x, y = rec.time_s, rec.true_pose.x_m, rec.true_pose.y_m
+        held = max(rec.end_time_s - t, 0.0)
+        hum = rec.human_positions.tolist()
+        for i, (h, (hx, hy)) in enumerate(zip(humans, hum, strict=True)):
+            dx, dy = hx - x, hy - y
+            centre = math.hypot(dx, dy)
+            gap = centre - h.radius_m - robot_radius_m
+            min_gap = min(min_gap, gap)
+            intimate[i] += held if gap < h.intimate_zone_m else 0.0
+            personal[i] += held if gap < h.personal_zone_m else 0.0
+            if touching[i]:
+                touching[i] = gap <= CONTACT_RELEASE_GAP_M
+            elif gap <= CONTACT_GAP_M:
+                touching[i] = True
+                counts[0] += 1
+                robot_in = human_in = 0.0
+                if prev is not None and t > prev[0] and centre > 0.0:
+                    nx, ny = dx / centre, dy / centre
+                    robot_in = ((x - prev[1]) * nx + (y - prev[2]) * ny) / (t - prev[0])
+                    human_in = -((hx - prev[3][i][0]) * nx + (hy - prev[3][i][1]) * ny) \
+                        / (t - prev[0])
+                counts[1 if robot_in > human_in else 2] += 1
+        prev = (t, x, y, hum)
+    return min_gap, intimate, personal, *counts
+
+
+def test_social_metrics_kernel_gives_the_plain_loop():
+    """SocialAccumulator.add (one compiled call per record, sim/metrics_kernels.py) against
+    the plain loop, over random walks of a robot and 6 humans that touch, part and touch
+    again, both sides closing."""
+    rng = np.random.default_rng(5)
+    humans = [Human([(0.0, 0.0)], 0.0, "stand", radius_m=float(rng.uniform(0.2, 0.3)),
+                    intimate_zone_m=0.45, personal_zone_m=float(rng.uniform(0.8, 1.5)))
+              for _ in range(6)]
+    robot = np.zeros(2)
+    hum = rng.uniform(-1.0, 1.0, (6, 2))
+    records = []
+    for k in range(3000):
+        robot += rng.normal(0.0, 0.03, 2) - 0.01 * robot
+        hum += rng.normal(0.0, 0.05, (6, 2)) - 0.02 * (hum - robot)
+        t = 0.1 * k if k % 50 else 0.1 * (k - 1)  # now and then a record at the same time
+        records.append(_record(t, tuple(robot.tolist()), hum.copy()))
+    acc = SocialAccumulator(humans, 0.2)
+    for rec in records:
+        acc.add(rec)
+    m = acc.result()
+    gap, intimate, personal, contacts, robots, humans_c = _plain_social_metrics(
+        humans, 0.2, records)
+    assert m.min_human_gap_m == pytest.approx(gap, rel=1e-15, abs=1e-15)
+    assert m.per_human_intimate_s == pytest.approx(intimate, rel=1e-12)
+    assert m.per_human_personal_s == pytest.approx(personal, rel=1e-12)
+    assert (m.contacts, m.robot_contacts, m.human_contacts) == (contacts, robots, humans_c)
+    assert robots > 5 and humans_c > 5  # both attributions were exercised
+
+
 def test_per_human_zone_sizes_come_from_each_human():
     near = Human([(0.0, 0.0)], 0.0, "stand", intimate_zone_m=0.1, personal_zone_m=0.6)
     acc = SocialAccumulator([near, _standing(0.0, 0.0)], 0.2)
