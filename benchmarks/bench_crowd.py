@@ -9,8 +9,8 @@ the humans blind (`path`) and the humans `social` (issue 14's target: >= 500x), 
 time (time.process_time: a shared machine's other load inflates it less) and wall time, with
 the ratio to the reference and the humans' extra CPU microseconds a step over it (the three
 take turns within each repeat, so load swings hit them alike), and the crowd's own step
-(Crowd.advance) in microseconds. The ratio and the extra microseconds are the figures to
-compare across machines.
+(Crowd.advance) and the crowd evaluation's social metrics (SocialAccumulator.add) in
+microseconds. The ratio and the extra microseconds are the figures to compare across machines.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ import numpy as np
 
 from benchmarks.bench_closed_loop import boxes_scenario
 from sim.engine import Simulation
+from sim.metrics import SocialAccumulator
 from sim.scenario import Human, PolygonObstacle
 
 
@@ -86,6 +87,26 @@ def crowd_advance_us(scenario, steps: int, repeats: int) -> float:
     return statistics.median(samples)
 
 
+def social_metrics_us(scenario, steps: int, repeats: int) -> float:
+    """Median microseconds of one SocialAccumulator.add (the crowd evaluation's per-step
+    social metrics) over the records of a run."""
+    sim = Simulation(scenario, seed=1)
+    records = []
+    for _ in range(steps):
+        if sim.done:
+            sim.reset()
+        records.append(sim.step())
+    acc = SocialAccumulator(scenario.humans, sim.nav_params.robot.radius_m)
+    samples = []
+    for _ in range(repeats):
+        acc.reset()
+        t0 = time.process_time()
+        for record in records:
+            acc.add(record)
+        samples.append(1e6 * (time.process_time() - t0) / steps)
+    return statistics.median(samples)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=1000)
@@ -118,6 +139,9 @@ def main(argv: list[str] | None = None) -> int:
               + ("  (target >= 500x)" if "social" in label else ""))
     print(f"crowd step (Crowd.advance, {args.humans} social humans): "
           f"{crowd_advance_us(social, args.steps, args.repeats):.1f} us per 10 Hz step")
+    print(f"social metrics (SocialAccumulator.add, {args.humans} humans, the crowd "
+          f"evaluation's per-step bookkeeping): "
+          f"{social_metrics_us(social, args.steps, args.repeats):.1f} us per step")
     return 0
 
 

@@ -221,7 +221,7 @@ class Crowd:
         self.step_dir = np.ones(n, dtype=np.int64)
         self.leg_done_m = np.zeros(n)
         self.path_m = np.zeros(n)
-        self._speeds: np.ndarray | None = None  # speeds_m_s of this period, once asked
+        self._speed = np.where(self.social, 0.0, self.v0)  # at rest, the walkers walking
 
     @property
     def max_speed_m_s(self) -> float:
@@ -248,10 +248,7 @@ class Crowd:
     def speeds_m_s(self) -> np.ndarray:
         """(H,) speeds over the ground [m/s]: a social human's model speed at the end of the
         current period, a blind walker's walking speed (0 standing)."""
-        if self._speeds is None:  # once per period: the PIR asks every control cycle
-            self._speeds = np.where(self.social, np.hypot(self.vel[:, 0], self.vel[:, 1]),
-                                    self.v0)
-        return self._speeds.copy()
+        return self._speed.copy()  # set by each step (ck.crowd_substeps)
 
     def progress_m(self) -> np.ndarray:
         """(H,) route distance covered by each social human: the legs completed plus the part
@@ -298,10 +295,10 @@ class Crowd:
                           self.group, rob, self._prims, self._cell_start, self._cell_items,
                           self._touch_start, self._touch_items, self._grid, self._p, self._route_pts, self._route_start,
                           self._route_n, self.mode, self.wp, self.step_dir, self.leg_done_m,
-                          self.path_m, walker1, n_sub, dt / n_sub, self._target, self._acc)
+                          self.path_m, walker1, n_sub, dt / n_sub, self._target, self._acc,
+                          self._speed)
         self.pos0, self.pos1 = self.pos1, pos
         self.t0, self.t1 = self.t1, float(time_s)
-        self._speeds = None
 
 
 def humans_alone(humans: list[Human], world, duration_s: float, dt_s: float,

@@ -261,7 +261,7 @@ def advance_waypoint(h, route_start, route_n, mode, wp, step_dir):
 def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prims, cell_start,
                    cell_items, touch_start, touch_items, grid, params, route_pts, route_start,
                    route_n, mode, wp, step_dir, leg_done_m, path_m, walker_pos1, n_sub, sub_s,
-                   target, acc):
+                   target, acc, speed):
     """Integrate the social humans over n_sub sub-steps of sub_s seconds (semi-implicit Euler:
     v += a dt, |v| <= vmax, x += v dt; then bodies separated, the step's displacement at most
     vmax dt), in place on pos, vel, wp, step_dir, leg_done_m (route
@@ -270,7 +270,8 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
     moves at its velocity from robot[0:2]. target, acc: (H, 2) work arrays. (cell_start,
     cell_items): the grid of the wall forces (primitives within the wall cutoff of a cell);
     (touch_start, touch_items): the same grid with only the primitives a body can touch, for
-    the overlap pass."""
+    the overlap pass. speed (H,): set to each human's speed at the end [m/s] (a social
+    human's |v|, a path human's v0), what the PIR compares with its motion threshold."""
     n = pos.shape[0]
     rob = robot.copy()
     tol = params[P_WP_TOL]
@@ -323,6 +324,8 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
                 if moved > limit:
                     pos[h, 0] = start[h, 0] + dx * limit / moved
                     pos[h, 1] = start[h, 1] + dy * limit / moved
+    for h in range(n):
+        speed[h] = math.hypot(vel[h, 0], vel[h, 1]) if social[h] else v0[h]
 
 
 @numba.njit(cache=True, nogil=True)

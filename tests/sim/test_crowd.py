@@ -319,6 +319,11 @@ def test_one_crowd_step_matches_the_plain_loop():
             np.testing.assert_allclose(crowd.pos1[i], pos0[i] + v * 0.1, rtol=1e-12,
                                        atol=1e-12)
         np.testing.assert_allclose(crowd.pos1[2], walker1, atol=1e-12)  # blind: its walk
+        # the speeds the PIR reads: |v| of the social ones, the blind walker's walking speed
+        speeds = crowd.speeds_m_s()
+        assert speeds[2] == 0.8
+        for i in (0, 1, 3):
+            assert speeds[i] == pytest.approx(math.hypot(*crowd.vel[i]), rel=1e-15)
 
 
 def test_overlapping_bodies_are_separated_along_the_normal():
