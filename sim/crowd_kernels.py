@@ -131,13 +131,6 @@ def wall_repulsion(px, py, radius_m, x0, y0, x1, y1, prim_r, strength, range_m, 
     exp(-gap / range_m), gap = distance from the centre to the nearest point of the segment
     minus prim_r and the body radius; force (strength / range_m) exp(-gap / range_m) along the
     normal, 0 beyond cutoff_m."""
-    # most primitives of a cell lie beyond the cutoff: reject those first on the segment's
-    # box, then on the squared distance, with a margin so only ones that hypot would also
-    # reject are skipped (the same numbers)
-    far = (cutoff_m + prim_r + radius_m) * (1.0 + 1e-9)
-    if (px < min(x0, x1) - far or px > max(x0, x1) + far or py < min(y0, y1) - far
-            or py > max(y0, y1) + far):
-        return 0.0, 0.0
     ex, ey = x1 - x0, y1 - y0
     l2 = ex * ex + ey * ey
     u = 0.0
@@ -145,6 +138,9 @@ def wall_repulsion(px, py, radius_m, x0, y0, x1, y1, prim_r, strength, range_m, 
         u = ((px - x0) * ex + (py - y0) * ey) / l2
         u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
     nx, ny = px - (x0 + u * ex), py - (y0 + u * ey)
+    # most primitives of a cell lie beyond the cutoff: reject those on the squared distance,
+    # with a margin so only ones that hypot would also reject are skipped (the same numbers)
+    far = (cutoff_m + prim_r + radius_m) * (1.0 + 1e-9)
     if nx * nx + ny * ny > far * far:
         return 0.0, 0.0
     d = math.hypot(nx, ny)

@@ -160,16 +160,16 @@ def test_range_fan_with_far_humans_culled_reads_the_same(seed):
     assert echoes > 0
 
 
-def test_wall_force_box_reject_gives_the_plain_formula():
-    """Points all around a segment and a disc, beside their ends and corners too, where the
-    box reject in front of the squared-distance one acts: the same forces as the formula."""
+def test_wall_force_all_around_gives_the_plain_formula():
+    """Points all around a segment and a disc, beside their ends and corners too (where the
+    nearest point is an end): the same forces as the formula."""
     rng = np.random.default_rng(7)
     p = SocialForceParams()
     u0, r_m, cut = p.wall_strength_m2_s2, p.wall_range_m, p.wall_cutoff_m
     for x0, y0, x1, y1, prim_r in ((0.0, 0.0, 2.0, 1.0, 0.0), (1.0, 1.0, 1.0, 1.0, 0.3),
                                    (0.0, 2.0, 0.0, -1.0, 0.0)):
         pts = rng.uniform(-4.0, 6.0, (3000, 2)).tolist()
-        # and points just around the grown box's edges (the reject's own boundary)
+        # and points just around the cutoff's box beside the segment
         far = cut + prim_r + 0.25
         pts += [[min(x0, x1) - far + e, y] for e, y in zip(rng.uniform(-1e-6, 1e-6, 200).tolist(),
                                                            rng.uniform(-4.0, 6.0, 200).tolist())]
