@@ -43,6 +43,7 @@ MODE_LOOP = 0
 MODE_PINGPONG = 1
 MODE_STILL = 2  # "stand", a single point or speed 0: keeps its place p0
 
+SEPARATION_SLACK_M = 1.0  # the overlap pass pushes a body by less than this in one sub-step
 B_MIN_M = 1e-6  # the ellipse's semi-minor axis never reaches 0 (a head-on walker at distance s)
 
 
@@ -154,15 +155,48 @@ def wall_repulsion(px, py, radius_m, x0, y0, x1, y1, prim_r, strength, range_m, 
 
 
 @numba.njit(cache=True, nogil=True)
+def neighbour_lists(pos, reach_m, nb_count, nb):
+    """For every human a, nb[a, :nb_count[a]] = the others b whose centre lies within reach_m
+    of a's (squared distance <= reach_m^2), in increasing b (so sums over them add in the
+    order of a loop over every b). One test per pair: the squared distance is symmetric."""
+    n = pos.shape[0]
+    r2 = reach_m * reach_m
+    for a in range(n):
+        nb_count[a] = 0
+    for a in range(n):
+        for b in range(a + 1, n):
+            rx, ry = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
+            if rx * rx + ry * ry <= r2:
+                nb[a, nb_count[a]] = b
+                nb_count[a] += 1
+                nb[b, nb_count[b]] = a
+                nb_count[b] += 1
+
+
+@numba.njit(cache=True, nogil=True)
 def social_accelerations(pos, vel, radius, social, target, v0, still, group, robot, prims,
                          cell_start, cell_items, grid, params, out):
+    """`social_accelerations_listed` with the neighbours within the pedestrian cutoff."""
+    n = pos.shape[0]
+    nb_count = np.empty(n, dtype=np.int64)
+    nb = np.empty((n, max(n - 1, 1)), dtype=np.int64)
+    neighbour_lists(pos, params[P_PED_CUTOFF], nb_count, nb)
+    social_accelerations_listed(pos, vel, radius, social, target, v0, still, group, robot,
+                                prims, cell_start, cell_items, grid, params, nb_count, nb, out)
+
+
+@numba.njit(cache=True, nogil=True)
+def social_accelerations_listed(pos, vel, radius, social, target, v0, still, group, robot,
+                                prims, cell_start, cell_items, grid, params, nb_count, nb,
+                                out):
     """Total acceleration (H, 2) of every social human into out (0 for the others):
     desired force + sum over the other humans and the robot of the FOV-weighted elliptical
     repulsion (with its keep-right share) + the walls' repulsion + the group terms (Moussaid et al. 2010: coherence toward
     the group's centre of mass when it is farther than (N - 1) / 2 m, repulsion from members
     closer than group_repulsion_distance). Members of one group feel the group terms in place
     of each other's elliptical repulsion (they chose to stand or walk close together).
-    robot: [x, y, vx, vy, radius, present]; grid: [x0, y0, cell_m, nx, ny]."""
+    robot: [x, y, vx, vy, radius, present]; grid: [x0, y0, cell_m, nx, ny]; (nb_count, nb):
+    `neighbour_lists` of a reach >= the pedestrian cutoff (the others lie beyond it)."""
     n = pos.shape[0]
     v0p, sigma, ell_dt = params[P_V0], params[P_SIGMA], params[P_ELL_DT]
     cos_phi, fov_c = params[P_COS_PHI], params[P_FOV_C]
@@ -178,8 +212,9 @@ def social_accelerations(pos, vel, radius, social, target, v0, still, group, rob
         ax, ay, ex, ey = desired_acceleration(px, py, vel[a, 0], vel[a, 1], target[a, 0],
                                               target[a, 1], v0[a], still[a], params)
         g = group[a]
-        for b in range(n):
-            if b == a or (g >= 0 and group[b] == g):  # members: the group terms below instead
+        for j in range(nb_count[a]):
+            b = nb[a, j]
+            if g >= 0 and group[b] == g:  # members: the group terms below instead
                 continue
             rx, ry = px - pos[b, 0], py - pos[b, 1]
             if rx * rx + ry * ry > cut2:
@@ -272,15 +307,28 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
     rob = robot.copy()
     tol = params[P_WP_TOL]
     start = np.empty((n, 2))
+    # one neighbour list per sub-step serves both passes: reach the pedestrian cutoff, and
+    # at least what two bodies that touch after the sub-step can have been apart before it
+    # (their radii, both moves, and SEPARATION_SLACK_M for the pass's pushes)
+    fastest = 0.0
+    widest = 0.0
+    for h in range(n):
+        fastest = max(fastest, vmax[h], abs(vel[h, 0]) + abs(vel[h, 1]))
+        widest = max(widest, radius[h])
+    reach = max(params[P_PED_CUTOFF], 2.0 * widest + 2.0 * fastest * sub_s + SEPARATION_SLACK_M)
+    nb_count = np.empty(n, dtype=np.int64)
+    nb = np.empty((n, max(n - 1, 1)), dtype=np.int64)
     for k in range(n_sub):
         start[:, :] = pos
+        neighbour_lists(pos, reach, nb_count, nb)
         for h in range(n):
             if social[h]:
                 i = route_start[h] + wp[h]
                 target[h, 0] = route_pts[i, 0]
                 target[h, 1] = route_pts[i, 1]
-        social_accelerations(pos, vel, radius, social, target, v0, still, group, rob, prims,
-                             cell_start, cell_items, grid, params, acc)
+        social_accelerations_listed(pos, vel, radius, social, target, v0, still, group, rob,
+                                    prims, cell_start, cell_items, grid, params, nb_count, nb,
+                                    acc)
         for h in range(n):
             if not social[h]:
                 f = (k + 1.0) / n_sub
@@ -309,7 +357,8 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
                                                 route_pts[j, 1] - route_pts[p, 1])
         rob[0] += rob[2] * sub_s
         rob[1] += rob[3] * sub_s
-        separate_bodies(pos, vel, radius, social, rob, prims, touch_start, touch_items, grid)
+        separate_bodies_listed(pos, vel, radius, social, rob, prims, touch_start, touch_items,
+                               grid, nb_count, nb)
         # no body moves farther than vmax * dt in a step, pushes included: the robot's
         # clearance bound (sim/robot.py) counts on it
         for h in range(n):
@@ -337,19 +386,31 @@ def push_out(pos, vel, h, nx, ny, depth):
 
 @numba.njit(cache=True, nogil=True)
 def separate_bodies(pos, vel, radius, social, robot, prims, cell_start, cell_items, grid):
+    """`separate_bodies_listed` with every other human listed."""
+    n = pos.shape[0]
+    nb_count = np.empty(n, dtype=np.int64)
+    nb = np.empty((n, max(n - 1, 1)), dtype=np.int64)
+    neighbour_lists(pos, np.inf, nb_count, nb)
+    separate_bodies_listed(pos, vel, radius, social, robot, prims, cell_start, cell_items, grid,
+                           nb_count, nb)
+
+
+@numba.njit(cache=True, nogil=True)
+def separate_bodies_listed(pos, vel, radius, social, robot, prims, cell_start, cell_items,
+                           grid, nb_count, nb):
     """Bodies do not interpenetrate (beyond HM95, whose soft potentials let a pressed walker
     overlap): after a step each social human that overlaps a wall, the robot or another human
     is moved out along the contact normal (half the overlap each between two social humans)
-    and loses its velocity into the contact. One pass, in index order."""
+    and loses its velocity into the contact. One pass, in index order. (nb_count, nb):
+    `neighbour_lists` holding every pair that can touch during the pass."""
     n = pos.shape[0]
     gx0, gy0, cell_m = grid[0], grid[1], grid[2]
     gnx, gny = int(grid[3]), int(grid[4])
     for a in range(n):
         if not social[a]:
             continue
-        for b in range(n):
-            if b == a:
-                continue
+        for j in range(nb_count[a]):
+            b = nb[a, j]
             dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
             reach = radius[a] + radius[b]
             d2 = dx * dx + dy * dy

@@ -202,3 +202,79 @@ def test_fov_weight_shortcut_gives_the_plain_formula(half_angle_deg):
         ex, ey = ex / n, ey / n
         plain = 1.0 if -(ex * fx + ey * fy) >= math.sqrt(fx * fx + fy * fy) * cos_phi else 0.5
         assert ck.fov_weight(ex, ey, fx, fy, cos_phi, 0.5) == plain
+
+
+def test_neighbour_lists_are_the_plain_pairs_in_index_order():
+    rng = np.random.default_rng(3)
+    pos = rng.uniform(0.0, 10.0, (40, 2))
+    pos[5] = pos[6]  # two at one point
+    for reach in (0.0, 1.5, 4.0, np.inf):
+        count = np.empty(40, np.int64)
+        nb = np.empty((40, 39), np.int64)
+        ck.neighbour_lists(pos, reach, count, nb)
+        for a in range(40):
+            plain = [b for b in range(40) if b != a and
+                     (pos[a, 0] - pos[b, 0]) ** 2 + (pos[a, 1] - pos[b, 1]) ** 2 <= reach ** 2]
+            assert nb[a, :count[a]].tolist() == plain
+
+
+def test_the_crowd_step_on_neighbour_lists_gives_the_all_pairs_passes():
+    """crowd_substeps looks only at the neighbour lists (one per sub-step, reach >= the
+    pedestrian cutoff) in both the force and the overlap pass: a packed crowd (bodies pushed
+    apart every step), a robot among them and walls, stepped 40 times, gives exactly what a
+    plain loop of the same sub-step over every pair (social_accelerations and separate_bodies,
+    whose wrappers list everyone) gives from the same state, to rounding (a pair the lists
+    missed would be off by its push, millimetres)."""
+    rng = np.random.default_rng(9)
+    humans = []
+    for _ in range(30):  # 30 walkers crossing a 4 m x 4 m room: they press together
+        a, b = rng.uniform(0.5, 3.5, 2), rng.uniform(0.5, 3.5, 2)
+        humans.append(Human([tuple(a.tolist()), tuple(b.tolist())], float(rng.uniform(0.8, 1.3)),
+                            "pingpong", behaviour="social"))
+    segments = np.array([[0, 0, 4, 0], [4, 0, 4, 4], [4, 4, 0, 4], [0, 4, 0, 0]], float)
+    crowd = Crowd(humans, segments, np.zeros((0, 3)), (0.0, 0.0, 4.0, 4.0))
+    plain = Crowd(humans, segments, np.zeros((0, 3)), (0.0, 0.0, 4.0, 4.0))
+    p = plain
+    tol = p.params.waypoint_tolerance_m
+    robot = np.array([2.0, 2.0, 0.1, 0.0, 0.2, 1.0])
+    pushed = 0
+    for k in range(1, 41):
+        p.pos1, p.vel = crowd.pos1.copy(), crowd.vel.copy()  # the same state before the step
+        p.wp, p.step_dir = crowd.wp.copy(), crowd.step_dir.copy()
+        crowd.advance(0.1 * k, (2.0 + 0.01 * (k - 1), 2.0), (0.1, 0.0), 0.2)
+        # the plain sub-step (the kernel's own order): forces, integration, waypoints, the
+        # robot's move, the overlap pass, the displacement limit
+        pos, vel = p.pos1.copy(), p.vel
+        start = pos.copy()
+        rob = robot.copy()
+        rob[0] = 2.0 + 0.01 * (k - 1)
+        target = np.array([p._route_pts[p._route_start[h] + p.wp[h]] for h in range(30)])
+        acc = np.zeros((30, 2))
+        ck.social_accelerations(pos, vel, p.radius, p.social, target, p.v0, p.still, p.group,
+                                rob, p._prims, p._cell_start, p._cell_items, p._grid, p._p,
+                                acc)
+        for h in range(30):
+            v = vel[h] + acc[h] * 0.1
+            sp = math.hypot(v[0], v[1])
+            if sp > p.vmax[h]:
+                v = v * p.vmax[h] / sp
+            vel[h] = v
+            pos[h] += v * 0.1
+            p.path_m[h] += math.hypot(v[0], v[1]) * 0.1
+            i = p._route_start[h] + p.wp[h]
+            if math.hypot(p._route_pts[i, 0] - pos[h, 0], p._route_pts[i, 1] - pos[h, 1]) < tol:
+                ck.advance_waypoint(h, p._route_start, p._route_n, p.mode, p.wp, p.step_dir)
+        rob[0] += rob[2] * 0.1
+        before = pos.copy()
+        ck.separate_bodies(pos, vel, p.radius, p.social, rob, p._prims, p._touch_start,
+                           p._touch_items, p._grid)
+        pushed += int(np.any(pos != before))
+        for h in range(30):
+            d = pos[h] - start[h]
+            moved = math.sqrt(d[0] * d[0] + d[1] * d[1])
+            if moved > p.vmax[h] * 0.1:
+                pos[h] = start[h] + d * (p.vmax[h] * 0.1) / moved
+        p.pos0, p.pos1 = p.pos1, pos
+        np.testing.assert_allclose(crowd.pos1, p.pos1, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(crowd.vel, p.vel, rtol=0.0, atol=1e-11)
+    assert pushed > 20  # the overlap pass moved bodies in most steps
