@@ -49,6 +49,7 @@ from sim.world_kernels import (
     _fan_nearest_kernel,
     _fan_readings_kernel,
     _inside_solids_kernel,
+    _pir_flags_kernel,
     _sensor_boxes,
     _static_clearance_kernel,
 )
@@ -371,6 +372,8 @@ class World:
         self._human_r = np.array([h.radius_m for h in self._humans], float)
         self._walks = [HumanWalk(h) for h in self._humans]
         self._walk_table = WalkTable(self._walks)  # all walks at once, compiled
+        self._walk_speed = np.array([0.0 if w.still else float(w.speed) for w in self._walks],
+                                    float)
         self._hcache: tuple[float, np.ndarray] | None = None
         self._ccache: tuple[float, np.ndarray] | None = None  # (time, human discs (H, 3))
         self._crowd = None  # a sim.crowd.Crowd: where the humans are (None: their walks)
@@ -483,6 +486,13 @@ class World:
         self._hcache = (time_s, pos)
         return pos.copy()
 
+    def human_speeds_m_s(self, time_s: float) -> np.ndarray:
+        """(H,) each human's speed over the ground [m/s] at time_s: a blind walker's walking
+        speed (0 standing), a social human's speed in the crowd's current period."""
+        if self._crowd is not None:
+            return self._crowd.speeds_m_s()
+        return self._walk_speed.copy()
+
     def _dynamic_circles(self, time_s: float) -> np.ndarray:
         """(H, 3) human discs [x, y, r] at time_s; cached per time, callers only read it."""
         if not self._humans:
@@ -573,6 +583,25 @@ class World:
         ray[2] -= win.ref_y
         ray[5] = ray[2] * ray[3] - ray[1] * ray[4]
         return self._cast(win, ray, max_range_m, time_s, include_humans, return_incidence)
+
+    def pir_flags(self, axes_rad: np.ndarray, x_m: float, y_m: float, heading_rad: float,
+                  offset_m: float, max_range_m: float, half_fov_rad: float,
+                  motion_threshold_m_s: float, time_s: float) -> tuple[bool, ...]:
+        """The PIR detectors (sim.sensors.PirSensors) in one compiled call: per detector at
+        offset_m from the centre along its axis (heading_rad + axes_rad, (D,)), does a human
+        moving at least motion_threshold_m_s lie within max_range_m and +-half_fov_rad of
+        the axis, its line of sight reaching the body past every static surface? Unchecked
+        (the crowd's hot path)."""
+        reach = offset_m + max_range_m  # the box of every line of sight
+        win = self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
+        hc = self._hcache
+        pos = hc[1] if hc is not None and hc[0] == time_s else self.human_positions(time_s)
+        flags = _pir_flags_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count,
+                                  win.circles, win.ref_x, win.ref_y, axes_rad, x_m, y_m,
+                                  heading_rad, offset_m, max_range_m, half_fov_rad, pos,
+                                  self._human_r, self.human_speeds_m_s(time_s),
+                                  motion_threshold_m_s)
+        return tuple(flags.tolist())
 
     def cast_fan(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
                  max_range_m: float, time_s: float = 0.0, include_humans: bool = True,

@@ -73,6 +73,70 @@ def test_who_closed_faster_is_at_fault_and_a_release_ends_the_episode():
     assert (m.contacts, m.human_contacts, m.robot_contacts) == (2, 1, 1)
 
 
+def _plain_social_metrics(humans, robot_radius_m, records):
+    """SocialAccumulator's arithmetic as a plain per-human loop: (min gap, intimate (H,),
+    personal (H,), contacts, robot's, humans')."""
+    from sim.metrics import CONTACT_GAP_M, CONTACT_RELEASE_GAP_M
+
+    n = len(humans)
+    intimate, personal, touching = [0.0] * n, [0.0] * n, [False] * n
+    min_gap, counts, prev = math.inf, [0, 0, 0], None
+    for rec in records:
+        t, x, y = rec.time_s, rec.true_pose.x_m, rec.true_pose.y_m
+        held = max(rec.end_time_s - t, 0.0)
+        hum = rec.human_positions.tolist()
+        for i, (h, (hx, hy)) in enumerate(zip(humans, hum, strict=True)):
+            dx, dy = hx - x, hy - y
+            centre = math.hypot(dx, dy)
+            gap = centre - h.radius_m - robot_radius_m
+            min_gap = min(min_gap, gap)
+            intimate[i] += held if gap < h.intimate_zone_m else 0.0
+            personal[i] += held if gap < h.personal_zone_m else 0.0
+            if touching[i]:
+                touching[i] = gap <= CONTACT_RELEASE_GAP_M
+            elif gap <= CONTACT_GAP_M:
+                touching[i] = True
+                counts[0] += 1
+                robot_in = human_in = 0.0
+                if prev is not None and t > prev[0] and centre > 0.0:
+                    nx, ny = dx / centre, dy / centre
+                    robot_in = ((x - prev[1]) * nx + (y - prev[2]) * ny) / (t - prev[0])
+                    human_in = -((hx - prev[3][i][0]) * nx + (hy - prev[3][i][1]) * ny) \
+                        / (t - prev[0])
+                counts[1 if robot_in > human_in else 2] += 1
+        prev = (t, x, y, hum)
+    return min_gap, intimate, personal, *counts
+
+
+def test_social_metrics_kernel_gives_the_plain_loop():
+    """SocialAccumulator.add (one compiled call per record, sim/metrics_kernels.py) against
+    the plain loop, over random walks of a robot and 6 humans that touch, part and touch
+    again, both sides closing."""
+    rng = np.random.default_rng(5)
+    humans = [Human([(0.0, 0.0)], 0.0, "stand", radius_m=float(rng.uniform(0.2, 0.3)),
+                    intimate_zone_m=0.45, personal_zone_m=float(rng.uniform(0.8, 1.5)))
+              for _ in range(6)]
+    robot = np.zeros(2)
+    hum = rng.uniform(-1.0, 1.0, (6, 2))
+    records = []
+    for k in range(3000):
+        robot += rng.normal(0.0, 0.03, 2) - 0.01 * robot
+        hum += rng.normal(0.0, 0.05, (6, 2)) - 0.02 * (hum - robot)
+        t = 0.1 * k if k % 50 else 0.1 * (k - 1)  # now and then a record at the same time
+        records.append(_record(t, tuple(robot.tolist()), hum.copy()))
+    acc = SocialAccumulator(humans, 0.2)
+    for rec in records:
+        acc.add(rec)
+    m = acc.result()
+    gap, intimate, personal, contacts, robots, humans_c = _plain_social_metrics(
+        humans, 0.2, records)
+    assert m.min_human_gap_m == pytest.approx(gap, rel=1e-15, abs=1e-15)
+    assert m.per_human_intimate_s == pytest.approx(intimate, rel=1e-12)
+    assert m.per_human_personal_s == pytest.approx(personal, rel=1e-12)
+    assert (m.contacts, m.robot_contacts, m.human_contacts) == (contacts, robots, humans_c)
+    assert robots > 5 and humans_c > 5  # both attributions were exercised
+
+
 def test_per_human_zone_sizes_come_from_each_human():
     near = Human([(0.0, 0.0)], 0.0, "stand", intimate_zone_m=0.1, personal_zone_m=0.6)
     acc = SocialAccumulator([near, _standing(0.0, 0.0)], 0.2)
@@ -176,16 +240,21 @@ def test_a_social_walker_steps_around_the_robot_where_a_blind_one_walks_into_it(
 
 
 def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
-    """PirSensors.read with more than CROWD_HUMANS humans takes the compiled candidate search;
-    over many poses it fires exactly as the plain per-pair loop does."""
+    """PirSensors.read with more than CROWD_HUMANS humans takes one compiled call
+    (World.pir_flags: candidate pairs, then lines of sight); over many poses it fires exactly
+    as the plain per-pair loop with World.cast_rays does, standing humans unseen."""
     import sim.sensors as sensors
-    from sim.pir_kernels import pir_candidates
     from sim.world import World
+    from sim.world_kernels import _sight_kernel, pir_candidates
 
     sc = BUILDERS["crowd_doorway"]()  # walls hide some of them
     rng = np.random.default_rng(4)
-    sc.humans = [Human([tuple(rng.uniform(0.5, 11.5, 2))], 0.0, "stand",
-                       radius_m=float(rng.uniform(0.2, 0.3))) for _ in range(12)]
+    sc.humans = []
+    for k in range(12):  # two of three walk (pingpong from their point), every third stands
+        x, y = rng.uniform(0.5, 11.5, 2).tolist()
+        radius = float(rng.uniform(0.2, 0.3))
+        sc.humans.append(Human([(x, y)], 0.0, "stand", radius_m=radius) if k % 3 == 0 else
+                         Human([(x, y), (x + 0.5, y)], 1.0, "pingpong", radius_m=radius))
     world = World.from_scenario(sc)
     pir = sensors.PirSensors(sc.nav.robot)
     poses = [(*rng.uniform(0.5, 11.5, 2), rng.uniform(-math.pi, math.pi)) for _ in range(300)]
@@ -194,11 +263,29 @@ def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
     plain = [pir.read(world, x, y, h, 0.0) for x, y, h in poses]
     assert fast == plain
     assert sum(any(f) for f in fast) > 30 and sum(not any(f) for f in fast) > 30
-    # the candidate pairs by hand: a detector at the origin's +40 deg axis, a human 1 m
-    # along it (seen, the body 1 - 0.25 m away) and one 1 m behind (not seen)
+    # the standing ones alone: never seen; as walkers (threshold 0): seen from some poses
+    standing = [h for h in sc.humans if h.mode == "stand"]
+    sc.humans = standing
+    still_world = World.from_scenario(sc)
+    assert not any(any(pir.read(still_world, x, y, h, 0.0)) for x, y, h in poses)
+    presence = sensors.PirSensors(replace(sc.nav.robot, pir_motion_threshold_m_s=0.0))
+    assert any(any(presence.read(still_world, x, y, h, 0.0)) for x, y, h in poses)
+    # the compiled line of sight against cast_rays, rays that hit walls and rays that do not
+    origins = rng.uniform(0.5, 11.5, (200, 2))
+    bearings = rng.uniform(-math.pi, math.pi, 200)
+    win = world._window(0.5 - 3.0, 0.5 - 3.0, 11.5 + 3.0, 11.5 + 3.0)
+    got = _sight_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count, win.circles,
+                        win.ref_x, win.ref_y, origins, bearings, 3.0)
+    want = world.cast_rays(origins, bearings, 3.0, 0.0, include_humans=False)
+    assert np.array_equal(np.isinf(got), np.isinf(want)) and 20 < np.isinf(got).sum() < 180
+    assert got[np.isfinite(got)] == pytest.approx(want[np.isfinite(want)], abs=1e-12)
+    # the candidate pairs by hand: a detector at the origin's +40 deg axis, a walker 1 m
+    # along it (seen, the body 1 - 0.25 m away), one 1 m behind (not seen) and one standing
+    # 2 m along the axis (0.1 m/s, below the 0.2 m/s threshold: not seen)
+    axis = (math.cos(math.radians(40.0)), math.sin(math.radians(40.0)))
     origins, bearings, det, body = pir_candidates(
         np.array([math.radians(40.0)]), 0.0, 0.0, 0.0, 0.0, 3.0, math.radians(40.0),
-        np.array([[math.cos(math.radians(40.0)), math.sin(math.radians(40.0))], [-1.0, 0.0]]),
-        np.array([0.25, 0.25]))
+        np.array([axis, [-1.0, 0.0], [2.0 * axis[0], 2.0 * axis[1]]]),
+        np.array([0.25, 0.25, 0.25]), np.array([1.0, 1.0, 0.1]), 0.2)
     assert det.tolist() == [0] and body == pytest.approx([0.75])
     assert bearings == pytest.approx([math.radians(40.0)])
