@@ -76,6 +76,15 @@ class GridPlanner:
         """(p, 2) [m]: the current path, robot first (empty: none)."""
         return self._path_xy
 
+    @property
+    def progress_index(self) -> int:
+        """Index in path_xy of the path point nearest the robot at the last `waypoint` call."""
+        return self._progress
+
+    def plan_now(self, ctx: MethodContext) -> None:
+        """Plan again at once (the next `waypoint` call uses the new path)."""
+        self._plan(ctx)
+
     def reset(self) -> None:
         self._path_xy = np.zeros((0, 2))
         self._planned_at_s = -math.inf

@@ -17,10 +17,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from nav.geometry import wrap_to_pi
 from nav.methods.base import MethodContext, SteeringDecision
 from nav.methods.grid_plan import GridPlanner, GridPlanParams
 from nav.methods.neural_vfh import PaperMethod
+from nav.methods.path_follow_kernels import body_free_path, first_blocked_point, free_heading
 from nav.methods.views import PlanView
+from nav.steering import free_path_speed_cap, speed_law_kernel
 
 
 @dataclass(frozen=True)
@@ -36,9 +39,43 @@ class PaperStarParams:
     # BARN, 25 tuning worlds (even index): 0.5 -> 80 %, 0.6 -> 88 %, 0.7 -> 76 %, 0.8 -> 72 %;
     # the other 25 at 0.6: 80 %
     collision_radius_m: float | None = 0.6
+    # Path following: while no sensed cell lies within follow_clearance_m of the path's next
+    # follow_check_m, the robot drives straight at the path's waypoint (pure pursuit) and the
+    # network is not asked; a path that has become blocked is planned again at once (at most
+    # every blocked_replan_s) and the network steers until the path is clear again.
+    follow_path: bool = False
+    follow_clearance_m: float = 0.25
+    follow_check_m: float = 1.5
+    blocked_replan_s: float = 0.3
+    # The robot steers to the heading nearest the carrot along which the body has
+    # follow_min_free_m of room, tried in follow_turn_step_deg steps up to follow_max_turn_deg
+    # either side; none has: the network steers
+    follow_min_free_m: float = 0.2
+    follow_turn_step_deg: float = 5.0
+    follow_max_turn_deg: float = 90.0
+    # While following, the free path ahead is the corridor of the body plus this [m] (the
+    # network's is body + stop margin + a cell's extent: in BARN's 0.7 m gaps it is always
+    # blocked, and the robot turns in place in front of the gap the path leads through)
+    follow_side_margin_m: float = 0.05
+    follow_lookahead_m: float = 0.6  # the pure-pursuit carrot: this far along the path [m]
 
     def validate(self) -> None:
         self.plan.validate()
+        if not isinstance(self.follow_path, bool):
+            raise ValueError(f"follow_path: must be true or false, got {self.follow_path!r}")
+        if not (isinstance(self.follow_side_margin_m, (int, float))
+                and math.isfinite(self.follow_side_margin_m) and self.follow_side_margin_m >= 0):
+            raise ValueError(f"follow_side_margin_m: must be a finite number >= 0, got "
+                             f"{self.follow_side_margin_m!r}")
+        for name in ("follow_clearance_m", "follow_check_m", "follow_lookahead_m",
+                     "follow_min_free_m", "follow_turn_step_deg", "follow_max_turn_deg"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+        if not (isinstance(self.blocked_replan_s, (int, float))
+                and math.isfinite(self.blocked_replan_s) and self.blocked_replan_s >= 0):
+            raise ValueError(f"blocked_replan_s: must be a finite number >= 0, got "
+                             f"{self.blocked_replan_s!r}")
         r = self.collision_radius_m
         if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r > 0):
             raise ValueError(f"collision_radius_m: must be None or a finite number > 0, got "
@@ -46,6 +83,9 @@ class PaperStarParams:
         if not isinstance(self.agpm_virtual_goals, bool):
             raise ValueError(f"agpm_virtual_goals: must be true or false, got "
                              f"{self.agpm_virtual_goals!r}")
+
+
+FREE_PATH_REACH_M = 1.0  # the follow mode's free path looks this far (its speed cap: 1 m/s/m)
 
 
 class PaperStar(PaperMethod):
@@ -59,10 +99,17 @@ class PaperStar(PaperMethod):
             params = params.replace_in("steering", collision_radius_m=own.collision_radius_m)
         super().__init__(params, network, method_params)
         self.planner = GridPlanner(params, self.method_params.plan)
+        mp = self.method_params
+        self._check_points = max(1, int(math.ceil(mp.follow_check_m / params.vfh.cell_m)))
+        self._turn_step_rad = math.radians(mp.follow_turn_step_deg)
+        self._max_turn_rad = math.radians(mp.follow_max_turn_deg)
+        self._blocked_replanned_s = -math.inf
+        self._follow_half_width_m = params.robot.radius_m + mp.follow_side_margin_m
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         super().reset(goal_xy)
         self.planner.reset()
+        self._blocked_replanned_s = -math.inf
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
         waypoint = self.planner.waypoint(ctx)
@@ -72,10 +119,72 @@ class PaperStar(PaperMethod):
             self._steer_goal = waypoint
             decision = super().decide(ctx)
             self._steer_goal = None
+            if self.method_params.follow_path:
+                decision = self._follow(ctx, waypoint, decision)
         view = PlanView(path_xy=self.planner.path_xy.copy(), waypoint_xy=waypoint)
         return replace(decision, method_view=view)
 
     _steer_goal: tuple[float, float] | None = None
+
+    def carrot(self) -> tuple[float, float]:
+        """The pure-pursuit point: follow_lookahead_m along the path from its point nearest
+        the robot (the path's end if it is shorter)."""
+        path = self.planner.path_xy
+        k = self.planner.progress_index
+        remaining = self.method_params.follow_lookahead_m
+        while k + 1 < len(path):
+            step = math.hypot(path[k + 1, 0] - path[k, 0], path[k + 1, 1] - path[k, 1])
+            if step >= remaining:
+                f = remaining / step
+                return (float(path[k, 0] + f * (path[k + 1, 0] - path[k, 0])),
+                        float(path[k, 1] + f * (path[k + 1, 1] - path[k, 1])))
+            remaining -= step
+            k += 1
+        return float(path[-1, 0]), float(path[-1, 1])
+
+    def path_blocked(self, ctx: MethodContext) -> bool:
+        """Whether a sensed cell now lies within follow_clearance_m of the path's next
+        follow_check_m (from the path point nearest the robot)."""
+        mp = self.method_params
+        start = self.planner.progress_index
+        ox, oy = ctx.grid_origin_cell
+        return first_blocked_point(ctx.grid, ox, oy, self.params.vfh.cell_m,
+                                   self.planner.path_xy, start, start + self._check_points,
+                                   mp.follow_clearance_m, mp.plan.obstacle_min_certainty) >= 0
+
+    def _follow(self, ctx: MethodContext, waypoint: tuple[float, float],
+                network: SteeringDecision) -> SteeringDecision:
+        """Pure pursuit of the waypoint while the path ahead is clear, else the network's
+        decision (and a new plan when the path has become blocked)."""
+        if self.path_blocked(ctx):
+            if ctx.time_s - self._blocked_replanned_s >= self.method_params.blocked_replan_s:
+                self._blocked_replanned_s = ctx.time_s
+                self.planner.plan_now(ctx)
+            return network
+        pose = ctx.pose
+        heading = pose.heading_rad
+        x, y = float(pose.x_m), float(pose.y_m)
+        carrot = self.carrot()
+        toward = math.atan2(carrot[1] - y, carrot[0] - x)
+        mp = self.method_params
+        ox, oy = ctx.grid_origin_cell
+        cell = self.params.vfh.cell_m
+        # the heading nearest the carrot along which the body (plus a margin) has room
+        theta = free_heading(ctx.grid, ox, oy, cell, x, y, toward, self._turn_step_rad,
+                             self._max_turn_rad, self._follow_half_width_m, FREE_PATH_REACH_M,
+                             mp.follow_min_free_m, self._min_certainty)
+        if math.isnan(theta):
+            return network  # no room near the path's direction: the network steers
+        free_m = body_free_path(ctx.grid, ox, oy, cell, x, y, heading,
+                                self._follow_half_width_m, FREE_PATH_REACH_M,
+                                self._min_certainty)
+        cap = free_path_speed_cap(free_m, self.params.steering)
+        # no room along the current heading: turn in place toward theta first
+        speed = (min(speed_law_kernel(ctx.spod, heading, theta, *self._speed_law)
+                     * self._proximity, cap) if cap > 0.0 else 0.0)
+        self._turn_sign = 0
+        return replace(network, theta_target_rad=toward, correction_rad=wrap_to_pi(theta - toward),
+                       theta_steer_rad=theta, speed_m_s=speed, nn_choice=-1)
 
     def _active_goal(self, ctx: MethodContext, raw_mask: int):
         goal, state = super()._active_goal(ctx, raw_mask)

@@ -1,0 +1,89 @@
+"""The compiled check of `paper*`'s path following (nav/methods/paper_star.py): is the path
+ahead still clear on the robot's grid, as it is now?"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+
+@numba.njit(cache=True, nogil=True)
+def first_blocked_point(grid, origin_col: int, origin_row: int, cell_m: float, path_xy,
+                        start: int, stop: int, clearance_m: float, min_certainty: int) -> int:
+    """Index in start..stop-1 of the first path point [m, world] that has a grid cell of
+    certainty >= min_certainty whose centre lies within clearance_m of it; -1 if none has.
+
+    grid[row, col] is the cell (origin_col + col, origin_row + row) of cell_m side, its centre
+    at ((origin_col + col + 0.5) cell_m, (origin_row + row + 0.5) cell_m); cells outside the
+    grid count as free.
+    """
+    n_rows, n_cols = grid.shape
+    reach = int(math.ceil(clearance_m / cell_m))
+    limit2 = clearance_m * clearance_m
+    for k in range(start, min(stop, path_xy.shape[0])):
+        x, y = path_xy[k, 0], path_xy[k, 1]
+        col0 = int(math.floor(x / cell_m)) - origin_col
+        row0 = int(math.floor(y / cell_m)) - origin_row
+        for r in range(row0 - reach, row0 + reach + 1):
+            if r < 0 or r >= n_rows:
+                continue
+            dy = (origin_row + r + 0.5) * cell_m - y
+            for c in range(col0 - reach, col0 + reach + 1):
+                if c < 0 or c >= n_cols or grid[r, c] < min_certainty:
+                    continue
+                dx = (origin_col + c + 0.5) * cell_m - x
+                if dx * dx + dy * dy <= limit2:
+                    return k
+    return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def body_free_path(grid, origin_col: int, origin_row: int, cell_m: float, x_m: float,
+                   y_m: float, heading_rad: float, half_width_m: float, reach_m: float,
+                   min_certainty: int) -> float:
+    """Free straight path [m] of a body of radius half_width_m at (x_m, y_m) along heading_rad,
+    from the exact position (not the window's centre cell), over the cells within reach_m.
+
+    Every cell of certainty >= min_certainty whose centre lies at (forward, lateral) from the
+    position with |lateral| < half_width_m and forward > 0 stops the body at
+    forward - sqrt(half_width^2 - lateral^2); the nearest such stop, floored at 0, or inf when
+    there is none (as nav/vfh_kernels._free_path computes it from the window's centre).
+    """
+    n_rows, n_cols = grid.shape
+    cos_h, sin_h = math.cos(heading_rad), math.sin(heading_rad)
+    hw2 = half_width_m * half_width_m
+    reach = int(math.ceil(reach_m / cell_m))
+    col0 = int(math.floor(x_m / cell_m)) - origin_col
+    row0 = int(math.floor(y_m / cell_m)) - origin_row
+    best = math.inf
+    for r in range(max(row0 - reach, 0), min(row0 + reach + 1, n_rows)):
+        dy = (origin_row + r + 0.5) * cell_m - y_m
+        for c in range(max(col0 - reach, 0), min(col0 + reach + 1, n_cols)):
+            if grid[r, c] < min_certainty:
+                continue
+            dx = (origin_col + c + 0.5) * cell_m - x_m
+            forward = cos_h * dx + sin_h * dy
+            lateral = -sin_h * dx + cos_h * dy
+            if abs(lateral) < half_width_m and forward > 0.0:
+                touch = forward - math.sqrt(hw2 - lateral * lateral)
+                if touch < best:
+                    best = touch
+    return max(best, 0.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def free_heading(grid, origin_col: int, origin_row: int, cell_m: float, x_m: float, y_m: float,
+                 toward_rad: float, step_rad: float, max_turn_rad: float, half_width_m: float,
+                 reach_m: float, min_free_m: float, min_certainty: int) -> float:
+    """The heading nearest toward_rad (tried as toward, toward + step, toward - step, toward +
+    2 step, ... up to max_turn_rad either side) along which `body_free_path` is at least
+    min_free_m; NaN when none is."""
+    n_steps = int(max_turn_rad / step_rad + 1e-9)
+    for k in range(2 * n_steps + 1):
+        offset = ((k + 1) // 2) * step_rad * (1.0 if k % 2 == 1 else -1.0)
+        heading = toward_rad + offset
+        if body_free_path(grid, origin_col, origin_row, cell_m, x_m, y_m, heading,
+                          half_width_m, reach_m, min_certainty) >= min_free_m:
+            return math.atan2(math.sin(heading), math.cos(heading))
+    return math.nan
