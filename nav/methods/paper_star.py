@@ -10,6 +10,14 @@ avoidance, and replaces the straight line to the goal by an A* path through that
 replanned every replan_period_s: theta_target points at the path's point lookahead_m ahead.
 A trap the robot has sensed is a wall on the plan, so the plan leads out of it; with no path
 at all (everything sensed closed) the robot falls back on the paper's AGPM toward the real goal.
+
+Path following (follow_path, measured on BARN: the network's 8 wedges within 0.6 m see both
+sides of the 0.7 m gaps BARN's hardest worlds leave, and its free path, from the window's
+centre cell with a cell's extent added, is blocked in them: the robot turned in place in front
+of the gap its path led through). While the grid shows nothing within follow_clearance_m of
+the path ahead, the robot steers at a carrot on the path, along the heading nearest it where
+the body, from its exact position, has room (nav/methods/path_follow_kernels.py); the network
+steers where the path is blocked (and the path is planned again at once).
 """
 
 from __future__ import annotations
@@ -30,7 +38,12 @@ from nav.steering import free_path_speed_cap, speed_law_kernel
 class PaperStarParams:
     """`paper*`: the grid path, and whether AGPM's virtual goals may take over from it."""
 
-    plan: GridPlanParams = field(default_factory=GridPlanParams)
+    # the path keeps the robot's centre a BARN body radius (0.25 m) from sensed cells (the
+    # planner's own default, 0.2 m, let paths through gaps the body cannot pass). BARN, lidar
+    # suite with path following, 25 tuning worlds: 0.2 -> 96 %, 0.25 and 0.3 -> 100 %; paper
+    # suite: 0.2 -> 90.4 % (collided 0.0 % with follow_side_margin_m 0.08), 0.25 -> 90.4 %,
+    # 0.3 -> 84.8 %
+    plan: GridPlanParams = field(default_factory=lambda: GridPlanParams(lethal_m=0.25))
     # AGPM keeps watching the real goal; True: its virtual goals take over from the path
     # (measured worse on BARN: 11 vs 13 of 17 worlds)
     agpm_virtual_goals: bool = False
@@ -40,10 +53,12 @@ class PaperStarParams:
     # the other 25 at 0.6: 80 %
     collision_radius_m: float | None = 0.6
     # Path following: while no sensed cell lies within follow_clearance_m of the path's next
-    # follow_check_m, the robot drives straight at the path's waypoint (pure pursuit) and the
-    # network is not asked; a path that has become blocked is planned again at once (at most
-    # every blocked_replan_s) and the network steers until the path is clear again.
-    follow_path: bool = False
+    # follow_check_m, the robot steers at the carrot follow_lookahead_m along the path (pure
+    # pursuit) instead of the network's correction; a path that has become blocked is planned
+    # again at once (at most every blocked_replan_s) and the network steers until the path is
+    # clear again.
+    # BARN, 25 tuning worlds: lidar 76 % -> 100 %, paper suite 84.8 % -> 90.4 %
+    follow_path: bool = True
     follow_clearance_m: float = 0.25
     follow_check_m: float = 1.5
     blocked_replan_s: float = 0.3
@@ -56,7 +71,9 @@ class PaperStarParams:
     # While following, the free path ahead is the corridor of the body plus this [m] (the
     # network's is body + stop margin + a cell's extent: in BARN's 0.7 m gaps it is always
     # blocked, and the robot turns in place in front of the gap the path leads through)
-    follow_side_margin_m: float = 0.05
+    # (paper suite, 25 tuning worlds: 0.03 -> 16.8 % collided (lidar), 0.05 -> 2.4 %, 0.08 ->
+    # 0.0 %, 0.1 -> 0.0 % but fewer successes)
+    follow_side_margin_m: float = 0.08
     follow_lookahead_m: float = 0.6  # the pure-pursuit carrot: this far along the path [m]
 
     def validate(self) -> None:
@@ -83,6 +100,22 @@ class PaperStarParams:
         if not isinstance(self.agpm_virtual_goals, bool):
             raise ValueError(f"agpm_virtual_goals: must be true or false, got "
                              f"{self.agpm_virtual_goals!r}")
+
+
+def carrot_point(path_xy, start: int, lookahead_m: float) -> tuple[float, float]:
+    """The point lookahead_m [m] along the polyline path_xy (p, 2) from its point `start`
+    (the path's last point if the rest is shorter)."""
+    k = start
+    remaining = lookahead_m
+    while k + 1 < len(path_xy):
+        step = math.hypot(path_xy[k + 1, 0] - path_xy[k, 0], path_xy[k + 1, 1] - path_xy[k, 1])
+        if step >= remaining:
+            f = remaining / step
+            return (float(path_xy[k, 0] + f * (path_xy[k + 1, 0] - path_xy[k, 0])),
+                    float(path_xy[k, 1] + f * (path_xy[k + 1, 1] - path_xy[k, 1])))
+        remaining -= step
+        k += 1
+    return float(path_xy[-1, 0]), float(path_xy[-1, 1])
 
 
 FREE_PATH_REACH_M = 1.0  # the follow mode's free path looks this far (its speed cap: 1 m/s/m)
@@ -120,27 +153,16 @@ class PaperStar(PaperMethod):
             decision = super().decide(ctx)
             self._steer_goal = None
             if self.method_params.follow_path:
-                decision = self._follow(ctx, waypoint, decision)
+                decision = self._follow(ctx, decision)
         view = PlanView(path_xy=self.planner.path_xy.copy(), waypoint_xy=waypoint)
         return replace(decision, method_view=view)
 
     _steer_goal: tuple[float, float] | None = None
 
     def carrot(self) -> tuple[float, float]:
-        """The pure-pursuit point: follow_lookahead_m along the path from its point nearest
-        the robot (the path's end if it is shorter)."""
-        path = self.planner.path_xy
-        k = self.planner.progress_index
-        remaining = self.method_params.follow_lookahead_m
-        while k + 1 < len(path):
-            step = math.hypot(path[k + 1, 0] - path[k, 0], path[k + 1, 1] - path[k, 1])
-            if step >= remaining:
-                f = remaining / step
-                return (float(path[k, 0] + f * (path[k + 1, 0] - path[k, 0])),
-                        float(path[k, 1] + f * (path[k + 1, 1] - path[k, 1])))
-            remaining -= step
-            k += 1
-        return float(path[-1, 0]), float(path[-1, 1])
+        """The pure-pursuit point of the current path (see `carrot_point`)."""
+        return carrot_point(self.planner.path_xy, self.planner.progress_index,
+                            self.method_params.follow_lookahead_m)
 
     def path_blocked(self, ctx: MethodContext) -> bool:
         """Whether a sensed cell now lies within follow_clearance_m of the path's next
@@ -152,9 +174,8 @@ class PaperStar(PaperMethod):
                                    self.planner.path_xy, start, start + self._check_points,
                                    mp.follow_clearance_m, mp.plan.obstacle_min_certainty) >= 0
 
-    def _follow(self, ctx: MethodContext, waypoint: tuple[float, float],
-                network: SteeringDecision) -> SteeringDecision:
-        """Pure pursuit of the waypoint while the path ahead is clear, else the network's
+    def _follow(self, ctx: MethodContext, network: SteeringDecision) -> SteeringDecision:
+        """Pure pursuit of the carrot while the path ahead is clear, else the network's
         decision (and a new plan when the path has become blocked)."""
         if self.path_blocked(ctx):
             if ctx.time_s - self._blocked_replanned_s >= self.method_params.blocked_replan_s:
