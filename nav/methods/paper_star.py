@@ -68,13 +68,18 @@ class PaperStarParams:
     follow_min_free_m: float = 0.2
     follow_turn_step_deg: float = 5.0
     follow_max_turn_deg: float = 90.0
-    # While following, the free path ahead is the corridor of the body plus this [m] (the
-    # network's is body + stop margin + a cell's extent: in BARN's 0.7 m gaps it is always
-    # blocked, and the robot turns in place in front of the gap the path leads through)
-    # (paper suite, 25 tuning worlds: 0.03 -> 16.8 % collided (lidar), 0.05 -> 2.4 %, 0.08 ->
-    # 0.0 %, 0.1 -> 0.0 % but fewer successes)
+    # While following, the free path is that of a body this much [m] wider than the robot's,
+    # from its exact position (the network's is body + stop margin + a cell's extent, from the
+    # window's centre cell: in BARN's 0.7 m gaps it is always blocked, and the robot turned in
+    # place in front of the gap its path led through). A cell's centre lies up to half a cell
+    # from the surface it saw. Paper suite, lethal_m 0.2, 25 tuning worlds: 0.05 -> 89.6 %
+    # (2.4 % collided), 0.08 -> 90.4 % (0.0 %), 0.1 -> 88.8 % (0.0 %); lidar, lethal_m 0.3:
+    # 0.05 and 0.08 -> 100 %
     follow_side_margin_m: float = 0.08
-    follow_lookahead_m: float = 0.6  # the pure-pursuit carrot: this far along the path [m]
+    # the pure-pursuit carrot: this far along the path [m] (paper suite, 25 tuning worlds:
+    # 0.4 -> 86.4 %, 0.6 -> 90.4 %, 0.9 -> 86.4 %; at 1.0 the robot cut the path's corners
+    # into posts)
+    follow_lookahead_m: float = 0.6
 
     def validate(self) -> None:
         self.plan.validate()
