@@ -23,15 +23,15 @@ steers where the path is blocked (and the path is planned again at once).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
-from nav.geometry import wrap_to_pi
 from nav.methods.base import MethodContext, SteeringDecision
 from nav.methods.grid_plan import GridPlanner, GridPlanParams
 from nav.methods.neural_vfh import PaperMethod
-from nav.methods.path_follow_kernels import body_free_path, first_blocked_point, free_heading
+from nav.methods.path_follow_kernels import carrot_point, first_blocked_point, follow_step
 from nav.methods.views import PlanView
-from nav.steering import free_path_speed_cap, speed_law_kernel
+from nav.steering import speed_law_kernel
+from nav.types import frozen_from_fields
 
 
 @dataclass(frozen=True)
@@ -107,22 +107,6 @@ class PaperStarParams:
                              f"{self.agpm_virtual_goals!r}")
 
 
-def carrot_point(path_xy, start: int, lookahead_m: float) -> tuple[float, float]:
-    """The point lookahead_m [m] along the polyline path_xy (p, 2) from its point `start`
-    (the path's last point if the rest is shorter)."""
-    k = start
-    remaining = lookahead_m
-    while k + 1 < len(path_xy):
-        step = math.hypot(path_xy[k + 1, 0] - path_xy[k, 0], path_xy[k + 1, 1] - path_xy[k, 1])
-        if step >= remaining:
-            f = remaining / step
-            return (float(path_xy[k, 0] + f * (path_xy[k + 1, 0] - path_xy[k, 0])),
-                    float(path_xy[k, 1] + f * (path_xy[k + 1, 1] - path_xy[k, 1])))
-        remaining -= step
-        k += 1
-    return float(path_xy[-1, 0]), float(path_xy[-1, 1])
-
-
 FREE_PATH_REACH_M = 1.0  # the follow mode's free path looks this far (its speed cap: 1 m/s/m)
 
 
@@ -143,6 +127,14 @@ class PaperStar(PaperMethod):
         self._max_turn_rad = math.radians(mp.follow_max_turn_deg)
         self._blocked_replanned_s = -math.inf
         self._follow_half_width_m = params.robot.radius_m + mp.follow_side_margin_m
+        # follow_step's constant arguments, looked up once
+        self._cell_m = params.vfh.cell_m
+        self._check_args = (self._check_points, mp.follow_clearance_m,
+                            mp.plan.obstacle_min_certainty)
+        self._heading_args = (mp.follow_lookahead_m, self._turn_step_rad, self._max_turn_rad,
+                              self._follow_half_width_m, FREE_PATH_REACH_M,
+                              mp.follow_min_free_m, self._min_certainty)
+        self._cap_args = (params.steering.stop_margin_m, params.steering.free_path_gain_per_s)
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         super().reset(goal_xy)
@@ -157,10 +149,12 @@ class PaperStar(PaperMethod):
             self._steer_goal = waypoint
             decision = super().decide(ctx)
             self._steer_goal = None
-            if self.method_params.follow_path:
-                decision = self._follow(ctx, decision)
-        view = PlanView(path_xy=self.planner.path_xy.copy(), waypoint_xy=waypoint)
-        return replace(decision, method_view=view)
+        values = dict(vars(decision))  # every field (frozen_from_fields: no __init__ per step)
+        if waypoint is not None and self.method_params.follow_path:
+            values.update(self._follow(ctx))
+        values["method_view"] = PlanView(path_xy=self.planner.path_xy.copy(),
+                                         waypoint_xy=waypoint)
+        return frozen_from_fields(SteeringDecision, **values)
 
     _steer_goal: tuple[float, float] | None = None
 
@@ -179,38 +173,34 @@ class PaperStar(PaperMethod):
                                    self.planner.path_xy, start, start + self._check_points,
                                    mp.follow_clearance_m, mp.plan.obstacle_min_certainty) >= 0
 
-    def _follow(self, ctx: MethodContext, network: SteeringDecision) -> SteeringDecision:
-        """Pure pursuit of the carrot while the path ahead is clear, else the network's
-        decision (and a new plan when the path has become blocked)."""
-        if self.path_blocked(ctx):
+    def _follow(self, ctx: MethodContext) -> dict:
+        """The fields of the network's decision that pure pursuit of the carrot changes while
+        the path ahead is clear; none (the network steers) where it is blocked (and then a new
+        plan at once) or where no heading near the carrot has room."""
+        pose = ctx.pose
+        heading = pose.heading_rad
+        ox, oy = ctx.grid_origin_cell
+        # one kernel call: the path ahead blocked?, the carrot's bearing, the heading nearest
+        # it along which the body (plus a margin) has room, the free path along the heading
+        blocked, toward, theta, free_m = follow_step(
+            ctx.grid, ox, oy, self._cell_m, self.planner.path_xy, self.planner.progress_index,
+            *self._check_args, float(pose.x_m), float(pose.y_m), heading, *self._heading_args)
+        if blocked:
             if ctx.time_s - self._blocked_replanned_s >= self.method_params.blocked_replan_s:
                 self._blocked_replanned_s = ctx.time_s
                 self.planner.plan_now(ctx)
-            return network
-        pose = ctx.pose
-        heading = pose.heading_rad
-        x, y = float(pose.x_m), float(pose.y_m)
-        carrot = self.carrot()
-        toward = math.atan2(carrot[1] - y, carrot[0] - x)
-        mp = self.method_params
-        ox, oy = ctx.grid_origin_cell
-        cell = self.params.vfh.cell_m
-        # the heading nearest the carrot along which the body (plus a margin) has room
-        theta = free_heading(ctx.grid, ox, oy, cell, x, y, toward, self._turn_step_rad,
-                             self._max_turn_rad, self._follow_half_width_m, FREE_PATH_REACH_M,
-                             mp.follow_min_free_m, self._min_certainty)
-        if math.isnan(theta):
-            return network  # no room near the path's direction: the network steers
-        free_m = body_free_path(ctx.grid, ox, oy, cell, x, y, heading,
-                                self._follow_half_width_m, FREE_PATH_REACH_M,
-                                self._min_certainty)
-        cap = free_path_speed_cap(free_m, self.params.steering)
-        # no room along the current heading: turn in place toward theta first
+            return {}
+        if theta != theta:
+            return {}  # NaN: no room near the path's direction, the network steers
+        # free_path_speed_cap, inline: no room along the current heading, turn in place first
+        stop_margin_m, gain_per_s = self._cap_args
+        cap = max(free_m - stop_margin_m, 0.0) * gain_per_s
         speed = (min(speed_law_kernel(ctx.spod, heading, theta, *self._speed_law)
                      * self._proximity, cap) if cap > 0.0 else 0.0)
         self._turn_sign = 0
-        return replace(network, theta_target_rad=toward, correction_rad=wrap_to_pi(theta - toward),
-                       theta_steer_rad=theta, speed_m_s=speed, nn_choice=-1)
+        return {"theta_target_rad": toward,
+                "correction_rad": math.remainder(theta - toward, 2.0 * math.pi),
+                "theta_steer_rad": theta, "speed_m_s": speed, "nn_choice": -1}
 
     def _active_goal(self, ctx: MethodContext, raw_mask: int):
         goal, state = super()._active_goal(ctx, raw_mask)

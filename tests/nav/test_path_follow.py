@@ -10,8 +10,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from nav.methods.paper_star import PaperStar, PaperStarParams, carrot_point
-from nav.methods.path_follow_kernels import body_free_path, first_blocked_point, free_heading
+from nav.methods.paper_star import PaperStar, PaperStarParams
+from nav.methods.path_follow_kernels import (
+    body_free_path,
+    carrot_point,
+    first_blocked_point,
+    follow_heading,
+    follow_step,
+    free_heading,
+)
 from nav.types import Pose2D
 from sim.engine import Simulation
 from sim.scenario import Scenario
@@ -103,6 +110,28 @@ def test_free_heading_turns_to_the_first_heading_with_room():
                                    0.3, 1.0, 0.3, 3))  # none within 30 deg
 
 
+def test_follow_step_is_its_parts_in_one_call():
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        grid = np.where(rng.random((40, 40)) < 0.04, 15, 0).astype(np.uint8)
+        path = np.cumsum(rng.uniform(0.0, 0.1, (30, 2)), axis=0) + 1.0
+        x, y, h = path[0, 0] + 0.03, path[0, 1] - 0.02, rng.uniform(-3.0, 3.0)
+        args = (math.radians(5.0), math.pi / 2, 0.33, 1.0, 0.2, 3)
+        blocked, toward, theta, free = follow_step(grid, 0, 0, CELL, path, 2, 15, 0.25, 3, x,
+                                                   y, h, 0.6, *args)
+        assert blocked == (first_blocked_point(grid, 0, 0, CELL, path, 2, 17, 0.25, 3) >= 0)
+        if blocked:
+            assert math.isnan(toward) and math.isnan(theta) and math.isnan(free)
+            continue
+        cx, cy = carrot_point(path, 2, 0.6)
+        assert toward == math.atan2(cy - y, cx - x)
+        want = follow_heading(grid, 0, 0, CELL, x, y, h, toward, *args)
+        assert (theta, free) == pytest.approx(want, nan_ok=True)
+        assert free == pytest.approx(body_free_path(grid, 0, 0, CELL, x, y, h, 0.33, 1.0, 3))
+        want_theta = free_heading(grid, 0, 0, CELL, x, y, toward, *args)
+        assert theta == pytest.approx(want_theta, nan_ok=True)
+
+
 # ---- the carrot ---------------------------------------------------------------------------------
 
 def test_carrot_point_on_a_given_path():
@@ -163,3 +192,19 @@ def test_follow_params_are_validated():
         PaperStarParams(follow_path=1).validate()
     with pytest.raises(ValueError, match="blocked_replan_s"):
         PaperStarParams(blocked_replan_s=math.nan).validate()
+
+
+def test_in_the_open_the_robot_steers_at_the_carrot_and_the_network_is_not_asked():
+    from dataclasses import fields
+
+    from nav.methods.base import SteeringDecision
+
+    method, ctx = first_context()
+    decision = method.decide(replace(ctx, time_s=ctx.time_s + 0.1))
+    assert set(vars(decision)) == {f.name for f in fields(SteeringDecision)}
+    assert decision.nn_choice == -1 and decision.speed_m_s > 0.0
+    cx, cy = method.carrot()
+    bearing = math.atan2(cy - ctx.pose.y_m, cx - ctx.pose.x_m)
+    assert decision.theta_steer_rad == pytest.approx(bearing)  # nothing near: no turn off it
+    assert decision.correction_rad == pytest.approx(0.0)
+    assert decision.method_view.path_xy.shape[1] == 2
