@@ -46,7 +46,7 @@ class NeuralVfh(Method):
                                       for d in params.network.output_corrections_deg)
         self._inputs = np.zeros(N_INPUTS)
         self._turn_sign = 0  # committed turn direction while blocked ahead (0: not blocked)
-        self._proximity, self._free_m = 1.0, math.inf  # the last step's speed factor, free path
+        self._proximity = 1.0  # the last step's proximity speed factor
         steering = params.steering
         # read every step: looked up once
         self._r0_m = params.robot.radius_m + steering.stop_margin_m  # proximity's r0
@@ -86,8 +86,7 @@ class NeuralVfh(Method):
             ctx.window.ravel(), heading, radius_m, self._half_width_m, self._min_certainty,
             NEAREST_OBSTACLE_DEPTH_M, human_right, human_left, self._r0_m, ahead_floor,
             side_floor, inputs, sector_bits)
-        # kept for methods built on this one (paper* steers its own way with them)
-        self._proximity, self._free_m = proximity, free_m
+        self._proximity = proximity  # kept for paper*'s path following (its own speed)
         active_goal, agpm_state = self._active_goal(ctx, raw_mask)
         theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
 

@@ -36,7 +36,8 @@ from nav.types import frozen_from_fields
 
 @dataclass(frozen=True)
 class PaperStarParams:
-    """`paper*`: the grid path, and whether AGPM's virtual goals may take over from it."""
+    """`paper*`: the grid path, whether AGPM's virtual goals may take over from it, and the
+    path following."""
 
     # the path keeps the robot's centre a BARN body radius (0.25 m) from sensed cells (the
     # planner's own default, 0.2 m, let paths through gaps the body cannot pass). BARN, lidar
