@@ -170,17 +170,19 @@ class VfhPlus(Method):
         v = 0.0 if command is None else abs(command.v_m_s)
         return v / self._max_omega_rad_s
 
+    def _fresh_histograms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(primary, binary, masked) sector arrays, new each step: the step's view (which a
+        timeline keeps) owns them."""
+        n = self._n
+        return np.empty(n), np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int8)
+
     def decide(self, ctx: MethodContext) -> SteeringDecision:
         pose, goal = ctx.pose, ctx.goal_xy
         heading = pose.heading_rad
         target = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
         previous = heading if self._previous_rad is None else self._previous_rad
         t, mp = self.tables, self.vp
-        n = self._n
-        # fresh each step: the view (a timeline keeps it) owns them
-        primary = np.empty(n)
-        binary = np.empty(n, dtype=np.int8)
-        masked = np.empty(n, dtype=np.int8)
+        primary, binary, masked = self._fresh_histograms()
         candidates = self._candidates
         self._settings[4] = self._turning_radius_m(ctx)
         ox, oy = ctx.grid_origin_cell

@@ -88,11 +88,7 @@ class VfhStar(VfhPlus):
         pose, goal = ctx.pose, ctx.goal_xy
         x_m, y_m, heading = pose.x_m, pose.y_m, pose.heading_rad
         target = math.atan2(goal[1] - y_m, goal[0] - x_m)
-        n = self._n
-        # fresh each step: the view (a timeline keeps it) owns them
-        primary = np.empty(n)
-        binary = np.empty(n, dtype=np.int8)
-        masked = np.empty(n, dtype=np.int8)
+        primary, binary, masked = self._fresh_histograms()
         candidates = self._candidates
         self._settings[4] = self._turning_radius_m(ctx)
         previous = heading if self._previous_rad is None else self._previous_rad
