@@ -14,6 +14,7 @@ import numpy as np
 TWO_PI = 2.0 * math.pi
 DIAGONAL = math.sqrt(2.0)
 CELL_EPS = 1e-9  # as nav.vfh: a coordinate on a cell border lands in the cell it starts
+CLEAR_EPS_M = 1e-9  # a touching start: only a clearance this much smaller counts as nearer
 
 
 @numba.njit(cache=True, nogil=True)
@@ -99,23 +100,47 @@ def field_at(field, x0_m: float, y0_m: float, inv_cell: float, cap_m: float,
 
 
 @numba.njit(cache=True, nogil=True)
-def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal, samples,
-                   settings, trajectories, terms, scores, admissible) -> int:
-    """Forward-simulate every (v, w) sample and score it; returns the best admissible sample's
-    index (-1: none; (0, 0), standing still, only when no other sample is admissible).
+def field_bilinear(field, x0_m: float, y0_m: float, inv_cell: float, cap_m: float,
+                   x_m: float, y_m: float) -> float:
+    """The distance field at a world point, interpolated between the four cell centres around
+    it (outside the patch: cap_m)."""
+    u = (x_m - x0_m) * inv_cell - 0.5
+    w = (y_m - y0_m) * inv_cell - 0.5
+    j = int(math.floor(u))
+    i = int(math.floor(w))
+    if i < 0 or j < 0 or i + 1 >= field.shape[0] or j + 1 >= field.shape[1]:
+        return cap_m
+    fu = u - j
+    fw = w - i
+    return ((field[i, j] * (1.0 - fu) + field[i, j + 1] * fu) * (1.0 - fw)
+            + (field[i + 1, j] * (1.0 - fu) + field[i + 1, j + 1] * fu) * fw)
 
-    pose: (x, y, heading); goal: (x, y); samples: (n, 2) [(v m/s, w rad/s)].
-    settings: n_steps, step_s, body_m (robot radius + obstacle extent), clearance_cap_m,
-    v_max_m_s, brake_m_s2, brake_rad_s2, w_heading, w_progress, w_clearance, w_velocity.
+
+@numba.njit(cache=True, nogil=True)
+def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal, path_xy,
+                   samples, settings, trajectories, terms, scores, admissible) -> int:
+    """Forward-simulate every (v, w) sample and score it; returns the best admissible sample's
+    index (-1: none). A sample slower than min_trans_m_s that turns slower than min_rot_rad_s
+    "stands" (ROS's trans/theta stopped velocities): it is the answer only when no other
+    sample is admissible.
+
+    pose: (x, y, heading); goal: (x, y); path_xy: (p, 2) the path points the path term
+    measures against (p = 0: no path, the term is 0); samples: (n, 2) [(v m/s, w rad/s)].
+    settings: n_steps, step_s, body_m (robot radius + obstacle extent + safety margin),
+    clearance_cap_m, v_max_m_s, brake_m_s2, brake_rad_s2, w_heading, w_progress, w_clearance,
+    w_velocity, min_trans_m_s, min_rot_rad_s, w_path, path_cap_m.
     trajectories: (n, n_steps + 1, 2) out, the poses' positions every step_s (exact arcs);
-    terms: (n, 4) out: heading = 1 - |angle to the goal from the end pose| / pi, progress =
+    terms: (n, 5) out: heading = 1 - |angle to the goal from the end pose| / pi, progress =
     clip((d_goal start - d_goal end) / (v_max horizon), -1, 1), clearance = min(clearance
-    along the trajectory, cap) / cap (0 on contact), velocity = v / v_max; scores: (n,) the
-    weighted sum, nan if inadmissible. A point is in contact when its clearance (distance field
-    - body_m) is <= 0, unless the start touches already and the point is farther out or the
-    sample turns on the spot (so the robot can get away from a touch); a sample is
-    admissible when it can stop before the first contact: v <= sqrt(2 brake dist) and
-    |w| <= sqrt(2 brake_rad angle) over the distance and angle travelled up to it.
+    along the trajectory, cap) / cap (0 on contact), velocity = v / v_max, path = 1 -
+    min(distance from the end point to the nearest path point, path_cap) / path_cap (DWB's
+    PathDist critic); scores: (n,) the weighted sum, nan if inadmissible. Clearance is the
+    distance field interpolated bilinearly between cell centres, minus body_m. A point is in
+    contact when its clearance is <= 0, unless the start touches already and the point is
+    not nearer than the start or the sample turns on the spot (so the robot can get away from
+    a touch, never creep into it); a sample is admissible when it can stop before the first
+    contact: v <= sqrt(2 brake dist) and |w| <= sqrt(2 brake_rad angle) over the distance and
+    angle travelled up to it.
     """
     n_steps = int(settings[0])
     step_s = settings[1]
@@ -124,13 +149,17 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
     v_max = settings[4]
     brake_v, brake_w = settings[5], settings[6]
     wh, wp, wc, wv = settings[7], settings[8], settings[9], settings[10]
+    min_trans, min_rot = settings[11], settings[12]
+    wpath, path_cap = settings[13], settings[14]
+    n_path = path_xy.shape[0]
     px, py, ph = pose[0], pose[1], pose[2]
     gx, gy = goal[0], goal[1]
     d_start = math.hypot(gx - px, gy - py)
-    clear_start = field_at(field, x0_m, y0_m, inv_cell, cap, px, py) - body
+    clear_start = field_bilinear(field, x0_m, y0_m, inv_cell, cap, px, py) - body
     horizon_m = v_max * n_steps * step_s
     best = -1
     best_score = -math.inf
+    best_stands = True
     for s in range(samples.shape[0]):
         v, w = samples[s, 0], samples[s, 1]
         x, y = px, py
@@ -153,12 +182,11 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
                 x += v * step_s * c
                 y += v * step_s * sn
             trajectories[s, k, 0], trajectories[s, k, 1] = x, y
-            clear = field_at(field, x0_m, y0_m, inv_cell, cap, x, y) - body
+            clear = field_bilinear(field, x0_m, y0_m, inv_cell, cap, x, y) - body
             if clear < min_clear:
                 min_clear = clear
-            # already touching: only moving away counts as free (turning on the spot is)
             if contact < 0 and clear <= 0.0 and (clear_start > 0.0 or (
-                    clear <= clear_start and v > 0.0)):
+                    clear < clear_start - CLEAR_EPS_M and v > 0.0)):
                 contact = k
         ok = True
         if contact >= 0:
@@ -173,22 +201,33 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
         progress = min(max(progress, -1.0), 1.0)
         clearance = min(max(min_clear, 0.0), cap) / cap
         velocity = v / v_max
+        path_term = 0.0
+        if n_path > 0:
+            d2 = math.inf
+            for q in range(n_path):
+                e2 = (path_xy[q, 0] - x) ** 2 + (path_xy[q, 1] - y) ** 2
+                if e2 < d2:
+                    d2 = e2
+            path_term = 1.0 - min(math.sqrt(d2), path_cap) / path_cap
         terms[s, 0], terms[s, 1], terms[s, 2], terms[s, 3] = (heading_term, progress,
                                                               clearance, velocity)
+        terms[s, 4] = path_term
         admissible[s] = ok
         if ok:
-            score = wh * heading_term + wp * progress + wc * clearance + wv * velocity
+            score = (wh * heading_term + wp * progress + wc * clearance + wv * velocity
+                     + wpath * path_term)
             scores[s] = score
             # standing still is for braking only: the heading term alone would keep a robot
             # facing the goal parked in front of an obstacle (a local minimum of the score)
-            if v == 0.0 and w == 0.0:
+            stands = v < min_trans and abs(w) < min_rot
+            if stands:
                 if best < 0:
                     best = s
                 continue
-            if best < 0 or score > best_score or (samples[best, 0] == 0.0
-                                                   and samples[best, 1] == 0.0):
+            if best_stands or score > best_score:
                 best_score = score
                 best = s
+                best_stands = False
         else:
             scores[s] = np.nan
     return best

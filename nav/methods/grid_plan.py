@@ -41,6 +41,10 @@ class GridPlanParams:
     comfort_m: float = 0.5  # ... and pays for coming nearer than this
     penalty: float = 2.0  # cost factor 1 + penalty (comfort - d) / comfort near obstacles
     off_path_m: float = 0.6  # farther than this from the path: plan again now
+    # 0: the linear penalty above; > 0: costmap_2d's inflation layer out to comfort_m (its
+    # inflation_radius), factor 1 + penalty exp(-inflation_decay_per_m (d - lethal_m)), with
+    # lethal_m its inscribed radius and this its cost_scaling_factor [1/m]
+    inflation_decay_per_m: float = 0.0
 
     def validate(self) -> None:
         for name in ("replan_period_s", "lookahead_m", "comfort_m", "off_path_m"):
@@ -50,7 +54,7 @@ class GridPlanParams:
         if not (isinstance(self.lethal_factor, (int, float)) and self.lethal_factor >= 1):
             raise ValueError(f"lethal_factor: must be a number >= 1 (inf allowed), got "
                              f"{self.lethal_factor!r}")
-        for name in ("lethal_m", "penalty"):
+        for name in ("lethal_m", "penalty", "inflation_decay_per_m"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
@@ -75,6 +79,15 @@ class GridPlanner:
     def path_xy(self) -> np.ndarray:
         """(p, 2) [m]: the current path, robot first (empty: none)."""
         return self._path_xy
+
+    @property
+    def progress(self) -> int:
+        """Index of the path point nearest the robot at the last waypoint."""
+        return self._progress
+
+    def replan_next(self) -> None:
+        """Plan again at the next waypoint call (after a recovery)."""
+        self._planned_at_s = -math.inf
 
     def reset(self) -> None:
         self._path_xy = np.zeros((0, 2))
@@ -110,7 +123,8 @@ class GridPlanner:
         for factor in (math.inf, mp.lethal_factor):
             count, _ = grid_astar(self._field, start_r, start_c, goal_r, goal_c, cell,
                                   mp.lethal_m, factor, mp.comfort_m, mp.penalty, MOVES_R,
-                                  MOVES_C, MOVES_LEN, self._path_cells)
+                                  MOVES_C, MOVES_LEN, self._path_cells,
+                                  mp.inflation_decay_per_m)
             if count or mp.lethal_factor == math.inf:
                 break
         cells = self._path_cells[:count]

@@ -60,14 +60,17 @@ def _heap_pop(heap_f, heap_i, size: int) -> tuple[int, int]:
 @numba.njit(cache=True, nogil=True)
 def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell_m: float,
                lethal_m: float, lethal_factor: float, comfort_m: float, penalty: float,
-               moves_r, moves_c, moves_len, path_out) -> tuple[int, float]:
+               moves_r, moves_c, moves_len, path_out, decay_per_m: float = 0.0
+               ) -> tuple[int, float]:
     """Cheapest 8-connected path from the start cell to the goal cell; returns (cells written
     to path_out as (row, col) from start to goal, cost [m]); (0, inf) when there is none.
 
     Entering a cell costs the move's length [m] times 1 + penalty (comfort - d) / comfort for
     cells nearer than comfort_m to an obstacle (d from field), and cells nearer than lethal_m
     cost lethal_factor times more again, or cannot be entered when lethal_factor is inf (the
-    goal cell always can). The heuristic is the octile distance (never above the cost: every
+    goal cell always can). With decay_per_m > 0 the factor of cells from lethal_m out to
+    comfort_m is costmap_2d's inflation instead: 1 + penalty exp(-decay_per_m (d - lethal_m))
+    (nearer than lethal_m: 1 + penalty before the lethal factor). The heuristic is the octile distance (never above the cost: every
     cell costs at least its length).
     """
     n_rows, n_cols = field.shape
@@ -101,7 +104,10 @@ def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell
             d = field[rr, cc]
             factor = 1.0
             if d < comfort_m:
-                factor += penalty * (comfort_m - d) / comfort_m
+                if decay_per_m > 0.0:
+                    factor += penalty * math.exp(-decay_per_m * max(d - lethal_m, 0.0))
+                else:
+                    factor += penalty * (comfort_m - d) / comfort_m
             if d < lethal_m and j != goal:
                 if lethal_factor == math.inf:
                     continue
