@@ -45,8 +45,8 @@ VIEW_STRIDE = 2  # the view keeps every second trajectory point (a timeline keep
 @dataclass(frozen=True)
 class DwaRecoveryParams:
     """What the robot does when DWA has no way forward (ROS move_base's recovery behaviours and
-    base_local_planner's escape). Recovery starts when no moving sample has been admissible for
-    patience_s (move_base's controller_patience), or when the robot has moved less than
+    base_local_planner's escape). Recovery starts when no sample that translates (v >=
+    min_trans_m_s) has been admissible for patience_s (move_base's controller_patience), or when the robot has moved less than
     progress_m in progress_window_s (its oscillation_distance and oscillation_timeout). Then:
     1. back up straight at backup_speed_m_s for backup_distance_m (base_local_planner's
        escape_vel and escape_reset_dist), if the grid shows the way behind clear;
@@ -223,10 +223,10 @@ class Dwa(Method):
             return 0.0, 0.0
         return float(command.v_m_s), float(command.omega_rad_s)
 
-    def _needs_recovery(self, moving: bool, x: float, y: float, t: float) -> bool:
+    def _needs_recovery(self, translating: bool, x: float, y: float, t: float) -> bool:
         """Update the stuck timers; True when a recovery is due (DwaRecoveryParams)."""
         rp = self.method_params.recovery
-        if moving:
+        if translating:
             self._blocked_since_s = None
         elif self._blocked_since_s is None:
             self._blocked_since_s = t
@@ -320,15 +320,15 @@ class Dwa(Method):
                               np.array([pose.x_m, pose.y_m, pose.heading_rad]),
                               np.array(local_goal, dtype=float), path_near, samples,
                               self._settings, trajectories, terms, scores, admissible)
-        moving = best >= 0 and (samples[best, 0] >= mp.min_trans_m_s
-                                or abs(samples[best, 1]) >= mp.min_rot_rad_s)
+        # blocked: no admissible sample translates (turning on the spot is always admissible)
+        translating = bool(np.any(admissible & (samples[:, 0] >= mp.min_trans_m_s)))
         if best >= 0:
             v, w = float(samples[best, 0]), float(samples[best, 1])
         else:  # nothing can stop in time: brake as hard as the window allows, straight
             v, w = window[0], 0.0
         recovery = mp.recovery
         if recovery is not None:
-            if self._recovery is None and self._needs_recovery(moving, pose.x_m, pose.y_m,
+            if self._recovery is None and self._needs_recovery(translating, pose.x_m, pose.y_m,
                                                                ctx.time_s):
                 self._start_recovery(pose, local_goal, x0, y0)
             if self._recovery is not None:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from nav.methods.dwa import Dwa, DwaParams, dynamic_window, window_samples
-from nav.methods.dwa_kernels import distance_field, rollout_scores
+from nav.methods.dwa_kernels import distance_field, field_bilinear, rollout_scores
 
 CELL = 0.1
 
@@ -41,22 +41,25 @@ def one_obstacle_field(size: int = 41) -> tuple[np.ndarray, np.ndarray]:
     return grid, field
 
 
-def settings(brake_m_s2: float = 1.0) -> np.ndarray:
-    # 20 steps of 0.1 s, body 0.25 + 0.05, cap 0.5 m, v_max 0.6, brakes, weights 0.8 1 0.5 0.2
-    return np.array([20, 0.1, 0.30, 0.5, 0.6, brake_m_s2, 6.0, 0.8, 1.0, 0.5, 0.2])
+def settings(brake_m_s2: float = 1.0, w_path: float = 0.0) -> np.ndarray:
+    # 20 steps of 0.1 s, body 0.25 + 0.05 + 0.02, cap 0.5 m, v_max 0.6, brakes, weights 0.8 1
+    # 0.5 0.2, standing below 0.05 m/s and 0.2 rad/s, path weight, path cap 0.5 m
+    return np.array([20, 0.1, 0.32, 0.5, 0.6, brake_m_s2, 6.0, 0.8, 1.0, 0.5, 0.2, 0.05, 0.2,
+                     w_path, 0.5])
 
 
-def score(samples, brake_m_s2=1.0, goal=(5.05, 2.05)):
+def score(samples, brake_m_s2=1.0, goal=(5.05, 2.05), path=np.zeros((0, 2)), w_path=0.0):
     _, field = one_obstacle_field()
     n = len(samples)
     traj = np.empty((n, 21, 2))
-    terms = np.empty((n, 4))
+    terms = np.empty((n, 5))
     scores = np.empty(n)
     admissible = np.empty(n, dtype=np.bool_)
     # the robot at the centre of cell (20, 20) = (2.05, 2.05), heading east
     best = rollout_scores(field, 0.0, 0.0, 1.0 / CELL, np.array([2.05, 2.05, 0.0]),
-                          np.array(goal), np.array(samples, dtype=float), settings(brake_m_s2),
-                          traj, terms, scores, admissible)
+                          np.array(goal), np.array(path, dtype=float).reshape(-1, 2),
+                          np.array(samples, dtype=float), settings(brake_m_s2, w_path), traj,
+                          terms, scores, admissible)
     return best, traj, terms, scores, admissible
 
 
@@ -64,23 +67,56 @@ def test_a_trajectory_clear_of_obstacles_scores_by_hand():
     # v = 0.2 m/s straight east for 2 s: end (2.45, 2.05), heading 0, goal due east
     best, traj, terms, scores, admissible = score([[0.2, 0.0]])
     assert traj[0, -1] == pytest.approx([2.45, 2.05])
-    # nearest obstacle cell (3.05, 2.05) from the end cell's centre (2.45): 0.6 m; body 0.30
-    heading, progress, clearance, velocity = terms[0]
+    # nearest obstacle cell (3.05, 2.05) from the end point, a cell centre (2.45): 0.6 m; body
+    # 0.32
+    heading, progress, clearance, velocity, path = terms[0]
     assert heading == pytest.approx(1.0)
     assert progress == pytest.approx(0.4 / (0.6 * 2.0))  # 3.0 -> 2.6 m to the goal
-    assert clearance == pytest.approx((0.6 - 0.30) / 0.5)
+    assert clearance == pytest.approx((0.6 - 0.32) / 0.5)
     assert velocity == pytest.approx(0.2 / 0.6)
-    assert scores[0] == pytest.approx(0.8 * 1.0 + 1.0 / 3.0 + 0.5 * 0.6 + 0.2 / 3.0)
+    assert path == 0.0  # no path
+    assert scores[0] == pytest.approx(0.8 * 1.0 + 1.0 / 3.0 + 0.5 * 0.56 + 0.2 / 3.0)
     assert admissible[0] and best == 0
 
 
+def test_the_path_term_is_the_end_points_distance_to_the_nearest_path_point():
+    # end (2.45, 2.05); path points (2.45, 2.35) (0.3 m away) and (1.0, 1.0): 1 - 0.3 / 0.5
+    best, _, terms, scores, _ = score([[0.2, 0.0]], path=[(1.0, 1.0), (2.45, 2.35)],
+                                      w_path=0.6)
+    assert terms[0, 4] == pytest.approx(1.0 - 0.3 / 0.5)
+    assert scores[0] == pytest.approx(0.8 + 1.0 / 3.0 + 0.5 * 0.56 + 0.2 / 3.0 + 0.6 * 0.4)
+
+
+def test_clearance_is_interpolated_between_cell_centres():
+    # along row 20 the field is (30 - j) 0.1 at the cell centres, so at x between them the
+    # bilinear value is 3.05 - x: at x = 2.60 (half way from centre 2.55 to 2.65) 0.45
+    _, field = one_obstacle_field()
+    assert field_bilinear(field, 0.0, 0.0, 1.0 / CELL, 0.8, 2.60, 2.05) == pytest.approx(0.45)
+    # at (2.60, 2.10) the mean of the four centres around it: cells (20, 25) 0.5 m, (20, 26)
+    # 0.4 m, (21, 25) octile (4 + sqrt 2) 0.1 m, (21, 26) (3 + sqrt 2) 0.1 m from cell (20, 30)
+    want = (0.5 + 0.4 + (0.4 + 0.1 * math.sqrt(2)) + (0.3 + 0.1 * math.sqrt(2))) / 4
+    assert field_bilinear(field, 0.0, 0.0, 1.0 / CELL, 0.8, 2.60, 2.10) == pytest.approx(want)
+    # outside the patch: the cap
+    assert field_bilinear(field, 0.0, 0.0, 1.0 / CELL, 0.8, -1.0, 2.0) == 0.8
+
+
+def test_samples_that_stand_are_driven_only_when_nothing_else_is_admissible():
+    # facing the goal, turning at 1e-15 rad/s scores the best heading, but it stands (below
+    # 0.05 m/s and 0.2 rad/s): the slow forward turn away from the goal is driven instead
+    best, _, _, scores, admissible = score([[0.0, 1e-15], [0.1, 1.0]])
+    assert admissible.all() and scores[0] > scores[1] and best == 1
+    best, *_ = score([[0.0, 1e-15]])
+    assert best == 0  # alone, it is the answer (braking)
+
+
 def test_a_trajectory_into_the_obstacle_is_admissible_only_if_it_can_stop_before_it():
-    # v = 0.5 m/s east: the points lie 0.05 k m ahead; the first in contact (distance field -
-    # 0.30 <= 0) is k = 13 (x = 2.70, cell 27, 0.3 m from cell 30): it travels 12 steps = 0.6 m
-    # before it. Braking at 1 m/s^2 stops from sqrt(2 * 1 * 0.6) = 1.10 m/s: admissible.
+    # v = 0.5 m/s east: the points lie 0.05 k m ahead, where the interpolated field is
+    # 3.05 - x; the first in contact (3.05 - x - 0.32 <= 0, x >= 2.73) is k = 14 (x = 2.75): it
+    # travels 13 steps = 0.65 m before it. Braking at 1 m/s^2 stops from sqrt(2 * 1 * 0.65) =
+    # 1.14 m/s: admissible.
     best, _, terms, scores, admissible = score([[0.5, 0.0]])
     assert admissible[0] and terms[0, 2] == 0.0  # in contact: clearance term 0
-    # at 0.1 m/s^2 only sqrt(2 * 0.1 * 0.6) = 0.35 m/s can stop: 0.5 is not admissible
+    # at 0.1 m/s^2 only sqrt(2 * 0.1 * 0.65) = 0.36 m/s can stop: 0.5 is not admissible
     best, _, _, scores, admissible = score([[0.5, 0.0], [0.0, 1.0]], brake_m_s2=0.1)
     assert not admissible[0] and math.isnan(scores[0])
     assert admissible[1] and best == 1  # turning on the spot stays admissible
@@ -102,9 +138,10 @@ def test_distance_field_is_the_octile_distance_to_the_nearest_obstacle():
             assert field[i, j] == pytest.approx(best, abs=1e-9)
 
 
-def rollout_reference(field, pose, goal, v, w, s):
+def rollout_reference(field, pose, goal, v, w, s, path):
     """One sample, as a plain loop from the docstring of rollout_scores."""
     n_steps, step_s, body, cap, v_max, brake_v, brake_w = s[:7]
+    path_cap = s[14]
     x, y, h = pose
     clear0 = lookup(field, x, y, cap) - body
     min_clear, contact = cap, -1
@@ -118,7 +155,7 @@ def rollout_reference(field, pose, goal, v, w, s):
             y += v * step_s * math.sin(h)
         clear = lookup(field, x, y, cap) - body
         min_clear = min(min_clear, clear)
-        if contact < 0 and clear <= 0 and (clear0 > 0 or (clear <= clear0 and v > 0)):
+        if contact < 0 and clear <= 0 and (clear0 > 0 or (clear < clear0 - 1e-9 and v > 0)):
             contact = k
     ok = True
     if contact >= 0:
@@ -129,15 +166,22 @@ def rollout_reference(field, pose, goal, v, w, s):
     heading = 1 - abs(math.remainder(math.atan2(goal[1] - y, goal[0] - x) - h, 2 * math.pi)) / math.pi
     progress = min(max((d0 - math.hypot(goal[0] - x, goal[1] - y)) / (v_max * n_steps * step_s),
                        -1), 1)
-    terms = [heading, progress, min(max(min_clear, 0), cap) / cap, v / v_max]
+    d_path = min((math.hypot(px - x, py - y) for px, py in path), default=None)
+    path_term = 0.0 if d_path is None else 1 - min(d_path, path_cap) / path_cap
+    terms = [heading, progress, min(max(min_clear, 0), cap) / cap, v / v_max, path_term]
     return ok, terms
 
 
 def lookup(field, x, y, cap):
-    i, j = math.floor(y / CELL + 1e-9), math.floor(x / CELL + 1e-9)
-    if 0 <= i < field.shape[0] and 0 <= j < field.shape[1]:
-        return field[i, j]
-    return cap
+    """Bilinear between the four cell centres around (x, y); outside: cap."""
+    u, t = x / CELL - 0.5, y / CELL - 0.5
+    j, i = math.floor(u), math.floor(t)
+    if not (0 <= i and 0 <= j and i + 1 < field.shape[0] and j + 1 < field.shape[1]):
+        return cap
+    fu, ft = u - j, t - i
+    low = field[i, j] * (1 - fu) + field[i, j + 1] * fu
+    high = field[i + 1, j] * (1 - fu) + field[i + 1, j + 1] * fu
+    return low * (1 - ft) + high * ft
 
 
 def test_rollout_kernel_matches_a_plain_loop():
@@ -148,14 +192,15 @@ def test_rollout_kernel_matches_a_plain_loop():
     distance_field(grid, 0, 0, 3, CELL, 0.8, field)
     samples = window_samples((0.0, 0.6, -2.0, 2.0), 5, 9, 0.6, 0.15)
     n = len(samples)
-    traj, terms = np.empty((n, 21, 2)), np.empty((n, 4))
+    traj, terms = np.empty((n, 21, 2)), np.empty((n, 5))
     scores, admissible = np.empty(n), np.empty(n, dtype=np.bool_)
     pose, goal = (2.05, 2.02, 0.7), (3.5, 3.9)
-    s = settings()
-    rollout_scores(field, 0.0, 0.0, 1.0 / CELL, np.array(pose), np.array(goal), samples, s,
-                   traj, terms, scores, admissible)
+    path = np.array([(2.1, 2.1), (2.4, 2.5), (2.8, 2.9), (3.1, 3.4)])
+    s = settings(w_path=0.6)
+    rollout_scores(field, 0.0, 0.0, 1.0 / CELL, np.array(pose), np.array(goal), path, samples,
+                   s, traj, terms, scores, admissible)
     for k, (v, w) in enumerate(samples):
-        ok, want = rollout_reference(field, pose, goal, v, w, s)
+        ok, want = rollout_reference(field, pose, goal, v, w, s, path)
         assert admissible[k] == ok
         assert terms[k] == pytest.approx(want, abs=1e-9)
 
