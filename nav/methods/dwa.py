@@ -197,6 +197,9 @@ class Dwa(Method):
         self.planner = None if plan is None else GridPlanner(params, plan)
         n = mp.v_samples * mp.w_samples
         self._samples = np.empty((n, 2))
+        self._trajectories = np.empty((n, self.n_steps + 1, 2))
+        self._pose3 = np.empty(3)
+        self._goal2 = np.empty(2)
         self._settings = np.array([
             self.n_steps, mp.sim_step_s, self.body_m, mp.clearance_cap_m, robot.max_speed_m_s,
             self.accel_m_s2 if mp.brake_m_s2 is None else mp.brake_m_s2,
@@ -312,16 +315,18 @@ class Dwa(Method):
                        self._field_cap_m, self._field)
         x0, y0 = (ix - h) * cell, (iy - h) * cell
         n = samples.shape[0]
-        trajectories = np.empty((n, self.n_steps + 1, 2))
+        trajectories = self._trajectories[:n]  # only the view's float32 copy is kept
         terms = np.empty((n, 5))
         scores = np.empty(n)
         admissible = np.empty(n, dtype=np.bool_)
-        best = rollout_scores(self._field, x0, y0, 1.0 / cell,
-                              np.array([pose.x_m, pose.y_m, pose.heading_rad]),
-                              np.array(local_goal, dtype=float), path_near, samples,
-                              self._settings, trajectories, terms, scores, admissible)
-        # blocked: no admissible sample translates (turning on the spot is always admissible)
-        translating = bool(np.any(admissible & (samples[:, 0] >= mp.min_trans_m_s)))
+        pose3, goal2 = self._pose3, self._goal2
+        pose3[0], pose3[1], pose3[2] = pose.x_m, pose.y_m, pose.heading_rad
+        goal2[0], goal2[1] = local_goal
+        # translating: an admissible sample moves (turning on the spot always is admissible);
+        # none for patience_s is what starts a recovery
+        best, translating = rollout_scores(self._field, x0, y0, 1.0 / cell, pose3, goal2,
+                                           path_near, samples, self._settings, trajectories,
+                                           terms, scores, admissible)
         if best >= 0:
             v, w = float(samples[best, 0]), float(samples[best, 1])
         else:  # nothing can stop in time: brake as hard as the window allows, straight
