@@ -53,6 +53,11 @@ def warm_up() -> float:
             if sim.done:
                 break
             sim.step()
+    # DWA's recovery reads its distance field from Python (only when stuck: the short runs
+    # above never get there)
+    from nav.methods.dwa_kernels import field_bilinear
+
+    field_bilinear(np.zeros((3, 3)), 0.0, 0.0, 10.0, 1.0, 0.15, 0.15)
     data = make_training_set()
     net = SteeringNetwork.initial(np.random.default_rng(0))
     kept = ~data.heldout

@@ -36,6 +36,7 @@ from nav.methods.dwa_kernels import (
 )
 from nav.methods.grid_plan import GridPlanner, GridPlanParams
 from nav.methods.views import DwaView
+from nav.params import range_sensor_specs
 from nav.types import frozen_from_fields
 
 ZERO_BITS = np.zeros(8, dtype=np.int8)
@@ -45,8 +46,8 @@ VIEW_STRIDE = 2  # the view keeps every second trajectory point (a timeline keep
 @dataclass(frozen=True)
 class DwaRecoveryParams:
     """What the robot does when DWA has no way forward (ROS move_base's recovery behaviours and
-    base_local_planner's escape). Recovery starts when no sample that translates (v >=
-    min_trans_m_s) has been admissible for patience_s (move_base's controller_patience), or when the robot has moved less than
+    base_local_planner's escape). Recovery starts when DWA's best sample has stood (none that
+    moves was admissible) for patience_s (move_base's controller_patience), or when the robot has moved less than
     progress_m in progress_window_s (its oscillation_distance and oscillation_timeout). Then:
     1. back up straight at backup_speed_m_s for backup_distance_m (base_local_planner's
        escape_vel and escape_reset_dist), if the grid shows the way behind clear;
@@ -95,7 +96,10 @@ class DwaParams:
     clearance_cap_m: float = 0.5  # clearance beyond this scores as this
     obstacle_min_certainty: int = 3  # grid cells this certain are obstacles
     obstacle_extent_m: float = 0.05  # an obstacle cell's half size: body = radius + this ...
-    safety_margin_m: float = 0.05  # ... + this (ROS's footprint_padding)
+    safety_margin_m: float = 0.05  # ... + this (ROS's footprint_padding) ...
+    # ... + this when the suite has sonar cones: HIMM puts a cone's echo on its axis, while the
+    # obstacle may lie anywhere across it (0.27 m to either side at 1 m for 30 degrees)
+    sonar_margin_m: float = 0.0
     # samples slower than both stand (ROS's trans_stopped_vel / theta_stopped_vel): standing
     # is for braking only, never the best of several admissible samples
     min_trans_m_s: float = 0.05
@@ -132,7 +136,8 @@ class DwaParams:
         if self.sim_step_s > self.horizon_s:
             raise ValueError("sim_step_s: must not exceed horizon_s")
         for name in ("w_heading", "w_progress", "w_clearance", "w_velocity", "w_path",
-                     "obstacle_extent_m", "safety_margin_m", "min_trans_m_s", "min_rot_rad_s"):
+                     "obstacle_extent_m", "safety_margin_m", "sonar_margin_m", "min_trans_m_s",
+                     "min_rot_rad_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
@@ -179,7 +184,9 @@ class Dwa(Method):
         self.accel_rad_s2 = 2.0 * robot.max_accel_m_s2 / robot.wheelbase_m
         self.n_steps = max(1, int(round(mp.horizon_s / mp.sim_step_s)))
         cell = params.vfh.cell_m
-        self.body_m = robot.radius_m + mp.obstacle_extent_m + mp.safety_margin_m
+        sonar = any(spec.kind == "sonar" for spec in range_sensor_specs(robot, params.vfh))
+        self.body_m = (robot.radius_m + mp.obstacle_extent_m + mp.safety_margin_m
+                       + (mp.sonar_margin_m if sonar else 0.0))
         # the patch must hold every trajectory and the clearance cap around it
         reach_m = robot.max_speed_m_s * self.n_steps * mp.sim_step_s + mp.clearance_cap_m \
             + self.body_m
@@ -226,10 +233,10 @@ class Dwa(Method):
             return 0.0, 0.0
         return float(command.v_m_s), float(command.omega_rad_s)
 
-    def _needs_recovery(self, translating: bool, x: float, y: float, t: float) -> bool:
+    def _needs_recovery(self, moving: bool, x: float, y: float, t: float) -> bool:
         """Update the stuck timers; True when a recovery is due (DwaRecoveryParams)."""
         rp = self.method_params.recovery
-        if translating:
+        if moving:
             self._blocked_since_s = None
         elif self._blocked_since_s is None:
             self._blocked_since_s = t
@@ -322,18 +329,18 @@ class Dwa(Method):
         pose3, goal2 = self._pose3, self._goal2
         pose3[0], pose3[1], pose3[2] = pose.x_m, pose.y_m, pose.heading_rad
         goal2[0], goal2[1] = local_goal
-        # translating: an admissible sample moves (turning on the spot always is admissible);
-        # none for patience_s is what starts a recovery
-        best, translating = rollout_scores(self._field, x0, y0, 1.0 / cell, pose3, goal2,
-                                           path_near, samples, self._settings, trajectories,
-                                           terms, scores, admissible)
+        best = rollout_scores(self._field, x0, y0, 1.0 / cell, pose3, goal2, path_near,
+                              samples, self._settings, trajectories, terms, scores, admissible)
+        # blocked: the best sample stands (or none is admissible); patience_s of it recovers
+        moving = best >= 0 and (samples[best, 0] >= mp.min_trans_m_s
+                                or abs(samples[best, 1]) >= mp.min_rot_rad_s)
         if best >= 0:
             v, w = float(samples[best, 0]), float(samples[best, 1])
         else:  # nothing can stop in time: brake as hard as the window allows, straight
             v, w = window[0], 0.0
         recovery = mp.recovery
         if recovery is not None:
-            if self._recovery is None and self._needs_recovery(translating, pose.x_m, pose.y_m,
+            if self._recovery is None and self._needs_recovery(moving, pose.x_m, pose.y_m,
                                                                ctx.time_s):
                 self._start_recovery(pose, local_goal, x0, y0)
             if self._recovery is not None:
@@ -350,7 +357,8 @@ class Dwa(Method):
                        scores=scores, terms=terms, admissible=admissible, chosen=best,
                        local_goal_xy=local_goal,
                        path_xy=(self._no_path if self.planner is None
-                                else self.planner.path_xy))
+                                else self.planner.path_xy),
+                       recovery=self._recovery)
         return frozen_from_fields(
             SteeringDecision, theta_target_rad=target,
             correction_rad=math.remainder(theta_steer - target, 2.0 * math.pi),

@@ -118,9 +118,9 @@ def field_bilinear(field, x0_m: float, y0_m: float, inv_cell: float, cap_m: floa
 
 @numba.njit(cache=True, nogil=True)
 def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal, path_xy,
-                   samples, settings, trajectories, terms, scores, admissible) -> tuple[int, bool]:
-    """Forward-simulate every (v, w) sample and score it; returns (the best admissible sample's
-    index (-1: none), whether an admissible sample translates (v >= min_trans_m_s)). A sample slower than min_trans_m_s that turns slower than min_rot_rad_s
+                   samples, settings, trajectories, terms, scores, admissible) -> int:
+    """Forward-simulate every (v, w) sample and score it; returns the best admissible sample's
+    index (-1: none). A sample slower than min_trans_m_s that turns slower than min_rot_rad_s
     "stands" (ROS's trans/theta stopped velocities): it is the answer only when no other
     sample is admissible.
 
@@ -160,7 +160,6 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
     best = -1
     best_score = -math.inf
     best_stands = True
-    translating = False
     for s in range(samples.shape[0]):
         v, w = samples[s, 0], samples[s, 1]
         x, y = px, py
@@ -220,8 +219,6 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
             scores[s] = score
             # standing still is for braking only: the heading term alone would keep a robot
             # facing the goal parked in front of an obstacle (a local minimum of the score)
-            if v >= min_trans:
-                translating = True
             stands = v < min_trans and abs(w) < min_rot
             if stands:
                 if best < 0:
@@ -233,4 +230,4 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
                 best_stands = False
         else:
             scores[s] = np.nan
-    return best, translating
+    return best

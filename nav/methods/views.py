@@ -46,9 +46,10 @@ class VfhStarView:
 class DwaView:
     """DWA: the sampled velocities (n, 2) [(v m/s, w rad/s)], their forward-simulated
     trajectories (n, p, 2) [m] (float32), total scores (n,) (nan where inadmissible), the score
-    terms (n, 4) [heading, progress, clearance, velocity], the chosen sample (-1: none was
-    admissible, the robot brakes), the local goal the terms aimed at and the grid path it lies
-    on ((0, 2): none)."""
+    terms (n, 5) [heading, progress, clearance, velocity, path], the chosen sample (-1: none was
+    admissible, the robot brakes, or a recovery drives), the local goal the terms aimed at, the
+    grid path it lies on ((0, 2): none) and the recovery stage driven instead of a sample
+    (None, "backup" or "rotate"; DwaRecoveryParams)."""
 
     samples: np.ndarray
     trajectories_xy: np.ndarray
@@ -58,6 +59,7 @@ class DwaView:
     chosen: int
     local_goal_xy: tuple[float, float]
     path_xy: np.ndarray
+    recovery: str | None = None
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,7 @@ def score(samples, brake_m_s2=1.0, goal=(5.05, 2.05), path=np.zeros((0, 2)), w_p
     scores = np.empty(n)
     admissible = np.empty(n, dtype=np.bool_)
     # the robot at the centre of cell (20, 20) = (2.05, 2.05), heading east
-    best, _ = rollout_scores(field, 0.0, 0.0, 1.0 / CELL, np.array([2.05, 2.05, 0.0]),
+    best = rollout_scores(field, 0.0, 0.0, 1.0 / CELL, np.array([2.05, 2.05, 0.0]),
                           np.array(goal), np.array(path, dtype=float).reshape(-1, 2),
                           np.array(samples, dtype=float), settings(brake_m_s2, w_path), traj,
                           terms, scores, admissible)
@@ -197,16 +197,12 @@ def test_rollout_kernel_matches_a_plain_loop():
     pose, goal = (2.05, 2.02, 0.7), (3.5, 3.9)
     path = np.array([(2.1, 2.1), (2.4, 2.5), (2.8, 2.9), (3.1, 3.4)])
     s = settings(w_path=0.6)
-    _, translating = rollout_scores(field, 0.0, 0.0, 1.0 / CELL, np.array(pose),
-                                    np.array(goal), path, samples, s, traj, terms, scores,
-                                    admissible)
-    want_translating = False
+    rollout_scores(field, 0.0, 0.0, 1.0 / CELL, np.array(pose), np.array(goal), path, samples,
+                   s, traj, terms, scores, admissible)
     for k, (v, w) in enumerate(samples):
         ok, want = rollout_reference(field, pose, goal, v, w, s, path)
-        want_translating |= ok and v >= 0.05
         assert admissible[k] == ok
         assert terms[k] == pytest.approx(want, abs=1e-9)
-    assert translating == want_translating
 
 
 def test_params_are_validated():

@@ -34,8 +34,9 @@ def walled_grid():
     return grid
 
 
-def dwa(**recovery):
-    return Dwa(NavParams(), None, DwaParams(plan=None, recovery=DwaRecoveryParams(**recovery)))
+def dwa(min_rot_rad_s=0.2, **recovery):
+    return Dwa(NavParams(), None, DwaParams(plan=None, min_rot_rad_s=min_rot_rad_s,
+                                            recovery=DwaRecoveryParams(**recovery)))
 
 
 def test_recovery_starts_after_no_progress_backs_up_then_rotates_toward_the_goal_side():
@@ -64,14 +65,17 @@ def test_recovery_starts_after_no_progress_backs_up_then_rotates_toward_the_goal
     assert method._recovery is None and d.speed_m_s >= 0.0 and method.recoveries == 1
 
 
-def test_recovery_starts_after_patience_without_a_translating_sample_and_skips_a_blocked_backup():
+def test_recovery_starts_after_patience_standing_and_skips_a_blocked_backup():
     # facing north between walls ahead and behind (rows 83 and 77, 0.30 m from the centre):
-    # nothing translates; after patience_s 1 s the robot cannot back up either, so it rotates
-    # at once, clockwise (the goal (12.05, 8.05) is to its right)
+    # nothing translates, and with min_rot_rad_s 1 rad/s the window's turns (|w| <= 0.67 from
+    # rest) stand too, so the best sample stands; after patience_s 1 s of that the robot
+    # cannot back up either, so it rotates at once, clockwise (the goal (12.05, 8.05) is to
+    # its right)
     grid = np.zeros((N, N), dtype=np.int16)
     grid[83, 60:101] = 15
     grid[77, 60:101] = 15
-    method = dwa(patience_s=1.0, progress_window_s=50.0, rotate_speed_rad_s=0.8)
+    method = dwa(min_rot_rad_s=1.0, patience_s=1.0, progress_window_s=50.0,
+                 rotate_speed_rad_s=0.8)
     for k in range(10):  # blocked from t = 0; t = 0.0 .. 0.9 s: waiting
         method.decide(context(8.05, 8.05, math.pi / 2, k * 0.1, grid))
         assert method.recoveries == 0
