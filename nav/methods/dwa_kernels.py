@@ -182,10 +182,12 @@ def rollout_scores(field, x0_m: float, y0_m: float, inv_cell: float, pose, goal,
                 x += v * step_s * c
                 y += v * step_s * sn
             trajectories[s, k, 0], trajectories[s, k, 1] = x, y
+            if contact >= 0:
+                continue  # after the first contact only the end pose matters
             clear = field_bilinear(field, x0_m, y0_m, inv_cell, cap, x, y) - body
             if clear < min_clear:
                 min_clear = clear
-            if contact < 0 and clear <= 0.0 and (clear_start > 0.0 or (
+            if clear <= 0.0 and (clear_start > 0.0 or (
                     clear < clear_start - CLEAR_EPS_M and v > 0.0)):
                 contact = k
         ok = True
