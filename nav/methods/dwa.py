@@ -8,15 +8,24 @@ Each step:
    limits (0 <= v <= v_max, |w| <= w_max) and to what the wheels can drive (|v| + |w| W/2 <=
    v_max); n_v x n_w samples evenly spaced in it;
 3. each sample is simulated forward over horizon_s as a circular arc, against a distance field
-   of the certainty grid (cells of certainty >= obstacle_min_certainty are obstacles): the
-   robot sees what it has sensed, nothing more;
-4. samples that cannot stop before their first contact are inadmissible; the others score
-   w_heading heading + w_progress progress + w_clearance clearance + w_velocity velocity, each
-   term in [-1, 1] (nav/methods/dwa_kernels.rollout_scores says how), and the best is driven.
-   With none admissible the robot brakes (the lowest v of the window, w = 0).
-Heading and progress aim at a local goal: by default a waypoint on a path planned on the same
-grid (nav/methods/grid_plan.py), as ROS runs dwa_local_planner behind a global planner on its
-costmap; `plan=None` aims at the goal itself, as Fox et al. did.
+   of the certainty grid (cells of certainty >= obstacle_min_certainty are obstacles),
+   interpolated between cell centres: the robot sees what it has sensed, nothing more. The
+   body is radius + obstacle_extent_m + safety_margin_m (ROS's footprint_padding), + the
+   sonar_margin_m with sonar cones;
+4. samples that cannot stop before their first contact are inadmissible (a robot already
+   touching may turn on the spot or move away, never nearer); the others score w_heading
+   heading + w_progress progress + w_clearance clearance + w_velocity velocity + w_path path
+   (DWB's PathDist), each term in [-1, 1] (nav/methods/dwa_kernels.rollout_scores says how),
+   and the best is driven. Samples slower than min_trans_m_s and min_rot_rad_s stand (ROS's
+   stopped velocities): driven only when nothing else is admissible; with none admissible the
+   robot brakes (the lowest v of the window, w = 0).
+5. recovery (DwaRecoveryParams, as move_base and base_local_planner do): standing for
+   patience_s, or no progress_m in progress_window_s, backs the robot up (if the grid behind is
+   clear), rotates it in place and plans again.
+Heading, progress and path aim at a local goal: by default a waypoint on a path planned on the
+same grid (nav/methods/grid_plan.py) with costmap_2d's inflation and the body as its lethal
+(inscribed) distance, as ROS runs dwa_local_planner behind a global planner on its costmap;
+`plan=None` aims at the goal itself, as Fox et al. did.
 The navigator's heading controller then reproduces w: theta_steer = heading + w / gain.
 """
 

@@ -48,7 +48,7 @@ def settings(brake_m_s2: float = 1.0, w_path: float = 0.0) -> np.ndarray:
                      w_path, 0.5])
 
 
-def score(samples, brake_m_s2=1.0, goal=(5.05, 2.05), path=np.zeros((0, 2)), w_path=0.0):
+def score(samples, brake_m_s2=1.0, goal=(5.05, 2.05), path=(), w_path=0.0):
     _, field = one_obstacle_field()
     n = len(samples)
     traj = np.empty((n, 21, 2))

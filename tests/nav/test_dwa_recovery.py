@@ -13,7 +13,7 @@ from nav.methods.dwa import Dwa, DwaParams, DwaRecoveryParams
 from nav.methods.dwa_kernels import distance_field
 from nav.methods.grid_plan_kernels import MOVES_C, MOVES_LEN, MOVES_R, grid_astar
 from nav.params import NavParams
-from nav.types import MotionCommand, Pose2D
+from nav.types import Pose2D
 
 CELL = 0.1
 N = 161  # NavParams().vfh.grid_cells
