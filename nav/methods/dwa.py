@@ -94,9 +94,10 @@ def dwa_plan_params() -> GridPlanParams:
 class DwaParams:
     """Dynamic Window Approach parameters (weights of the score terms, samples, horizon)."""
 
-    v_samples: int = 7  # samples of v across the window
-    w_samples: int = 15  # samples of w across the window
-    horizon_s: float = 2.0  # forward simulation time
+    # dwa_local_planner's defaults (vx_samples 3, vth_samples 20, sim_time 1.7 s)
+    v_samples: int = 3  # samples of v across the window
+    w_samples: int = 20  # samples of w across the window
+    horizon_s: float = 1.7  # forward simulation time
     sim_step_s: float = 0.1  # integration step of the forward simulation
     w_heading: float = 0.8  # end heading toward the goal (Fox's "heading")
     w_progress: float = 1.0  # distance gained toward the goal (DWB's goal-distance critic)
