@@ -106,10 +106,12 @@ class DwaParams:
     clearance_cap_m: float = 0.5  # clearance beyond this scores as this
     obstacle_min_certainty: int = 3  # grid cells this certain are obstacles
     obstacle_extent_m: float = 0.05  # an obstacle cell's half size: body = radius + this ...
-    safety_margin_m: float = 0.05  # ... + this (ROS's footprint_padding) ...
+    # ... + this (ROS's footprint_padding; on BARN with the lidar 0.025 m gave 59 % success,
+    # 3.6 % collided, 0.05 m 55 %, 0.8 %: the passages are 0.75 m wide for a 0.5 m robot) ...
+    safety_margin_m: float = 0.0
     # ... + this when the suite has sonar cones: HIMM puts a cone's echo on its axis, while the
     # obstacle may lie anywhere across it (0.27 m to either side at 1 m for 30 degrees)
-    sonar_margin_m: float = 0.0
+    sonar_margin_m: float = 0.1
     # samples slower than both stand (ROS's trans_stopped_vel / theta_stopped_vel): standing
     # is for braking only, never the best of several admissible samples
     min_trans_m_s: float = 0.05

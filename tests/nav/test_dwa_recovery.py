@@ -40,7 +40,8 @@ def dwa(min_rot_rad_s=0.2, **recovery):
 
 
 def test_recovery_starts_after_no_progress_backs_up_then_rotates_toward_the_goal_side():
-    # the robot (radius 0.20 m, body 0.30 m) at (8.05, 8.05) facing the wall 0.30 m ahead
+    # the robot (radius 0.20 m, body 0.35 m with the sonar margin) at (8.05, 8.05) facing the
+    # wall 0.30 m ahead
     # (cell centre 8.35): every forward sample is nearer, so only turns on the spot are
     # admissible; it makes no progress (progress_m 0.3 in progress_window_s 8 s)
     method = dwa(patience_s=50.0, progress_m=0.3, progress_window_s=8.0, backup_speed_m_s=0.2,
@@ -126,7 +127,7 @@ def test_inflated_cell_cost_is_costmap_2ds_exponential_by_hand():
 def test_dwa_plans_with_its_body_as_the_lethal_distance():
     params = NavParams()
     method = Dwa(params, None, DwaParams())
-    body = params.robot.radius_m + 0.05 + 0.05
+    body = params.robot.radius_m + 0.05 + 0.0 + 0.1  # radius + extent + margin + sonar
     assert method.body_m == pytest.approx(body)
     assert method.planner.method_params.lethal_m == pytest.approx(body)
     assert method.planner.method_params.inflation_decay_per_m == 5.0
