@@ -106,8 +106,9 @@ class DwaParams:
     clearance_cap_m: float = 0.5  # clearance beyond this scores as this
     obstacle_min_certainty: int = 3  # grid cells this certain are obstacles
     obstacle_extent_m: float = 0.05  # an obstacle cell's half size: body = radius + this ...
-    # ... + this (ROS's footprint_padding; on BARN with the lidar 0.025 m gave 59 % success,
-    # 3.6 % collided, 0.05 m 55 %, 0.8 %: the passages are 0.75 m wide for a 0.5 m robot) ...
+    # ... + this (ROS's footprint_padding). On the 50 BARN worlds with the lidar (5 seeds):
+    # 0 m 73 % success (13 % collided), 0.0125 m 67 % (6 %), 0.025 m 59 % (4 %), 0.05 m about
+    # 55 % (1 %): a third of the worlds pass only through 0.75 m gaps, for a 0.5 m robot ...
     safety_margin_m: float = 0.0
     # ... + this when the suite has sonar cones: HIMM puts a cone's echo on its axis, while the
     # obstacle may lie anywhere across it (0.27 m to either side at 1 m for 30 degrees)
