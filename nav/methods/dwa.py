@@ -49,6 +49,11 @@ from nav.params import range_sensor_specs
 from nav.types import frozen_from_fields
 
 ZERO_BITS = np.zeros(8, dtype=np.int8)
+# the network's fields of a decision that did not consult it: shared, read-only
+ZERO_INPUTS, ZERO_HIDDEN, ZERO_OUTPUTS = np.zeros(10), np.zeros(5), np.zeros(8)
+for _zeros in (ZERO_INPUTS, ZERO_HIDDEN, ZERO_OUTPUTS):
+    _zeros.flags.writeable = False
+del _zeros
 VIEW_STRIDE = 2  # the view keeps every second trajectory point (a timeline keeps thousands)
 
 
@@ -365,20 +370,19 @@ class Dwa(Method):
         theta_steer = math.remainder(pose.heading_rad + w / params.steering.heading_gain_per_s,
                                      2.0 * math.pi)
         target = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        view = DwaView(samples=samples,
-                       trajectories_xy=trajectories[:, ::VIEW_STRIDE].astype(np.float32),
-                       scores=scores, terms=terms, admissible=admissible, chosen=best,
-                       local_goal_xy=local_goal,
-                       path_xy=(self._no_path if self.planner is None
-                                else self.planner.path_xy),
-                       recovery=self._recovery)
+        view = frozen_from_fields(
+            DwaView, samples=samples,
+            trajectories_xy=trajectories[:, ::VIEW_STRIDE].astype(np.float32), scores=scores,
+            terms=terms, admissible=admissible, chosen=best, local_goal_xy=local_goal,
+            path_xy=self._no_path if self.planner is None else self.planner.path_xy,
+            recovery=self._recovery)
         return frozen_from_fields(
             SteeringDecision, theta_target_rad=target,
             correction_rad=math.remainder(theta_steer - target, 2.0 * math.pi),
             theta_steer_rad=theta_steer, speed_m_s=v,
             collision_radius_m=params.steering.collision_radius_m, active_goal=goal,
-            sector_bits=ZERO_BITS, nn_inputs=np.zeros(10), nn_hidden=np.zeros(5),
-            nn_outputs=np.zeros(8), nn_choice=-1, agpm=None, method_view=view)
+            sector_bits=ZERO_BITS, nn_inputs=ZERO_INPUTS, nn_hidden=ZERO_HIDDEN,
+            nn_outputs=ZERO_OUTPUTS, nn_choice=-1, agpm=None, method_view=view)
 
 
 METHODS = (Dwa,)
