@@ -70,8 +70,8 @@ def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell
     cost lethal_factor times more again, or cannot be entered when lethal_factor is inf (the
     goal cell always can). With decay_per_m > 0 the factor of cells from lethal_m out to
     comfort_m is costmap_2d's inflation instead: 1 + penalty exp(-decay_per_m (d - lethal_m))
-    (nearer than lethal_m: 1 + penalty before the lethal factor). The heuristic is the octile distance (never above the cost: every
-    cell costs at least its length).
+    (nearer than lethal_m: 1 + penalty before the lethal factor). The heuristic is the octile
+    distance (never above the cost: every cell costs at least its length).
     """
     n_rows, n_cols = field.shape
     n = n_rows * n_cols
