@@ -172,7 +172,7 @@ def test_wall_force_all_around_gives_the_plain_formula():
         # and points just around the cutoff's box beside the segment
         far = cut + prim_r + 0.25
         pts += [[min(x0, x1) - far + e, y] for e, y in zip(rng.uniform(-1e-6, 1e-6, 200).tolist(),
-                                                           rng.uniform(-4.0, 6.0, 200).tolist())]
+                                                           rng.uniform(-4.0, 6.0, 200).tolist(), strict=True)]
         kept = 0
         for px, py in pts:
             got = ck.wall_repulsion(px, py, 0.25, x0, y0, x1, y1, prim_r, u0, r_m, cut)
