@@ -175,6 +175,9 @@ class MethodPanel(QWidget):
             v, w = samples[view.chosen]
             chosen_text = (f"chosen v = {v:.2f} m/s, w = {w:+.2f} rad/s, score "
                            f"{view.scores[view.chosen]:.3f}")
+        elif view.recovery is not None:
+            # a recovery drives instead of a sample (DwaRecoveryParams: back up, then rotate)
+            chosen_text = f"recovery: {RECOVERY_TEXT.get(view.recovery, view.recovery)}"
         else:
             chosen_text = "none admissible: braking"
         self.summary.setText(f"{len(samples)} samples, {admissible} admissible; {chosen_text}")
@@ -184,6 +187,8 @@ class MethodPanel(QWidget):
             self.plot.setYRange(float(samples[:, 0].min()) - 0.05,
                                 float(samples[:, 0].max()) + 0.05, padding=0.0)
 
+
+RECOVERY_TEXT = {"backup": "backing up (no progress)", "rotate": "rotating in place, then replan"}
 
 def _deg_text(angle_rad: float) -> str:
     return "—" if not math.isfinite(angle_rad) else f"{math.degrees(angle_rad):+.1f} deg"

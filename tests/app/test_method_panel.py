@@ -53,6 +53,29 @@ def test_dwa_samples_are_plotted_in_v_w_and_the_chosen_one_ringed(qtbot, records
     assert f"{len(view.samples)} samples, {admissible} admissible" in panel.summary.text()
 
 
+def test_a_dwa_recovery_is_named_in_the_summary_not_braking(qtbot, records):
+    import dataclasses
+
+    panel = MethodPanel()
+    qtbot.addWidget(panel)
+    record = records["dwa"]
+    view = record.telemetry.method_view
+
+    def with_view(**changes):
+        telemetry = dataclasses.replace(record.telemetry,
+                                        method_view=dataclasses.replace(view, **changes))
+        return dataclasses.replace(record, telemetry=telemetry)
+
+    panel.set_step(with_view(chosen=-1, recovery="rotate"))
+    assert "recovery: rotating in place" in panel.summary.text()
+    assert "braking" not in panel.summary.text()
+    assert len(panel.chosen_item.getData()[0]) == 0  # no sample is ringed while it drives
+    panel.set_step(with_view(chosen=-1, recovery="backup"))
+    assert "recovery: backing up" in panel.summary.text()
+    panel.set_step(with_view(chosen=-1, recovery=None))
+    assert "none admissible: braking" in panel.summary.text()
+
+
 def test_vfh_star_histogram_candidates_and_tree_summary(qtbot, records):
     panel = MethodPanel()
     qtbot.addWidget(panel)
