@@ -25,40 +25,57 @@ def distance_field(grid, row0: int, col0: int, min_certainty: int, cell_m: float
 
     The 3 x 3 chamfer distance (steps cell_m and sqrt(2) cell_m) in a forward and a backward
     pass: at most 8 % above the Euclidean distance. Cells outside the grid count as free.
+    A patch with no obstacle cell is cap_m everywhere (the passes would change nothing). The
+    passes treat the first and last row and column apart, so the inner loop has no branch
+    (the same minima over the same neighbours: the same numbers).
     """
     size_r, size_c = out.shape
     n_rows, n_cols = grid.shape
     diag = DIAGONAL * cell_m
+    any_obstacle = False
     for i in range(size_r):
         r = row0 + i
+        row_inside = 0 <= r < n_rows
         for j in range(size_c):
             c = col0 + j
-            occupied = 0 <= r < n_rows and 0 <= c < n_cols and grid[r, c] >= min_certainty
-            out[i, j] = 0.0 if occupied else cap_m
-    for i in range(size_r):
-        for j in range(size_c):
-            d = out[i, j]
-            if i > 0:
-                d = min(d, out[i - 1, j] + cell_m)
-                if j > 0:
-                    d = min(d, out[i - 1, j - 1] + diag)
-                if j < size_c - 1:
-                    d = min(d, out[i - 1, j + 1] + diag)
-            if j > 0:
-                d = min(d, out[i, j - 1] + cell_m)
-            out[i, j] = d
-    for i in range(size_r - 1, -1, -1):
-        for j in range(size_c - 1, -1, -1):
-            d = out[i, j]
-            if i < size_r - 1:
-                d = min(d, out[i + 1, j] + cell_m)
-                if j > 0:
-                    d = min(d, out[i + 1, j - 1] + diag)
-                if j < size_c - 1:
-                    d = min(d, out[i + 1, j + 1] + diag)
-            if j < size_c - 1:
-                d = min(d, out[i, j + 1] + cell_m)
-            out[i, j] = d
+            if row_inside and 0 <= c < n_cols and grid[r, c] >= min_certainty:
+                out[i, j] = 0.0
+                any_obstacle = True
+            else:
+                out[i, j] = cap_m
+    if not any_obstacle or size_r == 0 or size_c == 0:
+        return
+    last_c = size_c - 1
+    # forward pass: the neighbours above and to the left
+    for j in range(1, size_c):
+        out[0, j] = min(out[0, j], out[0, j - 1] + cell_m)
+    for i in range(1, size_r):
+        up = i - 1
+        if last_c == 0:
+            out[i, 0] = min(out[i, 0], out[up, 0] + cell_m)
+            continue
+        out[i, 0] = min(out[i, 0], out[up, 0] + cell_m, out[up, 1] + diag)
+        for j in range(1, last_c):
+            out[i, j] = min(out[i, j], out[up, j] + cell_m, out[up, j - 1] + diag,
+                            out[up, j + 1] + diag, out[i, j - 1] + cell_m)
+        out[i, last_c] = min(out[i, last_c], out[up, last_c] + cell_m,
+                             out[up, last_c - 1] + diag, out[i, last_c - 1] + cell_m)
+    # backward pass: the neighbours below and to the right
+    last_r = size_r - 1
+    for j in range(last_c - 1, -1, -1):
+        out[last_r, j] = min(out[last_r, j], out[last_r, j + 1] + cell_m)
+    for i in range(last_r - 1, -1, -1):
+        down = i + 1
+        if last_c == 0:
+            out[i, 0] = min(out[i, 0], out[down, 0] + cell_m)
+            continue
+        out[i, last_c] = min(out[i, last_c], out[down, last_c] + cell_m,
+                             out[down, last_c - 1] + diag)
+        for j in range(last_c - 1, 0, -1):
+            out[i, j] = min(out[i, j], out[down, j] + cell_m, out[down, j - 1] + diag,
+                            out[down, j + 1] + diag, out[i, j + 1] + cell_m)
+        out[i, 0] = min(out[i, 0], out[down, 0] + cell_m, out[down, 1] + diag,
+                        out[i, 1] + cell_m)
 
 
 @numba.njit(cache=True, nogil=True)

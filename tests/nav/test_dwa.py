@@ -138,6 +138,37 @@ def test_distance_field_is_the_octile_distance_to_the_nearest_obstacle():
             assert field[i, j] == pytest.approx(best, abs=1e-9)
 
 
+def octile_reference(grid, row0, col0, shape, min_certainty, cap_m):
+    """Plain loop: the capped octile distance to the nearest obstacle cell inside the patch."""
+    size_r, size_c = shape
+    obstacles = [(i, j) for i in range(size_r) for j in range(size_c)
+                 if 0 <= row0 + i < grid.shape[0] and 0 <= col0 + j < grid.shape[1]
+                 and grid[row0 + i, col0 + j] >= min_certainty]
+    out = np.full(shape, cap_m)
+    for i in range(size_r):
+        for j in range(size_c):
+            for r, c in obstacles:
+                dr, dc = abs(r - i), abs(c - j)
+                d = (max(dr, dc) - min(dr, dc) + math.sqrt(2) * min(dr, dc)) * CELL
+                out[i, j] = min(out[i, j], d)
+    return out
+
+
+@pytest.mark.parametrize("row0, col0, shape", [
+    (-4, -3, (12, 9)),  # over the grid's lower-left corner: outside cells are free
+    (15, 20, (12, 14)),  # over its upper-right corner
+    (3, 5, (1, 9)), (3, 5, (9, 1)), (3, 5, (1, 1)),  # one row, one column, one cell
+    (40, 40, (6, 6)),  # wholly outside: no obstacle, cap everywhere
+])
+def test_distance_field_at_the_grid_edges_and_on_thin_patches(row0, col0, shape):
+    rng = np.random.default_rng(11)
+    grid = np.where(rng.random((23, 29)) < 0.12, 15, 0).astype(np.int16)
+    field = np.empty(shape)
+    distance_field(grid, row0, col0, 3, CELL, 0.9, field)
+    np.testing.assert_allclose(field, octile_reference(grid, row0, col0, shape, 3, 0.9),
+                               atol=1e-9)
+
+
 def rollout_reference(field, pose, goal, v, w, s, path):
     """One sample, as a plain loop from the docstring of rollout_scores."""
     n_steps, step_s, body, cap, v_max, brake_v, brake_w = s[:7]
