@@ -60,7 +60,11 @@ def _cells_near(grid, origin_col: int, origin_row: int, cell_m: float, x_m: floa
 
 @numba.njit(cache=True, nogil=True)
 def _free_along(dx, dy, count: int, heading_rad: float, half_width_m: float) -> float:
-    """`body_free_path` over the first `count` cell offsets dx, dy [m]."""
+    """`body_free_path` over the first `count` cell offsets dx, dy [m].
+
+    The touch distance is nav/vfh_kernels.py's free-path formula (the network's free path),
+    written again here rather than imported: kernels that call each other stay in one file,
+    as numba's on-disk cache does not see a change in another file (docs/architecture.md)."""
     cos_h, sin_h = math.cos(heading_rad), math.sin(heading_rad)
     hw2 = half_width_m * half_width_m
     best = math.inf
