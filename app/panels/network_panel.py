@@ -24,6 +24,7 @@ from app.panels._common import (
     set_text_item,
     signed_deg_text,
 )
+from nav.methods import UnknownMethodError, method_class
 from nav.params import NetworkParams
 
 LAYER_SIZES = (10, 5, 8)
@@ -65,6 +66,14 @@ def activation_level(value: float) -> int:
     v = float(np.clip(value, 0.0, 1.0)) if np.isfinite(value) else 0.0
     return int(round(v * (ACTIVATION_LEVELS - 1)))
 
+
+
+def _uses_network(method: str) -> bool:
+    """Does the named method steer with the network? (An unknown name: assume it does.)"""
+    try:
+        return method_class(method).uses_network
+    except UnknownMethodError:
+        return True
 
 class NetworkPanel(QWidget):
     """Diagram of the 10-5-8 network. Entry points: set_step(record), set_network(net), clear()."""
@@ -174,8 +183,14 @@ class NetworkPanel(QWidget):
                                   (0, 0, 0) if value > 0.6 else (255, 255, 255))
         choice = int(tel.nn_choice)
         correction = float(tel.correction_rad)
-        if self._cache.changed("choice", (choice, correction, self._corrections_deg)):
-            self._show_choice(choice, correction)
+        method = str(tel.method)
+        if self._cache.changed("choice", (choice, correction, self._corrections_deg, method)):
+            if _uses_network(method):
+                self._show_choice(choice, correction)
+            else:
+                self.choice_ring.setData([], [])
+                self.choice_label.setText(f"`{method}` does not use the network (its internals: "
+                                          f"the Method internals tab)")
 
     def clear(self) -> None:
         self._cache.clear()

@@ -12,7 +12,8 @@ from nav.methods.base import (
     UnknownMethodError,
     available_methods,
     create_method,
+    method_class,
 )
 
 __all__ = ["Method", "MethodContext", "SteeringDecision", "UnknownMethodError",
-           "available_methods", "create_method"]
+           "available_methods", "create_method", "method_class"]

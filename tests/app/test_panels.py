@@ -236,6 +236,12 @@ def test_network_not_consulted_and_bad_shapes(qtbot):
     panel.set_step(make_record(nn_choice=-1, correction_rad=0.0))
     assert "not consulted" in panel.choice_label.text()
     assert len(panel.choice_ring.getData()[0]) == 0
+    # a method that has no network says so, instead of "not consulted"
+    for method in ("dwa", "vfh*", "vfh"):
+        panel.set_step(make_record(nn_choice=-1, correction_rad=0.0, method=method))
+        assert panel.choice_label.text().startswith(f"`{method}` does not use the network")
+    panel.set_step(make_record(nn_choice=-1, correction_rad=0.0, method="paper*"))
+    assert "not consulted" in panel.choice_label.text()  # paper* steers with it
     with pytest.raises(ValueError, match="nn_hidden"):
         panel.set_step(make_record(nn_hidden=np.zeros(4)))
 
