@@ -46,6 +46,18 @@ class MethodContext:
     previous_command: MotionCommand | None = None
 
 
+def _read_only_zeros(n: int, dtype: type = float) -> np.ndarray:
+    zeros = np.zeros(n, dtype=dtype)
+    zeros.flags.writeable = False
+    return zeros
+
+
+# The network's fields of a decision by a method without the network (vfh, vfh+, vfh*, dwa):
+# one set shared by every step, read-only.
+NO_SECTOR_BITS = _read_only_zeros(8, np.int8)
+NO_NN_INPUTS, NO_NN_HIDDEN, NO_NN_OUTPUTS = (_read_only_zeros(n) for n in (10, 5, 8))
+
+
 @dataclass(frozen=True)
 class SteeringDecision:
     """A method's answer: where to steer, how fast, and the internals the panels show."""

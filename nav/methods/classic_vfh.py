@@ -11,7 +11,16 @@ import math
 
 import numpy as np
 
-from nav.methods.base import Method, MethodContext, SteeringDecision, wedges_and_free_path
+from nav.methods.base import (
+    NO_NN_HIDDEN,
+    NO_NN_INPUTS,
+    NO_NN_OUTPUTS,
+    NO_SECTOR_BITS,
+    Method,
+    MethodContext,
+    SteeringDecision,
+    wedges_and_free_path,
+)
 from nav.steering import (
     free_path_speed_cap,
     proximity_factor_list,
@@ -20,8 +29,6 @@ from nav.steering import (
 )
 from nav.types import frozen_from_fields
 from nav.vfh import select_valley_unchecked
-
-ZERO_BITS = np.zeros(8, dtype=np.int8)
 
 
 class ClassicVfh(Method):
@@ -55,8 +62,8 @@ class ClassicVfh(Method):
             SteeringDecision, theta_target_rad=theta_target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed,
             collision_radius_m=self.params.steering.collision_radius_m, active_goal=goal,
-            sector_bits=ZERO_BITS, nn_inputs=np.zeros(10), nn_hidden=np.zeros(5),
-            nn_outputs=np.zeros(8), nn_choice=-1, agpm=None, method_view=None)
+            sector_bits=NO_SECTOR_BITS, nn_inputs=NO_NN_INPUTS, nn_hidden=NO_NN_HIDDEN,
+            nn_outputs=NO_NN_OUTPUTS, nn_choice=-1, agpm=None, method_view=None)
 
 
 METHODS = (ClassicVfh,)

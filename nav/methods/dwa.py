@@ -36,7 +36,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from nav.methods.base import Method, MethodContext, SteeringDecision
+from nav.methods.base import (
+    NO_NN_HIDDEN,
+    NO_NN_INPUTS,
+    NO_NN_OUTPUTS,
+    NO_SECTOR_BITS,
+    Method,
+    MethodContext,
+    SteeringDecision,
+)
 from nav.methods.dwa_kernels import (
     distance_field,
     field_bilinear,
@@ -48,12 +56,6 @@ from nav.methods.views import DwaView
 from nav.params import range_sensor_specs
 from nav.types import frozen_from_fields
 
-ZERO_BITS = np.zeros(8, dtype=np.int8)
-# the network's fields of a decision that did not consult it: shared, read-only
-ZERO_INPUTS, ZERO_HIDDEN, ZERO_OUTPUTS = np.zeros(10), np.zeros(5), np.zeros(8)
-for _zeros in (ZERO_INPUTS, ZERO_HIDDEN, ZERO_OUTPUTS):
-    _zeros.flags.writeable = False
-del _zeros
 VIEW_STRIDE = 2  # the view keeps every second trajectory point (a timeline keeps thousands)
 
 
@@ -381,8 +383,8 @@ class Dwa(Method):
             correction_rad=math.remainder(theta_steer - target, 2.0 * math.pi),
             theta_steer_rad=theta_steer, speed_m_s=v,
             collision_radius_m=params.steering.collision_radius_m, active_goal=goal,
-            sector_bits=ZERO_BITS, nn_inputs=ZERO_INPUTS, nn_hidden=ZERO_HIDDEN,
-            nn_outputs=ZERO_OUTPUTS, nn_choice=-1, agpm=None, method_view=view)
+            sector_bits=NO_SECTOR_BITS, nn_inputs=NO_NN_INPUTS, nn_hidden=NO_NN_HIDDEN,
+            nn_outputs=NO_NN_OUTPUTS, nn_choice=-1, agpm=None, method_view=view)
 
 
 METHODS = (Dwa,)

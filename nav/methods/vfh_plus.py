@@ -25,23 +25,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nav.methods.base import Method, MethodContext, SteeringDecision, free_path_half_width_m
+from nav.methods.base import (
+    NO_NN_HIDDEN,
+    NO_NN_INPUTS,
+    NO_NN_OUTPUTS,
+    NO_SECTOR_BITS,
+    Method,
+    MethodContext,
+    SteeringDecision,
+    free_path_half_width_m,
+)
 from nav.methods.vfh_plus_kernels import vfh_plus_choice
 from nav.methods.views import VfhPlusView
 from nav.params import NavParams
 from nav.steering import free_path_speed_cap, speed_law_constants, speed_law_kernel
 from nav.types import frozen_from_fields
 
-
-def _read_only_zeros(n: int, dtype: type = float) -> np.ndarray:
-    zeros = np.zeros(n, dtype=dtype)
-    zeros.flags.writeable = False
-    return zeros
-
-
-# the network fields of a decision (no network here), shared by every step: read-only
-ZERO_BITS = _read_only_zeros(8, np.int8)
-ZERO_INPUTS, ZERO_HIDDEN, ZERO_OUTPUTS = (_read_only_zeros(n) for n in (10, 5, 8))
 MAX_CANDIDATES = 64  # 3 per opening; more openings than 21 cannot fit in 72 sectors anyway
 BLOCKED_TURN_RAD = math.pi / 2.0  # steering offset while turning in place, nothing free
 
@@ -234,8 +233,8 @@ class VfhPlus(Method):
         return frozen_from_fields(
             SteeringDecision, theta_target_rad=target, correction_rad=correction,
             theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
-            active_goal=ctx.goal_xy, sector_bits=ZERO_BITS, nn_inputs=ZERO_INPUTS,
-            nn_hidden=ZERO_HIDDEN, nn_outputs=ZERO_OUTPUTS, nn_choice=-1, agpm=None,
+            active_goal=ctx.goal_xy, sector_bits=NO_SECTOR_BITS, nn_inputs=NO_NN_INPUTS,
+            nn_hidden=NO_NN_HIDDEN, nn_outputs=NO_NN_OUTPUTS, nn_choice=-1, agpm=None,
             method_view=view)
 
 
