@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import importlib
+import math
 import pkgutil
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -44,6 +45,18 @@ class MethodContext:
     grid: np.ndarray | None = None
     grid_origin_cell: tuple[int, int] = (0, 0)
     previous_command: MotionCommand | None = None
+
+
+def check_finite_numbers(params: object, names: tuple[str, ...], *, positive: bool,
+                         prefix: str = "") -> None:
+    """The method parameters' common check: raise ValueError("<prefix><name>: must be a finite
+    number > 0 (positive) or >= 0, got ...") for the first of `names` that is not one."""
+    bound = "> 0" if positive else ">= 0"
+    for name in names:
+        value = getattr(params, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value)
+                and (value > 0 if positive else value >= 0)):
+            raise ValueError(f"{prefix}{name}: must be a finite number {bound}, got {value!r}")
 
 
 def _read_only_zeros(n: int, dtype: type = float) -> np.ndarray:

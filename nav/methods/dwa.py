@@ -44,6 +44,7 @@ from nav.methods.base import (
     Method,
     MethodContext,
     SteeringDecision,
+    check_finite_numbers,
 )
 from nav.methods.dwa_kernels import (
     distance_field,
@@ -80,15 +81,11 @@ class DwaRecoveryParams:
     rotate_speed_rad_s: float = 1.0
 
     def validate(self) -> None:
-        for name in ("patience_s", "progress_m", "progress_window_s", "backup_speed_m_s",
-                     "rotate_speed_rad_s"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"recovery.{name}: must be a finite number > 0, got {value!r}")
-        for name in ("backup_distance_m", "rotate_rad"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"recovery.{name}: must be a finite number >= 0, got {value!r}")
+        check_finite_numbers(self, ("patience_s", "progress_m", "progress_window_s",
+                                    "backup_speed_m_s", "rotate_speed_rad_s"),
+                             positive=True, prefix="recovery.")
+        check_finite_numbers(self, ("backup_distance_m", "rotate_rad"), positive=False,
+                             prefix="recovery.")
 
 
 def dwa_plan_params() -> GridPlanParams:
@@ -149,18 +146,14 @@ class DwaParams:
             value = getattr(self, name)
             if not (isinstance(value, int) and 1 <= value <= 101):
                 raise ValueError(f"{name}: must be an integer in 1..101, got {value!r}")
-        for name in ("horizon_s", "sim_step_s", "clearance_cap_m", "path_cap_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+        check_finite_numbers(self, ("horizon_s", "sim_step_s", "clearance_cap_m", "path_cap_m"),
+                             positive=True)
         if self.sim_step_s > self.horizon_s:
             raise ValueError("sim_step_s: must not exceed horizon_s")
-        for name in ("w_heading", "w_progress", "w_clearance", "w_velocity", "w_path",
-                     "obstacle_extent_m", "safety_margin_m", "sonar_margin_m", "min_trans_m_s",
-                     "min_rot_rad_s"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
+        check_finite_numbers(self, ("w_heading", "w_progress", "w_clearance", "w_velocity",
+                                    "w_path", "obstacle_extent_m", "safety_margin_m",
+                                    "sonar_margin_m", "min_trans_m_s", "min_rot_rad_s"),
+                             positive=False)
         if not (isinstance(self.obstacle_min_certainty, int) and self.obstacle_min_certainty >= 1):
             raise ValueError(f"obstacle_min_certainty: must be an integer >= 1, got "
                              f"{self.obstacle_min_certainty!r}")

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nav.methods.base import MethodContext
+from nav.methods.base import MethodContext, check_finite_numbers
 from nav.methods.dwa_kernels import distance_field
 from nav.methods.grid_plan_kernels import (
     MOVES_C,
@@ -47,17 +47,13 @@ class GridPlanParams:
     inflation_decay_per_m: float = 0.0
 
     def validate(self) -> None:
-        for name in ("replan_period_s", "lookahead_m", "comfort_m", "off_path_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+        check_finite_numbers(self, ("replan_period_s", "lookahead_m", "comfort_m", "off_path_m"),
+                             positive=True)
         if not (isinstance(self.lethal_factor, (int, float)) and self.lethal_factor >= 1):
             raise ValueError(f"lethal_factor: must be a number >= 1 (inf allowed), got "
                              f"{self.lethal_factor!r}")
-        for name in ("lethal_m", "penalty", "inflation_decay_per_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
+        check_finite_numbers(self, ("lethal_m", "penalty", "inflation_decay_per_m"),
+                             positive=False)
         if not (isinstance(self.obstacle_min_certainty, int) and self.obstacle_min_certainty >= 1):
             raise ValueError(f"obstacle_min_certainty: must be an integer >= 1, got "
                              f"{self.obstacle_min_certainty!r}")

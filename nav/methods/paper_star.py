@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from nav.methods.base import MethodContext, SteeringDecision
+from nav.methods.base import MethodContext, SteeringDecision, check_finite_numbers
 from nav.methods.grid_plan import GridPlanner, GridPlanParams
 from nav.methods.neural_vfh import PaperMethod
 from nav.methods.path_follow_kernels import carrot_point, first_blocked_point, follow_step
@@ -86,19 +86,11 @@ class PaperStarParams:
         self.plan.validate()
         if not isinstance(self.follow_path, bool):
             raise ValueError(f"follow_path: must be true or false, got {self.follow_path!r}")
-        if not (isinstance(self.follow_side_margin_m, (int, float))
-                and math.isfinite(self.follow_side_margin_m) and self.follow_side_margin_m >= 0):
-            raise ValueError(f"follow_side_margin_m: must be a finite number >= 0, got "
-                             f"{self.follow_side_margin_m!r}")
-        for name in ("follow_clearance_m", "follow_check_m", "follow_lookahead_m",
-                     "follow_min_free_m", "follow_turn_step_deg", "follow_max_turn_deg"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
-        if not (isinstance(self.blocked_replan_s, (int, float))
-                and math.isfinite(self.blocked_replan_s) and self.blocked_replan_s >= 0):
-            raise ValueError(f"blocked_replan_s: must be a finite number >= 0, got "
-                             f"{self.blocked_replan_s!r}")
+        check_finite_numbers(self, ("follow_side_margin_m",), positive=False)
+        check_finite_numbers(self, ("follow_clearance_m", "follow_check_m", "follow_lookahead_m",
+                                    "follow_min_free_m", "follow_turn_step_deg",
+                                    "follow_max_turn_deg"), positive=True)
+        check_finite_numbers(self, ("blocked_replan_s",), positive=False)
         r = self.collision_radius_m
         if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r > 0):
             raise ValueError(f"collision_radius_m: must be None or a finite number > 0, got "

@@ -33,6 +33,7 @@ from nav.methods.base import (
     Method,
     MethodContext,
     SteeringDecision,
+    check_finite_numbers,
     free_path_half_width_m,
 )
 from nav.methods.vfh_plus_kernels import vfh_plus_choice
@@ -61,10 +62,8 @@ class VfhPlusParams:
     mu3: float = 2.0  # previous direction
 
     def validate(self) -> None:
-        for name in ("safety_distance_m", "tau_low", "mu1", "mu2", "mu3"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
+        check_finite_numbers(self, ("safety_distance_m", "tau_low", "mu1", "mu2", "mu3"),
+                             positive=False)
         if not (isinstance(self.weight_near, (int, float)) and math.isfinite(self.weight_near)
                 and self.weight_near >= 1.0):
             raise ValueError(f"weight_near: must be a finite number >= 1, got "
