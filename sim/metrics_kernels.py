@@ -22,7 +22,13 @@ def social_step(humans_xy, x_m, y_m, radius_m, robot_radius_m, intimate_m, perso
     below its zone, and a contact when the gap falls to contact_gap_m while not touching:
     the robot's when its speed toward the human over the step since the previous record
     exceeded the human's speed toward it (no previous record, or the same time: the
-    human's). touching[i] holds until the gap exceeds release_gap_m. Updates
+    human's). Both speeds are taken along the chord normal m = (d0 + d1) / (|d0| + |d1|),
+    d0 / d1 the human's centre minus the robot's at the previous / this record: since
+    |d0| - |d1| = m . (robot's step) - m . (human's step) exactly, the two shares add up to
+    the distance the step closed, whatever way the line of centres turned (the normal at
+    the step's end alone misses a closing made sideways: a robot sliding past a human into
+    contact). Only the centres count: a disc turning in place does not move its boundary.
+    touching[i] holds until the gap exceeds release_gap_m. Updates
     in_intimate_s, in_personal_s, touching in place and copies humans_xy into
     prev_humans_xy; returns (smallest gap [m], robot's contacts, humans' contacts)."""
     min_gap = np.inf
@@ -43,12 +49,15 @@ def social_step(humans_xy, x_m, y_m, radius_m, robot_radius_m, intimate_m, perso
         elif gap <= contact_gap_m:
             touching[i] = True
             robot_in = human_in = 0.0
-            if has_prev and t_s > prev_t_s and centre > 0.0:
+            if has_prev and t_s > prev_t_s:
                 step = t_s - prev_t_s
-                nx, ny = dx / centre, dy / centre  # robot -> human
-                robot_in = ((x_m - prev_x_m) * nx + (y_m - prev_y_m) * ny) / step
-                human_in = -((hx - prev_humans_xy[i, 0]) * nx
-                             + (hy - prev_humans_xy[i, 1]) * ny) / step
+                px, py = prev_humans_xy[i, 0], prev_humans_xy[i, 1]
+                d0x, d0y = px - prev_x_m, py - prev_y_m  # robot -> human, previous record
+                both = math.hypot(d0x, d0y) + centre
+                if both > 0.0:
+                    nx, ny = (d0x + dx) / both, (d0y + dy) / both  # the chord normal m
+                    robot_in = ((x_m - prev_x_m) * nx + (y_m - prev_y_m) * ny) / step
+                    human_in = -((hx - px) * nx + (hy - py) * ny) / step
             if robot_in > human_in:
                 robot_contacts += 1
             else:

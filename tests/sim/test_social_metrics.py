@@ -73,6 +73,40 @@ def test_who_closed_faster_is_at_fault_and_a_release_ends_the_episode():
     assert (m.contacts, m.human_contacts, m.robot_contacts) == (2, 1, 1)
 
 
+def test_a_robot_sliding_sideways_into_a_standing_human_is_the_robots_contact():
+    # the human stands at (0, 0.46); the robot slides along x from (-0.1, 0) to (0, 0): the
+    # gap goes 0.470744 - 0.45 = 0.0207 -> 0.46 - 0.45 = 0.01 (a contact), closed by the
+    # robot alone. Along the normal at the step's end, (0, 1), the robot's step (0.1, 0)
+    # shows no approach (0 against the human's 0: a tie, which went to the human); along the
+    # chord normal m = (d0 + d1) / (|d0| + |d1|) = (0.1, 0.92) / 0.930744 the robot closed
+    # 0.1 x 0.1 / 0.930744 = 0.010744 m, exactly what the gap lost, the human nothing
+    d0 = math.hypot(0.1, 0.46)
+    assert d0 - 0.46 == pytest.approx(0.1 * 0.1 / (d0 + 0.46), rel=1e-12)  # the identity
+    acc = SocialAccumulator([_standing(0.0, 0.46)], 0.2)
+    acc.add(_record(0.0, (-0.1, 0.0), [(0.0, 0.46)]))
+    acc.add(_record(0.1, (0.0, 0.0), [(0.0, 0.46)]))
+    m = acc.result()
+    assert (m.contacts, m.robot_contacts, m.human_contacts) == (1, 1, 0)
+    # the mirror case, the human sliding past the standing robot: the human's
+    acc = SocialAccumulator([_standing(0.0, 0.46)], 0.2)
+    acc.add(_record(0.0, (0.0, 0.0), [(-0.1, 0.46)]))
+    acc.add(_record(0.1, (0.0, 0.0), [(0.0, 0.46)]))
+    m = acc.result()
+    assert (m.contacts, m.robot_contacts, m.human_contacts) == (1, 0, 1)
+
+
+def test_a_robot_turning_in_place_beside_a_passing_human_closes_nothing():
+    # a disc turning in place does not move its boundary: only centres count (the records
+    # carry the heading; it changes by 90 deg here, the centre stays) - the walker's contact
+    acc = SocialAccumulator([_standing(0.0, 0.46)], 0.2)
+    acc.add(SimpleNamespace(time_s=0.0, end_time_s=0.1, true_pose=Pose2D(0.0, 0.0, 0.0),
+                            human_positions=np.array([[-0.1, 0.48]])))
+    acc.add(SimpleNamespace(time_s=0.1, end_time_s=0.2, true_pose=Pose2D(0.0, 0.0, math.pi / 2),
+                            human_positions=np.array([[0.0, 0.46]])))
+    m = acc.result()
+    assert (m.contacts, m.robot_contacts, m.human_contacts) == (1, 0, 1)
+
+
 def _plain_social_metrics(humans, robot_radius_m, records):
     """SocialAccumulator's arithmetic as a plain per-human loop: (min gap, intimate (H,),
     personal (H,), contacts, robot's, humans')."""
@@ -98,11 +132,14 @@ def _plain_social_metrics(humans, robot_radius_m, records):
                 touching[i] = True
                 counts[0] += 1
                 robot_in = human_in = 0.0
-                if prev is not None and t > prev[0] and centre > 0.0:
-                    nx, ny = dx / centre, dy / centre
-                    robot_in = ((x - prev[1]) * nx + (y - prev[2]) * ny) / (t - prev[0])
-                    human_in = -((hx - prev[3][i][0]) * nx + (hy - prev[3][i][1]) * ny) \
-                        / (t - prev[0])
+                if prev is not None and t > prev[0]:
+                    d0x, d0y = prev[3][i][0] - prev[1], prev[3][i][1] - prev[2]
+                    both = math.hypot(d0x, d0y) + centre
+                    if both > 0.0:  # the chord normal (d0 + d1) / (|d0| + |d1|)
+                        nx, ny = (d0x + dx) / both, (d0y + dy) / both
+                        robot_in = ((x - prev[1]) * nx + (y - prev[2]) * ny) / (t - prev[0])
+                        human_in = -((hx - prev[3][i][0]) * nx + (hy - prev[3][i][1]) * ny) \
+                            / (t - prev[0])
                 counts[1 if robot_in > human_in else 2] += 1
         prev = (t, x, y, hum)
     return min_gap, intimate, personal, *counts
