@@ -176,7 +176,8 @@ class SocialMetrics:
     contacts: touching episodes (gap <= CONTACT_GAP_M) with a human; each is attributed from
     the velocities over the step that closed it: robot_contacts where the robot's speed toward
     the human exceeded the human's speed toward the robot, human_contacts otherwise (a walker
-    closing on a robot that stands or drives away).
+    closing on a robot that stands or drives away); both speeds along the step's chord
+    normal, so that they add up to the distance the step closed (sim.metrics_kernels).
     humans_extra_path_m / humans_delay_s: what the robot cost the social humans, against the
     same crowd run without the robot for as long (sim.crowd.robot_cost): their detour (distance
     walked beyond the route progress made, with minus without) and their route progress lost,
