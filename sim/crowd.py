@@ -200,9 +200,18 @@ class Crowd:
         self._path_ids = np.flatnonzero(~self.social).astype(np.int64)  # the blind walkers
         self._walk_table = WalkTable(self._walks)
         self._walker1 = np.zeros((n, 2))  # work array: the walkers' positions at the period end
-        self._target = np.zeros((n, 2))
-        self._acc = np.zeros((n, 2))
         self._robot = np.zeros(6)
+        # the constant arrays as ck.crowd_substeps takes them, packed: few arguments to convert
+        # per call (the public per-human arrays above stay as they are)
+        self._humans_f = np.ascontiguousarray(np.vstack([self.radius, self.v0, self.vmax]))
+        self._humans_b = np.ascontiguousarray(np.vstack([self.social, self.still]))
+        self._humans_i = np.ascontiguousarray(np.vstack([self.group, self.mode,
+                                                         self._route_start, self._route_n]))
+        self._step_params = np.concatenate([self._p, self._grid])  # ck.N_STEP_PARAMS
+        self._grid_start = np.ascontiguousarray(np.vstack([
+            self._cell_start, self._touch_start + len(self._cell_items)]))
+        self._grid_items = np.ascontiguousarray(np.concatenate([self._cell_items,
+                                                                self._touch_items]))
         self.reset()
 
     @classmethod
@@ -222,6 +231,8 @@ class Crowd:
         self.leg_done_m = np.zeros(n)
         self.path_m = np.zeros(n)
         self._speed = np.where(self.social, 0.0, self.v0)  # at rest, the walkers walking
+        self._discs_time = math.nan  # the bodies `discs_at` gave last, and their time
+        self._discs = np.zeros((n, 3))
 
     @property
     def max_speed_m_s(self) -> float:
@@ -233,22 +244,29 @@ class Crowd:
 
     def positions_at(self, time_s: float) -> np.ndarray:
         """(H, 2) centres at time_s: path humans exact; social humans linear over [t0, t1]."""
-        t0, t1 = self.t0, self.t1
-        if time_s >= t1 or t1 <= t0:
-            pos = self.pos1.copy()
-        elif time_s <= t0:
-            pos = self.pos0.copy()
-        else:
-            f = (time_s - t0) / (t1 - t0)
-            pos = self.pos0 + f * (self.pos1 - self.pos0)
-        if len(self._path_ids):
-            self._walk_table.positions_into(time_s, self._path_ids, pos)
-        return pos
+        return self.discs_at(time_s)[:, :2].copy()
 
-    def speeds_m_s(self) -> np.ndarray:
+    def discs_at(self, time_s: float) -> np.ndarray:
+        """(H, 3) bodies [x, y, r] at time_s (centres as `positions_at`), one compiled call
+        (ck.crowd_discs_at). Kept until the next time asked or the next step: callers only
+        read it. The step itself leaves the bodies at its end time (ck.crowd_substeps), the
+        time the robot senses next."""
+        time_s = float(time_s)
+        if time_s == self._discs_time:
+            return self._discs
+        table = self._walk_table
+        discs = np.empty((len(self.humans), 3))
+        ck.crowd_discs_at(self.pos0, self.pos1, self.radius, self.t0, self.t1, time_s,
+                          table.pts, table.cum, table.start, table.count, table.speed,
+                          table.loop, table.still, self._path_ids, discs)
+        self._discs, self._discs_time = discs, time_s
+        return discs
+
+    def speeds_m_s(self, copy: bool = True) -> np.ndarray:
         """(H,) speeds over the ground [m/s]: a social human's model speed at the end of the
-        current period, a blind walker's walking speed (0 standing)."""
-        return self._speed.copy()  # set by each step (ck.crowd_substeps)
+        current period, a blind walker's walking speed (0 standing). copy=False: the crowd's
+        own array, for a caller that only reads it at once (the PIR's hot path)."""
+        return self._speed.copy() if copy else self._speed  # set by each ck.crowd_substeps
 
     def progress_m(self) -> np.ndarray:
         """(H,) route distance covered by each social human: the legs completed plus the part
@@ -291,14 +309,14 @@ class Crowd:
             rob[0], rob[1] = robot_xy
             rob[2], rob[3] = robot_velocity_xy
             rob[4], rob[5] = robot_radius_m, 1.0
-        ck.crowd_substeps(pos, vel, self.radius, self.social, self.v0, self.vmax, self.still,
-                          self.group, rob, self._prims, self._cell_start, self._cell_items,
-                          self._touch_start, self._touch_items, self._grid, self._p, self._route_pts, self._route_start,
-                          self._route_n, self.mode, self.wp, self.step_dir, self.leg_done_m,
-                          self.path_m, walker1, n_sub, dt / n_sub, self._target, self._acc,
-                          self._speed)
+        discs = np.empty((len(self.humans), 3))
+        ck.crowd_substeps(pos, vel, self.wp, self.step_dir, self.leg_done_m, self.path_m,
+                          self._speed, discs, self._humans_f, self._humans_b, self._humans_i,
+                          rob, self._prims, self._grid_start, self._grid_items,
+                          self._step_params, self._route_pts, walker1, n_sub, dt / n_sub)
         self.pos0, self.pos1 = self.pos1, pos
         self.t0, self.t1 = self.t1, float(time_s)
+        self._discs, self._discs_time = discs, self.t1  # the bodies at the new period's end
 
 
 def humans_alone(humans: list[Human], world, duration_s: float, dt_s: float,

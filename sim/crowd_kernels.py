@@ -38,6 +38,9 @@ P_PED_CUTOFF = 16  # others farther than this (centre distance) are ignored [m]
 P_WALL_CUTOFF = 17  # walls whose surface gap exceeds this are ignored [m]
 P_KEEP_RIGHT = 18  # sideways share of a head-on push (to the walker's right)
 N_PARAMS = 19
+# crowd_substeps' params vector: the obstacle grid [x0, y0, cell_m, nx, ny] after the P_* values
+GRID_X0 = N_PARAMS
+N_STEP_PARAMS = N_PARAMS + 5
 
 MODE_LOOP = 0
 MODE_PINGPONG = 1
@@ -132,6 +135,13 @@ def wall_repulsion(px, py, radius_m, x0, y0, x1, y1, prim_r, strength, range_m, 
     exp(-gap / range_m), gap = distance from the centre to the nearest point of the segment
     minus prim_r and the body radius; force (strength / range_m) exp(-gap / range_m) along the
     normal, 0 beyond cutoff_m."""
+    # most primitives of a cell lie beyond the cutoff: reject those, with a margin so only
+    # ones that hypot would also reject are skipped (the same numbers); first on the box of
+    # the segment (no division), then on the squared distance
+    far = (cutoff_m + prim_r + radius_m) * (1.0 + 1e-9)
+    if (px - (x0 if x0 > x1 else x1) > far or (x0 if x0 < x1 else x1) - px > far
+            or py - (y0 if y0 > y1 else y1) > far or (y0 if y0 < y1 else y1) - py > far):
+        return 0.0, 0.0
     ex, ey = x1 - x0, y1 - y0
     l2 = ex * ex + ey * ey
     u = 0.0
@@ -139,9 +149,6 @@ def wall_repulsion(px, py, radius_m, x0, y0, x1, y1, prim_r, strength, range_m, 
         u = ((px - x0) * ex + (py - y0) * ey) / l2
         u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
     nx, ny = px - (x0 + u * ex), py - (y0 + u * ey)
-    # most primitives of a cell lie beyond the cutoff: reject those on the squared distance,
-    # with a margin so only ones that hypot would also reject are skipped (the same numbers)
-    far = (cutoff_m + prim_r + radius_m) * (1.0 + 1e-9)
     if nx * nx + ny * ny > far * far:
         return 0.0, 0.0
     d = math.hypot(nx, ny)
@@ -289,24 +296,41 @@ def advance_waypoint(h, route_start, route_n, mode, wp, step_dir):
 
 
 @numba.njit(cache=True, nogil=True)
-def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prims, cell_start,
-                   cell_items, touch_start, touch_items, grid, params, route_pts, route_start,
-                   route_n, mode, wp, step_dir, leg_done_m, path_m, walker_pos1, n_sub, sub_s,
-                   target, acc, speed):
+def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, humans_f,
+                   humans_b, humans_i, robot, prims, grid_start, grid_items, params, route_pts,
+                   walker_pos1, n_sub, sub_s):
     """Integrate the social humans over n_sub sub-steps of sub_s seconds (semi-implicit Euler:
     v += a dt, |v| <= vmax, x += v dt; then bodies separated, the step's displacement at most
-    vmax dt), in place on pos, vel, wp, step_dir, leg_done_m (route
-    length of the legs completed), path_m (distance walked). The path humans (social False)
-    move linearly from pos to walker_pos1 over the period at the velocity in vel; the robot
-    moves at its velocity from robot[0:2]. target, acc: (H, 2) work arrays. (cell_start,
-    cell_items): the grid of the wall forces (primitives within the wall cutoff of a cell);
-    (touch_start, touch_items): the same grid with only the primitives a body can touch, for
-    the overlap pass. speed (H,): set to each human's speed at the end [m/s] (a social
-    human's |v|, a path human's v0), what the PIR compares with its motion threshold."""
+    vmax dt), in place on pos, vel, wp, step_dir, leg_done_m (route length of the legs
+    completed), path_m (distance walked). The path humans (social False) move linearly from
+    pos to walker_pos1 over the period at the velocity in vel; the robot moves at its velocity
+    from robot[0:2]. speed (H,): set to each human's speed at the end [m/s] (a social human's
+    |v|, a path human's v0), what the PIR compares with its motion threshold; discs (H, 3):
+    set to the bodies [x, y, r] at the end, a path human at walker_pos1 (`crowd_discs_at` at
+    the period's end).
+
+    The crowd's constant arrays come packed, so one call converts few arguments:
+    humans_f (3, H) rows radius [m], v0 [m/s], vmax [m/s]; humans_b (2, H) rows social,
+    still; humans_i (4, H) rows group, mode, route_start, route_n (the route of human h is
+    route_pts[route_start[h]:route_start[h] + route_n[h]]); params: the SocialForceParams
+    vector (P_*) followed by the obstacle grid [x0, y0, cell_m, nx, ny] (GRID_*); the grid's
+    two CSR tables over one grid_items: row 0 of grid_start lists the primitives within the
+    wall cutoff of each cell (the wall forces), row 1 only those a body can touch (the
+    overlap pass)."""
     n = pos.shape[0]
+    radius, v0, vmax = humans_f[0], humans_f[1], humans_f[2]
+    social, still = humans_b[0], humans_b[1]
+    group, mode, route_start, route_n = humans_i[0], humans_i[1], humans_i[2], humans_i[3]
+    grid = params[GRID_X0:GRID_X0 + 5]
+    cell_start, touch_start = grid_start[0], grid_start[1]
     rob = robot.copy()
     tol = params[P_WP_TOL]
+    # a waypoint is farther than tol when the squared distance says so with a margin: hypot
+    # only for the few near one (the same comparisons: hypot < tol cannot hold beyond it)
+    tol_far2 = (tol * (1.0 + 1e-9)) * (tol * (1.0 + 1e-9))
     start = np.empty((n, 2))
+    target = np.empty((n, 2))
+    acc = np.empty((n, 2))
     # one neighbour list per sub-step serves both passes: reach the pedestrian cutoff, and
     # at least what two bodies that touch after the sub-step can have been apart before it
     # (their radii, both moves, and SEPARATION_SLACK_M for the pass's pushes)
@@ -327,7 +351,7 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
                 target[h, 0] = route_pts[i, 0]
                 target[h, 1] = route_pts[i, 1]
         social_accelerations_listed(pos, vel, radius, social, target, v0, still, group, rob,
-                                    prims, cell_start, cell_items, grid, params, nb_count, nb,
+                                    prims, cell_start, grid_items, grid, params, nb_count, nb,
                                     acc)
         for h in range(n):
             if not social[h]:
@@ -342,13 +366,15 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
             sp = math.hypot(vx, vy)
             if sp > vmax[h]:
                 vx, vy = vx * vmax[h] / sp, vy * vmax[h] / sp
+                sp = math.hypot(vx, vy)  # the capped speed (uncapped: the same hypot)
             vel[h, 0], vel[h, 1] = vx, vy
             pos[h, 0] += vx * sub_s
             pos[h, 1] += vy * sub_s
-            path_m[h] += math.hypot(vx, vy) * sub_s
+            path_m[h] += sp * sub_s
             if not still[h]:
                 i = route_start[h] + wp[h]
-                if math.hypot(route_pts[i, 0] - pos[h, 0], route_pts[i, 1] - pos[h, 1]) < tol:
+                dx, dy = route_pts[i, 0] - pos[h, 0], route_pts[i, 1] - pos[h, 1]
+                if dx * dx + dy * dy <= tol_far2 and math.hypot(dx, dy) < tol:
                     prev = wp[h]
                     advance_waypoint(h, route_start, route_n, mode, wp, step_dir)
                     j = route_start[h] + wp[h]
@@ -357,7 +383,7 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
                                                 route_pts[j, 1] - route_pts[p, 1])
         rob[0] += rob[2] * sub_s
         rob[1] += rob[3] * sub_s
-        separate_bodies_listed(pos, vel, radius, social, rob, prims, touch_start, touch_items,
+        separate_bodies_listed(pos, vel, radius, social, rob, prims, touch_start, grid_items,
                                grid, nb_count, nb)
         # no body moves farther than vmax * dt in a step, pushes included: the robot's
         # clearance bound (sim/robot.py) counts on it
@@ -371,6 +397,36 @@ def crowd_substeps(pos, vel, radius, social, v0, vmax, still, group, robot, prim
                     pos[h, 1] = start[h, 1] + dy * limit / moved
     for h in range(n):
         speed[h] = math.hypot(vel[h, 0], vel[h, 1]) if social[h] else v0[h]
+        if social[h]:
+            discs[h, 0], discs[h, 1] = pos[h, 0], pos[h, 1]
+        else:
+            discs[h, 0], discs[h, 1] = walker_pos1[h, 0], walker_pos1[h, 1]
+        discs[h, 2] = radius[h]
+
+
+@numba.njit(cache=True, nogil=True)
+def crowd_discs_at(pos0, pos1, radius, t0, t1, time_s, walk_pts, walk_cum, walk_start,
+                   walk_count, walk_speed, walk_loop, walk_still, path_ids, out):
+    """The bodies (H, 3) [x, y, r] at time_s into out, as `Crowd.positions_at` places them:
+    pos1 from t1 on (or when the period is empty, t1 <= t0), pos0 up to t0, in between
+    pos0 + f (pos1 - pos0), f = (time_s - t0) / (t1 - t0); then the path humans path_ids at
+    their walks' exact positions (`walk_positions`)."""
+    n = pos0.shape[0]
+    if time_s >= t1 or t1 <= t0:
+        for h in range(n):
+            out[h, 0], out[h, 1] = pos1[h, 0], pos1[h, 1]
+    elif time_s <= t0:
+        for h in range(n):
+            out[h, 0], out[h, 1] = pos0[h, 0], pos0[h, 1]
+    else:
+        f = (time_s - t0) / (t1 - t0)
+        for h in range(n):
+            out[h, 0] = pos0[h, 0] + f * (pos1[h, 0] - pos0[h, 0])
+            out[h, 1] = pos0[h, 1] + f * (pos1[h, 1] - pos0[h, 1])
+    for h in range(n):
+        out[h, 2] = radius[h]
+    walk_positions(walk_pts, walk_cum, walk_start, walk_count, walk_speed, walk_loop,
+                   walk_still, path_ids, time_s, out)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -444,8 +500,14 @@ def separate_bodies_listed(pos, vel, radius, social, robot, prims, cell_start, c
                     u = ((pos[a, 0] - x0) * ex + (pos[a, 1] - y0) * ey) / l2
                     u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
                 dx, dy = pos[a, 0] - (x0 + u * ex), pos[a, 1] - (y0 + u * ey)
-                d = math.sqrt(dx * dx + dy * dy)
-                depth = radius[a] + prims[p, 4] - d
+                d2 = dx * dx + dy * dy
+                reach = radius[a] + prims[p, 4]
+                # clear of it by the squared distance (with a margin): no square root, and
+                # no push the exact test below would give is skipped
+                if d2 > (reach * (1.0 + 1e-9)) * (reach * (1.0 + 1e-9)):
+                    continue
+                d = math.sqrt(d2)
+                depth = reach - d
                 if depth > 0.0 and d > 0.0:
                     push_out(pos, vel, a, dx / d, dy / d, depth)
 

@@ -374,8 +374,10 @@ class World:
         self._walk_table = WalkTable(self._walks)  # all walks at once, compiled
         self._walk_speed = np.array([0.0 if w.still else float(w.speed) for w in self._walks],
                                     float)
-        self._hcache: tuple[float, np.ndarray] | None = None
-        self._ccache: tuple[float, np.ndarray] | None = None  # (time, human discs (H, 3))
+        # the blind walks' bodies [x, y, r] (H, 3) at the last time asked: (time, discs)
+        self._ccache: tuple[float, np.ndarray] | None = None
+        self._radius_column = np.zeros((len(self._humans), 3))  # [0, 0, r]: copied per time
+        self._radius_column[:, 2] = self._human_r
         self._crowd = None  # a sim.crowd.Crowd: where the humans are (None: their walks)
         # Per-segment arrays, computed once.
         self._x0, self._y0 = seg[:, 0].copy(), seg[:, 1].copy()
@@ -468,23 +470,15 @@ class World:
         self.humans_moved()
 
     def humans_moved(self) -> None:
-        """The attached crowd was advanced: forget the cached human positions."""
-        self._hcache = self._ccache = None
+        """The attached crowd was advanced: forget the cached human positions (the crowd
+        keeps its own bodies per time; this drops the blind walks' cache)."""
+        self._ccache = None
 
     def human_positions(self, time_s: float) -> np.ndarray:
-        """(H, 2) human centres at time_s (cached for the last time asked)."""
+        """(H, 2) human centres at time_s (a fresh array: the bodies are cached per time)."""
         if not self._humans:
             return np.zeros((0, 2))
-        cached = self._hcache
-        if cached is not None and cached[0] == time_s:
-            return cached[1].copy()
-        if self._crowd is not None:
-            pos = self._crowd.positions_at(time_s)
-            self._hcache = (time_s, pos)
-            return pos.copy()
-        pos = self._walk_table.positions_at(time_s)
-        self._hcache = (time_s, pos)
-        return pos.copy()
+        return self._dynamic_circles(time_s)[:, :2].copy()
 
     def human_speeds_m_s(self, time_s: float) -> np.ndarray:
         """(H,) each human's speed over the ground [m/s] at time_s: a blind walker's walking
@@ -494,19 +488,20 @@ class World:
         return self._walk_speed.copy()
 
     def _dynamic_circles(self, time_s: float) -> np.ndarray:
-        """(H, 3) human discs [x, y, r] at time_s; cached per time, callers only read it."""
+        """(H, 3) human discs [x, y, r] at time_s; cached per time, callers only read it: the
+        crowd's bodies (`Crowd.discs_at`), or the blind walks' (one compiled call)."""
         if not self._humans:
             return _NO_DISCS
+        if self._crowd is not None:
+            return self._crowd.discs_at(time_s)
         cached = self._ccache
         if cached is not None and cached[0] == time_s:
             return cached[1]
-        hc = self._hcache
-        pos = hc[1] if hc is not None and hc[0] == time_s else self.human_positions(time_s)
-        circ = np.empty((len(pos), 3))  # column_stack's cost, without its generality
-        circ[:, :2] = pos
-        circ[:, 2] = self._human_r
-        self._ccache = (time_s, circ)
-        return circ
+        discs = self._radius_column.copy()
+        table = self._walk_table
+        table.positions_into(time_s, table.all_ids, discs)  # the centres into columns 0, 1
+        self._ccache = (time_s, discs)
+        return discs
 
     def _window(self, xlo: float, ylo: float, xhi: float, yhi: float) -> _Window:
         """The cached candidate window of the buckets the box touches (all geometry without an
@@ -594,13 +589,12 @@ class World:
         (the crowd's hot path)."""
         reach = offset_m + max_range_m  # the box of every line of sight
         win = self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
-        hc = self._hcache
-        pos = hc[1] if hc is not None and hc[0] == time_s else self.human_positions(time_s)
+        crowd = self._crowd
+        speeds = self._walk_speed if crowd is None else crowd.speeds_m_s(copy=False)
         flags = _pir_flags_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count,
                                   win.circles, win.ref_x, win.ref_y, axes_rad, x_m, y_m,
-                                  heading_rad, offset_m, max_range_m, half_fov_rad, pos,
-                                  self._human_r, self.human_speeds_m_s(time_s),
-                                  motion_threshold_m_s)
+                                  heading_rad, offset_m, max_range_m, half_fov_rad,
+                                  self._dynamic_circles(time_s), speeds, motion_threshold_m_s)
         return tuple(flags.tolist())
 
     def cast_fan(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,

@@ -616,6 +616,7 @@ def pir_candidates(axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_
     body = np.empty(n_det * n_h)
     k = 0
     two_pi = 2.0 * math.pi
+    far2 = (max_range_m * (1.0 + 1e-9)) * (max_range_m * (1.0 + 1e-9))
     for d in range(n_det):
         axis_world = heading_rad + axes_rad[d]
         ox = x_m + offset_m * math.cos(axis_world)
@@ -624,8 +625,12 @@ def pir_candidates(axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_
             if speeds_m_s[i] < motion_threshold_m_s:  # standing: no change for the detector
                 continue
             vx, vy = humans_xy[i, 0] - ox, humans_xy[i, 1] - oy
+            # most of a crowd lies out of range: rejected on the squared distance, with a
+            # margin so that only those the hypot test below rejects too are skipped
+            if vx * vx + vy * vy > far2:
+                continue
             dist = math.hypot(vx, vy)
-            if not dist <= max_range_m:  # most of a crowd: no atan2 for them
+            if not dist <= max_range_m:  # no atan2 for them
                 continue
             bearing = math.atan2(vy, vx)
             rel = (bearing - axis_world + math.pi) % two_pi - math.pi
@@ -643,14 +648,15 @@ def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray
                       count: np.ndarray, circ: np.ndarray, ref_x: float, ref_y: float,
                       axes_rad: np.ndarray, x_m: float, y_m: float, heading_rad: float,
                       offset_m: float, max_range_m: float, half_fov_rad: float,
-                      humans_xy: np.ndarray, radii_m: np.ndarray, speeds_m_s: np.ndarray,
+                      discs: np.ndarray, speeds_m_s: np.ndarray,
                       motion_threshold_m_s: float) -> np.ndarray:
-    """`World.pir_flags`: per detector (D,), does it see a moving human? The candidate pairs
-    (`pir_candidates`), then each pair's line of sight against the window's static geometry
-    (`_sight_kernel`): the detector fires when nothing static lies nearer than the body."""
+    """`World.pir_flags`: per detector (D,), does it see a moving human (discs (H, 3)
+    [x, y, r], speeds (H,))? The candidate pairs (`pir_candidates`), then each pair's line of
+    sight against the window's static geometry (`_sight_kernel`): the detector fires when
+    nothing static lies nearer than the body."""
     origins, bearings, det, body = pir_candidates(
-        axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_fov_rad, humans_xy,
-        radii_m, speeds_m_s, motion_threshold_m_s)
+        axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_fov_rad, discs,
+        discs[:, 2], speeds_m_s, motion_threshold_m_s)
     flags = np.zeros(axes_rad.shape[0], dtype=np.bool_)
     if det.shape[0] == 0:
         return flags
