@@ -44,7 +44,7 @@ from sim.traps import trap_walls
 from sim.world_kernels import (
     _cast_fan_kernel,
     _cast_kernel,
-    _circle_clearance_kernel,
+    _disc_clearance_kernel,
     _discs_near,
     _fan_nearest_kernel,
     _fan_readings_kernel,
@@ -374,8 +374,10 @@ class World:
         self._walk_table = WalkTable(self._walks)  # all walks at once, compiled
         self._walk_speed = np.array([0.0 if w.still else float(w.speed) for w in self._walks],
                                     float)
-        # the blind walks' bodies [x, y, r] (H, 3) at the last time asked: (time, discs)
-        self._ccache: tuple[float, np.ndarray] | None = None
+        self._hcache: tuple[float, np.ndarray] | None = None  # (time, centres (H, 2))
+        # the blind walks' bodies [x, y, r] (H, 3) at the last time asked (a crowd keeps its
+        # own: Crowd.discs_at)
+        self._ccache: tuple[float, np.ndarray] | None = None  # (time, discs (H, 3))
         self._radius_column = np.zeros((len(self._humans), 3))  # [0, 0, r]: copied per time
         self._radius_column[:, 2] = self._human_r
         self._crowd = None  # a sim.crowd.Crowd: where the humans are (None: their walks)
@@ -470,15 +472,19 @@ class World:
         self.humans_moved()
 
     def humans_moved(self) -> None:
-        """The attached crowd was advanced: forget the cached human positions (the crowd
-        keeps its own bodies per time; this drops the blind walks' cache)."""
-        self._ccache = None
+        """The attached crowd was advanced: forget the cached human positions."""
+        self._hcache = self._ccache = None
 
     def human_positions(self, time_s: float) -> np.ndarray:
-        """(H, 2) human centres at time_s (a fresh array: the bodies are cached per time)."""
+        """(H, 2) human centres at time_s (cached for the last time asked)."""
         if not self._humans:
             return np.zeros((0, 2))
-        return self._dynamic_circles(time_s)[:, :2].copy()
+        cached = self._hcache
+        if cached is not None and cached[0] == time_s:
+            return cached[1].copy()
+        pos = self._dynamic_circles(time_s)[:, :2].copy()
+        self._hcache = (time_s, pos)
+        return pos.copy()
 
     def human_speeds_m_s(self, time_s: float) -> np.ndarray:
         """(H,) each human's speed over the ground [m/s] at time_s: a blind walker's walking
@@ -591,10 +597,10 @@ class World:
         win = self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
         crowd = self._crowd
         speeds = self._walk_speed if crowd is None else crowd.speeds_m_s(copy=False)
-        flags = _pir_flags_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count,
-                                  win.circles, win.ref_x, win.ref_y, axes_rad, x_m, y_m,
-                                  heading_rad, offset_m, max_range_m, half_fov_rad,
-                                  self._dynamic_circles(time_s), speeds, motion_threshold_m_s)
+        flags = _pir_flags_kernel(win.ray_mat, win.seg_len, win.circles, win.ref_x, win.ref_y,
+                                  axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m,
+                                  half_fov_rad, self._dynamic_circles(time_s), speeds,
+                                  motion_threshold_m_s)
         return tuple(flags.tolist())
 
     def cast_fan(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
@@ -746,7 +752,7 @@ class World:
             self._circ_index.starts, self._circ_index.items)
         human = math.inf
         if self._humans:
-            human = _circle_clearance_kernel(px, py, self._dynamic_circles(time_s))
+            human = _disc_clearance_kernel(px, py, self._dynamic_circles(time_s))
         return static, human
 
     def circle_collides(self, xy, radius_m: float, time_s: float = 0.0) -> bool:

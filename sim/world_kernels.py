@@ -3,7 +3,7 @@
 numba kernels (`@njit(cache=True)`, no fastmath): the sensor fan placed at the pose, the
 per-sensor segment and circle pre-selection, the ray-segment/ray-circle cast with the nearest
 echo per sensor and the range noise model (`range_readings`), the PIR detectors' candidate
-pairs and lines of sight (`pir_candidates`, `_pir_flags_kernel`), and the clearance queries
+and lines of sight (`_pir_flags_kernel`, `_line_of_sight_m`), and the clearance queries
 (segment distance, inside-solid test, circles, the bucket searches). One file, because a kernel that calls
 another must: numba's cache does not see an edit to a callee in another module. Each is checked
 against a plain reference in tests/sim/test_sim_kernels.py, test_world_fast.py,
@@ -464,6 +464,21 @@ def _circle_clearance_kernel(px: float, py: float, circ: np.ndarray) -> float:
 
 
 @numba.njit(cache=True, nogil=True)
+def _disc_clearance_kernel(px: float, py: float, discs: np.ndarray) -> float:
+    """`_circle_clearance_kernel` of the humans' discs (H, 3) [x, y, r], the same value: a
+    disc whose centre lies farther than the nearest surface found so far plus its radius
+    (the squared distance, with a margin) cannot be nearer, so its hypot is skipped."""
+    best = np.inf
+    for c in range(discs.shape[0]):
+        dx, dy, r = discs[c, 0] - px, discs[c, 1] - py, discs[c, 2]
+        far = (best + r) * (1.0 + 1e-9)
+        if far > 0.0 and dx * dx + dy * dy > far * far:  # inf while none found: no skip
+            continue
+        best = min(best, np.hypot(dx, dy) - r)
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
 def _bucket_segment_distance(px: float, py: float, x0: np.ndarray, y0: np.ndarray,
                              ex: np.ndarray, ey: np.ndarray, len2: np.ndarray,
                              starts: np.ndarray, items: np.ndarray, grid_x0: float,
@@ -581,41 +596,54 @@ def _discs_near(discs: np.ndarray, x_m: float, y_m: float, reach_m: float) -> np
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _sight_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray,
-                  count: np.ndarray, circ: np.ndarray, ref_x: float, ref_y: float,
-                  origins: np.ndarray, bearings_rad: np.ndarray,
-                  max_range_m: float) -> np.ndarray:
-    """Lines of sight (the PIR's): the ray columns [1, ox, oy, dx, dy, cross(d, o)] of
-    `World.cast_rays` (origins (K, 2) world [m] moved to the window's reference point,
-    directions at bearings_rad (K,)) cast against every segment and circle of the window,
-    no humans (`_cast_kernel`). Returns the distances (K,) [m], inf: nothing within range."""
-    n = bearings_rad.shape[0]
-    ray = np.empty((6, n))
-    for j in range(n):
-        ox, oy = origins[j, 0] - ref_x, origins[j, 1] - ref_y
-        dx, dy = np.cos(bearings_rad[j]), np.sin(bearings_rad[j])
-        ray[0, j], ray[1, j], ray[2, j], ray[3, j], ray[4, j] = 1.0, ox, oy, dx, dy
-        ray[5, j] = oy * dx - ox * dy
-    best, _cos = _cast_kernel(ray_mat, seg_len, cand, count, np.zeros(n, dtype=np.int64), ray,
-                              circ, np.zeros((0, 3)), ref_x, ref_y, max_range_m, False)
-    return best
+def _line_of_sight_m(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray, ref_x: float,
+                     ref_y: float, ox_m: float, oy_m: float, bearing_rad: float,
+                     max_range_m: float, ray: np.ndarray) -> float:
+    """One line of sight (the PIR's) from (ox_m, oy_m) world [m] at bearing_rad: the distance
+    [m] to the nearest of the window's segments and circles (inf: nothing within
+    max_range_m), no humans. The arithmetic of `World.cast_rays` (`_cast_select_kernel` with
+    every segment and circle of the window: the ray column [1, ox, oy, dx, dy, cross(d, o)]
+    relative to the window's reference point, nearest segment hit, then circles, the nearer
+    kept), bit for bit; ray: a (6, 1) work array it fills."""
+    ox, oy = ox_m - ref_x, oy_m - ref_y
+    dx, dy = np.cos(bearing_rad), np.sin(bearing_rad)
+    ray[0, 0], ray[1, 0], ray[2, 0], ray[3, 0], ray[4, 0] = 1.0, ox, oy, dx, dy
+    ray[5, 0] = oy * dx - ox * dy
+    k_seg = seg_len.shape[0]
+    best = np.inf
+    best_j = 0
+    for k in range(k_seg):
+        best, best_j = _segment_hit(ray_mat, k_seg, k, ray, 0, best, best_j)
+    best_c = np.inf
+    cos_c = np.nan
+    for c in range(circ.shape[0]):
+        best_c, cos_c = _circle_hit(circ[c, 0], circ[c, 1], circ[c, 2], ox, oy, dx, dy,
+                                    best_c, cos_c)
+    if best_c < best:
+        best = best_c
+    return np.inf if best > max_range_m else best
 
 
-@numba.njit(cache=True, nogil=True)
-def pir_candidates(axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_fov_rad,
-                   humans_xy, radii_m, speeds_m_s, motion_threshold_m_s):
-    """The (detector, human) pairs a detector could see: a human moving at least
-    motion_threshold_m_s (a passive-infrared detector sees motion, not presence), its centre
-    within max_range_m of the detector and within +-half_fov_rad of its axis. Returns
-    (origins (K, 2), bearings (K,), detector (K,), body_m (K,): the distance the line of sight
-    must reach), K <= D * H, in detector-then-human order."""
-    n_det, n_h = axes_rad.shape[0], humans_xy.shape[0]
-    origins = np.empty((n_det * n_h, 2))
-    bearings = np.empty(n_det * n_h)
-    det = np.empty(n_det * n_h, dtype=np.int64)
-    body = np.empty(n_det * n_h)
-    k = 0
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray,
+                      ref_x: float, ref_y: float, axes_rad: np.ndarray, x_m: float,
+                      y_m: float, heading_rad: float, offset_m: float, max_range_m: float,
+                      half_fov_rad: float, discs: np.ndarray, speeds_m_s: np.ndarray,
+                      motion_threshold_m_s: float) -> np.ndarray:
+    """`World.pir_flags`: per detector (D,) at offset_m from (x_m, y_m) along its axis
+    (heading_rad + axes_rad), does it see a moving human (discs (H, 3) [x, y, r], speeds
+    (H,) [m/s])? A human is a candidate when it moves at least motion_threshold_m_s (a
+    passive-infrared detector sees motion, not presence), its centre lies within max_range_m
+    of the detector and within +-half_fov_rad of its axis; the detector fires when the line
+    of sight to a candidate's centre (`_line_of_sight_m` against the window's static
+    geometry, relative to ref_x, ref_y) meets nothing nearer than the body. A detector that
+    fired looks at no more humans."""
+    n_det, n_h = axes_rad.shape[0], discs.shape[0]
+    flags = np.zeros(n_det, dtype=np.bool_)
+    ray = np.empty((6, 1))
     two_pi = 2.0 * math.pi
+    # most of a crowd lies out of range: rejected on the squared distance, with a margin so
+    # that only those the hypot test rejects too are skipped
     far2 = (max_range_m * (1.0 + 1e-9)) * (max_range_m * (1.0 + 1e-9))
     for d in range(n_det):
         axis_world = heading_rad + axes_rad[d]
@@ -624,9 +652,7 @@ def pir_candidates(axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_
         for i in range(n_h):
             if speeds_m_s[i] < motion_threshold_m_s:  # standing: no change for the detector
                 continue
-            vx, vy = humans_xy[i, 0] - ox, humans_xy[i, 1] - oy
-            # most of a crowd lies out of range: rejected on the squared distance, with a
-            # margin so that only those the hypot test below rejects too are skipped
+            vx, vy = discs[i, 0] - ox, discs[i, 1] - oy
             if vx * vx + vy * vy > far2:
                 continue
             dist = math.hypot(vx, vy)
@@ -634,35 +660,11 @@ def pir_candidates(axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_
                 continue
             bearing = math.atan2(vy, vx)
             rel = (bearing - axis_world + math.pi) % two_pi - math.pi
-            if abs(rel) <= half_fov_rad:
-                origins[k, 0], origins[k, 1] = ox, oy
-                bearings[k] = bearing
-                det[k] = d
-                body[k] = dist - radii_m[i]
-                k += 1
-    return origins[:k], bearings[:k], det[:k], body[:k]
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray,
-                      count: np.ndarray, circ: np.ndarray, ref_x: float, ref_y: float,
-                      axes_rad: np.ndarray, x_m: float, y_m: float, heading_rad: float,
-                      offset_m: float, max_range_m: float, half_fov_rad: float,
-                      discs: np.ndarray, speeds_m_s: np.ndarray,
-                      motion_threshold_m_s: float) -> np.ndarray:
-    """`World.pir_flags`: per detector (D,), does it see a moving human (discs (H, 3)
-    [x, y, r], speeds (H,))? The candidate pairs (`pir_candidates`), then each pair's line of
-    sight against the window's static geometry (`_sight_kernel`): the detector fires when
-    nothing static lies nearer than the body."""
-    origins, bearings, det, body = pir_candidates(
-        axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m, half_fov_rad, discs,
-        discs[:, 2], speeds_m_s, motion_threshold_m_s)
-    flags = np.zeros(axes_rad.shape[0], dtype=np.bool_)
-    if det.shape[0] == 0:
-        return flags
-    hit = _sight_kernel(ray_mat, seg_len, cand, count, circ, ref_x, ref_y, origins, bearings,
-                        max_range_m)
-    for k in range(det.shape[0]):
-        if hit[k] > body[k]:
-            flags[det[k]] = True
+            if not abs(rel) <= half_fov_rad:
+                continue
+            body_m = dist - discs[i, 2]  # the line of sight must reach the body
+            if _line_of_sight_m(ray_mat, seg_len, circ, ref_x, ref_y, ox, oy, bearing,
+                                max_range_m, ray) > body_m:
+                flags[d] = True
+                break
     return flags

@@ -278,3 +278,58 @@ def test_the_crowd_step_on_neighbour_lists_gives_the_all_pairs_passes():
         np.testing.assert_allclose(crowd.pos1, p.pos1, rtol=0.0, atol=1e-12)
         np.testing.assert_allclose(crowd.vel, p.vel, rtol=0.0, atol=1e-11)
     assert pushed > 20  # the overlap pass moved bodies in most steps
+
+
+def test_crowd_discs_at_place_the_bodies_as_the_plain_interpolation():
+    """Crowd.discs_at (one compiled call): pos1 from t1 on, pos0 up to t0, pos0 + f (pos1 -
+    pos0) in between, the blind walkers at their walks' positions, radii in column 2; the
+    step leaves the bodies of its end time, the same numbers."""
+    rng = np.random.default_rng(5)
+    humans = [Human([tuple(rng.uniform(1.0, 9.0, 2)), tuple(rng.uniform(1.0, 9.0, 2))],
+                    float(rng.uniform(0.8, 1.2)), "pingpong",
+                    behaviour="social" if k % 3 else "path", radius_m=0.2 + 0.01 * k)
+             for k in range(12)]
+    segments = np.array([[0, 0, 10, 0], [10, 0, 10, 10], [10, 10, 0, 10], [0, 10, 0, 0]], float)
+    crowd = Crowd(humans, segments, np.zeros((0, 3)), (0.0, 0.0, 10.0, 10.0))
+    walks = [HumanWalk(h) for h in humans]
+    blind = [k for k in range(12) if k % 3 == 0]
+    for step in range(1, 6):
+        t1 = 0.1 * step
+        crowd.advance(t1, (5.0, 5.0), (0.3, 0.0), 0.2)
+        end = crowd.discs_at(t1)  # what the step left
+        for t in (t1 - 0.1, t1 - 0.1 - 1e-3, t1 - 0.04, np.nextafter(t1, 0.0), t1, t1 + 0.05):
+            t = float(t)
+            if t >= crowd.t1 or crowd.t1 <= crowd.t0:
+                want = crowd.pos1.copy()
+            elif t <= crowd.t0:
+                want = crowd.pos0.copy()
+            else:
+                f = (t - crowd.t0) / (crowd.t1 - crowd.t0)
+                want = crowd.pos0 + f * (crowd.pos1 - crowd.pos0)
+            for k in blind:
+                want[k] = walks[k].position_at(t)
+            got = crowd.discs_at(t)
+            assert got[:, :2].tobytes() == want.tobytes()
+            assert got[:, 2].tolist() == [h.radius_m for h in humans]
+            assert crowd.positions_at(t).tobytes() == want.tobytes()
+        crowd._discs_time = math.nan  # forget them: recomputed from the state, the same
+        assert crowd.discs_at(t1).tobytes() == end.tobytes()
+
+
+def test_human_clearance_skips_only_discs_that_cannot_be_nearer():
+    """_disc_clearance_kernel = min over the discs of hypot(centre - point) - radius, bit for
+    bit (the plain loop), inside a disc and far from all of them too."""
+    from sim.world_kernels import _disc_clearance_kernel
+
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        n = int(rng.integers(0, 60))
+        discs = np.column_stack([rng.uniform(-10, 10, (n, 2)), rng.uniform(0.05, 2.0, n)])
+        px, py = rng.uniform(-12, 12, 2).tolist()
+        want = math.inf
+        for x, y, r in discs.tolist():
+            want = min(want, float(np.hypot(x - px, y - py)) - r)
+        assert _disc_clearance_kernel(px, py, discs) == want
+    # inside two overlapping discs: the deeper one
+    discs = np.array([[0.0, 0.0, 1.0], [0.5, 0.0, 2.0], [9.0, 9.0, 0.3]])
+    assert _disc_clearance_kernel(0.4, 0.0, discs) == pytest.approx(0.1 - 2.0)

@@ -245,7 +245,7 @@ def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
     as the plain per-pair loop with World.cast_rays does, standing humans unseen."""
     import sim.sensors as sensors
     from sim.world import World
-    from sim.world_kernels import _sight_kernel, pir_candidates
+    from sim.world_kernels import _line_of_sight_m, _pir_flags_kernel
 
     sc = BUILDERS["crowd_doorway"]()  # walls hide some of them
     rng = np.random.default_rng(4)
@@ -274,18 +274,30 @@ def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
     origins = rng.uniform(0.5, 11.5, (200, 2))
     bearings = rng.uniform(-math.pi, math.pi, 200)
     win = world._window(0.5 - 3.0, 0.5 - 3.0, 11.5 + 3.0, 11.5 + 3.0)
-    got = _sight_kernel(win.ray_mat, win.seg_len, win.all_segments, win.all_count, win.circles,
-                        win.ref_x, win.ref_y, origins, bearings, 3.0)
-    want = world.cast_rays(origins, bearings, 3.0, 0.0, include_humans=False)
+    ray = np.empty((6, 1))
+    got = np.array([_line_of_sight_m(win.ray_mat, win.seg_len, win.circles, win.ref_x,
+                                     win.ref_y, ox, oy, b, 3.0, ray)
+                    for (ox, oy), b in zip(origins.tolist(), bearings.tolist(), strict=True)])
+    want = np.array([world.cast_rays(np.array([o]), np.array([b]), 3.0, 0.0,
+                                     include_humans=False)[0]
+                     for o, b in zip(origins.tolist(), bearings.tolist(), strict=True)])
     assert np.array_equal(np.isinf(got), np.isinf(want)) and 20 < np.isinf(got).sum() < 180
     assert got[np.isfinite(got)] == pytest.approx(want[np.isfinite(want)], abs=1e-12)
-    # the candidate pairs by hand: a detector at the origin's +40 deg axis, a walker 1 m
-    # along it (seen, the body 1 - 0.25 m away), one 1 m behind (not seen) and one standing
-    # 2 m along the axis (0.1 m/s, below the 0.2 m/s threshold: not seen)
+    # the candidates by hand, nothing static in the way: a detector at the origin's +40 deg
+    # axis (+-40 deg), a walker 1 m along it (seen), one 1 m behind (not seen) and one
+    # standing 2 m along the axis (0.1 m/s, below the 0.2 m/s threshold: not seen)
     axis = (math.cos(math.radians(40.0)), math.sin(math.radians(40.0)))
-    origins, bearings, det, body = pir_candidates(
-        np.array([math.radians(40.0)]), 0.0, 0.0, 0.0, 0.0, 3.0, math.radians(40.0),
-        np.array([axis, [-1.0, 0.0], [2.0 * axis[0], 2.0 * axis[1]]]),
-        np.array([0.25, 0.25, 0.25]), np.array([1.0, 1.0, 0.1]), 0.2)
-    assert det.tolist() == [0] and body == pytest.approx([0.75])
-    assert bearings == pytest.approx([math.radians(40.0)])
+    no_walls = (np.zeros((0, 6)), np.zeros(0), np.zeros((0, 3)), 0.0, 0.0)
+
+    def flags(discs, speeds):
+        return _pir_flags_kernel(*no_walls, np.array([math.radians(40.0)]), 0.0, 0.0, 0.0,
+                                 0.0, 3.0, math.radians(40.0), np.array(discs, float),
+                                 np.array(speeds, float), 0.2).tolist()
+
+    ahead, behind, slow = [*axis, 0.25], [-1.0, 0.0, 0.25], [2 * axis[0], 2 * axis[1], 0.25]
+    assert flags([ahead, behind, slow], [1.0, 1.0, 0.1]) == [True]
+    assert flags([behind, slow], [1.0, 0.1]) == [False]
+    assert flags([behind, slow], [1.0, 0.2]) == [True]  # at the threshold: it moves
+    # 3 m is the range: a walker 3.01 m along the axis is out of it, 2.99 m in it
+    assert flags([[3.01 * axis[0], 3.01 * axis[1], 0.25]], [1.0]) == [False]
+    assert flags([[2.99 * axis[0], 2.99 * axis[1], 0.25]], [1.0]) == [True]
