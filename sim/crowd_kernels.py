@@ -47,6 +47,7 @@ MODE_PINGPONG = 1
 MODE_STILL = 2  # "stand", a single point or speed 0: keeps its place p0
 
 SEPARATION_SLACK_M = 1.0  # the overlap pass pushes a body by less than this in one sub-step
+WALL_MEMO = 4  # wall forces remembered per human (a box's 4 edges)
 B_MIN_M = 1e-6  # the ellipse's semi-minor axis never reaches 0 (a head-on walker at distance s)
 
 
@@ -134,23 +135,43 @@ def wall_repulsion(px, py, radius_m, x0, y0, x1, y1, prim_r, strength, range_m, 
     """Repulsion from one obstacle primitive per unit mass (HM95 eq. 5): U = strength *
     exp(-gap / range_m), gap = distance from the centre to the nearest point of the segment
     minus prim_r and the body radius; force (strength / range_m) exp(-gap / range_m) along the
-    normal, 0 beyond cutoff_m."""
+    normal, 0 beyond cutoff_m. `wall_nearest_point`, then `wall_force_from`."""
+    near, qx, qy = wall_nearest_point(px, py, radius_m, x0, y0, x1, y1, prim_r, cutoff_m)
+    if not near:
+        return 0.0, 0.0
+    return wall_force_from(px, py, radius_m, qx, qy, prim_r, strength, range_m, cutoff_m)
+
+
+@numba.njit(cache=True, nogil=True)
+def wall_nearest_point(px, py, radius_m, x0, y0, x1, y1, prim_r, cutoff_m):
+    """(near, qx, qy): the point (qx, qy) of the segment (x0, y0)-(x1, y1) nearest the centre,
+    near False when the primitive lies surely beyond the wall cutoff (no force)."""
     # most primitives of a cell lie beyond the cutoff: reject those, with a margin so only
     # ones that hypot would also reject are skipped (the same numbers); first on the box of
     # the segment (no division), then on the squared distance
     far = (cutoff_m + prim_r + radius_m) * (1.0 + 1e-9)
     if (px - (x0 if x0 > x1 else x1) > far or (x0 if x0 < x1 else x1) - px > far
             or py - (y0 if y0 > y1 else y1) > far or (y0 if y0 < y1 else y1) - py > far):
-        return 0.0, 0.0
+        return False, 0.0, 0.0
     ex, ey = x1 - x0, y1 - y0
     l2 = ex * ex + ey * ey
     u = 0.0
     if l2 > 0.0:
         u = ((px - x0) * ex + (py - y0) * ey) / l2
         u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
-    nx, ny = px - (x0 + u * ex), py - (y0 + u * ey)
+    qx, qy = x0 + u * ex, y0 + u * ey
+    nx, ny = px - qx, py - qy
     if nx * nx + ny * ny > far * far:
-        return 0.0, 0.0
+        return False, qx, qy
+    return True, qx, qy
+
+
+@numba.njit(cache=True, nogil=True)
+def wall_force_from(px, py, radius_m, qx, qy, prim_r, strength, range_m, cutoff_m):
+    """The wall force of `wall_repulsion` from a primitive's nearest point (qx, qy): a
+    function of that point (and prim_r) alone, so two primitives with the same nearest point
+    (the two edges of a corner) push alike."""
+    nx, ny = px - qx, py - qy
     d = math.hypot(nx, ny)
     if d <= 0.0:
         return 0.0, 0.0
@@ -210,6 +231,7 @@ def social_accelerations_listed(pos, vel, radius, social, target, v0, still, gro
     cut2 = params[P_PED_CUTOFF] * params[P_PED_CUTOFF]
     gx0, gy0, cell_m = grid[0], grid[1], grid[2]
     gnx, gny = int(grid[3]), int(grid[4])
+    memo = np.empty((WALL_MEMO, 5))  # [qx, qy, r, fx, fy] of the last forces computed
     for a in range(n):
         if not social[a]:
             out[a, 0] = 0.0
@@ -247,11 +269,32 @@ def social_accelerations_listed(pos, vel, radius, social, target, v0, still, gro
             ci = 0 if ci < 0 else gnx - 1 if ci >= gnx else ci
             cj = 0 if cj < 0 else gny - 1 if cj >= gny else cj
             c = cj * gnx + ci
+            # the forces of the last few primitives (nearest point, radius): the two edges
+            # of a corner the human stands off share their nearest point, hence their force,
+            # computed once (added twice, in the order of the plain loop)
+            seen = 0
             for k in range(cell_start[c], cell_start[c + 1]):
                 p = cell_items[k]
-                fx, fy = wall_repulsion(px, py, radius[a], prims[p, 0], prims[p, 1],
-                                        prims[p, 2], prims[p, 3], prims[p, 4], params[P_U0],
-                                        params[P_R], params[P_WALL_CUTOFF])
+                near, qx, qy = wall_nearest_point(px, py, radius[a], prims[p, 0], prims[p, 1],
+                                                  prims[p, 2], prims[p, 3], prims[p, 4],
+                                                  params[P_WALL_CUTOFF])
+                fx = fy = 0.0
+                if near:
+                    found = False
+                    for j in range(min(seen, WALL_MEMO)):
+                        if (memo[j, 0] == qx and memo[j, 1] == qy
+                                and memo[j, 2] == prims[p, 4]):
+                            fx, fy = memo[j, 3], memo[j, 4]
+                            found = True
+                            break
+                    if not found:
+                        fx, fy = wall_force_from(px, py, radius[a], qx, qy, prims[p, 4],
+                                                 params[P_U0], params[P_R],
+                                                 params[P_WALL_CUTOFF])
+                        j = seen % WALL_MEMO
+                        memo[j, 0], memo[j, 1], memo[j, 2] = qx, qy, prims[p, 4]
+                        memo[j, 3], memo[j, 4] = fx, fy
+                        seen += 1
                 ax += fx
                 ay += fy
         if g >= 0:

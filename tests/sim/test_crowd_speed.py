@@ -333,3 +333,45 @@ def test_human_clearance_skips_only_discs_that_cannot_be_nearer():
     # inside two overlapping discs: the deeper one
     discs = np.array([[0.0, 0.0, 1.0], [0.5, 0.0, 2.0], [9.0, 9.0, 0.3]])
     assert _disc_clearance_kernel(0.4, 0.0, discs) == pytest.approx(0.1 - 2.0)
+
+
+def test_wall_forces_of_shared_corners_are_the_plain_sum():
+    """social_accelerations computes a force once for primitives that share their nearest
+    point (the two edges of a box corner): the same sum, bit for bit, as adding
+    wall_repulsion for every primitive the cell lists, at points all around boxes (beside
+    corners, edges and a disc)."""
+    boxes = [np.array([[x, y], [x + 0.6, y], [x + 0.6, y + 0.6], [x, y + 0.6]])
+             for x, y in ((2.0, 2.0), (4.1, 2.3), (2.5, 4.4))]
+    segments = np.vstack([np.hstack([b, np.roll(b, -1, axis=0)]) for b in boxes])
+    circles = np.array([[5.0, 5.0, 0.3]])
+    human = Human([(1.0, 1.0), (6.0, 6.0)], 1.0, "pingpong", behaviour="social")
+    crowd = Crowd([human], segments, circles, (0.0, 0.0, 8.0, 8.0))
+    p = crowd.params
+    gx0, gy0, cell, gnx, gny = crowd._grid
+    rng = np.random.default_rng(11)
+    shared = 0
+    for px, py in rng.uniform(0.5, 7.5, (3000, 2)).tolist():
+        pos, vel = np.array([[px, py]]), np.array([[0.3, -0.2]])
+        target = np.array([[6.0, 6.0]])
+        acc = np.empty((1, 2))
+        ck.social_accelerations(pos, vel, crowd.radius, crowd.social, target, crowd.v0,
+                                crowd.still, crowd.group, np.zeros(6), crowd._prims,
+                                crowd._cell_start, crowd._cell_items, crowd._grid, crowd._p,
+                                acc)
+        ax, ay, _, _ = ck.desired_acceleration(px, py, 0.3, -0.2, 6.0, 6.0, 1.0, False,
+                                               crowd._p)
+        ci = min(max(math.floor((px - gx0) / cell), 0), int(gnx) - 1)
+        cj = min(max(math.floor((py - gy0) / cell), 0), int(gny) - 1)
+        c = cj * int(gnx) + ci
+        forces = []
+        for k in range(crowd._cell_start[c], crowd._cell_start[c + 1]):
+            x0, y0, x1, y1, r = crowd._prims[crowd._cell_items[k]].tolist()
+            fx, fy = ck.wall_repulsion(px, py, human.radius_m, x0, y0, x1, y1, r,
+                                       p.wall_strength_m2_s2, p.wall_range_m, p.wall_cutoff_m)
+            ax += fx
+            ay += fy
+            if (fx, fy) != (0.0, 0.0):
+                shared += (fx, fy) in forces
+                forces.append((fx, fy))
+        assert acc[0].tolist() == [ax, ay]
+    assert shared > 100  # corners were met
