@@ -137,6 +137,34 @@ def test_social_metrics_kernel_gives_the_plain_loop():
     assert robots > 5 and humans_c > 5  # both attributions were exercised
 
 
+def test_social_metrics_of_a_spread_crowd_give_the_plain_loop_exactly():
+    """30 humans over 12 m around the robot, most of them far beyond their zones (the kernel
+    skips their hypot), some walking through the robot: the same numbers as the plain loop,
+    bit for bit."""
+    rng = np.random.default_rng(6)
+    humans = [Human([(0.0, 0.0)], 0.0, "stand", radius_m=float(rng.uniform(0.2, 0.3)),
+                    intimate_zone_m=0.45, personal_zone_m=float(rng.uniform(0.8, 1.5)))
+              for _ in range(30)]
+    robot = np.zeros(2)
+    hum = rng.uniform(-6.0, 6.0, (30, 2))
+    records = []
+    for k in range(2000):
+        robot += rng.normal(0.0, 0.05, 2) - 0.01 * robot
+        hum += rng.normal(0.0, 0.08, (30, 2)) - 0.0015 * (hum - robot)
+        records.append(_record(0.1 * k, tuple(robot.tolist()), hum.copy()))
+    acc = SocialAccumulator(humans, 0.2)
+    for rec in records:
+        acc.add(rec)
+    m = acc.result()
+    gap, intimate, personal, contacts, robots, humans_c = _plain_social_metrics(
+        humans, 0.2, records)
+    assert m.min_human_gap_m == gap
+    assert list(m.per_human_intimate_s) == intimate
+    assert list(m.per_human_personal_s) == personal
+    assert (m.contacts, m.robot_contacts, m.human_contacts) == (contacts, robots, humans_c)
+    assert contacts > 3 and 0.0 < sum(personal) < 0.5 * 30 * 200.0  # most of them far
+
+
 def test_per_human_zone_sizes_come_from_each_human():
     near = Human([(0.0, 0.0)], 0.0, "stand", intimate_zone_m=0.1, personal_zone_m=0.6)
     acc = SocialAccumulator([near, _standing(0.0, 0.0)], 0.2)
