@@ -208,23 +208,21 @@ class SocialAccumulator:
 
     def __init__(self, humans, robot_radius_m: float) -> None:
         self.robot_radius_m = float(robot_radius_m)
-        # rows radius, intimate zone, personal zone [m], one array for the kernel (social_step)
-        self._zones = np.array([[h.radius_m for h in humans], [h.intimate_zone_m for h in humans],
-                                [h.personal_zone_m for h in humans]], float).reshape(3, -1)
-        self._radius = self._zones[0]
+        self._radius = np.array([h.radius_m for h in humans], float)
+        self._intimate = np.array([h.intimate_zone_m for h in humans], float)
+        self._personal = np.array([h.personal_zone_m for h in humans], float)
         self.reset()
 
     def reset(self) -> None:
         n = len(self._radius)
         self._min_gap = math.inf
-        # rows: time in each human's intimate zone, in its personal zone [s], and the
-        # previous record's human x, y [m] (one array for the kernel)
-        self._state = np.zeros((4, n))
-        self._in_intimate, self._in_personal = self._state[0], self._state[1]
+        self._in_intimate = np.zeros(n)
+        self._in_personal = np.zeros(n)
         self._touching = np.zeros(n, dtype=bool)
         self._contacts = self._robot_contacts = self._human_contacts = 0
         self._has_prev = False  # the previous record: its time, robot and humans
         self._prev_t_s = self._prev_x_m = self._prev_y_m = 0.0
+        self._prev_humans = np.zeros((n, 2))
 
     def add(self, record) -> None:
         pose = record.true_pose
@@ -236,9 +234,10 @@ class SocialAccumulator:
         humans = np.asarray(record.human_positions, dtype=float).reshape(-1, 2)
         x, y = float(pose.x_m), float(pose.y_m)
         gap, robot_contacts, human_contacts = social_step(
-            humans, self._zones, self._state, self._touching, x, y, self.robot_radius_m,
-            held_s, CONTACT_GAP_M, CONTACT_RELEASE_GAP_M, self._has_prev, self._prev_t_s,
-            self._prev_x_m, self._prev_y_m, t)
+            humans, x, y, self._radius, self.robot_radius_m, self._intimate, self._personal,
+            held_s, CONTACT_GAP_M, CONTACT_RELEASE_GAP_M, self._in_intimate,
+            self._in_personal, self._touching, self._has_prev, self._prev_t_s,
+            self._prev_x_m, self._prev_y_m, self._prev_humans, t)
         if gap < self._min_gap:
             self._min_gap = gap
         self._contacts += robot_contacts + human_contacts
