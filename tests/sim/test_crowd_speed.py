@@ -278,3 +278,100 @@ def test_the_crowd_step_on_neighbour_lists_gives_the_all_pairs_passes():
         np.testing.assert_allclose(crowd.pos1, p.pos1, rtol=0.0, atol=1e-12)
         np.testing.assert_allclose(crowd.vel, p.vel, rtol=0.0, atol=1e-11)
     assert pushed > 20  # the overlap pass moved bodies in most steps
+
+
+def test_crowd_discs_at_place_the_bodies_as_the_plain_interpolation():
+    """Crowd.discs_at (one compiled call): pos1 from t1 on, pos0 up to t0, pos0 + f (pos1 -
+    pos0) in between, the blind walkers at their walks' positions, radii in column 2; the
+    step leaves the bodies of its end time, the same numbers."""
+    rng = np.random.default_rng(5)
+    humans = [Human([tuple(rng.uniform(1.0, 9.0, 2)), tuple(rng.uniform(1.0, 9.0, 2))],
+                    float(rng.uniform(0.8, 1.2)), "pingpong",
+                    behaviour="social" if k % 3 else "path", radius_m=0.2 + 0.01 * k)
+             for k in range(12)]
+    segments = np.array([[0, 0, 10, 0], [10, 0, 10, 10], [10, 10, 0, 10], [0, 10, 0, 0]], float)
+    crowd = Crowd(humans, segments, np.zeros((0, 3)), (0.0, 0.0, 10.0, 10.0))
+    walks = [HumanWalk(h) for h in humans]
+    blind = [k for k in range(12) if k % 3 == 0]
+    for step in range(1, 6):
+        t1 = 0.1 * step
+        crowd.advance(t1, (5.0, 5.0), (0.3, 0.0), 0.2)
+        end = crowd.discs_at(t1)  # what the step left
+        for t in (t1 - 0.1, t1 - 0.1 - 1e-3, t1 - 0.04, np.nextafter(t1, 0.0), t1, t1 + 0.05):
+            t = float(t)
+            if t >= crowd.t1 or crowd.t1 <= crowd.t0:
+                want = crowd.pos1.copy()
+            elif t <= crowd.t0:
+                want = crowd.pos0.copy()
+            else:
+                f = (t - crowd.t0) / (crowd.t1 - crowd.t0)
+                want = crowd.pos0 + f * (crowd.pos1 - crowd.pos0)
+            for k in blind:
+                want[k] = walks[k].position_at(t)
+            got = crowd.discs_at(t)
+            assert got[:, :2].tobytes() == want.tobytes()
+            assert got[:, 2].tolist() == [h.radius_m for h in humans]
+            assert crowd.positions_at(t).tobytes() == want.tobytes()
+        crowd._discs_time = math.nan  # forget them: recomputed from the state, the same
+        assert crowd.discs_at(t1).tobytes() == end.tobytes()
+
+
+def test_human_clearance_skips_only_discs_that_cannot_be_nearer():
+    """_disc_clearance_kernel = min over the discs of hypot(centre - point) - radius, bit for
+    bit (the plain loop), inside a disc and far from all of them too."""
+    from sim.world_kernels import _disc_clearance_kernel
+
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        n = int(rng.integers(0, 60))
+        discs = np.column_stack([rng.uniform(-10, 10, (n, 2)), rng.uniform(0.05, 2.0, n)])
+        px, py = rng.uniform(-12, 12, 2).tolist()
+        want = math.inf
+        for x, y, r in discs.tolist():
+            want = min(want, float(np.hypot(x - px, y - py)) - r)
+        assert _disc_clearance_kernel(px, py, discs) == want
+    # inside two overlapping discs: the deeper one
+    discs = np.array([[0.0, 0.0, 1.0], [0.5, 0.0, 2.0], [9.0, 9.0, 0.3]])
+    assert _disc_clearance_kernel(0.4, 0.0, discs) == pytest.approx(0.1 - 2.0)
+
+
+def test_wall_forces_of_shared_corners_are_the_plain_sum():
+    """social_accelerations computes a force once for primitives that share their nearest
+    point (the two edges of a box corner): the same sum, bit for bit, as adding
+    wall_repulsion for every primitive the cell lists, at points all around boxes (beside
+    corners, edges and a disc)."""
+    boxes = [np.array([[x, y], [x + 0.6, y], [x + 0.6, y + 0.6], [x, y + 0.6]])
+             for x, y in ((2.0, 2.0), (4.1, 2.3), (2.5, 4.4))]
+    segments = np.vstack([np.hstack([b, np.roll(b, -1, axis=0)]) for b in boxes])
+    circles = np.array([[5.0, 5.0, 0.3]])
+    human = Human([(1.0, 1.0), (6.0, 6.0)], 1.0, "pingpong", behaviour="social")
+    crowd = Crowd([human], segments, circles, (0.0, 0.0, 8.0, 8.0))
+    p = crowd.params
+    gx0, gy0, cell, gnx, gny = crowd._grid
+    rng = np.random.default_rng(11)
+    shared = 0
+    for px, py in rng.uniform(0.5, 7.5, (3000, 2)).tolist():
+        pos, vel = np.array([[px, py]]), np.array([[0.3, -0.2]])
+        target = np.array([[6.0, 6.0]])
+        acc = np.empty((1, 2))
+        ck.social_accelerations(pos, vel, crowd.radius, crowd.social, target, crowd.v0,
+                                crowd.still, crowd.group, np.zeros(6), crowd._prims,
+                                crowd._cell_start, crowd._cell_items, crowd._grid, crowd._p,
+                                acc)
+        ax, ay, _, _ = ck.desired_acceleration(px, py, 0.3, -0.2, 6.0, 6.0, 1.0, False,
+                                               crowd._p)
+        ci = min(max(math.floor((px - gx0) / cell), 0), int(gnx) - 1)
+        cj = min(max(math.floor((py - gy0) / cell), 0), int(gny) - 1)
+        c = cj * int(gnx) + ci
+        forces = []
+        for k in range(crowd._cell_start[c], crowd._cell_start[c + 1]):
+            x0, y0, x1, y1, r = crowd._prims[crowd._cell_items[k]].tolist()
+            fx, fy = ck.wall_repulsion(px, py, human.radius_m, x0, y0, x1, y1, r,
+                                       p.wall_strength_m2_s2, p.wall_range_m, p.wall_cutoff_m)
+            ax += fx
+            ay += fy
+            if (fx, fy) != (0.0, 0.0):
+                shared += (fx, fy) in forces
+                forces.append((fx, fy))
+        assert acc[0].tolist() == [ax, ay]
+    assert shared > 100  # corners were met
