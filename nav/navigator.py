@@ -22,6 +22,7 @@ import numpy as np
 
 from nav.localization import FUSION_MODES, Localizer
 from nav.methods import MethodContext, create_method
+from nav.methods.base import NO_HUMAN_BITS
 from nav.neural import SteeringNetwork, load_network
 from nav.params import NavParams
 from nav.steering import motion_command_unchecked
@@ -134,10 +135,10 @@ class Navigator:
         if not (isinstance(frame.time_s, (int, float)) and math.isfinite(frame.time_s)):
             raise NavigatorError(f"frame.time_s: must be a finite number, got {frame.time_s!r}")
         invalid: list[str] = []
-        ranges = (_healthy_ranges(frame, self._all_valid, self._n_rays)
-                  if self._sonar_ir_only else None)
-        if ranges is not None:
-            nearest_m = min(ranges, default=math.inf)
+        healthy = (_healthy_ranges(frame, self._all_valid, self._n_rays)
+                   if self._sonar_ir_only else None)
+        if healthy is not None:
+            ranges, nearest_m = healthy
         else:
             ranges, nearest_m = self._clean_readings(frame, invalid)
         compass = frame.compass_heading_rad
@@ -166,7 +167,8 @@ class Navigator:
         window, window_origin, pod, spod, binary = self._grid.update_window_density(
             float(x_m), float(y_m), float(heading_rad), ranges, self._polar, cutoff_m)
         pir = frame.pir_detected
-        human_bits = (np.zeros(2) if type(pir) is tuple and pir == (False, False)
+        # no detector fired (most steps): the shared read-only zeros (the methods know them)
+        human_bits = (NO_HUMAN_BITS if type(pir) is tuple and pir == (False, False)
                       else np.array([1.0 if flag else 0.0 for flag in pir[:2]]))
         ctx = frozen_from_fields(MethodContext, pose=pose, goal_xy=self._goal, window=window,
                                  pod=pod, spod=spod, binary=binary, human_bits=human_bits,
@@ -292,10 +294,9 @@ def _clean_scan(values: object, count: int, name: str, invalid: list[str]
 
 
 def _healthy_ranges(frame: SensorFrame, all_valid: tuple[tuple[bool, ...], tuple[bool, ...]],
-                    count: int) -> tuple[float, ...] | None:
-    """Sonar then IR ranges when every reading is usable (every cycle of a healthy robot):
-    tuples of floats, none NaN or negative, every flag True; None otherwise (then
-    `_clean_ranges` sorts out each reading)."""
+                    count: int) -> tuple[tuple[float, ...], float] | None:
+    """(sonar then IR ranges, the nearest of them) when every reading is usable (every cycle of a healthy robot): tuples of floats, none NaN or
+    negative, every flag True; None otherwise (then `_clean_ranges` sorts out each reading)."""
     sonar, ir = frame.sonar_range_m, frame.ir_range_m
     if not (type(sonar) is tuple and type(ir) is tuple and type(frame.sonar_valid) is tuple
             and type(frame.ir_valid) is tuple and frame.sonar_valid == all_valid[0]
@@ -305,10 +306,11 @@ def _healthy_ranges(frame: SensorFrame, all_valid: tuple[tuple[bool, ...], tuple
     if len(ranges) != count or len(sonar) != len(all_valid[0]) or set(map(type, ranges)) != {float}:
         return None
     # NaN anywhere makes the sum NaN (min() skips a NaN not first)
-    if not min(ranges) >= 0.0:
+    nearest_m = min(ranges)
+    if not nearest_m >= 0.0:
         return None
     total = sum(ranges)
-    return ranges if total == total else None
+    return (ranges, nearest_m) if total == total else None
 
 
 def _clean_ranges(values: object, valid: object, count: int, name: str,

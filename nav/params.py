@@ -127,10 +127,15 @@ class Range:
                 f"{')' if self.hi_open else ']'}")
 
     def contains(self, value: Any) -> bool:
-        if isinstance(value, bool) or not isinstance(value, numbers.Real):
-            return False
-        if self.integer and not isinstance(value, numbers.Integral):
-            return False
+        kind = type(value)
+        if kind is float:  # the usual values, without the abstract-base-class checks
+            if self.integer:
+                return False
+        elif kind is not int:
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                return False
+            if self.integer and not isinstance(value, numbers.Integral):
+                return False
         try:
             v = float(value)
         except OverflowError:  # an integer too large for a float is out of every range
@@ -168,20 +173,21 @@ def check_ranges(obj: Any, ranges: Mapping[str, Range] | None = None) -> None:
     ranges: name -> Range (default: PARAM_RANGES of the object's class)."""
     for name, rng in (PARAM_RANGES[type(obj)] if ranges is None else ranges).items():
         value = getattr(obj, name)
-        shown = display_name(name)
         if value is None and rng.optional:
             continue
         degrees = name.endswith("_rad")
         items = value if isinstance(value, tuple) else (value,)
         for i, item in enumerate(items):
-            where = f"{shown}[{i}]" if isinstance(value, tuple) else shown
             checked = item
-            if degrees and isinstance(item, numbers.Real) and not isinstance(item, bool):
+            if degrees and (type(item) is float or isinstance(item, numbers.Real)
+                            and not isinstance(item, bool)):
                 try:
                     checked = math.degrees(item)
                 except OverflowError:
                     checked = math.inf
             if not rng.contains(checked):
+                shown = display_name(name)
+                where = f"{shown}[{i}]" if isinstance(value, tuple) else shown
                 got = (f"{checked:g}" if isinstance(checked, float) and not rng.integer
                        else repr(checked))
                 if isinstance(checked, int) and len(got) > 30:

@@ -37,6 +37,7 @@ from nav.vfh_kernels import (
     _smooth,
     _valley_centre,
     _wedge_inputs,
+    _wedge_inputs_valley,
     _wedge_sums,
     _wedges_and_free_path,
 )
@@ -360,16 +361,27 @@ class HistogramGrid:
         its `polar.smooth_unchecked` and `polar.binary`, in one kernel call: (window, window
         origin, pod, spod, binary). polar must be built for this grid's window size (the
         navigator's own)."""
-        ix, iy = self._ensure_inner(x_m, y_m)
+        # _ensure_inner's test inline (world_cell's floors): it scrolls only near an edge
+        cell_m = self.cell_m
+        ix, iy = math.floor(x_m / cell_m + CELL_EPS), math.floor(y_m / cell_m + CELL_EPS)
+        ox, oy = self._ox, self._oy
+        lo = self.margin_cells
+        hi = self.n_cells - lo
+        if not (lo <= ix - ox < hi and lo <= iy - oy < hi):
+            self._ensure_inner(x_m, y_m)
+            ox, oy = self._ox, self._oy
         inv_cell = self._inv_cell
         bias = self._bias_start
         h = self._half_window
+        # polar.cutoff_m inline
+        cutoff_m = (float(max_distance_m) if max_distance_m is not None
+                    and max_distance_m < polar._d_flat_max else math.inf)
         window, pod, spod, binary = _himm_window_density(
             self._biased, np.array(ranges_m, dtype=np.float64), heading_rad, self._axes2_rad,
-            x_m * inv_cell + bias - float(self._ox), y_m * inv_cell + bias - float(self._oy),
-            iy - self._oy - h, ix - self._ox - h, polar.cutoff_m(max_distance_m),
-            self._idx_buf, *self._density_tables, *polar._density_tables)
-        return window, ((ix - h) * self.cell_m, (iy - h) * self.cell_m), pod, spod, binary
+            x_m * inv_cell + bias - float(ox), y_m * inv_cell + bias - float(oy),
+            iy - oy - h, ix - ox - h, cutoff_m, self._idx_buf, *self._density_tables,
+            *polar._density_tables)
+        return window, ((ix - h) * cell_m, (iy - h) * cell_m), pod, spod, binary
 
     def _himm(self, x_m: float, y_m: float, heading_rad: float, ranges_m: list[float]) -> None:
         """The HIMM kernel on the grid as it is (no scroll: the caller ensured the margin)."""
@@ -649,6 +661,25 @@ class PolarHistogram:
                              float(min_certainty), threshold, depth_m, human_right,
                              human_left, radius_m, r0_m, ahead_floor, side_floor, inputs,
                              sector_bits)
+
+    def wedge_inputs_valley(self, window_flat: np.ndarray, heading_rad: float, radius_m: float,
+                            half_width_m: float, min_certainty: int, depth_m: float,
+                            human_right: float, human_left: float, r0_m: float,
+                            ahead_floor: float, side_floor: float, inputs: np.ndarray,
+                            sector_bits: np.ndarray, binary: np.ndarray, angle_rad: float,
+                            wide_sectors: int) -> tuple[int, int, float, float, float | None]:
+        """`wedge_inputs` and `valley_centre_rad(binary, angle_rad, wide_sectors)` in one
+        kernel call (the paper method's step): wedge_inputs' four values and the valley
+        centre [rad, in [0, 2 pi)] (None when every sector is occupied). Unchecked."""
+        cached = self._per_radius.get(radius_m + self.vfh.collision_margin_m)  # fast path
+        count, threshold = cached if cached is not None else self._cells_inside(radius_m)
+        raw_mask, kept_mask, proximity, free_m, centre = _wedge_inputs_valley(
+            window_flat, self._by_d_index, count, self._by_d_table, heading_rad,
+            self._dx_flat, self._dy_flat, half_width_m, float(min_certainty), threshold,
+            depth_m, human_right, human_left, radius_m, r0_m, ahead_floor, side_floor, inputs,
+            sector_bits, binary, angle_rad, self.alpha_rad, wide_sectors)
+        return (raw_mask, kept_mask, proximity, free_m,
+                None if centre != centre else centre)  # NaN: no free sector
 
     def _cells_inside(self, radius_m: float) -> tuple[int, float]:
         """(number of cells by distance within radius_m + collision_margin_m, the wedge

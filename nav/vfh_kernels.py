@@ -342,6 +342,26 @@ def _wedge_inputs(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
 
 
 @numba.njit(cache=True, nogil=True)
+def _wedge_inputs_valley(window_flat: np.ndarray, by_d_index: np.ndarray, count: int,
+                         by_d_table: np.ndarray, heading_rad: float, dx_flat: np.ndarray,
+                         dy_flat: np.ndarray, half_width_m: float, min_certainty: float,
+                         threshold: float, depth_m: float, human_right: float,
+                         human_left: float, radius_m: float, r0_m: float, ahead_floor: float,
+                         side_floor: float, inputs: np.ndarray, sector_bits: np.ndarray,
+                         occupied: np.ndarray, angle_rad: float, alpha_rad: float,
+                         wide_sectors: int) -> tuple[int, int, float, float, float]:
+    """`_wedge_inputs` and `_valley_centre` (of occupied, angle_rad, alpha_rad, wide_sectors) in
+    one dispatch: the paper method's wedges and AGPM's free direction every step. Returns
+    `_wedge_inputs`' four values and the valley centre (NaN: every sector occupied)."""
+    raw_mask, kept_mask, proximity, free_m = _wedge_inputs(
+        window_flat, by_d_index, count, by_d_table, heading_rad, dx_flat, dy_flat,
+        half_width_m, min_certainty, threshold, depth_m, human_right, human_left, radius_m,
+        r0_m, ahead_floor, side_floor, inputs, sector_bits)
+    centre = _valley_centre(occupied, angle_rad, alpha_rad, wide_sectors)
+    return raw_mask, kept_mask, proximity, free_m, centre
+
+
+@numba.njit(cache=True, nogil=True)
 def _select_valley(occupied: np.ndarray, target: int, wide_sectors: int) -> int:
     """`select_valley`'s rule on a (n,) bool array (True = occupied); -1 when every sector is
     occupied. The free sector nearest the target is found by walking outward one step at a

@@ -65,10 +65,13 @@ def _read_only_zeros(n: int, dtype: type = float) -> np.ndarray:
     return zeros
 
 
-# The network's fields of a decision by a method without the network (vfh, vfh+, vfh*, dwa):
-# one set shared by every step, read-only.
+# The network's fields of a decision by a method without the network (vfh, vfh+, vfh*, dwa), or
+# of a step where the network was not consulted: one set shared by every step, read-only.
 NO_SECTOR_BITS = _read_only_zeros(8, np.int8)
 NO_NN_INPUTS, NO_NN_HIDDEN, NO_NN_OUTPUTS = (_read_only_zeros(n) for n in (10, 5, 8))
+# MethodContext.human_bits of a step where no motion detector fired (the navigator's, shared
+# by every such step, read-only); a method may test for it by identity
+NO_HUMAN_BITS = _read_only_zeros(2)
 
 
 @dataclass(frozen=True)

@@ -20,11 +20,18 @@ from dataclasses import replace
 import numpy as np
 
 from nav.agpm import Agpm, AgpmState
-from nav.geometry import wrap_to_pi
-from nav.methods.base import Method, MethodContext, SteeringDecision, free_path_half_width_m
+from nav.geometry import TWO_PI, wrap_to_pi
+from nav.methods.base import (
+    NO_HUMAN_BITS,
+    NO_NN_HIDDEN,
+    NO_NN_OUTPUTS,
+    Method,
+    MethodContext,
+    SteeringDecision,
+    free_path_half_width_m,
+)
 from nav.steering import (
     NEAREST_OBSTACLE_DEPTH_M,
-    free_path_speed_cap,
     human_weighting_flag,
     speed_law_constants,
     speed_law_kernel,
@@ -58,6 +65,11 @@ class NeuralVfh(Method):
         # (collision radius, correction gain) without / with a human seen (frozen params)
         self._weighting = (human_weighting_flag(False, steering),
                            human_weighting_flag(True, steering))
+        self._stop_margin_m = steering.stop_margin_m  # free_path_speed_cap's parameters
+        self._free_path_gain_per_s = steering.free_path_gain_per_s
+        # valley width of AGPM's free direction (PaperMethod), None: no free direction wanted
+        self._valley_sectors: int | None = None
+        self._free_centre_rad: float | None = None  # this step's (decide sets it for AGPM)
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         self._turn_sign = 0
@@ -69,45 +81,63 @@ class NeuralVfh(Method):
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
         # Runs every control cycle inside Navigator.step: the 8 wedges, network inputs,
-        # proximity factor and free path are one kernel call (PolarHistogram.wedge_inputs), the
-        # speed law another; the rest uses the checked steering functions' unchecked cores (ctx
-        # comes from the navigator, which validated it).
-        params = self.params
-        steering = params.steering
+        # proximity factor and free path are one kernel call (PolarHistogram.wedge_inputs; for
+        # `paper` also AGPM's free direction, wedge_inputs_valley), the speed law another; the
+        # rest uses the checked steering functions' unchecked cores (ctx comes from the
+        # navigator, which validated it).
         pose = ctx.pose
         heading = pose.heading_rad
-        human_list = ctx.human_bits.tolist()
-        human_right, human_left = (human_list + [0.0, 0.0])[:2]
-        radius_m, gain = self._weighting[any(human_list)]
+        human_bits = ctx.human_bits
+        if human_bits is NO_HUMAN_BITS:  # the navigator's: no motion detector fired
+            human_right = human_left = 0.0
+            radius_m, gain = self._weighting[0]
+        else:
+            human_list = human_bits.tolist()
+            human_right, human_left = (human_list + [0.0, 0.0])[:2]
+            radius_m, gain = self._weighting[any(human_list)]
         inputs, sector_bits = np.empty(N_INPUTS), np.empty(8)  # filled by the kernel
         ahead_floor, side_floor = self._floors
         # the unchecked form: the navigator built ctx.window with the right shape
-        raw_mask, kept_mask, proximity, free_m = ctx.polar.wedge_inputs(
-            ctx.window.ravel(), heading, radius_m, self._half_width_m, self._min_certainty,
-            NEAREST_OBSTACLE_DEPTH_M, human_right, human_left, self._r0_m, ahead_floor,
-            side_floor, inputs, sector_bits)
+        valley_sectors = self._valley_sectors
+        if valley_sectors is None:
+            raw_mask, kept_mask, proximity, free_m = ctx.polar.wedge_inputs(
+                ctx.window.ravel(), heading, radius_m, self._half_width_m, self._min_certainty,
+                NEAREST_OBSTACLE_DEPTH_M, human_right, human_left, self._r0_m, ahead_floor,
+                side_floor, inputs, sector_bits)
+        else:
+            # the valley nearest the real goal's direction, for _active_goal (AGPM)
+            goal = ctx.goal_xy
+            goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
+            raw_mask, kept_mask, proximity, free_m, self._free_centre_rad = \
+                ctx.polar.wedge_inputs_valley(
+                    ctx.window.ravel(), heading, radius_m, self._half_width_m,
+                    self._min_certainty, NEAREST_OBSTACLE_DEPTH_M, human_right, human_left,
+                    self._r0_m, ahead_floor, side_floor, inputs, sector_bits, ctx.binary,
+                    goal_direction, valley_sectors)
         self._proximity = proximity  # kept for paper*'s path following (its own speed)
         active_goal, agpm_state = self._active_goal(ctx, raw_mask)
         theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
 
-        blocked = kept_mask != 0
-        if blocked:
+        if kept_mask != 0:  # blocked: an obstacle inside the collision radius
             hidden, outputs = self.network.forward_pattern(inputs)  # (memoised)
             choice = int(outputs.argmax())
             # path_correction of (3.1), inline: the network's theta times the human gain,
             # clipped to [-pi, pi]
             correction = min(max(self._corrections_rad[choice] * gain, -math.pi), math.pi)
         else:
-            hidden, outputs = np.zeros(N_HIDDEN), np.zeros(N_OUTPUTS)
+            # the network not consulted: the shared read-only zeros of nav.methods.base
+            hidden, outputs = NO_NN_HIDDEN, NO_NN_OUTPUTS
             choice, correction = -1, 0.0
         # (3.1) theta_steer = theta_Tar + theta. The sector bits, and so theta, are robot-relative:
         # with correction_reference "heading" theta is a turn from the current heading (which is
         # theta_Tar at first contact); "target" applies it to theta_Tar throughout.
         reference = (heading if correction != 0.0 and self._turn_from_heading
                      else theta_target)
-        theta_steer = wrap_to_pi(float(reference) + correction)
+        # wrap_to_pi, inline
+        theta_steer = (float(reference) + correction + math.pi) % TWO_PI - math.pi
         speed = speed_law_kernel(ctx.spod, heading, theta_steer, *self._speed_law) * proximity
-        cap = free_path_speed_cap(free_m, steering)
+        # free_path_speed_cap, inline
+        cap = max(free_m - self._stop_margin_m, 0.0) * self._free_path_gain_per_s
         if cap > 0.0:
             self._turn_sign = 0
             speed = min(speed, cap)
@@ -143,6 +173,7 @@ class PaperMethod(NeuralVfh):
         # margin, so the direction lies free_direction_margin_deg inside its border.
         margin_sectors = max(1, round(params.agpm.free_direction_margin_deg / params.vfh.sector_deg))
         self._free_direction_vfh = replace(params.vfh, valley_wide_sectors=2 * margin_sectors)
+        self._valley_sectors = self._free_direction_vfh.valley_wide_sectors
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         super().reset(goal_xy)
@@ -153,10 +184,9 @@ class PaperMethod(NeuralVfh):
         pose, goal = ctx.pose, ctx.goal_xy
         wall_ahead = (raw_mask & self._wall_mask) == self._wall_mask
         # The nearest free direction to the goal (classic VFH valley selection), also when no
-        # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected.
-        goal_direction = math.atan2(goal[1] - pose.y_m, goal[0] - pose.x_m)
-        centre = ctx.polar.valley_centre_rad(ctx.binary, goal_direction,
-                                             self._free_direction_vfh.valley_wide_sectors)
+        # wall is ahead: Escape-Trap-Mode needs it wherever the trap is detected. decide
+        # found its valley centre with the wedges (PolarHistogram.wedge_inputs_valley).
+        centre = self._free_centre_rad
         free_direction = None if centre is None else math.remainder(centre, 2.0 * math.pi)
         # unchecked: the navigator checked the pose, and its goal is a pair of finite floats
         state = self._agpm.update_unchecked(float(pose.x_m), float(pose.y_m), pose.heading_rad,

@@ -35,7 +35,9 @@ def same(a, b) -> bool:
 
 def test_healthy_ranges_accepts_only_clean_tuples() -> None:
     sonar, ir = (1.0,) * 8, (math.inf,) * 8
-    assert _healthy_ranges(frame(0.0, sonar, ir), ALL_VALID, 16) == sonar + ir
+    assert _healthy_ranges(frame(0.0, sonar, ir), ALL_VALID, 16) == (sonar + ir, 1.0)
+    near = (2.0, 0.75) + (1.5,) * 6  # the nearest reading comes back with the ranges
+    assert _healthy_ranges(frame(0.0, near, ir), ALL_VALID, 16) == (near + ir, 0.75)
     for bad_sonar in ((math.nan,) + (1.0,) * 7, (1.0,) * 7 + (math.nan,), (1.0,) * 7 + (-0.5,),
                       (1,) + (1.0,) * 7, list(sonar), (1.0,) * 7, (True,) + (1.0,) * 7):
         assert _healthy_ranges(frame(0.0, bad_sonar, ir), ALL_VALID, 16) is None, bad_sonar
