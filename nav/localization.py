@@ -217,9 +217,12 @@ def _spread_ratio(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, floa
 
 
 def _solve(xs: Sequence[float], ys: Sequence[float], ds: Sequence[float],
-           hs: Sequence[float] | None, min_geometry: float) -> TrilaterationResult:
-    """Linearised least squares for one receiver set (no outlier search)."""
-    ratio, mx, my, sxx, sxy, syy = _spread_ratio(xs, ys)
+           hs: Sequence[float] | None, min_geometry: float,
+           spread: tuple[float, float, float, float, float, float] | None = None
+           ) -> TrilaterationResult:
+    """Linearised least squares for one receiver set (no outlier search); spread:
+    `_spread_ratio(xs, ys)` when the caller has it already (it depends on the receivers only)."""
+    ratio, mx, my, sxx, sxy, syy = _spread_ratio(xs, ys) if spread is None else spread
     if ratio < min_geometry:
         return TrilaterationResult(None, None, False,
                                    f"degenerate geometry (spread ratio {ratio:.3g} < "
@@ -248,12 +251,15 @@ def _solve(xs: Sequence[float], ys: Sequence[float], ds: Sequence[float],
 
 def trilaterate_lists(xs: Sequence[float], ys: Sequence[float], ds: Sequence[float],
                       min_geometry: float, max_residual_m: float | None = None,
-                      heights_m: Sequence[float] | None = None) -> TrilaterationResult:
-    """trilaterate() on plain float sequences (no input checks): the Localizer's fast path."""
+                      heights_m: Sequence[float] | None = None,
+                      spread: tuple[float, float, float, float, float, float] | None = None
+                      ) -> TrilaterationResult:
+    """trilaterate() on plain float sequences (no input checks): the Localizer's fast path.
+    spread: `_spread_ratio(xs, ys)` of all the receivers, if the caller keeps it."""
     n = len(xs)
     if n < MIN_RECEIVERS:
         return TrilaterationResult(None, None, False, f"fewer than {MIN_RECEIVERS} receivers")
-    full = _solve(xs, ys, ds, heights_m, min_geometry)
+    full = _solve(xs, ys, ds, heights_m, min_geometry, spread)
     if not full.ok or max_residual_m is None or full.residual_rms_m <= max_residual_m:
         return full
     residual_reason = f"residual {full.residual_rms_m:.3g} m > {max_residual_m:.3g} m"
@@ -420,9 +426,9 @@ class Localizer:
 
     # Slots: attribute reads and writes are most of the plain-float EKF's cost (~15 % faster).
     __slots__ = ("_params", "_mode", "_dr", "_wheelbase_m", "_two_wheelbase_m", "_inv_wheelbase",
-                 "_rx_x", "_rx_y", "_rx_h", "_metres_per_count", "_odo_var_per_m", "_gps_var",
-                 "_compass_var", "_gate_chi2", "_x", "_y", "_th", "_p00", "_p01", "_p02", "_p11",
-                 "_p12", "_p22")
+                 "_rx_x", "_rx_y", "_rx_h", "_full_spread", "_metres_per_count", "_odo_var_per_m",
+                 "_gps_var", "_compass_var", "_gate_chi2", "_x", "_y", "_th", "_p00", "_p01",
+                 "_p02", "_p11", "_p12", "_p22")
 
     def __init__(self, params: LocalizationParams | None = None, robot: RobotParams | None = None,
                  mode: str = "ekf") -> None:
@@ -442,6 +448,9 @@ class Localizer:
         self._rx_x = [float(r[0]) for r in params.gps_receivers_m]
         self._rx_y = [float(r[1]) for r in params.gps_receivers_m]
         self._rx_h = [float(r[2]) for r in params.gps_receivers_m]
+        # _spread_ratio of all the receivers: every fix that hears them all uses it
+        self._full_spread = (_spread_ratio(self._rx_x, self._rx_y)
+                             if len(self._rx_x) >= MIN_RECEIVERS else None)
         self._metres_per_count = params.speed_of_sound_m_s / params.gps_counter_clock_hz
         self._odo_var_per_m = params.odometry_sigma_per_m ** 2
         self._gps_var = params.gps_sigma_m ** 2
@@ -555,14 +564,16 @@ class Localizer:
                 continue
             used.append(i)
             ds.append(math.sqrt(max(r * r - h * h, 0.0)))
+        spread = None
         if len(used) == n:  # every receiver heard (the usual case): the full lists, no copies
             xs, ys, hs = self._rx_x, self._rx_y, heights
+            spread = self._full_spread  # their geometry, computed once
         else:
             xs = [self._rx_x[i] for i in used]
             ys = [self._rx_y[i] for i in used]
             hs = [heights[i] for i in used]
         result = trilaterate_lists(xs, ys, ds, self._params.gps_min_geometry,
-                                   self._params.gps_max_residual_m, hs)
+                                   self._params.gps_max_residual_m, hs, spread)
         excluded = None if result.excluded_index is None else used[result.excluded_index]
         return ("" if result.ok else f"rejected: {result.reason}"), result, excluded
 

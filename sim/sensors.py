@@ -24,7 +24,7 @@ from typing import Protocol
 
 import numpy as np
 
-from nav.geometry import wrap_to_pi
+from nav.geometry import TWO_PI
 from nav.params import LocalizationParams, RangeSensorSpec, RobotParams, range_sensor_specs
 from sim.params import SimParams
 from sim.sensor_kernels import scan_readings
@@ -193,6 +193,10 @@ class RangeSensors:
             noise = self.rng.standard_normal(self._n_readings)
             out = world.fan_readings_m(self._fan, x_m, y_m, heading_rad, self.max_range_m,
                                        time_s, noise, self._model).tolist()
+            bounds = self._bounds
+            if len(bounds) == 3:  # two specs (the paper suite's sonar and IR): _split inline
+                split = bounds[1]
+                return tuple(out[:split]), tuple(out[split:])
             return self._split(out)
         cast_fan = getattr(world, "cast_fan", None)
         if cast_fan is not None:  # the real World: no per-ray origins to build
@@ -336,11 +340,15 @@ class Compass:
 
     def read(self, heading_rad: float, time_s: float) -> float | None:
         gate = self.gate
-        # not due: the first test of RateGate.due, without the call (most frames at a low rate)
-        if time_s + RATE_EPS_S < gate._next_s or not gate.due(time_s):
+        # RateGate.due inline (this runs every control cycle): not due, or the next slot
+        due_s = time_s + RATE_EPS_S
+        if due_s < gate._next_s:
             return None
-        noise = float(self.rng.standard_normal()) * self.sim.compass_noise_sigma_rad
-        return wrap_to_pi(heading_rad + self.sim.compass_bias_rad + noise)
+        gate._next_s = (math.floor(due_s / gate.period_s) + 1) * gate.period_s
+        sim = self.sim
+        noise = float(self.rng.standard_normal()) * sim.compass_noise_sigma_rad
+        # wrap_to_pi inline
+        return (heading_rad + sim.compass_bias_rad + noise + math.pi) % TWO_PI - math.pi
 
 
 class IndoorGps:

@@ -647,7 +647,14 @@ class World:
         # fan_window, _window and _dynamic_circles inlined: this runs every control cycle
         reach = fan.reach_m + max_range_m
         if self._use_index:
-            key = self._seg_index.window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
+            # _SpatialIndex.window inline: the clamped bucket columns and rows of the disc's box
+            index = self._seg_index
+            b, x0, y0 = index.bucket_m, index.x0, index.y0
+            i0, i1 = int((x_m - reach - x0) // b), int((x_m + reach - x0) // b)
+            j0, j1 = int((y_m - reach - y0) // b), int((y_m + reach - y0) // b)
+            i_max, j_max = index.nx - 1, index.ny - 1
+            key = (i0 if i0 > 0 else 0, i1 if i1 < i_max else i_max,
+                   j0 if j0 > 0 else 0, j1 if j1 < j_max else j_max)
         else:
             key = None
         win = self._windows.get(key)

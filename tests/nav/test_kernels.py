@@ -326,6 +326,34 @@ def test_wedge_inputs_equal_the_two_kernels_in_turn() -> None:
         np.testing.assert_array_equal(bits, want_bits)
 
 
+
+def test_wedge_inputs_valley_equals_wedge_inputs_then_the_valley() -> None:
+    """The paper method's one call: the wedges' answer and the plain valley rule's centre."""
+    polar, robot, steering = PolarHistogram(VFH), RobotParams(), SteeringParams()
+    r0 = robot.radius_m + steering.stop_margin_m
+    rng = np.random.default_rng(21)
+    free_found = none_free = 0
+    for trial in range(300):
+        window = random_window(rng, float(rng.choice([0.01, 0.05, 0.3]))).ravel()
+        heading, radius = float(rng.uniform(-4.0, 4.0)), float(rng.uniform(0.3, 1.5))
+        human = (float(rng.integers(0, 2)), float(rng.integers(0, 2)))
+        occupied = rng.random(VFH.n_sectors) < (0.3, 0.8, 1.0)[trial % 3]
+        angle, wide = float(rng.uniform(-7.0, 7.0)), int(rng.integers(1, 20))
+        args = (window, heading, radius, 0.291, 5, NEAREST_OBSTACLE_DEPTH_M, *human, r0,
+                steering.ahead_speed_factor, steering.side_speed_factor)
+        inputs, bits = np.full(10, -1.0), np.full(8, -1.0)
+        got = polar.wedge_inputs_valley(*args, inputs, bits, occupied, angle, wide)
+        want_inputs, want_bits = np.full(10, -1.0), np.full(8, -1.0)
+        want = polar.wedge_inputs(*args, want_inputs, want_bits)
+        chosen = select_valley_list(occupied.tolist(), polar.sector_of(angle), wide)
+        centre = None if chosen is None else (chosen + 0.5) * polar.alpha_rad
+        assert got == (*want, centre), trial
+        np.testing.assert_array_equal(inputs, want_inputs)
+        np.testing.assert_array_equal(bits, want_bits)
+        free_found += centre is not None
+        none_free += centre is None
+    assert free_found > 100 and none_free > 50  # both answers were exercised
+
 # ------------------------------------------------------------------ smoothing
 @pytest.mark.parametrize(("n_sectors", "l_", "normalise"),
                          [(72, 5, True), (72, 3, False), (36, 5, True), (8, 5, True)])
