@@ -76,6 +76,7 @@ class Navigator:
         self._localizer = Localizer(params.localization, params.robot, fusion)
         self._grid = HistogramGrid(params.vfh, params.robot)
         self._polar = PolarHistogram(params.vfh)
+        self._grid_cells = self._grid.cells  # the live array (scrolls and resets in place)
         # the suite's readings: per range-sensor group (kind, frame field, validity field,
         # count), in the grid's ray order
         specs = self._grid.specs
@@ -173,7 +174,7 @@ class Navigator:
         ctx = frozen_from_fields(MethodContext, pose=pose, goal_xy=self._goal, window=window,
                                  pod=pod, spod=spod, binary=binary, human_bits=human_bits,
                                  polar=self._polar, dt_s=dt_s, time_s=float(frame.time_s),
-                                 grid=self._grid.cells, grid_origin_cell=self._grid.origin_cell,
+                                 grid=self._grid_cells, grid_origin_cell=self._grid.origin_cell,
                                  previous_command=self._last_command)
         decision = self._method.decide(ctx)
         if goal_reached:

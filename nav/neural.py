@@ -101,6 +101,8 @@ class SteeringNetwork:
         self._c_out = self.b_out * 0.5
         # forward_pattern's memo: input bytes -> (hidden, out); the weights never change
         self._patterns: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        # forward_choice's memo: input bytes -> (hidden, out, winning index), arrays read-only
+        self._choices: dict[bytes, tuple[np.ndarray, np.ndarray, int]] = {}
 
     @classmethod
     def initial(cls, rng: np.random.Generator, scale: float = INIT_SCALE) -> SteeringNetwork:
@@ -159,6 +161,22 @@ class SteeringNetwork:
                 self._patterns.clear()
             self._patterns[key] = known
         return known[0].copy(), known[1].copy()
+
+    def forward_choice(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+        """(hidden (5,), out (8,), index of the winning output) of one navigator pattern x
+        (10,) float64, memoised like `forward_pattern`; the arrays are READ-ONLY and shared by
+        every call with the same pattern (a timeline can keep them: they never change)."""
+        key = x.tobytes()
+        known = self._choices.get(key)
+        if known is None:
+            hidden, out = self.forward_pattern(x)
+            hidden.flags.writeable = False
+            out.flags.writeable = False
+            known = (hidden, out, int(out.argmax()))
+            if len(self._choices) >= MAX_MEMO_PATTERNS:
+                self._choices.clear()
+            self._choices[key] = known
+        return known
 
     def predict(self, x: np.ndarray) -> np.ndarray | int:
         """Winning output class: int for x (10,), (N,) int64 for x (N, 10)."""

@@ -35,6 +35,8 @@ RANGE_FRAME_FIELDS: dict[str, tuple[str, str | None]] = {
 }
 
 _T = TypeVar("_T")
+_new = object.__new__  # (frozen_from_fields: looked up once)
+_set_attr = object.__setattr__
 
 
 def frozen_from_fields(cls: type[_T], /, **values: object) -> _T:
@@ -42,12 +44,12 @@ def frozen_from_fields(cls: type[_T], /, **values: object) -> _T:
     values for EVERY field, defaults included, without running its __init__.
 
     For the objects built every control cycle: a frozen __init__ sets each field through
-    object.__setattr__ (~0.1 us a field); this fills the instance dict at once. The instance
-    is the same (equal, frozen, same repr); tests/nav/test_unchecked.py checks each call site
-    passes exactly the class's fields.
+    object.__setattr__ (~0.1 us a field); this makes the keyword dict the instance dict at
+    once. The instance is the same (equal, frozen, same repr); tests/nav/test_unchecked.py
+    checks each call site passes exactly the class's fields.
     """
-    obj = object.__new__(cls)
-    obj.__dict__.update(values)
+    obj = _new(cls)
+    _set_attr(obj, "__dict__", values)  # the fresh keyword dict itself: no copy
     return obj
 
 

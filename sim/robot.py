@@ -213,6 +213,9 @@ class SimRobot:
         # no humans, no PIR detection: World snapshots its humans, so this holds for the run
         self._pir_quiet = (False,) * len(self.pir._axes) if not getattr(world, "humans", True) \
             else None
+        # apply's turn-rate limit: half the largest wheel-speed difference [m/s]
+        self._half_speed_difference_max_m_s = (0.5 * self.robot.max_omega_rad_s
+                                               * self.robot.wheelbase_m)
         self._true_radius_l = 1.0 + self.sim.wheel_radius_error_left
         self._true_radius_r = 1.0 + self.sim.wheel_radius_error_right
         self._true_wheelbase_m = self.robot.wheelbase_m * (1.0 + self.sim.wheelbase_error)
@@ -282,7 +285,7 @@ class SimRobot:
         left = vmax if left > vmax else -vmax if left < -vmax else left
         right = vmax if right > vmax else -vmax if right < -vmax else right
         # limit the turn rate by shrinking the wheel-speed difference around the mean
-        half_max = 0.5 * self.robot.max_omega_rad_s * self.robot.wheelbase_m
+        half_max = self._half_speed_difference_max_m_s
         mean, half = 0.5 * (left + right), 0.5 * (right - left)
         half = half_max if half > half_max else -half_max if half < -half_max else half
         self._target_l, self._target_r = mean - half, mean + half

@@ -119,8 +119,8 @@ class NeuralVfh(Method):
         theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
 
         if kept_mask != 0:  # blocked: an obstacle inside the collision radius
-            hidden, outputs = self.network.forward_pattern(inputs)  # (memoised)
-            choice = int(outputs.argmax())
+            # memoised per pattern (read-only arrays, the winner found once)
+            hidden, outputs, choice = self.network.forward_choice(inputs)
             # path_correction of (3.1), inline: the network's theta times the human gain,
             # clipped to [-pi, pi]
             correction = min(max(self._corrections_rad[choice] * gain, -math.pi), math.pi)
