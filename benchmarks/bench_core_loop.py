@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.bench_closed_loop import REFERENCE, world_scenario
-from benchmarks.worlds import SCENARIOS_DIR, named_scenario
+from benchmarks.worlds import SCENARIOS_DIR
 from sim.engine import Simulation
 from sim.scenario import load_scenario
 

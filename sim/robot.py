@@ -39,6 +39,7 @@ from sim.sensors import (
     Encoders,
     IndoorGps,
     LaserScanner,
+    NormalBlocks,
     PirSensors,
     RangeSensors,
     SensorRngs,
@@ -186,10 +187,13 @@ class SimRobot:
         # scan its own (nav.params.range_sensor_specs: one spec per kind)
         specs = range_sensor_specs(self.robot)
         self.range_specs = specs
+        scan_specs = tuple(spec for spec in specs if spec.beam not in ECHO_BEAMS)
+        # the echo sensors own the range stream unless a laser scanner draws from it too
         self.ranges = RangeSensors(self.robot, self.sim, self.rngs.ranges,
-                                   tuple(spec for spec in specs if spec.beam in ECHO_BEAMS))
+                                   tuple(spec for spec in specs if spec.beam in ECHO_BEAMS),
+                                   own_rng=not scan_specs)
         self.scanners = tuple(LaserScanner(spec, self.sim, self.rngs.ranges)
-                              for spec in specs if spec.beam not in ECHO_BEAMS)
+                              for spec in scan_specs)
         # the frame's range fields: every kind's empty by default, the suite's filled in sense
         self._echo_fields = tuple(RANGE_FRAME_FIELDS[spec.kind][0] for spec in self.ranges.specs)
         self._scan_fields = tuple(RANGE_FRAME_FIELDS[sc.spec.kind][0] for sc in self.scanners)
@@ -201,9 +205,10 @@ class SimRobot:
             if valid_field is not None:
                 self._empty_ranges[valid_field] = (True,) * len(spec.angles_rad)
         self.pir = PirSensors(self.robot)
-        self.compass = Compass(self.sim, self.rngs.compass)
+        self.compass = Compass(self.sim, self.rngs.compass, own_rng=True)
         self.gps = IndoorGps(receivers, self.sim, loc, self.rngs.gps)
         self.encoders = Encoders(self.robot)
+        self._slip_noise = NormalBlocks(self.rngs.slip)  # only advance draws from this stream
         self._substeps = (math.nan, 0, 0.0, 0.0)  # (dt_s, n, sub-step [s], dv [m/s]) cached
         # the frame's constant parts, built once (sense runs every control cycle)
         self._sonar_valid = self._empty_ranges["sonar_valid"]
@@ -337,7 +342,7 @@ class SimRobot:
         sigma = self.sim.wheel_slip_sigma
         if sigma > 0:
             # plain floats: numpy scalars would make every sub-step's arithmetic ~5x slower
-            z_l, z_r = self.rngs.slip.standard_normal(2).tolist()
+            z_l, z_r = self._slip_noise.take_floats(2)  # (the slip stream's own draws)
             slip_l, slip_r = z_l * sigma, z_r * sigma
         else:
             slip_l = slip_r = 0.0

@@ -81,6 +81,49 @@ class SensorRngs:
         return SensorRngs(*rng.spawn(4))
 
 
+NORMAL_BLOCK = 256  # standard normal draws a `NormalBlocks` takes from its Generator at once
+
+
+class NormalBlocks:
+    """The standard normal draws of one Generator, handed out in order but drawn `block` at a
+    time: the same numbers in the same order as one `rng.standard_normal(n)` call per
+    request (numpy's Generator fills a block of n with exactly the values that successive
+    calls would return), without the ~1 us a call costs. Only for a Generator that nothing
+    else draws from while this hands out its numbers (it draws ahead)."""
+
+    def __init__(self, rng: np.random.Generator, block: int = NORMAL_BLOCK) -> None:
+        if not (isinstance(block, int) and block > 0):
+            raise ValueError(f"block: must be an integer > 0, got {block!r}")
+        self.rng = rng
+        self.block = block
+        self._values = np.empty(0)
+        self._next = 0
+
+    def take(self, n: int) -> np.ndarray:
+        """The next n draws, (n,) float64 (a read-only view: the caller keeps it or copies)."""
+        start = self._next
+        stop = start + n
+        if stop > self._values.size:  # refill: what is left, then a fresh block
+            fresh = self.rng.standard_normal(max(self.block, n))
+            self._values = np.concatenate((self._values[start:], fresh))
+            self._values.flags.writeable = False
+            start, stop = 0, n
+        self._next = stop
+        return self._values[start:stop]
+
+    def take_floats(self, n: int) -> list[float]:
+        """The next n draws as Python floats."""
+        return self.take(n).tolist()
+
+    def take_float(self) -> float:
+        """The next draw, a Python float (what `rng.standard_normal()` would return)."""
+        i = self._next
+        if i >= self._values.size:
+            return self.take_floats(1)[0]
+        self._next = i + 1
+        return float(self._values[i])
+
+
 class RateGate:
     """Fires at multiples of 1/rate_hz: `due(t)` is True on the first frame at or after each."""
 
@@ -117,7 +160,8 @@ class RangeSensors:
     """
 
     def __init__(self, robot: RobotParams, sim: SimParams, rng: np.random.Generator,
-                 specs: tuple[RangeSensorSpec, ...] | None = None) -> None:
+                 specs: tuple[RangeSensorSpec, ...] | None = None,
+                 own_rng: bool = False) -> None:
         self.robot = robot
         self.sim = sim
         self.rng = rng
@@ -165,6 +209,10 @@ class RangeSensors:
                                  spec.max_range_m) for spec in specs
                                 for _ in spec.angles_rad], dtype=float).reshape(-1, 4)
         self._bounds = np.cumsum((0,) + self.counts).tolist()
+        # own_rng: nothing else draws from rng, so without specular misses (whose uniform draws
+        # interleave with the noise) the noise may come from blocks drawn ahead: same values
+        self._noise = (NormalBlocks(rng) if own_rng and not self._specular
+                       else None)
 
     def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """World-frame ray origins (N, 2) and angles (N,): the sonar rays first, cone-major (the
@@ -190,7 +238,9 @@ class RangeSensors:
         spec = self._specular
         if not spec and isinstance(world, World):  # the hot path: one compiled call
             # (the cast draws nothing, so the noise may be drawn first)
-            noise = self.rng.standard_normal(self._n_readings)
+            blocks = self._noise
+            noise = (self.rng.standard_normal(self._n_readings) if blocks is None
+                     else blocks.take(self._n_readings))
             out = world.fan_readings_m(self._fan, x_m, y_m, heading_rad, self.max_range_m,
                                        time_s, noise, self._model).tolist()
             bounds = self._bounds
@@ -216,7 +266,8 @@ class RangeSensors:
             lost = (np.abs(inc) > self._specular_rad) & (u < self.sim.sonar_specular_miss_prob)
             cone = np.where(lost, math.inf, cone)
         true_m = np.concatenate([cone.min(axis=0), dist[nr:]])
-        noise = self.rng.standard_normal(len(true_m))
+        noise = (self.rng.standard_normal(len(true_m)) if self._noise is None
+                 else self._noise.take(len(true_m)))
         return self._split(range_readings(true_m, noise, self._model).tolist())
 
 
@@ -330,10 +381,12 @@ class PirSensors:
 class Compass:
     """Magnetic compass: true heading + constant bias + Gaussian noise, at compass_rate_hz."""
 
-    def __init__(self, sim: SimParams, rng: np.random.Generator) -> None:
+    def __init__(self, sim: SimParams, rng: np.random.Generator, own_rng: bool = False) -> None:
         self.sim = sim
         self.rng = rng
         self.gate = RateGate(sim.compass_rate_hz)
+        # own_rng: nothing else draws from rng, so its draws may come in blocks (same values)
+        self._noise = NormalBlocks(rng) if own_rng else None
 
     def reset(self) -> None:
         self.gate.reset()
@@ -346,7 +399,9 @@ class Compass:
             return None
         gate._next_s = (math.floor(due_s / gate.period_s) + 1) * gate.period_s
         sim = self.sim
-        noise = float(self.rng.standard_normal()) * sim.compass_noise_sigma_rad
+        blocks = self._noise
+        z = float(self.rng.standard_normal()) if blocks is None else blocks.take_float()
+        noise = z * sim.compass_noise_sigma_rad
         # wrap_to_pi inline
         return (heading_rad + sim.compass_bias_rad + noise + math.pi) % TWO_PI - math.pi
 
