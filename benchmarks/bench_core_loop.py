@@ -16,7 +16,8 @@ benchmarks.bench_closed_loop.REFERENCE). Per world and round it times:
     change to the project alters: each figure is also given as a multiple of it, comparable
     across machines and loads.
 The rounds interleave the worlds and the reference, so a load change on a shared machine hits
-them alike; medians are printed.
+them alike; medians are printed. Times are the process's CPU time (time.process_time), not
+wall time, which on a loaded machine also counts the waits for a core.
 
 --against DIR runs the same rounds in a second process started in DIR (another checkout,
 e.g. ../main, with its own nav and sim, running this file) and alternates the two step by step (who goes first
@@ -44,6 +45,9 @@ from sim.engine import Simulation
 from sim.scenario import load_scenario
 
 DEFAULT_JSON = SCENARIOS_DIR / "default.json"
+# CPU time of this process: on a shared, loaded machine wall time also counts the time the
+# process waits for a core, which is noise here (the figures are what a step costs)
+_clock = time.process_time
 CONTROL_DT_S = 0.1
 TASKS = ("default", "default-no-humans", REFERENCE, "run-default", "nav-default-no-humans",
          "reference")
@@ -98,29 +102,29 @@ class Runner:
     def time_task(self, task: str) -> float:
         """Microseconds per control step (per reference workload for "reference")."""
         if task == "reference":
-            t0 = time.perf_counter()
+            t0 = _clock()
             reference_workload()
-            return 1e6 * (time.perf_counter() - t0)
+            return 1e6 * (_clock() - t0)
         if task == "run-default":
-            t0 = time.perf_counter()
+            t0 = _clock()
             sim = Simulation(load_scenario(DEFAULT_JSON), seed=0)
             sim.run()
-            return 1e6 * (time.perf_counter() - t0) / sim.index
+            return 1e6 * (_clock() - t0) / sim.index
         if task == "nav-default-no-humans":
             nav = self.navigator
             nav.reset(self.nav_start, self.nav_goal)
-            t0 = time.perf_counter()
+            t0 = _clock()
             for frame in self.frames:
                 nav.step(frame)
-            return 1e6 * (time.perf_counter() - t0) / len(self.frames)
+            return 1e6 * (_clock() - t0) / len(self.frames)
         sim = self.sims[task]
         sim.reset(self.seeds[task])
         steps = 0
-        t0 = time.perf_counter()
+        t0 = _clock()
         while not sim.done:
             sim.step()
             steps += 1
-        return 1e6 * (time.perf_counter() - t0) / steps
+        return 1e6 * (_clock() - t0) / steps
 
 
 def _worker() -> int:
