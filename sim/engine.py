@@ -87,7 +87,7 @@ class Simulation:
         self.world = World.from_scenario(scenario)
         self._navigator_cls = Navigator
         self._network = network
-        self._shipped_network = None  # the shipped weights once loaded (see reset)
+        self._shipped_network = None  # (NetworkParams, the shipped weights) once read (reset)
         self.dt_s = self.sim_params.control_dt_s
         self.goal_xy = (float(scenario.goal[0]), float(scenario.goal[1]))
         self.goal_tolerance_m = float(scenario.goal_tolerance_m)
@@ -99,16 +99,21 @@ class Simulation:
         if seed is not None:
             self.seed = _check_seed(seed)
         robot_seq, nav_seq = np.random.SeedSequence(self.seed).spawn(2)
-        network = self._network if self._network is not None else self._shipped_network
+        network = self._network
+        shipped = self._shipped_network
+        if network is None and shipped is not None and shipped[0] == self.nav_params.network:
+            network = shipped[1]  # the shipped weights read by an earlier reset
         try:
             self.navigator = self._navigator_cls(self.nav_params, method=self.method,
                                                  fusion=self.fusion, network=network,
                                                  rng=np.random.default_rng(nav_seq))
         except (KeyError, TypeError, ValueError) as exc:
             raise SimulationError(str(exc).strip("'\"")) from None
-        if self._network is None and self.nav_params.network.weights_file == "default":
+        if (self._network is None and self.nav_params.network.weights_file == "default"
+                and self.navigator.network is not None):
             # the shipped weights (read-only), read once per simulation instead of each reset
-            self._shipped_network = self.navigator.network
+            # (kept with the network parameters they were read for)
+            self._shipped_network = (self.nav_params.network, self.navigator.network)
         self.robot = SimRobot(self.scenario, self.world, SensorRngs.from_seed_sequence(robot_seq),
                               robot=self.nav_params.robot, sim=self.sim_params,
                               localization=self.nav_params.localization)

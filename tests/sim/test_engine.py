@@ -52,6 +52,27 @@ def test_reset_with_same_seed_replays_the_run():
     assert sim.seed == 3 and _trace(sim) != first
 
 
+def test_reset_reads_the_shipped_weights_once_and_only_for_them(tmp_path: Path) -> None:
+    import shutil
+
+    from nav.neural import DEFAULT_WEIGHTS
+
+    sim = Simulation(_open_field(), method="paper", seed=2)
+    shipped = sim.navigator.network
+    first = _trace(sim)
+    sim.reset()
+    assert sim.navigator.network is shipped  # not read again from the file
+    assert _trace(sim) == first  # and the run is the same
+    # other network parameters (a weights file of their own): read for them, not the cache
+    copy = tmp_path / "copy.npz"
+    shutil.copy(DEFAULT_WEIGHTS, copy)
+    sim.nav_params = sim.nav_params.replace_in("network", weights_file=str(copy))
+    sim.reset()
+    assert sim.navigator.network is not shipped  # read from the copy
+    assert _trace(sim) == first  # the same weights, so the same run
+    # a method without the network keeps none
+    assert Simulation(_open_field(), method="vfh", seed=2).navigator.network is None
+
 def test_timeout_after_time_limit_steps():
     sim = Simulation(_open_field(time_limit_s=1.0), method="vfh", seed=0)
     records = []
