@@ -8,7 +8,9 @@ field of view), by an exponential potential of every wall, and, in a group, by t
 of Moussaid et al. 2010 (coherence toward the group's centre of mass, repulsion between
 members too close). The parameters are the published ones (`SocialForceParams`). Beyond HM95,
 which treats pedestrians as points: the body radii come off the distances (as in Helbing,
-Farkas & Vicsek 2000); bodies never interpenetrate (an overlap after a step is pushed out);
+Farkas & Vicsek 2000; at a given centre distance this multiplies HM95's push by
+exp((r_i + r_j) / sigma), about 5 for two 0.25 m bodies and sigma = 0.3 m, so that walkers
+keep their bodies apart rather than their centres); bodies never interpenetrate (an overlap after a step is pushed out);
 people facing each other both step to their right (a share of the head-on push turned
 sideways: without it a symmetric meeting is a frozen equilibrium of the deterministic model);
 and a standing human walks back to its place when pushed off it.

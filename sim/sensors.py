@@ -336,16 +336,18 @@ class PirSensors:
     def read(self, world: RayWorld, x_m: float, y_m: float, heading_rad: float,
              time_s: float) -> tuple[bool, ...]:
         """Flags (2,), right then left."""
-        humans_xy = world.human_positions(time_s)
-        if len(humans_xy) == 0:  # nobody around (the common case): nothing to convert
-            return self._quiet
         robot = self.robot
         off, max_m, half = robot.sensor_offset_m, robot.pir_max_range_m, self._half_fov
         threshold = robot.pir_motion_threshold_m_s
         compiled = getattr(world, "pir_flags", None)  # World: one compiled call
-        if len(humans_xy) > CROWD_HUMANS and compiled is not None:  # a crowd
+        # A crowd goes straight to the compiled call, which reads the bodies itself (the
+        # centres copied here would only be counted).
+        if compiled is not None and len(world.humans) > CROWD_HUMANS:
             return compiled(self._axes, x_m, y_m, heading_rad, off, max_m, half, threshold,
                             time_s)
+        humans_xy = world.human_positions(time_s)
+        if len(humans_xy) == 0:  # nobody around (the common case): nothing to convert
+            return self._quiet
         humans_xy = np.asarray(humans_xy, dtype=float).reshape(-1, 2)
         radii = np.asarray(world.human_radii, dtype=float)
         speeds = np.asarray(world.human_speeds_m_s(time_s), dtype=float)
