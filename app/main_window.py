@@ -450,6 +450,9 @@ class MainWindow(QMainWindow):
             params = self.panels.get("ParametersPanel")
             if params is not None and hasattr(params, "set_scenario"):
                 params.set_scenario(scenario)
+            localization = self.panels.get("LocalizationPanel")
+            if localization is not None and hasattr(localization, "forget_ranges"):
+                localization.forget_ranges()  # a reset of the same scenario keeps them
         self._shown_scenario = scenario
         if self.controller.robot is None:  # in robot mode the panel keeps the robot's goal
             self.connection_panel.set_scenario(scenario)

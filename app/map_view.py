@@ -20,6 +20,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, QPixmap, QTransform
 from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
+from app.plot_items import PathCurve
 from nav.params import range_sensor_specs
 from nav.types import RANGE_FRAME_FIELDS
 
@@ -548,29 +549,31 @@ class MapView(pg.PlotWidget):
         self.reference_label = pg.TextItem("reference map: the edited scenario, not the robot's "
                                            "world", color="#666", anchor=(0, 1))
         self.reference_label.setVisible(False)
-        self.window_outline_item = pg.PlotDataItem(pen=pg.mkPen("#e377c2", width=1))
-        self.sonar_item = pg.PlotDataItem(pen=pg.mkPen(31, 119, 180, 110), connect="finite",
-                                          fillLevel=None)
+        # The live lines are PathCurves (app/plot_items.py): Qt paints them without Python,
+        # where a PlotDataItem ran Python for itself and its empty scatter on every frame.
+        self.window_outline_item = PathCurve(pen=pg.mkPen("#e377c2", width=1))
+        self.sonar_item = PathCurve(pen=pg.mkPen(31, 119, 180, 110), connect="finite")
         # Live items use 1-px solid pens: wide and dashed pens cost ~10 % of the frame rate at 10x
         # (benchmarks/bench_gui.py: 32 -> 36 frames/s); colours tell the trails apart.
-        self.ir_item = pg.PlotDataItem(pen=pg.mkPen(214, 39, 40, 200), connect="finite")
+        self.ir_item = PathCurve(pen=pg.mkPen(214, 39, 40, 200), connect="finite")
         self.hits_item = MarkerScatter(symbol="x", size=7, pen=pg.mkPen("#d62728"),
                                             brush=None)
         # a laser scan's ~1000 beams: one path of segment pairs (scan_beam_pairs)
-        self.laser_item = pg.PlotDataItem(pen=pg.mkPen(255, 127, 14, 70), connect="pairs")
-        self.trail_true = pg.PlotDataItem(pen=pg.mkPen(TRAIL_TRUE), name="true trail")
-        self.trail_dr = pg.PlotDataItem(pen=pg.mkPen(TRAIL_DR), name="dead reckoning")
-        self.trail_fused = pg.PlotDataItem(pen=pg.mkPen(TRAIL_FUSED), name="fused estimate")
-        self.robot_true_item = pg.PlotDataItem(pen=pg.mkPen("#1f77b4"), connect="finite")
-        self.robot_est_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c"), connect="finite")
-        self.cov_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=1))
+        self.laser_item = PathCurve(pen=pg.mkPen(255, 127, 14, 70), connect="pairs")
+        self.trail_true = PathCurve(pen=pg.mkPen(TRAIL_TRUE), connect="finite", name="true trail")
+        self.trail_dr = PathCurve(pen=pg.mkPen(TRAIL_DR), connect="finite", name="dead reckoning")
+        self.trail_fused = PathCurve(pen=pg.mkPen(TRAIL_FUSED), connect="finite",
+                                     name="fused estimate")
+        self.robot_true_item = PathCurve(pen=pg.mkPen("#1f77b4"), connect="finite")
+        self.robot_est_item = PathCurve(pen=pg.mkPen("#2ca02c"), connect="finite")
+        self.cov_item = PathCurve(pen=pg.mkPen("#2ca02c", width=1))
         self.humans_item = MarkerScatter(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
                                               pen=pg.mkPen("#5b3c88"), name="humans")
         self.virtual_goal_item = MarkerScatter(symbol="d", size=14, brush=pg.mkBrush("#ff7f0e"),
                                                     pen=pg.mkPen("k"), name="virtual goal")
         self.trap_point_item = MarkerScatter(symbol="x", size=16, pen=pg.mkPen("#d62728", width=3),
                                                   name="trap point")
-        self.steer_item = pg.PlotDataItem(pen=pg.mkPen("#8c564b", width=2))
+        self.steer_item = PathCurve(pen=pg.mkPen("#8c564b", width=2))
         self.method_overlay = MethodOverlay()  # the method's trajectories / tree / path
 
         for item in (self.raster_item, self.bounds_item, self.obstacles_item, self.drag_item,

@@ -38,6 +38,7 @@ from app.panels._common import (
     make_plot,
     nice_ceiling,
 )
+from app.plot_items import BarPath, MarkLine, PathCurve, PixelText
 
 N_SECTOR_BITS = 8
 SECTOR_BIT_DEG = 22.5  # the network's robot-relative wedges (paper 3.1)
@@ -54,6 +55,19 @@ def sector_centres_deg(n_sectors: int) -> np.ndarray:
 def polar_radius(values: np.ndarray) -> np.ndarray:
     """The polar view's radius for densities (any shape): sqrt, negative values clamp to 0."""
     return np.sqrt(np.clip(np.asarray(values, dtype=float), 0.0, None))
+
+
+SCALE_SHRINK_BELOW = 0.3  # the scale shrinks when the top falls below this share of it
+
+
+def scale_for(top: float, current: float | None) -> float:
+    """The density scale (the chart's top, 1-2-5 steps) for a histogram whose largest value
+    is `top`: nice_ceiling(top), except that a `current` scale is kept while top stays
+    between SCALE_SHRINK_BELOW of it and it (a peak wavering about a step would move the
+    axes on every frame)."""
+    if current is not None and SCALE_SHRINK_BELOW * current <= top <= current:
+        return current
+    return nice_ceiling(top)
 
 
 def _closed_polar(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -104,8 +118,9 @@ class HistogramPanel(QWidget):
         self.polar.hideAxis("bottom")
         self.polar.showGrid(x=False, y=False)
         self.polar.setMouseEnabled(x=False, y=False)
-        self._rings = [pg.PlotCurveItem(pen=pg.mkPen((90, 90, 90), width=1)) for _ in range(3)]
-        self._ring_labels = [pg.TextItem(color=(150, 150, 150), anchor=(0, 1)) for _ in range(3)]
+        # Live items are drawn by Qt alone (app/plot_items.py): a frame runs no Python paint.
+        self._rings = [PathCurve(pen=pg.mkPen((90, 90, 90), width=1)) for _ in range(3)]
+        self._ring_labels = [PixelText(color=(150, 150, 150), anchor=(0, 1)) for _ in range(3)]
         for ring, label in zip(self._rings, self._ring_labels, strict=True):
             self.polar.addItem(ring)
             self.polar.addItem(label)
@@ -116,45 +131,52 @@ class HistogramPanel(QWidget):
         self.polar.addItem(self.bits_on_item)
         self.polar.addItem(self.bits_off_item)
         # 1-px live curves: a wider line costs the raster engine several times more per frame.
-        self.pod_polar = self.polar.plot(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
-        self.spod_polar = self.polar.plot(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
-        self.threshold_circle = self.polar.plot(
+        self.pod_polar = PathCurve(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
+        self.spod_polar = PathCurve(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
+        self.threshold_circle = PathCurve(
             pen=pg.mkPen(COLOR_THRESHOLD, width=1.5, style=pg.QtCore.Qt.PenStyle.DashLine),
             name="threshold")
-        self.heading_ray = self.polar.plot(
+        self.heading_ray = PathCurve(
             pen=pg.mkPen(COLOR_HEADING, width=1, style=pg.QtCore.Qt.PenStyle.DotLine),
             name="heading")
-        self.target_ray = self.polar.plot(pen=pg.mkPen(COLOR_TARGET, width=1), name="θ target")
-        self.steer_ray = self.polar.plot(pen=pg.mkPen(COLOR_STEER, width=1), name="θ steer")
+        self.target_ray = PathCurve(pen=pg.mkPen(COLOR_TARGET, width=1), name="θ target")
+        self.steer_ray = PathCurve(pen=pg.mkPen(COLOR_STEER, width=1), name="θ steer")
+        for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
+                     self.target_ray, self.steer_ray):
+            self.polar.addItem(item)
 
         self.chart = make_plot("POD / SPOD by sector", "world angle [deg]", "density")
         # The threshold's label sits at the left end of its line, the legend at the top right,
         # so a high threshold no longer writes over the legend.
         self.chart.setXRange(0, 360, padding=0.01)
         self.chart.getAxis("bottom").setTicks([[(a, str(a)) for a in range(0, 361, 45)]])
-        self.chart.addLegend(offset=(-5, 5))
-        self.occupied_bars = pg.BarGraphItem(x=[0.0], height=[0.0], width=5.0,
-                                             brush=pg.mkBrush(COLOR_OCCUPIED), pen=pg.mkPen(None))
+        legend = self.chart.addLegend(offset=(-5, 5))
+        self.occupied_bars = BarPath(x=[0.0], height=[0.0], width=5.0,
+                                     brush=pg.mkBrush(COLOR_OCCUPIED))
         self.chart.addItem(self.occupied_bars)
-        self.pod_bars = pg.BarGraphItem(x=[0.0], height=[0.0], width=4.0,
-                                        brush=pg.mkBrush(*COLOR_POD, 160), pen=pg.mkPen(None))
+        # The POD bars: one filled path (a BarGraphItem rebuilt its QPicture on every step).
+        self.pod_bars = BarPath(x=[0.0], height=[0.0], width=4.0,
+                                brush=pg.mkBrush(*COLOR_POD, 160))
         self.chart.addItem(self.pod_bars)
         # A thin line over the bars carries the POD series too, so it shows in the legend.
-        self.pod_curve = self.chart.plot(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
-        self.spod_curve = self.chart.plot(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
-        self.threshold_line = pg.InfiniteLine(
-            pos=0.0, angle=0, pen=pg.mkPen(COLOR_THRESHOLD, width=1.5,
-                                           style=pg.QtCore.Qt.PenStyle.DashLine),
-            label="threshold", labelOpts={"position": 0.02, "color": COLOR_THRESHOLD,
-                                          "anchors": [(0.0, 1.0), (0.0, 1.0)]})
-        self.target_line = pg.InfiniteLine(pos=0.0, angle=90, pen=pg.mkPen(COLOR_TARGET, width=2),
-                                           label="target", labelOpts={"position": 0.9,
-                                                                      "color": COLOR_TARGET})
-        self.steer_line = pg.InfiniteLine(pos=0.0, angle=90, pen=pg.mkPen(COLOR_STEER, width=2),
-                                          label="steer", labelOpts={"position": 0.8,
-                                                                    "color": COLOR_STEER})
-        for line in (self.threshold_line, self.target_line, self.steer_line):
-            self.chart.addItem(line)
+        self.pod_curve = PathCurve(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
+        self.spod_curve = PathCurve(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
+        for item in (self.pod_curve, self.spod_curve):
+            self.chart.addItem(item)
+            legend.addItem(item, item.opts["name"])
+        # Marks across the fixed ranges (app/plot_items.MarkLine): an InfiniteLine moved its
+        # label through Python on every step and repainted the chart twice.
+        self.threshold_line = MarkLine(
+            self.chart, pg.mkPen(COLOR_THRESHOLD, width=1.5, style=pg.QtCore.Qt.PenStyle.DashLine),
+            vertical=False, label="threshold", color=COLOR_THRESHOLD, position=0.02,
+            anchor=(0.0, 1.0))
+        self.threshold_line.set_span(0.0, 360.0)
+        self.target_line = MarkLine(self.chart, pg.mkPen(COLOR_TARGET, width=2), vertical=True,
+                                    label="target", color=COLOR_TARGET, position=0.9,
+                                    anchor=(0.0, 0.5))
+        self.steer_line = MarkLine(self.chart, pg.mkPen(COLOR_STEER, width=2), vertical=True,
+                                   label="steer", color=COLOR_STEER, position=0.8,
+                                   anchor=(0.0, 0.5))
 
         # Rewritten every step: a LiveLabel repaints itself without re-laying out the dock.
         self.summary = LiveLabel("no step yet", lines=3, rich=True)
@@ -205,6 +227,7 @@ class HistogramPanel(QWidget):
 
     def clear(self) -> None:
         self._cache.clear()
+        self._scale: float | None = None  # the density scale drawn (scale_for)
         for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
                      self.target_ray, self.steer_ray, self.pod_curve, self.spod_curve):
             item.setData([], [])
@@ -229,8 +252,10 @@ class HistogramPanel(QWidget):
         alpha = 360.0 / n
         centres = sector_centres_deg(n)
         # The scale moves in 1-2-5 steps, so axes and rings stay still from step to step and
-        # are redrawn only when the scale really changes.
-        scale = nice_ceiling(top)
+        # are redrawn only when the scale really changes (scale_for: it grows at once and
+        # shrinks only when the top falls well below it).
+        scale = scale_for(top, self._scale)
+        self._scale = scale
         if self._cache.changed("scale", (scale, threshold, n)):
             self._draw_scale(scale, threshold)
         # Chart: raw values.
@@ -255,6 +280,8 @@ class HistogramPanel(QWidget):
         self.outer_radius = float(polar_radius(np.array(scale)))
         self.threshold_line.setValue(threshold)
         self.chart.setYRange(0.0, scale * 1.1, padding=0.02)
+        for line in (self.target_line, self.steer_line):
+            line.set_span(0.0, scale * 1.1)
         circle = np.linspace(0.0, 2.0 * math.pi, 121)
         r_thr = float(polar_radius(np.array(threshold)))
         self.threshold_circle.setData(r_thr * np.cos(circle), r_thr * np.sin(circle))

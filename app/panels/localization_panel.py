@@ -21,9 +21,11 @@ import pyqtgraph as pg
 from PySide6.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, LiveLabel, make_plot, nice_ceiling
+from app.plot_items import PathCurve, peak_decimated
 from nav.geometry import wrap_to_pi
 
 MAX_POINTS = 20_000  # per series; 33 min at 10 Hz before the first thinning
+MAX_DRAWN_POINTS = 2_000  # a longer series is drawn peak-decimated (wider than any plot in px)
 
 
 def _key_entry(color: tuple[int, int, int], mark: str, name: str) -> str:
@@ -85,6 +87,10 @@ class LocalizationPanel(QWidget):
         self._last_index: int | None = None
         self._drawn: dict[int, int] = {}  # id(curve) -> Series.version last drawn
         self._ranges: tuple[float, float, float] | None = None  # (t, position, heading) tops
+        # The tops of the last run: a reset keeps them, so the next run (most often of the
+        # same scenario, seconds long at "max") does not lay the axes out again at each 1-2-5
+        # step; forget_ranges() (a new scenario) starts from the smallest again.
+        self._range_floor: tuple[float, float, float] | None = None
         self.has_truth: bool | None = None
         self.fused_error = Series()  # [m]
         self.dr_error = Series()  # [m]
@@ -94,25 +100,22 @@ class LocalizationPanel(QWidget):
 
         # 1-px pens: the raster engine draws a wider line several times slower, and these
         # curves are drawn on every frame (2 plots: 4.5 -> 3.1 ms a repaint, offscreen).
+        # The error lines are PathCurves (app/plot_items.py): Qt paints them without Python.
         self.position_plot = make_plot("Position error", "time [s]", "error [m]")
-        self.fused_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=1),
-                                                   name="fused")
-        self.dr_curve = self.position_plot.plot(pen=pg.mkPen(COLOR_DR, width=1),
-                                                name="dead reckoning")
+        self.fused_curve = PathCurve(pen=pg.mkPen(COLOR_FUSED, width=1), name="fused")
+        self.dr_curve = PathCurve(pen=pg.mkPen(COLOR_DR, width=1), name="dead reckoning")
         self.gps_curve = self.position_plot.plot(pen=None, symbol="o", symbolSize=4,
                                                  symbolBrush=COLOR_GPS, symbolPen=None,
                                                  name="GPS fix")
         self.heading_plot = make_plot("Heading error", "time [s]", "error [deg]")
         self.heading_plot.setXLink(self.position_plot)
-        self.fused_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_FUSED, width=1),
-                                                          name="fused")
-        self.dr_heading_curve = self.heading_plot.plot(pen=pg.mkPen(COLOR_DR, width=1),
-                                                       name="dead reckoning")
-        for curve in (self.fused_curve, self.dr_curve, self.fused_heading_curve,
-                      self.dr_heading_curve):
-            # Long runs: draw only the visible part, decimated to the pixel width.
-            curve.setClipToView(True)
-            curve.setDownsampling(auto=True, method="peak")
+        self.fused_heading_curve = PathCurve(pen=pg.mkPen(COLOR_FUSED, width=1), name="fused")
+        self.dr_heading_curve = PathCurve(pen=pg.mkPen(COLOR_DR, width=1), name="dead reckoning")
+        for plot, curves in ((self.position_plot, (self.fused_curve, self.dr_curve)),
+                             (self.heading_plot, (self.fused_heading_curve,
+                                                  self.dr_heading_curve))):
+            for curve in curves:
+                plot.addItem(curve)
         self.cursors = [pg.InfiniteLine(angle=90, pen=pg.mkPen((230, 230, 230), width=1,
                                                                style=pg.QtCore.Qt.PenStyle.DashLine))
                         for _ in range(2)]
@@ -202,6 +205,7 @@ class LocalizationPanel(QWidget):
                     t, math.degrees(wrap_to_pi(compass - est.heading_rad)))
 
     def clear(self) -> None:
+        self._range_floor = self._ranges
         self._clear_series()
         self.has_truth = None
         self._set_mode(True)
@@ -210,6 +214,12 @@ class LocalizationPanel(QWidget):
         for cursor in self.cursors:
             cursor.setVisible(False)
         self.readout.setText("no step yet")
+
+    def forget_ranges(self) -> None:
+        """Axis ranges from the data alone again (another scenario: the old extent says
+        nothing about the next run)."""
+        self._range_floor = None
+        self._set_ranges()
 
     def cleanup(self) -> None:
         """Nothing to disconnect: the panel only receives calls."""
@@ -250,7 +260,10 @@ class LocalizationPanel(QWidget):
                               (self.fused_heading_curve, self.fused_heading_error),
                               (self.dr_heading_curve, self.dr_heading_error)):
             if self._drawn.get(id(curve)) != series.version:
-                curve.setData(series.t, series.v)
+                if isinstance(curve, PathCurve):  # long runs: decimated to the pixel width
+                    curve.setData(*peak_decimated(series.t, series.v, MAX_DRAWN_POINTS))
+                else:
+                    curve.setData(series.t, series.v)
                 self._drawn[id(curve)] = series.version
         self._set_ranges()
 
@@ -264,6 +277,9 @@ class LocalizationPanel(QWidget):
         pos_top = nice_ceiling(max(_finite_max(s.v) for s in series) * 1.1 or 0.1)
         head_top = nice_ceiling(max(_finite_max(np.abs(s.v)) for s in headings) * 1.1 or 1.0)
         ranges = (t_top, pos_top, head_top)
+        if self._range_floor is not None:
+            ranges = tuple(max(a, b) for a, b in zip(ranges, self._range_floor, strict=True))
+        t_top, pos_top, head_top = ranges
         if ranges == self._ranges:
             return
         self._ranges = ranges

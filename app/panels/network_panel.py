@@ -24,6 +24,7 @@ from app.panels._common import (
     set_text_item,
     signed_deg_text,
 )
+from app.plot_items import PixelDots, PixelText
 from nav.methods import UnknownMethodError, method_class
 from nav.params import NetworkParams
 
@@ -92,16 +93,14 @@ class NetworkPanel(QWidget):
         self.view.hideAxis("bottom")
         self.view.setRange(xRange=(-0.75, 2.75), yRange=(-5.2, 5.2), padding=0.0)
         self._edge_items: list[QGraphicsPathItem] = []
-        self.layers = [pg.ScatterPlotItem(pos=node_positions(i), size=_NODE_SIZE,
-                                          pen=pg.mkPen((220, 220, 220), width=1),
-                                          brush=pg.mkBrush(*IDLE_NODE_RGB)) for i in range(3)]
-        self.choice_ring = pg.ScatterPlotItem(size=_NODE_SIZE + 12, brush=pg.mkBrush(None),
-                                              pen=pg.mkPen((255, 255, 255), width=3))
-        for layer in self.layers:
-            layer.setZValue(10)
-            self.view.addItem(layer)
-        self.choice_ring.setZValue(11)
-        self.view.addItem(self.choice_ring)
+        # Nodes, ring and texts are drawn by Qt alone (app/plot_items.py): 41 TextItems and
+        # 4 scatter plots ran Python on every paint of this view.
+        self.layers = [PixelDots(self.view, _NODE_SIZE, pen=pg.mkPen((220, 220, 220), width=1),
+                                 brush=pg.mkBrush(*IDLE_NODE_RGB), z=10) for _ in range(3)]
+        for i, layer in enumerate(self.layers):
+            layer.setData(pos=node_positions(i))
+        self.choice_ring = PixelDots(self.view, _NODE_SIZE + 12, brush=None,
+                                     pen=pg.mkPen((255, 255, 255), width=3), z=11)
         # Static names left of the inputs and right of the outputs; activation values beside.
         self.input_labels = self._texts(0, INPUT_LABELS, anchor=(1, 0.5), dx=-0.12)
         self.output_labels = self._texts(2, [signed_deg_text(c) for c in self._corrections_deg],
@@ -217,7 +216,7 @@ class NetworkPanel(QWidget):
 
     def node_colors(self, layer: int) -> list[QColor]:
         """Current fill colours of a layer's nodes (for tests and tooltips)."""
-        return [QColor(point.brush().color()) for point in self.layers[layer].points()]
+        return [QColor(brush.color()) for brush in self.layers[layer].brushes()]
 
     def edge_pens(self) -> list[tuple[QColor, float]]:
         """(colour, width) per edge: for hidden j, input i (j outer); then output k, hidden j."""
@@ -265,13 +264,10 @@ class NetworkPanel(QWidget):
                     self._edge_items.append(item)
 
     def _texts(self, layer: int, labels: Any, anchor: tuple[float, float], dx: float,
-               color: tuple[int, int, int] = (230, 230, 230), size: int = 8) -> list[pg.TextItem]:
+               color: tuple[int, int, int] = (230, 230, 230), size: int = 8) -> list[PixelText]:
         items = []
         for (x, y), label in zip(node_positions(layer), labels, strict=True):
-            item = pg.TextItem(text=label, color=color, anchor=anchor)
-            font = item.textItem.font()
-            font.setPointSize(size)
-            item.setFont(font)
+            item = PixelText(text=label, color=color, anchor=anchor, point_size=size)
             item.setPos(x + dx, y)
             item.setZValue(12)
             self.view.addItem(item)

@@ -26,6 +26,7 @@ from app.panels._common import (
     set_style_sheet,
     set_text_item,
 )
+from app.plot_items import BarPath, PixelText
 from nav.params import RobotParams
 
 STATUS_OK = "ok"
@@ -64,22 +65,22 @@ class RangeBars(pg.PlotWidget):
         self.status: list[str] = []
         self.ranges_m = np.full(len(angles_rad), np.nan)
         self.x = np.arange(len(angles_rad), dtype=float)
-        self.bars = pg.BarGraphItem(x=self.x, height=np.zeros_like(self.x), width=0.7,
-                                    brush=pg.mkBrush(*color, 200), pen=pg.mkPen(None))
-        self.no_echo_bars = pg.BarGraphItem(
+        # Bars and labels drawn by Qt alone (app/plot_items.py): no Python runs per paint.
+        self.bars = BarPath(x=self.x, height=np.zeros_like(self.x), width=0.7,
+                            brush=pg.mkBrush(*color, 200))
+        self.no_echo_bars = BarPath(
             x=self.x, height=np.zeros_like(self.x), width=0.7, brush=pg.mkBrush(None),
             pen=pg.mkPen(COLOR_NO_ECHO, width=1.5, style=Qt.PenStyle.DashLine))
         invalid_brush = pg.mkBrush(COLOR_INVALID)
         invalid_brush.setStyle(Qt.BrushStyle.BDiagPattern)
-        self.invalid_bars = pg.BarGraphItem(x=self.x, height=np.zeros_like(self.x), width=0.7,
-                                            brush=invalid_brush, pen=pg.mkPen(COLOR_INVALID))
+        self.invalid_bars = BarPath(x=self.x, height=np.zeros_like(self.x), width=0.7,
+                                    brush=invalid_brush, pen=pg.mkPen(COLOR_INVALID))
         for item in (self.bars, self.no_echo_bars, self.invalid_bars):
             self.addItem(item)
-        self.texts = [pg.TextItem(anchor=(0.5, 1.0), color=(220, 220, 220)) for _ in self.x]
+        # 7 pt: 8 labels must fit above 8 bars in a narrow dock
+        self.texts = [PixelText(anchor=(0.5, 1.0), color=(220, 220, 220), point_size=7)
+                      for _ in self.x]
         for text in self.texts:
-            font = text.textItem.font()
-            font.setPointSize(7)  # 8 labels must fit above 8 bars in a narrow dock
-            text.setFont(font)
             self.addItem(text)
         self.set_layout(angles_rad, max_range_m)
 
