@@ -85,6 +85,7 @@ class PanelBinding:
         self.name, self.panel, self.controller = name, panel, controller
         self.last_index: int | None = None  # index of the last record the panel accepted
         self.updates = 0  # set_step calls made (for the GUI benchmark)
+        self.update_cpu_s = 0.0  # this thread's CPU time spent in them (the GUI benchmark)
         self.min_interval_s = float(min_interval_s)
         # The controller's clock (injectable), so the rate limit follows the same time as the
         # stepping budget and tests pace both by hand.
@@ -149,12 +150,15 @@ class PanelBinding:
         self._hidden_record = None
         self._last_update_s = self._clock()
         self.updates += 1
+        started_s = time.thread_time()
         try:
             self._hand_over_skipped(record)
             self.panel.set_step(record)
         except Exception as exc:  # a panel bug must not stop the run or the other panels
             self.controller.sigError.emit(f"{self.name}: {exc}")
             return
+        finally:
+            self.update_cpu_s += time.thread_time() - started_s
         self.last_index = int(record.index)
 
     def _hand_over_skipped(self, record: Any) -> None:

@@ -20,7 +20,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, QPixmap, QTransform
 from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
-from app.plot_items import PathCurve
+from app.plot_items import CellImage, PathCurve, PixelMarkers
 from nav.params import range_sensor_specs
 from nav.types import RANGE_FRAME_FIELDS
 
@@ -523,19 +523,22 @@ class MapView(pg.PlotWidget):
                                                              style=Qt.PenStyle.DotLine),
                                                 symbol="o", symbolSize=5, symbolBrush="#9467bd",
                                                 symbolPen=None, connect="finite")
-        self.gps_item = MarkerScatter(symbol="s", size=11, brush=pg.mkBrush("#17becf"),
-                                           pen=pg.mkPen("#0b5f66"), name="GPS receivers")
+        # Markers are PixelMarkers (app/plot_items.py): Qt paints them without Python (a
+        # scatter item each ran Python on every frame the robot moved near them).
+        self.gps_item = PixelMarkers(self, 11, "s", brush=pg.mkBrush("#17becf"),
+                                     pen=pg.mkPen("#0b5f66"), z=1, name="GPS receivers")
         self.start_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=2), symbol="t1",
                                           symbolSize=1, connect="finite")
-        self.start_marker = MarkerScatter(symbol="o", size=12, brush=pg.mkBrush("#2ca02c"),
-                                               pen=pg.mkPen("k"), name="start")
-        self.goal_item = MarkerScatter(symbol="star", size=18, brush=pg.mkBrush("#ffd700"),
-                                            pen=pg.mkPen("k"), name="goal")
+        self.start_marker = PixelMarkers(self, 12, "o", brush=pg.mkBrush("#2ca02c"),
+                                         pen=pg.mkPen("k"), z=1, name="start")
+        self.goal_item = PixelMarkers(self, 18, "star", brush=pg.mkBrush("#ffd700"),
+                                      pen=pg.mkPen("k"), z=1, name="goal")
         self.goal_tolerance_item = pg.PlotDataItem(pen=pg.mkPen("#b8a000", width=1,
                                                                 style=Qt.PenStyle.DashLine))
         # Live layer.
-        self.heat_item = pg.ImageItem()
-        self.heat_item.setLookupTable(_heat_lut())
+        # the active window, redrawn every step: a CellImage (app/plot_items.py) paints it
+        # without Python, where an ImageItem re-rendered it through its levels in paint
+        self.heat_item = CellImage(_heat_lut(), levels=(0.0, 15.0))
         self.heat_item.setZValue(-10)
         # Robot mode: what the robot knows (its certainty grid) instead of the edited scenario,
         # which can be laid over it as a labelled reference map.
@@ -556,8 +559,7 @@ class MapView(pg.PlotWidget):
         # Live items use 1-px solid pens: wide and dashed pens cost ~10 % of the frame rate at 10x
         # (benchmarks/bench_gui.py: 32 -> 36 frames/s); colours tell the trails apart.
         self.ir_item = PathCurve(pen=pg.mkPen(214, 39, 40, 200), connect="finite")
-        self.hits_item = MarkerScatter(symbol="x", size=7, pen=pg.mkPen("#d62728"),
-                                            brush=None)
+        self.hits_item = PixelMarkers(self, 7, "x", pen=pg.mkPen("#d62728"), z=0.5)
         # a laser scan's ~1000 beams: one path of segment pairs (scan_beam_pairs)
         self.laser_item = PathCurve(pen=pg.mkPen(255, 127, 14, 70), connect="pairs")
         self.trail_true = PathCurve(pen=pg.mkPen(TRAIL_TRUE), connect="finite", name="true trail")
@@ -569,21 +571,21 @@ class MapView(pg.PlotWidget):
         self.cov_item = PathCurve(pen=pg.mkPen("#2ca02c", width=1))
         self.humans_item = MarkerScatter(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
                                               pen=pg.mkPen("#5b3c88"), name="humans")
-        self.virtual_goal_item = MarkerScatter(symbol="d", size=14, brush=pg.mkBrush("#ff7f0e"),
-                                                    pen=pg.mkPen("k"), name="virtual goal")
-        self.trap_point_item = MarkerScatter(symbol="x", size=16, pen=pg.mkPen("#d62728", width=3),
-                                                  name="trap point")
+        self.virtual_goal_item = PixelMarkers(self, 14, "d", brush=pg.mkBrush("#ff7f0e"),
+                                              pen=pg.mkPen("k"), z=2, name="virtual goal")
+        self.trap_point_item = PixelMarkers(self, 16, "x", pen=pg.mkPen("#d62728", width=3),
+                                            brush=pg.mkBrush("#d62728"), z=2, name="trap point")
         self.steer_item = PathCurve(pen=pg.mkPen("#8c564b", width=2))
         self.method_overlay = MethodOverlay()  # the method's trajectories / tree / path
 
         for item in (self.raster_item, self.bounds_item, self.obstacles_item, self.drag_item,
                      self.human_paths_item, self.heat_item, self.window_outline_item,
-                     self.sonar_item, self.ir_item, self.laser_item, self.hits_item,
+                     self.sonar_item, self.ir_item, self.laser_item,
                      self.trail_true,
-                     self.trail_dr, self.trail_fused, self.goal_tolerance_item, self.gps_item,
-                     self.start_item, self.start_marker, self.goal_item, self.humans_item,
+                     self.trail_dr, self.trail_fused, self.goal_tolerance_item,
+                     self.start_item, self.humans_item,
                      self.cov_item, self.robot_true_item, self.robot_est_item, self.steer_item,
-                     self.virtual_goal_item, self.trap_point_item, self.selection_item,
+                     self.selection_item,
                      self.known_item, self.reference_label, self.batch_image_item,
                      self.method_overlay):
             self.addItem(item)
@@ -609,7 +611,7 @@ class MapView(pg.PlotWidget):
                            (self.trap_point_item, "trap point"), (self.humans_item, "humans"),
                            (self.gps_item, "GPS receivers"),
                            (self.window_outline_item, "active window")):
-            legend.addItem(item, name)
+            legend.addItem(item.legend_sample() if isinstance(item, PixelMarkers) else item, name)
         self.legend = legend
 
     # -- static layer ----------------------------------------------------------------------
@@ -946,9 +948,8 @@ class MapView(pg.PlotWidget):
         rows, cols = window.shape
         ox, oy = tel.grid_window_origin_m
         cell = tel.grid_cell_m
-        self.heat_item.setImage(np.clip(window, 0, 15).T, levels=(0, 15), autoLevels=False)
-        self.heat_item.setRect(ox, oy, cols * cell, rows * cell)
         w, h = cols * cell, rows * cell
+        self.heat_item.set_cells(window, (ox, oy, w, h))
         self.window_outline_item.setData([ox, ox + w, ox + w, ox, ox], [oy, oy, oy + h, oy + h, oy])
 
     def _draw_trails(self, index: int) -> None:

@@ -5,7 +5,7 @@ do per-update bookkeeping (bounds, finite checks, picture rebuilds, a transform 
 text per paint); a live view redrawn 25 times a second with dozens of them spent most of a
 frame there (benchmarks/bench_gui.py, per-view paint costs). These items keep the small
 data API the panels use (setData/getData, setOpts/opts["height"], setText/toPlainText) and
-draw as one QGraphicsPathItem, QGraphicsPixmapItem or QGraphicsEllipseItem each.
+draw as QGraphicsPathItems and QGraphicsPixmapItems.
 
 They live in a pyqtgraph ViewBox like any QGraphicsItem (`plot.addItem(item)`); a legend
 entry takes a PathCurve too (it reads `opts["pen"]`).
@@ -18,9 +18,18 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRect, QRectF, Qt
-from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter, QPainterPath, QPen, QPixmap
+from PySide6.QtGui import (
+    QColor,
+    QFont,
+    QFontMetrics,
+    QImage,
+    QPainter,
+    QPainterPath,
+    QPen,
+    QPixmap,
+    QTransform,
+)
 from PySide6.QtWidgets import (
-    QGraphicsEllipseItem,
     QGraphicsItem,
     QGraphicsPathItem,
     QGraphicsPixmapItem,
@@ -207,73 +216,109 @@ class PixelText(QGraphicsPixmapItem):
         return QPixmap.fromImage(image)
 
 
-class PixelDots:
-    """Round markers of a fixed pixel size at data positions, one brush per dot (a small
-    ScatterPlotItem: setData(pos=...), getData, setBrush(list), setSize), each dot a
-    QGraphicsEllipseItem in `plot`."""
+class PixelMarkers:
+    """Markers of a fixed pixel size at data positions (a small ScatterPlotItem's
+    setData(pos=...), getData, setBrush (one or one per marker), setSize, setVisible), each a
+    QGraphicsPathItem in `plot` with pyqtgraph's `symbol` shape ("o", "s", "d", "x", "star",
+    ...). legend_sample() gives what a pyqtgraph legend shows for them."""
 
-    def __init__(self, plot: Any, size_px: float, pen: Any = None, brush: Any = None,
-                 z: float = 0.0) -> None:
+    def __init__(self, plot: Any, size_px: float, symbol: str = "o", pen: Any = None,
+                 brush: Any = None, z: float = 0.0, name: str | None = None) -> None:
+        from pyqtgraph.graphicsItems.ScatterPlotItem import Symbols
+
+        if symbol not in Symbols:
+            raise ValueError(f"symbol: must be one of {sorted(Symbols)}, got {symbol!r}")
         self._plot = plot
+        self.symbol = symbol
+        self._shape = Symbols[symbol]
         self._pen = QPen(pg.mkPen(pen)) if pen is not None else QPen(QColor(0, 0, 0, 0))
         self._pen.setCosmetic(True)
         self._brush = pg.mkBrush(brush) if brush is not None else pg.mkBrush(None)
         self._size_px = float(size_px)
         self._z = float(z)
-        self._dots: list[QGraphicsEllipseItem] = []
+        self._visible = True
+        self.name = name
+        self._markers: list[QGraphicsPathItem] = []
         self._pos = np.zeros((0, 2))
+        self._path = self._symbol_path()
+
+    def _symbol_path(self) -> QPainterPath:
+        return QTransform.fromScale(self._size_px, self._size_px).map(self._shape)
 
     def setData(self, x: Any = None, y: Any = None, pos: Any = None) -> None:  # noqa: N802
-        """Dots at `pos` (N, 2), or at x, y; empty clears."""
+        """Markers at `pos` (N, 2), or at x, y; empty clears."""
         if pos is None:
             pos = np.column_stack([np.asarray(x if x is not None else [], dtype=float),
                                    np.asarray(y if y is not None else [], dtype=float)])
         points = np.asarray(pos, dtype=float).reshape(-1, 2)
-        while len(self._dots) < points.shape[0]:
-            dot = QGraphicsEllipseItem()
-            dot.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations, True)
-            dot.setPen(self._pen)
-            dot.setBrush(self._brush)
-            dot.setZValue(self._z)
-            self._plot.addItem(dot)
-            self._dots.append(dot)
-        for i, dot in enumerate(self._dots):
-            if i < points.shape[0]:
-                dot.setPos(QPointF(points[i, 0], points[i, 1]))
-                dot.setVisible(True)
-            else:
-                dot.setVisible(False)
+        while len(self._markers) < points.shape[0]:
+            marker = QGraphicsPathItem(self._path)
+            marker.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations, True)
+            marker.setPen(self._pen)
+            marker.setBrush(self._brush)
+            marker.setZValue(self._z)
+            self._plot.addItem(marker)
+            self._markers.append(marker)
+        for i, marker in enumerate(self._markers):
+            shown = i < points.shape[0]
+            if shown:
+                marker.setPos(QPointF(points[i, 0], points[i, 1]))
+            marker.setVisible(shown and self._visible)
         self._pos = points
-        self.setSize(self._size_px)
 
     def getData(self) -> tuple[np.ndarray, np.ndarray]:  # noqa: N802
         return self._pos[:, 0].copy(), self._pos[:, 1].copy()
 
     def setSize(self, size_px: float) -> None:  # noqa: N802
         self._size_px = float(size_px)
-        half = 0.5 * self._size_px
-        for dot in self._dots:
-            dot.setRect(QRectF(-half, -half, 2.0 * half, 2.0 * half))
+        self._path = self._symbol_path()
+        for marker in self._markers:
+            marker.setPath(self._path)
 
     def setBrush(self, brushes: Any) -> None:  # noqa: N802
-        """One brush for every dot, or a list with one per dot."""
+        """One brush for every marker, or a list with one per marker."""
         if isinstance(brushes, (list, tuple)):
             if len(brushes) != self._pos.shape[0]:
                 raise ValueError(f"brushes: need {self._pos.shape[0]}, got {len(brushes)}")
-            for dot, brush in zip(self._dots, brushes, strict=False):
-                if dot.brush() != brush:
-                    dot.setBrush(brush)
+            for marker, brush in zip(self._markers, brushes, strict=False):
+                if marker.brush() != brush:
+                    marker.setBrush(brush)
             return
         self._brush = pg.mkBrush(brushes)
-        for dot in self._dots:
-            dot.setBrush(self._brush)
+        for marker in self._markers:
+            marker.setBrush(self._brush)
 
     def brushes(self) -> list[Any]:
-        """The brush of each shown dot."""
-        return [dot.brush() for dot in self._dots[: self._pos.shape[0]]]
+        """The brush of each shown marker."""
+        return [marker.brush() for marker in self._markers[: self._pos.shape[0]]]
 
     def size_px(self) -> float:
         return self._size_px
+
+    def isVisible(self) -> bool:  # noqa: N802 - Qt name
+        return self._visible
+
+    def setVisible(self, visible: bool) -> None:  # noqa: N802 - Qt name
+        self._visible = bool(visible)
+        for i, marker in enumerate(self._markers):
+            marker.setVisible(self._visible and i < self._pos.shape[0])
+
+    def legend_sample(self) -> Any:
+        """A legend entry's sample for these markers (LegendItem.addItem(sample, name)):
+        it draws the symbol, and a click on it shows or hides the markers."""
+        markers = self
+
+        class Proxy(pg.ScatterPlotItem):  # what ItemSample reads: opts, isVisible, setVisible
+            def isVisible(self) -> bool:  # noqa: N802 - Qt name
+                return markers.isVisible()
+
+            def setVisible(self, visible: bool) -> None:  # noqa: N802 - Qt name
+                markers.setVisible(visible)
+
+        proxy = Proxy(symbol=self.symbol, size=self._size_px, pen=self._pen, brush=self._brush)
+        sample = pg.ItemSample(proxy)
+        sample._proxy = proxy  # kept alive with the sample
+        return sample
 
 
 class MarkLine:
@@ -335,3 +380,47 @@ def peak_decimated(x: np.ndarray, y: np.ndarray, max_points: int) -> tuple[np.nd
     xs = np.repeat(xb[:, 0], 2)
     ys = np.column_stack([lo, hi]).ravel()
     return np.concatenate([xs, x[m:]]), np.concatenate([ys, y[m:]])
+
+
+class CellImage(QGraphicsPixmapItem):
+    """A grid of cell values drawn through a colour table as one pixmap over a world
+    rectangle (an ImageItem without its per-paint Python and re-levelling). set_cells(cells,
+    rect): `cells` (rows = y, cols = x; row 0 at the lowest y), values between `levels`
+    mapped onto the table's entries as ImageItem maps them; `image` keeps the cells shown."""
+
+    def __init__(self, lut: np.ndarray, levels: tuple[float, float]) -> None:
+        super().__init__()
+        self.lut = np.ascontiguousarray(lut, dtype=np.ubyte)
+        if self.lut.ndim != 2 or self.lut.shape[1] != 4:
+            raise ValueError(f"lut: need (n, 4) RGBA rows, got shape {self.lut.shape}")
+        lo, hi = float(levels[0]), float(levels[1])
+        if not hi > lo:
+            raise ValueError(f"levels: need low < high, got {levels!r}")
+        self.levels = (lo, hi)
+        self.image: np.ndarray | None = None
+
+    def colour_indices(self, cells: np.ndarray) -> np.ndarray:
+        """The table entry of each cell: (v - low) * n / (high - low), floored, clipped."""
+        lo, hi = self.levels
+        n = self.lut.shape[0]
+        scaled = np.nan_to_num((np.asarray(cells, dtype=float) - lo) * (n / (hi - lo)))
+        return np.clip(np.floor(scaled), 0, n - 1).astype(np.intp)
+
+    def set_cells(self, cells: np.ndarray, rect: tuple[float, float, float, float]) -> None:
+        """Show `cells` (rows, cols) over rect = (x, y, width, height) [m]."""
+        values = np.asarray(cells, dtype=float)
+        if values.ndim != 2 or values.size == 0:
+            self.clear()
+            return
+        rows, cols = values.shape
+        rgba = np.ascontiguousarray(self.lut[self.colour_indices(values)])
+        image = QImage(rgba.data, cols, rows, 4 * cols, QImage.Format.Format_RGBA8888)
+        self.setPixmap(QPixmap.fromImage(image))  # copies: rgba may go
+        x, y, width, height = (float(v) for v in rect)
+        self.setTransform(QTransform.fromScale(width / cols, height / rows))
+        self.setPos(x, y)
+        self.image = values
+
+    def clear(self) -> None:
+        self.setPixmap(QPixmap())
+        self.image = None

@@ -105,15 +105,51 @@ LIVE_PANELS = ("HistogramPanel", "NetworkPanel", "SensorsPanel", "AgpmPanel",
                "LocalizationPanel", "MetricsPanel")
 
 
-def bench_max(seconds: float) -> dict[str, float]:
+def live_views(window) -> dict[str, object]:
+    """The window's pyqtgraph views by name: "map" and "<Panel>.<attribute>" for each plot
+    of a live panel."""
+    from pyqtgraph import GraphicsView
+
+    views: dict[str, object] = {"map": window.map_view}
+    for name in LIVE_PANELS:
+        panel = window.panels.get(name)
+        for attribute, value in vars(panel or object()).items():
+            if isinstance(value, GraphicsView):
+                views[f"{name}.{attribute}"] = value
+    return views
+
+
+def _paint_timer(view, times: list[float]):
+    """An event filter on `view`'s viewport that paints it itself, timed: each paint's CPU
+    seconds (this thread's: other processes on a loaded machine do not count) are appended
+    to `times` (the view's own paint, without the rest of the window)."""
+    from PySide6.QtCore import QEvent, QObject
+
+    class PaintTimer(QObject):
+        def eventFilter(self, obj, event):  # noqa: N802 - Qt override
+            if event.type() != QEvent.Type.Paint:
+                return False
+            t0 = time.thread_time()
+            view.viewportEvent(event)
+            times.append(time.thread_time() - t0)
+            return True
+
+    timer = PaintTimer(view)
+    view.viewport().installEventFilter(timer)
+    return timer
+
+
+def bench_max(seconds: float) -> dict[str, object]:
     """Run default.json at "max" again and again (reset on each finish) with every panel docked.
 
     Returns the real-time factor while running (sim seconds / wall seconds spent in the
-    running state; the resets between runs are left out and reported apart), the slowest live
-    panel's refreshes per running second, map frames per running second, and the headless
-    reference: the same scenario stepped by sim.engine.Simulation alone, in the same process.
+    running state; the resets between runs, with the drawing of the reset views, are left
+    out and reported apart), the slowest live panel's refreshes per running second, map
+    frames per running second, the share of running time spent stepping, each view's paint
+    and each panel's update CPU time per frame, and the headless reference: the same
+    scenario stepped by sim.engine.Simulation alone, in the same process.
     """
-    from PySide6.QtCore import QEvent, QEventLoop, QObject, QTimer
+    from PySide6.QtCore import QEventLoop, QTimer
 
     from sim.engine import Simulation
 
@@ -122,33 +158,37 @@ def bench_max(seconds: float) -> dict[str, float]:
     c = window.controller
     c.step()  # compile/warm the kernels before timing
     c.reset()
-    paints: list[float] = []
-
-    class PaintCounter(QObject):
-        def eventFilter(self, obj, event):  # noqa: N802 - Qt override
-            if event.type() == QEvent.Type.Paint:
-                paints.append(time.perf_counter())
-            return False
-
-    counter = PaintCounter()
-    window.map_view.viewport().installEventFilter(counter)
+    paint_times = {name: [] for name in live_views(window)}
+    timers = [_paint_timer(view, paint_times[name]) for name, view in live_views(window).items()]
     app.processEvents()
     c.set_speed(None)
-    updates0 = {name: b.updates for name, b in window.bindings.items()}
     run_wall = {"running_s": 0.0, "reset_s": 0.0, "sim_s": 0.0, "runs": 0, "started": 0.0}
     loop = QEventLoop()
     t_end = time.perf_counter() + seconds
+    counted: dict[str, float] = {}
+
+    def snapshot() -> dict[str, float]:
+        state = {f"paints:{n}": len(t) for n, t in paint_times.items()}
+        state.update({f"paint_s:{n}": sum(t) for n, t in paint_times.items()})
+        state.update({f"updates:{n}": b.updates for n, b in window.bindings.items()})
+        state.update({f"update_s:{n}": b.update_cpu_s for n, b in window.bindings.items()})
+        state["stepping_s"] = c.stepping_time_s
+        return state
 
     def on_state(state: str) -> None:
         now = time.perf_counter()
         if state == "running":
             run_wall["started"] = now
+            counted["start"] = snapshot()  # what the reset drew is not the run's
             return
         if state != "finished":
             return
         run_wall["running_s"] += now - run_wall["started"]
         run_wall["sim_s"] += c.timeline.last.time_s
         run_wall["runs"] += 1
+        end = snapshot()
+        for key, value in end.items():
+            counted[key] = counted.get(key, 0.0) + value - counted["start"][key]
         if now >= t_end:
             loop.quit()
             return
@@ -157,21 +197,27 @@ def bench_max(seconds: float) -> dict[str, float]:
     def restart() -> None:
         t0 = time.perf_counter()
         c.reset()
+        app.processEvents()  # the views draw the reset (cleared panels, the map's static layer)
         run_wall["reset_s"] += time.perf_counter() - t0
         c.run()
 
     c.sigRunStateChanged.connect(on_state)
-    c.stepping_time_s = 0.0
     t0 = time.perf_counter()
     c.run()
     loop.exec()
     elapsed = time.perf_counter() - t0
     c.sigRunStateChanged.disconnect(on_state)
     running = max(run_wall["running_s"], 1e-9)
-    stepping_share = c.stepping_time_s / running
-    panel_hz = min(window.bindings[n].updates - updates0[n] for n in LIVE_PANELS
+    frames = max(counted.get("updates:MetricsPanel", 0.0), 1.0)
+    panel_hz = min(counted.get(f"updates:{n}", 0.0) for n in LIVE_PANELS
                    if n in window.bindings) / running
-    map_hz = len([t for t in paints if t >= t0]) / running
+    view_ms = {n: 1000.0 * counted.get(f"paint_s:{n}", 0.0) / frames for n in paint_times}
+    view_paints = {n: counted.get(f"paints:{n}", 0.0) / frames for n in paint_times}
+    panel_ms = {n: 1000.0 * counted.get(f"update_s:{n}", 0.0) / frames for n in window.bindings
+                if counted.get(f"updates:{n}", 0.0)}
+    map_ms = sorted(paint_times["map"])
+    for timer in timers:
+        timer.parent().viewport().removeEventFilter(timer)
     c.modified = False
     window.cleanup()
     window.close()
@@ -187,10 +233,16 @@ def bench_max(seconds: float) -> dict[str, float]:
         sim.run()
         sim_s += sim.metrics().time_s
     headless_rtf = sim_s / (time.perf_counter() - h0)
-    return {"rtf": run_wall["sim_s"] / running, "runs": run_wall["runs"],
+    rtf = run_wall["sim_s"] / running
+    return {"rtf": rtf, "runs": run_wall["runs"],
             "reset_ms": 1000.0 * run_wall["reset_s"] / max(run_wall["runs"], 1),
             "overall_rtf": run_wall["sim_s"] / elapsed, "panel_hz": panel_hz,
-            "map_hz": map_hz, "headless_rtf": headless_rtf, "stepping_share": stepping_share}
+            "map_hz": counted.get("paints:map", 0.0) / running, "headless_rtf": headless_rtf,
+            "headless_fraction": rtf / headless_rtf,
+            "stepping_share": counted.get("stepping_s", 0.0) / running,
+            "frame_ms": 1000.0 * running / frames, "view_ms": view_ms, "view_paints": view_paints,
+            "panel_ms": panel_ms,
+            "map_paint_median_ms": 1000.0 * statistics.median(map_ms) if map_ms else 0.0}
 
 
 def _many_obstacles(n: int, rng: np.random.Generator):
@@ -372,8 +424,18 @@ def main(argv: list[str] | None = None) -> int:
           f"({m['runs']} runs; {m['overall_rtf']:.0f}x counting the resets between runs, "
           f"{m['reset_ms']:.0f} ms each), slowest panel refreshed {m['panel_hz']:.1f}/s, map "
           f"{m['map_hz']:.1f} frames/s; targets >= 500x and >= 25/s. Reference, the core "
-          f"headless in this process: {m['headless_rtf']:.0f}x; the run spent "
-          f"{100 * m['stepping_share']:.0f} % of its time stepping, the rest drawing")
+          f"headless in this process: {m['headless_rtf']:.0f}x, so the GUI runs at "
+          f"{100 * m['headless_fraction']:.0f} % of it; the run spent "
+          f"{100 * m['stepping_share']:.0f} % of its time stepping, the rest drawing "
+          f"(a frame every {m['frame_ms']:.1f} ms)")
+    drawn = sum(m["view_ms"].values()) + sum(m["panel_ms"].values())
+    print(f"  CPU per frame: views painted {sum(m['view_ms'].values()):.1f} ms, panels "
+          f"updated {sum(m['panel_ms'].values()):.1f} ms (together {drawn:.1f} ms; the "
+          f"window's other widgets and Qt's own work come on top)")
+    for name, ms in sorted(m["view_ms"].items(), key=lambda kv: -kv[1]):
+        print(f"    paint {name:34s} {ms:5.2f} ms a frame ({m['view_paints'][name]:.1f} paints)")
+    for name, ms in sorted(m["panel_ms"].items(), key=lambda kv: -kv[1]):
+        print(f"    update {name:33s} {ms:5.2f} ms a frame")
     fps, frame_ms, steps, panel_hz = bench_fps(2.0 if quick else 5.0)
     print(f"all panels live at 10x: {fps:.1f} map frames/s (median frame {frame_ms:.1f} ms, "
           f"{steps} steps; panels refreshed {panel_hz:.1f}/s), target >= 30")

@@ -24,7 +24,7 @@ from app.panels._common import (
     set_text_item,
     signed_deg_text,
 )
-from app.plot_items import PixelDots, PixelText
+from app.plot_items import PixelMarkers, PixelText
 from nav.methods import UnknownMethodError, method_class
 from nav.params import NetworkParams
 
@@ -95,11 +95,11 @@ class NetworkPanel(QWidget):
         self._edge_items: list[QGraphicsPathItem] = []
         # Nodes, ring and texts are drawn by Qt alone (app/plot_items.py): 41 TextItems and
         # 4 scatter plots ran Python on every paint of this view.
-        self.layers = [PixelDots(self.view, _NODE_SIZE, pen=pg.mkPen((220, 220, 220), width=1),
+        self.layers = [PixelMarkers(self.view, _NODE_SIZE, pen=pg.mkPen((220, 220, 220), width=1),
                                  brush=pg.mkBrush(*IDLE_NODE_RGB), z=10) for _ in range(3)]
         for i, layer in enumerate(self.layers):
             layer.setData(pos=node_positions(i))
-        self.choice_ring = PixelDots(self.view, _NODE_SIZE + 12, brush=None,
+        self.choice_ring = PixelMarkers(self.view, _NODE_SIZE + 12, brush=None,
                                      pen=pg.mkPen((255, 255, 255), width=3), z=11)
         # Static names left of the inputs and right of the outputs; activation values beside.
         self.input_labels = self._texts(0, INPUT_LABELS, anchor=(1, 0.5), dx=-0.12)
