@@ -18,7 +18,7 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QObject, Qt, QTimer, Signal
+from PySide6.QtCore import QCoreApplication, QObject, Qt, QTimer, Signal
 
 from app.signals import disconnect_all
 from app.timeline_store import TimelineStore
@@ -32,9 +32,10 @@ SPEEDS: tuple[float | None, ...] = (0.25, 0.5, 1.0, 2.0, 5.0, 10.0, None)  # Non
 TICK_INTERVAL_MS = 16  # ~60 ticks/s; each tick redraws the views once
 TICK_BUDGET_S = 0.012  # time a tick may spend stepping at a set speed, so painting gets the rest
 # At "max" the session steps as fast as it can between frames: a tick steps for what is left of
-# one frame period after the last frame's drawing, so views and panels keep >= 25 refreshes/s
-# and the rest of the time goes to stepping (benchmarks/bench_gui.py measures both).
-MAX_SPEED_FRAME_S = 1.0 / 28.0
+# one frame period after the last frame's drawing, then draws the frame at once (draw_frame),
+# so views and panels keep >= 25 refreshes/s and the rest of the time goes to stepping
+# (benchmarks/bench_gui.py measures both).
+MAX_SPEED_FRAME_S = 1.0 / 26.0
 MIN_MAX_SPEED_BUDGET_S = 0.004  # even a slow frame leaves this much stepping per tick
 MIN_STEPPING_SHARE_OF_DRAWING = 0.6  # and at least this much stepping per second of drawing
 MAX_BACKLOG_STEPS = 50  # a slow machine drops sim-time backlog rather than spiralling
@@ -49,6 +50,17 @@ def record_end_time_s(record: Any) -> float:
     """The clock after a step's move (what the run metrics report as time), else its time."""
     end = getattr(record, "end_time_s", None)
     return float(end if end is not None else record.time_s)
+
+
+def draw_frame() -> None:
+    """Paint what the last step changed now, before the next tick: at "max" a tick that
+    overran its period would otherwise be followed by the next one before the event loop
+    painted, and the panels' updates of the first were never shown. Delivering the posted
+    events does it: each graphics scene's queued change notice paints its view, and the
+    window's update request paints the other widgets (labels); the second call delivers
+    what the first posted."""
+    QCoreApplication.sendPostedEvents()
+    QCoreApplication.sendPostedEvents()
 
 
 def speed_label(speed: float | None) -> str:
@@ -417,6 +429,8 @@ class SessionController(QObject):
         if newest is not None:
             self.sigStep.emit(newest)
         self._emit_stats(force=self.state != STATE_RUNNING)  # the final time, not a stale one
+        if self.speed is None and newest is not None:
+            draw_frame()
 
     def _max_speed_budget_s(self, now: float) -> float:
         """Stepping time for this tick at "max": one frame period less the drawing the last

@@ -20,7 +20,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, QPixmap, QTransform
 from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
-from app.plot_items import CellImage, PathCurve, PixelMarkers
+from app.plot_items import CellImage, PathCurve, PixelMarkers, cache_axes
 from nav.params import range_sensor_specs
 from nav.types import RANGE_FRAME_FIELDS
 
@@ -482,6 +482,7 @@ class MapView(pg.PlotWidget):
         plot.setLabel("bottom", "x", units="m")
         plot.setLabel("left", "y", units="m")
         plot.showGrid(x=True, y=True, alpha=0.15)
+        cache_axes(self)  # the grid and ticks are blitted while the view stands still
         # The map never auto-ranges: live data changing every frame would re-layout the axes.
         self.view_box.disableAutoRange()
         self.scenario: Any = None

@@ -38,6 +38,14 @@ from PySide6.QtWidgets import (
 _CONNECT_MODES = ("all", "finite", "pairs")
 
 
+def cache_axes(plot: pg.PlotWidget) -> None:
+    """Keep each axis of `plot` (ticks, labels, its grid lines) as a pixmap that Qt blits
+    until the axis changes (a new range, a resize): a live view is repainted 25 times a
+    second, and replaying the axes' tick texts was a quarter of its paint."""
+    for side in ("left", "bottom", "right", "top"):
+        plot.getAxis(side).setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+
+
 def cosmetic_pen(pen: Any) -> QPen:
     """A pen from anything pg.mkPen takes (None: no line), its width in pixels."""
     made = QPen(pg.mkPen(pen)) if pen is not None else QPen(QColor(0, 0, 0, 0))
@@ -141,7 +149,7 @@ class PixelText(QGraphicsPixmapItem):
     Python transform update on every paint). `anchor` (0..1, 0..1): the point of the text's
     box placed at the position, (0, 0) = top left, as TextItem's.
 
-    The text is drawn once into a pixmap per distinct string (kept, up to
+    The text is drawn once into a pixmap per distinct string and colour (kept, up to
     PIXMAP_CACHE_SIZE, for values that come back: 0.00..1.00, sensor ranges); a repaint of
     the view blits it (laying a text out again on every paint cost ~60 us a text)."""
 
@@ -157,7 +165,7 @@ class PixelText(QGraphicsPixmapItem):
             self._font.setPointSize(int(point_size))
         self._color = pg.mkColor(color)
         self._text = ""
-        self._pixmaps: dict[str, QPixmap] = {}
+        self._pixmaps: dict[tuple[str, int], QPixmap] = {}  # (text, colour rgba) -> drawn
         self._render()
         self.setText(text)
 
@@ -177,7 +185,6 @@ class PixelText(QGraphicsPixmapItem):
         made = pg.mkColor(color)
         if made != self._color:
             self._color = made
-            self._pixmaps.clear()
             self._render()
 
     def color(self) -> QColor:
@@ -192,12 +199,13 @@ class PixelText(QGraphicsPixmapItem):
         self._render()
 
     def _render(self) -> None:
-        pixmap = self._pixmaps.get(self._text)
+        key = (self._text, self._color.rgba())
+        pixmap = self._pixmaps.get(key)
         if pixmap is None:
             pixmap = self._draw(self._text)
             if len(self._pixmaps) >= self.PIXMAP_CACHE_SIZE:
                 self._pixmaps.clear()
-            self._pixmaps[self._text] = pixmap
+            self._pixmaps[key] = pixmap
         self.setPixmap(pixmap)
         self.setOffset(-self.anchor[0] * pixmap.width(), -self.anchor[1] * pixmap.height())
 

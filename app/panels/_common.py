@@ -14,6 +14,8 @@ from PySide6.QtCore import QSize, Qt
 from PySide6.QtGui import QAbstractTextDocumentLayout, QPainter, QPalette, QTextDocument
 from PySide6.QtWidgets import QLabel, QSizePolicy, QWidget
 
+from app.plot_items import cache_axes
+
 # One palette for all panels, readable on pyqtgraph's default dark background.
 COLOR_POD = (100, 160, 255)
 COLOR_SPOD = (255, 165, 40)
@@ -75,8 +77,9 @@ def nice_ceiling(value: float) -> float:
 
 def make_plot(title: str = "", x_label: str = "", y_label: str = "",
               parent: Any = None) -> pg.PlotWidget:
-    """A PlotWidget with labelled axes, no mouse-menu clutter, grid on."""
+    """A PlotWidget with labelled axes, no mouse-menu clutter, grid on, axes cached."""
     plot = pg.PlotWidget(parent=parent)
+    cache_axes(plot)
     if title:
         plot.setTitle(title, size="9pt")  # small: panels share a laptop screen
     plot.setMenuEnabled(False)
@@ -160,14 +163,15 @@ def set_style_sheet(widget: QWidget, style_sheet: str) -> None:
         widget.setStyleSheet(style_sheet)
 
 
-def set_text_item(item: pg.TextItem, text: str, color: Any = None) -> None:
-    """A pyqtgraph TextItem's text (and colour) set only when they change: each setText
-    lays its text out again and repaints the plot."""
-    if item.toPlainText() != text:
-        item.setText(text)
+def set_text_item(item: Any, text: str, color: Any = None) -> None:
+    """A text item's (pyqtgraph TextItem, app.plot_items.PixelText) colour and text set only
+    when they change: each change lays its text out again and repaints the plot. The colour
+    goes first, so a PixelText draws the new text once, in its new colour."""
     if color is not None and getattr(item, "_live_color", None) != color:
         item._live_color = color
         item.setColor(color)
+    if item.toPlainText() != text:
+        item.setText(text)
 
 
 class LiveLabel(QWidget):

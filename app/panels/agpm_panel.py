@@ -16,7 +16,14 @@ from typing import Any
 import pyqtgraph as pg
 from PySide6.QtWidgets import QFormLayout, QLabel, QPlainTextEdit, QVBoxLayout, QWidget
 
-from app.panels._common import AGPM_COLORS, COLOR_THRESHOLD, LiveLabel, fmt_xy, set_style_sheet
+from app.panels._common import (
+    AGPM_COLORS,
+    COLOR_THRESHOLD,
+    LiveLabel,
+    fmt_xy,
+    set_style_sheet,
+)
+from app.plot_items import cache_axes
 from nav.params import AgpmParams
 
 MAX_LOG_LINES = 500  # the log is a QPlainTextEdit with a block limit: memory stays bounded
@@ -57,6 +64,7 @@ class AgpmPanel(QWidget):
 
         self.gauge = pg.PlotWidget()
         self.gauge.setMenuEnabled(False)
+        cache_axes(self.gauge)
         self.gauge.setMouseEnabled(x=False, y=False)
         self.gauge.hideAxis("left")
         self.gauge.setLabel("bottom", "accumulated direction error [deg]")

@@ -41,6 +41,7 @@ from app.panels._common import (
 from app.plot_items import BarPath, MarkLine, PathCurve, PixelText
 
 N_SECTOR_BITS = 8
+CHART_LEFT_AXIS_PX = 54  # room for "20000" and the axis title
 SECTOR_BIT_DEG = 22.5  # the network's robot-relative wedges (paper 3.1)
 _BIT_RING = (1.04, 1.16)  # sector-bit ring, as fractions of the polar view's outer radius
 _RAY_EXTENT = 1.2  # heading rays reach past the bit ring
@@ -150,6 +151,9 @@ class HistogramPanel(QWidget):
         # so a high threshold no longer writes over the legend.
         self.chart.setXRange(0, 360, padding=0.01)
         self.chart.getAxis("bottom").setTicks([[(a, str(a)) for a in range(0, 361, 45)]])
+        # A fixed width: the density labels ("500", "5000") would resize the axis, and with it
+        # the whole chart, each time the scale moves.
+        self.chart.getAxis("left").setWidth(CHART_LEFT_AXIS_PX)
         legend = self.chart.addLegend(offset=(-5, 5))
         self.occupied_bars = BarPath(x=[0.0], height=[0.0], width=5.0,
                                      brush=pg.mkBrush(COLOR_OCCUPIED))
@@ -227,7 +231,9 @@ class HistogramPanel(QWidget):
 
     def clear(self) -> None:
         self._cache.clear()
-        self._scale: float | None = None  # the density scale drawn (scale_for)
+        # The density scale drawn (scale_for) outlives a reset: the next run's first steps
+        # keep it while their top is within its band, instead of re-laying out the axis.
+        self._scale: float | None = getattr(self, "_scale", None)
         for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
                      self.target_ray, self.steer_ray, self.pod_curve, self.spod_curve):
             item.setData([], [])

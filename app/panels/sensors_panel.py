@@ -26,7 +26,7 @@ from app.panels._common import (
     set_style_sheet,
     set_text_item,
 )
-from app.plot_items import BarPath, PixelText
+from app.plot_items import BarPath, PixelText, cache_axes
 from nav.params import RobotParams
 
 STATUS_OK = "ok"
@@ -59,6 +59,7 @@ class RangeBars(pg.PlotWidget):
         self.setMenuEnabled(False)
         self.setMouseEnabled(x=False, y=False)
         self.showGrid(y=True, alpha=0.25)
+        cache_axes(self)
         self.setLabel("left", "range [m]")
         self.getAxis("left").enableAutoSIPrefix(False)
         self.setLabel("bottom", "sensor (mounting angle, right → left)")

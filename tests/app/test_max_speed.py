@@ -132,3 +132,48 @@ def test_scrubbing_after_a_max_speed_run_shows_any_kept_step(main_window, load_b
     assert window.map_view.last_record.index == middle
     assert window.panels["MetricsPanel"].step_label.text() == str(middle)
     assert "scrubbed" in window.timeline_widget.label.text()
+
+
+def test_a_max_speed_tick_paints_its_frame_before_the_next_tick(main_window, load_bundled, qtbot):
+    """A tick at "max" draws what it stepped before it returns, so back-to-back ticks (a
+    slow frame) never update the panels twice for one painted frame."""
+    from PySide6.QtCore import QEvent, QObject
+
+    clock = SteppingClock()
+    window = _window_with_clock(main_window, load_bundled, qtbot, clock)
+    c = window.controller
+    paints = {"map": 0, "histogram": 0}
+
+    class PaintCounter(QObject):
+        def __init__(self, key: str) -> None:
+            super().__init__()
+            self.key = key
+
+        def eventFilter(self, _obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.Paint:
+                paints[self.key] += 1
+            return False
+
+    counters = [PaintCounter("map"), PaintCounter("histogram")]
+    window.map_view.viewport().installEventFilter(counters[0])
+    window.panels["HistogramPanel"].chart.viewport().installEventFilter(counters[1])
+    qtbot.wait(1)
+    c.set_speed(None)
+    c.run()
+    c.pause_timer()  # the test drives the ticks itself, with no event loop between them
+    for frame in range(1, 4):
+        before = dict(paints)
+        c._on_tick()
+        assert paints["map"] > before["map"], frame  # painted inside the tick
+        assert paints["histogram"] > before["histogram"], frame
+        assert window.map_view.last_record.index == c.timeline.last_index
+    c.pause()
+    # at a set speed the tick leaves the painting to the event loop
+    c.set_speed(10.0)
+    c.run()
+    c.pause_timer()
+    before = dict(paints)
+    c._on_tick()
+    c._on_tick()
+    assert paints == before
+    c.pause()

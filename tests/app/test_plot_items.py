@@ -1,0 +1,229 @@
+"""app/plot_items.py: the Qt-painted live items draw exactly the values they are given.
+
+What is checked is what Qt will paint: the item's QPainterPath, pixmap, position and
+transform, with the expected numbers worked out by hand here."""
+
+from __future__ import annotations
+
+import math
+import os
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from tests.app.test_panels import make_record  # noqa: E402
+
+
+def _rects(path) -> list[tuple[float, float, float, float]]:
+    """(x centre, bottom, width, height) of each closed subpath of a path of rectangles."""
+    out = []
+    for polygon in path.toSubpathPolygons():
+        r = polygon.boundingRect()
+        out.append((r.center().x(), r.top(), r.width(), r.height()))
+    return out
+
+
+def test_path_curve_draws_its_points_and_breaks_at_nan(qtbot):
+    from app.plot_items import PathCurve
+
+    curve = PathCurve(pen="r")
+    assert curve.getData() == (None, None)
+    x = np.array([0.0, 1.0, np.nan, 2.0, 3.0])
+    y = np.array([0.0, 1.0, np.nan, 0.0, 2.0])
+    curve.setData(x, y)
+    polygons = curve.path().toSubpathPolygons()
+    assert len(polygons) == 2  # the NaN splits the line in two
+    assert [(p.x(), p.y()) for p in (polygons[1].at(0), polygons[1].at(1))] == [(2.0, 0.0),
+                                                                                (3.0, 2.0)]
+    x[0] = 99.0  # the caller's buffer may change: the item kept its own copy
+    assert curve.getData()[0][0] == 0.0
+    curve.setData([], [])
+    assert curve.getData() == (None, None) and curve.path().isEmpty()
+    with pytest.raises(ValueError, match="equal lengths"):
+        curve.setData([0.0, 1.0], [0.0])
+    with pytest.raises(ValueError, match="connect"):
+        PathCurve(connect="sometimes")
+
+
+def test_bar_path_draws_one_rectangle_per_nonzero_height(qtbot):
+    from app.plot_items import BarPath
+
+    bars = BarPath(x=[0.0, 1.0, 2.0, 3.0], height=[0.5, 0.0, 2.0, -1.0], width=0.5)
+    # bar k: centred on x_k, 0.5 wide, from 0 to its height (below 0 for a negative one)
+    assert _rects(bars.path()) == [(0.0, 0.0, 0.5, 0.5), (2.0, 0.0, 0.5, 2.0),
+                                   (3.0, -1.0, 0.5, 1.0)]
+    assert list(bars.opts["height"]) == [0.5, 0.0, 2.0, -1.0]
+    with pytest.raises(ValueError, match="4 centres but 2 heights"):
+        bars.setOpts(height=[1.0, 2.0])
+
+
+def test_histogram_bars_drawn_are_the_records_pod(qtbot):
+    from app.panels import HistogramPanel
+
+    panel = HistogramPanel()
+    qtbot.addWidget(panel)
+    record = make_record()
+    panel.set_step(record)
+    pod = np.asarray(record.telemetry.pod)
+    drawn = _rects(panel.pod_bars.path())
+    # one bar per sector with POD > 0 (sectors 10..13), centred at (k + 0.5) * 5 deg,
+    # 4 deg wide (0.8 of a sector), as tall as the sector's POD
+    nonzero = np.flatnonzero(pod)
+    assert [round(c, 6) for c, _b, _w, _h in drawn] == [(k + 0.5) * 5.0 for k in nonzero]
+    assert [h for _c, _b, _w, h in drawn] == pytest.approx(pod[nonzero].tolist())
+    assert {round(w, 9) for _c, _b, w, _h in drawn} == {4.0}
+    # occupied sectors (SPOD > threshold 500: 11 and 12) shaded to 1.1 x the scale (2000)
+    occupied = _rects(panel.occupied_bars.path())
+    assert [round(c, 6) for c, *_ in occupied] == [57.5, 62.5]
+    assert [h for *_, h in occupied] == pytest.approx([2200.0, 2200.0])
+
+
+def test_sensor_bars_drawn_are_the_ranges(qtbot):
+    from app.panels import SensorsPanel
+
+    panel = SensorsPanel()
+    qtbot.addWidget(panel)
+    panel.set_step(make_record())
+    # sonar 0.5, 1.0, inf, invalid, 0.3, 3.0, 1.7, 0.9: solid bars for the ranges only
+    solid = _rects(panel.sonar.bars.path())
+    assert [round(c) for c, *_ in solid] == [0, 1, 4, 5, 6, 7]
+    assert [h for *_, h in solid] == pytest.approx([0.5, 1.0, 0.3, 3.0, 1.7, 0.9])
+    # no echo (sensor 2) and invalid (sensor 3) drawn to the maximum range, 3 m
+    assert [(round(c), h) for c, _b, _w, h in _rects(panel.sonar.no_echo_bars.path())] == [
+        (2, 3.0)]
+    assert [(round(c), h) for c, _b, _w, h in _rects(panel.sonar.invalid_bars.path())] == [
+        (3, 3.0)]
+
+
+def test_pixel_text_anchors_its_box_and_reuses_drawn_texts(qtbot):
+    from app.plot_items import PixelText
+
+    text = PixelText("12.5", color=(255, 0, 0), anchor=(0.5, 1.0))
+    pixmap = text.pixmap()
+    assert not pixmap.isNull()
+    # anchor (0.5, 1): the box's bottom centre sits at the item's position
+    assert text.offset().x() == pytest.approx(-0.5 * pixmap.width())
+    assert text.offset().y() == pytest.approx(-pixmap.height())
+    assert text.toPlainText() == "12.5"
+    first = pixmap.cacheKey()
+    text.setText("0.40")
+    assert text.pixmap().cacheKey() != first
+    text.setText("12.5")
+    assert text.pixmap().cacheKey() == first  # drawn once, shown again
+    text.setColor((0, 0, 255))
+    assert text.pixmap().cacheKey() != first and text.color().getRgb()[:3] == (0, 0, 255)
+    image = text.pixmap().toImage()
+    colours = {image.pixelColor(x, y).getRgb()[:3] for x in range(image.width())
+               for y in range(image.height()) if image.pixelColor(x, y).alpha() > 200}
+    assert colours and all(b > r and b > g for r, g, b in colours)  # drawn in blue
+
+
+def test_cell_image_maps_values_like_image_item_and_covers_its_rect(qtbot):
+    from app.plot_items import CellImage
+
+    lut = np.zeros((16, 4), dtype=np.ubyte)
+    lut[:, 0] = np.arange(16) * 16  # entry k: red 16 k, opaque
+    lut[:, 3] = 255
+    image = CellImage(lut, levels=(0.0, 15.0))
+    # (v - 0) * 16 / 15, floored, clipped to 0..15: 0 -> 0, 7.5 -> 8, 14 -> 14, 15 -> 15
+    assert image.colour_indices(np.array([0.0, 7.5, 14.0, 15.0, -3.0, 40.0])).tolist() == [
+        0, 8, 14, 15, 0, 15]
+    cells = np.array([[0.0, 15.0, 7.5], [14.0, 1.0, 2.0]])  # row 0 = lowest y
+    image.set_cells(cells, (10.0, 20.0, 3.0, 1.0))  # 3 m x 1 m: cells 1 m x 0.5 m
+    rect = image.sceneBoundingRect()
+    assert (rect.left(), rect.top(), rect.width(), rect.height()) == pytest.approx(
+        (10.0, 20.0, 3.0, 1.0))
+    drawn = image.pixmap().toImage()
+    reds = [[drawn.pixelColor(c, r).red() for c in range(3)] for r in range(2)]
+    assert reds == [[0, 240, 128], [224, 16, 32]]
+    assert image.image is not None
+    image.clear()
+    assert image.pixmap().isNull() and image.image is None
+    with pytest.raises(ValueError, match="levels"):
+        CellImage(lut, levels=(5.0, 5.0))
+
+
+def test_pixel_markers_sit_at_their_positions_and_hide_from_the_legend(qtbot):
+    import pyqtgraph as pg
+
+    from app.plot_items import PixelMarkers
+
+    plot = pg.PlotWidget()
+    qtbot.addWidget(plot)
+    markers = PixelMarkers(plot, 10, "s", brush="c", name="receivers")
+    markers.setData(pos=[(1.0, 2.0), (3.0, -1.0)])
+    shown = [m for m in markers._markers if m.isVisible()]
+    assert [(m.pos().x(), m.pos().y()) for m in shown] == [(1.0, 2.0), (3.0, -1.0)]
+    # a square 10 px a side, whatever the zoom
+    assert shown[0].path().boundingRect().width() == pytest.approx(10.0)
+    x, y = markers.getData()
+    assert x.tolist() == [1.0, 3.0] and y.tolist() == [2.0, -1.0]
+    markers.setData(pos=[(5.0, 5.0)])
+    assert sum(m.isVisible() for m in markers._markers) == 1
+    sample = markers.legend_sample()
+    sample.item.setVisible(False)  # what a click on the legend entry does
+    assert not markers.isVisible() and not any(m.isVisible() for m in markers._markers)
+    markers.setData(pos=[(1.0, 1.0), (2.0, 2.0)])  # hidden markers stay hidden when moved
+    assert not any(m.isVisible() for m in markers._markers)
+    sample.item.setVisible(True)
+    assert sum(m.isVisible() for m in markers._markers) == 2
+    with pytest.raises(ValueError, match="symbol"):
+        PixelMarkers(plot, 5, "blob")
+
+
+def test_mark_line_spans_the_range_and_carries_its_label(qtbot):
+    import pyqtgraph as pg
+
+    from app.plot_items import MarkLine
+
+    plot = pg.PlotWidget()
+    qtbot.addWidget(plot)
+    line = MarkLine(plot, "g", vertical=True, label="target", position=0.9)
+    line.set_span(0.0, 2200.0)
+    line.setValue(60.0)
+    assert line.value() == 60.0
+    x, y = line.line.getData()
+    assert x.tolist() == [60.0, 60.0] and y.tolist() == [0.0, 2200.0]
+    assert (line.label.pos().x(), line.label.pos().y()) == pytest.approx((60.0, 1980.0))
+    assert line.label.toPlainText() == "target"
+
+
+def test_peak_decimation_keeps_each_buckets_extremes():
+    from app.plot_items import peak_decimated
+
+    x = np.arange(10.0)
+    y = np.array([0.0, 5.0, 1.0, -2.0, 3.0, 3.0, 9.0, 0.0, 4.0, 1.0])
+    assert peak_decimated(x, y, 20) == (x, y)  # short enough: unchanged
+    # at most 4 points: buckets of ceil(10 / 2) = 5 samples, each as its (min, max)
+    dx, dy = peak_decimated(x, y, 4)
+    assert dx.tolist() == [0.0, 0.0, 5.0, 5.0]
+    assert dy.tolist() == [-2.0, 5.0, 0.0, 9.0]
+
+
+def test_histogram_scale_keeps_still_while_the_top_wavers():
+    from app.panels.histogram_panel import scale_for
+
+    assert scale_for(1600.0, None) == 2000.0
+    assert scale_for(2500.0, 2000.0) == 5000.0  # grows at once
+    assert scale_for(1800.0, 5000.0) == 5000.0  # 1800 >= 0.3 x 5000: kept
+    assert scale_for(1400.0, 5000.0) == 2000.0  # below 1500: shrinks to fit
+    assert scale_for(5000.0, 5000.0) == 5000.0
+
+
+def test_localization_ranges_outlive_a_reset_until_another_scenario(qtbot):
+    from app.panels import LocalizationPanel
+
+    panel = LocalizationPanel()
+    qtbot.addWidget(panel)
+    for index in range(120):  # 12 s: the time axis reaches 20 s (12 x 1.05 -> 20)
+        panel.set_step(make_record(index=index, time_s=0.1 * index))
+    grown = panel._ranges
+    assert grown[0] == 20.0
+    panel.clear()  # a reset: the next run is drawn on the same axes
+    panel.set_step(make_record(index=0, time_s=0.0))
+    assert panel._ranges == grown
+    assert panel.position_plot.getViewBox().viewRange()[0][1] == pytest.approx(20.0, rel=0.05)
+    panel.forget_ranges()  # another scenario: from the data alone again
+    assert panel._ranges[0] == 2.0
