@@ -5,7 +5,6 @@ transform, with the expected numbers worked out by hand here."""
 
 from __future__ import annotations
 
-import math
 import os
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
