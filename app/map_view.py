@@ -20,7 +20,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, QPixmap, QTransform
 from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
-from app.plot_items import CellImage, PathCurve, PixelMarkers, cache_axes
+from app.plot_items import CellImage, DiscPath, PathCurve, PixelMarkers, cache_axes
 from nav.params import range_sensor_specs
 from nav.types import RANGE_FRAME_FIELDS
 
@@ -270,15 +270,6 @@ DOUBLE_CLICK_SLOP_PX = 6  # the click that ends a double-click lands this close 
 
 def _ignore_click(ev: Any) -> None:
     ev.ignore()
-
-
-class MarkerScatter(pg.ScatterPlotItem):
-    """A scatter item that leaves clicks to the map's editor, which picks by position.
-    (pyqtgraph's accepts a click on one of its points, so a click on a human, a GPS receiver,
-    the start or the goal never reached the editor and selected nothing.)"""
-
-    def mouseClickEvent(self, ev: Any) -> None:  # noqa: N802 - pyqtgraph override
-        ev.ignore()
 
 
 class KnownGrid:
@@ -570,8 +561,7 @@ class MapView(pg.PlotWidget):
         self.robot_true_item = PathCurve(pen=pg.mkPen("#1f77b4"), connect="finite")
         self.robot_est_item = PathCurve(pen=pg.mkPen("#2ca02c"), connect="finite")
         self.cov_item = PathCurve(pen=pg.mkPen("#2ca02c", width=1))
-        self.humans_item = MarkerScatter(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
-                                              pen=pg.mkPen("#5b3c88"), name="humans")
+        self.humans_item = DiscPath(brush=pg.mkBrush(148, 103, 189, 180), pen=pg.mkPen("#5b3c88"))
         self.virtual_goal_item = PixelMarkers(self, 14, "d", brush=pg.mkBrush("#ff7f0e"),
                                               pen=pg.mkPen("k"), z=2, name="virtual goal")
         self.trap_point_item = PixelMarkers(self, 16, "x", pen=pg.mkPen("#d62728", width=3),
@@ -612,7 +602,8 @@ class MapView(pg.PlotWidget):
                            (self.trap_point_item, "trap point"), (self.humans_item, "humans"),
                            (self.gps_item, "GPS receivers"),
                            (self.window_outline_item, "active window")):
-            legend.addItem(item.legend_sample() if isinstance(item, PixelMarkers) else item, name)
+            legend.addItem(item.legend_sample() if isinstance(item, (PixelMarkers, DiscPath))
+                           else item, name)
         self.legend = legend
 
     # -- static layer ----------------------------------------------------------------------
@@ -749,7 +740,7 @@ class MapView(pg.PlotWidget):
         pos = np.asarray(positions, dtype=float).reshape(-1, 2)
         radii = list(radii_m)[: pos.shape[0]]
         radii += [0.25] * (pos.shape[0] - len(radii))
-        self.humans_item.setData(pos=pos, size=[2.0 * r for r in radii])
+        self.humans_item.set_discs(pos, radii)
 
     def _draw_markers(self) -> None:
         s = self.scenario

@@ -314,19 +314,55 @@ class PixelMarkers:
     def legend_sample(self) -> Any:
         """A legend entry's sample for these markers (LegendItem.addItem(sample, name)):
         it draws the symbol, and a click on it shows or hides the markers."""
-        markers = self
+        return marker_legend_sample(self, self.symbol, self._size_px, self._pen, self._brush)
 
-        class Proxy(pg.ScatterPlotItem):  # what ItemSample reads: opts, isVisible, setVisible
-            def isVisible(self) -> bool:  # noqa: N802 - Qt name
-                return markers.isVisible()
 
-            def setVisible(self, visible: bool) -> None:  # noqa: N802 - Qt name
-                markers.setVisible(visible)
+def marker_legend_sample(target: Any, symbol: str, size_px: float, pen: Any, brush: Any) -> Any:
+    """A pyqtgraph legend sample drawing `symbol` (as a scatter's entry), whose click shows
+    or hides `target` (anything with isVisible/setVisible)."""
 
-        proxy = Proxy(symbol=self.symbol, size=self._size_px, pen=self._pen, brush=self._brush)
-        sample = pg.ItemSample(proxy)
-        sample._proxy = proxy  # kept alive with the sample
-        return sample
+    class Proxy(pg.ScatterPlotItem):  # what ItemSample reads: opts, isVisible, setVisible
+        def isVisible(self) -> bool:  # noqa: N802 - Qt name
+            return target.isVisible()
+
+        def setVisible(self, visible: bool) -> None:  # noqa: N802 - Qt name
+            target.setVisible(visible)
+
+    proxy = Proxy(symbol=symbol, size=size_px, pen=pen, brush=brush)
+    sample = pg.ItemSample(proxy)
+    sample._proxy = proxy  # kept alive with the sample
+    return sample
+
+
+class DiscPath(QGraphicsPathItem):
+    """Filled discs of their true radius at data positions (humans), one QPainterPath
+    (a pxMode=False ScatterPlotItem rebuilt its points and symbols on every step)."""
+
+    def __init__(self, pen: Any = None, brush: Any = None) -> None:
+        super().__init__()
+        self.setPen(cosmetic_pen(pen))
+        self.setBrush(pg.mkBrush(brush) if brush is not None else pg.mkBrush(None))
+        self._pos = np.zeros((0, 2))
+        self._radii = np.zeros(0)
+
+    def set_discs(self, positions: Any, radii_m: Any) -> None:
+        """Discs at `positions` (N, 2) [m] with `radii_m` (N,) [m]."""
+        pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+        radii = np.asarray(radii_m, dtype=float).ravel()
+        if radii.shape[0] != pos.shape[0]:
+            raise ValueError(f"discs: {pos.shape[0]} positions but {radii.shape[0]} radii")
+        path = QPainterPath()
+        for (x, y), r in zip(pos.tolist(), radii.tolist(), strict=True):
+            path.addEllipse(QPointF(x, y), r, r)
+        self.setPath(path)
+        self._pos, self._radii = pos, radii
+
+    def discs(self) -> tuple[np.ndarray, np.ndarray]:
+        """(positions (N, 2), radii (N,)) as drawn."""
+        return self._pos.copy(), self._radii.copy()
+
+    def legend_sample(self) -> Any:
+        return marker_legend_sample(self, "o", 10, self.pen(), self.brush())
 
 
 class MarkLine:

@@ -226,3 +226,18 @@ def test_localization_ranges_outlive_a_reset_until_another_scenario(qtbot):
     assert panel.position_plot.getViewBox().viewRange()[0][1] == pytest.approx(20.0, rel=0.05)
     panel.forget_ranges()  # another scenario: from the data alone again
     assert panel._ranges[0] == 2.0
+
+
+def test_disc_path_draws_discs_of_their_true_radius(qtbot):
+    from app.plot_items import DiscPath
+
+    discs = DiscPath(brush=(148, 103, 189))
+    discs.set_discs([(1.0, 2.0), (4.0, 0.5)], [0.25, 0.5])
+    boxes = [p.boundingRect() for p in discs.path().toSubpathPolygons()]
+    # a disc of radius r about (x, y): its box spans x +- r, y +- r
+    drawn = [v for b in boxes for v in (b.center().x(), b.center().y(), b.width())]
+    assert drawn == pytest.approx([1.0, 2.0, 0.5, 4.0, 0.5, 1.0], abs=1e-6)
+    positions, radii = discs.discs()
+    assert positions.tolist() == [[1.0, 2.0], [4.0, 0.5]] and radii.tolist() == [0.25, 0.5]
+    with pytest.raises(ValueError, match="2 positions but 1 radii"):
+        discs.set_discs([(0.0, 0.0), (1.0, 1.0)], [0.3])
