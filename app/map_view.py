@@ -268,10 +268,6 @@ def _heat_lut() -> np.ndarray:
 DOUBLE_CLICK_SLOP_PX = 6  # the click that ends a double-click lands this close to it
 
 
-def _ignore_click(ev: Any) -> None:
-    ev.ignore()
-
-
 class KnownGrid:
     """The robot's own certainty grid as far as its steps show it: each step's active window
     (NavTelemetry.grid_window, certainty 0..15) pasted where it lies; newer values win.
@@ -490,7 +486,9 @@ class MapView(pg.PlotWidget):
         self.raster_item.setZValue(-20)
         self.raster_item.setLookupTable(np.array([[255, 255, 255, 0], [60, 60, 70, 255]],
                                                  dtype=np.ubyte))
-        self.bounds_item = pg.PlotDataItem(pen=pg.mkPen("#444", width=2))
+        # Lines are PathCurves, markers PixelMarkers (app/plot_items.py): Qt paints them
+        # without Python; the robot's changes repaint most of the floor on every frame.
+        self.bounds_item = PathCurve(pen=pg.mkPen("#444", width=2))
         self.obstacles_item = QGraphicsPathItem()
         self.obstacles_item.setBrush(QBrush(OBSTACLE_FILL))
         pen = QPen(OBSTACLE_EDGE)
@@ -509,24 +507,20 @@ class MapView(pg.PlotWidget):
         drag_pen.setCosmetic(True)
         self.drag_item.setPen(drag_pen)
         self.drag_item.setZValue(-4)
-        self.selection_item = pg.PlotDataItem(pen=pg.mkPen(SELECT_PEN, width=2, style=Qt.PenStyle.DashLine),
-                                              connect="finite")
-        self.human_paths_item = pg.PlotDataItem(pen=pg.mkPen("#9467bd", width=1,
-                                                             style=Qt.PenStyle.DotLine),
-                                                symbol="o", symbolSize=5, symbolBrush="#9467bd",
-                                                symbolPen=None, connect="finite")
-        # Markers are PixelMarkers (app/plot_items.py): Qt paints them without Python (a
-        # scatter item each ran Python on every frame the robot moved near them).
+        self.selection_item = PathCurve(pen=pg.mkPen(SELECT_PEN, width=2, style=Qt.PenStyle.DashLine),
+                                        connect="finite")
+        self.human_paths_item = PathCurve(pen=pg.mkPen("#9467bd", width=1,
+                                                       style=Qt.PenStyle.DotLine), connect="finite")
+        self.human_waypoints_item = PixelMarkers(self, 5, "o", brush=pg.mkBrush("#9467bd"))
         self.gps_item = PixelMarkers(self, 11, "s", brush=pg.mkBrush("#17becf"),
                                      pen=pg.mkPen("#0b5f66"), z=1, name="GPS receivers")
-        self.start_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=2), symbol="t1",
-                                          symbolSize=1, connect="finite")
+        self.start_item = PathCurve(pen=pg.mkPen("#2ca02c", width=2), connect="finite")
         self.start_marker = PixelMarkers(self, 12, "o", brush=pg.mkBrush("#2ca02c"),
                                          pen=pg.mkPen("k"), z=1, name="start")
         self.goal_item = PixelMarkers(self, 18, "star", brush=pg.mkBrush("#ffd700"),
                                       pen=pg.mkPen("k"), z=1, name="goal")
-        self.goal_tolerance_item = pg.PlotDataItem(pen=pg.mkPen("#b8a000", width=1,
-                                                                style=Qt.PenStyle.DashLine))
+        self.goal_tolerance_item = PathCurve(pen=pg.mkPen("#b8a000", width=1,
+                                                          style=Qt.PenStyle.DashLine))
         # Live layer.
         # the active window, redrawn every step: a CellImage (app/plot_items.py) paints it
         # without Python, where an ImageItem re-rendered it through its levels in paint
@@ -580,8 +574,6 @@ class MapView(pg.PlotWidget):
                      self.known_item, self.reference_label, self.batch_image_item,
                      self.method_overlay):
             self.addItem(item)
-            if isinstance(item, pg.PlotDataItem):  # its waypoint dots would take the click
-                item.scatter.mouseClickEvent = _ignore_click
         self._build_legend()
 
     def _build_legend(self) -> None:
@@ -619,7 +611,7 @@ class MapView(pg.PlotWidget):
     def _scenario_items(self) -> tuple[Any, ...]:
         """The items that draw the edited scenario (the reference map in robot mode)."""
         return (self.raster_item, self.bounds_item, self.obstacles_item, self.human_paths_item,
-                self.goal_tolerance_item, self.gps_item, self.start_item, self.start_marker,
+                self.human_waypoints_item, self.goal_tolerance_item, self.gps_item, self.start_item, self.start_marker,
                 self.humans_item)
 
     def set_robot_mode(self, on: bool) -> None:
@@ -689,8 +681,8 @@ class MapView(pg.PlotWidget):
     def redraw_static(self) -> None:
         s = self.scenario
         if s is None:
-            for item in (self.bounds_item, self.human_paths_item, self.goal_tolerance_item,
-                         self.start_item):
+            for item in (self.bounds_item, self.human_paths_item, self.human_waypoints_item,
+                         self.goal_tolerance_item, self.start_item):
                 item.setData([], [])
             self.obstacles_item.setPath(QPainterPath())
             self.gps_item.setData([], [])
@@ -724,6 +716,8 @@ class MapView(pg.PlotWidget):
         shapes = [np.asarray(h.path, dtype=float).reshape(-1, 2) for h in self.scenario.humans]
         x, y = concat_with_breaks(shapes)
         self.human_paths_item.setData(x, y, connect="finite")
+        waypoints = np.vstack(shapes) if shapes else np.zeros((0, 2))
+        self.human_waypoints_item.setData(pos=waypoints[np.isfinite(waypoints).all(axis=1)])
         self.set_humans(self._initial_human_positions(), [h.radius_m for h in self.scenario.humans])
 
     def _initial_human_positions(self) -> np.ndarray:
@@ -920,7 +914,7 @@ class MapView(pg.PlotWidget):
             self._laser_drawn = False
         self.hits_item.setData(pos=np.vstack(hits) if hits else np.zeros((0, 2)))
 
-    def _draw_robot(self, item: pg.PlotDataItem, pose: Any, radius_m: float) -> None:
+    def _draw_robot(self, item: PathCurve, pose: Any, radius_m: float) -> None:
         if pose is None:
             item.setData([], [])
             return
