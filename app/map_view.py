@@ -210,17 +210,22 @@ def covariance_ellipse(x_m: float, y_m: float, cov_xy: np.ndarray, n_sigma: floa
 def sonar_cone_shapes(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
                       ranges_m: Sequence[float], cone_rad: float, max_range_m: float,
                       offset_m: float, n_arc: int = 8) -> list[np.ndarray]:
-    """One closed wedge (n_arc + 3, 2) per sonar, out to its reading (max range when no echo)."""
-    shapes = []
-    for angle, rng in zip(angles_rad, ranges_m, strict=False):
-        a = heading_rad + angle
-        ox, oy = x_m + offset_m * math.cos(a), y_m + offset_m * math.sin(a)
-        r = max_range_m if not math.isfinite(rng) else min(rng, max_range_m)
-        arc = a + np.linspace(-0.5 * cone_rad, 0.5 * cone_rad, n_arc)
-        pts = np.vstack([[ox, oy], np.column_stack([ox + r * np.cos(arc), oy + r * np.sin(arc)]),
-                         [ox, oy]])
-        shapes.append(pts)
-    return shapes
+    """One closed wedge (n_arc + 2, 2) per sonar, out to its reading (max range when no echo
+    or invalid). All sonars at once (numpy), as this runs on every frame."""
+    k = min(len(angles_rad), len(ranges_m))
+    if k == 0:
+        return []
+    a = heading_rad + np.asarray(angles_rad, dtype=float)[:k]
+    rng = np.asarray(ranges_m, dtype=float)[:k]
+    r = np.where(np.isfinite(rng), np.minimum(rng, max_range_m), max_range_m)
+    ox, oy = x_m + offset_m * np.cos(a), y_m + offset_m * np.sin(a)
+    arc = a[:, None] + np.linspace(-0.5 * cone_rad, 0.5 * cone_rad, n_arc)[None, :]
+    pts = np.empty((k, n_arc + 2, 2))
+    pts[:, 0, 0], pts[:, 0, 1] = ox, oy
+    pts[:, 1:-1, 0] = ox[:, None] + r[:, None] * np.cos(arc)
+    pts[:, 1:-1, 1] = oy[:, None] + r[:, None] * np.sin(arc)
+    pts[:, -1] = pts[:, 0]
+    return list(pts)
 
 
 def beam_segments(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],

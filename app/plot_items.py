@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, QRect, QRectF, Qt
+from PySide6.QtCore import QPointF, QRect, Qt
 from PySide6.QtGui import (
     QColor,
     QFont,
@@ -137,10 +137,17 @@ class BarPath(QGraphicsPathItem):
             else:
                 raise ValueError(f"bars: {xs.size} centres but {heights.size} heights")
         half = 0.5 * self.opts["width"]
-        path = QPainterPath()
-        for centre, h in zip(xs.tolist(), heights.tolist(), strict=True):
-            if h != 0.0 and np.isfinite(h):
-                path.addRect(QRectF(centre - half, min(0.0, h), 2.0 * half, abs(h)))
+        drawn = (heights != 0.0) & np.isfinite(heights)
+        if not drawn.any():
+            self.setPath(QPainterPath())
+            return
+        c, h = xs[drawn], heights[drawn]
+        # each bar a closed rectangle (0, h) x (c - half, c + half), the rectangles unjoined
+        rect_x = np.column_stack([c - half, c + half, c + half, c - half, c - half]).ravel()
+        rect_y = np.column_stack([np.zeros_like(h), np.zeros_like(h), h, h,
+                                  np.zeros_like(h)]).ravel()
+        connect = np.tile(np.array([1, 1, 1, 1, 0], dtype=np.int32), c.size)
+        path = pg.arrayToQPath(rect_x, rect_y, connect=connect)
         self.setPath(path)
 
 
@@ -154,6 +161,7 @@ class PixelText(QGraphicsPixmapItem):
     the view blits it (laying a text out again on every paint cost ~60 us a text)."""
 
     PIXMAP_CACHE_SIZE = 256
+    MARGIN_PX = 4  # around the text, as a TextItem's document margin: anchors land alike
 
     def __init__(self, text: str = "", color: Any = (200, 200, 200),
                  anchor: tuple[float, float] = (0.0, 0.0), point_size: int | None = None) -> None:
@@ -212,14 +220,15 @@ class PixelText(QGraphicsPixmapItem):
     def _draw(self, text: str) -> QPixmap:
         flags = int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
         rect = QFontMetrics(self._font).boundingRect(QRect(0, 0, 10_000, 10_000), flags, text)
-        image = QImage(max(1, rect.width() + 2), max(1, rect.height()),
+        m = self.MARGIN_PX
+        image = QImage(rect.width() + 2 * m + 1, rect.height() + 2 * m,
                        QImage.Format.Format_ARGB32_Premultiplied)
         image.fill(Qt.GlobalColor.transparent)
         if text:
             painter = QPainter(image)
             painter.setFont(self._font)
             painter.setPen(self._color)
-            painter.drawText(QRect(1, 0, rect.width() + 1, rect.height()), flags, text)
+            painter.drawText(QRect(m, m, rect.width() + 1, rect.height()), flags, text)
             painter.end()
         return QPixmap.fromImage(image)
 

@@ -1,5 +1,5 @@
-"""GUI benchmarks (offscreen): the real-time factor at "max" with every panel refreshed, a
-100,000-obstacle world's load and frame time, the Training panel against `fusionnav train`,
+"""GUI benchmarks (offscreen): the real-time factor at "max" with every panel refreshed, the
+CPU of drawing one frame against one step, a 100,000-obstacle world's load and frame time, the Training panel against `fusionnav train`,
 frames per second with all panels live at 10x, and the redraw time of a 1,000-obstacle map
 while one obstacle is dragged.
 
@@ -245,6 +245,50 @@ def bench_max(seconds: float) -> dict[str, object]:
             "map_paint_median_ms": 1000.0 * statistics.median(map_ms) if map_ms else 0.0}
 
 
+def bench_frame_cpu(every: int = 5) -> dict[str, object]:
+    """CPU (this thread's) of drawing one frame, and of one step, without the event loop's
+    timing or other processes in the way: default.json is stepped to its end (CPU per step,
+    the reference), then every `every`-th step is shown as a frame at "max" shows it (the
+    controller's sigStep: each panel, the map, the timeline; the panels that keep a history
+    get the skipped steps) and painted at once. Returns ms a frame for the updates, the
+    painting (all widgets), each view's paint, and ms a step."""
+    app = _app()
+    window = _window()
+    c = window.controller
+    c.step()  # warm the kernels
+    c.reset()
+    app.processEvents()
+    records, step_cpu = [], 0.0
+    while not c.session.done:
+        t0 = time.thread_time()
+        record = c.session.step()
+        step_cpu += time.thread_time() - t0
+        c.timeline.append(record)
+        records.append(record)
+    paint_times = {name: [] for name in live_views(window)}
+    timers = [_paint_timer(view, paint_times[name]) for name, view in live_views(window).items()]
+    shown = records[every::every]
+    update_s = paint_s = 0.0
+    for record in shown:
+        t0 = time.thread_time()
+        c.sigStep.emit(record)
+        t1 = time.thread_time()
+        app.processEvents()
+        app.processEvents()
+        update_s += t1 - t0
+        paint_s += time.thread_time() - t1
+    for timer in timers:
+        timer.parent().viewport().removeEventFilter(timer)
+    c.modified = False
+    window.cleanup()
+    window.close()
+    n = max(len(shown), 1)
+    return {"frames": len(shown), "update_ms": 1000.0 * update_s / n,
+            "paint_ms": 1000.0 * paint_s / n,
+            "view_ms": {k: 1000.0 * sum(v) / n for k, v in paint_times.items()},
+            "step_ms": 1000.0 * step_cpu / max(len(records), 1)}
+
+
 def _many_obstacles(n: int, rng: np.random.Generator):
     from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, WallObstacle
 
@@ -436,6 +480,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"    paint {name:34s} {ms:5.2f} ms a frame ({m['view_paints'][name]:.1f} paints)")
     for name, ms in sorted(m["panel_ms"].items(), key=lambda kv: -kv[1]):
         print(f"    update {name:33s} {ms:5.2f} ms a frame")
+    f = bench_frame_cpu()
+    frame_cpu = f["update_ms"] + f["paint_ms"]
+    print(f"one frame of default.json drawn at once (every 5th step shown, {f['frames']} "
+          f"frames): {frame_cpu:.1f} ms CPU (updates {f['update_ms']:.1f}, painting "
+          f"{f['paint_ms']:.1f}, of which the views "
+          f"{sum(f['view_ms'].values()):.1f}); reference, one step headless: "
+          f"{f['step_ms']:.2f} ms CPU, so a frame costs {frame_cpu / f['step_ms']:.0f} "
+          f"steps; target <= 10 ms ({10.0 / f['step_ms']:.0f} steps: 25 frames/s with 75 % "
+          f"of the time stepping)")
     fps, frame_ms, steps, panel_hz = bench_fps(2.0 if quick else 5.0)
     print(f"all panels live at 10x: {fps:.1f} map frames/s (median frame {frame_ms:.1f} ms, "
           f"{steps} steps; panels refreshed {panel_hz:.1f}/s), target >= 30")

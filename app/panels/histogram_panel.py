@@ -79,17 +79,23 @@ def _closed_polar(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.append(x, x[0]), np.append(y, y[0])
 
 
-def _wedge(path: QPainterPath, r0: float, r1: float, a0_rad: float, a1_rad: float,
-           n: int = 8) -> None:
-    """Append an annular wedge r0..r1 between angles a0..a1 (CCW) to `path`."""
-    angles = np.linspace(a0_rad, a1_rad, n)
-    outer = [(r1 * math.cos(a), r1 * math.sin(a)) for a in angles]
-    inner = [(r0 * math.cos(a), r0 * math.sin(a)) for a in angles[::-1]]
-    points = outer + inner
-    path.moveTo(*points[0])
-    for p in points[1:]:
-        path.lineTo(*p)
-    path.closeSubpath()
+def wedges_path(r0: float, r1: float, starts_rad: np.ndarray, ends_rad: np.ndarray,
+                n: int = 8) -> QPainterPath:
+    """Annular wedges r0..r1 between starts_rad[k] and ends_rad[k] (CCW), each a closed
+    subpath of one QPainterPath (all wedges in one numpy pass: they are redrawn every step)."""
+    starts = np.asarray(starts_rad, dtype=float).ravel()
+    ends = np.asarray(ends_rad, dtype=float).ravel()
+    if starts.size == 0:
+        return QPainterPath()
+    t = np.linspace(0.0, 1.0, n)
+    angles = starts[:, None] + (ends - starts)[:, None] * t[None, :]  # (k, n)
+    radii = np.concatenate([np.full(n, r1), np.full(n, r0), [r1]])
+    around = np.concatenate([angles, angles[:, ::-1], angles[:, :1]], axis=1)  # (k, 2n + 1)
+    x = (radii[None, :] * np.cos(around)).ravel()
+    y = (radii[None, :] * np.sin(around)).ravel()
+    connect = np.tile(np.concatenate([np.ones(2 * n, dtype=np.int32), [0]]).astype(np.int32),
+                      starts.size)
+    return pg.arrayToQPath(x, y, connect=connect)
 
 
 def _colored(text: str, rgb: tuple[int, ...]) -> str:
@@ -271,11 +277,10 @@ class HistogramPanel(QWidget):
         if self._cache.changed("binary", binary):
             self.occupied_bars.setOpts(x=centres, height=np.where(binary, scale * 1.1, 0.0),
                                        width=alpha)
-            path = QPainterPath()
-            for k in np.flatnonzero(binary):
-                _wedge(path, 0.0, self.outer_radius, math.radians(k * alpha),
-                       math.radians((k + 1) * alpha), n=3)
-            self.occupied_polar.setPath(path)
+            occupied = np.flatnonzero(binary)
+            self.occupied_polar.setPath(wedges_path(0.0, self.outer_radius,
+                                                    np.radians(occupied * alpha),
+                                                    np.radians((occupied + 1) * alpha), n=3))
         # Polar view: radius = sqrt(density).
         self.pod_polar.setData(*_closed_polar(pod))
         self.spod_polar.setData(*_closed_polar(spod))
@@ -302,13 +307,13 @@ class HistogramPanel(QWidget):
         self.polar.setRange(xRange=(-extent, extent), yRange=(-extent, extent), padding=0.0)
 
     def _draw_bits(self, bits: np.ndarray, heading_rad: float) -> None:
-        on, off = QPainterPath(), QPainterPath()
         r0, r1 = (f * self.outer_radius for f in _BIT_RING)
-        for i, bit in enumerate(bits[:N_SECTOR_BITS]):
-            start = heading_rad + math.radians(-90.0 + SECTOR_BIT_DEG * i)
-            _wedge(on if bit else off, r0, r1, start, start + math.radians(SECTOR_BIT_DEG))
-        self.bits_on_item.setPath(on)
-        self.bits_off_item.setPath(off)
+        shown = np.asarray(bits[:N_SECTOR_BITS], dtype=float)
+        starts = heading_rad + np.radians(-90.0 + SECTOR_BIT_DEG * np.arange(shown.size))
+        ends = starts + math.radians(SECTOR_BIT_DEG)
+        lit = shown != 0
+        self.bits_on_item.setPath(wedges_path(r0, r1, starts[lit], ends[lit]))
+        self.bits_off_item.setPath(wedges_path(r0, r1, starts[~lit], ends[~lit]))
 
     def _draw_angles(self, heading_rad: float, target_rad: float, steer_rad: float) -> None:
         r = self.outer_radius * _RAY_EXTENT
