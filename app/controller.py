@@ -302,7 +302,8 @@ class SessionController(QObject):
         self.viewing_index = None
         self._last_tick_s = None
         self._last_steps_end_s = None
-        self._frame_overhead_s = 0.0
+        # _frame_overhead_s (the drawing a frame takes) is kept from the last run: it is the
+        # window's cost, not the run's, and a run at "max" may last only a few frames
         self._owed_steps = 0.0
         self._set_state(STATE_RUNNING)
         self._timer.start()
