@@ -20,6 +20,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, QPixmap, QTransform
 from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
+from app.plot_items import CellImage, DiscPath, PathCurve, PixelMarkers, cache_axes
 from nav.params import range_sensor_specs
 from nav.types import RANGE_FRAME_FIELDS
 
@@ -209,17 +210,22 @@ def covariance_ellipse(x_m: float, y_m: float, cov_xy: np.ndarray, n_sigma: floa
 def sonar_cone_shapes(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
                       ranges_m: Sequence[float], cone_rad: float, max_range_m: float,
                       offset_m: float, n_arc: int = 8) -> list[np.ndarray]:
-    """One closed wedge (n_arc + 3, 2) per sonar, out to its reading (max range when no echo)."""
-    shapes = []
-    for angle, rng in zip(angles_rad, ranges_m, strict=False):
-        a = heading_rad + angle
-        ox, oy = x_m + offset_m * math.cos(a), y_m + offset_m * math.sin(a)
-        r = max_range_m if not math.isfinite(rng) else min(rng, max_range_m)
-        arc = a + np.linspace(-0.5 * cone_rad, 0.5 * cone_rad, n_arc)
-        pts = np.vstack([[ox, oy], np.column_stack([ox + r * np.cos(arc), oy + r * np.sin(arc)]),
-                         [ox, oy]])
-        shapes.append(pts)
-    return shapes
+    """One closed wedge (n_arc + 2, 2) per sonar, out to its reading (max range when no echo
+    or invalid). All sonars at once (numpy), as this runs on every frame."""
+    k = min(len(angles_rad), len(ranges_m))
+    if k == 0:
+        return []
+    a = heading_rad + np.asarray(angles_rad, dtype=float)[:k]
+    rng = np.asarray(ranges_m, dtype=float)[:k]
+    r = np.where(np.isfinite(rng), np.minimum(rng, max_range_m), max_range_m)
+    ox, oy = x_m + offset_m * np.cos(a), y_m + offset_m * np.sin(a)
+    arc = a[:, None] + np.linspace(-0.5 * cone_rad, 0.5 * cone_rad, n_arc)[None, :]
+    pts = np.empty((k, n_arc + 2, 2))
+    pts[:, 0, 0], pts[:, 0, 1] = ox, oy
+    pts[:, 1:-1, 0] = ox[:, None] + r[:, None] * np.cos(arc)
+    pts[:, 1:-1, 1] = oy[:, None] + r[:, None] * np.sin(arc)
+    pts[:, -1] = pts[:, 0]
+    return list(pts)
 
 
 def beam_segments(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
@@ -265,19 +271,6 @@ def _heat_lut() -> np.ndarray:
 
 
 DOUBLE_CLICK_SLOP_PX = 6  # the click that ends a double-click lands this close to it
-
-
-def _ignore_click(ev: Any) -> None:
-    ev.ignore()
-
-
-class MarkerScatter(pg.ScatterPlotItem):
-    """A scatter item that leaves clicks to the map's editor, which picks by position.
-    (pyqtgraph's accepts a click on one of its points, so a click on a human, a GPS receiver,
-    the start or the goal never reached the editor and selected nothing.)"""
-
-    def mouseClickEvent(self, ev: Any) -> None:  # noqa: N802 - pyqtgraph override
-        ev.ignore()
 
 
 class KnownGrid:
@@ -481,6 +474,7 @@ class MapView(pg.PlotWidget):
         plot.setLabel("bottom", "x", units="m")
         plot.setLabel("left", "y", units="m")
         plot.showGrid(x=True, y=True, alpha=0.15)
+        cache_axes(self)  # the grid and ticks are blitted while the view stands still
         # The map never auto-ranges: live data changing every frame would re-layout the axes.
         self.view_box.disableAutoRange()
         self.scenario: Any = None
@@ -497,7 +491,9 @@ class MapView(pg.PlotWidget):
         self.raster_item.setZValue(-20)
         self.raster_item.setLookupTable(np.array([[255, 255, 255, 0], [60, 60, 70, 255]],
                                                  dtype=np.ubyte))
-        self.bounds_item = pg.PlotDataItem(pen=pg.mkPen("#444", width=2))
+        # Lines are PathCurves, markers PixelMarkers (app/plot_items.py): Qt paints them
+        # without Python; the robot's changes repaint most of the floor on every frame.
+        self.bounds_item = PathCurve(pen=pg.mkPen("#444", width=2))
         self.obstacles_item = QGraphicsPathItem()
         self.obstacles_item.setBrush(QBrush(OBSTACLE_FILL))
         pen = QPen(OBSTACLE_EDGE)
@@ -516,25 +512,24 @@ class MapView(pg.PlotWidget):
         drag_pen.setCosmetic(True)
         self.drag_item.setPen(drag_pen)
         self.drag_item.setZValue(-4)
-        self.selection_item = pg.PlotDataItem(pen=pg.mkPen(SELECT_PEN, width=2, style=Qt.PenStyle.DashLine),
-                                              connect="finite")
-        self.human_paths_item = pg.PlotDataItem(pen=pg.mkPen("#9467bd", width=1,
-                                                             style=Qt.PenStyle.DotLine),
-                                                symbol="o", symbolSize=5, symbolBrush="#9467bd",
-                                                symbolPen=None, connect="finite")
-        self.gps_item = MarkerScatter(symbol="s", size=11, brush=pg.mkBrush("#17becf"),
-                                           pen=pg.mkPen("#0b5f66"), name="GPS receivers")
-        self.start_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=2), symbol="t1",
-                                          symbolSize=1, connect="finite")
-        self.start_marker = MarkerScatter(symbol="o", size=12, brush=pg.mkBrush("#2ca02c"),
-                                               pen=pg.mkPen("k"), name="start")
-        self.goal_item = MarkerScatter(symbol="star", size=18, brush=pg.mkBrush("#ffd700"),
-                                            pen=pg.mkPen("k"), name="goal")
-        self.goal_tolerance_item = pg.PlotDataItem(pen=pg.mkPen("#b8a000", width=1,
-                                                                style=Qt.PenStyle.DashLine))
+        self.selection_item = PathCurve(pen=pg.mkPen(SELECT_PEN, width=2, style=Qt.PenStyle.DashLine),
+                                        connect="finite")
+        self.human_paths_item = PathCurve(pen=pg.mkPen("#9467bd", width=1,
+                                                       style=Qt.PenStyle.DotLine), connect="finite")
+        self.human_waypoints_item = PixelMarkers(self, 5, "o", brush=pg.mkBrush("#9467bd"))
+        self.gps_item = PixelMarkers(self, 11, "s", brush=pg.mkBrush("#17becf"),
+                                     pen=pg.mkPen("#0b5f66"), z=1, name="GPS receivers")
+        self.start_item = PathCurve(pen=pg.mkPen("#2ca02c", width=2), connect="finite")
+        self.start_marker = PixelMarkers(self, 12, "o", brush=pg.mkBrush("#2ca02c"),
+                                         pen=pg.mkPen("k"), z=1, name="start")
+        self.goal_item = PixelMarkers(self, 18, "star", brush=pg.mkBrush("#ffd700"),
+                                      pen=pg.mkPen("k"), z=1, name="goal")
+        self.goal_tolerance_item = PathCurve(pen=pg.mkPen("#b8a000", width=1,
+                                                          style=Qt.PenStyle.DashLine))
         # Live layer.
-        self.heat_item = pg.ImageItem()
-        self.heat_item.setLookupTable(_heat_lut())
+        # the active window, redrawn every step: a CellImage (app/plot_items.py) paints it
+        # without Python, where an ImageItem re-rendered it through its levels in paint
+        self.heat_item = CellImage(_heat_lut(), levels=(0.0, 15.0))
         self.heat_item.setZValue(-10)
         # Robot mode: what the robot knows (its certainty grid) instead of the edited scenario,
         # which can be laid over it as a labelled reference map.
@@ -548,44 +543,42 @@ class MapView(pg.PlotWidget):
         self.reference_label = pg.TextItem("reference map: the edited scenario, not the robot's "
                                            "world", color="#666", anchor=(0, 1))
         self.reference_label.setVisible(False)
-        self.window_outline_item = pg.PlotDataItem(pen=pg.mkPen("#e377c2", width=1))
-        self.sonar_item = pg.PlotDataItem(pen=pg.mkPen(31, 119, 180, 110), connect="finite",
-                                          fillLevel=None)
+        # The live lines are PathCurves (app/plot_items.py): Qt paints them without Python,
+        # where a PlotDataItem ran Python for itself and its empty scatter on every frame.
+        self.window_outline_item = PathCurve(pen=pg.mkPen("#e377c2", width=1))
+        self.sonar_item = PathCurve(pen=pg.mkPen(31, 119, 180, 110), connect="finite")
         # Live items use 1-px solid pens: wide and dashed pens cost ~10 % of the frame rate at 10x
         # (benchmarks/bench_gui.py: 32 -> 36 frames/s); colours tell the trails apart.
-        self.ir_item = pg.PlotDataItem(pen=pg.mkPen(214, 39, 40, 200), connect="finite")
-        self.hits_item = MarkerScatter(symbol="x", size=7, pen=pg.mkPen("#d62728"),
-                                            brush=None)
+        self.ir_item = PathCurve(pen=pg.mkPen(214, 39, 40, 200), connect="finite")
+        self.hits_item = PixelMarkers(self, 7, "x", pen=pg.mkPen("#d62728"), z=0.5)
         # a laser scan's ~1000 beams: one path of segment pairs (scan_beam_pairs)
-        self.laser_item = pg.PlotDataItem(pen=pg.mkPen(255, 127, 14, 70), connect="pairs")
-        self.trail_true = pg.PlotDataItem(pen=pg.mkPen(TRAIL_TRUE), name="true trail")
-        self.trail_dr = pg.PlotDataItem(pen=pg.mkPen(TRAIL_DR), name="dead reckoning")
-        self.trail_fused = pg.PlotDataItem(pen=pg.mkPen(TRAIL_FUSED), name="fused estimate")
-        self.robot_true_item = pg.PlotDataItem(pen=pg.mkPen("#1f77b4"), connect="finite")
-        self.robot_est_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c"), connect="finite")
-        self.cov_item = pg.PlotDataItem(pen=pg.mkPen("#2ca02c", width=1))
-        self.humans_item = MarkerScatter(pxMode=False, brush=pg.mkBrush(148, 103, 189, 180),
-                                              pen=pg.mkPen("#5b3c88"), name="humans")
-        self.virtual_goal_item = MarkerScatter(symbol="d", size=14, brush=pg.mkBrush("#ff7f0e"),
-                                                    pen=pg.mkPen("k"), name="virtual goal")
-        self.trap_point_item = MarkerScatter(symbol="x", size=16, pen=pg.mkPen("#d62728", width=3),
-                                                  name="trap point")
-        self.steer_item = pg.PlotDataItem(pen=pg.mkPen("#8c564b", width=2))
+        self.laser_item = PathCurve(pen=pg.mkPen(255, 127, 14, 70), connect="pairs")
+        self.trail_true = PathCurve(pen=pg.mkPen(TRAIL_TRUE), connect="finite", name="true trail")
+        self.trail_dr = PathCurve(pen=pg.mkPen(TRAIL_DR), connect="finite", name="dead reckoning")
+        self.trail_fused = PathCurve(pen=pg.mkPen(TRAIL_FUSED), connect="finite",
+                                     name="fused estimate")
+        self.robot_true_item = PathCurve(pen=pg.mkPen("#1f77b4"), connect="finite")
+        self.robot_est_item = PathCurve(pen=pg.mkPen("#2ca02c"), connect="finite")
+        self.cov_item = PathCurve(pen=pg.mkPen("#2ca02c", width=1))
+        self.humans_item = DiscPath(brush=pg.mkBrush(148, 103, 189, 180), pen=pg.mkPen("#5b3c88"))
+        self.virtual_goal_item = PixelMarkers(self, 14, "d", brush=pg.mkBrush("#ff7f0e"),
+                                              pen=pg.mkPen("k"), z=2, name="virtual goal")
+        self.trap_point_item = PixelMarkers(self, 16, "x", pen=pg.mkPen("#d62728", width=3),
+                                            brush=pg.mkBrush("#d62728"), z=2, name="trap point")
+        self.steer_item = PathCurve(pen=pg.mkPen("#8c564b", width=2))
         self.method_overlay = MethodOverlay()  # the method's trajectories / tree / path
 
         for item in (self.raster_item, self.bounds_item, self.obstacles_item, self.drag_item,
                      self.human_paths_item, self.heat_item, self.window_outline_item,
-                     self.sonar_item, self.ir_item, self.laser_item, self.hits_item,
+                     self.sonar_item, self.ir_item, self.laser_item,
                      self.trail_true,
-                     self.trail_dr, self.trail_fused, self.goal_tolerance_item, self.gps_item,
-                     self.start_item, self.start_marker, self.goal_item, self.humans_item,
+                     self.trail_dr, self.trail_fused, self.goal_tolerance_item,
+                     self.start_item, self.humans_item,
                      self.cov_item, self.robot_true_item, self.robot_est_item, self.steer_item,
-                     self.virtual_goal_item, self.trap_point_item, self.selection_item,
+                     self.selection_item,
                      self.known_item, self.reference_label, self.batch_image_item,
                      self.method_overlay):
             self.addItem(item)
-            if isinstance(item, pg.PlotDataItem):  # its waypoint dots would take the click
-                item.scatter.mouseClickEvent = _ignore_click
         self._build_legend()
 
     def _build_legend(self) -> None:
@@ -606,7 +599,8 @@ class MapView(pg.PlotWidget):
                            (self.trap_point_item, "trap point"), (self.humans_item, "humans"),
                            (self.gps_item, "GPS receivers"),
                            (self.window_outline_item, "active window")):
-            legend.addItem(item, name)
+            legend.addItem(item.legend_sample() if isinstance(item, (PixelMarkers, DiscPath))
+                           else item, name)
         self.legend = legend
 
     # -- static layer ----------------------------------------------------------------------
@@ -622,7 +616,7 @@ class MapView(pg.PlotWidget):
     def _scenario_items(self) -> tuple[Any, ...]:
         """The items that draw the edited scenario (the reference map in robot mode)."""
         return (self.raster_item, self.bounds_item, self.obstacles_item, self.human_paths_item,
-                self.goal_tolerance_item, self.gps_item, self.start_item, self.start_marker,
+                self.human_waypoints_item, self.goal_tolerance_item, self.gps_item, self.start_item, self.start_marker,
                 self.humans_item)
 
     def set_robot_mode(self, on: bool) -> None:
@@ -692,8 +686,8 @@ class MapView(pg.PlotWidget):
     def redraw_static(self) -> None:
         s = self.scenario
         if s is None:
-            for item in (self.bounds_item, self.human_paths_item, self.goal_tolerance_item,
-                         self.start_item):
+            for item in (self.bounds_item, self.human_paths_item, self.human_waypoints_item,
+                         self.goal_tolerance_item, self.start_item):
                 item.setData([], [])
             self.obstacles_item.setPath(QPainterPath())
             self.gps_item.setData([], [])
@@ -727,6 +721,8 @@ class MapView(pg.PlotWidget):
         shapes = [np.asarray(h.path, dtype=float).reshape(-1, 2) for h in self.scenario.humans]
         x, y = concat_with_breaks(shapes)
         self.human_paths_item.setData(x, y, connect="finite")
+        waypoints = np.vstack(shapes) if shapes else np.zeros((0, 2))
+        self.human_waypoints_item.setData(pos=waypoints[np.isfinite(waypoints).all(axis=1)])
         self.set_humans(self._initial_human_positions(), [h.radius_m for h in self.scenario.humans])
 
     def _initial_human_positions(self) -> np.ndarray:
@@ -743,7 +739,7 @@ class MapView(pg.PlotWidget):
         pos = np.asarray(positions, dtype=float).reshape(-1, 2)
         radii = list(radii_m)[: pos.shape[0]]
         radii += [0.25] * (pos.shape[0] - len(radii))
-        self.humans_item.setData(pos=pos, size=[2.0 * r for r in radii])
+        self.humans_item.set_discs(pos, radii)
 
     def _draw_markers(self) -> None:
         s = self.scenario
@@ -923,7 +919,7 @@ class MapView(pg.PlotWidget):
             self._laser_drawn = False
         self.hits_item.setData(pos=np.vstack(hits) if hits else np.zeros((0, 2)))
 
-    def _draw_robot(self, item: pg.PlotDataItem, pose: Any, radius_m: float) -> None:
+    def _draw_robot(self, item: PathCurve, pose: Any, radius_m: float) -> None:
         if pose is None:
             item.setData([], [])
             return
@@ -943,9 +939,8 @@ class MapView(pg.PlotWidget):
         rows, cols = window.shape
         ox, oy = tel.grid_window_origin_m
         cell = tel.grid_cell_m
-        self.heat_item.setImage(np.clip(window, 0, 15).T, levels=(0, 15), autoLevels=False)
-        self.heat_item.setRect(ox, oy, cols * cell, rows * cell)
         w, h = cols * cell, rows * cell
+        self.heat_item.set_cells(window, (ox, oy, w, h))
         self.window_outline_item.setData([ox, ox + w, ox + w, ox, ox], [oy, oy, oy + h, oy + h, oy])
 
     def _draw_trails(self, index: int) -> None:

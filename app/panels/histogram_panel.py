@@ -38,8 +38,10 @@ from app.panels._common import (
     make_plot,
     nice_ceiling,
 )
+from app.plot_items import BarPath, MarkLine, PathCurve, PixelText
 
 N_SECTOR_BITS = 8
+CHART_LEFT_AXIS_PX = 54  # room for "20000" and the axis title
 SECTOR_BIT_DEG = 22.5  # the network's robot-relative wedges (paper 3.1)
 _BIT_RING = (1.04, 1.16)  # sector-bit ring, as fractions of the polar view's outer radius
 _RAY_EXTENT = 1.2  # heading rays reach past the bit ring
@@ -56,6 +58,19 @@ def polar_radius(values: np.ndarray) -> np.ndarray:
     return np.sqrt(np.clip(np.asarray(values, dtype=float), 0.0, None))
 
 
+SCALE_SHRINK_BELOW = 0.3  # the scale shrinks when the top falls below this share of it
+
+
+def scale_for(top: float, current: float | None) -> float:
+    """The density scale (the chart's top, 1-2-5 steps) for a histogram whose largest value
+    is `top`: nice_ceiling(top), except that a `current` scale is kept while top stays
+    between SCALE_SHRINK_BELOW of it and it (a peak wavering about a step would move the
+    axes on every frame)."""
+    if current is not None and SCALE_SHRINK_BELOW * current <= top <= current:
+        return current
+    return nice_ceiling(top)
+
+
 def _closed_polar(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """x, y (n+1,) of a closed polar curve through sector centres at radius polar_radius."""
     angles = np.radians(sector_centres_deg(values.size))
@@ -64,17 +79,23 @@ def _closed_polar(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.append(x, x[0]), np.append(y, y[0])
 
 
-def _wedge(path: QPainterPath, r0: float, r1: float, a0_rad: float, a1_rad: float,
-           n: int = 8) -> None:
-    """Append an annular wedge r0..r1 between angles a0..a1 (CCW) to `path`."""
-    angles = np.linspace(a0_rad, a1_rad, n)
-    outer = [(r1 * math.cos(a), r1 * math.sin(a)) for a in angles]
-    inner = [(r0 * math.cos(a), r0 * math.sin(a)) for a in angles[::-1]]
-    points = outer + inner
-    path.moveTo(*points[0])
-    for p in points[1:]:
-        path.lineTo(*p)
-    path.closeSubpath()
+def wedges_path(r0: float, r1: float, starts_rad: np.ndarray, ends_rad: np.ndarray,
+                n: int = 8) -> QPainterPath:
+    """Annular wedges r0..r1 between starts_rad[k] and ends_rad[k] (CCW), each a closed
+    subpath of one QPainterPath (all wedges in one numpy pass: they are redrawn every step)."""
+    starts = np.asarray(starts_rad, dtype=float).ravel()
+    ends = np.asarray(ends_rad, dtype=float).ravel()
+    if starts.size == 0:
+        return QPainterPath()
+    t = np.linspace(0.0, 1.0, n)
+    angles = starts[:, None] + (ends - starts)[:, None] * t[None, :]  # (k, n)
+    radii = np.concatenate([np.full(n, r1), np.full(n, r0), [r1]])
+    around = np.concatenate([angles, angles[:, ::-1], angles[:, :1]], axis=1)  # (k, 2n + 1)
+    x = (radii[None, :] * np.cos(around)).ravel()
+    y = (radii[None, :] * np.sin(around)).ravel()
+    connect = np.tile(np.concatenate([np.ones(2 * n, dtype=np.int32), [0]]).astype(np.int32),
+                      starts.size)
+    return pg.arrayToQPath(x, y, connect=connect)
 
 
 def _colored(text: str, rgb: tuple[int, ...]) -> str:
@@ -104,8 +125,9 @@ class HistogramPanel(QWidget):
         self.polar.hideAxis("bottom")
         self.polar.showGrid(x=False, y=False)
         self.polar.setMouseEnabled(x=False, y=False)
-        self._rings = [pg.PlotCurveItem(pen=pg.mkPen((90, 90, 90), width=1)) for _ in range(3)]
-        self._ring_labels = [pg.TextItem(color=(150, 150, 150), anchor=(0, 1)) for _ in range(3)]
+        # Live items are drawn by Qt alone (app/plot_items.py): a frame runs no Python paint.
+        self._rings = [PathCurve(pen=pg.mkPen((90, 90, 90), width=1)) for _ in range(3)]
+        self._ring_labels = [PixelText(color=(150, 150, 150), anchor=(0, 1)) for _ in range(3)]
         for ring, label in zip(self._rings, self._ring_labels, strict=True):
             self.polar.addItem(ring)
             self.polar.addItem(label)
@@ -116,45 +138,55 @@ class HistogramPanel(QWidget):
         self.polar.addItem(self.bits_on_item)
         self.polar.addItem(self.bits_off_item)
         # 1-px live curves: a wider line costs the raster engine several times more per frame.
-        self.pod_polar = self.polar.plot(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
-        self.spod_polar = self.polar.plot(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
-        self.threshold_circle = self.polar.plot(
+        self.pod_polar = PathCurve(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
+        self.spod_polar = PathCurve(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
+        self.threshold_circle = PathCurve(
             pen=pg.mkPen(COLOR_THRESHOLD, width=1.5, style=pg.QtCore.Qt.PenStyle.DashLine),
             name="threshold")
-        self.heading_ray = self.polar.plot(
+        self.heading_ray = PathCurve(
             pen=pg.mkPen(COLOR_HEADING, width=1, style=pg.QtCore.Qt.PenStyle.DotLine),
             name="heading")
-        self.target_ray = self.polar.plot(pen=pg.mkPen(COLOR_TARGET, width=1), name="θ target")
-        self.steer_ray = self.polar.plot(pen=pg.mkPen(COLOR_STEER, width=1), name="θ steer")
+        self.target_ray = PathCurve(pen=pg.mkPen(COLOR_TARGET, width=1), name="θ target")
+        self.steer_ray = PathCurve(pen=pg.mkPen(COLOR_STEER, width=1), name="θ steer")
+        for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
+                     self.target_ray, self.steer_ray):
+            self.polar.addItem(item)
 
         self.chart = make_plot("POD / SPOD by sector", "world angle [deg]", "density")
         # The threshold's label sits at the left end of its line, the legend at the top right,
         # so a high threshold no longer writes over the legend.
         self.chart.setXRange(0, 360, padding=0.01)
         self.chart.getAxis("bottom").setTicks([[(a, str(a)) for a in range(0, 361, 45)]])
-        self.chart.addLegend(offset=(-5, 5))
-        self.occupied_bars = pg.BarGraphItem(x=[0.0], height=[0.0], width=5.0,
-                                             brush=pg.mkBrush(COLOR_OCCUPIED), pen=pg.mkPen(None))
+        # A fixed width: the density labels ("500", "5000") would resize the axis, and with it
+        # the whole chart, each time the scale moves.
+        self.chart.getAxis("left").setWidth(CHART_LEFT_AXIS_PX)
+        legend = self.chart.addLegend(offset=(-5, 5))
+        self.occupied_bars = BarPath(x=[0.0], height=[0.0], width=5.0,
+                                     brush=pg.mkBrush(COLOR_OCCUPIED))
         self.chart.addItem(self.occupied_bars)
-        self.pod_bars = pg.BarGraphItem(x=[0.0], height=[0.0], width=4.0,
-                                        brush=pg.mkBrush(*COLOR_POD, 160), pen=pg.mkPen(None))
+        # The POD bars: one filled path (a BarGraphItem rebuilt its QPicture on every step).
+        self.pod_bars = BarPath(x=[0.0], height=[0.0], width=4.0,
+                                brush=pg.mkBrush(*COLOR_POD, 160))
         self.chart.addItem(self.pod_bars)
         # A thin line over the bars carries the POD series too, so it shows in the legend.
-        self.pod_curve = self.chart.plot(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
-        self.spod_curve = self.chart.plot(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
-        self.threshold_line = pg.InfiniteLine(
-            pos=0.0, angle=0, pen=pg.mkPen(COLOR_THRESHOLD, width=1.5,
-                                           style=pg.QtCore.Qt.PenStyle.DashLine),
-            label="threshold", labelOpts={"position": 0.02, "color": COLOR_THRESHOLD,
-                                          "anchors": [(0.0, 1.0), (0.0, 1.0)]})
-        self.target_line = pg.InfiniteLine(pos=0.0, angle=90, pen=pg.mkPen(COLOR_TARGET, width=2),
-                                           label="target", labelOpts={"position": 0.9,
-                                                                      "color": COLOR_TARGET})
-        self.steer_line = pg.InfiniteLine(pos=0.0, angle=90, pen=pg.mkPen(COLOR_STEER, width=2),
-                                          label="steer", labelOpts={"position": 0.8,
-                                                                    "color": COLOR_STEER})
-        for line in (self.threshold_line, self.target_line, self.steer_line):
-            self.chart.addItem(line)
+        self.pod_curve = PathCurve(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
+        self.spod_curve = PathCurve(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
+        for item in (self.pod_curve, self.spod_curve):
+            self.chart.addItem(item)
+            legend.addItem(item, item.opts["name"])
+        # Marks across the fixed ranges (app/plot_items.MarkLine): an InfiniteLine moved its
+        # label through Python on every step and repainted the chart twice.
+        self.threshold_line = MarkLine(
+            self.chart, pg.mkPen(COLOR_THRESHOLD, width=1.5, style=pg.QtCore.Qt.PenStyle.DashLine),
+            vertical=False, label="threshold", color=COLOR_THRESHOLD, position=0.02,
+            anchor=(0.0, 1.0))
+        self.threshold_line.set_span(0.0, 360.0)
+        self.target_line = MarkLine(self.chart, pg.mkPen(COLOR_TARGET, width=2), vertical=True,
+                                    label="target", color=COLOR_TARGET, position=0.9,
+                                    anchor=(0.0, 0.5))
+        self.steer_line = MarkLine(self.chart, pg.mkPen(COLOR_STEER, width=2), vertical=True,
+                                   label="steer", color=COLOR_STEER, position=0.8,
+                                   anchor=(0.0, 0.5))
 
         # Rewritten every step: a LiveLabel repaints itself without re-laying out the dock.
         self.summary = LiveLabel("no step yet", lines=3, rich=True)
@@ -205,6 +237,9 @@ class HistogramPanel(QWidget):
 
     def clear(self) -> None:
         self._cache.clear()
+        # The density scale drawn (scale_for) outlives a reset: the next run's first steps
+        # keep it while their top is within its band, instead of re-laying out the axis.
+        self._scale: float | None = getattr(self, "_scale", None)
         for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
                      self.target_ray, self.steer_ray, self.pod_curve, self.spod_curve):
             item.setData([], [])
@@ -229,8 +264,10 @@ class HistogramPanel(QWidget):
         alpha = 360.0 / n
         centres = sector_centres_deg(n)
         # The scale moves in 1-2-5 steps, so axes and rings stay still from step to step and
-        # are redrawn only when the scale really changes.
-        scale = nice_ceiling(top)
+        # are redrawn only when the scale really changes (scale_for: it grows at once and
+        # shrinks only when the top falls well below it).
+        scale = scale_for(top, self._scale)
+        self._scale = scale
         if self._cache.changed("scale", (scale, threshold, n)):
             self._draw_scale(scale, threshold)
         # Chart: raw values.
@@ -240,11 +277,10 @@ class HistogramPanel(QWidget):
         if self._cache.changed("binary", binary):
             self.occupied_bars.setOpts(x=centres, height=np.where(binary, scale * 1.1, 0.0),
                                        width=alpha)
-            path = QPainterPath()
-            for k in np.flatnonzero(binary):
-                _wedge(path, 0.0, self.outer_radius, math.radians(k * alpha),
-                       math.radians((k + 1) * alpha), n=3)
-            self.occupied_polar.setPath(path)
+            occupied = np.flatnonzero(binary)
+            self.occupied_polar.setPath(wedges_path(0.0, self.outer_radius,
+                                                    np.radians(occupied * alpha),
+                                                    np.radians((occupied + 1) * alpha), n=3))
         # Polar view: radius = sqrt(density).
         self.pod_polar.setData(*_closed_polar(pod))
         self.spod_polar.setData(*_closed_polar(spod))
@@ -255,6 +291,8 @@ class HistogramPanel(QWidget):
         self.outer_radius = float(polar_radius(np.array(scale)))
         self.threshold_line.setValue(threshold)
         self.chart.setYRange(0.0, scale * 1.1, padding=0.02)
+        for line in (self.target_line, self.steer_line):
+            line.set_span(0.0, scale * 1.1)
         circle = np.linspace(0.0, 2.0 * math.pi, 121)
         r_thr = float(polar_radius(np.array(threshold)))
         self.threshold_circle.setData(r_thr * np.cos(circle), r_thr * np.sin(circle))
@@ -269,13 +307,13 @@ class HistogramPanel(QWidget):
         self.polar.setRange(xRange=(-extent, extent), yRange=(-extent, extent), padding=0.0)
 
     def _draw_bits(self, bits: np.ndarray, heading_rad: float) -> None:
-        on, off = QPainterPath(), QPainterPath()
         r0, r1 = (f * self.outer_radius for f in _BIT_RING)
-        for i, bit in enumerate(bits[:N_SECTOR_BITS]):
-            start = heading_rad + math.radians(-90.0 + SECTOR_BIT_DEG * i)
-            _wedge(on if bit else off, r0, r1, start, start + math.radians(SECTOR_BIT_DEG))
-        self.bits_on_item.setPath(on)
-        self.bits_off_item.setPath(off)
+        shown = np.asarray(bits[:N_SECTOR_BITS], dtype=float)
+        starts = heading_rad + np.radians(-90.0 + SECTOR_BIT_DEG * np.arange(shown.size))
+        ends = starts + math.radians(SECTOR_BIT_DEG)
+        lit = shown != 0
+        self.bits_on_item.setPath(wedges_path(r0, r1, starts[lit], ends[lit]))
+        self.bits_off_item.setPath(wedges_path(r0, r1, starts[~lit], ends[~lit]))
 
     def _draw_angles(self, heading_rad: float, target_rad: float, steer_rad: float) -> None:
         r = self.outer_radius * _RAY_EXTENT

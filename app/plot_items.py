@@ -1,0 +1,479 @@
+"""Plot items that Qt paints by itself: no Python runs when a view is repainted.
+
+pyqtgraph's items (PlotDataItem, BarGraphItem, TextItem, ScatterPlotItem) paint in Python and
+do per-update bookkeeping (bounds, finite checks, picture rebuilds, a transform update per
+text per paint); a live view redrawn 25 times a second with dozens of them spent most of a
+frame there (benchmarks/bench_gui.py, per-view paint costs). These items keep the small
+data API the panels use (setData/getData, setOpts/opts["height"], setText/toPlainText) and
+draw as QGraphicsPathItems and QGraphicsPixmapItems.
+
+They live in a pyqtgraph ViewBox like any QGraphicsItem (`plot.addItem(item)`); a legend
+entry takes a PathCurve too (it reads `opts["pen"]`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import QPointF, QRect, Qt
+from PySide6.QtGui import (
+    QColor,
+    QFont,
+    QFontMetrics,
+    QImage,
+    QPainter,
+    QPainterPath,
+    QPen,
+    QPixmap,
+    QTransform,
+)
+from PySide6.QtWidgets import (
+    QGraphicsItem,
+    QGraphicsPathItem,
+    QGraphicsPixmapItem,
+)
+
+_CONNECT_MODES = ("all", "finite", "pairs")
+
+
+def cache_axes(plot: pg.PlotWidget) -> None:
+    """Keep each axis of `plot` (ticks, labels, its grid lines) as a pixmap that Qt blits
+    until the axis changes (a new range, a resize): a live view is repainted 25 times a
+    second, and replaying the axes' tick texts was a quarter of its paint."""
+    for side in ("left", "bottom", "right", "top"):
+        plot.getAxis(side).setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+
+
+def cosmetic_pen(pen: Any) -> QPen:
+    """A pen from anything pg.mkPen takes (None: no line), its width in pixels."""
+    made = QPen(pg.mkPen(pen)) if pen is not None else QPen(QColor(0, 0, 0, 0))
+    made.setCosmetic(True)
+    return made
+
+
+class PathCurve(QGraphicsPathItem):
+    """A polyline through (x, y) in data coordinates, one QPainterPath (a PlotDataItem's
+    setData/getData without its per-paint Python). `connect`: "all" (NaN points break the
+    line, as PlotDataItem's default does), "finite" (NaN rows separate shapes) or "pairs"
+    (each two points a segment). A `brush` fills the closed shapes."""
+
+    def __init__(self, pen: Any = "w", brush: Any = None, connect: str = "all",
+                 name: str | None = None) -> None:
+        super().__init__()
+        if connect not in _CONNECT_MODES:
+            raise ValueError(f"connect: must be one of {_CONNECT_MODES}, got {connect!r}")
+        self._connect = connect
+        self.setPen(cosmetic_pen(pen))
+        self.setBrush(pg.mkBrush(brush) if brush is not None else pg.mkBrush(None))
+        self._x: np.ndarray | None = None
+        self._y: np.ndarray | None = None
+        # what a pyqtgraph legend sample reads (LegendItem.addItem)
+        self.opts: dict[str, Any] = {"pen": self.pen(), "name": name, "symbol": None,
+                                     "fillLevel": None, "antialias": False}
+
+    def setPen(self, pen: Any) -> None:  # noqa: N802 - Qt name
+        made = pen if isinstance(pen, QPen) else cosmetic_pen(pen)
+        made.setCosmetic(True)
+        super().setPen(made)
+        if hasattr(self, "opts"):
+            self.opts["pen"] = made
+
+    def setData(self, x: Any = None, y: Any = None, connect: str | None = None) -> None:  # noqa: N802
+        """New points (equal-length 1-D x and y; empty or None clears)."""
+        mode = self._connect if connect is None else connect
+        if mode not in _CONNECT_MODES:
+            raise ValueError(f"connect: must be one of {_CONNECT_MODES}, got {mode!r}")
+        if x is None or y is None or len(x) == 0:
+            self._x = self._y = None
+            self.setPath(QPainterPath())
+            return
+        xs = np.array(x, dtype=float).ravel()  # a copy: callers may reuse their buffers
+        ys = np.array(y, dtype=float).ravel()
+        if xs.shape != ys.shape:
+            raise ValueError(f"x, y: need equal lengths, got {xs.size} and {ys.size}")
+        self._x, self._y = xs, ys
+        finite = np.isfinite(xs) & np.isfinite(ys)
+        if mode == "all" and not finite.all():
+            mode = "finite"  # a NaN breaks the line instead of spoiling the path
+        if not finite.any():
+            self.setPath(QPainterPath())
+            return
+        self.setPath(pg.arrayToQPath(xs, ys, connect=mode))
+
+    def getData(self) -> tuple[np.ndarray | None, np.ndarray | None]:  # noqa: N802
+        """(x, y) as last set; (None, None) when empty (as PlotDataItem.getData)."""
+        return self._x, self._y
+
+
+class BarPath(QGraphicsPathItem):
+    """Vertical bars from y = 0 to `height` centred on `x`, `width` wide, as one filled path
+    (a BarGraphItem's setOpts/opts without its QPicture rebuilt on every update). Bars of
+    zero height are not drawn."""
+
+    def __init__(self, x: Any = (0.0,), height: Any = (0.0,), width: float = 1.0,
+                 brush: Any = None, pen: Any = None) -> None:
+        super().__init__()
+        self.setPen(cosmetic_pen(pen))
+        self.opts: dict[str, Any] = {"x": np.zeros(0), "height": np.zeros(0), "width": 1.0}
+        self.setOpts(x=x, height=height, width=width, brush=brush)
+
+    def setOpts(self, x: Any = None, height: Any = None, width: Any = None,  # noqa: N802
+                brush: Any = None) -> None:
+        """Change any of the bar centres, heights (both (n,)), width, fill brush."""
+        if brush is not None:
+            self.setBrush(pg.mkBrush(brush))
+        if x is not None:
+            self.opts["x"] = np.asarray(x, dtype=float).ravel()
+        if height is not None:
+            self.opts["height"] = np.asarray(height, dtype=float).ravel()
+        if width is not None:
+            self.opts["width"] = float(width)
+        xs, heights = self.opts["x"], self.opts["height"]
+        if xs.shape != heights.shape:
+            if heights.size == 1:
+                heights = np.full(xs.shape, float(heights[0]))
+            else:
+                raise ValueError(f"bars: {xs.size} centres but {heights.size} heights")
+        half = 0.5 * self.opts["width"]
+        drawn = (heights != 0.0) & np.isfinite(heights)
+        if not drawn.any():
+            self.setPath(QPainterPath())
+            return
+        c, h = xs[drawn], heights[drawn]
+        # each bar a closed rectangle (0, h) x (c - half, c + half), the rectangles unjoined
+        rect_x = np.column_stack([c - half, c + half, c + half, c - half, c - half]).ravel()
+        rect_y = np.column_stack([np.zeros_like(h), np.zeros_like(h), h, h,
+                                  np.zeros_like(h)]).ravel()
+        connect = np.tile(np.array([1, 1, 1, 1, 0], dtype=np.int32), c.size)
+        path = pg.arrayToQPath(rect_x, rect_y, connect=connect)
+        self.setPath(path)
+
+
+class PixelText(QGraphicsPixmapItem):
+    """Text at a data position, drawn upright at a fixed pixel size (a TextItem without its
+    Python transform update on every paint). `anchor` (0..1, 0..1): the point of the text's
+    box placed at the position, (0, 0) = top left, as TextItem's.
+
+    The text is drawn once into a pixmap per distinct string and colour (kept, up to
+    PIXMAP_CACHE_SIZE, for values that come back: 0.00..1.00, sensor ranges); a repaint of
+    the view blits it (laying a text out again on every paint cost ~60 us a text)."""
+
+    PIXMAP_CACHE_SIZE = 256
+    MARGIN_PX = 4  # around the text, as a TextItem's document margin: anchors land alike
+
+    def __init__(self, text: str = "", color: Any = (200, 200, 200),
+                 anchor: tuple[float, float] = (0.0, 0.0), point_size: int | None = None) -> None:
+        super().__init__()
+        self.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations, True)
+        self.anchor = (float(anchor[0]), float(anchor[1]))
+        self._font = QFont()
+        if point_size is not None:
+            self._font.setPointSize(int(point_size))
+        self._color = pg.mkColor(color)
+        self._text = ""
+        self._pixmaps: dict[tuple[str, int], QPixmap] = {}  # (text, colour rgba) -> drawn
+        self._render()
+        self.setText(text)
+
+    def setText(self, text: str) -> None:  # noqa: N802 - Qt name
+        text = str(text)
+        if text != self._text:
+            self._text = text
+            self._render()
+
+    def text(self) -> str:
+        return self._text
+
+    def toPlainText(self) -> str:  # noqa: N802 - TextItem's name
+        return self._text
+
+    def setColor(self, color: Any) -> None:  # noqa: N802 - TextItem's name
+        made = pg.mkColor(color)
+        if made != self._color:
+            self._color = made
+            self._render()
+
+    def color(self) -> QColor:
+        return QColor(self._color)
+
+    def font(self) -> QFont:
+        return QFont(self._font)
+
+    def setFont(self, font: QFont) -> None:  # noqa: N802 - Qt name
+        self._font = QFont(font)
+        self._pixmaps.clear()
+        self._render()
+
+    def _render(self) -> None:
+        key = (self._text, self._color.rgba())
+        pixmap = self._pixmaps.get(key)
+        if pixmap is None:
+            pixmap = self._draw(self._text)
+            if len(self._pixmaps) >= self.PIXMAP_CACHE_SIZE:
+                self._pixmaps.clear()
+            self._pixmaps[key] = pixmap
+        self.setPixmap(pixmap)
+        self.setOffset(-self.anchor[0] * pixmap.width(), -self.anchor[1] * pixmap.height())
+
+    def _draw(self, text: str) -> QPixmap:
+        flags = int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
+        rect = QFontMetrics(self._font).boundingRect(QRect(0, 0, 10_000, 10_000), flags, text)
+        m = self.MARGIN_PX
+        image = QImage(rect.width() + 2 * m + 1, rect.height() + 2 * m,
+                       QImage.Format.Format_ARGB32_Premultiplied)
+        image.fill(Qt.GlobalColor.transparent)
+        if text:
+            painter = QPainter(image)
+            painter.setFont(self._font)
+            painter.setPen(self._color)
+            painter.drawText(QRect(m, m, rect.width() + 1, rect.height()), flags, text)
+            painter.end()
+        return QPixmap.fromImage(image)
+
+
+class PixelMarkers:
+    """Markers of a fixed pixel size at data positions (a small ScatterPlotItem's
+    setData(pos=...), getData, setBrush (one or one per marker), setSize, setVisible), each a
+    QGraphicsPathItem in `plot` with pyqtgraph's `symbol` shape ("o", "s", "d", "x", "star",
+    ...). legend_sample() gives what a pyqtgraph legend shows for them."""
+
+    def __init__(self, plot: Any, size_px: float, symbol: str = "o", pen: Any = None,
+                 brush: Any = None, z: float = 0.0, name: str | None = None) -> None:
+        from pyqtgraph.graphicsItems.ScatterPlotItem import Symbols
+
+        if symbol not in Symbols:
+            raise ValueError(f"symbol: must be one of {sorted(Symbols)}, got {symbol!r}")
+        self._plot = plot
+        self.symbol = symbol
+        self._shape = Symbols[symbol]
+        self._pen = QPen(pg.mkPen(pen)) if pen is not None else QPen(QColor(0, 0, 0, 0))
+        self._pen.setCosmetic(True)
+        self._brush = pg.mkBrush(brush) if brush is not None else pg.mkBrush(None)
+        self._size_px = float(size_px)
+        self._z = float(z)
+        self._visible = True
+        self.name = name
+        self._markers: list[QGraphicsPathItem] = []
+        self._pos = np.zeros((0, 2))
+        self._path = self._symbol_path()
+
+    def _symbol_path(self) -> QPainterPath:
+        return QTransform.fromScale(self._size_px, self._size_px).map(self._shape)
+
+    def setData(self, x: Any = None, y: Any = None, pos: Any = None) -> None:  # noqa: N802
+        """Markers at `pos` (N, 2), or at x, y; empty clears."""
+        if pos is None:
+            pos = np.column_stack([np.asarray(x if x is not None else [], dtype=float),
+                                   np.asarray(y if y is not None else [], dtype=float)])
+        points = np.asarray(pos, dtype=float).reshape(-1, 2)
+        while len(self._markers) < points.shape[0]:
+            marker = QGraphicsPathItem(self._path)
+            marker.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations, True)
+            marker.setPen(self._pen)
+            marker.setBrush(self._brush)
+            marker.setZValue(self._z)
+            self._plot.addItem(marker)
+            self._markers.append(marker)
+        for i, marker in enumerate(self._markers):
+            shown = i < points.shape[0]
+            if shown:
+                marker.setPos(QPointF(points[i, 0], points[i, 1]))
+            marker.setVisible(shown and self._visible)
+        self._pos = points
+
+    def getData(self) -> tuple[np.ndarray, np.ndarray]:  # noqa: N802
+        return self._pos[:, 0].copy(), self._pos[:, 1].copy()
+
+    def setSize(self, size_px: float) -> None:  # noqa: N802
+        self._size_px = float(size_px)
+        self._path = self._symbol_path()
+        for marker in self._markers:
+            marker.setPath(self._path)
+
+    def setBrush(self, brushes: Any) -> None:  # noqa: N802
+        """One brush for every marker, or a list with one per marker."""
+        if isinstance(brushes, (list, tuple)):
+            if len(brushes) != self._pos.shape[0]:
+                raise ValueError(f"brushes: need {self._pos.shape[0]}, got {len(brushes)}")
+            for marker, brush in zip(self._markers, brushes, strict=False):
+                if marker.brush() != brush:
+                    marker.setBrush(brush)
+            return
+        self._brush = pg.mkBrush(brushes)
+        for marker in self._markers:
+            marker.setBrush(self._brush)
+
+    def brushes(self) -> list[Any]:
+        """The brush of each shown marker."""
+        return [marker.brush() for marker in self._markers[: self._pos.shape[0]]]
+
+    def size_px(self) -> float:
+        return self._size_px
+
+    def isVisible(self) -> bool:  # noqa: N802 - Qt name
+        return self._visible
+
+    def setVisible(self, visible: bool) -> None:  # noqa: N802 - Qt name
+        self._visible = bool(visible)
+        for i, marker in enumerate(self._markers):
+            marker.setVisible(self._visible and i < self._pos.shape[0])
+
+    def legend_sample(self) -> Any:
+        """A legend entry's sample for these markers (LegendItem.addItem(sample, name)):
+        it draws the symbol, and a click on it shows or hides the markers."""
+        return marker_legend_sample(self, self.symbol, self._size_px, self._pen, self._brush)
+
+
+def marker_legend_sample(target: Any, symbol: str, size_px: float, pen: Any, brush: Any) -> Any:
+    """A pyqtgraph legend sample drawing `symbol` (as a scatter's entry), whose click shows
+    or hides `target` (anything with isVisible/setVisible)."""
+
+    class Proxy(pg.ScatterPlotItem):  # what ItemSample reads: opts, isVisible, setVisible
+        def isVisible(self) -> bool:  # noqa: N802 - Qt name
+            return target.isVisible()
+
+        def setVisible(self, visible: bool) -> None:  # noqa: N802 - Qt name
+            target.setVisible(visible)
+
+    proxy = Proxy(symbol=symbol, size=size_px, pen=pen, brush=brush)
+    sample = pg.ItemSample(proxy)
+    sample._proxy = proxy  # kept alive with the sample
+    return sample
+
+
+class DiscPath(QGraphicsPathItem):
+    """Filled discs of their true radius at data positions (humans), one QPainterPath
+    (a pxMode=False ScatterPlotItem rebuilt its points and symbols on every step)."""
+
+    def __init__(self, pen: Any = None, brush: Any = None) -> None:
+        super().__init__()
+        self.setPen(cosmetic_pen(pen))
+        self.setBrush(pg.mkBrush(brush) if brush is not None else pg.mkBrush(None))
+        self._pos = np.zeros((0, 2))
+        self._radii = np.zeros(0)
+
+    def set_discs(self, positions: Any, radii_m: Any) -> None:
+        """Discs at `positions` (N, 2) [m] with `radii_m` (N,) [m]."""
+        pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+        radii = np.asarray(radii_m, dtype=float).ravel()
+        if radii.shape[0] != pos.shape[0]:
+            raise ValueError(f"discs: {pos.shape[0]} positions but {radii.shape[0]} radii")
+        path = QPainterPath()
+        for (x, y), r in zip(pos.tolist(), radii.tolist(), strict=True):
+            path.addEllipse(QPointF(x, y), r, r)
+        self.setPath(path)
+        self._pos, self._radii = pos, radii
+
+    def discs(self) -> tuple[np.ndarray, np.ndarray]:
+        """(positions (N, 2), radii (N,)) as drawn."""
+        return self._pos.copy(), self._radii.copy()
+
+    def legend_sample(self) -> Any:
+        return marker_legend_sample(self, "o", 10, self.pen(), self.brush())
+
+
+class MarkLine:
+    """A labelled vertical (`vertical`) or horizontal line across a span of the other axis
+    (an InfiniteLine whose setValue moved a TextItem label through Python each step): a
+    PathCurve and a PixelText, added to `plot`. value()/setValue as InfiniteLine's;
+    set_span(lo, hi) when the other axis's range changes; the label sits at `position`
+    (0..1) along the span."""
+
+    def __init__(self, plot: Any, pen: Any, vertical: bool, label: str = "",
+                 color: Any = (200, 200, 200), position: float = 0.5,
+                 anchor: tuple[float, float] = (0.0, 1.0)) -> None:
+        self.vertical = bool(vertical)
+        self.position = float(position)
+        self.line = PathCurve(pen=pen)
+        self.label = PixelText(label, color=color, anchor=anchor)
+        plot.addItem(self.line)
+        plot.addItem(self.label)
+        self._value = 0.0
+        self._span = (0.0, 1.0)
+        self._draw()
+
+    def value(self) -> float:
+        return self._value
+
+    def setValue(self, value: float) -> None:  # noqa: N802 - InfiniteLine's name
+        if float(value) != self._value:
+            self._value = float(value)
+            self._draw()
+
+    def set_span(self, lo: float, hi: float) -> None:
+        if (float(lo), float(hi)) != self._span:
+            self._span = (float(lo), float(hi))
+            self._draw()
+
+    def _draw(self) -> None:
+        lo, hi = self._span
+        along = lo + self.position * (hi - lo)
+        if self.vertical:
+            self.line.setData([self._value, self._value], [lo, hi])
+            self.label.setPos(self._value, along)
+        else:
+            self.line.setData([lo, hi], [self._value, self._value])
+            self.label.setPos(along, self._value)
+
+
+def peak_decimated(x: np.ndarray, y: np.ndarray, max_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """x, y cut to at most ~`max_points` points keeping each bucket's lowest and highest y
+    (pyqtgraph's "peak" downsampling): a long series drawn at a plot's pixel width looks the
+    same and costs a fraction. Shorter series come back as they are."""
+    n = x.size
+    if n <= max_points or max_points < 4:
+        return x, y
+    bucket = int(np.ceil(n / (max_points // 2)))
+    m = (n // bucket) * bucket
+    yb = y[:m].reshape(-1, bucket)
+    xb = x[:m].reshape(-1, bucket)
+    lo, hi = yb.min(axis=1), yb.max(axis=1)  # a NaN in a bucket breaks the line there
+    xs = np.repeat(xb[:, 0], 2)
+    ys = np.column_stack([lo, hi]).ravel()
+    return np.concatenate([xs, x[m:]]), np.concatenate([ys, y[m:]])
+
+
+class CellImage(QGraphicsPixmapItem):
+    """A grid of cell values drawn through a colour table as one pixmap over a world
+    rectangle (an ImageItem without its per-paint Python and re-levelling). set_cells(cells,
+    rect): `cells` (rows = y, cols = x; row 0 at the lowest y), values between `levels`
+    mapped onto the table's entries as ImageItem maps them; `image` keeps the cells shown."""
+
+    def __init__(self, lut: np.ndarray, levels: tuple[float, float]) -> None:
+        super().__init__()
+        self.lut = np.ascontiguousarray(lut, dtype=np.ubyte)
+        if self.lut.ndim != 2 or self.lut.shape[1] != 4:
+            raise ValueError(f"lut: need (n, 4) RGBA rows, got shape {self.lut.shape}")
+        lo, hi = float(levels[0]), float(levels[1])
+        if not hi > lo:
+            raise ValueError(f"levels: need low < high, got {levels!r}")
+        self.levels = (lo, hi)
+        self.image: np.ndarray | None = None
+
+    def colour_indices(self, cells: np.ndarray) -> np.ndarray:
+        """The table entry of each cell: (v - low) * n / (high - low), floored, clipped."""
+        lo, hi = self.levels
+        n = self.lut.shape[0]
+        scaled = np.nan_to_num((np.asarray(cells, dtype=float) - lo) * (n / (hi - lo)))
+        return np.clip(np.floor(scaled), 0, n - 1).astype(np.intp)
+
+    def set_cells(self, cells: np.ndarray, rect: tuple[float, float, float, float]) -> None:
+        """Show `cells` (rows, cols) over rect = (x, y, width, height) [m]."""
+        values = np.asarray(cells, dtype=float)
+        if values.ndim != 2 or values.size == 0:
+            self.clear()
+            return
+        rows, cols = values.shape
+        rgba = np.ascontiguousarray(self.lut[self.colour_indices(values)])
+        image = QImage(rgba.data, cols, rows, 4 * cols, QImage.Format.Format_RGBA8888)
+        self.setPixmap(QPixmap.fromImage(image))  # copies: rgba may go
+        x, y, width, height = (float(v) for v in rect)
+        self.setTransform(QTransform.fromScale(width / cols, height / rows))
+        self.setPos(x, y)
+        self.image = values
+
+    def clear(self) -> None:
+        self.setPixmap(QPixmap())
+        self.image = None
