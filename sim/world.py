@@ -9,8 +9,10 @@ ray meets a ROS-map wall exactly as it meets a drawn one. Humans stay circles th
 One index for every static kind: segments (polygon, wall, trap, floor and raster edges) and
 circles are registered in buckets of the same grid (solids too, for the inside test), and a
 world is indexed once it holds INDEX_MIN_SEGMENTS static items of any kind, so a floor of
-circles costs what a floor of walls does. The humans are the one dynamic part: every ray and
-clearance query tests each of them, after the static candidates.
+circles costs what a floor of walls does. The humans are the one dynamic part, tested after
+the static candidates: a fan cast (`cast_fan` and the range fan's `fan_readings_m`) rules out
+per sensor, exactly, the discs none of its rays reaches within range (most of a crowd);
+`cast_rays` and the clearance test each of them.
 
 Speed (the simulator's hot path): a query's box selects a window of buckets; each window's
 deduplicated candidates and their per-segment terms are built once and cached (`_Window`), so a
@@ -45,7 +47,6 @@ from sim.world_kernels import (
     _cast_fan_kernel,
     _cast_kernel,
     _disc_clearance_kernel,
-    _discs_near,
     _fan_nearest_kernel,
     _fan_readings_kernel,
     _inside_solids_kernel,
@@ -59,7 +60,6 @@ INDEX_MIN_SEGMENTS = 64  # below this many static items (segments + circles) gat
 # buckets costs more than it saves
 MAX_CACHED_WINDOWS = 4096  # candidate windows kept per world, then the cache starts over ...
 MAX_CACHED_FLOATS = 2_000_000  # ... or once their arrays hold this many floats (16 MB)
-FAN_CULL_HUMANS = 8  # more humans than this: the range fan casts only against the near ones
 # The kernels' 'no humans'. Empty, so there is nothing to write; left writeable like the human
 # discs, so the kernels see one array type and compile once (a read-only array is another type).
 _NO_DISCS = np.zeros((0, 3))
@@ -663,11 +663,8 @@ class World:
         box = fan._boxes.get(max_range_m)
         if box is None:
             box = fan.sensor_box(max_range_m)
-        discs = _NO_DISCS
-        if self._humans:  # a crowd: only the humans within the sensing disc can echo
-            discs = self._dynamic_circles(time_s)
-            if len(discs) > FAN_CULL_HUMANS:
-                discs = _discs_near(discs, x_m, y_m, reach + 1e-6)
+        # every human: the kernel rules out per sensor those none of its rays reaches
+        discs = self._dynamic_circles(time_s) if self._humans else _NO_DISCS
         return _fan_readings_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
                                     discs, win.ref_x, win.ref_y,
                                     fan.body, fan.sensor_of_ray, fan.sensor_axis,

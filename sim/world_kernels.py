@@ -220,7 +220,8 @@ def _circle_hit(cx: float, cy: float, cr: float, ox: float, oy: float, dx: float
 def _cast_select_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray,
                         count: np.ndarray, group_of_ray: np.ndarray, ray: np.ndarray,
                         circ: np.ndarray, circ_cand: np.ndarray, circ_count: np.ndarray,
-                        discs: np.ndarray, ref_x: float, ref_y: float, max_range_m: float,
+                        discs: np.ndarray, disc_cand: np.ndarray, disc_count: np.ndarray,
+                        ref_x: float, ref_y: float, max_range_m: float,
                         want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
     """Nearest hit of every ray among a window's segments and circles (see `_Window`).
 
@@ -231,13 +232,16 @@ def _cast_select_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarr
     circ_count[g] of row g of circ_cand (G, C) (increasing; every circle, or those
     `_fan_circles` could not rule out); rays, segments and circles relative to the window's
     reference point (ref_x, ref_y) [m]. discs: (H, 3) [x, y, r] the dynamic circles (the
-    humans) in WORLD coordinates, all tested by every ray after circ, as if appended to it.
+    humans) in WORLD coordinates, tested after circ as if appended to it: ray n tests the
+    first disc_count[g] of row g of disc_cand (G, H) (increasing; every disc, or those
+    `_fan_circles` could not rule out).
     Returns distances (N,) [m] (inf: nothing within max_range_m) and cos(incidence) (N,) (nan
     where no segment or circle was hit; only when want_incidence).
     """
     k_seg = seg_len.shape[0]
     n_ray = ray.shape[1]
     n_circ = circ.shape[0]
+    n_disc = discs.shape[0]
     best_out = np.empty(n_ray)
     cos_out = np.full(n_ray, np.nan)
     for n in range(n_ray):
@@ -267,9 +271,15 @@ def _cast_select_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarr
                 c = circ_cand[g, cc]
                 best_c, cos_c = _circle_hit(circ[c, 0], circ[c, 1], circ[c, 2], ox, oy, dx, dy,
                                             best_c, cos_c)
-        for h in range(discs.shape[0]):  # the humans: a disc moved into the window's frame
-            best_c, cos_c = _circle_hit(discs[h, 0] - ref_x, discs[h, 1] - ref_y, discs[h, 2],
-                                        ox, oy, dx, dy, best_c, cos_c)
+        if disc_count[g] == n_disc:
+            for h in range(n_disc):  # the humans: a disc moved into the window's frame
+                best_c, cos_c = _circle_hit(discs[h, 0] - ref_x, discs[h, 1] - ref_y,
+                                            discs[h, 2], ox, oy, dx, dy, best_c, cos_c)
+        else:
+            for hh in range(disc_count[g]):
+                h = disc_cand[g, hh]
+                best_c, cos_c = _circle_hit(discs[h, 0] - ref_x, discs[h, 1] - ref_y,
+                                            discs[h, 2], ox, oy, dx, dy, best_c, cos_c)
         if best_c < best:
             best = best_c
             cos_out[n] = cos_c
@@ -282,16 +292,21 @@ def _cast_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, cand: np.ndarray, cou
                  group_of_ray: np.ndarray, ray: np.ndarray, circ: np.ndarray, discs: np.ndarray,
                  ref_x: float, ref_y: float, max_range_m: float,
                  want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
-    """`_cast_select_kernel` with every ray testing every circle of circ (C, 3)."""
-    n_group, n_circ = cand.shape[0], circ.shape[0]
+    """`_cast_select_kernel` with every ray testing every circle of circ (C, 3) and every
+    disc of discs (H, 3)."""
+    n_group, n_circ, n_disc = cand.shape[0], circ.shape[0], discs.shape[0]
     circ_cand = np.empty((n_group, n_circ), dtype=np.int64)
+    disc_cand = np.empty((n_group, n_disc), dtype=np.int64)
     for g in range(n_group):
         for c in range(n_circ):
             circ_cand[g, c] = c
+        for h in range(n_disc):
+            disc_cand[g, h] = h
     circ_count = np.full(n_group, n_circ, dtype=np.int64)
+    disc_count = np.full(n_group, n_disc, dtype=np.int64)
     return _cast_select_kernel(ray_mat, seg_len, cand, count, group_of_ray, ray, circ,
-                               circ_cand, circ_count, discs, ref_x, ref_y, max_range_m,
-                               want_incidence)
+                               circ_cand, circ_count, discs, disc_cand, disc_count, ref_x,
+                               ref_y, max_range_m, want_incidence)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -347,16 +362,22 @@ def _cast_fan_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarr
                      sin_h: float, max_range_m: float, want_incidence: bool) -> tuple[np.ndarray, np.ndarray]:
     """`World.cast_fan` in one call: place the fan (`RayFan` arrays; sensor_box: its
     `_sensor_boxes` for max_range_m) at the pose (x_m, y_m) [m] world, heading (cos_h, sin_h)
-    (`_place_fan`), rule out segments and circles per sensor (`_fan_segments`,
-    `_fan_circles`), cast (`_cast_select_kernel`)."""
+    (`_place_fan`), rule out segments, circles and the humans' discs per sensor
+    (`_fan_segments`, `_fan_circles`), cast (`_cast_select_kernel`).
+
+    The discs (world coordinates) are ruled out in the world frame, around (x_m, y_m): the
+    same test as the window's circles, whose 1e-6 m margins lie far above the rounding
+    difference of the two frames; most of a crowd lies beyond every sensor's reach."""
     x_rel, y_rel = x_m - ref_x, y_m - ref_y
     ray = _place_fan(body, x_rel, y_rel, cos_h, sin_h)
     cand, count = _fan_segments(seg_rel, sensor_axis, sensor_box, x_rel, y_rel, cos_h, sin_h)
     circ_cand, circ_count = _fan_circles(circ, sensor_axis, sensor_box, x_rel, y_rel, cos_h,
                                          sin_h)
+    disc_cand, disc_count = _fan_circles(discs, sensor_axis, sensor_box, x_m, y_m, cos_h,
+                                         sin_h)
     return _cast_select_kernel(ray_mat, seg_len, cand, count, sensor_of_ray, ray, circ,
-                               circ_cand, circ_count, discs, ref_x, ref_y, max_range_m,
-                               want_incidence)
+                               circ_cand, circ_count, discs, disc_cand, disc_count, ref_x,
+                               ref_y, max_range_m, want_incidence)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -573,26 +594,6 @@ def _static_clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarra
         else:
             static = min(static, _circle_clearance_kernel(px, py, circ))
     return static
-
-
-@numba.njit(cache=True, nogil=True)
-def _discs_near(discs: np.ndarray, x_m: float, y_m: float, reach_m: float) -> np.ndarray:
-    """The rows [x, y, r] of discs (H, 3) whose surface comes within reach_m of (x_m, y_m), in
-    their order: a sensor fan casts only against these (a crowd's far humans cannot echo)."""
-    keep = np.empty(discs.shape[0], dtype=np.bool_)
-    n = 0
-    for i in range(discs.shape[0]):
-        dx, dy = discs[i, 0] - x_m, discs[i, 1] - y_m
-        far = reach_m + discs[i, 2]
-        keep[i] = dx * dx + dy * dy <= far * far
-        n += keep[i]
-    out = np.empty((n, 3))
-    k = 0
-    for i in range(discs.shape[0]):
-        if keep[i]:
-            out[k, 0], out[k, 1], out[k, 2] = discs[i, 0], discs[i, 1], discs[i, 2]
-            k += 1
-    return out
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

@@ -12,6 +12,7 @@ import pytest
 
 from nav.params import RobotParams
 from sim.params import SimParams
+from sim.scenario import Human
 from sim.sensors import RangeSensors
 from sim.world import World
 from sim.world_kernels import (
@@ -102,7 +103,8 @@ def test_fan_circles_drop_only_circles_no_ray_reaches_and_cast_is_bit_identical(
         zeros = np.zeros(fan.n_sensors, dtype=np.int64)
         args = (win.ray_mat, win.seg_len, no_seg, zeros, fan.sensor_of_ray, ray, win.circles)
         tail = (np.zeros((0, 3)), win.ref_x, win.ref_y, max_m, True)
-        some = _cast_select_kernel(*args, cand, count, *tail)
+        no_disc = (np.zeros((fan.n_sensors, 0), dtype=np.int64), zeros)
+        some = _cast_select_kernel(*args, cand, count, tail[0], *no_disc, *tail[1:])
         every = _cast_kernel(*args, *tail)
         assert some[0].tobytes() == every[0].tobytes()
         # the incidence of a hit beyond range is dropped with it (World's answer is nan there)
@@ -159,3 +161,70 @@ def test_a_world_of_circles_is_indexed_and_answers_like_the_unindexed_one():
                                    brute.cast_fan(fan, x, y, h, max_m), rtol=1e-12,
                                    atol=1e-12)
         assert indexed.clearance((x, y)) == brute.clearance((x, y))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_fan_cast_rules_out_only_humans_no_ray_reaches_and_reads_the_same(seed):
+    """`World.cast_fan` / `fan_readings_m` rule out per sensor the humans' discs none of its
+    rays reaches within range: every dropped disc is missed by every ray of its sensor (plain
+    loop), and the cast equals the same rays tested against every disc, bit for bit."""
+    rng = np.random.default_rng(80 + seed)
+    circles = _circle_world(rng, n_circles=30)
+    spots = [(*rng.uniform(0.0, 12.0, 2).tolist(), float(rng.uniform(0.2, 0.35)))
+             for _ in range(60)]
+    spots[1] = (6.9, 6.0, 0.3)  # right ahead of the pose (6.5, 6.0, 0) below
+    humans = [Human([(hx, hy)], 1.0, "stand", radius_m=r) for hx, hy, r in spots]
+    world = World(np.zeros((0, 4)), circles._circ, humans, circles.bounds_m, bucket_m=0.7,
+                  index_min_segments=0)
+    discs = world._dynamic_circles(0.0)
+    assert discs.tolist() == [list(spot) for spot in spots]
+    sensors = RangeSensors(RobotParams(), SimParams(), np.random.default_rng(0))
+    fan, max_m = sensors._fan, sensors.max_range_m
+    box = fan.sensor_box(max_m)
+    dropped = human_echoes = 0
+    poses = rng.uniform((1.0, 1.0, -math.pi), (11.0, 11.0, math.pi), (30, 3))
+    poses[0] = [6.5, 6.0, 0.0]
+    for x, y, h in poses.tolist():
+        win = world.fan_window(fan, x, y, max_m)
+        xr, yr, c, s = x - win.ref_x, y - win.ref_y, math.cos(h), math.sin(h)
+        ray = _place_fan(fan.body, xr, yr, c, s)
+        cand, count = _fan_circles(discs, fan.sensor_axis, box, x, y, c, s)
+        for g in range(fan.n_sensors):
+            kept = cand[g, :count[g]].tolist()
+            assert kept == sorted(kept) and len(set(kept)) == len(kept)
+            for k in sorted(set(range(len(discs))) - set(kept)):
+                dropped += 1
+                disc = [discs[k, 0] - win.ref_x, discs[k, 1] - win.ref_y, discs[k, 2]]
+                for n in np.flatnonzero(fan.sensor_of_ray == g).tolist():
+                    t, _cos = _python_circle_cast([disc], ray[1, n], ray[2, n], ray[3, n],
+                                                  ray[4, n])
+                    assert not t <= max_m
+        # the same rays against every segment, circle and disc
+        k_seg = len(win.seg_len)
+        every_seg = np.tile(np.arange(k_seg), (fan.n_sensors, 1))
+        every = _cast_kernel(win.ray_mat, win.seg_len, every_seg,
+                             np.full(fan.n_sensors, k_seg, dtype=np.int64), fan.sensor_of_ray,
+                             ray, win.circles, discs, win.ref_x, win.ref_y, max_m, True)
+        dist, inc = world.cast_fan(fan, x, y, h, max_m, 0.0, return_incidence=True)
+        assert dist.tobytes() == every[0].tobytes()
+        want_inc = np.arccos(np.clip(every[1], 0.0, 1.0))
+        want_inc[~np.isfinite(every[0])] = np.nan
+        assert inc.tobytes() == want_inc.tobytes()
+        noise = rng.standard_normal(sensors._n_readings)
+        nearest = np.full(fan.n_sensors, np.inf)
+        for n, g in enumerate(fan.sensor_of_ray.tolist()):
+            nearest[g] = min(nearest[g], every[0][n])
+        sigma, rel, lo, hi = sensors._model.T
+        with np.errstate(invalid="ignore"):  # inf * 0 noise: nan, read as no echo
+            v = nearest + noise * (sigma + rel * nearest)
+        want = np.where(v <= hi, np.maximum(v, lo), np.inf)
+        got = world.fan_readings_m(fan, x, y, h, max_m, 0.0, noise, sensors._model)
+        assert got.tobytes() == want.tobytes()
+        static = _cast_kernel(win.ray_mat, win.seg_len, every_seg,
+                              np.full(fan.n_sensors, k_seg, dtype=np.int64),
+                              fan.sensor_of_ray, ray, win.circles, np.zeros((0, 3)),
+                              win.ref_x, win.ref_y, max_m, False)[0]
+        human_echoes += int(np.sum(every[0] < static))
+        if (x, y, h) == (6.5, 6.0, 0.0):
+            assert dist.min() <= 0.6  # the disc ahead: 0.1 m from the front (0.2 m) ...
+    assert dropped > 0 and human_echoes > 0  # the reject ran, and humans echoed

@@ -16,7 +16,7 @@ from sim.params import SimParams
 from sim.scenario import Human, HumanWalk
 from sim.sensors import RangeSensors
 from sim.world import World
-from sim.world_kernels import _discs_near, _fan_readings_kernel
+from sim.world_kernels import _fan_readings_kernel
 
 
 def _walkers():
@@ -121,15 +121,6 @@ def test_crowd_builds_the_touch_grid_with_a_body_radius_reach():
 
     assert rows_listing(crowd._touch_start, crowd._touch_items, 0) == {0}
     assert rows_listing(crowd._cell_start, crowd._cell_items, 0) == {0, 1}
-
-
-def test_discs_near_keeps_exactly_the_discs_within_reach_in_order():
-    rng = np.random.default_rng(3)
-    discs = np.column_stack([rng.uniform(-10, 10, (60, 2)), rng.uniform(0.1, 0.5, 60)])
-    got = _discs_near(discs, 1.0, -2.0, 4.0)
-    want = [row for row in discs.tolist()
-            if math.hypot(row[0] - 1.0, row[1] + 2.0) <= 4.0 + row[2]]
-    assert got.tolist() == want and 0 < len(want) < 60
 
 
 @pytest.mark.parametrize("seed", range(3))
