@@ -24,6 +24,7 @@ from app.panels._common import (
     set_style_sheet,
 )
 from app.plot_items import cache_axes
+from nav.methods import UnknownMethodError, method_class
 from nav.params import AgpmParams
 
 MAX_LOG_LINES = 500  # the log is a QPlainTextEdit with a block limit: memory stays bounded
@@ -136,6 +137,19 @@ class AgpmPanel(QWidget):
         tel = record.telemetry
         if tel is None:
             return
+        method = str(getattr(tel, "method", ""))
+        if not _uses_agpm(method):
+            # The navigator fills the AGPM fields with "goal" and zeros for such a method: say
+            # that it has no trap recovery instead of showing a mode it does not have.
+            self.mode_label.setText(f"not used by {method}")
+            set_style_sheet(self.mode_label, _mode_style(None))
+            for label in (self.trap_count_label, self.error_label, self.virtual_goal_label,
+                          self.trap_point_label):
+                label.setText("—")
+            self.error_deg = 0.0
+            self.virtual_goal_distance_m = None
+            self.error_bar.setOpts(width=[0.0])
+            return
         self._track(record)
         mode = str(tel.agpm_mode)
         self.mode_label.setText(mode)
@@ -195,6 +209,17 @@ class AgpmPanel(QWidget):
             text = (f"t = {transition.time_s:7.1f} s  step {transition.index:6d}:  trap "
                     f"#{transition.trap_count} detected ({transition.after})")
         self.log.appendPlainText(text)
+
+
+def _uses_agpm(method: str) -> bool:
+    """Does the named method recover from traps with AGPM? (An unknown name, or none: assume
+    it does, and show the fields.)"""
+    if not method:
+        return True
+    try:
+        return method_class(method).uses_agpm
+    except UnknownMethodError:
+        return True
 
 
 def _mode_style(mode: str | None) -> str:

@@ -127,6 +127,7 @@ class Method:
     name = ""
     description = ""
     uses_network = False
+    uses_agpm = False  # AGPM trap recovery (paper 3.4): the paper's method and paper*
     params_class: type | None = None  # the method's own frozen parameters, if it has any
 
     def __init__(self, params: NavParams, network: SteeringNetwork | None,

@@ -162,6 +162,7 @@ class NeuralVfh(Method):
 class PaperMethod(NeuralVfh):
     name = "paper"
     description = "the paper's full method: network steering + AGPM trap recovery"
+    uses_agpm = True
 
     def __init__(self, params, network, method_params=None) -> None:
         super().__init__(params, network, method_params)

@@ -322,6 +322,23 @@ def test_agpm_mode_gauge_and_transition_log(qtbot):
     assert panel.transitions == [] and panel.log.toPlainText() == ""
 
 
+def test_agpm_panel_says_a_method_without_trap_recovery_does_not_use_it(qtbot):
+    from app.panels import AgpmPanel
+
+    panel = AgpmPanel()
+    qtbot.addWidget(panel)
+    # dwa's steps carry the navigator's filler "goal" mode and zeros: the panel must not show
+    # them as a trap-recovery state.
+    panel.set_step(make_record(index=1, method="dwa", direction_error_accum_rad=math.radians(40)))
+    assert panel.mode_label.text() == "not used by dwa"
+    assert panel.trap_count_label.text() == "—" and panel.error_label.text() == "—"
+    assert list(panel.error_bar.opts["width"]) == [0.0]
+    # The paper's method (and paper*) have AGPM: the fields come back.
+    panel.set_step(make_record(index=2, method="paper*", direction_error_accum_rad=math.radians(40)))
+    assert panel.mode_label.text() == "goal"
+    assert panel.error_label.text() == "40.0° of 150°"
+
+
 # ---------------------------------------------------------------------- localisation panel
 def test_localization_errors_computed_from_poses(qtbot):
     from app.panels import LocalizationPanel
