@@ -111,7 +111,12 @@ class PanelBinding:
 
     def on_step(self, record: Any) -> None:
         now = self._clock()
-        if self.controller.running and now - self._last_update_s < self.min_interval_s:
+        # At "max" the controller emits one step per frame and paints it at once (draw_frame):
+        # a panel deferred to its own timer would be painted in a pass of its own, and the
+        # frames already come no faster than MAX_SPEED_FRAME_S.
+        paced_by_frames = getattr(self.controller, "speed", 0.0) is None
+        if (self.controller.running and not paced_by_frames
+                and now - self._last_update_s < self.min_interval_s):
             self._pending = record
             if not self._timer.isActive():
                 wait_s = self.min_interval_s - (now - self._last_update_s)

@@ -233,6 +233,76 @@ class PixelText(QGraphicsPixmapItem):
         return QPixmap.fromImage(image)
 
 
+class MarkerSeries(QGraphicsPathItem):
+    """Many filled round markers of a fixed pixel diameter at data positions (a
+    ScatterPlotItem(symbol="o", pen=None) series, such as the GPS fixes of a run, without its
+    Python paint and setData bookkeeping): one path, in pixels, that Qt paints by itself.
+
+    The item ignores the view's transformations and sits at data (0, 0); its path holds each
+    marker at the marker's pixel offset from there, so it is rebuilt when the data change and
+    when the view's transform does (a new range, a resize: `attach` connects the ViewBox's
+    sigTransformChanged), never on a repaint."""
+
+    SIDES = 12  # a 4-8 px disc drawn as a 12-gon fills the same pixels as a circle
+
+    def __init__(self, size_px: float, brush: Any) -> None:
+        super().__init__()
+        if not size_px > 0:
+            raise ValueError(f"size_px: must be > 0, got {size_px!r}")
+        self.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations, True)
+        self.setPen(QPen(Qt.PenStyle.NoPen))
+        self.setBrush(pg.mkBrush(brush))
+        self._size_px = float(size_px)
+        self._x = np.zeros(0)
+        self._y = np.zeros(0)
+        self._view_box: Any = None
+
+    def attach(self, plot: Any) -> None:
+        """Add to `plot` (a PlotWidget or PlotItem) and follow its view's transform."""
+        plot.addItem(self)
+        self._view_box = plot.getViewBox()
+        self._view_box.sigTransformChanged.connect(self._rebuild)
+        self._rebuild()
+
+    def setData(self, x: Any = None, y: Any = None) -> None:  # noqa: N802 - pyqtgraph name
+        x = np.asarray(x if x is not None else [], dtype=float).ravel()
+        y = np.asarray(y if y is not None else [], dtype=float).ravel()
+        if x.shape != y.shape:
+            raise ValueError(f"x, y: need equal lengths, got {x.size} and {y.size}")
+        self._x, self._y = x.copy(), y.copy()
+        self._rebuild()
+
+    def getData(self) -> tuple[np.ndarray, np.ndarray]:  # noqa: N802 - pyqtgraph name
+        return self._x.copy(), self._y.copy()
+
+    def size_px(self) -> float:
+        return self._size_px
+
+    def pixel_offsets(self) -> np.ndarray | None:
+        """(N, 2) each shown marker's centre in pixels from data (0, 0) (y down, as the
+        device's), or None before the item is in a shown view."""
+        parent, scene = self.parentItem(), self.scene()
+        if parent is None or scene is None or not scene.views():
+            return None
+        t = parent.deviceTransform(scene.views()[0].viewportTransform())
+        keep = np.isfinite(self._x) & np.isfinite(self._y)
+        x, y = self._x[keep], self._y[keep]
+        return np.column_stack([t.m11() * x + t.m21() * y, t.m12() * x + t.m22() * y])
+
+    def _rebuild(self, *_args: Any) -> None:
+        centres = self.pixel_offsets()
+        if centres is None or centres.shape[0] == 0:
+            self.setPath(QPainterPath())
+            return
+        r = 0.5 * self._size_px
+        angles = np.linspace(0.0, 2.0 * np.pi, self.SIDES + 1)
+        px = (centres[:, 0:1] + r * np.cos(angles)[None, :]).ravel()
+        py = (centres[:, 1:2] + r * np.sin(angles)[None, :]).ravel()
+        connect = np.tile(np.concatenate([np.ones(self.SIDES, dtype=np.int32),
+                                          np.zeros(1, dtype=np.int32)]), centres.shape[0])
+        self.setPath(pg.arrayToQPath(px, py, connect=connect))
+
+
 class PixelMarkers:
     """Markers of a fixed pixel size at data positions (a small ScatterPlotItem's
     setData(pos=...), getData, setBrush (one or one per marker), setSize, setVisible), each a

@@ -59,15 +59,19 @@ def polar_radius(values: np.ndarray) -> np.ndarray:
 
 
 SCALE_SHRINK_BELOW = 0.3  # the scale shrinks when the top falls below this share of it
+SHRUNK_HEADROOM = 2.0  # a shrunk scale leaves room for the top to double before it grows
 
 
 def scale_for(top: float, current: float | None) -> float:
     """The density scale (the chart's top, 1-2-5 steps) for a histogram whose largest value
     is `top`: nice_ceiling(top), except that a `current` scale is kept while top stays
-    between SCALE_SHRINK_BELOW of it and it (a peak wavering about a step would move the
-    axes on every frame)."""
-    if current is not None and SCALE_SHRINK_BELOW * current <= top <= current:
-        return current
+    between SCALE_SHRINK_BELOW of it and it, and shrinks to nice_ceiling(SHRUNK_HEADROOM *
+    top) below that (a peak wavering about a step would otherwise move the axes on every
+    frame: on default.json one that swings between 1400 and 2100 flipped 2000 <-> 5000)."""
+    if current is not None and top <= current:
+        if top >= SCALE_SHRINK_BELOW * current:
+            return current
+        return min(current, nice_ceiling(SHRUNK_HEADROOM * top))
     return nice_ceiling(top)
 
 

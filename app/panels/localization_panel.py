@@ -21,7 +21,7 @@ import pyqtgraph as pg
 from PySide6.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, LiveLabel, make_plot, nice_ceiling
-from app.plot_items import PathCurve, peak_decimated
+from app.plot_items import MarkerSeries, PathCurve, peak_decimated
 from nav.geometry import wrap_to_pi
 
 MAX_POINTS = 20_000  # per series; 33 min at 10 Hz before the first thinning
@@ -104,9 +104,10 @@ class LocalizationPanel(QWidget):
         self.position_plot = make_plot("Position error", "time [s]", "error [m]")
         self.fused_curve = PathCurve(pen=pg.mkPen(COLOR_FUSED, width=1), name="fused")
         self.dr_curve = PathCurve(pen=pg.mkPen(COLOR_DR, width=1), name="dead reckoning")
-        self.gps_curve = self.position_plot.plot(pen=None, symbol="o", symbolSize=4,
-                                                 symbolBrush=COLOR_GPS, symbolPen=None,
-                                                 name="GPS fix")
+        # The GPS fixes: 4-px dots, one MarkerSeries (a scatter's paint and setData ran
+        # Python on every frame: ~1.5 ms of the panel's update and repaint).
+        self.gps_curve = MarkerSeries(4, brush=COLOR_GPS)
+        self.gps_curve.attach(self.position_plot)
         self.heading_plot = make_plot("Heading error", "time [s]", "error [deg]")
         self.heading_plot.setXLink(self.position_plot)
         self.fused_heading_curve = PathCurve(pen=pg.mkPen(COLOR_FUSED, width=1), name="fused")

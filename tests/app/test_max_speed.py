@@ -177,3 +177,43 @@ def test_a_max_speed_tick_paints_its_frame_before_the_next_tick(main_window, loa
     c._on_tick()
     assert paints == before
     c.pause()
+
+
+class FrozenClock:
+    """A clock that does not move: two frames come "at once" for the panels' rate limit."""
+
+    def __init__(self) -> None:
+        self.now_s = 1000.0
+
+    def __call__(self) -> float:
+        return self.now_s
+
+
+def test_at_max_each_frame_updates_every_panel_at_once_while_10x_rate_limits(
+        main_window, load_bundled, qtbot):
+    # At "max" the controller sends one step per frame and paints it; a panel that deferred
+    # it to its own timer was painted in a separate pass (1.7 paints of a view a frame).
+    window = _window_with_clock(main_window, load_bundled, qtbot, SteppingClock())
+    c = window.controller
+    histogram = window.bindings["HistogramPanel"]
+    histogram._clock = FrozenClock()  # the two frames come "at once" for its rate limit
+    c.set_speed(None)
+    c.run()
+    c.pause_timer()  # the test drives the frames itself
+    before = histogram.updates
+    c._on_tick()
+    c._on_tick()
+    assert histogram.updates == before + 2  # each frame drawn in its own pass, at once
+    assert histogram.last_index == c.timeline.last_index
+    assert not histogram._timer.isActive()
+    c.set_speed(10.0)
+    c.run()
+    c.pause_timer()
+    shown = histogram.last_index
+    c._last_tick_s = c._clock() - 1.0  # a second's worth of steps owed
+    c._on_tick()
+    # 10x: within PANEL_MIN_INTERVAL_S of the last update (frozen clock), so deferred
+    assert c.timeline.last_index > shown
+    assert histogram.last_index == shown and histogram._timer.isActive()
+    c.pause()
+    assert histogram.last_index == c.timeline.last_index  # the pause flushes it

@@ -207,8 +207,19 @@ def test_histogram_scale_keeps_still_while_the_top_wavers():
     assert scale_for(1600.0, None) == 2000.0
     assert scale_for(2500.0, 2000.0) == 5000.0  # grows at once
     assert scale_for(1800.0, 5000.0) == 5000.0  # 1800 >= 0.3 x 5000: kept
-    assert scale_for(1400.0, 5000.0) == 2000.0  # below 1500: shrinks to fit
+    # below 1500 it shrinks, to room for twice the top: 2 x 1400 = 2800 still needs 5000
+    assert scale_for(1400.0, 5000.0) == 5000.0
+    assert scale_for(900.0, 5000.0) == 2000.0  # 2 x 900 = 1800 -> 2000
+    assert scale_for(1900.0, 2000.0) == 2000.0  # so a peak back at 1900 keeps it
+    assert scale_for(400.0, 5000.0) == 1000.0  # 2 x 400 = 800 -> 1000
     assert scale_for(5000.0, 5000.0) == 5000.0
+    # a top wavering between 1400 and 2100 (default.json) no longer flips the axis
+    scale = None
+    scales = []
+    for top in (1600.0, 2100.0, 1400.0, 2100.0, 1400.0, 2100.0):
+        scale = scale_for(top, scale)
+        scales.append(scale)
+    assert scales == [2000.0, 5000.0, 5000.0, 5000.0, 5000.0, 5000.0]
 
 
 def test_localization_ranges_outlive_a_reset_until_another_scenario(qtbot):
@@ -241,3 +252,60 @@ def test_disc_path_draws_discs_of_their_true_radius(qtbot):
     assert positions.tolist() == [[1.0, 2.0], [4.0, 0.5]] and radii.tolist() == [0.25, 0.5]
     with pytest.raises(ValueError, match="2 positions but 1 radii"):
         discs.set_discs([(0.0, 0.0), (1.0, 1.0)], [0.3])
+
+
+def _green_pixels(image, cx: float, cy: float, radius_px: int) -> int:
+    from PySide6.QtGui import QColor
+
+    count = 0
+    for i in range(int(cx) - radius_px, int(cx) + radius_px + 1):
+        for j in range(int(cy) - radius_px, int(cy) + radius_px + 1):
+            color = QColor(image.pixel(i, j))
+            count += color.green() > 150 and color.red() < 100
+    return count
+
+
+def test_marker_series_draws_a_fixed_size_dot_at_each_point_and_follows_the_range(qtbot):
+    import pyqtgraph as pg
+    from PySide6.QtCore import QPointF
+
+    from app.plot_items import MarkerSeries
+
+    plot = pg.PlotWidget()
+    qtbot.addWidget(plot)
+    plot.resize(220, 220)
+    plot.hideAxis("left")
+    plot.hideAxis("bottom")
+    plot.setRange(xRange=(0.0, 10.0), yRange=(0.0, 10.0), padding=0.0)
+    markers = MarkerSeries(6, brush=(60, 210, 90))
+    markers.attach(plot)
+    markers.setData([2.0, 5.0, np.nan], [2.0, 8.0, 1.0])  # a NaN point is not drawn
+    plot.show()
+    qtbot.waitExposed(plot)
+    view_box = plot.getViewBox()
+
+    def dots_at(points):
+        image = plot.viewport().grab().toImage()
+        centres = [view_box.mapViewToDevice(QPointF(x, y)) for x, y in points]
+        return [_green_pixels(image, c.x(), c.y(), 5) for c in centres], image
+
+    counts, image = dots_at([(2.0, 2.0), (5.0, 8.0)])
+    # a disc 6 px across: pi x 3^2 = 28 px, give or take the raster's edge
+    assert all(20 <= n <= 40 for n in counts), counts
+    total = sum(_green_pixels(image, image.width() // 2, image.height() // 2, 100)
+                for _ in [0])
+    assert total == sum(counts)  # nothing drawn anywhere else (the NaN point)
+    # the pixel offsets are the data positions' in the view, from data (0, 0)
+    origin = view_box.mapViewToDevice(QPointF(0.0, 0.0))
+    first = view_box.mapViewToDevice(QPointF(2.0, 2.0))
+    assert markers.pixel_offsets()[0].tolist() == pytest.approx(
+        [first.x() - origin.x(), first.y() - origin.y()], abs=1e-6)
+    # a new range moves the dots (the path is rebuilt), still 6 px across
+    plot.setRange(xRange=(0.0, 20.0), yRange=(0.0, 20.0), padding=0.0)
+    qtbot.wait(1)
+    counts, _ = dots_at([(2.0, 2.0), (5.0, 8.0)])
+    assert all(20 <= n <= 40 for n in counts), counts
+    x, y = markers.getData()
+    assert x[:2].tolist() == [2.0, 5.0] and y.tolist() == [2.0, 8.0, 1.0]
+    with pytest.raises(ValueError, match="equal lengths"):
+        markers.setData([1.0], [1.0, 2.0])
