@@ -183,6 +183,15 @@ class PixelText(QGraphicsPixmapItem):
             self._text = text
             self._render()
 
+    def set_text_and_color(self, text: str, color: Any = None) -> None:
+        """Both at once, drawn once (setColor then setText drew the old text in the new
+        colour first: a pixmap nobody sees, each time a sensor label turned "no echo")."""
+        text = str(text)
+        made = self._color if color is None else pg.mkColor(color)
+        if text != self._text or made != self._color:
+            self._text, self._color = text, made
+            self._render()
+
     def text(self) -> str:
         return self._text
 

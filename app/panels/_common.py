@@ -14,7 +14,7 @@ from PySide6.QtCore import QSize, Qt
 from PySide6.QtGui import QAbstractTextDocumentLayout, QPainter, QPalette, QTextDocument
 from PySide6.QtWidgets import QLabel, QSizePolicy, QWidget
 
-from app.plot_items import cache_axes
+from app.plot_items import PixelText, cache_axes
 
 # One palette for all panels, readable on pyqtgraph's default dark background.
 COLOR_POD = (100, 160, 255)
@@ -165,8 +165,12 @@ def set_style_sheet(widget: QWidget, style_sheet: str) -> None:
 
 def set_text_item(item: Any, text: str, color: Any = None) -> None:
     """A text item's (pyqtgraph TextItem, app.plot_items.PixelText) colour and text set only
-    when they change: each change lays its text out again and repaints the plot. The colour
-    goes first, so a PixelText draws the new text once, in its new colour."""
+    when they change: each change lays its text out again and repaints the plot. A PixelText
+    takes both at once (it draws the new text once, in its new colour); for a TextItem the
+    colour goes first."""
+    if isinstance(item, PixelText):
+        item.set_text_and_color(text, color)
+        return
     if color is not None and getattr(item, "_live_color", None) != color:
         item._live_color = color
         item.setColor(color)

@@ -117,6 +117,13 @@ def test_pixel_text_anchors_its_box_and_reuses_drawn_texts(qtbot):
     colours = {image.pixelColor(x, y).getRgb()[:3] for x in range(image.width())
                for y in range(image.height()) if image.pixelColor(x, y).alpha() > 200}
     assert colours and all(b > r and b > g for r, g, b in colours)  # drawn in blue
+    # text and colour together: one new pixmap (the new text in the new colour), not two
+    drawn = len(text._pixmaps)
+    text.set_text_and_color("no\necho", (140, 140, 140))
+    assert len(text._pixmaps) == drawn + 1
+    assert text.toPlainText() == "no\necho" and text.color().getRgb()[:3] == (140, 140, 140)
+    text.set_text_and_color("no\necho")  # no colour given: the colour stays
+    assert len(text._pixmaps) == drawn + 1 and text.color().getRgb()[:3] == (140, 140, 140)
 
 
 def test_cell_image_maps_values_like_image_item_and_covers_its_rect(qtbot):
