@@ -36,6 +36,23 @@ from PySide6.QtWidgets import (
 )
 
 _CONNECT_MODES = ("all", "finite", "pairs")
+# Up to this many points a polyline is built point by point: the same path as
+# pg.arrayToQPath(connect="all"), in ~5 us for a 2-point ray instead of ~40 (rays, mark lines
+# and outlines are set on every frame).
+SHORT_LINE_POINTS = 8
+
+
+def short_line_path(x: np.ndarray, y: np.ndarray) -> QPainterPath:
+    """A polyline through finite points x, y (1-D): moveTo then lineTo's; one point or
+    none draws nothing (as arrayToQPath)."""
+    xs, ys = x.tolist(), y.tolist()
+    path = QPainterPath()
+    if len(xs) < 2:
+        return path
+    path.moveTo(xs[0], ys[0])
+    for px, py in zip(xs[1:], ys[1:], strict=True):
+        path.lineTo(px, py)
+    return path
 
 
 def cache_axes(plot: pg.PlotWidget) -> None:
@@ -99,6 +116,9 @@ class PathCurve(QGraphicsPathItem):
             mode = "finite"  # a NaN breaks the line instead of spoiling the path
         if not finite.any():
             self.setPath(QPainterPath())
+            return
+        if mode == "all" and xs.size <= SHORT_LINE_POINTS:
+            self.setPath(short_line_path(xs, ys))
             return
         self.setPath(pg.arrayToQPath(xs, ys, connect=mode))
 

@@ -316,3 +316,27 @@ def test_marker_series_draws_a_fixed_size_dot_at_each_point_and_follows_the_rang
     assert x[:2].tolist() == [2.0, 5.0] and y.tolist() == [2.0, 8.0, 1.0]
     with pytest.raises(ValueError, match="equal lengths"):
         markers.setData([1.0], [1.0, 2.0])
+
+
+def test_a_short_line_is_the_same_path_as_array_to_qpath(qtbot):
+    import pyqtgraph as pg
+
+    from app.plot_items import SHORT_LINE_POINTS, PathCurve
+
+    def elements(path):
+        return [(path.elementAt(i).x, path.elementAt(i).y, int(path.elementAt(i).type.value))
+                for i in range(path.elementCount())]
+
+    curve = PathCurve()
+    for n in (1, 2, 5, SHORT_LINE_POINTS, SHORT_LINE_POINTS + 1):
+        x = np.linspace(-1.0, 2.0, n)
+        y = x ** 2 - 0.5
+        curve.setData(x, y)
+        assert elements(curve.path()) == elements(pg.arrayToQPath(x, y, connect="all")), n
+    curve.setData([0.0, 3.0], [0.0, 4.0])  # a ray: move to the origin, one line to (3, 4)
+    assert elements(curve.path()) == [(0.0, 0.0, 0), (3.0, 4.0, 1)]
+    assert curve.path().length() == pytest.approx(5.0)
+    x, y = np.array([0.0, np.nan, 1.0, 2.0]), np.array([0.0, 1.0, 1.0, 0.0])
+    curve.setData(x, y)  # a NaN still breaks the line: the long way, as "finite"
+    assert elements(curve.path()) == elements(pg.arrayToQPath(x, y, connect="finite"))
+    assert (1.0, 1.0, 0) in elements(curve.path())  # a new subpath after the NaN
