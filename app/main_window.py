@@ -76,9 +76,11 @@ class PanelBinding:
     """Binds one panel to the controller: sigStep -> set_step, sigReset -> clear,
     sigMetrics -> set_metrics. A panel that raises is reported through sigError, not fatal.
 
-    While the run is running, panel redraws are rate-limited to one per `min_interval_s`
-    (the newest record wins; a trailing update shows the last one), so the map keeps its frame
-    rate however many panels are docked. Single steps and scrubbing update at once."""
+    While the run is running at a set speed, panel redraws are rate-limited to one per
+    `min_interval_s` (the newest record wins; a trailing update shows the last one), so the
+    map keeps its frame rate however many panels are docked. At "max" the controller paces
+    the frames itself (one step emitted per frame), so each frame updates every panel at
+    once. Single steps and scrubbing update at once."""
 
     def __init__(self, name: str, panel: Any, controller: SessionController,
                  min_interval_s: float = PANEL_MIN_INTERVAL_S) -> None:
