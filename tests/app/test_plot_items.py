@@ -299,9 +299,8 @@ def test_marker_series_draws_a_fixed_size_dot_at_each_point_and_follows_the_rang
     counts, image = dots_at([(2.0, 2.0), (5.0, 8.0)])
     # a disc 6 px across: pi x 3^2 = 28 px, give or take the raster's edge
     assert all(20 <= n <= 40 for n in counts), counts
-    total = sum(_green_pixels(image, image.width() // 2, image.height() // 2, 100)
-                for _ in [0])
-    assert total == sum(counts)  # nothing drawn anywhere else (the NaN point)
+    everywhere = _green_pixels(image, image.width() // 2, image.height() // 2, 100)
+    assert everywhere == sum(counts)  # nothing drawn anywhere else (the NaN point)
     # the pixel offsets are the data positions' in the view, from data (0, 0)
     origin = view_box.mapViewToDevice(QPointF(0.0, 0.0))
     first = view_box.mapViewToDevice(QPointF(2.0, 2.0))
