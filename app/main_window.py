@@ -76,9 +76,11 @@ class PanelBinding:
     """Binds one panel to the controller: sigStep -> set_step, sigReset -> clear,
     sigMetrics -> set_metrics. A panel that raises is reported through sigError, not fatal.
 
-    While the run is running, panel redraws are rate-limited to one per `min_interval_s`
-    (the newest record wins; a trailing update shows the last one), so the map keeps its frame
-    rate however many panels are docked. Single steps and scrubbing update at once."""
+    While the run is running at a set speed, panel redraws are rate-limited to one per
+    `min_interval_s` (the newest record wins; a trailing update shows the last one), so the
+    map keeps its frame rate however many panels are docked. At "max" the controller paces
+    the frames itself (one step emitted per frame), so each frame updates every panel at
+    once. Single steps and scrubbing update at once."""
 
     def __init__(self, name: str, panel: Any, controller: SessionController,
                  min_interval_s: float = PANEL_MIN_INTERVAL_S) -> None:
@@ -111,7 +113,12 @@ class PanelBinding:
 
     def on_step(self, record: Any) -> None:
         now = self._clock()
-        if self.controller.running and now - self._last_update_s < self.min_interval_s:
+        # At "max" the controller emits one step per frame and paints it at once (draw_frame):
+        # a panel deferred to its own timer would be painted in a pass of its own, and the
+        # frames already come no faster than MAX_SPEED_FRAME_S.
+        paced_by_frames = getattr(self.controller, "speed", 0.0) is None
+        if (self.controller.running and not paced_by_frames
+                and now - self._last_update_s < self.min_interval_s):
             self._pending = record
             if not self._timer.isActive():
                 wait_s = self.min_interval_s - (now - self._last_update_s)
