@@ -126,9 +126,15 @@ def test_connect_steps_stats_monitor_and_pose(qtbot, panel, emulator, tmp_path):
     qtbot.waitUntil(lambda: int(panel.stat_labels["frames"].text()) > frames_before + 15,
                     timeout=3000)
     assert panel.monitor.toPlainText() == frozen and panel.frames_shown == shown
-    # The robot moved from its start (the pose label shows the estimate).
-    assert emu.wait_for(lambda e: abs(e.robot.true_pose.x_m - x0) + abs(e.robot.true_pose.y_m - y0)
-                        > 0.2, 4.0)
+    # The robot moved from its start (the pose label shows the estimate): within 10 s of robot
+    # time, however slowly a loaded machine runs the emulator (the wall-clock guard only stops
+    # a hang).
+    def moved(e) -> bool:
+        return abs(e.robot.true_pose.x_m - x0) + abs(e.robot.true_pose.y_m - y0) > 0.2
+
+    robot_limit_s = emu.time_s + 10.0
+    emu.wait_for(lambda e: moved(e) or e.time_s > robot_limit_s, 120.0)
+    assert moved(emu)
     panel.disconnect_robot()
     assert panel.connect_button.isEnabled()
 
