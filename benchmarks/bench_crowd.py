@@ -9,8 +9,9 @@ the humans blind (`path`) and the humans `social` (issue 14's target: >= 500x), 
 time (time.process_time: a shared machine's other load inflates it less) and wall time, with
 the ratio to the reference and the humans' extra CPU microseconds a step over it (the three
 take turns within each repeat, so load swings hit them alike), and the crowd's own step
-(Crowd.advance) and the crowd evaluation's social metrics (SocialAccumulator.add) in
-microseconds. The ratio and the extra microseconds are the figures to compare across machines.
+(Crowd.advance, back to back and inside the running loop) and the crowd evaluation's social
+metrics (SocialAccumulator.add) in microseconds. The ratio and the extra microseconds are the
+figures to compare across machines.
 """
 
 from __future__ import annotations
@@ -87,6 +88,43 @@ def crowd_advance_us(scenario, steps: int, repeats: int) -> float:
     return statistics.median(samples)
 
 
+def crowd_advance_in_loop_us(scenario, steps: int, repeats: int) -> float:
+    """Median microseconds of one Crowd.advance inside the running closed loop (wall time,
+    perf_counter_ns around each call): the figure the loop pays. It exceeds
+    `crowd_advance_us` (the same calls back to back, robot standing) by about a quarter, not
+    by more work (the loop's crowd states replayed back to back cost ~3% more), but because
+    between two crowd steps the rest of the loop evicts the crowd's data and code from the
+    caches: the kernel and the Python around it both run cold."""
+    sim = Simulation(scenario, seed=1)
+    samples_ns: list[int] = []
+
+    def time_crowd_steps() -> None:
+        """Wrap the advance of the crowd the (re)built robot owns: this instance only."""
+        crowd = sim.robot.crowd
+        advance = crowd.advance
+
+        def timed_advance(*args, **kwargs) -> None:
+            t0 = time.perf_counter_ns()
+            advance(*args, **kwargs)
+            samples_ns.append(time.perf_counter_ns() - t0)
+
+        crowd.advance = timed_advance
+
+    medians = []
+    for repeat in range(repeats + 1):  # the first: warm-up, untimed
+        samples_ns.clear()
+        sim.reset(1)  # a reset builds a new robot, hence a new crowd
+        time_crowd_steps()
+        for _ in range(steps):
+            if sim.done:
+                sim.reset()
+                time_crowd_steps()
+            sim.step()
+        if repeat:
+            medians.append(statistics.median(samples_ns) / 1000.0)
+    return statistics.median(medians)
+
+
 def social_metrics_us(scenario, steps: int, repeats: int) -> float:
     """Median microseconds of one SocialAccumulator.add (the crowd evaluation's per-step
     social metrics) over the records of a run."""
@@ -138,7 +176,9 @@ def main(argv: list[str] | None = None) -> int:
               f"({wall / ref_wall:.2f}){extra}"
               + ("  (target >= 500x)" if "social" in label else ""))
     print(f"crowd step (Crowd.advance, {args.humans} social humans): "
-          f"{crowd_advance_us(social, args.steps, args.repeats):.1f} us per 10 Hz step")
+          f"{crowd_advance_us(social, args.steps, args.repeats):.1f} us per 10 Hz step back to "
+          f"back, robot standing; inside the closed loop "
+          f"{crowd_advance_in_loop_us(social, args.steps, args.repeats):.1f} us (wall)")
     print(f"social metrics (SocialAccumulator.add, {args.humans} humans, the crowd "
           f"evaluation's per-step bookkeeping): "
           f"{social_metrics_us(social, args.steps, args.repeats):.1f} us per step")
