@@ -145,28 +145,35 @@ def _plain_social_metrics(humans, robot_radius_m, records):
     return min_gap, intimate, personal, *counts
 
 
-def test_social_metrics_kernel_gives_the_plain_loop():
-    """SocialAccumulator.add (one compiled call per record, sim/metrics_kernels.py) against
-    the plain loop, over random walks of a robot and 6 humans that touch, part and touch
-    again, both sides closing."""
-    rng = np.random.default_rng(5)
+def _random_walk_run(seed: int, n_humans: int, spread_m: float, steps: int, robot_step_m: float,
+                     human_step_m: float, pull: float, repeat_times: bool):
+    """SocialAccumulator's result and the plain loop's numbers over random walks of a robot and
+    n_humans standing-type humans (random body radii and personal zones) that drift toward
+    the robot with `pull`; repeat_times: now and then a record at the same time as the last."""
+    rng = np.random.default_rng(seed)
     humans = [Human([(0.0, 0.0)], 0.0, "stand", radius_m=float(rng.uniform(0.2, 0.3)),
                     intimate_zone_m=0.45, personal_zone_m=float(rng.uniform(0.8, 1.5)))
-              for _ in range(6)]
+              for _ in range(n_humans)]
     robot = np.zeros(2)
-    hum = rng.uniform(-1.0, 1.0, (6, 2))
+    hum = rng.uniform(-spread_m, spread_m, (n_humans, 2))
     records = []
-    for k in range(3000):
-        robot += rng.normal(0.0, 0.03, 2) - 0.01 * robot
-        hum += rng.normal(0.0, 0.05, (6, 2)) - 0.02 * (hum - robot)
-        t = 0.1 * k if k % 50 else 0.1 * (k - 1)  # now and then a record at the same time
+    for k in range(steps):
+        robot += rng.normal(0.0, robot_step_m, 2) - 0.01 * robot
+        hum += rng.normal(0.0, human_step_m, (n_humans, 2)) - pull * (hum - robot)
+        t = 0.1 * (k - 1) if repeat_times and k % 50 == 0 else 0.1 * k
         records.append(_record(t, tuple(robot.tolist()), hum.copy()))
     acc = SocialAccumulator(humans, 0.2)
     for rec in records:
         acc.add(rec)
-    m = acc.result()
-    gap, intimate, personal, contacts, robots, humans_c = _plain_social_metrics(
-        humans, 0.2, records)
+    return acc.result(), _plain_social_metrics(humans, 0.2, records)
+
+
+def test_social_metrics_kernel_gives_the_plain_loop():
+    """SocialAccumulator.add (one compiled call per record, sim/metrics_kernels.py) against
+    the plain loop, over random walks of a robot and 6 humans that touch, part and touch
+    again, both sides closing."""
+    m, (gap, intimate, personal, contacts, robots, humans_c) = _random_walk_run(
+        5, 6, 1.0, 3000, 0.03, 0.05, 0.02, repeat_times=True)
     assert m.min_human_gap_m == pytest.approx(gap, rel=1e-15, abs=1e-15)
     assert m.per_human_intimate_s == pytest.approx(intimate, rel=1e-12)
     assert m.per_human_personal_s == pytest.approx(personal, rel=1e-12)
@@ -175,26 +182,10 @@ def test_social_metrics_kernel_gives_the_plain_loop():
 
 
 def test_social_metrics_of_a_spread_crowd_give_the_plain_loop_exactly():
-    """30 humans over 12 m around the robot, most of them far beyond their zones (the kernel
-    skips their hypot), some walking through the robot: the same numbers as the plain loop,
-    bit for bit."""
-    rng = np.random.default_rng(6)
-    humans = [Human([(0.0, 0.0)], 0.0, "stand", radius_m=float(rng.uniform(0.2, 0.3)),
-                    intimate_zone_m=0.45, personal_zone_m=float(rng.uniform(0.8, 1.5)))
-              for _ in range(30)]
-    robot = np.zeros(2)
-    hum = rng.uniform(-6.0, 6.0, (30, 2))
-    records = []
-    for k in range(2000):
-        robot += rng.normal(0.0, 0.05, 2) - 0.01 * robot
-        hum += rng.normal(0.0, 0.08, (30, 2)) - 0.0015 * (hum - robot)
-        records.append(_record(0.1 * k, tuple(robot.tolist()), hum.copy()))
-    acc = SocialAccumulator(humans, 0.2)
-    for rec in records:
-        acc.add(rec)
-    m = acc.result()
-    gap, intimate, personal, contacts, robots, humans_c = _plain_social_metrics(
-        humans, 0.2, records)
+    """30 humans over 12 m around the robot, most of them far beyond their zones, some walking
+    through the robot: the same numbers as the plain loop, bit for bit."""
+    m, (gap, intimate, personal, contacts, robots, humans_c) = _random_walk_run(
+        6, 30, 6.0, 2000, 0.05, 0.08, 0.0015, repeat_times=False)
     assert m.min_human_gap_m == gap
     assert list(m.per_human_intimate_s) == intimate
     assert list(m.per_human_personal_s) == personal
