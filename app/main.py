@@ -109,6 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     import pyqtgraph as pg
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
+    from pyqtgraph.util.garbage_collector import GarbageCollector
 
     from app.main_window import MainWindow
 
@@ -118,6 +119,12 @@ def main(argv: list[str] | None = None) -> int:
     # Antialiasing costs a third of the frame rate at 10x (measured: 24 vs 32 frames/s offscreen,
     # benchmarks/bench_gui.py); the live views favour the rate, evaluation figures keep it.
     pg.setConfigOptions(antialias=False)
+    # Python's cyclic garbage collector runs in whichever thread happens to allocate. A cycle
+    # holding Qt objects, collected in the robot link's reader thread, destroys them there and
+    # deadlocks against the GUI thread (~QObject waits for the GIL in one thread and for Qt's
+    # lock in the other: seen in the test suite). pyqtgraph's GarbageCollector turns automatic
+    # collection off and collects on a timer, in the GUI thread only.
+    gui_thread_gc = GarbageCollector(interval=1.0)  # noqa: F841 - kept alive until exit
     window = MainWindow(settings=QSettings())  # the dock layout is kept per user
     scenario, path, error = initial_scenario(args.scenario)
     window.controller.set_seed(max(0, args.seed))

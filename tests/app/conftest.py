@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
@@ -9,6 +10,18 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 import pytest  # noqa: E402
 
 from app.resources import scenario_path  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def garbage_collected_in_the_main_thread():
+    """What app.main does with pyqtgraph's GarbageCollector, for the tests: no automatic
+    cyclic collection while a test runs (it could run in an emulator or link thread and destroy
+    Qt objects there, which deadlocks: a hang seen in test_robot_bridge), a full collection in
+    the main thread after it (this fixture is torn down last, after the test's widgets)."""
+    gc.disable()
+    yield
+    gc.collect()
+    gc.enable()
 
 
 @pytest.fixture
