@@ -15,6 +15,7 @@ from PySide6.QtGui import QAbstractTextDocumentLayout, QPainter, QPalette, QText
 from PySide6.QtWidgets import QLabel, QSizePolicy, QWidget
 
 from app.plot_items import PixelText, cache_axes
+from nav.methods import UnknownMethodError, method_class
 
 # One palette for all panels, readable on pyqtgraph's default dark background.
 COLOR_POD = (100, 160, 255)
@@ -275,3 +276,12 @@ class LiveLabel(QWidget):
         context.palette.setColor(QPalette.ColorRole.Text, color)
         painter.translate(rect.topLeft())
         document.documentLayout().draw(painter, context)
+
+
+def method_uses(method: str, capability: str) -> bool:
+    """Does the named method have `capability` ("uses_network", "uses_agpm": class flags of
+    nav.methods)? An unknown name, or none, is assumed to have it, so its fields are shown."""
+    try:
+        return bool(getattr(method_class(method), capability))
+    except UnknownMethodError:
+        return True

@@ -21,10 +21,10 @@ from app.panels._common import (
     COLOR_THRESHOLD,
     LiveLabel,
     fmt_xy,
+    method_uses,
     set_style_sheet,
 )
 from app.plot_items import cache_axes
-from nav.methods import UnknownMethodError, method_class
 from nav.params import AgpmParams
 
 MAX_LOG_LINES = 500  # the log is a QPlainTextEdit with a block limit: memory stays bounded
@@ -138,7 +138,7 @@ class AgpmPanel(QWidget):
         if tel is None:
             return
         method = str(getattr(tel, "method", ""))
-        if not _uses_agpm(method):
+        if not method_uses(method, "uses_agpm"):
             # The navigator fills the AGPM fields with "goal" and zeros for such a method: say
             # that it has no trap recovery instead of showing a mode it does not have.
             self.mode_label.setText(f"not used by {method}")
@@ -209,17 +209,6 @@ class AgpmPanel(QWidget):
             text = (f"t = {transition.time_s:7.1f} s  step {transition.index:6d}:  trap "
                     f"#{transition.trap_count} detected ({transition.after})")
         self.log.appendPlainText(text)
-
-
-def _uses_agpm(method: str) -> bool:
-    """Does the named method recover from traps with AGPM? (An unknown name, or none: assume
-    it does, and show the fields.)"""
-    if not method:
-        return True
-    try:
-        return method_class(method).uses_agpm
-    except UnknownMethodError:
-        return True
 
 
 def _mode_style(mode: str | None) -> str:

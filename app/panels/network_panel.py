@@ -21,11 +21,11 @@ from app.panels._common import (
     ElidedLabel,
     LiveLabel,
     deg,
+    method_uses,
     set_text_item,
     signed_deg_text,
 )
 from app.plot_items import PixelMarkers, PixelText
-from nav.methods import UnknownMethodError, method_class
 from nav.params import NetworkParams
 
 LAYER_SIZES = (10, 5, 8)
@@ -67,14 +67,6 @@ def activation_level(value: float) -> int:
     v = float(np.clip(value, 0.0, 1.0)) if np.isfinite(value) else 0.0
     return int(round(v * (ACTIVATION_LEVELS - 1)))
 
-
-
-def _uses_network(method: str) -> bool:
-    """Does the named method steer with the network? (An unknown name: assume it does.)"""
-    try:
-        return method_class(method).uses_network
-    except UnknownMethodError:
-        return True
 
 class NetworkPanel(QWidget):
     """Diagram of the 10-5-8 network. Entry points: set_step(record), set_network(net), clear()."""
@@ -184,7 +176,7 @@ class NetworkPanel(QWidget):
         correction = float(tel.correction_rad)
         method = str(tel.method)
         if self._cache.changed("choice", (choice, correction, self._corrections_deg, method)):
-            if _uses_network(method):
+            if method_uses(method, "uses_network"):
                 self._show_choice(choice, correction)
             else:
                 self.choice_ring.setData([], [])
