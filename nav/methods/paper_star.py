@@ -25,8 +25,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from nav.methods.base import MethodContext, SteeringDecision, check_finite_numbers
+from nav.methods.base import (
+    NO_HUMAN_BITS,
+    MethodContext,
+    SteeringDecision,
+    check_finite_numbers,
+)
 from nav.methods.grid_plan import GridPlanner, GridPlanParams
+from nav.methods.human_speed import HumanSpeedParams, HumanSpeedRule
 from nav.methods.neural_vfh import PaperMethod
 from nav.methods.path_follow_kernels import carrot_point, first_blocked_point, follow_step
 from nav.methods.views import PlanView
@@ -81,9 +87,17 @@ class PaperStarParams:
     # 0.4 -> 86.4 %, 0.6 -> 90.4 %, 0.9 -> 86.4 %; at 1.0 the robot cut the path's corners
     # into posts)
     follow_lookahead_m: float = 0.6
+    # Near a human its PIR detectors report, no faster than the robot can brake to a standstill
+    # before the gap to that side closes, the human walking toward it meanwhile
+    # (nav/methods/human_speed.py; enabled=False: the speed of paper* before issue 14)
+    human_speed: HumanSpeedParams = field(default_factory=HumanSpeedParams)
 
     def validate(self) -> None:
         self.plan.validate()
+        if not isinstance(self.human_speed, HumanSpeedParams):
+            raise ValueError(f"human_speed: must be a HumanSpeedParams, got "
+                             f"{type(self.human_speed).__name__}")
+        self.human_speed.validate()
         if not isinstance(self.follow_path, bool):
             raise ValueError(f"follow_path: must be true or false, got {self.follow_path!r}")
         check_finite_numbers(self, ("follow_side_margin_m",), positive=False)
@@ -128,11 +142,17 @@ class PaperStar(PaperMethod):
                               self._follow_half_width_m, FREE_PATH_REACH_M,
                               mp.follow_min_free_m, self._min_certainty)
         self._cap_args = (params.steering.stop_margin_m, params.steering.free_path_gain_per_s)
+        self.human_speed = (HumanSpeedRule(mp.human_speed, params.robot.radius_m,
+                                           params.vfh.cell_m, params.robot.max_accel_m_s2,
+                                           params.vfh.wedge_min_certainty)
+                            if mp.human_speed.enabled else None)
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         super().reset(goal_xy)
         self.planner.reset()
         self._blocked_replanned_s = -math.inf
+        if self.human_speed is not None:
+            self.human_speed.reset()
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
         waypoint = self.planner.waypoint(ctx)
@@ -145,6 +165,13 @@ class PaperStar(PaperMethod):
         values = dict(vars(decision))  # every field (frozen_from_fields: no __init__ per step)
         if waypoint is not None and self.method_params.follow_path:
             values.update(self._follow(ctx))
+        rule = self.human_speed
+        if rule is not None:
+            bits = ctx.human_bits
+            cap = (rule.cap(ctx, False, False) if bits is NO_HUMAN_BITS
+                   else rule.cap(ctx, bool(bits[0]), bool(bits[1])))
+            if cap < values["speed_m_s"]:
+                values["speed_m_s"] = cap
         values["method_view"] = PlanView(path_xy=self.planner.path_xy.copy(),
                                          waypoint_xy=waypoint)
         return frozen_from_fields(SteeringDecision, **values)

@@ -1,0 +1,198 @@
+"""`paper*`'s human-aware speed rule: near a human its motion detectors report, drive no faster
+than the robot can brake to a standstill before the gap to that side closes.
+
+Why (issue 14, crowd_corridor seed 8): a walker crossing in front of the robot from its left
+first set the left PIR at a 0.46 m gap, closing at ~1.2 m/s, while the robot drove at 0.5 m/s;
+the network's speed law only fell when the walker was inside the collision radius's sector
+bits, and with max_accel_m_s2 = 1 m/s^2 the robot still moved at 0.3 m/s when the gap closed:
+the robot's share of the closing was the larger one (a robot-caused contact). A stopping
+distance that counts only the robot's own motion, v <= sqrt(2 a d), allows 0.9 m/s at that
+gap: the walker's own approach is what eats the room, so it has to be in the rule.
+
+The rule (human_stop_speed_cap_m_s): the robot reacts one control period L after a reading
+and then brakes at a = max_accel_m_s2; meanwhile the nearest thing on the human's side keeps
+approaching at h. The speed v is safe when the robot is standing before the gap closes:
+
+    v L + v^2 / (2 a) + h (L + v / a) <= gap - margin
+
+gap: the robot's measured gap toward the detector's side: the nearest grid cell of at least
+the wedges' certainty in that half of the front (the paper's 8 wedges, 3.1), from the robot's
+exact position, minus the body radius and a cell's extent. h: how fast that gap shrinks beyond
+what the robot's own motion explains (its last command's v times the cosine of the cell's
+bearing), averaged over rate_window_s and kept in [0, approach_m_s]; before the rule has a
+previous gap on that side, h = approach_m_s (a pedestrian's walking speed). So a wall beside
+the robot (h = 0) only asks for the plain stopping distance, a walker coming at it for the
+full one. Only what the robot senses is used: the two PIR flags (paper 2.3.2), its grid and
+its own last command.
+
+A PIR reports only a *moving* warm body in its field: a walker that stops, or steps around the
+robot's front close up, drops out of it. So a side counts as holding a human for hold_s after
+its detector last fired.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from nav.methods.base import CELL_EXTENT_FACTOR, MethodContext, check_finite_numbers
+
+
+@dataclass(frozen=True)
+class HumanSpeedParams:
+    """The human-aware speed cap of `paper*` (see the module docstring)."""
+
+    # False: paper*'s speed is the network's / path follower's alone (the rule never acts)
+    enabled: bool = True
+    # the fastest [m/s] the nearest thing on a human's side is taken to approach, and its
+    # speed before a rate is measured: a pedestrian's usual walking speed (Weidmann 1993:
+    # 1.34 m/s mean; the crowd scenarios' social walkers want 0.8-1.1 m/s)
+    approach_m_s: float = 1.3
+    # the approach rate is the gap's shrinking over this long [s] (a cell is 0.1 m: over one
+    # 0.1 s step a one-cell jump would read as 1 m/s)
+    rate_window_s: float = 0.3
+    # the gap [m] the robot keeps once standing (a contact is a gap <= 2 cm)
+    margin_m: float = 0.05
+    # a side counts as holding a human this long [s] after its PIR last fired (a PIR misses a
+    # walker that stops or is too close)
+    hold_s: float = 1.0
+    # the grid is searched this far [m] beyond the body (farther cells cannot be nearer than
+    # a gap the rule would cap at the robot's top speed with the defaults)
+    reach_m: float = 1.4
+
+    def validate(self) -> None:
+        if not isinstance(self.enabled, bool):
+            raise ValueError(f"human_speed.enabled: must be true or false, got "
+                             f"{self.enabled!r}")
+        check_finite_numbers(self, ("approach_m_s", "margin_m", "hold_s"), positive=False,
+                             prefix="human_speed.")
+        check_finite_numbers(self, ("reach_m", "rate_window_s"), positive=True,
+                             prefix="human_speed.")
+
+
+def human_stop_speed_cap_m_s(gap_m: float, accel_m_s2: float, latency_s: float,
+                             approach_m_s: float) -> float:
+    """The largest speed v [m/s] >= 0 with v L + v^2 / (2 a) + h (L + v / a) <= gap_m: the
+    robot, reacting after latency_s = L and braking at accel_m_s2 = a, stands before a thing
+    approaching it at approach_m_s = h has closed gap_m [m]. 0 when even a standing robot
+    has no room (h L >= gap_m); inf for an infinite gap_m."""
+    if not accel_m_s2 > 0.0:
+        raise ValueError(f"accel_m_s2: must be > 0, got {accel_m_s2!r}")
+    if gap_m == math.inf:
+        return math.inf
+    room = gap_m - approach_m_s * latency_s
+    if not room > 0.0:
+        return 0.0
+    # v^2 / (2 a) + b v - room = 0, b = L + h / a: the positive root
+    b = latency_s + approach_m_s / accel_m_s2
+    return accel_m_s2 * (math.sqrt(b * b + 2.0 * room / accel_m_s2) - b)
+
+
+def side_gaps(grid: np.ndarray, origin_col: int, origin_row: int, cell_m: float, x_m: float,
+              y_m: float, heading_rad: float, reach_cells: int, min_certainty: int
+              ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((distance [m], bearing [rad]) of the nearest cell on the right, the same on the left):
+    the cells of grid (grid[row, col] = world cell (origin_col + col, origin_row + row), its
+    centre at ((origin_col + col + 0.5) cell_m, (origin_row + row + 0.5) cell_m)) within
+    reach_cells of the robot's cell with certainty >= min_certainty, distance from (x_m, y_m)
+    to the cell's centre, bearing from heading_rad; right: bearing in [-pi/2, 0), left:
+    [0, pi/2]; (inf, 0) for a side without one. Cells behind the robot do not count."""
+    col0 = int(math.floor(x_m / cell_m)) - origin_col
+    row0 = int(math.floor(y_m / cell_m)) - origin_row
+    r_lo, c_lo = max(row0 - reach_cells, 0), max(col0 - reach_cells, 0)
+    patch = grid[r_lo:max(row0 + reach_cells + 1, 0), c_lo:max(col0 + reach_cells + 1, 0)]
+    rows, cols = np.nonzero(patch >= min_certainty)
+    result = [(math.inf, 0.0), (math.inf, 0.0)]
+    if rows.size == 0:
+        return result[0], result[1]
+    dx = (origin_col + c_lo + cols + 0.5) * cell_m - x_m
+    dy = (origin_row + r_lo + rows + 0.5) * cell_m - y_m
+    distance = np.hypot(dx, dy)
+    bearing = np.remainder(np.arctan2(dy, dx) - heading_rad + math.pi, 2.0 * math.pi) - math.pi
+    for side, inside in enumerate(((bearing >= -0.5 * math.pi) & (bearing < 0.0),
+                                   (bearing >= 0.0) & (bearing <= 0.5 * math.pi))):
+        if inside.any():
+            k = int(np.argmin(np.where(inside, distance, np.inf)))
+            result[side] = (float(distance[k]), float(bearing[k]))
+    return result[0], result[1]
+
+
+class HumanSpeedRule:
+    """The rule's state (when each PIR last fired, each side's recent gaps) and its cap."""
+
+    def __init__(self, params: HumanSpeedParams, robot_radius_m: float, cell_m: float,
+                 accel_m_s2: float, min_certainty: int) -> None:
+        params.validate()
+        self.params = params
+        self._body_m = robot_radius_m + CELL_EXTENT_FACTOR * cell_m
+        self._cell_m = cell_m
+        self._reach_cells = int(math.ceil((robot_radius_m + params.reach_m) / cell_m))
+        self._accel = accel_m_s2
+        self._min_certainty = min_certainty
+        self.reset()
+
+    def reset(self) -> None:
+        self._seen_s = [-math.inf, -math.inf]  # when the right / left PIR last fired
+        # per side: (time [s], gap [m], the robot's own closing speed on that cell [m/s])
+        self._history: list[deque] = [deque(), deque()]
+        self.cap_m_s = math.inf  # the last step's cap (inf: no human held)
+        self.approach_m_s = [math.nan, math.nan]  # the last step's h per side (for tests)
+
+    def approach_rate(self, side: int, t_s: float, gap_m: float, own_m_s: float) -> float:
+        """h of one side from its gap now and its recent gaps (see the module docstring)."""
+        p = self.params
+        history = self._history[side]
+        while history and t_s - history[0][0] > p.rate_window_s + 1e-9:
+            history.popleft()
+        if history and history[-1][0] >= t_s:
+            history.clear()  # not a later step (a repeated stamp): start over
+        if history:
+            t0, gap0, _ = history[0]
+            own = sum(h[2] for h in history) / len(history)  # the robot's part, mean
+            rate = (gap0 - gap_m) / (t_s - t0) - own
+            h = min(max(rate, 0.0), p.approach_m_s)
+        else:
+            h = p.approach_m_s
+        history.append((t_s, gap_m, own_m_s))
+        return h
+
+    def cap(self, ctx: MethodContext, human_right: bool, human_left: bool) -> float:
+        """This step's speed cap [m/s] (inf: no side holds a human). Call once a step."""
+        p = self.params
+        t = ctx.time_s
+        if human_right:
+            self._seen_s[0] = t
+        if human_left:
+            self._seen_s[1] = t
+        held = (t - self._seen_s[0] <= p.hold_s, t - self._seen_s[1] <= p.hold_s)
+        if not (held[0] or held[1]):
+            if self._history[0] or self._history[1]:
+                self._history[0].clear()
+                self._history[1].clear()
+            self.cap_m_s = math.inf
+            return math.inf
+        pose = ctx.pose
+        ox, oy = ctx.grid_origin_cell
+        sides = side_gaps(ctx.grid, ox, oy, self._cell_m, float(pose.x_m), float(pose.y_m),
+                          float(pose.heading_rad), self._reach_cells, self._min_certainty)
+        command = ctx.previous_command
+        v = 0.0 if command is None else max(float(command.v_m_s), 0.0)
+        cap = math.inf
+        for side in (0, 1):
+            distance, bearing = sides[side]
+            if not held[side]:
+                self._history[side].clear()
+                continue
+            if distance == math.inf:
+                self._history[side].clear()
+                self.approach_m_s[side] = math.nan
+                continue
+            gap = distance - self._body_m
+            h = self.approach_rate(side, t, gap, v * math.cos(bearing))
+            self.approach_m_s[side] = h
+            cap = min(cap, human_stop_speed_cap_m_s(gap - p.margin_m, self._accel, ctx.dt_s, h))
+        self.cap_m_s = cap
+        return cap
