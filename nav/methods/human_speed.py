@@ -51,6 +51,14 @@ class HumanSpeedParams:
     # speed before a rate is measured: a pedestrian's usual walking speed (Weidmann 1993:
     # 1.34 m/s mean; the crowd scenarios' social walkers want 0.8-1.1 m/s)
     approach_m_s: float = 1.3
+    # how fast [m/s^2] that thing may speed up toward the robot while it brakes: a walker
+    # that stands or walks past can turn and step toward it (the social force's pedestrian
+    # reaches its ~1 m/s in its 0.5 s relaxation time, Helbing & Molnar 1995: 2 m/s^2).
+    # 0: the rate is taken as constant over the robot's stop (the constant-velocity
+    # prediction of velocity obstacles / ORCA). Crowds, 4 scenarios x 100 seeds, robot-caused
+    # contacts of 400 and corridor success: 2.0 -> 0, 79 %; 1.0 -> 2, 86 %; 0.0 -> 4, 86 %;
+    # paper* without the rule: 2, 91 %
+    approach_accel_m_s2: float = 2.0
     # the approach rate is the gap's shrinking over this long [s] (a cell is 0.1 m: over one
     # 0.1 s step a one-cell jump would read as 1 m/s)
     rate_window_s: float = 0.3
@@ -67,28 +75,34 @@ class HumanSpeedParams:
         if not isinstance(self.enabled, bool):
             raise ValueError(f"human_speed.enabled: must be true or false, got "
                              f"{self.enabled!r}")
-        check_finite_numbers(self, ("approach_m_s", "margin_m", "hold_s"), positive=False,
+        check_finite_numbers(self, ("approach_m_s", "approach_accel_m_s2", "margin_m",
+                                    "hold_s"), positive=False,
                              prefix="human_speed.")
         check_finite_numbers(self, ("reach_m", "rate_window_s"), positive=True,
                              prefix="human_speed.")
 
 
 def human_stop_speed_cap_m_s(gap_m: float, accel_m_s2: float, latency_s: float,
-                             approach_m_s: float) -> float:
-    """The largest speed v [m/s] >= 0 with v L + v^2 / (2 a) + h (L + v / a) <= gap_m: the
-    robot, reacting after latency_s = L and braking at accel_m_s2 = a, stands before a thing
-    approaching it at approach_m_s = h has closed gap_m [m]. 0 when even a standing robot
-    has no room (h L >= gap_m); inf for an infinite gap_m."""
+                             approach_m_s: float, approach_accel_m_s2: float = 0.0) -> float:
+    """The largest speed v [m/s] >= 0 at which the robot, reacting after latency_s = L and
+    then braking at accel_m_s2 = a, stands before a thing approaching it at approach_m_s = h,
+    and speeding up toward it at approach_accel_m_s2 = b, has closed gap_m [m]:
+
+        v L + v^2 / (2 a) + h T + b T^2 / 2 <= gap_m,   T = L + v / a (the time to stand)
+
+    With v = a (T - L) the robot's part is a (T^2 - L^2) / 2, so T is the positive root of
+    (a + b) T^2 / 2 + h T = gap_m + a L^2 / 2. 0 when even a standing robot has no room
+    (h L + b L^2 / 2 >= gap_m); inf for an infinite gap_m."""
     if not accel_m_s2 > 0.0:
         raise ValueError(f"accel_m_s2: must be > 0, got {accel_m_s2!r}")
     if gap_m == math.inf:
         return math.inf
-    room = gap_m - approach_m_s * latency_s
-    if not room > 0.0:
+    a, b, h, lat = accel_m_s2, approach_accel_m_s2, approach_m_s, latency_s
+    if not gap_m > h * lat + 0.5 * b * lat * lat:
         return 0.0
-    # v^2 / (2 a) + b v - room = 0, b = L + h / a: the positive root
-    b = latency_s + approach_m_s / accel_m_s2
-    return accel_m_s2 * (math.sqrt(b * b + 2.0 * room / accel_m_s2) - b)
+    k = 0.5 * (a + b)
+    stand_s = (math.sqrt(h * h + 4.0 * k * (gap_m + 0.5 * a * lat * lat)) - h) / (2.0 * k)
+    return max(a * (stand_s - lat), 0.0)
 
 
 def side_gaps(grid: np.ndarray, origin_col: int, origin_row: int, cell_m: float, x_m: float,
@@ -193,6 +207,7 @@ class HumanSpeedRule:
             gap = distance - self._body_m
             h = self.approach_rate(side, t, gap, v * math.cos(bearing))
             self.approach_m_s[side] = h
-            cap = min(cap, human_stop_speed_cap_m_s(gap - p.margin_m, self._accel, ctx.dt_s, h))
+            cap = min(cap, human_stop_speed_cap_m_s(gap - p.margin_m, self._accel, ctx.dt_s, h,
+                                                    p.approach_accel_m_s2))
         self.cap_m_s = cap
         return cap

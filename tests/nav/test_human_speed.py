@@ -1,0 +1,179 @@
+"""paper*'s human-aware speed rule (nav/methods/human_speed.py): the stopping-distance cap,
+the gap measured per PIR side on the grid, and the approach rate, against cases worked by
+hand."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nav.methods.base import MethodContext
+from nav.methods.human_speed import (
+    HumanSpeedParams,
+    HumanSpeedRule,
+    human_stop_speed_cap_m_s,
+    side_gaps,
+)
+from nav.methods.paper_star import PaperStarParams
+from nav.types import MotionCommand, Pose2D
+
+CELL = 0.1
+BODY = 0.2 + 0.71 * CELL  # robot radius + a cell's extent
+
+
+def closed_by_stop(v, a, latency, approach, approach_accel=0.0):
+    """What the robot and the approaching thing close while the robot reacts and brakes."""
+    stand = latency + v / a
+    return (v * latency + v * v / (2.0 * a) + approach * stand
+            + 0.5 * approach_accel * stand * stand)
+
+
+@pytest.mark.parametrize("gap, a, latency, approach, approach_accel, expected", [
+    (0.25, 1.0, 0.0, 0.0, 1.0, 0.5),  # 0.5 s to stand: the robot 0.125 m, the walker 0.125 m
+    (0.87, 1.0, 0.1, 1.0, 2.0, 0.4),  # T = 0.5: 0.04 + 0.08 + 1.0 * 0.5 + 2.0 * 0.5^2 / 2
+    (0.01, 1.0, 0.1, 0.0, 2.0, 0.0),  # 2.0 * 0.1^2 / 2: no room even standing
+])
+def test_cap_with_the_walker_speeding_up(gap, a, latency, approach, approach_accel, expected):
+    v = human_stop_speed_cap_m_s(gap, a, latency, approach, approach_accel)
+    assert v == pytest.approx(expected, abs=1e-12)
+    if v > 0.0:
+        assert closed_by_stop(v, a, latency, approach, approach_accel) == pytest.approx(gap)
+
+
+@pytest.mark.parametrize("gap, a, latency, approach, expected", [
+    (0.5, 1.0, 0.0, 0.0, 1.0),    # sqrt(2 a d) = sqrt(1.0)
+    (1.875, 1.0, 0.5, 0.0, 1.5),  # 1.5 * 0.5 + 1.5^2 / 2 = 0.75 + 1.125
+    (1.5, 1.0, 0.0, 1.0, 1.0),    # braking 1 s: the robot 0.5 m, the walker 1.0 m
+    (0.95, 2.0, 0.1, 1.0, 1.0),   # 0.1 + 0.25 + 1.0 * (0.1 + 0.5)
+    (0.1, 1.0, 0.1, 1.0, 0.0),    # the walker alone closes 0.1 m in the reaction time
+    (-0.2, 1.0, 0.1, 0.0, 0.0),   # already inside the margin
+    (math.inf, 1.0, 0.1, 1.3, math.inf),
+])
+def test_cap_hand_computed(gap, a, latency, approach, expected):
+    v = human_stop_speed_cap_m_s(gap, a, latency, approach)
+    assert v == pytest.approx(expected, abs=1e-12)
+    if 0.0 < v < math.inf:  # the defining equation holds at the cap
+        assert closed_by_stop(v, a, latency, approach) == pytest.approx(gap, abs=1e-12)
+
+
+def test_cap_rejects_no_braking():
+    with pytest.raises(ValueError, match="accel_m_s2"):
+        human_stop_speed_cap_m_s(1.0, 0.0, 0.1, 1.0)
+
+
+def test_the_traced_contact_needs_the_approach():
+    # crowd_corridor seed 8: the left PIR fired at a 0.46 m gap, the robot at 0.5 m/s, the
+    # walker closing at ~1.2 m/s. Counting the robot alone the cap is above its top speed;
+    # counting the walker it is about 0.2 m/s.
+    assert human_stop_speed_cap_m_s(0.41, 1.0, 0.1, 0.0) > 0.6
+    v = human_stop_speed_cap_m_s(0.41, 1.0, 0.1, 1.2)
+    assert 0.15 < v < 0.3
+
+
+def grid_with(cells, certainty=10, shape=(20, 20)):
+    grid = np.zeros(shape, dtype=np.uint8)
+    for row, col in cells:
+        grid[row, col] = certainty
+    return grid
+
+
+def test_side_gaps_hand_computed():
+    # robot at the centre of cell (col 5, row 5): (0.55, 0.55), heading +x
+    grid = grid_with([(5, 8), (2, 5), (5, 1)])  # ahead 0.3 m, right 0.3 m, behind
+    grid[6, 6] = 2  # nearer, but below the certainty
+    right, left = side_gaps(grid, 0, 0, CELL, 0.55, 0.55, 0.0, 10, 5)
+    assert right == pytest.approx((0.3, -math.pi / 2))
+    assert left == pytest.approx((0.3, 0.0))  # bearing 0 counts on the left
+    # facing 45 deg left: the cell ahead is now on the right, the other two behind
+    right, left = side_gaps(grid, 0, 0, CELL, 0.55, 0.55, math.pi / 4, 10, 5)
+    assert right == pytest.approx((0.3, -math.pi / 4))
+    assert left == (math.inf, 0.0)
+    # an origin offset and the exact position: cell (ox + 8, oy + 5) from (0.60, 0.55)
+    right, left = side_gaps(grid, 3, -2, CELL, 0.60 + 0.3, 0.55 - 0.2, 0.0, 10, 5)
+    assert left == pytest.approx((0.25, 0.0))
+    # out of reach (2 cells): nothing
+    assert side_gaps(grid, 0, 0, CELL, 0.55, 0.55, 0.0, 2, 5) == ((math.inf, 0.0),
+                                                                   (math.inf, 0.0))
+
+
+def ctx_at(t, x, grid, v=0.0, y=0.55):
+    zeros = np.zeros(8)
+    return MethodContext(pose=Pose2D(x, y, 0.0), goal_xy=(10.0, y), window=zeros, pod=zeros,
+                         spod=zeros, binary=zeros.astype(bool), human_bits=zeros[:2],
+                         polar=None, dt_s=0.1, time_s=t, grid=grid, grid_origin_cell=(0, 0),
+                         previous_command=MotionCommand(v, v, v, 0.0))
+
+
+def rule(**kw):
+    kw.setdefault("approach_accel_m_s2", 0.0)  # the constant-rate cases; the default below
+    return HumanSpeedRule(HumanSpeedParams(**kw), 0.2, CELL, 1.0, 5)
+
+
+def test_walker_coming_at_a_standing_robot():
+    r = rule()
+    # t = 0: the walker's cell 1.0 m ahead-left (col 15, row 5): no rate yet, h = 1.3
+    gap0 = 1.0 - BODY
+    cap = r.cap(ctx_at(0.0, 0.55, grid_with([(5, 15)])), False, True)
+    assert r.approach_m_s[1] == 1.3
+    assert cap == pytest.approx(human_stop_speed_cap_m_s(gap0 - 0.05, 1.0, 0.1, 1.3))
+    # t = 0.1: 0.9 m, the robot standing: the walker closes 1.0 m/s
+    cap = r.cap(ctx_at(0.1, 0.55, grid_with([(5, 14)])), False, True)
+    assert r.approach_m_s[1] == pytest.approx(1.0)
+    assert closed_by_stop(cap, 1.0, 0.1, 1.0) == pytest.approx(0.9 - BODY - 0.05)
+    # t = 0.4: 0.6 m; the rate over the last 0.3 s (from t = 0.1): 1.0 m/s
+    r.cap(ctx_at(0.2, 0.55, grid_with([(5, 13)])), True, False)  # the right one, this once
+    r.cap(ctx_at(0.3, 0.55, grid_with([(5, 12)])), False, False)
+    cap = r.cap(ctx_at(0.4, 0.55, grid_with([(5, 11)])), False, False)
+    assert r.approach_m_s[1] == pytest.approx(1.0)
+    assert closed_by_stop(cap, 1.0, 0.1, 1.0) == pytest.approx(0.6 - BODY - 0.05)
+
+
+def test_a_wall_the_robot_drives_toward_is_not_approaching():
+    r = rule()
+    grid = grid_with([(5, 15)])
+    # the robot drives at 0.5 m/s toward a fixed cell: the gap shrinks only by its own motion
+    r.cap(ctx_at(0.0, 0.55, grid, v=0.5), False, True)
+    cap = r.cap(ctx_at(0.1, 0.60, grid, v=0.5), False, True)
+    assert r.approach_m_s[1] == pytest.approx(0.0, abs=1e-9)
+    gap = (1.55 - 0.60) - BODY - 0.05
+    assert cap == pytest.approx(math.sqrt(0.01 + 2.0 * gap) - 0.1)  # h = 0: a L=0.1 stop
+
+
+def test_default_counts_the_walker_speeding_up():
+    r = HumanSpeedRule(HumanSpeedParams(), 0.2, CELL, 1.0, 5)
+    grid = grid_with([(5, 15)])
+    r.cap(ctx_at(0.0, 0.55, grid), False, True)
+    cap = r.cap(ctx_at(0.1, 0.55, grid), False, True)  # a standing thing, 1.0 m ahead-left
+    assert r.approach_m_s[1] == 0.0
+    assert closed_by_stop(cap, 1.0, 0.1, 0.0, 2.0) == pytest.approx(1.0 - BODY - 0.05)
+    assert cap < human_stop_speed_cap_m_s(1.0 - BODY - 0.05, 1.0, 0.1, 0.0)
+
+
+def test_hold_and_no_detection():
+    r = rule(hold_s=1.0)
+    # never a detection: inf, and the grid is not read (None would fail)
+    assert r.cap(ctx_at(0.0, 0.55, None), False, False) == math.inf
+    grid = grid_with([(2, 5)])  # 0.3 m to the right
+    assert r.cap(ctx_at(1.0, 0.55, grid), True, False) < math.inf  # right PIR
+    # the left PIR: its side holds nothing
+    r2 = rule(hold_s=1.0)
+    assert r2.cap(ctx_at(1.0, 0.55, grid), False, True) == math.inf
+    # held for 1 s after the last detection, then released
+    assert r.cap(ctx_at(2.0, 0.55, grid), False, False) < math.inf
+    assert r.cap(ctx_at(2.1, 0.55, grid), False, False) == math.inf
+    r.reset()
+    assert r.cap(ctx_at(2.2, 0.55, None), False, False) == math.inf
+
+
+def test_params_validate():
+    with pytest.raises(ValueError, match="human_speed.approach_m_s"):
+        HumanSpeedParams(approach_m_s=-1.0).validate()
+    with pytest.raises(ValueError, match="human_speed.enabled"):
+        HumanSpeedParams(enabled=1).validate()
+    with pytest.raises(ValueError, match="human_speed.rate_window_s"):
+        HumanSpeedParams(rate_window_s=0.0).validate()
+    with pytest.raises(ValueError, match="human_speed: must be a HumanSpeedParams"):
+        PaperStarParams(human_speed=None).validate()
+    assert PaperStarParams().human_speed.enabled  # on by default for paper*
