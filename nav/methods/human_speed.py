@@ -10,10 +10,12 @@ distance that counts only the robot's own motion, v <= sqrt(2 a d), allows 0.9 m
 gap: the walker's own approach is what eats the room, so it has to be in the rule.
 
 The rule (human_stop_speed_cap_m_s): the robot reacts one control period L after a reading
-and then brakes at a = max_accel_m_s2; meanwhile the nearest thing on the human's side keeps
-approaching at h. The speed v is safe when the robot is standing before the gap closes:
+and then brakes at a = max_accel_m_s2, standing after T = L + v / a; meanwhile the nearest
+thing on the human's side keeps approaching at h and may speed up toward the robot at b (a
+walker that turns toward it). The speed v is safe when the robot is standing before the gap
+closes:
 
-    v L + v^2 / (2 a) + h (L + v / a) <= gap - margin
+    v L + v^2 / (2 a) + h T + b T^2 / 2 <= gap - margin
 
 gap: the robot's measured gap toward the detector's side: the nearest grid cell of at least
 the wedges' certainty in that half of the front (the paper's 8 wedges, 3.1), from the robot's
@@ -21,8 +23,9 @@ exact position, minus the body radius and a cell's extent. h: how fast that gap 
 what the robot's own motion explains (its last command's v times the cosine of the cell's
 bearing), averaged over rate_window_s and kept in [0, approach_m_s]; before the rule has a
 previous gap on that side, h = approach_m_s (a pedestrian's walking speed). So a wall beside
-the robot (h = 0) only asks for the plain stopping distance, a walker coming at it for the
-full one. Only what the robot senses is used: the two PIR flags (paper 2.3.2), its grid and
+the robot (h = 0) asks for the stopping distance and the b term, a walker coming at it for
+its approach as well (the grid cannot tell the two apart: near walls, with a human about,
+the robot slows). Only what the robot senses is used: the two PIR flags (paper 2.3.2), its grid and
 its own last command.
 
 A PIR reports only a *moving* warm body in its field: a walker that stops, or steps around the

@@ -20,19 +20,22 @@ the body, from its exact position, has room (nav/methods/path_follow_kernels.py)
 steers where the path is blocked (and the path is planned again at once).
 
 Human-aware speed (human_speed, issue 14; beyond the paper, whose PIR weighting acts on the
-steering only, 3.1-3.3). Traced robot-caused contact (crowd_corridor, seed 8, t = 44.6 s): a
-walker crossing from the front-left first set the left PIR at a 0.46 m gap, closing at about
-1.2 m/s, with the robot at 0.5 m/s; at 1 m/s^2 it still moved at 0.3 m/s when the gap closed.
-So while a PIR side holds a human (and for hold_s after it last fired: a PIR misses a walker
-that stops), the speed, whichever of the network or the path follower set it, is capped so
-that the robot, reacting after one control period L and braking at max_accel_m_s2 = a, stands
-before the gap it measures toward that side closes:
-v L + v^2 / (2 a) + h (L + v / a) <= gap - margin, h the rate at which that gap shrinks beyond
-the robot's own motion (measured on the robot's grid over 0.3 s; 1.3 m/s, a walker, before a
-rate is known), so a wall beside the robot only asks for the plain stopping distance. Without
-a PIR detection the rule does nothing (paper* runs without humans are bit-identical).
-Crowds (4 scenarios x 20 seeds): robot-caused contacts 1 -> 0; see the branch's report for
-the costs.
+steering only, 3.1-3.3; nav/methods/human_speed.py). Traced robot-caused contact
+(crowd_corridor, seed 8, t = 44.6 s): a walker crossing from the front-left first set the left
+PIR at a 0.46 m gap, closing at about 1.2 m/s, with the robot at 0.5 m/s; at 1 m/s^2 it still
+moved at 0.3 m/s when the gap closed. So while a PIR side holds a human (and for hold_s after
+it last fired: a PIR misses a walker that stops), the speed, whichever of the network or the
+path follower set it, is capped so that the robot, reacting after one control period L and
+braking at max_accel_m_s2 = a, stands before the gap it measures on its grid toward that side
+closes: v L + v^2 / (2 a) + h T + b T^2 / 2 <= gap - margin, T = L + v / a, h the rate at which
+that gap shrinks beyond the robot's own motion (over 0.3 s; 1.3 m/s, a walker, before a rate
+is known), b = 2 m/s^2 a walker speeding up toward the robot meanwhile. Without a PIR
+detection the rule does nothing (paper* runs without humans are bit-identical).
+Measured (crowds, 4 scenarios x 20 seeds, without -> with): robot-caused contacts 1 -> 0,
+crowd_corridor success 90 -> 65 % (time 75.6 -> 80.5 s), crossing / standing group / doorway
+100 % both, 0.9-2.8 s slower; 100 seeds: contacts 2 -> 0 of 400, corridor success 91 -> 79 %.
+With b = 0 (a constant approach rate): 4 of 400, 86 %: the walker who turns toward the robot
+is the case that remains.
 """
 
 from __future__ import annotations
