@@ -18,6 +18,24 @@ of the gap its path led through). While the grid shows nothing within follow_cle
 the path ahead, the robot steers at a carrot on the path, along the heading nearest it where
 the body, from its exact position, has room (nav/methods/path_follow_kernels.py); the network
 steers where the path is blocked (and the path is planned again at once).
+
+Human-aware speed (human_speed, issue 14; beyond the paper, whose PIR weighting acts on the
+steering only, 3.1-3.3; nav/methods/human_speed.py). Traced robot-caused contact
+(crowd_corridor, seed 8, t = 44.6 s): a walker crossing from the front-left first set the left
+PIR at a 0.46 m gap, closing at about 1.2 m/s, with the robot at 0.5 m/s; at 1 m/s^2 it still
+moved at 0.3 m/s when the gap closed. So while a PIR side holds a human (and for hold_s after
+it last fired: a PIR misses a walker that stops), the speed, whichever of the network or the
+path follower set it, is capped so that the robot, reacting after one control period L and
+braking at max_accel_m_s2 = a, stands before the gap it measures on its grid toward that side
+closes: v L + v^2 / (2 a) + h T + b T^2 / 2 <= gap - margin, T = L + v / a, h the rate at which
+that gap shrinks beyond the robot's own motion (over 0.3 s; 1.3 m/s, a walker, before a rate
+is known), b = 2 m/s^2 a walker speeding up toward the robot meanwhile. Without a PIR
+detection the rule does nothing (paper* runs without humans are bit-identical).
+Measured (crowds, 4 scenarios x 20 seeds, without -> with): robot-caused contacts 1 -> 0,
+crowd_corridor success 90 -> 65 % (time 75.6 -> 80.5 s), crossing / standing group / doorway
+100 % both, 0.9-2.8 s slower; 100 seeds: contacts 2 -> 0 of 400, corridor success 91 -> 79 %.
+With b = 0 (a constant approach rate): 4 of 400, 86 %: the walker who turns toward the robot
+is the case that remains.
 """
 
 from __future__ import annotations
@@ -25,8 +43,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from nav.methods.base import MethodContext, SteeringDecision, check_finite_numbers
+from nav.methods.base import (
+    NO_HUMAN_BITS,
+    MethodContext,
+    SteeringDecision,
+    check_finite_numbers,
+)
 from nav.methods.grid_plan import GridPlanner, GridPlanParams
+from nav.methods.human_speed import HumanSpeedParams, HumanSpeedRule
 from nav.methods.neural_vfh import PaperMethod
 from nav.methods.path_follow_kernels import carrot_point, first_blocked_point, follow_step
 from nav.methods.views import PlanView
@@ -81,9 +105,17 @@ class PaperStarParams:
     # 0.4 -> 86.4 %, 0.6 -> 90.4 %, 0.9 -> 86.4 %; at 1.0 the robot cut the path's corners
     # into posts)
     follow_lookahead_m: float = 0.6
+    # Near a human its PIR detectors report, no faster than the robot can brake to a standstill
+    # before the gap to that side closes, the human walking toward it meanwhile
+    # (nav/methods/human_speed.py; enabled=False: the speed of paper* before issue 14)
+    human_speed: HumanSpeedParams = field(default_factory=HumanSpeedParams)
 
     def validate(self) -> None:
         self.plan.validate()
+        if not isinstance(self.human_speed, HumanSpeedParams):
+            raise ValueError(f"human_speed: must be a HumanSpeedParams, got "
+                             f"{type(self.human_speed).__name__}")
+        self.human_speed.validate()
         if not isinstance(self.follow_path, bool):
             raise ValueError(f"follow_path: must be true or false, got {self.follow_path!r}")
         check_finite_numbers(self, ("follow_side_margin_m",), positive=False)
@@ -128,11 +160,17 @@ class PaperStar(PaperMethod):
                               self._follow_half_width_m, FREE_PATH_REACH_M,
                               mp.follow_min_free_m, self._min_certainty)
         self._cap_args = (params.steering.stop_margin_m, params.steering.free_path_gain_per_s)
+        self.human_speed = (HumanSpeedRule(mp.human_speed, params.robot.radius_m,
+                                           params.vfh.cell_m, params.robot.max_accel_m_s2,
+                                           params.vfh.wedge_min_certainty)
+                            if mp.human_speed.enabled else None)
 
     def reset(self, goal_xy: tuple[float, float]) -> None:
         super().reset(goal_xy)
         self.planner.reset()
         self._blocked_replanned_s = -math.inf
+        if self.human_speed is not None:
+            self.human_speed.reset()
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
         waypoint = self.planner.waypoint(ctx)
@@ -145,6 +183,13 @@ class PaperStar(PaperMethod):
         values = dict(vars(decision))  # every field (frozen_from_fields: no __init__ per step)
         if waypoint is not None and self.method_params.follow_path:
             values.update(self._follow(ctx))
+        rule = self.human_speed
+        if rule is not None:
+            bits = ctx.human_bits
+            cap = (rule.cap(ctx, False, False) if bits is NO_HUMAN_BITS
+                   else rule.cap(ctx, bool(bits[0]), bool(bits[1])))
+            if cap < values["speed_m_s"]:
+                values["speed_m_s"] = cap
         values["method_view"] = PlanView(path_xy=self.planner.path_xy.copy(),
                                          waypoint_xy=waypoint)
         return frozen_from_fields(SteeringDecision, **values)
