@@ -18,8 +18,9 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QCoreApplication, QObject, Qt, QTimer, Signal
+from PySide6.QtCore import QObject, Qt, QTimer, Signal
 
+from app.frame_painter import deliver_frame
 from app.signals import disconnect_all
 from app.timeline_store import TimelineStore
 
@@ -32,12 +33,18 @@ SPEEDS: tuple[float | None, ...] = (0.25, 0.5, 1.0, 2.0, 5.0, 10.0, None)  # Non
 TICK_INTERVAL_MS = 16  # ~60 ticks/s; each tick redraws the views once
 TICK_BUDGET_S = 0.012  # time a tick may spend stepping at a set speed, so painting gets the rest
 # At "max" the session steps as fast as it can between frames: a tick steps for what is left of
-# one frame period after the last frame's drawing, then draws the frame at once (draw_frame),
+# one frame period after the last frame's drawing, then draws the frame at once (`paint_frame`),
 # so views and panels keep >= 25 refreshes/s and the rest of the time goes to stepping
-# (benchmarks/bench_gui.py measures both).
+# (benchmarks/bench_gui.py measures both). The timer fires as soon as the event loop is idle
+# (MAX_SPEED_TICK_INTERVAL_MS), so no frame waits for a timer: a tick is a whole frame.
 MAX_SPEED_FRAME_S = 1.0 / 26.0
+MAX_SPEED_TICK_INTERVAL_MS = 0
 MIN_MAX_SPEED_BUDGET_S = 0.004  # even a slow frame leaves this much stepping per tick
-MIN_STEPPING_SHARE_OF_DRAWING = 0.6  # and at least this much stepping per second of drawing
+# Stepping gets at least this much per second of drawing (a quarter of each frame), so on a slow
+# or loaded machine the stepping rate does not collapse while the frame rate falls; below
+# MAX_SPEED_FRAME_S / (1 + this) of drawing a frame (29.6 ms) the frame period holds.
+# (0.6 here cost the frame rate: 28 ms of drawing got 17 ms of stepping, 22 frames/s.)
+MIN_STEPPING_SHARE_OF_DRAWING = 0.3
 MAX_BACKLOG_STEPS = 50  # a slow machine drops sim-time backlog rather than spiralling
 STATS_WINDOW_S = 1.0  # step rate / real-time factor measured over this window
 
@@ -50,17 +57,6 @@ def record_end_time_s(record: Any) -> float:
     """The clock after a step's move (what the run metrics report as time), else its time."""
     end = getattr(record, "end_time_s", None)
     return float(end if end is not None else record.time_s)
-
-
-def draw_frame() -> None:
-    """Paint what the last step changed now, before the next tick: at "max" a tick that
-    overran its period would otherwise be followed by the next one before the event loop
-    painted, and the panels' updates of the first were never shown. Delivering the posted
-    events does it: each graphics scene's queued change notice paints its view, and the
-    window's update request paints the other widgets (labels); the second call delivers
-    what the first posted."""
-    QCoreApplication.sendPostedEvents()
-    QCoreApplication.sendPostedEvents()
 
 
 def speed_label(speed: float | None) -> str:
@@ -114,6 +110,8 @@ class SessionController(QObject):
         self._last_steps_end_s: float | None = None  # when its stepping loop ended
         self.stepping_time_s = 0.0  # wall time spent stepping in ticks (benchmarks/bench_gui.py)
         self._frame_overhead_s = 0.0  # smoothed drawing time between ticks (max speed)
+        # Paints a frame at once at "max" (the window sets its FramePainter.paint: one pass).
+        self.paint_frame: Any = deliver_frame
         self.robot: Any = None  # a RobotBridge while in robot mode (see enter_robot_mode)
         self.robot_sessions = 0  # robot sessions on the timeline since robot mode began
         self._robot_hello_seen = False
@@ -198,6 +196,12 @@ class SessionController(QObject):
             raise ControllerError(f"speed: must be a positive number or None (max), got {speed!r}")
         self.speed = None if speed is None else float(speed)
         self._owed_steps = 0.0
+        self._timer.setInterval(self._tick_interval_ms())
+
+    def _tick_interval_ms(self) -> int:
+        """At "max" a tick is a whole frame (its stepping budget paces it): the next one
+        comes as soon as the event loop has handled what is pending; at a set speed, ~60/s."""
+        return MAX_SPEED_TICK_INTERVAL_MS if self.speed is None else TICK_INTERVAL_MS
 
     def set_seed(self, seed: int) -> None:
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -306,7 +310,7 @@ class SessionController(QObject):
         # window's cost, not the run's, and a run at "max" may last only a few frames
         self._owed_steps = 0.0
         self._set_state(STATE_RUNNING)
-        self._timer.start()
+        self._timer.start(self._tick_interval_ms())
 
     def pause(self) -> None:
         if self.robot is not None:
@@ -431,18 +435,20 @@ class SessionController(QObject):
             self.sigStep.emit(newest)
         self._emit_stats(force=self.state != STATE_RUNNING)  # the final time, not a stale one
         if self.speed is None and newest is not None:
-            draw_frame()
+            # Paint what this frame changed before the next tick: a tick that overran its
+            # period would otherwise be followed by the next before the event loop painted.
+            self.paint_frame()
 
     def _max_speed_budget_s(self, now: float) -> float:
         """Stepping time for this tick at "max": one frame period less the drawing the last
-        frame took (the time since the previous tick's steps ended, smoothed)."""
+        frame took (the time since the previous tick's steps ended, smoothed), so the frame
+        rate holds 1 / MAX_SPEED_FRAME_S while stepping gets the rest of each frame."""
         if self._last_steps_end_s is not None:
             overhead = max(0.0, now - self._last_steps_end_s)
             self._frame_overhead_s = 0.7 * self._frame_overhead_s + 0.3 * overhead
-        # When drawing alone takes most of a frame period, stepping still gets a fixed share
-        # of it (the refresh rate then falls instead of the stepping rate collapsing).
-        return max(MIN_MAX_SPEED_BUDGET_S, MAX_SPEED_FRAME_S - self._frame_overhead_s,
-                   MIN_STEPPING_SHARE_OF_DRAWING * self._frame_overhead_s)
+        drawing = self._frame_overhead_s
+        return max(MIN_MAX_SPEED_BUDGET_S, MAX_SPEED_FRAME_S - drawing,
+                   MIN_STEPPING_SHARE_OF_DRAWING * drawing)
 
     def _emit_metrics(self) -> None:
         try:

@@ -27,6 +27,7 @@ from app.dock_layout import (
     save_layout,
 )
 from app.file_actions import Dialogs, FileActions
+from app.frame_painter import FramePainter, deliver_frame
 from app.map_editor import TOOL_HINTS, EditError, MapEditor
 from app.map_view import MapView
 from app.panels._common import ElidedLabel, LiveLabel
@@ -113,7 +114,7 @@ class PanelBinding:
 
     def on_step(self, record: Any) -> None:
         now = self._clock()
-        # At "max" the controller emits one step per frame and paints it at once (draw_frame):
+        # At "max" the controller emits one step per frame and paints it at once (FramePainter):
         # a panel deferred to its own timer would be painted in a pass of its own, and the
         # frames already come no faster than MAX_SPEED_FRAME_S.
         paced_by_frames = getattr(self.controller, "speed", 0.0) is None
@@ -244,7 +245,9 @@ class MainWindow(QMainWindow):
         self._build_human_dock()
         self._arrange_docks()
         self._shown_scenario: Any = None
+        self.frame_painter = FramePainter(self)
         c = self.controller
+        c.paint_frame = self.frame_painter.paint
         c.sigReset.connect(self._on_reset)
         c.sigStep.connect(self.map_view.set_step)
         c.sigError.connect(self._on_error)
@@ -519,6 +522,7 @@ class MainWindow(QMainWindow):
             return
         self._closing_done = True
         self.controller.shutdown()
+        self.controller.paint_frame = deliver_frame  # the controller may outlive the window
         self.file_actions.stop_autosave()
         self._message_timer.stop()
         for binding in self.bindings.values():

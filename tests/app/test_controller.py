@@ -116,7 +116,7 @@ def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
     # (35.7 - 15.6) ms / 2 ms = ~10 steps
     assert second == pytest.approx((MAX_SPEED_FRAME_S - 0.3 * 0.052) / 0.002, abs=1.5)
     # A machine that draws for 200 ms a frame: the smoothed overhead climbs toward 200 ms and
-    # stepping gets 0.6 of it instead of the 4 ms floor.
+    # stepping gets MIN_STEPPING_SHARE_OF_DRAWING (0.3) of it instead of the 4 ms floor.
     overhead = controller._frame_overhead_s
     for _ in range(3):
         clock["now"] += 0.200
@@ -124,7 +124,54 @@ def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
         before = len(controller.timeline)
         controller._on_tick()
     assert overhead > 0.13
-    assert len(controller.timeline) - before == pytest.approx(0.6 * overhead / 0.002, abs=2)
+    assert len(controller.timeline) - before == pytest.approx(0.3 * overhead / 0.002, abs=2)
+    controller.pause()
+
+
+def test_max_speed_holds_the_frame_period_when_drawing_takes_most_of_it(controller):
+    """28 ms of drawing a frame: stepping gets the 38.5 - 28 = 10.5 ms left of the 1/26 s
+    period (5 steps of 2 ms), so the frame rate holds 26/s; the old rule gave stepping 0.6 x
+    28 = 16.8 ms and the frames came every 45 ms (22/s)."""
+    from app.controller import MAX_SPEED_FRAME_S
+
+    clock = {"now": 100.0}
+
+    def read() -> float:  # each reading advances 1 ms: a step costs two readings (2 ms)
+        clock["now"] += 0.001
+        return clock["now"]
+
+    controller._clock = read
+    controller.set_speed(None)
+    controller.run()
+    controller._on_tick()
+    controller._frame_overhead_s = 0.028  # the smoothed drawing of the frames before
+    for _ in range(4):
+        before = len(controller.timeline)
+        clock["now"] += 0.026  # this frame's drawing (with the readings after the loop: ~28 ms)
+        controller._on_tick()
+        stepped = len(controller.timeline) - before
+        drawing = controller._frame_overhead_s
+        assert drawing == pytest.approx(0.028, abs=0.0015)
+        # (38.5 - 28) ms / 2 ms a step = ~5 steps (the step that crosses the budget ends it);
+        # the old rule's 0.6 x 28 ms would be 8 or 9
+        assert stepped == pytest.approx((MAX_SPEED_FRAME_S - drawing) / 0.002, abs=1.0)
+        assert stepped <= 6
+    controller.pause()
+
+
+def test_max_speed_ticks_come_back_to_back_and_a_set_speed_at_60_per_second(controller):
+    """At "max" a tick is a whole frame (its budget paces it): the timer does not wait 16 ms
+    before a run's first frame or between frames; a set speed ticks every 16 ms."""
+    from app.controller import TICK_INTERVAL_MS
+
+    controller.set_speed(None)
+    controller.run()
+    assert controller._timer.interval() == 0 and controller._timer.isActive()
+    controller.pause()
+    controller.set_speed(10.0)
+    assert controller._timer.interval() == TICK_INTERVAL_MS == 16
+    controller.run()
+    assert controller._timer.interval() == 16
     controller.pause()
 
 

@@ -217,3 +217,59 @@ def test_at_max_each_frame_updates_every_panel_at_once_while_10x_rate_limits(
     assert histogram.last_index == shown and histogram._timer.isActive()
     c.pause()
     assert histogram.last_index == c.timeline.last_index  # the pause flushes it
+
+
+def test_a_max_speed_frame_is_painted_in_one_repaint_pass_of_the_window(
+        main_window, load_bundled, qtbot):
+    """Each graphics scene dispatches the window's pending UpdateRequest as soon as it has
+    processed its dirty items, so delivering the posted events in queue order repainted the
+    window once per view; the FramePainter holds those back and repaints once, with every
+    view and panel in that one pass."""
+    from PySide6.QtCore import QEvent, QObject
+
+    from app.frame_painter import deliver_frame
+
+    window = _window_with_clock(main_window, load_bundled, qtbot, SteppingClock())
+    c = window.controller
+    log: list[str] = []
+
+    class Recorder(QObject):
+        def __init__(self, key: str) -> None:
+            super().__init__()
+            self.key = key
+
+        def eventFilter(self, _obj, event):  # noqa: N802 - Qt override
+            if event.type() in (QEvent.Type.UpdateRequest, QEvent.Type.Paint):
+                log.append(f"{self.key}:{event.type().name}")
+            return False
+
+    # Filters run newest first: the FramePainter goes back on top, so the recorder sees only
+    # the UpdateRequests that reach the window (the ones it did not hold back).
+    painter = window.frame_painter
+    window.removeEventFilter(painter)
+    recorders = [Recorder("window"), Recorder("map"), Recorder("histogram")]
+    window.installEventFilter(recorders[0])
+    window.installEventFilter(painter)
+    window.map_view.viewport().installEventFilter(recorders[1])
+    window.panels["HistogramPanel"].chart.viewport().installEventFilter(recorders[2])
+    qtbot.wait(1)
+    c.set_speed(None)
+    c.run()
+    c.pause_timer()  # the test drives the ticks itself
+    for _ in range(3):
+        log.clear()
+        passes = painter.passes
+        c._on_tick()
+        assert painter.passes == passes + 1
+        assert log.count("window:UpdateRequest") == 1, log
+        # both views painted, after the one repaint request, in the same pass
+        first = log.index("window:UpdateRequest")
+        assert "map:Paint" in log[first:] and "histogram:Paint" in log[first:], log
+    # Delivering the posted events in order (the controller's default without a window): one
+    # repaint pass per graphics view that changed.
+    c.paint_frame = deliver_frame
+    log.clear()
+    c._on_tick()
+    assert log.count("window:UpdateRequest") >= 3, log
+    c.paint_frame = painter.paint
+    c.pause()
