@@ -15,35 +15,47 @@ from __future__ import annotations
 from typing import Any
 
 from PySide6.QtCore import QCoreApplication, QEvent, QObject
-from PySide6.QtWidgets import QWidget
-
-# Delivered before the repaint, in this order: widget and graphics layouts (geometry changes
-# mark regions dirty), then the scenes' queued notices, twice (a scene's dirty-item pass
-# queues its change notice).
-_BEFORE_PAINT = (QEvent.Type.LayoutRequest, QEvent.Type.MetaCall, QEvent.Type.MetaCall)
-
-
-def _deliver(event_type: QEvent.Type) -> None:
-    QCoreApplication.sendPostedEvents(None, int(event_type.value))
+from PySide6.QtWidgets import QGraphicsView, QWidget
 
 
 def deliver_frame() -> None:
-    """Without a window to batch (a controller on its own): deliver the layouts, the scenes'
-    notices and the repaint requests now, in that order."""
-    for event_type in _BEFORE_PAINT + (QEvent.Type.UpdateRequest,):
-        _deliver(event_type)
+    """Without a window to batch (a controller on its own): deliver the layouts, the queued
+    calls (the scenes' notices among them) and the repaint requests now, in that order."""
+    for event_type in (QEvent.Type.LayoutRequest, QEvent.Type.MetaCall, QEvent.Type.MetaCall,
+                       QEvent.Type.UpdateRequest):
+        QCoreApplication.sendPostedEvents(None, int(event_type.value))
 
 
 class FramePainter(QObject):
-    """Installed on a top-level `window`; `paint()` paints what changed in one pass."""
+    """Installed on a top-level `window`; `paint()` paints what changed in one pass.
+
+    Only the graphics scenes' queued calls are delivered early (any other queued call, a
+    user's single-shot timer, still runs from the event loop after the frame). The scenes
+    are those of the window's graphics views, looked up once (findChildren costs 0.4 ms) and
+    again after `forget_views()`; a view added later is still painted, in a pass of its own."""
 
     def __init__(self, window: QWidget) -> None:
         super().__init__(window)
         self._window = window
         self._holding = False
         self._held = False
+        self._scenes: list[Any] | None = None
         self.passes = 0  # repaint passes paint() made (tests; one a frame)
         window.installEventFilter(self)
+
+    def forget_views(self) -> None:
+        """Look the window's graphics views up again at the next paint."""
+        self._scenes = None
+
+    def _window_scenes(self) -> list[Any]:
+        if self._scenes is None:
+            scenes = []
+            for view in self._window.findChildren(QGraphicsView):
+                scene = view.scene()
+                if scene is not None and not any(scene is s for s in scenes):
+                    scenes.append(scene)
+            self._scenes = scenes
+        return self._scenes
 
     def eventFilter(self, obj: Any, event: Any) -> bool:  # noqa: N802 - Qt override
         if (self._holding and event.type() == QEvent.Type.UpdateRequest
@@ -53,14 +65,23 @@ class FramePainter(QObject):
         return False
 
     def paint(self) -> None:
+        meta_call = int(QEvent.Type.MetaCall.value)
         self._holding = True
         try:
-            for event_type in _BEFORE_PAINT:
-                _deliver(event_type)
+            # Geometry first (a layout change marks regions dirty), then each scene's dirty-
+            # item pass and the change notice it queues (hence twice).
+            QCoreApplication.sendPostedEvents(None, int(QEvent.Type.LayoutRequest.value))
+            for _ in range(2):
+                for scene in self._window_scenes():
+                    try:
+                        QCoreApplication.sendPostedEvents(scene, meta_call)
+                    except RuntimeError:  # a view was deleted: look them up next time
+                        self._scenes = None
         finally:
             self._holding = False
         held, self._held = self._held, False
         if held:
             self.passes += 1
             QCoreApplication.sendEvent(self._window, QEvent(QEvent.Type.UpdateRequest))
-        _deliver(QEvent.Type.UpdateRequest)  # any other window's (a floating dock)
+        # any other window's (a floating dock): painted now too
+        QCoreApplication.sendPostedEvents(None, int(QEvent.Type.UpdateRequest.value))

@@ -142,9 +142,9 @@ def _paint_timer(view, times: list[float]):
 def bench_max(seconds: float) -> dict[str, object]:
     """Run default.json at "max" again and again (reset on each finish) with every panel docked.
 
-    Returns the real-time factor while running (sim seconds / wall seconds spent in the
-    running state; the resets between runs, with the drawing of the reset views, are left
-    out and reported apart), the slowest live panel's refreshes per running second, map
+    Returns the real-time factor while running (sim seconds / wall seconds from the start of
+    a run to the drawing of its last frame; the resets between runs, with the drawing of the
+    reset views, are left out and reported apart), the slowest live panel's refreshes per running second, map
     frames per running second, the share of running time spent stepping, each view's paint
     and each panel's update CPU time per frame, and the headless reference: the same
     scenario stepped by sim.engine.Simulation alone, in the same process.
@@ -181,8 +181,13 @@ def bench_max(seconds: float) -> dict[str, object]:
             run_wall["started"] = now
             counted["start"] = snapshot()  # what the reset drew is not the run's
             return
-        if state != "finished":
-            return
+        if state == "finished":
+            # The run's last frame (its final step, drawn by the same tick) is one of its
+            # refreshes: it is counted once the tick has drawn it.
+            QTimer.singleShot(0, finish)
+
+    def finish() -> None:
+        now = time.perf_counter()
         run_wall["running_s"] += now - run_wall["started"]
         run_wall["sim_s"] += c.timeline.last.time_s
         run_wall["runs"] += 1

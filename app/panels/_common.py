@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QSize, Qt
-from PySide6.QtGui import QAbstractTextDocumentLayout, QPainter, QPalette, QTextDocument
+from PySide6.QtGui import QAbstractTextDocumentLayout, QColor, QPainter, QPalette, QTextDocument
 from PySide6.QtWidgets import QLabel, QSizePolicy, QWidget
 
 from app.plot_items import PixelText, cache_axes
@@ -203,6 +203,9 @@ class LiveLabel(QWidget):
         # Preferred over a hint of MIN_WIDTH_PX: it takes the room it is given, asks for none,
         # and a fixed width set on it holds (an Ignored policy let a layout overrun it).
         self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
+        # It paints its own background, so a new text repaints this widget alone: a see-through
+        # one had Qt repaint what lies under it first (its panel, the status bar, the window).
+        self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)
         self.setText(text)
 
     def text(self) -> str:
@@ -249,6 +252,7 @@ class LiveLabel(QWidget):
 
     def paintEvent(self, _event: Any) -> None:  # noqa: N802 - Qt override
         painter = QPainter(self)
+        painter.fillRect(self.rect(), self.palette().brush(self.backgroundRole()))
         rect = self.contentsRect()
         painter.setClipRect(rect)
         color = self.palette().color(self.foregroundRole())
@@ -276,6 +280,57 @@ class LiveLabel(QWidget):
         context.palette.setColor(QPalette.ColorRole.Text, color)
         painter.translate(rect.topLeft())
         document.documentLayout().draw(painter, context)
+
+
+class Lamp(LiveLabel):
+    """A one-line LiveLabel on a coloured, rounded background: a status lamp or a mode badge
+    whose text and colours change while a run runs. A QLabel restyled by a style sheet was
+    re-polished (palette, font and style changes) and asked its dock for a new layout, and the
+    main window then laid out every dock again, at "max" about once a frame; this one only
+    repaints. `widest`: the longest text it shows (its preferred width; a longer one is cut)."""
+
+    RADIUS_PX = 4
+
+    def __init__(self, text: str = "", background: str = "#444444", foreground: str = "#bbbbbb",
+                 bold: bool = False, widest: str = "", parent: Any = None) -> None:
+        super().__init__(text, parent=parent)
+        self._background = QColor(background)
+        self._foreground = QColor(foreground)
+        if bold:
+            font = self.font()
+            font.setBold(True)
+            self.setFont(font)
+        self.setContentsMargins(8, 2, 8, 2)
+        self._widest = widest or text
+
+    def set_colors(self, background: str, foreground: str = "white") -> None:
+        """The lamp's colours (any QColor name); repaints only when they change."""
+        colors = (QColor(background), QColor(foreground))
+        if colors != (self._background, self._foreground):
+            self._background, self._foreground = colors
+            self.update()
+
+    def colors(self) -> tuple[str, str]:
+        """(background, foreground) as #rrggbb names."""
+        return self._background.name(), self._foreground.name()
+
+    def sizeHint(self) -> QSize:  # noqa: N802 - Qt override
+        margins = self.contentsMargins()
+        width = (self.fontMetrics().horizontalAdvance(self._widest) + margins.left()
+                 + margins.right() + 2)
+        return QSize(max(self.MIN_WIDTH_PX, width), super().sizeHint().height())
+
+    def paintEvent(self, _event: Any) -> None:  # noqa: N802 - Qt override
+        painter = QPainter(self)
+        painter.fillRect(self.rect(), self.palette().brush(self.backgroundRole()))
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        painter.setPen(Qt.PenStyle.NoPen)
+        painter.setBrush(self._background)
+        painter.drawRoundedRect(self.rect(), self.RADIUS_PX, self.RADIUS_PX)
+        painter.setPen(self._foreground)
+        painter.drawText(self.contentsRect(), int(Qt.AlignmentFlag.AlignLeft
+                                                  | Qt.AlignmentFlag.AlignVCenter),
+                         self.elided_lines()[0])
 
 
 def method_uses(method: str, capability: str) -> bool:

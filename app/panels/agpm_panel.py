@@ -19,10 +19,10 @@ from PySide6.QtWidgets import QFormLayout, QLabel, QPlainTextEdit, QVBoxLayout, 
 from app.panels._common import (
     AGPM_COLORS,
     COLOR_THRESHOLD,
+    Lamp,
     LiveLabel,
     fmt_xy,
     method_uses,
-    set_style_sheet,
 )
 from app.plot_items import cache_axes
 from nav.params import AgpmParams
@@ -55,8 +55,9 @@ class AgpmPanel(QWidget):
         self._last_mode: str | None = None
         self._last_traps = 0
 
-        self.mode_label = QLabel("—")
-        self.mode_label.setStyleSheet(_mode_style(None))
+        # A badge that only repaints when the mode changes (a restyled QLabel re-laid out the
+        # dock, and the window its docks).
+        self.mode_label = Lamp("—", mode_color(None), "#ffffff", bold=True, widest="escape-trap")
         # Rewritten every step: LiveLabels repaint without re-laying out the dock.
         self.trap_count_label = LiveLabel("—")
         self.virtual_goal_label = LiveLabel("—")
@@ -142,7 +143,7 @@ class AgpmPanel(QWidget):
             # The navigator fills the AGPM fields with "goal" and zeros for such a method: say
             # that it has no trap recovery instead of showing a mode it does not have.
             self.mode_label.setText(f"not used by {method}")
-            set_style_sheet(self.mode_label, _mode_style(None))
+            self.mode_label.set_colors(mode_color(None))
             for label in (self.trap_count_label, self.error_label, self.virtual_goal_label,
                           self.trap_point_label):
                 label.setText("—")
@@ -153,7 +154,7 @@ class AgpmPanel(QWidget):
         self._track(record)
         mode = str(tel.agpm_mode)
         self.mode_label.setText(mode)
-        set_style_sheet(self.mode_label, _mode_style(mode))
+        self.mode_label.set_colors(mode_color(mode))
         self.trap_count_label.setText(str(int(tel.trap_count)))
         error_deg = abs(math.degrees(float(tel.direction_error_accum_rad)))
         self.error_deg = error_deg
@@ -189,7 +190,7 @@ class AgpmPanel(QWidget):
         self.virtual_goal_distance_m = None
         self.log.clear()
         self.mode_label.setText("—")
-        self.mode_label.setStyleSheet(_mode_style(None))
+        self.mode_label.set_colors(mode_color(None))
         for label in (self.trap_count_label, self.error_label, self.virtual_goal_label,
                       self.trap_point_label):
             label.setText("—")
@@ -211,7 +212,6 @@ class AgpmPanel(QWidget):
         self.log.appendPlainText(text)
 
 
-def _mode_style(mode: str | None) -> str:
-    color = AGPM_COLORS.get(mode or "", "#555555")
-    return (f"background: {color}; color: white; font-weight: bold; padding: 3px 8px; "
-            f"border-radius: 4px;")
+def mode_color(mode: str | None) -> str:
+    """The mode badge's background: AGPM_COLORS, grey for none or an unknown mode."""
+    return AGPM_COLORS.get(mode or "", "#555555")

@@ -21,11 +21,17 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from app.panels._common import LiveLabel, set_style_sheet
+from app.panels._common import Lamp, LiveLabel
 from app.panels.param_specs import unit_for_name
 
 _OUTCOME_COLORS = {"running": "#1f77b4", "success": "#2ca02c", "timeout": "#ff7f0e",
                    "collision": "#d62728"}
+OUTCOME_BACKGROUND = "transparent"  # the outcome is coloured text, as the other rows
+
+
+def outcome_color(outcome: str | None) -> str:
+    """The outcome's text colour: _OUTCOME_COLORS, grey for none or another outcome."""
+    return _OUTCOME_COLORS.get(outcome or "", "#888888")
 
 
 def format_metric(name: str, value: Any) -> str:
@@ -54,7 +60,10 @@ class MetricsPanel(QWidget):
         self.time_label = LiveLabel("—")
         self.step_label = LiveLabel("—")
         self.collisions_label = LiveLabel("—")
-        self.outcome_label = QLabel("—")
+        # Coloured by outcome; it only repaints (a restyled QLabel re-laid out the dock).
+        self.outcome_label = Lamp("—", OUTCOME_BACKGROUND, outcome_color(None), bold=True,
+                                  widest="goal unreachable")
+        self.outcome_label.setContentsMargins(0, 0, 0, 0)
         self.table = QTableWidget(0, 2)
         self.table.setHorizontalHeaderLabels(["metric", "value"])
         self.table.verticalHeader().setVisible(False)
@@ -102,15 +111,14 @@ class MetricsPanel(QWidget):
         self.collisions_label.setText(str(record.collisions))
         outcome = str(record.outcome)
         self.outcome_label.setText(outcome)
-        set_style_sheet(self.outcome_label,
-                        f"color: {_OUTCOME_COLORS.get(outcome, '#888888')}; font-weight: bold;")
+        self.outcome_label.set_colors(OUTCOME_BACKGROUND, outcome_color(outcome))
 
     def clear(self) -> None:
         self.table.setRowCount(0)
         for label in (self.time_label, self.step_label, self.collisions_label,
                       self.outcome_label):
             label.setText("—")
-        self.outcome_label.setStyleSheet("")
+        self.outcome_label.set_colors(OUTCOME_BACKGROUND, outcome_color(None))
 
     def cleanup(self) -> None:
         """Nothing to disconnect: the panel only receives calls."""

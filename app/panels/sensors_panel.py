@@ -20,10 +20,10 @@ from app.panels._common import (
     COLOR_INVALID,
     COLOR_NO_ECHO,
     ChangeCache,
+    Lamp,
     LiveLabel,
     fmt_float,
     fmt_xy,
-    set_style_sheet,
     set_text_item,
 )
 from app.plot_items import BarPath, PixelText, cache_axes
@@ -32,8 +32,8 @@ from nav.params import RobotParams
 STATUS_OK = "ok"
 STATUS_NO_ECHO = "no echo"
 STATUS_INVALID = "invalid"
-_LAMP_ON = "background: #d62728; color: white; border-radius: 4px; padding: 2px 6px;"
-_LAMP_OFF = "background: #444; color: #bbb; border-radius: 4px; padding: 2px 6px;"
+LAMP_ON_COLORS = ("#d62728", "#ffffff")  # (background, text) of a lit PIR lamp
+LAMP_OFF_COLORS = ("#444444", "#bbbbbb")
 
 
 def classify_ranges(ranges_m: Any, valid: Any) -> list[str]:
@@ -138,10 +138,10 @@ class SensorsPanel(QWidget):
                                (100, 160, 255))
         self.ir = RangeBars("Infrared", robot.ir_angles_rad, robot.ir_max_range_m,
                             (255, 165, 40))
-        self.pir_right = QLabel("PIR R")
-        self.pir_left = QLabel("PIR L")
+        # Lamps that only repaint when they light up (a restyled QLabel re-laid out the dock).
+        self.pir_right = Lamp("PIR R", *LAMP_OFF_COLORS)
+        self.pir_left = Lamp("PIR L", *LAMP_OFF_COLORS)
         for lamp in (self.pir_right, self.pir_left):
-            lamp.setStyleSheet(_LAMP_OFF)
             lamp.setToolTip("Motion detector: lit when a human (warm moving body) is seen")
         # Readings rewritten every step: LiveLabels repaint without re-laying out the dock.
         self.compass = LiveLabel("—")
@@ -201,7 +201,7 @@ class SensorsPanel(QWidget):
                     bars.clear_ranges()
         pir = tuple(bool(p) for p in frame.pir_detected)
         for lamp, on in zip((self.pir_right, self.pir_left), pir, strict=True):
-            set_style_sheet(lamp, _LAMP_ON if on else _LAMP_OFF)
+            lamp.set_colors(*(LAMP_ON_COLORS if on else LAMP_OFF_COLORS))
         self.pir_states = pir
         heading = frame.compass_heading_rad
         self.compass.setText("no reading" if heading is None else
@@ -228,7 +228,7 @@ class SensorsPanel(QWidget):
         self.ir.clear_ranges()
         self.pir_states = (False, False)
         for lamp in (self.pir_right, self.pir_left):
-            set_style_sheet(lamp, _LAMP_OFF)
+            lamp.set_colors(*LAMP_OFF_COLORS)
         for label in (self.compass, self.gps_fix, self.gps_status, self.gps_residual,
                       self.encoders):
             label.setText("—")

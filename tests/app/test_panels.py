@@ -291,6 +291,71 @@ def test_sensor_nan_is_invalid_and_no_compass(qtbot):
     assert panel.sonar.status == [] and panel.compass.text() == "—"
 
 
+def test_lamps_and_badges_change_colour_without_a_new_layout(qtbot):
+    """The PIR lamps, the AGPM mode badge and the metrics outcome change while a run runs:
+    each only repaints (a QLabel restyled by a style sheet asked its dock for a new layout,
+    and the main window then laid out all its docks again)."""
+    from PySide6.QtCore import QEvent, QObject
+    from PySide6.QtWidgets import QApplication, QVBoxLayout, QWidget
+
+    from app.panels import AgpmPanel, MetricsPanel, SensorsPanel
+    from app.panels.agpm_panel import mode_color
+    from app.panels.sensors_panel import LAMP_OFF_COLORS, LAMP_ON_COLORS
+    from nav.types import AGPM_AVOID
+
+    host = QWidget()
+    qtbot.addWidget(host)
+    layout = QVBoxLayout(host)
+    sensors, agpm, metrics = SensorsPanel(), AgpmPanel(), MetricsPanel()
+    for panel in (sensors, agpm, metrics):
+        layout.addWidget(panel)
+    host.show()
+    qtbot.waitExposed(host)
+    sensors.set_step(make_record(index=1))  # PIR (False, True)
+    agpm.set_step(make_record(index=1))
+    metrics.set_step(make_record(index=1))
+    QApplication.processEvents()
+    requests: list[str] = []
+
+    class LayoutRequests(QObject):
+        def eventFilter(self, obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.LayoutRequest:
+                requests.append(type(obj).__name__)
+            return False
+
+    watcher = LayoutRequests()
+    for widget in (host, sensors, agpm, metrics):
+        widget.installEventFilter(watcher)
+    for _ in range(20):  # the first show's own layout passes settle first
+        requests.clear()
+        QApplication.processEvents()
+        if not requests:
+            break
+    assert requests == []
+    assert sensors.pir_right.colors() == LAMP_OFF_COLORS
+    assert sensors.pir_left.colors() == LAMP_ON_COLORS
+    assert agpm.mode_label.colors()[0] == mode_color("goal") == "#2ca02c"
+    frame = make_frame(pir_detected=(True, False))
+    sensors.set_step(make_record(index=2, frame=frame))
+    agpm.set_step(make_record(index=2, agpm_mode=AGPM_AVOID, virtual_goal=(4.0, 6.0),
+                              direction_error_accum_rad=math.radians(90)))
+    metrics.set_step(dataclasses.replace(make_record(index=2), outcome="collision"))
+    QApplication.processEvents()
+    assert sensors.pir_right.colors() == LAMP_ON_COLORS
+    assert sensors.pir_left.colors() == LAMP_OFF_COLORS
+    assert agpm.mode_label.text() == "avoid-trap"
+    assert agpm.mode_label.colors()[0] == mode_color("avoid-trap") == "#ff9f1a"
+    assert metrics.outcome_label.text() == "collision"
+    assert metrics.outcome_label.colors()[1] == "#d62728"
+    assert requests == []
+    # what is painted is the lamp's colour: a pixel inside its rounded box, left of the text
+    image = sensors.pir_right.grab().toImage()
+    pixel = image.pixelColor(3, image.height() // 2)
+    assert (pixel.red(), pixel.green(), pixel.blue()) == (0xd6, 0x27, 0x28)
+    sensors.clear()
+    assert sensors.pir_right.colors() == LAMP_OFF_COLORS
+
+
 # ---------------------------------------------------------------------- AGPM panel
 def test_agpm_mode_gauge_and_transition_log(qtbot):
     from app.panels import AgpmPanel
