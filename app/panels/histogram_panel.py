@@ -60,16 +60,21 @@ def polar_radius(values: np.ndarray) -> np.ndarray:
 
 SCALE_SHRINK_BELOW = 0.3  # the scale shrinks when the top falls below this share of it
 SHRUNK_HEADROOM = 2.0  # a shrunk scale leaves room for the top to double before it grows
+# ... and only after the top has stayed below that share for this long (sim time): each run of
+# default.json starts with a low peak, so the scale kept from the last run shrank on its first
+# frame and grew back twice, and each change lays the chart's axis out again (~3 ms).
+SCALE_SHRINK_AFTER_S = 10.0
 
 
-def scale_for(top: float, current: float | None) -> float:
+def scale_for(top: float, current: float | None, may_shrink: bool = True) -> float:
     """The density scale (the chart's top, 1-2-5 steps) for a histogram whose largest value
     is `top`: nice_ceiling(top), except that a `current` scale is kept while top stays
     between SCALE_SHRINK_BELOW of it and it, and shrinks to nice_ceiling(SHRUNK_HEADROOM *
     top) below that (a peak wavering about a step would otherwise move the axes on every
-    frame: on default.json one that swings between 1400 and 2100 flipped 2000 <-> 5000)."""
+    frame: on default.json one that swings between 1400 and 2100 flipped 2000 <-> 5000).
+    `may_shrink` False keeps a larger current scale (the top has not been low for long)."""
     if current is not None and top <= current:
-        if top >= SCALE_SHRINK_BELOW * current:
+        if top >= SCALE_SHRINK_BELOW * current or not may_shrink:
             return current
         return min(current, nice_ceiling(SHRUNK_HEADROOM * top))
     return nice_ceiling(top)
@@ -219,10 +224,12 @@ class HistogramPanel(QWidget):
                              f"{pod.shape}, {spod.shape}, {binary.shape}")
         finite = np.concatenate([pod[np.isfinite(pod)], spod[np.isfinite(spod)], [threshold]])
         top = max(float(finite.max()), 1e-9)
+        may_shrink = self._low_for_long(top, float(tel.time_s))
+        # (with may_shrink: a histogram that stays the same still gets its shrunk scale)
         histogram_changed = self._cache.changed("hist", (pod.tobytes(), spod.tobytes(),
-                                                        binary.tobytes(), threshold))
+                                                        binary.tobytes(), threshold, may_shrink))
         if histogram_changed:
-            self._draw_histogram(pod, spod, binary, threshold, top)
+            self._draw_histogram(pod, spod, binary, threshold, top, may_shrink)
         heading = float(tel.pose.heading_rad)
         bits = np.asarray(tel.sector_bits, dtype=float).ravel()
         if self._cache.changed("bits", (bits.tobytes(), heading, self.outer_radius)):
@@ -244,6 +251,7 @@ class HistogramPanel(QWidget):
         # The density scale drawn (scale_for) outlives a reset: the next run's first steps
         # keep it while their top is within its band, instead of re-laying out the axis.
         self._scale: float | None = getattr(self, "_scale", None)
+        self._low_since_s: float | None = None  # sim time the top fell below the shrink band
         for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
                      self.target_ray, self.steer_ray, self.pod_curve, self.spod_curve):
             item.setData([], [])
@@ -262,15 +270,27 @@ class HistogramPanel(QWidget):
         """Nothing to disconnect: the panel only receives calls."""
 
     # ----- drawing ----------------------------------------------------------------------
+    def _low_for_long(self, top: float, time_s: float) -> bool:
+        """Has the top stayed below the current scale's shrink band for SCALE_SHRINK_AFTER_S
+        of sim time (a scale may shrink)? A step back in time (a scrub, a new run) restarts
+        the count."""
+        low = self._scale is not None and top < SCALE_SHRINK_BELOW * self._scale
+        if not low:
+            self._low_since_s = None
+            return False
+        if self._low_since_s is None or time_s < self._low_since_s:
+            self._low_since_s = time_s
+        return time_s - self._low_since_s >= SCALE_SHRINK_AFTER_S
+
     def _draw_histogram(self, pod: np.ndarray, spod: np.ndarray, binary: np.ndarray,
-                        threshold: float, top: float) -> None:
+                        threshold: float, top: float, may_shrink: bool = True) -> None:
         n = pod.size
         alpha = 360.0 / n
         centres = sector_centres_deg(n)
         # The scale moves in 1-2-5 steps, so axes and rings stay still from step to step and
         # are redrawn only when the scale really changes (scale_for: it grows at once and
-        # shrinks only when the top falls well below it).
-        scale = scale_for(top, self._scale)
+        # shrinks only when the top has stayed well below it for a while).
+        scale = scale_for(top, self._scale, may_shrink)
         self._scale = scale
         if self._cache.changed("scale", (scale, threshold, n)):
             self._draw_scale(scale, threshold)

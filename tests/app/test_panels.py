@@ -161,6 +161,39 @@ def test_histogram_scale_steps_1_2_5():
         pytest.approx([2000.0, 500.0, 1000.0, 0.05, 10.0, 1.0])
 
 
+def test_histogram_scale_shrinks_only_after_the_top_stayed_low_for_10_s(qtbot):
+    """A peak of 1600 sets the scale to 2000; a top of 100 (below 0.3 x 2000) keeps it for
+    10 s of sim time, then it shrinks to nice_ceiling(2 x 100) = 200. A new run (time back
+    to 0) whose first steps are low keeps the last run's scale: each run of default.json
+    shrank it on its first frame and grew it back twice, laying the chart's axis out again."""
+    from app.panels import HistogramPanel
+    from app.panels.histogram_panel import SCALE_SHRINK_AFTER_S
+
+    panel = HistogramPanel()
+    qtbot.addWidget(panel)
+
+    def show(index: int, time_s: float, peak: float) -> float:
+        pod = np.zeros(N_SECTORS)
+        pod[10] = peak
+        panel.set_step(make_record(index=index, time_s=time_s, pod=pod, spod=pod * 0.5,
+                                   pod_threshold=50.0, pod_binary=pod > 50.0))
+        return panel._scale
+
+    assert show(0, 0.0, 1600.0) == 2000.0
+    assert SCALE_SHRINK_AFTER_S == 10.0
+    assert [show(i, t, 100.0) for i, t in ((1, 0.5), (2, 5.0), (3, 10.4))] == [2000.0] * 3
+    assert show(4, 10.5, 100.0) == 200.0  # low since 0.5 s: 10 s later it shrinks
+    assert panel.chart.getViewBox().viewRange()[1][1] == pytest.approx(200.0 * 1.1, rel=0.05)
+    assert show(5, 11.0, 400.0) == 500.0  # it grows at once
+    panel.clear()  # a reset: the scale is kept, and a low start does not shrink it
+    assert [show(i, t, 60.0) for i, t in ((0, 0.0), (1, 9.9))] == [500.0, 500.0]
+    assert show(2, 10.0, 60.0) == 200.0
+    # a step back in time (a scrub) restarts the count
+    show(3, 0.0, 1600.0)
+    assert [show(i, t, 100.0) for i, t in ((4, 12.0), (5, 3.0), (6, 12.5))] == [2000.0] * 3
+    assert show(7, 13.0, 100.0) == 200.0
+
+
 def test_histogram_rejects_mismatched_arrays(qtbot):
     from app.panels import HistogramPanel
 
