@@ -40,11 +40,12 @@ TICK_BUDGET_S = 0.012  # time a tick may spend stepping at a set speed, so paint
 MAX_SPEED_FRAME_S = 1.0 / 26.0
 MAX_SPEED_TICK_INTERVAL_MS = 0
 MIN_MAX_SPEED_BUDGET_S = 0.004  # even a slow frame leaves this much stepping per tick
-# Stepping gets at least this much per second of drawing (a quarter of each frame), so on a slow
-# or loaded machine the stepping rate does not collapse while the frame rate falls; below
-# MAX_SPEED_FRAME_S / (1 + this) of drawing a frame (29.6 ms) the frame period holds.
-# (0.6 here cost the frame rate: 28 ms of drawing got 17 ms of stepping, 22 frames/s.)
-MIN_STEPPING_SHARE_OF_DRAWING = 0.3
+# Stepping gets at least this much per second of drawing (a sixth of each frame), so on a slow
+# or loaded machine the stepping rate does not collapse while the frame rate falls; up to
+# MAX_SPEED_FRAME_S / (1 + this) of drawing a frame (32 ms) the frame period holds, and up to
+# 33 ms a frame still comes every 40 ms (25/s). (0.6 here cost the frame rate: 28 ms of
+# drawing got 17 ms of stepping, a frame every 45 ms, 22/s.)
+MIN_STEPPING_SHARE_OF_DRAWING = 0.2
 MAX_BACKLOG_STEPS = 50  # a slow machine drops sim-time backlog rather than spiralling
 STATS_WINDOW_S = 1.0  # step rate / real-time factor measured over this window
 

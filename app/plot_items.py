@@ -192,6 +192,7 @@ class PixelText(QGraphicsPixmapItem):
         if point_size is not None:
             self._font.setPointSize(int(point_size))
         self._color = pg.mkColor(color)
+        self._color_arg: Any = color if isinstance(color, tuple) else None  # what made it
         self._text = ""
         self._pixmaps: dict[tuple[str, int], QPixmap] = {}  # (text, colour rgba) -> drawn
         self._render()
@@ -207,7 +208,12 @@ class PixelText(QGraphicsPixmapItem):
         """Both at once, drawn once (setColor then setText drew the old text in the new
         colour first: a pixmap nobody sees, each time a sensor label turned "no echo")."""
         text = str(text)
-        made = self._color if color is None else pg.mkColor(color)
+        if color is None or color is self._color_arg or (
+                isinstance(color, tuple) and color == self._color_arg):
+            made = self._color  # the colour of the last call: no pg.mkColor (~15 us) again
+        else:
+            made = pg.mkColor(color)
+            self._color_arg = color if isinstance(color, tuple) else None
         if text != self._text or made != self._color:
             self._text, self._color = text, made
             self._render()
@@ -220,6 +226,7 @@ class PixelText(QGraphicsPixmapItem):
 
     def setColor(self, color: Any) -> None:  # noqa: N802 - TextItem's name
         made = pg.mkColor(color)
+        self._color_arg = color if isinstance(color, tuple) else None
         if made != self._color:
             self._color = made
             self._render()

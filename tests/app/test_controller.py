@@ -116,7 +116,10 @@ def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
     # (35.7 - 15.6) ms / 2 ms = ~10 steps
     assert second == pytest.approx((MAX_SPEED_FRAME_S - 0.3 * 0.052) / 0.002, abs=1.5)
     # A machine that draws for 200 ms a frame: the smoothed overhead climbs toward 200 ms and
-    # stepping gets MIN_STEPPING_SHARE_OF_DRAWING (0.3) of it instead of the 4 ms floor.
+    # stepping gets MIN_STEPPING_SHARE_OF_DRAWING (0.2) of it instead of the 4 ms floor.
+    from app.controller import MIN_STEPPING_SHARE_OF_DRAWING
+
+    assert MIN_STEPPING_SHARE_OF_DRAWING == 0.2
     overhead = controller._frame_overhead_s
     for _ in range(3):
         clock["now"] += 0.200
@@ -124,7 +127,7 @@ def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
         before = len(controller.timeline)
         controller._on_tick()
     assert overhead > 0.13
-    assert len(controller.timeline) - before == pytest.approx(0.3 * overhead / 0.002, abs=2)
+    assert len(controller.timeline) - before == pytest.approx(0.2 * overhead / 0.002, abs=2)
     controller.pause()
 
 

@@ -124,6 +124,17 @@ def test_pixel_text_anchors_its_box_and_reuses_drawn_texts(qtbot):
     assert text.toPlainText() == "no\necho" and text.color().getRgb()[:3] == (140, 140, 140)
     text.set_text_and_color("no\necho")  # no colour given: the colour stays
     assert len(text._pixmaps) == drawn + 1 and text.color().getRgb()[:3] == (140, 140, 140)
+    # the same colour tuple again is not converted again; another one is, and setColor with
+    # a QColor between two equal tuples is not mistaken for "the same colour"
+    text.set_text_and_color("0.40", (140, 140, 140))
+    assert text.color().getRgb()[:3] == (140, 140, 140)
+    text.set_text_and_color("0.40", (10, 20, 30))
+    assert text.color().getRgb()[:3] == (10, 20, 30)
+    from PySide6.QtGui import QColor
+
+    text.setColor(QColor(1, 2, 3))
+    text.set_text_and_color("0.40", (10, 20, 30))
+    assert text.color().getRgb()[:3] == (10, 20, 30)
 
 
 def test_cell_image_maps_values_like_image_item_and_covers_its_rect(qtbot):
