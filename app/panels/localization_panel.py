@@ -22,7 +22,7 @@ from PySide6.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, LiveLabel, make_plot, nice_ceiling
 from app.plot_items import MarkerSeries, PathCurve, peak_decimated
-from nav.geometry import wrap_to_pi
+from nav.geometry import wrap_to_pi, wrap_to_pi_array
 
 MAX_POINTS = 20_000  # per series; 33 min at 10 Hz before the first thinning
 MAX_DRAWN_POINTS = 2_000  # a longer series is drawn peak-decimated (wider than any plot in px)
@@ -59,6 +59,28 @@ class Series:
             self._t[:m] = self._t[keep]
             self._v[:m] = self._v[keep]
             self.n = m
+
+    def extend(self, t: np.ndarray, v: np.ndarray) -> None:
+        """Append many points at once (the steps a frame at "max" did not draw); the same
+        series as appending them one by one."""
+        t = np.asarray(t, dtype=float).ravel()
+        v = np.asarray(v, dtype=float).ravel()
+        if t.shape != v.shape:
+            raise ValueError(f"extend: t and v need equal lengths, got {t.size} and {v.size}")
+        if self.n + t.size > self.max_points:  # thinning on the way: exactly as append does
+            for ti, vi in zip(t.tolist(), v.tolist(), strict=True):
+                self.append(ti, vi)
+            return
+        if t.size == 0:
+            return
+        if self.n + t.size > self._t.size:
+            size = max(2 * self._t.size, self.n + t.size)
+            self._t = np.resize(self._t, size)
+            self._v = np.resize(self._v, size)
+        self._t[self.n:self.n + t.size] = t
+        self._v[self.n:self.n + t.size] = v
+        self.n += t.size
+        self.version += 1
 
     @property
     def t(self) -> np.ndarray:
@@ -151,11 +173,38 @@ class LocalizationPanel(QWidget):
 
     def add_steps(self, records: Any) -> None:
         """Steps not drawn (several run between two frames at high speed): add their
-        errors to the series; the next set_step draws them."""
-        for record in records:
-            if record.telemetry is not None and (self._last_index is None
-                                                 or record.index > self._last_index):
+        errors to the series; the next set_step draws them. Simulated steps (with truth)
+        go in at once, with numpy (~50 of them a frame at "max"); others one by one."""
+        last = self._last_index
+        new = [r for r in records if r.telemetry is not None and (last is None or r.index > last)]
+        if not new:
+            return
+        if self.has_truth is False or any(r.true_pose is None for r in new):
+            for record in new:
                 self._append(record)
+            return
+        self._set_mode(True)
+        self._last_index = int(new[-1].index)
+        t = np.array([r.time_s for r in new], dtype=float)
+        # (x, y, heading) of the fused estimate, the dead reckoning and the truth per step
+        est = np.array([(p.x_m, p.y_m, p.heading_rad) for p in
+                        (r.telemetry.pose for r in new)], dtype=float)
+        dr = np.array([(p.x_m, p.y_m, p.heading_rad) for p in
+                       (r.telemetry.dead_reckoning_pose for r in new)], dtype=float)
+        true = np.array([(p.x_m, p.y_m, p.heading_rad) for p in
+                         (r.true_pose for r in new)], dtype=float)
+        self.fused_error.extend(t, np.hypot(est[:, 0] - true[:, 0], est[:, 1] - true[:, 1]))
+        self.dr_error.extend(t, np.hypot(dr[:, 0] - true[:, 0], dr[:, 1] - true[:, 1]))
+        fixes = [(k, r.telemetry.gps_fix) for k, r in enumerate(new)
+                 if r.telemetry.gps_fix is not None]
+        if fixes:
+            rows = np.array([k for k, _ in fixes])
+            xy = np.array([fix for _, fix in fixes], dtype=float)
+            self.gps_error.extend(t[rows], np.hypot(xy[:, 0] - true[rows, 0],
+                                                    xy[:, 1] - true[rows, 1]))
+        self.fused_heading_error.extend(
+            t, np.degrees(wrap_to_pi_array(est[:, 2] - true[:, 2])))
+        self.dr_heading_error.extend(t, np.degrees(wrap_to_pi_array(dr[:, 2] - true[:, 2])))
 
     def set_step(self, record: Any) -> None:
         tel = record.telemetry

@@ -470,6 +470,52 @@ def test_localization_errors_computed_from_poses(qtbot):
     assert panel.fused_error.n == 0 and _n_points(panel.fused_curve) == 0
 
 
+def test_localization_takes_a_frames_skipped_steps_at_once_with_the_same_errors(qtbot):
+    """At "max" ~50 steps a frame reach the panel through add_steps; they go into the series
+    in one numpy pass, with the errors computed here step by step from the poses."""
+    from app.panels import LocalizationPanel
+    from app.panels.localization_panel import Series
+    from app.resources import default_scenario_path
+    from nav.geometry import wrap_to_pi
+    from sim.engine import Simulation
+    from sim.scenario import load_scenario
+
+    sim = Simulation(load_scenario(default_scenario_path()), seed=0)
+    records = [sim.step() for _ in range(120)]
+    panel = LocalizationPanel()
+    qtbot.addWidget(panel)
+    panel.add_steps(records[:47])
+    panel.add_steps(records[30:110])  # overlapping: steps already taken are not added again
+    panel.set_step(records[110])
+    taken = records[:111]
+    assert panel.fused_error.n == panel.dr_heading_error.n == 111
+    assert panel.fused_error.t.tolist() == [r.time_s for r in taken]
+    assert panel.fused_error.v.tolist() == pytest.approx(
+        [math.hypot(r.telemetry.pose.x_m - r.true_pose.x_m, r.telemetry.pose.y_m - r.true_pose.y_m)
+         for r in taken], abs=1e-12)
+    dr = [r.telemetry.dead_reckoning_pose for r in taken]
+    assert panel.dr_error.v.tolist() == pytest.approx(
+        [math.hypot(p.x_m - r.true_pose.x_m, p.y_m - r.true_pose.y_m)
+         for p, r in zip(dr, taken, strict=True)], abs=1e-12)
+    assert panel.dr_heading_error.v.tolist() == pytest.approx(
+        [math.degrees(wrap_to_pi(p.heading_rad - r.true_pose.heading_rad))
+         for p, r in zip(dr, taken, strict=True)], abs=1e-9)
+    fixes = [r for r in taken if r.telemetry.gps_fix is not None]
+    assert fixes and panel.gps_error.t.tolist() == [r.time_s for r in fixes]
+    assert panel.gps_error.v.tolist() == pytest.approx(
+        [math.hypot(r.telemetry.gps_fix[0] - r.true_pose.x_m,
+                    r.telemetry.gps_fix[1] - r.true_pose.y_m) for r in fixes], abs=1e-12)
+    # Series.extend thins a long series exactly as appending point by point does
+    one, many = Series(max_points=50), Series(max_points=50)
+    for k in range(120):
+        one.append(float(k), 2.0 * k)
+    many.extend(np.arange(30.0), 2.0 * np.arange(30.0))
+    many.extend(np.arange(30.0, 120.0), 2.0 * np.arange(30.0, 120.0))
+    assert many.n == one.n == 48 and many.t.tolist() == one.t.tolist()
+    with pytest.raises(ValueError, match="extend: t and v need equal lengths"):
+        many.extend(np.zeros(2), np.zeros(3))
+
+
 def test_localization_without_truth_shows_gps_residual(qtbot):
     from app.panels import LocalizationPanel
 
