@@ -273,3 +273,42 @@ def test_a_max_speed_frame_is_painted_in_one_repaint_pass_of_the_window(
     assert log.count("window:UpdateRequest") >= 3, log
     c.paint_frame = painter.paint
     c.pause()
+
+
+def test_a_max_speed_run_in_the_event_loop_paints_the_newest_step_in_every_frame(
+        main_window, load_bundled, qtbot):
+    """The timer drives the run (interval 0 at "max": ticks back to back); at every paint of
+    the map and of the histogram during the run, what they show is the newest step the
+    session has made, and the timeline keeps all of them. The pacing clock is the injected
+    one (~20 steps a frame), so the test does not depend on the machine's speed."""
+    from PySide6.QtCore import QEvent, QObject
+
+    window = _window_with_clock(main_window, load_bundled, qtbot, SteppingClock())
+    c = window.controller
+    histogram = window.bindings["HistogramPanel"]
+    seen: list[tuple[str, int, int]] = []
+
+    class Shown(QObject):
+        def __init__(self, key: str, shown_index) -> None:
+            super().__init__()
+            self.key, self.shown_index = key, shown_index
+
+        def eventFilter(self, _obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.Paint and c.state == "running":
+                seen.append((self.key, self.shown_index(), c.timeline.last_index))
+            return False
+
+    filters = [Shown("map", lambda: window.map_view.last_record.index),
+               Shown("histogram", lambda: histogram.last_index)]
+    window.map_view.viewport().installEventFilter(filters[0])
+    window.panels["HistogramPanel"].chart.viewport().installEventFilter(filters[1])
+    c.set_speed(None)
+    c.run()
+    assert c._timer.interval() == 0
+    qtbot.waitUntil(lambda: c.state == "finished", timeout=120_000)
+    frames = [s for s in seen if s[0] == "map"]
+    assert len(frames) >= 3, seen
+    for key, shown, newest in seen:
+        assert shown == newest, (key, shown, newest)
+    assert c.timeline.indices == list(range(len(c.timeline)))
+    assert c.timeline.last.done  # kept to the last step, none missing
