@@ -457,6 +457,7 @@ class MainWindow(QMainWindow):
         self.editor.undo_stack.clear()
 
     def _on_reset(self, scenario: Any) -> None:
+        self.frame_painter.forget_views()  # a view added since (a panel's) joins the frame
         fit = scenario is not self._shown_scenario
         self.map_view.set_scenario(scenario, fit=fit)
         self.map_view.clear_live()

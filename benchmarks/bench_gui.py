@@ -144,8 +144,8 @@ def bench_max(seconds: float) -> dict[str, object]:
 
     Returns the real-time factor while running (sim seconds / wall seconds from the start of
     a run to the drawing of its last frame; the resets between runs, with the drawing of the
-    reset views, are left out and reported apart), the slowest live panel's refreshes per running second, map
-    frames per running second, the share of running time spent stepping, each view's paint
+    reset views, are left out and reported apart), the slowest live panel's refreshes per
+    running second, map frames per running second, the share of running time spent stepping, each view's paint
     and each panel's update CPU time per frame, and the headless reference: the same
     scenario stepped by sim.engine.Simulation alone, in the same process.
     """
