@@ -25,6 +25,9 @@ class TimelineWidget(QWidget):
     def __init__(self, controller: Any, parent: Any = None) -> None:
         super().__init__(parent)
         self.controller = controller
+        # Its own background: the slider moves on every frame, and a see-through strip had
+        # Qt repaint what lies under it (the central widget, the main window) first.
+        self.setAutoFillBackground(True)
         layout = QHBoxLayout(self)
         layout.setContentsMargins(4, 0, 4, 0)
         layout.addWidget(QLabel("timeline"))
