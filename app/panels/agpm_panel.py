@@ -14,7 +14,16 @@ from dataclasses import dataclass
 from typing import Any
 
 import pyqtgraph as pg
-from PySide6.QtWidgets import QFormLayout, QLabel, QPlainTextEdit, QVBoxLayout, QWidget
+from PySide6.QtCore import QRectF, Qt
+from PySide6.QtGui import QColor, QPen
+from PySide6.QtWidgets import (
+    QFormLayout,
+    QGraphicsRectItem,
+    QLabel,
+    QPlainTextEdit,
+    QVBoxLayout,
+    QWidget,
+)
 
 from app.panels._common import (
     AGPM_COLORS,
@@ -41,6 +50,38 @@ class Transition:
     def text(self) -> str:
         return (f"t = {self.time_s:7.1f} s  step {self.index:6d}:  {self.before} → {self.after}"
                 f"  (traps {self.trap_count})")
+
+
+ERROR_BELOW_RGB = (255, 165, 40)  # the gauge's bar below the "trapped" threshold
+ERROR_TRAPPED_RGB = (214, 39, 40)  # and at or above it
+
+
+class GaugeBar(QGraphicsRectItem):
+    """The gauge's bar: from x = 0 to `width` (data units), `height` tall about y = 0, painted
+    by Qt alone (a BarGraphItem drew its picture again in Python after each setOpts, once a
+    frame). `opts["width"]` and setOpts(width=[w], brush=...) as a BarGraphItem's."""
+
+    def __init__(self, height: float = 0.8, brush: Any = ERROR_BELOW_RGB) -> None:
+        super().__init__()
+        self.setPen(QPen(Qt.PenStyle.NoPen))
+        self._height = float(height)
+        self._brush_arg: Any = None
+        self.opts: dict[str, Any] = {"width": [0.0]}
+        self.setOpts(width=[0.0], brush=brush)
+
+    def setOpts(self, width: Any = None, brush: Any = None) -> None:  # noqa: N802
+        if width is not None:
+            values = [float(w) for w in width]
+            if len(values) != 1 or not math.isfinite(values[0]):
+                raise ValueError(f"width: need one finite number, got {width!r}")
+            self.opts["width"] = values
+            self.setRect(QRectF(0.0, -0.5 * self._height, values[0], self._height))
+        if brush is not None and brush != self._brush_arg:
+            self._brush_arg = brush
+            self.setBrush(pg.mkBrush(brush))
+
+    def color(self) -> QColor:
+        return QColor(self.brush().color())
 
 
 class AgpmPanel(QWidget):
@@ -72,8 +113,7 @@ class AgpmPanel(QWidget):
         self.gauge.setLabel("bottom", "accumulated direction error [deg]")
         self.gauge.getAxis("bottom").enableAutoSIPrefix(False)
         self.gauge.setFixedHeight(80)
-        self.error_bar = pg.BarGraphItem(x0=[0.0], y=[0.0], width=[0.0], height=0.8,
-                                         brush=pg.mkBrush(255, 165, 40), pen=pg.mkPen(None))
+        self.error_bar = GaugeBar(height=0.8, brush=ERROR_BELOW_RGB)
         self.gauge.addItem(self.error_bar)
         self.threshold_line = pg.InfiniteLine(
             pos=self.threshold_deg, angle=90, pen=pg.mkPen(COLOR_THRESHOLD, width=2),
@@ -159,8 +199,8 @@ class AgpmPanel(QWidget):
         error_deg = abs(math.degrees(float(tel.direction_error_accum_rad)))
         self.error_deg = error_deg
         self.error_label.setText(f"{error_deg:.1f}° of {self.threshold_deg:g}°")
-        color = (214, 39, 40) if error_deg >= self.threshold_deg else (255, 165, 40)
-        self.error_bar.setOpts(width=[error_deg], brush=pg.mkBrush(color))
+        color = ERROR_TRAPPED_RGB if error_deg >= self.threshold_deg else ERROR_BELOW_RGB
+        self.error_bar.setOpts(width=[error_deg], brush=color)
         # The range grows in whole tenths of the threshold, so the axis is not laid out again
         # on every step (only when the error passes the next mark).
         tenth = max(self.threshold_deg, 1e-9) / 10.0

@@ -404,11 +404,18 @@ def test_agpm_mode_gauge_and_transition_log(qtbot):
     assert panel.virtual_goal_distance_m == pytest.approx(5.0)
     assert panel.error_deg == pytest.approx(90.0)
     assert list(panel.error_bar.opts["width"]) == pytest.approx([90.0])
+    # the bar (painted by Qt alone) spans 0..90 deg, 0.8 tall about y = 0, orange below 150
+    rect = panel.error_bar.rect()
+    assert (rect.left(), rect.width(), rect.top(), rect.height()) == pytest.approx(
+        (0.0, 90.0, -0.4, 0.8))
+    assert panel.error_bar.color().getRgb()[:3] == (255, 165, 40)
     assert panel.threshold_line.value() == pytest.approx(150.0)
     assert panel.trap_point_label.text() == "(1.50, 2.50) m"
     panel.set_step(make_record(index=3, agpm_mode=AGPM_ESCAPE, trap_count=1,
                                virtual_goal=(4.0, 6.0), direction_error_accum_rad=math.radians(160)))
     assert panel.error_label.text() == "160.0° of 150°"
+    assert panel.error_bar.rect().width() == pytest.approx(160.0)
+    assert panel.error_bar.color().getRgb()[:3] == (214, 39, 40)  # trapped: red
     assert [(t.before, t.after, t.index) for t in panel.transitions] == [
         ("goal", "avoid-trap", 2), ("avoid-trap", "escape-trap", 3)]
     # Scrubbing back to step 1 shows goal mode but logs nothing new.
