@@ -14,15 +14,24 @@ from dataclasses import dataclass
 from typing import Any
 
 import pyqtgraph as pg
-from PySide6.QtWidgets import QFormLayout, QLabel, QPlainTextEdit, QVBoxLayout, QWidget
+from PySide6.QtCore import QRectF, Qt
+from PySide6.QtGui import QColor, QPen
+from PySide6.QtWidgets import (
+    QFormLayout,
+    QGraphicsRectItem,
+    QLabel,
+    QPlainTextEdit,
+    QVBoxLayout,
+    QWidget,
+)
 
 from app.panels._common import (
     AGPM_COLORS,
     COLOR_THRESHOLD,
+    Lamp,
     LiveLabel,
     fmt_xy,
     method_uses,
-    set_style_sheet,
 )
 from app.plot_items import cache_axes
 from nav.params import AgpmParams
@@ -43,6 +52,38 @@ class Transition:
                 f"  (traps {self.trap_count})")
 
 
+ERROR_BELOW_RGB = (255, 165, 40)  # the gauge's bar below the "trapped" threshold
+ERROR_TRAPPED_RGB = (214, 39, 40)  # and at or above it
+
+
+class GaugeBar(QGraphicsRectItem):
+    """The gauge's bar: from x = 0 to `width` (data units), `height` tall about y = 0, painted
+    by Qt alone (a BarGraphItem drew its picture again in Python after each setOpts, once a
+    frame). `opts["width"]` and setOpts(width=[w], brush=...) as a BarGraphItem's."""
+
+    def __init__(self, height: float = 0.8, brush: Any = ERROR_BELOW_RGB) -> None:
+        super().__init__()
+        self.setPen(QPen(Qt.PenStyle.NoPen))
+        self._height = float(height)
+        self._brush_arg: Any = None
+        self.opts: dict[str, Any] = {"width": [0.0]}
+        self.setOpts(width=[0.0], brush=brush)
+
+    def setOpts(self, width: Any = None, brush: Any = None) -> None:  # noqa: N802
+        if width is not None:
+            values = [float(w) for w in width]
+            if len(values) != 1 or not math.isfinite(values[0]):
+                raise ValueError(f"width: need one finite number, got {width!r}")
+            self.opts["width"] = values
+            self.setRect(QRectF(0.0, -0.5 * self._height, values[0], self._height))
+        if brush is not None and brush != self._brush_arg:
+            self._brush_arg = brush
+            self.setBrush(pg.mkBrush(brush))
+
+    def color(self) -> QColor:
+        return QColor(self.brush().color())
+
+
 class AgpmPanel(QWidget):
     """Entry points: set_step(record), set_params(agpm), clear()."""
 
@@ -55,8 +96,9 @@ class AgpmPanel(QWidget):
         self._last_mode: str | None = None
         self._last_traps = 0
 
-        self.mode_label = QLabel("—")
-        self.mode_label.setStyleSheet(_mode_style(None))
+        # A badge that only repaints when the mode changes (a restyled QLabel re-laid out the
+        # dock, and the window its docks).
+        self.mode_label = Lamp("—", mode_color(None), "#ffffff", bold=True, widest="escape-trap")
         # Rewritten every step: LiveLabels repaint without re-laying out the dock.
         self.trap_count_label = LiveLabel("—")
         self.virtual_goal_label = LiveLabel("—")
@@ -71,8 +113,7 @@ class AgpmPanel(QWidget):
         self.gauge.setLabel("bottom", "accumulated direction error [deg]")
         self.gauge.getAxis("bottom").enableAutoSIPrefix(False)
         self.gauge.setFixedHeight(80)
-        self.error_bar = pg.BarGraphItem(x0=[0.0], y=[0.0], width=[0.0], height=0.8,
-                                         brush=pg.mkBrush(255, 165, 40), pen=pg.mkPen(None))
+        self.error_bar = GaugeBar(height=0.8, brush=ERROR_BELOW_RGB)
         self.gauge.addItem(self.error_bar)
         self.threshold_line = pg.InfiniteLine(
             pos=self.threshold_deg, angle=90, pen=pg.mkPen(COLOR_THRESHOLD, width=2),
@@ -142,7 +183,7 @@ class AgpmPanel(QWidget):
             # The navigator fills the AGPM fields with "goal" and zeros for such a method: say
             # that it has no trap recovery instead of showing a mode it does not have.
             self.mode_label.setText(f"not used by {method}")
-            set_style_sheet(self.mode_label, _mode_style(None))
+            self.mode_label.set_colors(mode_color(None))
             for label in (self.trap_count_label, self.error_label, self.virtual_goal_label,
                           self.trap_point_label):
                 label.setText("—")
@@ -153,13 +194,13 @@ class AgpmPanel(QWidget):
         self._track(record)
         mode = str(tel.agpm_mode)
         self.mode_label.setText(mode)
-        set_style_sheet(self.mode_label, _mode_style(mode))
+        self.mode_label.set_colors(mode_color(mode))
         self.trap_count_label.setText(str(int(tel.trap_count)))
         error_deg = abs(math.degrees(float(tel.direction_error_accum_rad)))
         self.error_deg = error_deg
         self.error_label.setText(f"{error_deg:.1f}° of {self.threshold_deg:g}°")
-        color = (214, 39, 40) if error_deg >= self.threshold_deg else (255, 165, 40)
-        self.error_bar.setOpts(width=[error_deg], brush=pg.mkBrush(color))
+        color = ERROR_TRAPPED_RGB if error_deg >= self.threshold_deg else ERROR_BELOW_RGB
+        self.error_bar.setOpts(width=[error_deg], brush=color)
         # The range grows in whole tenths of the threshold, so the axis is not laid out again
         # on every step (only when the error passes the next mark).
         tenth = max(self.threshold_deg, 1e-9) / 10.0
@@ -189,7 +230,7 @@ class AgpmPanel(QWidget):
         self.virtual_goal_distance_m = None
         self.log.clear()
         self.mode_label.setText("—")
-        self.mode_label.setStyleSheet(_mode_style(None))
+        self.mode_label.set_colors(mode_color(None))
         for label in (self.trap_count_label, self.error_label, self.virtual_goal_label,
                       self.trap_point_label):
             label.setText("—")
@@ -211,7 +252,6 @@ class AgpmPanel(QWidget):
         self.log.appendPlainText(text)
 
 
-def _mode_style(mode: str | None) -> str:
-    color = AGPM_COLORS.get(mode or "", "#555555")
-    return (f"background: {color}; color: white; font-weight: bold; padding: 3px 8px; "
-            f"border-radius: 4px;")
+def mode_color(mode: str | None) -> str:
+    """The mode badge's background: AGPM_COLORS, grey for none or an unknown mode."""
+    return AGPM_COLORS.get(mode or "", "#555555")

@@ -161,6 +161,39 @@ def test_histogram_scale_steps_1_2_5():
         pytest.approx([2000.0, 500.0, 1000.0, 0.05, 10.0, 1.0])
 
 
+def test_histogram_scale_shrinks_only_after_the_top_stayed_low_for_10_s(qtbot):
+    """A peak of 1600 sets the scale to 2000; a top of 100 (below 0.3 x 2000) keeps it for
+    10 s of sim time, then it shrinks to nice_ceiling(2 x 100) = 200. A new run (time back
+    to 0) whose first steps are low keeps the last run's scale: each run of default.json
+    shrank it on its first frame and grew it back twice, laying the chart's axis out again."""
+    from app.panels import HistogramPanel
+    from app.panels.histogram_panel import SCALE_SHRINK_AFTER_S
+
+    panel = HistogramPanel()
+    qtbot.addWidget(panel)
+
+    def show(index: int, time_s: float, peak: float) -> float:
+        pod = np.zeros(N_SECTORS)
+        pod[10] = peak
+        panel.set_step(make_record(index=index, time_s=time_s, pod=pod, spod=pod * 0.5,
+                                   pod_threshold=50.0, pod_binary=pod > 50.0))
+        return panel._scale
+
+    assert show(0, 0.0, 1600.0) == 2000.0
+    assert SCALE_SHRINK_AFTER_S == 10.0
+    assert [show(i, t, 100.0) for i, t in ((1, 0.5), (2, 5.0), (3, 10.4))] == [2000.0] * 3
+    assert show(4, 10.5, 100.0) == 200.0  # low since 0.5 s: 10 s later it shrinks
+    assert panel.chart.getViewBox().viewRange()[1][1] == pytest.approx(200.0 * 1.1, rel=0.05)
+    assert show(5, 11.0, 400.0) == 500.0  # it grows at once
+    panel.clear()  # a reset: the scale is kept, and a low start does not shrink it
+    assert [show(i, t, 60.0) for i, t in ((0, 0.0), (1, 9.9))] == [500.0, 500.0]
+    assert show(2, 10.0, 60.0) == 200.0
+    # a step back in time (a scrub) restarts the count
+    show(3, 0.0, 1600.0)
+    assert [show(i, t, 100.0) for i, t in ((4, 12.0), (5, 3.0), (6, 12.5))] == [2000.0] * 3
+    assert show(7, 13.0, 100.0) == 200.0
+
+
 def test_histogram_rejects_mismatched_arrays(qtbot):
     from app.panels import HistogramPanel
 
@@ -291,6 +324,71 @@ def test_sensor_nan_is_invalid_and_no_compass(qtbot):
     assert panel.sonar.status == [] and panel.compass.text() == "—"
 
 
+def test_lamps_and_badges_change_colour_without_a_new_layout(qtbot):
+    """The PIR lamps, the AGPM mode badge and the metrics outcome change while a run runs:
+    each only repaints (a QLabel restyled by a style sheet asked its dock for a new layout,
+    and the main window then laid out all its docks again)."""
+    from PySide6.QtCore import QEvent, QObject
+    from PySide6.QtWidgets import QApplication, QVBoxLayout, QWidget
+
+    from app.panels import AgpmPanel, MetricsPanel, SensorsPanel
+    from app.panels.agpm_panel import mode_color
+    from app.panels.sensors_panel import LAMP_OFF_COLORS, LAMP_ON_COLORS
+    from nav.types import AGPM_AVOID
+
+    host = QWidget()
+    qtbot.addWidget(host)
+    layout = QVBoxLayout(host)
+    sensors, agpm, metrics = SensorsPanel(), AgpmPanel(), MetricsPanel()
+    for panel in (sensors, agpm, metrics):
+        layout.addWidget(panel)
+    host.show()
+    qtbot.waitExposed(host)
+    sensors.set_step(make_record(index=1))  # PIR (False, True)
+    agpm.set_step(make_record(index=1))
+    metrics.set_step(make_record(index=1))
+    QApplication.processEvents()
+    requests: list[str] = []
+
+    class LayoutRequests(QObject):
+        def eventFilter(self, obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.LayoutRequest:
+                requests.append(type(obj).__name__)
+            return False
+
+    watcher = LayoutRequests()
+    for widget in (host, sensors, agpm, metrics):
+        widget.installEventFilter(watcher)
+    for _ in range(20):  # the first show's own layout passes settle first
+        requests.clear()
+        QApplication.processEvents()
+        if not requests:
+            break
+    assert requests == []
+    assert sensors.pir_right.colors() == LAMP_OFF_COLORS
+    assert sensors.pir_left.colors() == LAMP_ON_COLORS
+    assert agpm.mode_label.colors()[0] == mode_color("goal") == "#2ca02c"
+    frame = make_frame(pir_detected=(True, False))
+    sensors.set_step(make_record(index=2, frame=frame))
+    agpm.set_step(make_record(index=2, agpm_mode=AGPM_AVOID, virtual_goal=(4.0, 6.0),
+                              direction_error_accum_rad=math.radians(90)))
+    metrics.set_step(dataclasses.replace(make_record(index=2), outcome="collision"))
+    QApplication.processEvents()
+    assert sensors.pir_right.colors() == LAMP_ON_COLORS
+    assert sensors.pir_left.colors() == LAMP_OFF_COLORS
+    assert agpm.mode_label.text() == "avoid-trap"
+    assert agpm.mode_label.colors()[0] == mode_color("avoid-trap") == "#ff9f1a"
+    assert metrics.outcome_label.text() == "collision"
+    assert metrics.outcome_label.colors()[1] == "#d62728"
+    assert requests == []
+    # what is painted is the lamp's colour: a pixel inside its rounded box, left of the text
+    image = sensors.pir_right.grab().toImage()
+    pixel = image.pixelColor(3, image.height() // 2)
+    assert (pixel.red(), pixel.green(), pixel.blue()) == (0xd6, 0x27, 0x28)
+    sensors.clear()
+    assert sensors.pir_right.colors() == LAMP_OFF_COLORS
+
+
 # ---------------------------------------------------------------------- AGPM panel
 def test_agpm_mode_gauge_and_transition_log(qtbot):
     from app.panels import AgpmPanel
@@ -306,11 +404,18 @@ def test_agpm_mode_gauge_and_transition_log(qtbot):
     assert panel.virtual_goal_distance_m == pytest.approx(5.0)
     assert panel.error_deg == pytest.approx(90.0)
     assert list(panel.error_bar.opts["width"]) == pytest.approx([90.0])
+    # the bar (painted by Qt alone) spans 0..90 deg, 0.8 tall about y = 0, orange below 150
+    rect = panel.error_bar.rect()
+    assert (rect.left(), rect.width(), rect.top(), rect.height()) == pytest.approx(
+        (0.0, 90.0, -0.4, 0.8))
+    assert panel.error_bar.color().getRgb()[:3] == (255, 165, 40)
     assert panel.threshold_line.value() == pytest.approx(150.0)
     assert panel.trap_point_label.text() == "(1.50, 2.50) m"
     panel.set_step(make_record(index=3, agpm_mode=AGPM_ESCAPE, trap_count=1,
                                virtual_goal=(4.0, 6.0), direction_error_accum_rad=math.radians(160)))
     assert panel.error_label.text() == "160.0° of 150°"
+    assert panel.error_bar.rect().width() == pytest.approx(160.0)
+    assert panel.error_bar.color().getRgb()[:3] == (214, 39, 40)  # trapped: red
     assert [(t.before, t.after, t.index) for t in panel.transitions] == [
         ("goal", "avoid-trap", 2), ("avoid-trap", "escape-trap", 3)]
     # Scrubbing back to step 1 shows goal mode but logs nothing new.
@@ -370,6 +475,52 @@ def test_localization_errors_computed_from_poses(qtbot):
     save_png(panel, "localization")
     panel.clear()
     assert panel.fused_error.n == 0 and _n_points(panel.fused_curve) == 0
+
+
+def test_localization_takes_a_frames_skipped_steps_at_once_with_the_same_errors(qtbot):
+    """At "max" ~50 steps a frame reach the panel through add_steps; they go into the series
+    in one numpy pass, with the errors computed here step by step from the poses."""
+    from app.panels import LocalizationPanel
+    from app.panels.localization_panel import Series
+    from app.resources import default_scenario_path
+    from nav.geometry import wrap_to_pi
+    from sim.engine import Simulation
+    from sim.scenario import load_scenario
+
+    sim = Simulation(load_scenario(default_scenario_path()), seed=0)
+    records = [sim.step() for _ in range(120)]
+    panel = LocalizationPanel()
+    qtbot.addWidget(panel)
+    panel.add_steps(records[:47])
+    panel.add_steps(records[30:110])  # overlapping: steps already taken are not added again
+    panel.set_step(records[110])
+    taken = records[:111]
+    assert panel.fused_error.n == panel.dr_heading_error.n == 111
+    assert panel.fused_error.t.tolist() == [r.time_s for r in taken]
+    assert panel.fused_error.v.tolist() == pytest.approx(
+        [math.hypot(r.telemetry.pose.x_m - r.true_pose.x_m, r.telemetry.pose.y_m - r.true_pose.y_m)
+         for r in taken], abs=1e-12)
+    dr = [r.telemetry.dead_reckoning_pose for r in taken]
+    assert panel.dr_error.v.tolist() == pytest.approx(
+        [math.hypot(p.x_m - r.true_pose.x_m, p.y_m - r.true_pose.y_m)
+         for p, r in zip(dr, taken, strict=True)], abs=1e-12)
+    assert panel.dr_heading_error.v.tolist() == pytest.approx(
+        [math.degrees(wrap_to_pi(p.heading_rad - r.true_pose.heading_rad))
+         for p, r in zip(dr, taken, strict=True)], abs=1e-9)
+    fixes = [r for r in taken if r.telemetry.gps_fix is not None]
+    assert fixes and panel.gps_error.t.tolist() == [r.time_s for r in fixes]
+    assert panel.gps_error.v.tolist() == pytest.approx(
+        [math.hypot(r.telemetry.gps_fix[0] - r.true_pose.x_m,
+                    r.telemetry.gps_fix[1] - r.true_pose.y_m) for r in fixes], abs=1e-12)
+    # Series.extend thins a long series exactly as appending point by point does
+    one, many = Series(max_points=50), Series(max_points=50)
+    for k in range(120):
+        one.append(float(k), 2.0 * k)
+    many.extend(np.arange(30.0), 2.0 * np.arange(30.0))
+    many.extend(np.arange(30.0, 120.0), 2.0 * np.arange(30.0, 120.0))
+    assert many.n == one.n == 48 and many.t.tolist() == one.t.tolist()
+    with pytest.raises(ValueError, match="extend: t and v need equal lengths"):
+        many.extend(np.zeros(2), np.zeros(3))
 
 
 def test_localization_without_truth_shows_gps_residual(qtbot):
