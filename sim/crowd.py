@@ -187,6 +187,7 @@ class Crowd:
             np.int64) if n else np.zeros(0, np.int64)
         # obstacle grid over the floor (plus the reach, so walls just outside still count)
         self._prims = np.ascontiguousarray(obstacle_primitives(segments, circles))
+        self._geom = ck.prim_geometry(self._prims)  # what the wall tests read (the step's)
         reach = self.params.wall_cutoff_m + (float(self.radius.max()) if n else 0.0)
         x0, y0 = bounds_m[0] - reach, bounds_m[1] - reach
         nx = max(1, math.ceil((bounds_m[2] + reach - x0) / GRID_CELL_M))
@@ -214,6 +215,12 @@ class Crowd:
             self._cell_start, self._touch_start + len(self._cell_items)]))
         self._grid_items = np.ascontiguousarray(np.concatenate([self._cell_items,
                                                                 self._touch_items]))
+        # crowd_substeps' arguments after the state, in its order (`advance`)
+        self._step_constants = (self._humans_f, self._humans_b, self._humans_i, self._robot,
+                                self._geom, self._grid_start, self._grid_items,
+                                self._step_params, self._route_pts, self._walker1)
+        self._max_substep_s = self.params.max_substep_s
+        self._discs_shape = (n, 3)
         self.reset()
 
     @classmethod
@@ -293,15 +300,16 @@ class Crowd:
                 robot_radius_m: float = 0.0) -> None:
         """Move the period on to [t1, time_s]: the social humans walk from the state at t1,
         seeing the robot at robot_xy (None: no robot) moving at robot_velocity_xy."""
-        dt = float(time_s) - self.t1
+        time_s = float(time_s)
+        dt = time_s - self.t1
         if not dt > 0.0:
             return
-        n_sub = max(1, math.ceil(dt / self.params.max_substep_s - 1e-9))
-        walker1 = self._walker1
+        n_sub = max(1, math.ceil(dt / self._max_substep_s - 1e-9))
         pos = self.pos1.copy()
         vel = self.vel
         ids = self._path_ids
         if len(ids):
+            walker1 = self._walker1
             self._walk_table.positions_into(time_s, ids, walker1)
             vel[ids] = (walker1[ids] - pos[ids]) / dt
         rob = self._robot
@@ -311,14 +319,13 @@ class Crowd:
             rob[0], rob[1] = robot_xy
             rob[2], rob[3] = robot_velocity_xy
             rob[4], rob[5] = robot_radius_m, 1.0
-        discs = np.empty((len(self.humans), 3))
+        discs = np.empty(self._discs_shape)
         ck.crowd_substeps(pos, vel, self.wp, self.step_dir, self.leg_done_m, self.path_m,
-                          self._speed, discs, self._humans_f, self._humans_b, self._humans_i,
-                          rob, self._prims, self._grid_start, self._grid_items,
-                          self._step_params, self._route_pts, walker1, n_sub, dt / n_sub)
+                          self._speed, discs, *self._step_constants, n_sub, dt / n_sub)
         self.pos0, self.pos1 = self.pos1, pos
-        self.t0, self.t1 = self.t1, float(time_s)
-        self._discs, self._discs_time = discs, self.t1  # the bodies at the new period's end
+        self.t0 = self.t1
+        self.t1 = self._discs_time = time_s  # the bodies at the new period's end:
+        self._discs = discs
 
 
 def humans_alone(humans: list[Human], world, duration_s: float, dt_s: float,

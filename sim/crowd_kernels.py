@@ -46,6 +46,14 @@ MODE_LOOP = 0
 MODE_PINGPONG = 1
 MODE_STILL = 2  # "stand", a single point or speed 0: keeps its place p0
 
+# the primitives' geometry table (`prim_geometry`): per row the primitive [x0, y0, x1, y1, r]
+# (G_X0 .. G_R), its box [xmin, xmax, ymin, ymax] and its direction e = (x1 - x0, y1 - y0)
+# with |e|^2: what every wall test recomputed per human, computed once per crowd
+G_X0, G_Y0, G_X1, G_Y1, G_R = 0, 1, 2, 3, 4
+G_XMIN, G_XMAX, G_YMIN, G_YMAX = 5, 6, 7, 8
+G_EX, G_EY, G_L2 = 9, 10, 11
+N_GEOM = 12
+
 SEPARATION_SLACK_M = 1.0  # the overlap pass pushes a body by less than this in one sub-step
 WALL_MEMO = 4  # wall forces remembered per human (a box's 4 edges)
 B_MIN_M = 1e-6  # the ellipse's semi-minor axis never reaches 0 (a head-on walker at distance s)
@@ -80,14 +88,23 @@ def pedestrian_repulsion(rx, ry, bvx, bvy, radius_sum_m, strength, sigma, ell_dt
     2b = sqrt((|r| + |r - s e_b|)^2 - s^2), s = |v_b| * ell_dt; the force is -grad_r V =
     (strength / sigma) exp(-(b - radius_sum) / sigma) * db/dr,
     db/dr = (|r| + |r - s e_b|) / (4 b) * (r/|r| + (r - s e_b)/|r - s e_b|).
-    The body radii come off b (HM95 treats pedestrians as points; as Helbing et al. 2000)."""
+    The body radii come off b (HM95 treats pedestrians as points; as Helbing et al. 2000).
+    `pedestrian_repulsion_from` with b's step s e_b = v_b ell_dt."""
+    sx, sy = bvx * ell_dt, bvy * ell_dt  # s e_b
+    return pedestrian_repulsion_from(rx, ry, sx, sy, sx * sx + sy * sy, radius_sum_m,
+                                     strength / sigma, sigma)
+
+
+@numba.njit(cache=True, nogil=True)
+def pedestrian_repulsion_from(rx, ry, sx, sy, s2, radius_sum_m, strength_per_sigma, sigma):
+    """`pedestrian_repulsion` from b's step (sx, sy) = s e_b, s2 = sx^2 + sy^2 and
+    strength / sigma, which depend on b alone (the crowd step computes them once per human,
+    not once per pair: the same values)."""
     # sqrt of squares, not hypot: the pair loop is the crowd's whole cost, and no value here
     # comes near hypot's overflow range
     rn = math.sqrt(rx * rx + ry * ry)
     if rn <= 0.0:
         return 0.0, 0.0
-    sx, sy = bvx * ell_dt, bvy * ell_dt  # s e_b
-    s2 = sx * sx + sy * sy
     qx, qy = rx - sx, ry - sy
     qn = math.sqrt(qx * qx + qy * qy)
     total = rn + qn
@@ -100,7 +117,7 @@ def pedestrian_repulsion(rx, ry, bvx, bvy, radius_sum_m, strength, sigma, ell_dt
         k = total / (4.0 * b)
         gx = k * (rx / rn + qx / qn)
         gy = k * (ry / rn + qy / qn)
-    mag = strength / sigma * math.exp(-(b - radius_sum_m) / sigma)
+    mag = strength_per_sigma * math.exp(-(b - radius_sum_m) / sigma)
     return mag * gx, mag * gy
 
 
@@ -167,6 +184,47 @@ def wall_nearest_point(px, py, radius_m, x0, y0, x1, y1, prim_r, cutoff_m):
 
 
 @numba.njit(cache=True, nogil=True)
+def prim_geometry(prims):
+    """(P, N_GEOM) geometry table of the primitives (P, 5) [x0, y0, x1, y1, r] (columns G_*):
+    the row itself, its box and e = (x1 - x0, y1 - y0), |e|^2, with the very expressions of
+    `wall_nearest_point` (hence the same values)."""
+    m = prims.shape[0]
+    geom = np.empty((m, N_GEOM))
+    for p in range(m):
+        x0, y0, x1, y1 = prims[p, 0], prims[p, 1], prims[p, 2], prims[p, 3]
+        geom[p, G_X0], geom[p, G_Y0], geom[p, G_X1], geom[p, G_Y1] = x0, y0, x1, y1
+        geom[p, G_R] = prims[p, 4]
+        geom[p, G_XMIN] = x0 if x0 < x1 else x1
+        geom[p, G_XMAX] = x0 if x0 > x1 else x1
+        geom[p, G_YMIN] = y0 if y0 < y1 else y1
+        geom[p, G_YMAX] = y0 if y0 > y1 else y1
+        ex, ey = x1 - x0, y1 - y0
+        geom[p, G_EX], geom[p, G_EY], geom[p, G_L2] = ex, ey, ex * ex + ey * ey
+    return geom
+
+
+@numba.njit(cache=True, nogil=True)
+def wall_nearest_point_of(px, py, radius_m, geom, p, cutoff_m):
+    """`wall_nearest_point` of primitive p of the geometry table (`prim_geometry`): the same
+    arithmetic on the stored box, direction and |e|^2."""
+    far = (cutoff_m + geom[p, G_R] + radius_m) * (1.0 + 1e-9)
+    if (px - geom[p, G_XMAX] > far or geom[p, G_XMIN] - px > far
+            or py - geom[p, G_YMAX] > far or geom[p, G_YMIN] - py > far):
+        return False, 0.0, 0.0
+    x0, y0 = geom[p, G_X0], geom[p, G_Y0]
+    ex, ey, l2 = geom[p, G_EX], geom[p, G_EY], geom[p, G_L2]
+    u = 0.0
+    if l2 > 0.0:
+        u = ((px - x0) * ex + (py - y0) * ey) / l2
+        u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
+    qx, qy = x0 + u * ex, y0 + u * ey
+    nx, ny = px - qx, py - qy
+    if nx * nx + ny * ny > far * far:
+        return False, qx, qy
+    return True, qx, qy
+
+
+@numba.njit(cache=True, nogil=True)
 def wall_force_from(px, py, radius_m, qx, qy, prim_r, strength, range_m, cutoff_m):
     """The wall force of `wall_repulsion` from a primitive's nearest point (qx, qy): a
     function of that point (and prim_r) alone, so two primitives with the same nearest point
@@ -210,12 +268,13 @@ def social_accelerations(pos, vel, radius, social, target, v0, still, group, rob
     nb = np.empty((n, max(n - 1, 1)), dtype=np.int64)
     neighbour_lists(pos, params[P_PED_CUTOFF], nb_count, nb)
     social_accelerations_listed(pos, vel, radius, social, target, v0, still, group, robot,
-                                prims, cell_start, cell_items, grid, params, nb_count, nb, out)
+                                prim_geometry(prims), cell_start, cell_items, grid, params,
+                                nb_count, nb, out)
 
 
 @numba.njit(cache=True, nogil=True)
 def social_accelerations_listed(pos, vel, radius, social, target, v0, still, group, robot,
-                                prims, cell_start, cell_items, grid, params, nb_count, nb,
+                                geom, cell_start, cell_items, grid, params, nb_count, nb,
                                 out):
     """Total acceleration (H, 2) of every social human into out (0 for the others):
     desired force + sum over the other humans and the robot of the FOV-weighted elliptical
@@ -223,15 +282,26 @@ def social_accelerations_listed(pos, vel, radius, social, target, v0, still, gro
     the group's centre of mass when it is farther than (N - 1) / 2 m, repulsion from members
     closer than group_repulsion_distance). Members of one group feel the group terms in place
     of each other's elliptical repulsion (they chose to stand or walk close together).
-    robot: [x, y, vx, vy, radius, present]; grid: [x0, y0, cell_m, nx, ny]; (nb_count, nb):
-    `neighbour_lists` of a reach >= the pedestrian cutoff (the others lie beyond it)."""
+    robot: [x, y, vx, vy, radius, present]; geom: the obstacle primitives' `prim_geometry`;
+    grid: [x0, y0, cell_m, nx, ny]; (nb_count, nb): `neighbour_lists` of a reach >= the
+    pedestrian cutoff (the others lie beyond it)."""
     n = pos.shape[0]
     v0p, sigma, ell_dt = params[P_V0], params[P_SIGMA], params[P_ELL_DT]
     cos_phi, fov_c = params[P_COS_PHI], params[P_FOV_C]
+    keep, wall_cut = params[P_KEEP_RIGHT], params[P_WALL_CUTOFF]
+    u0, wall_r = params[P_U0], params[P_R]
     cut2 = params[P_PED_CUTOFF] * params[P_PED_CUTOFF]
     gx0, gy0, cell_m = grid[0], grid[1], grid[2]
     gnx, gny = int(grid[3]), int(grid[4])
     memo = np.empty((WALL_MEMO, 5))  # [qx, qy, r, fx, fy] of the last forces computed
+    # each human's step s e_b = v_b ell_dt and s^2 (`pedestrian_repulsion`), once per human
+    # rather than once per pair
+    step_b = np.empty((n, 3))
+    for b in range(n):
+        sx, sy = vel[b, 0] * ell_dt, vel[b, 1] * ell_dt
+        step_b[b, 0], step_b[b, 1], step_b[b, 2] = sx, sy, sx * sx + sy * sy
+    v0_sigma = v0p / sigma
+    robot_sigma = v0p * params[P_ROBOT_FACTOR] / sigma
     for a in range(n):
         if not social[a]:
             out[a, 0] = 0.0
@@ -248,19 +318,21 @@ def social_accelerations_listed(pos, vel, radius, social, target, v0, still, gro
             rx, ry = px - pos[b, 0], py - pos[b, 1]
             if rx * rx + ry * ry > cut2:
                 continue
-            fx, fy = pedestrian_repulsion(rx, ry, vel[b, 0], vel[b, 1], radius[a] + radius[b],
-                                          v0p, sigma, ell_dt)
+            fx, fy = pedestrian_repulsion_from(rx, ry, step_b[b, 0], step_b[b, 1],
+                                               step_b[b, 2], radius[a] + radius[b], v0_sigma,
+                                               sigma)
             w = fov_weight(ex, ey, fx, fy, cos_phi, fov_c)
-            fx, fy = keep_right(ex, ey, fx, fy, params[P_KEEP_RIGHT])
+            fx, fy = keep_right(ex, ey, fx, fy, keep)
             ax += w * fx
             ay += w * fy
         if robot[5] > 0.0:
             rx, ry = px - robot[0], py - robot[1]
             if rx * rx + ry * ry <= cut2:
-                fx, fy = pedestrian_repulsion(rx, ry, robot[2], robot[3], radius[a] + robot[4],
-                                              v0p * params[P_ROBOT_FACTOR], sigma, ell_dt)
+                sx, sy = robot[2] * ell_dt, robot[3] * ell_dt
+                fx, fy = pedestrian_repulsion_from(rx, ry, sx, sy, sx * sx + sy * sy,
+                                                   radius[a] + robot[4], robot_sigma, sigma)
                 w = fov_weight(ex, ey, fx, fy, cos_phi, fov_c)
-                fx, fy = keep_right(ex, ey, fx, fy, params[P_KEEP_RIGHT])
+                fx, fy = keep_right(ex, ey, fx, fy, keep)
                 ax += w * fx
                 ay += w * fy
         if cell_start.shape[0] > 1:
@@ -273,26 +345,23 @@ def social_accelerations_listed(pos, vel, radius, social, target, v0, still, gro
             # of a corner the human stands off share their nearest point, hence their force,
             # computed once (added twice, in the order of the plain loop)
             seen = 0
+            ra = radius[a]
             for k in range(cell_start[c], cell_start[c + 1]):
                 p = cell_items[k]
-                near, qx, qy = wall_nearest_point(px, py, radius[a], prims[p, 0], prims[p, 1],
-                                                  prims[p, 2], prims[p, 3], prims[p, 4],
-                                                  params[P_WALL_CUTOFF])
+                near, qx, qy = wall_nearest_point_of(px, py, ra, geom, p, wall_cut)
                 fx = fy = 0.0
                 if near:
+                    pr = geom[p, G_R]
                     found = False
                     for j in range(min(seen, WALL_MEMO)):
-                        if (memo[j, 0] == qx and memo[j, 1] == qy
-                                and memo[j, 2] == prims[p, 4]):
+                        if memo[j, 0] == qx and memo[j, 1] == qy and memo[j, 2] == pr:
                             fx, fy = memo[j, 3], memo[j, 4]
                             found = True
                             break
                     if not found:
-                        fx, fy = wall_force_from(px, py, radius[a], qx, qy, prims[p, 4],
-                                                 params[P_U0], params[P_R],
-                                                 params[P_WALL_CUTOFF])
+                        fx, fy = wall_force_from(px, py, ra, qx, qy, pr, u0, wall_r, wall_cut)
                         j = seen % WALL_MEMO
-                        memo[j, 0], memo[j, 1], memo[j, 2] = qx, qy, prims[p, 4]
+                        memo[j, 0], memo[j, 1], memo[j, 2] = qx, qy, pr
                         memo[j, 3], memo[j, 4] = fx, fy
                         seen += 1
                 ax += fx
@@ -340,7 +409,7 @@ def advance_waypoint(h, route_start, route_n, mode, wp, step_dir):
 
 @numba.njit(cache=True, nogil=True)
 def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, humans_f,
-                   humans_b, humans_i, robot, prims, grid_start, grid_items, params, route_pts,
+                   humans_b, humans_i, robot, geom, grid_start, grid_items, params, route_pts,
                    walker_pos1, n_sub, sub_s):
     """Integrate the social humans over n_sub sub-steps of sub_s seconds (semi-implicit Euler:
     v += a dt, |v| <= vmax, x += v dt; then bodies separated, the step's displacement at most
@@ -355,7 +424,8 @@ def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, hum
     The crowd's constant arrays come packed, so one call converts few arguments:
     humans_f (3, H) rows radius [m], v0 [m/s], vmax [m/s]; humans_b (2, H) rows social,
     still; humans_i (4, H) rows group, mode, route_start, route_n (the route of human h is
-    route_pts[route_start[h]:route_start[h] + route_n[h]]); params: the SocialForceParams
+    route_pts[route_start[h]:route_start[h] + route_n[h]]); geom: the obstacle primitives'
+    `prim_geometry`; params: the SocialForceParams
     vector (P_*) followed by the obstacle grid [x0, y0, cell_m, nx, ny] (GRID_*); the grid's
     two CSR tables over one grid_items: row 0 of grid_start lists the primitives within the
     wall cutoff of each cell (the wall forces), row 1 only those a body can touch (the
@@ -394,7 +464,7 @@ def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, hum
                 target[h, 0] = route_pts[i, 0]
                 target[h, 1] = route_pts[i, 1]
         social_accelerations_listed(pos, vel, radius, social, target, v0, still, group, rob,
-                                    prims, cell_start, grid_items, grid, params, nb_count, nb,
+                                    geom, cell_start, grid_items, grid, params, nb_count, nb,
                                     acc)
         for h in range(n):
             if not social[h]:
@@ -426,7 +496,7 @@ def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, hum
                                                 route_pts[j, 1] - route_pts[p, 1])
         rob[0] += rob[2] * sub_s
         rob[1] += rob[3] * sub_s
-        separate_bodies_listed(pos, vel, radius, social, rob, prims, touch_start, grid_items,
+        separate_bodies_listed(pos, vel, radius, social, rob, geom, touch_start, grid_items,
                                grid, nb_count, nb)
         # no body moves farther than vmax * dt in a step, pushes included: the robot's
         # clearance bound (sim/robot.py) counts on it
@@ -490,18 +560,19 @@ def separate_bodies(pos, vel, radius, social, robot, prims, cell_start, cell_ite
     nb_count = np.empty(n, dtype=np.int64)
     nb = np.empty((n, max(n - 1, 1)), dtype=np.int64)
     neighbour_lists(pos, np.inf, nb_count, nb)
-    separate_bodies_listed(pos, vel, radius, social, robot, prims, cell_start, cell_items, grid,
-                           nb_count, nb)
+    separate_bodies_listed(pos, vel, radius, social, robot, prim_geometry(prims), cell_start,
+                           cell_items, grid, nb_count, nb)
 
 
 @numba.njit(cache=True, nogil=True)
-def separate_bodies_listed(pos, vel, radius, social, robot, prims, cell_start, cell_items,
+def separate_bodies_listed(pos, vel, radius, social, robot, geom, cell_start, cell_items,
                            grid, nb_count, nb):
     """Bodies do not interpenetrate (beyond HM95, whose soft potentials let a pressed walker
     overlap): after a step each social human that overlaps a wall, the robot or another human
     is moved out along the contact normal (half the overlap each between two social humans)
-    and loses its velocity into the contact. One pass, in index order. (nb_count, nb):
-    `neighbour_lists` holding every pair that can touch during the pass."""
+    and loses its velocity into the contact. One pass, in index order. geom: the obstacle
+    primitives' `prim_geometry`; (nb_count, nb): `neighbour_lists` holding every pair that
+    can touch during the pass."""
     n = pos.shape[0]
     gx0, gy0, cell_m = grid[0], grid[1], grid[2]
     gnx, gny = int(grid[3]), int(grid[4])
@@ -535,16 +606,15 @@ def separate_bodies_listed(pos, vel, radius, social, robot, prims, cell_start, c
             c = cj * gnx + ci
             for k in range(cell_start[c], cell_start[c + 1]):
                 p = cell_items[k]
-                x0, y0 = prims[p, 0], prims[p, 1]
-                ex, ey = prims[p, 2] - x0, prims[p, 3] - y0
-                l2 = ex * ex + ey * ey
+                x0, y0 = geom[p, G_X0], geom[p, G_Y0]
+                ex, ey, l2 = geom[p, G_EX], geom[p, G_EY], geom[p, G_L2]
                 u = 0.0
                 if l2 > 0.0:
                     u = ((pos[a, 0] - x0) * ex + (pos[a, 1] - y0) * ey) / l2
                     u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
                 dx, dy = pos[a, 0] - (x0 + u * ex), pos[a, 1] - (y0 + u * ey)
                 d2 = dx * dx + dy * dy
-                reach = radius[a] + prims[p, 4]
+                reach = radius[a] + geom[p, G_R]
                 # clear of it by the squared distance (with a margin): no square root, and
                 # no push the exact test below would give is skipped
                 if d2 > (reach * (1.0 + 1e-9)) * (reach * (1.0 + 1e-9)):

@@ -46,13 +46,12 @@ from sim.traps import trap_walls
 from sim.world_kernels import (
     _cast_fan_kernel,
     _cast_kernel,
-    _disc_clearance_kernel,
+    _clearance_kernel,
     _fan_nearest_kernel,
     _fan_readings_kernel,
     _inside_solids_kernel,
     _pir_flags_kernel,
     _sensor_boxes,
-    _static_clearance_kernel,
 )
 
 BUCKET_M = 1.0  # spatial-index bucket side: about one sensor range step
@@ -374,7 +373,6 @@ class World:
         self._walk_table = WalkTable(self._walks)  # all walks at once, compiled
         self._walk_speed = np.array([0.0 if w.still else float(w.speed) for w in self._walks],
                                     float)
-        self._hcache: tuple[float, np.ndarray] | None = None  # (time, centres (H, 2))
         # the blind walks' bodies [x, y, r] (H, 3) at the last time asked (a crowd keeps its
         # own: Crowd.discs_at)
         self._ccache: tuple[float, np.ndarray] | None = None  # (time, discs (H, 3))
@@ -473,18 +471,14 @@ class World:
 
     def humans_moved(self) -> None:
         """The attached crowd was advanced: forget the cached human positions."""
-        self._hcache = self._ccache = None
+        self._ccache = None
 
     def human_positions(self, time_s: float) -> np.ndarray:
-        """(H, 2) human centres at time_s (cached for the last time asked)."""
+        """(H, 2) human centres at time_s, a new array (the caller's to keep): one copy of
+        the bodies `_dynamic_circles` keeps for the last time asked."""
         if not self._humans:
             return np.zeros((0, 2))
-        cached = self._hcache
-        if cached is not None and cached[0] == time_s:
-            return cached[1].copy()
-        pos = self._dynamic_circles(time_s)[:, :2].copy()
-        self._hcache = (time_s, pos)
-        return pos.copy()
+        return self._dynamic_circles(time_s)[:, :2].copy()
 
     def human_speeds_m_s(self, time_s: float) -> np.ndarray:
         """(H,) each human's speed over the ground [m/s] at time_s: a blind walker's walking
@@ -512,12 +506,25 @@ class World:
     def _window(self, xlo: float, ylo: float, xhi: float, yhi: float) -> _Window:
         """The cached candidate window of the buckets the box touches (all geometry without an
         index; a box covering the whole grid gets every item through its buckets)."""
-        index = self._seg_index
-        key = index.window(xlo, ylo, xhi, yhi) if self._use_index else None
+        key = self._window_key(xlo, ylo, xhi, yhi)
         win = self._windows.get(key)
         if win is None:
             win = self._build_window(key)
         return win
+
+    def _window_key(self, xlo: float, ylo: float, xhi: float, yhi: float
+                    ) -> tuple[int, int, int, int] | None:
+        """The `_windows` key of the box: `_BucketIndex.window` inline (the clamped bucket
+        columns and rows), None without an index."""
+        if not self._use_index:
+            return None
+        index = self._seg_index
+        b, x0, y0 = index.bucket_m, index.x0, index.y0
+        i0, i1 = int((xlo - x0) // b), int((xhi - x0) // b)
+        j0, j1 = int((ylo - y0) // b), int((yhi - y0) // b)
+        i_max, j_max = index.nx - 1, index.ny - 1
+        return (i0 if i0 > 0 else 0, i1 if i1 < i_max else i_max,
+                j0 if j0 > 0 else 0, j1 if j1 < j_max else j_max)
 
     def _build_window(self, key: tuple[int, int, int, int] | None) -> _Window:
         """Build and cache the `_Window` of a bucket window key (None: everything)."""
@@ -594,13 +601,18 @@ class World:
         the axis, its line of sight reaching the body past every static surface? Unchecked
         (the crowd's hot path)."""
         reach = offset_m + max_range_m  # the box of every line of sight
-        win = self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
+        win = self._windows.get(self._window_key(x_m - reach, y_m - reach, x_m + reach,
+                                                 y_m + reach))
+        if win is None:
+            win = self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
         crowd = self._crowd
-        speeds = self._walk_speed if crowd is None else crowd.speeds_m_s(copy=False)
+        if crowd is None:
+            speeds, discs = self._walk_speed, self._dynamic_circles(time_s)
+        else:  # _dynamic_circles inline
+            speeds, discs = crowd._speed, crowd.discs_at(time_s)
         flags = _pir_flags_kernel(win.ray_mat, win.seg_len, win.circles, win.ref_x, win.ref_y,
                                   axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m,
-                                  half_fov_rad, self._dynamic_circles(time_s), speeds,
-                                  motion_threshold_m_s)
+                                  half_fov_rad, discs, speeds, motion_threshold_m_s)
         return tuple(flags.tolist())
 
     def cast_fan(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
@@ -748,16 +760,13 @@ class World:
         outside = not (xmin <= px <= xmax and ymin <= py <= ymax) or (
             self.raster is not None and self._raster_occupied(px, py))
         index = self._seg_index
-        static = _static_clearance_kernel(
+        # the static part and the humans' discs (none: inf) in one compiled call
+        return _clearance_kernel(
             px, py, self._x0, self._y0, self._ex, self._ey, self._len2, self._use_index,
             index.starts, index.items, index.x0, index.y0, index.bucket_m, index.nx, index.ny,
             outside, self._seg, self._solid_box, self._solid_start, self._solid_stop,
             self._solid_index.starts, self._solid_index.items, self._circ,
-            self._circ_index.starts, self._circ_index.items)
-        human = math.inf
-        if self._humans:
-            human = _disc_clearance_kernel(px, py, self._dynamic_circles(time_s))
-        return static, human
+            self._circ_index.starts, self._circ_index.items, self._dynamic_circles(time_s))
 
     def circle_collides(self, xy, radius_m: float, time_s: float = 0.0) -> bool:
         """Does a disc of radius_m at xy overlap a static surface or a human?"""

@@ -596,6 +596,26 @@ def _static_clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarra
     return static
 
 
+@numba.njit(cache=True, nogil=True)
+def _clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray, ex: np.ndarray,
+                      ey: np.ndarray, len2: np.ndarray, use_index: bool,
+                      seg_starts: np.ndarray, seg_items: np.ndarray, grid_x0: float,
+                      grid_y0: float, bucket_m: float, nx: int, ny: int,
+                      outside_or_raster: bool, seg: np.ndarray, solid_box: np.ndarray,
+                      solid_start: np.ndarray, solid_stop: np.ndarray,
+                      solid_starts: np.ndarray, solid_items: np.ndarray, circ: np.ndarray,
+                      circ_starts: np.ndarray, circ_items: np.ndarray,
+                      discs: np.ndarray) -> tuple[float, float]:
+    """`World.clearance` in one call: (`_static_clearance_kernel`, `_disc_clearance_kernel`
+    of the humans' discs (H, 3); inf without any)."""
+    static = _static_clearance_kernel(px, py, x0, y0, ex, ey, len2, use_index, seg_starts,
+                                      seg_items, grid_x0, grid_y0, bucket_m, nx, ny,
+                                      outside_or_raster, seg, solid_box, solid_start,
+                                      solid_stop, solid_starts, solid_items, circ,
+                                      circ_starts, circ_items)
+    return static, _disc_clearance_kernel(px, py, discs)
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _line_of_sight_m(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray, ref_x: float,
                      ref_y: float, ox_m: float, oy_m: float, bearing_rad: float,
@@ -626,6 +646,34 @@ def _line_of_sight_m(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray,
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
+def _sight_blocked(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray, ref_x: float,
+                   ref_y: float, ox_m: float, oy_m: float, bearing_rad: float, body_m: float,
+                   ray: np.ndarray) -> bool:
+    """`not _line_of_sight_m(...) > body_m` (body_m <= max_range_m, as for the PIR's humans),
+    the same answer with less work: a hit at t <= body_m blocks, so the search starts from
+    the bound nextafter(body_m, inf) (`_segment_hit` and `_circle_hit` keep only hits
+    strictly nearer than it, i.e. at t <= body_m) and stops at the first one (any later hit
+    could only be nearer: the answer stays "blocked"); a nearest hit beyond body_m, or none,
+    leaves it clear, as the plain distance compares."""
+    ox, oy = ox_m - ref_x, oy_m - ref_y
+    dx, dy = np.cos(bearing_rad), np.sin(bearing_rad)
+    ray[0, 0], ray[1, 0], ray[2, 0], ray[3, 0], ray[4, 0] = 1.0, ox, oy, dx, dy
+    ray[5, 0] = oy * dx - ox * dy
+    bound = np.nextafter(body_m, np.inf)
+    k_seg = seg_len.shape[0]
+    for k in range(k_seg):
+        best, _j = _segment_hit(ray_mat, k_seg, k, ray, 0, bound, 0)
+        if best < bound:
+            return True
+    for c in range(circ.shape[0]):
+        best, _cos = _circle_hit(circ[c, 0], circ[c, 1], circ[c, 2], ox, oy, dx, dy, bound,
+                                 np.nan)
+        if best < bound:
+            return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray,
                       ref_x: float, ref_y: float, axes_rad: np.ndarray, x_m: float,
                       y_m: float, heading_rad: float, offset_m: float, max_range_m: float,
@@ -637,8 +685,9 @@ def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray
     passive-infrared detector sees motion, not presence), its centre lies within max_range_m
     of the detector and within +-half_fov_rad of its axis; the detector fires when the line
     of sight to a candidate's centre (`_line_of_sight_m` against the window's static
-    geometry, relative to ref_x, ref_y) meets nothing nearer than the body. A detector that
-    fired looks at no more humans."""
+    geometry, relative to ref_x, ref_y) meets nothing nearer than the body (`_sight_blocked`:
+    the same answer, stopping at the first blocking surface). A detector that fired looks at
+    no more humans."""
     n_det, n_h = axes_rad.shape[0], discs.shape[0]
     flags = np.zeros(n_det, dtype=np.bool_)
     ray = np.empty((6, 1))
@@ -664,8 +713,8 @@ def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray
             if not abs(rel) <= half_fov_rad:
                 continue
             body_m = dist - discs[i, 2]  # the line of sight must reach the body
-            if _line_of_sight_m(ray_mat, seg_len, circ, ref_x, ref_y, ox, oy, bearing,
-                                max_range_m, ray) > body_m:
+            if not _sight_blocked(ray_mat, seg_len, circ, ref_x, ref_y, ox, oy, bearing,
+                                  body_m, ray):
                 flags[d] = True
                 break
     return flags

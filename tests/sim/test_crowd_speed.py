@@ -366,3 +366,49 @@ def test_wall_forces_of_shared_corners_are_the_plain_sum():
                 forces.append((fx, fy))
         assert acc[0].tolist() == [ax, ay]
     assert shared > 100  # corners were met
+
+
+def test_geometry_table_gives_the_plain_nearest_points():
+    """prim_geometry stores each primitive's box, direction and |e|^2 (by hand for one
+    segment); wall_nearest_point_of on it gives bit for bit wall_nearest_point's (near, q)
+    for segments of every direction, zero-length ones and discs, near and far."""
+    rng = np.random.default_rng(12)
+    segments = np.vstack([rng.uniform(0.0, 6.0, (30, 4)), [[2.0, 2.0, 2.0, 2.0]],
+                          [[1.0, 4.0, 1.0, 0.5]], [[5.0, 1.0, 0.5, 1.0]]])
+    prims = obstacle_primitives(segments, np.array([[3.0, 3.0, 0.4], [0.5, 5.0, 0.1]]))
+    geom = ck.prim_geometry(prims)
+    row = geom[31]  # the segment (1, 4)-(1, 0.5)
+    assert row[:ck.G_R + 1].tolist() == [1.0, 4.0, 1.0, 0.5, 0.0]
+    assert row[[ck.G_XMIN, ck.G_XMAX, ck.G_YMIN, ck.G_YMAX]].tolist() == [1.0, 1.0, 0.5, 4.0]
+    assert row[[ck.G_EX, ck.G_EY, ck.G_L2]].tolist() == [0.0, -3.5, 12.25]
+    near = far = 0
+    for px, py in rng.uniform(-2.0, 8.0, (400, 2)).tolist():
+        for p in range(len(prims)):
+            x0, y0, x1, y1, r = prims[p].tolist()
+            for radius in (0.2, 0.25):
+                want = ck.wall_nearest_point(px, py, radius, x0, y0, x1, y1, r, 1.5)
+                got = ck.wall_nearest_point_of(px, py, radius, geom, p, 1.5)
+                assert got == want
+                near += want[0]
+                far += not want[0]
+    assert near > 1000 and far > 1000
+
+
+def test_clearance_is_the_static_and_the_disc_kernel_in_one_call():
+    """World.clearance (one compiled call for both parts) = the static distance of
+    World.clearance without humans and the plain min over the discs of |c - p| - r."""
+    rng = np.random.default_rng(13)
+    humans = [Human([tuple(rng.uniform(0.5, 9.5, 2)), tuple(rng.uniform(0.5, 9.5, 2))], 1.0,
+                    "pingpong", radius_m=float(rng.uniform(0.2, 0.3))) for _ in range(20)]
+    seg = np.array([[0, 0, 10, 0], [10, 0, 10, 10], [10, 10, 0, 10], [0, 10, 0, 0],
+                    [4, 4, 6, 5]], float)
+    world = World(seg, np.array([[7.0, 2.0, 0.5]]), humans, (0.0, 0.0, 10.0, 10.0))
+    empty = World(seg, np.array([[7.0, 2.0, 0.5]]), [], (0.0, 0.0, 10.0, 10.0))
+    for x, y, t in rng.uniform((0.2, 0.2, 0.0), (9.8, 9.8, 20.0), (200, 3)).tolist():
+        static, human = world.clearance((x, y), t)
+        assert static == empty.clearance((x, y), t)[0]
+        assert empty.clearance((x, y), t)[1] == math.inf
+        want = min(float(np.hypot(hx - x, hy - y)) - r
+                   for (hx, hy), r in zip(world.human_positions(t).tolist(),
+                                          world.human_radii.tolist(), strict=True))
+        assert human == want

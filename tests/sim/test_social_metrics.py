@@ -301,7 +301,7 @@ def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
     as the plain per-pair loop with World.cast_rays does, standing humans unseen."""
     import sim.sensors as sensors
     from sim.world import World
-    from sim.world_kernels import _line_of_sight_m, _pir_flags_kernel
+    from sim.world_kernels import _line_of_sight_m, _pir_flags_kernel, _sight_blocked
 
     sc = BUILDERS["crowd_doorway"]()  # walls hide some of them
     rng = np.random.default_rng(4)
@@ -339,6 +339,22 @@ def test_pir_crowd_kernel_gives_the_plain_loops_flags(monkeypatch):
                      for o, b in zip(origins.tolist(), bearings.tolist(), strict=True)])
     assert np.array_equal(np.isinf(got), np.isinf(want)) and 20 < np.isinf(got).sum() < 180
     assert got[np.isfinite(got)] == pytest.approx(want[np.isfinite(want)], abs=1e-12)
+    # the PIR's early-stopping test: blocked exactly when the distance is not beyond the
+    # body, for bodies before, at, just around and beyond each ray's hit, and at 0 and below
+    blocked_seen = clear_seen = 0
+    for (ox, oy), b, hit in zip(origins.tolist(), bearings.tolist(), got.tolist(), strict=True):
+        near = 1.5 if math.isinf(hit) else hit
+        for body_m in (near, np.nextafter(near, 0.0), np.nextafter(near, 9.0), 0.5 * near,
+                       near + 0.2, 0.0, -0.1, 3.0):
+            body_m = float(min(body_m, 3.0))
+            blocked = _sight_blocked(win.ray_mat, win.seg_len, win.circles, win.ref_x,
+                                     win.ref_y, ox, oy, b, body_m, ray)
+            plain = not _line_of_sight_m(win.ray_mat, win.seg_len, win.circles, win.ref_x,
+                                         win.ref_y, ox, oy, b, 3.0, ray) > body_m
+            assert blocked == plain
+            blocked_seen += blocked
+            clear_seen += not blocked
+    assert blocked_seen > 200 and clear_seen > 200
     # the candidates by hand, nothing static in the way: a detector at the origin's +40 deg
     # axis (+-40 deg), a walker 1 m along it (seen), one 1 m behind (not seen) and one
     # standing 2 m along the axis (0.1 m/s, below the 0.2 m/s threshold: not seen)
