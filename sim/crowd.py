@@ -211,10 +211,12 @@ class Crowd:
         self._humans_i = np.ascontiguousarray(np.vstack([self.group, self.mode,
                                                          self._route_start, self._route_n]))
         self._step_params = np.concatenate([self._p, self._grid])  # ck.N_STEP_PARAMS
+        # int32: half the cache lines of int64 for the step's lookups (a crowd step runs
+        # with its data evicted by the rest of the control loop)
         self._grid_start = np.ascontiguousarray(np.vstack([
-            self._cell_start, self._touch_start + len(self._cell_items)]))
-        self._grid_items = np.ascontiguousarray(np.concatenate([self._cell_items,
-                                                                self._touch_items]))
+            self._cell_start, self._touch_start + len(self._cell_items)]).astype(np.int32))
+        self._grid_items = np.ascontiguousarray(np.concatenate(
+            [self._cell_items, self._touch_items]).astype(np.int32))
         # crowd_substeps' arguments after the state, in its order (`advance`)
         self._step_constants = (self._humans_f, self._humans_b, self._humans_i, self._robot,
                                 self._geom, self._grid_start, self._grid_items,
