@@ -454,7 +454,8 @@ def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, hum
         widest = max(widest, radius[h])
     reach = max(params[P_PED_CUTOFF], 2.0 * widest + 2.0 * fastest * sub_s + SEPARATION_SLACK_M)
     nb_count = np.empty(n, dtype=np.int64)
-    nb = np.empty((n, max(n - 1, 1)), dtype=np.int64)
+    # int32: the list rows span half the cache lines (the step runs with cold caches)
+    nb = np.empty((n, max(n - 1, 1)), dtype=np.int32)
     for k in range(n_sub):
         start[:, :] = pos
         neighbour_lists(pos, reach, nb_count, nb)
