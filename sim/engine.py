@@ -140,8 +140,8 @@ class Simulation:
         t = k * dt  # self.time_s
         robot = self.robot
         pose = robot.true_pose
-        frame = robot.sense(t)
-        humans = self.world.human_positions(t)
+        humans = self.world.human_positions(t)  # the record's own copy; sense only reads it
+        frame = robot.sense(t, humans)
         # exact clearance only when it could lower the run's minimum (a world query is the
         # costliest part of a step); otherwise the cheap bound proves it cannot
         lb_static, lb_human = robot.clearance_bound(t)

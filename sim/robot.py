@@ -34,6 +34,7 @@ from nav.types import (
 from sim.crowd import Crowd, has_social
 from sim.params import SimParams
 from sim.sensors import (
+    CROWD_HUMANS,
     ECHO_BEAMS,
     Compass,
     Encoders,
@@ -52,6 +53,9 @@ assert _RANGE_FIELDS == ("sonar_range_m", "ir_range_m", "laser_range_m")  # SimR
 CONTACT_RELEASE_M = 0.02  # a contact episode ends when the body is this far from obstacles
 MAX_SUBSTEP_TRAVEL_FRACTION = 0.5  # of the body radius: no sub-step can tunnel through a wall
 STRAIGHT_OMEGA_EPS = 1e-9  # [rad/s] below this the arc is integrated as a straight line
+# slack of the PIR gate (SimRobot.sense) over the detectors' reach: far above the rounding of
+# a detector's position and distance (a few ulp of the coordinates)
+PIR_GATE_MARGIN_M = 1e-6
 
 
 class PhysicsWorld(Protocol):
@@ -216,8 +220,18 @@ class SimRobot:
         self._paper_fields = self._echo_fields == ("sonar_range_m", "ir_range_m") \
             and not self.scanners
         # no humans, no PIR detection: World snapshots its humans, so this holds for the run
-        self._pir_quiet = (False,) * len(self.pir._axes) if not getattr(world, "humans", True) \
-            else None
+        n_pir = len(self.robot.pir_angles_rad)
+        self._pir_quiet = (False,) * n_pir if not getattr(world, "humans", True) else None
+        # A detector fires only for a human centre within pir_max_range_m of the detector,
+        # which sits sensor_offset_m from the body centre (PirSensors): a human farther than
+        # their sum from the centre fires none, so sense skips the detectors' cone and
+        # line-of-sight tests unless one is that near. Few humans only (a crowd's PIR is one
+        # compiled call that reads the bodies itself). Squared, with PIR_GATE_MARGIN_M slack.
+        self._pir_gate_reach2_m2 = None
+        if self._pir_quiet is None and 0 < len(getattr(world, "humans", ())) <= CROWD_HUMANS:
+            reach_m = self.robot.pir_max_range_m + self.robot.sensor_offset_m + PIR_GATE_MARGIN_M
+            self._pir_gate_reach2_m2 = reach_m * reach_m
+        self._pir_none = (False,) * n_pir
         # apply's turn-rate limit: half the largest wheel-speed difference [m/s]
         self._half_speed_difference_max_m_s = (0.5 * self.robot.max_omega_rad_s
                                                * self.robot.wheelbase_m)
@@ -399,8 +413,9 @@ class SimRobot:
         return new_collision
 
     # -- sensing -----------------------------------------------------------------------------
-    def sense(self, time_s: float) -> SensorFrame:
-        """All readings at the current true pose, stamped time_s."""
+    def sense(self, time_s: float, human_xy: np.ndarray | None = None) -> SensorFrame:
+        """All readings at the current true pose, stamped time_s. human_xy: the world's
+        `human_positions(time_s)` if the caller has them already (only read)."""
         x, y, h = self._x, self._y, self._h
         if self._paper_fields:  # the paper suite (every cycle): sonar and IR, nothing to merge
             sonar, ir = self.ranges.read(self.world, x, y, h, time_s)
@@ -413,7 +428,18 @@ class SimRobot:
             sonar, ir, laser = (ranges.get(name, ()) for name in _RANGE_FIELDS)
         pir = self._pir_quiet
         if pir is None:
-            pir = self.pir.read(self.world, x, y, h, time_s)
+            reach2 = self._pir_gate_reach2_m2
+            if reach2 is not None:
+                if human_xy is None:
+                    human_xy = self.world.human_positions(time_s)
+                pir = self._pir_none  # unless a human is near enough to fire a detector
+                for hx, hy in human_xy.tolist():
+                    dx, dy = hx - x, hy - y
+                    if dx * dx + dy * dy <= reach2:
+                        pir = self.pir.read(self.world, x, y, h, time_s)
+                        break
+            else:
+                pir = self.pir.read(self.world, x, y, h, time_s)
         ticks_l, ticks_r = self.encoders.ticks()
         return frozen_from_fields(
             SensorFrame, time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,
