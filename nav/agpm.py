@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nav.geometry import wrap_to_pi
+from nav.geometry import TWO_PI, wrap_to_pi
 from nav.params import AgpmParams
 from nav.types import AGPM_AVOID, AGPM_ESCAPE, AGPM_GOAL, Pose2D, frozen_from_fields
 
@@ -152,11 +152,11 @@ class Agpm:
             events.append(EVENT_NEW_GOAL)
         p = self.params
         theta_goal = math.atan2(goal[1] - y, goal[0] - x)
-        error = wrap_to_pi(theta_goal - heading)
+        error = (theta_goal - heading + math.pi) % TWO_PI - math.pi  # wrap_to_pi, inline
 
         # Check-Trap-Situation: add the change of the direction error since the last step.
         if self._trap is not None and self._prev_error_rad is not None:
-            change = wrap_to_pi(error - self._prev_error_rad)
+            change = (error - self._prev_error_rad + math.pi) % TWO_PI - math.pi  # (wrapped)
             self._accum_rad += change if self._signed_sum else abs(change)
         self._prev_error_rad = error
         trap_distance = (math.hypot(x - self._trap[0], y - self._trap[1])
@@ -224,7 +224,8 @@ class Agpm:
             AgpmState, mode=self._mode, goal=goal, active_goal=active, virtual_goal=self._virtual,
             trap_point=self._trap, trap_count=self._trap_count, escape_count=self._escape_count,
             direction_error_accum_rad=self._accum_rad,
-            theta_target_rad=math.atan2(active[1] - y, active[0] - x), events=tuple(events))
+            theta_target_rad=math.atan2(active[1] - y, active[0] - x),
+            events=tuple(events) if events else ())
         return self._state
 
     @staticmethod
