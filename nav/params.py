@@ -26,6 +26,27 @@ def _front_axes_rad() -> tuple[float, ...]:
     return tuple(math.radians(-78.75 + SENSOR_SECTOR_DEG * i) for i in range(8))
 
 
+_VALIDATED = "_validated"  # instance-dict key of `_checks_once` (not a dataclass field)
+
+
+def _checks_once(validate: Callable[..., Any]) -> Callable[..., Any]:
+    """`validate` of a frozen parameter set, its checks run once per instance: the fields
+    cannot change, so neither can the answer (a simulation hands the same sets to the
+    navigator and each of its parts, which all check them: ~0.4 ms a construction). A set
+    that failed is checked again (and fails again) each call. The mark lives in the
+    instance dict, outside the fields: equality, hashing, repr and replace() ignore it."""
+    @functools.wraps(validate)
+    def checked(self: Any, *args: Any, **kwargs: Any) -> Any:
+        state = self.__dict__
+        if _VALIDATED in state:
+            return self if state[_VALIDATED] else None
+        result = validate(self, *args, **kwargs)
+        state[_VALIDATED] = result is self
+        return result
+
+    return checked
+
+
 def _check(condition: bool, name: str, message: str) -> None:
     if not condition:
         raise ValueError(f"{name}: {message}")
@@ -84,6 +105,7 @@ class RangeSensorSpec:
     decrement: int
     grid_range_m: float
 
+    @_checks_once
     def validate(self, name: str = "range_sensor") -> None:
         _check(self.kind in RANGE_FRAME_FIELDS, f"{name}.kind",
                f"must be one of {', '.join(RANGE_FRAME_FIELDS)}, got {self.kind!r}")
@@ -239,6 +261,7 @@ class RobotParams:
         """2*pi*r / (P*G): distance one encoder tick moves a wheel (2.17, 2.18)."""
         return 2.0 * math.pi * self.wheel_radius_m / (self.encoder_pulses_per_rev * self.gear_ratio)
 
+    @_checks_once
     def validate(self) -> None:
         check_ranges(self)
         _check_finite_positive(self, "radius_m", "wheel_radius_m", "wheelbase_m", "gear_ratio",
@@ -304,6 +327,7 @@ class VfhParams:
         """d_max = sqrt(2) (ws - 1) / 2 cells (2.23), in metres."""
         return math.sqrt(2.0) * (self.window_cells - 1) / 2.0 * self.cell_m
 
+    @_checks_once
     def validate(self) -> None:
         check_ranges(self)
         _check_finite_positive(self, "cell_m", "sector_deg", "threshold", "laser_grid_range_m")
@@ -336,6 +360,7 @@ class NetworkParams:
     epochs: int = 50_000
     target_mse: float = 0.012
 
+    @_checks_once
     def validate(self) -> None:
         check_ranges(self)
         _check(len(self.output_corrections_deg) == 8, "output_corrections_deg", "must list 8 values")
@@ -367,6 +392,7 @@ class SteeringParams:
     # literal theta_steer = theta_Tar + theta). See nav/methods/neural_vfh.py.
     correction_reference: str = "heading"
 
+    @_checks_once
     def validate(self) -> None:
         check_ranges(self)
         _check_finite_positive(self, "collision_radius_m", "human_radius_gain",
@@ -408,6 +434,7 @@ class AgpmParams:
     # beside straight ahead; 4: +/-45 deg, a wall rather than a post the network steers round).
     wall_wedges: int = 4
 
+    @_checks_once
     def validate(self) -> None:
         check_ranges(self)
         _check_finite_positive(self, *[f.name for f in fields(self)
@@ -439,6 +466,7 @@ class LocalizationParams:
     odometry_sigma_per_m: float = 0.02  # EKF process noise: wheel distance std per metre
     gate_chi2: float = 11.8  # EKF innovation gate (chi-square, 2 dof, ~0.27 %)
 
+    @_checks_once
     def validate(self) -> None:
         check_ranges(self)
         _check_finite_positive(self, "gps_counter_clock_hz", "speed_of_sound_m_s",
@@ -461,6 +489,7 @@ class NavParams:
     agpm: AgpmParams = field(default_factory=AgpmParams)
     localization: LocalizationParams = field(default_factory=LocalizationParams)
 
+    @_checks_once
     def validate(self) -> NavParams:
         for part in (self.robot, self.vfh, self.network, self.steering, self.agpm,
                      self.localization):

@@ -492,8 +492,9 @@ class PolarHistogram:
         self._smoother = self._smoothing_matrix(vfh)
         # its nonzero entries, row by row in column order, for the kernel (a circulant matrix:
         # every row has as many)
-        self._band_cols = np.array([row.nonzero()[0] for row in self._smoother], dtype=np.int64)
-        self._band_weights = np.array([row[row.nonzero()[0]] for row in self._smoother])
+        band_rows, band_cols = np.nonzero(self._smoother)  # row by row, columns ascending
+        self._band_cols = band_cols.astype(np.int64).reshape(self.n_sectors, -1)
+        self._band_weights = self._smoother[band_rows, band_cols].reshape(self.n_sectors, -1)
         # HistogramGrid.update_window_density's arguments from these tables, packed
         self._density_tables = (self._sector_flat, np.stack([self._weight_flat, self._d_flat]),
                                 self._band_cols, self._band_weights, self.threshold)
