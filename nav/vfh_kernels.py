@@ -153,20 +153,7 @@ def _window_density(grid: np.ndarray, row0: int, col0: int, ws: int, sector_flat
     """The active window grid[row0:row0 + ws, col0:col0 + ws] as a fresh (ws, ws) uint8 array
     and its polar density (`_polar_density`, same order: bit-identical), in one pass."""
     window = np.empty((ws, ws), dtype=np.uint8)
-    pod = np.empty(n_sectors)
-    _window_density_into(grid, row0, col0, sector_flat, weight_flat, d_flat, max_distance_m,
-                         window, pod)
-    return window, pod
-
-
-@numba.njit(cache=True, nogil=True)
-def _window_density_into(grid: np.ndarray, row0: int, col0: int, sector_flat: np.ndarray,
-                         weight_flat: np.ndarray, d_flat: np.ndarray, max_distance_m: float,
-                         window: np.ndarray, pod: np.ndarray) -> None:
-    """`_window_density` into the caller's window (ws, ws) uint8 and pod (n_sectors,)
-    (both overwritten)."""
-    ws = window.shape[0]
-    pod[:] = 0.0
+    pod = np.zeros(n_sectors)
     for r in range(ws):
         src = grid[row0 + r]
         dst = window[r]
@@ -182,6 +169,7 @@ def _window_density_into(grid: np.ndarray, row0: int, col0: int, sector_flat: np
             i = r * ws + c
             if v != 0 and d_flat[i] <= max_distance_m:
                 pod[sector_flat[i]] += float(v) * float(v) * weight_flat[i]
+    return window, pod
 
 
 @numba.njit(cache=True, nogil=True)
@@ -189,21 +177,14 @@ def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) ->
     """h'_k of (2.24): row k of the circulant smoothing matrix times pod, over the row's
     nonzero entries (band_cols (n, m) ascending, band_weights (n, m)) summed in column order:
     exactly the dense row-by-row dot product, as the matrix's zeros add nothing."""
-    spod = np.empty(band_cols.shape[0])
-    _smooth_into(pod, band_cols, band_weights, spod)
-    return spod
-
-
-@numba.njit(cache=True, nogil=True)
-def _smooth_into(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray,
-                 spod: np.ndarray) -> None:
-    """`_smooth` into the caller's spod (n,) (overwritten)."""
     n, m = band_cols.shape
+    spod = np.empty(n)
     for k in range(n):
         total = 0.0
         for j in range(m):
             total += band_weights[k, j] * pod[band_cols[k, j]]
         spod[k] = total
+    return spod
 
 
 @numba.njit(cache=True, nogil=True)
@@ -243,13 +224,10 @@ def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: 
                          ray_ints: np.ndarray, grid_floats: np.ndarray, grid_ints: np.ndarray,
                          mark: np.ndarray, scan_buf: np.ndarray,
                          sector_flat: np.ndarray, weight_d_flat: np.ndarray,
-                         band_cols: np.ndarray, band_weights: np.ndarray, threshold: float,
-                         window: np.ndarray, pod: np.ndarray, spod: np.ndarray,
-                         binary: np.ndarray) -> None:
-    """`_himm_update`, `_window_density` and `_smooth` in one dispatch (the navigator's step),
-    into the caller's fresh window (ws, ws) uint8, pod, spod (n_sectors,) float64 and binary
-    (n_sectors,) bool = spod > threshold (arrays made in Python cost less than arrays a
-    kernel returns: numba boxes each of those through a Python call).
+                         band_cols: np.ndarray, band_weights: np.ndarray, threshold: float
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`_himm_update`, `_window_density` and `_smooth` in one dispatch (the navigator's step):
+    (window, pod, spod, binary = spod > threshold).
 
     The constant tables come packed (each argument costs the dispatch ~40 ns): ray_floats (6,
     R) rows max range [m], sensor offset [cells], scan start [cells], body-frame cos and sin of
@@ -267,11 +245,10 @@ def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: 
                  rays_inside, certainty_max, idx_buf, ray_floats[2], ray_ints[3], mark,
                  scan_buf, ray_floats[5])
     grid = biased[bias_flat:].reshape((n, n))
-    _window_density_into(grid, row0, col0, sector_flat, weight_d_flat[0], weight_d_flat[1],
-                         max_distance_m, window, pod)
-    _smooth_into(pod, band_cols, band_weights, spod)
-    for k in range(spod.shape[0]):
-        binary[k] = spod[k] > threshold
+    window, pod = _window_density(grid, row0, col0, ws, sector_flat, weight_d_flat[0],
+                                  weight_d_flat[1], max_distance_m, band_cols.shape[0])
+    spod = _smooth(pod, band_cols, band_weights)
+    return window, pod, spod, spod > threshold
 
 
 @numba.njit(cache=True, nogil=True)
