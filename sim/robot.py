@@ -34,7 +34,6 @@ from nav.types import (
 from sim.crowd import Crowd, has_social
 from sim.params import SimParams
 from sim.sensors import (
-    CROWD_HUMANS,
     ECHO_BEAMS,
     Compass,
     Encoders,
@@ -56,6 +55,9 @@ STRAIGHT_OMEGA_EPS = 1e-9  # [rad/s] below this the arc is integrated as a strai
 # slack of the PIR gate (SimRobot.sense) over the detectors' reach: far above the rounding of
 # a detector's position and distance (a few ulp of the coordinates)
 PIR_GATE_MARGIN_M = 1e-6
+# the PIR gate runs for worlds of up to this many humans (a loop over a few centres costs less
+# than the detectors' call it saves; a crowd's detectors read the bodies in one compiled call)
+PIR_GATE_MAX_HUMANS = 4
 
 
 class PhysicsWorld(Protocol):
@@ -225,10 +227,11 @@ class SimRobot:
         # A detector fires only for a human centre within pir_max_range_m of the detector,
         # which sits sensor_offset_m from the body centre (PirSensors): a human farther than
         # their sum from the centre fires none, so sense skips the detectors' cone and
-        # line-of-sight tests unless one is that near. Few humans only (a crowd's PIR is one
-        # compiled call that reads the bodies itself). Squared, with PIR_GATE_MARGIN_M slack.
+        # line-of-sight tests unless one is that near. Few humans only
+        # (PIR_GATE_MAX_HUMANS). Squared, with PIR_GATE_MARGIN_M slack.
         self._pir_gate_reach2_m2 = None
-        if self._pir_quiet is None and 0 < len(getattr(world, "humans", ())) <= CROWD_HUMANS:
+        if (self._pir_quiet is None
+                and 0 < len(getattr(world, "humans", ())) <= PIR_GATE_MAX_HUMANS):
             reach_m = self.robot.pir_max_range_m + self.robot.sensor_offset_m + PIR_GATE_MARGIN_M
             self._pir_gate_reach2_m2 = reach_m * reach_m
         self._pir_none = (False,) * n_pir

@@ -31,7 +31,11 @@ from sim.sensor_kernels import scan_readings
 from sim.world import RayFan, World
 from sim.world_kernels import range_readings
 
-CROWD_HUMANS = 4  # PIR: more humans than this take one compiled call (World.pir_flags)
+# PIR: more humans than this take one compiled call (World.pir_flags). 0: every world with
+# humans does: even for the two of default.json the call costs a fifth of the per-pair loop
+# with its cast_rays (5 us against 28 us a step with a human in range; the same flags: the
+# loop stays for worlds without pir_flags and as the reference of the kernel's test)
+CROWD_HUMANS = 0
 
 RATE_EPS_S = 1e-9  # tolerance when comparing a frame time with a sensor's next due time
 ECHO_BEAMS = ("cone", "narrow")  # beam models RangeSensors casts (nearest echo per reading)
