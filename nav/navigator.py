@@ -90,11 +90,6 @@ class Navigator:
         self._sonar_ir_only = [spec.kind for spec in specs] in (["sonar", "ir"], ["sonar"],
                                                                 ["ir"])
         self._all_valid = ((True,) * self._n_sonar, (True,) * self._n_ir)  # a healthy frame
-        # MethodContext.human_bits of each pattern of two PIR flags: shared read-only arrays
-        # (no detector fired: NO_HUMAN_BITS, which the methods know by identity)
-        self._human_bits = {(right, left): _read_only_bits(right, left)
-                            for right in (False, True) for left in (False, True)}
-        self._human_bits[(False, False)] = NO_HUMAN_BITS
         # read every step: looked up once
         self._goal_tolerance_m = params.steering.goal_tolerance_m
         self._approach_gain_per_s = params.steering.goal_approach_gain_per_s
@@ -173,13 +168,9 @@ class Navigator:
         window, window_origin, pod, spod, binary = self._grid.update_window_density(
             float(x_m), float(y_m), float(heading_rad), ranges, self._polar, cutoff_m)
         pir = frame.pir_detected
-        # a pair of flags (every step of the paper suite): its shared read-only bits
-        try:
-            human_bits = self._human_bits.get(pir) if type(pir) is tuple else None
-        except TypeError:  # an unhashable entry: the general conversion says what it is
-            human_bits = None
-        if human_bits is None:
-            human_bits = np.array([1.0 if flag else 0.0 for flag in pir[:2]])
+        # no detector fired (most steps): the shared read-only zeros (the methods know them)
+        human_bits = (NO_HUMAN_BITS if type(pir) is tuple and pir == (False, False)
+                      else np.array([1.0 if flag else 0.0 for flag in pir[:2]]))
         ctx = frozen_from_fields(MethodContext, pose=pose, goal_xy=self._goal, window=window,
                                  pod=pod, spod=spod, binary=binary, human_bits=human_bits,
                                  polar=self._polar, dt_s=dt_s, time_s=float(frame.time_s),
@@ -271,13 +262,6 @@ class Navigator:
         if all(isinstance(part, list) for part in parts):
             return [r for part in parts for r in part], nearest_m
         return np.concatenate([np.asarray(part, dtype=np.float64) for part in parts]), nearest_m
-
-
-def _read_only_bits(right: bool, left: bool) -> np.ndarray:
-    """The (2,) human bits [right, left] of two PIR flags, read-only (shared by steps)."""
-    bits = np.array([1.0 if right else 0.0, 1.0 if left else 0.0])
-    bits.flags.writeable = False
-    return bits
 
 
 def _clean_scan(values: object, count: int, name: str, invalid: list[str]
