@@ -13,6 +13,7 @@ entry takes a PathCurve too (it reads `opts["pen"]`).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -53,6 +54,37 @@ def short_line_path(x: np.ndarray, y: np.ndarray) -> QPainterPath:
     for px, py in zip(xs[1:], ys[1:], strict=True):
         path.lineTo(px, py)
     return path
+
+
+# 1-2-5 steps for an axis's labelled ticks (times a power of ten)
+_NICE_STEPS = (1.0, 2.0, 5.0, 10.0)
+MIN_LABEL_GAP_LINES = 1.3  # labelled ticks of a vertical axis: at least this many text lines apart
+
+
+def nice_step_at_least(step: float) -> float:
+    """The smallest 1-2-5 x 10^k that is >= step (> 0)."""
+    decade = 10.0 ** math.floor(math.log10(step))
+    return next(n * decade for n in _NICE_STEPS if n * decade >= step * (1.0 - 1e-12))
+
+
+class ReadableTicksAxis(pg.AxisItem):
+    """An AxisItem whose labelled ticks, on a vertical axis, stay MIN_LABEL_GAP_LINES text
+    lines apart. pyqtgraph always labels at least two major ticks, so a plot squeezed to a
+    few tens of pixels (a laptop's localisation dock) printed "0" over "-20"; here the major
+    spacing grows in 1-2-5 steps until the labels fit, and the spacing pyqtgraph chose stays
+    as the minor level (grid lines; its labels are dropped when they would crowd)."""
+
+    def tickSpacing(self, minVal: float, maxVal: float, size: float):  # noqa: N802, N803
+        levels = super().tickSpacing(minVal, maxVal, size)
+        span = abs(maxVal - minVal)
+        if self.orientation not in ("left", "right") or not levels or span == 0 or size <= 0:
+            return levels
+        font = self.style.get("tickFont") or self.font()
+        min_gap = MIN_LABEL_GAP_LINES * QFontMetrics(font).height() * span / size  # data units
+        major = levels[0][0]
+        if major >= min_gap:
+            return levels
+        return [(nice_step_at_least(min_gap), 0.0), (major, 0.0)]
 
 
 def cache_axes(plot: pg.PlotWidget) -> None:

@@ -14,7 +14,7 @@ from PySide6.QtCore import QSize, Qt
 from PySide6.QtGui import QAbstractTextDocumentLayout, QColor, QPainter, QPalette, QTextDocument
 from PySide6.QtWidgets import QLabel, QSizePolicy, QWidget
 
-from app.plot_items import PixelText, cache_axes
+from app.plot_items import PixelText, ReadableTicksAxis, cache_axes
 from nav.methods import UnknownMethodError, method_class
 
 # One palette for all panels, readable on pyqtgraph's default dark background.
@@ -79,7 +79,7 @@ def nice_ceiling(value: float) -> float:
 def make_plot(title: str = "", x_label: str = "", y_label: str = "",
               parent: Any = None) -> pg.PlotWidget:
     """A PlotWidget with labelled axes, no mouse-menu clutter, grid on, axes cached."""
-    plot = pg.PlotWidget(parent=parent)
+    plot = pg.PlotWidget(parent=parent, axisItems={"left": ReadableTicksAxis("left")})
     cache_axes(plot)
     if title:
         plot.setTitle(title, size="9pt")  # small: panels share a laptop screen

@@ -45,6 +45,10 @@ CHART_LEFT_AXIS_PX = 54  # room for "20000" and the axis title
 SECTOR_BIT_DEG = 22.5  # the network's robot-relative wedges (paper 3.1)
 _BIT_RING = (1.04, 1.16)  # sector-bit ring, as fractions of the polar view's outer radius
 _RAY_EXTENT = 1.2  # heading rays reach past the bit ring
+# Where each ring's label sits [deg, CCW from +x], inner to outer: on one ray the labels of
+# the rings at 0.5, 0.71 and 1.0 of the radius overlapped in a small view; fanned out, the
+# rings' heights at these angles are a third of the radius apart.
+_RING_LABEL_DEG = (150.0, 125.0, 100.0)
 
 
 def sector_centres_deg(n_sectors: int) -> np.ndarray:
@@ -162,14 +166,16 @@ class HistogramPanel(QWidget):
             self.polar.addItem(item)
 
         self.chart = make_plot("POD / SPOD by sector", "world angle [deg]", "density")
-        # The threshold's label sits at the left end of its line, the legend at the top right,
-        # so a high threshold no longer writes over the legend.
+        # No legend: the line under the plots names POD, SPOD and the threshold in their
+        # colours, and a legend in the corner lay under the target / steer marks' labels.
         self.chart.setXRange(0, 360, padding=0.01)
-        self.chart.getAxis("bottom").setTicks([[(a, str(a)) for a in range(0, 361, 45)]])
+        # Labels every 90 deg, and the 45s between them only where the axis has room for them
+        # (pyqtgraph drops a minor level's text that would crowd: "135180" in a narrow dock).
+        self.chart.getAxis("bottom").setTicks([[(a, str(a)) for a in range(0, 361, 90)],
+                                               [(a, str(a)) for a in range(45, 360, 90)]])
         # A fixed width: the density labels ("500", "5000") would resize the axis, and with it
         # the whole chart, each time the scale moves.
         self.chart.getAxis("left").setWidth(CHART_LEFT_AXIS_PX)
-        legend = self.chart.addLegend(offset=(-5, 5))
         self.occupied_bars = BarPath(x=[0.0], height=[0.0], width=5.0,
                                      brush=pg.mkBrush(COLOR_OCCUPIED))
         self.chart.addItem(self.occupied_bars)
@@ -177,12 +183,11 @@ class HistogramPanel(QWidget):
         self.pod_bars = BarPath(x=[0.0], height=[0.0], width=4.0,
                                 brush=pg.mkBrush(*COLOR_POD, 160))
         self.chart.addItem(self.pod_bars)
-        # A thin line over the bars carries the POD series too, so it shows in the legend.
+        # A thin line over the bars outlines the POD series; SPOD is a line alone.
         self.pod_curve = PathCurve(pen=pg.mkPen(COLOR_POD, width=1), name="POD")
         self.spod_curve = PathCurve(pen=pg.mkPen(COLOR_SPOD, width=1), name="SPOD")
         for item in (self.pod_curve, self.spod_curve):
             self.chart.addItem(item)
-            legend.addItem(item, item.opts["name"])
         # Marks across the fixed ranges (app/plot_items.MarkLine): an InfiniteLine moved its
         # label through Python on every step and repainted the chart twice.
         self.threshold_line = MarkLine(
@@ -320,13 +325,14 @@ class HistogramPanel(QWidget):
         circle = np.linspace(0.0, 2.0 * math.pi, 121)
         r_thr = float(polar_radius(np.array(threshold)))
         self.threshold_circle.setData(r_thr * np.cos(circle), r_thr * np.sin(circle))
-        for ring, label, fraction in zip(self._rings, self._ring_labels, (0.25, 0.5, 1.0),
-                                         strict=True):
+        for ring, label, fraction, label_deg in zip(self._rings, self._ring_labels,
+                                                    (0.25, 0.5, 1.0), _RING_LABEL_DEG, strict=True):
             value = scale * fraction  # ring at sqrt(value): labelled with the density it marks
             r = float(polar_radius(np.array(value)))
             ring.setData(r * np.cos(circle), r * np.sin(circle))
             label.setText(f"{value:g}")
-            label.setPos(r * math.cos(math.radians(100)), r * math.sin(math.radians(100)))
+            label.setPos(r * math.cos(math.radians(label_deg)),
+                         r * math.sin(math.radians(label_deg)))
         extent = self.outer_radius * (_RAY_EXTENT + 0.05)
         self.polar.setRange(xRange=(-extent, extent), yRange=(-extent, extent), padding=0.0)
 

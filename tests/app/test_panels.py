@@ -709,3 +709,29 @@ def test_localization_series_take_the_skipped_steps_once(qtbot):
     panel.add_steps([make_record(index=3)])  # already taken: not added again
     panel.set_step(make_record(index=4))
     assert panel.fused_error.n == 4 and panel.dr_error.n == 4
+
+
+def test_polar_ring_labels_do_not_overlap_in_a_small_view(qtbot):
+    from PySide6.QtCore import QRectF
+    from PySide6.QtWidgets import QApplication
+
+    from app.panels import HistogramPanel
+
+    panel = HistogramPanel()
+    qtbot.addWidget(panel)
+    panel.resize(420, 260)  # a laptop's dock: the polar view about 170 px across
+    panel.show()
+    qtbot.waitExposed(panel)
+    panel.set_step(make_record())
+    QApplication.processEvents()  # the view's range reaches its transform
+    view = panel.polar.scene().views()[0]
+    boxes = []
+    for label in panel._ring_labels:
+        at = view.mapFromScene(label.scenePos())
+        offset, size = label.offset(), label.pixmap().size()
+        boxes.append(QRectF(at.x() + offset.x(), at.y() + offset.y(),
+                            size.width(), size.height()).adjusted(3, 3, -3, -3))  # text, not margin
+    assert [label.toPlainText() for label in panel._ring_labels] == ["500", "1000", "2000"]
+    for i in range(len(boxes)):
+        for j in range(i + 1, len(boxes)):
+            assert not boxes[i].intersects(boxes[j]), (i, j, boxes[i], boxes[j])

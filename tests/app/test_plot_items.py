@@ -350,3 +350,34 @@ def test_a_short_line_is_the_same_path_as_array_to_qpath(qtbot):
     curve.setData(x, y)  # a NaN still breaks the line: the long way, as "finite"
     assert elements(curve.path()) == elements(pg.arrayToQPath(x, y, connect="finite"))
     assert (1.0, 1.0, 0) in elements(curve.path())  # a new subpath after the NaN
+
+
+def test_nice_step_at_least_picks_the_next_1_2_5_step():
+    from app.plot_items import nice_step_at_least
+
+    assert nice_step_at_least(13.0) == pytest.approx(20.0)
+    assert nice_step_at_least(20.0) == pytest.approx(20.0)
+    assert nice_step_at_least(21.0) == pytest.approx(50.0)
+    assert nice_step_at_least(0.07) == pytest.approx(0.1)
+    assert nice_step_at_least(3.0) == pytest.approx(5.0)
+
+
+def test_a_squeezed_vertical_axis_keeps_its_labels_a_text_line_apart(qtbot):
+    import pyqtgraph as pg
+    from PySide6.QtGui import QFontMetrics
+
+    from app.plot_items import MIN_LABEL_GAP_LINES, ReadableTicksAxis
+
+    axis = ReadableTicksAxis("left")
+    line_px = QFontMetrics(axis.font()).height()
+    # +/-25 deg over 30 px: pyqtgraph's own major spacing (10 or 20) puts labels 6-12 px apart
+    plain = pg.AxisItem("left").tickSpacing(-25.0, 25.0, 30.0)[0][0]
+    assert plain * 30.0 / 50.0 < MIN_LABEL_GAP_LINES * line_px  # would overlap
+    levels = axis.tickSpacing(-25.0, 25.0, 30.0)
+    major = levels[0][0]
+    assert major * 30.0 / 50.0 >= MIN_LABEL_GAP_LINES * line_px
+    assert levels[1][0] == plain  # pyqtgraph's spacing stays as the minor level
+    # a tall axis keeps pyqtgraph's spacing unchanged; a horizontal one is never changed
+    assert axis.tickSpacing(-25.0, 25.0, 400.0) == pg.AxisItem("left").tickSpacing(-25.0, 25.0, 400.0)
+    bottom = ReadableTicksAxis("bottom")
+    assert bottom.tickSpacing(-25.0, 25.0, 30.0) == pg.AxisItem("bottom").tickSpacing(-25.0, 25.0, 30.0)
