@@ -21,7 +21,7 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoCommand, QUndoStack
 
-from app.map_view import outlines_of
+from app.map_shapes import outlines_of
 from nav.types import Pose2D
 
 TOOLS = ("select", "wall", "box", "polygon", "circle", "human", "human_path", "trap_U",
@@ -690,7 +690,7 @@ class MapEditor(QObject):
             elif ref is not None and ref[0] == "humans":
                 human = self.get(ref)
                 shapes = [np.asarray(human.path, dtype=float).reshape(-1, 2)]
-                from app.map_view import circle_points
+                from app.map_shapes import circle_points
 
                 hx, hy = human.position_at(0.0)
                 shapes.append(circle_points(hx, hy, human.radius_m + 0.05))
@@ -698,7 +698,7 @@ class MapEditor(QObject):
                 for zone_m in (human.intimate_zone_m, human.personal_zone_m):
                     shapes.append(circle_points(hx, hy, human.radius_m + zone_m))
             elif ref is not None:
-                from app.map_view import circle_points
+                from app.map_shapes import circle_points
 
                 obj = self.get(ref)
                 x, y = (obj.x_m, obj.y_m) if hasattr(obj, "x_m") else obj[:2]

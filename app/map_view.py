@@ -5,13 +5,16 @@ Static obstacles are drawn as ONE filled QGraphicsPathItem built from all outlin
 editor drags an object, that object is left out of the batch (rebuilt once at drag start) and
 drawn by a small overlay item that alone is updated on every mouse move.
 
+The geometry it draws is computed in app/map_shapes.py; the layers fed from telemetry (the
+robot's known grid, the method's internals) are in app/map_layers.py.
+
 Coordinates are world metres, x right, y up (the ViewBox keeps aspect 1:1).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -20,11 +23,23 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, QPixmap, QTransform
 from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
+from app.map_layers import KnownGrid, MethodOverlay, _heat_lut
+from app.map_shapes import (
+    beam_segments,
+    circle_points,
+    concat_with_breaks,
+    covariance_ellipse,
+    outlines_of,
+    scan_beam_pairs,
+    shapes_path,
+    sonar_cone_shapes,
+    static_batch_xy,
+    xy_path,
+)
 from app.plot_items import CellImage, DiscPath, PathCurve, PixelMarkers, cache_axes
 from nav.params import range_sensor_specs
 from nav.types import RANGE_FRAME_FIELDS
 
-CIRCLE_VERTICES = 32  # circles are drawn as regular 32-gons
 LEGEND_ROOM_FRACTION = 0.2  # fit_bounds leaves this much of the floor's height for the legend
 IMAGE_BATCH_OUTLINES = 5_000  # more static outlines than this are drawn as one image
 IMAGE_BATCH_MAX_PX = 2048  # its longer side (a 50 m world: 2.4 cm a pixel)
@@ -35,389 +50,7 @@ OBSTACLE_FILL = QColor(90, 90, 100, 200)
 OBSTACLE_EDGE = QColor(40, 40, 50)
 DRAG_FILL = QColor(230, 140, 30, 170)
 SELECT_PEN = "#d62728"
-
-
-# -- geometry for drawing -------------------------------------------------------------------
-def circle_points(x_m: float, y_m: float, radius_m: float, n: int = CIRCLE_VERTICES) -> np.ndarray:
-    """Shape (n + 1, 2): a closed regular n-gon approximating the circle."""
-    t = np.linspace(0.0, 2.0 * math.pi, n + 1)
-    return np.column_stack([x_m + radius_m * np.cos(t), y_m + radius_m * np.sin(t)])
-
-
-def wall_points(x0: float, y0: float, x1: float, y1: float, thickness_m: float) -> np.ndarray:
-    """Shape (5, 2): the closed rectangle of a thick wall centred on the segment p0-p1."""
-    dx, dy = x1 - x0, y1 - y0
-    length = math.hypot(dx, dy)
-    if length < 1e-12:
-        nx, ny = 0.0, 1.0
-    else:
-        nx, ny = -dy / length, dx / length
-    h = 0.5 * max(thickness_m, 0.0)
-    return np.array([[x0 + nx * h, y0 + ny * h], [x1 + nx * h, y1 + ny * h],
-                     [x1 - nx * h, y1 - ny * h], [x0 - nx * h, y0 - ny * h],
-                     [x0 + nx * h, y0 + ny * h]])
-
-
-def polygon_points(points: Iterable[Sequence[float]]) -> np.ndarray:
-    """Shape (N + 1, 2): the polygon's vertices, closed."""
-    arr = np.asarray(list(points), dtype=float).reshape(-1, 2)
-    if arr.shape[0] == 0:
-        return arr
-    return np.vstack([arr, arr[:1]])
-
-
-def trap_wall_list(trap: Any) -> list[tuple[float, float, float, float]]:
-    """The trap prefab's walls as (x0, y0, x1, y1) segments (sim.traps is the geometry's owner)."""
-    from sim.traps import trap_walls
-
-    return [(w.x0_m, w.y0_m, w.x1_m, w.y1_m) for w in trap_walls(trap)]
-
-
-def outlines_of(obj: Any) -> list[np.ndarray]:
-    """Closed outlines (each (N, 2)) of one scenario object: obstacle, trap prefab."""
-    if hasattr(obj, "radius_m") and hasattr(obj, "x_m") and not hasattr(obj, "kind"):
-        return [circle_points(obj.x_m, obj.y_m, obj.radius_m)]
-    if hasattr(obj, "points"):
-        return [polygon_points(obj.points)]
-    if hasattr(obj, "x0_m"):
-        return [wall_points(obj.x0_m, obj.y0_m, obj.x1_m, obj.y1_m, obj.thickness_m)]
-    if hasattr(obj, "kind") and hasattr(obj, "depth_m"):
-        return [wall_points(*w, obj.thickness_m) for w in trap_wall_list(obj)]
-    raise TypeError(f"obstacle: cannot draw a {type(obj).__name__}")
-
-
-def concat_with_breaks(shapes: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """(x, y) arrays of all shapes joined with NaN breaks (for connect='finite')."""
-    if not shapes:
-        return np.zeros(0), np.zeros(0)
-    parts = []
-    nan_row = np.full((1, 2), np.nan)
-    for shape in shapes:
-        parts.append(shape)
-        parts.append(nan_row)
-    joined = np.vstack(parts)
-    return joined[:, 0], joined[:, 1]
-
-
-def shapes_path(shapes: Sequence[np.ndarray]) -> QPainterPath:
-    """One QPainterPath with a closed subpath per shape."""
-    x, y = concat_with_breaks(shapes)
-    if x.size == 0:
-        return QPainterPath()
-    path = pg.arrayToQPath(x, y, connect="finite")
-    path.setFillRule(Qt.FillRule.WindingFill)
-    return path
-
-
-def batch_circle_vertices(radius_m: np.ndarray) -> np.ndarray:
-    """Vertices per circle in the static batch: small circles need fewer to look round (a
-    100,000-obstacle world draws a third as many points)."""
-    r = np.asarray(radius_m, dtype=float)
-    return np.where(r < 0.3, 12, np.where(r < 1.0, 20, CIRCLE_VERTICES))
-
-
-def static_batch_xy(obstacles: Sequence[Any], traps: Sequence[Any],
-                    exclude: tuple[str, int] | None = None) -> tuple[np.ndarray, np.ndarray, int]:
-    """(x, y, outline count) of every obstacle and trap outline, closed, NaN between outlines,
-    for one QPainterPath. Vectorised by kind (circles, walls, polygons of one vertex count), so
-    100,000 obstacles take a fraction of a second instead of one Python call each."""
-    skip_obstacle = exclude[1] if exclude is not None and exclude[0] == "obstacles" else -1
-    skip_trap = exclude[1] if exclude is not None and exclude[0] == "traps" else -1
-    circles: list[tuple[float, float, float]] = []
-    walls: list[tuple[float, float, float, float, float]] = []
-    polygons: dict[int, list[Any]] = {}
-    others: list[np.ndarray] = []
-    for i, ob in enumerate(obstacles):
-        if i == skip_obstacle:
-            continue
-        if hasattr(ob, "points"):
-            polygons.setdefault(len(ob.points), []).append(ob.points)
-        elif hasattr(ob, "x0_m"):
-            walls.append((ob.x0_m, ob.y0_m, ob.x1_m, ob.y1_m, ob.thickness_m))
-        elif hasattr(ob, "radius_m"):
-            circles.append((ob.x_m, ob.y_m, ob.radius_m))
-        else:
-            others.extend(outlines_of(ob))
-    for i, trap in enumerate(traps):
-        if i != skip_trap:
-            others.extend(outlines_of(trap))
-    blocks: list[np.ndarray] = []  # each (K, M, 2): K outlines of M points, the last one NaN
-    if circles:
-        c = np.asarray(circles, dtype=float)
-        counts = batch_circle_vertices(c[:, 2])
-        for n in np.unique(counts):
-            sel = c[counts == n]
-            t = np.linspace(0.0, 2.0 * math.pi, int(n) + 1)
-            block = np.full((sel.shape[0], int(n) + 2, 2), np.nan)
-            block[:, :-1, 0] = sel[:, :1] + sel[:, 2:3] * np.cos(t)
-            block[:, :-1, 1] = sel[:, 1:2] + sel[:, 2:3] * np.sin(t)
-            blocks.append(block)
-    if walls:
-        w = np.asarray(walls, dtype=float)
-        dx, dy = w[:, 2] - w[:, 0], w[:, 3] - w[:, 1]
-        length = np.hypot(dx, dy)
-        safe = np.where(length < 1e-12, 1.0, length)
-        nx = np.where(length < 1e-12, 0.0, -dy / safe)
-        ny = np.where(length < 1e-12, 1.0, dx / safe)
-        h = 0.5 * np.maximum(w[:, 4], 0.0)
-        block = np.full((w.shape[0], 6, 2), np.nan)
-        for k, (px, py, sign) in enumerate(((0, 1, 1), (2, 3, 1), (2, 3, -1), (0, 1, -1),
-                                            (0, 1, 1))):
-            block[:, k, 0] = w[:, px] + sign * nx * h
-            block[:, k, 1] = w[:, py] + sign * ny * h
-        blocks.append(block)
-    for n, group in polygons.items():
-        pts = np.asarray(group, dtype=float).reshape(len(group), n, 2)
-        block = np.full((len(group), n + 2, 2), np.nan)
-        block[:, :n] = pts
-        block[:, n] = pts[:, 0]
-        blocks.append(block)
-    parts = [b.reshape(-1, 2) for b in blocks]
-    nan_row = np.full((1, 2), np.nan)
-    for outline in others:
-        parts.extend((outline, nan_row))
-    count = sum(b.shape[0] for b in blocks) + len(others)
-    if not parts:
-        return np.zeros(0), np.zeros(0), 0
-    joined = np.vstack(parts)
-    return joined[:, 0], joined[:, 1], count
-
-
-def xy_path(x: np.ndarray, y: np.ndarray) -> QPainterPath:
-    """One QPainterPath from NaN-separated closed outlines."""
-    if x.size == 0:
-        return QPainterPath()
-    path = pg.arrayToQPath(x, y, connect="finite")
-    path.setFillRule(Qt.FillRule.WindingFill)
-    return path
-
-
-def covariance_ellipse(x_m: float, y_m: float, cov_xy: np.ndarray, n_sigma: float = 2.0,
-                       n: int = 48) -> np.ndarray:
-    """Shape (n + 1, 2): the n_sigma ellipse of a (2, 2) position covariance."""
-    cov = np.asarray(cov_xy, dtype=float)[:2, :2]
-    if not np.all(np.isfinite(cov)):
-        return np.zeros((0, 2))
-    cov = 0.5 * (cov + cov.T)
-    eigval, eigvec = np.linalg.eigh(cov)
-    eigval = np.clip(eigval, 0.0, None)
-    t = np.linspace(0.0, 2.0 * math.pi, n + 1)
-    unit = np.vstack([np.cos(t), np.sin(t)])  # (2, n+1)
-    pts = eigvec @ (n_sigma * np.sqrt(eigval)[:, None] * unit)
-    return np.column_stack([x_m + pts[0], y_m + pts[1]])
-
-
-def sonar_cone_shapes(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
-                      ranges_m: Sequence[float], cone_rad: float, max_range_m: float,
-                      offset_m: float, n_arc: int = 8) -> list[np.ndarray]:
-    """One closed wedge (n_arc + 2, 2) per sonar, out to its reading (max range when no echo
-    or invalid). All sonars at once (numpy), as this runs on every frame."""
-    k = min(len(angles_rad), len(ranges_m))
-    if k == 0:
-        return []
-    a = heading_rad + np.asarray(angles_rad, dtype=float)[:k]
-    rng = np.asarray(ranges_m, dtype=float)[:k]
-    r = np.where(np.isfinite(rng), np.minimum(rng, max_range_m), max_range_m)
-    ox, oy = x_m + offset_m * np.cos(a), y_m + offset_m * np.sin(a)
-    arc = a[:, None] + np.linspace(-0.5 * cone_rad, 0.5 * cone_rad, n_arc)[None, :]
-    pts = np.empty((k, n_arc + 2, 2))
-    pts[:, 0, 0], pts[:, 0, 1] = ox, oy
-    pts[:, 1:-1, 0] = ox[:, None] + r[:, None] * np.cos(arc)
-    pts[:, 1:-1, 1] = oy[:, None] + r[:, None] * np.sin(arc)
-    pts[:, -1] = pts[:, 0]
-    return list(pts)
-
-
-def beam_segments(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
-                  ranges_m: Sequence[float], max_range_m: float,
-                  offset_m: float) -> tuple[list[np.ndarray], np.ndarray]:
-    """IR beams: one (2, 2) segment per sensor, and the (K, 2) hit points of finite readings."""
-    segments, hits = [], []
-    for angle, rng in zip(angles_rad, ranges_m, strict=False):
-        a = heading_rad + angle
-        ox, oy = x_m + offset_m * math.cos(a), y_m + offset_m * math.sin(a)
-        r = max_range_m if not math.isfinite(rng) else min(rng, max_range_m)
-        end = (ox + r * math.cos(a), oy + r * math.sin(a))
-        segments.append(np.array([[ox, oy], end]))
-        if math.isfinite(rng):
-            hits.append(end)
-    return segments, np.asarray(hits, dtype=float).reshape(-1, 2)
-
-
-def scan_beam_pairs(x_m: float, y_m: float, heading_rad: float, angles_rad: np.ndarray,
-                    ranges_m: np.ndarray, no_echo_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """A laser scan as one path of segment pairs (for connect="pairs"): x, y (2N,), beam k
-    from the scanner at (x_m, y_m) to its echo, or out to no_echo_m without one; invalid
-    (NaN) beams are left out."""
-    ranges = np.asarray(ranges_m, dtype=float)
-    keep = ~np.isnan(ranges)
-    r = np.where(np.isfinite(ranges), ranges, no_echo_m)[keep]
-    a = heading_rad + np.asarray(angles_rad, dtype=float)[keep]
-    xs = np.empty(2 * r.size)
-    ys = np.empty(2 * r.size)
-    xs[0::2], ys[0::2] = x_m, y_m
-    xs[1::2] = x_m + r * np.cos(a)
-    ys[1::2] = y_m + r * np.sin(a)
-    return xs, ys
-
-
-def _heat_lut() -> np.ndarray:
-    """Shape (16, 4) uint8: certainty 0..15; 0 is transparent so the map shows through."""
-    lut = pg.colormap.get("inferno").getLookupTable(0.15, 1.0, nPts=16, alpha=True)
-    lut = np.asarray(lut, dtype=np.ubyte).copy()
-    lut[:, 3] = np.linspace(0, 200, 16).astype(np.ubyte)
-    lut[0, 3] = 0
-    return lut
-
-
 DOUBLE_CLICK_SLOP_PX = 6  # the click that ends a double-click lands this close to it
-
-
-class KnownGrid:
-    """The robot's own certainty grid as far as its steps show it: each step's active window
-    (NavTelemetry.grid_window, certainty 0..15) pasted where it lies; newer values win.
-
-    `cells` (rows = y, cols = x) starts at `origin_xy` [m] with square cells of `cell_m`; it
-    grows to hold every window pasted (a new cell size starts it again)."""
-
-    GROW_MARGIN_CELLS = 32  # room added on a side that needs it, so growth is rare
-
-    def __init__(self) -> None:
-        self.clear()
-
-    def clear(self) -> None:
-        self.cells: np.ndarray | None = None
-        self.origin_xy = (0.0, 0.0)
-        self.cell_m = 0.0
-
-    def paste(self, window: np.ndarray, origin_xy: tuple[float, float], cell_m: float) -> None:
-        window = np.asarray(window, dtype=float)
-        if window.ndim != 2 or window.size == 0 or not cell_m > 0:
-            return
-        rows, cols = window.shape
-        if self.cells is None or not math.isclose(cell_m, self.cell_m):
-            self.cells = np.zeros((rows, cols))
-            self.origin_xy, self.cell_m = (float(origin_xy[0]), float(origin_xy[1])), float(cell_m)
-        col0 = int(round((origin_xy[0] - self.origin_xy[0]) / self.cell_m))
-        row0 = int(round((origin_xy[1] - self.origin_xy[1]) / self.cell_m))
-        self._grow(row0, col0, rows, cols)
-        col0 = int(round((origin_xy[0] - self.origin_xy[0]) / self.cell_m))
-        row0 = int(round((origin_xy[1] - self.origin_xy[1]) / self.cell_m))
-        self.cells[row0:row0 + rows, col0:col0 + cols] = window
-
-    def _grow(self, row0: int, col0: int, rows: int, cols: int) -> None:
-        have_rows, have_cols = self.cells.shape
-        m = self.GROW_MARGIN_CELLS
-        add_bottom = m if row0 < 0 else 0
-        add_left = m if col0 < 0 else 0
-        add_bottom += max(0, -row0)
-        add_left += max(0, -col0)
-        add_top = max(0, row0 + rows - have_rows)
-        add_right = max(0, col0 + cols - have_cols)
-        add_top += m if add_top else 0
-        add_right += m if add_right else 0
-        if not (add_bottom or add_left or add_top or add_right):
-            return
-        grown = np.zeros((have_rows + add_bottom + add_top, have_cols + add_left + add_right))
-        grown[add_bottom:add_bottom + have_rows, add_left:add_left + have_cols] = self.cells
-        self.cells = grown
-        self.origin_xy = (self.origin_xy[0] - add_left * self.cell_m,
-                          self.origin_xy[1] - add_bottom * self.cell_m)
-
-
-SCORE_BINS = 5  # DWA trajectories are drawn in this many colours, low score red .. high green
-
-
-class MethodOverlay(pg.ItemGroup):
-    """The steering method's internals on the map (telemetry.method_view): DWA's sampled
-    trajectories coloured by score (inadmissible ones grey) and the chosen one; VFH*'s
-    look-ahead tree and its chosen branch; the grid path of dwa / paper* and its waypoint.
-    One entry point, set_view(view); clear() empties it."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.setZValue(5)
-        self.inadmissible_item = pg.PlotDataItem(pen=pg.mkPen(150, 150, 150, 110),
-                                                 connect="finite")
-        self.score_items = [pg.PlotDataItem(pen=pg.mkPen(int(230 * (1 - t)), int(200 * t + 30),
-                                                         60, 170), connect="finite")
-                            for t in np.linspace(0.0, 1.0, SCORE_BINS)]
-        self.chosen_item = pg.PlotDataItem(pen=pg.mkPen("#17becf", width=3))
-        self.tree_item = pg.PlotDataItem(pen=pg.mkPen(120, 120, 200, 160), connect="finite",
-                                         symbol="o", symbolSize=3, symbolPen=None,
-                                         symbolBrush=pg.mkBrush(120, 120, 200, 200))
-        self.branch_item = pg.PlotDataItem(pen=pg.mkPen("#ff00aa", width=3), symbol="o",
-                                           symbolSize=6, symbolBrush="#ff00aa")
-        self.path_item = pg.PlotDataItem(pen=pg.mkPen("#9467bd", width=2))
-        self.waypoint_item = pg.ScatterPlotItem(symbol="+", size=14,
-                                                pen=pg.mkPen("#9467bd", width=2))
-        for item in self.items():
-            self.addItem(item)
-        self._empty = True  # nothing drawn: clearing again would cost 12 setData calls a step
-
-    def items(self) -> list[Any]:
-        return [self.inadmissible_item, *self.score_items, self.tree_item, self.path_item,
-                self.chosen_item, self.branch_item, self.waypoint_item]
-
-    def clear(self) -> None:
-        if self._empty:
-            return
-        for item in self.items():
-            item.setData([], [])
-        self._empty = True
-
-    def set_view(self, view: Any) -> None:
-        from nav.methods.views import DwaView, PlanView, VfhStarView
-
-        self.clear()
-        if view is None:  # a method without internals to show (paper, vfh): stays empty
-            return
-        self._empty = False
-        if isinstance(view, DwaView):
-            self._set_dwa(view)
-            self._set_path(view.path_xy, view.local_goal_xy if len(view.path_xy) else None)
-        elif isinstance(view, VfhStarView):
-            self._set_tree(view)
-        elif isinstance(view, PlanView):
-            self._set_path(view.path_xy, view.waypoint_xy)
-
-    def _set_path(self, path_xy: np.ndarray, waypoint: Any) -> None:
-        path = np.asarray(path_xy, dtype=float).reshape(-1, 2)
-        self.path_item.setData(path[:, 0], path[:, 1])
-        self.waypoint_item.setData(pos=[waypoint] if waypoint is not None else [])
-
-    def _set_dwa(self, view: Any) -> None:
-        traj = np.asarray(view.trajectories_xy, dtype=float)
-        scores = np.asarray(view.scores, dtype=float)
-        finite = np.isfinite(scores)
-        self.inadmissible_item.setData(*_polylines(traj[~finite]), connect="finite")
-        if finite.any():
-            lo, hi = scores[finite].min(), scores[finite].max()
-            t = np.zeros(len(scores)) if hi <= lo else (scores - lo) / (hi - lo)
-            bins = np.minimum((np.nan_to_num(t) * SCORE_BINS).astype(int), SCORE_BINS - 1)
-            for b, item in enumerate(self.score_items):
-                item.setData(*_polylines(traj[finite & (bins == b)]), connect="finite")
-        if view.chosen >= 0:
-            self.chosen_item.setData(traj[view.chosen, :, 0], traj[view.chosen, :, 1])
-
-    def _set_tree(self, view: Any) -> None:
-        nodes = np.asarray(view.nodes_xy, dtype=float).reshape(-1, 2)
-        parents = np.asarray(view.parents)
-        edges = [np.vstack([nodes[p], nodes[i]]) for i, p in enumerate(parents) if p >= 0]
-        self.tree_item.setData(*_polylines(np.array(edges).reshape(-1, 2, 2)), connect="finite")
-        branch = nodes[np.asarray(view.branch, dtype=int)] if len(view.branch) else nodes[:0]
-        self.branch_item.setData(branch[:, 0], branch[:, 1])
-
-
-def _polylines(lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(k, p, 2) polylines as one x, y pair with NaN breaks between them."""
-    if len(lines) == 0:
-        return np.zeros(0), np.zeros(0)
-    k, p, _ = lines.shape
-    padded = np.full((k, p + 1, 2), np.nan)
-    padded[:, :p] = lines
-    flat = padded.reshape(-1, 2)
-    return flat[:, 0], flat[:, 1]
 
 
 class MapViewBox(pg.ViewBox):

@@ -397,7 +397,8 @@ def bench_drag(n_obstacles: int, moves: int) -> tuple[float, float]:
 
     from app.controller import SessionController
     from app.map_editor import MapEditor, translated
-    from app.map_view import MapView, outlines_of, shapes_path
+    from app.map_shapes import outlines_of, shapes_path
+    from app.map_view import MapView
 
     app = _app()
     controller = SessionController()

@@ -7,7 +7,7 @@
   the chosen one ringed;
 - `paper*`: the grid path's length and the waypoint it aims at.
 The paper's methods (no method_view) show a note. The map draws the trajectories, tree and
-path (app/map_view.MethodOverlay).
+path (app/map_layers.MethodOverlay).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ import pytest
 from PySide6.QtCore import QObject, Signal
 
 from app.connection_panel import MODE_ROBOT, MODE_SIMULATION
-from app.map_view import KnownGrid
+from app.map_layers import KnownGrid
 from sim.engine import Simulation
 
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from app.map_view import scan_beam_pairs
+from app.map_shapes import scan_beam_pairs
 
 
 def test_scan_beam_pairs_draws_each_beam_to_its_echo_or_the_no_echo_range():

@@ -8,13 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from app.map_view import (
-    IMAGE_BATCH_OUTLINES,
-    MapView,
-    batch_circle_vertices,
-    outlines_of,
-    static_batch_xy,
-)
+from app.map_shapes import batch_circle_vertices, outlines_of, static_batch_xy
+from app.map_view import IMAGE_BATCH_OUTLINES, MapView
 from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, TrapPrefab, WallObstacle
 
 

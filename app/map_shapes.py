@@ -1,0 +1,247 @@
+"""The pure geometry of what the map draws: outlines of obstacles and trap prefabs, the static
+batch's NaN-separated point arrays, the estimate's covariance ellipse, sonar cones, IR beams and
+laser scan segments, and the QPainterPaths built from them.
+
+Separate from app/map_view.py because none of it holds or changes a Qt item: each function maps
+numbers to arrays (or one path), so the editor, the benchmark and the tests use it without a
+MapView, and the widget module keeps only what draws.
+
+Coordinates are world metres, x right, y up.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QPainterPath
+
+CIRCLE_VERTICES = 32  # circles are drawn as regular 32-gons
+
+
+# -- geometry for drawing -------------------------------------------------------------------
+def circle_points(x_m: float, y_m: float, radius_m: float, n: int = CIRCLE_VERTICES) -> np.ndarray:
+    """Shape (n + 1, 2): a closed regular n-gon approximating the circle."""
+    t = np.linspace(0.0, 2.0 * math.pi, n + 1)
+    return np.column_stack([x_m + radius_m * np.cos(t), y_m + radius_m * np.sin(t)])
+
+
+def wall_points(x0: float, y0: float, x1: float, y1: float, thickness_m: float) -> np.ndarray:
+    """Shape (5, 2): the closed rectangle of a thick wall centred on the segment p0-p1."""
+    dx, dy = x1 - x0, y1 - y0
+    length = math.hypot(dx, dy)
+    if length < 1e-12:
+        nx, ny = 0.0, 1.0
+    else:
+        nx, ny = -dy / length, dx / length
+    h = 0.5 * max(thickness_m, 0.0)
+    return np.array([[x0 + nx * h, y0 + ny * h], [x1 + nx * h, y1 + ny * h],
+                     [x1 - nx * h, y1 - ny * h], [x0 - nx * h, y0 - ny * h],
+                     [x0 + nx * h, y0 + ny * h]])
+
+
+def polygon_points(points: Iterable[Sequence[float]]) -> np.ndarray:
+    """Shape (N + 1, 2): the polygon's vertices, closed."""
+    arr = np.asarray(list(points), dtype=float).reshape(-1, 2)
+    if arr.shape[0] == 0:
+        return arr
+    return np.vstack([arr, arr[:1]])
+
+
+def trap_wall_list(trap: Any) -> list[tuple[float, float, float, float]]:
+    """The trap prefab's walls as (x0, y0, x1, y1) segments (sim.traps is the geometry's owner)."""
+    from sim.traps import trap_walls
+
+    return [(w.x0_m, w.y0_m, w.x1_m, w.y1_m) for w in trap_walls(trap)]
+
+
+def outlines_of(obj: Any) -> list[np.ndarray]:
+    """Closed outlines (each (N, 2)) of one scenario object: obstacle, trap prefab."""
+    if hasattr(obj, "radius_m") and hasattr(obj, "x_m") and not hasattr(obj, "kind"):
+        return [circle_points(obj.x_m, obj.y_m, obj.radius_m)]
+    if hasattr(obj, "points"):
+        return [polygon_points(obj.points)]
+    if hasattr(obj, "x0_m"):
+        return [wall_points(obj.x0_m, obj.y0_m, obj.x1_m, obj.y1_m, obj.thickness_m)]
+    if hasattr(obj, "kind") and hasattr(obj, "depth_m"):
+        return [wall_points(*w, obj.thickness_m) for w in trap_wall_list(obj)]
+    raise TypeError(f"obstacle: cannot draw a {type(obj).__name__}")
+
+
+def concat_with_breaks(shapes: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) arrays of all shapes joined with NaN breaks (for connect='finite')."""
+    if not shapes:
+        return np.zeros(0), np.zeros(0)
+    parts = []
+    nan_row = np.full((1, 2), np.nan)
+    for shape in shapes:
+        parts.append(shape)
+        parts.append(nan_row)
+    joined = np.vstack(parts)
+    return joined[:, 0], joined[:, 1]
+
+
+def shapes_path(shapes: Sequence[np.ndarray]) -> QPainterPath:
+    """One QPainterPath with a closed subpath per shape."""
+    x, y = concat_with_breaks(shapes)
+    if x.size == 0:
+        return QPainterPath()
+    path = pg.arrayToQPath(x, y, connect="finite")
+    path.setFillRule(Qt.FillRule.WindingFill)
+    return path
+
+
+def batch_circle_vertices(radius_m: np.ndarray) -> np.ndarray:
+    """Vertices per circle in the static batch: small circles need fewer to look round (a
+    100,000-obstacle world draws a third as many points)."""
+    r = np.asarray(radius_m, dtype=float)
+    return np.where(r < 0.3, 12, np.where(r < 1.0, 20, CIRCLE_VERTICES))
+
+
+def static_batch_xy(obstacles: Sequence[Any], traps: Sequence[Any],
+                    exclude: tuple[str, int] | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+    """(x, y, outline count) of every obstacle and trap outline, closed, NaN between outlines,
+    for one QPainterPath. Vectorised by kind (circles, walls, polygons of one vertex count), so
+    100,000 obstacles take a fraction of a second instead of one Python call each."""
+    skip_obstacle = exclude[1] if exclude is not None and exclude[0] == "obstacles" else -1
+    skip_trap = exclude[1] if exclude is not None and exclude[0] == "traps" else -1
+    circles: list[tuple[float, float, float]] = []
+    walls: list[tuple[float, float, float, float, float]] = []
+    polygons: dict[int, list[Any]] = {}
+    others: list[np.ndarray] = []
+    for i, ob in enumerate(obstacles):
+        if i == skip_obstacle:
+            continue
+        if hasattr(ob, "points"):
+            polygons.setdefault(len(ob.points), []).append(ob.points)
+        elif hasattr(ob, "x0_m"):
+            walls.append((ob.x0_m, ob.y0_m, ob.x1_m, ob.y1_m, ob.thickness_m))
+        elif hasattr(ob, "radius_m"):
+            circles.append((ob.x_m, ob.y_m, ob.radius_m))
+        else:
+            others.extend(outlines_of(ob))
+    for i, trap in enumerate(traps):
+        if i != skip_trap:
+            others.extend(outlines_of(trap))
+    blocks: list[np.ndarray] = []  # each (K, M, 2): K outlines of M points, the last one NaN
+    if circles:
+        c = np.asarray(circles, dtype=float)
+        counts = batch_circle_vertices(c[:, 2])
+        for n in np.unique(counts):
+            sel = c[counts == n]
+            t = np.linspace(0.0, 2.0 * math.pi, int(n) + 1)
+            block = np.full((sel.shape[0], int(n) + 2, 2), np.nan)
+            block[:, :-1, 0] = sel[:, :1] + sel[:, 2:3] * np.cos(t)
+            block[:, :-1, 1] = sel[:, 1:2] + sel[:, 2:3] * np.sin(t)
+            blocks.append(block)
+    if walls:
+        w = np.asarray(walls, dtype=float)
+        dx, dy = w[:, 2] - w[:, 0], w[:, 3] - w[:, 1]
+        length = np.hypot(dx, dy)
+        safe = np.where(length < 1e-12, 1.0, length)
+        nx = np.where(length < 1e-12, 0.0, -dy / safe)
+        ny = np.where(length < 1e-12, 1.0, dx / safe)
+        h = 0.5 * np.maximum(w[:, 4], 0.0)
+        block = np.full((w.shape[0], 6, 2), np.nan)
+        for k, (px, py, sign) in enumerate(((0, 1, 1), (2, 3, 1), (2, 3, -1), (0, 1, -1),
+                                            (0, 1, 1))):
+            block[:, k, 0] = w[:, px] + sign * nx * h
+            block[:, k, 1] = w[:, py] + sign * ny * h
+        blocks.append(block)
+    for n, group in polygons.items():
+        pts = np.asarray(group, dtype=float).reshape(len(group), n, 2)
+        block = np.full((len(group), n + 2, 2), np.nan)
+        block[:, :n] = pts
+        block[:, n] = pts[:, 0]
+        blocks.append(block)
+    parts = [b.reshape(-1, 2) for b in blocks]
+    nan_row = np.full((1, 2), np.nan)
+    for outline in others:
+        parts.extend((outline, nan_row))
+    count = sum(b.shape[0] for b in blocks) + len(others)
+    if not parts:
+        return np.zeros(0), np.zeros(0), 0
+    joined = np.vstack(parts)
+    return joined[:, 0], joined[:, 1], count
+
+
+def xy_path(x: np.ndarray, y: np.ndarray) -> QPainterPath:
+    """One QPainterPath from NaN-separated closed outlines."""
+    if x.size == 0:
+        return QPainterPath()
+    path = pg.arrayToQPath(x, y, connect="finite")
+    path.setFillRule(Qt.FillRule.WindingFill)
+    return path
+
+
+def covariance_ellipse(x_m: float, y_m: float, cov_xy: np.ndarray, n_sigma: float = 2.0,
+                       n: int = 48) -> np.ndarray:
+    """Shape (n + 1, 2): the n_sigma ellipse of a (2, 2) position covariance."""
+    cov = np.asarray(cov_xy, dtype=float)[:2, :2]
+    if not np.all(np.isfinite(cov)):
+        return np.zeros((0, 2))
+    cov = 0.5 * (cov + cov.T)
+    eigval, eigvec = np.linalg.eigh(cov)
+    eigval = np.clip(eigval, 0.0, None)
+    t = np.linspace(0.0, 2.0 * math.pi, n + 1)
+    unit = np.vstack([np.cos(t), np.sin(t)])  # (2, n+1)
+    pts = eigvec @ (n_sigma * np.sqrt(eigval)[:, None] * unit)
+    return np.column_stack([x_m + pts[0], y_m + pts[1]])
+
+
+def sonar_cone_shapes(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
+                      ranges_m: Sequence[float], cone_rad: float, max_range_m: float,
+                      offset_m: float, n_arc: int = 8) -> list[np.ndarray]:
+    """One closed wedge (n_arc + 2, 2) per sonar, out to its reading (max range when no echo
+    or invalid). All sonars at once (numpy), as this runs on every frame."""
+    k = min(len(angles_rad), len(ranges_m))
+    if k == 0:
+        return []
+    a = heading_rad + np.asarray(angles_rad, dtype=float)[:k]
+    rng = np.asarray(ranges_m, dtype=float)[:k]
+    r = np.where(np.isfinite(rng), np.minimum(rng, max_range_m), max_range_m)
+    ox, oy = x_m + offset_m * np.cos(a), y_m + offset_m * np.sin(a)
+    arc = a[:, None] + np.linspace(-0.5 * cone_rad, 0.5 * cone_rad, n_arc)[None, :]
+    pts = np.empty((k, n_arc + 2, 2))
+    pts[:, 0, 0], pts[:, 0, 1] = ox, oy
+    pts[:, 1:-1, 0] = ox[:, None] + r[:, None] * np.cos(arc)
+    pts[:, 1:-1, 1] = oy[:, None] + r[:, None] * np.sin(arc)
+    pts[:, -1] = pts[:, 0]
+    return list(pts)
+
+
+def beam_segments(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
+                  ranges_m: Sequence[float], max_range_m: float,
+                  offset_m: float) -> tuple[list[np.ndarray], np.ndarray]:
+    """IR beams: one (2, 2) segment per sensor, and the (K, 2) hit points of finite readings."""
+    segments, hits = [], []
+    for angle, rng in zip(angles_rad, ranges_m, strict=False):
+        a = heading_rad + angle
+        ox, oy = x_m + offset_m * math.cos(a), y_m + offset_m * math.sin(a)
+        r = max_range_m if not math.isfinite(rng) else min(rng, max_range_m)
+        end = (ox + r * math.cos(a), oy + r * math.sin(a))
+        segments.append(np.array([[ox, oy], end]))
+        if math.isfinite(rng):
+            hits.append(end)
+    return segments, np.asarray(hits, dtype=float).reshape(-1, 2)
+
+
+def scan_beam_pairs(x_m: float, y_m: float, heading_rad: float, angles_rad: np.ndarray,
+                    ranges_m: np.ndarray, no_echo_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """A laser scan as one path of segment pairs (for connect="pairs"): x, y (2N,), beam k
+    from the scanner at (x_m, y_m) to its echo, or out to no_echo_m without one; invalid
+    (NaN) beams are left out."""
+    ranges = np.asarray(ranges_m, dtype=float)
+    keep = ~np.isnan(ranges)
+    r = np.where(np.isfinite(ranges), ranges, no_echo_m)[keep]
+    a = heading_rad + np.asarray(angles_rad, dtype=float)[keep]
+    xs = np.empty(2 * r.size)
+    ys = np.empty(2 * r.size)
+    xs[0::2], ys[0::2] = x_m, y_m
+    xs[1::2] = x_m + r * np.cos(a)
+    ys[1::2] = y_m + r * np.sin(a)
+    return xs, ys
