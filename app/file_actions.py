@@ -199,7 +199,7 @@ class FileActions(QObject):
             path = self.dialogs.open_path("Open scenario", SCENARIO_FILTER, str(self.start_dir()))
             if path is None:
                 return False
-        from sim.scenario import load_scenario
+        from sim.scenario_file import load_scenario
 
         try:
             scenario = load_scenario(path)
@@ -247,7 +247,7 @@ class FileActions(QObject):
         return True
 
     def _write(self, path: Path) -> bool:
-        from sim.scenario import save_scenario
+        from sim.scenario_file import save_scenario
 
         scenario = self.controller.scenario
         if scenario is None:
@@ -271,7 +271,7 @@ class FileActions(QObject):
         scenario = self.controller.scenario
         if scenario is None or not self.controller.modified:
             return None
-        from sim.scenario import save_scenario
+        from sim.scenario_file import save_scenario
 
         target = self.recovery_file
         try:
@@ -292,7 +292,7 @@ class FileActions(QObject):
             return False
         if not self.maybe_discard():
             return False
-        from sim.scenario import load_scenario
+        from sim.scenario_file import load_scenario
 
         try:
             scenario = load_scenario(self.recovery_file)

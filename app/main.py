@@ -76,7 +76,7 @@ def fallback_scenario() -> Any:
 def initial_scenario(path: str | None) -> tuple[Any, Path | None, str | None]:
     """(scenario, its path or None, error text or None) for start-up."""
     from app.resources import default_scenario_path
-    from sim.scenario import load_scenario
+    from sim.scenario_file import load_scenario
 
     candidate = Path(path) if path else default_scenario_path()
     if candidate.exists() or path:

@@ -42,7 +42,7 @@ import numpy as np
 from benchmarks.bench_closed_loop import REFERENCE, world_scenario
 from benchmarks.worlds import SCENARIOS_DIR
 from sim.engine import Simulation
-from sim.scenario import load_scenario
+from sim.scenario_file import load_scenario
 
 DEFAULT_JSON = SCENARIOS_DIR / "default.json"
 # CPU time of this process: on a shared, loaded machine wall time also counts the time the

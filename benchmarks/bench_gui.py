@@ -42,7 +42,7 @@ def _window():
     from app.file_actions import ScriptedDialogs
     from app.main_window import MainWindow
     from app.resources import default_scenario_path
-    from sim.scenario import load_scenario
+    from sim.scenario_file import load_scenario
 
     window = MainWindow(dialogs=ScriptedDialogs(), recovery_file=os.devnull + ".fusionnav",
                         autosave_interval_ms=0)
@@ -228,7 +228,7 @@ def bench_max(seconds: float) -> dict[str, object]:
     window.close()
     # Headless reference: the same scenario, the same seed, no GUI.
     from app.resources import default_scenario_path
-    from sim.scenario import load_scenario
+    from sim.scenario_file import load_scenario
 
     scenario = load_scenario(default_scenario_path())
     sim_s = 0.0

@@ -17,8 +17,8 @@ from sim.scenario import (
     PolygonObstacle,
     Scenario,
     WallObstacle,
-    load_scenario,
 )
+from sim.scenario_file import load_scenario
 
 SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "resources" / "scenarios"
 CIRCLE_SIDE_M = 20.0  # the circle worlds: a 20 m x 20 m floor ...

@@ -119,7 +119,7 @@ def _build(args):
     start = Pose2D(0.0, 0.0, 0.0)
     params = NavParams()
     if args.scenario:
-        from sim.scenario import load_scenario
+        from sim.scenario_file import load_scenario
 
         scenario = load_scenario(args.scenario)
         params = scenario.nav_params()

@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.link is not None and args.listen:
             raise EmulatorError("--link: only with --pty (a TCP port has no device path)")
         from sim.runnable import check_runnable
-        from sim.scenario import load_scenario
+        from sim.scenario_file import load_scenario
 
         scenario = load_scenario(args.scenario)
         check_runnable(scenario, os.path.basename(args.scenario))

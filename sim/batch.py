@@ -22,7 +22,8 @@ from typing import TextIO
 from nav.atomic_file import atomic_write
 from sim.map_scenario import MapTask, load_map_index, scenario_from_map
 from sim.metrics import METRIC_NAMES
-from sim.scenario import Scenario, ScenarioError, load_scenario
+from sim.scenario import Scenario, ScenarioError
+from sim.scenario_file import load_scenario
 
 ROW_KEYS = ("source", "scenario", "method", "fusion", "sensors", "seed") + METRIC_NAMES + (
     "outcome", "steps", "error")

@@ -25,8 +25,8 @@ from sim.scenario import (
     Scenario,
     TrapPrefab,
     WallObstacle,
-    save_scenario,
 )
+from sim.scenario_file import save_scenario
 
 DEFAULT_FOLDER = Path(__file__).resolve().parent.parent / "resources" / "scenarios"
 BARN_EXAMPLE_SEED = 7  # the obstacle field of barn_example is drawn from this seed

@@ -18,7 +18,8 @@ from nav.params import NavParams
 from nav.types import Pose2D
 from sim.params import SimParams
 from sim.rosmap import load_ros_map
-from sim.scenario import GpsReceiver, Scenario, ScenarioError, read_json_file
+from sim.scenario import GpsReceiver, Scenario, ScenarioError
+from sim.scenario_file import read_json_file
 
 GPS_HEIGHT_M = 2.5  # ceiling receivers this far above the transmitter
 GPS_INSET_FRACTION = 0.1  # receivers sit this fraction of the map's side in from each edge

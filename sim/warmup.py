@@ -36,8 +36,8 @@ def warm_up() -> float:
         GpsReceiver,
         Human,
         Scenario,
-        load_scenario,
     )
+    from sim.scenario_file import load_scenario
 
     start = time.perf_counter()
     scenario = Scenario(

@@ -49,7 +49,7 @@ def main_window(qtbot, dialogs, tmp_path):
 @pytest.fixture
 def load_bundled():
     """load_bundled("fig11_obstacle") -> the Scenario from resources/scenarios."""
-    from sim.scenario import load_scenario
+    from sim.scenario_file import load_scenario
 
     def load(name: str):
         return load_scenario(scenario_path(name))

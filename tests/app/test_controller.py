@@ -8,7 +8,7 @@ import pytest
 
 from app.controller import ControllerError, SessionController
 from app.resources import scenario_path
-from sim.scenario import load_scenario
+from sim.scenario_file import load_scenario
 
 
 class FakeClock:

@@ -11,7 +11,8 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QKeySequence
 
 from app.resources import scenario_path
-from sim.scenario import CircleObstacle, load_scenario, scenario_to_dict
+from sim.scenario import CircleObstacle
+from sim.scenario_file import load_scenario, scenario_to_dict
 
 STEP_PANELS = ("HistogramPanel", "NetworkPanel", "SensorsPanel", "AgpmPanel",
                "LocalizationPanel", "MetricsPanel")

@@ -485,7 +485,7 @@ def test_localization_takes_a_frames_skipped_steps_at_once_with_the_same_errors(
     from app.resources import default_scenario_path
     from nav.geometry import wrap_to_pi
     from sim.engine import Simulation
-    from sim.scenario import load_scenario
+    from sim.scenario_file import load_scenario
 
     sim = Simulation(load_scenario(default_scenario_path()), seed=0)
     records = [sim.step() for _ in range(120)]
@@ -591,7 +591,7 @@ def trap_run():
     """fig7_trap records from the real engine (1200 steps: the U trap makes AGPM switch modes)."""
     from app.resources import scenario_path
     from sim.engine import Simulation
-    from sim.scenario import load_scenario
+    from sim.scenario_file import load_scenario
 
     sim = Simulation(load_scenario(scenario_path("fig7_trap")), seed=1)
     records = []

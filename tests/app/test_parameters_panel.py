@@ -154,7 +154,7 @@ def test_set_scenario_loads_values_and_keeps_receivers(qtbot):
 def test_bundled_scenario_round_trips_unchanged(qtbot):
     from app.panels import ParametersPanel
     from app.resources import scenario_path
-    from sim.scenario import load_scenario
+    from sim.scenario_file import load_scenario
 
     scenario = load_scenario(scenario_path("fig12_human_obstacle"))
     panel = ParametersPanel()

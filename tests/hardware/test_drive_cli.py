@@ -34,7 +34,8 @@ from hardware.telemetry import (
 )
 from nav.navigator import Navigator
 from nav.types import Pose2D
-from sim.scenario import Scenario, save_scenario
+from sim.scenario import Scenario
+from sim.scenario_file import save_scenario
 
 BAUD = 115200
 SPEED = 5.0

@@ -34,7 +34,8 @@ from hardware.recording import SessionRecorder, load_recording, replay
 from hardware.session import RobotSession
 from nav.navigator import Navigator
 from nav.types import Pose2D
-from sim.scenario import CircleObstacle, Scenario, load_scenario
+from sim.scenario import CircleObstacle, Scenario
+from sim.scenario_file import load_scenario
 
 BAUD = 115200
 SPEED = 5.0  # robot seconds per wall second (at most: lockstep waits for the PC)
@@ -284,7 +285,7 @@ def test_cli_refuses_non_loopback_and_reports_bad_scenarios(tmp_path, capsys):
     assert emulate_main([str(bad), "--listen", "127.0.0.1:0"]) == 2
     assert "fusionnav emulate:" in capsys.readouterr().err
     good = tmp_path / "good.json"
-    from sim.scenario import save_scenario
+    from sim.scenario_file import save_scenario
 
     save_scenario(scenario(), good)
     assert emulate_main([str(good), "--listen", "0.0.0.0:5760"]) == 2
@@ -294,7 +295,7 @@ def test_cli_refuses_non_loopback_and_reports_bad_scenarios(tmp_path, capsys):
 
 
 def test_cli_serves_on_loopback_for_a_duration(tmp_path, capsys):
-    from sim.scenario import save_scenario
+    from sim.scenario_file import save_scenario
 
     good = tmp_path / "good.json"
     save_scenario(scenario(), good)

@@ -13,7 +13,8 @@ from nav.types import Pose2D
 from sim.cli import LOG_COLUMNS, parse_floats, parse_seeds, run_main
 from sim.map_scenario import MapTask, auto_gps_receivers, scenario_from_map
 from sim.metrics import METRIC_NAMES
-from sim.scenario import CircleObstacle, Scenario, save_scenario
+from sim.scenario import CircleObstacle, Scenario
+from sim.scenario_file import save_scenario
 
 FREE, OCCUPIED = 254, 0
 

@@ -12,7 +12,8 @@ import pytest
 from nav.types import MotionCommand, Pose2D
 from sim.engine import Simulation, SimulationError, StepRecord
 from sim.params import SimParams
-from sim.scenario import CircleObstacle, Scenario, load_scenario
+from sim.scenario import CircleObstacle, Scenario
+from sim.scenario_file import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "resources" / "scenarios"
 

@@ -36,8 +36,8 @@ from sim.scenario import (
     ScenarioError,
     TrapPrefab,
     WallObstacle,
-    scenario_to_dict,
 )
+from sim.scenario_file import scenario_to_dict
 
 DEFAULT_EXAMPLES = {"scenario": 40, "map": 60, "cli": 40}
 

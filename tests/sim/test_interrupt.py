@@ -17,7 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from sim.scenario import WallObstacle, load_scenario, save_scenario
+from sim.scenario import WallObstacle
+from sim.scenario_file import load_scenario, save_scenario
 from tests.sim.test_cli import write_open_scenario
 
 REPO = Path(__file__).resolve().parents[2]

@@ -22,10 +22,8 @@ from sim.scenario import (
     CircleObstacle,
     Scenario,
     ScenarioError,
-    load_scenario,
-    save_scenario,
-    scenario_to_dict,
 )
+from sim.scenario_file import load_scenario, save_scenario, scenario_to_dict
 from tests.sim.test_cli import write_open_scenario, write_tiny_map
 
 REPO = Path(__file__).resolve().parents[2]

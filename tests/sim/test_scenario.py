@@ -22,11 +22,8 @@ from sim.scenario import (
     ScenarioError,
     TrapPrefab,
     WallObstacle,
-    load_scenario,
-    save_scenario,
-    scenario_from_dict,
-    scenario_to_dict,
 )
+from sim.scenario_file import load_scenario, save_scenario, scenario_from_dict, scenario_to_dict
 from sim.world import World
 
 

@@ -16,7 +16,8 @@ from sim.crowd import run_with_social_metrics
 from sim.engine import Simulation
 from sim.library import BUILDERS
 from sim.metrics import SocialAccumulator
-from sim.scenario import Human, ScenarioError, scenario_from_dict, scenario_to_dict
+from sim.scenario import Human, ScenarioError
+from sim.scenario_file import scenario_from_dict, scenario_to_dict
 
 
 def _record(t, robot_xy, humans_xy, dt=0.1):

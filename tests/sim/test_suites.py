@@ -22,11 +22,8 @@ from sim.scenario import (
     Scenario,
     ScenarioError,
     WallObstacle,
-    load_scenario,
-    save_scenario,
-    scenario_from_dict,
-    scenario_to_dict,
 )
+from sim.scenario_file import load_scenario, save_scenario, scenario_from_dict, scenario_to_dict
 from sim.sensor_kernels import scan_readings
 from sim.sensors import LaserScanner
 from sim.world import World

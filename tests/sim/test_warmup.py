@@ -12,7 +12,7 @@ from numba.core.registry import CPUDispatcher
 import nav
 import sim
 from sim.engine import Simulation
-from sim.scenario import load_scenario
+from sim.scenario_file import load_scenario
 from sim.warmup import warm_up
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "resources" / "scenarios"
