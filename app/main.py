@@ -107,9 +107,9 @@ def main(argv: list[str] | None = None) -> int:
               f"(`sudo apt-get install {' '.join(missing)}`, or run `make setup` as root)")
         return 2
     import pyqtgraph as pg
+    from pyqtgraph.util.garbage_collector import GarbageCollector
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
-    from pyqtgraph.util.garbage_collector import GarbageCollector
 
     from app.main_window import MainWindow
 

@@ -29,6 +29,9 @@ from tests.app.test_robot_bridge import BAUD, LINK_OPTIONS, METHOD, SPEED
 FAKE_PORTS = [PortInfo("/dev/ttyACM0", "Arduino Uno", "2341:0043"),
               PortInfo("/dev/ttyUSB0", "FT232R USB UART", "0403:6001")]
 FIXED_CLOCK_S = 1_700_000_000.0  # the recording file name comes from this injected clock
+# Upper bound for "until this happens" waits: they return as soon as it does, and a loaded
+# 2-core CI machine can hold the GUI thread or the emulator for seconds.
+WAIT_MS = 20_000
 
 
 @pytest.fixture
@@ -58,10 +61,10 @@ def panel(qtbot, monkeypatch, tmp_path, load_bundled):
 def connect(qtbot, panel, emu, baud=BAUD):
     panel.port_combo.setCurrentText(emu.address)
     panel.baud_combo.setCurrentText(str(baud))
-    with qtbot.waitSignal(panel.bridge.sigLinkState, timeout=5000,
+    with qtbot.waitSignal(panel.bridge.sigLinkState, timeout=WAIT_MS,
                           check_params_cb=lambda s, _r: s == "connected"):
         assert panel.connect_robot()
-    qtbot.waitUntil(lambda: panel.bridge.session_state == "paused", timeout=2000)
+    qtbot.waitUntil(lambda: panel.bridge.session_state == "paused", timeout=WAIT_MS)
 
 
 def test_ports_are_listed_refreshable_and_typed_urls_kept(qtbot, panel, monkeypatch):
@@ -104,37 +107,38 @@ def test_connect_steps_stats_monitor_and_pose(qtbot, panel, emulator, tmp_path):
     assert panel.state_label.text() == "connected · paused"
     expected = tmp_path / "recordings" / recording_file_name(FIXED_CLOCK_S)
     assert panel.record_label.text() == f"recording to {expected}"
-    qtbot.waitUntil(lambda: panel.stat_labels["frames"].text() not in ("—", "0"), timeout=2000)
-    qtbot.waitUntil(lambda: panel.robot_label.text().startswith("protocol v2"), timeout=2000)
+    qtbot.waitUntil(lambda: panel.stat_labels["frames"].text() not in ("—", "0"), timeout=WAIT_MS)
+    qtbot.waitUntil(lambda: panel.robot_label.text().startswith("protocol v2"), timeout=WAIT_MS)
     assert panel.robot_label.text().endswith("the navigator uses this geometry")
     assert panel.pose_label.text() == "—"  # no navigated step yet
-    with qtbot.waitSignal(panel.bridge.sigStep, timeout=3000):
+    with qtbot.waitSignal(panel.bridge.sigStep, timeout=WAIT_MS):
         panel.go()
     x0, y0 = sc.start.x_m, sc.start.y_m
     assert panel.pose_label.text().startswith("x ")
     frames_before = int(panel.stat_labels["frames"].text())
     qtbot.waitUntil(lambda: int(panel.stat_labels["frames"].text()) > frames_before + 5,
-                    timeout=3000)
+                    timeout=WAIT_MS)
     assert panel.stat_labels["crc_errors"].text() == "0"
     assert panel.stat_labels["commands"].text().split()[0] != "0"
     assert panel.sonar_label.text().endswith(" m") and len(panel.sonar_label.text().split()) == 9
     # The raw monitor shows sensor frames in hex; pausing it freezes the text.
-    qtbot.waitUntil(lambda: "rx a5 5a 27 02" in panel.monitor.toPlainText(), timeout=2000)
+    qtbot.waitUntil(lambda: "rx a5 5a 27 02" in panel.monitor.toPlainText(), timeout=WAIT_MS)
     panel.monitor_pause_check.setChecked(True)
     frozen = panel.monitor.toPlainText()
     shown = panel.frames_shown
     qtbot.waitUntil(lambda: int(panel.stat_labels["frames"].text()) > frames_before + 15,
-                    timeout=3000)
+                    timeout=WAIT_MS)
     assert panel.monitor.toPlainText() == frozen and panel.frames_shown == shown
-    # The robot moved from its start (the pose label shows the estimate): within 10 s of robot
-    # time, however slowly a loaded machine runs the emulator (the wall-clock guard only stops
-    # a hang).
+    # The robot moved from its start (the pose label shows the estimate) within 100 more
+    # commands (10 s of navigation), however slowly a loaded machine runs either side: robot
+    # time alone does not bound it, since a starved PC side lets the emulator's watchdog stop
+    # the motors while its clock runs on (the wall-clock guard only stops a hang).
     def moved(e) -> bool:
         return abs(e.robot.true_pose.x_m - x0) + abs(e.robot.true_pose.y_m - y0) > 0.2
 
-    robot_limit_s = emu.time_s + 10.0
-    emu.wait_for(lambda e: moved(e) or e.time_s > robot_limit_s, 120.0)
-    assert moved(emu)
+    commands_limit = emu.stats.commands_received + 100
+    emu.wait_for(lambda e: moved(e) or e.stats.commands_received > commands_limit, 120.0)
+    assert moved(emu), emu.stats
     panel.disconnect_robot()
     assert panel.connect_button.isEnabled()
 
@@ -163,7 +167,7 @@ def test_emergency_stop_button_and_esc_stop_the_motors(qtbot, panel, emulator):
     panel.estop_button.click()
     assert emu.wait_for(lambda e: e.stats.stops_received > stops and e.motors_stopped, 5.0)
     assert emu.wait_for(lambda e: e.robot.wheel_speeds_m_s == (0.0, 0.0), 5.0)
-    qtbot.waitUntil(lambda: "EMERGENCY STOP" in panel.message_label.text(), timeout=5000)
+    qtbot.waitUntil(lambda: "EMERGENCY STOP" in panel.message_label.text(), timeout=WAIT_MS)
     # Go again, then Esc (the panel's shortcut) stops again.
     panel.go()
     assert emu.wait_for(lambda e: not e.motors_stopped and motors_running(e), 4.0)
@@ -181,11 +185,11 @@ def test_unplug_shows_lost_within_1_5_s_and_replug_reconnects(qtbot, panel, emul
     assert panel.state_label.text().startswith("link lost")
     assert "link lost" in panel.message_label.text()
     panel.refresh_ports()
-    with qtbot.waitSignal(panel.bridge.sigLinkState, timeout=4000,
+    with qtbot.waitSignal(panel.bridge.sigLinkState, timeout=WAIT_MS,
                           check_params_cb=lambda s, _r: s == "connected"):
         emu.replug()
     assert panel.state_label.text().startswith("connected")
-    qtbot.waitUntil(lambda: panel.stat_labels["reconnects"].text() == "1", timeout=2000)
+    qtbot.waitUntil(lambda: panel.stat_labels["reconnects"].text() == "1", timeout=WAIT_MS)
 
 
 @pytest.mark.parametrize("url, expected", [("bogus://robot", "not a port URL"),
@@ -193,7 +197,7 @@ def test_unplug_shows_lost_within_1_5_s_and_replug_reconnects(qtbot, panel, emul
                                            ("/dev/ttyFUSIONNAV_NOPE", "no such port")])
 def test_bad_url_shows_a_message_and_nothing_crashes(qtbot, panel, url, expected):
     panel.port_combo.setCurrentText(url)
-    with qtbot.waitSignal(panel.bridge.sigError, timeout=3000):
+    with qtbot.waitSignal(panel.bridge.sigError, timeout=WAIT_MS):
         assert panel.connect_robot()
     assert expected in panel.message_label.text()
     assert panel.state_label.text() == "error"
@@ -223,7 +227,7 @@ def test_map_click_sets_the_goal_of_the_running_session(qtbot, panel, emulator):
     panel.sigGoalChanged.connect(lambda x, y: goals.append((x, y)))
     assert handler.mouse_click(Click(), (3.5, 1.25))
     assert goals == [(3.5, 1.25)] and panel.goal_xy() == (3.5, 1.25)
-    with qtbot.waitSignal(panel.bridge.sigStep, timeout=3000) as blocker:
+    with qtbot.waitSignal(panel.bridge.sigStep, timeout=WAIT_MS) as blocker:
         panel.go()
     assert blocker.args[0].telemetry.goal == (3.5, 1.25)
 
@@ -245,7 +249,7 @@ def test_replay_fills_the_timeline_through_the_loader(qtbot, panel, emulator, tm
     steps = []
     panel.bridge.sigStep.connect(steps.append)
     panel.go()
-    qtbot.waitUntil(lambda: len(steps) >= 8, timeout=4000)
+    qtbot.waitUntil(lambda: len(steps) >= 8, timeout=WAIT_MS)
     panel.disconnect_robot()
     path = tmp_path / "recordings" / recording_file_name(FIXED_CLOCK_S)
     panel._choose_recording = lambda: str(path)
@@ -262,7 +266,7 @@ def test_replay_fills_the_timeline_through_the_loader(qtbot, panel, emulator, tm
 def test_replay_of_a_bad_file_is_a_message(qtbot, panel, tmp_path):
     bad = tmp_path / "bad.jsonl"
     bad.write_text("not json\n")
-    with qtbot.waitSignal(panel.replay_loader.sigFailed, timeout=5000):
+    with qtbot.waitSignal(panel.replay_loader.sigFailed, timeout=WAIT_MS):
         panel.replay_recording(bad)
     assert panel.message_label.text().startswith("replay: line 1: not valid JSON")
 
@@ -270,9 +274,9 @@ def test_replay_of_a_bad_file_is_a_message(qtbot, panel, tmp_path):
 def test_render_panel_to_png(qtbot, panel, emulator, tmp_path):
     emu, _sc = emulator
     connect(qtbot, panel, emu)
-    with qtbot.waitSignal(panel.bridge.sigStep, timeout=3000):
+    with qtbot.waitSignal(panel.bridge.sigStep, timeout=WAIT_MS):
         panel.go()
-    qtbot.waitUntil(lambda: panel.monitor.blockCount() > 10, timeout=3000)
+    qtbot.waitUntil(lambda: panel.monitor.blockCount() > 10, timeout=WAIT_MS)
     panel.resize(520, 980)
     out = tmp_path / "connection_panel.png"
     if os.environ.get("FUSIONNAV_SHOT_DIR"):  # keep a copy to look at
@@ -293,7 +297,7 @@ def test_main_window_robot_mode_feeds_timeline_map_and_goal(qtbot, main_window, 
     panel.recordings_dir = tmp_path / "recordings"
     panel.port_combo.setCurrentText(emu.address)
     panel.baud_combo.setCurrentText(str(BAUD))
-    with qtbot.waitSignal(panel.bridge.sigLinkState, timeout=5000,
+    with qtbot.waitSignal(panel.bridge.sigLinkState, timeout=WAIT_MS,
                           check_params_cb=lambda s, _r: s == "connected"):
         assert panel.connect_robot()
     controller = window.controller
@@ -301,12 +305,12 @@ def test_main_window_robot_mode_feeds_timeline_map_and_goal(qtbot, main_window, 
     assert isinstance(window.map_view.view_box.handler, GoalClickHandler)
     # A map click sets the goal; Run (Space) drives the robot through the controller.
     window.map_view.view_box.handler.panel.set_goal(4.0, 2.5)
-    with qtbot.waitSignal(controller.sigStep, timeout=3000) as blocker:
+    with qtbot.waitSignal(controller.sigStep, timeout=WAIT_MS) as blocker:
         controller.run()
     record = blocker.args[0]
     assert record.true_pose is None and record.telemetry.goal == (4.0, 2.5)
-    qtbot.waitUntil(lambda: len(controller.timeline) >= 5, timeout=3000)
-    qtbot.waitUntil(lambda: controller.state == "running", timeout=1000)
+    qtbot.waitUntil(lambda: len(controller.timeline) >= 5, timeout=WAIT_MS)
+    qtbot.waitUntil(lambda: controller.state == "running", timeout=WAIT_MS)
     assert window.map_view.last_record.true_pose is None
     xs, _ys = window.map_view.robot_est_item.getData()
     assert xs is not None and len(xs) > 0  # the estimated pose is drawn
@@ -314,7 +318,7 @@ def test_main_window_robot_mode_feeds_timeline_map_and_goal(qtbot, main_window, 
     stops = emu.stats.stops_received
     window.run_toolbar.action_stop.trigger()
     assert emu.wait_for(lambda e: e.stats.stops_received > stops and e.motors_stopped, 2.0)
-    qtbot.waitUntil(lambda: controller.state == "paused", timeout=1000)
+    qtbot.waitUntil(lambda: controller.state == "paused", timeout=WAIT_MS)
     n_live = len(controller.timeline)
     # Replay the recording into the timeline, back in simulation mode.
     panel.disconnect_robot()

@@ -34,7 +34,7 @@ from hardware.telemetry import (
 )
 from nav.navigator import Navigator
 from nav.types import Pose2D
-from sim.scenario import Scenario
+from sim.scenario import Scenario, WallObstacle
 from sim.scenario_file import save_scenario
 
 BAUD = 115200
@@ -133,8 +133,12 @@ def test_ctrl_c_sends_stop_and_exits_130_and_monitors_attach_and_detach(open_flo
     """A separate `fusionnav drive` process: a monitor attaches to its telemetry, detaches,
     attaches again; Ctrl-C stops the robot (STOP reaches the emulator) and exits 130."""
     sc, path = open_floor
+    # A wall across the whole floor at x = 6 m: the robot can never arrive, so the run is still
+    # going when Ctrl-C comes however long a loaded machine takes to get there (a CI run once
+    # ended with "arrived", exit 0, before the signal).
     far = Scenario(name="far", start=Pose2D(1.0, 1.0, 0.0), goal=(30.0, 1.0),
-                   bounds_m=(0.0, 0.0, 40.0, 10.0), time_limit_s=600.0)
+                   bounds_m=(0.0, 0.0, 40.0, 10.0), time_limit_s=600.0,
+                   obstacles=[WallObstacle(6.0, 0.0, 6.0, 10.0, 0.2)])
     save_scenario(far, path)
     port = free_port()
     with emulator(far, TcpTransport()) as emu:
@@ -162,7 +166,7 @@ def test_ctrl_c_sends_stop_and_exits_130_and_monitors_attach_and_detach(open_flo
             stops = emu.stats.stops_received
             proc.send_signal(signal.SIGINT)
             out, err = proc.communicate(timeout=HANG_S)
-            assert proc.returncode == drive_cli.EXIT_INTERRUPTED, err
+            assert proc.returncode == drive_cli.EXIT_INTERRUPTED, (out, err)
             assert "interrupted; STOP sent" in out
             assert emu.wait_for(lambda e: e.stats.stops_received > stops, HANG_S)
         finally:
