@@ -514,17 +514,11 @@ class World:
 
     def _window_key(self, xlo: float, ylo: float, xhi: float, yhi: float
                     ) -> tuple[int, int, int, int] | None:
-        """The `_windows` key of the box: `_BucketIndex.window` inline (the clamped bucket
-        columns and rows), None without an index."""
+        """The `_windows` key of the box: the clamped bucket columns and rows it touches
+        (`_BucketIndex.window`), None without an index."""
         if not self._use_index:
             return None
-        index = self._seg_index
-        b, x0, y0 = index.bucket_m, index.x0, index.y0
-        i0, i1 = int((xlo - x0) // b), int((xhi - x0) // b)
-        j0, j1 = int((ylo - y0) // b), int((yhi - y0) // b)
-        i_max, j_max = index.nx - 1, index.ny - 1
-        return (i0 if i0 > 0 else 0, i1 if i1 < i_max else i_max,
-                j0 if j0 > 0 else 0, j1 if j1 < j_max else j_max)
+        return self._seg_index.window(xlo, ylo, xhi, yhi)
 
     def _build_window(self, key: tuple[int, int, int, int] | None) -> _Window:
         """Build and cache the `_Window` of a bucket window key (None: everything)."""

@@ -91,14 +91,13 @@ def test_pacing_runs_speed_times_real_time_in_one_tick(controller):
     assert controller.state == "paused"
 
 
-def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
-    """speed None = as fast as possible: a tick steps for one frame period (1/28 s) less the
-    smoothed time the last frame spent drawing, so the views keep their refresh rate."""
-    from app.controller import MAX_SPEED_FRAME_S
-
+def run_at_max_on_a_ticking_clock(controller) -> dict[str, float]:
+    """Give the controller a clock whose every reading advances 1 ms (a step costs two
+    readings: 2 ms), run it at "max" and take the first tick; returns the clock ({"now": s}),
+    which a test advances by the time a frame spends drawing."""
     clock = {"now": 100.0}
 
-    def read() -> float:  # each reading advances 1 ms: a step costs two readings (2 ms)
+    def read() -> float:
         clock["now"] += 0.001
         return clock["now"]
 
@@ -106,14 +105,23 @@ def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
     controller.set_speed(None)
     controller.run()
     controller._on_tick()
+    return clock
+
+
+def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
+    """speed None = as fast as possible: a tick steps for one frame period (1/26 s) less the
+    smoothed time the last frame spent drawing, so the views keep their refresh rate."""
+    from app.controller import MAX_SPEED_FRAME_S
+
+    clock = run_at_max_on_a_ticking_clock(controller)
     first = len(controller.timeline)
-    # No drawing measured yet: the whole 35.7 ms frame steps, 2 ms a step -> 17 or 18 steps.
+    # No drawing measured yet: the whole 38.5 ms frame steps, 2 ms a step -> 19 or 20 steps.
     assert first == pytest.approx(MAX_SPEED_FRAME_S / 0.002, abs=1.0)
     clock["now"] += 0.050  # the frame took 50 ms to draw
     controller._on_tick()
     second = len(controller.timeline) - first
     # overhead = 0.3 * (50 ms + the readings since the loop ended, ~2 ms) = ~15.6 ms:
-    # (35.7 - 15.6) ms / 2 ms = ~10 steps
+    # (38.5 - 15.6) ms / 2 ms = ~11 steps
     assert second == pytest.approx((MAX_SPEED_FRAME_S - 0.3 * 0.052) / 0.002, abs=1.5)
     # A machine that draws for 200 ms a frame: the smoothed overhead climbs toward 200 ms and
     # stepping gets MIN_STEPPING_SHARE_OF_DRAWING (0.2) of it instead of the 4 ms floor.
@@ -137,16 +145,7 @@ def test_max_speed_holds_the_frame_period_when_drawing_takes_most_of_it(controll
     28 = 16.8 ms and the frames came every 45 ms (22/s)."""
     from app.controller import MAX_SPEED_FRAME_S
 
-    clock = {"now": 100.0}
-
-    def read() -> float:  # each reading advances 1 ms: a step costs two readings (2 ms)
-        clock["now"] += 0.001
-        return clock["now"]
-
-    controller._clock = read
-    controller.set_speed(None)
-    controller.run()
-    controller._on_tick()
+    clock = run_at_max_on_a_ticking_clock(controller)
     controller._frame_overhead_s = 0.028  # the smoothed drawing of the frames before
     for _ in range(4):
         before = len(controller.timeline)
