@@ -129,13 +129,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def default_sigint() -> None:
+    """In the child before it starts: SIGINT as a terminal's foreground program has it. A test
+    run started in the background by a non-interactive shell inherits SIGINT ignored, and
+    Python then installs no KeyboardInterrupt handler: the Ctrl-C below would do nothing."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_sends_stop_and_exits_130_and_monitors_attach_and_detach(open_floor):
     """A separate `fusionnav drive` process: a monitor attaches to its telemetry, detaches,
     attaches again; Ctrl-C stops the robot (STOP reaches the emulator) and exits 130."""
     sc, path = open_floor
     # A wall across the whole floor at x = 6 m: the robot can never arrive, so the run is still
-    # going when Ctrl-C comes however long a loaded machine takes to get there (a CI run once
-    # ended with "arrived", exit 0, before the signal).
+    # going when Ctrl-C comes, however long a machine takes to get there.
     far = Scenario(name="far", start=Pose2D(1.0, 1.0, 0.0), goal=(30.0, 1.0),
                    bounds_m=(0.0, 0.0, 40.0, 10.0), time_limit_s=600.0,
                    obstacles=[WallObstacle(6.0, 0.0, 6.0, 10.0, 0.2)])
@@ -147,7 +153,7 @@ def test_ctrl_c_sends_stop_and_exits_130_and_monitors_attach_and_detach(open_flo
              "--baud", str(BAUD), "--goal", "30,1", "--scenario", str(path),
              "--telemetry", f"127.0.0.1:{port}"],
             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-            env={**os.environ, "PYTHONPATH": str(ROOT)})
+            env={**os.environ, "PYTHONPATH": str(ROOT)}, preexec_fn=default_sigint)
         try:
             assert emu.wait_for(lambda e: e.stats.commands_received >= 5 or proc.poll() is not None,
                                 HANG_S), "the drive process never commanded the robot"
