@@ -199,7 +199,7 @@ class HistogramPanel(QWidget):
                                     label="target", color=COLOR_TARGET, position=0.9,
                                     anchor=(0.0, 0.5))
         self.steer_line = MarkLine(self.chart, pg.mkPen(COLOR_STEER, width=2), vertical=True,
-                                   label="steer", color=COLOR_STEER, position=0.8,
+                                   label="steer", color=COLOR_STEER, position=0.7,
                                    anchor=(0.0, 0.5))
 
         # Rewritten every step: a LiveLabel repaints itself without re-laying out the dock.
