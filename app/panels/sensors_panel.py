@@ -34,6 +34,7 @@ STATUS_NO_ECHO = "no echo"
 STATUS_INVALID = "invalid"
 LAMP_ON_COLORS = ("#d62728", "#ffffff")  # (background, text) of a lit PIR lamp
 LAMP_OFF_COLORS = ("#444444", "#bbbbbb")
+FIELDS_PER_ROW = 2  # name/value pairs a row under the plots
 
 
 def classify_ranges(ranges_m: Any, valid: Any) -> list[str]:
@@ -159,16 +160,21 @@ class SensorsPanel(QWidget):
         rows = (("PIR", None), ("compass", self.compass), ("GPS fix", self.gps_fix),
                 ("GPS status", self.gps_status), ("GPS residual", self.gps_residual),
                 ("encoders", self.encoders))
+        # Two name/value pairs a row: with three, a dock's width left each value ~70 px and
+        # the compass, GPS status and encoders were elided even at 1920x1080.
         for row, (name, widget) in enumerate(rows):
-            grid.addWidget(QLabel(f"<b>{name}</b>"), row // 3, 2 * (row % 3))
+            at_row, at_col = row // FIELDS_PER_ROW, 2 * (row % FIELDS_PER_ROW)
+            grid.addWidget(QLabel(f"<b>{name}</b>"), at_row, at_col)
             if widget is None:
                 lamps = QHBoxLayout()
                 lamps.addWidget(self.pir_right)
                 lamps.addWidget(self.pir_left)
                 lamps.addStretch(1)
-                grid.addLayout(lamps, row // 3, 1)
+                grid.addLayout(lamps, at_row, at_col + 1)
             else:
-                grid.addWidget(widget, row // 3, 2 * (row % 3) + 1)
+                grid.addWidget(widget, at_row, at_col + 1)
+        for value_col in range(1, 2 * FIELDS_PER_ROW, 2):
+            grid.setColumnStretch(value_col, 1)  # the values share the width, not the names
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addLayout(plots, 1)

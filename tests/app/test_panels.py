@@ -308,6 +308,23 @@ def test_sensor_bars_equal_ranges_and_mark_missing(qtbot):
     save_png(panel, "sensors")
 
 
+def test_sensor_fields_are_not_elided_in_a_docks_width(qtbot):
+    """At a side dock's 560 px (a 1920x1080 window's), the values under the plots show whole."""
+    from PySide6.QtWidgets import QApplication
+
+    from app.panels import SensorsPanel
+
+    panel = SensorsPanel()
+    qtbot.addWidget(panel)
+    panel.resize(560, 300)
+    panel.show()
+    qtbot.waitExposed(panel)
+    panel.set_step(make_record())
+    QApplication.processEvents()
+    for label in (panel.compass, panel.gps_fix, panel.gps_residual, panel.encoders):
+        assert label.elided_lines() == [label.text()], (label.text(), label.width())
+
+
 def test_sensor_nan_is_invalid_and_no_compass(qtbot):
     from app.panels import SensorsPanel
 
