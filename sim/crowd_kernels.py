@@ -171,7 +171,13 @@ def wall_nearest_point(px, py, radius_m, x0, y0, x1, y1, prim_r, cutoff_m):
             or py - (y0 if y0 > y1 else y1) > far or (y0 if y0 < y1 else y1) - py > far):
         return False, 0.0, 0.0
     ex, ey = x1 - x0, y1 - y0
-    l2 = ex * ex + ey * ey
+    return _nearest_on_segment(px, py, x0, y0, ex, ey, ex * ex + ey * ey, far)
+
+
+@numba.njit(cache=True, nogil=True)
+def _nearest_on_segment(px, py, x0, y0, ex, ey, l2, far):
+    """The rest of `wall_nearest_point` once a primitive passed the box test: the nearest
+    point q = (x0, y0) + u e (u clamped to [0, 1]; l2 = |e|^2) and whether it lies within far."""
     u = 0.0
     if l2 > 0.0:
         u = ((px - x0) * ex + (py - y0) * ey) / l2
@@ -211,17 +217,8 @@ def wall_nearest_point_of(px, py, radius_m, geom, p, cutoff_m):
     if (px - geom[p, G_XMAX] > far or geom[p, G_XMIN] - px > far
             or py - geom[p, G_YMAX] > far or geom[p, G_YMIN] - py > far):
         return False, 0.0, 0.0
-    x0, y0 = geom[p, G_X0], geom[p, G_Y0]
-    ex, ey, l2 = geom[p, G_EX], geom[p, G_EY], geom[p, G_L2]
-    u = 0.0
-    if l2 > 0.0:
-        u = ((px - x0) * ex + (py - y0) * ey) / l2
-        u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
-    qx, qy = x0 + u * ex, y0 + u * ey
-    nx, ny = px - qx, py - qy
-    if nx * nx + ny * ny > far * far:
-        return False, qx, qy
-    return True, qx, qy
+    return _nearest_on_segment(px, py, geom[p, G_X0], geom[p, G_Y0], geom[p, G_EX],
+                               geom[p, G_EY], geom[p, G_L2], far)
 
 
 @numba.njit(cache=True, nogil=True)
