@@ -4,14 +4,15 @@
     python -m benchmarks.run_digests compare --ref digests.json
 
 For a speed change that must not change behaviour: default.json and fig11 / fig12 / fig7_trap
-seeds 0-4 with the paper method, default.json with every other method, and four more worlds,
-each run to the end by `Simulation(scenario, method, seed=seed).run()`-style stepping. Per run
-it keeps the RunMetrics and the final true pose (their reprs: exact floats) and a SHA-256 of
-every step's true pose, collisions, readings, command, estimated pose and covariance, active
-window, smoothed POD, steering angles, network choice, AGPM state, GPS and compass readings,
-PIR and sector bits and the exact clearance. `compare` reruns each and names the runs whose
-metrics, final pose or digest differ (exit 1 if any). Not a benchmark (`python -m benchmarks`
-runs bench_*.py only); writes only the file named by --out. Record with the old code (e.g.
+seeds 0-4 with the paper method, default.json with every other method, four more worlds and
+five runs of the social-force crowds, each run to the end by
+`Simulation(scenario, method, seed=seed).run()`-style stepping. Per run it keeps the
+RunMetrics and the final true pose (their reprs: exact floats) and a SHA-256 of every step's
+true pose, collisions, readings, command, estimated pose and covariance, active window,
+smoothed POD, the humans' positions, steering angles, network choice, AGPM state, GPS and
+compass readings, PIR and sector bits and the exact clearance. `compare` reruns each and
+names the runs whose metrics, final pose or digest differ (exit 1 if any). Not a benchmark
+(`python -m benchmarks` runs bench_*.py only); writes only the file named by --out. Record with the old code (e.g.
 `cd ../main && PYTHONPATH=. python <this checkout>/benchmarks/run_digests.py record ...`),
 compare with the new.
 """
@@ -34,7 +35,11 @@ RUNS = ([("default", 0, "paper")] + [(name, seed, "paper") for name in FIGURES
                                      for seed in range(5)]
         + [("default", 1, method) for method in OTHER_METHODS]
         + [("boxes49", 1, "paper"), ("cluttered_field", 0, "paper"),
-           ("walking_humans", 0, "paper"), ("barn", 0, "paper")])
+           ("walking_humans", 0, "paper"), ("barn", 0, "paper")]
+        # the social-force crowds (sim/crowd.py), with paper*'s human speed cap among them
+        + [("crowd_corridor", 1, "paper"), ("crowd_corridor", 8, "paper*"),
+           ("crowd_crossing", 0, "paper"), ("crowd_doorway", 0, "paper*"),
+           ("crowd_standing_group", 0, "dwa")])
 
 
 def _scenario(name: str):
@@ -53,7 +58,7 @@ def run_digest(name: str, seed: int, method: str) -> dict[str, object]:
                   t.pose.heading_rad, t.theta_steer_rad, t.correction_rad, t.nn_choice,
                   -1.0 if r.clearance_m is None else r.clearance_m]
         h.update(struct.pack(f"{len(values)}d", *map(float, values)))
-        for array in (t.pose_covariance, t.grid_window, t.spod):
+        for array in (t.pose_covariance, t.grid_window, t.spod, r.human_positions):
             h.update(array.tobytes())
         h.update(repr((t.agpm_mode, t.virtual_goal, t.trap_count, t.direction_error_accum_rad,
                        f.gps_counts, f.compass_heading_rad, f.pir_detected, t.gps_status,
