@@ -21,40 +21,105 @@ MOVES_LEN = np.array([1.0, 1.0, 1.0, 1.0, DIAGONAL, DIAGONAL, DIAGONAL, DIAGONAL
 
 
 @numba.njit(cache=True, nogil=True)
-def _heap_push(heap_f, heap_i, size: int, f: float, i: int) -> int:
+def _heap_push(heap, size: int, f: float, i: int) -> int:
+    """Push (f, i) on the binary min-heap heap (2 * capacity,) of interleaved (f, i) pairs
+    holding `size` entries; returns the new size. The new entry rises past every parent of
+    larger f (a parent of equal f stays above it)."""
     k = size
-    heap_f[k] = f
-    heap_i[k] = i
     while k > 0:
         parent = (k - 1) // 2
-        if heap_f[parent] <= heap_f[k]:
+        parent_f = heap[2 * parent]
+        if parent_f <= f:
             break
-        heap_f[parent], heap_f[k] = heap_f[k], heap_f[parent]
-        heap_i[parent], heap_i[k] = heap_i[k], heap_i[parent]
+        heap[2 * k] = parent_f
+        heap[2 * k + 1] = heap[2 * parent + 1]
         k = parent
+    heap[2 * k] = f
+    heap[2 * k + 1] = i  # a cell number: exact as a float64 (< 2^53)
     return size + 1
 
 
 @numba.njit(cache=True, nogil=True)
-def _heap_pop(heap_f, heap_i, size: int) -> tuple[int, int]:
-    top = heap_i[0]
+def _heap_pop(heap, size: int) -> tuple[int, int]:
+    """(the cell number of the heap's top entry, the new size): the last entry takes the top's
+    place and sinks below every child of smaller f (the right child when it is smaller than
+    the left)."""
+    top = int(heap[1])
     size -= 1
-    heap_f[0] = heap_f[size]
-    heap_i[0] = heap_i[size]
+    f = heap[2 * size]
+    i = heap[2 * size + 1]
     k = 0
     while True:
         left = 2 * k + 1
         if left >= size:
             break
         child = left
-        if left + 1 < size and heap_f[left + 1] < heap_f[left]:
+        if left + 1 < size and heap[2 * left + 2] < heap[2 * left]:
             child = left + 1
-        if heap_f[k] <= heap_f[child]:
+        child_f = heap[2 * child]
+        if f <= child_f:
             break
-        heap_f[child], heap_f[k] = heap_f[k], heap_f[child]
-        heap_i[child], heap_i[k] = heap_i[k], heap_i[child]
+        heap[2 * k] = child_f
+        heap[2 * k + 1] = heap[2 * child + 1]
         k = child
+    heap[2 * k] = f
+    heap[2 * k + 1] = i
     return top, size
+
+
+@numba.njit(cache=True, nogil=True)
+def goal_reachable(field, start: int, goal: int, lethal_m: float, stack, seen) -> bool:
+    """Whether the goal cell can be reached from the start cell by 8-connected moves through
+    cells of field >= lethal_m (the goal cell itself always counts): the cells `grid_astar`
+    may enter with lethal_factor inf, so it finds a path exactly when this is True. stack (n,)
+    int64 and seen (n,) bool are scratch (n = field.size), overwritten. A depth-first walk
+    that tries the moves most toward the goal first: a free way there is found after about
+    its own length, while no way at all costs one visit of each reachable cell (far cheaper
+    than A*'s heap, which visits them all too before it gives up)."""
+    n_rows, n_cols = field.shape
+    if start == goal:
+        return True
+    seen[:] = False
+    seen[start] = True
+    stack[0] = start
+    top = 1
+    # the 8 moves by ascending component toward the goal (insertion sort): the last one
+    # pushed, popped first, is the one most toward it
+    goal_dr, goal_dc = goal // n_cols - start // n_cols, goal % n_cols - start % n_cols
+    order_r = np.empty(8, dtype=np.int64)
+    order_c = np.empty(8, dtype=np.int64)
+    score = np.empty(8)
+    count = 0
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr == 0 and dc == 0:
+                continue
+            toward = float(dr * goal_dr + dc * goal_dc) / math.sqrt(float(dr * dr + dc * dc))
+            k = count
+            while k > 0 and score[k - 1] > toward:
+                score[k], order_r[k], order_c[k] = score[k - 1], order_r[k - 1], order_c[k - 1]
+                k -= 1
+            score[k], order_r[k], order_c[k] = toward, dr, dc
+            count += 1
+    while top > 0:
+        top -= 1
+        i = stack[top]
+        r, c = i // n_cols, i % n_cols
+        for m in range(8):
+            rr, cc = r + order_r[m], c + order_c[m]
+            if rr < 0 or cc < 0 or rr >= n_rows or cc >= n_cols:
+                continue
+            j = rr * n_cols + cc
+            if seen[j]:
+                continue
+            if j == goal:
+                return True
+            if field[rr, cc] < lethal_m:
+                continue
+            seen[j] = True  # each cell pushed once: the stack never holds more than n
+            stack[top] = j
+            top += 1
+    return False
 
 
 @numba.njit(cache=True, nogil=True)
@@ -72,21 +137,49 @@ def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell
     comfort_m is costmap_2d's inflation instead: 1 + penalty exp(-decay_per_m (d - lethal_m))
     (nearer than lethal_m: 1 + penalty before the lethal factor). The heuristic is the octile
     distance (never above the cost: every cell costs at least its length).
+
+    With lethal_factor inf, `goal_reachable` answers first whether there is a path at all
+    (an A* without one searches every reachable cell through its heap). Each cell's factor is
+    computed once, before the search, by the expressions the search used per move; the heap
+    holds (f, cell) pairs side by side (`_heap_push`, `_heap_pop`): the same pushes, pops and
+    ties as before, so the same path and cost to the bit (tests/nav/test_paper_star.py keeps
+    the former kernel as a plain loop).
     """
     n_rows, n_cols = field.shape
     n = n_rows * n_cols
-    g = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int64)
-    closed = np.zeros(n, dtype=np.bool_)
-    heap_f = np.empty(8 * n + 1)
-    heap_i = np.empty(8 * n + 1, dtype=np.int64)
     start = start_r * n_cols + start_c
     goal = goal_r * n_cols + goal_c
+    g = np.full(n, np.inf)
+    parent = np.empty(n, dtype=np.int64)
+    closed = np.zeros(n, dtype=np.bool_)
+    if lethal_factor == math.inf and not goal_reachable(field, start, goal, lethal_m, parent,
+                                                        closed):
+        return 0, math.inf
+    parent[:] = -1
+    closed[:] = False
+    # each cell's cost factor (< 0: it cannot be entered)
+    field_flat = field.ravel()
+    factors = np.empty(n)
+    for j in range(n):
+        d = field_flat[j]
+        factor = 1.0
+        if d < comfort_m:
+            if decay_per_m > 0.0:
+                factor += penalty * math.exp(-decay_per_m * max(d - lethal_m, 0.0))
+            else:
+                factor += penalty * (comfort_m - d) / comfort_m
+        if d < lethal_m and j != goal:
+            factor = -1.0 if lethal_factor == math.inf else factor * lethal_factor
+        factors[j] = factor
+    step_m = np.empty(8)  # moves_len[m] * cell_m: the first product of each move's cost
+    for m in range(8):
+        step_m[m] = moves_len[m] * cell_m
+    heap = np.empty(2 * (8 * n + 1))
     g[start] = 0.0
-    size = _heap_push(heap_f, heap_i, 0, 0.0, start)
+    size = _heap_push(heap, 0, 0.0, start)
     found = False
     while size > 0:
-        i, size = _heap_pop(heap_f, heap_i, size)
+        i, size = _heap_pop(heap, size)
         if closed[i]:
             continue
         closed[i] = True
@@ -94,6 +187,7 @@ def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell
             found = True
             break
         r, c = i // n_cols, i % n_cols
+        g_i = g[i]
         for m in range(8):
             rr, cc = r + moves_r[m], c + moves_c[m]
             if rr < 0 or cc < 0 or rr >= n_rows or cc >= n_cols:
@@ -101,24 +195,16 @@ def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell
             j = rr * n_cols + cc
             if closed[j]:
                 continue
-            d = field[rr, cc]
-            factor = 1.0
-            if d < comfort_m:
-                if decay_per_m > 0.0:
-                    factor += penalty * math.exp(-decay_per_m * max(d - lethal_m, 0.0))
-                else:
-                    factor += penalty * (comfort_m - d) / comfort_m
-            if d < lethal_m and j != goal:
-                if lethal_factor == math.inf:
-                    continue
-                factor *= lethal_factor
-            cost = g[i] + moves_len[m] * cell_m * factor
+            factor = factors[j]
+            if factor < 0.0:
+                continue
+            cost = g_i + step_m[m] * factor
             if cost < g[j]:
                 g[j] = cost
                 parent[j] = i
                 dr, dc = abs(goal_r - rr), abs(goal_c - cc)
                 h = (max(dr, dc) + (DIAGONAL - 1.0) * min(dr, dc)) * cell_m
-                size = _heap_push(heap_f, heap_i, size, cost + h, j)
+                size = _heap_push(heap, size, cost + h, j)
     if not found:
         return 0, math.inf
     count = 0
