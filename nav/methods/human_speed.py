@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nav.methods.base import CELL_EXTENT_FACTOR, MethodContext, check_finite_numbers
+from nav.methods.human_speed_kernels import side_gaps_kernel
 
 
 @dataclass(frozen=True)
@@ -117,24 +118,10 @@ def side_gaps(grid: np.ndarray, origin_col: int, origin_row: int, cell_m: float,
     reach_cells of the robot's cell with certainty >= min_certainty, distance from (x_m, y_m)
     to the cell's centre, bearing from heading_rad; right: bearing in [-pi/2, 0), left:
     [0, pi/2]; (inf, 0) for a side without one. Cells behind the robot do not count."""
-    col0 = int(math.floor(x_m / cell_m)) - origin_col
-    row0 = int(math.floor(y_m / cell_m)) - origin_row
-    r_lo, c_lo = max(row0 - reach_cells, 0), max(col0 - reach_cells, 0)
-    patch = grid[r_lo:max(row0 + reach_cells + 1, 0), c_lo:max(col0 + reach_cells + 1, 0)]
-    rows, cols = np.nonzero(patch >= min_certainty)
-    result = [(math.inf, 0.0), (math.inf, 0.0)]
-    if rows.size == 0:
-        return result[0], result[1]
-    dx = (origin_col + c_lo + cols + 0.5) * cell_m - x_m
-    dy = (origin_row + r_lo + rows + 0.5) * cell_m - y_m
-    distance = np.hypot(dx, dy)
-    bearing = np.remainder(np.arctan2(dy, dx) - heading_rad + math.pi, 2.0 * math.pi) - math.pi
-    for side, inside in enumerate(((bearing >= -0.5 * math.pi) & (bearing < 0.0),
-                                   (bearing >= 0.0) & (bearing <= 0.5 * math.pi))):
-        if inside.any():
-            k = int(np.argmin(np.where(inside, distance, np.inf)))
-            result[side] = (float(distance[k]), float(bearing[k]))
-    return result[0], result[1]
+    right_m, right_rad, left_m, left_rad = side_gaps_kernel(
+        grid, int(origin_col), int(origin_row), float(cell_m), float(x_m), float(y_m),
+        float(heading_rad), int(reach_cells), int(min_certainty))
+    return (right_m, right_rad), (left_m, left_rad)
 
 
 class HumanSpeedRule:

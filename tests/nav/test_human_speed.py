@@ -177,3 +177,53 @@ def test_params_validate():
     with pytest.raises(ValueError, match="human_speed: must be a HumanSpeedParams"):
         PaperStarParams(human_speed=None).validate()
     assert PaperStarParams().human_speed.enabled  # on by default for paper*
+
+
+def side_gaps_numpy(grid, origin_col, origin_row, cell_m, x_m, y_m, heading_rad, reach_cells,
+                    min_certainty):
+    """side_gaps as it was written with numpy before its kernel (side_gaps_kernel)."""
+    col0 = int(math.floor(x_m / cell_m)) - origin_col
+    row0 = int(math.floor(y_m / cell_m)) - origin_row
+    r_lo, c_lo = max(row0 - reach_cells, 0), max(col0 - reach_cells, 0)
+    patch = grid[r_lo:max(row0 + reach_cells + 1, 0), c_lo:max(col0 + reach_cells + 1, 0)]
+    rows, cols = np.nonzero(patch >= min_certainty)
+    result = [(math.inf, 0.0), (math.inf, 0.0)]
+    if rows.size == 0:
+        return result[0], result[1]
+    dx = (origin_col + c_lo + cols + 0.5) * cell_m - x_m
+    dy = (origin_row + r_lo + rows + 0.5) * cell_m - y_m
+    distance = np.hypot(dx, dy)
+    bearing = np.remainder(np.arctan2(dy, dx) - heading_rad + math.pi, 2.0 * math.pi) - math.pi
+    for side, inside in enumerate(((bearing >= -0.5 * math.pi) & (bearing < 0.0),
+                                   (bearing >= 0.0) & (bearing <= 0.5 * math.pi))):
+        if inside.any():
+            k = int(np.argmin(np.where(inside, distance, np.inf)))
+            result[side] = (float(distance[k]), float(bearing[k]))
+    return result[0], result[1]
+
+
+@pytest.mark.parametrize("dtype", [np.int16, np.uint8])
+def test_side_gaps_kernel_equals_numpy_bit_for_bit(dtype):
+    """The kernel against the numpy form on random grids (the navigator's int16 grid and
+    uint8), positions inside, at the edge of and outside the grid, any heading, and exact
+    ties of distance (a grid of whole cells seen from a cell centre)."""
+    rng = np.random.default_rng(3)
+    sides_found = 0
+    for trial in range(300):
+        grid = np.where(rng.random((40, 40)) < rng.uniform(0.005, 0.2),
+                        rng.integers(0, 16, (40, 40)), 0).astype(dtype)
+        ox, oy = int(rng.integers(-5, 5)), int(rng.integers(-5, 5))
+        if trial % 3 == 0:  # a cell centre: equal distances to symmetric cells
+            x = (ox + int(rng.integers(-3, 43)) + 0.5) * CELL
+            y = (oy + int(rng.integers(-3, 43)) + 0.5) * CELL
+        else:
+            x, y = (ox + rng.uniform(-8.0, 48.0)) * CELL, (oy + rng.uniform(-8.0, 48.0)) * CELL
+        heading = (rng.uniform(-math.pi, math.pi) if trial % 4 else
+                   float(rng.integers(-4, 4)) * math.pi / 4)  # bearings on the boundaries
+        args = (grid, ox, oy, CELL, x, y, heading, int(rng.integers(1, 20)),
+                int(rng.integers(1, 12)))
+        want = side_gaps_numpy(*args)
+        got = side_gaps(*args)
+        assert got == want  # exactly
+        sides_found += sum(d != math.inf for d, _ in got)
+    assert sides_found > 200  # most cases found a cell on a side
