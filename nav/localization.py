@@ -347,13 +347,15 @@ def _ekf_predict_compass(x: float, y: float, th: float, p00: float, p01: float, 
                          p11: float, p12: float, p22: float, d_left_m: float, d_right_m: float,
                          wheelbase_m: float, two_wheelbase_m: float, inv_wheelbase: float,
                          odo_var_per_m: float, compass_rad: float, compass_var: float,
-                         gate_chi2: float):
+                         gate_chi2: float, cov: np.ndarray):
     """Localizer._predict (when a wheel moved), then the ekf-mode compass update of
     Localizer._compass (compass_rad NaN: no reading), in one call: the usual EKF cycle, no GPS.
 
     The same expressions in the same order as those methods (libm cos/sin, Python's float %):
-    bit-identical. Returns the new (x, y, th, p00, p01, p02, p11, p12, p22), whether the compass
-    was used, and the (3, 3) covariance array (as Localizer._cov_array builds it).
+    bit-identical. Returns the new (x, y, th, p00, p01, p02, p11, p12, p22) and whether the
+    compass was used, and fills cov (3, 3) with the new covariance (as Localizer._cov_array
+    builds it; the caller passes a fresh array, kept by the estimate: a returned array would
+    cost the dispatch more than np.empty does).
     """
     if d_left_m != 0.0 or d_right_m != 0.0:
         # midpoint model (2.12-2.14) and P <- F P F^T + G Q G^T, as in Localizer._predict
@@ -400,11 +402,10 @@ def _ekf_predict_compass(x: float, y: float, th: float, p00: float, p01: float, 
             p12 -= k1 * p22
             p22 = p22 - k2 * p22
             used = True
-    cov = np.empty((3, 3))
     cov[0, 0], cov[0, 1], cov[0, 2] = p00, p01, p02
     cov[1, 0], cov[1, 1], cov[1, 2] = p01, p11, p12
     cov[2, 0], cov[2, 1], cov[2, 2] = p02, p12, p22
-    return x, y, th, p00, p01, p02, p11, p12, p22, used, cov
+    return x, y, th, p00, p01, p02, p11, p12, p22, used
 
 
 class Localizer:
@@ -666,12 +667,13 @@ class Localizer:
             # "odometry" mode: NaN is no reading).
             if compass is None or self._mode == "odometry":
                 compass = math.nan
+            covariance = np.empty((3, 3))
             (self._x, self._y, self._th, self._p00, self._p01, self._p02, self._p11, self._p12,
-             self._p22, compass_used, covariance) = _ekf_predict_compass(
+             self._p22, compass_used) = _ekf_predict_compass(
                 self._x, self._y, self._th, self._p00, self._p01, self._p02, self._p11,
                 self._p12, self._p22, d_left_m, d_right_m, self._wheelbase_m,
                 self._two_wheelbase_m, self._inv_wheelbase, self._odo_var_per_m,
-                compass, self._compass_var, self._gate_chi2)
+                compass, self._compass_var, self._gate_chi2, covariance)
             dr_x, dr_y, dr_th = self._dr.pose_floats()
             return LocalizationEstimate(
                 frozen_from_fields(Pose2D, x_m=self._x, y_m=self._y, heading_rad=self._th),

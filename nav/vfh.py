@@ -207,6 +207,7 @@ class HistogramGrid:
             np.array([n, self._bias_int, self._rays_inside, vfh.certainty_max,
                       2 * self._half_window + 1, self._bias_flat], dtype=np.int64),
             self._mark, self._scan_buf)
+        self._window_shape = (2 * self._half_window + 1,) * 2
         assert n_rays == sum(self._counts)
         self.reset((0.0, 0.0))
 
@@ -376,11 +377,16 @@ class HistogramGrid:
         # polar.cutoff_m inline
         cutoff_m = (float(max_distance_m) if max_distance_m is not None
                     and max_distance_m < polar._d_flat_max else math.inf)
-        window, pod, spod, binary = _himm_window_density(
+        # fresh arrays each step (the step's telemetry keeps them), filled by the kernel
+        n_sectors = polar.n_sectors
+        window = np.empty(self._window_shape, dtype=np.uint8)
+        pod, spod = np.empty(n_sectors), np.empty(n_sectors)
+        binary = np.empty(n_sectors, dtype=np.bool_)
+        _himm_window_density(
             self._biased, np.array(ranges_m, dtype=np.float64), heading_rad, self._axes2_rad,
             x_m * inv_cell + bias - float(ox), y_m * inv_cell + bias - float(oy),
             iy - oy - h, ix - ox - h, cutoff_m, self._idx_buf, *self._density_tables,
-            *polar._density_tables)
+            *polar._density_tables, window, pod, spod, binary)
         return window, ((ix - h) * cell_m, (iy - h) * cell_m), pod, spod, binary
 
     def _himm(self, x_m: float, y_m: float, heading_rad: float, ranges_m: list[float]) -> None:

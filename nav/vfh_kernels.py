@@ -147,13 +147,14 @@ def _polar_density(window_flat: np.ndarray, sector_flat: np.ndarray, weight_flat
 
 
 @numba.njit(cache=True, nogil=True)
-def _window_density(grid: np.ndarray, row0: int, col0: int, ws: int, sector_flat: np.ndarray,
-                    weight_flat: np.ndarray, d_flat: np.ndarray, max_distance_m: float,
-                    n_sectors: int) -> tuple[np.ndarray, np.ndarray]:
-    """The active window grid[row0:row0 + ws, col0:col0 + ws] as a fresh (ws, ws) uint8 array
-    and its polar density (`_polar_density`, same order: bit-identical), in one pass."""
-    window = np.empty((ws, ws), dtype=np.uint8)
-    pod = np.zeros(n_sectors)
+def _window_density_into(grid: np.ndarray, row0: int, col0: int, sector_flat: np.ndarray,
+                         weight_flat: np.ndarray, d_flat: np.ndarray, max_distance_m: float,
+                         window: np.ndarray, pod: np.ndarray) -> None:
+    """The active window grid[row0:row0 + ws, col0:col0 + ws] into window (ws, ws) uint8 and
+    its polar density (`_polar_density`, same order: bit-identical) into pod (n_sectors,),
+    in one pass; both overwritten."""
+    ws = window.shape[0]
+    pod[:] = 0.0
     for r in range(ws):
         src = grid[row0 + r]
         dst = window[r]
@@ -169,21 +170,27 @@ def _window_density(grid: np.ndarray, row0: int, col0: int, ws: int, sector_flat
             i = r * ws + c
             if v != 0 and d_flat[i] <= max_distance_m:
                 pod[sector_flat[i]] += float(v) * float(v) * weight_flat[i]
-    return window, pod
 
 
 @numba.njit(cache=True, nogil=True)
-def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) -> np.ndarray:
-    """h'_k of (2.24): row k of the circulant smoothing matrix times pod, over the row's
-    nonzero entries (band_cols (n, m) ascending, band_weights (n, m)) summed in column order:
-    exactly the dense row-by-row dot product, as the matrix's zeros add nothing."""
+def _smooth_into(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray,
+                 spod: np.ndarray) -> None:
+    """h'_k of (2.24) into spod (n,): row k of the circulant smoothing matrix times pod, over
+    the row's nonzero entries (band_cols (n, m) ascending, band_weights (n, m)) summed in
+    column order: exactly the dense row-by-row dot product, as the matrix's zeros add nothing."""
     n, m = band_cols.shape
-    spod = np.empty(n)
     for k in range(n):
         total = 0.0
         for j in range(m):
             total += band_weights[k, j] * pod[band_cols[k, j]]
         spod[k] = total
+
+
+@numba.njit(cache=True, nogil=True)
+def _smooth(pod: np.ndarray, band_cols: np.ndarray, band_weights: np.ndarray) -> np.ndarray:
+    """`_smooth_into` as a fresh (n,) array."""
+    spod = np.empty(band_cols.shape[0])
+    _smooth_into(pod, band_cols, band_weights, spod)
     return spod
 
 
@@ -224,10 +231,13 @@ def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: 
                          ray_ints: np.ndarray, grid_floats: np.ndarray, grid_ints: np.ndarray,
                          mark: np.ndarray, scan_buf: np.ndarray,
                          sector_flat: np.ndarray, weight_d_flat: np.ndarray,
-                         band_cols: np.ndarray, band_weights: np.ndarray, threshold: float
-                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """`_himm_update`, `_window_density` and `_smooth` in one dispatch (the navigator's step):
-    (window, pod, spod, binary = spod > threshold).
+                         band_cols: np.ndarray, band_weights: np.ndarray, threshold: float,
+                         window: np.ndarray, pod: np.ndarray, spod: np.ndarray,
+                         binary: np.ndarray) -> None:
+    """`_himm_update`, `_window_density_into` and `_smooth_into` in one dispatch (the
+    navigator's step), into window (ws, ws) uint8, pod (n,), spod (n,) and binary (n,) bool =
+    spod > threshold. The caller passes fresh arrays: they are kept as the step's telemetry,
+    and a kernel's returned array costs its dispatch ~0.5 us to box, twice an np.empty.
 
     The constant tables come packed (each argument costs the dispatch ~40 ns): ray_floats (6,
     R) rows max range [m], sensor offset [cells], scan start [cells], body-frame cos and sin of
@@ -238,17 +248,18 @@ def _himm_window_density(biased: np.ndarray, ranges_m: np.ndarray, heading_rad: 
     `_ray_directions`. The other arguments as `_himm_update`.
     """
     dirs = _ray_directions(heading_rad, axes2_rad, ray_floats[3:5], ray_ints[3])
-    n, bias, rays_inside, certainty_max, ws, bias_flat = (
-        grid_ints[0], grid_ints[1], grid_ints[2] != 0, grid_ints[3], grid_ints[4], grid_ints[5])
+    n, bias, rays_inside, certainty_max, bias_flat = (
+        grid_ints[0], grid_ints[1], grid_ints[2] != 0, grid_ints[3], grid_ints[5])
     _himm_update(biased, ranges_m, dirs, start_x, start_y, ray_floats[1], grid_floats[0],
                  grid_floats[1], ray_floats[0], ray_ints[0], ray_ints[1], ray_ints[2], n, bias,
                  rays_inside, certainty_max, idx_buf, ray_floats[2], ray_ints[3], mark,
                  scan_buf, ray_floats[5])
     grid = biased[bias_flat:].reshape((n, n))
-    window, pod = _window_density(grid, row0, col0, ws, sector_flat, weight_d_flat[0],
-                                  weight_d_flat[1], max_distance_m, band_cols.shape[0])
-    spod = _smooth(pod, band_cols, band_weights)
-    return window, pod, spod, spod > threshold
+    _window_density_into(grid, row0, col0, sector_flat, weight_d_flat[0], weight_d_flat[1],
+                         max_distance_m, window, pod)
+    _smooth_into(pod, band_cols, band_weights, spod)
+    for k in range(spod.shape[0]):
+        binary[k] = spod[k] > threshold
 
 
 @numba.njit(cache=True, nogil=True)

@@ -218,13 +218,14 @@ def test_ekf_kernel_is_bit_identical_to_predict_then_compass() -> None:
             loc._predict(d_left, d_right)
         want_used = loc._compass(compass)
         want = tuple(getattr(loc, name) for name in STATE_SLOTS)
+        cov = np.full((3, 3), np.nan)
         got = _ekf_predict_compass(*state, d_left, d_right, loc._wheelbase_m,
                                    loc._two_wheelbase_m, loc._inv_wheelbase,
                                    loc._odo_var_per_m, compass, loc._compass_var,
-                                   loc._gate_chi2)
+                                   loc._gate_chi2, cov)
         assert got[:9] == want, trial  # every float to the last bit
         assert got[9] is want_used
-        np.testing.assert_array_equal(got[10], loc._cov_array())
+        np.testing.assert_array_equal(cov, loc._cov_array())
         assert all(type(v) is float for v in got[:9])
         used += want_used
         gated += kind == 2 and not want_used
@@ -239,9 +240,11 @@ def test_ekf_kernel_by_hand_straight_drive_no_compass() -> None:
     P01 and P02."""
     loc = Localizer(LocalizationParams(), RobotParams(), "ekf")
     w, var = loc._wheelbase_m, loc._odo_var_per_m
+    cov = np.full((3, 3), np.nan)
     got = _ekf_predict_compass(0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4, 0.1, 0.1, w,
-                               2 * w, 1 / w, var, math.nan, loc._compass_var, loc._gate_chi2)
-    x, y, th, p00, p01, p02, p11, p12, p22, used, cov = got
+                               2 * w, 1 / w, var, math.nan, loc._compass_var, loc._gate_chi2,
+                               cov)
+    x, y, th, p00, p01, p02, p11, p12, p22, used = got
     assert (x, y, th, used) == (0.1, 0.0, 0.0, False)
     q = var * 0.1  # each wheel's travel variance
     assert p00 == pytest.approx(1e-4 + 2 * q * 0.25, rel=1e-12)  # both wheels: 0.5 each
