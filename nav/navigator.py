@@ -22,7 +22,7 @@ import numpy as np
 
 from nav.localization import FUSION_MODES, Localizer
 from nav.methods import MethodContext, create_method
-from nav.methods.base import NO_HUMAN_BITS
+from nav.methods.base import HUMAN_BITS_BY_FLAGS
 from nav.neural import SteeringNetwork, load_network
 from nav.params import NavParams
 from nav.steering import motion_command_unchecked
@@ -168,9 +168,15 @@ class Navigator:
         window, window_origin, pod, spod, binary = self._grid.update_window_density(
             float(x_m), float(y_m), float(heading_rad), ranges, self._polar, cutoff_m)
         pir = frame.pir_detected
-        # no detector fired (most steps): the shared read-only zeros (the methods know them)
-        human_bits = (NO_HUMAN_BITS if type(pir) is tuple and pir == (False, False)
-                      else np.array([1.0 if flag else 0.0 for flag in pir[:2]]))
+        # two flags (every step of the paper suite): the shared read-only bits of those flags
+        # (no detector fired: NO_HUMAN_BITS, which the methods know)
+        try:
+            human_bits = (HUMAN_BITS_BY_FLAGS.get(pir) if type(pir) is tuple and len(pir) == 2
+                          else None)
+        except TypeError:  # a flag that cannot be hashed (a 0-d array): made as below
+            human_bits = None
+        if human_bits is None:
+            human_bits = np.array([1.0 if flag else 0.0 for flag in pir[:2]])
         ctx = frozen_from_fields(MethodContext, pose=pose, goal_xy=self._goal, window=window,
                                  pod=pod, spod=spod, binary=binary, human_bits=human_bits,
                                  polar=self._polar, dt_s=dt_s, time_s=float(frame.time_s),

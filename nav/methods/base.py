@@ -74,6 +74,19 @@ NO_NN_INPUTS, NO_NN_HIDDEN, NO_NN_OUTPUTS = (_read_only_zeros(n) for n in (10, 5
 NO_HUMAN_BITS = _read_only_zeros(2)
 
 
+def _read_only_bits(right: float, left: float) -> np.ndarray:
+    bits = np.array([right, left])
+    bits.flags.writeable = False
+    return bits
+
+
+# MethodContext.human_bits by the two PIR flags (right, left): the navigator's, shared by every
+# step with those flags, read-only (in a crowd a detector fires most steps)
+HUMAN_BITS_BY_FLAGS = {(False, False): NO_HUMAN_BITS, (True, False): _read_only_bits(1.0, 0.0),
+                       (False, True): _read_only_bits(0.0, 1.0),
+                       (True, True): _read_only_bits(1.0, 1.0)}
+
+
 @dataclass(frozen=True)
 class SteeringDecision:
     """A method's answer: where to steer, how fast, and the internals the panels show."""

@@ -75,3 +75,30 @@ def test_fast_and_general_paths_give_the_same_telemetry(method: str) -> None:
         for field in dataclasses.fields(tel_a):
             assert same(getattr(tel_a, field.name), getattr(tel_b, field.name)), field.name
     assert tel_a.invalid_readings == () and tel_a.grid_window.sum() > 0
+
+
+def test_human_bits_are_the_pir_flags_shared_read_only_per_pattern() -> None:
+    """Each pair of PIR flags gives human_bits [right, left] as 1.0 / 0.0; a tuple of two
+    flags (bools, ints, numpy bools) takes the one read-only array of its pattern (no flag:
+    NO_HUMAN_BITS, which the methods test by identity); other containers a fresh array of
+    the same values."""
+    from nav.methods.base import NO_HUMAN_BITS
+
+    nav = Navigator(NavParams(), method="paper", fusion="odometry")
+    nav.reset(Pose2D(0.0, 0.0, 0.0), (5.0, 0.0))
+    sonar, ir = (math.inf,) * 8, (math.inf,) * 8
+    seen = {}
+    for k, (pir, want) in enumerate([((False, False), [0.0, 0.0]), ((True, False), [1.0, 0.0]),
+                                     ((False, True), [0.0, 1.0]), ((True, True), [1.0, 1.0]),
+                                     ((1, 0), [1.0, 0.0]),
+                                     ((np.True_, np.True_), [1.0, 1.0]),
+                                     ((True, False), [1.0, 0.0])]):
+        bits = nav.step(frame(0.1 * k, sonar, ir, pir_detected=pir))[1].human_bits
+        assert bits.tolist() == want and bits.dtype == np.float64
+        assert not bits.flags.writeable
+        assert seen.setdefault(tuple(want), bits) is bits  # one array per pattern
+    assert seen[(0.0, 0.0)] is NO_HUMAN_BITS
+    listed = nav.step(frame(0.8, sonar, ir, pir_detected=[True, False]))[1].human_bits
+    assert listed.tolist() == [1.0, 0.0] and listed is not seen[(1.0, 0.0)]
+    unhashable = nav.step(frame(0.9, sonar, ir, pir_detected=(np.array(True), False)))[1]
+    assert unhashable.human_bits.tolist() == [1.0, 0.0]
