@@ -10,7 +10,9 @@ Stage costs: benchmarks/bench_vfh.py and benchmarks/bench_localization.py.
 
 Every registered method is timed on the sparse stream (target <= 100 us each with the paper
 suite), and on the BARN world's lidar stream, where the grid is as full as a laser scanner makes
-it (DESIGN.md 6: DWA and VFH* <= 1 ms with the lidar).
+it (DESIGN.md 6: DWA and VFH* <= 1 ms with the lidar). Last, paper, paper* and dwa on the frames
+of a paper* run among 50 social humans (benchmarks/bench_crowd's world): median and mean, as
+paper*'s A* replans are a few steps' worth of the mean.
 
 Run: .venv/bin/python -m benchmarks.bench_navigator [--quick]
 """
@@ -102,7 +104,49 @@ def main(argv: list[str] | None = None) -> int:
               f"the first line (target <= {stream.target_us:.0f} us: {verdict})")
     suites_per_method(steps, repeats)
     methods_per_suite(steps, repeats)
+    crowd_methods(steps, repeats)
     return 0
+
+
+def record_crowd_frames(steps: int, method: str = "paper*", humans: int = 50):
+    """(scenario, frames) of up to `steps` control steps of `method` in benchmarks/bench_crowd's
+    box world with `humans` social walkers (the PIRs fire most steps there)."""
+    from benchmarks.bench_crowd import crowd_scenario
+
+    scenario = crowd_scenario(humans, "social")
+    sim = Simulation(scenario, method=method, fusion="ekf", seed=1)
+    frames = []
+    for _ in range(steps):
+        record = sim.step()
+        frames.append(record.frame)
+        if record.done:
+            break
+    return scenario, frames
+
+
+def crowd_methods(steps: int, repeats: int) -> None:
+    """Navigator.step of the paper's methods in a crowd: the frames of a paper* run among 50
+    social humans, replayed (interleaved) into paper, paper* (its A* path on a grid that
+    walkers keep closing, and its human-aware speed cap while a PIR holds a human) and dwa;
+    `paper` is the reference."""
+    scenario, frames = record_crowd_frames(2 * steps)
+    detected = sum(1 for frame in frames if any(frame.pir_detected))
+    methods = ("paper", "paper*", "dwa")
+    medians: dict[str, list[float]] = {m: [] for m in methods}
+    means: dict[str, list[float]] = {m: [] for m in methods}
+    for _ in range(repeats):
+        for method in methods:
+            samples = replay_us(scenario, frames, method, "ekf")
+            medians[method].append(statistics.median(samples))
+            means[method].append(statistics.fmean(samples))
+    print(f"per method (crowd: 50 social humans, paper suite, {len(frames)} frames of paper*, "
+          f"a PIR firing in {detected}):")
+    ref = statistics.median(medians["paper"])
+    for method in methods:
+        us = statistics.median(medians[method])
+        print(f"Navigator.step {method:7s} ekf, crowd: median {us:7.1f} us, mean "
+              f"{statistics.median(means[method]):7.1f} us (the mean counts the replans) "
+              f"({us / ref:4.2f}x paper)")
 
 
 def suites_per_method(steps: int, repeats: int, world: str = "default") -> None:
