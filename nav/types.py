@@ -53,6 +53,14 @@ def frozen_from_fields(cls: type[_T], /, **values: object) -> _T:
     return obj
 
 
+def frozen_from_dict(cls: type[_T], values: dict[str, object], /) -> _T:
+    """`frozen_from_fields` from a dict of every field that the caller hands over: it becomes
+    the instance dict (not copied; the caller must not use it again)."""
+    obj = _new(cls)
+    _set_attr(obj, "__dict__", values)
+    return obj
+
+
 @dataclass(frozen=True)
 class Pose2D:
     """A planar pose: position [m] and heading [rad, CCW from +x]."""

@@ -36,7 +36,7 @@ from nav.steering import (
     speed_law_constants,
     speed_law_kernel,
 )
-from nav.types import frozen_from_fields
+from nav.types import frozen_from_dict
 
 N_INPUTS, N_HIDDEN, N_OUTPUTS = 10, 5, 8
 BLOCKED_TURN_RAD = math.pi / 2.0  # steering offset while turning in place, blocked ahead
@@ -80,6 +80,12 @@ class NeuralVfh(Method):
         return ctx.goal_xy, None
 
     def decide(self, ctx: MethodContext) -> SteeringDecision:
+        # every field (frozen_from_dict: no __init__ per step)
+        return frozen_from_dict(SteeringDecision, self._decision_fields(ctx))
+
+    def _decision_fields(self, ctx: MethodContext) -> dict:
+        """`decide`'s SteeringDecision as a dict of its fields (paper* changes some of them
+        before it builds its decision once)."""
         # Runs every control cycle inside Navigator.step: the 8 wedges, network inputs,
         # proximity factor and free path are one kernel call (PolarHistogram.wedge_inputs; for
         # `paper` also AGPM's free direction, wedge_inputs_valley), the speed law another; the
@@ -151,12 +157,12 @@ class NeuralVfh(Method):
             correction = self._turn_sign * BLOCKED_TURN_RAD
             theta_steer = wrap_to_pi(float(heading) + correction)
             speed = 0.0
-        return frozen_from_fields(
-            SteeringDecision, theta_target_rad=theta_target, correction_rad=correction,
-            theta_steer_rad=theta_steer, speed_m_s=speed, collision_radius_m=radius_m,
-            active_goal=active_goal, sector_bits=sector_bits, nn_inputs=inputs,
-            nn_hidden=hidden, nn_outputs=outputs, nn_choice=choice, agpm=agpm_state,
-            method_view=None)
+        return {"theta_target_rad": theta_target, "correction_rad": correction,
+                "theta_steer_rad": theta_steer, "speed_m_s": speed,
+                "collision_radius_m": radius_m, "active_goal": active_goal,
+                "sector_bits": sector_bits, "nn_inputs": inputs, "nn_hidden": hidden,
+                "nn_outputs": outputs, "nn_choice": choice, "agpm": agpm_state,
+                "method_view": None}
 
 
 class PaperMethod(NeuralVfh):

@@ -55,7 +55,7 @@ from nav.methods.neural_vfh import PaperMethod
 from nav.methods.path_follow_kernels import carrot_point, first_blocked_point, follow_step
 from nav.methods.views import PlanView
 from nav.steering import speed_law_kernel
-from nav.types import frozen_from_fields
+from nav.types import frozen_from_dict
 
 
 @dataclass(frozen=True)
@@ -175,12 +175,11 @@ class PaperStar(PaperMethod):
     def decide(self, ctx: MethodContext) -> SteeringDecision:
         waypoint = self.planner.waypoint(ctx)
         if waypoint is None:
-            decision = super().decide(ctx)  # no path: the paper's method on the real goal
+            values = self._decision_fields(ctx)  # no path: the paper's method on the real goal
         else:
             self._steer_goal = waypoint
-            decision = super().decide(ctx)
+            values = self._decision_fields(ctx)
             self._steer_goal = None
-        values = dict(vars(decision))  # every field (frozen_from_fields: no __init__ per step)
         if waypoint is not None and self.method_params.follow_path:
             values.update(self._follow(ctx))
         rule = self.human_speed
@@ -192,7 +191,7 @@ class PaperStar(PaperMethod):
                 values["speed_m_s"] = cap
         values["method_view"] = PlanView(path_xy=self.planner.path_xy.copy(),
                                          waypoint_xy=waypoint)
-        return frozen_from_fields(SteeringDecision, **values)
+        return frozen_from_dict(SteeringDecision, values)
 
     _steer_goal: tuple[float, float] | None = None
 

@@ -21,7 +21,14 @@ from nav.methods import MethodContext, SteeringDecision
 from nav.navigator import Navigator
 from nav.params import AgpmParams, NavParams
 from nav.steering import density_ahead, density_ahead_unchecked
-from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame, frozen_from_fields
+from nav.types import (
+    MotionCommand,
+    NavTelemetry,
+    Pose2D,
+    SensorFrame,
+    frozen_from_dict,
+    frozen_from_fields,
+)
 
 
 def field_names(cls) -> set[str]:
@@ -56,7 +63,16 @@ def test_frozen_from_fields_by_hand() -> None:
     assert set(vars(missing)) != field_names(MotionCommand)
 
 
-@pytest.mark.parametrize("method", ["paper", "vfh-nn", "vfh"])
+def test_frozen_from_dict_by_hand() -> None:
+    values = {"left_m_s": 0.1, "right_m_s": 0.2, "v_m_s": 0.15, "omega_rad_s": 0.5,
+              "stop": False}
+    command = frozen_from_dict(MotionCommand, values)
+    assert command == MotionCommand(0.1, 0.2, 0.15, 0.5)
+    assert_like_constructed(command, MotionCommand)
+    assert vars(command) is values  # handed over, not copied
+
+
+@pytest.mark.parametrize("method", ["paper", "vfh-nn", "vfh", "paper*"])
 def test_every_per_step_object_has_exactly_its_fields(method: str) -> None:
     nav = Navigator(NavParams(), method=method, fusion="odometry")
     nav.reset(Pose2D(0.0, 0.0, 0.0), (5.0, 0.0))
@@ -83,8 +99,10 @@ def test_every_per_step_object_has_exactly_its_fields(method: str) -> None:
         assert_like_constructed(decision, SteeringDecision)
         if decision.agpm is not None:
             assert_like_constructed(decision.agpm, AgpmState)
-    assert any(decision.nn_choice >= 0 for _, decision in seen) or method == "vfh"
-    assert (method == "paper") == all(decision.agpm is not None for _, decision in seen)
+    # (paper* follows its path on this open floor: the network is not consulted)
+    assert any(decision.nn_choice >= 0 for _, decision in seen) or method in ("vfh", "paper*")
+    assert (method in ("paper", "paper*")) == all(decision.agpm is not None
+                                                  for _, decision in seen)
 
 
 @pytest.mark.parametrize("method", ["vfh+", "vfh*"])
