@@ -28,28 +28,51 @@ def distance_field(grid, row0: int, col0: int, min_certainty: int, cell_m: float
     A patch with no obstacle cell is cap_m everywhere (the passes would change nothing). The
     passes treat the first and last row and column apart, so the inner loop has no branch
     (the same minima over the same neighbours: the same numbers).
+
+    The passes skip the rows more than reach = ceil(cap_m / cell_m) + 1 rows from every row
+    with an obstacle cell: a path from an obstacle to such a row takes more than reach moves
+    of at least cell_m each, so the passes, which only ever lower a cell from cap_m, would
+    leave those rows at cap_m, and the rows next to them read cap_m from them either way: the
+    same numbers, and on a sparse grid (much of a robot's map) a fraction of the work.
     """
     size_r, size_c = out.shape
     n_rows, n_cols = grid.shape
     diag = DIAGONAL * cell_m
     any_obstacle = False
+    # +1 at the first row within reach of an obstacle row, -1 after the last: a difference
+    # array whose running sum is > 0 on the rows the passes visit
+    near = np.zeros(size_r + 1, dtype=np.int64)
+    reach = int(math.ceil(cap_m / cell_m)) + 1
     for i in range(size_r):
         r = row0 + i
         row_inside = 0 <= r < n_rows
+        row_obstacle = False
         for j in range(size_c):
             c = col0 + j
             if row_inside and 0 <= c < n_cols and grid[r, c] >= min_certainty:
                 out[i, j] = 0.0
-                any_obstacle = True
+                row_obstacle = True
             else:
                 out[i, j] = cap_m
+        if row_obstacle:
+            any_obstacle = True
+            near[max(i - reach, 0)] += 1
+            near[min(i + reach + 1, size_r)] -= 1
     if not any_obstacle or size_r == 0 or size_c == 0:
         return
+    visit = np.empty(size_r, dtype=np.bool_)
+    count = 0
+    for i in range(size_r):
+        count += near[i]
+        visit[i] = count > 0
     last_c = size_c - 1
     # forward pass: the neighbours above and to the left
-    for j in range(1, size_c):
-        out[0, j] = min(out[0, j], out[0, j - 1] + cell_m)
+    if visit[0]:
+        for j in range(1, size_c):
+            out[0, j] = min(out[0, j], out[0, j - 1] + cell_m)
     for i in range(1, size_r):
+        if not visit[i]:
+            continue
         up = i - 1
         if last_c == 0:
             out[i, 0] = min(out[i, 0], out[up, 0] + cell_m)
@@ -62,9 +85,12 @@ def distance_field(grid, row0: int, col0: int, min_certainty: int, cell_m: float
                              out[up, last_c - 1] + diag, out[i, last_c - 1] + cell_m)
     # backward pass: the neighbours below and to the right
     last_r = size_r - 1
-    for j in range(last_c - 1, -1, -1):
-        out[last_r, j] = min(out[last_r, j], out[last_r, j + 1] + cell_m)
+    if visit[last_r]:
+        for j in range(last_c - 1, -1, -1):
+            out[last_r, j] = min(out[last_r, j], out[last_r, j + 1] + cell_m)
     for i in range(last_r - 1, -1, -1):
+        if not visit[i]:
+            continue
         down = i + 1
         if last_c == 0:
             out[i, 0] = min(out[i, 0], out[down, 0] + cell_m)

@@ -169,6 +169,61 @@ def test_distance_field_at_the_grid_edges_and_on_thin_patches(row0, col0, shape)
                                atol=1e-9)
 
 
+def two_pass_chamfer(grid, row0, col0, shape, min_certainty, cap_m):
+    """Plain loop: the forward and backward passes over every cell (no rows skipped), the
+    same expressions in the same order as distance_field."""
+    size_r, size_c = shape
+    diag = math.sqrt(2.0) * CELL
+    out = [[0.0 if (0 <= row0 + i < grid.shape[0] and 0 <= col0 + j < grid.shape[1]
+                    and grid[row0 + i, col0 + j] >= min_certainty) else cap_m
+            for j in range(size_c)] for i in range(size_r)]
+    for i in range(size_r):
+        for j in range(size_c):
+            candidates = [out[i][j]]
+            if i > 0:
+                candidates.append(out[i - 1][j] + CELL)
+                if j > 0:
+                    candidates.append(out[i - 1][j - 1] + diag)
+                if j < size_c - 1:
+                    candidates.append(out[i - 1][j + 1] + diag)
+            if j > 0:
+                candidates.append(out[i][j - 1] + CELL)
+            out[i][j] = min(candidates)
+    for i in range(size_r - 1, -1, -1):
+        for j in range(size_c - 1, -1, -1):
+            candidates = [out[i][j]]
+            if i < size_r - 1:
+                candidates.append(out[i + 1][j] + CELL)
+                if j > 0:
+                    candidates.append(out[i + 1][j - 1] + diag)
+                if j < size_c - 1:
+                    candidates.append(out[i + 1][j + 1] + diag)
+            if j < size_c - 1:
+                candidates.append(out[i][j + 1] + CELL)
+            out[i][j] = min(candidates)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("cap_m", [0.5, 0.55, 0.25, 1.0, 3.0])
+def test_distance_field_skips_only_rows_the_passes_leave_at_the_cap(cap_m):
+    """Sparse grids (a few obstacle rows, so most rows lie beyond the cap and are skipped),
+    patches inside and over the edges: the very numbers of the full two passes."""
+    rng = np.random.default_rng(int(cap_m * 100))
+    for trial in range(12):
+        grid = np.zeros((70, 45), dtype=np.int16)
+        for _ in range(int(rng.integers(1, 6))):
+            r, c = int(rng.integers(70)), int(rng.integers(45))
+            grid[r, c:c + int(rng.integers(1, 8))] = 15
+        row0, col0 = (0, 0) if trial % 2 else (int(rng.integers(-10, 30)),
+                                               int(rng.integers(-10, 20)))
+        shape = grid.shape if trial % 2 else (int(rng.integers(1, 50)),
+                                              int(rng.integers(1, 40)))
+        field = np.empty(shape)
+        distance_field(grid, row0, col0, 3, CELL, cap_m, field)
+        want = two_pass_chamfer(grid, row0, col0, shape, 3, cap_m)
+        assert field.tobytes() == want.tobytes()  # bit for bit
+
+
 def rollout_reference(field, pose, goal, v, w, s, path):
     """One sample, as a plain loop from the docstring of rollout_scores."""
     n_steps, step_s, body, cap, v_max, brake_v, brake_w = s[:7]
