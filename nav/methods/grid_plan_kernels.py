@@ -18,6 +18,10 @@ DIAGONAL = math.sqrt(2.0)
 MOVES_R = np.array([0, 0, 1, -1, 1, 1, -1, -1], dtype=np.int64)
 MOVES_C = np.array([1, -1, 0, 0, 1, -1, 1, -1], dtype=np.int64)
 MOVES_LEN = np.array([1.0, 1.0, 1.0, 1.0, DIAGONAL, DIAGONAL, DIAGONAL, DIAGONAL])
+# grid_astar with lethal cells forbidden checks goal_reachable after n / this many closed cells
+# (on paper*'s plans of default.json and a crowd: asked sooner, it costs short searches with a
+# path a walk; later, it costs the searches without one more of their futile closing)
+REACHABLE_CHECK_DIVISOR = 32
 
 
 @numba.njit(cache=True, nogil=True)
@@ -123,6 +127,24 @@ def goal_reachable(field, start: int, goal: int, lethal_m: float, stack, seen) -
 
 
 @numba.njit(cache=True, nogil=True)
+def _cell_factor(d: float, is_goal: bool, lethal_m: float, lethal_factor: float,
+                 comfort_m: float, penalty: float, decay_per_m: float) -> float:
+    """grid_astar's cost factor of a cell at distance d [m] from the nearest obstacle (see
+    there); -1 for a cell it may not enter."""
+    factor = 1.0
+    if d < comfort_m:
+        if decay_per_m > 0.0:
+            factor += penalty * math.exp(-decay_per_m * max(d - lethal_m, 0.0))
+        else:
+            factor += penalty * (comfort_m - d) / comfort_m
+    if d < lethal_m and not is_goal:
+        if lethal_factor == math.inf:
+            return -1.0
+        factor *= lethal_factor
+    return factor
+
+
+@numba.njit(cache=True, nogil=True)
 def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell_m: float,
                lethal_m: float, lethal_factor: float, comfort_m: float, penalty: float,
                moves_r, moves_c, moves_len, path_out, decay_per_m: float = 0.0
@@ -138,39 +160,40 @@ def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell
     (nearer than lethal_m: 1 + penalty before the lethal factor). The heuristic is the octile
     distance (never above the cost: every cell costs at least its length).
 
-    With lethal_factor inf, `goal_reachable` answers first whether there is a path at all
-    (an A* without one searches every reachable cell through its heap). Each cell's factor is
-    computed once, before the search, by the expressions the search used per move; the heap
-    holds (f, cell) pairs side by side (`_heap_push`, `_heap_pop`): the same pushes, pops and
-    ties as before, so the same path and cost to the bit (tests/nav/test_paper_star.py keeps
-    the former kernel as a plain loop).
+    With lethal_factor inf, a search that has closed n / REACHABLE_CHECK_DIVISOR cells asks
+    `goal_reachable` whether there is a path at all (an A* without one closes every reachable
+    cell through its heap before it gives up), and goes on, unchanged, if there is; a short
+    search never asks. Each cell's factor (`_cell_factor`: the expressions the search used
+    per move) is computed once; the heap holds (f, cell) pairs side by side
+    (`_heap_push`, `_heap_pop`). The same pushes, pops and ties as before, so the same path
+    and cost to the bit (tests/nav/test_paper_star.py keeps the former kernel as a plain loop).
     """
     n_rows, n_cols = field.shape
     n = n_rows * n_cols
     start = start_r * n_cols + start_c
     goal = goal_r * n_cols + goal_c
     g = np.full(n, np.inf)
+    # parent[j] is written when g[j] is, so the path from the goal back to the start reads
+    # only this search's entries: no reset but the start's
     parent = np.empty(n, dtype=np.int64)
+    parent[start] = -1
     closed = np.zeros(n, dtype=np.bool_)
-    if lethal_factor == math.inf and not goal_reachable(field, start, goal, lethal_m, parent,
-                                                        closed):
-        return 0, math.inf
-    parent[:] = -1
-    closed[:] = False
-    # each cell's cost factor (< 0: it cannot be entered)
+    # with lethal cells forbidden, a search still going after this many cells asks
+    # goal_reachable whether it can end at all (one without a path closes every reachable
+    # cell through its heap); the search goes on unchanged if it can
+    check_at = max(n // REACHABLE_CHECK_DIVISOR, 1) if lethal_factor == math.inf else -1
+    expanded = 0
+    # factors[j]: cell j's cost factor, by the expressions the search used for every move.
+    # Lethal cells allowed (at a price), a search goes far (a path that must cross what the
+    # first search could not): all of them first, in one pass. Else at the first move into
+    # a cell (g[j] still inf; the moves after it find it there): a short search reads few.
     field_flat = field.ravel()
     factors = np.empty(n)
-    for j in range(n):
-        d = field_flat[j]
-        factor = 1.0
-        if d < comfort_m:
-            if decay_per_m > 0.0:
-                factor += penalty * math.exp(-decay_per_m * max(d - lethal_m, 0.0))
-            else:
-                factor += penalty * (comfort_m - d) / comfort_m
-        if d < lethal_m and j != goal:
-            factor = -1.0 if lethal_factor == math.inf else factor * lethal_factor
-        factors[j] = factor
+    tabled = lethal_factor != math.inf
+    if tabled:
+        for j in range(n):
+            factors[j] = _cell_factor(field_flat[j], j == goal, lethal_m, lethal_factor,
+                                      comfort_m, penalty, decay_per_m)
     step_m = np.empty(8)  # moves_len[m] * cell_m: the first product of each move's cost
     for m in range(8):
         step_m[m] = moves_len[m] * cell_m
@@ -186,6 +209,11 @@ def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell
         if i == goal:
             found = True
             break
+        expanded += 1
+        if expanded == check_at and not goal_reachable(
+                field, start, goal, lethal_m, np.empty(n, dtype=np.int64),
+                np.empty(n, dtype=np.bool_)):
+            return 0, math.inf
         r, c = i // n_cols, i % n_cols
         g_i = g[i]
         for m in range(8):
@@ -195,11 +223,17 @@ def grid_astar(field, start_r: int, start_c: int, goal_r: int, goal_c: int, cell
             j = rr * n_cols + cc
             if closed[j]:
                 continue
-            factor = factors[j]
-            if factor < 0.0:
-                continue
+            g_j = g[j]
+            if g_j == math.inf and not tabled:  # not reached yet (or it cannot be entered)
+                factor = _cell_factor(field_flat[j], j == goal, lethal_m, lethal_factor,
+                                      comfort_m, penalty, decay_per_m)
+                if factor < 0.0:
+                    continue
+                factors[j] = factor
+            else:
+                factor = factors[j]
             cost = g_i + step_m[m] * factor
-            if cost < g[j]:
+            if cost < g_j:
                 g[j] = cost
                 parent[j] = i
                 dr, dc = abs(goal_r - rr), abs(goal_c - cc)
