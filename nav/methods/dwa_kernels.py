@@ -43,17 +43,26 @@ def distance_field(grid, row0: int, col0: int, min_certainty: int, cell_m: float
     # array whose running sum is > 0 on the rows the passes visit
     near = np.zeros(size_r + 1, dtype=np.int64)
     reach = int(math.ceil(cap_m / cell_m)) + 1
+    inside = row0 >= 0 and col0 >= 0 and row0 + size_r <= n_rows and col0 + size_c <= n_cols
     for i in range(size_r):
         r = row0 + i
-        row_inside = 0 <= r < n_rows
         row_obstacle = False
-        for j in range(size_c):
-            c = col0 + j
-            if row_inside and 0 <= c < n_cols and grid[r, c] >= min_certainty:
-                out[i, j] = 0.0
-                row_obstacle = True
-            else:
-                out[i, j] = cap_m
+        if inside:  # the whole patch on the grid (the planner's): no test per cell
+            src = grid[r]
+            dst = out[i]
+            for j in range(size_c):
+                obstacle = src[col0 + j] >= min_certainty
+                dst[j] = 0.0 if obstacle else cap_m
+                row_obstacle |= obstacle
+        else:
+            row_inside = 0 <= r < n_rows
+            for j in range(size_c):
+                c = col0 + j
+                if row_inside and 0 <= c < n_cols and grid[r, c] >= min_certainty:
+                    out[i, j] = 0.0
+                    row_obstacle = True
+                else:
+                    out[i, j] = cap_m
         if row_obstacle:
             any_obstacle = True
             near[max(i - reach, 0)] += 1
