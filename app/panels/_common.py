@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QSize, Qt
+from PySide6.QtCore import QEvent, QPointF, QSize, Qt
 from PySide6.QtGui import QAbstractTextDocumentLayout, QColor, QPainter, QPalette, QTextDocument
-from PySide6.QtWidgets import QLabel, QSizePolicy, QWidget
+from PySide6.QtWidgets import QLabel, QSizePolicy, QToolTip, QWidget
 
 from app.plot_items import PixelText, ReadableTicksAxis, cache_axes
 from nav.methods import UnknownMethodError, method_class
@@ -31,6 +31,8 @@ COLOR_NO_ECHO = (140, 140, 140)
 COLOR_FUSED = (255, 165, 40)
 COLOR_DR = (100, 160, 255)
 COLOR_GPS = (60, 210, 90)
+
+_TOOLTIP_EVENT = QEvent.Type.ToolTip
 
 AGPM_COLORS = {"goal": "#2ca02c", "avoid-trap": "#ff9f1a", "escape-trap": "#d62728"}
 
@@ -199,13 +201,18 @@ class LiveLabel(QWidget):
         self.lines = lines
         self.rich = bool(rich)
         self._text = ""
-        self._document: QTextDocument | None = None  # the laid-out rich text, until it changes
+        self._document: QTextDocument | None = None  # the rich text laid out at the width
+        self._document_text: str | None = None  # the text in _document
+        self._elided: list[str] = []  # the lines as cut to the width, for _elided_key
+        self._elided_key: tuple[str, int] | None = None
+        self._placement: tuple[Any, ...] | None = None  # where and in what colour text goes
         # Preferred over a hint of MIN_WIDTH_PX: it takes the room it is given, asks for none,
         # and a fixed width set on it holds (an Ignored policy let a layout overrun it).
         self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
-        # It paints its own background, so a new text repaints this widget alone: a see-through
-        # one had Qt repaint what lies under it first (its panel, the status bar, the window).
-        self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)
+        # An opaque background (filled by Qt, not in Python), so a new text repaints this
+        # widget alone: a see-through one had Qt repaint what lies under it first (its panel,
+        # the status bar, the window).
+        self.setAutoFillBackground(True)
         self.setText(text)
 
     def text(self) -> str:
@@ -216,14 +223,10 @@ class LiveLabel(QWidget):
         if text == self._text:
             return
         self._text = text
-        self._document = None
         self.update()
 
     def event(self, event: Any) -> bool:
-        from PySide6.QtCore import QEvent
-        from PySide6.QtWidgets import QToolTip
-
-        if event.type() == QEvent.Type.ToolTip and not super().toolTip():
+        if event.type() == _TOOLTIP_EVENT and not super().toolTip():
             QToolTip.showText(event.globalPos(), self._plain_text(), self)
             return True
         return super().event(event)
@@ -243,39 +246,67 @@ class LiveLabel(QWidget):
     def minimumSizeHint(self) -> QSize:  # noqa: N802 - Qt override
         return self.sizeHint()
 
+    def resizeEvent(self, event: Any) -> None:  # noqa: N802 - Qt override
+        self._forget_placement()
+        super().resizeEvent(event)
+
+    def changeEvent(self, event: Any) -> None:  # noqa: N802 - Qt override
+        self._forget_placement()  # a new font, palette, style or margins
+        super().changeEvent(event)
+
+    def _forget_placement(self) -> None:
+        self._placement = None
+        self._elided_key = None
+        self._document = None
+
     def elided_lines(self) -> list[str]:
         """The plain text as drawn at the current width: at most `lines` lines, each cut."""
-        width = max(0, self.contentsRect().width())
-        metrics = self.fontMetrics()
-        return [metrics.elidedText(line, Qt.TextElideMode.ElideRight, width)
-                for line in self._text.split("\n")[: self.lines]]
+        width = max(0, self._text_placement()[0].width())
+        key = (self._text, width)
+        if self._elided_key != key:
+            metrics = self.fontMetrics()
+            self._elided = [metrics.elidedText(line, Qt.TextElideMode.ElideRight, width)
+                            for line in self._text.split("\n")[: self.lines]]
+            self._elided_key = key
+        return self._elided
+
+    def _text_placement(self) -> tuple[Any, ...]:
+        """(contents rect, text colour, first baseline point, line step): kept until the
+        size, font, palette or margins change."""
+        if self._placement is None:
+            rect = self.contentsRect()
+            metrics = self.fontMetrics()
+            # one line sits in the middle, as a QLabel's does; more start at the top
+            top = (rect.top() + (rect.height() - metrics.height()) // 2 if self.lines == 1
+                   else rect.top())
+            self._placement = (rect, self.palette().color(self.foregroundRole()),
+                               QPointF(rect.left(), top + metrics.ascent()),
+                               QPointF(0.0, metrics.lineSpacing()))
+        return self._placement
 
     def paintEvent(self, _event: Any) -> None:  # noqa: N802 - Qt override
+        # Painted every frame while a run runs (about a dozen of these a frame): Qt fills the
+        # background, the text goes to a baseline point (a rectangle with alignment flags lays
+        # the text out again) and the placement is worked out once per size.
         painter = QPainter(self)
-        painter.fillRect(self.rect(), self.palette().brush(self.backgroundRole()))
-        rect = self.contentsRect()
-        painter.setClipRect(rect)
-        color = self.palette().color(self.foregroundRole())
+        rect, color, baseline, step = self._text_placement()
         if not self.rich:
             painter.setPen(color)
-            lines = self.elided_lines()
-            if self.lines == 1:  # one line sits in the middle, as a QLabel's does
-                painter.drawText(rect, int(Qt.AlignmentFlag.AlignLeft
-                                           | Qt.AlignmentFlag.AlignVCenter), lines[0])
-                return
-            step = self.fontMetrics().lineSpacing()
-            for i, line in enumerate(lines):
-                painter.drawText(rect.adjusted(0, i * step, 0, 0),
-                                 int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop), line)
+            for line in self.elided_lines():
+                painter.drawText(baseline, line)
+                baseline = baseline + step
             return
+        painter.setClipRect(rect)
         document = self._document
-        if document is None or document.textWidth() != rect.width():
+        if document is None:  # one document, laid out again only for a new text (or size)
             document = QTextDocument()
             document.setDefaultFont(self.font())
             document.setDocumentMargin(0)
-            document.setHtml(self._text)
             document.setTextWidth(rect.width())
-            self._document = document
+            self._document, self._document_text = document, None
+        if self._document_text != self._text:
+            document.setHtml(self._text)
+            self._document_text = self._text
         context = QAbstractTextDocumentLayout.PaintContext()
         context.palette.setColor(QPalette.ColorRole.Text, color)
         painter.translate(rect.topLeft())
@@ -322,7 +353,6 @@ class Lamp(LiveLabel):
 
     def paintEvent(self, _event: Any) -> None:  # noqa: N802 - Qt override
         painter = QPainter(self)
-        painter.fillRect(self.rect(), self.palette().brush(self.backgroundRole()))
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
         painter.setPen(Qt.PenStyle.NoPen)
         painter.setBrush(self._background)
