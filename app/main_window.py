@@ -457,8 +457,11 @@ class MainWindow(QMainWindow):
         self.editor.undo_stack.clear()
 
     def _on_reset(self, scenario: Any) -> None:
-        self.frame_painter.forget_views()  # a view added since (a panel's) joins the frame
         fit = scenario is not self._shown_scenario
+        if fit:
+            # a view added since (a panel's) joins the frame; not on every reset: looking the
+            # views up costs 0.4 ms, and at "max" a reset comes every few frames
+            self.frame_painter.forget_views()
         self.map_view.set_scenario(scenario, fit=fit)
         self.map_view.clear_live()
         if fit:
