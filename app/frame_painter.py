@@ -71,6 +71,18 @@ class FramePainter(QObject):
             # Geometry first (a layout change marks regions dirty), then each scene's dirty-
             # item pass and the change notice it queues (hence twice).
             QCoreApplication.sendPostedEvents(None, int(QEvent.Type.LayoutRequest.value))
+            # pyqtgraph settles a changed view range (the ViewBox's transform, and the items
+            # that follow it) in the scene's prepareForPaint, which its view calls at the start
+            # of its paint: an item changed there was painted again in a pass of its own
+            # (at "max", one frame in two for the localisation plots). Settled here first, it
+            # is part of this frame's one pass.
+            for scene in self._window_scenes():
+                prepare = getattr(scene, "prepareForPaint", None)
+                if prepare is not None:
+                    try:
+                        prepare()
+                    except RuntimeError:  # a view was deleted: look them up next time
+                        self._scenes = None
             for _ in range(2):
                 for scene in self._window_scenes():
                     try:
