@@ -312,3 +312,52 @@ def test_a_max_speed_run_in_the_event_loop_paints_the_newest_step_in_every_frame
         assert shown == newest, (key, shown, newest)
     assert c.timeline.indices == list(range(len(c.timeline)))
     assert c.timeline.last.done  # kept to the last step, none missing
+
+
+def test_a_plot_whose_time_range_grows_is_painted_once_in_the_frames_pass(
+        main_window, load_bundled, qtbot):
+    """A localisation plot's time axis grows in 1-2-5 steps; pyqtgraph settles a new range in
+    the scene's prepareForPaint. The FramePainter settles it before its one pass, so the plot
+    is painted in that pass, with the new range, and not again once the event loop runs.
+    (A new error range may widen the left axis's labels, which pyqtgraph finds out while
+    painting them: such frames are left out.)"""
+    from PySide6.QtCore import QEvent, QObject
+    from PySide6.QtWidgets import QApplication
+
+    window = _window_with_clock(main_window, load_bundled, qtbot, SteppingClock())
+    c = window.controller
+    panel = window.panels["LocalizationPanel"]
+    plot = panel.position_plot
+    paints: list[tuple[float, float]] = []
+
+    class Recorder(QObject):
+        def eventFilter(self, _obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.Paint:
+                paints.append(tuple(plot.getViewBox().viewRange()[0]))
+            return False
+
+    recorder = Recorder()
+    plot.viewport().installEventFilter(recorder)
+    QApplication.processEvents()
+    c.set_speed(None)
+    c.run()
+    c.pause_timer()  # the test drives the ticks itself
+    grown = 0
+    for _ in range(12):
+        before = panel._ranges
+        paints.clear()
+        c._on_tick()
+        in_pass = list(paints)
+        QApplication.processEvents()
+        QApplication.processEvents()
+        after = panel._ranges
+        if before is not None and after[0] != before[0] and after[1:] == before[1:]:
+            grown += 1
+            # painted once, already with the new time range (0 .. t_top, 2 % padding), and
+            # not again after the frame
+            assert len(in_pass) == 1 and paints == in_pass, (before, after, in_pass, paints)
+            assert in_pass[0][1] == pytest.approx(after[0] * 1.02, rel=0.01)
+        if c.state != "running":
+            break
+    assert grown >= 1  # fig11 passes 20 s of sim time in these frames, its errors in range
+    c.pause()
