@@ -379,7 +379,9 @@ class SessionController(QObject):
             return False
         return True
 
-    def _advance_one(self) -> Any | None:
+    def _advance_one(self, sample_rate: bool = True) -> Any | None:
+        """One step of the session, kept on the timeline. `sample_rate` False: the caller
+        adds the step to the rate samples itself (a tick adds its steps as one sample)."""
         try:
             record = self.session.step()
         except Exception as exc:  # a failing step must not take the GUI down
@@ -388,7 +390,8 @@ class SessionController(QObject):
             self.sigError.emit(f"step: {exc}")
             return None
         self.timeline.append(record)
-        self._rate_samples.append((self._clock(), 1, self._dt_s()))
+        if sample_rate:
+            self._rate_samples.append((self._clock(), 1, self._dt_s()))
         if record.done or self.session.done:
             self.pause_timer()
             self._set_state(STATE_FINISHED)
@@ -421,7 +424,7 @@ class SessionController(QObject):
         newest = None
         done = 0
         while done < due and self.state == STATE_RUNNING:
-            record = self._advance_one()
+            record = self._advance_one(sample_rate=False)
             if record is None:
                 break
             newest = record
@@ -431,6 +434,8 @@ class SessionController(QObject):
         if self.speed is not None:
             self._owed_steps = max(0.0, self._owed_steps - done)
         self._last_steps_end_s = self._clock()
+        if done:  # the tick's steps as one rate sample (50 a frame at "max": one append)
+            self._rate_samples.append((self._last_steps_end_s, done, done * self._dt_s()))
         self.stepping_time_s += self._last_steps_end_s - now
         if newest is not None:
             self.sigStep.emit(newest)
@@ -468,10 +473,12 @@ class SessionController(QObject):
         last = self.timeline.last
         n = len(self._rate_samples)
         if n >= 2:
-            # Steps after the first sample, over the time since it: n - 1 intervals.
+            # The steps after the first sample (a step, or a tick's steps), over the time
+            # since it.
             span = max(now - self._rate_samples[0][0], 1e-6)
-            rate = (n - 1) / span
-            rtf = sum(s[2] for s in list(self._rate_samples)[1:]) / span
+            later = list(self._rate_samples)[1:]
+            rate = sum(s[1] for s in later) / span
+            rtf = sum(s[2] for s in later) / span
         else:
             rate = 0.0
             rtf = 0.0

@@ -92,13 +92,14 @@ def test_pacing_runs_speed_times_real_time_in_one_tick(controller):
 
 
 def run_at_max_on_a_ticking_clock(controller) -> dict[str, float]:
-    """Give the controller a clock whose every reading advances 1 ms (a step costs two
-    readings: 2 ms), run it at "max" and take the first tick; returns the clock ({"now": s}),
-    which a test advances by the time a frame spends drawing."""
+    """Give the controller a clock whose every reading advances 2 ms (a step at "max" reads
+    it once, for the tick's deadline: a step costs 2 ms), run it at "max" and take the first
+    tick; returns the clock ({"now": s}), which a test advances by the time a frame spends
+    drawing."""
     clock = {"now": 100.0}
 
     def read() -> float:
-        clock["now"] += 0.001
+        clock["now"] += 0.002
         return clock["now"]
 
     controller._clock = read
@@ -120,9 +121,9 @@ def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
     clock["now"] += 0.050  # the frame took 50 ms to draw
     controller._on_tick()
     second = len(controller.timeline) - first
-    # overhead = 0.3 * (50 ms + the readings since the loop ended, ~2 ms) = ~15.6 ms:
-    # (38.5 - 15.6) ms / 2 ms = ~11 steps
-    assert second == pytest.approx((MAX_SPEED_FRAME_S - 0.3 * 0.052) / 0.002, abs=1.5)
+    # overhead = 0.3 * (50 ms + the readings since the loop ended, two: 4 ms) = ~16.2 ms:
+    # (38.5 - 16.2) ms / 2 ms = ~11 steps
+    assert second == pytest.approx((MAX_SPEED_FRAME_S - 0.3 * 0.054) / 0.002, abs=1.5)
     # A machine that draws for 200 ms a frame: the smoothed overhead climbs toward 200 ms and
     # stepping gets MIN_STEPPING_SHARE_OF_DRAWING (0.2) of it instead of the 4 ms floor.
     from app.controller import MIN_STEPPING_SHARE_OF_DRAWING
@@ -131,7 +132,7 @@ def test_max_speed_steps_for_a_frame_period_less_the_drawing_time(controller):
     overhead = controller._frame_overhead_s
     for _ in range(3):
         clock["now"] += 0.200
-        overhead = 0.7 * overhead + 0.3 * 0.202
+        overhead = 0.7 * overhead + 0.3 * 0.204
         before = len(controller.timeline)
         controller._on_tick()
     assert overhead > 0.13
@@ -149,7 +150,7 @@ def test_max_speed_holds_the_frame_period_when_drawing_takes_most_of_it(controll
     controller._frame_overhead_s = 0.028  # the smoothed drawing of the frames before
     for _ in range(4):
         before = len(controller.timeline)
-        clock["now"] += 0.026  # this frame's drawing (with the readings after the loop: ~28 ms)
+        clock["now"] += 0.024  # this frame's drawing (with the two readings after the loop: 28 ms)
         controller._on_tick()
         stepped = len(controller.timeline) - before
         drawing = controller._frame_overhead_s
