@@ -322,6 +322,9 @@ class SessionController(QObject):
         self.pause_timer()
         self._set_state(STATE_PAUSED)
         self._emit_metrics()
+        # the status bar's time and outcome: the step shown now, not the last rate-limited
+        # figures (at "max" a quarter of a second of them is 50 s of sim time)
+        self._emit_stats(force=True)
 
     def toggle_run(self) -> None:
         if self.state == STATE_RUNNING:

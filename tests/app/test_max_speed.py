@@ -361,3 +361,21 @@ def test_a_plot_whose_time_range_grows_is_painted_once_in_the_frames_pass(
             break
     assert grown >= 1  # fig11 passes 20 s of sim time in these frames, its errors in range
     c.pause()
+
+
+def test_a_pause_at_max_shows_the_shown_steps_time_in_the_status_bar(
+        main_window, load_bundled, qtbot):
+    """The status bar's figures are rate-limited to four a second while running; a pause
+    brings its time to the step the views show (it read 't = 0.0 s' after a short run)."""
+    window = _window_with_clock(main_window, load_bundled, qtbot, SteppingClock())
+    c = window.controller
+    c.set_speed(None)
+    c.run()
+    c.pause_timer()  # the test drives the ticks itself
+    c._on_tick()
+    c._on_tick()
+    c.pause()
+    last = c.timeline.last
+    assert last.index > 10
+    assert window.status_time.text() == f"t = {last.end_time_s:.1f} s"
+    assert window.status_outcome.text() == "paused"
