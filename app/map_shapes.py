@@ -21,6 +21,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QPainterPath
 
 CIRCLE_VERTICES = 32  # circles are drawn as regular 32-gons
+MIN_ELLIPSE_AXIS_M = 1e-4  # covariance_transform's shortest axis
 
 
 # -- geometry for drawing -------------------------------------------------------------------
@@ -191,6 +192,27 @@ def covariance_ellipse(x_m: float, y_m: float, cov_xy: np.ndarray, n_sigma: floa
     unit = np.vstack([np.cos(t), np.sin(t)])  # (2, n+1)
     pts = eigvec @ (n_sigma * np.sqrt(eigval)[:, None] * unit)
     return np.column_stack([x_m + pts[0], y_m + pts[1]])
+
+
+def covariance_transform(x_m: float, y_m: float, cov_xy: Any,
+                         n_sigma: float = 2.0) -> tuple[float, ...] | None:
+    """(m11, m12, m21, m22, dx, dy) of the QTransform that maps the unit circle onto the
+    n_sigma ellipse of a (2, 2) position covariance centred on (x_m, y_m) (the ellipse
+    covariance_ellipse draws as points); None for a non-finite covariance. Worked out in
+    closed form (a 2 x 2 symmetric matrix): it runs on every frame."""
+    a, b, c = float(cov_xy[0][0]), 0.5 * (float(cov_xy[0][1]) + float(cov_xy[1][0])), \
+        float(cov_xy[1][1])
+    if not all(math.isfinite(v) for v in (a, b, c)):
+        return None
+    mean, half_gap = 0.5 * (a + c), math.hypot(0.5 * (a - c), b)
+    # the axes' lengths; a degenerate axis is kept 0.1 mm long (far below a pixel), so the
+    # transform stays invertible for Qt (it drew a dot, as the points did)
+    major = max(n_sigma * math.sqrt(max(mean + half_gap, 0.0)), MIN_ELLIPSE_AXIS_M)
+    minor = max(n_sigma * math.sqrt(max(mean - half_gap, 0.0)), MIN_ELLIPSE_AXIS_M)
+    angle = 0.5 * math.atan2(2.0 * b, a - c)  # of the major axis
+    cos_a, sin_a = math.cos(angle), math.sin(angle)
+    # QTransform maps (u, v) to (m11 u + m21 v + dx, m12 u + m22 v + dy)
+    return (cos_a * major, sin_a * major, -sin_a * minor, cos_a * minor, x_m, y_m)
 
 
 def sonar_cone_shapes(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],

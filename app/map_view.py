@@ -28,7 +28,7 @@ from app.map_shapes import (
     beam_segments,
     circle_points,
     concat_with_breaks,
-    covariance_ellipse,
+    covariance_transform,
     outlines_of,
     scan_beam_pairs,
     shapes_path,
@@ -36,10 +36,19 @@ from app.map_shapes import (
     static_batch_xy,
     xy_path,
 )
-from app.plot_items import CellImage, DiscPath, PathCurve, PixelMarkers, cache_axes
+from app.plot_items import (
+    CellImage,
+    DiscPath,
+    PathCurve,
+    PixelMarkers,
+    PlacedShape,
+    cache_axes,
+    polyline_path,
+)
 from nav.params import range_sensor_specs
 from nav.types import RANGE_FRAME_FIELDS
 
+COVARIANCE_VERTICES = 48  # the ellipse's outline (as covariance_ellipse's points)
 LEGEND_ROOM_FRACTION = 0.2  # fit_bounds leaves this much of the floor's height for the legend
 IMAGE_BATCH_OUTLINES = 5_000  # more static outlines than this are drawn as one image
 IMAGE_BATCH_MAX_PX = 2048  # its longer side (a 50 m world: 2.4 cm a pixel)
@@ -190,9 +199,10 @@ class MapView(pg.PlotWidget):
         self.trail_dr = PathCurve(pen=pg.mkPen(TRAIL_DR), connect="finite", name="dead reckoning")
         self.trail_fused = PathCurve(pen=pg.mkPen(TRAIL_FUSED), connect="finite",
                                      name="fused estimate")
-        self.robot_true_item = PathCurve(pen=pg.mkPen("#1f77b4"), connect="finite")
-        self.robot_est_item = PathCurve(pen=pg.mkPen("#2ca02c"), connect="finite")
-        self.cov_item = PathCurve(pen=pg.mkPen("#2ca02c", width=1))
+        # the robots and the covariance ellipse: one outline each, moved by a transform
+        self.robot_true_item = PlacedShape(pen=pg.mkPen("#1f77b4"))
+        self.robot_est_item = PlacedShape(pen=pg.mkPen("#2ca02c"))
+        self.cov_item = PlacedShape(pen=pg.mkPen("#2ca02c", width=1))
         self.humans_item = DiscPath(brush=pg.mkBrush(148, 103, 189, 180), pen=pg.mkPen("#5b3c88"))
         self.virtual_goal_item = PixelMarkers(self, 14, "d", brush=pg.mkBrush("#ff7f0e"),
                                               pen=pg.mkPen("k"), z=2, name="virtual goal")
@@ -463,10 +473,10 @@ class MapView(pg.PlotWidget):
     def clear_live(self) -> None:
         self.last_record = None
         for item in (self.sonar_item, self.ir_item, self.laser_item, self.trail_true,
-                     self.trail_dr,
-                     self.trail_fused, self.robot_true_item, self.robot_est_item, self.cov_item,
-                     self.window_outline_item, self.steer_item):
+                     self.trail_dr, self.trail_fused, self.window_outline_item, self.steer_item):
             item.setData([], [])
+        for shape in (self.robot_true_item, self.robot_est_item, self.cov_item):
+            shape.clear_shape()
         self.hits_item.setData([], [])
         self.virtual_goal_item.setData([], [])
         self.trap_point_item.setData([], [])
@@ -495,8 +505,14 @@ class MapView(pg.PlotWidget):
         if tel is None or pose is None:
             return
         self._draw_robot(self.robot_est_item, tel.pose, radius)
-        ell = covariance_ellipse(tel.pose.x_m, tel.pose.y_m, tel.pose_covariance)
-        self.cov_item.setData(ell[:, 0], ell[:, 1])
+        ellipse = covariance_transform(tel.pose.x_m, tel.pose.y_m, tel.pose_covariance)
+        if ellipse is None:
+            self.cov_item.clear_shape()
+        else:
+            self.cov_item.place(COVARIANCE_VERTICES,
+                                lambda: polyline_path(circle_points(0.0, 0.0, 1.0,
+                                                                    COVARIANCE_VERTICES)),
+                                QTransform(*ellipse))
         if robot is not None:
             self._draw_range_sensors(robot, pose, record.frame)
         self._draw_window(tel)
@@ -552,16 +568,18 @@ class MapView(pg.PlotWidget):
             self._laser_drawn = False
         self.hits_item.setData(pos=np.vstack(hits) if hits else np.zeros((0, 2)))
 
-    def _draw_robot(self, item: PathCurve, pose: Any, radius_m: float) -> None:
+    def _draw_robot(self, item: PlacedShape, pose: Any, radius_m: float) -> None:
+        """The robot's body (a 24-gon) and a line from its centre to its nose, heading +x in
+        its own frame, turned and moved to `pose`."""
         if pose is None:
-            item.setData([], [])
+            item.clear_shape()
             return
-        body = circle_points(pose.x_m, pose.y_m, radius_m, 24)
-        nose = np.array([[np.nan, np.nan], [pose.x_m, pose.y_m],
-                         [pose.x_m + radius_m * math.cos(pose.heading_rad),
-                          pose.y_m + radius_m * math.sin(pose.heading_rad)]])
-        pts = np.vstack([body, nose])
-        item.setData(pts[:, 0], pts[:, 1], connect="finite")
+        placement = QTransform()
+        placement.translate(pose.x_m, pose.y_m)
+        placement.rotateRadians(pose.heading_rad)
+        item.place(radius_m, lambda: polyline_path(circle_points(0.0, 0.0, radius_m, 24),
+                                                   ((0.0, 0.0), (radius_m, 0.0))),
+                   placement)
 
     def _draw_window(self, tel: Any) -> None:
         window = np.asarray(tel.grid_window)

@@ -159,6 +159,60 @@ class PathCurve(QGraphicsPathItem):
         return self._x, self._y
 
 
+class PlacedShape(QGraphicsPathItem):
+    """A fixed outline, made once in its own coordinates, placed in data coordinates by an
+    affine transform (a PathCurve's look and legend entry): moving, turning or stretching it
+    sets a QTransform instead of building a path from points. For what moves on every frame
+    without changing shape: the robot's body and nose, the estimate's covariance ellipse
+    (~0.1 ms a frame each as a PathCurve rebuilt from points)."""
+
+    def __init__(self, pen: Any = "w", name: str | None = None) -> None:
+        super().__init__()
+        self.setPen(cosmetic_pen(pen))
+        self._shape: QPainterPath | None = None  # the outline in its own coordinates
+        self._shape_key: Any = None  # what the outline was made from
+        self.opts: dict[str, Any] = {"pen": self.pen(), "name": name, "symbol": None,
+                                     "fillLevel": None, "antialias": False}
+
+    def place(self, shape_key: Any, make_shape: Any, transform: QTransform) -> None:
+        """Show the outline `make_shape()` (a QPainterPath; made again only when
+        `shape_key` changes) mapped by `transform` (its coordinates -> data)."""
+        if shape_key != self._shape_key or self._shape is None:
+            self._shape = make_shape()
+            self._shape_key = shape_key
+        if self.path().isEmpty():
+            self.setPath(self._shape)
+        self.setTransform(transform)
+
+    def clear_shape(self) -> None:
+        """Draw nothing (until the next place())."""
+        self.setPath(QPainterPath())
+
+    def getData(self) -> tuple[np.ndarray | None, np.ndarray | None]:  # noqa: N802
+        """The outline's points in data coordinates, a NaN row between its subpaths (as a
+        PathCurve with connect="finite"); (None, None) when nothing is drawn."""
+        if self.path().isEmpty():
+            return None, None
+        rows: list[tuple[float, float]] = []
+        for polygon in self.path().toSubpathPolygons(self.transform()):
+            if rows:
+                rows.append((math.nan, math.nan))
+            rows.extend((p.x(), p.y()) for p in polygon)
+        xy = np.array(rows, dtype=float)
+        return xy[:, 0], xy[:, 1]
+
+
+def polyline_path(points: Any, *more: Any) -> QPainterPath:
+    """One QPainterPath of polylines, each an (n, 2) array (a subpath each)."""
+    path = QPainterPath()
+    for pts in (points, *more):
+        xy = np.asarray(pts, dtype=float).tolist()
+        path.moveTo(*xy[0])
+        for x, y in xy[1:]:
+            path.lineTo(x, y)
+    return path
+
+
 class BarPath(QGraphicsPathItem):
     """Vertical bars from y = 0 to `height` centred on `x`, `width` wide, as one filled path
     (a BarGraphItem's setOpts/opts without its QPicture rebuilt on every update). Bars of

@@ -381,3 +381,67 @@ def test_a_squeezed_vertical_axis_keeps_its_labels_a_text_line_apart(qtbot):
     assert axis.tickSpacing(-25.0, 25.0, 400.0) == pg.AxisItem("left").tickSpacing(-25.0, 25.0, 400.0)
     bottom = ReadableTicksAxis("bottom")
     assert bottom.tickSpacing(-25.0, 25.0, 30.0) == pg.AxisItem("bottom").tickSpacing(-25.0, 25.0, 30.0)
+
+
+def test_covariance_transform_maps_the_unit_circle_onto_the_2_sigma_ellipse():
+    """Sigma = [[0.04, 0.01], [0.01, 0.02]] m^2 at (3, 4): every mapped point p satisfies
+    (p - c)^T Sigma^-1 (p - c) = 2^2, and the ellipse reaches 2 sqrt(0.04) = 0.4 m across x
+    and 2 sqrt(0.02) = 0.2828 m across y from its centre (as covariance_ellipse's points)."""
+    from PySide6.QtCore import QPointF
+    from PySide6.QtGui import QTransform
+
+    from app.map_shapes import circle_points, covariance_ellipse, covariance_transform
+
+    cov = np.array([[0.04, 0.01], [0.01, 0.02]])
+    transform = QTransform(*covariance_transform(3.0, 4.0, cov))
+    unit = circle_points(0.0, 0.0, 1.0, 720)
+    mapped = np.array([(p.x(), p.y()) for p in (transform.map(QPointF(*u)) for u in unit)])
+    d = mapped - (3.0, 4.0)
+    inv = np.linalg.inv(cov)
+    np.testing.assert_allclose(np.einsum("ni,ij,nj->n", d, inv, d), 4.0, rtol=1e-9)
+    assert np.abs(d[:, 0]).max() == pytest.approx(0.4, rel=1e-4)
+    assert np.abs(d[:, 1]).max() == pytest.approx(2 * np.sqrt(0.02), rel=1e-4)
+    old = covariance_ellipse(3.0, 4.0, cov, n=720) - (3.0, 4.0)
+    assert np.abs(old).max(axis=0) == pytest.approx(np.abs(d).max(axis=0), rel=1e-4)
+    assert covariance_transform(0.0, 0.0, np.array([[np.nan, 0], [0, 1]])) is None
+    # a covariance of zero: a dot, still an invertible transform
+    assert QTransform(*covariance_transform(1.0, 2.0, np.zeros((2, 2)))).isInvertible()
+
+
+def test_map_robot_and_ellipse_are_placed_at_the_records_pose(qtbot):
+    """The robot's outline: 25 points at its radius around the true pose, then the nose line
+    from the centre to radius along the heading; the ellipse follows the estimate's
+    covariance; both are gone after clear_live."""
+    import math
+
+    from app.map_view import MapView
+    from sim.engine import Simulation
+    from sim.scenario_file import load_scenario
+    from app.resources import default_scenario_path
+
+    view = MapView()
+    qtbot.addWidget(view)
+    scenario = load_scenario(default_scenario_path())
+    view.set_scenario(scenario, fit=True)
+    sim = Simulation(scenario, seed=0)
+    for _ in range(40):
+        record = sim.step()
+    view.set_step(record)
+    pose, r = record.true_pose, view.robot_params.radius_m
+    x, y = view.robot_true_item.getData()
+    assert len(x) == 25 + 1 + 2 and math.isnan(x[25])
+    np.testing.assert_allclose(np.hypot(x[:25] - pose.x_m, y[:25] - pose.y_m), r, atol=1e-9)
+    assert (x[-2], y[-2]) == pytest.approx((pose.x_m, pose.y_m))
+    assert (x[-1], y[-1]) == pytest.approx((pose.x_m + r * math.cos(pose.heading_rad),
+                                            pose.y_m + r * math.sin(pose.heading_rad)))
+    est = record.telemetry.pose
+    ex, ey = view.robot_est_item.getData()
+    assert (ex[-2], ey[-2]) == pytest.approx((est.x_m, est.y_m))
+    cx, cy = view.cov_item.getData()
+    cov = np.asarray(record.telemetry.pose_covariance)[:2, :2]
+    d = np.column_stack([cx - est.x_m, cy - est.y_m])
+    np.testing.assert_allclose(np.einsum("ni,ij,nj->n", d, np.linalg.inv(cov), d), 4.0,
+                               rtol=1e-6)
+    view.clear_live()
+    assert view.robot_true_item.getData() == (None, None)
+    assert view.cov_item.getData() == (None, None)
