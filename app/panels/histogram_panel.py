@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtGui import QColor, QPainterPath, QPen
+from PySide6.QtGui import QColor, QPainterPath, QPen, QTransform
 from PySide6.QtWidgets import QGraphicsPathItem, QSplitter, QVBoxLayout, QWidget
 
 from app.panels._common import (
@@ -266,6 +266,7 @@ class HistogramPanel(QWidget):
         self.occupied_polar.setPath(QPainterPath())
         self.bits_on_item.setPath(QPainterPath())
         self.bits_off_item.setPath(QPainterPath())
+        self._bits_drawn: tuple[Any, ...] | None = None  # (bits, r0, r1) of the wedges
         self.pod_bars.setOpts(x=[0.0], height=[0.0])
         self.occupied_bars.setOpts(x=[0.0], height=[0.0])
         self.threshold_line.setValue(0.0)
@@ -337,13 +338,23 @@ class HistogramPanel(QWidget):
         self.polar.setRange(xRange=(-extent, extent), yRange=(-extent, extent), padding=0.0)
 
     def _draw_bits(self, bits: np.ndarray, heading_rad: float) -> None:
+        """The sector-bit wedges, made in the robot's frame (bit 0 from -90 deg) when the bits
+        or the scale change, and turned to the heading by the items' transform (the heading
+        changes on every step, the bits seldom)."""
         r0, r1 = (f * self.outer_radius for f in _BIT_RING)
         shown = np.asarray(bits[:N_SECTOR_BITS], dtype=float)
-        starts = heading_rad + np.radians(-90.0 + SECTOR_BIT_DEG * np.arange(shown.size))
-        ends = starts + math.radians(SECTOR_BIT_DEG)
-        lit = shown != 0
-        self.bits_on_item.setPath(wedges_path(r0, r1, starts[lit], ends[lit]))
-        self.bits_off_item.setPath(wedges_path(r0, r1, starts[~lit], ends[~lit]))
+        key = (shown.tobytes(), r0, r1)
+        if key != self._bits_drawn:
+            starts = np.radians(-90.0 + SECTOR_BIT_DEG * np.arange(shown.size))
+            ends = starts + math.radians(SECTOR_BIT_DEG)
+            lit = shown != 0
+            self.bits_on_item.setPath(wedges_path(r0, r1, starts[lit], ends[lit]))
+            self.bits_off_item.setPath(wedges_path(r0, r1, starts[~lit], ends[~lit]))
+            self._bits_drawn = key
+        turn = QTransform()
+        turn.rotateRadians(heading_rad)
+        self.bits_on_item.setTransform(turn)
+        self.bits_off_item.setTransform(turn)
 
     def _draw_angles(self, heading_rad: float, target_rad: float, steer_rad: float) -> None:
         r = self.outer_radius * _RAY_EXTENT

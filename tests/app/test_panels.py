@@ -144,11 +144,20 @@ def test_histogram_sector_bits_follow_heading_and_clear(qtbot):
     # Two bits set -> two filled wedges; six empty outlines.
     assert panel.bits_on_item.path().toSubpathPolygons().__len__() == 2
     assert panel.bits_off_item.path().toSubpathPolygons().__len__() == 6
-    # Bit 0 is the rightmost wedge: heading 30 deg - 90 .. -67.5 -> centre -48.75 deg world.
-    polygon = panel.bits_on_item.path().toSubpathPolygons()[0]
-    cx = np.mean([polygon.at(i).x() for i in range(polygon.size())])
-    cy = np.mean([polygon.at(i).y() for i in range(polygon.size())])
-    assert math.degrees(math.atan2(cy, cx)) == pytest.approx(30.0 - 78.75, abs=1.0)
+    # Bit 0 is the rightmost wedge: heading 30 deg - 90 .. -67.5 -> centre -48.75 deg world
+    # (the wedges as drawn: their path through the item's transform).
+    def bit0_centre_deg() -> float:
+        polygon = panel.bits_on_item.path().toSubpathPolygons(
+            panel.bits_on_item.transform())[0]
+        cx = np.mean([polygon.at(i).x() for i in range(polygon.size())])
+        cy = np.mean([polygon.at(i).y() for i in range(polygon.size())])
+        return math.degrees(math.atan2(cy, cx))
+
+    assert bit0_centre_deg() == pytest.approx(30.0 - 78.75, abs=1.0)
+    # The robot turns to 100 deg, same bits: the wedges turn with it, 100 - 78.75 = 21.25.
+    panel.set_step(make_record(sector_bits=np.array([1, 0, 0, 0, 0, 0, 0, 1.0]),
+                               pose=Pose2D(1.0, 2.0, math.radians(100.0))))
+    assert bit0_centre_deg() == pytest.approx(100.0 - 78.75, abs=1.0)
     panel.clear()
     assert _n_points(panel.pod_curve) == 0
     assert panel.summary.text() == "no step yet"
