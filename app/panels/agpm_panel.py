@@ -157,7 +157,16 @@ class AgpmPanel(QWidget):
         """Steps not drawn (several run between two frames at high speed): log their
         transitions without drawing them."""
         for record in records:
-            if record.telemetry is not None:
+            tel = record.telemetry
+            if tel is None:
+                continue
+            last = self._last_index
+            # the common case at "max" (~90 steps a frame): the mode and trap count of the step
+            # before, so no transition to log; checked without _track's conversions
+            if (last is not None and record.index > last and tel.agpm_mode == self._last_mode
+                    and tel.trap_count == self._last_traps):
+                self._last_index = record.index
+            else:
                 self._track(record)
 
     def _track(self, record: Any) -> None:

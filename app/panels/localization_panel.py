@@ -185,14 +185,14 @@ class LocalizationPanel(QWidget):
             return
         self._set_mode(True)
         self._last_index = int(new[-1].index)
-        t = np.array([r.time_s for r in new], dtype=float)
-        # (x, y, heading) of the fused estimate, the dead reckoning and the truth per step
-        est = np.array([(p.x_m, p.y_m, p.heading_rad) for p in
-                        (r.telemetry.pose for r in new)], dtype=float)
-        dr = np.array([(p.x_m, p.y_m, p.heading_rad) for p in
-                       (r.telemetry.dead_reckoning_pose for r in new)], dtype=float)
-        true = np.array([(p.x_m, p.y_m, p.heading_rad) for p in
-                         (r.true_pose for r in new)], dtype=float)
+        # per step: time, then (x, y, heading) of the fused estimate, the dead reckoning and
+        # the truth (one pass over the records: ~90 of them a frame at "max")
+        rows = np.array([(r.time_s, e.x_m, e.y_m, e.heading_rad, d.x_m, d.y_m, d.heading_rad,
+                          p.x_m, p.y_m, p.heading_rad)
+                         for r, e, d, p in ((r, r.telemetry.pose,
+                                             r.telemetry.dead_reckoning_pose, r.true_pose)
+                                            for r in new)], dtype=float)
+        t, est, dr, true = rows[:, 0], rows[:, 1:4], rows[:, 4:7], rows[:, 7:10]
         self.fused_error.extend(t, np.hypot(est[:, 0] - true[:, 0], est[:, 1] - true[:, 1]))
         self.dr_error.extend(t, np.hypot(dr[:, 0] - true[:, 0], dr[:, 1] - true[:, 1]))
         fixes = [(k, r.telemetry.gps_fix) for k, r in enumerate(new)

@@ -53,7 +53,9 @@ def test_live_label_draws_its_lines_where_an_aligned_draw_text_does(qtbot, lines
     label = LiveLabel("x", lines=lines)
     label.setFixedWidth(260)
     _shown(label, qtbot)
-    text = "t = 12.3 s   fused error 0.012 m" + ("\ndead-reckoning error 0.31 m" if lines == 2 else "")
+    text = "t = 12.3 s   fused error 0.012 m"
+    if lines == 2:
+        text += "\ndead-reckoning error 0.31 m"
     label.setText(text)
     drawn = _pixels(label.grab().toImage())
     expected = _reference(label, text.split("\n"), one_line=lines == 1)

@@ -725,6 +725,27 @@ def test_agpm_logs_transitions_of_steps_no_frame_drew(qtbot):
     assert len(panel.transitions) == 3
 
 
+def test_agpm_logs_a_new_trap_in_a_long_run_of_one_mode_handed_over(qtbot):
+    """~90 skipped steps a frame at "max", nearly all in the mode of the step before: a
+    second trap (trap count 1 -> 2) while staying in escape-trap is logged at its step, and
+    the steps handed over again are not."""
+    from app.panels import AgpmPanel
+
+    panel = AgpmPanel()
+    qtbot.addWidget(panel)
+    panel.set_step(make_record(index=1, agpm_mode=AGPM_ESCAPE, trap_count=1))
+    skipped = [make_record(index=i, agpm_mode=AGPM_ESCAPE, trap_count=1) for i in range(2, 60)]
+    skipped += [make_record(index=i, agpm_mode=AGPM_ESCAPE, trap_count=2) for i in range(60, 92)]
+    panel.add_steps(skipped)
+    assert panel.transitions == []
+    assert [(t.after, t.index, t.trap_count) for t in panel.trap_events] == [
+        ("escape-trap", 60, 2)]
+    assert "step     60:  trap #2 detected" in panel.log.toPlainText()
+    panel.add_steps(skipped[40:])
+    panel.set_step(make_record(index=92, agpm_mode=AGPM_ESCAPE, trap_count=2))
+    assert len(panel.trap_events) == 1 and panel.transitions == []
+
+
 def test_localization_series_take_the_skipped_steps_once(qtbot):
     from app.panels import LocalizationPanel
 

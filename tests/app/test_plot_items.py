@@ -415,9 +415,9 @@ def test_map_robot_and_ellipse_are_placed_at_the_records_pose(qtbot):
     import math
 
     from app.map_view import MapView
+    from app.resources import default_scenario_path
     from sim.engine import Simulation
     from sim.scenario_file import load_scenario
-    from app.resources import default_scenario_path
 
     view = MapView()
     qtbot.addWidget(view)
