@@ -233,7 +233,11 @@ class BarPath(QGraphicsPathItem):
         if x is not None:
             self.opts["x"] = np.asarray(x, dtype=float).ravel()
         if height is not None:
-            self.opts["height"] = np.asarray(height, dtype=float).ravel()
+            heights = np.asarray(height, dtype=float).ravel()
+            if (x is None and width is None and brush is None
+                    and np.array_equal(heights, self.opts["height"], equal_nan=True)):
+                return  # the same bars (a sensor's no-echo bars, step after step)
+            self.opts["height"] = heights
         if width is not None:
             self.opts["width"] = float(width)
         xs, heights = self.opts["x"], self.opts["height"]

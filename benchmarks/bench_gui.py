@@ -162,6 +162,27 @@ def bench_max(seconds: float) -> dict[str, object]:
     timers = [_paint_timer(view, paint_times[name]) for name, view in live_views(window).items()]
     app.processEvents()
     c.set_speed(None)
+    # Where a frame's time goes: the controller's tick (stepping, the sigStep fan-out to the
+    # views and panels, the one repaint pass), each timed in wall seconds.
+    frame_parts = {"tick_s": 0.0, "paint_pass_s": 0.0, "ticks": 0}
+    paint_pass = c.paint_frame
+
+    def timed_paint_pass() -> None:
+        t0 = time.perf_counter()
+        paint_pass()
+        frame_parts["paint_pass_s"] += time.perf_counter() - t0
+
+    c.paint_frame = timed_paint_pass
+    tick = c._on_tick
+    c._timer.timeout.disconnect(tick)
+
+    def timed_tick() -> None:
+        t0 = time.perf_counter()
+        tick()
+        frame_parts["tick_s"] += time.perf_counter() - t0
+        frame_parts["ticks"] += 1
+
+    c._timer.timeout.connect(timed_tick)
     run_wall = {"running_s": 0.0, "reset_s": 0.0, "sim_s": 0.0, "runs": 0, "started": 0.0}
     loop = QEventLoop()
     t_end = time.perf_counter() + seconds
@@ -173,6 +194,8 @@ def bench_max(seconds: float) -> dict[str, object]:
         state.update({f"updates:{n}": b.updates for n, b in window.bindings.items()})
         state.update({f"update_s:{n}": b.update_cpu_s for n, b in window.bindings.items()})
         state["stepping_s"] = c.stepping_time_s
+        state["tick_s"] = frame_parts["tick_s"]
+        state["paint_pass_s"] = frame_parts["paint_pass_s"]
         return state
 
     def on_state(state: str) -> None:
@@ -221,6 +244,9 @@ def bench_max(seconds: float) -> dict[str, object]:
     panel_ms = {n: 1000.0 * counted.get(f"update_s:{n}", 0.0) / frames for n in window.bindings
                 if counted.get(f"updates:{n}", 0.0)}
     map_ms = sorted(paint_times["map"])
+    c._timer.timeout.disconnect(timed_tick)
+    c._timer.timeout.connect(tick)
+    c.paint_frame = paint_pass
     for timer in timers:
         timer.parent().viewport().removeEventFilter(timer)
     c.modified = False
@@ -246,6 +272,15 @@ def bench_max(seconds: float) -> dict[str, object]:
             "headless_fraction": rtf / headless_rtf,
             "stepping_share": counted.get("stepping_s", 0.0) / running,
             "frame_ms": 1000.0 * running / frames, "view_ms": view_ms, "view_paints": view_paints,
+            # per frame, wall: stepping; the tick's fan-out to the views and panels (its
+            # time less the stepping and the paint pass); the one repaint pass; and the rest
+            # of the frame, outside the tick (the event loop: timers, other events)
+            "frame_parts_ms": {
+                "stepping": 1000.0 * counted.get("stepping_s", 0.0) / frames,
+                "updates": 1000.0 * (counted.get("tick_s", 0.0) - counted.get("stepping_s", 0.0)
+                                     - counted.get("paint_pass_s", 0.0)) / frames,
+                "paint pass": 1000.0 * counted.get("paint_pass_s", 0.0) / frames,
+                "outside the tick": 1000.0 * (running - counted.get("tick_s", 0.0)) / frames},
             "panel_ms": panel_ms,
             "map_paint_median_ms": 1000.0 * statistics.median(map_ms) if map_ms else 0.0}
 
@@ -478,6 +513,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{100 * m['headless_fraction']:.0f} % of it; the run spent "
           f"{100 * m['stepping_share']:.0f} % of its time stepping, the rest drawing "
           f"(a frame every {m['frame_ms']:.1f} ms)")
+    parts = m["frame_parts_ms"]
+    print("  a frame, wall: " + ", ".join(f"{name} {ms:.1f} ms" for name, ms in parts.items()))
     drawn = sum(m["view_ms"].values()) + sum(m["panel_ms"].values())
     print(f"  CPU per frame: views painted {sum(m['view_ms'].values()):.1f} ms, panels "
           f"updated {sum(m['panel_ms'].values()):.1f} ms (together {drawn:.1f} ms; the "

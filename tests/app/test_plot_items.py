@@ -445,3 +445,20 @@ def test_map_robot_and_ellipse_are_placed_at_the_records_pose(qtbot):
     view.clear_live()
     assert view.robot_true_item.getData() == (None, None)
     assert view.cov_item.getData() == (None, None)
+
+
+def test_bar_path_keeps_its_path_for_the_same_heights(qtbot):
+    """A sensor's no-echo bars stay the same step after step: setOpts with the heights it
+    already draws builds no new path; other heights do, and draw them."""
+    from app.plot_items import BarPath
+
+    bars = BarPath(x=[0.0, 1.0, 2.0], height=[0.0, 3.0, 0.0], width=0.5)
+    built = []
+    set_path = bars.setPath
+    bars.setPath = lambda path: (built.append(path), set_path(path))
+    bars.setOpts(height=np.array([0.0, 3.0, 0.0]))
+    assert built == []
+    bars.setOpts(height=[3.0, 3.0, 0.0])
+    assert len(built) == 1
+    assert len(bars.path().toSubpathPolygons()) == 2  # two bars of height 3
+    assert list(bars.opts["height"]) == [3.0, 3.0, 0.0]
