@@ -273,8 +273,9 @@ class LiveLabel(QWidget):
     def _text_placement(self) -> tuple[Any, ...]:
         """(contents rect, text colour, first baseline point, line step): kept until the
         size, font, palette or margins change."""
-        if self._placement is None:
-            rect = self.contentsRect()
+        rect = self.contentsRect()  # (new margins send no event a widget always sees)
+        if self._placement is None or self._placement[0] != rect:
+            self._document = None  # the rich text is laid out again at the new width
             metrics = self.fontMetrics()
             # one line sits in the middle, as a QLabel's does; more start at the top
             top = (rect.top() + (rect.height() - metrics.height()) // 2 if self.lines == 1

@@ -105,3 +105,16 @@ def test_rich_live_label_shows_each_new_text(qtbot):
     label.setText("<b>Output 5</b> (Table 1)")
     assert np.array_equal(_pixels(label.grab().toImage()), first)
     assert label.text() == "<b>Output 5</b> (Table 1)"
+
+
+def test_live_label_follows_new_margins(qtbot):
+    """Margins set after the label was drawn (a Lamp sets its own) move the text."""
+    from app.panels._common import LiveLabel
+
+    label = LiveLabel("GPS fix (1.10, 1.90) m")
+    label.setFixedWidth(220)
+    _shown(label, qtbot)
+    label.grab()  # drawn once with no margins
+    label.setContentsMargins(12, 0, 0, 0)
+    drawn = _pixels(label.grab().toImage())
+    assert np.array_equal(drawn, _reference(label, label.elided_lines(), one_line=True))
