@@ -144,11 +144,20 @@ def test_histogram_sector_bits_follow_heading_and_clear(qtbot):
     # Two bits set -> two filled wedges; six empty outlines.
     assert panel.bits_on_item.path().toSubpathPolygons().__len__() == 2
     assert panel.bits_off_item.path().toSubpathPolygons().__len__() == 6
-    # Bit 0 is the rightmost wedge: heading 30 deg - 90 .. -67.5 -> centre -48.75 deg world.
-    polygon = panel.bits_on_item.path().toSubpathPolygons()[0]
-    cx = np.mean([polygon.at(i).x() for i in range(polygon.size())])
-    cy = np.mean([polygon.at(i).y() for i in range(polygon.size())])
-    assert math.degrees(math.atan2(cy, cx)) == pytest.approx(30.0 - 78.75, abs=1.0)
+    # Bit 0 is the rightmost wedge: heading 30 deg - 90 .. -67.5 -> centre -48.75 deg world
+    # (the wedges as drawn: their path through the item's transform).
+    def bit0_centre_deg() -> float:
+        polygon = panel.bits_on_item.path().toSubpathPolygons(
+            panel.bits_on_item.transform())[0]
+        cx = np.mean([polygon.at(i).x() for i in range(polygon.size())])
+        cy = np.mean([polygon.at(i).y() for i in range(polygon.size())])
+        return math.degrees(math.atan2(cy, cx))
+
+    assert bit0_centre_deg() == pytest.approx(30.0 - 78.75, abs=1.0)
+    # The robot turns to 100 deg, same bits: the wedges turn with it, 100 - 78.75 = 21.25.
+    panel.set_step(make_record(sector_bits=np.array([1, 0, 0, 0, 0, 0, 0, 1.0]),
+                               pose=Pose2D(1.0, 2.0, math.radians(100.0))))
+    assert bit0_centre_deg() == pytest.approx(100.0 - 78.75, abs=1.0)
     panel.clear()
     assert _n_points(panel.pod_curve) == 0
     assert panel.summary.text() == "no step yet"
@@ -714,6 +723,27 @@ def test_agpm_logs_transitions_of_steps_no_frame_drew(qtbot):
     # handing over a step already seen (after a scrub back) logs nothing twice
     panel.add_steps([make_record(index=3, agpm_mode=AGPM_ESCAPE, trap_count=1)])
     assert len(panel.transitions) == 3
+
+
+def test_agpm_logs_a_new_trap_in_a_long_run_of_one_mode_handed_over(qtbot):
+    """~90 skipped steps a frame at "max", nearly all in the mode of the step before: a
+    second trap (trap count 1 -> 2) while staying in escape-trap is logged at its step, and
+    the steps handed over again are not."""
+    from app.panels import AgpmPanel
+
+    panel = AgpmPanel()
+    qtbot.addWidget(panel)
+    panel.set_step(make_record(index=1, agpm_mode=AGPM_ESCAPE, trap_count=1))
+    skipped = [make_record(index=i, agpm_mode=AGPM_ESCAPE, trap_count=1) for i in range(2, 60)]
+    skipped += [make_record(index=i, agpm_mode=AGPM_ESCAPE, trap_count=2) for i in range(60, 92)]
+    panel.add_steps(skipped)
+    assert panel.transitions == []
+    assert [(t.after, t.index, t.trap_count) for t in panel.trap_events] == [
+        ("escape-trap", 60, 2)]
+    assert "step     60:  trap #2 detected" in panel.log.toPlainText()
+    panel.add_steps(skipped[40:])
+    panel.set_step(make_record(index=92, agpm_mode=AGPM_ESCAPE, trap_count=2))
+    assert len(panel.trap_events) == 1 and panel.transitions == []
 
 
 def test_localization_series_take_the_skipped_steps_once(qtbot):
