@@ -217,6 +217,8 @@ class RangeSensors:
         # interleave with the noise) the noise may come from blocks drawn ahead: same values
         self._noise = (NormalBlocks(rng) if own_rng and not self._specular
                        else None)
+        # the fan kernel's output buffer (read into tuples at once: fan_readings_m's out)
+        self._readings = np.empty(self._n_readings)
 
     def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """World-frame ray origins (N, 2) and angles (N,): the sonar rays first, cone-major (the
@@ -246,7 +248,7 @@ class RangeSensors:
             noise = (self.rng.standard_normal(self._n_readings) if blocks is None
                      else blocks.take(self._n_readings))
             out = world.fan_readings_m(self._fan, x_m, y_m, heading_rad, self.max_range_m,
-                                       time_s, noise, self._model).tolist()
+                                       time_s, noise, self._model, self._readings).tolist()
             bounds = self._bounds
             if len(bounds) == 3:  # two specs (the paper suite's sonar and IR): _split inline
                 split = bounds[1]

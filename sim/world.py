@@ -48,9 +48,10 @@ from sim.world_kernels import (
     _cast_kernel,
     _clearance_kernel,
     _fan_nearest_kernel,
-    _fan_readings_kernel,
+    _fan_readings_into,
     _inside_solids_kernel,
     _pir_flags_kernel,
+    _pir_mask_kernel,
     _sensor_boxes,
 )
 
@@ -59,9 +60,18 @@ INDEX_MIN_SEGMENTS = 64  # below this many static items (segments + circles) gat
 # buckets costs more than it saves
 MAX_CACHED_WINDOWS = 4096  # candidate windows kept per world, then the cache starts over ...
 MAX_CACHED_FLOATS = 2_000_000  # ... or once their arrays hold this many floats (16 MB)
+# World.pir_flags reads the detectors as the bits of one int (`_pir_mask_kernel`) for up to
+# this many detectors (a table of 2**D flag tuples), as an array beyond
+PIR_MASK_MAX_DETECTORS = 8
 # The kernels' 'no humans'. Empty, so there is nothing to write; left writeable like the human
 # discs, so the kernels see one array type and compile once (a read-only array is another type).
 _NO_DISCS = np.zeros((0, 3))
+
+
+def pir_flag_tuples(n_detectors: int) -> list[tuple[bool, ...]]:
+    """The flags (D,) of each mask 0 .. 2**D - 1 of `_pir_mask_kernel` (flag d = bit d)."""
+    return [tuple(bool((mask >> d) & 1) for d in range(n_detectors))
+            for mask in range(1 << n_detectors)]
 
 
 def wall_corners(wall: WallObstacle) -> np.ndarray:
@@ -411,6 +421,7 @@ class World:
         self._windows: dict[tuple[int, int, int, int] | None, _Window] = {}
         self._cached_floats = 0  # floats held by the cached windows (24 + 11 per segment)
         self._bucket_solids: dict[int, np.ndarray] = {}  # bucket id -> solids whose box meets it
+        self._pir_tuples: dict[int, list[tuple[bool, ...]]] = {}  # D -> pir_flag_tuples(D)
 
     # ------------------------------------------------------------------------------------------
     @classmethod
@@ -595,19 +606,39 @@ class World:
         the axis, its line of sight reaching the body past every static surface? Unchecked
         (the crowd's hot path)."""
         reach = offset_m + max_range_m  # the box of every line of sight
-        win = self._windows.get(self._window_key(x_m - reach, y_m - reach, x_m + reach,
-                                                 y_m + reach))
+        if self._use_index:
+            # _window_key inline (_BucketIndex.window): the box's clamped bucket columns, rows
+            index = self._seg_index
+            b, x0, y0 = index.bucket_m, index.x0, index.y0
+            i0, i1 = int((x_m - reach - x0) // b), int((x_m + reach - x0) // b)
+            j0, j1 = int((y_m - reach - y0) // b), int((y_m + reach - y0) // b)
+            i_max, j_max = index.nx - 1, index.ny - 1
+            key = (i0 if i0 > 0 else 0, i1 if i1 < i_max else i_max,
+                   j0 if j0 > 0 else 0, j1 if j1 < j_max else j_max)
+        else:
+            key = None
+        win = self._windows.get(key)
         if win is None:
-            win = self._window(x_m - reach, y_m - reach, x_m + reach, y_m + reach)
+            win = self._build_window(key)
         crowd = self._crowd
         if crowd is None:
             speeds, discs = self._walk_speed, self._dynamic_circles(time_s)
         else:  # _dynamic_circles inline
             speeds, discs = crowd._speed, crowd.discs_at(time_s)
-        flags = _pir_flags_kernel(win.ray_mat, win.seg_len, win.circles, win.ref_x, win.ref_y,
-                                  axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m,
-                                  half_fov_rad, discs, speeds, motion_threshold_m_s)
-        return tuple(flags.tolist())
+        n_det = len(axes_rad)
+        if n_det > PIR_MASK_MAX_DETECTORS:
+            return tuple(_pir_flags_kernel(
+                win.ray_mat, win.seg_len, win.circles, win.ref_x, win.ref_y, axes_rad, x_m,
+                y_m, heading_rad, offset_m, max_range_m, half_fov_rad, discs, speeds,
+                motion_threshold_m_s).tolist())
+        # the detectors' bits (an int: no array to box), read as the flags' tuple
+        mask = _pir_mask_kernel(win.ray_mat, win.seg_len, win.circles, win.ref_x, win.ref_y,
+                                axes_rad, x_m, y_m, heading_rad, offset_m, max_range_m,
+                                half_fov_rad, discs, speeds, motion_threshold_m_s)
+        tuples = self._pir_tuples.get(n_det)
+        if tuples is None:
+            tuples = self._pir_tuples[n_det] = pir_flag_tuples(n_det)
+        return tuples[mask]
 
     def cast_fan(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
                  max_range_m: float, time_s: float = 0.0, include_humans: bool = True,
@@ -647,9 +678,10 @@ class World:
 
     def fan_readings_m(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
                        max_range_m: float, time_s: float, noise: np.ndarray,
-                       model: np.ndarray) -> np.ndarray:
+                       model: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """`range_readings(fan_nearest_m(...), noise, model)` in one compiled call (the range
-        sensors' hot path). Unchecked, like fan_nearest_m; noise (S,), model (S, 4)."""
+        sensors' hot path). Unchecked, like fan_nearest_m; noise (S,), model (S, 4); out: an
+        (S,) float64 array to write the readings into and return (default: a new one)."""
         # fan_window, _window and _dynamic_circles inlined: this runs every control cycle
         reach = fan.reach_m + max_range_m
         if self._use_index:
@@ -671,12 +703,13 @@ class World:
             box = fan.sensor_box(max_range_m)
         # every human: the kernel rules out per sensor those none of its rays reaches
         discs = self._dynamic_circles(time_s) if self._humans else _NO_DISCS
-        return _fan_readings_kernel(win.ray_mat, win.seg_len, win.seg_rel, win.circles,
-                                    discs, win.ref_x, win.ref_y,
-                                    fan.body, fan.sensor_of_ray, fan.sensor_axis,
-                                    box, x_m, y_m,
-                                    math.cos(heading_rad), math.sin(heading_rad), max_range_m,
-                                    noise, model)
+        if out is None:
+            out = np.empty(fan.n_sensors)
+        _fan_readings_into(win.ray_mat, win.seg_len, win.seg_rel, win.circles, discs,
+                           win.ref_x, win.ref_y, fan.body, fan.sensor_of_ray, fan.sensor_axis,
+                           box, x_m, y_m, math.cos(heading_rad), math.sin(heading_rad),
+                           max_range_m, noise, model, out)
+        return out
 
     def fan_window(self, fan: RayFan, x_m: float, y_m: float, max_range_m: float) -> _Window:
         """The candidate window `cast_fan` uses at (x_m, y_m): the buckets of the sensing disc

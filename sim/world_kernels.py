@@ -407,12 +407,19 @@ def range_readings(true_m: np.ndarray, noise: np.ndarray, model: np.ndarray) -> 
     the minimum if below it, inf (no echo) if above the maximum. An infinite true range gives
     inf or NaN there, both fail `<= max` and read as no echo."""
     out = np.empty(true_m.shape[0])
+    range_readings_into(true_m, noise, model, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def range_readings_into(true_m: np.ndarray, noise: np.ndarray, model: np.ndarray,
+                        out: np.ndarray) -> None:
+    """`range_readings` into out (R,)."""
     for r in range(true_m.shape[0]):
         true = true_m[r]
         v = true + noise[r] * (model[r, 0] + model[r, 1] * true)
         lo = model[r, 2]
         out[r] = (v if v > lo else lo) if v <= model[r, 3] else np.inf
-    return out
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -423,10 +430,26 @@ def _fan_readings_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.n
                          sin_h: float, max_range_m: float, noise: np.ndarray,
                          model: np.ndarray) -> np.ndarray:
     """`range_readings` of the `_fan_nearest_kernel` echoes, in one call."""
+    out = np.empty(sensor_axis.shape[0])
+    _fan_readings_into(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
+                       sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h, sin_h,
+                       max_range_m, noise, model, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_readings_into(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                       circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                       body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                       sensor_box: np.ndarray, x_m: float, y_m: float, cos_h: float,
+                       sin_h: float, max_range_m: float, noise: np.ndarray,
+                       model: np.ndarray, out: np.ndarray) -> None:
+    """`_fan_readings_kernel` into out (S,): the caller's buffer, no array to return (a
+    returned array costs the caller about a microsecond to box)."""
     true_m = _fan_nearest_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
                                  sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h,
                                  sin_h, max_range_m)
-    return range_readings(true_m, noise, model)
+    range_readings_into(true_m, noise, model, out)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -679,7 +702,25 @@ def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray
                       y_m: float, heading_rad: float, offset_m: float, max_range_m: float,
                       half_fov_rad: float, discs: np.ndarray, speeds_m_s: np.ndarray,
                       motion_threshold_m_s: float) -> np.ndarray:
-    """`World.pir_flags`: per detector (D,) at offset_m from (x_m, y_m) along its axis
+    """The flags (D,) of `_pir_mask_kernel`'s bits: flags[d] = bit d."""
+    mask = _pir_mask_kernel(ray_mat, seg_len, circ, ref_x, ref_y, axes_rad, x_m, y_m,
+                            heading_rad, offset_m, max_range_m, half_fov_rad, discs,
+                            speeds_m_s, motion_threshold_m_s)
+    flags = np.zeros(axes_rad.shape[0], dtype=np.bool_)
+    for d in range(axes_rad.shape[0]):
+        flags[d] = (mask >> d) & 1 == 1
+    return flags
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _pir_mask_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray,
+                     ref_x: float, ref_y: float, axes_rad: np.ndarray, x_m: float,
+                     y_m: float, heading_rad: float, offset_m: float, max_range_m: float,
+                     half_fov_rad: float, discs: np.ndarray, speeds_m_s: np.ndarray,
+                     motion_threshold_m_s: float) -> int:
+    """`World.pir_flags` as bits (bit d: detector d fired; an int, not an array: a returned
+    array costs the caller about a microsecond to box): per detector (D <= 62,) at offset_m
+    from (x_m, y_m) along its axis
     (heading_rad + axes_rad), does it see a moving human (discs (H, 3) [x, y, r], speeds
     (H,) [m/s])? A human is a candidate when it moves at least motion_threshold_m_s (a
     passive-infrared detector sees motion, not presence), its centre lies within max_range_m
@@ -689,7 +730,7 @@ def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray
     the same answer, stopping at the first blocking surface). A detector that fired looks at
     no more humans."""
     n_det, n_h = axes_rad.shape[0], discs.shape[0]
-    flags = np.zeros(n_det, dtype=np.bool_)
+    mask = 0
     ray = np.empty((6, 1))
     two_pi = 2.0 * math.pi
     # most of a crowd lies out of range: rejected on the squared distance, with a margin so
@@ -715,6 +756,6 @@ def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray
             body_m = dist - discs[i, 2]  # the line of sight must reach the body
             if not _sight_blocked(ray_mat, seg_len, circ, ref_x, ref_y, ox, oy, bearing,
                                   body_m, ray):
-                flags[d] = True
+                mask |= 1 << d
                 break
-    return flags
+    return mask
