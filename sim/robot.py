@@ -235,6 +235,9 @@ class SimRobot:
             reach_m = self.robot.pir_max_range_m + self.robot.sensor_offset_m + PIR_GATE_MARGIN_M
             self._pir_gate_reach2_m2 = reach_m * reach_m
         self._pir_none = (False,) * n_pir
+        # the range readings and the PIR detectors in one compiled call where they can be
+        # (sense: the paper suite on the real World with humans)
+        self._fused_pir = self._pir_quiet is None and self.ranges.fuses_pir(world, self.pir)
         # apply's turn-rate limit: half the largest wheel-speed difference [m/s]
         self._half_speed_difference_max_m_s = (0.5 * self.robot.max_omega_rad_s
                                                * self.robot.wheelbase_m)
@@ -420,16 +423,11 @@ class SimRobot:
         """All readings at the current true pose, stamped time_s. human_xy: the world's
         `human_positions(time_s)` if the caller has them already (only read)."""
         x, y, h = self._x, self._y, self._h
-        if self._paper_fields:  # the paper suite (every cycle): sonar and IR, nothing to merge
-            sonar, ir = self.ranges.read(self.world, x, y, h, time_s)
-            laser = ()
-        else:
-            ranges = dict(zip(self._echo_fields, self.ranges.read(self.world, x, y, h, time_s),
-                              strict=True))
-            for name, scanner in zip(self._scan_fields, self.scanners, strict=True):
-                ranges[name] = scanner.read(self.world, x, y, h, time_s)
-            sonar, ir, laser = (ranges.get(name, ()) for name in _RANGE_FIELDS)
+        # the PIR detectors need a look unless no human is near enough to fire one (the
+        # gate: a pure test on the centres, so it may come first; the detectors and the
+        # range sensors' noise draws are independent)
         pir = self._pir_quiet
+        read_pir = False
         if pir is None:
             reach2 = self._pir_gate_reach2_m2
             if reach2 is not None:
@@ -439,10 +437,26 @@ class SimRobot:
                 for hx, hy in human_xy.tolist():
                     dx, dy = hx - x, hy - y
                     if dx * dx + dy * dy <= reach2:
-                        pir = self.pir.read(self.world, x, y, h, time_s)
+                        read_pir = True
                         break
             else:
-                pir = self.pir.read(self.world, x, y, h, time_s)
+                read_pir = True
+        if self._paper_fields:  # the paper suite (every cycle): sonar and IR, nothing to merge
+            if read_pir and self._fused_pir:  # both in one compiled call
+                (sonar, ir), pir = self.ranges.read_with_pir(self.world, x, y, h, time_s,
+                                                             self.pir)
+                read_pir = False
+            else:
+                sonar, ir = self.ranges.read(self.world, x, y, h, time_s)
+            laser = ()
+        else:
+            ranges = dict(zip(self._echo_fields, self.ranges.read(self.world, x, y, h, time_s),
+                              strict=True))
+            for name, scanner in zip(self._scan_fields, self.scanners, strict=True):
+                ranges[name] = scanner.read(self.world, x, y, h, time_s)
+            sonar, ir, laser = (ranges.get(name, ()) for name in _RANGE_FIELDS)
+        if read_pir:
+            pir = self.pir.read(self.world, x, y, h, time_s)
         ticks_l, ticks_r = self.encoders.ticks()
         return frozen_from_fields(
             SensorFrame, time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,

@@ -28,7 +28,7 @@ from nav.geometry import TWO_PI
 from nav.params import LocalizationParams, RangeSensorSpec, RobotParams, range_sensor_specs
 from sim.params import SimParams
 from sim.sensor_kernels import scan_readings
-from sim.world import RayFan, World
+from sim.world import PIR_MASK_MAX_DETECTORS, RayFan, World
 from sim.world_kernels import range_readings
 
 # PIR: more humans than this take one compiled call (World.pir_flags). 0: every world with
@@ -220,6 +220,33 @@ class RangeSensors:
         # the fan kernel's output buffer (read into tuples at once: fan_readings_m's out)
         self._readings = np.empty(self._n_readings)
 
+    def fuses_pir(self, world, pir: PirSensors) -> bool:
+        """Can `read_with_pir` stand for `read` and `pir.read` on this world? The real World
+        with humans (the detectors' compiled call: more than CROWD_HUMANS), readings without
+        specular misses, at most PIR_MASK_MAX_DETECTORS detectors."""
+        return (self._n_readings > 0 and not self._specular and isinstance(world, World)
+                and len(world.humans) > CROWD_HUMANS
+                and len(pir.detector_args[0]) <= PIR_MASK_MAX_DETECTORS)
+
+    def read_with_pir(self, world: World, x_m: float, y_m: float, heading_rad: float,
+                      time_s: float, pir: PirSensors
+                      ) -> tuple[tuple[tuple[float, ...], ...], tuple[bool, ...]]:
+        """(`read(...)`, `pir.read(...)`) in one compiled call (World.fan_readings_pir): the
+        same readings, noise drawn as `read` draws it, and the same flags; only where
+        `fuses_pir(world, pir)`."""
+        blocks = self._noise
+        noise = (self.rng.standard_normal(self._n_readings) if blocks is None
+                 else blocks.take(self._n_readings))
+        flags = world.fan_readings_pir(self._fan, x_m, y_m, heading_rad, self.max_range_m,
+                                       time_s, noise, self._model, self._readings,
+                                       *pir.detector_args)
+        out = self._readings.tolist()
+        bounds = self._bounds
+        if len(bounds) == 3:  # two specs (the paper suite's sonar and IR): _split inline
+            split = bounds[1]
+            return (tuple(out[:split]), tuple(out[split:])), flags
+        return self._split(out), flags
+
     def rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
         """World-frame ray origins (N, 2) and angles (N,): the sonar rays first, cone-major (the
         first ray of every cone, then the second, ...), then the IR beams."""
@@ -338,6 +365,9 @@ class PirSensors:
         self._axes = np.asarray(robot.pir_angles_rad, dtype=float)
         self._half_fov = 0.5 * robot.pir_fov_rad
         self._quiet = (False,) * self._axes.size
+        # World.pir_flags' arguments after the pose and before the time (read_with_pir too)
+        self.detector_args = (self._axes, robot.sensor_offset_m, robot.pir_max_range_m,
+                              self._half_fov, robot.pir_motion_threshold_m_s)
 
     def read(self, world: RayWorld, x_m: float, y_m: float, heading_rad: float,
              time_s: float) -> tuple[bool, ...]:

@@ -49,6 +49,7 @@ from sim.world_kernels import (
     _clearance_kernel,
     _fan_nearest_kernel,
     _fan_readings_into,
+    _fan_readings_pir_kernel,
     _inside_solids_kernel,
     _pir_flags_kernel,
     _pir_mask_kernel,
@@ -710,6 +711,56 @@ class World:
                            box, x_m, y_m, math.cos(heading_rad), math.sin(heading_rad),
                            max_range_m, noise, model, out)
         return out
+
+    def fan_readings_pir(self, fan: RayFan, x_m: float, y_m: float, heading_rad: float,
+                         max_range_m: float, time_s: float, noise: np.ndarray,
+                         model: np.ndarray, out: np.ndarray, axes_rad: np.ndarray,
+                         offset_m: float, pir_max_range_m: float, half_fov_rad: float,
+                         motion_threshold_m_s: float) -> tuple[bool, ...]:
+        """`fan_readings_m(...)` into out and `pir_flags(...)` at the same pose and time, in
+        one compiled call (`_fan_readings_pir_kernel`): the same readings and flags; returns
+        the flags. For a world with humans and at most PIR_MASK_MAX_DETECTORS detectors;
+        unchecked (the robot's sensing, every control cycle of a crowd)."""
+        box = fan._boxes.get(max_range_m)
+        if box is None:
+            box = fan.sensor_box(max_range_m)
+        win = self._disc_window(x_m, y_m, fan.reach_m + max_range_m)
+        pir_win = self._disc_window(x_m, y_m, offset_m + pir_max_range_m)
+        crowd = self._crowd
+        if crowd is None:
+            speeds, discs = self._walk_speed, self._dynamic_circles(time_s)
+        else:  # _dynamic_circles inline
+            speeds, discs = crowd._speed, crowd.discs_at(time_s)
+        mask = _fan_readings_pir_kernel(
+            win.ray_mat, win.seg_len, win.seg_rel, win.circles, discs, win.ref_x, win.ref_y,
+            fan.body, fan.sensor_of_ray, fan.sensor_axis, box, x_m, y_m,
+            math.cos(heading_rad), math.sin(heading_rad), max_range_m, noise, model, out,
+            pir_win.ray_mat, pir_win.seg_len, pir_win.circles, pir_win.ref_x, pir_win.ref_y,
+            axes_rad, heading_rad, offset_m, pir_max_range_m, half_fov_rad, speeds,
+            motion_threshold_m_s)
+        n_det = len(axes_rad)
+        tuples = self._pir_tuples.get(n_det)
+        if tuples is None:
+            tuples = self._pir_tuples[n_det] = pir_flag_tuples(n_det)
+        return tuples[mask]
+
+    def _disc_window(self, x_m: float, y_m: float, reach_m: float) -> _Window:
+        """The cached window of the box of the disc (x_m, y_m, reach_m): `_window` with the
+        key computed inline (`_BucketIndex.window`), as fan_readings_m and pir_flags do."""
+        if self._use_index:
+            index = self._seg_index
+            b, x0, y0 = index.bucket_m, index.x0, index.y0
+            i0, i1 = int((x_m - reach_m - x0) // b), int((x_m + reach_m - x0) // b)
+            j0, j1 = int((y_m - reach_m - y0) // b), int((y_m + reach_m - y0) // b)
+            i_max, j_max = index.nx - 1, index.ny - 1
+            key = (i0 if i0 > 0 else 0, i1 if i1 < i_max else i_max,
+                   j0 if j0 > 0 else 0, j1 if j1 < j_max else j_max)
+        else:
+            key = None
+        win = self._windows.get(key)
+        if win is None:
+            win = self._build_window(key)
+        return win
 
     def fan_window(self, fan: RayFan, x_m: float, y_m: float, max_range_m: float) -> _Window:
         """The candidate window `cast_fan` uses at (x_m, y_m): the buckets of the sensing disc

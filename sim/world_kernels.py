@@ -452,6 +452,30 @@ def _fan_readings_into(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.nda
     range_readings_into(true_m, noise, model, out)
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_readings_pir_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                             circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                             body: np.ndarray, sensor_of_ray: np.ndarray,
+                             sensor_axis: np.ndarray, sensor_box: np.ndarray, x_m: float,
+                             y_m: float, cos_h: float, sin_h: float, max_range_m: float,
+                             noise: np.ndarray, model: np.ndarray, out: np.ndarray,
+                             pir_ray_mat: np.ndarray, pir_seg_len: np.ndarray,
+                             pir_circ: np.ndarray, pir_ref_x: float, pir_ref_y: float,
+                             axes_rad: np.ndarray, heading_rad: float, offset_m: float,
+                             pir_max_range_m: float, half_fov_rad: float,
+                             speeds_m_s: np.ndarray, motion_threshold_m_s: float) -> int:
+    """`_fan_readings_into` and `_pir_mask_kernel` at the same pose and time, the humans'
+    discs shared, in one call (one dispatch a control cycle instead of two): the range
+    readings into out, the PIR detectors' bits returned. The PIR reads its own window
+    (pir_ray_mat, pir_seg_len, pir_circ relative to pir_ref_x, pir_ref_y)."""
+    _fan_readings_into(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
+                       sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h, sin_h,
+                       max_range_m, noise, model, out)
+    return _pir_mask_kernel(pir_ray_mat, pir_seg_len, pir_circ, pir_ref_x, pir_ref_y,
+                            axes_rad, x_m, y_m, heading_rad, offset_m, pir_max_range_m,
+                            half_fov_rad, discs, speeds_m_s, motion_threshold_m_s)
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _point_segment_distance(px: float, py: float, x0: np.ndarray, y0: np.ndarray, ex: np.ndarray,
                             ey: np.ndarray, len2: np.ndarray, k: int) -> float:

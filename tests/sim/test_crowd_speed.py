@@ -414,3 +414,52 @@ def test_clearance_is_the_static_and_the_disc_kernel_in_one_call():
                    for (hx, hy), r in zip(world.human_positions(t).tolist(),
                                           world.human_radii.tolist(), strict=True))
         assert human == want
+
+
+@pytest.mark.parametrize("behaviour", ["path", "social"])
+def test_range_fan_and_pir_in_one_call_read_as_the_two_calls(behaviour):
+    """World.fan_readings_pir (the range fan and the PIR detectors in one compiled call, what
+    SimRobot.sense uses on a crowd) gives fan_readings_m's readings and pir_flags' flags, at
+    poses with the humans near (detections) and far, with walls hiding some of them; and a
+    robot's frames are the same with the fused call as with the two calls."""
+    from sim.engine import Simulation
+    from sim.library import BUILDERS
+    from sim.sensors import PirSensors
+
+    rng = np.random.default_rng(5)
+    sc = BUILDERS["crowd_doorway"]()  # walls between some of them
+    sc.humans = [Human([tuple(rng.uniform(0.5, 11.5, 2)), tuple(rng.uniform(0.5, 11.5, 2))],
+                       float(rng.uniform(0.6, 1.3)), "pingpong", behaviour=behaviour)
+                 for _ in range(30)]
+    world = World.from_scenario(sc)
+    robot = sc.nav.robot
+    sensors = RangeSensors(robot, SimParams(), np.random.default_rng(0))
+    pir = PirSensors(robot)
+    fan, max_m, model = sensors._fan, sensors.max_range_m, sensors._model
+    fired = 0
+    for x, y, h, t in rng.uniform((0.5, 0.5, -math.pi, 0.0), (11.5, 11.5, math.pi, 30.0),
+                                  (300, 4)).tolist():
+        noise = rng.standard_normal(sensors._n_readings)
+        out = np.full(sensors._n_readings, -1.0)
+        flags = world.fan_readings_pir(fan, x, y, h, max_m, t, noise, model, out,
+                                       *pir.detector_args)
+        want = world.fan_readings_m(fan, x, y, h, max_m, t, noise, model)
+        assert out.tobytes() == want.tobytes()
+        assert flags == world.pir_flags(pir.detector_args[0], x, y, h,
+                                        *pir.detector_args[1:4], pir.detector_args[4], t)
+        assert flags == pir.read(world, x, y, h, t)
+        fired += any(flags)
+    assert 30 < fired < 270
+    # whole runs: every frame of the fused sensing equals the two calls'
+    sc.goal = (11.0, 6.0)
+    fused, plain = Simulation(sc, seed=2), Simulation(sc, seed=2)
+    assert fused.robot._fused_pir
+    plain.robot._fused_pir = False
+    detections = 0
+    for _ in range(120):
+        a, b = fused.step(), plain.step()
+        assert a.frame == b.frame and a.true_pose == b.true_pose
+        detections += any(a.frame.pir_detected)
+        if a.done:
+            break
+    assert detections > 0
