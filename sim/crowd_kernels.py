@@ -241,29 +241,19 @@ def wall_force_from(px, py, radius_m, qx, qy, prim_r, strength, range_m, cutoff_
 def neighbour_lists(pos, reach_m, nb_count, nb):
     """For every human a, nb[a, :nb_count[a]] = the others b whose centre lies within reach_m
     of a's (squared distance <= reach_m^2), in increasing b (so sums over them add in the
-    order of a loop over every b). One test per pair: the squared distance is symmetric.
-    nb: (H, >= H) (one column more than a full list: see below)."""
+    order of a loop over every b). One test per pair: the squared distance is symmetric."""
     n = pos.shape[0]
-    if nb.shape[1] < n:
-        raise ValueError("nb: needs a column per human")
     r2 = reach_m * reach_m
     for a in range(n):
         nb_count[a] = 0
     for a in range(n):
-        ax, ay = pos[a, 0], pos[a, 1]
-        count_a = nb_count[a]
         for b in range(a + 1, n):
-            rx, ry = ax - pos[b, 0], ay - pos[b, 1]
-            # without a branch (most pairs are not neighbours, unpredictably): both entries
-            # written at the lists' ends, kept (counted) only for a neighbour; a list holds
-            # at most H - 1, so its end is a column of the H
-            near = 1 if rx * rx + ry * ry <= r2 else 0
-            nb[a, count_a] = b
-            count_a += near
-            count_b = nb_count[b]
-            nb[b, count_b] = a
-            nb_count[b] = count_b + near
-        nb_count[a] = count_a
+            rx, ry = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
+            if rx * rx + ry * ry <= r2:
+                nb[a, nb_count[a]] = b
+                nb_count[a] += 1
+                nb[b, nb_count[b]] = a
+                nb_count[b] += 1
 
 
 @numba.njit(cache=True, nogil=True)
@@ -272,7 +262,7 @@ def social_accelerations(pos, vel, radius, social, target, v0, still, group, rob
     """`social_accelerations_listed` with the neighbours within the pedestrian cutoff."""
     n = pos.shape[0]
     nb_count = np.empty(n, dtype=np.int64)
-    nb = np.empty((n, max(n, 1)), dtype=np.int64)
+    nb = np.empty((n, max(n - 1, 1)), dtype=np.int64)
     neighbour_lists(pos, params[P_PED_CUTOFF], nb_count, nb)
     social_accelerations_listed(pos, vel, radius, social, target, v0, still, group, robot,
                                 prim_geometry(prims), cell_start, cell_items, grid, params,
@@ -462,7 +452,7 @@ def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, hum
     reach = max(params[P_PED_CUTOFF], 2.0 * widest + 2.0 * fastest * sub_s + SEPARATION_SLACK_M)
     nb_count = np.empty(n, dtype=np.int64)
     # int32: the list rows span half the cache lines (the step runs with cold caches)
-    nb = np.empty((n, max(n, 1)), dtype=np.int32)
+    nb = np.empty((n, max(n - 1, 1)), dtype=np.int32)
     for k in range(n_sub):
         start[:, :] = pos
         neighbour_lists(pos, reach, nb_count, nb)
@@ -566,7 +556,7 @@ def separate_bodies(pos, vel, radius, social, robot, prims, cell_start, cell_ite
     """`separate_bodies_listed` with every other human listed."""
     n = pos.shape[0]
     nb_count = np.empty(n, dtype=np.int64)
-    nb = np.empty((n, max(n, 1)), dtype=np.int64)
+    nb = np.empty((n, max(n - 1, 1)), dtype=np.int64)
     neighbour_lists(pos, np.inf, nb_count, nb)
     separate_bodies_listed(pos, vel, radius, social, robot, prim_geometry(prims), cell_start,
                            cell_items, grid, nb_count, nb)

@@ -201,14 +201,12 @@ def test_neighbour_lists_are_the_plain_pairs_in_index_order():
     pos[5] = pos[6]  # two at one point
     for reach in (0.0, 1.5, 4.0, np.inf):
         count = np.empty(40, np.int64)
-        nb = np.empty((40, 40), np.int64)  # a column per human: the end of a full list
+        nb = np.empty((40, 39), np.int64)
         ck.neighbour_lists(pos, reach, count, nb)
         for a in range(40):
             plain = [b for b in range(40) if b != a and
                      (pos[a, 0] - pos[b, 0]) ** 2 + (pos[a, 1] - pos[b, 1]) ** 2 <= reach ** 2]
             assert nb[a, :count[a]].tolist() == plain
-    with pytest.raises(ValueError, match="nb: needs a column per human"):
-        ck.neighbour_lists(pos, 1.0, np.empty(40, np.int64), np.empty((40, 39), np.int64))
 
 
 def test_the_crowd_step_on_neighbour_lists_gives_the_all_pairs_passes():
