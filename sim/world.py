@@ -724,8 +724,12 @@ class World:
         box = fan._boxes.get(max_range_m)
         if box is None:
             box = fan.sensor_box(max_range_m)
-        win = self._disc_window(x_m, y_m, fan.reach_m + max_range_m)
-        pir_win = self._disc_window(x_m, y_m, offset_m + pir_max_range_m)
+        reach = fan.reach_m + max_range_m
+        pir_reach = offset_m + pir_max_range_m
+        win = self._disc_window(x_m, y_m, reach)
+        # the same reach (the paper suite: sensors and detectors on the body edge, 3 m): the
+        # same window
+        pir_win = win if pir_reach == reach else self._disc_window(x_m, y_m, pir_reach)
         crowd = self._crowd
         if crowd is None:
             speeds, discs = self._walk_speed, self._dynamic_circles(time_s)

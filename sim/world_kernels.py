@@ -118,7 +118,30 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
     reads as no hit anyway, so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
     window's reference point, like (x_rel_m, y_rel_m).
     """
+    reach2, sensor_reach2 = _box_reach2(sensor_box)
+    return _fan_segments_from(seg_rel, sensor_box, reach2, sensor_reach2,
+                              _world_axes(sensor_axis, cos_h, sin_h), x_rel_m, y_rel_m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _world_axes(sensor_axis: np.ndarray, cos_h: float, sin_h: float) -> np.ndarray:
+    """(S, 2) each sensor's axis in the world frame: the heading's rotation of its body-frame
+    axis sensor_axis (S, 2)."""
     n_sensor = sensor_axis.shape[0]
+    axis = np.empty((n_sensor, 2))
+    for g in range(n_sensor):
+        axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
+        axis[g, 1] = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
+    return axis
+
+
+@numba.njit(cache=True, nogil=True)
+def _fan_segments_from(seg_rel: np.ndarray, sensor_box: np.ndarray, reach2: float,
+                       sensor_reach2: np.ndarray, axis: np.ndarray, x_rel_m: float,
+                       y_rel_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """`_fan_segments` given the boxes' `_box_reach2` and the sensors' `_world_axes` (computed
+    once per fan cast for its segments, circles and discs)."""
+    n_sensor = axis.shape[0]
     box = sensor_box
     k_seg = seg_rel.shape[0]
     cand = np.empty((n_sensor, k_seg), dtype=np.int64)
@@ -126,12 +149,6 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
     # every box lies within `reach` of the centre (its farthest corner), so a segment farther
     # than that from the centre misses every sensor's box: one test instead of one per sensor;
     # the same per sensor (its own corner) before its box test: short-range sensors skip most
-    reach2, sensor_reach2 = _box_reach2(box)
-    # each sensor's axis in the world frame: heading rotation of the body-frame axis
-    axis = np.empty((n_sensor, 2))
-    for g in range(n_sensor):
-        axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
-        axis[g, 1] = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
     for k in range(k_seg):  # segment-major: row g of cand still fills in increasing k
         wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from centre
         ex, ey = seg_rel[k, 2], seg_rel[k, 3]
@@ -320,18 +337,22 @@ def _fan_circles(circ: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.ndarr
     all sensors, then one per sensor with its own box's corner), or whose box in the sensor's frame, centre +- r, lies beyond one side of
     the sensor's box. A ray starting inside a circle starts inside the box too, so that
     circle (hit at 0) is kept."""
-    n_sensor = sensor_axis.shape[0]
+    reach2, sensor_reach2 = _box_reach2(sensor_box)
+    return _fan_circles_from(circ, sensor_box, np.sqrt(reach2), np.sqrt(sensor_reach2),
+                             _world_axes(sensor_axis, cos_h, sin_h), x_rel_m, y_rel_m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _fan_circles_from(circ: np.ndarray, sensor_box: np.ndarray, reach: float,
+                      sensor_reach: np.ndarray, axis: np.ndarray, x_rel_m: float,
+                      y_rel_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """`_fan_circles` given the square roots of the boxes' `_box_reach2` and the sensors'
+    `_world_axes` (computed once per fan cast)."""
+    n_sensor = axis.shape[0]
     box = sensor_box
     n_circ = circ.shape[0]
     cand = np.empty((n_sensor, n_circ), dtype=np.int64)
     count = np.zeros(n_sensor, dtype=np.int64)
-    reach2, sensor_reach2 = _box_reach2(box)
-    reach = np.sqrt(reach2)
-    sensor_reach = np.sqrt(sensor_reach2)
-    axis = np.empty((n_sensor, 2))
-    for g in range(n_sensor):
-        axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
-        axis[g, 1] = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
     for c in range(n_circ):  # circle-major: row g of cand still fills in increasing c
         wx, wy, r = circ[c, 0] - x_rel_m, circ[c, 1] - y_rel_m, circ[c, 2]
         far = reach + r
@@ -370,11 +391,17 @@ def _cast_fan_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarr
     difference of the two frames; most of a crowd lies beyond every sensor's reach."""
     x_rel, y_rel = x_m - ref_x, y_m - ref_y
     ray = _place_fan(body, x_rel, y_rel, cos_h, sin_h)
-    cand, count = _fan_segments(seg_rel, sensor_axis, sensor_box, x_rel, y_rel, cos_h, sin_h)
-    circ_cand, circ_count = _fan_circles(circ, sensor_axis, sensor_box, x_rel, y_rel, cos_h,
-                                         sin_h)
-    disc_cand, disc_count = _fan_circles(discs, sensor_axis, sensor_box, x_m, y_m, cos_h,
-                                         sin_h)
+    # what the three pre-selections share (`_fan_segments`, `_fan_circles` each compute it):
+    # the boxes' reach and the sensors' world axes, once
+    reach2, sensor_reach2 = _box_reach2(sensor_box)
+    reach, sensor_reach = np.sqrt(reach2), np.sqrt(sensor_reach2)
+    axis = _world_axes(sensor_axis, cos_h, sin_h)
+    cand, count = _fan_segments_from(seg_rel, sensor_box, reach2, sensor_reach2, axis, x_rel,
+                                     y_rel)
+    circ_cand, circ_count = _fan_circles_from(circ, sensor_box, reach, sensor_reach, axis,
+                                              x_rel, y_rel)
+    disc_cand, disc_count = _fan_circles_from(discs, sensor_box, reach, sensor_reach, axis,
+                                              x_m, y_m)
     return _cast_select_kernel(ray_mat, seg_len, cand, count, sensor_of_ray, ray, circ,
                                circ_cand, circ_count, discs, disc_cand, disc_count, ref_x,
                                ref_y, max_range_m, want_incidence)

@@ -5,6 +5,7 @@ range fan's cull of far humans."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -414,8 +415,9 @@ def test_clearance_is_the_static_and_the_disc_kernel_in_one_call():
         assert human == want
 
 
-@pytest.mark.parametrize("behaviour", ["path", "social"])
-def test_range_fan_and_pir_in_one_call_read_as_the_two_calls(behaviour):
+@pytest.mark.parametrize(("behaviour", "pir_range_m"), [("path", None), ("social", None),
+                                                         ("social", 2.5)])
+def test_range_fan_and_pir_in_one_call_read_as_the_two_calls(behaviour, pir_range_m):
     """World.fan_readings_pir (the range fan and the PIR detectors in one compiled call, what
     SimRobot.sense uses on a crowd) gives fan_readings_m's readings and pir_flags' flags, at
     poses with the humans near (detections) and far, with walls hiding some of them; and a
@@ -432,7 +434,9 @@ def test_range_fan_and_pir_in_one_call_read_as_the_two_calls(behaviour):
     world = World.from_scenario(sc)
     robot = sc.nav.robot
     sensors = RangeSensors(robot, SimParams(), np.random.default_rng(0))
-    pir = PirSensors(robot)
+    # the detectors' reach as the fan's (one window for both) or shorter (a window each)
+    pir = PirSensors(robot if pir_range_m is None
+                     else replace(robot, pir_max_range_m=pir_range_m))
     fan, max_m, model = sensors._fan, sensors.max_range_m, sensors._model
     fired = 0
     for x, y, h, t in rng.uniform((0.5, 0.5, -math.pi, 0.0), (11.5, 11.5, math.pi, 30.0),
@@ -448,6 +452,8 @@ def test_range_fan_and_pir_in_one_call_read_as_the_two_calls(behaviour):
         assert flags == pir.read(world, x, y, h, t)
         fired += any(flags)
     assert 30 < fired < 270
+    if pir_range_m is not None:
+        return
     # whole runs: every frame of the fused sensing equals the two calls'
     sc.goal = (11.0, 6.0)
     fused, plain = Simulation(sc, seed=2), Simulation(sc, seed=2)
