@@ -50,6 +50,7 @@ from sim.world_kernels import (
     _fan_nearest_kernel,
     _fan_readings_into,
     _fan_readings_pir_kernel,
+    _fan_readings_pir_shared_kernel,
     _inside_solids_kernel,
     _pir_flags_kernel,
     _pir_mask_kernel,
@@ -727,21 +728,29 @@ class World:
         reach = fan.reach_m + max_range_m
         pir_reach = offset_m + pir_max_range_m
         win = self._disc_window(x_m, y_m, reach)
-        # the same reach (the paper suite: sensors and detectors on the body edge, 3 m): the
-        # same window
-        pir_win = win if pir_reach == reach else self._disc_window(x_m, y_m, pir_reach)
         crowd = self._crowd
         if crowd is None:
             speeds, discs = self._walk_speed, self._dynamic_circles(time_s)
         else:  # _dynamic_circles inline
             speeds, discs = crowd._speed, crowd.discs_at(time_s)
-        mask = _fan_readings_pir_kernel(
-            win.ray_mat, win.seg_len, win.seg_rel, win.circles, discs, win.ref_x, win.ref_y,
-            fan.body, fan.sensor_of_ray, fan.sensor_axis, box, x_m, y_m,
-            math.cos(heading_rad), math.sin(heading_rad), max_range_m, noise, model, out,
-            pir_win.ray_mat, pir_win.seg_len, pir_win.circles, pir_win.ref_x, pir_win.ref_y,
-            axes_rad, heading_rad, offset_m, pir_max_range_m, half_fov_rad, speeds,
-            motion_threshold_m_s)
+        if pir_reach == reach:
+            # the same reach (the paper suite: sensors and detectors on the body edge, 3 m):
+            # the same window, passed once
+            mask = _fan_readings_pir_shared_kernel(
+                win.ray_mat, win.seg_len, win.seg_rel, win.circles, discs, win.ref_x,
+                win.ref_y, fan.body, fan.sensor_of_ray, fan.sensor_axis, box, x_m, y_m,
+                math.cos(heading_rad), math.sin(heading_rad), max_range_m, noise, model, out,
+                axes_rad, heading_rad, offset_m, pir_max_range_m, half_fov_rad, speeds,
+                motion_threshold_m_s)
+        else:
+            pir_win = self._disc_window(x_m, y_m, pir_reach)
+            mask = _fan_readings_pir_kernel(
+                win.ray_mat, win.seg_len, win.seg_rel, win.circles, discs, win.ref_x,
+                win.ref_y, fan.body, fan.sensor_of_ray, fan.sensor_axis, box, x_m, y_m,
+                math.cos(heading_rad), math.sin(heading_rad), max_range_m, noise, model, out,
+                pir_win.ray_mat, pir_win.seg_len, pir_win.circles, pir_win.ref_x,
+                pir_win.ref_y, axes_rad, heading_rad, offset_m, pir_max_range_m,
+                half_fov_rad, speeds, motion_threshold_m_s)
         n_det = len(axes_rad)
         tuples = self._pir_tuples.get(n_det)
         if tuples is None:

@@ -503,6 +503,28 @@ def _fan_readings_pir_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: 
                             half_fov_rad, discs, speeds_m_s, motion_threshold_m_s)
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_readings_pir_shared_kernel(ray_mat: np.ndarray, seg_len: np.ndarray,
+                                    seg_rel: np.ndarray, circ: np.ndarray, discs: np.ndarray,
+                                    ref_x: float, ref_y: float, body: np.ndarray,
+                                    sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                                    sensor_box: np.ndarray, x_m: float, y_m: float,
+                                    cos_h: float, sin_h: float, max_range_m: float,
+                                    noise: np.ndarray, model: np.ndarray, out: np.ndarray,
+                                    axes_rad: np.ndarray, heading_rad: float, offset_m: float,
+                                    pir_max_range_m: float, half_fov_rad: float,
+                                    speeds_m_s: np.ndarray,
+                                    motion_threshold_m_s: float) -> int:
+    """`_fan_readings_pir_kernel` where the detectors read the fan's own window (they reach as
+    far: the paper suite), passed once (five arguments fewer to convert per call)."""
+    return _fan_readings_pir_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y,
+                                    body, sensor_of_ray, sensor_axis, sensor_box, x_m, y_m,
+                                    cos_h, sin_h, max_range_m, noise, model, out, ray_mat,
+                                    seg_len, circ, ref_x, ref_y, axes_rad, heading_rad,
+                                    offset_m, pir_max_range_m, half_fov_rad, speeds_m_s,
+                                    motion_threshold_m_s)
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _point_segment_distance(px: float, py: float, x0: np.ndarray, y0: np.ndarray, ex: np.ndarray,
                             ey: np.ndarray, len2: np.ndarray, k: int) -> float:
