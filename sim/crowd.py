@@ -137,11 +137,19 @@ class WalkTable:
         self.loop = np.array([w.loop for w in walks], dtype=np.bool_)
         self.still = np.array([w.still for w in walks], dtype=np.bool_)
         self.all_ids = np.arange(len(walks), dtype=np.int64)
+        if len(self.cum) != len(self.pts):
+            raise ValueError("walks: each point needs its cumulative length")
+        # the same arrays packed for ck.walk_positions_packed (half the arguments per call)
+        self._floats = np.ascontiguousarray(np.concatenate([self.pts.ravel(), self.cum,
+                                                            self.speed]))
+        self._ints = np.ascontiguousarray(np.concatenate([
+            [len(self.pts), len(walks)], self.start, self.count, self.loop, self.still
+        ]).astype(np.int64))
 
     def positions_into(self, time_s: float, ids: np.ndarray, out: np.ndarray) -> None:
-        """out[ids] = the walkers' centres at time_s (out (H, 2), ids int64)."""
-        ck.walk_positions(self.pts, self.cum, self.start, self.count, self.speed, self.loop,
-                          self.still, ids, float(time_s), out)
+        """out[ids] = the walkers' centres at time_s (out (H, 2) or wider: columns 0 and 1;
+        ids int64)."""
+        ck.walk_positions_packed(self._floats, self._ints, ids, float(time_s), out)
 
     def positions_at(self, time_s: float) -> np.ndarray:
         """(H, 2) centres of every walk at time_s."""

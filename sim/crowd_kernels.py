@@ -657,6 +657,21 @@ def build_obstacle_grid(prims, x0, y0, cell_m, nx, ny, reach_m):
 
 
 @numba.njit(cache=True, nogil=True)
+def walk_positions_packed(floats, ints, ids, time_s, out):
+    """`walk_positions` of a walk table packed into two arrays (`WalkTable`: 5 arguments for a
+    call from Python to convert instead of 10): floats = [pts (N rows of 2) | cum (N) |
+    speed (H)], ints = [N, H | start (H) | count (H) | loop (H) | still (H)] (int64, loop and
+    still 0 or 1); the parts are views."""
+    n_pts, n = ints[0], ints[1]
+    pts = floats[:2 * n_pts].reshape((n_pts, 2))
+    cum = floats[2 * n_pts:3 * n_pts]
+    speed = floats[3 * n_pts:3 * n_pts + n]
+    start, count = ints[2:2 + n], ints[2 + n:2 + 2 * n]
+    loop, still = ints[2 + 2 * n:2 + 3 * n], ints[2 + 3 * n:2 + 4 * n]
+    walk_positions(pts, cum, start, count, speed, loop, still, ids, time_s, out)
+
+
+@numba.njit(cache=True, nogil=True)
 def walk_positions(pts, cum, start, count, speed, loop, still, ids, time_s, out):
     """Centres of the blind walkers ids at time_s into out[ids] (HumanWalk.position_at, the
     same arithmetic): human h's walk is pts[start[h]:start[h] + count[h]] (a loop closed by
