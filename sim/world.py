@@ -46,7 +46,7 @@ from sim.traps import trap_walls
 from sim.world_kernels import (
     _cast_fan_kernel,
     _cast_kernel,
-    _clearance_kernel,
+    _clearance_packed_kernel,
     _fan_nearest_kernel,
     _fan_readings_into,
     _fan_readings_pir_kernel,
@@ -417,6 +417,17 @@ class World:
         self._solid_start = np.array([sl.start for sl in solids], dtype=np.int64)
         self._solid_stop = np.array([sl.stop for sl in solids], dtype=np.int64)
         self._circ_index = _BucketIndex(circ_box, extent, bucket_m)
+        # World.clearance's index arrays in one (`_clearance_packed_kernel`: index_ints, their
+        # offsets index_at) and the grid [x0, y0, bucket_m, nx, ny]
+        parts = [self._seg_index.starts, self._seg_index.items, self._solid_start,
+                 self._solid_stop, self._solid_index.starts, self._solid_index.items,
+                 self._circ_index.starts, self._circ_index.items]
+        self._index_ints = np.ascontiguousarray(np.concatenate(parts).astype(np.int64))
+        self._index_at = np.concatenate([[0], np.cumsum([len(p) for p in parts])]).astype(
+            np.int64)
+        self._index_grid = np.array([self._seg_index.x0, self._seg_index.y0,
+                                     self._seg_index.bucket_m, self._seg_index.nx,
+                                     self._seg_index.ny], float)
         self._all_seg = np.arange(len(seg))
         self._all_circ = np.arange(len(circ))
         # bucket window (i0, i1, j0, j1), or None for "everything" -> its _Window; bounded
@@ -850,14 +861,12 @@ class World:
         xmin, ymin, xmax, ymax = self.bounds_m
         outside = not (xmin <= px <= xmax and ymin <= py <= ymax) or (
             self.raster is not None and self._raster_occupied(px, py))
-        index = self._seg_index
-        # the static part and the humans' discs (none: inf) in one compiled call
-        return _clearance_kernel(
-            px, py, self._x0, self._y0, self._ex, self._ey, self._len2, self._use_index,
-            index.starts, index.items, index.x0, index.y0, index.bucket_m, index.nx, index.ny,
-            outside, self._seg, self._solid_box, self._solid_start, self._solid_stop,
-            self._solid_index.starts, self._solid_index.items, self._circ,
-            self._circ_index.starts, self._circ_index.items, self._dynamic_circles(time_s))
+        # the static part and the humans' discs (none: inf) in one compiled call, its arrays
+        # packed (_clearance_kernel's, few to convert per call)
+        return _clearance_packed_kernel(
+            px, py, self._seg_rows, self._index_ints, self._index_at, self._index_grid,
+            self._use_index, outside, self._seg, self._solid_box, self._circ,
+            self._dynamic_circles(time_s))
 
     def circle_collides(self, xy, radius_m: float, time_s: float = 0.0) -> bool:
         """Does a disc of radius_m at xy overlap a static surface or a human?"""

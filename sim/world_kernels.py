@@ -712,6 +712,26 @@ def _clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray, ex: 
     return static, _disc_clearance_kernel(px, py, discs)
 
 
+@numba.njit(cache=True, nogil=True)
+def _clearance_packed_kernel(px: float, py: float, seg_rows: np.ndarray, index_ints: np.ndarray,
+                             index_at: np.ndarray, grid: np.ndarray, use_index: bool,
+                             outside_or_raster: bool, seg: np.ndarray, solid_box: np.ndarray,
+                             circ: np.ndarray, discs: np.ndarray) -> tuple[float, float]:
+    """`_clearance_kernel` with its arrays packed, so that `World.clearance` converts 12
+    arguments per call instead of 26: seg_rows (6, M) the rows [x0, y0, ex, ey, |e|, |e|^2]
+    (`World._seg_rows`); index_ints the int64 concatenation of seg_starts, seg_items,
+    solid_start, solid_stop, solid_starts, solid_items, circ_starts, circ_items, index_at (9,)
+    their offsets; grid [x0, y0, bucket_m, nx, ny]. The parts are views: the same values."""
+    a = index_at
+    return _clearance_kernel(px, py, seg_rows[0], seg_rows[1], seg_rows[2], seg_rows[3],
+                             seg_rows[5], use_index, index_ints[a[0]:a[1]],
+                             index_ints[a[1]:a[2]], grid[0], grid[1], grid[2], int(grid[3]),
+                             int(grid[4]), outside_or_raster, seg, solid_box,
+                             index_ints[a[2]:a[3]], index_ints[a[3]:a[4]],
+                             index_ints[a[4]:a[5]], index_ints[a[5]:a[6]], circ,
+                             index_ints[a[6]:a[7]], index_ints[a[7]:a[8]], discs)
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _line_of_sight_m(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray, ref_x: float,
                      ref_y: float, ox_m: float, oy_m: float, bearing_rad: float,
