@@ -118,7 +118,30 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
     reads as no hit anyway, so dropping it changes no distance. seg_rel: (K, 4) [x0, y0, ex, ey] relative to the
     window's reference point, like (x_rel_m, y_rel_m).
     """
+    reach2, sensor_reach2 = _box_reach2(sensor_box)
+    return _fan_segments_from(seg_rel, sensor_box, reach2, sensor_reach2,
+                              _world_axes(sensor_axis, cos_h, sin_h), x_rel_m, y_rel_m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _world_axes(sensor_axis: np.ndarray, cos_h: float, sin_h: float) -> np.ndarray:
+    """(S, 2) each sensor's axis in the world frame: the heading's rotation of its body-frame
+    axis sensor_axis (S, 2)."""
     n_sensor = sensor_axis.shape[0]
+    axis = np.empty((n_sensor, 2))
+    for g in range(n_sensor):
+        axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
+        axis[g, 1] = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
+    return axis
+
+
+@numba.njit(cache=True, nogil=True)
+def _fan_segments_from(seg_rel: np.ndarray, sensor_box: np.ndarray, reach2: float,
+                       sensor_reach2: np.ndarray, axis: np.ndarray, x_rel_m: float,
+                       y_rel_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """`_fan_segments` given the boxes' `_box_reach2` and the sensors' `_world_axes` (computed
+    once per fan cast for its segments, circles and discs)."""
+    n_sensor = axis.shape[0]
     box = sensor_box
     k_seg = seg_rel.shape[0]
     cand = np.empty((n_sensor, k_seg), dtype=np.int64)
@@ -126,12 +149,6 @@ def _fan_segments(seg_rel: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.n
     # every box lies within `reach` of the centre (its farthest corner), so a segment farther
     # than that from the centre misses every sensor's box: one test instead of one per sensor;
     # the same per sensor (its own corner) before its box test: short-range sensors skip most
-    reach2, sensor_reach2 = _box_reach2(box)
-    # each sensor's axis in the world frame: heading rotation of the body-frame axis
-    axis = np.empty((n_sensor, 2))
-    for g in range(n_sensor):
-        axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
-        axis[g, 1] = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
     for k in range(k_seg):  # segment-major: row g of cand still fills in increasing k
         wx, wy = seg_rel[k, 0] - x_rel_m, seg_rel[k, 1] - y_rel_m  # endpoints from centre
         ex, ey = seg_rel[k, 2], seg_rel[k, 3]
@@ -320,18 +337,22 @@ def _fan_circles(circ: np.ndarray, sensor_axis: np.ndarray, sensor_box: np.ndarr
     all sensors, then one per sensor with its own box's corner), or whose box in the sensor's frame, centre +- r, lies beyond one side of
     the sensor's box. A ray starting inside a circle starts inside the box too, so that
     circle (hit at 0) is kept."""
-    n_sensor = sensor_axis.shape[0]
+    reach2, sensor_reach2 = _box_reach2(sensor_box)
+    return _fan_circles_from(circ, sensor_box, np.sqrt(reach2), np.sqrt(sensor_reach2),
+                             _world_axes(sensor_axis, cos_h, sin_h), x_rel_m, y_rel_m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _fan_circles_from(circ: np.ndarray, sensor_box: np.ndarray, reach: float,
+                      sensor_reach: np.ndarray, axis: np.ndarray, x_rel_m: float,
+                      y_rel_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """`_fan_circles` given the square roots of the boxes' `_box_reach2` and the sensors'
+    `_world_axes` (computed once per fan cast)."""
+    n_sensor = axis.shape[0]
     box = sensor_box
     n_circ = circ.shape[0]
     cand = np.empty((n_sensor, n_circ), dtype=np.int64)
     count = np.zeros(n_sensor, dtype=np.int64)
-    reach2, sensor_reach2 = _box_reach2(box)
-    reach = np.sqrt(reach2)
-    sensor_reach = np.sqrt(sensor_reach2)
-    axis = np.empty((n_sensor, 2))
-    for g in range(n_sensor):
-        axis[g, 0] = cos_h * sensor_axis[g, 0] - sin_h * sensor_axis[g, 1]
-        axis[g, 1] = sin_h * sensor_axis[g, 0] + cos_h * sensor_axis[g, 1]
     for c in range(n_circ):  # circle-major: row g of cand still fills in increasing c
         wx, wy, r = circ[c, 0] - x_rel_m, circ[c, 1] - y_rel_m, circ[c, 2]
         far = reach + r
@@ -370,11 +391,17 @@ def _cast_fan_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarr
     difference of the two frames; most of a crowd lies beyond every sensor's reach."""
     x_rel, y_rel = x_m - ref_x, y_m - ref_y
     ray = _place_fan(body, x_rel, y_rel, cos_h, sin_h)
-    cand, count = _fan_segments(seg_rel, sensor_axis, sensor_box, x_rel, y_rel, cos_h, sin_h)
-    circ_cand, circ_count = _fan_circles(circ, sensor_axis, sensor_box, x_rel, y_rel, cos_h,
-                                         sin_h)
-    disc_cand, disc_count = _fan_circles(discs, sensor_axis, sensor_box, x_m, y_m, cos_h,
-                                         sin_h)
+    # what the three pre-selections share (`_fan_segments`, `_fan_circles` each compute it):
+    # the boxes' reach and the sensors' world axes, once
+    reach2, sensor_reach2 = _box_reach2(sensor_box)
+    reach, sensor_reach = np.sqrt(reach2), np.sqrt(sensor_reach2)
+    axis = _world_axes(sensor_axis, cos_h, sin_h)
+    cand, count = _fan_segments_from(seg_rel, sensor_box, reach2, sensor_reach2, axis, x_rel,
+                                     y_rel)
+    circ_cand, circ_count = _fan_circles_from(circ, sensor_box, reach, sensor_reach, axis,
+                                              x_rel, y_rel)
+    disc_cand, disc_count = _fan_circles_from(discs, sensor_box, reach, sensor_reach, axis,
+                                              x_m, y_m)
     return _cast_select_kernel(ray_mat, seg_len, cand, count, sensor_of_ray, ray, circ,
                                circ_cand, circ_count, discs, disc_cand, disc_count, ref_x,
                                ref_y, max_range_m, want_incidence)
@@ -407,12 +434,19 @@ def range_readings(true_m: np.ndarray, noise: np.ndarray, model: np.ndarray) -> 
     the minimum if below it, inf (no echo) if above the maximum. An infinite true range gives
     inf or NaN there, both fail `<= max` and read as no echo."""
     out = np.empty(true_m.shape[0])
+    range_readings_into(true_m, noise, model, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def range_readings_into(true_m: np.ndarray, noise: np.ndarray, model: np.ndarray,
+                        out: np.ndarray) -> None:
+    """`range_readings` into out (R,)."""
     for r in range(true_m.shape[0]):
         true = true_m[r]
         v = true + noise[r] * (model[r, 0] + model[r, 1] * true)
         lo = model[r, 2]
         out[r] = (v if v > lo else lo) if v <= model[r, 3] else np.inf
-    return out
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -423,10 +457,72 @@ def _fan_readings_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.n
                          sin_h: float, max_range_m: float, noise: np.ndarray,
                          model: np.ndarray) -> np.ndarray:
     """`range_readings` of the `_fan_nearest_kernel` echoes, in one call."""
+    out = np.empty(sensor_axis.shape[0])
+    _fan_readings_into(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
+                       sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h, sin_h,
+                       max_range_m, noise, model, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_readings_into(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                       circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                       body: np.ndarray, sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                       sensor_box: np.ndarray, x_m: float, y_m: float, cos_h: float,
+                       sin_h: float, max_range_m: float, noise: np.ndarray,
+                       model: np.ndarray, out: np.ndarray) -> None:
+    """`_fan_readings_kernel` into out (S,): the caller's buffer, no array to return (a
+    returned array costs the caller about a microsecond to box)."""
     true_m = _fan_nearest_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
                                  sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h,
                                  sin_h, max_range_m)
-    return range_readings(true_m, noise, model)
+    range_readings_into(true_m, noise, model, out)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_readings_pir_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, seg_rel: np.ndarray,
+                             circ: np.ndarray, discs: np.ndarray, ref_x: float, ref_y: float,
+                             body: np.ndarray, sensor_of_ray: np.ndarray,
+                             sensor_axis: np.ndarray, sensor_box: np.ndarray, x_m: float,
+                             y_m: float, cos_h: float, sin_h: float, max_range_m: float,
+                             noise: np.ndarray, model: np.ndarray, out: np.ndarray,
+                             pir_ray_mat: np.ndarray, pir_seg_len: np.ndarray,
+                             pir_circ: np.ndarray, pir_ref_x: float, pir_ref_y: float,
+                             axes_rad: np.ndarray, heading_rad: float, offset_m: float,
+                             pir_max_range_m: float, half_fov_rad: float,
+                             speeds_m_s: np.ndarray, motion_threshold_m_s: float) -> int:
+    """`_fan_readings_into` and `_pir_mask_kernel` at the same pose and time, the humans'
+    discs shared, in one call (one dispatch a control cycle instead of two): the range
+    readings into out, the PIR detectors' bits returned. The PIR reads its own window
+    (pir_ray_mat, pir_seg_len, pir_circ relative to pir_ref_x, pir_ref_y)."""
+    _fan_readings_into(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y, body,
+                       sensor_of_ray, sensor_axis, sensor_box, x_m, y_m, cos_h, sin_h,
+                       max_range_m, noise, model, out)
+    return _pir_mask_kernel(pir_ray_mat, pir_seg_len, pir_circ, pir_ref_x, pir_ref_y,
+                            axes_rad, x_m, y_m, heading_rad, offset_m, pir_max_range_m,
+                            half_fov_rad, discs, speeds_m_s, motion_threshold_m_s)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fan_readings_pir_shared_kernel(ray_mat: np.ndarray, seg_len: np.ndarray,
+                                    seg_rel: np.ndarray, circ: np.ndarray, discs: np.ndarray,
+                                    ref_x: float, ref_y: float, body: np.ndarray,
+                                    sensor_of_ray: np.ndarray, sensor_axis: np.ndarray,
+                                    sensor_box: np.ndarray, x_m: float, y_m: float,
+                                    cos_h: float, sin_h: float, max_range_m: float,
+                                    noise: np.ndarray, model: np.ndarray, out: np.ndarray,
+                                    axes_rad: np.ndarray, heading_rad: float, offset_m: float,
+                                    pir_max_range_m: float, half_fov_rad: float,
+                                    speeds_m_s: np.ndarray,
+                                    motion_threshold_m_s: float) -> int:
+    """`_fan_readings_pir_kernel` where the detectors read the fan's own window (they reach as
+    far: the paper suite), passed once (five arguments fewer to convert per call)."""
+    return _fan_readings_pir_kernel(ray_mat, seg_len, seg_rel, circ, discs, ref_x, ref_y,
+                                    body, sensor_of_ray, sensor_axis, sensor_box, x_m, y_m,
+                                    cos_h, sin_h, max_range_m, noise, model, out, ray_mat,
+                                    seg_len, circ, ref_x, ref_y, axes_rad, heading_rad,
+                                    offset_m, pir_max_range_m, half_fov_rad, speeds_m_s,
+                                    motion_threshold_m_s)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -616,6 +712,26 @@ def _clearance_kernel(px: float, py: float, x0: np.ndarray, y0: np.ndarray, ex: 
     return static, _disc_clearance_kernel(px, py, discs)
 
 
+@numba.njit(cache=True, nogil=True)
+def _clearance_packed_kernel(px: float, py: float, seg_rows: np.ndarray, index_ints: np.ndarray,
+                             index_at: np.ndarray, grid: np.ndarray, use_index: bool,
+                             outside_or_raster: bool, seg: np.ndarray, solid_box: np.ndarray,
+                             circ: np.ndarray, discs: np.ndarray) -> tuple[float, float]:
+    """`_clearance_kernel` with its arrays packed, so that `World.clearance` converts 12
+    arguments per call instead of 26: seg_rows (6, M) the rows [x0, y0, ex, ey, |e|, |e|^2]
+    (`World._seg_rows`); index_ints the int64 concatenation of seg_starts, seg_items,
+    solid_start, solid_stop, solid_starts, solid_items, circ_starts, circ_items, index_at (9,)
+    their offsets; grid [x0, y0, bucket_m, nx, ny]. The parts are views: the same values."""
+    a = index_at
+    return _clearance_kernel(px, py, seg_rows[0], seg_rows[1], seg_rows[2], seg_rows[3],
+                             seg_rows[5], use_index, index_ints[a[0]:a[1]],
+                             index_ints[a[1]:a[2]], grid[0], grid[1], grid[2], int(grid[3]),
+                             int(grid[4]), outside_or_raster, seg, solid_box,
+                             index_ints[a[2]:a[3]], index_ints[a[3]:a[4]],
+                             index_ints[a[4]:a[5]], index_ints[a[5]:a[6]], circ,
+                             index_ints[a[6]:a[7]], index_ints[a[7]:a[8]], discs)
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _line_of_sight_m(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray, ref_x: float,
                      ref_y: float, ox_m: float, oy_m: float, bearing_rad: float,
@@ -679,7 +795,25 @@ def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray
                       y_m: float, heading_rad: float, offset_m: float, max_range_m: float,
                       half_fov_rad: float, discs: np.ndarray, speeds_m_s: np.ndarray,
                       motion_threshold_m_s: float) -> np.ndarray:
-    """`World.pir_flags`: per detector (D,) at offset_m from (x_m, y_m) along its axis
+    """The flags (D,) of `_pir_mask_kernel`'s bits: flags[d] = bit d."""
+    mask = _pir_mask_kernel(ray_mat, seg_len, circ, ref_x, ref_y, axes_rad, x_m, y_m,
+                            heading_rad, offset_m, max_range_m, half_fov_rad, discs,
+                            speeds_m_s, motion_threshold_m_s)
+    flags = np.zeros(axes_rad.shape[0], dtype=np.bool_)
+    for d in range(axes_rad.shape[0]):
+        flags[d] = (mask >> d) & 1 == 1
+    return flags
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _pir_mask_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray,
+                     ref_x: float, ref_y: float, axes_rad: np.ndarray, x_m: float,
+                     y_m: float, heading_rad: float, offset_m: float, max_range_m: float,
+                     half_fov_rad: float, discs: np.ndarray, speeds_m_s: np.ndarray,
+                     motion_threshold_m_s: float) -> int:
+    """`World.pir_flags` as bits (bit d: detector d fired; an int, not an array: a returned
+    array costs the caller about a microsecond to box): per detector (D <= 62,) at offset_m
+    from (x_m, y_m) along its axis
     (heading_rad + axes_rad), does it see a moving human (discs (H, 3) [x, y, r], speeds
     (H,) [m/s])? A human is a candidate when it moves at least motion_threshold_m_s (a
     passive-infrared detector sees motion, not presence), its centre lies within max_range_m
@@ -689,7 +823,7 @@ def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray
     the same answer, stopping at the first blocking surface). A detector that fired looks at
     no more humans."""
     n_det, n_h = axes_rad.shape[0], discs.shape[0]
-    flags = np.zeros(n_det, dtype=np.bool_)
+    mask = 0
     ray = np.empty((6, 1))
     two_pi = 2.0 * math.pi
     # most of a crowd lies out of range: rejected on the squared distance, with a margin so
@@ -715,6 +849,6 @@ def _pir_flags_kernel(ray_mat: np.ndarray, seg_len: np.ndarray, circ: np.ndarray
             body_m = dist - discs[i, 2]  # the line of sight must reach the body
             if not _sight_blocked(ray_mat, seg_len, circ, ref_x, ref_y, ox, oy, bearing,
                                   body_m, ray):
-                flags[d] = True
+                mask |= 1 << d
                 break
-    return flags
+    return mask
