@@ -261,6 +261,9 @@ class BarPath(QGraphicsPathItem):
         self.setPath(path)
 
 
+LABEL_Z = 10.0  # a plot's text labels lie over its curves and bars (z 0, in insertion order)
+
+
 class PixelText(QGraphicsPixmapItem):
     """Text at a data position, drawn upright at a fixed pixel size (a TextItem without its
     Python transform update on every paint). `anchor` (0..1, 0..1): the point of the text's
@@ -268,16 +271,20 @@ class PixelText(QGraphicsPixmapItem):
 
     The text is drawn once into a pixmap per distinct string and colour (kept, up to
     PIXMAP_CACHE_SIZE, for values that come back: 0.00..1.00, sensor ranges); a repaint of
-    the view blits it (laying a text out again on every paint cost ~60 us a text)."""
+    the view blits it (laying a text out again on every paint cost ~60 us a text).
+    `background`: a colour filled behind the text (its box and margin), so that a label over
+    live data stays readable; None (the default) leaves the box transparent."""
 
     PIXMAP_CACHE_SIZE = 256
     MARGIN_PX = 4  # around the text, as a TextItem's document margin: anchors land alike
 
     def __init__(self, text: str = "", color: Any = (200, 200, 200),
-                 anchor: tuple[float, float] = (0.0, 0.0), point_size: int | None = None) -> None:
+                 anchor: tuple[float, float] = (0.0, 0.0), point_size: int | None = None,
+                 background: Any = None) -> None:
         super().__init__()
         self.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations, True)
         self.anchor = (float(anchor[0]), float(anchor[1]))
+        self._background = None if background is None else pg.mkColor(background)
         self._font = QFont()
         if point_size is not None:
             self._font.setPointSize(int(point_size))
@@ -350,6 +357,8 @@ class PixelText(QGraphicsPixmapItem):
         image = QImage(rect.width() + 2 * m + 1, rect.height() + 2 * m,
                        QImage.Format.Format_ARGB32_Premultiplied)
         image.fill(Qt.GlobalColor.transparent)
+        if text and self._background is not None:
+            image.fill(self._background)
         if text:
             painter = QPainter(image)
             painter.setFont(self._font)
@@ -575,15 +584,17 @@ class MarkLine:
     (an InfiniteLine whose setValue moved a TextItem label through Python each step): a
     PathCurve and a PixelText, added to `plot`. value()/setValue as InfiniteLine's;
     set_span(lo, hi) when the other axis's range changes; the label sits at `position`
-    (0..1) along the span."""
+    (0..1) along the span, over the plot's other items, on `background` if one is given (see
+    PixelText)."""
 
     def __init__(self, plot: Any, pen: Any, vertical: bool, label: str = "",
                  color: Any = (200, 200, 200), position: float = 0.5,
-                 anchor: tuple[float, float] = (0.0, 1.0)) -> None:
+                 anchor: tuple[float, float] = (0.0, 1.0), background: Any = None) -> None:
         self.vertical = bool(vertical)
         self.position = float(position)
         self.line = PathCurve(pen=pen)
-        self.label = PixelText(label, color=color, anchor=anchor)
+        self.label = PixelText(label, color=color, anchor=anchor, background=background)
+        self.label.setZValue(LABEL_Z)  # over the plot's live curves and bars
         plot.addItem(self.line)
         plot.addItem(self.label)
         self._value = 0.0
@@ -597,6 +608,13 @@ class MarkLine:
         if float(value) != self._value:
             self._value = float(value)
             self._draw()
+
+    def setVisible(self, visible: bool) -> None:  # noqa: N802 - Qt's name
+        self.line.setVisible(visible)
+        self.label.setVisible(visible)
+
+    def isVisible(self) -> bool:  # noqa: N802 - Qt's name
+        return self.label.isVisible()
 
     def set_span(self, lo: float, hi: float) -> None:
         if (float(lo), float(hi)) != self._span:

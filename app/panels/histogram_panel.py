@@ -38,7 +38,7 @@ from app.panels._common import (
     make_plot,
     nice_ceiling,
 )
-from app.plot_items import BarPath, MarkLine, PathCurve, PixelText
+from app.plot_items import LABEL_Z, BarPath, MarkLine, PathCurve, PixelText
 
 N_SECTOR_BITS = 8
 CHART_LEFT_AXIS_PX = 54  # room for "20000" and the axis title
@@ -49,6 +49,7 @@ _RAY_EXTENT = 1.2  # heading rays reach past the bit ring
 # the rings at 0.5, 0.71 and 1.0 of the radius overlapped in a small view; fanned out, the
 # rings' heights at these angles are a third of the radius apart.
 _RING_LABEL_DEG = (150.0, 125.0, 100.0)
+LABEL_BACKGROUND = (0, 0, 0, 180)  # behind the plots' labels: the views' black, a little see-through
 
 
 def sector_centres_deg(n_sectors: int) -> np.ndarray:
@@ -140,8 +141,12 @@ class HistogramPanel(QWidget):
         self.polar.setMouseEnabled(x=False, y=False)
         # Live items are drawn by Qt alone (app/plot_items.py): a frame runs no Python paint.
         self._rings = [PathCurve(pen=pg.mkPen((90, 90, 90), width=1)) for _ in range(3)]
-        self._ring_labels = [PixelText(color=(150, 150, 150), anchor=(0, 1)) for _ in range(3)]
+        # The ring values lie over the live POD curves, on a dark box, so that a peak crossing
+        # a label (the densest sector is often where the labels are) does not make it unreadable.
+        self._ring_labels = [PixelText(color=(170, 170, 170), anchor=(0, 1),
+                                       background=LABEL_BACKGROUND) for _ in range(3)]
         for ring, label in zip(self._rings, self._ring_labels, strict=True):
+            label.setZValue(LABEL_Z)
             self.polar.addItem(ring)
             self.polar.addItem(label)
         self.occupied_polar = _path_item(COLOR_OCCUPIED, None)
@@ -193,14 +198,14 @@ class HistogramPanel(QWidget):
         self.threshold_line = MarkLine(
             self.chart, pg.mkPen(COLOR_THRESHOLD, width=1.5, style=pg.QtCore.Qt.PenStyle.DashLine),
             vertical=False, label="threshold", color=COLOR_THRESHOLD, position=0.02,
-            anchor=(0.0, 1.0))
+            anchor=(0.0, 1.0), background=LABEL_BACKGROUND)
         self.threshold_line.set_span(0.0, 360.0)
         self.target_line = MarkLine(self.chart, pg.mkPen(COLOR_TARGET, width=2), vertical=True,
                                     label="target", color=COLOR_TARGET, position=0.9,
-                                    anchor=(0.0, 0.5))
+                                    anchor=(0.0, 0.5), background=LABEL_BACKGROUND)
         self.steer_line = MarkLine(self.chart, pg.mkPen(COLOR_STEER, width=2), vertical=True,
                                    label="steer", color=COLOR_STEER, position=0.7,
-                                   anchor=(0.0, 0.5))
+                                   anchor=(0.0, 0.5), background=LABEL_BACKGROUND)
 
         # Rewritten every step: a LiveLabel repaints itself without re-laying out the dock.
         self.summary = LiveLabel("no step yet", lines=3, rich=True)
@@ -242,6 +247,9 @@ class HistogramPanel(QWidget):
         angles = (heading, float(tel.theta_target_rad), float(tel.theta_steer_rad))
         if self._cache.changed("angles", (angles, self.outer_radius)):
             self._draw_angles(*angles)
+        if self._cache.changed("marks shown", True):
+            for mark in (self.threshold_line, self.target_line, self.steer_line):
+                mark.setVisible(True)
         occupied = int(binary.sum())
         self.summary.setText(
             f"t = {tel.time_s:.1f} s &nbsp; {_colored('POD', COLOR_POD)} "
@@ -270,6 +278,9 @@ class HistogramPanel(QWidget):
         self.pod_bars.setOpts(x=[0.0], height=[0.0])
         self.occupied_bars.setOpts(x=[0.0], height=[0.0])
         self.threshold_line.setValue(0.0)
+        # No step, no marks: at 0 the three names lay on top of each other.
+        for mark in (self.threshold_line, self.target_line, self.steer_line):
+            mark.setVisible(False)
         self.summary.setText("no step yet")
 
     def cleanup(self) -> None:

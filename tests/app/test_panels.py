@@ -782,3 +782,32 @@ def test_polar_ring_labels_do_not_overlap_in_a_small_view(qtbot):
     for i in range(len(boxes)):
         for j in range(i + 1, len(boxes)):
             assert not boxes[i].intersects(boxes[j]), (i, j, boxes[i], boxes[j])
+
+
+def test_histogram_labels_lie_over_the_live_curves_on_a_dark_box(qtbot):
+    """A POD peak crossing a ring value or a mark's name left it unreadable (seen at
+    1280x720: "500" and "threshold" drawn through by the curves): the labels are stacked over
+    every curve and bar of their view, each on a box of the views' black."""
+    from app.panels import HistogramPanel
+    from app.panels.histogram_panel import LABEL_BACKGROUND
+
+    panel = HistogramPanel()
+    qtbot.addWidget(panel)
+    marks = (panel.threshold_line, panel.target_line, panel.steer_line)
+    # before a step the marks are hidden (all at 0, their names lay on top of each other)
+    assert not any(mark.isVisible() or mark.line.isVisible() for mark in marks)
+    panel.set_step(make_record())
+    assert all(mark.isVisible() and mark.line.isVisible() for mark in marks)
+    panel.clear()  # a reset hides them again
+    assert not any(mark.isVisible() for mark in marks)
+    panel.set_step(make_record())
+    labels = [(panel.polar, label) for label in panel._ring_labels] + [
+        (panel.chart, mark.label) for mark in (panel.threshold_line, panel.target_line,
+                                               panel.steer_line)]
+    for plot, label in labels:
+        others = [item for item in plot.getViewBox().addedItems
+                  if item not in [lab for _p, lab in labels]]
+        assert others and all(label.zValue() > item.zValue() for item in others), label.text()
+        corner = label.pixmap().toImage().pixelColor(0, 0)
+        assert (corner.getRgb()[:3], corner.alpha()) == (LABEL_BACKGROUND[:3],
+                                                         LABEL_BACKGROUND[3]), label.text()

@@ -462,3 +462,20 @@ def test_bar_path_keeps_its_path_for_the_same_heights(qtbot):
     assert len(built) == 1
     assert len(bars.path().toSubpathPolygons()) == 2  # two bars of height 3
     assert list(bars.opts["height"]) == [3.0, 3.0, 0.0]
+
+
+def test_pixel_text_background_fills_its_box_and_none_leaves_it_clear(qtbot):
+    from app.plot_items import PixelText
+
+    boxed = PixelText("500", color=(200, 200, 200), background=(0, 0, 0, 180))
+    clear = PixelText("500", color=(200, 200, 200))
+    corner_boxed = boxed.pixmap().toImage().pixelColor(0, 0)  # in the margin, off the glyphs
+    corner_clear = clear.pixmap().toImage().pixelColor(0, 0)
+    assert corner_boxed.alpha() == 180 and corner_boxed.getRgb()[:3] == (0, 0, 0)
+    assert corner_clear.alpha() == 0
+    assert boxed.pixmap().size() == clear.pixmap().size()  # the same box: anchors land alike
+    # the glyphs are still drawn over the fill
+    image = boxed.pixmap().toImage()
+    assert max(image.pixelColor(x, y).red() for x in range(image.width())
+               for y in range(image.height())) > 150
+    assert PixelText("", background=(0, 0, 0)).pixmap().toImage().pixelColor(0, 0).alpha() == 0
