@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from PySide6.QtCore import QByteArray, Qt
-from PySide6.QtWidgets import QDockWidget, QFrame, QMainWindow, QScrollArea, QWidget
+from PySide6.QtCore import QByteArray, QEvent, QObject, Qt
+from PySide6.QtWidgets import QDockWidget, QFrame, QMainWindow, QScrollArea, QTabBar, QWidget
 
 LAYOUT_VERSION = 4  # bump when the default arrangement changes: older saved layouts are ignored
 COMPACT_SCREEN_HEIGHT_PX = 950
@@ -60,6 +60,34 @@ def make_dock(window: QMainWindow, name: str, title: str, widget: QWidget) -> QD
     dock.setObjectName(f"dock_{name}")
     dock.setWidget(scroll)
     return dock
+
+
+class _WholeTabNames(QObject):
+    """Event filter on a main window: each tab bar the window makes for tabbed docks shows its
+    tabs' whole names and scrolls (arrow buttons) when they do not fit. The style's default
+    elides them: four docks sharing the 270 px column of a 1280x720 window read "A...",
+    "Me...", "Robot conn..." and "Hu...", and a user could not tell AGPM from Metrics."""
+
+    def eventFilter(self, obj, event):  # noqa: N802 - Qt override
+        if event.type() == QEvent.Type.ChildPolished:
+            child = event.child()
+            if isinstance(child, QTabBar):
+                show_whole_tab_names(child)
+        return False
+
+
+def show_whole_tab_names(tab_bar: QTabBar) -> None:
+    tab_bar.setElideMode(Qt.TextElideMode.ElideNone)
+    tab_bar.setUsesScrollButtons(True)
+
+
+def keep_dock_tab_names_whole(window: QMainWindow) -> None:
+    """The window's dock tab bars, those there now and those Qt makes later (each new tab
+    group, a restored layout), show whole tab names (see _WholeTabNames)."""
+    for tab_bar in window.findChildren(QTabBar, options=Qt.FindChildOption.FindDirectChildrenOnly):
+        show_whole_tab_names(tab_bar)
+    keeper = _WholeTabNames(window)  # parented: lives and dies with the window
+    window.installEventFilter(keeper)
 
 
 def dock_content(dock: QDockWidget) -> QWidget | None:

@@ -22,6 +22,7 @@ from app.dock_layout import (
     arrange_default,
     fit_to_screen,
     give_height_when_shown,
+    keep_dock_tab_names_whole,
     make_dock,
     restore_layout,
     save_layout,
@@ -400,6 +401,7 @@ class MainWindow(QMainWindow):
         return dock
 
     def _arrange_docks(self) -> None:
+        keep_dock_tab_names_whole(self)
         arrange_default(self, self.docks)
         for dock in self.docks.values():
             give_height_when_shown(self, dock)

@@ -56,6 +56,39 @@ def test_every_dock_is_reachable_from_the_view_menu(window):
     assert "dock_NetworkPanel" in tabbed and "dock_SensorsPanel" in tabbed
 
 
+def test_dock_tabs_show_their_whole_names_and_scroll(window, qtbot):
+    """At 1280x720 the left column's four tabbed docks read "A...", "Me...", "Robot conn...",
+    "Hu..."; the tab bars now keep every name whole and scroll instead, also those Qt makes
+    later (a dock tabbed onto another after start, a reset layout)."""
+    from PySide6.QtCore import Qt
+    from PySide6.QtWidgets import QTabBar
+
+    def dock_tab_bars():
+        return [bar for bar in window.findChildren(QTabBar)
+                if bar.parent() is window and bar.count() > 1]
+
+    bars = dock_tab_bars()
+    assert bars
+    names = {bar.tabText(i) for bar in bars for i in range(bar.count())}
+    assert {"AGPM", "Metrics", "Robot connection", "Human"} <= names
+    for bar in bars:
+        assert bar.elideMode() == Qt.TextElideMode.ElideNone and bar.usesScrollButtons()
+    agpm = next(bar for bar in bars if "AGPM" in [bar.tabText(i) for i in range(bar.count())])
+    qtbot.wait(10)
+    # the whole name fits its tab: the tab is at least as wide as the text
+    metrics = agpm.fontMetrics()
+    for i in range(agpm.count()):
+        assert agpm.tabRect(i).width() >= metrics.horizontalAdvance(agpm.tabText(i)), i
+    # a tab group made after start (Training tabbed onto Localisation) gets the same
+    training, localisation = window.docks["TrainingPanel"], window.docks["LocalizationPanel"]
+    training.show()
+    window.tabifyDockWidget(localisation, training)
+    qtbot.wait(10)
+    new = [bar for bar in dock_tab_bars() if "Training" in
+           [bar.tabText(i) for i in range(bar.count())]]
+    assert new and all(bar.elideMode() == Qt.TextElideMode.ElideNone for bar in new)
+
+
 def test_a_long_label_is_elided_not_widening(qtbot):
     label = ElidedLabel("")
     qtbot.addWidget(label)
