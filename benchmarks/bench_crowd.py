@@ -5,7 +5,8 @@
 The world is bench_closed_loop's 200-segment floor (49 boxes on 20 m x 20 m); the humans walk
 ping-pong routes between random points clear of the boxes. Prints the medians of
 Simulation.step() as a multiple of real time at 10 Hz for: no humans (the in-run reference),
-the humans blind (`path`) and the humans `social` (issue 14's target: >= 500x), each as CPU
+the humans blind (`path`) and the humans `social` (issue 14's target: >= 500x), and paper* in
+the same social crowd (its plans and human speed cap on top), each as CPU
 time (time.process_time: a shared machine's other load inflates it less) and wall time, with
 the ratio to the reference and the humans' extra CPU microseconds a step over it (the three
 take turns within each repeat, so load swings hit them alike), and the crowd's own step
@@ -160,21 +161,25 @@ def main(argv: list[str] | None = None) -> int:
         h.behaviour = "path"
     empty = copy.deepcopy(social)
     empty.humans = []
-    labels = ("no humans (reference)", f"{args.humans} path humans",
-              f"{args.humans} social humans")
-    sims = [Simulation(scenario, seed=1) for scenario in (empty, blind, social)]
+    # (method, humans, label): paper* last, the method with no robot-caused contact in the
+    # crowds, on the same crowd (its A* plans and human speed cap on top of the paper's step)
+    runs = (("paper", empty, "no humans (reference)"),
+            ("paper", blind, f"{args.humans} path humans"),
+            ("paper", social, f"{args.humans} social humans"),
+            ("paper*", social, f"{args.humans} social humans"))
+    sims = [Simulation(scenario, method=method, seed=1) for method, scenario, _l in runs]
     for sim in sims:
         _rate(sim, 100, 1)  # warm-up, untimed: compiled kernels, windows
     rates = interleaved_rates(sims, args.steps, args.repeats)
     dt = sims[0].dt_s
     (ref_cpu, ref_wall) = rates[0]
-    for label, (cpu, wall) in zip(labels, rates, strict=True):
+    for (method, _scenario, label), (cpu, wall) in zip(runs, rates, strict=True):
         extra = "" if cpu == ref_cpu else (
             f"; +{1e6 * (1 / cpu - 1 / ref_cpu):.0f} us CPU a step over the reference")
-        print(f"closed loop (paper), 200-segment world, {label}: CPU {cpu * dt:,.0f}x real time "
-              f"({cpu / ref_cpu:.2f} of the reference), wall {wall * dt:,.0f}x "
-              f"({wall / ref_wall:.2f}){extra}"
-              + ("  (target >= 500x)" if "social" in label else ""))
+        target = "  (target >= 500x)" if method == "paper" and "social" in label else ""
+        print(f"closed loop ({method}), 200-segment world, {label}: CPU {cpu * dt:,.0f}x real "
+              f"time ({cpu / ref_cpu:.2f} of the reference), wall {wall * dt:,.0f}x "
+              f"({wall / ref_wall:.2f}){extra}{target}")
     print(f"crowd step (Crowd.advance, {args.humans} social humans): "
           f"{crowd_advance_us(social, args.steps, args.repeats):.1f} us per 10 Hz step back to "
           f"back, robot standing; inside the closed loop "
