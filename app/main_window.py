@@ -245,7 +245,10 @@ class MainWindow(QMainWindow):
         self._build_human_dock()
         self._arrange_docks()
         self._shown_scenario: Any = None
-        self.frame_painter = FramePainter(self)
+        self.frame_painter = FramePainter(
+            self, hold_between_frames=lambda: (self.controller.running
+                                               and self.controller.speed is None
+                                               and self.controller.robot is None))
         c = self.controller
         c.paint_frame = self.frame_painter.paint
         c.sigReset.connect(self._on_reset)
@@ -507,6 +510,8 @@ class MainWindow(QMainWindow):
         outcome = last.outcome if last is not None else "running"
         self.status_outcome.setText(state if outcome == "running" else outcome)
         self.edit_toolbar.setEnabled(state != "running")
+        if state != "running":  # no frame comes now to paint a repaint held for it
+            self.frame_painter.release_soon()
 
     # -- closing -----------------------------------------------------------------------------
     def closeEvent(self, event: Any) -> None:  # noqa: N802 - Qt override

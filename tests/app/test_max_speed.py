@@ -266,8 +266,10 @@ def test_a_max_speed_frame_is_painted_in_one_repaint_pass_of_the_window(
         first = log.index("window:UpdateRequest")
         assert "map:Paint" in log[first:] and "histogram:Paint" in log[first:], log
     # Delivering the posted events in order (the controller's default without a window): one
-    # repaint pass per graphics view that changed.
+    # repaint pass per graphics view that changed (nothing held between frames either).
     c.paint_frame = deliver_frame
+    painter.release()
+    painter._hold_between_frames = lambda: False
     log.clear()
     c._on_tick()
     assert log.count("window:UpdateRequest") >= 3, log
@@ -379,3 +381,57 @@ def test_a_pause_at_max_shows_the_shown_steps_time_in_the_status_bar(
     assert last.index > 10
     assert window.status_time.text() == f"t = {last.end_time_s:.1f} s"
     assert window.status_outcome.text() == "paused"
+
+
+def test_a_runs_start_at_max_repaints_the_toolbars_in_the_first_frames_pass(
+        main_window, load_bundled, qtbot):
+    """Starting a run disables the edit tools and the Run button; at "max" the event loop
+    used to repaint them in a pass of its own before the first frame. Held, they are painted
+    in that frame's one pass; a pause lets what is held go without a frame."""
+    from PySide6.QtCore import QEvent, QObject
+
+    window = _window_with_clock(main_window, load_bundled, qtbot, SteppingClock())
+    c = window.controller
+    painter = window.frame_painter
+    tool_button = window.edit_toolbar.widgetForAction(next(iter(window.tool_actions.values())))
+    paints: list[int] = []
+
+    class PaintCounter(QObject):
+        def eventFilter(self, _obj, event):  # noqa: N802 - Qt override
+            if event.type() == QEvent.Type.Paint:
+                paints.append(painter.passes)
+            return False
+
+    counter = PaintCounter()
+    tool_button.installEventFilter(counter)
+    c.set_speed(None)
+    qtbot.wait(20)  # the window's first paints
+    paints.clear()
+    c.run()
+    c.pause_timer()  # the test drives the ticks itself
+    assert not tool_button.isEnabled()
+    qtbot.wait(20)  # the event loop runs: it would have repainted the disabled tools here
+    assert paints == [] and painter.holding_a_repaint
+    passes = painter.passes
+    c._on_tick()
+    assert painter.passes == passes + 1 and not painter.holding_a_repaint
+    assert paints == [passes + 1]  # painted once, in the frame's pass
+    # A pause: no frame comes, the held repaint (the Run button enabled again) is let go.
+    window.run_toolbar.action_run.setEnabled(False)  # something to repaint, held again
+    qtbot.wait(5)
+    assert painter.holding_a_repaint
+    c.pause()
+    qtbot.waitUntil(lambda: not painter.holding_a_repaint, timeout=2000)
+    assert tool_button.isEnabled() and paints[-1] == painter.passes
+    tool_button.removeEventFilter(counter)
+
+
+def test_at_a_set_speed_nothing_is_held_between_frames(main_window, load_bundled, qtbot):
+    window = _window_with_clock(main_window, load_bundled, qtbot, SteppingClock())
+    c = window.controller
+    c.set_speed(10.0)
+    c.run()
+    c.pause_timer()
+    qtbot.wait(20)
+    assert not window.frame_painter.holding_a_repaint
+    c.pause()
