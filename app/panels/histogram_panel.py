@@ -33,11 +33,11 @@ from app.panels._common import (
     COLOR_TARGET,
     COLOR_THRESHOLD,
     ChangeCache,
-    LiveLabel,
     deg,
     make_plot,
     nice_ceiling,
 )
+from app.panels.runs_label import RunsLabel
 from app.plot_items import BarPath, MarkLine, PathCurve, PixelText
 
 N_SECTOR_BITS = 8
@@ -109,10 +109,6 @@ def wedges_path(r0: float, r1: float, starts_rad: np.ndarray, ends_rad: np.ndarr
     connect = np.tile(np.concatenate([np.ones(2 * n, dtype=np.int32), [0]]).astype(np.int32),
                       starts.size)
     return pg.arrayToQPath(x, y, connect=connect)
-
-
-def _colored(text: str, rgb: tuple[int, ...]) -> str:
-    return f"<span style='color: rgb({rgb[0]}, {rgb[1]}, {rgb[2]}); font-weight: bold'>{text}</span>"
 
 
 def _path_item(fill: tuple[int, ...] | None, outline: tuple[int, ...] | None) -> QGraphicsPathItem:
@@ -203,7 +199,7 @@ class HistogramPanel(QWidget):
                                    anchor=(0.0, 0.5))
 
         # Rewritten every step: a LiveLabel repaints itself without re-laying out the dock.
-        self.summary = LiveLabel("no step yet", lines=3, rich=True)
+        self.summary = RunsLabel("no step yet", lines=3)
         splitter = QSplitter()
         splitter.addWidget(self.polar)
         splitter.addWidget(self.chart)
@@ -243,13 +239,16 @@ class HistogramPanel(QWidget):
         if self._cache.changed("angles", (angles, self.outer_radius)):
             self._draw_angles(*angles)
         occupied = int(binary.sum())
-        self.summary.setText(
-            f"t = {tel.time_s:.1f} s &nbsp; {_colored('POD', COLOR_POD)} "
-            f"{_colored('SPOD', COLOR_SPOD)} &nbsp; {_colored('threshold', COLOR_THRESHOLD)} "
-            f"{threshold:g} &nbsp; occupied sectors {occupied}/{binary.size} &nbsp; "
-            f"sector bits {''.join(str(int(b)) for b in bits)} (right→left) &nbsp; "
-            f"{_colored('θ target', COLOR_TARGET)} {deg(tel.theta_target_rad):+.1f}° &nbsp; "
-            f"{_colored('θ steer', COLOR_STEER)} {deg(tel.theta_steer_rad):+.1f}°")
+        # The names in their curves' colours, shaped once; only the numbers are new text.
+        self.summary.set_runs((
+            (("t =", None), (f"{tel.time_s:.1f}", None), ("s", None)),
+            (("POD", COLOR_POD), ("SPOD", COLOR_SPOD)),
+            (("threshold", COLOR_THRESHOLD), (f"{threshold:g}", None)),
+            (("occupied sectors", None), (f"{occupied}/{binary.size}", None)),
+            (("sector bits", None), ("".join(str(int(b)) for b in bits), None),
+             ("(right→left)", None)),
+            (("θ target", COLOR_TARGET), (f"{deg(tel.theta_target_rad):+.1f}°", None)),
+            (("θ steer", COLOR_STEER), (f"{deg(tel.theta_steer_rad):+.1f}°", None))))
 
     def clear(self) -> None:
         self._cache.clear()

@@ -132,6 +132,12 @@ def test_histogram_curves_equal_telemetry_arrays(qtbot):
     sx, sy = panel.steer_ray.getData()
     assert math.degrees(math.atan2(sy[1], sx[1])) == pytest.approx(127.5)
     assert "00011000" in panel.summary.text() and "+127.5°" in panel.summary.text()
+    # the names in their curves' colours (bold), each value a plain run of its own
+    from app.panels._common import COLOR_POD, COLOR_SPOD, COLOR_STEER
+
+    groups = panel.summary.groups()
+    assert (("POD", COLOR_POD), ("SPOD", COLOR_SPOD)) in groups
+    assert (("θ steer", COLOR_STEER), ("+127.5°", None)) in groups
     save_png(panel, "histogram")
 
 
