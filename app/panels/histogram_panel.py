@@ -256,12 +256,14 @@ class HistogramPanel(QWidget):
         # keep it while their top is within its band, instead of re-laying out the axis.
         self._scale: float | None = getattr(self, "_scale", None)
         self._low_since_s: float | None = None  # sim time the top fell below the shrink band
-        for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
+        for item in (self.pod_polar, self.spod_polar, self.heading_ray,
                      self.target_ray, self.steer_ray, self.pod_curve, self.spod_curve):
             item.setData([], [])
-        for ring, label in zip(self._rings, self._ring_labels, strict=True):
-            ring.setData([], [])
-            label.setText("")
+        # The scale's rings, their labels and the threshold circle are hidden, not emptied: a
+        # new run of the same scenario (at "max" every 3-5 frames) mostly draws the same
+        # scale again, and its first frame then only shows them (_draw_histogram).
+        for item in self._scale_items():
+            item.setVisible(False)
         self.occupied_polar.setPath(QPainterPath())
         self.bits_on_item.setPath(QPainterPath())
         self.bits_off_item.setPath(QPainterPath())
@@ -298,7 +300,13 @@ class HistogramPanel(QWidget):
         scale = scale_for(top, self._scale, may_shrink)
         self._scale = scale
         if self._cache.changed("scale", (scale, threshold, n)):
-            self._draw_scale(scale, threshold)
+            if (scale, threshold, n) != getattr(self, "_scale_drawn", None):
+                self._draw_scale(scale, threshold)
+                self._scale_drawn = (scale, threshold, n)
+            else:  # the scale hidden by clear(): shown again as it was drawn
+                self.threshold_line.setValue(threshold)
+            for item in self._scale_items():
+                item.setVisible(True)
         # Chart: raw values.
         self.pod_curve.setData(centres, pod)
         self.spod_curve.setData(centres, spod)
@@ -313,6 +321,11 @@ class HistogramPanel(QWidget):
         # Polar view: radius = sqrt(density).
         self.pod_polar.setData(*_closed_polar(pod))
         self.spod_polar.setData(*_closed_polar(spod))
+
+    def _scale_items(self) -> list[Any]:
+        """What a density scale draws in the polar view: rings, their labels, the threshold
+        circle."""
+        return [*self._rings, *self._ring_labels, self.threshold_circle]
 
     def _draw_scale(self, scale: float, threshold: float) -> None:
         """Rings, threshold marks and view ranges for a density scale (the chart's top)."""

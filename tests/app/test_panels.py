@@ -209,6 +209,43 @@ def test_histogram_scale_shrinks_only_after_the_top_stayed_low_for_10_s(qtbot):
     assert show(7, 13.0, 100.0) == 200.0
 
 
+def test_a_reset_hides_the_scale_and_a_new_run_on_the_same_scale_shows_it_undrawn(qtbot):
+    """A reset shows the polar view without rings, ring labels or threshold circle; the next
+    run's first step on the same scale shows them again as they were drawn (no new paths),
+    and a new scale draws them again."""
+    from app.panels import HistogramPanel
+
+    panel = HistogramPanel()
+    qtbot.addWidget(panel)
+    drawn: list[float] = []
+    draw_scale = panel._draw_scale
+    panel._draw_scale = lambda scale, threshold: (drawn.append(scale),
+                                                   draw_scale(scale, threshold))
+
+    def show(peak: float) -> None:
+        pod = np.zeros(N_SECTORS)
+        pod[10] = peak
+        panel.set_step(make_record(index=1, time_s=0.1, pod=pod, spod=pod * 0.5,
+                                   pod_threshold=50.0, pod_binary=pod > 50.0))
+
+    scale_items = [*panel._rings, *panel._ring_labels, panel.threshold_circle]
+    show(1600.0)
+    assert drawn == [2000.0] and all(item.isVisible() for item in scale_items)
+    ring_path = panel._rings[-1].path()
+    panel.clear()
+    assert not any(item.isVisible() for item in scale_items)
+    assert panel.threshold_line.value() == 0.0
+    show(1500.0)  # the same scale, 2000
+    assert drawn == [2000.0] and all(item.isVisible() for item in scale_items)
+    assert panel._rings[-1].path() == ring_path
+    assert panel._ring_labels[-1].toPlainText() == "2000"
+    assert panel.threshold_line.value() == pytest.approx(50.0)
+    panel.clear()
+    show(4000.0)  # a larger scale: drawn again
+    assert drawn == [2000.0, 5000.0] and panel._ring_labels[-1].toPlainText() == "5000"
+    assert all(item.isVisible() for item in scale_items)
+
+
 def test_histogram_rejects_mismatched_arrays(qtbot):
     from app.panels import HistogramPanel
 
