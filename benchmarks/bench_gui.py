@@ -184,6 +184,21 @@ def bench_max(seconds: float) -> dict[str, object]:
 
     c._timer.timeout.connect(timed_tick)
     run_wall = {"running_s": 0.0, "reset_s": 0.0, "sim_s": 0.0, "runs": 0, "started": 0.0}
+    # This thread's CPU while running, and the part of it in the session's steps: the rest
+    # is the drawing's CPU (a figure the load of other processes does not move as much).
+    run_cpu = {"running_s": 0.0, "steps_s": 0.0, "started": 0.0}
+
+    def time_the_steps(session) -> None:
+        step = session.step
+
+        def timed_step():
+            t0 = time.thread_time()
+            try:
+                return step()
+            finally:
+                run_cpu["steps_s"] += time.thread_time() - t0
+
+        session.step = timed_step
     loop = QEventLoop()
     t_end = time.perf_counter() + seconds
     counted: dict[str, float] = {}
@@ -202,6 +217,8 @@ def bench_max(seconds: float) -> dict[str, object]:
         now = time.perf_counter()
         if state == "running":
             run_wall["started"] = now
+            time_the_steps(c.session)
+            run_cpu["started"] = time.thread_time()
             counted["start"] = snapshot()  # what the reset drew is not the run's
             return
         if state == "finished":
@@ -212,6 +229,7 @@ def bench_max(seconds: float) -> dict[str, object]:
     def finish() -> None:
         now = time.perf_counter()
         run_wall["running_s"] += now - run_wall["started"]
+        run_cpu["running_s"] += time.thread_time() - run_cpu["started"]
         run_wall["sim_s"] += c.timeline.last.time_s
         run_wall["runs"] += 1
         end = snapshot()
@@ -272,6 +290,9 @@ def bench_max(seconds: float) -> dict[str, object]:
             "headless_fraction": rtf / headless_rtf,
             "stepping_share": counted.get("stepping_s", 0.0) / running,
             "frame_ms": 1000.0 * running / frames, "view_ms": view_ms, "view_paints": view_paints,
+            # this thread's CPU a frame while running, less the session's steps: the drawing
+            # (updates, paint pass, the event loop's other passes and timers)
+            "drawing_cpu_ms": 1000.0 * (run_cpu["running_s"] - run_cpu["steps_s"]) / frames,
             # per frame, wall: stepping; the tick's fan-out to the views and panels (its
             # time less the stepping and the paint pass); the one repaint pass; and the rest
             # of the frame, outside the tick (the event loop: timers, other events)
@@ -514,7 +535,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{100 * m['stepping_share']:.0f} % of its time stepping, the rest drawing "
           f"(a frame every {m['frame_ms']:.1f} ms)")
     parts = m["frame_parts_ms"]
-    print("  a frame, wall: " + ", ".join(f"{name} {ms:.1f} ms" for name, ms in parts.items()))
+    print("  a frame, wall: " + ", ".join(f"{name} {ms:.1f} ms" for name, ms in parts.items())
+          + f"; drawing CPU (this thread's, less the steps) {m['drawing_cpu_ms']:.1f} ms")
     drawn = sum(m["view_ms"].values()) + sum(m["panel_ms"].values())
     print(f"  CPU per frame: views painted {sum(m['view_ms'].values()):.1f} ms, panels "
           f"updated {sum(m['panel_ms'].values()):.1f} ms (together {drawn:.1f} ms; the "
