@@ -24,7 +24,6 @@ from typing import Any
 from PySide6.QtCore import QCoreApplication, QEvent, QObject, QTimer
 from PySide6.QtWidgets import QGraphicsView, QWidget
 
-
 HOLD_LIMIT_MS = 200  # a repaint held between frames waits no longer (a frame comes every ~40 ms)
 
 
