@@ -33,11 +33,11 @@ from app.panels._common import (
     COLOR_TARGET,
     COLOR_THRESHOLD,
     ChangeCache,
-    LiveLabel,
     deg,
     make_plot,
     nice_ceiling,
 )
+from app.panels.runs_label import RunsLabel
 from app.plot_items import LABEL_Z, BarPath, MarkLine, PathCurve, PixelText
 
 N_SECTOR_BITS = 8
@@ -110,10 +110,6 @@ def wedges_path(r0: float, r1: float, starts_rad: np.ndarray, ends_rad: np.ndarr
     connect = np.tile(np.concatenate([np.ones(2 * n, dtype=np.int32), [0]]).astype(np.int32),
                       starts.size)
     return pg.arrayToQPath(x, y, connect=connect)
-
-
-def _colored(text: str, rgb: tuple[int, ...]) -> str:
-    return f"<span style='color: rgb({rgb[0]}, {rgb[1]}, {rgb[2]}); font-weight: bold'>{text}</span>"
 
 
 def _path_item(fill: tuple[int, ...] | None, outline: tuple[int, ...] | None) -> QGraphicsPathItem:
@@ -208,7 +204,7 @@ class HistogramPanel(QWidget):
                                    anchor=(0.0, 0.5), background=LABEL_BACKGROUND)
 
         # Rewritten every step: a LiveLabel repaints itself without re-laying out the dock.
-        self.summary = LiveLabel("no step yet", lines=3, rich=True)
+        self.summary = RunsLabel("no step yet", lines=3)
         splitter = QSplitter()
         splitter.addWidget(self.polar)
         splitter.addWidget(self.chart)
@@ -251,13 +247,16 @@ class HistogramPanel(QWidget):
             for mark in (self.threshold_line, self.target_line, self.steer_line):
                 mark.setVisible(True)
         occupied = int(binary.sum())
-        self.summary.setText(
-            f"t = {tel.time_s:.1f} s &nbsp; {_colored('POD', COLOR_POD)} "
-            f"{_colored('SPOD', COLOR_SPOD)} &nbsp; {_colored('threshold', COLOR_THRESHOLD)} "
-            f"{threshold:g} &nbsp; occupied sectors {occupied}/{binary.size} &nbsp; "
-            f"sector bits {''.join(str(int(b)) for b in bits)} (right→left) &nbsp; "
-            f"{_colored('θ target', COLOR_TARGET)} {deg(tel.theta_target_rad):+.1f}° &nbsp; "
-            f"{_colored('θ steer', COLOR_STEER)} {deg(tel.theta_steer_rad):+.1f}°")
+        # The names in their curves' colours, shaped once; only the numbers are new text.
+        self.summary.set_runs((
+            (("t =", None), (f"{tel.time_s:.1f}", None), ("s", None)),
+            (("POD", COLOR_POD), ("SPOD", COLOR_SPOD)),
+            (("threshold", COLOR_THRESHOLD), (f"{threshold:g}", None)),
+            (("occupied sectors", None), (f"{occupied}/{binary.size}", None)),
+            (("sector bits", None), ("".join(str(int(b)) for b in bits), None),
+             ("(right→left)", None)),
+            (("θ target", COLOR_TARGET), (f"{deg(tel.theta_target_rad):+.1f}°", None)),
+            (("θ steer", COLOR_STEER), (f"{deg(tel.theta_steer_rad):+.1f}°", None))))
 
     def clear(self) -> None:
         self._cache.clear()
@@ -265,12 +264,14 @@ class HistogramPanel(QWidget):
         # keep it while their top is within its band, instead of re-laying out the axis.
         self._scale: float | None = getattr(self, "_scale", None)
         self._low_since_s: float | None = None  # sim time the top fell below the shrink band
-        for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
+        for item in (self.pod_polar, self.spod_polar, self.heading_ray,
                      self.target_ray, self.steer_ray, self.pod_curve, self.spod_curve):
             item.setData([], [])
-        for ring, label in zip(self._rings, self._ring_labels, strict=True):
-            ring.setData([], [])
-            label.setText("")
+        # The scale's rings, their labels and the threshold circle are hidden, not emptied: a
+        # new run of the same scenario (at "max" every 3-5 frames) mostly draws the same
+        # scale again, and its first frame then only shows them (_draw_histogram).
+        for item in self._scale_items():
+            item.setVisible(False)
         self.occupied_polar.setPath(QPainterPath())
         self.bits_on_item.setPath(QPainterPath())
         self.bits_off_item.setPath(QPainterPath())
@@ -310,7 +311,13 @@ class HistogramPanel(QWidget):
         scale = scale_for(top, self._scale, may_shrink)
         self._scale = scale
         if self._cache.changed("scale", (scale, threshold, n)):
-            self._draw_scale(scale, threshold)
+            if (scale, threshold, n) != getattr(self, "_scale_drawn", None):
+                self._draw_scale(scale, threshold)
+                self._scale_drawn = (scale, threshold, n)
+            else:  # the scale hidden by clear(): shown again as it was drawn
+                self.threshold_line.setValue(threshold)
+            for item in self._scale_items():
+                item.setVisible(True)
         # Chart: raw values.
         self.pod_curve.setData(centres, pod)
         self.spod_curve.setData(centres, spod)
@@ -325,6 +332,11 @@ class HistogramPanel(QWidget):
         # Polar view: radius = sqrt(density).
         self.pod_polar.setData(*_closed_polar(pod))
         self.spod_polar.setData(*_closed_polar(spod))
+
+    def _scale_items(self) -> list[Any]:
+        """What a density scale draws in the polar view: rings, their labels, the threshold
+        circle."""
+        return [*self._rings, *self._ring_labels, self.threshold_circle]
 
     def _draw_scale(self, scale: float, threshold: float) -> None:
         """Rings, threshold marks and view ranges for a density scale (the chart's top)."""
