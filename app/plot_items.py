@@ -315,6 +315,14 @@ class PixelText(QGraphicsPixmapItem):
             self._text, self._color = text, made
             self._render()
 
+    def set_anchor(self, anchor: tuple[float, float]) -> None:
+        """Which point of the text's box sits at the position (see the class)."""
+        anchor = (float(anchor[0]), float(anchor[1]))
+        if anchor != self.anchor:
+            self.anchor = anchor
+            pixmap = self.pixmap()
+            self.setOffset(-anchor[0] * pixmap.width(), -anchor[1] * pixmap.height())
+
     def text(self) -> str:
         return self._text
 

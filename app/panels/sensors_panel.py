@@ -35,6 +35,10 @@ STATUS_INVALID = "invalid"
 LAMP_ON_COLORS = ("#d62728", "#ffffff")  # (background, text) of a lit PIR lamp
 LAMP_OFF_COLORS = ("#444444", "#bbbbbb")
 FIELDS_PER_ROW = 2  # name/value pairs a row under the plots
+# A bar's label (PixelText anchors): a value sits on its bar, "no echo" hangs inside its
+# empty dashed bar from the top
+LABEL_ABOVE_BAR = (0.5, 1.0)
+LABEL_INSIDE_BAR_TOP = (0.5, 0.0)
 
 
 def classify_ranges(ranges_m: Any, valid: Any) -> list[str]:
@@ -80,7 +84,7 @@ class RangeBars(pg.PlotWidget):
         for item in (self.bars, self.no_echo_bars, self.invalid_bars):
             self.addItem(item)
         # 7 pt: 8 labels must fit above 8 bars in a narrow dock
-        self.texts = [PixelText(anchor=(0.5, 1.0), color=(220, 220, 220), point_size=7)
+        self.texts = [PixelText(anchor=LABEL_ABOVE_BAR, color=(220, 220, 220), point_size=7)
                       for _ in self.x]
         for text in self.texts:
             self.addItem(text)
@@ -108,10 +112,17 @@ class RangeBars(pg.PlotWidget):
         for i, (text, kind) in enumerate(zip(self.texts, self.status, strict=True)):
             if kind == STATUS_OK:
                 set_text_item(text, f"{ranges[i]:.2f}", (220, 220, 220))
+                text.set_anchor(LABEL_ABOVE_BAR)
                 text.setPos(i, min(ranges[i], self.max_range_m * 1.15))
+            elif kind == STATUS_INVALID:
+                set_text_item(text, "invalid", COLOR_INVALID)
+                text.set_anchor(LABEL_ABOVE_BAR)
+                text.setPos(i, self.max_range_m)
             else:
-                set_text_item(text, "invalid" if kind == STATUS_INVALID else "no\necho",
-                              COLOR_INVALID if kind == STATUS_INVALID else COLOR_NO_ECHO)
+                # Two lines hang inside the empty dashed bar: above it they needed more than
+                # the view's headroom and the top line ("no") was cut off in a short dock.
+                set_text_item(text, "no\necho", COLOR_NO_ECHO)
+                text.set_anchor(LABEL_INSIDE_BAR_TOP)
                 text.setPos(i, self.max_range_m)
 
     def heights(self) -> np.ndarray:

@@ -360,6 +360,48 @@ def test_sensor_bars_equal_ranges_and_mark_missing(qtbot):
     save_png(panel, "sensors")
 
 
+def test_a_no_echo_label_is_whole_inside_a_short_plot(qtbot):
+    """At 1920x1080 the IR plot's "no\necho" labels stood above their bars and lost their top
+    line ("no") to the view's edge: they now hang inside the empty dashed bar, whole."""
+    import math
+    from dataclasses import replace
+
+    import pyqtgraph as pg
+    from PySide6.QtCore import QRectF
+    from PySide6.QtWidgets import QApplication
+
+    from app.panels import SensorsPanel
+
+    panel = SensorsPanel()
+    qtbot.addWidget(panel)
+    panel.resize(560, 300)  # a short dock: each plot about 120 px tall
+    panel.show()
+    qtbot.waitExposed(panel)
+    rec = make_record()
+    frame = rec.frame
+    inf8 = (math.inf,) * 8
+    panel.set_step(replace(rec, frame=replace(frame, ir_range_m=inf8, ir_valid=(True,) * 8)))
+    QApplication.processEvents()
+    plot = panel.ir
+    view = plot.getViewBox()
+    box = view.sceneBoundingRect()
+    for text in plot.texts:
+        assert text.toPlainText() == "no\necho"
+        # drawn at a fixed pixel size: its box is the pixmap at the position plus the offset
+        at, offset, size = text.scenePos(), text.offset(), text.pixmap().size()
+        shown = QRectF(at.x() + offset.x(), at.y() + offset.y(), size.width(), size.height())
+        # both lines inside the view's height (its width is the bar spacing's business)
+        assert box.top() <= shown.top() and shown.bottom() <= box.bottom(), (shown, box)
+        # ... and inside its dashed bar, from the top (the maximum range) down
+        top = view.mapViewToScene(pg.Point(0.0, plot.max_range_m)).y()
+        assert shown.top() == pytest.approx(top, abs=1.0)
+    # a valid range's label still sits on its bar
+    panel.set_step(rec)
+    QApplication.processEvents()
+    ok = [t for t, s in zip(plot.texts, plot.status, strict=True) if s == "ok"]
+    assert ok and all(t.anchor == (0.5, 1.0) for t in ok)
+
+
 def test_sensor_fields_are_not_elided_in_a_docks_width(qtbot):
     """At a side dock's 560 px (a 1920x1080 window's), the values under the plots show whole."""
     from PySide6.QtWidgets import QApplication
