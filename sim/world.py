@@ -618,21 +618,7 @@ class World:
         moving at least motion_threshold_m_s lie within max_range_m and +-half_fov_rad of
         the axis, its line of sight reaching the body past every static surface? Unchecked
         (the crowd's hot path)."""
-        reach = offset_m + max_range_m  # the box of every line of sight
-        if self._use_index:
-            # _window_key inline (_BucketIndex.window): the box's clamped bucket columns, rows
-            index = self._seg_index
-            b, x0, y0 = index.bucket_m, index.x0, index.y0
-            i0, i1 = int((x_m - reach - x0) // b), int((x_m + reach - x0) // b)
-            j0, j1 = int((y_m - reach - y0) // b), int((y_m + reach - y0) // b)
-            i_max, j_max = index.nx - 1, index.ny - 1
-            key = (i0 if i0 > 0 else 0, i1 if i1 < i_max else i_max,
-                   j0 if j0 > 0 else 0, j1 if j1 < j_max else j_max)
-        else:
-            key = None
-        win = self._windows.get(key)
-        if win is None:
-            win = self._build_window(key)
+        win = self._disc_window(x_m, y_m, offset_m + max_range_m)  # every line of sight
         crowd = self._crowd
         if crowd is None:
             speeds, discs = self._walk_speed, self._dynamic_circles(time_s)
@@ -695,22 +681,7 @@ class World:
         """`range_readings(fan_nearest_m(...), noise, model)` in one compiled call (the range
         sensors' hot path). Unchecked, like fan_nearest_m; noise (S,), model (S, 4); out: an
         (S,) float64 array to write the readings into and return (default: a new one)."""
-        # fan_window, _window and _dynamic_circles inlined: this runs every control cycle
-        reach = fan.reach_m + max_range_m
-        if self._use_index:
-            # _SpatialIndex.window inline: the clamped bucket columns and rows of the disc's box
-            index = self._seg_index
-            b, x0, y0 = index.bucket_m, index.x0, index.y0
-            i0, i1 = int((x_m - reach - x0) // b), int((x_m + reach - x0) // b)
-            j0, j1 = int((y_m - reach - y0) // b), int((y_m + reach - y0) // b)
-            i_max, j_max = index.nx - 1, index.ny - 1
-            key = (i0 if i0 > 0 else 0, i1 if i1 < i_max else i_max,
-                   j0 if j0 > 0 else 0, j1 if j1 < j_max else j_max)
-        else:
-            key = None
-        win = self._windows.get(key)
-        if win is None:
-            win = self._build_window(key)
+        win = self._disc_window(x_m, y_m, fan.reach_m + max_range_m)  # fan_window's
         box = fan._boxes.get(max_range_m)
         if box is None:
             box = fan.sensor_box(max_range_m)
@@ -770,7 +741,8 @@ class World:
 
     def _disc_window(self, x_m: float, y_m: float, reach_m: float) -> _Window:
         """The cached window of the box of the disc (x_m, y_m, reach_m): `_window` with the
-        key computed inline (`_BucketIndex.window`), as fan_readings_m and pir_flags do."""
+        key computed inline (`_BucketIndex.window`: two calls fewer on the sensing path, which
+        runs every control cycle)."""
         if self._use_index:
             index = self._seg_index
             b, x0, y0 = index.bucket_m, index.x0, index.y0
