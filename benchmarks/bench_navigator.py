@@ -53,14 +53,18 @@ def record_frames(world: str, steps: int, suite: str | None = None):
     scenario = named_scenario(world)
     if suite is not None:
         scenario.nav = scenario.nav.replace_in("robot", sensor_suite=suite)
-    sim = Simulation(scenario, method="paper", fusion="ekf", seed=1)
+    return scenario, frames_of(Simulation(scenario, method="paper", fusion="ekf", seed=1), steps)
+
+
+def frames_of(sim: Simulation, steps: int) -> list:
+    """The sensor frames of up to `steps` control steps of `sim` (fewer if its run ends)."""
     frames = []
     for _ in range(steps):
         record = sim.step()
         frames.append(record.frame)
         if record.done:
             break
-    return scenario, frames
+    return frames
 
 
 def replay_us(scenario, frames, method: str, fusion: str) -> list[float]:
@@ -114,14 +118,7 @@ def record_crowd_frames(steps: int, method: str = "paper*", humans: int = 50):
     from benchmarks.bench_crowd import crowd_scenario
 
     scenario = crowd_scenario(humans, "social")
-    sim = Simulation(scenario, method=method, fusion="ekf", seed=1)
-    frames = []
-    for _ in range(steps):
-        record = sim.step()
-        frames.append(record.frame)
-        if record.done:
-            break
-    return scenario, frames
+    return scenario, frames_of(Simulation(scenario, method=method, fusion="ekf", seed=1), steps)
 
 
 def crowd_methods(steps: int, repeats: int) -> None:
