@@ -10,6 +10,11 @@ Each step (paper 3.1-3.3):
 - `paper` adds AGPM (3.4): a wall ahead sets a virtual goal toward the nearest free direction,
   circling near the saved trap point is detected as a trap, and the virtual goal moves farther
   each time until the robot is out. theta_target then points at the active (virtual) goal.
+
+Beyond the paper, `paper` brakes for humans (PaperParams, nav/methods/human_brake.py, issue 14):
+while a PIR side holds a human, its speed is capped so it can stand before the gap on that side
+closes, and while it is faster than that it brakes straight. Without a PIR detection it is the
+literal method; PaperParams(human_speed=HumanSpeedParams(enabled=False)) is it always.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from nav.methods.base import (
     SteeringDecision,
     free_path_half_width_m,
 )
+from nav.methods.human_brake import HumanBrake, PaperParams
 from nav.steering import (
     NEAREST_OBSTACLE_DEPTH_M,
     human_weighting_flag,
@@ -169,9 +175,17 @@ class PaperMethod(NeuralVfh):
     name = "paper"
     description = "the paper's full method: network steering + AGPM trap recovery"
     uses_agpm = True
+    params_class = PaperParams
 
     def __init__(self, params, network, method_params=None) -> None:
         super().__init__(params, network, method_params)
+        mp = self.method_params
+        # the human-aware braking (beyond the paper); paper* (a subclass with its own
+        # parameters) has its own speed rule
+        self._human_brake = (HumanBrake(mp, params.robot.radius_m, params.vfh.cell_m,
+                                        params.robot.max_accel_m_s2,
+                                        params.vfh.wedge_min_certainty)
+                             if type(mp) is PaperParams and mp.human_speed.enabled else None)
         self._agpm = Agpm(params.agpm)
         # A wall ahead: every one of the wall_wedges central wedges above threshold.
         half = params.agpm.wall_wedges // 2
@@ -185,6 +199,14 @@ class PaperMethod(NeuralVfh):
     def reset(self, goal_xy: tuple[float, float]) -> None:
         super().reset(goal_xy)
         self._agpm.reset(goal_xy)
+        if self._human_brake is not None:
+            self._human_brake.reset()
+
+    def decide(self, ctx: MethodContext) -> SteeringDecision:
+        values = self._decision_fields(ctx)
+        if self._human_brake is not None:
+            self._human_brake.apply(ctx, values)
+        return frozen_from_dict(SteeringDecision, values)
 
     def _active_goal(self, ctx: MethodContext, raw_mask: int
                      ) -> tuple[tuple[float, float], AgpmState]:

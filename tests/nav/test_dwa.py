@@ -316,5 +316,7 @@ def test_the_navigator_passes_the_method_its_own_parameters():
     view = tel.method_view
     assert len(view.samples) == 3 * 5  # standing: v in [0, 0.1], w in [-0.67, 0.67]
     assert view.local_goal_xy == (5.0, 0.0) and len(view.path_xy) == 0  # plan=None: the goal
-    with pytest.raises(ValueError, match="method_params: paper has no parameters of its own"):
+    with pytest.raises(ValueError, match="method_params: vfh-nn has no parameters of its own"):
+        Navigator(method="vfh-nn", method_params=DwaParams())
+    with pytest.raises(ValueError, match="method_params: paper takes PaperParams, got DwaParams"):
         Navigator(method="paper", method_params=DwaParams())
