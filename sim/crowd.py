@@ -230,7 +230,6 @@ class Crowd:
                                 self._geom, self._grid_start, self._grid_items,
                                 self._step_params, self._route_pts, self._walker1)
         self._max_substep_s = self.params.max_substep_s
-        self._discs_shape = (n, 3)
         self.reset()
 
     @classmethod
@@ -252,6 +251,11 @@ class Crowd:
         self._speed = np.where(self.social, 0.0, self.v0)  # at rest, the walkers walking
         self._discs_time = math.nan  # the bodies `discs_at` gave last, and their time
         self._discs = np.zeros((n, 3))
+        # what the last step left at its end time: the bodies (`discs_at` hands them out
+        # until the next step overwrites them) and their centres, contiguous (`positions_at`)
+        self._step_discs = np.zeros((n, 3))
+        self._centres_time = math.nan
+        self._centres = np.zeros((n, 2))
 
     @property
     def max_speed_m_s(self) -> float:
@@ -262,14 +266,20 @@ class Crowd:
         return max(speeds, default=0.0)
 
     def positions_at(self, time_s: float) -> np.ndarray:
-        """(H, 2) centres at time_s: path humans exact; social humans linear over [t0, t1]."""
+        """(H, 2) centres at time_s, a new array: path humans exact; social humans linear over
+        [t0, t1] (the centres of `discs_at`). At the period's end, the time the robot senses
+        next, a copy of the contiguous centres the step left (a third of the time of copying
+        the discs' first two columns)."""
+        time_s = float(time_s)
+        if time_s == self._centres_time:
+            return self._centres.copy()
         return self.discs_at(time_s)[:, :2].copy()
 
     def discs_at(self, time_s: float) -> np.ndarray:
         """(H, 3) bodies [x, y, r] at time_s (centres as `positions_at`), one compiled call
         (ck.crowd_discs_at). Kept until the next time asked or the next step: callers only
         read it. The step itself leaves the bodies at its end time (ck.crowd_substeps), the
-        time the robot senses next."""
+        time the robot senses next, in an array of its own that the next step overwrites."""
         time_s = float(time_s)
         if time_s == self._discs_time:
             return self._discs
@@ -329,12 +339,14 @@ class Crowd:
             rob[0], rob[1] = robot_xy
             rob[2], rob[3] = robot_velocity_xy
             rob[4], rob[5] = robot_radius_m, 1.0
-        discs = np.empty(self._discs_shape)
+        discs = self._step_discs
         ck.crowd_substeps(pos, vel, self.wp, self.step_dir, self.leg_done_m, self.path_m,
-                          self._speed, discs, *self._step_constants, n_sub, dt / n_sub)
+                          self._speed, discs, self._centres, *self._step_constants, n_sub,
+                          dt / n_sub)
         self.pos0, self.pos1 = self.pos1, pos
         self.t0 = self.t1
-        self.t1 = self._discs_time = time_s  # the bodies at the new period's end:
+        # the bodies and the centres at the new period's end
+        self.t1 = self._discs_time = self._centres_time = time_s
         self._discs = discs
 
 

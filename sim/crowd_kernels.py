@@ -405,9 +405,9 @@ def advance_waypoint(h, route_start, route_n, mode, wp, step_dir):
 
 
 @numba.njit(cache=True, nogil=True)
-def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, humans_f,
-                   humans_b, humans_i, robot, geom, grid_start, grid_items, params, route_pts,
-                   walker_pos1, n_sub, sub_s):
+def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, centres,
+                   humans_f, humans_b, humans_i, robot, geom, grid_start, grid_items, params,
+                   route_pts, walker_pos1, n_sub, sub_s):
     """Integrate the social humans over n_sub sub-steps of sub_s seconds (semi-implicit Euler:
     v += a dt, |v| <= vmax, x += v dt; then bodies separated, the step's displacement at most
     vmax dt), in place on pos, vel, wp, step_dir, leg_done_m (route length of the legs
@@ -416,7 +416,8 @@ def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, hum
     from robot[0:2]. speed (H,): set to each human's speed at the end [m/s] (a social human's
     |v|, a path human's v0), what the PIR compares with its motion threshold; discs (H, 3):
     set to the bodies [x, y, r] at the end, a path human at walker_pos1 (`crowd_discs_at` at
-    the period's end).
+    the period's end); centres (H, 2): their [x, y] again, contiguous (what
+    `Crowd.positions_at` copies at the period's end).
 
     The crowd's constant arrays come packed, so one call converts few arguments:
     humans_f (3, H) rows radius [m], v0 [m/s], vmax [m/s]; humans_b (2, H) rows social,
@@ -509,10 +510,11 @@ def crowd_substeps(pos, vel, wp, step_dir, leg_done_m, path_m, speed, discs, hum
     for h in range(n):
         speed[h] = math.hypot(vel[h, 0], vel[h, 1]) if social[h] else v0[h]
         if social[h]:
-            discs[h, 0], discs[h, 1] = pos[h, 0], pos[h, 1]
+            x, y = pos[h, 0], pos[h, 1]
         else:
-            discs[h, 0], discs[h, 1] = walker_pos1[h, 0], walker_pos1[h, 1]
-        discs[h, 2] = radius[h]
+            x, y = walker_pos1[h, 0], walker_pos1[h, 1]
+        discs[h, 0], discs[h, 1], discs[h, 2] = x, y, radius[h]
+        centres[h, 0], centres[h, 1] = x, y
 
 
 @numba.njit(cache=True, nogil=True)

@@ -502,6 +502,8 @@ class World:
         the bodies `_dynamic_circles` keeps for the last time asked."""
         if not self._humans:
             return np.zeros((0, 2))
+        if self._crowd is not None:  # its centres, contiguous at the step's end
+            return self._crowd.positions_at(time_s)
         return self._dynamic_circles(time_s)[:, :2].copy()
 
     def human_speeds_m_s(self, time_s: float) -> np.ndarray:

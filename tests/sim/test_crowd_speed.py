@@ -308,6 +308,31 @@ def test_crowd_discs_at_place_the_bodies_as_the_plain_interpolation():
         assert crowd.discs_at(t1).tobytes() == end.tobytes()
 
 
+def test_positions_at_the_period_end_are_new_copies_of_the_step_centres():
+    """At the step's end time positions_at copies the contiguous centres the step wrote (the
+    discs' first two columns, a blind walker at its walk's position): each call a new array
+    the caller may change; the world's human_positions of a crowd are these."""
+    humans = [Human([(1.0 + k, 1.0), (1.0 + k, 8.0)], 1.0, "pingpong",
+                    behaviour="path" if k == 2 else "social") for k in range(5)]
+    segments = np.array([[0, 0, 10, 0], [10, 0, 10, 10], [10, 10, 0, 10], [0, 10, 0, 0]], float)
+    crowd = Crowd(humans, segments, np.zeros((0, 3)), (0.0, 0.0, 10.0, 10.0))
+    blind = HumanWalk(humans[2])
+    for step in range(1, 4):
+        t1 = 0.1 * step
+        crowd.advance(t1, (5.0, 5.0), (0.0, 0.0), 0.2)
+        first = crowd.positions_at(t1)
+        assert first.flags.c_contiguous and first.shape == (5, 2)
+        assert first.tobytes() == np.ascontiguousarray(crowd.discs_at(t1)[:, :2]).tobytes()
+        assert first[2].tolist() == list(blind.position_at(t1))
+        assert first[0].tolist() == crowd.pos1[0].tolist()
+        first[:] = -1.0  # the caller's own array
+        second = crowd.positions_at(t1)
+        assert second is not first and np.all(second >= 0.0)
+    world = World(segments, np.zeros((0, 3)), humans, (0.0, 0.0, 10.0, 10.0))
+    world.attach_crowd(crowd)
+    assert world.human_positions(crowd.t1).tobytes() == crowd.positions_at(crowd.t1).tobytes()
+
+
 def test_human_clearance_skips_only_discs_that_cannot_be_nearer():
     """_disc_clearance_kernel = min over the discs of hypot(centre - point) - radius, bit for
     bit (the plain loop), inside a disc and far from all of them too."""
