@@ -254,8 +254,8 @@ class Crowd:
         # what the last step left at its end time: the bodies (`discs_at` hands them out
         # until the next step overwrites them) and their centres, contiguous (`positions_at`)
         self._step_discs = np.zeros((n, 3))
-        self._centres_time = math.nan
         self._centres = np.zeros((n, 2))
+        self._step_end_s = math.nan  # t1 once a step left them (nan: none since the reset)
 
     @property
     def max_speed_m_s(self) -> float:
@@ -271,9 +271,18 @@ class Crowd:
         next, a copy of the contiguous centres the step left (a third of the time of copying
         the discs' first two columns)."""
         time_s = float(time_s)
-        if time_s == self._centres_time:
+        if self._step_end_holds(time_s):
             return self._centres.copy()
         return self.discs_at(time_s)[:, :2].copy()
+
+    def _step_end_holds(self, time_s: float) -> bool:
+        """Are the bodies the last step left (at t1) those at time_s? At t1; and after t1 when
+        every human is social: they stay at pos1 until the next step, as ck.crowd_discs_at
+        places them (a blind walker walks on). The engine senses at k dt, which the period's
+        end (k - 1) dt + dt misses by an ulp in about a third of the steps."""
+        t1 = self.t1
+        return self._step_end_s == t1 and (
+            time_s == t1 or (time_s > t1 and not len(self._path_ids)))
 
     def discs_at(self, time_s: float) -> np.ndarray:
         """(H, 3) bodies [x, y, r] at time_s (centres as `positions_at`), one compiled call
@@ -283,6 +292,8 @@ class Crowd:
         time_s = float(time_s)
         if time_s == self._discs_time:
             return self._discs
+        if self._step_end_holds(time_s):
+            return self._step_discs
         table = self._walk_table
         discs = np.empty((len(self.humans), 3))
         ck.crowd_discs_at(self.pos0, self.pos1, self.radius, self.t0, self.t1, time_s,
@@ -346,7 +357,7 @@ class Crowd:
         self.pos0, self.pos1 = self.pos1, pos
         self.t0 = self.t1
         # the bodies and the centres at the new period's end
-        self.t1 = self._discs_time = self._centres_time = time_s
+        self.t1 = self._discs_time = self._step_end_s = time_s
         self._discs = discs
 
 

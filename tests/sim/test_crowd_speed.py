@@ -333,6 +333,34 @@ def test_positions_at_the_period_end_are_new_copies_of_the_step_centres():
     assert world.human_positions(crowd.t1).tobytes() == crowd.positions_at(crowd.t1).tobytes()
 
 
+def test_an_all_social_crowd_after_the_period_end_is_the_step_end():
+    """Every human social: at and after t1 (up to the next step) the bodies are the step's,
+    the numbers ck.crowd_discs_at computes from the state (pos1 from t1 on); before t1 they
+    are interpolated again. With a blind walker only t1 itself is the step's."""
+    segments = np.array([[0, 0, 10, 0], [10, 0, 10, 10], [10, 10, 0, 10], [0, 10, 0, 0]], float)
+    for blind in (False, True):
+        humans = [Human([(1.0 + k, 1.0), (1.0 + k, 8.0)], 1.0, "pingpong",
+                        behaviour="path" if blind and k == 1 else "social") for k in range(4)]
+        crowd = Crowd(humans, segments, np.zeros((0, 3)), (0.0, 0.0, 10.0, 10.0))
+        table = crowd._walk_table
+        assert crowd.discs_at(0.0) is not crowd._step_discs  # no step since the reset
+        for step in range(1, 4):
+            t1 = 0.1 * step
+            crowd.advance(t1, (5.0, 5.0), (0.0, 0.0), 0.2)
+            for t in (np.nextafter(t1, 0.0), t1, np.nextafter(t1, 1.0), t1 + 0.05):
+                t = float(t)
+                want = np.empty((4, 3))
+                ck.crowd_discs_at(crowd.pos0, crowd.pos1, crowd.radius, crowd.t0, crowd.t1, t,
+                                  table.pts, table.cum, table.start, table.count, table.speed,
+                                  table.loop, table.still, crowd._path_ids, want)
+                got = crowd.discs_at(t)
+                assert got.tobytes() == want.tobytes()
+                assert crowd.positions_at(t).tobytes() == np.ascontiguousarray(
+                    want[:, :2]).tobytes()
+                step_end = t == t1 or (t > t1 and not blind)
+                assert (got is crowd._step_discs) == step_end
+
+
 def test_human_clearance_skips_only_discs_that_cannot_be_nearer():
     """_disc_clearance_kernel = min over the discs of hypot(centre - point) - radius, bit for
     bit (the plain loop), inside a disc and far from all of them too."""
