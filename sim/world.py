@@ -498,8 +498,9 @@ class World:
         self._ccache = None
 
     def human_positions(self, time_s: float) -> np.ndarray:
-        """(H, 2) human centres at time_s, a new array (the caller's to keep): one copy of
-        the bodies `_dynamic_circles` keeps for the last time asked."""
+        """(H, 2) human centres at time_s, a new array (the caller's to keep): a crowd's
+        `positions_at`, else one copy of the bodies `_dynamic_circles` keeps for the last
+        time asked."""
         if not self._humans:
             return np.zeros((0, 2))
         if self._crowd is not None:  # its centres, contiguous at the step's end
