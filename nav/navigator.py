@@ -101,6 +101,12 @@ class Navigator:
         self._last_time_s: float | None = None
         self.reset(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0))
 
+    def __setstate__(self, state: dict) -> None:
+        # _grid_cells aliases the grid's live array; a pickle (a copy of a Simulation) would
+        # load it as an array of its own, so it is taken again from the loaded grid
+        self.__dict__.update(state)
+        self._grid_cells = self._grid.cells
+
     @property
     def network(self) -> SteeringNetwork | None:
         return self._method.network

@@ -211,6 +211,19 @@ class HistogramGrid:
         assert n_rays == sum(self._counts)
         self.reset((0.0, 0.0))
 
+    def __getstate__(self) -> dict:
+        # `_grid` is a view into `_biased`: a pickle (a process pool, a copy of a Simulation)
+        # would store it as an array of its own, and updates to the buffer would no longer
+        # reach the grid the histograms read. Rebuilt from the buffer on load instead.
+        state = self.__dict__.copy()
+        del state["_grid"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        n = self.n_cells
+        self._grid = self._biased[self._bias_flat:].reshape(n, n)
+
     # ----------------------------------------------------------------- geometry helpers
     @property
     def grid(self) -> np.ndarray:
