@@ -149,11 +149,19 @@ def bench_max(seconds: float) -> dict[str, object]:
     and each panel's update CPU time per frame, and the headless reference: the same
     scenario stepped by sim.engine.Simulation alone, in the same process.
     """
+    import gc
+
+    from pyqtgraph.util.garbage_collector import GarbageCollector
     from PySide6.QtCore import QEventLoop, QTimer
 
     from sim.engine import Simulation
 
     app = _app()
+    # Python's garbage collection as app.main sets it: automatic collection off, collected on
+    # a 1 s timer in the GUI thread (the figure is what the app gives; with automatic
+    # collection the records a run makes trigger passes over the window's and timeline's heap)
+    gc_was_enabled = gc.isenabled()
+    collector = GarbageCollector(interval=1.0)
     window = _window()
     c = window.controller
     c.step()  # compile/warm the kernels before timing
@@ -270,6 +278,9 @@ def bench_max(seconds: float) -> dict[str, object]:
     c.modified = False
     window.cleanup()
     window.close()
+    collector.timer.stop()
+    if gc_was_enabled:
+        gc.enable()
     # Headless reference: the same scenario, the same seed, no GUI.
     from app.resources import default_scenario_path
     from sim.scenario_file import load_scenario
