@@ -36,13 +36,27 @@ its detector last fired.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
 from nav.methods.base import CELL_EXTENT_FACTOR, MethodContext, check_finite_numbers
-from nav.methods.human_speed_kernels import side_gaps_kernel
+from nav.methods.human_speed_kernels import (
+    RULE_ACCEL_M_S2,
+    RULE_APPROACH_ACCEL_M_S2,
+    RULE_APPROACH_M_S,
+    RULE_BODY_M,
+    RULE_CELL_M,
+    RULE_CONSTANTS,
+    RULE_MARGIN_M,
+    RULE_WINDOW_S,
+    human_speed_cap_kernel,
+    side_gaps_kernel,
+)
+
+# the entries a side's history has room for at first (0.3 s at 10 Hz keeps 4); it doubles
+# when a side fills it
+HISTORY_ENTRIES = 8
 
 
 @dataclass(frozen=True)
@@ -125,79 +139,83 @@ def side_gaps(grid: np.ndarray, origin_col: int, origin_row: int, cell_m: float,
 
 
 class HumanSpeedRule:
-    """The rule's state (when each PIR last fired, each side's recent gaps) and its cap."""
+    """The rule's state (when each PIR last fired, each side's recent gaps) and its cap.
+
+    A held step is one compiled call (human_speed_kernels.human_speed_cap_kernel: the side
+    gaps, each side's approach rate over its history, the cap). Each side's history of
+    (time [s], gap [m], the robot's own closing speed on that cell [m/s]) lies oldest first in
+    self._history[side, :self._counts[side]] (an array that doubles when a side fills it)."""
 
     def __init__(self, params: HumanSpeedParams, robot_radius_m: float, cell_m: float,
                  accel_m_s2: float, min_certainty: int) -> None:
         params.validate()
+        if not accel_m_s2 > 0.0:  # human_stop_speed_cap_m_s's check, once
+            raise ValueError(f"accel_m_s2: must be > 0, got {accel_m_s2!r}")
         self.params = params
         self._body_m = robot_radius_m + CELL_EXTENT_FACTOR * cell_m
         self._cell_m = cell_m
         self._reach_cells = int(math.ceil((robot_radius_m + params.reach_m) / cell_m))
         self._accel = accel_m_s2
-        self._min_certainty = min_certainty
+        self._min_certainty = int(min_certainty)
+        self._hold_s = params.hold_s
+        constants = np.empty(RULE_CONSTANTS)
+        constants[RULE_CELL_M] = cell_m
+        constants[RULE_BODY_M] = self._body_m
+        constants[RULE_MARGIN_M] = params.margin_m
+        constants[RULE_ACCEL_M_S2] = accel_m_s2
+        constants[RULE_APPROACH_ACCEL_M_S2] = params.approach_accel_m_s2
+        constants[RULE_APPROACH_M_S] = params.approach_m_s
+        constants[RULE_WINDOW_S] = params.rate_window_s
+        self._constants = constants
         self.reset()
 
     def reset(self) -> None:
-        self._seen_s = [-math.inf, -math.inf]  # when the right / left PIR last fired
-        # per side: (time [s], gap [m], the robot's own closing speed on that cell [m/s])
-        self._history: list[deque] = [deque(), deque()]
+        self._seen_right_s = -math.inf  # when the right PIR last fired
+        self._seen_left_s = -math.inf  # the left one
+        self._history = np.zeros((2, HISTORY_ENTRIES, 3))  # per side, see the class
+        self._counts = np.zeros(2, dtype=np.int64)
+        self._kept = 0  # the most entries a side keeps (0: both histories empty)
         self.cap_m_s = math.inf  # the last step's cap (inf: no human held)
         self.approach_m_s = [math.nan, math.nan]  # the last step's h per side (for tests)
 
-    def approach_rate(self, side: int, t_s: float, gap_m: float, own_m_s: float) -> float:
-        """h of one side from its gap now and its recent gaps (see the module docstring)."""
-        p = self.params
-        history = self._history[side]
-        while history and t_s - history[0][0] > p.rate_window_s + 1e-9:
-            history.popleft()
-        if history and history[-1][0] >= t_s:
-            history.clear()  # not a later step (a repeated stamp): start over
-        if history:
-            t0, gap0, _ = history[0]
-            own = sum(h[2] for h in history) / len(history)  # the robot's part, mean
-            rate = (gap0 - gap_m) / (t_s - t0) - own
-            h = min(max(rate, 0.0), p.approach_m_s)
-        else:
-            h = p.approach_m_s
-        history.append((t_s, gap_m, own_m_s))
-        return h
+    def history(self, side: int) -> list[tuple[float, float, float]]:
+        """One side's (0 right, 1 left) history entries, oldest first (for tests)."""
+        return [tuple(float(f) for f in entry)
+                for entry in self._history[side, :self._counts[side]]]
 
     def cap(self, ctx: MethodContext, human_right: bool, human_left: bool) -> float:
         """This step's speed cap [m/s] (inf: no side holds a human). Call once a step."""
-        p = self.params
         t = ctx.time_s
         if human_right:
-            self._seen_s[0] = t
+            self._seen_right_s = t
         if human_left:
-            self._seen_s[1] = t
-        held = (t - self._seen_s[0] <= p.hold_s, t - self._seen_s[1] <= p.hold_s)
-        if not (held[0] or held[1]):
-            if self._history[0] or self._history[1]:
-                self._history[0].clear()
-                self._history[1].clear()
+            self._seen_left_s = t
+        hold_s = self._hold_s
+        held_right = t - self._seen_right_s <= hold_s
+        held_left = t - self._seen_left_s <= hold_s
+        if not (held_right or held_left):
+            if self._kept:
+                self._counts.fill(0)
+                self._kept = 0
             self.cap_m_s = math.inf
             return math.inf
         pose = ctx.pose
         ox, oy = ctx.grid_origin_cell
-        sides = side_gaps(ctx.grid, ox, oy, self._cell_m, float(pose.x_m), float(pose.y_m),
-                          float(pose.heading_rad), self._reach_cells, self._min_certainty)
         command = ctx.previous_command
         v = 0.0 if command is None else max(float(command.v_m_s), 0.0)
-        cap = math.inf
-        for side in (0, 1):
-            distance, bearing = sides[side]
-            if not held[side]:
-                self._history[side].clear()
-                continue
-            if distance == math.inf:
-                self._history[side].clear()
-                self.approach_m_s[side] = math.nan
-                continue
-            gap = distance - self._body_m
-            h = self.approach_rate(side, t, gap, v * math.cos(bearing))
-            self.approach_m_s[side] = h
-            cap = min(cap, human_stop_speed_cap_m_s(gap - p.margin_m, self._accel, ctx.dt_s, h,
-                                                    p.approach_accel_m_s2))
+        cap, h_right, h_left, kept = human_speed_cap_kernel(
+            ctx.grid, int(ox), int(oy), float(pose.x_m), float(pose.y_m),
+            float(pose.heading_rad), self._reach_cells, self._min_certainty, held_right,
+            held_left, float(t), v, float(ctx.dt_s), self._constants, self._history,
+            self._counts)
+        if kept == self._history.shape[1]:  # room for the next step's entry
+            grown = np.zeros((2, 2 * kept, 3))
+            grown[:, :kept] = self._history
+            self._history = grown
+        self._kept = kept
+        if held_right:
+            self.approach_m_s[0] = h_right
+        if held_left:
+            self.approach_m_s[1] = h_left
         self.cap_m_s = cap
         return cap

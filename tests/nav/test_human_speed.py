@@ -5,17 +5,22 @@ hand."""
 from __future__ import annotations
 
 import math
+import struct
+from collections import deque
 
 import numpy as np
 import pytest
 
 from nav.methods.base import MethodContext
+from nav.geometry import wrap_to_pi
 from nav.methods.human_speed import (
+    HISTORY_ENTRIES,
     HumanSpeedParams,
     HumanSpeedRule,
     human_stop_speed_cap_m_s,
     side_gaps,
 )
+from nav.methods.human_speed_kernels import stop_speed_cap_kernel
 from nav.methods.paper_star import PaperStarParams
 from nav.types import MotionCommand, Pose2D
 
@@ -227,3 +232,197 @@ def test_side_gaps_kernel_equals_numpy_bit_for_bit(dtype):
         assert got == want  # exactly
         sides_found += sum(d != math.inf for d, _ in got)
     assert sides_found > 200  # most cases found a cell on a side
+
+
+class PythonHumanSpeedRule:
+    """HumanSpeedRule.cap as it was written in Python before human_speed_cap_kernel: each
+    side's history a deque of (t, gap, own) tuples, the cap by human_stop_speed_cap_m_s."""
+
+    def __init__(self, params, robot_radius_m, cell_m, accel_m_s2, min_certainty):
+        self.params = params
+        self._body_m = robot_radius_m + 0.71 * cell_m
+        self._cell_m = cell_m
+        self._reach_cells = int(math.ceil((robot_radius_m + params.reach_m) / cell_m))
+        self._accel = accel_m_s2
+        self._min_certainty = min_certainty
+        self._seen_s = [-math.inf, -math.inf]
+        self.history = [deque(), deque()]
+        self.approach_m_s = [math.nan, math.nan]
+
+    def approach_rate(self, side, t_s, gap_m, own_m_s):
+        p = self.params
+        history = self.history[side]
+        while history and t_s - history[0][0] > p.rate_window_s + 1e-9:
+            history.popleft()
+        if history and history[-1][0] >= t_s:
+            history.clear()
+        if history:
+            t0, gap0, _ = history[0]
+            own = sum(h[2] for h in history) / len(history)
+            rate = (gap0 - gap_m) / (t_s - t0) - own
+            h = min(max(rate, 0.0), p.approach_m_s)
+        else:
+            h = p.approach_m_s
+        history.append((t_s, gap_m, own_m_s))
+        return h
+
+    def cap(self, ctx, human_right, human_left):
+        p = self.params
+        t = ctx.time_s
+        if human_right:
+            self._seen_s[0] = t
+        if human_left:
+            self._seen_s[1] = t
+        held = (t - self._seen_s[0] <= p.hold_s, t - self._seen_s[1] <= p.hold_s)
+        if not (held[0] or held[1]):
+            self.history[0].clear()
+            self.history[1].clear()
+            return math.inf
+        pose = ctx.pose
+        ox, oy = ctx.grid_origin_cell
+        sides = side_gaps_numpy(ctx.grid, ox, oy, self._cell_m, float(pose.x_m),
+                                float(pose.y_m), float(pose.heading_rad), self._reach_cells,
+                                self._min_certainty)
+        command = ctx.previous_command
+        v = 0.0 if command is None else max(float(command.v_m_s), 0.0)
+        cap = math.inf
+        for side in (0, 1):
+            distance, bearing = sides[side]
+            if not held[side]:
+                self.history[side].clear()
+                continue
+            if distance == math.inf:
+                self.history[side].clear()
+                self.approach_m_s[side] = math.nan
+                continue
+            gap = distance - self._body_m
+            h = self.approach_rate(side, t, gap, v * math.cos(bearing))
+            self.approach_m_s[side] = h
+            cap = min(cap, human_stop_speed_cap_m_s(gap - p.margin_m, self._accel, ctx.dt_s,
+                                                    h, p.approach_accel_m_s2))
+        return cap
+
+
+def same_floats(a, b):
+    """Equal to the bit (NaN equal to NaN, 0.0 not -0.0)."""
+    return [struct.pack("d", x) for x in a] == [struct.pack("d", x) for x in b]
+
+
+def test_stop_speed_cap_kernel_equals_the_checked_function_bit_for_bit():
+    rng = np.random.default_rng(5)
+    cases = [(math.inf, 1.0, 0.1, 1.3, 2.0), (-0.2, 1.0, 0.1, 0.0, 0.0),
+             (0.0, 1.0, 0.0, 0.0, 0.0), (0.13, 1.0, 0.1, 1.3, 0.0), (0.1, 1.0, 0.1, 1.0, 0.0)]
+    cases += [(float(rng.uniform(-0.3, 2.5)), float(rng.uniform(0.2, 3.0)),
+               float(rng.choice([0.0, 0.05, 0.1, rng.uniform(0.0, 0.3)])),
+               float(rng.choice([0.0, 1.3, rng.uniform(0.0, 2.0)])),
+               float(rng.choice([0.0, 2.0, rng.uniform(0.0, 3.0)]))) for _ in range(3000)]
+    for case in cases:
+        assert same_floats([stop_speed_cap_kernel(*case)], [human_stop_speed_cap_m_s(*case)])
+
+
+def random_walk_contexts(rng, steps, dt_s):
+    """A robot driving and turning among cells that come and go, with the PIR flags, time
+    stamps, commands and grids that exercise the rule: gaps in time that drop the whole
+    history, repeated stamps, sides without a cell (inf), no previous command, a negative
+    command speed, and the robot leaving the grid."""
+    grid = np.zeros((40, 40), dtype=np.int16)
+    t, x, y, heading = 0.0, 2.0, 2.0, 0.0
+    for k in range(steps):
+        roll = rng.random()
+        if roll < 0.05:
+            pass  # a repeated time stamp
+        elif roll < 0.1:
+            t += rng.uniform(0.2, 1.5) * 0.3  # a gap: drops some or all of the history
+        else:
+            t += dt_s
+        if rng.random() < 0.3:  # cells come and go (walkers), sometimes the grid is cleared
+            grid[rng.integers(0, 40, 6), rng.integers(0, 40, 6)] = rng.integers(0, 16, 6)
+            if rng.random() < 0.05:
+                grid[:] = 0
+        v = float(rng.choice([0.0, -0.1, rng.uniform(0.0, 0.6)]))
+        x += max(v, 0.0) * dt_s * math.cos(heading) + rng.normal(0.0, 0.01)
+        y += max(v, 0.0) * dt_s * math.sin(heading) + rng.normal(0.0, 0.01)
+        heading = float(wrap_to_pi(heading + rng.normal(0.0, 0.3)))
+        if k % 97 == 0:
+            x, y = float(rng.uniform(-0.5, 4.5)), float(rng.uniform(-0.5, 4.5))
+        command = None if rng.random() < 0.03 else MotionCommand(v, v, v, 0.0)
+        zeros = np.zeros(8)
+        ctx = MethodContext(pose=Pose2D(x, y, heading), goal_xy=(10.0, y), window=zeros,
+                            pod=zeros, spod=zeros, binary=zeros.astype(bool),
+                            human_bits=zeros[:2], polar=None, dt_s=dt_s, time_s=t,
+                            grid=grid.copy(), grid_origin_cell=(0, 0),
+                            previous_command=command)
+        flags = rng.random(2) < rng.choice([0.02, 0.3, 0.9])
+        yield ctx, bool(flags[0]), bool(flags[1])
+
+
+@pytest.mark.parametrize("dt_s, params", [
+    (0.1, HumanSpeedParams()),
+    (0.1, HumanSpeedParams(approach_accel_m_s2=0.0, hold_s=0.3)),
+    (0.01, HumanSpeedParams(rate_window_s=0.3)),  # ~31 entries a side: the history grows
+    (0.1, HumanSpeedParams(rate_window_s=0.05)),  # a window shorter than a step
+])
+def test_compiled_rule_equals_the_python_rule_bit_for_bit(dt_s, params):
+    rng = np.random.default_rng(11)
+    rule_now = HumanSpeedRule(params, 0.2, CELL, 1.0, 5)
+    rule_then = PythonHumanSpeedRule(params, 0.2, CELL, 1.0, 5)
+    finite, dropped, longest = 0, 0, 0
+    for ctx, right, left in random_walk_contexts(rng, 1500, dt_s):
+        before = [len(h) for h in rule_then.history]
+        want = rule_then.cap(ctx, right, left)
+        got = rule_now.cap(ctx, right, left)
+        assert same_floats([got, *rule_now.approach_m_s], [want, *rule_then.approach_m_s])
+        assert got == rule_now.cap_m_s
+        for side in (0, 1):
+            assert same_floats(np.ravel(rule_now.history(side)),
+                               np.ravel(list(rule_then.history[side])))
+            dropped += len(rule_then.history[side]) <= before[side] > 0
+            longest = max(longest, len(rule_then.history[side]))
+        finite += 0.0 < got < math.inf
+    assert finite > 100  # the cap acted, with histories that dropped entries
+    assert dropped > 100
+    if dt_s == 0.01:
+        assert longest > HISTORY_ENTRIES
+
+
+def test_compiled_rule_equals_the_python_rule_in_a_crowd():
+    """Recorded: every step of paper*'s run in crowd_corridor (seed 8, the traced walker),
+    each context handed to both rules as the navigator hands it to its own."""
+    from sim.engine import Simulation
+    from sim.scenario_file import load_scenario
+
+    sim = Simulation(load_scenario("resources/scenarios/crowd_corridor.json"),
+                     method="paper*", seed=8)
+    rule_now = sim.navigator._method.human_speed
+    rule_then = PythonHumanSpeedRule(rule_now.params, sim.nav_params.robot.radius_m,
+                                     sim.nav_params.vfh.cell_m,
+                                     sim.nav_params.robot.max_accel_m_s2,
+                                     sim.nav_params.vfh.wedge_min_certainty)
+    cap_now = rule_now.cap
+    capped = []
+
+    def both(ctx, right, left):
+        got = cap_now(ctx, right, left)
+        want = rule_then.cap(ctx, right, left)
+        assert same_floats([got, *rule_now.approach_m_s], [want, *rule_then.approach_m_s])
+        capped.append(got < math.inf)
+        return got
+
+    rule_now.cap = both
+    for _ in range(400):
+        if sim.done:
+            break
+        sim.step()
+    assert sum(capped) > 50  # a PIR held a human in many of the steps
+
+
+def test_side_gaps_tie_goes_to_the_first_cell_in_row_major_order():
+    """Two cells on the right at the same distance (exact in binary: 0.5 m cells seen from a
+    cell centre): the one two rows below the robot comes first in row-major order, though the
+    kernel, visiting rows from the robot's outward, meets the one a row below first."""
+    grid = grid_with([(5 - 1, 5 + 2), (5 - 2, 5 + 1)])
+    args = (grid, 0, 0, 0.5, 2.75, 2.75, 0.0, 10, 5)
+    right, left = side_gaps(*args)
+    assert right == (math.hypot(0.5, 1.0), math.atan2(-1.0, 0.5))  # (row 3, col 6)
+    assert left == (math.inf, 0.0)
+    assert (right, left) == side_gaps_numpy(*args)
