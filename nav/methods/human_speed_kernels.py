@@ -24,10 +24,15 @@ import numpy as np
 from nav.geometry import TWO_PI
 
 
-# a cell is skipped unseen when its distance surely exceeds both sides' nearest: when an
-# estimate of it (|dy|, |dx|, dx^2 + dy^2: a few ulp from hypot) exceeds the nearest by this
-# relative margin, far more than their rounding
+# a cell is skipped unseen when its distance surely exceeds its side's nearest (or both
+# sides' nearest): when an estimate of it (|dy|, |dx|, dx^2 + dy^2: a few ulp from hypot)
+# exceeds that distance by this relative margin, far more than their rounding
 PRUNE_MARGIN = 1e-9
+# a cell's side is told without atan2 when its direction lies farther than about this [rad]
+# from the sides' borders (ahead, abeam): the bearing's rounding is ~1e-13 rad for headings
+# up to SIDE_HEADING_MAX_RAD; other cells (and other headings) take atan2
+SIDE_MARGIN = 1e-9
+SIDE_HEADING_MAX_RAD = 1e3
 
 
 @numba.njit(cache=True, nogil=True)
@@ -47,7 +52,9 @@ def side_gaps_kernel(grid: np.ndarray, origin_col: int, origin_row: int, cell_m:
     The rows are visited from the robot's outward, so the nearest cells come first and the
     rest are mostly skipped before their hypot and atan2 (PRUNE_MARGIN); a cell that ties a
     side's nearest distance wins if it comes first in row-major order, which is what the
-    row-major scan chose."""
+    row-major scan chose. A cell surely behind the robot is skipped, and one surely on a side
+    (its components along and across the heading, SIDE_MARGIN) takes atan2 only if it is the
+    side's nearest so far."""
     n_rows, n_cols = grid.shape
     col0 = int(math.floor(x_m / cell_m)) - origin_col
     row0 = int(math.floor(y_m / cell_m)) - origin_row
@@ -56,9 +63,12 @@ def side_gaps_kernel(grid: np.ndarray, origin_col: int, origin_row: int, cell_m:
     c_hi = min(max(col0 + reach_cells + 1, 0), n_cols)
     right_m, right_rad, left_m, left_rad = math.inf, 0.0, math.inf, 0.0
     right_at, left_at = -1, -1  # the row-major index of each side's nearest cell
-    bound = math.inf  # (1 + PRUNE_MARGIN) max(right_m, left_m)
+    # (1 + PRUNE_MARGIN) right_m, the same of left_m, and the larger of the two
+    right_bound, left_bound, bound = math.inf, math.inf, math.inf
     if r_lo >= r_hi or c_lo >= c_hi:
         return right_m, right_rad, left_m, left_rad
+    tell_sides = abs(heading_rad) <= SIDE_HEADING_MAX_RAD
+    along_x, along_y = math.cos(heading_rad), math.sin(heading_rad)
     # rows row0, row0 - 1, row0 + 1, row0 - 2, ... within [r_lo, r_hi)
     reach = max(row0 - r_lo, r_hi - 1 - row0)
     for k in range(2 * reach + 1):
@@ -68,24 +78,65 @@ def side_gaps_kernel(grid: np.ndarray, origin_col: int, origin_row: int, cell_m:
         dy = (origin_row + r + 0.5) * cell_m - y_m
         if abs(dy) > bound:
             continue
-        for c in range(c_lo, c_hi):
+        lo, hi = c_lo, c_hi
+        if bound < math.inf:  # a cell skipped here is over a cell farther than bound in x
+            lo = max(c_lo, int(math.floor((x_m - bound) / cell_m)) - origin_col - 1)
+            hi = min(c_hi, int(math.floor((x_m + bound) / cell_m)) - origin_col + 2)
+        for c in range(lo, hi):
             if not grid[r, c] >= min_certainty:
                 continue
             dx = (origin_col + c + 0.5) * cell_m - x_m
-            if abs(dx) > bound or dx * dx + dy * dy > bound * bound:
-                continue
-            distance = math.hypot(dx, dy)
-            bearing = (math.atan2(dy, dx) - heading_rad + math.pi) % TWO_PI - math.pi
+            side = -1  # not told: atan2 decides
+            if tell_sides:
+                ahead = along_x * dx + along_y * dy
+                across = along_x * dy - along_y * dx
+                slack = SIDE_MARGIN * (abs(dx) + abs(dy))
+                if ahead < -slack:
+                    continue  # surely behind: on neither side
+                if ahead > slack:
+                    if across < -slack:
+                        side = 0
+                    elif across > slack:
+                        side = 1
             at = r * n_cols + c
-            if -0.5 * math.pi <= bearing < 0.0:
-                if distance < right_m or (distance == right_m and at < right_at):
-                    right_m, right_rad, right_at = distance, bearing, at
-            elif 0.0 <= bearing <= 0.5 * math.pi:
-                if distance < left_m or (distance == left_m and at < left_at):
-                    left_m, left_rad, left_at = distance, bearing, at
+            if side == 0:
+                if abs(dx) > right_bound or abs(dy) > right_bound \
+                        or dx * dx + dy * dy > right_bound * right_bound:
+                    continue
+                distance = math.hypot(dx, dy)
+                if not (distance < right_m or (distance == right_m and at < right_at)):
+                    continue
+                right_m, right_at = distance, at
+                right_rad = (math.atan2(dy, dx) - heading_rad + math.pi) % TWO_PI - math.pi
+            elif side == 1:
+                if abs(dx) > left_bound or abs(dy) > left_bound \
+                        or dx * dx + dy * dy > left_bound * left_bound:
+                    continue
+                distance = math.hypot(dx, dy)
+                if not (distance < left_m or (distance == left_m and at < left_at)):
+                    continue
+                left_m, left_at = distance, at
+                left_rad = (math.atan2(dy, dx) - heading_rad + math.pi) % TWO_PI - math.pi
             else:
-                continue
-            bound = max(right_m, left_m) * (1.0 + PRUNE_MARGIN)
+                if abs(dx) > bound or dx * dx + dy * dy > bound * bound:
+                    continue
+                distance = math.hypot(dx, dy)
+                bearing = (math.atan2(dy, dx) - heading_rad + math.pi) % TWO_PI - math.pi
+                if -0.5 * math.pi <= bearing < 0.0:
+                    if distance < right_m or (distance == right_m and at < right_at):
+                        right_m, right_rad, right_at = distance, bearing, at
+                    else:
+                        continue
+                elif 0.0 <= bearing <= 0.5 * math.pi:
+                    if distance < left_m or (distance == left_m and at < left_at):
+                        left_m, left_rad, left_at = distance, bearing, at
+                    else:
+                        continue
+                else:
+                    continue
+            right_bound = right_m * (1.0 + PRUNE_MARGIN)
+            left_bound = left_m * (1.0 + PRUNE_MARGIN)
+            bound = max(right_bound, left_bound)
     return right_m, right_rad, left_m, left_rad
 
 

@@ -426,3 +426,39 @@ def test_side_gaps_tie_goes_to_the_first_cell_in_row_major_order():
     assert right == (math.hypot(0.5, 1.0), math.atan2(-1.0, 0.5))  # (row 3, col 6)
     assert left == (math.inf, 0.0)
     assert (right, left) == side_gaps_numpy(*args)
+
+
+@pytest.mark.parametrize("dx_m, dy_m, right, left", [
+    (-1e-11, 0.3, None, None),   # a hair behind abeam on the left: neither side
+    (1e-11, 0.3, None, (0.3, math.pi / 2)),  # a hair ahead of it: the left
+    (1e-11, -0.3, (0.3, -math.pi / 2), None),
+    (-1e-11, -0.3, None, None),
+    (0.3, -1e-11, (0.3, 0.0), None),  # a hair right of straight ahead
+    (0.3, 1e-11, None, (0.3, 0.0)),
+    (0.3, 0.0, None, (0.3, 0.0)),  # straight ahead: the left (bearing 0)
+])
+def test_side_gaps_cells_at_the_sides_borders(dx_m, dy_m, right, left):
+    """A cell whose bearing lies within 1e-10 rad of a side's border goes where atan2 puts it
+    (the kernel tells most cells' side without atan2, these not)."""
+    grid = grid_with([(5 + round(dy_m / CELL), 5 + round(dx_m / CELL))])
+    x, y = 0.55 - (dx_m - CELL * round(dx_m / CELL)), 0.55 - (dy_m - CELL * round(dy_m / CELL))
+    args = (grid, 0, 0, CELL, x, y, 0.0, 10, 5)
+    got = side_gaps(*args)
+    assert got == side_gaps_numpy(*args)
+    for side, expected in zip(got, (right, left)):
+        if expected is None:
+            assert side == (math.inf, 0.0)
+        else:
+            assert side == pytest.approx(expected, abs=1e-9)
+
+
+def test_side_gaps_kernel_equals_numpy_at_large_headings():
+    """An unwrapped heading far from [-pi, pi] (the kernel then takes atan2 for every cell
+    beyond SIDE_HEADING_MAX_RAD), and headings just inside that."""
+    rng = np.random.default_rng(8)
+    for heading in (1e3 - 0.1, -1e3 + 0.2, 1e3 + 0.4, 4e4 + 1.0, -1e9 + 0.5, 1e15):
+        for _ in range(30):
+            grid = np.where(rng.random((30, 30)) < 0.1, 9, 0).astype(np.int16)
+            args = (grid, 0, 0, CELL, float(rng.uniform(0.5, 2.5)),
+                    float(rng.uniform(0.5, 2.5)), heading, 12, 5)
+            assert side_gaps(*args) == side_gaps_numpy(*args)
