@@ -29,13 +29,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
-from nav.methods.base import NO_HUMAN_BITS, MethodContext
+from nav.methods.base import HUMAN_BITS_BY_FLAGS, MethodContext
 from nav.methods.human_speed import HumanSpeedParams, HumanSpeedRule
 
 # the robot counts as faster than the cap above this [m/s] (0.1 mm per 0.1 s step: noise of
 # the pose estimate, not motion)
 SPEED_TOLERANCE_M_S = 1e-3
+# the PIR flags (right, left) of each of the navigator's shared read-only human_bits arrays, by
+# the array's id (they live as long as the module: no numpy indexing a step); read-only
+_FLAGS_BY_BITS_ID = MappingProxyType({id(bits): flags
+                                      for flags, bits in HUMAN_BITS_BY_FLAGS.items()})
 
 
 @dataclass(frozen=True)
@@ -92,9 +97,10 @@ class HumanBrake:
         heading (values: a decision's fields, changed in place). Call once a step."""
         measured = self.measured_m_s = self.measured_speed(ctx)
         bits = ctx.human_bits
-        rule = self.speed_rule
-        cap = (rule.cap(ctx, False, False) if bits is NO_HUMAN_BITS
-               else rule.cap(ctx, bool(bits[0]), bool(bits[1])))
+        flags = _FLAGS_BY_BITS_ID.get(id(bits))  # one of the four shared arrays, mostly
+        if flags is None:
+            flags = (bool(bits[0]), bool(bits[1]))
+        cap = self.speed_rule.cap(ctx, flags[0], flags[1])
         self.braking_straight = False
         if cap == math.inf:
             return  # no side holds a human: the decision as it was

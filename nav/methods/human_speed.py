@@ -173,6 +173,7 @@ class HumanSpeedRule:
         self._seen_right_s = -math.inf  # when the right PIR last fired
         self._seen_left_s = -math.inf  # the left one
         self._history = np.zeros((2, HISTORY_ENTRIES, 3))  # per side, see the class
+        self._history_entries = HISTORY_ENTRIES  # its room per side
         self._counts = np.zeros(2, dtype=np.int64)
         self._kept = 0  # the most entries a side keeps (0: both histories empty)
         self.cap_m_s = math.inf  # the last step's cap (inf: no human held)
@@ -203,15 +204,15 @@ class HumanSpeedRule:
         ox, oy = ctx.grid_origin_cell
         command = ctx.previous_command
         v = 0.0 if command is None else max(float(command.v_m_s), 0.0)
+        history = self._history
         cap, h_right, h_left, kept = human_speed_cap_kernel(
-            ctx.grid, int(ox), int(oy), float(pose.x_m), float(pose.y_m),
-            float(pose.heading_rad), self._reach_cells, self._min_certainty, held_right,
-            held_left, float(t), v, float(ctx.dt_s), self._constants, self._history,
-            self._counts)
-        if kept == self._history.shape[1]:  # room for the next step's entry
-            grown = np.zeros((2, 2 * kept, 3))
-            grown[:, :kept] = self._history
-            self._history = grown
+            ctx.grid, ox, oy, float(pose.x_m), float(pose.y_m), float(pose.heading_rad),
+            self._reach_cells, self._min_certainty, held_right, held_left, float(t), v,
+            float(ctx.dt_s), self._constants, history, self._counts)
+        if kept == self._history_entries:  # room for the next step's entry
+            self._history = np.zeros((2, 2 * kept, 3))
+            self._history[:, :kept] = history
+            self._history_entries = 2 * kept
         self._kept = kept
         if held_right:
             self.approach_m_s[0] = h_right

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from nav.methods.base import NO_HUMAN_BITS, MethodContext, create_method
+from nav.methods.base import HUMAN_BITS_BY_FLAGS, NO_HUMAN_BITS, MethodContext, create_method
 from nav.methods.human_brake import HumanBrake, PaperParams
 from nav.methods.human_speed import HumanSpeedParams
 from nav.methods.paper_star import PaperStarParams
@@ -164,3 +164,25 @@ def test_the_traced_crowd_contact_is_gone():
     # crowd_corridor seed 1: the literal paper's robot-caused contact at t = 51.9 s
     assert robot_contacts("crowd_corridor", 1, brake_on=False) == 1
     assert robot_contacts("crowd_corridor", 1, brake_on=True) == 0
+
+
+def test_shared_human_bits_read_as_fresh_arrays():
+    """The navigator's four shared read-only human_bits arrays (told apart by identity) give
+    the flags a fresh array of the same bits gives."""
+    grid = grid_with((5, 15), (2, 8))  # a cell ahead (left by bearing 0) and one front-right
+    results = []
+    for shared in (True, False):
+        b = brake()
+        out = []
+        for k, flags in enumerate([(False, False), (True, False), (False, True),
+                                   (True, True), (False, False)]):
+            bits = HUMAN_BITS_BY_FLAGS[flags]
+            if not shared:
+                bits = np.array(bits)
+            assert (bits is HUMAN_BITS_BY_FLAGS[flags]) is shared
+            values = decision(0.5, 0.4)
+            b.apply(ctx_at(0.1 * k, 0.55 + 0.02 * k, grid, bits=bits), values)
+            out.append((values, b.speed_rule.cap_m_s, list(b.speed_rule.approach_m_s)))
+        results.append(out)
+    assert repr(results[0]) == repr(results[1])
+    assert results[0][0][1] == math.inf and results[0][1][1] < 0.5  # the right PIR capped
