@@ -153,9 +153,7 @@ class HumanSpeedRule:
             raise ValueError(f"accel_m_s2: must be > 0, got {accel_m_s2!r}")
         self.params = params
         self._body_m = robot_radius_m + CELL_EXTENT_FACTOR * cell_m
-        self._cell_m = cell_m
         self._reach_cells = int(math.ceil((robot_radius_m + params.reach_m) / cell_m))
-        self._accel = accel_m_s2
         self._min_certainty = int(min_certainty)
         self._hold_s = params.hold_s
         constants = np.empty(RULE_CONSTANTS)
