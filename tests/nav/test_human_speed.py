@@ -258,7 +258,12 @@ class PythonHumanSpeedRule:
             history.clear()
         if history:
             t0, gap0, _ = history[0]
-            own = sum(h[2] for h in history) / len(history)
+            # left to right from 0.0, as the kernel sums (and Python 3.11's sum() did; 3.12's
+            # sum() of floats compensates, which would differ in the last bits)
+            own_sum = 0.0
+            for entry in history:
+                own_sum += entry[2]
+            own = own_sum / len(history)
             rate = (gap0 - gap_m) / (t_s - t0) - own
             h = min(max(rate, 0.0), p.approach_m_s)
         else:
