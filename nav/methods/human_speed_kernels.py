@@ -23,7 +23,6 @@ import numpy as np
 
 from nav.geometry import TWO_PI
 
-
 # a cell is skipped unseen when its distance surely exceeds its side's nearest (or both
 # sides' nearest): when an estimate of it (|dy|, |dx|, dx^2 + dy^2: a few ulp from hypot)
 # exceeds that distance by this relative margin, far more than their rounding

@@ -11,8 +11,8 @@ from collections import deque
 import numpy as np
 import pytest
 
-from nav.methods.base import MethodContext
 from nav.geometry import wrap_to_pi
+from nav.methods.base import MethodContext
 from nav.methods.human_speed import (
     HISTORY_ENTRIES,
     HumanSpeedParams,
@@ -450,7 +450,7 @@ def test_side_gaps_cells_at_the_sides_borders(dx_m, dy_m, right, left):
     args = (grid, 0, 0, CELL, x, y, 0.0, 10, 5)
     got = side_gaps(*args)
     assert got == side_gaps_numpy(*args)
-    for side, expected in zip(got, (right, left)):
+    for side, expected in zip(got, (right, left), strict=True):
         if expected is None:
             assert side == (math.inf, 0.0)
         else:
