@@ -5,8 +5,11 @@
 - `vfh*`: the same for the robot, and the look-ahead tree's size and chosen branch;
 - `dwa`: the sampled (v, w) of the dynamic window coloured by score (inadmissible ones grey),
   the chosen one ringed;
-- `paper*`: the grid path's length and the waypoint it aims at.
-The paper's methods (no method_view) show a note. The map draws the trajectories, tree and
+- `paper*`: the grid path's length and the waypoint it aims at, and its human-aware speed cap
+  while a PIR side holds a human;
+- `paper`: its human-aware braking while a PIR side holds a human (the cap, whether it brakes
+  straight).
+The paper's methods show a note otherwise (no method_view). The map draws the trajectories, tree and
 path (app/map_layers.MethodOverlay).
 """
 
@@ -20,7 +23,7 @@ import pyqtgraph as pg
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from app.panels._common import COLOR_OCCUPIED, COLOR_POD, COLOR_STEER, COLOR_TARGET, COLOR_THRESHOLD
-from nav.methods.views import DwaView, PlanView, VfhPlusView, VfhStarView
+from nav.methods.views import DwaView, HumanSpeedView, PlanView, VfhPlusView, VfhStarView
 
 NO_VIEW_TEXT = "this method shows its internals in the histogram, network and AGPM panels"
 
@@ -109,10 +112,14 @@ class MethodPanel(QWidget):
             self._show("plan")
             length = float(np.hypot(*np.diff(view.path_xy, axis=0).T).sum()) if len(
                 view.path_xy) > 1 else 0.0
-            self.summary.setText(
-                "no path on the grid: steering to the goal" if view.waypoint_xy is None else
-                f"grid path {length:.2f} m, aiming at ({view.waypoint_xy[0]:.2f}, "
-                f"{view.waypoint_xy[1]:.2f}) m")
+            plan = ("no path on the grid: steering to the goal" if view.waypoint_xy is None else
+                    f"grid path {length:.2f} m, aiming at ({view.waypoint_xy[0]:.2f}, "
+                    f"{view.waypoint_xy[1]:.2f}) m")
+            human = "" if view.human_speed is None else "\n" + human_speed_text(view.human_speed)
+            self.summary.setText(plan + human)
+        elif isinstance(view, HumanSpeedView):
+            self._show("human")
+            self.summary.setText(human_speed_text(view))
         else:
             self._show("none")
             self.summary.setText(NO_VIEW_TEXT)
@@ -189,6 +196,24 @@ class MethodPanel(QWidget):
 
 
 RECOVERY_TEXT = {"backup": "backing up (no progress)", "rotate": "rotating in place, then replan"}
+
+def human_speed_text(view: HumanSpeedView) -> str:
+    """The human-aware speed cap of a step, in words (nav/methods/views.HumanSpeedView)."""
+    sides = [name for name, held in zip(("right", "left"), view.held, strict=True) if held]
+    text = f"PIR holds a human on the {' and '.join(sides)}: "
+    if view.cap_m_s == math.inf:
+        return text + "nothing on the grid on that side yet, no speed cap"
+    rates = [f"{name} {h:.2f} m/s" for name, h in zip(("right", "left"), view.approach_m_s,
+                                                      strict=True) if h is not None]
+    text += f"speed capped at {view.cap_m_s:.2f} m/s"
+    if rates:
+        text += f" (approach assumed: {', '.join(rates)})"
+    if view.braking_straight is not None:
+        text += (f"; braking straight, measured {view.measured_m_s:.2f} m/s"
+                 if view.braking_straight else
+                 f"; turning as steered, measured {view.measured_m_s:.2f} m/s")
+    return text
+
 
 def _deg_text(angle_rad: float) -> str:
     return "—" if not math.isfinite(angle_rad) else f"{math.degrees(angle_rad):+.1f} deg"

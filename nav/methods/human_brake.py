@@ -94,7 +94,8 @@ class HumanBrake:
 
     def apply(self, ctx: MethodContext, values: dict) -> None:
         """Cap values["speed_m_s"] and, braking straight, set values["theta_steer_rad"] to the
-        heading (values: a decision's fields, changed in place). Call once a step."""
+        heading; while a side holds a human, values["method_view"] = the rule's HumanSpeedView
+        (values: a decision's fields, changed in place). Call once a step."""
         measured = self.measured_m_s = self.measured_speed(ctx)
         bits = ctx.human_bits
         flags = _FLAGS_BY_BITS_ID.get(id(bits))  # one of the four shared arrays, mostly
@@ -102,10 +103,12 @@ class HumanBrake:
             flags = (bool(bits[0]), bool(bits[1]))
         cap = self.speed_rule.cap(ctx, flags[0], flags[1])
         self.braking_straight = False
-        if cap == math.inf:
-            return  # no side holds a human: the decision as it was
-        if cap < values["speed_m_s"]:
-            values["speed_m_s"] = cap
-        if self.params.brake_straight and measured > cap + SPEED_TOLERANCE_M_S:
-            values["theta_steer_rad"] = float(ctx.pose.heading_rad)
-            self.braking_straight = True
+        if cap < math.inf:  # inf: no side holds a human (or no cell on it), the decision as it was
+            if cap < values["speed_m_s"]:
+                values["speed_m_s"] = cap
+            if self.params.brake_straight and measured > cap + SPEED_TOLERANCE_M_S:
+                values["theta_steer_rad"] = float(ctx.pose.heading_rad)
+                self.braking_straight = True
+        view = self.speed_rule.view(measured, self.braking_straight)
+        if view is not None:  # what the workbench shows of the braking (the method panel)
+            values["method_view"] = view

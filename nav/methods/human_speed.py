@@ -53,6 +53,8 @@ from nav.methods.human_speed_kernels import (
     human_speed_cap_kernel,
     side_gaps_kernel,
 )
+from nav.methods.views import HumanSpeedView
+from nav.types import frozen_from_fields
 
 # the entries a side's history has room for at first (0.3 s at 10 Hz keeps 4); it doubles
 # when a side fills it
@@ -176,6 +178,21 @@ class HumanSpeedRule:
         self._kept = 0  # the most entries a side keeps (0: both histories empty)
         self.cap_m_s = math.inf  # the last step's cap (inf: no human held)
         self.approach_m_s = [math.nan, math.nan]  # the last step's h per side (for tests)
+        self.held = (False, False)  # whether the last step's right / left side held a human
+
+    def view(self, measured_m_s: float | None = None,
+             braking_straight: bool | None = None) -> HumanSpeedView | None:
+        """What the last `cap` call did, for the telemetry (None: no side held a human)."""
+        held_right, held_left = held = self.held
+        if not (held_right or held_left):
+            return None
+        h_right, h_left = self.approach_m_s
+        # None, not nan, where a side is not held or has no cell: records compare equal
+        return frozen_from_fields(
+            HumanSpeedView, cap_m_s=self.cap_m_s, held=held,
+            approach_m_s=(h_right if held_right and h_right == h_right else None,
+                          h_left if held_left and h_left == h_left else None),
+            measured_m_s=measured_m_s, braking_straight=braking_straight)
 
     def history(self, side: int) -> list[tuple[float, float, float]]:
         """One side's (0 right, 1 left) history entries, oldest first (for tests)."""
@@ -192,6 +209,7 @@ class HumanSpeedRule:
         hold_s = self._hold_s
         held_right = t - self._seen_right_s <= hold_s
         held_left = t - self._seen_left_s <= hold_s
+        self.held = (held_right, held_left)
         if not (held_right or held_left):
             if self._kept:
                 self._counts.fill(0)

@@ -190,7 +190,8 @@ class PaperStar(PaperMethod):
             if cap < values["speed_m_s"]:
                 values["speed_m_s"] = cap
         values["method_view"] = PlanView(path_xy=self.planner.path_xy.copy(),
-                                         waypoint_xy=waypoint)
+                                         waypoint_xy=waypoint,
+                                         human_speed=None if rule is None else rule.view())
         return frozen_from_dict(SteeringDecision, values)
 
     _steer_goal: tuple[float, float] | None = None

@@ -1,7 +1,8 @@
 """What each baseline method shows of itself (SteeringDecision.method_view, NavTelemetry.method_view).
 
 Plain frozen records of arrays owned by the record (a timeline keeps them), in the world frame.
-The paper's methods have none (their internals are the telemetry's network and AGPM fields).
+The paper's methods have none (their internals are the telemetry's network and AGPM fields),
+but for `paper`'s human-aware braking on a step where a PIR holds a human (HumanSpeedView).
 """
 
 from __future__ import annotations
@@ -63,9 +64,27 @@ class DwaView:
 
 
 @dataclass(frozen=True)
+class HumanSpeedView:
+    """The human-aware speed cap of `paper*` and `paper` (nav/methods/human_speed.py) on a step
+    where a PIR side holds a human: the cap [m/s] (inf: no certain cell on a held side, so no
+    cap), per side (right, left) whether it holds a human and the approach speed the cap
+    assumed there [m/s] (None: not held, or no cell); for `paper`'s braking
+    (nav/methods/human_brake.py) also its measured speed [m/s] and whether it braked straight
+    (None for `paper*`)."""
+
+    cap_m_s: float
+    held: tuple[bool, bool]
+    approach_m_s: tuple[float | None, float | None]
+    measured_m_s: float | None = None
+    braking_straight: bool | None = None
+
+
+@dataclass(frozen=True)
 class PlanView:
-    """`paper*`: the path planned on the robot's grid (p, 2) [m] (empty: no path) and the
-    waypoint theta_target aims at (None: no path, the real goal is used)."""
+    """`paper*`: the path planned on the robot's grid (p, 2) [m] (empty: no path), the
+    waypoint theta_target aims at (None: no path, the real goal is used) and its human-aware
+    speed cap on a step where a PIR side holds a human (None otherwise)."""
 
     path_xy: np.ndarray
     waypoint_xy: tuple[float, float] | None
+    human_speed: HumanSpeedView | None = None

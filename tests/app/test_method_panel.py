@@ -1,5 +1,6 @@
 """Method panel and map overlay: each shows the method_view of the record it is given (records
-from short real runs of dwa, vfh*, vfh+ and paper*), and the paper's methods show none."""
+from short real runs of dwa, vfh*, vfh+ and paper*), and the paper's methods show none but
+their human-aware braking, on steps where a PIR holds a human (crowd runs)."""
 
 from __future__ import annotations
 
@@ -155,3 +156,53 @@ def test_old_timeline_records_drop_the_method_view(records):
     stripped = strip_heavy(records["dwa"])
     assert stripped.telemetry.method_view is None
     assert records["dwa"].telemetry.method_view is not None  # the original is untouched
+
+
+def crowd_record_with_a_human_held(method: str):
+    """The first record of a crowd_corridor run (seed 1) on which a PIR side holds a human."""
+    from pathlib import Path
+
+    from sim.scenario_file import load_scenario
+
+    path = Path(__file__).resolve().parents[2] / "resources" / "scenarios" / "crowd_corridor.json"
+    sim = Simulation(load_scenario(path), method=method, seed=1)
+    for _ in range(600):
+        record = sim.step()
+        view = record.telemetry.method_view
+        if method == "paper*":
+            view = view.human_speed
+        if view is not None and view.cap_m_s < math.inf:
+            return record, view
+    raise AssertionError("no PIR detection in 60 s of crowd_corridor")
+
+
+def test_papers_braking_and_paper_stars_cap_are_named_in_the_summary(qtbot):
+    from app.panels.method_panel import human_speed_text
+    from nav.methods.views import HumanSpeedView
+
+    panel = MethodPanel()
+    qtbot.addWidget(panel)
+    record, view = crowd_record_with_a_human_held("paper")
+    assert isinstance(view, HumanSpeedView)
+    panel.set_step(record)
+    text = panel.summary.text()
+    assert panel.kind == "human" and not panel.plot.isVisibleTo(panel)
+    assert f"speed capped at {view.cap_m_s:.2f} m/s" in text
+    assert ("braking straight" if view.braking_straight else "turning as steered") in text
+    assert f"measured {view.measured_m_s:.2f} m/s" in text
+    # paper*: the plan's line, then the cap's (no braking straight in paper*)
+    record, view = crowd_record_with_a_human_held("paper*")
+    panel.set_step(record)
+    plan_line, cap_line = panel.summary.text().split("\n")
+    assert plan_line.startswith(("grid path", "no path")) and "speed capped at" in cap_line
+    assert "measured" not in cap_line
+    # the words, by hand: both sides held, one with no rate yet (None), and no cell at all
+    both = HumanSpeedView(0.25, (True, True), (0.8, None), 0.4, True)
+    assert human_speed_text(both) == ("PIR holds a human on the right and left: speed capped at "
+                                      "0.25 m/s (approach assumed: right 0.80 m/s); braking "
+                                      "straight, measured 0.40 m/s")
+    none = HumanSpeedView(math.inf, (False, True), (None, None))
+    assert human_speed_text(none) == ("PIR holds a human on the left: nothing on the grid on "
+                                      "that side yet, no speed cap")
+    panel.set_step(record_of("paper"))  # no human about: the note again
+    assert panel.summary.text() == NO_VIEW_TEXT

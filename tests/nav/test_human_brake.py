@@ -4,6 +4,7 @@ detection leaves the decision alone; the traced crowd contact in closed loop."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,6 +14,7 @@ from nav.methods.base import HUMAN_BITS_BY_FLAGS, NO_HUMAN_BITS, MethodContext, 
 from nav.methods.human_brake import HumanBrake, PaperParams
 from nav.methods.human_speed import HumanSpeedParams
 from nav.methods.paper_star import PaperStarParams
+from nav.methods.views import HumanSpeedView
 from nav.params import NavParams, RobotParams, SteeringParams
 from nav.steering import motion_command
 from nav.types import MotionCommand, Pose2D
@@ -65,8 +67,12 @@ def test_human_on_the_left_and_a_left_turn_brakes_straight():
     b.apply(ctx_at(0.1, 0.55, grid), values)
     assert b.measured_m_s == pytest.approx(0.17)
     assert b.speed_rule.cap_m_s == 0.0
+    view = values.pop("method_view")  # what the workbench shows of the braking
     assert values == {"speed_m_s": 0.0, "theta_steer_rad": 0.0, "correction_rad": 0.1}
     assert b.braking_straight
+    # the left side holds the walker, seen for the first time: h = a walking 1.3 m/s
+    assert view == HumanSpeedView(0.0, (False, True), (None, 1.3), b.measured_m_s, True)
+    assert view.measured_m_s == pytest.approx(0.17)
     robot, steering = RobotParams(), SteeringParams()
     braked = motion_command(0.0, values["theta_steer_rad"], values["speed_m_s"], robot,
                             steering)
@@ -110,6 +116,7 @@ def test_brake_straight_off_keeps_the_turn():
     b.apply(ctx_at(0.0, 0.50, grid, bits=NO_HUMAN_BITS), decision(0.3, 0.0))
     values = decision(0.12, 0.5)
     b.apply(ctx_at(0.1, 0.55, grid), values)
+    assert values.pop("method_view").braking_straight is False
     assert values == {"speed_m_s": 0.0, "theta_steer_rad": 0.5, "correction_rad": 0.1}
 
 
@@ -119,13 +126,13 @@ def test_no_detection_leaves_the_decision_alone():
     b.apply(ctx_at(0.0, 0.40, grid, bits=NO_HUMAN_BITS), decision(0.3, 0.0))
     values = decision(0.5, 0.7)
     b.apply(ctx_at(0.1, 0.55, grid, bits=NO_HUMAN_BITS), values)  # 1.5 m/s measured
-    assert values == decision(0.5, 0.7) and not b.braking_straight
+    assert values == decision(0.5, 0.7) and not b.braking_straight  # and no method_view
     assert b.speed_rule.cap_m_s == math.inf
     # held 1 s after the left PIR fired, then released
     b.apply(ctx_at(0.2, 0.55, grid), decision(0.5, 0.7))
     held = decision(0.5, 0.7)
     b.apply(ctx_at(1.2, 0.55, grid, bits=NO_HUMAN_BITS), held)
-    assert held["speed_m_s"] == 0.0
+    assert held["speed_m_s"] == 0.0 and held["method_view"].held == (False, True)
     released = decision(0.5, 0.7)
     b.apply(ctx_at(1.3, 0.55, grid, bits=NO_HUMAN_BITS), released)
     assert released == decision(0.5, 0.7)
@@ -186,3 +193,36 @@ def test_shared_human_bits_read_as_fresh_arrays():
         results.append(out)
     assert repr(results[0]) == repr(results[1])
     assert results[0][0][1] == math.inf and results[0][1][1] < 0.5  # the right PIR capped
+
+
+@pytest.mark.parametrize("method", ["paper", "paper*"])
+def test_the_telemetry_shows_the_cap_while_a_side_holds_a_human(method):
+    # what the method panel shows: a HumanSpeedView on the steps where a PIR fired within the
+    # last hold_s (1 s), none on the others; the commanded speed never above its cap
+    from sim.engine import Simulation
+    from sim.scenario_file import load_scenario
+
+    sim = Simulation(load_scenario("resources/scenarios/crowd_corridor.json"), method=method,
+                     seed=1)
+    last_fired_s = -math.inf
+    shown = 0
+    for _ in range(400):
+        record = sim.step()
+        tel = record.telemetry
+        if tel.human_bits.any():
+            last_fired_s = record.time_s
+        view = tel.method_view.human_speed if method == "paper*" else tel.method_view
+        held = record.time_s - last_fired_s <= 1.0 + 1e-9
+        assert (view is not None) == held, record.time_s
+        if view is not None:
+            shown += 1
+            assert isinstance(view, HumanSpeedView) and (view.held[0] or view.held[1])
+            # built without its __init__ (frozen_from_fields): exactly its fields, frozen
+            fields = [f.name for f in dataclasses.fields(HumanSpeedView)]
+            assert list(vars(view)) == fields
+            assert view == HumanSpeedView(**vars(view))
+            with pytest.raises(dataclasses.FrozenInstanceError):
+                view.cap_m_s = 0.0
+            assert tel.command.v_m_s <= view.cap_m_s + 1e-9
+            assert (view.braking_straight is None) == (method == "paper*")
+    assert shown > 20
