@@ -104,9 +104,10 @@ class Simulation:
         if network is None and shipped is not None and shipped[0] == self.nav_params.network:
             network = shipped[1]  # the shipped weights read by an earlier reset
         try:
-            self.navigator = self._navigator_cls(self.nav_params, method=self.method,
-                                                 fusion=self.fusion, network=network,
-                                                 rng=np.random.default_rng(nav_seq))
+            self.navigator = self._navigator_cls(
+                self.nav_params, method=self.method, fusion=self.fusion, network=network,
+                rng=np.random.default_rng(nav_seq),
+                method_params=self.scenario.method_params.get(self.method))
         except (KeyError, TypeError, ValueError) as exc:
             raise SimulationError(str(exc).strip("'\"")) from None
         if (self._network is None and self.nav_params.network.weights_file == "default"

@@ -190,6 +190,9 @@ class Scenario:
     sim: SimParams = field(default_factory=SimParams)
     method: str = "paper"
     fusion: str = "ekf"
+    # a method's own parameters (nav/methods: `Method.params_class`) by method name; a method
+    # not named runs with its defaults
+    method_params: dict[str, Any] = field(default_factory=dict)
 
     def nav_params(self) -> NavParams:
         """`nav` with localization.gps_receivers_m filled from gps_receivers (robot as in nav)."""
@@ -371,3 +374,27 @@ def validate_scenario(sc: Scenario) -> None:
         except ValueError as exc:
             field_path, _, why = str(exc).partition(": ")
             raise ScenarioError(f"{prefix}.{field_path}", why or str(exc)) from None
+    if not isinstance(sc.method_params, dict):
+        raise ScenarioError("method_params", "must be a dict of method name -> parameters")
+    for name, params in sc.method_params.items():
+        _validate_method_params(name, params)
+
+
+def _validate_method_params(name: Any, params: Any) -> None:
+    """A method's own parameter set: a known method that has one, of its class, valid."""
+    from nav.methods.base import UnknownMethodError, method_class  # nav imports nothing of sim
+
+    path = f"method_params.{name}"
+    try:
+        params_class = method_class(name).params_class
+    except (UnknownMethodError, TypeError):
+        raise ScenarioError(path, f"unknown method {_short_repr(name)}") from None
+    if params_class is None:
+        raise ScenarioError(path, f"{name} has no parameters of its own")
+    if not isinstance(params, params_class):
+        raise ScenarioError(path, f"must be a {params_class.__name__}, got "
+                            f"{type(params).__name__}")
+    try:
+        params.validate()
+    except ValueError as exc:
+        raise ScenarioError(path, str(exc)) from None

@@ -11,7 +11,8 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import fields, replace
+import typing
+from dataclasses import fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -64,7 +65,9 @@ def _params_to_dict(params: Any, skip: set[str] = frozenset()) -> dict[str, Any]
         value = getattr(params, f.name)
         if f.name in skip or value == getattr(default, f.name):
             continue
-        if f.name.endswith("_rad"):
+        if is_dataclass(value):  # a nested parameter set (a method's): its changed fields
+            out[f.name] = _params_to_dict(value)
+        elif f.name.endswith("_rad"):
             out[f.name[:-4] + "_deg"] = _to_deg(value)
         else:
             out[f.name] = list(value) if isinstance(value, tuple) else value
@@ -97,6 +100,13 @@ def _parse_value(value: Any, type_text: str, path: str, degrees: bool) -> Any:
     return math.radians(v) if degrees else v
 
 
+def _nested_params_class(cls: type, name: str) -> type | None:
+    """The parameter class a field of `cls` holds (`X` or `X | None`), None for a plain value."""
+    hint = typing.get_type_hints(cls)[name]
+    candidates = [t for t in (typing.get_args(hint) or (hint,)) if t is not type(None)]
+    return candidates[0] if len(candidates) == 1 and is_dataclass(candidates[0]) else None
+
+
 def _params_from_dict(cls: type, data: Any, path: str, skip: set[str] = frozenset()) -> Any:
     if not isinstance(data, dict):
         raise ScenarioError(path, f"must be an object, got {type(data).__name__}")
@@ -110,8 +120,32 @@ def _params_from_dict(cls: type, data: Any, path: str, skip: set[str] = frozense
         if f is None or name in skip or (name.endswith("_rad") and not degrees):
             hint = f" (write {key[:-4]}_deg in degrees)" if key.endswith("_rad") else ""
             raise ScenarioError(f"{path}.{key}", f"unknown field{hint}")
-        changes[name] = _parse_value(value, str(f.type), f"{path}.{key}", degrees)
+        nested = _nested_params_class(cls, name)
+        if nested is not None and value is not None:  # a nested set: its fields, by name
+            changes[name] = _params_from_dict(nested, value, f"{path}.{key}")
+        else:
+            changes[name] = _parse_value(value, str(f.type), f"{path}.{key}", degrees)
     return replace(cls(), **changes)
+
+
+def _method_params_from_dict(data: Any) -> dict[str, Any]:
+    """{method name: its parameter set} from the file's `method_params` object (checked by
+    validate_scenario: a known method with parameters of its own, valid values)."""
+    from nav.methods.base import UnknownMethodError, method_class
+
+    if not isinstance(data, dict):
+        raise ScenarioError("method_params", f"must be an object, got {type(data).__name__}")
+    out = {}
+    for name, body in data.items():
+        path = f"method_params.{name}"
+        try:
+            params_class = method_class(name).params_class
+        except UnknownMethodError:
+            raise ScenarioError(path, f"unknown method {_short_repr(name)}") from None
+        if params_class is None:
+            raise ScenarioError(path, f"{name} has no parameters of its own")
+        out[name] = _params_from_dict(params_class, body, path)
+    return out
 
 
 def _nav_from_dict(data: Any) -> NavParams:
@@ -144,7 +178,7 @@ def _nav_to_dict(nav: NavParams) -> dict[str, Any]:
 
 _TOP_KEYS = {"format", "version", "name", "description", "bounds_m", "obstacles", "humans",
              "traps", "gps_receivers", "start", "goal", "goal_tolerance_m", "time_limit_s",
-             "raster", "nav", "sim", "method", "fusion"}
+             "raster", "nav", "sim", "method", "method_params", "fusion"}
 _REQUIRED_TOP = ("format", "version", "name", "bounds_m", "start", "goal")
 _MISSING = object()
 
@@ -309,7 +343,8 @@ def scenario_from_dict(data: Any, *, base_dir: str | os.PathLike | None = None) 
         time_limit_s=_finite(d.get("time_limit_s", 120.0), "time_limit_s"),
         raster=raster, nav=_nav_from_dict(d.get("nav", {})),
         sim=_params_from_dict(SimParams, d.get("sim", {}), "sim"),
-        method=_str(d, "method", "", "paper"), fusion=_str(d, "fusion", "", "ekf"))
+        method=_str(d, "method", "", "paper"), fusion=_str(d, "fusion", "", "ekf"),
+        method_params=_method_params_from_dict(d.get("method_params", {})))
     validate_scenario(sc)
     return sc
 
@@ -349,6 +384,10 @@ def scenario_to_dict(sc: Scenario, *, base_dir: str | os.PathLike | None = None
     sim = _params_to_dict(sc.sim)
     if sim:
         out["sim"] = sim
+    method_params = {name: _params_to_dict(params)
+                     for name, params in sorted(sc.method_params.items())}
+    if method_params:
+        out["method_params"] = method_params  # {} for a method's defaults: still named
     return out
 
 

@@ -159,9 +159,11 @@ def robot_contacts(scenario_name, seed, brake_on):
     from sim.scenario_file import load_scenario
 
     scenario = load_scenario(f"resources/scenarios/{scenario_name}.json")
+    if not brake_on:  # the literal paper, as a scenario file asks for it
+        scenario.method_params = {"paper": PaperParams(human_speed=HumanSpeedParams(
+            enabled=False))}
     sim = Simulation(scenario, method="paper", seed=seed)
-    if not brake_on:
-        sim.navigator._method._human_brake = None  # the literal paper
+    assert (sim.navigator._method._human_brake is not None) == brake_on
     acc = SocialAccumulator(scenario.humans, sim.nav_params.robot.radius_m)
     sim.run(60.0, on_step=acc.add)
     return acc.result().robot_contacts

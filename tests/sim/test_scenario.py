@@ -107,6 +107,19 @@ def _write(tmp_path: Path, data, name="bad.json") -> Path:
     (lambda d: d.update(sim={"gps_rate_hz": 0.0}), "sim.gps_rate_hz: must be a number in (0, 1000]"),
     (lambda d: d.update(sim={"physics_substeps": 2.5}), "sim.physics_substeps: must be an int"),
     (lambda d: d.update(fusion="magic"), "fusion: must be one of"),
+    (lambda d: d.update(method_params=[]), "method_params: must be an object, got list"),
+    (lambda d: d.update(method_params={"nope": {}}), "method_params.nope: unknown method 'nope'"),
+    (lambda d: d.update(method_params={"vfh": {}}), "method_params.vfh: vfh has no parameters"),
+    (lambda d: d.update(method_params={"paper": {"brake": 1}}),
+     "method_params.paper.brake: unknown field"),
+    (lambda d: d.update(method_params={"paper": {"brake_straight": 1}}),
+     "method_params.paper.brake_straight: must be true or false, got 1"),
+    (lambda d: d.update(method_params={"paper": {"human_speed": {"enabled": "no"}}}),
+     "method_params.paper.human_speed.enabled: must be true or false"),
+    (lambda d: d.update(method_params={"paper": {"human_speed": {"hold_s": -1.0}}}),
+     "method_params.paper: human_speed.hold_s: must be"),
+    (lambda d: d.update(method_params={"paper": {"human_speed": 3}}),
+     "method_params.paper.human_speed: must be an object, got int"),
 ])
 def test_bad_values_name_file_and_field(tmp_path, mutate, message):
     data = _base()
@@ -200,3 +213,31 @@ def test_library_files_load_and_compile(tmp_path):
     write_library(tmp_path)
     for f in files:
         assert (tmp_path / f.name).read_text() == f.read_text()
+
+
+def test_method_params_load_save_and_reach_the_navigator(tmp_path):
+    from nav.methods.human_brake import PaperParams
+    from nav.methods.human_speed import HumanSpeedParams
+    from nav.methods.paper_star import PaperStarParams
+    from sim.engine import Simulation
+
+    data = _base()
+    data["method_params"] = {"paper": {"human_speed": {"enabled": False}},
+                             "paper*": {"human_speed": {"hold_s": 0.5}, "follow_path": False}}
+    sc = load_scenario(_write(tmp_path, data, "params.json"))
+    literal = PaperParams(human_speed=HumanSpeedParams(enabled=False))
+    assert sc.method_params == {
+        "paper": literal,
+        "paper*": PaperStarParams(human_speed=HumanSpeedParams(hold_s=0.5), follow_path=False)}
+    # saved as the changed fields only, nested; loads back equal
+    out = scenario_to_dict(sc)
+    assert out["method_params"] == {"paper": {"human_speed": {"enabled": False}},
+                                    "paper*": {"follow_path": False,
+                                               "human_speed": {"hold_s": 0.5}}}
+    assert scenario_from_dict(json.loads(json.dumps(out))).method_params == sc.method_params
+    assert "method_params" not in scenario_to_dict(scenario_from_dict(_base()))
+    # the simulation hands the scenario's method its own parameters, the others their defaults
+    assert Simulation(sc, method="paper").navigator._method.method_params == literal
+    assert Simulation(sc, method="paper").navigator._method._human_brake is None
+    assert Simulation(sc, method="dwa").navigator._method.method_params == \
+        Simulation(scenario_from_dict(_base()), method="dwa").navigator._method.method_params
