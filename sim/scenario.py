@@ -380,9 +380,11 @@ def validate_scenario(sc: Scenario) -> None:
         _validate_method_params(name, params)
 
 
-def _validate_method_params(name: Any, params: Any) -> None:
-    """A method's own parameter set: a known method that has one, of its class, valid."""
-    from nav.methods.base import UnknownMethodError, method_class  # nav imports nothing of sim
+def method_params_class(name: Any) -> type:
+    """The parameter class of the method called `name` (`Method.params_class`); ScenarioError
+    at `method_params.<name>` for an unknown method or one without parameters of its own."""
+    # imported here: the method registry loads every method's module (and its kernels)
+    from nav.methods.base import UnknownMethodError, method_class
 
     path = f"method_params.{name}"
     try:
@@ -391,6 +393,13 @@ def _validate_method_params(name: Any, params: Any) -> None:
         raise ScenarioError(path, f"unknown method {_short_repr(name)}") from None
     if params_class is None:
         raise ScenarioError(path, f"{name} has no parameters of its own")
+    return params_class
+
+
+def _validate_method_params(name: Any, params: Any) -> None:
+    """A method's own parameter set: a known method that has one, of its class, valid."""
+    params_class = method_params_class(name)
+    path = f"method_params.{name}"
     if not isinstance(params, params_class):
         raise ScenarioError(path, f"must be a {params_class.__name__}, got "
                             f"{type(params).__name__}")

@@ -36,6 +36,7 @@ from sim.scenario import (
     _finite,
     _point,
     _short_repr,
+    method_params_class,
     validate_scenario,
 )
 
@@ -130,22 +131,11 @@ def _params_from_dict(cls: type, data: Any, path: str, skip: set[str] = frozense
 
 def _method_params_from_dict(data: Any) -> dict[str, Any]:
     """{method name: its parameter set} from the file's `method_params` object (checked by
-    validate_scenario: a known method with parameters of its own, valid values)."""
-    from nav.methods.base import UnknownMethodError, method_class
-
+    validate_scenario: their values)."""
     if not isinstance(data, dict):
         raise ScenarioError("method_params", f"must be an object, got {type(data).__name__}")
-    out = {}
-    for name, body in data.items():
-        path = f"method_params.{name}"
-        try:
-            params_class = method_class(name).params_class
-        except UnknownMethodError:
-            raise ScenarioError(path, f"unknown method {_short_repr(name)}") from None
-        if params_class is None:
-            raise ScenarioError(path, f"{name} has no parameters of its own")
-        out[name] = _params_from_dict(params_class, body, path)
-    return out
+    return {name: _params_from_dict(method_params_class(name), body, f"method_params.{name}")
+            for name, body in data.items()}
 
 
 def _nav_from_dict(data: Any) -> NavParams:
