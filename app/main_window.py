@@ -469,10 +469,13 @@ class MainWindow(QMainWindow):
             self.frame_painter.forget_views()
         self.map_view.set_scenario(scenario, fit=fit)
         self.map_view.clear_live()
+        params = self.panels.get("ParametersPanel")
+        if fit and params is not None and hasattr(params, "set_scenario"):
+            params.set_scenario(scenario)
+        if params is not None and hasattr(params, "set_method"):
+            # the method chosen in the toolbar (a reset): its own parameters in the Method tab
+            params.set_method(self.controller.method, scenario.method_params)
         if fit:
-            params = self.panels.get("ParametersPanel")
-            if params is not None and hasattr(params, "set_scenario"):
-                params.set_scenario(scenario)
             localization = self.panels.get("LocalizationPanel")
             if localization is not None and hasattr(localization, "forget_ranges"):
                 localization.forget_ranges()  # a reset of the same scenario keeps them

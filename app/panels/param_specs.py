@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,13 +28,17 @@ DEG_PER_RAD = 180.0 / math.pi
 NAV_SECTIONS = ("robot", "vfh", "network", "steering", "agpm", "localization")
 SIM_SECTION = "sim"
 ALL_SECTIONS = (*NAV_SECTIONS, SIM_SECTION)
+# The running method's own parameters (scenario.method_params[method], e.g. PaperParams).
+METHOD_SECTION = "method"
 SECTION_TITLES = {"robot": "Robot", "vfh": "VFH", "network": "Network", "steering": "Steering",
-                  "agpm": "AGPM", "localization": "Localization", "sim": "Simulator"}
+                  "agpm": "AGPM", "localization": "Localization", "sim": "Simulator",
+                  "method": "Method"}
 # Owned by the map editor (receivers are dragged on the map), not by the parameter panel.
 SKIPPED_FIELDS = {("localization", "gps_receivers_m")}
 
 # Suffix -> (display unit, scale from stored to display). Longest suffix wins.
 _SUFFIX_UNITS: tuple[tuple[str, str, float], ...] = (
+    ("_rad_s2", "deg/s²", DEG_PER_RAD),
     ("_m_s2", "m/s²", 1.0),
     ("_rad_s", "deg/s", DEG_PER_RAD),
     ("_m_s", "m/s", 1.0),
@@ -55,9 +60,12 @@ class ParamValueError(ValueError):
 class ParamSpec:
     """How one parameter is shown and edited.
 
-    kind: "float", "int", "bool", "str" or "floats" (a tuple of `count` numbers typed
-        comma-separated).
+    kind: "float", "int", "bool", "str", "floats" (a tuple of `count` numbers typed
+        comma-separated) or "present" (a check box: a method's optional nested set, e.g. dwa's
+        plan, is used (its fields apply) or None).
     optional: an empty text means None (e.g. robot.sensor_mount_radius_m).
+    finite: False lets "inf" through (a method's fields: its validate() decides, e.g. the
+        grid plan's lethal_factor, where inf means never).
     """
 
     section: str
@@ -70,6 +78,7 @@ class ParamSpec:
     count: int = 0
     optional: bool = False
     tooltip: str = ""
+    finite: bool = True
 
     @property
     def key(self) -> str:
@@ -77,13 +86,14 @@ class ParamSpec:
 
     @property
     def label(self) -> str:
-        """The field name without its unit suffix, e.g. "max speed" for max_speed_m_s."""
+        """The field name without its unit suffix, e.g. "max speed" for max_speed_m_s (a
+        nested field: "human speed: approach" for human_speed.approach_m_s)."""
         name = self.name
         for suffix, _unit, _scale in _SUFFIX_UNITS:
             if name.endswith(suffix) and len(name) > len(suffix):
                 name = name[: -len(suffix)]
                 break
-        return name.replace("_", " ")
+        return name.replace("_", " ").replace(".", ": ")
 
     def describe_range(self) -> str:
         lo = "" if math.isinf(self.minimum) else _fmt(self.minimum)
@@ -99,6 +109,8 @@ class ParamSpec:
             return ""
         if self.kind == "bool":
             return "true" if value else "false"
+        if self.kind == "present":
+            return "true" if value is not None and value is not False else "false"
         if self.kind == "str":
             return str(value)
         if self.kind == "int":
@@ -116,7 +128,7 @@ class ParamSpec:
             if not text:
                 raise self._error("must not be empty")
             return text
-        if self.kind == "bool":
+        if self.kind in ("bool", "present"):
             lowered = text.lower()
             if lowered in ("true", "1", "yes", "on"):
                 return True
@@ -147,8 +159,9 @@ class ParamSpec:
             value = float(text.strip())
         except ValueError:
             raise self._error(f"must be a number, got {text.strip()!r}", where) from None
-        if not math.isfinite(value):
-            raise self._error(f"must be a finite number, got {text.strip()!r}", where)
+        if math.isnan(value) or (self.finite and math.isinf(value)):
+            finite = "finite " if self.finite else ""
+            raise self._error(f"must be a {finite}number, got {text.strip()!r}", where)
         self._check_range(value, where)
         return value
 
@@ -279,7 +292,7 @@ def _kind_of(value: Any, field_type: Any) -> tuple[str, int, bool]:
     optional = "None" in type_text
     if isinstance(value, bool):
         return "bool", 0, optional
-    if isinstance(value, int):
+    if isinstance(value, int) and not ("float" in type_text and "int" not in type_text):
         return "int", 0, optional
     if isinstance(value, str):
         return "str", 0, optional
@@ -322,3 +335,84 @@ def all_specs(nav: NavParams, sim: Any) -> dict[str, list[ParamSpec]]:
     out = {name: section_specs(name, getattr(nav, name)) for name in NAV_SECTIONS}
     out[SIM_SECTION] = section_specs(SIM_SECTION, sim)
     return out
+
+
+# -- a method's own parameters ----------------------------------------------------------------
+def _nested_class(cls: type, name: str) -> tuple[type | None, bool]:
+    """(the parameter class field `name` of `cls` holds, whether it may be None); (None, _)
+    for a plain value."""
+    hint = typing.get_type_hints(cls)[name]
+    args = typing.get_args(hint) or (hint,)
+    candidates = [t for t in args if t is not type(None)]
+    nested = candidates[0] if len(candidates) == 1 and dataclasses.is_dataclass(candidates[0]) else None
+    return nested, type(None) in args
+
+
+def method_specs(params: Any, prefix: str = "") -> list[ParamSpec]:
+    """Specs for a method's own parameter set (e.g. nav.methods.human_brake.PaperParams): each
+    field under section "method", a nested set's fields under dotted names
+    ("human_speed.enabled"), and before the fields of a set that may be None (dwa's plan and
+    recovery) a "present" check box named after it. Units come from the names as elsewhere;
+    there are no ranges: the set's own validate() judges the values (inf allowed where it is)."""
+    if not dataclasses.is_dataclass(params) or isinstance(params, type):
+        raise TypeError(f"method parameters: expected a parameter dataclass, got "
+                        f"{type(params).__name__}")
+    cls = type(params)
+    doc = (cls.__doc__ or "").strip().split("\n")[0]
+    specs: list[ParamSpec] = []
+    for f in dataclasses.fields(cls):
+        name = f"{prefix}{f.name}"
+        value = getattr(params, f.name)
+        nested, may_be_none = _nested_class(cls, f.name)
+        if nested is not None:
+            if may_be_none:
+                specs.append(ParamSpec(
+                    section=METHOD_SECTION, name=name, kind="present",
+                    tooltip=f"{name}: use {nested.__name__} (unchecked: none). {doc}"))
+            specs.extend(method_specs(value if value is not None else nested(), f"{name}."))
+            continue
+        spec = spec_for(METHOD_SECTION, name, value, f.type)
+        tip = f"{cls.__name__}.{f.name}{f' [{spec.unit}]' if spec.unit else ''}: {doc}"
+        specs.append(dataclasses.replace(spec, tooltip=tip, finite=False))
+    return specs
+
+
+def method_value(params: Any, dotted: str) -> Any:
+    """The stored value of a dotted method field ("human_speed.enabled"; a "present" field:
+    its set or None). An unused (None) set shows its class's defaults."""
+    head, _, rest = dotted.partition(".")
+    value = getattr(params, head)
+    if not rest:
+        return value
+    if value is None:
+        value = _nested_class(type(params), head)[0]()
+    return method_value(value, rest)
+
+
+def method_params_with(params: Any, values: dict[str, Any]) -> Any:
+    """`params` with the dotted field values of `values` (a "present" field's value False: the
+    set becomes None, True: its fields apply, on the class's defaults if it was None)."""
+    own: dict[str, Any] = {}
+    nested_values: dict[str, dict[str, Any]] = {}
+    for dotted, value in values.items():
+        head, _, rest = dotted.partition(".")
+        if rest:
+            nested_values.setdefault(head, {})[rest] = value
+        else:
+            own[head] = value
+    changes: dict[str, Any] = {}
+    cls = type(params)
+    for f in dataclasses.fields(cls):
+        nested, may_be_none = _nested_class(cls, f.name)
+        if nested is None:
+            if f.name in own:
+                changes[f.name] = own[f.name]
+            continue
+        current = getattr(params, f.name)
+        present = own.get(f.name, current is not None) if may_be_none else True
+        if not present:
+            changes[f.name] = None
+        elif f.name in nested_values or current is None:
+            base = current if current is not None else nested()
+            changes[f.name] = method_params_with(base, nested_values.get(f.name, {}))
+    return dataclasses.replace(params, **changes)

@@ -108,6 +108,29 @@ def test_parameter_change_through_the_parameters_panel_reaches_the_navigator(mai
     assert np.array_equal(record.telemetry.pod_binary, record.telemetry.spod > 275.0)
 
 
+def test_a_method_parameter_set_in_the_panel_reaches_the_running_method(main_window,
+                                                                       load_bundled):
+    window = main_window
+    window.load_scenario(load_bundled("fig12_human_obstacle"))
+    panel = window.panels["ParametersPanel"]
+    toolbar = window.run_toolbar
+    toolbar.method_combo.setCurrentText("dwa")  # the toolbar's choice resets the run
+    assert panel.method == "dwa"
+    assert panel.tabs.tabText(panel.tabs.count() - 1) == "Method: dwa"
+    toolbar.method_combo.setCurrentText("paper")
+    assert panel.tabs.tabText(panel.tabs.count() - 1) == "Method: paper"
+    panel.editor("method.human_speed.enabled").setChecked(False)
+    assert panel.apply() is not None
+    scenario = window.controller.scenario
+    assert scenario.method_params["paper"].human_speed.enabled is False
+    assert window.controller.modified
+    assert window.controller.session.navigator._method.method_params == \
+        scenario.method_params["paper"]
+    # saved with the scenario: only the changed field
+    assert scenario_to_dict(scenario)["method_params"] == {
+        "paper": {"human_speed": {"enabled": False}}}
+
+
 def test_malformed_scenario_file_shows_an_error_and_keeps_the_old_scenario(main_window,
                                                                            load_bundled,
                                                                            dialogs, tmp_path):

@@ -103,7 +103,7 @@ def test_valid_value_applies_and_emits_params(qtbot):
     assert panel.errors() == {} and panel.message.text() == ""
     with qtbot.waitSignal(panel.sigParametersChanged) as blocker:
         panel.apply_button.click()
-    nav, sim = blocker.args
+    nav, sim, _method_params = blocker.args
     assert nav.steering.collision_radius_m == 1.25
     assert nav.agpm.trap_direction_error_deg == 120.0
     assert nav.robot.max_omega_rad_s == pytest.approx(math.pi / 2)
@@ -164,3 +164,144 @@ def test_bundled_scenario_round_trips_unchanged(qtbot):
         panel.apply()
     # Nothing typed: every value, radians included, comes back bit for bit.
     assert blocker.args[0] == scenario.nav and blocker.args[1] == scenario.sim
+
+
+# ---------------------------------------------------------------------- a method's own parameters
+def test_method_specs_flatten_nested_sets_with_units_and_presence_boxes():
+    from app.panels.param_specs import method_specs
+    from nav.methods.dwa import DwaParams
+    from nav.methods.human_brake import PaperParams
+
+    paper = {s.name: s for s in method_specs(PaperParams())}
+    assert list(paper) == ["human_speed.enabled", "human_speed.approach_m_s",
+                           "human_speed.approach_accel_m_s2", "human_speed.rate_window_s",
+                           "human_speed.margin_m", "human_speed.hold_s", "human_speed.reach_m",
+                           "brake_straight"]
+    assert paper["human_speed.enabled"].kind == "bool"
+    assert paper["human_speed.approach_m_s"].unit == "m/s"
+    assert paper["human_speed.approach_m_s"].label == "human speed: approach"
+    assert paper["human_speed.approach_m_s"].key == "method.human_speed.approach_m_s"
+    dwa = {s.name: s for s in method_specs(DwaParams())}
+    assert dwa["plan"].kind == "present" and dwa["recovery"].kind == "present"
+    assert dwa["plan.lethal_m"].kind == "float"
+    # radians shown in degrees, angular acceleration too
+    assert dwa["recovery.rotate_rad"].format_value(math.pi) == "180"
+    assert dwa["brake_rad_s2"].unit == "deg/s²"
+    assert dwa["brake_rad_s2"].optional  # float | None: empty text = None
+    assert dwa["brake_rad_s2"].parse("") is None
+    # inf passes (the set's validate decides; the plan's lethal_factor inf = never), NaN not
+    assert dwa["plan.lethal_factor"].parse("inf") == math.inf
+    with pytest.raises(ParamValueError, match="method.plan.lethal_factor: must be a number"):
+        dwa["plan.lethal_factor"].parse("nan")
+
+
+def test_method_params_with_sets_nested_values_and_drops_or_restores_optional_sets():
+    from app.panels.param_specs import method_params_with, method_value
+    from nav.methods.dwa import DwaParams, DwaRecoveryParams
+    from nav.methods.grid_plan import GridPlanParams
+    from nav.methods.human_brake import PaperParams
+
+    literal = method_params_with(PaperParams(), {"human_speed.enabled": False})
+    assert literal.human_speed.enabled is False
+    assert literal.human_speed.hold_s == PaperParams().human_speed.hold_s
+    assert literal.brake_straight is True
+    dwa = DwaParams()
+    no_plan = method_params_with(dwa, {"plan": False, "recovery.patience_s": 2.5})
+    assert no_plan.plan is None
+    assert no_plan.recovery == DwaRecoveryParams(patience_s=2.5)
+    assert no_plan.v_samples == dwa.v_samples
+    # an unused set shows its class's defaults; switched on again it starts from them
+    assert method_value(no_plan, "plan.lethal_m") == GridPlanParams().lethal_m
+    assert method_value(no_plan, "plan") is None
+    again = method_params_with(no_plan, {"plan": True, "plan.lookahead_m": 1.5})
+    assert again.plan == GridPlanParams(lookahead_m=1.5)
+
+
+def _scenario(method, method_params=None):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(nav=NavParams(), sim=SimParams(), method=method,
+                           method_params=method_params or {})
+
+
+def test_method_tab_shows_the_method_and_apply_emits_its_changed_set(qtbot):
+    from app.panels import ParametersPanel
+    from nav.methods.human_brake import PaperParams
+
+    panel = ParametersPanel()
+    qtbot.addWidget(panel)
+    panel.set_scenario(_scenario("paper"))
+    titles = [panel.tabs.tabText(i) for i in range(panel.tabs.count())]
+    assert titles[-1] == "Method: paper"
+    assert panel.editor("method.human_speed.enabled").isChecked()
+    assert panel.editor("method.human_speed.hold_s").text() == "1"
+    panel.editor("method.human_speed.enabled").setChecked(False)
+    _type(qtbot, panel, "method.human_speed.hold_s", "0.5")
+    with qtbot.waitSignal(panel.sigParametersChanged) as blocker:
+        panel.apply_button.click()
+    nav, sim, method_params = blocker.args
+    assert nav == NavParams() and sim == SimParams()
+    expected = PaperParams()
+    expected = dataclasses.replace(expected, human_speed=dataclasses.replace(
+        expected.human_speed, enabled=False, hold_s=0.5))
+    assert method_params == {"paper": expected}
+    assert panel.method_params() == {"paper": expected}
+
+
+def test_method_tab_refuses_bad_text_and_what_the_set_validate_refuses(qtbot):
+    from app.panels import ParametersPanel
+
+    panel = ParametersPanel()
+    qtbot.addWidget(panel)
+    panel.set_scenario(_scenario("paper"))
+    _type(qtbot, panel, "method.human_speed.margin_m", "abc")
+    assert "method.human_speed.margin_m: must be a number" in panel.message.text()
+    with qtbot.assertNotEmitted(panel.sigParametersChanged):
+        assert panel.apply() is None
+    _type(qtbot, panel, "method.human_speed.margin_m", "0.05")
+    _type(qtbot, panel, "method.human_speed.hold_s", "-1")
+    with qtbot.assertNotEmitted(panel.sigParametersChanged):
+        assert panel.apply() is None
+    assert "Not applied: method_params.paper.human_speed.hold_s" in panel.message.text()
+    assert panel.method_params() == {}  # nothing stored
+
+
+def test_an_unused_optional_set_greys_its_fields_and_applies_as_none(qtbot):
+    from app.panels import ParametersPanel
+
+    panel = ParametersPanel()
+    qtbot.addWidget(panel)
+    panel.set_scenario(_scenario("dwa"))
+    plan_box = panel.editor("method.plan")
+    assert plan_box.isChecked() and panel.editor("method.plan.lethal_m").isEnabled()
+    plan_box.setChecked(False)
+    assert not panel.editor("method.plan.lethal_m").isEnabled()
+    assert panel.editor("method.recovery.patience_s").isEnabled()
+    # what a greyed-out field says does not matter: the set is not used
+    panel.editor("method.plan.lethal_m").setText("abc")
+    with qtbot.waitSignal(panel.sigParametersChanged) as blocker:
+        panel.apply()
+    assert blocker.args[2]["dwa"].plan is None
+    panel.set_scenario(_scenario("dwa", blocker.args[2]))
+    assert not panel.editor("method.plan").isChecked()
+    assert not panel.editor("method.plan.lethal_m").isEnabled()
+
+
+def test_a_method_without_parameters_has_no_method_tab_and_switching_rebuilds(qtbot):
+    from app.panels import ParametersPanel
+    from nav.methods.human_brake import PaperParams
+
+    panel = ParametersPanel()
+    qtbot.addWidget(panel)
+    literal = {"paper": dataclasses.replace(PaperParams(), brake_straight=False)}
+    panel.set_scenario(_scenario("vfh", literal))
+    titles = [panel.tabs.tabText(i) for i in range(panel.tabs.count())]
+    assert not any(t.startswith("Method") for t in titles)
+    with pytest.raises(KeyError):
+        panel.editor("method.brake_straight")
+    with qtbot.waitSignal(panel.sigParametersChanged) as blocker:
+        panel.apply()
+    assert blocker.args[2] == literal  # the other methods' sets are kept
+    panel.set_method("paper", literal)
+    assert not panel.editor("method.brake_straight").isChecked()
+    assert panel.tabs.tabText(panel.tabs.count() - 1) == "Method: paper"
