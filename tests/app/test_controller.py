@@ -207,6 +207,37 @@ def test_invalid_parameters_are_reported_and_change_nothing(controller, qtbot):
     assert controller.scenario.nav is before
 
 
+@pytest.mark.parametrize("method_params, message", [
+    ({"nope": None}, "method_params.nope: unknown method 'nope'"),
+    ({"vfh": None}, "method_params.vfh: vfh has no parameters of its own"),
+    ({"paper": 3}, "method_params.paper: must be a PaperParams, got int"),
+    ("paper", "method_params: must be a dict, got str"),
+])
+def test_bad_method_parameters_are_refused_naming_the_path(controller, qtbot, method_params,
+                                                           message):
+    before = dict(controller.scenario.method_params)
+    with qtbot.waitSignal(controller.sigError, timeout=1000) as blocker:
+        assert not controller.set_parameters(controller.scenario.nav, controller.scenario.sim,
+                                             method_params)
+    assert message in blocker.args[0]
+    assert controller.scenario.method_params == before
+
+
+def test_an_invalid_method_set_is_refused_by_its_validate(controller, qtbot):
+    import dataclasses
+
+    from nav.methods.human_brake import PaperParams
+
+    bad = PaperParams()
+    bad = dataclasses.replace(bad, human_speed=dataclasses.replace(bad.human_speed,
+                                                                   hold_s=-1.0))
+    with qtbot.waitSignal(controller.sigError, timeout=1000) as blocker:
+        assert not controller.set_parameters(controller.scenario.nav, controller.scenario.sim,
+                                             {"paper": bad})
+    assert "method_params.paper.human_speed.hold_s" in blocker.args[0]
+    assert "paper" not in controller.scenario.method_params
+
+
 def test_a_failing_session_step_is_reported_and_pauses(qtbot):
     class Broken:
         done = False
