@@ -45,7 +45,7 @@ import numpy as np
 
 from nav.geometry import TWO_PI, wrap_to_pi
 from nav.params import AgpmParams
-from nav.types import AGPM_AVOID, AGPM_ESCAPE, AGPM_GOAL, Pose2D, frozen_from_fields
+from nav.types import AGPM_AVOID, AGPM_ESCAPE, AGPM_GOAL, Pose2D, frozen_from_dict
 
 EVENT_ENTER_AVOID = "enter avoid-trap"
 EVENT_LEAVE_AVOID = "leave avoid-trap"
@@ -220,12 +220,13 @@ class Agpm:
             events.append(EVENT_TRAP)
 
         active = self._virtual if self._mode != AGPM_GOAL and self._virtual is not None else goal
-        self._state = frozen_from_fields(
-            AgpmState, mode=self._mode, goal=goal, active_goal=active, virtual_goal=self._virtual,
-            trap_point=self._trap, trap_count=self._trap_count, escape_count=self._escape_count,
-            direction_error_accum_rad=self._accum_rad,
-            theta_target_rad=math.atan2(active[1] - y, active[0] - x),
-            events=tuple(events) if events else ())
+        self._state = frozen_from_dict(AgpmState, {
+            "mode": self._mode, "goal": goal, "active_goal": active,
+            "virtual_goal": self._virtual, "trap_point": self._trap,
+            "trap_count": self._trap_count, "escape_count": self._escape_count,
+            "direction_error_accum_rad": self._accum_rad,
+            "theta_target_rad": math.atan2(active[1] - y, active[0] - x),
+            "events": tuple(events) if events else ()})
         return self._state
 
     @staticmethod

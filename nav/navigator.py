@@ -32,7 +32,7 @@ from nav.types import (
     NavTelemetry,
     Pose2D,
     SensorFrame,
-    frozen_from_fields,
+    frozen_from_dict,
 )
 from nav.vfh import MAX_WORLD_M, HistogramGrid, PolarHistogram, VfhInputError
 
@@ -183,11 +183,12 @@ class Navigator:
             human_bits = None
         if human_bits is None:
             human_bits = np.array([1.0 if flag else 0.0 for flag in pir[:2]])
-        ctx = frozen_from_fields(MethodContext, pose=pose, goal_xy=self._goal, window=window,
-                                 pod=pod, spod=spod, binary=binary, human_bits=human_bits,
-                                 polar=self._polar, dt_s=dt_s, time_s=float(frame.time_s),
-                                 grid=self._grid_cells, grid_origin_cell=self._grid.origin_cell,
-                                 previous_command=self._last_command)
+        ctx = frozen_from_dict(MethodContext, {
+            "pose": pose, "goal_xy": self._goal, "window": window, "pod": pod, "spod": spod,
+            "binary": binary, "human_bits": human_bits, "polar": self._polar, "dt_s": dt_s,
+            "time_s": float(frame.time_s), "grid": self._grid_cells,
+            "grid_origin_cell": self._grid.origin_cell,
+            "previous_command": self._last_command})
         decision = self._method.decide(ctx)
         if goal_reached:
             command = MotionCommand.halt()

@@ -23,7 +23,7 @@ import numpy as np
 
 from nav.geometry import TWO_PI, wrap_to_pi
 from nav.params import RobotParams, SteeringParams, VfhParams
-from nav.types import MotionCommand, frozen_from_fields
+from nav.types import MotionCommand, frozen_from_dict
 
 # Sectors of the world polar histogram whose centre lies within this angle of the heading are
 # "ahead" for the speed law: the two central 22.5-deg wedges of paper 3.1.
@@ -347,8 +347,8 @@ def motion_command_unchecked(heading_rad: float, theta_steer_rad: float, speed_m
     left, right, v, omega = wheel_speeds_kernel(
         heading_rad, theta_steer_rad, speed_m_s, robot.max_speed_m_s, robot.max_omega_rad_s,
         steering.heading_gain_per_s, robot.wheelbase_m)
-    return frozen_from_fields(MotionCommand, left_m_s=left, right_m_s=right, v_m_s=v,
-                              omega_rad_s=omega, stop=False)
+    return frozen_from_dict(MotionCommand, {"left_m_s": left, "right_m_s": right, "v_m_s": v,
+                                           "omega_rad_s": omega, "stop": False})
 
 
 @numba.njit(cache=True, nogil=True)

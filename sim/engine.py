@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nav.params import NavParams
-from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame, frozen_from_fields
+from nav.types import MotionCommand, NavTelemetry, Pose2D, SensorFrame, frozen_from_dict
 from sim.metrics import MetricsAccumulator, RunMetrics
 from sim.robot import SimRobot
 from sim.sensors import SensorRngs
@@ -173,12 +173,12 @@ class Simulation:
                 outcome = "running"
         self.outcome = outcome
         collisions, path_m = robot.collisions, robot.path_length_m
-        record = frozen_from_fields(
-            StepRecord, index=k, time_s=t,
-            true_pose=pose, frame=frame, command=command, telemetry=telemetry,
-            human_positions=humans, collided=collided, collisions=collisions,
-            outcome=outcome, done=outcome != "running", clearance_m=static_m,
-            human_clearance_m=human_m, path_length_m=path_m, end_time_s=end_t)
+        record = frozen_from_dict(StepRecord, {
+            "index": k, "time_s": t, "true_pose": pose, "frame": frame, "command": command,
+            "telemetry": telemetry, "human_positions": humans, "collided": collided,
+            "collisions": collisions, "outcome": outcome, "done": outcome != "running",
+            "clearance_m": static_m, "human_clearance_m": human_m, "path_length_m": path_m,
+            "end_time_s": end_t})
         acc.add_fields(end_t, collisions, outcome, telemetry, path_m, static_m, human_m, pose)
         self.last_record = record
         return record

@@ -29,7 +29,7 @@ from nav.types import (
     MotionCommand,
     Pose2D,
     SensorFrame,
-    frozen_from_fields,
+    frozen_from_dict,
 )
 from sim.crowd import Crowd, has_social
 from sim.params import SimParams
@@ -286,7 +286,7 @@ class SimRobot:
 
     @property
     def true_pose(self) -> Pose2D:
-        return frozen_from_fields(Pose2D, x_m=self._x, y_m=self._y, heading_rad=self._h)
+        return frozen_from_dict(Pose2D, {"x_m": self._x, "y_m": self._y, "heading_rad": self._h})
 
     @property
     def wheel_speeds_m_s(self) -> tuple[float, float]:
@@ -458,9 +458,9 @@ class SimRobot:
         if read_pir:
             pir = self.pir.read(self.world, x, y, h, time_s)
         ticks_l, ticks_r = self.encoders.ticks()
-        return frozen_from_fields(
-            SensorFrame, time_s=float(time_s), ticks_left=ticks_l, ticks_right=ticks_r,
-            sonar_range_m=sonar, ir_range_m=ir, sonar_valid=self._sonar_valid,
-            ir_valid=self._ir_valid, pir_detected=pir,
-            compass_heading_rad=self.compass.read(h, time_s), laser_range_m=laser,
-            gps_counts=self.gps.read(x, y, time_s))
+        return frozen_from_dict(SensorFrame, {
+            "time_s": float(time_s), "ticks_left": ticks_l, "ticks_right": ticks_r,
+            "sonar_range_m": sonar, "ir_range_m": ir, "sonar_valid": self._sonar_valid,
+            "ir_valid": self._ir_valid, "pir_detected": pir,
+            "compass_heading_rad": self.compass.read(h, time_s), "laser_range_m": laser,
+            "gps_counts": self.gps.read(x, y, time_s)})

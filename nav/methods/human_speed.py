@@ -54,7 +54,7 @@ from nav.methods.human_speed_kernels import (
     side_gaps_kernel,
 )
 from nav.methods.views import HumanSpeedView
-from nav.types import frozen_from_fields
+from nav.types import frozen_from_dict
 
 # the entries a side's history has room for at first (0.3 s at 10 Hz keeps 4); it doubles
 # when a side fills it
@@ -188,11 +188,11 @@ class HumanSpeedRule:
             return None
         h_right, h_left = self.approach_m_s
         # None, not nan, where a side is not held or has no cell: records compare equal
-        return frozen_from_fields(
-            HumanSpeedView, cap_m_s=self.cap_m_s, held=held,
-            approach_m_s=(h_right if held_right and h_right == h_right else None,
-                          h_left if held_left and h_left == h_left else None),
-            measured_m_s=measured_m_s, braking_straight=braking_straight)
+        return frozen_from_dict(HumanSpeedView, {
+            "cap_m_s": self.cap_m_s, "held": held,
+            "approach_m_s": (h_right if held_right and h_right == h_right else None,
+                             h_left if held_left and h_left == h_left else None),
+            "measured_m_s": measured_m_s, "braking_straight": braking_straight})
 
     def history(self, side: int) -> list[tuple[float, float, float]]:
         """One side's (0 right, 1 left) history entries, oldest first (for tests)."""
