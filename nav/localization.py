@@ -37,7 +37,7 @@ from nav.geometry import TWO_PI, wrap_to_pi
 from nav.kinematics import wrap_heading
 from nav.odometry import DeadReckoning, OdometryError
 from nav.params import LocalizationParams, RobotParams
-from nav.types import Pose2D, SensorFrame, frozen_from_fields
+from nav.types import Pose2D, SensorFrame, frozen_from_dict
 
 FUSION_MODES = ("odometry", "reset", "ekf")
 
@@ -675,10 +675,16 @@ class Localizer:
                 self._two_wheelbase_m, self._inv_wheelbase, self._odo_var_per_m,
                 compass, self._compass_var, self._gate_chi2, covariance)
             dr_x, dr_y, dr_th = self._dr.pose_floats()
-            return LocalizationEstimate(
-                frozen_from_fields(Pose2D, x_m=self._x, y_m=self._y, heading_rad=self._th),
-                covariance, frozen_from_fields(Pose2D, x_m=dr_x, y_m=dr_y, heading_rad=dr_th),
-                None, None, "none", compass_used, d_left_m, d_right_m, None)
+            # every field from a dict literal (frozen_from_dict: no __init__ per step)
+            return frozen_from_dict(LocalizationEstimate, {
+                "pose": frozen_from_dict(Pose2D, {"x_m": self._x, "y_m": self._y,
+                                                  "heading_rad": self._th}),
+                "covariance": covariance,
+                "dead_reckoning_pose": frozen_from_dict(Pose2D, {"x_m": dr_x, "y_m": dr_y,
+                                                                 "heading_rad": dr_th}),
+                "gps_fix": None, "gps_residual_m": None, "gps_status": "none",
+                "compass_used": compass_used, "d_left_m": d_left_m, "d_right_m": d_right_m,
+                "gps_excluded_receiver": None})
 
         if d_left_m != 0.0 or d_right_m != 0.0:
             self._predict(d_left_m, d_right_m)
@@ -699,9 +705,12 @@ class Localizer:
         # positional arguments: keyword matching costs ~0.1 us per field on this hot path
         dr_x, dr_y, dr_th = self._dr.pose_floats()
         # the poses without Pose2D's frozen __init__ (one object.__setattr__ per field)
-        return LocalizationEstimate(
-            frozen_from_fields(Pose2D, x_m=self._x, y_m=self._y, heading_rad=self._th),
-            self._cov_array(),
-            frozen_from_fields(Pose2D, x_m=dr_x, y_m=dr_y, heading_rad=dr_th), gps_xy,
-            None if fix is None else fix.residual_rms_m, status, compass_used,
-            d_left_m, d_right_m, excluded)
+        return frozen_from_dict(LocalizationEstimate, {
+            "pose": frozen_from_dict(Pose2D, {"x_m": self._x, "y_m": self._y,
+                                              "heading_rad": self._th}),
+            "covariance": self._cov_array(),
+            "dead_reckoning_pose": frozen_from_dict(Pose2D, {"x_m": dr_x, "y_m": dr_y,
+                                                             "heading_rad": dr_th}),
+            "gps_fix": gps_xy, "gps_residual_m": None if fix is None else fix.residual_rms_m,
+            "gps_status": status, "compass_used": compass_used, "d_left_m": d_left_m,
+            "d_right_m": d_right_m, "gps_excluded_receiver": excluded})

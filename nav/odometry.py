@@ -138,8 +138,10 @@ class DeadReckoning:
 
     def update(self, ticks_left: int, ticks_right: int) -> tuple[float, float]:
         """Advance by the counters' change since the last call: returns (d_left_m, d_right_m)."""
-        left = as_tick_count(ticks_left, "ticks_left")
-        right = as_tick_count(ticks_right, "ticks_right")
+        # as_tick_count's common case (an int) tested here: this runs every control cycle
+        left = ticks_left if type(ticks_left) is int else as_tick_count(ticks_left, "ticks_left")
+        right = (ticks_right if type(ticks_right) is int
+                 else as_tick_count(ticks_right, "ticks_right"))
         if self._prev_left is None:
             self._prev_left, self._prev_right = left, right
             return 0.0, 0.0

@@ -35,6 +35,7 @@ from sim.crowd import Crowd, has_social
 from sim.params import SimParams
 from sim.sensors import (
     ECHO_BEAMS,
+    RATE_EPS_S,
     Compass,
     Encoders,
     IndoorGps,
@@ -458,9 +459,13 @@ class SimRobot:
         if read_pir:
             pir = self.pir.read(self.world, x, y, h, time_s)
         ticks_l, ticks_r = self.encoders.ticks()
+        gps = self.gps
+        # IndoorGps.read's not-due test inline: it fires at 1-2 Hz, this runs every cycle
+        gps_counts = (None if time_s + RATE_EPS_S < gps.gate._next_s
+                      else gps.read(x, y, time_s))
         return frozen_from_dict(SensorFrame, {
             "time_s": float(time_s), "ticks_left": ticks_l, "ticks_right": ticks_r,
             "sonar_range_m": sonar, "ir_range_m": ir, "sonar_valid": self._sonar_valid,
             "ir_valid": self._ir_valid, "pir_detected": pir,
             "compass_heading_rad": self.compass.read(h, time_s), "laser_range_m": laser,
-            "gps_counts": self.gps.read(x, y, time_s)})
+            "gps_counts": gps_counts})

@@ -482,8 +482,9 @@ class IndoorGps:
         # a few receivers: plain floats, the same operations as the array expressions
         # slant = sqrt(dx^2 + dy^2 + h^2), path = slant (+ extra if an outlier),
         # count = max(rint(path * counts_per_m + jitter), 0)
-        u_drop = rng.random(n).tolist()
-        u_out = rng.random(n).tolist()
+        # random(2 n) hands out the values of random(n) twice in a row, in that order
+        uniform = rng.random(2 * n).tolist()
+        u_drop, u_out = uniform[:n], uniform[n:]
         extra = rng.exponential(1.0, n).tolist()
         jitter = rng.standard_normal(n).tolist()
         counts: list[int | None] = []
