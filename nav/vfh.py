@@ -396,7 +396,8 @@ class HistogramGrid:
         pod, spod = np.empty(n_sectors), np.empty(n_sectors)
         binary = np.empty(n_sectors, dtype=np.bool_)
         _himm_window_density(
-            self._biased, np.array(ranges_m, dtype=np.float64), heading_rad, self._axes2_rad,
+            self._biased, ranges_m if type(ranges_m) is tuple
+            else np.array(ranges_m, dtype=np.float64), heading_rad, self._axes2_rad,
             x_m * inv_cell + bias - float(ox), y_m * inv_cell + bias - float(oy),
             iy - oy - h, ix - ox - h, cutoff_m, self._idx_buf, *self._density_tables,
             *polar._density_tables, window, pod, spod, binary)

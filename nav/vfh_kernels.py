@@ -34,7 +34,8 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
     """One HIMM update of the biased grid buffer, in place (see `HistogramGrid`).
 
     biased: (B,) int16 grid buffer indexed by biased flat cell numbers (row * n + col with row
-    and col shifted by `bias`); ranges_m: (R,) one per ray, in the order of the suite's
+    and col shifted by `bias`); ranges_m: (R,) one per ray (an array, or a tuple of floats:
+    the navigator's healthy frame, which needs no array made per step), in the order of the suite's
     readings [m], inf = no echo, NaN/negative = skip; dirs: (2, R) axis (x, y) unit vectors;
     start_x/start_y: the robot position in biased fractional cells; offset_cells, max_range_m,
     increment, neg_decrement, ray_lengths: (R,) per ray (max_range_m: the range up to which the
@@ -54,7 +55,7 @@ def _himm_update(biased: np.ndarray, ranges_m: np.ndarray, dirs: np.ndarray, sta
     count = 0
     n_scan = 0
     prev = -1
-    for i in range(ranges_m.shape[0]):
+    for i in range(len(ranges_m)):
         r = ranges_m[i]
         # Far end [cells] and its HIMM weight: the echo (+increment), or without echo (inf, or
         # beyond the maximum range) the maximum range, decremented like the cells before it.

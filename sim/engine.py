@@ -191,7 +191,7 @@ class Simulation:
                 raise SimulationError(f"time_limit_s: must be a finite number > 0, "
                                       f"got {time_limit_s!r}")
             self.time_limit_s = float(time_limit_s)
-        while not self.done:
+        while self.outcome == "running":  # not self.done
             record = self.step()
             if on_step is not None:
                 on_step(record)

@@ -101,6 +101,7 @@ class NormalBlocks:
         self.rng = rng
         self.block = block
         self._values = np.empty(0)
+        self._floats: list[float] = []  # _values as Python floats (take_float(s) hand these)
         self._next = 0
 
     def take(self, n: int) -> np.ndarray:
@@ -108,24 +109,36 @@ class NormalBlocks:
         start = self._next
         stop = start + n
         if stop > self._values.size:  # refill: what is left, then a fresh block
-            fresh = self.rng.standard_normal(max(self.block, n))
-            self._values = np.concatenate((self._values[start:], fresh))
-            self._values.flags.writeable = False
+            self._refill(start, n)
             start, stop = 0, n
         self._next = stop
         return self._values[start:stop]
 
+    def _refill(self, start: int, n: int) -> None:
+        """Keep the draws from start on, then a fresh block (at least n values)."""
+        fresh = self.rng.standard_normal(max(self.block, n))
+        self._values = np.concatenate((self._values[start:], fresh))
+        self._values.flags.writeable = False
+        self._floats = self._values.tolist()  # the same values, once per block
+        self._next = 0
+
     def take_floats(self, n: int) -> list[float]:
         """The next n draws as Python floats."""
-        return self.take(n).tolist()
+        start = self._next
+        stop = start + n
+        if stop > len(self._floats):
+            self._refill(start, n)
+            start, stop = 0, n
+        self._next = stop
+        return self._floats[start:stop]
 
     def take_float(self) -> float:
         """The next draw, a Python float (what `rng.standard_normal()` would return)."""
         i = self._next
-        if i >= self._values.size:
+        if i >= len(self._floats):
             return self.take_floats(1)[0]
         self._next = i + 1
-        return float(self._values[i])
+        return self._floats[i]
 
 
 class RateGate:

@@ -96,7 +96,17 @@ class HumanBrake:
         """Cap values["speed_m_s"] and, braking straight, set values["theta_steer_rad"] to the
         heading; while a side holds a human, values["method_view"] = the rule's HumanSpeedView
         (values: a decision's fields, changed in place). Call once a step."""
-        measured = self.measured_m_s = self.measured_speed(ctx)
+        # measured_speed, inline (one call a step fewer)
+        pose = ctx.pose
+        x, y, t = float(pose.x_m), float(pose.y_m), float(ctx.time_s)
+        last, self._last = self._last, (x, y, t)
+        if last is None or not t > last[2]:
+            measured = 0.0
+        else:
+            heading = float(pose.heading_rad)
+            measured = ((x - last[0]) * math.cos(heading) + (y - last[1]) * math.sin(heading)) \
+                / (t - last[2])
+        self.measured_m_s = measured
         bits = ctx.human_bits
         flags = _FLAGS_BY_BITS_ID.get(id(bits))  # one of the four shared arrays, mostly
         if flags is None:
