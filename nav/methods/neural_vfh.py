@@ -27,6 +27,7 @@ import numpy as np
 from nav.agpm import Agpm, AgpmState
 from nav.geometry import TWO_PI, wrap_to_pi
 from nav.methods.base import (
+    HUMAN_BITS_BY_FLAGS,
     NO_HUMAN_BITS,
     NO_NN_HIDDEN,
     NO_NN_OUTPUTS,
@@ -46,6 +47,15 @@ from nav.types import frozen_from_dict
 
 N_INPUTS, N_HIDDEN, N_OUTPUTS = 10, 5, 8
 BLOCKED_TURN_RAD = math.pi / 2.0  # steering offset while turning in place, blocked ahead
+# the navigator's four shared PIR bit arrays (MethodContext.human_bits) by identity: with the
+# kept wedges they fix a step's network inputs and sector bits (NeuralVfh._shared_inputs)
+_HUMAN_BITS_KEY = {id(bits): key for key, bits in enumerate(HUMAN_BITS_BY_FLAGS.values())}
+
+
+def _read_only_copy(values: np.ndarray) -> np.ndarray:
+    copy = values.copy()
+    copy.flags.writeable = False
+    return copy
 
 
 class NeuralVfh(Method):
@@ -58,6 +68,11 @@ class NeuralVfh(Method):
         self._corrections_rad = tuple(math.radians(d)
                                       for d in params.network.output_corrections_deg)
         self._inputs = np.zeros(N_INPUTS)
+        # the wedge kernel's output buffers, overwritten each step (never handed out), and
+        # the read-only (inputs, sector_bits) it has produced, by (kept wedges mask, human
+        # bits key): at most 256 x 4, shared by the decisions like nav.methods.base's zeros
+        self._wedge_out = (np.empty(N_INPUTS), np.empty(8))
+        self._shared_inputs: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._turn_sign = 0  # committed turn direction while blocked ahead (0: not blocked)
         self._proximity = 1.0  # the last step's proximity speed factor
         steering = params.steering
@@ -107,7 +122,7 @@ class NeuralVfh(Method):
             human_list = human_bits.tolist()
             human_right, human_left = (human_list + [0.0, 0.0])[:2]
             radius_m, gain = self._weighting[any(human_list)]
-        inputs, sector_bits = np.empty(N_INPUTS), np.empty(8)  # filled by the kernel
+        inputs, sector_bits = self._wedge_out  # filled by the kernel, then shared copies
         ahead_floor, side_floor = self._floors
         # the unchecked form: the navigator built ctx.window with the right shape
         valley_sectors = self._valley_sectors
@@ -126,6 +141,18 @@ class NeuralVfh(Method):
                     self._min_certainty, NEAREST_OBSTACLE_DEPTH_M, human_right, human_left,
                     self._r0_m, ahead_floor, side_floor, inputs, sector_bits, ctx.binary,
                     goal_direction, valley_sectors)
+        # the decision's arrays: the shared read-only copies of this pattern (a pattern of
+        # the navigator's human bits), else copies of its own
+        bits_key = _HUMAN_BITS_KEY.get(id(human_bits))
+        if bits_key is None:
+            inputs, sector_bits = inputs.copy(), sector_bits.copy()
+        else:
+            key = (kept_mask, bits_key)
+            shared = self._shared_inputs.get(key)
+            if shared is None:
+                shared = self._shared_inputs[key] = (_read_only_copy(inputs),
+                                                     _read_only_copy(sector_bits))
+            inputs, sector_bits = shared
         self._proximity = proximity  # kept for paper*'s path following (its own speed)
         active_goal, agpm_state = self._active_goal(ctx, raw_mask)
         theta_target = math.atan2(active_goal[1] - pose.y_m, active_goal[0] - pose.x_m)
