@@ -8,6 +8,8 @@ is in it), the same without its humans, and the 200-segment reference world (49 
 benchmarks.bench_closed_loop.REFERENCE). Per world and round it times:
   - step: `Simulation.step()` from reset to done (the reset untimed): us per control step,
     and the real-time factor at the 10 Hz control rate;
+  - kept: the same steps of default.json with every StepRecord kept until the run ends, as the
+    workbench's timeline keeps them (the garbage collector then walks the kept records);
   - run: `Simulation(scenario, seed=0).run()` of default.json, construction included, per
     step (what a batch evaluation pays for a short run);
   - nav: `Navigator.step` alone on the recorded frames of the no-human default run;
@@ -49,8 +51,8 @@ DEFAULT_JSON = SCENARIOS_DIR / "default.json"
 # process waits for a core, which is noise here (the figures are what a step costs)
 _clock = time.process_time
 CONTROL_DT_S = 0.1
-TASKS = ("default", "default-no-humans", REFERENCE, "run-default", "nav-default-no-humans",
-         "reference")
+TASKS = ("default", "default-kept", "default-no-humans", REFERENCE, "run-default",
+         "nav-default-no-humans", "reference")
 
 
 def _no_humans(scenario):
@@ -110,6 +112,15 @@ class Runner:
             sim = Simulation(load_scenario(DEFAULT_JSON), seed=0)
             sim.run()
             return 1e6 * (_clock() - t0) / sim.index
+        if task == "default-kept":
+            sim = self.sims["default"]
+            sim.reset(self.seeds["default"])
+            kept = []
+            t0 = _clock()
+            while not sim.done:
+                kept.append(sim.step())
+            elapsed = _clock() - t0
+            return 1e6 * elapsed / len(kept)
         if task == "nav-default-no-humans":
             nav = self.navigator
             nav.reset(self.nav_start, self.nav_goal)
@@ -164,7 +175,8 @@ class _Remote:
 
 
 def _label(task: str) -> str:
-    return {"default": "default.json (humans) step", "default-no-humans":
+    return {"default": "default.json (humans) step",
+            "default-kept": "default.json step, records kept", "default-no-humans":
             "default.json, no humans, step", REFERENCE: f"{REFERENCE} (200 segments) step",
             "run-default": "default.json Simulation().run()", "nav-default-no-humans":
             "navigator alone (no-human default)", "reference": "reference workload"}[task]
