@@ -367,14 +367,15 @@ class HistogramGrid:
         return self._window_at(ix, iy)
 
     def update_window_density(self, x_m: float, y_m: float, heading_rad: float,
-                              ranges_m: list[float], polar: PolarHistogram,
-                              max_distance_m: float | None
+                              ranges_m: list[float] | tuple[float, ...],
+                              polar: PolarHistogram, max_distance_m: float | None
                               ) -> tuple[np.ndarray, tuple[float, float], np.ndarray,
                                          np.ndarray, np.ndarray]:
         """`update_and_window`, then of that window `polar.pod_flat(window, max_distance_m)`,
         its `polar.smooth_unchecked` and `polar.binary`, in one kernel call: (window, window
         origin, pod, spod, binary). polar must be built for this grid's window size (the
-        navigator's own)."""
+        navigator's own). ranges_m as `update_ranges`; a tuple goes to the kernel as it is (no
+        array made: the navigator's healthy frame), so it must hold floats only."""
         # _ensure_inner's test inline (world_cell's floors): it scrolls only near an edge
         cell_m = self.cell_m
         ix, iy = math.floor(x_m / cell_m + CELL_EPS), math.floor(y_m / cell_m + CELL_EPS)

@@ -111,14 +111,17 @@ class HumanBrake:
         flags = _FLAGS_BY_BITS_ID.get(id(bits))  # one of the four shared arrays, mostly
         if flags is None:
             flags = (bool(bits[0]), bool(bits[1]))
-        cap = self.speed_rule.cap(ctx, flags[0], flags[1])
+        rule = self.speed_rule
+        cap = rule.cap(ctx, flags[0], flags[1])
         self.braking_straight = False
+        if cap == math.inf and rule.held == (False, False):
+            return  # no side holds a human (most steps): the decision as it was, no view
         if cap < math.inf:  # inf: no side holds a human (or no cell on it), the decision as it was
             if cap < values["speed_m_s"]:
                 values["speed_m_s"] = cap
             if self.params.brake_straight and measured > cap + SPEED_TOLERANCE_M_S:
                 values["theta_steer_rad"] = float(ctx.pose.heading_rad)
                 self.braking_straight = True
-        view = self.speed_rule.view(measured, self.braking_straight)
+        view = rule.view(measured, self.braking_straight)
         if view is not None:  # what the workbench shows of the braking (the method panel)
             values["method_view"] = view

@@ -1,7 +1,7 @@
 """Round 2 of the navigator's speed work against plain references written out here.
 
 - HistogramGrid.update_window_density (one kernel: HIMM, window, POD, smoothing, binary) with
-  its packed tables, the HIMM walk that stops at the first sample behind the sensor and the
+  its packed tables, its ranges as a list or as the tuple itself (the kernel's tuple form), the HIMM walk that stops at the first sample behind the sensor and the
   window pass that skips empty rows: bit-identical to the per-sample HIMM loop of
   test_equivalence.reference_himm, the window cut from that grid, the bincount POD and the
   dense smoothing matrix.
@@ -48,7 +48,8 @@ def dense_smooth(polar: PolarHistogram, pod: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_update_window_density_matches_the_plain_references(seed: int) -> None:
+@pytest.mark.parametrize("container", [list, tuple])  # a tuple: the navigator's healthy frame
+def test_update_window_density_matches_the_plain_references(seed: int, container) -> None:
     rng = np.random.default_rng(seed)
     grid, polar = HistogramGrid(VFH, ROBOT), PolarHistogram(VFH)
     grid.reset((0.0, 0.0))
@@ -71,7 +72,7 @@ def test_update_window_density_matches_the_plain_references(seed: int) -> None:
         origin = grid.origin_cell
         cutoff = None if k % 3 else float(rng.uniform(0.2, 2.0))
         window, window_origin, pod, spod, binary = grid.update_window_density(
-            pose.x_m, pose.y_m, pose.heading_rad, ranges.tolist(), polar, cutoff)
+            pose.x_m, pose.y_m, pose.heading_rad, container(ranges.tolist()), polar, cutoff)
         assert grid.origin_cell == origin  # no scroll here: the reference has no scroll
         expected_grid = reference_himm(grid, before, pose, ranges.tolist(), valid)
         np.testing.assert_array_equal(grid.grid, expected_grid)
@@ -349,3 +350,45 @@ def test_ray_directions_are_the_axes_cosines_and_sines() -> None:
         np.testing.assert_allclose(dirs, np.cos(heading + grid._axes2_rad), rtol=0,
                                    atol=2.3e-16)
         np.testing.assert_allclose(dirs[1], [math.sin(heading + a) for a in axes], atol=1e-15)
+
+
+def test_network_inputs_and_sector_bits_are_shared_per_pattern() -> None:
+    """vfh-nn / paper hand out one read-only (inputs, sector_bits) pair per (kept wedges, PIR
+    bits) pattern: the values the kernel wrote, by hand here; PIR bits that are not the
+    navigator's shared arrays get copies of their own."""
+    from nav.methods import MethodContext, create_method
+    from nav.methods.base import HUMAN_BITS_BY_FLAGS, NO_HUMAN_BITS
+    from nav.neural import load_network
+    from nav.params import NavParams
+    from nav.types import frozen_from_dict
+
+    params = NavParams()
+    method = create_method("vfh-nn", params, None, None)
+    method.network = load_network(params.network)
+    polar = PolarHistogram(params.vfh)
+    ws, h = params.vfh.window_cells, params.vfh.window_cells // 2
+    window = np.zeros((ws, ws), dtype=np.uint8)
+    window[h, h + 3] = 15  # one certain cell 0.3 m straight ahead: wedges 3 and 4 (ahead)
+    window[h, h + 4] = 15
+
+    def decide(human_bits: np.ndarray):
+        ctx = frozen_from_dict(MethodContext, {
+            "pose": Pose2D(0.0, 0.0, 0.0), "goal_xy": (5.0, 0.0), "window": window.copy(),
+            "pod": np.zeros(72), "spod": np.zeros(72), "binary": np.zeros(72, dtype=bool),
+            "human_bits": human_bits, "polar": polar, "dt_s": 0.1, "time_s": 0.0,
+            "grid": None, "grid_origin_cell": (0, 0), "previous_command": None})
+        return method.decide(ctx)
+
+    first, second = decide(NO_HUMAN_BITS), decide(NO_HUMAN_BITS)
+    assert first.sector_bits is second.sector_bits and first.nn_inputs is second.nn_inputs
+    assert not first.sector_bits.flags.writeable and not first.nn_inputs.flags.writeable
+    bits = first.sector_bits.tolist()
+    assert sum(bits) >= 1 and bits[0] == bits[7] == 0.0  # an obstacle ahead, none beside
+    assert first.nn_inputs.tolist() == bits + [0.0, 0.0]
+    left = decide(HUMAN_BITS_BY_FLAGS[(False, True)])
+    assert left.nn_inputs is not first.nn_inputs and left.nn_inputs.tolist()[8:] == [0.0, 1.0]
+    own_bits = np.array([1.0, 0.0])  # not one of the navigator's arrays: copies, not shared
+    mine, again = decide(own_bits), decide(own_bits)
+    assert mine.nn_inputs is not again.nn_inputs and mine.nn_inputs.flags.writeable
+    assert mine.nn_inputs.tolist()[8:] == [1.0, 0.0]
+    np.testing.assert_array_equal(mine.nn_inputs, again.nn_inputs)
