@@ -96,19 +96,32 @@ class HumanBrake:
         """Cap values["speed_m_s"] and, braking straight, set values["theta_steer_rad"] to the
         heading; while a side holds a human, values["method_view"] = the rule's HumanSpeedView
         (values: a decision's fields, changed in place). Call once a step."""
-        measured = self.measured_m_s = self.measured_speed(ctx)
+        # measured_speed, inline (one call a step fewer)
+        pose = ctx.pose
+        x, y, t = float(pose.x_m), float(pose.y_m), float(ctx.time_s)
+        last, self._last = self._last, (x, y, t)
+        if last is None or not t > last[2]:
+            measured = 0.0
+        else:
+            heading = float(pose.heading_rad)
+            measured = ((x - last[0]) * math.cos(heading) + (y - last[1]) * math.sin(heading)) \
+                / (t - last[2])
+        self.measured_m_s = measured
         bits = ctx.human_bits
         flags = _FLAGS_BY_BITS_ID.get(id(bits))  # one of the four shared arrays, mostly
         if flags is None:
             flags = (bool(bits[0]), bool(bits[1]))
-        cap = self.speed_rule.cap(ctx, flags[0], flags[1])
+        rule = self.speed_rule
+        cap = rule.cap(ctx, flags[0], flags[1])
         self.braking_straight = False
+        if cap == math.inf and rule.held == (False, False):
+            return  # no side holds a human (most steps): the decision as it was, no view
         if cap < math.inf:  # inf: no side holds a human (or no cell on it), the decision as it was
             if cap < values["speed_m_s"]:
                 values["speed_m_s"] = cap
             if self.params.brake_straight and measured > cap + SPEED_TOLERANCE_M_S:
                 values["theta_steer_rad"] = float(ctx.pose.heading_rad)
                 self.braking_straight = True
-        view = self.speed_rule.view(measured, self.braking_straight)
+        view = rule.view(measured, self.braking_straight)
         if view is not None:  # what the workbench shows of the braking (the method panel)
             values["method_view"] = view
