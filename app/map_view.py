@@ -43,6 +43,7 @@ from app.plot_items import (
     PixelMarkers,
     PlacedShape,
     cache_axes,
+    cheap_bounds_pen,
     polyline_path,
 )
 from nav.params import range_sensor_specs
@@ -138,9 +139,7 @@ class MapView(pg.PlotWidget):
         self.bounds_item = PathCurve(pen=pg.mkPen("#444", width=2))
         self.obstacles_item = QGraphicsPathItem()
         self.obstacles_item.setBrush(QBrush(OBSTACLE_FILL))
-        pen = QPen(OBSTACLE_EDGE)
-        pen.setCosmetic(True)
-        self.obstacles_item.setPen(pen)
+        self.obstacles_item.setPen(cheap_bounds_pen(QPen(OBSTACLE_EDGE)))
         self.obstacles_item.setZValue(-5)
         # A batch of more than IMAGE_BATCH_OUTLINES is drawn once into an image instead: with
         # 100,000 obstacles one paint of the path takes far longer than a frame. (Qt's own item
@@ -150,9 +149,7 @@ class MapView(pg.PlotWidget):
         self.batch_image_item.setVisible(False)
         self.drag_item = QGraphicsPathItem()
         self.drag_item.setBrush(QBrush(DRAG_FILL))
-        drag_pen = QPen(QColor(160, 80, 0))
-        drag_pen.setCosmetic(True)
-        self.drag_item.setPen(drag_pen)
+        self.drag_item.setPen(cheap_bounds_pen(QPen(QColor(160, 80, 0))))
         self.drag_item.setZValue(-4)
         self.selection_item = PathCurve(pen=pg.mkPen(SELECT_PEN, width=2, style=Qt.PenStyle.DashLine),
                                         connect="finite")

@@ -96,9 +96,30 @@ def cache_axes(plot: pg.PlotWidget) -> None:
 
 
 def cosmetic_pen(pen: Any) -> QPen:
-    """A pen from anything pg.mkPen takes (None: no line), its width in pixels."""
-    made = QPen(pg.mkPen(pen)) if pen is not None else QPen(QColor(0, 0, 0, 0))
+    """A pen from anything pg.mkPen takes (None: no line), its width in pixels (see
+    cheap_bounds_pen)."""
+    made = QPen(pg.mkPen(pen)) if pen is not None else QPen(Qt.PenStyle.NoPen)
+    return cheap_bounds_pen(made)
+
+
+def cheap_bounds_pen(pen: QPen) -> QPen:
+    """`pen` made cosmetic, in the form that keeps a QGraphicsPathItem's boundingRect cheap.
+
+    A path item with a pen of non-zero width takes its bounding rect from its shape, the path
+    stroked with the pen's width in the item's own units (Qt's qt_graphicsItem_shapeFromPath),
+    again after every setPath: for the map's trails (1 "metre" wide) and the plots' curves
+    that was ~1 ms of a frame at "max". A pen of width 0 gives the path's control-point rect
+    instead, and Qt draws it exactly as a cosmetic pen of width 1 (one pixel at full
+    opacity), so 1-px pens become width 0, and a pen that draws nothing (no style, or a fully
+    transparent solid colour) becomes NoPen. Other widths are kept: a narrower cosmetic pen
+    is drawn fainter, a wider one wider."""
+    made = QPen(pen)
     made.setCosmetic(True)
+    if made.style() == Qt.PenStyle.NoPen or (
+            made.brush().style() == Qt.BrushStyle.SolidPattern and made.color().alpha() == 0):
+        return QPen(Qt.PenStyle.NoPen)
+    if made.widthF() == 1.0:
+        made.setWidthF(0.0)
     return made
 
 
@@ -123,8 +144,7 @@ class PathCurve(QGraphicsPathItem):
                                      "fillLevel": None, "antialias": False}
 
     def setPen(self, pen: Any) -> None:  # noqa: N802 - Qt name
-        made = pen if isinstance(pen, QPen) else cosmetic_pen(pen)
-        made.setCosmetic(True)
+        made = cheap_bounds_pen(pen) if isinstance(pen, QPen) else cosmetic_pen(pen)
         super().setPen(made)
         if hasattr(self, "opts"):
             self.opts["pen"] = made
@@ -461,8 +481,7 @@ class PixelMarkers:
         self._plot = plot
         self.symbol = symbol
         self._shape = Symbols[symbol]
-        self._pen = QPen(pg.mkPen(pen)) if pen is not None else QPen(QColor(0, 0, 0, 0))
-        self._pen.setCosmetic(True)
+        self._pen = cosmetic_pen(pen)
         self._brush = pg.mkBrush(brush) if brush is not None else pg.mkBrush(None)
         self._size_px = float(size_px)
         self._z = float(z)

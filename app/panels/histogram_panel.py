@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor, QPainterPath, QPen, QTransform
 from PySide6.QtWidgets import QGraphicsPathItem, QSplitter, QVBoxLayout, QWidget
 
@@ -38,7 +39,7 @@ from app.panels._common import (
     nice_ceiling,
 )
 from app.panels.runs_label import RunsLabel
-from app.plot_items import LABEL_Z, BarPath, MarkLine, PathCurve, PixelText
+from app.plot_items import LABEL_Z, BarPath, MarkLine, PathCurve, PixelText, cheap_bounds_pen
 
 N_SECTOR_BITS = 8
 CHART_LEFT_AXIS_PX = 54  # room for "20000" and the axis title
@@ -115,9 +116,7 @@ def wedges_path(r0: float, r1: float, starts_rad: np.ndarray, ends_rad: np.ndarr
 def _path_item(fill: tuple[int, ...] | None, outline: tuple[int, ...] | None) -> QGraphicsPathItem:
     item = QGraphicsPathItem()
     item.setBrush(pg.mkBrush(fill) if fill else pg.mkBrush(None))
-    pen = QPen(QColor(*outline)) if outline else QPen(QColor(0, 0, 0, 0))
-    pen.setCosmetic(True)
-    item.setPen(pen)
+    item.setPen(cheap_bounds_pen(QPen(QColor(*outline)) if outline else QPen(Qt.PenStyle.NoPen)))
     return item
 
 

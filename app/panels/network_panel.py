@@ -25,7 +25,7 @@ from app.panels._common import (
     set_text_item,
     signed_deg_text,
 )
-from app.plot_items import PixelMarkers, PixelText
+from app.plot_items import PixelMarkers, PixelText, cheap_bounds_pen
 from nav.params import NetworkParams
 
 LAYER_SIZES = (10, 5, 8)
@@ -245,7 +245,7 @@ class NetworkPanel(QWidget):
                     strength = abs(w) / scale
                     rgb = _POSITIVE if w >= 0 else _NEGATIVE
                     pen = pg.mkPen((*rgb, int(40 + 200 * strength)), width=0.5 + 3.5 * strength)
-                    pen.setCosmetic(True)  # width in pixels, as a plot curve's
+                    pen = cheap_bounds_pen(pen)  # width in pixels, as a plot curve's
                     # A plain path item: Qt paints it without calling Python, and the 90 edges
                     # are static (a PlotCurveItem each cost a frame 2 ms of Python painting).
                     line = QPainterPath(QPointF(src[i, 0], src[i, 1]))
