@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, QRect, Qt
+from PySide6.QtCore import QPointF, QRect, QRectF, Qt
 from PySide6.QtGui import (
     QColor,
     QFont,
@@ -234,15 +234,21 @@ def polyline_path(points: Any, *more: Any) -> QPainterPath:
 
 
 class BarPath(QGraphicsPathItem):
-    """Vertical bars from y = 0 to `height` centred on `x`, `width` wide, as one filled path
-    (a BarGraphItem's setOpts/opts without its QPicture rebuilt on every update). Bars of
-    zero height are not drawn."""
+    """Vertical bars from y = 0 to `height` centred on `x`, `width` wide, as one path (a
+    BarGraphItem's setOpts/opts without its QPicture rebuilt on every update). Bars of zero
+    height are not drawn.
+
+    The path is what the item draws (its bounds, and the outline a pen strokes); the fill is
+    painted as rectangles: the raster engine fills axis-aligned rectangles directly, where the
+    same path of tall bars went through its scan converter, 3-5x slower (the sector chart's
+    occupied and POD bars were a third of its paint), with the same pixels."""
 
     def __init__(self, x: Any = (0.0,), height: Any = (0.0,), width: float = 1.0,
                  brush: Any = None, pen: Any = None) -> None:
         super().__init__()
         self.setPen(cosmetic_pen(pen))
         self.opts: dict[str, Any] = {"x": np.zeros(0), "height": np.zeros(0), "width": 1.0}
+        self._rects: list[QRectF] = []  # the path's bars, filled by paint()
         self.setOpts(x=x, height=height, width=width, brush=brush)
 
     def setOpts(self, x: Any = None, height: Any = None, width: Any = None,  # noqa: N802
@@ -266,19 +272,31 @@ class BarPath(QGraphicsPathItem):
                 heights = np.full(xs.shape, float(heights[0]))
             else:
                 raise ValueError(f"bars: {xs.size} centres but {heights.size} heights")
-        half = 0.5 * self.opts["width"]
+        width_x = self.opts["width"]
         drawn = (heights != 0.0) & np.isfinite(heights)
-        if not drawn.any():
-            self.setPath(QPainterPath())
-            return
-        c, h = xs[drawn], heights[drawn]
-        # each bar a closed rectangle (0, h) x (c - half, c + half), the rectangles unjoined
-        rect_x = np.column_stack([c - half, c + half, c + half, c - half, c - half]).ravel()
-        rect_y = np.column_stack([np.zeros_like(h), np.zeros_like(h), h, h,
-                                  np.zeros_like(h)]).ravel()
-        connect = np.tile(np.array([1, 1, 1, 1, 0], dtype=np.int32), c.size)
-        path = pg.arrayToQPath(rect_x, rect_y, connect=connect)
+        # each bar a closed rectangle (c - half, c + half) x (0, h), the rectangles unjoined
+        left, h = (xs[drawn] - 0.5 * width_x).tolist(), heights[drawn].tolist()
+        self._rects = [QRectF(x0, min(0.0, hk), width_x, abs(hk))
+                       for x0, hk in zip(left, h, strict=True)]
+        path = QPainterPath()
+        for x0, hk in zip(left, h, strict=True):
+            path.moveTo(x0, 0.0)
+            path.lineTo(x0 + width_x, 0.0)
+            path.lineTo(x0 + width_x, hk)
+            path.lineTo(x0, hk)
+            path.lineTo(x0, 0.0)
         self.setPath(path)
+
+    def paint(self, painter: QPainter, _option: Any, _widget: Any = None) -> None:
+        """As QGraphicsPathItem's (the fill, then the pen's outline of the path), the fill
+        as rectangles (see the class)."""
+        if self._rects:
+            painter.setPen(Qt.PenStyle.NoPen)
+            painter.setBrush(self.brush())
+            painter.drawRects(self._rects)
+        pen = self.pen()
+        if pen.style() != Qt.PenStyle.NoPen:
+            painter.strokePath(self.path(), pen)
 
 
 LABEL_Z = 10.0  # a plot's text labels lie over its curves and bars (z 0, in insertion order)

@@ -479,3 +479,87 @@ def test_pixel_text_background_fills_its_box_and_none_leaves_it_clear(qtbot):
     assert max(image.pixelColor(x, y).red() for x in range(image.width())
                for y in range(image.height())) > 150
     assert PixelText("", background=(0, 0, 0)).pixmap().toImage().pixelColor(0, 0).alpha() == 0
+
+
+def _rendered(item_or_items, size=(160, 120)):
+    """The image a PlotWidget of `size` shows with `item_or_items` in it (x 0..10, y 0..6)."""
+    import pyqtgraph as pg
+    from PySide6.QtGui import QImage
+    from PySide6.QtWidgets import QApplication
+
+    plot = pg.PlotWidget()
+    plot.resize(*size)
+    plot.hideAxis("left")
+    plot.hideAxis("bottom")
+    plot.setRange(xRange=(0.0, 10.0), yRange=(0.0, 6.0), padding=0.0)
+    for item in item_or_items:
+        plot.addItem(item)
+    plot.show()
+    QApplication.processEvents()
+    image = QImage(plot.viewport().size(), QImage.Format.Format_ARGB32_Premultiplied)
+    image.fill(0)
+    plot.viewport().render(image)
+    plot.close()
+    return image
+
+
+@pytest.mark.parametrize("pen", [None, (200, 200, 200), "dashed"])
+def test_bar_path_paints_the_pixels_of_its_path(qtbot, pen):
+    """BarPath fills its bars as rectangles (the raster engine's fast path) and strokes the
+    path's outline: the image is pixel for pixel the one a plain path item of the same path,
+    pen and brush paints."""
+    import pyqtgraph as pg
+    from PySide6.QtCore import Qt
+    from PySide6.QtWidgets import QGraphicsPathItem
+
+    from app.plot_items import BarPath
+
+    if pen == "dashed":
+        pen = pg.mkPen((140, 140, 140), width=1.5, style=Qt.PenStyle.DashLine)
+    heights = [1.0, 0.0, 5.5, 2.25, 0.0, 4.0, 3.3, 0.7, 6.0]
+    bars = BarPath(x=np.arange(9) + 0.5, height=heights, width=0.8,
+                   brush=pg.mkBrush(100, 160, 255, 160), pen=pen)
+    assert len(bars._rects) == 7  # the zero-height bars are not drawn
+    reference = QGraphicsPathItem(bars.path())
+    reference.setPen(bars.pen())
+    reference.setBrush(bars.brush())
+    drawn = _rendered([bars])
+    expected = _rendered([reference])
+    assert drawn == expected
+    # and the bars are there: the tall bar's column (x 2.5: 40 px, at mid height) is filled,
+    # the empty one's (x 1.5) shows the background
+    background = _rendered([])
+    assert drawn.pixelColor(40, 60) != background.pixelColor(40, 60)
+    assert drawn.pixelColor(24, 60) == background.pixelColor(24, 60)
+
+
+def test_cheap_bounds_pen_draws_a_one_pixel_pen_alike_and_keeps_other_widths(qtbot):
+    """A 1-px cosmetic pen becomes width 0 (Qt draws both as one pixel, so the picture is the
+    same, and the item's bounds are its path's instead of a stroke of it); a see-through pen
+    draws nothing either way and becomes NoPen; other widths stay (0.5 draws fainter)."""
+    import pyqtgraph as pg
+    from PySide6.QtCore import Qt
+    from PySide6.QtGui import QPainterPath, QPen
+    from PySide6.QtWidgets import QGraphicsPathItem
+
+    from app.plot_items import cheap_bounds_pen
+
+    path = QPainterPath()
+    path.moveTo(0.5, 0.5)
+    for x, y in ((3.0, 5.0), (6.0, 1.0), (9.5, 5.5)):
+        path.lineTo(x, y)
+    thin = cheap_bounds_pen(pg.mkPen((255, 120, 0), width=1, style=Qt.PenStyle.DashLine))
+    assert thin.widthF() == 0.0 and thin.isCosmetic() and thin.style() == Qt.PenStyle.DashLine
+    for width in (0.5, 1.5, 3.0):
+        assert cheap_bounds_pen(pg.mkPen("r", width=width)).widthF() == width
+    assert cheap_bounds_pen(QPen(pg.mkColor(0, 0, 0, 0))).style() == Qt.PenStyle.NoPen
+
+    def item(pen):
+        made = QGraphicsPathItem(path)
+        made.setPen(pen)
+        return made
+
+    one_px = pg.mkPen((255, 120, 0), width=1, style=Qt.PenStyle.DashLine)
+    one_px.setCosmetic(True)
+    assert _rendered([item(thin)]) == _rendered([item(one_px)])
+    assert item(thin).boundingRect() == path.controlPointRect()
