@@ -43,6 +43,7 @@ from app.plot_items import (
     PixelMarkers,
     PlacedShape,
     cache_axes,
+    cache_texts,
     cheap_bounds_pen,
     polyline_path,
 )
@@ -242,6 +243,7 @@ class MapView(pg.PlotWidget):
             legend.addItem(item.legend_sample() if isinstance(item, (PixelMarkers, DiscPath))
                            else item, name)
         self.legend = legend
+        cache_texts(self)  # the axis labels, the legend's labels and samples
 
     # -- static layer ----------------------------------------------------------------------
     def set_scenario(self, scenario: Any, fit: bool = False) -> None:

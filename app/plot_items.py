@@ -34,6 +34,7 @@ from PySide6.QtWidgets import (
     QGraphicsItem,
     QGraphicsPathItem,
     QGraphicsPixmapItem,
+    QGraphicsTextItem,
 )
 
 _CONNECT_MODES = ("all", "finite", "pairs")
@@ -93,6 +94,17 @@ def cache_axes(plot: pg.PlotWidget) -> None:
     second, and replaying the axes' tick texts was a quarter of its paint."""
     for side in ("left", "bottom", "right", "top"):
         plot.getAxis(side).setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+
+
+def cache_texts(plot: Any) -> None:
+    """Keep the static texts of `plot` (a PlotWidget: its title, axis labels, legend labels)
+    and its legend's samples as pixmaps that Qt blits until they change (a new text, a
+    sample toggled): a live view is repainted 25 times a second, and each QGraphicsTextItem
+    laid its text out and drew it again each time (~0.03 ms a text a repaint), each legend
+    sample ran its Python paint."""
+    for item in plot.scene().items():
+        if isinstance(item, (QGraphicsTextItem, pg.ItemSample)):
+            item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
 
 def cosmetic_pen(pen: Any) -> QPen:

@@ -14,7 +14,7 @@ from PySide6.QtCore import QEvent, QPointF, QSize, Qt
 from PySide6.QtGui import QAbstractTextDocumentLayout, QColor, QPainter, QPalette, QTextDocument
 from PySide6.QtWidgets import QLabel, QSizePolicy, QToolTip, QWidget
 
-from app.plot_items import PixelText, ReadableTicksAxis, cache_axes
+from app.plot_items import PixelText, ReadableTicksAxis, cache_axes, cache_texts
 from nav.methods import UnknownMethodError, method_class
 
 # One palette for all panels, readable on pyqtgraph's default dark background.
@@ -80,7 +80,7 @@ def nice_ceiling(value: float) -> float:
 
 def make_plot(title: str = "", x_label: str = "", y_label: str = "",
               parent: Any = None) -> pg.PlotWidget:
-    """A PlotWidget with labelled axes, no mouse-menu clutter, grid on, axes cached."""
+    """A PlotWidget with labelled axes, no mouse-menu clutter, grid on, axes and texts cached."""
     plot = pg.PlotWidget(parent=parent, axisItems={"left": ReadableTicksAxis("left")})
     cache_axes(plot)
     if title:
@@ -93,6 +93,7 @@ def make_plot(title: str = "", x_label: str = "", y_label: str = "",
         plot.setLabel("bottom", x_label)
     if y_label:
         plot.setLabel("left", y_label)
+    cache_texts(plot)
     return plot
 
 

@@ -33,7 +33,7 @@ from app.panels._common import (
     fmt_xy,
     method_uses,
 )
-from app.plot_items import cache_axes
+from app.plot_items import cache_axes, cache_texts
 from nav.params import AgpmParams
 
 MAX_LOG_LINES = 500  # the log is a QPlainTextEdit with a block limit: memory stays bounded
@@ -112,6 +112,7 @@ class AgpmPanel(QWidget):
         self.gauge.hideAxis("left")
         self.gauge.setLabel("bottom", "accumulated direction error [deg]")
         self.gauge.getAxis("bottom").enableAutoSIPrefix(False)
+        cache_texts(self.gauge)
         self.gauge.setFixedHeight(80)
         self.error_bar = GaugeBar(height=0.8, brush=ERROR_BELOW_RGB)
         self.gauge.addItem(self.error_bar)

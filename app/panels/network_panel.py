@@ -25,7 +25,7 @@ from app.panels._common import (
     set_text_item,
     signed_deg_text,
 )
-from app.plot_items import PixelMarkers, PixelText, cheap_bounds_pen
+from app.plot_items import PixelMarkers, PixelText, cache_texts, cheap_bounds_pen
 from nav.params import NetworkParams
 
 LAYER_SIZES = (10, 5, 8)
@@ -84,6 +84,7 @@ class NetworkPanel(QWidget):
         self.view.hideAxis("left")
         self.view.hideAxis("bottom")
         self.view.setRange(xRange=(-0.75, 2.75), yRange=(-5.2, 5.2), padding=0.0)
+        cache_texts(self.view)  # its title
         self._edge_items: list[QGraphicsPathItem] = []
         # Nodes, ring and texts are drawn by Qt alone (app/plot_items.py): 41 TextItems and
         # 4 scatter plots ran Python on every paint of this view.

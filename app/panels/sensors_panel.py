@@ -26,7 +26,7 @@ from app.panels._common import (
     fmt_xy,
     set_text_item,
 )
-from app.plot_items import BarPath, PixelText, cache_axes
+from app.plot_items import BarPath, PixelText, cache_axes, cache_texts
 from nav.params import RobotParams
 
 STATUS_OK = "ok"
@@ -68,6 +68,7 @@ class RangeBars(pg.PlotWidget):
         self.setLabel("left", "range [m]")
         self.getAxis("left").enableAutoSIPrefix(False)
         self.setLabel("bottom", "sensor (mounting angle, right → left)")
+        cache_texts(self)
         self.status: list[str] = []
         self.ranges_m = np.full(len(angles_rad), np.nan)
         self.x = np.arange(len(angles_rad), dtype=float)

@@ -563,3 +563,29 @@ def test_cheap_bounds_pen_draws_a_one_pixel_pen_alike_and_keeps_other_widths(qtb
     one_px.setCosmetic(True)
     assert _rendered([item(thin)]) == _rendered([item(one_px)])
     assert item(thin).boundingRect() == path.controlPointRect()
+
+
+def test_static_plot_texts_and_legend_samples_are_cached(qtbot):
+    """A live panel's plot titles and axis labels, and the map's legend labels and samples,
+    are drawn once into pixmaps Qt blits (DeviceCoordinateCache): a repaint does not lay
+    their text out again. The texts are still the ones given."""
+    import pyqtgraph as pg
+    from PySide6.QtWidgets import QGraphicsItem, QGraphicsTextItem
+
+    from app.map_view import MapView
+    from app.panels._common import make_plot
+
+    cached = QGraphicsItem.CacheMode.DeviceCoordinateCache
+    plot = make_plot("Position error", "time [s]", "error [m]")
+    qtbot.addWidget(plot)
+    texts = [i for i in plot.scene().items() if isinstance(i, QGraphicsTextItem)]
+    shown = {t.toPlainText().strip() for t in texts}
+    assert {"Position error", "time [s]", "error [m]"} <= shown
+    assert all(t.cacheMode() == cached for t in texts)
+    view = MapView()
+    qtbot.addWidget(view)
+    samples = [i for i in view.scene().items() if isinstance(i, pg.ItemSample)]
+    labels = [i for i in view.legend.scene().items() if isinstance(i, QGraphicsTextItem)]
+    assert len(samples) == len(view.legend.items) >= 10
+    assert "true trail" in {t.toPlainText() for t in labels}
+    assert all(i.cacheMode() == cached for i in samples + labels)
