@@ -253,7 +253,8 @@ class BarPath(QGraphicsPathItem):
     The path is what the item draws (its bounds, and the outline a pen strokes); the fill is
     painted as rectangles: the raster engine fills axis-aligned rectangles directly, where the
     same path of tall bars went through its scan converter, 3-5x slower (the sector chart's
-    occupied and POD bars were a third of its paint), with the same pixels."""
+    occupied and POD bars were a third of its paint). The same bars; an edge may land on the
+    next pixel (a rectangle rounds its width, the path its edges)."""
 
     def __init__(self, x: Any = (0.0,), height: Any = (0.0,), width: float = 1.0,
                  brush: Any = None, pen: Any = None) -> None:

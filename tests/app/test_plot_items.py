@@ -481,8 +481,9 @@ def test_pixel_text_background_fills_its_box_and_none_leaves_it_clear(qtbot):
     assert PixelText("", background=(0, 0, 0)).pixmap().toImage().pixelColor(0, 0).alpha() == 0
 
 
-def _rendered(item_or_items, size=(160, 120)):
-    """The image a PlotWidget of `size` shows with `item_or_items` in it (x 0..10, y 0..6)."""
+def _rendered(item_or_items, size=(160, 120), x_range=(0.0, 10.0)):
+    """The image a PlotWidget of `size` shows with `item_or_items` in it (x over `x_range`,
+    y 0..6)."""
     import pyqtgraph as pg
     from PySide6.QtGui import QImage
     from PySide6.QtWidgets import QApplication
@@ -491,7 +492,7 @@ def _rendered(item_or_items, size=(160, 120)):
     plot.resize(*size)
     plot.hideAxis("left")
     plot.hideAxis("bottom")
-    plot.setRange(xRange=(0.0, 10.0), yRange=(0.0, 6.0), padding=0.0)
+    plot.setRange(xRange=x_range, yRange=(0.0, 6.0), padding=0.0)
     for item in item_or_items:
         plot.addItem(item)
     plot.show()
@@ -503,11 +504,32 @@ def _rendered(item_or_items, size=(160, 120)):
     return image
 
 
+def _pixels(image) -> np.ndarray:
+    """(h, w) ARGB32 values of a QImage."""
+    from PySide6.QtGui import QImage
+
+    image = image.convertToFormat(QImage.Format.Format_ARGB32)
+    rows = np.frombuffer(image.constBits(), dtype=np.uint32).reshape(image.height(), -1)
+    return rows[:, :image.width()].copy()
+
+
+def _alike_within_a_pixel(a: np.ndarray, b: np.ndarray) -> bool:
+    """Every pixel of `a` that differs from `b` equals one of `b`'s 4 neighbours there (an
+    edge rounded to the next pixel)."""
+    padded = np.pad(b, 1, mode="edge")
+    h, w = a.shape
+    neighbours = [padded[1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
+                  for dy, dx in ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))]
+    return bool(np.all(np.any([a == n for n in neighbours], axis=0)))
+
+
 @pytest.mark.parametrize("pen", [None, (200, 200, 200), "dashed"])
-def test_bar_path_paints_the_pixels_of_its_path(qtbot, pen):
+@pytest.mark.parametrize("x_range", [(0.0, 10.0), (-0.37, 9.81)])
+def test_bar_path_paints_the_bars_of_its_path(qtbot, pen, x_range):
     """BarPath fills its bars as rectangles (the raster engine's fast path) and strokes the
-    path's outline: the image is pixel for pixel the one a plain path item of the same path,
-    pen and brush paints."""
+    path's outline: the picture is the one a plain path item of the same path, pen and brush
+    paints, but for a bar edge that may round to the next pixel (a rectangle rounds its
+    width, the path its edges)."""
     import pyqtgraph as pg
     from PySide6.QtCore import Qt
     from PySide6.QtWidgets import QGraphicsPathItem
@@ -523,14 +545,15 @@ def test_bar_path_paints_the_pixels_of_its_path(qtbot, pen):
     reference = QGraphicsPathItem(bars.path())
     reference.setPen(bars.pen())
     reference.setBrush(bars.brush())
-    drawn = _rendered([bars])
-    expected = _rendered([reference])
-    assert drawn == expected
-    # and the bars are there: the tall bar's column (x 2.5: 40 px, at mid height) is filled,
-    # the empty one's (x 1.5) shows the background
-    background = _rendered([])
-    assert drawn.pixelColor(40, 60) != background.pixelColor(40, 60)
-    assert drawn.pixelColor(24, 60) == background.pixelColor(24, 60)
+    drawn = _pixels(_rendered([bars], x_range=x_range))
+    expected = _pixels(_rendered([reference], x_range=x_range))
+    assert _alike_within_a_pixel(drawn, expected) and _alike_within_a_pixel(expected, drawn)
+    # and the bars are there: the tall bar's column (x 2.5, at mid height) is filled, the
+    # empty one's (x 1.5) shows the background
+    background = _pixels(_rendered([], x_range=x_range))
+    col = {x: int(round((x - x_range[0]) / (x_range[1] - x_range[0]) * 160)) for x in (1.5, 2.5)}
+    assert drawn[60, col[2.5]] != background[60, col[2.5]]
+    assert drawn[60, col[1.5]] == background[60, col[1.5]]
 
 
 def test_cheap_bounds_pen_draws_a_one_pixel_pen_alike_and_keeps_other_widths(qtbot):
