@@ -312,6 +312,49 @@ class BarPath(QGraphicsPathItem):
             painter.strokePath(self.path(), pen)
 
 
+class LineSet(QGraphicsItem):
+    """Straight segments in data coordinates, each with its own pen, drawn as ONE item that
+    Qt keeps as a pixmap (DeviceCoordinateCache) until the segments or the view's scale
+    change: for many static lines, such as the network's 90 weighted edges (up to 4 px wide,
+    which the raster engine strokes as polygons: a path item each, they were re-stroked
+    wherever a node's value repainted the view, ~1 ms on the first frame of each run).
+
+    The cached picture reaches MARGIN_FRACTION of the segments' extent beyond them, room
+    for a wide pen's half width in a view down to ~80 px across."""
+
+    MARGIN_FRACTION = 0.05
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._segments: list[tuple[QPointF, QPointF, QPen]] = []
+        self._rect = QRectF()
+        self.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+
+    def set_segments(self, segments: Any) -> None:
+        """`segments`: (start QPointF, end QPointF, pen) each (pens are made cosmetic)."""
+        made = [(QPointF(a), QPointF(b), cheap_bounds_pen(pen)) for a, b, pen in segments]
+        rect = QRectF()
+        for a, b, _pen in made:
+            rect = rect.united(QRectF(a, b).normalized())
+        margin_x = max(rect.width(), rect.height() * 0.01) * self.MARGIN_FRACTION
+        margin_y = max(rect.height(), rect.width() * 0.01) * self.MARGIN_FRACTION
+        self.prepareGeometryChange()
+        self._segments = made
+        self._rect = rect.adjusted(-margin_x, -margin_y, margin_x, margin_y) if made else QRectF()
+        self.update()
+
+    def segments(self) -> list[tuple[QPointF, QPointF, QPen]]:
+        return list(self._segments)
+
+    def boundingRect(self) -> QRectF:  # noqa: N802 - Qt override
+        return QRectF(self._rect)
+
+    def paint(self, painter: QPainter, _option: Any, _widget: Any = None) -> None:
+        for a, b, pen in self._segments:
+            painter.setPen(pen)
+            painter.drawLine(a, b)
+
+
 LABEL_Z = 10.0  # a plot's text labels lie over its curves and bars (z 0, in insertion order)
 
 

@@ -22,7 +22,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor, QPainterPath, QPen, QTransform
-from PySide6.QtWidgets import QGraphicsPathItem, QSplitter, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QGraphicsItem, QGraphicsPathItem, QSplitter, QVBoxLayout, QWidget
 
 from app.panels._common import (
     COLOR_BIT_ON,
@@ -164,6 +164,10 @@ class HistogramPanel(QWidget):
         for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
                      self.target_ray, self.steer_ray):
             self.polar.addItem(item)
+        # The scale's rings and the (dashed, 1.5 px) threshold circle change only with the
+        # scale: kept as pixmaps Qt blits while the live curves over them are redrawn.
+        for item in (*self._rings, self.threshold_circle):
+            item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
         self.chart = make_plot("POD / SPOD by sector", "world angle [deg]", "density")
         # No legend: the line under the plots names POD, SPOD and the threshold in their
@@ -195,6 +199,7 @@ class HistogramPanel(QWidget):
             vertical=False, label="threshold", color=COLOR_THRESHOLD, position=0.02,
             anchor=(0.0, 1.0), background=LABEL_BACKGROUND)
         self.threshold_line.set_span(0.0, 360.0)
+        self.threshold_line.line.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
         self.target_line = MarkLine(self.chart, pg.mkPen(COLOR_TARGET, width=2), vertical=True,
                                     label="target", color=COLOR_TARGET, position=0.9,
                                     anchor=(0.0, 0.5), background=LABEL_BACKGROUND)

@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF
-from PySide6.QtGui import QColor, QPainterPath
-from PySide6.QtWidgets import QGraphicsPathItem, QVBoxLayout, QWidget
+from PySide6.QtGui import QColor
+from PySide6.QtWidgets import QVBoxLayout, QWidget
 
 from app.panels._common import (
     ChangeCache,
@@ -25,7 +25,7 @@ from app.panels._common import (
     set_text_item,
     signed_deg_text,
 )
-from app.plot_items import PixelMarkers, PixelText, cache_texts, cheap_bounds_pen
+from app.plot_items import LineSet, PixelMarkers, PixelText, cache_texts
 from nav.params import NetworkParams
 
 LAYER_SIZES = (10, 5, 8)
@@ -85,7 +85,9 @@ class NetworkPanel(QWidget):
         self.view.hideAxis("bottom")
         self.view.setRange(xRange=(-0.75, 2.75), yRange=(-5.2, 5.2), padding=0.0)
         cache_texts(self.view)  # its title
-        self._edge_items: list[QGraphicsPathItem] = []
+        # the 90 weighted edges, static between networks: one item Qt keeps as a pixmap
+        self.edges = LineSet()
+        self.view.addItem(self.edges)
         # Nodes, ring and texts are drawn by Qt alone (app/plot_items.py): 41 TextItems and
         # 4 scatter plots ran Python on every paint of this view.
         self.layers = [PixelMarkers(self.view, _NODE_SIZE, pen=pg.mkPen((220, 220, 220), width=1),
@@ -213,7 +215,7 @@ class NetworkPanel(QWidget):
 
     def edge_pens(self) -> list[tuple[QColor, float]]:
         """(colour, width) per edge: for hidden j, input i (j outer); then output k, hidden j."""
-        return [(QColor(item.pen().color()), item.pen().widthF()) for item in self._edge_items]
+        return [(QColor(pen.color()), pen.widthF()) for _a, _b, pen in self.edges.segments()]
 
     # ----- drawing ----------------------------------------------------------------------
     def _show_choice(self, choice: int, correction_rad: float) -> None:
@@ -233,10 +235,8 @@ class NetworkPanel(QWidget):
             f"<b>Output {choice} → {signed_deg_text(table)}</b> (Table 1, turn {side}){extra}")
 
     def _draw_edges(self, w_hidden: np.ndarray, w_out: np.ndarray) -> None:
-        for item in self._edge_items:
-            self.view.removeItem(item)
-        self._edge_items.clear()
         scale = max(float(np.abs(w_hidden).max()), float(np.abs(w_out).max()), 1e-12)
+        segments = []
         for src_layer, weights in ((0, w_hidden), (1, w_out)):
             src = node_positions(src_layer)
             dst = node_positions(src_layer + 1)
@@ -245,16 +245,11 @@ class NetworkPanel(QWidget):
                     w = float(weights[j, i])
                     strength = abs(w) / scale
                     rgb = _POSITIVE if w >= 0 else _NEGATIVE
+                    # width in pixels, as a plot curve's (LineSet makes its pens cosmetic)
                     pen = pg.mkPen((*rgb, int(40 + 200 * strength)), width=0.5 + 3.5 * strength)
-                    pen = cheap_bounds_pen(pen)  # width in pixels, as a plot curve's
-                    # A plain path item: Qt paints it without calling Python, and the 90 edges
-                    # are static (a PlotCurveItem each cost a frame 2 ms of Python painting).
-                    line = QPainterPath(QPointF(src[i, 0], src[i, 1]))
-                    line.lineTo(QPointF(dst[j, 0], dst[j, 1]))
-                    item = QGraphicsPathItem(line)
-                    item.setPen(pen)
-                    self.view.addItem(item)
-                    self._edge_items.append(item)
+                    segments.append((QPointF(src[i, 0], src[i, 1]), QPointF(dst[j, 0], dst[j, 1]),
+                                     pen))
+        self.edges.set_segments(segments)
 
     def _texts(self, layer: int, labels: Any, anchor: tuple[float, float], dx: float,
                color: tuple[int, int, int] = (230, 230, 230), size: int = 8) -> list[PixelText]:

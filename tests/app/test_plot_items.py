@@ -612,3 +612,45 @@ def test_static_plot_texts_and_legend_samples_are_cached(qtbot):
     assert len(samples) == len(view.legend.items) >= 10
     assert "true trail" in {t.toPlainText() for t in labels}
     assert all(i.cacheMode() == cached for i in samples + labels)
+
+
+def test_line_set_draws_its_segments_as_path_items_would_from_one_cached_item(qtbot):
+    """LineSet: segments with their own pens (cosmetic, 1-px ones as width 0), one item Qt
+    keeps as a pixmap; the picture is the one separate path items of the same lines paint
+    (but for the last bit of a colour's rounding through the pixmap)."""
+    import pyqtgraph as pg
+    from PySide6.QtCore import QPointF
+    from PySide6.QtGui import QPainterPath
+    from PySide6.QtWidgets import QGraphicsItem, QGraphicsPathItem
+
+    from app.plot_items import LineSet, cheap_bounds_pen
+
+    lines = [((1.0, 1.0), (9.0, 5.0), pg.mkPen((60, 140, 255, 200), width=4.0)),
+             ((1.0, 5.0), (9.0, 1.0), pg.mkPen((255, 60, 60, 120), width=1.0)),
+             ((5.0, 0.5), (5.0, 5.5), pg.mkPen((230, 230, 230), width=2.25))]
+    edges = LineSet()
+    edges.set_segments([(QPointF(*a), QPointF(*b), pen) for a, b, pen in lines])
+    assert edges.cacheMode() == QGraphicsItem.CacheMode.DeviceCoordinateCache
+    assert [pen.widthF() for _a, _b, pen in edges.segments()] == [4.0, 0.0, 2.25]
+    assert all(pen.isCosmetic() for _a, _b, pen in edges.segments())
+    references = []
+    for a, b, pen in lines:
+        path = QPainterPath(QPointF(*a))
+        path.lineTo(QPointF(*b))
+        item = QGraphicsPathItem(path)
+        item.setPen(cheap_bounds_pen(pen))
+        references.append(item)
+    def channels(image):
+        pixels = _pixels(image)
+        return pixels.view(np.uint8).reshape(*pixels.shape, 4).astype(int)
+
+    drawn = channels(_rendered([edges]))
+    expected = channels(_rendered(references))
+    background = channels(_rendered([]))
+    assert np.abs(drawn - expected).max() <= 2
+    assert (drawn != background).any(axis=-1).sum() > 200  # the lines are there
+    emptied = LineSet()
+    emptied.set_segments([(QPointF(0.0, 0.0), QPointF(1.0, 1.0), pg.mkPen("w"))])
+    assert emptied.boundingRect().contains(QPointF(1.0, 1.0))
+    emptied.set_segments([])
+    assert emptied.boundingRect().isEmpty()
