@@ -107,6 +107,10 @@ class MethodOverlay(pg.ItemGroup):
         for item in self.items():
             self.addItem(item)
         self._empty = True  # nothing drawn: clearing again would cost 12 setData calls a step
+        # Hidden while empty (a method without internals, such as paper, all run long): the
+        # twelve empty pyqtgraph items still ran their Python bounds on every repaint of the
+        # map (~0.3 ms a full repaint).
+        self.setVisible(False)
 
     def items(self) -> list[Any]:
         return [self.inadmissible_item, *self.score_items, self.tree_item, self.path_item,
@@ -118,6 +122,7 @@ class MethodOverlay(pg.ItemGroup):
         for item in self.items():
             item.setData([], [])
         self._empty = True
+        self.setVisible(False)
 
     def set_view(self, view: Any) -> None:
         from nav.methods.views import DwaView, PlanView, VfhStarView
@@ -126,6 +131,7 @@ class MethodOverlay(pg.ItemGroup):
         if view is None:  # a method without internals to show (paper, vfh): stays empty
             return
         self._empty = False
+        self.setVisible(True)
         if isinstance(view, DwaView):
             self._set_dwa(view)
             self._set_path(view.path_xy, view.local_goal_xy if len(view.path_xy) else None)

@@ -107,8 +107,10 @@ def test_map_overlay_draws_dwa_trajectories_the_vfh_star_tree_and_the_grid_path(
     view = MapView()
     qtbot.addWidget(view)
     overlay = view.method_overlay
+    assert not overlay.isVisible()  # empty: hidden, so its items cost a repaint nothing
     dwa = records["dwa"]
     view.set_step(dwa)
+    assert overlay.isVisibleTo(view.view_box)
     dv = dwa.telemetry.method_view
     x, y = overlay.chosen_item.getData()
     assert np.allclose(x, dv.trajectories_xy[dv.chosen, :, 0])
@@ -133,6 +135,7 @@ def test_map_overlay_draws_dwa_trajectories_the_vfh_star_tree_and_the_grid_path(
     view.set_step(records["paper"])
     assert all(item.getData()[0] is None or len(item.getData()[0]) == 0
                for item in overlay.items() if hasattr(item, "getData"))
+    assert not overlay.isVisibleTo(view.view_box)  # paper has no internals: hidden again
 
 
 def test_the_window_lists_the_new_methods_and_its_method_dock_follows_a_dwa_step(main_window,
