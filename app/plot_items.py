@@ -287,17 +287,13 @@ class BarPath(QGraphicsPathItem):
                 raise ValueError(f"bars: {xs.size} centres but {heights.size} heights")
         width_x = self.opts["width"]
         drawn = (heights != 0.0) & np.isfinite(heights)
-        # each bar a closed rectangle (c - half, c + half) x (0, h), the rectangles unjoined
+        # each bar a rectangle (c - half, c + half) x (0, h), the rectangles unjoined
         left, h = (xs[drawn] - 0.5 * width_x).tolist(), heights[drawn].tolist()
         self._rects = [QRectF(x0, min(0.0, hk), width_x, abs(hk))
                        for x0, hk in zip(left, h, strict=True)]
         path = QPainterPath()
-        for x0, hk in zip(left, h, strict=True):
-            path.moveTo(x0, 0.0)
-            path.lineTo(x0 + width_x, 0.0)
-            path.lineTo(x0 + width_x, hk)
-            path.lineTo(x0, hk)
-            path.lineTo(x0, 0.0)
+        for rect in self._rects:
+            path.addRect(rect)
         self.setPath(path)
 
     def paint(self, painter: QPainter, _option: Any, _widget: Any = None) -> None:

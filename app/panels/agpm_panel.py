@@ -112,7 +112,6 @@ class AgpmPanel(QWidget):
         self.gauge.hideAxis("left")
         self.gauge.setLabel("bottom", "accumulated direction error [deg]")
         self.gauge.getAxis("bottom").enableAutoSIPrefix(False)
-        cache_texts(self.gauge)
         self.gauge.setFixedHeight(80)
         self.error_bar = GaugeBar(height=0.8, brush=ERROR_BELOW_RGB)
         self.gauge.addItem(self.error_bar)
@@ -120,6 +119,7 @@ class AgpmPanel(QWidget):
             pos=self.threshold_deg, angle=90, pen=pg.mkPen(COLOR_THRESHOLD, width=2),
             label="trapped", labelOpts={"position": 0.75, "color": COLOR_THRESHOLD})
         self.gauge.addItem(self.threshold_line)
+        cache_texts(self.gauge)  # the axis label and the threshold's "trapped"
         self.gauge.setYRange(-0.5, 0.5, padding=0.0)
 
         self.log = QPlainTextEdit()
