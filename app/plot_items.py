@@ -246,22 +246,17 @@ def polyline_path(points: Any, *more: Any) -> QPainterPath:
 
 
 class BarPath(QGraphicsPathItem):
-    """Vertical bars from y = 0 to `height` centred on `x`, `width` wide, as one path (a
-    BarGraphItem's setOpts/opts without its QPicture rebuilt on every update). Bars of zero
-    height are not drawn.
-
-    The path is what the item draws (its bounds, and the outline a pen strokes); the fill is
-    painted as rectangles: the raster engine fills axis-aligned rectangles directly, where the
-    same path of tall bars went through its scan converter, 3-5x slower (the sector chart's
-    occupied and POD bars were a third of its paint). The same bars; an edge may land on the
-    next pixel (a rectangle rounds its width, the path its edges)."""
+    """Vertical bars from y = 0 to `height` centred on `x`, `width` wide, as one filled path
+    (a BarGraphItem's setOpts/opts without its QPicture rebuilt on every update). Bars of
+    zero height are not drawn. Qt paints it without Python (see RectBars for many tall
+    bars)."""
 
     def __init__(self, x: Any = (0.0,), height: Any = (0.0,), width: float = 1.0,
                  brush: Any = None, pen: Any = None) -> None:
         super().__init__()
         self.setPen(cosmetic_pen(pen))
         self.opts: dict[str, Any] = {"x": np.zeros(0), "height": np.zeros(0), "width": 1.0}
-        self._rects: list[QRectF] = []  # the path's bars, filled by paint()
+        self._rects: list[QRectF] = []  # the path's bars (RectBars fills these)
         self.setOpts(x=x, height=height, width=width, brush=brush)
 
     def setOpts(self, x: Any = None, height: Any = None, width: Any = None,  # noqa: N802
@@ -295,6 +290,15 @@ class BarPath(QGraphicsPathItem):
         for rect in self._rects:
             path.addRect(rect)
         self.setPath(path)
+
+
+class RectBars(BarPath):
+    """A BarPath whose fill is painted as rectangles (the path stays what the item draws: its
+    bounds, and the outline a pen strokes). The raster engine fills axis-aligned rectangles
+    directly, where a path of many tall bars went through its scan converter, 3-5x slower
+    (the sector chart's 72 occupied and POD bars were a third of its paint); for a few short
+    bars (the sensors' 8) the Python paint costs more than it saves. The same bars; an edge
+    may land on the next pixel (a rectangle rounds its width, the path its edges)."""
 
     def paint(self, painter: QPainter, _option: Any, _widget: Any = None) -> None:
         """As QGraphicsPathItem's (the fill, then the pen's outline of the path), the fill

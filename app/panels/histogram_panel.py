@@ -39,7 +39,7 @@ from app.panels._common import (
     nice_ceiling,
 )
 from app.panels.runs_label import RunsLabel
-from app.plot_items import LABEL_Z, BarPath, MarkLine, PathCurve, PixelText, cheap_bounds_pen
+from app.plot_items import LABEL_Z, MarkLine, PathCurve, PixelText, RectBars, cheap_bounds_pen
 
 N_SECTOR_BITS = 8
 CHART_LEFT_AXIS_PX = 54  # room for "20000" and the axis title
@@ -180,11 +180,11 @@ class HistogramPanel(QWidget):
         # A fixed width: the density labels ("500", "5000") would resize the axis, and with it
         # the whole chart, each time the scale moves.
         self.chart.getAxis("left").setWidth(CHART_LEFT_AXIS_PX)
-        self.occupied_bars = BarPath(x=[0.0], height=[0.0], width=5.0,
+        self.occupied_bars = RectBars(x=[0.0], height=[0.0], width=5.0,
                                      brush=pg.mkBrush(COLOR_OCCUPIED))
         self.chart.addItem(self.occupied_bars)
         # The POD bars: one filled path (a BarGraphItem rebuilt its QPicture on every step).
-        self.pod_bars = BarPath(x=[0.0], height=[0.0], width=4.0,
+        self.pod_bars = RectBars(x=[0.0], height=[0.0], width=4.0,
                                 brush=pg.mkBrush(*COLOR_POD, 160))
         self.chart.addItem(self.pod_bars)
         # A thin line over the bars outlines the POD series; SPOD is a line alone.

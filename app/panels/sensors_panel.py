@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QGraphicsItem, QGridLayout, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QGridLayout, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from app.panels._common import (
     COLOR_INVALID,
@@ -78,9 +78,6 @@ class RangeBars(pg.PlotWidget):
         self.no_echo_bars = BarPath(
             x=self.x, height=np.zeros_like(self.x), width=0.7, brush=pg.mkBrush(None),
             pen=pg.mkPen(COLOR_NO_ECHO, width=1.5, style=Qt.PenStyle.DashLine))
-        # The dashed outlines stay the same step after step (a sensor without an echo keeps
-        # none): kept as a pixmap Qt blits, not stroked again on each repaint of the plot.
-        self.no_echo_bars.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
         invalid_brush = pg.mkBrush(COLOR_INVALID)
         invalid_brush.setStyle(Qt.BrushStyle.BDiagPattern)
         self.invalid_bars = BarPath(x=self.x, height=np.zeros_like(self.x), width=0.7,

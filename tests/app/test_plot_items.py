@@ -525,8 +525,8 @@ def _alike_within_a_pixel(a: np.ndarray, b: np.ndarray) -> bool:
 
 @pytest.mark.parametrize("pen", [None, (200, 200, 200), "dashed"])
 @pytest.mark.parametrize("x_range", [(0.0, 10.0), (-0.37, 9.81)])
-def test_bar_path_paints_the_bars_of_its_path(qtbot, pen, x_range):
-    """BarPath fills its bars as rectangles (the raster engine's fast path) and strokes the
+def test_rect_bars_paint_the_bars_of_their_path(qtbot, pen, x_range):
+    """RectBars fills its bars as rectangles (the raster engine's fast path) and strokes the
     path's outline: the picture is the one a plain path item of the same path, pen and brush
     paints, but for a bar edge that may round to the next pixel (a rectangle rounds its
     width, the path its edges)."""
@@ -534,12 +534,12 @@ def test_bar_path_paints_the_bars_of_its_path(qtbot, pen, x_range):
     from PySide6.QtCore import Qt
     from PySide6.QtWidgets import QGraphicsPathItem
 
-    from app.plot_items import BarPath
+    from app.plot_items import RectBars
 
     if pen == "dashed":
         pen = pg.mkPen((140, 140, 140), width=1.5, style=Qt.PenStyle.DashLine)
     heights = [1.0, 0.0, 5.5, 2.25, 0.0, 4.0, 3.3, 0.7, 6.0]
-    bars = BarPath(x=np.arange(9) + 0.5, height=heights, width=0.8,
+    bars = RectBars(x=np.arange(9) + 0.5, height=heights, width=0.8,
                    brush=pg.mkBrush(100, 160, 255, 160), pen=pen)
     assert len(bars._rects) == 7  # the zero-height bars are not drawn
     reference = QGraphicsPathItem(bars.path())
