@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, QRect, Qt
+from PySide6.QtCore import QPointF, QRect, QRectF, Qt
 from PySide6.QtGui import (
     QColor,
     QFont,
@@ -34,6 +34,7 @@ from PySide6.QtWidgets import (
     QGraphicsItem,
     QGraphicsPathItem,
     QGraphicsPixmapItem,
+    QGraphicsTextItem,
 )
 
 _CONNECT_MODES = ("all", "finite", "pairs")
@@ -95,10 +96,42 @@ def cache_axes(plot: pg.PlotWidget) -> None:
         plot.getAxis(side).setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
 
+def cache_texts(plot: Any) -> None:
+    """Keep the static texts of `plot` (a PlotWidget: its title, axis labels, legend labels)
+    and its legend's samples as pixmaps that Qt blits until they change (a new text, a
+    sample toggled): a live view is repainted 25 times a second, and each QGraphicsTextItem
+    laid its text out and drew it again each time (~0.03 ms a text a repaint), each legend
+    sample ran its Python paint."""
+    for item in plot.scene().items():
+        if isinstance(item, (QGraphicsTextItem, pg.ItemSample)):
+            item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+
+
 def cosmetic_pen(pen: Any) -> QPen:
-    """A pen from anything pg.mkPen takes (None: no line), its width in pixels."""
-    made = QPen(pg.mkPen(pen)) if pen is not None else QPen(QColor(0, 0, 0, 0))
+    """A pen from anything pg.mkPen takes (None: no line), its width in pixels (see
+    cheap_bounds_pen)."""
+    made = QPen(pg.mkPen(pen)) if pen is not None else QPen(Qt.PenStyle.NoPen)
+    return cheap_bounds_pen(made)
+
+
+def cheap_bounds_pen(pen: QPen) -> QPen:
+    """`pen` made cosmetic, in the form that keeps a QGraphicsPathItem's boundingRect cheap.
+
+    A path item with a pen of non-zero width takes its bounding rect from its shape, the path
+    stroked with the pen's width in the item's own units (Qt's qt_graphicsItem_shapeFromPath),
+    again after every setPath: for the map's trails (1 "metre" wide) and the plots' curves
+    that was ~1 ms of a frame at "max". A pen of width 0 gives the path's control-point rect
+    instead, and Qt draws it exactly as a cosmetic pen of width 1 (one pixel at full
+    opacity), so 1-px pens become width 0, and a pen that draws nothing (no style, or a fully
+    transparent solid colour) becomes NoPen. Other widths are kept: a narrower cosmetic pen
+    is drawn fainter, a wider one wider."""
+    made = QPen(pen)
     made.setCosmetic(True)
+    if made.style() == Qt.PenStyle.NoPen or (
+            made.brush().style() == Qt.BrushStyle.SolidPattern and made.color().alpha() == 0):
+        return QPen(Qt.PenStyle.NoPen)
+    if made.widthF() == 1.0:
+        made.setWidthF(0.0)
     return made
 
 
@@ -123,8 +156,7 @@ class PathCurve(QGraphicsPathItem):
                                      "fillLevel": None, "antialias": False}
 
     def setPen(self, pen: Any) -> None:  # noqa: N802 - Qt name
-        made = pen if isinstance(pen, QPen) else cosmetic_pen(pen)
-        made.setCosmetic(True)
+        made = cheap_bounds_pen(pen) if isinstance(pen, QPen) else cosmetic_pen(pen)
         super().setPen(made)
         if hasattr(self, "opts"):
             self.opts["pen"] = made
@@ -216,13 +248,15 @@ def polyline_path(points: Any, *more: Any) -> QPainterPath:
 class BarPath(QGraphicsPathItem):
     """Vertical bars from y = 0 to `height` centred on `x`, `width` wide, as one filled path
     (a BarGraphItem's setOpts/opts without its QPicture rebuilt on every update). Bars of
-    zero height are not drawn."""
+    zero height are not drawn. Qt paints it without Python (see RectBars for many tall
+    bars)."""
 
     def __init__(self, x: Any = (0.0,), height: Any = (0.0,), width: float = 1.0,
                  brush: Any = None, pen: Any = None) -> None:
         super().__init__()
         self.setPen(cosmetic_pen(pen))
         self.opts: dict[str, Any] = {"x": np.zeros(0), "height": np.zeros(0), "width": 1.0}
+        self._rects: list[QRectF] = []  # the path's bars (RectBars fills these)
         self.setOpts(x=x, height=height, width=width, brush=brush)
 
     def setOpts(self, x: Any = None, height: Any = None, width: Any = None,  # noqa: N802
@@ -246,19 +280,79 @@ class BarPath(QGraphicsPathItem):
                 heights = np.full(xs.shape, float(heights[0]))
             else:
                 raise ValueError(f"bars: {xs.size} centres but {heights.size} heights")
-        half = 0.5 * self.opts["width"]
+        width_x = self.opts["width"]
         drawn = (heights != 0.0) & np.isfinite(heights)
-        if not drawn.any():
-            self.setPath(QPainterPath())
-            return
-        c, h = xs[drawn], heights[drawn]
-        # each bar a closed rectangle (0, h) x (c - half, c + half), the rectangles unjoined
-        rect_x = np.column_stack([c - half, c + half, c + half, c - half, c - half]).ravel()
-        rect_y = np.column_stack([np.zeros_like(h), np.zeros_like(h), h, h,
-                                  np.zeros_like(h)]).ravel()
-        connect = np.tile(np.array([1, 1, 1, 1, 0], dtype=np.int32), c.size)
-        path = pg.arrayToQPath(rect_x, rect_y, connect=connect)
+        # each bar a rectangle (c - half, c + half) x (0, h), the rectangles unjoined
+        left, h = (xs[drawn] - 0.5 * width_x).tolist(), heights[drawn].tolist()
+        self._rects = [QRectF(x0, min(0.0, hk), width_x, abs(hk))
+                       for x0, hk in zip(left, h, strict=True)]
+        path = QPainterPath()
+        for rect in self._rects:
+            path.addRect(rect)
         self.setPath(path)
+
+
+class RectBars(BarPath):
+    """A BarPath whose fill is painted as rectangles (the path stays what the item draws: its
+    bounds, and the outline a pen strokes). The raster engine fills axis-aligned rectangles
+    directly, where a path of many tall bars went through its scan converter, 3-5x slower
+    (the sector chart's 72 occupied and POD bars were a third of its paint); for a few short
+    bars (the sensors' 8) the Python paint costs more than it saves. The same bars; an edge
+    may land on the next pixel (a rectangle rounds its width, the path its edges)."""
+
+    def paint(self, painter: QPainter, _option: Any, _widget: Any = None) -> None:
+        """As QGraphicsPathItem's (the fill, then the pen's outline of the path), the fill
+        as rectangles (see the class)."""
+        if self._rects:
+            painter.setPen(Qt.PenStyle.NoPen)
+            painter.setBrush(self.brush())
+            painter.drawRects(self._rects)
+        pen = self.pen()
+        if pen.style() != Qt.PenStyle.NoPen:
+            painter.strokePath(self.path(), pen)
+
+
+class LineSet(QGraphicsItem):
+    """Straight segments in data coordinates, each with its own pen, drawn as ONE item that
+    Qt keeps as a pixmap (DeviceCoordinateCache) until the segments or the view's scale
+    change: for many static lines, such as the network's 90 weighted edges (up to 4 px wide,
+    which the raster engine strokes as polygons: a path item each, they were re-stroked
+    wherever a node's value repainted the view, ~1 ms on the first frame of each run).
+
+    The cached picture reaches MARGIN_FRACTION of the segments' extent beyond them, room
+    for a wide pen's half width in a view down to ~80 px across."""
+
+    MARGIN_FRACTION = 0.05
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._segments: list[tuple[QPointF, QPointF, QPen]] = []
+        self._rect = QRectF()
+        self.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+
+    def set_segments(self, segments: Any) -> None:
+        """`segments`: (start QPointF, end QPointF, pen) each (pens are made cosmetic)."""
+        made = [(QPointF(a), QPointF(b), cheap_bounds_pen(pen)) for a, b, pen in segments]
+        rect = QRectF()
+        for a, b, _pen in made:
+            rect = rect.united(QRectF(a, b).normalized())
+        margin_x = max(rect.width(), rect.height() * 0.01) * self.MARGIN_FRACTION
+        margin_y = max(rect.height(), rect.width() * 0.01) * self.MARGIN_FRACTION
+        self.prepareGeometryChange()
+        self._segments = made
+        self._rect = rect.adjusted(-margin_x, -margin_y, margin_x, margin_y) if made else QRectF()
+        self.update()
+
+    def segments(self) -> list[tuple[QPointF, QPointF, QPen]]:
+        return list(self._segments)
+
+    def boundingRect(self) -> QRectF:  # noqa: N802 - Qt override
+        return QRectF(self._rect)
+
+    def paint(self, painter: QPainter, _option: Any, _widget: Any = None) -> None:
+        for a, b, pen in self._segments:
+            painter.setPen(pen)
+            painter.drawLine(a, b)
 
 
 LABEL_Z = 10.0  # a plot's text labels lie over its curves and bars (z 0, in insertion order)
@@ -461,8 +555,7 @@ class PixelMarkers:
         self._plot = plot
         self.symbol = symbol
         self._shape = Symbols[symbol]
-        self._pen = QPen(pg.mkPen(pen)) if pen is not None else QPen(QColor(0, 0, 0, 0))
-        self._pen.setCosmetic(True)
+        self._pen = cosmetic_pen(pen)
         self._brush = pg.mkBrush(brush) if brush is not None else pg.mkBrush(None)
         self._size_px = float(size_px)
         self._z = float(z)

@@ -20,8 +20,9 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor, QPainterPath, QPen, QTransform
-from PySide6.QtWidgets import QGraphicsPathItem, QSplitter, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QGraphicsItem, QGraphicsPathItem, QSplitter, QVBoxLayout, QWidget
 
 from app.panels._common import (
     COLOR_BIT_ON,
@@ -38,7 +39,7 @@ from app.panels._common import (
     nice_ceiling,
 )
 from app.panels.runs_label import RunsLabel
-from app.plot_items import LABEL_Z, BarPath, MarkLine, PathCurve, PixelText
+from app.plot_items import LABEL_Z, MarkLine, PathCurve, PixelText, RectBars, cheap_bounds_pen
 
 N_SECTOR_BITS = 8
 CHART_LEFT_AXIS_PX = 54  # room for "20000" and the axis title
@@ -115,9 +116,7 @@ def wedges_path(r0: float, r1: float, starts_rad: np.ndarray, ends_rad: np.ndarr
 def _path_item(fill: tuple[int, ...] | None, outline: tuple[int, ...] | None) -> QGraphicsPathItem:
     item = QGraphicsPathItem()
     item.setBrush(pg.mkBrush(fill) if fill else pg.mkBrush(None))
-    pen = QPen(QColor(*outline)) if outline else QPen(QColor(0, 0, 0, 0))
-    pen.setCosmetic(True)
-    item.setPen(pen)
+    item.setPen(cheap_bounds_pen(QPen(QColor(*outline)) if outline else QPen(Qt.PenStyle.NoPen)))
     return item
 
 
@@ -165,6 +164,10 @@ class HistogramPanel(QWidget):
         for item in (self.pod_polar, self.spod_polar, self.threshold_circle, self.heading_ray,
                      self.target_ray, self.steer_ray):
             self.polar.addItem(item)
+        # The scale's rings and the (dashed, 1.5 px) threshold circle change only with the
+        # scale: kept as pixmaps Qt blits while the live curves over them are redrawn.
+        for item in (*self._rings, self.threshold_circle):
+            item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
         self.chart = make_plot("POD / SPOD by sector", "world angle [deg]", "density")
         # No legend: the line under the plots names POD, SPOD and the threshold in their
@@ -177,11 +180,11 @@ class HistogramPanel(QWidget):
         # A fixed width: the density labels ("500", "5000") would resize the axis, and with it
         # the whole chart, each time the scale moves.
         self.chart.getAxis("left").setWidth(CHART_LEFT_AXIS_PX)
-        self.occupied_bars = BarPath(x=[0.0], height=[0.0], width=5.0,
+        self.occupied_bars = RectBars(x=[0.0], height=[0.0], width=5.0,
                                      brush=pg.mkBrush(COLOR_OCCUPIED))
         self.chart.addItem(self.occupied_bars)
         # The POD bars: one filled path (a BarGraphItem rebuilt its QPicture on every step).
-        self.pod_bars = BarPath(x=[0.0], height=[0.0], width=4.0,
+        self.pod_bars = RectBars(x=[0.0], height=[0.0], width=4.0,
                                 brush=pg.mkBrush(*COLOR_POD, 160))
         self.chart.addItem(self.pod_bars)
         # A thin line over the bars outlines the POD series; SPOD is a line alone.
@@ -196,6 +199,7 @@ class HistogramPanel(QWidget):
             vertical=False, label="threshold", color=COLOR_THRESHOLD, position=0.02,
             anchor=(0.0, 1.0), background=LABEL_BACKGROUND)
         self.threshold_line.set_span(0.0, 360.0)
+        self.threshold_line.line.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
         self.target_line = MarkLine(self.chart, pg.mkPen(COLOR_TARGET, width=2), vertical=True,
                                     label="target", color=COLOR_TARGET, position=0.9,
                                     anchor=(0.0, 0.5), background=LABEL_BACKGROUND)

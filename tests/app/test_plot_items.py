@@ -479,3 +479,178 @@ def test_pixel_text_background_fills_its_box_and_none_leaves_it_clear(qtbot):
     assert max(image.pixelColor(x, y).red() for x in range(image.width())
                for y in range(image.height())) > 150
     assert PixelText("", background=(0, 0, 0)).pixmap().toImage().pixelColor(0, 0).alpha() == 0
+
+
+def _rendered(item_or_items, size=(160, 120), x_range=(0.0, 10.0)):
+    """The image a PlotWidget of `size` shows with `item_or_items` in it (x over `x_range`,
+    y 0..6)."""
+    import pyqtgraph as pg
+    from PySide6.QtGui import QImage
+    from PySide6.QtWidgets import QApplication
+
+    plot = pg.PlotWidget()
+    plot.resize(*size)
+    plot.hideAxis("left")
+    plot.hideAxis("bottom")
+    plot.setRange(xRange=x_range, yRange=(0.0, 6.0), padding=0.0)
+    for item in item_or_items:
+        plot.addItem(item)
+    plot.show()
+    QApplication.processEvents()
+    image = QImage(plot.viewport().size(), QImage.Format.Format_ARGB32_Premultiplied)
+    image.fill(0)
+    plot.viewport().render(image)
+    plot.close()
+    return image
+
+
+def _pixels(image) -> np.ndarray:
+    """(h, w) ARGB32 values of a QImage."""
+    from PySide6.QtGui import QImage
+
+    image = image.convertToFormat(QImage.Format.Format_ARGB32)
+    rows = np.frombuffer(image.constBits(), dtype=np.uint32).reshape(image.height(), -1)
+    return rows[:, :image.width()].copy()
+
+
+def _alike_within_a_pixel(a: np.ndarray, b: np.ndarray) -> bool:
+    """Every pixel of `a` that differs from `b` equals one of `b`'s 4 neighbours there (an
+    edge rounded to the next pixel)."""
+    padded = np.pad(b, 1, mode="edge")
+    h, w = a.shape
+    neighbours = [padded[1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
+                  for dy, dx in ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))]
+    return bool(np.all(np.any([a == n for n in neighbours], axis=0)))
+
+
+@pytest.mark.parametrize("pen", [None, (200, 200, 200), "dashed"])
+@pytest.mark.parametrize("x_range", [(0.0, 10.0), (-0.37, 9.81)])
+def test_rect_bars_paint_the_bars_of_their_path(qtbot, pen, x_range):
+    """RectBars fills its bars as rectangles (the raster engine's fast path) and strokes the
+    path's outline: the picture is the one a plain path item of the same path, pen and brush
+    paints, but for a bar edge that may round to the next pixel (a rectangle rounds its
+    width, the path its edges)."""
+    import pyqtgraph as pg
+    from PySide6.QtCore import Qt
+    from PySide6.QtWidgets import QGraphicsPathItem
+
+    from app.plot_items import RectBars
+
+    if pen == "dashed":
+        pen = pg.mkPen((140, 140, 140), width=1.5, style=Qt.PenStyle.DashLine)
+    heights = [1.0, 0.0, 5.5, 2.25, 0.0, 4.0, 3.3, 0.7, 6.0]
+    bars = RectBars(x=np.arange(9) + 0.5, height=heights, width=0.8,
+                   brush=pg.mkBrush(100, 160, 255, 160), pen=pen)
+    assert len(bars._rects) == 7  # the zero-height bars are not drawn
+    reference = QGraphicsPathItem(bars.path())
+    reference.setPen(bars.pen())
+    reference.setBrush(bars.brush())
+    drawn = _pixels(_rendered([bars], x_range=x_range))
+    expected = _pixels(_rendered([reference], x_range=x_range))
+    assert _alike_within_a_pixel(drawn, expected) and _alike_within_a_pixel(expected, drawn)
+    # and the bars are there: the tall bar's column (x 2.5, at mid height) is filled, the
+    # empty one's (x 1.5) shows the background
+    background = _pixels(_rendered([], x_range=x_range))
+    col = {x: int(round((x - x_range[0]) / (x_range[1] - x_range[0]) * 160)) for x in (1.5, 2.5)}
+    assert drawn[60, col[2.5]] != background[60, col[2.5]]
+    assert drawn[60, col[1.5]] == background[60, col[1.5]]
+
+
+def test_cheap_bounds_pen_draws_a_one_pixel_pen_alike_and_keeps_other_widths(qtbot):
+    """A 1-px cosmetic pen becomes width 0 (Qt draws both as one pixel, so the picture is the
+    same, and the item's bounds are its path's instead of a stroke of it); a see-through pen
+    draws nothing either way and becomes NoPen; other widths stay (0.5 draws fainter)."""
+    import pyqtgraph as pg
+    from PySide6.QtCore import Qt
+    from PySide6.QtGui import QPainterPath, QPen
+    from PySide6.QtWidgets import QGraphicsPathItem
+
+    from app.plot_items import cheap_bounds_pen
+
+    path = QPainterPath()
+    path.moveTo(0.5, 0.5)
+    for x, y in ((3.0, 5.0), (6.0, 1.0), (9.5, 5.5)):
+        path.lineTo(x, y)
+    thin = cheap_bounds_pen(pg.mkPen((255, 120, 0), width=1, style=Qt.PenStyle.DashLine))
+    assert thin.widthF() == 0.0 and thin.isCosmetic() and thin.style() == Qt.PenStyle.DashLine
+    for width in (0.5, 1.5, 3.0):
+        assert cheap_bounds_pen(pg.mkPen("r", width=width)).widthF() == width
+    assert cheap_bounds_pen(QPen(pg.mkColor(0, 0, 0, 0))).style() == Qt.PenStyle.NoPen
+
+    def item(pen):
+        made = QGraphicsPathItem(path)
+        made.setPen(pen)
+        return made
+
+    one_px = pg.mkPen((255, 120, 0), width=1, style=Qt.PenStyle.DashLine)
+    one_px.setCosmetic(True)
+    assert _rendered([item(thin)]) == _rendered([item(one_px)])
+    assert item(thin).boundingRect() == path.controlPointRect()
+
+
+def test_static_plot_texts_and_legend_samples_are_cached(qtbot):
+    """A live panel's plot titles and axis labels, and the map's legend labels and samples,
+    are drawn once into pixmaps Qt blits (DeviceCoordinateCache): a repaint does not lay
+    their text out again. The texts are still the ones given."""
+    import pyqtgraph as pg
+    from PySide6.QtWidgets import QGraphicsItem, QGraphicsTextItem
+
+    from app.map_view import MapView
+    from app.panels._common import make_plot
+
+    cached = QGraphicsItem.CacheMode.DeviceCoordinateCache
+    plot = make_plot("Position error", "time [s]", "error [m]")
+    qtbot.addWidget(plot)
+    texts = [i for i in plot.scene().items() if isinstance(i, QGraphicsTextItem)]
+    shown = {t.toPlainText().strip() for t in texts}
+    assert {"Position error", "time [s]", "error [m]"} <= shown
+    assert all(t.cacheMode() == cached for t in texts)
+    view = MapView()
+    qtbot.addWidget(view)
+    samples = [i for i in view.scene().items() if isinstance(i, pg.ItemSample)]
+    labels = [i for i in view.legend.scene().items() if isinstance(i, QGraphicsTextItem)]
+    assert len(samples) == len(view.legend.items) >= 10
+    assert "true trail" in {t.toPlainText() for t in labels}
+    assert all(i.cacheMode() == cached for i in samples + labels)
+
+
+def test_line_set_draws_its_segments_as_path_items_would_from_one_cached_item(qtbot):
+    """LineSet: segments with their own pens (cosmetic, 1-px ones as width 0), one item Qt
+    keeps as a pixmap; the picture is the one separate path items of the same lines paint
+    (but for the last bit of a colour's rounding through the pixmap)."""
+    import pyqtgraph as pg
+    from PySide6.QtCore import QPointF
+    from PySide6.QtGui import QPainterPath
+    from PySide6.QtWidgets import QGraphicsItem, QGraphicsPathItem
+
+    from app.plot_items import LineSet, cheap_bounds_pen
+
+    lines = [((1.0, 1.0), (9.0, 5.0), pg.mkPen((60, 140, 255, 200), width=4.0)),
+             ((1.0, 5.0), (9.0, 1.0), pg.mkPen((255, 60, 60, 120), width=1.0)),
+             ((5.0, 0.5), (5.0, 5.5), pg.mkPen((230, 230, 230), width=2.25))]
+    edges = LineSet()
+    edges.set_segments([(QPointF(*a), QPointF(*b), pen) for a, b, pen in lines])
+    assert edges.cacheMode() == QGraphicsItem.CacheMode.DeviceCoordinateCache
+    assert [pen.widthF() for _a, _b, pen in edges.segments()] == [4.0, 0.0, 2.25]
+    assert all(pen.isCosmetic() for _a, _b, pen in edges.segments())
+    references = []
+    for a, b, pen in lines:
+        path = QPainterPath(QPointF(*a))
+        path.lineTo(QPointF(*b))
+        item = QGraphicsPathItem(path)
+        item.setPen(cheap_bounds_pen(pen))
+        references.append(item)
+    def channels(image):
+        pixels = _pixels(image)
+        return pixels.view(np.uint8).reshape(*pixels.shape, 4).astype(int)
+
+    drawn = channels(_rendered([edges]))
+    expected = channels(_rendered(references))
+    background = channels(_rendered([]))
+    assert np.abs(drawn - expected).max() <= 2
+    assert (drawn != background).any(axis=-1).sum() > 200  # the lines are there
+    emptied = LineSet()
+    emptied.set_segments([(QPointF(0.0, 0.0), QPointF(1.0, 1.0), pg.mkPen("w"))])
+    assert emptied.boundingRect().contains(QPointF(1.0, 1.0))
+    emptied.set_segments([])
+    assert emptied.boundingRect().isEmpty()
