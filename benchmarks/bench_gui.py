@@ -191,7 +191,8 @@ def bench_max(seconds: float) -> dict[str, object]:
         frame_parts["ticks"] += 1
 
     c._timer.timeout.connect(timed_tick)
-    run_wall = {"running_s": 0.0, "reset_s": 0.0, "sim_s": 0.0, "runs": 0, "started": 0.0}
+    run_wall = {"running_s": 0.0, "reset_s": 0.0, "sim_s": 0.0, "runs": 0, "steps": 0,
+                "started": 0.0}
     # This thread's CPU while running, and the part of it in the session's steps: the rest
     # is the drawing's CPU (a figure the load of other processes does not move as much).
     run_cpu = {"running_s": 0.0, "steps_s": 0.0, "started": 0.0}
@@ -239,6 +240,7 @@ def bench_max(seconds: float) -> dict[str, object]:
         run_wall["running_s"] += now - run_wall["started"]
         run_cpu["running_s"] += time.thread_time() - run_cpu["started"]
         run_wall["sim_s"] += c.timeline.last.time_s
+        run_wall["steps"] += len(c.timeline)
         run_wall["runs"] += 1
         end = snapshot()
         for key, value in end.items():
@@ -295,6 +297,10 @@ def bench_max(seconds: float) -> dict[str, object]:
     headless_rtf = sim_s / (time.perf_counter() - h0)
     rtf = run_wall["sim_s"] / running
     return {"rtf": rtf, "runs": run_wall["runs"],
+            # frames a run: with a run's stepping S and a frame's drawing d, a run lasts
+            # S + frames * d, and a frame comes at most every MAX_SPEED_FRAME_S
+            "frames_per_run": frames / max(run_wall["runs"], 1),
+            "steps_per_run": run_wall["steps"] / max(run_wall["runs"], 1),
             "reset_ms": 1000.0 * run_wall["reset_s"] / max(run_wall["runs"], 1),
             "overall_rtf": run_wall["sim_s"] / elapsed, "panel_hz": panel_hz,
             "map_hz": counted.get("paints:map", 0.0) / running, "headless_rtf": headless_rtf,
@@ -544,7 +550,8 @@ def main(argv: list[str] | None = None) -> int:
           f"headless in this process: {m['headless_rtf']:.0f}x, so the GUI runs at "
           f"{100 * m['headless_fraction']:.0f} % of it; the run spent "
           f"{100 * m['stepping_share']:.0f} % of its time stepping, the rest drawing "
-          f"(a frame every {m['frame_ms']:.1f} ms)")
+          f"(a frame every {m['frame_ms']:.1f} ms; {m['frames_per_run']:.1f} frames and "
+          f"{m['steps_per_run']:.0f} steps a run)")
     parts = m["frame_parts_ms"]
     print("  a frame, wall: " + ", ".join(f"{name} {ms:.1f} ms" for name, ms in parts.items())
           + f"; drawing CPU (this thread's, less the steps) {m['drawing_cpu_ms']:.1f} ms")
