@@ -54,24 +54,6 @@ class ControllerError(ValueError):
     """A bad request to the controller (bad value, missing scenario)."""
 
 
-def check_method_params(method_params: Any) -> None:
-    """ValueError naming the path (method_params.<name>...) unless `method_params` maps known
-    methods to valid sets of their own parameter classes."""
-    from sim.scenario import method_params_class
-
-    if not isinstance(method_params, dict):
-        raise ValueError(f"method_params: must be a dict, got {type(method_params).__name__}")
-    for name, params in method_params.items():
-        params_class = method_params_class(name)  # ScenarioError (a ValueError) names the path
-        if not isinstance(params, params_class):
-            raise ValueError(f"method_params.{name}: must be a {params_class.__name__}, got "
-                             f"{type(params).__name__}")
-        try:
-            params.validate()
-        except ValueError as exc:
-            raise ValueError(f"method_params.{name}.{exc}") from None
-
-
 def record_end_time_s(record: Any) -> float:
     """The clock after a step's move (what the run metrics report as time), else its time."""
     end = getattr(record, "end_time_s", None)
@@ -248,11 +230,13 @@ class SessionController(QObject):
         if self.scenario is None:
             self.sigError.emit("parameters: no scenario loaded")
             return False
+        from sim.scenario import validate_method_params
+
         try:
             nav_params.validate()
             sim_params.validate()
             if method_params is not None:
-                check_method_params(method_params)
+                validate_method_params(method_params)  # ScenarioError: a ValueError
         except ValueError as exc:
             self.sigError.emit(f"parameters: {exc}")
             return False

@@ -374,9 +374,16 @@ def validate_scenario(sc: Scenario) -> None:
         except ValueError as exc:
             field_path, _, why = str(exc).partition(": ")
             raise ScenarioError(f"{prefix}.{field_path}", why or str(exc)) from None
-    if not isinstance(sc.method_params, dict):
+    validate_method_params(sc.method_params)
+
+
+def validate_method_params(method_params: Any) -> None:
+    """ScenarioError naming the path (`method_params.<name>...`) unless `method_params` maps
+    known methods to valid sets of their own parameter classes (a scenario's, or the
+    workbench's Parameters panel's before they are stored)."""
+    if not isinstance(method_params, dict):
         raise ScenarioError("method_params", "must be a dict of method name -> parameters")
-    for name, params in sc.method_params.items():
+    for name, params in method_params.items():
         _validate_method_params(name, params)
 
 

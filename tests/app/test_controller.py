@@ -211,7 +211,7 @@ def test_invalid_parameters_are_reported_and_change_nothing(controller, qtbot):
     ({"nope": None}, "method_params.nope: unknown method 'nope'"),
     ({"vfh": None}, "method_params.vfh: vfh has no parameters of its own"),
     ({"paper": 3}, "method_params.paper: must be a PaperParams, got int"),
-    ("paper", "method_params: must be a dict, got str"),
+    ("paper", "method_params: must be a dict of method name -> parameters"),
 ])
 def test_bad_method_parameters_are_refused_naming_the_path(controller, qtbot, method_params,
                                                            message):
@@ -234,7 +234,7 @@ def test_an_invalid_method_set_is_refused_by_its_validate(controller, qtbot):
     with qtbot.waitSignal(controller.sigError, timeout=1000) as blocker:
         assert not controller.set_parameters(controller.scenario.nav, controller.scenario.sim,
                                              {"paper": bad})
-    assert "method_params.paper.human_speed.hold_s" in blocker.args[0]
+    assert "method_params.paper: human_speed.hold_s: must be" in blocker.args[0]
     assert "paper" not in controller.scenario.method_params
 
 
