@@ -11,8 +11,9 @@ import argparse
 import functools
 import math
 import numbers
+import typing
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -77,6 +78,16 @@ LASER_STEP_DEG = 0.25
 LASER_MIN_RANGE_M = 0.10
 LASER_MAX_RANGE_M = 30.0
 
+
+
+def nested_params_class(cls: type, name: str) -> tuple[type | None, bool]:
+    """(the parameter class field `name` of dataclass `cls` holds (`X` or `X | None`), or None
+    for a plain value; whether the field may be None)."""
+    hint = typing.get_type_hints(cls)[name]
+    args = typing.get_args(hint) or (hint,)
+    candidates = [t for t in args if t is not type(None)]
+    nested = candidates[0] if len(candidates) == 1 and is_dataclass(candidates[0]) else None
+    return nested, type(None) in args
 
 @dataclass(frozen=True)
 class RangeSensorSpec:

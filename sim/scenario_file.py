@@ -11,13 +11,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import typing
 from dataclasses import fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from nav.atomic_file import atomic_write
-from nav.params import NavParams
+from nav.params import NavParams, nested_params_class
 from nav.types import Pose2D
 from sim.errors import ScenarioError
 from sim.params import SimParams
@@ -101,13 +100,6 @@ def _parse_value(value: Any, type_text: str, path: str, degrees: bool) -> Any:
     return math.radians(v) if degrees else v
 
 
-def _nested_params_class(cls: type, name: str) -> type | None:
-    """The parameter class a field of `cls` holds (`X` or `X | None`), None for a plain value."""
-    hint = typing.get_type_hints(cls)[name]
-    candidates = [t for t in (typing.get_args(hint) or (hint,)) if t is not type(None)]
-    return candidates[0] if len(candidates) == 1 and is_dataclass(candidates[0]) else None
-
-
 def _params_from_dict(cls: type, data: Any, path: str, skip: set[str] = frozenset()) -> Any:
     if not isinstance(data, dict):
         raise ScenarioError(path, f"must be an object, got {type(data).__name__}")
@@ -121,7 +113,7 @@ def _params_from_dict(cls: type, data: Any, path: str, skip: set[str] = frozense
         if f is None or name in skip or (name.endswith("_rad") and not degrees):
             hint = f" (write {key[:-4]}_deg in degrees)" if key.endswith("_rad") else ""
             raise ScenarioError(f"{path}.{key}", f"unknown field{hint}")
-        nested = _nested_params_class(cls, name)
+        nested = nested_params_class(cls, name)[0]
         if nested is not None and value is not None:  # a nested set: its fields, by name
             changes[name] = _params_from_dict(nested, value, f"{path}.{key}")
         else:

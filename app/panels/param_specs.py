@@ -16,11 +16,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import typing
 from dataclasses import dataclass
 from typing import Any
 
-from nav.params import NavParams
+from nav.params import NavParams, nested_params_class
 
 DEG_PER_RAD = 180.0 / math.pi
 
@@ -338,16 +337,6 @@ def all_specs(nav: NavParams, sim: Any) -> dict[str, list[ParamSpec]]:
 
 
 # -- a method's own parameters ----------------------------------------------------------------
-def _nested_class(cls: type, name: str) -> tuple[type | None, bool]:
-    """(the parameter class field `name` of `cls` holds, whether it may be None); (None, _)
-    for a plain value."""
-    hint = typing.get_type_hints(cls)[name]
-    args = typing.get_args(hint) or (hint,)
-    candidates = [t for t in args if t is not type(None)]
-    nested = candidates[0] if len(candidates) == 1 and dataclasses.is_dataclass(candidates[0]) else None
-    return nested, type(None) in args
-
-
 def method_specs(params: Any, prefix: str = "") -> list[ParamSpec]:
     """Specs for a method's own parameter set (e.g. nav.methods.human_brake.PaperParams): each
     field under section "method", a nested set's fields under dotted names
@@ -363,7 +352,7 @@ def method_specs(params: Any, prefix: str = "") -> list[ParamSpec]:
     for f in dataclasses.fields(cls):
         name = f"{prefix}{f.name}"
         value = getattr(params, f.name)
-        nested, may_be_none = _nested_class(cls, f.name)
+        nested, may_be_none = nested_params_class(cls, f.name)
         if nested is not None:
             if may_be_none:
                 specs.append(ParamSpec(
@@ -385,7 +374,7 @@ def method_value(params: Any, dotted: str) -> Any:
     if not rest:
         return value
     if value is None:
-        value = _nested_class(type(params), head)[0]()
+        value = nested_params_class(type(params), head)[0]()
     return method_value(value, rest)
 
 
@@ -403,7 +392,7 @@ def method_params_with(params: Any, values: dict[str, Any]) -> Any:
     changes: dict[str, Any] = {}
     cls = type(params)
     for f in dataclasses.fields(cls):
-        nested, may_be_none = _nested_class(cls, f.name)
+        nested, may_be_none = nested_params_class(cls, f.name)
         if nested is None:
             if f.name in own:
                 changes[f.name] = own[f.name]
