@@ -289,10 +289,14 @@ def bench_max(seconds: float) -> dict[str, object]:
 
     scenario = load_scenario(default_scenario_path())
     sim_s = 0.0
+    headless = {"steps": 0, "cpu_s": 0.0}
     h0 = time.perf_counter()
     while time.perf_counter() - h0 < min(seconds, 2.0):
         sim = Simulation(scenario, seed=0)
+        c0 = time.thread_time()
         sim.run()
+        headless["cpu_s"] += time.thread_time() - c0
+        headless["steps"] += sim.index
         sim_s += sim.metrics().time_s
     headless_rtf = sim_s / (time.perf_counter() - h0)
     rtf = run_wall["sim_s"] / running
@@ -306,6 +310,10 @@ def bench_max(seconds: float) -> dict[str, object]:
             "map_hz": counted.get("paints:map", 0.0) / running, "headless_rtf": headless_rtf,
             "headless_fraction": rtf / headless_rtf,
             "stepping_share": counted.get("stepping_s", 0.0) / running,
+            # CPU a step between frames against the same steps headless: what the frames'
+            # drawing costs the steps after it (their data evicted from the caches)
+            "step_cpu_us": 1e6 * run_cpu["steps_s"] / max(run_wall["steps"], 1),
+            "headless_step_cpu_us": 1e6 * headless["cpu_s"] / max(headless["steps"], 1),
             "frame_ms": 1000.0 * running / frames, "view_ms": view_ms, "view_paints": view_paints,
             # this thread's CPU a frame while running, less the session's steps: the drawing
             # (updates, paint pass, the event loop's other passes and timers)

@@ -27,6 +27,7 @@ from app.panels.param_specs import unit_for_name
 _OUTCOME_COLORS = {"running": "#1f77b4", "success": "#2ca02c", "timeout": "#ff7f0e",
                    "collision": "#d62728"}
 OUTCOME_BACKGROUND = "transparent"  # the outcome is coloured text, as the other rows
+NO_VALUE = "—"  # a value not known yet (a run not finished)
 
 
 def outcome_color(outcome: str | None) -> str:
@@ -68,8 +69,10 @@ class MetricsPanel(QWidget):
         self.table.setHorizontalHeaderLabels(["metric", "value"])
         self.table.verticalHeader().setVisible(False)
         self.table.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeMode.Stretch)
+        # The value column is fitted once after each batch of values (_fit_values): as
+        # ResizeToContents it was fitted again at every changed item.
         self.table.horizontalHeader().setSectionResizeMode(
-            1, QHeaderView.ResizeMode.ResizeToContents)
+            1, QHeaderView.ResizeMode.Interactive)
         self.table.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
         form = QFormLayout()
         form.addRow("time", self.time_label)
@@ -92,10 +95,33 @@ class MetricsPanel(QWidget):
             values = dict(metrics)
         else:
             raise TypeError(f"metrics: expected RunMetrics or a dict, got {type(metrics).__name__}")
+        labels = [name.replace("_", " ") for name in values]
+        texts = [format_metric(name, value) for name, value in values.items()]
+        if labels == self._labels():
+            # The same metrics as shown (every run's end): only the values change. Rebuilding
+            # the rows cost ~1.4 ms a run's end (the value column re-fitted at every item),
+            # and the table's scroll bar came and went when clear() had emptied it.
+            self._set_values(texts)
+            return
         self.table.setRowCount(len(values))
-        for row, (name, value) in enumerate(values.items()):
-            self.table.setItem(row, 0, QTableWidgetItem(name.replace("_", " ")))
-            self.table.setItem(row, 1, QTableWidgetItem(format_metric(name, value)))
+        for row, (label, text) in enumerate(zip(labels, texts, strict=True)):
+            self.table.setItem(row, 0, QTableWidgetItem(label))
+            self.table.setItem(row, 1, QTableWidgetItem(text))
+        self.table.resizeColumnToContents(1)
+
+    def _set_values(self, texts: list[str]) -> None:
+        """The value column's texts, row by row (as many as the rows), fitted once."""
+        changed = False
+        for row, text in enumerate(texts):
+            item = self.table.item(row, 1)
+            if item.text() != text:
+                item.setText(text)
+                changed = True
+        if changed:
+            self.table.resizeColumnToContents(1)
+
+    def _labels(self) -> list[str]:
+        return [self.table.item(row, 0).text() for row in range(self.table.rowCount())]
 
     def metric_text(self, name: str) -> str:
         """The shown text of a metric by its field name (e.g. 'path_length_m')."""
@@ -114,10 +140,11 @@ class MetricsPanel(QWidget):
         self.outcome_label.set_colors(OUTCOME_BACKGROUND, outcome_color(outcome))
 
     def clear(self) -> None:
-        self.table.setRowCount(0)
+        """No run metrics (a new run): the metrics shown keep their rows, with no value."""
+        self._set_values([NO_VALUE] * self.table.rowCount())
         for label in (self.time_label, self.step_label, self.collisions_label,
                       self.outcome_label):
-            label.setText("—")
+            label.setText(NO_VALUE)
         self.outcome_label.set_colors(OUTCOME_BACKGROUND, outcome_color(None))
 
     def cleanup(self) -> None:

@@ -688,6 +688,20 @@ def test_metrics_table_and_live_values(qtbot):
     assert panel.metric_text("min_human_clearance_m") == "∞ m"
     assert panel.metric_text("localization_rms_m") == "n/a"
     assert panel.table.rowCount() == len(dataclasses.fields(RunMetrics))
+    # A new run: the rows stay, with no value, and the next metrics fill them in place.
+    first_name_item = panel.table.item(0, 0)
+    panel.clear()
+    assert panel.table.rowCount() == len(dataclasses.fields(RunMetrics))
+    assert panel.metric_text("time_s") == panel.metric_text("success") == "—"
+    panel.set_metrics(dataclasses.replace(metrics, time_s=3.5, success=False))
+    assert (panel.metric_text("time_s"), panel.metric_text("success")) == ("3.500 s", "no")
+    assert panel.metric_text("path_length_m") == "7.500 m"
+    assert panel.table.item(0, 0) is first_name_item
+    # Other metrics (another dataclass) rebuild the rows.
+    panel.set_metrics({"steps": 7})
+    assert panel.table.rowCount() == 1 and panel.metric_text("steps") == "7"
+    panel.set_metrics(metrics)
+    assert panel.table.rowCount() == len(dataclasses.fields(RunMetrics))
     panel.set_step(make_record(index=42, collisions=3, outcome="collision"))
     assert (panel.time_label.text(), panel.step_label.text(), panel.collisions_label.text(),
             panel.outcome_label.text()) == ("1.5 s", "42", "3", "collision")
