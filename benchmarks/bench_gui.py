@@ -432,11 +432,33 @@ def bench_many(n_obstacles: int, frames: int) -> dict[str, float]:
     window.map_view.redraw_static()
     static_s = time.perf_counter() - t0
     many_ms = frame_ms(frames)
+    # The same world as a user has it: saved to a file (File > Save as), opened again (File >
+    # Open: the file read, parsed and checked, then loaded into the window as above).
+    import tempfile
+
+    from sim.scenario_file import load_scenario, save_scenario
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "many.json")
+        t0 = time.perf_counter()
+        save_scenario(scenario, path)
+        save_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        load_scenario(path)
+        read_s = time.perf_counter() - t0
+        c.modified = False  # nothing to ask about before opening
+        t0 = time.perf_counter()
+        opened = window.file_actions.open_scenario(path)
+        app.processEvents()
+        open_s = time.perf_counter() - t0
+    if not opened:
+        raise RuntimeError("bench_many: File > Open of the saved world failed")
     c.modified = False
     window.cleanup()
     window.close()
     return {"load_s": load_s, "world_s": world_s, "static_s": static_s,
-            "frame_ms": many_ms, "reference_frame_ms": reference_ms}
+            "frame_ms": many_ms, "reference_frame_ms": reference_ms,
+            "save_s": save_s, "read_s": read_s, "open_s": open_s}
 
 
 def bench_training_panel(epochs: int) -> tuple[float, float, float]:
@@ -588,6 +610,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{many['world_s']:.2f} s, the map's static layer {many['static_s']:.2f} s), "
           f"target <= 2 s; frame at 1x median {many['frame_ms']:.1f} ms (reference, "
           f"default.json in the same run: {many['reference_frame_ms']:.1f} ms), target <= 40 ms")
+    print(f"100,000 obstacles as a file: File > Open {many['open_s']:.2f} s (of which reading, "
+          f"parsing and checking the file {many['read_s']:.2f} s); File > Save "
+          f"{many['save_s']:.2f} s")
     panel_s, cli_s, panel_mse = bench_training_panel(50_000)
     print(f"Training panel, 50,000 epochs: {panel_s:.2f} s (fusionnav train's function in the "
           f"same process: {cli_s:.2f} s, ratio {panel_s / cli_s:.2f}), final MSE "

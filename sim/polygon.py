@@ -36,17 +36,48 @@ def segments_touch(p1: Point, p2: Point, p3: Point, p4: Point) -> bool:
             or (d3 == 0 and _on_box(p1, p2, p3)) or (d4 == 0 and _on_box(p1, p2, p4)))
 
 
+# Up to this many vertices all pairs of non-adjacent edges are tested (n (n - 3) / 2 pairs:
+# 2 for a box) rather than swept: the sweep's sorting and bookkeeping cost a 4-vertex polygon
+# ~5x the pair tests (a 100,000-obstacle scenario validates 33,000 boxes).
+ALL_PAIRS_MAX_VERTICES = 8
+
+
 def polygon_is_simple(points: Sequence[Point]) -> bool:
     """True when the closed polygon has area > 0, no repeated vertex and no two non-adjacent
-    edges that touch. O(n log n) comparisons (plus list insertions)."""
+    edges that touch. O(n log n) comparisons (plus list insertions); a small polygon is
+    tested pair by pair."""
     pts = [(float(x), float(y)) for x, y in points]
+    if not _has_area_and_distinct_vertices(pts):
+        return False
+    if len(pts) <= ALL_PAIRS_MAX_VERTICES:
+        return _no_pair_touches(pts)
+    return _sweep_finds_no_touch(pts)
+
+
+def _has_area_and_distinct_vertices(pts: list[Point]) -> bool:
     n = len(pts)
     if n < 3 or len(set(pts)) < n:
         return False  # a repeated vertex: two edges touch there (or an edge has length 0)
     area2 = sum(pts[i][0] * pts[(i + 1) % n][1] - pts[(i + 1) % n][0] * pts[i][1]
                 for i in range(n))
-    if abs(area2) <= 1e-12:
-        return False
+    return abs(area2) > 1e-12
+
+
+def _no_pair_touches(pts: list[Point]) -> bool:
+    """No two non-adjacent edges touch, each pair tested (the definition)."""
+    n = len(pts)
+    for i in range(n):
+        a, b = pts[i], pts[(i + 1) % n]
+        for j in range(i + 2, n if i > 0 else n - 1):  # edge n-1 is adjacent to edge 0
+            if segments_touch(a, b, pts[j], pts[(j + 1) % n]):
+                return False
+    return True
+
+
+def _sweep_finds_no_touch(pts: list[Point]) -> bool:
+    """No two non-adjacent edges touch, by the Shamos-Hoey sweep (the module's docstring);
+    pts has area and distinct vertices."""
+    n = len(pts)
     # edge i joins vertex i and i+1; stored as (left, right) in (x, y) order
     edges = [(a, b) if a < b else (b, a) for a, b in zip(pts, pts[1:] + pts[:1], strict=True)]
     events = sorted([(e[0], 0, i) for i, e in enumerate(edges)]

@@ -273,6 +273,60 @@ def _validate_obstacle(ob: Any, path: str) -> None:
         raise ScenarioError(path, f"unknown obstacle object {type(ob).__name__}")
 
 
+_PLAIN_NUMBER_TYPES = frozenset((float, int))  # what JSON numbers load as (bool is not int here)
+
+
+def plain_numbers_within(values: list[Any], lo: float, hi: float, lo_open: bool = False) -> bool:
+    """Are all `values` plain Python floats or ints (no bool, no numpy scalar), finite and in
+    [lo, hi] ((lo, hi] with lo_open), each as _finite would accept it? Checked in one pass
+    (a 100,000-obstacle scenario holds ~700,000 coordinates: ~1 us each through _finite)."""
+    if not set(map(type, values)) <= _PLAIN_NUMBER_TYPES:
+        return False
+    try:
+        array = np.array(values, dtype=np.float64)
+    except OverflowError:  # an integer too large for a float
+        return False
+    above = array > lo if lo_open else array >= lo
+    return bool(np.all(np.isfinite(array) & above & (array <= hi)))
+
+
+def _obstacles_pass_in_bulk(obstacles: list[Any]) -> bool:
+    """True when every obstacle passes _validate_obstacle, checked with the numbers in bulk;
+    False when one may not (the caller then checks them one by one, which names the first
+    problem). Only exact obstacle classes and plain numbers take this path."""
+    coords: list[Any] = []
+    sizes: list[Any] = []
+    polygons: list[Any] = []
+    walls: list[Any] = []
+    for ob in obstacles:
+        kind = type(ob)
+        if kind is CircleObstacle:
+            coords += (ob.x_m, ob.y_m)
+            sizes.append(ob.radius_m)
+        elif kind is PolygonObstacle:
+            points = ob.points
+            if type(points) not in (list, tuple) or len(points) < 3:
+                return False
+            for point in points:
+                if type(point) not in (list, tuple) or len(point) != 2:
+                    return False
+                coords += point
+            polygons.append(points)
+        elif kind is WallObstacle:
+            coords += (ob.x0_m, ob.y0_m, ob.x1_m, ob.y1_m)
+            sizes.append(ob.thickness_m)
+            walls.append(ob)
+        else:
+            return False
+    if not (plain_numbers_within(coords, -MAX_COORD_M, MAX_COORD_M)
+            and plain_numbers_within(sizes, 0.0, MAX_SIZE_M, lo_open=True)):
+        return False
+    # the coordinates are numbers now
+    if any(w.x0_m == w.x1_m and w.y0_m == w.y1_m for w in walls):
+        return False
+    return all(map(polygon_is_simple, polygons))
+
+
 def validate_scenario(sc: Scenario) -> None:
     """Check every field of `sc`; raise ScenarioError("field.path", "why") at the first problem."""
     if not isinstance(sc.name, str) or not sc.name.strip():
@@ -284,8 +338,9 @@ def validate_scenario(sc: Scenario) -> None:
     xmin, ymin, xmax, ymax = (_coord(v, f"bounds_m[{i}]") for i, v in enumerate(sc.bounds_m))
     if not (xmin < xmax and ymin < ymax):
         raise ScenarioError("bounds_m", "must satisfy xmin < xmax and ymin < ymax (inverted?)")
-    for i, ob in enumerate(sc.obstacles):
-        _validate_obstacle(ob, f"obstacles[{i}]")
+    if not _obstacles_pass_in_bulk(sc.obstacles):
+        for i, ob in enumerate(sc.obstacles):
+            _validate_obstacle(ob, f"obstacles[{i}]")
     for i, h in enumerate(sc.humans):
         path = f"humans[{i}]"
         if not isinstance(h, Human):

@@ -36,6 +36,7 @@ from sim.scenario import (
     _point,
     _short_repr,
     method_params_class,
+    plain_numbers_within,
     validate_scenario,
 )
 
@@ -230,6 +231,13 @@ def _human_to_dict(h: Human) -> dict[str, Any]:
     return out
 
 
+_CIRCLE_KEYS = frozenset(("type", "x_m", "y_m", "radius_m"))
+_POLYGON_KEYS = frozenset(("type", "points"))
+_WALL_KEYS = frozenset(("type", "x0_m", "y0_m", "x1_m", "y1_m"))
+_THICK_WALL_KEYS = _WALL_KEYS | {"thickness_m"}
+WALL_THICKNESS_DEFAULT_M = 0.1
+
+
 def _obstacle_from_dict(d: Any, path: str) -> Obstacle:
     if not isinstance(d, dict):
         raise ScenarioError(path, f"must be an object, got {type(d).__name__}")
@@ -244,8 +252,59 @@ def _obstacle_from_dict(d: Any, path: str) -> Obstacle:
     if kind == "wall":
         _obj(d, path, ("type", "x0_m", "y0_m", "x1_m", "y1_m"), ("thickness_m",))
         return WallObstacle(_num(d, "x0_m", path), _num(d, "y0_m", path), _num(d, "x1_m", path),
-                            _num(d, "y1_m", path), _num(d, "thickness_m", path, 0.1))
+                            _num(d, "y1_m", path),
+                            _num(d, "thickness_m", path, WALL_THICKNESS_DEFAULT_M))
     raise ScenarioError(f"{path}.type", f"must be circle, polygon or wall, got {_short_repr(kind)}")
+
+
+def _obstacles_from_list(items: list[Any]) -> list[Obstacle]:
+    """The file's obstacles as _obstacle_from_dict builds them, with its errors (the first bad
+    obstacle named): well-formed ones are built in bulk (_plain_obstacles), the others one
+    by one."""
+    plain = _plain_obstacles(items)
+    if plain is not None:
+        return plain
+    return [_obstacle_from_dict(o, f"obstacles[{i}]") for i, o in enumerate(items)]
+
+
+def _plain_obstacles(items: list[Any]) -> list[Obstacle] | None:
+    """The obstacles when each is an object with exactly its kind's keys and plain finite
+    numbers, their numbers checked in one pass (~4x faster on a 100,000-obstacle file than
+    one by one); None when any is not (the caller then names the first problem)."""
+    numbers: list[Any] = []
+    for d in items:
+        if type(d) is not dict:
+            return None
+        kind = d.get("type")
+        keys = d.keys()
+        if kind == "circle" and keys == _CIRCLE_KEYS:
+            numbers += (d["x_m"], d["y_m"], d["radius_m"])
+        elif kind == "polygon" and keys == _POLYGON_KEYS:
+            points = d["points"]
+            if type(points) is not list:
+                return None
+            for point in points:
+                if type(point) is not list or len(point) != 2:
+                    return None
+                numbers += point
+        elif kind == "wall" and (keys == _WALL_KEYS or keys == _THICK_WALL_KEYS):
+            numbers += (d["x0_m"], d["y0_m"], d["x1_m"], d["y1_m"],
+                        d.get("thickness_m", WALL_THICKNESS_DEFAULT_M))
+        else:
+            return None
+    if not plain_numbers_within(numbers, -math.inf, math.inf):
+        return None
+    value = map(float, numbers).__next__  # the numbers in the order they were gathered
+    obstacles: list[Obstacle] = []
+    for d in items:
+        kind = d["type"]
+        if kind == "circle":
+            obstacles.append(CircleObstacle(value(), value(), value()))
+        elif kind == "polygon":
+            obstacles.append(PolygonObstacle([(value(), value()) for _ in d["points"]]))
+        else:
+            obstacles.append(WallObstacle(value(), value(), value(), value(), value()))
+    return obstacles
 
 
 def _obstacle_to_dict(ob: Obstacle) -> dict[str, Any]:
@@ -276,8 +335,7 @@ def scenario_from_dict(data: Any, *, base_dir: str | os.PathLike | None = None) 
     bounds = _list(d["bounds_m"], "bounds_m")
     if len(bounds) != 4:
         raise ScenarioError("bounds_m", "must be [xmin, ymin, xmax, ymax]")
-    obstacles = [_obstacle_from_dict(o, f"obstacles[{i}]")
-                 for i, o in enumerate(_list(d.get("obstacles", []), "obstacles"))]
+    obstacles = _obstacles_from_list(_list(d.get("obstacles", []), "obstacles"))
     humans = []
     for i, h in enumerate(_list(d.get("humans", []), "humans")):
         path = f"humans[{i}]"
@@ -373,20 +431,47 @@ def scenario_to_dict(sc: Scenario, *, base_dir: str | os.PathLike | None = None
     return out
 
 
+_ONE_LINE = json.JSONEncoder(allow_nan=False, separators=(", ", ": "))  # numpy-free, C-fast
+_INDENT = "  "
+
+
+def json_text(value: Any, indent: str = "") -> str:
+    """`value` as JSON laid out for reading and diffing: an object one key a line, indented;
+    a list holding lists or objects one element a line, each element on its line (an
+    obstacle, a human, a receiver); any other list on one line. (json.dumps with an indent
+    put every number on a line of its own, and took ~4x as long: Python's encoder.)"""
+    if isinstance(value, dict) and value:
+        inner = indent + _INDENT
+        lines = []
+        for key, item in value.items():
+            if not isinstance(key, str):
+                raise TypeError(f"JSON object keys must be strings, got {key!r}")
+            lines.append(f"{inner}{_ONE_LINE.encode(key)}: {json_text(item, inner)}")
+        return "{\n" + ",\n".join(lines) + "\n" + indent + "}"
+    if isinstance(value, list) and any(isinstance(item, (list, dict)) for item in value):
+        inner = indent + _INDENT
+        return ("[\n" + ",\n".join(inner + _ONE_LINE.encode(item) for item in value) + "\n"
+                + indent + "]")
+    return _ONE_LINE.encode(value)
+
+
 MAX_JSON_DEPTH = 32  # a scenario nests 5 levels deep; anything deeper is not a scenario
 
 
 def _json_depth_exceeds(data: Any, limit: int) -> bool:
-    """Does `data` nest lists/objects deeper than `limit`? (iterative: no recursion limit)"""
-    stack = [(data, 1)]
-    while stack:
-        value, depth = stack.pop()
-        if isinstance(value, (list, dict)):
-            if depth > limit:
-                return True
-            children = value.values() if isinstance(value, dict) else value
-            stack.extend((child, depth + 1) for child in children
-                         if isinstance(child, (list, dict)))
+    """Does parsed JSON `data` nest lists/objects deeper than `limit`? Level by level (no
+    recursion limit), each level's containers gathered by one comprehension a container."""
+    level = [data] if type(data) in (list, dict) else []
+    depth = 1
+    while level:
+        if depth > limit:
+            return True
+        below: list[Any] = []
+        for value in level:
+            below += [child for child in (value.values() if type(value) is dict else value)
+                      if type(child) in (list, dict)]
+        level = below
+        depth += 1
     return False
 
 
@@ -437,7 +522,7 @@ def save_scenario(sc: Scenario, path: str | os.PathLike) -> None:
         data = scenario_to_dict(sc, base_dir=path.parent.resolve())
     except ScenarioError as exc:
         raise exc.in_file(path.name) from None
-    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    text = json_text(data) + "\n"
     with atomic_write(path, "w", encoding="utf-8") as fh:
         fh.write(text)
     if sc.raster is not None and sc.raster.path:

@@ -5,7 +5,13 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.polygon import polygon_is_simple, segments_touch
+from sim.polygon import (
+    ALL_PAIRS_MAX_VERTICES,
+    _has_area_and_distinct_vertices,
+    _sweep_finds_no_touch,
+    polygon_is_simple,
+    segments_touch,
+)
 
 
 def all_pairs_is_simple(points) -> bool:
@@ -28,15 +34,27 @@ def all_pairs_is_simple(points) -> bool:
 
 
 # small integer lattices: collinear edges, touching vertices and T-junctions are common
+lattice_polygons_max_size = 14
 lattice_polygons = st.integers(1, 6).flatmap(lambda g: st.lists(
     st.tuples(st.integers(0, g).map(float), st.integers(0, g).map(float)),
-    min_size=3, max_size=14))
+    min_size=3, max_size=lattice_polygons_max_size))
 
 
 @settings(max_examples=300, deadline=None)
 @given(points=lattice_polygons)
 def test_the_sweep_agrees_with_all_pairs_on_degenerate_lattices(points):
-    assert polygon_is_simple(points) == all_pairs_is_simple(points)
+    expected = all_pairs_is_simple(points)
+    assert polygon_is_simple(points) == expected
+    # polygon_is_simple tests a small polygon pair by pair: the sweep, checked on its own
+    # on the small ones too
+    if _has_area_and_distinct_vertices(points):
+        assert _sweep_finds_no_touch(points) == expected
+
+
+def test_both_paths_are_taken():
+    """The lattices above reach past ALL_PAIRS_MAX_VERTICES, so polygon_is_simple's sweep
+    is compared with the definition as well as its pair tests."""
+    assert 3 <= ALL_PAIRS_MAX_VERTICES < lattice_polygons_max_size
 
 
 def test_hand_cases():
