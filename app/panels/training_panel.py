@@ -55,6 +55,9 @@ REDRAW_INTERVAL_MS = 250  # the live curve is redrawn at most this often: a busy
 _JOIN_TIMEOUT_MS = 10_000
 
 
+ROWS_SAMPLED_FOR_WIDTHS = 32
+
+
 class TrainingWorker(QObject):
     """Runs one training job; lives on a QThread. All signals reach the GUI queued."""
 
@@ -122,6 +125,11 @@ class TrainingPanel(QWidget):
         self.table.setModel(self.model)
         self.table.verticalHeader().setDefaultSectionSize(18)
         self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        # Columns fitted to a sample of rows: a column's values all have the same width (bits,
+        # a digit, a signed angle, "train"/"heldout"), and fitting every one of the 1,024 rows
+        # cost the window's first layout ~0.6 s (104,000 calls of the model's data()), even
+        # with the panel hidden.
+        self.table.horizontalHeader().setResizeContentsPrecision(ROWS_SAMPLED_FOR_WIDTHS)
         self.table.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
         self.table.setEditTriggers(QAbstractItemView.EditTrigger.DoubleClicked
                                    | QAbstractItemView.EditTrigger.EditKeyPressed)
