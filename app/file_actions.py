@@ -10,7 +10,9 @@ nothing: a malformed file keeps the old scenario.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +34,30 @@ LOAD_ERRORS = (ValueError, OSError, OverflowError, RecursionError, MemoryError)
 
 def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())[:300] or type(exc).__name__
+
+
+def scenario_snapshot(scenario: Any) -> Any:
+    """A copy of `scenario` whose lists (obstacles, humans, traps, receivers) are its own, the
+    objects in them shared: what a write in another thread reads while the editor goes on
+    (an edit adds, removes or replaces an object in a list; a drag moves one in place, and
+    the recovery copy may then hold it where the drag was)."""
+    return dataclasses.replace(scenario, obstacles=list(scenario.obstacles),
+                               humans=list(scenario.humans), traps=list(scenario.traps),
+                               gps_receivers=list(scenario.gps_receivers))
+
+
+def _write_recovery(scenario: Any, target: Path) -> str | None:
+    """Write the recovery copy; None, or why it was not written (any thread)."""
+    from sim.scenario_file import save_scenario
+
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        save_scenario(scenario, target)
+    except (ValueError, OSError) as exc:  # a half-edited scenario may not validate yet
+        return str(exc)
+    except Exception as exc:  # noqa: BLE001 - an edit raced the write: say so, try again later
+        return f"{type(exc).__name__}: {exc}"
+    return None
 
 
 class Dialogs:
@@ -102,6 +128,7 @@ class FileActions(QObject):
 
     sigPathChanged = Signal(str)  # "" = unsaved new scenario
     sigMessage = Signal(str)
+    _sigAutosaveSkipped = Signal(str)  # from the autosave thread; delivered in the GUI thread
 
     def __init__(self, controller: Any, editor: Any, map_view: Any = None,
                  dialogs: Dialogs | None = None, recovery_file: str | Path | None = None,
@@ -116,9 +143,14 @@ class FileActions(QObject):
         self.example_source: Path | None = None  # the shipped example an untitled copy came from
         self.last_dir: Path | None = None  # the folder of the last file opened or saved
         self._recovery_file = Path(recovery_file) if recovery_file is not None else None
+        # The timer's recovery copy is written in a thread of its own: a 100,000-obstacle world
+        # takes over a second to check and write, and the GUI must not stop for it.
+        self._autosave_pool: ThreadPoolExecutor | None = None
+        self._autosave_in_flight: Future | None = None
+        self._sigAutosaveSkipped.connect(self._report_autosave_skipped)
         self._autosave_timer = QTimer(self)
         self._autosave_timer.setInterval(int(autosave_interval_ms))
-        self._autosave_timer.timeout.connect(self.autosave_now)
+        self._autosave_timer.timeout.connect(self.autosave_in_background)
         if autosave_interval_ms > 0:
             self._autosave_timer.start()
 
@@ -267,20 +299,50 @@ class FileActions(QObject):
 
     # -- recovery copy ---------------------------------------------------------------------
     def autosave_now(self) -> Path | None:
-        """Write the recovery copy if the scenario has unsaved changes; returns its path."""
+        """Write the recovery copy if the scenario has unsaved changes, now (after one being
+        written in the background); returns its path."""
+        self.wait_for_autosave()
         scenario = self.controller.scenario
         if scenario is None or not self.controller.modified:
             return None
-        from sim.scenario_file import save_scenario
-
-        target = self.recovery_file
-        try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            save_scenario(scenario, target)
-        except (ValueError, OSError) as exc:  # a half-edited scenario may not validate yet
-            self.sigMessage.emit(f"autosave skipped: {exc}")
+        reason = _write_recovery(scenario, self.recovery_file)
+        if reason is not None:
+            self.sigMessage.emit(f"autosave skipped: {reason}")
             return None
-        return target
+        return self.recovery_file
+
+    def autosave_in_background(self) -> Future | None:
+        """The autosave timer: write the recovery copy of a snapshot of the scenario (its
+        lists copied, so an edit meanwhile adds or removes nothing mid-write) in the autosave
+        thread, if there are unsaved changes and no copy is being written already. The
+        future, or None when nothing was started."""
+        scenario = self.controller.scenario
+        if (scenario is None or not self.controller.modified
+                or (self._autosave_in_flight is not None
+                    and not self._autosave_in_flight.done())):
+            return None
+        if self._autosave_pool is None:
+            self._autosave_pool = ThreadPoolExecutor(max_workers=1,
+                                                     thread_name_prefix="fusionnav-autosave")
+        future = self._autosave_pool.submit(_write_recovery, scenario_snapshot(scenario),
+                                            self.recovery_file)
+        future.add_done_callback(self._autosave_done)
+        self._autosave_in_flight = future
+        return future
+
+    def _autosave_done(self, future: Future) -> None:  # the autosave thread
+        reason = future.exception() or future.result()
+        if reason is not None:
+            self._sigAutosaveSkipped.emit(str(reason))
+
+    def _report_autosave_skipped(self, reason: str) -> None:  # the GUI thread
+        self.sigMessage.emit(f"autosave skipped: {reason}")
+
+    def wait_for_autosave(self) -> None:
+        """Let a recovery copy being written in the background finish."""
+        future, self._autosave_in_flight = self._autosave_in_flight, None
+        if future is not None:
+            future.exception()  # waits; what went wrong is reported by _autosave_done
 
     def has_recovery(self) -> bool:
         return self.recovery_file.exists()
@@ -305,6 +367,7 @@ class FileActions(QObject):
         return True
 
     def discard_recovery(self) -> None:
+        self.wait_for_autosave()  # else a copy being written would appear after this
         try:
             self.recovery_file.unlink()
         except FileNotFoundError:
@@ -314,6 +377,10 @@ class FileActions(QObject):
 
     def stop_autosave(self) -> None:
         self._autosave_timer.stop()
+        self.wait_for_autosave()
+        if self._autosave_pool is not None:
+            self._autosave_pool.shutdown(wait=True)
+            self._autosave_pool = None
 
     # -- import / export -------------------------------------------------------------------
     def import_ros_map(self, path: str | Path | None = None) -> bool:

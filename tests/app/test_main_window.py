@@ -189,6 +189,67 @@ def test_autosave_writes_a_loadable_recovery_copy(main_window, load_bundled, tmp
     assert not path.exists()
 
 
+def test_the_autosave_timer_writes_the_recovery_copy_in_its_own_thread(main_window, load_bundled,
+                                                                         monkeypatch):
+    import threading
+
+    import sim.scenario_file
+    from app.file_actions import scenario_snapshot
+
+    window = main_window
+    actions = window.file_actions
+    window.load_scenario(load_bundled("fig11_obstacle"))
+    assert actions.autosave_in_background() is None  # nothing changed: nothing started
+    window.editor.add("obstacles", CircleObstacle(3.0, 7.0, 0.4))
+    writers = []
+    real_save = sim.scenario_file.save_scenario
+    release = threading.Event()
+
+    def recording_save(scenario, path):
+        writers.append((threading.current_thread().name, len(scenario.obstacles)))
+        assert release.wait(10.0)  # held until the GUI thread has tried a second one
+        real_save(scenario, path)
+
+    monkeypatch.setattr(sim.scenario_file, "save_scenario", recording_save)
+    future = actions.autosave_in_background()
+    assert future is not None and not future.done()
+    assert actions.autosave_in_background() is None  # one copy at a time
+    release.set()
+    actions.wait_for_autosave()
+    assert future.done() and future.result() is None
+    n = len(window.controller.scenario.obstacles)
+    assert writers == [(writers[0][0], n)] and writers[0][0].startswith("fusionnav-autosave")
+    assert writers[0][0] != threading.current_thread().name
+    assert CircleObstacle(3.0, 7.0, 0.4) in load_scenario(actions.recovery_file).obstacles
+    # The snapshot's lists are its own: an edit after it changes nothing in what is written.
+    snapshot = scenario_snapshot(window.controller.scenario)
+    window.editor.add("obstacles", CircleObstacle(5.0, 7.0, 0.2))
+    assert len(snapshot.obstacles) == n and len(window.controller.scenario.obstacles) == n + 1
+    # Discarding the copy waits for one being written: it does not come back afterwards.
+    assert actions.autosave_in_background() is not None
+    actions.discard_recovery()
+    assert not actions.recovery_file.exists()
+
+
+def test_a_background_autosave_that_fails_says_why(main_window, load_bundled, qtbot, tmp_path):
+    from app.file_actions import FileActions
+
+    window = main_window
+    window.load_scenario(load_bundled("fig11_obstacle"))
+    window.editor.add("obstacles", CircleObstacle(3.0, 7.0, 0.4))
+    folder = tmp_path / "a folder"
+    folder.mkdir()
+    actions = FileActions(window.controller, window.editor, recovery_file=folder,
+                          autosave_interval_ms=0)
+    messages = []
+    actions.sigMessage.connect(messages.append)
+    with qtbot.waitSignal(actions.sigMessage, timeout=10_000):
+        assert actions.autosave_in_background() is not None
+    assert len(messages) == 1 and messages[0].startswith("autosave skipped: ")
+    assert "folder" in messages[0]
+    actions.stop_autosave()
+
+
 def test_import_ros_map_as_raster_layer_and_undo(main_window, load_bundled):
     window = main_window
     window.load_scenario(load_bundled("fig11_obstacle"))
