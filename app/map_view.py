@@ -45,6 +45,7 @@ from app.plot_items import (
     cache_axes,
     cache_texts,
     cheap_bounds_pen,
+    paint_only_contents,
     polyline_path,
 )
 from nav.params import range_sensor_specs
@@ -244,6 +245,7 @@ class MapView(pg.PlotWidget):
                            else item, name)
         self.legend = legend
         cache_texts(self)  # the axis labels, the legend's labels and samples
+        paint_only_contents(self)
 
     # -- static layer ----------------------------------------------------------------------
     def set_scenario(self, scenario: Any, fit: bool = False) -> None:

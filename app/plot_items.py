@@ -107,6 +107,21 @@ def cache_texts(plot: Any) -> None:
             item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
 
+def paint_only_contents(plot: Any) -> None:
+    """Mark the containers of `plot` (a PlotWidget: its PlotItem, ViewBox, title and legend
+    LabelItems) as items without contents (QGraphicsItem.ItemHasNoContents), so Qt no longer
+    asks them, in Python, for their bounds and paint on every repaint: they paint nothing
+    (their children, the curves and texts, are drawn as before), and pyqtgraph's
+    boundingRect overrides were ~60 Python calls a frame over the live views. A ViewBox with
+    a border pen draws it and keeps its contents."""
+    no_contents = QGraphicsItem.GraphicsItemFlag.ItemHasNoContents
+    for item in plot.scene().items():
+        if (isinstance(item, (pg.PlotItem, pg.LabelItem))
+                or (isinstance(item, pg.ViewBox)
+                    and (item.border is None or item.border.style() == Qt.PenStyle.NoPen))):
+            item.setFlag(no_contents, True)
+
+
 def cosmetic_pen(pen: Any) -> QPen:
     """A pen from anything pg.mkPen takes (None: no line), its width in pixels (see
     cheap_bounds_pen)."""
@@ -245,6 +260,38 @@ def polyline_path(points: Any, *more: Any) -> QPainterPath:
     return path
 
 
+def bar_rects(x: np.ndarray, height: np.ndarray, width: float) -> np.ndarray:
+    """(n, 4) rows (left, bottom, width, height) of the vertical bars from 0 to `height`
+    centred on `x`, `width` wide; bars of zero or non-finite height are left out."""
+    drawn = (height != 0.0) & np.isfinite(height)
+    h = height[drawn]
+    rects = np.empty((h.size, 4))
+    rects[:, 0] = x[drawn] - 0.5 * width
+    rects[:, 1] = np.minimum(0.0, h)
+    rects[:, 2] = width
+    rects[:, 3] = np.abs(h)
+    return rects
+
+
+# each rectangle a closed polyline of its 5 corners (the elements QPainterPath.addRect makes:
+# a moveTo, then lineTo's round to the start), not joined to the next rectangle
+_RECT_CORNER_X = np.array([0.0, 1.0, 1.0, 0.0, 0.0])  # times the width, from the left
+_RECT_CORNER_Y = np.array([0.0, 0.0, 1.0, 1.0, 0.0])  # times the height, from the bottom
+_RECT_CONNECT = np.array([1, 1, 1, 1, 0], dtype=np.int32)  # 1: joined to the next corner
+
+
+def rects_path(rects: np.ndarray) -> QPainterPath:
+    """One QPainterPath of the (n, 4) (left, bottom, width, height) rectangles, the path n
+    addRect calls make, built by numpy in one call (a Python addRect per bar cost ~3 us, 72
+    bars twice a frame on the sector chart)."""
+    if rects.shape[0] == 0:
+        return QPainterPath()
+    left, bottom, width, height = (rects[:, k:k + 1] for k in range(4))
+    xs = (left + width * _RECT_CORNER_X).ravel()
+    ys = (bottom + height * _RECT_CORNER_Y).ravel()
+    return pg.arrayToQPath(xs, ys, connect=np.tile(_RECT_CONNECT, rects.shape[0]))
+
+
 class BarPath(QGraphicsPathItem):
     """Vertical bars from y = 0 to `height` centred on `x`, `width` wide, as one filled path
     (a BarGraphItem's setOpts/opts without its QPicture rebuilt on every update). Bars of
@@ -256,7 +303,6 @@ class BarPath(QGraphicsPathItem):
         super().__init__()
         self.setPen(cosmetic_pen(pen))
         self.opts: dict[str, Any] = {"x": np.zeros(0), "height": np.zeros(0), "width": 1.0}
-        self._rects: list[QRectF] = []  # the path's bars (RectBars fills these)
         self.setOpts(x=x, height=height, width=width, brush=brush)
 
     def setOpts(self, x: Any = None, height: Any = None, width: Any = None,  # noqa: N802
@@ -280,16 +326,11 @@ class BarPath(QGraphicsPathItem):
                 heights = np.full(xs.shape, float(heights[0]))
             else:
                 raise ValueError(f"bars: {xs.size} centres but {heights.size} heights")
-        width_x = self.opts["width"]
-        drawn = (heights != 0.0) & np.isfinite(heights)
-        # each bar a rectangle (c - half, c + half) x (0, h), the rectangles unjoined
-        left, h = (xs[drawn] - 0.5 * width_x).tolist(), heights[drawn].tolist()
-        self._rects = [QRectF(x0, min(0.0, hk), width_x, abs(hk))
-                       for x0, hk in zip(left, h, strict=True)]
-        path = QPainterPath()
-        for rect in self._rects:
-            path.addRect(rect)
-        self.setPath(path)
+        self._set_rects(bar_rects(xs, heights, self.opts["width"]))
+
+    def _set_rects(self, rects: np.ndarray) -> None:
+        """Draw the (n, 4) (left, bottom, width, height) bars."""
+        self.setPath(rects_path(rects))
 
 
 class RectBars(BarPath):
@@ -298,15 +339,32 @@ class RectBars(BarPath):
     directly, where a path of many tall bars went through its scan converter, 3-5x slower
     (the sector chart's 72 occupied and POD bars were a third of its paint); for a few short
     bars (the sensors' 8) the Python paint costs more than it saves. The same bars; an edge
-    may land on the next pixel (a rectangle rounds its width, the path its edges)."""
+    may land on the next pixel (a rectangle rounds its width, the path its edges).
+
+    The rectangles are kept in one C array of QRectF (pyqtgraph's PrimitiveArray, as its
+    BarGraphItem does) that numpy fills and QPainter.drawRects reads as it is: no QRectF
+    object made per bar."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._rect_array = pg.Qt.internals.PrimitiveArray(QRectF, 4)
+        super().__init__(*args, **kwargs)
+
+    def rect_count(self) -> int:
+        """How many bars are drawn."""
+        return len(self._rect_array)
+
+    def _set_rects(self, rects: np.ndarray) -> None:
+        self._rect_array.resize(rects.shape[0])
+        self._rect_array.ndarray()[:] = rects
+        super()._set_rects(rects)
 
     def paint(self, painter: QPainter, _option: Any, _widget: Any = None) -> None:
         """As QGraphicsPathItem's (the fill, then the pen's outline of the path), the fill
         as rectangles (see the class)."""
-        if self._rects:
+        if len(self._rect_array):
             painter.setPen(Qt.PenStyle.NoPen)
             painter.setBrush(self.brush())
-            painter.drawRects(self._rects)
+            painter.drawRects(*self._rect_array.drawargs())
         pen = self.pen()
         if pen.style() != Qt.PenStyle.NoPen:
             painter.strokePath(self.path(), pen)

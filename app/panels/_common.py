@@ -14,7 +14,13 @@ from PySide6.QtCore import QEvent, QPointF, QSize, Qt
 from PySide6.QtGui import QAbstractTextDocumentLayout, QColor, QPainter, QPalette, QTextDocument
 from PySide6.QtWidgets import QLabel, QSizePolicy, QToolTip, QWidget
 
-from app.plot_items import PixelText, ReadableTicksAxis, cache_axes, cache_texts
+from app.plot_items import (
+    PixelText,
+    ReadableTicksAxis,
+    cache_axes,
+    cache_texts,
+    paint_only_contents,
+)
 from nav.methods import UnknownMethodError, method_class
 
 # One palette for all panels, readable on pyqtgraph's default dark background.
@@ -94,6 +100,7 @@ def make_plot(title: str = "", x_label: str = "", y_label: str = "",
     if y_label:
         plot.setLabel("left", y_label)
     cache_texts(plot)
+    paint_only_contents(plot)
     return plot
 
 

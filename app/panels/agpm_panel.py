@@ -33,7 +33,7 @@ from app.panels._common import (
     fmt_xy,
     method_uses,
 )
-from app.plot_items import cache_axes, cache_texts
+from app.plot_items import cache_axes, cache_texts, paint_only_contents
 from nav.params import AgpmParams
 
 MAX_LOG_LINES = 500  # the log is a QPlainTextEdit with a block limit: memory stays bounded
@@ -120,6 +120,7 @@ class AgpmPanel(QWidget):
             label="trapped", labelOpts={"position": 0.75, "color": COLOR_THRESHOLD})
         self.gauge.addItem(self.threshold_line)
         cache_texts(self.gauge)  # the axis label and the threshold's "trapped"
+        paint_only_contents(self.gauge)
         self.gauge.setYRange(-0.5, 0.5, padding=0.0)
 
         self.log = QPlainTextEdit()

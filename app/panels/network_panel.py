@@ -25,7 +25,7 @@ from app.panels._common import (
     set_text_item,
     signed_deg_text,
 )
-from app.plot_items import LineSet, PixelMarkers, PixelText, cache_texts
+from app.plot_items import LineSet, PixelMarkers, PixelText, cache_texts, paint_only_contents
 from nav.params import NetworkParams
 
 LAYER_SIZES = (10, 5, 8)
@@ -85,6 +85,7 @@ class NetworkPanel(QWidget):
         self.view.hideAxis("bottom")
         self.view.setRange(xRange=(-0.75, 2.75), yRange=(-5.2, 5.2), padding=0.0)
         cache_texts(self.view)  # its title
+        paint_only_contents(self.view)
         # the 90 weighted edges, static between networks: one item Qt keeps as a pixmap
         self.edges = LineSet()
         self.view.addItem(self.edges)

@@ -26,7 +26,7 @@ from app.panels._common import (
     fmt_xy,
     set_text_item,
 )
-from app.plot_items import BarPath, PixelText, cache_axes, cache_texts
+from app.plot_items import BarPath, PixelText, cache_axes, cache_texts, paint_only_contents
 from nav.params import RobotParams
 
 STATUS_OK = "ok"
@@ -69,6 +69,7 @@ class RangeBars(pg.PlotWidget):
         self.getAxis("left").enableAutoSIPrefix(False)
         self.setLabel("bottom", "sensor (mounting angle, right → left)")
         cache_texts(self)
+        paint_only_contents(self)
         self.status: list[str] = []
         self.ranges_m = np.full(len(angles_rad), np.nan)
         self.x = np.arange(len(angles_rad), dtype=float)

@@ -541,7 +541,7 @@ def test_rect_bars_paint_the_bars_of_their_path(qtbot, pen, x_range):
     heights = [1.0, 0.0, 5.5, 2.25, 0.0, 4.0, 3.3, 0.7, 6.0]
     bars = RectBars(x=np.arange(9) + 0.5, height=heights, width=0.8,
                    brush=pg.mkBrush(100, 160, 255, 160), pen=pen)
-    assert len(bars._rects) == 7  # the zero-height bars are not drawn
+    assert bars.rect_count() == 7  # the zero-height bars are not drawn
     reference = QGraphicsPathItem(bars.path())
     reference.setPen(bars.pen())
     reference.setBrush(bars.brush())
