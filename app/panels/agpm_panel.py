@@ -212,10 +212,7 @@ class AgpmPanel(QWidget):
         self.error_label.setText(f"{error_deg:.1f}° of {self.threshold_deg:g}°")
         color = ERROR_TRAPPED_RGB if error_deg >= self.threshold_deg else ERROR_BELOW_RGB
         self.error_bar.setOpts(width=[error_deg], brush=color)
-        # The range grows in whole tenths of the threshold, so the axis is not laid out again
-        # on every step (only when the error passes the next mark).
-        tenth = max(self.threshold_deg, 1e-9) / 10.0
-        top = max(1.2 * self.threshold_deg, tenth * math.ceil(error_deg * 1.05 / tenth))
+        top = gauge_top_deg(error_deg, self.threshold_deg)
         if self._gauge_top != top:
             self._gauge_top = top
             self.gauge.setXRange(0.0, top, padding=0.0)
@@ -261,6 +258,23 @@ class AgpmPanel(QWidget):
             text = (f"t = {transition.time_s:7.1f} s  step {transition.index:6d}:  trap "
                     f"#{transition.trap_count} detected ({transition.after})")
         self.log.appendPlainText(text)
+
+
+GAUGE_FLOOR = 1.2  # the gauge's range: at least 1.2 x the threshold ...
+GAUGE_STEP = 0.5  # ... and beyond, whole halves of the threshold
+
+
+def gauge_top_deg(error_deg: float, threshold_deg: float) -> float:
+    """The gauge's x range top [deg]: 1.2 x the threshold while the error (with 5 % room)
+    fits, else the next whole half of the threshold above it. The range moves in big steps
+    so its axis is laid out again seldom: each new range regenerates the axis's ticks and
+    its pixmap, ~1-2 ms (in tenths of the threshold that was 14 times a default.json run)."""
+    floor = GAUGE_FLOOR * threshold_deg
+    needed = 1.05 * error_deg
+    if needed <= floor:
+        return floor
+    step = GAUGE_STEP * max(threshold_deg, 1e-9)
+    return step * math.ceil(needed / step)
 
 
 def mode_color(mode: str | None) -> str:

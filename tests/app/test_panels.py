@@ -538,6 +538,30 @@ def test_agpm_mode_gauge_and_transition_log(qtbot):
     assert panel.transitions == [] and panel.log.toPlainText() == ""
 
 
+def test_agpm_gauge_range_grows_in_halves_of_the_threshold(qtbot):
+    from app.panels import AgpmPanel
+    from app.panels.agpm_panel import gauge_top_deg
+
+    # threshold 150: 1.2 x 150 = 180 while 1.05 x the error fits (up to 171.4 deg), then
+    # whole halves (75 deg): 200 -> 210 -> 225, 300 -> 315 -> 375, 345 -> 362.25 -> 375
+    assert gauge_top_deg(0.0, 150.0) == 180.0
+    assert gauge_top_deg(171.0, 150.0) == 180.0
+    assert gauge_top_deg(172.0, 150.0) == 225.0
+    assert gauge_top_deg(200.0, 150.0) == 225.0
+    assert gauge_top_deg(300.0, 150.0) == 375.0
+    assert gauge_top_deg(345.0, 150.0) == 375.0
+    panel = AgpmPanel()
+    qtbot.addWidget(panel)
+    top = panel.gauge.getViewBox().viewRange()[0][1]
+    assert top == pytest.approx(180.0)
+    panel.set_step(make_record(index=1, direction_error_accum_rad=math.radians(200)))
+    assert panel.gauge.getViewBox().viewRange()[0][1] == pytest.approx(225.0)
+    panel.set_step(make_record(index=2, direction_error_accum_rad=math.radians(214)))
+    assert panel.gauge.getViewBox().viewRange()[0][1] == pytest.approx(225.0)  # 224.7: fits
+    panel.set_step(make_record(index=3, direction_error_accum_rad=math.radians(300)))
+    assert panel.gauge.getViewBox().viewRange()[0][1] == pytest.approx(375.0)
+
+
 def test_agpm_panel_says_a_method_without_trap_recovery_does_not_use_it(qtbot):
     from app.panels import AgpmPanel
 
