@@ -128,7 +128,11 @@ class MethodOverlay(pg.ItemGroup):
         from nav.methods.views import DwaView, PlanView, VfhStarView
 
         self.clear()
-        if view is None:  # a method without internals to show (paper, vfh): stays empty
+        if not isinstance(view, (DwaView, VfhStarView, PlanView)):
+            # none (paper, vfh), or nothing drawn on the map (paper's HumanSpeedView while a
+            # PIR side holds a human, a third of default.json's steps): stays empty and
+            # hidden (shown, its twelve empty items ran their Python bounds on each repaint,
+            # and the next step emptied them again)
             return
         self._empty = False
         self.setVisible(True)

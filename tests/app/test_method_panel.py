@@ -8,6 +8,7 @@ import os
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
+import dataclasses  # noqa: E402
 import math  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -15,7 +16,13 @@ import pytest  # noqa: E402
 
 from app.map_view import MapView  # noqa: E402
 from app.panels.method_panel import NO_VIEW_TEXT, MethodPanel  # noqa: E402
-from nav.methods.views import DwaView, PlanView, VfhPlusView, VfhStarView  # noqa: E402
+from nav.methods.views import (  # noqa: E402
+    DwaView,
+    HumanSpeedView,
+    PlanView,
+    VfhPlusView,
+    VfhStarView,
+)
 from nav.types import Pose2D  # noqa: E402
 from sim.engine import Simulation  # noqa: E402
 from sim.scenario import CircleObstacle, Scenario  # noqa: E402
@@ -136,6 +143,15 @@ def test_map_overlay_draws_dwa_trajectories_the_vfh_star_tree_and_the_grid_path(
     assert all(item.getData()[0] is None or len(item.getData()[0]) == 0
                for item in overlay.items() if hasattr(item, "getData"))
     assert not overlay.isVisibleTo(view.view_box)  # paper has no internals: hidden again
+    # paper's view while a PIR side holds a human (its speed cap) draws nothing on the map:
+    # the overlay stays hidden and empty
+    held = dataclasses.replace(records["paper"], telemetry=dataclasses.replace(
+        records["paper"].telemetry, method_view=HumanSpeedView(
+            cap_m_s=0.2, held=(True, False), approach_m_s=(0.5, None))))
+    view.set_step(held)
+    assert not overlay.isVisibleTo(view.view_box) and overlay._empty
+    view.set_step(plan)  # and a view that draws shows it again
+    assert overlay.isVisibleTo(view.view_box)
 
 
 def test_the_window_lists_the_new_methods_and_its_method_dock_follows_a_dwa_step(main_window,
