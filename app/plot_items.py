@@ -28,6 +28,7 @@ from PySide6.QtGui import (
     QPainterPath,
     QPen,
     QPixmap,
+    QPolygonF,
     QTransform,
 )
 from PySide6.QtWidgets import (
@@ -166,6 +167,8 @@ class PathCurve(QGraphicsPathItem):
         self.setBrush(pg.mkBrush(brush) if brush is not None else pg.mkBrush(None))
         self._x: np.ndarray | None = None
         self._y: np.ndarray | None = None
+        self._polygon: QPolygonF | None = None  # the points of the last polyline (see
+        self._polygon_xy: np.ndarray | None = None  # _polyline_path) and a view of them
         # what a pyqtgraph legend sample reads (LegendItem.addItem)
         self.opts: dict[str, Any] = {"pen": self.pen(), "name": name, "symbol": None,
                                      "fillLevel": None, "antialias": False}
@@ -196,10 +199,25 @@ class PathCurve(QGraphicsPathItem):
         if not finite.any():
             self.setPath(QPainterPath())
             return
-        if mode == "all" and xs.size <= SHORT_LINE_POINTS:
-            self.setPath(short_line_path(xs, ys))
+        if mode == "all":
+            self.setPath(short_line_path(xs, ys) if xs.size <= SHORT_LINE_POINTS
+                         else self._polyline_path(xs, ys))
             return
         self.setPath(pg.arrayToQPath(xs, ys, connect=mode))
+
+    def _polyline_path(self, xs: np.ndarray, ys: np.ndarray) -> QPainterPath:
+        """The polyline through the finite points xs, ys, through this curve's own QPolygonF
+        (made again only when the point count changes) that numpy fills in place: the path
+        pg.arrayToQPath(connect="all") makes, without its second finite check and a new
+        polygon each time (a dozen live curves are set on every frame)."""
+        if self._polygon is None or self._polygon.size() != xs.size:
+            self._polygon = pg.functions.create_qpolygonf(xs.size)
+            self._polygon_xy = pg.functions.ndarray_from_qpolygonf(self._polygon)
+        self._polygon_xy[:, 0] = xs
+        self._polygon_xy[:, 1] = ys
+        path = QPainterPath()
+        path.addPolygon(self._polygon)
+        return path
 
     def getData(self) -> tuple[np.ndarray | None, np.ndarray | None]:  # noqa: N802
         """(x, y) as last set; (None, None) when empty (as PlotDataItem.getData)."""

@@ -46,6 +46,26 @@ def test_path_curve_draws_its_points_and_breaks_at_nan(qtbot):
         PathCurve(connect="sometimes")
 
 
+def test_path_curve_reuses_its_polygon_and_draws_each_new_set_of_points(qtbot):
+    """A long polyline goes through the curve's own reused polygon: each setData draws its
+    own points (none left from the last, longer or shorter, set), the path
+    pg.arrayToQPath would make."""
+    import pyqtgraph as pg
+
+    from app.plot_items import PathCurve
+
+    curve = PathCurve(pen="r")
+    for n, offset in ((12, 0.0), (12, 5.0), (30, 1.0), (10, 2.0)):
+        x = np.arange(n, dtype=float)
+        y = np.sin(x) + offset
+        curve.setData(x, y)
+        points = curve.path().toSubpathPolygons()
+        assert len(points) == 1 and points[0].size() == n
+        assert [p.x() for p in points[0]] == x.tolist()
+        assert [p.y() for p in points[0]] == y.tolist()  # doubles kept exactly
+        assert curve.path() == pg.arrayToQPath(x, y, connect="all")
+
+
 def test_bar_path_draws_one_rectangle_per_nonzero_height(qtbot):
     from app.plot_items import BarPath
 
