@@ -42,6 +42,7 @@ from app.plot_items import (
     PathCurve,
     PixelMarkers,
     PlacedShape,
+    bounds_caching_axes,
     cache_axes,
     cache_texts,
     cheap_bounds_pen,
@@ -113,7 +114,7 @@ class MapView(pg.PlotWidget):
 
     def __init__(self, parent: Any = None) -> None:
         self.view_box = MapViewBox()
-        super().__init__(parent=parent, viewBox=self.view_box)
+        super().__init__(parent=parent, viewBox=self.view_box, axisItems=bounds_caching_axes())
         self.setBackground("w")
         plot = self.getPlotItem()
         plot.setLabel("bottom", "x", units="m")

@@ -69,7 +69,32 @@ def nice_step_at_least(step: float) -> float:
     return next(n * decade for n in _NICE_STEPS if n * decade >= step * (1.0 - 1e-12))
 
 
-class ReadableTicksAxis(pg.AxisItem):
+class BoundsCachingAxis(pg.AxisItem):
+    """An AxisItem whose boundingRect is worked out again only when it can change: when the
+    axis or its linked view is laid out anew, or the grid or tick style changes. Qt asks a
+    cached (DeviceCoordinateCache) axis for it a few times on each repaint, and pyqtgraph's
+    answer, its rect joined with the linked view's (the grid lines), ran three Python methods
+    each time (~35 calls a frame over the live views)."""
+
+    def boundingRect(self) -> QRectF:  # noqa: N802 - Qt override
+        view = self.linkedView()
+        key = (self.geometry(), None if view is None else view.geometry(), self.grid,
+               self.style["tickLength"], self.style["hideOverlappingLabels"])
+        if key != getattr(self, "_bounds_key", None):
+            self._bounds_key = key
+            self._bounds = super().boundingRect()
+        return self._bounds
+
+
+def bounds_caching_axes(left: Any = None) -> dict[str, pg.AxisItem]:
+    """axisItems for a PlotWidget: BoundsCachingAxis on all four sides (`left`: another
+    one for the left side, such as a ReadableTicksAxis)."""
+    axes = {side: BoundsCachingAxis(side) for side in ("bottom", "top", "right")}
+    axes["left"] = left if left is not None else BoundsCachingAxis("left")
+    return axes
+
+
+class ReadableTicksAxis(BoundsCachingAxis):
     """An AxisItem whose labelled ticks, on a vertical axis, stay MIN_LABEL_GAP_LINES text
     lines apart. pyqtgraph always labels at least two major ticks, so a plot squeezed to a
     few tens of pixels (a laptop's localisation dock) printed "0" over "-20"; here the major

@@ -17,6 +17,7 @@ from PySide6.QtWidgets import QLabel, QSizePolicy, QToolTip, QWidget
 from app.plot_items import (
     PixelText,
     ReadableTicksAxis,
+    bounds_caching_axes,
     cache_axes,
     cache_texts,
     paint_only_contents,
@@ -87,7 +88,8 @@ def nice_ceiling(value: float) -> float:
 def make_plot(title: str = "", x_label: str = "", y_label: str = "",
               parent: Any = None) -> pg.PlotWidget:
     """A PlotWidget with labelled axes, no mouse-menu clutter, grid on, axes and texts cached."""
-    plot = pg.PlotWidget(parent=parent, axisItems={"left": ReadableTicksAxis("left")})
+    plot = pg.PlotWidget(parent=parent,
+                         axisItems=bounds_caching_axes(left=ReadableTicksAxis("left")))
     cache_axes(plot)
     if title:
         plot.setTitle(title, size="9pt")  # small: panels share a laptop screen

@@ -33,7 +33,7 @@ from app.panels._common import (
     fmt_xy,
     method_uses,
 )
-from app.plot_items import cache_axes, cache_texts, paint_only_contents
+from app.plot_items import bounds_caching_axes, cache_axes, cache_texts, paint_only_contents
 from nav.params import AgpmParams
 
 MAX_LOG_LINES = 500  # the log is a QPlainTextEdit with a block limit: memory stays bounded
@@ -105,7 +105,7 @@ class AgpmPanel(QWidget):
         self.trap_point_label = LiveLabel("—")
         self.error_label = LiveLabel("—")
 
-        self.gauge = pg.PlotWidget()
+        self.gauge = pg.PlotWidget(axisItems=bounds_caching_axes())
         self.gauge.setMenuEnabled(False)
         cache_axes(self.gauge)
         self.gauge.setMouseEnabled(x=False, y=False)

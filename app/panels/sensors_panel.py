@@ -26,7 +26,14 @@ from app.panels._common import (
     fmt_xy,
     set_text_item,
 )
-from app.plot_items import BarPath, PixelText, cache_axes, cache_texts, paint_only_contents
+from app.plot_items import (
+    BarPath,
+    PixelText,
+    bounds_caching_axes,
+    cache_axes,
+    cache_texts,
+    paint_only_contents,
+)
 from nav.params import RobotParams
 
 STATUS_OK = "ok"
@@ -60,7 +67,7 @@ class RangeBars(pg.PlotWidget):
 
     def __init__(self, title: str, angles_rad: tuple[float, ...], max_range_m: float,
                  color: tuple[int, int, int], parent: Any = None) -> None:
-        super().__init__(parent=parent, title=title)
+        super().__init__(parent=parent, title=title, axisItems=bounds_caching_axes())
         self.setMenuEnabled(False)
         self.setMouseEnabled(x=False, y=False)
         self.showGrid(y=True, alpha=0.25)

@@ -674,3 +674,33 @@ def test_line_set_draws_its_segments_as_path_items_would_from_one_cached_item(qt
     assert emptied.boundingRect().contains(QPointF(1.0, 1.0))
     emptied.set_segments([])
     assert emptied.boundingRect().isEmpty()
+
+
+def test_bounds_caching_axis_answers_as_pyqtgraph_after_each_layout_and_grid_change(qtbot):
+    """The cached bounds are the AxisItem's own, again after a resize (a new layout), a
+    grid switched on or off and a new tick length."""
+    import pyqtgraph as pg
+
+    from app.plot_items import BoundsCachingAxis, bounds_caching_axes
+
+    plot = pg.PlotWidget(axisItems=bounds_caching_axes())
+    qtbot.addWidget(plot)
+    plot.resize(300, 200)
+    plot.show()
+    qtbot.waitExposed(plot)
+    axes = [plot.getAxis(side) for side in ("left", "bottom")]
+    assert all(isinstance(axis, BoundsCachingAxis) for axis in axes)
+
+    def alike() -> bool:
+        return all(axis.boundingRect() == pg.AxisItem.boundingRect(axis) for axis in axes)
+
+    assert alike()
+    before = axes[1].boundingRect()
+    plot.showGrid(x=True, y=True)  # the grid lines: the bounds take in the view
+    assert alike() and axes[1].boundingRect() != before
+    plot.resize(420, 260)
+    qtbot.wait(10)
+    assert alike()
+    plot.showGrid(x=False, y=False)
+    axes[0].setStyle(tickLength=-12)
+    assert alike()
