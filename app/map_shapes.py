@@ -74,8 +74,15 @@ def outlines_of(obj: Any) -> list[np.ndarray]:
 
 
 def concat_with_breaks(shapes: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """(x, y) arrays of all shapes joined with NaN breaks (for connect='finite')."""
-    if not shapes:
+    """(x, y) arrays of all shapes joined with NaN breaks (for connect='finite'). Shapes of
+    one length may come as one (k, n, 2) array (joined in one numpy pass)."""
+    if isinstance(shapes, np.ndarray) and shapes.ndim == 3:
+        k, n, _ = shapes.shape
+        padded = np.full((k, n + 1, 2), np.nan)
+        padded[:, :n] = shapes
+        flat = padded.reshape(-1, 2)
+        return flat[:, 0], flat[:, 1]
+    if len(shapes) == 0:
         return np.zeros(0), np.zeros(0)
     parts = []
     nan_row = np.full((1, 2), np.nan)
@@ -217,12 +224,13 @@ def covariance_transform(x_m: float, y_m: float, cov_xy: Any,
 
 def sonar_cone_shapes(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
                       ranges_m: Sequence[float], cone_rad: float, max_range_m: float,
-                      offset_m: float, n_arc: int = 8) -> list[np.ndarray]:
+                      offset_m: float, n_arc: int = 8) -> np.ndarray:
     """One closed wedge (n_arc + 2, 2) per sonar, out to its reading (max range when no echo
-    or invalid). All sonars at once (numpy), as this runs on every frame."""
+    or invalid), as one (k, n_arc + 2, 2) array. All sonars at once (numpy), as this runs on
+    every frame."""
     k = min(len(angles_rad), len(ranges_m))
     if k == 0:
-        return []
+        return np.zeros((0, n_arc + 2, 2))
     a = heading_rad + np.asarray(angles_rad, dtype=float)[:k]
     rng = np.asarray(ranges_m, dtype=float)[:k]
     r = np.where(np.isfinite(rng), np.minimum(rng, max_range_m), max_range_m)
@@ -233,23 +241,26 @@ def sonar_cone_shapes(x_m: float, y_m: float, heading_rad: float, angles_rad: Se
     pts[:, 1:-1, 0] = ox[:, None] + r[:, None] * np.cos(arc)
     pts[:, 1:-1, 1] = oy[:, None] + r[:, None] * np.sin(arc)
     pts[:, -1] = pts[:, 0]
-    return list(pts)
+    return pts
 
 
 def beam_segments(x_m: float, y_m: float, heading_rad: float, angles_rad: Sequence[float],
                   ranges_m: Sequence[float], max_range_m: float,
-                  offset_m: float) -> tuple[list[np.ndarray], np.ndarray]:
-    """IR beams: one (2, 2) segment per sensor, and the (K, 2) hit points of finite readings."""
-    segments, hits = [], []
-    for angle, rng in zip(angles_rad, ranges_m, strict=False):
-        a = heading_rad + angle
-        ox, oy = x_m + offset_m * math.cos(a), y_m + offset_m * math.sin(a)
-        r = max_range_m if not math.isfinite(rng) else min(rng, max_range_m)
-        end = (ox + r * math.cos(a), oy + r * math.sin(a))
-        segments.append(np.array([[ox, oy], end]))
-        if math.isfinite(rng):
-            hits.append(end)
-    return segments, np.asarray(hits, dtype=float).reshape(-1, 2)
+                  offset_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """IR beams: (k, 2, 2) segments, one per sensor from its mount out to its reading (the
+    maximum range when there is no echo or it is invalid), and the (K, 2) hit points of the
+    finite readings. All sensors at once (numpy), as this runs on every frame."""
+    k = min(len(angles_rad), len(ranges_m))
+    a = heading_rad + np.asarray(angles_rad, dtype=float)[:k]
+    rng = np.asarray(ranges_m, dtype=float)[:k]
+    finite = np.isfinite(rng)
+    r = np.where(finite, np.minimum(rng, max_range_m), max_range_m)
+    segments = np.empty((k, 2, 2))
+    segments[:, 0, 0] = x_m + offset_m * np.cos(a)
+    segments[:, 0, 1] = y_m + offset_m * np.sin(a)
+    segments[:, 1, 0] = segments[:, 0, 0] + r * np.cos(a)
+    segments[:, 1, 1] = segments[:, 0, 1] + r * np.sin(a)
+    return segments, segments[finite, 1, :]
 
 
 def scan_beam_pairs(x_m: float, y_m: float, heading_rad: float, angles_rad: np.ndarray,

@@ -536,7 +536,7 @@ class MapView(pg.PlotWidget):
         """The suite's range sensors (nav.params.range_sensor_specs) at the true pose: sonar
         cones, IR beams and their hits, a laser scan as one path."""
         vfh = self.scenario.nav.vfh if self.scenario is not None else None
-        cones, beams, hits = [], [], []
+        cones, beams, hits = [], [], []  # (k, n, 2) cones and (k, 2, 2) beams per suite
         laser_x, laser_y = [], []
         x, y, h = pose.x_m, pose.y_m, pose.heading_rad
         for spec in range_sensor_specs(robot, vfh):
@@ -553,13 +553,14 @@ class MapView(pg.PlotWidget):
                                                 spec.max_range_m, spec.mount_radius_m)
             hits.append(spec_hits)
             if spec.beam == "cone":
-                cones += sonar_cone_shapes(x, y, h, spec.angles_rad, readings, spec.width_rad,
-                                           spec.max_range_m, spec.mount_radius_m)
+                cones.append(sonar_cone_shapes(x, y, h, spec.angles_rad, readings,
+                                               spec.width_rad, spec.max_range_m,
+                                               spec.mount_radius_m))
             else:
-                beams += segments
-        sx, sy = concat_with_breaks(cones)
+                beams.append(segments)
+        sx, sy = concat_with_breaks(np.concatenate(cones) if cones else [])
         self.sonar_item.setData(sx, sy, connect="finite")
-        bx, by = concat_with_breaks(beams)
+        bx, by = concat_with_breaks(np.concatenate(beams) if beams else [])
         self.ir_item.setData(bx, by, connect="finite")
         if laser_x:
             self.laser_item.setData(np.concatenate(laser_x), np.concatenate(laser_y),

@@ -84,3 +84,30 @@ def test_a_very_large_world_is_drawn_as_one_image_at_the_right_place(qtbot, n):
     assert alpha_at(38.0, 38.0) == 0  # empty floor between the lattice and the box
     assert alpha_at(0.75, 0.75) == 0  # between four circles
     assert alpha_at(0.5, 0.5) > 100  # the first circle's centre
+
+
+def test_beam_segments_run_from_each_mount_to_the_reading_and_hit_only_where_finite():
+    from app.map_shapes import beam_segments, concat_with_breaks
+
+    # robot at (1, 2) heading +90 deg; sensors at -90, 0, +90 deg mounted 0.1 m out; readings
+    # 0.5 m, no echo (inf: out to the 2 m maximum), 3 m (clipped to 2 m) and one invalid (NaN)
+    angles = [-math.pi / 2, 0.0, math.pi / 2, math.pi]
+    ranges = [0.5, math.inf, 3.0, math.nan]
+    segments, hits = beam_segments(1.0, 2.0, math.pi / 2, angles, ranges, 2.0, 0.1)
+    assert segments.shape == (4, 2, 2)
+    # world angles 0, 90, 180, 270 deg: mounts (1.1, 2), (1, 2.1), (0.9, 2), (1, 1.9)
+    expected = [((1.1, 2.0), (1.6, 2.0)), ((1.0, 2.1), (1.0, 4.1)),
+                ((0.9, 2.0), (-1.1, 2.0)), ((1.0, 1.9), (1.0, -0.1))]
+    for got, (start, end) in zip(segments, expected, strict=True):
+        assert got[0] == pytest.approx(start, abs=1e-12)
+        assert got[1] == pytest.approx(end, abs=1e-12)
+    # hits only for the finite readings: the 0.5 m echo and the clipped 3 m one
+    assert hits.shape == (2, 2)
+    assert hits[0] == pytest.approx((1.6, 2.0)) and hits[1] == pytest.approx((-1.1, 2.0))
+    # joined for one path: 3 points a segment (start, end, NaN break)
+    x, y = concat_with_breaks(segments)
+    assert x.size == 12 and np.isnan(x[2::3]).all() and np.isnan(y[2::3]).all()
+    assert x[0:2] == pytest.approx((1.1, 1.6)) and y[3:5] == pytest.approx((2.1, 4.1))
+    # the same as joining them one by one
+    xl, yl = concat_with_breaks(list(segments))
+    assert np.array_equal(x, xl, equal_nan=True) and np.array_equal(y, yl, equal_nan=True)
