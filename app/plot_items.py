@@ -87,11 +87,11 @@ class BoundsCachingAxis(pg.AxisItem):
 
 
 def bounds_caching_axes(left: Any = None) -> dict[str, pg.AxisItem]:
-    """axisItems for a PlotWidget: BoundsCachingAxis on all four sides (`left`: another
-    one for the left side, such as a ReadableTicksAxis)."""
-    axes = {side: BoundsCachingAxis(side) for side in ("bottom", "top", "right")}
-    axes["left"] = left if left is not None else BoundsCachingAxis("left")
-    return axes
+    """axisItems for a PlotWidget: BoundsCachingAxis at the bottom and on the left (`left`:
+    another one there, such as a ReadableTicksAxis). Only these two: pyqtgraph shows every
+    axis it is given, and the top and right ones stay hidden (never painted)."""
+    return {"bottom": BoundsCachingAxis("bottom"),
+            "left": left if left is not None else BoundsCachingAxis("left")}
 
 
 class ReadableTicksAxis(BoundsCachingAxis):

@@ -690,6 +690,9 @@ def test_bounds_caching_axis_answers_as_pyqtgraph_after_each_layout_and_grid_cha
     qtbot.waitExposed(plot)
     axes = [plot.getAxis(side) for side in ("left", "bottom")]
     assert all(isinstance(axis, BoundsCachingAxis) for axis in axes)
+    # as a plain PlotWidget's: the left and bottom axes shown, the top and right ones hidden
+    assert [plot.getAxis(side).isVisible() for side in ("left", "bottom", "top", "right")] == [
+        True, True, False, False]
 
     def alike() -> bool:
         return all(axis.boundingRect() == pg.AxisItem.boundingRect(axis) for axis in axes)
