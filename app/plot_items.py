@@ -28,6 +28,7 @@ from PySide6.QtGui import (
     QPainterPath,
     QPen,
     QPixmap,
+    QPolygonF,
     QTransform,
 )
 from PySide6.QtWidgets import (
@@ -68,7 +69,32 @@ def nice_step_at_least(step: float) -> float:
     return next(n * decade for n in _NICE_STEPS if n * decade >= step * (1.0 - 1e-12))
 
 
-class ReadableTicksAxis(pg.AxisItem):
+class BoundsCachingAxis(pg.AxisItem):
+    """An AxisItem whose boundingRect is worked out again only when it can change: when the
+    axis or its linked view is laid out anew, or the grid or tick style changes. Qt asks a
+    cached (DeviceCoordinateCache) axis for it a few times on each repaint, and pyqtgraph's
+    answer, its rect joined with the linked view's (the grid lines), ran three Python methods
+    each time (~35 calls a frame over the live views)."""
+
+    def boundingRect(self) -> QRectF:  # noqa: N802 - Qt override
+        view = self.linkedView()
+        key = (self.geometry(), None if view is None else view.geometry(), self.grid,
+               self.style["tickLength"], self.style["hideOverlappingLabels"])
+        if key != getattr(self, "_bounds_key", None):
+            self._bounds_key = key
+            self._bounds = super().boundingRect()
+        return self._bounds
+
+
+def bounds_caching_axes(left: Any = None) -> dict[str, pg.AxisItem]:
+    """axisItems for a PlotWidget: BoundsCachingAxis at the bottom and on the left (`left`:
+    another one there, such as a ReadableTicksAxis). Only these two: pyqtgraph shows every
+    axis it is given, and the top and right ones stay hidden (never painted)."""
+    return {"bottom": BoundsCachingAxis("bottom"),
+            "left": left if left is not None else BoundsCachingAxis("left")}
+
+
+class ReadableTicksAxis(BoundsCachingAxis):
     """An AxisItem whose labelled ticks, on a vertical axis, stay MIN_LABEL_GAP_LINES text
     lines apart. pyqtgraph always labels at least two major ticks, so a plot squeezed to a
     few tens of pixels (a laptop's localisation dock) printed "0" over "-20"; here the major
@@ -105,6 +131,21 @@ def cache_texts(plot: Any) -> None:
     for item in plot.scene().items():
         if isinstance(item, (QGraphicsTextItem, pg.ItemSample)):
             item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+
+
+def paint_only_contents(plot: Any) -> None:
+    """Mark the containers of `plot` (a PlotWidget: its PlotItem, ViewBox, title and legend
+    LabelItems) as items without contents (QGraphicsItem.ItemHasNoContents), so Qt no longer
+    asks them, in Python, for their bounds and paint on every repaint: they paint nothing
+    (their children, the curves and texts, are drawn as before), and pyqtgraph's
+    boundingRect overrides were ~60 Python calls a frame over the live views. A ViewBox with
+    a border pen draws it and keeps its contents."""
+    no_contents = QGraphicsItem.GraphicsItemFlag.ItemHasNoContents
+    for item in plot.scene().items():
+        if (isinstance(item, (pg.PlotItem, pg.LabelItem))
+                or (isinstance(item, pg.ViewBox)
+                    and (item.border is None or item.border.style() == Qt.PenStyle.NoPen))):
+            item.setFlag(no_contents, True)
 
 
 def cosmetic_pen(pen: Any) -> QPen:
@@ -151,6 +192,8 @@ class PathCurve(QGraphicsPathItem):
         self.setBrush(pg.mkBrush(brush) if brush is not None else pg.mkBrush(None))
         self._x: np.ndarray | None = None
         self._y: np.ndarray | None = None
+        self._polygon: QPolygonF | None = None  # the points of the last polyline (see
+        self._polygon_xy: np.ndarray | None = None  # _polyline_path) and a view of them
         # what a pyqtgraph legend sample reads (LegendItem.addItem)
         self.opts: dict[str, Any] = {"pen": self.pen(), "name": name, "symbol": None,
                                      "fillLevel": None, "antialias": False}
@@ -181,10 +224,25 @@ class PathCurve(QGraphicsPathItem):
         if not finite.any():
             self.setPath(QPainterPath())
             return
-        if mode == "all" and xs.size <= SHORT_LINE_POINTS:
-            self.setPath(short_line_path(xs, ys))
+        if mode == "all":
+            self.setPath(short_line_path(xs, ys) if xs.size <= SHORT_LINE_POINTS
+                         else self._polyline_path(xs, ys))
             return
         self.setPath(pg.arrayToQPath(xs, ys, connect=mode))
+
+    def _polyline_path(self, xs: np.ndarray, ys: np.ndarray) -> QPainterPath:
+        """The polyline through the finite points xs, ys, through this curve's own QPolygonF
+        (made again only when the point count changes) that numpy fills in place: the path
+        pg.arrayToQPath(connect="all") makes, without its second finite check and a new
+        polygon each time (a dozen live curves are set on every frame)."""
+        if self._polygon is None or self._polygon.size() != xs.size:
+            self._polygon = pg.functions.create_qpolygonf(xs.size)
+            self._polygon_xy = pg.functions.ndarray_from_qpolygonf(self._polygon)
+        self._polygon_xy[:, 0] = xs
+        self._polygon_xy[:, 1] = ys
+        path = QPainterPath()
+        path.addPolygon(self._polygon)
+        return path
 
     def getData(self) -> tuple[np.ndarray | None, np.ndarray | None]:  # noqa: N802
         """(x, y) as last set; (None, None) when empty (as PlotDataItem.getData)."""
@@ -245,6 +303,38 @@ def polyline_path(points: Any, *more: Any) -> QPainterPath:
     return path
 
 
+def bar_rects(x: np.ndarray, height: np.ndarray, width: float) -> np.ndarray:
+    """(n, 4) rows (left, bottom, width, height) of the vertical bars from 0 to `height`
+    centred on `x`, `width` wide; bars of zero or non-finite height are left out."""
+    drawn = (height != 0.0) & np.isfinite(height)
+    h = height[drawn]
+    rects = np.empty((h.size, 4))
+    rects[:, 0] = x[drawn] - 0.5 * width
+    rects[:, 1] = np.minimum(0.0, h)
+    rects[:, 2] = width
+    rects[:, 3] = np.abs(h)
+    return rects
+
+
+# each rectangle a closed polyline of its 5 corners (the elements QPainterPath.addRect makes:
+# a moveTo, then lineTo's round to the start), not joined to the next rectangle
+_RECT_CORNER_X = np.array([0.0, 1.0, 1.0, 0.0, 0.0])  # times the width, from the left
+_RECT_CORNER_Y = np.array([0.0, 0.0, 1.0, 1.0, 0.0])  # times the height, from the bottom
+_RECT_CONNECT = np.array([1, 1, 1, 1, 0], dtype=np.int32)  # 1: joined to the next corner
+
+
+def rects_path(rects: np.ndarray) -> QPainterPath:
+    """One QPainterPath of the (n, 4) (left, bottom, width, height) rectangles, the path n
+    addRect calls make, built by numpy in one call (a Python addRect per bar cost ~3 us, 72
+    bars twice a frame on the sector chart)."""
+    if rects.shape[0] == 0:
+        return QPainterPath()
+    left, bottom, width, height = (rects[:, k:k + 1] for k in range(4))
+    xs = (left + width * _RECT_CORNER_X).ravel()
+    ys = (bottom + height * _RECT_CORNER_Y).ravel()
+    return pg.arrayToQPath(xs, ys, connect=np.tile(_RECT_CONNECT, rects.shape[0]))
+
+
 class BarPath(QGraphicsPathItem):
     """Vertical bars from y = 0 to `height` centred on `x`, `width` wide, as one filled path
     (a BarGraphItem's setOpts/opts without its QPicture rebuilt on every update). Bars of
@@ -256,7 +346,6 @@ class BarPath(QGraphicsPathItem):
         super().__init__()
         self.setPen(cosmetic_pen(pen))
         self.opts: dict[str, Any] = {"x": np.zeros(0), "height": np.zeros(0), "width": 1.0}
-        self._rects: list[QRectF] = []  # the path's bars (RectBars fills these)
         self.setOpts(x=x, height=height, width=width, brush=brush)
 
     def setOpts(self, x: Any = None, height: Any = None, width: Any = None,  # noqa: N802
@@ -280,16 +369,11 @@ class BarPath(QGraphicsPathItem):
                 heights = np.full(xs.shape, float(heights[0]))
             else:
                 raise ValueError(f"bars: {xs.size} centres but {heights.size} heights")
-        width_x = self.opts["width"]
-        drawn = (heights != 0.0) & np.isfinite(heights)
-        # each bar a rectangle (c - half, c + half) x (0, h), the rectangles unjoined
-        left, h = (xs[drawn] - 0.5 * width_x).tolist(), heights[drawn].tolist()
-        self._rects = [QRectF(x0, min(0.0, hk), width_x, abs(hk))
-                       for x0, hk in zip(left, h, strict=True)]
-        path = QPainterPath()
-        for rect in self._rects:
-            path.addRect(rect)
-        self.setPath(path)
+        self._set_rects(bar_rects(xs, heights, self.opts["width"]))
+
+    def _set_rects(self, rects: np.ndarray) -> None:
+        """Draw the (n, 4) (left, bottom, width, height) bars."""
+        self.setPath(rects_path(rects))
 
 
 class RectBars(BarPath):
@@ -298,15 +382,32 @@ class RectBars(BarPath):
     directly, where a path of many tall bars went through its scan converter, 3-5x slower
     (the sector chart's 72 occupied and POD bars were a third of its paint); for a few short
     bars (the sensors' 8) the Python paint costs more than it saves. The same bars; an edge
-    may land on the next pixel (a rectangle rounds its width, the path its edges)."""
+    may land on the next pixel (a rectangle rounds its width, the path its edges).
+
+    The rectangles are kept in one C array of QRectF (pyqtgraph's PrimitiveArray, as its
+    BarGraphItem does) that numpy fills and QPainter.drawRects reads as it is: no QRectF
+    object made per bar."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._rect_array = pg.Qt.internals.PrimitiveArray(QRectF, 4)
+        super().__init__(*args, **kwargs)
+
+    def rect_count(self) -> int:
+        """How many bars are drawn."""
+        return len(self._rect_array)
+
+    def _set_rects(self, rects: np.ndarray) -> None:
+        self._rect_array.resize(rects.shape[0])
+        self._rect_array.ndarray()[:] = rects
+        super()._set_rects(rects)
 
     def paint(self, painter: QPainter, _option: Any, _widget: Any = None) -> None:
         """As QGraphicsPathItem's (the fill, then the pen's outline of the path), the fill
         as rectangles (see the class)."""
-        if self._rects:
+        if len(self._rect_array):
             painter.setPen(Qt.PenStyle.NoPen)
             painter.setBrush(self.brush())
-            painter.drawRects(self._rects)
+            painter.drawRects(*self._rect_array.drawargs())
         pen = self.pen()
         if pen.style() != Qt.PenStyle.NoPen:
             painter.strokePath(self.path(), pen)

@@ -14,7 +14,14 @@ from PySide6.QtCore import QEvent, QPointF, QSize, Qt
 from PySide6.QtGui import QAbstractTextDocumentLayout, QColor, QPainter, QPalette, QTextDocument
 from PySide6.QtWidgets import QLabel, QSizePolicy, QToolTip, QWidget
 
-from app.plot_items import PixelText, ReadableTicksAxis, cache_axes, cache_texts
+from app.plot_items import (
+    PixelText,
+    ReadableTicksAxis,
+    bounds_caching_axes,
+    cache_axes,
+    cache_texts,
+    paint_only_contents,
+)
 from nav.methods import UnknownMethodError, method_class
 
 # One palette for all panels, readable on pyqtgraph's default dark background.
@@ -81,7 +88,8 @@ def nice_ceiling(value: float) -> float:
 def make_plot(title: str = "", x_label: str = "", y_label: str = "",
               parent: Any = None) -> pg.PlotWidget:
     """A PlotWidget with labelled axes, no mouse-menu clutter, grid on, axes and texts cached."""
-    plot = pg.PlotWidget(parent=parent, axisItems={"left": ReadableTicksAxis("left")})
+    plot = pg.PlotWidget(parent=parent,
+                         axisItems=bounds_caching_axes(left=ReadableTicksAxis("left")))
     cache_axes(plot)
     if title:
         plot.setTitle(title, size="9pt")  # small: panels share a laptop screen
@@ -94,6 +102,7 @@ def make_plot(title: str = "", x_label: str = "", y_label: str = "",
     if y_label:
         plot.setLabel("left", y_label)
     cache_texts(plot)
+    paint_only_contents(plot)
     return plot
 
 

@@ -26,7 +26,14 @@ from app.panels._common import (
     fmt_xy,
     set_text_item,
 )
-from app.plot_items import BarPath, PixelText, cache_axes, cache_texts
+from app.plot_items import (
+    BarPath,
+    PixelText,
+    bounds_caching_axes,
+    cache_axes,
+    cache_texts,
+    paint_only_contents,
+)
 from nav.params import RobotParams
 
 STATUS_OK = "ok"
@@ -60,7 +67,7 @@ class RangeBars(pg.PlotWidget):
 
     def __init__(self, title: str, angles_rad: tuple[float, ...], max_range_m: float,
                  color: tuple[int, int, int], parent: Any = None) -> None:
-        super().__init__(parent=parent, title=title)
+        super().__init__(parent=parent, title=title, axisItems=bounds_caching_axes())
         self.setMenuEnabled(False)
         self.setMouseEnabled(x=False, y=False)
         self.showGrid(y=True, alpha=0.25)
@@ -69,6 +76,7 @@ class RangeBars(pg.PlotWidget):
         self.getAxis("left").enableAutoSIPrefix(False)
         self.setLabel("bottom", "sensor (mounting angle, right → left)")
         cache_texts(self)
+        paint_only_contents(self)
         self.status: list[str] = []
         self.ranges_m = np.full(len(angles_rad), np.nan)
         self.x = np.arange(len(angles_rad), dtype=float)

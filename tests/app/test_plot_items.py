@@ -46,6 +46,26 @@ def test_path_curve_draws_its_points_and_breaks_at_nan(qtbot):
         PathCurve(connect="sometimes")
 
 
+def test_path_curve_reuses_its_polygon_and_draws_each_new_set_of_points(qtbot):
+    """A long polyline goes through the curve's own reused polygon: each setData draws its
+    own points (none left from the last, longer or shorter, set), the path
+    pg.arrayToQPath would make."""
+    import pyqtgraph as pg
+
+    from app.plot_items import PathCurve
+
+    curve = PathCurve(pen="r")
+    for n, offset in ((12, 0.0), (12, 5.0), (30, 1.0), (10, 2.0)):
+        x = np.arange(n, dtype=float)
+        y = np.sin(x) + offset
+        curve.setData(x, y)
+        points = curve.path().toSubpathPolygons()
+        assert len(points) == 1 and points[0].size() == n
+        assert [p.x() for p in points[0]] == x.tolist()
+        assert [p.y() for p in points[0]] == y.tolist()  # doubles kept exactly
+        assert curve.path() == pg.arrayToQPath(x, y, connect="all")
+
+
 def test_bar_path_draws_one_rectangle_per_nonzero_height(qtbot):
     from app.plot_items import BarPath
 
@@ -541,7 +561,7 @@ def test_rect_bars_paint_the_bars_of_their_path(qtbot, pen, x_range):
     heights = [1.0, 0.0, 5.5, 2.25, 0.0, 4.0, 3.3, 0.7, 6.0]
     bars = RectBars(x=np.arange(9) + 0.5, height=heights, width=0.8,
                    brush=pg.mkBrush(100, 160, 255, 160), pen=pen)
-    assert len(bars._rects) == 7  # the zero-height bars are not drawn
+    assert bars.rect_count() == 7  # the zero-height bars are not drawn
     reference = QGraphicsPathItem(bars.path())
     reference.setPen(bars.pen())
     reference.setBrush(bars.brush())
@@ -654,3 +674,36 @@ def test_line_set_draws_its_segments_as_path_items_would_from_one_cached_item(qt
     assert emptied.boundingRect().contains(QPointF(1.0, 1.0))
     emptied.set_segments([])
     assert emptied.boundingRect().isEmpty()
+
+
+def test_bounds_caching_axis_answers_as_pyqtgraph_after_each_layout_and_grid_change(qtbot):
+    """The cached bounds are the AxisItem's own, again after a resize (a new layout), a
+    grid switched on or off and a new tick length."""
+    import pyqtgraph as pg
+
+    from app.plot_items import BoundsCachingAxis, bounds_caching_axes
+
+    plot = pg.PlotWidget(axisItems=bounds_caching_axes())
+    qtbot.addWidget(plot)
+    plot.resize(300, 200)
+    plot.show()
+    qtbot.waitExposed(plot)
+    axes = [plot.getAxis(side) for side in ("left", "bottom")]
+    assert all(isinstance(axis, BoundsCachingAxis) for axis in axes)
+    # as a plain PlotWidget's: the left and bottom axes shown, the top and right ones hidden
+    assert [plot.getAxis(side).isVisible() for side in ("left", "bottom", "top", "right")] == [
+        True, True, False, False]
+
+    def alike() -> bool:
+        return all(axis.boundingRect() == pg.AxisItem.boundingRect(axis) for axis in axes)
+
+    assert alike()
+    before = axes[1].boundingRect()
+    plot.showGrid(x=True, y=True)  # the grid lines: the bounds take in the view
+    assert alike() and axes[1].boundingRect() != before
+    plot.resize(420, 260)
+    qtbot.wait(10)
+    assert alike()
+    plot.showGrid(x=False, y=False)
+    axes[0].setStyle(tickLength=-12)
+    assert alike()
