@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtGui import QFontMetrics
 from PySide6.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from app.panels._common import COLOR_DR, COLOR_FUSED, COLOR_GPS, LiveLabel, make_plot, nice_ceiling
@@ -25,6 +26,13 @@ from app.plot_items import MarkerSeries, PathCurve, peak_decimated
 from nav.geometry import wrap_to_pi, wrap_to_pi_array
 
 MAX_POINTS = 20_000  # per series; 33 min at 10 Hz before the first thinning
+# The error axes start at these tops (a run's first steps have errors of a few mm and
+# hundredths of a degree: zooming in on them laid both plots out again at each 1-2-5 step)
+# and grow in 1-2-5 steps from there, so a tick label has 4 characters at most ("0.05",
+# "-0.4", "-200": a heading error is at most 180 deg).
+POSITION_ERROR_TOP_MIN_M = 0.05
+HEADING_ERROR_TOP_MIN_DEG = 0.5
+WIDEST_ERROR_TICK_LABEL = "-0.5"
 MAX_DRAWN_POINTS = 2_000  # a longer series is drawn peak-decimated (wider than any plot in px)
 
 
@@ -132,6 +140,14 @@ class LocalizationPanel(QWidget):
         self.gps_curve.attach(self.position_plot)
         self.heading_plot = make_plot("Heading error", "time [s]", "error [deg]")
         self.heading_plot.setXLink(self.position_plot)
+        # Both value axes reserve the room of the widest label they show: the two time axes
+        # line up, and a label that gets wider as the range grows (0.5 -> 0.05) no longer lays
+        # both plots out again (their x ranges are linked) and shifts the curves sideways.
+        for plot in (self.position_plot, self.heading_plot):
+            axis = plot.getAxis("left")
+            font = axis.style.get("tickFont") or axis.font()
+            axis.setStyle(autoExpandTextSpace=False, tickTextWidth=QFontMetrics(font)
+                          .horizontalAdvance(WIDEST_ERROR_TICK_LABEL) + 2)
         self.fused_heading_curve = PathCurve(pen=pg.mkPen(COLOR_FUSED, width=1), name="fused")
         self.dr_heading_curve = PathCurve(pen=pg.mkPen(COLOR_DR, width=1), name="dead reckoning")
         for plot, curves in ((self.position_plot, (self.fused_curve, self.dr_curve)),
@@ -324,8 +340,10 @@ class LocalizationPanel(QWidget):
         headings = (self.fused_heading_error, self.dr_heading_error)
         t_end = max((s.t[-1] for s in series + headings if s.n), default=0.0)
         t_top = nice_ceiling(max(t_end, 1.0) * 1.05)
-        pos_top = nice_ceiling(max(_finite_max(s.v) for s in series) * 1.1 or 0.1)
-        head_top = nice_ceiling(max(_finite_max(np.abs(s.v)) for s in headings) * 1.1 or 1.0)
+        pos_top = max(nice_ceiling(max(_finite_max(s.v) for s in series) * 1.1 or 0.1),
+                      POSITION_ERROR_TOP_MIN_M)
+        head_top = max(nice_ceiling(max(_finite_max(np.abs(s.v)) for s in headings) * 1.1
+                                    or 1.0), HEADING_ERROR_TOP_MIN_DEG)
         ranges = (t_top, pos_top, head_top)
         if self._range_floor is not None:
             ranges = tuple(max(a, b) for a, b in zip(ranges, self._range_floor, strict=True))

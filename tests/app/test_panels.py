@@ -612,6 +612,34 @@ def test_localization_errors_computed_from_poses(qtbot):
     assert panel.fused_error.n == 0 and _n_points(panel.fused_curve) == 0
 
 
+def test_localization_axes_start_at_a_floor_and_keep_one_width(qtbot):
+    from app.panels import LocalizationPanel
+    from app.panels.localization_panel import HEADING_ERROR_TOP_MIN_DEG, POSITION_ERROR_TOP_MIN_M
+
+    panel = LocalizationPanel()
+    qtbot.addWidget(panel)
+    panel.resize(400, 420)
+    panel.show()
+    axes = [plot.getAxis("left") for plot in (panel.position_plot, panel.heading_plot)]
+    widths = set()
+    # Errors of 1 mm and 0.01 deg (a run's first steps): the tops are the floors, not 0.002 m.
+    estimate = {"pose": Pose2D(1.0, 2.0, 0.0), "dead_reckoning_pose": Pose2D(1.0, 2.0, 0.0),
+                "gps_fix": None}
+    truth = Pose2D(1.0, 1.999, math.radians(0.01))
+    panel.set_step(make_record(index=1, true_pose=truth, time_s=0.1, **estimate))
+    qtbot.wait(1)
+    assert panel._ranges[1:] == (POSITION_ERROR_TOP_MIN_M, HEADING_ERROR_TOP_MIN_DEG)
+    widths.add(tuple(axis.width() for axis in axes))
+    # Errors that grow (0.4 m, then 3 m; 10 then 90 deg): wider labels, the same axis width.
+    for index, (dy, heading_deg) in enumerate(((0.4, 10.0), (3.0, 90.0)), start=2):
+        panel.set_step(make_record(index=index, time_s=0.1 * index, **estimate,
+                                   true_pose=Pose2D(1.0, 2.0 - dy, math.radians(heading_deg))))
+        qtbot.wait(1)
+        widths.add(tuple(axis.width() for axis in axes))
+    assert panel._ranges[1] == 5.0 and panel._ranges[2] == 100.0
+    assert len(widths) == 1 and len(set(next(iter(widths)))) == 1  # one width, both plots
+
+
 def test_localization_takes_a_frames_skipped_steps_at_once_with_the_same_errors(qtbot):
     """At "max" ~50 steps a frame reach the panel through add_steps; they go into the series
     in one numpy pass, with the errors computed here step by step from the poses."""
