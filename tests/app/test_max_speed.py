@@ -417,7 +417,7 @@ def test_a_runs_start_at_max_repaints_the_toolbars_in_the_first_frames_pass(
     assert painter.passes == passes + 1 and not painter.holding_a_repaint
     assert paints == [passes + 1]  # painted once, in the frame's pass
     # A pause: no frame comes, the held repaint (the Run button enabled again) is let go.
-    window.run_toolbar.action_run.setEnabled(False)  # something to repaint, held again
+    tool_button.update()  # something to repaint (the Run button is already disabled): held
     qtbot.wait(5)
     assert painter.holding_a_repaint
     c.pause()

@@ -186,7 +186,10 @@ def test_params_validate():
 
 def side_gaps_numpy(grid, origin_col, origin_row, cell_m, x_m, y_m, heading_rad, reach_cells,
                     min_certainty):
-    """side_gaps as it was written with numpy before its kernel (side_gaps_kernel)."""
+    """side_gaps as it was written with numpy before its kernel (side_gaps_kernel), with
+    libm's atan2 cell by cell: numpy's own arctan2 loop is libm's on some CPUs but a SIMD
+    one on others (AVX-512: a few ulp apart), and the kernel calls libm's, as numpy's
+    hypot loop does everywhere."""
     col0 = int(math.floor(x_m / cell_m)) - origin_col
     row0 = int(math.floor(y_m / cell_m)) - origin_row
     r_lo, c_lo = max(row0 - reach_cells, 0), max(col0 - reach_cells, 0)
@@ -198,7 +201,8 @@ def side_gaps_numpy(grid, origin_col, origin_row, cell_m, x_m, y_m, heading_rad,
     dx = (origin_col + c_lo + cols + 0.5) * cell_m - x_m
     dy = (origin_row + r_lo + rows + 0.5) * cell_m - y_m
     distance = np.hypot(dx, dy)
-    bearing = np.remainder(np.arctan2(dy, dx) - heading_rad + math.pi, 2.0 * math.pi) - math.pi
+    atan2 = np.array([math.atan2(y, x) for y, x in zip(dy.tolist(), dx.tolist(), strict=True)])
+    bearing = np.remainder(atan2 - heading_rad + math.pi, 2.0 * math.pi) - math.pi
     for side, inside in enumerate(((bearing >= -0.5 * math.pi) & (bearing < 0.0),
                                    (bearing >= 0.0) & (bearing <= 0.5 * math.pi))):
         if inside.any():
