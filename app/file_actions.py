@@ -5,6 +5,12 @@ Every question to the user goes through an injectable `Dialogs` object, so tests
 `ScriptedDialogs` instead of a modal box. Errors are reported through the controller's sigError
 (the main window shows them in the status bar and, in normal use, a message box) and change
 nothing: a malformed file keeps the old scenario.
+
+With `background=True` (the File menu's actions) the slow part of an action (reading, parsing
+and checking a file; writing one) runs in the `FileJobs` worker thread and the rest (adopting
+the scenario, the messages) when it ends, in the GUI thread; the main window takes no edits
+meanwhile. Without it (closing the window, scripts, most tests) an action is done when it
+returns.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ from typing import Any
 
 from PySide6.QtCore import QObject, QTimer, Signal
 
+from app.file_jobs import FileJobs
 from app.resources import documents_dir, is_shipped, recovery_path, scenarios_dir
 from app.timeline_store import TRACE_COLUMNS
 
@@ -95,6 +102,20 @@ class Dialogs:
 
         QMessageBox.warning(self.parent, title, message)
 
+    def busy(self, text: str, delay_ms: int) -> Any:
+        """A notice that a file job is running (`.close()` ends it): a window-modal progress
+        dialog without a cancel button, shown only if the job lasts `delay_ms`."""
+        from PySide6.QtCore import Qt
+        from PySide6.QtWidgets import QProgressDialog
+
+        dialog = QProgressDialog(f"{text}...", "", 0, 0, self.parent)
+        dialog.setWindowTitle("FusionNav")
+        dialog.setCancelButton(None)
+        dialog.setWindowModality(Qt.WindowModality.WindowModal)
+        dialog.setMinimumDuration(int(delay_ms))
+        dialog.setValue(0)  # starts the show timer at delay_ms
+        return _BusyDialog(dialog)
+
 
 class ScriptedDialogs(Dialogs):
     """Non-blocking dialogs for tests: answers come from queues; errors are collected."""
@@ -106,6 +127,7 @@ class ScriptedDialogs(Dialogs):
         self.errors: list[str] = []
         self.questions: list[str] = []
         self.asked: list[tuple[str, str]] = []  # (title, start folder or suggested path)
+        self.notices: list[_ScriptedNotice] = []  # the busy notices of file jobs, in order
 
     def open_path(self, title: str, file_filter: str, directory: str = "") -> str | None:
         self.asked.append((title, directory))
@@ -121,6 +143,31 @@ class ScriptedDialogs(Dialogs):
 
     def error(self, title: str, message: str) -> None:
         self.errors.append(message)
+
+    def busy(self, text: str, delay_ms: int) -> Any:
+        notice = _ScriptedNotice(text)
+        self.notices.append(notice)
+        return notice
+
+
+class _BusyDialog:
+    def __init__(self, dialog: Any) -> None:
+        self.dialog = dialog
+
+    def close(self) -> None:
+        self.dialog.reset()  # stops the show timer, hides the dialog
+        self.dialog.deleteLater()
+
+
+class _ScriptedNotice:
+    """A busy notice in tests: its text, and whether it was closed."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+        self.closed = False
+
+    def close(self) -> None:
+        self.closed = True
 
 
 class FileActions(QObject):
@@ -139,6 +186,7 @@ class FileActions(QObject):
         self.editor = editor
         self.map_view = map_view
         self.dialogs = dialogs if dialogs is not None else Dialogs()
+        self.jobs = FileJobs(self.dialogs, self)  # the background=True actions' worker
         self.current_path: Path | None = None
         self.example_source: Path | None = None  # the shipped example an untitled copy came from
         self.last_dir: Path | None = None  # the folder of the last file opened or saved
@@ -161,6 +209,20 @@ class FileActions(QObject):
 
     def _error(self, message: str) -> None:
         self.controller.sigError.emit(message)
+
+    def _idle(self, action: str) -> bool:
+        """True when no file job runs; else says which one and that `action` waits for it."""
+        if not self.jobs.busy:
+            return True
+        self.sigMessage.emit(f"{action}: {self.jobs.title.lower()} is not finished yet")
+        return False
+
+    def _report_failure(self, action: str, exc: BaseException) -> None:
+        """A background job's exception, as the synchronous action would report it."""
+        text = _one_line(exc)
+        if not isinstance(exc, LOAD_ERRORS):  # not a reader's own message: say what it was
+            text = f"{type(exc).__name__}: {text}"
+        self._error(f"{action}: {text}")
 
     def set_current_path(self, path: Path | None) -> None:
         self.current_path = path
@@ -216,16 +278,17 @@ class FileActions(QObject):
 
     # -- new / open / save -----------------------------------------------------------------
     def new_scenario(self) -> bool:
-        if not self.maybe_discard():
+        if not self._idle("new") or not self.maybe_discard():
             return False
         from sim.scenario import Scenario
 
         self._adopt(Scenario(), None)
         return True
 
-    def open_scenario(self, path: str | Path | None = None) -> bool:
-        """Open a scenario JSON; a bad file reports why and keeps the current scenario."""
-        if not self.maybe_discard():
+    def open_scenario(self, path: str | Path | None = None, background: bool = False) -> bool:
+        """Open a scenario JSON; a bad file reports why and keeps the current scenario.
+        In the background: True when the file is being read (it is shown when read)."""
+        if not self._idle("open") or not self.maybe_discard():
             return False
         if path is None:
             path = self.dialogs.open_path("Open scenario", SCENARIO_FILTER, str(self.start_dir()))
@@ -233,35 +296,49 @@ class FileActions(QObject):
                 return False
         from sim.scenario_file import load_scenario
 
+        path = Path(path)
+        if background:
+            return self.jobs.start(f"Opening {path.name}", lambda: load_scenario(path),
+                                   lambda scenario: self._show_opened(scenario, path),
+                                   lambda exc: self._report_failure("open", exc))
         try:
             scenario = load_scenario(path)
         except LOAD_ERRORS as exc:  # ScenarioError names the file and field
             self._error(f"open: {_one_line(exc)}")
             return False
-        self._adopt(scenario, None)
-        self.set_opened_path(Path(path))
-        if self.current_path is not None:
-            self.sigMessage.emit(f"opened {Path(path).name}")
+        self._show_opened(scenario, path)
         return True
 
-    def open_example(self) -> bool:
+    def _show_opened(self, scenario: Any, path: Path) -> None:
+        self._adopt(scenario, None)
+        self.set_opened_path(path)
+        if self.current_path is not None:
+            self.sigMessage.emit(f"opened {path.name}")
+
+    def open_example(self, background: bool = False) -> bool:
         """File > Open example: the open dialog in the shipped scenarios folder; the example
         opens as an untitled copy."""
-        if not self.maybe_discard():
+        if not self._idle("open example") or not self.maybe_discard():
             return False
         path = self.dialogs.open_path("Open example scenario", SCENARIO_FILTER,
                                       str(scenarios_dir()))
         if path is None:
             return False
         self.controller.modified = False  # already asked: do not ask again
-        return self.open_scenario(path)
+        return self.open_scenario(path, background)
 
-    def save(self) -> bool:
+    def save(self, background: bool = False) -> bool:
+        """Save to the scenario's file (Save as when it has none). In the background: True
+        when the file is being written; a failed write makes the scenario unsaved again."""
+        if not self._idle("save"):
+            return False
         if self.current_path is None:
-            return self.save_as()
-        return self._write(self.current_path)
+            return self.save_as(background=background)
+        return self._write(self.current_path, background)
 
-    def save_as(self, path: str | Path | None = None) -> bool:
+    def save_as(self, path: str | Path | None = None, background: bool = False) -> bool:
+        if not self._idle("save as"):
+            return False
         if path is None:
             stem = (self.current_path.stem if self.current_path is not None
                     else self.example_source.stem if self.example_source is not None
@@ -273,29 +350,51 @@ class FileActions(QObject):
         path = Path(path)
         if path.suffix == "":
             path = path.with_suffix(".json")
-        if not self._write(path):
-            return False
-        self.set_current_path(path)
-        return True
+        return self._write(path, background)
 
-    def _write(self, path: Path) -> bool:
+    def _write(self, path: Path, background: bool = False) -> bool:
         from sim.scenario_file import save_scenario
 
         scenario = self.controller.scenario
         if scenario is None:
             self._error("save: no scenario loaded")
             return False
+        if background:
+            # what is written is the scenario now: saved (and the undo stack clean) from here,
+            # unless the write fails; the window takes no edits until it ends
+            snapshot = scenario_snapshot(scenario)
+            before = (self.current_path, self.example_source, self.last_dir)
+            self._mark_saved(path)
+            return self.jobs.start(f"Saving {path.name}", lambda: save_scenario(snapshot, path),
+                                   lambda _none: self._saved(path),
+                                   lambda exc: self._save_failed(before, exc))
         try:
             save_scenario(scenario, path)  # atomic: temp file + rename
         except (ValueError, OSError) as exc:
             self._error(f"save: {exc}")
             return False
+        self._mark_saved(path)
+        self._saved(path)
+        return True
+
+    def _mark_saved(self, path: Path) -> None:
         self.controller.mark_saved()
         self.editor.undo_stack.setClean()  # undoing from here makes the scenario unsaved again
+        self.set_current_path(path)
+
+    def _saved(self, path: Path) -> None:
         if path.resolve() != self.recovery_file.resolve():
             self.discard_recovery()  # the work is safe in a real file now
         self.sigMessage.emit(f"saved {path.name}")
-        return True
+
+    def _save_failed(self, before: tuple, exc: BaseException) -> None:
+        """A background write failed: the scenario is unsaved, with the file (or example) it
+        had before."""
+        self.current_path, self.example_source, self.last_dir = before
+        self.sigPathChanged.emit(str(self.current_path) if self.current_path is not None else "")
+        self.controller.modified = True
+        self.editor.undo_stack.resetClean()  # no state of the stack is saved now
+        self._report_failure("save", exc)
 
     # -- recovery copy ---------------------------------------------------------------------
     def autosave_now(self) -> Path | None:
@@ -347,8 +446,10 @@ class FileActions(QObject):
     def has_recovery(self) -> bool:
         return self.recovery_file.exists()
 
-    def restore_recovery(self) -> bool:
+    def restore_recovery(self, background: bool = False) -> bool:
         """Open the autosaved recovery copy as an unsaved scenario (it keeps no file path)."""
+        if not self._idle("restore"):
+            return False
         if not self.has_recovery():
             self._error("restore: there is no recovery copy")
             return False
@@ -356,15 +457,23 @@ class FileActions(QObject):
             return False
         from sim.scenario_file import load_scenario
 
+        source = self.recovery_file
+        if background:
+            return self.jobs.start("Reading the recovery copy", lambda: load_scenario(source),
+                                   self._show_restored,
+                                   lambda exc: self._report_failure("restore", exc))
         try:
-            scenario = load_scenario(self.recovery_file)
+            scenario = load_scenario(source)
         except LOAD_ERRORS as exc:
             self._error(f"restore: {_one_line(exc)}")
             return False
+        self._show_restored(scenario)
+        return True
+
+    def _show_restored(self, scenario: Any) -> None:
         self._adopt(scenario, None)
         self.controller.modified = True  # not saved anywhere yet
         self.sigMessage.emit("restored the recovery copy: save it to keep it")
-        return True
 
     def discard_recovery(self) -> None:
         self.wait_for_autosave()  # else a copy being written would appear after this
@@ -383,44 +492,64 @@ class FileActions(QObject):
             self._autosave_pool = None
 
     # -- import / export -------------------------------------------------------------------
-    def import_ros_map(self, path: str | Path | None = None) -> bool:
+    def import_ros_map(self, path: str | Path | None = None, background: bool = False) -> bool:
         """Load a map_server YAML as the scenario's raster layer (one undoable edit)."""
+        if not self._idle("import ROS map"):
+            return False
         if path is None:
             path = self.dialogs.open_path("Import ROS map", ROS_MAP_FILTER, str(self.start_dir()))
             if path is None:
                 return False
         from sim.rosmap import load_ros_map
 
+        path = Path(path)
+        if background:  # the image is read and decoded in the worker, set in the GUI thread
+            return self.jobs.start(f"Reading the ROS map {path.name}",
+                                   lambda: load_ros_map(path),
+                                   lambda raster: self._set_raster(raster, path),
+                                   lambda exc: self._report_failure("import ROS map", exc))
         try:
             raster = load_ros_map(path)
+        except LOAD_ERRORS as exc:
+            self._error(f"import ROS map: {_one_line(exc)}")
+            return False
+        return self._set_raster(raster, path)
+
+    def _set_raster(self, raster: Any, path: Path) -> bool:
+        try:
             self.editor.set_raster(raster)
         except LOAD_ERRORS as exc:
             self._error(f"import ROS map: {_one_line(exc)}")
             return False
-        self.sigMessage.emit(f"imported ROS map {Path(path).name}")
+        self.sigMessage.emit(f"imported ROS map {path.name}")
         return True
 
-    def export_csv(self, path: str | Path | None = None) -> bool:
+    def export_csv(self, path: str | Path | None = None, background: bool = False) -> bool:
         """The run so far, one row per kept step (columns: TRACE_COLUMNS)."""
+        if not self._idle("export CSV"):
+            return False
         if path is None:
             path = self.dialogs.save_path("Export run as CSV", CSV_FILTER,
                                           str(self.start_dir() / "run.csv"))
             if path is None:
                 return False
+        path = Path(path)
         trace = self.controller.timeline.trace
+        if background:  # a copy: the run may go on while the table is written
+            rows = trace.copy()
+            return self.jobs.start(f"Writing {path.name}", lambda: _write_trace_csv(rows, path),
+                                   lambda _none: self._exported(len(rows), path),
+                                   lambda exc: self._report_failure("export CSV", exc))
         try:
-            with open(path, "w", newline="", encoding="utf-8") as fh:
-                writer = csv.writer(fh)
-                writer.writerow(TRACE_COLUMNS)
-                int_cols = {TRACE_COLUMNS.index(c) for c in ("index", "nn_choice", "trap_count",
-                                                             "collisions", "collided")}
-                for row in trace:
-                    writer.writerow([_cell(v, i in int_cols) for i, v in enumerate(row)])
+            _write_trace_csv(trace, path)
         except OSError as exc:
             self._error(f"export CSV: {exc}")
             return False
-        self.sigMessage.emit(f"exported {len(trace)} steps to {Path(path).name}")
+        self._exported(len(trace), path)
         return True
+
+    def _exported(self, n_steps: int, path: Path) -> None:
+        self.sigMessage.emit(f"exported {n_steps} steps to {path.name}")
 
     def export_png(self, path: str | Path | None = None, width_px: int = 1600) -> bool:
         if self.map_view is None:
@@ -441,6 +570,17 @@ class FileActions(QObject):
             return False
         self.sigMessage.emit(f"exported map to {Path(path).name}")
         return True
+
+
+def _write_trace_csv(trace: Any, path: Path) -> None:
+    """The trace rows as a CSV table with a header row (any thread)."""
+    int_cols = {TRACE_COLUMNS.index(c) for c in ("index", "nn_choice", "trap_count",
+                                                 "collisions", "collided")}
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(TRACE_COLUMNS)
+        for row in trace:
+            writer.writerow([_cell(v, i in int_cols) for i, v in enumerate(row)])
 
 
 def _cell(value: float, as_int: bool) -> str:

@@ -263,6 +263,7 @@ class MainWindow(QMainWindow):
         self.editor.sigMessage.connect(self.show_message)
         self.file_actions.sigMessage.connect(self.show_message)
         self.file_actions.sigPathChanged.connect(lambda _p: self._update_title())
+        self.file_actions.jobs.sigBusyChanged.connect(self._on_file_job)
         self._closing_done = False
 
     # -- construction ----------------------------------------------------------------------
@@ -296,14 +297,19 @@ class MainWindow(QMainWindow):
         fa = self.file_actions
         file_menu = self.menuBar().addMenu("&File")
         self._action(file_menu, "&New", fa.new_scenario, QKeySequence.StandardKey.New)
-        self._action(file_menu, "&Open...", fa.open_scenario, QKeySequence.StandardKey.Open)
-        self._action(file_menu, "Open &example...", fa.open_example)
-        self._action(file_menu, "&Save", fa.save, QKeySequence.StandardKey.Save)
-        self._action(file_menu, "Save &as...", fa.save_as, QKeySequence.StandardKey.SaveAs)
+        # reading and writing files in the background (app/file_jobs.py): the GUI goes on
+        self._action(file_menu, "&Open...", lambda: fa.open_scenario(background=True),
+                     QKeySequence.StandardKey.Open)
+        self._action(file_menu, "Open &example...", lambda: fa.open_example(background=True))
+        self._action(file_menu, "&Save", lambda: fa.save(background=True),
+                     QKeySequence.StandardKey.Save)
+        self._action(file_menu, "Save &as...", lambda: fa.save_as(background=True),
+                     QKeySequence.StandardKey.SaveAs)
         file_menu.addSeparator()
-        self._action(file_menu, "Restore recovery copy", fa.restore_recovery)
-        self._action(file_menu, "Import ROS map...", fa.import_ros_map)
-        self._action(file_menu, "Export run as CSV...", fa.export_csv)
+        self._action(file_menu, "Restore recovery copy",
+                     lambda: fa.restore_recovery(background=True))
+        self._action(file_menu, "Import ROS map...", lambda: fa.import_ros_map(background=True))
+        self._action(file_menu, "Export run as CSV...", lambda: fa.export_csv(background=True))
         self._action(file_menu, "Export map as PNG...", fa.export_png)
         file_menu.addSeparator()
         self._action(file_menu, "&Quit", self.close, QKeySequence.StandardKey.Quit)
@@ -365,12 +371,23 @@ class MainWindow(QMainWindow):
         self.view_menu.addSeparator()
 
     def _guarded(self, fn: Any) -> Any:
+        """An edit action: refused while a file job reads or writes the scenario."""
         def run() -> None:
+            jobs = self.file_actions.jobs
+            if jobs.busy:
+                self.show_message(f"edit: {jobs.title.lower()} is not finished yet")
+                return
             try:
                 fn()
             except EditError as exc:
                 self.show_message(str(exc))
         return run
+
+    def _on_file_job(self, busy: bool) -> None:
+        """No edits on the map while a file job reads or writes the scenario (a save writes
+        the scenario as it was when asked; an open replaces it)."""
+        self.map_view.setEnabled(not busy)
+        self.edit_toolbar.setEnabled(not busy and self.controller.state != "running")
 
     def _build_panels(self, classes: dict[str, type]) -> None:
         for name, title, area in PANEL_SPECS:
@@ -514,13 +531,14 @@ class MainWindow(QMainWindow):
         last = self.controller.timeline.last
         outcome = last.outcome if last is not None else "running"
         self.status_outcome.setText(state if outcome == "running" else outcome)
-        self.edit_toolbar.setEnabled(state != "running")
+        self.edit_toolbar.setEnabled(state != "running" and not self.file_actions.jobs.busy)
         if state != "running":  # no frame comes now to paint a repaint held for it
             self.frame_painter.release_soon()
 
     # -- closing -----------------------------------------------------------------------------
     def closeEvent(self, event: Any) -> None:  # noqa: N802 - Qt override
         self.controller.pause()
+        self.file_actions.jobs.wait()  # a file being read or written: its outcome first
         if not self.file_actions.maybe_discard():
             event.ignore()
             return
@@ -537,6 +555,7 @@ class MainWindow(QMainWindow):
         self._closing_done = True
         self.controller.shutdown()
         self.controller.paint_frame = deliver_frame  # the controller may outlive the window
+        self.file_actions.jobs.shutdown()
         self.file_actions.stop_autosave()
         self._message_timer.stop()
         for binding in self.bindings.values():

@@ -451,14 +451,56 @@ def bench_many(n_obstacles: int, frames: int) -> dict[str, float]:
         opened = window.file_actions.open_scenario(path)
         app.processEvents()
         open_s = time.perf_counter() - t0
-    if not opened:
-        raise RuntimeError("bench_many: File > Open of the saved world failed")
+        if not opened:
+            raise RuntimeError("bench_many: File > Open of the saved world failed")
+        # The menu's way: the file read in the background (app/file_jobs.py). How long until
+        # the world is shown, and the GUI thread's longest stall while the file was read and
+        # over the whole open (the window's load of the world comes at the end, in the GUI).
+        c.modified = False
+        fa = window.file_actions
+        background = _gui_stalls(app, lambda: fa.open_scenario(path, background=True),
+                                 lambda: fa.jobs.busy, lambda: fa.jobs.work_done)
+        c.modified = True
+        saving = _gui_stalls(app, lambda: fa.save_as(path, background=True),
+                             lambda: fa.jobs.busy, lambda: fa.jobs.work_done)
     c.modified = False
     window.cleanup()
     window.close()
     return {"load_s": load_s, "world_s": world_s, "static_s": static_s,
             "frame_ms": many_ms, "reference_frame_ms": reference_ms,
-            "save_s": save_s, "read_s": read_s, "open_s": open_s}
+            "save_s": save_s, "read_s": read_s, "open_s": open_s,
+            "open_bg_s": background["total_s"],
+            "open_bg_read_stall_ms": background["work_stall_ms"],
+            "open_bg_stall_ms": background["stall_ms"],
+            "save_bg_s": saving["total_s"], "save_bg_stall_ms": saving["stall_ms"]}
+
+
+def _gui_stalls(app, start, busy, work_done, tick_ms: int = 5) -> dict[str, float]:
+    """Run `start()` (a background file job), then the event loop until `busy()` is false,
+    with a `tick_ms` timer: seconds in all, and the longest gap between ticks (a stall of
+    the GUI thread) while the job's work ran (`work_done()` false) and over the whole."""
+    from PySide6.QtCore import QTimer
+
+    ticks: list[tuple[float, bool]] = []
+    timer = QTimer()
+    timer.setInterval(tick_ms)
+    timer.timeout.connect(lambda: ticks.append((time.perf_counter(), work_done())))
+    t0 = time.perf_counter()
+    if not start():
+        raise RuntimeError("bench_many: a background file job did not start")
+    timer.start()
+    ticks.append((t0, False))
+    while busy():
+        app.processEvents()
+        time.sleep(0.0005)
+    total_s = time.perf_counter() - t0
+    timer.stop()
+    ticks.append((time.perf_counter(), True))
+    gaps = [(b - a, was_done) for (a, was_done), (b, _) in zip(ticks[:-1], ticks[1:], strict=True)]
+    return {"total_s": total_s,
+            "work_stall_ms": 1000.0 * max((g for g, was_done in gaps if not was_done),
+                                          default=0.0),
+            "stall_ms": 1000.0 * max(g for g, _ in gaps)}
 
 
 def bench_training_panel(epochs: int) -> tuple[float, float, float]:
@@ -613,6 +655,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"100,000 obstacles as a file: File > Open {many['open_s']:.2f} s (of which reading, "
           f"parsing and checking the file {many['read_s']:.2f} s); File > Save "
           f"{many['save_s']:.2f} s")
+    print(f"  from the menu, in the background: Open {many['open_bg_s']:.2f} s until shown, "
+          f"the GUI's longest stall {many['open_bg_read_stall_ms']:.0f} ms while the file "
+          f"was read, {many['open_bg_stall_ms']:.0f} ms in all (the window's load of the "
+          f"world); Save {many['save_bg_s']:.2f} s, longest stall "
+          f"{many['save_bg_stall_ms']:.0f} ms")
     panel_s, cli_s, panel_mse = bench_training_panel(50_000)
     print(f"Training panel, 50,000 epochs: {panel_s:.2f} s (fusionnav train's function in the "
           f"same process: {cli_s:.2f} s, ratio {panel_s / cli_s:.2f}), final MSE "

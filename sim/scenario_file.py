@@ -19,6 +19,7 @@ from nav.atomic_file import atomic_write
 from nav.params import NavParams, nested_params_class
 from nav.types import Pose2D
 from sim.errors import ScenarioError
+from sim.json_pieces import loads_in_pieces
 from sim.params import SimParams
 from sim.rosmap import load_ros_map
 from sim.scenario import (
@@ -493,7 +494,7 @@ def read_json_file(path: str | os.PathLike) -> Any:
     except ValueError:  # an embedded NUL byte in the name
         raise ScenarioError("", "not a usable file name", name) from None
     try:
-        data = json.loads(text)
+        data = loads_in_pieces(text)  # json.loads; other threads run between list elements
     except json.JSONDecodeError as exc:
         raise ScenarioError("", f"invalid JSON at line {exc.lineno}, column {exc.colno}: "
                             f"{exc.msg}", name) from None
