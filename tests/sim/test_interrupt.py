@@ -54,12 +54,26 @@ def interrupt(proc: subprocess.Popen) -> tuple[str, str]:
     return out, err
 
 
+def write_long_scenario(path: Path) -> Path:
+    """An open 100 m hall with the goal 94 m away and a 60 s limit: every run is 600 steps
+    (~60 ms on a fast machine) and ends in a timeout."""
+    from nav.types import Pose2D
+    from sim.scenario import CircleObstacle, Scenario
+
+    save_scenario(Scenario(name=path.stem, bounds_m=(0.0, 0.0, 100.0, 10.0),
+                           obstacles=[CircleObstacle(5.0, 5.2, 0.5)],
+                           start=Pose2D(1.0, 5.0, 0.0), goal=(95.0, 5.0), time_limit_s=60.0,
+                           method="vfh"), path)
+    return path
+
+
 def test_ctrl_c_keeps_finished_rows_and_resume_gives_the_clean_table(tmp_path):
     from sim.cli import batch_main
 
-    scenario = write_open_scenario(tmp_path / "open.json", time_limit_s=2.0)
-    # 24 runs: the batch is still running when the Ctrl-C lands, even on a loaded machine
-    # that stalls this test between seeing two rows and sending the signal
+    scenario = write_long_scenario(tmp_path / "long.json")
+    # 24 runs of 600 steps: the batch is still running when the Ctrl-C lands, even on a fast
+    # machine (runs of 20 steps took ~3 ms each there: the batch had ended before the signal)
+    # or a loaded one that stalls this test between seeing two rows and sending the signal
     base = ["batch", str(scenario), "--seeds", "0-23", "--quiet"]
     clean = tmp_path / "clean.csv"
     assert batch_main([*base[1:], "--workers", "1", "--out", str(clean)]) == 0
