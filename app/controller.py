@@ -455,17 +455,25 @@ class SessionController(QObject):
             # Paint what this frame changed before the next tick: a tick that overran its
             # period would otherwise be followed by the next before the event loop painted.
             self.paint_frame()
+            if self.state != STATE_RUNNING:
+                # The run ended in this tick: no next tick measures this frame's drawing. A
+                # run at "max" that always ends in its first tick would otherwise never
+                # measure it, and its ticks would step for the whole frame period, the
+                # drawing on top (46 ms a frame, 22/s, on a machine where a run fills it).
+                self._smooth_frame_overhead(self._clock() - self._last_steps_end_s)
 
     def _max_speed_budget_s(self, now: float) -> float:
         """Stepping time for this tick at "max": one frame period less the drawing the last
         frame took (the time since the previous tick's steps ended, smoothed), so the frame
         rate holds 1 / MAX_SPEED_FRAME_S while stepping gets the rest of each frame."""
         if self._last_steps_end_s is not None:
-            overhead = max(0.0, now - self._last_steps_end_s)
-            self._frame_overhead_s = 0.7 * self._frame_overhead_s + 0.3 * overhead
+            self._smooth_frame_overhead(now - self._last_steps_end_s)
         drawing = self._frame_overhead_s
         return max(MIN_MAX_SPEED_BUDGET_S, MAX_SPEED_FRAME_S - drawing,
                    MIN_STEPPING_SHARE_OF_DRAWING * drawing)
+
+    def _smooth_frame_overhead(self, overhead_s: float) -> None:
+        self._frame_overhead_s = 0.7 * self._frame_overhead_s + 0.3 * max(0.0, overhead_s)
 
     def _emit_metrics(self) -> None:
         try:

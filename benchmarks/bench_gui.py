@@ -401,9 +401,16 @@ def bench_many(n_obstacles: int, frames: int) -> dict[str, float]:
 
     Returns load seconds (all), the part spent building sim.world.World (sim/, measured apart
     on the same scenario) and the map's static batch, and median frame ms for both worlds."""
+    import gc
+
+    from pyqtgraph.util.garbage_collector import GarbageCollector
+
     from sim.world import World
 
     app = _app()
+    # the garbage collection of app.main (see bench_max): the stalls below are the app's
+    gc_was_enabled = gc.isenabled()
+    collector = GarbageCollector(interval=1.0)
     window = _window()
     c = window.controller
 
@@ -466,6 +473,9 @@ def bench_many(n_obstacles: int, frames: int) -> dict[str, float]:
     c.modified = False
     window.cleanup()
     window.close()
+    collector.timer.stop()
+    if gc_was_enabled:
+        gc.enable()
     return {"load_s": load_s, "world_s": world_s, "static_s": static_s,
             "frame_ms": many_ms, "reference_frame_ms": reference_ms,
             "save_s": save_s, "read_s": read_s, "open_s": open_s,

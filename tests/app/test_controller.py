@@ -280,3 +280,40 @@ def test_finished_run_reports_metrics(controller, qtbot):
     assert received[-1] is controller.last_metrics
     assert received[-1].success is False
     assert controller.step() is None  # nothing more to run
+
+
+def test_max_speed_measures_the_drawing_of_runs_that_end_in_their_first_tick(controller):
+    """Runs of 10 steps at 2 ms a step end in the first tick of the 38.5 ms budget: no next
+    tick measured the frame's drawing (here 20 ms, in the tick's paint pass), so every tick
+    stepped for the whole period and the drawing came on top. The tick that ends a run now
+    measures it itself: the next runs' ticks leave it room, and a run takes two frames."""
+    from dataclasses import replace
+
+    from app.controller import MAX_SPEED_FRAME_S
+
+    controller.load_scenario(replace(controller.scenario, time_limit_s=1.0))  # 10 steps
+    clock = run_at_max_on_a_ticking_clock(controller)  # the first run, drawn in no time
+    assert controller.state == "finished" and len(controller.timeline) == 10
+    assert controller._frame_overhead_s < 0.002
+
+    def draw() -> None:
+        clock["now"] += 0.020
+
+    controller.paint_frame = draw
+    ticks_per_run = []
+    for _ in range(6):
+        controller.reset()
+        controller.run()
+        ticks = 0
+        while controller.state == "running":
+            budget_s = controller._max_speed_budget_s(clock["now"])
+            before = len(controller.timeline)
+            controller._on_tick()
+            ticks += 1
+            # a tick steps for its budget (the step that crosses it ends the tick)
+            assert len(controller.timeline) - before <= budget_s / 0.002 + 1
+        ticks_per_run.append(ticks)
+    # each run's last tick measured its frame: the paint's 20 ms and the stats' readings
+    assert 0.020 < controller._frame_overhead_s < 0.030
+    assert ticks_per_run[0] == 1 and ticks_per_run[-1] == 2
+    assert controller._max_speed_budget_s(clock["now"]) < MAX_SPEED_FRAME_S - 0.020
