@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +49,20 @@ MIN_MAX_SPEED_BUDGET_S = 0.004  # even a slow frame leaves this much stepping pe
 MIN_STEPPING_SHARE_OF_DRAWING = 0.2
 MAX_BACKLOG_STEPS = 50  # a slow machine drops sim-time backlog rather than spiralling
 STATS_WINDOW_S = 1.0  # step rate / real-time factor measured over this window
+
+
+@dataclass(frozen=True)
+class PreparedSession:
+    """A session built in another thread for `scenario` from `inputs` (None if it failed)."""
+
+    scenario: Any
+    inputs: tuple
+    session: Any
+
+
+def _same_inputs(a: tuple, b: tuple) -> bool:
+    """The same factory and network objects, and equal method, fusion and seed."""
+    return (a[0] is b[0] and a[4] is b[4]) and a[1:4] == b[1:4]
 
 
 class ControllerError(ValueError):
@@ -116,6 +131,7 @@ class SessionController(QObject):
         self.robot: Any = None  # a RobotBridge while in robot mode (see enter_robot_mode)
         self.robot_sessions = 0  # robot sessions on the timeline since robot mode began
         self._robot_hello_seen = False
+        self._offered_session: PreparedSession | None = None  # offer_session
 
     # -- unsaved changes ---------------------------------------------------------------------
     @property
@@ -152,14 +168,52 @@ class SessionController(QObject):
         self.modified = False
         self.reset()
 
-    def _make_session(self) -> Any:
-        factory = self._factory
+    def _session_inputs(self) -> tuple:
+        """What the session is built from besides the scenario: (factory, method, fusion,
+        seed, network)."""
+        return (self._factory, self.method, self.fusion, self.seed, self.network)
+
+    @staticmethod
+    def _build_session(scenario: Any, inputs: tuple) -> Any:
+        """Any thread: the session of `scenario` (its world, robot and navigator built)."""
+        factory, method, fusion, seed, network = inputs
         if factory is None:
             from sim.engine import Simulation as factory  # noqa: N813 - a factory callable
         # nav_params=None: the simulation takes scenario.nav_params() (scenario.nav with the
         # scenario's GPS receivers filled in), so an edited receiver reaches the navigator.
-        return factory(self.scenario, method=self.method, fusion=self.fusion, seed=self.seed,
-                       network=self.network, nav_params=None)
+        return factory(scenario, method=method, fusion=fusion, seed=seed, network=network,
+                       nav_params=None)
+
+    def session_builder(self) -> Any:
+        """In the GUI thread: a function for another thread (File > Open's) that builds the
+        session `load_scenario(scenario)` would build now, as a PreparedSession to pass to
+        `offer_session`: a 100,000-obstacle world takes ~0.5 s to build, and the GUI need not
+        wait for it. A build that fails gives none: the load builds it and reports why."""
+        factory, seed, network = self._factory, self.seed, self.network  # read now
+
+        def build(scenario: Any) -> PreparedSession:
+            # load_scenario takes the method and fusion from the scenario
+            inputs = (factory, getattr(scenario, "method", None),
+                      getattr(scenario, "fusion", None), seed, network)
+            try:
+                session = self._build_session(scenario, inputs)
+            except Exception:  # noqa: BLE001 - load_scenario builds it again and says why
+                session = None
+            return PreparedSession(scenario, inputs, session)
+
+        return build
+
+    def offer_session(self, prepared: PreparedSession) -> None:
+        """The next session built for `prepared.scenario` from the same inputs is this one."""
+        self._offered_session = prepared
+
+    def _make_session(self) -> Any:
+        inputs = self._session_inputs()
+        offered, self._offered_session = self._offered_session, None
+        if (offered is not None and offered.session is not None
+                and offered.scenario is self.scenario and _same_inputs(offered.inputs, inputs)):
+            return offered.session
+        return self._build_session(self.scenario, inputs)
 
     def reset(self, seed: int | None = None, reason: str = "") -> bool:
         """Rebuild the session from the scenario; clears the timeline. False (and sigError) on

@@ -170,6 +170,15 @@ class _ScriptedNotice:
         self.closed = True
 
 
+@dataclasses.dataclass(frozen=True)
+class _Prepared:
+    """A scenario read in the file thread, with its session and obstacle batch built there."""
+
+    scenario: Any
+    session: Any  # app.controller.PreparedSession
+    batch: Any  # app.map_shapes.StaticBatch, or None without a map view
+
+
 class FileActions(QObject):
     """File menu behaviour for one controller + editor (+ map view for PNG export)."""
 
@@ -298,8 +307,9 @@ class FileActions(QObject):
 
         path = Path(path)
         if background:
-            return self.jobs.start(f"Opening {path.name}", lambda: load_scenario(path),
-                                   lambda scenario: self._show_opened(scenario, path),
+            prepare = self._preparer()
+            return self.jobs.start(f"Opening {path.name}", lambda: prepare(load_scenario(path)),
+                                   lambda prepared: self._show_opened(prepared, path),
                                    lambda exc: self._report_failure("open", exc))
         try:
             scenario = load_scenario(path)
@@ -309,8 +319,33 @@ class FileActions(QObject):
         self._show_opened(scenario, path)
         return True
 
-    def _show_opened(self, scenario: Any, path: Path) -> None:
-        self._adopt(scenario, None)
+    def _preparer(self) -> Any:
+        """In the GUI thread: a function for the file thread that takes a scenario just read
+        and builds what showing it takes as well (its session, the map's obstacle batch: ~1 s
+        of a 100,000-obstacle world that the GUI need not wait for); `_offered` hands them
+        over."""
+        build_session = self.controller.session_builder()
+        build_batch = self.map_view.batch_builder() if self.map_view is not None else None
+
+        def prepare(scenario: Any) -> Any:
+            batch = build_batch(scenario) if build_batch is not None else None
+            return _Prepared(scenario, build_session(scenario), batch)
+
+        return prepare
+
+    def _offered(self, loaded: Any) -> Any:
+        """The scenario of a `_Prepared` (its session and batch offered to the controller and
+        the map, which take them if nothing changed meanwhile), or `loaded` itself."""
+        if not isinstance(loaded, _Prepared):
+            return loaded
+        self.controller.offer_session(loaded.session)
+        if loaded.batch is not None:
+            self.map_view.offer_static_batch(loaded.scenario.obstacles, loaded.scenario.traps,
+                                             loaded.batch)
+        return loaded.scenario
+
+    def _show_opened(self, loaded: Any, path: Path) -> None:
+        self._adopt(self._offered(loaded), None)
         self.set_opened_path(path)
         if self.current_path is not None:
             self.sigMessage.emit(f"opened {path.name}")
@@ -459,8 +494,9 @@ class FileActions(QObject):
 
         source = self.recovery_file
         if background:
-            return self.jobs.start("Reading the recovery copy", lambda: load_scenario(source),
-                                   self._show_restored,
+            prepare = self._preparer()
+            return self.jobs.start("Reading the recovery copy",
+                                   lambda: prepare(load_scenario(source)), self._show_restored,
                                    lambda exc: self._report_failure("restore", exc))
         try:
             scenario = load_scenario(source)
@@ -470,8 +506,8 @@ class FileActions(QObject):
         self._show_restored(scenario)
         return True
 
-    def _show_restored(self, scenario: Any) -> None:
-        self._adopt(scenario, None)
+    def _show_restored(self, loaded: Any) -> None:
+        self._adopt(self._offered(loaded), None)
         self.controller.modified = True  # not saved anywhere yet
         self.sigMessage.emit("restored the recovery copy: save it to keep it")
 

@@ -13,12 +13,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
-from PySide6.QtGui import QPainterPath
+from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QTransform
+
+IMAGE_BATCH_OUTLINES = 5_000  # more static outlines than this are drawn as one image
+IMAGE_BATCH_MAX_PX = 2048  # its longer side (a 50 m world: 2.4 cm a pixel)
+IMAGE_CHUNK_OUTLINES = 2_000  # outlines painted into the image a drawPath at a time
 
 CIRCLE_VERTICES = 32  # circles are drawn as regular 32-gons
 MIN_ELLIPSE_AXIS_M = 1e-4  # covariance_transform's shortest axis
@@ -114,7 +119,11 @@ def static_batch_xy(obstacles: Sequence[Any], traps: Sequence[Any],
                     exclude: tuple[str, int] | None = None) -> tuple[np.ndarray, np.ndarray, int]:
     """(x, y, outline count) of every obstacle and trap outline, closed, NaN between outlines,
     for one QPainterPath. Vectorised by kind (circles, walls, polygons of one vertex count), so
-    100,000 obstacles take a fraction of a second instead of one Python call each."""
+    100,000 obstacles take a fraction of a second instead of one Python call each.
+
+    Every outline runs counter-clockwise: the path is filled by winding number, and where a
+    clockwise outline overlapped a counter-clockwise one (a wall across a circle, a polygon
+    drawn the other way round) their windings cancelled and the overlap showed as a hole."""
     skip_obstacle = exclude[1] if exclude is not None and exclude[0] == "obstacles" else -1
     skip_trap = exclude[1] if exclude is not None and exclude[0] == "traps" else -1
     circles: list[tuple[float, float, float]] = []
@@ -155,13 +164,17 @@ def static_batch_xy(obstacles: Sequence[Any], traps: Sequence[Any],
         ny = np.where(length < 1e-12, 1.0, dx / safe)
         h = 0.5 * np.maximum(w[:, 4], 0.0)
         block = np.full((w.shape[0], 6, 2), np.nan)
-        for k, (px, py, sign) in enumerate(((0, 1, 1), (2, 3, 1), (2, 3, -1), (0, 1, -1),
-                                            (0, 1, 1))):
+        # the right side forward, then the left side back: counter-clockwise
+        for k, (px, py, sign) in enumerate(((0, 1, -1), (2, 3, -1), (2, 3, 1), (0, 1, 1),
+                                            (0, 1, -1))):
             block[:, k, 0] = w[:, px] + sign * nx * h
             block[:, k, 1] = w[:, py] + sign * ny * h
         blocks.append(block)
     for n, group in polygons.items():
         pts = np.asarray(group, dtype=float).reshape(len(group), n, 2)
+        nxt = np.roll(pts, -1, axis=1)
+        clockwise = (pts[..., 0] * nxt[..., 1] - nxt[..., 0] * pts[..., 1]).sum(axis=1) < 0.0
+        pts[clockwise] = pts[clockwise, ::-1]
         block = np.full((len(group), n + 2, 2), np.nan)
         block[:, :n] = pts
         block[:, n] = pts[:, 0]
@@ -169,12 +182,20 @@ def static_batch_xy(obstacles: Sequence[Any], traps: Sequence[Any],
     parts = [b.reshape(-1, 2) for b in blocks]
     nan_row = np.full((1, 2), np.nan)
     for outline in others:
-        parts.extend((outline, nan_row))
+        parts.extend((_counter_clockwise(outline), nan_row))
     count = sum(b.shape[0] for b in blocks) + len(others)
     if not parts:
         return np.zeros(0), np.zeros(0), 0
     joined = np.vstack(parts)
     return joined[:, 0], joined[:, 1], count
+
+
+def _counter_clockwise(outline: np.ndarray) -> np.ndarray:
+    """A closed outline (M, 2), reversed if it runs clockwise (negative signed area)."""
+    pts = np.asarray(outline, dtype=float)
+    nxt = np.roll(pts, -1, axis=0)
+    area2 = float((pts[:, 0] * nxt[:, 1] - nxt[:, 0] * pts[:, 1]).sum())
+    return pts[::-1] if area2 < 0.0 else pts
 
 
 def xy_path(x: np.ndarray, y: np.ndarray) -> QPainterPath:
@@ -184,6 +205,52 @@ def xy_path(x: np.ndarray, y: np.ndarray) -> QPainterPath:
     path = pg.arrayToQPath(x, y, connect="finite")
     path.setFillRule(Qt.FillRule.WindingFill)
     return path
+
+
+@dataclass(frozen=True)
+class StaticBatch:
+    """The obstacle and trap outlines as the map draws them: one path, or past
+    IMAGE_BATCH_OUTLINES (one paint of the path takes far longer than a frame) the path's fill
+    painted once into `image`, its pixel (0, 0) at world `origin_m`, `scale_px_per_m`."""
+
+    path: QPainterPath  # empty when drawn as an image
+    count: int  # outlines
+    image: QImage | None = None
+    origin_m: tuple[float, float] = (0.0, 0.0)
+    scale_px_per_m: float = 1.0
+
+
+def static_batch(obstacles: Sequence[Any], traps: Sequence[Any], fill: QColor,
+                 exclude: tuple[str, int] | None = None) -> StaticBatch:
+    """The batch of every obstacle and trap outline but `exclude`. Any thread: a QImage
+    painted with QPainter is not a widget (File > Open builds a large world's in the file
+    thread, app/file_actions.py)."""
+    x, y, count = static_batch_xy(obstacles, traps, exclude)
+    if count <= IMAGE_BATCH_OUTLINES:
+        return StaticBatch(xy_path(x, y), count)
+    left, top = float(np.nanmin(x)), float(np.nanmin(y))
+    width, height = float(np.nanmax(x)) - left, float(np.nanmax(y)) - top
+    scale = IMAGE_BATCH_MAX_PX / max(width, height, 1e-9)  # pixels per metre
+    image = QImage(max(1, int(width * scale) + 2), max(1, int(height * scale) + 2),
+                   QImage.Format.Format_ARGB32_Premultiplied)
+    image.fill(Qt.GlobalColor.transparent)
+    painter = QPainter(image)
+    painter.setTransform(QTransform(scale, 0.0, 0.0, scale, -left * scale, -top * scale))
+    painter.setPen(Qt.PenStyle.NoPen)  # fill only: the outlines would double the work
+    # Painted a chunk of outlines at a time: one drawPath of 100,000 outlines holds the GIL
+    # for ~0.3 s (the GUI thread waits for it when the file thread paints). Each chunk
+    # opaque, so where chunks overlap the colour is the same; the fill's alpha after.
+    painter.setBrush(QBrush(QColor(fill.red(), fill.green(), fill.blue())))
+    ends = np.flatnonzero(np.isnan(x))  # the NaN after each outline
+    starts = np.concatenate(([0], ends[IMAGE_CHUNK_OUTLINES - 1::IMAGE_CHUNK_OUTLINES] + 1))
+    for a, b in zip(starts, [*starts[1:], x.size], strict=True):
+        if b > a:
+            painter.drawPath(xy_path(x[a:b], y[a:b]))
+    painter.setCompositionMode(QPainter.CompositionMode.CompositionMode_DestinationIn)
+    painter.resetTransform()
+    painter.fillRect(image.rect(), QColor(0, 0, 0, fill.alpha()))  # alpha x fill's alpha
+    painter.end()
+    return StaticBatch(QPainterPath(), count, image, (left, top), scale)
 
 
 def covariance_ellipse(x_m: float, y_m: float, cov_xy: np.ndarray, n_sigma: float = 2.0,

@@ -20,11 +20,12 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
-from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPainterPath, QPen, QPixmap, QTransform
+from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen, QPixmap, QTransform
 from PySide6.QtWidgets import QGraphicsPathItem, QGraphicsPixmapItem
 
 from app.map_layers import KnownGrid, MethodOverlay, _heat_lut
 from app.map_shapes import (
+    StaticBatch,
     beam_segments,
     circle_points,
     concat_with_breaks,
@@ -33,8 +34,7 @@ from app.map_shapes import (
     scan_beam_pairs,
     shapes_path,
     sonar_cone_shapes,
-    static_batch_xy,
-    xy_path,
+    static_batch,
 )
 from app.plot_items import (
     CellImage,
@@ -54,8 +54,6 @@ from nav.types import RANGE_FRAME_FIELDS
 
 COVARIANCE_VERTICES = 48  # the ellipse's outline (as covariance_ellipse's points)
 LEGEND_ROOM_FRACTION = 0.2  # fit_bounds leaves this much of the floor's height for the legend
-IMAGE_BATCH_OUTLINES = 5_000  # more static outlines than this are drawn as one image
-IMAGE_BATCH_MAX_PX = 2048  # its longer side (a 50 m world: 2.4 cm a pixel)
 TRAIL_TRUE = "#1f77b4"
 TRAIL_DR = "#ff7f0e"
 TRAIL_FUSED = "#2ca02c"
@@ -131,6 +129,7 @@ class MapView(pg.PlotWidget):
         self._markers_drawn: tuple[Any, Any] = (None, None)  # (virtual goal, trap point) shown
         self._laser_drawn = False  # the laser item holds a scan
         self._static_shapes_count = 0
+        self._offered_batch: tuple[Any, Any, StaticBatch] | None = None  # offer_static_batch
 
         # Static layer.
         self.raster_item = pg.ImageItem()
@@ -416,42 +415,46 @@ class MapView(pg.PlotWidget):
         if self.scenario is not None:
             self._set_static_batch(None)
 
+    @staticmethod
+    def batch_builder() -> Any:
+        """A function for another thread (File > Open's): scenario -> the StaticBatch that
+        drawing it builds (for offer_static_batch; ~0.6 s for 100,000 obstacles)."""
+        return lambda scenario: static_batch(scenario.obstacles, scenario.traps, OBSTACLE_FILL)
+
+    def offer_static_batch(self, obstacles: Any, traps: Any, batch: StaticBatch) -> None:
+        """A batch built elsewhere (the file thread) of exactly these lists: the next drawing
+        of the whole batch of a scenario holding them takes it instead of building its own."""
+        self._offered_batch = (obstacles, traps, batch)
+
     def _set_static_batch(self, exclude: tuple[str, int] | None) -> None:
-        x, y, count = static_batch_xy(self.scenario.obstacles, self.scenario.traps, exclude)
-        path = xy_path(x, y)
-        if count > IMAGE_BATCH_OUTLINES:
-            self.obstacles_item.setPath(QPainterPath())
-            self._draw_batch_image(path)
+        offered, self._offered_batch = self._offered_batch, None
+        s = self.scenario
+        if (exclude is None and offered is not None and offered[0] is s.obstacles
+                and offered[1] is s.traps):
+            batch = offered[2]
         else:
-            self.obstacles_item.setPath(path)
+            batch = static_batch(s.obstacles, s.traps, OBSTACLE_FILL, exclude)
+        self.obstacles_item.setPath(batch.path)
+        if batch.image is not None:
+            self._show_batch_image(batch)
+        else:
             self.batch_image_item.setPixmap(QPixmap())
             self.batch_image_item.setVisible(False)
         if exclude is None:
-            self._static_shapes_count = count
+            self._static_shapes_count = batch.count
 
     @property
     def static_batch_is_image(self) -> bool:
         """True when the obstacle batch is drawn as one image (a very large world)."""
         return self.batch_image_item.isVisible()
 
-    def _draw_batch_image(self, path: QPainterPath) -> None:
-        """Paint the obstacle outlines once into an image placed at their world position."""
-        rect = path.boundingRect()
-        scale = IMAGE_BATCH_MAX_PX / max(rect.width(), rect.height(), 1e-9)  # pixels per metre
-        image = QImage(max(1, int(rect.width() * scale) + 2), max(1, int(rect.height() * scale) + 2),
-                       QImage.Format.Format_ARGB32_Premultiplied)
-        image.fill(Qt.GlobalColor.transparent)
-        painter = QPainter(image)
-        painter.setTransform(QTransform(scale, 0.0, 0.0, scale, -rect.left() * scale,
-                                        -rect.top() * scale))
-        painter.setBrush(self.obstacles_item.brush())
-        painter.setPen(Qt.PenStyle.NoPen)  # fill only: the outlines would double the work
-        painter.drawPath(path)
-        painter.end()
-        self.batch_image_item.setPixmap(QPixmap.fromImage(image))
+    def _show_batch_image(self, batch: StaticBatch) -> None:
+        """The batch's image, placed at its world position."""
+        scale = batch.scale_px_per_m
+        self.batch_image_item.setPixmap(QPixmap.fromImage(batch.image))
         # Image row r is world y = top + r / scale: the view's y axis points up, like rows here.
         self.batch_image_item.setTransform(QTransform.fromScale(1.0 / scale, 1.0 / scale))
-        self.batch_image_item.setPos(rect.left(), rect.top())
+        self.batch_image_item.setPos(*batch.origin_m)
         self.batch_image_item.setVisible(not self.robot_mode or self.reference_visible)
 
     def set_selection(self, shapes: Sequence[np.ndarray]) -> None:

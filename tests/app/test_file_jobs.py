@@ -228,3 +228,74 @@ def test_a_recovery_copy_restored_in_the_background_is_unsaved(main_window, dial
         load_bundled("fig7_trap").obstacles)
     assert main_window.controller.modified
     assert main_window.status_message.text() == "restored the recovery copy: save it to keep it"
+
+
+@pytest.fixture
+def recorded_builds(main_window, monkeypatch):
+    """Every session the controller builds and every obstacle batch the map builds, with
+    the name of the thread that built it: {"sessions": [(thread, seed)], "batches": [...]}."""
+    import app.map_view as map_view
+    from sim.engine import Simulation
+
+    builds: dict[str, list] = {"sessions": [], "batches": []}
+
+    def factory(scenario, **kwargs):
+        builds["sessions"].append((threading.current_thread().name, kwargs["seed"]))
+        return Simulation(scenario, **kwargs)
+
+    real_batch = map_view.static_batch
+
+    def batch(*args, **kwargs):
+        builds["batches"].append(threading.current_thread().name)
+        return real_batch(*args, **kwargs)
+
+    main_window.controller._factory = factory
+    monkeypatch.setattr(map_view, "static_batch", batch)
+    return builds
+
+
+def test_a_large_world_opened_in_the_background_is_built_there_too(
+        main_window, dialogs, recorded_builds, tmp_path, qtbot):
+    """The session (world, robot, navigator) and the map's obstacle image of a world read
+    in the file thread are built there as well; the GUI thread only shows them."""
+    from app.map_shapes import IMAGE_BATCH_OUTLINES
+    from sim.scenario import CircleObstacle, Scenario
+    from sim.scenario_file import save_scenario
+
+    n = IMAGE_BATCH_OUTLINES + 1  # drawn as one image
+    circles = [CircleObstacle(1.0 + 0.5 * (i % 100), 1.0 + 0.5 * (i // 100), 0.1)
+               for i in range(n)]
+    path = tmp_path / "large.json"
+    save_scenario(Scenario(bounds_m=(0.0, 0.0, 52.0, 30.0), obstacles=circles), path)
+    recorded_builds["sessions"].clear()
+    recorded_builds["batches"].clear()
+    dialogs.paths.append(str(path))
+    _menu_action(main_window, "&Open...").trigger()
+    qtbot.waitUntil(lambda: not main_window.file_actions.jobs.busy, timeout=WAIT_MS)
+    assert len(main_window.controller.scenario.obstacles) == n
+    assert [(thread.split("_")[0], seed) for thread, seed in recorded_builds["sessions"]] == [
+        ("fusionnav-file", 0)]
+    assert [thread.split("_")[0] for thread in recorded_builds["batches"]] == [
+        "fusionnav-file"]
+    assert main_window.map_view.static_batch_is_image
+    assert main_window.map_view.static_shape_count == n
+    main_window.controller.step()  # the session built there runs here
+    assert len(main_window.controller.timeline) == 1
+
+
+def test_a_seed_changed_while_the_file_is_read_builds_the_session_anew(
+        main_window, dialogs, held_reads, recorded_builds, load_bundled, tmp_path, qtbot):
+    from sim.scenario_file import save_scenario
+
+    path = tmp_path / "trap.json"
+    save_scenario(load_bundled("fig7_trap"), path)
+    recorded_builds["sessions"].clear()
+    dialogs.paths.append(str(path))
+    _menu_action(main_window, "&Open...").trigger()
+    main_window.controller.set_seed(7)  # the toolbar takes input while the file is read
+    held_reads.set()
+    qtbot.waitUntil(lambda: not main_window.file_actions.jobs.busy, timeout=WAIT_MS)
+    # built in the file thread with the seed of the time, then again here with the new one
+    assert [(thread.split("_")[0], seed) for thread, seed in recorded_builds["sessions"]] == [
+        ("fusionnav-file", 0), ("MainThread", 7)]
+    assert main_window.controller.session.seed == 7

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from app.map_shapes import batch_circle_vertices, outlines_of, static_batch_xy
-from app.map_view import IMAGE_BATCH_OUTLINES, MapView
+from app.map_shapes import IMAGE_BATCH_OUTLINES, batch_circle_vertices, outlines_of, static_batch_xy
+from app.map_view import MapView
 from sim.scenario import CircleObstacle, PolygonObstacle, Scenario, TrapPrefab, WallObstacle
 
 
@@ -40,14 +40,83 @@ def test_the_batch_has_each_outline_closed_and_where_the_object_is():
     np.testing.assert_allclose(np.hypot(small[0][:, 0] - 1.0, small[0][:, 1] - 2.0), 0.2)
     big = [o for o in outlines if o.shape[0] == 32 + 1]
     np.testing.assert_allclose(np.hypot(big[0][:, 0] - 5.0, big[0][:, 1] - 5.0), 1.5)
-    # The wall: the same rectangle outlines_of gives (0.1 m either side of the segment).
+    # The wall: the same rectangle outlines_of gives (0.1 m either side of the segment),
+    # counter-clockwise like every outline of the batch.
     wall = next(o for o in outlines if o.shape[0] == 5 and np.allclose(o[:, 1].max(), 0.1))
-    np.testing.assert_allclose(wall, outlines_of(obstacles[2])[0])
+    assert sorted(map(tuple, np.round(wall[:4], 9))) == sorted(
+        map(tuple, np.round(outlines_of(obstacles[2])[0][:4], 9)))
     triangle = next(o for o in outlines if o.shape[0] == 4)
     np.testing.assert_allclose(triangle, outlines_of(obstacles[3])[0])
+    for outline in outlines:
+        assert signed_area(outline) > 0.0
     # Leaving one out (while it is dragged) drops exactly its outline.
     _x, _y, fewer = static_batch_xy(obstacles, traps, exclude=("obstacles", 3))
     assert fewer == count - 1
+
+
+def signed_area(outline: np.ndarray) -> float:
+    """The shoelace sum of a closed outline: > 0 counter-clockwise."""
+    x, y = outline[:, 0], outline[:, 1]
+    return 0.5 * float(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
+
+
+def test_overlapping_obstacles_drawn_either_way_round_fill_their_overlap(qtbot):
+    """The batch is filled by winding number: a clockwise outline over a counter-clockwise
+    one cancelled it, and the overlap showed as a hole (a wall across a circle, a box drawn
+    clockwise over a circle)."""
+    from PySide6.QtCore import QPointF
+
+    from app.map_shapes import xy_path
+
+    clockwise_box = PolygonObstacle(points=[(0.0, 0.0), (0.0, 2.0), (2.0, 2.0), (2.0, 0.0)])
+    cases = [([clockwise_box, CircleObstacle(2.0, 1.0, 0.8)], (1.6, 1.0)),
+             ([WallObstacle(1.0, -1.0, 1.0, 3.0, 0.2), CircleObstacle(1.0, 1.0, 0.5)],
+              (1.0, 1.0)),
+             ([WallObstacle(0.0, 1.0, 4.0, 1.0, 0.2), clockwise_box], (1.0, 1.0))]
+    for obstacles, (x_m, y_m) in cases:
+        x, y, _count = static_batch_xy(obstacles, [])
+        assert xy_path(x, y).contains(QPointF(x_m, y_m)), obstacles
+
+
+def test_the_image_painted_a_chunk_at_a_time_is_the_whole_paths_fill(qtbot):
+    """Above IMAGE_BATCH_OUTLINES the batch is painted into its image a chunk of outlines at
+    a time (a drawPath of all of them held the GIL for ~0.3 s): pixel for pixel what one
+    path of them all gives, overlaps between chunks included."""
+    from PySide6.QtCore import Qt
+    from PySide6.QtGui import QBrush, QImage, QPainter, QTransform
+
+    from app.map_shapes import static_batch, xy_path
+    from app.map_view import OBSTACLE_FILL
+
+    rng = np.random.default_rng(4)
+    obstacles = []
+    for k in range(IMAGE_BATCH_OUTLINES + 500):  # dense: many overlaps, many across chunks
+        x, y = rng.uniform(0.0, 30.0, 2)
+        if k % 3 == 0:
+            obstacles.append(CircleObstacle(float(x), float(y), float(rng.uniform(0.05, 0.6))))
+        elif k % 3 == 1:
+            a = float(rng.uniform(0.0, math.pi))
+            obstacles.append(WallObstacle(float(x), float(y), float(x + math.cos(a)),
+                                          float(y + math.sin(a)), 0.1))
+        else:
+            w, h = rng.uniform(0.1, 0.8, 2)
+            corners = [(x, y), (x + w, y), (x + w, y + h), (x, y + h)]
+            obstacles.append(PolygonObstacle(points=[(float(a), float(b)) for a, b in (
+                corners if k % 2 else corners[::-1])]))
+    batch = static_batch(obstacles, [], OBSTACLE_FILL)
+    assert batch.image is not None and batch.count == len(obstacles)
+    x, y, _count = static_batch_xy(obstacles, [])
+    whole = QImage(batch.image.size(), QImage.Format.Format_ARGB32_Premultiplied)
+    whole.fill(Qt.GlobalColor.transparent)
+    painter = QPainter(whole)
+    scale = batch.scale_px_per_m
+    painter.setTransform(QTransform(scale, 0.0, 0.0, scale, -batch.origin_m[0] * scale,
+                                    -batch.origin_m[1] * scale))
+    painter.setBrush(QBrush(OBSTACLE_FILL))
+    painter.setPen(Qt.PenStyle.NoPen)
+    painter.drawPath(xy_path(x, y))
+    painter.end()
+    assert batch.image.convertToFormat(QImage.Format.Format_ARGB32_Premultiplied) == whole
 
 
 def test_small_circles_get_fewer_vertices():
