@@ -1,10 +1,10 @@
 """The pure geometry of what the map draws: outlines of obstacles and trap prefabs, the static
 batch's NaN-separated point arrays, the estimate's covariance ellipse, sonar cones, IR beams and
-laser scan segments, and the QPainterPaths built from them.
+laser scan segments, and the QPainterPaths built from them (and a very large batch's image).
 
 Separate from app/map_view.py because none of it holds or changes a Qt item: each function maps
-numbers to arrays (or one path), so the editor, the benchmark and the tests use it without a
-MapView, and the widget module keeps only what draws.
+numbers to arrays (or one path, or one image), so the editor, the benchmark, the tests and the
+file thread use it without a MapView, and the widget module keeps only what draws.
 
 Coordinates are world metres, x right, y up.
 """
