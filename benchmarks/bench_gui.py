@@ -667,8 +667,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{many['save_s']:.2f} s")
     print(f"  from the menu, in the background: Open {many['open_bg_s']:.2f} s until shown, "
           f"the GUI's longest stall {many['open_bg_read_stall_ms']:.0f} ms while the file "
-          f"was read, {many['open_bg_stall_ms']:.0f} ms in all (the window's load of the "
-          f"world); Save {many['save_bg_s']:.2f} s, longest stall "
+          f"was read, {many['open_bg_stall_ms']:.0f} ms in all (with the window showing "
+          f"the world); Save {many['save_bg_s']:.2f} s, longest stall "
           f"{many['save_bg_stall_ms']:.0f} ms")
     panel_s, cli_s, panel_mse = bench_training_panel(50_000)
     print(f"Training panel, 50,000 epochs: {panel_s:.2f} s (fusionnav train's function in the "
