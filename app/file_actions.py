@@ -1,10 +1,10 @@
 """File actions: new / open / save / save-as, unsaved-changes prompt, autosaved recovery copy,
 ROS map import, CSV and PNG export.
 
-Every question to the user goes through an injectable `Dialogs` object, so tests answer with a
-`ScriptedDialogs` instead of a modal box. Errors are reported through the controller's sigError
-(the main window shows them in the status bar and, in normal use, a message box) and change
-nothing: a malformed file keeps the old scenario.
+Every question to the user goes through an injectable `Dialogs` object (app/dialogs.py), so
+tests answer with a `ScriptedDialogs` instead of a modal box. Errors are reported through the
+controller's sigError (the main window shows them in the status bar and, in normal use, a
+message box) and change nothing: a malformed file keeps the old scenario.
 
 With `background=True` (the File menu's actions) the slow part of an action (reading, parsing
 and checking a file; writing one) runs in the `FileJobs` worker thread and the rest (adopting
@@ -24,6 +24,7 @@ from typing import Any
 
 from PySide6.QtCore import QObject, QTimer, Signal
 
+from app.dialogs import ANSWER_DISCARD, ANSWER_SAVE, Dialogs
 from app.file_jobs import FileJobs
 from app.resources import documents_dir, is_shipped, recovery_path, scenarios_dir
 from app.timeline_store import TRACE_COLUMNS
@@ -33,7 +34,6 @@ ROS_MAP_FILTER = "ROS map (*.yaml *.yml)"
 CSV_FILTER = "CSV table (*.csv)"
 PNG_FILTER = "PNG image (*.png)"
 AUTOSAVE_INTERVAL_MS = 30_000  # the recovery copy is rewritten this often while modified
-ANSWER_SAVE, ANSWER_DISCARD, ANSWER_CANCEL = "save", "discard", "cancel"
 # What loading a file may raise: ScenarioError (a ValueError naming the file and field) for any
 # bad content; the others only if a reader misses a case: the message is still one line.
 LOAD_ERRORS = (ValueError, OSError, OverflowError, RecursionError, MemoryError)
@@ -65,109 +65,6 @@ def _write_recovery(scenario: Any, target: Path) -> str | None:
     except Exception as exc:  # noqa: BLE001 - an edit raced the write: say so, try again later
         return f"{type(exc).__name__}: {exc}"
     return None
-
-
-class Dialogs:
-    """The real dialogs (QFileDialog / QMessageBox). Replace with ScriptedDialogs in tests."""
-
-    def __init__(self, parent: Any = None) -> None:
-        self.parent = parent
-
-    def open_path(self, title: str, file_filter: str, directory: str = "") -> str | None:
-        from PySide6.QtWidgets import QFileDialog
-
-        path, _ = QFileDialog.getOpenFileName(self.parent, title, directory, file_filter)
-        return path or None
-
-    def save_path(self, title: str, file_filter: str, suggested: str = "") -> str | None:
-        from PySide6.QtWidgets import QFileDialog
-
-        path, _ = QFileDialog.getSaveFileName(self.parent, title, suggested, file_filter)
-        return path or None
-
-    def unsaved_changes(self, name: str) -> str:
-        """"save", "discard" or "cancel"."""
-        from PySide6.QtWidgets import QMessageBox
-
-        buttons = (QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
-                   | QMessageBox.StandardButton.Cancel)
-        answer = QMessageBox.question(self.parent, "Unsaved changes",
-                                      f"The scenario '{name}' has unsaved changes. Save them?",
-                                      buttons, QMessageBox.StandardButton.Save)
-        return {QMessageBox.StandardButton.Save: ANSWER_SAVE,
-                QMessageBox.StandardButton.Discard: ANSWER_DISCARD}.get(answer, ANSWER_CANCEL)
-
-    def error(self, title: str, message: str) -> None:
-        from PySide6.QtWidgets import QMessageBox
-
-        QMessageBox.warning(self.parent, title, message)
-
-    def busy(self, text: str, delay_ms: int) -> Any:
-        """A notice that a file job is running (`.close()` ends it): a window-modal progress
-        dialog without a cancel button, shown only if the job lasts `delay_ms`."""
-        from PySide6.QtCore import Qt
-        from PySide6.QtWidgets import QProgressDialog
-
-        dialog = QProgressDialog(f"{text}...", "", 0, 0, self.parent)
-        dialog.setWindowTitle("FusionNav")
-        dialog.setCancelButton(None)
-        dialog.setWindowModality(Qt.WindowModality.WindowModal)
-        dialog.setMinimumDuration(int(delay_ms))
-        dialog.setValue(0)  # starts the show timer at delay_ms
-        return _BusyDialog(dialog)
-
-
-class ScriptedDialogs(Dialogs):
-    """Non-blocking dialogs for tests: answers come from queues; errors are collected."""
-
-    def __init__(self) -> None:
-        super().__init__(None)
-        self.paths: list[str | None] = []
-        self.answers: list[str] = []
-        self.errors: list[str] = []
-        self.questions: list[str] = []
-        self.asked: list[tuple[str, str]] = []  # (title, start folder or suggested path)
-        self.notices: list[_ScriptedNotice] = []  # the busy notices of file jobs, in order
-
-    def open_path(self, title: str, file_filter: str, directory: str = "") -> str | None:
-        self.asked.append((title, directory))
-        return self.paths.pop(0) if self.paths else None
-
-    def save_path(self, title: str, file_filter: str, suggested: str = "") -> str | None:
-        self.asked.append((title, suggested))
-        return self.paths.pop(0) if self.paths else None
-
-    def unsaved_changes(self, name: str) -> str:
-        self.questions.append(name)
-        return self.answers.pop(0) if self.answers else ANSWER_CANCEL
-
-    def error(self, title: str, message: str) -> None:
-        self.errors.append(message)
-
-    def busy(self, text: str, delay_ms: int) -> Any:
-        notice = _ScriptedNotice(text)
-        self.notices.append(notice)
-        return notice
-
-
-class _BusyDialog:
-    def __init__(self, dialog: Any) -> None:
-        self.dialog = dialog
-
-    def close(self) -> None:
-        self.dialog.reset()  # stops the show timer, hides the dialog
-        self.dialog.deleteLater()
-
-
-class _ScriptedNotice:
-    """A busy notice in tests: its text, and whether it was closed."""
-
-    def __init__(self, text: str) -> None:
-        self.text = text
-        self.closed = False
-
-    def close(self) -> None:
-        self.closed = True
 
 
 @dataclasses.dataclass(frozen=True)

@@ -18,6 +18,7 @@ from PySide6.QtWidgets import QDockWidget, QMainWindow, QToolBar, QVBoxLayout, Q
 
 from app.connection_panel import MODE_ROBOT, ConnectionPanel, GoalClickHandler
 from app.controller import SessionController
+from app.dialogs import Dialogs
 from app.dock_layout import (
     arrange_default,
     fit_to_screen,
@@ -27,7 +28,7 @@ from app.dock_layout import (
     restore_layout,
     save_layout,
 )
-from app.file_actions import Dialogs, FileActions
+from app.file_actions import FileActions
 from app.frame_painter import FramePainter, deliver_frame
 from app.map_editor import TOOL_HINTS, EditError, MapEditor
 from app.map_view import MapView

@@ -38,8 +38,8 @@ def _app():
 
 
 def _window():
+    from app.dialogs import ScriptedDialogs
     from app.dock_layout import arrange_default
-    from app.file_actions import ScriptedDialogs
     from app.main_window import MainWindow
     from app.resources import default_scenario_path
     from sim.scenario_file import load_scenario

@@ -26,7 +26,7 @@ def garbage_collected_in_the_main_thread():
 
 @pytest.fixture
 def dialogs():
-    from app.file_actions import ScriptedDialogs
+    from app.dialogs import ScriptedDialogs
 
     return ScriptedDialogs()
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from PySide6.QtGui import QAction
 
-from app.file_actions import ScriptedDialogs
+from app.dialogs import ScriptedDialogs
 from app.file_jobs import FileJobs
 
 WAIT_MS = 10_000
