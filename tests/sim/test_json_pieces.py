@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import sim.json_pieces as json_pieces
 from sim.json_pieces import loads_in_pieces
@@ -63,3 +65,40 @@ def test_a_long_list_is_decoded_one_element_a_call(monkeypatch):
     assert loads_in_pieces(text) == {"name": "many", "obstacles": items}
     assert len(calls) == 1 + 1000  # the name, then each obstacle on its own
     assert max(calls) == len(json.dumps(items[-1]))
+
+
+# -- any JSON text, and any damage to it -------------------------------------------------------
+
+_SCALARS = (st.none() | st.booleans() | st.integers(-10**20, 10**20)
+            | st.floats(allow_nan=False) | st.text(max_size=8))
+_VALUES = st.recursive(_SCALARS, lambda inner: st.lists(inner, max_size=4)
+                       | st.dictionaries(st.text(max_size=5), inner, max_size=4), max_leaves=20)
+_SPACE = st.sampled_from(["", " ", "\n", "\t ", "\r\n  "])
+
+
+def _same_outcome(text: str) -> None:
+    try:
+        want = json.loads(text)
+    except json.JSONDecodeError as exc:
+        with pytest.raises(json.JSONDecodeError) as got:
+            loads_in_pieces(text)
+        assert (got.value.msg, got.value.pos) == (exc.msg, exc.pos)
+        return
+    assert json.dumps(loads_in_pieces(text)) == json.dumps(want)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.dictionaries(st.text(max_size=5), _VALUES, max_size=5), _SPACE, st.booleans())
+def test_any_object_reads_as_json_loads_reads_it(value, space, indented):
+    text = json.dumps(value, indent=2 if indented else None)
+    _same_outcome(space + text + space)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.dictionaries(st.text(max_size=5), _VALUES, min_size=1, max_size=5),
+       st.integers(0, 10**6), st.integers(0, 3), st.sampled_from(["", ",", "]", "}", "[", "{",
+                                                                  '"', ":", "x", " "]))
+def test_any_damaged_object_fails_or_reads_as_json_loads(value, at, cut, insert):
+    text = json.dumps(value)
+    k = at % (len(text) + 1)
+    _same_outcome(text[:k] + insert + text[k + cut:])
