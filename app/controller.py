@@ -17,7 +17,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
 
@@ -51,18 +51,29 @@ MAX_BACKLOG_STEPS = 50  # a slow machine drops sim-time backlog rather than spir
 STATS_WINDOW_S = 1.0  # step rate / real-time factor measured over this window
 
 
+class SessionInputs(NamedTuple):
+    """What a session is built from besides its scenario."""
+
+    factory: Any  # None: sim.engine.Simulation
+    method: Any
+    fusion: Any
+    seed: int
+    network: Any
+
+    def same_as(self, other: SessionInputs) -> bool:
+        """The same factory and network objects, and equal method, fusion and seed."""
+        return (self.factory is other.factory and self.network is other.network
+                and (self.method, self.fusion, self.seed)
+                == (other.method, other.fusion, other.seed))
+
+
 @dataclass(frozen=True)
 class PreparedSession:
     """A session built in another thread for `scenario` from `inputs` (None if it failed)."""
 
     scenario: Any
-    inputs: tuple
+    inputs: SessionInputs
     session: Any
-
-
-def _same_inputs(a: tuple, b: tuple) -> bool:
-    """The same factory and network objects, and equal method, fusion and seed."""
-    return (a[0] is b[0] and a[4] is b[4]) and a[1:4] == b[1:4]
 
 
 class ControllerError(ValueError):
@@ -168,21 +179,19 @@ class SessionController(QObject):
         self.modified = False
         self.reset()
 
-    def _session_inputs(self) -> tuple:
-        """What the session is built from besides the scenario: (factory, method, fusion,
-        seed, network)."""
-        return (self._factory, self.method, self.fusion, self.seed, self.network)
+    def _session_inputs(self) -> SessionInputs:
+        return SessionInputs(self._factory, self.method, self.fusion, self.seed, self.network)
 
     @staticmethod
-    def _build_session(scenario: Any, inputs: tuple) -> Any:
+    def _build_session(scenario: Any, inputs: SessionInputs) -> Any:
         """Any thread: the session of `scenario` (its world, robot and navigator built)."""
-        factory, method, fusion, seed, network = inputs
+        factory = inputs.factory
         if factory is None:
             from sim.engine import Simulation as factory  # noqa: N813 - a factory callable
         # nav_params=None: the simulation takes scenario.nav_params() (scenario.nav with the
         # scenario's GPS receivers filled in), so an edited receiver reaches the navigator.
-        return factory(scenario, method=method, fusion=fusion, seed=seed, network=network,
-                       nav_params=None)
+        return factory(scenario, method=inputs.method, fusion=inputs.fusion, seed=inputs.seed,
+                       network=inputs.network, nav_params=None)
 
     def session_builder(self) -> Any:
         """In the GUI thread: a function for another thread (File > Open's) that builds the
@@ -193,8 +202,8 @@ class SessionController(QObject):
 
         def build(scenario: Any) -> PreparedSession:
             # load_scenario takes the method and fusion from the scenario
-            inputs = (factory, getattr(scenario, "method", None),
-                      getattr(scenario, "fusion", None), seed, network)
+            inputs = SessionInputs(factory, getattr(scenario, "method", None),
+                                   getattr(scenario, "fusion", None), seed, network)
             try:
                 session = self._build_session(scenario, inputs)
             except Exception:  # noqa: BLE001 - load_scenario builds it again and says why
@@ -211,7 +220,7 @@ class SessionController(QObject):
         inputs = self._session_inputs()
         offered, self._offered_session = self._offered_session, None
         if (offered is not None and offered.session is not None
-                and offered.scenario is self.scenario and _same_inputs(offered.inputs, inputs)):
+                and offered.scenario is self.scenario and offered.inputs.same_as(inputs)):
             return offered.session
         return self._build_session(self.scenario, inputs)
 

@@ -172,8 +172,7 @@ def static_batch_xy(obstacles: Sequence[Any], traps: Sequence[Any],
         blocks.append(block)
     for n, group in polygons.items():
         pts = np.asarray(group, dtype=float).reshape(len(group), n, 2)
-        nxt = np.roll(pts, -1, axis=1)
-        clockwise = (pts[..., 0] * nxt[..., 1] - nxt[..., 0] * pts[..., 1]).sum(axis=1) < 0.0
+        clockwise = _twice_signed_area(pts) < 0.0
         pts[clockwise] = pts[clockwise, ::-1]
         block = np.full((len(group), n + 2, 2), np.nan)
         block[:, :n] = pts
@@ -190,12 +189,17 @@ def static_batch_xy(obstacles: Sequence[Any], traps: Sequence[Any],
     return joined[:, 0], joined[:, 1], count
 
 
+def _twice_signed_area(pts: np.ndarray) -> np.ndarray:
+    """The shoelace sum of outlines (..., M, 2), each closed back to its first point:
+    > 0 counter-clockwise. A repeated closing point adds nothing."""
+    nxt = np.roll(pts, -1, axis=-2)
+    return (pts[..., 0] * nxt[..., 1] - nxt[..., 0] * pts[..., 1]).sum(axis=-1)
+
+
 def _counter_clockwise(outline: np.ndarray) -> np.ndarray:
-    """A closed outline (M, 2), reversed if it runs clockwise (negative signed area)."""
+    """A closed outline (M, 2), reversed if it runs clockwise."""
     pts = np.asarray(outline, dtype=float)
-    nxt = np.roll(pts, -1, axis=0)
-    area2 = float((pts[:, 0] * nxt[:, 1] - nxt[:, 0] * pts[:, 1]).sum())
-    return pts[::-1] if area2 < 0.0 else pts
+    return pts[::-1] if _twice_signed_area(pts) < 0.0 else pts
 
 
 def xy_path(x: np.ndarray, y: np.ndarray) -> QPainterPath:

@@ -460,16 +460,15 @@ def bench_many(n_obstacles: int, frames: int) -> dict[str, float]:
         open_s = time.perf_counter() - t0
         if not opened:
             raise RuntimeError("bench_many: File > Open of the saved world failed")
-        # The menu's way: the file read in the background (app/file_jobs.py). How long until
-        # the world is shown, and the GUI thread's longest stall while the file was read and
-        # over the whole open (the window's load of the world comes at the end, in the GUI).
+        # The menu's way: the file read, and the world built, in the background
+        # (app/file_jobs.py). How long until the world is shown, and the GUI thread's longest
+        # stall while the job's work ran and over the whole open (the showing included).
         c.modified = False
         fa = window.file_actions
         background = _gui_stalls(app, lambda: fa.open_scenario(path, background=True),
-                                 lambda: fa.jobs.busy, lambda: fa.jobs.work_done)
+                                 fa.jobs)
         c.modified = True
-        saving = _gui_stalls(app, lambda: fa.save_as(path, background=True),
-                             lambda: fa.jobs.busy, lambda: fa.jobs.work_done)
+        saving = _gui_stalls(app, lambda: fa.save_as(path, background=True), fa.jobs)
     c.modified = False
     window.cleanup()
     window.close()
@@ -485,22 +484,22 @@ def bench_many(n_obstacles: int, frames: int) -> dict[str, float]:
             "save_bg_s": saving["total_s"], "save_bg_stall_ms": saving["stall_ms"]}
 
 
-def _gui_stalls(app, start, busy, work_done, tick_ms: int = 5) -> dict[str, float]:
-    """Run `start()` (a background file job), then the event loop until `busy()` is false,
-    with a `tick_ms` timer: seconds in all, and the longest gap between ticks (a stall of
-    the GUI thread) while the job's work ran (`work_done()` false) and over the whole."""
+def _gui_stalls(app, start, jobs, tick_ms: int = 5) -> dict[str, float]:
+    """Run `start()` (a job of the window's FileJobs `jobs`), then the event loop until the
+    job has ended, with a `tick_ms` timer: seconds in all, and the longest gap between ticks
+    (a stall of the GUI thread) while the job's work ran and over the whole."""
     from PySide6.QtCore import QTimer
 
     ticks: list[tuple[float, bool]] = []
     timer = QTimer()
     timer.setInterval(tick_ms)
-    timer.timeout.connect(lambda: ticks.append((time.perf_counter(), work_done())))
+    timer.timeout.connect(lambda: ticks.append((time.perf_counter(), jobs.work_done)))
     t0 = time.perf_counter()
     if not start():
         raise RuntimeError("bench_many: a background file job did not start")
     timer.start()
     ticks.append((t0, False))
-    while busy():
+    while jobs.busy:
         app.processEvents()
         time.sleep(0.0005)
     total_s = time.perf_counter() - t0
